@@ -1,0 +1,132 @@
+"""The sampled control law of controllers 1 to 4 (eq. 10-15, 29, 36, 37 with PAPER-NOTES 1-5).
+
+At each sample t_k, from q, dq and the reference:
+    e = q_d - q, de = dq_d - dq                                                      (eq. 8, PAPER-NOTES 2)
+    s = D^a e + m1 sig^l1(e) + m2 sig^l2(de)   (FO-NFTSM, eq. 10 as corrected in PAPER-NOTES 1)
+    s = de + m1 sig^l1(e)                      (NTSM of controller 3, PAPER-NOTES 4)
+    R = k1_hat |s|^1/2 sign(s) + int k2 sign(s) dt + k3_hat s + k4 sign(s)           (eq. 12)
+    tau = M0 (ddq_d + R + E - d_hat) + C0 dq + G0                                   (eq. 29)
+with the equivalent term E of eq. 29 (printed form or derived form, PAPER-NOTES 3), of eq. 37 for
+controller 3, and d_hat left out for controller 4. The integral, the adaptive gains (eq. 13-14)
+and the observer advance by explicit Euler to the next sample with this sample's values, so the
+torque at t_k depends only on what is known at t_k.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from controller_fmu.fractional import GrunwaldLetnikovDerivative
+from controller_fmu.gains import ControllerGains, sig, sign
+from controller_fmu.observer import DisturbanceObserver
+from plant_fmu.arm_dynamics import (
+    ArmParameters,
+    Vector2,
+    bias_torque,
+    inertia_matrix,
+    multiply_symmetric,
+    solve_symmetric,
+)
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """What one sample of the law produces, per joint."""
+
+    torque: Vector2
+    tracking_error: Vector2
+    sliding_variable: Vector2
+    disturbance_estimate: Vector2
+    k1_hat: Vector2
+    k3_hat: Vector2
+
+
+def initial_output(gains: ControllerGains) -> ControlOutput:
+    """The controller's outputs before its first sample: no torque, no estimate, k_hat(0)."""
+    zero = (0.0, 0.0)
+    return ControlOutput(torque=zero, tracking_error=zero, sliding_variable=zero, disturbance_estimate=zero,
+                         k1_hat=(gains.k1_hat0, gains.k1_hat0), k3_hat=(gains.k3_hat0, gains.k3_hat0))
+
+
+class FoNftsmLaw:
+    """One controller instance: gains, nominal arm, and the state carried between samples."""
+
+    def __init__(self, gains: ControllerGains, nominal_arm: ArmParameters) -> None:
+        problems = gains.problems()
+        if problems:
+            raise ValueError("; ".join(problems))
+        self.gains = gains
+        self.nominal_arm = nominal_arm
+        self.fractional = GrunwaldLetnikovDerivative(gains.a, gains.fo_memory_length, channels=2)
+        self.observer = DisturbanceObserver(gains)
+        self.k1_hat = [gains.k1_hat0, gains.k1_hat0]
+        self.k3_hat = [gains.k3_hat0, gains.k3_hat0]
+        self.switching_integral = [0.0, 0.0]        # int_0^t k2 sign(s) dt of eq. 12
+        self.previous_fractional = [0.0, 0.0]       # D^a e of the previous sample (derived form)
+        self.samples = 0
+
+    def step(self, step: float, q: Vector2, dq: Vector2, q_ref: Vector2, dq_ref: Vector2,
+             ddq_ref: Vector2) -> ControlOutput:
+        """Sample the measurements and reference at t_k; return the torque to hold until t_k + h."""
+        g = self.gains
+        error = (q_ref[0] - q[0], q_ref[1] - q[1])                       # eq. 8
+        error_rate = (dq_ref[0] - dq[0], dq_ref[1] - dq[1])
+        fractional = self.fractional.update(error, step)                 # D^a e
+        d_hat = self.observer.update(dq, step)                           # eq. 16-19
+
+        surface = [0.0, 0.0]
+        commanded = [0.0, 0.0]        # the bracket of eq. 29: ddq_d + R + E - d_hat
+        for i in range(2):
+            e, de = error[i], error_rate[i]
+            if g.fractional_surface:
+                s = fractional[i] + g.m1 * sig(e, g.l1) + g.m2 * sig(de, g.l2)           # eq. 10
+                equivalent = self._fo_equivalent(e, de, fractional[i], step, i)
+            else:
+                s = de + g.m1 * sig(e, g.l1)                                             # NTSM
+                equivalent = g.m1 * g.l1 * de * abs(e) ** (g.l1 - 1.0)                   # eq. 37
+            reaching = (self.k1_hat[i] * sig(s, 0.5) + self.switching_integral[i]      # eq. 12
+                        + self.k3_hat[i] * s + g.k4 * sign(s))
+            compensation = d_hat[i] if g.compensates_disturbance else 0.0
+            commanded[i] = ddq_ref[i] + reaching + equivalent - compensation
+            surface[i] = s
+
+        m0 = inertia_matrix(self.nominal_arm, q[1])
+        bias = bias_torque(self.nominal_arm, q, dq)
+        m0_commanded = multiply_symmetric(m0, (commanded[0], commanded[1]))
+        torque = (m0_commanded[0] + bias[0], m0_commanded[1] + bias[1])                 # eq. 29
+        output = ControlOutput(
+            torque=torque,
+            tracking_error=error,
+            sliding_variable=(surface[0], surface[1]),
+            disturbance_estimate=(d_hat[0], d_hat[1]),
+            k1_hat=(self.k1_hat[0], self.k1_hat[1]),
+            k3_hat=(self.k3_hat[0], self.k3_hat[1]),
+        )
+        self._advance(step, surface, error_rate)
+        self.previous_fractional = fractional
+        # The observer's model of the coming interval: M0^-1 (tau - C0 dq - G0)  (eq. 17).
+        self.observer.hold_torque(solve_symmetric(m0, (torque[0] - bias[0], torque[1] - bias[1])))
+        self.samples += 1
+        return output
+
+    def _fo_equivalent(self, e: float, de: float, fractional: float, step: float, joint: int) -> float:
+        """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, PAPER-NOTES 3)."""
+        g = self.gains
+        scale = 1.0 / (g.l2 * g.m2)
+        if g.equivalent_form == 1:
+            return scale * sig(de, 2.0 - g.l2) * (fractional + g.m1 * g.l1 * abs(e) ** (g.l1 - 1.0))
+        # D^(a+1) e as the backward difference of D^a e (zero at the first sample, which avoids
+        # the impulse a Grunwald-Letnikov D^(a+1) gives to the initial error).
+        fractional_rate = 0.0 if self.samples == 0 else (fractional - self.previous_fractional[joint]) / step
+        floored = max(abs(de), g.de_floor)
+        return scale * floored ** (1.0 - g.l2) * (fractional_rate + g.m1 * g.l1 * abs(e) ** (g.l1 - 1.0) * de)
+
+    def _advance(self, step: float, surface: list[float], error_rate: Vector2) -> None:
+        """Explicit Euler for the integral term of eq. 12 and the adaptive laws eq. 13-14."""
+        g = self.gains
+        for i in range(2):
+            s = surface[i]
+            self.switching_integral[i] += step * g.k2 * sign(s)
+            if g.adaptive:
+                common = g.m2 * g.l2 * abs(error_rate[i]) ** (g.l2 - 1.0)
+                self.k1_hat[i] += step * g.eta1 * common * abs(s) ** 1.5                  # eq. 13
+                self.k3_hat[i] += step * g.eta2 * common * s * s                          # eq. 14

@@ -1,0 +1,110 @@
+"""Controller settings: Section V's gains, the choices PAPER-NOTES leaves to us, and their ranges."""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from fmu_support.parameter_spec import ParameterSpec, check_values
+
+POSITIVE = dict(minimum=0.0, minimum_open=True)
+
+#: Every controller parameter with its default and allowed range (the FMU declares the same ones).
+CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec("variant", 1, "Paper's controller: 1 adaptive FO-NFTSM + AFSMDO (eq. 29), "
+                  "2 FO-NFTSM with fixed gains + AFSMDO (eq. 36), 3 adaptive NTSM + AFSMDO (eq. 37), "
+                  "4 controller 1 without observer compensation", minimum=1, maximum=4, integer=True),
+    ParameterSpec("m1", 0.5, "Surface gain m1 of eq. 10", **POSITIVE),
+    ParameterSpec("m2", 0.5, "Surface gain m2 of eq. 10", **POSITIVE),
+    ParameterSpec("a", 0.001, "Fractional order alpha of D^alpha e in eq. 10",
+                  minimum=0.0, maximum=1.0, minimum_open=True, maximum_open=True),
+    ParameterSpec("l1", 2.0, "Exponent lambda1 of eq. 10 (must exceed l2)", minimum=1.0, minimum_open=True),
+    ParameterSpec("l2", 4.0 / 3.0, "Exponent lambda2 of eq. 10", minimum=1.0, maximum=2.0,
+                  minimum_open=True, maximum_open=True),
+    ParameterSpec("k1_hat0", 8.0, "Initial adaptive gain k1_hat(0) of eq. 13; controller 2's fixed k1 "
+                  "(not given by the paper, PAPER-NOTES 8)", **POSITIVE),
+    ParameterSpec("k2", 0.1, "Super-twisting integral gain k2 of eq. 12", **POSITIVE),
+    ParameterSpec("k3_hat0", 8.0, "Initial adaptive gain k3_hat(0) of eq. 14; controller 2's fixed k3 "
+                  "(not given by the paper, PAPER-NOTES 8)", **POSITIVE),
+    ParameterSpec("k4", 0.1, "Switching gain k4 of eq. 12", **POSITIVE),
+    ParameterSpec("eta1", 50.0, "Adaptation rate eta1 of eq. 13", **POSITIVE),
+    ParameterSpec("eta2", 50.0, "Adaptation rate eta2 of eq. 14", **POSITIVE),
+    ParameterSpec("b1", 80.0, "Observer gain b1 of eq. 18", **POSITIVE),
+    ParameterSpec("b2", 80.0, "Observer gain b2 of eq. 18", **POSITIVE),
+    ParameterSpec("v", 0.1, "Observer adaptation rate v of eq. 19", **POSITIVE),
+    ParameterSpec("h1", 1.2, "Observer exponent h1 > 1 of eq. 18", minimum=1.0, minimum_open=True),
+    ParameterSpec("h2", 0.8, "Observer exponent 0 < h2 < 1 of eq. 18", minimum=0.0, maximum=1.0,
+                  minimum_open=True, maximum_open=True),
+    ParameterSpec("b3_hat0", 0.0, "Initial adaptive observer gain b3_hat(0) of eq. 19", minimum=0.0),
+    ParameterSpec("equivalent_form", 1, "Equivalent-control bracket of eq. 29: 1 as printed "
+                  "(D^a e + m1 l1 |e|^(l1-1)), 2 derived from eq. 11 (D^(a+1) e / de + ...), "
+                  "PAPER-NOTES 3", minimum=1, maximum=2, integer=True),
+    ParameterSpec("de_floor", 1e-3, "Floor on |de| in the derived equivalent form (rad/s)",
+                  unit="rad/s", **POSITIVE),
+    ParameterSpec("fo_memory_length", 1000, "Samples kept by the Grunwald-Letnikov derivative "
+                  "(short-memory principle); cost per step and memory grow with it, not with run length",
+                  minimum=1, maximum=1_000_000, integer=True),
+)
+
+_DEFAULTS = {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """The values of CONTROLLER_PARAMETERS, one field each, named as the FMU parameters."""
+
+    variant: int = _DEFAULTS["variant"]
+    m1: float = _DEFAULTS["m1"]
+    m2: float = _DEFAULTS["m2"]
+    a: float = _DEFAULTS["a"]
+    l1: float = _DEFAULTS["l1"]
+    l2: float = _DEFAULTS["l2"]
+    k1_hat0: float = _DEFAULTS["k1_hat0"]
+    k2: float = _DEFAULTS["k2"]
+    k3_hat0: float = _DEFAULTS["k3_hat0"]
+    k4: float = _DEFAULTS["k4"]
+    eta1: float = _DEFAULTS["eta1"]
+    eta2: float = _DEFAULTS["eta2"]
+    b1: float = _DEFAULTS["b1"]
+    b2: float = _DEFAULTS["b2"]
+    v: float = _DEFAULTS["v"]
+    h1: float = _DEFAULTS["h1"]
+    h2: float = _DEFAULTS["h2"]
+    b3_hat0: float = _DEFAULTS["b3_hat0"]
+    equivalent_form: int = _DEFAULTS["equivalent_form"]
+    de_floor: float = _DEFAULTS["de_floor"]
+    fo_memory_length: int = _DEFAULTS["fo_memory_length"]
+
+    def problems(self) -> list[str]:
+        """Every value outside its range, plus the paper's cross-condition lambda1 > lambda2."""
+        values = asdict(self)
+        found = check_values(CONTROLLER_PARAMETERS, values)
+        if not found and not self.l1 > self.l2:
+            found.append(f"l1 = {self.l1!r} must exceed l2 = {self.l2!r} (eq. 10: lambda1 > lambda2)")
+        return found
+
+    @property
+    def adaptive(self) -> bool:
+        """Controllers 1, 3 and 4 adapt k1 and k3 (eq. 13-14); controller 2 keeps them fixed."""
+        return self.variant != 2
+
+    @property
+    def fractional_surface(self) -> bool:
+        """Controllers 1, 2 and 4 use the FO-NFTSM surface; controller 3 the integer NTSM one."""
+        return self.variant != 3
+
+    @property
+    def compensates_disturbance(self) -> bool:
+        """Controller 4 is controller 1 without the observer's estimate in the law (PAPER-NOTES 5)."""
+        return self.variant != 4
+
+
+def sig(x: float, power: float) -> float:
+    """sig^p(x) = |x|^p sign(x), with sign(0) = 0."""
+    if x == 0.0:
+        return 0.0
+    return math.copysign(abs(x) ** power, x)
+
+
+def sign(x: float) -> float:
+    """sign(x) with sign(0) = 0."""
+    return (x > 0.0) - (x < 0.0)
