@@ -1,0 +1,79 @@
+"""FoNftsmController: the paper's controllers 1 to 4 as an FMI 2.0 co-simulation slave (thin adapter).
+
+A sampled-data controller: each doStep(t, h) samples the inputs (q, dq and the reference at t),
+runs one sample of the law and holds the outputs (tau and diagnostics) until the next step. Before
+the first step the outputs are the controller's initial values (zero torque, k_hat(0)).
+The nominal model M0, C0, G0 uses the same arm-dynamics code as the plant, with the parameters
+p1..p5, g of this FMU.
+"""
+from __future__ import annotations
+
+from dataclasses import fields
+
+from controller_fmu.control_law import FoNftsmLaw, initial_output
+from controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
+from fmu_support.parameter_spec import check_values
+from fmu_support.slave_base import ArmcosimSlave, all_finite
+from plant_fmu.parameters import ARM_PARAMETERS, arm_from_values
+
+_INPUTS = (("q", "rad", "Measured joint angle"), ("dq", "rad/s", "Measured joint velocity"),
+           ("q_ref", "rad", "Desired joint angle"), ("dq_ref", "rad/s", "Desired joint velocity"),
+           ("ddq_ref", "rad/s2", "Desired joint acceleration"))
+_OUTPUTS = (("tau", "torque", "N.m", "Control torque held until the next sample"),
+            ("e", "tracking_error", "rad", "Tracking error e = q_ref - q at the last sample"),
+            ("s", "sliding_variable", "", "Sliding variable s at the last sample"),
+            ("d_hat", "disturbance_estimate", "rad/s2", "Observer estimate of the lumped disturbance"),
+            ("k1_hat", "k1_hat", "", "Adaptive gain k1_hat used at the last sample"),
+            ("k3_hat", "k3_hat", "", "Adaptive gain k3_hat used at the last sample"))
+#: A gain or state beyond this means the loop has blown up, not that it is working hard.
+DIVERGENCE_LIMIT = 1e12
+
+
+class FoNftsmController(ArmcosimSlave):
+    description = ("Adaptive fractional-order non-singular fast terminal sliding mode controller with an "
+                   "adaptive fixed-time sliding-mode disturbance observer (controllers 1-4 of the paper)")
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.inputs = {name: [0.0, 0.0] for name, _, _ in _INPUTS}
+        self.law: FoNftsmLaw | None = None
+        self.sample_period: float | None = None
+        self.output = initial_output(ControllerGains())
+        self.register_parameters(CONTROLLER_PARAMETERS + ARM_PARAMETERS)
+        for name, unit, description in _INPUTS:
+            self.register_inputs(name, self.inputs[name], unit, description)
+        for name, field_name, unit, description in _OUTPUTS:
+            self.register_outputs(name, 2, unit, description,
+                                  getter=lambda i, f=field_name: getattr(self.output, f)[i])
+
+    def initialize(self) -> list[str]:
+        values = self.parameter_values
+        problems = check_values(CONTROLLER_PARAMETERS + ARM_PARAMETERS, values)
+        if problems:
+            return problems
+        gains = ControllerGains(**{f.name: type(f.default)(values[f.name]) for f in fields(ControllerGains)})
+        arm = arm_from_values(values)
+        problems = gains.problems() + arm.problems()
+        if problems:
+            return problems
+        self.law = FoNftsmLaw(gains, arm)
+        self.output = initial_output(gains)
+        return []
+
+    def step(self, current_time: float, step_size: float) -> str | None:
+        if self.sample_period is None:
+            self.sample_period = step_size
+        elif abs(step_size - self.sample_period) > 1e-12 * self.sample_period:
+            return (f"the communication step changed from {self.sample_period!r} to {step_size!r}; the "
+                    "fractional derivative and the observer need a fixed sample period")
+        for name, values in self.inputs.items():
+            if not all_finite(values):
+                return f"input {name} = {values!r} is not finite"
+        i = self.inputs
+        output = self.law.step(step_size, tuple(i["q"]), tuple(i["dq"]), tuple(i["q_ref"]),
+                               tuple(i["dq_ref"]), tuple(i["ddq_ref"]))
+        produced = output.torque + output.disturbance_estimate + output.k1_hat + output.k3_hat
+        if not all_finite(produced) or max(abs(v) for v in produced) > DIVERGENCE_LIMIT:
+            return f"the control law diverged: tau = {output.torque!r}, d_hat = {output.disturbance_estimate!r}"
+        self.output = output
+        return None

@@ -1,0 +1,88 @@
+"""TwoLinkArm: the true manipulator as an FMI 2.0 co-simulation slave (thin adapter).
+
+Inputs tau[i]; outputs q[i], dq[i] (the state at the current communication point) and ddq[i], d[i]
+(acceleration and true lumped disturbance M0^-1 F_d for the state and the torque currently applied:
+direct feedthrough of tau, recomputed whenever tau changes).
+"""
+from __future__ import annotations
+
+from fmu_support.parameter_spec import check_values
+from fmu_support.slave_base import ArmcosimSlave, all_finite
+from plant_fmu.integrator import integrate_fixed_step
+from plant_fmu.parameters import PLANT_PARAMETERS, manipulator_from_values
+
+#: |q| or |dq| beyond this is taken as divergence, not motion (rad, rad/s).
+DIVERGENCE_LIMIT = 1e6
+
+
+class TwoLinkArm(ArmcosimSlave):
+    description = ("Two-link manipulator of the FO-NFTSM/AFSMDO paper: true model = nominal textbook "
+                   "arm with relative model error, external disturbance, RK4 with torque held")
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.tau = [0.0, 0.0]
+        self.state = (0.0, 0.0, 0.0, 0.0)        # q1, q2, dq1, dq2
+        self.time = 0.0
+        self.model = None
+        self._feedthrough = None                 # (ddq, d) for the current state and tau
+        self.register_parameters(PLANT_PARAMETERS)
+        self.register_inputs("tau", self.tau, "N.m", "Joint torque")
+        self.register_outputs("q", 2, "rad", "Joint angle",
+                             getter=lambda i: self._current_state()[i])
+        self.register_outputs("dq", 2, "rad/s", "Joint velocity",
+                             getter=lambda i: self._current_state()[2 + i])
+        self.register_outputs("ddq", 2, "rad/s2", "Joint acceleration",
+                             getter=lambda i: self._accelerations()[0][i])
+        self.register_outputs("d", 2, "rad/s2",
+                             "True lumped disturbance M0^-1 F_d (diagnostic for the observer)",
+                             getter=lambda i: self._accelerations()[1][i])
+
+    def initialize(self) -> list[str]:
+        values = self.parameter_values
+        problems = check_values(PLANT_PARAMETERS, values)
+        if problems:
+            return problems
+        self.model = manipulator_from_values(values)
+        problems = self.model.arm.problems()
+        self.state = (float(values["q0[1]"]), float(values["q0[2]"]),
+                      float(values["dq0[1]"]), float(values["dq0[2]"]))
+        self.time = self.start_time
+        self._feedthrough = None
+        return problems
+
+    def inputs_changed(self) -> None:
+        self._feedthrough = None
+
+    def _current_state(self) -> tuple[float, ...]:
+        if self.model is None:        # before initialisation: the initial state from parameters
+            values = self.parameter_values
+            return (values["q0[1]"], values["q0[2]"], values["dq0[1]"], values["dq0[2]"])
+        return self.state
+
+    def _accelerations(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        if self.model is None or self.failed:
+            return (0.0, 0.0), (0.0, 0.0)
+        if self._feedthrough is None:
+            q, dq = self.state[:2], self.state[2:]
+            tau = (self.tau[0], self.tau[1])
+            ddq = self.model.acceleration(self.time, q, dq, tau)
+            self._feedthrough = (ddq, self.model.lumped_disturbance(self.time, q, dq, ddq))
+        return self._feedthrough
+
+    def step(self, current_time: float, step_size: float) -> str | None:
+        if abs(current_time - self.time) > 1e-9 * max(1.0, abs(self.time)):
+            return f"the plant is at t = {self.time!r}, not at the requested t = {current_time!r}"
+        if not all_finite(self.tau):
+            return f"torque input tau = {self.tau!r} is not finite"
+        tau = (self.tau[0], self.tau[1])
+        model = self.model
+        state = integrate_fixed_step(lambda t, x: model.state_derivative(t, x, tau),
+                                     current_time, self.state, step_size,
+                                     int(self.parameter_values["substeps"]))
+        if not all_finite(state) or max(abs(v) for v in state) > DIVERGENCE_LIMIT:
+            return f"the state diverged to (q, dq) = {state!r}"
+        self.state = state
+        self.time = current_time + step_size
+        self._feedthrough = None
+        return None
