@@ -1,0 +1,341 @@
+"""A fixed-step FMI 2.0 co-simulation master on fmpy, for any co-simulation FMUs a scenario names.
+
+Semantics (also in the README):
+- Set-up: every FMU is extracted, instantiated with logging on, given its scenario parameters, and
+  taken through setupExperiment, enterInitializationMode and exitInitializationMode.
+- Initial exchange: all outputs are read. Gauss-Seidel: in the step order, each FMU gets its inputs
+  from the latest outputs, then its outputs are read again (they may feed through). Jacobi: all
+  inputs are set, then all outputs read. The outputs then form the row at t_0.
+- Step k (t_k = t_0 + k h): Gauss-Seidel: in order, each FMU gets its inputs from the latest
+  outputs, does doStep(t_k, h), and its outputs are read, so a later FMU sees an earlier one's
+  outputs of t_k + h. Jacobi: every FMU gets inputs from the outputs of t_k, all step, all outputs
+  are read. After the step, the outputs form the row at t_(k+1).
+- Values move with one fmi2Set/fmi2Get call per FMU, direction and type per step, through
+  value references resolved once and preallocated buffers.
+- Every instance is terminated and freed at the end, also after an error; a failure raises
+  CoSimulationError naming the FMU, the time and the cause, with the rows recorded so far.
+"""
+from __future__ import annotations
+
+import ctypes
+import logging
+import math
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy import calloc, free
+
+from orchestrator.result import Result
+from orchestrator.scenario import Scenario, ScenarioError, split_reference
+
+LOG = logging.getLogger("armcosim.fmu")
+STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
+EXCHANGED_TYPES = {  # FMI type -> (ctypes value type, getter name, setter name, Python conversion)
+    "Real": (ctypes.c_double, "fmi2GetReal", "fmi2SetReal", float),
+    "Integer": (ctypes.c_int, "fmi2GetInteger", "fmi2SetInteger", int),
+    "Boolean": (ctypes.c_int, "fmi2GetBoolean", "fmi2SetBoolean", int),
+}
+
+
+class CoSimulationError(RuntimeError):
+    """A run that failed: which FMU, when, why, and the result rows recorded until then."""
+
+    def __init__(self, message: str, instance: str, time: float, result: Result) -> None:
+        super().__init__(message)
+        self.instance = instance
+        self.time = time
+        self.result = result
+
+
+@dataclass
+class _Channel:
+    """One direction of one FMI type for one FMU: value references and a preallocated buffer."""
+
+    vrs: ctypes.Array
+    values: ctypes.Array
+    view: np.ndarray          # numpy view on `values`
+    positions: np.ndarray     # where the values live in the master's output vector
+    call: Callable
+
+
+@dataclass
+class _Instance:
+    name: str
+    path: Path
+    description: object
+    unzip_dir: str | None = None
+    fmu: FMU2Slave | None = None
+    callbacks: object = None
+    messages: list[tuple[str, str]] = field(default_factory=list)
+    outputs: list[_Channel] = field(default_factory=list)
+    inputs: list[_Channel] = field(default_factory=list)
+    instantiated: bool = False
+
+    def variable(self, name: str, where: str):
+        for variable in self.description.modelVariables:
+            if variable.name == name:
+                return variable
+        raise ScenarioError(f"{where}: FMU {self.path.name} of instance {self.name!r} has no variable {name!r}")
+
+    def errors(self) -> str:
+        found = [text for status, text in self.messages if status in ("error", "fatal", "discard")]
+        return " | ".join(found[-3:]) if found else "no message from the FMU"
+
+
+class Master:
+    """Prepare with the scenario (all checks happen here), then run() once."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        scenario.check()
+        self.scenario = scenario
+        self.instances: dict[str, _Instance] = {}
+        for name, spec in scenario.instances.items():
+            if not spec.fmu.is_file():
+                raise ScenarioError(f"instance {name!r}: FMU file {str(spec.fmu)!r} not found")
+            try:
+                description = read_model_description(str(spec.fmu))
+            except Exception as error:  # noqa: BLE001 - any unreadable FMU is a scenario problem
+                raise ScenarioError(f"instance {name!r}: {spec.fmu} is not a readable FMU: {error}") from None
+            if description.fmiVersion != "2.0" or description.coSimulation is None:
+                raise ScenarioError(f"instance {name!r}: {spec.fmu.name} is not an FMI 2.0 co-simulation FMU")
+            self.instances[name] = _Instance(name, spec.fmu, description)
+        self._check_parameters()
+        self.record_names = self._record_names()
+        self._check_connections()
+
+    # ----- checks before anything runs -------------------------------------------------------
+    def _check_parameters(self) -> None:
+        for name, spec in self.scenario.instances.items():
+            instance = self.instances[name]
+            for parameter, value in spec.parameters.items():
+                where = f"instance {name!r}, parameter {parameter!r}"
+                variable = instance.variable(parameter, where)
+                if variable.causality not in ("parameter", "input") or variable.variability == "constant":
+                    raise ScenarioError(f"{where}: {parameter} is a {variable.variability} {variable.causality}, "
+                                        "not a parameter that can be set")
+                _check_value(variable, value, f"{where} of {instance.path.name}")
+
+    def _record_names(self) -> list[str]:
+        if self.scenario.record is None:
+            return [f"{name}.{v.name}" for name, instance in self.instances.items()
+                    for v in instance.description.modelVariables
+                    if v.causality == "output" and v.type in EXCHANGED_TYPES]
+        for ref in self.scenario.record:
+            instance, variable = split_reference(ref)
+            found = self.instances[instance].variable(variable, f"record entry {ref!r}")
+            if found.type not in EXCHANGED_TYPES:
+                raise ScenarioError(f"record entry {ref!r}: {found.type} variables cannot be recorded")
+        return list(self.scenario.record)
+
+    def _check_connections(self) -> None:
+        for target, source in self.scenario.connections.items():
+            where = f"connection {target!r} = {source!r}"
+            t_instance, t_name = split_reference(target)
+            s_instance, s_name = split_reference(source)
+            t_var = self.instances[t_instance].variable(t_name, where)
+            s_var = self.instances[s_instance].variable(s_name, where)
+            if t_var.causality != "input":
+                raise ScenarioError(f"{where}: {target} is a {t_var.causality}, not an input")
+            if s_var.causality != "output":
+                raise ScenarioError(f"{where}: {source} is a {s_var.causality}, not an output")
+            if t_var.type != s_var.type or t_var.type not in EXCHANGED_TYPES:
+                raise ScenarioError(f"{where}: cannot connect a {s_var.type} output to a {t_var.type} input")
+
+    # ----- running --------------------------------------------------------------------------
+    def run(self, progress: Callable[[int], None] | None = None) -> Result:
+        """Run the scenario; progress(steps_done_since_last_call) is called about 100 times."""
+        scenario = self.scenario
+        steps = scenario.step_count
+        time = scenario.start_time + np.arange(steps + 1) * scenario.step_size
+        result = Result.preallocate(self.record_names, time)
+        exchanged = self._exchanged_names()
+        current = np.zeros(len(exchanged))
+        record_positions = np.array([exchanged.index(name) for name in self.record_names], dtype=int)
+        order = [self.instances[name] for name in scenario.order]
+        gauss_seidel = scenario.algorithm == "gauss-seidel"
+        stage = ("set-up", order[0], scenario.start_time)
+        try:
+            for instance in order:
+                stage = ("set-up", instance, scenario.start_time)
+                self._instantiate(instance, exchanged)
+            for instance in order:
+                stage = ("initial exchange", instance, scenario.start_time)
+                _get(instance, current)
+            for instance in order:
+                _set(instance, current)
+                if gauss_seidel:
+                    _get(instance, current)
+            if not gauss_seidel:
+                for instance in order:
+                    _get(instance, current)
+            result.values[0] = current[record_positions]
+            result.rows = 1
+            h = scenario.step_size
+            chunk = max(1, steps // 100)
+            for k in range(steps):
+                t = scenario.start_time + k * h
+                if gauss_seidel:
+                    for instance in order:
+                        stage = ("doStep", instance, t)
+                        _set(instance, current)
+                        instance.fmu.fmi2DoStep(instance.fmu.component, t, h, 1)
+                        _get(instance, current)
+                else:
+                    for instance in order:
+                        stage = ("doStep", instance, t)
+                        _set(instance, current)
+                    for instance in order:
+                        stage = ("doStep", instance, t)
+                        instance.fmu.fmi2DoStep(instance.fmu.component, t, h, 1)
+                    for instance in order:
+                        stage = ("doStep", instance, t)
+                        _get(instance, current)
+                result.values[k + 1] = current[record_positions]
+                result.rows = k + 2
+                if progress is not None and (k + 1) % chunk == 0:
+                    progress(chunk)
+        except Exception as error:  # noqa: BLE001 - every failure is reported with its context
+            what, instance, t = stage
+            cause = instance.errors() if instance.messages else str(error)
+            raise CoSimulationError(
+                f"FMU {instance.name!r} ({instance.path.name}) failed in {what} at t = {t:.9g} s: {cause}",
+                instance.name, t, result) from error
+        finally:
+            self._release()
+        return result
+
+    def _exchanged_names(self) -> list[str]:
+        names = list(dict.fromkeys(self.record_names + list(self.scenario.connections.values())))
+        return names
+
+    def _instantiate(self, instance: _Instance, exchanged: list[str]) -> None:
+        description = instance.description
+        instance.unzip_dir = extract(str(instance.path), unzipdir=tempfile.mkdtemp(prefix="armcosim_"))
+        instance.fmu = FMU2Slave(guid=description.guid, unzipDirectory=instance.unzip_dir,
+                                 modelIdentifier=description.coSimulation.modelIdentifier,
+                                 instanceName=instance.name)
+        instance.callbacks = self._callbacks(instance)
+        instance.fmu.instantiate(callbacks=instance.callbacks, loggingOn=True)
+        instance.instantiated = True
+        parameters = self.scenario.instances[instance.name].parameters
+        by_type: dict[str, tuple[list[int], list]] = {}
+        for name, value in parameters.items():
+            variable = instance.variable(name, "parameter")
+            vrs, values = by_type.setdefault(variable.type, ([], []))
+            vrs.append(variable.valueReference)
+            values.append(value)
+        fmu = instance.fmu
+        setters = {"Real": fmu.setReal, "Integer": fmu.setInteger, "Boolean": fmu.setBoolean,
+                   "String": fmu.setString}
+        for kind, (vrs, values) in by_type.items():
+            setters[kind](vrs, values)
+        fmu.setupExperiment(startTime=self.scenario.start_time, stopTime=self.scenario.stop_time)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        instance.outputs = self._channels(instance, [n for n in exchanged if n.startswith(instance.name + ".")],
+                                          exchanged, getter=True)
+        targets = [t for t in self.scenario.connections if split_reference(t)[0] == instance.name]
+        instance.inputs = self._channels(instance, targets, exchanged, getter=False)
+
+    def _channels(self, instance: _Instance, refs: list[str], exchanged: list[str], getter: bool) -> list[_Channel]:
+        grouped: dict[str, list[tuple[int, int]]] = {}
+        for ref in refs:
+            variable = instance.variable(split_reference(ref)[1], ref)
+            source = ref if getter else self.scenario.connections[ref]
+            grouped.setdefault(variable.type, []).append((variable.valueReference, exchanged.index(source)))
+        channels = []
+        for kind, pairs in grouped.items():
+            value_type, get_name, set_name, _ = EXCHANGED_TYPES[kind]
+            values = (value_type * len(pairs))()
+            channels.append(_Channel(
+                vrs=(ctypes.c_uint * len(pairs))(*[vr for vr, _ in pairs]),
+                values=values,
+                view=np.ctypeslib.as_array(values),
+                positions=np.array([position for _, position in pairs], dtype=int),
+                call=getattr(instance.fmu, get_name if getter else set_name),
+            ))
+        return channels
+
+    def _callbacks(self, instance: _Instance):
+        def log_message(environment, instance_name, status, category, message) -> None:
+            label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
+            text = message.decode("utf-8", "replace")
+            instance.messages.append((label, text))
+            del instance.messages[:-200]           # keep the latest messages only
+            if status >= 1:
+                LOG.warning("[%s] %s: %s", instance.name, label, text)
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(log_message)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(ctypes.byref(callbacks))
+        return callbacks
+
+    def _release(self) -> None:
+        for instance in self.instances.values():
+            if instance.instantiated:
+                try:
+                    instance.fmu.terminate()
+                except Exception:  # noqa: BLE001 - free every instance even if one cannot terminate
+                    pass
+                try:
+                    instance.fmu.freeInstance()
+                except Exception:  # noqa: BLE001
+                    pass
+                instance.instantiated = False
+            if instance.unzip_dir:
+                shutil.rmtree(instance.unzip_dir, ignore_errors=True)
+                instance.unzip_dir = None
+
+
+def _get(instance: _Instance, current: np.ndarray) -> None:
+    for channel in instance.outputs:
+        channel.call(instance.fmu.component, channel.vrs, len(channel.vrs), channel.values)
+        current[channel.positions] = channel.view
+
+
+def _set(instance: _Instance, current: np.ndarray) -> None:
+    for channel in instance.inputs:
+        channel.view[:] = current[channel.positions]
+        channel.call(instance.fmu.component, channel.vrs, len(channel.vrs), channel.values)
+
+
+def _check_value(variable, value, where: str) -> None:
+    """Type and declared-range check of one start value against the model description."""
+    kind = variable.type
+    if kind == "Real":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{where}: {value!r} is not a number")
+        if not math.isfinite(value):
+            raise ScenarioError(f"{where}: {value!r} is not finite")
+    elif kind == "Integer":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{where}: {value!r} is not an integer")
+    elif kind == "Boolean":
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{where}: {value!r} is not true or false")
+        return
+    elif kind == "String":
+        if not isinstance(value, str):
+            raise ScenarioError(f"{where}: {value!r} is not a string")
+        return
+    else:
+        raise ScenarioError(f"{where}: {kind} parameters are not supported")
+    low = float(variable.min) if variable.min is not None else -math.inf
+    high = float(variable.max) if variable.max is not None else math.inf
+    if not low <= value <= high:
+        raise ScenarioError(f"{where}: {value!r} is outside the range [{low:g}, {high:g}] the FMU declares")

@@ -1,0 +1,181 @@
+"""Scenario files: one TOML file says everything about a run, checked before anything runs.
+
+    [simulation]                      start_time, stop_time, step_size, algorithm, order, record
+    [instances.NAME]                  fmu = "File.fmu" (bare name: the FMU directory) or a path
+    [instances.NAME.parameters]       "q0[2]" = 0.5, variant = 1, ...
+    [connections]                     "controller.q[1]" = "plant.q[1]"   (input = output)
+
+This module checks what can be checked without opening an FMU; the master checks the names, types
+and ranges against each FMU's model description before it instantiates anything.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+ALGORITHMS = ("gauss-seidel", "jacobi")
+ParameterValue = float | int | bool | str
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot run; the message names the file, the key and what is wrong."""
+
+
+@dataclass
+class InstanceSpec:
+    name: str
+    fmu: Path
+    parameters: dict[str, ParameterValue] = field(default_factory=dict)
+
+
+@dataclass
+class Scenario:
+    name: str
+    start_time: float
+    stop_time: float
+    step_size: float
+    algorithm: str
+    order: list[str]
+    instances: dict[str, InstanceSpec]
+    connections: dict[str, str]          # "instance.input" -> "instance.output"
+    record: list[str] | None = None      # None: every output of every instance
+    source: Path | None = None
+
+    @property
+    def step_count(self) -> int:
+        return round((self.stop_time - self.start_time) / self.step_size)
+
+    def time_at(self, k: int) -> float:
+        """t_k = start + k h, computed by multiplication so that no rounding accumulates."""
+        return self.start_time + k * self.step_size
+
+    def check(self) -> None:
+        """Raise ScenarioError for anything wrong that needs no FMU to see."""
+        where = self.source or self.name
+        for key in ("start_time", "stop_time", "step_size"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ScenarioError(f"{where}: simulation.{key} = {value!r} must be a finite number")
+        if self.step_size <= 0:
+            raise ScenarioError(f"{where}: simulation.step_size = {self.step_size!r} must be > 0")
+        if self.stop_time <= self.start_time:
+            raise ScenarioError(f"{where}: simulation.stop_time = {self.stop_time!r} must be after "
+                                f"start_time = {self.start_time!r}")
+        steps = (self.stop_time - self.start_time) / self.step_size
+        if abs(steps - round(steps)) > 1e-6:
+            raise ScenarioError(f"{where}: stop_time - start_time = {self.stop_time - self.start_time!r} is "
+                                f"not a whole number of steps of {self.step_size!r} ({steps:.6g} steps)")
+        if self.algorithm not in ALGORITHMS:
+            raise ScenarioError(f"{where}: simulation.algorithm = {self.algorithm!r} must be one of "
+                                f"{', '.join(ALGORITHMS)}")
+        if not self.instances:
+            raise ScenarioError(f"{where}: no [instances.NAME] table")
+        if sorted(self.order) != sorted(self.instances):
+            raise ScenarioError(f"{where}: simulation.order = {self.order!r} must name every instance "
+                                f"({', '.join(self.instances)}) exactly once")
+        for target, source in self.connections.items():
+            for role, ref in (("input", target), ("output", source)):
+                instance, _ = split_reference(ref, where)
+                if instance not in self.instances:
+                    raise ScenarioError(f"{where}: connection {target!r} = {source!r} names unknown "
+                                        f"instance {instance!r} (known: {', '.join(self.instances)})")
+        for ref in self.record or []:
+            instance, _ = split_reference(ref, where)
+            if instance not in self.instances:
+                raise ScenarioError(f"{where}: record names unknown instance {instance!r} in {ref!r}")
+
+    def with_overrides(self, assignments: list[str]) -> "Scenario":
+        """A copy with KEY=VALUE assignments applied: simulation.KEY or INSTANCE.PARAMETER."""
+        scenario = copy.deepcopy(self)
+        for assignment in assignments:
+            key, sep, text = assignment.partition("=")
+            key = key.strip()
+            if not sep or "." not in key:
+                raise ScenarioError(f"--set {assignment!r}: expected INSTANCE.PARAMETER=VALUE or "
+                                    "simulation.KEY=VALUE")
+            head, name = key.split(".", 1)
+            value = parse_value(text.strip())
+            if head == "simulation":
+                scenario._set_simulation(name, value, f"--set {assignment!r}")
+            elif head in scenario.instances:
+                scenario.instances[head].parameters[name] = value
+            else:
+                raise ScenarioError(f"--set {assignment!r}: unknown instance {head!r} (known: "
+                                    f"simulation, {', '.join(scenario.instances)})")
+        return scenario
+
+    def _set_simulation(self, key: str, value: Any, where: str) -> None:
+        if key not in _SIMULATION_KEYS:
+            raise ScenarioError(f"{where}: unknown simulation key {key!r} (known: {', '.join(_SIMULATION_KEYS)})")
+        if key in ("start_time", "stop_time", "step_size") and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        setattr(self, key, value)
+
+
+_SIMULATION_KEYS = ("start_time", "stop_time", "step_size", "algorithm", "order", "record")
+
+
+def parse_value(text: str) -> ParameterValue:
+    """A TOML value (3, 0.5, true, "x", nan); anything that is not valid TOML is a plain string."""
+    try:
+        return tomllib.loads(f"value = {text}")["value"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def split_reference(ref: str, where: object = "scenario") -> tuple[str, str]:
+    """'plant.q[1]' -> ('plant', 'q[1]')."""
+    instance, sep, variable = str(ref).partition(".")
+    if not sep or not instance or not variable:
+        raise ScenarioError(f"{where}: {ref!r} is not of the form INSTANCE.VARIABLE")
+    return instance, variable
+
+
+def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus") -> Scenario:
+    """Read and check a scenario file. Bare FMU file names resolve in fmu_dir, other paths beside the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"scenario file {str(path)!r} not found")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(f"{path}: not valid TOML: {error}") from None
+    unknown = set(data) - {"simulation", "instances", "connections"}
+    if unknown:
+        raise ScenarioError(f"{path}: unknown top-level key(s) {', '.join(sorted(unknown))} "
+                            "(known: simulation, instances, connections)")
+    simulation = data.get("simulation", {})
+    unknown = set(simulation) - set(_SIMULATION_KEYS)
+    if unknown:
+        raise ScenarioError(f"{path}: unknown simulation key(s) {', '.join(sorted(unknown))} "
+                            f"(known: {', '.join(_SIMULATION_KEYS)})")
+    instances = {}
+    for name, table in data.get("instances", {}).items():
+        if not isinstance(table, dict) or "fmu" not in table:
+            raise ScenarioError(f"{path}: instances.{name} needs fmu = \"File.fmu\"")
+        unknown = set(table) - {"fmu", "parameters"}
+        if unknown:
+            raise ScenarioError(f"{path}: instances.{name}: unknown key(s) {', '.join(sorted(unknown))} "
+                                "(known: fmu, parameters)")
+        fmu = Path(table["fmu"])
+        if not fmu.is_absolute():
+            fmu = Path(fmu_dir) / fmu if fmu.parent == Path(".") else path.parent / fmu
+        instances[name] = InstanceSpec(name, fmu, dict(table.get("parameters", {})))
+    scenario = Scenario(
+        name=path.stem,
+        start_time=simulation.get("start_time", 0.0),
+        stop_time=simulation.get("stop_time", 10.0),
+        step_size=simulation.get("step_size", 1e-3),
+        algorithm=simulation.get("algorithm", "gauss-seidel"),
+        order=list(simulation.get("order", list(instances))),
+        instances=instances,
+        connections=dict(data.get("connections", {})),
+        record=simulation.get("record"),
+        source=path,
+    )
+    scenario.check()
+    return scenario
