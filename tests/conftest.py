@@ -1,0 +1,23 @@
+"""Shared fixtures: the FMUs are built once per test session into a temporary directory."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from orchestrator.fmu_build import ensure_built
+from orchestrator.scenario import Scenario, load_scenario
+
+from helpers import PAPER
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory) -> Path:
+    directory = tmp_path_factory.mktemp("fmus")
+    ensure_built(directory, force=True)
+    return directory
+
+
+@pytest.fixture(scope="session")
+def paper_scenario(fmu_dir) -> Scenario:
+    return load_scenario(PAPER, fmu_dir=fmu_dir)

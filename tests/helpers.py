@@ -1,0 +1,59 @@
+"""Test helpers: paths, and driving one FMU alone through fmpy's FMI 2.0 calls."""
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper.toml"
+
+
+class SingleFmu:
+    """Instantiate, set parameters, initialise; then set inputs, step and read outputs by name."""
+
+    def __init__(self, path: Path, parameters: dict | None = None, start_time: float = 0.0) -> None:
+        self.description = read_model_description(str(path))
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        self.unzip_dir = extract(str(path))
+        self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir,
+                             modelIdentifier=self.description.coSimulation.modelIdentifier,
+                             instanceName="under_test")
+        self.fmu.instantiate(loggingOn=True)
+        for name, value in (parameters or {}).items():
+            variable = self.variables[name]
+            if variable.type == "Integer":
+                self.fmu.setInteger([variable.valueReference], [value])
+            else:
+                self.fmu.setReal([variable.valueReference], [value])
+        self.fmu.setupExperiment(startTime=start_time)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def set(self, **values: float) -> None:
+        self.set_values(values)
+
+    def set_values(self, values: dict[str, float]) -> None:
+        names = list(values)
+        self.fmu.setReal([self.variables[n].valueReference for n in names], [values[n] for n in names])
+
+    def get(self, *names: str) -> list[float]:
+        return self.fmu.getReal([self.variables[n].valueReference for n in names])
+
+    def step(self, t: float, h: float) -> None:
+        self.fmu.doStep(t, h)
+
+    def close(self) -> None:
+        try:
+            self.fmu.terminate()
+        finally:
+            self.fmu.freeInstance()
+            shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+    def __enter__(self) -> "SingleFmu":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

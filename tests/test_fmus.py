@@ -1,0 +1,120 @@
+"""Each FMU through FMI calls: validation, the plant against solve_ivp, the controller against its math."""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+from scipy.integrate import solve_ivp
+
+from controller_fmu.control_law import FoNftsmLaw
+from controller_fmu.gains import ControllerGains
+from orchestrator.fmu_build import RECIPES
+from plant_fmu.arm_dynamics import ArmParameters
+from plant_fmu.manipulator import Manipulator
+from helpers import SingleFmu
+from trajectory_fmu.sine import SineReference
+
+
+@pytest.mark.parametrize("name", sorted(RECIPES))
+def test_fmu_passes_fmpy_validate(fmu_dir, name):
+    assert validate_fmu(str(fmu_dir / name)) == []
+
+
+@pytest.mark.parametrize("name", sorted(RECIPES))
+def test_model_description_declares_units_and_origin(fmu_dir, name):
+    from fmpy import read_model_description
+
+    description = read_model_description(str(fmu_dir / name))
+    assert description.generationTool.startswith("armcosim")
+    assert description.author and description.description and description.version
+    outputs = [v for v in description.modelVariables if v.causality == "output"]
+    assert outputs and all(v.unit for v in outputs if not v.name.startswith(("s[", "k1_hat", "k3_hat")))
+
+
+def _torque(t: float) -> tuple[float, float]:
+    """A torque profile that excites both joints and the coupling."""
+    return (30.0 * math.sin(2.0 * t) + 20.0, 8.0 * math.cos(3.0 * t))
+
+
+def _plant_error_against_solve_ivp(fmu_dir, substeps: int) -> float:
+    """Worst state difference over 2 s between the plant FMU and solve_ivp on held-torque intervals."""
+    h, steps = 1e-3, 2000
+    plant = Manipulator()
+    q0 = (0.2, -0.4)
+    parameters = {"q0[1]": q0[0], "q0[2]": q0[1], "dq0[1]": 0.5, "substeps": substeps}
+    with SingleFmu(fmu_dir / "TwoLinkArm.fmu", parameters) as fmu:
+        state = np.array([q0[0], q0[1], 0.5, 0.0])
+        worst = 0.0
+        for k in range(steps):
+            t = k * h
+            tau = _torque(t)
+            fmu.set(**{"tau[1]": tau[0], "tau[2]": tau[1]})
+            fmu.step(t, h)
+            reference = solve_ivp(lambda tt, x: plant.state_derivative(tt, tuple(x), tau), (t, t + h), state,
+                                  method="DOP853", rtol=1e-13, atol=1e-13)
+            state = reference.y[:, -1]
+            got = np.array(fmu.get("q[1]", "q[2]", "dq[1]", "dq[2]"))
+            worst = max(worst, float(np.max(np.abs(got - state))))
+    return worst
+
+
+def test_plant_fmu_matches_solve_ivp_with_torque_held(fmu_dir):
+    # The plant holds tau over each communication step and integrates with RK4. With the default 4
+    # sub-steps (0.25 ms) and this aggressive torque profile (accelerations ~100 rad/s2), RK4's
+    # global error over 2 s is measured at 1.5e-9; solve_ivp (DOP853, tol 1e-13) is ~1e-11 from
+    # exact. 1e-8 bounds the RK4 error with margin, 1e5 times below a visible tracking error.
+    assert _plant_error_against_solve_ivp(fmu_dir, 4) < 1e-8
+    # And it is RK4: halving the sub-step divides the error by ~16 (2^4); demand at least 10.
+    assert _plant_error_against_solve_ivp(fmu_dir, 2) > 10 * _plant_error_against_solve_ivp(fmu_dir, 4)
+
+
+def test_plant_fmu_feedthrough_outputs_follow_the_torque(fmu_dir):
+    plant = Manipulator()
+    with SingleFmu(fmu_dir / "TwoLinkArm.fmu") as fmu:
+        fmu.set(**{"tau[1]": 40.0, "tau[2]": 5.0})
+        ddq = plant.acceleration(0.0, (0.0, 0.0), (0.0, 0.0), (40.0, 5.0))
+        d = plant.lumped_disturbance(0.0, (0.0, 0.0), (0.0, 0.0), ddq)
+        np.testing.assert_allclose(fmu.get("ddq[1]", "ddq[2]", "d[1]", "d[2]"), ddq + d, rtol=1e-14)
+
+
+@pytest.mark.parametrize("variant", [1, 2, 3, 4])
+def test_controller_fmu_torque_equals_plain_python_law(fmu_dir, variant):
+    # The FMU is a thin adapter around FoNftsmLaw: fed the same inputs, it must give the same
+    # torque, bit for bit (same code, same floating-point operations in the same order).
+    h = 1e-3
+    gains = replace(ControllerGains(), variant=variant)
+    law = FoNftsmLaw(gains, ArmParameters())
+    reference = SineReference()
+    with SingleFmu(fmu_dir / "FoNftsmController.fmu", {"variant": variant}) as fmu:
+        for k in range(1500):
+            t = k * h
+            q_ref, dq_ref, ddq_ref = reference.evaluate(t)
+            # A made-up measured motion that lags the reference, with a wobble.
+            q = (0.9 * q_ref[0] + 0.01 * math.sin(40 * t), 0.8 * q_ref[1])
+            dq = (0.9 * dq_ref[0] + 0.4 * math.cos(40 * t), 0.8 * dq_ref[1])
+            fmu.set_values({"q[1]": q[0], "q[2]": q[1], "dq[1]": dq[0], "dq[2]": dq[1],
+                            "q_ref[1]": q_ref[0], "q_ref[2]": q_ref[1], "dq_ref[1]": dq_ref[0],
+                            "dq_ref[2]": dq_ref[1], "ddq_ref[1]": ddq_ref[0], "ddq_ref[2]": ddq_ref[1]})
+            fmu.step(t, h)
+            expected = law.step(h, q, dq, q_ref, dq_ref, ddq_ref)
+            got = fmu.get("tau[1]", "tau[2]", "d_hat[1]", "d_hat[2]", "s[1]", "s[2]")
+            assert got == [*expected.torque, *expected.disturbance_estimate, *expected.sliding_variable]
+
+
+def test_controller_outputs_before_the_first_sample(fmu_dir):
+    with SingleFmu(fmu_dir / "FoNftsmController.fmu", {"k1_hat0": 6.0}) as fmu:
+        assert fmu.get("tau[1]", "tau[2]", "k1_hat[1]", "k3_hat[2]") == [0.0, 0.0, 6.0, 8.0]
+
+
+def test_trajectory_fmu_outputs_the_reference_at_the_end_of_each_step(fmu_dir):
+    reference = SineReference()
+    with SingleFmu(fmu_dir / "SineTrajectory.fmu") as fmu:
+        assert fmu.get("q_ref[1]", "q_ref[2]") == pytest.approx([0.0, 1.0], abs=1e-15)
+        for k in range(10):
+            fmu.step(k * 0.01, 0.01)
+        q, dq, ddq = reference.evaluate(0.1)
+        assert fmu.get("q_ref[1]", "q_ref[2]", "dq_ref[1]", "dq_ref[2]", "ddq_ref[1]", "ddq_ref[2]") == \
+            pytest.approx([*q, *dq, *ddq], rel=1e-12)
