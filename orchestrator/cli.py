@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import sys
 from pathlib import Path
@@ -11,6 +12,9 @@ from orchestrator import __version__
 DEFAULT_SCENARIO = Path("scenarios/paper.toml")
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 1
+#: Modules that each add one subcommand through register(commands: argparse._SubParsersAction).
+#: They keep heavy imports inside their handlers so that `armcosim --help` stays fast.
+COMMAND_MODULES: tuple[str, ...] = ()
 
 
 def add_scenario_options(parser: argparse.ArgumentParser) -> None:
@@ -129,6 +133,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--band", type=float, default=0.02,
                      help="settling band on |e| in rad (default: 0.02)")
     run.set_defaults(handler=command_run)
+    for module in COMMAND_MODULES:
+        importlib.import_module(module).register(commands)
     return parser
 
 
