@@ -63,7 +63,9 @@ class FoNftsmController(ArmcosimSlave):
     def step(self, current_time: float, step_size: float) -> str | None:
         if self.sample_period is None:
             self.sample_period = step_size
-        elif abs(step_size - self.sample_period) > 1e-12 * self.sample_period:
+        # 1e-9 relative: libcosim passes h = t_(k+1) - t_k of nanosecond times converted to seconds,
+        # which differs from 1 ms by up to ~1.2e-12 relative by t = 10 s (measured at t = 8.001 s).
+        elif abs(step_size - self.sample_period) > 1e-9 * self.sample_period:
             return (f"the communication step changed from {self.sample_period!r} to {step_size!r}; the "
                     "fractional derivative and the observer need a fixed sample period")
         for name, values in self.inputs.items():
