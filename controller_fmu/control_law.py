@@ -108,6 +108,22 @@ class FoNftsmLaw:
         self.samples += 1
         return output
 
+    def state(self) -> dict:
+        """Everything carried between samples, as plain lists (for FMU state save and restore)."""
+        return {"fractional": self.fractional.state(), "observer": self.observer.snapshot(),
+                "k1_hat": list(self.k1_hat), "k3_hat": list(self.k3_hat),
+                "switching_integral": list(self.switching_integral),
+                "previous_fractional": list(self.previous_fractional), "samples": self.samples}
+
+    def restore(self, state: dict) -> None:
+        self.fractional.restore(state["fractional"])
+        self.observer.restore(state["observer"])
+        self.k1_hat = list(state["k1_hat"])
+        self.k3_hat = list(state["k3_hat"])
+        self.switching_integral = list(state["switching_integral"])
+        self.previous_fractional = list(state["previous_fractional"])
+        self.samples = int(state["samples"])
+
     def _fo_equivalent(self, e: float, de: float, fractional: float, step: float, joint: int) -> float:
         """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, PAPER-NOTES 3)."""
         g = self.gains

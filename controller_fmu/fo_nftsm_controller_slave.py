@@ -8,9 +8,9 @@ p1..p5, g of this FMU.
 """
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import asdict, fields
 
-from controller_fmu.control_law import FoNftsmLaw, initial_output
+from controller_fmu.control_law import ControlOutput, FoNftsmLaw, initial_output
 from controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
 from fmu_support.parameter_spec import check_values
 from fmu_support.slave_base import ArmcosimSlave, all_finite
@@ -59,6 +59,18 @@ class FoNftsmController(ArmcosimSlave):
         self.law = FoNftsmLaw(gains, arm)
         self.output = initial_output(gains)
         return []
+
+    def model_state(self) -> dict:
+        return {"inputs": self.inputs, "sample_period": self.sample_period, "output": asdict(self.output),
+                "law": None if self.law is None else self.law.state()}
+
+    def restore_model_state(self, state: dict) -> None:
+        for name, values in state["inputs"].items():
+            self.inputs[name][:] = values          # in place: the registered setters hold these lists
+        self.sample_period = state["sample_period"]
+        self.output = ControlOutput(**{key: tuple(value) for key, value in state["output"].items()})
+        if state["law"] is not None:
+            self.law.restore(state["law"])
 
     def step(self, current_time: float, step_size: float) -> str | None:
         if self.sample_period is None:

@@ -13,7 +13,7 @@ s_a is the mean of d - d_hat_(k-1) over the last interval, which is what eq. 21 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 from controller_fmu.gains import ControllerGains, sig, sign
 from plant_fmu.arm_dynamics import Vector2
@@ -65,6 +65,14 @@ class DisturbanceObserver:
             )
             st.switching_gain[i] += step * g.v * abs(s_a)                                 # eq. 19
         return list(st.disturbance_estimate)
+
+    def snapshot(self) -> dict:
+        """The observer state as plain lists (for FMU state save and restore)."""
+        return asdict(self.state)
+
+    def restore(self, snapshot: dict) -> None:
+        self.state = ObserverState(**{key: list(value) if isinstance(value, list) else value
+                                      for key, value in snapshot.items()})
 
     def hold_torque(self, nominal_acceleration: Vector2) -> None:
         """Record M0^-1 (tau - C0 dq - G0) for the torque that will act until the next sample."""

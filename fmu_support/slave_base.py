@@ -8,6 +8,7 @@ error and returns False, which pythonfmu reports as fmi2Discard.
 """
 from __future__ import annotations
 
+import json
 import math
 import traceback
 from typing import Callable, Iterable, Sequence
@@ -22,6 +23,7 @@ from fmu_support.parameter_spec import ParameterSpec
 
 AUTHOR = "armcosim developers"
 GENERATION_TOOL = f"armcosim {ARMCOSIM_VERSION} (PythonFMU {PYTHONFMU_VERSION})"
+_STATE_PROBLEM = "armcosim_state_problem"      # key of a state that could not be saved or read
 
 
 class ArmcosimSlave(Fmi2Slave):
@@ -55,9 +57,9 @@ class ArmcosimSlave(Fmi2Slave):
             if spec.unit:
                 attributes["unit"] = spec.unit
             if math.isfinite(spec.minimum):
-                attributes["min"] = _format(spec.minimum, spec.integer)
+                attributes["min"] = _declared_bound(spec.minimum, spec.minimum_open, math.inf, spec.integer)
             if math.isfinite(spec.maximum):
-                attributes["max"] = _format(spec.maximum, spec.integer)
+                attributes["max"] = _declared_bound(spec.maximum, spec.maximum_open, -math.inf, spec.integer)
             self._attributes[spec.name] = attributes
 
     def register_inputs(self, base: str, values: list[float], unit: str, description: str) -> None:
@@ -140,6 +142,65 @@ class ArmcosimSlave(Fmi2Slave):
         self.failed = True
         self.log(message, Fmi2Status.error)
 
+    def log(self, msg: str, status: Fmi2Status = Fmi2Status.ok, category=None, debug=None) -> None:
+        # FMI 2.0 hands the message to the logger as a printf format (fmpy's proxy and pythonfmu's
+        # cppfmu logger both call vsnprintf on it): a bare % in a value or traceback would be read as
+        # a conversion and could crash the host, so it is escaped.
+        super().log(msg.replace("%", "%%"), status, category)
+
+    # ----- FMU state: fmi2GetFMUstate / SetFMUstate / (de)serialization ----------------------
+    # pythonfmu's default state is the registered variables only (FMI-NOTES), which loses every
+    # internal buffer. Here the state is everything needed to continue identically, as plain JSON
+    # types (floats round-trip exactly through json, which writes repr): the parameters, the
+    # lifecycle flags and what the slave's model_state() returns. pythonfmu serializes the state
+    # object with json.dumps and keeps it alive as the fmi2FMUstate, so it must share nothing
+    # mutable with the live instance.
+    def model_state(self) -> dict:
+        """The slave's time, held inputs and internal model state, as JSON types."""
+        return {}
+
+    def restore_model_state(self, state: dict) -> None:
+        """Undo model_state(); the model is rebuilt by initialize() first if the saved one was initialised."""
+
+    def _get_fmu_state(self) -> dict:
+        try:
+            state = {"model": self.modelName, "parameters": self.parameter_values,
+                     "initialized": self.initialized, "failed": self.failed, "start_time": self.start_time,
+                     "state": self.model_state()}
+            return json.loads(json.dumps(state))     # a detached copy, and proof that it serializes
+        except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
+            problem = f"could not save the FMU state: {traceback.format_exc(limit=3)}"
+            self.log(problem, Fmi2Status.error)
+            return {_STATE_PROBLEM: problem}
+
+    def _set_fmu_state(self, state: dict) -> None:
+        try:
+            problem = state.get(_STATE_PROBLEM) if isinstance(state, dict) else f"{type(state).__name__}, not a dict"
+            if problem is None and state.get("model") != self.modelName:
+                problem = f"the state belongs to {state.get('model')!r}, not to {self.modelName!r}"
+            if problem is None:
+                self.parameter_values = dict(state["parameters"])
+                self.start_time = float(state["start_time"])
+                self._initialized = False
+                if state["initialized"]:
+                    rebuilt = self.initialize()
+                    if rebuilt:
+                        raise ValueError("; ".join(rebuilt))
+                self.restore_model_state(state["state"])
+                self._initialized = bool(state["initialized"])
+                self.failed = bool(state["failed"])
+        except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
+            problem = traceback.format_exc(limit=3)
+        if problem:
+            self.fail(f"could not restore the FMU state: {problem}")
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes) -> dict:
+        try:
+            return json.loads(state.decode("utf-8"))
+        except Exception as error:  # noqa: BLE001 - reported by _set_fmu_state, which can log
+            return {_STATE_PROBLEM: f"the serialized state is not readable: {error!r}"}
+
     # ----- model description ----------------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
         root = super().to_xml(model_options)
@@ -167,8 +228,18 @@ class ArmcosimSlave(Fmi2Slave):
         return root
 
 
-def _format(value: float, integer: bool) -> str:
-    return str(int(value)) if integer else f"{value:.16g}"
+def _declared_bound(bound: float, is_open: bool, inward: float, integer: bool) -> str:
+    """The min or max attribute for a bound: an open bound becomes the nearest allowed value.
+
+    FMI 2.0 has only closed min/max. Declaring an open bound such as l2 > 1 as min = 1 would tell
+    every tool that 1 is allowed; declaring the first double inside it, nextafter(1, inf) =
+    1.0000000000000002, describes exactly the same set of doubles as (1, 2), so any FMI tool (and the
+    armcosim master, which reads nothing but min/max) refuses the endpoints before the run.
+    repr keeps the 17 significant digits that this needs.
+    """
+    if integer:
+        return str(int(bound) + (0 if not is_open else 1 if inward > 0 else -1))
+    return repr(math.nextafter(bound, inward) if is_open else float(bound))
 
 
 def all_finite(values: Sequence[float]) -> bool:

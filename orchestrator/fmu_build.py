@@ -39,13 +39,18 @@ class FmuRecipe:
         return sorted(files)
 
 
+#: Every slave saves and restores its whole internal state, as JSON (ArmcosimSlave._get_fmu_state;
+#: tests/test_state.py checks rollback and a restore in another process bit for bit).
+STATE_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
+
 RECIPES: dict[str, FmuRecipe] = {recipe.file_name: recipe for recipe in (
-    FmuRecipe("TwoLinkArm.fmu", "plant_fmu", "two_link_arm_slave.py", ("plant_fmu", "fmu_support")),
+    FmuRecipe("TwoLinkArm.fmu", "plant_fmu", "two_link_arm_slave.py", ("plant_fmu", "fmu_support"),
+              dict(STATE_OPTIONS)),
     FmuRecipe("FoNftsmController.fmu", "controller_fmu", "fo_nftsm_controller_slave.py",
               ("controller_fmu", "plant_fmu", "fmu_support"),
-              {"canHandleVariableCommunicationStepSize": False}),
+              {"canHandleVariableCommunicationStepSize": False, **STATE_OPTIONS}),
     FmuRecipe("SineTrajectory.fmu", "trajectory_fmu", "sine_trajectory_slave.py",
-              ("trajectory_fmu", "plant_fmu", "fmu_support")),
+              ("trajectory_fmu", "plant_fmu", "fmu_support"), dict(STATE_OPTIONS)),
 )}
 
 

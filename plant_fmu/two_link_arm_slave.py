@@ -54,6 +54,15 @@ class TwoLinkArm(ArmcosimSlave):
     def inputs_changed(self) -> None:
         self._feedthrough = None
 
+    def model_state(self) -> dict:
+        return {"tau": list(self.tau), "state": list(self.state), "time": self.time}
+
+    def restore_model_state(self, state: dict) -> None:
+        self.tau[:] = state["tau"]                # in place: the registered setters hold this list
+        self.state = tuple(state["state"])
+        self.time = state["time"]
+        self._feedthrough = None
+
     def _current_state(self) -> tuple[float, ...]:
         if self.model is None:        # before initialisation: the initial state from parameters
             values = self.parameter_values

@@ -45,6 +45,13 @@ class SineTrajectory(ArmcosimSlave):
         self._evaluated = (None, None)
         return []
 
+    def model_state(self) -> dict:
+        return {"time": self.time}
+
+    def restore_model_state(self, state: dict) -> None:
+        self.time = state["time"]
+        self._evaluated = (None, None)
+
     def _current(self):
         if self._evaluated[0] != self.time:
             self._evaluated = (self.time, self.reference.evaluate(self.time))
