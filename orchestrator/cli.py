@@ -14,7 +14,10 @@ EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 1
 #: Modules that each add one subcommand through register(commands: argparse._SubParsersAction).
 #: They keep heavy imports inside their handlers so that `armcosim --help` stays fast.
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = (
+    "orchestrator.ssp",
+    "orchestrator.describe",
+)
 
 
 def add_scenario_options(parser: argparse.ArgumentParser) -> None:

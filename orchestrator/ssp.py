@@ -1,0 +1,167 @@
+"""Export a scenario as an SSP 1.0 package that other FMI tools (libcosim, Ecos, ...) can run.
+
+The package is a zip with SystemStructure.ssd at its root and the FMUs under resources/. The SSD
+holds one Component per scenario instance (named as the instance), a Connector for each of its
+inputs, outputs and parameters, the scenario's parameter values as an inline ParameterSet, the
+connections, and a DefaultExperiment with the start and stop time and the step size.
+
+Choices made for the tools that read it (FMI-NOTES):
+- no system-level connectors: libcosim and Ecos reject them;
+- the exact prefixes ssd:, ssc:, ssv: (libcosim matches element names literally, not namespaces);
+- the step size as libcosim's `com.opensimulationplatform` annotation (SSP 1.0 has no field for it);
+- real values written with repr(), the shortest text that reads back as the same double.
+SSP 1.0 has no master algorithm: libcosim steps all FMUs in parallel from the outputs of t_k
+(armcosim's "jacobi"); the scenario's algorithm and order are kept in an armcosim annotation.
+"""
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+from xml.etree.ElementTree import Element, SubElement, indent, register_namespace, tostring
+
+from orchestrator.scenario import Scenario, ScenarioError, split_reference
+
+NAMESPACES = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "armcosim": "urn:armcosim:ssp:scenario",
+}
+OSP_ANNOTATION = "com.opensimulationplatform"
+ARMCOSIM_ANNOTATION = "org.armcosim.scenario"
+SSD_NAME = "SystemStructure.ssd"
+CONNECTOR_KINDS = {"input": "input", "output": "output", "parameter": "parameter"}
+TYPES = ("Real", "Integer", "Boolean", "String")
+
+for _prefix, _uri in NAMESPACES.items():
+    register_namespace(_prefix, _uri)
+
+
+def _tag(prefix: str, name: str) -> str:
+    return f"{{{NAMESPACES[prefix]}}}{name}"
+
+
+def format_value(kind: str, value: object) -> str:
+    """An SSV value attribute: repr() for reals (round-trips exactly), lower-case booleans."""
+    if kind == "Real":
+        return repr(float(value))
+    if kind == "Boolean":
+        return "true" if value else "false"
+    return str(value)
+
+
+def resource_names(scenario: Scenario) -> dict[str, str]:
+    """instance -> 'resources/File.fmu'; instances of the same FMU file share one resource."""
+    by_name: dict[str, Path] = {}
+    sources = {}
+    for name, spec in scenario.instances.items():
+        known = by_name.setdefault(spec.fmu.name, spec.fmu.resolve())
+        if known != spec.fmu.resolve():
+            raise ScenarioError(f"instance {name!r}: FMU {str(spec.fmu)!r} has the same file name as "
+                                f"{str(known)!r}; an SSP keeps FMUs by file name under resources/")
+        sources[name] = f"resources/{spec.fmu.name}"
+    return sources
+
+
+def system_structure(scenario: Scenario, descriptions: dict[str, object]) -> Element:
+    """The SSD element tree for a checked scenario; descriptions: instance -> fmpy ModelDescription."""
+    sources = resource_names(scenario)
+    root = Element(_tag("ssd", "SystemStructureDescription"), {"version": "1.0", "name": scenario.name})
+    system = SubElement(root, _tag("ssd", "System"), {
+        "name": scenario.name,
+        "description": f"armcosim scenario {scenario.name!r} exported as SSP 1.0"})
+    elements = SubElement(system, _tag("ssd", "Elements"))
+    for name in scenario.order:
+        elements.append(_component(name, sources[name], descriptions[name],
+                                   scenario.instances[name].parameters))
+    connections = SubElement(system, _tag("ssd", "Connections"))
+    for target, source in scenario.connections.items():
+        start_element, start_connector = split_reference(source)
+        end_element, end_connector = split_reference(target)
+        SubElement(connections, _tag("ssd", "Connection"), {
+            "startElement": start_element, "startConnector": start_connector,
+            "endElement": end_element, "endConnector": end_connector})
+    experiment = SubElement(root, _tag("ssd", "DefaultExperiment"), {
+        "startTime": repr(float(scenario.start_time)), "stopTime": repr(float(scenario.stop_time))})
+    annotations = SubElement(experiment, _tag("ssd", "Annotations"))
+    osp = SubElement(annotations, _tag("ssc", "Annotation"), {"type": OSP_ANNOTATION})
+    algorithm = SubElement(osp, _tag("osp", "Algorithm"))
+    SubElement(algorithm, _tag("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(float(scenario.step_size))})
+    ours = SubElement(annotations, _tag("ssc", "Annotation"), {"type": ARMCOSIM_ANNOTATION})
+    SubElement(ours, _tag("armcosim", "Master"), {"algorithm": scenario.algorithm, "order": " ".join(scenario.order)})
+    return root
+
+
+def _component(name: str, source: str, description, parameters: dict[str, object]) -> Element:
+    component = Element(_tag("ssd", "Component"), {
+        "name": name, "type": "application/x-fmu-sharedlibrary", "source": source})
+    connectors = SubElement(component, _tag("ssd", "Connectors"))
+    variables = {}
+    for variable in description.modelVariables:
+        variables[variable.name] = variable
+        kind = CONNECTOR_KINDS.get(variable.causality)
+        if kind and variable.type in TYPES:
+            connector = SubElement(connectors, _tag("ssd", "Connector"), {"name": variable.name, "kind": kind})
+            SubElement(connector, _tag("ssc", variable.type))
+    if parameters:
+        bindings = SubElement(component, _tag("ssd", "ParameterBindings"))
+        binding = SubElement(bindings, _tag("ssd", "ParameterBinding"))
+        values = SubElement(binding, _tag("ssd", "ParameterValues"))
+        parameter_set = SubElement(values, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": name})
+        listed = SubElement(parameter_set, _tag("ssv", "Parameters"))
+        for parameter, value in parameters.items():
+            kind = variables[parameter].type
+            entry = SubElement(listed, _tag("ssv", "Parameter"), {"name": parameter})
+            SubElement(entry, _tag("ssv", kind), {"value": format_value(kind, value)})
+    return component
+
+
+def ssd_text(scenario: Scenario, descriptions: dict[str, object]) -> bytes:
+    root = system_structure(scenario, descriptions)
+    indent(root)
+    return tostring(root, encoding="utf-8", xml_declaration=True)
+
+
+def export_ssp(scenario: Scenario, descriptions: dict[str, object], path: Path | str) -> Path:
+    """Write the SSP package of a checked scenario: SystemStructure.ssd and resources/*.fmu."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = ssd_text(scenario, descriptions)
+    sources = resource_names(scenario)
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(SSD_NAME, text)
+        for resource, instance in {resource: instance for instance, resource in sources.items()}.items():
+            archive.write(scenario.instances[instance].fmu, resource)
+    return path
+
+
+def command_export_ssp(args) -> int:
+    from orchestrator.cli import prepare_scenario
+    from orchestrator.master import Master
+
+    scenario = prepare_scenario(args)
+    master = Master(scenario)          # checks every parameter, type and connection against the FMUs
+    descriptions = {name: instance.description for name, instance in master.instances.items()}
+    path = export_ssp(scenario, descriptions, args.output or args.fmu_dir / f"{scenario.name}.ssp")
+    print(f"wrote {path}: {len(scenario.instances)} components, {len(scenario.connections)} connections, "
+          f"{sum(len(s.parameters) for s in scenario.instances.values())} parameter values, "
+          f"{scenario.step_count} steps of {scenario.step_size:g} s")
+    if scenario.algorithm != "jacobi":
+        print(f"note: SSP 1.0 has no master algorithm; libcosim steps every FMU from the outputs of t_k, "
+              f"which is `armcosim run --algorithm jacobi`, not this scenario's {scenario.algorithm}")
+    return 0
+
+
+def register(commands) -> None:
+    from orchestrator.cli import add_scenario_options
+
+    parser = commands.add_parser(
+        "export-ssp", help="write the scenario as an SSP 1.0 package for other FMI tools",
+        description="Write SYSTEM.ssp: SystemStructure.ssd (components named as the scenario's instances, "
+                    "their connectors, every parameter value after --set, the connections, start/stop time "
+                    "and step size) and the FMUs under resources/. Runs in libcosim and Ecos.")
+    add_scenario_options(parser)
+    parser.add_argument("-o", "--output", type=Path, metavar="FILE.ssp",
+                        help="where to write the package (default: FMU_DIR/SCENARIO_NAME.ssp)")
+    parser.set_defaults(handler=command_export_ssp)

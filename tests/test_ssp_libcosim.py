@@ -1,0 +1,154 @@
+"""The scenario as an SSP 1.0 package: its content, the SSP 1.0 schema, and a run in libcosim.
+
+libcosim (the Open Simulation Platform's C++ master, through libcosimpy) steps every FMU from the
+outputs of t_k: set the inputs transferred after the last step, doStep(t_k, h), read the outputs,
+transfer them (a Jacobi scheme). Before the first step it sets inputs and reads outputs in
+Initialization Mode, exits it, reads the outputs again and transfers them. armcosim's "jacobi"
+reads the outputs after exitInitializationMode, sets the inputs and reads again; for these FMUs,
+whose initialisation uses no input, both start the first step from the same inputs. So the
+comparison runs our master with algorithm = "jacobi".
+
+libcosim keeps time as integer nanoseconds and hands an FMU t_k = (k h_ns) / 1e9 and
+h_k = t_(k+1) - t_k, while our master hands it t_0 + k h and h. At h = 1 ms these differ in the last
+bit at about one communication point in eight, and the sliding-mode loop amplifies such a 1e-16
+difference by ~1e13 within a second (when s reaches 0 near t = 0.97 s, the non-Lipschitz sig(s)^0.5
+term separates neighbouring trajectories; our own master shows the same growth for a 1e-15
+perturbation of the reference). The test therefore uses h = 2^-9 s = 1953125 ns: every t_k and h_k
+is then exactly representable in both masters, so any difference left is the masters' stepping.
+"""
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+import zipfile
+
+import numpy as np
+import pytest
+
+from orchestrator.cli import main
+from orchestrator.master import Master
+from orchestrator.scenario import load_scenario
+from orchestrator.ssp import NAMESPACES, SSD_NAME
+
+from helpers import PAPER
+
+EXACT_STEP = 2.0 ** -9            # s; 1953125 ns, a binary fraction with a whole number of nanoseconds
+OVERRIDES = ["plant.q0[2]=0.3", "controller.k1_hat0=7.5", "trajectory.offset[1]=0.05"]
+NS = {prefix: uri for prefix, uri in NAMESPACES.items() if prefix in ("ssd", "ssc", "ssv")}
+
+
+def _export(fmu_dir, tmp_path, *options: str):
+    path = tmp_path / "paper.ssp"
+    args = ["export-ssp", str(PAPER), "--fmu-dir", str(fmu_dir), "--no-build", "-o", str(path), *options]
+    for override in OVERRIDES:
+        args += ["--set", override]
+    assert main(args) == 0
+    return path
+
+
+@pytest.fixture(scope="module")
+def exported(fmu_dir, tmp_path_factory):
+    """The paper scenario with a few overrides, 1 s at h = 2^-9 s, as SSP."""
+    return _export(fmu_dir, tmp_path_factory.mktemp("ssp"), "--stop", "1", "--step", repr(EXACT_STEP))
+
+
+def _scenario(fmu_dir):
+    return load_scenario(PAPER, fmu_dir=fmu_dir).with_overrides(
+        OVERRIDES + ["simulation.stop_time=1.0", f"simulation.step_size={EXACT_STEP!r}"])
+
+
+def test_package_holds_components_connections_and_every_parameter(exported, fmu_dir):
+    scenario = _scenario(fmu_dir)
+    with zipfile.ZipFile(exported) as archive:
+        names = set(archive.namelist())
+        root = ET.fromstring(archive.read(SSD_NAME))
+        for spec in scenario.instances.values():
+            assert archive.read(f"resources/{spec.fmu.name}") == spec.fmu.read_bytes()
+    assert names == {SSD_NAME, *(f"resources/{s.fmu.name}" for s in scenario.instances.values())}
+    components = {c.get("name"): c for c in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS)}
+    assert {name: c.get("source") for name, c in components.items()} == \
+        {name: f"resources/{spec.fmu.name}" for name, spec in scenario.instances.items()}
+    for name, spec in scenario.instances.items():
+        written = {}
+        for parameter in components[name].iterfind(".//ssv:Parameter", NS):
+            (typed,) = list(parameter)
+            kind = typed.tag.split("}")[1]
+            text = typed.get("value")
+            written[parameter.get("name")] = int(text) if kind == "Integer" else float(text)
+        # Every scenario value, overrides included, read back as the same number (repr round-trips).
+        assert written == spec.parameters
+    assert components["plant"].find(".//ssv:Parameter[@name='q0[2]']/ssv:Real", NS).get("value") == "0.3"
+    connections = {(f"{c.get('endElement')}.{c.get('endConnector')}", f"{c.get('startElement')}.{c.get('startConnector')}")
+                   for c in root.iterfind("ssd:System/ssd:Connections/ssd:Connection", NS)}
+    assert connections == set(scenario.connections.items())
+    assert root.find("ssd:System/ssd:Connectors", NS) is None      # libcosim and Ecos reject them
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    assert (float(experiment.get("startTime")), float(experiment.get("stopTime"))) == (0.0, 1.0)
+
+
+def test_system_structure_validates_against_the_ssp_1_0_schema(exported, tmp_path):
+    ssd = pytest.importorskip("pyssp_standard.ssd", reason="pyssp-standard (test extra) checks the SSP schema")
+    with zipfile.ZipFile(exported) as archive:
+        text = archive.read(SSD_NAME)
+    (tmp_path / SSD_NAME).write_bytes(text)
+    with ssd.SSD(tmp_path / SSD_NAME) as checked:
+        checked.__check_compliance__()           # raises on any schema violation
+    # The check can fail: a Connection without its endConnector is refused.
+    broken = tmp_path / "broken.ssd"
+    broken.write_bytes(text.replace(b'endConnector="tau[1]"', b""))
+    with pytest.raises(Exception, match="endConnector"):
+        with ssd.SSD(broken) as checked:
+            checked.__check_compliance__()
+
+
+def run_in_libcosim(ssp_path, names: list[str], stop_time: float) -> dict[str, np.ndarray]:
+    """Run an SSP in libcosim; return each instance.variable at every communication point."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.WARNING)            # libcosim logs every call at debug level otherwise
+    execution = CosimExecution.from_ssp_file(str(ssp_path))     # step size from the SSP's OSP annotation
+    observer = CosimObserver.create_time_series()
+    execution.add_observer(observer)
+    where = {}
+    for name in names:
+        instance, variable = name.split(".", 1)
+        index = execution.slave_index_from_instance_name(instance)
+        references = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+        where[name] = (index, references[variable])
+        observer.start_time_series(index, references[variable], CosimVariableType.REAL)
+    assert execution.simulate_until(round(stop_time * 1e9))     # libcosim time is in nanoseconds
+    steps = execution.status().current_time // round(EXACT_STEP * 1e9)
+    series = {}
+    for name, (index, reference) in where.items():
+        # libcosimpy 0.0.6 trims the returned arrays by the number of zero step numbers, taking the
+        # real sample of step 0 for an empty slot: asked from step 0, it drops the last sample. So:
+        # step 0 alone (2 slots: step 0 and step 1, trimmed to 1), then steps 1..N.
+        _, first_steps, first = observer.time_series_real_samples(index, reference, 0, 2)
+        _, later_steps, later = observer.time_series_real_samples(index, reference, 1, steps)
+        assert first_steps == [0] and later_steps == list(range(1, steps + 1))
+        series[name] = np.array(first + later)
+    return series
+
+
+def test_libcosim_run_of_the_ssp_matches_our_jacobi_master(exported, fmu_dir):
+    pytest.importorskip("libcosimpy", reason="libcosimpy (test extra) is the third-party FMI master")
+    scenario = _scenario(fmu_dir).with_overrides(['simulation.algorithm="jacobi"'])
+    ours = Master(scenario).run()
+    names = [n for n in ours.names if n.startswith(("plant.", "controller."))]
+    theirs = run_in_libcosim(exported, names, scenario.stop_time)
+    assert len(names) == 20
+    worst = {}
+    for name in names:
+        assert len(theirs[name]) == scenario.step_count + 1 == 513
+        worst[name] = float(np.max(np.abs(theirs[name] - ours.column(name))))
+    print("\nmax |libcosim - armcosim jacobi| per signal:\n" +
+          "\n".join(f"  {name:22s} {value:.3g}" for name, value in worst.items()))
+    # The overrides reached libcosim: q2 starts at 0.3 and k1_hat at 7.5.
+    assert theirs["plant.q[2]"][0] == 0.3 and theirs["controller.k1_hat[1]"][0] == 7.5
+    # The run is not trivial: the controller works hard and the arm moves.
+    assert np.max(np.abs(theirs["controller.tau[1]"])) > 50 and np.ptp(theirs["plant.q[1]"]) > 0.3
+    # Same FMUs, same inputs at the same times, same step sizes: only a different stepping
+    # could leave a difference, and 1e-9 is far below any signal's scale here (1e-2 to 1e2).
+    assert max(worst.values()) <= 1e-9, worst
