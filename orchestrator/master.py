@@ -42,6 +42,7 @@ from orchestrator.scenario import Scenario, ScenarioError, split_reference
 
 LOG = logging.getLogger("armcosim.fmu")
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
+_PROBLEMS = ("discard", "error", "fatal")
 EXCHANGED_TYPES = {  # FMI type -> (ctypes value type, getter name, setter name, Python conversion)
     "Real": (ctypes.c_double, "fmi2GetReal", "fmi2SetReal", float),
     "Integer": (ctypes.c_int, "fmi2GetInteger", "fmi2SetInteger", int),
@@ -52,11 +53,16 @@ EXCHANGED_TYPES = {  # FMI type -> (ctypes value type, getter name, setter name,
 class CoSimulationError(RuntimeError):
     """A run that failed: which FMU, when, why, and the result rows recorded until then."""
 
-    def __init__(self, message: str, instance: str, time: float, result: Result) -> None:
+    def __init__(self, message: str, instance: str, time: float, result: Result, stage: str = "doStep") -> None:
         super().__init__(message)
         self.instance = instance
         self.time = time
         self.result = result
+        self.stage = stage          # "set-up", "initialisation" (the FMU refused it), "initial exchange", "doStep"
+
+
+class _RefusedInitialisation(RuntimeError):
+    """exitInitializationMode returned OK but the FMU logged an error (pythonfmu cannot return one)."""
 
 
 @dataclass
@@ -82,6 +88,7 @@ class _Instance:
     outputs: list[_Channel] = field(default_factory=list)
     inputs: list[_Channel] = field(default_factory=list)
     instantiated: bool = False
+    parameter_values: dict[str, object] = field(default_factory=dict)   # read back after initialisation
 
     def variable(self, name: str, where: str):
         for variable in self.description.modelVariables:
@@ -90,8 +97,14 @@ class _Instance:
         raise ScenarioError(f"{where}: FMU {self.path.name} of instance {self.name!r} has no variable {name!r}")
 
     def errors(self) -> str:
-        found = [text for status, text in self.messages if status in ("error", "fatal", "discard")]
+        found = [text for status, text in self.messages if status in _PROBLEMS]
         return " | ".join(found[-3:]) if found else "no message from the FMU"
+
+    def logged_error(self) -> bool:
+        return any(status in ("error", "fatal") for status, _ in self.messages)
+
+    def logged_problem(self) -> bool:
+        return any(status in _PROBLEMS for status, _ in self.messages)
 
 
 class Master:
@@ -153,6 +166,11 @@ class Master:
             if t_var.type != s_var.type or t_var.type not in EXCHANGED_TYPES:
                 raise ScenarioError(f"{where}: cannot connect a {s_var.type} output to a {t_var.type} input")
 
+    def parameters_used(self) -> dict[str, dict[str, object]]:
+        """Per instance initialised in the last run, every parameter value the FMU reported."""
+        return {name: dict(instance.parameter_values) for name, instance in self.instances.items()
+                if instance.parameter_values}
+
     # ----- running --------------------------------------------------------------------------
     def run(self, progress: Callable[[int], None] | None = None) -> Result:
         """Run the scenario; progress(steps_done_since_last_call) is called about 100 times."""
@@ -208,10 +226,12 @@ class Master:
                     progress(chunk)
         except Exception as error:  # noqa: BLE001 - every failure is reported with its context
             what, instance, t = stage
-            cause = instance.errors() if instance.messages else str(error)
+            if isinstance(error, _RefusedInitialisation):
+                what = "initialisation"
+            cause = instance.errors() if instance.logged_problem() else str(error)
             raise CoSimulationError(
                 f"FMU {instance.name!r} ({instance.path.name}) failed in {what} at t = {t:.9g} s: {cause}",
-                instance.name, t, result) from error
+                instance.name, t, result, what) from error
         finally:
             self._release()
         return result
@@ -244,6 +264,12 @@ class Master:
         fmu.setupExperiment(startTime=self.scenario.start_time, stopTime=self.scenario.stop_time)
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
+        # pythonfmu 0.7.0 ignores what exit_initialization_mode returns and turns an exception into
+        # fmi2Fatal with a double free (FMI-NOTES), so an armcosim FMU refuses its parameters by
+        # logging an error and returning OK. Any FMU that logged an error here is taken at its word.
+        if instance.logged_error():
+            raise _RefusedInitialisation(instance.errors())
+        instance.parameter_values = _parameter_values(instance)
         instance.outputs = self._channels(instance, [n for n in exchanged if n.startswith(instance.name + ".")],
                                           exchanged, getter=True)
         targets = [t for t in self.scenario.connections if split_reference(t)[0] == instance.name]
@@ -269,16 +295,9 @@ class Master:
         return channels
 
     def _callbacks(self, instance: _Instance):
-        def log_message(environment, instance_name, status, category, message) -> None:
-            label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
-            text = message.decode("utf-8", "replace")
-            instance.messages.append((label, text))
-            del instance.messages[:-200]           # keep the latest messages only
-            if status >= 1:
-                LOG.warning("[%s] %s: %s", instance.name, label, text)
-
+        _LOG_ROUTER.instances[instance.name] = instance
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(log_message)
+        callbacks.logger = _LOG_ROUTER.callback
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         from fmpy.logging import addLoggerProxy
@@ -302,6 +321,48 @@ class Master:
                 instance.unzip_dir = None
 
 
+class _LogRouter:
+    """One FMI logger for the whole process, handing each message to the instance the FMU names.
+
+    fmpy's logger proxy (which formats the printf-style message) keeps the Python logger in one C
+    static that every instantiate overwrites, so per-instance loggers would all receive every FMU's
+    messages through the last one registered. This router lives as long as the process, so the C
+    static never points at a freed callback, and it files messages by instance name.
+    """
+
+    def __init__(self) -> None:
+        self.instances: dict[str, _Instance] = {}
+        self.callback = fmi2CallbackLoggerTYPE(self._log)
+
+    def _log(self, environment, instance_name, status, category, message) -> None:
+        label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
+        name = instance_name.decode("utf-8", "replace") if instance_name else "?"
+        text = message.decode("utf-8", "replace") if message else ""
+        instance = self.instances.get(name)
+        if instance is not None:
+            instance.messages.append((label, text))
+            del instance.messages[:-200]           # keep the latest messages only
+        if status >= 1:
+            LOG.warning("[%s] %s: %s", name, label, text)
+
+
+_LOG_ROUTER = _LogRouter()
+
+
+def _parameter_values(instance: _Instance) -> dict[str, object]:
+    """Every parameter's value as the initialised FMU reports it (the values the run uses)."""
+    fmu = instance.fmu
+    getters = {"Real": fmu.getReal, "Integer": fmu.getInteger, "Boolean": fmu.getBoolean, "String": fmu.getString}
+    parameters = [v for v in instance.description.modelVariables
+                  if v.causality == "parameter" and v.type in getters]
+    values = {}
+    for kind, getter in getters.items():
+        chosen = [v for v in parameters if v.type == kind]
+        if chosen:
+            values.update(zip((v.name for v in chosen), getter([v.valueReference for v in chosen])))
+    return {v.name: values[v.name] for v in parameters}
+
+
 def _get(instance: _Instance, current: np.ndarray) -> None:
     for channel in instance.outputs:
         channel.call(instance.fmu.component, channel.vrs, len(channel.vrs), channel.values)
@@ -317,14 +378,15 @@ def _set(instance: _Instance, current: np.ndarray) -> None:
 def _check_value(variable, value, where: str) -> None:
     """Type and declared-range check of one start value against the model description."""
     kind = variable.type
+    allowed = f"allowed range {_declared_range(variable)}" if kind in ("Real", "Integer") else ""
     if kind == "Real":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ScenarioError(f"{where}: {value!r} is not a number")
+            raise ScenarioError(f"{where}: {value!r} is not a number; {allowed}")
         if not math.isfinite(value):
-            raise ScenarioError(f"{where}: {value!r} is not finite")
+            raise ScenarioError(f"{where}: {value!r} is not finite; {allowed}")
     elif kind == "Integer":
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(f"{where}: {value!r} is not an integer")
+            raise ScenarioError(f"{where}: {value!r} is not an integer; {allowed}")
     elif kind == "Boolean":
         if not isinstance(value, bool):
             raise ScenarioError(f"{where}: {value!r} is not true or false")
@@ -338,4 +400,32 @@ def _check_value(variable, value, where: str) -> None:
     low = float(variable.min) if variable.min is not None else -math.inf
     high = float(variable.max) if variable.max is not None else math.inf
     if not low <= value <= high:
-        raise ScenarioError(f"{where}: {value!r} is outside the range [{low:g}, {high:g}] the FMU declares")
+        raise ScenarioError(f"{where}: {value!r} is outside the {allowed} that the FMU declares")
+
+
+def _declared_range(variable) -> str:
+    """The declared [min, max] as interval text; a bound declared as the double next to a short
+    number is shown as that number, open: [1.0000000000000002, 2] is the same set of doubles as
+    (1, 2] (armcosim FMUs declare open bounds so, fmu_support/slave_base.py)."""
+    integer = variable.type == "Integer"
+    low = float(variable.min) if variable.min is not None else -math.inf
+    high = float(variable.max) if variable.max is not None else math.inf
+    low_text, low_open = _bound_text(low, -math.inf, integer)
+    high_text, high_open = _bound_text(high, math.inf, integer)
+    return f"{'(' if low_open else '['}{low_text}, {high_text}{')' if high_open else ']'}"
+
+
+def _bound_text(bound: float, outward: float, integer: bool) -> tuple[str, bool]:
+    if math.isinf(bound):
+        return ("inf" if bound > 0 else "-inf"), True
+    if integer:
+        return str(int(bound)), False
+    neighbour = math.nextafter(bound, outward)
+    if len(_short(neighbour)) < len(_short(bound)):
+        return _short(neighbour), True
+    return _short(bound), False
+
+
+def _short(x: float) -> str:
+    text = repr(x)
+    return text[:-2] if text.endswith(".0") else text

@@ -1,0 +1,78 @@
+"""run.json: what a run was (scenario, every parameter value used, versions) and how it ended.
+
+Written beside result.csv for every run, complete or not, so that a result file can always be traced
+to the exact inputs and software that produced it. It holds no wall-clock time: the same scenario
+gives the same run.json, like the same result.csv.
+"""
+from __future__ import annotations
+
+import json
+import platform
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+from orchestrator import __version__
+from orchestrator.result import Result
+from orchestrator.scenario import Scenario
+
+FORMAT = "armcosim run record 1"
+
+
+def software_versions() -> dict[str, str]:
+    """Versions of armcosim and of what it runs on."""
+    found = {"armcosim": __version__}
+    for package in ("fmpy", "pythonfmu", "numpy"):
+        try:
+            found[package] = version(package)
+        except PackageNotFoundError:
+            found[package] = "not installed"
+    found["python"] = platform.python_version()
+    return found
+
+
+def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]], result: Result | None,
+               error: Exception | None = None, result_file: str | None = "result.csv") -> dict:
+    """The record as a dict. parameters_used: per instance, every parameter as the FMU reported it
+    after initialisation (defaults included); instances that never got there have none."""
+    rows = result.rows if result is not None else 0
+    outcome = {
+        "status": "complete" if error is None and result is not None and result.complete else "partial",
+        "rows": rows,
+        "last_time": float(result.time[rows - 1]) if rows else None,
+        "stop_time": scenario.stop_time,
+        "error": str(error) if error is not None else None,
+        "failed_instance": getattr(error, "instance", None),
+        "failed_at": getattr(error, "time", None),
+        "failed_in": getattr(error, "stage", None),
+        "result_file": result_file if rows else None,
+    }
+    instances = {
+        name: {"fmu": str(spec.fmu), "parameters_set": dict(spec.parameters),
+               "parameters_used": parameters_used.get(name, {})}
+        for name, spec in scenario.instances.items()
+    }
+    return {
+        "format": FORMAT,
+        "outcome": outcome,
+        "scenario": {
+            "name": scenario.name,
+            "source": str(scenario.source) if scenario.source else None,
+            "start_time": scenario.start_time,
+            "stop_time": scenario.stop_time,
+            "step_size": scenario.step_size,
+            "algorithm": scenario.algorithm,
+            "order": list(scenario.order),
+            "record": scenario.record,
+            "instances": instances,
+            "connections": dict(scenario.connections),
+        },
+        "versions": software_versions(),
+    }
+
+
+def write_run_record(path: Path | str, record: dict) -> Path:
+    """Write the record as indented JSON; floats keep every digit (json writes repr)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(record, indent=2) + "\n")
+    return path
