@@ -63,13 +63,15 @@ def prepare_scenario(args: argparse.Namespace):
     return scenario
 
 
-def run_scenario(scenario, show_progress: bool | None, label: str = ""):
-    """Run one co-simulation with an optional progress bar; return the Result."""
+def run_scenario(scenario, show_progress: bool | None, label: str = "", master=None):
+    """Run one co-simulation with an optional progress bar; return the Result.
+
+    Pass a Master made from the scenario to read what it knows after the run (parameter values)."""
     from tqdm import tqdm
 
     from orchestrator.master import Master
 
-    master = Master(scenario)
+    master = master or Master(scenario)
     with tqdm(total=scenario.step_count, unit="step", desc=label or scenario.name, disable=not show_progress
               if show_progress is not None else None, leave=False, file=sys.stderr) as bar:
         return master.run(progress=bar.update)
@@ -88,17 +90,27 @@ def command_run(args: argparse.Namespace) -> int:
     from orchestrator.master import CoSimulationError
     from orchestrator.metrics import joint_metrics, metrics_table
 
+    from orchestrator.master import Master
+    from orchestrator.run_record import run_record, write_run_record
+
     scenario = prepare_scenario(args)
     out_dir = args.out or Path("results") / scenario.name
+    master = Master(scenario)
     try:
-        result = run_scenario(scenario, args.progress)
+        result = run_scenario(scenario, args.progress, master=master)
     except CoSimulationError as error:
-        path = error.result.write_csv(out_dir / "result.csv")
-        print(f"error: {error}\npartial results ({error.result.rows} rows, up to t = "
-              f"{error.result.times[-1] if error.result.rows else scenario.start_time:g} s) in {path}",
-              file=sys.stderr)
-        return EXIT_RUN_FAILED
+        # Keep what was computed: result.csv up to the last good communication point, and run.json
+        # saying it is partial, why, and with what inputs and software.
+        rows = error.result.rows
+        kept = f"partial results ({rows} rows, up to t = {error.result.times[-1]:.9g} s) in " \
+               f"{error.result.write_csv(out_dir / 'result.csv')}" if rows else "no results recorded"
+        record = write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(),
+                                                                   error.result, error))
+        print(f"error: {error}\n{kept}; run record in {record}", file=sys.stderr)
+        # An FMU that refused its parameters at initialisation is bad input, refused before any step.
+        return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
     path = result.write_csv(out_dir / "result.csv")
+    write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result))
     print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}; "
           f"results in {path}")
     try:
