@@ -78,3 +78,16 @@ def metrics_table(metrics: list[JointMetrics], stop_time: float, band: float, tr
                      f"{format_settling(m.settling_time, stop_time) + ' s':>19}  {m.peak_torque:>16.2f}  "
                      f"{m.observer_error_rms:>18.4f}")
     return "\n".join(lines)
+
+
+def torque_chattering(time: np.ndarray, torque: np.ndarray, after: float = 2.0) -> float:
+    """RMS of the torque's step-to-step change tau_(k+1) - tau_k over the steps that end after `after` (N.m).
+
+    A sampled torque that follows the motion smoothly changes by about |dtau/dt| h per step; switching
+    on sign(s) adds jumps of the switching gain's size at every flip, so the measure grows with the
+    amplitude and the frequency of chattering. It is taken after the transient so that the large
+    torques of the first instants (the peak at t = 0) do not mask the steady-state behaviour. It
+    depends on the step h: compare runs of the same step only.
+    """
+    changes = np.diff(torque)[time[1:] > after]
+    return rms(changes)

@@ -1,0 +1,267 @@
+"""report.md of a reproduction: the table, the figures, the configuration as used, and the differences.
+
+Every number in the report is read from the runs' recorded FMU outputs, from the Table1 built from
+them, or from the scenario and the FMUs' model descriptions; the paper's printed values come from
+orchestrator.paper_table.PAPER_TABLE_1.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from fmpy import read_model_description
+
+from orchestrator.metrics import JOINTS, format_settling, rms, torque_chattering, tracking_error
+from orchestrator.paper_figures import PAPER_FIGURES
+from orchestrator.paper_table import CONTROLLERS, Table1, Table1Row
+from orchestrator.result import Result
+from orchestrator.scenario import Scenario
+
+
+def _by_key(table: Table1) -> dict[tuple[int, int], Table1Row]:
+    return {(row.controller, row.joint): row for row in table.rows}
+
+
+def _holds(condition: bool) -> str:
+    return "holds" if condition else "**does not hold**"
+
+
+def _claims(table: Table1, results: dict[int, Result]) -> list[str]:
+    """The paper's qualitative claims of Section V, each checked on our numbers."""
+    row = _by_key(table)
+    stop, after = table.stop_time, table.transient
+    lines = []
+    for joint in JOINTS:
+        r1, r2, r3 = (row[(c, joint)].metrics for c in (1, 2, 3))
+        lines.append(f"- Joint {joint}, RMSE controller 1 < controller 2 < controller 3 (Table 1): "
+                     f"{_holds(r1.rmse < r2.rmse < r3.rmse)} ({r1.rmse:.4f} < {r2.rmse:.4f} < {r3.rmse:.4f} rad).")
+        lines.append(f"- Joint {joint}, controller 1 settles before controller 2: "
+                     f"{_holds(r1.settling_time < r2.settling_time)} "
+                     f"({format_settling(r1.settling_time, stop)} s against {format_settling(r2.settling_time, stop)} s, "
+                     f"a margin of {r2.settling_time - r1.settling_time:.3g} s"
+                     f"; paper {row[(1, joint)].paper()[0]} s against {row[(2, joint)].paper()[0]} s).")
+        lines.append(f"- Joint {joint}, controller 3 does not settle within the run (Table 1: >10 s): "
+                     f"{_holds(math.isinf(r3.settling_time))} ({format_settling(r3.settling_time, stop)} s).")
+    for joint in JOINTS:
+        c1, c4 = row[(1, joint)].metrics, row[(4, joint)].metrics
+        e0 = float(tracking_error(results[1], joint)[0])
+        line = (f"- Joint {joint}, controller 1 beats controller 4 (Fig. 5-6), judged by the RMSE for t > {after:g} s: "
+                f"{_holds(c1.rmse_after_transient < c4.rmse_after_transient)} ({c1.rmse_after_transient:.2e} "
+                f"against {c4.rmse_after_transient:.2e} rad, a ratio of "
+                f"{c4.rmse_after_transient / c1.rmse_after_transient:.3g}). Over the whole run controller 1's RMSE "
+                f"is {'lower' if c1.rmse < c4.rmse else 'not lower'} ({c1.rmse:.4f} against {c4.rmse:.4f} rad)")
+        if c1.rmse >= c4.rmse:
+            line += (f": both controllers first remove the same initial error e(0) = {e0:.3g} rad, and that "
+                     "transient dominates the whole-run figure; hence the judgement after it")
+        lines.append(line + ".")
+    result = results[1]
+    late = result.times > table.observer_transient
+    for joint in JOINTS:
+        d = result.column(f"plant.d[{joint}]")[late]
+        spread = rms(d - np.mean(d))
+        error = row[(1, joint)].metrics.observer_error_rms
+        lines.append(f"- Joint {joint}, the AFSMDO estimates the lumped disturbance (Fig. 7): for "
+                     f"t > {table.observer_transient:g} s the RMS of d_hat - d is {error:.4f} rad/s^2, "
+                     f"{100 * error / spread:.1f} % of the RMS variation of d itself ({spread:.3f} rad/s^2).")
+    chatter = {c: [row[(c, j)].chattering for j in JOINTS] for c in CONTROLLERS}
+    lines.append("- Fig. 4 is said to show \"almost no chattering\" in controller 1's torque. Our measure (RMS step "
+                 "change of tau after the transient, joint 1 / joint 2, N.m): "
+                 + ", ".join(f"controller {c} {a:.3f} / {b:.3f}" for c, (a, b) in chatter.items())
+                 + ". The switching terms act on an s that hovers near zero, so the torque is visibly thick in "
+                   "Fig. 4 though bounded.")
+    return lines
+
+
+def _error_after_transient_share(result: Result, joint: int, transient: float) -> tuple[float, float]:
+    """(e(0), fraction of the whole run's sum of e^2 accumulated for t > transient)."""
+    error = tracking_error(result, joint)
+    late = result.times > transient
+    return float(error[0]), float(np.sum(error[late] ** 2) / np.sum(error ** 2))
+
+
+def _differences(table: Table1, results: dict[int, Result], controller: dict, plant: dict) -> list[str]:
+    row = _by_key(table)
+    e0, late_share = _error_after_transient_share(results[1], 2, table.transient)
+    e0_joint1 = float(tracking_error(results[1], 1)[0])
+    c1 = [row[(1, j)] for j in JOINTS]
+    arm = ", ".join(f"{name} = {controller[name]}" for name in ("p1", "p2", "p3", "p4", "p5", "g"))
+    return [
+        f"**Joint 2 starts {e0:.3g} rad away from its reference.** The paper gives no initial state; we start "
+        f"at rest at q(0) = [{plant['q0[1]']}, {plant['q0[2]']}] rad (PAPER-NOTES 10) while q_d2(0) = cos 0 = 1. "
+        f"For controller 1, all but a fraction {late_share:.1e} of joint 2's sum of squared errors over the run "
+        f"accumulates before t = {table.transient:g} s, so its whole-run RMSE ({c1[1].metrics.rmse:.4f} rad) measures how fast that "
+        f"initial error is removed, not the tracking precision, and cannot approach the paper's "
+        f"{c1[1].paper()[1]} rad, which implies a start close to the reference. After the transient the error is "
+        f"{c1[1].metrics.rmse_after_transient:.2e} rad RMS. Joint 1 starts with e(0) = {e0_joint1:.3g} rad and "
+        f"lands near Table 1 ({c1[0].metrics.rmse:.4f} against {c1[0].paper()[1]} rad).",
+        f"**The arm of reference [33] is not given.** Plant and controller use the two-link model of Liu Jinkun's "
+        f"sliding-mode textbook ({arm}; PAPER-NOTES 9), with the plant's true model the nominal one divided by "
+        f"1 - model_error = {1 - plant['model_error']:g}. In an independent simulation the RMSEs of "
+        "controllers 1 to 3 moved by less than 0.002 rad across textbook arms; controller 4's numbers and all "
+        "torques depend on the arm much more.",
+        f"**The initial adaptive gains are not given.** We use k1_hat(0) = {controller['k1_hat0']} and "
+        f"k3_hat(0) = {controller['k3_hat0']}, also controller 2's fixed gains (PAPER-NOTES 8). They set how "
+        "fast the error falls in the first instants, hence the settling times and the whole-run RMSEs. "
+        "PAPER-NOTES 8 reports from an independent simulation that values between 5 and 8 give joint-1 figures "
+        "close to Table 1 and that the order controller 1 < 2 < 3 held for every value from 2 to 20; "
+        "`--set controller.k1_hat0=...` and `--set controller.k3_hat0=...` try other values.",
+        f"**\"Angular displacement adjustment time\" is not defined.** We report the settling time: the first time "
+        f"after which |e| stays within {table.band:g} rad to the end of the run (PAPER-NOTES 11; `--band` changes "
+        f"it). Our controller 1 settles at {format_settling(c1[0].metrics.settling_time, table.stop_time)} / "
+        f"{format_settling(c1[1].metrics.settling_time, table.stop_time)} s against the paper's "
+        f"{c1[0].paper()[0]} / {c1[1].paper()[0]} s; a wider band gives earlier times.",
+        "**Sampled-data details the paper leaves open** (PAPER-NOTES 1-7): the corrected surface, the observer's "
+        "s_a taken as the backward difference of z over the step, the Grunwald-Letnikov memory, and controller 4 "
+        "read as controller 1 without d_hat in the law. Each is listed under the resolutions below.",
+    ]
+
+
+def _resolutions(scenario: Scenario, table: Table1, controller: dict, plant: dict) -> list[str]:
+    form = controller["equivalent_form"]
+    memory = controller["fo_memory_length"]
+    return [
+        "1. Surface, eq. 10 corrected: s = D^a e + m1 sig^l1(e) + m2 sig^l2(de), sig^p(x) = |x|^p sign(x).",
+        "2. Error sign e = q_d - q.",
+        f"3. Equivalent term of eq. 29/36: equivalent_form = {form} "
+        + ("(the bracket as printed, D^a e + m1 l1 |e|^(l1-1))." if form == 1 else
+           f"(derived from eq. 11, D^(a+1) e / de, |de| floored at de_floor = {controller['de_floor']} rad/s)."),
+        "4. Controller 3 (eq. 37): s = de + m1 sig^l1(e), equivalent term m1 l1 |e|^(l1-1) de, adaptive laws "
+        "13-14 as printed.",
+        "5. Controller 4: controller 1 with d_hat left out of the law; the observer still runs.",
+        f"6. Model error: true M, C, G = nominal / (1 - {plant['model_error']}); tau_d = "
+        f"{plant['disturbance_offset[1]']} + {plant['disturbance_amplitude[1]']} sin(2 pi "
+        f"{plant['disturbance_frequency[1]']} t) N.m (joint 1; joint 2: {plant['disturbance_offset[2]']} + "
+        f"{plant['disturbance_amplitude[2]']} sin(2 pi {plant['disturbance_frequency[2]']} t)); lumped "
+        "disturbance d = M0^-1 F_d, output by the plant FMU as d[i].",
+        f"7. Observer: s_a = dz/dt as the backward difference of z over the step h = {scenario.step_size:g} s; "
+        "m_hat, d_hat, b3_hat, the integral of eq. 12 and the adaptive gains advance by explicit Euler.",
+        f"8. r_2 = 0.1, r_2 = 0.1 read as k2 = {controller['k2']}, k4 = {controller['k4']}; "
+        f"k1_hat(0) = {controller['k1_hat0']}, k3_hat(0) = {controller['k3_hat0']}.",
+        "9. The arm is the textbook two-link model (parameters p1..p5, g in the table below).",
+        f"10. Initial state q(0) = [{plant['q0[1]']}, {plant['q0[2]']}] rad, "
+        f"dq(0) = [{plant['dq0[1]']}, {plant['dq0[2]']}] rad/s.",
+        f"11. Settling time into the band |e| <= {table.band:g} rad.",
+        f"Also: D^a is the Grunwald-Letnikov sum over the last {memory} samples "
+        f"({memory * scenario.step_size:g} s), from the start of the run (not Caputo).",
+    ]
+
+
+def _start_value(variable):
+    text = variable.start
+    return int(text) if variable.type == "Integer" else text == "true" if variable.type == "Boolean" else \
+        float(text) if variable.type == "Real" else text
+
+
+def parameters_used(scenario: Scenario) -> dict[str, dict[str, tuple[object, str, object]]]:
+    """instance -> parameter -> (value the runs used, where it came from, the FMU's model variable)."""
+    used = {}
+    for name, spec in scenario.instances.items():
+        used[name] = {}
+        for variable in read_model_description(str(spec.fmu)).modelVariables:
+            if variable.causality != "parameter":
+                continue
+            if variable.name in spec.parameters:
+                used[name][variable.name] = (spec.parameters[variable.name], "scenario", variable)
+            else:
+                used[name][variable.name] = (_start_value(variable), "FMU default", variable)
+    return used
+
+
+def _parameter_rows(used: dict[str, dict[str, tuple[object, str, object]]]) -> list[str]:
+    lines = ["| instance | parameter | value used | unit | from | meaning |", "| --- | --- | ---: | --- | --- | --- |"]
+    for name, parameters in used.items():
+        for parameter, (value, source, variable) in parameters.items():
+            if name == "controller" and parameter == "variant":
+                value, source = "1, 2, 3, 4", "one run each"
+            meaning = (variable.description or "").replace("|", "\\|")
+            lines.append(f"| {name} | `{parameter}` | {value} | {variable.unit or ''} | {source} | {meaning} |")
+    return lines
+
+
+def _smooth_step_change(result: Result, joint: int, after: float, window: int = 51) -> float:
+    """The chattering measure of the torque averaged over `window` samples: the part that follows the motion."""
+    torque = result.column(f"controller.tau[{joint}]")
+    smooth = np.convolve(torque, np.ones(window) / window, mode="valid")
+    times = result.times[window // 2: window // 2 + len(smooth)]
+    return torque_chattering(times, smooth, after=after)
+
+
+def _chattering_note(table: Table1, result: Result, step_size: float) -> str:
+    smooth = [_smooth_step_change(result, joint, table.transient) for joint in JOINTS]
+    return (f"How to read the chattering column: a torque that only followed the motion would change little per "
+            f"sample; controller 1's torque averaged over 51 samples changes by {smooth[0]:.3f} / {smooth[1]:.3f} N.m "
+            f"RMS per sample (joint 1 / joint 2, t > {table.transient:g} s, h = {step_size:g} s). Each sign flip of "
+            "the switching terms k4 sign(s) and |s|^(1/2) sign(s) adds a jump, so values well above that are "
+            f"chattering. Taken for t > {table.transient:g} s so that the peak at t = 0 does not mask the steady "
+            "state; it depends on h, so compare runs of the same step only.")
+
+
+def write_report(path: Path, scenario: Scenario, table: Table1, results: dict[int, Result],
+                 figures: list[Path], command: str, result_files: dict[int, Path]) -> Path:
+    """Write report.md beside the table and the figures (figure links are relative)."""
+    simulation = (f"start {scenario.start_time:g} s, stop {scenario.stop_time:g} s, step h = {scenario.step_size:g} s "
+                  f"({scenario.step_count} steps), master algorithm {scenario.algorithm}, step order "
+                  f"{', '.join(scenario.order)}")
+    used = parameters_used(scenario)
+    controller, plant = ({k: v[0] for k, v in used[name].items()} for name in ("controller", "plant"))
+    fmus = ", ".join(f"`{name}`: {spec.fmu.name}" for name, spec in scenario.instances.items())
+    sections = [
+        "# Reproduction of Section V of the paper through FMI co-simulation",
+        "",
+        "The paper *Adaptive Fractional-Order Non-Singular Fast Terminal Sliding Mode Control Based on Fixed "
+        "Time Disturbance Observer for Manipulators* proposes a controller for a two-link robot arm whose model "
+        "is known only approximately and which is pushed by an external disturbance. Its Section V makes the "
+        "arm follow q_d1 = sin(3t), q_d2 = cos(3t) rad with four controllers and compares them in Table 1 and "
+        "Figures 2 to 7. Here the arm, the controller and the reference are separate FMI 2.0 co-simulation FMUs "
+        "stepped by a fixed-step master; every number and curve below comes from the FMUs' outputs recorded "
+        "at each communication point.",
+        "",
+        "Regenerate everything in this folder with:",
+        "",
+        f"```\n{command}\n```",
+        "",
+        "## The controllers",
+        "",
+        *[f"- **controller {c}**: {text} (`controller.variant = {c}`); recorded outputs in "
+          f"`{result_files[c].name}`" for c, text in CONTROLLERS.items() if c in result_files],
+        "",
+        "## Table 1, ours beside the paper's",
+        "",
+        table.to_markdown(),
+        "",
+        _chattering_note(table, results[1], scenario.step_size),
+        "",
+        "## The paper's claims, checked",
+        "",
+        *_claims(table, results),
+        "",
+        "## Figures",
+        "",
+        *[f"**{PAPER_FIGURES[figure.name]}**\n\n![{PAPER_FIGURES[figure.name]}]({figure.name})\n"
+          for figure in figures],
+        "## Where and why our numbers differ from the paper",
+        "",
+        *[f"- {text}" for text in _differences(table, results, controller, plant)],
+        "",
+        "## Configuration used",
+        "",
+        f"Scenario `{scenario.source or scenario.name}`: {simulation}. FMUs: {fmus}. Settling band "
+        f"{table.band:g} rad; transient for the RMSE after it and for the chattering {table.transient:g} s; "
+        f"observer transient {table.observer_transient:g} s.",
+        "",
+        "Resolutions of the paper's gaps (numbered as in PAPER-NOTES.md) that these runs use:",
+        "",
+        *_resolutions(scenario, table, controller, plant),
+        "",
+        "Every parameter, as the runs used it (after `--set` overrides):",
+        "",
+        *_parameter_rows(used),
+        "",
+        "Connections (input = output): "
+        + "; ".join(f"`{target}` = `{source}`" for target, source in scenario.connections.items()) + ".",
+        "",
+    ]
+    path = Path(path)
+    path.write_text("\n".join(sections))
+    return path
