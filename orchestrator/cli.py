@@ -17,6 +17,7 @@ EXIT_RUN_FAILED = 1
 COMMAND_MODULES: tuple[str, ...] = (
     "orchestrator.ssp",
     "orchestrator.describe",
+    "orchestrator.reproduce",
 )
 
 
