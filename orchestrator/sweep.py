@@ -1,0 +1,275 @@
+"""`armcosim sweep`: run the co-simulations of a sweep file on Dask and collect their metrics.
+
+Every run is one Dask task and one co-simulation in a worker process, one at a time per process
+(FMUs are not thread-safe and share the process's one interpreter and sys.modules: FMI-NOTES).
+Without a scheduler address a LocalCluster of single-threaded worker processes, one per core,
+starts and stops with the sweep. The FMU files travel to the workers as bytes (scattered once), so
+workers on other machines need no shared filesystem, only the same Python environment (armcosim,
+fmpy, numpy). A run that fails, before it starts (a value out of range) or during it (divergence),
+is recorded with its message and the sweep goes on.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import hashlib
+import logging
+import os
+import sys
+import tempfile
+import threading
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable, Iterator
+
+from orchestrator.scenario import Scenario, ScenarioError, split_reference
+from orchestrator.sweep_spec import SweepError, SweepRun, SweepSpec, load_sweep, toml_literal
+
+if TYPE_CHECKING:           # fmpy, numpy and Dask load only when a sweep runs: `armcosim --help` stays fast
+    from orchestrator.result import Result
+
+_ONE_RUN_AT_A_TIME = threading.Lock()     # a worker with several threads still runs one FMU set at a time
+
+
+@dataclass(frozen=True)
+class FmuFiles:
+    """The FMU files of a scenario as bytes, written once per worker process into its temp dir."""
+
+    contents: dict[str, bytes]            # path on the submitting machine -> file bytes
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> "FmuFiles":
+        return cls({str(spec.fmu): spec.fmu.read_bytes() for spec in scenario.instances.values()})
+
+    def localise(self, scenario: Scenario) -> Scenario:
+        """Point the scenario (changed in place and returned) at this process's copies of the FMUs."""
+        for spec in scenario.instances.values():
+            spec.fmu = _local_copy(spec.fmu.name, self.contents[str(spec.fmu)])
+        return scenario
+
+
+def _local_copy(name: str, content: bytes) -> Path:
+    path = Path(tempfile.gettempdir()) / "armcosim-sweep-fmus" / hashlib.sha256(content).hexdigest()[:16] / name
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(f"{name}.{os.getpid()}.part")
+        partial.write_bytes(content)
+        os.replace(partial, path)          # atomic: workers of one machine may race here
+    return path
+
+
+@dataclass
+class RunOutcome:
+    run: SweepRun
+    error: str = ""                                   # empty: the run succeeded
+    metrics: dict[str, float] = dataclasses.field(default_factory=dict)
+    result: "Result | None" = None                      # only when asked; partial for a failed run
+
+    @property
+    def ok(self) -> bool:
+        return not self.error
+
+
+def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool) -> RunOutcome:
+    """One co-simulation of the sweep (in a worker process); never raises: failures are recorded."""
+    from orchestrator.master import CoSimulationError, Master
+    from orchestrator.metrics import joint_metrics
+
+    logging.getLogger("armcosim.fmu").disabled = True      # the FMU's message is recorded in the outcome
+    with _ONE_RUN_AT_A_TIME:
+        try:
+            result = Master(fmus.localise(base.with_overrides(run.overrides()))).run()
+            metrics = joint_metrics(result, band=band)
+        except (ScenarioError, CoSimulationError) as error:
+            return RunOutcome(run, error=str(error),
+                              result=getattr(error, "result", None) if keep_result else None)
+        except Exception as error:  # noqa: BLE001 - a failed run is recorded and the sweep goes on
+            return RunOutcome(run, error=f"{type(error).__name__}: {error}")
+    values = {name: value for m in metrics for name, value in _joint_values(m).items()}
+    return RunOutcome(run, metrics=values, result=result if keep_result else None)
+
+
+def _joint_values(metrics) -> dict[str, float]:
+    """JointMetrics of joint i as {"rmse[i]": ..., "settling_time[i]": ...}."""
+    return {f"{field.name}[{metrics.joint}]": getattr(metrics, field.name)
+            for field in dataclasses.fields(metrics) if field.name != "joint"}
+
+
+def metric_names() -> list[str]:
+    """The metric columns of runs.csv: every field of orchestrator.metrics.JointMetrics per joint."""
+    from orchestrator.metrics import JOINTS, JointMetrics
+
+    return [f"{field.name}[{joint}]" for joint in JOINTS
+            for field in dataclasses.fields(JointMetrics) if field.name != "joint"]
+
+
+def check_keys(spec: SweepSpec, base: Scenario) -> None:
+    """Refuse varied keys that name no settable parameter of the base scenario's FMUs."""
+    from orchestrator.master import Master
+
+    master = Master(base)                              # reads the model descriptions, checks the base
+    for key in spec.varied_keys:
+        where = f"{spec.source}: {key!r}"
+        instance, name = split_reference(key, where)
+        if instance == "simulation":
+            probe = spec.grid[key][0] if key in spec.grid else 0.0
+            try:
+                base.with_overrides([f"{key}={toml_literal(probe)}"])
+            except ScenarioError as error:
+                raise SweepError(f"{where}: {error}") from None
+            continue
+        if instance not in master.instances:
+            raise SweepError(f"{where}: unknown instance {instance!r} (known: simulation, "
+                             f"{', '.join(master.instances)})")
+        variable = master.instances[instance].variable(name, where)
+        if variable.causality != "parameter":
+            raise SweepError(f"{where}: {name} is an {variable.causality!r} variable of {master.instances[instance].path.name}, "
+                             "not a parameter")
+
+
+def default_worker_count() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+@contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[object]:
+    """A client of the cluster at `scheduler` (waiting for `workers` of its workers to join), or of a
+    LocalCluster of `workers` single-threaded processes (default: one per core) that stops afterwards."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise SweepError("armcosim sweep needs Dask: pip install 'armcosim[sweep]'") from None
+    if workers is not None and workers < 1:
+        raise SweepError(f"--workers {workers}: needs at least 1 worker")
+    dask_log = logging.getLogger("distributed")
+    level = dask_log.level
+    dask_log.setLevel(logging.ERROR)                   # its INFO chatter would bury the progress bar
+    try:
+        if scheduler:
+            with Client(scheduler) as client:
+                client.wait_for_workers(workers or 1)
+                yield client
+            return
+        with LocalCluster(n_workers=workers or default_worker_count(), threads_per_worker=1, processes=True,
+                          dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+            yield client
+    finally:
+        dask_log.setLevel(level)
+
+
+def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_results: bool = False,
+            show_progress: bool | None = None,
+            on_outcome: Callable[[RunOutcome], None] | None = None) -> list[RunOutcome]:
+    """Run every run on the client's workers; return the outcomes in run order, as far as they got."""
+    from dask.distributed import as_completed
+    from tqdm import tqdm
+
+    shared_base, shared_fmus = client.scatter([base, FmuFiles.of(base)], broadcast=True, hash=False)
+    futures = {client.submit(run_one, shared_base, shared_fmus, run, band, keep_results, pure=False): run
+               for run in runs}
+    outcomes: dict[int, RunOutcome] = {}
+    failed = 0
+    with tqdm(total=len(runs), unit="run", desc="sweep", disable=not show_progress if show_progress is not None
+              else None, file=sys.stderr) as bar:
+        for future in as_completed(futures):
+            run = futures[future]
+            try:
+                outcome = future.result()
+            except Exception as error:  # noqa: BLE001 - e.g. a worker process that died (KilledWorker)
+                outcome = RunOutcome(run, error=f"the worker running it failed: {type(error).__name__}: {error}")
+            outcomes[run.index] = outcome
+            failed += not outcome.ok
+            if on_outcome is not None:
+                on_outcome(outcome)
+            bar.update(1)
+            bar.set_postfix(ok=len(outcomes) - failed, failed=failed, remaining=len(runs) - len(outcomes))
+    return [outcomes[index] for index in sorted(outcomes)]
+
+
+def write_runs_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome]) -> Path:
+    """One row per run: run, sample, seed, every varied value, outcome, every metric, error."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        metrics = metric_names()
+        writer.writerow(["run", "sample", "seed", *spec.varied_keys, "outcome", *metrics, "error"])
+        for outcome in outcomes:
+            run = outcome.run
+            writer.writerow([run.index, run.sample, "" if spec.seed is None else spec.seed,
+                             *(run.values[key] for key in spec.varied_keys), "ok" if outcome.ok else "failed",
+                             *(repr(outcome.metrics[name]) if outcome.ok else "" for name in metrics),
+                             outcome.error])
+    return path
+
+
+def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | None = None,
+              scheduler: str | None = None, save_results: bool = False,
+              show_progress: bool | None = None) -> list[RunOutcome]:
+    """Check, run and write a sweep: runs.csv, figures, and runs/run_N/result.csv if save_results."""
+    from orchestrator.sweep_figures import write_sweep_figures
+
+    check_keys(spec, base)
+    runs = spec.runs()
+    width = len(str(len(runs) - 1))
+
+    done: list[RunOutcome] = []
+
+    def keep(outcome: RunOutcome) -> None:
+        if outcome.result is not None:
+            outcome.result.write_csv(out_dir / "runs" / f"run_{outcome.run.index:0{width}d}" / "result.csv")
+            outcome.result = None                      # written: free the memory
+        done.append(outcome)
+
+    with dask_client(workers, scheduler) as client:
+        try:
+            execute(client, base, runs, spec.band, save_results, show_progress, keep)
+        finally:                                       # also after Ctrl-C: keep the runs done so far
+            done.sort(key=lambda outcome: outcome.run.index)
+            write_runs_csv(out_dir / "runs.csv", spec, done)
+    write_sweep_figures(done, out_dir)
+    return done
+
+
+def command_sweep(args: argparse.Namespace) -> int:
+    from orchestrator.cli import prepare_scenario
+
+    spec = load_sweep(args.sweep)
+    base = prepare_scenario(argparse.Namespace(**{
+        **vars(args), "scenario": spec.scenario, "overrides": spec.fixed_overrides() + args.overrides,
+        "stop": None, "step": None, "algorithm": None}))
+    out_dir = args.out or Path("results") / spec.name
+    outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress)
+    failed = [outcome for outcome in outcomes if not outcome.ok]
+    print(f"{spec.name}: {len(outcomes)} runs of {base.name} ({base.stop_time - base.start_time:g} s at "
+          f"{base.step_size:g} s), {len(outcomes) - len(failed)} ok, {len(failed)} failed; results in {out_dir}")
+    for outcome in failed[:5]:
+        print(f"  run {outcome.run.index} failed: {outcome.error}")
+    if len(failed) > 5:
+        print(f"  ... and {len(failed) - 5} more (see runs.csv)")
+    return 0
+
+
+def register(commands) -> None:
+    sweep = commands.add_parser(
+        "sweep", help="run a parameter / Monte Carlo sweep on Dask and write runs.csv and plots",
+        description="Run every co-simulation of a sweep file (a base scenario, [grid] lists and [random] "
+                    "draws) in Dask worker processes and write runs.csv (one row per run: values, "
+                    "metrics, outcome) and RMSE plots. See the README section 'Robustness sweeps'.")
+    sweep.add_argument("sweep", type=Path, help="sweep TOML file (e.g. scenarios/robustness.toml)")
+    sweep.add_argument("--out", type=Path, help="output directory (default: results/SWEEP_NAME)")
+    sweep.add_argument("--workers", type=int, metavar="N",
+                       help="worker processes of the local cluster (default: one per core); with "
+                            "--scheduler, wait until N workers have joined")
+    sweep.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on an existing Dask cluster (e.g. tcp://HOST:8786) instead of a local one")
+    sweep.add_argument("--save-results", action="store_true", help="also write runs/run_N/result.csv per run")
+    sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a value of the base scenario for every run (after the sweep's [set])")
+    sweep.add_argument("--fmu-dir", type=Path, default=Path("fmus"),
+                       help="where bare FMU names of the base scenario live (default: fmus)")
+    sweep.add_argument("--no-build", action="store_true", help="do not build missing or outdated FMUs first")
+    sweep.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                       help="show a progress bar (default: only on a terminal)")
+    sweep.set_defaults(handler=command_sweep)

@@ -1,0 +1,90 @@
+"""PNG plots of a sweep: RMSE distribution per controller, RMSE against model error per controller."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
+import numpy as np  # noqa: E402
+
+from orchestrator.metrics import JOINTS  # noqa: E402
+
+if TYPE_CHECKING:
+    from orchestrator.sweep import RunOutcome
+
+GROUP_KEY = "controller.variant"     # one box / one curve per value of this key
+X_KEY = "plant.model_error"          # the abscissa of the second plot
+METRICS = (("rmse", "RMSE over the run"), ("rmse_after_transient", "RMSE for t > 2 s"))
+
+
+def _groups(outcomes: list["RunOutcome"]) -> dict[object, list["RunOutcome"]]:
+    groups: dict[object, list] = {}
+    for outcome in outcomes:
+        if outcome.ok:
+            groups.setdefault(outcome.run.values.get(GROUP_KEY, "base"), []).append(outcome)
+    return dict(sorted(groups.items(), key=lambda item: str(item[0])))
+
+
+def _figure(title: str, xlabel: str):
+    figure, axes = plt.subplots(len(METRICS), len(JOINTS), figsize=(10, 7), constrained_layout=True,
+                                sharex=True, squeeze=False)
+    figure.suptitle(title)
+    for row, (_, label) in enumerate(METRICS):
+        for column, joint in enumerate(JOINTS):
+            axis = axes[row][column]
+            axis.set_yscale("log")
+            axis.grid(True, which="both", alpha=0.3)
+            axis.set_title(f"joint {joint}: {label}", fontsize=10)
+            axis.set_ylabel("rad")
+    for axis in axes[-1]:
+        axis.set_xlabel(xlabel)
+    return figure, axes
+
+
+def _label(group: object) -> str:
+    return f"controller {group}" if group != "base" else "base scenario"
+
+
+def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str) -> list[Path]:
+    """Write rmse_distribution.png and, if the model error varies, rmse_vs_model_error.png."""
+    out_dir = Path(out_dir)
+    groups = _groups(outcomes)
+    if not groups:
+        return []
+    failed = sum(not outcome.ok for outcome in outcomes)
+    note = f"{len(outcomes) - failed} runs" + (f", {failed} failed runs left out" if failed else "")
+    written = []
+
+    figure, axes = _figure(f"Tracking RMSE per controller ({note})", "")
+    for row, (metric, _) in enumerate(METRICS):
+        for column, joint in enumerate(JOINTS):
+            data = [[o.metrics[f"{metric}[{joint}]"] for o in runs] for runs in groups.values()]
+            axes[row][column].boxplot(data, tick_labels=[_label(g) for g in groups], whis=(0, 100))
+    written.append(out_dir / "rmse_distribution.png")
+    figure.savefig(written[-1], dpi=110)
+    plt.close(figure)
+
+    if not any(X_KEY in outcome.run.values for outcome in outcomes):
+        return written
+    figure, axes = _figure(f"Tracking RMSE against model error: median, band = min to max ({note})",
+                           "model error (Delta M / M)")
+    for row, (metric, _) in enumerate(METRICS):
+        for column, joint in enumerate(JOINTS):
+            axis = axes[row][column]
+            for group, runs in groups.items():
+                by_x: dict[float, list[float]] = {}
+                for o in runs:
+                    by_x.setdefault(o.run.values[X_KEY], []).append(o.metrics[f"{metric}[{joint}]"])
+                xs = sorted(by_x)
+                values = [np.array(by_x[x]) for x in xs]
+                line, = axis.plot(xs, [np.median(v) for v in values], "o-", label=_label(group))
+                axis.fill_between(xs, [v.min() for v in values], [v.max() for v in values],
+                                  color=line.get_color(), alpha=0.15)
+    axes[0][0].legend(fontsize=8)
+    written.append(out_dir / "rmse_vs_model_error.png")
+    figure.savefig(written[-1], dpi=110)
+    plt.close(figure)
+    return written

@@ -1,0 +1,212 @@
+"""Sweep files: which values a robustness study varies, checked before anything runs, and its runs.
+
+    [sweep]   scenario = "paper.toml"    the base scenario, relative to the sweep file
+              samples = 3                Monte Carlo samples per grid point (default 1)
+              seed = 2024                seeds the draws of [random] (required with [random])
+              band = 0.02                settling band of the metrics, rad (default 0.02)
+    [set]     "simulation.stop_time" = 5.0                 fixed overrides, as `--set`
+    [grid]    "controller.variant" = [1, 2, 3, 4]          every combination of these lists
+    [random]  "plant.q0[2]" = "uniform(-0.5, 0.5)"         one draw per sample: uniform(low, high),
+                                                           normal(mean, std)
+    [linked]  "plant.disturbance_amplitude[2]" = "plant.disturbance_amplitude[1]"
+                                                           takes the value of a grid or random key
+
+Runs are the grid's combinations (the first key varies slowest) times the samples. Sample s draws
+its [random] values, in the file's order, from a generator seeded with (seed, s) alone: every grid
+point sees the same draws (common random numbers, so controllers are compared on the same initial
+states), and adding samples does not change the earlier ones.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from orchestrator.scenario import ParameterValue, ScenarioError
+
+SECTIONS = ("sweep", "set", "grid", "random", "linked")
+SWEEP_KEYS = ("scenario", "samples", "seed", "band")
+#: name -> (parameter names, check of the parameters returning a problem or "")
+DISTRIBUTIONS = {
+    "uniform": (("low", "high"), lambda low, high: "" if low < high else "needs low < high"),
+    "normal": (("mean", "std"), lambda mean, std: "" if std > 0 else "needs std > 0"),
+}
+_CALL = re.compile(r"^\s*([A-Za-z_]\w*)\s*\((.*)\)\s*$")
+
+
+class SweepError(ScenarioError):
+    """A sweep file that cannot run; the message names the file, the key and what is wrong."""
+
+
+@dataclass(frozen=True)
+class Distribution:
+    name: str
+    arguments: tuple[float, ...]
+
+    def draw(self, rng) -> float:
+        """One draw from a numpy.random.Generator."""
+        return float(getattr(rng, self.name)(*self.arguments))
+
+    def __str__(self) -> str:
+        return f"{self.name}({', '.join(repr(a) for a in self.arguments)})"
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """One co-simulation of the sweep: its index, its Monte Carlo sample and the values it sets."""
+
+    index: int
+    sample: int
+    values: dict[str, ParameterValue]    # varied key -> value, linked keys included
+
+    def overrides(self) -> list[str]:
+        """The values as `--set` assignments for Scenario.with_overrides."""
+        return [f"{key}={toml_literal(value)}" for key, value in self.values.items()]
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    source: Path
+    scenario: Path                         # the base scenario file
+    fixed: dict[str, ParameterValue]       # [set]
+    grid: dict[str, list[ParameterValue]]
+    random: dict[str, Distribution]
+    linked: dict[str, str]                 # key -> the grid or random key whose value it takes
+    samples: int = 1
+    seed: int | None = None
+    band: float = 0.02
+
+    @property
+    def name(self) -> str:
+        return self.source.stem
+
+    @property
+    def varied_keys(self) -> list[str]:
+        return [*self.grid, *self.random, *self.linked]
+
+    def fixed_overrides(self) -> list[str]:
+        return [f"{key}={toml_literal(value)}" for key, value in self.fixed.items()]
+
+    def draws(self, sample: int) -> dict[str, float]:
+        """The [random] values of one sample; they depend on the seed and the sample index only."""
+        if not self.random:
+            return {}
+        import numpy as np
+
+        rng = np.random.default_rng([self.seed, sample])
+        return {key: distribution.draw(rng) for key, distribution in self.random.items()}
+
+    def runs(self) -> list[SweepRun]:
+        draws = [self.draws(sample) for sample in range(self.samples)]
+        runs = []
+        for combination in itertools.product(*self.grid.values()):
+            for sample in range(self.samples):
+                values = {**dict(zip(self.grid, combination)), **draws[sample]}
+                values.update({key: values[source] for key, source in self.linked.items()})
+                runs.append(SweepRun(len(runs), sample, values))
+        return runs
+
+
+def toml_literal(value: ParameterValue | list) -> str:
+    """The TOML text of a value; floats by repr, which reads back bit for bit."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_literal(item) for item in value) + "]"
+    raise TypeError(f"{value!r} has no TOML form here")
+
+
+def parse_distribution(text: object, where: str) -> Distribution:
+    """'uniform(-0.5, 0.5)' -> Distribution('uniform', (-0.5, 0.5)), or a SweepError saying why not."""
+    known = ", ".join(f"{name}({', '.join(args)})" for name, (args, _) in DISTRIBUTIONS.items())
+    match = _CALL.match(text) if isinstance(text, str) else None
+    if not match or match.group(1) not in DISTRIBUTIONS:
+        raise SweepError(f"{where} = {text!r} is not a known distribution (known: {known})")
+    name, argument_text = match.groups()
+    names, check = DISTRIBUTIONS[name]
+    try:
+        arguments = tuple(float(part) for part in argument_text.split(",")) if argument_text.strip() else ()
+    except ValueError:
+        raise SweepError(f"{where} = {text!r}: the arguments of {name} must be numbers") from None
+    if len(arguments) != len(names):
+        raise SweepError(f"{where} = {text!r}: {name} takes {len(names)} numbers ({', '.join(names)})")
+    if not all(math.isfinite(a) for a in arguments):
+        raise SweepError(f"{where} = {text!r}: the arguments must be finite")
+    problem = check(*arguments)
+    if problem:
+        raise SweepError(f"{where} = {text!r}: {name} {problem}")
+    return Distribution(name, arguments)
+
+
+def _is_scalar(value: object) -> bool:
+    return isinstance(value, (bool, int, float, str))
+
+
+def load_sweep(path: Path | str) -> SweepSpec:
+    """Read and check a sweep file; nothing about the FMUs is checked here (see check_against)."""
+    path = Path(path)
+    if not path.is_file():
+        raise SweepError(f"sweep file {str(path)!r} not found")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise SweepError(f"{path}: not valid TOML: {error}") from None
+    unknown = sorted(set(data) - set(SECTIONS))
+    if unknown:
+        raise SweepError(f"{path}: unknown section(s) {', '.join(unknown)} (known: {', '.join(SECTIONS)})")
+    for section in SECTIONS:
+        if not isinstance(data.get(section, {}), dict):
+            raise SweepError(f"{path}: {section} must be a table [{section}]")
+    header = data.get("sweep", {})
+    unknown = sorted(set(header) - set(SWEEP_KEYS))
+    if unknown:
+        raise SweepError(f"{path}: unknown key(s) sweep.{', sweep.'.join(unknown)} (known: {', '.join(SWEEP_KEYS)})")
+    if not isinstance(header.get("scenario"), str):
+        raise SweepError(f'{path}: sweep.scenario = "FILE.toml" (the base scenario) is missing')
+    samples = header.get("samples", 1)
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise SweepError(f"{path}: sweep.samples = {samples!r} must be an integer >= 1")
+    seed = header.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise SweepError(f"{path}: sweep.seed = {seed!r} must be an integer >= 0")
+    band = header.get("band", 0.02)
+    if isinstance(band, bool) or not isinstance(band, (int, float)) or not band > 0 or not math.isfinite(band):
+        raise SweepError(f"{path}: sweep.band = {band!r} must be a finite number > 0 (rad)")
+
+    fixed, grid, linked = data.get("set", {}), data.get("grid", {}), data.get("linked", {})
+    random = {key: parse_distribution(text, f"{path}: random.{key!r}")
+              for key, text in data.get("random", {}).items()}
+    seen: dict[str, str] = {}
+    for section, keys in (("set", fixed), ("grid", grid), ("random", random), ("linked", linked)):
+        for key in keys:
+            instance, _, name = key.partition(".")
+            if not instance or not name:
+                raise SweepError(f"{path}: {section}.{key!r} is not of the form INSTANCE.NAME")
+            if key in seen:
+                raise SweepError(f"{path}: {key!r} is in both [{seen[key]}] and [{section}]")
+            seen[key] = section
+    for key, value in fixed.items():
+        if not (_is_scalar(value) or isinstance(value, list)):
+            raise SweepError(f"{path}: set.{key!r} = {value!r} must be a value, as in --set")
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values or not all(_is_scalar(v) for v in values):
+            raise SweepError(f"{path}: grid.{key!r} = {values!r} must be a non-empty list of values")
+    for key, source in linked.items():
+        if source not in grid and source not in random:
+            raise SweepError(f"{path}: linked.{key!r} = {source!r} must name a key of [grid] or [random]")
+    if random and seed is None:
+        raise SweepError(f"{path}: [random] needs sweep.seed = N so that the draws are reproducible")
+    if samples > 1 and not random:
+        raise SweepError(f"{path}: sweep.samples = {samples} repeats identical runs: it needs a [random] table")
+    if not grid and not random:
+        raise SweepError(f"{path}: nothing is varied: give a [grid] or a [random] table")
+    return SweepSpec(source=path, scenario=path.parent / header["scenario"], fixed=dict(fixed), grid=dict(grid),
+                     random=random, linked=dict(linked), samples=samples, seed=seed, band=float(band))

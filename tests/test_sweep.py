@@ -1,0 +1,145 @@
+"""Sweeps: the sweep file is checked before anything runs, and a sweep on a 2-worker Dask cluster gives
+each run's metrics bit for bit as a sequential in-process run, with bad samples recorded as failed."""
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from orchestrator.cli import main
+from orchestrator.master import Master
+from orchestrator.metrics import joint_metrics
+from orchestrator.result import read_csv
+from orchestrator.scenario import ScenarioError
+from orchestrator.sweep import check_keys
+from orchestrator.sweep_spec import SweepError, load_sweep
+
+from helpers import PAPER
+
+# 2 controllers x 4 disturbance offsets on joint 2 = 8 runs of 1.2 s (long enough for the observer
+# metric, which starts at t = 1 s). Offset 1e5 N.m drives the arm past the plant's divergence limit
+# within a few steps (a failure inside the FMU, mid-run); nan is refused before the run starts.
+SWEEP = f"""
+[sweep]
+scenario = {str(PAPER)!r}
+seed = 11
+
+[set]
+"simulation.stop_time" = 1.2
+
+[grid]
+"controller.variant" = [1, 4]
+"plant.disturbance_offset[2]" = [0.0, 1.0, 1e5, nan]
+
+[random]
+"plant.q0[2]" = "uniform(-0.5, 0.5)"
+
+[linked]
+"plant.disturbance_offset[1]" = "plant.disturbance_offset[2]"
+"""
+METRICS = ("rmse", "rmse_after_transient", "settling_time", "peak_torque", "observer_error_rms")
+VARIED = ("controller.variant", "plant.disturbance_offset[2]", "plant.q0[2]", "plant.disturbance_offset[1]")
+
+
+def _write(tmp_path, text: str, name: str = "sweep.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_dir, paper_scenario):
+    out = tmp_path / "out"
+    code = main(["sweep", str(_write(tmp_path, SWEEP)), "--fmu-dir", str(fmu_dir), "--out", str(out),
+                 "--workers", "2", "--save-results", "--no-progress"])
+    assert code == 0
+    rows = list(csv.DictReader((out / "runs.csv").open()))
+    assert [int(row["run"]) for row in rows] == list(range(8))
+    outcomes = {(row["controller.variant"], row["plant.disturbance_offset[2]"]): row["outcome"] for row in rows}
+    assert outcomes == {(v, d): "failed" if d in ("100000.0", "nan") else "ok"
+                        for v in ("1", "4") for d in ("0.0", "1.0", "100000.0", "nan")}
+    for row in rows:
+        if row["plant.disturbance_offset[2]"] == "nan":
+            assert "disturbance_offset[" in row["error"] and "nan is not finite" in row["error"]
+        elif row["outcome"] == "failed":
+            assert "FMU 'plant'" in row["error"] and "doStep" in row["error"]
+            partial = read_csv(out / "runs" / f"run_{row['run']}" / "result.csv")
+            assert 1 <= partial.rows < 1201            # a full run has 1.2 s / 1 ms + 1 rows
+    # One sample, so every grid point gets the same draw (common random numbers) inside the stated range.
+    draws = {row["plant.q0[2]"] for row in rows}
+    assert len(draws) == 1 and -0.5 < float(draws.pop()) < 0.5
+
+    metric_columns = [f"{name}[{joint}]" for joint in (1, 2) for name in METRICS]
+    assert set(metric_columns) <= set(rows[0])
+    for row in rows:
+        if row["outcome"] != "ok":
+            continue
+        # The same scenario run sequentially here, from the values runs.csv reports (floats are
+        # written by repr, so the text reads back to the same double).
+        scenario = paper_scenario.with_overrides(
+            ["simulation.stop_time=1.2", *(f"{key}={row[key]}" for key in VARIED)])
+        result = Master(scenario).run()
+        expected = {f"{name}[{m.joint}]": getattr(m, name) for m in joint_metrics(result) for name in METRICS}
+        assert {name: float(row[name]).hex() for name in metric_columns} == \
+               {name: value.hex() for name, value in expected.items()}
+        assert all(math.isfinite(float(row[f"rmse[{joint}]"])) for joint in (1, 2))
+        saved = read_csv(out / "runs" / f"run_{row['run']}" / "result.csv")
+        assert saved.names == result.names and np.array_equal(saved.values, result.values)
+    assert (out / "rmse_distribution.png").stat().st_size > 0
+
+
+def test_draws_depend_only_on_seed_and_sample(tmp_path):
+    text = SWEEP.replace("seed = 11", "seed = 11\nsamples = 3")
+    runs = load_sweep(_write(tmp_path, text)).runs()
+    assert len(runs) == 2 * 4 * 3
+    again = load_sweep(_write(tmp_path, text, "b.toml")).runs()
+    assert [repr(run.values) for run in runs] == [repr(run.values) for run in again]    # repr: nan == nan
+    # The grid's first key varies slowest; every grid point sees the same three draws.
+    assert [run.values["controller.variant"] for run in runs] == [1] * 12 + [4] * 12
+    per_point = [[run.values["plant.q0[2]"] for run in runs[i:i + 3]] for i in range(0, 24, 3)]
+    assert all(draws == per_point[0] for draws in per_point) and len(set(per_point[0])) == 3
+    assert all(repr(run.values["plant.disturbance_offset[1]"]) == repr(run.values["plant.disturbance_offset[2]"])
+               for run in runs)
+    more = load_sweep(_write(tmp_path, text.replace("samples = 3", "samples = 5"), "c.toml"))
+    assert [more.draws(s) for s in range(3)] == [load_sweep(tmp_path / "sweep.toml").draws(s) for s in range(3)]
+    other = load_sweep(_write(tmp_path, text.replace("seed = 11", "seed = 12"), "d.toml"))
+    assert other.draws(0) != more.draws(0)
+
+
+HEAD = f"[sweep]\nscenario = {str(PAPER)!r}\n"
+
+
+@pytest.mark.parametrize("text, message", [
+    (HEAD + "runs = 3\n[grid]\n'plant.g' = [9.8]", "unknown key(s) sweep.runs"),
+    (HEAD + "[grids]\n'plant.g' = [9.8]", "unknown section(s) grids"),
+    (HEAD + "[grid]\n'plant.g' = []", "grid.'plant.g' = [] must be a non-empty list"),
+    (HEAD + "[grid]\n'plant.g' = 9.8", "grid.'plant.g' = 9.8 must be a non-empty list"),
+    (HEAD + "seed = 1\n[random]\n'plant.g' = 'gauss(9, 1)'", "'gauss(9, 1)' is not a known distribution"),
+    (HEAD + "seed = 1\n[random]\n'plant.g' = 'uniform(10, 9)'", "uniform needs low < high"),
+    (HEAD + "seed = 1\n[random]\n'plant.g' = 'normal(9.8)'", "normal takes 2 numbers (mean, std)"),
+    (HEAD + "seed = 1\n[random]\n'plant.g' = 'normal(9.8, -1)'", "normal needs std > 0"),
+    (HEAD + "[random]\n'plant.g' = 'uniform(9, 10)'", "[random] needs sweep.seed"),
+    (HEAD + "samples = 4\n[grid]\n'plant.g' = [9.8]", "sweep.samples = 4 repeats identical runs"),
+    (HEAD + "[grid]\n'plant.g' = [9.8]\n[linked]\n'plant.p1' = 'plant.p2'", "must name a key of [grid] or [random]"),
+    (HEAD + "[grid]\n'plant.g' = [9.8]\n[set]\n'plant.g' = 9.7", "'plant.g' is in both [set] and [grid]"),
+    (HEAD + "[set]\n'plant.g' = 9.7", "nothing is varied"),
+    (HEAD + "[grid]\ngravity = [9.8]", "grid.'gravity' is not of the form INSTANCE.NAME"),
+])
+def test_sweep_file_errors_name_the_key(tmp_path, text, message):
+    with pytest.raises(SweepError) as error:
+        load_sweep(_write(tmp_path, text))
+    assert message in str(error.value)
+
+
+@pytest.mark.parametrize("key, message", [
+    ("plant.gravity", "has no variable 'gravity'"),
+    ("arm.g", "unknown instance 'arm'"),
+    ("plant.q[1]", "q[1] is an 'output' variable of TwoLinkArm.fmu, not a parameter"),
+    ("simulation.stop", "unknown simulation key 'stop'"),
+])
+def test_varied_keys_are_checked_against_the_fmus_before_running(tmp_path, paper_scenario, key, message):
+    spec = load_sweep(_write(tmp_path, HEAD + f"[grid]\n{key!r} = [1.0]"))
+    with pytest.raises(ScenarioError) as error:      # a SweepError, or the master's own ScenarioError
+        check_keys(spec, paper_scenario)
+    assert message in str(error.value) and key.split(".")[1] in str(error.value)
