@@ -18,6 +18,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "orchestrator.ssp",
     "orchestrator.describe",
     "orchestrator.reproduce",
+    "orchestrator.sweep",
 )
 
 
