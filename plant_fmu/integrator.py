@@ -1,10 +1,13 @@
-"""Fixed-step classical Runge-Kutta (RK4) for a state held as a tuple of floats."""
+"""Fixed-step classical Runge-Kutta (RK4): for any state held as a tuple of floats, and for the
+two-joint mechanical state (q1, q2, dq1, dq2) the plant integrates."""
 from __future__ import annotations
 
 from typing import Callable, Sequence
 
 State = tuple[float, ...]
 Derivative = Callable[[float, State], State]
+#: (ddq1, ddq2) = acceleration(t, q1, q2, dq1, dq2) of a two-joint mechanical system.
+Acceleration = Callable[[float, float, float, float, float], tuple[float, float]]
 
 
 def rk4_step(derivative: Derivative, t: float, x: State, h: float) -> State:
@@ -32,3 +35,32 @@ def integrate_fixed_step(
     for i in range(substeps):
         state = rk4_step(derivative, t + i * h, state, h)
     return state
+
+
+def integrate_two_joints(
+    acceleration: Acceleration, t: float, x: Sequence[float], duration: float, substeps: int
+) -> State:
+    """integrate_fixed_step for x = (q1, q2, dq1, dq2) and dx/dt = (dq1, dq2, acceleration(t, q, dq)).
+
+    The same RK4 stages, operations and sub-step times as integrate_fixed_step (so the result is
+    bit-identical), written out for the four state components: the velocity part of each stage is
+    the previous stage's velocity, and no tuple is built between stages.
+    """
+    h = duration / substeps
+    half, sixth = 0.5 * h, h / 6.0
+    q1, q2, v1, v2 = x
+    for i in range(substeps):
+        start = t + i * h
+        middle = start + 0.5 * h
+        a1, b1 = acceleration(start, q1, q2, v1, v2)                                    # k1
+        q1_2, q2_2, v1_2, v2_2 = q1 + half * v1, q2 + half * v2, v1 + half * a1, v2 + half * b1
+        a2, b2 = acceleration(middle, q1_2, q2_2, v1_2, v2_2)                           # k2
+        q1_3, q2_3, v1_3, v2_3 = q1 + half * v1_2, q2 + half * v2_2, v1 + half * a2, v2 + half * b2
+        a3, b3 = acceleration(middle, q1_3, q2_3, v1_3, v2_3)                           # k3
+        q1_4, q2_4, v1_4, v2_4 = q1 + h * v1_3, q2 + h * v2_3, v1 + h * a3, v2 + h * b3
+        a4, b4 = acceleration(start + h, q1_4, q2_4, v1_4, v2_4)                        # k4
+        q1, q2, v1, v2 = (q1 + sixth * (v1 + 2.0 * v1_2 + 2.0 * v1_3 + v1_4),
+                          q2 + sixth * (v2 + 2.0 * v2_2 + 2.0 * v2_3 + v2_4),
+                          v1 + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+                          v2 + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4))
+    return (q1, q2, v1, v2)

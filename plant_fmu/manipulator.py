@@ -7,6 +7,7 @@ that the observer estimates is d = M0^-1 F_d with F_d = tau_d - Delta M ddq - De
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from plant_fmu.arm_dynamics import (
@@ -18,6 +19,7 @@ from plant_fmu.arm_dynamics import (
     solve_symmetric,
 )
 from plant_fmu.disturbance import ExternalDisturbance
+from plant_fmu.integrator import Acceleration
 
 
 @dataclass(frozen=True)
@@ -33,18 +35,45 @@ class Manipulator:
 
         M ddq + C dq + G = tau + tau_d  <=>  M0 ddq = (1 - model_error)(tau + tau_d) - C0 dq - G0.
         """
+        return self.held_torque_acceleration(tau)(t, q[0], q[1], dq[0], dq[1])
+
+    def held_torque_acceleration(self, tau: Vector2) -> Acceleration:
+        """acceleration(t, q1, q2, dq1, dq2) for the torque tau held: the integrator's inner loop.
+
+        M0 ddq = (1 - model_error)(tau + tau_d(t)) - C0(q, dq) dq - G0(q), with M0, C0, G0 written
+        out from arm_dynamics (inertia_matrix, coriolis_matrix, gravity_vector), tau_d from
+        ExternalDisturbance.torque and the 2x2 solve of solve_symmetric: the same floating-point
+        operations in the same order, so the result is bit-identical to composing those functions
+        (tests/test_fast_paths.py checks it), with the parameter products formed once and no tuples
+        or calls but the trigonometry. RK4 evaluates it 16 times per communication step.
+        """
+        arm, disturbance = self.arm, self.disturbance
         keep = 1.0 - self.model_error
-        tau_d = self.disturbance.torque(t)
-        bias = bias_torque(self.arm, q, dq)
-        rhs = (keep * (tau[0] + tau_d[0]) - bias[0], keep * (tau[1] + tau_d[1]) - bias[1])
-        return solve_symmetric(inertia_matrix(self.arm, q[1]), rhs)
+        tau1, tau2 = tau
+        p2, p3, p1_p2, twice_p3 = arm.p2, arm.p3, arm.p1 + arm.p2, 2.0 * arm.p3
+        p4_g, p5_g = arm.p4 * arm.g, arm.p5 * arm.g
+        (offset1, offset2), (amplitude1, amplitude2) = disturbance.offset, disturbance.amplitude
+        omega1, omega2 = 2.0 * math.pi * disturbance.frequency[0], 2.0 * math.pi * disturbance.frequency[1]
+        cos, sin = math.cos, math.sin
+
+        def acceleration(t: float, q1: float, q2: float, dq1: float, dq2: float) -> Vector2:
+            rhs1 = keep * (tau1 + (offset1 + amplitude1 * sin(omega1 * t)))        # (1 - e)(tau + tau_d)
+            rhs2 = keep * (tau2 + (offset2 + amplitude2 * sin(omega2 * t)))
+            c2, h = cos(q2), p3 * sin(q2)
+            gravity2 = p5_g * cos(q1 + q2)
+            rhs1 -= -h * dq2 * dq1 + -h * (dq1 + dq2) * dq2 + (p4_g * cos(q1) + gravity2)  # C0 dq + G0
+            rhs2 -= h * dq1 * dq1 + gravity2
+            m11, m12 = p1_p2 + twice_p3 * c2, p2 + p3 * c2                               # M0 (m22 = p2)
+            det = m11 * p2 - m12 * m12
+            return ((p2 * rhs1 - m12 * rhs2) / det, (m11 * rhs2 - m12 * rhs1) / det)
+
+        return acceleration
 
     def state_derivative(self, t: float, state: tuple[float, ...], tau: Vector2) -> tuple[float, ...]:
         """d/dt (q1, q2, dq1, dq2) for the torque tau held constant."""
-        q = (state[0], state[1])
-        dq = (state[2], state[3])
-        ddq = self.acceleration(t, q, dq, tau)
-        return (dq[0], dq[1], ddq[0], ddq[1])
+        q1, q2, dq1, dq2 = state
+        ddq1, ddq2 = self.held_torque_acceleration(tau)(t, q1, q2, dq1, dq2)
+        return (dq1, dq2, ddq1, ddq2)
 
     def lumped_disturbance(self, t: float, q: Vector2, dq: Vector2, ddq: Vector2) -> Vector2:
         """d = M0^-1 F_d, F_d = tau_d - Delta M ddq - Delta C dq - Delta G (eq. 7).

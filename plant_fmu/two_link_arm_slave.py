@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from fmu_support.parameter_spec import check_values
 from fmu_support.slave_base import ArmcosimSlave, all_finite
-from plant_fmu.integrator import integrate_fixed_step
+from plant_fmu.integrator import integrate_two_joints
 from plant_fmu.parameters import PLANT_PARAMETERS, manipulator_from_values
 
 #: |q| or |dq| beyond this is taken as divergence, not motion (rad, rad/s).
@@ -84,9 +84,7 @@ class TwoLinkArm(ArmcosimSlave):
             return f"the plant is at t = {self.time!r}, not at the requested t = {current_time!r}"
         if not all_finite(self.tau):
             return f"torque input tau = {self.tau!r} is not finite"
-        tau = (self.tau[0], self.tau[1])
-        model = self.model
-        state = integrate_fixed_step(lambda t, x: model.state_derivative(t, x, tau),
+        state = integrate_two_joints(self.model.held_torque_acceleration((self.tau[0], self.tau[1])),
                                      current_time, self.state, step_size,
                                      int(self.parameter_values["substeps"]))
         if not all_finite(state) or max(abs(v) for v in state) > DIVERGENCE_LIMIT:
