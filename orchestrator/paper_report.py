@@ -147,24 +147,24 @@ def _resolutions(scenario: Scenario, table: Table1, controller: dict, plant: dic
     ]
 
 
-def _start_value(variable):
-    text = variable.start
-    return int(text) if variable.type == "Integer" else text == "true" if variable.type == "Boolean" else \
-        float(text) if variable.type == "Real" else text
+def parameters_used(scenario: Scenario, reported: dict[int, dict[str, dict[str, object]]]
+                    ) -> dict[str, dict[str, tuple[object, str, object]]]:
+    """instance -> parameter -> (value, where it came from, model variable), every parameter of every FMU.
 
-
-def parameters_used(scenario: Scenario) -> dict[str, dict[str, tuple[object, str, object]]]:
-    """instance -> parameter -> (value the runs used, where it came from, the FMU's model variable)."""
+    reported: per controller variant, Master.parameters_used() of its run, i.e. the values the
+    initialised FMUs reported back through FMI. The values shown are those of controller 1's run;
+    the controller's `variant` lists every run's value."""
     used = {}
     for name, spec in scenario.instances.items():
         used[name] = {}
         for variable in read_model_description(str(spec.fmu)).modelVariables:
             if variable.causality != "parameter":
                 continue
-            if variable.name in spec.parameters:
-                used[name][variable.name] = (spec.parameters[variable.name], "scenario", variable)
-            else:
-                used[name][variable.name] = (_start_value(variable), "FMU default", variable)
+            value = reported[1][name][variable.name]
+            if name == "controller" and variable.name == "variant":
+                value = ", ".join(str(reported[v][name][variable.name]) for v in sorted(reported))
+            source = "scenario" if variable.name in spec.parameters else "FMU default"
+            used[name][variable.name] = (value, source, variable)
     return used
 
 
@@ -173,7 +173,7 @@ def _parameter_rows(used: dict[str, dict[str, tuple[object, str, object]]]) -> l
     for name, parameters in used.items():
         for parameter, (value, source, variable) in parameters.items():
             if name == "controller" and parameter == "variant":
-                value, source = "1, 2, 3, 4", "one run each"
+                source = "one run each"
             meaning = (variable.description or "").replace("|", "\\|")
             lines.append(f"| {name} | `{parameter}` | {value} | {variable.unit or ''} | {source} | {meaning} |")
     return lines
@@ -198,12 +198,15 @@ def _chattering_note(table: Table1, result: Result, step_size: float) -> str:
 
 
 def write_report(path: Path, scenario: Scenario, table: Table1, results: dict[int, Result],
-                 figures: list[Path], command: str, result_files: dict[int, Path]) -> Path:
-    """Write report.md beside the table and the figures (figure links are relative)."""
+                 reported: dict[int, dict[str, dict[str, object]]], figures: list[Path], command: str,
+                 result_files: dict[int, Path]) -> Path:
+    """Write report.md beside the table and the figures (figure links are relative).
+
+    reported: per controller variant, the parameter values its FMUs reported (Master.parameters_used())."""
     simulation = (f"start {scenario.start_time:g} s, stop {scenario.stop_time:g} s, step h = {scenario.step_size:g} s "
                   f"({scenario.step_count} steps), master algorithm {scenario.algorithm}, step order "
                   f"{', '.join(scenario.order)}")
-    used = parameters_used(scenario)
+    used = parameters_used(scenario, reported)
     controller, plant = ({k: v[0] for k, v in used[name].items()} for name in ("controller", "plant"))
     fmus = ", ".join(f"`{name}`: {spec.fmu.name}" for name, spec in scenario.instances.items())
     sections = [
@@ -224,7 +227,8 @@ def write_report(path: Path, scenario: Scenario, table: Table1, results: dict[in
         "## The controllers",
         "",
         *[f"- **controller {c}**: {text} (`controller.variant = {c}`); recorded outputs in "
-          f"`{result_files[c].name}`" for c, text in CONTROLLERS.items() if c in result_files],
+          f"`{result_files[c].name}`, run record `{result_files[c].stem.replace('_result', '_run')}.json`"
+          for c, text in CONTROLLERS.items() if c in result_files],
         "",
         "## Table 1, ours beside the paper's",
         "",
@@ -254,7 +258,9 @@ def write_report(path: Path, scenario: Scenario, table: Table1, results: dict[in
         "",
         *_resolutions(scenario, table, controller, plant),
         "",
-        "Every parameter, as the runs used it (after `--set` overrides):",
+        "Every parameter, as the initialised FMUs reported it back through FMI (controller 1's run; the runs "
+        "differ only in `variant`). \"scenario\" marks values the scenario file or a `--set` override gave; "
+        "`controllerN_run.json` holds the same for each run, with the software versions:",
         "",
         *_parameter_rows(used),
         "",
