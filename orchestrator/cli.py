@@ -22,10 +22,11 @@ COMMAND_MODULES: tuple[str, ...] = (
 )
 
 
-def add_scenario_options(parser: argparse.ArgumentParser) -> None:
-    """Options shared by every command that runs a scenario."""
-    parser.add_argument("scenario", nargs="?", type=Path, default=DEFAULT_SCENARIO,
-                        help=f"scenario TOML file (default: {DEFAULT_SCENARIO})")
+def add_scenario_options(parser: argparse.ArgumentParser, scenario_file: bool = True) -> None:
+    """Options shared by every command that runs a scenario (scenario_file: the positional SCENARIO too)."""
+    if scenario_file:
+        parser.add_argument("scenario", nargs="?", type=Path, default=DEFAULT_SCENARIO,
+                            help=f"scenario TOML file (default: {DEFAULT_SCENARIO})")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a value: INSTANCE.PARAMETER=VALUE (e.g. controller.variant=3, "
                              "plant.q0[2]=0.5) or simulation.KEY=VALUE; repeatable; VALUE is TOML")
@@ -88,11 +89,7 @@ def command_build(args: argparse.Namespace) -> int:
 
 
 def command_run(args: argparse.Namespace) -> int:
-    from orchestrator.figures import write_figures
-    from orchestrator.master import CoSimulationError
-    from orchestrator.metrics import joint_metrics, metrics_table
-
-    from orchestrator.master import Master
+    from orchestrator.master import CoSimulationError, Master
     from orchestrator.run_record import run_record, write_run_record
 
     scenario = prepare_scenario(args)
@@ -113,6 +110,9 @@ def command_run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
     path = result.write_csv(out_dir / "result.csv")
     write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result))
+    from orchestrator.figures import write_figures          # matplotlib: only once there is something to draw
+    from orchestrator.metrics import joint_metrics, metrics_table
+
     print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}; "
           f"results in {path}")
     try:
