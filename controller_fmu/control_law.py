@@ -28,9 +28,9 @@ from plant_fmu.arm_dynamics import (
 )
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)        # not frozen: a frozen dataclass costs 2 us more to build, every sample
 class ControlOutput:
-    """What one sample of the law produces, per joint."""
+    """What one sample of the law produces, per joint (not modified once built)."""
 
     torque: Vector2
     tracking_error: Vector2
@@ -63,11 +63,17 @@ class FoNftsmLaw:
         self.switching_integral = [0.0, 0.0]        # int_0^t k2 sign(s) dt of eq. 12
         self.previous_fractional = [0.0, 0.0]       # D^a e of the previous sample (derived form)
         self.samples = 0
+        # Products of gains used every sample, formed once (the same doubles as formed inline).
+        self._m1_l1 = gains.m1 * gains.l1
+        self._m2_l2 = gains.m2 * gains.l2
+        self._equivalent_scale = 1.0 / (gains.l2 * gains.m2)
 
     def step(self, step: float, q: Vector2, dq: Vector2, q_ref: Vector2, dq_ref: Vector2,
              ddq_ref: Vector2) -> ControlOutput:
         """Sample the measurements and reference at t_k; return the torque to hold until t_k + h."""
         g = self.gains
+        m1, m2, l1, l2, k4 = g.m1, g.m2, g.l1, g.l2, g.k4
+        fractional_surface, compensates = g.fractional_surface, g.compensates_disturbance
         error = (q_ref[0] - q[0], q_ref[1] - q[1])                       # eq. 8
         error_rate = (dq_ref[0] - dq[0], dq_ref[1] - dq[1])
         fractional = self.fractional.update(error, step)                 # D^a e
@@ -77,15 +83,15 @@ class FoNftsmLaw:
         commanded = [0.0, 0.0]        # the bracket of eq. 29: ddq_d + R + E - d_hat
         for i in range(2):
             e, de = error[i], error_rate[i]
-            if g.fractional_surface:
-                s = fractional[i] + g.m1 * sig(e, g.l1) + g.m2 * sig(de, g.l2)           # eq. 10
+            if fractional_surface:
+                s = fractional[i] + m1 * sig(e, l1) + m2 * sig(de, l2)                   # eq. 10
                 equivalent = self._fo_equivalent(e, de, fractional[i], step, i)
             else:
-                s = de + g.m1 * sig(e, g.l1)                                             # NTSM
-                equivalent = g.m1 * g.l1 * de * abs(e) ** (g.l1 - 1.0)                   # eq. 37
+                s = de + m1 * sig(e, l1)                                                 # NTSM
+                equivalent = self._m1_l1 * de * abs(e) ** (l1 - 1.0)                    # eq. 37
             reaching = (self.k1_hat[i] * sig(s, 0.5) + self.switching_integral[i]      # eq. 12
-                        + self.k3_hat[i] * s + g.k4 * sign(s))
-            compensation = d_hat[i] if g.compensates_disturbance else 0.0
+                        + self.k3_hat[i] * s + k4 * sign(s))
+            compensation = d_hat[i] if compensates else 0.0
             commanded[i] = ddq_ref[i] + reaching + equivalent - compensation
             surface[i] = s
 
@@ -127,22 +133,24 @@ class FoNftsmLaw:
     def _fo_equivalent(self, e: float, de: float, fractional: float, step: float, joint: int) -> float:
         """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, PAPER-NOTES 3)."""
         g = self.gains
-        scale = 1.0 / (g.l2 * g.m2)
+        scale = self._equivalent_scale                                   # 1 / (l2 m2)
         if g.equivalent_form == 1:
-            return scale * sig(de, 2.0 - g.l2) * (fractional + g.m1 * g.l1 * abs(e) ** (g.l1 - 1.0))
+            return scale * sig(de, 2.0 - g.l2) * (fractional + self._m1_l1 * abs(e) ** (g.l1 - 1.0))
         # D^(a+1) e as the backward difference of D^a e (zero at the first sample, which avoids
         # the impulse a Grunwald-Letnikov D^(a+1) gives to the initial error).
         fractional_rate = 0.0 if self.samples == 0 else (fractional - self.previous_fractional[joint]) / step
         floored = max(abs(de), g.de_floor)
-        return scale * floored ** (1.0 - g.l2) * (fractional_rate + g.m1 * g.l1 * abs(e) ** (g.l1 - 1.0) * de)
+        return scale * floored ** (1.0 - g.l2) * (fractional_rate + self._m1_l1 * abs(e) ** (g.l1 - 1.0) * de)
 
     def _advance(self, step: float, surface: list[float], error_rate: Vector2) -> None:
         """Explicit Euler for the integral term of eq. 12 and the adaptive laws eq. 13-14."""
         g = self.gains
+        step_k2, step_eta1, step_eta2, exponent = step * g.k2, step * g.eta1, step * g.eta2, g.l2 - 1.0
+        adaptive, integral, k1_hat, k3_hat = g.adaptive, self.switching_integral, self.k1_hat, self.k3_hat
         for i in range(2):
             s = surface[i]
-            self.switching_integral[i] += step * g.k2 * sign(s)
-            if g.adaptive:
-                common = g.m2 * g.l2 * abs(error_rate[i]) ** (g.l2 - 1.0)
-                self.k1_hat[i] += step * g.eta1 * common * abs(s) ** 1.5                  # eq. 13
-                self.k3_hat[i] += step * g.eta2 * common * s * s                          # eq. 14
+            integral[i] += step_k2 * sign(s)
+            if adaptive:
+                common = self._m2_l2 * abs(error_rate[i]) ** exponent
+                k1_hat[i] += step_eta1 * common * abs(s) ** 1.5                              # eq. 13
+                k3_hat[i] += step_eta2 * common * s * s                                      # eq. 14

@@ -42,12 +42,15 @@ class GrunwaldLetnikovDerivative:
     def update(self, sample: Sequence[float], step: float) -> list[float]:
         """Append the sample at t_k and return D^order at t_k for each channel."""
         n = self.memory_length
-        self._position = (self._position + 1) % n
-        column = np.asarray(sample, dtype=float)
-        self._history[:, self._position] = column
-        self._history[:, self._position + n] = column
-        window = self._history[:, self._position + 1 : self._position + 1 + n]
-        return (window @ self._weights_oldest_first * step ** (-self.order)).tolist()
+        position = self._position = (self._position + 1) % n
+        history = self._history
+        for channel, value in enumerate(sample):      # element stores: cheaper than array copies for 2
+            history[channel, position] = history[channel, position + n] = value
+        window = history[:, position + 1 : position + 1 + n]
+        # The sum stays one matrix-vector product (its rounding is that of the BLAS kernel); the
+        # scaling by h^-a is the same double multiplication on Python floats, without an array.
+        scale = step ** (-self.order)
+        return [weighted * scale for weighted in (window @ self._weights_oldest_first).tolist()]
 
     def state(self) -> dict:
         """Everything needed to continue identically (for FMU state save and restore)."""

@@ -54,17 +54,18 @@ class DisturbanceObserver:
             st.velocity_estimate = list(dq)
             st.started = True
             return list(st.disturbance_estimate)
+        b1, b2, h1, h2, step_v = g.b1, g.b2, g.h1, g.h2, step * g.v
+        m_hat, z, s_a_of, d_hat, b3_hat = (st.velocity_estimate, st.auxiliary, st.sliding_variable,
+                                           st.disturbance_estimate, st.switching_gain)
         for i in range(2):
-            st.velocity_estimate[i] += step * (st.disturbance_estimate[i] + st.nominal_acceleration[i])  # eq. 17
-            auxiliary = dq[i] - st.velocity_estimate[i]
-            s_a = (auxiliary - st.auxiliary[i]) / step                                    # eq. 16
-            st.auxiliary[i] = auxiliary
-            st.sliding_variable[i] = s_a
-            st.disturbance_estimate[i] += step * (                                        # eq. 18
-                g.b1 * sig(s_a, g.h1) + g.b2 * sig(s_a, g.h2) + st.switching_gain[i] * sign(s_a)
-            )
-            st.switching_gain[i] += step * g.v * abs(s_a)                                 # eq. 19
-        return list(st.disturbance_estimate)
+            m_hat[i] += step * (d_hat[i] + st.nominal_acceleration[i])                   # eq. 17
+            auxiliary = dq[i] - m_hat[i]
+            s_a = (auxiliary - z[i]) / step                                              # eq. 16
+            z[i] = auxiliary
+            s_a_of[i] = s_a
+            d_hat[i] += step * (b1 * sig(s_a, h1) + b2 * sig(s_a, h2) + b3_hat[i] * sign(s_a))  # eq. 18
+            b3_hat[i] += step_v * abs(s_a)                                               # eq. 19
+        return list(d_hat)
 
     def snapshot(self) -> dict:
         """The observer state as plain lists (for FMU state save and restore)."""
