@@ -34,6 +34,33 @@ def test_model_description_declares_units_and_origin(fmu_dir, name):
     assert outputs and all(v.unit for v in outputs if not v.name.startswith(("s[", "k1_hat", "k3_hat")))
 
 
+
+def _parameter_specs():
+    from controller_fmu.gains import CONTROLLER_PARAMETERS
+    from plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS
+    from trajectory_fmu.sine_trajectory_slave import TRAJECTORY_PARAMETERS
+
+    return {"TwoLinkArm.fmu": PLANT_PARAMETERS, "FoNftsmController.fmu": CONTROLLER_PARAMETERS + ARM_PARAMETERS,
+            "SineTrajectory.fmu": TRAJECTORY_PARAMETERS}
+
+
+@pytest.mark.parametrize("name", sorted(RECIPES))
+def test_model_description_declares_input_units_and_every_parameter_range(fmu_dir, name):
+    # A tool wiring the FMU sees units on every input and, on every parameter, exactly the bounds
+    # the FMU enforces: declared min (max) where the parameter table has a finite lower (upper) bound.
+    from fmpy import read_model_description
+
+    variables = {v.name: v for v in read_model_description(str(fmu_dir / name)).modelVariables}
+    inputs = [v for v in variables.values() if v.causality == "input"]
+    assert all(v.unit for v in inputs)
+    specs = _parameter_specs()[name]
+    assert {spec.name for spec in specs} == {n for n, v in variables.items() if v.causality == "parameter"}
+    for spec in specs:
+        declared = variables[spec.name]
+        assert (declared.min is not None, declared.max is not None) == \
+            (math.isfinite(spec.minimum), math.isfinite(spec.maximum)), spec.name
+        assert (declared.unit or "") == spec.unit, spec.name
+
 def _torque(t: float) -> tuple[float, float]:
     """A torque profile that excites both joints and the coupling."""
     return (30.0 * math.sin(2.0 * t) + 20.0, 8.0 * math.cos(3.0 * t))
