@@ -31,7 +31,7 @@ NAMESPACES = {
 OSP_ANNOTATION = "com.opensimulationplatform"
 ARMCOSIM_ANNOTATION = "org.armcosim.scenario"
 SSD_NAME = "SystemStructure.ssd"
-CONNECTOR_KINDS = {"input": "input", "output": "output", "parameter": "parameter"}
+CONNECTOR_KINDS = ("input", "output", "parameter")   # FMI causalities that are also SSP connector kinds
 TYPES = ("Real", "Integer", "Boolean", "String")
 
 for _prefix, _uri in NAMESPACES.items():
@@ -100,9 +100,9 @@ def _component(name: str, source: str, description, parameters: dict[str, object
     variables = {}
     for variable in description.modelVariables:
         variables[variable.name] = variable
-        kind = CONNECTOR_KINDS.get(variable.causality)
-        if kind and variable.type in TYPES:
-            connector = SubElement(connectors, _tag("ssd", "Connector"), {"name": variable.name, "kind": kind})
+        if variable.causality in CONNECTOR_KINDS and variable.type in TYPES:
+            connector = SubElement(connectors, _tag("ssd", "Connector"),
+                                   {"name": variable.name, "kind": variable.causality})
             SubElement(connector, _tag("ssc", variable.type))
     if parameters:
         bindings = SubElement(component, _tag("ssd", "ParameterBindings"))
