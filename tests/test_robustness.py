@@ -278,3 +278,39 @@ def test_failing_run_never_crashes_in_fresh_processes(tmp_path, fmu_dir, name):
     for completed in runs:
         assert completed.returncode == 1, f"exit {completed.returncode} (negative: a signal): {completed.stderr}"
         assert f"failed in doStep at t = {failed_at:g} s" in completed.stderr and cause in completed.stderr
+
+
+# ----- determinism and endurance ------------------------------------------------------------------
+def test_same_scenario_gives_bit_identical_files_run_after_run(tmp_path, fmu_dir):
+    # Two fresh processes, the installed entry point, a scenario with every FMU and both algorithms'
+    # default (Gauss-Seidel): result.csv and run.json must be byte for byte the same.
+    outputs = []
+    for index in range(2):
+        out = tmp_path / str(index)
+        completed = subprocess.run(_run(fmu_dir, out, "--stop", "0.2", "--set", "plant.q0[2]=0.5"), cwd=ROOT,
+                                   capture_output=True, text=True, timeout=300)
+        assert completed.returncode == 0, completed.stderr
+        outputs.append(((out / "result.csv").read_bytes(), (out / "run.json").read_bytes()))
+    assert outputs[0] == outputs[1]
+    assert outputs[0][0].count(b"\n") == 1 + 201
+
+
+CYCLES = int(os.environ.get("ARMCOSIM_CYCLES", "20"))      # CI; the full count is 500
+ENDURANCE = Path(__file__).with_name("endurance.py")
+#: The controller with a 100,000-sample GL memory holds 2 x 2 x 100,000 doubles = 3125 KiB of history:
+#: an instance that is never freed would grow memory by at least that much per cycle.
+ENDURANCE_CASES = {CONTROLLER: {"fo_memory_length": 100_000}, PLANT: {}, "SineTrajectory.fmu": {}}
+
+
+@pytest.mark.endurance
+@pytest.mark.parametrize("fmu", ENDURANCE_CASES)
+def test_many_instantiate_step_free_cycles_in_one_process(fmu_dir, fmu):
+    completed = subprocess.run([sys.executable, str(ENDURANCE), str(fmu_dir / fmu), str(CYCLES),
+                                json.dumps(ENDURANCE_CASES[fmu])], cwd=ROOT, capture_output=True, text=True,
+                               timeout=1800)
+    assert completed.returncode == 0, f"exit {completed.returncode} (negative: a signal): {completed.stderr}"
+    report = json.loads(completed.stdout)
+    print(report)                         # the memory growth, shown with pytest -s
+    # FMI-NOTES measured about 20 KiB per cycle lost in pythonfmu's wrapper itself; far below one
+    # controller history (3125 KiB), so 1024 KiB separates "instances are freed" from "they leak".
+    assert report["cycles"] == CYCLES and report["growth_per_cycle_kib"] < 1024
