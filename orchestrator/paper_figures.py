@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.figures import plt, save_figure, two_joint_figure
+from orchestrator.figures import save_figure, two_joint_figure
 from orchestrator.metrics import JOINTS, tracking_error
 from orchestrator.result import Result
 

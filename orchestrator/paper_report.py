@@ -38,7 +38,8 @@ def _claims(table: Table1, results: dict[int, Result]) -> list[str]:
                      f"{_holds(r1.rmse < r2.rmse < r3.rmse)} ({r1.rmse:.4f} < {r2.rmse:.4f} < {r3.rmse:.4f} rad).")
         lines.append(f"- Joint {joint}, controller 1 settles before controller 2: "
                      f"{_holds(r1.settling_time < r2.settling_time)} "
-                     f"({format_settling(r1.settling_time, stop)} s against {format_settling(r2.settling_time, stop)} s, "
+                     f"({format_settling(r1.settling_time, stop)} s against "
+                     f"{format_settling(r2.settling_time, stop)} s, "
                      f"a margin of {r2.settling_time - r1.settling_time:.3g} s"
                      f"; paper {row[(1, joint)].paper()[0]} s against {row[(2, joint)].paper()[0]} s).")
         lines.append(f"- Joint {joint}, controller 3 does not settle within the run (Table 1: >10 s): "
@@ -65,12 +66,25 @@ def _claims(table: Table1, results: dict[int, Result]) -> list[str]:
                      f"t > {table.observer_transient:g} s the RMS of d_hat - d is {error:.4f} rad/s^2, "
                      f"{100 * error / spread:.1f} % of the RMS variation of d itself ({spread:.3f} rad/s^2).")
     chatter = {c: [row[(c, j)].chattering for j in JOINTS] for c in CONTROLLERS}
+    flips = [_sign_flips_per_second(results[1], joint, after) for joint in JOINTS]
+    lower = [c for c in CONTROLLERS if c != 1 and all(chatter[c][j] < chatter[1][j] for j in range(len(JOINTS)))]
     lines.append("- Fig. 4 is said to show \"almost no chattering\" in controller 1's torque. Our measure (RMS step "
                  "change of tau after the transient, joint 1 / joint 2, N.m): "
                  + ", ".join(f"controller {c} {a:.3f} / {b:.3f}" for c, (a, b) in chatter.items())
-                 + ". The switching terms act on an s that hovers near zero, so the torque is visibly thick in "
-                   "Fig. 4 though bounded.")
+                 + f". Controller 1's sliding variable s changes sign {flips[0]:.0f} / {flips[1]:.0f} times per "
+                   f"second for t > {after:g} s, and each flip moves the switching terms of the law, so its torque "
+                   "is bounded and smooth at the scale of Fig. 4 but switches from sample to sample (Fig. 4's inset)"
+                 + (f"; by this measure it chatters more than controller{'s' * (len(lower) > 1)} "
+                    f"{' and '.join(map(str, lower))}." if lower else "."))
     return lines
+
+
+def _sign_flips_per_second(result: Result, joint: int, after: float) -> float:
+    """How often the controller's sliding variable s[joint] changes sign, per second, for t > after."""
+    late = result.times > after
+    sliding = np.sign(result.column(f"controller.s[{joint}]")[late])
+    duration = result.times[late][-1] - result.times[late][0]
+    return float(np.count_nonzero(sliding[1:] != sliding[:-1]) / duration)
 
 
 def _error_after_transient_share(result: Result, joint: int, transient: float) -> tuple[float, float]:
@@ -90,16 +104,17 @@ def _differences(table: Table1, results: dict[int, Result], controller: dict, pl
         f"**Joint 2 starts {e0:.3g} rad away from its reference.** The paper gives no initial state; we start "
         f"at rest at q(0) = [{plant['q0[1]']}, {plant['q0[2]']}] rad (PAPER-NOTES 10) while q_d2(0) = cos 0 = 1. "
         f"For controller 1, all but a fraction {late_share:.1e} of joint 2's sum of squared errors over the run "
-        f"accumulates before t = {table.transient:g} s, so its whole-run RMSE ({c1[1].metrics.rmse:.4f} rad) measures how fast that "
-        f"initial error is removed, not the tracking precision, and cannot approach the paper's "
+        f"accumulates before t = {table.transient:g} s, so its whole-run RMSE ({c1[1].metrics.rmse:.4f} rad) "
+        f"measures how fast that initial error is removed, not the tracking precision, and cannot approach the paper's "
         f"{c1[1].paper()[1]} rad, which implies a start close to the reference. After the transient the error is "
         f"{c1[1].metrics.rmse_after_transient:.2e} rad RMS. Joint 1 starts with e(0) = {e0_joint1:.3g} rad and "
         f"lands near Table 1 ({c1[0].metrics.rmse:.4f} against {c1[0].paper()[1]} rad).",
         f"**The arm of reference [33] is not given.** Plant and controller use the two-link model of Liu Jinkun's "
         f"sliding-mode textbook ({arm}; PAPER-NOTES 9), with the plant's true model the nominal one divided by "
-        f"1 - model_error = {1 - plant['model_error']:g}. In an independent simulation the RMSEs of "
-        "controllers 1 to 3 moved by less than 0.002 rad across textbook arms; controller 4's numbers and all "
-        "torques depend on the arm much more.",
+        f"1 - model_error = {1 - plant['model_error']:g}. PAPER-NOTES 9 reports from an independent simulation "
+        "that the RMSEs of controllers 1 to 3 move by less than 0.002 rad across textbook arms, while controller "
+        "4's numbers and all torques depend on the arm much more; `--set plant.p1=... --set controller.p1=...` "
+        "try another arm.",
         f"**The initial adaptive gains are not given.** We use k1_hat(0) = {controller['k1_hat0']} and "
         f"k3_hat(0) = {controller['k3_hat0']}, also controller 2's fixed gains (PAPER-NOTES 8). They set how "
         "fast the error falls in the first instants, hence the settling times and the whole-run RMSEs. "

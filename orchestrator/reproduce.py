@@ -43,7 +43,8 @@ def _check_arguments(args: argparse.Namespace) -> None:
     for assignment in args.overrides:
         if assignment.partition("=")[0].strip() == "controller.variant":
             raise ScenarioError(f"--set {assignment!r}: reproduce runs controller.variant = "
-                                f"{', '.join(map(str, CONTROLLER_VARIANTS))} itself; use `armcosim run` for one controller")
+                                f"{', '.join(map(str, CONTROLLER_VARIANTS))} itself; use `armcosim run` for one "
+                                "controller")
 
 
 def command_line(args: argparse.Namespace) -> str:
