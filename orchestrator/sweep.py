@@ -35,7 +35,7 @@ _ONE_RUN_AT_A_TIME = threading.Lock()     # a worker with several threads still 
 
 @dataclass(frozen=True)
 class FmuFiles:
-    """The FMU files of a scenario as bytes, written once per worker process into its temp dir."""
+    """The FMU files of a scenario as bytes, written once per worker process into its own directory."""
 
     contents: dict[str, bytes]            # path on the submitting machine -> file bytes
 
@@ -51,13 +51,23 @@ class FmuFiles:
 
 
 def _local_copy(name: str, content: bytes) -> Path:
-    path = Path(tempfile.gettempdir()) / "armcosim-sweep-fmus" / hashlib.sha256(content).hexdigest()[:16] / name
+    path = _scratch_dir() / "armcosim-fmus" / hashlib.sha256(content).hexdigest()[:16] / name
     if not path.is_file():
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = path.with_name(f"{name}.{os.getpid()}.part")
         partial.write_bytes(content)
-        os.replace(partial, path)          # atomic: workers of one machine may race here
+        os.replace(partial, path)          # atomic: never a half-written FMU under the final name
     return path
+
+
+def _scratch_dir() -> Path:
+    """The Dask worker's own directory (removed with the worker), or the temp dir outside a worker."""
+    try:
+        from distributed import get_worker
+
+        return Path(get_worker().local_directory)
+    except (ImportError, ValueError):      # ValueError: not running in a Dask worker
+        return Path(tempfile.gettempdir())
 
 
 @dataclass
@@ -237,8 +247,7 @@ def command_sweep(args: argparse.Namespace) -> int:
 
     spec = load_sweep(args.sweep)
     base = prepare_scenario(argparse.Namespace(**{
-        **vars(args), "scenario": spec.scenario, "overrides": spec.fixed_overrides() + args.overrides,
-        "stop": None, "step": None, "algorithm": None}))
+        **vars(args), "scenario": spec.scenario, "overrides": spec.fixed_overrides() + args.overrides}))
     out_dir = args.out or Path("results") / spec.name
     outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress)
     failed = [outcome for outcome in outcomes if not outcome.ok]
@@ -252,6 +261,8 @@ def command_sweep(args: argparse.Namespace) -> int:
 
 
 def register(commands) -> None:
+    from orchestrator.cli import add_scenario_options
+
     sweep = commands.add_parser(
         "sweep", help="run a parameter / Monte Carlo sweep on Dask and write runs.csv and plots",
         description="Run every co-simulation of a sweep file (a base scenario, [grid] lists and [random] "
@@ -265,11 +276,5 @@ def register(commands) -> None:
     sweep.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on an existing Dask cluster (e.g. tcp://HOST:8786) instead of a local one")
     sweep.add_argument("--save-results", action="store_true", help="also write runs/run_N/result.csv per run")
-    sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a value of the base scenario for every run (after the sweep's [set])")
-    sweep.add_argument("--fmu-dir", type=Path, default=Path("fmus"),
-                       help="where bare FMU names of the base scenario live (default: fmus)")
-    sweep.add_argument("--no-build", action="store_true", help="do not build missing or outdated FMUs first")
-    sweep.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                       help="show a progress bar (default: only on a terminal)")
+    add_scenario_options(sweep, scenario_file=False)   # --set, --stop, ... apply to every run, after [set]
     sweep.set_defaults(handler=command_sweep)
