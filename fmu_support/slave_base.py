@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import traceback
+from functools import partial
 from typing import Callable, Iterable, Sequence
 from xml.etree.ElementTree import Element, SubElement
 
@@ -38,6 +39,10 @@ class ArmcosimSlave(Fmi2Slave):
         self.parameter_values: dict[str, float] = {}
         self.failed = False          # set once a fatal problem was logged; every later step refuses
         self.start_time = 0.0
+        # The fast paths of get_real / set_real (see there): value reference -> zero-argument
+        # getter of a Real variable, and value reference -> (list, index) of a Real input.
+        self._real_getters: dict[int, Callable[[], float]] = {}
+        self._input_slots: dict[int, tuple[list[float], int]] = {}
 
     # ----- registration -------------------------------------------------------------------
     def register_parameters(self, specs: Iterable[ParameterSpec]) -> None:
@@ -45,14 +50,17 @@ class ArmcosimSlave(Fmi2Slave):
         for spec in specs:
             self.parameter_values[spec.name] = spec.default
             kind = Integer if spec.integer else Real
-            self.register_variable(kind(
+            variable = kind(
                 spec.name,
                 causality=Fmi2Causality.parameter,
                 variability=Fmi2Variability.fixed,
                 description=f"{spec.description}; allowed {spec.range_text()}",
                 getter=lambda name=spec.name: self.parameter_values[name],
                 setter=lambda value, name=spec.name: self._set_parameter(name, value),
-            ))
+            )
+            self.register_variable(variable)
+            if kind is Real:
+                self._real_getters[variable.value_reference] = variable.getter
             attributes = {}
             if spec.unit:
                 attributes["unit"] = spec.unit
@@ -65,11 +73,13 @@ class ArmcosimSlave(Fmi2Slave):
     def register_inputs(self, base: str, values: list[float], unit: str, description: str) -> None:
         """Declare base[1] .. base[n] as continuous Real inputs stored in the list `values`."""
         for index in range(len(values)):
-            self._register_element(unit=unit, variable=Real(
+            variable = Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.input,
                 variability=Fmi2Variability.continuous, description=f"{description} (joint {index + 1})",
-                getter=lambda i=index: values[i],
-                setter=lambda value, i=index: self._set_input(values, i, value)))
+                getter=partial(values.__getitem__, index),
+                setter=lambda value, i=index: self._set_input(values, i, value))
+            self._register_element(unit=unit, variable=variable)
+            self._input_slots[variable.value_reference] = (values, index)
 
     def register_outputs(self, base: str, count: int, unit: str, description: str,
                          getter: Callable[[int], float]) -> None:
@@ -78,11 +88,36 @@ class ArmcosimSlave(Fmi2Slave):
             self._register_element(unit=unit, variable=Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.output,
                 variability=Fmi2Variability.continuous, initial=Fmi2Initial.calculated,
-                description=f"{description} (joint {index + 1})", getter=lambda i=index: getter(i)))
+                description=f"{description} (joint {index + 1})", getter=partial(getter, index)))
 
     def _register_element(self, variable: Real, unit: str) -> None:
         self.register_variable(variable)
         self._attributes[variable.name] = {"unit": unit} if unit else {}
+        self._real_getters[variable.value_reference] = variable.getter
+
+    # ----- value exchange: the calls a master makes every step ---------------------------------
+    # pythonfmu's get_real / set_real look up each variable, check its type and call its getter or
+    # setter one value at a time. These take the same values through tables built at registration.
+    # Any value reference outside the tables (not a Real, unknown, or a parameter being set) goes
+    # to pythonfmu's own method, which sets what it can and raises its TypeError naming the value
+    # reference, as before.
+    def get_real(self, vrs: list[int]) -> list[float]:
+        getters = self._real_getters
+        try:
+            return [getters[vr]() for vr in vrs]
+        except KeyError:
+            return super().get_real(vrs)
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        slots = self._input_slots
+        try:
+            targets = [slots[vr] for vr in vrs]
+        except KeyError:                      # parameters (their setters check) or a wrong reference
+            super().set_real(vrs, values)
+            return
+        for (stored, index), value in zip(targets, values):
+            stored[index] = value
+        self.inputs_changed()
 
     def _set_parameter(self, name: str, value: float) -> None:
         if self.initialized:
