@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import io
+import json
 import math
 
 import numpy as np
@@ -141,3 +142,16 @@ def test_torque_chattering_measures_step_to_step_jumps():
     # A smooth ramp of slope 40 N.m/s changes by 40 h per step, and only steps after t = 2 s count.
     ramp = np.where(time > 1.0, 40.0 * time, 0.0)
     assert torque_chattering(time, ramp, after=2.0) == pytest.approx(40 * h)
+
+
+def test_fmu_refusing_its_parameters_stops_before_any_step(fmu_dir, tmp_path, capsys):
+    # l1 > l2 is required by eq. 10; the controller FMU refuses at initialisation, which is bad input.
+    out = tmp_path / "out"
+    code = main(["reproduce", str(PAPER), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--out", str(out),
+                 "--set", "controller.l1=1.2", "--set", "controller.l2=1.5"])
+    assert code == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "controller 1" in err and "FoNftsmController.fmu" in err and "l1 = 1.2" in err
+    record = json.loads((out / "controller1_run.json").read_text())
+    assert record["outcome"]["status"] == "partial" and record["outcome"]["failed_in"] == "initialisation"
+    assert not (out / "table1.csv").exists()
