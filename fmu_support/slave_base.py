@@ -4,7 +4,9 @@ pythonfmu 0.7.0 writes only `start` for a variable and no UnitDefinitions or Ini
 (FMI-NOTES). This base records unit/min/max per variable and completes the model description in
 `to_xml`. It also keeps Python exceptions from escaping an FMI callback (an escaping exception
 becomes fmi2Fatal and later crashes the host, FMI-NOTES): `guarded_step` logs the cause with status
-error and returns False, which pythonfmu reports as fmi2Discard.
+error and returns False, which pythonfmu reports as fmi2Discard. A refusal at initialisation is
+logged the same way (pythonfmu ignores what exit_initialization_mode returns) and every later step
+is refused. fmi2GetFMUstate/SetFMUstate and serialization carry the whole internal state as JSON.
 """
 from __future__ import annotations
 

@@ -13,7 +13,8 @@ Semantics (also in the README):
 - Values move with one fmi2Set/fmi2Get call per FMU, direction and type per step, through
   value references resolved once and preallocated buffers.
 - Every instance is terminated and freed at the end, also after an error; a failure raises
-  CoSimulationError naming the FMU, the time and the cause, with the rows recorded so far.
+  CoSimulationError naming the FMU, the time and the cause, with the rows recorded so far. An FMU
+  that logs an error during exitInitializationMode fails the run there, before any step.
 """
 from __future__ import annotations
 
