@@ -75,7 +75,7 @@ class RunOutcome:
     run: SweepRun
     error: str = ""                                   # empty: the run succeeded
     metrics: dict[str, float] = dataclasses.field(default_factory=dict)
-    result: "Result | None" = None                      # only when asked; partial for a failed run
+    result: "Result | None" = None                    # only when asked; partial for a failed run
 
     @property
     def ok(self) -> bool:
@@ -135,8 +135,8 @@ def check_keys(spec: SweepSpec, base: Scenario) -> None:
                              f"{', '.join(master.instances)})")
         variable = master.instances[instance].variable(name, where)
         if variable.causality != "parameter":
-            raise SweepError(f"{where}: {name} is an {variable.causality!r} variable of {master.instances[instance].path.name}, "
-                             "not a parameter")
+            raise SweepError(f"{where}: {name} is an {variable.causality!r} variable of "
+                             f"{master.instances[instance].path.name}, not a parameter")
 
 
 def default_worker_count() -> int:

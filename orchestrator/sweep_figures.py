@@ -62,7 +62,8 @@ def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str) -> li
     for row, (metric, _) in enumerate(METRICS):
         for column, joint in enumerate(JOINTS):
             data = [[o.metrics[f"{metric}[{joint}]"] for o in runs] for runs in groups.values()]
-            axes[row][column].boxplot(data, tick_labels=[_label(g) for g in groups], whis=(0, 100))
+            axes[row][column].boxplot(data, whis=(0, 100))
+            axes[row][column].set_xticks(range(1, len(groups) + 1), [_label(g) for g in groups])
     written.append(out_dir / "rmse_distribution.png")
     figure.savefig(written[-1], dpi=110)
     plt.close(figure)
