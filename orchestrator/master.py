@@ -37,6 +37,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 from fmpy import calloc, free
+from fmpy.fmi1 import FMICallException
 
 from orchestrator.result import Result
 from orchestrator.scenario import Scenario, ScenarioError, split_reference
@@ -44,6 +45,7 @@ from orchestrator.scenario import Scenario, ScenarioError, split_reference
 LOG = logging.getLogger("armcosim.fmu")
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _PROBLEMS = ("discard", "error", "fatal")
+_WARNING = 1                # fmi2Warning: a status above it fails the call, as in fmpy's wrappers
 EXCHANGED_TYPES = {  # FMI type -> (ctypes value type, getter name, setter name, Python conversion)
     "Real": (ctypes.c_double, "fmi2GetReal", "fmi2SetReal", float),
     "Integer": (ctypes.c_int, "fmi2GetInteger", "fmi2SetInteger", int),
@@ -74,7 +76,8 @@ class _Channel:
     values: ctypes.Array
     view: np.ndarray          # numpy view on `values`
     positions: np.ndarray     # where the values live in the master's output vector
-    call: Callable
+    call: Callable            # the FMU's raw fmi2Get.../fmi2Set... (ctypes, status not checked)
+    function: str             # its FMI name, for errors
 
 
 @dataclass
@@ -89,6 +92,7 @@ class _Instance:
     outputs: list[_Channel] = field(default_factory=list)
     inputs: list[_Channel] = field(default_factory=list)
     instantiated: bool = False
+    do_step: Callable | None = None      # the FMU's raw fmi2DoStep (ctypes, status not checked)
     parameter_values: dict[str, object] = field(default_factory=dict)   # read back after initialisation
 
     def variable(self, name: str, where: str):
@@ -209,7 +213,7 @@ class Master:
                     for instance in order:
                         stage = ("doStep", instance, t)
                         _set(instance, current)
-                        instance.fmu.fmi2DoStep(instance.fmu.component, t, h, 1)
+                        _do_step(instance, t, h)
                         _get(instance, current)
                 else:
                     for instance in order:
@@ -217,7 +221,7 @@ class Master:
                         _set(instance, current)
                     for instance in order:
                         stage = ("doStep", instance, t)
-                        instance.fmu.fmi2DoStep(instance.fmu.component, t, h, 1)
+                        _do_step(instance, t, h)
                     for instance in order:
                         stage = ("doStep", instance, t)
                         _get(instance, current)
@@ -275,6 +279,7 @@ class Master:
                                           exchanged, getter=True)
         targets = [t for t in self.scenario.connections if split_reference(t)[0] == instance.name]
         instance.inputs = self._channels(instance, targets, exchanged, getter=False)
+        instance.do_step = _raw_function(instance.fmu, "fmi2DoStep")
 
     def _channels(self, instance: _Instance, refs: list[str], exchanged: list[str], getter: bool) -> list[_Channel]:
         grouped: dict[str, list[tuple[int, int]]] = {}
@@ -291,7 +296,8 @@ class Master:
                 values=values,
                 view=np.ctypeslib.as_array(values),
                 positions=np.array([position for _, position in pairs], dtype=int),
-                call=getattr(instance.fmu, get_name if getter else set_name),
+                call=_raw_function(instance.fmu, get_name if getter else set_name),
+                function=get_name if getter else set_name,
             ))
         return channels
 
@@ -364,16 +370,34 @@ def _parameter_values(instance: _Instance) -> dict[str, object]:
     return {v.name: values[v.name] for v in parameters}
 
 
+# The step loop calls the FMU's C functions directly (fmpy's wrappers add a Python call, argument
+# logging hooks and a status check per call) with preallocated arguments, and checks the status
+# itself, raising fmpy's own FMICallException as its wrappers do.
+def _raw_function(fmu: FMU2Slave, name: str) -> Callable:
+    """The ctypes function `name` of the FMU's library, with the argument types fmpy gave it."""
+    return getattr(fmu.dll, name)
+
+
 def _get(instance: _Instance, current: np.ndarray) -> None:
     for channel in instance.outputs:
-        channel.call(instance.fmu.component, channel.vrs, len(channel.vrs), channel.values)
+        status = channel.call(instance.fmu.component, channel.vrs, len(channel.vrs), channel.values)
+        if status > _WARNING:
+            raise FMICallException(function=channel.function, status=status)
         current[channel.positions] = channel.view
 
 
 def _set(instance: _Instance, current: np.ndarray) -> None:
     for channel in instance.inputs:
         channel.view[:] = current[channel.positions]
-        channel.call(instance.fmu.component, channel.vrs, len(channel.vrs), channel.values)
+        status = channel.call(instance.fmu.component, channel.vrs, len(channel.vrs), channel.values)
+        if status > _WARNING:
+            raise FMICallException(function=channel.function, status=status)
+
+
+def _do_step(instance: _Instance, t: float, h: float) -> None:
+    status = instance.do_step(instance.fmu.component, t, h, 1)
+    if status > _WARNING:
+        raise FMICallException(function="fmi2DoStep", status=status)
 
 
 def _check_value(variable, value, where: str) -> None:
