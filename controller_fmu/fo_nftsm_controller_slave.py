@@ -87,7 +87,7 @@ class FoNftsmController(ArmcosimSlave):
         output = self.law.step(step_size, tuple(i["q"]), tuple(i["dq"]), tuple(i["q_ref"]),
                                tuple(i["dq_ref"]), tuple(i["ddq_ref"]))
         produced = output.torque + output.disturbance_estimate + output.k1_hat + output.k3_hat
-        if not all_finite(produced) or max(abs(v) for v in produced) > DIVERGENCE_LIMIT:
+        if not all_finite(produced) or max(map(abs, produced)) > DIVERGENCE_LIMIT:
             return f"the control law diverged: tau = {output.torque!r}, d_hat = {output.disturbance_estimate!r}"
         self.output = output
         return None

@@ -280,4 +280,4 @@ def _declared_bound(bound: float, is_open: bool, inward: float, integer: bool) -
 
 
 def all_finite(values: Sequence[float]) -> bool:
-    return all(math.isfinite(v) for v in values)
+    return all(map(math.isfinite, values))

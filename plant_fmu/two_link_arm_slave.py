@@ -87,7 +87,7 @@ class TwoLinkArm(ArmcosimSlave):
         state = integrate_two_joints(self.model.held_torque_acceleration((self.tau[0], self.tau[1])),
                                      current_time, self.state, step_size,
                                      int(self.parameter_values["substeps"]))
-        if not all_finite(state) or max(abs(v) for v in state) > DIVERGENCE_LIMIT:
+        if not all_finite(state) or max(map(abs, state)) > DIVERGENCE_LIMIT:
             return f"the state diverged to (q, dq) = {state!r}"
         self.state = state
         self.time = current_time + step_size

@@ -21,12 +21,9 @@ class SineReference:
 
     def evaluate(self, t: float) -> tuple[Vector2, Vector2, Vector2]:
         """(q_d, dq_d, ddq_d) at time t."""
-        q, dq, ddq = [], [], []
-        for i in range(2):
-            a, w = self.amplitude[i], self.angular_frequency[i]
-            angle = w * t + self.phase[i]
-            s, c = math.sin(angle), math.cos(angle)
-            q.append(self.offset[i] + a * s)
-            dq.append(a * w * c)
-            ddq.append(-a * w * w * s)
-        return (q[0], q[1]), (dq[0], dq[1]), (ddq[0], ddq[1])
+        (a1, a2), (w1, w2) = self.amplitude, self.angular_frequency
+        angle1, angle2 = w1 * t + self.phase[0], w2 * t + self.phase[1]
+        s1, c1, s2, c2 = math.sin(angle1), math.cos(angle1), math.sin(angle2), math.cos(angle2)
+        return ((self.offset[0] + a1 * s1, self.offset[1] + a2 * s2),
+                (a1 * w1 * c1, a2 * w2 * c2),
+                (-a1 * w1 * w1 * s1, -a2 * w2 * w2 * s2))
