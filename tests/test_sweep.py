@@ -54,7 +54,8 @@ def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_d
     code = main(["sweep", str(_write(tmp_path, SWEEP)), "--fmu-dir", str(fmu_dir), "--out", str(out),
                  "--workers", "2", "--save-results", "--no-progress"])
     assert code == 0
-    rows = list(csv.DictReader((out / "runs.csv").open()))
+    with (out / "runs.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
     assert [int(row["run"]) for row in rows] == list(range(8))
     outcomes = {(row["controller.variant"], row["plant.disturbance_offset[2]"]): row["outcome"] for row in rows}
     assert outcomes == {(v, d): "failed" if d in ("100000.0", "nan") else "ok"
