@@ -87,7 +87,7 @@ def test_internal_state_matters_so_the_replay_claims_can_fail(loop, fmu_dir):
         fresh.close()
 
 
-def test_unreadable_or_foreign_state_is_refused_without_a_crash(fmu_dir, capfd):
+def test_unreadable_or_foreign_state_is_refused_without_a_crash(fmu_dir, capfd, caplog):
     with SingleFmu(fmu_dir / FMUS["controller"]) as controller, SingleFmu(fmu_dir / FMUS["plant"]) as plant:
         foreign = plant.fmu.getFMUstate()
         serialized_plant = plant.fmu.serializeFMUstate(foreign)
@@ -99,6 +99,8 @@ def test_unreadable_or_foreign_state_is_refused_without_a_crash(fmu_dir, capfd):
         with pytest.raises(FMICallException):
             plant.step(0.0, 1e-3)
         plant.fmu.freeFMUstate(foreign)
-    logged = capfd.readouterr().out
+    # fmpy's logger proxy hands every FMU's messages to the last logger registered in the process:
+    # fmpy's printer (stdout) or, once a Master has run, the master's router (logging).
+    logged = capfd.readouterr().out + caplog.text
     assert "could not restore the FMU state: the state belongs to 'TwoLinkArm', not to 'FoNftsmController'" in logged
     assert "could not restore the FMU state: the serialized state is not readable" in logged
