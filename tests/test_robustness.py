@@ -170,8 +170,10 @@ RUN_FAILURES = {
     "inf reference reaches the controller": (
         ["--set", "trajectory.amplitude[1]=1e308", "--stop", "0.05"], "'controller' (FoNftsmController.fmu)", 0.0,
         "input dq_ref = [inf, 1.8369701987210297e-16] is not finite"),
+    # eta1 = 1e12 lets k1_hat explode after the first sample; the torque of the second sample is
+    # still below the controller's limit but drives the plant's RK4 stages to overflow.
     "plant state diverges": (
-        ["--set", "plant.disturbance_offset[2]=1e300", "--stop", "0.05"], "'plant' (TwoLinkArm.fmu)", 0.0,
+        ["--set", "controller.eta1=1e12", "--stop", "0.05"], "'plant' (TwoLinkArm.fmu)", 0.001,
         "the state diverged to (q, dq) = (nan, nan, nan, nan)"),
     "control law diverges": (
         ["--set", "controller.k3_hat0=1e13", "--set", "plant.q0[1]=0.5", "--stop", "0.05"],
