@@ -76,8 +76,9 @@ class _Channel:
     values: ctypes.Array
     view: np.ndarray          # numpy view on `values`
     positions: np.ndarray     # where the values live in the master's output vector
-    call: Callable            # the FMU's raw fmi2Get.../fmi2Set... (ctypes, status not checked)
+    call: Callable            # the FMU's raw fmi2Get.../fmi2Set... (see _raw_function)
     function: str             # its FMI name, for errors
+    arguments: tuple          # (component, vrs, count, values) as ctypes objects, built once
 
 
 @dataclass
@@ -92,7 +93,8 @@ class _Instance:
     outputs: list[_Channel] = field(default_factory=list)
     inputs: list[_Channel] = field(default_factory=list)
     instantiated: bool = False
-    do_step: Callable | None = None      # the FMU's raw fmi2DoStep (ctypes, status not checked)
+    do_step: Callable | None = None      # the FMU's raw fmi2DoStep (see _raw_function)
+    component: ctypes.c_void_p | None = None
     parameter_values: dict[str, object] = field(default_factory=dict)   # read back after initialisation
 
     def variable(self, name: str, where: str):
@@ -205,15 +207,19 @@ class Master:
                     _get(instance, current)
             result.values[0] = current[record_positions]
             result.rows = 1
-            h = scenario.step_size
+            start, h = scenario.start_time, scenario.step_size
+            step_size = ctypes.c_double(h)
             chunk = max(1, steps // 100)
+            rows = result.values
+            # Every output recorded, in the exchange order (the default): a row is a plain copy.
+            recorded = slice(None) if np.array_equal(record_positions, np.arange(len(exchanged))) else record_positions
             for k in range(steps):
-                t = scenario.start_time + k * h
+                t = start + k * h
                 if gauss_seidel:
                     for instance in order:
                         stage = ("doStep", instance, t)
                         _set(instance, current)
-                        _do_step(instance, t, h)
+                        _do_step(instance, t, step_size)
                         _get(instance, current)
                 else:
                     for instance in order:
@@ -221,11 +227,11 @@ class Master:
                         _set(instance, current)
                     for instance in order:
                         stage = ("doStep", instance, t)
-                        _do_step(instance, t, h)
+                        _do_step(instance, t, step_size)
                     for instance in order:
                         stage = ("doStep", instance, t)
                         _get(instance, current)
-                result.values[k + 1] = current[record_positions]
+                rows[k + 1] = current[recorded]
                 result.rows = k + 2
                 if progress is not None and (k + 1) % chunk == 0:
                     progress(chunk)
@@ -288,16 +294,19 @@ class Master:
             source = ref if getter else self.scenario.connections[ref]
             grouped.setdefault(variable.type, []).append((variable.valueReference, exchanged.index(source)))
         channels = []
+        instance.component = ctypes.c_void_p(instance.fmu.component)
         for kind, pairs in grouped.items():
             value_type, get_name, set_name, _ = EXCHANGED_TYPES[kind]
             values = (value_type * len(pairs))()
+            vrs = (ctypes.c_uint * len(pairs))(*[vr for vr, _ in pairs])
             channels.append(_Channel(
-                vrs=(ctypes.c_uint * len(pairs))(*[vr for vr, _ in pairs]),
+                vrs=vrs,
                 values=values,
                 view=np.ctypeslib.as_array(values),
                 positions=np.array([position for _, position in pairs], dtype=int),
                 call=_raw_function(instance.fmu, get_name if getter else set_name),
                 function=get_name if getter else set_name,
+                arguments=(instance.component, vrs, ctypes.c_size_t(len(pairs)), values),
             ))
         return channels
 
@@ -370,17 +379,25 @@ def _parameter_values(instance: _Instance) -> dict[str, object]:
     return {v.name: values[v.name] for v in parameters}
 
 
-# The step loop calls the FMU's C functions directly (fmpy's wrappers add a Python call, argument
-# logging hooks and a status check per call) with preallocated arguments, and checks the status
-# itself, raising fmpy's own FMICallException as its wrappers do.
+# The step loop calls the FMU's C functions directly: fmpy's wrappers add a Python call and a
+# status check per call, and ctypes' conversion of each argument through argtypes costs more than
+# the call itself (measured: 2.4 us against 0.6 us for a 4-argument call). So the loop uses its own
+# function pointers without argtypes and passes only ctypes objects built once (component, value
+# references, count, buffer; doStep's times as c_double), and checks the status itself, raising
+# fmpy's own FMICallException as its wrappers do.
+_TRUE = ctypes.c_int(1)
+
+
 def _raw_function(fmu: FMU2Slave, name: str) -> Callable:
-    """The ctypes function `name` of the FMU's library, with the argument types fmpy gave it."""
-    return getattr(fmu.dll, name)
+    """A function pointer to `name` of the FMU's library taking ctypes objects only, returning the status."""
+    function = fmu.dll._FuncPtr(ctypes.cast(getattr(fmu.dll, name), ctypes.c_void_p).value)
+    function.restype = ctypes.c_int            # fmi2Status; argtypes stay None: callers pass ctypes objects
+    return function
 
 
 def _get(instance: _Instance, current: np.ndarray) -> None:
     for channel in instance.outputs:
-        status = channel.call(instance.fmu.component, channel.vrs, len(channel.vrs), channel.values)
+        status = channel.call(*channel.arguments)
         if status > _WARNING:
             raise FMICallException(function=channel.function, status=status)
         current[channel.positions] = channel.view
@@ -389,13 +406,13 @@ def _get(instance: _Instance, current: np.ndarray) -> None:
 def _set(instance: _Instance, current: np.ndarray) -> None:
     for channel in instance.inputs:
         channel.view[:] = current[channel.positions]
-        status = channel.call(instance.fmu.component, channel.vrs, len(channel.vrs), channel.values)
+        status = channel.call(*channel.arguments)
         if status > _WARNING:
             raise FMICallException(function=channel.function, status=status)
 
 
-def _do_step(instance: _Instance, t: float, h: float) -> None:
-    status = instance.do_step(instance.fmu.component, t, h, 1)
+def _do_step(instance: _Instance, t: float, h: ctypes.c_double) -> None:
+    status = instance.do_step(instance.component, ctypes.c_double(t), h, _TRUE)
     if status > _WARNING:
         raise FMICallException(function="fmi2DoStep", status=status)
 
