@@ -26,6 +26,7 @@ class TwoLinkArm(ArmcosimSlave):
         self.time = 0.0
         self.model = None
         self._feedthrough = None                 # (ddq, d) for the current state and tau
+        self._held = None                        # (tau, the model's acceleration for tau held)
         self.register_parameters(PLANT_PARAMETERS)
         self.register_inputs("tau", self.tau, "N.m", "Joint torque")
         self.register_outputs("q", 2, "rad", "Joint angle",
@@ -44,6 +45,7 @@ class TwoLinkArm(ArmcosimSlave):
         if problems:
             return problems
         self.model = manipulator_from_values(values)
+        self._held = None
         problems = self.model.arm.problems()
         self.state = (float(values["q0[1]"]), float(values["q0[2]"]),
                       float(values["dq0[1]"]), float(values["dq0[2]"]))
@@ -74,18 +76,23 @@ class TwoLinkArm(ArmcosimSlave):
             return (0.0, 0.0), (0.0, 0.0)
         if self._feedthrough is None:
             q, dq = self.state[:2], self.state[2:]
-            tau = (self.tau[0], self.tau[1])
-            ddq = self.model.acceleration(self.time, q, dq, tau)
+            ddq = self._held_acceleration()(self.time, *self.state)    # = model.acceleration(t, q, dq, tau)
             self._feedthrough = (ddq, self.model.lumped_disturbance(self.time, q, dq, ddq))
         return self._feedthrough
+
+    def _held_acceleration(self):
+        """The model's acceleration for the torque now held; built once per torque (step and feedthrough share it)."""
+        tau = (self.tau[0], self.tau[1])
+        if self._held is None or self._held[0] != tau:
+            self._held = (tau, self.model.held_torque_acceleration(tau))
+        return self._held[1]
 
     def step(self, current_time: float, step_size: float) -> str | None:
         if abs(current_time - self.time) > 1e-9 * max(1.0, abs(self.time)):
             return f"the plant is at t = {self.time!r}, not at the requested t = {current_time!r}"
         if not all_finite(self.tau):
             return f"torque input tau = {self.tau!r} is not finite"
-        state = integrate_two_joints(self.model.held_torque_acceleration((self.tau[0], self.tau[1])),
-                                     current_time, self.state, step_size,
+        state = integrate_two_joints(self._held_acceleration(), current_time, self.state, step_size,
                                      int(self.parameter_values["substeps"]))
         if not all_finite(state) or max(map(abs, state)) > DIVERGENCE_LIMIT:
             return f"the state diverged to (q, dq) = {state!r}"
