@@ -1,12 +1,13 @@
 """Sweep throughput on Dask: runs per minute with 1 and 2 worker processes, and the speed-up (issue 7).
 
-Plain script (`python benchmarks/bench_sweep.py [--runs N]`, about 1.5 minutes on the 2-core
-reference machine). It builds the FMUs into a temporary directory and takes N runs spread over
+Plain script (`python benchmarks/bench_sweep.py [--runs N] [--repeats R]`, about 2.5 minutes on
+the 2-core reference machine). It builds the FMUs into a temporary directory and takes N runs spread over
 scenarios/robustness.toml (every k-th run, so all controllers, model errors and disturbances are
 in), then times:
 - the same runs one after another in this process (Master, no Dask): the reference;
 - the runs on a LocalCluster of 1 and of 2 single-threaded worker processes, from the submission of
   the first run to the last outcome (the cluster's start-up is printed apart: a sweep pays it once).
+Each is timed R times (default 2) and the fastest kept: the one least disturbed by other load.
 It checks that every run gives the same metrics in all three ways, bit for bit.
 """
 from __future__ import annotations
@@ -26,9 +27,15 @@ from orchestrator.sweep import FmuFiles, check_keys, dask_client, execute, run_o
 from orchestrator.sweep_spec import load_sweep  # noqa: E402
 
 
+def _fingerprint(outcome) -> str:
+    """The metrics to the last bit (repr of a float reads back exactly) and the error, if any."""
+    return repr(outcome.metrics) + outcome.error
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=12, help="runs per measurement (default: 12)")
+    parser.add_argument("--repeats", type=int, default=2, help="take the fastest of this many (default: 2)")
     parser.add_argument("--sweep", type=Path, default=ROOT / "scenarios" / "robustness.toml")
     args = parser.parse_args()
 
@@ -43,20 +50,28 @@ def main() -> int:
           f"h = {base.step_size:g} s each), every {max(1, len(every) // args.runs)}th of its {len(every)}")
 
     fmus = FmuFiles.of(base)
-    started = time.perf_counter()
-    sequential = [run_one(base, fmus, run, spec.band, keep_result=False) for run in runs]
-    timings = {"in-process, sequential": (None, time.perf_counter() - started)}
+    identical = True
+    timings: dict[str, tuple[float | None, float]] = {}
     outcomes = {}
-    for workers in (1, 2):
-        started = time.perf_counter()
-        with dask_client(workers) as client:
-            ready = time.perf_counter()
-            outcomes[workers] = execute(client, base, runs, spec.band, show_progress=False)
-            timings[f"Dask, {workers} worker{'s' * (workers > 1)}"] = (ready - started, time.perf_counter() - ready)
 
-    reference = [repr(outcome.metrics) + outcome.error for outcome in sequential]
-    identical = all([repr(o.metrics) + o.error for o in outcomes[w]] == reference for w in outcomes)
-    failed = sum(not outcome.ok for outcome in sequential)
+    def keep_fastest(how: str, start: float | None, wall: float) -> None:
+        if how not in timings or wall < timings[how][1]:
+            timings[how] = (start, wall)
+
+    for _ in range(args.repeats):
+        started = time.perf_counter()
+        outcomes[0] = [run_one(base, fmus, run, spec.band, keep_result=False) for run in runs]
+        keep_fastest("in-process, sequential", None, time.perf_counter() - started)
+        for workers in (1, 2):
+            started = time.perf_counter()
+            with dask_client(workers) as client:
+                ready = time.perf_counter()
+                outcomes[workers] = execute(client, base, runs, spec.band, show_progress=False)
+                keep_fastest(f"Dask, {workers} worker{'s' * (workers > 1)}", ready - started,
+                             time.perf_counter() - ready)
+            identical &= [_fingerprint(o) for o in outcomes[workers]] == [_fingerprint(o) for o in outcomes[0]]
+
+    failed = sum(not outcome.ok for outcome in outcomes[0])
 
     print(f"{'how':<24} {'cluster start (s)':>17} {'sweep (s)':>10} {'runs/min':>9}")
     for how, (start, wall) in timings.items():
