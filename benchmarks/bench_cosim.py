@@ -1,0 +1,440 @@
+"""How fast the co-simulation runs, what the master costs, and how it compares (issue 5).
+
+Plain script (`python benchmarks/bench_cosim.py`, under 3 minutes on the 2-core reference machine).
+It builds the FMUs into a temporary directory and prints, as medians over repeats of one run:
+
+1. the wall time of the paper scenario (10 s at h = 1 ms, all three FMUs, controller 1) from
+   Master(...).run() (set-up, stepping and release), its step loop alone, and the real-time factor;
+2. the master's own overhead: the share of the step loop's wall time spent outside FMI calls.
+   Every FMI call of the loop is timed (perf_counter around the raw call, its own cost subtracted);
+   the master loop's wall time minus the time inside those calls is the master's;
+3. the ratio of the wall time to the same math in a plain in-process Python loop (no FMI), which
+   must also give bit-identical results (it is checked);
+4. the ratio to libcosim (libcosimpy) running the same FMUs, parameters, connections and step
+   (its fixed-step algorithm is Jacobi, so our Jacobi run is compared too, and the end states of
+   the two are checked to agree);
+5. the wall time of a 100 s run divided by that of the 10 s run (whole run and step loop);
+6. the peak RSS of a process that runs the 100 s scenario (measured in a subprocess).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from orchestrator import master as master_module  # noqa: E402
+from orchestrator.fmu_build import ensure_built  # noqa: E402
+from orchestrator.master import Master  # noqa: E402
+from orchestrator.scenario import Scenario, load_scenario, split_reference  # noqa: E402
+
+PAPER = ROOT / "scenarios" / "paper.toml"
+
+
+# ----- 1, 2, 5: the master, with its step loop and its FMI calls timed ---------------------------
+class CallClock:
+    """Accumulates the time spent inside the FMI functions the master's step loop calls.
+
+    The master takes its function pointers from master._raw_function; while a TimedMaster runs,
+    that returns them wrapped in a timer. Only the calls made in the step loop are counted.
+    """
+
+    def __init__(self) -> None:
+        self.inside = 0.0
+        self.calls = 0
+
+    def wrap(self, raw):
+        """A stand-in for the ctypes function `raw` that times each call."""
+        clock = time.perf_counter
+
+        def timed(*args):
+            start = clock()
+            status = raw(*args)
+            self.inside += clock() - start
+            self.calls += 1
+            return status
+
+        return timed
+
+    def raw_function(self, original):
+        return lambda fmu, name: self.wrap(original(fmu, name))
+
+
+class TimedMaster(Master):
+    """The master unchanged, plus timestamps around the step loop and, optionally, every FMI call.
+
+    The loop starts when the last FMU is instantiated and ends when release begins (it includes
+    the initial exchange, a few calls); the call clock counts only calls made in that span.
+    """
+
+    def __init__(self, scenario: Scenario, clock: CallClock | None = None) -> None:
+        super().__init__(scenario)
+        self.clock = clock
+        self.loop_start = self.loop_end = 0.0
+
+    def _instantiate(self, instance, exchanged) -> None:
+        super()._instantiate(instance, exchanged)
+        if self.clock is not None:
+            self.clock.inside, self.clock.calls = 0.0, 0
+        self.loop_start = time.perf_counter()
+
+    def _release(self) -> None:
+        self.loop_end = time.perf_counter()
+        super()._release()
+
+    def run(self, progress=None):
+        if self.clock is None:
+            return super().run(progress)
+        original = master_module._raw_function
+        master_module._raw_function = self.clock.raw_function(original)
+        try:
+            return super().run(progress)
+        finally:
+            master_module._raw_function = original
+
+    @property
+    def loop_time(self) -> float:
+        return self.loop_end - self.loop_start
+
+
+def c_no_op():
+    """A C function that returns at once, called like the master's FMI function pointers.
+
+    Py_IsInitialized ignores its arguments and returns 1 (fmi2Warning, which the master accepts).
+    """
+    import ctypes
+    function = ctypes.pythonapi._FuncPtr(ctypes.cast(ctypes.pythonapi.Py_IsInitialized, ctypes.c_void_p).value)
+    function.restype = ctypes.c_int
+    return function
+
+
+def no_op_arguments() -> tuple:
+    import ctypes
+    return (ctypes.c_void_p(1), (ctypes.c_uint * 6)(), ctypes.c_size_t(6), (ctypes.c_double * 6)())
+
+
+def timing_bias() -> tuple[float, float, float]:
+    """(what CallClock adds to the loop per call, what it adds to the time inside, the raw call).
+
+    Calibrated on c_no_op() called with 4 ctypes arguments as the master calls an FMI function:
+    raw, wrapped, and the time the wrapper counts inside. Medians of many.
+    """
+    raw, arguments = c_no_op(), no_op_arguments()
+    clock = CallClock()
+    wrapped = clock.wrap(raw)
+    added, inside, bare_calls = [], [], []
+    for _ in range(50):
+        start = time.perf_counter()
+        for _ in range(2000):
+            raw(*arguments)
+        bare = time.perf_counter() - start
+        clock.inside = 0.0
+        start = time.perf_counter()
+        for _ in range(2000):
+            wrapped(*arguments)
+        timed = time.perf_counter() - start
+        added.append((timed - bare) / 2000)
+        inside.append((clock.inside - bare) / 2000)
+        bare_calls.append(bare / 2000)
+    return statistics.median(added), statistics.median(inside), statistics.median(bare_calls)
+
+
+class NoOpMaster(TimedMaster):
+    """The master's step loop with every FMI call of the loop replaced by c_no_op (a cross-check)."""
+
+    def run(self, progress=None):
+        original = master_module._raw_function
+        no_op = c_no_op()
+        master_module._raw_function = lambda fmu, name: no_op
+        try:
+            return Master.run(self, progress)
+        finally:
+            master_module._raw_function = original
+
+
+def run_master(scenario: Scenario, clock: CallClock | None = None, progress=None) -> tuple[float, TimedMaster, object]:
+    master = TimedMaster(scenario, clock)
+    start, cpu = time.perf_counter(), time.process_time()
+    result = master.run(progress)
+    master.cpu_time = time.process_time() - cpu
+    return time.perf_counter() - start, master, result
+
+
+# ----- 3: the same math in a plain Python loop ---------------------------------------------------
+def plain_python_loop(scenario: Scenario):
+    """Controller, plant and trajectory math of the FMUs, stepped in the same Gauss-Seidel order.
+
+    Builds the models from the scenario's parameters the way the slaves do, and computes every
+    output the master records (including the plant's feedthrough ddq and d), into a preallocated
+    array with the master's column order.
+    """
+    from dataclasses import fields
+
+    from controller_fmu.control_law import FoNftsmLaw, initial_output
+    from controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
+    from plant_fmu.integrator import integrate_two_joints
+    from plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
+    from trajectory_fmu.sine import SineReference
+    from trajectory_fmu.sine_trajectory_slave import TRAJECTORY_PARAMETERS
+    from fmu_support.parameter_spec import vector_value
+
+    def values_of(instance: str, specs) -> dict:
+        values = {spec.name: spec.default for spec in specs}
+        values.update(scenario.instances[instance].parameters)
+        return values
+
+    plant_values = values_of("plant", PLANT_PARAMETERS)
+    controller_values = values_of("controller", CONTROLLER_PARAMETERS + ARM_PARAMETERS)
+    trajectory_values = values_of("trajectory", TRAJECTORY_PARAMETERS)
+    model = manipulator_from_values(plant_values)
+    substeps = int(plant_values["substeps"])
+    gains = ControllerGains(**{f.name: type(f.default)(controller_values[f.name]) for f in fields(ControllerGains)})
+    law = FoNftsmLaw(gains, arm_from_values(controller_values))
+    reference = SineReference(**{name: vector_value(trajectory_values, name)
+                                 for name in ("amplitude", "angular_frequency", "phase", "offset")})
+
+    steps, h, t0 = scenario.step_count, scenario.step_size, scenario.start_time
+    rows = np.empty((steps + 1, 26))
+    state = (plant_values["q0[1]"], plant_values["q0[2]"], plant_values["dq0[1]"], plant_values["dq0[2]"])
+    output = initial_output(gains)
+    ref = reference.evaluate(t0)
+
+    def record(k: int, t: float) -> None:
+        q, dq = state[:2], state[2:]
+        ddq = model.acceleration(t, q, dq, output.torque)
+        d = model.lumped_disturbance(t, q, dq, ddq)
+        rows[k] = (*output.torque, *output.tracking_error, *output.sliding_variable,
+                   *output.disturbance_estimate, *output.k1_hat, *output.k3_hat,
+                   *q, *dq, *ddq, *d, *ref[0], *ref[1], *ref[2])
+
+    record(0, t0)
+    for k in range(steps):
+        t = t0 + k * h
+        output = law.step(h, state[:2], state[2:], ref[0], ref[1], ref[2])
+        state = integrate_two_joints(model.held_torque_acceleration(output.torque), t, state, h, substeps)
+        ref = reference.evaluate(t + h)          # the slaves keep time as t_k + h, not t_0 + (k + 1) h
+        record(k + 1, t + h)
+    return rows
+
+
+def plain_columns() -> list[str]:
+    """The master's names for the plain loop's columns (controller, plant, trajectory outputs)."""
+    groups = (("controller", ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat")), ("plant", ("q", "dq", "ddq", "d")),
+              ("trajectory", ("q_ref", "dq_ref", "ddq_ref")))
+    return [f"{instance}.{name}[{i}]" for instance, names in groups for name in names for i in (1, 2)]
+
+
+# ----- 4: libcosim ------------------------------------------------------------------------------
+def run_libcosim(scenario: Scenario) -> tuple[float, dict[str, float]]:
+    """The scenario's FMUs, parameters and connections in libcosim; returns wall time and end values.
+
+    Every output of every FMU is read every step (a last-value observer), as our master does.
+    """
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    start = time.perf_counter()
+    step_ns = round(scenario.step_size * 1e9)
+    execution = CosimExecution.from_step_size(step_size=step_ns)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    indices, variables = {}, {}
+    for name, spec in scenario.instances.items():
+        indices[name] = execution.add_local_slave(CosimLocalSlave(fmu_path=str(spec.fmu), instance_name=name))
+        variables[name] = {v.name.decode(): v for v in execution.slave_variables(indices[name])}
+    for name, spec in scenario.instances.items():
+        for parameter, value in spec.parameters.items():
+            variable = variables[name][parameter]
+            setter = execution.integer_initial_value if isinstance(value, int) else execution.real_initial_value
+            if not setter(indices[name], variable.reference, value):
+                raise RuntimeError(f"libcosim refused {name}.{parameter} = {value!r}")
+    for target, source in scenario.connections.items():
+        (t_name, t_var), (s_name, s_var) = split_reference(target), split_reference(source)
+        execution.connect_real_variables(indices[s_name], variables[s_name][s_var].reference,
+                                         indices[t_name], variables[t_name][t_var].reference)
+    stop_ns = round((scenario.stop_time - scenario.start_time) * 1e9)
+    if not execution.simulate_until(target_time=stop_ns):
+        raise RuntimeError("libcosim run failed")
+    elapsed = time.perf_counter() - start
+    wanted = ("q[1]", "q[2]", "dq[1]", "dq[2]")
+    ends = dict(zip(wanted, observer.last_real_values(indices["plant"],
+                                                      [variables["plant"][n].reference for n in wanted])))
+    del execution
+    return elapsed, ends
+
+
+# ----- 6: peak memory of a 100 s run ------------------------------------------------------------
+CHILD = """
+import json, sys
+sys.path.insert(0, {root!r})
+from orchestrator.master import Master
+from orchestrator.scenario import load_scenario
+
+def high_water_kib():     # VmHWM: peak RSS of this process image (ru_maxrss would include the parent's)
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1])
+
+scenario = load_scenario({paper!r}, fmu_dir={fmu_dir!r}).with_overrides(["simulation.stop_time={stop!r}"])
+before = high_water_kib()
+result = Master(scenario).run()
+print(json.dumps({{"before_run_kib": before, "peak_kib": high_water_kib(),
+                   "result_bytes": result.values.nbytes + result.time.nbytes}}))
+"""
+
+
+def peak_rss(fmu_dir: Path, stop: float) -> dict:
+    """Peak RSS of a fresh process that loads the scenario and runs it for `stop` seconds."""
+    code = CHILD.format(root=str(ROOT), paper=str(PAPER), fmu_dir=str(fmu_dir), stop=stop)
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+# ----- the report -------------------------------------------------------------------------------
+def median_of(repeats: int, measure):
+    samples = [measure() for _ in range(repeats)]
+    return statistics.median(s if isinstance(s, float) else s[0] for s in samples), samples
+
+
+def machine() -> str:
+    model = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} CPUs, {model}, Python {platform.python_version()}, {platform.system()} {platform.machine()}"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="repeats of each 10 s measurement (default 5)")
+    parser.add_argument("--long-repeats", type=int, default=3, help="repeats of the 100 s run (default 3)")
+    parser.add_argument("--long-stop", type=float, default=100.0, help="stop time of the long run (default 100)")
+    args = parser.parse_args()
+    began, start_load = time.perf_counter(), os.getloadavg()[0]
+
+    fmu_dir = Path(tempfile.mkdtemp(prefix="armcosim_bench_"))
+    ensure_built(fmu_dir, force=True)
+    paper = load_scenario(PAPER, fmu_dir=fmu_dir)
+    jacobi = paper.with_overrides(['simulation.algorithm="jacobi"'])
+    long = paper.with_overrides([f"simulation.stop_time={args.long_stop!r}"])
+    simulated = paper.stop_time - paper.start_time
+
+    run_master(paper.with_overrides(["simulation.stop_time=0.5"]))            # warm the imports
+    wall, runs = median_of(args.repeats, lambda: run_master(paper))
+    loop = statistics.median(m.loop_time for _, m, _ in runs)
+    cpu = statistics.median(m.cpu_time for _, m, _ in runs)
+    reference = runs[0][2]
+
+    # 2: every FMI call timed, in the same run as the loop it is part of; the timer's own cost is
+    # taken out of both (calibrated), so that the share does not depend on load between runs.
+    added, bias, no_op_call = timing_bias()
+    shares, calls_per_step = [], 0.0
+    for _ in range(args.repeats):
+        clock = CallClock()
+        _, timed_master, _ = run_master(paper, clock)
+        loop_without_timer = timed_master.loop_time - clock.calls * added
+        shares.append(1.0 - (clock.inside - clock.calls * bias) / loop_without_timer)
+        calls_per_step = clock.calls / paper.step_count
+    overhead = statistics.median(shares)
+    # Cross-check: the same loop with the FMUs' functions replaced by a C no-op, paired with a
+    # real run; the no-op calls themselves (calibrated) are counted as FMI calls, as above.
+    no_op_shares = []
+    for _ in range(args.repeats):
+        no_op_master = NoOpMaster(paper)
+        no_op_master.run()
+        _, real_master, _ = run_master(paper)
+        master_cost = no_op_master.loop_time - calls_per_step * paper.step_count * no_op_call
+        no_op_shares.append(master_cost / real_master.loop_time)
+    no_op_overhead = statistics.median(no_op_shares)
+
+    # 3: plain Python, and the check that it computes exactly what the co-simulation does.
+    plain, plain_runs = median_of(args.repeats, lambda: _timed(plain_python_loop, paper))
+    plain_rows = plain_runs[0][1]
+    columns = [reference.names.index(name) for name in plain_columns()]
+    plain_difference = float(np.max(np.abs(plain_rows - reference.values[:, columns])))
+
+    # 4: libcosim, against our Jacobi run (the same algorithm) and our paper (Gauss-Seidel) run.
+    jacobi_wall, jacobi_runs = median_of(args.repeats, lambda: run_master(jacobi))
+    cosim_wall, cosim_runs = median_of(max(3, args.repeats // 2), lambda: run_libcosim(paper))
+    jacobi_end = jacobi_runs[0][2]
+    libcosim_difference = max(abs(cosim_runs[0][1][n] - jacobi_end.column(f"plant.{n}")[-1])
+                              for n in cosim_runs[0][1])
+
+    # 5: long runs, each paired with a 10 s run just before it, so that a change of load on the
+    # machine between the two does not show up as growth.
+    # CPU time per step along one long run (the master reports progress every 1%): the first and
+    # the last tenth of the run, so that growth with run length would show apart from load.
+    stamps: list[float] = []
+    pairs = [(run_master(paper), run_master(long, progress=lambda _: stamps.append(time.process_time())))]
+    pairs += [(run_master(paper), run_master(long)) for _ in range(args.long_repeats - 1)]
+    per_chunk = np.diff(stamps) / (long.step_count // 100) * 1e6
+    first_tenth, last_tenth = float(np.median(per_chunk[:10])), float(np.median(per_chunk[-10:]))
+    long_wall = statistics.median(long_run[0] for _, long_run in pairs)
+    ratio_long = statistics.median(long_run[0] / short[0] for short, long_run in pairs)
+    ratio_loop = statistics.median(long_run[1].loop_time / short[1].loop_time for short, long_run in pairs)
+    del pairs
+
+    # 6: memory: a 10 s run for comparison, then the long one.
+    short_peak = peak_rss(fmu_dir, simulated)
+    peak = peak_rss(fmu_dir, args.long_stop)
+
+    ratio = args.long_stop / simulated
+    rows = [
+        ("paper scenario (10 s, h = 1 ms), Master.run()", f"{wall:.3f} s", ""),
+        ("  of which the step loop", f"{loop:.3f} s", f"{loop / paper.step_count * 1e6:.1f} us/step"),
+        ("real-time factor (simulated s / wall s)", f"{simulated / wall:.1f}",
+         f"target >= 20; CPU time {cpu:.3f} s (RTF {simulated / cpu:.1f} on CPU time)"),
+        ("master overhead (loop time outside FMI calls)", f"{overhead:.1%}",
+         f"target <= 10%; {calls_per_step:.0f} calls/step; with the FMUs as C no-ops: {no_op_overhead:.1%}"),
+        ("plain Python loop of the same math", f"{plain:.3f} s", f"max |diff| vs co-sim {plain_difference:.1e}"),
+        ("co-simulation / plain Python", f"{wall / plain:.2f}", "the floor is 1"),
+        ("libcosim, same FMUs (fixed-step Jacobi)", f"{cosim_wall:.3f} s",
+         f"end state vs our Jacobi {libcosim_difference:.1e}"),
+        ("our Jacobi run", f"{jacobi_wall:.3f} s", ""),
+        ("paper (Gauss-Seidel) / libcosim", f"{wall / cosim_wall:.2f}", "target < 1"),
+        ("Jacobi / libcosim", f"{jacobi_wall / cosim_wall:.2f}", "target < 1"),
+        (f"{args.long_stop:g} s run, Master.run()", f"{long_wall:.3f} s", ""),
+        (f"{args.long_stop:g} s / {simulated:g} s wall time", f"{ratio_long:.2f}",
+         f"target <= {ratio * 1.05:g}; step loop alone {ratio_loop:.2f}; CPU per step in its first / last "
+         f"tenth {first_tenth:.0f} / {last_tenth:.0f} us"),
+        (f"peak RSS, {args.long_stop:g} s run (subprocess)", f"{peak['peak_kib'] / 1024:.0f} MB",
+         f"target < 300 MB; {simulated:g} s run {short_peak['peak_kib'] / 1024:.0f} MB; before running "
+         f"{peak['before_run_kib'] / 1024:.0f} MB; results {peak['result_bytes'] / 2**20:.0f} MiB"),
+    ]
+    width = max(len(r[0]) for r in rows)
+    print(f"armcosim co-simulation benchmark: medians of {args.repeats} runs ({args.long_repeats} for "
+          f"{args.long_stop:g} s)")
+    print(f"machine: {machine()}; load average at the start {start_load:.2f}, at the end "
+          f"{os.getloadavg()[0]:.2f} (other processes share the CPUs: wall times grow with it)")
+    for name, value, note in rows:
+        print(f"{name:<{width}}  {value:>9}  {note}".rstrip())
+    print(f"(benchmark took {time.perf_counter() - began:.0f} s)")
+    return 0
+
+
+def _timed(function, *args):
+    start = time.perf_counter()
+    value = function(*args)
+    return time.perf_counter() - start, value
+
+
+if __name__ == "__main__":
+    sys.exit(main())
