@@ -22,6 +22,7 @@ import argparse
 import json
 import os
 import platform
+import shutil
 import statistics
 import subprocess
 import sys
@@ -331,6 +332,14 @@ def main() -> int:
     began, start_load = time.perf_counter(), os.getloadavg()[0]
 
     fmu_dir = Path(tempfile.mkdtemp(prefix="armcosim_bench_"))
+    try:
+        return report(args, fmu_dir, began, start_load)
+    finally:
+        shutil.rmtree(fmu_dir, ignore_errors=True)
+
+
+def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: float) -> int:
+    """Run every measurement with the FMUs built into fmu_dir and print the table."""
     ensure_built(fmu_dir, force=True)
     paper = load_scenario(PAPER, fmu_dir=fmu_dir)
     jacobi = paper.with_overrides(['simulation.algorithm="jacobi"'])
