@@ -1,13 +1,13 @@
 """Sweep throughput on Dask: runs per minute with 1 and 2 worker processes, and the speed-up (issue 7).
 
-Plain script (`python benchmarks/bench_sweep.py [--runs N] [--repeats R]`, about 2.5 minutes on
+Plain script (`python benchmarks/bench_sweep.py [--runs N] [--repeats R]`, about 3 minutes on
 the 2-core reference machine). It builds the FMUs into a temporary directory and takes N runs spread over
 scenarios/robustness.toml (every k-th run, so all controllers, model errors and disturbances are
 in), then times:
 - the same runs one after another in this process (Master, no Dask): the reference;
 - the runs on a LocalCluster of 1 and of 2 single-threaded worker processes, from the submission of
   the first run to the last outcome (the cluster's start-up is printed apart: a sweep pays it once).
-Each is timed R times (default 2) and the fastest kept: the one least disturbed by other load.
+Each is timed R times (default 3) and the fastest kept: the one least disturbed by other load.
 It checks that every run gives the same metrics in all three ways, bit for bit.
 """
 from __future__ import annotations
@@ -34,8 +34,8 @@ def _fingerprint(outcome) -> str:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=12, help="runs per measurement (default: 12)")
-    parser.add_argument("--repeats", type=int, default=2, help="take the fastest of this many (default: 2)")
+    parser.add_argument("--runs", type=int, default=24, help="runs per measurement (default: 24)")
+    parser.add_argument("--repeats", type=int, default=3, help="take the fastest of this many (default: 3)")
     parser.add_argument("--sweep", type=Path, default=ROOT / "scenarios" / "robustness.toml")
     args = parser.parse_args()
 
