@@ -10,8 +10,11 @@ from __future__ import annotations
 
 from dataclasses import asdict, fields
 
+from pythonfmu.enums import Fmi2Status
+
 from controller_fmu.control_law import ControlOutput, FoNftsmLaw, initial_output
 from controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
+from controller_fmu.observer import stable_error_bound
 from fmu_support.parameter_spec import check_values
 from fmu_support.slave_base import ArmcosimSlave, all_finite
 from plant_fmu.parameters import ARM_PARAMETERS, arm_from_values
@@ -27,6 +30,9 @@ _OUTPUTS = (("tau", "torque", "N.m", "Control torque held until the next sample"
             ("k3_hat", "k3_hat", "", "Adaptive gain k3_hat used at the last sample"))
 #: A gain or state beyond this means the loop has blown up, not that it is working hard.
 DIVERGENCE_LIMIT = 1e12
+#: Warn when the sampled observer is safe only for disturbance errors below this (rad/s2): with
+#: Section V's gains, for communication steps above about 8 ms.
+OBSERVER_WARNING_BOUND = 100.0
 
 
 class FoNftsmController(ArmcosimSlave):
@@ -72,9 +78,17 @@ class FoNftsmController(ArmcosimSlave):
         if state["law"] is not None:
             self.law.restore(state["law"])
 
+    def _warn_if_observer_is_fragile(self, step_size: float) -> None:
+        bound = stable_error_bound(self.law.gains, step_size)
+        if bound < OBSERVER_WARNING_BOUND:
+            self.log(f"communication step h = {step_size!r} s is long for the sampled AFSMDO: eq. 18 stays "
+                     f"stable only while |d - d_hat| < {bound:.3g} rad/s2 (2 / (h b1 h1))^(1/(h1 - 1)); "
+                     "the paper scenario diverges from h = 15 ms, use h <= 5 ms", Fmi2Status.warning)
+
     def step(self, current_time: float, step_size: float) -> str | None:
         if self.sample_period is None:
             self.sample_period = step_size
+            self._warn_if_observer_is_fragile(step_size)
         # 1e-9 relative: libcosim passes h = t_(k+1) - t_k of nanosecond times converted to seconds,
         # which differs from 1 ms by up to ~1.2e-12 relative by t = 10 s (measured at t = 8.001 s).
         elif abs(step_size - self.sample_period) > 1e-9 * self.sample_period:

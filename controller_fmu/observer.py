@@ -32,6 +32,18 @@ class ObserverState:
     started: bool = False
 
 
+def stable_error_bound(gains: ControllerGains, step: float) -> float:
+    """Largest |d - d_hat| (rad/s2) for which the sampled eq. 18 still contracts at this step.
+
+    Per sample the error e = d - d_hat moves by -h (b1 sig^h1(e) + ...); the b1 term's slope
+    h b1 h1 |e|^(h1-1) grows with |e|, and the update overshoots without bound once it exceeds 2
+    (PAPER-NOTES 7). So the observer is only safe while |e| < (2 / (h b1 h1))^(1/(h1-1)): about 4e6
+    rad/s2 at h = 1 ms, 39 at 10 ms and 5.2 at 15 ms with Section V's gains; the paper scenario's
+    initial |d| of ~5.4 rad/s2 makes it diverge from h = 15 ms.
+    """
+    return (2.0 / (step * gains.b1 * gains.h1)) ** (1.0 / (gains.h1 - 1.0))
+
+
 class DisturbanceObserver:
     """The AFSMDO for two joints, updated once per controller sample."""
 

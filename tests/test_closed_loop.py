@@ -67,3 +67,30 @@ def test_jacobi_adds_one_step_of_torque_delay(paper_scenario):
     # so after the transient (t > 2 s) the error stays within the 1e-3 rad bound of Gauss-Seidel.
     for joint in (1, 2):
         assert np.max(np.abs(tracking_error(jacobi, joint)[jacobi.times > 2.0])) < 1e-3
+
+
+def test_observer_stability_bound_of_the_sampled_afsmdo():
+    # (2 / (h b1 h1))^(1/(h1 - 1)) with b1 = 80, h1 = 1.2 (Section V): the derivation is in
+    # controller_fmu/observer.py; these are its values at 1, 10 and 15 ms.
+    from controller_fmu.gains import ControllerGains
+    from controller_fmu.observer import stable_error_bound
+
+    gains = ControllerGains()
+    assert stable_error_bound(gains, 1e-3) == pytest.approx((2 / 0.096) ** 5, rel=1e-12)
+    assert stable_error_bound(gains, 1e-2) == pytest.approx(39.25, abs=0.01)
+    assert stable_error_bound(gains, 1.5e-2) == pytest.approx(5.17, abs=0.01)
+
+
+def test_long_steps_warn_then_diverge_as_the_bound_predicts(paper_scenario):
+    from orchestrator.master import CoSimulationError
+
+    # At 10 ms the bound (39 rad/s2) is far above the paper's |d| <= ~6 rad/s2: the run completes,
+    # with a warning from the controller.
+    master = Master(paper_scenario.with_overrides(["simulation.step_size=0.01", "simulation.stop_time=1.0"]))
+    master.run()
+    warnings = [text for status, text in master.instances["controller"].messages if status == "warning"]
+    assert any("long for the sampled AFSMDO" in text for text in warnings)
+    # At 15 ms the bound (5.2 rad/s2) is below the initial |d| (~5.4 rad/s2): the loop diverges and
+    # the master stops with a failure instead of writing a plausible-looking curve.
+    with pytest.raises(CoSimulationError):
+        Master(paper_scenario.with_overrides(["simulation.step_size=0.015", "simulation.stop_time=1.5"])).run()
