@@ -31,6 +31,8 @@ if TYPE_CHECKING:           # fmpy, numpy and Dask load only when a sweep runs: 
     from orchestrator.result import Result
 
 _ONE_RUN_AT_A_TIME = threading.Lock()     # a worker with several threads still runs one FMU set at a time
+#: How long --scheduler waits for --workers N workers to join before giving up.
+WORKER_WAIT_SECONDS = 120
 
 
 @dataclass(frozen=True)
@@ -159,7 +161,11 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     try:
         if scheduler:
             with Client(scheduler) as client:
-                client.wait_for_workers(workers or 1)
+                try:
+                    client.wait_for_workers(workers or 1, timeout=WORKER_WAIT_SECONDS)
+                except TimeoutError:
+                    raise SweepError(f"--scheduler {scheduler}: fewer than {workers or 1} worker(s) joined "
+                                     f"within {WORKER_WAIT_SECONDS} s") from None
                 yield client
             return
         with LocalCluster(n_workers=workers or default_worker_count(), threads_per_worker=1, processes=True,
@@ -246,6 +252,10 @@ def command_sweep(args: argparse.Namespace) -> int:
     from orchestrator.cli import prepare_scenario
 
     spec = load_sweep(args.sweep)
+    clashing = sorted({o.partition("=")[0].strip() for o in args.overrides} & set(spec.varied_keys))
+    if clashing:
+        raise SweepError(f"--set {', '.join(clashing)}: {args.sweep} varies these, so a fixed value would be "
+                         "overwritten in every run; change the sweep file instead")
     base = prepare_scenario(argparse.Namespace(**{
         **vars(args), "scenario": spec.scenario, "overrides": spec.fixed_overrides() + args.overrides}))
     out_dir = args.out or Path("results") / spec.name

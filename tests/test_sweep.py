@@ -144,3 +144,12 @@ def test_varied_keys_are_checked_against_the_fmus_before_running(tmp_path, paper
     with pytest.raises(ScenarioError) as error:      # a SweepError, or the master's own ScenarioError
         check_keys(spec, paper_scenario)
     assert message in str(error.value) and key.split(".")[1] in str(error.value)
+
+
+def test_set_on_a_varied_key_is_refused_before_running(tmp_path, fmu_dir, capsys):
+    out = tmp_path / "out"
+    code = main(["sweep", str(_write(tmp_path, SWEEP)), "--fmu-dir", str(fmu_dir), "--out", str(out),
+                 "--set", "controller.variant=2"])
+    assert code == 2
+    assert "--set controller.variant" in capsys.readouterr().err
+    assert not out.exists()
