@@ -135,15 +135,20 @@ def split_reference(ref: str, where: object = "scenario") -> tuple[str, str]:
     return instance, variable
 
 
+def read_toml(path: Path, what: str = "scenario file", error: type[ScenarioError] = ScenarioError) -> dict:
+    """The parsed TOML file, or `error` saying the file is missing or not valid TOML."""
+    if not path.is_file():
+        raise error(f"{what} {str(path)!r} not found")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as problem:
+        raise error(f"{path}: not valid TOML: {problem}") from None
+
+
 def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus") -> Scenario:
     """Read and check a scenario file. Bare FMU file names resolve in fmu_dir, other paths beside the file."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"scenario file {str(path)!r} not found")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(f"{path}: not valid TOML: {error}") from None
+    data = read_toml(path)
     unknown = set(data) - {"simulation", "instances", "connections"}
     if unknown:
         raise ScenarioError(f"{path}: unknown top-level key(s) {', '.join(sorted(unknown))} "

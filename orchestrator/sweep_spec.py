@@ -22,11 +22,10 @@ import itertools
 import json
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestrator.scenario import ParameterValue, ScenarioError
+from orchestrator.scenario import ParameterValue, ScenarioError, read_toml
 
 SECTIONS = ("sweep", "set", "grid", "random", "linked")
 SWEEP_KEYS = ("scenario", "samples", "seed", "band")
@@ -153,12 +152,7 @@ def _is_scalar(value: object) -> bool:
 def load_sweep(path: Path | str) -> SweepSpec:
     """Read and check a sweep file; nothing about the FMUs is checked here (see check_against)."""
     path = Path(path)
-    if not path.is_file():
-        raise SweepError(f"sweep file {str(path)!r} not found")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as error:
-        raise SweepError(f"{path}: not valid TOML: {error}") from None
+    data = read_toml(path, "sweep file", SweepError)
     unknown = sorted(set(data) - set(SECTIONS))
     if unknown:
         raise SweepError(f"{path}: unknown section(s) {', '.join(unknown)} (known: {', '.join(SECTIONS)})")
