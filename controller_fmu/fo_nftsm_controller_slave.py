@@ -48,9 +48,8 @@ class FoNftsmController(ArmcosimSlave):
         self.register_parameters(CONTROLLER_PARAMETERS + ARM_PARAMETERS)
         for name, unit, description in _INPUTS:
             self.register_inputs(name, self.inputs[name], unit, description)
-        for name, field_name, unit, description in _OUTPUTS:
-            self.register_outputs(name, 2, unit, description,
-                                  getter=lambda i, f=field_name: getattr(self.output, f)[i])
+        for name, _, unit, description in _OUTPUTS:
+            self.register_outputs(name, 2, unit, description)
 
     def initialize(self) -> list[str]:
         values = self.parameter_values
@@ -65,6 +64,10 @@ class FoNftsmController(ArmcosimSlave):
         self.law = FoNftsmLaw(gains, arm)
         self.output = initial_output(gains)
         return []
+
+    def output_values(self) -> list[float]:
+        o = self.output                                   # the fields in the order of _OUTPUTS
+        return [*o.torque, *o.tracking_error, *o.sliding_variable, *o.disturbance_estimate, *o.k1_hat, *o.k3_hat]
 
     def model_state(self) -> dict:
         return {"inputs": self.inputs, "sample_period": self.sample_period, "output": asdict(self.output),

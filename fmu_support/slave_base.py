@@ -45,6 +45,7 @@ class ArmcosimSlave(Fmi2Slave):
         # getter of a Real variable, and value reference -> (list, index) of a Real input.
         self._real_getters: dict[int, Callable[[], float]] = {}
         self._input_slots: dict[int, tuple[list[float], int]] = {}
+        self._output_vrs: list[int] = []         # the outputs' value references, in declared order
 
     # ----- registration -------------------------------------------------------------------
     def register_parameters(self, specs: Iterable[ParameterSpec]) -> None:
@@ -83,14 +84,20 @@ class ArmcosimSlave(Fmi2Slave):
             self._register_element(unit=unit, variable=variable)
             self._input_slots[variable.value_reference] = (values, index)
 
-    def register_outputs(self, base: str, count: int, unit: str, description: str,
-                         getter: Callable[[int], float]) -> None:
-        """Declare base[1] .. base[count] as continuous Real outputs read through getter(index)."""
+    def register_outputs(self, base: str, count: int, unit: str, description: str) -> None:
+        """Declare base[1] .. base[count] as the next continuous Real outputs of output_values()."""
         for index in range(count):
-            self._register_element(unit=unit, variable=Real(
+            variable = Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.output,
                 variability=Fmi2Variability.continuous, initial=Fmi2Initial.calculated,
-                description=f"{description} (joint {index + 1})", getter=partial(getter, index)))
+                description=f"{description} (joint {index + 1})",
+                getter=lambda position=len(self._output_vrs): self.output_values()[position])
+            self._register_element(unit=unit, variable=variable)
+            self._output_vrs.append(variable.value_reference)
+
+    def output_values(self) -> list[float]:
+        """Every output's current value, in the order the outputs were registered."""
+        raise NotImplementedError
 
     def _register_element(self, variable: Real, unit: str) -> None:
         self.register_variable(variable)
@@ -102,8 +109,11 @@ class ArmcosimSlave(Fmi2Slave):
     # setter one value at a time. These take the same values through tables built at registration.
     # Any value reference outside the tables (not a Real, unknown, or a parameter being set) goes
     # to pythonfmu's own method, which sets what it can and raises its TypeError naming the value
-    # reference, as before.
+    # reference, as before. A master reading all outputs in declared order (armcosim's does, every
+    # step) gets output_values() itself: the outputs are computed once, not once per variable.
     def get_real(self, vrs: list[int]) -> list[float]:
+        if vrs == self._output_vrs:
+            return self.output_values()
         getters = self._real_getters
         try:
             return [getters[vr]() for vr in vrs]

@@ -29,15 +29,10 @@ class TwoLinkArm(ArmcosimSlave):
         self._held = None                        # (tau, the model's acceleration for tau held)
         self.register_parameters(PLANT_PARAMETERS)
         self.register_inputs("tau", self.tau, "N.m", "Joint torque")
-        self.register_outputs("q", 2, "rad", "Joint angle",
-                             getter=lambda i: self._current_state()[i])
-        self.register_outputs("dq", 2, "rad/s", "Joint velocity",
-                             getter=lambda i: self._current_state()[2 + i])
-        self.register_outputs("ddq", 2, "rad/s2", "Joint acceleration",
-                             getter=lambda i: self._accelerations()[0][i])
-        self.register_outputs("d", 2, "rad/s2",
-                             "True lumped disturbance M0^-1 F_d (diagnostic for the observer)",
-                             getter=lambda i: self._accelerations()[1][i])
+        self.register_outputs("q", 2, "rad", "Joint angle")
+        self.register_outputs("dq", 2, "rad/s", "Joint velocity")
+        self.register_outputs("ddq", 2, "rad/s2", "Joint acceleration")
+        self.register_outputs("d", 2, "rad/s2", "True lumped disturbance M0^-1 F_d (diagnostic for the observer)")
 
     def initialize(self) -> list[str]:
         values = self.parameter_values
@@ -64,6 +59,10 @@ class TwoLinkArm(ArmcosimSlave):
         self.state = tuple(state["state"])
         self.time = state["time"]
         self._feedthrough = None
+
+    def output_values(self) -> list[float]:
+        ddq, d = self._accelerations()
+        return [*self._current_state(), *ddq, *d]          # q, dq, ddq, d
 
     def _current_state(self) -> tuple[float, ...]:
         if self.model is None:        # before initialisation: the initial state from parameters

@@ -7,11 +7,18 @@ change far beyond 1e-12 (PAPER-NOTES), so "close" would not protect the end-to-e
 from __future__ import annotations
 
 import random
+from dataclasses import fields
 
+from helpers import SingleFmu
+
+from controller_fmu.control_law import ControlOutput, FoNftsmLaw
+from controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
 from plant_fmu.arm_dynamics import ArmParameters, bias_torque, inertia_matrix, solve_symmetric
 from plant_fmu.disturbance import ExternalDisturbance
 from plant_fmu.integrator import integrate_fixed_step, integrate_two_joints
 from plant_fmu.manipulator import Manipulator
+from plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
+from trajectory_fmu.sine import SineReference
 
 # A non-default arm and disturbance, so that no parameter can be silently ignored.
 PLANT = Manipulator(arm=ArmParameters(p1=3.1, p2=0.7, p3=0.9, p4=2.8, p5=0.95, g=9.81), model_error=0.17,
@@ -48,3 +55,44 @@ def test_two_joint_rk4_is_bit_identical_to_the_generic_rk4():
     for t, state, tau, substeps in _random_cases(500):
         generic = integrate_fixed_step(lambda tt, x: _composed_derivative(tt, x, tau), t, state, 1e-3, substeps)
         assert integrate_two_joints(PLANT.held_torque_acceleration(tau), t, state, 1e-3, substeps) == generic
+
+
+
+def _defaults(specs):
+    return {spec.name: spec.default for spec in specs}
+
+
+def test_all_outputs_read_at_once_are_the_models_values_in_declared_order(fmu_dir):
+    # A master reading every output in declared order gets the slave's output_values() in one go;
+    # any other request goes through one getter per variable. Both must be the plain models' values
+    # (bit for bit: the slaves call the same functions), including the plant's feedthrough ddq and d
+    # after its torque changed, so a misplaced output fails here.
+    h, tau, state = 1e-3, (12.5, -3.25), (0.3, -0.2, 0.1, 0.4)
+    plant_values = _defaults(PLANT_PARAMETERS)
+    plant = manipulator_from_values(plant_values)
+    moved = integrate_two_joints(plant.held_torque_acceleration(tau), 0.0, state, h, int(plant_values["substeps"]))
+    new_tau = (2.0 * tau[0], -tau[1])
+    ddq = plant.acceleration(h, moved[:2], moved[2:], new_tau)
+    expected_plant = [*moved, *ddq, *plant.lumped_disturbance(h, moved[:2], moved[2:], ddq)]
+
+    measured = {"q": state[:2], "dq": state[2:], "q_ref": (0.5, 0.1), "dq_ref": (-0.3, 0.2), "ddq_ref": (1.5, -0.7)}
+    values = _defaults(CONTROLLER_PARAMETERS + ARM_PARAMETERS)
+    gains = ControllerGains(**{f.name: type(f.default)(values[f.name]) for f in fields(ControllerGains)})
+    law_output = FoNftsmLaw(gains, arm_from_values(values)).step(h, *measured.values())
+    expected_controller = [value for field in fields(ControlOutput) for value in getattr(law_output, field.name)]
+
+    cases = (("TwoLinkArm", {"q0[1]": state[0], "q0[2]": state[1], "dq0[1]": state[2], "dq0[2]": state[3]},
+              [{"tau[1]": tau[0], "tau[2]": tau[1]}, {"tau[1]": new_tau[0], "tau[2]": new_tau[1]}], expected_plant),
+             ("FoNftsmController", {}, [{f"{name}[{i + 1}]": v[i] for name, v in measured.items() for i in (0, 1)}],
+              expected_controller),
+             ("SineTrajectory", {}, [], [value for vector in SineReference().evaluate(h) for value in vector]))
+    for name, parameters, input_sets, expected in cases:
+        with SingleFmu(fmu_dir / f"{name}.fmu", parameters) as fmu:
+            outputs = [v.name for v in fmu.description.modelVariables if v.causality == "output"]
+            if input_sets:
+                fmu.set_values(input_sets[0])
+            fmu.step(0.0, h)
+            for inputs in input_sets[1:]:
+                fmu.set_values(inputs)
+            assert fmu.get(*outputs) == expected, name
+            assert fmu.get(*reversed(outputs))[::-1] == expected, name

@@ -27,11 +27,10 @@ class SineTrajectory(ArmcosimSlave):
         self.time = 0.0
         self._evaluated = (None, None)          # (time, reference at that time): one evaluation per step
         self.register_parameters(TRAJECTORY_PARAMETERS)
-        for index, (name, unit, description) in enumerate((
+        for name, unit, description in (
                 ("q_ref", "rad", "Desired joint angle"), ("dq_ref", "rad/s", "Desired joint velocity"),
-                ("ddq_ref", "rad/s2", "Desired joint acceleration"))):
-            self.register_outputs(name, 2, unit, description,
-                                  getter=lambda i, k=index: self._current()[k][i])
+                ("ddq_ref", "rad/s2", "Desired joint acceleration")):
+            self.register_outputs(name, 2, unit, description)
 
     def initialize(self) -> list[str]:
         values = self.parameter_values
@@ -51,6 +50,10 @@ class SineTrajectory(ArmcosimSlave):
     def restore_model_state(self, state: dict) -> None:
         self.time = state["time"]
         self._evaluated = (None, None)
+
+    def output_values(self) -> list[float]:
+        position, velocity, acceleration = self._current()
+        return [*position, *velocity, *acceleration]
 
     def _current(self):
         if self._evaluated[0] != self.time:
