@@ -167,5 +167,12 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
 
 
+def console_main() -> None:
+    """The `armcosim` console script: main(), then an exit that cannot crash in pythonfmu's finalizers."""
+    from orchestrator.process_exit import exit_process
+
+    exit_process(main())
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console_main()

@@ -17,6 +17,8 @@ from pathlib import Path
 
 from helpers import SingleFmu
 
+from orchestrator.process_exit import exit_process
+
 H = 1e-3
 FMUS = {"controller": "FoNftsmController.fmu", "plant": "TwoLinkArm.fmu", "trajectory": "SineTrajectory.fmu"}
 #: controller input <- (instance, output), as in scenarios/paper.toml
@@ -105,3 +107,4 @@ if __name__ == "__main__":
     directory, states_file, first_step, last_step = sys.argv[1:]
     print(json.dumps(continue_from_serialized(Path(directory), json.loads(Path(states_file).read_text()),
                                               int(first_step), int(last_step))))
+    exit_process(0)     # pythonfmu's library finalizers can abort a normal exit (see there)

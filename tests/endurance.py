@@ -16,6 +16,8 @@ import sys
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from orchestrator.process_exit import exit_process
+
 WARM_UP = 5
 STEPS = 10
 
@@ -56,3 +58,4 @@ def cycles(path: str, count: int, parameters: dict) -> dict:
 
 if __name__ == "__main__":
     print(json.dumps(cycles(sys.argv[1], int(sys.argv[2]), json.loads(sys.argv[3]) if len(sys.argv) > 3 else {})))
+    exit_process(0)     # pythonfmu's library finalizers can abort a normal exit (see there)

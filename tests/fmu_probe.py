@@ -21,6 +21,8 @@ from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException
 from fmpy.logging import addLoggerProxy
 
+from orchestrator.process_exit import exit_process
+
 
 def call(function, *args) -> str | int:
     try:
@@ -69,3 +71,4 @@ def main(path: str, case: dict) -> dict:
 
 if __name__ == "__main__":
     print(json.dumps(main(sys.argv[1], json.loads(sys.argv[2]))))
+    exit_process(0)     # pythonfmu's library finalizers can abort a normal exit (see there)
