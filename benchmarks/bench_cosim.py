@@ -295,6 +295,8 @@ before = high_water_kib()
 result = Master(scenario).run()
 print(json.dumps({{"before_run_kib": before, "peak_kib": high_water_kib(),
                    "result_bytes": result.values.nbytes + result.time.nbytes}}))
+from orchestrator.process_exit import exit_process
+exit_process(0)     # pythonfmu's library finalizers can abort a normal exit
 """
 
 
