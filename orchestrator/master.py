@@ -46,10 +46,10 @@ LOG = logging.getLogger("armcosim.fmu")
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _PROBLEMS = ("discard", "error", "fatal")
 _WARNING = 1                # fmi2Warning: a status above it fails the call, as in fmpy's wrappers
-EXCHANGED_TYPES = {  # FMI type -> (ctypes value type, getter name, setter name, Python conversion)
-    "Real": (ctypes.c_double, "fmi2GetReal", "fmi2SetReal", float),
-    "Integer": (ctypes.c_int, "fmi2GetInteger", "fmi2SetInteger", int),
-    "Boolean": (ctypes.c_int, "fmi2GetBoolean", "fmi2SetBoolean", int),
+EXCHANGED_TYPES = {  # FMI type -> (ctypes value type, getter name, setter name)
+    "Real": (ctypes.c_double, "fmi2GetReal", "fmi2SetReal"),
+    "Integer": (ctypes.c_int, "fmi2GetInteger", "fmi2SetInteger"),
+    "Boolean": (ctypes.c_int, "fmi2GetBoolean", "fmi2SetBoolean"),
 }
 
 
@@ -190,13 +190,14 @@ class Master:
         record_positions = np.array([exchanged.index(name) for name in self.record_names], dtype=int)
         order = [self.instances[name] for name in scenario.order]
         gauss_seidel = scenario.algorithm == "gauss-seidel"
-        stage = ("set-up", order[0], scenario.start_time)
+        # What failed is told by `what`, `instance` and `t` as they stand when an exception leaves
+        # the try block: the loops below keep them current without any bookkeeping per step.
+        what, instance, t = "set-up", order[0], scenario.start_time
         try:
             for instance in order:
-                stage = ("set-up", instance, scenario.start_time)
                 self._instantiate(instance, exchanged)
+            what = "initial exchange"
             for instance in order:
-                stage = ("initial exchange", instance, scenario.start_time)
                 _get(instance, current)
             for instance in order:
                 _set(instance, current)
@@ -211,32 +212,28 @@ class Master:
             step_size = ctypes.c_double(h)
             chunk = max(1, steps // 100)
             rows = result.values
+            what = "doStep"
             # Every output recorded, in the exchange order (the default): a row is a plain copy.
             recorded = slice(None) if np.array_equal(record_positions, np.arange(len(exchanged))) else record_positions
             for k in range(steps):
                 t = start + k * h
                 if gauss_seidel:
                     for instance in order:
-                        stage = ("doStep", instance, t)
                         _set(instance, current)
                         _do_step(instance, t, step_size)
                         _get(instance, current)
                 else:
                     for instance in order:
-                        stage = ("doStep", instance, t)
                         _set(instance, current)
                     for instance in order:
-                        stage = ("doStep", instance, t)
                         _do_step(instance, t, step_size)
                     for instance in order:
-                        stage = ("doStep", instance, t)
                         _get(instance, current)
                 rows[k + 1] = current[recorded]
                 result.rows = k + 2
                 if progress is not None and (k + 1) % chunk == 0:
                     progress(chunk)
         except Exception as error:  # noqa: BLE001 - every failure is reported with its context
-            what, instance, t = stage
             if isinstance(error, _RefusedInitialisation):
                 what = "initialisation"
             cause = instance.errors() if instance.logged_problem() else str(error)
@@ -296,7 +293,7 @@ class Master:
         channels = []
         instance.component = ctypes.c_void_p(instance.fmu.component)
         for kind, pairs in grouped.items():
-            value_type, get_name, set_name, _ = EXCHANGED_TYPES[kind]
+            value_type, get_name, set_name = EXCHANGED_TYPES[kind]
             values = (value_type * len(pairs))()
             vrs = (ctypes.c_uint * len(pairs))(*[vr for vr, _ in pairs])
             channels.append(_Channel(
