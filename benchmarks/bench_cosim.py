@@ -35,10 +35,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from orchestrator import master as master_module  # noqa: E402
-from orchestrator.fmu_build import ensure_built  # noqa: E402
-from orchestrator.master import Master  # noqa: E402
-from orchestrator.scenario import Scenario, load_scenario, split_reference  # noqa: E402
+from armcosim.master import cosimulation as master_module  # noqa: E402
+from armcosim.build.pythonfmu_build import ensure_built  # noqa: E402
+from armcosim.master.cosimulation import Master  # noqa: E402
+from armcosim.master.scenario import Scenario, load_scenario, split_reference  # noqa: E402
 
 PAPER = ROOT / "scenarios" / "paper.toml"
 
@@ -182,13 +182,13 @@ def plain_python_loop(scenario: Scenario):
     """
     from dataclasses import fields
 
-    from controller_fmu.control_law import FoNftsmLaw, initial_output
-    from controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
-    from plant_fmu.integrator import integrate_two_joints
-    from plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
-    from trajectory_fmu.sine import SineReference
-    from trajectory_fmu.sine_trajectory_slave import TRAJECTORY_PARAMETERS
-    from fmu_support.parameter_spec import vector_value
+    from armcosim.controller_fmu.control_law import FoNftsmLaw, initial_output
+    from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
+    from armcosim.plant_fmu.integrator import integrate_two_joints
+    from armcosim.plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
+    from armcosim.trajectory_fmu.sine import SineReference
+    from armcosim.trajectory_fmu.sine_trajectory_slave import TRAJECTORY_PARAMETERS
+    from armcosim.fmu_support.parameter_spec import vector_value
 
     def values_of(instance: str, specs) -> dict:
         values = {spec.name: spec.default for spec in specs}
@@ -282,8 +282,8 @@ def run_libcosim(scenario: Scenario) -> tuple[float, dict[str, float]]:
 CHILD = """
 import json, sys
 sys.path.insert(0, {root!r})
-from orchestrator.master import Master
-from orchestrator.scenario import load_scenario
+from armcosim.master.cosimulation import Master
+from armcosim.master.scenario import load_scenario
 
 def high_water_kib():     # VmHWM: peak RSS of this process image (ru_maxrss would include the parent's)
     for line in open("/proc/self/status"):
@@ -295,7 +295,7 @@ before = high_water_kib()
 result = Master(scenario).run()
 print(json.dumps({{"before_run_kib": before, "peak_kib": high_water_kib(),
                    "result_bytes": result.values.nbytes + result.time.nbytes}}))
-from orchestrator.process_exit import exit_process
+from armcosim.master.process_exit import exit_process
 exit_process(0)     # pythonfmu's library finalizers can abort a normal exit
 """
 

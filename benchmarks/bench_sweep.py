@@ -21,10 +21,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from orchestrator.fmu_build import ensure_built  # noqa: E402
-from orchestrator.scenario import load_scenario  # noqa: E402
-from orchestrator.sweep import FmuFiles, check_keys, dask_client, execute, run_one  # noqa: E402
-from orchestrator.sweep_spec import load_sweep  # noqa: E402
+from armcosim.build.pythonfmu_build import ensure_built  # noqa: E402
+from armcosim.master.scenario import load_scenario  # noqa: E402
+from armcosim.sweeps.runner import FmuFiles, check_keys, dask_client, execute, run_one  # noqa: E402
+from armcosim.sweeps.spec import load_sweep  # noqa: E402
 
 
 def _fingerprint(outcome) -> str:

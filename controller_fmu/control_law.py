@@ -1,12 +1,12 @@
-"""The sampled control law of controllers 1 to 4 (eq. 10-15, 29, 36, 37 with PAPER-NOTES 1-5).
+"""The sampled control law of controllers 1 to 4 (eq. 10-15, 29, 36, 37 with paper notes 1-5).
 
 At each sample t_k, from q, dq and the reference:
-    e = q_d - q, de = dq_d - dq                                                      (eq. 8, PAPER-NOTES 2)
-    s = D^a e + m1 sig^l1(e) + m2 sig^l2(de)   (FO-NFTSM, eq. 10 as corrected in PAPER-NOTES 1)
-    s = de + m1 sig^l1(e)                      (NTSM of controller 3, PAPER-NOTES 4)
+    e = q_d - q, de = dq_d - dq                                                      (eq. 8, paper note 2)
+    s = D^a e + m1 sig^l1(e) + m2 sig^l2(de)   (FO-NFTSM, eq. 10 as corrected in paper note 1)
+    s = de + m1 sig^l1(e)                      (NTSM of controller 3, paper note 4)
     R = k1_hat |s|^1/2 sign(s) + int k2 sign(s) dt + k3_hat s + k4 sign(s)           (eq. 12)
     tau = M0 (ddq_d + R + E - d_hat) + C0 dq + G0                                   (eq. 29)
-with the equivalent term E of eq. 29 (printed form or derived form, PAPER-NOTES 3), of eq. 37 for
+with the equivalent term E of eq. 29 (printed form or derived form, paper note 3), of eq. 37 for
 controller 3, and d_hat left out for controller 4. The integral, the adaptive gains (eq. 13-14)
 and the observer advance by explicit Euler to the next sample with this sample's values, so the
 torque at t_k depends only on what is known at t_k.
@@ -15,10 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from controller_fmu.fractional import GrunwaldLetnikovDerivative
-from controller_fmu.gains import ControllerGains, sig, sign
-from controller_fmu.observer import DisturbanceObserver
-from plant_fmu.arm_dynamics import (
+from ..arm_model.dynamics import (
     ArmParameters,
     Vector2,
     bias_torque,
@@ -26,6 +23,9 @@ from plant_fmu.arm_dynamics import (
     multiply_symmetric,
     solve_symmetric,
 )
+from .fractional import GrunwaldLetnikovDerivative
+from .gains import ControllerGains, sig, sign
+from .observer import DisturbanceObserver
 
 
 @dataclass(slots=True)        # not frozen: a frozen dataclass costs 2 us more to build, every sample
@@ -131,7 +131,7 @@ class FoNftsmLaw:
         self.samples = int(state["samples"])
 
     def _fo_equivalent(self, e: float, de: float, fractional: float, step: float, joint: int) -> float:
-        """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, PAPER-NOTES 3)."""
+        """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, paper note 3)."""
         g = self.gains
         scale = self._equivalent_scale                                   # 1 / (l2 m2)
         if g.equivalent_form == 1:

@@ -12,12 +12,12 @@ from dataclasses import asdict, fields
 
 from pythonfmu.enums import Fmi2Status
 
-from controller_fmu.control_law import ControlOutput, FoNftsmLaw, initial_output
-from controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
-from controller_fmu.observer import stable_error_bound
-from fmu_support.parameter_spec import check_values
-from fmu_support.slave_base import ArmcosimSlave, all_finite
-from plant_fmu.parameters import ARM_PARAMETERS, arm_from_values
+from ..arm_model.parameters import ARM_PARAMETERS, arm_from_values
+from ..fmu_support.parameter_spec import check_values
+from ..fmu_support.slave_base import ArmcosimSlave, all_finite
+from .control_law import ControlOutput, FoNftsmLaw, initial_output
+from .gains import CONTROLLER_PARAMETERS, ControllerGains
+from .observer import stable_error_bound
 
 _INPUTS = (("q", "rad", "Measured joint angle"), ("dq", "rad/s", "Measured joint velocity"),
            ("q_ref", "rad", "Desired joint angle"), ("dq_ref", "rad/s", "Desired joint velocity"),

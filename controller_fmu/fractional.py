@@ -2,8 +2,8 @@
 
 D^a x_k = h^-a sum_{j=0}^{N-1} w_j x_{k-j},  w_0 = 1,  w_j = w_{j-1} (1 - (a + 1) / j)
 
-(PAPER-NOTES, numerical facts). Samples before the first one count as zero, i.e. the derivative is
-the Riemann-Liouville one from the start time (not Caputo: PAPER-NOTES warns that subtracting e(0)
+(docs/paper-notes.md, numerical facts). Samples before the first one count as zero, i.e. the derivative is
+the Riemann-Liouville one from the start time (not Caputo: docs/paper-notes.md warns that subtracting e(0)
 moves the sliding surface's equilibrium). The sum is truncated to the last N = memory_length samples
 (the short-memory principle), so each update costs O(N) and the memory is O(N), whatever the run
 length.

@@ -1,10 +1,10 @@
-"""Controller settings: Section V's gains, the choices PAPER-NOTES leaves to us, and their ranges."""
+"""Controller settings: Section V's gains, the choices docs/paper-notes.md leaves to us, and their ranges."""
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
 
-from fmu_support.parameter_spec import ParameterSpec, check_values
+from ..fmu_support.parameter_spec import ParameterSpec, check_values
 
 POSITIVE = dict(minimum=0.0, minimum_open=True)
 
@@ -21,10 +21,10 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("l2", 4.0 / 3.0, "Exponent lambda2 of eq. 10", minimum=1.0, maximum=2.0,
                   minimum_open=True, maximum_open=True),
     ParameterSpec("k1_hat0", 8.0, "Initial adaptive gain k1_hat(0) of eq. 13; controller 2's fixed k1 "
-                  "(not given by the paper, PAPER-NOTES 8)", **POSITIVE),
+                  "(not given by the paper, paper note 8)", **POSITIVE),
     ParameterSpec("k2", 0.1, "Super-twisting integral gain k2 of eq. 12", **POSITIVE),
     ParameterSpec("k3_hat0", 8.0, "Initial adaptive gain k3_hat(0) of eq. 14; controller 2's fixed k3 "
-                  "(not given by the paper, PAPER-NOTES 8)", **POSITIVE),
+                  "(not given by the paper, paper note 8)", **POSITIVE),
     ParameterSpec("k4", 0.1, "Switching gain k4 of eq. 12", **POSITIVE),
     ParameterSpec("eta1", 50.0, "Adaptation rate eta1 of eq. 13", **POSITIVE),
     ParameterSpec("eta2", 50.0, "Adaptation rate eta2 of eq. 14", **POSITIVE),
@@ -37,7 +37,7 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("b3_hat0", 0.0, "Initial adaptive observer gain b3_hat(0) of eq. 19", minimum=0.0),
     ParameterSpec("equivalent_form", 1, "Equivalent-control bracket of eq. 29: 1 as printed "
                   "(D^a e + m1 l1 |e|^(l1-1)), 2 derived from eq. 11 (D^(a+1) e / de + ...), "
-                  "PAPER-NOTES 3", minimum=1, maximum=2, integer=True),
+                  "paper note 3", minimum=1, maximum=2, integer=True),
     ParameterSpec("de_floor", 1e-3, "Floor on |de| in the derived equivalent form (rad/s)",
                   unit="rad/s", **POSITIVE),
     ParameterSpec("fo_memory_length", 1000, "Samples kept by the Grunwald-Letnikov derivative "
@@ -94,7 +94,7 @@ class ControllerGains:
 
     @property
     def compensates_disturbance(self) -> bool:
-        """Controller 4 is controller 1 without the observer's estimate in the law (PAPER-NOTES 5)."""
+        """Controller 4 is controller 1 without the observer's estimate in the law (paper note 5)."""
         return self.variant != 4
 
 

@@ -6,7 +6,7 @@ Continuous form, per joint:
     dd_hat/dt = b1 sig^h1(s_a) + b2 sig^h2(s_a) + b3_hat sign(s_a)      (eq. 18)
     db3_hat/dt = v |s_a|                                                (eq. 19)
 
-A real controller measures q and dq but no acceleration (PAPER-NOTES 7), so s_a is the backward
+A real controller measures q and dq but no acceleration (paper note 7), so s_a is the backward
 difference of z over the sample period, and m_hat, d_hat, b3_hat advance by explicit Euler with the
 values of the previous sample. With z_k - z_(k-1) = dq_k - dq_(k-1) - h (d_hat_(k-1) + a_nom_(k-1)),
 s_a is the mean of d - d_hat_(k-1) over the last interval, which is what eq. 21 says it should be.
@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from controller_fmu.gains import ControllerGains, sig, sign
-from plant_fmu.arm_dynamics import Vector2
+from ..arm_model.dynamics import Vector2
+from .gains import ControllerGains, sig, sign
 
 
 @dataclass
@@ -37,7 +37,7 @@ def stable_error_bound(gains: ControllerGains, step: float) -> float:
 
     Per sample the error e = d - d_hat moves by -h (b1 sig^h1(e) + ...); the b1 term's slope
     h b1 h1 |e|^(h1-1) grows with |e|, and the update overshoots without bound once it exceeds 2
-    (PAPER-NOTES 7). So the observer is only safe while |e| < (2 / (h b1 h1))^(1/(h1-1)): about 4e6
+    (paper note 7). So the observer is only safe while |e| < (2 / (h b1 h1))^(1/(h1-1)): about 4e6
     rad/s2 at h = 1 ms, 39 at 10 ms and 5.2 at 15 ms with Section V's gains; the paper scenario's
     initial |d| of ~5.4 rad/s2 makes it diverge from h = 15 ms.
     """

@@ -1,5 +1,5 @@
-"""FMI glue shared by the armcosim slaves: parameter tables, variable registration, XML details.
+"""FMI glue shared by the armcosim pythonfmu slaves: parameter tables, variable registration, XML.
 
-Bundled into every FMU next to the slave script, so it must import nothing from the orchestrator.
+Bundled into every FMU beside the model it serves, so it imports nothing but its own modules and the
+root package's __version__ (which the builder writes into each FMU's private package).
 """
-__version__ = "0.1.0"

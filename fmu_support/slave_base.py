@@ -1,9 +1,9 @@
 """A thin base for the armcosim pythonfmu slaves: declared units and ranges, guarded callbacks.
 
 pythonfmu 0.7.0 writes only `start` for a variable and no UnitDefinitions or InitialUnknowns
-(FMI-NOTES). This base records unit/min/max per variable and completes the model description in
+(docs/fmi-notes.md). This base records unit/min/max per variable and completes the model description in
 `to_xml`. It also keeps Python exceptions from escaping an FMI callback (an escaping exception
-becomes fmi2Fatal and later crashes the host, FMI-NOTES): `guarded_step` logs the cause with status
+becomes fmi2Fatal and later crashes the host, docs/fmi-notes.md): `guarded_step` logs the cause with status
 error and returns False, which pythonfmu reports as fmi2Discard. A refusal at initialisation is
 logged the same way (pythonfmu ignores what exit_initialization_mode returns) and every later step
 is refused. fmi2GetFMUstate/SetFMUstate and serialization carry the whole internal state as JSON.
@@ -21,8 +21,8 @@ from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, In
 from pythonfmu.enums import Fmi2Status
 from pythonfmu._version import __version__ as PYTHONFMU_VERSION
 
-from fmu_support import __version__ as ARMCOSIM_VERSION
-from fmu_support.parameter_spec import ParameterSpec
+from .. import __version__ as ARMCOSIM_VERSION
+from .parameter_spec import ParameterSpec
 
 AUTHOR = "armcosim developers"
 GENERATION_TOOL = f"armcosim {ARMCOSIM_VERSION} (PythonFMU {PYTHONFMU_VERSION})"
@@ -133,7 +133,7 @@ class ArmcosimSlave(Fmi2Slave):
 
     def _set_parameter(self, name: str, value: float) -> None:
         if self.initialized:
-            # FMI-NOTES: nothing stops a master from setting a fixed parameter after initialisation.
+            # docs/fmi-notes.md: nothing stops a master from setting a fixed parameter after initialisation.
             self.log(f"parameter {name} is fixed after initialisation; the new value {value!r} is "
                      f"ignored (it keeps {self.parameter_values[name]!r})", Fmi2Status.warning)
             return
@@ -196,7 +196,7 @@ class ArmcosimSlave(Fmi2Slave):
         super().log(msg.replace("%", "%%"), status, category)
 
     # ----- FMU state: fmi2GetFMUstate / SetFMUstate / (de)serialization ----------------------
-    # pythonfmu's default state is the registered variables only (FMI-NOTES), which loses every
+    # pythonfmu's default state is the registered variables only (docs/fmi-notes.md), which loses every
     # internal buffer. Here the state is everything needed to continue identically, as plain JSON
     # types (floats round-trip exactly through json, which writes repr): the parameters, the
     # lifecycle flags and what the slave's model_state() returns. pythonfmu serializes the state

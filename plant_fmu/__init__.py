@@ -1,1 +1,1 @@
-"""The two-link manipulator: arm dynamics, external disturbance, integrator and the FMU slave."""
+"""The true manipulator: the arm with model error, the external disturbance, the integrator and the FMU slave."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from plant_fmu.arm_dynamics import Vector2
+from ..arm_model.dynamics import Vector2
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """The true manipulator: nominal arm plus the paper's model error, driven by torque and tau_d.
 
 Section V sets Delta M = 0.1 M, Delta C = 0.1 C, Delta G = 0.1 G with M = M0 + Delta M, so the true
-model is the nominal one divided by (1 - model_error) (PAPER-NOTES point 6). The lumped disturbance
+model is the nominal one divided by (1 - model_error) (paper note 6). The lumped disturbance
 that the observer estimates is d = M0^-1 F_d with F_d = tau_d - Delta M ddq - Delta C dq - Delta G
 (eq. 7 and Assumption 1).
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from plant_fmu.arm_dynamics import (
+from ..arm_model.dynamics import (
     ArmParameters,
     Vector2,
     bias_torque,
@@ -18,8 +18,8 @@ from plant_fmu.arm_dynamics import (
     multiply_symmetric,
     solve_symmetric,
 )
-from plant_fmu.disturbance import ExternalDisturbance
-from plant_fmu.integrator import Acceleration
+from .disturbance import ExternalDisturbance
+from .integrator import Acceleration
 
 
 @dataclass(frozen=True)

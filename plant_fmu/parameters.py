@@ -3,23 +3,12 @@ from __future__ import annotations
 
 from typing import Mapping
 
-from fmu_support.parameter_spec import ParameterSpec, vector_specs, vector_value
-from plant_fmu.arm_dynamics import ArmParameters
-from plant_fmu.disturbance import ExternalDisturbance
-from plant_fmu.manipulator import Manipulator
+from ..arm_model.parameters import ARM_PARAMETERS, arm_from_values
+from ..fmu_support.parameter_spec import ParameterSpec, vector_specs, vector_value
+from .disturbance import ExternalDisturbance
+from .manipulator import Manipulator
 
-_ARM = ArmParameters()
 _DISTURBANCE = ExternalDisturbance()
-
-ARM_PARAMETERS: tuple[ParameterSpec, ...] = (
-    ParameterSpec("p1", _ARM.p1, "Nominal arm parameter p1 of M11 = p1 + p2 + 2 p3 cos q2",
-                  unit="kg.m2", minimum=0.0, minimum_open=True),
-    ParameterSpec("p2", _ARM.p2, "Nominal arm parameter p2 (M22)", unit="kg.m2", minimum=0.0, minimum_open=True),
-    ParameterSpec("p3", _ARM.p3, "Nominal arm parameter p3 (coupling inertia)", unit="kg.m2"),
-    ParameterSpec("p4", _ARM.p4, "Nominal arm parameter p4 (gravity of link 1)", unit="kg.m"),
-    ParameterSpec("p5", _ARM.p5, "Nominal arm parameter p5 (gravity of link 2)", unit="kg.m"),
-    ParameterSpec("g", _ARM.g, "Gravitational acceleration", unit="m/s2", minimum=0.0),
-)
 
 PLANT_PARAMETERS: tuple[ParameterSpec, ...] = ARM_PARAMETERS + (
     ParameterSpec("model_error", 0.1, "Relative model error: Delta M = model_error M (likewise C, G), "
@@ -35,10 +24,6 @@ PLANT_PARAMETERS: tuple[ParameterSpec, ...] = ARM_PARAMETERS + (
     ParameterSpec("substeps", 4, "RK4 sub-steps per communication step (torque held)",
                   minimum=1, maximum=100_000, integer=True),
 )
-
-
-def arm_from_values(values: Mapping[str, float]) -> ArmParameters:
-    return ArmParameters(**{spec.name: float(values[spec.name]) for spec in ARM_PARAMETERS})
 
 
 def manipulator_from_values(values: Mapping[str, float]) -> Manipulator:

@@ -6,10 +6,10 @@ direct feedthrough of tau, recomputed whenever tau changes).
 """
 from __future__ import annotations
 
-from fmu_support.parameter_spec import check_values
-from fmu_support.slave_base import ArmcosimSlave, all_finite
-from plant_fmu.integrator import integrate_two_joints
-from plant_fmu.parameters import PLANT_PARAMETERS, manipulator_from_values
+from ..fmu_support.parameter_spec import check_values
+from ..fmu_support.slave_base import ArmcosimSlave, all_finite
+from .integrator import integrate_two_joints
+from .parameters import PLANT_PARAMETERS, manipulator_from_values
 
 #: |q| or |dq| beyond this is taken as divergence, not motion (rad, rad/s).
 DIVERGENCE_LIMIT = 1e6

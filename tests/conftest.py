@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.fmu_build import ensure_built
-from orchestrator.scenario import Scenario, load_scenario
+from armcosim.build.pythonfmu_build import ensure_built
+from armcosim.master.scenario import Scenario, load_scenario
 
 from helpers import PAPER
 

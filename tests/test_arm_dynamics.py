@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from plant_fmu.arm_dynamics import (
+from armcosim.arm_model.dynamics import (
     ArmParameters,
     coriolis_matrix,
     inertia_matrix,
@@ -13,9 +13,9 @@ from plant_fmu.arm_dynamics import (
     potential_energy,
     solve_symmetric,
 )
-from plant_fmu.disturbance import ExternalDisturbance
-from plant_fmu.integrator import integrate_fixed_step
-from plant_fmu.manipulator import Manipulator
+from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.plant_fmu.integrator import integrate_fixed_step
+from armcosim.plant_fmu.manipulator import Manipulator
 
 ARM = ArmParameters()
 ANGLES = np.linspace(-math.pi, math.pi, 25)

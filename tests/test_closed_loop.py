@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orchestrator.master import Master
-from orchestrator.metrics import joint_metrics, tracking_error
+from armcosim.master.cosimulation import Master
+from armcosim.study.metrics import joint_metrics, tracking_error
 
 
 @pytest.fixture(scope="module")
@@ -25,11 +25,11 @@ def test_result_has_every_communication_point_and_output(runs, paper_scenario):
 def test_controller_1_tracks_within_table_1_bounds(runs):
     metrics = {m.joint: m for m in joint_metrics(runs[1])}
     # Table 1 prints RMSE 0.026 rad for joint 1. The arm of reference [33] and k_hat(0) are not
-    # given (PAPER-NOTES 8-9); within the plausible choices the paper's 0.026 moves by +-0.01, so
+    # given (paper notes 8-9); within the plausible choices the paper's 0.026 moves by +-0.01, so
     # joint 1 must stay below 0.035 rad.
     assert metrics[1].rmse < 0.035
     # Joint 2 starts 1 rad off (q(0) = 0, q_d2(0) = cos 0 = 1): even a perfect exponential
-    # approach over ~1 s gives an RMSE over 10 s of ~0.15 rad (PAPER-NOTES 10), so the paper's
+    # approach over ~1 s gives an RMSE over 10 s of ~0.15 rad (paper note 10), so the paper's
     # 0.035 is out of reach; 0.18 rad bounds a loop that converges as fast as Table 1's 1.35 s.
     assert metrics[2].rmse < 0.18
     # After the transient (t > 2 s; Table 1 settles by 1.35 s) tracking must be tight on both.
@@ -72,8 +72,8 @@ def test_jacobi_adds_one_step_of_torque_delay(paper_scenario):
 def test_observer_stability_bound_of_the_sampled_afsmdo():
     # (2 / (h b1 h1))^(1/(h1 - 1)) with b1 = 80, h1 = 1.2 (Section V): the derivation is in
     # controller_fmu/observer.py; these are its values at 1, 10 and 15 ms.
-    from controller_fmu.gains import ControllerGains
-    from controller_fmu.observer import stable_error_bound
+    from armcosim.controller_fmu.gains import ControllerGains
+    from armcosim.controller_fmu.observer import stable_error_bound
 
     gains = ControllerGains()
     assert stable_error_bound(gains, 1e-3) == pytest.approx((2 / 0.096) ** 5, rel=1e-12)
@@ -82,7 +82,7 @@ def test_observer_stability_bound_of_the_sampled_afsmdo():
 
 
 def test_long_steps_warn_then_diverge_as_the_bound_predicts(paper_scenario):
-    from orchestrator.master import CoSimulationError
+    from armcosim.master.cosimulation import CoSimulationError
 
     # At 10 ms the bound (39 rad/s2) is far above the paper's |d| <= ~6 rad/s2: the run completes,
     # with a warning from the controller.

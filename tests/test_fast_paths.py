@@ -2,7 +2,7 @@
 
 Bit-identity, not a tolerance: the fast paths keep every floating-point operation and its order, so
 any difference means a changed formula. A closed loop with sign() switching can amplify a 1-ulp
-change far beyond 1e-12 (PAPER-NOTES), so "close" would not protect the end-to-end results.
+change far beyond 1e-12 (docs/paper-notes.md), so "close" would not protect the end-to-end results.
 """
 from __future__ import annotations
 
@@ -11,14 +11,14 @@ from dataclasses import fields
 
 from helpers import SingleFmu
 
-from controller_fmu.control_law import ControlOutput, FoNftsmLaw
-from controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
-from plant_fmu.arm_dynamics import ArmParameters, bias_torque, inertia_matrix, solve_symmetric
-from plant_fmu.disturbance import ExternalDisturbance
-from plant_fmu.integrator import integrate_fixed_step, integrate_two_joints
-from plant_fmu.manipulator import Manipulator
-from plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
-from trajectory_fmu.sine import SineReference
+from armcosim.controller_fmu.control_law import ControlOutput, FoNftsmLaw
+from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
+from armcosim.arm_model.dynamics import ArmParameters, bias_torque, inertia_matrix, solve_symmetric
+from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.plant_fmu.integrator import integrate_fixed_step, integrate_two_joints
+from armcosim.plant_fmu.manipulator import Manipulator
+from armcosim.plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
+from armcosim.trajectory_fmu.sine import SineReference
 
 # A non-default arm and disturbance, so that no parameter can be silently ignored.
 PLANT = Manipulator(arm=ArmParameters(p1=3.1, p2=0.7, p3=0.9, p4=2.8, p5=0.95, g=9.81), model_error=0.17,

@@ -9,13 +9,13 @@ import pytest
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
-from controller_fmu.control_law import FoNftsmLaw
-from controller_fmu.gains import ControllerGains
-from orchestrator.fmu_build import RECIPES
-from plant_fmu.arm_dynamics import ArmParameters
-from plant_fmu.manipulator import Manipulator
+from armcosim.controller_fmu.control_law import FoNftsmLaw
+from armcosim.controller_fmu.gains import ControllerGains
+from armcosim.build.recipes import RECIPES
+from armcosim.arm_model.dynamics import ArmParameters
+from armcosim.plant_fmu.manipulator import Manipulator
 from helpers import SingleFmu
-from trajectory_fmu.sine import SineReference
+from armcosim.trajectory_fmu.sine import SineReference
 
 
 @pytest.mark.parametrize("name", sorted(RECIPES))
@@ -36,9 +36,9 @@ def test_model_description_declares_units_and_origin(fmu_dir, name):
 
 
 def _parameter_specs():
-    from controller_fmu.gains import CONTROLLER_PARAMETERS
-    from plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS
-    from trajectory_fmu.sine_trajectory_slave import TRAJECTORY_PARAMETERS
+    from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS
+    from armcosim.plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS
+    from armcosim.trajectory_fmu.sine_trajectory_slave import TRAJECTORY_PARAMETERS
 
     return {"TwoLinkArm.fmu": PLANT_PARAMETERS, "FoNftsmController.fmu": CONTROLLER_PARAMETERS + ARM_PARAMETERS,
             "SineTrajectory.fmu": TRAJECTORY_PARAMETERS}

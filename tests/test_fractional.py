@@ -4,7 +4,7 @@ from math import gamma
 import numpy as np
 import pytest
 
-from controller_fmu.fractional import GrunwaldLetnikovDerivative, grunwald_letnikov_weights
+from armcosim.controller_fmu.fractional import GrunwaldLetnikovDerivative, grunwald_letnikov_weights
 
 
 def _derivative_series(order: float, h: float, samples: np.ndarray, memory: int) -> np.ndarray:

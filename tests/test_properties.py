@@ -15,7 +15,7 @@ import math
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from plant_fmu.arm_dynamics import ArmParameters, kinetic_energy, potential_energy
+from armcosim.arm_model.dynamics import ArmParameters, kinetic_energy, potential_energy
 
 from helpers import SingleFmu
 

@@ -18,10 +18,10 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator.cli import EXIT_BAD_INPUT, main
-from orchestrator.metrics import joint_metrics, rms, torque_chattering
-from orchestrator.paper_figures import PAPER_FIGURES
-from orchestrator.result import read_csv
+from armcosim.cli.main import EXIT_BAD_INPUT, main
+from armcosim.study.metrics import joint_metrics, rms, torque_chattering
+from armcosim.study.paper_figures import PAPER_FIGURES
+from armcosim.master.result import read_csv
 
 from helpers import PAPER
 
@@ -85,7 +85,7 @@ def test_rmse_of_controller_1_below_2_below_3_on_both_joints(reproduction):
 
 def test_controller_1_settles_before_controller_2(reproduction):
     metrics = reproduction[3]
-    # Joint 2's margin is small (both remove the same 1 rad initial error, PAPER-NOTES 10), but the
+    # Joint 2's margin is small (both remove the same 1 rad initial error, paper note 10), but the
     # run is deterministic, so a strict comparison is a fair test of the claim on these outputs.
     for joint in (1, 2):
         assert metrics[1][joint].settling_time < metrics[2][joint].settling_time < 1.6   # Table 1: <= 1.52 s

@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.result import read_csv
+from armcosim.cli.main import main
+from armcosim.master.result import read_csv
 
 from helpers import PAPER, ROOT
 
@@ -91,7 +91,7 @@ def _override_value(override: str) -> tuple[str, str, object]:
 
 
 def _run(fmu_dir: Path, out: Path, *options: str, scenario: Path = PAPER) -> list[str]:
-    return [sys.executable, "-m", "orchestrator.cli", "run", str(scenario), "--fmu-dir", str(fmu_dir),
+    return [sys.executable, "-m", "armcosim.cli.main", "run", str(scenario), "--fmu-dir", str(fmu_dir),
             "--no-build", "--no-progress", "--out", str(out), *options]
 
 
@@ -313,6 +313,6 @@ def test_many_instantiate_step_free_cycles_in_one_process(fmu_dir, fmu):
     assert completed.returncode == 0, f"exit {completed.returncode} (negative: a signal): {completed.stderr}"
     report = json.loads(completed.stdout)
     print(report)                         # the memory growth, shown with pytest -s
-    # FMI-NOTES measured about 20 KiB per cycle lost in pythonfmu's wrapper itself; far below one
+    # docs/fmi-notes.md measured about 20 KiB per cycle lost in pythonfmu's wrapper itself; far below one
     # controller history (3125 KiB), so 1024 KiB separates "instances are freed" from "they leak".
     assert report["cycles"] == CYCLES and report["growth_per_cycle_kib"] < 1024

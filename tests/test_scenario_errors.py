@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.master import Master
-from orchestrator.scenario import ScenarioError, load_scenario
+from armcosim.cli.main import main
+from armcosim.master.cosimulation import Master
+from armcosim.master.scenario import ScenarioError, load_scenario
 
 from helpers import PAPER, ROOT
 
@@ -62,7 +62,7 @@ def test_cli_run_writes_csv_table_and_figures(tmp_path, fmu_dir):
     # The installed console script, as a user runs it: a short run with every kind of override.
     out = tmp_path / "out"
     completed = subprocess.run(
-        [sys.executable, "-m", "orchestrator.cli", "run", str(PAPER), "--fmu-dir", str(fmu_dir),
+        [sys.executable, "-m", "armcosim.cli.main", "run", str(PAPER), "--fmu-dir", str(fmu_dir),
          "--set", "controller.variant=3", "--set", "plant.q0[2]=0.5", "--stop", "0.2", "--step", "0.002",
          "--algorithm", "jacobi", "--out", str(out)],
         cwd=ROOT, capture_output=True, text=True, timeout=300)

@@ -29,12 +29,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.master import Master
-from orchestrator.scenario import load_scenario
-from orchestrator.ssp import NAMESPACES, SSD_NAME
+from armcosim.cli.main import main
+from armcosim.master.cosimulation import Master
+from armcosim.master.scenario import load_scenario
+from armcosim.interop.ssp import NAMESPACES, SSD_NAME
 
 from helpers import PAPER, ROOT
+
+OTHER_TOOLS = ROOT / "docs" / "other-tools.md"
 
 EXACT_STEP = 2.0 ** -9            # s; 1953125 ns, a binary fraction with a whole number of nanoseconds
 OVERRIDES = ["plant.q0[2]=0.3", "controller.k1_hat0=7.5", "trajectory.offset[1]=0.05"]
@@ -159,28 +161,27 @@ def test_libcosim_run_of_the_ssp_matches_our_jacobi_master(exported, fmu_dir):
     assert max(worst.values()) <= 1e-9, worst
 
 
-def _readme_snippets() -> list[tuple[str, str]]:
-    """(language, code) of each top-level block of the README section, in order."""
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Using the FMUs in another tool\n", 1)[1].split("\n## ", 1)[0]
+def _other_tools_snippets() -> list[tuple[str, str]]:
+    """(language, code) of each top-level block of docs/other-tools.md, in order."""
+    section = OTHER_TOOLS.read_text()
     return re.findall(r"^```(sh|python)\n(.*?)^```", section, flags=re.S | re.M)
 
 
-def test_readme_snippets_for_other_tools_run(fmu_dir, tmp_path):
-    pytest.importorskip("libcosimpy", reason="libcosimpy (test extra) runs the README's libcosim snippets")
+def test_other_tools_snippets_run(fmu_dir, tmp_path):
+    pytest.importorskip("libcosimpy", reason="libcosimpy (test extra) runs the libcosim snippets of docs/other-tools.md")
     (tmp_path / "fmus").mkdir()
     for fmu in fmu_dir.glob("*.fmu"):
         (tmp_path / "fmus" / fmu.name).symlink_to(fmu)
     (tmp_path / "scenarios").symlink_to(ROOT / "scenarios")
     bin_dir = Path(sys.executable).parent                 # armcosim and fmpy live beside this Python
     env = dict(os.environ, PATH=f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}")
-    snippets = _readme_snippets()
+    snippets = _other_tools_snippets()
     assert [language for language, _ in snippets] == ["sh", "python", "python", "sh"]
     out = []
     for language, code in snippets:
         command = ["bash", "-euo", "pipefail", "-c", code] if language == "sh" else [sys.executable, "-c", code]
         done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
-        assert done.returncode == 0, f"README {language} snippet failed:\n{code}\n{done.stderr}"
+        assert done.returncode == 0, f"docs/other-tools.md {language} snippet failed:\n{code}\n{done.stderr}"
         out.append(done.stdout)
     assert "tau[1]" in out[0] and "N.m" in out[0] and (tmp_path / "fmus" / "paper.ssp").is_file()
     assert re.search(r"q1\(0\) = 0\.0, q1\(1 s\) = -?\d+\.\d+ rad, 1001 samples", out[1]), out[1]
@@ -192,13 +193,13 @@ def test_readme_snippets_for_other_tools_run(fmu_dir, tmp_path):
     assert float(rows[-1].split(",")[1]) > 0
 
 
-def test_readme_native_host_environment_resolves():
-    # The indented block of the README: with PY set to this Python, the three paths must exist.
+def test_other_tools_native_host_environment_resolves():
+    # The indented block of docs/other-tools.md: with PY set to this Python, the three paths must exist.
     import sysconfig
 
     if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        pytest.skip("this Python has no shared libpython, which a native host needs (README)")
-    section = (ROOT / "README.md").read_text().split("## Using the FMUs in another tool\n", 1)[1]
+        pytest.skip("this Python has no shared libpython, which a native host needs (docs/other-tools.md)")
+    section = OTHER_TOOLS.read_text()
     (block,) = re.findall(r"^  ```sh\n(.*?)^  ```", section, flags=re.S | re.M)
     script = re.sub(r"^\s*PY=.*$", f"PY={sys.executable}", block, count=1, flags=re.M)
     script += '\nprintf "%s\\n%s\\n%s\\n" "$LD_PRELOAD" "$PYTHONHOME" "$PYTHONPATH"\n'

@@ -18,13 +18,13 @@ import math
 import numpy as np
 from fmpy import simulate_fmu
 
-from controller_fmu.control_law import FoNftsmLaw, initial_output
-from controller_fmu.gains import ControllerGains
-from plant_fmu.arm_dynamics import ArmParameters
-from plant_fmu.disturbance import ExternalDisturbance
-from plant_fmu.integrator import integrate_fixed_step
-from plant_fmu.manipulator import Manipulator
-from trajectory_fmu.sine import SineReference
+from armcosim.controller_fmu.control_law import FoNftsmLaw, initial_output
+from armcosim.controller_fmu.gains import ControllerGains
+from armcosim.arm_model.dynamics import ArmParameters
+from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.plant_fmu.integrator import integrate_fixed_step
+from armcosim.plant_fmu.manipulator import Manipulator
+from armcosim.trajectory_fmu.sine import SineReference
 
 H = 1e-3
 STEPS = 500

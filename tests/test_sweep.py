@@ -8,13 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.master import Master
-from orchestrator.metrics import joint_metrics
-from orchestrator.result import read_csv
-from orchestrator.scenario import ScenarioError
-from orchestrator.sweep import check_keys
-from orchestrator.sweep_spec import SweepError, load_sweep
+from armcosim.cli.main import main
+from armcosim.master.cosimulation import Master
+from armcosim.study.metrics import joint_metrics
+from armcosim.master.result import read_csv
+from armcosim.master.scenario import ScenarioError
+from armcosim.sweeps.runner import check_keys
+from armcosim.sweeps.spec import SweepError, load_sweep
 
 from helpers import PAPER
 

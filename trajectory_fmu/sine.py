@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from plant_fmu.arm_dynamics import Vector2
+Vector2 = tuple[float, float]
 
 
 @dataclass(frozen=True)

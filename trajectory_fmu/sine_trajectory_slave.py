@@ -4,9 +4,9 @@ After doStep(t, h) the outputs are the reference at t + h; after initialisation,
 """
 from __future__ import annotations
 
-from fmu_support.parameter_spec import check_values, vector_specs, vector_value
-from fmu_support.slave_base import ArmcosimSlave
-from trajectory_fmu.sine import SineReference
+from ..fmu_support.parameter_spec import check_values, vector_specs, vector_value
+from ..fmu_support.slave_base import ArmcosimSlave
+from .sine import SineReference
 
 _DEFAULT = SineReference()
 TRAJECTORY_PARAMETERS = (

@@ -1,9 +1,9 @@
 """Table 1 of the paper (Section V) beside the same measures taken from our FMU runs.
 
 One row per controller and joint. The paper prints, for controllers 1 to 3, the "angular
-displacement adjustment time" (read as the settling time into a band on |e|, PAPER-NOTES 11) and
+displacement adjustment time" (read as the settling time into a band on |e|, paper note 11) and
 the RMSE of the position error; we add the RMSE after the transient, the observer's error, the peak
-torque and a chattering measure (orchestrator.metrics.torque_chattering). The same rows render as
+torque and a chattering measure (armcosim.study.metrics.torque_chattering). The same rows render as
 CSV, Markdown and plain text, so the terminal summary is the table of table1.md.
 """
 from __future__ import annotations
@@ -12,8 +12,8 @@ import csv
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestrator.metrics import JointMetrics, format_settling, joint_metrics, torque_chattering
-from orchestrator.result import Result
+from armcosim.study.metrics import JointMetrics, format_settling, joint_metrics, torque_chattering
+from armcosim.master.result import Result
 
 #: What each controller of Section V is (controller FMU parameter `variant`).
 CONTROLLERS: dict[int, str] = {

@@ -1,6 +1,6 @@
 """Rigid-body dynamics of the planar two-link arm, M(q) ddq + C(q, dq) dq + G(q) = tau.
 
-The paper's reference [33] is not given; PAPER-NOTES point 9 resolves it to the two-link model of
+The paper's reference [33] is not given; paper note 9 resolves it to the two-link model of
 Liu Jinkun's sliding-mode textbook, parameterised by p1..p5 and g. This module is the one source of
 truth for M, C and G: the plant integrates a scaled copy of it (the true model), the controller uses
 it with the nominal parameters (M0, C0, G0).

@@ -1,7 +1,6 @@
 """`armcosim describe X.fmu`: an FMU's interface as a table, so wiring it elsewhere needs no XML."""
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 COLUMNS = ("name", "causality", "variability", "type", "unit", "start", "range", "description")
@@ -43,27 +42,3 @@ def format_interface(description, path: Path) -> str:
         counts[variable.causality] = counts.get(variable.causality, 0) + 1
     summary = ", ".join(f"{count} {causality}" for causality, count in counts.items())
     return "\n".join(header + [f"  variables: {summary}", ""] + [line.rstrip() for line in lines])
-
-
-def command_describe(args: argparse.Namespace) -> int:
-    from fmpy import read_model_description
-
-    from orchestrator.scenario import ScenarioError
-
-    if not args.fmu.is_file():
-        raise ScenarioError(f"FMU file {str(args.fmu)!r} not found")
-    try:
-        description = read_model_description(str(args.fmu))
-    except Exception as error:  # noqa: BLE001 - any unreadable file is reported, not raised
-        raise ScenarioError(f"{args.fmu} is not a readable FMU: {error}") from None
-    print(format_interface(description, args.fmu))
-    return 0
-
-
-def register(commands) -> None:
-    parser = commands.add_parser(
-        "describe", help="print an FMU's variables: causality, variability, unit, start value, range",
-        description="Print an FMU's interface: every variable with its causality, variability, type, unit, "
-                    "start value, allowed range [min, max] and description.")
-    parser.add_argument("fmu", type=Path, help="the FMU file, e.g. fmus/FoNftsmController.fmu")
-    parser.set_defaults(handler=command_describe)

@@ -1,7 +1,7 @@
 """`armcosim sweep`: run the co-simulations of a sweep file on Dask and collect their metrics.
 
 Every run is one Dask task and one co-simulation in a worker process, one at a time per process
-(FMUs are not thread-safe and share the process's one interpreter and sys.modules: FMI-NOTES).
+(FMUs are not thread-safe and share the process's one interpreter and sys.modules: docs/fmi-notes.md).
 Without a scheduler address a LocalCluster of single-threaded worker processes, one per core,
 starts and stops with the sweep. The FMU files travel to the workers as bytes (scattered once), so
 workers on other machines need no shared filesystem, only the same Python environment (armcosim,
@@ -10,7 +10,6 @@ is recorded with its message and the sweep goes on.
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import hashlib
@@ -24,11 +23,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterator
 
-from orchestrator.scenario import Scenario, ScenarioError, split_reference
-from orchestrator.sweep_spec import SweepError, SweepRun, SweepSpec, load_sweep, toml_literal
+from armcosim.master.scenario import Scenario, ScenarioError, split_reference
+from armcosim.sweeps.outcome import RunOutcome
+from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec, toml_literal
 
 if TYPE_CHECKING:           # fmpy, numpy and Dask load only when a sweep runs: `armcosim --help` stays fast
-    from orchestrator.result import Result
+    from armcosim.master.result import Result
 
 _ONE_RUN_AT_A_TIME = threading.Lock()     # a worker with several threads still runs one FMU set at a time
 #: How long --scheduler waits for --workers N workers to join before giving up.
@@ -72,22 +72,10 @@ def _scratch_dir() -> Path:
         return Path(tempfile.gettempdir())
 
 
-@dataclass
-class RunOutcome:
-    run: SweepRun
-    error: str = ""                                   # empty: the run succeeded
-    metrics: dict[str, float] = dataclasses.field(default_factory=dict)
-    result: "Result | None" = None                    # only when asked; partial for a failed run
-
-    @property
-    def ok(self) -> bool:
-        return not self.error
-
-
 def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool) -> RunOutcome:
     """One co-simulation of the sweep (in a worker process); never raises: failures are recorded."""
-    from orchestrator.master import CoSimulationError, Master
-    from orchestrator.metrics import joint_metrics
+    from armcosim.master.cosimulation import CoSimulationError, Master
+    from armcosim.study.metrics import joint_metrics
 
     logging.getLogger("armcosim.fmu").disabled = True      # the FMU's message is recorded in the outcome
     with _ONE_RUN_AT_A_TIME:
@@ -110,8 +98,8 @@ def _joint_values(metrics) -> dict[str, float]:
 
 
 def metric_names() -> list[str]:
-    """The metric columns of runs.csv: every field of orchestrator.metrics.JointMetrics per joint."""
-    from orchestrator.metrics import JOINTS, JointMetrics
+    """The metric columns of runs.csv: every field of armcosim.study.metrics.JointMetrics per joint."""
+    from armcosim.study.metrics import JOINTS, JointMetrics
 
     return [f"{field.name}[{joint}]" for joint in JOINTS
             for field in dataclasses.fields(JointMetrics) if field.name != "joint"]
@@ -119,7 +107,7 @@ def metric_names() -> list[str]:
 
 def check_keys(spec: SweepSpec, base: Scenario) -> None:
     """Refuse varied keys that name no settable parameter of the base scenario's FMUs."""
-    from orchestrator.master import Master
+    from armcosim.master.cosimulation import Master
 
     master = Master(base)                              # reads the model descriptions, checks the base
     for key in spec.varied_keys:
@@ -224,7 +212,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
               scheduler: str | None = None, save_results: bool = False,
               show_progress: bool | None = None) -> list[RunOutcome]:
     """Check, run and write a sweep: runs.csv, figures, and runs/run_N/result.csv if save_results."""
-    from orchestrator.sweep_figures import write_sweep_figures
+    from armcosim.sweeps.figures import write_sweep_figures
 
     check_keys(spec, base)
     runs = spec.runs()
@@ -246,45 +234,3 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
             write_runs_csv(out_dir / "runs.csv", spec, done)
     write_sweep_figures(done, out_dir)
     return done
-
-
-def command_sweep(args: argparse.Namespace) -> int:
-    from orchestrator.cli import prepare_scenario
-
-    spec = load_sweep(args.sweep)
-    clashing = sorted({o.partition("=")[0].strip() for o in args.overrides} & set(spec.varied_keys))
-    if clashing:
-        raise SweepError(f"--set {', '.join(clashing)}: {args.sweep} varies these, so a fixed value would be "
-                         "overwritten in every run; change the sweep file instead")
-    base = prepare_scenario(argparse.Namespace(**{
-        **vars(args), "scenario": spec.scenario, "overrides": spec.fixed_overrides() + args.overrides}))
-    out_dir = args.out or Path("results") / spec.name
-    outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress)
-    failed = [outcome for outcome in outcomes if not outcome.ok]
-    print(f"{spec.name}: {len(outcomes)} runs of {base.name} ({base.stop_time - base.start_time:g} s at "
-          f"{base.step_size:g} s), {len(outcomes) - len(failed)} ok, {len(failed)} failed; results in {out_dir}")
-    for outcome in failed[:5]:
-        print(f"  run {outcome.run.index} failed: {outcome.error}")
-    if len(failed) > 5:
-        print(f"  ... and {len(failed) - 5} more (see runs.csv)")
-    return 0
-
-
-def register(commands) -> None:
-    from orchestrator.cli import add_scenario_options
-
-    sweep = commands.add_parser(
-        "sweep", help="run a parameter / Monte Carlo sweep on Dask and write runs.csv and plots",
-        description="Run every co-simulation of a sweep file (a base scenario, [grid] lists and [random] "
-                    "draws) in Dask worker processes and write runs.csv (one row per run: values, "
-                    "metrics, outcome) and RMSE plots. See the README section 'Robustness sweeps'.")
-    sweep.add_argument("sweep", type=Path, help="sweep TOML file (e.g. scenarios/robustness.toml)")
-    sweep.add_argument("--out", type=Path, help="output directory (default: results/SWEEP_NAME)")
-    sweep.add_argument("--workers", type=int, metavar="N",
-                       help="worker processes of the local cluster (default: one per core); with "
-                            "--scheduler, wait until N workers have joined")
-    sweep.add_argument("--scheduler", metavar="ADDRESS",
-                       help="run on an existing Dask cluster (e.g. tcp://HOST:8786) instead of a local one")
-    sweep.add_argument("--save-results", action="store_true", help="also write runs/run_N/result.csv per run")
-    add_scenario_options(sweep, scenario_file=False)   # --set, --stop, ... apply to every run, after [set]
-    sweep.set_defaults(handler=command_sweep)

@@ -39,8 +39,8 @@ from fmpy.fmi2 import (
 from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException
 
-from orchestrator.result import Result
-from orchestrator.scenario import Scenario, ScenarioError, split_reference
+from armcosim.master.result import Result
+from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 
 LOG = logging.getLogger("armcosim.fmu")
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
@@ -273,7 +273,7 @@ class Master:
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
         # pythonfmu 0.7.0 ignores what exit_initialization_mode returns and turns an exception into
-        # fmi2Fatal with a double free (FMI-NOTES), so an armcosim FMU refuses its parameters by
+        # fmi2Fatal with a double free (docs/fmi-notes.md), so an armcosim FMU refuses its parameters by
         # logging an error and returning OK. Any FMU that logged an error here is taken at its word.
         if instance.logged_error():
             raise _RefusedInitialisation(instance.errors())

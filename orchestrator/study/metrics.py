@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from orchestrator.result import Result
+from armcosim.master.result import Result
 
 JOINTS = (1, 2)
 

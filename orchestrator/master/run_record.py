@@ -11,9 +11,9 @@ import platform
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from orchestrator import __version__
-from orchestrator.result import Result
-from orchestrator.scenario import Scenario
+from armcosim import __version__
+from armcosim.master.result import Result
+from armcosim.master.scenario import Scenario
 
 FORMAT = "armcosim run record 1"
 

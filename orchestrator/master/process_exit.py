@@ -16,6 +16,10 @@ import os
 import sys
 from typing import NoReturn
 
+#: Exit codes of every armcosim command: 0 success, 1 a run that failed, 2 input refused before running.
+EXIT_RUN_FAILED = 1
+EXIT_BAD_INPUT = 2
+
 
 def exit_process(code: int) -> NoReturn:
     """Flush logging and the standard streams, then end the process with `code` at once."""

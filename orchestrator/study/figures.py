@@ -8,8 +8,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
 
-from orchestrator.metrics import JOINTS, tracking_error  # noqa: E402
-from orchestrator.result import Result  # noqa: E402
+from armcosim.study.metrics import JOINTS, tracking_error  # noqa: E402
+from armcosim.master.result import Result  # noqa: E402
 
 
 def two_joint_figure(title: str, ylabel: str):

@@ -5,7 +5,7 @@ holds one Component per scenario instance (named as the instance), a Connector f
 inputs, outputs and parameters, the scenario's parameter values as an inline ParameterSet, the
 connections, and a DefaultExperiment with the start and stop time and the step size.
 
-Choices made for the tools that read it (FMI-NOTES):
+Choices made for the tools that read it (docs/fmi-notes.md):
 - no system-level connectors: libcosim and Ecos reject them;
 - the exact prefixes ssd:, ssc:, ssv: (libcosim matches element names literally, not namespaces);
 - the step size as libcosim's `com.opensimulationplatform` annotation (SSP 1.0 has no field for it);
@@ -19,7 +19,7 @@ import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, indent, register_namespace, tostring
 
-from orchestrator.scenario import Scenario, ScenarioError, split_reference
+from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 
 NAMESPACES = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -134,34 +134,3 @@ def export_ssp(scenario: Scenario, descriptions: dict[str, object], path: Path |
         for resource, instance in {resource: instance for instance, resource in sources.items()}.items():
             archive.write(scenario.instances[instance].fmu, resource)
     return path
-
-
-def command_export_ssp(args) -> int:
-    from orchestrator.cli import prepare_scenario
-    from orchestrator.master import Master
-
-    scenario = prepare_scenario(args)
-    master = Master(scenario)          # checks every parameter, type and connection against the FMUs
-    descriptions = {name: instance.description for name, instance in master.instances.items()}
-    path = export_ssp(scenario, descriptions, args.output or args.fmu_dir / f"{scenario.name}.ssp")
-    print(f"wrote {path}: {len(scenario.instances)} components, {len(scenario.connections)} connections, "
-          f"{sum(len(s.parameters) for s in scenario.instances.values())} parameter values, "
-          f"{scenario.step_count} steps of {scenario.step_size:g} s")
-    if scenario.algorithm != "jacobi":
-        print(f"note: SSP 1.0 has no master algorithm; libcosim steps every FMU from the outputs of t_k, "
-              f"which is `armcosim run --algorithm jacobi`, not this scenario's {scenario.algorithm}")
-    return 0
-
-
-def register(commands) -> None:
-    from orchestrator.cli import add_scenario_options
-
-    parser = commands.add_parser(
-        "export-ssp", help="write the scenario as an SSP 1.0 package for other FMI tools",
-        description="Write SYSTEM.ssp: SystemStructure.ssd (components named as the scenario's instances, "
-                    "their connectors, every parameter value after --set, the connections, start/stop time "
-                    "and step size) and the FMUs under resources/. Runs in libcosim and Ecos.")
-    add_scenario_options(parser)
-    parser.add_argument("-o", "--output", type=Path, metavar="FILE.ssp",
-                        help="where to write the package (default: FMU_DIR/SCENARIO_NAME.ssp)")
-    parser.set_defaults(handler=command_export_ssp)

@@ -2,7 +2,7 @@
 
 Every number in the report is read from the runs' recorded FMU outputs, from the Table1 built from
 them, or from the scenario and the FMUs' model descriptions; the paper's printed values come from
-orchestrator.paper_table.PAPER_TABLE_1.
+armcosim.study.paper_table.PAPER_TABLE_1.
 """
 from __future__ import annotations
 
@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 
-from orchestrator.metrics import JOINTS, format_settling, rms, torque_chattering, tracking_error
-from orchestrator.paper_figures import PAPER_FIGURES
-from orchestrator.paper_table import CONTROLLERS, Table1, Table1Row
-from orchestrator.result import Result
-from orchestrator.scenario import Scenario
+from armcosim.study.metrics import JOINTS, format_settling, rms, torque_chattering, tracking_error
+from armcosim.study.paper_figures import PAPER_FIGURES
+from armcosim.study.paper_table import CONTROLLERS, Table1, Table1Row
+from armcosim.master.result import Result
+from armcosim.master.scenario import Scenario
 
 
 def _by_key(table: Table1) -> dict[tuple[int, int], Table1Row]:
@@ -102,7 +102,7 @@ def _differences(table: Table1, results: dict[int, Result], controller: dict, pl
     arm = ", ".join(f"{name} = {controller[name]}" for name in ("p1", "p2", "p3", "p4", "p5", "g"))
     return [
         f"**Joint 2 starts {e0:.3g} rad away from its reference.** The paper gives no initial state; we start "
-        f"at rest at q(0) = [{plant['q0[1]']}, {plant['q0[2]']}] rad (PAPER-NOTES 10) while q_d2(0) = cos 0 = 1. "
+        f"at rest at q(0) = [{plant['q0[1]']}, {plant['q0[2]']}] rad (paper note 10) while q_d2(0) = cos 0 = 1. "
         f"For controller 1, all but a fraction {late_share:.1e} of joint 2's sum of squared errors over the run "
         f"accumulates before t = {table.transient:g} s, so its whole-run RMSE ({c1[1].metrics.rmse:.4f} rad) "
         f"measures how fast that initial error is removed, not the tracking precision, and cannot approach the paper's "
@@ -110,23 +110,23 @@ def _differences(table: Table1, results: dict[int, Result], controller: dict, pl
         f"{c1[1].metrics.rmse_after_transient:.2e} rad RMS. Joint 1 starts with e(0) = {e0_joint1:.3g} rad and "
         f"lands near Table 1 ({c1[0].metrics.rmse:.4f} against {c1[0].paper()[1]} rad).",
         f"**The arm of reference [33] is not given.** Plant and controller use the two-link model of Liu Jinkun's "
-        f"sliding-mode textbook ({arm}; PAPER-NOTES 9), with the plant's true model the nominal one divided by "
-        f"1 - model_error = {1 - plant['model_error']:g}. PAPER-NOTES 9 reports from an independent simulation "
+        f"sliding-mode textbook ({arm}; paper note 9), with the plant's true model the nominal one divided by "
+        f"1 - model_error = {1 - plant['model_error']:g}. paper note 9 reports from an independent simulation "
         "that the RMSEs of controllers 1 to 3 move by less than 0.002 rad across textbook arms, while controller "
         "4's numbers and all torques depend on the arm much more; `--set plant.p1=... --set controller.p1=...` "
         "try another arm.",
         f"**The initial adaptive gains are not given.** We use k1_hat(0) = {controller['k1_hat0']} and "
-        f"k3_hat(0) = {controller['k3_hat0']}, also controller 2's fixed gains (PAPER-NOTES 8). They set how "
+        f"k3_hat(0) = {controller['k3_hat0']}, also controller 2's fixed gains (paper note 8). They set how "
         "fast the error falls in the first instants, hence the settling times and the whole-run RMSEs. "
-        "PAPER-NOTES 8 reports from an independent simulation that values between 5 and 8 give joint-1 figures "
+        "paper note 8 reports from an independent simulation that values between 5 and 8 give joint-1 figures "
         "close to Table 1 and that the order controller 1 < 2 < 3 held for every value from 2 to 20; "
         "`--set controller.k1_hat0=...` and `--set controller.k3_hat0=...` try other values.",
         f"**\"Angular displacement adjustment time\" is not defined.** We report the settling time: the first time "
-        f"after which |e| stays within {table.band:g} rad to the end of the run (PAPER-NOTES 11; `--band` changes "
+        f"after which |e| stays within {table.band:g} rad to the end of the run (paper note 11; `--band` changes "
         f"it). Our controller 1 settles at {format_settling(c1[0].metrics.settling_time, table.stop_time)} / "
         f"{format_settling(c1[1].metrics.settling_time, table.stop_time)} s against the paper's "
         f"{c1[0].paper()[0]} / {c1[1].paper()[0]} s; a wider band gives earlier times.",
-        "**Sampled-data details the paper leaves open** (PAPER-NOTES 1-7): the corrected surface, the observer's "
+        "**Sampled-data details the paper leaves open** (paper notes 1-7): the corrected surface, the observer's "
         "s_a taken as the backward difference of z over the step, the Grunwald-Letnikov memory, and controller 4 "
         "read as controller 1 without d_hat in the law. Each is listed under the resolutions below.",
     ]
@@ -269,7 +269,7 @@ def write_report(path: Path, scenario: Scenario, table: Table1, results: dict[in
         f"{table.band:g} rad; transient for the RMSE after it and for the chattering {table.transient:g} s; "
         f"observer transient {table.observer_transient:g} s.",
         "",
-        "Resolutions of the paper's gaps (numbered as in PAPER-NOTES.md) that these runs use:",
+        "Resolutions of the paper's gaps (numbered as in docs/paper-notes.md) that these runs use:",
         "",
         *_resolutions(scenario, table, controller, plant),
         "",

@@ -10,10 +10,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
 import numpy as np  # noqa: E402
 
-from orchestrator.metrics import JOINTS  # noqa: E402
+from armcosim.study.metrics import JOINTS  # noqa: E402
 
 if TYPE_CHECKING:
-    from orchestrator.sweep import RunOutcome
+    from armcosim.sweeps.outcome import RunOutcome
 
 GROUP_KEY = "controller.variant"     # one box / one curve per value of this key
 X_KEY = "plant.model_error"          # the abscissa of the second plot

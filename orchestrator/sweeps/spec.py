@@ -25,7 +25,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestrator.scenario import ParameterValue, ScenarioError, read_toml
+from armcosim.master.scenario import ParameterValue, ScenarioError, read_toml
 
 SECTIONS = ("sweep", "set", "grid", "random", "linked")
 SWEEP_KEYS = ("scenario", "samples", "seed", "band")

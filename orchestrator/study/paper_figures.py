@@ -3,9 +3,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.figures import save_figure, two_joint_figure
-from orchestrator.metrics import JOINTS, tracking_error
-from orchestrator.result import Result
+from armcosim.study.figures import save_figure, two_joint_figure
+from armcosim.study.metrics import JOINTS, tracking_error
+from armcosim.master.result import Result
 
 COLOURS = {1: "tab:red", 2: "tab:blue", 3: "tab:green", 4: "tab:purple"}
 DESIRED_STYLE = {"color": "black", "linestyle": "--", "linewidth": 1.4, "zorder": 5}  # on top: dashes let the rest show

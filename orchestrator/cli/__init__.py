@@ -1,0 +1,1 @@
+"""The `armcosim` command line, on top of every other subpackage."""

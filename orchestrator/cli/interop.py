@@ -1,0 +1,59 @@
+"""`armcosim export-ssp` and `armcosim describe`: the command line of armcosim.interop."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from armcosim.cli.options import add_scenario_options, prepare_scenario
+
+
+def command_export_ssp(args) -> int:
+    from armcosim.interop.ssp import export_ssp
+    from armcosim.master.cosimulation import Master
+
+    scenario = prepare_scenario(args)
+    master = Master(scenario)          # checks every parameter, type and connection against the FMUs
+    descriptions = {name: instance.description for name, instance in master.instances.items()}
+    path = export_ssp(scenario, descriptions, args.output or args.fmu_dir / f"{scenario.name}.ssp")
+    print(f"wrote {path}: {len(scenario.instances)} components, {len(scenario.connections)} connections, "
+          f"{sum(len(s.parameters) for s in scenario.instances.values())} parameter values, "
+          f"{scenario.step_count} steps of {scenario.step_size:g} s")
+    if scenario.algorithm != "jacobi":
+        print(f"note: SSP 1.0 has no master algorithm; libcosim steps every FMU from the outputs of t_k, "
+              f"which is `armcosim run --algorithm jacobi`, not this scenario's {scenario.algorithm}")
+    return 0
+
+
+def command_describe(args: argparse.Namespace) -> int:
+    from fmpy import read_model_description
+
+    from armcosim.interop.describe import format_interface
+
+    from armcosim.master.scenario import ScenarioError
+
+    if not args.fmu.is_file():
+        raise ScenarioError(f"FMU file {str(args.fmu)!r} not found")
+    try:
+        description = read_model_description(str(args.fmu))
+    except Exception as error:  # noqa: BLE001 - any unreadable file is reported, not raised
+        raise ScenarioError(f"{args.fmu} is not a readable FMU: {error}") from None
+    print(format_interface(description, args.fmu))
+    return 0
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "export-ssp", help="write the scenario as an SSP 1.0 package for other FMI tools",
+        description="Write SYSTEM.ssp: SystemStructure.ssd (components named as the scenario's instances, "
+                    "their connectors, every parameter value after --set, the connections, start/stop time "
+                    "and step size) and the FMUs under resources/. Runs in libcosim and Ecos.")
+    add_scenario_options(parser)
+    parser.add_argument("-o", "--output", type=Path, metavar="FILE.ssp",
+                        help="where to write the package (default: FMU_DIR/SCENARIO_NAME.ssp)")
+    parser.set_defaults(handler=command_export_ssp)
+    parser = commands.add_parser(
+        "describe", help="print an FMU's variables: causality, variability, unit, start value, range",
+        description="Print an FMU's interface: every variable with its causality, variability, type, unit, "
+                    "start value, allowed range [min, max] and description.")
+    parser.add_argument("fmu", type=Path, help="the FMU file, e.g. fmus/FoNftsmController.fmu")
+    parser.set_defaults(handler=command_describe)

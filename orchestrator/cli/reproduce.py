@@ -1,0 +1,63 @@
+"""`armcosim reproduce`: the command line of the paper's reproduction (armcosim.study.reproduce)."""
+from __future__ import annotations
+
+import argparse
+import math
+import shlex
+from pathlib import Path
+
+from armcosim.cli.options import DEFAULT_FMU_DIR, DEFAULT_SCENARIO, add_scenario_options, prepare_scenario
+
+DEFAULT_OUT = Path("results/reproduction")
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "reproduce", help="run controllers 1-4 and write Table 1, Figures 2-7 and a report",
+        description="Reproduce Section V of the paper: run controllers 1, 2, 3 and 4 through the FMU "
+                    "co-simulation (each its own run), then write table1.csv, table1.md, the PNG figures "
+                    "fig2..fig7, every run's result CSV and report.md into the output folder, and print the table.")
+    add_scenario_options(parser)
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default: {DEFAULT_OUT})")
+    parser.add_argument("--band", type=float, default=0.02, help="settling band on |e| in rad (default: 0.02)")
+    parser.set_defaults(handler=command_reproduce)
+
+
+def _check_arguments(args: argparse.Namespace) -> None:
+    from armcosim.master.scenario import ScenarioError
+    from armcosim.study.reproduce import CONTROLLER_VARIANTS
+
+    if not (math.isfinite(args.band) and args.band > 0):
+        raise ScenarioError(f"--band {args.band!r}: the settling band must be a finite number > 0 rad")
+    for assignment in args.overrides:
+        if assignment.partition("=")[0].strip() == "controller.variant":
+            raise ScenarioError(f"--set {assignment!r}: reproduce runs controller.variant = "
+                                f"{', '.join(map(str, CONTROLLER_VARIANTS))} itself; use `armcosim run` for one "
+                                "controller")
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """The armcosim command that regenerates this reproduction."""
+    words = ["armcosim", "reproduce"]
+    if args.scenario != DEFAULT_SCENARIO:
+        words.append(str(args.scenario))
+    for assignment in args.overrides:
+        words += ["--set", assignment]
+    for option, value in (("--stop", args.stop), ("--step", args.step), ("--algorithm", args.algorithm)):
+        if value is not None:
+            words += [option, str(value)]
+    if args.fmu_dir != DEFAULT_FMU_DIR:
+        words += ["--fmu-dir", str(args.fmu_dir)]
+    if args.band != 0.02:
+        words += ["--band", str(args.band)]
+    words += ["--out", str(args.out)]
+    return shlex.join(words)
+
+
+def command_reproduce(args: argparse.Namespace) -> int:
+    from armcosim.study.reproduce import check_reproducible, reproduce
+
+    _check_arguments(args)
+    scenario = prepare_scenario(args)
+    check_reproducible(scenario)
+    return reproduce(scenario, args.out, args.band, command_line(args), args.progress)

@@ -1,0 +1,48 @@
+"""`armcosim sweep`: the command line of parameter and Monte Carlo sweeps (armcosim.sweeps)."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from armcosim.cli.options import add_scenario_options, prepare_scenario
+
+
+def command_sweep(args: argparse.Namespace) -> int:
+    from armcosim.sweeps.runner import run_sweep
+    from armcosim.sweeps.spec import SweepError, load_sweep
+
+    spec = load_sweep(args.sweep)
+    clashing = sorted({o.partition("=")[0].strip() for o in args.overrides} & set(spec.varied_keys))
+    if clashing:
+        raise SweepError(f"--set {', '.join(clashing)}: {args.sweep} varies these, so a fixed value would be "
+                         "overwritten in every run; change the sweep file instead")
+    base = prepare_scenario(argparse.Namespace(**{
+        **vars(args), "scenario": spec.scenario, "overrides": spec.fixed_overrides() + args.overrides}))
+    out_dir = args.out or Path("results") / spec.name
+    outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress)
+    failed = [outcome for outcome in outcomes if not outcome.ok]
+    print(f"{spec.name}: {len(outcomes)} runs of {base.name} ({base.stop_time - base.start_time:g} s at "
+          f"{base.step_size:g} s), {len(outcomes) - len(failed)} ok, {len(failed)} failed; results in {out_dir}")
+    for outcome in failed[:5]:
+        print(f"  run {outcome.run.index} failed: {outcome.error}")
+    if len(failed) > 5:
+        print(f"  ... and {len(failed) - 5} more (see runs.csv)")
+    return 0
+
+
+def register(commands) -> None:
+    sweep = commands.add_parser(
+        "sweep", help="run a parameter / Monte Carlo sweep on Dask and write runs.csv and plots",
+        description="Run every co-simulation of a sweep file (a base scenario, [grid] lists and [random] "
+                    "draws) in Dask worker processes and write runs.csv (one row per run: values, "
+                    "metrics, outcome) and RMSE plots. See the README section 'Robustness sweeps'.")
+    sweep.add_argument("sweep", type=Path, help="sweep TOML file (e.g. scenarios/robustness.toml)")
+    sweep.add_argument("--out", type=Path, help="output directory (default: results/SWEEP_NAME)")
+    sweep.add_argument("--workers", type=int, metavar="N",
+                       help="worker processes of the local cluster (default: one per core); with "
+                            "--scheduler, wait until N workers have joined")
+    sweep.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on an existing Dask cluster (e.g. tcp://HOST:8786) instead of a local one")
+    sweep.add_argument("--save-results", action="store_true", help="also write runs/run_N/result.csv per run")
+    add_scenario_options(sweep, scenario_file=False)   # --set, --stop, ... apply to every run, after [set]
+    sweep.set_defaults(handler=command_sweep)

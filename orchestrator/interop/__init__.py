@@ -1,0 +1,1 @@
+"""Working with other FMI tools: SSP 1.0 export, and describing an FMU's interface."""

@@ -1,0 +1,71 @@
+"""`armcosim reproduce`: Section V of the paper through the FMUs, Table 1 and Figures 2 to 7 side by side.
+
+Runs controllers 1 to 4 (controller FMU parameter `variant`) on the scenario, each as its own
+co-simulation through armcosim.master.cosimulation.Master, and writes into the output folder:
+controllerN_result.csv (every recorded FMU output of run N) and controllerN_run.json (its
+run record: parameters the FMUs reported, software versions), table1.csv and table1.md, the figures
+fig2..fig7 and report.md. Every number is computed from the recorded FMU outputs.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from armcosim.master.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED
+from armcosim.master.scenario import Scenario, ScenarioError
+
+CONTROLLER_VARIANTS = (1, 2, 3, 4)
+TRANSIENT = 2.0            # s; RMSE after the transient and chattering use t > TRANSIENT (Table 1 settles by 1.5 s)
+OBSERVER_TRANSIENT = 1.0   # s; the AFSMDO's fixed-time transient is over well before 1 s at h = 1 ms
+
+
+def check_reproducible(scenario: Scenario) -> None:
+    """Refuse a scenario too short for the after-transient metrics, before anything runs."""
+    if scenario.stop_time <= TRANSIENT:
+        raise ScenarioError(f"simulation.stop_time = {scenario.stop_time!r}: reproduce measures the RMSE and the "
+                            f"chattering for t > {TRANSIENT:g} s, so the stop time must be > {TRANSIENT:g} s")
+
+
+def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
+              show_progress: bool | None = None) -> int:
+    """Run controllers 1-4 on the scenario, write every file into out_dir; return the exit code."""
+    from armcosim.master.cosimulation import CoSimulationError, Master
+    from armcosim.master.progress import run_with_progress
+    from armcosim.master.run_record import run_record, write_run_record
+    from armcosim.study.paper_figures import write_paper_figures
+    from armcosim.study.paper_report import write_report
+    from armcosim.study.paper_table import build_table1
+
+    check_reproducible(scenario)
+    runs = {variant: scenario.with_overrides([f"controller.variant={variant}"]) for variant in CONTROLLER_VARIANTS}
+    masters = {variant: Master(run) for variant, run in runs.items()}   # every check before the first run
+    out_dir.mkdir(parents=True, exist_ok=True)
+    results, result_files = {}, {}
+    for variant, run in runs.items():
+        path = out_dir / f"controller{variant}_result.csv"
+        record = out_dir / f"controller{variant}_run.json"
+        try:
+            result = run_with_progress(masters[variant], show_progress, f"controller {variant}")
+        except CoSimulationError as error:
+            kept = f"partial results ({error.result.rows} rows) in {error.result.write_csv(path)}" \
+                if error.result.rows else "no results recorded"
+            write_run_record(record, run_record(run, masters[variant].parameters_used(), error.result, error,
+                                                result_file=path.name))
+            print(f"error: controller {variant}: {error}\n{kept}; run record in {record}", file=sys.stderr)
+            return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
+        results[variant], result_files[variant] = result, result.write_csv(path)
+        write_run_record(record, run_record(run, masters[variant].parameters_used(), result, result_file=path.name))
+        print(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
+              f"results in {path}", file=sys.stderr)
+    table = build_table1(results, band=band, stop_time=scenario.stop_time, transient=TRANSIENT,
+                         observer_transient=OBSERVER_TRANSIENT)
+    table.write_csv(out_dir / "table1.csv")
+    (out_dir / "table1.md").write_text(table.to_markdown() + "\n")
+    figures = write_paper_figures(results, out_dir)
+    reported = {variant: master.parameters_used() for variant, master in masters.items()}
+    report = write_report(out_dir / "report.md", scenario, table, results, reported, figures, command,
+                          result_files)
+    print(f"wrote {out_dir / 'table1.csv'}, {out_dir / 'table1.md'}, {report} and {len(figures)} figures "
+          f"({', '.join(figure.name for figure in figures)}) in {out_dir}")
+    print(table.to_text())
+    return 0
