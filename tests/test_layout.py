@@ -1,0 +1,103 @@
+"""The layout of docs/architecture.md holds in the code: imports point down, the models stand alone.
+
+Read from the source with ast (every import, also those inside functions), so a new upward or
+circular import fails here before it confuses anyone.
+"""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+from helpers import ROOT
+
+#: The tool's subpackages and the ones each may import (besides itself); the CLI sits on top.
+MAY_IMPORT = {
+    "master": set(),
+    "build": {"master"},
+    "study": {"master", "build"},
+    "interop": {"master", "build"},
+    "sweeps": {"master", "build", "study"},
+    "cli": {"master", "build", "study", "interop", "sweeps"},
+}
+#: The model packages bundled into the FMUs, and which others each may import (relatively).
+MODEL_MAY_IMPORT = {
+    "fmu_support": set(),
+    "arm_model": {"fmu_support"},
+    "plant_fmu": {"arm_model", "fmu_support"},
+    "controller_fmu": {"arm_model", "fmu_support"},
+    "trajectory_fmu": {"fmu_support"},
+}
+MODEL_FOLDERS = {name: ROOT / name for name in MODEL_MAY_IMPORT}
+
+
+def _imports(path: Path, package: list[str]) -> list[str]:
+    """Every module a file imports, relative imports resolved against its package (dotted names)."""
+    names = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names += [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = package[:len(package) - node.level + 1] if node.level else []
+            module = ".".join(base + ([node.module] if node.module else []))
+            names += [module] if node.module else [f"{module}.{alias.name}" for alias in node.names]
+    return names
+
+
+def _tool_modules() -> dict[str, Path]:
+    """armcosim.<subpackage>... -> file, for every module of orchestrator/ but the root __init__."""
+    return {"armcosim." + ".".join(path.relative_to(ROOT / "orchestrator").with_suffix("").parts): path
+            for path in (ROOT / "orchestrator").rglob("*.py") if path.parent != ROOT / "orchestrator"}
+
+
+def test_tool_subpackages_import_only_downwards():
+    wrong = []
+    for module, path in _tool_modules().items():
+        own = module.split(".")[1]
+        for name in _imports(path, module.split(".")[:-1]):
+            parts = name.split(".")
+            if parts[0] != "armcosim" or len(parts) < 2 or parts[1] == own:
+                continue
+            if parts[1] in MODEL_MAY_IMPORT:
+                wrong.append(f"{module} imports the model package {name} (the tool builds it by path)")
+            elif parts[1] in MAY_IMPORT and parts[1] not in MAY_IMPORT[own]:
+                wrong.append(f"{module} ({own}) imports {name} ({parts[1]})")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_tool_modules_have_no_import_cycle():
+    modules = _tool_modules()
+    graph = {module: {name for name in _imports(path, module.split(".")[:-1]) if name in modules}
+             for module, path in modules.items()}
+    state: dict[str, str] = {}
+
+    def visit(module: str, trail: list[str]) -> None:
+        state[module] = "open"
+        for child in sorted(graph[module]):
+            assert state.get(child) != "open", "import cycle: " + " -> ".join(trail + [module, child])
+            if child not in state:
+                visit(child, trail + [module])
+        state[module] = "done"
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [])
+
+
+def test_model_packages_import_only_their_declared_neighbours_relatively():
+    wrong = []
+    for package, folder in MODEL_FOLDERS.items():
+        for path in folder.rglob("*.py"):
+            dotted = ["armcosim", package, *path.relative_to(folder).with_suffix("").parts]
+            source = path.read_text()
+            for node in ast.walk(ast.parse(source)):
+                if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module and \
+                        node.module.split(".")[0] in ("armcosim", *MODEL_MAY_IMPORT):
+                    wrong.append(f"{path.relative_to(ROOT)}: absolute import of {node.module} "
+                                 "(bundled code must import its neighbours relatively)")
+            for name in _imports(path, dotted[:-1]):
+                parts = name.split(".")
+                # `from .. import __version__` reads the root's version (in an FMU, its private root's)
+                if parts[0] == "armcosim" and len(parts) > 1 and parts[1] not in (package, "__version__") and \
+                        parts[1] not in MODEL_MAY_IMPORT[package]:
+                    wrong.append(f"{path.relative_to(ROOT)} imports {name}")
+    assert not wrong, "\n".join(wrong)
