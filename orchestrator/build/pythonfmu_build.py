@@ -1,0 +1,130 @@
+"""Build the armcosim FMUs with pythonfmu from the model packages' source folders.
+
+Every FMU of one process shares one interpreter and one sys.modules, and pythonfmu imports an
+FMU's bundled code by plain module name: two FMUs bundling a package of the same name (or a host that
+imported it first) would silently share one copy. So each FMU carries its Python under a package name
+private to that FMU and those sources:
+
+    resources/armcosim_twolinkarm_0_2_0_<digest>/            __init__.py (the release's __version__)
+        plant_fmu/  arm_model/  fmu_support/                  copies of the model packages
+    resources/armcosim_twolinkarm_0_2_0_<digest>_slave.py     the slave module, which pythonfmu loads
+
+The digest is a hash of every bundled file, so a changed source gives another name. The model
+packages import each other relatively (`from ..arm_model.dynamics import ...`), so the copies run
+unchanged; only the slave module, which pythonfmu loads as a top-level script, has its relative
+imports spelled out with the private name. (A script that merely imports the slave class from the
+package fails from the second instantiation on: pythonfmu 0.7.0 keeps no reference of its own to the
+script module it loads, so the class must be defined in that module.) Nothing here imports a model
+package: their folders are found on disk.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import re
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+from .. import __version__
+from .recipes import RECIPES, FmuRecipe
+
+SLAVE_MODULE_ENTRY = "resources/slavemodule.txt"     # where pythonfmu records the module it imports
+
+
+def package_folders(names: tuple[str, ...] | list[str]) -> dict[str, Path]:
+    """The source folder of each armcosim model package (armcosim.plant_fmu, ...), without importing it."""
+    folders = {}
+    for name in names:
+        spec = importlib.util.find_spec(f"{__package__.rpartition('.')[0]}.{name}")
+        if spec is None or not spec.submodule_search_locations:
+            raise FileNotFoundError(f"the model package {name!r} is not installed with armcosim")
+        folders[name] = Path(list(spec.submodule_search_locations)[0])
+    return folders
+
+
+def bundled_files(folders: dict[str, Path]) -> list[tuple[str, Path]]:
+    """(path inside the private package, source file) of every Python file the FMU carries, sorted."""
+    return sorted((f"{name}/{path.relative_to(folder).as_posix()}", path)
+                  for name, folder in folders.items() for path in folder.rglob("*.py")
+                  if "__pycache__" not in path.parts)
+
+
+def private_package_name(recipe: FmuRecipe, folders: dict[str, Path]) -> str:
+    """armcosim_<model>_<release>_<digest of the bundled sources>: unique to this FMU and these sources."""
+    digest = hashlib.sha256(__version__.encode())
+    for relative, path in bundled_files(folders):
+        digest.update(relative.encode() + b"\0" + path.read_bytes() + b"\0")
+    release = __version__.replace(".", "_")
+    return f"armcosim_{recipe.model_identifier.lower()}_{release}_{digest.hexdigest()[:12]}"
+
+
+def absolute_imports(source: str, module: str) -> str:
+    """The source of `module` (dotted name) with its relative imports made absolute."""
+    package = module.split(".")
+
+    def absolute(match: re.Match) -> str:
+        indent, dots, rest = match.groups()
+        return f"{indent}from {'.'.join(package[:len(package) - len(dots)] + ([rest] if rest else []))} import"
+
+    return re.sub(r"^([ \t]*)from (\.+)([\w.]*) import", absolute, source, flags=re.M)
+
+
+def slave_module_of(fmu_path: Path) -> str | None:
+    """The module name pythonfmu loads from a built FMU, or None when the file is no such FMU."""
+    try:
+        with zipfile.ZipFile(fmu_path) as archive:
+            return archive.read(SLAVE_MODULE_ENTRY).decode().strip()
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return None
+
+
+def build_fmu(recipe: FmuRecipe, fmu_dir: Path, folders: dict[str, Path] | None = None) -> Path:
+    """Build one FMU into fmu_dir from the packages' folders (default: the installed ones)."""
+    from pythonfmu.builder import FmuBuilder
+
+    folders = folders or package_folders(recipe.packages)
+    private = private_package_name(recipe, folders)
+    module = recipe.slave.partition(":")[0]
+    fmu_dir.mkdir(parents=True, exist_ok=True)
+    saved_path = list(sys.path)        # pythonfmu inserts the script folder into sys.path for good
+    with tempfile.TemporaryDirectory(prefix="armcosim-build-") as staging:
+        root = Path(staging) / private
+        for relative, source in bundled_files(folders):
+            target = root / relative
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source, target)
+        (root / "__init__.py").write_text(
+            f'"""armcosim {__version__}: the model code of {recipe.file_name}, private to this FMU."""\n'
+            f'__version__ = "{__version__}"\n')
+        slave_file = root / (module.replace(".", "/") + ".py")
+        script = Path(staging) / f"{private}_slave.py"
+        script.write_text(absolute_imports(slave_file.read_text(), f"{private}.{module}"))
+        slave_file.unlink()                # the script is the slave module; no second copy of it
+        try:
+            return FmuBuilder.build_FMU(script, dest=fmu_dir / recipe.file_name, project_files=[root],
+                                        **recipe.options)
+        finally:
+            sys.path[:] = saved_path
+
+
+def is_stale(fmu_path: Path, recipe: FmuRecipe) -> bool:
+    """True when the FMU is missing or was built from other sources (or another release) than today's."""
+    return slave_module_of(fmu_path) != f"{private_package_name(recipe, package_folders(recipe.packages))}_slave"
+
+
+def ensure_built(fmu_dir: Path | str = "fmus", names: list[str] | None = None,
+                 force: bool = False) -> list[tuple[Path, bool]]:
+    """Build the named FMUs (default: all) that are missing or stale; return (path, rebuilt) pairs."""
+    fmu_dir = Path(fmu_dir)
+    done = []
+    for name in names if names is not None else list(RECIPES):
+        recipe = RECIPES[name]
+        path = fmu_dir / recipe.file_name
+        rebuilt = force or is_stale(path, recipe)
+        if rebuilt:
+            build_fmu(recipe, fmu_dir)
+        done.append((path, rebuilt))
+    return done
