@@ -1,17 +1,21 @@
 """A fixed-step FMI 2.0 co-simulation master on fmpy, for any co-simulation FMUs a scenario names.
 
-Semantics (also in the README):
+Semantics (docs/master.md says it in full):
 - Set-up: every FMU is extracted, instantiated with logging on, given its scenario parameters, and
   taken through setupExperiment, enterInitializationMode and exitInitializationMode.
-- Initial exchange: all outputs are read. Gauss-Seidel: in the step order, each FMU gets its inputs
-  from the latest outputs, then its outputs are read again (they may feed through). Jacobi: all
-  inputs are set, then all outputs read. The outputs then form the row at t_0.
-- Step k (t_k = t_0 + k h): Gauss-Seidel: in order, each FMU gets its inputs from the latest
-  outputs, does doStep(t_k, h), and its outputs are read, so a later FMU sees an earlier one's
-  outputs of t_k + h. Jacobi: every FMU gets inputs from the outputs of t_k, all step, all outputs
-  are read. After the step, the outputs form the row at t_(k+1).
-- Values move with one fmi2Set/fmi2Get call per FMU, direction and type per step, through
-  value references resolved once and preallocated buffers.
+- Exchange plans (master.dependencies), computed once before the loop from the connections and each
+  FMU's ModelStructure: the initial exchange reads every output and gives every input its value in
+  dependency order, reading again the outputs that feed through; a Gauss-Seidel step steps the FMUs
+  in the scenario's order, each with its inputs from the latest outputs, then re-reads the outputs
+  that a later FMU's new values made stale. Jacobi: all inputs set from t_k, all step, all read.
+  A loop through declared direct feedthrough is refused before anything runs.
+- Real, Integer, Boolean, Enumeration and String values move with one fmi2Set/fmi2Get call per
+  operation and type, through value references resolved once and preallocated buffers; String
+  values are interned and held as codes in the exchange vector (master.strings).
+- doStep: fmi2Warning is logged; fmi2Pending (an asynchronous FMU) is waited for through
+  fmi2GetStatus(fmi2DoStepStatus); fmi2Discard with fmi2GetBooleanStatus(fmi2Terminated) true ends the
+  run cleanly at the last communication point (Result.terminated_by); any other discard, an error or
+  a fatal status fails it.
 - Every instance is terminated and freed at the end, also after an error; a failure raises
   CoSimulationError naming the FMU, the time and the cause, with the rows recorded so far. An FMU
   that logs an error during exitInitializationMode fails the run there, before any step.
@@ -23,6 +27,7 @@ import logging
 import math
 import shutil
 import tempfile
+import time as clock
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -39,18 +44,28 @@ from fmpy.fmi2 import (
 from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException
 
+from armcosim.master.dependencies import (DependencyGraph, Operation, assumed_cycle, feedthrough_cycle,
+                                          plan_gauss_seidel_step, plan_initial_exchange)
 from armcosim.master.result import Result
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
+from armcosim.master.strings import StringTable
 
 LOG = logging.getLogger("armcosim.fmu")
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _PROBLEMS = ("discard", "error", "fatal")
 _WARNING = 1                # fmi2Warning: a status above it fails the call, as in fmpy's wrappers
+_DISCARD, _PENDING = 2, 5   # fmi2Discard, fmi2Pending
+_DO_STEP_STATUS, _TERMINATED, _LAST_SUCCESSFUL_TIME = 0, 3, 2     # fmi2StatusKind values
+PENDING_TIMEOUT = 3600.0    # s an asynchronous doStep may stay pending before the run fails
+_WARNINGS_SHOWN = 5         # fmi2Warning statuses logged per instance; the rest are counted
 EXCHANGED_TYPES = {  # FMI type -> (ctypes value type, getter name, setter name)
     "Real": (ctypes.c_double, "fmi2GetReal", "fmi2SetReal"),
     "Integer": (ctypes.c_int, "fmi2GetInteger", "fmi2SetInteger"),
     "Boolean": (ctypes.c_int, "fmi2GetBoolean", "fmi2SetBoolean"),
+    "Enumeration": (ctypes.c_int, "fmi2GetInteger", "fmi2SetInteger"),   # the item's value
+    "String": (ctypes.c_char_p, "fmi2GetString", "fmi2SetString"),        # held as codes (master.strings)
 }
+_GET, _SET, _STEP = "get", "set", "step"
 
 
 class CoSimulationError(RuntimeError):
@@ -68,17 +83,22 @@ class _RefusedInitialisation(RuntimeError):
     """exitInitializationMode returned OK but the FMU logged an error (pythonfmu cannot return one)."""
 
 
+class _TerminationRequest(Exception):
+    """doStep returned fmi2Discard and the FMU says fmi2Terminated: the run ends here, cleanly."""
+
+
 @dataclass
 class _Channel:
     """One direction of one FMI type for one FMU: value references and a preallocated buffer."""
 
     vrs: ctypes.Array
     values: ctypes.Array
-    view: np.ndarray          # numpy view on `values`
+    view: np.ndarray | None   # numpy view on `values` (None for String: see `strings`)
     positions: np.ndarray     # where the values live in the master's output vector
     call: Callable            # the FMU's raw fmi2Get.../fmi2Set... (see _raw_function)
     function: str             # its FMI name, for errors
     arguments: tuple          # (component, vrs, count, values) as ctypes objects, built once
+    strings: StringTable | None = None     # String values: codes in the exchange vector
 
 
 @dataclass
@@ -96,6 +116,7 @@ class _Instance:
     do_step: Callable | None = None      # the FMU's raw fmi2DoStep (see _raw_function)
     component: ctypes.c_void_p | None = None
     parameter_values: dict[str, object] = field(default_factory=dict)   # read back after initialisation
+    warnings: int = 0                    # calls that returned fmi2Warning
 
     def variable(self, name: str, where: str):
         for variable in self.description.modelVariables:
@@ -134,6 +155,12 @@ class Master:
         self._check_parameters()
         self.record_names = self._record_names()
         self._check_connections()
+        self.graph = DependencyGraph.build(scenario.order, self._exchanged_names(), scenario.connections,
+                                           {name: _output_dependencies(instance.description)
+                                            for name, instance in self.instances.items()})
+        _check_feedthrough(self.graph, self.instances)
+        self.initial_plan = plan_initial_exchange(self.graph)
+        self.step_plan = plan_gauss_seidel_step(self.graph)
 
     # ----- checks before anything runs -------------------------------------------------------
     def _check_parameters(self) -> None:
@@ -170,8 +197,10 @@ class Master:
                 raise ScenarioError(f"{where}: {target} is a {t_var.causality}, not an input")
             if s_var.causality != "output":
                 raise ScenarioError(f"{where}: {source} is a {s_var.causality}, not an output")
-            if t_var.type != s_var.type or t_var.type not in EXCHANGED_TYPES:
+            if t_var.type != s_var.type:
                 raise ScenarioError(f"{where}: cannot connect a {s_var.type} output to a {t_var.type} input")
+            if t_var.type not in EXCHANGED_TYPES:
+                raise ScenarioError(f"{where}: {t_var.type} variables cannot be exchanged")
 
     def parameters_used(self) -> dict[str, dict[str, object]]:
         """Per instance initialised in the last run, every parameter value the FMU reported."""
@@ -180,32 +209,35 @@ class Master:
 
     # ----- running --------------------------------------------------------------------------
     def run(self, progress: Callable[[int], None] | None = None) -> Result:
-        """Run the scenario; progress(steps_done_since_last_call) is called about 100 times."""
+        """Run the scenario; progress(steps_done_since_last_call) is called about 100 times.
+
+        An FMU that asks to terminate (doStep: fmi2Discard, then fmi2Terminated true) ends the run
+        with the rows up to the last communication point: the result has `ended_by` set."""
         scenario = self.scenario
         steps = scenario.step_count
         time = scenario.start_time + np.arange(steps + 1) * scenario.step_size
-        result = Result.preallocate(self.record_names, time)
+        strings = StringTable()
+        text_names = frozenset(name for name in self.record_names if self._type_of(name) == "String")
+        result = Result.preallocate(self.record_names, time, text_names, strings.texts)
         exchanged = self._exchanged_names()
         current = np.zeros(len(exchanged))
         record_positions = np.array([exchanged.index(name) for name in self.record_names], dtype=int)
         order = [self.instances[name] for name in scenario.order]
-        gauss_seidel = scenario.algorithm == "gauss-seidel"
         # What failed is told by `what`, `instance` and `t` as they stand when an exception leaves
         # the try block: the loops below keep them current without any bookkeeping per step.
         what, instance, t = "set-up", order[0], scenario.start_time
         try:
             for instance in order:
-                self._instantiate(instance, exchanged)
+                self._instantiate(instance, exchanged, strings)
             what = "initial exchange"
-            for instance in order:
-                _get(instance, current)
-            for instance in order:
-                _set(instance, current)
-                if gauss_seidel:
-                    _get(instance, current)
-            if not gauss_seidel:
-                for instance in order:
-                    _get(instance, current)
+            initial = self._operations(self.initial_plan, exchanged, strings)
+            if scenario.algorithm == "gauss-seidel":
+                plan = self._operations(self.step_plan, exchanged, strings)
+            else:          # Jacobi: every FMU from the outputs of t_k
+                plan = ([(_SET, i, i.inputs) for i in order] + [(_STEP, i, None) for i in order]
+                        + [(_GET, i, i.outputs) for i in order])
+            for kind, instance, channels in initial:
+                (_get if kind == _GET else _set)(instance, channels, current)
             result.values[0] = current[record_positions]
             result.rows = 1
             start, h = scenario.start_time, scenario.step_size
@@ -217,22 +249,21 @@ class Master:
             recorded = slice(None) if np.array_equal(record_positions, np.arange(len(exchanged))) else record_positions
             for k in range(steps):
                 t = start + k * h
-                if gauss_seidel:
-                    for instance in order:
-                        _set(instance, current)
+                for kind, instance, channels in plan:
+                    if kind is _STEP:
                         _do_step(instance, t, step_size)
-                        _get(instance, current)
-                else:
-                    for instance in order:
-                        _set(instance, current)
-                    for instance in order:
-                        _do_step(instance, t, step_size)
-                    for instance in order:
-                        _get(instance, current)
+                    elif kind is _GET:
+                        _get(instance, channels, current)
+                    else:
+                        _set(instance, channels, current)
                 rows[k + 1] = current[recorded]
                 result.rows = k + 2
                 if progress is not None and (k + 1) % chunk == 0:
                     progress(chunk)
+        except _TerminationRequest:
+            result.ended_by = f"terminated by FMU {instance.name!r} at t = {t:.9g} s"
+            LOG.warning("%s (%s asked to end the simulation in doStep(t = %.9g s, h = %g s)); results up to "
+                        "t = %.9g s kept", result.ended_by, instance.path.name, t, scenario.step_size, t)
         except Exception as error:  # noqa: BLE001 - every failure is reported with its context
             if isinstance(error, _RefusedInitialisation):
                 what = "initialisation"
@@ -244,11 +275,32 @@ class Master:
             self._release()
         return result
 
+    def _type_of(self, ref: str) -> str:
+        instance, name = split_reference(ref)
+        return self.instances[instance].variable(name, ref).type
+
+    def _operations(self, plan: list[Operation], exchanged: list[str], strings: StringTable) -> list[tuple]:
+        """The plan's operations with their channels; an operation on all of an FMU's exchanged
+        ports uses the FMU's own channels (their order is the one the fast paths of the slaves know)."""
+        operations = []
+        for kind, name, ports in plan:
+            instance = self.instances[name]
+            if kind == _STEP:
+                operations.append((_STEP, instance, None))
+                continue
+            full = self.graph.outputs[name] if kind == _GET else self.graph.inputs[name]
+            if (list(ports) == full) if kind == _GET else (sorted(ports) == sorted(full)):
+                channels = instance.outputs if kind == _GET else instance.inputs
+            else:
+                channels = self._channels(instance, list(ports), exchanged, getter=kind == _GET, strings=strings)
+            operations.append((_GET if kind == _GET else _SET, instance, channels))
+        return operations
+
     def _exchanged_names(self) -> list[str]:
         names = list(dict.fromkeys(self.record_names + list(self.scenario.connections.values())))
         return names
 
-    def _instantiate(self, instance: _Instance, exchanged: list[str]) -> None:
+    def _instantiate(self, instance: _Instance, exchanged: list[str], strings: StringTable) -> None:
         description = instance.description
         instance.unzip_dir = extract(str(instance.path), unzipdir=tempfile.mkdtemp(prefix="armcosim_"))
         instance.fmu = FMU2Slave(guid=description.guid, unzipDirectory=instance.unzip_dir,
@@ -266,7 +318,7 @@ class Master:
             values.append(value)
         fmu = instance.fmu
         setters = {"Real": fmu.setReal, "Integer": fmu.setInteger, "Boolean": fmu.setBoolean,
-                   "String": fmu.setString}
+                   "String": fmu.setString, "Enumeration": fmu.setInteger}
         for kind, (vrs, values) in by_type.items():
             setters[kind](vrs, values)
         fmu.setupExperiment(startTime=self.scenario.start_time, stopTime=self.scenario.stop_time)
@@ -278,13 +330,14 @@ class Master:
         if instance.logged_error():
             raise _RefusedInitialisation(instance.errors())
         instance.parameter_values = _parameter_values(instance)
-        instance.outputs = self._channels(instance, [n for n in exchanged if n.startswith(instance.name + ".")],
-                                          exchanged, getter=True)
-        targets = [t for t in self.scenario.connections if split_reference(t)[0] == instance.name]
-        instance.inputs = self._channels(instance, targets, exchanged, getter=False)
+        instance.outputs = self._channels(instance, self.graph.outputs[instance.name], exchanged, getter=True,
+                                          strings=strings)
+        instance.inputs = self._channels(instance, self.graph.inputs[instance.name], exchanged, getter=False,
+                                         strings=strings)
         instance.do_step = _raw_function(instance.fmu, "fmi2DoStep")
 
-    def _channels(self, instance: _Instance, refs: list[str], exchanged: list[str], getter: bool) -> list[_Channel]:
+    def _channels(self, instance: _Instance, refs: list[str], exchanged: list[str], getter: bool,
+                  strings: StringTable) -> list[_Channel]:
         grouped: dict[str, list[tuple[int, int]]] = {}
         for ref in refs:
             variable = instance.variable(split_reference(ref)[1], ref)
@@ -299,11 +352,12 @@ class Master:
             channels.append(_Channel(
                 vrs=vrs,
                 values=values,
-                view=np.ctypeslib.as_array(values),
+                view=None if kind == "String" else np.ctypeslib.as_array(values),
                 positions=np.array([position for _, position in pairs], dtype=int),
                 call=_raw_function(instance.fmu, get_name if getter else set_name),
                 function=get_name if getter else set_name,
                 arguments=(instance.component, vrs, ctypes.c_size_t(len(pairs)), values),
+                strings=strings if kind == "String" else None,
             ))
         return channels
 
@@ -329,6 +383,10 @@ class Master:
                 except Exception:  # noqa: BLE001
                     pass
                 instance.instantiated = False
+            if instance.warnings > _WARNINGS_SHOWN:
+                LOG.warning("[%s] %d calls returned fmi2Warning in all (the first %d are shown above)",
+                            instance.name, instance.warnings, _WARNINGS_SHOWN)
+            instance.warnings = 0
             if instance.unzip_dir:
                 shutil.rmtree(instance.unzip_dir, ignore_errors=True)
                 instance.unzip_dir = None
@@ -365,7 +423,8 @@ _LOG_ROUTER = _LogRouter()
 def _parameter_values(instance: _Instance) -> dict[str, object]:
     """Every parameter's value as the initialised FMU reports it (the values the run uses)."""
     fmu = instance.fmu
-    getters = {"Real": fmu.getReal, "Integer": fmu.getInteger, "Boolean": fmu.getBoolean, "String": fmu.getString}
+    getters = {"Real": fmu.getReal, "Integer": fmu.getInteger, "Boolean": fmu.getBoolean, "Enumeration": fmu.getInteger,
+               "String": lambda vrs: [value.decode("utf-8", "replace") for value in fmu.getString(vrs)]}
     parameters = [v for v in instance.description.modelVariables
                   if v.causality == "parameter" and v.type in getters]
     values = {}
@@ -392,26 +451,109 @@ def _raw_function(fmu: FMU2Slave, name: str) -> Callable:
     return function
 
 
-def _get(instance: _Instance, current: np.ndarray) -> None:
-    for channel in instance.outputs:
+def _get(instance: _Instance, channels: list[_Channel], current: np.ndarray) -> None:
+    for channel in channels:
         status = channel.call(*channel.arguments)
-        if status > _WARNING:
-            raise FMICallException(function=channel.function, status=status)
-        current[channel.positions] = channel.view
+        if status:
+            _call_status(instance, channel.function, status)
+        if channel.strings is None:
+            current[channel.positions] = channel.view
+        else:
+            current[channel.positions] = [channel.strings.code(value) for value in channel.values]
 
 
-def _set(instance: _Instance, current: np.ndarray) -> None:
-    for channel in instance.inputs:
-        channel.view[:] = current[channel.positions]
+def _set(instance: _Instance, channels: list[_Channel], current: np.ndarray) -> None:
+    for channel in channels:
+        if channel.strings is None:
+            channel.view[:] = current[channel.positions]
+        else:
+            raw = channel.strings.raw
+            for index, code in enumerate(current[channel.positions]):
+                channel.values[index] = raw[int(code)]
         status = channel.call(*channel.arguments)
-        if status > _WARNING:
-            raise FMICallException(function=channel.function, status=status)
+        if status:
+            _call_status(instance, channel.function, status)
 
 
 def _do_step(instance: _Instance, t: float, h: ctypes.c_double) -> None:
     status = instance.do_step(instance.component, ctypes.c_double(t), h, _TRUE)
+    if status:
+        _step_status(instance, status, t)
+
+
+def _call_status(instance: _Instance, function: str, status: int) -> None:
+    """A call returned something else than fmi2OK: log a warning, raise for anything worse."""
     if status > _WARNING:
+        raise FMICallException(function=function, status=status)
+    instance.warnings += 1
+    if instance.warnings <= _WARNINGS_SHOWN:
+        LOG.warning("[%s] %s returned fmi2Warning%s", instance.name, function,
+                    f" (further warnings are counted, not shown)" if instance.warnings == _WARNINGS_SHOWN else "")
+
+
+def _step_status(instance: _Instance, status: int, t: float) -> None:
+    """doStep's status as FMI 2.0 section 4.2.2 defines it: wait while pending; a discard with
+    fmi2Terminated is a request to end the simulation; a discard without it is a step this
+    fixed-step master cannot redo with another size, so the run fails."""
+    if status == _PENDING:
+        status = _wait_for_step(instance, t)
+    if status == _DISCARD:
+        if _asks_to_terminate(instance):
+            raise _TerminationRequest()
         raise FMICallException(function="fmi2DoStep", status=status)
+    _call_status(instance, "fmi2DoStep", status)
+
+
+def _wait_for_step(instance: _Instance, t: float) -> int:
+    """Poll fmi2GetStatus(fmi2DoStepStatus) until the asynchronous step is no longer pending."""
+    fmu = instance.fmu
+    status = ctypes.c_int(_PENDING)
+    deadline = clock.monotonic() + PENDING_TIMEOUT
+    while status.value == _PENDING:
+        if clock.monotonic() > deadline:
+            fmu.cancelStep()
+            raise RuntimeError(f"doStep(t = {t:.9g} s) still pending after {PENDING_TIMEOUT:g} s; step cancelled")
+        clock.sleep(0.0005)
+        fmu.fmi2GetStatus(fmu.component, _DO_STEP_STATUS, ctypes.byref(status))
+    return status.value
+
+
+def _asks_to_terminate(instance: _Instance) -> bool:
+    try:
+        return bool(instance.fmu.getBooleanStatus(_TERMINATED))
+    except FMICallException:       # an FMU that cannot tell does not ask to terminate
+        return False
+
+
+def _output_dependencies(description) -> dict[str, list[str] | None]:
+    """Output name -> the inputs it depends on directly (ModelStructure/Outputs), None when undeclared."""
+    found: dict[str, list[str] | None] = {}
+    for unknown in description.outputs:
+        dependencies = unknown.dependencies
+        found[unknown.variable.name] = None if dependencies is None else [
+            variable.name for variable in dependencies if variable.causality == "input"]
+    return found
+
+
+def _check_feedthrough(graph: DependencyGraph, instances: dict[str, _Instance]) -> None:
+    """Refuse an algebraic loop of declared feedthrough; warn about one that undeclared dependencies imply."""
+    cycle = feedthrough_cycle(graph)
+    if cycle is not None:
+        names = list(dict.fromkeys(port.partition(".")[0] for port in cycle))
+        raise ScenarioError(
+            f"direct-feedthrough loop through instances {', '.join(names)}: {' -> '.join(cycle)}. Each of these "
+            "outputs depends directly on the input before it (ModelStructure/Outputs dependencies), an algebraic "
+            "loop that this fixed-step master does not solve; break it with a connection to an FMU that does not "
+            "feed through")
+    cycle = assumed_cycle(graph)
+    if cycle is not None:
+        silent = sorted({port.partition(".")[0] for port in cycle if port in graph.declared
+                         and not graph.declared[port]})
+        LOG.warning("possible feedthrough loop %s: %s declare%s no output dependencies, so every output is taken "
+                    "to depend on every input (FMI 2.0); the loop is broken where it closes, that input keeping "
+                    "the value of the previous exchange", " -> ".join(cycle),
+                    ", ".join(f"{name} ({instances[name].path.name})" for name in silent),
+                    "s" if len(silent) == 1 else "")
 
 
 def _check_value(variable, value, where: str) -> None:
@@ -433,6 +575,12 @@ def _check_value(variable, value, where: str) -> None:
     elif kind == "String":
         if not isinstance(value, str):
             raise ScenarioError(f"{where}: {value!r} is not a string")
+        return
+    elif kind == "Enumeration":
+        items = {int(item.value): item.name for item in variable.declaredType.items} if variable.declaredType else {}
+        if isinstance(value, bool) or not isinstance(value, int) or (items and value not in items):
+            known = ", ".join(f"{number} ({name})" for number, name in items.items())
+            raise ScenarioError(f"{where}: {value!r} is not an item of {variable.declaredType.name}: {known}")
         return
     else:
         raise ScenarioError(f"{where}: {kind} parameters are not supported")
