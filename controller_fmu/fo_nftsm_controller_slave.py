@@ -49,7 +49,7 @@ class FoNftsmController(ArmcosimSlave):
         for name, unit, description in _INPUTS:
             self.register_inputs(name, self.inputs[name], unit, description)
         for name, _, unit, description in _OUTPUTS:
-            self.register_outputs(name, 2, unit, description)
+            self.register_outputs(name, 2, unit, description, sampled=True)   # held between samples
 
     def initialize(self) -> list[str]:
         values = self.parameter_values

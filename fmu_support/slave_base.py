@@ -1,8 +1,10 @@
 """A thin base for the armcosim pythonfmu slaves: declared units and ranges, guarded callbacks.
 
-pythonfmu 0.7.0 writes only `start` for a variable and no UnitDefinitions or InitialUnknowns
-(docs/fmi-notes.md). This base records unit/min/max per variable and completes the model description in
-`to_xml`. It also keeps Python exceptions from escaping an FMI callback (an escaping exception
+pythonfmu 0.7.0 writes only `start` for a variable, no UnitDefinitions, no InitialUnknowns and no
+dependencies (docs/fmi-notes.md). This base records unit/min/max and the direct dependencies of each
+output, and completes the model description in `to_xml`: units with their SI base units,
+ModelStructure with each output's dependencies and InitialUnknowns, and the paper's default
+experiment (0 to 10 s at 1 ms). It also keeps Python exceptions from escaping an FMI callback (an escaping exception
 becomes fmi2Fatal and later crashes the host, docs/fmi-notes.md): `guarded_step` logs the cause with status
 error and returns False, which pythonfmu reports as fmi2Discard. A refusal at initialisation is
 logged the same way (pythonfmu ignores what exit_initialization_mode returns) and every later step
@@ -17,7 +19,7 @@ from functools import partial
 from typing import Callable, Iterable, Sequence
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 from pythonfmu._version import __version__ as PYTHONFMU_VERSION
 
@@ -27,6 +29,9 @@ from .parameter_spec import ParameterSpec
 AUTHOR = "armcosim developers"
 GENERATION_TOOL = f"armcosim {ARMCOSIM_VERSION} (PythonFMU {PYTHONFMU_VERSION})"
 _STATE_PROBLEM = "armcosim_state_problem"      # key of a state that could not be saved or read
+#: The derived units the slaves use, in SI base units (FMI 2.0 BaseUnit; rad is a base unit there).
+_DERIVED_UNITS = {"N": {"kg": 1, "m": 1, "s": -2}, "Hz": {"s": -1}}
+_BASE_SYMBOLS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
 class ArmcosimSlave(Fmi2Slave):
@@ -34,6 +39,7 @@ class ArmcosimSlave(Fmi2Slave):
 
     author = AUTHOR
     version = ARMCOSIM_VERSION
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.001)   # Section V
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -46,6 +52,7 @@ class ArmcosimSlave(Fmi2Slave):
         self._real_getters: dict[int, Callable[[], float]] = {}
         self._input_slots: dict[int, tuple[list[float], int]] = {}
         self._output_vrs: list[int] = []         # the outputs' value references, in declared order
+        self._dependencies: dict[str, tuple[str, ...]] = {}   # output -> inputs it depends on directly
 
     # ----- registration -------------------------------------------------------------------
     def register_parameters(self, specs: Iterable[ParameterSpec]) -> None:
@@ -84,16 +91,23 @@ class ArmcosimSlave(Fmi2Slave):
             self._register_element(unit=unit, variable=variable)
             self._input_slots[variable.value_reference] = (values, index)
 
-    def register_outputs(self, base: str, count: int, unit: str, description: str) -> None:
-        """Declare base[1] .. base[count] as the next continuous Real outputs of output_values()."""
+    def register_outputs(self, base: str, count: int, unit: str, description: str,
+                         depends_on: tuple[str, ...] = (), sampled: bool = False) -> None:
+        """Declare base[1] .. base[count] as the next Real outputs of output_values().
+
+        depends_on: the inputs whose current value the outputs depend on directly (direct
+        feedthrough), written to ModelStructure; none by default. sampled: the outputs change only
+        at communication points and are held in between (FMI variability discrete), otherwise
+        continuous."""
         for index in range(count):
             variable = Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.output,
-                variability=Fmi2Variability.continuous, initial=Fmi2Initial.calculated,
-                description=f"{description} (joint {index + 1})",
+                variability=Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
+                initial=Fmi2Initial.calculated, description=f"{description} (joint {index + 1})",
                 getter=lambda position=len(self._output_vrs): self.output_values()[position])
             self._register_element(unit=unit, variable=variable)
             self._output_vrs.append(variable.value_reference)
+            self._dependencies[variable.name] = tuple(depends_on)
 
     def output_values(self) -> list[float]:
         """Every output's current value, in the order the outputs were registered."""
@@ -264,15 +278,53 @@ class ArmcosimSlave(Fmi2Slave):
         if units:
             definitions = Element("UnitDefinitions")
             for unit in sorted(units):
-                SubElement(definitions, "Unit", {"name": unit})
+                SubElement(SubElement(definitions, "Unit", {"name": unit}), "BaseUnit", base_unit(unit))
             root.insert(list(root).index(root.find("CoSimulation")) + 1, definitions)
+        self._complete_model_structure(root)
+        return root
+
+    def _complete_model_structure(self, root: Element) -> None:
+        """Outputs with their direct dependencies; InitialUnknowns with theirs (FMI 2.0 section 2.2.8).
+
+        An output depends on the inputs of register_outputs(depends_on=...). At initialisation the
+        knowns are the inputs and the variables with initial="exact" (the parameters): an initial
+        output is declared to depend on its feedthrough inputs and on every parameter, a safe
+        superset (the initial torque depends on k1_hat0, the initial state on q0, ...).
+        """
+        variables = root.find("ModelVariables")
+        index = {node.get("name"): position for position, node in enumerate(variables, start=1)}
+        parameters = [position for position, node in enumerate(variables, start=1)
+                      if node.get("causality") == "parameter"]
         structure = root.find("ModelStructure")
         outputs = structure.find("Outputs")
-        if outputs is not None:
-            initial = SubElement(structure, "InitialUnknowns")
-            for unknown in outputs:
-                SubElement(initial, "Unknown", {"index": unknown.get("index")})
-        return root
+        if outputs is None:
+            return
+        initial = SubElement(structure, "InitialUnknowns")
+        by_index = {position: name for name, position in index.items()}
+        for unknown in outputs:
+            inputs = sorted(index[name] for name in self._dependencies.get(by_index[int(unknown.get("index"))], ()))
+            unknown.set("dependencies", " ".join(map(str, inputs)))
+            SubElement(initial, "Unknown", {"index": unknown.get("index"),
+                                            "dependencies": " ".join(map(str, sorted(inputs + parameters)))})
+
+
+def base_unit(unit: str) -> dict[str, str]:
+    """BaseUnit attributes of a unit written as products and one quotient of symbols with integer
+    powers ("kg.m2", "rad/s2", "N.m"): {"kg": "1", "m": "2", "s": "-2"} for N.m."""
+    numerator, _, denominator = unit.partition("/")
+    exponents: dict[str, int] = {}
+    for part, sign in ((numerator, 1), (denominator, -1)):
+        for factor in filter(None, part.split(".")):
+            symbol = factor.rstrip("0123456789")
+            power = sign * int(factor[len(symbol):] or 1)
+            if symbol in _DERIVED_UNITS:
+                for base, exponent in _DERIVED_UNITS[symbol].items():
+                    exponents[base] = exponents.get(base, 0) + power * exponent
+            elif symbol in _BASE_SYMBOLS:
+                exponents[symbol] = exponents.get(symbol, 0) + power
+            else:
+                raise ValueError(f"unit {unit!r}: {symbol!r} is neither an SI base unit nor one of {sorted(_DERIVED_UNITS)}")
+    return {symbol: str(exponent) for symbol, exponent in exponents.items() if exponent}
 
 
 def _declared_bound(bound: float, is_open: bool, inward: float, integer: bool) -> str:

@@ -31,8 +31,10 @@ class TwoLinkArm(ArmcosimSlave):
         self.register_inputs("tau", self.tau, "N.m", "Joint torque")
         self.register_outputs("q", 2, "rad", "Joint angle")
         self.register_outputs("dq", 2, "rad/s", "Joint velocity")
-        self.register_outputs("ddq", 2, "rad/s2", "Joint acceleration")
-        self.register_outputs("d", 2, "rad/s2", "True lumped disturbance M0^-1 F_d (diagnostic for the observer)")
+        torque = ("tau[1]", "tau[2]")          # ddq and d feed the applied torque through (both joints)
+        self.register_outputs("ddq", 2, "rad/s2", "Joint acceleration", depends_on=torque)
+        self.register_outputs("d", 2, "rad/s2", "True lumped disturbance M0^-1 F_d (diagnostic for the observer)",
+                              depends_on=torque)
 
     def initialize(self) -> list[str]:
         values = self.parameter_values

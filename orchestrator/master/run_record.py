@@ -35,8 +35,12 @@ def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]]
     """The record as a dict. parameters_used: per instance, every parameter as the FMU reported it
     after initialisation (defaults included); instances that never got there have none."""
     rows = result.rows if result is not None else 0
+    if error is None and result is not None and result.terminated:
+        status = result.ended_by            # "terminated by FMU 'x' at t = ... s": an FMU asked to stop
+    else:
+        status = "complete" if error is None and result is not None and result.complete else "partial"
     outcome = {
-        "status": "complete" if error is None and result is not None and result.complete else "partial",
+        "status": status,
         "rows": rows,
         "last_time": float(result.time[rows - 1]) if rows else None,
         "stop_time": scenario.stop_time,
