@@ -29,6 +29,7 @@ import zipfile
 from pathlib import Path
 
 from .. import __version__
+from .documentation import add_documentation
 from .recipes import RECIPES, FmuRecipe
 
 SLAVE_MODULE_ENTRY = "resources/slavemodule.txt"     # where pythonfmu records the module it imports
@@ -104,10 +105,12 @@ def build_fmu(recipe: FmuRecipe, fmu_dir: Path, folders: dict[str, Path] | None 
         script.write_text(absolute_imports(slave_file.read_text(), f"{private}.{module}"))
         slave_file.unlink()                # the script is the slave module; no second copy of it
         try:
-            return FmuBuilder.build_FMU(script, dest=fmu_dir / recipe.file_name, project_files=[root],
-                                        **recipe.options)
+            built = FmuBuilder.build_FMU(script, dest=fmu_dir / recipe.file_name, project_files=[root],
+                                         **recipe.options)
         finally:
             sys.path[:] = saved_path
+    add_documentation(built, recipe)
+    return built
 
 
 def is_stale(fmu_path: Path, recipe: FmuRecipe) -> bool:
