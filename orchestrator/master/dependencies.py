@@ -10,7 +10,8 @@ From the graph it plans, once before the run, the calls that make every recorded
 `plan_initial_exchange` (after initialisation) and `plan_gauss_seidel_step` (one step). A plan is a
 list of operations ("get", instance, outputs), ("set", instance, inputs), ("step", instance, ()).
 The planner replays the exchange on version numbers: an output is stale when one of the inputs it
-depends on holds an older value than its source output has now (or that source is itself stale);
+depends on was set after the output was read, holds an older value than its source output has now,
+or has a source that is itself stale;
 a stale output is brought up to date by setting those inputs and getting it again. Plans are
 computed before the loop, so the step loop itself only replays a list.
 
@@ -115,7 +116,8 @@ class _Replay:
         self.graph = graph
         self.clock = 0
         self.output_version = {o: 0 for refs in graph.outputs.values() for o in refs}
-        self.input_version: dict[str, int | None] = {i: None for i in graph.sources}
+        self.input_version: dict[str, int | None] = {i: None for i in graph.sources}   # its source's version
+        self.input_set_at: dict[str, int] = {i: -1 for i in graph.sources}             # clock of its last set
         self.operations: list[list] = []
 
     def _emit(self, kind: str, instance: str, ports: list[str]) -> None:
@@ -136,8 +138,10 @@ class _Replay:
 
     def set(self, instance: str, inputs: list[str]) -> None:
         if inputs:
+            self.clock += 1
             for i in inputs:
                 self.input_version[i] = self.output_version[self.graph.sources[i]]
+                self.input_set_at[i] = self.clock
             self._emit("set", instance, inputs)
 
     def step(self, instance: str) -> None:
@@ -149,7 +153,9 @@ class _Replay:
         visiting = visiting | {output}
         for i in self.graph.depends[output]:
             source = self.graph.sources[i]
-            if self.input_version[i] != self.output_version[source] or self.stale(source, visiting):
+            if (self.input_set_at[i] > self.output_version[output]            # read before that input was set
+                    or self.input_version[i] != self.output_version[source]  # the input holds an older value
+                    or self.stale(source, visiting)):
                 return True
         return False
 
