@@ -187,3 +187,15 @@ parameters = {{ k = 0.5, rate = 3.0 }}
     # fmpy passes h_k = t_(k+1) - t_k, which differs from h in the last bit at some steps, so the
     # FMU's own clock t + h drifts by rounding: measured 4.4e-16 = 1 ulp of y(1) = 3.5; 4 ulp allowed.
     assert np.max(np.abs(reference["y"] - result.column("gain.y"))) <= 4 * np.spacing(3.5)
+
+
+def test_summary_table_follows_the_tracking_section(test_fmus, tmp_path, capsys):
+    text = CHAIN.format(algorithm="gauss-seidel", fmu=test_fmus / "Gain.fmu")
+    assert main(["run", str(scenario_file(tmp_path, text)), "--out", str(tmp_path / "none")]) == 0
+    assert "no tracking table: the scenario names no tracked signals" in capsys.readouterr().out
+    text += '\n[tracking]\njoints = [{ reference = "a.y", measured = "b.y" }]\n'
+    assert main(["run", str(scenario_file(tmp_path, text)), "--out", str(tmp_path / "tracked")]) == 0
+    row = capsys.readouterr().out.splitlines()[-1].split()
+    # e = a.y - b.y = -(1 + t) on t = 0, 0.001, ..., 0.01: RMSE = sqrt(mean((1 + t)^2)) = 1.0050 to 4 digits.
+    expected = np.sqrt(np.mean((1 + np.arange(11) * 0.001) ** 2))
+    assert row[:2] == ["1", f"{expected:.4f}"] and row[-2:] == ["nan", "nan"]   # no torque, no observer named

@@ -51,17 +51,28 @@ def command_run(args: argparse.Namespace) -> int:
     path = result.write_csv(out_dir / "result.csv")
     write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result))
     from armcosim.study.figures import write_figures          # matplotlib: only once there is something to draw
-    from armcosim.study.metrics import joint_metrics, metrics_table
+    from armcosim.study.metrics import TrackedJoint, joint_metrics, metrics_table
 
     print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}; "
           f"results in {path}")
+    if result.terminated:
+        print(f"{result.ended_by}: {result.rows} rows, up to t = {result.times[-1]:.9g} s")
+    if not scenario.tracking:
+        print("no tracking table: the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)")
+        return 0
     try:
-        metrics = joint_metrics(result, band=args.band)
+        metrics = joint_metrics(result, band=args.band,
+                                joints=tuple(TrackedJoint(**joint) for joint in scenario.tracking))
     except KeyError as missing:
         print(f"no tracking table: {missing}")
         return 0
     print(metrics_table(metrics, scenario.stop_time, args.band))
-    for figure in write_figures(result, out_dir):
+    try:
+        figures = write_figures(result, out_dir)
+    except KeyError as missing:        # the figures draw the paper scenario's signals
+        print(f"no figures: {missing}")
+        figures = []
+    for figure in figures:
         print(f"figure: {figure}")
     return 0
 

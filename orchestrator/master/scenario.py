@@ -4,6 +4,7 @@
     [instances.NAME]                  fmu = "File.fmu" (bare name: the FMU directory) or a path
     [instances.NAME.parameters]       "q0[2]" = 0.5, variant = 1, ...
     [connections]                     "controller.q[1]" = "plant.q[1]"   (input = output)
+    [tracking]                        joints = [{ reference = "...", measured = "...", torque = ... }]
 
 This module checks what can be checked without opening an FMU; the master checks the names, types
 and ranges against each FMU's model description before it instantiates anything.
@@ -44,6 +45,7 @@ class Scenario:
     connections: dict[str, str]          # "instance.input" -> "instance.output"
     record: list[str] | None = None      # None: every output of every instance
     source: Path | None = None
+    tracking: list[dict[str, str]] = field(default_factory=list)   # [tracking] joints: signals the table follows
 
     @property
     def step_count(self) -> int:
@@ -127,6 +129,29 @@ def parse_value(text: str) -> ParameterValue:
         return text
 
 
+TRACKING_KEYS = ("reference", "measured", "torque", "estimate", "disturbance")
+
+
+def _tracking(table: dict, path: Path) -> list[dict[str, str]]:
+    """[tracking] joints = [{reference, measured[, torque, estimate, disturbance]}, ...], checked."""
+    unknown = set(table) - {"joints"}
+    if unknown:
+        raise ScenarioError(f"{path}: tracking: unknown key(s) {', '.join(sorted(unknown))} (known: joints)")
+    joints = table.get("joints", [])
+    if not isinstance(joints, list):
+        raise ScenarioError(f"{path}: tracking.joints must be a list of tables")
+    for number, joint in enumerate(joints, start=1):
+        where = f"{path}: tracking.joints[{number}]"
+        if not isinstance(joint, dict) or not {"reference", "measured"} <= set(joint):
+            raise ScenarioError(f"{where} needs reference = \"INSTANCE.OUTPUT\" and measured = \"INSTANCE.OUTPUT\"")
+        unknown = set(joint) - set(TRACKING_KEYS)
+        if unknown:
+            raise ScenarioError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(TRACKING_KEYS)})")
+        for key, ref in joint.items():
+            split_reference(ref, f"{where}.{key}")
+    return [dict(joint) for joint in joints]
+
+
 def split_reference(ref: str, where: object = "scenario") -> tuple[str, str]:
     """'plant.q[1]' -> ('plant', 'q[1]')."""
     instance, sep, variable = str(ref).partition(".")
@@ -149,10 +174,10 @@ def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus") -> Scenario:
     """Read and check a scenario file. Bare FMU file names resolve in fmu_dir, other paths beside the file."""
     path = Path(path)
     data = read_toml(path)
-    unknown = set(data) - {"simulation", "instances", "connections"}
+    unknown = set(data) - {"simulation", "instances", "connections", "tracking"}
     if unknown:
         raise ScenarioError(f"{path}: unknown top-level key(s) {', '.join(sorted(unknown))} "
-                            "(known: simulation, instances, connections)")
+                            "(known: simulation, instances, connections, tracking)")
     simulation = data.get("simulation", {})
     unknown = set(simulation) - set(_SIMULATION_KEYS)
     if unknown:
@@ -181,6 +206,7 @@ def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus") -> Scenario:
         connections=dict(data.get("connections", {})),
         record=simulation.get("record"),
         source=path,
+        tracking=_tracking(data.get("tracking", {}), path),
     )
     scenario.check()
     return scenario

@@ -18,6 +18,22 @@ JOINTS = (1, 2)
 
 
 @dataclass(frozen=True)
+class TrackedJoint:
+    """The recorded signals of one tracked joint; the optional ones may be None (reported as nan)."""
+
+    reference: str
+    measured: str
+    torque: str | None = None
+    estimate: str | None = None          # the observer's disturbance estimate
+    disturbance: str | None = None       # the true disturbance it estimates
+
+
+#: The paper scenario's signals (scenarios/paper.toml names the same in its [tracking] section).
+PAPER_JOINTS = tuple(TrackedJoint(f"trajectory.q_ref[{j}]", f"plant.q[{j}]", f"controller.tau[{j}]",
+                                  f"controller.d_hat[{j}]", f"plant.d[{j}]") for j in JOINTS)
+
+
+@dataclass(frozen=True)
 class JointMetrics:
     joint: int
     rmse: float                  # position error RMSE over the whole run (rad)
@@ -46,19 +62,21 @@ def settling_time(time: np.ndarray, error: np.ndarray, band: float) -> float:
 
 
 def joint_metrics(result: Result, band: float = 0.02, transient: float = 2.0,
-                  observer_transient: float = 1.0) -> list[JointMetrics]:
+                  observer_transient: float = 1.0, joints: tuple[TrackedJoint, ...] = PAPER_JOINTS) -> list[JointMetrics]:
+    """One row per tracked joint, from the signals `joints` names (KeyError if one was not recorded)."""
     time = result.times
     metrics = []
-    for joint in JOINTS:
-        error = tracking_error(result, joint)
-        observer_error = result.column(f"controller.d_hat[{joint}]") - result.column(f"plant.d[{joint}]")
+    for number, tracked in enumerate(joints, start=1):
+        error = result.column(tracked.reference) - result.column(tracked.measured)          # eq. 8
+        observer = (result.column(tracked.estimate) - result.column(tracked.disturbance)
+                    if tracked.estimate and tracked.disturbance else None)
         metrics.append(JointMetrics(
-            joint=joint,
+            joint=number,
             rmse=rms(error),
             rmse_after_transient=rms(error[time > transient]),
             settling_time=settling_time(time, error, band),
-            peak_torque=float(np.max(np.abs(result.column(f"controller.tau[{joint}]")))),
-            observer_error_rms=rms(observer_error[time > observer_transient]),
+            peak_torque=float(np.max(np.abs(result.column(tracked.torque)))) if tracked.torque else math.nan,
+            observer_error_rms=rms(observer[time > observer_transient]) if observer is not None else math.nan,
         ))
     return metrics
 
