@@ -498,7 +498,9 @@ def _step_status(instance: _Instance, status: int, t: float) -> None:
     if status == _PENDING:
         status = _wait_for_step(instance, t)
     if status == _DISCARD:
-        if _asks_to_terminate(instance):
+        # pythonfmu reports fmi2Terminated true after any refused step (do_step returned False), so a
+        # discard that came with a logged error is taken as the failure the FMU says it is.
+        if _asks_to_terminate(instance) and not instance.logged_error():
             raise _TerminationRequest()
         raise FMICallException(function="fmi2DoStep", status=status)
     _call_status(instance, "fmi2DoStep", status)
