@@ -15,7 +15,7 @@ def add_scenario_options(parser: argparse.ArgumentParser, scenario_file: bool = 
     """Options shared by every command that runs a scenario (scenario_file: the positional SCENARIO too)."""
     if scenario_file:
         parser.add_argument("scenario", nargs="?", type=Path, default=DEFAULT_SCENARIO,
-                            help=f"scenario TOML file (default: {DEFAULT_SCENARIO})")
+                            help=f"scenario TOML file or SSP 1.0 package (.ssp) (default: {DEFAULT_SCENARIO})")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a value: INSTANCE.PARAMETER=VALUE (e.g. controller.variant=3, "
                              "plant.q0[2]=0.5) or simulation.KEY=VALUE; repeatable; VALUE is TOML")
@@ -38,7 +38,12 @@ def prepare_scenario(args: argparse.Namespace):
     from armcosim.build.recipes import RECIPES
     from armcosim.master.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario, fmu_dir=args.fmu_dir)
+    if args.scenario.suffix.lower() == ".ssp":        # an SSP 1.0 package, ours or another tool's
+        from armcosim.interop.ssp_import import load_ssp
+
+        scenario = load_ssp(args.scenario, fmu_dir=args.fmu_dir, step_size=args.step)
+    else:
+        scenario = load_scenario(args.scenario, fmu_dir=args.fmu_dir)
     overrides = list(args.overrides)
     for key, value in (("stop_time", args.stop), ("step_size", args.step)):
         if value is not None:

@@ -32,7 +32,7 @@ OSP_ANNOTATION = "com.opensimulationplatform"
 ARMCOSIM_ANNOTATION = "org.armcosim.scenario"
 SSD_NAME = "SystemStructure.ssd"
 CONNECTOR_KINDS = ("input", "output", "parameter")   # FMI causalities that are also SSP connector kinds
-TYPES = ("Real", "Integer", "Boolean", "String")
+TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
 
 for _prefix, _uri in NAMESPACES.items():
     register_namespace(_prefix, _uri)
@@ -48,6 +48,14 @@ def format_value(kind: str, value: object) -> str:
         return repr(float(value))
     if kind == "Boolean":
         return "true" if value else "false"
+    return str(value)
+
+
+def _enumeration_item(variable, value: object) -> str:
+    """An Enumeration parameter's SSV value: the name of the item whose value it is."""
+    for item in variable.declaredType.items if variable.declaredType is not None else ():
+        if int(item.value) == value:
+            return item.name
     return str(value)
 
 
@@ -82,6 +90,14 @@ def system_structure(scenario: Scenario, descriptions: dict[str, object]) -> Ele
         SubElement(connections, _tag("ssd", "Connection"), {
             "startElement": start_element, "startConnector": start_connector,
             "endElement": end_element, "endConnector": end_connector})
+    enumerations = {v.declaredType.name: v.declaredType for d in descriptions.values() for v in d.modelVariables
+                    if v.type == "Enumeration" and v.declaredType is not None and v.causality in CONNECTOR_KINDS}
+    if enumerations:
+        listed = SubElement(root, _tag("ssd", "Enumerations"))
+        for name, declared in sorted(enumerations.items()):
+            enumeration = SubElement(listed, _tag("ssc", "Enumeration"), {"name": name})
+            for item in declared.items:
+                SubElement(enumeration, _tag("ssc", "Item"), {"name": item.name, "value": str(item.value)})
     experiment = SubElement(root, _tag("ssd", "DefaultExperiment"), {
         "startTime": repr(float(scenario.start_time)), "stopTime": repr(float(scenario.stop_time))})
     annotations = SubElement(experiment, _tag("ssd", "Annotations"))
@@ -89,7 +105,13 @@ def system_structure(scenario: Scenario, descriptions: dict[str, object]) -> Ele
     algorithm = SubElement(osp, _tag("osp", "Algorithm"))
     SubElement(algorithm, _tag("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(float(scenario.step_size))})
     ours = SubElement(annotations, _tag("ssc", "Annotation"), {"type": ARMCOSIM_ANNOTATION})
-    SubElement(ours, _tag("armcosim", "Master"), {"algorithm": scenario.algorithm, "order": " ".join(scenario.order)})
+    master = SubElement(ours, _tag("armcosim", "Master"), {
+        "algorithm": scenario.algorithm, "order": " ".join(scenario.order),
+        "instances": " ".join(scenario.instances)})          # the scenario's instance order: its CSV columns
+    for ref in scenario.record or []:
+        SubElement(master, _tag("armcosim", "Record"), {"variable": ref})
+    for joint in scenario.tracking:            # an ssc:Annotation holds one element: all inside Master
+        SubElement(master, _tag("armcosim", "Joint"), dict(joint))
     return root
 
 
@@ -103,7 +125,10 @@ def _component(name: str, source: str, description, parameters: dict[str, object
         if variable.causality in CONNECTOR_KINDS and variable.type in TYPES:
             connector = SubElement(connectors, _tag("ssd", "Connector"),
                                    {"name": variable.name, "kind": variable.causality})
-            SubElement(connector, _tag("ssc", variable.type))
+            if variable.type == "Enumeration":     # SSP 1.0: the type by name (ssd:Enumerations)
+                SubElement(connector, _tag("ssc", "Enumeration"), {"name": variable.declaredType.name})
+            else:
+                SubElement(connector, _tag("ssc", variable.type))
     if parameters:
         bindings = SubElement(component, _tag("ssd", "ParameterBindings"))
         binding = SubElement(bindings, _tag("ssd", "ParameterBinding"))
@@ -113,7 +138,8 @@ def _component(name: str, source: str, description, parameters: dict[str, object
         for parameter, value in parameters.items():
             kind = variables[parameter].type
             entry = SubElement(listed, _tag("ssv", "Parameter"), {"name": parameter})
-            SubElement(entry, _tag("ssv", kind), {"value": format_value(kind, value)})
+            text = _enumeration_item(variables[parameter], value) if kind == "Enumeration" else format_value(kind, value)
+            SubElement(entry, _tag("ssv", kind), {"value": text})
     return component
 
 
