@@ -199,3 +199,24 @@ def test_summary_table_follows_the_tracking_section(test_fmus, tmp_path, capsys)
     # e = a.y - b.y = -(1 + t) on t = 0, 0.001, ..., 0.01: RMSE = sqrt(mean((1 + t)^2)) = 1.0050 to 4 digits.
     expected = np.sqrt(np.mean((1 + np.arange(11) * 0.001) ** 2))
     assert row[:2] == ["1", f"{expected:.4f}"] and row[-2:] == ["nan", "nan"]   # no torque, no observer named
+
+
+def test_table_follows_the_reference_the_controller_gets(fmu_dir, tmp_path, capsys):
+    """The issue's case: joint 1's reference taken from another FMU than `trajectory`."""
+    from helpers import PAPER
+
+    text = PAPER.read_text().replace('"controller.q_ref[1]" = "trajectory.q_ref[1]"',
+                                     '"controller.q_ref[1]" = "other.q_ref[1]"')
+    text = text.replace('"controller.dq_ref[1]" = "trajectory.dq_ref[1]"', '"controller.dq_ref[1]" = "other.dq_ref[1]"')
+    text = text.replace('"controller.ddq_ref[1]" = "trajectory.ddq_ref[1]"', '"controller.ddq_ref[1]" = "other.ddq_ref[1]"')
+    text = text.replace("[instances.controller]", '[instances.other]\nfmu = "SineTrajectory.fmu"\n'
+                        '[instances.other.parameters]\n"amplitude[1]" = 0.5\n\n[instances.controller]')
+    text = text.replace('order = ["controller", "plant", "trajectory"]', 'order = ["controller", "plant", "trajectory", "other"]')
+    path = scenario_file(tmp_path, text)
+    assert main(["run", str(path), "--fmu-dir", str(fmu_dir), "--stop", "1", "--out", str(tmp_path / "out")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    joint1 = next(line.split() for line in lines if line.split()[:1] == ["1"])
+    result = read_csv(tmp_path / "out" / "result.csv")
+    used = np.sqrt(np.mean((result.column("other.q_ref[1]") - result.column("plant.q[1]")) ** 2))
+    unused = np.sqrt(np.mean((result.column("trajectory.q_ref[1]") - result.column("plant.q[1]")) ** 2))
+    assert joint1[1] == f"{used:.4f}" and abs(used - unused) > 0.1        # the unused reference is far off

@@ -62,7 +62,8 @@ def command_run(args: argparse.Namespace) -> int:
         return 0
     try:
         metrics = joint_metrics(result, band=args.band,
-                                joints=tuple(TrackedJoint(**joint) for joint in scenario.tracking))
+                                joints=tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
+                                             for joint in scenario.tracking))
     except KeyError as missing:
         print(f"no tracking table: {missing}")
         return 0

@@ -90,6 +90,10 @@ class Scenario:
             if instance not in self.instances:
                 raise ScenarioError(f"{where}: record names unknown instance {instance!r} in {ref!r}")
 
+    def signal(self, ref: str) -> str:
+        """The output that carries `ref`: a connected input's source, anything else as it is."""
+        return self.connections.get(ref, ref)
+
     def with_overrides(self, assignments: list[str]) -> "Scenario":
         """A copy with KEY=VALUE assignments applied: simulation.KEY or INSTANCE.PARAMETER."""
         scenario = copy.deepcopy(self)
