@@ -69,6 +69,24 @@ fmu = "{test_fmus / 'Terminator.fmu'}"
     assert np.max(np.abs(reference["x"][:351] - result.column("clock.x"))) <= 4 * np.spacing(0.1225)
 
 
+def test_terminate_inside_a_step_adds_the_last_successful_time(test_fmus, tmp_path):
+    path = scenario_file(tmp_path, f"""
+[simulation]
+stop_time = 1.0
+step_size = 0.001
+[instances.clock]
+fmu = "{test_fmus / 'Terminator.fmu'}"
+parameters = {{ stop_at = 0.3505 }}
+""")
+    result = Master(load_scenario(path)).run()
+    # Rows t = 0 .. 0.35, then the FMU's own last time 0.3505 with x read there, as fmpy records it.
+    assert result.ended_by == "terminated by FMU 'clock' at t = 0.3505 s"
+    assert result.rows == 352 and result.times[-1] == 0.3505 and result.column("clock.steps")[-1] == 351
+    reference = simulate_fmu(str(test_fmus / "Terminator.fmu"), stop_time=1.0, output_interval=0.001,
+                             step_size=0.001, start_values={"stop_at": 0.3505}, output=["x"])
+    assert reference["time"][-1] == 0.3505 and reference["x"][-1] == result.column("clock.x")[-1]
+
+
 def test_pending_step_is_waited_for(test_fmus):
     scenario = load_scenario(scenario_file(Path(test_fmus), f"""
 [simulation]

@@ -261,9 +261,10 @@ class Master:
                 if progress is not None and (k + 1) % chunk == 0:
                     progress(chunk)
         except _TerminationRequest:
-            result.ended_by = f"terminated by FMU {instance.name!r} at t = {t:.9g} s"
+            end = _record_last_successful_time(instance, result, current, exchanged, t)
+            result.ended_by = f"terminated by FMU {instance.name!r} at t = {end:.9g} s"
             LOG.warning("%s (%s asked to end the simulation in doStep(t = %.9g s, h = %g s)); results up to "
-                        "t = %.9g s kept", result.ended_by, instance.path.name, t, scenario.step_size, t)
+                        "t = %.9g s kept", result.ended_by, instance.path.name, t, scenario.step_size, end)
         except Exception as error:  # noqa: BLE001 - every failure is reported with its context
             if isinstance(error, _RefusedInitialisation):
                 what = "initialisation"
@@ -518,6 +519,32 @@ def _wait_for_step(instance: _Instance, t: float) -> int:
         clock.sleep(0.0005)
         fmu.fmi2GetStatus(fmu.component, _DO_STEP_STATUS, ctypes.byref(status))
     return status.value
+
+
+def _record_last_successful_time(instance: _Instance, result: Result, current: np.ndarray,
+                                 exchanged: list[str], t: float) -> float:
+    """After a terminate request in doStep(t, h): when the FMU got past t (fmi2LastSuccessfulTime),
+    add a last row at that time with its outputs read there, as fmpy does for a single FMU. The
+    other FMUs were not advanced to that time, so their columns in that row are missing (NaN).
+    Returns the time the run ended at."""
+    try:
+        last = instance.fmu.getRealStatus(_LAST_SUCCESSFUL_TIME)
+    except FMICallException:               # an FMU that cannot tell ended at t
+        return t
+    if not math.isfinite(last) or last <= t or result.rows >= len(result.time):
+        return t
+    try:
+        _get(instance, instance.outputs, current)
+    except FMICallException:
+        return t
+    row = np.full(len(result.names), np.nan)
+    for column, name in enumerate(result.names):
+        if name.startswith(instance.name + "."):
+            row[column] = current[exchanged.index(name)]
+    result.time[result.rows] = last        # in (t, t + h]: the time axis stays increasing
+    result.values[result.rows] = row
+    result.rows += 1
+    return last
 
 
 def _asks_to_terminate(instance: _Instance) -> bool:

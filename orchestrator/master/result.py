@@ -48,7 +48,8 @@ class Result:
         except ValueError:
             raise KeyError(f"{name!r} was not recorded (recorded: {', '.join(self.names)})") from None
         if name in self.text_names:
-            return np.array([self.texts[int(code)] for code in self.values[: self.rows, index]], dtype=object)
+            return np.array([self.texts[int(code)] if code == code else None           # NaN: no value
+                             for code in self.values[: self.rows, index]], dtype=object)
         return self.values[: self.rows, index]
 
     @property
@@ -73,7 +74,8 @@ class Result:
             for time, row in zip(self.times, self.values[: self.rows]):
                 fields = ["%.17g" % value for value in row]
                 for column in text_columns:
-                    fields[column] = '"' + self.texts[int(row[column])].replace('"', '""') + '"'
+                    if row[column] == row[column]:          # NaN (no value) stays an unquoted nan
+                        fields[column] = '"' + self.texts[int(row[column])].replace('"', '""') + '"'
                 handle.write("%.17g," % time + ",".join(fields) + "\n")
         return path
 
