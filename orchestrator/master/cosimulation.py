@@ -14,8 +14,8 @@ Semantics (docs/master.md says it in full):
   values are interned and held as codes in the exchange vector (master.strings).
 - doStep: fmi2Warning is logged; fmi2Pending (an asynchronous FMU) is waited for through
   fmi2GetStatus(fmi2DoStepStatus); fmi2Discard with fmi2GetBooleanStatus(fmi2Terminated) true ends the
-  run cleanly at the last communication point (Result.terminated_by); any other discard, an error or
-  a fatal status fails it.
+  run cleanly at the last communication point, or at the FMU's fmi2LastSuccessfulTime beyond it
+  (Result.ended_by); any other discard, an error or a fatal status fails it.
 - Every instance is terminated and freed at the end, also after an error; a failure raises
   CoSimulationError naming the FMU, the time and the cause, with the rows recorded so far. An FMU
   that logs an error during exitInitializationMode fails the run there, before any step.
@@ -178,12 +178,10 @@ class Master:
         if self.scenario.record is None:
             return [f"{name}.{v.name}" for name, instance in self.instances.items()
                     for v in instance.description.modelVariables
-                    if v.causality == "output" and v.type in EXCHANGED_TYPES]
-        for ref in self.scenario.record:
+                    if v.causality == "output"]
+        for ref in self.scenario.record:               # every FMI 2.0 type can be recorded
             instance, variable = split_reference(ref)
-            found = self.instances[instance].variable(variable, f"record entry {ref!r}")
-            if found.type not in EXCHANGED_TYPES:
-                raise ScenarioError(f"record entry {ref!r}: {found.type} variables cannot be recorded")
+            self.instances[instance].variable(variable, f"record entry {ref!r}")
         return list(self.scenario.record)
 
     def _check_connections(self) -> None:
@@ -197,10 +195,8 @@ class Master:
                 raise ScenarioError(f"{where}: {target} is a {t_var.causality}, not an input")
             if s_var.causality != "output":
                 raise ScenarioError(f"{where}: {source} is a {s_var.causality}, not an output")
-            if t_var.type != s_var.type:
+            if t_var.type != s_var.type:        # every FMI 2.0 type can be exchanged
                 raise ScenarioError(f"{where}: cannot connect a {s_var.type} output to a {t_var.type} input")
-            if t_var.type not in EXCHANGED_TYPES:
-                raise ScenarioError(f"{where}: {t_var.type} variables cannot be exchanged")
 
     def parameters_used(self) -> dict[str, dict[str, object]]:
         """Per instance initialised in the last run, every parameter value the FMU reported."""
@@ -212,7 +208,7 @@ class Master:
         """Run the scenario; progress(steps_done_since_last_call) is called about 100 times.
 
         An FMU that asks to terminate (doStep: fmi2Discard, then fmi2Terminated true) ends the run
-        with the rows up to the last communication point: the result has `ended_by` set."""
+        with the rows up to then: the result has `ended_by` set."""
         scenario = self.scenario
         steps = scenario.step_count
         time = scenario.start_time + np.arange(steps + 1) * scenario.step_size
