@@ -176,7 +176,7 @@ def test_other_tools_snippets_run(fmu_dir, tmp_path):
     bin_dir = Path(sys.executable).parent                 # armcosim and fmpy live beside this Python
     env = dict(os.environ, PATH=f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}")
     snippets = _other_tools_snippets()
-    assert [language for language, _ in snippets] == ["sh", "python", "python", "sh"]
+    assert [language for language, _ in snippets] == ["sh", "sh", "python", "python", "sh"]
     out = []
     for language, code in snippets:
         command = ["bash", "-euo", "pipefail", "-c", code] if language == "sh" else [sys.executable, "-c", code]
@@ -184,8 +184,9 @@ def test_other_tools_snippets_run(fmu_dir, tmp_path):
         assert done.returncode == 0, f"docs/other-tools.md {language} snippet failed:\n{code}\n{done.stderr}"
         out.append(done.stdout)
     assert "tau[1]" in out[0] and "N.m" in out[0] and (tmp_path / "fmus" / "paper.ssp").is_file()
-    assert re.search(r"q1\(0\) = 0\.0, q1\(1 s\) = -?\d+\.\d+ rad, 1001 samples", out[1]), out[1]
-    assert out[2].startswith("q(1 s) =")
+    assert out[1].startswith("paper: 1000 steps of 0.001 s, gauss-seidel")      # the SSP run by armcosim
+    assert re.search(r"q1\(0\) = 0\.0, q1\(1 s\) = -?\d+\.\d+ rad, 1001 samples", out[2]), out[2]
+    assert out[3].startswith("q(1 s) =")
     with open(tmp_path / "controller_output.csv") as table:
         header, *rows = table.read().splitlines()
     assert header.split(",")[:3] == ['"time"', '"tau[1]"', '"tau[2]"'] and len(rows) == 1001
