@@ -206,7 +206,7 @@ def plain_python_loop(scenario: Scenario):
                                  for name in ("amplitude", "angular_frequency", "phase", "offset")})
 
     steps, h, t0 = scenario.step_count, scenario.step_size, scenario.start_time
-    rows = np.empty((steps + 1, 26))
+    rows = np.empty((steps + 1, 30))
     state = (plant_values["q0[1]"], plant_values["q0[2]"], plant_values["dq0[1]"], plant_values["dq0[2]"])
     output = initial_output(gains)
     ref = reference.evaluate(t0)
@@ -216,7 +216,8 @@ def plain_python_loop(scenario: Scenario):
         ddq = model.acceleration(t, q, dq, output.torque)
         d = model.lumped_disturbance(t, q, dq, ddq)
         rows[k] = (*output.torque, *output.tracking_error, *output.sliding_variable,
-                   *output.disturbance_estimate, *output.k1_hat, *output.k3_hat,
+                   *output.disturbance_estimate, *output.k1_hat, *output.k3_hat, *output.b3_hat,
+                   *output.observer_sliding_variable,
                    *q, *dq, *ddq, *d, *ref[0], *ref[1], *ref[2])
 
     record(0, t0)
@@ -231,7 +232,7 @@ def plain_python_loop(scenario: Scenario):
 
 def plain_columns() -> list[str]:
     """The master's names for the plain loop's columns (controller, plant, trajectory outputs)."""
-    groups = (("controller", ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat")), ("plant", ("q", "dq", "ddq", "d")),
+    groups = (("controller", ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat", "b3_hat", "s_a")), ("plant", ("q", "dq", "ddq", "d")),
               ("trajectory", ("q_ref", "dq_ref", "ddq_ref")))
     return [f"{instance}.{name}[{i}]" for instance, names in groups for name in names for i in (1, 2)]
 

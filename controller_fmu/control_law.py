@@ -38,13 +38,17 @@ class ControlOutput:
     disturbance_estimate: Vector2
     k1_hat: Vector2
     k3_hat: Vector2
+    b3_hat: Vector2                       # observer's adaptive switching gain at t_k (eq. 19)
+    observer_sliding_variable: Vector2    # observer's s_a at t_k (eq. 16)
 
 
 def initial_output(gains: ControllerGains) -> ControlOutput:
-    """The controller's outputs before its first sample: no torque, no estimate, k_hat(0)."""
+    """The controller's outputs before its first sample: no torque, d_hat(0), k_hat(0), b3_hat(0)."""
     zero = (0.0, 0.0)
-    return ControlOutput(torque=zero, tracking_error=zero, sliding_variable=zero, disturbance_estimate=zero,
-                         k1_hat=(gains.k1_hat0, gains.k1_hat0), k3_hat=(gains.k3_hat0, gains.k3_hat0))
+    return ControlOutput(torque=zero, tracking_error=zero, sliding_variable=zero,
+                         disturbance_estimate=(gains.d_hat0, gains.d_hat0),
+                         k1_hat=(gains.k1_hat0, gains.k1_hat0), k3_hat=(gains.k3_hat0, gains.k3_hat0),
+                         b3_hat=(gains.b3_hat0, gains.b3_hat0), observer_sliding_variable=zero)
 
 
 class FoNftsmLaw:
@@ -106,6 +110,8 @@ class FoNftsmLaw:
             disturbance_estimate=(d_hat[0], d_hat[1]),
             k1_hat=(self.k1_hat[0], self.k1_hat[1]),
             k3_hat=(self.k3_hat[0], self.k3_hat[1]),
+            b3_hat=self.observer.switching_gain(),
+            observer_sliding_variable=self.observer.sliding_variable(),
         )
         self._advance(step, surface, error_rate)
         self.previous_fractional = fractional

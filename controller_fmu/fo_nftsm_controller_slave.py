@@ -27,7 +27,10 @@ _OUTPUTS = (("tau", "torque", "N.m", "Control torque held until the next sample"
             ("s", "sliding_variable", "", "Sliding variable s at the last sample"),
             ("d_hat", "disturbance_estimate", "rad/s2", "Observer estimate of the lumped disturbance"),
             ("k1_hat", "k1_hat", "", "Adaptive gain k1_hat used at the last sample"),
-            ("k3_hat", "k3_hat", "", "Adaptive gain k3_hat used at the last sample"))
+            ("k3_hat", "k3_hat", "", "Adaptive gain k3_hat used at the last sample"),
+            ("b3_hat", "b3_hat", "rad/s3", "Observer switching gain b3_hat (eq. 19) after the last sample"),
+            ("s_a", "observer_sliding_variable", "rad/s2",
+             "Observer sliding variable s_a = dz/dt (eq. 16) at the last sample"))
 #: A gain or state beyond this means the loop has blown up, not that it is working hard.
 DIVERGENCE_LIMIT = 1e12
 #: Warn when the sampled observer is safe only for disturbance errors below this (rad/s2): with
@@ -67,7 +70,8 @@ class FoNftsmController(ArmcosimSlave):
 
     def output_values(self) -> list[float]:
         o = self.output                                   # the fields in the order of _OUTPUTS
-        return [*o.torque, *o.tracking_error, *o.sliding_variable, *o.disturbance_estimate, *o.k1_hat, *o.k3_hat]
+        return [*o.torque, *o.tracking_error, *o.sliding_variable, *o.disturbance_estimate, *o.k1_hat, *o.k3_hat,
+                *o.b3_hat, *o.observer_sliding_variable]
 
     def model_state(self) -> dict:
         return {"inputs": self.inputs, "sample_period": self.sample_period, "output": asdict(self.output),
@@ -103,7 +107,7 @@ class FoNftsmController(ArmcosimSlave):
         i = self.inputs
         output = self.law.step(step_size, tuple(i["q"]), tuple(i["dq"]), tuple(i["q_ref"]),
                                tuple(i["dq_ref"]), tuple(i["ddq_ref"]))
-        produced = output.torque + output.disturbance_estimate + output.k1_hat + output.k3_hat
+        produced = output.torque + output.disturbance_estimate + output.k1_hat + output.k3_hat + output.b3_hat
         if not all_finite(produced) or max(map(abs, produced)) > DIVERGENCE_LIMIT:
             return f"the control law diverged: tau = {output.torque!r}, d_hat = {output.disturbance_estimate!r}"
         self.output = output

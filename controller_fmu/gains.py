@@ -35,6 +35,8 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("h2", 0.8, "Observer exponent 0 < h2 < 1 of eq. 18", minimum=0.0, maximum=1.0,
                   minimum_open=True, maximum_open=True),
     ParameterSpec("b3_hat0", 0.0, "Initial adaptive observer gain b3_hat(0) of eq. 19", minimum=0.0),
+    ParameterSpec("d_hat0", 0.0, "Initial disturbance estimate d_hat(0) of eq. 18, both joints (not given by "
+                  "the paper; sets the observer's initial error d_hat(0) - d(0))", unit="rad/s2"),
     ParameterSpec("equivalent_form", 1, "Equivalent-control bracket of eq. 29: 1 as printed "
                   "(D^a e + m1 l1 |e|^(l1-1)), 2 derived from eq. 11 (D^(a+1) e / de + ...), "
                   "paper note 3", minimum=1, maximum=2, integer=True),
@@ -70,6 +72,7 @@ class ControllerGains:
     h1: float = _DEFAULTS["h1"]
     h2: float = _DEFAULTS["h2"]
     b3_hat0: float = _DEFAULTS["b3_hat0"]
+    d_hat0: float = _DEFAULTS["d_hat0"]
     equivalent_form: int = _DEFAULTS["equivalent_form"]
     de_floor: float = _DEFAULTS["de_floor"]
     fo_memory_length: int = _DEFAULTS["fo_memory_length"]

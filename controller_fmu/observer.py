@@ -53,7 +53,7 @@ class DisturbanceObserver:
             velocity_estimate=[0.0, 0.0],
             auxiliary=[0.0, 0.0],
             sliding_variable=[0.0, 0.0],
-            disturbance_estimate=[0.0, 0.0],
+            disturbance_estimate=[gains.d_hat0, gains.d_hat0],
             switching_gain=[gains.b3_hat0, gains.b3_hat0],
             nominal_acceleration=[0.0, 0.0],
         )
@@ -78,6 +78,16 @@ class DisturbanceObserver:
             d_hat[i] += step * (b1 * sig(s_a, h1) + b2 * sig(s_a, h2) + b3_hat[i] * sign(s_a))  # eq. 18
             b3_hat[i] += step_v * abs(s_a)                                               # eq. 19
         return list(d_hat)
+
+    def switching_gain(self) -> Vector2:
+        """b3_hat of both joints after the last update (eq. 19)."""
+        gain = self.state.switching_gain
+        return (gain[0], gain[1])
+
+    def sliding_variable(self) -> Vector2:
+        """s_a of both joints at the last update (eq. 16; zero at the first sample)."""
+        s_a = self.state.sliding_variable
+        return (s_a[0], s_a[1])
 
     def snapshot(self) -> dict:
         """The observer state as plain lists (for FMU state save and restore)."""

@@ -11,9 +11,11 @@ from .manipulator import Manipulator
 _DISTURBANCE = ExternalDisturbance()
 
 PLANT_PARAMETERS: tuple[ParameterSpec, ...] = ARM_PARAMETERS + (
+    # (-1, 1): the true model M0 / (1 - model_error) stays positive definite and finite; a negative
+    # value is an arm lighter than its nominal model (model_error -> -1 halves it).
     ParameterSpec("model_error", 0.1, "Relative model error: Delta M = model_error M (likewise C, G), "
-                  "so the true model is the nominal one / (1 - model_error)", minimum=0.0, maximum=1.0,
-                  maximum_open=True),
+                  "so the true model is the nominal one / (1 - model_error); negative: a lighter arm",
+                  minimum=-1.0, maximum=1.0, minimum_open=True, maximum_open=True),
     *vector_specs("disturbance_offset", 2, _DISTURBANCE.offset, "External disturbance offset", unit="N.m"),
     *vector_specs("disturbance_amplitude", 2, _DISTURBANCE.amplitude, "External disturbance amplitude",
                   unit="N.m"),

@@ -26,7 +26,7 @@ CONTROLLER_INPUTS = {**{f"{name}[{i}]": ("plant", f"{name}[{i}]") for name in ("
                      **{f"{name}[{i}]": ("trajectory", f"{name}[{i}]")
                         for name in ("q_ref", "dq_ref", "ddq_ref") for i in (1, 2)}}
 OUTPUTS = {
-    "controller": [f"{n}[{i}]" for n in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat") for i in (1, 2)],
+    "controller": [f"{n}[{i}]" for n in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat", "b3_hat", "s_a") for i in (1, 2)],
     "plant": [f"{n}[{i}]" for n in ("q", "dq", "ddq", "d") for i in (1, 2)],
     "trajectory": [f"{n}[{i}]" for n in ("q_ref", "dq_ref", "ddq_ref") for i in (1, 2)],
 }

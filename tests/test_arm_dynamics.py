@@ -47,7 +47,7 @@ def test_solve_inverts_multiply():
     np.testing.assert_allclose(multiply_symmetric(m, x), (1.5, -0.25), rtol=1e-14)
 
 
-@pytest.mark.parametrize("model_error", [0.0, 0.1, 0.3])
+@pytest.mark.parametrize("model_error", [-0.5, 0.0, 0.1, 0.3])
 def test_energy_is_conserved_without_torque_gravity_and_disturbance(model_error):
     # With tau = 0, g = 0, tau_d = 0 the arm is conservative: T = 1/2 dq^T M dq is constant.
     # RK4 at 1 ms over 5 s drifts by O(h^4) per unit time: relative drift < 1e-9 is ample.
@@ -77,9 +77,11 @@ def test_energy_with_gravity_is_conserved_too():
     assert energy(state) == pytest.approx(e0, rel=1e-8)
 
 
-def test_lumped_disturbance_closed_form():
-    # From eq. 6-7 with M = M0/(1-eps): F_d = (1-eps) tau_d - eps tau, so d = M0^-1 F_d.
-    plant = Manipulator()
+@pytest.mark.parametrize("model_error", [-0.6, 0.1])
+def test_lumped_disturbance_closed_form(model_error):
+    # From eq. 6-7 with M = M0/(1-eps): F_d = (1-eps) tau_d - eps tau, so d = M0^-1 F_d; the same
+    # algebra holds for eps < 0 (an arm lighter than its nominal model, Delta M = eps M negative).
+    plant = Manipulator(model_error=model_error)
     t, q, dq, tau = 0.37, (0.2, -1.1), (0.5, 1.4), (12.0, -3.0)
     ddq = plant.acceleration(t, q, dq, tau)
     tau_d = plant.disturbance.torque(t)

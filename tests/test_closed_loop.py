@@ -19,7 +19,7 @@ def test_result_has_every_communication_point_and_output(runs, paper_scenario):
     assert result.complete and len(result.times) == paper_scenario.step_count + 1 == 10001
     assert result.times[0] == 0.0 and result.times[-1] == pytest.approx(10.0, abs=1e-12)
     assert "plant.q[1]" in result.names and "controller.tau[2]" in result.names
-    assert "trajectory.ddq_ref[2]" in result.names and len(result.names) == 26
+    assert "trajectory.ddq_ref[2]" in result.names and len(result.names) == 30
 
 
 def test_controller_1_tracks_within_table_1_bounds(runs):

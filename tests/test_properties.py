@@ -20,7 +20,7 @@ from armcosim.arm_model.dynamics import ArmParameters, kinetic_energy, potential
 from helpers import SingleFmu
 
 FMU_SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-CONTROLLER_OUTPUTS = [f"{n}[{i}]" for n in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat") for i in (1, 2)]
+CONTROLLER_OUTPUTS = [f"{n}[{i}]" for n in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat", "b3_hat", "s_a") for i in (1, 2)]
 CONTROLLER_INPUTS = [f"{n}[{i}]" for n in ("q", "dq", "q_ref", "dq_ref", "ddq_ref") for i in (1, 2)]
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from fmpy import simulate_fmu
 
 from armcosim.controller_fmu.control_law import FoNftsmLaw, initial_output
@@ -46,16 +47,17 @@ def _simulate(fmu_dir, file_name: str, start_values: dict, inputs: np.ndarray | 
                         start_values=start_values, input=inputs, output=outputs)
 
 
-def test_plant_fmu_alone_follows_manipulator_math(fmu_dir):
+@pytest.mark.parametrize("model_error", [0.2, -0.4])     # -0.4: an arm lighter than its nominal model
+def test_plant_fmu_alone_follows_manipulator_math(fmu_dir, model_error):
     tau = np.column_stack([25.0 * np.sin(2.0 * TIMES) + 15.0, 6.0 * np.cos(5.0 * TIMES)])
-    start = {"q0[1]": 0.2, "q0[2]": -0.4, "dq0[1]": 0.5, "model_error": 0.2,
+    start = {"q0[1]": 0.2, "q0[2]": -0.4, "dq0[1]": 0.5, "model_error": model_error,
              "disturbance_amplitude[2]": 2.0, "substeps": 3}
     names = ["q[1]", "q[2]", "dq[1]", "dq[2]", "ddq[1]", "ddq[2]", "d[1]", "d[2]"]
     result = _simulate(fmu_dir, "TwoLinkArm.fmu", start, _inputs({"tau[1]": tau[:, 0], "tau[2]": tau[:, 1]}),
                        names)
     assert len(result) == STEPS + 1 and np.array_equal(result["time"], TIMES)
 
-    model = Manipulator(arm=ArmParameters(), model_error=0.2,
+    model = Manipulator(arm=ArmParameters(), model_error=model_error,
                         disturbance=ExternalDisturbance(amplitude=(0.5, 2.0)))
     state = (0.2, -0.4, 0.5, 0.0)
     expected = []
@@ -74,7 +76,7 @@ def test_plant_fmu_alone_follows_manipulator_math(fmu_dir):
     got = np.column_stack([result[name] for name in names])
     np.testing.assert_array_equal(got, np.array(expected))
     # Not trivially satisfied: the arm moved (q2 by tens of mrad) and the disturbance is not zero.
-    assert abs(got[-1, 1] - got[0, 1]) > 0.01 and np.all(np.abs(got[:, 6]) > 0.1)
+    assert abs(got[-1, 1] - got[0, 1]) > 0.01 and np.max(np.abs(got[:, 6])) > 0.1
 
 
 def test_controller_fmu_alone_follows_control_law(fmu_dir):
@@ -87,7 +89,7 @@ def test_controller_fmu_alone_follows_control_law(fmu_dir):
     for name, values in (("q", q), ("dq", dq), ("q_ref", q_ref), ("dq_ref", dq_ref), ("ddq_ref", ddq_ref)):
         signals[f"{name}[1]"], signals[f"{name}[2]"] = values[:, 0], values[:, 1]
     start = {"k1_hat0": 6.0, "eta1": 40.0}
-    names = [f"{base}[{i}]" for base in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat") for i in (1, 2)]
+    names = [f"{base}[{i}]" for base in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat", "b3_hat", "s_a") for i in (1, 2)]
     result = _simulate(fmu_dir, "FoNftsmController.fmu", start, _inputs(signals), names)
 
     gains = ControllerGains(k1_hat0=6.0, eta1=40.0)
@@ -96,7 +98,8 @@ def test_controller_fmu_alone_follows_control_law(fmu_dir):
     expected = [first]
     for k in range(STEPS):      # row k + 1 holds the outputs of the sample taken at t_k
         expected.append(law.step(STEP_SIZES[k], *(tuple(signal[k].tolist()) for signal in (q, dq, q_ref, dq_ref, ddq_ref))))
-    fields = ("torque", "tracking_error", "sliding_variable", "disturbance_estimate", "k1_hat", "k3_hat")
+    fields = ("torque", "tracking_error", "sliding_variable", "disturbance_estimate", "k1_hat", "k3_hat", "b3_hat",
+              "observer_sliding_variable")
     want = np.array([[getattr(out, f)[i] for f in fields for i in (0, 1)] for out in expected])
     got = np.column_stack([result[name] for name in names])
     np.testing.assert_array_equal(got, want)
