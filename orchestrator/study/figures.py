@@ -1,4 +1,4 @@
-"""PNG figures of a manipulator run: tracking, tracking error, control torque, disturbance estimate."""
+"""Figures of a manipulator run (PNG, with a PDF beside each): tracking, |e|, torque, disturbance estimate."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,8 +7,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
+import numpy as np  # noqa: E402
 
-from armcosim.study.metrics import JOINTS, tracking_error  # noqa: E402
+from armcosim.study.metrics import JOINTS, controller_samples, tracking_error  # noqa: E402
 from armcosim.master.result import Result  # noqa: E402
 
 
@@ -23,9 +24,25 @@ def two_joint_figure(title: str, ylabel: str):
     return figure, axes
 
 
+def two_joint_panels(title: str, ylabels: tuple[str, ...], widths: tuple[float, ...] | None = None):
+    """A titled figure with one column of panels per ylabel, one row per joint: axes[row][column], time in s."""
+    columns = len(ylabels)
+    figure, axes = plt.subplots(2, columns, figsize=(5.5 * columns, 6), constrained_layout=True,
+                                gridspec_kw={"width_ratios": widths or (1.0,) * columns})
+    figure.suptitle(title)
+    for joint, row in zip(JOINTS, axes):
+        for axis, ylabel in zip(row, ylabels):
+            axis.set_ylabel(f"joint {joint}: {ylabel}")
+            axis.grid(True, alpha=0.3)
+    for axis in axes[-1]:
+        axis.set_xlabel("time (s)")
+    return figure, axes
+
+
 def save_figure(figure, path: Path) -> Path:
-    """Write a figure as PNG and release it."""
+    """Write a figure as PNG, and as PDF beside it (vector, for print), and release it; return the PNG path."""
     figure.savefig(path, dpi=120)
+    figure.savefig(Path(path).with_suffix(".pdf"))
     plt.close(figure)
     return path
 
@@ -42,27 +59,36 @@ def write_figures(result: Result, out_dir: Path | str, label: str = "controller"
 
     figure, axes = two_joint_figure("Trajectory tracking", "angle (rad)")
     for joint, axis in zip(JOINTS, axes):
-        axis.plot(t, result.column(f"trajectory.q_ref[{joint}]"), "k--", lw=1.2, label="desired q_ref")
+        axis.plot(t, result.column(f"trajectory.q_ref[{joint}]"), "k--", lw=1.2, label="desired q_d")
         axis.plot(t, result.column(f"plant.q[{joint}]"), lw=1.0, label=f"actual q ({label})")
-        axis.legend(loc="upper right")
+    legend_below(figure, axes[0])
     save(figure, "tracking.png")
 
-    figure, axes = two_joint_figure("Tracking error e = q_ref - q", "error (rad)")
+    figure, axes = two_joint_figure("Tracking error |e| = |q_d - q|", "|e| (rad)")
     for joint, axis in zip(JOINTS, axes):
-        axis.plot(t, tracking_error(result, joint), lw=1.0, label=label)
-        axis.legend(loc="upper right")
+        axis.semilogy(t, np.abs(tracking_error(result, joint)), lw=1.0, label=label)
+    legend_below(figure, axes[0])
     save(figure, "tracking_error.png")
 
-    figure, axes = two_joint_figure("Control torque", "torque (N.m)")
+    figure, axes = two_joint_figure("Control torque", "torque tau (N.m)")
     for joint, axis in zip(JOINTS, axes):
         axis.plot(t, result.column(f"controller.tau[{joint}]"), lw=0.6, label=label)
-        axis.legend(loc="upper right")
+    legend_below(figure, axes[0])
     save(figure, "control_torque.png")
 
     figure, axes = two_joint_figure("Lumped disturbance d = M0^-1 F_d and observer estimate", "d (rad/s^2)")
     for joint, axis in zip(JOINTS, axes):
         axis.plot(t, result.column(f"plant.d[{joint}]"), "k", lw=1.2, label="true d (plant)")
-        axis.plot(t, result.column(f"controller.d_hat[{joint}]"), lw=0.8, label="estimate d_hat (AFSMDO)")
-        axis.legend(loc="upper right")
+        axis.plot(*controller_samples(result, f"controller.d_hat[{joint}]"), lw=0.8,
+                  label="estimate d_hat (AFSMDO), at the instant it estimates")
+    legend_below(figure, axes[0])
     save(figure, "disturbance_estimate.png")
     return written
+
+
+def legend_below(figure, axis) -> None:
+    """One legend for the whole figure, below the axes, so that it hides no curve; reference curves first."""
+    handles, labels = axis.get_legend_handles_labels()
+    order = sorted(range(len(labels)), key=lambda i: (not labels[i].startswith(("desired", "true")), labels[i]))
+    figure.legend([handles[i] for i in order], [labels[i] for i in order], loc="outside lower center",
+                  ncol=min(len(labels), 3), fontsize="small", frameon=False)

@@ -1,9 +1,17 @@
 """Tracking metrics of a manipulator run, computed from recorded FMU outputs.
 
-Names follow the paper scenario's instances: plant.q[i], trajectory.q_ref[i], controller.tau[i],
-controller.d_hat[i], plant.d[i]. The tracking error is taken from the plant and trajectory columns,
-which belong to the same communication point (the controller's e[i] is its sample of the previous
-point, see the README's stepping semantics).
+joint_metrics() follows the signals a scenario's [tracking] section names (TrackedJoint); the
+defaults are the paper scenario's: plant.q[i], trajectory.q_ref[i], controller.tau[i],
+controller.d_hat[i], plant.d[i], controller.s[i] and controller.e[i]. The tracking error is taken
+from the reference and measured columns, which belong to the same communication point.
+
+A controller output belongs to the instant the controller sampled, not to the row that records it
+(docs/master.md): in the paper scenario (Gauss-Seidel, controller first) row t_(k+1) holds the
+outputs of the sample taken at t_k, and row t_0 the initial outputs. When a joint names the
+controller's own sample of the error (`sampled_error`, the paper controller's e[i]), that lag is read
+from the data (it equals reference - measured of the row it sampled, to the bit), and every estimate
+is paired with the instant it estimates, whatever the master's algorithm and step order; without it
+the outputs are taken as belonging to the row that records them.
 """
 from __future__ import annotations
 
@@ -26,11 +34,21 @@ class TrackedJoint:
     torque: str | None = None
     estimate: str | None = None          # the observer's disturbance estimate
     disturbance: str | None = None       # the true disturbance it estimates
+    surface: str | None = None           # the controller's sliding variable, for the reaching time
+    sampled_error: str | None = None     # the controller's own sample of reference - measured: the instant
+    #                                      its outputs belong to
 
 
 #: The paper scenario's signals (scenarios/paper.toml names the same in its [tracking] section).
 PAPER_JOINTS = tuple(TrackedJoint(f"trajectory.q_ref[{j}]", f"plant.q[{j}]", f"controller.tau[{j}]",
-                                  f"controller.d_hat[{j}]", f"plant.d[{j}]") for j in JOINTS)
+                                  f"controller.d_hat[{j}]", f"plant.d[{j}]", f"controller.s[{j}]",
+                                  f"controller.e[{j}]") for j in JOINTS)
+#: |s| below this (rad, the unit of e) counts as on the sliding surface: s hovers near 1e-6 once
+#: there in controllers 1-3 at h = 1 ms, and is of order 1e-1 during the reaching phase.
+REACHING_BAND = 1e-3
+#: |d_hat - d| below this (rad/s2) counts as converged: about 2 % of the paper scenario's lumped
+#: disturbance range (~5 rad/s2), a few times the observer's steady-state error (max ~0.07).
+OBSERVER_BAND = 0.1
 
 
 @dataclass(frozen=True)
@@ -40,12 +58,71 @@ class JointMetrics:
     rmse_after_transient: float  # position error RMSE for t > transient (rad)
     settling_time: float         # first time after which |e| stays in the band (s); inf if never
     peak_torque: float           # max |tau| (N.m)
-    observer_error_rms: float    # RMS of d_hat - d for t > observer_transient (rad/s2)
+    observer_error_rms: float    # RMS of d_hat(t_k) - d(t_k) for t_k > observer_transient (rad/s2)
+    reaching_time: float         # first sample time after which |s| <= REACHING_BAND for good (s); inf if never
+    observer_settling_time: float  # first sample time after which |d_hat - d| <= OBSERVER_BAND for good (s)
 
 
 def tracking_error(result: Result, joint: int) -> np.ndarray:
-    """e = q_ref - q at every recorded communication point (eq. 8)."""
-    return result.column(f"trajectory.q_ref[{joint}]") - result.column(f"plant.q[{joint}]")
+    """e = q_ref - q at every recorded communication point (eq. 8), for the paper scenario's names."""
+    return _error(result, PAPER_JOINTS[joint - 1])
+
+
+def _error(result: Result, tracked: TrackedJoint) -> np.ndarray:
+    return result.column(tracked.reference) - result.column(tracked.measured)          # eq. 8
+
+
+def controller_sample_lag(result: Result, tracked: TrackedJoint = PAPER_JOINTS[0]) -> int:
+    """How many rows the controller's sample instant precedes the row that records its outputs: 1 or 0.
+
+    1 when the controller samples before the plant steps (Gauss-Seidel with the controller first, or
+    Jacobi): row t_(k+1) holds the sample of t_k. 0 when it samples after (Gauss-Seidel with the
+    plant first): row t_(k+1) holds the sample of t_(k+1). Read from the data: the controller's
+    tracked.sampled_error is reference - measured of the instant it sampled, the same double.
+    """
+    sampled = result.column(tracked.sampled_error)[1:]
+    error = _error(result, tracked)
+    if len(sampled) == 0 or np.array_equal(sampled, error[:-1]):
+        return 1                                   # also when e is constant and both lags fit
+    if np.array_equal(sampled, error[1:]):
+        return 0
+    raise ValueError(f"{tracked.sampled_error} matches {tracked.reference} - {tracked.measured} of no recorded "
+                     "instant: it is not the controller's sample of that error, so its outputs cannot be paired "
+                     "with time")
+
+
+def sample_rows(result: Result, tracked: TrackedJoint) -> tuple[np.ndarray, np.ndarray]:
+    """(rows that hold a controller sample's outputs, rows of the instants those samples were taken).
+
+    Row t_0 (the initial outputs, before any sample) is left out when the lag is known; without a
+    sampled_error every row is taken as its own instant."""
+    rows = np.arange(result.rows)
+    if tracked.sampled_error is None:
+        return rows, rows
+    return rows[1:], rows[1:] - controller_sample_lag(result, tracked)
+
+
+def controller_samples(result: Result, name: str, tracked: TrackedJoint = PAPER_JOINTS[0]
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """(t_k, value) of a controller output (e.g. "controller.s[1]") at every sample it took."""
+    outputs, instants = sample_rows(result, tracked)
+    return result.times[instants], result.column(name)[outputs]
+
+
+def estimate_error(result: Result, tracked: TrackedJoint) -> tuple[np.ndarray, np.ndarray]:
+    """(t_k, estimate(t_k) - disturbance(t_k)): the estimate of sample t_k minus the disturbance at t_k.
+
+    In the paper scenario d(t_k) is the plant's output at t_k: the lumped disturbance for the state at
+    t_k and the torque held over the interval that ends there, the interval the observer's s_a averages
+    over."""
+    outputs, instants = sample_rows(result, tracked)
+    return (result.times[instants],
+            result.column(tracked.estimate)[outputs] - result.column(tracked.disturbance)[instants])
+
+
+def observer_error(result: Result, joint: int) -> tuple[np.ndarray, np.ndarray]:
+    """estimate_error() of the paper scenario's joint: d_hat of sample t_k minus the plant's d at t_k."""
+    return estimate_error(result, PAPER_JOINTS[joint - 1])
 
 
 def rms(values: np.ndarray) -> float:
@@ -61,40 +138,66 @@ def settling_time(time: np.ndarray, error: np.ndarray, band: float) -> float:
     return math.inf if last == len(time) - 1 else float(time[last + 1])
 
 
+def _time_within(times: np.ndarray, values: np.ndarray, band: float) -> float:
+    return settling_time(times, values, band) if len(times) else math.inf
+
+
 def joint_metrics(result: Result, band: float = 0.02, transient: float = 2.0,
                   observer_transient: float = 1.0, joints: tuple[TrackedJoint, ...] = PAPER_JOINTS) -> list[JointMetrics]:
-    """One row per tracked joint, from the signals `joints` names (KeyError if one was not recorded)."""
+    """One row per tracked joint, from the signals `joints` names (KeyError if one was not recorded).
+
+    The reaching time (|s| <= REACHING_BAND for good) and the observer's convergence time
+    (|estimate - disturbance| <= OBSERVER_BAND for good) are nan when the joint names no such signal."""
     time = result.times
     metrics = []
     for number, tracked in enumerate(joints, start=1):
-        error = result.column(tracked.reference) - result.column(tracked.measured)          # eq. 8
-        observer = (result.column(tracked.estimate) - result.column(tracked.disturbance)
-                    if tracked.estimate and tracked.disturbance else None)
+        error = _error(result, tracked)
+        observer = estimate_error(result, tracked) if tracked.estimate and tracked.disturbance else None
+        surface = controller_samples(result, tracked.surface, tracked) if tracked.surface else None
         metrics.append(JointMetrics(
             joint=number,
             rmse=rms(error),
             rmse_after_transient=rms(error[time > transient]),
             settling_time=settling_time(time, error, band),
             peak_torque=float(np.max(np.abs(result.column(tracked.torque)))) if tracked.torque else math.nan,
-            observer_error_rms=rms(observer[time > observer_transient]) if observer is not None else math.nan,
+            observer_error_rms=(rms(observer[1][observer[0] > observer_transient]) if observer is not None
+                                else math.nan),
+            reaching_time=_time_within(*surface, REACHING_BAND) if surface is not None else math.nan,
+            observer_settling_time=_time_within(*observer, OBSERVER_BAND) if observer is not None else math.nan,
         ))
     return metrics
+
+
+def reaching_time(result: Result, joint: int, band: float = REACHING_BAND) -> float:
+    """First sample time after which the paper controller's |s| stays within band to the end; inf if never."""
+    return _time_within(*controller_samples(result, f"controller.s[{joint}]"), band)
+
+
+def observer_settling_time(result: Result, joint: int, band: float = OBSERVER_BAND) -> float:
+    """First sample time after which |d_hat - d| stays within band to the end; inf if never."""
+    return _time_within(*observer_error(result, joint), band)
 
 
 def format_settling(value: float, stop_time: float) -> str:
     return f">{stop_time:g}" if math.isinf(value) else f"{value:.3f}"
 
 
+def _time_cell(value: float, stop_time: float) -> str:
+    return "nan" if math.isnan(value) else format_settling(value, stop_time) + " s"
+
+
 def metrics_table(metrics: list[JointMetrics], stop_time: float, band: float, transient: float = 2.0,
                   observer_transient: float = 1.0) -> str:
     """A plain-text table, one row per joint."""
     header = (f"{'joint':>5}  {'RMSE (rad)':>10}  {f'RMSE t>{transient:g}s':>12}  "
-              f"{f'settling ({band:g} rad)':>19}  {'peak |tau| (N.m)':>16}  {f'd_hat-d RMS t>{observer_transient:g}s':>18}")
+              f"{f'settling ({band:g} rad)':>19}  {'peak |tau| (N.m)':>16}  {f'd_hat-d RMS t>{observer_transient:g}s':>18}"
+              f"  {f'|s|<{REACHING_BAND:g} from':>15}  {f'|d_hat-d|<{OBSERVER_BAND:g} from':>19}")
     lines = [header, "-" * len(header)]
     for m in metrics:
         lines.append(f"{m.joint:>5}  {m.rmse:>10.4f}  {m.rmse_after_transient:>12.2e}  "
                      f"{format_settling(m.settling_time, stop_time) + ' s':>19}  {m.peak_torque:>16.2f}  "
-                     f"{m.observer_error_rms:>18.4f}")
+                     f"{m.observer_error_rms:>18.4f}  {_time_cell(m.reaching_time, stop_time):>15}  "
+                     f"{_time_cell(m.observer_settling_time, stop_time):>19}")
     return "\n".join(lines)
 
 

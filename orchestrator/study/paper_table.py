@@ -12,7 +12,14 @@ import csv
 from dataclasses import dataclass
 from pathlib import Path
 
-from armcosim.study.metrics import JointMetrics, format_settling, joint_metrics, torque_chattering
+from armcosim.study.metrics import (
+    OBSERVER_BAND,
+    REACHING_BAND,
+    JointMetrics,
+    format_settling,
+    joint_metrics,
+    torque_chattering,
+)
 from armcosim.master.result import Result
 
 #: What each controller of Section V is (controller FMU parameter `variant`).
@@ -60,7 +67,9 @@ class Table1:
                 (f"settling, band {self.band:g} rad", "s"), ("paper", "s"),
                 ("RMSE", "rad"), ("paper", "rad"),
                 (f"RMSE t>{self.transient:g}s", "rad"),
+                (f"s reaches |s|<{REACHING_BAND:g}", "s"),
                 (f"observer error RMS t>{self.observer_transient:g}s", "rad/s^2"),
+                (f"observer within {OBSERVER_BAND:g}", "s"),
                 ("peak |tau|", "N.m"),
                 (f"chattering t>{self.transient:g}s", "N.m")]
 
@@ -74,8 +83,11 @@ class Table1:
             f"(\">{self.stop_time:g}\": never); the paper's \"angular displacement adjustment time\".",
             "RMSE: root mean square of e over the whole run; "
             f"RMSE t>{self.transient:g}s: the same after the transient.",
-            f"observer error RMS t>{self.observer_transient:g}s: RMS of d_hat - d, AFSMDO estimate minus the "
-            "true lumped disturbance (plant FMU output d).",
+            f"s reaches: first sample time after which the sliding variable stays within |s| <= {REACHING_BAND:g} "
+            "to the end (the reaching phase is over).",
+            f"observer error RMS t>{self.observer_transient:g}s: RMS of d_hat - d, the AFSMDO's estimate of each "
+            "sample t_k minus the true lumped disturbance at t_k (plant FMU output d); observer within: first "
+            f"sample time after which |d_hat - d| <= {OBSERVER_BAND:g} rad/s^2 to the end.",
             f"chattering t>{self.transient:g}s: RMS of the torque's change from one sample to the next, "
             "tau(t_k+1) - tau(t_k), after the transient.",
             "paper: Table 1 as printed (controllers 1-3); controller 4 is not in it. "
@@ -91,7 +103,9 @@ class Table1:
                           format_settling(m.settling_time, self.stop_time), paper_settling,
                           f"{m.rmse:.4f}", paper_rmse,
                           f"{m.rmse_after_transient:.2e}",
+                          format_settling(m.reaching_time, self.stop_time),
                           f"{m.observer_error_rms:.4f}",
+                          format_settling(m.observer_settling_time, self.stop_time),
                           f"{m.peak_torque:.2f}",
                           f"{row.chattering:.3f}"])
         return lines

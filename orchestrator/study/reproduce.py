@@ -4,7 +4,9 @@ Runs controllers 1 to 4 (controller FMU parameter `variant`) on the scenario, ea
 co-simulation through armcosim.master.cosimulation.Master, and writes into the output folder:
 controllerN_result.csv (every recorded FMU output of run N) and controllerN_run.json (its
 run record: parameters the FMUs reported, software versions), table1.csv and table1.md, the figures
-fig2..fig7 and report.md. Every number is computed from the recorded FMU outputs.
+fig2..fig7 and the added ones, studies.csv (the extra runs of armcosim.study.paper_studies: numerical
+noise, the paper's unknowns, the observer's initial error) and report.md. Every number is computed
+from the recorded FMU outputs.
 """
 from __future__ import annotations
 
@@ -16,7 +18,7 @@ from armcosim.master.scenario import Scenario, ScenarioError
 
 CONTROLLER_VARIANTS = (1, 2, 3, 4)
 TRANSIENT = 2.0            # s; RMSE after the transient and chattering use t > TRANSIENT (Table 1 settles by 1.5 s)
-OBSERVER_TRANSIENT = 1.0   # s; the AFSMDO's fixed-time transient is over well before 1 s at h = 1 ms
+OBSERVER_TRANSIENT = 1.0   # s; the observer error RMS uses t > 1 s (the report measures when it converges)
 
 
 def check_reproducible(scenario: Scenario) -> None:
@@ -26,14 +28,35 @@ def check_reproducible(scenario: Scenario) -> None:
                             f"chattering for t > {TRANSIENT:g} s, so the stop time must be > {TRANSIENT:g} s")
 
 
+def _run_studies(scenario: Scenario, results: dict, reported: dict, show_progress: bool | None, step_label):
+    """The extra runs (armcosim.study.paper_studies), reusing a main run where it has the same values."""
+    from armcosim.master.cosimulation import Master
+    from armcosim.master.progress import run_with_progress
+    from armcosim.study.paper_studies import already_run, reference_start, study_runs
+
+    substeps = int(reported[1]["plant"]["substeps"])
+    runs = study_runs(substeps, reference_start(results[1]))
+    studied = {}
+    for run in runs:
+        if already_run(run, reported[run.controller]):
+            studied[run] = results[run.controller]
+            continue
+        overrides = [f"controller.variant={run.controller}", *run.overrides]
+        master = Master(scenario.with_overrides(overrides))
+        studied[run] = run_with_progress(master, show_progress, run.name)
+        step_label(run.name, master.scenario)
+    return studied
+
+
 def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
               show_progress: bool | None = None) -> int:
-    """Run controllers 1-4 on the scenario, write every file into out_dir; return the exit code."""
+    """Run controllers 1-4 and the studies on the scenario, write every file into out_dir; return the exit code."""
     from armcosim.master.cosimulation import CoSimulationError, Master
     from armcosim.master.progress import run_with_progress
     from armcosim.master.run_record import run_record, write_run_record
     from armcosim.study.paper_figures import write_paper_figures
     from armcosim.study.paper_report import write_report
+    from armcosim.study.paper_studies import Studies
     from armcosim.study.paper_table import build_table1
 
     check_reproducible(scenario)
@@ -57,14 +80,26 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
         write_run_record(record, run_record(run, masters[variant].parameters_used(), result, result_file=path.name))
         print(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
               f"results in {path}", file=sys.stderr)
+    reported = {variant: master.parameters_used() for variant, master in masters.items()}
+
+    def done(name: str, run: Scenario) -> None:
+        print(f"{name}: {run.step_count} steps of {run.step_size:g} s (study run, metrics in studies.csv)",
+              file=sys.stderr)
+
+    try:
+        studied = _run_studies(scenario, results, reported, show_progress, done)
+    except CoSimulationError as error:
+        print(f"error: study run: {error}; the four controllers' results are in {out_dir}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    studies = Studies(studied, scenario.step_size, scenario.stop_time, band, TRANSIENT, OBSERVER_TRANSIENT)
+    studies.write_csv(out_dir / "studies.csv")
     table = build_table1(results, band=band, stop_time=scenario.stop_time, transient=TRANSIENT,
                          observer_transient=OBSERVER_TRANSIENT)
     table.write_csv(out_dir / "table1.csv")
     (out_dir / "table1.md").write_text(table.to_markdown() + "\n")
-    figures = write_paper_figures(results, out_dir)
-    reported = {variant: master.parameters_used() for variant, master in masters.items()}
+    figures = write_paper_figures(results, studies, out_dir)
     report = write_report(out_dir / "report.md", scenario, table, results, reported, figures, command,
-                          result_files)
+                          result_files, studies)
     print(f"wrote {out_dir / 'table1.csv'}, {out_dir / 'table1.md'}, {report} and {len(figures)} figures "
           f"({', '.join(figure.name for figure in figures)}) in {out_dir}")
     print(table.to_text())
