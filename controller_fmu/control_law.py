@@ -23,7 +23,7 @@ from ..arm_model.dynamics import (
     multiply_symmetric,
     solve_symmetric,
 )
-from .fractional import GrunwaldLetnikovDerivative
+from .fractional import FullHistoryGrunwaldLetnikov, TruncatedGrunwaldLetnikov
 from .gains import ControllerGains, sig, sign
 from .observer import DisturbanceObserver
 
@@ -51,6 +51,15 @@ def initial_output(gains: ControllerGains) -> ControlOutput:
                          b3_hat=(gains.b3_hat0, gains.b3_hat0), observer_sliding_variable=zero)
 
 
+def fractional_derivative(gains: ControllerGains, step: float
+                          ) -> FullHistoryGrunwaldLetnikov | TruncatedGrunwaldLetnikov:
+    """D^a of the two joints' errors at sample period `step`: from t = 0 (fo_memory_length = 0, the
+    paper's D^a), or over the last fo_memory_length samples only (an approximation)."""
+    if gains.fo_memory_length == 0:
+        return FullHistoryGrunwaldLetnikov(gains.a, channels=2, step=step)
+    return TruncatedGrunwaldLetnikov(gains.a, channels=2, step=step, memory_length=gains.fo_memory_length)
+
+
 class FoNftsmLaw:
     """One controller instance: gains, nominal arm, and the state carried between samples."""
 
@@ -60,7 +69,7 @@ class FoNftsmLaw:
             raise ValueError("; ".join(problems))
         self.gains = gains
         self.nominal_arm = nominal_arm
-        self.fractional = GrunwaldLetnikovDerivative(gains.a, gains.fo_memory_length, channels=2)
+        self.fractional: FullHistoryGrunwaldLetnikov | TruncatedGrunwaldLetnikov | None = None   # at the first sample
         self.observer = DisturbanceObserver(gains)
         self.k1_hat = [gains.k1_hat0, gains.k1_hat0]
         self.k3_hat = [gains.k3_hat0, gains.k3_hat0]
@@ -80,7 +89,9 @@ class FoNftsmLaw:
         fractional_surface, compensates = g.fractional_surface, g.compensates_disturbance
         error = (q_ref[0] - q[0], q_ref[1] - q[1])                       # eq. 8
         error_rate = (dq_ref[0] - dq[0], dq_ref[1] - dq[1])
-        fractional = self.fractional.update(error, step)                 # D^a e
+        if self.fractional is None:
+            self.fractional = fractional_derivative(g, step)
+        fractional = self.fractional.update(error)                       # D^a e
         d_hat = self.observer.update(dq, step)                           # eq. 16-19
 
         surface = [0.0, 0.0]
@@ -122,13 +133,17 @@ class FoNftsmLaw:
 
     def state(self) -> dict:
         """Everything carried between samples, as plain lists (for FMU state save and restore)."""
-        return {"fractional": self.fractional.state(), "observer": self.observer.snapshot(),
+        return {"fractional": None if self.fractional is None else self.fractional.state(),
+                "observer": self.observer.snapshot(),
                 "k1_hat": list(self.k1_hat), "k3_hat": list(self.k3_hat),
                 "switching_integral": list(self.switching_integral),
                 "previous_fractional": list(self.previous_fractional), "samples": self.samples}
 
     def restore(self, state: dict) -> None:
-        self.fractional.restore(state["fractional"])
+        saved = state["fractional"]
+        self.fractional = None if saved is None else fractional_derivative(self.gains, saved["step"])
+        if saved is not None:
+            self.fractional.restore(saved)
         self.observer.restore(state["observer"])
         self.k1_hat = list(state["k1_hat"])
         self.k3_hat = list(state["k3_hat"])

@@ -42,9 +42,9 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
                   "paper note 3", minimum=1, maximum=2, integer=True),
     ParameterSpec("de_floor", 1e-3, "Floor on |de| in the derived equivalent form (rad/s)",
                   unit="rad/s", **POSITIVE),
-    ParameterSpec("fo_memory_length", 1000, "Samples kept by the Grunwald-Letnikov derivative "
-                  "(short-memory principle); cost per step and memory grow with it, not with run length",
-                  minimum=1, maximum=1_000_000, integer=True),
+    ParameterSpec("fo_memory_length", 0, "Grunwald-Letnikov memory of D^a e: 0 (default) the whole history "
+                  "from t = 0, as the paper's D^a; N > 0 only the last N samples (the short-memory "
+                  "approximation, cost per step O(N))", minimum=0, maximum=1_000_000, integer=True),
 )
 
 _DEFAULTS = {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}

@@ -30,8 +30,8 @@ OUTPUTS = {
     "plant": [f"{n}[{i}]" for n in ("q", "dq", "ddq", "d") for i in (1, 2)],
     "trajectory": [f"{n}[{i}]" for n in ("q_ref", "dq_ref", "ddq_ref") for i in (1, 2)],
 }
-#: A short GL memory so that the ring buffer wraps within a short test, and a non-trivial start.
-PARAMETERS = {"controller": {"fo_memory_length": 50, "a": 0.3}, "plant": {"q0[2]": 0.3, "dq0[1]": -0.5},
+#: D^a over the whole history (the default), a = 0.3 so that it weighs in, and a non-trivial start.
+PARAMETERS = {"controller": {"fo_memory_length": 0, "a": 0.3}, "plant": {"q0[2]": 0.3, "dq0[1]": -0.5},
               "trajectory": {}}
 
 

@@ -132,8 +132,11 @@ def test_controller_fmu_torque_equals_plain_python_law(fmu_dir, variant):
 
 
 def test_controller_outputs_before_the_first_sample(fmu_dir):
-    with SingleFmu(fmu_dir / "FoNftsmController.fmu", {"k1_hat0": 6.0}) as fmu:
+    with SingleFmu(fmu_dir / "FoNftsmController.fmu", {"k1_hat0": 6.0, "d_hat0": -3.5, "b3_hat0": 0.25}) as fmu:
         assert fmu.get("tau[1]", "tau[2]", "k1_hat[1]", "k3_hat[2]") == [0.0, 0.0, 6.0, 8.0]
+        # The observer's initial estimate and gain are outputs from the start; s_a has no sample yet.
+        assert fmu.get("d_hat[1]", "d_hat[2]", "b3_hat[1]", "b3_hat[2]", "s_a[1]", "s_a[2]") == \
+            [-3.5, -3.5, 0.25, 0.25, 0.0, 0.0]
 
 
 def test_trajectory_fmu_outputs_the_reference_at_the_end_of_each_step(fmu_dir):

@@ -1,59 +1,77 @@
-"""The streaming Grunwald-Letnikov derivative against analytic fractional derivatives."""
-from math import gamma
+"""GL vs the analytic Riemann-Liouville derivatives D^a t = t^(1-a)/Gamma(2-a), D^a t^2 = 2 t^(2-a)/Gamma(3-a).
 
-import numpy as np
+GL is first-order in h: for these smooth f with f(0) = 0 the leading error is
+(a h / 2) d/dt D^a f (the GL sum is second order at the shifted point t - a h / 2), i.e. a relative
+error a (1 - a) h / (2 t) for f = t and a (2 - a) h / (2 t) for t^2; both <= h / t. We assert
+relative error <= h / t at t = 0.5, 1, 2 and that halving h halves the error (ratio in [1.8, 2.2]).
+
+Then the integral representation of the weights behind the sum-of-exponentials tail, checked by
+quadrature, the tail's weights against the recurrence, and the log n growth of the explicit modes
+(controller_fmu/fractional.py explains the method; tests/test_fractional_accuracy.py compares it with
+the direct full-history sum over 100 s).
+"""
+import math
+
 import pytest
+from scipy.integrate import quad
 
-from armcosim.controller_fmu.fractional import GrunwaldLetnikovDerivative, grunwald_letnikov_weights
+from armcosim.controller_fmu.fractional import FullHistoryGrunwaldLetnikov, grunwald_letnikov_weights
+
+CASES = {"t": (lambda t: t, lambda t, a: t ** (1 - a) / math.gamma(2 - a)),
+         "t^2": (lambda t: t * t, lambda t, a: 2 * t ** (2 - a) / math.gamma(3 - a))}
 
 
-def _derivative_series(order: float, h: float, samples: np.ndarray, memory: int) -> np.ndarray:
-    operator = GrunwaldLetnikovDerivative(order, memory, channels=1)
-    return np.array([operator.update([x], h)[0] for x in samples])
+def run(order, step, f, times):
+    d = FullHistoryGrunwaldLetnikov(order, 1, step)
+    wanted = {round(t / step): t for t in times}
+    out = {}
+    for k in range(max(wanted) + 1):
+        value = d.update((f(k * step),))[0]
+        if k in wanted:
+            out[wanted[k]] = value
+    return out
 
 
 @pytest.mark.parametrize("order", [0.3, 0.5, 0.7])
-def test_matches_analytic_derivatives_of_powers(order):
-    # Riemann-Liouville derivatives from 0: D^a t = t^(1-a)/Gamma(2-a), D^a t^2 = 2 t^(2-a)/Gamma(3-a).
-    # GL is first-order accurate, error ~ C h; at h = 1e-3 the relative error at t = 1 is O(1e-3),
-    # so 5e-3 leaves margin while still catching a wrong weight or a wrong h^-a (errors of O(1)).
+@pytest.mark.parametrize("case", list(CASES))
+def test_analytic_first_order(order, case):
+    f, exact = CASES[case]
+    times = [0.5, 1.0, 2.0]
     h = 1e-3
-    t = np.arange(0, 1001) * h
-    for samples, exact in ((t, t ** (1 - order) / gamma(2 - order)),
-                           (t ** 2, 2 * t ** (2 - order) / gamma(3 - order))):
-        approx = _derivative_series(order, h, samples, memory=len(t))
-        assert approx[-1] == pytest.approx(exact[-1], rel=5e-3)
-        assert np.max(np.abs(approx[100:] - exact[100:])) < 5e-3
+    coarse, fine = run(order, h, f, times), run(order, h / 2, f, times)
+    for t in times:
+        e_coarse = abs(coarse[t] - exact(t, order)) / exact(t, order)
+        e_fine = abs(fine[t] - exact(t, order)) / exact(t, order)
+        assert e_coarse <= h / t, (t, e_coarse)
+        assert 1.8 <= e_coarse / e_fine <= 2.2, (t, e_coarse, e_fine)
 
 
-@pytest.mark.parametrize("order", [0.3, 0.5, 0.7])
-def test_converges_at_first_order(order):
-    # Halving h must roughly halve the error at t = 1 (GL is O(h)): ratio within [1.6, 2.4].
-    errors = []
-    for h in (2e-3, 1e-3):
-        t = np.arange(0, round(1 / h) + 1) * h
-        exact = t[-1] ** (1 - order) / gamma(2 - order)
-        errors.append(abs(_derivative_series(order, h, t, memory=len(t))[-1] - exact))
-    assert 1.6 < errors[0] / errors[1] < 2.4
+@pytest.mark.parametrize("order", [0.3, 0.5, 0.95])
+def test_laplace_representation_of_gl_weights(order):
+    # w_j = -(sin(pi a)/pi) int_0^inf e^{-x (j - a)} (1 - e^{-x})^a dx  for j >= 1
+    weights = grunwald_letnikov_weights(order, 40)
+    for j in (1, 2, 5, 39):
+        integral, _ = quad(lambda x: math.exp(-x * (j - order)) * (1.0 - math.exp(-x)) ** order,
+                           0.0, math.inf, epsabs=0.0, epsrel=1e-13, limit=200)
+        assert -(math.sin(math.pi * order) / math.pi) * integral == pytest.approx(weights[j], rel=1e-11)
 
 
-def test_short_memory_equals_truncated_sum_and_stays_bounded():
-    order, h, memory = 0.5, 1e-3, 50
-    rng = np.random.default_rng(1)
-    samples = rng.normal(size=(400, 2))
-    operator = GrunwaldLetnikovDerivative(order, memory, channels=2)
-    weights = grunwald_letnikov_weights(order, memory)
-    for k, sample in enumerate(samples):
-        got = operator.update(sample, h)
-        window = samples[max(0, k - memory + 1): k + 1][::-1]          # newest first
-        expected = weights[: len(window)] @ window * h ** -order
-        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
-    # Memory is fixed by memory_length, not by the number of samples fed.
-    assert operator.state()["history"] and len(operator.state()["history"][0]) == 2 * memory
+def test_soe_reproduces_weights_beyond_direct_window():
+    order = 0.7
+    d = FullHistoryGrunwaldLetnikov(order, 1, 1e-3)
+    n0 = d.direct_lags
+    weights = grunwald_letnikov_weights(order, 3000)
+    for j in (n0, n0 + 1, 100, 2999):
+        soe = math.fsum(c * r ** (j - n0) for c, r in zip(d._weights, d._decays))
+        assert abs(soe / weights[j] - 1.0) < 5e-12
 
 
-def test_order_zero_limit_is_identity():
-    # D^a x -> x as a -> 0: with a = 1e-9 the operator returns the sample itself (to 1e-6).
-    operator = GrunwaldLetnikovDerivative(1e-9, 100, channels=1)
-    for x in (0.3, -1.2, 2.5):
-        assert operator.update([x], 1e-3)[0] == pytest.approx(x, abs=1e-6)
+def test_mode_counts_grow_like_log_n():
+    d = FullHistoryGrunwaldLetnikov(0.5, 1, 1e-3)
+    counts = []
+    for n in (10, 100, 1000, 10000):
+        while d._count < n:
+            d.update((1.0,))
+        counts.append(d.active_mode_count)
+    steps = [b - a for a, b in zip(counts, counts[1:])]
+    assert all(6 <= s <= 9 for s in steps), counts        # ln(10) / du = 7.7 modes per decade

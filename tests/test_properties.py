@@ -37,7 +37,7 @@ def controller_parameters(draw) -> dict:
     return {**gains, "variant": draw(st.integers(1, 4)), "a": draw(_between(0.001, 0.999)), "l2": l2,
             "l1": draw(_between(l2 + 0.01, 3.0)), "h1": draw(_between(1.01, 3.0)), "h2": draw(_between(0.01, 0.99)),
             "b3_hat0": draw(_between(0.0, 10.0)), "equivalent_form": draw(st.integers(1, 2)),
-            "de_floor": draw(_between(1e-6, 1.0)), "fo_memory_length": draw(st.integers(1, 200))}
+            "de_floor": draw(_between(1e-6, 1.0)), "fo_memory_length": draw(st.integers(0, 200))}
 
 
 #: Finite inputs, zero included (sig(0) and |de|^(l2-1) at 0 are the delicate points), up to 1000.

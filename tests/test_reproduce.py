@@ -19,8 +19,9 @@ import numpy as np
 import pytest
 
 from armcosim.cli.main import EXIT_BAD_INPUT, main
-from armcosim.study.metrics import joint_metrics, rms, torque_chattering
+from armcosim.study.metrics import OBSERVER_BAND, joint_metrics, rms, torque_chattering
 from armcosim.study.paper_figures import PAPER_FIGURES
+from armcosim.study.paper_studies import OBSERVER_INITIAL_ESTIMATES, compare
 from armcosim.master.result import read_csv
 
 from helpers import PAPER
@@ -44,11 +45,13 @@ def reproduction(fmu_dir, tmp_path_factory):
 
 def test_cli_writes_every_file(reproduction):
     out, printed, results, _ = reproduction
-    for name in ["table1.csv", "table1.md", "report.md", *PAPER_FIGURES,
+    figures = [*PAPER_FIGURES, *(name.replace(".png", ".pdf") for name in PAPER_FIGURES)]
+    for name in ["table1.csv", "table1.md", "report.md", "studies.csv", *figures,
                  *(f"controller{v}_result.csv" for v in VARIANTS), *(f"controller{v}_run.json" for v in VARIANTS)]:
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     for name in PAPER_FIGURES:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+        assert (out / name.replace(".png", ".pdf")).read_bytes()[:5] == b"%PDF-", name
     for result in results.values():      # every communication point of 5 s at 1 ms, t_0 included
         assert result.complete and len(result.times) == 5001 and result.times[-1] == pytest.approx(STOP)
     report = (out / "report.md").read_text()
@@ -56,6 +59,7 @@ def test_cli_writes_every_file(reproduction):
     for name in PAPER_FIGURES:
         assert f"]({name})" in report
     assert "## Where and why our numbers differ from the paper" in report
+    assert "## What the paper leaves open" in report
     assert f"--stop {STOP}" in report                # the command that regenerates it
 
 
@@ -85,10 +89,27 @@ def test_rmse_of_controller_1_below_2_below_3_on_both_joints(reproduction):
 
 def test_controller_1_settles_before_controller_2(reproduction):
     metrics = reproduction[3]
-    # Joint 2's margin is small (both remove the same 1 rad initial error, paper note 10), but the
-    # run is deterministic, so a strict comparison is a fair test of the claim on these outputs.
+    # Joint 1: controller 1's gains adapt up from k_hat(0) while controller 2's stay there; the margin
+    # must exceed 10 samples, far beyond the 1-sample resolution and the substep noise.
+    assert metrics[1][1].settling_time + 0.01 < metrics[2][1].settling_time
+    # Joint 2: both remove the same 1 rad initial error (paper note 10) and settle a few samples
+    # apart, which the report judges against the noise (test_a_difference_inside_the_noise_is_a_tie).
     for joint in (1, 2):
-        assert metrics[1][joint].settling_time < metrics[2][joint].settling_time < 1.6   # Table 1: <= 1.52 s
+        assert max(metrics[1][joint].settling_time, metrics[2][joint].settling_time) < 1.6   # Table 1: <= 1.52 s
+
+
+def test_sliding_variable_reaches_the_surface_before_the_error_settles(reproduction):
+    metrics = reproduction[3]
+    # On s = 0 the surface dynamics (eq. 10) drive e to zero, so |s| must be small before |e| enters
+    # its band: the reaching time comes first for the controllers with the observer in the law.
+    for controller in (1, 2):
+        for joint in (1, 2):
+            m = metrics[controller][joint]
+            assert m.reaching_time < m.settling_time, (controller, joint)
+    # Without d_hat the surface alone must absorb the lumped disturbance (~1 rad/s^2), and |s| stays
+    # of order 1e-2 (paper-notes: controller 4's s never reaches zero): no reaching within the run.
+    for joint in (1, 2):
+        assert math.isinf(metrics[4][joint].reaching_time)
 
 
 def test_controller_3_does_not_settle_within_the_run(reproduction):
@@ -119,6 +140,43 @@ def test_observer_estimate_tracks_the_lumped_disturbance(reproduction):
         # RMS error below 5 % of d's own RMS variation, and no excursion beyond 5 % of d's range.
         assert rms(error) < 0.05 * rms(d - np.mean(d))
         assert np.max(np.abs(error)) < 0.05 * np.ptp(d)
+
+
+def _studies(out) -> list[dict[str, str]]:
+    with (out / "studies.csv").open() as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_observer_converges_from_every_initial_estimate(reproduction):
+    rows = [row for row in _studies(reproduction[0]) if row["study"] == "observer"]
+    estimates = {float(row["overrides"].split("=")[1]) for row in rows}
+    assert estimates == set(OBSERVER_INITIAL_ESTIMATES) and len(rows) == 2 * len(estimates)
+    for row in rows:
+        # Initial errors of about -22 to +20 rad/s^2 (d(0) is -0.5 / 2.3). Near the estimate, eq. 18's
+        # b1, b2 = 80 terms shrink the error at ~80 s^-1, so 20 rad/s^2 fall to the 0.1 band in well
+        # under 0.1 s; the control transient keeps d itself moving for the first ~0.3 s (Table 1 settles
+        # by 1.5 s). 0.5 s bounds a fixed-time convergence that does not depend on the initial error.
+        assert float(row["observer_settling_time"]) < 0.5, row
+        assert float(row["observer_error_rms"]) < OBSERVER_BAND, row
+
+
+def test_starting_on_the_reference_removes_the_initial_error(reproduction):
+    rows = [row for row in _studies(reproduction[0]) if row["study"] == "open"]
+    assert len(rows) == 3 * 4 * 2        # controllers 1-3, 4 cells, 2 joints (the default cell is the main run)
+    for row in rows:
+        if "plant.q0[2]=1.0" in row["overrides"] and row["controller"] in ("1", "2"):
+            # e(0) = 0 and de(0) = 0: nothing to remove, so the whole-run RMSE is of the after-transient
+            # order (1e-5 rad, Table 1 of the default run), far below the paper's 0.026-0.040 rad.
+            assert float(row["rmse"]) < 1e-3, row
+    report = (reproduction[0] / "report.md").read_text()
+    assert "| controller | joint | paper | k_hat(0) = 5, at rest at q = 0 |" in report
+
+
+def test_a_difference_inside_the_noise_is_a_tie():
+    assert compare(1.399, 1.401, noise=0.002) == "tie"          # two samples of 1 ms apart, one each
+    assert compare(1.399, 1.402, noise=0.002) == "holds"
+    assert compare(1.402, 1.399, noise=0.002) == "does not hold"
+    assert compare(math.inf, math.inf, noise=0.0) == "tie"
 
 
 @pytest.mark.parametrize("arguments, culprit", [

@@ -1,7 +1,8 @@
 """FMU state: fmi2GetFMUstate/SetFMUstate and serialization keep everything, bit for bit.
 
-The closed loop (tests/closed_loop_driver.py) runs with a 50-sample Grunwald-Letnikov memory and
-a = 0.3, so by step K the fractional history has wrapped and weighs in, the adaptive gains, the
+The closed loop (tests/closed_loop_driver.py) runs with D^a over the whole history (the default) and
+a = 0.3, so by step K the fractional history weighs in (and between K and N more of its exponential
+modes turn explicit; a 50-sample window, which wraps by K, is tested too), the adaptive gains, the
 switching integral and the observer have moved, and the plant is away from its initial state. Any
 internal quantity left out of the state would change the replay; bit-identical is the only claim,
 since the same operations on the same doubles give the same doubles.
@@ -35,7 +36,16 @@ def test_model_description_declares_state_capabilities(fmu_dir, file):
     assert co_simulation.canGetAndSetFMUstate and co_simulation.canSerializeFMUstate
 
 
-def test_rollback_and_replay_is_bit_identical(loop):
+@pytest.fixture(params=["full history", "50-sample window"])
+def either_memory(request, fmu_dir):
+    window = {"fo_memory_length": 50} if request.param == "50-sample window" else {}
+    closed_loop = ClosedLoop(fmu_dir, {**PARAMETERS, "controller": {**PARAMETERS["controller"], **window}})
+    yield closed_loop
+    closed_loop.close()
+
+
+def test_rollback_and_replay_is_bit_identical(either_memory):
+    loop = either_memory
     loop.run(0, K)
     at_k = {name: list(values) for name, values in loop.current.items()}
     states = loop.get_states()

@@ -208,6 +208,11 @@ def _error_after_transient_share(result: Result, joint: int, transient: float) -
     return float(error[0]), float(np.sum(error[late] ** 2) / np.sum(error ** 2))
 
 
+def _step_of(result: Result) -> float:
+    """The communication step of a run, from its recorded times."""
+    return float(result.times[1] - result.times[0])
+
+
 def _differences(table: Table1, results: dict[int, Result], controller: dict, plant: dict,
                  studies: Studies) -> list[str]:
     row = _by_key(table)
@@ -242,9 +247,12 @@ def _differences(table: Table1, results: dict[int, Result], controller: dict, pl
         f"{format_settling(c1[1].metrics.settling_time, table.stop_time)} s against the paper's "
         f"{c1[0].paper()[0]} / {c1[1].paper()[0]} s; a wider band gives earlier times.",
         "**Sampled-data details the paper leaves open** (paper notes 1-7): the corrected surface, the observer's "
-        "s_a taken as the backward difference of z over the step, the Grunwald-Letnikov memory, and controller 4 "
-        "read as controller 1 without d_hat in the law. Each is listed under the resolutions below.",
-    ]
+        "s_a taken as the backward difference of z over the step, and controller 4 read as controller 1 without "
+        "d_hat in the law. Each is listed under the resolutions below.",
+    ] + ([] if int(controller["fo_memory_length"]) == 0 else [
+        "**D^a is truncated in these runs.** " + _fractional_text(int(controller["fo_memory_length"]),
+                                                                  _step_of(results[1]))
+        + " The window changes the after-transient error: compare with the default `fo_memory_length = 0`."])
 
 
 def _open_section(table: Table1, studies: Studies) -> list[str]:
@@ -277,9 +285,19 @@ def _open_section(table: Table1, studies: Studies) -> list[str]:
     return lines
 
 
+def _fractional_text(memory: int, step_size: float) -> str:
+    """How D^a e was computed in these runs (controller parameter fo_memory_length)."""
+    if memory == 0:
+        return ("D^a is the Grunwald-Letnikov sum over the whole history from the start of the run, as the paper's "
+                "D^a (Riemann-Liouville, not Caputo): the last 8 lags directly, the older ones through a "
+                "sum-of-exponentials form of the weights (`fo_memory_length = 0`; controller_fmu/fractional.py).")
+    return (f"D^a is the Grunwald-Letnikov sum over the last {memory} samples only ({memory * step_size:g} s, "
+            "`fo_memory_length`): the short-memory approximation, not the paper's D^a from t = 0.")
+
+
 def _resolutions(scenario: Scenario, table: Table1, controller: dict, plant: dict) -> list[str]:
     form = controller["equivalent_form"]
-    memory = controller["fo_memory_length"]
+    memory = int(controller["fo_memory_length"])
     return [
         "1. Surface, eq. 10 corrected: s = D^a e + m1 sig^l1(e) + m2 sig^l2(de), sig^p(x) = |x|^p sign(x).",
         "2. Error sign e = q_d - q.",
@@ -302,8 +320,7 @@ def _resolutions(scenario: Scenario, table: Table1, controller: dict, plant: dic
         f"10. Initial state q(0) = [{plant['q0[1]']}, {plant['q0[2]']}] rad, "
         f"dq(0) = [{plant['dq0[1]']}, {plant['dq0[2]']}] rad/s.",
         f"11. Settling time into the band |e| <= {table.band:g} rad.",
-        f"Also: D^a is the Grunwald-Letnikov sum over the last {memory} samples "
-        f"({memory * scenario.step_size:g} s), from the start of the run (not Caputo).",
+        "Also: " + _fractional_text(memory, scenario.step_size),
     ]
 
 
