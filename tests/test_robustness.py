@@ -300,8 +300,8 @@ def test_same_scenario_gives_bit_identical_files_run_after_run(tmp_path, fmu_dir
 CYCLES = int(os.environ.get("ARMCOSIM_CYCLES", "20"))      # CI; the full count is 500
 ENDURANCE = Path(__file__).with_name("endurance.py")
 #: The controller with a 100,000-sample GL window (fo_memory_length > 0: the truncated approximation)
-#: holds two lists of 100,000 float references, 2 x 100,000 x 8 bytes = 1563 KiB of history: an
-#: instance that is never freed would grow memory by at least that much per cycle.
+#: holds 2 x 100,000 doubles of history and 100,000 weights, 2344 KiB: an instance that is never
+#: freed would grow memory by at least that much per cycle.
 ENDURANCE_CASES = {CONTROLLER: {"fo_memory_length": 100_000}, PLANT: {}, "SineTrajectory.fmu": {}}
 
 
@@ -315,5 +315,5 @@ def test_many_instantiate_step_free_cycles_in_one_process(fmu_dir, fmu):
     report = json.loads(completed.stdout)
     print(report)                         # the memory growth, shown with pytest -s
     # docs/fmi-notes.md measured about 20 KiB per cycle lost in pythonfmu's wrapper itself; far below one
-    # controller history (1563 KiB), so 1024 KiB separates "instances are freed" from "they leak".
+    # controller history (2344 KiB), so 1024 KiB separates "instances are freed" from "they leak".
     assert report["cycles"] == CYCLES and report["growth_per_cycle_kib"] < 1024
