@@ -145,7 +145,7 @@ def test_libcosim_run_of_the_ssp_matches_our_jacobi_master(exported, fmu_dir):
     ours = Master(scenario).run()
     names = [n for n in ours.names if n.startswith(("plant.", "controller."))]
     theirs = run_in_libcosim(exported, names, scenario.stop_time)
-    assert len(names) == 20
+    assert len(names) == 24      # plant: q, dq, ddq, d; controller: tau, e, s, d_hat, k1_hat, k3_hat, b3_hat, s_a
     worst = {}
     for name in names:
         assert len(theirs[name]) == scenario.step_count + 1 == 513
