@@ -13,10 +13,12 @@ DEFAULT_OUT = Path("results/reproduction")
 
 def register(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "reproduce", help="run controllers 1-4 and write Table 1, Figures 2-7 and a report",
+        "reproduce", help="run controllers 1-4 and write Table 1, Figures 2-9 and a report",
         description="Reproduce Section V of the paper: run controllers 1, 2, 3 and 4 through the FMU "
-                    "co-simulation (each its own run), then write table1.csv, table1.md, the PNG figures "
-                    "fig2..fig7, every run's result CSV and report.md into the output folder, and print the table.")
+                    "co-simulation (each its own run), then 15 study runs (numerical noise with 4x the plant "
+                    "substeps, the paper's unknown k_hat(0) and initial state, the observer's initial error), "
+                    "write table1.csv, table1.md, the figures fig2..fig9 (PNG and PDF), every controller's "
+                    "result CSV, studies.csv and report.md into the output folder, and print the table.")
     add_scenario_options(parser)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default: {DEFAULT_OUT})")
     parser.add_argument("--band", type=float, default=0.02, help="settling band on |e| in rad (default: 0.02)")

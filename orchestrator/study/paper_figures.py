@@ -1,4 +1,4 @@
-"""Figures that mirror Section V's Figures 2 to 7, and three more that show what the table measures.
+"""Figures that mirror Section V's Figures 2 to 7, and two more (8, 9) that show what the table measures.
 
 One function per figure, each drawn from the recorded FMU outputs of the runs (results by controller
 variant; the observer figure from the study runs). Errors are drawn as |e| on a log scale with the
