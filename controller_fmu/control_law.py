@@ -140,9 +140,10 @@ class FoNftsmLaw:
                 "previous_fractional": list(self.previous_fractional), "samples": self.samples}
 
     def restore(self, state: dict) -> None:
-        saved = state["fractional"]
-        self.fractional = None if saved is None else fractional_derivative(self.gains, saved["step"])
+        saved = state["fractional"]           # None: saved before the first sample fixed the step
+        self.fractional = None
         if saved is not None:
+            self.fractional = fractional_derivative(self.gains, saved["step"])
             self.fractional.restore(saved)
         self.observer.restore(state["observer"])
         self.k1_hat = list(state["k1_hat"])
