@@ -216,7 +216,7 @@ def test_summary_table_follows_the_tracking_section(test_fmus, tmp_path, capsys)
     row = capsys.readouterr().out.splitlines()[-2].split()          # the last line: "no figures: ..."
     # e = a.y - b.y = -(1 + t) on t = 0, 0.001, ..., 0.01: RMSE = sqrt(mean((1 + t)^2)) = 1.0050 to 4 digits.
     expected = np.sqrt(np.mean((1 + np.arange(11) * 0.001) ** 2))
-    assert row[:2] == ["1", f"{expected:.4f}"] and row[-2:] == ["nan", "nan"]   # no torque, no observer named
+    assert row[:2] == ["1", f"{expected:.4f}"] and row[-4:] == ["nan"] * 4   # no torque, observer or surface named
 
 
 def test_table_follows_the_reference_the_controller_gets(fmu_dir, tmp_path, capsys):

@@ -52,5 +52,5 @@ def test_a_controller_that_samples_no_recorded_instant_is_refused(runs):
     result = runs["controller first"]
     values = result.values.copy()
     values[:, result.names.index("controller.e[1]")] += 1e-3      # an e that is no q_ref - q of the run
-    with pytest.raises(ValueError, match="controller.e\\[1\\] matches q_ref - q of no recorded instant"):
+    with pytest.raises(ValueError, match=r"controller.e\[1\] matches trajectory.q_ref\[1\] - plant.q\[1\] of no recorded instant"):
         controller_sample_lag(Result(result.names, result.time, values, result.rows))

@@ -60,17 +60,17 @@ def command_run(args: argparse.Namespace) -> int:
     if not scenario.tracking:
         print("no tracking table: the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)")
         return 0
+    joints = tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
+                   for joint in scenario.tracking)
     try:
-        metrics = joint_metrics(result, band=args.band,
-                                joints=tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
-                                             for joint in scenario.tracking))
-    except KeyError as missing:
+        metrics = joint_metrics(result, band=args.band, joints=joints)
+    except (KeyError, ValueError) as missing:      # ValueError: a sampled_error that is no sample of the error
         print(f"no tracking table: {missing}")
         return 0
     print(metrics_table(metrics, scenario.stop_time, args.band))
     try:
-        figures = write_figures(result, out_dir)
-    except KeyError as missing:        # the figures draw the paper scenario's signals
+        figures = write_figures(result, out_dir, joints=joints)
+    except KeyError as missing:        # the figures draw the reference, measurement, torque and observer
         print(f"no figures: {missing}")
         figures = []
     for figure in figures:

@@ -133,11 +133,11 @@ def parse_value(text: str) -> ParameterValue:
         return text
 
 
-TRACKING_KEYS = ("reference", "measured", "torque", "estimate", "disturbance")
+TRACKING_KEYS = ("reference", "measured", "torque", "estimate", "disturbance", "surface", "sampled_error")
 
 
 def _tracking(table: dict, path: Path) -> list[dict[str, str]]:
-    """[tracking] joints = [{reference, measured[, torque, estimate, disturbance]}, ...], checked."""
+    """[tracking] joints = [{reference, measured[, torque, estimate, disturbance, surface, sampled_error]}, ...]."""
     unknown = set(table) - {"joints"}
     if unknown:
         raise ScenarioError(f"{path}: tracking: unknown key(s) {', '.join(sorted(unknown))} (known: joints)")

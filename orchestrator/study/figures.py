@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
 import numpy as np  # noqa: E402
 
-from armcosim.study.metrics import JOINTS, controller_samples, tracking_error  # noqa: E402
+from armcosim.study.metrics import JOINTS, PAPER_JOINTS, TrackedJoint, controller_samples  # noqa: E402
 from armcosim.master.result import Result  # noqa: E402
 
 
@@ -47,8 +47,12 @@ def save_figure(figure, path: Path) -> Path:
     return path
 
 
-def write_figures(result: Result, out_dir: Path | str, label: str = "controller") -> list[Path]:
-    """Write the four standard figures into out_dir and return their paths."""
+def write_figures(result: Result, out_dir: Path | str, label: str = "controller",
+                  joints: tuple[TrackedJoint, ...] = PAPER_JOINTS) -> list[Path]:
+    """Write the four standard figures of the tracked joints into out_dir and return their paths.
+
+    KeyError when a signal they draw (reference, measured, torque, estimate, disturbance) was not named
+    or not recorded."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     t = result.times
@@ -57,29 +61,35 @@ def write_figures(result: Result, out_dir: Path | str, label: str = "controller"
     def save(figure, name: str) -> None:
         written.append(save_figure(figure, out_dir / name))
 
+    def column(name: str | None):
+        if name is None:
+            raise KeyError("a figure needs a signal the [tracking] section does not name")
+        return result.column(name)
+
     figure, axes = two_joint_figure("Trajectory tracking", "angle (rad)")
-    for joint, axis in zip(JOINTS, axes):
-        axis.plot(t, result.column(f"trajectory.q_ref[{joint}]"), "k--", lw=1.2, label="desired q_d")
-        axis.plot(t, result.column(f"plant.q[{joint}]"), lw=1.0, label=f"actual q ({label})")
+    for tracked, axis in zip(joints, axes):
+        axis.plot(t, column(tracked.reference), "k--", lw=1.2, label="desired q_d")
+        axis.plot(t, column(tracked.measured), lw=1.0, label=f"actual q ({label})")
     legend_below(figure, axes[0])
     save(figure, "tracking.png")
 
     figure, axes = two_joint_figure("Tracking error |e| = |q_d - q|", "|e| (rad)")
-    for joint, axis in zip(JOINTS, axes):
-        axis.semilogy(t, np.abs(tracking_error(result, joint)), lw=1.0, label=label)
+    for tracked, axis in zip(joints, axes):
+        axis.semilogy(t, np.abs(column(tracked.reference) - column(tracked.measured)), lw=1.0, label=label)
     legend_below(figure, axes[0])
     save(figure, "tracking_error.png")
 
     figure, axes = two_joint_figure("Control torque", "torque tau (N.m)")
-    for joint, axis in zip(JOINTS, axes):
-        axis.plot(t, result.column(f"controller.tau[{joint}]"), lw=0.6, label=label)
+    for tracked, axis in zip(joints, axes):
+        axis.plot(t, column(tracked.torque), lw=0.6, label=label)
     legend_below(figure, axes[0])
     save(figure, "control_torque.png")
 
     figure, axes = two_joint_figure("Lumped disturbance d = M0^-1 F_d and observer estimate", "d (rad/s^2)")
-    for joint, axis in zip(JOINTS, axes):
-        axis.plot(t, result.column(f"plant.d[{joint}]"), "k", lw=1.2, label="true d (plant)")
-        axis.plot(*controller_samples(result, f"controller.d_hat[{joint}]"), lw=0.8,
+    for tracked, axis in zip(joints, axes):
+        axis.plot(t, column(tracked.disturbance), "k", lw=1.2, label="true d (plant)")
+        column(tracked.estimate)                                   # KeyError if not named or not recorded
+        axis.plot(*controller_samples(result, tracked.estimate, tracked), lw=0.8,
                   label="estimate d_hat (AFSMDO), at the instant it estimates")
     legend_below(figure, axes[0])
     save(figure, "disturbance_estimate.png")
