@@ -7,7 +7,26 @@ Subpackages, each importing only those listed before it:
     armcosim.sweeps    parameter and Monte Carlo sweeps on Dask
     armcosim.interop   SSP export, describing FMUs for other tools
     armcosim.cli       the `armcosim` command line
+The Python API (docs/api.md), loaded on first use so that `import armcosim` stays light:
+    armcosim.run(scenario=None, *, set=None, stop=None, step=None, algorithm=None, ...) -> RunResult
+    armcosim.load(path) -> RunResult
+    armcosim.ScenarioError (input refused before a run), armcosim.CoSimulationError (a run that failed)
 The model packages bundled into the FMUs (plain Python, no FMI in their math):
     armcosim.arm_model, armcosim.plant_fmu, armcosim.controller_fmu, armcosim.trajectory_fmu, armcosim.fmu_support
 """
 __version__ = "0.2.0"
+
+_LAZY = {
+    "run": "armcosim.api", "load": "armcosim.api", "RunResult": "armcosim.api",
+    "ScenarioError": "armcosim.master.scenario", "CoSimulationError": "armcosim.master.cosimulation",
+}
+__all__ = ["__version__", *_LAZY]
+
+
+def __getattr__(name: str):
+    """The API's names, imported when first used (numpy and fmpy load only then)."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'armcosim' has no attribute {name!r}")

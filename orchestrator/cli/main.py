@@ -8,11 +8,14 @@ import sys
 from pathlib import Path
 
 from armcosim import __version__
-from armcosim.cli.options import DEFAULT_FMU_DIR, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_scenario_options, prepare_scenario
+from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_output_options,
+                                  add_scenario_options, check_band, fmu_dir, overrides, prepare_scenario)
+from armcosim.cli.suggest import SuggestingParser, unrecognized_message
 
-#: Modules that each add one subcommand through register(commands: argparse._SubParsersAction).
+#: Modules that each add subcommands through register(commands: argparse._SubParsersAction).
 #: They keep heavy imports inside their handlers so that `armcosim --help` stays fast.
 COMMAND_MODULES: tuple[str, ...] = (
+    "armcosim.cli.results",
     "armcosim.cli.interop",
     "armcosim.cli.reproduce",
     "armcosim.cli.sweep",
@@ -22,39 +25,61 @@ COMMAND_MODULES: tuple[str, ...] = (
 def command_build(args: argparse.Namespace) -> int:
     from armcosim.build.pythonfmu_build import ensure_built
 
-    for path, rebuilt in ensure_built(args.fmu_dir, force=args.force):
+    for path, rebuilt in ensure_built(fmu_dir(args), force=args.force):
         print(f"{'built' if rebuilt else 'up to date'}: {path}")
     return 0
 
 
+def command_scenarios(args: argparse.Namespace) -> int:
+    from armcosim.locations import scenario_summary, shipped_scenarios
+
+    shipped = shipped_scenarios()
+    width = max(len(name) for name in shipped)
+    for name, path in shipped.items():
+        kind, comment = scenario_summary(path)
+        print(f"{name:<{width}}  {kind:<8}  {comment}")
+    print(f"\nin {next(iter(shipped.values())).parent}; run one with `armcosim run NAME` "
+          "(a sweep: `armcosim sweep NAME`), or give a path to your own TOML file")
+    return 0
+
+
 def command_run(args: argparse.Namespace) -> int:
+    from armcosim.interop.result_files import check_format_available, result_file_name, write_result
+    from armcosim.locations import RESULTS_DIR, clear_run_folder, run_name
     from armcosim.master.cosimulation import CoSimulationError, Master
     from armcosim.master.progress import run_with_progress
     from armcosim.master.run_record import run_record, write_run_record
 
+    check_band(args.band)
+    check_format_available(args.format)
     scenario = prepare_scenario(args)
-    out_dir = args.out or Path("results") / scenario.name
-    master = Master(scenario)
+    out_dir = args.out or RESULTS_DIR / run_name(scenario.name, overrides(args))
+    result_path = out_dir / result_file_name(args.format)
+    master = Master(scenario)                 # every check against the FMUs, before the folder is touched
+    stale = clear_run_folder(out_dir)
+    if stale:
+        print(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in stale)})", file=sys.stderr)
     try:
         result = run_with_progress(master, args.progress, scenario.name)
     except CoSimulationError as error:
-        # Keep what was computed: result.csv up to the last good communication point, and run.json
-        # saying it is partial, why, and with what inputs and software.
+        # Keep what was computed: the result file up to the last good communication point, and
+        # run.json saying it is partial, why, and with what inputs and software.
         rows = error.result.rows
         kept = f"partial results ({rows} rows, up to t = {error.result.times[-1]:.9g} s) in " \
-               f"{error.result.write_csv(out_dir / 'result.csv')}" if rows else "no results recorded"
+               f"{write_result(error.result, result_path)}" if rows else "no results recorded"
         record = write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(),
-                                                                   error.result, error))
+                                                                   error.result, error, result_path.name))
         print(f"error: {error}\n{kept}; run record in {record}", file=sys.stderr)
         # An FMU that refused its parameters at initialisation is bad input, refused before any step.
         return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
-    path = result.write_csv(out_dir / "result.csv")
-    write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result))
-    from armcosim.study.figures import write_figures          # matplotlib: only once there is something to draw
+    path = write_result(result, result_path)
+    write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result, None,
+                                                      result_path.name))
     from armcosim.study.metrics import TrackedJoint, joint_metrics, metrics_table
 
-    print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}; "
-          f"results in {path}")
+    every = f", a row every {scenario.output_interval:g} s" if scenario.output_interval else ""
+    print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}"
+          f"{every}; results in {path}")
     if result.terminated:
         print(f"{result.ended_by}: {result.rows} rows, up to t = {result.times[-1]:.9g} s")
     if not scenario.tracking:
@@ -65,13 +90,15 @@ def command_run(args: argparse.Namespace) -> int:
     try:
         metrics = joint_metrics(result, band=args.band, joints=joints)
     except (KeyError, ValueError) as missing:      # ValueError: a sampled_error that is no sample of the error
-        print(f"no tracking table: {missing}")
+        print(f"no tracking table and no figures: {missing.args[0]}")
         return 0
     print(metrics_table(metrics, scenario.stop_time, args.band))
+    from armcosim.study.figures import write_figures          # matplotlib: only once there is something to draw
+
     try:
         figures = write_figures(result, out_dir, joints=joints)
     except KeyError as missing:        # the figures draw the reference, measurement, torque and observer
-        print(f"no figures: {missing}")
+        print(f"no figures: {missing.args[0]}")
         figures = []
     for figure in figures:
         print(f"figure: {figure}")
@@ -79,28 +106,39 @@ def command_run(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = SuggestingParser(
         prog="armcosim",
         description="Co-simulate the paper's adaptive FO-NFTSM controller with AFSMDO observer against a "
                     "two-link manipulator, as separate FMI 2.0 co-simulation FMUs stepped by an fmpy master.")
     parser.add_argument("--version", action="version", version=f"armcosim {__version__}")
-    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                     parser_class=SuggestingParser)
 
     build = commands.add_parser("build", help="build the FMUs into the FMU directory",
                                 description="Build TwoLinkArm.fmu, FoNftsmController.fmu and SineTrajectory.fmu "
                                             "with pythonfmu, only those missing or older than their sources.")
-    build.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR, help=f"output directory (default: {DEFAULT_FMU_DIR})")
+    build.add_argument("--fmu-dir", type=Path, default=None,
+                       help="output directory (default: fmus/ in an armcosim checkout, else the per-user cache "
+                            "$XDG_CACHE_HOME/armcosim/fmus/VERSION)")
     build.add_argument("--force", action="store_true", help="rebuild even when up to date")
     build.set_defaults(handler=command_build)
 
+    scenarios = commands.add_parser("scenarios", help="list the scenario and sweep files shipped with armcosim",
+                                    description="List the scenarios and sweeps that `armcosim run NAME` and "
+                                                "`armcosim sweep NAME` find by name, from any directory.")
+    scenarios.set_defaults(handler=command_scenarios)
+
     run = commands.add_parser("run", help="run a scenario and write result.csv, a table and figures",
-                              description="Run a scenario (default: the paper's Section V with controller 1), "
-                                          "print RMSE, settling time, peak torque and observer error per joint, "
-                                          "and write result.csv and PNG figures.")
+                              description="Run a scenario (default: paper, the paper's Section V with controller "
+                                          "1), print RMSE, settling time, peak torque and observer error per "
+                                          "joint, and write the result file, run.json and PNG figures into "
+                                          "results/RUN_NAME/ (the scenario's name and its overrides).")
     add_scenario_options(run)
-    run.add_argument("--out", type=Path, help="output directory (default: results/SCENARIO_NAME)")
-    run.add_argument("--band", type=float, default=0.02,
-                     help="settling band on |e| in rad (default: 0.02)")
+    add_output_options(run)
+    run.add_argument("--out", type=Path, help="output directory (default: results/RUN_NAME, e.g. "
+                                              "results/paper__stop_time=5.0)")
+    run.add_argument("--band", type=float, default=DEFAULT_BAND,
+                     help=f"settling band on |e| in rad, > 0 (default: {DEFAULT_BAND})")
     run.set_defaults(handler=command_run)
     for module in COMMAND_MODULES:
         importlib.import_module(module).register(commands)
@@ -111,7 +149,10 @@ def main(argv: list[str] | None = None) -> int:
     from armcosim.master.scenario import ScenarioError
 
     logging.basicConfig(format="%(message)s", level=logging.WARNING, stream=sys.stderr)
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extras = parser.parse_known_args(argv)
+    if extras:
+        parser.error(unrecognized_message(parser, args.command, extras))
     try:
         return args.handler(args)
     except ScenarioError as error:
@@ -123,7 +164,11 @@ def console_main() -> None:
     """The `armcosim` console script: main(), then an exit that cannot crash in pythonfmu's finalizers."""
     from armcosim.master.process_exit import exit_process
 
-    exit_process(main())
+    try:
+        code = main()
+    except BrokenPipeError:             # `armcosim describe X.fmu | head`: the reader has seen enough
+        code = 0
+    exit_process(code)
 
 
 if __name__ == "__main__":

@@ -2,60 +2,105 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
 from armcosim.master.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED  # noqa: F401 - the commands' exit codes
 
-DEFAULT_SCENARIO = Path("scenarios/paper.toml")
-DEFAULT_FMU_DIR = Path("fmus")
+DEFAULT_BAND = 0.02          # rad: the settling band of the run table and Table 1
 
 
 def add_scenario_options(parser: argparse.ArgumentParser, scenario_file: bool = True) -> None:
     """Options shared by every command that runs a scenario (scenario_file: the positional SCENARIO too)."""
     if scenario_file:
-        parser.add_argument("scenario", nargs="?", type=Path, default=DEFAULT_SCENARIO,
-                            help=f"scenario TOML file or SSP 1.0 package (.ssp) (default: {DEFAULT_SCENARIO})")
+        parser.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
+                            help="a scenario TOML file or SSP 1.0 package (.ssp), or the name of a shipped "
+                                 "scenario (default: paper; `armcosim scenarios` lists them)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a value: INSTANCE.PARAMETER=VALUE (e.g. controller.variant=3, "
-                             "plant.q0[2]=0.5) or simulation.KEY=VALUE; repeatable; VALUE is TOML")
+                             "'plant.q0[2]=0.5') or simulation.KEY=VALUE; repeatable; VALUE is TOML")
     parser.add_argument("--stop", type=float, metavar="SECONDS", help="stop time (simulation.stop_time)")
     parser.add_argument("--step", type=float, metavar="SECONDS",
                         help="communication step size (simulation.step_size)")
     parser.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"),
                         help="master algorithm (simulation.algorithm; default from the scenario)")
-    parser.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
-                        help=f"where bare FMU names of the scenario live and `build` writes (default: {DEFAULT_FMU_DIR})")
+    parser.add_argument("--fmu-dir", type=Path, default=None,
+                        help="where bare FMU names of the scenario live and armcosim builds its FMUs "
+                             "(default: fmus/ in an armcosim checkout, else the per-user cache "
+                             "$XDG_CACHE_HOME/armcosim/fmus/VERSION)")
     parser.add_argument("--no-build", action="store_true",
                         help="do not build missing or outdated armcosim FMUs before running")
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                         help="show a progress bar (default: only on a terminal)")
 
 
+def add_output_options(parser: argparse.ArgumentParser) -> None:
+    """What a run records and how it stores it."""
+    parser.add_argument("--record", nargs="+", metavar="PATTERN",
+                        help="record only these variables: names or patterns with * and ? "
+                             "(e.g. 'plant.q*' 'controller.tau*'; simulation.record; default: every output)")
+    parser.add_argument("--output-interval", type=float, metavar="SECONDS",
+                        help="record a row every SECONDS, a whole number of steps (simulation.output_interval; "
+                             "default: every step)")
+    parser.add_argument("--format", choices=("csv", "mat"), default="csv",
+                        help="result file: result.csv (default) or result.mat (MATLAB 5, compressed; "
+                             "needs scipy: pip install 'armcosim[mat]')")
+
+
+def check_band(band: float) -> float:
+    from armcosim.master.scenario import ScenarioError
+
+    if not (math.isfinite(band) and band > 0):
+        raise ScenarioError(f"--band {band!r}: the settling band must be a finite number > 0 rad")
+    return band
+
+
+def fmu_dir(args: argparse.Namespace) -> Path:
+    from armcosim.locations import default_fmu_dir
+
+    return args.fmu_dir if args.fmu_dir is not None else default_fmu_dir()
+
+
+def overrides(args: argparse.Namespace) -> list[str]:
+    """--set, then --stop, --step, --algorithm, --record, --output-interval as simulation.KEY=VALUE."""
+    assignments = list(args.overrides)
+    for key, value in (("stop_time", args.stop), ("step_size", args.step),
+                       ("output_interval", getattr(args, "output_interval", None))):
+        if value is not None:
+            assignments.append(f"simulation.{key}={float(value)!r}")
+    if args.algorithm:
+        assignments.append(f'simulation.algorithm="{args.algorithm}"')
+    if getattr(args, "record", None):
+        assignments.append("simulation.record=[" + ", ".join(_toml_string(p) for p in args.record) + "]")
+    return assignments
+
+
+def _toml_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
 def prepare_scenario(args: argparse.Namespace):
-    """Load the scenario, apply --set/--stop/--step/--algorithm, build our FMUs, check everything."""
+    """Load the scenario, apply the overrides, build our FMUs, check everything."""
     from armcosim.build.pythonfmu_build import ensure_built
     from armcosim.build.recipes import RECIPES
+    from armcosim.locations import resolve_scenario
     from armcosim.master.scenario import load_scenario
 
-    if args.scenario.suffix.lower() == ".ssp":        # an SSP 1.0 package, ours or another tool's
+    directory = fmu_dir(args)
+    path = resolve_scenario(args.scenario)
+    if path.suffix.lower() == ".ssp":                 # an SSP 1.0 package, ours or another tool's
         from armcosim.interop.ssp_import import load_ssp
 
-        scenario = load_ssp(args.scenario, fmu_dir=args.fmu_dir, step_size=args.step)
+        scenario = load_ssp(path, fmu_dir=directory, step_size=args.step)
     else:
-        scenario = load_scenario(args.scenario, fmu_dir=args.fmu_dir)
-    overrides = list(args.overrides)
-    for key, value in (("stop_time", args.stop), ("step_size", args.step)):
-        if value is not None:
-            overrides.append(f"simulation.{key}={value!r}")
-    if args.algorithm:
-        overrides.append(f'simulation.algorithm="{args.algorithm}"')
-    scenario = scenario.with_overrides(overrides)
+        scenario = load_scenario(path, fmu_dir=directory)
+    scenario = scenario.with_overrides(overrides(args))
     scenario.check()
     if not args.no_build:
         ours = sorted({spec.fmu.name for spec in scenario.instances.values()
-                       if spec.fmu.name in RECIPES and spec.fmu.parent == args.fmu_dir})
-        for path, rebuilt in ensure_built(args.fmu_dir, ours):
+                       if spec.fmu.name in RECIPES and spec.fmu.parent == directory})
+        for path, rebuilt in ensure_built(directory, ours):
             if rebuilt:
                 print(f"built {path}", file=sys.stderr)
     return scenario

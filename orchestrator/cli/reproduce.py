@@ -2,11 +2,10 @@
 from __future__ import annotations
 
 import argparse
-import math
 import shlex
 from pathlib import Path
 
-from armcosim.cli.options import DEFAULT_FMU_DIR, DEFAULT_SCENARIO, add_scenario_options, prepare_scenario
+from armcosim.cli.options import DEFAULT_BAND, add_scenario_options, check_band, prepare_scenario
 
 DEFAULT_OUT = Path("results/reproduction")
 
@@ -21,7 +20,8 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "result CSV, studies.csv and report.md into the output folder, and print the table.")
     add_scenario_options(parser)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default: {DEFAULT_OUT})")
-    parser.add_argument("--band", type=float, default=0.02, help="settling band on |e| in rad (default: 0.02)")
+    parser.add_argument("--band", type=float, default=DEFAULT_BAND,
+                        help=f"settling band on |e| in rad, > 0 (default: {DEFAULT_BAND})")
     parser.set_defaults(handler=command_reproduce)
 
 
@@ -29,8 +29,7 @@ def _check_arguments(args: argparse.Namespace) -> None:
     from armcosim.master.scenario import ScenarioError
     from armcosim.study.reproduce import CONTROLLER_VARIANTS
 
-    if not (math.isfinite(args.band) and args.band > 0):
-        raise ScenarioError(f"--band {args.band!r}: the settling band must be a finite number > 0 rad")
+    check_band(args.band)
     for assignment in args.overrides:
         if assignment.partition("=")[0].strip() == "controller.variant":
             raise ScenarioError(f"--set {assignment!r}: reproduce runs controller.variant = "
@@ -41,16 +40,16 @@ def _check_arguments(args: argparse.Namespace) -> None:
 def command_line(args: argparse.Namespace) -> str:
     """The armcosim command that regenerates this reproduction."""
     words = ["armcosim", "reproduce"]
-    if args.scenario != DEFAULT_SCENARIO:
+    if args.scenario is not None:
         words.append(str(args.scenario))
     for assignment in args.overrides:
         words += ["--set", assignment]
     for option, value in (("--stop", args.stop), ("--step", args.step), ("--algorithm", args.algorithm)):
         if value is not None:
             words += [option, str(value)]
-    if args.fmu_dir != DEFAULT_FMU_DIR:
+    if args.fmu_dir is not None:
         words += ["--fmu-dir", str(args.fmu_dir)]
-    if args.band != 0.02:
+    if args.band != DEFAULT_BAND:
         words += ["--band", str(args.band)]
     words += ["--out", str(args.out)]
     return shlex.join(words)

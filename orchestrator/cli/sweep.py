@@ -9,9 +9,10 @@ from armcosim.cli.options import add_scenario_options, prepare_scenario
 
 def command_sweep(args: argparse.Namespace) -> int:
     from armcosim.sweeps.runner import run_sweep
+    from armcosim.locations import resolve_scenario
     from armcosim.sweeps.spec import SweepError, load_sweep
 
-    spec = load_sweep(args.sweep)
+    spec = load_sweep(resolve_scenario(args.sweep, "sweep"))
     clashing = sorted({o.partition("=")[0].strip() for o in args.overrides} & set(spec.varied_keys))
     if clashing:
         raise SweepError(f"--set {', '.join(clashing)}: {args.sweep} varies these, so a fixed value would be "
@@ -36,7 +37,8 @@ def register(commands) -> None:
         description="Run every co-simulation of a sweep file (a base scenario, [grid] lists and [random] "
                     "draws) in Dask worker processes and write runs.csv (one row per run: values, "
                     "metrics, outcome) and RMSE plots. See the README section 'Robustness sweeps'.")
-    sweep.add_argument("sweep", type=Path, help="sweep TOML file (e.g. scenarios/robustness.toml)")
+    sweep.add_argument("sweep", metavar="SWEEP",
+                       help="a sweep TOML file, or the name of a shipped one (e.g. robustness)")
     sweep.add_argument("--out", type=Path, help="output directory (default: results/SWEEP_NAME)")
     sweep.add_argument("--workers", type=int, metavar="N",
                        help="worker processes of the local cluster (default: one per core); with "

@@ -46,6 +46,7 @@ from fmpy.fmi1 import FMICallException
 
 from armcosim.master.dependencies import (DependencyGraph, Operation, assumed_cycle, feedthrough_cycle,
                                           plan_gauss_seidel_step, plan_initial_exchange)
+from armcosim.master.names import did_you_mean, is_pattern, matching
 from armcosim.master.result import Result
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.master.strings import StringTable
@@ -122,7 +123,8 @@ class _Instance:
         for variable in self.description.modelVariables:
             if variable.name == name:
                 return variable
-        raise ScenarioError(f"{where}: FMU {self.path.name} of instance {self.name!r} has no variable {name!r}")
+        raise ScenarioError(f"{where}: FMU {self.path.name} of instance {self.name!r} has no variable {name!r}"
+                            f"{did_you_mean(name, [v.name for v in self.description.modelVariables])}")
 
     def errors(self) -> str:
         found = [text for status, text in self.messages if status in _PROBLEMS]
@@ -175,14 +177,24 @@ class Master:
                 _check_value(variable, value, f"{where} of {instance.path.name}")
 
     def _record_names(self) -> list[str]:
+        """The recorded variables: every output, or the record entries; a name is recorded once, in the
+        order of the entries, and a pattern (* ?) adds the outputs it matches in declaration order."""
+        outputs = [f"{name}.{v.name}" for name, instance in self.instances.items()
+                   for v in instance.description.modelVariables if v.causality == "output"]
         if self.scenario.record is None:
-            return [f"{name}.{v.name}" for name, instance in self.instances.items()
-                    for v in instance.description.modelVariables
-                    if v.causality == "output"]
+            return outputs
+        names: dict[str, None] = {}
         for ref in self.scenario.record:               # every FMI 2.0 type can be recorded
+            if is_pattern(ref):
+                found = matching(ref, outputs)
+                if not found:
+                    raise ScenarioError(f"record entry {ref!r} matches no output (outputs: {', '.join(outputs)})")
+                names.update(dict.fromkeys(found))
+                continue
             instance, variable = split_reference(ref)
             self.instances[instance].variable(variable, f"record entry {ref!r}")
-        return list(self.scenario.record)
+            names[ref] = None
+        return list(names)
 
     def _check_connections(self) -> None:
         for target, source in self.scenario.connections.items():
@@ -267,10 +279,10 @@ class Master:
             cause = instance.errors() if instance.logged_problem() else str(error)
             raise CoSimulationError(
                 f"FMU {instance.name!r} ({instance.path.name}) failed in {what} at t = {t:.9g} s: {cause}",
-                instance.name, t, result, what) from error
+                instance.name, t, result.every(scenario.output_every), what) from error
         finally:
             self._release()
-        return result
+        return result.every(scenario.output_every)
 
     def _type_of(self, ref: str) -> str:
         instance, name = split_reference(ref)
@@ -584,7 +596,7 @@ def _check_feedthrough(graph: DependencyGraph, instances: dict[str, _Instance]) 
 def _check_value(variable, value, where: str) -> None:
     """Type and declared-range check of one start value against the model description."""
     kind = variable.type
-    allowed = f"allowed range {_declared_range(variable)}" if kind in ("Real", "Integer") else ""
+    allowed = f"allowed range {declared_range(variable)}" if kind in ("Real", "Integer") else ""
     if kind == "Real":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"{where}: {value!r} is not a number; {allowed}")
@@ -615,7 +627,7 @@ def _check_value(variable, value, where: str) -> None:
         raise ScenarioError(f"{where}: {value!r} is outside the {allowed} that the FMU declares")
 
 
-def _declared_range(variable) -> str:
+def declared_range(variable) -> str:
     """The declared [min, max] as interval text; a bound declared as the double next to a short
     number is shown as that number, open: [1.0000000000000002, 2] is the same set of doubles as
     (1, 2] (armcosim FMUs declare open bounds so, fmu_support/slave_base.py)."""

@@ -8,6 +8,7 @@ a number, so a reader can tell the two apart (read_csv does).
 from __future__ import annotations
 
 import csv
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -55,6 +56,21 @@ class Result:
     @property
     def times(self) -> np.ndarray:
         return self.time[: self.rows]
+
+    def every(self, n: int) -> "Result":
+        """Every n-th row (the output interval): rows 0, n, 2n, ... of those recorded, and the last
+        recorded row too when a run stopped between two of them, so that a partial result still ends
+        at its last good communication point."""
+        if n == 1:
+            return self
+        kept = np.arange(0, self.rows, n)
+        if self.rows and not self.complete and kept[-1] != self.rows - 1:
+            kept = np.append(kept, self.rows - 1)
+        grid = self.time[::n]
+        time = np.concatenate([self.time[kept], grid[grid > self.time[kept[-1]]]]) if self.rows else grid
+        values = np.full((len(time), len(self.names)), np.nan)
+        values[: len(kept)] = self.values[kept]
+        return dataclasses.replace(self, names=list(self.names), time=time, values=values, rows=len(kept))
 
     def write_csv(self, path: Path | str) -> Path:
         """time first, then instance.variable columns, full double precision, recorded rows only."""

@@ -67,6 +67,7 @@ def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]]
             "algorithm": scenario.algorithm,
             "order": list(scenario.order),
             "record": scenario.record,
+            "output_interval": scenario.output_interval,
             "instances": instances,
             "connections": dict(scenario.connections),
         },

@@ -1,6 +1,7 @@
 """Scenario files: one TOML file says everything about a run, checked before anything runs.
 
-    [simulation]                      start_time, stop_time, step_size, algorithm, order, record
+    [simulation]                      start_time, stop_time, step_size, algorithm, order, record,
+                                      output_interval
     [instances.NAME]                  fmu = "File.fmu" (bare name: the FMU directory) or a path
     [instances.NAME.parameters]       "q0[2]" = 0.5, variant = 1, ...
     [connections]                     "controller.q[1]" = "plant.q[1]"   (input = output)
@@ -17,6 +18,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from armcosim.master.names import did_you_mean, matching
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 ParameterValue = float | int | bool | str
@@ -43,9 +46,15 @@ class Scenario:
     order: list[str]
     instances: dict[str, InstanceSpec]
     connections: dict[str, str]          # "instance.input" -> "instance.output"
-    record: list[str] | None = None      # None: every output of every instance
+    record: list[str] | None = None      # None: every output of every instance; names or * ? patterns
     source: Path | None = None
     tracking: list[dict[str, str]] = field(default_factory=list)   # [tracking] joints: signals the table follows
+    output_interval: float | None = None  # None: a row per communication step; else a whole number of steps
+
+    @property
+    def output_every(self) -> int:
+        """Communication steps per recorded row (1 unless output_interval says otherwise)."""
+        return 1 if self.output_interval is None else round(self.output_interval / self.step_size)
 
     @property
     def step_count(self) -> int:
@@ -73,7 +82,9 @@ class Scenario:
                                 f"not a whole number of steps of {self.step_size!r} ({steps:.6g} steps)")
         if self.algorithm not in ALGORITHMS:
             raise ScenarioError(f"{where}: simulation.algorithm = {self.algorithm!r} must be one of "
-                                f"{', '.join(ALGORITHMS)}")
+                                f"{', '.join(ALGORITHMS)}{did_you_mean(str(self.algorithm), ALGORITHMS)}")
+        if self.output_interval is not None:
+            self._check_output_interval(where)
         if not self.instances:
             raise ScenarioError(f"{where}: no [instances.NAME] table")
         if sorted(self.order) != sorted(self.instances):
@@ -85,10 +96,30 @@ class Scenario:
                 if instance not in self.instances:
                     raise ScenarioError(f"{where}: connection {target!r} = {source!r} names unknown "
                                         f"instance {instance!r} (known: {', '.join(self.instances)})")
+        if self.record is not None and (not isinstance(self.record, list)
+                                        or not all(isinstance(ref, str) for ref in self.record)):
+            raise ScenarioError(f"{where}: simulation.record = {self.record!r} must be a list of "
+                                "\"INSTANCE.VARIABLE\" names or patterns")
         for ref in self.record or []:
             instance, _ = split_reference(ref, where)
-            if instance not in self.instances:
-                raise ScenarioError(f"{where}: record names unknown instance {instance!r} in {ref!r}")
+            if not matching(instance, self.instances):
+                raise ScenarioError(f"{where}: record entry {ref!r} names no instance (known: "
+                                    f"{', '.join(self.instances)}){did_you_mean(instance, self.instances)}")
+
+    def _check_output_interval(self, where: object) -> None:
+        interval, h = self.output_interval, self.step_size
+        if isinstance(interval, bool) or not isinstance(interval, (int, float)) or not math.isfinite(interval) \
+                or interval <= 0:
+            raise ScenarioError(f"{where}: simulation.output_interval = {interval!r} must be a finite number > 0 s")
+        ratio = interval / h
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+            raise ScenarioError(f"{where}: simulation.output_interval = {interval!r} must be a whole number of "
+                                f"communication steps of {h!r} s (it is {ratio:.6g} steps)")
+        intervals = self.step_count / round(ratio)
+        if intervals < 1 or intervals != int(intervals):
+            raise ScenarioError(f"{where}: simulation.output_interval = {interval!r} must divide the run of "
+                                f"{self.stop_time - self.start_time!r} s into whole intervals "
+                                f"({self.step_count} steps, {round(ratio)} per interval)")
 
     def signal(self, ref: str) -> str:
         """The output that carries `ref`: a connected input's source, anything else as it is."""
@@ -110,19 +141,21 @@ class Scenario:
             elif head in scenario.instances:
                 scenario.instances[head].parameters[name] = value
             else:
-                raise ScenarioError(f"--set {assignment!r}: unknown instance {head!r} (known: "
-                                    f"simulation, {', '.join(scenario.instances)})")
+                raise ScenarioError(f"--set {assignment!r}: unknown instance {head!r} (known: simulation, "
+                                    f"{', '.join(scenario.instances)})"
+                                    f"{did_you_mean(head, ['simulation', *scenario.instances])}")
         return scenario
 
     def _set_simulation(self, key: str, value: Any, where: str) -> None:
         if key not in _SIMULATION_KEYS:
-            raise ScenarioError(f"{where}: unknown simulation key {key!r} (known: {', '.join(_SIMULATION_KEYS)})")
-        if key in ("start_time", "stop_time", "step_size") and isinstance(value, int) and not isinstance(value, bool):
+            raise ScenarioError(f"{where}: unknown simulation key {key!r} (known: {', '.join(_SIMULATION_KEYS)})"
+                                f"{did_you_mean(key, _SIMULATION_KEYS)}")
+        if key in ("start_time", "stop_time", "step_size", "output_interval") and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         setattr(self, key, value)
 
 
-_SIMULATION_KEYS = ("start_time", "stop_time", "step_size", "algorithm", "order", "record")
+_SIMULATION_KEYS = ("start_time", "stop_time", "step_size", "algorithm", "order", "record", "output_interval")
 
 
 def parse_value(text: str) -> ParameterValue:
@@ -181,12 +214,13 @@ def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus") -> Scenario:
     unknown = set(data) - {"simulation", "instances", "connections", "tracking"}
     if unknown:
         raise ScenarioError(f"{path}: unknown top-level key(s) {', '.join(sorted(unknown))} "
-                            "(known: simulation, instances, connections, tracking)")
+                            "(known: simulation, instances, connections, tracking)"
+                            f"{did_you_mean(sorted(unknown)[0], ('simulation', 'instances', 'connections', 'tracking'))}")
     simulation = data.get("simulation", {})
     unknown = set(simulation) - set(_SIMULATION_KEYS)
     if unknown:
         raise ScenarioError(f"{path}: unknown simulation key(s) {', '.join(sorted(unknown))} "
-                            f"(known: {', '.join(_SIMULATION_KEYS)})")
+                            f"(known: {', '.join(_SIMULATION_KEYS)}){did_you_mean(sorted(unknown)[0], _SIMULATION_KEYS)}")
     instances = {}
     for name, table in data.get("instances", {}).items():
         if not isinstance(table, dict) or "fmu" not in table:
@@ -211,6 +245,7 @@ def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus") -> Scenario:
         record=simulation.get("record"),
         source=path,
         tracking=_tracking(data.get("tracking", {}), path),
+        output_interval=simulation.get("output_interval"),
     )
     scenario.check()
     return scenario

@@ -183,22 +183,39 @@ def format_settling(value: float, stop_time: float) -> str:
 
 
 def _time_cell(value: float, stop_time: float) -> str:
-    return "nan" if math.isnan(value) else format_settling(value, stop_time) + " s"
+    return "n/a" if math.isnan(value) else format_settling(value, stop_time) + " s"
 
 
 def metrics_table(metrics: list[JointMetrics], stop_time: float, band: float, transient: float = 2.0,
                   observer_transient: float = 1.0) -> str:
-    """A plain-text table, one row per joint."""
+    """A plain-text table, one row per joint; a measure that cannot be taken reads n/a, and a note
+    below says why (a run that ends before the transient is over has no sample after it)."""
     header = (f"{'joint':>5}  {'RMSE (rad)':>10}  {f'RMSE t>{transient:g}s':>12}  "
               f"{f'settling ({band:g} rad)':>19}  {'peak |tau| (N.m)':>16}  {f'd_hat-d RMS t>{observer_transient:g}s':>18}"
               f"  {f'|s|<{REACHING_BAND:g} from':>15}  {f'|d_hat-d|<{OBSERVER_BAND:g} from':>19}")
     lines = [header, "-" * len(header)]
     for m in metrics:
-        lines.append(f"{m.joint:>5}  {m.rmse:>10.4f}  {m.rmse_after_transient:>12.2e}  "
-                     f"{format_settling(m.settling_time, stop_time) + ' s':>19}  {m.peak_torque:>16.2f}  "
-                     f"{m.observer_error_rms:>18.4f}  {_time_cell(m.reaching_time, stop_time):>15}  "
+        lines.append(f"{m.joint:>5}  {m.rmse:>10.4f}  {_number(m.rmse_after_transient, '.2e'):>12}  "
+                     f"{format_settling(m.settling_time, stop_time) + ' s':>19}  {_number(m.peak_torque, '.2f'):>16}  "
+                     f"{_number(m.observer_error_rms, '.4f'):>18}  {_time_cell(m.reaching_time, stop_time):>15}  "
                      f"{_time_cell(m.observer_settling_time, stop_time):>19}")
+    for name, after, values, signals in (
+            (f"RMSE t>{transient:g}s", transient, [m.rmse_after_transient for m in metrics], ""),
+            ("peak |tau|", None, [m.peak_torque for m in metrics], "torque signal"),
+            (f"d_hat-d RMS t>{observer_transient:g}s", observer_transient, [m.observer_error_rms for m in metrics],
+             "estimate and disturbance signals"),
+            (f"|s|<{REACHING_BAND:g} from", None, [m.reaching_time for m in metrics], "surface signal"),
+            (f"|d_hat-d|<{OBSERVER_BAND:g} from", None, [m.observer_settling_time for m in metrics],
+             "estimate and disturbance signals")):
+        if any(math.isnan(value) for value in values):
+            why = (f"needs samples after t = {after:g} s; the run ends at t = {stop_time:g} s"
+                   if after is not None and stop_time <= after else f"the scenario's [tracking] names no {signals}")
+            lines.append(f"n/a: {name}: {why}")
     return "\n".join(lines)
+
+
+def _number(value: float, spec: str) -> str:
+    return "n/a" if math.isnan(value) else format(value, spec)
 
 
 def torque_chattering(time: np.ndarray, torque: np.ndarray, after: float = 2.0) -> float:

@@ -1,0 +1,171 @@
+"""The Python API: `armcosim.run(...)` runs a scenario, `armcosim.load(...)` reads a result file.
+
+    import armcosim
+    result = armcosim.run("paper", set={"controller.variant": 3}, stop=5)
+    result["plant.q[1]"]            # numpy array, the column of result.csv
+    result.time                     # the communication points (s)
+    result.metrics()                # per joint: RMSE, settling time, peak torque, observer error
+    result.write()                  # results/<run name>/result.csv and run.json
+    result.plot(["plant.q*"], file="q.png")
+
+Each co-simulation runs in a child process (armcosim.master.child_run), so the caller's process
+never loads an FMU library. See docs/api.md.
+"""
+from __future__ import annotations
+
+import numbers
+from pathlib import Path
+from typing import TYPE_CHECKING, Iterable, Mapping
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from armcosim.master.result import Result
+    from armcosim.master.scenario import Scenario
+    from armcosim.study.metrics import JointMetrics
+
+
+class RunResult:
+    """A recorded result: time, one numpy array per signal, and what produced it (for a run)."""
+
+    def __init__(self, result: "Result", scenario: "Scenario | None" = None, run_name: str | None = None,
+                 parameters_used: dict | None = None, source: Path | None = None) -> None:
+        self.result = result
+        self.scenario = scenario
+        self.run_name = run_name
+        self.parameters_used = parameters_used or {}
+        self.source = source
+
+    @property
+    def names(self) -> list[str]:
+        """Every recorded signal, INSTANCE.VARIABLE, in the result file's column order."""
+        return list(self.result.names)
+
+    @property
+    def time(self) -> "np.ndarray":
+        return self.result.times
+
+    def __getitem__(self, name: str) -> "np.ndarray":
+        from armcosim.master.names import did_you_mean
+
+        if name not in self.result.names:
+            raise KeyError(f"{name!r} was not recorded{did_you_mean(name, self.result.names)}")
+        return self.result.column(name)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.result.names
+
+    def __len__(self) -> int:
+        return self.result.rows
+
+    def __repr__(self) -> str:
+        what = f"run {self.run_name!r}" if self.run_name else f"{self.source}"
+        span = f"t = {self.time[0]:g}..{self.time[-1]:g} s" if len(self) else "no rows"
+        return f"<armcosim result of {what}: {len(self.names)} signals, {len(self)} rows, {span}>"
+
+    def metrics(self, band: float = 0.02) -> "list[JointMetrics]":
+        """Per joint: RMSE, RMSE after 2 s, settling time into `band` (inf: never), peak |tau|, and the
+        observer's error RMS after 1 s. NaN where the run has no sample after 2 s (or 1 s): see
+        metrics_table(), which says so."""
+        from armcosim.cli.options import check_band
+        from armcosim.study.metrics import joint_metrics
+
+        check_band(band)
+        try:
+            return joint_metrics(self.result, band=band)
+        except KeyError as missing:
+            raise KeyError(f"no tracking metrics: {missing.args[0]}") from None
+
+    def metrics_table(self, band: float = 0.02) -> str:
+        """The table `armcosim run` prints, with a note for every measure that cannot be taken."""
+        from armcosim.study.metrics import metrics_table
+
+        return metrics_table(self.metrics(band), float(self.time[-1]), band)
+
+    def write(self, folder: Path | str | None = None, format: str = "csv") -> Path:
+        """Write result.csv (or result.mat) and, for a run, run.json into `folder` (default:
+        results/<run name>/), replacing a previous run's files there; returns the result file."""
+        from armcosim.interop.result_files import result_file_name, write_result
+        from armcosim.locations import RESULTS_DIR, clear_run_folder
+        from armcosim.master.run_record import run_record, write_run_record
+
+        folder = Path(folder) if folder is not None else RESULTS_DIR / (self.run_name or "result")
+        name = result_file_name(format)
+        clear_run_folder(folder)
+        path = write_result(self.result, folder / name)
+        if self.scenario is not None:
+            write_run_record(folder / "run.json", run_record(self.scenario, self.parameters_used, self.result,
+                                                             None, name))
+        return path
+
+    def plot(self, signals: Iterable[str] | None = None, file: Path | str | None = None):
+        """A figure of the signals (names or * ? patterns; default all), one axis per vector; written to
+        `file` if given. Returns the matplotlib Figure."""
+        from armcosim.interop.result_plot import select_signals, signal_figure
+
+        chosen = select_signals(self.names, [signals] if isinstance(signals, str) else list(signals or []))
+        figure = signal_figure([(self.run_name or str(self.source), self.result)], chosen,
+                               title=self.run_name or str(self.source or ""))
+        if file is not None:
+            Path(file).parent.mkdir(parents=True, exist_ok=True)
+            figure.savefig(file, dpi=120)
+        return figure
+
+
+def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Iterable[str] | None = None,
+        stop: float | None = None, step: float | None = None, algorithm: str | None = None,
+        record: Iterable[str] | None = None, output_interval: float | None = None,
+        fmu_dir: Path | str | None = None, build: bool = True) -> RunResult:
+    """Run a scenario (a TOML file or a shipped name; default: paper) and return its result.
+
+    set: {"controller.variant": 3, "plant.q0[2]": 0.5} or ["controller.variant=3"], as --set.
+    stop, step, algorithm, record, output_interval: as the options of `armcosim run`.
+    fmu_dir: where the FMUs live and are built (default as the command line: fmus/ in a checkout,
+    else the per-user cache). Bad input raises armcosim.ScenarioError before anything runs; a run
+    that fails raises armcosim.CoSimulationError, whose .result holds the rows recorded until then.
+    """
+    import argparse
+
+    from armcosim.cli.options import overrides, prepare_scenario
+    from armcosim.locations import run_name
+    from armcosim.master.child_run import run_in_child
+    from armcosim.master.cosimulation import Master
+
+    if set is None:
+        assignments = []
+    elif isinstance(set, Mapping):
+        assignments = [f"{key}={_toml(value)}" for key, value in set.items()]
+    elif isinstance(set, str):
+        assignments = [set]
+    else:
+        assignments = list(set)
+    options = argparse.Namespace(
+        scenario=scenario, overrides=assignments, stop=stop, step=step, algorithm=algorithm,
+        record=[record] if isinstance(record, str) else list(record) if record is not None else None,
+        output_interval=output_interval, fmu_dir=Path(fmu_dir) if fmu_dir is not None else None, no_build=not build)
+    checked = prepare_scenario(options)
+    Master(checked)                                     # every check against the FMUs, in this process
+    result, parameters_used = run_in_child(checked)
+    return RunResult(result, checked, run_name(checked.name, overrides(options)), parameters_used)
+
+
+def load(path: Path | str) -> RunResult:
+    """Read a result file (result.csv, result.mat, any CSV with a time column) or a run folder."""
+    from armcosim.interop.result_files import find_result_file, read_result
+
+    return RunResult(read_result(path), source=find_result_file(path))
+
+
+def _toml(value: object) -> str:
+    """A Python value as the TOML text --set takes."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml(item) for item in value) + "]"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):             # numpy floats too: repr(np.float64) is not TOML
+        return repr(float(value))
+    return str(value)

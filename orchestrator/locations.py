@@ -1,0 +1,151 @@
+"""Where armcosim finds things and puts them, from whatever directory it is started.
+
+- Scenarios: a path to a TOML file, or the name of one shipped with the package (armcosim.scenarios:
+  `paper`, `robustness`), so that `armcosim run paper` works anywhere.
+- Built FMUs: `fmus/` of an armcosim checkout when started inside one (as `armcosim build` always
+  did), else a per-user cache, $XDG_CACHE_HOME/armcosim/fmus/<version> (~/.cache when unset;
+  %LOCALAPPDATA% on Windows). One folder per release, so two installed releases never rebuild
+  each other's FMUs. `--fmu-dir` overrides both.
+- Results: results/<run name>/ in the current directory; the run name is the scenario's name and,
+  when there are overrides, every overridden key and value (`paper__algorithm=jacobi__stop_time=0.1`),
+  so two runs that differ in an input never share a folder.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import sys
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+from armcosim import __version__
+from armcosim.master.names import did_you_mean
+from armcosim.master.scenario import ScenarioError, parse_value
+
+SCENARIO_PACKAGE = "armcosim.scenarios"
+DEFAULT_SCENARIO = "paper"
+RESULTS_DIR = Path("results")
+_SAFE = re.compile(r"[^A-Za-z0-9._=,+-]")
+_MAX_NAME = 100
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    """Name -> file of every scenario and sweep file shipped with armcosim, sorted by name."""
+    folder = Path(str(resources.files(SCENARIO_PACKAGE)))
+    return {path.stem: path for path in sorted(folder.glob("*.toml"))}
+
+
+def scenario_summary(path: Path) -> tuple[str, str]:
+    """(kind, first comment line) of a shipped file: kind is 'sweep' for a [sweep] file, else 'scenario'."""
+    text = path.read_text()
+    try:
+        kind = "sweep" if "sweep" in tomllib.loads(text) else "scenario"
+    except tomllib.TOMLDecodeError:
+        kind = "invalid TOML"
+    lines = text.splitlines()
+    leading = " ".join(line.lstrip("# ").strip() for line in lines[:next(
+        (i for i, line in enumerate(lines) if not line.startswith("#")), len(lines))])
+    sentence = re.split(r"(?<=[.?])\s", leading)[0]
+    return kind, sentence if len(sentence) <= 80 else sentence[:77] + "..."
+
+
+def resolve_scenario(given: str | Path | None, what: str = "scenario") -> Path:
+    """The file of a scenario given as a path or as the name of a shipped one (None: the paper's)."""
+    if given is None:
+        given = DEFAULT_SCENARIO
+    path = Path(given)
+    if path.is_file():
+        return path
+    shipped = shipped_scenarios()
+    name = path.stem if path.suffix == ".toml" and path.parent == Path(".") else str(given)
+    if name in shipped:
+        return shipped[name]
+    raise ScenarioError(f"{what} {str(given)!r} not found: no such file, and armcosim ships no {what} of that "
+                        f"name (shipped: {', '.join(shipped)}; `armcosim scenarios` lists them)"
+                        f"{did_you_mean(name, shipped)}")
+
+
+def checkout_root(start: Path | None = None) -> Path | None:
+    """The armcosim source checkout that `start` (default: the current directory) is in, if any."""
+    here = (start or Path.cwd()).resolve()
+    for folder in (here, *here.parents):
+        project = folder / "pyproject.toml"
+        if project.is_file() and (folder / "orchestrator").is_dir():
+            try:
+                if tomllib.loads(project.read_text()).get("project", {}).get("name") == "armcosim":
+                    return folder
+            except (tomllib.TOMLDecodeError, OSError):
+                return None
+    return None
+
+
+def user_fmu_cache() -> Path:
+    """$XDG_CACHE_HOME/armcosim/fmus/<version> (or ~/.cache/..., %LOCALAPPDATA%\\armcosim\\... on Windows)."""
+    if sys.platform == "win32" and os.environ.get("LOCALAPPDATA"):
+        base = Path(os.environ["LOCALAPPDATA"])
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "armcosim" / "fmus" / __version__
+
+
+def default_fmu_dir() -> Path:
+    """fmus/ of the checkout the current directory is in, else the per-user cache."""
+    root = checkout_root()
+    if root is None:
+        return user_fmu_cache()
+    return Path("fmus") if root == Path.cwd().resolve() else root / "fmus"
+
+
+def _value_text(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list):
+        return ",".join(_value_text(item) for item in value)
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def run_name(scenario_name: str, assignments: list[str]) -> str:
+    """The scenario's name, then `__KEY=VALUE` per overridden key in key order (the last value of a key
+    counts; `simulation.` is left out): paper__controller.variant=3__stop_time=5.0. Brackets of
+    names become `_` (q0[2] -> q0_2); a value with characters awkward in a file name is written as
+    a hash of it (record-0f16b7fd), and a name longer than 100 characters ends in a hash of all."""
+    values: dict[str, str] = {}
+    for assignment in assignments:
+        key, _, text = assignment.partition("=")
+        key = key.strip().removeprefix("simulation.")
+        values[key] = _value_text(parse_value(text.strip()))
+    if not values:
+        return scenario_name
+    parts = [scenario_name]
+    for key, value in sorted(values.items()):
+        item = re.sub(r"\[([^\]]*)\]", r"_\1", f"{key}={value}")
+        parts.append(item if not _SAFE.search(item) else f"{_SAFE.sub('-', key)}-{_digest(value)}")
+    name = "__".join(parts)
+    if len(name) <= _MAX_NAME:
+        return name
+    return f"{name[:_MAX_NAME - 9]}-{_digest(repr(sorted(values.items())))}"
+
+
+def _digest(text: str) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()[:8]
+
+
+#: What a run writes into its folder, removed before another run writes there.
+RUN_FILES = ("result.csv", "result.mat", "run.json")
+
+
+def clear_run_folder(folder: Path) -> list[Path]:
+    """Remove a previous run's files from `folder` (results, run.json, and, when run.json says the
+    folder is an armcosim run's, its PNG figures), so that it never mixes two runs; other files stay."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    removed = []
+    ours = (folder / "run.json").is_file() and '"armcosim run record' in (folder / "run.json").read_text()[:200]
+    for path in sorted(folder.iterdir()):
+        if path.is_file() and (path.name in RUN_FILES or (ours and path.suffix == ".png")):
+            path.unlink()
+            removed.append(path)
+    return removed
