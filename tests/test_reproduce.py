@@ -69,16 +69,24 @@ def test_table_is_measured_from_the_runs_and_printed(reproduction):
         rows = list(csv.reader(handle))
     header, body = rows[0], rows[1:]
     assert header[2] == "settling, band 0.02 rad (s)"        # the band is stated in the header
+    assert header[3] == "settled" and header[5] == "paper settled"
     assert [(int(r[0]), int(r[1])) for r in body] == [(v, j) for v in VARIANTS for j in (1, 2)]
-    for row in body:
+    for row in body:                       # numbers with every digit: equal to the measured values
         m = metrics[int(row[0])][int(row[1])]
-        assert float(row[4]) == pytest.approx(m.rmse, abs=5e-5)   # printed with 4 decimals
-        assert row[2] == (f">{STOP:g}" if math.isinf(m.settling_time) else f"{m.settling_time:.3f}")
-    paper = {(int(r[0]), int(r[1])): (r[3], r[5]) for r in body}
-    assert paper[(1, 1)] == ("1.20", "0.026") and paper[(2, 2)] == ("1.52", "0.040")   # Table 1 as printed
-    assert paper[(3, 2)] == (">10", "0.113") and paper[(4, 1)] == ("-", "-")             # C4 is not in Table 1
-    for row in body:                       # the terminal summary is the same table
-        assert any(line.split() == row for line in printed.splitlines()), row
+        assert float(row[6]) == m.rmse and float(row[8]) == m.rmse_after_transient
+        if math.isinf(m.settling_time):    # never settled: an empty cell, not a string in a numeric column
+            assert row[2] == "" and row[3] == "false"
+        else:
+            assert float(row[2]) == m.settling_time and row[3] == "true"
+    paper = {(int(r[0]), int(r[1])): (r[4], r[5], r[7]) for r in body}
+    assert paper[(1, 1)] == ("1.2", "true", "0.026") and paper[(2, 2)] == ("1.52", "true", "0.04")  # Table 1
+    assert paper[(3, 2)] == ("", "false", "0.113")        # Table 1 prints ">10": it never settles
+    assert paper[(4, 1)] == ("", "", "")                   # controller 4 is not in Table 1
+    table = (out / "table1.md").read_text()
+    for row in body:                       # the terminal summary is the table of table1.md
+        line = next(line for line in table.splitlines() if line.startswith(f"| {row[0]} | {row[1]} |"))
+        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        assert any(text.split() == cells for text in printed.splitlines()), cells
 
 
 def test_rmse_of_controller_1_below_2_below_3_on_both_joints(reproduction):

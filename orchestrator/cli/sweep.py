@@ -21,9 +21,12 @@ def command_sweep(args: argparse.Namespace) -> int:
         **vars(args), "scenario": spec.scenario, "overrides": spec.fixed_overrides() + args.overrides}))
     out_dir = args.out or Path("results") / spec.name
     outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress)
+    from armcosim.sweeps.summary import summary_table
+
     failed = [outcome for outcome in outcomes if not outcome.ok]
     print(f"{spec.name}: {len(outcomes)} runs of {base.name} ({base.stop_time - base.start_time:g} s at "
           f"{base.step_size:g} s), {len(outcomes) - len(failed)} ok, {len(failed)} failed; results in {out_dir}")
+    print(summary_table(spec, outcomes))
     for outcome in failed[:5]:
         print(f"  run {outcome.run.index} failed: {outcome.error}")
     if len(failed) > 5:

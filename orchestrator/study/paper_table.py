@@ -9,6 +9,7 @@ CSV, Markdown and plain text, so the terminal summary is the table of table1.md.
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -111,11 +112,31 @@ class Table1:
         return lines
 
     def write_csv(self, path: Path) -> Path:
-        """Same columns as the Markdown table; a settling time that never happens reads ">T"."""
+        """The Markdown table's measures as numbers for a spreadsheet or pandas, every digit: a cell with
+        no number is empty, and the "settled" columns say whether the joint settled (true/false; the
+        paper's empty for controller 4, which it does not show)."""
+        def number(value: float | str) -> str:
+            return "" if value in (NOT_IN_PAPER, "") or isinstance(value, str) and value.startswith(">") \
+                or isinstance(value, float) and not math.isfinite(value) else repr(float(value))
+
+        names = [name for name, _ in self.columns()]
+        units = [unit for _, unit in self.columns()]
+        headers = [f"{name} ({unit})" if unit else name for name, unit in zip(names, units)]
+        headers.insert(3, "settled")
+        headers.insert(5, "paper settled")
         with Path(path).open("w", newline="") as handle:
             writer = csv.writer(handle)
-            writer.writerow(self.headers())
-            writer.writerows(self.cells())
+            writer.writerow(headers)
+            for row in self.rows:
+                m = row.metrics
+                paper_settling, paper_rmse = row.paper()
+                writer.writerow([row.controller, row.joint, number(m.settling_time),
+                                 "true" if math.isfinite(m.settling_time) else "false",
+                                 number(paper_settling),
+                                 "" if paper_settling == NOT_IN_PAPER else
+                                 "false" if paper_settling.startswith(">") else "true",
+                                 number(m.rmse), number(paper_rmse), number(m.rmse_after_transient),
+                                 number(m.observer_error_rms), number(m.peak_torque), number(row.chattering)])
         return Path(path)
 
     def to_markdown(self) -> str:

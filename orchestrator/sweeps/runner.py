@@ -156,8 +156,10 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                                      f"within {WORKER_WAIT_SECONDS} s") from None
                 yield client
             return
+        # dashboard_address=None still binds the scheduler's HTTP server to :8787 and warns "Port 8787 is
+        # already in use" on stderr when another cluster holds it; port 0 takes any free port, silently.
         with LocalCluster(n_workers=workers or default_worker_count(), threads_per_worker=1, processes=True,
-                          dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                          dashboard_address=":0", silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
             yield client
     finally:
         dask_log.setLevel(level)
