@@ -49,11 +49,17 @@ def _write(tmp_path, text: str, name: str = "sweep.toml"):
     return path
 
 
-def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_dir, paper_scenario):
+def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_dir, paper_scenario, capsys):
     out = tmp_path / "out"
     code = main(["sweep", str(_write(tmp_path, SWEEP)), "--fmu-dir", str(fmu_dir), "--out", str(out),
                  "--workers", "2", "--save-results", "--no-progress"])
     assert code == 0
+    printed = capsys.readouterr()
+    # The summary per controller: 4 runs each, 2 of them failed; 1.2 s runs have no RMSE after 2 s.
+    table = {line.split()[0]: line.split()[1:] for line in printed.out.splitlines() if line.split()[:1] in (["1"], ["4"])}
+    assert table == {"1": ["4", "2", "n/a", "n/a", "n/a", "n/a"], "4": ["4", "2", "n/a", "n/a", "n/a", "n/a"]}
+    assert "n/a: runs that end by t = 2 s have no sample after the transient" in printed.out
+    assert "Port 8787" not in printed.err and "Warning" not in printed.err
     with (out / "runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert [int(row["run"]) for row in rows] == list(range(8))
