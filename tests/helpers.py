@@ -57,3 +57,16 @@ class SingleFmu:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def user_cache_with(fmu_dir: Path, cache: Path) -> Path:
+    """An $XDG_CACHE_HOME whose armcosim FMU folder links to the session's built FMUs, so that a
+    command run outside the checkout finds them up to date instead of building into ~/.cache."""
+    from armcosim import __version__
+
+    folder = cache / "armcosim" / "fmus" / __version__
+    folder.mkdir(parents=True, exist_ok=True)
+    for fmu in fmu_dir.glob("*.fmu"):
+        if not (folder / fmu.name).exists():
+            (folder / fmu.name).symlink_to(fmu)
+    return cache

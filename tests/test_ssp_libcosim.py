@@ -174,7 +174,8 @@ def test_other_tools_snippets_run(fmu_dir, tmp_path):
         (tmp_path / "fmus" / fmu.name).symlink_to(fmu)
     (tmp_path / "scenarios").symlink_to(ROOT / "scenarios")
     bin_dir = Path(sys.executable).parent                 # armcosim and fmpy live beside this Python
-    env = dict(os.environ, PATH=f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}")
+    env = dict(os.environ, PATH=f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}",
+               XDG_CACHE_HOME=str(tmp_path / "cache"))       # a snippet that builds must not touch ~/.cache
     snippets = _other_tools_snippets()
     assert [language for language, _ in snippets] == ["sh", "sh", "python", "python", "sh"]
     out = []
@@ -187,11 +188,16 @@ def test_other_tools_snippets_run(fmu_dir, tmp_path):
     assert out[1].startswith("paper: 1000 steps of 0.001 s, gauss-seidel")      # the SSP run by armcosim
     assert re.search(r"q1\(0\) = 0\.0, q1\(1 s\) = -?\d+\.\d+ rad, 1001 samples", out[2]), out[2]
     assert out[3].startswith("q(1 s) =")
+    assert not (tmp_path / "cache").exists()                  # --fmu-dir fmus: nothing built elsewhere
     with open(tmp_path / "controller_output.csv") as table:
         header, *rows = table.read().splitlines()
     assert header.split(",")[:3] == ['"time"', '"tau[1]"', '"tau[2]"'] and len(rows) == 1001
     # Joint 1 is held 0.1 rad below its reference: the controller pushes it up, so tau1 > 0.
     assert float(rows[-1].split(",")[1]) > 0
+    # The numbers the text quotes at 1 s, rounded to the unit as printed there (0.5).
+    tau1, d_hat1 = float(rows[-1].split(",")[1]), float(rows[-1].split(",")[5])
+    assert abs(tau1 - 3253) <= 0.5 and abs(d_hat1 + 592) <= 0.5
+    assert tau1 > 2 * float(rows[500].split(",")[1])              # and it keeps growing
 
 
 def test_other_tools_native_host_environment_resolves():

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from armcosim.cli.options import add_scenario_options, prepare_scenario
+from armcosim.cli.options import add_scenario_options, fmu_dir, prepare_scenario
 
 
 def command_export_ssp(args) -> int:
@@ -32,13 +32,28 @@ def command_describe(args: argparse.Namespace) -> int:
     from armcosim.master.scenario import ScenarioError
 
     if not args.fmu.is_file():
-        raise ScenarioError(f"FMU file {str(args.fmu)!r} not found")
+        args.fmu = _armcosim_fmu(args)
     try:
         description = read_model_description(str(args.fmu))
     except Exception as error:  # noqa: BLE001 - any unreadable file is reported, not raised
         raise ScenarioError(f"{args.fmu} is not a readable FMU: {error}") from None
     print(format_interface(description, args.fmu))
     return 0
+
+
+def _armcosim_fmu(args: argparse.Namespace) -> Path:
+    """An armcosim FMU given by name (TwoLinkArm or TwoLinkArm.fmu): the built one, built if missing."""
+    from armcosim.build.pythonfmu_build import ensure_built
+    from armcosim.build.recipes import RECIPES
+    from armcosim.master.names import did_you_mean
+    from armcosim.master.scenario import ScenarioError
+
+    name = args.fmu.name if args.fmu.suffix == ".fmu" else f"{args.fmu.name}.fmu"
+    if args.fmu.parent != Path(".") or name not in RECIPES:
+        raise ScenarioError(f"FMU file {str(args.fmu)!r} not found, and it names none of armcosim's FMUs "
+                            f"({', '.join(RECIPES)}){did_you_mean(name, RECIPES)}")
+    ((path, _),) = ensure_built(fmu_dir(args), [name])
+    return path
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -55,5 +70,9 @@ def register(commands: argparse._SubParsersAction) -> None:
         "describe", help="print an FMU's variables: causality, variability, unit, start value, range",
         description="Print an FMU's interface: every variable with its causality, variability, type, unit, "
                     "start value, allowed range [min, max] and description.")
-    parser.add_argument("fmu", type=Path, help="the FMU file, e.g. fmus/FoNftsmController.fmu")
+    parser.add_argument("fmu", type=Path, metavar="FMU",
+                        help="an FMU file, or the name of one of armcosim's (TwoLinkArm, FoNftsmController, "
+                             "SineTrajectory: the one in the FMU directory, built if missing)")
+    parser.add_argument("--fmu-dir", type=Path, default=None,
+                        help="where armcosim's FMUs are (default: as for `run`)")
     parser.set_defaults(handler=command_describe)

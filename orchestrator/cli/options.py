@@ -45,7 +45,7 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
                              "default: every step)")
     parser.add_argument("--format", choices=("csv", "mat"), default="csv",
                         help="result file: result.csv (default) or result.mat (MATLAB 5, compressed; "
-                             "needs scipy: pip install 'armcosim[mat]')")
+                             "needs scipy: pip install scipy)")
 
 
 def check_band(band: float) -> float:

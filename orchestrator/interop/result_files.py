@@ -41,7 +41,7 @@ def check_format_available(format: str) -> None:
             import scipy.io  # noqa: F401
         except ImportError:
             raise ScenarioError("--format mat writes MAT files with scipy, which is not installed: "
-                                "pip install 'armcosim[mat]'") from None
+                                "pip install scipy (or the extra: pip install 'armcosim[mat]')") from None
 
 
 def write_result(result: Result, path: Path | str) -> Path:
