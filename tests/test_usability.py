@@ -172,3 +172,17 @@ def test_mistyped_commands_and_options_get_suggestions(words, message, capsys):
     with pytest.raises(SystemExit) as stop:
         main(words)
     assert stop.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_fmu_folder_is_the_checkouts_inside_it_and_the_user_cache_elsewhere(tmp_path, monkeypatch):
+    from armcosim.locations import default_fmu_dir
+
+    from helpers import ROOT
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.chdir(ROOT)
+    assert default_fmu_dir() == Path("fmus")                      # `armcosim build` in the checkout, as before
+    monkeypatch.chdir(ROOT / "docs")
+    assert default_fmu_dir() == ROOT / "fmus"
+    monkeypatch.chdir(tmp_path)
+    assert default_fmu_dir() == tmp_path / "cache" / "armcosim" / "fmus" / armcosim.__version__

@@ -14,7 +14,7 @@ def command_export_ssp(args) -> int:
     scenario = prepare_scenario(args)
     master = Master(scenario)          # checks every parameter, type and connection against the FMUs
     descriptions = {name: instance.description for name, instance in master.instances.items()}
-    path = export_ssp(scenario, descriptions, args.output or args.fmu_dir / f"{scenario.name}.ssp")
+    path = export_ssp(scenario, descriptions, args.output or _default_ssp(args, scenario.name))
     print(f"wrote {path}: {len(scenario.instances)} components, {len(scenario.connections)} connections, "
           f"{sum(len(s.parameters) for s in scenario.instances.values())} parameter values, "
           f"{scenario.step_count} steps of {scenario.step_size:g} s")
@@ -22,6 +22,16 @@ def command_export_ssp(args) -> int:
         print(f"note: SSP 1.0 has no master algorithm; libcosim steps every FMU from the outputs of t_k, "
               f"which is `armcosim run --algorithm jacobi`, not this scenario's {scenario.algorithm}")
     return 0
+
+
+def _default_ssp(args: argparse.Namespace, name: str) -> Path:
+    """Beside the FMUs when they are the user's own folder (--fmu-dir, a checkout's fmus/), else in
+    the current directory: a package written into the per-user cache would be hard to find."""
+    from armcosim.locations import checkout_root
+
+    if args.fmu_dir is None and checkout_root() is None:
+        return Path(f"{name}.ssp")
+    return fmu_dir(args) / f"{name}.ssp"
 
 
 def command_describe(args: argparse.Namespace) -> int:
@@ -64,7 +74,8 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "and step size) and the FMUs under resources/. Runs in libcosim and Ecos.")
     add_scenario_options(parser)
     parser.add_argument("-o", "--output", type=Path, metavar="FILE.ssp",
-                        help="where to write the package (default: FMU_DIR/SCENARIO_NAME.ssp)")
+                        help="where to write the package (default: SCENARIO_NAME.ssp beside the FMUs in a checkout "
+                             "or with --fmu-dir, else in the current directory)")
     parser.set_defaults(handler=command_export_ssp)
     parser = commands.add_parser(
         "describe", help="print an FMU's variables: causality, variability, unit, start value, range",
