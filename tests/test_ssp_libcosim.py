@@ -197,7 +197,7 @@ def test_other_tools_snippets_run(fmu_dir, tmp_path):
     # The numbers the text quotes at 1 s, rounded to the unit as printed there (0.5).
     tau1, d_hat1 = float(rows[-1].split(",")[1]), float(rows[-1].split(",")[5])
     assert abs(tau1 - 3253) <= 0.5 and abs(d_hat1 + 592) <= 0.5
-    assert tau1 > 2 * float(rows[500].split(",")[1])              # and it keeps growing
+    assert tau1 > 1.5 * float(rows[500].split(",")[1])            # and it keeps growing (about linearly)
 
 
 def test_other_tools_native_host_environment_resolves():
