@@ -69,7 +69,8 @@ def test_table_is_measured_from_the_runs_and_printed(reproduction):
         rows = list(csv.reader(handle))
     header, body = rows[0], rows[1:]
     assert header[2] == "settling, band 0.02 rad (s)"        # the band is stated in the header
-    assert header[3] == "settled" and header[5] == "paper settled"
+    assert header[3:8] == ["settled", "paper settling (s)", "paper settled", "RMSE (rad)", "paper RMSE (rad)"]
+    assert len(set(header)) == len(header)                   # one name per column
     assert [(int(r[0]), int(r[1])) for r in body] == [(v, j) for v in VARIANTS for j in (1, 2)]
     for row in body:                       # numbers with every digit: equal to the measured values
         m = metrics[int(row[0])][int(row[1])]

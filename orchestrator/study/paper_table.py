@@ -122,6 +122,7 @@ class Table1:
         names = [name for name, _ in self.columns()]
         units = [unit for _, unit in self.columns()]
         headers = [f"{name} ({unit})" if unit else name for name, unit in zip(names, units)]
+        headers[3], headers[5] = "paper settling (s)", "paper RMSE (rad)"     # unique names for pandas
         headers.insert(3, "settled")
         headers.insert(5, "paper settled")
         with Path(path).open("w", newline="") as handle:
