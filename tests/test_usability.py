@@ -186,3 +186,17 @@ def test_fmu_folder_is_the_checkouts_inside_it_and_the_user_cache_elsewhere(tmp_
     assert default_fmu_dir() == ROOT / "fmus"
     monkeypatch.chdir(tmp_path)
     assert default_fmu_dir() == tmp_path / "cache" / "armcosim" / "fmus" / armcosim.__version__
+
+
+def test_a_failed_run_replaces_the_previous_run_and_keeps_its_last_good_point(tmp_path, fmu_dir, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    common = ["--stop", "1.2", "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--out", "run"]
+    assert main(["run", *common]) == 0
+    # A 1e5 N.m offset makes the plant's state diverge within a few steps (tests/test_sweep.py).
+    assert main(["run", *common, "--set", "plant.disturbance_offset[2]=1e5", "--output-interval", "0.01"]) == 1
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["result.csv", "run.json"]   # no old figures
+    partial = read_csv(tmp_path / "run" / "result.csv")
+    outcome = json.loads((tmp_path / "run" / "run.json").read_text())["outcome"]
+    assert outcome["status"] == "partial" and 0 < outcome["last_time"] < 0.01
+    # Row 0 of the 0.01 s grid, then the last good communication point, which lies between two rows.
+    assert partial.times.tolist() == [0.0, outcome["last_time"]]
