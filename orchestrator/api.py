@@ -64,15 +64,19 @@ class RunResult:
         return f"<armcosim result of {what}: {len(self.names)} signals, {len(self)} rows, {span}>"
 
     def metrics(self, band: float = 0.02) -> "list[JointMetrics]":
-        """Per joint: RMSE, RMSE after 2 s, settling time into `band` (inf: never), peak |tau|, and the
-        observer's error RMS after 1 s. NaN where the run has no sample after 2 s (or 1 s): see
+        """Per joint the scenario's [tracking] names (a loaded result: the paper scenario's signals): RMSE,
+        RMSE after 2 s, settling time into `band` (inf: never), peak |tau|, and the observer's error RMS
+        after 1 s. NaN where the run has no sample after 2 s (or 1 s): see
         metrics_table(), which says so."""
-        from armcosim.cli.options import check_band
-        from armcosim.study.metrics import joint_metrics
+        from armcosim.cli.options import check_band, tracked_joints
+        from armcosim.study.metrics import PAPER_JOINTS, joint_metrics
 
         check_band(band)
+        joints = tracked_joints(self.scenario) if self.scenario is not None else PAPER_JOINTS
+        if not joints:
+            raise KeyError("no tracking metrics: the scenario names no tracked signals ([tracking] joints)")
         try:
-            return joint_metrics(self.result, band=band)
+            return joint_metrics(self.result, band=band, joints=joints)
         except KeyError as missing:
             raise KeyError(f"no tracking metrics: {missing.args[0]}") from None
 

@@ -9,7 +9,8 @@ from pathlib import Path
 
 from armcosim import __version__
 from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_output_options,
-                                  add_scenario_options, check_band, fmu_dir, overrides, prepare_scenario)
+                                  add_scenario_options, check_band, fmu_dir, overrides, prepare_scenario,
+                                  tracked_joints)
 from armcosim.cli.suggest import SuggestingParser, unrecognized_message
 
 #: Modules that each add subcommands through register(commands: argparse._SubParsersAction).
@@ -75,7 +76,7 @@ def command_run(args: argparse.Namespace) -> int:
     path = write_result(result, result_path)
     write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result, None,
                                                       result_path.name))
-    from armcosim.study.metrics import TrackedJoint, joint_metrics, metrics_table
+    from armcosim.study.metrics import joint_metrics, metrics_table
 
     every = f", a row every {scenario.output_interval:g} s" if scenario.output_interval else ""
     print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}"
@@ -85,8 +86,7 @@ def command_run(args: argparse.Namespace) -> int:
     if not scenario.tracking:
         print("no tracking table: the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)")
         return 0
-    joints = tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
-                   for joint in scenario.tracking)
+    joints = tracked_joints(scenario)
     try:
         metrics = joint_metrics(result, band=args.band, joints=joints)
     except (KeyError, ValueError) as missing:      # ValueError: a sampled_error that is no sample of the error

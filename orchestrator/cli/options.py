@@ -104,3 +104,11 @@ def prepare_scenario(args: argparse.Namespace):
             if rebuilt:
                 print(f"built {path}", file=sys.stderr)
     return scenario
+
+
+def tracked_joints(scenario) -> tuple:
+    """The scenario's [tracking] joints as study.metrics.TrackedJoint, connected inputs named by their source."""
+    from armcosim.study.metrics import TrackedJoint
+
+    return tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
+                 for joint in scenario.tracking)
