@@ -92,7 +92,7 @@ def test_python_api_result_equals_the_csv_it_writes(tmp_path, fmu_dir, monkeypat
     assert np.array_equal(loaded["controller.tau[2]"], result["controller.tau[2]"])
     metrics = result.metrics()
     assert [m.joint for m in metrics] == [1, 2] and np.isnan(metrics[0].rmse_after_transient)   # no t > 2 s
-    assert "n/a: RMSE t>2s needs samples after t = 2 s; the run ends at t = 0.2 s" in result.metrics_table()
+    assert "n/a: RMSE t>2s: needs samples after t = 2 s; the run ends at t = 0.2 s" in result.metrics_table()
     assert result.plot(["plant.q*"], file=tmp_path / "q.png") is not None and (tmp_path / "q.png").stat().st_size
     with pytest.raises(KeyError, match="did you mean 'plant.q.1.'"):
         result["plant.qq[1]"]
