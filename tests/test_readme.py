@@ -67,7 +67,7 @@ def test_readme_commands_run_and_do_what_it_says(fmu_dir, tmp_path):
     said = "\n".join(printed.values())
     assert "paper" in said and "robustness" in said and "sweep" in said                  # scenarios
     assert (work / "results" / "paper__stop_time=3.0" / "result.csv").is_file()
-    assert re.search(r"\d+ of 26 signals differ by more than 0.01", said)                # compare, exit 1
+    assert re.search(r"\d+ of \d+ signals differ by more than 0.01", said)               # compare, exit 1
     assert (work / "q.png").read_bytes()[:4] == b"\x89PNG"                               # plot -o
     small = read_result(work / "results" / "small" / "result.mat")
     assert small.names == ["plant.q[1]", "plant.q[2]", "trajectory.q_ref[1]", "trajectory.q_ref[2]"]

@@ -96,7 +96,7 @@ def test_python_api_result_equals_the_csv_it_writes(tmp_path, fmu_dir, monkeypat
     assert result.plot(["plant.q*"], file=tmp_path / "q.png") is not None and (tmp_path / "q.png").stat().st_size
     with pytest.raises(KeyError, match="did you mean 'plant.q.1.'"):
         result["plant.qq[1]"]
-    with pytest.raises(armcosim.ScenarioError, match=r"allowed range \[0, 1\)"):
+    with pytest.raises(armcosim.ScenarioError, match=r"allowed range \(-1, 1\)"):
         armcosim.run(set={"plant.model_error": 2.0}, stop=STOP, fmu_dir=fmu_dir, build=False)
 
 
