@@ -134,18 +134,20 @@ def _digest(text: str) -> str:
 
 #: What a run writes into its folder, removed before another run writes there.
 RUN_FILES = ("result.csv", "result.mat", "run.json")
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def clear_run_folder(folder: Path) -> list[Path]:
     """Remove a previous run's files from `folder` (results, run.json, and, when run.json says the
-    folder is an armcosim run's, its PNG figures), so that it never mixes two runs; other files stay."""
+    folder is an armcosim run's, its figures: PNG, PDF, SVG), so that it never mixes two runs; other
+    files stay."""
     folder = Path(folder)
     if not folder.is_dir():
         return []
     removed = []
     ours = (folder / "run.json").is_file() and '"armcosim run record' in (folder / "run.json").read_text()[:200]
     for path in sorted(folder.iterdir()):
-        if path.is_file() and (path.name in RUN_FILES or (ours and path.suffix == ".png")):
+        if path.is_file() and (path.name in RUN_FILES or (ours and path.suffix in FIGURE_SUFFIXES)):
             path.unlink()
             removed.append(path)
     return removed

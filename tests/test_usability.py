@@ -57,7 +57,7 @@ def test_run_names_tell_overrides_apart_and_a_folder_never_mixes_two_runs(tmp_pa
     monkeypatch.chdir(tmp_path)
     common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
     assert main(["run", *common, "--out", "mine"]) == 0
-    assert len(list((tmp_path / "mine").glob("*.png"))) == 4
+    assert len(list((tmp_path / "mine").glob("*.png"))) == 4 and len(list((tmp_path / "mine").glob("*.pdf"))) == 4
     (tmp_path / "mine" / "notes.txt").write_text("mine")
     # The second run in the same folder records no tracking signals, so it draws no figures:
     # the first run's figures must be gone, the user's own file stays.

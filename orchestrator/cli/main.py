@@ -131,7 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run a scenario and write result.csv, a table and figures",
                               description="Run a scenario (default: paper, the paper's Section V with controller "
                                           "1), print RMSE, settling time, peak torque and observer error per "
-                                          "joint, and write the result file, run.json and PNG figures into "
+                                          "joint, and write the result file, run.json and figures (PNG, PDF) into "
                                           "results/RUN_NAME/ (the scenario's name and its overrides).")
     add_scenario_options(run)
     add_output_options(run)
