@@ -49,6 +49,9 @@ def write_result(result: Result, path: Path | str) -> Path:
     path = Path(path)
     if path.suffix == ".mat":
         check_format_available("mat")
+        if result.text_names:          # MAT's values matrix holds numbers: a String column would be its codes
+            raise ScenarioError(f"{path}: String signals ({', '.join(sorted(result.text_names))}) cannot go into "
+                                "the MAT file's number matrix; record them in CSV (--format csv)")
         from scipy.io import savemat
 
         path.parent.mkdir(parents=True, exist_ok=True)
