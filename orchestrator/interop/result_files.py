@@ -4,7 +4,7 @@
   (armcosim.master.result.Result.write_csv).
 - MAT (`--format mat`, needs scipy): a MATLAB 5 file, compressed, holding `time` (N x 1), `values`
   (N x M, one column per signal) and `names` (a cell array of the M names). MATLAB, Octave and
-  scipy.io.loadmat read it; a third of the CSV's size (1.75 MB against 5.4 MB for the paper's 10 s).
+  scipy.io.loadmat read it; a third of the CSV's size (2.0 MB against 6.2 MB for the paper's 10 s).
 Reading accepts a file or a run folder (results/paper/ -> its result.csv or result.mat). A CSV's
 time column is the one named time (any case), else the first; names may be quoted ("plant.q[1]");
 True/False cells read as 1/0.
