@@ -44,13 +44,12 @@ class FoNftsmController(ArmcosimSlave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.inputs = {name: [0.0, 0.0] for name, _, _ in _INPUTS}
         self.law: FoNftsmLaw | None = None
         self.sample_period: float | None = None
         self.output = initial_output(ControllerGains())
         self.register_parameters(CONTROLLER_PARAMETERS + ARM_PARAMETERS)
-        for name, unit, description in _INPUTS:
-            self.register_inputs(name, self.inputs[name], unit, description)
+        #: input name -> where its two values live in self.input_values (q, dq, q_ref, dq_ref, ddq_ref)
+        self.inputs = {name: self.register_inputs(name, 2, unit, description) for name, unit, description in _INPUTS}
         for name, _, unit, description in _OUTPUTS:
             self.register_outputs(name, 2, unit, description, sampled=True)   # held between samples
 
@@ -74,12 +73,13 @@ class FoNftsmController(ArmcosimSlave):
                 *o.b3_hat, *o.observer_sliding_variable]
 
     def model_state(self) -> dict:
-        return {"inputs": self.inputs, "sample_period": self.sample_period, "output": asdict(self.output),
+        return {"inputs": {name: self.input_values[part] for name, part in self.inputs.items()},
+                "sample_period": self.sample_period, "output": asdict(self.output),
                 "law": None if self.law is None else self.law.state()}
 
     def restore_model_state(self, state: dict) -> None:
         for name, values in state["inputs"].items():
-            self.inputs[name][:] = values          # in place: the registered setters hold these lists
+            self.input_values[self.inputs[name]] = values     # in place: the registered getters hold this list
         self.sample_period = state["sample_period"]
         self.output = ControlOutput(**{key: tuple(value) for key, value in state["output"].items()})
         if state["law"] is not None:
@@ -101,12 +101,11 @@ class FoNftsmController(ArmcosimSlave):
         elif abs(step_size - self.sample_period) > 1e-9 * self.sample_period:
             return (f"the communication step changed from {self.sample_period!r} to {step_size!r}; the "
                     "fractional derivative and the observer need a fixed sample period")
-        for name, values in self.inputs.items():
-            if not all_finite(values):
-                return f"input {name} = {values!r} is not finite"
-        i = self.inputs
-        output = self.law.step(step_size, tuple(i["q"]), tuple(i["dq"]), tuple(i["q_ref"]),
-                               tuple(i["dq_ref"]), tuple(i["ddq_ref"]))
+        x = self.input_values                   # q, dq, q_ref, dq_ref, ddq_ref: two values each
+        if not all_finite(x):
+            name, part = next((name, part) for name, part in self.inputs.items() if not all_finite(x[part]))
+            return f"input {name} = {x[part]!r} is not finite"
+        output = self.law.step(step_size, (x[0], x[1]), (x[2], x[3]), (x[4], x[5]), (x[6], x[7]), (x[8], x[9]))
         produced = output.torque + output.disturbance_estimate + output.k1_hat + output.k3_hat + output.b3_hat
         if not all_finite(produced) or max(map(abs, produced)) > DIVERGENCE_LIMIT:
             return f"the control law diverged: tau = {output.torque!r}, d_hat = {output.disturbance_estimate!r}"

@@ -48,9 +48,11 @@ class ArmcosimSlave(Fmi2Slave):
         self.failed = False          # set once a fatal problem was logged; every later step refuses
         self.start_time = 0.0
         # The fast paths of get_real / set_real (see there): value reference -> zero-argument
-        # getter of a Real variable, and value reference -> (list, index) of a Real input.
+        # getter of a Real variable, and value reference -> position of a Real input in input_values.
         self._real_getters: dict[int, Callable[[], float]] = {}
-        self._input_slots: dict[int, tuple[list[float], int]] = {}
+        self.input_values: list[float] = []      # every Real input's value, in declared order
+        self._input_positions: dict[int, int] = {}
+        self._input_vrs: list[int] = []          # the inputs' value references, in declared order
         self._output_vrs: list[int] = []         # the outputs' value references, in declared order
         self._dependencies: dict[str, tuple[str, ...]] = {}   # output -> inputs it depends on directly
 
@@ -80,16 +82,24 @@ class ArmcosimSlave(Fmi2Slave):
                 attributes["max"] = _declared_bound(spec.maximum, spec.maximum_open, -math.inf, spec.integer)
             self._attributes[spec.name] = attributes
 
-    def register_inputs(self, base: str, values: list[float], unit: str, description: str) -> None:
-        """Declare base[1] .. base[n] as continuous Real inputs stored in the list `values`."""
-        for index in range(len(values)):
+    def register_inputs(self, base: str, count: int, unit: str, description: str) -> slice:
+        """Declare base[1] .. base[count] as the next continuous Real inputs (start 0) of input_values.
+
+        Returns where their values live: self.input_values[returned slice].
+        """
+        first = len(self.input_values)
+        for index in range(count):
+            position = len(self.input_values)
+            self.input_values.append(0.0)
             variable = Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.input,
                 variability=Fmi2Variability.continuous, description=f"{description} (joint {index + 1})",
-                getter=partial(values.__getitem__, index),
-                setter=lambda value, i=index: self._set_input(values, i, value))
+                getter=partial(self.input_values.__getitem__, position),
+                setter=lambda value, i=position: self._set_input(i, value))
             self._register_element(unit=unit, variable=variable)
-            self._input_slots[variable.value_reference] = (values, index)
+            self._input_positions[variable.value_reference] = position
+            self._input_vrs.append(variable.value_reference)
+        return slice(first, len(self.input_values))
 
     def register_outputs(self, base: str, count: int, unit: str, description: str,
                          depends_on: tuple[str, ...] = (), sampled: bool = False) -> None:
@@ -120,7 +130,8 @@ class ArmcosimSlave(Fmi2Slave):
 
     # ----- value exchange: the calls a master makes every step ---------------------------------
     # pythonfmu's get_real / set_real look up each variable, check its type and call its getter or
-    # setter one value at a time. These take the same values through tables built at registration.
+    # setter one value at a time. These take the same values through tables built at registration;
+    # a master setting every input in declared order (armcosim's does, every step) gets one slice copy.
     # Any value reference outside the tables (not a Real, unknown, or a parameter being set) goes
     # to pythonfmu's own method, which sets what it can and raises its TypeError naming the value
     # reference, as before. A master reading all outputs in declared order (armcosim's does, every
@@ -135,14 +146,19 @@ class ArmcosimSlave(Fmi2Slave):
             return super().get_real(vrs)
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
-        slots = self._input_slots
+        if vrs == self._input_vrs:            # every input in declared order: one slice copy
+            self.input_values[:] = values
+            self.inputs_changed()
+            return
+        positions = self._input_positions
         try:
-            targets = [slots[vr] for vr in vrs]
+            targets = [positions[vr] for vr in vrs]
         except KeyError:                      # parameters (their setters check) or a wrong reference
             super().set_real(vrs, values)
             return
-        for (stored, index), value in zip(targets, values):
-            stored[index] = value
+        stored = self.input_values
+        for position, value in zip(targets, values):
+            stored[position] = value
         self.inputs_changed()
 
     def _set_parameter(self, name: str, value: float) -> None:
@@ -153,8 +169,8 @@ class ArmcosimSlave(Fmi2Slave):
             return
         self.parameter_values[name] = value
 
-    def _set_input(self, values: list[float], index: int, value: float) -> None:
-        values[index] = value
+    def _set_input(self, position: int, value: float) -> None:
+        self.input_values[position] = value
         self.inputs_changed()
 
     def inputs_changed(self) -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from ..arm_model.dynamics import (
     ArmParameters,
@@ -45,15 +46,11 @@ class Manipulator:
         ExternalDisturbance.torque and the 2x2 solve of solve_symmetric: the same floating-point
         operations in the same order, so the result is bit-identical to composing those functions
         (tests/test_fast_paths.py checks it), with the parameter products formed once and no tuples
-        or calls but the trigonometry. RK4 evaluates it 16 times per communication step.
+        or calls but the trigonometry. RK4 evaluates it 4 times per sub-step.
         """
-        arm, disturbance = self.arm, self.disturbance
-        keep = 1.0 - self.model_error
+        (keep, p2, p3, p1_p2, twice_p3, p4_g, p5_g, offset1, offset2, amplitude1, amplitude2,
+         omega1, omega2) = self._acceleration_constants
         tau1, tau2 = tau
-        p2, p3, p1_p2, twice_p3 = arm.p2, arm.p3, arm.p1 + arm.p2, 2.0 * arm.p3
-        p4_g, p5_g = arm.p4 * arm.g, arm.p5 * arm.g
-        (offset1, offset2), (amplitude1, amplitude2) = disturbance.offset, disturbance.amplitude
-        omega1, omega2 = 2.0 * math.pi * disturbance.frequency[0], 2.0 * math.pi * disturbance.frequency[1]
         cos, sin = math.cos, math.sin
 
         def acceleration(t: float, q1: float, q2: float, dq1: float, dq2: float) -> Vector2:
@@ -68,6 +65,14 @@ class Manipulator:
             return ((p2 * rhs1 - m12 * rhs2) / det, (m11 * rhs2 - m12 * rhs1) / det)
 
         return acceleration
+
+    @cached_property
+    def _acceleration_constants(self) -> tuple[float, ...]:
+        """The parameter products of held_torque_acceleration, formed once per model (it is built every step)."""
+        arm, disturbance = self.arm, self.disturbance
+        return (1.0 - self.model_error, arm.p2, arm.p3, arm.p1 + arm.p2, 2.0 * arm.p3, arm.p4 * arm.g,
+                arm.p5 * arm.g, *disturbance.offset, *disturbance.amplitude,
+                2.0 * math.pi * disturbance.frequency[0], 2.0 * math.pi * disturbance.frequency[1])
 
     def state_derivative(self, t: float, state: tuple[float, ...], tau: Vector2) -> tuple[float, ...]:
         """d/dt (q1, q2, dq1, dq2) for the torque tau held constant."""

@@ -21,14 +21,15 @@ class TwoLinkArm(ArmcosimSlave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.tau = [0.0, 0.0]
         self.state = (0.0, 0.0, 0.0, 0.0)        # q1, q2, dq1, dq2
         self.time = 0.0
         self.model = None
+        self.substeps = 1
         self._feedthrough = None                 # (ddq, d) for the current state and tau
-        self._held = None                        # (tau, the model's acceleration for tau held)
+        self._held = None                        # the model's acceleration for the torque now held
         self.register_parameters(PLANT_PARAMETERS)
-        self.register_inputs("tau", self.tau, "N.m", "Joint torque")
+        self.tau = self.input_values             # tau[1], tau[2]: the only inputs
+        self.register_inputs("tau", 2, "N.m", "Joint torque")
         self.register_outputs("q", 2, "rad", "Joint angle")
         self.register_outputs("dq", 2, "rad/s", "Joint velocity")
         torque = ("tau[1]", "tau[2]")          # ddq and d feed the applied torque through (both joints)
@@ -42,6 +43,7 @@ class TwoLinkArm(ArmcosimSlave):
         if problems:
             return problems
         self.model = manipulator_from_values(values)
+        self.substeps = int(values["substeps"])
         self._held = None
         problems = self.model.arm.problems()
         self.state = (float(values["q0[1]"]), float(values["q0[2]"]),
@@ -52,15 +54,16 @@ class TwoLinkArm(ArmcosimSlave):
 
     def inputs_changed(self) -> None:
         self._feedthrough = None
+        self._held = None
 
     def model_state(self) -> dict:
         return {"tau": list(self.tau), "state": list(self.state), "time": self.time}
 
     def restore_model_state(self, state: dict) -> None:
-        self.tau[:] = state["tau"]                # in place: the registered setters hold this list
+        self.tau[:] = state["tau"]                # in place: the registered getters hold this list
         self.state = tuple(state["state"])
         self.time = state["time"]
-        self._feedthrough = None
+        self.inputs_changed()
 
     def output_values(self) -> list[float]:
         ddq, d = self._accelerations()
@@ -83,18 +86,16 @@ class TwoLinkArm(ArmcosimSlave):
 
     def _held_acceleration(self):
         """The model's acceleration for the torque now held; built once per torque (step and feedthrough share it)."""
-        tau = (self.tau[0], self.tau[1])
-        if self._held is None or self._held[0] != tau:
-            self._held = (tau, self.model.held_torque_acceleration(tau))
-        return self._held[1]
+        if self._held is None:
+            self._held = self.model.held_torque_acceleration((self.tau[0], self.tau[1]))
+        return self._held
 
     def step(self, current_time: float, step_size: float) -> str | None:
         if abs(current_time - self.time) > 1e-9 * max(1.0, abs(self.time)):
             return f"the plant is at t = {self.time!r}, not at the requested t = {current_time!r}"
         if not all_finite(self.tau):
             return f"torque input tau = {self.tau!r} is not finite"
-        state = integrate_two_joints(self._held_acceleration(), current_time, self.state, step_size,
-                                     int(self.parameter_values["substeps"]))
+        state = integrate_two_joints(self._held_acceleration(), current_time, self.state, step_size, self.substeps)
         if not all_finite(state) or max(map(abs, state)) > DIVERGENCE_LIMIT:
             return f"the state diverged to (q, dq) = {state!r}"
         self.state = state
