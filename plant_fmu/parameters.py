@@ -23,7 +23,9 @@ PLANT_PARAMETERS: tuple[ParameterSpec, ...] = ARM_PARAMETERS + (
                   unit="Hz", minimum=0.0),
     *vector_specs("q0", 2, (0.0, 0.0), "Initial joint angle", unit="rad"),
     *vector_specs("dq0", 2, (0.0, 0.0), "Initial joint velocity", unit="rad/s"),
-    ParameterSpec("substeps", 4, "RK4 sub-steps per communication step (torque held)",
+    # Default 1: within 3e-14 rad of DOP853 per 1 ms step of the paper scenario, and closed-loop
+    # results as close to 16 sub-steps as 4 are (benchmarks/substeps_study.py, docs/performance.md).
+    ParameterSpec("substeps", 1, "RK4 sub-steps per communication step (torque held)",
                   minimum=1, maximum=100_000, integer=True),
 )
 

@@ -171,10 +171,11 @@ RUN_FAILURES = {
         ["--set", "trajectory.amplitude[1]=1e308", "--stop", "0.05"], "'controller' (FoNftsmController.fmu)", 0.0,
         "input dq_ref = [inf, 1.8369701987210297e-16] is not finite"),
     # eta1 = 1e12 lets k1_hat explode after the first sample; the torque of the second sample is
-    # still below the controller's limit but drives the plant's RK4 stages to overflow.
+    # still below the controller's limit but throws the plant far past its divergence limit (1e6)
+    # within one step (to ~1e10 rad/s with one RK4 sub-step; with 4 the stages overflow to nan).
     "plant state diverges": (
         ["--set", "controller.eta1=1e12", "--stop", "0.05"], "'plant' (TwoLinkArm.fmu)", 0.001,
-        "the state diverged to (q, dq) = (nan, nan, nan, nan)"),
+        "the state diverged to (q, dq) = ("),
     "control law diverges": (
         ["--set", "controller.k3_hat0=1e13", "--set", "plant.q0[1]=0.5", "--stop", "0.05"],
         "'controller' (FoNftsmController.fmu)", 0.0, "the control law diverged"),
