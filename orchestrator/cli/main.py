@@ -28,13 +28,26 @@ def command_build(args: argparse.Namespace) -> int:
 
 
 def command_run(args: argparse.Namespace) -> int:
-    from armcosim.master.cosimulation import CoSimulationError, Master
-    from armcosim.master.progress import run_with_progress
-    from armcosim.master.run_record import run_record, write_run_record
+    from armcosim.master.cosimulation import Master
+    from armcosim.study.figure_process import FigureProcess
 
     scenario = prepare_scenario(args)
     out_dir = args.out or Path("results") / scenario.name
     master = Master(scenario)
+    figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
+    try:
+        return _run_and_report(args, scenario, master, out_dir, figures)
+    finally:
+        figures.close()
+
+
+def _run_and_report(args: argparse.Namespace, scenario, master, out_dir: Path, figures) -> int:
+    """Run, write result.csv and run.json, print the table; the figures come from `figures`."""
+    from armcosim.master.cosimulation import CoSimulationError
+    from armcosim.master.progress import run_with_progress
+    from armcosim.master.run_record import run_record, write_run_record
+    from armcosim.study.metrics import TrackedJoint, joint_metrics, metrics_table
+
     try:
         result = run_with_progress(master, args.progress, scenario.name)
     except CoSimulationError as error:
@@ -48,32 +61,34 @@ def command_run(args: argparse.Namespace) -> int:
         print(f"error: {error}\n{kept}; run record in {record}", file=sys.stderr)
         # An FMU that refused its parameters at initialisation is bad input, refused before any step.
         return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
+    no_table, metrics, joints = None, None, ()
+    if not scenario.tracking:
+        no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
+    else:
+        joints = tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
+                       for joint in scenario.tracking)
+        try:
+            metrics = joint_metrics(result, band=args.band, joints=joints)
+        except (KeyError, ValueError) as missing:  # ValueError: a sampled_error that is no sample of the error
+            no_table = str(missing)
+    if metrics is not None:
+        figures.draw(result, out_dir, joints=joints)      # drawn there while result.csv is written here
     path = result.write_csv(out_dir / "result.csv")
     write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result))
-    from armcosim.study.figures import write_figures          # matplotlib: only once there is something to draw
-    from armcosim.study.metrics import TrackedJoint, joint_metrics, metrics_table
-
     print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}; "
           f"results in {path}")
     if result.terminated:
         print(f"{result.ended_by}: {result.rows} rows, up to t = {result.times[-1]:.9g} s")
-    if not scenario.tracking:
-        print("no tracking table: the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)")
-        return 0
-    joints = tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
-                   for joint in scenario.tracking)
-    try:
-        metrics = joint_metrics(result, band=args.band, joints=joints)
-    except (KeyError, ValueError) as missing:      # ValueError: a sampled_error that is no sample of the error
-        print(f"no tracking table: {missing}")
+    if metrics is None:
+        print(f"no tracking table: {no_table}")
         return 0
     print(metrics_table(metrics, scenario.stop_time, args.band))
     try:
-        figures = write_figures(result, out_dir, joints=joints)
+        drawn = figures.wait()
     except KeyError as missing:        # the figures draw the reference, measurement, torque and observer
         print(f"no figures: {missing}")
-        figures = []
-    for figure in figures:
+        drawn = []
+    for figure in drawn:
         print(f"figure: {figure}")
     return 0
 
