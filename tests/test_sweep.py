@@ -90,6 +90,40 @@ def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_d
     assert (out / "rmse_distribution.png").stat().st_size > 0
 
 
+def test_a_master_kept_loaded_reruns_bit_for_bit_as_a_fresh_one(paper_scenario):
+    # What a sweep worker does between its runs: fmi2Reset and the next run's parameters. A value
+    # set in one run and absent from the next returns to the FMU's default (model_error 0.1), and
+    # a run that fails mid-way frees the instances, so the next one loads them again.
+    import dataclasses
+
+    short = paper_scenario.with_overrides(["simulation.stop_time=0.3"])
+    plant = short.instances["plant"]
+    without_model_error = dataclasses.replace(short, instances={
+        **short.instances, "plant": dataclasses.replace(plant, parameters={
+            k: v for k, v in plant.parameters.items() if k != "model_error"})})
+    runs = [short.with_overrides(["controller.variant=3", "plant.model_error=0.3"]), without_model_error,
+            short.with_overrides(["plant.disturbance_offset[1]=1e5"]),       # diverges: frees the FMUs
+            short.with_overrides(["controller.variant=2", "simulation.stop_time=0.2"])]
+    master = Master(short, keep_loaded=True)
+    try:
+        master.run()
+        for scenario in runs:
+            master.reuse_for(scenario)
+            try:
+                again = master.run().values
+            except Exception as error:  # noqa: BLE001 - the diverging run fails in both
+                again = type(error).__name__
+            try:
+                fresh = Master(scenario).run().values
+            except Exception as error:  # noqa: BLE001
+                fresh = type(error).__name__
+            assert type(again) is type(fresh) and np.array_equal(again, fresh)
+        assert all(instance.instantiated for instance in master.instances.values())
+    finally:
+        master.close()
+    assert not any(instance.instantiated for instance in master.instances.values())
+
+
 def test_draws_depend_only_on_seed_and_sample(tmp_path):
     text = SWEEP.replace("seed = 11", "seed = 11\nsamples = 3")
     runs = load_sweep(_write(tmp_path, text)).runs()

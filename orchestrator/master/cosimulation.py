@@ -136,11 +136,18 @@ class _Instance:
 
 
 class Master:
-    """Prepare with the scenario (all checks happen here), then run() once."""
+    """Prepare with the scenario (all checks happen here), then run().
 
-    def __init__(self, scenario: Scenario) -> None:
+    With keep_loaded, the FMUs stay extracted and instantiated after a successful run, and the next
+    run() (of the same scenario, or of another one over the same FMU files given with reuse_for())
+    starts each instance again with fmi2Reset instead of loading it; close() frees them. A failed
+    run always frees every instance.
+    """
+
+    def __init__(self, scenario: Scenario, keep_loaded: bool = False) -> None:
         scenario.check()
         self.scenario = scenario
+        self.keep_loaded = keep_loaded
         self.instances: dict[str, _Instance] = {}
         for name, spec in scenario.instances.items():
             if not spec.fmu.is_file():
@@ -198,6 +205,28 @@ class Master:
             if t_var.type != s_var.type:        # every FMI 2.0 type can be exchanged
                 raise ScenarioError(f"{where}: cannot connect a {s_var.type} output to a {t_var.type} input")
 
+    def reuse_for(self, scenario: Scenario) -> None:
+        """Take `scenario` for the next run: the same instances of the same FMU files, any parameters,
+        times and step. Checked as in the constructor (ScenarioError), without reading the FMUs again."""
+        scenario.check()
+        same_fmus = {name: spec.fmu for name, spec in scenario.instances.items()} == \
+            {name: instance.path for name, instance in self.instances.items()}
+        if not same_fmus:
+            raise ValueError("reuse_for needs the same instances of the same FMU files")
+        previous = self.scenario
+        self.scenario = scenario
+        try:
+            self._check_parameters()
+            self.record_names = self._record_names()
+            self._check_connections()
+        except ScenarioError:
+            self.scenario = previous
+            raise
+
+    def close(self) -> None:
+        """Free every instance kept loaded (keep_loaded); a Master closed so loads again if run."""
+        self._release()
+
     def parameters_used(self) -> dict[str, dict[str, object]]:
         """Per instance initialised in the last run, every parameter value the FMU reported."""
         return {name: dict(instance.parameter_values) for name, instance in self.instances.items()
@@ -222,6 +251,7 @@ class Master:
         # What failed is told by `what`, `instance` and `t` as they stand when an exception leaves
         # the try block: the loops below keep them current without any bookkeeping per step.
         what, instance, t = "set-up", order[0], scenario.start_time
+        completed = False
         try:
             for instance in order:
                 self._instantiate(instance, exchanged, strings)
@@ -256,6 +286,7 @@ class Master:
                 result.rows = k + 2
                 if progress is not None and (k + 1) % chunk == 0:
                     progress(chunk)
+            completed = True
         except _TerminationRequest:
             end = _record_last_successful_time(instance, result, current, exchanged, t)
             result.ended_by = f"terminated by FMU {instance.name!r} at t = {end:.9g} s"
@@ -269,7 +300,8 @@ class Master:
                 f"FMU {instance.name!r} ({instance.path.name}) failed in {what} at t = {t:.9g} s: {cause}",
                 instance.name, t, result, what) from error
         finally:
-            self._release()
+            if not (completed and self.keep_loaded):
+                self._release()
         return result
 
     def _type_of(self, ref: str) -> str:
@@ -298,14 +330,20 @@ class Master:
         return names
 
     def _instantiate(self, instance: _Instance, exchanged: list[str], strings: StringTable) -> None:
-        description = instance.description
-        instance.unzip_dir = extract(str(instance.path), unzipdir=tempfile.mkdtemp(prefix="armcosim_"))
-        instance.fmu = FMU2Slave(guid=description.guid, unzipDirectory=instance.unzip_dir,
-                                 modelIdentifier=description.coSimulation.modelIdentifier,
-                                 instanceName=instance.name)
-        instance.callbacks = self._callbacks(instance)
-        instance.fmu.instantiate(callbacks=instance.callbacks, loggingOn=True)
-        instance.instantiated = True
+        instance.messages.clear()
+        if instance.instantiated:          # kept loaded from the last run: back to the instantiated state
+            _LOG_ROUTER.instances[instance.name] = instance
+            instance.warnings = 0
+            instance.fmu.reset()
+        else:
+            description = instance.description
+            instance.unzip_dir = extract(str(instance.path), unzipdir=tempfile.mkdtemp(prefix="armcosim_"))
+            instance.fmu = FMU2Slave(guid=description.guid, unzipDirectory=instance.unzip_dir,
+                                     modelIdentifier=description.coSimulation.modelIdentifier,
+                                     instanceName=instance.name)
+            instance.callbacks = self._callbacks(instance)
+            instance.fmu.instantiate(callbacks=instance.callbacks, loggingOn=True)
+            instance.instantiated = True
         parameters = self.scenario.instances[instance.name].parameters
         by_type: dict[str, tuple[list[int], list]] = {}
         for name, value in parameters.items():
