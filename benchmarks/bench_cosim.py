@@ -1,20 +1,27 @@
-"""How fast the co-simulation runs, what the master costs, and how it compares (issue 5).
+"""How fast the co-simulation runs, what the master costs, and how it compares (issues 5 and 16).
 
-Plain script (`python benchmarks/bench_cosim.py`, under 3 minutes on the 2-core reference machine).
+Plain script (`python benchmarks/bench_cosim.py`, about 5 minutes on the 2-core reference machine).
 It builds the FMUs into a temporary directory and prints, as medians over repeats of one run:
 
-1. the wall time of the paper scenario (10 s at h = 1 ms, all three FMUs, controller 1) from
-   Master(...).run() (set-up, stepping and release), its step loop alone, and the real-time factor;
-2. the master's own overhead: the share of the step loop's wall time spent outside FMI calls.
-   Every FMI call of the loop is timed (perf_counter around the raw call, its own cost subtracted);
-   the master loop's wall time minus the time inside those calls is the master's;
-3. the ratio of the wall time to the same math in a plain in-process Python loop (no FMI), which
-   must also give bit-identical results (it is checked);
-4. the ratio to libcosim (libcosimpy) running the same FMUs, parameters, connections and step
-   (its fixed-step algorithm is Jacobi, so our Jacobi run is compared too, and the end states of
-   the two are checked to agree);
-5. the wall time of a 100 s run divided by that of the 10 s run (whole run and step loop);
-6. the peak RSS of a process that runs the 100 s scenario (measured in a subprocess).
+- the wall time of the paper scenario (10 s at h = 1 ms, all three FMUs, controller 1) from
+  Master(...).run() (set-up, stepping and release), its step loop alone, and the real-time factor;
+- the master's own overhead: the share of the step loop's wall time spent outside FMI calls.
+  Every FMI call of the loop is timed (perf_counter around the raw call, its own cost subtracted);
+  the master loop's wall time minus the time inside those calls is the master's. The same clock
+  gives the time inside each FMU's calls per step (the cost of each kind of FMU);
+- libcosim (libcosimpy) running the same FMUs, parameters, connections and step (its fixed-step
+  algorithm is Jacobi, so our Jacobi run is compared too, and the end states are checked to agree);
+- peak RSS of a process that runs the long scenario (measured in a subprocess);
+and the targets of issue 16, each a ratio of two timings taken in this run, interleaved:
+1. a whole `armcosim run` (result.csv, run.json, table, four figures) against a process that runs
+   the same scenario through the API (Master(scenario).run()) and writes nothing, both fresh
+   processes, the FMUs built;
+2. our master against Ecos (ecospy, if installed) on the same FMUs, both in one process pinned to
+   one CPU, alternately (Ecos steps FMUs from several threads: pinned, it runs faster);
+3. the co-simulation against the same math in a plain in-process Python loop (no FMI), which must
+   also give bit-identical results (checked);
+4. (benchmarks/bench_sweep.py: 2 sweep workers against 1);
+5. the cost per step of a 300 s run against a 10 s run, result.csv written in both.
 """
 from __future__ import annotations
 
@@ -54,22 +61,32 @@ class CallClock:
     def __init__(self) -> None:
         self.inside = 0.0
         self.calls = 0
+        self.by_instance: dict[str, list[float]] = {}     # instance -> [time inside, calls]
 
-    def wrap(self, raw):
-        """A stand-in for the ctypes function `raw` that times each call."""
+    def reset(self) -> None:
+        self.inside, self.calls = 0.0, 0
+        for totals in self.by_instance.values():
+            totals[:] = [0.0, 0]
+
+    def wrap(self, raw, instance: str = ""):
+        """A stand-in for the ctypes function `raw` that times each call (per instance too)."""
         clock = time.perf_counter
+        totals = self.by_instance.setdefault(instance, [0.0, 0])
 
         def timed(*args):
             start = clock()
             status = raw(*args)
-            self.inside += clock() - start
+            spent = clock() - start
+            self.inside += spent
             self.calls += 1
+            totals[0] += spent
+            totals[1] += 1
             return status
 
         return timed
 
     def raw_function(self, original):
-        return lambda fmu, name: self.wrap(original(fmu, name))
+        return lambda fmu, name: self.wrap(original(fmu, name), fmu.instanceName)
 
 
 class TimedMaster(Master):
@@ -87,7 +104,7 @@ class TimedMaster(Master):
     def _instantiate(self, instance, exchanged) -> None:
         super()._instantiate(instance, exchanged)
         if self.clock is not None:
-            self.clock.inside, self.clock.calls = 0.0, 0
+            self.clock.reset()
         self.loop_start = time.perf_counter()
 
     def _release(self) -> None:
@@ -308,6 +325,111 @@ def peak_rss(fmu_dir: Path, stop: float) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
+# ----- target 1: a whole `armcosim run` against the same run through the API, fresh processes -------
+API_RUN = """
+import sys
+from armcosim.master.cosimulation import Master
+from armcosim.master.scenario import load_scenario
+Master(load_scenario(sys.argv[1], fmu_dir=sys.argv[2])).run()
+from armcosim.master.process_exit import exit_process
+exit_process(0)
+"""
+
+
+def whole_run_pairs(fmu_dir: Path, repeats: int) -> list[tuple[float, float]]:
+    """(wall time of `armcosim run`, of the API run without outputs) per pair, each a fresh process.
+
+    `armcosim run` writes result.csv, run.json, the metrics table and the four figures; the API
+    process loads the scenario and calls Master(scenario).run(), nothing else. Both start Python,
+    import what they need and build nothing (the FMUs are built). Interleaved, so that load on the
+    machine weighs on both alike.
+    """
+    pairs = []
+    out = fmu_dir / "whole_run"
+    command = [sys.executable, "-m", "armcosim.cli.main", "run", str(PAPER), "--fmu-dir", str(fmu_dir),
+               "--no-build", "--no-progress", "--out", str(out)]
+    api = [sys.executable, "-c", API_RUN, str(PAPER), str(fmu_dir)]
+    for _ in range(repeats):
+        whole = _wall(command)
+        pairs.append((whole, _wall(api)))
+    shutil.rmtree(out, ignore_errors=True)
+    return pairs
+
+
+def _wall(command: list[str]) -> float:
+    start = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+# ----- target 2: Ecos (ecospy) on the same FMUs, in-process, one CPU ---------------------------
+def load_ecospy():
+    """ecospy, with its libtbb loaded from this environment (else LD_LIBRARY_PATH must name it)."""
+    import ctypes
+    import glob
+
+    for library in sorted(glob.glob(os.path.join(sys.prefix, "lib", "libtbb.so.*")))[:1]:
+        ctypes.CDLL(library, mode=ctypes.RTLD_GLOBAL)
+    import ecospy
+    return ecospy
+
+
+def run_ecos(ecospy, scenario: Scenario) -> tuple[float, float, dict[str, float]]:
+    """The scenario's FMUs, parameters and connections in Ecos: (whole wall time, stepping alone, end q).
+
+    Ecos steps every FMU from the outputs of t_k (Jacobi) and moves only connected values.
+    """
+    start = time.perf_counter()
+    structure = ecospy.EcosSimulationStructure()
+    for name, spec in scenario.instances.items():
+        structure.add_model(name, str(spec.fmu))
+    structure.add_parameter_set("scenario", {f"{name}::{parameter}": value
+                                              for name, spec in scenario.instances.items()
+                                              for parameter, value in spec.parameters.items()})
+    for target, source in scenario.connections.items():
+        structure.make_real_connection(source.replace(".", "::", 1), target.replace(".", "::", 1))
+    simulation = ecospy.EcosSimulation(structure=structure, step_size=scenario.step_size)
+    simulation.init(start_time=scenario.start_time, parameter_set="scenario")
+    loop = time.perf_counter()
+    simulation.step_until(scenario.stop_time)
+    loop = time.perf_counter() - loop
+    ends = {n: simulation.get_real(f"plant::{n}") for n in ("q[1]", "q[2]")}
+    simulation.terminate()
+    simulation.free()
+    structure.free()
+    return time.perf_counter() - start, loop, ends
+
+
+def ecos_child(fmu_dir: Path, repeats: int) -> None:
+    """In this process, pinned to one CPU: ours and Ecos alternately; prints the timings as JSON."""
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    ecospy = load_ecospy()
+    paper = load_scenario(PAPER, fmu_dir=fmu_dir)
+    jacobi = paper.with_overrides(['simulation.algorithm="jacobi"'])
+    run_master(paper.with_overrides(["simulation.stop_time=0.5"]))             # warm the imports
+    samples = []
+    for _ in range(repeats):
+        ours, master, result = run_master(paper)
+        ecos, ecos_loop, ends = run_ecos(ecospy, paper)
+        ours_jacobi, jacobi_master, jacobi_result = run_master(jacobi)
+        difference = max(abs(ends[n] - jacobi_result.column(f"plant.{n}")[-1]) for n in ends)
+        samples.append({"ours": ours, "ours_loop": master.loop_time, "ecos": ecos, "ecos_loop": ecos_loop,
+                        "jacobi": ours_jacobi, "jacobi_loop": jacobi_master.loop_time,
+                        "end_difference": difference})
+    print(json.dumps(samples))
+
+
+def ecos_samples(fmu_dir: Path, repeats: int) -> list[dict] | None:
+    """ecos_child's samples from a subprocess, or None when ecospy cannot be loaded here."""
+    try:
+        load_ecospy()
+    except (ImportError, OSError):
+        return None
+    out = subprocess.run([sys.executable, __file__, "--ecos-child", str(fmu_dir), "--repeats", str(repeats)],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 # ----- the report -------------------------------------------------------------------------------
 def median_of(repeats: int, measure):
     samples = [measure() for _ in range(repeats)]
@@ -329,9 +451,14 @@ def machine() -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="repeats of each 10 s measurement (default 5)")
-    parser.add_argument("--long-repeats", type=int, default=3, help="repeats of the 100 s run (default 3)")
-    parser.add_argument("--long-stop", type=float, default=100.0, help="stop time of the long run (default 100)")
+    parser.add_argument("--long-repeats", type=int, default=3, help="repeats of the long run (default 3)")
+    parser.add_argument("--long-stop", type=float, default=300.0, help="stop time of the long run (default 300)")
+    parser.add_argument("--ecos-child", type=Path, metavar="FMU_DIR", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.ecos_child:
+        ecos_child(args.ecos_child, args.repeats)
+        from armcosim.master.process_exit import exit_process
+        exit_process(0)
     began, start_load = time.perf_counter(), os.getloadavg()[0]
 
     fmu_dir = Path(tempfile.mkdtemp(prefix="armcosim_bench_"))
@@ -355,17 +482,20 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
     cpu = statistics.median(m.cpu_time for _, m, _ in runs)
     reference = runs[0][2]
 
-    # 2: every FMI call timed, in the same run as the loop it is part of; the timer's own cost is
+    # Every FMI call timed, in the same run as the loop it is part of; the timer's own cost is
     # taken out of both (calibrated), so that the share does not depend on load between runs.
     added, bias, no_op_call = timing_bias()
-    shares, calls_per_step = [], 0.0
+    shares, calls_per_step, per_instance = [], 0.0, {}
     for _ in range(args.repeats):
         clock = CallClock()
         _, timed_master, _ = run_master(paper, clock)
         loop_without_timer = timed_master.loop_time - clock.calls * added
         shares.append(1.0 - (clock.inside - clock.calls * bias) / loop_without_timer)
         calls_per_step = clock.calls / paper.step_count
+        for name, (inside, calls) in clock.by_instance.items():
+            per_instance.setdefault(name, []).append((inside - calls * bias) / paper.step_count * 1e6)
     overhead = statistics.median(shares)
+    instance_cost = {name: statistics.median(values) for name, values in per_instance.items()}
     # Cross-check: the same loop with the FMUs' functions replaced by a C no-op, paired with a
     # real run; the no-op calls themselves (calibrated) are counted as FMI calls, as above.
     no_op_shares = []
@@ -377,66 +507,117 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
         no_op_shares.append(master_cost / real_master.loop_time)
     no_op_overhead = statistics.median(no_op_shares)
 
-    # 3: plain Python, and the check that it computes exactly what the co-simulation does.
-    plain, plain_runs = median_of(args.repeats, lambda: _timed(plain_python_loop, paper))
-    plain_rows = plain_runs[0][1]
+    # Target 3: plain Python, interleaved with co-simulations, and the check that it computes
+    # exactly what the co-simulation does.
+    plain_pairs = [(_timed(plain_python_loop, paper), run_master(paper)) for _ in range(args.repeats)]
+    plain = statistics.median(p[0] for p, _ in plain_pairs)
+    plain_ratio = statistics.median(c[0] / p[0] for p, c in plain_pairs)
     columns = [reference.names.index(name) for name in plain_columns()]
-    plain_difference = float(np.max(np.abs(plain_rows - reference.values[:, columns])))
+    plain_difference = float(np.max(np.abs(plain_pairs[0][0][1] - reference.values[:, columns])))
+    del plain_pairs
 
-    # 4: libcosim, against our Jacobi run (the same algorithm) and our paper (Gauss-Seidel) run.
+    # libcosim, against our Jacobi run (the same algorithm) and our paper (Gauss-Seidel) run.
     jacobi_wall, jacobi_runs = median_of(args.repeats, lambda: run_master(jacobi))
     cosim_wall, cosim_runs = median_of(max(3, args.repeats // 2), lambda: run_libcosim(paper))
     jacobi_end = jacobi_runs[0][2]
     libcosim_difference = max(abs(cosim_runs[0][1][n] - jacobi_end.column(f"plant.{n}")[-1])
                               for n in cosim_runs[0][1])
+    del jacobi_runs
 
-    # 5: long runs, each paired with a 10 s run just before it, so that a change of load on the
-    # machine between the two does not show up as growth.
-    # CPU time per step along one long run (the master reports progress every 1%): the first and
-    # the last tenth of the run, so that growth with run length would show apart from load.
+    # Target 2: Ecos and ours alternately in one process pinned to one CPU.
+    ecos = ecos_samples(fmu_dir, args.repeats)
+
+    # Target 1: whole `armcosim run` against the API run, fresh processes, interleaved.
+    whole_pairs = whole_run_pairs(fmu_dir, args.repeats)
+    whole_ratio = statistics.median(whole / api for whole, api in whole_pairs)
+
+    # Target 5: long runs with result.csv written, each paired with a 10 s run (also written) just
+    # before it, so that a change of load between the two does not show up as growth. CPU time per
+    # step along one long run (the master reports progress every 1%): its first and last tenth.
     stamps: list[float] = []
-    pairs = [(run_master(paper), run_master(long, progress=lambda _: stamps.append(time.process_time())))]
-    pairs += [(run_master(paper), run_master(long)) for _ in range(args.long_repeats - 1)]
+    csv_path = fmu_dir / "long.csv"
+
+    def long_run(progress=None):
+        start = time.perf_counter()
+        _, master, result = run_master(long, progress=progress)
+        result.write_csv(csv_path)
+        return time.perf_counter() - start, master
+
+    def short_run():
+        start = time.perf_counter()
+        _, master, result = run_master(paper)
+        result.write_csv(csv_path)
+        return time.perf_counter() - start, master
+
+    pairs = [(short_run(), long_run(lambda _: stamps.append(time.process_time())))]
+    pairs += [(short_run(), long_run()) for _ in range(args.long_repeats - 1)]
     per_chunk = np.diff(stamps) / (long.step_count // 100) * 1e6
     first_tenth, last_tenth = float(np.median(per_chunk[:10])), float(np.median(per_chunk[-10:]))
     long_wall = statistics.median(long_run[0] for _, long_run in pairs)
-    ratio_long = statistics.median(long_run[0] / short[0] for short, long_run in pairs)
-    ratio_loop = statistics.median(long_run[1].loop_time / short[1].loop_time for short, long_run in pairs)
+    steps_ratio = long.step_count / paper.step_count
+    per_step_ratio = statistics.median(long_run[0] / short[0] / steps_ratio for short, long_run in pairs)
+    loop_ratio = statistics.median(long_run[1].loop_time / short[1].loop_time / steps_ratio
+                                   for short, long_run in pairs)
     del pairs
 
-    # 6: memory: a 10 s run for comparison, then the long one.
+    # Memory: a 10 s run for comparison, then the long one.
     short_peak = peak_rss(fmu_dir, simulated)
     peak = peak_rss(fmu_dir, args.long_stop)
 
-    ratio = args.long_stop / simulated
+    long_name = f"{args.long_stop:g} s"
     rows = [
         ("paper scenario (10 s, h = 1 ms), Master.run()", f"{wall:.3f} s", ""),
         ("  of which the step loop", f"{loop:.3f} s", f"{loop / paper.step_count * 1e6:.1f} us/step"),
         ("real-time factor (simulated s / wall s)", f"{simulated / wall:.1f}",
-         f"target >= 20; CPU time {cpu:.3f} s (RTF {simulated / cpu:.1f} on CPU time)"),
+         f"CPU time {cpu:.3f} s (RTF {simulated / cpu:.1f} on CPU time)"),
         ("master overhead (loop time outside FMI calls)", f"{overhead:.1%}",
          f"target <= 10%; {calls_per_step:.0f} calls/step; with the FMUs as C no-ops: {no_op_overhead:.1%}"),
+        ("inside each FMU's FMI calls, per step", "", ", ".join(f"{name} {cost:.1f} us"
+                                                               for name, cost in instance_cost.items())),
         ("plain Python loop of the same math", f"{plain:.3f} s", f"max |diff| vs co-sim {plain_difference:.1e}"),
-        ("co-simulation / plain Python", f"{wall / plain:.2f}", "the floor is 1"),
         ("libcosim, same FMUs (fixed-step Jacobi)", f"{cosim_wall:.3f} s",
          f"end state vs our Jacobi {libcosim_difference:.1e}"),
-        ("our Jacobi run", f"{jacobi_wall:.3f} s", ""),
-        ("paper (Gauss-Seidel) / libcosim", f"{wall / cosim_wall:.2f}", "target < 1"),
-        ("Jacobi / libcosim", f"{jacobi_wall / cosim_wall:.2f}", "target < 1"),
-        (f"{args.long_stop:g} s run, Master.run()", f"{long_wall:.3f} s", ""),
-        (f"{args.long_stop:g} s / {simulated:g} s wall time", f"{ratio_long:.2f}",
-         f"target <= {ratio * 1.05:g}; step loop alone {ratio_loop:.2f}; CPU per step in its first / last "
-         f"tenth {first_tenth:.0f} / {last_tenth:.0f} us"),
-        (f"peak RSS, {args.long_stop:g} s run (subprocess)", f"{peak['peak_kib'] / 1024:.0f} MB",
+        ("our Jacobi run", f"{jacobi_wall:.3f} s", f"Jacobi / libcosim {jacobi_wall / cosim_wall:.2f}, "
+                                                   f"paper / libcosim {wall / cosim_wall:.2f}"),
+    ]
+    if ecos is not None:
+        ecos_wall = statistics.median(e["ecos"] for e in ecos)
+        rows.append(("Ecos, same FMUs, one CPU (Jacobi)", f"{ecos_wall:.3f} s",
+                     f"stepping alone {statistics.median(e['ecos_loop'] for e in ecos):.3f} s; ours on that CPU "
+                     f"{statistics.median(e['ours'] for e in ecos):.3f} s (loop "
+                     f"{statistics.median(e['ours_loop'] for e in ecos):.3f}); end q vs our Jacobi "
+                     f"{max(e['end_difference'] for e in ecos):.1e}"))
+    rows += [
+        ("whole `armcosim run` / API run (fresh processes)",
+         f"{statistics.median(w for w, _ in whole_pairs):.3f} s",
+         f"API run without outputs {statistics.median(a for _, a in whole_pairs):.3f} s"),
+        (f"{long_name} run, Master.run() + result.csv", f"{long_wall:.3f} s",
+         f"CPU per step in its first / last tenth {first_tenth:.0f} / {last_tenth:.0f} us"),
+        (f"peak RSS, {long_name} run (subprocess)", f"{peak['peak_kib'] / 1024:.0f} MB",
          f"target < 300 MB; {simulated:g} s run {short_peak['peak_kib'] / 1024:.0f} MB; before running "
          f"{peak['before_run_kib'] / 1024:.0f} MB; results {peak['result_bytes'] / 2**20:.0f} MiB"),
     ]
-    width = max(len(r[0]) for r in rows)
+    targets = [
+        ("1 whole `armcosim run` / API run without outputs", f"{whole_ratio:.2f}", "<= 1.4"),
+        ("2 armcosim (paper) / Ecos, in-process, one CPU",
+         "n/a" if ecos is None else f"{statistics.median(e['ours'] / e['ecos'] for e in ecos):.2f}",
+         "<= 0.95" + ("; ecospy not installed" if ecos is None else
+                      f"; Jacobi / Ecos {statistics.median(e['jacobi'] / e['ecos'] for e in ecos):.2f}, "
+                      f"step loops {statistics.median(e['ours_loop'] / e['ecos_loop'] for e in ecos):.2f}")),
+        ("3 co-simulation / plain Python (interleaved)", f"{plain_ratio:.2f}", "<= 1.3"),
+        ("4 sweep speed-up, 2 workers / 1", "-", "benchmarks/bench_sweep.py"),
+        (f"5 cost per step, {long_name} / {simulated:g} s, result.csv included", f"{per_step_ratio:.3f}",
+         f"<= 1.05; step loop alone {loop_ratio:.3f}"),
+    ]
+    width = max(len(r[0]) for r in rows + targets)
     print(f"armcosim co-simulation benchmark: medians of {args.repeats} runs ({args.long_repeats} for "
-          f"{args.long_stop:g} s)")
+          f"{long_name})")
     print(f"machine: {machine()}; load average at the start {start_load:.2f}, at the end "
           f"{os.getloadavg()[0]:.2f} (other processes share the CPUs: wall times grow with it)")
     for name, value, note in rows:
+        print(f"{name:<{width}}  {value:>9}  {note}".rstrip())
+    print("targets (issue 16), each a ratio measured in this run:")
+    for name, value, note in targets:
         print(f"{name:<{width}}  {value:>9}  {note}".rstrip())
     print(f"(benchmark took {time.perf_counter() - began:.0f} s)")
     return 0

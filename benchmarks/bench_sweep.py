@@ -1,18 +1,22 @@
-"""Sweep throughput on Dask: runs per minute with 1 and 2 worker processes, and the speed-up (issue 7).
+"""Sweep throughput on Dask: runs per minute with 1 and 2 worker processes, and the speed-up (issues 7, 16).
 
-Plain script (`python benchmarks/bench_sweep.py [--runs N] [--repeats R]`, about 3 minutes on
+Plain script (`python benchmarks/bench_sweep.py [--runs N] [--repeats R]`, about 4 minutes on
 the 2-core reference machine). It builds the FMUs into a temporary directory and takes N runs spread over
 scenarios/robustness.toml (every k-th run, so all controllers, model errors and disturbances are
 in), then times:
-- the same runs one after another in this process (Master, no Dask): the reference;
+- the same runs one after another in this process (one Master per run, no Dask): the reference;
 - the runs on a LocalCluster of 1 and of 2 single-threaded worker processes, from the submission of
-  the first run to the last outcome (the cluster's start-up is printed apart: a sweep pays it once).
+  the first run to the last outcome (the cluster's start-up is printed apart: a sweep pays it once);
+- a whole `armcosim sweep` command (a fresh process: cluster start, runs, runs.csv, figures) of a
+  24-run sweep file (4 controllers x 3 model errors x 2 samples of 5 s) with --workers 1 and 2,
+  interleaved: the speed-up that a user waiting for the command sees.
 Each is timed R times (default 3) and the fastest kept: the one least disturbed by other load.
 It checks that every run gives the same metrics in all three ways, bit for bit.
 """
 from __future__ import annotations
 
 import argparse
+import subprocess
 import sys
 import tempfile
 import time
@@ -30,6 +34,34 @@ from armcosim.sweeps.spec import load_sweep  # noqa: E402
 def _fingerprint(outcome) -> str:
     """The metrics to the last bit (repr of a float reads back exactly) and the error, if any."""
     return repr(outcome.metrics) + outcome.error
+
+
+WHOLE_SWEEP = """
+[sweep]
+scenario = {scenario!r}
+samples = 2
+seed = 2024
+
+[set]
+"simulation.stop_time" = 5.0
+
+[grid]
+"controller.variant" = [1, 2, 3, 4]
+"plant.model_error" = [0.0, 0.1, 0.2]
+
+[random]
+"plant.q0[1]" = "uniform(-0.5, 0.5)"
+"plant.q0[2]" = "uniform(-0.5, 0.5)"
+"""
+
+
+def whole_sweep(sweep: Path, fmu_dir: Path, workers: int) -> float:
+    """Wall time of `armcosim sweep SWEEP --workers N` in a fresh process."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "armcosim.cli.main", "sweep", str(sweep), "--fmu-dir", str(fmu_dir),
+                    "--no-build", "--no-progress", "--workers", str(workers), "--out", str(sweep.parent / "out")],
+                   check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start
 
 
 def main() -> int:
@@ -73,6 +105,14 @@ def main() -> int:
 
     failed = sum(not outcome.ok for outcome in outcomes[0])
 
+    sweep_file = fmu_dir / "whole" / "sweep24.toml"
+    sweep_file.parent.mkdir()
+    sweep_file.write_text(WHOLE_SWEEP.format(scenario=str(ROOT / "scenarios" / "paper.toml")))
+    whole = {1: [], 2: []}
+    for _ in range(args.repeats):
+        for workers in (1, 2):
+            whole[workers].append(whole_sweep(sweep_file, fmu_dir, workers))
+
     print(f"{'how':<24} {'cluster start (s)':>17} {'sweep (s)':>10} {'runs/min':>9}")
     for how, (start, wall) in timings.items():
         print(f"{how:<24} {'-' if start is None else f'{start:.1f}':>17} {wall:>10.1f} {len(runs) / wall * 60:>9.1f}")
@@ -80,6 +120,9 @@ def main() -> int:
     print(f"speed-up 2 workers / 1 worker: {one / two:.2f}x; 1 worker / in-process: "
           f"{timings['in-process, sequential'][1] / one:.2f}x")
     print(f"metrics bit-identical in all three: {identical}; failed runs: {failed}")
+    print(f"whole `armcosim sweep` of 24 runs of 5 s (fastest of {args.repeats}): 1 worker {min(whole[1]):.1f} s, "
+          f"2 workers {min(whole[2]):.1f} s; speed-up {min(whole[1]) / min(whole[2]):.2f}x (target >= 1.8); "
+          f"median of the pairs {sorted(a / b for a, b in zip(whole[1], whole[2]))[len(whole[1]) // 2]:.2f}x")
     return 0 if identical else 1
 
 
