@@ -336,13 +336,15 @@ exit_process(0)
 """
 
 
-def whole_run_pairs(fmu_dir: Path, repeats: int) -> list[tuple[float, float]]:
-    """(wall time of `armcosim run`, of the API run without outputs) per pair, each a fresh process.
+def whole_run_pairs(fmu_dir: Path, repeats: int) -> list[tuple[float, float, float, float]]:
+    """(wall, CPU time) of `armcosim run`, then of the API run without outputs, per pair; fresh processes.
 
     `armcosim run` writes result.csv, run.json, the metrics table and the four figures; the API
     process loads the scenario and calls Master(scenario).run(), nothing else. Both start Python,
     import what they need and build nothing (the FMUs are built). Interleaved, so that load on the
-    machine weighs on both alike.
+    machine weighs on both alike. The CPU time is that of the process and of those it waited for
+    (the figure process), user and system: on a loaded machine the wall time follows it, since
+    nothing runs beside the co-simulation any more.
     """
     pairs = []
     out = fmu_dir / "whole_run"
@@ -350,16 +352,19 @@ def whole_run_pairs(fmu_dir: Path, repeats: int) -> list[tuple[float, float]]:
                "--no-build", "--no-progress", "--out", str(out)]
     api = [sys.executable, "-c", API_RUN, str(PAPER), str(fmu_dir)]
     for _ in range(repeats):
-        whole = _wall(command)
-        pairs.append((whole, _wall(api)))
+        pairs.append((*_wall(command), *_wall(api)))
     shutil.rmtree(out, ignore_errors=True)
     return pairs
 
 
-def _wall(command: list[str]) -> float:
-    start = time.perf_counter()
+def _wall(command: list[str]) -> tuple[float, float]:
+    """(wall time, CPU time of the process tree) of running `command`."""
+    import resource
+
+    before, start = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    wall, after = time.perf_counter() - start, resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 # ----- target 2: Ecos (ecospy) on the same FMUs, in-process, one CPU ---------------------------
@@ -529,7 +534,8 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
 
     # Target 1: whole `armcosim run` against the API run, fresh processes, interleaved.
     whole_pairs = whole_run_pairs(fmu_dir, args.repeats)
-    whole_ratio = statistics.median(whole / api for whole, api in whole_pairs)
+    whole_ratio = statistics.median(whole / api for whole, _, api, _ in whole_pairs)
+    whole_cpu_ratio = statistics.median(whole / api for _, whole, _, api in whole_pairs)
 
     # Target 5: long runs with result.csv written, each paired with a 10 s run (also written) just
     # before it, so that a change of load between the two does not show up as growth. CPU time per
@@ -589,8 +595,9 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
                      f"{max(e['end_difference'] for e in ecos):.1e}"))
     rows += [
         ("whole `armcosim run` / API run (fresh processes)",
-         f"{statistics.median(w for w, _ in whole_pairs):.3f} s",
-         f"API run without outputs {statistics.median(a for _, a in whole_pairs):.3f} s"),
+         f"{statistics.median(p[0] for p in whole_pairs):.3f} s",
+         f"API run without outputs {statistics.median(p[2] for p in whole_pairs):.3f} s; CPU time "
+         f"{statistics.median(p[1] for p in whole_pairs):.3f} / {statistics.median(p[3] for p in whole_pairs):.3f} s"),
         (f"{long_name} run, Master.run() + result.csv", f"{long_wall:.3f} s",
          f"CPU per step in its first / last tenth {first_tenth:.0f} / {last_tenth:.0f} us"),
         (f"peak RSS, {long_name} run (subprocess)", f"{peak['peak_kib'] / 1024:.0f} MB",
@@ -598,7 +605,8 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
          f"{peak['before_run_kib'] / 1024:.0f} MB; results {peak['result_bytes'] / 2**20:.0f} MiB"),
     ]
     targets = [
-        ("1 whole `armcosim run` / API run without outputs", f"{whole_ratio:.2f}", "<= 1.4"),
+        ("1 whole `armcosim run` / API run without outputs", f"{whole_ratio:.2f}",
+         f"<= 1.4; CPU time {whole_cpu_ratio:.2f}"),
         ("2 armcosim (paper) / Ecos, in-process, one CPU",
          "n/a" if ecos is None else f"{statistics.median(e['ours'] / e['ecos'] for e in ecos):.2f}",
          "<= 0.95" + ("; ecospy not installed" if ecos is None else
