@@ -101,8 +101,8 @@ class TimedMaster(Master):
         self.clock = clock
         self.loop_start = self.loop_end = 0.0
 
-    def _instantiate(self, instance, exchanged) -> None:
-        super()._instantiate(instance, exchanged)
+    def _instantiate(self, instance, *arguments) -> None:
+        super()._instantiate(instance, *arguments)
         if self.clock is not None:
             self.clock.reset()
         self.loop_start = time.perf_counter()
