@@ -45,11 +45,10 @@ def command_scenarios(args: argparse.Namespace) -> int:
 
 
 def command_run(args: argparse.Namespace) -> int:
-    from armcosim.interop.result_files import check_format_available, result_file_name, write_result
+    from armcosim.interop.result_files import check_format_available, result_file_name
     from armcosim.locations import RESULTS_DIR, clear_run_folder, run_name
-    from armcosim.master.cosimulation import CoSimulationError, Master
-    from armcosim.master.progress import run_with_progress
-    from armcosim.master.run_record import run_record, write_run_record
+    from armcosim.master.cosimulation import Master
+    from armcosim.study.figure_process import FigureProcess
 
     check_band(args.band)
     check_format_available(args.format)
@@ -60,6 +59,21 @@ def command_run(args: argparse.Namespace) -> int:
     stale = clear_run_folder(out_dir)
     if stale:
         print(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in stale)})", file=sys.stderr)
+    figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
+    try:
+        return _run_and_report(args, scenario, master, out_dir, result_path, figures)
+    finally:
+        figures.close()
+
+
+def _run_and_report(args: argparse.Namespace, scenario, master, out_dir: Path, result_path: Path, figures) -> int:
+    """Run, write the result file and run.json, print the table; the figures come from `figures`."""
+    from armcosim.interop.result_files import write_result
+    from armcosim.master.cosimulation import CoSimulationError
+    from armcosim.master.progress import run_with_progress
+    from armcosim.master.run_record import run_record, write_run_record
+    from armcosim.study.metrics import joint_metrics, metrics_table
+
     try:
         result = run_with_progress(master, args.progress, scenario.name)
     except CoSimulationError as error:
@@ -73,34 +87,35 @@ def command_run(args: argparse.Namespace) -> int:
         print(f"error: {error}\n{kept}; run record in {record}", file=sys.stderr)
         # An FMU that refused its parameters at initialisation is bad input, refused before any step.
         return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
+    no_table, metrics, joints = None, None, ()
+    if not scenario.tracking:
+        no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
+    else:
+        joints = tracked_joints(scenario)
+        try:
+            metrics = joint_metrics(result, band=args.band, joints=joints)
+        except (KeyError, ValueError) as missing:  # ValueError: a sampled_error that is no sample of the error
+            no_table = f"{missing.args[0]}"
+    if metrics is not None:
+        figures.draw(result, out_dir, joints=joints)      # drawn there while the result file is written here
     path = write_result(result, result_path)
     write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result, None,
                                                       result_path.name))
-    from armcosim.study.metrics import joint_metrics, metrics_table
-
     every = f", a row every {scenario.output_interval:g} s" if scenario.output_interval else ""
     print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}"
           f"{every}; results in {path}")
     if result.terminated:
         print(f"{result.ended_by}: {result.rows} rows, up to t = {result.times[-1]:.9g} s")
-    if not scenario.tracking:
-        print("no tracking table: the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)")
-        return 0
-    joints = tracked_joints(scenario)
-    try:
-        metrics = joint_metrics(result, band=args.band, joints=joints)
-    except (KeyError, ValueError) as missing:      # ValueError: a sampled_error that is no sample of the error
-        print(f"no tracking table and no figures: {missing.args[0]}")
+    if metrics is None:
+        print(f"no tracking table: {no_table}")
         return 0
     print(metrics_table(metrics, scenario.stop_time, args.band))
-    from armcosim.study.figures import write_figures          # matplotlib: only once there is something to draw
-
     try:
-        figures = write_figures(result, out_dir, joints=joints)
+        drawn = figures.wait()
     except KeyError as missing:        # the figures draw the reference, measurement, torque and observer
         print(f"no figures: {missing.args[0]}")
-        figures = []
-    for figure in figures:
+        drawn = []
+    for figure in drawn:
         print(f"figure: {figure}")
     return 0
 
