@@ -1,0 +1,810 @@
+/* Generic FMI 2.0 co-simulation glue for one armcosim model.
+ *
+ * Implements every fmi2 function: the call sequence of the FMI 2.0 state machine, null-pointer
+ * checks, messages through the importer's logger, value references from the generated tables,
+ * parameter range checks with the same messages as the Python FMUs, and get/set/serialize of the
+ * whole FMU state.  No global state: everything is in the instance; several instances may live in
+ * one process.
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "armcosim_model.h"
+#include "fmu_variables.h"
+#include "model.h"
+#include "pyformat.h"
+
+/* States of the FMI 2.0 co-simulation state machine (a bit each, so calls list where they are allowed). */
+enum {
+    PHASE_INSTANTIATED = 1, PHASE_INITIALIZATION = 2, PHASE_STEP_COMPLETE = 4,
+    PHASE_STEP_FAILED = 8, PHASE_TERMINATED = 16, PHASE_ERROR = 32
+};
+#define PHASE_ANY (PHASE_INSTANTIATED | PHASE_INITIALIZATION | PHASE_STEP_COMPLETE | PHASE_STEP_FAILED \
+                   | PHASE_TERMINATED | PHASE_ERROR)
+
+/* The serialized FMU state starts with this header. */
+#define STATE_MAGIC 0x41524D43u                 /* "ARMC" */
+#define STATE_FORMAT 1u
+typedef struct {
+    uint32_t magic, format, checksum, model_data_size;
+    uint64_t size;                              /* of the whole blob, header included */
+    int32_t phase, failed, initialized, reserved;
+    double start_time;
+} StateHeader;
+
+typedef struct {
+    fmi2CallbackFunctions callbacks;
+    char *name;
+    fmi2Boolean logging_on;
+    int phase, failed, initialized;
+    double start_time;
+    ModelHost host;
+    struct ModelData model;
+} Instance;
+
+/* A saved FMU state: the header and the bytes after it in one allocation. */
+typedef struct {
+    StateHeader header;
+} SavedState;
+
+/* ----- messages --------------------------------------------------------------------------------- */
+static const char *category_for(fmi2Status status) {
+    switch (status) {
+    case fmi2OK: return ARMCOSIM_CATEGORY_OK;
+    case fmi2Warning: return ARMCOSIM_CATEGORY_WARNING;
+    case fmi2Discard: return ARMCOSIM_CATEGORY_DISCARD;
+    case fmi2Error: return ARMCOSIM_CATEGORY_ERROR;
+    case fmi2Fatal: return ARMCOSIM_CATEGORY_FATAL;
+    default: return "logAll";
+    }
+}
+
+/* The logger takes the message as a printf format: a '%' in it is doubled, as the Python FMUs do. */
+static void log_text(const Instance *inst, fmi2Status status, const char *text) {
+    char escaped[2 * ARMCOSIM_MESSAGE_SIZE];
+    size_t i, j = 0;
+    if (!inst || !inst->callbacks.logger) return;
+    if (status == fmi2OK && !inst->logging_on) return;
+    for (i = 0; text[i] && j + 2 < sizeof escaped; i++) {
+        if (text[i] == '%') escaped[j++] = '%';
+        escaped[j++] = text[i];
+    }
+    escaped[j] = '\0';
+    inst->callbacks.logger(inst->callbacks.componentEnvironment, inst->name, status, category_for(status),
+                           escaped);
+}
+
+static void log_format(const Instance *inst, fmi2Status status, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+static void log_format(const Instance *inst, fmi2Status status, const char *format, ...) {
+    char text[ARMCOSIM_MESSAGE_SIZE];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(text, sizeof text, format, args);
+    va_end(args);
+    log_text(inst, status, text);
+}
+
+/* The Python FMUs' fail(): log with status error; every later step is refused. */
+static void fail(Instance *inst, const char *message) {
+    inst->failed = 1;
+    log_text(inst, fmi2Error, message);
+}
+
+/* ----- the model's host: memory through the importer's callbacks ---------------------------------- */
+static void *host_allocate(void *instance, size_t count, size_t size) {
+    Instance *inst = (Instance *)instance;
+    return inst->callbacks.allocateMemory(count, size);
+}
+
+static void host_release(void *instance, void *memory) {
+    Instance *inst = (Instance *)instance;
+    if (memory) inst->callbacks.freeMemory(memory);
+}
+
+static void host_warn(void *instance, const char *message) {
+    log_text((Instance *)instance, fmi2Warning, message);
+}
+
+/* ----- call checks --------------------------------------------------------------------------------- */
+static const char *phase_name(int phase) {
+    switch (phase) {
+    case PHASE_INSTANTIATED: return "instantiated";
+    case PHASE_INITIALIZATION: return "initialization mode";
+    case PHASE_STEP_COMPLETE: return "step complete";
+    case PHASE_STEP_FAILED: return "step failed";
+    case PHASE_TERMINATED: return "terminated";
+    default: return "error";
+    }
+}
+
+/* fmi2OK when `c` is an instance in one of `allowed`; else logs why and returns fmi2Error. */
+static fmi2Status check_call(Instance *inst, const char *function, int allowed) {
+    if (!inst) return fmi2Error;
+    if (!(inst->phase & allowed)) {
+        log_format(inst, fmi2Error, "%s must not be called in state %s", function, phase_name(inst->phase));
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+static fmi2Status check_arrays(Instance *inst, const char *function, size_t nvr, const void *vr,
+                               const void *values) {
+    if (nvr > 0 && (!vr || !values)) {
+        log_format(inst, fmi2Error, "%s: vr or value is NULL for nvr = %lu", function, (unsigned long)nvr);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+/* ----- the standard's inquiry functions --------------------------------------------------------------- */
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2SetDebugLogging", PHASE_ANY) != fmi2OK) return fmi2Error;
+    if (nCategories > 0 && !categories) {
+        log_text(inst, fmi2Error, "fmi2SetDebugLogging: categories is NULL");
+        return fmi2Error;
+    }
+    inst->logging_on = loggingOn;
+    return fmi2OK;
+}
+
+/* ----- creation and destruction ------------------------------------------------------------------------ */
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    Instance *inst;
+    size_t length;
+    (void)fmuResourceLocation;
+    (void)visible;
+    if (!functions || !functions->allocateMemory || !functions->freeMemory) return NULL;
+    if (!instanceName || !instanceName[0]) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, "?", fmi2Error, "logStatusError",
+                              "fmi2Instantiate: instanceName is NULL or empty");
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
+                              ARMCOSIM_MODEL_IDENTIFIER " is a co-simulation FMU only");
+        return NULL;
+    }
+    if (!fmuGUID || strcmp(fmuGUID, ARMCOSIM_GUID) != 0) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
+                              "fmi2Instantiate: the GUID does not match " ARMCOSIM_MODEL_IDENTIFIER
+                              "'s modelDescription.xml (" ARMCOSIM_GUID ")");
+        return NULL;
+    }
+    inst = (Instance *)functions->allocateMemory(1, sizeof(Instance));
+    if (!inst) return NULL;
+    memset(inst, 0, sizeof *inst);
+    inst->callbacks = *functions;
+    length = strlen(instanceName);
+    inst->name = (char *)functions->allocateMemory(length + 1, 1);
+    if (!inst->name) {
+        functions->freeMemory(inst);
+        return NULL;
+    }
+    memcpy(inst->name, instanceName, length + 1);
+    inst->logging_on = loggingOn;
+    inst->phase = PHASE_INSTANTIATED;
+    inst->host.instance = inst;
+    inst->host.allocate = host_allocate;
+    inst->host.release = host_release;
+    inst->host.warn = host_warn;
+    if (model_reset(&inst->model, &inst->host) != 0) {
+        log_text(inst, fmi2Error, "fmi2Instantiate: out of memory");
+        model_release(&inst->model, &inst->host);
+        functions->freeMemory(inst->name);
+        functions->freeMemory(inst);
+        return NULL;
+    }
+    return inst;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    Instance *inst = (Instance *)c;
+    fmi2CallbackFreeMemory release;
+    if (!inst) return;
+    release = inst->callbacks.freeMemory;
+    model_release(&inst->model, &inst->host);
+    release(inst->name);
+    release(inst);
+}
+
+/* ----- initialisation, termination, reset ---------------------------------------------------------------- */
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    Instance *inst = (Instance *)c;
+    (void)toleranceDefined;
+    (void)tolerance;
+    if (check_call(inst, "fmi2SetupExperiment", PHASE_INSTANTIATED) != fmi2OK) return fmi2Error;
+    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
+        char start[40], stop[40];
+        py_repr(startTime, start, sizeof start);
+        py_repr(stopTime, stop, sizeof stop);
+        log_format(inst, fmi2Error, "fmi2SetupExperiment: startTime = %s must be finite and stopTime = %s "
+                   "not before it", start, stop);
+        return fmi2Error;
+    }
+    inst->start_time = startTime;
+    model_setup(&inst->model, startTime);
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2EnterInitializationMode", PHASE_INSTANTIATED) != fmi2OK) return fmi2Error;
+    inst->phase = PHASE_INITIALIZATION;
+    return fmi2OK;
+}
+
+/* The Python FMUs' parameter checks (fmu_support.parameter_spec.ParameterSpec.problem), in
+ * declaration order, with the same texts. */
+static void check_parameters(const struct ModelData *m, char *problems, size_t size) {
+    char number[40];
+#define CHECK_REAL(name, value, lo, hi, lo_open, hi_open, range)                                           \
+    if (!isfinite(value)) {                                                                              \
+        py_repr(value, number, sizeof number);                                                           \
+        text_append(problems, size, "%s%s = %s is not finite; allowed range %s", problems[0] ? "; " : "", \
+                    name, number, range);                                                                \
+    } else if ((lo_open ? (value) <= (lo) : (value) < (lo)) || (hi_open ? (value) >= (hi) : (value) > (hi))) { \
+        py_repr(value, number, sizeof number);                                                           \
+        text_append(problems, size, "%s%s = %s is outside the allowed range %s", problems[0] ? "; " : "", \
+                    name, number, range);                                                                \
+    }
+#define CHECK_INTEGER(name, value, lo, hi, lo_open, hi_open, range)                                        \
+    if ((lo_open ? (double)(value) <= (lo) : (double)(value) < (lo))                                     \
+        || (hi_open ? (double)(value) >= (hi) : (double)(value) > (hi))) {                               \
+        text_append(problems, size, "%s%s = %d is outside the allowed range %s", problems[0] ? "; " : "", \
+                    name, (int)(value), range);                                                          \
+    }
+#define X(vr, type, cname, name, start, lo, hi, lo_open, hi_open, range) \
+    CHECK_##type(name, M_##cname, lo, hi, lo_open, hi_open, range)
+    ARMCOSIM_PARAMETERS(X)
+#undef X
+#undef CHECK_REAL
+#undef CHECK_INTEGER
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    Instance *inst = (Instance *)c;
+    char problems[ARMCOSIM_MESSAGE_SIZE] = "";
+    char message[ARMCOSIM_MESSAGE_SIZE];
+    struct ModelData *m;
+    if (check_call(inst, "fmi2ExitInitializationMode", PHASE_INITIALIZATION) != fmi2OK) return fmi2Error;
+    m = &inst->model;
+    check_parameters(m, problems, sizeof problems);
+    if (!problems[0]) model_initialize(m, &inst->host, problems, sizeof problems);
+    inst->initialized = 1;
+    inst->phase = PHASE_STEP_COMPLETE;
+    if (problems[0]) {
+        snprintf(message, sizeof message, "refusing to run: %s", problems);
+        fail(inst, message);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2Terminate", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED) != fmi2OK) return fmi2Error;
+    inst->phase = PHASE_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2Reset", PHASE_ANY) != fmi2OK) return fmi2Error;
+    model_release(&inst->model, &inst->host);
+    inst->phase = PHASE_INSTANTIATED;
+    inst->failed = inst->initialized = 0;
+    inst->start_time = 0.0;
+    if (model_reset(&inst->model, &inst->host) != 0) {
+        log_text(inst, fmi2Error, "fmi2Reset: out of memory");
+        inst->phase = PHASE_ERROR;
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+/* ----- values -------------------------------------------------------------------------------------------- */
+#define GETTABLE (PHASE_INITIALIZATION | PHASE_STEP_COMPLETE | PHASE_STEP_FAILED | PHASE_TERMINATED | PHASE_ERROR)
+#define SETTABLE (PHASE_INSTANTIATED | PHASE_INITIALIZATION | PHASE_STEP_COMPLETE)
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    Instance *inst = (Instance *)c;
+    struct ModelData *m;
+    size_t i;
+    if (check_call(inst, "fmi2GetReal", GETTABLE) != fmi2OK) return fmi2Error;
+    if (check_arrays(inst, "fmi2GetReal", nvr, vr, value) != fmi2OK) return fmi2Error;
+    m = &inst->model;
+    if (nvr) model_prepare_outputs(m, inst->initialized, inst->failed);
+    for (i = 0; i < nvr; i++) {
+        switch (vr[i]) {
+#define CASE_REAL(vr_, cname) case vr_: value[i] = M_##cname; break;
+#define CASE_INTEGER(vr_, cname)
+#define X(vr_, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(vr_, cname)
+            ARMCOSIM_PARAMETERS(X)
+#undef X
+#define X(vr_, cname, name, start) case vr_: value[i] = M_##cname; break;
+            ARMCOSIM_REAL_INPUTS(X)
+#undef X
+#define X(vr_, cname, name) case vr_: value[i] = M_##cname; break;
+            ARMCOSIM_REAL_OUTPUTS(X)
+#undef X
+#undef CASE_REAL
+#undef CASE_INTEGER
+        default:
+            log_format(inst, fmi2Error, "fmi2GetReal: %u is not the value reference of a Real variable",
+                       (unsigned)vr[i]);
+            return fmi2Error;
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    Instance *inst = (Instance *)c;
+    struct ModelData *m;
+    size_t i;
+    if (check_call(inst, "fmi2GetInteger", GETTABLE) != fmi2OK) return fmi2Error;
+    if (check_arrays(inst, "fmi2GetInteger", nvr, vr, value) != fmi2OK) return fmi2Error;
+    m = &inst->model;
+    for (i = 0; i < nvr; i++) {
+        switch (vr[i]) {
+#define CASE_REAL(vr_, cname)
+#define CASE_INTEGER(vr_, cname) case vr_: value[i] = M_##cname; break;
+#define X(vr_, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(vr_, cname)
+            ARMCOSIM_PARAMETERS(X)
+#undef X
+#undef CASE_REAL
+#undef CASE_INTEGER
+        default:
+            (void)m;
+            log_format(inst, fmi2Error, "fmi2GetInteger: %u is not the value reference of an Integer variable",
+                       (unsigned)vr[i]);
+            return fmi2Error;
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2GetBoolean", GETTABLE) != fmi2OK) return fmi2Error;
+    if (check_arrays(inst, "fmi2GetBoolean", nvr, vr, value) != fmi2OK) return fmi2Error;
+    if (nvr) {
+        log_format(inst, fmi2Error, "fmi2GetBoolean: %u is not the value reference of a Boolean variable "
+                   "(this FMU has none)", (unsigned)vr[0]);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2GetString", GETTABLE) != fmi2OK) return fmi2Error;
+    if (check_arrays(inst, "fmi2GetString", nvr, vr, value) != fmi2OK) return fmi2Error;
+    if (nvr) {
+        log_format(inst, fmi2Error, "fmi2GetString: %u is not the value reference of a String variable "
+                   "(this FMU has none)", (unsigned)vr[0]);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+/* A fixed parameter set after initialisation keeps its value, with the Python FMUs' warning. */
+static void ignored_parameter(Instance *inst, const char *name, const char *new_text, const char *old_text) {
+    log_format(inst, fmi2Warning, "parameter %s is fixed after initialisation; the new value %s is ignored "
+               "(it keeps %s)", name, new_text, old_text);
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    Instance *inst = (Instance *)c;
+    struct ModelData *m;
+    fmi2Status status = fmi2OK;
+    char new_text[40], old_text[40];
+    size_t i;
+    int inputs = 0;
+    if (check_call(inst, "fmi2SetReal", SETTABLE) != fmi2OK) return fmi2Error;
+    if (check_arrays(inst, "fmi2SetReal", nvr, vr, value) != fmi2OK) return fmi2Error;
+    m = &inst->model;
+    for (i = 0; i < nvr; i++) {
+        switch (vr[i]) {
+#define CASE_REAL(vr_, cname, name)                                              \
+        case vr_:                                                                \
+            if (inst->initialized) {                                             \
+                py_repr(value[i], new_text, sizeof new_text);                    \
+                py_repr(M_##cname, old_text, sizeof old_text);                   \
+                ignored_parameter(inst, name, new_text, old_text);               \
+                status = fmi2Warning;                                            \
+            } else {                                                             \
+                M_##cname = value[i];                                            \
+            }                                                                    \
+            break;
+#define CASE_INTEGER(vr_, cname, name)
+#define X(vr_, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(vr_, cname, name)
+            ARMCOSIM_PARAMETERS(X)
+#undef X
+#undef CASE_REAL
+#undef CASE_INTEGER
+#define X(vr_, cname, name, start) case vr_: M_##cname = value[i]; inputs = 1; break;
+            ARMCOSIM_REAL_INPUTS(X)
+#undef X
+        default:
+            if (inputs) model_inputs_changed(m);
+            log_format(inst, fmi2Error, "fmi2SetReal: %u is not the value reference of a Real parameter or "
+                       "input", (unsigned)vr[i]);
+            return fmi2Error;
+        }
+    }
+    if (inputs) model_inputs_changed(m);
+    return status;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    Instance *inst = (Instance *)c;
+    struct ModelData *m;
+    fmi2Status status = fmi2OK;
+    char new_text[24], old_text[24];
+    size_t i;
+    (void)new_text;                   /* unused in models without Integer parameters */
+    (void)old_text;
+    if (check_call(inst, "fmi2SetInteger", SETTABLE) != fmi2OK) return fmi2Error;
+    if (check_arrays(inst, "fmi2SetInteger", nvr, vr, value) != fmi2OK) return fmi2Error;
+    m = &inst->model;
+    for (i = 0; i < nvr; i++) {
+        switch (vr[i]) {
+#define CASE_INTEGER(vr_, cname, name)                                           \
+        case vr_:                                                                \
+            if (inst->initialized) {                                             \
+                snprintf(new_text, sizeof new_text, "%d", (int)value[i]);        \
+                snprintf(old_text, sizeof old_text, "%d", (int)M_##cname);       \
+                ignored_parameter(inst, name, new_text, old_text);               \
+                status = fmi2Warning;                                            \
+            } else {                                                             \
+                M_##cname = value[i];                                            \
+            }                                                                    \
+            break;
+#define CASE_REAL(vr_, cname, name)
+#define X(vr_, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(vr_, cname, name)
+            ARMCOSIM_PARAMETERS(X)
+#undef X
+#undef CASE_REAL
+#undef CASE_INTEGER
+        default:
+            (void)m;
+            log_format(inst, fmi2Error, "fmi2SetInteger: %u is not the value reference of an Integer parameter",
+                       (unsigned)vr[i]);
+            return fmi2Error;
+        }
+    }
+    return status;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2SetBoolean", SETTABLE) != fmi2OK) return fmi2Error;
+    if (check_arrays(inst, "fmi2SetBoolean", nvr, vr, value) != fmi2OK) return fmi2Error;
+    if (nvr) {
+        log_format(inst, fmi2Error, "fmi2SetBoolean: %u is not the value reference of a Boolean variable "
+                   "(this FMU has none)", (unsigned)vr[0]);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2SetString", SETTABLE) != fmi2OK) return fmi2Error;
+    if (check_arrays(inst, "fmi2SetString", nvr, vr, value) != fmi2OK) return fmi2Error;
+    if (nvr) {
+        log_format(inst, fmi2Error, "fmi2SetString: %u is not the value reference of a String variable "
+                   "(this FMU has none)", (unsigned)vr[0]);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+/* ----- FMU state ------------------------------------------------------------------------------------------ */
+static uint64_t state_bytes(const Instance *inst) {
+    return (uint64_t)sizeof(StateHeader) + (uint64_t)model_state_size(&inst->model);
+}
+
+/* A new saved state of this instance (NULL when out of memory). */
+static SavedState *save_state(Instance *inst) {
+    uint64_t size = state_bytes(inst);
+    SavedState *saved = (SavedState *)inst->callbacks.allocateMemory((size_t)size, 1);
+    if (!saved) return NULL;
+    memset(&saved->header, 0, sizeof saved->header);
+    saved->header.magic = STATE_MAGIC;
+    saved->header.format = STATE_FORMAT;
+    saved->header.checksum = ARMCOSIM_CHECKSUM;
+    saved->header.model_data_size = (uint32_t)sizeof(struct ModelData);
+    saved->header.size = size;
+    saved->header.phase = inst->phase;
+    saved->header.failed = inst->failed;
+    saved->header.initialized = inst->initialized;
+    saved->header.start_time = inst->start_time;
+    model_state_write(&inst->model, (unsigned char *)saved + sizeof(StateHeader));
+    return saved;
+}
+
+/* Check a state's bytes before anything is changed; 0 or -1 with the reason logged. */
+static int check_state_bytes(Instance *inst, const char *function, const unsigned char *bytes, size_t size) {
+    StateHeader header;
+    if (size < sizeof header) {
+        log_format(inst, fmi2Error, "%s: %lu bytes are too few for a " ARMCOSIM_MODEL_IDENTIFIER " state",
+                   function, (unsigned long)size);
+        return -1;
+    }
+    memcpy(&header, bytes, sizeof header);
+    if (header.magic != STATE_MAGIC || header.format != STATE_FORMAT) {
+        log_format(inst, fmi2Error, "%s: not an armcosim FMU state (wrong magic number or format)", function);
+        return -1;
+    }
+    if (header.checksum != ARMCOSIM_CHECKSUM || header.model_data_size != sizeof(struct ModelData)) {
+        log_format(inst, fmi2Error, "%s: the state belongs to another model or build, not to "
+                   ARMCOSIM_MODEL_IDENTIFIER " " ARMCOSIM_GUID, function);
+        return -1;
+    }
+    if (header.size != (uint64_t)size) {
+        log_format(inst, fmi2Error, "%s: the state says it has %lu bytes, not %lu", function,
+                   (unsigned long)header.size, (unsigned long)size);
+        return -1;
+    }
+    if (!(header.phase == PHASE_INSTANTIATED || header.phase == PHASE_INITIALIZATION
+          || header.phase == PHASE_STEP_COMPLETE || header.phase == PHASE_STEP_FAILED
+          || header.phase == PHASE_TERMINATED) || (header.failed != 0 && header.failed != 1)
+        || (header.initialized != 0 && header.initialized != 1) || !isfinite(header.start_time)) {
+        log_format(inst, fmi2Error, "%s: the state's header is corrupt", function);
+        return -1;
+    }
+    return 0;
+}
+
+static fmi2Status restore_state(Instance *inst, const char *function, const unsigned char *bytes, size_t size) {
+    StateHeader header;
+    char problem[ARMCOSIM_MESSAGE_SIZE] = "";
+    if (check_state_bytes(inst, function, bytes, size) != 0) return fmi2Error;
+    memcpy(&header, bytes, sizeof header);
+    if (model_state_read(&inst->model, &inst->host, bytes + sizeof header, size - sizeof header, problem,
+                         sizeof problem) != 0) {
+        log_format(inst, fmi2Error, "%s: %s", function, problem);
+        return fmi2Error;
+    }
+    inst->phase = header.phase;
+    inst->failed = header.failed;
+    inst->initialized = header.initialized;
+    inst->start_time = header.start_time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    Instance *inst = (Instance *)c;
+    SavedState *saved;
+    if (check_call(inst, "fmi2GetFMUstate", PHASE_ANY & ~PHASE_ERROR) != fmi2OK) return fmi2Error;
+    if (!FMUstate) {
+        log_text(inst, fmi2Error, "fmi2GetFMUstate: FMUstate is NULL");
+        return fmi2Error;
+    }
+    saved = save_state(inst);
+    if (!saved) {
+        log_text(inst, fmi2Error, "fmi2GetFMUstate: out of memory");
+        return fmi2Error;
+    }
+    if (*FMUstate) inst->callbacks.freeMemory(*FMUstate);      /* a state of ours being overwritten */
+    *FMUstate = saved;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
+    Instance *inst = (Instance *)c;
+    const SavedState *saved = (const SavedState *)FMUstate;
+    if (check_call(inst, "fmi2SetFMUstate", PHASE_ANY & ~PHASE_ERROR) != fmi2OK) return fmi2Error;
+    if (!saved) {
+        log_text(inst, fmi2Error, "fmi2SetFMUstate: FMUstate is NULL");
+        return fmi2Error;
+    }
+    if (saved->header.magic != STATE_MAGIC) {
+        log_text(inst, fmi2Error, "fmi2SetFMUstate: not an FMU state of " ARMCOSIM_MODEL_IDENTIFIER);
+        return fmi2Error;
+    }
+    return restore_state(inst, "fmi2SetFMUstate", (const unsigned char *)saved, (size_t)saved->header.size);
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2FreeFMUstate", PHASE_ANY) != fmi2OK) return fmi2Error;
+    if (!FMUstate) {
+        log_text(inst, fmi2Error, "fmi2FreeFMUstate: FMUstate is NULL");
+        return fmi2Error;
+    }
+    if (*FMUstate) inst->callbacks.freeMemory(*FMUstate);
+    *FMUstate = NULL;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
+    Instance *inst = (Instance *)c;
+    const SavedState *saved = (const SavedState *)FMUstate;
+    if (check_call(inst, "fmi2SerializedFMUstateSize", PHASE_ANY) != fmi2OK) return fmi2Error;
+    if (!saved || !size) {
+        log_text(inst, fmi2Error, "fmi2SerializedFMUstateSize: FMUstate or size is NULL");
+        return fmi2Error;
+    }
+    *size = (size_t)saved->header.size;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
+    Instance *inst = (Instance *)c;
+    const SavedState *saved = (const SavedState *)FMUstate;
+    if (check_call(inst, "fmi2SerializeFMUstate", PHASE_ANY) != fmi2OK) return fmi2Error;
+    if (!saved || !serializedState) {
+        log_text(inst, fmi2Error, "fmi2SerializeFMUstate: FMUstate or serializedState is NULL");
+        return fmi2Error;
+    }
+    if (size < saved->header.size) {
+        log_format(inst, fmi2Error, "fmi2SerializeFMUstate: the buffer has %lu bytes, the state needs %lu",
+                   (unsigned long)size, (unsigned long)saved->header.size);
+        return fmi2Error;
+    }
+    memcpy(serializedState, saved, (size_t)saved->header.size);
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate) {
+    Instance *inst = (Instance *)c;
+    SavedState *saved;
+    if (check_call(inst, "fmi2DeSerializeFMUstate", PHASE_ANY & ~PHASE_ERROR) != fmi2OK) return fmi2Error;
+    if (!serializedState || !FMUstate) {
+        log_text(inst, fmi2Error, "fmi2DeSerializeFMUstate: serializedState or FMUstate is NULL");
+        return fmi2Error;
+    }
+    if (check_state_bytes(inst, "fmi2DeSerializeFMUstate", (const unsigned char *)serializedState, size) != 0)
+        return fmi2Error;
+    saved = (SavedState *)inst->callbacks.allocateMemory(size, 1);
+    if (!saved) {
+        log_text(inst, fmi2Error, "fmi2DeSerializeFMUstate: out of memory");
+        return fmi2Error;
+    }
+    memcpy(saved, serializedState, size);
+    if (*FMUstate) inst->callbacks.freeMemory(*FMUstate);
+    *FMUstate = saved;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+    log_text((Instance *)c, fmi2Error, "fmi2GetDirectionalDerivative: not provided "
+             "(providesDirectionalDerivative is false)");
+    return fmi2Error;
+}
+
+/* ----- co-simulation ------------------------------------------------------------------------------------------ */
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    log_text((Instance *)c, fmi2Error, "fmi2SetRealInputDerivatives: not provided (canInterpolateInputs is false)");
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    log_text((Instance *)c, fmi2Error, "fmi2GetRealOutputDerivatives: not provided "
+             "(maxOutputDerivativeOrder is 0)");
+    return fmi2Error;
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    Instance *inst = (Instance *)c;
+    char problem[ARMCOSIM_MESSAGE_SIZE] = "";
+    char message[ARMCOSIM_MESSAGE_SIZE];
+    char t_text[40], h_text[40];
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (check_call(inst, "fmi2DoStep", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED) != fmi2OK) return fmi2Error;
+    py_repr(currentCommunicationPoint, t_text, sizeof t_text);
+    py_repr(communicationStepSize, h_text, sizeof h_text);
+    if (!isfinite(currentCommunicationPoint) || !(communicationStepSize > 0.0) || !isfinite(communicationStepSize)) {
+        log_format(inst, fmi2Error, "fmi2DoStep: currentCommunicationPoint = %s must be finite and "
+                   "communicationStepSize = %s finite and > 0", t_text, h_text);
+        return fmi2Error;
+    }
+    if (inst->failed) {
+        log_format(inst, fmi2Error, "step at t = %s refused: an earlier error stopped this instance", t_text);
+        inst->phase = PHASE_STEP_FAILED;
+        return fmi2Discard;
+    }
+    if (model_step(&inst->model, &inst->host, currentCommunicationPoint, communicationStepSize, problem,
+                   sizeof problem) != 0) {
+        snprintf(message, sizeof message, "step at t = %s, h = %s refused: %s", t_text, h_text, problem);
+        fail(inst, message);
+        inst->phase = PHASE_STEP_FAILED;
+        return fmi2Discard;
+    }
+    inst->phase = PHASE_STEP_COMPLETE;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2CancelStep", PHASE_STEP_COMPLETE) != fmi2OK) return fmi2Error;
+    log_text(inst, fmi2Error, "fmi2CancelStep: doStep always completes synchronously");
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2GetStatus", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED | PHASE_TERMINATED) != fmi2OK)
+        return fmi2Error;
+    if (!value) return fmi2Error;
+    if (s == fmi2DoStepStatus) {
+        *value = inst->phase == PHASE_STEP_FAILED ? fmi2Discard : fmi2OK;
+        return fmi2OK;
+    }
+    log_text(inst, fmi2Error, "fmi2GetStatus: only fmi2DoStepStatus is provided");
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2GetRealStatus", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED | PHASE_TERMINATED) != fmi2OK)
+        return fmi2Error;
+    if (!value) return fmi2Error;
+    (void)s;
+    log_text(inst, fmi2Error, "fmi2GetRealStatus: not provided (doStep is synchronous)");
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2GetIntegerStatus", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED | PHASE_TERMINATED) != fmi2OK)
+        return fmi2Error;
+    if (!value) return fmi2Error;
+    (void)s;
+    log_text(inst, fmi2Error, "fmi2GetIntegerStatus: not provided (doStep is synchronous)");
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2GetBooleanStatus", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED | PHASE_TERMINATED) != fmi2OK)
+        return fmi2Error;
+    if (!value) return fmi2Error;
+    if (s == fmi2Terminated) {
+        *value = fmi2False;          /* the FMU never asks to end the simulation */
+        return fmi2OK;
+    }
+    log_text(inst, fmi2Error, "fmi2GetBooleanStatus: only fmi2Terminated is provided");
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    Instance *inst = (Instance *)c;
+    if (check_call(inst, "fmi2GetStringStatus", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED | PHASE_TERMINATED) != fmi2OK)
+        return fmi2Error;
+    if (!value) return fmi2Error;
+    (void)s;
+    log_text(inst, fmi2Error, "fmi2GetStringStatus: not provided (doStep is synchronous)");
+    return fmi2Discard;
+}

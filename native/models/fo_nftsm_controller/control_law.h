@@ -1,0 +1,32 @@
+/* The sampled control law of controllers 1 to 4 (the Python reference module controller
+ * control_law: FoNftsmLaw.step with the same operations in the same order). */
+#ifndef ARMCOSIM_CONTROL_LAW_H
+#define ARMCOSIM_CONTROL_LAW_H
+
+#include "arm_dynamics.h"
+#include "fractional.h"
+#include "gains.h"
+#include "observer.h"
+
+/* What one sample produces, per joint. */
+typedef struct {
+    double torque[2], tracking_error[2], sliding_variable[2], disturbance_estimate[2], k1_hat[2], k3_hat[2];
+} ControlOutput;
+
+/* Everything a law carries between samples, except the fractional derivative's history. */
+typedef struct {
+    ControllerGains gains;
+    ArmParameters nominal_arm;
+    ObserverState observer;
+    double k1_hat[2], k3_hat[2], switching_integral[2], previous_fractional[2];
+    long samples;
+    double m1_l1, m2_l2, equivalent_scale;
+} FoNftsmLaw;
+
+void initial_output(const ControllerGains *g, ControlOutput *out);
+void law_init(FoNftsmLaw *law, const ControllerGains *g, const ArmParameters *arm);
+/* One sample with D^a e of this sample given (the fractional derivative is updated by the caller). */
+void law_step(FoNftsmLaw *law, double step, const double q[2], const double dq[2], const double q_ref[2],
+              const double dq_ref[2], const double ddq_ref[2], const double fractional[2], ControlOutput *out);
+
+#endif

@@ -1,0 +1,26 @@
+#include "gains.h"
+
+#include <math.h>
+
+#include "pyformat.h"
+
+double sig(double x, double power) {
+    if (x == 0.0) return 0.0;
+    return copysign(pow(fabs(x), power), x);
+}
+
+double sign(double x) {
+    return (double)((x > 0.0) - (x < 0.0));
+}
+
+int gains_problems(const ControllerGains *g, char *problems, unsigned long size) {
+    if (!(g->l1 > g->l2)) {
+        char l1[40], l2[40];
+        py_repr(g->l1, l1, sizeof l1);
+        py_repr(g->l2, l2, sizeof l2);
+        text_append(problems, size, "%sl1 = %s must exceed l2 = %s (eq. 10: lambda1 > lambda2)",
+                    problems[0] ? "; " : "", l1, l2);
+        return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,25 @@
+/* Controller settings (the Python reference module controller gains): the values of the FMU
+ * parameters, the variant flags, and sig / sign. */
+#ifndef ARMCOSIM_GAINS_H
+#define ARMCOSIM_GAINS_H
+
+typedef struct {
+    int variant;
+    double m1, m2, a, l1, l2, k1_hat0, k2, k3_hat0, k4, eta1, eta2, b1, b2, v, h1, h2, b3_hat0;
+    int equivalent_form;
+    double de_floor;
+    int fo_memory_length;
+} ControllerGains;
+
+/* Controllers 1, 3 and 4 adapt k1 and k3; 1, 2 and 4 use the FO-NFTSM surface; 4 does not compensate. */
+#define GAINS_ADAPTIVE(g) ((g)->variant != 2)
+#define GAINS_FRACTIONAL_SURFACE(g) ((g)->variant != 3)
+#define GAINS_COMPENSATES(g) ((g)->variant != 4)
+
+/* sig^p(x) = |x|^p sign(x) with sign(0) = 0; sign(x) with sign(0) = 0. */
+double sig(double x, double power);
+double sign(double x);
+/* The cross-condition of ControllerGains.problems(): l1 > l2; appends to problems, returns the count. */
+int gains_problems(const ControllerGains *g, char *problems, unsigned long size);
+
+#endif

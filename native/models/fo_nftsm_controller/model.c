@@ -1,0 +1,168 @@
+/* FoNftsmController model functions for the FMI glue (see armcosim_model.h). */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "armcosim_model.h"
+#include "fmu_variables.h"
+#include "model.h"
+#include "pyformat.h"
+
+int model_reset(struct ModelData *m, const ModelHost *host) {
+    (void)host;
+    memset(m, 0, sizeof *m);
+#define CASE_REAL(cname, start) M_##cname = start;
+#define CASE_INTEGER(cname, start) M_##cname = start;
+#define X(vr, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(cname, start)
+    ARMCOSIM_PARAMETERS(X)
+#undef X
+#undef CASE_REAL
+#undef CASE_INTEGER
+#define X(vr, cname, name, start) M_##cname = start;
+    ARMCOSIM_REAL_INPUTS(X)
+#undef X
+    initial_output(&m->gains, &m->output);       /* the defaults' k_hat(0) until initialisation */
+    return 0;
+}
+
+void model_release(struct ModelData *m, const ModelHost *host) {
+    fractional_release(&m->fractional, host);
+}
+
+void model_setup(struct ModelData *m, double start_time) {
+    (void)m;
+    (void)start_time;
+}
+
+int model_initialize(struct ModelData *m, const ModelHost *host, char *problems, size_t size) {
+    int found = gains_problems(&m->gains, problems, size);
+    found += arm_problems(&m->arm, problems, size);
+    if (found) return -1;
+    law_init(&m->law, &m->gains, &m->arm);
+    if (fractional_init(&m->fractional, host, m->gains.a, m->gains.fo_memory_length) != 0) {
+        text_append(problems, size, "out of memory for the fractional derivative");
+        return -1;
+    }
+    m->has_law = 1;
+    initial_output(&m->gains, &m->output);
+    return 0;
+}
+
+void model_inputs_changed(struct ModelData *m) {
+    (void)m;
+}
+
+void model_prepare_outputs(struct ModelData *m, int initialized, int failed) {
+    (void)m;
+    (void)initialized;
+    (void)failed;
+}
+
+static int all_finite(const double *values, int count) {
+    int i;
+    for (i = 0; i < count; i++)
+        if (!isfinite(values[i])) return 0;
+    return 1;
+}
+
+int model_step(struct ModelData *m, const ModelHost *host, double t, double h, char *problem, size_t size) {
+    static const char *const names[5] = {"q", "dq", "q_ref", "dq_ref", "ddq_ref"};
+    const double *inputs[5];
+    double fractional[2], produced[8], largest = 0.0;
+    char text[200], other[200];
+    ControlOutput output;
+    int i;
+    (void)t;
+    inputs[0] = m->q; inputs[1] = m->dq; inputs[2] = m->q_ref; inputs[3] = m->dq_ref; inputs[4] = m->ddq_ref;
+    if (!m->has_sample_period) {
+        double bound;
+        m->has_sample_period = 1;
+        m->sample_period = h;
+        bound = stable_error_bound(&m->law.gains, h);
+        if (bound < OBSERVER_WARNING_BOUND) {
+            char message[ARMCOSIM_MESSAGE_SIZE];
+            py_repr(h, text, sizeof text);
+            snprintf(message, sizeof message, "communication step h = %s s is long for the sampled AFSMDO: eq. 18 "
+                     "stays stable only while |d - d_hat| < %.3g rad/s2 (2 / (h b1 h1))^(1/(h1 - 1)); the paper "
+                     "scenario diverges from h = 15 ms, use h <= 5 ms", text, bound);
+            host->warn(host->instance, message);
+        }
+    } else if (fabs(h - m->sample_period) > 1e-9 * m->sample_period) {
+        /* 1e-9 relative: libcosim's h = t_(k+1) - t_k of nanosecond times differs from 1 ms by ~1e-12. */
+        py_repr(m->sample_period, text, sizeof text);
+        py_repr(h, other, sizeof other);
+        text_append(problem, size, "the communication step changed from %s to %s; the fractional derivative "
+                    "and the observer need a fixed sample period", text, other);
+        return -1;
+    }
+    for (i = 0; i < 5; i++) {
+        if (!all_finite(inputs[i], 2)) {
+            py_repr_sequence(inputs[i], 2, 0, text, sizeof text);
+            text_append(problem, size, "input %s = %s is not finite", names[i], text);
+            return -1;
+        }
+    }
+    {
+        double error[2];
+        error[0] = m->q_ref[0] - m->q[0];
+        error[1] = m->q_ref[1] - m->q[1];
+        if (fractional_update(&m->fractional, host, error, h, fractional) != 0) {
+            text_append(problem, size, "out of memory for the fractional derivative's history");
+            return -1;
+        }
+    }
+    law_step(&m->law, h, m->q, m->dq, m->q_ref, m->dq_ref, m->ddq_ref, fractional, &output);
+    memcpy(produced, output.torque, sizeof output.torque);
+    memcpy(produced + 2, output.disturbance_estimate, sizeof output.disturbance_estimate);
+    memcpy(produced + 4, output.k1_hat, sizeof output.k1_hat);
+    memcpy(produced + 6, output.k3_hat, sizeof output.k3_hat);
+    for (i = 0; i < 8; i++) {
+        if (!isfinite(produced[i])) largest = INFINITY;
+        else if (fabs(produced[i]) > largest) largest = fabs(produced[i]);
+    }
+    if (!all_finite(produced, 8) || largest > DIVERGENCE_LIMIT) {
+        py_repr_sequence(output.torque, 2, 1, text, sizeof text);
+        py_repr_sequence(output.disturbance_estimate, 2, 1, other, sizeof other);
+        text_append(problem, size, "the control law diverged: tau = %s, d_hat = %s", text, other);
+        return -1;
+    }
+    m->output = output;
+    return 0;
+}
+
+size_t model_state_size(const struct ModelData *m) {
+    return sizeof(struct ModelData) + fractional_state_size(&m->fractional);
+}
+
+void model_state_write(const struct ModelData *m, unsigned char *bytes) {
+    struct ModelData copy = *m;
+    memset(&copy.fractional, 0, sizeof copy.fractional);      /* no pointers in the bytes */
+    memcpy(bytes, &copy, sizeof copy);
+    fractional_state_write(&m->fractional, bytes + sizeof copy);
+}
+
+int model_state_read(struct ModelData *m, const ModelHost *host, const unsigned char *bytes, size_t size,
+                     char *problem, size_t problem_size) {
+    struct ModelData read;
+    FractionalDerivative fractional;
+    if (size < sizeof read) {
+        text_append(problem, problem_size, "the model part has %lu bytes, fewer than %lu", (unsigned long)size,
+                    (unsigned long)sizeof read);
+        return -1;
+    }
+    memcpy(&read, bytes, sizeof read);
+    if ((read.has_law != 0 && read.has_law != 1) || (read.has_sample_period != 0 && read.has_sample_period != 1)) {
+        text_append(problem, problem_size, "the model part is corrupt");
+        return -1;
+    }
+    memset(&fractional, 0, sizeof fractional);
+    if (fractional_state_read(&fractional, host, bytes + sizeof read, size - sizeof read) != 0) {
+        fractional_release(&fractional, host);
+        text_append(problem, problem_size, "the fractional derivative's history is corrupt (or out of memory)");
+        return -1;
+    }
+    fractional_release(&m->fractional, host);
+    read.fractional = fractional;
+    *m = read;
+    return 0;
+}

@@ -1,0 +1,76 @@
+/* FoNftsmController: the paper's controllers 1 to 4 as a sampled-data co-simulation model (mirrors
+ * the Python FoNftsmController slave).  Each doStep(t, h) samples the inputs at t, runs one sample
+ * of the law and holds the outputs until the next step. */
+#ifndef ARMCOSIM_FO_NFTSM_CONTROLLER_MODEL_H
+#define ARMCOSIM_FO_NFTSM_CONTROLLER_MODEL_H
+
+#include "control_law.h"
+
+/* A gain or state beyond this means the loop has blown up, not that it is working hard. */
+#define DIVERGENCE_LIMIT 1e12
+/* Warn when the sampled observer is safe only for disturbance errors below this (rad/s2). */
+#define OBSERVER_WARNING_BOUND 100.0
+
+struct ModelData {
+    ControllerGains gains;            /* parameters as set */
+    ArmParameters arm;
+    double q[2], dq[2], q_ref[2], dq_ref[2], ddq_ref[2];
+    int has_law;
+    FoNftsmLaw law;
+    int has_sample_period;
+    double sample_period;
+    ControlOutput output;
+    FractionalDerivative fractional;  /* its history is allocated; the FMU state carries it */
+};
+
+#define M_variant (m->gains.variant)
+#define M_m1 (m->gains.m1)
+#define M_m2 (m->gains.m2)
+#define M_a (m->gains.a)
+#define M_l1 (m->gains.l1)
+#define M_l2 (m->gains.l2)
+#define M_k1_hat0 (m->gains.k1_hat0)
+#define M_k2 (m->gains.k2)
+#define M_k3_hat0 (m->gains.k3_hat0)
+#define M_k4 (m->gains.k4)
+#define M_eta1 (m->gains.eta1)
+#define M_eta2 (m->gains.eta2)
+#define M_b1 (m->gains.b1)
+#define M_b2 (m->gains.b2)
+#define M_v (m->gains.v)
+#define M_h1 (m->gains.h1)
+#define M_h2 (m->gains.h2)
+#define M_b3_hat0 (m->gains.b3_hat0)
+#define M_equivalent_form (m->gains.equivalent_form)
+#define M_de_floor (m->gains.de_floor)
+#define M_fo_memory_length (m->gains.fo_memory_length)
+#define M_p1 (m->arm.p1)
+#define M_p2 (m->arm.p2)
+#define M_p3 (m->arm.p3)
+#define M_p4 (m->arm.p4)
+#define M_p5 (m->arm.p5)
+#define M_g (m->arm.g)
+#define M_q_1 (m->q[0])
+#define M_q_2 (m->q[1])
+#define M_dq_1 (m->dq[0])
+#define M_dq_2 (m->dq[1])
+#define M_q_ref_1 (m->q_ref[0])
+#define M_q_ref_2 (m->q_ref[1])
+#define M_dq_ref_1 (m->dq_ref[0])
+#define M_dq_ref_2 (m->dq_ref[1])
+#define M_ddq_ref_1 (m->ddq_ref[0])
+#define M_ddq_ref_2 (m->ddq_ref[1])
+#define M_tau_1 (m->output.torque[0])
+#define M_tau_2 (m->output.torque[1])
+#define M_e_1 (m->output.tracking_error[0])
+#define M_e_2 (m->output.tracking_error[1])
+#define M_s_1 (m->output.sliding_variable[0])
+#define M_s_2 (m->output.sliding_variable[1])
+#define M_d_hat_1 (m->output.disturbance_estimate[0])
+#define M_d_hat_2 (m->output.disturbance_estimate[1])
+#define M_k1_hat_1 (m->output.k1_hat[0])
+#define M_k1_hat_2 (m->output.k1_hat[1])
+#define M_k3_hat_1 (m->output.k3_hat[0])
+#define M_k3_hat_2 (m->output.k3_hat[1])
+
+#endif

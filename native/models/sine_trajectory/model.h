@@ -1,0 +1,32 @@
+/* SineTrajectory: the desired joint trajectory (mirrors the Python SineTrajectory slave).
+ * After doStep(t, h) the outputs are the reference at t + h; after initialisation, at the start time. */
+#ifndef ARMCOSIM_SINE_TRAJECTORY_MODEL_H
+#define ARMCOSIM_SINE_TRAJECTORY_MODEL_H
+
+#include "sine.h"
+
+struct ModelData {
+    SineReference parameters;         /* as set */
+    SineReference reference;          /* in use: the start values until initialisation */
+    double time, start_time;
+    int evaluated;                    /* out[] holds the reference at evaluated_time */
+    double evaluated_time;
+    double out[6];                    /* q_ref, dq_ref, ddq_ref */
+};
+
+#define M_amplitude_1 (m->parameters.amplitude[0])
+#define M_amplitude_2 (m->parameters.amplitude[1])
+#define M_angular_frequency_1 (m->parameters.angular_frequency[0])
+#define M_angular_frequency_2 (m->parameters.angular_frequency[1])
+#define M_phase_1 (m->parameters.phase[0])
+#define M_phase_2 (m->parameters.phase[1])
+#define M_offset_1 (m->parameters.offset[0])
+#define M_offset_2 (m->parameters.offset[1])
+#define M_q_ref_1 (m->out[0])
+#define M_q_ref_2 (m->out[1])
+#define M_dq_ref_1 (m->out[2])
+#define M_dq_ref_2 (m->out[3])
+#define M_ddq_ref_1 (m->out[4])
+#define M_ddq_ref_2 (m->out[5])
+
+#endif

@@ -1,0 +1,13 @@
+/* Sinusoidal joint references q_d = offset + A sin(w t + phase) and two derivatives (the Python
+ * reference module trajectory sine: the same operations in the same order). */
+#ifndef ARMCOSIM_SINE_H
+#define ARMCOSIM_SINE_H
+
+typedef struct {
+    double amplitude[2], angular_frequency[2], phase[2], offset[2];
+} SineReference;
+
+/* out = (q_d1, q_d2, dq_d1, dq_d2, ddq_d1, ddq_d2) at time t. */
+void sine_evaluate(const SineReference *r, double t, double out[6]);
+
+#endif

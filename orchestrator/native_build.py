@@ -1,0 +1,314 @@
+"""Build the native (C99) FMUs: the same variables as the pythonfmu FMUs, no Python inside.
+
+For each model the pythonfmu FMU's modelDescription.xml is the source of truth for names, value
+references, causalities, units, ranges and defaults: it is read at build time and transformed
+(a GUID of its own, no needsExecutionTool, the capability flags of the C code). A C header,
+fmu_variables.h, is generated from it; the C model (native/models/<model>/model.h) must define a
+field M_<name> for every variable, so a variable the Python FMU declares and the C model does not
+know stops the build with its name. The linux64 binary is compiled through fmpy's CMake build of
+source FMUs (fmpy.build.build_platform_binary), and sources/ plus sources/buildDescription.xml let
+any importer compile the FMU for its own platform.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+import shutil
+import subprocess
+import tempfile
+import uuid
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from fmu_support import __version__ as ARMCOSIM_VERSION
+from fmu_support.parameter_spec import ParameterSpec
+
+ROOT = Path(__file__).resolve().parents[1]
+NATIVE = ROOT / "native"
+#: Compiler flags of the build here (and the tests): C99, warnings are errors, no FMA contraction
+#: (x * y + z must round twice, as Python's float arithmetic does, for bit-identical results).
+C_FLAGS = "-std=c99 -Wall -Wextra -Werror -ffp-contract=off -fvisibility=hidden"
+#: What importers need beyond C99: libm, and no contraction of a * b + c into one fused operation.
+IMPORTER_COMPILER_OPTIONS = "-ffp-contract=off"
+GLUE = ("fmi/fmi2_glue.c", "fmi/armcosim_model.h", "fmi/pyformat.c", "fmi/pyformat.h")
+COMMON = ("models/common/arm_dynamics.c", "models/common/arm_dynamics.h")
+#: A namespace for the native FMUs' GUIDs (uuid5 of the model's description and sources).
+GUID_NAMESPACE = uuid.UUID("6f0c3f7e-4b7a-5d43-9a51-0b7c1f0e2a13")
+
+
+class NativeBuildError(RuntimeError):
+    """The native FMUs cannot be built: a tool is missing, or the C model and the FMU disagree."""
+
+
+@dataclass(frozen=True)
+class NativeRecipe:
+    """One native FMU: its pythonfmu twin, the C model directory, its sources, its parameter table."""
+
+    file_name: str
+    model_dir: str
+    sources: tuple[str, ...]
+
+    @property
+    def model_identifier(self) -> str:
+        return self.file_name.removesuffix(".fmu")
+
+    def source_paths(self) -> list[Path]:
+        return [NATIVE / name for name in (*GLUE, *COMMON, *(f"models/{self.model_dir}/{s}" for s in self.sources))]
+
+
+def _parameter_specs(model_identifier: str) -> tuple[ParameterSpec, ...]:
+    """The Python parameter tables: the open/closed ends of each range and its text for messages."""
+    if model_identifier == "TwoLinkArm":
+        from plant_fmu.parameters import PLANT_PARAMETERS
+        return PLANT_PARAMETERS
+    if model_identifier == "FoNftsmController":
+        from controller_fmu.gains import CONTROLLER_PARAMETERS
+        from plant_fmu.parameters import ARM_PARAMETERS
+        return CONTROLLER_PARAMETERS + ARM_PARAMETERS
+    from trajectory_fmu.sine_trajectory_slave import TRAJECTORY_PARAMETERS
+    return TRAJECTORY_PARAMETERS
+
+
+RECIPES: dict[str, NativeRecipe] = {recipe.file_name: recipe for recipe in (
+    NativeRecipe("TwoLinkArm.fmu", "two_link_arm", ("manipulator.c", "manipulator.h", "model.c", "model.h")),
+    NativeRecipe("FoNftsmController.fmu", "fo_nftsm_controller",
+                 ("gains.c", "gains.h", "observer.c", "observer.h", "fractional.c", "fractional.h",
+                  "control_law.c", "control_law.h", "model.c", "model.h")),
+    NativeRecipe("SineTrajectory.fmu", "sine_trajectory", ("sine.c", "sine.h", "model.c", "model.h")),
+)}
+
+
+def c_name(name: str) -> str:
+    """The C identifier of an FMI variable name: q[1] -> q_1."""
+    identifier = re.sub(r"\[(\d+)\]", r"_\1", name)
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", identifier):
+        raise NativeBuildError(f"variable {name!r} has no C identifier (only names like x or x[1] are supported)")
+    return identifier
+
+
+def _c_double(value: float) -> str:
+    if math.isinf(value):
+        return "INFINITY" if value > 0 else "(-INFINITY)"
+    text = repr(float(value))
+    return text if any(c in text for c in ".en") else text + ".0"
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def require_tools() -> tuple[str, str]:
+    """The CMake and C compiler this build needs, or NativeBuildError naming what is missing."""
+    import os
+    cmake = shutil.which("cmake")
+    compiler = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc") or shutil.which("clang")
+    missing = [what for what, found in (("CMake (cmake >= 3.15)", cmake), ("a C99 compiler (cc, gcc or clang; "
+                                                                           "or set CC)", compiler)) if not found]
+    if missing:
+        raise NativeBuildError("building the native FMUs needs " + " and ".join(missing) +
+                               " on PATH; install them (e.g. apt-get install cmake gcc) and run again")
+    return cmake, compiler
+
+
+# ----- model description -----------------------------------------------------------------------------
+def native_model_description(python_xml: bytes, sources_digest: str) -> tuple[ET.Element, str]:
+    """The native FMU's modelDescription: the pythonfmu one with its own GUID and the C code's flags."""
+    root = ET.fromstring(python_xml)
+    for element in root.iter():            # the Python GUID and build time must not decide the new GUID
+        element.tail = element.tail
+    variables = ET.tostring(root.find("ModelVariables"))
+    guid = "{" + str(uuid.uuid5(GUID_NAMESPACE, root.get("modelName") + sources_digest +
+                                hashlib.sha256(variables).hexdigest())) + "}"
+    root.set("guid", guid)
+    root.set("generationTool", f"armcosim {ARMCOSIM_VERSION} native C99 FMU (built with fmpy's CMake build)")
+    root.attrib.pop("generationDateAndTime", None)
+    cosim = root.find("CoSimulation")
+    cosim.attrib.pop("needsExecutionTool", None)
+    cosim.set("canBeInstantiatedOnlyOncePerProcess", "false")
+    cosim.set("canNotUseMemoryManagementFunctions", "false")   # memory comes from the importer's callbacks
+    cosim.set("canGetAndSetFMUstate", "true")
+    cosim.set("canSerializeFMUstate", "true")
+    cosim.set("canInterpolateInputs", "false")
+    cosim.set("providesDirectionalDerivative", "false")
+    return root, guid
+
+
+def _variables(root: ET.Element) -> list[dict]:
+    found = []
+    for node in root.find("ModelVariables"):
+        typed = node[0]
+        found.append(dict(name=node.get("name"), vr=int(node.get("valueReference")),
+                          causality=node.get("causality", "local"), type=typed.tag, start=typed.get("start")))
+    return found
+
+
+def exact_starts(root: ET.Element, specs: tuple[ParameterSpec, ...]) -> None:
+    """Write each Real parameter's start as repr of the Python default (pythonfmu rounds to 16 digits)."""
+    by_name = {spec.name: spec for spec in specs}
+    for node in root.find("ModelVariables"):
+        spec = by_name.get(node.get("name"))
+        if spec is not None and node[0].tag == "Real" and node[0].get("start") is not None:
+            node[0].set("start", repr(float(spec.default)))
+
+
+def variables_header(root: ET.Element, guid: str, specs: tuple[ParameterSpec, ...], model_header: Path) -> str:
+    """fmu_variables.h: X-macro tables of every variable, generated from the model description."""
+    identifier = root.find("CoSimulation").get("modelIdentifier")
+    variables = _variables(root)
+    exact_starts(root, specs)
+    known = set(re.findall(r"#define\s+M_(\w+)", model_header.read_text()))
+    unknown = [v["name"] for v in variables if c_name(v["name"]) not in known]
+    if unknown:
+        raise NativeBuildError(f"the Python FMU {identifier} declares {', '.join(unknown)}, which the C model "
+                               f"{model_header.relative_to(ROOT)} does not know: add M_{c_name(unknown[0])} "
+                               "(and the code behind it) there")
+    by_name = {spec.name: spec for spec in specs}
+    parameter_names = [v["name"] for v in variables if v["causality"] == "parameter"]
+    if set(parameter_names) != set(by_name):
+        raise NativeBuildError(f"{identifier}: the FMU's parameters {sorted(set(parameter_names) ^ set(by_name))} "
+                               "do not match the Python parameter table")
+    categories = {c.get("name") for c in root.iter("Category")}
+    lines = [f"/* Generated by armcosim's native build from the pythonfmu {identifier} modelDescription.xml."
+             " Do not edit. */",
+             "#ifndef ARMCOSIM_FMU_VARIABLES_H", "#define ARMCOSIM_FMU_VARIABLES_H", "", "#include <math.h>", "",
+             f"#define ARMCOSIM_MODEL_IDENTIFIER {_c_string(identifier)}",
+             f"#define ARMCOSIM_GUID {_c_string(guid)}",
+             f"#define ARMCOSIM_CHECKSUM 0x{hashlib.sha256(guid.encode()).hexdigest()[:8]}u"]
+    for status in ("Ok", "Warning", "Discard", "Error", "Fatal"):
+        category = f"logStatus{status}"
+        lines.append(f"#define ARMCOSIM_CATEGORY_{status.upper()} "
+                     f"{_c_string(category if category in categories else 'logAll')}")
+    lines += ["", "/* X(vr, REAL|INTEGER, c_name, name, start, min, max, min_open, max_open, range_text) */",
+              "#define ARMCOSIM_PARAMETERS(X) \\"]
+    for v in variables:
+        if v["causality"] != "parameter":
+            continue
+        spec = by_name[v["name"]]
+        if v["type"] not in ("Real", "Integer") or (v["type"] == "Integer") != spec.integer:
+            raise NativeBuildError(f"{identifier}: parameter {v['name']} is {v['type']} in the FMU")
+        # pythonfmu writes start with 16 significant digits (l2 = 4/3 becomes 1.333333333333333), while
+        # the Python FMU starts from the exact default of its table: so does the C model, and the
+        # native description gives that default in full (repr).
+        if f"{float(v['start']):.15g}" != f"{float(spec.default):.15g}":
+            raise NativeBuildError(f"{identifier}: parameter {v['name']} starts at {v['start']} in the FMU but "
+                                   f"{spec.default!r} in the Python table")
+        start_text = str(int(spec.default)) if spec.integer else _c_double(spec.default)
+        lines.append(f"    X({v['vr']}, {v['type'].upper()}, {c_name(v['name'])}, {_c_string(v['name'])}, "
+                     f"{start_text}, {_c_double(spec.minimum)}, {_c_double(spec.maximum)}, "
+                     f"{int(spec.minimum_open)}, {int(spec.maximum_open)}, {_c_string(spec.range_text())}) \\")
+    lines += ["", "", "/* X(vr, c_name, name, start) */", "#define ARMCOSIM_REAL_INPUTS(X) \\"]
+    for v in variables:
+        if v["causality"] == "input":
+            if v["type"] != "Real":
+                raise NativeBuildError(f"{identifier}: input {v['name']} is {v['type']}; the C glue has Real inputs only")
+            lines.append(f"    X({v['vr']}, {c_name(v['name'])}, {_c_string(v['name'])}, "
+                         f"{_c_double(float(v['start'] or 0.0))}) \\")
+    lines += ["", "", "/* X(vr, c_name, name) */", "#define ARMCOSIM_REAL_OUTPUTS(X) \\"]
+    for v in variables:
+        if v["causality"] == "output":
+            if v["type"] != "Real":
+                raise NativeBuildError(f"{identifier}: output {v['name']} is {v['type']}; the C glue has Real outputs only")
+            lines.append(f"    X({v['vr']}, {c_name(v['name'])}, {_c_string(v['name'])}) \\")
+    others = [v["name"] for v in variables if v["causality"] not in ("parameter", "input", "output")]
+    if others:
+        raise NativeBuildError(f"{identifier}: variables {others} have a causality the C glue does not handle")
+    lines += ["", "", "#endif", ""]
+    return "\n".join(lines)
+
+
+def build_description(identifier: str, sources: list[str]) -> str:
+    """sources/buildDescription.xml (FMI 2.0.4 takes FMI 3.0's build description)."""
+    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
+    configuration = ET.SubElement(root, "BuildConfiguration", modelIdentifier=identifier,
+                                  description="C99 and libm only; compile without floating-point contraction "
+                                              "(-ffp-contract=off) for results bit-identical to the Python FMUs")
+    files = ET.SubElement(configuration, "SourceFileSet", language="C99", compilerOptions=IMPORTER_COMPILER_OPTIONS)
+    for name in sources:
+        if name.endswith(".c"):
+            ET.SubElement(files, "SourceFile", name=name)
+    ET.SubElement(configuration, "Library", name="m", external="true", description="the C math library")
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+# ----- the build --------------------------------------------------------------------------------------------
+def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> Path:
+    """Build one native FMU from its pythonfmu twin's description into out_dir; return its path."""
+    require_tools()
+    from fmpy.build import build_platform_binary
+
+    sources = recipe.source_paths()
+    digest = hashlib.sha256(b"".join(p.name.encode() + p.read_bytes() for p in sources)).hexdigest()
+    with zipfile.ZipFile(python_fmu) as archive:
+        python_xml = archive.read("modelDescription.xml")
+    root, guid = native_model_description(python_xml, digest)
+    header = variables_header(root, guid, _parameter_specs(recipe.model_identifier),
+                              NATIVE / "models" / recipe.model_dir / "model.h")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=f"armcosim-native-{recipe.model_identifier}-") as work:
+        unzip = Path(work) / "fmu"
+        (unzip / "sources").mkdir(parents=True)
+        names = []
+        for source in sources:
+            shutil.copy2(source, unzip / "sources" / source.name)
+            names.append(source.name)
+        (unzip / "sources" / "fmu_variables.h").write_text(header)
+        (unzip / "sources" / "buildDescription.xml").write_text(build_description(recipe.model_identifier, names))
+        # FMI 2.0's own list of sources (fmpy's CMake build reads it) beside the FMI 2.0.4 buildDescription.
+        listed = ET.SubElement(root.find("CoSimulation"), "SourceFiles")
+        for name in names:
+            if name.endswith(".c"):
+                ET.SubElement(listed, "File", name=name)
+        ET.indent(root, space="\t")
+        (unzip / "modelDescription.xml").write_bytes(
+            ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n")
+        build = Path(work) / "build"
+        build.mkdir()
+        try:
+            build_platform_binary(unzip, build, all_warnings=True, cmake_options={
+                "CMAKE_C_FLAGS:STRING": C_FLAGS,
+                "CMAKE_C_EXTENSIONS:BOOL": "OFF",
+                "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
+                "CMAKE_SHARED_LINKER_FLAGS:STRING": "-Wl,--no-undefined",
+                "CMAKE_RULE_MESSAGES:BOOL": "OFF",
+            })
+        except subprocess.CalledProcessError as error:
+            raise NativeBuildError(f"compiling the native {recipe.model_identifier} failed ({error}); "
+                                   "the compiler's messages are above") from error
+        target = out_dir / recipe.file_name
+        partial = target.with_suffix(".fmu.part")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            for path in sorted(unzip.rglob("*")):
+                if path.is_file():
+                    archive.write(path, path.relative_to(unzip).as_posix())
+        partial.replace(target)
+    return target
+
+
+def native_is_stale(target: Path, recipe: NativeRecipe, python_fmu: Path) -> bool:
+    if not target.is_file():
+        return True
+    built = target.stat().st_mtime
+    return any(p.stat().st_mtime > built for p in (*recipe.source_paths(), python_fmu, Path(__file__)))
+
+
+def ensure_native_built(fmu_dir: Path | str = "fmus", force: bool = False,
+                        names: list[str] | None = None) -> list[tuple[Path, bool]]:
+    """Build the pythonfmu FMUs (the source of the descriptions) and the native ones into fmu_dir/native."""
+    from orchestrator.fmu_build import ensure_built
+
+    fmu_dir = Path(fmu_dir)
+    wanted = names if names is not None else list(RECIPES)
+    ensure_built(fmu_dir, wanted)
+    done = []
+    for name in wanted:
+        recipe = RECIPES[name]
+        target = fmu_dir / "native" / recipe.file_name
+        rebuilt = force or native_is_stale(target, recipe, fmu_dir / name)
+        if rebuilt:
+            build_native_fmu(recipe, fmu_dir / name, fmu_dir / "native")
+        done.append((target, rebuilt))
+    return done
