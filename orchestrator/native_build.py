@@ -11,11 +11,14 @@ any importer compile the FMU for its own platform.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
+import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 import uuid
 import xml.etree.ElementTree as ET
@@ -102,7 +105,6 @@ def _c_string(text: str) -> str:
 
 def require_tools() -> tuple[str, str]:
     """The CMake and C compiler this build needs, or NativeBuildError naming what is missing."""
-    import os
     cmake = shutil.which("cmake")
     compiler = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc") or shutil.which("clang")
     missing = [what for what, found in (("CMake (cmake >= 3.15)", cmake), ("a C99 compiler (cc, gcc or clang; "
@@ -234,6 +236,26 @@ def build_description(identifier: str, sources: list[str]) -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
+@contextlib.contextmanager
+def _output_to(path: Path):
+    """Send this process's stdout and stderr (file descriptors 1 and 2, so child processes too) to a file."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    with open(path, "wb") as log:
+        os.dup2(log.fileno(), 1)
+        os.dup2(log.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+
+
 # ----- the build --------------------------------------------------------------------------------------------
 def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> Path:
     """Build one native FMU from its pythonfmu twin's description into out_dir; return its path."""
@@ -267,17 +289,18 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
             ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n")
         build = Path(work) / "build"
         build.mkdir()
+        log = Path(work) / "build.log"
         try:
-            build_platform_binary(unzip, build, all_warnings=True, cmake_options={
-                "CMAKE_C_FLAGS:STRING": C_FLAGS,
-                "CMAKE_C_EXTENSIONS:BOOL": "OFF",
-                "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
-                "CMAKE_SHARED_LINKER_FLAGS:STRING": "-Wl,--no-undefined",
-                "CMAKE_RULE_MESSAGES:BOOL": "OFF",
-            })
+            with _output_to(log):         # fmpy runs cmake with the process's stdout and stderr
+                build_platform_binary(unzip, build, all_warnings=True, cmake_options={
+                    "CMAKE_C_FLAGS:STRING": C_FLAGS,
+                    "CMAKE_C_EXTENSIONS:BOOL": "OFF",
+                    "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
+                    "CMAKE_SHARED_LINKER_FLAGS:STRING": "-Wl,--no-undefined",
+                })
         except subprocess.CalledProcessError as error:
-            raise NativeBuildError(f"compiling the native {recipe.model_identifier} failed ({error}); "
-                                   "the compiler's messages are above") from error
+            raise NativeBuildError(f"compiling the native {recipe.model_identifier} failed ({error}):\n"
+                                   + log.read_text(errors="replace")[-6000:]) from error
         target = out_dir / recipe.file_name
         partial = target.with_suffix(".fmu.part")
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:

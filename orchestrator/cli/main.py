@@ -28,6 +28,11 @@ def command_build(args: argparse.Namespace) -> int:
 
     for path, rebuilt in ensure_built(fmu_dir(args), force=args.force):
         print(f"{'built' if rebuilt else 'up to date'}: {path}")
+    if args.native:
+        from armcosim.build.native import ensure_native_built
+
+        for path, rebuilt in ensure_native_built(args.fmu_dir, force=args.force):
+            print(f"{'built' if rebuilt else 'up to date'}: {path}")
     return 0
 
 
@@ -136,6 +141,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="output directory (default: fmus/ in an armcosim checkout, else the per-user cache "
                             "$XDG_CACHE_HOME/armcosim/fmus/VERSION)")
     build.add_argument("--force", action="store_true", help="rebuild even when up to date")
+    build.add_argument("--native", action="store_true",
+                       help="also build the native C FMUs into FMU_DIR/native (needs CMake and a C compiler)")
     build.set_defaults(handler=command_build)
 
     scenarios = commands.add_parser("scenarios", help="list the scenario and sweep files shipped with armcosim",
@@ -161,6 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from armcosim.build.native import NativeBuildError
     from armcosim.master.scenario import ScenarioError
 
     logging.basicConfig(format="%(message)s", level=logging.WARNING, stream=sys.stderr)
@@ -170,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(unrecognized_message(parser, args.command, extras))
     try:
         return args.handler(args)
-    except ScenarioError as error:
+    except (ScenarioError, NativeBuildError) as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
 

@@ -103,6 +103,15 @@ def prepare_scenario(args: argparse.Namespace):
         for path, rebuilt in ensure_built(directory, ours):
             if rebuilt:
                 print(f"built {path}", file=sys.stderr)
+        from armcosim.build.native import RECIPES as NATIVE_RECIPES, ensure_native_built
+        from armcosim.master.scenario import NATIVE_FOLDER
+
+        native = sorted({spec.fmu.name for spec in scenario.instances.values()
+                         if spec.fmu.name in NATIVE_RECIPES and spec.fmu.parent == args.fmu_dir / NATIVE_FOLDER})
+        if native:
+            for path, rebuilt in ensure_native_built(args.fmu_dir, names=native):
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
     return scenario
 
 

@@ -2,7 +2,8 @@
 
     [simulation]                      start_time, stop_time, step_size, algorithm, order, record,
                                       output_interval
-    [instances.NAME]                  fmu = "File.fmu" (bare name: the FMU directory) or a path
+    [instances.NAME]                  fmu = "File.fmu" (bare name: the FMU directory), "native/File.fmu"
+                                      (the native FMUs in its native/ folder) or a path
     [instances.NAME.parameters]       "q0[2]" = 0.5, variant = 1, ...
     [connections]                     "controller.q[1]" = "plant.q[1]"   (input = output)
     [tracking]                        joints = [{ reference = "...", measured = "...", torque = ... }]
@@ -22,6 +23,8 @@ from typing import Any
 from armcosim.master.names import did_you_mean, matching
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
+#: The FMU directory's folder of native (C) FMUs, written by `armcosim build --native`.
+NATIVE_FOLDER = "native"
 ParameterValue = float | int | bool | str
 
 
@@ -231,7 +234,10 @@ def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus") -> Scenario:
                                 "(known: fmu, parameters)")
         fmu = Path(table["fmu"])
         if not fmu.is_absolute():
-            fmu = Path(fmu_dir) / fmu if fmu.parent == Path(".") else path.parent / fmu
+            # "File.fmu" is in the FMU directory and "native/File.fmu" in its native/ folder (where
+            # `armcosim build --native` writes); any other relative path is beside the scenario file.
+            in_fmu_dir = fmu.parent in (Path("."), Path(NATIVE_FOLDER))
+            fmu = Path(fmu_dir) / fmu if in_fmu_dir else path.parent / fmu
         instances[name] = InstanceSpec(name, fmu, dict(table.get("parameters", {})))
     scenario = Scenario(
         name=path.stem,
