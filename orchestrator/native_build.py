@@ -33,9 +33,12 @@ ROOT = Path(__file__).resolve().parents[1]
 NATIVE = ROOT / "native"
 #: Compiler flags of the build here (and the tests): C99, warnings are errors, no FMA contraction
 #: (x * y + z must round twice, as Python's float arithmetic does, for bit-identical results).
-C_FLAGS = "-std=c99 -Wall -Wextra -Werror -ffp-contract=off -fvisibility=hidden"
-#: What importers need beyond C99: libm, and no contraction of a * b + c into one fused operation.
-IMPORTER_COMPILER_OPTIONS = "-ffp-contract=off"
+#: sin and cos stay separate calls, as in Python (GCC would otherwise merge sin(x), cos(x) into sincos).
+C_FLAGS = ("-std=c99 -Wall -Wextra -Werror -ffp-contract=off -fno-builtin-sin -fno-builtin-cos "
+           "-fvisibility=hidden")
+#: What importers need beyond C99 and libm for the same bits: no contraction of a * b + c into one
+#: fused operation, and the libm calls the code makes (GCC's spelling; other compilers have their own).
+IMPORTER_COMPILER_OPTIONS = "-ffp-contract=off -fno-builtin-sin -fno-builtin-cos"
 GLUE = ("fmi/fmi2_glue.c", "fmi/armcosim_model.h", "fmi/pyformat.c", "fmi/pyformat.h")
 COMMON = ("models/common/arm_dynamics.c", "models/common/arm_dynamics.h")
 #: A namespace for the native FMUs' GUIDs (uuid5 of the model's description and sources).

@@ -21,3 +21,16 @@ def fmu_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def paper_scenario(fmu_dir) -> Scenario:
     return load_scenario(PAPER, fmu_dir=fmu_dir)
+
+
+@pytest.fixture(scope="session")
+def native_fmu_dir(fmu_dir) -> Path:
+    """The native (C) FMUs, built from the session's pythonfmu FMUs into fmu_dir/native."""
+    from orchestrator.native_build import NativeBuildError, ensure_native_built, require_tools
+
+    try:
+        require_tools()
+    except NativeBuildError as missing:
+        pytest.skip(str(missing))
+    ensure_native_built(fmu_dir, force=True)
+    return fmu_dir / "native"

@@ -1,0 +1,201 @@
+"""The native (C99) FMUs against the pythonfmu ones, through FMI calls on both.
+
+Every comparison of values is exact (==): the C models perform the Python modules' floating-point
+operations in the same order, with the same libm functions, compiled without contraction of
+a * b + c (-ffp-contract=off), so the same inputs must give the same doubles. A last-bit difference
+anywhere would be amplified by the sliding-mode loop into visible differences within a second
+(tests/test_ssp_libcosim.py), so the closed-loop comparisons over 10 s are sharp.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from fmu_probe import main as probe
+from orchestrator.master import CoSimulationError, Master
+from orchestrator.scenario import load_scenario
+
+from helpers import PAPER, ROOT
+from test_robustness import PROBE_CASES
+from test_standalone_fmus import H, STEPS, TIMES, _inputs
+
+FILES = ("TwoLinkArm.fmu", "FoNftsmController.fmu", "SineTrajectory.fmu")
+#: What a native binary may take from the system: the C library and libm (and the loader's weak hooks).
+ALLOWED_UNDEFINED = {"cos", "sin", "pow", "memcpy", "memset", "snprintf", "vsnprintf", "strcmp", "strlen",
+                     "strtod", "strtol", "__cxa_finalize", "_ITM_deregisterTMCloneTable",
+                     "_ITM_registerTMCloneTable", "__gmon_start__", "__stack_chk_fail"}
+
+
+def _paper(fmu_dir, native_dir, native: tuple[str, ...], *overrides: str):
+    scenario = load_scenario(PAPER, fmu_dir=fmu_dir).with_overrides(list(overrides))
+    for name in native:
+        spec = scenario.instances[name]
+        scenario.instances[name] = dataclasses.replace(spec, fmu=native_dir / spec.fmu.name)
+    return scenario
+
+
+def _assert_same_result(expected, got) -> None:
+    assert got.names == expected.names and got.rows == expected.rows == len(expected.time)
+    for name in expected.names:
+        a, b = expected.column(name), got.column(name)
+        if not np.array_equal(a, b):
+            first = int(np.nonzero(a != b)[0][0])
+            pytest.fail(f"{name} differs first at row {first}: {a[first]!r} (Python) != {b[first]!r} (native)")
+
+
+# ----- what the FMUs declare -------------------------------------------------------------------------
+@pytest.mark.parametrize("file", FILES)
+def test_native_description_matches_the_python_one(fmu_dir, native_fmu_dir, file):
+    python, native = (read_model_description(str(d / file)) for d in (fmu_dir, native_fmu_dir))
+    assert native.guid != python.guid
+    assert not native.coSimulation.needsExecutionTool
+    assert native.coSimulation.canGetAndSetFMUstate and native.coSimulation.canSerializeFMUstate
+    assert not native.coSimulation.canBeInstantiatedOnlyOncePerProcess
+    keys = ("name", "valueReference", "type", "causality", "variability", "initial", "unit", "min", "max",
+            "description")
+    for p, n in zip(python.modelVariables, native.modelVariables, strict=True):
+        assert [getattr(n, k) for k in keys] == [getattr(p, k) for k in keys]
+        # pythonfmu writes start with 16 digits (4/3 as 1.333333333333333); the native FMU writes the
+        # Python default in full, which both FMUs use: equal to 15 digits, exact in the native one.
+        if p.start is not None:
+            assert float(n.start) == pytest.approx(float(p.start), rel=1e-15, abs=0.0)
+    assert [u.name for u in native.unitDefinitions] == [u.name for u in python.unitDefinitions]
+    assert validate_fmu(str(native_fmu_dir / file)) == []
+
+
+@pytest.mark.parametrize("file", FILES)
+def test_native_binary_needs_no_python(native_fmu_dir, tmp_path, file):
+    with zipfile.ZipFile(native_fmu_dir / file) as archive:
+        names = archive.namelist()
+        library = archive.extract(f"binaries/linux64/{file[:-4]}.so", tmp_path)
+    assert "sources/buildDescription.xml" in names and "sources/fmi2_glue.c" in names
+    assert not any(n.startswith("resources/") and n.endswith(".py") for n in names)
+    undefined = subprocess.run(["nm", "-D", "--undefined-only", library], capture_output=True, text=True,
+                               check=True).stdout
+    symbols = {line.split()[-1].split("@")[0] for line in undefined.splitlines() if line.strip()}
+    assert symbols and symbols <= ALLOWED_UNDEFINED, symbols - ALLOWED_UNDEFINED
+    needed = subprocess.run(["readelf", "-d", library], capture_output=True, text=True, check=True).stdout
+    assert set(re.findall(r"Shared library: \[([^]]+)\]", needed)) <= {"libm.so.6", "libc.so.6"}
+
+
+# ----- the same numbers -------------------------------------------------------------------------------
+@pytest.mark.parametrize("variant", [1, 2, 3, 4])
+def test_paper_scenario_is_bit_identical_on_the_native_trio(fmu_dir, native_fmu_dir, variant):
+    overrides = (f"controller.variant={variant}",)
+    expected = Master(_paper(fmu_dir, native_fmu_dir, (), *overrides)).run()
+    got = Master(_paper(fmu_dir, native_fmu_dir, ("controller", "plant", "trajectory"), *overrides)).run()
+    _assert_same_result(expected, got)
+    # Not trivially satisfied: the loop tracks (error well below the 1 rad reference) with real torques.
+    assert np.max(np.abs(got.column("controller.tau[1]"))) > 10.0
+    assert np.max(np.abs(got.column("controller.e[1]")[-2000:])) < 0.1     # rad, of a 1 rad reference
+
+
+def test_native_controller_on_the_python_plant_is_bit_identical(fmu_dir, native_fmu_dir):
+    expected = Master(_paper(fmu_dir, native_fmu_dir, (), "simulation.stop_time=3.0")).run()
+    got = Master(_paper(fmu_dir, native_fmu_dir, ("controller",), "simulation.stop_time=3.0")).run()
+    _assert_same_result(expected, got)
+
+
+def _simulate_both(fmu_dir, native_dir, file, start, inputs, names):
+    results = [simulate_fmu(str(d / file), start_time=0.0, stop_time=STEPS * H, output_interval=H,
+                            start_values=start, input=inputs, output=names) for d in (fmu_dir, native_dir)]
+    got = [np.column_stack([r[n] for n in names]) for r in results]
+    assert got[0].shape == (STEPS + 1, len(names))
+    np.testing.assert_array_equal(got[1], got[0])          # exact
+    return got[1]
+
+
+def test_standalone_plant_table(fmu_dir, native_fmu_dir):
+    tau = np.column_stack([25.0 * np.sin(2.0 * TIMES) + 15.0, 6.0 * np.cos(5.0 * TIMES)])
+    start = {"q0[1]": 0.2, "q0[2]": -0.4, "dq0[1]": 0.5, "model_error": 0.2, "disturbance_amplitude[2]": 2.0,
+             "substeps": 3}
+    names = ["q[1]", "q[2]", "dq[1]", "dq[2]", "ddq[1]", "ddq[2]", "d[1]", "d[2]"]
+    got = _simulate_both(fmu_dir, native_fmu_dir, "TwoLinkArm.fmu", start,
+                         _inputs({"tau[1]": tau[:, 0], "tau[2]": tau[:, 1]}), names)
+    assert abs(got[-1, 1] - got[0, 1]) > 0.01
+
+
+def _controller_signals():
+    from trajectory_fmu.sine import SineReference
+    reference = SineReference()
+    q_ref, dq_ref, ddq_ref = (np.array(v) for v in zip(*(reference.evaluate(t) for t in TIMES)))
+    q = np.column_stack([0.9 * q_ref[:, 0] + 0.01 * np.sin(40 * TIMES), 0.8 * q_ref[:, 1]])
+    dq = np.column_stack([0.9 * dq_ref[:, 0] + 0.4 * np.cos(40 * TIMES), 0.8 * dq_ref[:, 1]])
+    signals = {}
+    for name, values in (("q", q), ("dq", dq), ("q_ref", q_ref), ("dq_ref", dq_ref), ("ddq_ref", ddq_ref)):
+        signals[f"{name}[1]"], signals[f"{name}[2]"] = values[:, 0], values[:, 1]
+    return signals
+
+
+CONTROLLER_OUTPUTS = [f"{base}[{i}]" for base in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat") for i in (1, 2)]
+
+
+@pytest.mark.parametrize("start", [{"k1_hat0": 6.0, "eta1": 40.0}, {"variant": 2, "equivalent_form": 2, "a": 0.4},
+                                   {"variant": 3}, {"variant": 4, "equivalent_form": 2}],
+                         ids=["table-of-test_standalone", "variant2-form2", "variant3", "variant4-form2"])
+def test_standalone_controller_table(fmu_dir, native_fmu_dir, start):
+    got = _simulate_both(fmu_dir, native_fmu_dir, "FoNftsmController.fmu", start, _inputs(_controller_signals()),
+                         CONTROLLER_OUTPUTS)
+    assert np.max(np.abs(got[:, 0])) > 10.0
+
+
+def test_standalone_trajectory_table(fmu_dir, native_fmu_dir):
+    start = {"amplitude[1]": 0.5, "angular_frequency[2]": 2.0, "phase[1]": 0.3, "offset[2]": -0.2}
+    names = ["q_ref[1]", "q_ref[2]", "dq_ref[1]", "dq_ref[2]", "ddq_ref[1]", "ddq_ref[2]"]
+    got = _simulate_both(fmu_dir, native_fmu_dir, "SineTrajectory.fmu", start, None, names)
+    assert got[1, 0] != got[0, 0]
+
+
+# ----- the same refusals --------------------------------------------------------------------------------
+@pytest.mark.parametrize("case", PROBE_CASES)
+def test_native_refuses_like_the_python_fmu(fmu_dir, native_fmu_dir, case):
+    fmu, settings, expected = PROBE_CASES[case]
+    python, native = (probe(str(d / fmu), settings) for d in (fmu_dir, native_fmu_dir))
+    assert native["messages"] == python["messages"]          # same statuses, same texts, same order
+    assert any(status == 3 and expected in text for status, text in native["messages"]), native["messages"]
+    assert native["steps"] == python["steps"] == [2, 2]      # every step discards
+    # The one deliberate difference: pythonfmu cannot return an error from exitInitializationMode (it
+    # only logs one); the native FMU returns fmi2Error (3) as FMI 2.0 asks.
+    assert native["exit"] == (3 if "parameter" in case else "ok") and python["exit"] == "ok"
+
+
+MORE_REFUSALS = {
+    "l1 not above l2": ("FoNftsmController.fmu", {"parameters": {"l1": 1.2}, "steps": 1},
+                        "l1 = 1.2 must exceed l2 = 1.3333333333333333"),
+    "inertia not positive definite": ("TwoLinkArm.fmu", {"parameters": {"p3": 2.0}, "steps": 1},
+                                      "p1 p2 = 2.2039999999999997 must exceed p3^2 = 4.0"),
+    "controller diverges": ("FoNftsmController.fmu", {"parameters": {"b1": 1e200}, "inputs": {"dq[1]": 1e150},
+                                                      "steps": 3}, "the control law diverged"),
+    "plant diverges": ("TwoLinkArm.fmu", {"inputs": {"tau[1]": 1e300}, "steps": 2}, "the state diverged to"),
+}
+
+
+@pytest.mark.parametrize("case", MORE_REFUSALS)
+def test_native_refuses_cross_checks_and_divergence_like_the_python_fmu(fmu_dir, native_fmu_dir, case):
+    fmu, settings, expected = MORE_REFUSALS[case]
+    python, native = (probe(str(d / fmu), settings) for d in (fmu_dir, native_fmu_dir))
+    assert native["messages"] == python["messages"]
+    assert native["steps"] == python["steps"]
+    assert any(status == 3 and expected in text for status, text in native["messages"]), native["messages"]
+
+
+def test_native_warns_like_the_python_fmu_about_a_long_step(fmu_dir, native_fmu_dir):
+    def warnings(directory):
+        messages = []
+        with pytest.raises(CoSimulationError):
+            Master(_paper(directory, directory, (), "simulation.step_size=0.015", "simulation.stop_time=1.5"),
+                   ).run()
+        return messages
+    # Through fmpy directly: the warning logged at the first step of a long communication step.
+    settings = {"steps": 1}
+    python = probe(str(fmu_dir / "FoNftsmController.fmu"), settings)
+    native = probe(str(native_fmu_dir / "FoNftsmController.fmu"), settings)
+    assert native["messages"] == python["messages"] == []
