@@ -81,7 +81,8 @@ def _parameter_specs(model_identifier: str) -> tuple[ParameterSpec, ...]:
 RECIPES: dict[str, NativeRecipe] = {recipe.file_name: recipe for recipe in (
     NativeRecipe("TwoLinkArm.fmu", "two_link_arm", ("manipulator.c", "manipulator.h", "model.c", "model.h")),
     NativeRecipe("FoNftsmController.fmu", "fo_nftsm_controller",
-                 ("gains.c", "gains.h", "observer.c", "observer.h", "fractional.c", "fractional.h",
+                 ("gains.c", "gains.h", "observer.c", "observer.h", "gl_fractional.c", "gl_fractional.h",
+                  "fractional.c", "fractional.h",
                   "control_law.c", "control_law.h", "model.c", "model.h")),
     NativeRecipe("SineTrajectory.fmu", "sine_trajectory", ("sine.c", "sine.h", "model.c", "model.h")),
 )}

@@ -28,10 +28,8 @@ from test_robustness import PROBE_CASES
 from test_standalone_fmus import H, STEPS, TIMES, _inputs
 
 FILES = ("TwoLinkArm.fmu", "FoNftsmController.fmu", "SineTrajectory.fmu")
-#: What a native binary may take from the system: the C library and libm (and the loader's weak hooks).
-ALLOWED_UNDEFINED = {"cos", "sin", "pow", "memcpy", "memset", "snprintf", "vsnprintf", "strcmp", "strlen",
-                     "strtod", "strtol", "__cxa_finalize", "_ITM_deregisterTMCloneTable",
-                     "_ITM_registerTMCloneTable", "__gmon_start__", "__stack_chk_fail"}
+#: Weak hooks every shared object built by GCC on glibc refers to (resolved by the loader, or absent).
+WEAK_HOOKS = {"_ITM_deregisterTMCloneTable", "_ITM_registerTMCloneTable", "__gmon_start__"}
 
 
 def _paper(fmu_dir, native_dir, native: tuple[str, ...], *overrides: str):
@@ -80,8 +78,11 @@ def test_native_binary_needs_no_python(native_fmu_dir, tmp_path, file):
     assert not any(n.startswith("resources/") and n.endswith(".py") for n in names)
     undefined = subprocess.run(["nm", "-D", "--undefined-only", library], capture_output=True, text=True,
                                check=True).stdout
-    symbols = {line.split()[-1].split("@")[0] for line in undefined.splitlines() if line.strip()}
-    assert symbols and symbols <= ALLOWED_UNDEFINED, symbols - ALLOWED_UNDEFINED
+    symbols = {line.split()[-1] for line in undefined.splitlines() if line.strip()}
+    assert "sin@GLIBC_2.2.5" in symbols                                # the check reads real nm output
+    assert not [s for s in symbols if "Py" in s]
+    # Everything else comes from glibc (libc or libm), versioned as such.
+    assert {s for s in symbols if "@GLIBC_" not in s} <= WEAK_HOOKS, symbols
     needed = subprocess.run(["readelf", "-d", library], capture_output=True, text=True, check=True).stdout
     assert set(re.findall(r"Shared library: \[([^]]+)\]", needed)) <= {"libm.so.6", "libc.so.6"}
 

@@ -1,112 +1,83 @@
-/* Grunwald-Letnikov D^a with the last memory_length samples (samples before the first one count as
- * zero), summed oldest first in a plain loop.  Stand-in until the full-history algorithm shared
- * with the Python reference replaces it. */
 #include "fractional.h"
 
 #include <math.h>
 #include <string.h>
 
-static int grow(FractionalDerivative *f, const ModelHost *host, long needed) {
-    long capacity = f->capacity ? f->capacity : 64, j, c;
-    double *history, *weights;
-    if (needed <= f->capacity) return 0;
-    while (capacity < needed) capacity *= 2;
-    history = (double *)host->allocate(host->instance, (size_t)(2 * capacity), sizeof(double));
-    weights = (double *)host->allocate(host->instance, (size_t)capacity, sizeof(double));
-    if (!history || !weights) {
-        host->release(host->instance, history);
-        host->release(host->instance, weights);
-        return -1;
-    }
-    for (c = 0; c < 2; c++)
-        if (f->count) memcpy(history + c * capacity, f->history + c * f->capacity, (size_t)f->count * sizeof(double));
-    if (f->capacity) memcpy(weights, f->weights, (size_t)f->capacity * sizeof(double));
-    for (j = f->capacity; j < capacity; j++)
-        weights[j] = j == 0 ? 1.0 : weights[j - 1] * (1.0 - (f->order + 1.0) / (double)j);
-    host->release(host->instance, f->history);
-    host->release(host->instance, f->weights);
-    f->history = history;
-    f->weights = weights;
-    f->capacity = capacity;
-    return 0;
-}
+#include "pyformat.h"
 
-int fractional_init(FractionalDerivative *f, const ModelHost *host, double order, long memory_length) {
-    fractional_release(f, host);
-    f->order = order;
-    f->memory_length = memory_length;
-    f->count = 0;
-    return grow(f, host, 1);
-}
-
-void fractional_release(FractionalDerivative *f, const ModelHost *host) {
-    host->release(host->instance, f->history);
-    host->release(host->instance, f->weights);
+void fractional_reset(FractionalDerivative *f) {
     memset(f, 0, sizeof *f);
 }
 
-int fractional_update(FractionalDerivative *f, const ModelHost *host, const double sample[2], double step,
-                      double out[2]) {
-    long k, j, n;
-    int c;
-    double scale;
-    if (grow(f, host, f->count + 1) != 0) return -1;
-    k = f->count;
-    f->history[k] = sample[0];
-    f->history[f->capacity + k] = sample[1];
-    f->count = k + 1;
-    n = f->memory_length < f->count ? f->memory_length : f->count;
-    scale = pow(step, -f->order);
-    for (c = 0; c < 2; c++) {
-        const double *x = f->history + c * f->capacity;
-        double sum = 0.0;
-        for (j = n - 1; j >= 0; j--) sum += f->weights[j] * x[k - j];
-        out[c] = sum * scale;
+int fractional_update(FractionalDerivative *f, double order, const double sample[2], double step, double out[2],
+                      char *problem, size_t problem_size) {
+    if (!f->started) {
+        int code = gl_init(&f->gl, order, 2, step);
+        if (code != GL_OK) {
+            char a[40], h[40];
+            py_repr(order, a, sizeof a);
+            py_repr(step, h, sizeof h);
+            text_append(problem, problem_size, "the fractional derivative cannot be set up for a = %s, h = %s "
+                        "(gl_init error %d)", a, h, code);
+            return -1;
+        }
+        f->started = 1;
     }
+    gl_update(&f->gl, sample, out);
     return 0;
 }
 
-typedef struct {
-    double order;
-    long memory_length, count;
-} FractionalHeader;
+/* Largest flat state of gl_get_state: count, lumped, then per channel history, modes, moments. */
+#define FLAT_MAX (2 + GL_MAX_CHANNELS * (GL_MAX_DIRECT + GL_MAX_MODES + GL_MOMENTS))
 
+/* Layout: int started, then (when started) double order, double step, int n, and the n doubles of
+ * gl_get_state (copied through an aligned buffer, since the bytes need not be aligned). */
 size_t fractional_state_size(const FractionalDerivative *f) {
-    return sizeof(FractionalHeader) + 2 * (size_t)f->count * sizeof(double);
+    size_t size = sizeof(int);
+    if (f->started) size += 2 * sizeof(double) + sizeof(int) + (size_t)gl_state_size(&f->gl) * sizeof(double);
+    return size;
 }
 
 void fractional_state_write(const FractionalDerivative *f, unsigned char *bytes) {
-    FractionalHeader header;
-    size_t n = (size_t)f->count * sizeof(double);
-    memset(&header, 0, sizeof header);
-    header.order = f->order;
-    header.memory_length = f->memory_length;
-    header.count = f->count;
-    memcpy(bytes, &header, sizeof header);
-    if (n) {
-        memcpy(bytes + sizeof header, f->history, n);
-        memcpy(bytes + sizeof header + n, f->history + f->capacity, n);
-    }
+    double flat[FLAT_MAX];
+    int started = f->started, n;
+    memcpy(bytes, &started, sizeof started);
+    if (!started) return;
+    bytes += sizeof started;
+    memcpy(bytes, &f->gl.order, sizeof(double));
+    memcpy(bytes + sizeof(double), &f->gl.step, sizeof(double));
+    bytes += 2 * sizeof(double);
+    n = gl_state_size(&f->gl);
+    memcpy(bytes, &n, sizeof n);
+    bytes += sizeof n;
+    gl_get_state(&f->gl, flat);
+    memcpy(bytes, flat, (size_t)n * sizeof(double));
 }
 
-int fractional_state_read(FractionalDerivative *f, const ModelHost *host, const unsigned char *bytes, size_t size) {
-    FractionalHeader header;
-    size_t n;
-    if (size < sizeof header) return -1;
-    memcpy(&header, bytes, sizeof header);
-    if (header.count < 0 || header.memory_length < 0 || !isfinite(header.order)
-        || (size - sizeof header) / (2 * sizeof(double)) != (size_t)header.count
-        || (size - sizeof header) % (2 * sizeof(double)) != 0)
-        return -1;
-    n = (size_t)header.count * sizeof(double);
-    fractional_release(f, host);
-    f->order = header.order;
-    f->memory_length = header.memory_length;
-    if (grow(f, host, header.count + 1) != 0) return -1;
-    if (n) {
-        memcpy(f->history, bytes + sizeof header, n);
-        memcpy(f->history + f->capacity, bytes + sizeof header + n, n);
+int fractional_state_read(FractionalDerivative *f, const unsigned char *bytes, size_t size) {
+    double flat[FLAT_MAX], order, step;
+    int started, n;
+    FractionalDerivative read;
+    if (size < sizeof started) return -1;
+    memcpy(&started, bytes, sizeof started);
+    if (started == 0) {
+        if (size != sizeof started) return -1;
+        fractional_reset(f);
+        return 0;
     }
-    f->count = header.count;
+    if (started != 1 || size < sizeof started + 2 * sizeof(double) + sizeof n) return -1;
+    bytes += sizeof started;
+    memcpy(&order, bytes, sizeof order);
+    memcpy(&step, bytes + sizeof(double), sizeof step);
+    bytes += 2 * sizeof(double);
+    memcpy(&n, bytes, sizeof n);
+    bytes += sizeof n;
+    if (n < 0 || n > FLAT_MAX || size != sizeof started + 2 * sizeof(double) + sizeof n + (size_t)n * sizeof(double))
+        return -1;
+    memcpy(flat, bytes, (size_t)n * sizeof(double));
+    fractional_reset(&read);
+    if (gl_init(&read.gl, order, 2, step) != GL_OK || gl_set_state(&read.gl, flat, n) != GL_OK) return -1;
+    read.started = 1;
+    *f = read;
     return 0;
 }

@@ -1,31 +1,29 @@
 /* D^a of the tracking error for two channels, fed one sample per controller step: the interface the
- * control law uses, so that the algorithm behind it can change with the Python reference.
- * Memory comes from the importer's callbacks (ModelHost); the whole history is part of the FMU state. */
+ * control law uses, so that the algorithm behind it can follow the Python reference.  Today it is
+ * the full-history Grunwald-Letnikov derivative of gl_fractional.c (the C twin of the Python
+ * fractional module), created at the first sample with that sample's step.  No pointers: the
+ * whole state is a flat struct. */
 #ifndef ARMCOSIM_FRACTIONAL_H
 #define ARMCOSIM_FRACTIONAL_H
 
 #include <stddef.h>
 
-#include "armcosim_model.h"
+#include "gl_fractional.h"
 
 typedef struct {
-    double order;
-    long memory_length;      /* fo_memory_length */
-    long count;              /* samples taken */
-    long capacity;           /* samples per channel that history and weights hold */
-    double *history;         /* channel-major: history[c * capacity + k], k = 0 .. count-1 */
-    double *weights;         /* w_0 .. w_(capacity-1) */
+    int started;             /* gl holds a derivative made at the first sample */
+    GLDerivative gl;
 } FractionalDerivative;
 
-int fractional_init(FractionalDerivative *f, const ModelHost *host, double order, long memory_length);
-void fractional_release(FractionalDerivative *f, const ModelHost *host);
-/* Append the sample at t_k and write D^a at t_k of each channel; 0, or -1 when out of memory. */
-int fractional_update(FractionalDerivative *f, const ModelHost *host, const double sample[2], double step,
-                      double out[2]);
-/* The state as bytes: the fields and the samples taken. */
+void fractional_reset(FractionalDerivative *f);
+/* Append the sample at t_k and write D^order at t_k of each channel; the first call fixes the step.
+ * 0, or -1 with the reason in problem. */
+int fractional_update(FractionalDerivative *f, double order, const double sample[2], double step, double out[2],
+                      char *problem, size_t problem_size);
+/* The state as bytes (order, step and the derivative's own flat state), and back: read re-creates
+ * the derivative from order and step and lets it check the rest; 0 or -1 (corrupt). */
 size_t fractional_state_size(const FractionalDerivative *f);
 void fractional_state_write(const FractionalDerivative *f, unsigned char *bytes);
-/* Read into f (whose memory is reallocated as needed); 0, or -1 (corrupt or out of memory). */
-int fractional_state_read(FractionalDerivative *f, const ModelHost *host, const unsigned char *bytes, size_t size);
+int fractional_state_read(FractionalDerivative *f, const unsigned char *bytes, size_t size);
 
 #endif

@@ -26,7 +26,8 @@ int model_reset(struct ModelData *m, const ModelHost *host) {
 }
 
 void model_release(struct ModelData *m, const ModelHost *host) {
-    fractional_release(&m->fractional, host);
+    (void)m;
+    (void)host;
 }
 
 void model_setup(struct ModelData *m, double start_time) {
@@ -38,11 +39,9 @@ int model_initialize(struct ModelData *m, const ModelHost *host, char *problems,
     int found = gains_problems(&m->gains, problems, size);
     found += arm_problems(&m->arm, problems, size);
     if (found) return -1;
+    (void)host;
     law_init(&m->law, &m->gains, &m->arm);
-    if (fractional_init(&m->fractional, host, m->gains.a, m->gains.fo_memory_length) != 0) {
-        text_append(problems, size, "out of memory for the fractional derivative");
-        return -1;
-    }
+    fractional_reset(&m->fractional);       /* made at the first sample, with its step */
     m->has_law = 1;
     initial_output(&m->gains, &m->output);
     return 0;
@@ -106,10 +105,8 @@ int model_step(struct ModelData *m, const ModelHost *host, double t, double h, c
         double error[2];
         error[0] = m->q_ref[0] - m->q[0];
         error[1] = m->q_ref[1] - m->q[1];
-        if (fractional_update(&m->fractional, host, error, h, fractional) != 0) {
-            text_append(problem, size, "out of memory for the fractional derivative's history");
+        if (fractional_update(&m->fractional, m->law.gains.a, error, h, fractional, problem, size) != 0)
             return -1;
-        }
     }
     law_step(&m->law, h, m->q, m->dq, m->q_ref, m->dq_ref, m->ddq_ref, fractional, &output);
     memcpy(produced, output.torque, sizeof output.torque);
@@ -136,13 +133,14 @@ size_t model_state_size(const struct ModelData *m) {
 
 void model_state_write(const struct ModelData *m, unsigned char *bytes) {
     struct ModelData copy = *m;
-    memset(&copy.fractional, 0, sizeof copy.fractional);      /* no pointers in the bytes */
+    fractional_reset(&copy.fractional);           /* carried below in its own checked form */
     memcpy(bytes, &copy, sizeof copy);
     fractional_state_write(&m->fractional, bytes + sizeof copy);
 }
 
 int model_state_read(struct ModelData *m, const ModelHost *host, const unsigned char *bytes, size_t size,
                      char *problem, size_t problem_size) {
+    /* static would be global state: these are large (the derivative's tables), but the stack holds them. */
     struct ModelData read;
     FractionalDerivative fractional;
     if (size < sizeof read) {
@@ -155,13 +153,11 @@ int model_state_read(struct ModelData *m, const ModelHost *host, const unsigned 
         text_append(problem, problem_size, "the model part is corrupt");
         return -1;
     }
-    memset(&fractional, 0, sizeof fractional);
-    if (fractional_state_read(&fractional, host, bytes + sizeof read, size - sizeof read) != 0) {
-        fractional_release(&fractional, host);
-        text_append(problem, problem_size, "the fractional derivative's history is corrupt (or out of memory)");
+    (void)host;
+    if (fractional_state_read(&fractional, bytes + sizeof read, size - sizeof read) != 0) {
+        text_append(problem, problem_size, "the fractional derivative's state is corrupt");
         return -1;
     }
-    fractional_release(&m->fractional, host);
     read.fractional = fractional;
     *m = read;
     return 0;

@@ -20,7 +20,7 @@ struct ModelData {
     int has_sample_period;
     double sample_period;
     ControlOutput output;
-    FractionalDerivative fractional;  /* its history is allocated; the FMU state carries it */
+    FractionalDerivative fractional;  /* D^a with its whole history (flat; the FMU state carries it) */
 };
 
 #define M_variant (m->gains.variant)
