@@ -20,6 +20,7 @@
 #define MAX_VARIABLES 64
 
 typedef struct {
+    void *library;
     fmi2InstantiateTYPE *instantiate;
     fmi2FreeInstanceTYPE *free_instance;
     fmi2SetupExperimentTYPE *setup_experiment;
@@ -61,6 +62,7 @@ static void load(const char *path, Api *api) {
         fprintf(stderr, "c_host: cannot load %s: %s\n", path, dlerror());
         exit(3);
     }
+    api->library = library;
     *(void **)&api->instantiate = symbol(library, "fmi2Instantiate");
     *(void **)&api->free_instance = symbol(library, "fmi2FreeInstance");
     *(void **)&api->setup_experiment = symbol(library, "fmi2SetupExperiment");
@@ -172,13 +174,18 @@ static int cycles(const Api *api, long count, const char *guid) {
 
 int main(int argc, char **argv) {
     Api api;
+    int code;
     if (argc >= 4 && strcmp(argv[2], "run") == 0) {
         load(argv[1], &api);
-        return run(&api, argv[3]);
+        code = run(&api, argv[3]);
+        dlclose(api.library);
+        return code;
     }
     if (argc >= 5 && strcmp(argv[2], "cycles") == 0) {
         load(argv[1], &api);
-        return cycles(&api, strtol(argv[3], NULL, 10), argv[4]);
+        code = cycles(&api, strtol(argv[3], NULL, 10), argv[4]);
+        dlclose(api.library);
+        return code;
     }
     fprintf(stderr, "usage: c_host LIBRARY.so run TABLE | c_host LIBRARY.so cycles N GUID\n");
     return 2;
