@@ -289,6 +289,11 @@ class ArmcosimSlave(Fmi2Slave):
             typed = node[0]
             for key, value in attributes.items():
                 typed.set(key, value)
+            if typed.tag == "Real" and typed.get("start") is not None:
+                # pythonfmu writes start with 16 significant digits (l2 = 4/3 as 1.333333333333333);
+                # repr is the start value itself, so another tool (the native FMUs' build too) starts
+                # from exactly the default this slave starts from.
+                typed.set("start", repr(float(self.vars[int(node.get("valueReference"))].getter())))
             if "unit" in attributes:
                 units.add(attributes["unit"])
         if units:

@@ -26,7 +26,7 @@ def paper_scenario(fmu_dir) -> Scenario:
 @pytest.fixture(scope="session")
 def native_fmu_dir(fmu_dir) -> Path:
     """The native (C) FMUs, built from the session's pythonfmu FMUs into fmu_dir/native."""
-    from orchestrator.native_build import NativeBuildError, ensure_native_built, require_tools
+    from armcosim.build.native import NativeBuildError, ensure_native_built, require_tools
 
     try:
         require_tools()

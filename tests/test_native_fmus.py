@@ -20,11 +20,11 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from fmu_probe import main as probe
-from orchestrator.master import CoSimulationError, Master
-from orchestrator.scenario import load_scenario
+from armcosim.master.cosimulation import CoSimulationError, Master
+from armcosim.master.scenario import load_scenario
 
 from helpers import PAPER, ROOT
-from test_robustness import PROBE_CASES
+from test_robustness import PROBE_CASES, _probe
 from test_standalone_fmus import H, STEPS, TIMES, _inputs
 
 FILES = ("TwoLinkArm.fmu", "FoNftsmController.fmu", "SineTrajectory.fmu")
@@ -125,7 +125,7 @@ def test_standalone_plant_table(fmu_dir, native_fmu_dir):
 
 
 def _controller_signals():
-    from trajectory_fmu.sine import SineReference
+    from armcosim.trajectory_fmu.sine import SineReference
     reference = SineReference()
     q_ref, dq_ref, ddq_ref = (np.array(v) for v in zip(*(reference.evaluate(t) for t in TIMES)))
     q = np.column_stack([0.9 * q_ref[:, 0] + 0.01 * np.sin(40 * TIMES), 0.8 * q_ref[:, 1]])
@@ -156,10 +156,18 @@ def test_standalone_trajectory_table(fmu_dir, native_fmu_dir):
 
 
 # ----- the same refusals --------------------------------------------------------------------------------
+def _probe_both(fmu_dir, native_dir, fmu: str, settings: dict) -> tuple[dict, dict]:
+    """The probe's report on the pythonfmu FMU (in a fresh process: a refusal inside pythonfmu can
+    leave its heap damaged, FMI-NOTES) and on the native FMU (here)."""
+    code, python, stderr = _probe(fmu_dir, fmu, settings)
+    assert code == 0, stderr[-2000:]
+    return python, probe(str(native_dir / fmu), settings)
+
+
 @pytest.mark.parametrize("case", PROBE_CASES)
 def test_native_refuses_like_the_python_fmu(fmu_dir, native_fmu_dir, case):
     fmu, settings, expected = PROBE_CASES[case]
-    python, native = (probe(str(d / fmu), settings) for d in (fmu_dir, native_fmu_dir))
+    python, native = _probe_both(fmu_dir, native_fmu_dir, fmu, settings)
     assert native["messages"] == python["messages"]          # same statuses, same texts, same order
     assert any(status == 3 and expected in text for status, text in native["messages"]), native["messages"]
     assert native["steps"] == python["steps"] == [2, 2]      # every step discards
@@ -182,21 +190,24 @@ MORE_REFUSALS = {
 @pytest.mark.parametrize("case", MORE_REFUSALS)
 def test_native_refuses_cross_checks_and_divergence_like_the_python_fmu(fmu_dir, native_fmu_dir, case):
     fmu, settings, expected = MORE_REFUSALS[case]
-    python, native = (probe(str(d / fmu), settings) for d in (fmu_dir, native_fmu_dir))
+    python, native = _probe_both(fmu_dir, native_fmu_dir, fmu, settings)
     assert native["messages"] == python["messages"]
     assert native["steps"] == python["steps"]
     assert any(status == 3 and expected in text for status, text in native["messages"]), native["messages"]
 
 
-def test_native_warns_like_the_python_fmu_about_a_long_step(fmu_dir, native_fmu_dir):
-    def warnings(directory):
-        messages = []
-        with pytest.raises(CoSimulationError):
-            Master(_paper(directory, directory, (), "simulation.step_size=0.015", "simulation.stop_time=1.5"),
-                   ).run()
-        return messages
-    # Through fmpy directly: the warning logged at the first step of a long communication step.
+def test_native_warns_like_the_python_fmu_about_a_long_step(fmu_dir, native_fmu_dir, tmp_path):
+    # At h = 20 ms eq. 18 is safe only for |d - d_hat| < ~2.7 rad/s2: both FMUs warn at the first step.
     settings = {"steps": 1}
-    python = probe(str(fmu_dir / "FoNftsmController.fmu"), settings)
-    native = probe(str(native_fmu_dir / "FoNftsmController.fmu"), settings)
-    assert native["messages"] == python["messages"] == []
+    python, native = _probe_both(fmu_dir, native_fmu_dir, "FoNftsmController.fmu", settings)
+    assert python["messages"] == [] == native["messages"]                 # h = 1 ms: no warning
+    warnings = []                                        # the probe steps at 1 ms; the master at 20 ms here
+    for directory in (fmu_dir, native_fmu_dir):
+        scenario = _paper(directory, directory, (), "simulation.step_size=0.02", "simulation.stop_time=0.04")
+        master = Master(scenario)
+        try:
+            master.run()
+        except CoSimulationError:
+            pass
+        warnings.append([text for status, text in master.instances["controller"].messages if status == "warning"])
+    assert warnings[0] == warnings[1] and len(warnings[0]) == 1 and "is long for the sampled AFSMDO" in warnings[0][0]

@@ -252,28 +252,27 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-/* The Python FMUs' parameter checks (fmu_support.parameter_spec.ParameterSpec.problem), in
- * declaration order, with the same texts. */
+/* The Python FMUs' parameter checks (ParameterSpec.problem of the Python fmu_support), in
+ * declaration order, with the same texts.  min and max are the declared ones: an open bound is
+ * declared as the nearest allowed double, so this refuses exactly what the Python check refuses. */
 static void check_parameters(const struct ModelData *m, char *problems, size_t size) {
     char number[40];
-#define CHECK_REAL(name, value, lo, hi, lo_open, hi_open, range)                                           \
+#define CHECK_REAL(name, value, lo, hi, range)                                                             \
     if (!isfinite(value)) {                                                                              \
         py_repr(value, number, sizeof number);                                                           \
         text_append(problems, size, "%s%s = %s is not finite; allowed range %s", problems[0] ? "; " : "", \
                     name, number, range);                                                                \
-    } else if ((lo_open ? (value) <= (lo) : (value) < (lo)) || (hi_open ? (value) >= (hi) : (value) > (hi))) { \
+    } else if ((value) < (lo) || (value) > (hi)) {                                                       \
         py_repr(value, number, sizeof number);                                                           \
         text_append(problems, size, "%s%s = %s is outside the allowed range %s", problems[0] ? "; " : "", \
                     name, number, range);                                                                \
     }
-#define CHECK_INTEGER(name, value, lo, hi, lo_open, hi_open, range)                                        \
-    if ((lo_open ? (double)(value) <= (lo) : (double)(value) < (lo))                                     \
-        || (hi_open ? (double)(value) >= (hi) : (double)(value) > (hi))) {                               \
+#define CHECK_INTEGER(name, value, lo, hi, range)                                                          \
+    if ((double)(value) < (lo) || (double)(value) > (hi)) {                                              \
         text_append(problems, size, "%s%s = %d is outside the allowed range %s", problems[0] ? "; " : "", \
                     name, (int)(value), range);                                                          \
     }
-#define X(vr, type, cname, name, start, lo, hi, lo_open, hi_open, range) \
-    CHECK_##type(name, M_##cname, lo, hi, lo_open, hi_open, range)
+#define X(vr, type, cname, name, start, lo, hi, range) CHECK_##type(name, M_##cname, lo, hi, range)
     ARMCOSIM_PARAMETERS(X)
 #undef X
 #undef CHECK_REAL
@@ -337,7 +336,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         switch (vr[i]) {
 #define CASE_REAL(vr_, cname) case vr_: value[i] = M_##cname; break;
 #define CASE_INTEGER(vr_, cname)
-#define X(vr_, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(vr_, cname)
+#define X(vr_, type, cname, name, start, lo, hi, range) CASE_##type(vr_, cname)
             ARMCOSIM_PARAMETERS(X)
 #undef X
 #define X(vr_, cname, name, start) case vr_: value[i] = M_##cname; break;
@@ -368,7 +367,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         switch (vr[i]) {
 #define CASE_REAL(vr_, cname)
 #define CASE_INTEGER(vr_, cname) case vr_: value[i] = M_##cname; break;
-#define X(vr_, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(vr_, cname)
+#define X(vr_, type, cname, name, start, lo, hi, range) CASE_##type(vr_, cname)
             ARMCOSIM_PARAMETERS(X)
 #undef X
 #undef CASE_REAL
@@ -437,7 +436,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
             }                                                                    \
             break;
 #define CASE_INTEGER(vr_, cname, name)
-#define X(vr_, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(vr_, cname, name)
+#define X(vr_, type, cname, name, start, lo, hi, range) CASE_##type(vr_, cname, name)
             ARMCOSIM_PARAMETERS(X)
 #undef X
 #undef CASE_REAL
@@ -481,7 +480,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
             }                                                                    \
             break;
 #define CASE_REAL(vr_, cname, name)
-#define X(vr_, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(vr_, cname, name)
+#define X(vr_, type, cname, name, start, lo, hi, range) CASE_##type(vr_, cname, name)
             ARMCOSIM_PARAMETERS(X)
 #undef X
 #undef CASE_REAL

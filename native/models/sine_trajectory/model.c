@@ -10,7 +10,7 @@ int model_reset(struct ModelData *m, const ModelHost *host) {
     (void)host;
     memset(m, 0, sizeof *m);
 #define CASE_REAL(cname, start) M_##cname = start;
-#define X(vr, type, cname, name, start, lo, hi, lo_open, hi_open, range) CASE_##type(cname, start)
+#define X(vr, type, cname, name, start, lo, hi, range) CASE_##type(cname, start)
     ARMCOSIM_PARAMETERS(X)
 #undef X
 #undef CASE_REAL

@@ -26,10 +26,9 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmu_support import __version__ as ARMCOSIM_VERSION
-from fmu_support.parameter_spec import ParameterSpec
+from .. import __version__ as ARMCOSIM_VERSION
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NATIVE = ROOT / "native"
 #: Compiler flags of the build here (and the tests): C99, warnings are errors, no FMA contraction
 #: (x * y + z must round twice, as Python's float arithmetic does, for bit-identical results).
@@ -51,7 +50,7 @@ class NativeBuildError(RuntimeError):
 
 @dataclass(frozen=True)
 class NativeRecipe:
-    """One native FMU: its pythonfmu twin, the C model directory, its sources, its parameter table."""
+    """One native FMU: its pythonfmu twin's file name, the C model directory, the model's sources."""
 
     file_name: str
     model_dir: str
@@ -63,19 +62,6 @@ class NativeRecipe:
 
     def source_paths(self) -> list[Path]:
         return [NATIVE / name for name in (*GLUE, *COMMON, *(f"models/{self.model_dir}/{s}" for s in self.sources))]
-
-
-def _parameter_specs(model_identifier: str) -> tuple[ParameterSpec, ...]:
-    """The Python parameter tables: the open/closed ends of each range and its text for messages."""
-    if model_identifier == "TwoLinkArm":
-        from plant_fmu.parameters import PLANT_PARAMETERS
-        return PLANT_PARAMETERS
-    if model_identifier == "FoNftsmController":
-        from controller_fmu.gains import CONTROLLER_PARAMETERS
-        from plant_fmu.parameters import ARM_PARAMETERS
-        return CONTROLLER_PARAMETERS + ARM_PARAMETERS
-    from trajectory_fmu.sine_trajectory_slave import TRAJECTORY_PARAMETERS
-    return TRAJECTORY_PARAMETERS
 
 
 RECIPES: dict[str, NativeRecipe] = {recipe.file_name: recipe for recipe in (
@@ -147,35 +133,39 @@ def _variables(root: ET.Element) -> list[dict]:
     for node in root.find("ModelVariables"):
         typed = node[0]
         found.append(dict(name=node.get("name"), vr=int(node.get("valueReference")),
-                          causality=node.get("causality", "local"), type=typed.tag, start=typed.get("start")))
+                          causality=node.get("causality", "local"), type=typed.tag, start=typed.get("start"),
+                          min=typed.get("min"), max=typed.get("max"), description=node.get("description")))
     return found
 
 
-def exact_starts(root: ET.Element, specs: tuple[ParameterSpec, ...]) -> None:
-    """Write each Real parameter's start as repr of the Python default (pythonfmu rounds to 16 digits)."""
-    by_name = {spec.name: spec for spec in specs}
-    for node in root.find("ModelVariables"):
-        spec = by_name.get(node.get("name"))
-        if spec is not None and node[0].tag == "Real" and node[0].get("start") is not None:
-            node[0].set("start", repr(float(spec.default)))
+#: The allowed range as the Python FMUs print it, at the end of each parameter's description.
+RANGE_TEXT = re.compile(r"; allowed ([\[(][^;]*[\])])$")
 
 
-def variables_header(root: ET.Element, guid: str, specs: tuple[ParameterSpec, ...], model_header: Path) -> str:
-    """fmu_variables.h: X-macro tables of every variable, generated from the model description."""
+def _bound(text: str | None, integer: bool, default: float) -> str:
+    """A declared min or max as a C literal (none: unbounded)."""
+    if text is None:
+        return _c_double(default)
+    return str(int(text)) + ".0" if integer else _c_double(float(text))
+
+
+def variables_header(root: ET.Element, guid: str, model_header: Path) -> str:
+    """fmu_variables.h: X-macro tables of every variable, generated from the model description.
+
+    Everything comes from the description: value references, names, start values (written with
+    repr by the Python slaves, so exact), and min/max. The Python FMUs declare an open bound by its
+    nearest allowed double (l2 in (1, 2) as min = 1.0000000000000002), so "refuse below min or above
+    max" refuses exactly the doubles the Python check refuses; the message's interval text is the
+    one the Python FMU puts at the end of the parameter's description ("; allowed (1, 2)").
+    """
     identifier = root.find("CoSimulation").get("modelIdentifier")
     variables = _variables(root)
-    exact_starts(root, specs)
     known = set(re.findall(r"#define\s+M_(\w+)", model_header.read_text()))
     unknown = [v["name"] for v in variables if c_name(v["name"]) not in known]
     if unknown:
         raise NativeBuildError(f"the Python FMU {identifier} declares {', '.join(unknown)}, which the C model "
                                f"{model_header.relative_to(ROOT)} does not know: add M_{c_name(unknown[0])} "
                                "(and the code behind it) there")
-    by_name = {spec.name: spec for spec in specs}
-    parameter_names = [v["name"] for v in variables if v["causality"] == "parameter"]
-    if set(parameter_names) != set(by_name):
-        raise NativeBuildError(f"{identifier}: the FMU's parameters {sorted(set(parameter_names) ^ set(by_name))} "
-                               "do not match the Python parameter table")
     categories = {c.get("name") for c in root.iter("Category")}
     lines = [f"/* Generated by armcosim's native build from the pythonfmu {identifier} modelDescription.xml."
              " Do not edit. */",
@@ -187,24 +177,23 @@ def variables_header(root: ET.Element, guid: str, specs: tuple[ParameterSpec, ..
         category = f"logStatus{status}"
         lines.append(f"#define ARMCOSIM_CATEGORY_{status.upper()} "
                      f"{_c_string(category if category in categories else 'logAll')}")
-    lines += ["", "/* X(vr, REAL|INTEGER, c_name, name, start, min, max, min_open, max_open, range_text) */",
+    lines += ["", "/* X(vr, REAL|INTEGER, c_name, name, start, min, max, range_text): refused below min or above max */",
               "#define ARMCOSIM_PARAMETERS(X) \\"]
     for v in variables:
         if v["causality"] != "parameter":
             continue
-        spec = by_name[v["name"]]
-        if v["type"] not in ("Real", "Integer") or (v["type"] == "Integer") != spec.integer:
-            raise NativeBuildError(f"{identifier}: parameter {v['name']} is {v['type']} in the FMU")
-        # pythonfmu writes start with 16 significant digits (l2 = 4/3 becomes 1.333333333333333), while
-        # the Python FMU starts from the exact default of its table: so does the C model, and the
-        # native description gives that default in full (repr).
-        if f"{float(v['start']):.15g}" != f"{float(spec.default):.15g}":
-            raise NativeBuildError(f"{identifier}: parameter {v['name']} starts at {v['start']} in the FMU but "
-                                   f"{spec.default!r} in the Python table")
-        start_text = str(int(spec.default)) if spec.integer else _c_double(spec.default)
-        lines.append(f"    X({v['vr']}, {v['type'].upper()}, {c_name(v['name'])}, {_c_string(v['name'])}, "
-                     f"{start_text}, {_c_double(spec.minimum)}, {_c_double(spec.maximum)}, "
-                     f"{int(spec.minimum_open)}, {int(spec.maximum_open)}, {_c_string(spec.range_text())}) \\")
+        if v["type"] not in ("Real", "Integer") or v["start"] is None:
+            raise NativeBuildError(f"{identifier}: parameter {v['name']} is a {v['type']} without start; the C "
+                                   "glue has Real and Integer parameters with start values")
+        integer = v["type"] == "Integer"
+        found = RANGE_TEXT.search(v["description"] or "")
+        if found is None:
+            raise NativeBuildError(f"{identifier}: the description of parameter {v['name']} does not end with "
+                                   "'; allowed <range>', which the refusal messages quote")
+        start = str(int(v["start"])) if integer else _c_double(float(v["start"]))
+        lines.append(f"    X({v['vr']}, {v['type'].upper()}, {c_name(v['name'])}, {_c_string(v['name'])}, {start}, "
+                     f"{_bound(v['min'], integer, -math.inf)}, {_bound(v['max'], integer, math.inf)}, "
+                     f"{_c_string(found.group(1))}) \\")
     lines += ["", "", "/* X(vr, c_name, name, start) */", "#define ARMCOSIM_REAL_INPUTS(X) \\"]
     for v in variables:
         if v["causality"] == "input":
@@ -271,8 +260,7 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
     with zipfile.ZipFile(python_fmu) as archive:
         python_xml = archive.read("modelDescription.xml")
     root, guid = native_model_description(python_xml, digest)
-    header = variables_header(root, guid, _parameter_specs(recipe.model_identifier),
-                              NATIVE / "models" / recipe.model_dir / "model.h")
+    header = variables_header(root, guid, NATIVE / "models" / recipe.model_dir / "model.h")
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f"armcosim-native-{recipe.model_identifier}-") as work:
         unzip = Path(work) / "fmu"
@@ -325,7 +313,7 @@ def native_is_stale(target: Path, recipe: NativeRecipe, python_fmu: Path) -> boo
 def ensure_native_built(fmu_dir: Path | str = "fmus", force: bool = False,
                         names: list[str] | None = None) -> list[tuple[Path, bool]]:
     """Build the pythonfmu FMUs (the source of the descriptions) and the native ones into fmu_dir/native."""
-    from orchestrator.fmu_build import ensure_built
+    from .pythonfmu_build import ensure_built
 
     fmu_dir = Path(fmu_dir)
     wanted = names if names is not None else list(RECIPES)
