@@ -717,25 +717,30 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     Instance *inst = (Instance *)c;
-    char problem[ARMCOSIM_MESSAGE_SIZE] = "";
+    char problem[ARMCOSIM_MESSAGE_SIZE];
     char message[ARMCOSIM_MESSAGE_SIZE];
     char t_text[40], h_text[40];
     (void)noSetFMUStatePriorToCurrentPoint;
+    problem[0] = '\0';
     if (check_call(inst, "fmi2DoStep", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED) != fmi2OK) return fmi2Error;
-    py_repr(currentCommunicationPoint, t_text, sizeof t_text);
-    py_repr(communicationStepSize, h_text, sizeof h_text);
+    /* Only messages need t and h as text (formatting them costs more than the step of some models). */
+#define FORMAT_TIMES() (py_repr(currentCommunicationPoint, t_text, sizeof t_text), \
+                        py_repr(communicationStepSize, h_text, sizeof h_text))
     if (!isfinite(currentCommunicationPoint) || !(communicationStepSize > 0.0) || !isfinite(communicationStepSize)) {
+        FORMAT_TIMES();
         log_format(inst, fmi2Error, "fmi2DoStep: currentCommunicationPoint = %s must be finite and "
                    "communicationStepSize = %s finite and > 0", t_text, h_text);
         return fmi2Error;
     }
     if (inst->failed) {
+        FORMAT_TIMES();
         log_format(inst, fmi2Error, "step at t = %s refused: an earlier error stopped this instance", t_text);
         inst->phase = PHASE_STEP_FAILED;
         return fmi2Discard;
     }
     if (model_step(&inst->model, &inst->host, currentCommunicationPoint, communicationStepSize, problem,
                    sizeof problem) != 0) {
+        FORMAT_TIMES();
         snprintf(message, sizeof message, "step at t = %s, h = %s refused: %s", t_text, h_text, problem);
         fail(inst, message);
         inst->phase = PHASE_STEP_FAILED;
@@ -743,6 +748,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     }
     inst->phase = PHASE_STEP_COMPLETE;
     return fmi2OK;
+#undef FORMAT_TIMES
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {

@@ -1,0 +1,166 @@
+"""How fast the native (C) FMUs run (issue 13): a plain script, `python benchmarks/bench_native.py`.
+
+It builds the pythonfmu and the native FMUs into a temporary directory and prints, as medians over
+repeats:
+
+1. the native trio's step loop in armcosim's master (the paper scenario, 10 s at h = 1 ms): wall
+   time of the loop alone and its real-time factor (simulated time / wall time; required >= 100),
+   beside the same loop on the pythonfmu trio;
+2. the wall time of a whole `armcosim run` (a fresh process: start-up, FMU loading, the run,
+   result.csv, run.json, figures) of 60 s on the native FMUs against 10 s on the Python ones
+   (required: native 60 s takes no longer);
+3. the native trio's step loop with no Python at all: native/tests/c_cosim.c, compiled here,
+   steps the three shared libraries Gauss-Seidel in the scenario's order through their FMI
+   functions; its last outputs must equal the master's last row bit for bit;
+4. the bit-for-bit check of the two loops of 1 (every output, every step).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import shutil
+import zipfile
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from armcosim.build.native import ensure_native_built  # noqa: E402
+from armcosim.master.scenario import load_scenario  # noqa: E402
+from bench_cosim import TimedMaster  # noqa: E402
+
+PAPER, PAPER_NATIVE = ROOT / "scenarios" / "paper.toml", ROOT / "scenarios" / "paper-native.toml"
+
+
+class CpuTimedMaster(TimedMaster):
+    """TimedMaster, plus the CPU time of this process over the same span (robust to other load)."""
+
+    def _instantiate(self, instance, exchanged) -> None:
+        super()._instantiate(instance, exchanged)
+        self.cpu_start = time.process_time()
+
+    def _release(self) -> None:
+        self.cpu_end = time.process_time()
+        super()._release()
+
+
+def loop(scenario) -> tuple[float, float, object]:
+    master = CpuTimedMaster(scenario)
+    result = master.run()
+    return master.loop_time, master.cpu_end - master.cpu_start, result
+
+
+def whole_run(scenario: Path, fmu_dir: Path, out: Path, stop: float) -> tuple[float, float]:
+    """(wall time, CPU time) of one `armcosim run` in a fresh process."""
+    command = [sys.executable, "-m", "armcosim.cli.main", "run", str(scenario), "--fmu-dir", str(fmu_dir),
+               "--no-build", "--no-progress", "--stop", repr(stop), "--out", str(out)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    subprocess.run(command, check=True, capture_output=True, cwd=ROOT)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def c_trio(scenario, work: Path, steps: int) -> tuple[float, float, list[list[float]]]:
+    """(wall and CPU time of the C step loop, last outputs per FMU in scenario order): native/tests/c_cosim.c."""
+    import fmpy
+    from fmpy import read_model_description
+
+    program = work / "c_cosim"
+    subprocess.run([os.environ.get("CC", "cc"), "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2",
+                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(ROOT / "native" / "tests" / "c_cosim.c"),
+                    "-o", str(program), "-ldl"], check=True)
+    lines, outputs = [], {}
+    for name in scenario.order:
+        spec = scenario.instances[name]
+        description = read_model_description(str(spec.fmu))
+        identifier = description.coSimulation.modelIdentifier
+        with zipfile.ZipFile(spec.fmu) as archive:
+            library = archive.extract(f"binaries/linux64/{identifier}.so", work / name)
+        names = [v.name for v in description.modelVariables if v.causality == "output"]
+        outputs[name] = (names, {v.name: v.valueReference for v in description.modelVariables})
+        vrs = [outputs[name][1][n] for n in names]
+        lines.append(f"{library} {description.guid} {len(vrs)} " + " ".join(map(str, vrs)))
+    order = list(scenario.order)
+    wires = []
+    for target, source in scenario.connections.items():
+        t_instance, t_name = target.split(".", 1)
+        s_instance, s_name = source.split(".", 1)
+        wires.append(f"{order.index(t_instance)} {outputs[t_instance][1][t_name]} {order.index(s_instance)} "
+                     f"{outputs[s_instance][0].index(s_name)}")
+    (work / "wiring.txt").write_text("\n".join(lines + [str(len(wires))] + wires) + "\n")
+    done = subprocess.run([str(program), str(work / "wiring.txt"), str(steps), repr(scenario.step_size)],
+                          check=True, capture_output=True, text=True, env={})
+    first, *rows = done.stdout.splitlines()
+    words = first.split()
+    return float(words[3]), float(words[6]), [[float.fromhex(x) for x in row.split()] for row in rows]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="armcosim-bench-native-") as work:
+        fmu_dir = Path(work) / "fmus"
+        ensure_native_built(fmu_dir)
+        python_scenario = load_scenario(PAPER, fmu_dir=fmu_dir)
+        native_scenario = load_scenario(PAPER_NATIVE, fmu_dir=fmu_dir)
+        simulated = native_scenario.stop_time - native_scenario.start_time
+        loops = {"python": [], "native": []}
+        for _ in range(args.repeats):
+            for name, scenario in (("python", python_scenario), ("native", native_scenario)):
+                wall, cpu, result = loop(scenario)
+                loops[name].append((wall, cpu, result))
+        first, second = loops["python"][-1][2], loops["native"][-1][2]
+        identical = first.names == second.names and first.rows == second.rows and np.array_equal(
+            first.values[:first.rows], second.values[:second.rows])
+        trio = [c_trio(native_scenario, Path(tempfile.mkdtemp(dir=work)), native_scenario.step_count)
+                for _ in range(args.repeats)]
+        last = {name: [second.column(n)[-1] for n in second.names if n.startswith(name + ".")]
+                for name in native_scenario.order}
+        c_identical = all(trio[-1][2][i] == [float(v) for v in last[name]]
+                          for i, name in enumerate(native_scenario.order))
+        runs = {"native 60 s": [], "pythonfmu 10 s": []}
+        for k in range(args.repeats):
+            runs["native 60 s"].append(whole_run(PAPER_NATIVE, fmu_dir, Path(work) / f"native{k}", 60.0))
+            runs["pythonfmu 10 s"].append(whole_run(PAPER, fmu_dir, Path(work) / f"python{k}", 10.0))
+
+    def median(values, index):
+        return statistics.median(v[index] for v in values)
+
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs (wall times grow with it)")
+    print(f"paper scenario, {simulated:g} s at h = {native_scenario.step_size:g} s, median of {args.repeats}; "
+          "wall time, and CPU time of the process (what the run costs when other load shares the cores)")
+    print(f"{'measurement':60s} {'wall':>9s} {'CPU':>9s}")
+    for name, label in (("native", "native trio"), ("python", "pythonfmu trio")):
+        wall, cpu = median(loops[name], 0), median(loops[name], 1)
+        print(f"{label + ': step loop in the armcosim master (s)':60s} {wall:9.3f} {cpu:9.3f}")
+        print(f"{label + ': real-time factor of the step loop':60s} {simulated / wall:9.0f} {simulated / cpu:9.0f}")
+    c_loop, c_cpu = median(trio, 0), median(trio, 1)
+    print(f"{'native trio: step loop in C, no Python (s)':60s} {c_loop:9.4f} {c_cpu:9.4f}")
+    print(f"{'native trio: real-time factor of the C step loop (>= 100)':60s} {simulated / c_loop:9.0f} "
+          f"{simulated / c_cpu:9.0f}")
+    print(f"{'C loop last outputs == master last row, bit for bit':60s} {str(c_identical):>9s}")
+    print(f"{'step loop, pythonfmu / native':60s} "
+          f"{median(loops['python'], 0) / median(loops['native'], 0):9.1f} "
+          f"{median(loops['python'], 1) / median(loops['native'], 1):9.1f}")
+    for name, values in runs.items():
+        print(f"{'whole armcosim run, ' + name + ' (s)':60s} {median(values, 0):9.2f} {median(values, 1):9.2f}")
+    print(f"{'whole run, native 60 s / pythonfmu 10 s (must be <= 1)':60s} "
+          f"{median(runs['native 60 s'], 0) / median(runs['pythonfmu 10 s'], 0):9.2f} "
+          f"{median(runs['native 60 s'], 1) / median(runs['pythonfmu 10 s'], 1):9.2f}")
+    print(f"{'native and pythonfmu outputs bit-identical, every step':60s} {str(identical):>9s}")
+
+
+if __name__ == "__main__":
+    main()
