@@ -3,6 +3,7 @@ on the Python plant. Same method as tests/test_ssp_libcosim.py (h = 2^-9 s, so e
 in both masters, and our master's Jacobi scheme, which is libcosim's)."""
 from __future__ import annotations
 
+import subprocess
 import zipfile
 
 import numpy as np
@@ -43,3 +44,40 @@ def test_native_scenario_exports_and_runs_in_libcosim(native_fmu_dir, tmp_path, 
     assert np.max(np.abs(theirs["controller.tau[1]"])) > 50 and np.ptp(theirs["plant.q[1]"]) > 0.3
     # As in test_ssp_libcosim: the same FMUs at the same exact times; 1e-9 is far below every signal.
     assert max(worst.values()) <= 1e-9, worst
+
+
+def test_ecos_command_line_runs_the_native_ssp_with_an_empty_environment(native_fmu_dir, tmp_path):
+    # The Ecos CLI is a native host: the native FMUs need no Python in it (the pythonfmu ones need
+    # LD_PRELOAD, PYTHONHOME and PYTHONPATH, docs/other-tools.md). Only Ecos' own TBB is on the path.
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    spec = importlib.util.find_spec("ecospy")      # not imported: it needs TBB on LD_LIBRARY_PATH to load
+    if spec is None:
+        pytest.skip("ecospy (pip install ecospy tbb) provides the ecos command line")
+    ecos = Path(spec.origin).parent / "binaries" / "ecos"
+    tbb = Path(sys.prefix) / "lib"
+    if not ecos.is_file() or not list(tbb.glob("libtbb.so*")):
+        pytest.skip("the ecos binary or TBB (pip install tbb) is missing")
+    fmu_dir, ssp = native_fmu_dir.parent, tmp_path / "native.ssp"
+    assert main(["export-ssp", str(SCENARIOS["native"]), "--fmu-dir", str(fmu_dir), "--no-build", "-o", str(ssp),
+                 "--stop", "1", "--step", repr(EXACT_STEP)]) == 0
+    ecos.chmod(ecos.stat().st_mode | 0o111)
+    done = subprocess.run(["env", "-i", f"LD_LIBRARY_PATH={tbb}", str(ecos), "simulate", "--path", str(ssp),
+                           "--stopTime", "1", "--stepSize", repr(EXACT_STEP), "-l", "warn"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    (table,) = tmp_path.glob("*.csv")
+    header, *rows = [line.split(",") for line in table.read_text().splitlines()]
+    columns = {name.strip().removesuffix("[REAL]").replace("::", "."): i for i, name in enumerate(header)}
+    theirs = np.array([[float(row[columns[n]]) for n in ("time", "plant.q[1]", "controller.tau[1]")] for row in rows])
+    scenario = load_scenario(SCENARIOS["native"], fmu_dir=fmu_dir).with_overrides(
+        ["simulation.stop_time=1.0", f"simulation.step_size={EXACT_STEP!r}", 'simulation.algorithm="jacobi"'])
+    ours = Master(scenario).run()
+    k = np.rint(theirs[:, 0] / EXACT_STEP).astype(int)          # Ecos writes rows at its own times
+    assert len(k) > 500 and np.ptp(theirs[:, 1]) > 0.3
+    # Ecos' CSV prints 6 decimals: agreement to that precision (half a unit in the last place, plus
+    # the rounding of the value itself) is all the file can show.
+    for column, name in ((1, "plant.q[1]"), (2, "controller.tau[1]")):
+        assert np.max(np.abs(theirs[:, column] - ours.column(name)[k])) <= 5.1e-7, name
