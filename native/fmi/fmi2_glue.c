@@ -252,7 +252,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-/* The Python FMUs' parameter checks (ParameterSpec.problem of the Python fmu_support), in
+/* The Python FMUs' parameter checks (ParameterSpec.problem in fmu_support/parameter_spec.py), in
  * declaration order, with the same texts.  min and max are the declared ones: an open bound is
  * declared as the nearest allowed double, so this refuses exactly what the Python check refuses. */
 static void check_parameters(const struct ModelData *m, char *problems, size_t size) {

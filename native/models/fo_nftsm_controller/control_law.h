@@ -1,5 +1,5 @@
-/* The sampled control law of controllers 1 to 4 (the Python reference module controller
- * control_law: FoNftsmLaw.step with the same operations in the same order). */
+/* The sampled control law of controllers 1 to 4 (the Python reference
+ * controller_fmu/control_law.py: FoNftsmLaw.step with the same operations in the same order). */
 #ifndef ARMCOSIM_CONTROL_LAW_H
 #define ARMCOSIM_CONTROL_LAW_H
 

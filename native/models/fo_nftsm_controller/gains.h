@@ -1,4 +1,4 @@
-/* Controller settings (the Python reference module controller gains): the values of the FMU
+/* Controller settings (the Python reference controller_fmu/gains.py): the values of the FMU
  * parameters, the variant flags, and sig / sign. */
 #ifndef ARMCOSIM_GAINS_H
 #define ARMCOSIM_GAINS_H

@@ -1,5 +1,5 @@
 /* FoNftsmController: the paper's controllers 1 to 4 as a sampled-data co-simulation model (mirrors
- * the Python FoNftsmController slave).  Each doStep(t, h) samples the inputs at t, runs one sample
+ * controller_fmu/fo_nftsm_controller_slave.py).  Each doStep(t, h) samples the inputs at t, runs one sample
  * of the law and holds the outputs until the next step. */
 #ifndef ARMCOSIM_FO_NFTSM_CONTROLLER_MODEL_H
 #define ARMCOSIM_FO_NFTSM_CONTROLLER_MODEL_H

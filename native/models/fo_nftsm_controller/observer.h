@@ -1,5 +1,5 @@
 /* AFSMDO, the adaptive fixed-time sliding-mode disturbance observer of eq. 16-19, sampled (the
- * Python reference module controller observer: the same operations in the same order). */
+ * Python reference controller_fmu/observer.py: the same operations in the same order). */
 #ifndef ARMCOSIM_OBSERVER_H
 #define ARMCOSIM_OBSERVER_H
 

@@ -1,4 +1,4 @@
-/* SineTrajectory: the desired joint trajectory (mirrors the Python SineTrajectory slave).
+/* SineTrajectory: the desired joint trajectory (mirrors trajectory_fmu/sine_trajectory_slave.py).
  * After doStep(t, h) the outputs are the reference at t + h; after initialisation, at the start time. */
 #ifndef ARMCOSIM_SINE_TRAJECTORY_MODEL_H
 #define ARMCOSIM_SINE_TRAJECTORY_MODEL_H

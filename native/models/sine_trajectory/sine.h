@@ -1,5 +1,5 @@
 /* Sinusoidal joint references q_d = offset + A sin(w t + phase) and two derivatives (the Python
- * reference module trajectory sine: the same operations in the same order). */
+ * reference trajectory_fmu/sine.py: the same operations in the same order). */
 #ifndef ARMCOSIM_SINE_H
 #define ARMCOSIM_SINE_H
 

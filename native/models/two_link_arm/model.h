@@ -1,4 +1,4 @@
-/* TwoLinkArm: the true manipulator as a co-simulation model (mirrors the Python TwoLinkArm slave).
+/* TwoLinkArm: the true manipulator as a co-simulation model (mirrors plant_fmu/two_link_arm_slave.py).
  * Inputs tau; outputs q, dq (the state at the current communication point) and ddq, d (direct
  * feedthrough of tau, recomputed whenever tau changes). */
 #ifndef ARMCOSIM_TWO_LINK_ARM_MODEL_H
