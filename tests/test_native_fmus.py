@@ -211,3 +211,14 @@ def test_native_warns_like_the_python_fmu_about_a_long_step(fmu_dir, native_fmu_
             pass
         warnings.append([text for status, text in master.instances["controller"].messages if status == "warning"])
     assert warnings[0] == warnings[1] and len(warnings[0]) == 1 and "is long for the sampled AFSMDO" in warnings[0][0]
+
+
+def test_native_refusal_at_initialisation_stops_a_run_as_bad_input(native_fmu_dir, tmp_path, capsys):
+    # The native FMU returns fmi2Error from exitInitializationMode; the master reports it as the
+    # pythonfmu FMU's logged refusal: at initialisation, exit status 2 (bad input), with the message.
+    from armcosim.cli.main import main
+    code = main(["run", str(ROOT / "scenarios" / "paper-native.toml"), "--fmu-dir", str(native_fmu_dir.parent),
+                 "--no-build", "--no-progress", "--set", "controller.l1=1.2", "--out", str(tmp_path)])
+    assert code == 2
+    assert ("failed in initialisation at t = 0 s: refusing to run: l1 = 1.2 must exceed l2 = 1.3333333333333333"
+            in capsys.readouterr().err)

@@ -81,7 +81,8 @@ class CoSimulationError(RuntimeError):
 
 
 class _RefusedInitialisation(RuntimeError):
-    """exitInitializationMode returned OK but the FMU logged an error (pythonfmu cannot return one)."""
+    """The FMU logged an error in exitInitializationMode: returning OK (pythonfmu cannot return an
+    error) or fmi2Error (the native FMUs, as FMI 2.0 asks)."""
 
 
 class _TerminationRequest(Exception):
@@ -370,7 +371,13 @@ class Master:
             setters[kind](vrs, values)
         fmu.setupExperiment(startTime=self.scenario.start_time, stopTime=self.scenario.stop_time)
         fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
+        try:
+            fmu.exitInitializationMode()
+        except FMICallException:
+            # An FMU that refuses its parameters as FMI 2.0 asks, with fmi2Error (the native FMUs do).
+            if instance.logged_error():
+                raise _RefusedInitialisation(instance.errors()) from None
+            raise
         # pythonfmu 0.7.0 ignores what exit_initialization_mode returns and turns an exception into
         # fmi2Fatal with a double free (docs/fmi-notes.md), so an armcosim FMU refuses its parameters by
         # logging an error and returning OK. Any FMU that logged an error here is taken at its word.
