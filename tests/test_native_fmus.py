@@ -57,14 +57,13 @@ def test_native_description_matches_the_python_one(fmu_dir, native_fmu_dir, file
     assert not native.coSimulation.needsExecutionTool
     assert native.coSimulation.canGetAndSetFMUstate and native.coSimulation.canSerializeFMUstate
     assert not native.coSimulation.canBeInstantiatedOnlyOncePerProcess
+    # Start values too: the Python slaves write them with repr (exact), and the native FMU copies them.
     keys = ("name", "valueReference", "type", "causality", "variability", "initial", "unit", "min", "max",
-            "description")
+            "description", "start")
     for p, n in zip(python.modelVariables, native.modelVariables, strict=True):
         assert [getattr(n, k) for k in keys] == [getattr(p, k) for k in keys]
-        # pythonfmu writes start with 16 digits (4/3 as 1.333333333333333); the native FMU writes the
-        # Python default in full, which both FMUs use: equal to 15 digits, exact in the native one.
-        if p.start is not None:
-            assert float(n.start) == pytest.approx(float(p.start), rel=1e-15, abs=0.0)
+    if file == "FoNftsmController.fmu":           # 4/3 in full, not pythonfmu's 16-digit 1.333333333333333
+        assert {v.name: v.start for v in native.modelVariables}["l2"] == repr(4.0 / 3.0)
     assert [u.name for u in native.unitDefinitions] == [u.name for u in python.unitDefinitions]
     assert validate_fmu(str(native_fmu_dir / file)) == []
 
