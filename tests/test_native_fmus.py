@@ -221,3 +221,21 @@ def test_native_refusal_at_initialisation_stops_a_run_as_bad_input(native_fmu_di
     assert code == 2
     assert ("failed in initialisation at t = 0 s: refusing to run: l1 = 1.2 must exceed l2 = 1.3333333333333333"
             in capsys.readouterr().err)
+
+
+def test_build_stops_on_a_variable_the_c_model_does_not_know(fmu_dir):
+    # Issue 14 may add outputs (the observer's b3_hat) to the Python controller: until the C model
+    # defines them, the native build must stop and name them, not build an FMU that lacks them.
+    import xml.etree.ElementTree as ET
+    from armcosim.build.native import NATIVE, NativeBuildError, native_model_description, variables_header
+
+    with zipfile.ZipFile(fmu_dir / "FoNftsmController.fmu") as archive:
+        root, guid = native_model_description(archive.read("modelDescription.xml"), "digest")
+    header = NATIVE / "models" / "fo_nftsm_controller" / "model.h"
+    assert "X(" in variables_header(root, guid, header)                  # as built: every variable known
+    variables = root.find("ModelVariables")
+    extra = ET.SubElement(variables, "ScalarVariable", name="b3_hat[1]", valueReference="999", causality="output",
+                          variability="continuous", initial="calculated")
+    ET.SubElement(extra, "Real")
+    with pytest.raises(NativeBuildError, match=r"declares b3_hat\[1\], which the C model .* does not know"):
+        variables_header(root, guid, header)
