@@ -180,3 +180,61 @@ def test_native_fmus_leak_nothing_over_many_instantiate_free_cycles(native_fmu_d
     assert f"{MEMCHECK_CYCLES} cycles" in completed.stdout
     assert "All heap blocks were freed -- no leaks are possible" in completed.stderr
     assert "ERROR SUMMARY: 0 errors" in completed.stderr
+
+
+def test_native_fmu_checks_the_call_sequence_and_null_pointers(native_fmu_dir):
+    # FMI 2.0's state machine and null arguments: refused with fmi2Error and a message through the
+    # logger, never a crash, and the instance stays usable.
+    import ctypes
+
+    from fmpy import calloc, extract, free
+    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+    from fmpy.logging import addLoggerProxy
+
+    path = native_fmu_dir / "FoNftsmController.fmu"
+    description = read_model_description(str(path))
+    messages = []
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text:
+                                              messages.append((status, text.decode())))
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(ctypes.byref(callbacks))
+    unzip = extract(str(path))
+    fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzip, modelIdentifier="FoNftsmController",
+                    instanceName="sequence")
+    try:
+        fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        vr = {v.name: v.valueReference for v in description.modelVariables}
+
+        def refused(call, *args) -> str:
+            messages.clear()
+            with pytest.raises(FMICallException) as error:
+                call(*args)
+            assert error.value.status == 3 and messages and messages[-1][0] == 3
+            return messages[-1][1]
+
+        assert "must not be called in state instantiated" in refused(fmu.doStep, 0.0, 1e-3)
+        assert "must not be called in state instantiated" in refused(fmu.getReal, [vr["tau[1]"]])
+        assert "must not be called in state instantiated" in refused(fmu.exitInitializationMode)
+        assert "is not the value reference of a Real" in refused(fmu.setReal, [vr["tau[1]"]], [1.0])  # an output
+        assert "is not the value reference" in refused(fmu.setReal, [12345], [1.0])
+        assert "vr or value is NULL" in refused(fmu.fmi2SetReal, fmu.component, None, 2, None)
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        assert "must not be called in state initialization mode" in refused(fmu.doStep, 0.0, 1e-3)
+        fmu.exitInitializationMode()
+        assert "communicationStepSize = -0.001" in refused(fmu.doStep, 0.0, -1e-3)
+        fmu.doStep(0.0, 1e-3)                                   # still usable after the refusals
+        assert fmu.getReal([vr["k1_hat[1]"]]) == [8.0]
+        assert "FMUstate is NULL" in refused(fmu.fmi2GetFMUstate, fmu.component, None)
+        fmu.terminate()
+        assert "must not be called in state terminated" in refused(fmu.doStep, 1e-3, 1e-3)
+    finally:
+        fmu.freeInstance()
+        shutil.rmtree(unzip, ignore_errors=True)
+    # A wrong GUID is refused at instantiation (fmi2Instantiate returns NULL).
+    wrong = FMU2Slave(guid="{not-the-guid}", unzipDirectory=extract(str(path)), modelIdentifier="FoNftsmController")
+    with pytest.raises(Exception):
+        wrong.instantiate()
