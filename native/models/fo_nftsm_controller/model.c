@@ -1,5 +1,6 @@
 /* FoNftsmController model functions for the FMI glue (see armcosim_model.h). */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -132,33 +133,41 @@ size_t model_state_size(const struct ModelData *m) {
 }
 
 void model_state_write(const struct ModelData *m, unsigned char *bytes) {
-    struct ModelData copy = *m;
-    fractional_reset(&copy.fractional);           /* carried below in its own checked form */
-    memcpy(bytes, &copy, sizeof copy);
-    fractional_state_write(&m->fractional, bytes + sizeof copy);
+    /* The struct's bytes with the derivative zeroed (it follows in its own checked layout). No
+     * copy of the struct on the stack: it holds the derivative's tables (about 24 KB). */
+    memcpy(bytes, m, sizeof *m);
+    memset(bytes + offsetof(struct ModelData, fractional), 0, sizeof m->fractional);
+    fractional_state_write(&m->fractional, bytes + sizeof *m);
 }
 
 int model_state_read(struct ModelData *m, const ModelHost *host, const unsigned char *bytes, size_t size,
                      char *problem, size_t problem_size) {
-    /* static would be global state: these are large (the derivative's tables), but the stack holds them. */
-    struct ModelData read;
-    FractionalDerivative fractional;
-    if (size < sizeof read) {
+    /* Everything is checked in a copy from the importer's memory before the instance changes. */
+    struct ModelData *read;
+    int has_law, has_sample_period;
+    if (size < sizeof *read) {
         text_append(problem, problem_size, "the model part has %lu bytes, fewer than %lu", (unsigned long)size,
-                    (unsigned long)sizeof read);
+                    (unsigned long)sizeof *read);
         return -1;
     }
-    memcpy(&read, bytes, sizeof read);
-    if ((read.has_law != 0 && read.has_law != 1) || (read.has_sample_period != 0 && read.has_sample_period != 1)) {
+    memcpy(&has_law, bytes + offsetof(struct ModelData, has_law), sizeof has_law);
+    memcpy(&has_sample_period, bytes + offsetof(struct ModelData, has_sample_period), sizeof has_sample_period);
+    if ((has_law != 0 && has_law != 1) || (has_sample_period != 0 && has_sample_period != 1)) {
         text_append(problem, problem_size, "the model part is corrupt");
         return -1;
     }
-    (void)host;
-    if (fractional_state_read(&fractional, bytes + sizeof read, size - sizeof read) != 0) {
+    read = (struct ModelData *)host->allocate(host->instance, 1, sizeof *read);
+    if (!read) {
+        text_append(problem, problem_size, "out of memory");
+        return -1;
+    }
+    memcpy(read, bytes, sizeof *read);
+    if (fractional_state_read(&read->fractional, bytes + sizeof *read, size - sizeof *read) != 0) {
+        host->release(host->instance, read);
         text_append(problem, problem_size, "the fractional derivative's state is corrupt");
         return -1;
     }
-    read.fractional = fractional;
-    *m = read;
+    *m = *read;
+    host->release(host->instance, read);
     return 0;
 }
