@@ -26,12 +26,15 @@ COMMAND_MODULES: tuple[str, ...] = (
 def command_build(args: argparse.Namespace) -> int:
     from armcosim.build.pythonfmu_build import ensure_built
 
+    if args.native:                      # say what is missing before building anything
+        from armcosim.build.native import require_tools
+        require_tools()
     for path, rebuilt in ensure_built(fmu_dir(args), force=args.force):
         print(f"{'built' if rebuilt else 'up to date'}: {path}")
     if args.native:
         from armcosim.build.native import ensure_native_built
 
-        for path, rebuilt in ensure_native_built(args.fmu_dir, force=args.force):
+        for path, rebuilt in ensure_native_built(fmu_dir(args), force=args.force):
             print(f"{'built' if rebuilt else 'up to date'}: {path}")
     return 0
 
