@@ -33,7 +33,7 @@ typedef struct {
     uint32_t magic, format, checksum, model_data_size;
     uint64_t size;                              /* of the whole blob, header included */
     int32_t phase, failed, initialized, reserved;
-    double start_time;
+    double start_time, last_successful_time;
 } StateHeader;
 
 typedef struct {
@@ -42,6 +42,7 @@ typedef struct {
     fmi2Boolean logging_on;
     int phase, failed, initialized;
     double start_time;
+    double last_successful_time;      /* fmi2LastSuccessfulTime: where the last doStep got to */
     ModelHost host;
     struct ModelData model;
 } Instance;
@@ -240,7 +241,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                    "not before it", start, stop);
         return fmi2Error;
     }
-    inst->start_time = startTime;
+    inst->start_time = inst->last_successful_time = startTime;
     model_setup(&inst->model, startTime);
     return fmi2OK;
 }
@@ -311,7 +312,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
     model_release(&inst->model, &inst->host);
     inst->phase = PHASE_INSTANTIATED;
     inst->failed = inst->initialized = 0;
-    inst->start_time = 0.0;
+    inst->start_time = inst->last_successful_time = 0.0;
     if (model_reset(&inst->model, &inst->host) != 0) {
         log_text(inst, fmi2Error, "fmi2Reset: out of memory");
         inst->phase = PHASE_ERROR;
@@ -539,6 +540,7 @@ static SavedState *save_state(Instance *inst) {
     saved->header.failed = inst->failed;
     saved->header.initialized = inst->initialized;
     saved->header.start_time = inst->start_time;
+    saved->header.last_successful_time = inst->last_successful_time;
     model_state_write(&inst->model, (unsigned char *)saved + sizeof(StateHeader));
     return saved;
 }
@@ -569,7 +571,8 @@ static int check_state_bytes(Instance *inst, const char *function, const unsigne
     if (!(header.phase == PHASE_INSTANTIATED || header.phase == PHASE_INITIALIZATION
           || header.phase == PHASE_STEP_COMPLETE || header.phase == PHASE_STEP_FAILED
           || header.phase == PHASE_TERMINATED) || (header.failed != 0 && header.failed != 1)
-        || (header.initialized != 0 && header.initialized != 1) || !isfinite(header.start_time)) {
+        || (header.initialized != 0 && header.initialized != 1) || !isfinite(header.start_time)
+        || !isfinite(header.last_successful_time)) {
         log_format(inst, fmi2Error, "%s: the state's header is corrupt", function);
         return -1;
     }
@@ -590,6 +593,7 @@ static fmi2Status restore_state(Instance *inst, const char *function, const unsi
     inst->failed = header.failed;
     inst->initialized = header.initialized;
     inst->start_time = header.start_time;
+    inst->last_successful_time = header.last_successful_time;
     return fmi2OK;
 }
 
@@ -732,6 +736,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                    "communicationStepSize = %s finite and > 0", t_text, h_text);
         return fmi2Error;
     }
+    inst->last_successful_time = currentCommunicationPoint;
     if (inst->failed) {
         FORMAT_TIMES();
         log_format(inst, fmi2Error, "step at t = %s refused: an earlier error stopped this instance", t_text);
@@ -747,6 +752,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         return fmi2Discard;
     }
     inst->phase = PHASE_STEP_COMPLETE;
+    inst->last_successful_time = currentCommunicationPoint + communicationStepSize;
     return fmi2OK;
 #undef FORMAT_TIMES
 }
@@ -776,8 +782,11 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     if (check_call(inst, "fmi2GetRealStatus", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED | PHASE_TERMINATED) != fmi2OK)
         return fmi2Error;
     if (!value) return fmi2Error;
-    (void)s;
-    log_text(inst, fmi2Error, "fmi2GetRealStatus: not provided (doStep is synchronous)");
+    if (s == fmi2LastSuccessfulTime) {
+        *value = inst->last_successful_time;
+        return fmi2OK;
+    }
+    log_text(inst, fmi2Error, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is provided");
     return fmi2Discard;
 }
 
