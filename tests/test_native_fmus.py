@@ -75,6 +75,9 @@ def test_native_binary_needs_no_python(native_fmu_dir, tmp_path, file):
         library = archive.extract(f"binaries/linux64/{file[:-4]}.so", tmp_path)
     assert "sources/buildDescription.xml" in names and "sources/fmi2_glue.c" in names
     assert not any(n.startswith("resources/") and n.endswith(".py") for n in names)
+    with zipfile.ZipFile(native_fmu_dir / file) as archive:     # the model's page, saying how it runs
+        page = archive.read("documentation/index.html").decode()
+    assert "native C99 code (no Python" in page and "needs Python" not in page
     undefined = subprocess.run(["nm", "-D", "--undefined-only", library], capture_output=True, text=True,
                                check=True).stdout
     symbols = {line.split()[-1] for line in undefined.splitlines() if line.strip()}

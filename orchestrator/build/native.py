@@ -257,6 +257,30 @@ def _output_to(path: Path):
             os.close(saved[1])
 
 
+#: The sentence of the pythonfmu FMU's documentation that says how it runs, and the native one's.
+PYTHONFMU_SENTENCE = re.compile(r"with pythonfmu\s*\(a Python slave: the host needs Python with numpy\)")
+NATIVE_SENTENCE = ("as native C99 code (no Python: the C library and libm only; sources/ and "
+                   "sources/buildDescription.xml build it for any platform)")
+
+
+def _native_documentation(archive: zipfile.ZipFile) -> dict[str, str]:
+    """documentation/ of the pythonfmu FMU (the model, its equations, its variables: the same here),
+    saying how the native FMU runs, with the licence of what the native FMU bundles."""
+    names = set(archive.namelist())
+    found = {}
+    if "documentation/index.html" in names:
+        page, replaced = PYTHONFMU_SENTENCE.subn(NATIVE_SENTENCE, archive.read("documentation/index.html").decode())
+        if replaced == 1:                  # only a page that no longer says it needs Python
+            found["documentation/index.html"] = page
+    if "documentation/licenses/armcosim-LICENSE.txt" in names:
+        found["documentation/licenses/armcosim-LICENSE.txt"] = archive.read(
+            "documentation/licenses/armcosim-LICENSE.txt").decode()
+        found["documentation/licenses/license.txt"] = (
+            "This native FMU bundles only armcosim's C code, under sources/ and compiled under binaries/ "
+            "(armcosim-LICENSE.txt, MIT).\n")
+    return found
+
+
 # ----- the build --------------------------------------------------------------------------------------------
 def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> Path:
     """Build one native FMU from its pythonfmu twin's description into out_dir; return its path."""
@@ -267,6 +291,7 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
     digest = hashlib.sha256(b"".join(p.name.encode() + p.read_bytes() for p in sources)).hexdigest()
     with zipfile.ZipFile(python_fmu) as archive:
         python_xml = archive.read("modelDescription.xml")
+        documentation = _native_documentation(archive)
     root, guid = native_model_description(python_xml, digest)
     header = variables_header(root, guid, NATIVE / "models" / recipe.model_dir / "model.h")
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -278,6 +303,9 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
             shutil.copy2(source, unzip / "sources" / source.name)
             names.append(source.name)
         (unzip / "sources" / "fmu_variables.h").write_text(header)
+        for name, text in documentation.items():
+            (unzip / name).parent.mkdir(parents=True, exist_ok=True)
+            (unzip / name).write_text(text)
         (unzip / "sources" / "buildDescription.xml").write_text(build_description(recipe.model_identifier, names))
         # FMI 2.0's own list of sources (fmpy's CMake build reads it) beside the FMI 2.0.4 buildDescription.
         listed = ET.SubElement(root.find("CoSimulation"), "SourceFiles")
