@@ -8,6 +8,7 @@ anywhere would be amplified by the sliding-mode loop into visible differences wi
 """
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import math
 import re
@@ -17,6 +18,8 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
+from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
 
 from fmu_probe import main as probe
@@ -28,6 +31,25 @@ from test_robustness import PROBE_CASES, _probe
 from test_standalone_fmus import H, STEPS, TIMES, _inputs
 
 FILES = ("TwoLinkArm.fmu", "FoNftsmController.fmu", "SineTrajectory.fmu")
+
+#: fmpy's logger proxy keeps the logger of the last addLoggerProxy call in a C static, which also
+#: serves fmpy's default callbacks. A test that installs its own logger (fmu_probe.main does, here in
+#: process for the native FMUs) leaves that static pointing at a freed callback once it returns, and
+#: the next FMU logging through the default callbacks crashes. So each test here ends by pointing the
+#: proxy back at fmpy's printLogMessage, held for the whole session.
+_PRINT_LOG_MESSAGE = fmi2CallbackLoggerTYPE(printLogMessage)
+
+
+def restore_fmpy_logger() -> None:
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _PRINT_LOG_MESSAGE
+    addLoggerProxy(ctypes.byref(callbacks))
+
+
+@pytest.fixture(autouse=True)
+def _fmpy_logger_restored():
+    yield
+    restore_fmpy_logger()
 #: Weak hooks every shared object built by GCC on glibc refers to (resolved by the loader, or absent).
 WEAK_HOOKS = {"_ITM_deregisterTMCloneTable", "_ITM_registerTMCloneTable", "__gmon_start__"}
 

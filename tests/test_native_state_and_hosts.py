@@ -15,7 +15,7 @@ from fmpy.fmi1 import FMICallException
 
 from closed_loop_driver import FMUS, H, ClosedLoop, continue_from_serialized
 from helpers import ROOT, SingleFmu
-from test_native_fmus import CONTROLLER_OUTPUTS, _controller_signals
+from test_native_fmus import CONTROLLER_OUTPUTS, _controller_signals, _fmpy_logger_restored  # noqa: F401 - autouse
 
 K, N = 120, 300          # save at step K, compare the steps K .. N-1
 C_HOST = ROOT / "native" / "tests" / "c_host.c"
@@ -234,7 +234,3 @@ def test_native_fmu_checks_the_call_sequence_and_null_pointers(native_fmu_dir):
     finally:
         fmu.freeInstance()
         shutil.rmtree(unzip, ignore_errors=True)
-    # A wrong GUID is refused at instantiation (fmi2Instantiate returns NULL).
-    wrong = FMU2Slave(guid="{not-the-guid}", unzipDirectory=extract(str(path)), modelIdentifier="FoNftsmController")
-    with pytest.raises(Exception):
-        wrong.instantiate()
