@@ -160,12 +160,15 @@ def _controller_signals():
     return signals
 
 
-CONTROLLER_OUTPUTS = [f"{base}[{i}]" for base in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat") for i in (1, 2)]
+CONTROLLER_OUTPUTS = [f"{base}[{i}]" for base in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat", "b3_hat", "s_a")
+                      for i in (1, 2)]
 
 
 @pytest.mark.parametrize("start", [{"k1_hat0": 6.0, "eta1": 40.0}, {"variant": 2, "equivalent_form": 2, "a": 0.4},
-                                   {"variant": 3}, {"variant": 4, "equivalent_form": 2}],
-                         ids=["table-of-test_standalone", "variant2-form2", "variant3", "variant4-form2"])
+                                   {"variant": 3}, {"variant": 4, "equivalent_form": 2},
+                                   {"fo_memory_length": 50, "a": 0.3, "d_hat0": 1.5}],
+                         ids=["table-of-test_standalone", "variant2-form2", "variant3", "variant4-form2",
+                              "truncated-window-d_hat0"])
 def test_standalone_controller_table(fmu_dir, native_fmu_dir, start):
     got = _simulate_both(fmu_dir, native_fmu_dir, "FoNftsmController.fmu", start, _inputs(_controller_signals()),
                          CONTROLLER_OUTPUTS)
@@ -249,7 +252,7 @@ def test_native_refusal_at_initialisation_stops_a_run_as_bad_input(native_fmu_di
 
 
 def test_build_stops_on_a_variable_the_c_model_does_not_know(fmu_dir):
-    # Issue 14 may add outputs (the observer's b3_hat) to the Python controller: until the C model
+    # A new output of the Python controller (as issue 14 added b3_hat and s_a): until the C model
     # defines them, the native build must stop and name them, not build an FMU that lacks them.
     import xml.etree.ElementTree as ET
     from armcosim.build.native import NATIVE, NativeBuildError, native_model_description, variables_header
@@ -259,10 +262,10 @@ def test_build_stops_on_a_variable_the_c_model_does_not_know(fmu_dir):
     header = NATIVE / "models" / "fo_nftsm_controller" / "model.h"
     assert "X(" in variables_header(root, guid, header)                  # as built: every variable known
     variables = root.find("ModelVariables")
-    extra = ET.SubElement(variables, "ScalarVariable", name="b3_hat[1]", valueReference="999", causality="output",
+    extra = ET.SubElement(variables, "ScalarVariable", name="jerk_estimate[1]", valueReference="999", causality="output",
                           variability="continuous", initial="calculated")
     ET.SubElement(extra, "Real")
-    with pytest.raises(NativeBuildError, match=r"declares b3_hat\[1\], which the C model .* does not know"):
+    with pytest.raises(NativeBuildError, match=r"declares jerk_estimate\[1\], which the C model .* does not know"):
         variables_header(root, guid, header)
 
 

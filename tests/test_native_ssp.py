@@ -81,3 +81,14 @@ def test_ecos_command_line_runs_the_native_ssp_with_an_empty_environment(native_
     # the rounding of the value itself) is all the file can show.
     for column, name in ((1, "plant.q[1]"), (2, "controller.tau[1]")):
         assert np.max(np.abs(theirs[:, column] - ours.column(name)[k])) <= 5.1e-7, name
+
+
+@pytest.mark.parametrize("which", SCENARIOS)
+def test_native_scenarios_are_paper_toml_but_for_the_fmus(which):
+    # paper-native.toml and paper-mixed.toml must follow every change of paper.toml: the same file
+    # but for their header comment and the FMUs they name.
+    def normalized(path):
+        lines = [line for line in path.read_text().splitlines() if not line.startswith("#")]
+        return [line.replace('"native/', '"') for line in lines]
+
+    assert normalized(SCENARIOS[which]) == normalized(ROOT / "scenarios" / "paper.toml")

@@ -7,6 +7,8 @@ void initial_output(const ControllerGains *g, ControlOutput *out) {
     memset(out, 0, sizeof *out);
     out->k1_hat[0] = out->k1_hat[1] = g->k1_hat0;
     out->k3_hat[0] = out->k3_hat[1] = g->k3_hat0;
+    out->disturbance_estimate[0] = out->disturbance_estimate[1] = g->d_hat0;
+    out->b3_hat[0] = out->b3_hat[1] = g->b3_hat0;
 }
 
 void law_init(FoNftsmLaw *law, const ControllerGains *g, const ArmParameters *arm) {
@@ -88,6 +90,8 @@ void law_step(FoNftsmLaw *law, double step, const double q[2], const double dq[2
     memcpy(out->disturbance_estimate, d_hat, sizeof d_hat);
     memcpy(out->k1_hat, law->k1_hat, sizeof law->k1_hat);
     memcpy(out->k3_hat, law->k3_hat, sizeof law->k3_hat);
+    memcpy(out->b3_hat, law->observer.switching_gain, sizeof out->b3_hat);
+    memcpy(out->observer_sliding_variable, law->observer.sliding_variable, sizeof out->observer_sliding_variable);
     advance(law, step, surface, error_rate);
     law->previous_fractional[0] = fractional[0];
     law->previous_fractional[1] = fractional[1];

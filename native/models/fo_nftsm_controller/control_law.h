@@ -11,6 +11,7 @@
 /* What one sample produces, per joint. */
 typedef struct {
     double torque[2], tracking_error[2], sliding_variable[2], disturbance_estimate[2], k1_hat[2], k3_hat[2];
+    double b3_hat[2], observer_sliding_variable[2];   /* the observer's b3_hat and s_a after this sample */
 } ControlOutput;
 
 /* Everything a law carries between samples, except the fractional derivative's history. */

@@ -1,29 +1,37 @@
 /* D^a of the tracking error for two channels, fed one sample per controller step: the interface the
- * control law uses, so that the algorithm behind it can follow the Python reference.  Today it is
- * the full-history Grunwald-Letnikov derivative of gl_fractional.c (the C twin of the Python
- * fractional module), created at the first sample with that sample's step.  No pointers: the
- * whole state is a flat struct. */
+ * control law uses, following controller_fmu/fractional.py.  fo_memory_length = 0: the full-history
+ * Grunwald-Letnikov derivative of gl_fractional.c (the C twin of FullHistoryGrunwaldLetnikov, a flat
+ * struct); N > 0: the last N samples only (TruncatedGrunwaldLetnikov), summed exactly rounded as
+ * Python's math.fsum, with its window in memory from the importer's callbacks.  Made at the first
+ * sample, with that sample's step.  The whole state is part of the FMU state. */
 #ifndef ARMCOSIM_FRACTIONAL_H
 #define ARMCOSIM_FRACTIONAL_H
 
 #include <stddef.h>
 
+#include "armcosim_model.h"
 #include "gl_fractional.h"
 
 typedef struct {
-    int started;             /* gl holds a derivative made at the first sample */
+    int started;
+    long memory_length;          /* 0: full history (gl); N > 0: the window below */
     GLDerivative gl;
+    double order, step, scale;   /* window: a, h, h^-a */
+    long head;                   /* window: position of the newest sample */
+    double *weights;             /* window: w_0 .. w_(N-1) */
+    double *history;             /* window: history[c * N + (head + j) % N] = x_(k-j) */
+    double *products;            /* window: w_j x_(k-j) of one channel, summed by fsum */
 } FractionalDerivative;
 
 void fractional_reset(FractionalDerivative *f);
-/* Append the sample at t_k and write D^order at t_k of each channel; the first call fixes the step.
- * 0, or -1 with the reason in problem. */
-int fractional_update(FractionalDerivative *f, double order, const double sample[2], double step, double out[2],
-                      char *problem, size_t problem_size);
-/* The state as bytes (order, step and the derivative's own flat state), and back: read re-creates
- * the derivative from order and step and lets it check the rest; 0 or -1 (corrupt). */
+void fractional_release(FractionalDerivative *f, const ModelHost *host);
+/* Append the sample at t_k and write D^order at t_k of each channel; the first call fixes the step
+ * and the kind.  0, or -1 with the reason in problem. */
+int fractional_update(FractionalDerivative *f, const ModelHost *host, double order, long memory_length,
+                      const double sample[2], double step, double out[2], char *problem, size_t problem_size);
+/* The state as bytes, and back (read checks everything before it replaces f; 0 or -1). */
 size_t fractional_state_size(const FractionalDerivative *f);
 void fractional_state_write(const FractionalDerivative *f, unsigned char *bytes);
-int fractional_state_read(FractionalDerivative *f, const unsigned char *bytes, size_t size);
+int fractional_state_read(FractionalDerivative *f, const ModelHost *host, const unsigned char *bytes, size_t size);
 
 #endif

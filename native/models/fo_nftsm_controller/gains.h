@@ -5,7 +5,7 @@
 
 typedef struct {
     int variant;
-    double m1, m2, a, l1, l2, k1_hat0, k2, k3_hat0, k4, eta1, eta2, b1, b2, v, h1, h2, b3_hat0;
+    double m1, m2, a, l1, l2, k1_hat0, k2, k3_hat0, k4, eta1, eta2, b1, b2, v, h1, h2, b3_hat0, d_hat0;
     int equivalent_form;
     double de_floor;
     int fo_memory_length;

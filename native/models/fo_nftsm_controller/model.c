@@ -27,8 +27,7 @@ int model_reset(struct ModelData *m, const ModelHost *host) {
 }
 
 void model_release(struct ModelData *m, const ModelHost *host) {
-    (void)m;
-    (void)host;
+    fractional_release(&m->fractional, host);
 }
 
 void model_setup(struct ModelData *m, double start_time) {
@@ -40,9 +39,8 @@ int model_initialize(struct ModelData *m, const ModelHost *host, char *problems,
     int found = gains_problems(&m->gains, problems, size);
     found += arm_problems(&m->arm, problems, size);
     if (found) return -1;
-    (void)host;
     law_init(&m->law, &m->gains, &m->arm);
-    fractional_reset(&m->fractional);       /* made at the first sample, with its step */
+    fractional_release(&m->fractional, host);   /* made at the first sample, with its step */
     m->has_law = 1;
     initial_output(&m->gains, &m->output);
     return 0;
@@ -68,7 +66,7 @@ static int all_finite(const double *values, int count) {
 int model_step(struct ModelData *m, const ModelHost *host, double t, double h, char *problem, size_t size) {
     static const char *const names[5] = {"q", "dq", "q_ref", "dq_ref", "ddq_ref"};
     const double *inputs[5];
-    double fractional[2], produced[8], largest = 0.0;
+    double fractional[2], produced[10], largest = 0.0;
     char text[200], other[200];
     ControlOutput output;
     int i;
@@ -106,7 +104,8 @@ int model_step(struct ModelData *m, const ModelHost *host, double t, double h, c
         double error[2];
         error[0] = m->q_ref[0] - m->q[0];
         error[1] = m->q_ref[1] - m->q[1];
-        if (fractional_update(&m->fractional, m->law.gains.a, error, h, fractional, problem, size) != 0)
+        if (fractional_update(&m->fractional, host, m->law.gains.a, m->law.gains.fo_memory_length, error, h,
+                              fractional, problem, size) != 0)
             return -1;
     }
     law_step(&m->law, h, m->q, m->dq, m->q_ref, m->dq_ref, m->ddq_ref, fractional, &output);
@@ -114,11 +113,12 @@ int model_step(struct ModelData *m, const ModelHost *host, double t, double h, c
     memcpy(produced + 2, output.disturbance_estimate, sizeof output.disturbance_estimate);
     memcpy(produced + 4, output.k1_hat, sizeof output.k1_hat);
     memcpy(produced + 6, output.k3_hat, sizeof output.k3_hat);
-    for (i = 0; i < 8; i++) {
+    memcpy(produced + 8, output.b3_hat, sizeof output.b3_hat);
+    for (i = 0; i < 10; i++) {
         if (!isfinite(produced[i])) largest = INFINITY;
         else if (fabs(produced[i]) > largest) largest = fabs(produced[i]);
     }
-    if (!all_finite(produced, 8) || largest > DIVERGENCE_LIMIT) {
+    if (!all_finite(produced, 10) || largest > DIVERGENCE_LIMIT) {
         py_repr_sequence(output.torque, 2, 1, text, sizeof text);
         py_repr_sequence(output.disturbance_estimate, 2, 1, other, sizeof other);
         text_append(problem, size, "the control law diverged: tau = %s, d_hat = %s", text, other);
@@ -162,11 +162,13 @@ int model_state_read(struct ModelData *m, const ModelHost *host, const unsigned 
         return -1;
     }
     memcpy(read, bytes, sizeof *read);
-    if (fractional_state_read(&read->fractional, bytes + sizeof *read, size - sizeof *read) != 0) {
+    fractional_reset(&read->fractional);           /* the bytes hold no pointer */
+    if (fractional_state_read(&read->fractional, host, bytes + sizeof *read, size - sizeof *read) != 0) {
         host->release(host->instance, read);
         text_append(problem, problem_size, "the fractional derivative's state is corrupt");
         return -1;
     }
+    fractional_release(&m->fractional, host);
     *m = *read;
     host->release(host->instance, read);
     return 0;

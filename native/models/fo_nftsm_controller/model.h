@@ -20,7 +20,7 @@ struct ModelData {
     int has_sample_period;
     double sample_period;
     ControlOutput output;
-    FractionalDerivative fractional;  /* D^a with its whole history (flat; the FMU state carries it) */
+    FractionalDerivative fractional;  /* D^a and its history (the FMU state carries it) */
 };
 
 #define M_variant (m->gains.variant)
@@ -44,6 +44,7 @@ struct ModelData {
 #define M_equivalent_form (m->gains.equivalent_form)
 #define M_de_floor (m->gains.de_floor)
 #define M_fo_memory_length (m->gains.fo_memory_length)
+#define M_d_hat0 (m->gains.d_hat0)
 #define M_p1 (m->arm.p1)
 #define M_p2 (m->arm.p2)
 #define M_p3 (m->arm.p3)
@@ -72,5 +73,9 @@ struct ModelData {
 #define M_k1_hat_2 (m->output.k1_hat[1])
 #define M_k3_hat_1 (m->output.k3_hat[0])
 #define M_k3_hat_2 (m->output.k3_hat[1])
+#define M_b3_hat_1 (m->output.b3_hat[0])
+#define M_b3_hat_2 (m->output.b3_hat[1])
+#define M_s_a_1 (m->output.observer_sliding_variable[0])
+#define M_s_a_2 (m->output.observer_sliding_variable[1])
 
 #endif

@@ -6,6 +6,7 @@
 void observer_init(ObserverState *st, const ControllerGains *g) {
     memset(st, 0, sizeof *st);
     st->switching_gain[0] = st->switching_gain[1] = g->b3_hat0;
+    st->disturbance_estimate[0] = st->disturbance_estimate[1] = g->d_hat0;
 }
 
 double stable_error_bound(const ControllerGains *g, double step) {
