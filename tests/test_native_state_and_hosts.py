@@ -168,13 +168,18 @@ def test_c_host_runs_the_native_controller_with_an_empty_environment(fmu_dir, na
     assert max(abs(row[0]) for row in printed) > 10.0
 
 
-def test_native_fmus_leak_nothing_over_many_instantiate_free_cycles(native_fmu_dir, c_host, tmp_path):
+@pytest.mark.parametrize("window", [0, 200], ids=["full-history", "200-sample-window"])
+def test_native_fmus_leak_nothing_over_many_instantiate_free_cycles(native_fmu_dir, c_host, tmp_path, window):
     valgrind = shutil.which("valgrind")
     if valgrind is None:
         pytest.skip("valgrind is not installed (native/tests/memcheck.sh needs it too)")
     library, guid = _library(native_fmu_dir, "FoNftsmController.fmu", tmp_path)
+    vr = {v.name: v.valueReference for v in read_model_description(str(native_fmu_dir / "FoNftsmController.fmu"))
+          .modelVariables}["fo_memory_length"]
+    # The truncated window's memory comes from the importer's callbacks and is in the saved state.
     completed = subprocess.run([valgrind, "--leak-check=full", "--show-leak-kinds=all", "--errors-for-leak-kinds=all",
-                                "--error-exitcode=9", str(c_host), str(library), "cycles", str(MEMCHECK_CYCLES), guid],
+                                "--error-exitcode=9", str(c_host), str(library), "cycles", str(MEMCHECK_CYCLES), guid,
+                                str(vr), str(window)],
                                capture_output=True, text=True, timeout=600)
     assert completed.returncode == 0, completed.stderr[-3000:]
     assert f"{MEMCHECK_CYCLES} cycles" in completed.stdout

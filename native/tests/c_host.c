@@ -1,7 +1,9 @@
 /* A plain C host for an armcosim native co-simulation FMU: no Python anywhere.
  *
  *   c_host LIBRARY.so run TABLE     step the FMU with the inputs of TABLE, print every output
- *   c_host LIBRARY.so cycles N GUID instantiate, initialise, step and free N times (for a memory checker)
+ *   c_host LIBRARY.so cycles N GUID [VR VALUE]
+ *                                   instantiate, (set Integer VR to VALUE,) initialise, step, save and
+ *                                   restore the state, and free, N times (for a memory checker)
  *
  * TABLE (text; numbers as C99 hex floats, exact): the GUID; the count and value references of the
  * Integer parameters to set, then their values; the same for Real inputs and Real outputs; the
@@ -149,7 +151,8 @@ static int run(const Api *api, const char *table_path) {
     return 0;
 }
 
-static int cycles(const Api *api, long count, const char *guid) {
+static int cycles(const Api *api, long count, const char *guid, int set_integer, fmi2ValueReference vr,
+                  fmi2Integer value) {
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     long k;
     int j;
@@ -157,6 +160,7 @@ static int cycles(const Api *api, long count, const char *guid) {
         fmi2FMUstate state = NULL;
         fmi2Component c = api->instantiate("cycle", fmi2CoSimulation, guid, "", &callbacks, fmi2False, fmi2False);
         if (!c) return 4;
+        if (set_integer) check(api->set_integer(c, &vr, 1, &value), "fmi2SetInteger");
         check(api->setup_experiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
         check(api->enter_initialization(c), "fmi2EnterInitializationMode");
         check(api->exit_initialization(c), "fmi2ExitInitializationMode");
@@ -183,7 +187,9 @@ int main(int argc, char **argv) {
     }
     if (argc >= 5 && strcmp(argv[2], "cycles") == 0) {
         load(argv[1], &api);
-        code = cycles(&api, strtol(argv[3], NULL, 10), argv[4]);
+        code = cycles(&api, strtol(argv[3], NULL, 10), argv[4], argc >= 7,
+                      argc >= 7 ? (fmi2ValueReference)strtoul(argv[5], NULL, 10) : 0,
+                      argc >= 7 ? (fmi2Integer)strtol(argv[6], NULL, 10) : 0);
         dlclose(api.library);
         return code;
     }
