@@ -44,8 +44,8 @@ PAPER, PAPER_NATIVE = ROOT / "scenarios" / "paper.toml", ROOT / "scenarios" / "p
 class CpuTimedMaster(TimedMaster):
     """TimedMaster, plus the CPU time of this process over the same span (robust to other load)."""
 
-    def _instantiate(self, instance, exchanged) -> None:
-        super()._instantiate(instance, exchanged)
+    def _instantiate(self, *args, **kwargs) -> None:
+        super()._instantiate(*args, **kwargs)
         self.cpu_start = time.process_time()
 
     def _release(self) -> None:
