@@ -36,19 +36,21 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from armcosim.build.native import ensure_native_built  # noqa: E402
 from armcosim.master.scenario import load_scenario  # noqa: E402
-from bench_cosim import TimedMaster  # noqa: E402
+from armcosim.master.cosimulation import Master  # noqa: E402
 
 PAPER, PAPER_NATIVE = ROOT / "scenarios" / "paper.toml", ROOT / "scenarios" / "paper-native.toml"
 
 
-class CpuTimedMaster(TimedMaster):
-    """TimedMaster, plus the CPU time of this process over the same span (robust to other load)."""
+class CpuTimedMaster(Master):
+    """The master unchanged, plus wall and CPU time of its step loop: from the end of the last
+    instantiation (the initial exchange and every step) to the start of release."""
 
     def _instantiate(self, *args, **kwargs) -> None:
         super()._instantiate(*args, **kwargs)
-        self.cpu_start = time.process_time()
+        self.loop_start, self.cpu_start = time.perf_counter(), time.process_time()
 
     def _release(self) -> None:
+        self.loop_time = time.perf_counter() - self.loop_start
         self.cpu_end = time.process_time()
         super()._release()
 
