@@ -107,9 +107,9 @@ def prepare_scenario(args: argparse.Namespace):
         from armcosim.master.scenario import NATIVE_FOLDER
 
         native = sorted({spec.fmu.name for spec in scenario.instances.values()
-                         if spec.fmu.name in NATIVE_RECIPES and spec.fmu.parent == args.fmu_dir / NATIVE_FOLDER})
+                         if spec.fmu.name in NATIVE_RECIPES and spec.fmu.parent == directory / NATIVE_FOLDER})
         if native:
-            for path, rebuilt in ensure_native_built(args.fmu_dir, names=native):
+            for path, rebuilt in ensure_native_built(directory, names=native):
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
     return scenario
