@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import traceback
 from functools import partial
+from pathlib import Path
 from typing import Callable, Iterable, Sequence
 from xml.etree.ElementTree import Element, SubElement
 
@@ -125,25 +127,86 @@ class ArmcosimSlave(Fmi2Slave):
     # to pythonfmu's own method, which sets what it can and raises its TypeError naming the value
     # reference, as before. A master reading all outputs in declared order (armcosim's does, every
     # step) gets output_values() itself: the outputs are computed once, not once per variable.
+    # Every get and set is contained: pythonfmu can report nothing but an exception, which takes its
+    # fatal path and corrupts the host's heap (docs/fmi-notes.md). So a failing call logs the cause with
+    # status error, marks the instance failed (every later step refuses: fmi2Discard), and returns
+    # a value of the right type per reference (NaN, 0, false, "") so the wrapper's conversion holds.
     def get_real(self, vrs: list[int]) -> list[float]:
-        if vrs == self._output_vrs:
-            return self.output_values()
-        getters = self._real_getters
         try:
-            return [getters[vr]() for vr in vrs]
-        except KeyError:
-            return super().get_real(vrs)
+            if vrs == self._output_vrs:
+                values = self.output_values()
+            else:
+                getters = self._real_getters
+                try:
+                    values = [getters[vr]() for vr in vrs]
+                except KeyError:
+                    values = super().get_real(vrs)
+            if len(values) != len(vrs):
+                raise ValueError(f"{len(values)} values for {len(vrs)} value references")
+            return values
+        except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
+            return self._failed_get("fmi2GetReal", vrs, math.nan)
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
-        slots = self._input_slots
         try:
-            targets = [slots[vr] for vr in vrs]
-        except KeyError:                      # parameters (their setters check) or a wrong reference
-            super().set_real(vrs, values)
-            return
-        for (stored, index), value in zip(targets, values):
-            stored[index] = value
-        self.inputs_changed()
+            slots = self._input_slots
+            try:
+                targets = [slots[vr] for vr in vrs]
+            except KeyError:                      # parameters (their setters check) or a wrong reference
+                super().set_real(vrs, values)
+                return
+            for (stored, index), value in zip(targets, values):
+                stored[index] = value
+            self.inputs_changed()
+        except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
+            self._failed_call("fmi2SetReal", vrs)
+
+    def get_integer(self, vrs: list[int]) -> list[int]:
+        return self._contained_get("fmi2GetInteger", vrs, 0, super().get_integer)
+
+    def get_boolean(self, vrs: list[int]) -> list[bool]:
+        return self._contained_get("fmi2GetBoolean", vrs, False, super().get_boolean)
+
+    def get_string(self, vrs: list[int]) -> list[str]:
+        return self._contained_get("fmi2GetString", vrs, "", super().get_string)
+
+    def set_integer(self, vrs: list[int], values: list[int]) -> None:
+        self._contained_call("fmi2SetInteger", vrs, super().set_integer, vrs, values)
+
+    def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
+        self._contained_call("fmi2SetBoolean", vrs, super().set_boolean, vrs, values)
+
+    def set_string(self, vrs: list[int], values: list[str]) -> None:
+        self._contained_call("fmi2SetString", vrs, super().set_string, vrs, values)
+
+    def _contained_get(self, function: str, vrs: list[int], fallback, getter: Callable) -> list:
+        try:
+            values = getter(vrs)
+            if len(values) != len(vrs):
+                raise ValueError(f"{len(values)} values for {len(vrs)} value references")
+            return values
+        except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
+            return self._failed_get(function, vrs, fallback)
+
+    def _contained_call(self, function: str, vrs, call: Callable, *arguments) -> None:
+        try:
+            call(*arguments)
+        except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
+            self._failed_call(function, vrs)
+
+    def _failed_get(self, function: str, vrs: list[int], fallback) -> list:
+        self._failed_call(function, vrs)
+        try:
+            return [fallback] * len(vrs)
+        except Exception:  # noqa: BLE001 - vrs is built by the wrapper; this cannot fail in practice
+            return []
+
+    def _failed_call(self, function: str, vrs) -> None:
+        try:
+            references = ", ".join(map(str, vrs))
+        except Exception:  # noqa: BLE001
+            references = "?"
+        self.fail(f"{function} of value reference(s) {references} failed: {exception_text()}")
 
     def _set_parameter(self, name: str, value: float) -> None:
         if self.initialized:
@@ -166,13 +229,28 @@ class ArmcosimSlave(Fmi2Slave):
 
     # ----- lifecycle ------------------------------------------------------------------------
     def setup_experiment(self, start_time: float, stop_time=None, tolerance=None) -> None:
-        self.start_time = float(start_time)
+        try:
+            self.start_time = float(start_time)
+        except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
+            self.fail(f"fmi2SetupExperiment failed: {exception_text()}")
+
+    def enter_initialization_mode(self) -> None:
+        """Nothing to do here (the model is built at exit_initialization_mode); contained all the same."""
+
+    def terminate(self) -> None:
+        try:
+            self.finish()
+        except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
+            self.log(f"fmi2Terminate failed: {exception_text()}", Fmi2Status.error)
+
+    def finish(self) -> None:
+        """Hook for slaves with something to release at fmi2Terminate."""
 
     def exit_initialization_mode(self) -> None:
         try:
             problems = self.initialize()
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
-            problems = [f"initialisation failed: {traceback.format_exc(limit=3)}"]
+            problems = [f"initialisation failed: {exception_text()}"]
         self._initialized = True
         if problems:
             self.fail(f"refusing to run: {'; '.join(problems)}")
@@ -189,7 +267,7 @@ class ArmcosimSlave(Fmi2Slave):
         try:
             problem = self.step(current_time, step_size)
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
-            problem = f"unexpected failure: {traceback.format_exc(limit=3)}"
+            problem = f"unexpected failure: {exception_text()}"
         if problem:
             self.fail(f"step at t = {current_time!r}, h = {step_size!r} refused: {problem}")
             return False
@@ -230,30 +308,82 @@ class ArmcosimSlave(Fmi2Slave):
                      "state": self.model_state()}
             return json.loads(json.dumps(state))     # a detached copy, and proof that it serializes
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
-            problem = f"could not save the FMU state: {traceback.format_exc(limit=3)}"
+            problem = f"could not save the FMU state: {exception_text()}"
             self.log(problem, Fmi2Status.error)
             return {_STATE_PROBLEM: problem}
 
     def _set_fmu_state(self, state: dict) -> None:
+        # A state comes from fmi2GetFMUstate or fmi2DeSerializeFMUstate of any bytes, so it is checked
+        # against the shape this slave produces before any of it is applied; a state that does not
+        # fit is refused (logged with status error, the instance marked failed) and the instance
+        # keeps its own state. A state that fits but cannot be applied is rolled back the same way.
         try:
-            problem = state.get(_STATE_PROBLEM) if isinstance(state, dict) else f"{type(state).__name__}, not a dict"
-            if problem is None and state.get("model") != self.modelName:
-                problem = f"the state belongs to {state.get('model')!r}, not to {self.modelName!r}"
+            problem = self._state_problem(state)
             if problem is None:
-                self.parameter_values = dict(state["parameters"])
-                self.start_time = float(state["start_time"])
-                self._initialized = False
-                if state["initialized"]:
-                    rebuilt = self.initialize()
-                    if rebuilt:
-                        raise ValueError("; ".join(rebuilt))
-                self.restore_model_state(state["state"])
-                self._initialized = bool(state["initialized"])
-                self.failed = bool(state["failed"])
+                saved = self._get_fmu_state()
+                try:
+                    self._apply_fmu_state(state)
+                except Exception:  # noqa: BLE001 - roll back, then report
+                    problem = f"it could not be applied: {exception_text()}"
+                    self._apply_fmu_state(saved)
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
-            problem = traceback.format_exc(limit=3)
+            problem = exception_text()
         if problem:
             self.fail(f"could not restore the FMU state: {problem}")
+
+    def _state_problem(self, state) -> str | None:
+        """Why `state` is not a state of this slave, or None. The model part is compared with the
+        model_state() this slave has after initialize() with the state's parameters."""
+        if not isinstance(state, dict):
+            return f"the state is a {type(state).__name__}, not a dict"
+        if _STATE_PROBLEM in state:
+            return str(state[_STATE_PROBLEM])
+        expected = {"model", "parameters", "initialized", "failed", "start_time", "state"}
+        if set(state) != expected:
+            return f"the state has the keys {sorted(map(str, state))}, expected {sorted(expected)}"
+        if state["model"] != self.modelName:
+            return f"the state belongs to {state['model']!r}, not to {self.modelName!r}"
+        parameters = state["parameters"]
+        if not isinstance(parameters, dict) or set(parameters) != set(self.parameter_values):
+            return "its parameters are not this FMU's parameters"
+        for name, value in parameters.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                return f"parameter {name} = {value!r} is not a number"
+        if not isinstance(state["initialized"], bool) or not isinstance(state["failed"], bool):
+            return "initialized and failed must be true or false"
+        if isinstance(state["start_time"], bool) or not isinstance(state["start_time"], (int, float)) \
+                or not math.isfinite(state["start_time"]):
+            return f"start_time = {state['start_time']!r} is not a finite number"
+        saved = self._get_fmu_state()
+        try:
+            self.parameter_values = dict(parameters)
+            if state["initialized"]:
+                problems = self.initialize()
+                if problems:
+                    return f"its parameters do not initialise: {'; '.join(problems)}"
+            template = json.loads(json.dumps(self.model_state()))
+        finally:
+            self._apply_fmu_state(saved)
+        return _shape_problem(state["state"], template, "state")
+
+    def _apply_fmu_state(self, state: dict) -> None:
+        self.parameter_values = dict(state["parameters"])
+        self.start_time = float(state["start_time"])
+        self._initialized = False
+        if state["initialized"]:
+            rebuilt = self.initialize()
+            if rebuilt:
+                raise ValueError("; ".join(rebuilt))
+        self.restore_model_state(state["state"])
+        self._initialized = bool(state["initialized"])
+        self.failed = bool(state["failed"])
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict) -> bytes:
+        try:
+            return json.dumps(state).encode("utf-8")
+        except Exception as error:  # noqa: BLE001 - nothing may escape into the FMI wrapper
+            return json.dumps({_STATE_PROBLEM: f"the state could not be serialized: {error!r}"}).encode("utf-8")
 
     @staticmethod
     def _fmu_state_from_bytes(state: bytes) -> dict:
@@ -339,6 +469,48 @@ def _declared_bound(bound: float, is_open: bool, inward: float, integer: bool) -
     if integer:
         return str(int(bound) + (0 if not is_open else 1 if inward > 0 else -1))
     return repr(math.nextafter(bound, inward) if is_open else float(bound))
+
+
+def _shape_problem(value, template, where: str) -> str | None:
+    """Why `value` does not have the shape of `template` (JSON types), or None. A number stands for
+    any number (an integer template for an integer), lists keep their length, and None stands for
+    None or a number; a table may also be None (a part not built yet, e.g. before initialisation)."""
+    if isinstance(template, dict):
+        if value is None:
+            return None
+        if not isinstance(value, dict) or set(value) != set(template):
+            return f"{where} must be a table with the keys {sorted(template)}"
+        for key in template:
+            problem = _shape_problem(value[key], template[key], f"{where}.{key}")
+            if problem:
+                return problem
+        return None
+    if isinstance(template, list):
+        if not isinstance(value, list) or len(value) != len(template):
+            return f"{where} must be a list of {len(template)} items"
+        for index, (item, expected) in enumerate(zip(value, template)):
+            problem = _shape_problem(item, expected, f"{where}[{index}]")
+            if problem:
+                return problem
+        return None
+    if isinstance(template, bool) or isinstance(template, str):
+        return None if type(value) is type(template) else f"{where} = {value!r} must be a {type(template).__name__}"
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if isinstance(template, int):
+        return None if number and isinstance(value, int) else f"{where} = {value!r} must be an integer"
+    if isinstance(template, float):
+        return None if number else f"{where} = {value!r} must be a number"
+    if template is None:
+        return None if value is None or number else f"{where} = {value!r} must be a number or null"
+    return f"{where}: unexpected {type(template).__name__} in the slave's own state"
+
+
+def exception_text() -> str:
+    """The exception being handled in one line: its type, message and the line that raised it."""
+    kind, error, trace = sys.exc_info()
+    frames = traceback.extract_tb(trace)
+    where = f" ({Path(frames[-1].filename).name} line {frames[-1].lineno}, in {frames[-1].name})" if frames else ""
+    return f"{kind.__name__}: {error}{where}" if kind else "no exception"
 
 
 def all_finite(values: Sequence[float]) -> bool:

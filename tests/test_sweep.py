@@ -53,7 +53,7 @@ def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_d
     out = tmp_path / "out"
     code = main(["sweep", str(_write(tmp_path, SWEEP)), "--fmu-dir", str(fmu_dir), "--out", str(out),
                  "--workers", "2", "--save-results", "--no-progress"])
-    assert code == 0
+    assert code == 1                 # four runs failed (by design, below): the exit code says so
     with (out / "runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert [int(row["run"]) for row in rows] == list(range(8))

@@ -28,53 +28,91 @@ def command_build(args: argparse.Namespace) -> int:
 
 
 def command_run(args: argparse.Namespace) -> int:
-    from armcosim.master.cosimulation import CoSimulationError, Master
+    from armcosim.master.cosimulation import CoSimulationError, Master, RunInterrupted
+    from armcosim.master.interrupt import exit_code, requested, signal_name
+    from armcosim.master.output_folder import OutputFolder
     from armcosim.master.progress import run_with_progress
-    from armcosim.master.run_record import run_record, write_run_record
+    from armcosim.master.result import ResultWriter, csv_size
+    from armcosim.master.run_record import record_and_say, run_record
+    from armcosim.study.figures import FIGURE_FILES, PlotSample
+    from armcosim.study.metrics import MetricsAccumulator, TrackedJoint
 
     scenario = prepare_scenario(args)
     out_dir = args.out or Path("results") / scenario.name
     master = Master(scenario)
-    try:
-        result = run_with_progress(master, args.progress, scenario.name)
-    except CoSimulationError as error:
-        # Keep what was computed: result.csv up to the last good communication point, and run.json
-        # saying it is partial, why, and with what inputs and software.
-        rows = error.result.rows
-        kept = f"partial results ({rows} rows, up to t = {error.result.times[-1]:.9g} s) in " \
-               f"{error.result.write_csv(out_dir / 'result.csv')}" if rows else "no results recorded"
-        record = write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(),
-                                                                   error.result, error))
-        print(f"error: {error}\n{kept}; run record in {record}", file=sys.stderr)
-        # An FMU that refused its parameters at initialisation is bad input, refused before any step.
-        return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
-    path = result.write_csv(out_dir / "result.csv")
-    write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result))
-    from armcosim.study.figures import write_figures          # matplotlib: only once there is something to draw
-    from armcosim.study.metrics import TrackedJoint, joint_metrics, metrics_table
+    rows, names = scenario.step_count + 1, master.record_names
+    with OutputFolder(out_dir, csv_size(rows, len(names)), ("result.csv", "run.json", *FIGURE_FILES)) as folder:
+        # The rows stream into result.csv, the tracking metrics and the figures' sample as the run goes.
+        writer = ResultWriter(folder.claim("result.csv"), names, master.text_names)
+        sample = PlotSample(names, rows)
+        metrics: MetricsAccumulator | str | None = None
+        if not scenario.tracking:
+            metrics = "no tracking table: the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
+        else:
+            joints = tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
+                           for joint in scenario.tracking)
+            try:
+                metrics = MetricsAccumulator(names, band=args.band, joints=joints)
+            except KeyError as missing:
+                metrics = f"no tracking table: {missing}"
+        sinks = [writer, sample] + ([metrics] if isinstance(metrics, MetricsAccumulator) else [])
+        try:
+            summary = run_with_progress(master, args.progress, scenario.name, sinks)
+        except CoSimulationError as error:
+            # Keep what was computed: result.csv up to the last good communication point (whole rows),
+            # and run.json saying it is partial or interrupted, why, and with what inputs and software.
+            kept = writer.abort()
+            _, record = record_and_say(folder.claim("run.json"), run_record(
+                scenario, master.parameters_used(), error.result, error))
+            if isinstance(error, RunInterrupted):
+                kept_text = f"{error.result.rows} rows in {kept}" if kept else "no results recorded"
+                print(f"{scenario.name}: {error}; {kept_text}; {record}", file=sys.stderr)
+                return exit_code(error.signal)
+            rows_kept = f"partial results: {error.result.rows} rows up to t = {error.result.last_time:.9g} s in " \
+                        f"{kept}" if kept else "no results recorded"
+            print(f"error: {error}\n{rows_kept}; {record}", file=sys.stderr)
+            # An FMU that refused its parameters at initialisation is bad input, refused before any step.
+            return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
+        except BaseException:
+            writer.discard()
+            raise
+        path = writer.close()
+        written, record = record_and_say(folder.claim("run.json"), run_record(scenario, master.parameters_used(),
+                                                                             summary))
+        if not written:
+            print(f"error: {record} (results complete in {path})", file=sys.stderr)
+            return EXIT_RUN_FAILED
+        print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}; "
+              f"results in {path}")
+        if summary.terminated:
+            print(f"{summary.ended_by}: {summary.rows} rows, up to t = {summary.last_time:.9g} s")
+        if not isinstance(metrics, MetricsAccumulator):
+            print(metrics)
+            return 0
+        from armcosim.study.figures import write_figures      # matplotlib: only once there is something to draw
+        from armcosim.study.metrics import metrics_table
 
-    print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}; "
-          f"results in {path}")
-    if result.terminated:
-        print(f"{result.ended_by}: {result.rows} rows, up to t = {result.times[-1]:.9g} s")
-    if not scenario.tracking:
-        print("no tracking table: the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)")
-        return 0
-    joints = tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
-                   for joint in scenario.tracking)
-    try:
-        metrics = joint_metrics(result, band=args.band, joints=joints)
-    except (KeyError, ValueError) as missing:      # ValueError: a sampled_error that is no sample of the error
-        print(f"no tracking table: {missing}")
-        return 0
-    print(metrics_table(metrics, scenario.stop_time, args.band))
-    try:
-        figures = write_figures(result, out_dir, joints=joints)
-    except KeyError as missing:        # the figures draw the reference, measurement, torque and observer
-        print(f"no figures: {missing}")
-        figures = []
-    for figure in figures:
-        print(f"figure: {figure}")
+        try:
+            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
+        except ValueError as problem:      # a sampled_error that is no sample of the error
+            print(f"no tracking table: {problem}")
+            return 0
+        print(table)
+        if requested() is not None:
+            print(f"interrupted by {signal_name(requested())} after the run: figures not drawn", file=sys.stderr)
+            return exit_code(requested())
+        for name in FIGURE_FILES:
+            folder.claim(name)
+        try:
+            figures = write_figures(sample.result, out_dir, joints=sample.joints(joints))
+        except KeyError as missing:        # the figures draw the reference, measurement, torque and observer
+            print(f"no figures: {missing}")
+            figures = []
+        except OSError as error:
+            print(f"error: writing the figures into {out_dir} failed: {error.strerror or error}", file=sys.stderr)
+            return EXIT_RUN_FAILED
+        for figure in figures:
+            print(f"figure: {figure}")
     return 0
 
 
@@ -110,13 +148,22 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     from armcosim.master.scenario import ScenarioError
 
+    from armcosim.master.interrupt import exit_code, requested, signal_name, stop_on_signals
+
     logging.basicConfig(format="%(message)s", level=logging.WARNING, stream=sys.stderr)
     args = build_parser().parse_args(argv)
-    try:
-        return args.handler(args)
-    except ScenarioError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    # From here on SIGINT and SIGTERM only ask to stop: the commands stop at the next communication
+    # point or between their steps, keep what is done, and exit with 130 or 143.
+    with stop_on_signals():
+        try:
+            code = args.handler(args)
+        except ScenarioError as error:
+            print(f"error: {error}", file=sys.stderr)
+            code = EXIT_BAD_INPUT
+        if requested() is not None and code == 0:
+            print(f"interrupted by {signal_name(requested())}", file=sys.stderr)
+            code = exit_code(requested())
+        return code
 
 
 def console_main() -> None:

@@ -8,7 +8,11 @@ from armcosim.cli.options import add_scenario_options, prepare_scenario
 
 
 def command_sweep(args: argparse.Namespace) -> int:
-    from armcosim.sweeps.runner import run_sweep
+    import sys
+
+    from armcosim.master.interrupt import exit_code
+    from armcosim.master.process_exit import EXIT_RUN_FAILED
+    from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, run_sweep
     from armcosim.sweeps.spec import SweepError, load_sweep
 
     spec = load_sweep(args.sweep)
@@ -19,7 +23,16 @@ def command_sweep(args: argparse.Namespace) -> int:
     base = prepare_scenario(argparse.Namespace(**{
         **vars(args), "scenario": spec.scenario, "overrides": spec.fixed_overrides() + args.overrides}))
     out_dir = args.out or Path("results") / spec.name
-    outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress)
+    try:
+        outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress)
+    except SweepInterrupted as stop:
+        print(f"{spec.name}: {stop}; runs.csv holds the {_finished(out_dir)} runs finished, in "
+              f"{out_dir / 'runs.csv'}", file=sys.stderr)
+        return exit_code(stop.signal)
+    except SchedulerLost as lost:
+        print(f"error: {spec.name}: {lost}; runs.csv holds the {_finished(out_dir)} runs finished, in "
+              f"{out_dir / 'runs.csv'}", file=sys.stderr)
+        return EXIT_RUN_FAILED
     failed = [outcome for outcome in outcomes if not outcome.ok]
     print(f"{spec.name}: {len(outcomes)} runs of {base.name} ({base.stop_time - base.start_time:g} s at "
           f"{base.step_size:g} s), {len(outcomes) - len(failed)} ok, {len(failed)} failed; results in {out_dir}")
@@ -27,7 +40,18 @@ def command_sweep(args: argparse.Namespace) -> int:
         print(f"  run {outcome.run.index} failed: {outcome.error}")
     if len(failed) > 5:
         print(f"  ... and {len(failed) - 5} more (see runs.csv)")
-    return 0
+    return EXIT_RUN_FAILED if failed else 0
+
+
+def _finished(out_dir: Path) -> int:
+    """Rows of runs.csv (one per finished run)."""
+    import csv
+
+    try:
+        with (out_dir / "runs.csv").open(newline="") as handle:
+            return max(0, sum(1 for _ in csv.reader(handle)) - 1)
+    except OSError:
+        return 0
 
 
 def register(commands) -> None:

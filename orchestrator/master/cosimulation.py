@@ -16,6 +16,11 @@ Semantics (docs/master.md says it in full):
   fmi2GetStatus(fmi2DoStepStatus); fmi2Discard with fmi2GetBooleanStatus(fmi2Terminated) true ends the
   run cleanly at the last communication point, or at the FMU's fmi2LastSuccessfulTime beyond it
   (Result.ended_by); any other discard, an error or a fatal status fails it.
+- Rows go to the run's sinks in blocks as the run goes (a ResultWriter streams result.csv), or
+  into a Result in memory. Between steps two flags are read: a stop signal (SIGINT/SIGTERM, see
+  master.interrupt; they never raise inside an FMU call) ends the run after the row just recorded
+  (RunInterrupted), and an FMU that logged an error from a call that returned OK (pythonfmu's getters
+  and setters can say so no other way) fails it before the row of that step.
 - Every instance is terminated and freed at the end, also after an error; a failure raises
   CoSimulationError naming the FMU, the time and the cause, with the rows recorded so far. An FMU
   that logs an error during exitInitializationMode fails the run there, before any step.
@@ -30,7 +35,7 @@ import tempfile
 import time as clock
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -46,7 +51,8 @@ from fmpy.fmi1 import FMICallException
 
 from armcosim.master.dependencies import (DependencyGraph, Operation, assumed_cycle, feedthrough_cycle,
                                           plan_gauss_seidel_step, plan_initial_exchange)
-from armcosim.master.result import Result
+from armcosim.master.interrupt import STOP_REQUEST, signal_name, stop_on_signals
+from armcosim.master.result import Result, RowSink, RunSummary
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.master.strings import StringTable
 
@@ -54,6 +60,8 @@ LOG = logging.getLogger("armcosim.fmu")
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _PROBLEMS = ("discard", "error", "fatal")
 _WARNING = 1                # fmi2Warning: a status above it fails the call, as in fmpy's wrappers
+_ERROR = 3                  # fmi2Error: a message logged with it (or fatal) fails the run
+BLOCK_ROWS = 1024           # rows handed to the sinks at once: 1024 x 27 doubles = 216 KiB
 _DISCARD, _PENDING = 2, 5   # fmi2Discard, fmi2Pending
 _DO_STEP_STATUS, _TERMINATED, _LAST_SUCCESSFUL_TIME = 0, 3, 2     # fmi2StatusKind values
 PENDING_TIMEOUT = 3600.0    # s an asynchronous doStep may stay pending before the run fails
@@ -71,12 +79,39 @@ _GET, _SET, _STEP = "get", "set", "step"
 class CoSimulationError(RuntimeError):
     """A run that failed: which FMU, when, why, and the result rows recorded until then."""
 
-    def __init__(self, message: str, instance: str, time: float, result: Result, stage: str = "doStep") -> None:
+    def __init__(self, message: str, instance: str | None, time: float | None, result, stage: str = "doStep") -> None:
         super().__init__(message)
         self.instance = instance
         self.time = time
         self.result = result
-        self.stage = stage          # "set-up", "initialisation" (the FMU refused it), "initial exchange", "doStep"
+        self.stage = stage          # "set-up", "initialisation" (the FMU refused it), "initial exchange", "doStep",
+                                    # "the value exchange after doStep" (a get/set logged an error),
+                                    # "output" (the results could not be written), "interrupted" (RunInterrupted)
+
+
+class RunInterrupted(CoSimulationError):
+    """SIGINT or SIGTERM stopped the run at a communication point; `signal` says which."""
+
+    def __init__(self, message: str, signum: int, result) -> None:
+        super().__init__(message, None, result.last_time, result, "interrupted")
+        self.signal = signum
+
+
+class _Stop(Exception):
+    """Inside run(): a stop signal was received."""
+
+
+class _LoggedError(Exception):
+    """Inside run(): an FMU logged an error from a call that returned OK (pythonfmu's getters and
+    setters can only report a contained exception that way)."""
+
+
+class _OutputFailure(Exception):
+    """Inside run(): a sink could not take the rows (e.g. a full disk)."""
+
+    def __init__(self, cause: OSError, time: float) -> None:
+        super().__init__(str(cause))
+        self.cause, self.time = cause, float(time)
 
 
 class _RefusedInitialisation(RuntimeError):
@@ -204,73 +239,154 @@ class Master:
                 if instance.parameter_values}
 
     # ----- running --------------------------------------------------------------------------
-    def run(self, progress: Callable[[int], None] | None = None) -> Result:
-        """Run the scenario; progress(steps_done_since_last_call) is called about 100 times.
+    def run(self, progress: Callable[[int], None] | None = None, sinks: Sequence[RowSink] | None = None):
+        """Run the scenario once; progress(steps_done_since_last_call) is called about 100 times.
 
-        An FMU that asks to terminate (doStep: fmi2Discard, then fmi2Terminated true) ends the run
-        with the rows up to then: the result has `ended_by` set."""
+        Without sinks, every row is kept in memory and the Result is returned (refused up front if
+        it cannot fit). With sinks (e.g. a ResultWriter), the rows go to each sink in blocks as the
+        run goes, memory stays bounded whatever the run length, and a RunSummary is returned.
+        SIGINT/SIGTERM stop the run at the next communication point (RunInterrupted); any failure
+        raises CoSimulationError; either way the sinks hold every row recorded until then. An FMU
+        that asks to terminate (doStep: fmi2Discard, then fmi2Terminated true) ends the run with the
+        rows up to then: the result has `ended_by` set."""
+        if sinks is None:
+            memory = self.memory_result()
+            self._run(progress, [memory], memory, memory)
+            return memory
+        summary = RunSummary(self.record_names, self.scenario.step_count + 1)
+        self._run(progress, list(sinks), summary, summary)
+        return summary
+
+    def memory_result(self) -> Result:
+        """An empty Result with room for every row of the run (a sink), refused up front
+        (ScenarioError) if it cannot fit in the memory available."""
+        return Result.empty(self.record_names, _memory_capacity(self.scenario, self.record_names),
+                            self.text_names)
+
+    @property
+    def text_names(self) -> frozenset[str]:
+        """The recorded String columns."""
+        return frozenset(name for name in self.record_names if self._type_of(name) == "String")
+
+    def _run(self, progress, sinks: list[RowSink], summary: Result | RunSummary, reported) -> None:
+        """Run into the sinks; `summary` counts the rows handed to them (a Result in memory is its own
+        summary), `reported` is what errors carry."""
         scenario = self.scenario
         steps = scenario.step_count
-        time = scenario.start_time + np.arange(steps + 1) * scenario.step_size
+        start, h = scenario.start_time, scenario.step_size
         strings = StringTable()
-        text_names = frozenset(name for name in self.record_names if self._type_of(name) == "String")
-        result = Result.preallocate(self.record_names, time, text_names, strings.texts)
+        for sink in sinks:
+            if hasattr(sink, "texts"):          # String codes in the rows point into this table
+                sink.texts = strings.texts
         exchanged = self._exchanged_names()
         current = np.zeros(len(exchanged))
         record_positions = np.array([exchanged.index(name) for name in self.record_names], dtype=int)
         order = [self.instances[name] for name in scenario.order]
+        block = np.empty((min(BLOCK_ROWS, steps + 1), len(self.record_names)))
+        filled = 0                       # rows of `block` not yet handed to the sinks
+        written = 0                      # rows handed to the sinks
+
+        def flush() -> None:
+            nonlocal filled, written
+            if filled:
+                times = start + np.arange(written, written + filled) * h     # t_k = t_0 + k h, as the steps
+                _write(sinks, times, block[:filled])
+                written += filled
+                filled = 0
+                if not isinstance(summary, Result):         # a Result in memory counts its own rows
+                    summary.rows, summary.last_time = written, float(times[-1])
+
         # What failed is told by `what`, `instance` and `t` as they stand when an exception leaves
         # the try block: the loops below keep them current without any bookkeeping per step.
-        what, instance, t = "set-up", order[0], scenario.start_time
-        try:
-            for instance in order:
-                self._instantiate(instance, exchanged, strings)
-            what = "initial exchange"
-            initial = self._operations(self.initial_plan, exchanged, strings)
-            if scenario.algorithm == "gauss-seidel":
-                plan = self._operations(self.step_plan, exchanged, strings)
-            else:          # Jacobi: every FMU from the outputs of t_k
-                plan = ([(_SET, i, i.inputs) for i in order] + [(_STEP, i, None) for i in order]
-                        + [(_GET, i, i.outputs) for i in order])
-            for kind, instance, channels in initial:
-                (_get if kind == _GET else _set)(instance, channels, current)
-            result.values[0] = current[record_positions]
-            result.rows = 1
-            start, h = scenario.start_time, scenario.step_size
-            step_size = ctypes.c_double(h)
-            chunk = max(1, steps // 100)
-            rows = result.values
-            what = "doStep"
-            # Every output recorded, in the exchange order (the default): a row is a plain copy.
-            recorded = slice(None) if np.array_equal(record_positions, np.arange(len(exchanged))) else record_positions
-            for k in range(steps):
-                t = start + k * h
-                for kind, instance, channels in plan:
-                    if kind is _STEP:
-                        _do_step(instance, t, step_size)
-                    elif kind is _GET:
-                        _get(instance, channels, current)
-                    else:
-                        _set(instance, channels, current)
-                rows[k + 1] = current[recorded]
-                result.rows = k + 2
-                if progress is not None and (k + 1) % chunk == 0:
-                    progress(chunk)
-        except _TerminationRequest:
-            end = _record_last_successful_time(instance, result, current, exchanged, t)
-            result.ended_by = f"terminated by FMU {instance.name!r} at t = {end:.9g} s"
-            LOG.warning("%s (%s asked to end the simulation in doStep(t = %.9g s, h = %g s)); results up to "
-                        "t = %.9g s kept", result.ended_by, instance.path.name, t, scenario.step_size, end)
-        except Exception as error:  # noqa: BLE001 - every failure is reported with its context
-            if isinstance(error, _RefusedInitialisation):
-                what = "initialisation"
-            cause = instance.errors() if instance.logged_problem() else str(error)
-            raise CoSimulationError(
-                f"FMU {instance.name!r} ({instance.path.name}) failed in {what} at t = {t:.9g} s: {cause}",
-                instance.name, t, result, what) from error
-        finally:
-            self._release()
-        return result
+        what, instance, t = "set-up", order[0], start
+        request = STOP_REQUEST           # SIGINT/SIGTERM set request.signal (armcosim.master.interrupt)
+        router = _LOG_ROUTER             # an FMU logging an error sets router.error_logged
+        with stop_on_signals():
+            try:
+                for instance in order:
+                    if request.signal is not None:
+                        raise _Stop()
+                    self._instantiate(instance, exchanged, strings)
+                what = "initial exchange"
+                router.error_logged = False
+                initial = self._operations(self.initial_plan, exchanged, strings)
+                if scenario.algorithm == "gauss-seidel":
+                    plan = self._operations(self.step_plan, exchanged, strings)
+                else:          # Jacobi: every FMU from the outputs of t_k
+                    plan = ([(_SET, i, i.inputs) for i in order] + [(_STEP, i, None) for i in order]
+                            + [(_GET, i, i.outputs) for i in order])
+                for kind, instance, channels in initial:
+                    (_get if kind == _GET else _set)(instance, channels, current)
+                if router.error_logged:
+                    raise _LoggedError()
+                block[0] = current[record_positions]
+                filled = 1
+                if request.signal is not None:
+                    raise _Stop()
+                step_size = ctypes.c_double(h)
+                chunk = max(1, steps // 100)
+                rows = len(block)
+                what = "doStep"
+                # Every output recorded, in the exchange order (the default): a row is a plain copy.
+                recorded = slice(None) if np.array_equal(record_positions, np.arange(len(exchanged))) else record_positions
+                for k in range(steps):
+                    t = start + k * h
+                    for kind, instance, channels in plan:
+                        if kind is _STEP:
+                            _do_step(instance, t, step_size)
+                        elif kind is _GET:
+                            _get(instance, channels, current)
+                        else:
+                            _set(instance, channels, current)
+                    if router.error_logged:          # e.g. a getter that failed inside the FMU
+                        raise _LoggedError()
+                    block[filled] = current[recorded]
+                    filled += 1
+                    if filled == rows:
+                        flush()
+                    if request.signal is not None:
+                        raise _Stop()
+                    if progress is not None and (k + 1) % chunk == 0:
+                        progress(chunk)
+                flush()
+            except _TerminationRequest:
+                flush()
+                end = _record_last_successful_time(instance, sinks, current, exchanged, self.record_names, t,
+                                                   written < steps + 1)
+                if end > t:
+                    written += 1
+                    if not isinstance(summary, Result):
+                        summary.rows, summary.last_time = written, end
+                summary.ended_by = f"terminated by FMU {instance.name!r} at t = {end:.9g} s"
+                LOG.warning("%s (%s asked to end the simulation in doStep(t = %.9g s, h = %g s)); results up to "
+                            "t = %.9g s kept", summary.ended_by, instance.path.name, t, scenario.step_size, end)
+            except Exception as error:  # noqa: BLE001 - every failure is reported with its context
+                if not isinstance(error, _OutputFailure):
+                    try:
+                        flush()                      # the whole rows computed so far
+                    except _OutputFailure:
+                        pass
+                raise self._failure(error, what, instance, t, reported) from error
+            finally:
+                self._release()
+
+    def _failure(self, error: Exception, what: str, instance: "_Instance", t: float, reported) -> "CoSimulationError":
+        if isinstance(error, _Stop):
+            signum = STOP_REQUEST.signal
+            when = f"at t = {reported.last_time:.9g} s" if reported.rows else f"in {what}, before the first row"
+            return RunInterrupted(f"interrupted by {signal_name(signum)} {when}", signum, reported)
+        if isinstance(error, _OutputFailure):
+            return CoSimulationError(f"writing the results failed at t = {error.time:.9g} s: {error.cause}",
+                                     None, error.time, reported, "output")
+        if isinstance(error, _RefusedInitialisation):
+            what = "initialisation"
+        if isinstance(error, _LoggedError):
+            instance = next((i for i in self.instances.values() if i.logged_error()), instance)
+            what = "the value exchange after doStep" if what == "doStep" else what
+        cause = instance.errors() if instance.logged_problem() else str(error)
+        return CoSimulationError(
+            f"FMU {instance.name!r} ({instance.path.name}) failed in {what} at t = {t:.9g} s: {cause}",
+            instance.name, t, reported, what)
 
     def _type_of(self, ref: str) -> str:
         instance, name = split_reference(ref)
@@ -401,6 +517,7 @@ class _LogRouter:
     def __init__(self) -> None:
         self.instances: dict[str, _Instance] = {}
         self.callback = fmi2CallbackLoggerTYPE(self._log)
+        self.error_logged = False          # an error or fatal message arrived; the master resets it
 
     def _log(self, environment, instance_name, status, category, message) -> None:
         label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
@@ -410,6 +527,8 @@ class _LogRouter:
         if instance is not None:
             instance.messages.append((label, text))
             del instance.messages[:-200]           # keep the latest messages only
+        if status >= _ERROR:
+            self.error_logged = True
         if status >= 1:
             LOG.warning("[%s] %s: %s", name, label, text)
 
@@ -517,30 +636,61 @@ def _wait_for_step(instance: _Instance, t: float) -> int:
     return status.value
 
 
-def _record_last_successful_time(instance: _Instance, result: Result, current: np.ndarray,
-                                 exchanged: list[str], t: float) -> float:
+def _record_last_successful_time(instance: _Instance, sinks: list, current: np.ndarray, exchanged: list[str],
+                                 names: list[str], t: float, room: bool) -> float:
     """After a terminate request in doStep(t, h): when the FMU got past t (fmi2LastSuccessfulTime),
-    add a last row at that time with its outputs read there, as fmpy does for a single FMU. The
-    other FMUs were not advanced to that time, so their columns in that row are missing (NaN).
-    Returns the time the run ended at."""
+    hand the sinks a last row at that time with its outputs read there, as fmpy does for a single
+    FMU. The other FMUs were not advanced to that time, so their columns in that row are missing
+    (NaN). Returns the time the run ended at."""
     try:
         last = instance.fmu.getRealStatus(_LAST_SUCCESSFUL_TIME)
     except FMICallException:               # an FMU that cannot tell ended at t
         return t
-    if not math.isfinite(last) or last <= t or result.rows >= len(result.time):
+    if not math.isfinite(last) or last <= t or not room:
         return t
     try:
         _get(instance, instance.outputs, current)
     except FMICallException:
         return t
-    row = np.full(len(result.names), np.nan)
-    for column, name in enumerate(result.names):
+    row = np.full((1, len(names)), np.nan)
+    for column, name in enumerate(names):
         if name.startswith(instance.name + "."):
-            row[column] = current[exchanged.index(name)]
-    result.time[result.rows] = last        # in (t, t + h]: the time axis stays increasing
-    result.values[result.rows] = row
-    result.rows += 1
+            row[0, column] = current[exchanged.index(name)]
+    _write(sinks, np.array([last]), row)   # in (t, t + h]: the time axis stays increasing
     return last
+
+
+def _write(sinks: list, times: np.ndarray, rows: np.ndarray) -> None:
+    try:
+        for sink in sinks:
+            sink.write(times, rows)
+    except OSError as error:
+        raise _OutputFailure(error, times[0]) from error
+
+
+def _memory_capacity(scenario: Scenario, names: list[str]) -> int:
+    """The rows of an in-memory Result of the whole run, refused up front if they cannot fit in memory."""
+    rows = scenario.step_count + 1
+    needed = rows * (len(names) + 1) * 8
+    available = available_memory()
+    if available is not None and needed > available:
+        raise ScenarioError(
+            f"{scenario.source or scenario.name}: {rows} communication points x {len(names) + 1} columns need "
+            f"{needed / 2**30:.3g} GiB in memory, {available / 2**30:.3g} GiB available: give Master.run a "
+            "ResultWriter sink to stream the rows to disk (armcosim run does), or shorten the run")
+    return rows
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to new allocations (Linux MemAvailable), None where unknown."""
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
 
 
 def _asks_to_terminate(instance: _Instance) -> bool:
@@ -593,6 +743,8 @@ def _check_value(variable, value, where: str) -> None:
     elif kind == "Integer":
         if isinstance(value, bool) or not isinstance(value, int):
             raise ScenarioError(f"{where}: {value!r} is not an integer; {allowed}")
+        if not -2**31 <= value < 2**31:
+            raise ScenarioError(f"{where}: {value} is outside the 32-bit range of an FMI Integer; {allowed}")
     elif kind == "Boolean":
         if not isinstance(value, bool):
             raise ScenarioError(f"{where}: {value!r} is not true or false")

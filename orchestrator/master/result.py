@@ -1,4 +1,15 @@
-"""A co-simulation result: time and one column per recorded variable, preallocated.
+"""Co-simulation results: rows of (time, recorded outputs), in memory or streamed to disk.
+
+The master hands recorded rows to its sinks in blocks (`write(time, values)`, both views into its
+own buffer: a sink copies what it keeps). Two sinks live here:
+
+- `Result` keeps every row in memory (the Python API's default: `Master(scenario).run()`).
+- `ResultWriter` streams the rows into a CSV file as the run goes, in bounded memory. The file is
+  written under a hidden name and appears under its final name only by a rename: complete at
+  `close()`, or with every whole row written so far at `abort()` (a failed or interrupted run).
+
+A run into sinks returns a `RunSummary` (rows, last time, how it ended), which is all a run record
+needs.
 
 Every column is held as doubles: Real as is, Integer, Boolean (0/1) and Enumeration as exact whole
 numbers, String as the code of its text in `texts` (master.strings). In result.csv a String column
@@ -8,10 +19,22 @@ a number, so a reader can tell the two apart (read_csv does).
 from __future__ import annotations
 
 import csv
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
+
+#: Bytes per value in result.csv: "%.17g" of a double is at most 24 characters ("-1.2345678901234567e-308"),
+#: plus the separator. Used to tell how much disk a run needs before it starts (String columns aside).
+CSV_BYTES_PER_VALUE = 25
+
+
+class RowSink(Protocol):
+    """What the master hands rows to: write(time, values) with a block of rows (views: copy to keep)."""
+
+    def write(self, time: np.ndarray, values: np.ndarray) -> None: ...
 
 
 @dataclass
@@ -32,9 +55,26 @@ class Result:
         return cls(names=list(names), time=time, values=np.full((len(time), len(names)), np.nan), rows=0,
                    text_names=frozenset(text_names), texts=texts if texts is not None else [])
 
+    @classmethod
+    def empty(cls, names: list[str], capacity: int, text_names: frozenset[str] = frozenset()) -> "Result":
+        """Room for `capacity` rows, filled by write() (the sink interface); untouched memory stays unused."""
+        return cls(names=list(names), time=np.empty(capacity), values=np.empty((capacity, len(names))), rows=0,
+                   text_names=frozenset(text_names))
+
+    def write(self, time: np.ndarray, values: np.ndarray) -> None:
+        """Sink interface: append a block of rows."""
+        end = self.rows + len(time)
+        self.time[self.rows:end] = time
+        self.values[self.rows:end] = values
+        self.rows = end
+
     @property
     def complete(self) -> bool:
         return self.rows == len(self.time)
+
+    @property
+    def last_time(self) -> float | None:
+        return float(self.time[self.rows - 1]) if self.rows else None
 
     @property
     def terminated(self) -> bool:
@@ -57,31 +97,144 @@ class Result:
         return self.time[: self.rows]
 
     def write_csv(self, path: Path | str) -> Path:
-        """time first, then instance.variable columns, full double precision, recorded rows only."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if self.text_names:
-            return self._write_csv_with_text(path)
-        table = np.column_stack([self.times, self.values[: self.rows]])
-        np.savetxt(path, table, delimiter=",", fmt="%.17g", header=",".join(["time", *self.names]), comments="")
-        return path
+        """time first, then instance.variable columns, full double precision, recorded rows only;
+        written whole under a hidden name, then renamed."""
+        writer = ResultWriter(path, self.names, self.text_names, self.texts)
+        try:
+            writer.write(self.times, self.values[: self.rows])
+        except BaseException:
+            writer.discard()
+            raise
+        return writer.close()
 
-    def _write_csv_with_text(self, path: Path) -> Path:
-        """As write_csv, with each String column's text quoted (the numbers formatted as there)."""
-        text_columns = [self.names.index(name) for name in self.text_names]
-        with path.open("w", newline="") as handle:
-            handle.write(",".join(["time", *self.names]) + "\n")
-            for time, row in zip(self.times, self.values[: self.rows]):
-                fields = ["%.17g" % value for value in row]
-                for column in text_columns:
-                    if row[column] == row[column]:          # NaN (no value) stays an unquoted nan
-                        fields[column] = '"' + self.texts[int(row[column])].replace('"', '""') + '"'
-                handle.write("%.17g," % time + ",".join(fields) + "\n")
-        return path
+
+class ResultWriter:
+    """Stream rows to a CSV file (the format of Result.write_csv) in bounded memory.
+
+    writer = ResultWriter(path, names); writer.append_row(t, values) or writer.write(times, block);
+    then writer.close() (a complete file), writer.abort() (the whole rows so far, e.g. after a
+    failure) or writer.discard() (nothing). Until then the rows live in a hidden file beside `path`.
+    A write that fails (a full disk) truncates the hidden file back to its last whole row and
+    raises OSError; abort() then still yields a file of whole rows. String columns (text_names)
+    hold codes into `texts`, which the master points at its string table.
+    """
+
+    def __init__(self, path: Path | str, names: list[str], text_names: frozenset[str] = frozenset(),
+                 texts: list[str] | None = None) -> None:
+        self.path = Path(path)
+        self.names = list(names)
+        self.text_columns = [self.names.index(name) for name in text_names]
+        self.texts = texts if texts is not None else []
+        self.partial = partial_path(self.path)
+        self.rows = 0
+        self.last_time: float | None = None
+        self._row_format = ",".join(["%.17g"] * (len(self.names) + 1)) + "\n"
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.partial, "w", encoding="utf-8", newline="")
+        self._good_size = 0
+        self._emit(",".join(["time", *self.names]) + "\n")
+
+    def append_row(self, time: float, values) -> None:
+        self.write(np.array([time]), np.asarray(values, dtype=float).reshape(1, -1))
+
+    def write(self, time: np.ndarray, values: np.ndarray) -> None:
+        """Sink interface: append a block of rows (each row whole, or none of the block on a failure)."""
+        if not len(time):
+            return
+        if self.text_columns:
+            text = "".join(self._text_row(t, row) for t, row in zip(time, values))
+        else:
+            table = np.column_stack([time, values])
+            text = (self._row_format * len(table)) % tuple(table.ravel().tolist())
+        self._emit(text)
+        self.rows += len(time)
+        self.last_time = float(time[-1])
+
+    def _text_row(self, time: float, row: np.ndarray) -> str:
+        """A row with each String column's text quoted (RFC 4180), the numbers formatted as elsewhere."""
+        fields = ["%.17g" % value for value in row]
+        for column in self.text_columns:
+            if row[column] == row[column]:          # NaN (no value) stays an unquoted nan
+                fields[column] = '"' + self.texts[int(row[column])].replace('"', '""') + '"'
+        return "%.17g," % time + ",".join(fields) + "\n"
+
+    def _emit(self, text: str) -> None:
+        try:
+            self._file.write(text)
+            self._file.flush()
+            self._good_size = self._file.tell()
+        except OSError:
+            self._truncate_to_whole_rows()
+            raise
+
+    def _truncate_to_whole_rows(self) -> None:
+        try:
+            self._file.close()          # may fail again flushing the rest: the truncation below fixes it
+        except OSError:
+            pass
+        with open(self.partial, "r+b") as handle:   # shrinking a file needs no free space
+            handle.truncate(self._good_size)
+        self._file = open(self.partial, "a", encoding="utf-8", newline="")
+
+    def close(self) -> Path:
+        """Finish: the file appears under its final name."""
+        self._file.close()
+        os.replace(self.partial, self.path)
+        return self.path
+
+    def abort(self) -> Path | None:
+        """Stop early: the whole rows written so far appear under the final name (None if no row)."""
+        try:
+            self._file.close()
+        except OSError:
+            self._truncate_to_whole_rows()
+            self._file.close()
+        if not self.rows:
+            self.partial.unlink(missing_ok=True)
+            return None
+        os.replace(self.partial, self.path)
+        return self.path
+
+    def discard(self) -> None:
+        """Drop everything: no file under the final name, no hidden file left."""
+        try:
+            self._file.close()
+        except OSError:
+            pass
+        self.partial.unlink(missing_ok=True)
+
+
+@dataclass
+class RunSummary:
+    """How far a run recorded rows when they went to sinks rather than into a Result in memory."""
+
+    names: list[str]
+    expected_rows: int                 # communication points of the whole run
+    rows: int = 0
+    last_time: float | None = None
+    ended_by: str | None = None        # as Result.ended_by
+
+    @property
+    def complete(self) -> bool:
+        return self.rows == self.expected_rows
+
+    @property
+    def terminated(self) -> bool:
+        return self.ended_by is not None
+
+
+def partial_path(path: Path) -> Path:
+    """The hidden name a file is written under before it is renamed to `path`."""
+    return path.with_name(f".{path.name}.partial")
+
+
+def csv_size(rows: int, columns: int) -> int:
+    """An upper bound on the bytes of a result.csv of `rows` rows and `columns` recorded numeric columns."""
+    return rows * (columns + 1) * CSV_BYTES_PER_VALUE
 
 
 def read_csv(path: Path | str) -> Result:
-    """Read a result.csv written by Result.write_csv."""
+    """Read a result.csv written by Result.write_csv or ResultWriter."""
     path = Path(path)
     with path.open(newline="") as handle:
         names = handle.readline().strip().split(",")

@@ -7,12 +7,14 @@ gives the same run.json, like the same result.csv.
 from __future__ import annotations
 
 import json
+import os
 import platform
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from armcosim import __version__
-from armcosim.master.result import Result
+from armcosim.master.interrupt import signal_name
+from armcosim.master.result import Result, RunSummary, partial_path
 from armcosim.master.scenario import Scenario
 
 FORMAT = "armcosim run record 1"
@@ -30,19 +32,24 @@ def software_versions() -> dict[str, str]:
     return found
 
 
-def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]], result: Result | None,
+def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]], result: Result | RunSummary | None,
                error: Exception | None = None, result_file: str | None = "result.csv") -> dict:
     """The record as a dict. parameters_used: per instance, every parameter as the FMU reported it
-    after initialisation (defaults included); instances that never got there have none."""
+    after initialisation (defaults included); instances that never got there have none.
+    status: "complete", "terminated by FMU ...", "interrupted" (SIGINT/SIGTERM; `signal` names it)
+    or "partial" (a failure)."""
     rows = result.rows if result is not None else 0
+    signum = getattr(error, "signal", None)
     if error is None and result is not None and result.terminated:
         status = result.ended_by            # "terminated by FMU 'x' at t = ... s": an FMU asked to stop
+    elif signum is not None:
+        status = "interrupted"
     else:
         status = "complete" if error is None and result is not None and result.complete else "partial"
     outcome = {
         "status": status,
         "rows": rows,
-        "last_time": float(result.time[rows - 1]) if rows else None,
+        "last_time": result.last_time if rows else None,
         "stop_time": scenario.stop_time,
         "error": str(error) if error is not None else None,
         "failed_instance": getattr(error, "instance", None),
@@ -50,6 +57,8 @@ def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]]
         "failed_in": getattr(error, "stage", None),
         "result_file": result_file if rows else None,
     }
+    if signum is not None:
+        outcome["signal"] = signal_name(signum)
     instances = {
         name: {"fmu": str(spec.fmu), "parameters_set": dict(spec.parameters),
                "parameters_used": parameters_used.get(name, {})}
@@ -75,8 +84,23 @@ def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]]
 
 
 def write_run_record(path: Path | str, record: dict) -> Path:
-    """Write the record as indented JSON; floats keep every digit (json writes repr)."""
+    """Write the record as indented JSON; floats keep every digit (json writes repr). Written under
+    a hidden name, then renamed: a run.json is always whole."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(record, indent=2) + "\n")
+    hidden = partial_path(path)
+    try:
+        hidden.write_text(json.dumps(record, indent=2) + "\n")
+        os.replace(hidden, path)
+    except BaseException:
+        hidden.unlink(missing_ok=True)
+        raise
     return path
+
+
+def record_and_say(path: Path | str, record: dict) -> tuple[bool, str]:
+    """Write the record: (written, the words that tell the user where it is or why there is none)."""
+    try:
+        return True, f"run record in {write_run_record(path, record)}"
+    except OSError as error:            # a full disk, say
+        return False, f"no run record: writing {path} failed: {error.strerror or error}"

@@ -59,15 +59,30 @@ class Scenario:
         """Raise ScenarioError for anything wrong that needs no FMU to see."""
         where = self.source or self.name
         for key in ("start_time", "stop_time", "step_size"):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ScenarioError(f"{where}: simulation.{key} = {value!r} must be a finite number")
+            setattr(self, key, finite_number(getattr(self, key), f"{where}: simulation.{key}"))
+        if not isinstance(self.algorithm, str):
+            raise ScenarioError(f"{where}: simulation.algorithm = {shown(self.algorithm)} must be one of "
+                                f"{', '.join(ALGORITHMS)}")
+        _check_names(self.order, f"{where}: simulation.order", "instance names")
+        if self.record is not None:
+            _check_names(self.record, f"{where}: simulation.record", '"INSTANCE.VARIABLE" names')
+        for name, spec in self.instances.items():
+            for parameter, value in spec.parameters.items():
+                check_parameter_value(value, f"{where}: instance {name!r}, parameter {parameter!r}")
+        for target, source in self.connections.items():
+            if not isinstance(target, str) or not isinstance(source, str):
+                raise ScenarioError(f"{where}: connection {shown(target)} = {shown(source)}: both sides must be "
+                                    '"INSTANCE.VARIABLE" strings')
         if self.step_size <= 0:
             raise ScenarioError(f"{where}: simulation.step_size = {self.step_size!r} must be > 0")
         if self.stop_time <= self.start_time:
             raise ScenarioError(f"{where}: simulation.stop_time = {self.stop_time!r} must be after "
                                 f"start_time = {self.start_time!r}")
         steps = (self.stop_time - self.start_time) / self.step_size
+        if not steps <= MAX_STEPS:
+            raise ScenarioError(f"{where}: (stop_time - start_time) / step_size = {steps:.3g} steps: a run is limited "
+                                f"to 2^53 steps, where k h stops being exact for every step k (and at 10 us per "
+                                f"step {MAX_STEPS:.3g} steps would take {MAX_STEPS * 1e-5 / 3.15e7:.3g} years)")
         if abs(steps - round(steps)) > 1e-6:
             raise ScenarioError(f"{where}: stop_time - start_time = {self.stop_time - self.start_time!r} is "
                                 f"not a whole number of steps of {self.step_size!r} ({steps:.6g} steps)")
@@ -101,28 +116,77 @@ class Scenario:
             key, sep, text = assignment.partition("=")
             key = key.strip()
             if not sep or "." not in key:
-                raise ScenarioError(f"--set {assignment!r}: expected INSTANCE.PARAMETER=VALUE or "
+                raise ScenarioError(f"--set {shown(assignment)}: expected INSTANCE.PARAMETER=VALUE or "
                                     "simulation.KEY=VALUE")
             head, name = key.split(".", 1)
             value = parse_value(text.strip())
+            if isinstance(value, dict):
+                raise ScenarioError(f"--set {shown(assignment)}: a table is not a value; expected a number, true/false, "
+                                    "a string or (for simulation.order and record) a list of strings")
             if head == "simulation":
-                scenario._set_simulation(name, value, f"--set {assignment!r}")
+                scenario._set_simulation(name, value, f"--set {shown(assignment)}")
             elif head in scenario.instances:
                 scenario.instances[head].parameters[name] = value
             else:
-                raise ScenarioError(f"--set {assignment!r}: unknown instance {head!r} (known: "
+                raise ScenarioError(f"--set {shown(assignment)}: unknown instance {head!r} (known: "
                                     f"simulation, {', '.join(scenario.instances)})")
         return scenario
 
     def _set_simulation(self, key: str, value: Any, where: str) -> None:
         if key not in _SIMULATION_KEYS:
             raise ScenarioError(f"{where}: unknown simulation key {key!r} (known: {', '.join(_SIMULATION_KEYS)})")
-        if key in ("start_time", "stop_time", "step_size") and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
+        if key in ("start_time", "stop_time", "step_size"):
+            value = finite_number(value, f"{where}: simulation.{key}")
         setattr(self, key, value)
 
 
 _SIMULATION_KEYS = ("start_time", "stop_time", "step_size", "algorithm", "order", "record")
+#: The most steps a run may have: beyond 2^53, k h no longer takes every step k exactly.
+MAX_STEPS = 2.0 ** 53
+
+
+def finite_number(value: object, where: str) -> float:
+    """value as a float, or a ScenarioError naming `where` if it is not a finite number (ints of any size too)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"{where} = {shown(value)} must be a finite number")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise ScenarioError(f"{where} = {shown(value)} is too large for a double (at most 1.8e308)") from None
+    if not math.isfinite(number):
+        raise ScenarioError(f"{where} = {shown(value)} must be a finite number")
+    return number
+
+
+def check_parameter_value(value: object, where: str) -> None:
+    """A parameter value must be a number, true/false or a string; an integer must fit a double."""
+    if isinstance(value, bool) or isinstance(value, (float, str)):
+        return
+    if isinstance(value, int):
+        try:
+            float(value)
+        except OverflowError:
+            raise ScenarioError(f"{where} = {shown(value)} is too large for any FMI number") from None
+        return
+    raise ScenarioError(f"{where} = {shown(value)} must be a number, true/false or a string, not a "
+                        f"{'table' if isinstance(value, dict) else type(value).__name__}")
+
+
+def _check_names(value: object, where: str, what: str) -> None:
+    if not isinstance(value, list) or not all(isinstance(item, str) for item in value):
+        raise ScenarioError(f"{where} = {shown(value)} must be a list of {what}")
+
+
+def shown(value: object) -> str:
+    """repr of a value, shortened: a 400-digit integer or a long list is named, not printed."""
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:40]}... ({len(text)} characters)"
+
+
+def _table(value: object, where: str, example: str) -> dict:
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where} = {shown(value)} must be a table, e.g. {example}")
+    return value
 
 
 def parse_value(text: str) -> ParameterValue:
@@ -152,6 +216,8 @@ def _tracking(table: dict, path: Path) -> list[dict[str, str]]:
         if unknown:
             raise ScenarioError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(TRACKING_KEYS)})")
         for key, ref in joint.items():
+            if not isinstance(ref, str):
+                raise ScenarioError(f"{where}.{key} = {shown(ref)} must be an \"INSTANCE.OUTPUT\" string")
             split_reference(ref, f"{where}.{key}")
     return [dict(joint) for joint in joints]
 
@@ -182,14 +248,17 @@ def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus") -> Scenario:
     if unknown:
         raise ScenarioError(f"{path}: unknown top-level key(s) {', '.join(sorted(unknown))} "
                             "(known: simulation, instances, connections, tracking)")
-    simulation = data.get("simulation", {})
+    simulation = _table(data.get("simulation", {}), f"{path}: simulation", "[simulation] stop_time = 10.0")
     unknown = set(simulation) - set(_SIMULATION_KEYS)
     if unknown:
         raise ScenarioError(f"{path}: unknown simulation key(s) {', '.join(sorted(unknown))} "
                             f"(known: {', '.join(_SIMULATION_KEYS)})")
     instances = {}
-    for name, table in data.get("instances", {}).items():
-        if not isinstance(table, dict) or "fmu" not in table:
+    tables = _table(data.get("instances", {}), f"{path}: instances", '[instances.plant] fmu = "TwoLinkArm.fmu"')
+    connections = _table(data.get("connections", {}), f"{path}: connections",
+                         '[connections] "plant.tau[1]" = "controller.tau[1]"')
+    for name, table in tables.items():
+        if not isinstance(table, dict) or not isinstance(table.get("fmu"), str):
             raise ScenarioError(f"{path}: instances.{name} needs fmu = \"File.fmu\"")
         unknown = set(table) - {"fmu", "parameters"}
         if unknown:
@@ -198,19 +267,22 @@ def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus") -> Scenario:
         fmu = Path(table["fmu"])
         if not fmu.is_absolute():
             fmu = Path(fmu_dir) / fmu if fmu.parent == Path(".") else path.parent / fmu
-        instances[name] = InstanceSpec(name, fmu, dict(table.get("parameters", {})))
+        parameters = _table(table.get("parameters", {}), f"{path}: instances.{name}.parameters",
+                            f"[instances.{name}.parameters] name = 1.0")
+        instances[name] = InstanceSpec(name, fmu, dict(parameters))
     scenario = Scenario(
         name=path.stem,
         start_time=simulation.get("start_time", 0.0),
         stop_time=simulation.get("stop_time", 10.0),
         step_size=simulation.get("step_size", 1e-3),
         algorithm=simulation.get("algorithm", "gauss-seidel"),
-        order=list(simulation.get("order", list(instances))),
+        order=simulation.get("order", list(instances)),
         instances=instances,
-        connections=dict(data.get("connections", {})),
+        connections=dict(connections),
         record=simulation.get("record"),
         source=path,
-        tracking=_tracking(data.get("tracking", {}), path),
+        tracking=_tracking(_table(data.get("tracking", {}), f"{path}: tracking",
+                                  '[[tracking.joints]] reference = "trajectory.q_ref[1]"'), path),
     )
     scenario.check()
     return scenario

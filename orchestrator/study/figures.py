@@ -1,6 +1,7 @@
 """Figures of a manipulator run (PNG, with a PDF beside each): tracking, |e|, torque, disturbance estimate."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import matplotlib
@@ -11,6 +12,12 @@ import numpy as np  # noqa: E402
 
 from armcosim.study.metrics import JOINTS, PAPER_JOINTS, TrackedJoint, controller_samples  # noqa: E402
 from armcosim.master.result import Result  # noqa: E402
+
+#: The files write_figures writes (each PNG with a PDF beside it).
+FIGURE_FILES = tuple(f"{name}.{kind}" for name in ("tracking", "tracking_error", "control_torque",
+                                                   "disturbance_estimate") for kind in ("png", "pdf"))
+#: Rows a figure draws at most; a longer run is drawn from every k-th row (PlotSample).
+PLOT_ROWS = 20_000
 
 
 def two_joint_figure(title: str, ylabel: str):
@@ -102,3 +109,28 @@ def legend_below(figure, axis) -> None:
     order = sorted(range(len(labels)), key=lambda i: (not labels[i].startswith(("desired", "true")), labels[i]))
     figure.legend([handles[i] for i in order], [labels[i] for i in order], loc="outside lower center",
                   ncol=min(len(labels), 3), fontsize="small", frameon=False)
+
+
+class PlotSample:
+    """A sink of the master keeping the rows the figures of a run of `total_rows` rows draw, in bounded
+    memory: every row up to PLOT_ROWS, beyond that every k-th row (k the smallest that keeps at most
+    PLOT_ROWS), the first one included. Rows are kept whole, so quantities derived from several
+    columns (the tracking error) stay exact at the rows drawn. `result` is the sample as a Result;
+    `joints(joints)` the tracked joints to draw it with: when rows are skipped a controller's outputs
+    can no longer be paired with the row before (controller_sample_lag), so each is drawn at the row
+    that records it, one step (at most 1/20000 of the run) from its instant."""
+
+    def __init__(self, names: list[str], total_rows: int, max_rows: int = PLOT_ROWS) -> None:
+        self.every = max(1, -(-total_rows // max_rows))
+        self.result = Result.empty(names, -(-total_rows // self.every))
+        self._seen = 0                      # rows received so far
+
+    def write(self, time: np.ndarray, values: np.ndarray) -> None:
+        first = -self._seen % self.every    # index in this block of the next row to keep
+        self.result.write(time[first::self.every], values[first::self.every])
+        self._seen += len(time)
+
+    def joints(self, joints: tuple[TrackedJoint, ...]) -> tuple[TrackedJoint, ...]:
+        if self.every == 1:
+            return joints
+        return tuple(dataclasses.replace(joint, sampled_error=None) for joint in joints)

@@ -178,6 +178,152 @@ def observer_settling_time(result: Result, joint: int, band: float = OBSERVER_BA
     return _time_within(*observer_error(result, joint), band)
 
 
+class _Settling:
+    """settling_time() of a series fed block by block: the first time after which |value| <= band to the end."""
+
+    def __init__(self, band: float, empty: float) -> None:
+        self.band, self.empty = band, empty
+        self.first: float | None = None
+        self.since: float | None = None      # None: nothing outside yet (then the first time); inf: last one outside
+
+    def write(self, times: np.ndarray, values: np.ndarray) -> None:
+        if not len(times):
+            return
+        if self.first is None:
+            self.first = self.since = float(times[0])
+        outside = np.flatnonzero(np.abs(values) > self.band)
+        if len(outside):
+            last = outside[-1]
+            self.since = float(times[last + 1]) if last + 1 < len(times) else math.inf
+        elif math.isinf(self.since):
+            self.since = float(times[0])
+
+    def value(self) -> float:
+        return self.empty if self.first is None else self.since
+
+
+class _MeanSquare:
+    """rms() of a series fed block by block (the sum of squares added per block)."""
+
+    def __init__(self) -> None:
+        self.total, self.count = 0.0, 0
+
+    def write(self, values: np.ndarray) -> None:
+        self.total += float(np.sum(np.square(values)))
+        self.count += len(values)
+
+    def value(self) -> float:
+        return math.sqrt(self.total / self.count) if self.count else math.nan
+
+
+class _Samples:
+    """The controller-sample series of one joint for one sample lag (estimate error, surface)."""
+
+    def __init__(self, observer_transient: float) -> None:
+        self.observer_transient = observer_transient
+        self.observer_rms = _MeanSquare()
+        self.observer_settling = _Settling(OBSERVER_BAND, math.inf)
+        self.reaching = _Settling(REACHING_BAND, math.inf)
+        self.consistent = True               # the sampled error matched reference - measured so far
+
+    def write(self, times, estimate_error, surface) -> None:
+        if estimate_error is not None:
+            self.observer_rms.write(estimate_error[times > self.observer_transient])
+            self.observer_settling.write(times, estimate_error)
+        if surface is not None:
+            self.reaching.write(times, surface)
+
+
+class MetricsAccumulator:
+    """joint_metrics() of a run fed block by block (a sink of the master): memory does not grow with the
+    run. Fed one block holding every row it gives joint_metrics' numbers bit for bit; over several
+    blocks the sums of squares are added per block, which changes only their rounding. The sample
+    lag of controller outputs (controller_sample_lag) is followed for both candidates, 1 and 0, and
+    the one the data bears out is taken at the end, as joint_metrics does."""
+
+    def __init__(self, names: list[str], band: float = 0.02, transient: float = 2.0,
+                 observer_transient: float = 1.0, joints: tuple[TrackedJoint, ...] = PAPER_JOINTS) -> None:
+        def position(name: str | None) -> int | None:
+            if name is None:
+                return None
+            try:
+                return names.index(name)
+            except ValueError:
+                raise KeyError(f"{name!r} was not recorded (recorded: {', '.join(names)})") from None
+
+        self.band, self.transient, self.observer_transient = band, transient, observer_transient
+        self.joints = joints
+        self._columns = [{key: position(getattr(j, key)) for key in (
+            "reference", "measured", "torque", "estimate", "disturbance", "surface", "sampled_error")} for j in joints]
+        self._observed = [j.estimate is not None and j.disturbance is not None for j in joints]
+        self._rmse = [_MeanSquare() for _ in joints]
+        self._rmse_after = [_MeanSquare() for _ in joints]
+        self._settling = [_Settling(band, math.nan) for _ in joints]
+        self._peak = [0.0] * len(joints)
+        # per joint: lag -> samples (lags 1 and 0 with a sampled_error; None: every row its own instant)
+        self._samples = [{1: _Samples(observer_transient), 0: _Samples(observer_transient)}
+                         if j.sampled_error is not None else {None: _Samples(observer_transient)} for j in joints]
+        self._previous: tuple[np.ndarray, np.ndarray] | None = None     # the last row seen: (time, values)
+
+    def write(self, time: np.ndarray, values: np.ndarray) -> None:
+        if not len(time):
+            return
+        if self._previous is None:                     # row t_0 holds no controller sample's outputs
+            outputs, ext_time, ext_values = values[1:], time, values
+        else:
+            outputs = values
+            ext_time = np.concatenate([self._previous[0], time])
+            ext_values = np.concatenate([self._previous[1], values])
+        after = time > self.transient
+        for i, c in enumerate(self._columns):
+            error = values[:, c["reference"]] - values[:, c["measured"]]                # eq. 8
+            self._rmse[i].write(error)
+            self._rmse_after[i].write(error[after])
+            self._settling[i].write(time, error)
+            if c["torque"] is not None:            # np.max keeps a NaN, as joint_metrics' max over the column
+                self._peak[i] = float(np.max([self._peak[i], np.max(np.abs(values[:, c["torque"]]))]))
+            for lag, samples in self._samples[i].items():
+                if lag is None:
+                    out, inst, times = values, values, time
+                else:
+                    inst = ext_values[:-1] if lag == 1 else ext_values[1:]
+                    times = ext_time[:-1] if lag == 1 else ext_time[1:]
+                    out = outputs
+                    if samples.consistent and len(out):
+                        samples.consistent = np.array_equal(out[:, c["sampled_error"]],
+                                                            inst[:, c["reference"]] - inst[:, c["measured"]])
+                estimate_error = (out[:, c["estimate"]] - inst[:, c["disturbance"]]) if self._observed[i] else None
+                surface = out[:, c["surface"]] if c["surface"] is not None else None
+                samples.write(times, estimate_error, surface)
+        self._previous = (time[-1:].copy(), values[-1:].copy())
+
+    def metrics(self) -> list[JointMetrics]:
+        found = []
+        for i, tracked in enumerate(self.joints):
+            candidates = self._samples[i]
+            if None in candidates:
+                samples = candidates[None]
+            elif candidates[1].consistent:         # also when e is constant and both lags fit
+                samples = candidates[1]
+            elif candidates[0].consistent:
+                samples = candidates[0]
+            else:
+                raise ValueError(f"{tracked.sampled_error} matches {tracked.reference} - {tracked.measured} of no "
+                                 "recorded instant: it is not the controller's sample of that error, so its outputs "
+                                 "cannot be paired with time")
+            found.append(JointMetrics(
+                joint=i + 1,
+                rmse=self._rmse[i].value(),
+                rmse_after_transient=self._rmse_after[i].value(),
+                settling_time=self._settling[i].value(),
+                peak_torque=self._peak[i] if tracked.torque else math.nan,
+                observer_error_rms=samples.observer_rms.value() if self._observed[i] else math.nan,
+                reaching_time=samples.reaching.value() if tracked.surface else math.nan,
+                observer_settling_time=samples.observer_settling.value() if self._observed[i] else math.nan,
+            ))
+        return found
+
+
 def format_settling(value: float, stop_time: float) -> str:
     return f">{stop_time:g}" if math.isinf(value) else f"{value:.3f}"
 

@@ -51,35 +51,57 @@ def _run_studies(scenario: Scenario, results: dict, reported: dict, show_progres
 def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
               show_progress: bool | None = None) -> int:
     """Run controllers 1-4 and the studies on the scenario, write every file into out_dir; return the exit code."""
-    from armcosim.master.cosimulation import CoSimulationError, Master
+    from armcosim.master.cosimulation import CoSimulationError, Master, RunInterrupted
+    from armcosim.master.interrupt import exit_code, requested, signal_name
+    from armcosim.master.output_folder import OutputFolder
     from armcosim.master.progress import run_with_progress
-    from armcosim.master.run_record import run_record, write_run_record
+    from armcosim.master.result import ResultWriter, csv_size
+    from armcosim.master.run_record import record_and_say, run_record, write_run_record
+
+    check_reproducible(scenario)
+    runs = {variant: scenario.with_overrides([f"controller.variant={variant}"]) for variant in CONTROLLER_VARIANTS}
+    masters = {variant: Master(run) for variant, run in runs.items()}   # every check before the first run
+    memory = {variant: master.memory_result() for variant, master in masters.items()}   # refused if too big
+    expected = sum(csv_size(run.step_count + 1, len(masters[v].record_names)) for v, run in runs.items())
+    files = [f"controller{v}_{kind}" for v in CONTROLLER_VARIANTS for kind in ("result.csv", "run.json")]
+    with OutputFolder(out_dir, expected, [*files, "studies.csv", "table1.csv", "table1.md", "report.md"]) as folder:
+        results, result_files = {}, {}
+        for variant, run in runs.items():
+            # Each run streams its CSV (whole rows kept on a failure or a signal) beside its rows in memory.
+            writer = ResultWriter(folder.claim(f"controller{variant}_result.csv"), masters[variant].record_names,
+                                  masters[variant].text_names)
+            record = folder.claim(f"controller{variant}_run.json")
+            try:
+                run_with_progress(masters[variant], show_progress, f"controller {variant}", [writer, memory[variant]])
+            except CoSimulationError as error:
+                kept = writer.abort()
+                _, said = record_and_say(record, run_record(run, masters[variant].parameters_used(), error.result,
+                                                            error, result_file=writer.path.name))
+                rows = f"{error.result.rows} rows in {kept}" if kept else "no results recorded"
+                if isinstance(error, RunInterrupted):
+                    print(f"controller {variant}: {error}; {rows}; {said}", file=sys.stderr)
+                    return exit_code(error.signal)
+                print(f"error: controller {variant}: {error}\n{'partial results: ' if kept else ''}{rows}; {said}",
+                      file=sys.stderr)
+                return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
+            results[variant], result_files[variant] = memory[variant], writer.close()
+            write_run_record(record, run_record(run, masters[variant].parameters_used(), memory[variant],
+                                                result_file=writer.path.name))
+            print(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
+                  f"results in {writer.path}", file=sys.stderr)
+        return _study(scenario, out_dir, band, command, show_progress, results, result_files, masters, folder)
+
+
+def _study(scenario: Scenario, out_dir: Path, band: float, command: str, show_progress: bool | None,
+           results: dict, result_files: dict, masters: dict, folder) -> int:
+    """The study runs, Table 1, the figures and the report from the four runs."""
+    from armcosim.master.cosimulation import CoSimulationError, RunInterrupted
+    from armcosim.master.interrupt import exit_code, requested, signal_name
     from armcosim.study.paper_figures import write_paper_figures
     from armcosim.study.paper_report import write_report
     from armcosim.study.paper_studies import Studies
     from armcosim.study.paper_table import build_table1
 
-    check_reproducible(scenario)
-    runs = {variant: scenario.with_overrides([f"controller.variant={variant}"]) for variant in CONTROLLER_VARIANTS}
-    masters = {variant: Master(run) for variant, run in runs.items()}   # every check before the first run
-    out_dir.mkdir(parents=True, exist_ok=True)
-    results, result_files = {}, {}
-    for variant, run in runs.items():
-        path = out_dir / f"controller{variant}_result.csv"
-        record = out_dir / f"controller{variant}_run.json"
-        try:
-            result = run_with_progress(masters[variant], show_progress, f"controller {variant}")
-        except CoSimulationError as error:
-            kept = f"partial results ({error.result.rows} rows) in {error.result.write_csv(path)}" \
-                if error.result.rows else "no results recorded"
-            write_run_record(record, run_record(run, masters[variant].parameters_used(), error.result, error,
-                                                result_file=path.name))
-            print(f"error: controller {variant}: {error}\n{kept}; run record in {record}", file=sys.stderr)
-            return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
-        results[variant], result_files[variant] = result, result.write_csv(path)
-        write_run_record(record, run_record(run, masters[variant].parameters_used(), result, result_file=path.name))
-        print(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
-              f"results in {path}", file=sys.stderr)
     reported = {variant: master.parameters_used() for variant, master in masters.items()}
 
     def done(name: str, run: Scenario) -> None:
@@ -88,17 +110,28 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
 
     try:
         studied = _run_studies(scenario, results, reported, show_progress, done)
+    except RunInterrupted as error:
+        print(f"study run: {error}; the four controllers' results are in {out_dir}; table, figures and report "
+              "not written", file=sys.stderr)
+        return exit_code(error.signal)
     except CoSimulationError as error:
         print(f"error: study run: {error}; the four controllers' results are in {out_dir}", file=sys.stderr)
         return EXIT_RUN_FAILED
+    if requested() is not None:
+        print(f"interrupted by {signal_name(requested())} after the runs: table, figures and report not written",
+              file=sys.stderr)
+        return exit_code(requested())
     studies = Studies(studied, scenario.step_size, scenario.stop_time, band, TRANSIENT, OBSERVER_TRANSIENT)
-    studies.write_csv(out_dir / "studies.csv")
+    studies.write_csv(folder.claim("studies.csv"))
     table = build_table1(results, band=band, stop_time=scenario.stop_time, transient=TRANSIENT,
                          observer_transient=OBSERVER_TRANSIENT)
-    table.write_csv(out_dir / "table1.csv")
-    (out_dir / "table1.md").write_text(table.to_markdown() + "\n")
+    table.write_csv(folder.claim("table1.csv"))
+    folder.claim("table1.md").write_text(table.to_markdown() + "\n")
     figures = write_paper_figures(results, studies, out_dir)
-    report = write_report(out_dir / "report.md", scenario, table, results, reported, figures, command,
+    for figure in figures:
+        folder.claim(figure.name)
+        folder.claim(figure.with_suffix(".pdf").name)
+    report = write_report(folder.claim("report.md"), scenario, table, results, reported, figures, command,
                           result_files, studies)
     print(f"wrote {out_dir / 'table1.csv'}, {out_dir / 'table1.md'}, {report} and {len(figures)} figures "
           f"({', '.join(figure.name for figure in figures)}) in {out_dir}")

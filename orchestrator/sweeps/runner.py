@@ -7,6 +7,14 @@ starts and stops with the sweep. The FMU files travel to the workers as bytes (s
 workers on other machines need no shared filesystem, only the same Python environment (armcosim,
 fmpy, numpy). A run that fails, before it starts (a value out of range) or during it (divergence),
 is recorded with its message and the sweep goes on.
+
+Runs are isolated: a worker runs one task at a time and holds no queued ones (worker-saturation
+1.0), and Dask gives up on a task as soon as a worker dies running it (allowed-failures 0), so a
+crash is blamed on the one run that was executing. That run is submitted once more, to a worker
+that joined after the crash (the nanny replaces the dead one); if it kills that one too, it is
+recorded as failed with the cause. A scheduler that cannot be reached, or is lost, ends the sweep
+with SchedulerLost; SIGINT/SIGTERM end it with SweepInterrupted; either way runs.csv keeps every
+finished run.
 """
 from __future__ import annotations
 
@@ -18,12 +26,16 @@ import os
 import sys
 import tempfile
 import threading
+import time
+import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterator
 
+from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
+from armcosim.master.result import partial_path
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec, toml_literal
 
@@ -33,6 +45,30 @@ if TYPE_CHECKING:           # fmpy, numpy and Dask load only when a sweep runs: 
 _ONE_RUN_AT_A_TIME = threading.Lock()     # a worker with several threads still runs one FMU set at a time
 #: How long --scheduler waits for --workers N workers to join before giving up.
 WORKER_WAIT_SECONDS = 120
+#: How long --scheduler waits for the scheduler to answer.
+CONNECT_SECONDS = 10
+#: How long a run whose worker died waits for a fresh worker before it is retried on any worker.
+FRESH_WORKER_SECONDS = 60
+#: How often the sweep looks at finished runs, a stop signal and the scheduler (s).
+POLL_SECONDS = 0.25
+#: Dask settings of the local cluster: see the module's docstring.
+ISOLATION = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+
+
+class SchedulerUnreachable(SweepError):
+    """--scheduler names no scheduler that answers: refused before any run."""
+
+
+class SchedulerLost(RuntimeError):
+    """The Dask scheduler went away during the sweep."""
+
+
+class SweepInterrupted(Exception):
+    """SIGINT or SIGTERM stopped the sweep; the finished runs are kept."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"interrupted by {signal_name(signum)}")
+        self.signal = signum
 
 
 @dataclass(frozen=True)
@@ -105,8 +141,9 @@ def metric_names() -> list[str]:
             for field in dataclasses.fields(JointMetrics) if field.name != "joint"]
 
 
-def check_keys(spec: SweepSpec, base: Scenario) -> None:
-    """Refuse varied keys that name no settable parameter of the base scenario's FMUs."""
+def check_keys(spec: SweepSpec, base: Scenario):
+    """Refuse varied keys that name no settable parameter of the base scenario's FMUs; return the
+    base scenario's (checked) Master."""
     from armcosim.master.cosimulation import Master
 
     master = Master(base)                              # reads the model descriptions, checks the base
@@ -127,10 +164,25 @@ def check_keys(spec: SweepSpec, base: Scenario) -> None:
         if variable.causality != "parameter":
             raise SweepError(f"{where}: {name} is an {variable.causality!r} variable of "
                              f"{master.instances[instance].path.name}, not a parameter")
+    return master
 
 
 def default_worker_count() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def worker_count(workers: int | None) -> int:
+    """The local cluster's worker processes: one per core by default, never more than the cores
+    (FMU runs are CPU-bound: more processes only share the same cores and add memory)."""
+    cores = default_worker_count()
+    if workers is None:
+        return cores
+    if workers < 1:
+        raise SweepError(f"--workers {workers}: needs at least 1 worker")
+    if workers > cores:
+        print(f"warning: --workers {workers} is more than the {cores} cores here; using {cores}", file=sys.stderr)
+        return cores
+    return workers
 
 
 @contextmanager
@@ -138,17 +190,30 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     """A client of the cluster at `scheduler` (waiting for `workers` of its workers to join), or of a
     LocalCluster of `workers` single-threaded processes (default: one per core) that stops afterwards."""
     try:
+        import dask
         from dask.distributed import Client, LocalCluster
     except ImportError:
         raise SweepError("armcosim sweep needs Dask: pip install 'armcosim[sweep]'") from None
     if workers is not None and workers < 1:
         raise SweepError(f"--workers {workers}: needs at least 1 worker")
-    dask_log = logging.getLogger("distributed")
-    level = dask_log.level
-    dask_log.setLevel(logging.ERROR)                   # its INFO chatter would bury the progress bar
+    # Dask's chatter (its own levels per logger) would bury the sweep's messages: a lost worker or
+    # scheduler is reported by the sweep itself.
+    loggers = [logging.getLogger(name) for name in ("distributed", *logging.root.manager.loggerDict)
+               if name.split(".")[0] == "distributed"]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
     try:
         if scheduler:
-            with Client(scheduler) as client:
+            try:
+                client = Client(scheduler, timeout=CONNECT_SECONDS)
+            except ValueError as error:
+                raise SchedulerUnreachable(f"--scheduler {scheduler}: not a Dask scheduler address ({error}); "
+                                           "e.g. tcp://HOST:8786") from None
+            except (OSError, TimeoutError) as error:
+                raise SchedulerUnreachable(f"--scheduler {scheduler}: no Dask scheduler answered within {CONNECT_SECONDS} s "
+                                    f"({error})") from None
+            with client:
                 try:
                     client.wait_for_workers(workers or 1, timeout=WORKER_WAIT_SECONDS)
                 except TimeoutError:
@@ -156,46 +221,128 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                                      f"within {WORKER_WAIT_SECONDS} s") from None
                 yield client
             return
-        with LocalCluster(n_workers=workers or default_worker_count(), threads_per_worker=1, processes=True,
-                          dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
-            yield client
+        with dask.config.set(ISOLATION):      # read by the scheduler as it starts
+            with warnings.catch_warnings():    # "Port 8787 is already in use" and the like: not the user's concern
+                warnings.simplefilter("ignore", UserWarning)
+                cluster = LocalCluster(n_workers=worker_count(workers), threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.CRITICAL,
+                                       preload=["armcosim.sweeps.worker_setup"])
+            with cluster, Client(cluster) as client:
+                yield client
     finally:
-        dask_log.setLevel(level)
+        for logger, level in zip(loggers, levels):
+            logger.setLevel(level)
 
 
 def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_results: bool = False,
             show_progress: bool | None = None,
             on_outcome: Callable[[RunOutcome], None] | None = None) -> list[RunOutcome]:
-    """Run every run on the client's workers; return the outcomes in run order, as far as they got."""
-    from dask.distributed import as_completed
+    """Run every run on the client's workers; return the outcomes in run order. Raises SweepInterrupted
+    or SchedulerLost; on_outcome has then seen every run finished before."""
+    from dask.distributed import wait
+    from distributed.scheduler import KilledWorker
     from tqdm import tqdm
 
     shared_base, shared_fmus = client.scatter([base, FmuFiles.of(base)], broadcast=True, hash=False)
-    futures = {client.submit(run_one, shared_base, shared_fmus, run, band, keep_results, pure=False): run
-               for run in runs}
+
+    def submit(run: SweepRun, workers: list[str] | None = None):
+        placement = {"workers": workers, "allow_other_workers": False} if workers else {}
+        return client.submit(run_one, shared_base, shared_fmus, run, band, keep_results, pure=False, **placement)
+
+    pending = {submit(run): (run, 1) for run in runs}
+    waiting: list[tuple[SweepRun, set[str], float]] = []   # runs whose worker died: (run, workers then, since)
     outcomes: dict[int, RunOutcome] = {}
     failed = 0
     with tqdm(total=len(runs), unit="run", desc="sweep", disable=not show_progress if show_progress is not None
               else None, file=sys.stderr) as bar:
-        for future in as_completed(futures):
-            run = futures[future]
-            try:
-                outcome = future.result()
-            except Exception as error:  # noqa: BLE001 - e.g. a worker process that died (KilledWorker)
-                outcome = RunOutcome(run, error=f"the worker running it failed: {type(error).__name__}: {error}")
-            outcomes[run.index] = outcome
-            failed += not outcome.ok
-            if on_outcome is not None:
-                on_outcome(outcome)
-            bar.update(1)
-            bar.set_postfix(ok=len(outcomes) - failed, failed=failed, remaining=len(runs) - len(outcomes))
+        while pending or waiting:
+            if requested() is not None:
+                for future in pending:
+                    future.cancel()
+                raise SweepInterrupted(requested())
+            if waiting:
+                waiting = _retry_on_fresh_workers(client, waiting, submit, pending)
+            done = _first_done(wait, pending)
+            if client.status != "running":
+                raise SchedulerLost(f"the Dask scheduler was lost (client {client.status})")
+            for future in done:
+                run, attempt = pending.pop(future)
+                outcome = _outcome(future, run, attempt, KilledWorker)
+                if outcome is None:                      # its worker died: once more, on a fresh worker
+                    waiting.append((run, _worker_addresses(client), time.monotonic()))
+                    continue
+                outcomes[run.index] = outcome
+                failed += not outcome.ok
+                if on_outcome is not None:
+                    on_outcome(outcome)
+                bar.update(1)
+                bar.set_postfix(ok=len(outcomes) - failed, failed=failed, remaining=len(runs) - len(outcomes))
     return [outcomes[index] for index in sorted(outcomes)]
+
+
+def _outcome(future, run: SweepRun, attempt: int, killed_worker: type) -> RunOutcome | None:
+    """The run's outcome, or None for a first attempt whose worker died (to be retried)."""
+    if future.status == "finished":
+        return future.result()
+    if future.status == "cancelled":
+        raise SchedulerLost(f"run {run.index} was cancelled: the Dask scheduler was lost")
+    error = future.exception()
+    if isinstance(error, killed_worker):
+        if attempt == 1:
+            return None
+        return RunOutcome(run, error="its worker process died while running it, also when retried on a fresh "
+                                     "worker (a crash in an FMU's native code, or the worker's memory limit)")
+    return RunOutcome(run, error=f"the worker running it failed: {type(error).__name__}: {error}")
+
+
+def _first_done(wait, pending) -> set:
+    """The pending futures finished within POLL_SECONDS (a sleep when nothing is pending)."""
+    from distributed.client import CancelledError, FuturesCancelledError
+
+    if not pending:
+        time.sleep(POLL_SECONDS)
+        return set()
+    try:
+        return wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED").done
+    except TimeoutError:
+        return set()
+    except (CancelledError, FuturesCancelledError):
+        raise SchedulerLost("the Dask scheduler was lost: the client lost its connection and Dask cancelled "
+                            "the runs not finished") from None
+
+
+def _first_line(error: BaseException) -> str:
+    lines = [line for line in str(error).splitlines() if line.strip()]
+    return lines[-1] if lines else type(error).__name__
+
+
+def _worker_addresses(client) -> set[str]:
+    try:
+        return set(client.scheduler_info().get("workers", {}))
+    except (OSError, TimeoutError) as error:
+        raise SchedulerLost(f"the Dask scheduler was lost ({_first_line(error)})") from None
+
+
+def _retry_on_fresh_workers(client, waiting, submit, pending) -> list:
+    """Submit each waiting run to a worker that joined after its crash; after FRESH_WORKER_SECONDS to any."""
+    workers = _worker_addresses(client)
+    still = []
+    for run, before, since in waiting:
+        fresh = sorted(workers - before)
+        if fresh:
+            pending[submit(run, fresh)] = (run, 2)
+        elif time.monotonic() - since > FRESH_WORKER_SECONDS:
+            pending[submit(run)] = (run, 2)
+        else:
+            still.append((run, before, since))
+    return still
 
 
 def write_runs_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome]) -> Path:
     """One row per run: run, sample, seed, every varied value, outcome, every metric, error."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as handle:
+    hidden = partial_path(path)
+    with hidden.open("w", newline="") as handle:
         writer = csv.writer(handle)
         metrics = metric_names()
         writer.writerow(["run", "sample", "seed", *spec.varied_keys, "outcome", *metrics, "error"])
@@ -205,32 +352,48 @@ def write_runs_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome]) -> P
                              *(run.values[key] for key in spec.varied_keys), "ok" if outcome.ok else "failed",
                              *(repr(outcome.metrics[name]) if outcome.ok else "" for name in metrics),
                              outcome.error])
+    os.replace(hidden, path)                           # written whole, then renamed
     return path
+
+
+#: Bytes of runs.csv per run (values, metrics and an error message), for the free-space check.
+RUNS_CSV_BYTES_PER_RUN = 4096
+SWEEP_FILES = ("runs.csv", "runs/", "rmse_distribution.png", "rmse_vs_model_error.png")
 
 
 def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | None = None,
               scheduler: str | None = None, save_results: bool = False,
               show_progress: bool | None = None) -> list[RunOutcome]:
-    """Check, run and write a sweep: runs.csv, figures, and runs/run_N/result.csv if save_results."""
+    """Check, run and write a sweep: runs.csv, figures, and runs/run_N/result.csv if save_results.
+    Raises SweepInterrupted or SchedulerLost after writing runs.csv with every finished run."""
+    from armcosim.master.output_folder import OutputFolder
+    from armcosim.master.result import csv_size
     from armcosim.sweeps.figures import write_sweep_figures
 
-    check_keys(spec, base)
+    master = check_keys(spec, base)
     runs = spec.runs()
     width = len(str(len(runs) - 1))
+    per_run = RUNS_CSV_BYTES_PER_RUN + (csv_size(base.step_count + 1, len(master.record_names)) if save_results else 0)
 
     done: list[RunOutcome] = []
+    with OutputFolder(out_dir, len(runs) * per_run, SWEEP_FILES) as folder:
+        runs_csv = folder.claim("runs.csv")
+        if save_results:
+            folder.claim("runs/")
 
-    def keep(outcome: RunOutcome) -> None:
-        if outcome.result is not None:
-            outcome.result.write_csv(out_dir / "runs" / f"run_{outcome.run.index:0{width}d}" / "result.csv")
-            outcome.result = None                      # written: free the memory
-        done.append(outcome)
+        def keep(outcome: RunOutcome) -> None:
+            if outcome.result is not None:
+                outcome.result.write_csv(out_dir / "runs" / f"run_{outcome.run.index:0{width}d}" / "result.csv")
+                outcome.result = None                      # written: free the memory
+            done.append(outcome)
 
-    with dask_client(workers, scheduler) as client:
-        try:
-            execute(client, base, runs, spec.band, save_results, show_progress, keep)
-        finally:                                       # also after Ctrl-C: keep the runs done so far
-            done.sort(key=lambda outcome: outcome.run.index)
-            write_runs_csv(out_dir / "runs.csv", spec, done)
-    write_sweep_figures(done, out_dir)
+        with dask_client(workers, scheduler) as client:
+            try:
+                execute(client, base, runs, spec.band, save_results, show_progress, keep)
+            finally:                                       # also after a signal or a lost scheduler
+                done.sort(key=lambda outcome: outcome.run.index)
+                write_runs_csv(runs_csv, spec, done)
+        for name in SWEEP_FILES[2:]:
+            folder.claim(name)
+        write_sweep_figures(done, out_dir)
     return done

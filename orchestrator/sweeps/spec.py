@@ -25,9 +25,11 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from armcosim.master.scenario import ParameterValue, ScenarioError, read_toml
+from armcosim.master.scenario import ParameterValue, ScenarioError, shown, finite_number, read_toml
 
 SECTIONS = ("sweep", "set", "grid", "random", "linked")
+#: The most runs one sweep may have.
+MAX_RUNS = 100_000
 SWEEP_KEYS = ("scenario", "samples", "seed", "band")
 #: name -> (parameter names, check of the parameters returning a problem or "")
 DISTRIBUTIONS = {
@@ -172,8 +174,12 @@ def load_sweep(path: Path | str) -> SweepSpec:
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
         raise SweepError(f"{path}: sweep.seed = {seed!r} must be an integer >= 0")
     band = header.get("band", 0.02)
-    if isinstance(band, bool) or not isinstance(band, (int, float)) or not band > 0 or not math.isfinite(band):
-        raise SweepError(f"{path}: sweep.band = {band!r} must be a finite number > 0 (rad)")
+    try:
+        band = finite_number(band, f"{path}: sweep.band")
+    except ScenarioError:
+        band = math.nan
+    if not band > 0:
+        raise SweepError(f"{path}: sweep.band = {shown(header['band'])} must be a finite number > 0 (rad)")
 
     fixed, grid, linked = data.get("set", {}), data.get("grid", {}), data.get("linked", {})
     random = {key: parse_distribution(text, f"{path}: random.{key!r}")
@@ -202,5 +208,11 @@ def load_sweep(path: Path | str) -> SweepSpec:
         raise SweepError(f"{path}: sweep.samples = {samples} repeats identical runs: it needs a [random] table")
     if not grid and not random:
         raise SweepError(f"{path}: nothing is varied: give a [grid] or a [random] table")
+    count = math.prod(len(values) for values in grid.values()) * samples
+    if count > MAX_RUNS:
+        sizes = " x ".join([*(str(len(values)) for values in grid.values()), f"{samples} samples"])
+        raise SweepError(f"{path}: {sizes} = {count} runs; a sweep is limited to {MAX_RUNS} runs (each is a Dask "
+                         "task the scheduler holds and a row of runs.csv, and at 1 s a run that many would take "
+                         f"{count / 86400 / 2:.3g} days on 2 cores): split it into several sweeps")
     return SweepSpec(source=path, scenario=path.parent / header["scenario"], fixed=dict(fixed), grid=dict(grid),
                      random=random, linked=dict(linked), samples=samples, seed=seed, band=float(band))

@@ -1,0 +1,330 @@
+"""Nothing lost, nothing crashes: signals, exceptions in every FMU callback, crashing sweeps, full disks.
+
+Every case runs in fresh subprocesses, as a user or a batch system would run armcosim, and each
+process must end with the exit code of its case, never by a signal (a negative return code).
+Cases marked `repeated` run ARMCOSIM_REPEATS times (default 3; the full count is 50).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import resource
+import signal
+import socket
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from armcosim.master.result import read_csv
+
+from helpers import PAPER, ROOT
+
+REPEATS = int(os.environ.get("ARMCOSIM_REPEATS", "3"))     # CI; the full count is 50
+PROBE = Path(__file__).with_name("callback_probe.py")
+CRASHER = Path(__file__).parent / "crasher" / "armcosim_test_crasher.py"
+#: Columns of the paper scenario's result.csv: time and the 26 outputs of the three FMUs.
+PAPER_COLUMNS = 1 + 12 + 8 + 6
+
+
+def _command(*words: str) -> list[str]:
+    return [sys.executable, "-m", "armcosim.cli.main", *words]
+
+
+def _run_options(fmu_dir: Path, out: Path) -> list[str]:
+    return ["--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--out", str(out)]
+
+
+def _wait_for(condition, timeout: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.05)
+
+
+def _whole_rows(path: Path, columns: int) -> int:
+    """The data rows of a CSV file, asserting that every one is whole (all columns, all numbers)."""
+    with path.open() as handle:
+        lines = handle.read().split("\n")
+    assert lines[-1] == "", "the file ends inside a row"
+    for line in lines[1:-1]:
+        fields = line.split(",")
+        assert len(fields) == columns and all(math.isfinite(float(field)) for field in fields), line
+    return len(lines) - 2
+
+
+# ----- SIGINT and SIGTERM ------------------------------------------------------------------------
+def _interrupt_run(fmu_dir: Path, root: Path, signum: int) -> tuple[subprocess.CompletedProcess, Path, Path]:
+    """`armcosim run --stop 30`, signalled once rows are streaming: SIGINT to the process group (as
+    Ctrl-C does), SIGTERM to the process (as a batch scheduler does)."""
+    out, scratch = root / "out", root / "tmp"
+    scratch.mkdir(parents=True)
+    process = subprocess.Popen(_command("run", str(PAPER), "--stop", "30", *_run_options(fmu_dir, out)), cwd=ROOT,
+                               env={**os.environ, "TMPDIR": str(scratch)}, start_new_session=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    partial = out / ".result.csv.partial"
+    _wait_for(lambda: partial.exists() and partial.stat().st_size > 50_000 or process.poll() is not None)
+    if signum == signal.SIGINT:
+        os.killpg(process.pid, signum)
+    else:
+        process.send_signal(signum)
+    stdout, stderr = process.communicate(timeout=120)
+    return subprocess.CompletedProcess(process.args, process.returncode, stdout, stderr), out, scratch
+
+
+@pytest.mark.repeated
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_signal_stops_a_run_at_a_communication_point_in_fresh_processes(tmp_path, fmu_dir, signum):
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        outcomes = list(pool.map(lambda i: _interrupt_run(fmu_dir, tmp_path / str(i), signum), range(REPEATS)))
+    name = signal.Signals(signum).name
+    for completed, out, scratch in outcomes:
+        assert completed.returncode == 128 + signum, f"exit {completed.returncode}: {completed.stderr}"
+        # One line to the user, no traceback.
+        lines = completed.stderr.splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"paper: interrupted by {name} at t = "), completed.stderr
+        outcome = json.loads((out / "run.json").read_text())["outcome"]
+        assert outcome["status"] == "interrupted" and outcome["signal"] == name
+        assert 0 < outcome["last_time"] < 30.0 and outcome["rows"] == round(outcome["last_time"] / 1e-3) + 1
+        assert f"at t = {outcome['last_time']:.9g} s; {outcome['rows']} rows in " in lines[0]
+        # result.csv holds every row up to the last communication point, each one whole.
+        assert _whole_rows(out / "result.csv", PAPER_COLUMNS) == outcome["rows"]
+        assert read_csv(out / "result.csv").time[-1] == outcome["last_time"]
+        assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
+        assert not any(scratch.iterdir()), "the extracted FMUs were left in the temporary folder"
+
+
+def test_sigterm_stops_reproduce_keeping_the_runs_done(tmp_path, fmu_dir):
+    out = tmp_path / "out"
+    process = subprocess.Popen(_command("reproduce", str(PAPER), "--stop", "30", *_run_options(fmu_dir, out)),
+                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    partial = out / ".controller1_result.csv.partial"
+    _wait_for(lambda: partial.exists() and partial.stat().st_size > 50_000 or process.poll() is not None)
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 143, stderr
+    assert stderr.splitlines()[-1].startswith("controller 1: interrupted by SIGTERM at t = ") and "Traceback" not in stderr
+    outcome = json.loads((out / "controller1_run.json").read_text())["outcome"]
+    assert outcome["status"] == "interrupted"
+    assert _whole_rows(out / "controller1_result.csv", PAPER_COLUMNS) == outcome["rows"]
+    assert not (out / "table1.csv").exists() and not (out / "controller2_result.csv").exists()
+
+
+SLOW_SWEEP = f"""
+[sweep]
+scenario = {str(PAPER)!r}
+[set]
+"simulation.stop_time" = 2.0
+[grid]
+"controller.variant" = [1, 2, 3, 4, 1, 2, 3, 4]
+"""
+
+
+def test_sigint_stops_a_sweep_keeping_every_finished_run(tmp_path, fmu_dir):
+    sweep = tmp_path / "slow.toml"
+    sweep.write_text(SLOW_SWEEP)
+    out = tmp_path / "out"
+    process = subprocess.Popen(_command("sweep", str(sweep), "--workers", "2", "--save-results",
+                                        *_run_options(fmu_dir, out)),
+                               cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    _wait_for(lambda: any((out / "runs").glob("run_*/result.csv")) or process.poll() is not None, timeout=300)
+    os.killpg(process.pid, signal.SIGINT)                      # Ctrl-C: the workers get it too
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert stderr.splitlines() == [line for line in stderr.splitlines() if line.startswith("slow: interrupted by "
+                                                                                           "SIGINT; runs.csv holds")]
+    with (out / "runs.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert 1 <= len(rows) < 8 and all(row["outcome"] == "ok" for row in rows)
+    assert {f"run_{row['run']}" for row in rows} <= {path.name for path in (out / "runs").iterdir()}
+    _wait_for(lambda: not _session_processes(process.pid), timeout=30)   # no worker left behind
+
+
+def _session_processes(session: int) -> list[int]:
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if os.getsid(int(entry.name)) == session:
+                    found.append(int(entry.name))
+            except (ProcessLookupError, PermissionError):
+                pass
+    return found
+
+
+# ----- exceptions in every kind of FMU callback ------------------------------------------------
+TRAJECTORY_OVERFLOW = {"angular_frequency[1]": 1e295, "phase[1]": 1.7976931348623157e308}
+#: case -> (FMU, parameters, what the FMU logs with status error)
+CALLBACK_CASES = {
+    "getReal of an unknown value reference": ("TwoLinkArm.fmu", {}, "fmi2GetReal of value reference(s) 99999 failed: KeyError"),
+    "getInteger of a Real": ("TwoLinkArm.fmu", {}, "fmi2GetInteger of value reference(s) 20 failed: TypeError"),
+    "getBoolean of a Real": ("TwoLinkArm.fmu", {}, "fmi2GetBoolean of value reference(s) 20 failed: TypeError"),
+    "getString of a Real": ("TwoLinkArm.fmu", {}, "fmi2GetString of value reference(s) 20 failed: TypeError"),
+    "setReal of an unknown value reference": ("TwoLinkArm.fmu", {}, "fmi2SetReal of value reference(s) 99999 failed"),
+    "setInteger of a Real": ("TwoLinkArm.fmu", {}, "fmi2SetInteger of value reference(s) 18 failed: TypeError"),
+    "setBoolean of a Real": ("TwoLinkArm.fmu", {}, "fmi2SetBoolean of value reference(s) 18 failed: TypeError"),
+    "setString of a Real": ("TwoLinkArm.fmu", {}, "fmi2SetString of value reference(s) 18 failed: TypeError"),
+    "getReal of outputs whose model raises": ("SineTrajectory.fmu", TRAJECTORY_OVERFLOW,
+                                              "failed: ValueError: math domain error (sine.py"),
+    "state: not JSON": ("TwoLinkArm.fmu", {}, "could not restore the FMU state: the serialized state is not readable"),
+    "state: a list": ("TwoLinkArm.fmu", {}, "could not restore the FMU state: the state is a list, not a dict"),
+    "state: a key missing": ("TwoLinkArm.fmu", {}, "could not restore the FMU state: the state has the keys"),
+    "state: a parameter that is a string": ("TwoLinkArm.fmu", {}, "= 'fast' is not a number"),
+    "state: history one sample short": ("FoNftsmController.fmu", {}, "state.law.fractional.history must be a list of"),
+    "state: inputs of the wrong type": ("FoNftsmController.fmu", {}, "state.inputs.q must be a list of 2 items"),
+}
+
+
+def _probe(fmu_dir: Path, case: str) -> subprocess.CompletedProcess:
+    fmu, parameters, _ = CALLBACK_CASES[case]
+    return subprocess.run([sys.executable, str(PROBE), str(fmu_dir / fmu), case, json.dumps(parameters)],
+                          cwd=ROOT / "tests", capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.repeated
+@pytest.mark.parametrize("case", CALLBACK_CASES)
+def test_exception_in_a_callback_is_contained_and_logged_in_fresh_processes(fmu_dir, case):
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        outcomes = list(pool.map(lambda _: _probe(fmu_dir, case), range(REPEATS)))
+    for completed in outcomes:
+        assert completed.returncode == 0, f"probe ended with {completed.returncode}: {completed.stderr[-2000:]}"
+        report = json.loads(completed.stdout)
+        # The call returns OK (pythonfmu can report nothing else without its fatal path), the cause is
+        # logged with status error (3), and the instance refuses every later step (fmi2Discard, 2).
+        assert report["call"] == "ok" and report["step"] == 2 and report["terminate"] == "ok", report
+        errors = [text for status, text in report["messages"] if status == 3]
+        assert any(CALLBACK_CASES[case][2] in text for text in errors), errors
+        assert "step at t = 0.001 refused: an earlier error stopped this instance" in errors[-1]
+
+
+def _overflowing_trajectory(tmp_path: Path) -> Path:
+    # sin(w t + phase) with phase the largest double: w t = 1e292 at t = 0.001 s pushes the angle to
+    # inf and math.sin raises, inside the getReal that reads the outputs after the first step.
+    path = tmp_path / "overflow.toml"
+    path.write_text('[simulation]\nstop_time = 0.01\nstep_size = 0.001\n[instances.trajectory]\n'
+                    'fmu = "SineTrajectory.fmu"\n[instances.trajectory.parameters]\n'
+                    + "".join(f'"{key}" = {value!r}\n' for key, value in TRAJECTORY_OVERFLOW.items()))
+    return path
+
+
+@pytest.mark.repeated
+def test_getter_exception_during_a_run_stops_it_naming_the_call_in_fresh_processes(tmp_path, fmu_dir):
+    scenario = _overflowing_trajectory(tmp_path)
+
+    def run(index: int) -> subprocess.CompletedProcess:
+        return subprocess.run(_command("run", str(scenario), *_run_options(fmu_dir, tmp_path / str(index))),
+                              cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        runs = list(pool.map(run, range(REPEATS)))
+    for index, completed in enumerate(runs):
+        assert completed.returncode == 1, f"exit {completed.returncode} (negative: a signal): {completed.stderr}"
+        assert ("error: FMU 'trajectory' (SineTrajectory.fmu) failed in the value exchange after doStep at t = 0 s: "
+                "fmi2GetReal of value reference(s) 8, 9, 10, 11, 12, 13 failed: ValueError: math domain error") \
+            in completed.stderr
+        # The row of t = 0.001 s could not be read: result.csv ends at t = 0.
+        assert read_csv(tmp_path / str(index) / "result.csv").rows == 1
+
+
+# ----- sweeps whose runs crash their workers ---------------------------------------------------
+@pytest.fixture(scope="module")
+def crasher_fmu(tmp_path_factory, fmu_dir) -> Path:
+    from pythonfmu.builder import FmuBuilder
+
+    FmuBuilder.build_FMU(CRASHER, dest=fmu_dir)
+    return fmu_dir / "ArmcosimTestCrasher.fmu"
+
+
+def _crasher_scenario(directory: Path) -> Path:
+    text = PAPER.read_text()
+    order = 'order = ["controller", "plant", "trajectory"]'
+    assert order in text and "[connections]" in text
+    text = text.replace(order, 'order = ["controller", "plant", "trajectory", "crasher"]').replace(
+        "[connections]", '[instances.crasher]\nfmu = "ArmcosimTestCrasher.fmu"\n\n[connections]', 1)
+    path = directory / "paper_crasher.toml"
+    path.write_text(text)
+    return path
+
+
+def test_crashing_runs_never_fail_other_runs_of_a_sweep(tmp_path, fmu_dir, crasher_fmu):
+    # Modes (tests/crasher): 1 SIGSEGV in doStep at t = 0.1 s, 3 an exception escaping getReal there.
+    _crasher_scenario(tmp_path)
+    sweep = tmp_path / "crashing.toml"
+    sweep.write_text('[sweep]\nscenario = "paper_crasher.toml"\n[set]\n"simulation.stop_time" = 0.3\n'
+                     '[grid]\n"crasher.mode" = [0, 1, 0, 3]\n')
+    out = tmp_path / "out"
+    completed = subprocess.run(_command("sweep", str(sweep), "--workers", "2", *_run_options(fmu_dir, out)),
+                               cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert completed.returncode == 1, completed.stderr          # some runs failed: the exit code says so
+    assert "Traceback" not in completed.stderr
+    with (out / "runs.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert [row["outcome"] for row in rows] == ["ok", "failed", "ok", "failed"]
+    assert rows[1]["error"].startswith("its worker process died while running it, also when retried on a fresh worker")
+    assert "RuntimeError('getReal fails on purpose')" in rows[3]["error"] and "FMU 'crasher'" in rows[3]["error"]
+    # The good runs are the same scenario: bit-identical metrics, whichever worker and neighbours they had.
+    metrics = [{key: value for key, value in row.items() if "[" in key and key != "crasher.mode"} for row in rows]
+    assert metrics[0] == metrics[2] and math.isfinite(float(metrics[0]["rmse[1]"]))
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_missing_or_lost_scheduler_ends_the_sweep_with_runs_csv_kept(tmp_path, fmu_dir):
+    sweep = tmp_path / "slow.toml"
+    sweep.write_text(SLOW_SWEEP)
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    missing = subprocess.run(_command("sweep", str(sweep), "--scheduler", address,
+                                      *_run_options(fmu_dir, tmp_path / "missing")),
+                             cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert missing.returncode == 2
+    assert missing.stderr.startswith(f"error: --scheduler {address}: no Dask scheduler answered within 10 s")
+    dask = [sys.executable, "-m", "distributed.cli"]
+    scheduler = subprocess.Popen([*dask[:2], "distributed.cli.dask_scheduler", "--port", address.rsplit(":", 1)[1],
+                                  "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen([*dask[:2], "distributed.cli.dask_worker", address, "--nthreads", "1",
+                               "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    out = tmp_path / "out"
+    try:
+        sweep_process = subprocess.Popen(_command("sweep", str(sweep), "--scheduler", address, "--save-results",
+                                                  *_run_options(fmu_dir, out)),
+                                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        _wait_for(lambda: any((out / "runs").glob("run_*/result.csv")) or sweep_process.poll() is not None,
+                  timeout=300)
+        scheduler.kill()
+        _, stderr = sweep_process.communicate(timeout=120)
+    finally:
+        for process in (scheduler, worker):
+            process.kill()
+            process.wait()
+    assert sweep_process.returncode == 1, stderr
+    assert stderr.startswith("error: slow: the Dask scheduler was lost") and "runs.csv holds the " in stderr
+    with (out / "runs.csv").open() as handle:
+        assert 1 <= len(list(csv.DictReader(handle))) < 8
+
+
+# ----- the output folder --------------------------------------------------------------------
+def _limit_file_size() -> None:
+    resource.setrlimit(resource.RLIMIT_FSIZE, (1_000_000, resource.RLIM_INFINITY))
+
+
+def test_a_write_that_fails_mid_run_keeps_whole_rows_and_says_so(tmp_path, fmu_dir):
+    # A file-size limit of 1 MB stands for a full disk: the write fails with an OSError mid-run.
+    out = tmp_path / "out"
+    completed = subprocess.run(_command("run", str(PAPER), *_run_options(fmu_dir, out)), cwd=ROOT,
+                               capture_output=True, text=True, timeout=120, preexec_fn=_limit_file_size)
+    assert completed.returncode == 1, completed.stderr
+    assert "error: writing the results failed at t = " in completed.stderr and "File too large" in completed.stderr
+    outcome = json.loads((out / "run.json").read_text())["outcome"]
+    assert outcome["status"] == "partial" and outcome["failed_in"] == "output"
+    assert _whole_rows(out / "result.csv", PAPER_COLUMNS) == outcome["rows"] > 0
+    assert not (out / ".result.csv.partial").exists()
