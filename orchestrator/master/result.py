@@ -50,12 +50,6 @@ class Result:
     ended_by: str | None = None   # set when an FMU ended the run early: "terminated by FMU 'x' at t = ..."
 
     @classmethod
-    def preallocate(cls, names: list[str], time: np.ndarray, text_names: frozenset[str] = frozenset(),
-                    texts: list[str] | None = None) -> "Result":
-        return cls(names=list(names), time=time, values=np.full((len(time), len(names)), np.nan), rows=0,
-                   text_names=frozenset(text_names), texts=texts if texts is not None else [])
-
-    @classmethod
     def empty(cls, names: list[str], capacity: int, text_names: frozenset[str] = frozenset()) -> "Result":
         """Room for `capacity` rows, filled by write() (the sink interface); untouched memory stays unused."""
         return cls(names=list(names), time=np.empty(capacity), values=np.empty((capacity, len(names))), rows=0,
