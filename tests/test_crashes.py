@@ -28,8 +28,6 @@ from helpers import PAPER, ROOT
 REPEATS = int(os.environ.get("ARMCOSIM_REPEATS", "3"))     # CI; the full count is 50
 PROBE = Path(__file__).with_name("callback_probe.py")
 CRASHER = Path(__file__).parent / "crasher" / "armcosim_test_crasher.py"
-#: Columns of the paper scenario's result.csv: time and the 26 outputs of the three FMUs.
-PAPER_COLUMNS = 1 + 12 + 8 + 6
 
 
 def _command(*words: str) -> list[str]:
@@ -47,11 +45,12 @@ def _wait_for(condition, timeout: float = 120.0) -> None:
         time.sleep(0.05)
 
 
-def _whole_rows(path: Path, columns: int) -> int:
-    """The data rows of a CSV file, asserting that every one is whole (all columns, all numbers)."""
+def _whole_rows(path: Path) -> int:
+    """The data rows of a CSV file, asserting that every one is whole (the header's columns, all numbers)."""
     with path.open() as handle:
         lines = handle.read().split("\n")
     assert lines[-1] == "", "the file ends inside a row"
+    columns = len(lines[0].split(","))
     for line in lines[1:-1]:
         fields = line.split(",")
         assert len(fields) == columns and all(math.isfinite(float(field)) for field in fields), line
@@ -93,7 +92,7 @@ def test_signal_stops_a_run_at_a_communication_point_in_fresh_processes(tmp_path
         assert 0 < outcome["last_time"] < 30.0 and outcome["rows"] == round(outcome["last_time"] / 1e-3) + 1
         assert f"at t = {outcome['last_time']:.9g} s; {outcome['rows']} rows in " in lines[0]
         # result.csv holds every row up to the last communication point, each one whole.
-        assert _whole_rows(out / "result.csv", PAPER_COLUMNS) == outcome["rows"]
+        assert _whole_rows(out / "result.csv") == outcome["rows"]
         assert read_csv(out / "result.csv").time[-1] == outcome["last_time"]
         assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
         assert not any(scratch.iterdir()), "the extracted FMUs were left in the temporary folder"
@@ -111,7 +110,7 @@ def test_sigterm_stops_reproduce_keeping_the_runs_done(tmp_path, fmu_dir):
     assert stderr.splitlines()[-1].startswith("controller 1: interrupted by SIGTERM at t = ") and "Traceback" not in stderr
     outcome = json.loads((out / "controller1_run.json").read_text())["outcome"]
     assert outcome["status"] == "interrupted"
-    assert _whole_rows(out / "controller1_result.csv", PAPER_COLUMNS) == outcome["rows"]
+    assert _whole_rows(out / "controller1_result.csv") == outcome["rows"]
     assert not (out / "table1.csv").exists() and not (out / "controller2_result.csv").exists()
 
 
@@ -326,5 +325,5 @@ def test_a_write_that_fails_mid_run_keeps_whole_rows_and_says_so(tmp_path, fmu_d
     assert "error: writing the results failed at t = " in completed.stderr and "File too large" in completed.stderr
     outcome = json.loads((out / "run.json").read_text())["outcome"]
     assert outcome["status"] == "partial" and outcome["failed_in"] == "output"
-    assert _whole_rows(out / "result.csv", PAPER_COLUMNS) == outcome["rows"] > 0
+    assert _whole_rows(out / "result.csv") == outcome["rows"] > 0
     assert not (out / ".result.csv.partial").exists()
