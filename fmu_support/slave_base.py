@@ -472,9 +472,14 @@ def _declared_bound(bound: float, is_open: bool, inward: float, integer: bool) -
 
 
 def _shape_problem(value, template, where: str) -> str | None:
-    """Why `value` does not have the shape of `template` (JSON types), or None. A number stands for
-    any number (an integer template for an integer), lists keep their length, and None stands for
-    None or a number; a table may also be None (a part not built yet, e.g. before initialisation)."""
+    """Why `value` does not have the shape of `template` (JSON types), or None.
+
+    A table keeps its keys; a list of numbers (a vector: inputs, gains) keeps its length; any other
+    list (a history that grows, say) may have any length, each item shaped as the template's first;
+    a number stands for any number (an integer template for an integer); None stands for anything
+    (a part not built yet, e.g. before the first sample)."""
+    if template is None:
+        return None
     if isinstance(template, dict):
         if value is None:
             return None
@@ -486,23 +491,27 @@ def _shape_problem(value, template, where: str) -> str | None:
                 return problem
         return None
     if isinstance(template, list):
-        if not isinstance(value, list) or len(value) != len(template):
-            return f"{where} must be a list of {len(template)} items"
-        for index, (item, expected) in enumerate(zip(value, template)):
-            problem = _shape_problem(item, expected, f"{where}[{index}]")
+        if not isinstance(value, list):
+            return f"{where} must be a list"
+        vector = bool(template) and all(_is_number(item) for item in template)
+        if vector and len(value) != len(template):
+            return f"{where} must be a list of {len(template)} numbers"
+        for index, item in enumerate(value if template else []):
+            problem = _shape_problem(item, template[index] if vector else template[0], f"{where}[{index}]")
             if problem:
                 return problem
         return None
-    if isinstance(template, bool) or isinstance(template, str):
+    if isinstance(template, (bool, str)):
         return None if type(value) is type(template) else f"{where} = {value!r} must be a {type(template).__name__}"
-    number = isinstance(value, (int, float)) and not isinstance(value, bool)
     if isinstance(template, int):
-        return None if number and isinstance(value, int) else f"{where} = {value!r} must be an integer"
+        return None if _is_number(value) and isinstance(value, int) else f"{where} = {value!r} must be an integer"
     if isinstance(template, float):
-        return None if number else f"{where} = {value!r} must be a number"
-    if template is None:
-        return None if value is None or number else f"{where} = {value!r} must be a number or null"
+        return None if _is_number(value) else f"{where} = {value!r} must be a number"
     return f"{where}: unexpected {type(template).__name__} in the slave's own state"
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def exception_text() -> str:

@@ -35,8 +35,8 @@ def _state_with(fmu: FMU2Slave, change) -> int:
     fmu.setFMUstate(fmu.deSerializeFMUstate(json.dumps(data).encode()))
 
 
-def _shorten_history(data: dict) -> None:
-    data["state"]["law"]["fractional"]["history"] = data["state"]["law"]["fractional"]["history"][:-1]
+def _gains_as_a_table(data: dict) -> None:
+    data["state"]["law"]["k1_hat"] = {"joint 1": 1.0}
 
 
 def _first_real(variables: dict, causality: str) -> int:
@@ -59,7 +59,8 @@ CASES = {
     "state: a key missing": lambda fmu, v: _state_with(fmu, lambda d: d.pop("start_time")),
     "state: a parameter that is a string": lambda fmu, v: _state_with(
         fmu, lambda d: d["parameters"].update({next(iter(d["parameters"])): "fast"})),
-    "state: history one sample short": lambda fmu, v: _state_with(fmu, _shorten_history),
+    "state: adaptive gains as a table": lambda fmu, v: _state_with(fmu, _gains_as_a_table),
+    "state: torque of the wrong length": lambda fmu, v: _state_with(fmu, lambda d: d["state"].update(tau=[0.0])),
     "state: inputs of the wrong type": lambda fmu, v: _state_with(
         fmu, lambda d: d["state"].update(inputs={key: "x" for key in d["state"]["inputs"]})),
 }

@@ -175,8 +175,9 @@ CALLBACK_CASES = {
     "state: a list": ("TwoLinkArm.fmu", {}, "could not restore the FMU state: the state is a list, not a dict"),
     "state: a key missing": ("TwoLinkArm.fmu", {}, "could not restore the FMU state: the state has the keys"),
     "state: a parameter that is a string": ("TwoLinkArm.fmu", {}, "= 'fast' is not a number"),
-    "state: history one sample short": ("FoNftsmController.fmu", {}, "state.law.fractional.history must be a list of"),
-    "state: inputs of the wrong type": ("FoNftsmController.fmu", {}, "state.inputs.q must be a list of 2 items"),
+    "state: adaptive gains as a table": ("FoNftsmController.fmu", {}, "state.law.k1_hat must be a list"),
+    "state: torque of the wrong length": ("TwoLinkArm.fmu", {}, "state.tau must be a list of 2 numbers"),
+    "state: inputs of the wrong type": ("FoNftsmController.fmu", {}, "state.inputs.q must be a list"),
 }
 
 
@@ -266,7 +267,10 @@ def test_crashing_runs_never_fail_other_runs_of_a_sweep(tmp_path, fmu_dir, crash
         rows = list(csv.DictReader(handle))
     assert [row["outcome"] for row in rows] == ["ok", "failed", "ok", "failed"]
     assert rows[1]["error"].startswith("its worker process died while running it, also when retried on a fresh worker")
-    assert "RuntimeError('getReal fails on purpose')" in rows[3]["error"] and "FMU 'crasher'" in rows[3]["error"]
+    # pythonfmu's fatal path corrupts the heap: the run fails with the FMU's message, or its worker dies
+    # (then twice, on a fresh worker too); either way it is recorded with its own cause.
+    assert ("RuntimeError('getReal fails on purpose')" in rows[3]["error"] and "FMU 'crasher'" in rows[3]["error"]) \
+        or rows[3]["error"].startswith("its worker process died while running it, also when retried")
     # The good runs are the same scenario: bit-identical metrics, whichever worker and neighbours they had.
     metrics = [{key: value for key, value in row.items() if "[" in key and key != "crasher.mode"} for row in rows]
     assert metrics[0] == metrics[2] and math.isfinite(float(metrics[0]["rmse[1]"]))
