@@ -88,18 +88,22 @@ class RunResult:
 
     def write(self, folder: Path | str | None = None, format: str = "csv") -> Path:
         """Write result.csv (or result.mat) and, for a run, run.json into `folder` (default:
-        results/<run name>/), replacing a previous run's files there; returns the result file."""
+        results/<run name>/), replacing a previous run's files there; returns the result file.
+        The folder is checked, locked and cleared as `armcosim run` does it (OutputFolder)."""
         from armcosim.interop.result_files import result_file_name, write_result
-        from armcosim.locations import RESULTS_DIR, clear_run_folder
+        from armcosim.locations import RESULTS_DIR
+        from armcosim.master.output_folder import OutputFolder
+        from armcosim.master.result import csv_size
         from armcosim.master.run_record import run_record, write_run_record
 
         folder = Path(folder) if folder is not None else RESULTS_DIR / (self.run_name or "result")
         name = result_file_name(format)
-        clear_run_folder(folder)
-        path = write_result(self.result, folder / name)
-        if self.scenario is not None:
-            write_run_record(folder / "run.json", run_record(self.scenario, self.parameters_used, self.result,
-                                                             None, name))
+        with OutputFolder(folder, csv_size(self.result.rows, len(self.result.names)), (name, "run.json"),
+                          option="folder") as claimed:
+            path = write_result(self.result, claimed.claim(name))
+            if self.scenario is not None:
+                write_run_record(claimed.claim("run.json"), run_record(self.scenario, self.parameters_used,
+                                                                       self.result, None, name))
         return path
 
     def plot(self, signals: Iterable[str] | None = None, file: Path | str | None = None):

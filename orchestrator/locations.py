@@ -15,10 +15,12 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import shutil
 import sys
 import tomllib
 from importlib import resources
 from pathlib import Path
+from typing import Iterable
 
 from armcosim import __version__
 from armcosim.master.names import did_you_mean
@@ -137,17 +139,45 @@ RUN_FILES = ("result.csv", "result.mat", "run.json")
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
-def clear_run_folder(folder: Path) -> list[Path]:
-    """Remove a previous run's files from `folder` (results, run.json, and, when run.json says the
-    folder is an armcosim run's, its figures: PNG, PDF, SVG), so that it never mixes two runs; other
-    files stay."""
+def clear_run_folder(folder: Path, names: Iterable[str] = ()) -> list[Path]:
+    """Remove a previous run's files from `folder`, so that it never mixes two runs; other files stay.
+
+    Removed: the result files and run.json (RUN_FILES), the figures (PNG, PDF, SVG) when run.json says
+    the folder is an armcosim run's, and the files (or folders, named with a trailing /) in `names`:
+    those a run listed in its lock file's manifest and those the next one writes
+    (armcosim.master.output_folder.OutputFolder calls this while it holds the folder's lock). The
+    hidden partial files of a write-then-rename go with them. Returns what was removed."""
+    from armcosim.master.result import partial_path
+
     folder = Path(folder)
     if not folder.is_dir():
         return []
     removed = []
-    ours = (folder / "run.json").is_file() and '"armcosim run record' in (folder / "run.json").read_text()[:200]
+    record = folder / "run.json"
+    try:
+        ours = record.is_file() and '"armcosim run record' in record.read_text(errors="replace")[:200]
+    except OSError:
+        ours = False
     for path in sorted(folder.iterdir()):
         if path.is_file() and (path.name in RUN_FILES or (ours and path.suffix in FIGURE_SUFFIXES)):
             path.unlink()
             removed.append(path)
+    root = folder.resolve()
+    for name in dict.fromkeys(name for name in names if isinstance(name, str)):
+        target = (folder / name.rstrip("/")).resolve()
+        if root not in target.parents:                  # a manifest never reaches outside
+            continue
+        if name.endswith("/"):
+            if target.is_dir():
+                shutil.rmtree(target, ignore_errors=True)
+                removed.append(folder / name.rstrip("/"))
+            continue
+        for path in (target, partial_path(target)):
+            if path.is_file() or path.is_symlink():
+                path.unlink(missing_ok=True)
+                if path == target:
+                    removed.append(folder / name)
+    for path in sorted(folder.glob(".*.partial")):      # a killed run's hidden files
+        if path.is_file():
+            path.unlink(missing_ok=True)
     return removed

@@ -53,7 +53,7 @@ def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_d
     out = tmp_path / "out"
     code = main(["sweep", str(_write(tmp_path, SWEEP)), "--fmu-dir", str(fmu_dir), "--out", str(out),
                  "--workers", "2", "--save-results", "--no-progress"])
-    assert code == 0
+    assert code == 1                 # four runs failed (by design, below): the exit code says so
     printed = capsys.readouterr()
     # The summary per controller: 4 runs each, 2 of them failed; 1.2 s runs have no RMSE after 2 s.
     table = {line.split()[0]: line.split()[1:] for line in printed.out.splitlines() if line.split()[:1] in (["1"], ["4"])}

@@ -53,76 +53,128 @@ def command_scenarios(args: argparse.Namespace) -> int:
 
 
 def command_run(args: argparse.Namespace) -> int:
-    from armcosim.interop.result_files import check_format_available, result_file_name
-    from armcosim.locations import RESULTS_DIR, clear_run_folder, run_name
+    from armcosim.interop.result_files import MatWriter, check_format_available, result_file_name
+    from armcosim.locations import RESULTS_DIR, run_name
     from armcosim.master.cosimulation import Master
+    from armcosim.master.output_folder import OutputFolder
+    from armcosim.master.result import csv_size
     from armcosim.study.figure_process import FigureProcess
+    from armcosim.study.figures import FIGURE_FILES
 
     check_band(args.band)
     check_format_available(args.format)
     scenario = prepare_scenario(args)
     out_dir = args.out or RESULTS_DIR / run_name(scenario.name, overrides(args))
-    result_path = out_dir / result_file_name(args.format)
     master = Master(scenario)                 # every check against the FMUs, before the folder is touched
-    stale = clear_run_folder(out_dir)
-    if stale:
-        print(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in stale)})", file=sys.stderr)
-    figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
-    try:
-        return _run_and_report(args, scenario, master, out_dir, result_path, figures)
-    finally:
-        figures.close()
+    name = result_file_name(args.format)
+    rows = len(range(0, scenario.step_count + 1, scenario.output_every))
+    # The folder is checked (writable, room for the rows, not a file), locked and cleared of the
+    # previous run's files before the first step; the lock is held until the command ends.
+    with OutputFolder(out_dir, csv_size(rows, len(master.record_names)), (name, "run.json", *FIGURE_FILES)) as folder:
+        if folder.removed:
+            print(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in folder.removed)})",
+                  file=sys.stderr)
+        result_path = folder.claim(name)
+        if args.format == "mat":          # a MAT file cannot be appended to: its rows wait in memory
+            writer = MatWriter(result_path, master.memory_result())
+        else:
+            from armcosim.master.result import ResultWriter
+            writer = ResultWriter(result_path, master.record_names, master.text_names)
+        figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
+        try:
+            return _run_and_report(args, scenario, master, folder, writer, figures)
+        finally:
+            figures.close()
 
 
-def _run_and_report(args: argparse.Namespace, scenario, master, out_dir: Path, result_path: Path, figures) -> int:
-    """Run, write the result file and run.json, print the table; the figures come from `figures`."""
-    from armcosim.interop.result_files import write_result
-    from armcosim.master.cosimulation import CoSimulationError
+def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, figures) -> int:
+    """Run with the rows streaming into `writer`, the tracking metrics and the figures' sample; write
+    run.json, print the table; the figures come from `figures` (another process)."""
+    from armcosim.master.cosimulation import CoSimulationError, RunInterrupted
+    from armcosim.master.interrupt import exit_code, requested, signal_name
     from armcosim.master.progress import run_with_progress
-    from armcosim.master.run_record import run_record, write_run_record
-    from armcosim.study.metrics import joint_metrics, metrics_table
+    from armcosim.master.run_record import record_and_say, run_record
+    from armcosim.study.figures import FIGURE_FILES, PlotSample
+    from armcosim.study.metrics import MetricsAccumulator, metrics_table
 
-    try:
-        result = run_with_progress(master, args.progress, scenario.name)
-    except CoSimulationError as error:
-        # Keep what was computed: the result file up to the last good communication point, and
-        # run.json saying it is partial, why, and with what inputs and software.
-        rows = error.result.rows
-        kept = f"partial results ({rows} rows, up to t = {error.result.times[-1]:.9g} s) in " \
-               f"{write_result(error.result, result_path)}" if rows else "no results recorded"
-        record = write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(),
-                                                                   error.result, error, result_path.name))
-        print(f"error: {error}\n{kept}; run record in {record}", file=sys.stderr)
-        # An FMU that refused its parameters at initialisation is bad input, refused before any step.
-        return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
-    no_table, metrics, joints = None, None, ()
+    out_dir, names = folder.path, master.record_names
+    result_name = writer.path.name
+    sample = PlotSample(names, len(range(0, scenario.step_count + 1, scenario.output_every)))
+    metrics: MetricsAccumulator | None = None
+    joints: tuple = ()
     if not scenario.tracking:
         no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
     else:
         joints = tracked_joints(scenario)
         try:
-            metrics = joint_metrics(result, band=args.band, joints=joints)
-        except (KeyError, ValueError) as missing:  # ValueError: a sampled_error that is no sample of the error
+            metrics = MetricsAccumulator(names, band=args.band, joints=joints)
+        except KeyError as missing:
             no_table = f"{missing.args[0]}"
+    sinks = [writer, sample] + ([metrics] if metrics is not None else [])
+    try:
+        summary = run_with_progress(master, args.progress, scenario.name, sinks)
+    except CoSimulationError as error:
+        # Keep what was computed: the result file up to the last good communication point (whole
+        # rows), and run.json saying it is partial or interrupted, why, and with what inputs and software.
+        kept = writer.abort()
+        _, record = record_and_say(folder.claim("run.json"), run_record(
+            scenario, master.parameters_used(), error.result, error, result_name))
+        if isinstance(error, RunInterrupted):
+            kept_text = f"{error.result.rows} rows in {kept}" if kept else "no results recorded"
+            print(f"{scenario.name}: {error}; {kept_text}; {record}", file=sys.stderr)
+            return exit_code(error.signal)
+        rows_kept = f"partial results ({error.result.rows} rows, up to t = {error.result.last_time:.9g} s) in " \
+                    f"{kept}" if kept else "no results recorded"
+        print(f"error: {error}\n{rows_kept}; {record}", file=sys.stderr)
+        # An FMU that refused its parameters at initialisation is bad input, refused before any step.
+        return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
+    except BaseException:
+        writer.discard()
+        raise
+    table = None
     if metrics is not None:
-        figures.draw(result, out_dir, joints=joints)      # drawn there while the result file is written here
-    path = write_result(result, result_path)
-    write_run_record(out_dir / "run.json", run_record(scenario, master.parameters_used(), result, None,
-                                                      result_path.name))
+        try:
+            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
+        except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
+            no_table = f"{problem.args[0]}"
+    drawing = table is not None and requested() is None
+    if drawing:
+        for name in FIGURE_FILES:
+            folder.claim(name)
+        figures.draw(sample.result, out_dir, joints=sample.joints(joints))   # drawn there while the file closes here
+    try:
+        path = writer.close()
+    except OSError as error:
+        _, record = record_and_say(folder.claim("run.json"), run_record(
+            scenario, master.parameters_used(), summary, error, result_name))
+        print(f"error: writing {writer.path} failed: {error.strerror or error}; {record}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    written, record = record_and_say(folder.claim("run.json"), run_record(
+        scenario, master.parameters_used(), summary, None, result_name))
+    if not written:
+        print(f"error: {record} (results complete in {path})", file=sys.stderr)
+        return EXIT_RUN_FAILED
     every = f", a row every {scenario.output_interval:g} s" if scenario.output_interval else ""
     print(f"{scenario.name}: {scenario.step_count} steps of {scenario.step_size:g} s, {scenario.algorithm}"
           f"{every}; results in {path}")
-    if result.terminated:
-        print(f"{result.ended_by}: {result.rows} rows, up to t = {result.times[-1]:.9g} s")
-    if metrics is None:
+    if summary.terminated:
+        print(f"{summary.ended_by}: {summary.rows} rows, up to t = {summary.last_time:.9g} s")
+    if table is None:
         print(f"no tracking table: {no_table}")
         return 0
-    print(metrics_table(metrics, scenario.stop_time, args.band))
+    print(table)
+    if not drawing:
+        print(f"interrupted by {signal_name(requested())} after the run: figures not drawn", file=sys.stderr)
+        return exit_code(requested())
     try:
         drawn = figures.wait()
     except KeyError as missing:        # the figures draw the reference, measurement, torque and observer
         print(f"no figures: {missing.args[0]}")
         drawn = []
+    except (OSError, RuntimeError) as error:      # RuntimeError: the figure process's own failure
+        print(f"error: writing the figures into {out_dir} failed: {getattr(error, 'strerror', None) or error}",
+              file=sys.stderr)
+        return EXIT_RUN_FAILED
     for figure in drawn:
         print(f"figure: {figure}")
     return 0
@@ -174,16 +226,25 @@ def main(argv: list[str] | None = None) -> int:
     from armcosim.build.native import NativeBuildError
     from armcosim.master.scenario import ScenarioError
 
+    from armcosim.master.interrupt import exit_code, requested, signal_name, stop_on_signals
+
     logging.basicConfig(format="%(message)s", level=logging.WARNING, stream=sys.stderr)
     parser = build_parser()
     args, extras = parser.parse_known_args(argv)
     if extras:
         parser.error(unrecognized_message(parser, args.command, extras))
-    try:
-        return args.handler(args)
-    except (ScenarioError, NativeBuildError) as error:
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    # From here on SIGINT and SIGTERM only ask to stop: the commands stop at the next communication
+    # point or between their steps, keep what is done, and exit with 130 or 143.
+    with stop_on_signals():
+        try:
+            code = args.handler(args)
+        except (ScenarioError, NativeBuildError) as error:
+            print(f"error: {error}", file=sys.stderr)
+            code = EXIT_BAD_INPUT
+        if requested() is not None and code == 0:
+            print(f"interrupted by {signal_name(requested())}", file=sys.stderr)
+            code = exit_code(requested())
+        return code
 
 
 def console_main() -> None:

@@ -5,6 +5,8 @@
 - MAT (`--format mat`, needs scipy): a MATLAB 5 file, compressed, holding `time` (N x 1), `values`
   (N x M, one column per signal) and `names` (a cell array of the M names). MATLAB, Octave and
   scipy.io.loadmat read it; a third of the CSV's size (2.0 MB against 6.2 MB for the paper's 10 s).
+  Unlike result.csv, which streams to disk as the run goes, a MAT file is written from memory at
+  the end of the run (MatWriter).
 Reading accepts a file or a run folder (results/paper/ -> its result.csv or result.mat). A CSV's
 time column is the one named time (any case), else the first; names may be quoted ("plant.q[1]");
 True/False cells read as 1/0.
@@ -12,11 +14,12 @@ True/False cells read as 1/0.
 from __future__ import annotations
 
 import csv
+import os
 from pathlib import Path
 
 import numpy as np
 
-from armcosim.master.result import Result, read_csv
+from armcosim.master.result import Result, partial_path, read_csv
 from armcosim.master.scenario import ScenarioError
 
 FORMATS = ("csv", "mat")
@@ -45,22 +48,77 @@ def check_format_available(format: str) -> None:
 
 
 def write_result(result: Result, path: Path | str) -> Path:
-    """Write the recorded rows as CSV or MAT, chosen by the file's suffix."""
+    """Write the recorded rows as CSV or MAT, chosen by the file's suffix; either is written whole
+    under a hidden name, then renamed."""
     path = Path(path)
     if path.suffix == ".mat":
-        check_format_available("mat")
-        if result.text_names:          # MAT's values matrix holds numbers: a String column would be its codes
-            raise ScenarioError(f"{path}: String signals ({', '.join(sorted(result.text_names))}) cannot go into "
-                                "the MAT file's number matrix; record them in CSV (--format csv)")
-        from scipy.io import savemat
-
-        path.parent.mkdir(parents=True, exist_ok=True)
-        names = np.empty((1, len(result.names)), dtype=object)
-        names[0, :] = result.names
-        savemat(path, {"time": result.times.reshape(-1, 1), "values": result.values[: result.rows],
-                       "names": names}, do_compression=True, oned_as="column")
-        return path
+        return write_mat(result, path)
     return result.write_csv(path)
+
+
+def check_mat_signals(path: Path | str, text_names) -> None:
+    if text_names:          # MAT's values matrix holds numbers: a String column would be its codes
+        raise ScenarioError(f"{path}: String signals ({', '.join(sorted(text_names))}) cannot go into "
+                            "the MAT file's number matrix; record them in CSV (--format csv)")
+
+
+def write_mat(result: Result, path: Path | str) -> Path:
+    """The MAT file of the recorded rows, written under a hidden name, then renamed."""
+    check_format_available("mat")
+    path = Path(path)
+    check_mat_signals(path, result.text_names)
+    from scipy.io import savemat
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    names = np.empty((1, len(result.names)), dtype=object)
+    names[0, :] = result.names
+    hidden = partial_path(path)
+    try:
+        with hidden.open("wb") as handle:
+            savemat(handle, {"time": result.times.reshape(-1, 1), "values": result.values[: result.rows],
+                             "names": names}, do_compression=True, oned_as="column")
+        os.replace(hidden, path)
+    except BaseException:
+        hidden.unlink(missing_ok=True)
+        raise
+    return path
+
+
+class MatWriter:
+    """ResultWriter's interface for --format mat: a MAT file cannot be appended to, so the rows are
+    kept in memory (a Result, refused up front if it cannot fit) and written at the end (write_mat).
+    The run's memory thus grows with its rows, unlike result.csv's."""
+
+    def __init__(self, path: Path | str, result: Result) -> None:
+        self.path = Path(path)
+        check_format_available("mat")
+        check_mat_signals(self.path, result.text_names)         # before the first step
+        self.result = result
+
+    @property
+    def texts(self) -> list[str]:
+        return self.result.texts
+
+    @texts.setter
+    def texts(self, texts: list[str]) -> None:
+        self.result.texts = texts
+
+    @property
+    def rows(self) -> int:
+        return self.result.rows
+
+    def write(self, time: np.ndarray, values: np.ndarray) -> None:
+        self.result.write(time, values)
+
+    def close(self) -> Path:
+        return write_mat(self.result, self.path)
+
+    def abort(self) -> Path | None:
+        """The rows so far, if any, in the MAT file (None if no row)."""
+        return write_mat(self.result, self.path) if self.result.rows else None
+
+    def discard(self) -> None:
+        partial_path(self.path).unlink(missing_ok=True)
 
 
 def find_result_file(path: Path | str) -> Path:
