@@ -1,6 +1,14 @@
-"""Shared fixtures: the FMUs are built once per test session into a temporary directory."""
+"""Shared fixtures: the FMUs are built once per test session into a temporary directory.
+
+The FMU-level tests of the math (tests/test_control_law_math.py, test_observer_convergence.py,
+test_declared_ranges.py, the plant tests of test_fmus.py) take the FMU to test from the fixtures
+`controller_fmu`, `plant_fmu` and `trajectory_fmu`, parametrized over FMU_IMPLEMENTATIONS: running
+the same tests against another build of the same FMUs (issue 13's native C FMUs) is one more entry
+there, naming a session fixture that returns the directory holding that build.
+"""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -10,9 +18,17 @@ from armcosim.master.scenario import Scenario, load_scenario
 
 from helpers import PAPER
 
+#: implementation name -> the session fixture giving the directory of that build of the three FMUs.
+FMU_IMPLEMENTATIONS = {"python": "fmu_dir"}
+
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory) -> Path:
+    # ARMCOSIM_TEST_FMU_DIR: FMUs built beforehand from clean sources (tools/mutation_test.py sets
+    # it, so that each mutant's test run does not rebuild them from mutated code).
+    prebuilt = os.environ.get("ARMCOSIM_TEST_FMU_DIR")
+    if prebuilt:
+        return Path(prebuilt)
     directory = tmp_path_factory.mktemp("fmus")
     ensure_built(directory, force=True)
     return directory
@@ -21,3 +37,22 @@ def fmu_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def paper_scenario(fmu_dir) -> Scenario:
     return load_scenario(PAPER, fmu_dir=fmu_dir)
+
+
+def _fmu_of(request, file_name: str) -> Path:
+    return Path(request.getfixturevalue(FMU_IMPLEMENTATIONS[request.param])) / file_name
+
+
+@pytest.fixture(params=sorted(FMU_IMPLEMENTATIONS))
+def controller_fmu(request) -> Path:
+    return _fmu_of(request, "FoNftsmController.fmu")
+
+
+@pytest.fixture(params=sorted(FMU_IMPLEMENTATIONS))
+def plant_fmu(request) -> Path:
+    return _fmu_of(request, "TwoLinkArm.fmu")
+
+
+@pytest.fixture(params=sorted(FMU_IMPLEMENTATIONS))
+def trajectory_fmu(request) -> Path:
+    return _fmu_of(request, "SineTrajectory.fmu")
