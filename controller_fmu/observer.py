@@ -13,6 +13,7 @@ s_a is the mean of d - d_hat_(k-1) over the last interval, which is what eq. 21 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 from ..arm_model.dynamics import Vector2
@@ -41,7 +42,11 @@ def stable_error_bound(gains: ControllerGains, step: float) -> float:
     rad/s2 at h = 1 ms, 39 at 10 ms and 5.2 at 15 ms with Section V's gains; the paper scenario's
     initial |d| of ~5.4 rad/s2 makes it diverge from h = 15 ms.
     """
-    return (2.0 / (step * gains.b1 * gains.h1)) ** (1.0 / (gains.h1 - 1.0))
+    ratio, exponent = 2.0 / (step * gains.b1 * gains.h1), 1.0 / (gains.h1 - 1.0)
+    # For h1 close to 1 the power overflows a double (h1 = 1.000001 at 1 ms): no bound at all then.
+    if ratio > 1.0 and exponent * math.log(ratio) > 700.0:
+        return math.inf
+    return ratio ** exponent
 
 
 class DisturbanceObserver:
