@@ -67,20 +67,22 @@ def _lagrangian_model():
                       - sp.diff(lagrangian, q[k]) for k in range(2)])
     assert sp.simplify(bias - christoffel * sp.Matrix(dq) - gravity) == sp.zeros(2, 1)
     arguments = (q1, q2, dq1, dq2, m1, lc1, i1, l1, m2, lc2, i2, g)
-    return tuple(sp.lambdify(arguments, expression, "numpy") for expression in (inertia, christoffel, gravity))
+    # Each matrix as a flat list of scalar expressions on math floats (far faster than numpy arrays
+    # per call, which matters inside solve_ivp).
+    return tuple(sp.lambdify(arguments, list(expression), "math") for expression in (inertia, christoffel, gravity))
 
 
 def _call(function, arm: PhysicalArm, q, dq=(0.0, 0.0)) -> np.ndarray:
-    return np.array(function(q[0], q[1], dq[0], dq[1], arm.m1, arm.lc1, arm.inertia1, arm.l1, arm.m2, arm.lc2,
-                             arm.inertia2, arm.g), dtype=float)
+    return np.array(function(float(q[0]), float(q[1]), float(dq[0]), float(dq[1]), arm.m1, arm.lc1, arm.inertia1,
+                             arm.l1, arm.m2, arm.lc2, arm.inertia2, arm.g), dtype=float)
 
 
 def inertia(arm: PhysicalArm, q) -> np.ndarray:
-    return _call(_lagrangian_model()[0], arm, q)
+    return _call(_lagrangian_model()[0], arm, q).reshape(2, 2)
 
 
 def coriolis(arm: PhysicalArm, q, dq) -> np.ndarray:
-    return _call(_lagrangian_model()[1], arm, q, dq)
+    return _call(_lagrangian_model()[1], arm, q, dq).reshape(2, 2)
 
 
 def gravity(arm: PhysicalArm, q) -> np.ndarray:

@@ -47,19 +47,41 @@ def test_solve_inverts_multiply():
     np.testing.assert_allclose(multiply_symmetric(m, x), (1.5, -0.25), rtol=1e-14)
 
 
-@pytest.mark.parametrize("model_error", [-0.5, 0.0, 0.1, 0.3])
-def test_energy_is_conserved_without_torque_gravity_and_disturbance(model_error):
+def test_energy_is_conserved_without_torque_gravity_and_disturbance():
     # With tau = 0, g = 0, tau_d = 0 the arm is conservative: T = 1/2 dq^T M dq is constant.
+    # (The model error is left at its default: with no torque and no disturbance it only scales M,
+    # C and G together and cannot change the motion; test_energy_balance_with_a_held_torque sees it.)
     # RK4 at 1 ms over 5 s drifts by O(h^4) per unit time: relative drift < 1e-9 is ample.
     no_gravity = ArmParameters(g=0.0)
-    plant = Manipulator(arm=no_gravity, model_error=model_error,
-                        disturbance=ExternalDisturbance((0.0, 0.0), (0.0, 0.0), (1.0, 1.0)))
+    plant = Manipulator(arm=no_gravity, disturbance=ExternalDisturbance((0.0, 0.0), (0.0, 0.0), (1.0, 1.0)))
     state = (0.3, -0.8, 1.5, -2.0)
     energy0 = kinetic_energy(no_gravity, state[:2], state[2:])
     for k in range(5000):
         state = integrate_fixed_step(lambda t, x: plant.state_derivative(t, x, (0.0, 0.0)), k * 1e-3, state,
                                      1e-3, 1)
     assert kinetic_energy(no_gravity, state[:2], state[2:]) == pytest.approx(energy0, rel=1e-9)
+
+
+@pytest.mark.parametrize("model_error", [-0.5, 0.0, 0.1, 0.3])
+def test_energy_balance_with_a_held_torque(model_error):
+    # The true arm M = M0 / (1 - model_error) (likewise C, G) has energy E = (T0 + V0) / (1 - model_error),
+    # and a torque held constant does the work tau . (q(T) - q(0)) on it: E(T) - E(0) = W exactly for the
+    # continuous model. Measured RK4 error over 1 s at 1 ms: 8.7e-12, 5.2e-12, 1.4e-12 relative; 1e-10
+    # is above that by about 10x because it is at the level of rounding (a reordered sum moves it),
+    # while a plant that ignored the model error misses by 10 % and 30 % (1e9 times the bound).
+    tau = (6.0, -2.5)
+    plant = Manipulator(model_error=model_error,
+                        disturbance=ExternalDisturbance((0.0, 0.0), (0.0, 0.0), (1.0, 1.0)))
+
+    def energy(x):
+        return (kinetic_energy(ARM, x[:2], x[2:]) + potential_energy(ARM, x[:2])) / (1.0 - model_error)
+
+    state = start = (0.3, -0.8, 0.4, 0.0)
+    for k in range(1000):
+        state = integrate_fixed_step(lambda t, x: plant.state_derivative(t, x, tau), k * 1e-3, state, 1e-3, 1)
+    work = tau[0] * (state[0] - start[0]) + tau[1] * (state[1] - start[1])
+    scale = max(abs(energy(start)), abs(energy(state)), abs(work))
+    assert abs(energy(state) - energy(start) - work) <= 1e-10 * scale
 
 
 def test_energy_with_gravity_is_conserved_too():

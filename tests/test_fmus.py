@@ -14,6 +14,7 @@ from armcosim.controller_fmu.gains import ControllerGains
 from armcosim.build.recipes import RECIPES
 from armcosim.arm_model.dynamics import ArmParameters
 from armcosim.plant_fmu.manipulator import Manipulator
+import reference_math as ref
 from helpers import SingleFmu
 from armcosim.trajectory_fmu.sine import SineReference
 
@@ -66,13 +67,22 @@ def _torque(t: float) -> tuple[float, float]:
     return (30.0 * math.sin(2.0 * t) + 20.0, 8.0 * math.cos(3.0 * t))
 
 
-def _plant_error_against_solve_ivp(fmu_dir, substeps: int) -> float:
+def _independent_derivative(tau):
+    """d/dt (q, dq) of the true arm (model error 0.1, Section V's tau_d) from the Lagrangian of
+    tests/reference_math.py, not from plant_fmu."""
+    def derivative(t, x):
+        q, dq = x[:2], x[2:]
+        ddq = ref.true_acceleration(ref.DEFAULT_ARM, 0.1, q, dq, tau, ref.section_v_disturbance(t))
+        return np.concatenate([dq, ddq])
+    return derivative
+
+
+def _plant_error_against_solve_ivp(plant_fmu, substeps: int) -> float:
     """Worst state difference over 2 s between the plant FMU and solve_ivp on held-torque intervals."""
     h, steps = 1e-3, 2000
-    plant = Manipulator()
     q0 = (0.2, -0.4)
     parameters = {"q0[1]": q0[0], "q0[2]": q0[1], "dq0[1]": 0.5, "substeps": substeps}
-    with SingleFmu(fmu_dir / "TwoLinkArm.fmu", parameters) as fmu:
+    with SingleFmu(plant_fmu, parameters) as fmu:
         state = np.array([q0[0], q0[1], 0.5, 0.0])
         worst = 0.0
         for k in range(steps):
@@ -80,22 +90,22 @@ def _plant_error_against_solve_ivp(fmu_dir, substeps: int) -> float:
             tau = _torque(t)
             fmu.set(**{"tau[1]": tau[0], "tau[2]": tau[1]})
             fmu.step(t, h)
-            reference = solve_ivp(lambda tt, x: plant.state_derivative(tt, tuple(x), tau), (t, t + h), state,
-                                  method="DOP853", rtol=1e-13, atol=1e-13)
+            reference = solve_ivp(_independent_derivative(tau), (t, t + h), state, method="DOP853", rtol=1e-13,
+                                  atol=1e-13)
             state = reference.y[:, -1]
             got = np.array(fmu.get("q[1]", "q[2]", "dq[1]", "dq[2]"))
             worst = max(worst, float(np.max(np.abs(got - state))))
     return worst
 
 
-def test_plant_fmu_matches_solve_ivp_with_torque_held(fmu_dir):
+def test_plant_fmu_matches_solve_ivp_with_torque_held(plant_fmu):
     # The plant holds tau over each communication step and integrates with RK4. With the default 4
     # sub-steps (0.25 ms) and this aggressive torque profile (accelerations ~100 rad/s2), RK4's
     # global error over 2 s is measured at 1.5e-9; solve_ivp (DOP853, tol 1e-13) is ~1e-11 from
     # exact. 1e-8 bounds the RK4 error with margin, 1e5 times below a visible tracking error.
-    assert _plant_error_against_solve_ivp(fmu_dir, 4) < 1e-8
+    assert _plant_error_against_solve_ivp(plant_fmu, 4) < 1e-8
     # And it is RK4: halving the sub-step divides the error by ~16 (2^4); demand at least 10.
-    assert _plant_error_against_solve_ivp(fmu_dir, 2) > 10 * _plant_error_against_solve_ivp(fmu_dir, 4)
+    assert _plant_error_against_solve_ivp(plant_fmu, 2) > 10 * _plant_error_against_solve_ivp(plant_fmu, 4)
 
 
 def test_plant_fmu_feedthrough_outputs_follow_the_torque(fmu_dir):

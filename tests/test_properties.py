@@ -1,7 +1,8 @@
 """Property-based tests (hypothesis) over the valid parameter ranges, on real FMU outputs through FMI.
 
 - The controller FMU never returns NaN for finite inputs: after every doStep its outputs are finite
-  (a step it refuses, e.g. because the law diverged, leaves the last good outputs in place).
+  (a step it refuses, because the law diverged, leaves the last good outputs in place and stops the
+  instance; examples refused at their first step do not count).
 - The plant's energy balance: with the disturbance off, the true arm M = M0 / (1 - model_error)
   (likewise C, G) conserves E = (1/2 dq^T M0 dq + P0(q)) / (1 - model_error) up to the work of the
   torque. The torque is held over each communication step, so its work over [t_k, t_k+1] is exactly
@@ -12,14 +13,18 @@ from __future__ import annotations
 
 import math
 
-from hypothesis import HealthCheck, given, settings
+import pytest
+from fmpy.fmi1 import FMICallException
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from armcosim.arm_model.dynamics import ArmParameters, kinetic_energy, potential_energy
 
 from helpers import SingleFmu
 
-FMU_SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+#: derandomize: the examples follow from the test's source alone (the same in every run and in CI).
+FMU_SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, database=None,
+                        suppress_health_check=[HealthCheck.function_scoped_fixture])
 CONTROLLER_OUTPUTS = [f"{n}[{i}]" for n in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat", "b3_hat", "s_a") for i in (1, 2)]
 CONTROLLER_INPUTS = [f"{n}[{i}]" for n in ("q", "dq", "q_ref", "dq_ref", "ddq_ref") for i in (1, 2)]
 
@@ -49,14 +54,24 @@ finite_inputs = st.lists(st.lists(st.one_of(st.just(0.0), _between(-1e3, 1e3)), 
 @given(parameters=controller_parameters(), samples=finite_inputs)
 def test_controller_never_returns_nan_for_finite_inputs(fmu_dir, parameters, samples):
     with SingleFmu(fmu_dir / "FoNftsmController.fmu", parameters) as controller:
+        last_good, accepted = controller.get(*CONTROLLER_OUTPUTS), 0
         for k, sample in enumerate(samples):
             controller.set_values(dict(zip(CONTROLLER_INPUTS, sample)))
             try:
                 controller.step(k * 1e-3, 1e-3)
-            except Exception:  # noqa: BLE001 - a refused step is allowed; what it leaves must be finite
-                pass
+            except FMICallException:
+                # A refusal (the law diverged past the FMU's limit) leaves the last good outputs in
+                # place, and the instance refuses every later step.
+                assert controller.get(*CONTROLLER_OUTPUTS) == last_good
+                with pytest.raises(FMICallException):
+                    controller.step((k + 1) * 1e-3, 1e-3)
+                break
             outputs = controller.get(*CONTROLLER_OUTPUTS)
             assert all(math.isfinite(v) for v in outputs), dict(zip(CONTROLLER_OUTPUTS, outputs))
+            last_good, accepted = outputs, accepted + 1
+    # An example whose first step is refused checks nothing about NaN: it does not count, and if
+    # every example were refused hypothesis would fail the test as unsatisfiable.
+    assume(accepted > 0)
 
 
 @st.composite
