@@ -44,9 +44,14 @@ def test_controller_1_beats_controller_3_on_both_joints(runs):
 
 
 def test_observer_tracks_the_lumped_disturbance(runs):
-    # d varies by ~5 rad/s2 in this run; after 1 s the AFSMDO error RMS must be a small fraction.
+    # d varies by ~5 rad/s2 in this run. After 1 s the AFSMDO error RMS is measured at 0.0164 / 0.0255
+    # rad/s2 (the independent simulation of the paper's scenario gives about 0.015); the bounds are
+    # 1.3x those, room for changes in how D^a is computed (the error follows d', set by the
+    # reference and tau_d once the loop tracks). Feeding eq. 17 the previous sample's torque gives
+    # 0.035 / 0.040, and test_observer_convergence.py checks the observer against theory.
+    bounds = {1: 0.0214, 2: 0.0331}
     for m in joint_metrics(runs[1]):
-        assert m.observer_error_rms < 0.05
+        assert m.observer_error_rms < bounds[m.joint], (m.joint, m.observer_error_rms)
 
 
 def test_same_scenario_gives_bit_identical_results(paper_scenario):

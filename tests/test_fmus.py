@@ -119,8 +119,9 @@ def test_plant_fmu_feedthrough_outputs_follow_the_torque(fmu_dir):
 
 @pytest.mark.parametrize("variant", [1, 2, 3, 4])
 def test_controller_fmu_torque_equals_plain_python_law(fmu_dir, variant):
-    # The FMU is a thin adapter around FoNftsmLaw: fed the same inputs, it must give the same
-    # torque, bit for bit (same code, same floating-point operations in the same order).
+    # An adapter check, not a check of the law: the FMU is a thin adapter around FoNftsmLaw, so fed
+    # the same inputs over many samples (the GL history wraps, the gains adapt) it must give the same
+    # torque, bit for bit. The law itself is checked against the paper in test_control_law_math.py.
     h = 1e-3
     gains = replace(ControllerGains(), variant=variant)
     law = FoNftsmLaw(gains, ArmParameters())
