@@ -196,3 +196,23 @@ def test_observer_sees_the_disturbance_of_the_first_interval():
     for sample in _samples(dq1):
         law.step(H, *sample)
     np.testing.assert_allclose(law.observer.state.sliding_variable, OBSERVED, rtol=1e-9)  # h^-1 amplifies rounding
+
+
+def test_a_restored_law_continues_exactly_as_the_original():
+    # FMU state save and restore carry the law's whole state: a fresh law given the saved state
+    # produces the same outputs, bit for bit, as the one that kept going.
+    gains = ControllerGains(variant=1, equivalent_form=2, fo_memory_length=7, **{k: v for k, v in GAINS.items()
+                                                                               if k != "a"}, a=0.4)
+    original = FoNftsmLaw(gains, ArmParameters(**P))
+
+    def sample(k):
+        t = k * H
+        return ((0.2 * math.sin(t), -0.1 + t), (0.2 * math.cos(t), 1.0), (math.sin(3 * t), math.cos(3 * t)),
+                (3 * math.cos(3 * t), -3 * math.sin(3 * t)), (-9 * math.sin(3 * t), -9 * math.cos(3 * t)))
+
+    for k in range(12):
+        original.step(H, *sample(k))
+    restored = FoNftsmLaw(gains, ArmParameters(**P))
+    restored.restore(original.state())
+    for k in range(12, 24):
+        assert restored.step(H, *sample(k)) == original.step(H, *sample(k))

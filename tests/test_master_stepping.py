@@ -90,3 +90,33 @@ def test_gauss_seidel_and_jacobi_differ_by_the_torque_delay(paper_scenario):
     gauss_seidel = _hand_loop(scenario, True)[1]
     jacobi = _hand_loop(scenario, False)[1]
     assert not np.array_equal(gauss_seidel, jacobi)
+
+
+def test_a_refused_initialisation_names_the_fmu_and_records_nothing(paper_scenario):
+    from armcosim.master.cosimulation import CoSimulationError
+
+    # p1 p2 < p3^2 is inside every declared range but no arm (the FMU refuses it at initialisation).
+    scenario = paper_scenario.with_overrides(["plant.p3=2.0", "simulation.stop_time=0.01"])
+    with pytest.raises(CoSimulationError) as caught:
+        Master(scenario).run()
+    error = caught.value
+    assert (error.instance, error.time, error.stage, error.result.rows) == ("plant", 0.0, "initialisation", 0)
+    assert "FMU 'plant' (TwoLinkArm.fmu) failed in initialisation at t = 0 s" in str(error)
+    assert "positive definite" in str(error)
+
+
+def test_a_failed_step_names_the_time_and_keeps_the_rows_before_it(paper_scenario):
+    from armcosim.master.cosimulation import CoSimulationError
+
+    # At h = 15 ms the sampled observer diverges (paper note 7): the torque blows up and the plant
+    # refuses the step in which its state becomes NaN (at t = 0.21 s today).
+    scenario = paper_scenario.with_overrides(["simulation.step_size=0.015", "simulation.stop_time=1.5"])
+    with pytest.raises(CoSimulationError) as caught:
+        Master(scenario).run()
+    error = caught.value
+    k = round(error.time / 0.015)
+    assert error.instance == "plant" and error.stage == "doStep" and 0 < k < 100
+    assert error.time == k * 0.015                 # t_k of the refused step, as the master computes it
+    assert error.result.rows == k + 1              # t_0 .. t_k recorded, nothing after
+    assert np.all(np.isfinite(error.result.values[: k + 1])) and np.all(np.isnan(error.result.values[k + 1:]))
+    assert f"failed in doStep at t = {error.time:.9g} s" in str(error) and "diverged" in str(error)
