@@ -88,11 +88,15 @@ def test_plant_acceleration_is_the_true_arm_of_paper_note_6(arm, q, dq, model_er
 @pytest.mark.parametrize("arm, q, dq", CASES[:6])
 def test_lumped_disturbance_is_eq_7(arm, q, dq):
     # d = M0^-1 F_d, F_d = tau_d - dM ddq - dC dq - dG with dX = X - X0 = model_error X (paper note 6).
+    # An asymmetric disturbance, so that the joints' tau_d cannot be swapped unseen.
     model_error, t, tau = 0.1, 0.8, np.array([5.0, 7.0])
-    plant = Manipulator(arm=ArmParameters(**arm.textbook_parameters()), model_error=model_error)
-    ddq = ref.true_acceleration(arm, model_error, q, dq, tau, ref.section_v_disturbance(t))
+    offset, amplitude, frequency = (1.0, -0.4), (0.5, 0.9), (1.0, 1.7)
+    plant = Manipulator(arm=ArmParameters(**arm.textbook_parameters()), model_error=model_error,
+                        disturbance=ExternalDisturbance(offset=offset, amplitude=amplitude, frequency=frequency))
+    tau_d = ref.section_v_disturbance(t, offset, amplitude, frequency)
+    ddq = ref.true_acceleration(arm, model_error, q, dq, tau, tau_d)
     share = model_error / (1.0 - model_error)            # dX = model_error * X0 / (1 - model_error)
-    f_d = (ref.section_v_disturbance(t) - share * (ref.inertia(arm, q) @ ddq + ref.coriolis(arm, q, dq) @ dq
+    f_d = (tau_d - share * (ref.inertia(arm, q) @ ddq + ref.coriolis(arm, q, dq) @ dq
                                                    + ref.gravity(arm, q)))
     expected = np.linalg.solve(ref.inertia(arm, q), f_d)
     np.testing.assert_allclose(plant.lumped_disturbance(t, tuple(q), tuple(dq), tuple(ddq)), expected, rtol=1e-10,

@@ -216,3 +216,65 @@ def test_a_restored_law_continues_exactly_as_the_original():
     restored.restore(original.state())
     for k in range(12, 24):
         assert restored.step(H, *sample(k)) == original.step(H, *sample(k))
+    # The saved state is a snapshot: restoring it into a second law after the first has run on
+    # from it gives the same outputs again (no list of the state is shared with a running law).
+    saved = original.state()
+    first, second = FoNftsmLaw(gains, ArmParameters(**P)), FoNftsmLaw(gains, ArmParameters(**P))
+    first.restore(saved)
+    outputs = [first.step(H, *sample(k)) for k in range(24, 30)]
+    second.restore(saved)
+    assert [second.step(H, *sample(k)) for k in range(24, 30)] == outputs
+
+
+@pytest.mark.parametrize("variant", [1, 2, 3, 4])
+def test_an_arm_at_rest_on_its_reference_gets_the_gravity_torque_only(variant):
+    # e = de = 0 and ddq_d = 0: s = 0 and D^a e = 0, so every switching term is sign(0) = 0, the
+    # equivalent term is 0 and, as dq stays 0, the observer sees no disturbance: tau = G0(q).
+    q = (0.4, -0.9)
+    law = FoNftsmLaw(ControllerGains(variant=variant, **GAINS), ArmParameters(**P))
+    for _ in range(4):
+        o = law.step(H, q, (0.0, 0.0), q, (0.0, 0.0), (0.0, 0.0))
+        np.testing.assert_allclose(o.torque, ref.gravity(ARM, q), rtol=1e-13)
+        assert o.sliding_variable == (0.0, 0.0) and o.disturbance_estimate == (0.0, 0.0)
+        assert o.k1_hat == (GAINS["k1_hat0"],) * 2 and o.k3_hat == (GAINS["k3_hat0"],) * 2
+
+
+@pytest.mark.parametrize("variant", [1, 2])
+def test_integral_and_adaptive_gains_accumulate_sample_after_sample(variant):
+    # Explicit Euler of eq. 12's integral and eq. 13-14 over many samples, from the law's own s
+    # (its value is checked against the paper above): int_k = h k2 sum sign(s_j),
+    # k1_k = k1_0 + h eta1 m2 l2 sum |de_j|^(l2-1) |s_j|^1.5, k3 likewise with eta2 and s_j^2.
+    g = GAINS
+    law = FoNftsmLaw(ControllerGains(variant=variant, **g), ArmParameters(**P))
+    integral, k1, k3 = np.zeros(2), np.full(2, g["k1_hat0"]), np.full(2, g["k3_hat0"])
+    for k in range(8):
+        q, dq = (0.1 + 0.01 * k, -0.2), (0.3 - 0.1 * k, 0.5 + 0.2 * k)
+        q_ref, dq_ref = (0.4, 0.3 - 0.05 * k), (1.1, -0.6 + 0.1 * k * k)
+        o = law.step(H, q, dq, q_ref, dq_ref, (0.0, 0.0))
+        np.testing.assert_allclose(o.k1_hat, k1, rtol=1e-13)
+        np.testing.assert_allclose(o.k3_hat, k3, rtol=1e-13)
+        s, de = np.array(o.sliding_variable), np.array(dq_ref) - np.array(dq)
+        integral = integral + H * g["k2"] * np.sign(s)
+        if variant != 2:
+            common = g["m2"] * g["l2"] * np.abs(de) ** (g["l2"] - 1.0)
+            k1, k3 = k1 + H * g["eta1"] * common * np.abs(s) ** 1.5, k3 + H * g["eta2"] * common * s ** 2
+    np.testing.assert_allclose(law.state()["switching_integral"], integral, rtol=1e-13)
+    assert abs(integral[1]) > 2 * H * g["k2"]          # the sum really accumulated over samples
+
+
+def test_initial_outputs_and_refused_gains():
+    from armcosim.controller_fmu.control_law import initial_output
+
+    o = initial_output(ControllerGains(k1_hat0=6.5, k3_hat0=2.5))
+    assert (o.torque, o.tracking_error, o.sliding_variable, o.disturbance_estimate) == ((0.0, 0.0),) * 4
+    assert (o.k1_hat, o.k3_hat) == ((6.5, 6.5), (2.5, 2.5))
+    with pytest.raises(ValueError, match=r"^m1 = -1.0 .*; l2 = 2.5 "):
+        FoNftsmLaw(ControllerGains(m1=-1.0, l2=2.5), ArmParameters(**P))
+
+
+def test_sig_and_sign_at_the_points_that_matter():
+    from armcosim.controller_fmu.gains import sig, sign as module_sign
+
+    assert [module_sign(x) for x in (-2.0, -0.0, 0.0, 1e-300, 3.0)] == [-1, 0, 0, 1, 1]
+    assert [sig(x, 0.5) for x in (-4.0, -1.0, 0.0, 1.0, 4.0)] == [-2.0, -1.0, 0.0, 1.0, 2.0]
+    assert sig(0.0, 1.5) == 0.0 and sig(-8.0, 1.0 / 3.0) == pytest.approx(-2.0, rel=1e-15)

@@ -89,3 +89,41 @@ def test_plant_fmu_refuses_model_errors_without_a_true_inertia(plant_fmu):
         assert not _accepts(plant_fmu, {"model_error": model_error}), model_error
     for model_error in (0.0, 0.1, 0.9):
         assert _accepts(plant_fmu, {"model_error": model_error}), model_error
+
+
+@pytest.mark.parametrize("arm", ARMS_REFUSED + ARMS_ACCEPTED)
+def test_nominal_arm_problems_follow_positive_definiteness(arm):
+    from armcosim.arm_model.dynamics import ArmParameters
+
+    positive_definite = arm["p1"] > 0 and arm["p2"] > 0 and arm["p1"] * arm["p2"] > arm["p3"] ** 2
+    assert (ArmParameters(**arm).problems() == []) == positive_definite
+
+
+def test_arm_problems_say_which_parameter_and_why():
+    from armcosim.arm_model.dynamics import ArmParameters
+
+    assert ArmParameters(p1=0.0, p3=0.0).problems() == ["p1 = 0.0 must be > 0"]
+    assert ArmParameters(p2=0.0, p3=0.0).problems() == ["p2 = 0.0 must be > 0"]
+    assert ArmParameters(p4=math.nan).problems() == ["p4 = nan is not finite"]
+    assert ArmParameters(p1=2.0, p2=0.5, p3=1.2).problems() == [
+        "p1 p2 = 1.0 must exceed p3^2 = 1.44 for a positive definite inertia matrix"]
+
+
+def test_lambda_condition_is_named_in_the_message():
+    assert ControllerGains(l1=1.2).problems() == [
+        "l1 = 1.2 must exceed l2 = 1.3333333333333333 (eq. 10: lambda1 > lambda2)"]
+
+
+def test_plant_parameters_describe_the_manipulator():
+    # Every plant parameter reaches the Manipulator: values all different from the defaults.
+    from armcosim.arm_model.dynamics import ArmParameters
+    from armcosim.plant_fmu.disturbance import ExternalDisturbance
+    from armcosim.plant_fmu.manipulator import Manipulator
+    from armcosim.plant_fmu.parameters import manipulator_from_values
+
+    values = {"p1": 3.1, "p2": 0.7, "p3": 0.9, "p4": 2.8, "p5": 0.95, "g": 9.81, "model_error": 0.17,
+              "disturbance_offset[1]": 0.8, "disturbance_offset[2]": -1.2, "disturbance_amplitude[1]": 0.4,
+              "disturbance_amplitude[2]": 0.9, "disturbance_frequency[1]": 1.3, "disturbance_frequency[2]": 0.6}
+    assert manipulator_from_values(values) == Manipulator(
+        arm=ArmParameters(p1=3.1, p2=0.7, p3=0.9, p4=2.8, p5=0.95, g=9.81), model_error=0.17,
+        disturbance=ExternalDisturbance(offset=(0.8, -1.2), amplitude=(0.4, 0.9), frequency=(1.3, 0.6)))

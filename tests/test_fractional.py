@@ -75,3 +75,14 @@ def test_mode_counts_grow_like_log_n():
         counts.append(d.active_mode_count)
     steps = [b - a for a, b in zip(counts, counts[1:])]
     assert all(6 <= s <= 9 for s in steps), counts        # ln(10) / du = 7.7 modes per decade
+
+
+def test_truncated_memory_of_one_sample_is_the_scaled_sample_and_zero_is_refused():
+    # N = 1 keeps only w_0 = 1: D^a x_k = h^-a x_k (written out here).
+    from armcosim.controller_fmu.fractional import TruncatedGrunwaldLetnikov
+
+    one = TruncatedGrunwaldLetnikov(0.4, channels=2, step=0.01, memory_length=1)
+    for x in ((1.0, -2.0), (3.0, 0.5)):
+        assert one.update(x) == pytest.approx([v * 0.01 ** -0.4 for v in x], rel=1e-15)
+    with pytest.raises(ValueError, match=r"memory_length = 0 must be >= 1"):
+        TruncatedGrunwaldLetnikov(0.4, channels=2, step=0.01, memory_length=0)

@@ -120,3 +120,93 @@ def test_a_failed_step_names_the_time_and_keeps_the_rows_before_it(paper_scenari
     assert error.result.rows == k + 1              # t_0 .. t_k recorded, nothing after
     assert np.all(np.isfinite(error.result.values[: k + 1])) and np.all(np.isnan(error.result.values[k + 1:]))
     assert f"failed in doStep at t = {error.time:.9g} s" in str(error) and "diverged" in str(error)
+
+
+def test_a_recorded_subset_is_those_columns_of_the_full_loop(paper_scenario):
+    from dataclasses import replace
+
+    record = ["plant.q[2]", "controller.tau[1]", "trajectory.q_ref[1]"]
+    scenario = replace(paper_scenario.with_overrides(["simulation.stop_time=0.02"]), record=record)
+    result = Master(scenario).run()
+    names, expected = _hand_loop(scenario, True)
+    assert result.names == record
+    np.testing.assert_array_equal(result.values[: result.rows], expected[:, [names.index(n) for n in record]])
+
+
+@pytest.mark.parametrize("steps", [150, 302])
+def test_progress_reports_every_chunk_of_about_a_hundredth_of_the_steps(paper_scenario, steps):
+    # progress(n) is called after every `chunk` = max(1, steps // 100) steps with n = chunk:
+    # 150 steps give 150 calls of 1, 302 steps 100 calls of 3 (the last 2 steps are not reported).
+    calls = []
+    Master(paper_scenario.with_overrides([f"simulation.stop_time={steps * 1e-3}"])).run(calls.append)
+    chunk = max(1, steps // 100)
+    assert calls == [chunk] * (steps // chunk)
+
+
+def test_a_failure_in_the_first_step_keeps_only_the_initial_row(paper_scenario):
+    from armcosim.master.cosimulation import CoSimulationError
+
+    # A start velocity of 1e200 rad/s makes the controller's first torque diverge: it refuses t = 0.
+    with pytest.raises(CoSimulationError) as caught:
+        Master(paper_scenario.with_overrides(["plant.dq0[1]=1e200", "simulation.stop_time=0.01"])).run()
+    assert (caught.value.instance, caught.value.time, caught.value.result.rows) == ("controller", 0.0, 1)
+
+
+def test_a_failure_before_any_fmu_runs_names_the_first_instance_and_its_cause(paper_scenario, tmp_path):
+    import shutil
+    from dataclasses import replace
+
+    from armcosim.master.cosimulation import CoSimulationError
+
+    # The controller's FMU is replaced by garbage after the master read its model description:
+    # unpacking fails in set-up, with no message from any FMU, so the cause is the exception's.
+    broken = tmp_path / "FoNftsmController.fmu"
+    shutil.copy(paper_scenario.instances["controller"].fmu, broken)
+    instances = dict(paper_scenario.instances)
+    instances["controller"] = replace(instances["controller"], fmu=broken)
+    master = Master(replace(paper_scenario, instances=instances, stop_time=0.01))
+    broken.write_bytes(b"not a zip file")
+    with pytest.raises(CoSimulationError) as caught:
+        master.run()
+    assert (caught.value.instance, caught.value.stage, caught.value.result.rows) == ("controller", "set-up", 0)
+    assert "FMU 'controller' (FoNftsmController.fmu) failed in set-up at t = 0 s: File is not a zip file" \
+        in str(caught.value)
+
+
+class _Stub:
+    """Stands for an instance or channel: an FMI function that returns a chosen status."""
+
+    def __init__(self, status: int) -> None:
+        self.status, self.arguments_seen = status, None
+
+    def __call__(self, *arguments):
+        self.arguments_seen = arguments
+        return self.status
+
+
+@pytest.mark.parametrize("status, fails", [(0, False), (1, False), (2, True), (3, True)])
+def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
+    # FMI 2.0: fmi2OK = 0 and fmi2Warning = 1 go on; fmi2Discard = 2, fmi2Error = 3 stop the run.
+    from types import SimpleNamespace
+
+    from fmpy.fmi1 import FMICallException
+
+    from armcosim.master.cosimulation import _do_step, _get, _set
+
+    current = np.array([1.0, 2.0, 3.0])
+    channel = SimpleNamespace(call=_Stub(status), arguments=("component", "vrs", 2, "values"), function="fmi2GetReal",
+                              positions=np.array([2, 0]), view=np.array([7.0, 8.0]))
+    step = _Stub(status)
+    instance = SimpleNamespace(outputs=[channel], inputs=[channel], do_step=step, component="component")
+    for call, name in ((lambda: _get(instance, current), "fmi2GetReal"), (lambda: _set(instance, current), "fmi2GetReal"),
+                       (lambda: _do_step(instance, 0.5, 1e-3), "fmi2DoStep")):
+        if fails:
+            with pytest.raises(FMICallException) as caught:
+                call()
+            assert (caught.value.function, caught.value.status) == (name, status)
+        else:
+            call()
+    assert channel.call.arguments_seen == ("component", "vrs", 2, "values")
+    assert step.arguments_seen[0] == "component" and step.arguments_seen[1].value == 0.5
+    assert step.arguments_seen[2] == 1e-3
+    assert step.arguments_seen[3].value == 1          # noSetFMUStatePriorToCurrentPoint = fmi2True

@@ -133,3 +133,49 @@ def test_controller_fmu_observer_converges_on_a_constant_disturbance(controller_
 
 def test_controller_fmu_observer_tracks_a_sinusoidal_disturbance(controller_fmu):
     _check_sinusoid(observer_errors(_fmu_controller(controller_fmu), sinusoid, 1200))
+
+
+def test_three_samples_of_the_observer_by_hand():
+    # Eq. 16-19 sampled (paper note 7), worked out sample by sample with b3_hat(0) large enough that
+    # eq. 19's accumulation shows at the third sample:
+    #   m_hat_k = m_hat_k-1 + h (d_hat_k-1 + a_k-1), z_k = dq_k - m_hat_k, s_k = (z_k - z_k-1) / h,
+    #   d_hat_k = d_hat_k-1 + h (b1 sig^h1(s_k) + b2 sig^h2(s_k) + b3_k-1 sign(s_k)), b3_k = b3_k-1 + h v |s_k|,
+    # starting from m_hat_0 = dq_0, z_0 = 0, d_hat_0 = 0.
+    from armcosim.controller_fmu.observer import DisturbanceObserver
+
+    b1, b2, h1, h2, v, b3 = 70.0, 95.0, 1.3, 0.7, 0.2, 0.5
+    observer = DisturbanceObserver(ControllerGains(b1=b1, b2=b2, h1=h1, h2=h2, v=v, b3_hat0=b3))
+    velocities = [np.array([0.3, -0.2]), np.array([0.305, -0.21]), np.array([0.3093, -0.2188]),
+                  np.array([0.3152, -0.2301])]
+    nominal = [np.array([2.0, -3.0]), np.array([1.5, -2.5]), np.array([1.0, -1.0]), np.array([0.0, 0.0])]
+    m_hat, z, d_hat, b3_hat = velocities[0].copy(), np.zeros(2), np.zeros(2), np.full(2, b3)
+    for k, (dq, a) in enumerate(zip(velocities, nominal)):
+        got = observer.update(tuple(map(float, dq)), H)
+        if k > 0:
+            m_hat = m_hat + H * (d_hat + nominal[k - 1])
+            s = (dq - m_hat - z) / H
+            z = dq - m_hat
+            d_hat = d_hat + H * (b1 * ref.sig(s, h1) + b2 * ref.sig(s, h2) + b3_hat * np.sign(s))
+            b3_hat = b3_hat + H * v * np.abs(s)
+        np.testing.assert_allclose(got, d_hat, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(observer.state.switching_gain, b3_hat, rtol=1e-13)
+        observer.hold_torque(tuple(map(float, a)))
+    assert np.min(np.abs(d_hat)) > 0.01 and np.min(b3_hat - b3) > 1e-6        # every term moved
+
+
+@pytest.mark.parametrize("h1, step, expected", [
+    (1.2, 1e-3, (2 / (1e-3 * 80 * 1.2)) ** 5),        # about 3.9e6 rad/s2
+    (1.2, 1e-2, (2 / (1e-2 * 80 * 1.2)) ** 5),        # 39.25
+    (1.2, 1.5e-2, (2 / (1.5e-2 * 80 * 1.2)) ** 5),    # 5.17
+    (1.5, 1e-3, (2 / (1e-3 * 80 * 1.5)) ** 2),
+    (1.001, 1e-3, math.inf),                          # (25)^1000 overflows a double: no bound
+    (1.0000001, 2 / (1.5 * 80 * 1.0000001), math.inf),   # ratio 1.5 ^ 1e7
+    (1.2, 0.1, (2 / (0.1 * 80 * 1.2)) ** 5),          # ratio < 1: a bound below 1 rad/s2
+])
+def test_stable_error_bound_of_the_sampled_eq_18(h1, step, expected):
+    # The error e = d - d_hat moves per sample by -h b1 sig^h1(e) - ...; the b1 term's slope
+    # h b1 h1 |e|^(h1-1) exceeds 2 (the map overshoots without bound) for |e| above
+    # (2 / (h b1 h1))^(1/(h1-1)) (paper note 7). Values written out here, not from the code.
+    from armcosim.controller_fmu.observer import stable_error_bound
+
+    assert stable_error_bound(ControllerGains(h1=h1), step) == pytest.approx(expected, rel=1e-12)
