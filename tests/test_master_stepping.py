@@ -210,3 +210,36 @@ def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
     assert step.arguments_seen[0] == "component" and step.arguments_seen[1].value == 0.5
     assert step.arguments_seen[2] == 1e-3
     assert step.arguments_seen[3].value == 1          # noSetFMUStatePriorToCurrentPoint = fmi2True
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_the_initial_exchange_reaches_feedthrough_outputs(paper_scenario, algorithm):
+    # The plant's ddq and d follow its torque input at once. With the paper's wiring the torque
+    # before the first step is 0 either way, so here plant.tau[2] is wired to the controller's
+    # k1_hat[1] (8 before any sample): row 0 must hold the plant's ddq for that torque, in both
+    # algorithms, exactly as the hand-written exchange gives it.
+    connections = {**paper_scenario.connections, "plant.tau[2]": "controller.k1_hat[1]"}
+    from dataclasses import replace
+
+    scenario = replace(paper_scenario.with_overrides(["simulation.stop_time=0.005", f'simulation.algorithm="{algorithm}"']),
+                       connections=connections)
+    result = Master(scenario).run()
+    names, expected = _hand_loop(scenario, algorithm == "gauss-seidel")
+    np.testing.assert_array_equal(np.column_stack([result.column(n) for n in names]), expected)
+    with SingleFmu(scenario.instances["plant"].fmu) as plant:            # ddq at tau = 0, for contrast
+        assert result.column("plant.ddq[2]")[0] != plant.get("ddq[2]")[0]
+
+
+def test_a_failure_in_the_initial_exchange_is_reported_as_such(paper_scenario, monkeypatch):
+    from fmpy.fmi1 import FMICallException
+
+    from armcosim.master import cosimulation
+
+    def failing_get(instance, current):
+        raise FMICallException(function="fmi2GetReal", status=3)
+
+    monkeypatch.setattr(cosimulation, "_get", failing_get)
+    with pytest.raises(cosimulation.CoSimulationError) as caught:
+        Master(paper_scenario.with_overrides(["simulation.stop_time=0.01"])).run()
+    assert (caught.value.instance, caught.value.stage, caught.value.result.rows) == ("controller", "initial exchange", 0)
+    assert "FMU 'controller' (FoNftsmController.fmu) failed in initial exchange at t = 0 s" in str(caught.value)
