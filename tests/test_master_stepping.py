@@ -184,9 +184,9 @@ class _Stub:
         return self.status
 
 
-@pytest.mark.parametrize("status, fails", [(0, False), (1, False), (2, True), (3, True)])
+@pytest.mark.parametrize("status, fails", [(0, False), (1, False), (3, True), (4, True)])
 def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
-    # FMI 2.0: fmi2OK = 0 and fmi2Warning = 1 go on; fmi2Discard = 2, fmi2Error = 3 stop the run.
+    # FMI 2.0: fmi2OK = 0 and fmi2Warning = 1 go on; fmi2Error = 3 and fmi2Fatal = 4 stop the run.
     from types import SimpleNamespace
 
     from fmpy.fmi1 import FMICallException
@@ -195,10 +195,12 @@ def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
 
     current = np.array([1.0, 2.0, 3.0])
     channel = SimpleNamespace(call=_Stub(status), arguments=("component", "vrs", 2, "values"), function="fmi2GetReal",
-                              positions=np.array([2, 0]), view=np.array([7.0, 8.0]))
+                              positions=np.array([2, 0]), view=np.array([7.0, 8.0]), strings=None, values=None)
     step = _Stub(status)
-    instance = SimpleNamespace(outputs=[channel], inputs=[channel], do_step=step, component="component")
-    for call, name in ((lambda: _get(instance, current), "fmi2GetReal"), (lambda: _set(instance, current), "fmi2GetReal"),
+    instance = SimpleNamespace(name="stub", warnings=0, outputs=[channel], inputs=[channel], do_step=step,
+                               component="component")
+    for call, name in ((lambda: _get(instance, [channel], current), "fmi2GetReal"),
+                       (lambda: _set(instance, [channel], current), "fmi2GetReal"),
                        (lambda: _do_step(instance, 0.5, 1e-3), "fmi2DoStep")):
         if fails:
             with pytest.raises(FMICallException) as caught:
@@ -210,6 +212,7 @@ def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
     assert step.arguments_seen[0] == "component" and step.arguments_seen[1].value == 0.5
     assert step.arguments_seen[2] == 1e-3
     assert step.arguments_seen[3].value == 1          # noSetFMUStatePriorToCurrentPoint = fmi2True
+    assert instance.warnings == (3 if status == 1 else 0)     # each warning counted
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
