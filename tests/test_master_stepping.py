@@ -108,14 +108,14 @@ def test_a_refused_initialisation_names_the_fmu_and_records_nothing(paper_scenar
 def test_a_failed_step_names_the_time_and_keeps_the_rows_before_it(paper_scenario):
     from armcosim.master.cosimulation import CoSimulationError
 
-    # At h = 15 ms the sampled observer diverges (paper note 7): the torque blows up and the plant
-    # refuses the step in which its state becomes NaN (at t = 0.21 s today).
+    # At h = 15 ms the sampled observer diverges (paper note 7): within about 0.2 s either the
+    # controller refuses its diverged torque or the plant its NaN state, whichever sees it first.
     scenario = paper_scenario.with_overrides(["simulation.step_size=0.015", "simulation.stop_time=1.5"])
     with pytest.raises(CoSimulationError) as caught:
         Master(scenario).run()
     error = caught.value
     k = round(error.time / 0.015)
-    assert error.instance == "plant" and error.stage == "doStep" and 0 < k < 100
+    assert error.instance in ("controller", "plant") and error.stage == "doStep" and 0 < k < 100
     assert error.time == k * 0.015                 # t_k of the refused step, as the master computes it
     assert error.result.rows == k + 1              # t_0 .. t_k recorded, nothing after
     assert np.all(np.isfinite(error.result.values[: k + 1])) and np.all(np.isnan(error.result.values[k + 1:]))
