@@ -297,8 +297,10 @@ class Master:
             try:
                 self._run(progress, [memory], memory, memory)
             except CoSimulationError as error:
+                _blank_unfilled(memory, self.scenario)
                 error.result = error.result.every(every)
                 raise
+            _blank_unfilled(memory, self.scenario)
             return memory.every(every)
         summary = RunSummary(self.record_names, self.scenario.step_count + 1)
         if every == 1:
@@ -734,6 +736,14 @@ def _record_last_successful_time(instance: _Instance, sinks: list, current: np.n
             row[0, column] = current[exchanged.index(name)]
     _write(sinks, np.array([last]), row)   # in (t, t + h]: the time axis stays increasing
     return last
+
+
+def _blank_unfilled(result: Result, scenario: Scenario) -> None:
+    """A run that stopped early: the rows it never reached read NaN at their grid times (t_0 + k h),
+    as a result preallocated for the whole run does; touched only then."""
+    if result.rows < len(result.time):
+        result.time[result.rows:] = scenario.start_time + np.arange(result.rows, len(result.time)) * scenario.step_size
+        result.values[result.rows:] = np.nan
 
 
 def _write(sinks: list, times: np.ndarray, rows: np.ndarray) -> None:
