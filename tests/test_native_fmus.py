@@ -185,7 +185,7 @@ def test_standalone_trajectory_table(fmu_dir, native_fmu_dir):
 # ----- the same refusals --------------------------------------------------------------------------------
 def _probe_both(fmu_dir, native_dir, fmu: str, settings: dict) -> tuple[dict, dict]:
     """The probe's report on the pythonfmu FMU (in a fresh process: a refusal inside pythonfmu can
-    leave its heap damaged, FMI-NOTES) and on the native FMU (here)."""
+    leave its heap damaged, docs/fmi-notes.md) and on the native FMU (here)."""
     code, python, stderr = _probe(fmu_dir, fmu, settings)
     assert code == 0, stderr[-2000:]
     return python, probe(str(native_dir / fmu), settings)
