@@ -15,7 +15,7 @@ from armcosim.master.cosimulation import Master
 from armcosim.master.output_folder import LOCK_FILE
 from armcosim.master.result import ResultWriter, read_csv
 from armcosim.master.scenario import ScenarioError, load_scenario
-from armcosim.study.figures import PlotSample
+from armcosim.study.plot_sample import PlotSample
 from armcosim.study.metrics import PAPER_JOINTS, MetricsAccumulator
 from armcosim.sweeps.spec import SweepError, load_sweep
 

@@ -56,7 +56,7 @@ def test_run_names_tell_overrides_apart_and_a_folder_never_mixes_two_runs(tmp_pa
     assert run_name("paper", ['simulation.record=["plant.*"]']) != run_name("paper", ['simulation.record=["x.*"]'])
     monkeypatch.chdir(tmp_path)
     common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
-    assert main(["run", *common, "--out", "mine"]) == 0
+    assert main(["run", *common, "--out", "mine", "--figures", "pdf,png"]) == 0
     assert len(list((tmp_path / "mine").glob("*.png"))) == 4 and len(list((tmp_path / "mine").glob("*.pdf"))) == 4
     (tmp_path / "mine" / "notes.txt").write_text("mine")
     # The second run in the same folder records no tracking signals, so it draws no figures:
@@ -64,6 +64,34 @@ def test_run_names_tell_overrides_apart_and_a_folder_never_mixes_two_runs(tmp_pa
     assert main(["run", *common, "--out", "mine", "--record", "plant.q*", "--format", "mat"]) == 0
     assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == [".armcosim.lock", "notes.txt", "result.mat", "run.json"]
     assert json.loads((tmp_path / "mine" / "run.json").read_text())["outcome"]["result_file"] == "result.mat"
+
+
+FIGURE_NAMES = ["control_torque", "disturbance_estimate", "tracking", "tracking_error"]
+
+
+def test_figures_option_chooses_the_formats_and_none_runs_without_matplotlib(tmp_path, fmu_dir):
+    common = ["run", "--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
+    pdf = run_cli(*common, "--out", "pdf", "--figures", "pdf", cwd=tmp_path)
+    assert pdf.returncode == 0, pdf.stderr
+    assert sorted(p.name for p in (tmp_path / "pdf").glob("*.p*")) == [f"{name}.pdf" for name in FIGURE_NAMES]
+    assert all((tmp_path / "pdf" / f"{name}.pdf").read_bytes()[:5] == b"%PDF-" for name in FIGURE_NAMES)
+    # No figures: the table still printed, no figure file, and matplotlib never imported (the run's own
+    # process never imports it; with no figure process nothing else does).
+    probe = ("import sys; from armcosim.cli.main import main; code = main(sys.argv[1:]); "
+             "print('matplotlib imported:', 'matplotlib' in sys.modules); raise SystemExit(code)")
+    none = subprocess.run([sys.executable, "-c", probe, *common, "--out", "none", "--figures", "none"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert none.returncode == 0, none.stderr
+    assert "RMSE" in none.stdout and "matplotlib imported: False" in none.stdout and "figure:" not in none.stdout
+    assert sorted(p.name for p in (tmp_path / "none").iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
+    # The default draws PNG in a figure process: still nothing of matplotlib in the run's process.
+    png = subprocess.run([sys.executable, "-c", probe, *common, "--out", "png"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=300)
+    assert png.returncode == 0, png.stderr
+    assert "matplotlib imported: False" in png.stdout and png.stdout.count("figure: ") == 4
+    bad = run_cli(*common, "--out", "bad", "--figures", "png,svg", cwd=tmp_path)
+    assert bad.returncode == 2 and "--figures" in bad.stderr and "'png,svg'" in bad.stderr
+    assert "png, pdf, png,pdf or none" in bad.stderr and not (tmp_path / "bad").exists()
 
 
 def test_record_patterns_output_interval_and_mat_equal_the_csv(tmp_path, fmu_dir, monkeypatch):

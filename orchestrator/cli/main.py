@@ -9,8 +9,8 @@ from pathlib import Path
 
 from armcosim import __version__
 from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_output_options,
-                                  add_scenario_options, check_band, fmu_dir, overrides, prepare_scenario,
-                                  tracked_joints)
+                                  add_scenario_options, check_band, figure_kinds, fmu_dir, overrides,
+                                  prepare_scenario, tracked_joints)
 from armcosim.cli.suggest import SuggestingParser, unrecognized_message
 
 #: Modules that each add subcommands through register(commands: argparse._SubParsersAction).
@@ -59,7 +59,7 @@ def command_run(args: argparse.Namespace) -> int:
     from armcosim.master.output_folder import OutputFolder
     from armcosim.master.result import csv_size
     from armcosim.study.figure_process import FigureProcess
-    from armcosim.study.figures import FIGURE_FILES
+    from armcosim.study.plot_sample import FIGURE_FILES
 
     check_band(args.band)
     check_format_available(args.format)
@@ -80,6 +80,8 @@ def command_run(args: argparse.Namespace) -> int:
         else:
             from armcosim.master.result import ResultWriter
             writer = ResultWriter(result_path, master.record_names, master.text_names)
+        if not args.figures:
+            return _run_and_report(args, scenario, master, folder, writer, None)
         figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
         try:
             return _run_and_report(args, scenario, master, folder, writer, figures)
@@ -89,12 +91,12 @@ def command_run(args: argparse.Namespace) -> int:
 
 def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, figures) -> int:
     """Run with the rows streaming into `writer`, the tracking metrics and the figures' sample; write
-    run.json, print the table; the figures come from `figures` (another process)."""
+    run.json, print the table; the figures come from `figures` (another process; None: no figures)."""
     from armcosim.master.cosimulation import CoSimulationError, RunInterrupted
     from armcosim.master.interrupt import exit_code, requested, signal_name
     from armcosim.master.progress import run_with_progress
     from armcosim.master.run_record import record_and_say, run_record
-    from armcosim.study.figures import FIGURE_FILES, PlotSample
+    from armcosim.study.plot_sample import PlotSample, figure_files
     from armcosim.study.metrics import MetricsAccumulator, metrics_table
 
     out_dir, names = folder.path, master.record_names
@@ -137,11 +139,12 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
-    drawing = table is not None and requested() is None
+    drawing = figures is not None and table is not None and requested() is None
     if drawing:
-        for name in FIGURE_FILES:
+        for name in figure_files(args.figures):
             folder.claim(name)
-        figures.draw(sample.result, out_dir, joints=sample.joints(joints))   # drawn there while the file closes here
+        figures.draw(sample.result, out_dir, joints=sample.joints(joints), kinds=args.figures)  # drawn there
+        # while the result file closes here
     try:
         path = writer.close()
     except OSError as error:
@@ -163,6 +166,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         print(f"no tracking table: {no_table}")
         return 0
     print(table)
+    if figures is None:
+        return 0
     if not drawing:
         print(f"interrupted by {signal_name(requested())} after the run: figures not drawn", file=sys.stderr)
         return exit_code(requested())
@@ -208,12 +213,14 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run a scenario and write result.csv, a table and figures",
                               description="Run a scenario (default: paper, the paper's Section V with controller "
                                           "1), print RMSE, settling time, peak torque and observer error per "
-                                          "joint, and write the result file, run.json and figures (PNG, PDF) into "
+                                          "joint, and write the result file, run.json and figures (PNG; --figures) into "
                                           "results/RUN_NAME/ (the scenario's name and its overrides).")
     add_scenario_options(run)
     add_output_options(run)
     run.add_argument("--out", type=Path, help="output directory (default: results/RUN_NAME, e.g. "
                                               "results/paper__stop_time=5.0)")
+    run.add_argument("--figures", type=figure_kinds, default=("png",), metavar="FORMATS",
+                     help="the four figures as png, pdf, png,pdf, or none (default: png)")
     run.add_argument("--band", type=float, default=DEFAULT_BAND,
                      help=f"settling band on |e| in rad, > 0 (default: {DEFAULT_BAND})")
     run.set_defaults(handler=command_run)

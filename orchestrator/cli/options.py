@@ -48,6 +48,18 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
                              "needs scipy: pip install scipy)")
 
 
+def figure_kinds(text: str) -> tuple[str, ...]:
+    """--figures: 'png', 'pdf', 'png,pdf' (in any order) or 'none' (no figures: the empty tuple)."""
+    from armcosim.study.plot_sample import FIGURE_KINDS
+
+    if text.strip() == "none":
+        return ()
+    kinds = tuple(dict.fromkeys(kind.strip() for kind in text.split(",")))
+    if not all(kind in FIGURE_KINDS for kind in kinds):
+        raise argparse.ArgumentTypeError(f"{text!r}: give png, pdf, png,pdf or none")
+    return tuple(kind for kind in FIGURE_KINDS if kind in kinds)
+
+
 def check_band(band: float) -> float:
     from armcosim.master.scenario import ScenarioError
 

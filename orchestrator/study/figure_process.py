@@ -88,13 +88,16 @@ def _serve_figures(pipe) -> None:
 
 
 def _warm_up() -> None:
-    """Import matplotlib and draw a small figure into memory: loads the fonts and glyph caches."""
+    """Import matplotlib and draw a small figure of each kind write_figures draws (a linear and a log
+    axis, a legend below) into memory: loads the fonts and glyph caches."""
     import io
 
-    from armcosim.study.figures import two_joint_figure
+    from armcosim.study.figures import legend_below, plain_log_axis, two_joint_figure
 
-    figure, axes = two_joint_figure("warm-up 0123456789", "(rad)")
+    figure, axes = two_joint_figure("warm-up 0123456789", "(rad)", fixed_margins=True)
     figure.set_size_inches(2, 1.5)
     axes[0].plot([0.0, 1.0], [-1.0, 1.0], "k--", label="warm-up")
-    axes[0].legend(loc="upper right")
+    plain_log_axis(axes[1])
+    axes[1].plot([0.0, 1.0], [1e-6, 1.0])
+    legend_below(figure, axes[0])
     figure.savefig(io.BytesIO(), format="png", dpi=120)

@@ -1,35 +1,49 @@
-"""Figures of a manipulator run (PNG, with a PDF beside each): tracking, |e|, torque, disturbance estimate.
+"""Figures of a manipulator run (PNG, and PDF on request): tracking, |e|, torque, disturbance estimate.
 
 Drawn with matplotlib's object API on the Agg canvas (no pyplot: no global figure registry to
 import or clean up). Importing matplotlib and drawing take longer than the paper scenario's
 co-simulation, so `armcosim run` draws its figures in a separate process that it starts before the
 run (armcosim.study.figure_process): the import happens beside the co-simulation, and the drawing
-beside writing result.csv.
+beside writing result.csv. A run's figures are laid out at fixed margins, with plain tick labels on
+their log axes: constrained layout's measuring pass and mathtext's parser cost more than the drawing
+itself (docs/performance.md). The paper's figures (study.paper_figures), drawn once per reproduce
+with longer legends, keep matplotlib's constrained layout.
 """
 from __future__ import annotations
 
-import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import LogFormatter, NullLocator
 
-from armcosim.study.metrics import JOINTS, PAPER_JOINTS, TrackedJoint, controller_samples
 from armcosim.master.result import Result
+from armcosim.study.metrics import JOINTS, PAPER_JOINTS, TrackedJoint, controller_samples
 
-#: The files write_figures writes (each PNG with a PDF beside it).
-FIGURE_FILES = tuple(f"{name}.{kind}" for name in ("tracking", "tracking_error", "control_torque",
-                                                   "disturbance_estimate") for kind in ("png", "pdf"))
-#: Rows a figure draws at most; a longer run is drawn from every k-th row (PlotSample).
-PLOT_ROWS = 20_000
+#: Size of the two-joint figures (inches) and, at fixed margins, the room around their axes.
+FIGURE_SIZE = (8.0, 6.0)
+#: Inches left of the axes (y tick labels and label), above them (the title), between them.
+LEFT_MARGIN, TOP_MARGIN, AXES_GAP = 0.85, 0.5, 0.35
+#: Inches below the axes for the time axis' labels, and per row of the legend under them.
+TIME_AXIS_MARGIN, LEGEND_ROW = 0.55, 0.22
+#: Legend entries per row.
+LEGEND_COLUMNS = 3
 
 
-def two_joint_figure(title: str, ylabel: str):
-    """A titled figure with one axis per joint above each other, shared time axis in seconds."""
-    figure = Figure(figsize=(8, 6), layout="constrained")
+def two_joint_figure(title: str, ylabel: str, fixed_margins: bool = False):
+    """A titled figure with one axis per joint above each other, shared time axis in seconds.
+
+    fixed_margins: axes at the margins above (legend_below sets the bottom one) instead of
+    matplotlib's constrained layout, which measures every label first."""
+    figure = Figure(figsize=FIGURE_SIZE, layout=None if fixed_margins else "constrained")
     FigureCanvasAgg(figure)
     axes = figure.subplots(2, 1, sharex=True)
+    if fixed_margins:
+        width, height = FIGURE_SIZE
+        figure.subplots_adjust(left=LEFT_MARGIN / width, right=1 - 0.25 / width, top=1 - TOP_MARGIN / height,
+                               hspace=AXES_GAP / ((height - TOP_MARGIN - TIME_AXIS_MARGIN) / 2))
     figure.suptitle(title)
     for joint, axis in zip(JOINTS, axes):
         axis.set_ylabel(f"joint {joint}: {ylabel}")
@@ -54,18 +68,32 @@ def two_joint_panels(title: str, ylabels: tuple[str, ...], widths: tuple[float, 
     return figure, axes
 
 
-def save_figure(figure, path: Path) -> Path:
-    """Write a figure as PNG, and as PDF beside it (vector, for print); return the PNG path.
+def plain_log_axis(axis) -> None:
+    """A log y axis labelled 1e-05, 0.001, ... at its decades, without minor ticks: no mathtext."""
+    axis.set_yscale("log")
+    axis.yaxis.set_major_formatter(LogFormatter(labelOnlyBase=True))
+    axis.yaxis.set_minor_locator(NullLocator())
+
+
+def save_figure(figure, path: Path, kinds: tuple[str, ...]) -> list[Path]:
+    """Write a figure as each of `kinds` (png, pdf) beside `path` (its suffix replaced); return the paths.
 
     The PNG at zlib level 1: a fifth less drawing time than the default 6, files 10% larger."""
-    figure.savefig(path, dpi=120, pil_kwargs={"compress_level": 1})
-    figure.savefig(Path(path).with_suffix(".pdf"))
-    return path
+    written = []
+    for kind in kinds:
+        target = Path(path).with_suffix(f".{kind}")
+        if kind == "png":
+            figure.savefig(target, dpi=120, pil_kwargs={"compress_level": 1})
+        else:
+            figure.savefig(target)
+        written.append(target)
+    return written
 
 
 def write_figures(result: Result, out_dir: Path | str, label: str = "controller",
-                  joints: tuple[TrackedJoint, ...] = PAPER_JOINTS) -> list[Path]:
-    """Write the four standard figures of the tracked joints into out_dir and return their paths.
+                  joints: tuple[TrackedJoint, ...] = PAPER_JOINTS, kinds: tuple[str, ...] = ("png",)) -> list[Path]:
+    """Write the four standard figures of the tracked joints into out_dir, as each of `kinds` (png,
+    pdf), and return their paths.
 
     KeyError when a signal they draw (reference, measured, torque, estimate, disturbance) was not named
     or not recorded."""
@@ -75,71 +103,58 @@ def write_figures(result: Result, out_dir: Path | str, label: str = "controller"
     written = []
 
     def save(figure, name: str) -> None:
-        written.append(save_figure(figure, out_dir / name))
+        written.extend(save_figure(figure, out_dir / name, kinds))
 
     def column(name: str | None):
         if name is None:
             raise KeyError("a figure needs a signal the [tracking] section does not name")
         return result.column(name)
 
-    figure, axes = two_joint_figure("Trajectory tracking", "angle (rad)")
+    figure, axes = two_joint_figure("Trajectory tracking", "angle (rad)", fixed_margins=True)
     for tracked, axis in zip(joints, axes):
         axis.plot(t, column(tracked.reference), "k--", lw=1.2, label="desired q_d")
         axis.plot(t, column(tracked.measured), lw=1.0, label=f"actual q ({label})")
     legend_below(figure, axes[0])
-    save(figure, "tracking.png")
+    save(figure, "tracking")
 
-    figure, axes = two_joint_figure("Tracking error |e| = |q_d - q|", "|e| (rad)")
+    figure, axes = two_joint_figure("Tracking error |e| = |q_d - q|", "|e| (rad)", fixed_margins=True)
     for tracked, axis in zip(joints, axes):
-        axis.semilogy(t, np.abs(column(tracked.reference) - column(tracked.measured)), lw=1.0, label=label)
+        plain_log_axis(axis)
+        axis.plot(t, np.abs(column(tracked.reference) - column(tracked.measured)), lw=1.0, label=label)
     legend_below(figure, axes[0])
-    save(figure, "tracking_error.png")
+    save(figure, "tracking_error")
 
-    figure, axes = two_joint_figure("Control torque", "torque tau (N.m)")
+    figure, axes = two_joint_figure("Control torque", "torque tau (N.m)", fixed_margins=True)
     for tracked, axis in zip(joints, axes):
         axis.plot(t, column(tracked.torque), lw=0.6, label=label)
     legend_below(figure, axes[0])
-    save(figure, "control_torque.png")
+    save(figure, "control_torque")
 
-    figure, axes = two_joint_figure("Lumped disturbance d = M0^-1 F_d and observer estimate", "d (rad/s^2)")
+    figure, axes = two_joint_figure("Lumped disturbance d = M0^-1 F_d and observer estimate", "d (rad/s^2)",
+                                    fixed_margins=True)
     for tracked, axis in zip(joints, axes):
         axis.plot(t, column(tracked.disturbance), "k", lw=1.2, label="true d (plant)")
         column(tracked.estimate)                                   # KeyError if not named or not recorded
         axis.plot(*controller_samples(result, tracked.estimate, tracked), lw=0.8,
                   label="estimate d_hat (AFSMDO), at the instant it estimates")
     legend_below(figure, axes[0])
-    save(figure, "disturbance_estimate.png")
+    save(figure, "disturbance_estimate")
     return written
 
 
 def legend_below(figure, axis) -> None:
-    """One legend for the whole figure, below the axes, so that it hides no curve; reference curves first."""
+    """One legend for the whole figure, below the axes, so that it hides no curve; reference curves first.
+
+    Under constrained layout it takes its room outside the axes; at fixed margins the axes' bottom
+    margin grows by a row of legend per LEGEND_COLUMNS entries."""
     handles, labels = axis.get_legend_handles_labels()
     order = sorted(range(len(labels)), key=lambda i: (not labels[i].startswith(("desired", "true")), labels[i]))
-    figure.legend([handles[i] for i in order], [labels[i] for i in order], loc="outside lower center",
-                  ncol=min(len(labels), 3), fontsize="small", frameon=False)
-
-
-class PlotSample:
-    """A sink of the master keeping the rows the figures of a run of `total_rows` rows draw, in bounded
-    memory: every row up to PLOT_ROWS, beyond that every k-th row (k the smallest that keeps at most
-    PLOT_ROWS), the first one included. Rows are kept whole, so quantities derived from several
-    columns (the tracking error) stay exact at the rows drawn. `result` is the sample as a Result;
-    `joints(joints)` the tracked joints to draw it with: when rows are skipped a controller's outputs
-    can no longer be paired with the row before (controller_sample_lag), so each is drawn at the row
-    that records it, one step (at most 1/20000 of the run) from its instant."""
-
-    def __init__(self, names: list[str], total_rows: int, max_rows: int = PLOT_ROWS) -> None:
-        self.every = max(1, -(-total_rows // max_rows))
-        self.result = Result.empty(names, -(-total_rows // self.every))
-        self._seen = 0                      # rows received so far
-
-    def write(self, time: np.ndarray, values: np.ndarray) -> None:
-        first = -self._seen % self.every    # index in this block of the next row to keep
-        self.result.write(time[first::self.every], values[first::self.every])
-        self._seen += len(time)
-
-    def joints(self, joints: tuple[TrackedJoint, ...]) -> tuple[TrackedJoint, ...]:
-        if self.every == 1:
-            return joints
-        return tuple(dataclasses.replace(joint, sampled_error=None) for joint in joints)
+    columns = min(len(labels), LEGEND_COLUMNS)
+    entries = dict(ncol=columns, fontsize="small", frameon=False)
+    ordered = ([handles[i] for i in order], [labels[i] for i in order])
+    if figure.get_layout_engine() is not None:
+        figure.legend(*ordered, loc="outside lower center", **entries)
+        return
+    rows = math.ceil(len(labels) / columns) if labels else 0
+    figure.subplots_adjust(bottom=(TIME_AXIS_MARGIN + rows * LEGEND_ROW + 0.1) / figure.get_figheight())
+    figure.legend(*ordered, loc="lower center", bbox_to_anchor=(0.5, 0.02), **entries)

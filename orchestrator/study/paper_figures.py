@@ -161,7 +161,8 @@ PAPER_FIGURES: dict[str, str] = {
 
 
 def write_paper_figures(results: dict[int, Result], studies: Studies, out_dir: Path | str) -> list[Path]:
-    """Write Fig. 2 to 9 from the runs of controllers 1 to 4 (results by variant) and the studies."""
+    """Write Fig. 2 to 9 from the runs of controllers 1 to 4 (results by variant) and the studies, each
+    as PNG with a PDF beside it; return the PNG paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     names = iter(PAPER_FIGURES)
@@ -176,4 +177,4 @@ def write_paper_figures(results: dict[int, Result], studies: Studies, out_dir: P
         observer_initial_error_figure(studies),
         sliding_variable_figure(results),
     ]
-    return [save_figure(figure, out_dir / next(names)) for figure in figures]
+    return [save_figure(figure, out_dir / next(names), ("png", "pdf"))[0] for figure in figures]
