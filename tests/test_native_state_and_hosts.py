@@ -13,7 +13,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
-from closed_loop_driver import FMUS, H, ClosedLoop, continue_from_serialized
+from closed_loop_driver import H, ClosedLoop, continue_from_serialized
 from helpers import ROOT, SingleFmu
 from test_native_fmus import CONTROLLER_OUTPUTS, _controller_signals, _fmpy_logger_restored  # noqa: F401 - autouse
 

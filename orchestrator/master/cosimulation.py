@@ -682,7 +682,7 @@ def _call_status(instance: _Instance, function: str, status: int) -> None:
     instance.warnings += 1
     if instance.warnings <= _WARNINGS_SHOWN:
         LOG.warning("[%s] %s returned fmi2Warning%s", instance.name, function,
-                    f" (further warnings are counted, not shown)" if instance.warnings == _WARNINGS_SHOWN else "")
+                    " (further warnings are counted, not shown)" if instance.warnings == _WARNINGS_SHOWN else "")
 
 
 def _step_status(instance: _Instance, status: int, t: float) -> None:

@@ -52,7 +52,7 @@ def _claims(table: Table1, results: dict[int, Result], studies: Studies) -> list
     """The paper's qualitative claims of Section V, each measured on our runs, with "tie" inside the noise."""
     row = _by_key(table)
     noise = studies.noise(results)
-    stop, after, h = table.stop_time, table.transient, studies.step_size
+    stop, after = table.stop_time, table.transient
 
     def settling(value: float) -> str:
         return format_settling(value, stop)
@@ -169,7 +169,7 @@ def _observer_claims(table: Table1, results: dict[int, Result], studies: Studies
     finals = [r[3] for r in rows]
     converged = all(map(math.isfinite, settled))
     lines.append(
-        f"- The observer converges in a fixed time, whatever its initial error (Theorem 2): "
+        "- The observer converges in a fixed time, whatever its initial error (Theorem 2): "
         + _verdict("holds" if converged else "does not hold")
         + (f" in that every run stays within the band from {max(settled):.3g} s at the latest" if converged else "")
         + f". Measured on controller 1 "

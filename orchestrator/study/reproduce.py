@@ -52,7 +52,7 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
               show_progress: bool | None = None) -> int:
     """Run controllers 1-4 and the studies on the scenario, write every file into out_dir; return the exit code."""
     from armcosim.master.cosimulation import CoSimulationError, Master, RunInterrupted
-    from armcosim.master.interrupt import exit_code, requested, signal_name
+    from armcosim.master.interrupt import exit_code
     from armcosim.master.output_folder import OutputFolder
     from armcosim.master.progress import run_with_progress
     from armcosim.master.result import ResultWriter, csv_size

@@ -31,16 +31,13 @@ import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Iterator
+from typing import Callable, Iterator
 
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.master.result import partial_path
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec, toml_literal
-
-if TYPE_CHECKING:           # fmpy, numpy and Dask load only when a sweep runs: `armcosim --help` stays fast
-    from armcosim.master.result import Result
 
 _ONE_RUN_AT_A_TIME = threading.Lock()     # a worker with several threads still runs one FMU set at a time
 #: How long --scheduler waits for --workers N workers to join before giving up.

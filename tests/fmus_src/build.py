@@ -109,7 +109,7 @@ def build_test_fmu(model: str, out_dir: Path, undeclared: bool = False) -> Path:
     with tempfile.TemporaryDirectory(prefix="armcosim-testfmu-") as staging:
         library = Path(staging) / f"{identifier}.so"
         subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-Wall", "-Werror", "-Wno-unused-function",
-                        "-Wno-unused-parameter", f"-I{HEADERS}", f"-DFMI2_FUNCTION_PREFIX=",
+                        "-Wno-unused-parameter", f"-I{HEADERS}", "-DFMI2_FUNCTION_PREFIX=",
                         f'-DMODEL="{model}.c"', "-I", str(HERE), "-o", str(library), str(HERE / "fmi2_slave.c")],
                        check=True, capture_output=True, text=True)
         path = out_dir / f"{identifier}.fmu"
