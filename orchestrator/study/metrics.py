@@ -147,25 +147,11 @@ def joint_metrics(result: Result, band: float = 0.02, transient: float = 2.0,
     """One row per tracked joint, from the signals `joints` names (KeyError if one was not recorded).
 
     The reaching time (|s| <= REACHING_BAND for good) and the observer's convergence time
-    (|estimate - disturbance| <= OBSERVER_BAND for good) are nan when the joint names no such signal."""
-    time = result.times
-    metrics = []
-    for number, tracked in enumerate(joints, start=1):
-        error = _error(result, tracked)
-        observer = estimate_error(result, tracked) if tracked.estimate and tracked.disturbance else None
-        surface = controller_samples(result, tracked.surface, tracked) if tracked.surface else None
-        metrics.append(JointMetrics(
-            joint=number,
-            rmse=rms(error),
-            rmse_after_transient=rms(error[time > transient]),
-            settling_time=settling_time(time, error, band),
-            peak_torque=float(np.max(np.abs(result.column(tracked.torque)))) if tracked.torque else math.nan,
-            observer_error_rms=(rms(observer[1][observer[0] > observer_transient]) if observer is not None
-                                else math.nan),
-            reaching_time=_time_within(*surface, REACHING_BAND) if surface is not None else math.nan,
-            observer_settling_time=_time_within(*observer, OBSERVER_BAND) if observer is not None else math.nan,
-        ))
-    return metrics
+    (|estimate - disturbance| <= OBSERVER_BAND for good) are nan when the joint names no such signal.
+    MetricsAccumulator fed the whole run as one block: the numbers of a streamed run, bit for bit."""
+    accumulator = MetricsAccumulator(result.names, band, transient, observer_transient, joints)
+    accumulator.write(result.times, result.values[: result.rows])
+    return accumulator.metrics()
 
 
 def reaching_time(result: Result, joint: int, band: float = REACHING_BAND) -> float:
@@ -235,11 +221,11 @@ class _Samples:
 
 
 class MetricsAccumulator:
-    """joint_metrics() of a run fed block by block (a sink of the master): memory does not grow with the
-    run. Fed one block holding every row it gives joint_metrics' numbers bit for bit; over several
-    blocks the sums of squares are added per block, which changes only their rounding. The sample
-    lag of controller outputs (controller_sample_lag) is followed for both candidates, 1 and 0, and
-    the one the data bears out is taken at the end, as joint_metrics does."""
+    """The tracking metrics of a run fed block by block (a sink of the master): memory does not grow
+    with the run. joint_metrics() is one block holding every row; over several blocks the sums of
+    squares are added per block, which changes only their rounding. The sample lag of controller
+    outputs (controller_sample_lag) is followed for both candidates, 1 and 0, and the one the data
+    bears out is taken at the end."""
 
     def __init__(self, names: list[str], band: float = 0.02, transient: float = 2.0,
                  observer_transient: float = 1.0, joints: tuple[TrackedJoint, ...] = PAPER_JOINTS) -> None:
