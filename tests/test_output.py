@@ -235,3 +235,26 @@ def test_workers_above_the_cores_are_capped_with_a_warning(capsys):
     assert worker_count(cores + 98) == cores
     assert f"warning: --workers {cores + 98} is more than the {cores} cores here; using {cores}" in capsys.readouterr().err
     assert worker_count(1) == 1 and worker_count(None) == cores
+
+
+def test_figures_missing_a_signal_write_nothing(tmp_path):
+    # A figure's signal that was not recorded (here the observer's estimate) is found before any file
+    # is written: a folder never holds some of a run's figures.
+    from armcosim.master.result import Result
+    from armcosim.study.figures import RunFigures, write_figures
+    from armcosim.study.metrics import TrackedJoint
+
+    names = ["q_ref", "q", "tau", "d"]
+    result = Result.empty(names, 3)
+    result.write(np.array([0.0, 0.1, 0.2]), np.arange(12.0).reshape(3, 4))
+    joints = (TrackedJoint("q_ref", "q", "tau", estimate="d_hat", disturbance="d"),)
+    with pytest.raises(KeyError, match="'d_hat' was not recorded"):
+        write_figures(result, tmp_path / "figs", joints=joints)
+    assert not (tmp_path / "figs").exists()
+    figures = RunFigures()
+    drawn = figures.draw(result, tmp_path / "ok", joints=(TrackedJoint("q_ref", "q", "tau", "q", "d"),), kinds=("png",))
+    assert [path.name for path in drawn] == ["tracking.png", "tracking_error.png", "control_torque.png",
+                                             "disturbance_estimate.png"]
+    assert all(path.read_bytes()[:4] == b"\x89PNG" for path in drawn)
+    with pytest.raises(RuntimeError, match="drawn already"):
+        figures.draw(result, tmp_path / "again", joints=joints)

@@ -66,9 +66,13 @@ class FigureProcess:
 
 
 def _serve_figures(pipe) -> None:
-    """The figure process: draw each (result, out_dir, label) it receives until None or EOF."""
+    """The figure process: draw each (result, out_dir, options) it receives until None or EOF, into
+    figures laid out while it waited."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)       # Ctrl-C is the caller's: it closes this process
+    from armcosim.study.figures import RunFigures
+
     _warm_up()
+    figures = RunFigures()
     while True:
         try:
             request = pipe.recv()
@@ -77,10 +81,9 @@ def _serve_figures(pipe) -> None:
         if request is None:
             return
         result, out_dir, options = request
+        drawing, figures = figures or RunFigures(), None       # a later request lays out its own
         try:
-            from armcosim.study.figures import write_figures
-
-            pipe.send(("ok", [str(path) for path in write_figures(result, out_dir, **options)]))
+            pipe.send(("ok", [str(path) for path in drawing.draw(result, out_dir, **options)]))
         except KeyError as missing:
             pipe.send(("KeyError", missing.args[0] if missing.args else str(missing)))
         except Exception:  # noqa: BLE001 - the caller reports it

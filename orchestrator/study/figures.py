@@ -21,6 +21,7 @@ from matplotlib.ticker import LogFormatter, NullLocator
 
 from armcosim.master.result import Result
 from armcosim.study.metrics import JOINTS, PAPER_JOINTS, TrackedJoint, controller_samples
+from armcosim.study.plot_sample import FIGURE_NAMES
 
 #: Size of the two-joint figures (inches) and, at fixed margins, the room around their axes.
 FIGURE_SIZE = (8.0, 6.0)
@@ -90,56 +91,71 @@ def save_figure(figure, path: Path, kinds: tuple[str, ...]) -> list[Path]:
     return written
 
 
+#: The four figures of a run, by name (study.plot_sample.FIGURE_NAMES): the title and y label of their axes.
+RUN_FIGURES = dict(zip(FIGURE_NAMES, (
+    ("Trajectory tracking", "angle (rad)"),
+    ("Tracking error |e| = |q_d - q|", "|e| (rad)"),
+    ("Control torque", "torque tau (N.m)"),
+    ("Lumped disturbance d = M0^-1 F_d and observer estimate", "d (rad/s^2)"),
+), strict=True))
+
+
+class RunFigures:
+    """The four figures of a run, laid out before there is anything to draw: the figure process
+    builds them while the co-simulation runs, so that draw() only adds the curves and saves.
+    Drawn once."""
+
+    def __init__(self) -> None:
+        self._figures = {name: two_joint_figure(title, ylabel, fixed_margins=True)
+                         for name, (title, ylabel) in RUN_FIGURES.items()}
+        for axis in self._figures["tracking_error"][1]:
+            plain_log_axis(axis)
+
+    def draw(self, result: Result, out_dir: Path | str, label: str = "controller",
+             joints: tuple[TrackedJoint, ...] = PAPER_JOINTS, kinds: tuple[str, ...] = ("png",)) -> list[Path]:
+        """Draw the tracked joints of `result`, write each figure into out_dir as each of `kinds`
+        (png, pdf) and return the paths. KeyError, before any file is written, when a signal they draw
+        (reference, measured, torque, estimate, disturbance) was not named or not recorded."""
+        if not self._figures:
+            raise RuntimeError("these figures were drawn already: make a new RunFigures")
+        t = result.times
+
+        def column(name: str | None):
+            if name is None:
+                raise KeyError("a figure needs a signal the [tracking] section does not name")
+            return result.column(name)
+
+        def signals(tracked: TrackedJoint) -> tuple:
+            column(tracked.estimate)
+            return (column(tracked.reference), column(tracked.measured), column(tracked.torque),
+                    column(tracked.disturbance), controller_samples(result, tracked.estimate, tracked))
+
+        curves = [signals(tracked) for tracked in joints]
+        figures, self._figures = self._figures, {}
+        for (reference, measured, _, _, _), axis in zip(curves, figures["tracking"][1]):
+            axis.plot(t, reference, "k--", lw=1.2, label="desired q_d")
+            axis.plot(t, measured, lw=1.0, label=f"actual q ({label})")
+        for (reference, measured, _, _, _), axis in zip(curves, figures["tracking_error"][1]):
+            axis.plot(t, np.abs(reference - measured), lw=1.0, label=label)
+        for (_, _, torque, _, _), axis in zip(curves, figures["control_torque"][1]):
+            axis.plot(t, torque, lw=0.6, label=label)
+        for (_, _, _, disturbance, estimate), axis in zip(curves, figures["disturbance_estimate"][1]):
+            axis.plot(t, disturbance, "k", lw=1.2, label="true d (plant)")
+            axis.plot(*estimate, lw=0.8, label="estimate d_hat (AFSMDO), at the instant it estimates")
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        written = []
+        for name, (figure, axes) in figures.items():
+            legend_below(figure, axes[0])
+            written.extend(save_figure(figure, out_dir / name, kinds))
+        return written
+
+
 def write_figures(result: Result, out_dir: Path | str, label: str = "controller",
                   joints: tuple[TrackedJoint, ...] = PAPER_JOINTS, kinds: tuple[str, ...] = ("png",)) -> list[Path]:
     """Write the four standard figures of the tracked joints into out_dir, as each of `kinds` (png,
-    pdf), and return their paths.
-
-    KeyError when a signal they draw (reference, measured, torque, estimate, disturbance) was not named
-    or not recorded."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    t = result.times
-    written = []
-
-    def save(figure, name: str) -> None:
-        written.extend(save_figure(figure, out_dir / name, kinds))
-
-    def column(name: str | None):
-        if name is None:
-            raise KeyError("a figure needs a signal the [tracking] section does not name")
-        return result.column(name)
-
-    figure, axes = two_joint_figure("Trajectory tracking", "angle (rad)", fixed_margins=True)
-    for tracked, axis in zip(joints, axes):
-        axis.plot(t, column(tracked.reference), "k--", lw=1.2, label="desired q_d")
-        axis.plot(t, column(tracked.measured), lw=1.0, label=f"actual q ({label})")
-    legend_below(figure, axes[0])
-    save(figure, "tracking")
-
-    figure, axes = two_joint_figure("Tracking error |e| = |q_d - q|", "|e| (rad)", fixed_margins=True)
-    for tracked, axis in zip(joints, axes):
-        plain_log_axis(axis)
-        axis.plot(t, np.abs(column(tracked.reference) - column(tracked.measured)), lw=1.0, label=label)
-    legend_below(figure, axes[0])
-    save(figure, "tracking_error")
-
-    figure, axes = two_joint_figure("Control torque", "torque tau (N.m)", fixed_margins=True)
-    for tracked, axis in zip(joints, axes):
-        axis.plot(t, column(tracked.torque), lw=0.6, label=label)
-    legend_below(figure, axes[0])
-    save(figure, "control_torque")
-
-    figure, axes = two_joint_figure("Lumped disturbance d = M0^-1 F_d and observer estimate", "d (rad/s^2)",
-                                    fixed_margins=True)
-    for tracked, axis in zip(joints, axes):
-        axis.plot(t, column(tracked.disturbance), "k", lw=1.2, label="true d (plant)")
-        column(tracked.estimate)                                   # KeyError if not named or not recorded
-        axis.plot(*controller_samples(result, tracked.estimate, tracked), lw=0.8,
-                  label="estimate d_hat (AFSMDO), at the instant it estimates")
-    legend_below(figure, axes[0])
-    save(figure, "disturbance_estimate")
-    return written
+    pdf), and return their paths (RunFigures, laid out and drawn at once)."""
+    return RunFigures().draw(result, out_dir, label, joints, kinds)
 
 
 def legend_below(figure, axis) -> None:
