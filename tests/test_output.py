@@ -258,3 +258,22 @@ def test_figures_missing_a_signal_write_nothing(tmp_path):
     assert all(path.read_bytes()[:4] == b"\x89PNG" for path in drawn)
     with pytest.raises(RuntimeError, match="drawn already"):
         figures.draw(result, tmp_path / "again", joints=joints)
+
+
+def test_figure_process_draws_then_ends_with_exit_code_0(tmp_path):
+    from armcosim.master.result import Result
+    from armcosim.study.figure_process import FigureProcess
+    from armcosim.study.metrics import TrackedJoint
+
+    result = Result.empty(["q_ref", "q", "tau", "d"], 3)
+    result.write(np.array([0.0, 0.1, 0.2]), np.arange(12.0).reshape(3, 4))
+    figures = FigureProcess()
+    try:
+        figures.draw(result, tmp_path, joints=(TrackedJoint("q_ref", "q", "tau", "q", "d"),), kinds=("pdf",))
+        drawn = figures.wait()
+    finally:
+        figures.close()
+    assert sorted(path.name for path in drawn) == ["control_torque.pdf", "disturbance_estimate.pdf",
+                                                   "tracking.pdf", "tracking_error.pdf"]
+    assert all(path.read_bytes()[:5] == b"%PDF-" for path in drawn)
+    assert figures._process.exitcode == 0         # it ended by itself on close(), not killed

@@ -9,7 +9,9 @@ imports nothing heavy itself.
 from __future__ import annotations
 
 import multiprocessing
+import os
 import signal
+import sys
 import traceback
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -77,9 +79,9 @@ def _serve_figures(pipe) -> None:
         try:
             request = pipe.recv()
         except EOFError:
-            return
+            request = None
         if request is None:
-            return
+            _exit_at_once()
         result, out_dir, options = request
         drawing, figures = figures or RunFigures(), None       # a later request lays out its own
         try:
@@ -88,6 +90,14 @@ def _serve_figures(pipe) -> None:
             pipe.send(("KeyError", missing.args[0] if missing.args else str(missing)))
         except Exception:  # noqa: BLE001 - the caller reports it
             pipe.send(("error", traceback.format_exc(limit=5)))
+
+
+def _exit_at_once() -> None:
+    """End the figure process without tearing down matplotlib's modules one by one (a tenth of a
+    second that the caller would wait for in close()): every figure file is closed already."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def _warm_up() -> None:
