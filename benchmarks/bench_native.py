@@ -60,10 +60,10 @@ def loop(scenario) -> tuple[float, float, object]:
     return master.loop_time, master.cpu_end - master.cpu_start, result
 
 
-def whole_run(scenario: Path, fmu_dir: Path, out: Path, stop: float) -> tuple[float, float]:
-    """(wall time, CPU time) of one `armcosim run` in a fresh process."""
+def whole_run(scenario: Path, fmu_dir: Path, out: Path, stop: float, *options: str) -> tuple[float, float]:
+    """(wall time, CPU time) of one `armcosim run` in a fresh process (with the given extra options)."""
     command = [sys.executable, "-m", "armcosim.cli.main", "run", str(scenario), "--fmu-dir", str(fmu_dir),
-               "--no-build", "--no-progress", "--stop", repr(stop), "--out", str(out)]
+               "--no-build", "--no-progress", "--stop", repr(stop), "--out", str(out), *options]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(command, check=True, capture_output=True, cwd=ROOT)
@@ -131,10 +131,15 @@ def main() -> None:
                 for name in native_scenario.order}
         c_identical = all(trio[-1][2][i] == [float(v) for v in last[name]]
                           for i, name in enumerate(native_scenario.order))
-        runs = {"native 60 s": [], "pythonfmu 10 s": []}
+        # The last two rows say where a native run's time goes: result.csv (60,001 rows of 31 values
+        # at 17 digits) against a MAT file, and the figure process.
+        variants = {"native 60 s": (PAPER_NATIVE, 60.0, ()), "pythonfmu 10 s": (PAPER, 10.0, ()),
+                    "native 60 s, --format mat": (PAPER_NATIVE, 60.0, ("--format", "mat")),
+                    "native 60 s, --figures none": (PAPER_NATIVE, 60.0, ("--figures", "none"))}
+        runs = {name: [] for name in variants}
         for k in range(args.repeats):
-            runs["native 60 s"].append(whole_run(PAPER_NATIVE, fmu_dir, Path(work) / f"native{k}", 60.0))
-            runs["pythonfmu 10 s"].append(whole_run(PAPER, fmu_dir, Path(work) / f"python{k}", 10.0))
+            for number, (name, (scenario, stop, options)) in enumerate(variants.items()):
+                runs[name].append(whole_run(scenario, fmu_dir, Path(work) / f"run{k}-{number}", stop, *options))
 
     def median(values, index):
         return statistics.median(v[index] for v in values)
