@@ -46,12 +46,13 @@ MUTATED = ["armcosim/arm_model/*.py", "armcosim/plant_fmu/*.py", "armcosim/contr
            "armcosim/trajectory_fmu/*.py", "armcosim/master/cosimulation.py"]
 NOT_MUTATED = ["*_slave.py", "*/__init__.py"]
 #: The master's stepping code; every other function and class of cosimulation.py is not mutated.
-STEPPING = {"run", "_get", "_set", "_do_step", "Master"}
+STEPPING = {"run", "_run", "_get", "_set", "_do_step", "Master"}
 #: The fast tests: math unit tests, and the FMU-level ones that run in a few seconds.
 MUTATION_TESTS = ["tests/test_arm_dynamics.py", "tests/test_arm_lagrangian.py", "tests/test_control_law_math.py",
                   "tests/test_observer_convergence.py", "tests/test_declared_ranges.py", "tests/test_fractional.py",
                   "tests/test_fast_paths.py", "tests/test_integrator_trajectory_math.py",
-                  "tests/test_master_stepping.py"]
+                  "tests/test_master_stepping.py", "tests/test_fractional_state.py",
+                  "tests/test_fractional_accuracy.py", "tests/test_foreign_fmus.py"]
 KILLED = {"killed", "timeout", "segfault", "caught by type check"}
 
 
