@@ -300,8 +300,9 @@ class FullHistoryGrunwaldLetnikov:
         count, lumped = state.get("count"), state.get("lumped")
         if type(count) is not int or count < 0 or count >= 2 ** 53:
             raise ValueError(f"state['count'] = {count!r} must be an int in [0, 2**53)")
-        if type(lumped) is not int or lumped != self._lumped_for(count):
-            raise ValueError(f"state['lumped'] = {lumped!r} is inconsistent with count = {count}")
+        expected = self._lumped_for(count)
+        if type(lumped) is not int or lumped != expected:
+            raise ValueError(f"state['lumped'] = {lumped!r} is inconsistent with count = {count} (must be {expected})")
         history = _float_matrix(state.get("history"), self.channels, self.direct_lags, "history")
         modes = _float_matrix(state.get("modes"), self.channels, self.mode_count - lumped, "modes")
         moments = _float_matrix(state.get("moments"), self.channels, MOMENTS, "moments")
