@@ -12,10 +12,11 @@ the direct full-history sum over 100 s).
 """
 import math
 
+import mpmath
 import pytest
 from scipy.integrate import quad
 
-from armcosim.controller_fmu.fractional import FullHistoryGrunwaldLetnikov, grunwald_letnikov_weights
+from armcosim.controller_fmu.fractional import FullHistoryGrunwaldLetnikov, _expm1, grunwald_letnikov_weights
 
 CASES = {"t": (lambda t: t, lambda t, a: t ** (1 - a) / math.gamma(2 - a)),
          "t^2": (lambda t: t * t, lambda t, a: 2 * t ** (2 - a) / math.gamma(3 - a))}
@@ -86,3 +87,52 @@ def test_truncated_memory_of_one_sample_is_the_scaled_sample_and_zero_is_refused
         assert one.update(x) == pytest.approx([v * 0.01 ** -0.4 for v in x], rel=1e-15)
     with pytest.raises(ValueError, match=r"memory_length = 0 must be >= 1"):
         TruncatedGrunwaldLetnikov(0.4, channels=2, step=0.01, memory_length=0)
+
+
+def exact_weight(order: float, j: int) -> float:
+    """w_j = (-1)^j binom(a, j) = (-a)_j / j! (rising factorial), in 40-digit arithmetic (mpmath)."""
+    with mpmath.workdps(40):
+        return float(mpmath.rf(-mpmath.mpf(order), j) / mpmath.factorial(j))
+
+
+# fractional.py states the effective SOE weights are within 3.0e-12 of w_j (measured in exact
+# arithmetic over N0 <= j <= 1e9); measured here, in doubles with the lumped Taylor modes, 2.4e-12
+# at a = 0.95, 8.4e-13 at 0.5 and 6.2e-13 at 0.001.
+SOE_RELATIVE = 3.0e-12
+LAGS = sorted({0, 1, 5, 7, 8, 9, 10, 50, 99, 100, 101} | {int(10 ** (e / 10)) for e in range(10, 43)})
+
+
+@pytest.mark.parametrize("order", [0.001, 0.5, 0.95])
+def test_impulse_response_is_the_gl_weights(order):
+    # D^a of a unit impulse at t = 0 is h^-a w_k at sample k (h = 1 here): the direct window, the
+    # lumped modes and every mode activated up to 20000 samples. Channel 2 (impulse -1 at k = 5)
+    # must give -w_(k-5) independently of channel 1 (impulse 2 at k = 0).
+    d = FullHistoryGrunwaldLetnikov(order, 2, 1.0)
+    out = [d.update((2.0 if k == 0 else 0.0, -1.0 if k == 5 else 0.0)) for k in range(LAGS[-1] + 1)]
+    for k in LAGS:
+        w = exact_weight(order, k)
+        assert abs(out[k][0] / 2.0 - w) <= SOE_RELATIVE * abs(w), (k, out[k][0] / 2.0, w)
+        expected = -exact_weight(order, k - 5) if k >= 5 else 0.0
+        assert abs(out[k][1] - expected) <= SOE_RELATIVE * abs(expected), (k, out[k][1], expected)
+
+
+@pytest.mark.parametrize("order", [0.001, 0.5, 0.95])
+def test_soe_weights_hold_up_to_the_largest_lag(order):
+    # w_(N0+m) = sum_i C_i exp(-x_i m) for every lag up to max_lag = 1e9 (exp(-x m), not r^m, which
+    # would lose m ulp): the lower cut of the grid (x_min) and its upper end are wide enough.
+    d = FullHistoryGrunwaldLetnikov(order, 1, 1.0)
+    n0 = d.direct_lags
+    for j in (n0, n0 + 1, 100, 10 ** 4, 10 ** 6, 10 ** 8, 10 ** 9):
+        soe = math.fsum(c * math.exp(-x * (j - n0)) for c, x in zip(d._weights, d._nodes))
+        assert abs(soe / exact_weight(order, j) - 1.0) <= SOE_RELATIVE, j
+    # the trapezoidal grid is uniform in u = log x with step du = 0.3 (x_i = exp(i du): i du rounds
+    # by up to 1 ulp of |u| <= 52, 1e-14 relative in x), and r_i = exp(-x_i)
+    assert all(abs(b / a / math.exp(0.3) - 1.0) <= 1e-14 for a, b in zip(d._nodes, d._nodes[1:]))
+    assert all(r == math.exp(-x) for r, x in zip(d._decays, d._nodes))
+
+
+def test_expm1_without_cancellation():
+    # against the C library's expm1, on both sides of the switch at x = 0.5 (a few ulp: the Horner
+    # series to x^17/18! has truncation error < 0.5^18 / 19! = 3e-23 relative)
+    for x in (1e-300, 1e-12, 1e-3, 0.1, 0.3, 0.4999, 0.5, 0.7, 2.0, 30.0):
+        assert abs(_expm1(x) - math.expm1(x)) <= 4 * math.ulp(math.expm1(x)), x
