@@ -265,9 +265,10 @@ def test_integral_and_adaptive_gains_accumulate_sample_after_sample(variant):
 def test_initial_outputs_and_refused_gains():
     from armcosim.controller_fmu.control_law import initial_output
 
-    o = initial_output(ControllerGains(k1_hat0=6.5, k3_hat0=2.5))
-    assert (o.torque, o.tracking_error, o.sliding_variable, o.disturbance_estimate) == ((0.0, 0.0),) * 4
-    assert (o.k1_hat, o.k3_hat) == ((6.5, 6.5), (2.5, 2.5))
+    o = initial_output(ControllerGains(k1_hat0=6.5, k3_hat0=2.5, b3_hat0=0.125, d_hat0=0.75))
+    assert (o.torque, o.tracking_error, o.sliding_variable, o.observer_sliding_variable) == ((0.0, 0.0),) * 4
+    assert (o.k1_hat, o.k3_hat, o.b3_hat, o.disturbance_estimate) == ((6.5, 6.5), (2.5, 2.5), (0.125, 0.125),
+                                                                      (0.75, 0.75))
     with pytest.raises(ValueError, match=r"^m1 = -1.0 .*; l2 = 2.5 "):
         FoNftsmLaw(ControllerGains(m1=-1.0, l2=2.5), ArmParameters(**P))
 
@@ -278,3 +279,37 @@ def test_sig_and_sign_at_the_points_that_matter():
     assert [module_sign(x) for x in (-2.0, -0.0, 0.0, 1e-300, 3.0)] == [-1, 0, 0, 1, 1]
     assert [sig(x, 0.5) for x in (-4.0, -1.0, 0.0, 1.0, 4.0)] == [-2.0, -1.0, 0.0, 1.0, 2.0]
     assert sig(0.0, 1.5) == 0.0 and sig(-8.0, 1.0 / 3.0) == pytest.approx(-2.0, rel=1e-15)
+
+
+@pytest.mark.parametrize("memory", [0, 3])
+def test_the_law_takes_the_d_a_its_memory_length_asks_for(memory):
+    # fo_memory_length = 0: D^a from t = 0; N > 0: the GL sum over the last N samples only. Five
+    # samples of e (two joints) against the sums written out here with w_0 = 1, w_1 = -a,
+    # w_2 = a (a - 1) / 2, w_3 = w_2 (1 - (a + 1) / 3), w_4 = w_3 (1 - (a + 1) / 4).
+    from armcosim.controller_fmu.control_law import fractional_derivative
+
+    a, h = GAINS["a"], H
+    derivative = fractional_derivative(ControllerGains(fo_memory_length=memory, **GAINS), h)
+    w = [1.0, -a, a * (a - 1) / 2]
+    w += [w[2] * (1 - (a + 1) / 3)]
+    w += [w[3] * (1 - (a + 1) / 4)]
+    errors = [(0.3, -0.1), (0.25, 0.05), (-0.4, 0.2), (0.1, 0.7), (0.6, -0.3)]
+    for k, e in enumerate(errors):
+        got = derivative.update(e)
+        lags = range(min(k + 1, memory or k + 1))
+        for joint in range(2):
+            expected = h ** -a * sum(w[j] * errors[k - j][joint] for j in lags)
+            assert got[joint] == pytest.approx(expected, rel=1e-13, abs=1e-12), (k, joint)   # a few ulp of h^-a |e|
+
+
+def test_a_state_saved_before_the_first_sample_restores_a_fresh_law():
+    # Before its first sample the law has no D^a yet (the step fixes it): a state saved then, restored
+    # into a law that has run, must give what a fresh law gives (the two-sample reference of this
+    # module is the check of what that is; here only the equality with a fresh law).
+    gains, arm = ControllerGains(**GAINS), ArmParameters(**P)
+    fresh, used = FoNftsmLaw(gains, arm), FoNftsmLaw(gains, arm)
+    for sample in _samples((0.2, -0.1)):
+        used.step(H, *sample)
+    used.restore(FoNftsmLaw(gains, arm).state())
+    for sample in _samples((0.2, -0.1)):
+        assert used.step(H, *sample) == fresh.step(H, *sample)

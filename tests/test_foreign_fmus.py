@@ -100,6 +100,80 @@ parameters = {{ pending_polls = 3 }}
     assert result.complete and result.column("clock.steps")[-1] == 10
 
 
+def test_a_step_pending_too_long_is_cancelled_and_fails_naming_its_time(test_fmus, monkeypatch):
+    from armcosim.master import cosimulation
+
+    monkeypatch.setattr(cosimulation, "PENDING_TIMEOUT", 0.05)      # s; the FMU stays pending for 1e9 polls
+    scenario = load_scenario(scenario_file(Path(test_fmus), f"""
+[simulation]
+stop_time = 0.01
+step_size = 0.001
+[instances.clock]
+fmu = "{test_fmus / 'Terminator.fmu'}"
+parameters = {{ pending_polls = 1000000000 }}
+"""))
+    with pytest.raises(cosimulation.CoSimulationError) as caught:
+        Master(scenario).run()
+    assert str(caught.value) == ("FMU 'clock' (Terminator.fmu) failed in doStep at t = 0 s: doStep(t = 0 s) still "
+                                 "pending after 0.05 s; step cancelled")
+    assert (caught.value.stage, caught.value.result.rows) == ("doStep", 1)
+
+
+class _Rows:
+    def __init__(self) -> None:
+        self.times, self.values = [], []
+
+    def write(self, time, values) -> None:
+        self.times += list(time)
+        self.values += [list(row) for row in values]
+
+
+@pytest.mark.parametrize("stop_at, rows, end", [(0.005, 6, 0.005), (0.0055, 7, 0.0055), (0.0095, 11, 0.0095)])
+def test_a_terminated_streamed_run_counts_the_rows_its_sinks_got(test_fmus, stop_at, rows, end):
+    # 10 steps of 1 ms. stop_at on the grid (t = 5 ms): rows t = 0 .. 5 ms. Inside a step, the
+    # FMU's own last time adds a row there (as fmpy does), also inside the last step (9.5 ms).
+    scenario = load_scenario(scenario_file(Path(test_fmus), f"""
+[simulation]
+stop_time = 0.01
+step_size = 0.001
+[instances.clock]
+fmu = "{test_fmus / 'Terminator.fmu'}"
+parameters = {{ stop_at = {stop_at} }}
+"""))
+    sink = _Rows()
+    summary = Master(scenario).run(sinks=[sink])
+    grid = [k * 1e-3 for k in range(round(stop_at * 1000 - 0.4999) + 1)]      # the steps completed
+    assert sink.times == pytest.approx(grid + ([end] if end not in grid else []), abs=1e-15) and len(sink.times) == rows
+    assert (summary.rows, summary.last_time, summary.terminated) == (rows, end, True)
+    assert summary.ended_by == f"terminated by FMU 'clock' at t = {end:.9g} s"
+    result = Master(scenario).run()                       # the same rows in memory
+    assert (result.rows, result.last_time, result.ended_by) == (rows, end, summary.ended_by)
+
+
+def test_strings_cross_a_step_ordered_against_the_data_flow(test_fmus, tmp_path):
+    # order = second, first: second steps with first's old label, so Gauss-Seidel re-reads second's
+    # feedthrough outputs echo and mode_echo (a String and an Enumeration, not its other outputs)
+    # after first has stepped: every row holds echo = label and mode_echo = mode of the same row.
+    path = scenario_file(tmp_path, f"""
+[simulation]
+stop_time = 0.005
+step_size = 0.001
+order = ["second", "first"]
+[instances.first]
+fmu = "{test_fmus / 'Labels.fmu'}"
+[instances.second]
+fmu = "{test_fmus / 'Labels.fmu'}"
+[connections]
+"second.text_in" = "first.label"
+"second.mode_in" = "first.mode"
+""")
+    result = Master(load_scenario(path)).run()
+    labels = [f'step {k}, "ms"' for k in range(6)]
+    assert list(result.column("first.label")) == labels
+    assert list(result.column("second.echo")) == labels
+    assert list(result.column("second.mode_echo")) == [1, 2, 1, 2, 1, 2]
+
+
 CHAIN = """
 [simulation]
 stop_time = 0.01

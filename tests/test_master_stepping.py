@@ -246,3 +246,127 @@ def test_a_failure_in_the_initial_exchange_is_reported_as_such(paper_scenario, m
         Master(paper_scenario.with_overrides(["simulation.stop_time=0.01"])).run()
     assert (caught.value.instance, caught.value.stage, caught.value.result.rows) == ("controller", "initial exchange", 0)
     assert "FMU 'controller' (FoNftsmController.fmu) failed in initial exchange at t = 0 s" in str(caught.value)
+
+
+class _Blocks:
+    """A sink that keeps a copy of every block of rows it is handed (the master hands views)."""
+
+    def __init__(self) -> None:
+        self.times, self.values = [], []
+
+    def write(self, time, values) -> None:
+        self.times.append(np.array(time))
+        self.values.append(np.array(values))
+
+    def rows(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.concatenate(self.times), np.concatenate(self.values)
+
+
+@pytest.mark.parametrize("every", [1, 2, 4])
+def test_sinks_get_every_nth_row_of_the_loop_in_blocks(paper_scenario, every, monkeypatch):
+    # 40 steps in blocks of 16 rows: the sinks get rows 0, n, 2n, ... of the hand-written loop at
+    # t_k = k h, in blocks of at most 16 rows (memory stays bounded); the summary counts them.
+    from dataclasses import replace
+
+    from armcosim.master import cosimulation
+
+    monkeypatch.setattr(cosimulation, "BLOCK_ROWS", 16)
+    scenario = paper_scenario.with_overrides(["simulation.stop_time=0.04"])
+    if every > 1:
+        scenario = replace(scenario, output_interval=every * 1e-3)
+    names, expected = _hand_loop(scenario, True)
+    sink, calls = _Blocks(), []
+    summary = Master(scenario).run(calls.append, sinks=[sink])
+    kept = np.arange(0, 41, every)
+    times, values = sink.rows()
+    np.testing.assert_array_equal(times, kept * 1e-3)
+    master_names = Master(scenario).record_names
+    np.testing.assert_array_equal(values, expected[kept][:, [names.index(n) for n in master_names]])
+    if every == 1:
+        assert [len(t) for t in sink.times] == [16, 16, 9]
+    assert all(len(t) <= 16 for t in sink.times)
+    assert (summary.names, summary.rows, summary.expected_rows) == (master_names, len(kept), len(kept))
+    assert summary.complete and summary.last_time == kept[-1] * 1e-3 and summary.ended_by is None
+    assert calls == [1] * 40                      # progress as in a run into memory (chunk = 1 for 40 steps)
+
+
+def test_a_one_step_run_records_its_two_rows(paper_scenario):
+    scenario = paper_scenario.with_overrides(["simulation.stop_time=0.001"])
+    names, expected = _hand_loop(scenario, True)
+    result = Master(scenario).run()
+    assert result.complete and result.rows == 2 and list(result.times) == [0.0, 0.001]
+    np.testing.assert_array_equal(np.column_stack([result.column(n) for n in names]), expected)
+
+
+@pytest.mark.parametrize("every", [1, 4])
+def test_a_failed_streamed_run_keeps_its_rows_in_the_sinks(paper_scenario, every, monkeypatch):
+    # As test_a_failed_step_... with sinks, in blocks of 16: the sinks hold rows t_0 .. t_k (every
+    # n-th of them and the last one, t_k, so a partial file ends at its last good point), and the
+    # error's summary counts them.
+    from dataclasses import replace
+
+    from armcosim.master import cosimulation
+
+    monkeypatch.setattr(cosimulation, "BLOCK_ROWS", 16)
+    scenario = paper_scenario.with_overrides(["simulation.step_size=0.015", "simulation.stop_time=1.5"])
+    if every > 1:
+        scenario = replace(scenario, output_interval=every * 0.015)
+    sink = _Blocks()
+    with pytest.raises(cosimulation.CoSimulationError) as caught:
+        Master(scenario).run(sinks=[sink])
+    k = round(caught.value.time / 0.015)
+    kept = sorted(set(range(0, k + 1, every)) | {k})
+    times, values = sink.rows()
+    np.testing.assert_array_equal(times, np.array(kept) * 0.015)
+    assert np.all(np.isfinite(values))
+    summary = caught.value.result
+    assert (summary.rows, summary.last_time, summary.complete) == (len(kept), kept[-1] * 0.015, False)
+    assert summary.expected_rows == len(range(0, 101, every))
+
+
+def test_keep_loaded_keeps_the_instances_after_a_good_run_and_frees_them_after_a_failure(paper_scenario):
+    master = Master(paper_scenario.with_overrides(["simulation.stop_time=0.002"]), keep_loaded=True)
+    try:
+        master.run()
+        assert all(instance.instantiated for instance in master.instances.values())
+        master.reuse_for(paper_scenario.with_overrides(["plant.dq0[1]=1e200", "simulation.stop_time=0.002"]))
+        with pytest.raises(Exception):
+            master.run()
+        assert not any(instance.instantiated for instance in master.instances.values())
+    finally:
+        master.close()
+
+
+def test_fmi_warnings_of_getters_and_setters_are_logged_per_instance_and_the_run_goes_on(paper_scenario, monkeypatch,
+                                                                                          caplog):
+    # FMI 2.0: fmi2Warning means the call succeeded. Every get, set and doStep answers it here (the
+    # real call runs first): the rows are those of a run without warnings, and each instance logs
+    # its first 5 warnings, the initial exchange's included, naming itself.
+    import logging
+
+    from armcosim.master import cosimulation
+
+    scenario = paper_scenario.with_overrides(["simulation.stop_time=0.01"])
+    clean = Master(scenario).run()
+    real = cosimulation._raw_function
+
+    def warning_after(fmu, name):
+        function = real(fmu, name)
+
+        def call(*arguments):
+            status = function(*arguments)
+            return status or 1                      # fmi2Warning
+        return call
+
+    monkeypatch.setattr(cosimulation, "_raw_function", warning_after)
+    with caplog.at_level(logging.WARNING, logger="armcosim"):
+        result = Master(scenario).run()
+    np.testing.assert_array_equal(result.values, clean.values)
+    # Calls per instance: the trajectory gets its outputs once before the first step, then steps and
+    # gets (1 + 2 x 10); the controller sets and gets once, then sets, steps, gets (2 + 3 x 10); the
+    # plant gets, sets and gets its feedthrough outputs ddq and d once, then as the controller (3 + 30).
+    for name, calls in {"trajectory": 21, "controller": 32, "plant": 33}.items():
+        lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith(f"[{name}] ")]
+        assert len(lines) == 6 and all(" returned fmi2Warning" in line for line in lines[:5]), lines
+        assert lines[4].endswith("(further warnings are counted, not shown)")
+        assert lines[5] == f"[{name}] {calls} calls returned fmi2Warning in all (the first 5 are shown above)"

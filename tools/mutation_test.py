@@ -51,8 +51,10 @@ STEPPING = {"run", "_run", "_get", "_set", "_do_step", "Master"}
 MUTATION_TESTS = ["tests/test_arm_dynamics.py", "tests/test_arm_lagrangian.py", "tests/test_control_law_math.py",
                   "tests/test_observer_convergence.py", "tests/test_declared_ranges.py", "tests/test_fractional.py",
                   "tests/test_fast_paths.py", "tests/test_integrator_trajectory_math.py",
-                  "tests/test_master_stepping.py", "tests/test_fractional_state.py",
-                  "tests/test_fractional_accuracy.py", "tests/test_foreign_fmus.py"]
+                  "tests/test_master_stepping.py", "tests/test_fractional_state.py", "tests/test_foreign_fmus.py",
+                  # not its 100 s comparisons (4 s each, per mutant of the D^a: they tripled the run);
+                  # test_fractional.py's impulse response checks the same kernel to 3e-12 in 0.5 s
+                  "tests/test_fractional_accuracy.py::test_truncated_matches_direct_sum_while_within_memory"]
 KILLED = {"killed", "timeout", "segfault", "caught by type check"}
 
 
