@@ -187,3 +187,22 @@ def test_state_holds_the_samples_and_their_moments():
         assert block[n0: n0 + lumped] == [0.0] * lumped
         assert block[n0 + lumped: n0 + d.mode_count] == state["modes"][channel]
         assert block[-5:] == moments
+
+
+def test_a_state_updated_at_an_activation_boundary_is_restorable():
+    # Mode i is activated by the update at which (samples already out of the window) > threshold_i
+    # (fractional.py: "lumped while count - 1 <= this"); restore() must apply the same strict rule.
+    # The rule matters where a threshold 0.01 / x_i is an integer a count can equal: for a = 0.5 the
+    # slowest modes' thresholds (3.9e15, 1.6e15, 6.4e14) are integers in doubles.
+    d = FullHistoryGrunwaldLetnikov(0.5, 1, 1e-3)
+    boundaries = [int(t) for t in d._thresholds if t.is_integer() and t < 2 ** 53 - 2]
+    assert len(boundaries) == 3
+    for count in boundaries:
+        lumped = sum(1 for t in d._thresholds if count - 1 <= t)
+        d.restore({"kind": "gl-full-soe-v2", "order": 0.5, "step": 1e-3, "direct_lags": 8,
+                   "mode_count": d.mode_count, "count": count, "lumped": lumped, "history": [[0.0] * 8],
+                   "modes": [[0.0] * (d.mode_count - lumped)], "moments": [[0.0] * 5]})
+        d.update((1.0,))                       # count -> count + 1: the mode at `count` stays lumped
+        after = d.state()
+        assert after["lumped"] == sum(1 for t in d._thresholds if count <= t) == lumped
+        FullHistoryGrunwaldLetnikov(0.5, 1, 1e-3).restore(after)

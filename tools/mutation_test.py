@@ -14,9 +14,10 @@ test builds an FMU from mutated code), then runs `mutmut run` there and prints k
 module and every surviving mutant with its diff.
 
 What is mutated: the math modules (arm_model, plant_fmu, controller_fmu, trajectory_fmu: every
-function but the FMI adapters *_slave.py) and the master's stepping code (Master.run and the
-_get/_set/_do_step it calls; the rest of cosimulation.py checks scenarios and is covered by
-test_scenario_errors.py, which needs FMU builds per test and is left out of the fast command).
+function but the FMI adapters *_slave.py) and the master's stepping code (Master.run, the loop
+Master._run, and the _get/_set/_do_step it calls; the rest of cosimulation.py checks scenarios and
+is covered by test_scenario_errors.py, which needs FMU builds per test and is left out of the fast
+command).
 The test command is MUTATION_TESTS below. docs/testing.md lists the survivors and why each is
 harmless or which test was added for it.
 """
