@@ -206,3 +206,22 @@ def test_a_state_updated_at_an_activation_boundary_is_restorable():
         after = d.state()
         assert after["lumped"] == sum(1 for t in d._thresholds if count <= t) == lumped
         FullHistoryGrunwaldLetnikov(0.5, 1, 1e-3).restore(after)
+
+
+def test_the_slowest_mode_is_activated_last_and_then_every_mode_is_explicit():
+    # a = 0.7: the slowest mode (x_0 = 2.8e-17) leaves its Taylor regime after 0.01 / x_0 = 3.5e14
+    # samples. From a state with only it lumped, the next update activates it, from its moments
+    # z_0 = C_0 (T0 - x_0 T1 + ...): with the moments all zero here z_0 = 0, and the output of a unit
+    # sample is w_0 h^-a. Then no mode is lumped and the state has every z_i.
+    d = FullHistoryGrunwaldLetnikov(0.7, 1, 1e-3)
+    m = d.mode_count
+    count = int(0.01 / d._nodes[0]) + 2
+    assert sum(1 for x in d._nodes if x * (count - 1) <= 0.01) == 0 and \
+        sum(1 for x in d._nodes if x * (count - 2) <= 0.01) == 1
+    d.restore({"kind": "gl-full-soe-v2", "order": 0.7, "step": 1e-3, "direct_lags": 8, "mode_count": m,
+               "count": count - 1, "lumped": 1, "history": [[0.0] * 8], "modes": [[0.0] * (m - 1)],
+               "moments": [[0.0] * 5]})
+    assert d.update((1.0,)) == [1e-3 ** -0.7]
+    state = d.state()
+    assert (state["count"], state["lumped"], len(state["modes"][0])) == (count, 0, m)
+    assert d.active_mode_count == m and len(d.flat_state()) == 2 + 8 + m + 5
