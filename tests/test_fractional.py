@@ -96,9 +96,12 @@ def exact_weight(order: float, j: int) -> float:
 
 
 # fractional.py states the effective SOE weights are within 3.0e-12 of w_j (measured in exact
-# arithmetic over N0 <= j <= 1e9); measured here, in doubles with the lumped Taylor modes, 2.4e-12
-# at a = 0.95, 8.4e-13 at 0.5 and 6.2e-13 at 0.001.
+# arithmetic over N0 <= j <= 1e9).
 SOE_RELATIVE = 3.0e-12
+# The impulse response, in doubles with the lumped Taylor modes, measured: 6.2e-13 at a = 0.001,
+# 8.4e-13 at 0.5, 2.4e-12 at 0.95 (deterministic: the same every run); about 1.5x that, and the
+# method's 3e-12 at 0.95. (The lumped modes' x^4 term with its sign flipped gives 2.8e-12 at 0.001.)
+IMPULSE_RELATIVE = {0.001: 1.0e-12, 0.5: 1.3e-12, 0.95: 3.0e-12}
 LAGS = sorted({0, 1, 5, 7, 8, 9, 10, 50, 99, 100, 101} | {int(10 ** (e / 10)) for e in range(10, 43)})
 
 
@@ -111,9 +114,9 @@ def test_impulse_response_is_the_gl_weights(order):
     out = [d.update((2.0 if k == 0 else 0.0, -1.0 if k == 5 else 0.0)) for k in range(LAGS[-1] + 1)]
     for k in LAGS:
         w = exact_weight(order, k)
-        assert abs(out[k][0] / 2.0 - w) <= SOE_RELATIVE * abs(w), (k, out[k][0] / 2.0, w)
+        assert abs(out[k][0] / 2.0 - w) <= IMPULSE_RELATIVE[order] * abs(w), (k, out[k][0] / 2.0, w)
         expected = -exact_weight(order, k - 5) if k >= 5 else 0.0
-        assert abs(out[k][1] - expected) <= SOE_RELATIVE * abs(expected), (k, out[k][1], expected)
+        assert abs(out[k][1] - expected) <= IMPULSE_RELATIVE[order] * abs(expected), (k, out[k][1], expected)
 
 
 @pytest.mark.parametrize("order", [0.001, 0.5, 0.95])
