@@ -139,3 +139,28 @@ def test_expm1_without_cancellation():
     # series to x^17/18! has truncation error < 0.5^18 / 19! = 3e-23 relative)
     for x in (1e-300, 1e-12, 1e-3, 0.1, 0.3, 0.4999, 0.5, 0.7, 2.0, 30.0):
         assert abs(_expm1(x) - math.expm1(x)) <= 4 * math.ulp(math.expm1(x)), x
+
+
+def _integral_share(order: float, lag: float, lower: float, upper) -> float:
+    """int_lower^upper e^{-x j} (e^x - 1)^a dx over the whole integral B(j - a, a + 1) (40 digits):
+    the share of w_j that the trapezoidal nodes in [lower, upper] stand for (Euler's Beta integral)."""
+    with mpmath.workdps(40):
+        f = lambda x: mpmath.exp(-x * lag) * mpmath.expm1(x) ** order   # noqa: E731
+        points = [lower, upper] if upper != mpmath.inf else [lower, 2 * lower, 4 * lower, mpmath.inf]
+        return float(mpmath.quad(f, points) / mpmath.beta(lag - order, order + 1))
+
+
+@pytest.mark.parametrize("order", [0.001, 0.3, 0.5, 0.7, 0.95])
+def test_the_mode_grid_covers_the_integral_and_no_more_than_needed(order):
+    # The grid's ends, against the integral they cut, at the lags where each cut matters most:
+    # below x_0, the share of the integral left out grows with the lag, so at max_lag = 1e9 it must be
+    # < eps = 1e-13 (measured 6e-14 .. 1e-13); two nodes higher it would exceed eps (measured
+    # 1.3e-13 .. 2.7e-13), so the grid does not start needlessly low. Above the last node (from
+    # half a node up, where the trapezoid's share ends) the share at lag N0 is below 1e-3 eps
+    # relative, 1e-16 (measured <= 8.4e-16 at a = 0.95: within 1e-15); from half a node below it,
+    # it is > 1e-15 (measured >= 4e-14), so the last node is needed.
+    d = FullHistoryGrunwaldLetnikov(order, 1, 1.0)
+    du, x_first, x_last = 0.3, d._nodes[0], d._nodes[-1]
+    assert _integral_share(order, 1e9, 0.0, x_first) <= 1e-13 < _integral_share(order, 1e9, 0.0, x_first * math.exp(2 * du))
+    half = math.exp(du / 2)
+    assert _integral_share(order, 8, x_last * half, mpmath.inf) <= 1e-15 < _integral_share(order, 8, x_last / half, mpmath.inf)
