@@ -137,7 +137,8 @@ def test_soe_weights_hold_up_to_the_largest_lag(order):
 def test_expm1_without_cancellation():
     # against the C library's expm1, on both sides of the switch at x = 0.5 (a few ulp: the Horner
     # series to x^17/18! has truncation error < 0.5^18 / 19! = 3e-23 relative)
-    for x in (1e-300, 1e-12, 1e-3, 0.1, 0.3, 0.4999, 0.5, 0.7, 2.0, 30.0):
+    # (1.0 .. 1.49: the series cut there would be 1e-14 off, 60 ulp)
+    for x in (1e-300, 1e-12, 1e-3, 0.1, 0.3, 0.4999, 0.5, 0.7, 1.0, 1.35, 1.49, 2.0, 30.0):
         assert abs(_expm1(x) - math.expm1(x)) <= 4 * math.ulp(math.expm1(x)), x
 
 

@@ -225,3 +225,10 @@ def test_the_slowest_mode_is_activated_last_and_then_every_mode_is_explicit():
     state = d.state()
     assert (state["count"], state["lumped"], len(state["modes"][0])) == (count, 0, m)
     assert d.active_mode_count == m and len(d.flat_state()) == 2 + 8 + m + 5
+    # From then on the explicit modes alone carry the sample: lag j gives h^-a w_j (w_j written out
+    # by the recurrence here; within the SOE's 3e-12 of test_fractional.py).
+    w = [1.0]
+    for j in range(1, 21):
+        w.append(w[-1] * (1.0 - 1.7 / j))
+        out = d.update((0.0,))[0]
+        assert abs(out - 1e-3 ** -0.7 * w[j]) <= 3e-12 * 1e-3 ** -0.7 * abs(w[j]), j
