@@ -159,6 +159,9 @@ def test_three_samples_of_the_observer_by_hand():
             b3_hat = b3_hat + H * v * np.abs(s)
         np.testing.assert_allclose(got, d_hat, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(observer.state.switching_gain, b3_hat, rtol=1e-13)
+        # what the controller outputs as b3_hat[1..2] and s_a[1..2]: each joint its own
+        np.testing.assert_allclose(observer.switching_gain(), b3_hat, rtol=1e-13)
+        np.testing.assert_allclose(observer.sliding_variable(), s if k > 0 else np.zeros(2), rtol=1e-9)   # h^-1 amplifies rounding
         observer.hold_torque(tuple(map(float, a)))
     assert np.min(np.abs(d_hat)) > 0.01 and np.min(b3_hat - b3) > 1e-6        # every term moved
 
