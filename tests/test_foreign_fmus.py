@@ -129,7 +129,7 @@ class _Rows:
 
 
 @pytest.mark.parametrize("stop_at, rows, end", [(0.005, 6, 0.005), (0.0055, 7, 0.0055), (0.0095, 11, 0.0095)])
-def test_a_terminated_streamed_run_counts_the_rows_its_sinks_got(test_fmus, stop_at, rows, end):
+def test_a_terminated_streamed_run_counts_the_rows_its_sinks_got(test_fmus, stop_at, rows, end, caplog):
     # 10 steps of 1 ms. stop_at on the grid (t = 5 ms): rows t = 0 .. 5 ms. Inside a step, the
     # FMU's own last time adds a row there (as fmpy does), also inside the last step (9.5 ms).
     scenario = load_scenario(scenario_file(Path(test_fmus), f"""
@@ -141,7 +141,11 @@ fmu = "{test_fmus / 'Terminator.fmu'}"
 parameters = {{ stop_at = {stop_at} }}
 """))
     sink = _Rows()
-    summary = Master(scenario).run(sinks=[sink])
+    with caplog.at_level(logging.WARNING, logger="armcosim.fmu"):
+        summary = Master(scenario).run(sinks=[sink])
+    t = round(stop_at * 1000 - 0.4999) * 1e-3            # the step that was refused started there
+    assert (f"terminated by FMU 'clock' at t = {end:.9g} s (Terminator.fmu asked to end the simulation in "
+            f"doStep(t = {t:.9g} s, h = 0.001 s)); results up to t = {end:.9g} s kept") in caplog.messages
     grid = [k * 1e-3 for k in range(round(stop_at * 1000 - 0.4999) + 1)]      # the steps completed
     assert sink.times == pytest.approx(grid + ([end] if end not in grid else []), abs=1e-15) and len(sink.times) == rows
     assert (summary.rows, summary.last_time, summary.terminated) == (rows, end, True)
