@@ -370,3 +370,12 @@ def test_fmi_warnings_of_getters_and_setters_are_logged_per_instance_and_the_run
         assert len(lines) == 6 and all(" returned fmi2Warning" in line for line in lines[:5]), lines
         assert lines[4].endswith("(further warnings are counted, not shown)")
         assert lines[5] == f"[{name}] {calls} calls returned fmi2Warning in all (the first 5 are shown above)"
+
+
+def test_an_empty_record_keeps_only_the_time_axis(paper_scenario):
+    # record = [] is a valid scenario (a run for its outcome only): every row, no column.
+    from dataclasses import replace
+
+    result = Master(replace(paper_scenario.with_overrides(["simulation.stop_time=0.003"]), record=[])).run()
+    assert result.names == [] and result.values.shape == (4, 0) and result.complete
+    np.testing.assert_array_equal(result.times, np.arange(4) * 1e-3)
