@@ -53,7 +53,7 @@ MUTATION_TESTS = ["tests/test_arm_dynamics.py", "tests/test_arm_lagrangian.py", 
                   "tests/test_observer_convergence.py", "tests/test_declared_ranges.py", "tests/test_fractional.py",
                   "tests/test_fast_paths.py", "tests/test_integrator_trajectory_math.py",
                   "tests/test_master_stepping.py", "tests/test_fractional_state.py", "tests/test_foreign_fmus.py",
-                  # not its 100 s comparisons (4 s each, per mutant of the D^a: they tripled the run);
+                  # not its 100 s comparisons (4 s each, per mutant of the D^a: 10 instead of ~100 a minute);
                   # test_fractional.py's impulse response checks the same kernel to 3e-12 in 0.5 s
                   "tests/test_fractional_accuracy.py::test_truncated_matches_direct_sum_while_within_memory"]
 KILLED = {"killed", "timeout", "segfault", "caught by type check"}
@@ -183,8 +183,9 @@ def main() -> int:
     per_module: dict[str, Counter] = defaultdict(Counter)
     for name, status in statuses.items():
         per_module[module_of(name)]["killed" if status in KILLED else status] += 1
-    print(f"mutmut over the math modules: {len(statuses)} mutants in {elapsed / 60:.1f} min "
-          f"({options.max_children} children); tests: {' '.join(Path(t).name for t in MUTATION_TESTS)}\n")
+    timing = "the run kept in --work" if options.report_only else f"{elapsed / 60:.1f} min ({options.max_children} children)"
+    print(f"mutmut over the math modules: {len(statuses)} mutants in {timing}; "
+          f"tests: {' '.join(Path(t).name for t in MUTATION_TESTS)}\n")
     print(f"{'module':48s} {'mutants':>8s} {'killed':>7s} {'survived':>9s} {'no tests':>9s} {'killed %':>9s}")
     total = Counter()
     for module in sorted(per_module):
