@@ -416,8 +416,7 @@ class Master:
                 completed = True
             except _TerminationRequest:
                 flush()
-                end = _record_last_successful_time(instance, sinks, current, exchanged, self.record_names, t,
-                                                   written < steps + 1)
+                end = _record_last_successful_time(instance, sinks, current, exchanged, self.record_names, t)
                 if end > t:
                     written += 1
                     if not isinstance(summary, Result):
@@ -715,16 +714,17 @@ def _wait_for_step(instance: _Instance, t: float) -> int:
 
 
 def _record_last_successful_time(instance: _Instance, sinks: list, current: np.ndarray, exchanged: list[str],
-                                 names: list[str], t: float, room: bool) -> float:
+                                 names: list[str], t: float) -> float:
     """After a terminate request in doStep(t, h): when the FMU got past t (fmi2LastSuccessfulTime),
     hand the sinks a last row at that time with its outputs read there, as fmpy does for a single
     FMU. The other FMUs were not advanced to that time, so their columns in that row are missing
-    (NaN). Returns the time the run ended at."""
+    (NaN); the row always has room, as the request came in a step before the last row. Returns the
+    time the run ended at."""
     try:
         last = instance.fmu.getRealStatus(_LAST_SUCCESSFUL_TIME)
     except FMICallException:               # an FMU that cannot tell ended at t
         return t
-    if not math.isfinite(last) or last <= t or not room:
+    if not math.isfinite(last) or last <= t:
         return t
     try:
         _get(instance, instance.outputs, current)
