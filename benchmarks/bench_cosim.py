@@ -18,8 +18,12 @@ and the targets of issue 16, each a ratio of two timings taken in this run, inte
    processes, the FMUs built;
 2. our master against Ecos (ecospy, if installed) on the same FMUs, both in one process pinned to
    one CPU, alternately (Ecos steps FMUs from several threads: pinned, it runs faster);
-3. the co-simulation against the same math in a plain in-process Python loop (no FMI), which must
-   also give bit-identical results (checked);
+3. the co-simulation against the same math in a plain in-process Python loop (no FMI), split in
+   two by a third loop that drives the three slave classes' Python directly, in-process, with the
+   master's plan but without FMI or pythonfmu's wrapper: slaves direct / plain is what our slaves
+   add to the math, co-simulation / slaves direct what pythonfmu's wrapper and the master add. All
+   three interleaved; both loops must record bit-identical results to the co-simulation (checked).
+   `--only 3` measures this target alone (about a minute);
 4. (benchmarks/bench_sweep.py: 2 sweep workers against 1);
 5. the cost per step of a 300 s run against a 10 s run, result.csv written in both.
 """
@@ -254,6 +258,109 @@ def plain_columns() -> list[str]:
     return [f"{instance}.{name}[{i}]" for instance, names in groups for name in names for i in (1, 2)]
 
 
+# ----- 3: the slaves' own Python, driven directly (no FMI, no pythonfmu wrapper) ------------------
+def slave_classes() -> dict:
+    """Each FMU's model identifier -> its slave class, imported from the installed armcosim."""
+    from armcosim.controller_fmu.fo_nftsm_controller_slave import FoNftsmController
+    from armcosim.plant_fmu.two_link_arm_slave import TwoLinkArm
+    from armcosim.trajectory_fmu.sine_trajectory_slave import SineTrajectory
+    return {cls.__name__: cls for cls in (FoNftsmController, TwoLinkArm, SineTrajectory)}
+
+
+class SlavesDirect:
+    """The master's Gauss-Seidel plan for a scenario, as Python calls on the slave classes themselves.
+
+    What pythonfmu's C++ wrapper does around each call (converting the C arrays of value references
+    and values to Python lists and back, clearing the log buffer) and what the master does (ctypes
+    calls, numpy channels) are left out; everything our slaves do per call is in. The plan is the
+    master's own (Master.initial_plan, Master.step_plan, read from the same model descriptions), with
+    the value references of each get/set in the order the master's channels pass them: the outputs in
+    the plan's order, a full set of inputs in the FMU's declared order (Master._operations). The
+    exchanged values live in a Python list in the master's exchange order (Master._exchanged_names).
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        master = Master(scenario)              # reads the model descriptions and plans; loads nothing
+        self.scenario = scenario
+        self.names = master._exchanged_names()
+        self.parameters = {}                     # instance -> [(set_real or set_integer name, vrs, values)]
+        for name, instance in master.instances.items():
+            by_type: dict[str, tuple[list[int], list]] = {}
+            for parameter, value in scenario.instances[name].parameters.items():
+                variable = instance.variable(parameter, "parameter")
+                vrs, values = by_type.setdefault(variable.type, ([], []))
+                vrs.append(variable.valueReference)
+                values.append(float(value) if variable.type == "Real" else int(value))
+            self.parameters[name] = [(f"set_{kind.lower()}", vrs, values) for kind, (vrs, values) in by_type.items()]
+        self.classes = {name: instance.description.coSimulation.modelIdentifier
+                        for name, instance in master.instances.items()}
+        self.initial_plan = [self._operation(master, *operation) for operation in master.initial_plan]
+        self.step_plan = [self._operation(master, *operation) for operation in master.step_plan]
+
+    def _operation(self, master: Master, kind: str, name: str, ports: tuple[str, ...]) -> tuple:
+        """(kind, instance, value references, where the values are in the exchange list): a slice for
+        a get (an FMU's outputs are adjacent there), a list of positions for a set."""
+        if kind == "step":
+            return kind, name, None, None
+        instance = master.instances[name]
+        full = master.graph.outputs[name] if kind == "get" else master.graph.inputs[name]
+        if kind == "set" and sorted(ports) == sorted(full):
+            ports = tuple(full)                  # the FMU's own input channels, in declared order
+        variables = [instance.variable(split_reference(port)[1], port) for port in ports]
+        if any(variable.type != "Real" for variable in variables):
+            raise ValueError(f"{name}: this driver exchanges Real variables only")
+        vrs = [variable.valueReference for variable in variables]
+        if kind == "set":
+            return kind, name, vrs, [self.names.index(self.scenario.connections[port]) for port in ports]
+        positions = [self.names.index(port) for port in ports]
+        if positions != list(range(positions[0], positions[0] + len(positions))):
+            raise ValueError(f"{name}: outputs {ports} are not adjacent in the exchange order")
+        return kind, name, vrs, slice(positions[0], positions[0] + len(positions))
+
+    def run(self) -> tuple[np.ndarray, float]:
+        """Instantiate, initialise and step the slaves; (every exchanged value per row, step-loop seconds)."""
+        scenario = self.scenario
+        classes = slave_classes()
+        slaves = {}
+        for name in scenario.order:
+            slave = classes[self.classes[name]](instance_name=name, resources=None, visible=False)
+            for setter, vrs, values in self.parameters[name]:
+                getattr(slave, setter)(vrs, values)
+            slave.setup_experiment(scenario.start_time, scenario.stop_time, None)
+            slave.enter_initialization_mode()
+            slave.exit_initialization_mode()
+            slaves[name] = slave
+        steps, h, start = scenario.step_count, scenario.step_size, scenario.start_time
+        current = [0.0] * len(self.names)
+        rows = np.empty((steps + 1, len(self.names)))
+        for kind, name, vrs, where in self.initial_plan:
+            if kind == "get":
+                current[where] = slaves[name].get_real(vrs)
+            else:
+                slaves[name].set_real(vrs, [current[p] for p in where])
+        rows[0] = current
+        plan = [(kind, slaves[name], vrs, where) for kind, name, vrs, where in self.step_plan]
+        loop = time.perf_counter()
+        for k in range(steps):
+            t = start + k * h
+            for kind, slave, vrs, where in plan:
+                if kind == "step":
+                    if not slave.do_step(t, h):
+                        raise RuntimeError(f"{slave.instance_name}: doStep(t = {t!r}) refused: {slave.log_queue}")
+                elif kind == "get":
+                    current[where] = slave.get_real(vrs)
+                else:
+                    slave.set_real(vrs, [current[p] for p in where])
+            rows[k + 1] = current
+        loop = time.perf_counter() - loop
+        failed = [slave.instance_name for slave in slaves.values() if slave.failed]
+        if failed:                               # a get/set failure is contained, logged and NaN
+            raise RuntimeError(f"slaves {failed} failed: {[slaves[n].log_queue for n in failed]}")
+        for slave in slaves.values():
+            slave.terminate()
+        return rows, loop
+
+
 # ----- 4: libcosim ------------------------------------------------------------------------------
 def run_libcosim(scenario: Scenario) -> tuple[float, dict[str, float]]:
     """The scenario's FMUs, parameters and connections in libcosim; returns wall time and end values.
@@ -458,6 +565,7 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=5, help="repeats of each 10 s measurement (default 5)")
     parser.add_argument("--long-repeats", type=int, default=3, help="repeats of the long run (default 3)")
     parser.add_argument("--long-stop", type=float, default=300.0, help="stop time of the long run (default 300)")
+    parser.add_argument("--only", choices=["3"], help="measure only this target (3: about a minute)")
     parser.add_argument("--ecos-child", type=Path, metavar="FMU_DIR", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.ecos_child:
@@ -468,9 +576,65 @@ def main() -> int:
 
     fmu_dir = Path(tempfile.mkdtemp(prefix="armcosim_bench_"))
     try:
-        return report(args, fmu_dir, began, start_load)
+        return (report_target3 if args.only == "3" else report)(args, fmu_dir, began, start_load)
     finally:
         shutil.rmtree(fmu_dir, ignore_errors=True)
+
+
+# ----- target 3 alone or in the report ----------------------------------------------------------
+def measure_target3(paper: Scenario, repeats: int) -> tuple[list[tuple], list[tuple]]:
+    """Target 3 from one interleaved run: each repeat runs the plain loop, the slaves driven directly
+    and a co-simulation, in that order; each ratio is the median of one repeat's ratios. Both loops
+    must record exactly what the co-simulation does (checked against the first co-simulation).
+    Returns the table's rows and the targets' rows."""
+    direct = SlavesDirect(paper)
+    samples, plain_difference, direct_difference = [], None, None
+    for _ in range(repeats):
+        plain, plain_rows = _timed(plain_python_loop, paper)
+        direct_time, (direct_rows, direct_loop) = _timed(direct.run)
+        cosim, master, result = run_master(paper)
+        samples.append((plain, direct_time, direct_loop, cosim, master.loop_time))
+        if plain_difference is None:
+            columns = [result.names.index(name) for name in plain_columns()]
+            plain_difference = float(np.max(np.abs(plain_rows - result.values[:, columns])))
+            columns = [result.names.index(name) for name in direct.names]
+            direct_difference = float(np.max(np.abs(direct_rows - result.values[:, columns])))
+        del plain_rows, direct_rows, result
+
+    def median(index: int) -> float:
+        return statistics.median(sample[index] for sample in samples)
+
+    def ratio(numerator: int, denominator: int) -> str:
+        return f"{statistics.median(sample[numerator] / sample[denominator] for sample in samples):.2f}"
+
+    steps = paper.step_count
+    rows = [
+        ("plain Python loop of the same math", f"{median(0):.3f} s", f"{median(0) / steps * 1e6:.1f} us/step "
+         f"(set-up included); max |diff| vs co-sim {plain_difference:.1e}"),
+        ("slaves' Python driven directly (no FMI wrapper)", f"{median(1):.3f} s",
+         f"step loop {median(2) / steps * 1e6:.1f} us/step; max |diff| vs co-sim {direct_difference:.1e}"),
+        ("co-simulation, interleaved with these two", f"{median(3):.3f} s",
+         f"step loop {median(4) / steps * 1e6:.1f} us/step"),
+    ]
+    targets = [
+        ("3 co-simulation / plain Python (interleaved)", ratio(3, 0),
+         "<= 1.3; the two parts, measured in the same repeats:"),
+        ("  slaves' Python direct / plain (our slaves)", ratio(1, 0), "<= 1.3"),
+        ("  co-simulation / slaves direct (pythonfmu + master)", ratio(3, 1),
+         f"step loops {ratio(4, 2)}"),
+    ]
+    return rows, targets
+
+
+def report_target3(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: float) -> int:
+    """--only 3: target 3's rows alone (about a minute)."""
+    ensure_built(fmu_dir, force=True)
+    paper = load_scenario(PAPER, fmu_dir=fmu_dir)
+    run_master(paper.with_overrides(["simulation.stop_time=0.5"]))            # warm the imports
+    rows, targets = measure_target3(paper, args.repeats)
+    print_table(f"armcosim co-simulation benchmark, target 3 only: medians of {args.repeats} runs",
+                start_load, rows, targets, began)
+    return 0
 
 
 def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: float) -> int:
@@ -485,7 +649,7 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
     wall, runs = median_of(args.repeats, lambda: run_master(paper))
     loop = statistics.median(m.loop_time for _, m, _ in runs)
     cpu = statistics.median(m.cpu_time for _, m, _ in runs)
-    reference = runs[0][2]
+    del runs
 
     # Every FMI call timed, in the same run as the loop it is part of; the timer's own cost is
     # taken out of both (calibrated), so that the share does not depend on load between runs.
@@ -512,14 +676,7 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
         no_op_shares.append(master_cost / real_master.loop_time)
     no_op_overhead = statistics.median(no_op_shares)
 
-    # Target 3: plain Python, interleaved with co-simulations, and the check that it computes
-    # exactly what the co-simulation does.
-    plain_pairs = [(_timed(plain_python_loop, paper), run_master(paper)) for _ in range(args.repeats)]
-    plain = statistics.median(p[0] for p, _ in plain_pairs)
-    plain_ratio = statistics.median(c[0] / p[0] for p, c in plain_pairs)
-    columns = [reference.names.index(name) for name in plain_columns()]
-    plain_difference = float(np.max(np.abs(plain_pairs[0][0][1] - reference.values[:, columns])))
-    del plain_pairs
+    target3_rows, target3 = measure_target3(paper, args.repeats)
 
     # libcosim, against our Jacobi run (the same algorithm) and our paper (Gauss-Seidel) run.
     jacobi_wall, jacobi_runs = median_of(args.repeats, lambda: run_master(jacobi))
@@ -580,7 +737,7 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
          f"target <= 10%; {calls_per_step:.0f} calls/step; with the FMUs as C no-ops: {no_op_overhead:.1%}"),
         ("inside each FMU's FMI calls, per step", "", ", ".join(f"{name} {cost:.1f} us"
                                                                for name, cost in instance_cost.items())),
-        ("plain Python loop of the same math", f"{plain:.3f} s", f"max |diff| vs co-sim {plain_difference:.1e}"),
+        *target3_rows,
         ("libcosim, same FMUs (fixed-step Jacobi)", f"{cosim_wall:.3f} s",
          f"end state vs our Jacobi {libcosim_difference:.1e}"),
         ("our Jacobi run", f"{jacobi_wall:.3f} s", f"Jacobi / libcosim {jacobi_wall / cosim_wall:.2f}, "
@@ -612,14 +769,19 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
          "<= 0.95" + ("; ecospy not installed" if ecos is None else
                       f"; Jacobi / Ecos {statistics.median(e['jacobi'] / e['ecos'] for e in ecos):.2f}, "
                       f"step loops {statistics.median(e['ours_loop'] / e['ecos_loop'] for e in ecos):.2f}")),
-        ("3 co-simulation / plain Python (interleaved)", f"{plain_ratio:.2f}", "<= 1.3"),
+        *target3,
         ("4 sweep speed-up, 2 workers / 1", "-", "benchmarks/bench_sweep.py"),
         (f"5 cost per step, {long_name} / {simulated:g} s, result.csv included", f"{per_step_ratio:.3f}",
          f"<= 1.05; step loop alone {loop_ratio:.3f}"),
     ]
+    print_table(f"armcosim co-simulation benchmark: medians of {args.repeats} runs ({args.long_repeats} for "
+                f"{long_name})", start_load, rows, targets, began)
+    return 0
+
+
+def print_table(title: str, start_load: float, rows: list[tuple], targets: list[tuple], began: float) -> None:
     width = max(len(r[0]) for r in rows + targets)
-    print(f"armcosim co-simulation benchmark: medians of {args.repeats} runs ({args.long_repeats} for "
-          f"{long_name})")
+    print(title)
     print(f"machine: {machine()}; load average at the start {start_load:.2f}, at the end "
           f"{os.getloadavg()[0]:.2f} (other processes share the CPUs: wall times grow with it)")
     for name, value, note in rows:
@@ -628,7 +790,6 @@ def report(args: argparse.Namespace, fmu_dir: Path, began: float, start_load: fl
     for name, value, note in targets:
         print(f"{name:<{width}}  {value:>9}  {note}".rstrip())
     print(f"(benchmark took {time.perf_counter() - began:.0f} s)")
-    return 0
 
 
 def _timed(function, *args):
