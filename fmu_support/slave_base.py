@@ -57,6 +57,7 @@ class ArmcosimSlave(Fmi2Slave):
         self._input_vrs: list[int] = []          # the inputs' value references, in declared order
         self._output_vrs: list[int] = []         # the outputs' value references, in declared order
         self._dependencies: dict[str, tuple[str, ...]] = {}   # output -> inputs it depends on directly
+        self._outputs: list[float] | None = None  # output_values() until something they depend on changes
 
     # ----- registration -------------------------------------------------------------------
     def register_parameters(self, specs: Iterable[ParameterSpec]) -> None:
@@ -122,8 +123,25 @@ class ArmcosimSlave(Fmi2Slave):
             self._dependencies[variable.name] = tuple(depends_on)
 
     def output_values(self) -> list[float]:
-        """Every output's current value, in the order the outputs were registered."""
+        """Every output's current value, in the order the outputs were registered.
+
+        Computed by compute_outputs() once after each change (outputs_changed()) and the same list
+        until the next: reading the outputs allocates nothing and computes nothing twice. The list
+        is the slave's own; pythonfmu copies it into the master's buffer, no caller may modify it.
+        """
+        outputs = self._outputs
+        if outputs is None:
+            outputs = self._outputs = self.compute_outputs()
+        return outputs
+
+    def compute_outputs(self) -> list[float]:
+        """Every output's value from the slave's state, in the order the outputs were registered."""
         raise NotImplementedError
+
+    def outputs_changed(self, outputs: list[float] | None = None) -> None:
+        """What the outputs depend on changed: the next read computes them again, or, when the slave
+        has just computed them, reads `outputs` (exactly what compute_outputs() would return)."""
+        self._outputs = outputs
 
     def _register_element(self, variable: Real, unit: str) -> None:
         self.register_variable(variable)
@@ -231,6 +249,7 @@ class ArmcosimSlave(Fmi2Slave):
                      f"ignored (it keeps {self.parameter_values[name]!r})", Fmi2Status.warning)
             return
         self.parameter_values[name] = value
+        self.outputs_changed()          # before initialisation some outputs show parameters (q0)
 
     def _set_input(self, position: int, value: float) -> None:
         self.input_values[position] = value
@@ -268,6 +287,7 @@ class ArmcosimSlave(Fmi2Slave):
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
             problems = [f"initialisation failed: {exception_text()}"]
         self._initialized = True
+        self.outputs_changed()
         if problems:
             self.fail(f"refusing to run: {'; '.join(problems)}")
 
@@ -295,6 +315,7 @@ class ArmcosimSlave(Fmi2Slave):
 
     def fail(self, message: str) -> None:
         self.failed = True
+        self.outputs_changed()          # a failed plant shows no feedthrough accelerations
         self.log(message, Fmi2Status.error)
 
     def log(self, msg: str, status: Fmi2Status = Fmi2Status.ok, category=None, debug=None) -> None:
@@ -393,6 +414,7 @@ class ArmcosimSlave(Fmi2Slave):
         self.restore_model_state(state["state"])
         self._initialized = bool(state["initialized"])
         self.failed = bool(state["failed"])
+        self.outputs_changed()
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict) -> bytes:
@@ -545,3 +567,11 @@ def exception_text() -> str:
 
 def all_finite(values: Sequence[float]) -> bool:
     return all(map(math.isfinite, values))
+
+
+def all_within(values: Sequence[float], limit: float) -> bool:
+    """Every value finite and at most `limit` in magnitude, in one pass (a plain loop: the fastest)."""
+    for value in values:
+        if not abs(value) <= limit:           # NaN fails every comparison
+            return False
+    return True

@@ -2,12 +2,13 @@
 
 Inputs tau[i]; outputs q[i], dq[i] (the state at the current communication point) and ddq[i], d[i]
 (acceleration and true lumped disturbance M0^-1 F_d for the state and the torque currently applied:
-direct feedthrough of tau, recomputed whenever tau changes).
+direct feedthrough of tau). The outputs are computed when first read after the state or the torque
+changed, once: a master that sets tau, steps and reads pays for one evaluation of each.
 """
 from __future__ import annotations
 
 from ..fmu_support.parameter_spec import check_values
-from ..fmu_support.slave_base import ArmcosimSlave, all_finite
+from ..fmu_support.slave_base import ArmcosimSlave, all_finite, all_within
 from .integrator import integrate_two_joints
 from .parameters import PLANT_PARAMETERS, manipulator_from_values
 
@@ -25,7 +26,6 @@ class TwoLinkArm(ArmcosimSlave):
         self.time = 0.0
         self.model = None
         self.substeps = 1
-        self._feedthrough = None                 # (ddq, d) for the current state and tau
         self._held = None                        # the model's acceleration for the torque now held
         self.register_parameters(PLANT_PARAMETERS)
         self.tau = self.input_values             # tau[1], tau[2]: the only inputs
@@ -49,12 +49,11 @@ class TwoLinkArm(ArmcosimSlave):
         self.state = (float(values["q0[1]"]), float(values["q0[2]"]),
                       float(values["dq0[1]"]), float(values["dq0[2]"]))
         self.time = self.start_time
-        self._feedthrough = None
         return problems
 
     def inputs_changed(self) -> None:
-        self._feedthrough = None
         self._held = None
+        self.outputs_changed()
 
     def model_state(self) -> dict:
         return {"tau": list(self.tau), "state": list(self.state), "time": self.time}
@@ -65,24 +64,16 @@ class TwoLinkArm(ArmcosimSlave):
         self.time = state["time"]
         self.inputs_changed()
 
-    def output_values(self) -> list[float]:
-        ddq, d = self._accelerations()
-        return [*self._current_state(), *ddq, *d]          # q, dq, ddq, d
-
-    def _current_state(self) -> tuple[float, ...]:
-        if self.model is None:        # before initialisation: the initial state from parameters
+    def compute_outputs(self) -> list[float]:
+        if self.model is None:        # before initialisation: the initial state from parameters, at rest
             values = self.parameter_values
-            return (values["q0[1]"], values["q0[2]"], values["dq0[1]"], values["dq0[2]"])
-        return self.state
-
-    def _accelerations(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        if self.model is None or self.failed:
-            return (0.0, 0.0), (0.0, 0.0)
-        if self._feedthrough is None:
-            q, dq = self.state[:2], self.state[2:]
-            ddq = self._held_acceleration()(self.time, *self.state)    # = model.acceleration(t, q, dq, tau)
-            self._feedthrough = (ddq, self.model.lumped_disturbance(self.time, q, dq, ddq))
-        return self._feedthrough
+            return [values["q0[1]"], values["q0[2]"], values["dq0[1]"], values["dq0[2]"], 0.0, 0.0, 0.0, 0.0]
+        q1, q2, dq1, dq2 = self.state
+        if self.failed:
+            return [q1, q2, dq1, dq2, 0.0, 0.0, 0.0, 0.0]
+        ddq = self._held_acceleration()(self.time, q1, q2, dq1, dq2)    # = model.acceleration(t, q, dq, tau)
+        d = self.model.lumped_disturbance(self.time, (q1, q2), (dq1, dq2), ddq)
+        return [q1, q2, dq1, dq2, *ddq, *d]                             # q, dq, ddq, d
 
     def _held_acceleration(self):
         """The model's acceleration for the torque now held; built once per torque (step and feedthrough share it)."""
@@ -96,9 +87,9 @@ class TwoLinkArm(ArmcosimSlave):
         if not all_finite(self.tau):
             return f"torque input tau = {self.tau!r} is not finite"
         state = integrate_two_joints(self._held_acceleration(), current_time, self.state, step_size, self.substeps)
-        if not all_finite(state) or max(map(abs, state)) > DIVERGENCE_LIMIT:
+        if not all_within(state, DIVERGENCE_LIMIT):
             return f"the state diverged to (q, dq) = {state!r}"
         self.state = state
         self.time = current_time + step_size
-        self._feedthrough = None
+        self.outputs_changed()
         return None

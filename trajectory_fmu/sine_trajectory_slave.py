@@ -1,6 +1,7 @@
 """SineTrajectory: the desired joint trajectory as an FMI 2.0 co-simulation slave (thin adapter).
 
 After doStep(t, h) the outputs are the reference at t + h; after initialisation, at the start time.
+The reference is evaluated when first read at a new time, once.
 """
 from __future__ import annotations
 
@@ -25,7 +26,6 @@ class SineTrajectory(ArmcosimSlave):
         super().__init__(**kwargs)
         self.reference = _DEFAULT
         self.time = 0.0
-        self._evaluated = (None, None)          # (time, reference at that time): one evaluation per step
         self.register_parameters(TRAJECTORY_PARAMETERS)
         for name, unit, description in (
                 ("q_ref", "rad", "Desired joint angle"), ("dq_ref", "rad/s", "Desired joint velocity"),
@@ -41,7 +41,6 @@ class SineTrajectory(ArmcosimSlave):
                                        angular_frequency=vector_value(values, "angular_frequency"),
                                        phase=vector_value(values, "phase"), offset=vector_value(values, "offset"))
         self.time = self.start_time
-        self._evaluated = (None, None)
         return []
 
     def model_state(self) -> dict:
@@ -49,17 +48,12 @@ class SineTrajectory(ArmcosimSlave):
 
     def restore_model_state(self, state: dict) -> None:
         self.time = state["time"]
-        self._evaluated = (None, None)
 
-    def output_values(self) -> list[float]:
-        position, velocity, acceleration = self._current()
+    def compute_outputs(self) -> list[float]:
+        position, velocity, acceleration = self.reference.evaluate(self.time)
         return [*position, *velocity, *acceleration]
-
-    def _current(self):
-        if self._evaluated[0] != self.time:
-            self._evaluated = (self.time, self.reference.evaluate(self.time))
-        return self._evaluated[1]
 
     def step(self, current_time: float, step_size: float) -> str | None:
         self.time = current_time + step_size
+        self.outputs_changed()
         return None
