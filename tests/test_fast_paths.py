@@ -66,7 +66,7 @@ def test_all_outputs_read_at_once_are_the_models_values_in_declared_order(fmu_di
     # A master reading every output in declared order gets the slave's output_values() in one go;
     # any other request goes through one getter per variable. Both must be the plain models' values
     # (bit for bit: the slaves call the same functions), including the plant's feedthrough ddq and d
-    # after its torque changed, so a misplaced output fails here.
+    # after its torque changed (once read with the old torque), so a misplaced or stale output fails here.
     h, tau, state = 1e-3, (12.5, -3.25), (0.3, -0.2, 0.1, 0.4)
     plant_values = _defaults(PLANT_PARAMETERS)
     plant = manipulator_from_values(plant_values)
@@ -93,6 +93,7 @@ def test_all_outputs_read_at_once_are_the_models_values_in_declared_order(fmu_di
                 fmu.set_values(input_sets[0])
             fmu.step(0.0, h)
             for inputs in input_sets[1:]:
+                fmu.get(*outputs)        # read first: the slave keeps what it read until its inputs change
                 fmu.set_values(inputs)
             assert fmu.get(*outputs) == expected, name
             assert fmu.get(*reversed(outputs))[::-1] == expected, name
