@@ -584,44 +584,66 @@ def main() -> int:
 # ----- target 3 alone or in the report ----------------------------------------------------------
 def measure_target3(paper: Scenario, repeats: int) -> tuple[list[tuple], list[tuple]]:
     """Target 3 from one interleaved run: each repeat runs the plain loop, the slaves driven directly
-    and a co-simulation, in that order; each ratio is the median of one repeat's ratios. Both loops
-    must record exactly what the co-simulation does (checked against the first co-simulation).
-    Returns the table's rows and the targets' rows."""
+    and a co-simulation, in an order rotated from one repeat to the next (so that none always runs
+    first); each ratio is the median of one repeat's ratios. Both loops must record exactly what the
+    co-simulation does (checked against the first co-simulation). Returns the table's rows and the
+    targets' rows."""
     direct = SlavesDirect(paper)
-    samples, plain_difference, direct_difference = [], None, None
-    for _ in range(repeats):
-        plain, plain_rows = _timed(plain_python_loop, paper)
-        direct_time, (direct_rows, direct_loop) = _timed(direct.run)
-        cosim, master, result = run_master(paper)
-        samples.append((plain, direct_time, direct_loop, cosim, master.loop_time))
-        if plain_difference is None:
-            columns = [result.names.index(name) for name in plain_columns()]
-            plain_difference = float(np.max(np.abs(plain_rows - result.values[:, columns])))
-            columns = [result.names.index(name) for name in direct.names]
-            direct_difference = float(np.max(np.abs(direct_rows - result.values[:, columns])))
-        del plain_rows, direct_rows, result
+    outputs: dict[str, np.ndarray] = {}
 
-    def median(index: int) -> float:
-        return statistics.median(sample[index] for sample in samples)
+    def plain() -> dict:
+        wall, rows = _timed(plain_python_loop, paper)
+        outputs.setdefault("plain", rows)
+        return {"plain": wall}
 
-    def ratio(numerator: int, denominator: int) -> str:
+    def slaves() -> dict:
+        wall, (rows, loop) = _timed(direct.run)
+        outputs.setdefault("direct", rows)
+        return {"direct": wall, "direct_loop": loop}
+
+    def cosimulation() -> dict:
+        wall, master, result = run_master(paper)
+        if "cosim" not in outputs:
+            outputs["cosim"] = result.values[:, [result.names.index(name) for name in direct.names]]
+            outputs["cosim_plain"] = result.values[:, [result.names.index(name) for name in plain_columns()]]
+        return {"cosim": wall, "cosim_loop": master.loop_time}
+
+    samples = []
+    for repeat in range(repeats):
+        measures = (plain, slaves, cosimulation)
+        sample: dict[str, float] = {}
+        for measure in measures[repeat % 3:] + measures[:repeat % 3]:
+            sample.update(measure())
+        samples.append(sample)
+    plain_difference = float(np.max(np.abs(outputs["plain"] - outputs["cosim_plain"])))
+    direct_difference = float(np.max(np.abs(outputs["direct"] - outputs["cosim"])))
+    steps = paper.step_count
+
+    def median(key: str) -> float:
+        return statistics.median(sample[key] for sample in samples)
+
+    def ratio(numerator: str, denominator: str) -> str:
         return f"{statistics.median(sample[numerator] / sample[denominator] for sample in samples):.2f}"
 
-    steps = paper.step_count
+    def per_step(more: str, less: str) -> str:
+        return f"{statistics.median(sample[more] - sample[less] for sample in samples) / steps * 1e6:.1f} us/step"
+
     rows = [
-        ("plain Python loop of the same math", f"{median(0):.3f} s", f"{median(0) / steps * 1e6:.1f} us/step "
-         f"(set-up included); max |diff| vs co-sim {plain_difference:.1e}"),
-        ("slaves' Python driven directly (no FMI wrapper)", f"{median(1):.3f} s",
-         f"step loop {median(2) / steps * 1e6:.1f} us/step; max |diff| vs co-sim {direct_difference:.1e}"),
-        ("co-simulation, interleaved with these two", f"{median(3):.3f} s",
-         f"step loop {median(4) / steps * 1e6:.1f} us/step"),
+        ("plain Python loop of the same math", f"{median('plain'):.3f} s",
+         f"{median('plain') / steps * 1e6:.1f} us/step (set-up included); max |diff| vs co-sim {plain_difference:.1e}"),
+        ("slaves' Python driven directly (no FMI wrapper)", f"{median('direct'):.3f} s",
+         f"step loop {median('direct_loop') / steps * 1e6:.1f} us/step; {per_step('direct', 'plain')} more than "
+         f"the plain loop; max |diff| vs co-sim {direct_difference:.1e}"),
+        ("co-simulation, interleaved with these two", f"{median('cosim'):.3f} s",
+         f"step loop {median('cosim_loop') / steps * 1e6:.1f} us/step; {per_step('cosim', 'direct')} more than "
+         "the slaves driven directly"),
     ]
     targets = [
-        ("3 co-simulation / plain Python (interleaved)", ratio(3, 0),
+        ("3 co-simulation / plain Python (interleaved)", ratio("cosim", "plain"),
          "<= 1.3; the two parts, measured in the same repeats:"),
-        ("  slaves' Python direct / plain (our slaves)", ratio(1, 0), "<= 1.3"),
-        ("  co-simulation / slaves direct (pythonfmu + master)", ratio(3, 1),
-         f"step loops {ratio(4, 2)}"),
+        ("  slaves' Python direct / plain (our slaves)", ratio("direct", "plain"), "<= 1.3"),
+        ("  co-simulation / slaves direct (pythonfmu + master)", ratio("cosim", "direct"),
+         f"step loops {ratio('cosim_loop', 'direct_loop')}"),
     ]
     return rows, targets
 
