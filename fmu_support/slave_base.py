@@ -163,7 +163,7 @@ class ArmcosimSlave(Fmi2Slave):
     def get_real(self, vrs: list[int]) -> list[float]:
         try:
             if vrs == self._output_vrs:
-                values = self.output_values()
+                values = self._outputs or self.output_values()     # the list read last, or computed now
             else:
                 getters = self._real_getters
                 try:
