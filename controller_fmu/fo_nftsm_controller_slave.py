@@ -31,8 +31,7 @@ _OUTPUTS = (("tau", "torque", "N.m", "Control torque held until the next sample"
             ("b3_hat", "b3_hat", "rad/s3", "Observer switching gain b3_hat (eq. 19) after the last sample"),
             ("s_a", "observer_sliding_variable", "rad/s2",
              "Observer sliding variable s_a = dz/dt (eq. 16) at the last sample"))
-#: An output (a torque, gain, estimate or sliding variable) beyond this means the loop has blown up,
-#: not that it is working hard.
+#: A gain or state beyond this means the loop has blown up, not that it is working hard.
 DIVERGENCE_LIMIT = 1e12
 #: Warn when the sampled observer is safe only for disturbance errors below this (rad/s2): with
 #: Section V's gains, for communication steps above about 8 ms.
@@ -105,11 +104,12 @@ class FoNftsmController(ArmcosimSlave):
             name, part = next((name, part) for name, part in self.inputs.items() if not all_finite(x[part]))
             return f"input {name} = {x[part]!r} is not finite"
         output = self.law.step(step_size, (x[0], x[1]), (x[2], x[3]), (x[4], x[5]), (x[6], x[7]), (x[8], x[9]))
-        outputs = _output_list(output)          # checked here, then read as they are by getReal
-        if not all_within(outputs, DIVERGENCE_LIMIT):
-            return f"the control law diverged: {_first_beyond(outputs, DIVERGENCE_LIMIT)}"
+        # What the law produced (the native twin checks the same values the same way).
+        produced = (*output.torque, *output.disturbance_estimate, *output.k1_hat, *output.k3_hat, *output.b3_hat)
+        if not all_within(produced, DIVERGENCE_LIMIT):
+            return f"the control law diverged: tau = {output.torque!r}, d_hat = {output.disturbance_estimate!r}"
         self.output = output
-        self.outputs_changed(outputs)
+        self._outputs = _output_list(output)           # built once here, read as it is by getReal
         return None
 
 
@@ -117,10 +117,3 @@ def _output_list(o: ControlOutput) -> list[float]:
     """The outputs' values in the order of _OUTPUTS (their value references' order)."""
     return [*o.torque, *o.tracking_error, *o.sliding_variable, *o.disturbance_estimate, *o.k1_hat, *o.k3_hat,
             *o.b3_hat, *o.observer_sliding_variable]
-
-
-def _first_beyond(outputs: list[float], limit: float) -> str:
-    """'name[i] = value' of the first output that is not finite or beyond limit, with tau and d_hat."""
-    names = [f"{name}[{i}]" for name, *_ in _OUTPUTS for i in (1, 2)]
-    name, value = next((n, v) for n, v in zip(names, outputs) if not abs(v) <= limit)
-    return f"{name} = {value!r} (tau = {tuple(outputs[0:2])!r}, d_hat = {tuple(outputs[6:8])!r})"

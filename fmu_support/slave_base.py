@@ -50,14 +50,17 @@ class ArmcosimSlave(Fmi2Slave):
         self.failed = False          # set once a fatal problem was logged; every later step refuses
         self.start_time = 0.0
         # The fast paths of get_real / set_real (see there): value reference -> zero-argument
-        # getter of a Real variable, and value reference -> position of a Real input in input_values.
+        # getter of a Real variable, and the Real inputs' values and value references.
         self._real_getters: dict[int, Callable[[], float]] = {}
         self.input_values: list[float] = []      # every Real input's value, in declared order
-        self._input_positions: dict[int, int] = {}
         self._input_vrs: list[int] = []          # the inputs' value references, in declared order
         self._output_vrs: list[int] = []         # the outputs' value references, in declared order
         self._dependencies: dict[str, tuple[str, ...]] = {}   # output -> inputs it depends on directly
-        self._outputs: list[float] | None = None  # output_values() until something they depend on changes
+        # Every output's value as last computed (output_values()); None: computed again when next
+        # read. A slave sets it to None whenever something its outputs depend on changes.
+        self._outputs: list[float] | None = None
+        # CPython keeps an instance's attributes inline (fast to read) up to 29 of them; pythonfmu's
+        # base sets 13 of these: a slave with more reads each one through a dictionary, every call.
 
     # ----- registration -------------------------------------------------------------------
     def register_parameters(self, specs: Iterable[ParameterSpec]) -> None:
@@ -100,7 +103,6 @@ class ArmcosimSlave(Fmi2Slave):
                 getter=partial(self.input_values.__getitem__, position),
                 setter=lambda value, i=position: self._set_input(i, value))
             self._register_element(unit=unit, variable=variable)
-            self._input_positions[variable.value_reference] = position
             self._input_vrs.append(variable.value_reference)
         return slice(first, len(self.input_values))
 
@@ -125,7 +127,7 @@ class ArmcosimSlave(Fmi2Slave):
     def output_values(self) -> list[float]:
         """Every output's current value, in the order the outputs were registered.
 
-        Computed by compute_outputs() once after each change (outputs_changed()) and the same list
+        Computed by compute_outputs() once after each change (see self._outputs) and the same list
         until the next: reading the outputs allocates nothing and computes nothing twice. The list
         is the slave's own; pythonfmu copies it into the master's buffer, no caller may modify it.
         """
@@ -137,11 +139,6 @@ class ArmcosimSlave(Fmi2Slave):
     def compute_outputs(self) -> list[float]:
         """Every output's value from the slave's state, in the order the outputs were registered."""
         raise NotImplementedError
-
-    def outputs_changed(self, outputs: list[float] | None = None) -> None:
-        """What the outputs depend on changed: the next read computes them again, or, when the slave
-        has just computed them, reads `outputs` (exactly what compute_outputs() would return)."""
-        self._outputs = outputs
 
     def _register_element(self, variable: Real, unit: str) -> None:
         self.register_variable(variable)
@@ -162,8 +159,10 @@ class ArmcosimSlave(Fmi2Slave):
     # a value of the right type per reference (NaN, 0, false, "") so the wrapper's conversion holds.
     def get_real(self, vrs: list[int]) -> list[float]:
         try:
-            if vrs == self._output_vrs:
-                values = self._outputs or self.output_values()     # the list read last, or computed now
+            if vrs == self._output_vrs:             # output_values(), written out: the hot path
+                values = self._outputs
+                if values is None:
+                    values = self._outputs = self.compute_outputs()
             else:
                 getters = self._real_getters
                 try:
@@ -182,10 +181,10 @@ class ArmcosimSlave(Fmi2Slave):
                 self.input_values[:] = values
                 self.inputs_changed()
                 return
-            positions = self._input_positions
+            inputs = self._input_vrs
             try:
-                targets = [positions[vr] for vr in vrs]
-            except KeyError:                      # parameters (their setters check) or a wrong reference
+                targets = [inputs.index(vr) for vr in vrs]
+            except ValueError:                    # parameters (their setters check) or a wrong reference
                 super().set_real(vrs, values)
                 return
             stored = self.input_values
@@ -249,7 +248,7 @@ class ArmcosimSlave(Fmi2Slave):
                      f"ignored (it keeps {self.parameter_values[name]!r})", Fmi2Status.warning)
             return
         self.parameter_values[name] = value
-        self.outputs_changed()          # before initialisation some outputs show parameters (q0)
+        self._outputs = None            # before initialisation some outputs show parameters (q0)
 
     def _set_input(self, position: int, value: float) -> None:
         self.input_values[position] = value
@@ -287,7 +286,7 @@ class ArmcosimSlave(Fmi2Slave):
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
             problems = [f"initialisation failed: {exception_text()}"]
         self._initialized = True
-        self.outputs_changed()
+        self._outputs = None
         if problems:
             self.fail(f"refusing to run: {'; '.join(problems)}")
 
@@ -315,7 +314,7 @@ class ArmcosimSlave(Fmi2Slave):
 
     def fail(self, message: str) -> None:
         self.failed = True
-        self.outputs_changed()          # a failed plant shows no feedthrough accelerations
+        self._outputs = None            # a failed plant shows no feedthrough accelerations
         self.log(message, Fmi2Status.error)
 
     def log(self, msg: str, status: Fmi2Status = Fmi2Status.ok, category=None, debug=None) -> None:
@@ -414,7 +413,7 @@ class ArmcosimSlave(Fmi2Slave):
         self.restore_model_state(state["state"])
         self._initialized = bool(state["initialized"])
         self.failed = bool(state["failed"])
-        self.outputs_changed()
+        self._outputs = None
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict) -> bytes:

@@ -28,8 +28,7 @@ class TwoLinkArm(ArmcosimSlave):
         self.substeps = 1
         self._held = None                        # the model's acceleration for the torque now held
         self.register_parameters(PLANT_PARAMETERS)
-        self.tau = self.input_values             # tau[1], tau[2]: the only inputs
-        self.register_inputs("tau", 2, "N.m", "Joint torque")
+        self.register_inputs("tau", 2, "N.m", "Joint torque")     # input_values: tau[1], tau[2]
         self.register_outputs("q", 2, "rad", "Joint angle")
         self.register_outputs("dq", 2, "rad/s", "Joint velocity")
         torque = ("tau[1]", "tau[2]")          # ddq and d feed the applied torque through (both joints)
@@ -52,14 +51,13 @@ class TwoLinkArm(ArmcosimSlave):
         return problems
 
     def inputs_changed(self) -> None:
-        self._held = None
-        self.outputs_changed()
+        self._held = self._outputs = None
 
     def model_state(self) -> dict:
-        return {"tau": list(self.tau), "state": list(self.state), "time": self.time}
+        return {"tau": list(self.input_values), "state": list(self.state), "time": self.time}
 
     def restore_model_state(self, state: dict) -> None:
-        self.tau[:] = state["tau"]                # in place: the registered getters hold this list
+        self.input_values[:] = state["tau"]       # in place: the registered getters hold this list
         self.state = tuple(state["state"])
         self.time = state["time"]
         self.inputs_changed()
@@ -78,18 +76,19 @@ class TwoLinkArm(ArmcosimSlave):
     def _held_acceleration(self):
         """The model's acceleration for the torque now held; built once per torque (step and feedthrough share it)."""
         if self._held is None:
-            self._held = self.model.held_torque_acceleration((self.tau[0], self.tau[1]))
+            tau = self.input_values
+            self._held = self.model.held_torque_acceleration((tau[0], tau[1]))
         return self._held
 
     def step(self, current_time: float, step_size: float) -> str | None:
         if abs(current_time - self.time) > 1e-9 * max(1.0, abs(self.time)):
             return f"the plant is at t = {self.time!r}, not at the requested t = {current_time!r}"
-        if not all_finite(self.tau):
-            return f"torque input tau = {self.tau!r} is not finite"
+        if not all_finite(self.input_values):
+            return f"torque input tau = {self.input_values!r} is not finite"
         state = integrate_two_joints(self._held_acceleration(), current_time, self.state, step_size, self.substeps)
         if not all_within(state, DIVERGENCE_LIMIT):
             return f"the state diverged to (q, dq) = {state!r}"
         self.state = state
         self.time = current_time + step_size
-        self.outputs_changed()
+        self._outputs = None
         return None

@@ -55,5 +55,5 @@ class SineTrajectory(ArmcosimSlave):
 
     def step(self, current_time: float, step_size: float) -> str | None:
         self.time = current_time + step_size
-        self.outputs_changed()
+        self._outputs = None
         return None
