@@ -40,6 +40,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -333,24 +334,15 @@ class SlavesDirect:
         steps, h, start = scenario.step_count, scenario.step_size, scenario.start_time
         current = [0.0] * len(self.names)
         rows = np.empty((steps + 1, len(self.names)))
-        for kind, name, vrs, where in self.initial_plan:
-            if kind == "get":
-                current[where] = slaves[name].get_real(vrs)
-            else:
-                slaves[name].set_real(vrs, [current[p] for p in where])
+        for call in [_plan_call(slaves[name], kind, vrs, where, current) for kind, name, vrs, where in self.initial_plan]:
+            call(start, h)
         rows[0] = current
-        plan = [(kind, slaves[name], vrs, where) for kind, name, vrs, where in self.step_plan]
+        calls = [_plan_call(slaves[name], kind, vrs, where, current) for kind, name, vrs, where in self.step_plan]
         loop = time.perf_counter()
         for k in range(steps):
             t = start + k * h
-            for kind, slave, vrs, where in plan:
-                if kind == "step":
-                    if not slave.do_step(t, h):
-                        raise RuntimeError(f"{slave.instance_name}: doStep(t = {t!r}) refused: {slave.log_queue}")
-                elif kind == "get":
-                    current[where] = slave.get_real(vrs)
-                else:
-                    slave.set_real(vrs, [current[p] for p in where])
+            for call in calls:
+                call(t, h)
             rows[k + 1] = current
         loop = time.perf_counter() - loop
         failed = [slave.instance_name for slave in slaves.values() if slave.failed]
@@ -360,6 +352,29 @@ class SlavesDirect:
             slave.terminate()
         return rows, loop
 
+
+
+def _plan_call(slave, kind: str, vrs: list[int], where, current: list[float]) -> Callable[[float, float], None]:
+    """One operation of the plan as a function of (t, h), so that the loop decides nothing per step
+    (the master's own loop calls prepared ctypes functions); values go through `current`."""
+    if kind == "step":
+        do_step = slave.do_step
+
+        def step(t: float, h: float) -> None:
+            if not do_step(t, h):
+                raise RuntimeError(f"{slave.instance_name}: doStep(t = {t!r}) refused: {slave.log_queue}")
+        return step
+    if kind == "get":
+        get_real = slave.get_real
+
+        def get(t: float, h: float) -> None:
+            current[where] = get_real(vrs)
+        return get
+    set_real = slave.set_real
+
+    def set_(t: float, h: float) -> None:
+        set_real(vrs, [current[position] for position in where])
+    return set_
 
 # ----- 4: libcosim ------------------------------------------------------------------------------
 def run_libcosim(scenario: Scenario) -> tuple[float, dict[str, float]]:
