@@ -9,6 +9,7 @@ p1..p5, g of this FMU.
 from __future__ import annotations
 
 from dataclasses import asdict, fields
+from math import isfinite
 
 from pythonfmu.enums import Fmi2Status
 
@@ -100,7 +101,7 @@ class FoNftsmController(ArmcosimSlave):
             return (f"the communication step changed from {self.sample_period!r} to {step_size!r}; the "
                     "fractional derivative and the observer need a fixed sample period")
         x = self.input_values                   # q, dq, q_ref, dq_ref, ddq_ref: two values each
-        if not all_finite(x):
+        if not all(map(isfinite, x)):          # all_finite(x), without a call: every step
             name, part = next((name, part) for name, part in self.inputs.items() if not all_finite(x[part]))
             return f"input {name} = {x[part]!r} is not finite"
         output = self.law.step(step_size, (x[0], x[1]), (x[2], x[3]), (x[4], x[5]), (x[6], x[7]), (x[8], x[9]))

@@ -7,8 +7,10 @@ changed, once: a master that sets tau, steps and reads pays for one evaluation o
 """
 from __future__ import annotations
 
+from math import isfinite
+
 from ..fmu_support.parameter_spec import check_values
-from ..fmu_support.slave_base import ArmcosimSlave, all_finite, all_within
+from ..fmu_support.slave_base import ArmcosimSlave, all_within
 from .integrator import integrate_two_joints
 from .parameters import PLANT_PARAMETERS, manipulator_from_values
 
@@ -69,7 +71,8 @@ class TwoLinkArm(ArmcosimSlave):
         q1, q2, dq1, dq2 = self.state
         if self.failed:
             return [q1, q2, dq1, dq2, 0.0, 0.0, 0.0, 0.0]
-        ddq = self._held_acceleration()(self.time, q1, q2, dq1, dq2)    # = model.acceleration(t, q, dq, tau)
+        held = self._held or self._held_acceleration()                 # built by step for this torque, mostly
+        ddq = held(self.time, q1, q2, dq1, dq2)                         # = model.acceleration(t, q, dq, tau)
         d = self.model.lumped_disturbance(self.time, (q1, q2), (dq1, dq2), ddq)
         return [q1, q2, dq1, dq2, *ddq, *d]                             # q, dq, ddq, d
 
@@ -83,7 +86,7 @@ class TwoLinkArm(ArmcosimSlave):
     def step(self, current_time: float, step_size: float) -> str | None:
         if abs(current_time - self.time) > 1e-9 * max(1.0, abs(self.time)):
             return f"the plant is at t = {self.time!r}, not at the requested t = {current_time!r}"
-        if not all_finite(self.input_values):
+        if not all(map(isfinite, self.input_values)):          # all_finite, without a call: every step
             return f"torque input tau = {self.input_values!r} is not finite"
         state = integrate_two_joints(self._held_acceleration(), current_time, self.state, step_size, self.substeps)
         if not all_within(state, DIVERGENCE_LIMIT):
