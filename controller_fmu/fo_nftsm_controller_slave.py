@@ -9,12 +9,13 @@ p1..p5, g of this FMU.
 from __future__ import annotations
 
 from dataclasses import asdict, fields
+from math import isfinite
 
 from pythonfmu.enums import Fmi2Status
 
 from ..arm_model.parameters import ARM_PARAMETERS, arm_from_values
 from ..fmu_support.parameter_spec import check_values
-from ..fmu_support.slave_base import ArmcosimSlave, all_finite
+from ..fmu_support.slave_base import ArmcosimSlave, all_finite, all_within
 from .control_law import ControlOutput, FoNftsmLaw, initial_output
 from .gains import CONTROLLER_PARAMETERS, ControllerGains
 from .observer import stable_error_bound
@@ -67,10 +68,8 @@ class FoNftsmController(ArmcosimSlave):
         self.output = initial_output(gains)
         return []
 
-    def output_values(self) -> list[float]:
-        o = self.output                                   # the fields in the order of _OUTPUTS
-        return [*o.torque, *o.tracking_error, *o.sliding_variable, *o.disturbance_estimate, *o.k1_hat, *o.k3_hat,
-                *o.b3_hat, *o.observer_sliding_variable]
+    def compute_outputs(self) -> list[float]:
+        return _output_list(self.output)
 
     def model_state(self) -> dict:
         return {"inputs": {name: self.input_values[part] for name, part in self.inputs.items()},
@@ -102,12 +101,20 @@ class FoNftsmController(ArmcosimSlave):
             return (f"the communication step changed from {self.sample_period!r} to {step_size!r}; the "
                     "fractional derivative and the observer need a fixed sample period")
         x = self.input_values                   # q, dq, q_ref, dq_ref, ddq_ref: two values each
-        if not all_finite(x):
+        if not all(map(isfinite, x)):          # all_finite(x), without a call: every step
             name, part = next((name, part) for name, part in self.inputs.items() if not all_finite(x[part]))
             return f"input {name} = {x[part]!r} is not finite"
         output = self.law.step(step_size, (x[0], x[1]), (x[2], x[3]), (x[4], x[5]), (x[6], x[7]), (x[8], x[9]))
-        produced = output.torque + output.disturbance_estimate + output.k1_hat + output.k3_hat + output.b3_hat
-        if not all_finite(produced) or max(map(abs, produced)) > DIVERGENCE_LIMIT:
+        # What the law produced (the native twin checks the same values the same way).
+        produced = (*output.torque, *output.disturbance_estimate, *output.k1_hat, *output.k3_hat, *output.b3_hat)
+        if not all_within(produced, DIVERGENCE_LIMIT):
             return f"the control law diverged: tau = {output.torque!r}, d_hat = {output.disturbance_estimate!r}"
         self.output = output
+        self._outputs = _output_list(output)           # built once here, read as it is by getReal
         return None
+
+
+def _output_list(o: ControlOutput) -> list[float]:
+    """The outputs' values in the order of _OUTPUTS (their value references' order)."""
+    return [*o.torque, *o.tracking_error, *o.sliding_variable, *o.disturbance_estimate, *o.k1_hat, *o.k3_hat,
+            *o.b3_hat, *o.observer_sliding_variable]
