@@ -69,3 +69,28 @@ def plant_fmu(request) -> Path:
 @pytest.fixture(params=sorted(FMU_IMPLEMENTATIONS))
 def trajectory_fmu(request) -> Path:
     return _fmu_of(request, "SineTrajectory.fmu")
+
+
+# pythonfmu's library finalizers can abort a normal exit of a process that loaded its FMUs
+# (docs/fmi-notes.md), and this process loads them: after the summary, `corrupted double-linked
+# list` and exit code 134 instead of pytest's. So the pytest command leaves as armcosim does, by
+# os._exit with pytest's own exit status, once every other plugin has finished. Only when pytest is
+# the program: a tool that calls pytest.main (mutmut) goes on after it.
+_EXIT_STATUS = 0
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session, exitstatus) -> None:
+    global _EXIT_STATUS
+    _EXIT_STATUS = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config) -> None:
+    import sys
+
+    program = Path(sys.argv[0])
+    if program.name in ("pytest", "py.test") or program.parent.name == "pytest":     # pytest, python -m pytest
+        from armcosim.master.process_exit import exit_process
+
+        exit_process(_EXIT_STATUS)
