@@ -195,7 +195,7 @@ def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
 
     current = np.array([1.0, 2.0, 3.0])
     channel = SimpleNamespace(call=_Stub(status), arguments=("component", "vrs", 2, "values"), function="fmi2GetReal",
-                              positions=np.array([2, 0]), view=np.array([7.0, 8.0]), strings=None, values=None)
+                              positions=np.array([2, 0]), view=np.array([7.0, 8.0]), strings=None, values=None, in_place=False)
     step = _Stub(status)
     instance = SimpleNamespace(name="stub", warnings=0, outputs=[channel], inputs=[channel], do_step=step,
                                component="component")

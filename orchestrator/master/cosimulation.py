@@ -136,6 +136,7 @@ class _Channel:
     function: str             # its FMI name, for errors
     arguments: tuple          # (component, vrs, count, values) as ctypes objects, built once
     strings: StringTable | None = None     # String values: codes in the exchange vector
+    in_place: bool = False    # `values` is the stretch of the exchange vector at `positions`: no copy
 
 
 @dataclass
@@ -370,12 +371,12 @@ class Master:
                 for instance in order:
                     if request.signal is not None:
                         raise _Stop()
-                    self._instantiate(instance, exchanged, strings)
+                    self._instantiate(instance, exchanged, strings, current)
                 what = "initial exchange"
                 router.error_logged = False
-                initial = self._operations(self.initial_plan, exchanged, strings)
+                initial = self._operations(self.initial_plan, exchanged, strings, current)
                 if scenario.algorithm == "gauss-seidel":
-                    plan = self._operations(self.step_plan, exchanged, strings)
+                    plan = self._operations(self.step_plan, exchanged, strings, current)
                 else:          # Jacobi: every FMU from the outputs of t_k
                     plan = ([(_SET, i, i.inputs) for i in order] + [(_STEP, i, None) for i in order]
                             + [(_GET, i, i.outputs) for i in order])
@@ -457,7 +458,8 @@ class Master:
         instance, name = split_reference(ref)
         return self.instances[instance].variable(name, ref).type
 
-    def _operations(self, plan: list[Operation], exchanged: list[str], strings: StringTable) -> list[tuple]:
+    def _operations(self, plan: list[Operation], exchanged: list[str], strings: StringTable,
+                    current: np.ndarray) -> list[tuple]:
         """The plan's operations with their channels; an operation on all of an FMU's exchanged
         ports uses the FMU's own channels (their order is the one the fast paths of the slaves know)."""
         operations = []
@@ -470,7 +472,7 @@ class Master:
             if (list(ports) == full) if kind == _GET else (sorted(ports) == sorted(full)):
                 channels = instance.outputs if kind == _GET else instance.inputs
             else:
-                channels = self._channels(instance, list(ports), exchanged, getter=kind == _GET, strings=strings)
+                channels = self._channels(instance, list(ports), exchanged, kind == _GET, strings, current)
             operations.append((_GET if kind == _GET else _SET, instance, channels))
         return operations
 
@@ -478,7 +480,8 @@ class Master:
         names = list(dict.fromkeys(self.record_names + list(self.scenario.connections.values())))
         return names
 
-    def _instantiate(self, instance: _Instance, exchanged: list[str], strings: StringTable) -> None:
+    def _instantiate(self, instance: _Instance, exchanged: list[str], strings: StringTable,
+                     current: np.ndarray) -> None:
         instance.messages.clear()
         if instance.instantiated:          # kept loaded from the last run: back to the instantiated state
             _LOG_ROUTER.instances[instance.name] = instance
@@ -520,14 +523,18 @@ class Master:
         if instance.logged_error():
             raise _RefusedInitialisation(instance.errors())
         instance.parameter_values = _parameter_values(instance)
-        instance.outputs = self._channels(instance, self.graph.outputs[instance.name], exchanged, getter=True,
-                                          strings=strings)
-        instance.inputs = self._channels(instance, self.graph.inputs[instance.name], exchanged, getter=False,
-                                         strings=strings)
+        instance.outputs = self._channels(instance, self.graph.outputs[instance.name], exchanged, True, strings,
+                                          current)
+        instance.inputs = self._channels(instance, self.graph.inputs[instance.name], exchanged, False, strings,
+                                         current)
         instance.do_step = _raw_function(instance.fmu, "fmi2DoStep")
 
     def _channels(self, instance: _Instance, refs: list[str], exchanged: list[str], getter: bool,
-                  strings: StringTable) -> list[_Channel]:
+                  strings: StringTable, current: np.ndarray) -> list[_Channel]:
+        """The FMU's calls for `refs`, one channel per FMI type. A Real channel whose values sit in one
+        stretch of the exchange vector `current`, in order, passes that stretch itself to
+        fmi2GetReal / fmi2SetReal (in place: no copy per call; every output of an FMU recorded in
+        declared order is one such stretch)."""
         grouped: dict[str, list[tuple[int, int]]] = {}
         for ref in refs:
             variable = instance.variable(split_reference(ref)[1], ref)
@@ -537,17 +544,23 @@ class Master:
         instance.component = ctypes.c_void_p(instance.fmu.component)
         for kind, pairs in grouped.items():
             value_type, get_name, set_name = EXCHANGED_TYPES[kind]
-            values = (value_type * len(pairs))()
+            positions = np.array([position for _, position in pairs], dtype=int)
+            first = int(positions[0])
+            in_place = kind == "Real" and np.array_equal(positions, np.arange(first, first + len(positions)))
+            # as_ctypes keeps `current` alive as long as the channel refers to its memory
+            values = (np.ctypeslib.as_ctypes(current[first:first + len(positions)]) if in_place
+                      else (value_type * len(pairs))())
             vrs = (ctypes.c_uint * len(pairs))(*[vr for vr, _ in pairs])
             channels.append(_Channel(
                 vrs=vrs,
                 values=values,
                 view=None if kind == "String" else np.ctypeslib.as_array(values),
-                positions=np.array([position for _, position in pairs], dtype=int),
+                positions=positions,
                 call=_raw_function(instance.fmu, get_name if getter else set_name),
                 function=get_name if getter else set_name,
                 arguments=(instance.component, vrs, ctypes.c_size_t(len(pairs)), values),
                 strings=strings if kind == "String" else None,
+                in_place=in_place,
             ))
         return channels
 
@@ -649,6 +662,8 @@ def _get(instance: _Instance, channels: list[_Channel], current: np.ndarray) -> 
         status = channel.call(*channel.arguments)
         if status:
             _call_status(instance, channel.function, status)
+        if channel.in_place:
+            continue
         if channel.strings is None:
             current[channel.positions] = channel.view
         else:
@@ -657,7 +672,9 @@ def _get(instance: _Instance, channels: list[_Channel], current: np.ndarray) -> 
 
 def _set(instance: _Instance, channels: list[_Channel], current: np.ndarray) -> None:
     for channel in channels:
-        if channel.strings is None:
+        if channel.in_place:
+            pass
+        elif channel.strings is None:
             channel.view[:] = current[channel.positions]
         else:
             raw = channel.strings.raw
