@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import LogFormatter, NullLocator
+from matplotlib.ticker import LogFormatter
 
 from armcosim.master.result import Result
 from armcosim.study.metrics import JOINTS, PAPER_JOINTS, TrackedJoint, controller_samples
@@ -70,10 +70,11 @@ def two_joint_panels(title: str, ylabels: tuple[str, ...], widths: tuple[float, 
 
 
 def plain_log_axis(axis) -> None:
-    """A log y axis labelled 1e-05, 0.001, ... at its decades, without minor ticks: no mathtext."""
+    """A log y axis labelled 1e-05, 0.001, ... without mathtext (whose parser costs more than drawing
+    a figure): the decades, and the ticks between them when the axis spans too few decades for those."""
     axis.set_yscale("log")
     axis.yaxis.set_major_formatter(LogFormatter(labelOnlyBase=True))
-    axis.yaxis.set_minor_locator(NullLocator())
+    axis.yaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
 
 
 def save_figure(figure, path: Path, kinds: tuple[str, ...]) -> list[Path]:

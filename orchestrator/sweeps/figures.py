@@ -1,16 +1,20 @@
-"""PNG plots of a sweep: RMSE distribution per controller, RMSE against model error per controller."""
+"""PNG plots of a sweep: RMSE distribution per controller, RMSE against model error per controller.
+
+Drawn as the run's figures are (study.figures): matplotlib's object API on the Agg canvas, no
+pyplot, fixed margins and plain tick labels on the log axes, which cost less than the drawing
+they would otherwise add to every sweep (docs/performance.md).
+"""
 from __future__ import annotations
 
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
-import numpy as np  # noqa: E402
-
-from armcosim.study.metrics import JOINTS  # noqa: E402
+from armcosim.study.figures import plain_log_axis
+from armcosim.study.metrics import JOINTS
 
 if TYPE_CHECKING:
     from armcosim.sweeps.outcome import RunOutcome
@@ -29,14 +33,16 @@ def _groups(outcomes: list["RunOutcome"]) -> dict[object, list["RunOutcome"]]:
 
 
 def _figure(title: str, xlabel: str):
-    figure, axes = plt.subplots(len(METRICS), len(JOINTS), figsize=(10, 7), constrained_layout=True,
-                                sharex=True, squeeze=False)
+    figure = Figure(figsize=(10, 7))
+    FigureCanvasAgg(figure)
+    axes = figure.subplots(len(METRICS), len(JOINTS), sharex=True, squeeze=False)
+    figure.subplots_adjust(left=0.08, right=0.98, top=0.9, bottom=0.09, hspace=0.25, wspace=0.2)
     figure.suptitle(title)
     for row, (_, label) in enumerate(METRICS):
         for column, joint in enumerate(JOINTS):
             axis = axes[row][column]
-            axis.set_yscale("log")
-            axis.grid(True, which="both", alpha=0.3)
+            plain_log_axis(axis)
+            axis.grid(True, alpha=0.3)
             axis.set_title(f"joint {joint}: {label}", fontsize=10)
             axis.set_ylabel("rad")
     for axis in axes[-1]:
@@ -66,7 +72,6 @@ def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str) -> li
             axes[row][column].set_xticks(range(1, len(groups) + 1), [_label(g) for g in groups])
     written.append(out_dir / "rmse_distribution.png")
     figure.savefig(written[-1], dpi=110)
-    plt.close(figure)
 
     if not any(X_KEY in outcome.run.values for outcome in outcomes):
         return written
@@ -87,5 +92,4 @@ def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str) -> li
     axes[0][0].legend(fontsize=8)
     written.append(out_dir / "rmse_vs_model_error.png")
     figure.savefig(written[-1], dpi=110)
-    plt.close(figure)
     return written
