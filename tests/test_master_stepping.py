@@ -20,7 +20,9 @@ from armcosim.master.cosimulation import Master
 from helpers import SingleFmu
 
 
-def _hand_loop(scenario, gauss_seidel: bool) -> tuple[list[str], np.ndarray]:
+def _hand_loop(scenario, gauss_seidel: bool, refresh: tuple[str, ...] = ()) -> tuple[list[str], np.ndarray]:
+    """refresh: instances whose inputs are set and outputs read again after the Gauss-Seidel sweep
+    (an FMU with feedthrough outputs stepped before the FMU that feeds it)."""
     fmus = {name: SingleFmu(spec.fmu, spec.parameters, scenario.start_time)
             for name, spec in scenario.instances.items()}
     try:
@@ -54,6 +56,9 @@ def _hand_loop(scenario, gauss_seidel: bool) -> tuple[list[str], np.ndarray]:
                 for name in scenario.order:
                     write(name)
                     fmus[name].step(t, scenario.step_size)
+                    read(name)
+                for name in refresh:
+                    write(name)
                     read(name)
             else:
                 for name in scenario.order:
@@ -379,3 +384,18 @@ def test_an_empty_record_keeps_only_the_time_axis(paper_scenario):
     result = Master(replace(paper_scenario.with_overrides(["simulation.stop_time=0.003"]), record=[])).run()
     assert result.names == [] and result.values.shape == (4, 0) and result.complete
     np.testing.assert_array_equal(result.times, np.arange(4) * 1e-3)
+
+
+def test_gauss_seidel_with_the_plant_first_rereads_its_feedthrough_outputs(paper_scenario):
+    # Stepped before the controller, the plant's ddq and d (which follow its torque at once) are
+    # stale once the controller has its new torque: the master sets the torque again and reads them
+    # again, a read of part of the plant's outputs in the step plan (straight into the exchange vector).
+    scenario = paper_scenario.with_overrides(['simulation.order=["plant", "trajectory", "controller"]',
+                                              "simulation.stop_time=0.04"])
+    result = Master(scenario).run()
+    names, expected = _hand_loop(scenario, True, refresh=("plant",))
+    got = np.column_stack([result.column(n) for n in names])
+    np.testing.assert_array_equal(got, expected)
+    _, stale = _hand_loop(scenario, True)
+    ddq = names.index("plant.ddq[1]")
+    assert not np.array_equal(stale[1:, ddq], expected[1:, ddq])      # the second read is what the row holds
