@@ -37,14 +37,37 @@ def scenario_file(tmp_path: Path, text: str) -> Path:
     return path
 
 
-def test_terminate_request_ends_the_run_cleanly(test_fmus, tmp_path, caplog):
-    path = scenario_file(tmp_path, f"""
+def clock_scenario(folder: Path, test_fmus: Path, stop_time: float, parameters: str = "") -> Path:
+    """A scenario file of the Terminator FMU alone ("clock") at h = 1 ms; parameters: a TOML inline table's body."""
+    table = f"parameters = {{ {parameters} }}\n" if parameters else ""
+    return scenario_file(folder, f"""
 [simulation]
-stop_time = 1.0
+stop_time = {stop_time!r}
 step_size = 0.001
 [instances.clock]
 fmu = "{test_fmus / 'Terminator.fmu'}"
+""" + table)
+
+
+def labels_scenario(folder: Path, test_fmus: Path, order: str = "") -> Path:
+    """Two Labels FMUs for 5 ms, the second's text and mode inputs fed by the first's label and mode."""
+    return scenario_file(folder, f"""
+[simulation]
+stop_time = 0.005
+step_size = 0.001
+{order}
+[instances.first]
+fmu = "{test_fmus / 'Labels.fmu'}"
+[instances.second]
+fmu = "{test_fmus / 'Labels.fmu'}"
+[connections]
+"second.text_in" = "first.label"
+"second.mode_in" = "first.mode"
 """)
+
+
+def test_terminate_request_ends_the_run_cleanly(test_fmus, tmp_path, caplog):
+    path = clock_scenario(tmp_path, test_fmus, 1.0)
     with caplog.at_level(logging.WARNING, logger="armcosim.fmu"):
         assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
     outcome = json.loads((tmp_path / "out" / "run.json").read_text())["outcome"]
@@ -70,14 +93,7 @@ fmu = "{test_fmus / 'Terminator.fmu'}"
 
 
 def test_terminate_inside_a_step_adds_the_last_successful_time(test_fmus, tmp_path):
-    path = scenario_file(tmp_path, f"""
-[simulation]
-stop_time = 1.0
-step_size = 0.001
-[instances.clock]
-fmu = "{test_fmus / 'Terminator.fmu'}"
-parameters = {{ stop_at = 0.3505 }}
-""")
+    path = clock_scenario(tmp_path, test_fmus, 1.0, "stop_at = 0.3505")
     result = Master(load_scenario(path)).run()
     # Rows t = 0 .. 0.35, then the FMU's own last time 0.3505 with x read there, as fmpy records it.
     assert result.ended_by == "terminated by FMU 'clock' at t = 0.3505 s"
@@ -88,14 +104,7 @@ parameters = {{ stop_at = 0.3505 }}
 
 
 def test_pending_step_is_waited_for(test_fmus):
-    scenario = load_scenario(scenario_file(Path(test_fmus), f"""
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-[instances.clock]
-fmu = "{test_fmus / 'Terminator.fmu'}"
-parameters = {{ pending_polls = 3 }}
-"""))
+    scenario = load_scenario(clock_scenario(Path(test_fmus), test_fmus, 0.01, "pending_polls = 3"))
     result = Master(scenario).run()
     assert result.complete and result.column("clock.steps")[-1] == 10
 
@@ -104,14 +113,7 @@ def test_a_step_pending_too_long_is_cancelled_and_fails_naming_its_time(test_fmu
     from armcosim.master import cosimulation
 
     monkeypatch.setattr(cosimulation, "PENDING_TIMEOUT", 0.05)      # s; the FMU stays pending for 1e9 polls
-    scenario = load_scenario(scenario_file(Path(test_fmus), f"""
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-[instances.clock]
-fmu = "{test_fmus / 'Terminator.fmu'}"
-parameters = {{ pending_polls = 1000000000 }}
-"""))
+    scenario = load_scenario(clock_scenario(Path(test_fmus), test_fmus, 0.01, "pending_polls = 1000000000"))
     with pytest.raises(cosimulation.CoSimulationError) as caught:
         Master(scenario).run()
     assert str(caught.value) == ("FMU 'clock' (Terminator.fmu) failed in doStep at t = 0 s: doStep(t = 0 s) still "
@@ -132,14 +134,7 @@ class _Rows:
 def test_a_terminated_streamed_run_counts_the_rows_its_sinks_got(test_fmus, stop_at, rows, end, caplog):
     # 10 steps of 1 ms. stop_at on the grid (t = 5 ms): rows t = 0 .. 5 ms. Inside a step, the
     # FMU's own last time adds a row there (as fmpy does), also inside the last step (9.5 ms).
-    scenario = load_scenario(scenario_file(Path(test_fmus), f"""
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-[instances.clock]
-fmu = "{test_fmus / 'Terminator.fmu'}"
-parameters = {{ stop_at = {stop_at} }}
-"""))
+    scenario = load_scenario(clock_scenario(Path(test_fmus), test_fmus, 0.01, f"stop_at = {stop_at}"))
     sink = _Rows()
     with caplog.at_level(logging.WARNING, logger="armcosim.fmu"):
         summary = Master(scenario).run(sinks=[sink])
@@ -158,19 +153,7 @@ def test_strings_cross_a_step_ordered_against_the_data_flow(test_fmus, tmp_path)
     # order = second, first: second steps with first's old label, so Gauss-Seidel re-reads second's
     # feedthrough outputs echo and mode_echo (a String and an Enumeration, not its other outputs)
     # after first has stepped: every row holds echo = label and mode_echo = mode of the same row.
-    path = scenario_file(tmp_path, f"""
-[simulation]
-stop_time = 0.005
-step_size = 0.001
-order = ["second", "first"]
-[instances.first]
-fmu = "{test_fmus / 'Labels.fmu'}"
-[instances.second]
-fmu = "{test_fmus / 'Labels.fmu'}"
-[connections]
-"second.text_in" = "first.label"
-"second.mode_in" = "first.mode"
-""")
+    path = labels_scenario(tmp_path, test_fmus, 'order = ["second", "first"]')
     result = Master(load_scenario(path)).run()
     labels = [f'step {k}, "ms"' for k in range(6)]
     assert list(result.column("first.label")) == labels
@@ -230,18 +213,7 @@ def test_undeclared_loop_runs_with_a_warning(test_fmus, tmp_path, caplog):
 
 
 def test_strings_enumerations_booleans_are_exchanged_and_recorded(test_fmus, tmp_path):
-    path = scenario_file(tmp_path, f"""
-[simulation]
-stop_time = 0.005
-step_size = 0.001
-[instances.first]
-fmu = "{test_fmus / 'Labels.fmu'}"
-[instances.second]
-fmu = "{test_fmus / 'Labels.fmu'}"
-[connections]
-"second.text_in" = "first.label"
-"second.mode_in" = "first.mode"
-""")
+    path = labels_scenario(tmp_path, test_fmus)
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
     result = read_csv(tmp_path / "out" / "result.csv")
     labels = [f'step {k}, "ms"' for k in range(6)]
