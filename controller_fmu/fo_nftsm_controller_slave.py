@@ -69,7 +69,9 @@ class FoNftsmController(ArmcosimSlave):
         return []
 
     def compute_outputs(self) -> list[float]:
-        return _output_list(self.output)
+        o = self.output                                   # the fields in the order of _OUTPUTS
+        return [*o.torque, *o.tracking_error, *o.sliding_variable, *o.disturbance_estimate, *o.k1_hat, *o.k3_hat,
+                *o.b3_hat, *o.observer_sliding_variable]
 
     def model_state(self) -> dict:
         return {"inputs": {name: self.input_values[part] for name, part in self.inputs.items()},
@@ -110,11 +112,5 @@ class FoNftsmController(ArmcosimSlave):
         if not all_within(produced, DIVERGENCE_LIMIT):
             return f"the control law diverged: tau = {output.torque!r}, d_hat = {output.disturbance_estimate!r}"
         self.output = output
-        self._outputs = _output_list(output)           # built once here, read as it is by getReal
+        self._outputs = None                            # computed from it when next read
         return None
-
-
-def _output_list(o: ControlOutput) -> list[float]:
-    """The outputs' values in the order of _OUTPUTS (their value references' order)."""
-    return [*o.torque, *o.tracking_error, *o.sliding_variable, *o.disturbance_estimate, *o.k1_hat, *o.k3_hat,
-            *o.b3_hat, *o.observer_sliding_variable]

@@ -71,8 +71,7 @@ class TwoLinkArm(ArmcosimSlave):
         q1, q2, dq1, dq2 = self.state
         if self.failed:
             return [q1, q2, dq1, dq2, 0.0, 0.0, 0.0, 0.0]
-        held = self._held or self._held_acceleration()                 # built by step for this torque, mostly
-        ddq = held(self.time, q1, q2, dq1, dq2)                         # = model.acceleration(t, q, dq, tau)
+        ddq = self._held_acceleration()(self.time, q1, q2, dq1, dq2)  # = model.acceleration(t, q, dq, tau)
         d = self.model.lumped_disturbance(self.time, (q1, q2), (dq1, dq2), ddq)
         return [q1, q2, dq1, dq2, *ddq, *d]                             # q, dq, ddq, d
 

@@ -54,8 +54,8 @@ def figure_kinds(text: str) -> tuple[str, ...]:
 
     if text.strip() == "none":
         return ()
-    kinds = tuple(dict.fromkeys(kind.strip() for kind in text.split(",")))
-    if not all(kind in FIGURE_KINDS for kind in kinds):
+    kinds = {kind.strip() for kind in text.split(",")}
+    if not kinds <= set(FIGURE_KINDS):
         raise argparse.ArgumentTypeError(f"{text!r}: give png, pdf, png,pdf or none")
     return tuple(kind for kind in FIGURE_KINDS if kind in kinds)
 

@@ -127,7 +127,7 @@ class RunFigures:
             return result.column(name)
 
         def signals(tracked: TrackedJoint) -> tuple:
-            column(tracked.estimate)
+            column(tracked.estimate)                   # KeyError if not named or not recorded
             return (column(tracked.reference), column(tracked.measured), column(tracked.torque),
                     column(tracked.disturbance), controller_samples(result, tracked.estimate, tracked))
 

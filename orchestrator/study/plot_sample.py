@@ -25,9 +25,6 @@ PLOT_ROWS = 20_000
 
 def figure_files(kinds: tuple[str, ...]) -> tuple[str, ...]:
     """The files of the four figures in each of `kinds` (a subset of FIGURE_KINDS)."""
-    unknown = sorted(set(kinds) - set(FIGURE_KINDS))
-    if unknown:
-        raise ValueError(f"figure format {unknown[0]!r}: allowed are {', '.join(FIGURE_KINDS)}")
     return tuple(f"{name}.{kind}" for name in FIGURE_NAMES for kind in FIGURE_KINDS if kind in kinds)
 
 
