@@ -83,9 +83,10 @@ def test_a_rerun_deletes_exactly_the_files_of_the_run_before(tmp_path, fmu_dir, 
     assert all(name in said for name in figures) and "photo.png" not in said
     assert sorted(path.name for path in out.iterdir()) == sorted([LOCK_FILE, "result.csv", "run.json", *USER_FILES])
     assert all((out / file).read_bytes() == data for file, data in USER_FILES.items())
-    # Without the lock file, the files that run.json lists are the run's.
+    # Without the lock file (its stamps), run.json's list proves nothing: anyone could have written it.
     (out / LOCK_FILE).unlink()
-    assert main(["run", *common(fmu_dir), "--out", "out", "--figures", "none"]) == 0
+    assert main(["run", *common(fmu_dir), "--out", "out", "--figures", "none"]) == 2
+    assert "out/result.csv is not a file of an earlier armcosim run here" in capsys.readouterr().err
     assert all((out / file).read_bytes() == data for file, data in USER_FILES.items())
 
 
@@ -177,3 +178,56 @@ def test_export_ssp_replaces_only_a_package_of_its_own(tmp_path, fmu_dir, paper_
     ours.write_bytes(paper_ssp.read_bytes())
     assert main(["export-ssp", *common(fmu_dir), "-o", str(ours)]) == 0
     assert ours.read_bytes()[:2] == b"PK" and sorted(tmp_path.iterdir()) == [ours, users]
+
+
+def _forged_lock(folder: Path, names: list[str], stamps: dict | None = None) -> None:
+    import json
+
+    (folder / LOCK_FILE).write_text(json.dumps({"pid": 1, "files": names, **({"stamps": stamps} if stamps else {})}))
+
+
+def test_a_listed_file_behind_a_linked_sub_folder_is_never_deleted(tmp_path):
+    # The trial: --out D holding data -> elsewhere and a lock file listing data/photo.png deleted
+    # elsewhere/photo.png; with the stamp copied from the real file it must not go either.
+    elsewhere, out = tmp_path / "elsewhere", tmp_path / "out"
+    elsewhere.mkdir()
+    out.mkdir()
+    (elsewhere / "photo.png").write_bytes(b"my photo")
+    (out / "data").symlink_to(elsewhere, target_is_directory=True)
+    status = (elsewhere / "photo.png").stat()
+    _forged_lock(out, ["data/photo.png"], {"data/photo.png": [status.st_size, status.st_mtime_ns, status.st_ino]})
+    with OutputFolder(out, 0, ["runs.csv"]) as folder:
+        assert folder.removed == [] and folder.left_alone == ["data/photo.png"]
+        assert "data/photo.png" in folder.left_alone_notice()
+    assert (elsewhere / "photo.png").read_bytes() == b"my photo"
+
+
+def test_a_listed_file_without_the_stamp_armcosim_recorded_is_the_users(tmp_path):
+    # A record anyone could have written (no stamps, or wrong ones) proves nothing.
+    (tmp_path / "thesis.pdf").write_bytes(b"%PDF- my thesis")
+    (tmp_path / "notes.txt").write_bytes(b"mine")
+    _forged_lock(tmp_path, ["thesis.pdf", "notes.txt"], {"notes.txt": [4, 0, 0]})
+    with OutputFolder(tmp_path, 0, ["runs.csv"]) as folder:
+        assert folder.removed == [] and sorted(folder.left_alone) == ["notes.txt", "thesis.pdf"]
+    assert (tmp_path / "thesis.pdf").read_bytes() == b"%PDF- my thesis" and (tmp_path / "notes.txt").exists()
+    # What armcosim wrote and stamped goes on the next entry, and only that.
+    with OutputFolder(tmp_path, 0, ["runs.csv"]) as folder:
+        folder.claim("runs.csv").write_text("index\n")
+    with OutputFolder(tmp_path, 0, ["runs.csv"]) as folder:
+        assert folder.removed == [tmp_path / "runs.csv"]
+    assert (tmp_path / "thesis.pdf").exists() and (tmp_path / "notes.txt").exists()
+
+
+def test_nothing_is_written_through_a_linked_sub_folder(tmp_path):
+    # sweep --save-results with a `runs` link: runs/run_0/result.csv would land in the link's target.
+    elsewhere, out = tmp_path / "elsewhere", tmp_path / "out"
+    elsewhere.mkdir()
+    out.mkdir()
+    (out / "runs").symlink_to(elsewhere, target_is_directory=True)
+    with pytest.raises(ScenarioError, match="runs is a symbolic link"):
+        with OutputFolder(out, 0, ["runs.csv", "runs/run_0/result.csv"]):
+            pass
+    with OutputFolder(out, 0, ["runs.csv"]) as folder:
+        with pytest.raises(ScenarioError, match="never through a link"):
+            folder.claim("runs/run_1/result.csv")
+    assert list(elsewhere.iterdir()) == []

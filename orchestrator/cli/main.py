@@ -105,6 +105,8 @@ def command_run(args: argparse.Namespace) -> int:
     # the lock is held until the command ends.
     writes = (name, "run.json", *figure_files(args.figures))
     with OutputFolder(out_dir, csv_size(rows, len(master.record_names)), writes) as folder:
+        if folder.left_alone:
+            print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
             print(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in folder.removed)})",
                   file=sys.stderr)

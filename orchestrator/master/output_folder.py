@@ -11,10 +11,14 @@
   file holds their list (a file is listed before it is written, so a killed run's files are known)
   and, once that command ended, each file's size and modification time; a listed file changed since
   (a user's edit, a user's file under that name) is no longer taken as ours and is left alone.
+  A file is proved ours only by its stamp (size, modification time in ns, inode), recorded after it
+  was written; a listed file without a stamp (a killed run, a run.json or lock file anyone could
+  have written, a folder copied from elsewhere) is left alone, and so is every name whose path
+  crosses a symbolic link (a linked sub-folder is never entered, neither to delete nor to write).
   Hidden partial files of listed names go too; folders that only held listed files are removed.
-  When the lock file is gone, the `files` that the folder's run.json lists are taken instead.
-  `removed` lists what was deleted. A folder thus never holds files of two different runs, and no
-  file armcosim did not write is ever deleted or overwritten.
+  `removed` lists what was deleted, `left_alone` what was listed but not proved ours. A folder thus
+  never holds files of two different runs, and no file armcosim did not write is ever deleted or
+  overwritten.
 """
 from __future__ import annotations
 
@@ -41,6 +45,7 @@ class OutputFolder:
         self.option = option
         self.files: list[str] = []
         self.removed: list[Path] = []        # the previous run's files, removed on entering
+        self.left_alone: list[str] = []      # listed by the previous run's record, not proved ours
         self._lock = None
 
     def __enter__(self) -> "OutputFolder":
@@ -103,36 +108,59 @@ class OutputFolder:
         if _relative(name) is None:
             raise ValueError(f"{name!r} is not a name inside the output folder")
         path = self.path / name
+        crossing = _link_on_the_way(self.path, name)
+        if crossing is not None:
+            raise ScenarioError(f"{self.option} {self.path}: {crossing} is a symbolic link; armcosim writes "
+                                f"{name} only into folders of its own, never through a link; move it or choose "
+                                "another folder")
         if name not in self.files:
             if path.exists() or path.is_symlink():
                 raise ScenarioError(f"{self.option} {self.path}: {path} is not a file of an earlier armcosim run "
                                     "here, and this command would overwrite it; move it or choose another folder")
             self.files.append(name)
-            self._save_manifest()
+            self._save_manifest(stamps=True)         # the files written so far are proved ours
         return path
+
+    def left_alone_notice(self) -> str | None:
+        """A line saying which listed files were left alone (not proved to be the previous run's)."""
+        if not self.left_alone:
+            return None
+        return (f"{self.option} {self.path}: left alone (listed by an earlier run's record, but not proved "
+                f"to be its files, or reached through a link): {', '.join(self.left_alone)}")
 
     def present(self) -> list[str]:
         """The files claimed so far that exist."""
         return [name for name in self.files if (self.path / name).is_file()]
 
     def _ours(self, manifest: dict) -> set[str]:
-        """The names the previous command wrote that still hold what it wrote."""
-        stamps = manifest.get("stamps") if isinstance(manifest.get("stamps"), dict) else None
+        """The names the previous command wrote that provably still hold what it wrote: a regular file
+        inside the folder, reached without crossing a link, whose stamp is the one recorded after it
+        was written. Every other listed name that exists goes to left_alone."""
+        stamps = manifest.get("stamps") if isinstance(manifest.get("stamps"), dict) else {}
         ours = set()
-        for name in manifest.get("files") or _recorded_files(self.path):
+        for name in manifest.get("files") or ():
             if not isinstance(name, str) or _relative(name.rstrip("/")) is None:
                 continue                                   # a manifest never reaches outside
             name = name.rstrip("/")
             path = self.path / name
-            if stamps is None or name not in stamps or not path.exists():   # a killed run: no stamps
+            if _link_on_the_way(self.path, name) is not None:
+                self.left_alone.append(name)               # a linked sub-folder is never entered
+            elif not path.exists() and not path.is_symlink():
+                ours.add(name)                             # nothing there: only its partial file can go
+            elif not path.is_symlink() and path.is_file() and _stamp(path) == stamps.get(name):
                 ours.add(name)
-            elif not path.is_symlink() and path.is_file() and _stamp(path) == stamps[name]:
-                ours.add(name)
+            else:
+                self.left_alone.append(name)
         return ours
 
     def _refuse_foreign(self, where: str, ours: set[str]) -> None:
         for name in self.writes:
             path = self.path / name
+            crossing = _link_on_the_way(self.path, name)
+            if crossing is not None:
+                raise ScenarioError(f"{where}: {crossing} is a symbolic link, and this command would write "
+                                    f"{name} through it; armcosim writes only into folders of its own: move "
+                                    "the link or choose another folder")
             if (path.exists() or path.is_symlink()) and name not in ours:
                 raise ScenarioError(f"{where}: {path} is not a file of an earlier armcosim run here (armcosim "
                                     "did not write it, or it changed since), and this command would overwrite "
@@ -164,9 +192,11 @@ class OutputFolder:
         removed = []
         for name in sorted(names):
             path = self.path / name
+            if _link_on_the_way(self.path, name) is not None:
+                continue
             for candidate in (path, partial_path(path)):
                 if candidate.is_symlink() or candidate.is_file():
-                    candidate.unlink(missing_ok=True)
+                    candidate.unlink(missing_ok=True)     # a link itself, never what it points to
                     if candidate == path:
                         removed.append(path)
             for parent in PurePosixPath(name).parents:        # runs/run_03/ when it held only ours
@@ -188,18 +218,6 @@ class OutputFolder:
         self._lock.flush()
 
 
-def _recorded_files(folder: Path) -> list:
-    """The files a run's run.json lists (`files`), for a folder whose lock file went missing."""
-    from armcosim.master.run_record import FORMAT
-
-    try:
-        record = json.loads((folder / "run.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return []
-    files = record.get("files") if isinstance(record, dict) and record.get("format") == FORMAT else None
-    return files if isinstance(files, list) else []
-
-
 def _relative(name: str) -> str | None:
     """`name` when it is a plain relative path inside a folder (no .., not absolute), else None."""
     path = PurePosixPath(name)
@@ -209,8 +227,20 @@ def _relative(name: str) -> str | None:
 
 
 def _stamp(path: Path) -> list[int]:
-    status = path.stat()
-    return [status.st_size, status.st_mtime_ns]
+    """What proves a file is the one armcosim wrote: its size, modification time (ns) and inode."""
+    status = path.lstat()
+    return [status.st_size, status.st_mtime_ns, status.st_ino]
+
+
+def _link_on_the_way(folder: Path, name: str) -> Path | None:
+    """The first sub-folder of `folder` on the way to `name` that is a symbolic link (or not a
+    folder), None when the path stays inside folder's own folders."""
+    here = folder
+    for part in PurePosixPath(name).parts[:-1]:
+        here = here / part
+        if here.is_symlink() or (here.exists() and not here.is_dir()):
+            return here
+    return None
 
 
 def _size(count: float) -> str:

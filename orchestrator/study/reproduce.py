@@ -69,6 +69,8 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
     # The figures' names depend on the runs: each is claimed (refused if a file of someone else's is
     # there) before it is drawn.
     with OutputFolder(out_dir, expected, [*files, "studies.csv", "table1.csv", "table1.md", "report.md"]) as folder:
+        if folder.left_alone:
+            print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
             print(f"replacing the previous reproduction in {out_dir} ({len(folder.removed)} files)", file=sys.stderr)
         results, result_files = {}, {}

@@ -339,6 +339,8 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
 
     writes = ("runs.csv", *SWEEP_FIGURES, *MONTECARLO_FILES, *results.values())
     with OutputFolder(out_dir, len(runs) * per_run, writes) as folder:
+        if folder.left_alone:
+            print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
             print(f"replacing the previous sweep in {out_dir} ({len(folder.removed)} files)", file=sys.stderr)
         ledger = RunsLedger(folder.claim("runs.csv"), spec)
