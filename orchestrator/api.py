@@ -17,6 +17,8 @@ import numbers
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable, Mapping
 
+from armcosim.builder.generated_text import toml_string
+
 if TYPE_CHECKING:
     import numpy as np
 
@@ -174,7 +176,7 @@ def _toml(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return toml_string(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml(item) for item in value) + "]"
     if isinstance(value, numbers.Integral):

@@ -18,7 +18,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from armcosim.builder.robot_fmus import check_prefix, robot_file_names, robot_prefix
+from armcosim.builder.robot_fmus import check_prefix, check_robot_names, robot_file_names, robot_prefix
 from armcosim.master.scenario import GeneratedBase, ScenarioError, shown
 from armcosim.robot_model.description import RobotDescription, RobotDescriptionError, load_urdf
 from armcosim.robots import SHIPPED, shipped_robot
@@ -92,6 +92,7 @@ class RobotBases:
         """Read a URDF file (refusals as ScenarioError naming the element) and remember it with its prefix."""
         try:
             robot = load_urdf(Path(file), joints)
+            check_robot_names(robot)
             prefix = check_prefix(robot_prefix(robot.name) if name is None else name if isinstance(name, str) else repr(name))
         except (RobotDescriptionError, ValueError) as error:
             message = str(error)          # load_urdf names the file itself where the whole file is at fault

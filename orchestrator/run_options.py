@@ -11,6 +11,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from armcosim.builder.generated_text import toml_string
+
 DEFAULT_BAND = 0.02          # rad: the settling band of the run table and Table 1
 
 
@@ -43,7 +45,7 @@ class RunOptions:
         if self.algorithm:
             assignments.append(f'simulation.algorithm="{self.algorithm}"')
         if self.record:
-            assignments.append("simulation.record=[" + ", ".join(_toml_string(p) for p in self.record) + "]")
+            assignments.append("simulation.record=[" + ", ".join(toml_string(p) for p in self.record) + "]")
         return assignments
 
     def fmu_directory(self) -> Path:
@@ -134,10 +136,6 @@ class RunOptions:
             for path, rebuilt in built:
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
-
-
-def _toml_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def check_band(band: float) -> float:

@@ -7,13 +7,13 @@ the one the FMU declares; the text about the model comes from its recipe.
 """
 from __future__ import annotations
 
-import html
 import zipfile
 from importlib.metadata import distribution
 from pathlib import Path
 from xml.etree.ElementTree import fromstring
 
 from .. import __version__
+from .generated_text import html_text
 from .recipes import FmuRecipe
 
 ARMCOSIM_LICENCE = """MIT License
@@ -55,17 +55,17 @@ def index_html(recipe: FmuRecipe, model_description: bytes) -> str:
     for variable in root.find("ModelVariables"):
         typed = variable if version == "3.0" else variable[0]     # FMI 3.0: the type is the element
         cells = {**variable.attrib, **typed.attrib, "type": typed.tag}
-        rows.append("<tr>" + "".join(f"<td>{html.escape(cells.get(key, ''))}</td>" for key in _COLUMNS) + "</tr>")
+        rows.append("<tr>" + "".join(f"<td>{html_text(cells.get(key, ''))}</td>" for key in _COLUMNS) + "</tr>")
     experiment = root.find("DefaultExperiment")
     default = (f"<p>Default experiment: {experiment.get('startTime')} s to {experiment.get('stopTime')} s, "
                f"step {experiment.get('stepSize')} s.</p>") if experiment is not None else ""
-    name = html.escape(root.get("modelName"))
+    name = html_text(root.get("modelName"))
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{name}</title></head>
 <body>
 <h1>{name}</h1>
-<p>{html.escape(root.get("description", ""))}</p>
-<p>FMI {version} co-simulation FMU built by armcosim {html.escape(__version__)} with {exporter}
+<p>{html_text(root.get("description", ""))}</p>
+<p>FMI {version} co-simulation FMU built by armcosim {html_text(__version__)} with {exporter}
 (a Python slave: the host needs Python with numpy). Licences: <a href="licenses/license.txt">licenses/</a>.</p>
 <h2>Model</h2>
 {recipe.model.strip()}

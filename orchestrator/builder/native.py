@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__ as ARMCOSIM_VERSION
+from .generated_text import c_string_literal
 
 def _native_folder() -> Path:
     """The C sources: the armcosim.native package data (found by path, not imported)."""
@@ -114,10 +115,6 @@ def c_double_literal(value: float) -> str:
         return "INFINITY" if value > 0 else "(-INFINITY)"
     text = repr(float(value))
     return text if any(c in text for c in ".en") else text + ".0"
-
-
-def c_string_literal(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def require_tools() -> tuple[str, str]:

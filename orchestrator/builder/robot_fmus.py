@@ -11,6 +11,7 @@ import json
 import re
 from pathlib import Path
 
+from .generated_text import NAME_LIMIT, GeneratedTextError, check_name, html_text
 from .pythonfmu_build import ensure_recipe_built
 from .recipes import RECIPES, FmuRecipe
 
@@ -29,6 +30,22 @@ ROBOT_MODEL_TEXT = """
 are in armcosim's docs/robots.md; per joint they are those of the paper's FMU described below.</p>"""
 
 
+#: The most actuated joints a robot's FMUs are built for: the modelDescription's dependency lists grow
+#: as the square of the joints (400 joints: 176 MB of XML and minutes of build).
+MAX_BUILT_JOINTS = 64
+
+
+def check_robot_names(robot) -> None:
+    """Refuse, before anything is built, a robot whose name or joint names generated C, XML, HTML or
+    TOML cannot hold, or with more joints than MAX_BUILT_JOINTS (GeneratedTextError, a ValueError)."""
+    check_name(robot.name, "robot name")
+    for index, joint in enumerate(robot.joint_names, start=1):
+        check_name(joint, f"joint {index} name")
+    if robot.n > MAX_BUILT_JOINTS:
+        raise GeneratedTextError(f"robot {robot.name}: {robot.n} actuated joints; armcosim builds FMUs for at most "
+                                 f"{MAX_BUILT_JOINTS} (choose fewer with --joints)")
+
+
 def robot_prefix(robot_name: str) -> str:
     """The FMUs' name prefix: the robot's name in CamelCase, letters and digits only (ur5e -> Ur5e)."""
     words = [word for word in re.split(r"[^A-Za-z0-9]+", robot_name) if word]
@@ -39,9 +56,9 @@ def robot_prefix(robot_name: str) -> str:
 def check_prefix(prefix: str) -> str:
     """A prefix for a robot's FMUs: a letter, then letters and digits (a model identifier and a file
     name), naming no FMU of the paper's (which it would replace in the FMU directory)."""
-    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9]*", prefix):
-        raise ValueError(f"--name {prefix!r}: give a letter followed by letters and digits (it names the FMUs "
-                         "and their model identifiers)")
+    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9]*", prefix) or len(prefix) > NAME_LIMIT:
+        raise ValueError(f"--name {prefix!r}: give a letter followed by letters and digits, at most "
+                         f"{NAME_LIMIT} characters (it names the FMUs and their model identifiers)")
     taken = sorted(set(robot_file_names(prefix)) & set(RECIPES))
     if taken:
         raise ValueError(f"the FMU name prefix {prefix!r} gives {', '.join(taken)}, one of the paper's FMUs: "
@@ -51,8 +68,10 @@ def check_prefix(prefix: str) -> str:
 
 def robot_recipes(robot, prefix: str) -> tuple[FmuRecipe, FmuRecipe, FmuRecipe]:
     """The plant, controller and trajectory recipes of a RobotDescription under the name prefix."""
+    check_robot_names(robot)
     robot_json = json.dumps(robot.to_dict(), sort_keys=True)
-    text = ROBOT_MODEL_TEXT.format(name=robot.name, n=robot.n, joints=", ".join(robot.joint_names))
+    text = ROBOT_MODEL_TEXT.format(name=html_text(robot.name), n=robot.n,
+                                   joints=html_text(", ".join(robot.joint_names)))
     return tuple(FmuRecipe(f"{prefix}{suffix}.fmu", slave, packages, dict(RECIPES[paper].options),
                            model=text + RECIPES[paper].model, identifier=f"{prefix}{suffix}", robot_json=robot_json)
                  for suffix, slave, packages, paper in _ROLES)

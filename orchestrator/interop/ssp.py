@@ -28,6 +28,7 @@ import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, indent, register_namespace, tostring
 
+from armcosim.builder.generated_text import xml_text
 from armcosim.master.adapter import ports_of
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 
@@ -179,6 +180,9 @@ def export_notes(descriptions: dict[str, object]) -> list[str]:
 
 def ssd_text(scenario: Scenario, descriptions: dict[str, object]) -> bytes:
     root = system_structure(scenario, descriptions)
+    for element in root.iter():            # names from the scenario and the FMUs: XML must hold them
+        for key, value in element.attrib.items():
+            xml_text(value, f"{scenario.name}: {element.tag.rpartition('}')[2]} {key}")
     indent(root)
     return tostring(root, encoding="utf-8", xml_declaration=True)
 

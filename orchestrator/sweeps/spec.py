@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import json
 import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from armcosim.builder.generated_text import toml_string
 from armcosim.master.scenario import ParameterValue, ScenarioError, shown, finite_number, read_toml
 
 SECTIONS = ("sweep", "set", "grid", "random", "linked")
@@ -127,7 +127,7 @@ def toml_literal(value: ParameterValue | list) -> str:
     if isinstance(value, (int, float)):
         return repr(value)
     if isinstance(value, str):
-        return json.dumps(value)
+        return toml_string(value)      # not json.dumps: its surrogate-pair escapes are not TOML
     if isinstance(value, list):
         return "[" + ", ".join(toml_literal(item) for item in value) + "]"
     raise TypeError(f"{value!r} has no TOML form here")
