@@ -156,15 +156,31 @@ def test_a_robot_with_more_joints_than_armcosim_builds_is_refused_with_the_limit
     assert f"at most {MAX_BUILT_JOINTS}" in capsys.readouterr().err
 
 
+#: Loads an FMU's library and instantiates it (a constructor would run at the load).
+_LOAD = """import sys, fmpy, fmpy.fmi2
+path = sys.argv[1]
+description = fmpy.read_model_description(path)
+slave = fmpy.fmi2.FMU2Slave(guid=description.guid, unzipDirectory=fmpy.extract(path),
+                            modelIdentifier=description.coSimulation.modelIdentifier, instanceName="x")
+slave.instantiate()
+slave.freeInstance()
+print("loaded")
+"""
+
+
 @pytest.mark.slow
-def test_the_native_fmus_of_the_attack_robot_run_no_code(tmp_path, monkeypatch, capsys):
-    # The whole trial: build the native FMUs of the robot and run them; no PWNED appears anywhere.
+def test_the_native_fmus_of_the_attack_robot_run_no_code(tmp_path, monkeypatch):
+    # The whole trial: build the native FMUs of the robot and load them; no PWNED appears anywhere.
+    import sys
+
     monkeypatch.chdir(tmp_path)
     urdf = _hostile_robot(tmp_path, CONSTRUCTOR_ATTACK)
     assert main(["build", "--robot", str(urdf), "--native", "--fmu-dir", str(tmp_path / "fmus"), "--name", "Evil"]) == 0
-    assert main(["run", "--robot", str(urdf), "--name", "Evil", "--native", "--fmu-dir", str(tmp_path / "fmus"),
-                 "--stop", "0.01", "--figures", "none", "--out", str(tmp_path / "out")]) == 0
-    assert not list(tmp_path.rglob("PWNED"))
-    for fmu in (tmp_path / "fmus" / "native").glob("*.fmu"):
+    natives = sorted((tmp_path / "fmus" / "native").glob("Evil*.fmu"))
+    assert len(natives) == 3
+    for fmu in natives:
+        done = subprocess.run([sys.executable, "-c", _LOAD, str(fmu)], capture_output=True, text=True, cwd=tmp_path)
+        assert done.stdout.strip() == "loaded", done.stderr
         with zipfile.ZipFile(fmu) as archive:
             assert b"system(" not in archive.read("sources/robot_description.h")
+    assert not list(tmp_path.rglob("PWNED"))

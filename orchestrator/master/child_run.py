@@ -9,13 +9,19 @@ FMU ends the child, not the caller.
 The child stays warm between calls: it keeps its imports and its FMUs loaded (master.kept_master:
 the next run over the same FMU files resets the instances), so a loop of API calls pays the
 process start, the imports and the loading once. Scenarios and results go as pickles over a socket
-pair of their own (not stdout, which an FMU may print to). The child ends when the caller closes its
-end (at exit) or dies; a child that died running a scenario is reported as such and replaced at the
-next call.
+pair of their own (not stdout, which an FMU may print to). Every request carries a number that its
+answer repeats, and a call that ends without its answer (a KeyboardInterrupt, any exception) ends
+the child: an interrupted call's answer can never be taken for the next call's. The child ends when
+the caller closes its end (at exit) or dies, quietly (no traceback for a closed connection); a child
+that died running a scenario is reported as such and replaced at the next call. It unpacks its FMUs
+into a session folder of its own (armcosim.master.scratch), removed when it leaves.
 """
 from __future__ import annotations
 
 import atexit
+import itertools
+import os
+import signal
 import socket
 import subprocess
 import sys
@@ -36,26 +42,47 @@ class _WarmChild:
                                         stdin=subprocess.DEVNULL, pass_fds=(theirs.fileno(),))
         theirs.close()
         self.connection = Connection(ours.detach())
+        self.requests = itertools.count(1)
 
     def ask(self, scenario: Scenario) -> dict | None:
-        """The child's outcome of the scenario, or None when the child died before answering."""
+        """The child's outcome of the scenario, or None when the child died before answering (or
+        answered another request, which cannot happen while every unanswered call ends the child)."""
+        tag = next(self.requests)
         try:
-            self.connection.send(scenario)
-            return self.connection.recv()
-        except (EOFError, OSError):
+            self.connection.send((tag, scenario))
+            answered, outcome = self.connection.recv()
+        except (EOFError, OSError, ValueError, TypeError):
             return None
+        return outcome if answered == tag else None
 
-    def close(self) -> int | None:
+    def close(self, wait: float = 10) -> int | None:
         self.connection.close()               # the child sees EOF and leaves
         try:
-            return self.process.wait(timeout=10)
+            return self.process.wait(timeout=wait)
         except subprocess.TimeoutExpired:
             self.process.kill()
             return self.process.wait()
 
+    def discard(self) -> None:
+        """End the child at once: its answer to an abandoned call must never reach a later one."""
+        self.connection.close()
+        self.process.kill()
+        self.process.wait()
+
 
 _CHILD: list[_WarmChild] = []
 _ONE_CALL = threading.Lock()
+
+
+def _after_fork_in_child() -> None:
+    """A process forked while another thread was inside a call: the lock that thread held and the
+    parent's warm child are not this process's; it starts with a free lock and no child."""
+    global _ONE_CALL
+    _ONE_CALL = threading.Lock()
+    _CHILD.clear()                           # the parent's: never closed or killed from here
+
+
+os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 def run_in_child(scenario: Scenario) -> tuple[Result, dict[str, dict[str, object]]]:
@@ -66,7 +93,11 @@ def run_in_child(scenario: Scenario) -> tuple[Result, dict[str, dict[str, object
             _CHILD.pop().close()
         if not _CHILD:
             _CHILD.append(_WarmChild())
-        outcome = _CHILD[0].ask(scenario)
+        try:
+            outcome = _CHILD[0].ask(scenario)
+        except BaseException:                # KeyboardInterrupt mid-call: the child's answer is nobody's
+            _CHILD.pop().discard()
+            raise
         if outcome is None:
             code = _CHILD.pop().close()
             raise RuntimeError(f"the co-simulation process of {scenario.name!r} ended with exit code {code} "
@@ -98,23 +129,32 @@ def _outcome(scenario: Scenario) -> dict:
 
 
 def _serve(connection: Connection) -> None:
-    """Answer scenarios until the caller closes the connection."""
+    """Answer scenarios, each with its request's number, until the caller closes the connection."""
     while True:
         try:
-            scenario = connection.recv()
-        except EOFError:
+            tag, scenario = connection.recv()
+        except (EOFError, OSError):
             return
-        connection.send(_outcome(scenario))
+        outcome = _outcome(scenario)
+        try:
+            connection.send((tag, outcome))
+        except OSError:                      # the caller gave up on this call (and ends this process)
+            return
 
 
 if __name__ == "__main__":
     import traceback
 
     from armcosim.master.process_exit import exit_process
+    from armcosim.master.scratch import session_temp_dir
 
+    # The caller's terminal sends Ctrl-C to this process too: the caller decides (it ends the child).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    code = 0
     try:
-        _serve(Connection(int(sys.argv[1])))
+        with session_temp_dir():             # the unpacked FMUs go with the child
+            _serve(Connection(int(sys.argv[1])))
     except Exception:  # noqa: BLE001 - told on stderr; the caller reports the missing answer
         traceback.print_exc()
-        exit_process(1)
-    exit_process(0)
+        code = 1
+    exit_process(code)
