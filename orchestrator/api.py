@@ -136,6 +136,7 @@ def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Itera
     that fails raises armcosim.CoSimulationError, whose .result is the RunResult of the rows recorded
     until then (result["plant.q[1]"], .time, .write() as for a run that finished).
     """
+    from armcosim.builder.fmu_files import release_held
     from armcosim.locations import run_name
     from armcosim.master.child_run import run_in_child
     from armcosim.master.cosimulation import CoSimulationError, Master
@@ -153,14 +154,16 @@ def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Itera
         scenario=scenario, overrides=tuple(assignments), stop=stop, step=step, algorithm=algorithm,
         record=(record,) if isinstance(record, str) else tuple(record) if record is not None else None,
         output_interval=output_interval, fmu_dir=Path(fmu_dir) if fmu_dir is not None else None, build=build)
-    checked = options.prepare()
-    Master(checked)                                     # every check against the FMUs, in this process
-    name = run_name(options.folder_name(), options.assignments())   # the file's name, not the package's
     try:
+        checked = options.prepare()                     # a robot's FMUs held (shared lock) until the run ends
+        Master(checked)                                 # every check against the FMUs, in this process
+        name = run_name(options.folder_name(), options.assignments())   # the file's name, not the package's
         result, parameters_used = run_in_child(checked)
     except CoSimulationError as error:                  # its rows as the RunResult a run returns
         error.result = RunResult(error.result, checked, name)
         raise
+    finally:
+        release_held()
     return RunResult(result, checked, name, parameters_used)
 
 

@@ -129,10 +129,10 @@ class RunOptions:
         for description, prefix in robots.robots:
             built = []
             if any(directory / name in named for name in robot_file_names(prefix)):
-                built += ensure_robot_built(directory, description, prefix)
+                built += ensure_robot_built(directory, description, prefix, hold=True)   # until the run ends
             if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(directory, description, prefix)
+                built += ensure_robot_native_built(directory, description, prefix, hold=True)
             for path, rebuilt in built:
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)

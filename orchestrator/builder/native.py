@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__ as ARMCOSIM_VERSION
+from .fmu_files import fresh_under_lock, staged
 from .generated_text import c_string_literal
 
 def _native_folder() -> Path:
@@ -341,13 +342,13 @@ def stage_fmu_files(unzip: Path, sources: list[Path], documentation: dict[str, s
 
 
 def pack_fmu(unzip: Path, target: Path) -> None:
-    """Zip the FMU folder unzip into target (written beside it first, so target is whole or absent)."""
-    partial = target.with_suffix(".fmu.part")
-    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
-        for path in sorted(unzip.rglob("*")):
-            if path.is_file():
-                archive.write(path, path.relative_to(unzip).as_posix())
-    partial.replace(target)
+    """Zip the FMU folder unzip into target (written beside it under a temporary name and moved over
+    it: target is whole or absent, and a link there is replaced, never written through)."""
+    with staged(target) as partial:
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            for path in sorted(unzip.rglob("*")):
+                if path.is_file():
+                    archive.write(path, path.relative_to(unzip).as_posix())
 
 
 # ----- the build --------------------------------------------------------------------------------------------
@@ -427,9 +428,8 @@ def ensure_native_fmus(fmu_dir: Path | str, force: bool, names: list[str] | None
     for name in wanted:
         recipe = RECIPES[name]
         target = fmu_dir / folder / recipe.file_name
-        rebuilt = force or is_out_of_date(target, (*inputs(recipe), fmu_dir / name))
-        if rebuilt:
-            build(recipe, fmu_dir / name, fmu_dir / folder)
+        rebuilt = fresh_under_lock(target, lambda: not is_out_of_date(target, (*inputs(recipe), fmu_dir / name)),
+                                   lambda: build(recipe, fmu_dir / name, fmu_dir / folder), force)
         done.append((target, rebuilt))
     return done
 

@@ -34,6 +34,7 @@ from pathlib import Path
 
 from .. import __version__
 from .documentation import add_documentation
+from .fmu_files import fresh_under_lock, staged
 from .recipes import RECIPES, FmuRecipe
 
 SLAVE_MODULE_ENTRY = "resources/slavemodule.txt"     # where pythonfmu records the module it imports
@@ -147,25 +148,29 @@ def build_fmu(recipe: FmuRecipe, fmu_dir: Path, folders: dict[str, Path] | None 
         else:
             script.write_text(absolute_imports(slave_file.read_text(), f"{private}.{module}") + robot_subclass(recipe))
             slave_file.unlink()            # the script is the slave module; no second copy of it
-        try:
-            built = (FmuBuilder.build_FMU(script, dest=fmu_dir, project_files=[root]) if fmi3 else
-                     FmuBuilder.build_FMU(script, dest=fmu_dir / recipe.file_name, project_files=[root],
-                                          **recipe.options))
-        finally:
-            sys.path[:] = saved_path
-    add_documentation(built, recipe)
-    return built
+        # pythonfmu writes straight to its destination (and the documentation is appended there): it
+        # writes into a temporary folder beside the target, and the whole FMU is moved over it.
+        with staged(fmu_dir / recipe.file_name) as partial:
+            try:
+                built = (FmuBuilder.build_FMU(script, dest=partial.parent, project_files=[root]) if fmi3 else
+                         FmuBuilder.build_FMU(script, dest=partial, project_files=[root], **recipe.options))
+            finally:
+                sys.path[:] = saved_path
+            if Path(built) != partial:
+                raise RuntimeError(f"pythonfmu wrote {built}, not {partial}")
+            add_documentation(partial, recipe)
+    return fmu_dir / recipe.file_name
 
 
 def ensure_recipe_built(recipe: FmuRecipe, fmu_dir: Path, force: bool = False,
-                        fmi3: bool = False) -> tuple[Path, bool]:
-    """Build one FMU if it is missing or stale (or force); (its path, whether it was built).
+                        fmi3: bool = False, hold: bool = False) -> tuple[Path, bool]:
+    """Build one FMU if it is missing or stale (or force), under its lock (armcosim.builder.fmu_files;
+    hold: kept shared until release_held); (its path, whether it was built).
     fmi3: its FMI 3.0 version, into fmu_dir/fmi3."""
     fmu_dir = fmu_dir / ("fmi3" if fmi3 else "")
     path = fmu_dir / recipe.file_name
-    rebuilt = force or is_stale(path, recipe, fmi3)
-    if rebuilt:
-        build_fmu(recipe, fmu_dir, fmi3=fmi3)
+    rebuilt = fresh_under_lock(path, lambda: not is_stale(path, recipe, fmi3),
+                               lambda: build_fmu(recipe, fmu_dir, fmi3=fmi3), force, hold)
     return path, rebuilt
 
 

@@ -82,6 +82,10 @@ def robot_file_names(prefix: str) -> tuple[str, str, str]:
     return tuple(f"{prefix}{suffix}.fmu" for suffix, *_ in _ROLES)
 
 
-def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False) -> list[tuple[Path, bool]]:
-    """Build the robot's three FMUs into fmu_dir where missing or stale; (path, rebuilt) pairs."""
-    return [ensure_recipe_built(recipe, Path(fmu_dir), force) for recipe in robot_recipes(robot, prefix)]
+def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
+                       hold: bool = False) -> list[tuple[Path, bool]]:
+    """Build the robot's three FMUs into fmu_dir where missing, stale or another robot's (their
+    private package names cover the robot), each under its lock (hold: kept shared until
+    armcosim.builder.fmu_files.release_held, so no other robot's build replaces them meanwhile);
+    (path, rebuilt) pairs."""
+    return [ensure_recipe_built(recipe, Path(fmu_dir), force, hold=hold) for recipe in robot_recipes(robot, prefix)]

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import ctypes
 import subprocess
+import zipfile
 from pathlib import Path
 from typing import Sequence
 
+from .fmu_files import fresh_under_lock
 from .generated_text import c_string_literal
 from .native import (
     C_FLAGS,
@@ -200,26 +202,40 @@ def robot_native_recipes(robot, file_names: Sequence[str]) -> tuple[NativeRecipe
     )
 
 
-def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False
-                       ) -> list[tuple[Path, bool]]:
+def carries_robot(target: Path, recipe: NativeRecipe) -> bool:
+    """The native FMU target was built for this recipe's robot (its robot_description.h is this one)."""
+    try:
+        with zipfile.ZipFile(target) as archive:
+            return archive.read("sources/robot_description.h").decode() == dict(recipe.generated)["robot_description.h"]
+    except (OSError, KeyError, UnicodeDecodeError, zipfile.BadZipFile):
+        return False
+
+
+def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False,
+                       hold: bool = False) -> list[tuple[Path, bool]]:
     """The robot's native FMUs in out_dir from its pythonfmu FMUs (plant, controller, trajectory),
-    built where missing or stale (or all with force); (path, rebuilt) pairs."""
+    built where missing, stale or another robot's (or all with force), each under its lock (hold:
+    kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs."""
     check_joint_count(robot)
     done = []
     for recipe, python_fmu in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus):
         target = Path(out_dir) / recipe.file_name
-        rebuilt = (force or native_is_stale(target, recipe, Path(python_fmu))
-                   or Path(__file__).stat().st_mtime > target.stat().st_mtime)   # writes robot_description.h
-        if rebuilt:
-            build_native_fmu(recipe, Path(python_fmu), Path(out_dir))
+
+        def fresh(target=target, recipe=recipe, python_fmu=python_fmu) -> bool:
+            return (not native_is_stale(target, recipe, Path(python_fmu)) and carries_robot(target, recipe)
+                    and Path(__file__).stat().st_mtime <= target.stat().st_mtime)   # writes robot_description.h
+
+        rebuilt = fresh_under_lock(target, fresh, lambda recipe=recipe, python_fmu=python_fmu: build_native_fmu(
+            recipe, Path(python_fmu), Path(out_dir)), force, hold)
         done.append((target, rebuilt))
     return done
 
 
-def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False) -> list[tuple[Path, bool]]:
+def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
+                              hold: bool = False) -> list[tuple[Path, bool]]:
     """The robot's pythonfmu FMUs (the source of the descriptions) in fmu_dir and its native ones in
     fmu_dir/native, built where missing or stale; (native path, rebuilt) pairs."""
     from .robot_fmus import ensure_robot_built
 
-    python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force)]
-    return robot_native_built(robot, python, Path(fmu_dir) / "native", force)
+    python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold)]
+    return robot_native_built(robot, python, Path(fmu_dir) / "native", force, hold)
