@@ -7,8 +7,12 @@ same time t_k = t_0 + k h, so its results are bit for bit those of the Python lo
 (tests/test_c_step_loop.py); it returns to Python at any status other than fmi2OK, at an FMU's
 logged error, and every `count` steps, for the master to handle statuses, signals, sinks and progress
 as before. The library is compiled once per machine into the per-user cache with the system's C
-compiler; without one (or no writable cache), or with ARMCOSIM_PYTHON_LOOP=1, the master keeps its
-Python loop.
+compiler, with the sha256 of the library in a file beside it (step_loop_<digest>.so.sha256): a
+library whose bytes differ (truncated, replaced, a link) is compiled anew before it is loaded, never
+loaded as it is (a truncated .so killed the process with SIGBUS). Without a compiler (or no writable
+cache, or a library that does not load), or with ARMCOSIM_PYTHON_LOOP=1, the master keeps its Python
+loop and says why (a warning, and the result's step_loop, which run.json records: "C" or
+"Python (why)").
 """
 from __future__ import annotations
 
@@ -39,31 +43,77 @@ class LoopEnd(ctypes.Structure):
     _fields_ = [("steps_done", ctypes.c_long), ("operation", ctypes.c_int), ("status", ctypes.c_int)]
 
 
-_LIBRARY: list = []          # [the loaded library, or None when it cannot be built], once per process
+_LIBRARY: list = []          # [(the loaded function or None, why not)], once per process
 
 
 def _library():
     if not _LIBRARY:
-        _LIBRARY.append(_load())
-    return _LIBRARY[0]
+        try:
+            _LIBRARY.append((_load(), None))
+        except _NoLibrary as reason:
+            LOG.warning("no C step loop (%s): the master steps in Python", reason)
+            _LIBRARY.append((None, str(reason)))
+    return _LIBRARY[0][0]
+
+
+def python_loop_reason() -> str | None:
+    """Why this process has no C step loop (None: it has one, or has not looked for it yet)."""
+    return _LIBRARY[0][1] if _LIBRARY else None
+
+
+class _NoLibrary(Exception):
+    """The C step loop cannot be compiled or loaded here (the message says why)."""
+
+
+def _checksum(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _intact(target: Path) -> bool:
+    """The cached library is a file (not a link) whose bytes have the sha256 recorded beside it."""
+    try:
+        return (not target.is_symlink() and target.is_file()
+                and Path(f"{target}.sha256").read_text().strip() == _checksum(target))
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def _compile(target: Path) -> None:
+    """Compile step_loop.c into target and record its checksum (each written beside its name and moved
+    over it: another process may be compiling it too)."""
+    compiler = os.environ.get("CC", "cc")
+    partial = target.with_name(f".{target.name}.{os.getpid()}.part")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        subprocess.run([compiler, *FLAGS, "-o", str(partial), str(SOURCE)], check=True, capture_output=True)
+        checksum = partial.with_name(f"{partial.name}.sha256")
+        checksum.write_text(_checksum(partial) + "\n")
+        os.replace(partial, target)
+        os.replace(checksum, f"{target}.sha256")
+    except FileNotFoundError:
+        raise _NoLibrary(f"no C compiler {compiler!r} found") from None
+    except subprocess.CalledProcessError as error:
+        raise _NoLibrary(f"{compiler} failed to compile {SOURCE.name}: "
+                         f"{error.stderr.decode(errors='replace').strip()[:300]}") from None
+    except OSError as error:
+        raise _NoLibrary(f"cannot write {target}: {error.strerror or error}") from None
+    finally:
+        partial.unlink(missing_ok=True)
 
 
 def _load():
     source = SOURCE.read_bytes()
     digest = hashlib.sha256(source + " ".join(FLAGS).encode()).hexdigest()[:16]
     target = _cache_folder() / f"step_loop_{digest}.so"
-    if not target.is_file():
-        partial = target.with_name(f"{target.name}.{os.getpid()}.part")
-        try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            subprocess.run([os.environ.get("CC", "cc"), *FLAGS, "-o", str(partial), str(SOURCE)],
-                           check=True, capture_output=True)
-        except (OSError, subprocess.CalledProcessError) as error:
-            LOG.info("no C step loop (%s): the master steps in Python", error)
-            return None
-        os.replace(partial, target)       # atomic: another process may be compiling it too
-    library = ctypes.CDLL(str(target))
-    function = library.armcosim_step_loop
+    if not _intact(target):              # missing, truncated, replaced: compiled anew, never loaded as it is
+        if target.exists() or target.is_symlink():
+            LOG.warning("the cached C step loop %s is damaged (its checksum differs): compiling it anew", target)
+        _compile(target)
+    try:
+        library = ctypes.CDLL(str(target))
+        function = library.armcosim_step_loop
+    except (OSError, AttributeError) as error:
+        raise _NoLibrary(f"{target} does not load: {error}") from None
     function.restype = None
     function.argtypes = [ctypes.POINTER(_Operation), ctypes.c_int, ctypes.c_double, ctypes.c_double, ctypes.c_long,
                          ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
@@ -124,11 +174,24 @@ class CStepLoop:
         return self.end
 
 
+def loop_name() -> str:
+    """Which loop the last step_loop call of this process left the run to: "C", "Python" (a plan
+    the C loop does not take), or "Python (why there is no C loop here)"."""
+    return _VERDICT[0]
+
+
+_VERDICT = ["Python"]
+
+
 def step_loop(plan: list[tuple], current: np.ndarray, block: np.ndarray, recorded: np.ndarray,
               error_flag: ctypes.c_int, kinds: tuple) -> CStepLoop | None:
     """The C loop of a plan of (kind, instance, channels) whose channels are all Real (kinds: the
     master's get, set and step markers), or None: a channel of another type, or no C compiler here."""
-    if os.environ.get("ARMCOSIM_PYTHON_LOOP") == "1" or current.dtype != np.float64 or not block.flags.c_contiguous:
+    _VERDICT[0] = "Python"
+    if os.environ.get("ARMCOSIM_PYTHON_LOOP") == "1":
+        _VERDICT[0] = "Python (ARMCOSIM_PYTHON_LOOP=1)"
+        return None
+    if current.dtype != np.float64 or not block.flags.c_contiguous:
         return None
     get, set_, step = kinds
     flat = []
@@ -143,4 +206,5 @@ def step_loop(plan: list[tuple], current: np.ndarray, block: np.ndarray, recorde
                 return None                # another type, or a call wrapped in Python (tests do)
             flat.append(FlatOperation(GET if kind is get else SET, instance, channel))
     function = _library()
+    _VERDICT[0] = "C" if function is not None else f"Python ({python_loop_reason()})"
     return CStepLoop(function, flat, current, block, recorded, error_flag) if function is not None else None

@@ -43,7 +43,7 @@ from fmpy.fmi1 import FMICallException
 from armcosim.master import adapter as fmi
 from armcosim.master.adapter import (PROBLEMS, WARNINGS_SHOWN, Channel, Port, RefusedInitialisation,
                                      TerminationRequest, connectable)
-from armcosim.master.c_step_loop import GET as _FLAT_GET, STEP as _FLAT_STEP, FlatOperation, step_loop
+from armcosim.master.c_step_loop import GET as _FLAT_GET, STEP as _FLAT_STEP, FlatOperation, loop_name, step_loop
 from armcosim.master.descriptions import model_description
 from armcosim.master.dependencies import (DependencyGraph, Operation, assumed_cycle, feedthrough_cycle,
                                           plan_gauss_seidel_step, plan_initial_exchange)
@@ -403,6 +403,7 @@ class Master:
                 recorded = (slice(0, len(exchanged)) if np.array_equal(record_positions, np.arange(len(exchanged)))
                             else record_positions)
                 fast = step_loop(plan, current, block, record_positions, logged.flag, (_GET, _SET, _STEP))
+                summary.step_loop = loop_name()
                 k = 0
                 while fast is not None and k < steps:        # the same calls in C (master.c_step_loop)
                     end = fast.run(start, h, k, min(steps - k, rows - filled, chunk - k % chunk), filled)

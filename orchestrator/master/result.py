@@ -49,6 +49,7 @@ class Result:
     text_names: frozenset[str] = frozenset()      # the String columns: their values are codes into texts
     texts: list[str] = field(default_factory=list)
     ended_by: str | None = None   # set when an FMU ended the run early: "terminated by FMU 'x' at t = ..."
+    step_loop: str | None = None  # which loop stepped the run: "C", "Python" or "Python (why not C)"
 
     @classmethod
     def empty(cls, names: list[str], capacity: int, text_names: frozenset[str] = frozenset()) -> "Result":
@@ -271,6 +272,7 @@ class RunSummary:
     rows: int = 0
     last_time: float | None = None
     ended_by: str | None = None        # as Result.ended_by
+    step_loop: str | None = None       # as Result.step_loop
 
     @property
     def complete(self) -> bool:

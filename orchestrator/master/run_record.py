@@ -56,6 +56,7 @@ def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]]
         "failed_at": getattr(error, "time", None),
         "failed_in": getattr(error, "stage", None),
         "result_file": result_file if rows else None,
+        "step_loop": getattr(result, "step_loop", None),
     }
     if signum is not None:
         outcome["signal"] = signal_name(signum)
