@@ -37,10 +37,9 @@ def _default_ssp(args: argparse.Namespace, name: str) -> Path:
 
 
 def command_describe(args: argparse.Namespace) -> int:
-    from fmpy import read_model_description
-
     from armcosim.interop.describe import format_interface
     from armcosim.master.archive import check_archive
+    from armcosim.master.descriptions import model_description
 
     from armcosim.master.scenario import ScenarioError
 
@@ -48,7 +47,7 @@ def command_describe(args: argparse.Namespace) -> int:
         args.fmu = _armcosim_fmu(args)
     check_archive(args.fmu)                 # unsafe or oversized FMUs are refused before fmpy reads them
     try:
-        description = read_model_description(str(args.fmu))
+        description = model_description(args.fmu)     # bounded: sizes, array elements
     except Exception as error:  # noqa: BLE001 - any unreadable file is reported, not raised
         raise ScenarioError(f"{args.fmu} is not a readable FMU: {error}") from None
     print(format_interface(description, args.fmu))

@@ -276,9 +276,9 @@ def _typed(values: dict[str, tuple[str, str]], fmu: Path, where: str) -> dict[st
 
 
 def _enumeration_value(fmu: Path, name: str, item: str) -> int:
-    from fmpy import read_model_description
+    from armcosim.master.descriptions import model_description
 
-    for variable in read_model_description(str(fmu)).modelVariables:
+    for variable in model_description(fmu).modelVariables:
         if variable.name == name and variable.declaredType is not None:
             for entry in variable.declaredType.items:
                 if entry.name == item:
@@ -309,9 +309,9 @@ def _experiment(root: Element, fmus: dict[str, Path], where: str,
     step = _number(step, "FixedStepAlgorithm baseStepSize", where) if step is not None else None
     stop = _number(stop, "DefaultExperiment stopTime", where) if stop is not None else None
     if step is None or stop is None:
-        from fmpy import read_model_description
+        from armcosim.master.descriptions import model_description
 
-        defaults = [read_model_description(str(fmu)).defaultExperiment for fmu in fmus.values()]
+        defaults = [model_description(fmu).defaultExperiment for fmu in fmus.values()]
         steps = [_number(d.stepSize, "an FMU's DefaultExperiment stepSize", where) for d in defaults
                  if d is not None and d.stepSize]
         stops = [_number(d.stopTime, "an FMU's DefaultExperiment stopTime", where) for d in defaults
