@@ -42,8 +42,9 @@ def test_fmus_go_to_the_user_cache_outside_a_checkout(tmp_path):
     built = run_cli("build", cwd=tmp_path, env={"XDG_CACHE_HOME": str(cache)})
     assert built.returncode == 0, built.stderr
     folder = cache / "armcosim" / "fmus" / armcosim.__version__
-    assert sorted(p.name for p in folder.iterdir()) == ["FoNftsmController.fmu", "SineTrajectory.fmu",
-                                                         "TwoLinkArm.fmu"]
+    assert sorted(p.name for p in folder.iterdir()) == [      # and each one's build lock
+        ".FoNftsmController.fmu.lock", ".SineTrajectory.fmu.lock", ".TwoLinkArm.fmu.lock",
+        "FoNftsmController.fmu", "SineTrajectory.fmu", "TwoLinkArm.fmu"]
     assert f"built: {folder}" in built.stdout and not (tmp_path / "fmus").exists()
 
 

@@ -96,7 +96,8 @@ def command_run(args: argparse.Namespace) -> int:
     check_robot_options(args)
     check_format_available(args.format)
     scenario = prepare_scenario(args)
-    out_dir = args.out or RESULTS_DIR / run_name(scenario_folder_name(args), overrides(args))
+    # Absolute from the start: a failed FMU library load can leave the process in another folder.
+    out_dir = Path(args.out or RESULTS_DIR / run_name(scenario_folder_name(args), overrides(args))).absolute()
     master = Master(scenario)                 # every check against the FMUs, before the folder is touched
     name = result_file_name(args.format)
     rows = len(range(0, scenario.step_count + 1, scenario.output_every))
@@ -157,6 +158,9 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
         return _write_record(folder, scenario, master, outcome, error, result_file)
 
+    # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
+    # library loads, say) leaves a record saying the run never ended, with its inputs.
+    record(None, RUN_NEVER_ENDED, None)
     try:
         summary = run_with_progress(master, args.progress, scenario.name, sinks)
     except CoSimulationError as error:
@@ -242,6 +246,11 @@ def _collect(figures) -> None:
         figures.wait()
     except (KeyError, OSError, RuntimeError):
         pass
+
+
+#: What run.json says while the run goes on: it stays so when the process dies before the run ends.
+RUN_NEVER_ENDED = RuntimeError("the run did not end: the armcosim process running it died (killed, or crashed by "
+                               "an FMU) before it could record the outcome")
 
 
 def _write_record(folder, scenario, master, outcome, error, result_file) -> tuple[bool, str]:

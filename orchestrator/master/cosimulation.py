@@ -32,6 +32,7 @@ from __future__ import annotations
 import ctypes
 import logging
 import math
+import os
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -547,7 +548,11 @@ class Master:
             adapter.reset()
         else:
             instance.unzip_dir = str(extract_archive(instance.path))     # bounded, removed in _release
-            adapter.load(instance.unzip_dir)
+            here = os.getcwd()
+            try:
+                adapter.load(instance.unzip_dir)
+            finally:                     # fmpy enters the binaries folder to load and stays there on a failure
+                os.chdir(here)
             instance.instantiated = True
         parameters = self.scenario.instances[instance.name].parameters
         adapter.set_start_values([(instance.variable(name, "parameter"), value) for name, value in parameters.items()])
