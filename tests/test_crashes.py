@@ -336,3 +336,33 @@ def test_a_write_that_fails_mid_run_keeps_whole_rows_and_says_so(tmp_path, fmu_d
     assert outcome["status"] == "partial" and outcome["failed_in"] == "output"
     assert _whole_rows(out / "result.csv") == outcome["rows"] > 0
     assert not (out / ".result.csv.partial").exists()
+
+
+def test_a_run_that_an_fmu_crashes_leaves_a_record_saying_so(tmp_path, fmu_dir, crasher_fmu):
+    # The trial: the CLI died silently on an FMU that crashed the process: no message, no run.json.
+    scenario = _crasher_scenario(tmp_path)
+    out = tmp_path / "out"
+    completed = subprocess.run(_command("run", str(scenario), "--set", "crasher.mode=1", "--stop", "0.3",
+                                        "--figures", "none", *_run_options(fmu_dir, out)),
+                               cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    record = json.loads((out / "run.json").read_text())
+    if completed.returncode == 0:                  # pragma: no cover - the crash must happen
+        pytest.fail("the crasher FMU did not crash the run")
+    assert record["outcome"]["status"] == "partial"
+    assert record["outcome"]["error"].startswith("the run did not end: the armcosim process running it died")
+    assert record["scenario"]["instances"]["crasher"]["parameters_set"] == {"mode": 1}
+
+
+def test_a_sweep_whose_result_files_fill_the_disk_stops_with_a_message(tmp_path, fmu_dir):
+    # The trial: a disk that filled during `sweep --save-results` gave an OSError traceback. Each run's
+    # result.csv (2 s of the paper: about 1.2 MB) passes the 1 MB file-size limit that stands for a full disk.
+    sweep = tmp_path / "saving.toml"
+    sweep.write_text(f'[sweep]\nscenario = "{PAPER}"\n[set]\n"simulation.stop_time" = 2.0\n'
+                     '[grid]\n"controller.variant" = [1, 2]\n')
+    out = tmp_path / "out"
+    completed = subprocess.run(_command("sweep", str(sweep), "--workers", "1", "--save-results",
+                                        *_run_options(fmu_dir, out)), cwd=ROOT, capture_output=True, text=True,
+                               timeout=600, preexec_fn=_limit_file_size)
+    assert completed.returncode == 1, completed.stderr
+    assert "Traceback" not in completed.stderr
+    assert "result.csv failed: File too large" in completed.stderr and "runs.csv holds the" in completed.stderr

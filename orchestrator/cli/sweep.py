@@ -12,7 +12,7 @@ def command_sweep(args: argparse.Namespace) -> int:
 
     from armcosim.master.interrupt import exit_code, stop_on_signals
     from armcosim.master.process_exit import EXIT_RUN_FAILED
-    from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, run_sweep
+    from armcosim.sweeps.runner import OutputFailed, SchedulerLost, SweepInterrupted, run_sweep
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.sweeps.spec import SweepError, load_sweep
 
@@ -33,7 +33,7 @@ def command_sweep(args: argparse.Namespace) -> int:
         print(f"{spec.name}: {stop}; runs.csv holds the {_finished(out_dir)} runs finished, in "
               f"{out_dir / 'runs.csv'}", file=sys.stderr)
         return exit_code(stop.signal)
-    except SchedulerLost as lost:
+    except (SchedulerLost, OutputFailed) as lost:
         print(f"error: {spec.name}: {lost}; runs.csv holds the {_finished(out_dir)} runs finished, in "
               f"{out_dir / 'runs.csv'}", file=sys.stderr)
         return EXIT_RUN_FAILED

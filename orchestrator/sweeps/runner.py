@@ -56,6 +56,10 @@ class SchedulerLost(RuntimeError):
     """The Dask scheduler went away during the sweep."""
 
 
+class OutputFailed(RuntimeError):
+    """Writing the sweep's files failed (a full disk, say); the runs recorded until then are kept."""
+
+
 class SweepInterrupted(Exception):
     """SIGINT or SIGTERM stopped the sweep; the finished runs are kept."""
 
@@ -346,16 +350,25 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
         ledger = RunsLedger(folder.claim("runs.csv"), spec)
 
         def keep(outcome: RunOutcome) -> None:
-            if outcome.result is not None:
-                outcome.result.write_csv(folder.claim(results[outcome.run.index]))
-                outcome.result = None                      # written: free the memory
-            ledger.add(outcome)
+            what = results.get(outcome.run.index, "runs.csv")
+            try:
+                if outcome.result is not None:
+                    outcome.result.write_csv(folder.claim(what))
+                    outcome.result = None                  # written: free the memory
+                what = "runs.csv"
+                ledger.add(outcome)
+            except OSError as error:                       # a full disk: stop, keeping what is written
+                raise OutputFailed(f"writing {out_dir / what} failed: {error.strerror or error}") from None
 
         with dask_client(workers, scheduler) as client:
             try:
                 execute(client, base, runs, spec.band, save_results, show_progress, keep)
             finally:                                       # also after a signal or a lost scheduler
-                ledger.close()
+                try:
+                    ledger.close()
+                except OSError as error:
+                    raise OutputFailed(f"writing {out_dir / 'runs.csv'} failed: {error.strerror or error}; it "
+                                       "holds the runs written before") from None
         for name in SWEEP_FIGURES:
             folder.claim(name)
         write_sweep_figures(ledger.outcomes, out_dir)
