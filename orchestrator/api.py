@@ -17,8 +17,6 @@ import numbers
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable, Mapping
 
-from armcosim.builder.generated_text import toml_string
-
 if TYPE_CHECKING:
     import numpy as np
 
@@ -179,6 +177,8 @@ def _toml(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
+        from armcosim.builder.generated_text import toml_string
+
         return toml_string(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml(item) for item in value) + "]"

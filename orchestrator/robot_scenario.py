@@ -94,7 +94,7 @@ class RobotBases:
             robot = load_urdf(Path(file), joints)
             check_robot_names(robot)
             prefix = check_prefix(robot_prefix(robot.name) if name is None else name if isinstance(name, str) else repr(name))
-        except (RobotDescriptionError, ValueError) as error:
+        except (RobotDescriptionError, ValueError, LookupError) as error:   # LookupError: an unknown encoding
             message = str(error)          # load_urdf names the file itself where the whole file is at fault
             raise ScenarioError(message if message.startswith(f"{where}: ") else f"{where}: {message}") from None
         self.robots.append((robot, prefix))

@@ -11,8 +11,6 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from armcosim.builder.generated_text import toml_string
-
 DEFAULT_BAND = 0.02          # rad: the settling band of the run table and Table 1
 
 
@@ -45,6 +43,8 @@ class RunOptions:
         if self.algorithm:
             assignments.append(f'simulation.algorithm="{self.algorithm}"')
         if self.record:
+            from armcosim.builder.generated_text import toml_string
+
             assignments.append("simulation.record=[" + ", ".join(toml_string(p) for p in self.record) + "]")
         return assignments
 
@@ -69,8 +69,12 @@ class RunOptions:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
                                     f"SCENARIO ({self.scenario!r}); a scenario file of your own says "
                                     "base = \"robot\" instead")
-            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name),
-                                          Path.cwd() / f"{Path(self.robot).stem}.toml", directory, robots.generated)
+            named = Path.cwd() / f"{Path(self.robot).stem}.toml"      # names the run; no such file exists
+            try:
+                scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name), named,
+                                              directory, robots.generated)
+            except ScenarioError as error:    # a message names the option, never the file that is not there
+                raise ScenarioError(str(error).replace(f"{named}: ", f"--robot {self.robot}: ")) from None
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
 

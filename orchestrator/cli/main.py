@@ -355,11 +355,15 @@ def console_main() -> None:
     """The `armcosim` console script: main(), then an exit that cannot crash in pythonfmu's finalizers."""
     from armcosim.master.process_exit import exit_process
 
+    # A stop signal before main() installs its handlers (Python still importing) ends the command
+    # with 128 + its number (armcosim.cli.entry installs the handlers that raise SystemExit).
     for stream in (sys.stdout, sys.stderr):   # a path or a name the terminal cannot show: escaped, not fatal
         if hasattr(stream, "reconfigure"):
             stream.reconfigure(errors="backslashreplace")
     try:
         code = main()
+    except SystemExit as stopped:       # an early stop signal, or argparse's own exit
+        code = stopped.code if isinstance(stopped.code, int) else 0 if stopped.code is None else 2
     except BrokenPipeError:             # `armcosim describe X.fmu | head`: the reader has seen enough
         code = 0
     except KeyboardInterrupt:           # SIGINT before the handlers were installed (while Python started)

@@ -26,7 +26,8 @@ def exit_process(code: int) -> NoReturn:
     logging.shutdown()
     for stream in (sys.stdout, sys.stderr):
         try:
-            stream.flush()
+            if stream is not None:        # None: started with the stream closed (`armcosim ... >&-`)
+                stream.flush()
         except (OSError, ValueError):     # a closed or broken pipe: nothing more can be said there
             pass
     os._exit(code)

@@ -253,6 +253,8 @@ def parse_value(text: str) -> ParameterValue:
         return text
     except (RecursionError, MemoryError):
         raise ScenarioError(f"{where}: too deeply nested to read; refused") from None
+    except ValueError as error:          # an integer of more than sys.get_int_max_str_digits() digits
+        raise ScenarioError(f"{where}: {error.args[0].split(':')[0].lower()}; refused") from None
 
 
 TRACKING_KEYS = ("reference", "measured", "torque", "estimate", "disturbance", "surface", "sampled_error")

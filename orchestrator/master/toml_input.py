@@ -104,6 +104,8 @@ def loads(text: str, where: str, error: type[ValueError]) -> dict:
         raise error(f"{where}: not valid TOML: {problem}") from None
     except (RecursionError, MemoryError):
         raise error(f"{where}: too deeply nested to read; refused") from None
+    except ValueError as problem:        # an integer of more than sys.get_int_max_str_digits() digits
+        raise error(f"{where}: {problem.args[0].split(':')[0].lower()}; refused") from None
 
 
 def read_file(path: Path, what: str, error: type[ValueError]) -> dict:
