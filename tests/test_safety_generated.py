@@ -184,3 +184,14 @@ def test_the_native_fmus_of_the_attack_robot_run_no_code(tmp_path, monkeypatch):
         with zipfile.ZipFile(fmu) as archive:
             assert b"system(" not in archive.read("sources/robot_description.h")
     assert not list(tmp_path.rglob("PWNED"))
+
+
+def test_an_ssp_export_refuses_a_name_xml_cannot_hold(tmp_path, fmu_dir, capsys):
+    # The scenario's name (its file's) goes into SystemStructure.ssd: a control character is refused.
+    from helpers import PAPER
+
+    scenario = tmp_path / "pa\x01per.toml"
+    scenario.write_text(PAPER.read_text())
+    assert main(["export-ssp", str(scenario), "--fmu-dir", str(fmu_dir), "-o", str(tmp_path / "x.ssp")]) == 2
+    assert "holds the control character U+0001 at character 3, which XML cannot hold" in capsys.readouterr().err
+    assert not (tmp_path / "x.ssp").exists()

@@ -59,3 +59,32 @@ def test_an_oversized_model_description_is_refused_before_it_is_parsed(tmp_path,
     assert main(["describe", str(_fmu(tmp_path, "", padding=MAX_DESCRIPTION_BYTES))]) == 2
     assert "its modelDescription.xml unpacks to 64.0 MiB, more than the 64.0 MiB armcosim reads" in \
         capsys.readouterr().err
+
+
+CLOCKED = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="clocked" instantiationToken="{00000000-0000-0000-0000-000000000000}">
+  <CoSimulation modelIdentifier="clocked"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+    <Clock name="tick" valueReference="5" causality="output" variability="discrete" intervalVariability="constant"
+           intervalDecimal="0.1"/>
+    <Float64 name="y" valueReference="1" causality="output" variability="discrete" clocks="5" initial="exact" start="0"/>
+  </ModelVariables>
+  <ModelStructure><Output valueReference="5"/><Output valueReference="1"/></ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def test_a_clocked_output_is_read_with_a_remark(tmp_path, caplog):
+    # The trial: a clocked output was read as a continuous one without a word.
+    from armcosim.master.cosimulation import Master
+    from armcosim.master.scenario import scenario_from_data
+
+    path = tmp_path / "clocked.fmu"
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("modelDescription.xml", CLOCKED)
+    scenario = scenario_from_data({"simulation": {"stop_time": 0.1, "step_size": 0.01, "record": ["c.y"]},
+                                   "instances": {"c": {"fmu": str(path)}}}, tmp_path / "s.toml", tmp_path)
+    with caplog.at_level("WARNING"):
+        Master(scenario)
+    assert "y is clocked (by the clocks of value references 5); this master has no clocks" in caplog.text

@@ -258,6 +258,10 @@ class Master:
         if port.type not in instance.adapter.types:
             raise ScenarioError(f"{where}: {name} is a {port.type} variable, which this master cannot exchange "
                                 "or record (FMI 3.0 clocks are not supported, docs/fmi3.md)")
+        if getattr(port.variable, "clocks", None):
+            LOG.warning("%s: %s is clocked (by the clocks of value references %s); this master has no clocks and "
+                        "reads it at every communication point as if it were continuous", where, name,
+                        " ".join(str(getattr(clock, "valueReference", clock)) for clock in port.variable.clocks))
         return port
 
     def reuse_for(self, scenario: Scenario) -> None:
