@@ -349,6 +349,10 @@ def _main(argv: list[str] | None) -> int:
 
             print(f"error: {without_shipped_paths(str(error))}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        finally:                         # the robot FMUs the command's run held: others may rebuild them
+            from armcosim.builder.fmu_files import release_held
+
+            release_held()
 
 
 def console_main() -> None:
