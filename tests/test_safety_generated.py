@@ -132,6 +132,12 @@ def test_a_robot_named_script_is_text_in_the_fmus_documentation(tmp_path):
     robot = load_urdf(_hostile_robot(tmp_path, "<script>alert(1)</script>", joint="<b>j1</b>"))
     text = "".join(recipe.model for recipe in robot_recipes(robot, "Evil"))
     assert "<script>" not in text and "&lt;script&gt;" in text and "<b>" not in text
+    from armcosim.builder.robot_fmus import ensure_robot_built
+
+    [(arm, _), *_] = ensure_robot_built(tmp_path / "fmus", robot, "Evil")
+    with zipfile.ZipFile(arm) as archive:
+        page = archive.read("documentation/index.html").decode()
+    assert "<script>" not in page and "<b>" not in page and "&lt;script&gt;alert(1)&lt;/script&gt;" in page
 
 
 @pytest.mark.parametrize(("name", "joint", "said"), [
