@@ -41,6 +41,8 @@ def test_an_interrupted_call_never_answers_the_next_one(fmu_dir, tmp_path):
     assert done.stdout.splitlines() == ["interrupted", "child discarded: True", "own result: 0.5 501",
                                         "own result: 0.25 251", "session folders left: []"]
     assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr
+    # The trial: the warm child left three folders of unpacked FMUs in TMPDIR per program.
+    assert sorted(path.name for path in tmp_path.iterdir()) == []
 
 
 FORKED = """
