@@ -123,3 +123,16 @@ def test_two_robots_of_one_prefix_run_at_once_each_with_its_own_fmus(tmp_path):
             assert f"plant.q[{n}]" in header and f"plant.q[{n + 1}]" not in header     # its own joints
             record = json.loads((tmp_path / f"out{n}-{round_}" / "run.json").read_text())
             assert record
+
+
+def test_a_lock_file_that_is_a_link_is_never_followed(tmp_path):
+    fmus = tmp_path / "fmus"
+    fmus.mkdir()
+    victim = tmp_path / "victim"
+    victim.write_bytes(b"mine")
+    (fmus / ".SineTrajectory.fmu.lock").symlink_to(victim)
+    from armcosim.master.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match="cannot write the FMU directory to build SineTrajectory.fmu"):
+        ensure_built(fmus, ["SineTrajectory.fmu"])
+    assert victim.read_bytes() == b"mine" and not (fmus / "SineTrajectory.fmu").exists()

@@ -29,8 +29,9 @@ ATTEMPTS = 4
 _HELD: dict[Path, int] = {}           # lock file -> descriptor, shared locks this process holds
 
 
-class FmuBuildRace(ScenarioError):
-    """Another process keeps building a different FMU under the same file name."""
+class FmuBuildRefused(ScenarioError):
+    """An FMU that cannot be built: another process keeps building a different one under its name, or
+    its folder cannot hold the lock (read-only, or the lock file is a link)."""
 
 
 @contextmanager
@@ -53,11 +54,15 @@ def publish(built: Path, target: Path) -> None:
     os.replace(built, target)
 
 
-def _descriptor(target: Path) -> tuple[Path, int]:
+def _descriptor(target: Path) -> tuple[Path, int | None]:
+    """The lock file beside target and its descriptor (None: the folder cannot hold one, read-only)."""
     lock = target.parent / f".{target.name}.lock"
     if lock not in _HELD:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        _HELD[lock] = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            _HELD[lock] = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+        except OSError:
+            return lock, None
     return lock, _HELD[lock]
 
 
@@ -67,6 +72,11 @@ def fresh_under_lock(target: Path, is_fresh: Callable[[], bool], build: Callable
     hold, the shared lock is kept until release_held()."""
     was_held = target.parent / f".{target.name}.lock" in _HELD
     lock, descriptor = _descriptor(target)
+    if descriptor is None:                 # a folder nobody can build in: fresh FMUs are still used
+        if not force and is_fresh():
+            return False
+        raise FmuBuildRefused(f"{target.parent}: cannot write the FMU directory to build {target.name} (it is "
+                           "read-only, or its .lock file is a link); choose another with --fmu-dir")
     rebuilt = False
     try:
         for _ in range(ATTEMPTS):
@@ -77,7 +87,7 @@ def fresh_under_lock(target: Path, is_fresh: Callable[[], bool], build: Callable
             if (force and not rebuilt) or not is_fresh():
                 build()
                 rebuilt = True
-        raise FmuBuildRace(f"{target}: another armcosim process keeps building a different FMU under this name "
+        raise FmuBuildRefused(f"{target}: another armcosim process keeps building a different FMU under this name "
                            "(two robot descriptions whose names give one FMU name prefix?); give each robot "
                            "its own prefix with --name (or name = ... in [robot])")
     finally:
