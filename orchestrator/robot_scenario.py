@@ -12,14 +12,20 @@ runs the robot's three FMUs (armcosim.builder.robot_fmus) wired for its n joints
 first, then the plant and the trajectory at 1 ms for 10 s, every default in the FMUs (docs/robots.md),
 and a tracking table row per joint; the file states only what differs (gains, stop time, ...).
 `armcosim run --robot FILE.urdf` runs that base alone.
+
+In such a scenario the robot's FMUs are named as in their own folder: `Ur5eArm.fmu`, or
+`native/Ur5eArm.fmu` for the C twin; robot_fmus_placed puts them in the description's folder of the
+FMU directory (robot_fmu_folder: robots/PREFIX-DIGEST/), so that the name never meets another
+description's FMU.
 """
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Sequence
 
-from armcosim.builder.robot_fmus import check_prefix, check_robot_names, robot_file_names, robot_prefix
-from armcosim.master.scenario import GeneratedBase, ScenarioError, shown
+from armcosim.builder.robot_fmus import check_prefix, check_robot_names, robot_file_names, robot_fmu_folder, robot_prefix
+from armcosim.master.scenario import NATIVE_FOLDER, GeneratedBase, Scenario, ScenarioError, shown
 from armcosim.robot_model.description import RobotDescription, RobotDescriptionError, load_urdf
 from armcosim.robots import SHIPPED, shipped_robot
 
@@ -110,3 +116,17 @@ def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None) 
     if name is not None:
         table["name"] = name
     return {"base": ROBOT_BASE, "robot": table}
+
+
+def robot_fmus_placed(scenario: Scenario, robots: Sequence[tuple[RobotDescription, str]], fmu_dir: Path) -> Scenario:
+    """The scenario with each instance of a robot's FMU named as in its folder (fmu_dir/PArm.fmu,
+    fmu_dir/native/PArm.fmu) on that FMU in the robot's folder of fmu_dir (robot_fmu_folder)."""
+    places = {}
+    for robot, prefix in robots:
+        folder = robot_fmu_folder(fmu_dir, robot, prefix)
+        for name in robot_file_names(prefix):
+            places.setdefault(Path(fmu_dir) / name, folder / name)
+            places.setdefault(Path(fmu_dir) / NATIVE_FOLDER / name, folder / NATIVE_FOLDER / name)
+    instances = {name: dataclasses.replace(spec, fmu=places[spec.fmu]) if spec.fmu in places else spec
+                 for name, spec in scenario.instances.items()}
+    return dataclasses.replace(scenario, instances=instances)

@@ -60,7 +60,7 @@ class RunOptions:
         from armcosim.builder.recipes import RECIPES
         from armcosim.locations import resolve_scenario
         from armcosim.master.scenario import ScenarioError, load_scenario, scenario_from_data
-        from armcosim.robot_scenario import RobotBases, robot_run_data
+        from armcosim.robot_scenario import RobotBases, robot_fmus_placed, robot_run_data
 
         directory = self.fmu_directory()
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
@@ -86,6 +86,7 @@ class RunOptions:
             from armcosim.builder.native_twin import native_twin
 
             scenario = native_twin(scenario, directory)
+        scenario = robot_fmus_placed(scenario, robots.robots, directory)
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)
@@ -126,17 +127,17 @@ class RunOptions:
     @staticmethod
     def _build_robots(robots, scenario, directory: Path) -> None:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
-        from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names
+        from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
         from armcosim.master.scenario import NATIVE_FOLDER
 
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
-            built = []
-            if any(directory / name in named for name in robot_file_names(prefix)):
-                built += ensure_robot_built(directory, description, prefix, hold=True)   # until the run ends
-            if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
+            built, folder = [], robot_fmu_folder(directory, description, prefix)   # this description's own
+            if any(folder / name in named for name in robot_file_names(prefix)):
+                built += ensure_robot_built(folder, description, prefix, hold=True)   # until the run ends
+            if any(folder / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(directory, description, prefix, hold=True)
+                built += ensure_robot_native_built(folder, description, prefix, hold=True)
             for path, rebuilt in built:
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)

@@ -3,10 +3,16 @@
 Each is built like the paper's FMUs (pythonfmu_build) from the generic slave of its model package
 (RobotArm, RobotController, RobotTrajectory), with a subclass named as the robot's model identifier
 that carries the description as JSON, so the FMU needs no URDF file, and the private package name
-covers the robot: FMUs of two robots share a folder and a process.
+covers the robot: FMUs of two robots share a process.
+
+A run or `armcosim build --robot` puts a robot's FMUs in a folder of their own, robot_fmu_folder:
+robots/PREFIX-DIGEST/ of the FMU directory (its native twins in native/ there), DIGEST naming the
+description's content. Two descriptions whose names give one prefix (my-arm, my_arm) therefore never
+resolve to the same FMU file, and an edited description gets FMUs of its own.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from pathlib import Path
@@ -66,14 +72,29 @@ def check_prefix(prefix: str) -> str:
     return prefix
 
 
+#: The FMU directory's folder of robot FMUs, one folder per description.
+ROBOT_FOLDER = "robots"
+
+
+def robot_json(robot) -> str:
+    """The description as its FMUs carry it (JSON, keys sorted): every number, name and chosen joint."""
+    return json.dumps(robot.to_dict(), sort_keys=True)
+
+
+def robot_fmu_folder(fmu_dir: Path, robot, prefix: str) -> Path:
+    """fmu_dir/robots/PREFIX-DIGEST: the folder of this description's FMUs under this prefix, DIGEST
+    the first 16 hex digits of the SHA-256 of the prefix and robot_json (the joints chosen included)."""
+    digest = hashlib.sha256(f"{prefix}\n{robot_json(robot)}".encode()).hexdigest()[:16]
+    return Path(fmu_dir) / ROBOT_FOLDER / f"{prefix}-{digest}"
+
+
 def robot_recipes(robot, prefix: str) -> tuple[FmuRecipe, FmuRecipe, FmuRecipe]:
     """The plant, controller and trajectory recipes of a RobotDescription under the name prefix."""
     check_robot_names(robot)
-    robot_json = json.dumps(robot.to_dict(), sort_keys=True)
     text = ROBOT_MODEL_TEXT.format(name=html_text(robot.name), n=robot.n,
                                    joints=html_text(", ".join(robot.joint_names)))
     return tuple(FmuRecipe(f"{prefix}{suffix}.fmu", slave, packages, dict(RECIPES[paper].options),
-                           model=text + RECIPES[paper].model, identifier=f"{prefix}{suffix}", robot_json=robot_json)
+                           model=text + RECIPES[paper].model, identifier=f"{prefix}{suffix}", robot_json=robot_json(robot))
                  for suffix, slave, packages, paper in _ROLES)
 
 

@@ -47,7 +47,7 @@ def command_build(args: argparse.Namespace) -> int:
 
 def build_robot(args: argparse.Namespace) -> int:
     """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each path on a line."""
-    from armcosim.builder.robot_fmus import ensure_robot_built
+    from armcosim.builder.robot_fmus import ensure_robot_built, robot_fmu_folder
     from armcosim.robot_scenario import RobotBases, robot_file
 
     file = robot_file(str(args.robot), Path.cwd() / "build", "--robot")    # a file, or a shipped robot's name
@@ -57,11 +57,12 @@ def build_robot(args: argparse.Namespace) -> int:
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
         require_tools()
         check_joint_count(robot)
-    built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True)]
+    folder = robot_fmu_folder(fmu_dir(args), robot, prefix)      # named by the description's content
+    built = [path for path, _ in ensure_robot_built(folder, robot, prefix, force=True)]
     for path in built:
         print(path)
     if args.native:
-        for path, _ in robot_native_built(robot, built, fmu_dir(args) / "native", force=True):
+        for path, _ in robot_native_built(robot, built, folder / "native", force=True):
             print(path)
     return 0
 
@@ -83,6 +84,7 @@ def command_scenarios(args: argparse.Namespace) -> int:
 
 
 def command_run(args: argparse.Namespace) -> int:
+    from armcosim.cli.crash_guard import run_in_fork
     from armcosim.interop.result_files import MatWriter, check_format_available, result_file_name
     from armcosim.locations import RESULTS_DIR, run_name
     from armcosim.master.cosimulation import Master
@@ -114,19 +116,54 @@ def command_run(args: argparse.Namespace) -> int:
         # From the first step on, a stop signal stops at the next communication point, and once the
         # run is complete it no longer changes the outcome (armcosim.master.interrupt).
         with stop_on_signals():
-            result_path = folder.claim(name)
-            if args.format == "mat":          # a MAT file cannot be appended to: its rows wait in memory
-                writer = MatWriter(result_path, master.memory_result())
-            else:
-                from armcosim.master.result import ResultWriter
-                writer = ResultWriter(result_path, master.record_names, master.text_names)
-            if not args.figures:
-                return _run_and_report(args, scenario, master, folder, writer, None)
-            figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
-            try:
-                return _run_and_report(args, scenario, master, folder, writer, figures)
-            finally:
-                figures.close()
+            def run_and_report() -> int:
+                result_path = folder.claim(name)
+                if args.format == "mat":          # a MAT file cannot be appended to: its rows wait in memory
+                    writer = MatWriter(result_path, master.memory_result())
+                else:
+                    from armcosim.master.result import ResultWriter
+                    writer = ResultWriter(result_path, master.record_names, master.text_names)
+                if not args.figures:
+                    return _run_and_report(args, scenario, master, folder, writer, None)
+                figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
+                try:
+                    return _run_and_report(args, scenario, master, folder, writer, figures)
+                finally:
+                    figures.close()
+
+            # In a forked child: an FMU that crashes the process kills the child, and this one says so.
+            code, crashed_by = run_in_fork(run_and_report)
+            folder.adopt(writes)                  # the files the child wrote are this command's
+            if crashed_by is None:
+                return code
+            return _crashed_run(folder, scenario, master, name, crashed_by)
+
+
+def _crashed_run(folder, scenario, master, name: str, signum: int) -> int:
+    """The report of a run whose process a signal killed: a message naming what is known (the FMU
+    being loaded, or the time of the last row written), the whole rows kept, run.json as partial."""
+    from armcosim.cli.crash_guard import crash_message, kept_rows, unpacked_count
+    from armcosim.master.cosimulation import CoSimulationError
+    from armcosim.master.result import RunSummary, partial_path
+    from armcosim.master.scratch import session_temp_dir
+
+    with session_temp_dir() as session:           # the command's own (re-entrant): the child's FMUs are there
+        unpacked = unpacked_count(session)
+    final = folder.path / name
+    if name.endswith(".csv"):
+        folder.claim(name)                    # before the rows appear under it: they are this run's
+        rows, last_time = kept_rows(partial_path(final), final)
+    else:                                     # other formats hold their rows in the child's memory
+        partial_path(final).unlink(missing_ok=True)
+        rows, last_time = 0, None
+    instance, time, stage, message = crash_message(scenario, signum, unpacked, rows, last_time)
+    summary = RunSummary(master.record_names, len(range(0, scenario.step_count + 1, scenario.output_every)),
+                         rows, last_time)
+    error = CoSimulationError(message, instance, time, summary, stage)
+    _, said = _write_record(folder, scenario, master, summary, error, name if rows else None)
+    kept = f"partial results ({rows} rows, up to t = {last_time:.9g} s) in {final}" if rows else "no results recorded"
+    print(f"error: {scenario.name}: {message}\n{kept}; {said}", file=sys.stderr)
+    return EXIT_RUN_FAILED
 
 
 def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, figures) -> int:

@@ -121,6 +121,14 @@ class OutputFolder:
             self._save_manifest(stamps=True)         # the files written so far are proved ours
         return path
 
+    def adopt(self, names: Iterable[str]) -> None:
+        """Take as claimed the files of `names` that a forked child of this command claimed and wrote
+        (the child's claims never reach this process's list)."""
+        for name in names:
+            if name not in self.files and _relative(name) is not None and (self.path / name).is_file() \
+                    and _link_on_the_way(self.path, name) is None:
+                self.files.append(name)
+
     def left_alone_notice(self) -> str | None:
         """A line saying which listed files were left alone (not proved to be the previous run's)."""
         if not self.left_alone:
