@@ -16,6 +16,7 @@ import socket
 import subprocess
 import sys
 import time
+import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -338,19 +339,55 @@ def test_a_write_that_fails_mid_run_keeps_whole_rows_and_says_so(tmp_path, fmu_d
     assert not (out / ".result.csv.partial").exists()
 
 
-def test_a_run_that_an_fmu_crashes_leaves_a_record_saying_so(tmp_path, fmu_dir, crasher_fmu):
-    # The trial: the CLI died silently on an FMU that crashed the process: no message, no run.json.
+def test_a_run_that_an_fmu_crashes_says_so_and_keeps_the_rows_written(tmp_path, fmu_dir, crasher_fmu):
+    # The trial: the CLI died silently on an FMU that crashed the process: no message, no run.json, its
+    # temporary folder left. The crash (SIGSEGV in doStep at t = 1.5 s) kills the forked child only.
     scenario = _crasher_scenario(tmp_path)
-    out = tmp_path / "out"
-    completed = subprocess.run(_command("run", str(scenario), "--set", "crasher.mode=1", "--stop", "0.3",
-                                        "--figures", "none", *_run_options(fmu_dir, out)),
-                               cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    record = json.loads((out / "run.json").read_text())
-    if completed.returncode == 0:                  # pragma: no cover - the crash must happen
-        pytest.fail("the crasher FMU did not crash the run")
-    assert record["outcome"]["status"] == "partial"
-    assert record["outcome"]["error"].startswith("the run did not end: the armcosim process running it died")
-    assert record["scenario"]["instances"]["crasher"]["parameters_set"] == {"mode": 1}
+    out, temp = tmp_path / "out", tmp_path / "temp"
+    temp.mkdir()
+    completed = subprocess.run(_command("run", str(scenario), "--set", "crasher.mode=1", "--set", "crasher.at=1.5",
+                                        "--stop", "2", "--figures", "none", *_run_options(fmu_dir, out)),
+                               cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                               env={**os.environ, "TMPDIR": str(temp)})
+    assert completed.returncode == 1, completed.stderr
+    assert "Traceback" not in completed.stderr
+    # The rows reach the file in blocks of 1024 (t = 0 to 1.023 s): the crash came at or after the last.
+    assert "killed the co-simulation process with SIGSEGV while the FMUs (controller, plant, trajectory, crasher) " \
+           "stepped, at or after t = 1.023 s" in completed.stderr, completed.stderr
+    outcome = json.loads((out / "run.json").read_text())["outcome"]
+    assert outcome["status"] == "partial" and outcome["failed_in"] == "doStep" and "SIGSEGV" in outcome["error"]
+    assert _whole_rows(out / "result.csv") == outcome["rows"] == 1024 and outcome["last_time"] == 1.023
+    assert not (out / ".result.csv.partial").exists() and list(temp.iterdir()) == []
+    manifest = json.loads((out / ".armcosim.lock").read_text())         # the next run may replace them
+    assert sorted(manifest["stamps"]) == ["result.csv", "run.json"]
+
+
+def test_an_fmu_whose_library_crashes_on_load_is_named(tmp_path, fmu_dir, crasher_fmu):
+    # The crasher FMU with a library whose constructor raises SIGSEGV as it is loaded, first in the order.
+    with zipfile.ZipFile(crasher_fmu) as source, zipfile.ZipFile(tmp_path / "Crashing.fmu", "w") as target:
+        for item in source.infolist():
+            if not item.filename.endswith(".so"):
+                target.writestr(item, source.read(item))
+        crash = tmp_path / "crash.c"
+        crash.write_text("#include <signal.h>\n__attribute__((constructor)) static void crash(void) { raise(SIGSEGV); }\n")
+        library = tmp_path / "crash.so"
+        subprocess.run(["cc", "-shared", "-fPIC", str(crash), "-o", str(library)], check=True)
+        target.write(library, "binaries/linux64/ArmcosimTestCrasher.so")
+    scenario = _crasher_scenario(tmp_path)
+    text = scenario.read_text().replace('fmu = "ArmcosimTestCrasher.fmu"', f'fmu = "{tmp_path / "Crashing.fmu"}"')
+    scenario.write_text(text.replace('order = ["controller", "plant", "trajectory", "crasher"]',
+                                     'order = ["crasher", "controller", "plant", "trajectory"]'))
+    out, temp = tmp_path / "out", tmp_path / "temp"
+    temp.mkdir()
+    completed = subprocess.run(_command("run", str(scenario), "--figures", "none", *_run_options(fmu_dir, out)),
+                               cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                               env={**os.environ, "TMPDIR": str(temp)})
+    assert completed.returncode == 1, completed.stderr
+    assert f"FMU 'crasher' ({tmp_path / 'Crashing.fmu'}) killed the co-simulation process with SIGSEGV while it " \
+           "was loaded or initialised at t = 0 s" in completed.stderr, completed.stderr
+    outcome = json.loads((out / "run.json").read_text())["outcome"]
+    assert (outcome["status"], outcome["rows"], outcome["failed_instance"]) == ("partial", 0, "crasher")
+    assert not (out / "result.csv").exists() and list(temp.iterdir()) == []
 
 
 def test_a_sweep_whose_result_files_fill_the_disk_stops_with_a_message(tmp_path, fmu_dir):

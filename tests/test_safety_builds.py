@@ -106,13 +106,45 @@ sys.exit(main(["run", "--robot", sys.argv[1], "--stop", "0.01", "--fmu-dir", sys
 """
 
 
+def test_two_descriptions_of_one_prefix_get_fmu_folders_of_their_own(tmp_path):
+    from armcosim.builder.robot_fmus import robot_fmu_folder, robot_prefix
+    from armcosim.robot_model.description import load_urdf
+
+    two, three = load_urdf(_chain(tmp_path / "a.urdf", "my-arm", 2)), load_urdf(_chain(tmp_path / "b.urdf", "my_arm", 3))
+    assert robot_prefix(two.name) == robot_prefix(three.name) == "MyArm"
+    fmus = tmp_path / "fmus"
+    folders = {robot_fmu_folder(fmus, two, "MyArm"), robot_fmu_folder(fmus, three, "MyArm"),
+               robot_fmu_folder(fmus, load_urdf(tmp_path / "b.urdf", ["j1", "j2"]), "MyArm"),   # other joints
+               robot_fmu_folder(fmus, two, "Other")}
+    assert len(folders) == 4 and {folder.parent for folder in folders} == {fmus / "robots"}
+    assert robot_fmu_folder(fmus, load_urdf(tmp_path / "a.urdf"), "MyArm") == robot_fmu_folder(fmus, two, "MyArm")
+    assert robot_fmu_folder(fmus, two, "MyArm").name.startswith("MyArm-")
+
+
+def test_a_shipped_robot_scenario_names_its_fmus_in_the_descriptions_folder(tmp_path):
+    # scenarios/panda-native.toml names native/PandaArm.fmu etc.: the Panda's folder's native/ FMUs.
+    from armcosim.builder.robot_fmus import robot_fmu_folder
+    from armcosim.robot_model.description import load_urdf
+    from armcosim.robots import shipped_robot
+    from armcosim.run_options import RunOptions
+
+    folder = robot_fmu_folder(tmp_path, load_urdf(shipped_robot("panda")), "Panda")
+    for scenario, inside in (("panda", folder), ("panda-native", folder / "native")):
+        instances = RunOptions(scenario, fmu_dir=tmp_path, build=False).prepare().instances
+        assert {name: spec.fmu for name, spec in instances.items()} == {
+            "plant": inside / "PandaArm.fmu", "controller": inside / "PandaController.fmu",
+            "trajectory": inside / "PandaTrajectory.fmu"}
+
+
 @pytest.mark.slow
 def test_two_robots_of_one_prefix_run_at_once_each_with_its_own_fmus(tmp_path):
     # The trial: my-arm (2 joints) and my_arm (3 joints) both became MyArm*.fmu; run at once, the
-    # 2-joint robot exited 0 with the 3-joint robot's result (3 of 10 rounds).
+    # 2-joint robot exited 0 with the 3-joint robot's result (3 of 10 rounds). Each description now has
+    # its FMUs in a folder of its own; the first round builds them at once, the others run them at once.
     fmus = tmp_path / "fmus"
     robots = {2: _chain(tmp_path / "a.urdf", "my-arm", 2), 3: _chain(tmp_path / "b.urdf", "my_arm", 3)}
-    for round_ in range(2):
+    plants = {}
+    for round_ in range(4):
         runs = {n: subprocess.Popen([sys.executable, "-c", ROBOT_RUN, str(urdf), str(fmus),
                                      str(tmp_path / f"out{n}-{round_}")], stdout=subprocess.PIPE,
                                     stderr=subprocess.PIPE, text=True) for n, urdf in robots.items()}
@@ -122,7 +154,14 @@ def test_two_robots_of_one_prefix_run_at_once_each_with_its_own_fmus(tmp_path):
             header = (tmp_path / f"out{n}-{round_}" / "result.csv").read_text().splitlines()[0]
             assert f"plant.q[{n}]" in header and f"plant.q[{n + 1}]" not in header     # its own joints
             record = json.loads((tmp_path / f"out{n}-{round_}" / "run.json").read_text())
-            assert record
+            assert record["outcome"]["status"] == "complete"
+            plants.setdefault(n, set()).add(record["scenario"]["instances"]["plant"]["fmu"])
+    assert all(len(paths) == 1 for paths in plants.values()) and plants[2] != plants[3], plants
+    for n, (path,) in plants.items():         # the FMU itself is built for its robot's joints
+        assert Path(path).parent.parent == fmus / "robots" and Path(path).name == "MyArmArm.fmu"
+        with zipfile.ZipFile(path) as archive:
+            description = archive.read("modelDescription.xml").decode()
+        assert f'name="q[{n}]"' in description and f'name="q[{n + 1}]"' not in description
 
 
 def test_a_lock_file_that_is_a_link_is_never_followed(tmp_path):

@@ -322,7 +322,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the FMUs as FMI 3.0 co-simulation FMUs, into FMU_DIR/fmi3 (pythonfmu3; with --native: "
                             "the native ones, into FMU_DIR/fmi3/native; docs/fmi3.md)")
     add_robot_options(build, "build the plant, controller and trajectory FMUs of this robot description "
-                             "(PArm.fmu, PController.fmu, PTrajectory.fmu; docs/robots.md) and print their paths")
+                             "(PArm.fmu, PController.fmu, PTrajectory.fmu) into FMU_DIR/robots/P-DIGEST/, a folder "
+                             "of the description's own (docs/robots.md), and print their paths")
     build.set_defaults(handler=command_build)
 
     scenarios = commands.add_parser("scenarios", help="list the scenario and sweep files shipped with armcosim",
