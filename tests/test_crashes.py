@@ -356,7 +356,7 @@ def test_a_run_that_an_fmu_crashes_says_so_and_keeps_the_rows_written(tmp_path, 
            "stepped, at or after t = 1.023 s" in completed.stderr, completed.stderr
     outcome = json.loads((out / "run.json").read_text())["outcome"]
     assert outcome["status"] == "partial" and outcome["failed_in"] == "doStep" and "SIGSEGV" in outcome["error"]
-    assert _whole_rows(out / "result.csv") == outcome["rows"] == 1024 and outcome["last_time"] == 1.023
+    assert _whole_rows(out / "result.csv") == outcome["rows"] == 1024 and outcome["last_time"] == 1023 * 1e-3   # t_k = k h
     assert not (out / ".result.csv.partial").exists() and list(temp.iterdir()) == []
     manifest = json.loads((out / ".armcosim.lock").read_text())         # the next run may replace them
     assert sorted(manifest["stamps"]) == ["result.csv", "run.json"]
