@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names
+from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
 from armcosim.cli.main import main
 from armcosim.controller_fmu.control_law import FoNftsmLaw
 from armcosim.controller_fmu.gains import ControllerGains
@@ -55,12 +55,14 @@ def mixed(tmp_path_factory):
 
 def test_build_prints_every_fmu_it_wrote_and_names_them_after_the_robot(capsys, tmp_path):
     paths = build_robot(capsys, shipped_robot("two_link_paper"), tmp_path)
-    assert paths == [tmp_path / name for name in ("TwoLinkPaperArm.fmu", "TwoLinkPaperController.fmu",
-                                                    "TwoLinkPaperTrajectory.fmu")]
-    assert all(path.is_file() for path in paths)
-    # --joints: the second joint locked at 0, one actuated joint; --name: another prefix.
+    folder = robot_fmu_folder(tmp_path, load_urdf(shipped_robot("two_link_paper")), "TwoLinkPaper")
+    assert paths == [folder / name for name in ("TwoLinkPaperArm.fmu", "TwoLinkPaperController.fmu",
+                                                "TwoLinkPaperTrajectory.fmu")]
+    assert folder.parent == tmp_path / "robots" and all(path.is_file() for path in paths)
+    # --joints: the second joint locked at 0, one actuated joint; --name: another prefix, another folder.
     paths = build_robot(capsys, shipped_robot("two_link_paper"), tmp_path, "--joints", "joint1", "--name", "Shoulder")
     assert [path.name for path in paths] == list(robot_file_names("Shoulder"))
+    assert paths[0].parent.name.startswith("Shoulder-") and paths[0].parent.parent == tmp_path / "robots"
     with SingleFmu(paths[0]) as plant:
         assert plant.description.coSimulation.modelIdentifier == "ShoulderArm"
         assert "q[1]" in plant.variables and "q[2]" not in plant.variables

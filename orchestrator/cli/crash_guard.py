@@ -16,7 +16,10 @@ and a second request changes nothing (armcosim.master.interrupt keeps the first)
 """
 from __future__ import annotations
 
+import codecs
+import logging
 import os
+import select
 import signal
 import sys
 import traceback
@@ -28,12 +31,19 @@ from armcosim.master.interrupt import STOP_SIGNALS, StopSignal, exit_code
 
 def run_in_fork(body: Callable[[], int]) -> tuple[int | None, int | None]:
     """(exit code, None) of body() run in a forked child, or (None, signal) when a signal killed it.
-    The child never returns here: it ends with os._exit after flushing its streams."""
+    The child never returns here: it ends with os._exit after flushing its streams. A standard stream
+    that is no file of the process (a test's capture, say) gets the child's text through a pipe."""
     for stream in (sys.stdout, sys.stderr):
         _flush(stream)                        # else the child would print the parent's buffered text again
+    relays = {name: os.pipe() for name in ("stdout", "stderr") if not _is_a_file(getattr(sys, name))}
     pid = os.fork()
     if pid == 0:                              # pragma: no cover - the child's coverage is not collected
+        for name, (reading, writing) in relays.items():
+            os.close(reading)
+            _replace_stream(name, open(writing, "w", buffering=1, encoding="utf-8", errors="backslashreplace"))
         os._exit(_child(body))
+    for _, writing in relays.values():
+        os.close(writing)
     previous = {signum: signal.getsignal(signum) for signum in STOP_SIGNALS}
 
     def forward(signum: int, frame) -> None:
@@ -51,6 +61,7 @@ def run_in_fork(body: Callable[[], int]) -> tuple[int | None, int | None]:
     for signum in STOP_SIGNALS:
         signal.signal(signum, forward)
     try:
+        _relay({reading: name for name, (reading, _) in relays.items()})
         _, status = os.waitpid(pid, 0)        # restarted after each forwarded signal (PEP 475)
     finally:
         for signum, handler in previous.items():
@@ -80,6 +91,38 @@ def _child(body: Callable[[], int]) -> int:
     for stream in (sys.stdout, sys.stderr):
         _flush(stream)
     return code
+
+
+def _is_a_file(stream) -> bool:
+    try:
+        stream.fileno()
+        return True
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
+def _replace_stream(name: str, stream) -> None:
+    """sys.stdout or sys.stderr replaced, in the logging handlers that wrote to it too."""
+    old = getattr(sys, name)
+    setattr(sys, name, stream)
+    for handler in logging.getLogger().handlers:
+        if getattr(handler, "stream", None) is old:
+            handler.setStream(stream)
+
+
+def _relay(pipes: dict[int, str]) -> None:
+    """Copy the child's text from each pipe to this process's stream of that name until the child
+    closes them all (it ends)."""
+    decoders = {reading: codecs.getincrementaldecoder("utf-8")("replace") for reading in pipes}
+    while pipes:
+        ready, _, _ = select.select(list(pipes), [], [])
+        for reading in ready:
+            data = os.read(reading, 65536)
+            stream = getattr(sys, pipes[reading])
+            stream.write(decoders[reading].decode(data, final=not data))
+            if not data:
+                os.close(reading)
+                del pipes[reading]
 
 
 def _flush(stream) -> None:
