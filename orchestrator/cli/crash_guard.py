@@ -10,6 +10,11 @@ parent (crashed_run): the signal, how far the run got (the FMUs unpacked so far,
 result file holds), run.json finished as partial with the whole rows written so far kept; the
 session's temporary folder (the child's unpacked FMUs) goes when the command ends; exit code 1.
 
+The child's log records go to the parent's handlers through a pipe (each printed once, by the
+parent), and a standard stream that is no file of the process (a test's capture) gets the child's
+text through a pipe too; a real terminal or file is written by the child directly (a progress bar
+stays a terminal's).
+
 Stop signals sent to the parent (a batch system's SIGTERM, say) are passed on to the child, which
 stops at its next communication point as an unforked run does; the terminal's Ctrl-C reaches both,
 and a second request changes nothing (armcosim.master.interrupt keeps the first).
@@ -17,6 +22,7 @@ and a second request changes nothing (armcosim.master.interrupt keeps the first)
 from __future__ import annotations
 
 import codecs
+import json
 import logging
 import os
 import select
@@ -28,6 +34,8 @@ from typing import Callable
 
 from armcosim.master.interrupt import STOP_SIGNALS, StopSignal, exit_code
 
+_LOG = "log"                                 # the pipe of the child's log records
+
 
 def run_in_fork(body: Callable[[], int]) -> tuple[int | None, int | None]:
     """(exit code, None) of body() run in a forked child, or (None, signal) when a signal killed it.
@@ -36,11 +44,16 @@ def run_in_fork(body: Callable[[], int]) -> tuple[int | None, int | None]:
     for stream in (sys.stdout, sys.stderr):
         _flush(stream)                        # else the child would print the parent's buffered text again
     relays = {name: os.pipe() for name in ("stdout", "stderr") if not _is_a_file(getattr(sys, name))}
+    relays[_LOG] = os.pipe()
     pid = os.fork()
     if pid == 0:                              # pragma: no cover - the child's coverage is not collected
         for name, (reading, writing) in relays.items():
             os.close(reading)
-            _replace_stream(name, open(writing, "w", buffering=1, encoding="utf-8", errors="backslashreplace"))
+            stream = open(writing, "w", buffering=1, encoding="utf-8", errors="backslashreplace")
+            if name == _LOG:
+                _log_to(stream)
+            else:
+                _replace_stream(name, stream)
         os._exit(_child(body))
     for _, writing in relays.values():
         os.close(writing)
@@ -110,16 +123,45 @@ def _replace_stream(name: str, stream) -> None:
             handler.setStream(stream)
 
 
+class _ToParent(logging.Handler):
+    """The child's log records, as JSON lines for the parent's handlers (its stderr, a test's capture)."""
+
+    def __init__(self, stream) -> None:
+        super().__init__()
+        self.stream = stream
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            self.stream.write(json.dumps({"name": record.name, "levelno": record.levelno,
+                                          "levelname": record.levelname, "msg": record.getMessage()}) + "\n")
+        except Exception:  # noqa: BLE001 - logging must not fail the run
+            self.handleError(record)
+
+
+def _log_to(stream) -> None:
+    root = logging.getLogger()
+    for handler in list(root.handlers):
+        root.removeHandler(handler)           # the parent's handlers print each record once
+    root.addHandler(_ToParent(stream))
+
+
 def _relay(pipes: dict[int, str]) -> None:
-    """Copy the child's text from each pipe to this process's stream of that name until the child
-    closes them all (it ends)."""
+    """Copy the child's text from each pipe to this process's stream of that name, and its log
+    records to this process's loggers, until the child closes them all (it ends)."""
     decoders = {reading: codecs.getincrementaldecoder("utf-8")("replace") for reading in pipes}
+    pending = ""                              # a log line not yet whole
     while pipes:
         ready, _, _ = select.select(list(pipes), [], [])
         for reading in ready:
             data = os.read(reading, 65536)
-            stream = getattr(sys, pipes[reading])
-            stream.write(decoders[reading].decode(data, final=not data))
+            text = decoders[reading].decode(data, final=not data)
+            if pipes[reading] == _LOG:
+                *lines, pending = (pending + text).split("\n")
+                for line in lines:
+                    fields = json.loads(line)
+                    logging.getLogger(fields["name"]).handle(logging.makeLogRecord({**fields, "args": None}))
+            else:
+                getattr(sys, pipes[reading]).write(text)
             if not data:
                 os.close(reading)
                 del pipes[reading]
