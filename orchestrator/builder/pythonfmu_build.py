@@ -64,6 +64,7 @@ def private_package_name(recipe: FmuRecipe, folders: dict[str, Path], fmi3: bool
     for relative, path in bundled_files(folders):
         digest.update(relative.encode() + b"\0" + path.read_bytes() + b"\0")
     digest.update(recipe.robot_json.encode())           # a robot's FMU: the robot it carries
+    digest.update(recipe.reference_json.encode())       # a motion's trajectory FMU: its table
     release = __version__.replace(".", "_")
     return f"armcosim{'3' if fmi3 else ''}_{recipe.model_identifier.lower()}_{release}_{digest.hexdigest()[:12]}"
 
@@ -88,6 +89,7 @@ def robot_subclass(recipe: FmuRecipe) -> str:
     base = recipe.slave.partition(":")[2]
     return (f"\n\nclass {recipe.identifier}({base}):\n"
             f"    robot_json = {recipe.robot_json!r}\n"
+            + (f"    reference_json = {recipe.reference_json!r}\n" if recipe.reference_json else "") +
             f"    description = {robot['name'] + ' (' + str(len(robot['joint_names'])) + ' joints): '!r} + {base}.description\n")
 
 

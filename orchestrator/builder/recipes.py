@@ -21,6 +21,7 @@ class FmuRecipe:
     # `identifier` (the model identifier) whose robot_json is the robot description it carries.
     identifier: str = ""
     robot_json: str = ""
+    reference_json: str = ""           # a motion's trajectory FMU: its table (trajectory_fmu.table), likewise
 
     @property
     def model_identifier(self) -> str:
