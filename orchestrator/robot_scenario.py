@@ -7,6 +7,9 @@ A scenario file that says
     description = "ur5e"          # a shipped robot (armcosim.robots), or a URDF file beside the scenario
     joints = ["shoulder_pan_joint", ...]   # optional: the actuated joints (default: every movable one)
     name = "Ur5e"                 # optional: the FMUs' name prefix (default: from <robot name>)
+    reference = "pick.csv"        # optional: the motion to track (docs/tasks.md; default: the sine)
+    tool = "tool0"                # optional: the link of a tool-pose motion (default: the chain's last)
+    limits = { acceleration = 4.0, jerk = 40.0 }   # optional: over the motion file's limits
 
 runs the robot's three FMUs (armcosim.builder.robot_fmus) wired for its n joints: the controller
 first, then the plant and the trajectory at 1 ms for 10 s, every default in the FMUs (docs/robots.md),
@@ -24,7 +27,7 @@ from armcosim.robot_model.description import RobotDescription, RobotDescriptionE
 from armcosim.robots import SHIPPED, shipped_robot
 
 ROBOT_BASE = "robot"
-_ROBOT_KEYS = ("description", "joints", "name")
+_ROBOT_KEYS = ("description", "joints", "name", "reference", "tool", "limits")
 
 
 def robot_scenario_data(prefix: str, n: int) -> dict:
@@ -67,6 +70,7 @@ class RobotBases:
 
     def __init__(self) -> None:
         self.robots: list[tuple[RobotDescription, str]] = []      # (description, FMU name prefix)
+        self.motions: list[tuple[RobotDescription, str, object]] = []   # (description, prefix, tasks Motion)
 
     @property
     def generated(self) -> dict[str, GeneratedBase]:
@@ -84,9 +88,17 @@ class RobotBases:
         joints = table.get("joints")
         if joints is not None and (not isinstance(joints, list) or not all(isinstance(j, str) for j in joints)):
             raise ScenarioError(f"{path}: robot.joints = {shown(joints)} must be a list of joint names")
-        robot, prefix = self.load(robot_file(table["description"], path, f"{path}: robot.description"), joints,
-                                  table.get("name"), path)
-        return robot_scenario_data(prefix, robot.n), data
+        file = robot_file(table["description"], path, f"{path}: robot.description")
+        robot, prefix = self.load(file, joints, table.get("name"), path)
+        base = robot_scenario_data(prefix, robot.n)
+        if table.get("reference") is not None:
+            from armcosim.tasks.scenario import motion_scenario
+
+            motion = motion_scenario(base, robot, prefix, file, table, path)
+            self.motions.append((robot, prefix, motion))
+        elif "tool" in table or "limits" in table:
+            raise ScenarioError(f"{path}: robot.tool and robot.limits go with robot.reference = \"MOTION.csv\"")
+        return base, data
 
     def load(self, file: Path, joints: Sequence[str] | None, name: object, where: object) -> tuple[RobotDescription, str]:
         """Read a URDF file (refusals as ScenarioError naming the element) and remember it with its prefix."""
@@ -100,7 +112,7 @@ class RobotBases:
         return robot, prefix
 
 
-def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None) -> dict:
+def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, reference: dict | None = None) -> dict:
     """The data of `armcosim run --robot FILE [--joints ...] [--name P]`: the robot base alone
     (FILE a URDF file or a shipped robot's name)."""
     table: dict = {"description": str(robot_file(str(given), Path.cwd() / "run", "--robot").resolve())}
@@ -108,4 +120,5 @@ def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None) 
         table["joints"] = list(joints)
     if name is not None:
         table["name"] = name
+    table.update(reference or {})          # --reference MOTION [--tool LINK] [--limits ...]: docs/tasks.md
     return {"base": ROBOT_BASE, "robot": table}

@@ -32,6 +32,22 @@ class RunOptions:
     robot: Path | None = None
     joints: tuple[str, ...] | None = None
     robot_name: str | None = None
+    # --reference MOTION [--tool LINK] [--limits KEY=VALUE,...]: the robot on a motion (docs/tasks.md)
+    reference: Path | None = None
+    tool: str | None = None
+    limits: tuple[tuple[str, float], ...] = ()
+
+    def reference_table(self) -> dict:
+        """The [robot] keys of --reference, --tool and --limits (the motion file relative to the
+        working directory)."""
+        table: dict = {}
+        if self.reference is not None:
+            table["reference"] = str(Path(self.reference).resolve())
+        if self.tool is not None:
+            table["tool"] = self.tool
+        if self.limits:
+            table["limits"] = dict(self.limits)
+        return table
 
     def assignments(self) -> list[str]:
         """The overrides, then stop, step, output_interval, algorithm and record as simulation.KEY=VALUE."""
@@ -67,7 +83,8 @@ class RunOptions:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
                                     f"SCENARIO ({self.scenario!r}); a scenario file of your own says "
                                     "base = \"robot\" instead")
-            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name),
+            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name,
+                                                         self.reference_table()),
                                           Path.cwd() / f"{Path(self.robot).stem}.toml", directory, robots.generated)
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
@@ -134,6 +151,18 @@ class RunOptions:
             for path, rebuilt in built:
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
+        for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
+            from armcosim.builder.robot_fmus import ensure_motion_built, motion_file_name
+
+            python = directory / motion_file_name(prefix, motion.name)
+            if python in named or directory / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_motion_built(directory, description, prefix, motion)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+            if directory / NATIVE_FOLDER / python.name in named:
+                from armcosim.builder.robot_native import motion_native_built
+
+                print(f"built {motion_native_built(motion, python, directory / NATIVE_FOLDER)}", file=sys.stderr)
 
 
 def _toml_string(text: str) -> str:

@@ -66,3 +66,39 @@ def robot_file_names(prefix: str) -> tuple[str, str, str]:
 def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False) -> list[tuple[Path, bool]]:
     """Build the robot's three FMUs into fmu_dir where missing or stale; (path, rebuilt) pairs."""
     return [ensure_recipe_built(recipe, Path(fmu_dir), force) for recipe in robot_recipes(robot, prefix)]
+
+
+MOTION_MODEL_TEXT = """
+<p>Built by <code>armcosim build --robot ... --reference {source}</code> for the robot <code>{name}</code>
+({n} joints: {joints}): the {kind} motion of {source}, {knots} knots from {start:g} s to {end:g} s, carried
+inside the FMU as a table (docs/tasks.md in armcosim). Per joint and interval [t_k, t_(k+1)], s = t - t_k:</p>
+<pre>q_ref = c0 + s (c1 + s (c2 + s (c3 + s (c4 + s c5))))
+dq_ref = c1 + s (2 c2 + s (3 c3 + s (4 c4 + s 5 c5)))
+ddq_ref = 2 c2 + s (6 c3 + s (12 c4 + s 20 c5))</pre>
+<p>Before the first knot and after the last, the first and the last position, at rest.</p>"""
+
+
+def motion_file_name(prefix: str, motion_name: str) -> str:
+    """PMotionTrajectory.fmu: the robot's prefix and the motion's name (its file's) in CamelCase."""
+    return f"{prefix}{robot_prefix(motion_name)}Trajectory.fmu"
+
+
+def motion_recipe(robot, prefix: str, motion) -> FmuRecipe:
+    """The trajectory FMU that carries a tasks.motion.Motion for the robot."""
+    from html import escape
+
+    file_name = motion_file_name(prefix, motion.name)
+    text = MOTION_MODEL_TEXT.format(source=escape(motion.source.name), name=escape(robot.name), n=robot.n,
+                                    joints=escape(", ".join(robot.joint_names)), kind=motion.kind,
+                                    knots=len(motion.table.knots), start=motion.table.start_time,
+                                    end=motion.end_time)
+    return FmuRecipe(file_name, "trajectory_fmu.table_trajectory_slave:TableTrajectory",
+                     ("trajectory_fmu", "robot_model", "fmu_support", "parameter_table"),
+                     dict(RECIPES["SineTrajectory.fmu"].options), model=text,
+                     identifier=file_name.removesuffix(".fmu"),
+                     robot_json=json.dumps(robot.to_dict(), sort_keys=True), reference_json=motion.table.to_json())
+
+
+def ensure_motion_built(fmu_dir: Path, robot, prefix: str, motion, force: bool = False) -> tuple[Path, bool]:
+    """Build the motion's trajectory FMU into fmu_dir where missing or stale; (path, rebuilt)."""
+    return ensure_recipe_built(motion_recipe(robot, prefix, motion), Path(fmu_dir), force)

@@ -57,12 +57,30 @@ def build_robot(args: argparse.Namespace) -> int:
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
         require_tools()
         check_joint_count(robot)
+    motion = None
+    if args.reference is not None:        # the motion is read and checked before anything is written
+        from armcosim.cli.options import reference_limits
+        from armcosim.master.scenario import ScenarioError
+        from armcosim.tasks.motion import MotionError, load_motion
+
+        try:
+            motion = load_motion(args.reference, robot, file, args.tool, dict(reference_limits(args)))
+        except MotionError as error:
+            raise ScenarioError(str(error)) from None
     built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True)]
     for path in built:
         print(path)
     if args.native:
         for path, _ in robot_native_built(robot, built, fmu_dir(args) / "native", force=True):
             print(path)
+    if motion is not None:
+        from armcosim.builder.robot_fmus import ensure_motion_built
+
+        path, _ = ensure_motion_built(fmu_dir(args), robot, prefix, motion, force=True)
+        print(path)
+        if args.native:
+            from armcosim.builder.robot_native import motion_native_built
+            print(motion_native_built(motion, path, fmu_dir(args) / "native"))
     return 0
 
 

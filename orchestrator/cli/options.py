@@ -79,6 +79,14 @@ def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
                              "of the chain); the others are locked at 0")
     parser.add_argument("--name", metavar="PREFIX",
                         help="with --robot: the FMUs' name prefix (default: the robot's name in CamelCase)")
+    parser.add_argument("--reference", type=Path, metavar="MOTION.csv",
+                        help="with --robot: track this motion (joint waypoints, a recorded motion or tool poses; "
+                             "docs/tasks.md) instead of the default sine")
+    parser.add_argument("--tool", metavar="LINK",
+                        help="with --reference: the link whose poses the motion gives (default: the chain's last)")
+    parser.add_argument("--limits", metavar="KEY=VALUE,...",
+                        help="with --reference: velocity, acceleration and jerk limits (rad/s, rad/s2, rad/s3) "
+                             "over the motion file's, e.g. acceleration=4,jerk=40")
 
 
 def joint_names(text: str) -> list[str]:
@@ -93,9 +101,12 @@ def check_robot_options(args: argparse.Namespace) -> None:
     """--joints and --name only with --robot."""
     from armcosim.master.scenario import ScenarioError
 
-    for option in ("joints", "name"):
+    for option in ("joints", "name", "reference"):
         if getattr(args, option) is not None and args.robot is None:
             raise ScenarioError(f"--{option} goes with --robot FILE.urdf")
+    for option in ("tool", "limits"):
+        if getattr(args, option) is not None and args.reference is None:
+            raise ScenarioError(f"--{option} goes with --reference MOTION.csv")
 
 
 def figure_kinds(text: str) -> tuple[str, ...]:
@@ -126,7 +137,21 @@ def run_options(args: argparse.Namespace) -> RunOptions:
                       build=not args.no_build, native=getattr(args, "native", False),
                       robot=getattr(args, "robot", None),
                       joints=tuple(args.joints) if getattr(args, "joints", None) else None,
-                      robot_name=getattr(args, "name", None))
+                      robot_name=getattr(args, "name", None), reference=getattr(args, "reference", None),
+                      tool=getattr(args, "tool", None), limits=reference_limits(args))
+
+
+def reference_limits(args: argparse.Namespace) -> tuple[tuple[str, float], ...]:
+    """--limits as (key, value) pairs; refused (ScenarioError) when malformed."""
+    from armcosim.master.scenario import ScenarioError
+    from armcosim.tasks.limits import MotionError, parse_limits
+
+    if getattr(args, "limits", None) is None:
+        return ()
+    try:
+        return tuple(parse_limits(args.limits).items())
+    except MotionError as error:
+        raise ScenarioError(str(error)) from None
 
 
 def fmu_dir(args: argparse.Namespace) -> Path:
