@@ -8,13 +8,15 @@
     time,panda_joint1,...           # `time` optional for waypoints and poses, required for recorded
     0.0,0.0,...
 
-Every refusal is a MotionError naming the file, the row (its line number) or the key.
+A comment line of the form `# key = value` is an option (an unknown key is refused), any other is
+free text. Every refusal is a MotionError naming the file, the row (its line number) or the key.
 """
 from __future__ import annotations
 
 import csv
 import io
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +27,8 @@ MAX_MOTION_BYTES = 64 * 1024 * 1024
 KINDS = ("waypoints", "recorded", "poses")
 OPTION_KEYS = ("motion", "acceleration", "jerk", "velocity", "pass_through", "tool")
 POSE_COLUMNS = ("x", "y", "z", "roll", "pitch", "yaw")
+#: `# key = value`: an option line (any other comment line is free text).
+OPTION_LINE = re.compile(r"#\s*([A-Za-z_]+)\s*=(.*)")
 
 
 class MotionError(ValueError):
@@ -65,10 +69,9 @@ def read_motion_file(path: Path) -> MotionFile:
         if not stripped:
             continue
         if stripped.startswith("#"):
-            body = stripped[1:].split("#", 1)[0].strip() if "=" in stripped else ""
-            if body:
-                key, _, value = body.partition("=")
-                key = key.strip()
+            option = OPTION_LINE.fullmatch(stripped)
+            if option:
+                key, value = option.group(1), option.group(2)
                 if key not in OPTION_KEYS:
                     raise MotionError(f"{path}, line {number}: unknown option {key!r} (known: {', '.join(OPTION_KEYS)})")
                 try:

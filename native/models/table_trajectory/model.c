@@ -9,6 +9,11 @@
 int model_reset(struct ModelData *m, const ModelHost *host) {
     (void)host;
     memset(m, 0, sizeof *m);
+#define CASE_REAL(cname, start) M_##cname = start;
+#define X(vr, type, cname, name, start, lo, hi, range) CASE_##type(cname, start)
+    ARMCOSIM_PARAMETERS(X)
+#undef X
+#undef CASE_REAL
     return 0;
 }
 
@@ -38,7 +43,7 @@ void model_prepare_outputs(struct ModelData *m, int initialized, int failed) {
     (void)initialized;
     (void)failed;
     if (!m->evaluated || m->evaluated_time != m->time) {
-        table_evaluate(m->time, m->out);
+        table_evaluate(m->time - m->delay, m->out);
         m->evaluated = 1;
         m->evaluated_time = m->time;
     }
