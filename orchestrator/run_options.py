@@ -93,6 +93,9 @@ class RunOptions:
         else:
             scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated)
         scenario = scenario.with_overrides(self.assignments())
+        if robots.motions:                  # a robot on a motion: the run reports the task's metrics too
+            description, _prefix, motion = robots.motions[-1]
+            scenario.task = (description, motion)
         if self.native:
             from armcosim.builder.native_twin import native_twin
 

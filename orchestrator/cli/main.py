@@ -169,9 +169,12 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         except KeyError as missing:
             no_table = f"{missing.args[0]}"
     sinks = [writer, sample] + ([metrics] if metrics is not None else [])
+    task = _task_metrics(scenario, master, joints) if metrics is not None else None
+    sinks += [task] if task is not None else []
+    task_found = None                     # the task's metrics once the run is complete
 
     def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
-        return _write_record(folder, scenario, master, outcome, error, result_file)
+        return _write_record(folder, scenario, master, outcome, error, result_file, task_found)
 
     try:
         summary = run_with_progress(master, args.progress, scenario.name, sinks)
@@ -202,6 +205,11 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
+    if task is not None and table is not None:
+        from armcosim.study.task_metrics import task_table
+
+        task_found = task.metrics()
+        table += "\n\n" + task_table(*task_found)
     # A signal after the last step stops what is left to do but not the outcome: the run is complete.
     drawing = figures is not None and table is not None and requested() is None and not unrecorded
     if drawing:
@@ -260,12 +268,29 @@ def _collect(figures) -> None:
         pass
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file) -> tuple[bool, str]:
-    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too)."""
+def _task_metrics(scenario, master, joints):
+    """The task metrics' sink of a robot on a motion (scenario.task), else None."""
+    if scenario.task is None:
+        return None
+    from armcosim.study.task_metrics import TaskMetricsAccumulator, effort_limits, measured_velocities
+
+    robot, motion = scenario.task
+    names = master.record_names
+    return TaskMetricsAccumulator(names, joints, measured_velocities(joints, names),
+                                  lambda: effort_limits(scenario, joints, master.parameters_used()),
+                                  robot, motion.tool)
+
+
+def _write_record(folder, scenario, master, outcome, error, result_file, task=None) -> tuple[bool, str]:
+    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too);
+    task: the task's metrics (study.task_metrics), for a robot on a motion."""
     from armcosim.master.run_record import record_and_say, run_record
 
     path = folder.claim("run.json")
     record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
+    if task is not None:
+        from armcosim.study.task_metrics import task_record
+        record["task"] = task_record(*task)
     record["files"] = sorted({*folder.present(), "run.json"})
     return record_and_say(path, record)
 

@@ -66,6 +66,7 @@ class Scenario:
     source: Path | None = None
     tracking: list[dict[str, str]] = field(default_factory=list)   # [tracking] joints: signals the table follows
     output_interval: float | None = None  # None: a row per communication step; else a whole number of steps
+    task: object | None = None           # a robot on a motion: (description, tasks.motion.Motion), for its metrics
 
     @property
     def output_every(self) -> int:
