@@ -20,7 +20,10 @@ def recorded_table(motion: MotionFile, robot: RobotDescription, columns: list[in
     """The table of the recorded motion; refused without a time column, with fewer than two rows, a
     sample outside the joint limits, or (given limits) a velocity above them."""
     import numpy as np
-    from scipy.interpolate import CubicSpline
+    try:
+        from scipy.interpolate import CubicSpline
+    except ImportError:
+        raise MotionError("interpolating a recorded motion needs scipy: pip install 'armcosim[tasks]'") from None
 
     if motion.times is None:
         raise MotionError(f"{motion.path}: a recorded motion needs a time column (s)")

@@ -4,9 +4,10 @@ From each waypoint to the next ruckig plans the time-optimal motion under the ve
 acceleration and jerk limits (all joints arriving together), at rest at every waypoint, or, with
 `pass_through = true`, passing the inner waypoints at a velocity (`via_velocities`) with zero
 acceleration. A `time` column asks each waypoint at that time: the segment then takes exactly that
-long (ruckig's minimum duration), refused when the limits need longer. The plan is sampled at
-KNOT_SPACING and each interval becomes the quintic matching the plan's position, velocity and
-acceleration at both ends (trajectory_fmu.table), which reproduces it to about 1e-7 rad.
+long (ruckig's minimum duration), refused when the limits need longer. ruckig's plan is a cubic in
+time between the instants where a joint's jerk changes (its profile's phase boundaries): the table's
+knots are those instants, so each interval's quintic, matching the plan's position, velocity and
+acceleration at both ends (trajectory_fmu.table), is that cubic, and the table is the plan up to rounding.
 """
 from __future__ import annotations
 
@@ -19,9 +20,9 @@ from armcosim.trajectory_fmu.table import TableReference
 from .limits import MotionLimits
 from .motion_file import MotionError, MotionFile
 
-#: Knot spacing of the table (s): the quintics between knots reproduce the jerk-limited plan to
-#: about jerk jump * spacing^3 / 1000 (below 1e-7 rad at 50 rad/s3; tests/test_tasks.py measures it).
-KNOT_SPACING = 0.01
+#: Phase boundaries closer than this (s) are one knot: a quintic over a sliver would divide by its
+#: length to the fifth power, and the motion over 1 us with a bounded jerk moves by under 1e-17 rad.
+MIN_KNOT_GAP = 1e-6
 #: How much longer than asked a segment may come out of the planner (s): its rounding, not a limit.
 DURATION_TOLERANCE = 1e-9
 
@@ -72,8 +73,10 @@ def plan_waypoints(robot: RobotDescription, positions: Sequence[Sequence[float]]
     """The table of the motion through `positions` (a row per waypoint, root to tip), from rest at the
     first; and the largest deviation of the table from the plan at the middle of its intervals (rad).
     where(row) names a waypoint's row in messages."""
-    from ruckig import InputParameter, Result, Ruckig, Trajectory
-
+    try:
+        from ruckig import InputParameter, Result, Ruckig, Trajectory
+    except ImportError:
+        raise MotionError("planning a motion through waypoints needs ruckig: pip install 'armcosim[tasks]'") from None
     n = robot.n
     if len(positions) < 2:
         raise MotionError(f"{where(0)}: a motion needs two or more waypoints (the first is the start)")
@@ -103,10 +106,10 @@ def plan_waypoints(robot: RobotDescription, positions: Sequence[Sequence[float]]
             raise MotionError(f"{where(k + 1)}: time = {times[k + 1]!r} comes too soon: the limits need "
                               f"{plan.duration:.6g} s from the waypoint before, not {asked:.6g} s")
         duration = plan.duration
-        pieces = max(1, math.ceil(duration / KNOT_SPACING - 1e-9))
-        first = 0 if k == 0 else 1                   # a segment's first knot is the last one's end
-        for m in range(first, pieces + 1):
-            local = duration * m / pieces
+        knots = phase_boundaries(plan, duration)
+        for m, local in enumerate(knots):
+            if m == 0 and k > 0:                     # a segment's first knot is the last one's end
+                continue
             p, v, a = plan.at_time(local)
             sample_times.append(start + local)
             sample_p.append(p if m else list(positions[k]))
@@ -117,6 +120,22 @@ def plan_waypoints(robot: RobotDescription, positions: Sequence[Sequence[float]]
         start += duration
     table = TableReference.from_samples(sample_times, sample_p, sample_v, sample_a)
     return table, _fit_error(table, plans)
+
+
+def phase_boundaries(plan, duration: float) -> list[float]:
+    """0, every instant in (0, duration) where a joint's jerk changes, and duration, merged closer than
+    MIN_KNOT_GAP: the plan is one cubic per joint between two of them."""
+    instants = set()
+    for profile in plan.profiles[0]:
+        elapsed = 0.0
+        for phase in (*profile.brake.t, *profile.accel.t, *profile.t):
+            elapsed += phase
+            instants.add(elapsed)
+    knots = [0.0]
+    for t in sorted(instants):
+        if MIN_KNOT_GAP <= t <= duration - MIN_KNOT_GAP and t - knots[-1] >= MIN_KNOT_GAP:
+            knots.append(t)
+    return knots + [duration]
 
 
 def _fit_error(table: TableReference, plans) -> float:
