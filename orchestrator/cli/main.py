@@ -163,6 +163,9 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
     else:
         joints, left_out = recorded(tracked_joints(scenario), names)
+        if max(scenario.step_multiples().values()) > 1:     # multi-rate: a sample is held over several rows
+            import dataclasses
+            joints = tuple(dataclasses.replace(joint, sampled_error=None) for joint in joints)
         unrecorded = [name for key, name in left_out if key in ("torque", "estimate", "disturbance")]
         try:
             metrics = MetricsAccumulator(names, band=args.band, joints=joints)

@@ -387,6 +387,8 @@ class Master:
                 else:          # Jacobi: every FMU from the outputs of t_k
                     plan = ([(_SET, i, i.inputs) for i in order] + [(_STEP, i, None) for i in order]
                             + [(_GET, i, i.outputs) for i in order])
+                multiples = scenario.step_multiples()
+                plans = MultiRatePlans(plan, multiples, h) if max(multiples.values()) > 1 else None
                 for operation, instance, channels in initial:
                     (_get if operation == _GET else _set)(instance, channels, current)
                 if logged.raised:
@@ -402,7 +404,9 @@ class Master:
                 # Every output recorded, in the exchange order (the default): a row is a plain copy.
                 recorded = (slice(0, len(exchanged)) if np.array_equal(record_positions, np.arange(len(exchanged)))
                             else record_positions)
-                fast = step_loop(plan, current, block, record_positions, logged.flag, (_GET, _SET, _STEP))
+                # Multi-rate plans run in the Python loop below (the C loop knows one step size).
+                fast = None if plans else step_loop(plan, current, block, record_positions, logged.flag,
+                                                    (_GET, _SET, _STEP))
                 k = 0
                 while fast is not None and k < steps:        # the same calls in C (master.c_step_loop)
                     end = fast.run(start, h, k, min(steps - k, rows - filled, chunk - k % chunk), filled)
@@ -424,9 +428,9 @@ class Master:
                         progress(chunk)
                 for k in range(k, steps):
                     t = start + k * h
-                    for operation, instance, channels in plan:
+                    for operation, instance, channels in (plan if plans is None else plans.at(k)):
                         if operation is _STEP:
-                            instance.adapter.do_step(t, step_size)
+                            instance.adapter.do_step(t, step_size if plans is None else plans.step[instance.name])
                         elif operation is _GET:
                             _get(instance, channels, current)
                         else:
@@ -595,6 +599,26 @@ class Master:
             if instance.unzip_dir:
                 shutil.rmtree(instance.unzip_dir, ignore_errors=True)
                 instance.unzip_dir = None
+
+
+class MultiRatePlans:
+    """The step plan of a multi-rate run at each base step k (docs/master.md): an instance whose step is
+    m base steps acts only at the steps k with k % m == 0, with every operation of the single-rate plan
+    (set its inputs, doStep(t_k, m h), read its outputs, in the same order); at the other steps it is
+    left alone and its outputs hold the values of its last step. The plan of each set of acting
+    instances is made once."""
+
+    def __init__(self, plan: list[tuple], multiples: dict[str, int], h: float) -> None:
+        self.plan, self.multiples = plan, multiples
+        self.step = {name: ctypes.c_double(m * h) for name, m in multiples.items()}
+        self._plans: dict[frozenset, list[tuple]] = {}
+
+    def at(self, k: int) -> list[tuple]:
+        acting = frozenset(name for name, m in self.multiples.items() if k % m == 0)
+        found = self._plans.get(acting)
+        if found is None:
+            found = self._plans[acting] = [operation for operation in self.plan if operation[1].name in acting]
+        return found
 
 
 def _get(instance: _Instance, channels: list[Channel], current: np.ndarray) -> None:

@@ -64,6 +64,9 @@ def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]]
                "parameters_used": parameters_used.get(name, {})}
         for name, spec in scenario.instances.items()
     }
+    for name, spec in scenario.instances.items():
+        if spec.step is not None:              # multi-rate: the instance's own communication step
+            instances[name]["step"] = spec.step
     return {
         "format": FORMAT,
         "outcome": outcome,

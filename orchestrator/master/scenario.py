@@ -3,7 +3,9 @@
     [simulation]                      start_time, stop_time, step_size, algorithm, order, record,
                                       output_interval
     [instances.NAME]                  fmu = "File.fmu" (bare name: the FMU directory), "native/File.fmu"
-                                      (the native FMUs in its native/ folder) or a path
+                                      (the native FMUs in its native/ folder) or a path; step = 0.01
+                                      (optional: its own communication step, a whole multiple of
+                                      simulation.step_size; docs/master.md, multi-rate)
     [instances.NAME.parameters]       "q0[2]" = 0.5, variant = 1, ...
     [connections]                     "controller.q[1]" = "plant.q[1]"   (input = output)
     [tracking]                        joints = [{ reference = "...", measured = "...", torque = ... }]
@@ -50,6 +52,7 @@ class InstanceSpec:
     name: str
     fmu: Path
     parameters: dict[str, ParameterValue] = field(default_factory=dict)
+    step: float | None = None            # its own communication step (multi-rate); None: simulation.step_size
 
 
 @dataclass
@@ -76,6 +79,12 @@ class Scenario:
     @property
     def step_count(self) -> int:
         return round((self.stop_time - self.start_time) / self.step_size)
+
+    def step_multiples(self) -> dict[str, int]:
+        """Per instance its communication step in base steps: 1, or its `step` / step_size (check() has
+        made sure that is a whole number dividing the run)."""
+        return {name: 1 if spec.step is None else round(spec.step / self.step_size)
+                for name, spec in self.instances.items()}
 
     def time_at(self, k: int) -> float:
         """t_k = start + k h, computed by multiplication so that no rounding accumulates."""
@@ -117,6 +126,9 @@ class Scenario:
                                 f"{', '.join(ALGORITHMS)}{did_you_mean(str(self.algorithm), ALGORITHMS)}")
         if self.output_interval is not None:
             self._check_output_interval(where)
+        for name, spec in self.instances.items():
+            if spec.step is not None:
+                self._check_instance_step(name, spec.step, where)
         if not self.instances:
             raise ScenarioError(f"{where}: no [instances.NAME] table")
         if sorted(self.order) != sorted(self.instances):
@@ -137,6 +149,20 @@ class Scenario:
             if not matching(instance, self.instances):
                 raise ScenarioError(f"{where}: record entry {ref!r} names no instance (known: "
                                     f"{', '.join(self.instances)}){did_you_mean(instance, self.instances)}")
+
+    def _check_instance_step(self, name: str, step: object, where: object) -> None:
+        """instances.NAME.step: a whole multiple of the base step that divides the run."""
+        h = self.step_size
+        if isinstance(step, bool) or not isinstance(step, (int, float)) or not math.isfinite(step) or step <= 0:
+            raise ScenarioError(f"{where}: instances.{name}.step = {shown(step)} must be a finite number > 0 s")
+        ratio = step / h
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ScenarioError(f"{where}: instances.{name}.step = {step!r} must be a whole multiple of "
+                                f"simulation.step_size = {h!r} s (it is {ratio:.9g} steps)")
+        if self.step_count % round(ratio):
+            raise ScenarioError(f"{where}: instances.{name}.step = {step!r} must divide the run of "
+                                f"{self.stop_time - self.start_time!r} s into whole steps ({self.step_count} base "
+                                f"steps, {round(ratio)} per step of {name!r}): change stop_time")
 
     def _check_output_interval(self, where: object) -> None:
         interval, h = self.output_interval, self.step_size
@@ -387,10 +413,10 @@ def scenario_from_data(data: dict, path: Path, fmu_dir: Path | str = "fmus",
     for name, table in tables.items():
         if not isinstance(table, dict) or not isinstance(table.get("fmu"), str):
             raise ScenarioError(f"{path}: instances.{name} needs fmu = \"File.fmu\"")
-        unknown = set(table) - {"fmu", "parameters"}
+        unknown = set(table) - {"fmu", "parameters", "step"}
         if unknown:
             raise ScenarioError(f"{path}: instances.{name}: unknown key(s) {', '.join(sorted(unknown))} "
-                                "(known: fmu, parameters)")
+                                "(known: fmu, parameters, step)")
         fmu = Path(table["fmu"])
         if not fmu.is_absolute():
             # "File.fmu" is in the FMU directory and "native/File.fmu" in its native/ folder (where
@@ -400,7 +426,7 @@ def scenario_from_data(data: dict, path: Path, fmu_dir: Path | str = "fmus",
             fmu = Path(fmu_dir) / fmu if in_fmu_dir else path.parent / fmu
         parameters = _table(table.get("parameters", {}), f"{path}: instances.{name}.parameters",
                             f"[instances.{name}.parameters] name = 1.0")
-        instances[name] = InstanceSpec(name, fmu, dict(parameters))
+        instances[name] = InstanceSpec(name, fmu, dict(parameters), table.get("step"))
     scenario = Scenario(
         name=path.stem,
         start_time=simulation.get("start_time", 0.0),
