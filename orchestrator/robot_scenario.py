@@ -10,6 +10,7 @@ A scenario file that says
     reference = "pick.csv"        # optional: the motion to track (docs/tasks.md; default: the sine)
     tool = "tool0"                # optional: the link of a tool-pose motion (default: the chain's last)
     limits = { acceleration = 4.0, jerk = 40.0 }   # optional: over the motion file's limits
+    sensor = { counts = 4096, noise = 1e-4, delay = 1, seed = 3 }   # optional: joint sensors (docs/tasks.md)
 
 runs the robot's three FMUs (armcosim.builder.robot_fmus) wired for its n joints: the controller
 first, then the plant and the trajectory at 1 ms for 10 s, every default in the FMUs (docs/robots.md),
@@ -27,7 +28,7 @@ from armcosim.robot_model.description import RobotDescription, RobotDescriptionE
 from armcosim.robots import SHIPPED, shipped_robot
 
 ROBOT_BASE = "robot"
-_ROBOT_KEYS = ("description", "joints", "name", "reference", "tool", "limits")
+_ROBOT_KEYS = ("description", "joints", "name", "reference", "tool", "limits", "sensor")
 
 
 def robot_scenario_data(prefix: str, n: int) -> dict:
@@ -71,6 +72,7 @@ class RobotBases:
     def __init__(self) -> None:
         self.robots: list[tuple[RobotDescription, str]] = []      # (description, FMU name prefix)
         self.motions: list[tuple[RobotDescription, str, object]] = []   # (description, prefix, tasks Motion)
+        self.sensors: list[tuple[RobotDescription, str]] = []            # robots with their sensor FMU
 
     @property
     def generated(self) -> dict[str, GeneratedBase]:
@@ -98,6 +100,11 @@ class RobotBases:
             self.motions.append((robot, prefix, motion))
         elif "tool" in table or "limits" in table:
             raise ScenarioError(f"{path}: robot.tool and robot.limits go with robot.reference = \"MOTION.csv\"")
+        if table.get("sensor") is not None:
+            from armcosim.tasks.sensor import sensor_scenario
+
+            sensor_scenario(base, prefix, robot.n, table["sensor"], path)
+            self.sensors.append((robot, prefix))
         return base, data
 
     def load(self, file: Path, joints: Sequence[str] | None, name: object, where: object) -> tuple[RobotDescription, str]:

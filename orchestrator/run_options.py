@@ -36,10 +36,11 @@ class RunOptions:
     reference: Path | None = None
     tool: str | None = None
     limits: tuple[tuple[str, float], ...] = ()
+    sensor: tuple[tuple[str, float], ...] | None = None    # --sensor KEY=VALUE,...: the robot's joint sensors
 
     def reference_table(self) -> dict:
-        """The [robot] keys of --reference, --tool and --limits (the motion file relative to the
-        working directory)."""
+        """The [robot] keys of --reference, --tool, --limits and --sensor (the motion file relative to
+        the working directory)."""
         table: dict = {}
         if self.reference is not None:
             table["reference"] = str(Path(self.reference).resolve())
@@ -47,6 +48,8 @@ class RunOptions:
             table["tool"] = self.tool
         if self.limits:
             table["limits"] = dict(self.limits)
+        if self.sensor is not None:
+            table["sensor"] = dict(self.sensor)
         return table
 
     def assignments(self) -> list[str]:
@@ -152,6 +155,20 @@ class RunOptions:
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
                 built += ensure_robot_native_built(directory, description, prefix)
             for path, rebuilt in built:
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+        for description, prefix in robots.sensors:             # [robot] sensor: its sensor FMU
+            from armcosim.builder.robot_fmus import ensure_sensor_built, sensor_file_name
+
+            python = directory / sensor_file_name(prefix)
+            if python in named or directory / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_sensor_built(directory, description, prefix)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+            if directory / NATIVE_FOLDER / python.name in named:
+                from armcosim.builder.robot_native import sensor_native_built
+
+                path, rebuilt = sensor_native_built(description, python, directory / NATIVE_FOLDER)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
         for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU

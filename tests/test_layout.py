@@ -17,7 +17,8 @@ MAY_IMPORT = {
     "study": {"master", "builder"},
     "interop": {"master", "builder"},
     "sweeps": {"master", "builder", "study"},
-    "cli": {"master", "builder", "study", "interop", "sweeps"},
+    "tasks": {"master", "builder"},
+    "cli": {"master", "builder", "study", "interop", "sweeps", "tasks"},
 }
 #: The model packages bundled into the FMUs, and which others each may import (relatively).
 MODEL_MAY_IMPORT = {
@@ -28,10 +29,12 @@ MODEL_MAY_IMPORT = {
     "plant_fmu": {"arm_model", "robot_model", "fmu_support", "parameter_table"},
     "controller_fmu": {"arm_model", "robot_model", "fmu_support", "parameter_table"},
     "trajectory_fmu": {"robot_model", "fmu_support", "parameter_table"},
+    "sensor_fmu": {"robot_model", "fmu_support", "parameter_table"},
 }
 #: Model packages the tool itself may import: it reads a robot description (load_urdf) to check it
-#: and to build that robot's FMUs, which still carry their own copy of robot_model.
-TOOL_MAY_IMPORT_MODEL = {"robot_model"}
+#: and to build that robot's FMUs, which still carry their own copy of robot_model; and it computes a
+#: motion's table (trajectory_fmu.table) that the trajectory FMU carries and evaluates with its own copy.
+TOOL_MAY_IMPORT_MODEL = {"robot_model", "trajectory_fmu"}
 MODEL_FOLDERS = {name: ROOT / name for name in MODEL_MAY_IMPORT}
 
 

@@ -102,3 +102,34 @@ def motion_recipe(robot, prefix: str, motion) -> FmuRecipe:
 def ensure_motion_built(fmu_dir: Path, robot, prefix: str, motion, force: bool = False) -> tuple[Path, bool]:
     """Build the motion's trajectory FMU into fmu_dir where missing or stale; (path, rebuilt)."""
     return ensure_recipe_built(motion_recipe(robot, prefix, motion), Path(fmu_dir), force)
+
+
+SENSOR_MODEL_TEXT = """
+<p>Built by <code>armcosim build --robot ... --sensor</code> for the robot <code>{name}</code> ({n} joints:
+{joints}): the joints' encoders between the plant (inputs <code>angle[i]</code>) and the controller
+(outputs <code>q[i]</code>, <code>dq[i]</code>). A sampled device: doStep(t, h) measures the angles of t.
+Per joint, z standard normal from a seeded splitmix64 generator by Box-Muller (docs/tasks.md in armcosim):</p>
+<pre>q_m = r floor((angle + noise z) / r + 1/2),  r = 2 pi / counts   (counts = 0: not quantised)
+dq_m = (q_m - q_m,previous) / h, low-passed with time constant velocity_filter when it is > 0
+outputs: (q_m, dq_m) of delay samples before</pre>"""
+
+
+def sensor_file_name(prefix: str) -> str:
+    return f"{prefix}Sensor.fmu"
+
+
+def sensor_recipe(robot, prefix: str) -> FmuRecipe:
+    """The joint-sensor FMU of a robot (sensor_fmu.joint_sensor_slave)."""
+    from html import escape
+
+    file_name = sensor_file_name(prefix)
+    text = SENSOR_MODEL_TEXT.format(name=escape(robot.name), n=robot.n, joints=escape(", ".join(robot.joint_names)))
+    return FmuRecipe(file_name, "sensor_fmu.joint_sensor_slave:JointSensor",
+                     ("sensor_fmu", "robot_model", "fmu_support", "parameter_table"),
+                     dict(RECIPES["SineTrajectory.fmu"].options), model=text, identifier=file_name.removesuffix(".fmu"),
+                     robot_json=json.dumps(robot.to_dict(), sort_keys=True))
+
+
+def ensure_sensor_built(fmu_dir: Path, robot, prefix: str, force: bool = False) -> tuple[Path, bool]:
+    """Build the robot's sensor FMU into fmu_dir where missing or stale; (path, rebuilt)."""
+    return ensure_recipe_built(sensor_recipe(robot, prefix), Path(fmu_dir), force)

@@ -87,6 +87,9 @@ def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
     parser.add_argument("--limits", metavar="KEY=VALUE,...",
                         help="with --reference: velocity, acceleration and jerk limits (rad/s, rad/s2, rad/s3) "
                              "over the motion file's, e.g. acceleration=4,jerk=40")
+    parser.add_argument("--sensor", metavar="KEY=VALUE,...",
+                        help="with --robot: joint sensors between plant and controller, e.g. "
+                             "counts=4096,noise=1e-4,delay=1,seed=3 (velocity_filter=SECONDS too; docs/tasks.md)")
 
 
 def joint_names(text: str) -> list[str]:
@@ -101,7 +104,7 @@ def check_robot_options(args: argparse.Namespace) -> None:
     """--joints and --name only with --robot."""
     from armcosim.master.scenario import ScenarioError
 
-    for option in ("joints", "name", "reference"):
+    for option in ("joints", "name", "reference", "sensor"):
         if getattr(args, option) is not None and args.robot is None:
             raise ScenarioError(f"--{option} goes with --robot FILE.urdf")
     for option in ("tool", "limits"):
@@ -138,7 +141,16 @@ def run_options(args: argparse.Namespace) -> RunOptions:
                       robot=getattr(args, "robot", None),
                       joints=tuple(args.joints) if getattr(args, "joints", None) else None,
                       robot_name=getattr(args, "name", None), reference=getattr(args, "reference", None),
-                      tool=getattr(args, "tool", None), limits=reference_limits(args))
+                      tool=getattr(args, "tool", None), limits=reference_limits(args), sensor=sensor_settings(args))
+
+
+def sensor_settings(args: argparse.Namespace) -> tuple[tuple[str, float], ...] | None:
+    """--sensor as (key, value) pairs (ScenarioError when malformed), None without it."""
+    if getattr(args, "sensor", None) is None:
+        return None
+    from armcosim.tasks.sensor import parse_sensor
+
+    return tuple(parse_sensor(args.sensor).items())
 
 
 def reference_limits(args: argparse.Namespace) -> tuple[tuple[str, float], ...]:
