@@ -264,3 +264,30 @@ def test_the_shipped_pick_and_place_runs_to_the_motions_end_with_task_metrics(tm
     # Controller 1 tracks the jerk-limited motion to well under a milliradian.
     assert all(0 < j["largest_error"] < 1e-3 and 0 < j["rmse"] <= j["largest_error"] for j in joints)
     assert all(j["energy"] > 0 and j["torque_variation"] > 0 and j["time_at_limit"] == 0.0 for j in joints)
+
+
+def test_task_metrics_by_hand_and_in_any_blocks():
+    from armcosim.study.metrics import TrackedJoint
+    from armcosim.study.task_metrics import TaskMetricsAccumulator
+
+    names = ["r", "m", "tau", "dq"]
+    time = np.arange(6) * 0.5
+    rows = np.array([[0.0, 0.0, 1.0, 2.0], [1.0, 0.5, -3.0, 1.0], [1.0, 1.5, 4.0, -1.0],
+                     [0.0, 0.0, 4.0, 0.5], [2.0, 1.0, 0.0, 3.0], [0.0, 0.0, -5.0, 0.0]])
+    joint = (TrackedJoint("r", "m", "tau"),)
+
+    def metrics(blocks):
+        sink = TaskMetricsAccumulator(names, joint, ["dq"], lambda: [4.0])
+        for block in blocks:
+            sink.write(time[block], rows[block])
+        return sink.metrics()
+
+    found, tool = metrics([slice(0, 6)])
+    (m,) = found
+    assert tool is None
+    assert m.largest_error == 1.0                                   # rows 4: 2 - 1
+    assert m.rmse == pytest.approx(math.sqrt((0.25 + 0.25 + 1.0) / 6))
+    assert m.time_at_limit == 1.0                                   # rows 2 and 3 (|tau| = 4) held 0.5 s each
+    assert m.torque_variation == pytest.approx((4 + 7 + 0 + 4 + 5) / 2.5)   # sum |d tau| over 2.5 s
+    assert m.energy == pytest.approx(0.5 * (2 + 3 + 4 + 2 + 0))      # |tau dq| of rows 0-4, each held 0.5 s
+    assert metrics([slice(0, 2), slice(2, 3), slice(3, 6)]) == (found, None)    # the blocks do not matter

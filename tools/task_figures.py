@@ -2,7 +2,8 @@
 
 Each figure shows what a feature of docs/tasks.md changes: the Panda's pick-and-place (its reference
 through the waypoints and the tracking error), the UR5e's tool circle (the tool's path and its
-position error), and a multi-rate run (the paper's controller at 1, 2 and 5 ms on a 1 ms plant).
+position error), a multi-rate run (the paper's controller at 1, 2 and 5 ms on a 1 ms plant), and
+the UR5e's controller on joint sensors of four settings.
 Written into docs/tasks/ as PNG.
 """
 from __future__ import annotations
@@ -100,6 +101,28 @@ def multi_rate() -> Path:
     return save(figure, "multi_rate.png")
 
 
+def sensors() -> Path:
+    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    for label, settings in (("exact q, dq (no sensor)", None),
+                            ("counts=1048576, velocity_filter=2 ms", (("counts", 2 ** 20), ("velocity_filter", 0.002))),
+                            ("counts=65536, noise=1e-5", (("counts", 65536), ("noise", 1e-5), ("seed", 3))),
+                            ("counts=4096", (("counts", 4096), ("seed", 3)))):
+        scenario = RunOptions(robot="ur5e", sensor=settings, stop=2.0, fmu_dir=FMU_DIR).prepare()
+        result = Master(scenario).run()
+        left.semilogy(result.time, np.abs(result.column("trajectory.q_ref[2]") - result.column("plant.q[2]")),
+                      label=label, lw=0.8)
+        zoom = (result.time >= 1.0) & (result.time <= 1.05)
+        right.plot(result.time[zoom], result.column("controller.tau[2]")[zoom], label=label, lw=0.8)
+    left.set_xlabel("t (s)")
+    left.set_ylabel("|e_2| = |q_ref,2 - q_2| (rad, the true angle)")
+    left.set_title("UR5e's default sine, the controller on its sensors")
+    left.legend(fontsize=7)
+    right.set_xlabel("t (s)")
+    right.set_ylabel("tau_2 (N.m)")
+    right.set_title("the shoulder's torque")
+    return save(figure, "sensors.png")
+
+
 def save(figure, name: str) -> Path:
     OUT.mkdir(parents=True, exist_ok=True)
     figure.tight_layout()
@@ -110,5 +133,5 @@ def save(figure, name: str) -> Path:
 
 if __name__ == "__main__":
     FMU_DIR = Path(sys.argv[1]) if len(sys.argv) > 1 else None
-    for make in (pick_and_place, tool_circle, multi_rate):
+    for make in (pick_and_place, tool_circle, multi_rate, sensors):
         print(make())
