@@ -137,6 +137,14 @@ def test_a_recorded_motion_is_its_cubic_spline(tmp_path, panda):
     assert motion.table.evaluate(0.0)[0] == tuple(q[0])
 
 
+def test_a_recording_faster_than_the_velocity_limits_is_refused_with_its_line(tmp_path, panda):
+    rows = "\n".join(f"{0.01 * k:.2f},{0.05 * k:.2f},0,0,-1.5,0,1.8,0.8" for k in range(6))   # 5 rad/s on joint 1
+    text = f"# motion = \"recorded\"\ntime,q1,q2,q3,q4,q5,q6,q7\n{rows}\n"
+    with pytest.raises(MotionError, match=r"r\.csv, line 3: the recording moves panda_joint1 at 5 rad/s, over its "
+                                          r"velocity limit 2\.175"):
+        load_motion(write(tmp_path / "r.csv", text), panda, PANDA)
+
+
 def test_forward_kinematics_and_jacobian_agree_with_pinocchio(panda, ur5e):
     import pinocchio
 

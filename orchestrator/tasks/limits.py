@@ -36,13 +36,15 @@ def parse_limits(text: str) -> dict[str, float]:
     return limits
 
 
-def _per_joint(value: object, key: str, where: str, n: int) -> tuple[float, ...]:
+def per_joint(value: object, key: str, where: str, n: int) -> tuple[float, ...]:
+    """A limit as n numbers > 0 (one number: the same for every joint); a velocity may be inf."""
     values = value if isinstance(value, list) else [value] * n
     if len(values) != n:
         raise MotionError(f"{where}: {key} has {len(values)} values for {n} joints (give one, or one per joint)")
     out = []
     for v in values:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or not v > 0 or \
+                (math.isinf(v) and key != "velocity"):
             raise MotionError(f"{where}: {key} = {v!r} must be a finite number > 0")
         out.append(float(v))
     return tuple(out)
@@ -59,7 +61,7 @@ def motion_limits(robot: RobotDescription, file_options: dict, given: dict, wher
                 continue
             raise MotionError(f"{where}: no {key} limit: state it in the file (# {key} = ...) or on the command "
                               f"line (--limits {key}=...), in rad/s{2 if key == 'acceleration' else 3}")
-        values[key] = _per_joint(value, key, source, robot.n)
+        values[key] = per_joint(value, key, source, robot.n)
     velocity = tuple(min(pair) for pair in zip(robot.velocity, values.get("velocity", robot.velocity)))
     for i, v in enumerate(velocity):
         if not (math.isfinite(v) and v > 0):

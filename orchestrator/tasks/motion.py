@@ -1,6 +1,7 @@
 """A motion file read into the table a trajectory FMU carries: one reader per kind of motion."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -8,7 +9,7 @@ from armcosim.robot_model.description import RobotDescription, RobotDescriptionE
 from armcosim.robot_model.kinematics import ToolFrame, tool_frame
 from armcosim.trajectory_fmu.table import TableReference
 
-from .limits import motion_limits
+from .limits import per_joint, motion_limits
 from .motion_file import MotionError, read_motion_file
 
 
@@ -48,7 +49,10 @@ def load_motion(path: Path, robot: RobotDescription, urdf: Path, tool: str | Non
         from .recorded import recorded_table
 
         columns = joint_columns(motion, robot)
-        return Motion(Path(path).stem, motion.kind, recorded_table(motion, robot, columns, None), 0.0, None, Path(path))
+        velocity = tuple(min(pair) for pair in zip(robot.velocity, per_joint(
+            limits.get("velocity", options.get("velocity", math.inf)), "velocity", str(path), robot.n)))
+        return Motion(Path(path).stem, motion.kind, recorded_table(motion, robot, columns, velocity), 0.0, None,
+                      Path(path))
     plan_limits = motion_limits(robot, options, limits, str(path))
     frame = None
     if motion.kind == "poses":

@@ -6,7 +6,6 @@ from __future__ import annotations
 from armcosim.robot_model.description import RobotDescription
 from armcosim.trajectory_fmu.table import TableReference
 
-from .limits import MotionLimits
 from .motion_file import MotionError, MotionFile
 from .waypoints import check_in_limits
 
@@ -16,9 +15,10 @@ VELOCITY_MARGIN = 1e-9
 
 
 def recorded_table(motion: MotionFile, robot: RobotDescription, columns: list[int],
-                   limits: MotionLimits | None) -> TableReference:
+                   velocity_limits: tuple[float, ...]) -> TableReference:
     """The table of the recorded motion; refused without a time column, with fewer than two rows, a
-    sample outside the joint limits, or (given limits) a velocity above them."""
+    sample outside the joint limits, or a spline velocity at a sample above the joint's velocity limit
+    (the description's, or lower ones given)."""
     import numpy as np
     try:
         from scipy.interpolate import CubicSpline
@@ -35,10 +35,9 @@ def recorded_table(motion: MotionFile, robot: RobotDescription, columns: list[in
     check_in_limits(robot, positions, motion.where)
     spline = CubicSpline(np.asarray(motion.times), np.asarray(positions), axis=0)
     velocity, acceleration = spline(motion.times, 1), spline(motion.times, 2)
-    if limits is not None:
-        for k, row in enumerate(velocity):
-            for i, v in enumerate(row):
-                if abs(v) > limits.velocity[i] * (1.0 + VELOCITY_MARGIN):
-                    raise MotionError(f"{motion.where(k)}: the recording moves {robot.joint_names[i]} at {v:.6g} "
-                                      f"rad/s, over its velocity limit {limits.velocity[i]:g}")
+    for k, row in enumerate(velocity):
+        for i, v in enumerate(row):
+            if abs(v) > velocity_limits[i] * (1.0 + VELOCITY_MARGIN):
+                raise MotionError(f"{motion.where(k)}: the recording moves {robot.joint_names[i]} at {v:.6g} "
+                                  f"rad/s, over its velocity limit {velocity_limits[i]:g}")
     return TableReference.from_samples(list(motion.times), positions, velocity.tolist(), acceleration.tolist())
