@@ -182,7 +182,9 @@ class RunOptions:
             if directory / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import motion_native_built
 
-                print(f"built {motion_native_built(motion, python, directory / NATIVE_FOLDER)}", file=sys.stderr)
+                path, rebuilt = motion_native_built(motion, python, directory / NATIVE_FOLDER)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
 
 
 def _toml_string(text: str) -> str:

@@ -236,7 +236,7 @@ def test_the_python_and_native_trajectory_fmus_give_the_table_bit_for_bit(tmp_pa
         pytest.skip(str(missing))
     motion = load_motion(TASKS / "panda-pick-and-place.csv", panda, PANDA)
     python, _ = ensure_motion_built(tmp_path, panda, "Panda", motion)
-    native = motion_native_built(motion, python, tmp_path / "native")
+    native, _ = motion_native_built(motion, python, tmp_path / "native")
     names = [f"{kind}[{i}]" for kind in ("q_ref", "dq_ref", "ddq_ref") for i in range(1, 8)]
     h, steps = 0.001, int(motion.end_time / 0.001) + 200            # past the end: held at rest
     with SingleFmu(python) as py, SingleFmu(native) as c:

@@ -226,7 +226,7 @@ def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = F
 
 
 # ----- a motion's native trajectory FMU (armcosim build --robot FILE --reference MOTION --native) -----------
-TABLE_SOURCES = ("table.c", "table.h", "model.c", "model.h")
+TABLE_SOURCES = ("table.c", "table.h", "sine_trajectory/model.c", "model.h")
 
 
 def table_headers(table) -> tuple[tuple[str, str], ...]:
@@ -255,10 +255,15 @@ def motion_native_recipe(motion, file_name: str) -> NativeRecipe:
     return NativeRecipe(file_name, "table_trajectory", TABLE_SOURCES, common=(), generated=table_headers(motion.table))
 
 
-def motion_native_built(motion, python_fmu: Path, out_dir: Path) -> Path:
-    """The motion's native trajectory FMU in out_dir from its pythonfmu FMU, built anew (the table
-    decides it, and building it takes a second)."""
-    return build_native_fmu(motion_native_recipe(motion, Path(python_fmu).name), Path(python_fmu), Path(out_dir))
+def motion_native_built(motion, python_fmu: Path, out_dir: Path, force: bool = False) -> tuple[Path, bool]:
+    """The motion's native trajectory FMU in out_dir from its pythonfmu FMU, built where missing or
+    older than it (the pythonfmu FMU is rebuilt whenever the table changes) or its sources."""
+    recipe = motion_native_recipe(motion, Path(python_fmu).name)
+    target = Path(out_dir) / recipe.file_name
+    rebuilt = force or native_is_stale(target, recipe, Path(python_fmu))
+    if rebuilt:
+        build_native_fmu(recipe, Path(python_fmu), Path(out_dir))
+    return target, rebuilt
 
 
 # ----- a robot's native joint-sensor FMU (armcosim build --robot FILE --sensor --native) --------------------

@@ -80,7 +80,7 @@ def build_robot(args: argparse.Namespace) -> int:
         print(path)
         if args.native:
             from armcosim.builder.robot_native import motion_native_built
-            print(motion_native_built(motion, path, fmu_dir(args) / "native"))
+            print(motion_native_built(motion, path, fmu_dir(args) / "native", force=True)[0])
     return 0
 
 

@@ -1,4 +1,6 @@
-/* SineTrajectory model functions for the FMI glue (see armcosim_model.h). */
+/* Trajectory model functions for the FMI glue (see armcosim_model.h): SineTrajectory's, a robot's
+ * sine trajectory's and a motion's table trajectory's, each model.h naming its reference through
+ * TRAJECTORY_ADOPT_PARAMETERS and TRAJECTORY_EVALUATE (trajectory_model.h, table_trajectory/model.h). */
 #include <string.h>
 
 #include "armcosim_model.h"
@@ -14,7 +16,7 @@ int model_reset(struct ModelData *m, const ModelHost *host) {
     ARMCOSIM_PARAMETERS(X)
 #undef X
 #undef CASE_REAL
-    m->reference = m->parameters;
+    TRAJECTORY_ADOPT_PARAMETERS(m);
     return 0;
 }
 
@@ -31,7 +33,7 @@ int model_initialize(struct ModelData *m, const ModelHost *host, char *problems,
     (void)host;
     (void)problems;
     (void)size;
-    m->reference = m->parameters;
+    TRAJECTORY_ADOPT_PARAMETERS(m);
     m->time = m->start_time;
     m->evaluated = 0;
     return 0;
@@ -45,7 +47,7 @@ void model_prepare_outputs(struct ModelData *m, int initialized, int failed) {
     (void)initialized;
     (void)failed;
     if (!m->evaluated || m->evaluated_time != m->time) {
-        sine_evaluate(&m->reference, m->time, m->out);
+        TRAJECTORY_EVALUATE(m, m->out);
         m->evaluated = 1;
         m->evaluated_time = m->time;
     }

@@ -14,4 +14,9 @@ struct ModelData {
     double out[3 * SINE_JOINTS];      /* q_ref, dq_ref, ddq_ref */
 };
 
+/* What model.c does with the reference: the parameters become the reference in use (at reset and
+ * initialisation), and the reference at the model's time is written to out. */
+#define TRAJECTORY_ADOPT_PARAMETERS(m) ((m)->reference = (m)->parameters)
+#define TRAJECTORY_EVALUATE(m, out) sine_evaluate(&(m)->reference, (m)->time, (out))
+
 #endif
