@@ -13,6 +13,7 @@ import json
 from ..fmu_support.parameter_spec import ParameterSpec, check_values
 
 from ..robot_model.description import RobotDescription
+from .reference import JointReference
 from .sine_trajectory_slave import SineTrajectory
 from .table import TableReference
 
@@ -30,7 +31,7 @@ class TableTrajectory(SineTrajectory):
 
     def declare(self) -> None:
         robot = RobotDescription.from_dict(json.loads(self.robot_json))
-        self.reference = TableReference.from_json(self.reference_json)
+        self.reference: JointReference = TableReference.from_json(self.reference_json)
         self.n, self.specs, self.delay = robot.n, TABLE_PARAMETERS, 0.0
 
     def initialize(self) -> list[str]:
