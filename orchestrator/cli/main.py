@@ -67,12 +67,23 @@ def build_robot(args: argparse.Namespace) -> int:
             motion = load_motion(args.reference, robot, file, args.tool, dict(reference_limits(args)))
         except MotionError as error:
             raise ScenarioError(str(error)) from None
+    from armcosim.cli.options import sensor_settings
+
+    sensor_settings(args)                  # --sensor checked before anything is written
     built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True)]
     for path in built:
         print(path)
     if args.native:
         for path, _ in robot_native_built(robot, built, fmu_dir(args) / "native", force=True):
             print(path)
+    if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
+        from armcosim.builder.robot_fmus import ensure_sensor_built
+
+        path, _ = ensure_sensor_built(fmu_dir(args), robot, prefix, force=True)
+        print(path)
+        if args.native:
+            from armcosim.builder.robot_native import sensor_native_built
+            print(sensor_native_built(robot, path, fmu_dir(args) / "native", force=True)[0])
     if motion is not None:
         from armcosim.builder.robot_fmus import ensure_motion_built
 
