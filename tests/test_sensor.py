@@ -8,7 +8,8 @@ import random
 import numpy as np
 import pytest
 
-from helpers import SingleFmu
+from helpers import ROOT, SingleFmu
+from test_native_state_and_hosts import c_host  # noqa: F401 - the fixture compiling native/tests/c_host.c
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
 from armcosim.robot_model.description import load_urdf
@@ -133,3 +134,40 @@ def test_bad_sensor_settings_exit_2_before_anything_runs(tmp_path, capsys, given
                  "--figures", "none"]) == 2
     assert expected in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_native_sensor_and_table_fmus_leak_nothing_under_valgrind(sensor_fmus, c_host, tmp_path):
+    """200 instantiate / initialise / step / save and restore state / free cycles of each new native
+    FMU under valgrind (native/tests/c_host.c, as the paper FMUs' memory check)."""
+    import shutil
+    import subprocess
+
+    from test_native_state_and_hosts import _library
+    from armcosim.builder.robot_fmus import ensure_motion_built
+    from armcosim.builder.robot_native import motion_native_built
+    from armcosim.tasks.motion import load_motion
+
+    valgrind = shutil.which("valgrind")
+    assert valgrind is not None, "valgrind is needed for the memory check (apt-get install valgrind)"
+    robot, _, native = sensor_fmus
+    motion = load_motion(ROOT / "scenarios" / "tasks" / "ur5e-tool-circle.csv", robot, shipped_robot("ur5e"))
+    python_table, _ = ensure_motion_built(tmp_path, robot, "Ur5e", motion)
+    native_table, _ = motion_native_built(motion, python_table, tmp_path / "native")
+    for fmu in (native, native_table):
+        library, guid = _library(fmu.parent, fmu.name, tmp_path / fmu.stem)
+        completed = subprocess.run([valgrind, "--leak-check=full", "--show-leak-kinds=all",
+                                    "--errors-for-leak-kinds=all", "--error-exitcode=9", str(c_host), str(library),
+                                    "cycles", "200", guid], capture_output=True, text=True, timeout=600)
+        assert completed.returncode == 0, completed.stderr[-3000:]
+        assert "All heap blocks were freed -- no leaks are possible" in completed.stderr
+        assert "ERROR SUMMARY: 0 errors" in completed.stderr
+
+
+def test_a_scenario_sensor_section_is_checked_before_anything_runs(tmp_path, capsys):
+    file = tmp_path / "s.toml"
+    file.write_text('base = "robot"\n[robot]\ndescription = "ur5e"\nsensor = { counts = 4096, filter = 0.01 }\n')
+    assert main(["run", str(file), "--fmu-dir", str(tmp_path / "fmus"), "--figures", "none",
+                 "--out", str(tmp_path / "out")]) == 2
+    assert "robot.sensor.filter: unknown key (known: counts, noise, delay, seed, velocity_filter)" in \
+        capsys.readouterr().err
+    assert not (tmp_path / "fmus").exists() and not (tmp_path / "out").exists()
