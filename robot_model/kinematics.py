@@ -95,7 +95,7 @@ class IkSolution:
 
 def solve_ik(robot: RobotDescription, tool: ToolFrame, position: Sequence[float], rotation: np.ndarray,
              start: Sequence[float], tolerance: float = 1e-9, damping: float = 0.02,
-             iterations: int = 1000) -> IkSolution:
+             iterations: int = 300) -> IkSolution:
     """Joint positions inside the limits that put the tool at (position, rotation), by damped least
     squares from `start` (dq = J^T (J J^T + damping^2 I)^-1 error, clamped into the limits each
     iteration); converged when both errors are below `tolerance` (m, rad)."""

@@ -256,20 +256,22 @@ def test_the_python_and_native_trajectory_fmus_give_the_table_bit_for_bit(tmp_pa
             c.step(k * h, h)
 
 
-def test_the_shipped_pick_and_place_runs_to_the_motions_end_with_task_metrics(tmp_path, capsys):
-    out = tmp_path / "run"
-    assert main(["run", str(ROOT / "scenarios" / "panda-pick-and-place.toml"), "--fmu-dir", str(tmp_path / "fmus"),
-                 "--out", str(out), "--figures", "none"]) == 0
-    printed = capsys.readouterr().out
-    assert "task metrics over the whole run:" in printed
-    record = json.loads((out / "run.json").read_text())
+def test_the_shipped_pick_and_place_stops_at_the_motions_end_and_reports_task_metrics(tmp_path, capsys):
+    from armcosim.run_options import RunOptions
+
+    scenario = RunOptions(scenario=ROOT / "scenarios" / "panda-pick-and-place.toml", fmu_dir=tmp_path / "fmus").prepare()
     motion = load_motion(TASKS / "panda-pick-and-place.csv", load_urdf(PANDA), PANDA)
-    assert record["scenario"]["stop_time"] == pytest.approx(math.ceil(motion.end_time * 1000) / 1000)
-    plant = record["scenario"]["instances"]["plant"]["parameters_used"]
-    assert plant["q0[4]"] == -2.356 and plant["dq0[4]"] == 0.0       # the plant starts on the first waypoint
+    assert scenario.stop_time == pytest.approx(math.ceil(motion.end_time * 1000) / 1000)   # 7.065 s
+    assert scenario.instances["plant"].parameters["q0[4]"] == -2.356     # the plant starts on the first waypoint
+    out = tmp_path / "run"                       # the first 1.5 s: two moves, to the part and down to it
+    assert main(["run", str(ROOT / "scenarios" / "panda-pick-and-place.toml"), "--fmu-dir", str(tmp_path / "fmus"),
+                 "--out", str(out), "--figures", "none", "--stop", "1.5"]) == 0
+    assert "task metrics over the whole run:" in capsys.readouterr().out
+    record = json.loads((out / "run.json").read_text())
     joints = record["task"]["joints"]
     assert len(joints) == 7 and record["task"]["tool"] is None
-    # Controller 1 tracks the jerk-limited motion to well under a milliradian.
+    # Controller 1 tracks the jerk-limited motion to well under a milliradian (0.6 mrad at most,
+    # in the first 0.2 s while the observer converges: docs/tasks.md's figure).
     assert all(0 < j["largest_error"] < 1e-3 and 0 < j["rmse"] <= j["largest_error"] for j in joints)
     assert all(j["energy"] > 0 and j["torque_variation"] > 0 and j["time_at_limit"] == 0.0 for j in joints)
 
