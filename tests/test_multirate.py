@@ -71,3 +71,12 @@ def test_a_step_that_is_no_multiple_or_does_not_divide_the_run_is_refused(paper_
                  "--out", str(tmp_path / "out")]) == 2
     assert "instances.controller.step = -0.01 must be a finite number > 0 s" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_multi_rate_scenario_is_not_exported_as_a_single_rate_ssp(paper_scenario, tmp_path):
+    from armcosim.interop.ssp import export_ssp
+
+    scenario = paper(paper_scenario, controller=4 * H)
+    with pytest.raises(ScenarioError, match=r"instance\(s\) controller have a step of their own"):
+        export_ssp(scenario, {}, tmp_path / "x.ssp")
+    assert not (tmp_path / "x.ssp").exists()

@@ -186,6 +186,10 @@ def ssd_text(scenario: Scenario, descriptions: dict[str, object]) -> bytes:
 def export_ssp(scenario: Scenario, descriptions: dict[str, object], path: Path | str) -> Path:
     """Write the SSP package of a checked scenario: SystemStructure.ssd and resources/*.fmu."""
     path = Path(path)
+    own = sorted(name for name, spec in scenario.instances.items() if spec.step is not None)
+    if own:                         # SSP 1.0 has one step for all: the package would run them single-rate
+        raise ScenarioError(f"instance(s) {', '.join(own)} have a step of their own (multi-rate), which an SSP 1.0 "
+                            "package cannot carry: export the scenario without [instances.NAME] step")
     if path.exists() and not _written_by_armcosim(path):
         raise ScenarioError(f"{path} exists and is not an SSP package armcosim wrote: it is left alone "
                             "(give another file with -o, or remove it yourself)")
