@@ -62,7 +62,9 @@ class RunOptions:
         if self.algorithm:
             assignments.append(f'simulation.algorithm="{self.algorithm}"')
         if self.record:
-            assignments.append("simulation.record=[" + ", ".join(_toml_string(p) for p in self.record) + "]")
+            from armcosim.builder.generated_text import toml_string
+
+            assignments.append("simulation.record=[" + ", ".join(toml_string(p) for p in self.record) + "]")
         return assignments
 
     def fmu_directory(self) -> Path:
@@ -86,9 +88,13 @@ class RunOptions:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
                                     f"SCENARIO ({self.scenario!r}); a scenario file of your own says "
                                     "base = \"robot\" instead")
-            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name,
-                                                         self.reference_table()),
-                                          Path.cwd() / f"{Path(self.robot).stem}.toml", directory, robots.generated)
+            named = Path.cwd() / f"{Path(self.robot).stem}.toml"      # names the run; no such file exists
+            try:
+                scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name,
+                                                             self.reference_table()),
+                                              named, directory, robots.generated)
+            except ScenarioError as error:    # a message names the option, never the file that is not there
+                raise ScenarioError(str(error).replace(f"{named}: ", f"--robot {self.robot}: ")) from None
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
 
@@ -150,10 +156,10 @@ class RunOptions:
         for description, prefix in robots.robots:
             built = []
             if any(directory / name in named for name in robot_file_names(prefix)):
-                built += ensure_robot_built(directory, description, prefix)
+                built += ensure_robot_built(directory, description, prefix, hold=True)   # until the run ends
             if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(directory, description, prefix)
+                built += ensure_robot_native_built(directory, description, prefix, hold=True)
             for path, rebuilt in built:
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
@@ -162,13 +168,13 @@ class RunOptions:
 
             python = directory / sensor_file_name(prefix)
             if python in named or directory / NATIVE_FOLDER / python.name in named:
-                path, rebuilt = ensure_sensor_built(directory, description, prefix)
+                path, rebuilt = ensure_sensor_built(directory, description, prefix, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
             if directory / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import sensor_native_built
 
-                path, rebuilt = sensor_native_built(description, python, directory / NATIVE_FOLDER)
+                path, rebuilt = sensor_native_built(description, python, directory / NATIVE_FOLDER, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
         for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
@@ -176,19 +182,15 @@ class RunOptions:
 
             python = directory / motion_file_name(prefix, motion.name)
             if python in named or directory / NATIVE_FOLDER / python.name in named:
-                path, rebuilt = ensure_motion_built(directory, description, prefix, motion)
+                path, rebuilt = ensure_motion_built(directory, description, prefix, motion, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
             if directory / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import motion_native_built
 
-                path, rebuilt = motion_native_built(motion, python, directory / NATIVE_FOLDER)
+                path, rebuilt = motion_native_built(motion, python, directory / NATIVE_FOLDER, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
-
-
-def _toml_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def check_band(band: float) -> float:
