@@ -202,6 +202,7 @@ def test_the_shipped_tool_circle_puts_the_tool_on_every_pose(ur5e):
     ("a limit of zero", WAYPOINTS.replace("jerk = 30.0", "jerk = 0"), r"jerk = 0 must be a finite number > 0"),
     ("no acceleration limit", WAYPOINTS.replace("# acceleration = 3.0\n", ""), r"w\.csv: no acceleration limit"),
     ("an unknown option", "# accel = 3\n" + WAYPOINTS, r"w\.csv, line 1: unknown option 'accel'"),
+    ("a tool for waypoints", "# tool = \"panda_link8\"\n" + WAYPOINTS, r"w\.csv: a tool link .* goes with tool poses"),
 ])
 def test_bad_motion_files_exit_2_naming_the_row_or_key_before_anything_runs(tmp_path, capsys, case, text, expected):
     out = tmp_path / "out"

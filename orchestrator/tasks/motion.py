@@ -45,6 +45,12 @@ def load_motion(path: Path, robot: RobotDescription, urdf: Path, tool: str | Non
     pass_through = options.get("pass_through", False)
     if not isinstance(pass_through, bool):
         raise MotionError(f"{path}: pass_through = {pass_through!r} must be true or false")
+    if motion.kind != "poses" and (tool is not None or "tool" in options):
+        raise MotionError(f"{path}: a tool link (--tool, # tool = ...) goes with tool poses, not with "
+                          f"{motion.kind} (the columns x, y, z, roll, pitch, yaw make tool poses)")
+    if motion.kind == "recorded" and "pass_through" in options:
+        raise MotionError(f"{path}: pass_through goes with waypoints and tool poses: a recorded motion is "
+                          "followed as recorded")
     if motion.kind == "recorded":
         from .recorded import recorded_table
 
