@@ -55,10 +55,12 @@ def is_scenario_word(word: str) -> bool:
 
 def scenario_summary(path: Path) -> tuple[str, str]:
     """(kind, its leading comment as one paragraph) of a shipped file: kind is 'sweep' for a [sweep] file,
-    else 'scenario'. The whole comment, not a cut: the paper scenarios share their first sentences."""
+    'tune' for a space file of `armcosim tune` ([gains]), else 'scenario'. The whole comment, not a cut: the
+    paper scenarios share their first sentences."""
     text = path.read_text()
     try:
-        kind = "sweep" if "sweep" in tomllib.loads(text) else "scenario"
+        data = tomllib.loads(text)
+        kind = "sweep" if "sweep" in data else "tune" if "gains" in data else "scenario"
     except tomllib.TOMLDecodeError:
         kind = "invalid TOML"
     lines = text.splitlines()

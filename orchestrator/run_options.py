@@ -78,8 +78,10 @@ class RunOptions:
         scenario = scenario.with_overrides(self.assignments())
         if self.native:
             from armcosim.builder.native_twin import native_twin
+            from armcosim.builder.robot_fmus import robot_file_names
 
-            scenario = native_twin(scenario, directory)
+            scenario = native_twin(scenario, directory, {name for _, prefix in robots.robots
+                                                         for name in robot_file_names(prefix)})
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)

@@ -8,23 +8,27 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import Iterable
 
 from armcosim.master.scenario import NATIVE_FOLDER, Scenario, ScenarioError
 
 
-def native_twin(scenario: Scenario, fmu_dir: Path) -> Scenario:
+def native_twin(scenario: Scenario, fmu_dir: Path, robot_fmus: Iterable[str] = ()) -> Scenario:
     """The scenario with every instance of an armcosim FMU of fmu_dir on its twin in fmu_dir/native/
-    (instances already there stay). An instance of any other FMU has no twin: ScenarioError."""
-    from armcosim.builder.native import RECIPES
+    (instances already there stay); robot_fmus: the file names of the robot FMUs the scenario's
+    bases generate, whose C twins builder.robot_native builds. An instance of any other FMU has no
+    twin: ScenarioError."""
+    from armcosim.builder.native import RECIPES as PAPER_RECIPES
 
+    twins = {*PAPER_RECIPES, *robot_fmus}
     native_dir = Path(fmu_dir) / NATIVE_FOLDER
     instances = {}
     for name, spec in scenario.instances.items():
-        if spec.fmu.parent == native_dir and spec.fmu.name in RECIPES:
+        if spec.fmu.parent == native_dir and spec.fmu.name in twins:
             instances[name] = spec
-        elif spec.fmu.parent == Path(fmu_dir) and spec.fmu.name in RECIPES:
+        elif spec.fmu.parent == Path(fmu_dir) and spec.fmu.name in twins:
             instances[name] = dataclasses.replace(spec, fmu=native_dir / spec.fmu.name)
         else:
             raise ScenarioError(f"--native: instance {name!r} runs {spec.fmu}, which has no native twin (native "
-                                f"FMUs: {', '.join(sorted(RECIPES))} of the FMU directory {fmu_dir})")
+                                f"FMUs: {', '.join(sorted(twins))} of the FMU directory {fmu_dir})")
     return dataclasses.replace(scenario, instances=instances)

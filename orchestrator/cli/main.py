@@ -21,6 +21,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "armcosim.cli.interop",
     "armcosim.cli.reproduce",
     "armcosim.cli.sweep",
+    "armcosim.cli.tune",
 )
 
 

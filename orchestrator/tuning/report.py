@@ -1,0 +1,231 @@
+"""The tune's files: tuned.toml (the scenario with the best gains), trials.csv, the figures, and report.md
+with the default and the tuned gains compared on held-out draws.
+
+The comparison gives, for each set of gains on the same K' held-out draws, percentiles of the draws'
+cost and of the largest joint's RMSE after the transient, and the probability that that RMSE exceeds
+the objective's error_bound (a failed draw counts as exceeding) with its 95 % Clopper-Pearson
+interval (scipy.stats.binomtest, "exact"): an interval that never has less than 95 % coverage, and
+whose upper end for 0 of n is 1 - 0.025^(1/n), the interval to quote for a small K'.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from armcosim.sweeps.spec import toml_literal
+from armcosim.tuning.evaluation import Evaluation
+from armcosim.tuning.objective import NO_LIMIT
+from armcosim.tuning.problem import TuneProblem
+from armcosim.tuning.space import CONTROLLER
+
+PERCENTILES = (50, 90, 95, 100)
+CONFIDENCE = 0.95
+FIGURES = ("objective_per_trial.png", "gains_vs_objective.png")
+FILES = ("tuned.toml", "trials.csv", *FIGURES, "report.md")
+
+
+@dataclass(frozen=True)
+class HeldOut:
+    """One set of gains on the held-out draws."""
+
+    draws: int
+    costs: tuple[float, ...]                  # the draws that ran
+    worst_rmse: tuple[float, ...]
+    peak_share: tuple[float, ...]             # per draw: the largest peak |tau| / effort over the joints
+    exceeding: int                            # draws with the largest RMSE > error_bound, or failed
+    low: float
+    high: float
+    failed: int
+
+    @property
+    def probability(self) -> float:
+        return self.exceeding / self.draws
+
+    def percentiles(self, values: tuple[float, ...]) -> list[float]:
+        if not values:
+            return [math.nan] * len(PERCENTILES)
+        return [float(v) for v in np.percentile(np.array(values), PERCENTILES, method="inverted_cdf")]
+
+
+def clopper_pearson(exceeding: int, draws: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """The exact (Clopper-Pearson) interval of a binomial proportion."""
+    from scipy.stats import binomtest
+
+    interval = binomtest(exceeding, draws).proportion_ci(confidence_level=confidence, method="exact")
+    return float(interval.low), float(interval.high)
+
+
+def held_out(evaluation: Evaluation, draws: int, problem: TuneProblem) -> HeldOut:
+    bound = problem.space.objective.error_bound
+    scores = evaluation.scores
+    failed = draws - len(scores)
+    exceeding = failed + sum(1 for score in scores if not score.worst_rmse <= bound)
+    limited = [(i, effort) for i, effort in enumerate(problem.efforts) if effort < NO_LIMIT]
+    shares = tuple(max(score.peak_torque[i] / effort for i, effort in limited) for score in scores) if limited else ()
+    return HeldOut(draws, tuple(s.cost for s in scores), tuple(s.worst_rmse for s in scores), shares, exceeding,
+                   *clopper_pearson(exceeding, draws), failed)
+
+
+def tuned_scenario_text(problem: TuneProblem, params: dict[str, float], value: float, native: bool) -> str:
+    """tuned.toml: the tuned scenario's base with the best gains (every text through toml_literal)."""
+    lines = ["# Gains found by armcosim tune (docs/tuning.md): the best trial's, objective "
+             f"{value!r} over its {problem.samples} draws."]
+    if native:
+        lines.append("# Tuned on the native FMUs: `armcosim run --native` gives the same numbers.")
+    lines.append(f"base = {toml_literal(base_reference(problem))}")
+    robot = robot_table(problem)
+    if robot:
+        lines += ["", "[robot]"] + [f"{key} = {toml_literal(value)}" for key, value in robot.items()]
+    lines += ["", f"[instances.{CONTROLLER}.parameters]"]
+    for name, targets in problem.targets.items():
+        for target in targets:
+            lines.append(f"{toml_literal(target)} = {float(params[name])!r}")
+    overrides = problem.simulation_overrides
+    if overrides:
+        lines += ["", "[simulation]"] + [f"{key} = {toml_literal(value)}" for key, value in overrides.items()]
+    return "\n".join(lines) + "\n"
+
+
+def base_reference(problem: TuneProblem) -> str:
+    """The base of tuned.toml: the scenario file (absolute), or "robot" for a robot description."""
+    from armcosim.locations import shipped_scenarios
+
+    if problem.robot_file is not None:
+        return "robot"
+    source = Path(problem.scenario.source).resolve()
+    shipped = shipped_scenarios().get(source.stem)
+    return source.stem if shipped is not None and Path(shipped).resolve() == source else str(source)
+
+
+def robot_table(problem: TuneProblem) -> dict:
+    if problem.robot_file is None:
+        return {}
+    table: dict = {"description": str(Path(problem.robot_file).resolve())}
+    if problem.robot_joints:
+        table["joints"] = list(problem.robot_joints)
+    if problem.robot_name:
+        table["name"] = problem.robot_name
+    return table
+
+
+def write_trials_csv(path: Path, study, problem: TuneProblem) -> Path:
+    """One row per trial: number, state, value, the gains, the largest RMSE's quantile, error."""
+    names = problem.space.trial_names(len(problem.joints))
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["trial", "state", "objective", *names, "worst_rmse_quantile", "draws_run", "error"])
+        for trial in study.get_trials(deepcopy=False):
+            attrs = trial.user_attrs
+            writer.writerow([trial.number, trial.state.name.lower() + (" (interrupted)" if attrs.get("interrupted") else ""),
+                             "" if trial.value is None else repr(trial.value),
+                             *(repr(trial.params[n]) if n in trial.params else "" for n in names),
+                             repr(attrs["worst_rmse_p90"]) if "worst_rmse_p90" in attrs else "",
+                             attrs.get("draws_run", ""), attrs.get("error", "")])
+    return path
+
+
+def write_figures(out_dir: Path, study, problem: TuneProblem) -> list[Path]:
+    """The objective per trial with the best so far, and each gain against the objective."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from optuna.trial import TrialState
+
+    complete = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
+    numbers = [t.number for t in complete]
+    values = [t.value for t in complete]
+    figure, axis = plt.subplots(figsize=(7, 4))
+    axis.plot(numbers, values, "o", markersize=3, label="trial")
+    axis.step(numbers, np.minimum.accumulate(values) if values else [], where="post", label="best so far")
+    axis.set_xlabel("trial")
+    axis.set_ylabel("objective")
+    axis.set_yscale("log" if values and min(values) > 0 else "linear")
+    axis.legend()
+    figure.tight_layout()
+    paths = [out_dir / FIGURES[0]]
+    figure.savefig(paths[0], dpi=110)
+    plt.close(figure)
+    names = problem.space.trial_names(len(problem.joints))
+    ranges = problem.space.ranges(len(problem.joints))
+    columns = min(4, len(names))
+    rows = -(-len(names) // columns)
+    figure, axes = plt.subplots(rows, columns, figsize=(3 * columns, 2.6 * rows), squeeze=False)
+    for axis, name in zip(axes.flat, names):
+        axis.plot([t.params[name] for t in complete], values, "o", markersize=3)
+        if ranges[name].log:
+            axis.set_xscale("log")
+        if values and min(values) > 0:
+            axis.set_yscale("log")
+        axis.set_xlabel(name)
+        axis.set_ylabel("objective")
+    for axis in list(axes.flat)[len(names):]:
+        axis.set_visible(False)
+    figure.tight_layout()
+    paths.append(out_dir / FIGURES[1])
+    figure.savefig(paths[1], dpi=110)
+    plt.close(figure)
+    return paths
+
+
+def _cells(values: list[float]) -> list[str]:
+    return ["n/a" if math.isnan(v) else f"{v:.3g}" for v in values]
+
+
+def report_text(problem: TuneProblem, study, default: HeldOut | None, tuned: HeldOut, best: dict[str, float],
+                seconds: float, native: bool) -> str:
+    """report.md: the problem, the best gains against the defaults, the held-out comparison, the torque limits."""
+    from optuna.trial import TrialState
+
+    objective = problem.space.objective
+    trials = study.get_trials(deepcopy=False)
+    complete = sum(1 for t in trials if t.state == TrialState.COMPLETE)
+    failed = sum(1 for t in trials if t.state == TrialState.FAIL)
+    q = f"p{objective.quantile * 100:g}"
+    lines = [f"# Tune of {problem.source}", "",
+             f"- scenario: {problem.scenario.name}, {problem.scenario.stop_time - problem.scenario.start_time:g} s at "
+             f"{problem.scenario.step_size:g} s, {len(problem.joints)} joints{', native FMUs' if native else ''}",
+             f"- trials: {len(trials)} ({complete} complete, {failed} failed), each on the same {problem.samples} "
+             f"draws (seed {problem.draws.seed}); this session {seconds:.0f} s",
+             f"- objective: {q} over the draws of the cost = largest joint's RMSE for t > {objective.transient:g} s "
+             f"+ {objective.chattering_weight:g} x chattering (total variation of tau per s per effort limit) "
+             f"+ {objective.torque_weight:g} x peak |tau| beyond the effort limit (share)",
+             f"- best value: {study.best_value!r} (trial {study.best_trial.number})", "",
+             "## Gains", "", "| gain | range | default | tuned |", "| --- | --- | ---: | ---: |"]
+    ranges = problem.space.ranges(len(problem.joints))
+    for name, value in best.items():
+        gain = ranges[name]
+        lines.append(f"| {name} | [{gain.low:g}, {gain.high:g}]{' log' if gain.log else ''} | "
+                     f"{problem.defaults[name]:.6g} | {value:.6g} |")
+    lines += ["", f"## Held-out draws ({tuned.draws} plants the search never saw)", "",
+              "| gains | cost " + " | cost ".join(f"p{p}" for p in PERCENTILES) + " | RMSE " +
+              " | RMSE ".join(f"p{p}" for p in PERCENTILES) + f" | P(RMSE > {objective.error_bound:g}) | "
+              f"{CONFIDENCE:.0%} Clopper-Pearson | failed |",
+              "| --- |" + " ---: |" * (2 * len(PERCENTILES) + 3)]
+    for label, held in (("default", default), ("tuned", tuned)):
+        if held is None:
+            continue
+        cells = _cells(held.percentiles(held.costs)) + _cells(held.percentiles(held.worst_rmse))
+        lines.append(f"| {label} | " + " | ".join(cells) + f" | {held.probability:.3f} | "
+                     f"[{held.low:.3f}, {held.high:.3f}] | {held.failed} |")
+    if default is None:
+        lines.append("\n(the scenario's own gains lie outside the searched ranges: compared only where inside)")
+    lines += ["", "RMSE: the largest joint's RMSE for t > transient (rad); p100 is the largest draw. A failed draw "
+              "counts as exceeding the bound.", "", "## Torque limits", ""]
+    limited = [(i, e) for i, e in enumerate(problem.efforts) if e < NO_LIMIT]
+    if not limited:
+        lines.append("The plant declares no effort limits: no torque penalty applies.")
+    else:
+        lines.append("| joint | effort limit (N.m) |")
+        lines.append("| ---: | ---: |")
+        lines += [f"| {i + 1} | {e:g} |" for i, e in limited]
+        for label, held in (("default", default), ("tuned", tuned)):
+            if held is not None and held.peak_share:
+                shares = held.percentiles(held.peak_share)
+                lines.append(f"\n{label}: largest peak |tau| / limit over the joints, p50 {shares[0]:.3g}, "
+                             f"p90 {shares[1]:.3g}, max {shares[-1]:.3g}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,186 @@
+"""`armcosim tune` and `armcosim.tune(...)`: check everything, run the trials on Dask, write the files.
+
+Everything that can be refused is refused before the first trial (TuneError, a ScenarioError: exit 2):
+the robot or scenario, the space and its ranges against the controller FMU, the draws, K, the trial
+count, the output folder (locked while the tune runs: a second tune into it is refused) and the
+storage (locked, unreadable, or made for another problem).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from armcosim.tuning.space import TuneError
+
+if TYPE_CHECKING:           # numpy loads only when a tune runs
+    from armcosim.tuning.report import HeldOut
+
+DEFAULT_SPACE = "tune-space"          # scenarios/tune-space.toml
+DEFAULT_TRIALS = 100
+DEFAULT_SAMPLES = 20
+DEFAULT_HELD_OUT = 100
+MAX_TRIALS = 100_000
+
+
+class TuneInterrupted(Exception):
+    """A stop signal ended the tune; every finished trial is in the storage (and trials.csv)."""
+
+    def __init__(self, signum: int, finished: int, out_dir: Path) -> None:
+        from armcosim.master.interrupt import signal_name
+
+        super().__init__(f"interrupted by {signal_name(signum)}; the {finished} finished trials are kept in the "
+                         f"storage (trials.csv in {out_dir}); the same command resumes")
+        self.signal = signum
+
+
+@dataclass
+class TuneResult:
+    """What a tune found: the best trial's gains and value, and the held-out comparison."""
+
+    best_params: dict[str, float]
+    best_value: float
+    best_trial: int
+    trials: int                          # trials counted in the study (complete or failed)
+    added: int                           # of which this call ran
+    default: "HeldOut | None"             # the scenario's own gains on the held-out draws (None: outside the ranges)
+    tuned: "HeldOut"
+    out_dir: Path
+    storage: str
+    seconds: float
+
+    @property
+    def tuned_scenario(self) -> Path:
+        return self.out_dir / "tuned.toml"
+
+
+def robot_options(robot: str | Path, native: bool, stop: float | None, step: float | None,
+                  fmu_dir: Path | None, build: bool, joints=None, name: str | None = None):
+    """--robot as RunOptions: a robot description (FILE.urdf or a shipped robot that is no scenario)
+    runs that robot's default scenario; anything else is a scenario (file or shipped name)."""
+    from armcosim.locations import shipped_scenarios
+    from armcosim.robots import SHIPPED
+    from armcosim.run_options import RunOptions
+
+    text = str(robot)
+    description = text.lower().endswith(".urdf") or (text in SHIPPED and text not in shipped_scenarios()
+                                                     and not Path(text).is_file())
+    common = dict(native=native, stop=stop, step=step, fmu_dir=fmu_dir, build=build)
+    if description:
+        return RunOptions(robot=Path(text), joints=tuple(joints) if joints else None, robot_name=name, **common)
+    if joints or name:
+        raise TuneError("--joints and --name go with --robot FILE.urdf (a robot description), not a scenario")
+    return RunOptions(scenario=text, **common)
+
+
+def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEFAULT_TRIALS,
+         samples: int = DEFAULT_SAMPLES, space: str | Path | None = None, workers: int | None = None,
+         scheduler: str | None = None, storage: str | None = None, out: str | Path | None = None,
+         seed: int = 0, sampler: str = "cmaes", held_out: int = DEFAULT_HELD_OUT, stop: float | None = None,
+         step: float | None = None, fmu_dir: str | Path | None = None, build: bool = True,
+         show_progress: bool | None = None, reference: str | None = None, plant: str | None = None,
+         joints=None, name: str | None = None) -> TuneResult:
+    """Tune the controller's gains for `robot` (a scenario, or a robot description); see docs/tuning.md.
+
+    Bad input raises TuneError (an armcosim.ScenarioError) before any trial; a stop signal or Ctrl-C
+    raises TuneInterrupted after keeping every finished trial."""
+    from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
+    from armcosim.master.interrupt import requested, stop_on_signals
+    from armcosim.master.output_folder import OutputFolder
+    from armcosim.sweeps.runner import SweepInterrupted, dask_client
+    from armcosim.tuning import report
+    from armcosim.tuning.problem import build_problem
+    from armcosim.tuning.runner import evaluate_on, run_trials
+    from armcosim.tuning.space import load_space
+    from armcosim.tuning.study import SAMPLERS, default_storage, open_study
+
+    started = time.monotonic()
+    for option, value in (("--reference", reference), ("--plant", plant)):
+        if value is not None:
+            raise TuneError(f"{option} {value!r}: not available yet; tune a scenario file that sets the reference "
+                            "or the plant instead (--robot FILE.toml)")
+    for option, value, low, high in (("--trials", trials, 1, MAX_TRIALS), ("--held-out", held_out, 1, 100_000)):
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise TuneError(f"{option} {value!r}: must be an integer from {low} to {high}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise TuneError(f"--seed {seed!r}: must be an integer >= 0")
+    if sampler not in SAMPLERS:
+        raise TuneError(f"--sampler {sampler!r}: choose one of {', '.join(SAMPLERS)}")
+    _require_packages()
+    options = robot_options(robot, native, stop, step, Path(fmu_dir) if fmu_dir is not None else None, build,
+                            joints, name)
+    scenario = options.prepare()
+    space_file = resolve_scenario(space if space is not None else DEFAULT_SPACE, "tune space file")
+    problem = build_problem(str(robot), scenario, load_space(space_file), samples)
+    problem.simulation_overrides = {key: float(value) for key, value in (("stop_time", stop), ("step_size", step))
+                                    if value is not None}
+    if options.robot is not None:
+        problem.robot_file, problem.robot_joints, problem.robot_name = options.robot, options.joints, options.robot_name
+    out_dir = Path(out) if out is not None else RESULTS_DIR / f"tune-{safe_folder_name(options.folder_name())}"
+    with OutputFolder(out_dir, 1 << 22, report.FILES) as folder:
+        storage = storage or default_storage(out_dir)
+        study = open_study(problem, storage, sampler, seed)
+        with stop_on_signals(), dask_client(workers, scheduler) as client:
+            try:
+                done = run_trials(client, problem, study, trials, show_progress)
+            except SweepInterrupted as stop_signal:
+                _write_trials(folder, study, problem, native)
+                raise TuneInterrupted(stop_signal.signal, _counted(study), out_dir) from None
+            try:
+                best = study.best_trial
+            except ValueError:
+                _write_trials(folder, study, problem, native)
+                raise TuneError(f"{problem.source}: no trial succeeded (every one failed: see trials.csv in "
+                                f"{out_dir}); narrow the space or check the scenario") from None
+            params = dict(best.params)
+            draws = problem.draws.held_out(held_out)
+            from armcosim.tuning.draws import HELD_OUT_FIRST
+
+            inside = all(problem.space.ranges(len(problem.joints))[n].low <= v <=
+                         problem.space.ranges(len(problem.joints))[n].high for n, v in problem.defaults.items())
+            default = report.held_out(evaluate_on(client, problem, problem.defaults, draws, HELD_OUT_FIRST),
+                                      held_out, problem) if inside else None
+            tuned = report.held_out(evaluate_on(client, problem, params, draws, HELD_OUT_FIRST), held_out, problem)
+            if requested() is not None:
+                _write_trials(folder, study, problem, native)
+                raise TuneInterrupted(requested(), _counted(study), out_dir)
+        seconds = time.monotonic() - started
+        _write_trials(folder, study, problem, native)
+        for name in report.FIGURES:
+            folder.claim(name)
+        report.write_figures(out_dir, study, problem)
+        folder.claim("report.md").write_text(report.report_text(problem, study, default, tuned, params, seconds,
+                                                                native))
+    return TuneResult(params, best.value, best.number, done.finished, done.added, default, tuned, out_dir, storage,
+                      seconds)
+
+
+def _counted(study) -> int:
+    from armcosim.tuning.runner import counted
+
+    return counted(study)
+
+
+def _write_trials(folder, study, problem, native: bool) -> None:
+    """trials.csv, and tuned.toml of the best trial so far (if any)."""
+    from armcosim.tuning import report
+
+    report.write_trials_csv(folder.claim("trials.csv"), study, problem)
+    try:
+        best = study.best_trial
+    except ValueError:
+        return
+    folder.claim("tuned.toml").write_text(report.tuned_scenario_text(problem, best.params, best.value, native))
+
+
+def _require_packages() -> None:
+    missing = []
+    for module, package in (("optuna", "optuna"), ("cmaes", "cmaes"), ("distributed", "dask[distributed]"),
+                            ("scipy", "scipy")):
+        try:
+            __import__(module)
+        except ImportError:
+            missing.append(package)
+    if missing:
+        raise TuneError(f"armcosim tune needs {', '.join(missing)}: pip install 'armcosim[tune]'")
