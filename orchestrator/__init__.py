@@ -5,11 +5,13 @@ Subpackages, each importing only those listed before it:
     armcosim.builder     builds the armcosim FMUs from the model packages' folders
     armcosim.study     the paper's study: metrics, Table 1, figures, report
     armcosim.sweeps    parameter and Monte Carlo sweeps on Dask
+    armcosim.tuning    the controller's gains tuned with optuna over Monte Carlo plants (on the sweeps' Dask)
     armcosim.interop   SSP export, describing FMUs for other tools
     armcosim.cli       the `armcosim` command line
 The Python API (docs/api.md), loaded on first use so that `import armcosim` stays light:
     armcosim.run(scenario=None, *, set=None, stop=None, step=None, algorithm=None, ...) -> RunResult
     armcosim.load(path) -> RunResult
+    armcosim.tune(robot="paper", *, trials=100, samples=20, space=None, ...) -> TuneResult
     armcosim.ScenarioError (input refused before a run), armcosim.CoSimulationError (a run that failed)
 The model packages bundled into the FMUs (plain Python, no FMI in their math):
     armcosim.arm_model, armcosim.robot_model, armcosim.plant_fmu, armcosim.controller_fmu,
@@ -20,6 +22,8 @@ __version__ = "0.2.0"
 
 _LAZY = {
     "run": "armcosim.api", "load": "armcosim.api", "RunResult": "armcosim.api",
+    "tune": "armcosim.tuning.session", "TuneResult": "armcosim.tuning.session",
+    "TuneInterrupted": "armcosim.tuning.session",
     "ScenarioError": "armcosim.master.scenario", "CoSimulationError": "armcosim.master.cosimulation",
 }
 __all__ = ["__version__", *_LAZY]

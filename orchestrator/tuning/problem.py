@@ -84,9 +84,6 @@ def build_problem(source: str, scenario: Scenario, space: TuneSpace, samples: in
     if not scenario.tracking:
         raise TuneError(f"{source}: the scenario names no tracked signals ([tracking] joints): the objective "
                         "has nothing to measure")
-    if not scenario.start_time < space.objective.transient < scenario.stop_time:
-        raise TuneError(f"{space.source}: objective.transient = {space.objective.transient!r} s must lie inside the "
-                        f"run, from {scenario.start_time!r} to {scenario.stop_time!r} s (the RMSE is taken after it)")
     Master(scenario)                                   # every check of the scenario against its FMUs
     fmu = scenario.instances[CONTROLLER].fmu
     parameters = controller_parameters(model_description(fmu))
@@ -97,6 +94,9 @@ def build_problem(source: str, scenario: Scenario, space: TuneSpace, samples: in
         joints.append(TrackedSignals(tracked.reference, tracked.measured, tracked.torque))
     check_against(space, parameters, fmu, len(joints))
     targets = gain_targets(space, parameters, len(joints))
+    if not scenario.start_time < space.objective.transient < scenario.stop_time:
+        raise TuneError(f"{space.source}: objective.transient = {space.objective.transient!r} s must lie inside the "
+                        f"run, from {scenario.start_time!r} to {scenario.stop_time!r} s (the RMSE is taken after it)")
 
     def value(instance: str, name: str, where: str = "") -> object:
         """The scenario's value of a parameter: its own, else the FMU's declared start."""

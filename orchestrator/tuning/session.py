@@ -59,7 +59,8 @@ def robot_options(robot: str | Path, native: bool, stop: float | None, step: flo
                   fmu_dir: Path | None, build: bool, joints=None, name: str | None = None):
     """--robot as RunOptions: a robot description (FILE.urdf or a shipped robot that is no scenario)
     runs that robot's default scenario; anything else is a scenario (file or shipped name)."""
-    from armcosim.locations import shipped_scenarios
+    from armcosim.locations import resolve_scenario, shipped_scenarios
+    from armcosim.master.scenario import ScenarioError
     from armcosim.robots import SHIPPED
     from armcosim.run_options import RunOptions
 
@@ -71,6 +72,13 @@ def robot_options(robot: str | Path, native: bool, stop: float | None, step: flo
         return RunOptions(robot=Path(text), joints=tuple(joints) if joints else None, robot_name=name, **common)
     if joints or name:
         raise TuneError("--joints and --name go with --robot FILE.urdf (a robot description), not a scenario")
+    try:
+        resolve_scenario(text)
+    except TuneError:
+        raise
+    except ScenarioError as error:
+        raise TuneError(f"--robot {text!r}: not a robot description (FILE.urdf, or a shipped robot: "
+                        f"{', '.join(SHIPPED)}) and {error}") from None
     return RunOptions(scenario=text, **common)
 
 
@@ -118,9 +126,15 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
     if options.robot is not None:
         problem.robot_file, problem.robot_joints, problem.robot_name = options.robot, options.joints, options.robot_name
     out_dir = Path(out) if out is not None else RESULTS_DIR / f"tune-{safe_folder_name(options.folder_name())}"
+    if storage is None:
+        storage = default_storage(out_dir)
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise TuneError(f"--out {out_dir}: cannot create the output folder: {error.strerror or error}") from None
+    # The storage first: one made for another problem is refused before the folder's files are touched.
+    study = open_study(problem, storage, sampler, seed)
     with OutputFolder(out_dir, 1 << 22, report.FILES) as folder:
-        storage = storage or default_storage(out_dir)
-        study = open_study(problem, storage, sampler, seed)
         with stop_on_signals(), dask_client(workers, scheduler) as client:
             try:
                 done = run_trials(client, problem, study, trials, show_progress)
@@ -175,12 +189,10 @@ def _write_trials(folder, study, problem, native: bool) -> None:
 
 
 def _require_packages() -> None:
-    missing = []
-    for module, package in (("optuna", "optuna"), ("cmaes", "cmaes"), ("distributed", "dask[distributed]"),
-                            ("scipy", "scipy")):
-        try:
-            __import__(module)
-        except ImportError:
-            missing.append(package)
+    from importlib.util import find_spec
+
+    missing = [package for module, package in (("optuna", "optuna"), ("cmaes", "cmaes"),
+                                               ("distributed", "dask[distributed]"), ("scipy", "scipy"))
+               if find_spec(module) is None]
     if missing:
         raise TuneError(f"armcosim tune needs {', '.join(missing)}: pip install 'armcosim[tune]'")

@@ -1,0 +1,174 @@
+"""`armcosim tune`: a tiny tune of the paper arm's robot FMUs (paper-urdf, 1 s runs) on a 2-worker
+Dask cluster, its files, its resumption and its refusals; and the objective's and the report's math.
+
+The tune is small (a few trials of 2 draws) so that it costs seconds; what it checks is exact: the
+tuned scenario, run again over the same draws, gives the study's best value to the bit (the same
+FMUs, inputs and arithmetic), and a resumed study adds exactly the trials asked for.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import sqlite3
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from armcosim.tuning.objective import draw_score, quantile
+from armcosim.tuning.report import clopper_pearson
+from armcosim.tuning.space import Objective, TuneError
+
+ROBOT = "paper-urdf"
+STOP = 1.0                       # s: the transient below is 0.5 s, so every draw has 500 rows after it
+SPACE = """
+[gains]
+k4 = { low = 0.01, high = 1.0, log = true }
+# l1 must also exceed l2 = 4/3 (eq. 10), which the FMU checks at initialisation: a trial below it fails
+l1 = { low = 1.05, high = 2.5 }
+[objective]
+transient = 0.5
+error_bound = 0.2
+[draws]
+seed = 7
+"plant.model_error" = "uniform(0.0, 0.3)"
+"plant.q0[*]" = { shifted = "uniform(-0.1, 0.1)" }
+"""
+
+
+def _tune(fmu_dir, out, space, **options):
+    from armcosim.tuning.session import tune
+
+    # TPE draws its first 10 trials at random, in the order they are asked (whatever order they finish
+    # in); with seed 2, optuna 4-5's generator gives trial 1 l1 = 1.088, which the FMU refuses
+    arguments = dict(stop=STOP, trials=4, samples=2, held_out=2, space=space, workers=2, out=out, fmu_dir=fmu_dir,
+                     sampler="tpe", seed=2, show_progress=False)
+    arguments.update(options)
+    return tune(ROBOT, **arguments)
+
+
+def _rows(path):
+    with path.open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+@pytest.fixture(scope="module")
+def tuned(fmu_dir, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("tune")
+    space = folder / "space.toml"
+    space.write_text(SPACE)
+    result = _tune(fmu_dir, folder / "out", space, trials=6)
+    return result, space
+
+
+def test_tiny_tune_writes_its_files_and_a_failed_trial_does_not_stop_it(tuned):
+    result, _ = tuned
+    out = result.out_dir
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
+        "gains_vs_objective.png", "objective_per_trial.png", "report.md", "trials.csv", "tune.db", "tuned.toml"]
+    rows = _rows(out / "trials.csv")
+    assert [row["trial"] for row in rows] == [str(i) for i in range(6)] and result.trials == 6
+    # trial 0 is the scenario's own gains (the paper's k4 = 0.1, l1 = 2)
+    assert float(rows[0]["k4"]) == 0.1 and float(rows[0]["l1"]) == 2.0 and rows[0]["state"] == "complete"
+    # a trial with l1 <= 4/3 is refused by the controller FMU: failed, with the reason, and the tune went on
+    failed = [row for row in rows if row["state"] == "fail"]
+    assert failed and all(float(row["l1"]) <= 4 / 3 and "l1" in row["error"] and row["objective"] == "" for row in failed)
+    complete = [row for row in rows if row["state"] == "complete"]
+    assert all(float(row["l1"]) > 4 / 3 for row in complete)
+    assert result.best_value == min(float(row["objective"]) for row in complete)
+    assert result.best_value <= float(rows[0]["objective"])
+    report = (out / "report.md").read_text()
+    assert "Clopper-Pearson" in report and "| default |" in report and "| tuned |" in report
+    assert result.tuned.draws == 2 and result.default is not None
+
+
+def test_tuned_scenario_runs_and_gives_the_best_value_again(tuned, fmu_dir, tmp_path):
+    from armcosim.run_options import RunOptions
+    from armcosim.sweeps.runner import dask_client
+    from armcosim.tuning.problem import build_problem
+    from armcosim.tuning.runner import evaluate_on
+    from armcosim.tuning.space import load_space
+
+    result, space = tuned
+    text = result.tuned_scenario.read_text()
+    assert f'"k4[1]" = {result.best_params["k4"]!r}' in text and f'"l1[2]" = {result.best_params["l1"]!r}' in text
+    done = subprocess.run([sys.executable, "-m", "armcosim.cli.main", "run", str(result.tuned_scenario),
+                           "--figures", "none", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "run")],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "run" / "result.csv").is_file()
+    # the tuned scenario's own gains (its defaults) on the search's draws: the best trial's value, bit for bit
+    scenario = RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).prepare()
+    problem = build_problem("tuned.toml", scenario, load_space(space), 2)
+    assert problem.defaults == result.best_params
+    with dask_client(1) as client:
+        again = evaluate_on(client, problem, problem.defaults, problem.draws.search(2), 0)
+    assert again.value(problem.space.objective) == result.best_value
+
+
+def test_a_rerun_resumes_the_study_and_adds_the_trials_asked_for(tuned, fmu_dir):
+    result, space = tuned
+    more = _tune(fmu_dir, result.out_dir, space, trials=8)
+    assert (more.trials, more.added) == (8, 2)
+    assert len(_rows(result.out_dir / "trials.csv")) == 8
+    assert more.best_value <= result.best_value
+
+
+def test_refusals_before_any_trial_leave_the_folder_as_it_was(tuned, fmu_dir, tmp_path, monkeypatch):
+    from armcosim.tuning import study
+
+    result, space = tuned
+    before = {p.name: p.read_bytes() for p in result.out_dir.iterdir() if p.is_file()}
+    cases = {
+        "k4 = { low = -1.0, high = 1.0 }": "reaches outside the range TwoLinkPaperController.fmu declares for k4[1]",
+        "k5 = { low = 0.1, high = 1.0 }": "unknown gain 'k5'",
+        "l2 = { low = 1.5, high = 2.5 }": "declares for l2[1]: [1.0000000000000002, 1.9999999999999998]",
+    }
+    for gain, message in cases.items():
+        bad = tmp_path / "bad.toml"
+        bad.write_text(SPACE.replace("k4 = { low = 0.01, high = 1.0, log = true }", gain))
+        with pytest.raises(TuneError, match=message.replace("[", r"\[").replace("(", r"\(")):
+            _tune(fmu_dir, result.out_dir, bad)
+    with pytest.raises(TuneError, match="--samples 0"):
+        _tune(fmu_dir, result.out_dir, space, samples=0)
+    with pytest.raises(TuneError, match="made for another tune .* differs in: draws"):
+        _tune(fmu_dir, result.out_dir, space, samples=3)           # other draws than the study's
+    with pytest.raises(TuneError, match="differs in: robot"):
+        _tune(fmu_dir, result.out_dir, space, stop=1.5)
+    monkeypatch.setattr(study, "SQLITE_TIMEOUT", 0.2)
+    holder = sqlite3.connect(result.out_dir / "tune.db")
+    holder.execute("BEGIN EXCLUSIVE")
+    try:
+        with pytest.raises(TuneError, match="database is locked"):
+            _tune(fmu_dir, result.out_dir, space)
+    finally:
+        holder.rollback()
+        holder.close()
+    assert {p.name: p.read_bytes() for p in result.out_dir.iterdir() if p.is_file()} == before
+
+
+def test_the_cost_of_a_draw_by_hand():
+    objective = Objective(transient=1.0, chattering_weight=0.5, torque_weight=2.0)
+    times = np.array([0.0, 1.0, 2.0, 3.0])
+    errors = [np.array([9.0, 9.0, 3.0, 4.0]), np.array([0.0, 0.0, 1.0, 1.0])]   # after t = 1: rows 2, 3
+    torques = [np.array([0.0, 1.0, 5.0, 1.0]), np.array([12.0, 0.0, 0.0, 0.0])]
+    score = draw_score(times, errors, torques, [10.0, 10.0], objective)
+    assert score.rmse == (math.sqrt(12.5), 1.0)
+    # joint 1: |1 - 5| over the 2 s from the transient to the end, per 10 N.m; joint 2: no change after it
+    assert score.chattering == (0.2, 0.0)
+    assert score.excess == (0.0, 0.19999999999999996)          # 12 / 10 - 1
+    assert score.cost == math.sqrt(12.5) + 0.5 * 0.2 + 2.0 * 0.19999999999999996
+    # a diverged run (NaN in its record) has a NaN cost, and a NaN cost makes the trial's value NaN
+    errors[0][3] = math.nan
+    assert math.isnan(draw_score(times, errors, torques, [10.0, 10.0], objective).cost)
+    assert math.isnan(quantile([1.0, math.nan], 0.9))
+    # inverted_cdf: the smallest value with at least 90 % of the draws at or below it
+    assert quantile(list(range(1, 11)), 0.9) == 9.0 and quantile(list(range(1, 21)), 0.9) == 18.0
+
+
+def test_clopper_pearson_ends():
+    low, high = clopper_pearson(0, 20)
+    assert low == 0.0 and high == pytest.approx(1 - 0.025 ** (1 / 20), rel=1e-12)   # the exact 0-of-n end
+    low, high = clopper_pearson(20, 20)
+    assert high == 1.0 and low == pytest.approx(0.025 ** (1 / 20), rel=1e-12)
