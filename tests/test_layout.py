@@ -17,7 +17,8 @@ MAY_IMPORT = {
     "study": {"master", "builder"},
     "interop": {"master", "builder"},
     "sweeps": {"master", "builder", "study"},
-    "cli": {"master", "builder", "study", "interop", "sweeps"},
+    "tuning": {"master", "builder", "study", "sweeps"},
+    "cli": {"master", "builder", "study", "interop", "sweeps", "tuning"},
 }
 #: The model packages bundled into the FMUs, and which others each may import (relatively).
 MODEL_MAY_IMPORT = {

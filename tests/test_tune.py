@@ -172,3 +172,46 @@ def test_clopper_pearson_ends():
     assert low == 0.0 and high == pytest.approx(1 - 0.025 ** (1 / 20), rel=1e-12)   # the exact 0-of-n end
     low, high = clopper_pearson(20, 20)
     assert high == 1.0 and low == pytest.approx(0.025 ** (1 / 20), rel=1e-12)
+
+
+def _complete_trials(database) -> int:
+    try:
+        with sqlite3.connect(f"file:{database}?mode=ro", uri=True, timeout=1) as connection:
+            return connection.execute("SELECT COUNT(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+    except sqlite3.Error:                   # not created yet, or being written
+        return 0
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_the_finished_trials_and_the_same_command_resumes(fmu_dir, tmp_path):
+    import signal
+    import time
+
+    space = tmp_path / "space.toml"
+    space.write_text(SPACE)
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "armcosim.cli.main", "tune", "--robot", ROBOT, "--stop", str(STOP),
+               "--trials", "30", "--samples", "2", "--held-out", "2", "--space", str(space), "--out", str(out),
+               "--fmu-dir", str(fmu_dir), "--workers", "2", "--sampler", "tpe", "--no-progress"]
+    tuning = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 240
+    while _complete_trials(out / "tune.db") < 3 and time.monotonic() < deadline and tuning.poll() is None:
+        time.sleep(0.2)
+    tuning.send_signal(signal.SIGINT)
+    _, err = tuning.communicate(timeout=120)
+    assert tuning.returncode == 130, err
+    assert "finished trials are kept" in err and "the same command resumes" in err
+    kept = _rows(out / "trials.csv")
+    finished = [row for row in kept if row["state"] in ("complete", "fail")]
+    assert len(finished) >= 3 and all(row["objective"] for row in finished if row["state"] == "complete")
+    interrupted = [row for row in kept if row["state"] == "fail (interrupted)"]
+    assert (out / "tuned.toml").is_file()
+    resumed = subprocess.run([*command[:command.index("--trials") + 1], str(len(finished) + 2),
+                              *command[command.index("--trials") + 2:]], capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    rows = _rows(out / "trials.csv")
+    again = [row for row in rows if row["state"] in ("complete", "fail")]
+    assert len(again) == len(finished) + 2 and again[:len(finished)] == finished     # the kept ones unchanged
+    # an interrupted trial's gains are evaluated first on resuming
+    later = [(row["k4"], row["l1"]) for row in rows[len(kept):]]
+    assert [(row["k4"], row["l1"]) for row in interrupted] == later[:len(interrupted)]

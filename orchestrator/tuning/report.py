@@ -113,12 +113,14 @@ def robot_table(problem: TuneProblem) -> dict:
 
 
 def write_trials_csv(path: Path, study, problem: TuneProblem) -> Path:
-    """One row per trial: number, state, value, the gains, the largest RMSE's quantile, error."""
+    """One row per finished trial: number, state, value, the gains, the largest RMSE's quantile, error."""
+    from optuna.trial import TrialState
+
     names = problem.space.trial_names(len(problem.joints))
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["trial", "state", "objective", *names, "worst_rmse_quantile", "draws_run", "error"])
-        for trial in study.get_trials(deepcopy=False):
+        for trial in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.FAIL)):
             attrs = trial.user_attrs
             writer.writerow([trial.number, trial.state.name.lower() + (" (interrupted)" if attrs.get("interrupted") else ""),
                              "" if trial.value is None else repr(trial.value),

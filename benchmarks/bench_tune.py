@@ -1,0 +1,68 @@
+"""`armcosim tune` throughput: trials per minute of the native Panda, K draws of 10 s runs per trial.
+
+Plain script (`python benchmarks/bench_tune.py [--trials N] [--samples K] [--workers W] [--robot R]`,
+defaults 20 trials of the Panda at K = 20 on 2 workers: about 2 minutes on the 2-core reference
+machine). It builds the native FMUs into a temporary directory, then runs a whole tune through the
+API (`armcosim.tune`: cluster start, trials, held-out comparison of 20 draws, files) and prints:
+- the trials' own rate: counted trials / the time from the first trial's submission to the last
+  result (read from the storage's trial timestamps);
+- the whole tune's time, of which the fixed part (preparing, cluster, held-out, files);
+- what a 100-trial tune of the same K would take at that rate, with the fixed part added.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="panda")
+    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--samples", type=int, default=20)
+    parser.add_argument("--held-out", type=int, default=20)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--target-trials", type=int, default=100)
+    args = parser.parse_args()
+
+    import optuna
+
+    import armcosim
+    from armcosim.tuning.study import STUDY_NAME
+
+    with tempfile.TemporaryDirectory() as scratch:
+        fmu_dir, out = Path(scratch) / "fmus", Path(scratch) / "tune"
+        started = time.perf_counter()
+        armcosim.tune(args.robot, native=True, trials=1, samples=1, held_out=1, workers=1, fmu_dir=fmu_dir,
+                      out=Path(scratch) / "warm", show_progress=False)     # builds the native FMUs
+        print(f"build and a 1-trial warm-up: {time.perf_counter() - started:.1f} s")
+        started = time.perf_counter()
+        result = armcosim.tune(args.robot, native=True, trials=args.trials, samples=args.samples,
+                               held_out=args.held_out, workers=args.workers, fmu_dir=fmu_dir, out=out,
+                               show_progress=False)
+        whole = time.perf_counter() - started
+        study = optuna.load_study(study_name=STUDY_NAME, storage=result.storage)
+        trials = [t for t in study.trials if t.datetime_complete is not None]
+        first = min(t.datetime_start for t in trials)
+        last = max(t.datetime_complete for t in trials)
+        span = (last - first).total_seconds()
+    rate = len(trials) / span * 60
+    fixed = whole - span
+    print(f"{args.robot}, native, K = {args.samples} draws of 10 s per trial, {args.workers} workers:")
+    print(f"  trials: {len(trials)} in {span:.1f} s = {rate:.1f} trials per minute "
+          f"({len(trials) * args.samples / span:.2f} runs of 10 s per second)")
+    print(f"  whole tune: {whole:.1f} s, of which {fixed:.1f} s outside the trials (cluster, held-out {args.held_out} "
+          "draws x 2 gain sets, files)")
+    estimate = args.target_trials / rate * 60 + fixed
+    print(f"  a {args.target_trials} x {args.samples} tune at this rate: {estimate / 60:.1f} min")
+    print(f"  best objective {result.best_value:.4g} (default gains' trial 0: {study.trials[0].value:.4g})")
+
+
+if __name__ == "__main__":
+    main()
