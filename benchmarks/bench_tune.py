@@ -7,11 +7,14 @@ API (`armcosim.tune`: cluster start, trials, held-out comparison of 20 draws, fi
 - the trials' own rate: counted trials / the time from the first trial's submission to the last
   result (read from the storage's trial timestamps);
 - the whole tune's time, of which the fixed part (preparing, cluster, held-out, files);
-- what a 100-trial tune of the same K would take at that rate, with the fixed part added.
+- what a 100-trial tune of the same K would take at that rate, with the fixed part added;
+- the held-out comparison: the largest joint's RMSE after 2 s, p50 and p90, default and tuned gains.
 """
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import sys
 import tempfile
 import time
@@ -19,6 +22,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU time of this process and its ended children (the cluster's, once it has stopped)."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def main() -> None:
@@ -43,10 +52,12 @@ def main() -> None:
                       out=Path(scratch) / "warm", show_progress=False)     # builds the native FMUs
         print(f"build and a 1-trial warm-up: {time.perf_counter() - started:.1f} s")
         started = time.perf_counter()
+        cpu_before = _cpu_seconds()
         result = armcosim.tune(args.robot, native=True, trials=args.trials, samples=args.samples,
                                held_out=args.held_out, workers=args.workers, fmu_dir=fmu_dir, out=out,
                                show_progress=False)
         whole = time.perf_counter() - started
+        cpu = _cpu_seconds() - cpu_before
         study = optuna.load_study(study_name=STUDY_NAME, storage=result.storage)
         trials = [t for t in study.trials if t.datetime_complete is not None]
         first = min(t.datetime_start for t in trials)
@@ -61,7 +72,18 @@ def main() -> None:
           "draws x 2 gain sets, files)")
     estimate = args.target_trials / rate * 60 + fixed
     print(f"  a {args.target_trials} x {args.samples} tune at this rate: {estimate / 60:.1f} min")
+    runs = len(trials) * args.samples + 2 * args.held_out
+    print(f"  CPU time of the whole tune (this process and the workers): {cpu:.1f} s, {cpu / runs * 1000:.0f} ms per "
+          f"run of 10 s; on {args.workers} cores of its own a {args.target_trials} x {args.samples} tune would take "
+          f"about {(args.target_trials * args.samples + 2 * args.held_out) * cpu / runs / args.workers / 60:.1f} min "
+          f"(load average now {os.getloadavg()[0]:.1f})")
     print(f"  best objective {result.best_value:.4g} (default gains' trial 0: {study.trials[0].value:.4g})")
+    for label, held in (("default", result.default), ("tuned", result.tuned)):
+        p50, p90 = held.percentiles(held.worst_rmse)[:2]
+        print(f"  held-out {label}: largest joint's RMSE after 2 s p50 {p50:.3g}, p90 {p90:.3g} rad over "
+              f"{held.draws} draws; P(> bound) {held.probability:.3f} [{held.low:.3f}, {held.high:.3f}]")
+    default_p90, tuned_p90 = (held.percentiles(held.worst_rmse)[1] for held in (result.default, result.tuned))
+    print(f"  held-out p90 default / tuned: {default_p90 / tuned_p90:.2f}")
 
 
 if __name__ == "__main__":

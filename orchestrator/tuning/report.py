@@ -178,7 +178,7 @@ def _cells(values: list[float]) -> list[str]:
     return ["n/a" if math.isnan(v) else f"{v:.3g}" for v in values]
 
 
-def report_text(problem: TuneProblem, study, default: HeldOut | None, tuned: HeldOut, best: dict[str, float],
+def report_text(problem: TuneProblem, study, default: HeldOut, tuned: HeldOut, best: dict[str, float],
                 seconds: float, native: bool) -> str:
     """report.md: the problem, the best gains against the defaults, the held-out comparison, the torque limits."""
     from optuna.trial import TrialState
@@ -209,13 +209,9 @@ def report_text(problem: TuneProblem, study, default: HeldOut | None, tuned: Hel
               f"{CONFIDENCE:.0%} Clopper-Pearson | failed |",
               "| --- |" + " ---: |" * (2 * len(PERCENTILES) + 3)]
     for label, held in (("default", default), ("tuned", tuned)):
-        if held is None:
-            continue
         cells = _cells(held.percentiles(held.costs)) + _cells(held.percentiles(held.worst_rmse))
         lines.append(f"| {label} | " + " | ".join(cells) + f" | {held.probability:.3f} | "
                      f"[{held.low:.3f}, {held.high:.3f}] | {held.failed} |")
-    if default is None:
-        lines.append("\n(the scenario's own gains lie outside the searched ranges: compared only where inside)")
     lines += ["", "RMSE: the largest joint's RMSE for t > transient (rad); p100 is the largest draw. A failed draw "
               "counts as exceeding the bound.", "", "## Torque limits", ""]
     limited = [(i, e) for i, e in enumerate(problem.efforts) if e < NO_LIMIT]
@@ -226,7 +222,7 @@ def report_text(problem: TuneProblem, study, default: HeldOut | None, tuned: Hel
         lines.append("| ---: | ---: |")
         lines += [f"| {i + 1} | {e:g} |" for i, e in limited]
         for label, held in (("default", default), ("tuned", tuned)):
-            if held is not None and held.peak_share:
+            if held.peak_share:
                 shares = held.percentiles(held.peak_share)
                 lines.append(f"\n{label}: largest peak |tau| / limit over the joints, p50 {shares[0]:.3g}, "
                              f"p90 {shares[1]:.3g}, max {shares[-1]:.3g}")

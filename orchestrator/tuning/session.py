@@ -44,7 +44,7 @@ class TuneResult:
     best_trial: int
     trials: int                          # trials counted in the study (complete or failed)
     added: int                           # of which this call ran
-    default: "HeldOut | None"             # the scenario's own gains on the held-out draws (None: outside the ranges)
+    default: "HeldOut"                    # the scenario's own gains on the held-out draws
     tuned: "HeldOut"
     out_dir: Path
     storage: str
@@ -151,10 +151,8 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
             draws = problem.draws.held_out(held_out)
             from armcosim.tuning.draws import HELD_OUT_FIRST
 
-            inside = all(problem.space.ranges(len(problem.joints))[n].low <= v <=
-                         problem.space.ranges(len(problem.joints))[n].high for n, v in problem.defaults.items())
             default = report.held_out(evaluate_on(client, problem, problem.defaults, draws, HELD_OUT_FIRST),
-                                      held_out, problem) if inside else None
+                                      held_out, problem)
             tuned = report.held_out(evaluate_on(client, problem, params, draws, HELD_OUT_FIRST), held_out, problem)
             if requested() is not None:
                 _write_trials(folder, study, problem, native)
