@@ -205,6 +205,7 @@ def test_ctrl_c_keeps_the_finished_trials_and_the_same_command_resumes(fmu_dir, 
     finished = [row for row in kept if row["state"] in ("complete", "fail")]
     assert len(finished) >= 3 and all(row["objective"] for row in finished if row["state"] == "complete")
     interrupted = [row for row in kept if row["state"] == "fail (interrupted)"]
+    assert interrupted              # the loop keeps every worker busy: a trial was running at the signal
     assert (out / "tuned.toml").is_file()
     resumed = subprocess.run([*command[:command.index("--trials") + 1], str(len(finished) + 2),
                               *command[command.index("--trials") + 2:]], capture_output=True, text=True, timeout=300)
