@@ -23,7 +23,7 @@ __version__ = "0.2.0"
 _LAZY = {
     "run": "armcosim.api", "load": "armcosim.api", "RunResult": "armcosim.api",
     "tune": "armcosim.tuning.session", "TuneResult": "armcosim.tuning.session",
-    "TuneInterrupted": "armcosim.tuning.session",
+    "TuneInterrupted": "armcosim.tuning.session", "TuneFailed": "armcosim.tuning.session",
     "ScenarioError": "armcosim.master.scenario", "CoSimulationError": "armcosim.master.cosimulation",
 }
 __all__ = ["__version__", *_LAZY]

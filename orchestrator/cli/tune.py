@@ -11,7 +11,8 @@ def command_tune(args: argparse.Namespace) -> int:
     import sys
 
     from armcosim.master.interrupt import exit_code
-    from armcosim.tuning.session import TuneInterrupted, tune
+    from armcosim.master.process_exit import EXIT_RUN_FAILED
+    from armcosim.tuning.session import TuneFailed, TuneInterrupted, tune
 
     try:
         result = tune(args.robot, native=args.native, trials=args.trials, samples=args.samples, space=args.space,
@@ -22,6 +23,9 @@ def command_tune(args: argparse.Namespace) -> int:
     except TuneInterrupted as stop:
         print(f"{args.robot}: {stop}", file=sys.stderr)
         return exit_code(stop.signal)
+    except TuneFailed as failure:
+        print(f"error: {failure}", file=sys.stderr)
+        return EXIT_RUN_FAILED
     default, tuned = result.default, result.tuned
     print(f"{args.robot}: {result.trials} trials ({result.added} this run, {result.seconds:.0f} s); best trial "
           f"{result.best_trial}, objective {result.best_value:.4g}; results in {result.out_dir}")

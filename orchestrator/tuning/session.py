@@ -35,6 +35,10 @@ class TuneInterrupted(Exception):
         self.signal = signum
 
 
+class TuneFailed(RuntimeError):
+    """The storage or the Dask scheduler failed during the tune; the trials finished before are in the storage."""
+
+
 @dataclass
 class TuneResult:
     """What a tune found: the best trial's gains and value, and the held-out comparison."""
@@ -96,7 +100,7 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.master.interrupt import requested, stop_on_signals
     from armcosim.master.output_folder import OutputFolder
-    from armcosim.sweeps.runner import SweepInterrupted, dask_client
+    from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, dask_client
     from armcosim.tuning import report
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on, run_trials
@@ -116,6 +120,8 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
     if sampler not in SAMPLERS:
         raise TuneError(f"--sampler {sampler!r}: choose one of {', '.join(SAMPLERS)}")
     _require_packages()
+    from sqlalchemy.exc import SQLAlchemyError       # optuna's storage layer
+
     options = robot_options(robot, native, stop, step, Path(fmu_dir) if fmu_dir is not None else None, build,
                             joints, name)
     scenario = options.prepare()
@@ -141,11 +147,14 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
             except SweepInterrupted as stop_signal:
                 _write_trials(folder, study, problem, native)
                 raise TuneInterrupted(stop_signal.signal, _counted(study), out_dir) from None
+            except (SQLAlchemyError, SchedulerLost, OSError) as error:
+                raise TuneFailed(f"{problem.source}: the tune stopped: {type(error).__name__}: {error}; the trials "
+                                 f"finished before are in {storage} (the same command resumes)") from None
             try:
                 best = study.best_trial
             except ValueError:
                 _write_trials(folder, study, problem, native)
-                raise TuneError(f"{problem.source}: no trial succeeded (every one failed: see trials.csv in "
+                raise TuneFailed(f"{problem.source}: no trial succeeded (every one failed: see trials.csv in "
                                 f"{out_dir}); narrow the space or check the scenario") from None
             params = dict(best.params)
             draws = problem.draws.held_out(held_out)
