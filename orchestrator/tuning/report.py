@@ -131,11 +131,12 @@ def write_trials_csv(path: Path, study, problem: TuneProblem) -> Path:
 
 
 def write_figures(out_dir: Path, study, problem: TuneProblem) -> list[Path]:
-    """The objective per trial with the best so far, and each gain against the objective."""
+    """The objective per trial with the best so far, and each gain against the objective (the best trial starred)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
     from optuna.trial import TrialState
 
     complete = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
@@ -146,7 +147,9 @@ def write_figures(out_dir: Path, study, problem: TuneProblem) -> list[Path]:
     axis.step(numbers, np.minimum.accumulate(values) if values else [], where="post", label="best so far")
     axis.set_xlabel("trial")
     axis.set_ylabel("objective")
-    axis.set_yscale("log" if values and min(values) > 0 else "linear")
+    if _spans_decades(values):
+        axis.set_yscale("log")
+        axis.yaxis.set_minor_formatter(NullFormatter())
     axis.legend()
     figure.tight_layout()
     paths = [out_dir / FIGURES[0]]
@@ -157,12 +160,18 @@ def write_figures(out_dir: Path, study, problem: TuneProblem) -> list[Path]:
     columns = min(4, len(names))
     rows = -(-len(names) // columns)
     figure, axes = plt.subplots(rows, columns, figsize=(3 * columns, 2.6 * rows), squeeze=False)
+    best = min(complete, key=lambda t: t.value) if complete else None
     for axis, name in zip(axes.flat, names):
         axis.plot([t.params[name] for t in complete], values, "o", markersize=3)
+        if best is not None:
+            axis.plot([best.params[name]], [best.value], "*", color="tab:red", markersize=10, label="best")
         if ranges[name].log:
             axis.set_xscale("log")
-        if values and min(values) > 0:
+            axis.xaxis.set_minor_formatter(NullFormatter())   # the decades' labels only: minor ones collide
+        axis.set_xlim(ranges[name].low, ranges[name].high)   # the whole searched range
+        if _spans_decades(values):
             axis.set_yscale("log")
+            axis.yaxis.set_minor_formatter(NullFormatter())
         axis.set_xlabel(name)
         axis.set_ylabel("objective")
     for axis in list(axes.flat)[len(names):]:
@@ -172,6 +181,11 @@ def write_figures(out_dir: Path, study, problem: TuneProblem) -> list[Path]:
     figure.savefig(paths[1], dpi=110)
     plt.close(figure)
     return paths
+
+
+def _spans_decades(values: list[float]) -> bool:
+    """Whether positive values span more than a factor 10 (a log axis then has labelled decades)."""
+    return bool(values) and min(values) > 0 and max(values) > 10 * min(values)
 
 
 def _cells(values: list[float]) -> list[str]:
