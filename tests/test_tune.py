@@ -216,3 +216,40 @@ def test_ctrl_c_keeps_the_finished_trials_and_the_same_command_resumes(fmu_dir, 
     # an interrupted trial's gains are evaluated first on resuming
     later = [(row["k4"], row["l1"]) for row in rows[len(kept):]]
     assert [(row["k4"], row["l1"]) for row in interrupted] == later[:len(interrupted)]
+
+
+@pytest.mark.slow
+def test_a_native_tune_on_dask_scheduler_workers_gives_the_python_fmus_trials(fmu_dir, tmp_path):
+    """--native on the robot FMUs' C twins and --scheduler on `dask scheduler` + two `dask worker`
+    processes: the same trials, values to the bit, as the pythonfmu FMUs on the local cluster (the twins
+    compute the same doubles; TPE's first trials do not depend on the order they finish in)."""
+    import json
+    import time
+    from pathlib import Path
+
+    dask = str(Path(sys.executable).with_name("dask"))
+    space = tmp_path / "space.toml"
+    space.write_text(SPACE)
+    address_file = tmp_path / "scheduler.json"
+    processes = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--dashboard-address",
+                                   ":0", "--scheduler-file", str(address_file)],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        for _ in range(2):
+            processes.append(subprocess.Popen(
+                [dask, "worker", "--scheduler-file", str(address_file), "--nthreads", "1", "--no-dashboard",
+                 "--preload", "armcosim.sweeps.worker_setup"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        deadline = time.monotonic() + 60
+        while not address_file.is_file() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        address = json.loads(address_file.read_text())["address"]
+        native = _tune(fmu_dir, tmp_path / "native", space, native=True, scheduler=address, workers=2)
+    finally:
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.wait(timeout=60)
+    python = _tune(fmu_dir, tmp_path / "python", space)
+    assert _rows(native.out_dir / "trials.csv") == _rows(python.out_dir / "trials.csv")
+    assert native.tuned.costs == python.tuned.costs and native.default.costs == python.default.costs
+    assert "--native" in native.tuned_scenario.read_text()
