@@ -1,8 +1,8 @@
 """`armcosim tune` throughput: trials per minute of the native Panda, K draws of 10 s runs per trial.
 
 Plain script (`python benchmarks/bench_tune.py [--trials N] [--samples K] [--workers W] [--robot R]`,
-defaults 20 trials of the Panda at K = 20 on 2 workers: about 2 minutes on the 2-core reference
-machine). It builds the native FMUs into a temporary directory, then runs a whole tune through the
+defaults 20 trials of the Panda at K = 20 on 2 workers: 1.5 minutes of CPU time, 5.5 minutes at a load
+of 9-14 on the 2-core machine). It builds the native FMUs into a temporary directory, then runs a whole tune through the
 API (`armcosim.tune`: cluster start, trials, held-out comparison of 20 draws, files) and prints:
 - the trials' own rate: counted trials / the time from the first trial's submission to the last
   result (read from the storage's trial timestamps);
