@@ -130,6 +130,9 @@ def test_refusals_before_any_trial_leave_the_folder_as_it_was(tuned, fmu_dir, tm
         bad.write_text(SPACE.replace("k4 = { low = 0.01, high = 1.0, log = true }", gain))
         with pytest.raises(TuneError, match=message.replace("[", r"\[").replace("(", r"\(")):
             _tune(fmu_dir, result.out_dir, bad)
+    bad.write_text(SPACE.replace("l1 = { low = 1.05, high = 2.5 }", "l1 = { low = 1.05, high = 1.3 }"))
+    with pytest.raises(TuneError, match="no trial could run: l1 must exceed l2"):     # l2 is 4/3 (eq. 10)
+        _tune(fmu_dir, result.out_dir, bad)
     with pytest.raises(TuneError, match="--samples 0"):
         _tune(fmu_dir, result.out_dir, space, samples=0)
     with pytest.raises(TuneError, match="made for another tune .* differs in: draws"):

@@ -111,6 +111,7 @@ def build_problem(source: str, scenario: Scenario, space: TuneSpace, samples: in
         start = variables[name].start
         return float(start) if variables[name].type == "Real" else int(start)
 
+    _check_exponents(space, len(joints), value)
     draws = load_draws(space.draws, f"{space.source}: draws", value)
     efforts = []
     for i in range(1, len(joints) + 1):
@@ -120,3 +121,21 @@ def build_problem(source: str, scenario: Scenario, space: TuneSpace, samples: in
             efforts.append(float("inf"))
     defaults = {name: float(value(CONTROLLER, targets_of[0])) for name, targets_of in targets.items()}
     return TuneProblem(source, scenario, space, draws, samples, tuple(joints), tuple(efforts), targets, defaults, fmu)
+
+
+def _check_exponents(space: TuneSpace, joints: int, value) -> None:
+    """Refuse a space in which no trial can run: lambda1 > lambda2 (eq. 10) fails for every l1 and l2 it allows."""
+    ranges = {gain.name: gain for gain in space.gains}
+    if "l1" not in ranges and "l2" not in ranges:
+        return
+    try:
+        value(CONTROLLER, "l1[1]")
+        keys = [f"[{i}]" for i in range(1, joints + 1)]       # a value per joint
+    except ScenarioError:
+        keys = [""]                                            # one for all joints
+    for key in keys:
+        l1_high = ranges["l1"].high if "l1" in ranges else float(value(CONTROLLER, f"l1{key}"))
+        l2_low = ranges["l2"].low if "l2" in ranges else float(value(CONTROLLER, f"l2{key}"))
+        if not l1_high > l2_low:
+            raise TuneError(f"{space.source}: no trial could run: l1 must exceed l2 (eq. 10), but l1 is at most "
+                            f"{l1_high!r} and l2 at least {l2_low!r}")
