@@ -139,6 +139,11 @@ def test_refusals_before_any_trial_leave_the_folder_as_it_was(tuned, fmu_dir, tm
         _tune(fmu_dir, result.out_dir, space, samples=3)           # other draws than the study's
     with pytest.raises(TuneError, match="differs in: robot"):
         _tune(fmu_dir, result.out_dir, space, stop=1.5)
+    linked = tmp_path / "linked"
+    linked.mkdir()
+    (linked / "tune.db").symlink_to(result.out_dir / "tune.db")       # nothing is written through a link
+    with pytest.raises(TuneError, match="is a link or not a file"):
+        _tune(fmu_dir, linked, space)
     monkeypatch.setattr(study, "SQLITE_TIMEOUT", 0.2)
     holder = sqlite3.connect(result.out_dir / "tune.db")
     holder.execute("BEGIN EXCLUSIVE")

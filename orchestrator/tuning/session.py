@@ -105,7 +105,7 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on, run_trials
     from armcosim.tuning.space import load_space
-    from armcosim.tuning.study import SAMPLERS, default_storage, open_study
+    from armcosim.tuning.study import SAMPLERS, STORAGE_FILE, default_storage, open_study
 
     started = time.monotonic()
     for option, value in (("--reference", reference), ("--plant", plant)):
@@ -138,6 +138,10 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
             out_dir.mkdir(parents=True, exist_ok=True)
         except OSError as error:
             raise TuneError(f"--out {out_dir}: cannot create the output folder: {error.strerror or error}") from None
+        database = out_dir / STORAGE_FILE
+        if database.is_symlink() or (database.exists() and not database.is_file()):
+            raise TuneError(f"--out {out_dir}: {database} is a link or not a file; the study is written only into "
+                            "a file of the folder itself (or give --storage URL)")
     # The storage first: one made for another problem is refused before the folder's files are touched.
     study = open_study(problem, storage, sampler, seed)
     with OutputFolder(out_dir, 1 << 22, report.FILES) as folder:
