@@ -7,6 +7,7 @@ storage (locked, unreadable, or made for another problem).
 """
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -96,7 +97,19 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
     """Tune the controller's gains for `robot` (a scenario, or a robot description); see docs/tuning.md.
 
     Bad input raises TuneError (an armcosim.ScenarioError) before any trial; a stop signal or Ctrl-C
-    raises TuneInterrupted after keeping every finished trial."""
+    raises TuneInterrupted after keeping every finished trial; a storage or scheduler failing during
+    the tune raises TuneFailed."""
+    arguments = dict(locals())
+    from armcosim.builder.fmu_files import release_held
+
+    try:                               # a robot's FMUs are held (a shared lock) until the tune ends
+        return _tune(**arguments)
+    finally:
+        release_held()
+
+
+def _tune(robot, native, trials, samples, space, workers, scheduler, storage, out, seed, sampler, held_out, stop,
+          step, fmu_dir, build, show_progress, reference, plant, joints, name) -> TuneResult:
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.master.interrupt import requested, stop_on_signals
     from armcosim.master.output_folder import OutputFolder
@@ -145,6 +158,8 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
     # The storage first: one made for another problem is refused before the folder's files are touched.
     study = open_study(problem, storage, sampler, seed)
     with OutputFolder(out_dir, 1 << 22, report.FILES) as folder:
+        if folder.left_alone:
+            print(folder.left_alone_notice(), file=sys.stderr)
         with stop_on_signals(), dask_client(workers, scheduler) as client:
             try:
                 done = run_trials(client, problem, study, trials, show_progress)
