@@ -139,7 +139,8 @@ def _best(study) -> float | None:
 
 def evaluate_on(client, problem: TuneProblem, params: dict[str, float], draws: list[dict[str, float]],
                 first_sample: int) -> Evaluation:
-    """Gains on a list of draws, split over the workers (in order); the draws' scores in draw order."""
+    """Gains on a list of draws, split over the workers (in order); the draws' scores in draw order.
+    Raises SweepInterrupted on a stop signal."""
     base = problem.run_scenario
     fmus = client.scatter(FmuFiles.of(base), broadcast=True, hash=False)
     shared_base = client.scatter(base, broadcast=True, hash=False)
@@ -149,6 +150,20 @@ def evaluate_on(client, problem: TuneProblem, params: dict[str, float], draws: l
                              problem.joints, problem.efforts, problem.space.objective, first_sample + i, True,
                              pure=False)
                for i in range(0, len(draws), size)]
+    from distributed import wait
+
+    from armcosim.master.interrupt import requested
+
+    while True:                                   # a stop signal is looked at while the draws run
+        if requested() is not None:
+            for future in futures:
+                future.cancel()
+            raise SweepInterrupted(requested())
+        try:
+            wait(futures, timeout=POLL_SECONDS)
+            break
+        except TimeoutError:
+            continue
     joined = Evaluation()
     for future in futures:
         part = _evaluation(future)

@@ -111,10 +111,11 @@ def tune(robot: str | Path = "paper", *, native: bool = False, trials: int = DEF
 def _tune(robot, native, trials, samples, space, workers, scheduler, storage, out, seed, sampler, held_out, stop,
           step, fmu_dir, build, show_progress, reference, plant, joints, name) -> TuneResult:
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
-    from armcosim.master.interrupt import requested, stop_on_signals
+    from armcosim.master.interrupt import stop_on_signals
     from armcosim.master.output_folder import OutputFolder
     from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, dask_client
     from armcosim.tuning import report
+    from armcosim.tuning.draws import HELD_OUT_FIRST
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on, run_trials
     from armcosim.tuning.space import load_space
@@ -177,18 +178,18 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
                                 f"{out_dir}); narrow the space or check the scenario") from None
             params = dict(best.params)
             draws = problem.draws.held_out(held_out)
-            from armcosim.tuning.draws import HELD_OUT_FIRST
-
-            default = report.held_out(evaluate_on(client, problem, problem.defaults, draws, HELD_OUT_FIRST),
-                                      held_out, problem)
-            tuned = report.held_out(evaluate_on(client, problem, params, draws, HELD_OUT_FIRST), held_out, problem)
-            if requested() is not None:
+            try:
+                default = report.held_out(evaluate_on(client, problem, problem.defaults, draws, HELD_OUT_FIRST),
+                                          held_out, problem)
+                tuned = report.held_out(evaluate_on(client, problem, params, draws, HELD_OUT_FIRST), held_out,
+                                        problem)
+            except SweepInterrupted as stop_signal:        # the trials are all done: only the report is lost
                 _write_trials(folder, study, problem, native)
-                raise TuneInterrupted(requested(), _counted(study), out_dir)
+                raise TuneInterrupted(stop_signal.signal, _counted(study), out_dir) from None
         seconds = time.monotonic() - started
         _write_trials(folder, study, problem, native)
-        for name in report.FIGURES:
-            folder.claim(name)
+        for figure in report.FIGURES:
+            folder.claim(figure)
         report.write_figures(out_dir, study, problem)
         folder.claim("report.md").write_text(report.report_text(problem, study, default, tuned, params, seconds,
                                                                 native))
@@ -205,6 +206,7 @@ def _counted(study) -> int:
 def _write_trials(folder, study, problem, native: bool) -> None:
     """trials.csv, and tuned.toml of the best trial so far (if any)."""
     from armcosim.tuning import report
+    from armcosim.tuning.draws import HELD_OUT_FIRST
 
     report.write_trials_csv(folder.claim("trials.csv"), study, problem)
     try:
