@@ -260,4 +260,4 @@ def test_a_native_tune_on_dask_scheduler_workers_gives_the_python_fmus_trials(fm
     python = _tune(fmu_dir, tmp_path / "python", space)
     assert _rows(native.out_dir / "trials.csv") == _rows(python.out_dir / "trials.csv")
     assert native.tuned.costs == python.tuned.costs and native.default.costs == python.default.costs
-    assert "--native" in native.tuned_scenario.read_text()
+    assert '[instances.controller]\nfmu = "native/TwoLinkPaperController.fmu"' in native.tuned_scenario.read_text()

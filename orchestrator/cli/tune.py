@@ -35,7 +35,7 @@ def command_tune(args: argparse.Namespace) -> int:
         p50, p90 = held.percentiles(held.worst_rmse)[:2]
         print(f"  held-out {label}: largest RMSE p50 {p50:.3g}, p90 {p90:.3g} rad over {held.draws} draws; "
               f"P(exceed) {held.probability:.3f} [{held.low:.3f}, {held.high:.3f}], {held.failed} failed")
-    print(f"run it: armcosim run {result.tuned_scenario}{' --native' if args.native else ''}")
+    print(f"run it: armcosim run {result.tuned_scenario}")
     return 0
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from armcosim.master.scenario import NATIVE_FOLDER
 from armcosim.sweeps.spec import toml_literal
 from armcosim.tuning.evaluation import Evaluation
 from armcosim.tuning.objective import NO_LIMIT
@@ -75,11 +76,15 @@ def tuned_scenario_text(problem: TuneProblem, params: dict[str, float], value: f
     lines = ["# Gains found by armcosim tune (docs/tuning.md): the best trial's, objective "
              f"{value!r} over its {problem.samples} draws."]
     if native:
-        lines.append("# Tuned on the native FMUs: `armcosim run --native` gives the same numbers.")
+        lines.append("# Tuned on the native FMUs (the same numbers as the pythonfmu ones): it runs them too.")
     lines.append(f"base = {toml_literal(base_reference(problem))}")
     robot = robot_table(problem)
     if robot:
         lines += ["", "[robot]"] + [f"{key} = {toml_literal(value)}" for key, value in robot.items()]
+    if native:                         # the twins, found in the FMU directory's native/ folder as the base's FMUs
+        for instance, spec in problem.scenario.instances.items():
+            if spec.fmu.parent.name == NATIVE_FOLDER:
+                lines += ["", f"[instances.{instance}]", f"fmu = {toml_literal(f'{NATIVE_FOLDER}/{spec.fmu.name}')}"]
     lines += ["", f"[instances.{CONTROLLER}.parameters]"]
     for name, targets in problem.targets.items():
         for target in targets:
