@@ -18,7 +18,8 @@ MAY_IMPORT = {
     "interop": {"master", "builder"},
     "sweeps": {"master", "builder", "study"},
     "tasks": {"master", "builder"},
-    "cli": {"master", "builder", "study", "interop", "sweeps", "tasks"},
+    "tuning": {"master", "builder", "study", "sweeps"},
+    "cli": {"master", "builder", "study", "interop", "sweeps", "tasks", "tuning"},
 }
 #: The model packages bundled into the FMUs, and which others each may import (relatively).
 MODEL_MAY_IMPORT = {
