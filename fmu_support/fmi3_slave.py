@@ -7,20 +7,37 @@ value references becomes one get_real / set_real (get_integer / set_integer) of 
 references of their elements on the FMI 2.0 slave, which keeps its fast paths (all outputs, all
 inputs in declared order) and its containment of every exception. Its log messages (its log()
 writes into this slave's queue), FMU state and lifecycle pass through; its refusals (a logged error,
-a refused step: fmi3Discard) stay its own.
+a refused step: fmi3Discard with terminateSimulation) stay its own.
+
+What pythonfmu3 0.3.4's wrapper lets a Python slave do (its C++ source ships in the pythonfmu3
+package, pythonfmu-export/src): doStep returns the status and terminateSimulation of the slave's
+Fmi3StepResult, so a step the state machine forbids (before initialisation, after fmi3Terminate)
+or with a time or step that is not finite and positive returns fmi3Error here, as in the native
+FMUs, and a refused step fmi3Discard with terminateSimulation true. Every get and set returns fmi3OK
+whatever the slave does (an exception becomes fmi3Fatal and frees the slave under the wrapper), so
+a set with nValues other than the sum of its variables' sizes, an unknown value reference or a call
+out of order writes nothing, is logged with status error and stops the instance: every later step
+is refused. A get's nValues never reaches Python (the wrapper copies nValues items of the returned
+list), nor does the instantiation token: those only the native FMUs check (docs/fmi-notes.md).
 """
 from __future__ import annotations
 
 import ctypes
 import math
+import weakref
 
 from pythonfmu3 import Fmi3Slave
 from pythonfmu3._version import __version__ as PYTHONFMU3_VERSION
 from pythonfmu3.enums import Fmi3Status
+from pythonfmu3.fmi3slave import Fmi3StepResult
 
 from .. import __version__ as ARMCOSIM_VERSION
+from .call_order import FMI3_NAMES, GETTABLE, INITIALIZATION, INSTANTIATED, SETTABLE, STEP, TERMINATED, CallOrder
 from .fmi3_description import fmi3_model_description, fmi3_variables, joint_count
 from .slave_base import ArmcosimSlave, exception_text
+
+_REFUSED = Fmi3StepResult(status=Fmi3Status.discard, terminateSimulation=True)
+_ERROR = Fmi3StepResult(status=Fmi3Status.error)
 
 GENERATION_TOOL = f"armcosim {ARMCOSIM_VERSION} (PythonFMU3 {PYTHONFMU3_VERSION}, around the FMI 2.0 slave)"
 
@@ -34,8 +51,10 @@ class ArmcosimFmi3Slave(Fmi3Slave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
+        self.call_order = CallOrder(FMI3_NAMES)
         self.inner = self.inner_class(**kwargs)
-        self.inner.log = self._log_inner         # its messages straight into this slave's queue
+        me = weakref.proxy(self)                 # no reference cycle between the two slaves
+        self.inner.log = lambda *arguments, **options: me._log_inner(*arguments, **options)   # into this queue
         self.modelName = self.inner.modelName
         self.description = self.inner.description
         self.fmi2_description = self.inner.to_xml(dict(self.fmi2_options))
@@ -65,7 +84,25 @@ class ArmcosimFmi3Slave(Fmi3Slave):
             found = self._flat[key] = [element for vr in vrs for element in elements[vr]]
         return found
 
+    def _out_of_order(self, function: str, allowed: tuple[str, ...]) -> bool:
+        """True (logged with status error, the instance stopped) when the state machine forbids `function` now."""
+        problem = self.call_order.problem(function, allowed)
+        if problem:
+            self.inner.fail(problem)
+        return problem is not None
+
+    def _wrong_size(self, function: str, references: list[int], values) -> bool:
+        """True (logged with the native FMUs' text, the instance stopped) when a set's values do not
+        fill its variables exactly: FMI 3.0 requires nValues to be the sum of the variables' sizes."""
+        if len(values) == len(references):
+            return False
+        self.inner.fail(f"{function}: nValues = {len(values)} does not match the variables' sizes "
+                        f"({len(references)} values)")
+        return True
+
     def get_float64(self, vrs: list[int]) -> list[float]:
+        if self._out_of_order("fmi3GetFloat64", GETTABLE):
+            return [math.nan] * len(vrs)
         references = self._fmi2_references("Float64", vrs)
         if references is not None:
             return self.inner.get_real(references)
@@ -74,23 +111,29 @@ class ArmcosimFmi3Slave(Fmi3Slave):
         return self._refused("fmi3GetFloat64", vrs, math.nan)
 
     def set_float64(self, vrs: list[int], values: list[float]) -> None:
+        if self._out_of_order("fmi3SetFloat64", SETTABLE):
+            return
         references = self._fmi2_references("Float64", vrs)
         if references is None:
             self._refused("fmi3SetFloat64", vrs, None)
-        else:
+        elif not self._wrong_size("fmi3SetFloat64", references, values):
             self.inner.set_real(references, list(values))
 
     def get_int32(self, vrs: list[int]) -> list[int]:
+        if self._out_of_order("fmi3GetInt32", GETTABLE):
+            return [0] * len(vrs)
         references = self._fmi2_references("Int32", vrs)
         if references is None:
             return self._refused("fmi3GetInt32", vrs, 0)
         return self.inner.get_integer(references)
 
     def set_int32(self, vrs: list[int], values: list[int]) -> None:
+        if self._out_of_order("fmi3SetInt32", SETTABLE):
+            return
         references = self._fmi2_references("Int32", vrs)
         if references is None:
             self._refused("fmi3SetInt32", vrs, None)
-        else:
+        elif not self._wrong_size("fmi3SetInt32", references, values):
             self.inner.set_integer(references, list(values))
 
     def get_uint64(self, vrs: list[int]) -> list:
@@ -137,22 +180,41 @@ class ArmcosimFmi3Slave(Fmi3Slave):
             return []
 
     # ----- lifecycle, messages and state: the FMI 2.0 slave's ---------------------------------------
+    # pythonfmu3 0.3.4 never calls setup_experiment: its fmi3EnterInitializationMode drops startTime,
+    # so these FMUs start at t = 0 (a step from another start is refused as a time jump).
     def setup_experiment(self, start_time: float) -> None:
         self.time = start_time
         self.inner.setup_experiment(start_time)
 
     def enter_initialization_mode(self) -> None:
-        self.inner.enter_initialization_mode()
+        if not self._out_of_order("fmi3EnterInitializationMode", (INSTANTIATED,)):
+            self.call_order.state = INITIALIZATION
+            self.inner.enter_initialization_mode()
 
     def exit_initialization_mode(self) -> None:
-        self.inner.exit_initialization_mode()
+        if not self._out_of_order("fmi3ExitInitializationMode", (INITIALIZATION,)):
+            self.call_order.state = STEP
+            self.inner.exit_initialization_mode()
 
-    def do_step(self, current_time: float, step_size: float) -> bool:
+    def do_step(self, current_time: float, step_size: float) -> Fmi3StepResult | bool:
+        """True, or the refusal: fmi3Error for a call the standard forbids (out of order, a time or
+        step that is not finite and positive: the native glue's checks), else fmi3Discard; both with
+        terminateSimulation true."""
+        if self._out_of_order("fmi3DoStep", (STEP,)):
+            return _ERROR
+        if not (math.isfinite(current_time) and 0.0 < step_size < math.inf):
+            self.inner.fail(f"fmi3DoStep: currentCommunicationPoint = {current_time!r} must be finite and "
+                            f"communicationStepSize = {step_size!r} finite and > 0")
+            return _ERROR
+        if not self.inner.do_step(current_time, step_size):
+            return _REFUSED
         self.time = current_time + step_size
-        return self.inner.do_step(current_time, step_size)
+        return True
 
     def terminate(self) -> None:
-        self.inner.terminate()
+        if not self._out_of_order("fmi3Terminate", (STEP,)):
+            self.call_order.state = TERMINATED
+            self.inner.terminate()
 
     def _get_fmu_state(self) -> dict:
         return {"time": self.time, "slave": self.inner._get_fmu_state()}
@@ -165,6 +227,7 @@ class ArmcosimFmi3Slave(Fmi3Slave):
         self.inner._set_fmu_state(inner)
         if not self.inner.failed:
             self.time = time
+        self.call_order.state = self.inner.call_order.state
 
     # pythonfmu3 calls these without an instance: the FMI 2.0 slave's JSON (de)serialization itself.
     _fmu_state_to_bytes = staticmethod(ArmcosimSlave._fmu_state_to_bytes)

@@ -11,6 +11,18 @@ logStepRefused and returns False, which pythonfmu reports as fmi2Discard with fm
 every FMI 2.0 host ends the simulation there instead of retrying. A refusal at initialisation is
 logged with status error (pythonfmu ignores what exit_initialization_mode returns) and every later
 step is refused. fmi2GetFMUstate/SetFMUstate and serialization carry the whole internal state as JSON.
+
+It also checks the call order (fmu_support/call_order.py: the native glue's states and messages): a
+call the state machine forbids (a step before initialisation, a set after fmi2Terminate) does
+nothing, is logged with status error and stops the instance. pythonfmu's wrapper returns fmi2OK
+from every get, set and lifecycle call whatever the slave does (only an exception changes that, to
+fmi2Fatal, which corrupts the host), so such an error reaches the host as the logged message and as
+the refusal (fmi2Discard) of every later step; the native FMUs return fmi2Error itself
+(docs/fmi-notes.md).
+
+No instance refers to itself (the getters and setters registered here hold a weak proxy): the
+wrapper's fmi2FreeInstance drops the last reference and the instance is freed there and then,
+without waiting for Python's cycle collector.
 """
 from __future__ import annotations
 
@@ -18,6 +30,7 @@ import json
 import math
 import sys
 import traceback
+import weakref
 from functools import partial
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
@@ -29,6 +42,7 @@ from pythonfmu._version import __version__ as PYTHONFMU_VERSION
 
 from .. import __version__ as ARMCOSIM_VERSION
 from ..parameter_table.parameter_spec import ParameterSpec
+from .call_order import FMI2_NAMES, GETTABLE, INITIALIZATION, INSTANTIATED, SETTABLE, STEP, TERMINATED, CallOrder
 
 AUTHOR = "armcosim developers"
 GENERATION_TOOL = f"armcosim {ARMCOSIM_VERSION} (PythonFMU {PYTHONFMU_VERSION})"
@@ -53,6 +67,9 @@ class ArmcosimSlave(Fmi2Slave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
+        drop_repeated_path_entries()
+        self.call_order = CallOrder(FMI2_NAMES)
+        self._describing = False     # True while to_xml reads the start values (no FMI call order then)
         self._attributes: dict[str, dict[str, str]] = {}
         self.parameter_values: dict[str, float] = {}
         self.failed = False          # set once a fatal problem was logged; every later step refuses
@@ -74,6 +91,7 @@ class ArmcosimSlave(Fmi2Slave):
     # ----- registration -------------------------------------------------------------------
     def register_parameters(self, specs: Iterable[ParameterSpec]) -> None:
         """Declare each spec as a fixed parameter whose value lands in self.parameter_values."""
+        me = weakref.proxy(self)             # no reference cycle: the instance dies with its last reference
         for spec in specs:
             self.parameter_values[spec.name] = spec.default
             kind = Integer if spec.integer else Real
@@ -82,8 +100,8 @@ class ArmcosimSlave(Fmi2Slave):
                 causality=Fmi2Causality.parameter,
                 variability=Fmi2Variability.fixed,
                 description=f"{spec.description}; allowed {spec.range_text()}",
-                getter=lambda name=spec.name: self.parameter_values[name],
-                setter=lambda value, name=spec.name: self._set_parameter(name, value),
+                getter=lambda name=spec.name: me.parameter_values[name],
+                setter=lambda value, name=spec.name: me._set_parameter(name, value),
             )
             self.register_variable(variable)
             if kind is Real:
@@ -103,6 +121,7 @@ class ArmcosimSlave(Fmi2Slave):
         Returns where their values live: self.input_values[returned slice].
         """
         first = len(self.input_values)
+        me = weakref.proxy(self)
         for index in range(count):
             position = len(self.input_values)
             self.input_values.append(0.0)
@@ -110,7 +129,7 @@ class ArmcosimSlave(Fmi2Slave):
                 f"{base}[{index + 1}]", causality=Fmi2Causality.input,
                 variability=Fmi2Variability.continuous, description=f"{description} (joint {index + 1})",
                 getter=partial(self.input_values.__getitem__, position),
-                setter=lambda value, i=position: self._set_input(i, value))
+                setter=lambda value, i=position: me._set_input(i, value))
             self._register_element(unit=unit, variable=variable)
             self._input_vrs.append(variable.value_reference)
         return slice(first, len(self.input_values))
@@ -123,12 +142,13 @@ class ArmcosimSlave(Fmi2Slave):
         feedthrough), written to ModelStructure; none by default. sampled: the outputs change only
         at communication points and are held in between (FMI variability discrete), otherwise
         continuous."""
+        me = weakref.proxy(self)
         for index in range(count):
             variable = Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.output,
                 variability=Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
                 initial=Fmi2Initial.calculated, description=f"{description} (joint {index + 1})",
-                getter=lambda position=len(self._output_vrs): self.output_values()[position])
+                getter=lambda position=len(self._output_vrs): me.output_values()[position])
             self._register_element(unit=unit, variable=variable)
             self._output_vrs.append(variable.value_reference)
             self._dependencies[variable.name] = tuple(depends_on)
@@ -167,6 +187,8 @@ class ArmcosimSlave(Fmi2Slave):
     # status error, marks the instance failed (every later step refuses: fmi2Discard), and returns
     # a value of the right type per reference (NaN, 0, false, "") so the wrapper's conversion holds.
     def get_real(self, vrs: list[int]) -> list[float]:
+        if self.out_of_order("fmi2GetReal", GETTABLE):
+            return [math.nan] * len(vrs)
         try:
             if vrs == self._output_vrs:             # output_values(), written out: the hot path
                 values = self._outputs
@@ -185,6 +207,8 @@ class ArmcosimSlave(Fmi2Slave):
             return self._failed_get("fmi2GetReal", vrs, math.nan)
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
+        if self.out_of_order("fmi2SetReal", SETTABLE):
+            return
         try:
             if vrs == self._input_vrs:            # every input in declared order: one slice copy
                 self.input_values[:] = values
@@ -221,7 +245,18 @@ class ArmcosimSlave(Fmi2Slave):
     def set_string(self, vrs: list[int], values: list[str]) -> None:
         self._contained_call("fmi2SetString", vrs, super().set_string, vrs, values)
 
+    def out_of_order(self, function: str, allowed: tuple[str, ...]) -> bool:
+        """True (the failure logged, the instance stopped) when the state machine forbids `function` now."""
+        if self._describing:
+            return False
+        problem = self.call_order.problem(function, allowed)
+        if problem:
+            self.fail(problem)
+        return problem is not None
+
     def _contained_get(self, function: str, vrs: list[int], fallback, getter: Callable) -> list:
+        if self.out_of_order(function, GETTABLE):
+            return [fallback] * len(vrs)
         try:
             values = getter(vrs)
             if len(values) != len(vrs):
@@ -231,6 +266,8 @@ class ArmcosimSlave(Fmi2Slave):
             return self._failed_get(function, vrs, fallback)
 
     def _contained_call(self, function: str, vrs, call: Callable, *arguments) -> None:
+        if self.out_of_order(function, SETTABLE):
+            return
         try:
             call(*arguments)
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
@@ -272,15 +309,22 @@ class ArmcosimSlave(Fmi2Slave):
 
     # ----- lifecycle ------------------------------------------------------------------------
     def setup_experiment(self, start_time: float, stop_time=None, tolerance=None) -> None:
+        if self.out_of_order("fmi2SetupExperiment", (INSTANTIATED,)):
+            return
         try:
             self.start_time = self.next_time = float(start_time)
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
             self.fail(f"fmi2SetupExperiment failed: {exception_text()}")
 
     def enter_initialization_mode(self) -> None:
-        """Nothing to do here (the model is built at exit_initialization_mode); contained all the same."""
+        """The model is built at exit_initialization_mode; here only the state changes."""
+        if not self.out_of_order("fmi2EnterInitializationMode", (INSTANTIATED,)):
+            self.call_order.state = INITIALIZATION
 
     def terminate(self) -> None:
+        if self.out_of_order("fmi2Terminate", (STEP,)):
+            return
+        self.call_order.state = TERMINATED
         try:
             self.finish()
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
@@ -290,6 +334,9 @@ class ArmcosimSlave(Fmi2Slave):
         """Hook for slaves with something to release at fmi2Terminate."""
 
     def exit_initialization_mode(self) -> None:
+        if self.out_of_order("fmi2ExitInitializationMode", (INITIALIZATION,)):
+            return
+        self.call_order.state = STEP
         try:
             problems = self.initialize()
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
@@ -305,6 +352,10 @@ class ArmcosimSlave(Fmi2Slave):
         return []
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        problem = self.call_order.problem("fmi2DoStep", (STEP,))
+        if problem:                               # pythonfmu can return no fmi2Error: a refusal
+            self.refuse(problem)
+            return False
         if self.failed:
             self.refuse(f"step at t = {current_time!r} refused: an earlier error stopped this instance")
             return False
@@ -440,6 +491,7 @@ class ArmcosimSlave(Fmi2Slave):
                 raise ValueError("; ".join(rebuilt))
         self.restore_model_state(state["state"])
         self._initialized = bool(state["initialized"])
+        self.call_order.state = STEP if self._initialized else INSTANTIATED
         self.failed = bool(state["failed"])
         self._outputs = None
 
@@ -459,7 +511,11 @@ class ArmcosimSlave(Fmi2Slave):
 
     # ----- model description ----------------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
-        root = super().to_xml(model_options)
+        self._describing = True          # pythonfmu reads every start value through get_*: no FMI call
+        try:
+            root = super().to_xml(model_options)
+        finally:
+            self._describing = False
         root.set("generationTool", GENERATION_TOOL)
         variables = root.find("ModelVariables")
         units = set()
@@ -506,6 +562,17 @@ class ArmcosimSlave(Fmi2Slave):
             unknown.set("dependencies", " ".join(map(str, inputs)))
             SubElement(initial, "Unknown", {"index": unknown.get("index"),
                                             "dependencies": " ".join(map(str, sorted(inputs + parameters)))})
+
+
+def drop_repeated_path_entries() -> None:
+    """pythonfmu's and pythonfmu3's wrappers put the FMU's resources folder at the front of sys.path
+    at every instantiation and never take it out: after 10,000 instances sys.path has 10,000 entries
+    more, which every later import walks. A repeated entry changes no import (the first one found
+    wins), so the repeats are dropped."""
+    seen: set = set()
+    kept = [entry for entry in sys.path if not (entry in seen or seen.add(entry))]
+    if len(kept) != len(sys.path):
+        sys.path[:] = kept
 
 
 def base_unit(unit: str) -> dict[str, str]:

@@ -70,16 +70,20 @@ static void log_in(const Instance *inst, fmi2Status status, const char *category
     inst->callbacks.logger(inst->callbacks.componentEnvironment, inst->name, status, category, escaped);
 }
 
-static void log_text(const Instance *inst, fmi2Status status, const char *text) {
+/* Every error reported stops the instance: later steps are refused (the FMI standard lets an
+ * instance that returned fmi2Error go no further; the Python FMUs, whose wrapper returns fmi2OK
+ * from a failed get or set, stop the same way). */
+static void log_text(Instance *inst, fmi2Status status, const char *text) {
+    if (inst && status >= fmi2Error) inst->run.failed = 1;
     log_in(inst, status, category_for(status), text);
 }
 
-static void log_format(const Instance *inst, fmi2Status status, const char *format, ...)
+static void log_format(Instance *inst, fmi2Status status, const char *format, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
-static void log_format(const Instance *inst, fmi2Status status, const char *format, ...) {
+static void log_format(Instance *inst, fmi2Status status, const char *format, ...) {
     char text[ARMCOSIM_MESSAGE_SIZE];
     va_list args;
     va_start(args, format);
@@ -566,7 +570,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     Instance *inst = (Instance *)c;
     char problem[ARMCOSIM_MESSAGE_SIZE];
     char message[ARMCOSIM_MESSAGE_SIZE];
-    char t_text[40], h_text[40], expected_text[40];
+    char t_text[40], h_text[40];
     const double expected = inst ? inst->run.last_successful_time : 0.0;
     (void)noSetFMUStatePriorToCurrentPoint;
     problem[0] = '\0';
@@ -583,14 +587,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         snprintf(message, sizeof message, "step at t = %s refused: an earlier error stopped this instance", t_text);
         return refuse_step(inst, message);
     }
-    if (!(fabs(currentCommunicationPoint - expected)
-          <= armcosim_time_tolerance(expected, communicationStepSize))) {
-        FORMAT_TIMES();
-        py_repr(expected, expected_text, sizeof expected_text);
-        snprintf(message, sizeof message, "step at t = %s, h = %s refused: the communication point must be "
-                 "t = %s, where the last step ended (no time jumps)", t_text, h_text, expected_text);
+    if (glue_time_jump(currentCommunicationPoint, communicationStepSize, expected, message, sizeof message) != 0)
         return refuse_step(inst, message);
-    }
     if (model_step(&inst->model, &inst->host, currentCommunicationPoint, communicationStepSize, problem,
                    sizeof problem) != 0) {
         FORMAT_TIMES();

@@ -63,18 +63,22 @@ static const char *category_for(fmi3Status status) {
     }
 }
 
-static void log_text(const Instance *inst, fmi3Status status, const char *text) {
+/* Every error reported stops the instance: later steps are refused (the FMI standard lets an
+ * instance that returned fmi3Error go no further; the Python FMUs, whose wrapper returns fmi3OK
+ * from a failed get or set, stop the same way). */
+static void log_text(Instance *inst, fmi3Status status, const char *text) {
+    if (inst && status >= fmi3Error) inst->run.failed = 1;
     if (!inst || !inst->logger) return;
     if (status == fmi3OK && !inst->logging_on) return;
     inst->logger(inst->environment, status, category_for(status), text);       /* no printf format in FMI 3.0 */
 }
 
-static void log_format(const Instance *inst, fmi3Status status, const char *format, ...)
+static void log_format(Instance *inst, fmi3Status status, const char *format, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
-static void log_format(const Instance *inst, fmi3Status status, const char *format, ...) {
+static void log_format(Instance *inst, fmi3Status status, const char *format, ...) {
     char text[ARMCOSIM_MESSAGE_SIZE];
     va_list args;
     va_start(args, format);
@@ -301,25 +305,28 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t nValues) {
     Instance *inst = (Instance *)instance;
-    size_t i, k = 0;
+    size_t i, k = 0, total = 0;
     unsigned j;
     if (check_call(inst, "fmi3GetFloat64", GETTABLE) != fmi3OK) return fmi3Error;
     if (check_arrays(inst, "fmi3GetFloat64", nvr, vr, nValues, values) != fmi3OK) return fmi3Error;
-    if (nvr) model_prepare_outputs(&inst->model, inst->run.initialized, inst->run.failed);
-    for (i = 0; i < nvr; i++) {
+    for (i = 0; i < nvr; i++) {           /* every reference and the count checked before anything is written */
         const Variable3 *v = find(FLOAT64, COUNT_OF(FLOAT64), vr[i]);
         if (!v) {
             log_format(inst, fmi3Error, "fmi3GetFloat64: %u is not the value reference of a Float64 variable",
                        (unsigned)vr[i]);
             return fmi3Error;
         }
-        if (k + v->count > nValues) break;
-        for (j = 0; j < v->count; j++) glue_real_value(&inst->model, ELEMENTS[v->first + j], &values[k++]);
+        total += v->count;
     }
-    if (i < nvr || k != nValues) {
-        log_format(inst, fmi3Error, "fmi3GetFloat64: nValues = %lu does not match the variables' sizes",
-                   (unsigned long)nValues);
+    if (total != nValues) {
+        log_format(inst, fmi3Error, "fmi3GetFloat64: nValues = %lu does not match the variables' sizes (%lu values)",
+                   (unsigned long)nValues, (unsigned long)total);
         return fmi3Error;
+    }
+    if (nvr) model_prepare_outputs(&inst->model, inst->run.initialized, inst->run.failed);
+    for (i = 0; i < nvr; i++) {
+        const Variable3 *v = find(FLOAT64, COUNT_OF(FLOAT64), vr[i]);
+        for (j = 0; j < v->count; j++) glue_real_value(&inst->model, ELEMENTS[v->first + j], &values[k++]);
     }
     return fmi3OK;
 }
@@ -344,7 +351,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
         total += v->count;
     }
     if (total != nValues) {
-        log_format(inst, fmi3Error, "fmi3SetFloat64: nValues = %lu, the variables have %lu values",
+        log_format(inst, fmi3Error, "fmi3SetFloat64: nValues = %lu does not match the variables' sizes (%lu values)",
                    (unsigned long)nValues, (unsigned long)total);
         return fmi3Error;
     }
@@ -614,6 +621,15 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
 }
 
 /* ----- co-simulation ------------------------------------------------------------------------------------------ */
+static fmi3Status refuse_step(Instance *inst, const char *message, fmi3Boolean *terminateSimulation,
+                              fmi3Float64 *lastSuccessfulTime) {
+    inst->run.failed = 1;
+    if (inst->logger) inst->logger(inst->environment, fmi3Discard, ARMCOSIM_CATEGORY_STEP_REFUSED, message);
+    *terminateSimulation = fmi3True;
+    *lastSuccessfulTime = inst->run.last_successful_time;
+    return fmi3Discard;
+}
+
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
                       fmi3Float64 communicationStepSize, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
@@ -630,28 +646,30 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
         return fmi3Error;
     }
     *eventHandlingNeeded = *earlyReturn = *terminateSimulation = fmi3False;
-    *lastSuccessfulTime = currentCommunicationPoint;
+    *lastSuccessfulTime = inst->run.last_successful_time;
 #define FORMAT_TIMES() (py_repr(currentCommunicationPoint, t_text, sizeof t_text), \
                         py_repr(communicationStepSize, h_text, sizeof h_text))
     if (glue_step_problem(currentCommunicationPoint, communicationStepSize, problem, sizeof problem) != 0) {
         log_format(inst, fmi3Error, "fmi3DoStep: %s", problem);
         return fmi3Error;
     }
-    inst->run.last_successful_time = currentCommunicationPoint;
-    /* A refused step: logged as an error, and the FMU asks to end the simulation (it cannot go on). */
+    /* A refused step (an earlier error, a time jump, the model's refusal): logged with status
+     * discard in the category logStepRefused, as the FMI 2.0 glue and the Python FMUs log it, and the
+     * FMU asks to end the simulation (it cannot go on). lastSuccessfulTime stays where the last
+     * step ended. */
     if (inst->run.failed) {
         FORMAT_TIMES();
-        log_format(inst, fmi3Error, "step at t = %s refused: an earlier error stopped this instance", t_text);
-        *terminateSimulation = fmi3True;
-        return fmi3Discard;
+        snprintf(message, sizeof message, "step at t = %s refused: an earlier error stopped this instance", t_text);
+        return refuse_step(inst, message, terminateSimulation, lastSuccessfulTime);
     }
+    if (glue_time_jump(currentCommunicationPoint, communicationStepSize, inst->run.last_successful_time, message,
+                       sizeof message) != 0)
+        return refuse_step(inst, message, terminateSimulation, lastSuccessfulTime);
     if (model_step(&inst->model, &inst->host, currentCommunicationPoint, communicationStepSize, problem,
                    sizeof problem) != 0) {
         FORMAT_TIMES();
         snprintf(message, sizeof message, "step at t = %s, h = %s refused: %s", t_text, h_text, problem);
-        fail(inst, message);
-        *terminateSimulation = fmi3True;
-        return fmi3Discard;
+        return refuse_step(inst, message, terminateSimulation, lastSuccessfulTime);
     }
     inst->run.last_successful_time = *lastSuccessfulTime = currentCommunicationPoint + communicationStepSize;
     return fmi3OK;

@@ -65,6 +65,17 @@ int glue_step_problem(double t, double h, char *problem, size_t size) {
     return -1;
 }
 
+int glue_time_jump(double t, double h, double expected, char *message, size_t size) {
+    char t_text[40], h_text[40], expected_text[40];
+    if (fabs(t - expected) <= armcosim_time_tolerance(expected, h)) return 0;
+    py_repr(t, t_text, sizeof t_text);
+    py_repr(h, h_text, sizeof h_text);
+    py_repr(expected, expected_text, sizeof expected_text);
+    snprintf(message, size, "step at t = %s, h = %s refused: the communication point must be t = %s, where the last "
+             "step ended (no time jumps)", t_text, h_text, expected_text);
+    return -1;
+}
+
 int glue_real_value(const struct ModelData *m, unsigned vr, double *value) {
     switch (vr) {
 #define CASE_REAL(vr_, cname) case vr_: *value = M_##cname; return 0;

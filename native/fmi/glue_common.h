@@ -9,6 +9,7 @@
 /* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define glue_experiment_problem ARMCOSIM_SYMBOL(glue_experiment_problem)
 #define glue_step_problem ARMCOSIM_SYMBOL(glue_step_problem)
+#define glue_time_jump ARMCOSIM_SYMBOL(glue_time_jump)
 #define glue_initialize ARMCOSIM_SYMBOL(glue_initialize)
 #define glue_real_value ARMCOSIM_SYMBOL(glue_real_value)
 #define glue_integer_value ARMCOSIM_SYMBOL(glue_integer_value)
@@ -39,6 +40,11 @@ typedef struct {
 int glue_experiment_problem(double start_time, int stop_time_defined, double stop_time, char *problem, size_t size);
 /* A communication step's arguments (doStep): 0, or -1 with the reason in `problem`. */
 int glue_step_problem(double t, double h, char *problem, size_t size);
+/* A doStep at t (step h) when the last step ended at `expected`: 0 when t is within
+ * armcosim_time_tolerance of it, else -1 with the refusal ("step at t = .., h = .. refused: the
+ * communication point must be t = .., where the last step ended (no time jumps)") in `message`:
+ * the Python FMUs' rule and text (slave_base.py), for both FMI versions. */
+int glue_time_jump(double t, double h, double expected, char *message, size_t size);
 /* Leaving initialisation: the Python FMUs' parameter checks, then the model built from the
  * parameters; 0, or -1 with "refusing to run: <problems>" in `message`. */
 int glue_initialize(struct ModelData *m, const ModelHost *host, char *message, size_t size);
