@@ -10,6 +10,7 @@ kept in `messages` as (status, category, text).
 from __future__ import annotations
 
 import ctypes
+import math
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -143,8 +144,9 @@ class RawHost:
 
     # ----- values ------------------------------------------------------------------------------
     def get(self, vrs: list[int], n_values: int, instance=..., vr_array=...) -> tuple[int, list[float]]:
-        """fmi2GetReal (n_values = len(vrs)) or fmi3GetFloat64 with this nValues; the values written
-        (a buffer of n_values + 1 NaN-filled doubles, so a write past nValues would show)."""
+        """fmi2GetReal (n_values = len(vrs)) or fmi3GetFloat64 with this nValues: the status and the
+        n_values doubles of the buffer (NaN where nothing was written). The buffer has one double
+        more, which no FMU may write."""
         c = self.fmu.component if instance is ... else instance
         buffer = (ctypes.c_double * (n_values + 1))(*([float("nan")] * (n_values + 1)))
         references = (ctypes.c_uint32 * len(vrs))(*vrs) if vr_array is ... else vr_array
@@ -153,7 +155,8 @@ class RawHost:
         else:
             assert n_values == len(vrs), "FMI 2.0 has no nValues"
             status = self.raw["fmi2GetReal"](c, references, len(vrs), buffer)
-        return status, list(buffer)
+        assert math.isnan(buffer[n_values]), f"{self.path.name} wrote past nValues = {n_values}"
+        return status, list(buffer)[:n_values]
 
     def set(self, vrs: list[int], values: list[float], instance=..., vr_array=...) -> int:
         """fmi2SetReal or fmi3SetFloat64 (nValues = len(values))."""
