@@ -89,6 +89,26 @@ def native_fmi3_dir(fmu_dir) -> Path:
     return _native_build(fmu_dir, ensure_native_fmi3_built, "fmi3/native")
 
 
+@pytest.fixture(scope="session")
+def robot_fmu_dir(tmp_path_factory) -> Path:
+    """The 3-joint test arm of robot_urdfs as pythonfmu FMUs (MixedArm.fmu, ...), its native FMUs in native/."""
+    from armcosim.builder.native import NativeBuildError, require_tools
+    from armcosim.builder.robot_native import ensure_robot_native_built
+    from armcosim.robot_model.description import load_urdf
+
+    from robot_urdfs import MIXED_ARM
+
+    try:
+        require_tools()
+    except NativeBuildError as missing:
+        pytest.skip(str(missing))
+    folder = tmp_path_factory.mktemp("conformance_robot")
+    urdf = folder / "mixed.urdf"
+    urdf.write_text(MIXED_ARM)
+    ensure_robot_native_built(folder, load_urdf(urdf), "Mixed")
+    return folder
+
+
 def _fmu_of(request, file_name: str) -> Path:
     return Path(request.getfixturevalue(FMU_IMPLEMENTATIONS[request.param])) / file_name
 

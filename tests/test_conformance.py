@@ -29,30 +29,11 @@ from pathlib import Path
 import pytest
 
 from conformance_host import DISCARD, ERROR, NO_SUCH_VR, OK, RawHost
-from robot_urdfs import MIXED_ARM
 from armcosim.fmu_support.slave_base import STEP_REFUSED_CATEGORY
 
 H = 1e-3                                   # the paper's step and the controller's sample period
 PAPER = ("TwoLinkArm", "FoNftsmController", "SineTrajectory")
 ROBOT = ("MixedArm", "MixedController", "MixedTrajectory")
-
-
-@pytest.fixture(scope="module")
-def robot_fmu_dir(tmp_path_factory) -> Path:
-    """The 3-joint test arm's pythonfmu FMUs, with its native FMUs in native/."""
-    from armcosim.builder.native import NativeBuildError, require_tools
-    from armcosim.builder.robot_native import ensure_robot_native_built
-    from armcosim.robot_model.description import load_urdf
-
-    try:
-        require_tools()
-    except NativeBuildError as missing:
-        pytest.skip(str(missing))
-    folder = tmp_path_factory.mktemp("conformance_robot")
-    urdf = folder / "mixed.urdf"
-    urdf.write_text(MIXED_ARM)
-    ensure_robot_native_built(folder, load_urdf(urdf), "Mixed")
-    return folder
 
 
 #: kind -> (fixture giving its folder, subfolder, FMU names, native?)

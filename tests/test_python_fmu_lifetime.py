@@ -1,0 +1,84 @@
+"""A Python FMU's instance lives from fmi*Instantiate to fmi*FreeInstance, and no longer.
+
+The slaves hold no reference cycle (their registered getters and setters reach the instance through
+a weak proxy), so the wrapper's last reference frees an instance at fmi*FreeInstance, with Python's
+cycle collector switched off as in a C host where it seldom runs; and the wrappers' insertion of
+the resources folder into sys.path at every instantiation leaves no repeated entry behind. What
+stays is pythonfmu 0.7.0's own: it executes the slave script afresh at every fmi2Instantiate, and
+every class that made is kept (docs/fmi-notes.md); fmi2Reset reuses the class.
+"""
+from __future__ import annotations
+
+import gc
+import sys
+from pathlib import Path
+
+import pytest
+
+from conformance_host import RawHost
+from test_conformance import PAPER, ROBOT
+
+CYCLES = 4
+H = 1e-3
+KINDS = [("fmu_dir", name) for name in PAPER] + [("python_fmi3_dir", name) for name in PAPER] + \
+        [("robot_fmu_dir", name) for name in ROBOT]
+
+
+def live(predicate) -> int:
+    return sum(1 for item in gc.get_objects() if predicate(item))
+
+
+def is_slave(item) -> bool:
+    # the FMU's bundled pythonfmu is another module than the test's: compare by class name
+    return any(base.__name__ in ("Fmi2Slave", "Fmi3Slave") for base in type(item).__mro__[1:])
+
+
+def cycle(host: RawHost) -> None:
+    host.initialize()
+    for k in range(3):
+        assert host.step(k * H, H)[0] == 0, host.messages
+    assert host.terminate() == 0
+    host.free()
+
+
+@pytest.mark.parametrize("folder, name", KINDS)
+def test_an_instance_is_freed_at_free_instance_without_the_cycle_collector(request, folder, name):
+    host = RawHost(Path(request.getfixturevalue(folder)) / f"{name}.fmu")
+    path_length = len(sys.path)
+    gc.collect()
+    slaves_before = live(is_slave)
+    gc.disable()
+    try:
+        for _ in range(CYCLES):
+            cycle(host)
+        slaves_after = live(is_slave)
+    finally:
+        gc.enable()
+        host.close()
+    assert slaves_after == slaves_before
+    assert len(sys.path) <= path_length + 1        # the FMU's resources folder, once
+    assert len(sys.path) == len(set(sys.path))
+
+
+def test_pythonfmu_keeps_a_class_per_instantiation_and_reset_makes_none(fmu_dir):
+    """The part that is pythonfmu 0.7.0's (docs/fmi-notes.md): each fmi2Instantiate runs the script
+    and its class stays alive; fmi2Reset makes a new instance of the same class."""
+    host = RawHost(Path(fmu_dir) / "SineTrajectory.fmu")
+    try:
+        def classes() -> int:
+            gc.collect()
+            return live(lambda item: isinstance(item, type) and item.__name__ == "SineTrajectory")
+
+        cycle(host)
+        before = classes()
+        for _ in range(CYCLES):
+            cycle(host)
+        assert classes() - before == CYCLES
+        host.initialize()
+        before = classes()
+        for _ in range(CYCLES):
+            assert host.raw["fmi2Reset"](host.fmu.component) == 0
+            assert host.enter_initialization() == 0 and host.exit_initialization() == 0
+        assert classes() == before
+    finally:
+        host.close()
