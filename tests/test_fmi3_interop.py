@@ -41,3 +41,25 @@ def test_a_mixed_scenario_exports_as_ssp_1_0_and_runs_back_identically(fmu_dir, 
     scenario = load_scenario(path, fmu_dir=fmu_dir).with_overrides(["simulation.stop_time=0.2"])
     back = load_ssp(ssp, fmu_dir=tmp_path / "unused").with_overrides(['simulation.algorithm="gauss-seidel"'])
     assert np.array_equal(Master(back).run().values, Master(scenario).run().values)
+
+
+@pytest.mark.parametrize("scenario, warned", [("paper-fmi3-mixed", "controller is an FMI 3.0 FMU"), ("paper", None)])
+def test_export_ssp_warns_of_ecos_and_fmi3_before_it_writes(fmu_dir, python_fmi3_dir, tmp_path, capsys, monkeypatch,
+                                                           scenario, warned):
+    import armcosim.interop.ssp as ssp_module
+
+    written = ssp_module.export_ssp
+    seen_before_writing = []
+
+    def export(*arguments):
+        seen_before_writing.append(capsys.readouterr().err)
+        return written(*arguments)
+
+    monkeypatch.setattr(ssp_module, "export_ssp", export)
+    assert main(["export-ssp", str(ROOT / "scenarios" / f"{scenario}.toml"), "--fmu-dir", str(fmu_dir), "--no-build",
+                 "-o", str(tmp_path / "out.ssp"), "--stop", "0.01"]) == 0
+    (before,) = seen_before_writing
+    if warned:
+        assert before.startswith(f"warning: {warned}: Ecos 0.7.2 cannot run this package"), before
+    else:
+        assert "warning" not in before

@@ -177,6 +177,18 @@ def export_notes(descriptions: dict[str, object]) -> list[str]:
     return notes
 
 
+def fmi3_warning(descriptions: dict[str, object]) -> str | None:
+    """What a tool that runs SSP packages gets wrong about these FMUs' FMI 3.0 components, or None when
+    there is none (docs/other-tools.md, "Ecos and FMI 3.0"): said before the package is written."""
+    fmi3 = sorted(name for name, description in descriptions.items() if description.fmiVersion.startswith("3"))
+    if not fmi3:
+        return None
+    return (f"{', '.join(fmi3)} {'is an FMI 3.0 FMU' if len(fmi3) == 1 else 'are FMI 3.0 FMUs'}: Ecos 0.7.2 cannot "
+            "run this package (its SSP loader refuses the element connectors such as plant::q[1], and it passes "
+            "nValues = 1 for FMI 3.0 arrays and runs on past the FMUs' fmi3Error); armcosim and fmpy run it. For "
+            "Ecos, export the FMI 2.0 FMUs (docs/other-tools.md)")
+
+
 def ssd_text(scenario: Scenario, descriptions: dict[str, object]) -> bytes:
     root = system_structure(scenario, descriptions)
     indent(root)
