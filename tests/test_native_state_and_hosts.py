@@ -189,7 +189,8 @@ def test_native_fmus_leak_nothing_over_many_instantiate_free_cycles(native_fmu_d
 
 def test_native_fmu_checks_the_call_sequence_and_null_pointers(native_fmu_dir):
     # FMI 2.0's state machine and null arguments: refused with fmi2Error and a message through the
-    # logger, never a crash, and the instance stays usable.
+    # logger, never a crash; after an error the instance refuses to step (the standard lets an
+    # instance that returned fmi2Error go no further), and fmi2Reset makes it usable again.
     import ctypes
 
     from fmpy import calloc, extract, free
@@ -231,13 +232,21 @@ def test_native_fmu_checks_the_call_sequence_and_null_pointers(native_fmu_dir):
         assert "must not be called in state initialization mode" in refused(fmu.doStep, 0.0, 1e-3)
         fmu.exitInitializationMode()
         assert "communicationStepSize = -0.001" in refused(fmu.doStep, 0.0, -1e-3)
-        fmu.doStep(0.0, 1e-3)                                   # still usable after the refusals
+        with pytest.raises(FMICallException) as discarded:              # refused after those errors
+            fmu.doStep(0.0, 1e-3)
+        assert discarded.value.status == 2
+        assert fmu.getBooleanStatus(fmi2Terminated) is True            # and the host is told to end
+        fmu.reset()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.doStep(0.0, 1e-3)                                   # usable again after fmi2Reset
         assert fmu.getReal([vr["k1_hat[1]"]]) == [8.0]
+        assert fmu.getBooleanStatus(fmi2Terminated) is False          # no refusal yet: a host goes on
         assert "FMUstate is NULL" in refused(fmu.fmi2GetFMUstate, fmu.component, None)
         for getter in ("fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
                        "fmi2GetStringStatus"):
             assert f"{getter}: value is NULL" in refused(getattr(fmu, getter), fmu.component, 0, None)
-        assert fmu.getBooleanStatus(fmi2Terminated) is False          # no refusal yet: a host goes on
         fmu.terminate()
         assert "must not be called in state terminated" in refused(fmu.doStep, 1e-3, 1e-3)
     finally:
