@@ -23,7 +23,7 @@ STEPS = 10
 
 
 def resident_kib() -> float:
-    gc.collect()                 # the slaves hold reference cycles (getter lambdas): count only what stays
+    gc.collect()                 # count only what stays (fmpy and the host may hold cycles of their own)
     with open("/proc/self/statm") as handle:
         return int(handle.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1024
 
