@@ -60,9 +60,11 @@ def test_an_instance_is_freed_at_free_instance_without_the_cycle_collector(reque
     assert len(sys.path) == len(set(sys.path))
 
 
-def test_pythonfmu_keeps_a_class_per_instantiation_and_reset_makes_none(fmu_dir):
-    """The part that is pythonfmu 0.7.0's (docs/fmi-notes.md): each fmi2Instantiate runs the script
-    and its class stays alive; fmi2Reset makes a new instance of the same class."""
+def test_pythonfmu_reruns_the_script_but_no_class_outlives_its_instantiation(fmu_dir):
+    """pythonfmu 0.7.0 runs the slave script again at every fmi2Instantiate (a new class each time)
+    and keeps the __mro__ list of every class it finds there; the script's last statement
+    (fmu_support/script_reentry.py) hands it the module's own class instead, so no new class stays:
+    before, one more per cycle (15 to 25 kB). fmi2Reset makes no class at all."""
     host = RawHost(Path(fmu_dir) / "SineTrajectory.fmu")
     try:
         def classes() -> int:
@@ -73,9 +75,8 @@ def test_pythonfmu_keeps_a_class_per_instantiation_and_reset_makes_none(fmu_dir)
         before = classes()
         for _ in range(CYCLES):
             cycle(host)
-        assert classes() - before == CYCLES
+        assert classes() == before
         host.initialize()
-        before = classes()
         for _ in range(CYCLES):
             assert host.raw["fmi2Reset"](host.fmu.component) == 0
             assert host.enter_initialization() == 0 and host.exit_initialization() == 0

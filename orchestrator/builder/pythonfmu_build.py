@@ -91,6 +91,13 @@ def robot_subclass(recipe: FmuRecipe) -> str:
             f"    description = {robot['name'] + ' (' + str(len(robot['joint_names'])) + ' joints): '!r} + {base}.description\n")
 
 
+def reentry_tail(recipe: FmuRecipe, private: str) -> str:
+    """The FMI 2.0 script's last statement: what pythonfmu 0.7.0 leaves behind when it runs the
+    script again at every instantiation, settled (fmu_support/script_reentry.py)."""
+    return (f"\n\nfrom {private}.fmu_support.script_reentry import settle_reexecution  # noqa: E402\n\n"
+            f"settle_reexecution(globals(), locals(), {recipe.model_identifier!r})\n")
+
+
 def slave_module_of(fmu_path: Path) -> str | None:
     """The module name pythonfmu loads from a built FMU, or None when the file is no such FMU."""
     try:
@@ -145,7 +152,8 @@ def build_fmu(recipe: FmuRecipe, fmu_dir: Path, folders: dict[str, Path] | None 
         if fmi3:                           # the FMI 2.0 slave stays in the package, the script wraps it
             script.write_text(fmi3_script(recipe, private))
         else:
-            script.write_text(absolute_imports(slave_file.read_text(), f"{private}.{module}") + robot_subclass(recipe))
+            script.write_text(absolute_imports(slave_file.read_text(), f"{private}.{module}") + robot_subclass(recipe)
+                              + reentry_tail(recipe, private))
             slave_file.unlink()            # the script is the slave module; no second copy of it
         try:
             built = (FmuBuilder.build_FMU(script, dest=fmu_dir, project_files=[root]) if fmi3 else
