@@ -43,7 +43,9 @@ class RunOptions:
         if self.algorithm:
             assignments.append(f'simulation.algorithm="{self.algorithm}"')
         if self.record:
-            assignments.append("simulation.record=[" + ", ".join(_toml_string(p) for p in self.record) + "]")
+            from armcosim.builder.generated_text import toml_string
+
+            assignments.append("simulation.record=[" + ", ".join(toml_string(p) for p in self.record) + "]")
         return assignments
 
     def fmu_directory(self) -> Path:
@@ -67,8 +69,12 @@ class RunOptions:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
                                     f"SCENARIO ({self.scenario!r}); a scenario file of your own says "
                                     "base = \"robot\" instead")
-            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name),
-                                          Path.cwd() / f"{Path(self.robot).stem}.toml", directory, robots.generated)
+            named = Path.cwd() / f"{Path(self.robot).stem}.toml"      # names the run; no such file exists
+            try:
+                scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name), named,
+                                              directory, robots.generated)
+            except ScenarioError as error:    # a message names the option, never the file that is not there
+                raise ScenarioError(str(error).replace(f"{named}: ", f"--robot {self.robot}: ")) from None
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
 
@@ -127,17 +133,13 @@ class RunOptions:
         for description, prefix in robots.robots:
             built = []
             if any(directory / name in named for name in robot_file_names(prefix)):
-                built += ensure_robot_built(directory, description, prefix)
+                built += ensure_robot_built(directory, description, prefix, hold=True)   # until the run ends
             if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(directory, description, prefix)
+                built += ensure_robot_native_built(directory, description, prefix, hold=True)
             for path, rebuilt in built:
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
-
-
-def _toml_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def check_band(band: float) -> float:
