@@ -73,10 +73,15 @@ class RawHost:
         return [v for v in self.variables.values() if v.causality == causality]
 
     # ----- lifecycle ---------------------------------------------------------------------------
-    def instantiate(self, token: str | None = None) -> bool:
-        """True when the FMU gave an instance; token: the GUID / instantiation token to pass."""
+    def instantiate(self, token: str | None = None, null_name: bool = False) -> bool:
+        """True when the FMU gave an instance; token: the GUID / instantiation token to pass;
+        null_name: pass NULL as the instance name."""
         if token is not None:
             self.fmu.guid = token
+        function = "fmi3InstantiateCoSimulation" if self.fmi3 else "fmi2Instantiate"
+        if null_name:                            # fmpy's instantiate passes its name first
+            raw = self.raw[function]
+            setattr(self.fmu, function, lambda name, *rest: raw(None, *rest))
         try:
             if self.fmi3:
                 self.fmu.instantiate(loggingOn=True, logMessage=self._log3)
@@ -91,6 +96,8 @@ class RawHost:
             self.fmu.component = None
         finally:
             self.fmu.guid = self.description.guid
+            if null_name:
+                delattr(self.fmu, function)
         return bool(self.fmu.component)
 
     def _log2(self, environment, instance, status, category, message) -> None:

@@ -7,7 +7,8 @@ FMI 2.0 FMUs (armcosim builds no FMI 3.0 robot FMU). Every call goes through tes
 
 - step before initialisation, step or set after fmi*Terminate, a step with h <= 0: fmi*Error;
 - a get or set of an unknown value reference, an FMI 3.0 set or get whose nValues is not the sum
-  of its variables' sizes, NULL arrays or a NULL instance (where the standard lets the FMU check):
+  of its variables' sizes, NULL arrays, a NULL instance or instance name, a wrong GUID or token
+  (where the standard lets the FMU check):
   fmi*Error, nothing written (the plant's torque never becomes NaN);
 - a time jump, a step after any error or refusal, a step the model refuses: fmi*Discard, logged
   with status discard in the category logStepRefused, and the FMU asks to end the simulation
@@ -213,6 +214,14 @@ def test_null_arguments_are_errors_where_the_standard_lets_the_fmu_check(host):
     assert host.set([output.vr], [0.0] * output.size, vr_array=null_references) == ERROR
     assert host.get([output.vr], output.size, instance=None)[0] == ERROR
     assert host.step(0.0, H, instance=None)[0] == ERROR
+
+
+@pytest.mark.parametrize("kind, name", NATIVE_FMUS)
+def test_a_null_instance_name_gives_no_instance(host):
+    # pythonfmu makes a std::string of it: only the native FMUs can refuse it
+    assert not host.instantiate(null_name=True)
+    assert host.messages and "instanceName is NULL" in host.messages[-1][2], host.messages
+    assert host.instantiate()
 
 
 @pytest.mark.parametrize("kind, name", NATIVE_FMUS)
