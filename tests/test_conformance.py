@@ -7,9 +7,9 @@ FMI 2.0 FMUs (armcosim builds no FMI 3.0 robot FMU). Every call goes through tes
 
 - step before initialisation, step or set after fmi*Terminate, a step with h <= 0: fmi*Error;
 - a get or set of an unknown value reference, an FMI 3.0 set or get whose nValues is not the sum
-  of its variables' sizes, NULL arrays, a NULL instance or instance name, a wrong GUID or token
-  (where the standard lets the FMU check):
-  fmi*Error, nothing written (the plant's torque never becomes NaN);
+  of its variables' sizes, NULL arrays or a NULL instance (where the standard lets the FMU check):
+  fmi*Error, nothing written (the plant's torque never becomes NaN); a NULL instance name or a
+  wrong GUID / token: no instance;
 - a time jump, a step after any error or refusal, a step the model refuses: fmi*Discard, logged
   with status discard in the category logStepRefused, and the FMU asks to end the simulation
   (fmi2Terminated / terminateSimulation true), with the same text in every kind.
