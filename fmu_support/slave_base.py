@@ -570,7 +570,10 @@ def drop_repeated_path_entries() -> None:
     more, which every later import walks. A repeated entry changes no import (the first one found
     wins), so the repeats are dropped."""
     seen: set = set()
-    kept = [entry for entry in sys.path if not (entry in seen or seen.add(entry))]
+    try:
+        kept = [entry for entry in sys.path if not (entry in seen or seen.add(entry))]
+    except TypeError:                 # an unhashable entry a host put there: sys.path is left as it is
+        return
     if len(kept) != len(sys.path):
         sys.path[:] = kept
 
