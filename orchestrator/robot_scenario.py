@@ -7,6 +7,10 @@ A scenario file that says
     description = "ur5e"          # a shipped robot (armcosim.robots), or a URDF file beside the scenario
     joints = ["shoulder_pan_joint", ...]   # optional: the actuated joints (default: every movable one)
     name = "Ur5e"                 # optional: the FMUs' name prefix (default: from <robot name>)
+    reference = "pick.csv"        # optional: the motion to track (docs/tasks.md; default: the sine)
+    tool = "tool0"                # optional: the link of a tool-pose motion (default: the chain's last)
+    limits = { acceleration = 4.0, jerk = 40.0 }   # optional: over the motion file's limits
+    sensor = { counts = 4096, noise = 1e-4, delay = 1, seed = 3 }   # optional: joint sensors (docs/tasks.md)
 
 runs the robot's three FMUs (armcosim.builder.robot_fmus) wired for its n joints: the controller
 first, then the plant and the trajectory at 1 ms for 10 s, every default in the FMUs (docs/robots.md),
@@ -30,7 +34,7 @@ from armcosim.robot_model.description import RobotDescription, RobotDescriptionE
 from armcosim.robots import SHIPPED, shipped_robot
 
 ROBOT_BASE = "robot"
-_ROBOT_KEYS = ("description", "joints", "name")
+_ROBOT_KEYS = ("description", "joints", "name", "reference", "tool", "limits", "sensor")
 
 
 def robot_scenario_data(prefix: str, n: int) -> dict:
@@ -73,6 +77,8 @@ class RobotBases:
 
     def __init__(self) -> None:
         self.robots: list[tuple[RobotDescription, str]] = []      # (description, FMU name prefix)
+        self.motions: list[tuple[RobotDescription, str, object]] = []   # (description, prefix, tasks Motion)
+        self.sensors: list[tuple[RobotDescription, str]] = []            # robots with their sensor FMU
 
     @property
     def generated(self) -> dict[str, GeneratedBase]:
@@ -90,9 +96,22 @@ class RobotBases:
         joints = table.get("joints")
         if joints is not None and (not isinstance(joints, list) or not all(isinstance(j, str) for j in joints)):
             raise ScenarioError(f"{path}: robot.joints = {shown(joints)} must be a list of joint names")
-        robot, prefix = self.load(robot_file(table["description"], path, f"{path}: robot.description"), joints,
-                                  table.get("name"), path)
-        return robot_scenario_data(prefix, robot.n), data
+        file = robot_file(table["description"], path, f"{path}: robot.description")
+        robot, prefix = self.load(file, joints, table.get("name"), path)
+        base = robot_scenario_data(prefix, robot.n)
+        if table.get("reference") is not None:
+            from armcosim.tasks.scenario import motion_scenario
+
+            motion = motion_scenario(base, robot, prefix, file, table, path)
+            self.motions.append((robot, prefix, motion))
+        elif "tool" in table or "limits" in table:
+            raise ScenarioError(f"{path}: robot.tool and robot.limits go with robot.reference = \"MOTION.csv\"")
+        if table.get("sensor") is not None:
+            from armcosim.tasks.sensor import sensor_scenario
+
+            sensor_scenario(base, prefix, robot.n, table["sensor"], path)
+            self.sensors.append((robot, prefix))
+        return base, data
 
     def load(self, file: Path, joints: Sequence[str] | None, name: object, where: object) -> tuple[RobotDescription, str]:
         """Read a URDF file (refusals as ScenarioError naming the element) and remember it with its prefix."""
@@ -107,7 +126,7 @@ class RobotBases:
         return robot, prefix
 
 
-def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None) -> dict:
+def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, reference: dict | None = None) -> dict:
     """The data of `armcosim run --robot FILE [--joints ...] [--name P]`: the robot base alone
     (FILE a URDF file or a shipped robot's name)."""
     table: dict = {"description": str(robot_file(str(given), Path.cwd() / "run", "--robot").resolve())}
@@ -115,16 +134,23 @@ def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None) 
         table["joints"] = list(joints)
     if name is not None:
         table["name"] = name
+    table.update(reference or {})          # --reference MOTION [--tool LINK] [--limits ...]: docs/tasks.md
     return {"base": ROBOT_BASE, "robot": table}
 
 
-def robot_fmus_placed(scenario: Scenario, robots: Sequence[tuple[RobotDescription, str]], fmu_dir: Path) -> Scenario:
-    """The scenario with each instance of a robot's FMU named as in its folder (fmu_dir/PArm.fmu,
-    fmu_dir/native/PArm.fmu) on that FMU in the robot's folder of fmu_dir (robot_fmu_folder)."""
+def robot_fmus_placed(scenario: Scenario, bases: "RobotBases", fmu_dir: Path) -> Scenario:
+    """The scenario with each instance of a robot's FMU (its three, its sensor, its motion's trajectory)
+    named as in its folder (fmu_dir/PArm.fmu, fmu_dir/native/PArm.fmu) on that FMU in the robot's
+    folder of fmu_dir (robot_fmu_folder)."""
+    from armcosim.builder.robot_fmus import motion_file_name, sensor_file_name
+
+    named = [(robot, prefix, robot_file_names(prefix)) for robot, prefix in bases.robots]
+    named += [(robot, prefix, (sensor_file_name(prefix),)) for robot, prefix in bases.sensors]
+    named += [(robot, prefix, (motion_file_name(prefix, motion.name),)) for robot, prefix, motion in bases.motions]
     places = {}
-    for robot, prefix in robots:
+    for robot, prefix, names in named:
         folder = robot_fmu_folder(fmu_dir, robot, prefix)
-        for name in robot_file_names(prefix):
+        for name in names:
             places.setdefault(Path(fmu_dir) / name, folder / name)
             places.setdefault(Path(fmu_dir) / NATIVE_FOLDER / name, folder / NATIVE_FOLDER / name)
     instances = {name: dataclasses.replace(spec, fmu=places[spec.fmu]) if spec.fmu in places else spec

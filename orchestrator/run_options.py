@@ -32,6 +32,25 @@ class RunOptions:
     robot: Path | None = None
     joints: tuple[str, ...] | None = None
     robot_name: str | None = None
+    # --reference MOTION [--tool LINK] [--limits KEY=VALUE,...]: the robot on a motion (docs/tasks.md)
+    reference: Path | None = None
+    tool: str | None = None
+    limits: tuple[tuple[str, float], ...] = ()
+    sensor: tuple[tuple[str, float], ...] | None = None    # --sensor KEY=VALUE,...: the robot's joint sensors
+
+    def reference_table(self) -> dict:
+        """The [robot] keys of --reference, --tool, --limits and --sensor (the motion file relative to
+        the working directory)."""
+        table: dict = {}
+        if self.reference is not None:
+            table["reference"] = str(Path(self.reference).resolve())
+        if self.tool is not None:
+            table["tool"] = self.tool
+        if self.limits:
+            table["limits"] = dict(self.limits)
+        if self.sensor is not None:
+            table["sensor"] = dict(self.sensor)
+        return table
 
     def assignments(self) -> list[str]:
         """The overrides, then stop, step, output_interval, algorithm and record as simulation.KEY=VALUE."""
@@ -71,8 +90,9 @@ class RunOptions:
                                     "base = \"robot\" instead")
             named = Path.cwd() / f"{Path(self.robot).stem}.toml"      # names the run; no such file exists
             try:
-                scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name), named,
-                                              directory, robots.generated)
+                scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name,
+                                                             self.reference_table()),
+                                              named, directory, robots.generated)
             except ScenarioError as error:    # a message names the option, never the file that is not there
                 raise ScenarioError(str(error).replace(f"{named}: ", f"--robot {self.robot}: ")) from None
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
@@ -82,11 +102,16 @@ class RunOptions:
         else:
             scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated)
         scenario = scenario.with_overrides(self.assignments())
+        if robots.motions:                  # a robot on a motion: the run reports the task's metrics too
+            description, _prefix, motion = robots.motions[-1]
+            scenario.task = (description, motion)
         if self.native:
             from armcosim.builder.native_twin import native_twin
+            from armcosim.builder.robot_fmus import robot_file_names
 
-            scenario = native_twin(scenario, directory)
-        scenario = robot_fmus_placed(scenario, robots.robots, directory)
+            scenario = native_twin(scenario, directory, {name for _, prefix in robots.robots
+                                                         for name in robot_file_names(prefix)})
+        scenario = robot_fmus_placed(scenario, robots, directory)
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)
@@ -139,6 +164,36 @@ class RunOptions:
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
                 built += ensure_robot_native_built(folder, description, prefix, hold=True)
             for path, rebuilt in built:
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+        for description, prefix in robots.sensors:             # [robot] sensor: its sensor FMU
+            from armcosim.builder.robot_fmus import ensure_sensor_built, sensor_file_name
+
+            folder = robot_fmu_folder(directory, description, prefix)
+            python = folder / sensor_file_name(prefix)
+            if python in named or folder / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_sensor_built(folder, description, prefix, hold=True)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+            if folder / NATIVE_FOLDER / python.name in named:
+                from armcosim.builder.robot_native import sensor_native_built
+
+                path, rebuilt = sensor_native_built(description, python, folder / NATIVE_FOLDER, hold=True)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+        for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
+            from armcosim.builder.robot_fmus import ensure_motion_built, motion_file_name
+
+            folder = robot_fmu_folder(directory, description, prefix)
+            python = folder / motion_file_name(prefix, motion.name)
+            if python in named or folder / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_motion_built(folder, description, prefix, motion, hold=True)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+            if folder / NATIVE_FOLDER / python.name in named:
+                from armcosim.builder.robot_native import motion_native_built
+
+                path, rebuilt = motion_native_built(motion, python, folder / NATIVE_FOLDER, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
 

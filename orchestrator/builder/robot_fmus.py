@@ -110,3 +110,76 @@ def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
     armcosim.builder.fmu_files.release_held, so no other robot's build replaces them meanwhile);
     (path, rebuilt) pairs."""
     return [ensure_recipe_built(recipe, Path(fmu_dir), force, hold=hold) for recipe in robot_recipes(robot, prefix)]
+
+
+MOTION_MODEL_TEXT = """
+<p>Built by <code>armcosim build --robot ... --reference {source}</code> for the robot <code>{name}</code>
+({n} joints: {joints}): the {kind} motion of {source}, {knots} knots from {start:g} s to {end:g} s, carried
+inside the FMU as a table (docs/tasks.md in armcosim). Per joint and interval [t_k, t_(k+1)], s = t - t_k:</p>
+<pre>q_ref = c0 + s (c1 + s (c2 + s (c3 + s (c4 + s c5))))
+dq_ref = c1 + s (2 c2 + s (3 c3 + s (4 c4 + s 5 c5)))
+ddq_ref = 2 c2 + s (6 c3 + s (12 c4 + s 20 c5))</pre>
+<p>Before the first knot and after the last, the first and the last position, at rest.</p>"""
+
+
+def motion_file_name(prefix: str, motion_name: str) -> str:
+    """PMotionTrajectory.fmu: the robot's prefix and the motion's name (its file's) in CamelCase, letters
+    and digits only; refused (GeneratedTextError) when that is longer than NAME_LIMIT."""
+    identifier = f"{prefix}{robot_prefix(motion_name)}Trajectory"
+    if len(identifier) > NAME_LIMIT:
+        raise GeneratedTextError(f"motion {motion_name!r}: the trajectory FMU's name {identifier[:40]}... has "
+                                 f"{len(identifier)} characters, over {NAME_LIMIT}: give the motion file a shorter name")
+    return identifier + ".fmu"
+
+
+def motion_recipe(robot, prefix: str, motion) -> FmuRecipe:
+    """The trajectory FMU that carries a tasks.motion.Motion for the robot."""
+    file_name = motion_file_name(prefix, motion.name)
+    text = MOTION_MODEL_TEXT.format(source=html_text(motion.source.name), name=html_text(robot.name), n=robot.n,
+                                    joints=html_text(", ".join(robot.joint_names)), kind=motion.kind,
+                                    knots=len(motion.table.knots), start=motion.table.start_time,
+                                    end=motion.end_time)
+    return FmuRecipe(file_name, "trajectory_fmu.table_trajectory_slave:TableTrajectory",
+                     ("trajectory_fmu", "robot_model", "fmu_support", "parameter_table"),
+                     dict(RECIPES["SineTrajectory.fmu"].options), model=text,
+                     identifier=file_name.removesuffix(".fmu"),
+                     robot_json=json.dumps(robot.to_dict(), sort_keys=True), reference_json=motion.table.to_json())
+
+
+def ensure_motion_built(fmu_dir: Path, robot, prefix: str, motion, force: bool = False,
+                        hold: bool = False) -> tuple[Path, bool]:
+    """Build the motion's trajectory FMU into fmu_dir where missing or stale, under its lock (hold: kept
+    shared until fmu_files.release_held); (path, rebuilt)."""
+    return ensure_recipe_built(motion_recipe(robot, prefix, motion), Path(fmu_dir), force, hold=hold)
+
+
+SENSOR_MODEL_TEXT = """
+<p>Built by <code>armcosim build --robot ... --sensor</code> for the robot <code>{name}</code> ({n} joints:
+{joints}): the joints' encoders between the plant (inputs <code>angle[i]</code>) and the controller
+(outputs <code>q[i]</code>, <code>dq[i]</code>). A sampled device: doStep(t, h) measures the angles of t.
+Per joint, z standard normal from a seeded splitmix64 generator by Box-Muller (docs/tasks.md in armcosim):</p>
+<pre>q_m = r floor((angle + noise z) / r + 1/2),  r = 2 pi / counts   (counts = 0: not quantised)
+dq_m = (q_m - q_m,previous) / h, low-passed with time constant velocity_filter when it is > 0
+outputs: (q_m, dq_m) of delay samples before</pre>"""
+
+
+def sensor_file_name(prefix: str) -> str:
+    return f"{prefix}Sensor.fmu"
+
+
+def sensor_recipe(robot, prefix: str) -> FmuRecipe:
+    """The joint-sensor FMU of a robot (sensor_fmu.joint_sensor_slave)."""
+    file_name = sensor_file_name(prefix)
+    text = SENSOR_MODEL_TEXT.format(name=html_text(robot.name), n=robot.n,
+                                    joints=html_text(", ".join(robot.joint_names)))
+    return FmuRecipe(file_name, "sensor_fmu.joint_sensor_slave:JointSensor",
+                     ("sensor_fmu", "robot_model", "fmu_support", "parameter_table"),
+                     dict(RECIPES["SineTrajectory.fmu"].options), model=text, identifier=file_name.removesuffix(".fmu"),
+                     robot_json=json.dumps(robot.to_dict(), sort_keys=True))
+
+
+def ensure_sensor_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
+                        hold: bool = False) -> tuple[Path, bool]:
+    """Build the robot's sensor FMU into fmu_dir where missing or stale, under its lock (hold: kept
+    shared until fmu_files.release_held); (path, rebuilt)."""
+    return ensure_recipe_built(sensor_recipe(robot, prefix), Path(fmu_dir), force, hold=hold)

@@ -21,6 +21,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "armcosim.cli.interop",
     "armcosim.cli.reproduce",
     "armcosim.cli.sweep",
+    "armcosim.cli.tune",
 )
 
 
@@ -57,6 +58,19 @@ def build_robot(args: argparse.Namespace) -> int:
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
         require_tools()
         check_joint_count(robot)
+    motion = None
+    if args.reference is not None:        # the motion is read and checked before anything is written
+        from armcosim.cli.options import reference_limits
+        from armcosim.master.scenario import ScenarioError
+        from armcosim.tasks.motion import MotionError, load_motion
+
+        try:
+            motion = load_motion(args.reference, robot, file, args.tool, dict(reference_limits(args)))
+        except MotionError as error:
+            raise ScenarioError(str(error)) from None
+    from armcosim.cli.options import sensor_settings
+
+    sensor_settings(args)                  # --sensor checked before anything is written
     folder = robot_fmu_folder(fmu_dir(args), robot, prefix)      # named by the description's content
     built = [path for path, _ in ensure_robot_built(folder, robot, prefix, force=True)]
     for path in built:
@@ -64,6 +78,22 @@ def build_robot(args: argparse.Namespace) -> int:
     if args.native:
         for path, _ in robot_native_built(robot, built, folder / "native", force=True):
             print(path)
+    if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
+        from armcosim.builder.robot_fmus import ensure_sensor_built
+
+        path, _ = ensure_sensor_built(folder, robot, prefix, force=True)
+        print(path)
+        if args.native:
+            from armcosim.builder.robot_native import sensor_native_built
+            print(sensor_native_built(robot, path, folder / "native", force=True)[0])
+    if motion is not None:
+        from armcosim.builder.robot_fmus import ensure_motion_built
+
+        path, _ = ensure_motion_built(folder, robot, prefix, motion, force=True)
+        print(path)
+        if args.native:
+            from armcosim.builder.robot_native import motion_native_built
+            print(motion_native_built(motion, path, folder / "native", force=True)[0])
     return 0
 
 
@@ -185,15 +215,21 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
     else:
         joints, left_out = recorded(tracked_joints(scenario), names)
+        if max(scenario.step_multiples().values()) > 1:     # multi-rate: a sample is held over several rows
+            import dataclasses
+            joints = tuple(dataclasses.replace(joint, sampled_error=None) for joint in joints)
         unrecorded = [name for key, name in left_out if key in ("torque", "estimate", "disturbance")]
         try:
             metrics = MetricsAccumulator(names, band=args.band, joints=joints)
         except KeyError as missing:
             no_table = f"{missing.args[0]}"
     sinks = [writer, sample] + ([metrics] if metrics is not None else [])
+    task = _task_metrics(scenario, master, joints) if metrics is not None else None
+    sinks += [task] if task is not None else []
+    task_found = None                     # the task's metrics once the run is complete
 
     def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
-        return _write_record(folder, scenario, master, outcome, error, result_file)
+        return _write_record(folder, scenario, master, outcome, error, result_file, task_found)
 
     # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
     # library loads, say) leaves a record saying the run never ended, with its inputs.
@@ -227,6 +263,11 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
+    if task is not None and table is not None:
+        from armcosim.study.task_metrics import task_table
+
+        task_found = task.metrics()
+        table += "\n\n" + task_table(*task_found)
     # A signal after the last step stops what is left to do but not the outcome: the run is complete.
     drawing = figures is not None and table is not None and requested() is None and not unrecorded
     if drawing:
@@ -290,12 +331,29 @@ RUN_NEVER_ENDED = RuntimeError("the run did not end: the armcosim process runnin
                                "an FMU) before it could record the outcome")
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file) -> tuple[bool, str]:
-    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too)."""
+def _task_metrics(scenario, master, joints):
+    """The task metrics' sink of a robot on a motion (scenario.task), else None."""
+    if scenario.task is None:
+        return None
+    from armcosim.study.task_metrics import TaskMetricsAccumulator, effort_limits, measured_velocities
+
+    robot, motion = scenario.task
+    names = master.record_names
+    return TaskMetricsAccumulator(names, joints, measured_velocities(joints, names),
+                                  lambda: effort_limits(scenario, joints, master.parameters_used()),
+                                  robot, motion.tool)
+
+
+def _write_record(folder, scenario, master, outcome, error, result_file, task=None) -> tuple[bool, str]:
+    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too);
+    task: the task's metrics (study.task_metrics), for a robot on a motion."""
     from armcosim.master.run_record import record_and_say, run_record
 
     path = folder.claim("run.json")
     record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
+    if task is not None:
+        from armcosim.study.task_metrics import task_record
+        record["task"] = task_record(*task)
     record["files"] = sorted({*folder.present(), "run.json"})
     return record_and_say(path, record)
 

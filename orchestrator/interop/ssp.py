@@ -178,6 +178,18 @@ def export_notes(descriptions: dict[str, object]) -> list[str]:
     return notes
 
 
+def fmi3_warning(descriptions: dict[str, object]) -> str | None:
+    """What a tool that runs SSP packages gets wrong about these FMUs' FMI 3.0 components, or None when
+    there is none (docs/other-tools.md, "Ecos and FMI 3.0"): said before the package is written."""
+    fmi3 = sorted(name for name, description in descriptions.items() if description.fmiVersion.startswith("3"))
+    if not fmi3:
+        return None
+    return (f"{', '.join(fmi3)} {'is an FMI 3.0 FMU' if len(fmi3) == 1 else 'are FMI 3.0 FMUs'}: Ecos 0.7.2 cannot "
+            "run this package (its SSP loader refuses the element connectors such as plant::q[1], and it passes "
+            "nValues = 1 for FMI 3.0 arrays and runs on past the FMUs' fmi3Error); armcosim and fmpy run it. For "
+            "Ecos, export the FMI 2.0 FMUs (docs/other-tools.md)")
+
+
 def ssd_text(scenario: Scenario, descriptions: dict[str, object]) -> bytes:
     root = system_structure(scenario, descriptions)
     for element in root.iter():            # names from the scenario and the FMUs: XML must hold them
@@ -190,6 +202,10 @@ def ssd_text(scenario: Scenario, descriptions: dict[str, object]) -> bytes:
 def export_ssp(scenario: Scenario, descriptions: dict[str, object], path: Path | str) -> Path:
     """Write the SSP package of a checked scenario: SystemStructure.ssd and resources/*.fmu."""
     path = Path(path)
+    own = sorted(name for name, spec in scenario.instances.items() if spec.step is not None)
+    if own:                         # SSP 1.0 has one step for all: the package would run them single-rate
+        raise ScenarioError(f"instance(s) {', '.join(own)} have a step of their own (multi-rate), which an SSP 1.0 "
+                            "package cannot carry: export the scenario without [instances.NAME] step")
     if path.exists() and not _written_by_armcosim(path):
         raise ScenarioError(f"{path} exists and is not an SSP package armcosim wrote: it is left alone "
                             "(give another file with -o, or remove it yourself)")
