@@ -14,6 +14,14 @@ torque at t_k depends only on what is known at t_k.
 The law runs for any number of joints n: the nominal model (nominal.py) gives M0 and C0 dq + G0
 (the paper's closed-form two-link arm, or a robot description), and each joint may have its own
 gains (joint_gains), the per-joint operations being the same whatever n.
+
+Actuator limits (torque_limit, a robot controller's clip_torque): the torque of eq. 29 is the demand;
+the law clips it to +-torque_limit[i], holds the clipped torque and gives the observer its model
+(eq. 17). While joint i is clipped, its integrals stop (conditional integration, the usual
+anti-windup): the switching integral and k1_hat, k3_hat (eq. 12-14) are not advanced after a clipped
+sample, and d_hat, b3_hat (eq. 18-19) are not advanced over an interval whose torque was clipped
+(the velocity estimate m_hat still is, so z stays consistent). Without torque_limit (the paper) none
+of this runs.
 """
 from __future__ import annotations
 
@@ -41,6 +49,7 @@ class ControlOutput:
     k3_hat: Vector
     b3_hat: Vector                       # observer's adaptive switching gain at t_k (eq. 19)
     observer_sliding_variable: Vector    # observer's s_a at t_k (eq. 16)
+    demanded_torque: Vector = ()         # eq. 29 before clipping (= torque without a torque limit)
 
 
 def initial_output(gains: ControllerGains | Sequence[ControllerGains]) -> ControlOutput:
@@ -52,7 +61,8 @@ def initial_output(gains: ControllerGains | Sequence[ControllerGains]) -> Contro
     return ControlOutput(torque=zero, tracking_error=zero, sliding_variable=zero,
                          disturbance_estimate=tuple(g.d_hat0 for g in joints),
                          k1_hat=tuple(g.k1_hat0 for g in joints), k3_hat=tuple(g.k3_hat0 for g in joints),
-                         b3_hat=tuple(g.b3_hat0 for g in joints), observer_sliding_variable=zero)
+                         b3_hat=tuple(g.b3_hat0 for g in joints), observer_sliding_variable=zero,
+                         demanded_torque=zero)
 
 
 def fractional_derivative(gains: ControllerGains, step: float, channels: int = 2
@@ -69,11 +79,13 @@ class FoNftsmLaw:
 
     gains: the settings of the whole law (variant, a, equivalent_form, de_floor, fo_memory_length)
     and, unless joint_gains gives them per joint, every joint's gains. nominal: the paper's arm
-    (ArmParameters, closed form) or any NominalModel of n joints.
+    (ArmParameters, closed form) or any NominalModel of n joints. torque_limit: each joint's
+    actuator limit (> 0) to clip the torque to, with anti-windup; None: no clipping.
     """
 
     def __init__(self, gains: ControllerGains, nominal: ArmParameters | NominalModel,
-                 joint_gains: Sequence[ControllerGains] | None = None) -> None:
+                 joint_gains: Sequence[ControllerGains] | None = None,
+                 torque_limit: Sequence[float] | None = None) -> None:
         self.nominal = ClosedFormArm(nominal) if isinstance(nominal, ArmParameters) else nominal
         n = self.nominal.n
         joints = (gains,) * n if joint_gains is None else tuple(joint_gains)
@@ -89,6 +101,8 @@ class FoNftsmLaw:
         self.switching_integral = [0.0] * n        # int_0^t k2 sign(s) dt of eq. 12
         self.previous_fractional = [0.0] * n       # D^a e of the previous sample (derived form)
         self.samples = 0
+        self.torque_limit = None if torque_limit is None else tuple(torque_limit)
+        self.clipped = [False] * n                 # per joint: the torque held now is clipped
         # Products of gains used every sample, formed once (the same doubles as formed inline).
         self._m1_l1 = [g.m1 * g.l1 for g in joints]
         self._m2_l2 = [g.m2 * g.l2 for g in joints]
@@ -104,7 +118,8 @@ class FoNftsmLaw:
         if self.fractional is None:
             self.fractional = fractional_derivative(law, step, n)
         fractional = self.fractional.update(error)                       # D^a e
-        d_hat = self.observer.update(dq, step)                           # eq. 16-19
+        limit = self.torque_limit
+        d_hat = self.observer.update(dq, step, self.clipped if limit is not None else None)   # eq. 16-19
 
         surface = [0.0] * n
         commanded = [0.0] * n         # the bracket of eq. 29: ddq_d + R + E - d_hat
@@ -127,7 +142,10 @@ class FoNftsmLaw:
         nominal = self.nominal
         m0, bias = nominal.inertia_and_bias(q, dq)
         m0_commanded = nominal.multiply(m0, commanded)
-        torque = tuple([m0_commanded[i] + bias[i] for i in range(n)])                   # eq. 29
+        torque = demand = tuple([m0_commanded[i] + bias[i] for i in range(n)])           # eq. 29
+        if limit is not None:
+            self.clipped = [abs(demand[i]) > limit[i] for i in range(n)]
+            torque = tuple([min(max(demand[i], -limit[i]), limit[i]) for i in range(n)])
         output = ControlOutput(
             torque=torque,
             tracking_error=error,
@@ -137,6 +155,7 @@ class FoNftsmLaw:
             k3_hat=tuple(self.k3_hat),
             b3_hat=self.observer.switching_gain(),
             observer_sliding_variable=self.observer.sliding_variable(),
+            demanded_torque=demand,
         )
         self._advance(step, surface, error_rate)
         self.previous_fractional = fractional
@@ -151,7 +170,8 @@ class FoNftsmLaw:
                 "observer": self.observer.snapshot(),
                 "k1_hat": list(self.k1_hat), "k3_hat": list(self.k3_hat),
                 "switching_integral": list(self.switching_integral),
-                "previous_fractional": list(self.previous_fractional), "samples": self.samples}
+                "previous_fractional": list(self.previous_fractional), "samples": self.samples,
+                "clipped": list(self.clipped)}
 
     def restore(self, state: dict) -> None:
         saved = state["fractional"]           # None: saved before the first sample fixed the step
@@ -165,6 +185,7 @@ class FoNftsmLaw:
         self.switching_integral = list(state["switching_integral"])
         self.previous_fractional = list(state["previous_fractional"])
         self.samples = int(state["samples"])
+        self.clipped = [bool(c) for c in state["clipped"]]
 
     def _fo_equivalent(self, e: float, de: float, fractional: float, step: float, joint: int) -> float:
         """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, paper note 3)."""
@@ -181,7 +202,10 @@ class FoNftsmLaw:
     def _advance(self, step: float, surface: list[float], error_rate: Sequence[float]) -> None:
         """Explicit Euler for the integral term of eq. 12 and the adaptive laws eq. 13-14."""
         adaptive, integral, k1_hat, k3_hat = self.gains.adaptive, self.switching_integral, self.k1_hat, self.k3_hat
+        clipped = self.clipped
         for i, g in enumerate(self.joint_gains):
+            if clipped[i]:                 # anti-windup: no integration while the joint is clipped
+                continue
             step_k2, step_eta1, step_eta2, exponent = step * g.k2, step * g.eta1, step * g.eta2, g.l2 - 1.0
             s = surface[i]
             integral[i] += step_k2 * sign(s)

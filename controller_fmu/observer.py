@@ -66,8 +66,9 @@ class DisturbanceObserver:
             nominal_acceleration=[0.0] * n,
         )
 
-    def update(self, dq: Sequence[float], step: float) -> list[float]:
-        """Take the velocity measured at t_k and return d_hat at t_k."""
+    def update(self, dq: Sequence[float], step: float, frozen: Sequence[bool] | None = None) -> list[float]:
+        """Take the velocity measured at t_k and return d_hat at t_k. frozen[i]: joint i's torque was
+        clipped over the last interval, so its d_hat and b3_hat stay (anti-windup; m_hat, z, s_a move)."""
         st = self.state
         if not st.started:
             # First sample: start the velocity estimate on the measurement (z = 0, s_a = 0).
@@ -83,6 +84,8 @@ class DisturbanceObserver:
             s_a = (auxiliary - z[i]) / step                                              # eq. 16
             z[i] = auxiliary
             s_a_of[i] = s_a
+            if frozen is not None and frozen[i]:
+                continue
             d_hat[i] += step * (b1 * sig(s_a, h1) + b2 * sig(s_a, h2) + b3_hat[i] * sign(s_a))  # eq. 18
             b3_hat[i] += step_v * abs(s_a)                                               # eq. 19
         return list(d_hat)

@@ -4,13 +4,16 @@ The builder defines one subclass per robot in the FMU's slave module (its model 
 Ur5eController) whose `robot_json` holds the description. The law, the observer and the variables
 are the paper controller's (FoNftsmController), one per joint; every gain is a parameter per joint
 (m1[i], ...), and the nominal model M0, C0, G0 comes from the description by the CRBA and the RNEA,
-its bodies and gravity being parameters (docs/robots.md).
+its bodies and gravity being parameters (docs/robots.md). Beside the paper controller's variables:
+the nominal joint damping and friction (nominal_damping[i], nominal_friction[i], friction_smoothing),
+the actuator limits (clip_torque, tau_max[i]) and the output tau_demand[i], the torque of eq. 29
+before clipping (what the run reports against the effort limits).
 """
 from __future__ import annotations
 
 import json
 
-from ..fmu_support.parameter_spec import check_values
+from ..fmu_support.parameter_spec import check_values, vector_value
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.parameters import robot_from_values
 from .control_law import FoNftsmLaw, initial_output
@@ -27,25 +30,36 @@ class RobotController(FoNftsmController):
                    "adaptive fixed-time sliding-mode disturbance observer for a serial manipulator "
                    "(controllers 1-4 of the paper, n joints)")
 
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.register_outputs("tau_demand", self.n, "N.m", "Torque of eq. 29 before clipping to tau_max",
+                              sampled=True)
+
     def declare(self) -> None:
         self.robot = RobotDescription.from_dict(json.loads(self.robot_json))
         self.n = self.robot.n
         self.specs = robot_controller_parameters(self.robot)
+
+    def compute_outputs(self) -> list[float]:
+        return [*super().compute_outputs(), *self.output.demanded_torque]
 
     def initialize(self) -> list[str]:
         values = self.parameter_values
         problems = check_values(self.specs, values)
         if problems:
             return problems
-        gains, joints = law_gains_from_values(values, self.n)
+        n = self.n
+        gains, joints = law_gains_from_values(values, n)
         problems = gains.problems() + joint_gain_problems(joints, self.n)
         if problems:
             return problems
         try:
-            nominal = RobotNominal(robot_from_values(self.robot, values))
+            nominal = RobotNominal(robot_from_values(self.robot, values), vector_value(values, "nominal_damping", n),
+                                   vector_value(values, "nominal_friction", n), float(values["friction_smoothing"]))
         except RobotDescriptionError as error:
             return [f"the nominal robot is not physical: {error}"]
-        self.law = FoNftsmLaw(gains, nominal, joints)
+        limit = vector_value(values, "tau_max", n) if values["clip_torque"] else None
+        self.law = FoNftsmLaw(gains, nominal, joints, limit)
         self.output = initial_output(joints)
         return []
 

@@ -1,6 +1,8 @@
-"""The parameters of a robot's controller FMU: the law's settings, every gain per joint, the nominal robot."""
+"""The parameters of a robot's controller FMU: the law's settings, every gain per joint, the nominal
+robot (its bodies, joint damping and friction) and the actuator limits."""
 from __future__ import annotations
 
+import math
 from dataclasses import fields
 from typing import Mapping
 
@@ -8,6 +10,10 @@ from ..parameter_table.parameter_spec import ParameterSpec, vector_specs
 from ..robot_model.description import RobotDescription
 from ..robot_model.parameters import inertial_parameters
 from .gains import CONTROLLER_PARAMETERS, PER_JOINT_GAINS, ControllerGains
+from .nominal_robot import FRICTION_SMOOTHING
+
+#: The torque limit where the description gives none (N.m or N): in effect no limit (as the plant's).
+NO_EFFORT_LIMIT = 1e9
 
 _PAPER = {spec.name: spec for spec in CONTROLLER_PARAMETERS}
 #: The settings of the whole law (one value for every joint).
@@ -27,7 +33,24 @@ def per_joint_specs(n: int) -> tuple[ParameterSpec, ...]:
 
 def robot_controller_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]:
     """Every parameter of the robot's controller FMU, in the order the FMU declares them."""
-    return LAW_SETTINGS + per_joint_specs(robot.n) + inertial_parameters(robot)
+    n = robot.n
+    effort = [effort if math.isfinite(effort) else NO_EFFORT_LIMIT for effort in robot.effort]
+    return LAW_SETTINGS + per_joint_specs(n) + inertial_parameters(robot) + (
+        *vector_specs("nominal_damping", n, robot.damping, "Viscous joint damping D0 of the nominal model, "
+                      "compensated as D0 dq (default: the description's; 0: the paper's model)", unit="N.m.s/rad",
+                      minimum=0.0),
+        *vector_specs("nominal_friction", n, robot.friction, "Coulomb joint friction F0 of the nominal model, "
+                      "compensated as F0 tanh(dq / friction_smoothing) (default: the description's; 0: the "
+                      "paper's model)", unit="N.m", minimum=0.0),
+        ParameterSpec("friction_smoothing", FRICTION_SMOOTHING, "Velocity eps of the nominal friction's "
+                      "tanh(dq / eps) (0.76 F0 at dq = eps)", unit="rad/s", minimum=0.0, minimum_open=True),
+        ParameterSpec("clip_torque", 1, "1: clip tau[i] to +-tau_max[i], with anti-windup (no adaptation or "
+                      "observer integration of a joint while it is clipped); 0: the paper's unlimited torque",
+                      minimum=0, maximum=1, integer=True),
+        *vector_specs("tau_max", n, effort, "Actuator limit the torque is clipped to when clip_torque = 1 (the "
+                      f"description's effort limit; {NO_EFFORT_LIMIT:g} where it gives none)", unit="N.m",
+                      minimum=0.0, minimum_open=True),
+    )
 
 
 def law_gains_from_values(values: Mapping[str, float], n: int) -> tuple[ControllerGains, tuple[ControllerGains, ...]]:

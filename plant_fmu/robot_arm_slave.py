@@ -16,6 +16,7 @@ from ..fmu_support.slave_base import all_within
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from .integrator import integrate_fixed_step
 from .robot_parameters import robot_plant_from_values, robot_plant_parameters
+from .robot_plant import DAMPING_STEP_LIMIT, stiff_substeps
 from .plant_slave import DIVERGENCE_LIMIT, PlantSlave
 
 
@@ -90,10 +91,23 @@ class RobotArm(PlantSlave):
             return f"torque input tau = {self.input_values!r} is not finite"
         known = self._first
         first = known[2] if known is not None and known[0] == current_time and known[1] is self.state else None
-        state = integrate_fixed_step(self._held_model()[1], current_time, self.state, step_size, self.substeps, first)
+        stiffness = self.plant.stiffness(self.state[:self.n])
+        substeps = stiff_substeps(stiffness, step_size, self.substeps)
+        state = integrate_fixed_step(self._held_model()[1], current_time, self.state, step_size, substeps, first)
         if not all_within(state, DIVERGENCE_LIMIT):
-            return f"the state diverged to (q, dq) = {state!r}"
+            return f"the state diverged to (q, dq) = {state!r}" + divergence_cause(stiffness, step_size, substeps)
         self.state = state
         self.time = current_time + step_size
         self._outputs = self._first = None
         return None
+
+
+def divergence_cause(stiffness: float, step: float, substeps: int) -> str:
+    """What a diverged step most likely means, and the parameter to change."""
+    if stiffness > 0.0 and step / substeps * stiffness > DAMPING_STEP_LIMIT:
+        return (f"; the joint damping is too stiff for the step: its fastest mode decays at up to "
+                f"{stiffness:.3g} 1/s, RK4 with {substeps} sub-steps of {step / substeps:.3g} s needs h lambda < 2.785: "
+                "lower damping[i] on the light links or the communication step")
+    return (f" after {substeps} RK4 sub-step(s) of {step / substeps:.3g} s; the likely cause is a torque input "
+            "that grows without bound (a controller that lost the arm): check the controller's gains and "
+            "tau, or raise substeps if the arm is stiff")

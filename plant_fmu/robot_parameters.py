@@ -1,6 +1,7 @@
 """The parameters of a robot's plant FMU (docs/robots.md) with defaults from its description."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Mapping
 
@@ -47,7 +48,8 @@ def robot_plant_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]
                       minimum=0.0),
         *vector_specs("q0", n, middle_of_limits(robot), "Initial joint position", unit="rad"),
         *vector_specs("dq0", n, [0.0] * n, "Initial joint velocity", unit="rad/s"),
-        _SHARED["substeps"],
+        dataclasses.replace(_SHARED["substeps"], description="RK4 sub-steps per communication step, at least "
+                            "(more where the joint damping is stiff: robot_plant.stiff_substeps)"),
         ParameterSpec("limit_torque", 0, "1: clamp tau[i] to +-effort[i] before it acts; 0: no limit",
                       minimum=0, maximum=1, integer=True),
         *vector_specs("effort", n, effort, "Torque limit applied when limit_torque = 1 (the description's "

@@ -6,7 +6,17 @@ true arm:
     M0/keep ddq + (C0 dq + G0)/keep = tau_c + tau_d - damping dq - friction sign(dq),  keep = 1 - model_error
     <=>  M0 ddq = keep (tau_c + tau_d - damping dq - friction sign(dq)) - (C0 dq + G0)
 solved for ddq by a Cholesky solve (robot_model.dynamics.forward_dynamics). tau_c is the torque
-input, clamped to +-effort when limit_torque is set. The lumped disturbance that the observer
+input, clamped to +-effort when limit_torque is set.
+
+Stiff joint damping: the damping alone gives ddq = -keep M0^-1 D dq, whose fastest mode decays at
+the largest eigenvalue lambda of keep M0^-1 D; explicit RK4 of step h is stable only for
+h lambda < 2.785. A light link behind a damped joint (the xArm7's wrist: lambda ~ 1.5e4 1/s) breaks
+that at 1 ms. stiff_substeps picks, at the start of each communication step, the RK4 sub-steps that
+keep h lambda <= DAMPING_STEP_LIMIT, lambda bounded by trace(keep M0^-1 D) = keep sum_i D_i (M0^-1)_ii
+(>= the largest eigenvalue, M0^-1 D being similar to a positive semi-definite matrix). The ODE and
+its RK4 are unchanged; without damping the substeps parameter is used as given (the bits of an arm
+without damping do not change). Coulomb friction is integrated as sign(dq): it is bounded, not stiff
+(a smooth tanh(dq/eps) would add a stiffness friction / (eps M) of its own). The lumped disturbance that the observer
 estimates is d = ddq - M0^-1 (tau - C0 dq - G0) (eq. 7 with F_d = M0 d), tau being the torque input as
 given, so a clamp counts as disturbance.
 """
@@ -17,9 +27,41 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from ..robot_model.description import RobotDescription
-from ..robot_model.dynamics import cholesky_solve, forward_dynamics, inertia_and_bias
+from ..robot_model.dynamics import cholesky_solve, forward_dynamics, inertia_and_bias, inertia_matrix
 from .disturbance import ExternalDisturbance
 from .integrator import Derivative
+
+
+#: The largest h lambda the plant lets RK4 take for the damping's stiffest mode: RK4 is stable up to
+#: 2.785 on the negative real axis; 1 leaves a factor 2.8 for M0(q) changing during the step and keeps
+#: the decay accurate (RK4's factor at h lambda = 1 is 0.375 against exp(-1) = 0.368).
+DAMPING_STEP_LIMIT = 1.0
+#: The most sub-steps stiff_substeps chooses; damping stiffer than that needs a smaller communication
+#: step or less damping (the divergence message says so).
+MAX_STIFF_SUBSTEPS = 10000
+
+
+def damping_stiffness(robot: RobotDescription, q: Sequence[float], keep: float, damping: Sequence[float]) -> float:
+    """keep sum_i D_i (M0(q)^-1)_ii: an upper bound of the largest eigenvalue of keep M0^-1 D (1/s);
+    0.0 without damping (M0 is not formed then)."""
+    n = robot.n
+    if not any(damping):
+        return 0.0
+    inertia = inertia_matrix(robot, q)
+    total = 0.0
+    for i in range(n):
+        if damping[i] != 0.0:
+            total += damping[i] * cholesky_solve(inertia, [1.0 if j == i else 0.0 for j in range(n)])[i]
+    return keep * total
+
+
+def stiff_substeps(stiffness: float, step: float, substeps: int) -> int:
+    """The RK4 sub-steps for a communication step `step`: at least `substeps`, and enough that
+    (step / sub-steps) stiffness <= DAMPING_STEP_LIMIT (at most MAX_STIFF_SUBSTEPS)."""
+    needed = step * stiffness / DAMPING_STEP_LIMIT
+    if not needed > substeps:
+        return substeps
+    return min(MAX_STIFF_SUBSTEPS, math.ceil(needed))
 
 
 @dataclass(frozen=True)
@@ -33,6 +75,10 @@ class RobotPlant:
     friction: tuple[float, ...]
     effort: tuple[float, ...]
     limit_torque: bool = False
+
+    def stiffness(self, q: Sequence[float]) -> float:
+        """damping_stiffness at q: the damping's stiffest decay rate, bounded (1/s)."""
+        return damping_stiffness(self.robot, q, 1.0 - self.model_error, self.damping)
 
     def applied_torque(self, tau: Sequence[float]) -> list[float]:
         """The torque that acts: tau, or with limit_torque tau clamped to [-effort, effort]."""

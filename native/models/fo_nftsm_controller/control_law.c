@@ -34,6 +34,11 @@ void law_init(FoNftsmLaw *law, const ControllerGains *gains, const ControllerGai
     }
 }
 
+void law_limit_torque(FoNftsmLaw *law, int clip, const double *limit) {
+    law->clip_torque = clip != 0;
+    memcpy(law->torque_limit, limit, sizeof law->torque_limit);
+}
+
 /* Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2). */
 static double fo_equivalent(const FoNftsmLaw *law, double e, double de, double fractional, double step, int joint) {
     const ControllerGains *g = law->joint_gains + joint;
@@ -54,6 +59,7 @@ static void advance(FoNftsmLaw *law, double step, const double *surface, const d
         double step_k2 = step * g->k2, step_eta1 = step * g->eta1, step_eta2 = step * g->eta2;
         double exponent = g->l2 - 1.0;
         double s = surface[i];
+        if (law->clipped[i]) continue;             /* anti-windup: no integration while the joint is clipped */
         law->switching_integral[i] += step_k2 * sign(s);
         if (GAINS_ADAPTIVE(&law->gains)) {
             double common = law->m2_l2[i] * pow(fabs(error_rate[i]), exponent);
@@ -67,12 +73,13 @@ int law_step(FoNftsmLaw *law, double step, const double *q, const double *dq, co
              const double *dq_ref, const double *ddq_ref, const double *fractional, ControlOutput *out) {
     const ControllerGains *settings = &law->gains;
     double error[N], error_rate[N], d_hat[N], surface[N], commanded[N];
-    double bias[N], m0_commanded[N], torque[N], held[N], nominal[N];
+    double bias[N], m0_commanded[N], torque[N], demand[N], held[N], nominal[N];
     NominalInertia m0;
     int i;
     for (i = 0; i < N; i++) error[i] = q_ref[i] - q[i];                                      /* eq. 8 */
     for (i = 0; i < N; i++) error_rate[i] = dq_ref[i] - dq[i];
-    observer_update(&law->observer, law->joint_gains, dq, step, d_hat);                      /* eq. 16-19 */
+    observer_update(&law->observer, law->joint_gains, dq, step, law->clip_torque ? law->clipped : NULL,
+                    d_hat);                                                                   /* eq. 16-19 */
     for (i = 0; i < N; i++) {
         const ControllerGains *g = law->joint_gains + i;
         double m1 = g->m1, m2 = g->m2, l1 = g->l1, l2 = g->l2, k4 = g->k4;
@@ -92,11 +99,20 @@ int law_step(FoNftsmLaw *law, double step, const double *q, const double *dq, co
     }
     nominal_inertia_and_bias(&law->nominal, q, dq, &m0, bias);
     nominal_multiply(&m0, commanded, m0_commanded);
-    for (i = 0; i < N; i++) torque[i] = m0_commanded[i] + bias[i];                           /* eq. 29 */
+    for (i = 0; i < N; i++) torque[i] = demand[i] = m0_commanded[i] + bias[i];              /* eq. 29 */
+    if (law->clip_torque) {
+        for (i = 0; i < N; i++) {                  /* Python's min(max(tau, -limit), limit) */
+            double limit = law->torque_limit[i];
+            law->clipped[i] = fabs(demand[i]) > limit;
+            if (-limit > torque[i]) torque[i] = -limit;
+            if (limit < torque[i]) torque[i] = limit;
+        }
+    }
     /* The observer's model of the coming interval: M0^-1 (tau - C0 dq - G0) (eq. 17). */
     for (i = 0; i < N; i++) held[i] = torque[i] - bias[i];
     if (nominal_solve(&m0, held, nominal) != 0) return -1;
     memcpy(out->torque, torque, sizeof torque);
+    memcpy(out->demanded_torque, demand, sizeof demand);
     memcpy(out->tracking_error, error, sizeof error);
     memcpy(out->sliding_variable, surface, sizeof surface);
     memcpy(out->disturbance_estimate, d_hat, sizeof d_hat);

@@ -16,6 +16,8 @@ struct ModelData {
     int has_sample_period;
     double sample_period;
     ControlOutput output;
+    int clip_torque;                  /* a robot controller's actuator limits (the paper FMU: 0, none) */
+    double tau_max[CONTROLLER_JOINTS];
     FractionalDerivative fractional;  /* D^a and its history (the FMU state carries it) */
 };
 

@@ -64,6 +64,7 @@ int model_initialize(struct ModelData *m, const ModelHost *host, char *problems,
     if (found) return -1;
     nominal_prepare(&m->nominal);
     law_init(&m->law, &m->gains, m->joint_gains, &m->nominal);
+    law_limit_torque(&m->law, m->clip_torque, m->tau_max);
     fractional_release(&m->fractional, host);   /* made at the first sample, with its step */
     m->has_law = 1;
     initial_output(m->joint_gains, &m->output);

@@ -16,7 +16,8 @@ double stable_error_bound(const ControllerGains *g, double step) {
     return pow(2.0 / (step * g->b1 * g->h1), 1.0 / (g->h1 - 1.0));
 }
 
-void observer_update(ObserverState *st, const ControllerGains *joints, const double *dq, double step, double *out) {
+void observer_update(ObserverState *st, const ControllerGains *joints, const double *dq, double step,
+                     const int *frozen, double *out) {
     int i;
     if (!st->started) {
         /* First sample: start the velocity estimate on the measurement (z = 0, s_a = 0). */
@@ -34,6 +35,7 @@ void observer_update(ObserverState *st, const ControllerGains *joints, const dou
         s_a = (auxiliary - st->auxiliary[i]) / step;                                               /* eq. 16 */
         st->auxiliary[i] = auxiliary;
         st->sliding_variable[i] = s_a;
+        if (frozen && frozen[i]) continue;
         st->disturbance_estimate[i] += step * (b1 * sig(s_a, h1) + b2 * sig(s_a, h2)
                                                + st->switching_gain[i] * sign(s_a));               /* eq. 18 */
         st->switching_gain[i] += step_v * fabs(s_a);                                               /* eq. 19 */

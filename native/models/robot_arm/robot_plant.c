@@ -8,6 +8,9 @@
 /* math.pi */
 #define PY_PI 3.141592653589793
 #define N ROBOT_JOINTS
+/* robot_plant.py DAMPING_STEP_LIMIT and MAX_STIFF_SUBSTEPS */
+#define DAMPING_STEP_LIMIT 1.0
+#define MAX_STIFF_SUBSTEPS 10000
 
 static double sign(double x) {
     return (double)((x > 0.0) - (x < 0.0));
@@ -72,11 +75,40 @@ int plant_feedthrough(const PlantModel *plant, const PlantHeld *held, double t, 
     return 0;
 }
 
+/* robot_plant.py damping_stiffness: keep sum_i D_i (M0(q)^-1)_ii, 0.0 without damping; -1.0 when M0
+ * is not positive definite. */
+static double damping_stiffness(const PlantModel *plant, const double *q, double keep) {
+    double inertia[N * N], unit[N], column[N], total = 0.0;
+    int i, j, any = 0;
+    for (i = 0; i < N; i++) if (plant->damping[i] != 0.0) any = 1;
+    if (!any) return 0.0;
+    robot_inertia_matrix(&plant->nominal, q, inertia);
+    for (i = 0; i < N; i++) {
+        if (plant->damping[i] == 0.0) continue;
+        for (j = 0; j < N; j++) unit[j] = j == i ? 1.0 : 0.0;
+        if (robot_cholesky_solve(N, inertia, unit, column) != 0) return -1.0;
+        total += plant->damping[i] * column[i];
+    }
+    return keep * total;
+}
+
+/* robot_plant.py stiff_substeps */
+static int stiff_substeps(double stiffness, double step, int substeps) {
+    double needed = step * stiffness / DAMPING_STEP_LIMIT;
+    if (!(needed > (double)substeps)) return substeps;
+    if (needed >= (double)MAX_STIFF_SUBSTEPS) return MAX_STIFF_SUBSTEPS;
+    return (int)ceil(needed);
+}
+
 int plant_integrate(const PlantModel *plant, const PlantHeld *held, double t, double *x, double duration, int substeps,
                     const double *first) {
-    double h = duration / substeps, sixth = h / 6.0;
+    double stiffness = damping_stiffness(plant, x, held->keep), h, sixth;
     double k1[N], k2[N], k3[N], k4[N], q[N], v[N], v2[N], v3[N], v4[N], stage_q[N];
     int step, i;
+    if (stiffness < 0.0) return -1;
+    substeps = stiff_substeps(stiffness, duration, substeps);
+    h = duration / substeps;
+    sixth = h / 6.0;
     memcpy(q, x, sizeof q);
     memcpy(v, x + N, sizeof v);
     for (step = 0; step < substeps; step++) {      /* plant_fmu/integrator.py rk4_step at t + i h */

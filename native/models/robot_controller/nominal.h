@@ -1,12 +1,17 @@
 /* A robot controller's nominal model M0, C0, G0: the robot's rigid-body dynamics (RobotNominal of
- * controller_fmu/nominal_robot.py), its bodies and gravity the FMU's parameters. */
+ * controller_fmu/nominal_robot.py), its bodies and gravity the FMU's parameters, with the joints'
+ * nominal damping D0 and Coulomb friction F0 (h0 = C0 dq + G0 + D0 dq + F0 tanh(dq / eps)). */
 #ifndef ARMCOSIM_NOMINAL_H
 #define ARMCOSIM_NOMINAL_H
 
 #include "robot_description.h"
 #include "robot_dynamics.h"
 
-typedef RobotDynamics NominalModel;
+typedef struct {
+    RobotDynamics dynamics;
+    double damping[ROBOT_JOINTS], friction[ROBOT_JOINTS];
+    double friction_smoothing;              /* eps of tanh(dq / eps) */
+} NominalModel;
 typedef struct {
     double m[ROBOT_JOINTS * ROBOT_JOINTS];   /* row-major */
 } NominalInertia;
