@@ -49,7 +49,6 @@ class ControlOutput:
     k3_hat: Vector
     b3_hat: Vector                       # observer's adaptive switching gain at t_k (eq. 19)
     observer_sliding_variable: Vector    # observer's s_a at t_k (eq. 16)
-    demanded_torque: Vector = ()         # eq. 29 before clipping (= torque without a torque limit)
 
 
 def initial_output(gains: ControllerGains | Sequence[ControllerGains]) -> ControlOutput:
@@ -61,8 +60,7 @@ def initial_output(gains: ControllerGains | Sequence[ControllerGains]) -> Contro
     return ControlOutput(torque=zero, tracking_error=zero, sliding_variable=zero,
                          disturbance_estimate=tuple(g.d_hat0 for g in joints),
                          k1_hat=tuple(g.k1_hat0 for g in joints), k3_hat=tuple(g.k3_hat0 for g in joints),
-                         b3_hat=tuple(g.b3_hat0 for g in joints), observer_sliding_variable=zero,
-                         demanded_torque=zero)
+                         b3_hat=tuple(g.b3_hat0 for g in joints), observer_sliding_variable=zero)
 
 
 def fractional_derivative(gains: ControllerGains, step: float, channels: int = 2
@@ -155,7 +153,6 @@ class FoNftsmLaw:
             k3_hat=tuple(self.k3_hat),
             b3_hat=self.observer.switching_gain(),
             observer_sliding_variable=self.observer.sliding_variable(),
-            demanded_torque=demand,
         )
         self._advance(step, surface, error_rate)
         self.previous_fractional = fractional

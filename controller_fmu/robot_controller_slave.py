@@ -4,10 +4,10 @@ The builder defines one subclass per robot in the FMU's slave module (its model 
 Ur5eController) whose `robot_json` holds the description. The law, the observer and the variables
 are the paper controller's (FoNftsmController), one per joint; every gain is a parameter per joint
 (m1[i], ...), and the nominal model M0, C0, G0 comes from the description by the CRBA and the RNEA,
-its bodies and gravity being parameters (docs/robots.md). Beside the paper controller's variables:
-the nominal joint damping and friction (nominal_damping[i], nominal_friction[i], friction_smoothing),
-the actuator limits (clip_torque, tau_max[i]) and the output tau_demand[i], the torque of eq. 29
-before clipping (what the run reports against the effort limits).
+its bodies and gravity being parameters (docs/robots.md). Beside the paper controller's parameters:
+the nominal joint damping and friction (nominal_damping[i], nominal_friction[i], friction_smoothing)
+and the actuator limits (clip_torque, tau_max[i]); a clipped joint's tau[i] is +-tau_max[i] exactly,
+which is how a run sees that its demand exceeded the limit (study.metrics).
 """
 from __future__ import annotations
 
@@ -30,18 +30,10 @@ class RobotController(FoNftsmController):
                    "adaptive fixed-time sliding-mode disturbance observer for a serial manipulator "
                    "(controllers 1-4 of the paper, n joints)")
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__(**kwargs)
-        self.register_outputs("tau_demand", self.n, "N.m", "Torque of eq. 29 before clipping to tau_max",
-                              sampled=True)
-
     def declare(self) -> None:
         self.robot = RobotDescription.from_dict(json.loads(self.robot_json))
         self.n = self.robot.n
         self.specs = robot_controller_parameters(self.robot)
-
-    def compute_outputs(self) -> list[float]:
-        return [*super().compute_outputs(), *self.output.demanded_torque]
 
     def initialize(self) -> list[str]:
         values = self.parameter_values

@@ -112,7 +112,6 @@ int law_step(FoNftsmLaw *law, double step, const double *q, const double *dq, co
     for (i = 0; i < N; i++) held[i] = torque[i] - bias[i];
     if (nominal_solve(&m0, held, nominal) != 0) return -1;
     memcpy(out->torque, torque, sizeof torque);
-    memcpy(out->demanded_torque, demand, sizeof demand);
     memcpy(out->tracking_error, error, sizeof error);
     memcpy(out->sliding_variable, surface, sizeof surface);
     memcpy(out->disturbance_estimate, d_hat, sizeof d_hat);

@@ -24,7 +24,6 @@ typedef struct {
     double torque[LAW_JOINTS], tracking_error[LAW_JOINTS], sliding_variable[LAW_JOINTS];
     double disturbance_estimate[LAW_JOINTS], k1_hat[LAW_JOINTS], k3_hat[LAW_JOINTS];
     double b3_hat[LAW_JOINTS], observer_sliding_variable[LAW_JOINTS];   /* the observer's after this sample */
-    double demanded_torque[LAW_JOINTS];     /* eq. 29 before clipping (= torque without a torque limit) */
 } ControlOutput;
 
 /* Everything a law carries between samples, except the fractional derivative's history. */

@@ -60,6 +60,5 @@
 #define M_k3_hat_(i) (m->output.k3_hat[(i) - 1])
 #define M_b3_hat_(i) (m->output.b3_hat[(i) - 1])
 #define M_s_a_(i) (m->output.observer_sliding_variable[(i) - 1])
-#define M_tau_demand_(i) (m->output.demanded_torque[(i) - 1])
 
 #endif
