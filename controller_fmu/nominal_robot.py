@@ -8,6 +8,17 @@ friction is smoothed: sign(dq) of a measured velocity would switch the torque by
 sign change of the noise-free but sampled dq; tanh reaches 0.76 F0 at dq = friction_smoothing.
 A joint whose nominal_damping[i] and nominal_friction[i] are 0 is the paper's formulation (its
 bias is C0 dq + G0 to the bit: the terms are not added).
+
+The torque is held over the sample period h, and a damped joint does not keep the acceleration
+the held torque gives it: under M ddq = u - D (dq - dq_k) its velocity moves by (1 - e^(-lambda h)) / lambda
+per unit of M^-1 u over the interval, not by h, lambda being the joint's decay rate. On a light
+damped link (the xArm7's wrist: lambda h ~ 20 at 1 ms) the law would get 1/20 of the acceleration it
+asks for. So each damped joint's commanded acceleration is scaled by the held-torque gain
+    phi_i = lambda_i h / (1 - e^(-lambda_i h)),   lambda_i = D0_i (M0^-1)_ii
+(1 as lambda h -> 0, lambda h for a stiff joint): tau = M0 (phi * x) + h0 in eq. 29, and the observer's
+model M0^-1 (tau - h0) / phi (eq. 17) is the acceleration that torque gives over the interval. The
+diagonal lambda_i leaves out the coupling of the joints' damping through M0^-1, which the observer
+takes as disturbance.
 """
 from __future__ import annotations
 
@@ -20,6 +31,25 @@ from ..robot_model.dynamics import cholesky_solve, inertia_and_bias
 
 #: The default friction_smoothing eps of tanh(dq / eps) (rad/s, m/s for a prismatic joint).
 FRICTION_SMOOTHING = 0.01
+
+
+@dataclass(frozen=True)
+class HeldInertia:
+    """M0 with each joint's held-torque gain phi (1.0 for a joint without damping)."""
+
+    matrix: list[list[float]]
+    hold: list[float]
+
+
+def held_torque_gains(inertia: Sequence[Sequence[float]], damping: Sequence[float], step: float) -> list[float]:
+    """phi_i = x / (1 - e^-x), x = D0_i (M0^-1)_ii h, per joint; 1.0 where D0_i = 0."""
+    n = len(inertia)
+    hold = [1.0] * n
+    for i in range(n):
+        if damping[i] != 0.0:
+            x = damping[i] * cholesky_solve(inertia, [1.0 if j == i else 0.0 for j in range(n)])[i] * step
+            hold[i] = x / -math.expm1(-x)
+    return hold
 
 
 @dataclass(frozen=True)
@@ -37,7 +67,8 @@ class RobotNominal:
     def n(self) -> int:
         return self.robot.n
 
-    def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float]) -> tuple[object, Sequence[float]]:
+    def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float], step: float) -> tuple[object, Sequence[float]]:
+        """(M0, or HeldInertia with a nominal damping; h0) at (q, dq) for a torque held over step."""
         inertia, bias = inertia_and_bias(self.robot, q, dq)
         for i, damping in enumerate(self.damping):
             if damping != 0.0:
@@ -45,10 +76,16 @@ class RobotNominal:
         for i, friction in enumerate(self.friction):
             if friction != 0.0:
                 bias[i] = bias[i] + friction * math.tanh(dq[i] / self.friction_smoothing)
+        if any(self.damping):
+            return HeldInertia(inertia, held_torque_gains(inertia, self.damping, step)), bias
         return inertia, bias
 
     def multiply(self, inertia: object, x: Sequence[float]) -> Sequence[float]:
-        """M0 x, each row summed left to right from its first product (as multiply_symmetric does)."""
+        """M0 x (M0 (phi x) for a HeldInertia), each row summed left to right from its first product."""
+        if isinstance(inertia, HeldInertia):
+            hold = inertia.hold
+            x = [hold[i] * x[i] for i in range(len(x))]
+            inertia = inertia.matrix
         product = []
         for row in inertia:
             total = row[0] * x[0]
@@ -58,4 +95,8 @@ class RobotNominal:
         return product
 
     def solve(self, inertia: object, b: Sequence[float]) -> Sequence[float]:
+        """M0^-1 b (M0^-1 b / phi for a HeldInertia)."""
+        if isinstance(inertia, HeldInertia):
+            solved = cholesky_solve(inertia.matrix, b)
+            return [solved[i] / inertia.hold[i] for i in range(len(solved))]
         return cholesky_solve(inertia, b)

@@ -14,6 +14,8 @@ typedef struct {
 } NominalModel;
 typedef struct {
     double m[ROBOT_JOINTS * ROBOT_JOINTS];   /* row-major */
+    int held;                                /* a nominal damping: hold holds phi (HeldInertia) */
+    double hold[ROBOT_JOINTS];
 } NominalInertia;
 
 #endif
