@@ -138,7 +138,7 @@ class FoNftsmLaw:
             surface[i] = s
 
         nominal = self.nominal
-        m0, bias = nominal.inertia_and_bias(q, dq, step)
+        m0, bias = nominal.inertia_and_bias(q, dq, dq_ref, step)
         m0_commanded = nominal.multiply(m0, commanded)
         torque = demand = tuple([m0_commanded[i] + bias[i] for i in range(n)])           # eq. 29
         if limit is not None:

@@ -2,7 +2,8 @@
 
 FoNftsmLaw needs, at each sample, M0(q) and h0 = C0(q, dq) dq + G0(q), the product M0 x (eq. 29) and
 the solve M0^-1 b (the observer's model, eq. 17); `step`, the sample period, lets a model whose
-torque acts differently over a held interval (RobotNominal's joint damping) say so. The paper's two-link arm gives them in closed form
+torque acts differently over a held interval (RobotNominal's joint damping) say so, and dq_ref, the
+reference velocity, lets a friction model take the direction of the motion asked for. The paper's two-link arm gives them in closed form
 (arm_model.dynamics, the 2x2 products and Cramer's rule: the paper FMU's operations, unchanged); a
 robot description gives them by the CRBA, the RNEA and a Cholesky solve (RobotNominal in
 nominal_robot.py).
@@ -21,7 +22,8 @@ class NominalModel(Protocol):
     @property
     def n(self) -> int: ...
 
-    def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float], step: float) -> tuple[object, Sequence[float]]: ...
+    def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float], dq_ref: Sequence[float],
+                         step: float) -> tuple[object, Sequence[float]]: ...
 
     def multiply(self, inertia: object, x: Sequence[float]) -> Sequence[float]: ...
 
@@ -38,7 +40,8 @@ class ClosedFormArm:
     def n(self) -> int:
         return 2
 
-    def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float], step: float) -> tuple[object, Sequence[float]]:
+    def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float], dq_ref: Sequence[float],
+                         step: float) -> tuple[object, Sequence[float]]:
         return inertia_matrix(self.arm, q[1]), bias_torque(self.arm, q, dq)
 
     def multiply(self, inertia: object, x: Sequence[float]) -> Sequence[float]:

@@ -2,10 +2,14 @@
 
 Beside M0, C0, G0 the model may carry the joints' viscous damping D0 and Coulomb friction F0 (the
 description's `<dynamics damping friction>` by default), added to the bias the law compensates:
-    h0 = C0 dq + G0 + D0 dq + F0 tanh(dq / friction_smoothing)
-so that eq. 29 gives tau = M0 (...) + h0 and the observer models M0^-1 (tau - h0) (eq. 17). The
-friction is smoothed: sign(dq) of a measured velocity would switch the torque by 2 F0 at every
-sign change of the noise-free but sampled dq; tanh reaches 0.76 F0 at dq = friction_smoothing.
+    h0 = C0 dq + G0 + D0 w + F0 tanh(w / friction_smoothing)
+with w the reference velocity dq_ref (feedforward_velocity = 1, the default) or the measured dq (0).
+So eq. 29 gives tau = M0 (...) + h0 and the observer models M0^-1 (tau - h0) (eq. 17). Feedforward at
+dq_ref is the usual choice for friction (a joint at rest with dq = 0 gets no breakaway torque from
+F0 tanh(dq / eps) and sticks at every reversal); it also lets the arm's own damping pull dq towards
+dq_ref instead of being cancelled (measured on the xArm7 and the Unitree Z1: docs/robots.md). The
+friction is smoothed: sign() would switch the torque by 2 F0 in one sample; tanh reaches 0.76 F0 at
+|w| = friction_smoothing.
 A joint whose nominal_damping[i] and nominal_friction[i] are 0 is the paper's formulation (its
 bias is C0 dq + G0 to the bit: the terms are not added).
 
@@ -30,7 +34,7 @@ from ..robot_model.description import RobotDescription
 from ..robot_model.dynamics import cholesky_solve, inertia_and_bias
 
 #: The default friction_smoothing eps of tanh(dq / eps) (rad/s, m/s for a prismatic joint).
-FRICTION_SMOOTHING = 0.01
+FRICTION_SMOOTHING = 0.001
 
 
 @dataclass(frozen=True)
@@ -62,20 +66,23 @@ class RobotNominal:
     damping: tuple[float, ...] = ()
     friction: tuple[float, ...] = ()
     friction_smoothing: float = FRICTION_SMOOTHING
+    feedforward_velocity: int = 1
 
     @property
     def n(self) -> int:
         return self.robot.n
 
-    def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float], step: float) -> tuple[object, Sequence[float]]:
+    def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float], dq_ref: Sequence[float],
+                         step: float) -> tuple[object, Sequence[float]]:
         """(M0, or HeldInertia with a nominal damping; h0) at (q, dq) for a torque held over step."""
+        velocity = dq_ref if self.feedforward_velocity else dq
         inertia, bias = inertia_and_bias(self.robot, q, dq)
         for i, damping in enumerate(self.damping):
             if damping != 0.0:
-                bias[i] = bias[i] + damping * dq[i]
+                bias[i] = bias[i] + damping * velocity[i]
         for i, friction in enumerate(self.friction):
             if friction != 0.0:
-                bias[i] = bias[i] + friction * math.tanh(dq[i] / self.friction_smoothing)
+                bias[i] = bias[i] + friction * math.tanh(velocity[i] / self.friction_smoothing)
         if any(self.damping):
             return HeldInertia(inertia, held_torque_gains(inertia, self.damping, step)), bias
         return inertia, bias

@@ -37,13 +37,18 @@ def robot_controller_parameters(robot: RobotDescription) -> tuple[ParameterSpec,
     effort = [effort if math.isfinite(effort) else NO_EFFORT_LIMIT for effort in robot.effort]
     return LAW_SETTINGS + per_joint_specs(n) + inertial_parameters(robot) + (
         *vector_specs("nominal_damping", n, robot.damping, "Viscous joint damping D0 of the nominal model, "
-                      "compensated as D0 dq (default: the description's; 0: the paper's model)", unit="N.m.s/rad",
+                      "compensated as D0 w, w = dq_ref or dq: feedforward_velocity (default: the description's; 0: the "
+                      "paper's model)", unit="N.m.s/rad",
                       minimum=0.0),
         *vector_specs("nominal_friction", n, robot.friction, "Coulomb joint friction F0 of the nominal model, "
-                      "compensated as F0 tanh(dq / friction_smoothing) (default: the description's; 0: the "
+                      "compensated as F0 tanh(w / friction_smoothing) (default: the description's; 0: the "
                       "paper's model)", unit="N.m", minimum=0.0),
         ParameterSpec("friction_smoothing", FRICTION_SMOOTHING, "Velocity eps of the nominal friction's "
-                      "tanh(dq / eps) (0.76 F0 at dq = eps)", unit="rad/s", minimum=0.0, minimum_open=True),
+                      "tanh(w / eps) (0.76 F0 at |w| = eps)", unit="rad/s", minimum=0.0, minimum_open=True),
+        ParameterSpec("feedforward_velocity", 1, "Velocity the nominal damping and friction are compensated at: "
+                      "1 the reference dq_ref (feedforward: breaks away when the motion asks, and the arm's own "
+                      "damping pulls dq to dq_ref), 0 the measured dq",
+                      minimum=0, maximum=1, integer=True),
         ParameterSpec("clip_torque", 1, "1: clip tau[i] to +-tau_max[i], with anti-windup (no adaptation or "
                       "observer integration of a joint while it is clipped); 0: the paper's unlimited torque",
                       minimum=0, maximum=1, integer=True),

@@ -97,7 +97,7 @@ int law_step(FoNftsmLaw *law, double step, const double *q, const double *dq, co
         commanded[i] = ddq_ref[i] + reaching + equivalent - compensation;
         surface[i] = s;
     }
-    nominal_inertia_and_bias(&law->nominal, q, dq, step, &m0, bias);
+    nominal_inertia_and_bias(&law->nominal, q, dq, dq_ref, step, &m0, bias);
     nominal_multiply(&m0, commanded, m0_commanded);
     for (i = 0; i < N; i++) torque[i] = demand[i] = m0_commanded[i] + bias[i];              /* eq. 29 */
     if (law->clip_torque) {

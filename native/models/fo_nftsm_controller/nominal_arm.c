@@ -1,8 +1,9 @@
 /* The closed-form two-link arm as the control law's nominal model (ClosedFormArm). */
 #include "nominal_model.h"
 
-void nominal_inertia_and_bias(const NominalModel *model, const double *q, const double *dq, double step,
-                              NominalInertia *m0, double *bias) {
+void nominal_inertia_and_bias(const NominalModel *model, const double *q, const double *dq, const double *dq_ref,
+                              double step, NominalInertia *m0, double *bias) {
+    (void)dq_ref;
     (void)step;
     inertia_matrix(model, q[1], m0->m);
     bias_torque(model, q, dq, bias);

@@ -19,9 +19,10 @@
 void nominal_reset(NominalModel *model);
 /* Derive what the model needs from its parameters as set (before the rest). */
 void nominal_prepare(NominalModel *model);
-/* M0(q) and h0 = C0(q, dq) dq + G0(q) for a torque held over `step` (the sample period). */
-void nominal_inertia_and_bias(const NominalModel *model, const double *q, const double *dq, double step,
-                              NominalInertia *m0, double *bias);
+/* M0(q) and h0 = C0(q, dq) dq + G0(q) for a torque held over `step` (the sample period), dq_ref the
+ * reference velocity (a friction model's direction of motion). */
+void nominal_inertia_and_bias(const NominalModel *model, const double *q, const double *dq, const double *dq_ref,
+                              double step, NominalInertia *m0, double *bias);
 /* M0 x. */
 void nominal_multiply(const NominalInertia *m0, const double *x, double *out);
 /* M0^-1 b; 0, or -1 when M0 is not positive definite. */

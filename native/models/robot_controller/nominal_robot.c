@@ -24,14 +24,15 @@ static void held_torque_gains(const NominalModel *model, NominalInertia *m0, dou
     }
 }
 
-void nominal_inertia_and_bias(const NominalModel *model, const double *q, const double *dq, double step,
-                              NominalInertia *m0, double *bias) {
+void nominal_inertia_and_bias(const NominalModel *model, const double *q, const double *dq, const double *dq_ref,
+                              double step, NominalInertia *m0, double *bias) {
+    const double *velocity = model->feedforward_velocity ? dq_ref : dq;
     int i;
     robot_inertia_and_bias(&model->dynamics, q, dq, m0->m, bias);
     for (i = 0; i < N; i++)
-        if (model->damping[i] != 0.0) bias[i] = bias[i] + model->damping[i] * dq[i];
+        if (model->damping[i] != 0.0) bias[i] = bias[i] + model->damping[i] * velocity[i];
     for (i = 0; i < N; i++)
-        if (model->friction[i] != 0.0) bias[i] = bias[i] + model->friction[i] * tanh(dq[i] / model->friction_smoothing);
+        if (model->friction[i] != 0.0) bias[i] = bias[i] + model->friction[i] * tanh(velocity[i] / model->friction_smoothing);
     m0->held = 0;
     for (i = 0; i < N; i++) if (model->damping[i] != 0.0) m0->held = 1;
     if (m0->held) held_torque_gains(model, m0, step);
