@@ -19,6 +19,7 @@ from armcosim.cli.main import main
 from armcosim.controller_fmu.control_law import FoNftsmLaw
 from armcosim.controller_fmu.gains import ControllerGains
 from armcosim.controller_fmu.nominal_robot import RobotNominal
+from armcosim.controller_fmu.robot_gains import NO_EFFORT_LIMIT
 from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import load_scenario
 from armcosim.plant_fmu.integrator import integrate_fixed_step
@@ -199,7 +200,10 @@ def test_controller_takes_gains_per_joint_and_its_own_nominal_model(mixed):
     nominal = replace(robot, mass=(3.0, *robot.mass[1:]))
     gains = ControllerGains()
     joints = (replace(gains, b1=60.0), replace(gains, m1=0.8), replace(gains, k4=0.3))
-    law, default_law = FoNftsmLaw(gains, RobotNominal(nominal), joints), FoNftsmLaw(gains, RobotNominal(robot))
+    # the description's damping and friction in the nominal model, its effort limits clipping (the defaults)
+    limits = [e if math.isfinite(e) else NO_EFFORT_LIMIT for e in robot.effort]
+    law = FoNftsmLaw(gains, RobotNominal(nominal, robot.damping, robot.friction), joints, limits)
+    default_law = FoNftsmLaw(gains, RobotNominal(robot, robot.damping, robot.friction), None, limits)
     h = 1e-3
     with SingleFmu(fmu_dir / "MixedController.fmu", changes) as controller:
         for k in range(30):

@@ -133,7 +133,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.master.interrupt import exit_code, requested, signal_name
     from armcosim.master.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
-    from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded
+    from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded, torque_limit_report, torque_limits
 
     out_dir, names = folder.path, master.record_names
     result_name = writer.path.name
@@ -178,10 +178,12 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     except BaseException:
         writer.discard()
         raise
-    table = None
+    table = limit_report = None
     if metrics is not None:
         try:
-            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
+            limits = torque_limits(joints, dict(scenario.connections), master.parameters_used())
+            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band, limits=limits)
+            limit_report = torque_limit_report(metrics.metrics(), limits)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
     # A signal after the last step stops what is left to do but not the outcome: the run is complete.
@@ -207,7 +209,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             no_figures = f"{missing.args[0]}"
         except (OSError, RuntimeError) as error:      # RuntimeError: the figure process's own failure
             figure_error = f"writing the figures into {out_dir} failed: {getattr(error, 'strerror', None) or error}"
-    written, said = record(summary, None, result_name)     # after the figures: it lists those written
+    written, said = _write_record(folder, scenario, master, summary, None, result_name,   # after the figures:
+                                  limit_report)                                            # it lists those written
     if not written:
         print(f"error: {said} (results complete in {path})", file=sys.stderr)
         return EXIT_RUN_FAILED
@@ -242,12 +245,15 @@ def _collect(figures) -> None:
         pass
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file) -> tuple[bool, str]:
-    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too)."""
+def _write_record(folder, scenario, master, outcome, error, result_file, torque_limits=None) -> tuple[bool, str]:
+    """run.json of the run: its inputs, how it ended, the joints' torques against their effort limits
+    (study.metrics.torque_limit_report, where the plant has them) and the files of the run that exist."""
     from armcosim.master.run_record import record_and_say, run_record
 
     path = folder.claim("run.json")
     record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
+    if torque_limits:
+        record["torque_limits"] = torque_limits
     record["files"] = sorted({*folder.present(), "run.json"})
     return record_and_say(path, record)
 

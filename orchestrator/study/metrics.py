@@ -12,6 +12,12 @@ controller's own sample of the error (`sampled_error`, the paper controller's e[
 from the data (it equals reference - measured of the row it sampled, to the bit), and every estimate
 is paired with the instant it estimates, whatever the master's algorithm and step order; without it
 the outputs are taken as belonging to the row that records them.
+
+Actuator limits (torque_limits): a joint whose torque drives a plant input tau[i] of a plant with an
+effort[i] parameter (a robot's: the description's effort limit) is checked against it: its demand
+exceeded the limit when its peak |tau| reached it, a controller that clips (clip_torque = 1) holding
+a clipped joint at +-tau_max[i] exactly. The table gets an effort column and run.json a
+torque_limits list, clipped or not.
 """
 from __future__ import annotations
 
@@ -344,6 +350,53 @@ class MetricsAccumulator:
         return found
 
 
+@dataclass(frozen=True)
+class TorqueLimit:
+    """A tracked joint's torque against the effort limit of the plant input it drives."""
+
+    joint: int                   # the tracked joint's number (table row)
+    plant_joint: str             # the plant input it drives, e.g. "plant.tau[2]"
+    effort: float                # the plant's effort[i] (N.m or N)
+    clip_limit: float | None     # the controller's tau_max[i] when it clips (clip_torque = 1), else None
+
+
+def torque_limits(joints: tuple[TrackedJoint, ...], connections: dict[str, str],
+                  parameters_used: dict[str, dict[str, object]]) -> list[TorqueLimit]:
+    """The effort limit of each tracked joint whose torque signal is connected to a plant input
+    INSTANCE.tau[i] whose FMU has an effort[i] parameter (a robot plant); empty for the paper's."""
+    found = []
+    for number, joint in enumerate(joints, start=1):
+        if joint.torque is None:
+            continue
+        for target, source in connections.items():
+            instance, _, variable = target.partition(".")
+            if source != joint.torque or not variable.startswith("tau["):
+                continue
+            index = variable[len("tau"):]                         # "[i]"
+            effort = parameters_used.get(instance, {}).get(f"effort{index}")
+            if effort is None:
+                continue
+            controller, _, _ = joint.torque.partition(".")
+            used = parameters_used.get(controller, {})
+            clip = used.get(f"tau_max{index}") if used.get("clip_torque") == 1 else None
+            found.append(TorqueLimit(number, target, float(effort), None if clip is None else float(clip)))
+            break
+    return found
+
+
+def torque_limit_report(metrics: list[JointMetrics], limits: list[TorqueLimit]) -> list[dict]:
+    """run.json's torque_limits: per limited joint its peak |tau|, the effort limit, whether the demand
+    exceeded it (peak |tau| >= effort: a clipped torque sits at the limit) and whether it was clipped."""
+    peaks = {m.joint: m.peak_torque for m in metrics}
+    report = []
+    for limit in limits:
+        peak = peaks[limit.joint]
+        report.append({"joint": limit.joint, "plant_input": limit.plant_joint, "peak_torque": peak,
+                       "effort": limit.effort, "exceeded": bool(peak >= limit.effort),
+                       "clipped": bool(limit.clip_limit is not None and peak >= limit.clip_limit)})
+    return report
+
+
 def significant(value: float, digits: int = 3) -> str:
     """A measured number with `digits` significant digits, trailing zeros kept (5.50e-06, not 0.0000; 0.640);
     nan: n/a."""
@@ -362,18 +415,26 @@ def _time_cell(value: float, stop_time: float) -> str:
 
 
 def metrics_table(metrics: list[JointMetrics], stop_time: float, band: float, transient: float = 2.0,
-                  observer_transient: float = 1.0) -> str:
+                  observer_transient: float = 1.0, limits: list[TorqueLimit] = ()) -> str:
     """A plain-text table, one row per joint; a measure that cannot be taken reads n/a, and a note
-    below says why (a run that ends before the transient is over has no sample after it)."""
+    below says why (a run that ends before the transient is over has no sample after it). With
+    limits (torque_limits), an effort column and a line per joint whose demand exceeded its limit."""
     header = (f"{'joint':>5}  {'RMSE (rad)':>10}  {f'RMSE t>{transient:g}s':>12}  "
               f"{f'settling ({band:g} rad)':>19}  {'peak |tau| (N.m)':>16}  {f'd_hat-d RMS t>{observer_transient:g}s':>18}"
               f"  {f'|s|<{REACHING_BAND:g} from':>15}  {f'|d_hat-d|<{OBSERVER_BAND:g} from':>19}")
+    by_joint = {limit.joint: limit for limit in limits}
+    if by_joint:
+        header += f"  {'effort (N.m)':>14}"
     lines = [header, "-" * len(header)]
     for m in metrics:
         lines.append(f"{m.joint:>5}  {significant(m.rmse):>10}  {significant(m.rmse_after_transient):>12}  "
                      f"{_time_cell(m.settling_time, stop_time):>19}  {significant(m.peak_torque, 5):>16}  "
                      f"{significant(m.observer_error_rms):>18}  {_time_cell(m.reaching_time, stop_time):>15}  "
                      f"{_time_cell(m.observer_settling_time, stop_time):>19}")
+        if by_joint:
+            limit = by_joint.get(m.joint)
+            cell = "n/a" if limit is None else significant(limit.effort, 5) + (" !" if m.peak_torque >= limit.effort else "")
+            lines[-1] += f"  {cell:>14}"
     for name, after, values, signals in (
             (f"RMSE t>{transient:g}s", transient, [m.rmse_after_transient for m in metrics], ""),
             ("peak |tau|", None, [m.peak_torque for m in metrics], "torque signal"),
@@ -387,6 +448,11 @@ def metrics_table(metrics: list[JointMetrics], stop_time: float, band: float, tr
                    if after is not None and stop_time <= after else
                    f"no {signals}: the scenario's [tracking] names none, or the run did not record it")
             lines.append(f"n/a: {name}: {why}")
+    for entry in torque_limit_report(metrics, list(limits)):
+        if entry["exceeded"]:
+            how = "clipped to it" if entry["clipped"] else "not clipped: the plant got more than its actuator gives"
+            lines.append(f"! joint {entry['joint']} ({entry['plant_input']}): the torque demand reached the effort "
+                         f"limit {significant(entry['effort'], 5)} N.m (peak |tau| {significant(entry['peak_torque'], 5)}); {how}")
     return "\n".join(lines)
 
 
