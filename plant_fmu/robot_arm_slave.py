@@ -14,6 +14,7 @@ from math import isfinite
 from ..fmu_support.parameter_spec import check_values, vector_value
 from ..fmu_support.slave_base import all_within
 from ..robot_model.description import RobotDescription, RobotDescriptionError
+from ..robot_model.dynamics import NotPositiveDefinite
 from .integrator import integrate_fixed_step
 from .robot_parameters import robot_plant_from_values, robot_plant_parameters
 from .robot_plant import DAMPING_STEP_LIMIT, stiff_substeps
@@ -93,7 +94,11 @@ class RobotArm(PlantSlave):
         first = known[2] if known is not None and known[0] == current_time and known[1] is self.state else None
         stiffness = self.plant.stiffness(self.state[:self.n])
         substeps = stiff_substeps(stiffness, step_size, self.substeps)
-        state = integrate_fixed_step(self._held_model()[1], current_time, self.state, step_size, substeps, first)
+        try:
+            state = integrate_fixed_step(self._held_model()[1], current_time, self.state, step_size, substeps, first)
+        except NotPositiveDefinite as error:          # an RK4 stage reached a state that is no longer finite
+            return (f"the state diverged within the step from (q, dq) = {self.state!r} ({error})"
+                    + divergence_cause(stiffness, step_size, substeps))
         if not all_within(state, DIVERGENCE_LIMIT):
             return f"the state diverged to (q, dq) = {state!r}" + divergence_cause(stiffness, step_size, substeps)
         self.state = state
