@@ -209,3 +209,56 @@ def test_native_twins_agree_at_drawn_damping_friction_and_limits(mixed, seed):
     got = closed_loops_agree(robot, prefix, python, 0.3, *overrides)
     limit = float(next(o for o in overrides if o.startswith("controller.tau_max[1]=")).split("=")[1])
     assert np.max(np.abs(got.column("controller.tau[1]"))) == limit          # joint 1 was clipped
+
+
+# ----- arms nobody here wrote, with the damping, friction and limits their URDFs state (slow) ------------------
+def _native_run(tmp_path, file: str, joints, prefix: str, *overrides: str):
+    robot = load_urdf(ROBOT_DATA / file, joints)
+    python, _ = build(tmp_path, robot, prefix)
+    result = Master(scenario(robot, prefix, python, True, 10.0, *overrides)).run()
+    time = result.column("time")
+    rmse = [float(np.sqrt(np.mean(result.column(f"controller.e[{i}]")[time > 2.0] ** 2))) for i in range(1, robot.n + 1)]
+    return robot, result, rmse
+
+
+@pytest.mark.slow
+def test_xarm7_with_its_damping_and_friction_runs_and_tracks(tmp_path):
+    """The xArm7's URDF: damping 2 to 10 N.m.s/rad and friction 1 N.m on every joint, its wrist so light
+    that RK4 at 1 ms was unstable (the run stopped at t = 0.002 s) and the rigid nominal model missed
+    by 3.5 rad. Now 10 s at the defaults, every joint within 1e-3 rad RMSE after 2 s (measured:
+    5.7e-4 on joint 7, 3e-5 to 5e-4 on the others)."""
+    _, result, rmse = _native_run(tmp_path, "xarm_description/urdf/xarm7.urdf", None, "Xarm7")
+    assert result.rows == 10001
+    assert max(rmse) < 1e-3, rmse
+
+
+@pytest.mark.slow
+def test_unitree_z1_with_its_damping_and_friction_runs_and_tracks(tmp_path):
+    """The Z1's six arm joints: damping and friction 1-2 on each. 10 s without divergence; joints 1-5
+    within 1e-3 rad RMSE after 2 s (measured 3e-6 to 1.7e-4). Joint 6 (friction 1 N.m on a wrist where
+    that is ~1300 rad/s2) is kicked at every reversal, where the plant's sign(dq) flips inside a held
+    interval, and the paper's gains recover slowly: 6e-3 measured, checked against 1e-2 (the 1e-3
+    target is not met there)."""
+    joints = [f"joint{i}" for i in range(1, 7)]
+    _, result, rmse = _native_run(tmp_path, "z1_description/urdf/z1.urdf", joints, "Z1")
+    assert result.rows == 10001
+    assert max(rmse[:5]) < 1e-3 and rmse[5] < 1e-2, rmse
+
+
+@pytest.mark.slow
+def test_baxter_left_arm_clipped_stays_within_its_limits_and_nothing_winds_up(tmp_path):
+    """Baxter's default motion asks 58.9 N.m of its 50 N.m joint 2 (gravity). Clipped in the controller
+    (the default), every torque stays within the effort limits, and the clipped joint's integrals stop:
+    its k1_hat and k3_hat stay within 5 % of their start (8; measured 8.36; with the plant's limit and
+    no anti-windup they reached 1.4e4). The joint that cannot get its torque sags while clipped and
+    the others adapt to that (k_hat up to 79, |d_hat| up to 160 rad/s2 measured): bounded well below
+    100 and 1000, against 1.4e4 and 4e7 before. Tracking there needs a feasible reference."""
+    joints = ["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"]
+    robot, result, _ = _native_run(tmp_path, "baxter_description/urdf/baxter.urdf", joints, "BaxterLeft")
+    assert result.rows == 10001
+    for i in range(1, robot.n + 1):
+        assert np.max(np.abs(result.column(f"controller.tau[{i}]"))) <= robot.effort[i - 1]
+        for gain in ("k1_hat", "k3_hat"):
+            assert np.max(result.column(f"controller.{gain}[{i}]")) < (8.0 * 1.05 if i == 2 else 100.0)
+        assert np.max(np.abs(result.column(f"controller.d_hat[{i}]"))) < 1000.0
+    assert np.max(np.abs(result.column("controller.tau[2]"))) == robot.effort[1]       # joint 2 was clipped
