@@ -216,7 +216,7 @@ def _native_run(tmp_path, file: str, joints, prefix: str, *overrides: str):
     robot = load_urdf(ROBOT_DATA / file, joints)
     python, _ = build(tmp_path, robot, prefix)
     result = Master(scenario(robot, prefix, python, True, 10.0, *overrides)).run()
-    time = result.column("time")
+    time = result.times
     rmse = [float(np.sqrt(np.mean(result.column(f"controller.e[{i}]")[time > 2.0] ** 2))) for i in range(1, robot.n + 1)]
     return robot, result, rmse
 
