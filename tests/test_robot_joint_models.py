@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fmu_probe import main as probe
 from helpers import SingleFmu
 from robot_urdfs import MIXED_ARM
 from test_robot_native_fmus import _fmpy_logger_restored, build, closed_loops_agree, mixed, scenario  # noqa: F401
@@ -95,6 +96,19 @@ def test_a_plant_with_damping_stiff_for_rk4_at_1_ms_follows_the_exact_decay(arm,
     assert all(math.isfinite(x) for x in coarse)
     assert max(abs(a - b) for a, b in zip(coarse, fine)) < 1e-6
     assert abs(coarse[5]) < 0.5                      # joint 3's velocity decayed from 1 rad/s (not a frozen state)
+
+
+def test_a_damping_too_stiff_even_for_the_most_sub_steps_is_named_by_both_twins(mixed):
+    """damping[3] = 1e9 N.m.s/rad: h lambda ~ 2e3 per sub-step even at 10000 of them. Both plants refuse
+    the step saying the damping is too stiff and what to change."""
+    robot, prefix, python, native = mixed
+    from armcosim.builder.robot_fmus import robot_file_names
+    case = {"parameters": {"damping[3]": 1e9, "dq0[3]": 1.0}, "steps": 2}
+    for folder in (python, native):
+        report = probe(str(folder / robot_file_names(prefix)[0]), case)
+        errors = [text for status, text in report["messages"] if status >= 2]      # discard or worse
+        assert any("the state diverged" in e and "the joint damping is too stiff for the step" in e
+                   and "lower damping[i]" in e for e in errors), errors
 
 
 # ----- the controller's nominal damping and friction --------------------------------------------------------

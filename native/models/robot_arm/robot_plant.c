@@ -3,6 +3,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "pyformat.h"
 #include "robot_bodies.h"
 
 /* math.pi */
@@ -98,6 +99,21 @@ static int stiff_substeps(double stiffness, double step, int substeps) {
     if (!(needed > (double)substeps)) return substeps;
     if (needed >= (double)MAX_STIFF_SUBSTEPS) return MAX_STIFF_SUBSTEPS;
     return (int)ceil(needed);
+}
+
+void plant_divergence_cause(const PlantModel *plant, const PlantHeld *held, const double *x, double duration,
+                            int substeps, char *problem, size_t size) {
+    double stiffness = damping_stiffness(plant, x, held->keep);
+    int taken = stiffness < 0.0 ? substeps : stiff_substeps(stiffness, duration, substeps);
+    double h = duration / taken;
+    if (stiffness > 0.0 && h * stiffness > DAMPING_STEP_LIMIT)
+        text_append(problem, size, "; the joint damping is too stiff for the step: its fastest mode decays at up to "
+                    "%.3g 1/s, RK4 with %d sub-steps of %.3g s needs h lambda < 2.785: lower damping[i] on the light "
+                    "links or the communication step", stiffness, taken, h);
+    else
+        text_append(problem, size, " after %d RK4 sub-step(s) of %.3g s; the likely cause is a torque input that "
+                    "grows without bound (a controller that lost the arm): check the controller's gains and tau, or "
+                    "raise substeps if the arm is stiff", taken, h);
 }
 
 int plant_integrate(const PlantModel *plant, const PlantHeld *held, double t, double *x, double duration, int substeps,

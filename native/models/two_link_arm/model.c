@@ -107,6 +107,7 @@ int model_step(struct ModelData *m, const ModelHost *host, double t, double h, c
     if (!finite || largest > DIVERGENCE_LIMIT) {
         py_repr_sequence(state, 2 * N, 1, text, sizeof text);
         text_append(problem, size, "the state diverged to (q, dq) = %s", text);
+        plant_divergence_cause(&m->model, torque_held(m), m->state, h, m->substeps, problem, size);
         return -1;
     }
     memcpy(m->state, state, sizeof state);

@@ -27,6 +27,17 @@ int plant_feedthrough(const PlantModel *plant, const PlantHeld *held, double t, 
     return 0;
 }
 
+void plant_divergence_cause(const PlantModel *plant, const PlantHeld *held, const double *x, double duration,
+                            int substeps, char *problem, size_t size) {
+    (void)plant;
+    (void)held;
+    (void)x;
+    (void)duration;
+    (void)substeps;
+    (void)problem;
+    (void)size;
+}
+
 int plant_integrate(const PlantModel *plant, const PlantHeld *held, double t, double *x, double duration, int substeps,
                     const double *first) {
     (void)plant;

@@ -12,6 +12,7 @@
 #define plant_hold ARMCOSIM_SYMBOL(plant_hold)
 #define plant_feedthrough ARMCOSIM_SYMBOL(plant_feedthrough)
 #define plant_integrate ARMCOSIM_SYMBOL(plant_integrate)
+#define plant_divergence_cause ARMCOSIM_SYMBOL(plant_divergence_cause)
 
 #include <stddef.h>
 
@@ -35,6 +36,10 @@ int plant_feedthrough(const PlantModel *plant, const PlantHeld *held, double t, 
  * (t, x) when known (the feedthrough read at t), which RK4's first stage then takes, else NULL; 0 or -1. */
 int plant_integrate(const PlantModel *plant, const PlantHeld *held, double t, double *x, double duration, int substeps,
                     const double *first);
+/* Append to `problem` what a step from x that diverged most likely means and the parameter to change
+ * (a robot plant: robot_arm_slave.divergence_cause); the paper's arm appends nothing. */
+void plant_divergence_cause(const PlantModel *plant, const PlantHeld *held, const double *x, double duration,
+                            int substeps, char *problem, size_t size);
 
 struct ModelData {
     PlantModel parameters;            /* as set */
