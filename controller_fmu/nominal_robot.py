@@ -22,7 +22,7 @@ asks for. So each damped joint's commanded acceleration is scaled by the held-to
 (1 as lambda h -> 0, lambda h for a stiff joint): tau = M0 (phi * x) + h0 in eq. 29, and the observer's
 model M0^-1 (tau - h0) / phi (eq. 17) is the acceleration that torque gives over the interval. The
 diagonal lambda_i leaves out the coupling of the joints' damping through M0^-1, which the observer
-takes as disturbance.
+takes as disturbance. held_torque_gain = 0 leaves phi out (M0 and M0^-1 as they are).
 """
 from __future__ import annotations
 
@@ -67,6 +67,7 @@ class RobotNominal:
     friction: tuple[float, ...] = ()
     friction_smoothing: float = FRICTION_SMOOTHING
     feedforward_velocity: int = 1
+    held_torque_gain: int = 1
 
     @property
     def n(self) -> int:
@@ -83,7 +84,7 @@ class RobotNominal:
         for i, friction in enumerate(self.friction):
             if friction != 0.0:
                 bias[i] = bias[i] + friction * math.tanh(velocity[i] / self.friction_smoothing)
-        if any(self.damping):
+        if self.held_torque_gain and any(self.damping):
             return HeldInertia(inertia, held_torque_gains(inertia, self.damping, step)), bias
         return inertia, bias
 

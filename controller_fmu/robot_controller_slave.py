@@ -48,7 +48,7 @@ class RobotController(FoNftsmController):
         try:
             nominal = RobotNominal(robot_from_values(self.robot, values), vector_value(values, "nominal_damping", n),
                                    vector_value(values, "nominal_friction", n), float(values["friction_smoothing"]),
-                                   int(values["feedforward_velocity"]))
+                                   int(values["feedforward_velocity"]), int(values["held_torque_gain"]))
         except RobotDescriptionError as error:
             return [f"the nominal robot is not physical: {error}"]
         limit = vector_value(values, "tau_max", n) if values["clip_torque"] else None

@@ -49,6 +49,10 @@ def robot_controller_parameters(robot: RobotDescription) -> tuple[ParameterSpec,
                       "1 the reference dq_ref (feedforward: breaks away when the motion asks, and the arm's own "
                       "damping pulls dq to dq_ref), 0 the measured dq",
                       minimum=0, maximum=1, integer=True),
+        ParameterSpec("held_torque_gain", 1, "1: scale a damped joint's commanded acceleration by "
+                      "phi = x / (1 - e^-x), x = D0_i (M0^-1)_ii h, the velocity a held torque gives it over a "
+                      "sample (and the observer's model back by 1/phi); 0: M0 as it is", minimum=0, maximum=1,
+                      integer=True),
         ParameterSpec("clip_torque", 1, "1: clip tau[i] to +-tau_max[i], with anti-windup (no adaptation or "
                       "observer integration of a joint while it is clipped); 0: the paper's unlimited torque",
                       minimum=0, maximum=1, integer=True),

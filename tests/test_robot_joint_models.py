@@ -147,6 +147,8 @@ def test_nominal_damping_and_friction_enter_the_bias_at_the_chosen_velocity(arm,
     # the observer's model undoes the held-torque gain: M0^-1 (M0 (phi x)) / phi = x
     x = [1.0, -0.5, 2.0]
     assert nominal.solve(inertia, nominal.multiply(inertia, x)) == pytest.approx(x, rel=1e-12)
+    plain = RobotNominal(arm, damping, friction, eps, feedforward, held_torque_gain=0).inertia_and_bias(q, dq, dq_ref, 1e-3)
+    assert plain == (inertia.matrix, bias)                           # held_torque_gain = 0: M0 as it is
     assert inertia.hold[1] == 1.0 and inertia.hold[0] > 1.0 and inertia.hold[2] > 1.0
 
 
@@ -211,7 +213,8 @@ def test_native_twins_agree_at_drawn_damping_friction_and_limits(mixed, seed):
     overrides = ["simulation.algorithm=jacobi", f"plant.damping[3]={stiff!r}",
                  "plant.model_error=" + repr(rng.uniform(0.0, 0.2)),
                  "controller.friction_smoothing=" + repr(rng.uniform(1e-4, 0.1)),
-                 f"controller.feedforward_velocity={seed}", "controller.clip_torque=1",
+                 f"controller.feedforward_velocity={seed}", f"controller.held_torque_gain={1 - seed}",
+                 "controller.clip_torque=1",
                  "controller.tau_max[1]=" + repr(rng.uniform(0.5, 2.0))]
     for i in (1, 2):
         overrides.append(f"plant.damping[{i}]=" + repr(rng.uniform(0.0, 2.0)))

@@ -46,6 +46,7 @@
 #define M_nominal_friction_(i) (m->nominal.friction[(i) - 1])
 #define M_friction_smoothing (m->nominal.friction_smoothing)
 #define M_feedforward_velocity (m->nominal.feedforward_velocity)
+#define M_held_torque_gain (m->nominal.held_torque_gain)
 #define M_clip_torque (m->clip_torque)
 #define M_tau_max_(i) (m->tau_max[(i) - 1])
 #define M_q_(i) (m->q[(i) - 1])

@@ -12,6 +12,7 @@ typedef struct {
     double damping[ROBOT_JOINTS], friction[ROBOT_JOINTS];
     double friction_smoothing;              /* eps of tanh(dq / eps) */
     int feedforward_velocity;               /* 1: D0 and F0 compensated at dq_ref, 0: at dq */
+    int held_torque_gain;                   /* 1: phi scales a damped joint's acceleration (HeldInertia) */
 } NominalModel;
 typedef struct {
     double m[ROBOT_JOINTS * ROBOT_JOINTS];   /* row-major */

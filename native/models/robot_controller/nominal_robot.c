@@ -34,7 +34,7 @@ void nominal_inertia_and_bias(const NominalModel *model, const double *q, const 
     for (i = 0; i < N; i++)
         if (model->friction[i] != 0.0) bias[i] = bias[i] + model->friction[i] * tanh(velocity[i] / model->friction_smoothing);
     m0->held = 0;
-    for (i = 0; i < N; i++) if (model->damping[i] != 0.0) m0->held = 1;
+    for (i = 0; i < N; i++) if (model->held_torque_gain && model->damping[i] != 0.0) m0->held = 1;
     if (m0->held) held_torque_gains(model, m0, step);
 }
 
