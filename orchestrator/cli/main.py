@@ -203,7 +203,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.master.interrupt import exit_code, requested, signal_name
     from armcosim.master.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
-    from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded
+    from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded, torque_limit_report, torque_limits
 
     out_dir, names = folder.path, master.record_names
     result_name = writer.path.name
@@ -228,8 +228,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     sinks += [task] if task is not None else []
     task_found = None                     # the task's metrics once the run is complete
 
-    def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
-        return _write_record(folder, scenario, master, outcome, error, result_file, task_found)
+    def record(outcome, error=None, result_file=None, limits_reached=None) -> tuple[bool, str]:
+        return _write_record(folder, scenario, master, outcome, error, result_file, task_found, limits_reached)
 
     # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
     # library loads, say) leaves a record saying the run never ended, with its inputs.
@@ -257,10 +257,12 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     except BaseException:
         writer.discard()
         raise
-    table = None
+    table = limit_report = None
     if metrics is not None:
         try:
-            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
+            limits = torque_limits(joints, dict(scenario.connections), master.parameters_used())
+            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band, limits=limits)
+            limit_report = torque_limit_report(metrics.metrics(), limits)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
     if task is not None and table is not None:
@@ -291,7 +293,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             no_figures = f"{missing.args[0]}"
         except (OSError, RuntimeError) as error:      # RuntimeError: the figure process's own failure
             figure_error = f"writing the figures into {out_dir} failed: {getattr(error, 'strerror', None) or error}"
-    written, said = record(summary, None, result_name)     # after the figures: it lists those written
+    written, said = record(summary, None, result_name, limit_report)     # after the figures: it lists those written
     if not written:
         print(f"error: {said} (results complete in {path})", file=sys.stderr)
         return EXIT_RUN_FAILED
@@ -344,9 +346,11 @@ def _task_metrics(scenario, master, joints):
                                   robot, motion.tool)
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file, task=None) -> tuple[bool, str]:
+def _write_record(folder, scenario, master, outcome, error, result_file, task=None,
+                  torque_limits=None) -> tuple[bool, str]:
     """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too);
-    task: the task's metrics (study.task_metrics), for a robot on a motion."""
+    task: the task's metrics (study.task_metrics), for a robot on a motion; torque_limits: the joints'
+    torques against their effort limits (study.metrics.torque_limit_report, where the plant has them)."""
     from armcosim.master.run_record import record_and_say, run_record
 
     path = folder.claim("run.json")
@@ -354,6 +358,8 @@ def _write_record(folder, scenario, master, outcome, error, result_file, task=No
     if task is not None:
         from armcosim.study.task_metrics import task_record
         record["task"] = task_record(*task)
+    if torque_limits:
+        record["torque_limits"] = torque_limits
     record["files"] = sorted({*folder.present(), "run.json"})
     return record_and_say(path, record)
 
