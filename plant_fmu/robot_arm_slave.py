@@ -2,21 +2,16 @@
 
 The builder defines one subclass per robot in the FMU's slave module (its model identifier, e.g.
 Ur5eArm) whose `robot_json` holds the description (RobotDescription.to_dict as JSON): the FMU
-carries its robot, no path to a URDF file. Variables as TwoLinkArm's, one per joint (docs/robots.md):
-inputs tau[i]; outputs q[i], dq[i] (the state at the communication point) and ddq[i], d[i] (direct
-feedthrough of every tau[j]), computed when first read after the state or the torque changed.
+carries its robot, no path to a URDF file. The plant slave over the Newton-Euler plant of that
+description (newton_euler_plant); variables as TwoLinkArm's, one per joint (docs/robots.md).
 """
 from __future__ import annotations
 
 import json
-from math import isfinite
 
-from ..fmu_support.parameter_spec import check_values, vector_value
-from ..fmu_support.slave_base import all_within
-from ..robot_model.description import RobotDescription, RobotDescriptionError
-from .integrator import integrate_fixed_step
-from .robot_parameters import robot_plant_from_values, robot_plant_parameters
-from .plant_slave import DIVERGENCE_LIMIT, PlantSlave
+from ..robot_model.description import RobotDescription
+from .newton_euler_plant import NewtonEulerKind
+from .plant_slave import PlantSlave
 
 
 class RobotArm(PlantSlave):
@@ -24,76 +19,6 @@ class RobotArm(PlantSlave):
     description = "Serial manipulator from a robot description: nominal arm with relative model error, " \
                   "joint friction, external disturbance, RK4 with torque held"
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__(**kwargs)
+    def plant_kind(self) -> NewtonEulerKind:
         self.robot = RobotDescription.from_dict(json.loads(self.robot_json))
-        n = self.n = self.robot.n
-        self.specs = robot_plant_parameters(self.robot)
-        self.state = (0.0,) * (2 * n)            # q_1..q_n, dq_1..dq_n
-        self.time = 0.0
-        self.plant = None
-        self.substeps = 1
-        self._held = None                        # (force, derivative) of the plant for the torque now held
-        self._first = None                       # (time, state, derivative there) of the last feedthrough
-        self.register_parameters(self.specs)
-        self.register_inputs("tau", n, "N.m", "Joint torque")
-        self.register_outputs("q", n, "rad", "Joint position")
-        self.register_outputs("dq", n, "rad/s", "Joint velocity")
-        torque = tuple(f"tau[{i}]" for i in range(1, n + 1))
-        self.register_outputs("ddq", n, "rad/s2", "Joint acceleration", depends_on=torque)
-        self.register_outputs("d", n, "rad/s2", "True lumped disturbance ddq - M0^-1 (tau - C0 dq - G0) "
-                              "(diagnostic for the observer)", depends_on=torque)
-
-    def initialize(self) -> list[str]:
-        values = self.parameter_values
-        problems = check_values(self.specs, values)
-        if problems:
-            return problems
-        try:
-            self.plant = robot_plant_from_values(self.robot, values)
-        except RobotDescriptionError as error:
-            return [f"the nominal robot is not physical: {error}"]
-        self.substeps = int(values["substeps"])
-        self._held = None
-        self.state = vector_value(values, "q0", self.n) + vector_value(values, "dq0", self.n)
-        self.time = self.start_time
-        return []
-
-    def inputs_changed(self) -> None:
-        self._held = self._outputs = self._first = None
-
-    def compute_outputs(self) -> list[float]:
-        rest = [0.0] * (2 * self.n)
-        if self.plant is None:        # before initialisation: the initial state from parameters, at rest
-            values = self.parameter_values
-            return [*vector_value(values, "q0", self.n), *vector_value(values, "dq0", self.n), *rest]
-        if self.failed:
-            return [*self.state, *rest]
-        n, state = self.n, self.state
-        force, _ = self._held_model()
-        ddq, d = self.plant.feedthrough(self.time, state[:n], state[n:], self.input_values, force)
-        # RK4's first stage of the coming step is this derivative: the step takes it (the same numbers)
-        self._first = (self.time, state, (*state[n:], *ddq))
-        return [*state, *ddq, *d]                                       # q, dq, ddq, d
-
-    def _held_model(self):
-        """(force, derivative) of the plant for the torque now held; built once per torque (step and
-        feedthrough share them)."""
-        if self._held is None:
-            tau = self.input_values
-            self._held = (self.plant.held_torque_force(tau), self.plant.held_torque_derivative(tau))
-        return self._held
-
-    def step(self, current_time: float, step_size: float) -> str | None:
-        # current_time is where the last step ended (self.time): the base's do_step checks it.
-        if not all(map(isfinite, self.input_values)):
-            return f"torque input tau = {self.input_values!r} is not finite"
-        known = self._first
-        first = known[2] if known is not None and known[0] == current_time and known[1] is self.state else None
-        state = integrate_fixed_step(self._held_model()[1], current_time, self.state, step_size, self.substeps, first)
-        if not all_within(state, DIVERGENCE_LIMIT):
-            return f"the state diverged to (q, dq) = {state!r}"
-        self.state = state
-        self.time = current_time + step_size
-        self._outputs = self._first = None
-        return None
+        return NewtonEulerKind(self.robot)

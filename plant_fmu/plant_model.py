@@ -1,0 +1,48 @@
+"""The plant's one interface: what the plant slave (plant_slave.PlantSlave) asks of a plant model.
+
+It is the contract native/models/two_link_arm/plant_model.h states in C for the native plants:
+parameters (their specs, and a model built from their values), the products formed once per torque
+held, the feedthrough (ddq and the true lumped disturbance d at the communication point) and the
+integration of the state x = (q_1..q_n, dq_1..dq_n) over one communication step with the torque
+held. Three implementations: the paper's closed form (closed_form_plant.ClosedFormPlant, its fast
+path), the Newton-Euler robot of a description (newton_euler_plant.NewtonEulerPlant) and MuJoCo
+on the same description (mujoco_plant.MujocoPlantKind).
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping, Protocol, Sequence
+
+from ..parameter_table.parameter_spec import ParameterSpec
+
+State = tuple[float, ...]
+
+
+class PlantModel(Protocol):
+    """A plant built from its parameter values: the per-step calls (plant_hold, plant_feedthrough,
+    plant_integrate of plant_model.h)."""
+
+    def hold(self, tau: Sequence[float]) -> Any:
+        """What step and feedthrough share for the torque input tau held (formed once per torque)."""
+
+    def feedthrough(self, held: Any, t: float, state: State, tau: Sequence[float]
+                    ) -> tuple[Sequence[float], Sequence[float], State | None]:
+        """(ddq, d, first) at (t, state): the acceleration for the torque held, the true lumped
+        disturbance d = ddq - M0^-1 (tau - C0 dq - G0) (eq. 7) for the torque input tau, and the state
+        derivative at (t, state) that integrate may take as its first stage (None: it does not)."""
+
+    def integrate(self, held: Any, t: float, state: State, duration: float, substeps: int,
+                  first: State | None) -> State:
+        """The state advanced over [t, t + duration] in `substeps` steps with the torque held; first:
+        feedthrough's derivative at (t, state) when it was read there, else None."""
+
+
+class PlantKind(Protocol):
+    """A kind of plant for n joints: its FMU parameters and the model their values describe
+    (plant_reset, plant_prepare and plant_problems of plant_model.h)."""
+
+    n: int
+    specs: tuple[ParameterSpec, ...]
+
+    def build(self, values: Mapping[str, float]) -> tuple[PlantModel | None, list[str]]:
+        """The model of these parameter values (already checked against specs) and its problems
+        beyond the parameter ranges (non-empty: the FMU refuses to initialise)."""
