@@ -1,0 +1,137 @@
+"""A robot description's model for the MuJoCo physics engine, as the MJCF text a MuJoCo plant FMU
+carries (docs/robots.md).
+
+A URDF file goes through MuJoCo's own URDF compiler (an independent reader of the same file): its
+visual and collision elements dropped (the plant needs no geometry: contacts are off), the movable
+joints that are not actuated made fixed (locked at 0, as load_urdf locks them), static bodies kept
+apart (fusestatic off) and inertias taken from the <inertial> elements only. An MJCF file is read by
+MuJoCo as it is, with its geometry dropped and the joints not chosen deleted (their bodies then ride
+on their parents at the model's reference pose). The compiled model is written back as MJCF at full
+precision (compiled_mjcf), with one motor actuator per actuated joint to take the torque (gear 1;
+its forcerange is the plant's torque limit): that is what the FMU carries.
+
+Needs the `mujoco` package (pip install 'armcosim[mujoco]'): imported when called.
+"""
+from __future__ import annotations
+
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+from typing import Sequence
+
+from .description import MOVABLE_URDF_TYPES, RobotDescription, RobotDescriptionError
+
+#: The compiler settings the URDF is read with (a <mujoco> extension element of the URDF).
+URDF_COMPILER = {"discardvisual": "true", "fusestatic": "false", "inertiafromgeom": "false", "angle": "radian"}
+
+
+class MujocoMissing(RuntimeError):
+    """The mujoco package is not installed."""
+
+
+def import_mujoco():
+    """The mujoco module, or MujocoMissing saying how to install it."""
+    try:
+        import mujoco
+    except ImportError:
+        raise MujocoMissing("the MuJoCo plant needs the mujoco package: pip install 'armcosim[mujoco]' "
+                            "(or pip install mujoco)") from None
+    return mujoco
+
+
+def prepared_urdf(text: str | bytes, actuated: Sequence[str]) -> str:
+    """The URDF text as MuJoCo's URDF compiler should read it: no visual or collision elements, the
+    movable joints not in `actuated` fixed, URDF_COMPILER as a <mujoco> extension element. The text
+    was read and checked by load_urdf before (no document type declarations, no entities)."""
+    root = ElementTree.fromstring(text)
+    for link in root.iter("link"):
+        for tag in ("visual", "collision"):
+            for element in link.findall(tag):
+                link.remove(element)
+    for joint in root.iter("joint"):
+        if joint.get("type") in MOVABLE_URDF_TYPES and joint.get("name") not in actuated:
+            joint.set("type", "fixed")
+    for extension in root.findall("mujoco"):
+        root.remove(extension)
+    ElementTree.SubElement(ElementTree.SubElement(root, "mujoco"), "compiler", URDF_COMPILER)
+    return ElementTree.tostring(root, encoding="unicode")
+
+
+def mujoco_spec(file: Path, robot: RobotDescription):
+    """The MjSpec of the robot's description file (URDF or MJCF) with only its actuated joints
+    movable and no geometry."""
+    mujoco = import_mujoco()
+    data = Path(file).read_bytes()
+    try:
+        if ElementTree.fromstring(data).tag == "robot":
+            spec = mujoco.MjSpec.from_string(prepared_urdf(data, robot.joint_names))
+        else:
+            spec = mujoco.MjSpec.from_file(str(file))
+            for joint in list(spec.joints):
+                if joint.name not in robot.joint_names:
+                    spec.delete(joint)
+        for geom in list(spec.geoms):
+            spec.delete(geom)
+        for mesh in list(spec.meshes):
+            spec.delete(mesh)
+        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        spec.compile()
+    except (ValueError, mujoco.FatalError) as error:
+        raise RobotDescriptionError(f"{file}: MuJoCo cannot compile the robot: {error}") from None
+    return spec
+
+
+def compiled_mjcf(model, name: str) -> str:
+    """The compiled MuJoCo model as MJCF with every number at full precision (repr of the double):
+    bodies with their frames and inertias, joints, motors, no geometry. MuJoCo's own writer
+    (MjSpec.to_xml, mj_saveLastXML) rounds to six digits, which moves masses by 1e-6."""
+    mujoco = import_mujoco()
+    root = ElementTree.Element("mujoco", model=name)
+    ElementTree.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
+    ElementTree.SubElement(root, "option", gravity=_numbers(model.opt.gravity))
+    bodies = {0: ElementTree.SubElement(root, "worldbody")}
+    kinds = {mujoco.mjtJoint.mjJNT_HINGE: "hinge", mujoco.mjtJoint.mjJNT_SLIDE: "slide"}
+    for body in range(1, model.nbody):
+        element = ElementTree.SubElement(bodies[model.body_parentid[body]], "body", name=model.body(body).name,
+                                         pos=_numbers(model.body_pos[body]), quat=_numbers(model.body_quat[body]))
+        bodies[body] = element
+        if model.body_mass[body] > 0.0:
+            ElementTree.SubElement(element, "inertial", pos=_numbers(model.body_ipos[body]),
+                                   quat=_numbers(model.body_iquat[body]), mass=repr(float(model.body_mass[body])),
+                                   diaginertia=_numbers(model.body_inertia[body]))
+        for joint in range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body]):
+            kind = kinds.get(int(model.jnt_type[joint]))
+            if kind is None:
+                raise RobotDescriptionError(f"joint {model.joint(joint).name}: MuJoCo type {model.jnt_type[joint]} "
+                                            "is neither hinge nor slide")
+            dof = model.jnt_dofadr[joint]
+            attributes = dict(name=model.joint(joint).name, type=kind, pos=_numbers(model.jnt_pos[joint]),
+                              axis=_numbers(model.jnt_axis[joint]), ref=repr(float(model.qpos0[model.jnt_qposadr[joint]])),
+                              damping=repr(float(model.dof_damping[dof])),
+                              armature=repr(float(model.dof_armature[dof])),
+                              frictionloss=repr(float(model.dof_frictionloss[dof])))
+            if model.jnt_limited[joint]:
+                attributes["range"] = _numbers(model.jnt_range[joint])
+            ElementTree.SubElement(element, "joint", attributes)
+    actuators = ElementTree.SubElement(root, "actuator")
+    for joint in range(model.njnt):
+        ElementTree.SubElement(actuators, "motor", name=f"armcosim_motor_{model.joint(joint).name}",
+                               joint=model.joint(joint).name, gear="1")
+    ElementTree.indent(root)
+    return ElementTree.tostring(root, encoding="unicode") + "\n"
+
+
+def _numbers(values) -> str:
+    return " ".join(repr(float(x)) for x in values)
+
+
+def robot_mjcf(file: Path, robot: RobotDescription) -> str:
+    """The MJCF text of the robot for MuJoCo (see the module's docstring), checked: MuJoCo's model
+    moves exactly the robot's actuated joints, as single degrees of freedom."""
+    mujoco = import_mujoco()
+    spec = mujoco_spec(file, robot)
+    compiled = spec.compile()
+    names = tuple(compiled.joint(i).name for i in range(compiled.njnt))
+    if sorted(names) != sorted(robot.joint_names) or compiled.nv != robot.n:
+        raise RobotDescriptionError(f"{file}: MuJoCo moves the joints {', '.join(names)}, not the actuated "
+                                    f"joints {', '.join(robot.joint_names)}")
+    return compiled_mjcf(compiled, robot.name)
