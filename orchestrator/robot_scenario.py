@@ -7,6 +7,7 @@ A scenario file that says
     description = "ur5e"          # a shipped robot (armcosim.robots), or a URDF file beside the scenario
     joints = ["shoulder_pan_joint", ...]   # optional: the actuated joints (default: every movable one)
     name = "Ur5e"                 # optional: the FMUs' name prefix (default: from <robot name>)
+    plant = "mujoco"              # optional: the plant stepped by MuJoCo (default "newton-euler")
 
 runs the robot's three FMUs (armcosim.builder.robot_fmus) wired for its n joints: the controller
 first, then the plant and the trajectory at 1 ms for 10 s, every default in the FMUs (docs/robots.md),
@@ -18,18 +19,19 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from armcosim.builder.robot_fmus import check_prefix, robot_file_names, robot_prefix
+from armcosim.builder.robot_fmus import PLANTS, check_prefix, robot_file_names, robot_prefix
 from armcosim.master.scenario import GeneratedBase, ScenarioError, shown
 from armcosim.robot_model.description import RobotDescription, RobotDescriptionError, load_urdf
 from armcosim.robots import SHIPPED, shipped_robot
 
 ROBOT_BASE = "robot"
-_ROBOT_KEYS = ("description", "joints", "name")
+_ROBOT_KEYS = ("description", "joints", "name", "plant")
 
 
-def robot_scenario_data(prefix: str, n: int) -> dict:
-    """The scenario data (as a scenario file's TOML) of a robot's FMUs named by prefix, n joints."""
-    arm, controller, trajectory = robot_file_names(prefix)
+def robot_scenario_data(prefix: str, n: int, plant: str = "newton-euler") -> dict:
+    """The scenario data (as a scenario file's TOML) of a robot's FMUs named by prefix, n joints, on
+    the plant named (robot_fmus.PLANTS)."""
+    arm, controller, trajectory = robot_file_names(prefix, plant)
     joints = range(1, n + 1)
     # In the order the FMUs declare their inputs, as paper.toml's: the master then sets them with
     # one call the slaves take as a whole (ArmcosimSlave.set_real's fast path).
@@ -67,6 +69,7 @@ class RobotBases:
 
     def __init__(self) -> None:
         self.robots: list[tuple[RobotDescription, str]] = []      # (description, FMU name prefix)
+        self.plants: dict[str, tuple[str, Path]] = {}            # prefix -> (plant, description file)
 
     @property
     def generated(self) -> dict[str, GeneratedBase]:
@@ -84,12 +87,23 @@ class RobotBases:
         joints = table.get("joints")
         if joints is not None and (not isinstance(joints, list) or not all(isinstance(j, str) for j in joints)):
             raise ScenarioError(f"{path}: robot.joints = {shown(joints)} must be a list of joint names")
+        plant = table.get("plant", PLANTS[0])
         robot, prefix = self.load(robot_file(table["description"], path, f"{path}: robot.description"), joints,
-                                  table.get("name"), path)
-        return robot_scenario_data(prefix, robot.n), data
+                                  table.get("name"), path, plant, f"{path}: robot.plant")
+        return robot_scenario_data(prefix, robot.n, plant), data
 
-    def load(self, file: Path, joints: Sequence[str] | None, name: object, where: object) -> tuple[RobotDescription, str]:
-        """Read a URDF file (refusals as ScenarioError naming the element) and remember it with its prefix."""
+    def load(self, file: Path, joints: Sequence[str] | None, name: object, where: object,
+             plant: object = PLANTS[0], plant_where: str = "--plant") -> tuple[RobotDescription, str]:
+        """Read a URDF file (refusals as ScenarioError naming the element) and remember it with its
+        prefix and plant (one of PLANTS; "mujoco" refused when the mujoco package is missing)."""
+        if plant not in PLANTS:
+            raise ScenarioError(f"{plant_where} = {shown(plant)}: give one of {', '.join(PLANTS)}")
+        if plant == "mujoco":
+            from armcosim.robot_model.mujoco_model import MujocoMissing, import_mujoco
+            try:
+                import_mujoco()
+            except MujocoMissing as error:
+                raise ScenarioError(f"{plant_where} = \"mujoco\": {error}") from None
         try:
             robot = load_urdf(Path(file), joints)
             prefix = check_prefix(robot_prefix(robot.name) if name is None else name if isinstance(name, str) else repr(name))
@@ -97,15 +111,18 @@ class RobotBases:
             message = str(error)          # load_urdf names the file itself where the whole file is at fault
             raise ScenarioError(message if message.startswith(f"{where}: ") else f"{where}: {message}") from None
         self.robots.append((robot, prefix))
+        self.plants[prefix] = (str(plant), Path(file))
         return robot, prefix
 
 
-def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None) -> dict:
-    """The data of `armcosim run --robot FILE [--joints ...] [--name P]`: the robot base alone
-    (FILE a URDF file or a shipped robot's name)."""
+def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, plant: str | None = None) -> dict:
+    """The data of `armcosim run --robot FILE [--joints ...] [--name P] [--plant PLANT]`: the robot
+    base alone (FILE a URDF file or a shipped robot's name)."""
     table: dict = {"description": str(robot_file(str(given), Path.cwd() / "run", "--robot").resolve())}
     if joints is not None:
         table["joints"] = list(joints)
     if name is not None:
         table["name"] = name
+    if plant is not None:
+        table["plant"] = plant
     return {"base": ROBOT_BASE, "robot": table}

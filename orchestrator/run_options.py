@@ -32,6 +32,7 @@ class RunOptions:
     robot: Path | None = None
     joints: tuple[str, ...] | None = None
     robot_name: str | None = None
+    plant: str | None = None                   # --plant: newton-euler (default) or mujoco
 
     def assignments(self) -> list[str]:
         """The overrides, then stop, step, output_interval, algorithm and record as simulation.KEY=VALUE."""
@@ -62,12 +63,15 @@ class RunOptions:
 
         directory = self.fmu_directory()
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
+        if self.native and self.plant == "mujoco":
+            raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; run it "
+                                "without --native")
         if self.robot is not None:          # run --robot FILE.urdf: that base alone, named after the file
             if self.scenario is not None:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
                                     f"SCENARIO ({self.scenario!r}); a scenario file of your own says "
                                     "base = \"robot\" instead")
-            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name),
+            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name, self.plant),
                                           Path.cwd() / f"{Path(self.robot).stem}.toml", directory, robots.generated)
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
@@ -126,8 +130,9 @@ class RunOptions:
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
             built = []
-            if any(directory / name in named for name in robot_file_names(prefix)):
-                built += ensure_robot_built(directory, description, prefix)
+            plant, source = robots.plants[prefix]
+            if any(directory / name in named for name in robot_file_names(prefix, plant)):
+                built += ensure_robot_built(directory, description, prefix, plant=plant, source=source)
             if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
                 built += ensure_robot_native_built(directory, description, prefix)

@@ -13,7 +13,8 @@ How each parameter reaches MuJoCo: model_error scales every body's mass and iner
 plant); damping is MuJoCo's joint damping; the torque input drives the motors, clamped by their
 forcerange = +-effort when limit_torque = 1; the external disturbance and the Coulomb friction
 -friction sign(dq) enter as applied joint forces, held over each MuJoCo step (as MuJoCo holds every
-applied force): the disturbance at the step's middle, the friction at the velocity at its start.
+applied force): the disturbance as its mean over the step by Simpson's rule (the weights RK4 gives
+its stages), the friction at the velocity at the step's start.
 Contacts are off (the model has no geometry) and gravity is the description's, along -z of the base.
 
 The lumped disturbance d = ddq - M0^-1 (tau - C0 dq - G0) (eq. 7) is taken against the controller's
@@ -146,10 +147,12 @@ class MujocoPlant:
     def hold(self, tau: Sequence[float]) -> tuple[float, ...]:
         return tuple(tau)
 
-    def _set(self, t: float, state: State, tau: Sequence[float], force_time: float) -> None:
+    def _set(self, t: float, state: State, tau: Sequence[float], h: float) -> None:
         """MuJoCo's data at (t, state) with the motors at tau and the applied joint forces: the
-        disturbance at force_time and -friction sign(dq)."""
+        disturbance's mean over [t, t + h] by Simpson's rule (its value at t for h = 0) and
+        -friction sign(dq)."""
         data, n, sin = self.data, self.robot.n, math.sin
+        middle, end = t + 0.5 * h, t + h
         self._carry(t)
         data.time = t
         for i in range(n):
@@ -157,13 +160,15 @@ class MujocoPlant:
             data.qpos[self.qpos[i]] = state[i]
             data.qvel[self.dof[i]] = velocity
             data.ctrl[self.motor[i]] = tau[i]
-            data.qfrc_applied[self.dof[i]] = ((self.offset[i] + self.amplitude[i] * sin(self.omega[i] * force_time))
+            omega = self.omega[i]
+            mean_sine = (sin(omega * t) + 4.0 * sin(omega * middle) + sin(omega * end)) / 6.0
+            data.qfrc_applied[self.dof[i]] = ((self.offset[i] + self.amplitude[i] * mean_sine)
                                               - self.friction[i] * ((velocity > 0.0) - (velocity < 0.0)))
         data.qacc_warmstart[:] = 0.0             # no memory between calls: the FMU state is (q, dq, t)
 
     def feedthrough(self, held: tuple[float, ...], t: float, state: State, tau: Sequence[float]
                     ) -> tuple[list[float], list[float], None]:
-        self._set(t, state, held, t)
+        self._set(t, state, held, 0.0)
         self.mujoco.mj_forward(self.model, self.data)
         ddq = [float(self.data.qacc[dof]) for dof in self.dof]
         n = self.robot.n
@@ -184,7 +189,7 @@ class MujocoPlant:
         current = state
         for i in range(substeps):
             start = t + i * h
-            self._set(start, current, held, start + 0.5 * h)
+            self._set(start, current, held, h)
             mujoco.mj_step(model, data)
             if data.warning[bad].number:
                 return (math.nan,) * len(state)

@@ -64,6 +64,8 @@ def private_package_name(recipe: FmuRecipe, folders: dict[str, Path], fmi3: bool
     for relative, path in bundled_files(folders):
         digest.update(relative.encode() + b"\0" + path.read_bytes() + b"\0")
     digest.update(recipe.robot_json.encode())           # a robot's FMU: the robot it carries
+    for name, text in recipe.resources:                 # and its data files
+        digest.update(name.encode() + b"\0" + text.encode() + b"\0")
     release = __version__.replace(".", "_")
     return f"armcosim{'3' if fmi3 else ''}_{recipe.model_identifier.lower()}_{release}_{digest.hexdigest()[:12]}"
 
@@ -147,9 +149,13 @@ def build_fmu(recipe: FmuRecipe, fmu_dir: Path, folders: dict[str, Path] | None 
         else:
             script.write_text(absolute_imports(slave_file.read_text(), f"{private}.{module}") + robot_subclass(recipe))
             slave_file.unlink()            # the script is the slave module; no second copy of it
+        project_files = [root]
+        for name, text in recipe.resources:          # into resources/ beside the private package
+            (Path(staging) / name).write_text(text)
+            project_files.append(Path(staging) / name)
         try:
-            built = (FmuBuilder.build_FMU(script, dest=fmu_dir, project_files=[root]) if fmi3 else
-                     FmuBuilder.build_FMU(script, dest=fmu_dir / recipe.file_name, project_files=[root],
+            built = (FmuBuilder.build_FMU(script, dest=fmu_dir, project_files=project_files) if fmi3 else
+                     FmuBuilder.build_FMU(script, dest=fmu_dir / recipe.file_name, project_files=project_files,
                                           **recipe.options))
         finally:
             sys.path[:] = saved_path

@@ -21,6 +21,9 @@ class FmuRecipe:
     # `identifier` (the model identifier) whose robot_json is the robot description it carries.
     identifier: str = ""
     robot_json: str = ""
+    # Data files the FMU carries in resources/ beside its Python: (file name, text), e.g. a MuJoCo
+    # plant's MJCF model.
+    resources: tuple[tuple[str, str], ...] = ()
 
     @property
     def model_identifier(self) -> str:

@@ -7,6 +7,7 @@ covers the robot: FMUs of two robots share a folder and a process.
 """
 from __future__ import annotations
 
+import html
 import json
 import re
 from pathlib import Path
@@ -23,6 +24,15 @@ _ROLES = (
     ("Trajectory", "trajectory_fmu.robot_trajectory_slave:RobotTrajectory",
      ("trajectory_fmu", "robot_model", "fmu_support", "parameter_table"), "SineTrajectory.fmu"),
 )
+#: The plants a robot's FMUs may run on: the Newton-Euler model of the description (the default) or
+#: MuJoCo on the same description (plant_fmu.mujoco_arm_slave; needs the mujoco package).
+PLANTS = ("newton-euler", "mujoco")
+_MUJOCO_ARM = ("MujocoArm", "plant_fmu.mujoco_arm_slave:MujocoArm",
+               ("plant_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table"), "TwoLinkArm.fmu")
+MUJOCO_MODEL_TEXT = """
+<p>This plant is stepped by the MuJoCo physics engine on the robot's MJCF model, carried in
+resources/ (the host's Python needs the mujoco package); its extra parameters (integrator,
+armature, frictionloss, joint_limits, payload) are in armcosim's docs/robots.md.</p>"""
 ROBOT_MODEL_TEXT = """
 <p>Built by <code>armcosim build --robot</code> for the robot <code>{name}</code> ({n} joints:
 {joints}); its description is carried inside the FMU. The interface and the equations for n joints
@@ -49,20 +59,37 @@ def check_prefix(prefix: str) -> str:
     return prefix
 
 
-def robot_recipes(robot, prefix: str) -> tuple[FmuRecipe, FmuRecipe, FmuRecipe]:
-    """The plant, controller and trajectory recipes of a RobotDescription under the name prefix."""
+def _roles(plant: str) -> tuple:
+    return (_MUJOCO_ARM, *_ROLES[1:]) if plant == "mujoco" else _ROLES
+
+
+def robot_recipes(robot, prefix: str, plant: str = "newton-euler", source: Path | None = None
+                  ) -> tuple[FmuRecipe, FmuRecipe, FmuRecipe]:
+    """The plant, controller and trajectory recipes of a RobotDescription under the name prefix;
+    plant "mujoco": the plant stepped by MuJoCo on the MJCF of the description file `source`."""
     robot_json = json.dumps(robot.to_dict(), sort_keys=True)
-    text = ROBOT_MODEL_TEXT.format(name=robot.name, n=robot.n, joints=", ".join(robot.joint_names))
+    text = ROBOT_MODEL_TEXT.format(name=html.escape(robot.name), n=robot.n,
+                                   joints=html.escape(", ".join(robot.joint_names)))
+    resources: tuple[tuple[str, str], ...] = ()
+    if plant == "mujoco":
+        from ..plant_fmu.mujoco_plant import MJCF_FILE
+        from ..robot_model.mujoco_model import robot_mjcf
+        resources = ((MJCF_FILE, robot_mjcf(Path(source), robot)),)
     return tuple(FmuRecipe(f"{prefix}{suffix}.fmu", slave, packages, dict(RECIPES[paper].options),
-                           model=text + RECIPES[paper].model, identifier=f"{prefix}{suffix}", robot_json=robot_json)
-                 for suffix, slave, packages, paper in _ROLES)
+                           model=text + (MUJOCO_MODEL_TEXT if suffix == "MujocoArm" else "") + RECIPES[paper].model,
+                           identifier=f"{prefix}{suffix}", robot_json=robot_json,
+                           resources=resources if suffix == "MujocoArm" else ())
+                 for suffix, slave, packages, paper in _roles(plant))
 
 
-def robot_file_names(prefix: str) -> tuple[str, str, str]:
-    """PArm.fmu, PController.fmu, PTrajectory.fmu."""
-    return tuple(f"{prefix}{suffix}.fmu" for suffix, *_ in _ROLES)
+def robot_file_names(prefix: str, plant: str = "newton-euler") -> tuple[str, str, str]:
+    """PArm.fmu (PMujocoArm.fmu on the MuJoCo plant), PController.fmu, PTrajectory.fmu."""
+    return tuple(f"{prefix}{suffix}.fmu" for suffix, *_ in _roles(plant))
 
 
-def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False) -> list[tuple[Path, bool]]:
-    """Build the robot's three FMUs into fmu_dir where missing or stale; (path, rebuilt) pairs."""
-    return [ensure_recipe_built(recipe, Path(fmu_dir), force) for recipe in robot_recipes(robot, prefix)]
+def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False, plant: str = "newton-euler",
+                       source: Path | None = None, fmi3: bool = False) -> list[tuple[Path, bool]]:
+    """Build the robot's three FMUs into fmu_dir (fmi3: their FMI 3.0 versions, into fmu_dir/fmi3)
+    where missing or stale; (path, rebuilt) pairs (plant, source: as robot_recipes)."""
+    return [ensure_recipe_built(recipe, Path(fmu_dir), force, fmi3)
+            for recipe in robot_recipes(robot, prefix, plant, source)]

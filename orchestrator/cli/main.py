@@ -48,16 +48,24 @@ def command_build(args: argparse.Namespace) -> int:
 def build_robot(args: argparse.Namespace) -> int:
     """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each path on a line."""
     from armcosim.builder.robot_fmus import ensure_robot_built
+    from armcosim.master.scenario import ScenarioError
     from armcosim.robot_scenario import RobotBases, robot_file
 
     file = robot_file(str(args.robot), Path.cwd() / "build", "--robot")    # a file, or a shipped robot's name
-    robot, prefix = RobotBases().load(file, args.joints, args.name, file)     # refusals before writing
+    plant = args.plant or "newton-euler"
+    robot, prefix = RobotBases().load(file, args.joints, args.name, file, plant)     # refusals before writing
+    if args.native and plant == "mujoco":
+        raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
+                            "without --native")
+    if args.native and args.fmi3:
+        raise ScenarioError("--robot --native --fmi3: a robot's native FMUs are FMI 2.0 only; give one of them")
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
         from armcosim.builder.native import require_tools
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
         require_tools()
         check_joint_count(robot)
-    built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True)]
+    built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True, plant=plant,
+                                                    source=file, fmi3=args.fmi3)]
     for path in built:
         print(path)
     if args.native:

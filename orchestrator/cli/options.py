@@ -79,6 +79,10 @@ def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
                              "of the chain); the others are locked at 0")
     parser.add_argument("--name", metavar="PREFIX",
                         help="with --robot: the FMUs' name prefix (default: the robot's name in CamelCase)")
+    parser.add_argument("--plant", choices=("newton-euler", "mujoco"), default=None,
+                        help="with --robot: the plant's physics: the description's Newton-Euler model "
+                             "(default) or the MuJoCo engine on the same description (PMujocoArm.fmu; "
+                             "needs pip install 'armcosim[mujoco]'; docs/robots.md)")
 
 
 def joint_names(text: str) -> list[str]:
@@ -93,7 +97,7 @@ def check_robot_options(args: argparse.Namespace) -> None:
     """--joints and --name only with --robot."""
     from armcosim.master.scenario import ScenarioError
 
-    for option in ("joints", "name"):
+    for option in ("joints", "name", "plant"):
         if getattr(args, option) is not None and args.robot is None:
             raise ScenarioError(f"--{option} goes with --robot FILE.urdf")
 
@@ -126,7 +130,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
                       build=not args.no_build, native=getattr(args, "native", False),
                       robot=getattr(args, "robot", None),
                       joints=tuple(args.joints) if getattr(args, "joints", None) else None,
-                      robot_name=getattr(args, "name", None))
+                      robot_name=getattr(args, "name", None), plant=getattr(args, "plant", None))
 
 
 def fmu_dir(args: argparse.Namespace) -> Path:
