@@ -12,7 +12,8 @@ import json
 from pathlib import Path
 
 from ..robot_model.description import RobotDescription
-from .mujoco_plant import MJCF_FILE, MujocoPlantKind
+from ..robot_model.mujoco_model import MJCF_FILE
+from .mujoco_plant import MujocoPlantKind
 from .plant_slave import PlantSlave
 
 

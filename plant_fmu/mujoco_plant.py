@@ -32,8 +32,6 @@ from ..robot_model.parameters import inertial_parameters
 from .plant_model import State
 from .robot_parameters import robot_plant_parameters
 
-#: The robot's MJCF in the FMU's resources folder.
-MJCF_FILE = "robot.xml"
 #: MuJoCo's integrators by the `integrator` parameter's value.
 INTEGRATORS = ("RK4", "Euler", "implicitfast")
 

@@ -20,6 +20,8 @@ from typing import Sequence
 
 from .description import MOVABLE_URDF_TYPES, RobotDescription, RobotDescriptionError
 
+#: The robot's MJCF in a MuJoCo plant FMU's resources folder.
+MJCF_FILE = "robot.xml"
 #: The compiler settings the URDF is read with (a <mujoco> extension element of the URDF).
 URDF_COMPILER = {"discardvisual": "true", "fusestatic": "false", "inertiafromgeom": "false", "angle": "radian"}
 

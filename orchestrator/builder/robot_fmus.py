@@ -72,8 +72,7 @@ def robot_recipes(robot, prefix: str, plant: str = "newton-euler", source: Path 
                                    joints=html.escape(", ".join(robot.joint_names)))
     resources: tuple[tuple[str, str], ...] = ()
     if plant == "mujoco":
-        from ..plant_fmu.mujoco_plant import MJCF_FILE
-        from ..robot_model.mujoco_model import robot_mjcf
+        from ..robot_model.mujoco_model import MJCF_FILE, robot_mjcf
         resources = ((MJCF_FILE, robot_mjcf(Path(source), robot)),)
     return tuple(FmuRecipe(f"{prefix}{suffix}.fmu", slave, packages, dict(RECIPES[paper].options),
                            model=text + (MUJOCO_MODEL_TEXT if suffix == "MujocoArm" else "") + RECIPES[paper].model,
