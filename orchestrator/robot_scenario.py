@@ -51,6 +51,21 @@ def robot_scenario_data(prefix: str, n: int, plant: str = "newton-euler") -> dic
             "connections": connections, "tracking": {"joints": tracking}}
 
 
+def load_description(file: Path, joints: Sequence[str] | None) -> RobotDescription:
+    """The robot of a URDF or MJCF file (an MJCF model: its root element is <mujoco>; needs mujoco)."""
+    from armcosim.robot_model.mjcf_reader import is_mjcf
+
+    if is_mjcf(file):
+        from armcosim.robot_model.mjcf_reader import load_mjcf
+        from armcosim.robot_model.mujoco_model import MujocoMissing
+
+        try:
+            return load_mjcf(file, joints)
+        except MujocoMissing as error:
+            raise RobotDescriptionError(f"{file}: an MJCF model: {error}") from None
+    return load_urdf(file, joints)
+
+
 def robot_file(description: str, beside: Path, where: str) -> Path:
     """A URDF file given as a path (relative to `beside`'s folder) or as a shipped robot's name;
     `where` names the option or key in the message when it is neither."""
@@ -105,7 +120,7 @@ class RobotBases:
             except MujocoMissing as error:
                 raise ScenarioError(f"{plant_where} = \"mujoco\": {error}") from None
         try:
-            robot = load_urdf(Path(file), joints)
+            robot = load_description(Path(file), joints)
             prefix = check_prefix(robot_prefix(robot.name) if name is None else name if isinstance(name, str) else repr(name))
         except (RobotDescriptionError, ValueError) as error:
             message = str(error)          # load_urdf names the file itself where the whole file is at fault

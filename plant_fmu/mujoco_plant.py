@@ -10,7 +10,7 @@ stated time; `integrator` picks MuJoCo's integrator.
 
 How each parameter reaches MuJoCo: model_error scales every body's mass and inertia by
 1 / (1 - model_error) (the true arm is the nominal one over 1 - model_error, as for the Newton-Euler
-plant); damping is MuJoCo's joint damping; the torque input drives the motors, clamped by their
+plant), and so the rotor inertia (armature); damping is MuJoCo's joint damping; the torque input drives the motors, clamped by their
 forcerange = +-effort when limit_torque = 1; the external disturbance and the Coulomb friction
 -friction sign(dq) enter as applied joint forces, held over each MuJoCo step (as MuJoCo holds every
 applied force): the disturbance as its mean over the step by Simpson's rule (the weights RK4 gives
@@ -42,8 +42,9 @@ def mujoco_extra_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...
     return (
         ParameterSpec("integrator", 0, "MuJoCo's integrator: 0 RK4, 1 Euler (semi-implicit), 2 implicitfast "
                       "(damping implicit)", minimum=0, maximum=len(INTEGRATORS) - 1, integer=True),
-        *vector_specs("armature", n, [0.0] * n, "Rotor inertia reflected to the joint (MuJoCo armature), "
-                      "added to M's diagonal", unit="kg.m2", minimum=0.0),
+        *vector_specs("armature", n, robot.armature or [0.0] * n, "Rotor inertia of the true arm reflected to "
+                      "the joint (MuJoCo armature) before the model error, added to M's diagonal (default: the "
+                      "description's)", unit="kg.m2", minimum=0.0),
         *vector_specs("frictionloss", n, [0.0] * n, "Dry friction of the true arm as MuJoCo's frictionloss "
                       "constraint (sticks below it)", unit="N.m", minimum=0.0),
         ParameterSpec("joint_limits", 0, "1: MuJoCo's joint-limit constraints at the description's lower and "
@@ -75,7 +76,7 @@ class MujocoPlant:
         model.body_inertia[:] = model.body_inertia / keep
         for i, (dof, motor) in enumerate(zip(self.dof, self.motor)):
             model.dof_damping[dof] = values[f"damping[{i + 1}]"]
-            model.dof_armature[dof] = values[f"armature[{i + 1}]"]
+            model.dof_armature[dof] = values[f"armature[{i + 1}]"] / keep
             model.dof_frictionloss[dof] = values[f"frictionloss[{i + 1}]"]
             model.actuator_forcelimited[motor] = int(values["limit_torque"])
             model.actuator_forcerange[motor] = (-values[f"effort[{i + 1}]"], values[f"effort[{i + 1}]"])

@@ -67,6 +67,9 @@ class RobotDescription:
     friction: tuple[float, ...]
     gravity: float = 9.81
     source: str = ""
+    #: Rotor inertia reflected to each joint (kg.m2 or kg), added to M's diagonal; () for none (a
+    #: URDF has none; an MJCF model's joints may give it).
+    armature: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         problems = self.problems()
@@ -85,7 +88,7 @@ class RobotDescription:
             return [f"robot {self.name}: no actuated joint"]
         found = [f"robot {self.name}: {f.name} has {len(getattr(self, f.name))} entries for {n} joints"
                  for f in fields(self) if f.name not in ("name", "joint_names", "gravity", "source")
-                 and len(getattr(self, f.name)) != n]
+                 and len(getattr(self, f.name)) != n and not (f.name == "armature" and not self.armature)]
         if found:
             return found
         sizes = {"origin_rotation": 9, "origin_translation": 3, "axis": 3, "com": 3, "inertia": 6}
@@ -129,26 +132,31 @@ class RobotDescription:
         for label, value in (("effort", self.effort[i]), ("velocity", self.velocity[i])):
             if not value > 0.0:
                 found.append(f"{label} limit = {value!r} must be > 0 (inf: none)")
-        for label, value in (("damping", self.damping[i]), ("friction", self.friction[i])):
+        for label, value in (("damping", self.damping[i]), ("friction", self.friction[i]),
+                             *((("armature", self.armature[i]),) if self.armature else ())):
             if not (math.isfinite(value) and value >= 0.0):
                 found.append(f"{label} = {value!r} must be finite and >= 0")
         return found
 
     def scaled(self, factor: float) -> RobotDescription:
-        """The same robot with every mass and inertia times factor (centres kept): M, C, G scale by factor.
+        """The same robot with every mass and inertia (and rotor inertia) times factor (centres kept):
+        M, C, G scale by factor.
 
         The plant's true arm is the nominal one over 1 - model_error (issue 23, item 3).
         """
         if not (math.isfinite(factor) and factor > 0.0):
             raise RobotDescriptionError(f"robot {self.name}: scale factor = {factor!r} must be finite and > 0")
         return replace(self, mass=tuple(m * factor for m in self.mass),
-                       inertia=tuple(tuple(x * factor for x in row) for row in self.inertia))
+                       inertia=tuple(tuple(x * factor for x in row) for row in self.inertia),
+                       armature=tuple(a * factor for a in self.armature))
 
     def to_dict(self) -> dict[str, Any]:
         """The description as JSON-able values (absent limits, +-inf, as None)."""
         out: dict[str, Any] = {}
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "armature" and not value:
+                continue                      # none: the description as it was written before armature
             if f.name in _LIMITS:
                 out[f.name] = [None if math.isinf(x) else x for x in value]
             elif isinstance(value, tuple):
@@ -193,7 +201,7 @@ def _field_value(name: str, value: Any) -> Any:
         return float(value)
     if name in ("joint_names", "joint_types"):
         return tuple(str(x) for x in value)
-    if name in ("mass", "damping", "friction"):
+    if name in ("mass", "damping", "friction", "armature"):
         return tuple(float(x) for x in value)
     return tuple(tuple(float(x) for x in row) for row in value)
 

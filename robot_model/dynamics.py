@@ -54,9 +54,13 @@ def joint_transforms(constants: Sequence[tuple], q: Sequence[float]) -> Frames:
 
 def inverse_dynamics(robot: RobotDescription, q: Sequence[float], dq: Sequence[float],
                      ddq: Sequence[float]) -> list[float]:
-    """tau = M(q) ddq + C(q, dq) dq + G(q) by the RNEA, gravity included."""
+    """tau = M(q) ddq + C(q, dq) dq + G(q) by the RNEA, gravity included (and the rotor inertia's
+    armature ddq)."""
     constants = robot.joint_constants
-    return _newton_euler(constants, joint_transforms(constants, q), dq, ddq, robot.gravity)
+    tau = _newton_euler(constants, joint_transforms(constants, q), dq, ddq, robot.gravity)
+    if robot.armature:
+        tau = [t + a * x for t, a, x in zip(tau, robot.armature, ddq)]
+    return tau
 
 
 def bias_forces(robot: RobotDescription, q: Sequence[float], dq: Sequence[float]) -> list[float]:
@@ -71,9 +75,16 @@ def gravity_forces(robot: RobotDescription, q: Sequence[float]) -> list[float]:
 
 
 def inertia_matrix(robot: RobotDescription, q: Sequence[float]) -> list[list[float]]:
-    """M(q) by the CRBA, symmetric n x n."""
+    """M(q) by the CRBA, symmetric n x n (with the rotor inertia on its diagonal)."""
     constants = robot.joint_constants
-    return _composite_inertia_matrix(constants, joint_transforms(constants, q))
+    return _with_armature(robot, _composite_inertia_matrix(constants, joint_transforms(constants, q)))
+
+
+def _with_armature(robot: RobotDescription, matrix: list[list[float]]) -> list[list[float]]:
+    """The rigid bodies' M with each joint's rotor inertia (armature) added to its diagonal entry."""
+    for i, armature in enumerate(robot.armature):
+        matrix[i][i] += armature
+    return matrix
 
 
 def forward_dynamics(robot: RobotDescription, q: Sequence[float], dq: Sequence[float],
@@ -84,7 +95,8 @@ def forward_dynamics(robot: RobotDescription, q: Sequence[float], dq: Sequence[f
     frames = joint_transforms(constants, q)
     n = len(constants)
     bias = _newton_euler(constants, frames, dq, [0.0] * n, robot.gravity)
-    return cholesky_solve(_composite_inertia_matrix(constants, frames), [tau[i] - bias[i] for i in range(n)])
+    return cholesky_solve(_with_armature(robot, _composite_inertia_matrix(constants, frames)),
+                          [tau[i] - bias[i] for i in range(n)])
 
 
 def inertia_and_bias(robot: RobotDescription, q: Sequence[float], dq: Sequence[float]
@@ -93,7 +105,7 @@ def inertia_and_bias(robot: RobotDescription, q: Sequence[float], dq: Sequence[f
     in one pass, the same numbers (the controller's M0 and h0, the plant's feedthrough)."""
     constants = robot.joint_constants
     frames = joint_transforms(constants, q)
-    return (_composite_inertia_matrix(constants, frames),
+    return (_with_armature(robot, _composite_inertia_matrix(constants, frames)),
             _newton_euler(constants, frames, dq, [0.0] * len(constants), robot.gravity))
 
 

@@ -5,8 +5,8 @@ A URDF file goes through MuJoCo's own URDF compiler (an independent reader of th
 visual and collision elements dropped (the plant needs no geometry: contacts are off), the movable
 joints that are not actuated made fixed (locked at 0, as load_urdf locks them), static bodies kept
 apart (fusestatic off) and inertias taken from the <inertial> elements only. An MJCF file is read by
-MuJoCo as it is, with its geometry dropped and the joints not chosen deleted (their bodies then ride
-on their parents at the model's reference pose). The compiled model is written back as MJCF at full
+MuJoCo as it is (inertias from geometry where it says so), the joints not chosen deleted (their
+bodies then ride on their parents at the model's reference pose). The compiled model is written back as MJCF at full
 precision (compiled_mjcf), with one motor actuator per actuated joint to take the torque (gear 1;
 its forcerange is the plant's torque limit): that is what the FMU carries.
 
@@ -14,6 +14,7 @@ Needs the `mujoco` package (pip install 'armcosim[mujoco]'): imported when calle
 """
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 from typing import Sequence
@@ -60,36 +61,34 @@ def prepared_urdf(text: str | bytes, actuated: Sequence[str]) -> str:
 
 def mujoco_spec(file: Path, robot: RobotDescription):
     """The MjSpec of the robot's description file (URDF or MJCF) with only its actuated joints
-    movable and no geometry."""
+    movable (a URDF's geometry dropped; an MJCF's kept for its compiler, which may take inertias
+    from it, and left out by compiled_mjcf)."""
     mujoco = import_mujoco()
     data = Path(file).read_bytes()
     try:
         if ElementTree.fromstring(data).tag == "robot":
             spec = mujoco.MjSpec.from_string(prepared_urdf(data, robot.joint_names))
+            spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         else:
             spec = mujoco.MjSpec.from_file(str(file))
             for joint in list(spec.joints):
                 if joint.name not in robot.joint_names:
                     spec.delete(joint)
-        for geom in list(spec.geoms):
-            spec.delete(geom)
-        for mesh in list(spec.meshes):
-            spec.delete(mesh)
-        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         spec.compile()
     except (ValueError, mujoco.FatalError) as error:
         raise RobotDescriptionError(f"{file}: MuJoCo cannot compile the robot: {error}") from None
     return spec
 
 
-def compiled_mjcf(model, name: str) -> str:
-    """The compiled MuJoCo model as MJCF with every number at full precision (repr of the double):
-    bodies with their frames and inertias, joints, motors, no geometry. MuJoCo's own writer
+def compiled_mjcf(model, robot: RobotDescription) -> str:
+    """The compiled MuJoCo model of the robot as MJCF with every number at full precision (repr of
+    the double): bodies with their frames and inertias, joints with the description's effort limits
+    as actuatorfrcrange, motors, gravity from the description, no geometry. MuJoCo's own writer
     (MjSpec.to_xml, mj_saveLastXML) rounds to six digits, which moves masses by 1e-6."""
     mujoco = import_mujoco()
-    root = ElementTree.Element("mujoco", model=name)
+    root = ElementTree.Element("mujoco", model=robot.name)
     ElementTree.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
-    ElementTree.SubElement(root, "option", gravity=_numbers(model.opt.gravity))
+    ElementTree.SubElement(root, "option", gravity=_numbers((0.0, 0.0, -robot.gravity)))
     bodies = {0: ElementTree.SubElement(root, "worldbody")}
     kinds = {mujoco.mjtJoint.mjJNT_HINGE: "hinge", mujoco.mjtJoint.mjJNT_SLIDE: "slide"}
     for body in range(1, model.nbody):
@@ -113,6 +112,10 @@ def compiled_mjcf(model, name: str) -> str:
                               frictionloss=repr(float(model.dof_frictionloss[dof])))
             if model.jnt_limited[joint]:
                 attributes["range"] = _numbers(model.jnt_range[joint])
+            name = model.joint(joint).name
+            effort = robot.effort[robot.joint_names.index(name)] if name in robot.joint_names else math.inf
+            if math.isfinite(effort):
+                attributes["actuatorfrcrange"] = _numbers((-effort, effort))
             ElementTree.SubElement(element, "joint", attributes)
     actuators = ElementTree.SubElement(root, "actuator")
     for joint in range(model.njnt):
@@ -136,4 +139,4 @@ def robot_mjcf(file: Path, robot: RobotDescription) -> str:
     if sorted(names) != sorted(robot.joint_names) or compiled.nv != robot.n:
         raise RobotDescriptionError(f"{file}: MuJoCo moves the joints {', '.join(names)}, not the actuated "
                                     f"joints {', '.join(robot.joint_names)}")
-    return compiled_mjcf(compiled, robot.name)
+    return compiled_mjcf(compiled, robot)

@@ -47,7 +47,10 @@ class RobotDynamicsStruct(ctypes.Structure):
 
 
 def check_joint_count(robot) -> None:
-    """The native FMUs hold at most MAX_JOINTS joints (fixed arrays, no allocation)."""
+    """The native FMUs hold at most MAX_JOINTS joints (fixed arrays, no allocation), and no rotor inertia."""
+    if any(getattr(robot, "armature", ())):
+        raise NativeBuildError(f"robot {robot.name!r} has rotor inertia (armature) on its joints, which the native "
+                               "FMUs do not model: run it without --native")
     if not 1 <= robot.n <= MAX_JOINTS:
         raise NativeBuildError(f"robot {robot.name!r} has {robot.n} actuated joints; the native FMUs take 1 to "
                          f"{MAX_JOINTS} (choose fewer with --joints)")
