@@ -8,6 +8,8 @@ A scenario file that says
     joints = ["shoulder_pan_joint", ...]   # optional: the actuated joints (default: every movable one)
     name = "Ur5e"                 # optional: the FMUs' name prefix (default: from <robot name>)
     plant = "mujoco"              # optional: the plant stepped by MuJoCo (default "newton-euler")
+    xacro_args = { reach = "0.5" }          # a .xacro description: its arguments (NAME:=VALUE)
+    packages = { my_robot = "../my_robot" } # and the folders of the packages it finds (beside the file)
 
 runs the robot's three FMUs (armcosim.builder.robot_fmus) wired for its n joints: the controller
 first, then the plant and the trajectory at 1 ms for 10 s, every default in the FMUs (docs/robots.md),
@@ -17,15 +19,16 @@ and a tracking table row per joint; the file states only what differs (gains, st
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 from armcosim.builder.robot_fmus import PLANTS, check_prefix, robot_file_names, robot_prefix
 from armcosim.master.scenario import GeneratedBase, ScenarioError, shown
 from armcosim.robot_model.description import RobotDescription, RobotDescriptionError, load_urdf
+from armcosim.robot_model.xacro_reader import expand_xacro, is_xacro
 from armcosim.robots import SHIPPED, shipped_robot
 
 ROBOT_BASE = "robot"
-_ROBOT_KEYS = ("description", "joints", "name", "plant")
+_ROBOT_KEYS = ("description", "joints", "name", "plant", "xacro_args", "packages")
 
 
 def robot_scenario_data(prefix: str, n: int, plant: str = "newton-euler") -> dict:
@@ -85,6 +88,7 @@ class RobotBases:
     def __init__(self) -> None:
         self.robots: list[tuple[RobotDescription, str]] = []      # (description, FMU name prefix)
         self.plants: dict[str, tuple[str, Path]] = {}            # prefix -> (plant, description file)
+        self.expanded: dict[str, str] = {}                       # prefix -> a xacro file's URDF
 
     @property
     def generated(self) -> dict[str, GeneratedBase]:
@@ -103,14 +107,22 @@ class RobotBases:
         if joints is not None and (not isinstance(joints, list) or not all(isinstance(j, str) for j in joints)):
             raise ScenarioError(f"{path}: robot.joints = {shown(joints)} must be a list of joint names")
         plant = table.get("plant", PLANTS[0])
+        for key in ("xacro_args", "packages"):
+            value = table.get(key, {})
+            if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
+                raise ScenarioError(f"{path}: robot.{key} = {shown(value)} must be a table of strings")
+        packages = {name: path.parent / folder for name, folder in table.get("packages", {}).items()}
         robot, prefix = self.load(robot_file(table["description"], path, f"{path}: robot.description"), joints,
-                                  table.get("name"), path, plant, f"{path}: robot.plant")
+                                  table.get("name"), path, plant, f"{path}: robot.plant",
+                                  table.get("xacro_args", {}), packages)
         return robot_scenario_data(prefix, robot.n, plant), data
 
     def load(self, file: Path, joints: Sequence[str] | None, name: object, where: object,
-             plant: object = PLANTS[0], plant_where: str = "--plant") -> tuple[RobotDescription, str]:
-        """Read a URDF file (refusals as ScenarioError naming the element) and remember it with its
-        prefix and plant (one of PLANTS; "mujoco" refused when the mujoco package is missing)."""
+             plant: object = PLANTS[0], plant_where: str = "--plant", xacro_args: Mapping[str, str] | None = None,
+             packages: Mapping[str, Path] | None = None) -> tuple[RobotDescription, str]:
+        """Read a URDF, xacro or MJCF file (refusals as ScenarioError naming the element) and remember
+        it with its prefix and plant (one of PLANTS; "mujoco" refused when the mujoco package is
+        missing); a xacro file is expanded with its arguments and packages (xacro_reader)."""
         if plant not in PLANTS:
             raise ScenarioError(f"{plant_where} = {shown(plant)}: give one of {', '.join(PLANTS)}")
         if plant == "mujoco":
@@ -119,18 +131,39 @@ class RobotBases:
                 import_mujoco()
             except MujocoMissing as error:
                 raise ScenarioError(f"{plant_where} = \"mujoco\": {error}") from None
+        expanded = None
         try:
-            robot = load_description(Path(file), joints)
+            if is_xacro(Path(file)):
+                expanded = expand_xacro(Path(file), xacro_args, packages)
+                robot = load_urdf(expanded, joints)
+            else:
+                robot = load_description(Path(file), joints)
             prefix = check_prefix(robot_prefix(robot.name) if name is None else name if isinstance(name, str) else repr(name))
         except (RobotDescriptionError, ValueError) as error:
             message = str(error)          # load_urdf names the file itself where the whole file is at fault
             raise ScenarioError(message if message.startswith(f"{where}: ") else f"{where}: {message}") from None
         self.robots.append((robot, prefix))
         self.plants[prefix] = (str(plant), Path(file))
+        if expanded is not None:
+            self.expanded[prefix] = expanded
         return robot, prefix
 
+    def source(self, prefix: str, fmu_dir: Path) -> Path:
+        """The description file of the robot under prefix as MuJoCo should read it: a xacro file's
+        expansion written beside the FMUs (fmu_dir/PREFIX.urdf, for the user to read), else the file."""
+        if prefix not in self.expanded:
+            return self.plants[prefix][1]
+        target = Path(fmu_dir) / f"{prefix}.urdf"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if not target.is_symlink():
+            target.write_text(self.expanded[prefix])
+        else:
+            raise ScenarioError(f"{target} is a symbolic link: armcosim writes no file through a link")
+        return target
 
-def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, plant: str | None = None) -> dict:
+
+def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, plant: str | None = None,
+                   xacro_args: Mapping[str, str] | None = None, packages: Mapping[str, Path] | None = None) -> dict:
     """The data of `armcosim run --robot FILE [--joints ...] [--name P] [--plant PLANT]`: the robot
     base alone (FILE a URDF file or a shipped robot's name)."""
     table: dict = {"description": str(robot_file(str(given), Path.cwd() / "run", "--robot").resolve())}
@@ -140,4 +173,8 @@ def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, 
         table["name"] = name
     if plant is not None:
         table["plant"] = plant
+    if xacro_args:
+        table["xacro_args"] = dict(xacro_args)
+    if packages:
+        table["packages"] = {name: str(Path(folder).resolve()) for name, folder in packages.items()}
     return {"base": ROBOT_BASE, "robot": table}

@@ -33,6 +33,8 @@ class RunOptions:
     joints: tuple[str, ...] | None = None
     robot_name: str | None = None
     plant: str | None = None                   # --plant: newton-euler (default) or mujoco
+    xacro_args: tuple[tuple[str, str], ...] = ()   # --xacro-arg NAME:=VALUE
+    packages: tuple[tuple[str, Path], ...] = ()    # --package NAME=DIR
 
     def assignments(self) -> list[str]:
         """The overrides, then stop, step, output_interval, algorithm and record as simulation.KEY=VALUE."""
@@ -71,7 +73,8 @@ class RunOptions:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
                                     f"SCENARIO ({self.scenario!r}); a scenario file of your own says "
                                     "base = \"robot\" instead")
-            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name, self.plant),
+            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name, self.plant,
+                                                         dict(self.xacro_args), dict(self.packages)),
                                           Path.cwd() / f"{Path(self.robot).stem}.toml", directory, robots.generated)
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
@@ -130,9 +133,10 @@ class RunOptions:
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
             built = []
-            plant, source = robots.plants[prefix]
+            plant, _ = robots.plants[prefix]
             if any(directory / name in named for name in robot_file_names(prefix, plant)):
-                built += ensure_robot_built(directory, description, prefix, plant=plant, source=source)
+                built += ensure_robot_built(directory, description, prefix, plant=plant,
+                                            source=robots.source(prefix, directory))
             if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
                 built += ensure_robot_native_built(directory, description, prefix)

@@ -53,7 +53,9 @@ def build_robot(args: argparse.Namespace) -> int:
 
     file = robot_file(str(args.robot), Path.cwd() / "build", "--robot")    # a file, or a shipped robot's name
     plant = args.plant or "newton-euler"
-    robot, prefix = RobotBases().load(file, args.joints, args.name, file, plant)     # refusals before writing
+    bases = RobotBases()
+    robot, prefix = bases.load(file, args.joints, args.name, file, plant, "--plant", dict(args.xacro_args),
+                               dict(args.packages))     # refusals before writing
     if args.native and plant == "mujoco":
         raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
                             "without --native")
@@ -64,8 +66,9 @@ def build_robot(args: argparse.Namespace) -> int:
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
         require_tools()
         check_joint_count(robot)
+    source = bases.source(prefix, fmu_dir(args))     # a xacro file: its URDF, kept beside the FMUs
     built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True, plant=plant,
-                                                    source=file, fmi3=args.fmi3)]
+                                                    source=source, fmi3=args.fmi3)]
     for path in built:
         print(path)
     if args.native:

@@ -83,6 +83,30 @@ def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
                         help="with --robot: the plant's physics: the description's Newton-Euler model "
                              "(default) or the MuJoCo engine on the same description (PMujocoArm.fmu; "
                              "needs pip install 'armcosim[mujoco]'; docs/robots.md)")
+    parser.add_argument("--xacro-arg", dest="xacro_args", action="append", type=xacro_argument, default=[],
+                        metavar="NAME:=VALUE", help="with --robot FILE.xacro: an argument of the xacro file "
+                                                    "(repeatable; docs/robot-model.md)")
+    parser.add_argument("--package", dest="packages", action="append", type=package_folder, default=[],
+                        metavar="NAME=DIR", help="with --robot FILE.xacro: the folder of a ROS package the file "
+                                                 "finds ($(find NAME), package://NAME/; repeatable)")
+
+
+def xacro_argument(text: str) -> tuple[str, str]:
+    """--xacro-arg NAME:=VALUE."""
+    name, separator, value = text.partition(":=")
+    if not separator or not name.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: give NAME:=VALUE")
+    return name.strip(), value
+
+
+def package_folder(text: str) -> tuple[str, Path]:
+    """--package NAME=DIR, DIR an existing folder."""
+    name, separator, folder = text.partition("=")
+    if not separator or not name.strip() or not folder:
+        raise argparse.ArgumentTypeError(f"{text!r}: give NAME=DIR")
+    if not Path(folder).is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r}: {folder} is not a folder")
+    return name.strip(), Path(folder)
 
 
 def joint_names(text: str) -> list[str]:
@@ -97,9 +121,10 @@ def check_robot_options(args: argparse.Namespace) -> None:
     """--joints and --name only with --robot."""
     from armcosim.master.scenario import ScenarioError
 
-    for option in ("joints", "name", "plant"):
-        if getattr(args, option) is not None and args.robot is None:
-            raise ScenarioError(f"--{option} goes with --robot FILE.urdf")
+    for option, flag in (("joints", "--joints"), ("name", "--name"), ("plant", "--plant"),
+                         ("xacro_args", "--xacro-arg"), ("packages", "--package")):
+        if getattr(args, option) and args.robot is None:
+            raise ScenarioError(f"{flag} goes with --robot FILE.urdf")
 
 
 def figure_kinds(text: str) -> tuple[str, ...]:
@@ -130,7 +155,8 @@ def run_options(args: argparse.Namespace) -> RunOptions:
                       build=not args.no_build, native=getattr(args, "native", False),
                       robot=getattr(args, "robot", None),
                       joints=tuple(args.joints) if getattr(args, "joints", None) else None,
-                      robot_name=getattr(args, "name", None), plant=getattr(args, "plant", None))
+                      robot_name=getattr(args, "name", None), plant=getattr(args, "plant", None),
+                      xacro_args=tuple(getattr(args, "xacro_args", ())), packages=tuple(getattr(args, "packages", ())))
 
 
 def fmu_dir(args: argparse.Namespace) -> Path:
