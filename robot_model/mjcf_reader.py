@@ -25,7 +25,7 @@ from typing import Sequence
 import numpy as np
 
 from .description import MAX_DESCRIPTION_BYTES, RobotDescription, RobotDescriptionError
-from .mujoco_model import import_mujoco
+from .mujoco_model import delete_other_joints, import_mujoco
 
 Vector = tuple[float, float, float]
 
@@ -88,11 +88,9 @@ def load_mjcf(path: Path, joints: Sequence[str] | None = None) -> RobotDescripti
             raise RobotDescriptionError(f"joint {name}: a {kind} joint; an arm's actuated joints are hinge or "
                                         "slide joints (leave it out of --joints to fix its body)")
         if full.jnt_stiffness[j] != 0.0:
-            raise RobotDescriptionError(f"joint {name}: stiffness {full.jnt_stiffness[j]!r} (a joint spring) is not "
+            raise RobotDescriptionError(f"joint {name}: stiffness {float(full.jnt_stiffness[j])!r} (a joint spring) is not "
                                         "modelled by the controller's dynamics; set it to 0")
-    for joint in list(spec.joints):
-        if joint.name not in chosen:
-            spec.delete(joint)
+    delete_other_joints(spec, chosen)
     model = spec.compile()
     return _description(mujoco, model, chosen, path, kinds, spec.modelname)
 
@@ -146,7 +144,7 @@ def _description(mujoco, model, chosen: list[str], path: Path, kinds: dict, spec
         previous = (rotation, origin)
     gravity = np.asarray(model.opt.gravity, dtype=float)
     if gravity[0] != 0.0 or gravity[1] != 0.0 or gravity[2] > 0.0:
-        raise RobotDescriptionError(f"{where}: <option gravity=\"{' '.join(map(repr, gravity))}\"> is not along -z "
+        raise RobotDescriptionError(f"{where}: <option gravity=\"{' '.join(repr(float(x)) for x in gravity)}\"> is not along -z "
                                     "of the world, which the robot's dynamics take gravity along")
     lower, upper, effort = [], [], []
     for i, j in enumerate(joint_ids):

@@ -59,6 +59,19 @@ def prepared_urdf(text: str | bytes, actuated: Sequence[str]) -> str:
     return ElementTree.tostring(root, encoding="unicode")
 
 
+def delete_other_joints(spec, chosen: Sequence[str]) -> None:
+    """Delete the joints of an MjSpec that are not chosen (their bodies then ride on their parents),
+    with the actuators that drive them, and every sensor (none is used; a sensor may name a joint)."""
+    for actuator in list(spec.actuators):
+        if actuator.target not in chosen:
+            spec.delete(actuator)
+    for sensor in list(spec.sensors):
+        spec.delete(sensor)
+    for joint in list(spec.joints):
+        if joint.name not in chosen:
+            spec.delete(joint)
+
+
 def mujoco_spec(file: Path, robot: RobotDescription):
     """The MjSpec of the robot's description file (URDF or MJCF) with only its actuated joints
     movable (a URDF's geometry dropped; an MJCF's kept for its compiler, which may take inertias
@@ -71,9 +84,7 @@ def mujoco_spec(file: Path, robot: RobotDescription):
             spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         else:
             spec = mujoco.MjSpec.from_file(str(file))
-            for joint in list(spec.joints):
-                if joint.name not in robot.joint_names:
-                    spec.delete(joint)
+            delete_other_joints(spec, robot.joint_names)
         spec.compile()
     except (ValueError, mujoco.FatalError) as error:
         raise RobotDescriptionError(f"{file}: MuJoCo cannot compile the robot: {error}") from None

@@ -53,8 +53,14 @@ try:
     document = xacro.process_file(request["file"], mappings=request["args"])
     sys.stdout.write(document.toprettyxml(indent="  "))
 except BaseException as error:
-    message = str(error) or type(error).__name__
-    sys.exit(f"{type(error).__name__}: {message}")
+    inner = error
+    while (getattr(inner, "exc", None) or inner.__cause__ or inner.__context__) is not None:
+        inner = getattr(inner, "exc", None) or inner.__cause__ or inner.__context__
+    where = " ".join(str(error).split())
+    cause = f"{type(inner).__name__}: {inner}" if str(inner) else type(inner).__name__
+    if isinstance(inner, MemoryError):
+        cause = f"MemoryError: over the {limits['memory'] // 1024 ** 2} MiB a xacro expansion may take"
+    sys.exit(cause if inner is error else f"{cause} ({where})")
 '''
 
 
@@ -79,7 +85,7 @@ def expand_xacro(path: Path, args: Mapping[str, str] | None = None, packages: Ma
                                     "program: this one may loop)") from None
     if done.returncode != 0:
         lines = [line for line in done.stderr.strip().splitlines() if line.strip()]
-        cause = lines[-1] if lines else f"ended with code {done.returncode} (over {CPU_SECONDS} s of CPU or " \
+        cause = " ".join(lines[-3:]) if lines else f"ended with code {done.returncode} (over {CPU_SECONDS} s of CPU or " \
                                         f"{ADDRESS_SPACE // 1024 ** 2} MiB of memory?)"
         raise RobotDescriptionError(f"{where}: xacro could not expand it: {cause}")
     if len(done.stdout) > MAX_DESCRIPTION_BYTES:
