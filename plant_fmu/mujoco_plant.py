@@ -32,6 +32,9 @@ from ..robot_model.parameters import inertial_parameters
 from .plant_model import State
 from .robot_parameters import robot_plant_parameters
 
+#: The payload's centre and principal inertias (in the last joint's frame).
+PAYLOAD_CENTRE = ("payload_com_x", "payload_com_y", "payload_com_z")
+PAYLOAD_INERTIA = ("payload_ixx", "payload_iyy", "payload_izz")
 #: MuJoCo's integrators by the `integrator` parameter's value.
 INTEGRATORS = ("RK4", "Euler", "implicitfast")
 
@@ -51,11 +54,11 @@ def mujoco_extra_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...
                       "upper limits; 0: none", minimum=0, maximum=1, integer=True),
         ParameterSpec("payload_mass", 0.0, "Payload rigidly attached to the last link (0: none)", unit="kg",
                       minimum=0.0),
-        *[ParameterSpec(f"payload_com[{i + 1}]", 0.0, f"Payload centre of mass in the last joint's frame "
-                        f"({axis})", unit="m") for i, axis in enumerate("xyz")],
-        *[ParameterSpec(f"payload_inertia[{i + 1}]", 0.0, f"Payload inertia about its centre, principal "
-                        f"({axis}) in the last joint's frame", unit="kg.m2", minimum=0.0)
-          for i, axis in enumerate("xyz")],
+        # scalars, not 3-vectors: the FMI 3.0 version sizes every array by the joints
+        *[ParameterSpec(name, 0.0, f"Payload centre of mass, {name[-1]} in the last joint's frame", unit="m")
+          for name in PAYLOAD_CENTRE],
+        *[ParameterSpec(name, 0.0, f"Payload principal inertia about its centre along the last joint's "
+                        f"{name[-2]} axis", unit="kg.m2", minimum=0.0) for name in PAYLOAD_INERTIA],
         ParameterSpec("payload_time", 0.0, "When the payload is picked up (before it the arm carries none)",
                       unit="s", minimum=0.0),
     )
@@ -83,6 +86,7 @@ class MujocoPlant:
             joint = int(model.joint(robot.joint_names[i]).id)
             model.jnt_range[joint] = (robot.lower[i], robot.upper[i])
             model.jnt_limited[joint] = int(math.isfinite(robot.lower[i]) or math.isfinite(robot.upper[i]))
+            model.jnt_actfrclimited[joint] = 0          # the motor's forcerange is the limit (limit_torque)
         disable = mujoco.mjtDisableBit
         model.opt.disableflags |= disable.mjDSBL_CONTACT
         if not values["joint_limits"]:
@@ -93,8 +97,8 @@ class MujocoPlant:
         self.tool = int(model.jnt_bodyid[model.joint(robot.joint_names[-1]).id])
         self.unloaded = (float(model.body_mass[self.tool]), tuple(model.body_ipos[self.tool]),
                          tuple(model.body_iquat[self.tool]), tuple(model.body_inertia[self.tool]))
-        self.payload = (float(values["payload_mass"]), vector_value(values, "payload_com", 3),
-                        vector_value(values, "payload_inertia", 3))
+        self.payload = (float(values["payload_mass"]), tuple(float(values[name]) for name in PAYLOAD_CENTRE),
+                        tuple(float(values[name]) for name in PAYLOAD_INERTIA))
         self.payload_time = float(values["payload_time"])
         self.loaded = None if self.payload[0] == 0.0 else self._loaded_tool()
         self.carrying = None                     # whether the tool body now carries the payload

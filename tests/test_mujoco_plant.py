@@ -22,7 +22,7 @@ from fmpy.validation import validate_fmu
 from armcosim.builder.pythonfmu_build import ensure_recipe_built
 from armcosim.builder.robot_fmus import robot_recipes
 from armcosim.cli.main import main
-from armcosim.plant_fmu.mujoco_plant import MujocoPlantKind
+from armcosim.plant_fmu.mujoco_plant import PAYLOAD_CENTRE, PAYLOAD_INERTIA, MujocoPlantKind
 from armcosim.plant_fmu.newton_euler_plant import NewtonEulerKind
 from armcosim.robot_model.description import load_urdf
 from armcosim.robot_model.dynamics import cholesky_solve, inertia_and_bias
@@ -150,8 +150,8 @@ def test_payload_from_its_time_on_is_the_last_body_with_the_payload_rigidly_adde
     """The payload's effect against the Newton-Euler plant of a description whose last body carries it
     (mass added, centre and inertia combined by the parallel-axis theorem)."""
     mass, centre, principal = 2.0, (0.05, -0.02, 0.1), (0.01, 0.02, 0.015)
-    payload = {"payload_mass": mass, "payload_time": 0.5, **{f"payload_com[{i + 1}]": c for i, c in enumerate(centre)},
-               **{f"payload_inertia[{i + 1}]": x for i, x in enumerate(principal)}}
+    payload = {"payload_mass": mass, "payload_time": 0.5, **dict(zip(PAYLOAD_CENTRE, centre)),
+               **dict(zip(PAYLOAD_INERTIA, principal))}
     robot, carrying, plain = plants("panda", **payload)
     last = robot.n - 1
     total = robot.mass[last] + mass
@@ -260,3 +260,13 @@ def test_closed_loop_on_mujoco_follows_the_newton_euler_closed_loop(tmp_path, na
     header, newton = runs[name]
     columns = [i for i, column in enumerate(header) if column.startswith("plant.q[")]
     assert np.max(np.abs(newton[:, columns] - runs[f"{name}-mujoco"][1][:, columns])) < 2e-6
+
+
+def test_fmi3_version_of_the_mujoco_plant_validates_and_gives_the_fmi2_numbers(plant_fmus, tmp_path):
+    path = shipped_robot("panda")
+    recipe = robot_recipes(load_urdf(path), "MPanda", "mujoco", path)[0]
+    fmi3, _ = ensure_recipe_built(recipe, tmp_path, fmi3=True)
+    assert validate_fmu(str(fmi3)) == []
+    runs = [simulate_fmu(str(fmu), stop_time=0.2, output_interval=1e-3)          # falling under gravity
+            for fmu in (fmi3, plant_fmus["panda"][0])]
+    assert np.max(np.abs(runs[0]["q"][:, 1] - runs[1]["q[2]"])) < 1e-12      # the same slave behind both
