@@ -182,19 +182,23 @@ class MujocoPlant:
     def integrate(self, held: tuple[float, ...], t: float, state: State, duration: float, substeps: int,
                   first: State | None) -> State:
         """substeps MuJoCo steps of duration / substeps (mj_step with the chosen integrator). MuJoCo
-        resets its state when the acceleration is not finite (a warning, not an error): that comes
-        back as a state of NaN, which the slave refuses as divergence."""
+        resets its state when a position, velocity or acceleration is not finite and zeroes a motor
+        whose torque is not finite or beyond 1e10 (a warning, not an error): either comes back as a
+        state of NaN, which the slave refuses as divergence."""
         mujoco, model, data = self.mujoco, self.model, self.data
         h = duration / substeps
         model.opt.timestep = h
-        bad = mujoco.mjtWarning.mjWARN_BADQACC
-        data.warning[bad].number = 0
+        warning = mujoco.mjtWarning
+        bad = [int(w) for w in (warning.mjWARN_BADQPOS, warning.mjWARN_BADQVEL, warning.mjWARN_BADQACC,
+                                warning.mjWARN_BADCTRL)]
+        for w in bad:
+            data.warning[w].number = 0
         current = state
         for i in range(substeps):
             start = t + i * h
             self._set(start, current, held, h)
             mujoco.mj_step(model, data)
-            if data.warning[bad].number:
+            if any(data.warning[w].number for w in bad):
                 return (math.nan,) * len(state)
             current = (*(float(data.qpos[a]) for a in self.qpos), *(float(data.qvel[a]) for a in self.dof))
         return current

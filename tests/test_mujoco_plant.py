@@ -270,3 +270,14 @@ def test_fmi3_version_of_the_mujoco_plant_validates_and_gives_the_fmi2_numbers(p
     runs = [simulate_fmu(str(fmu), stop_time=0.2, output_interval=1e-3)          # falling under gravity
             for fmu in (fmi3, plant_fmus["panda"][0])]
     assert np.max(np.abs(runs[0]["q"][:, 1] - runs[1]["q[2]"])) < 1e-12      # the same slave behind both
+
+
+def test_a_torque_mujoco_would_zero_is_refused_as_divergence_not_stepped_with_no_torque():
+    """MuJoCo sets a motor whose control exceeds 1e10 to 0 with only a warning: the plant must refuse
+    the step instead of stepping the arm without that torque."""
+    robot, plant, _ = plants("panda")
+    tau = [0.0, 2e10, 0.0, 0.0, 0.0, 0.0, 0.0]
+    stepped = plant.integrate(plant.hold(tau), 0.0, (0.1,) * 7 + (0.0,) * 7, 1e-3, 1, None)
+    assert all(math.isnan(x) for x in stepped)
+    assert not any(math.isnan(x) for x in plant.integrate(plant.hold([1.0] * 7), 0.0, (0.1,) * 7 + (0.0,) * 7,
+                                                             1e-3, 1, None))
