@@ -171,8 +171,16 @@ class MujocoPlant:
 
     def feedthrough(self, held: tuple[float, ...], t: float, state: State, tau: Sequence[float]
                     ) -> tuple[list[float], list[float], None]:
+        mujoco = self.mujoco
         self._set(t, state, held, 0.0)
-        self.mujoco.mj_forward(self.model, self.data)
+        previous, warnings = mujoco.get_mju_user_warning(), []
+        mujoco.set_mju_user_warning(warnings.append)          # as in integrate
+        try:
+            mujoco.mj_forward(self.model, self.data)
+        finally:
+            mujoco.set_mju_user_warning(previous)
+        if warnings:                                          # MuJoCo zeroed a huge torque: no number is true
+            return [math.nan] * self.robot.n, [math.nan] * self.robot.n, None
         ddq = [float(self.data.qacc[dof]) for dof in self.dof]
         n = self.robot.n
         inertia, bias = inertia_and_bias(self.nominal, state[:n], state[n:])
@@ -194,13 +202,20 @@ class MujocoPlant:
         for w in bad:
             data.warning[w].number = 0
         current = state
-        for i in range(substeps):
-            start = t + i * h
-            self._set(start, current, held, h)
-            mujoco.mj_step(model, data)
-            if any(data.warning[w].number for w in bad):
-                return (math.nan,) * len(state)
-            current = (*(float(data.qpos[a]) for a in self.qpos), *(float(data.qvel[a]) for a in self.dof))
+        # MuJoCo's default warning handler prints and appends to MUJOCO_LOG.TXT in the working
+        # directory: during the steps the warnings come here instead (the host's handler restored after).
+        previous, warnings = mujoco.get_mju_user_warning(), []
+        mujoco.set_mju_user_warning(warnings.append)
+        try:
+            for i in range(substeps):
+                start = t + i * h
+                self._set(start, current, held, h)
+                mujoco.mj_step(model, data)
+                if warnings or any(data.warning[w].number for w in bad):
+                    return (math.nan,) * len(state)
+                current = (*(float(data.qpos[a]) for a in self.qpos), *(float(data.qvel[a]) for a in self.dof))
+        finally:
+            mujoco.set_mju_user_warning(previous)
         return current
 
 

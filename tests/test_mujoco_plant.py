@@ -272,12 +272,16 @@ def test_fmi3_version_of_the_mujoco_plant_validates_and_gives_the_fmi2_numbers(p
     assert np.max(np.abs(runs[0]["q"][:, 1] - runs[1]["q[2]"])) < 1e-12      # the same slave behind both
 
 
-def test_a_torque_mujoco_would_zero_is_refused_as_divergence_not_stepped_with_no_torque():
+def test_a_torque_mujoco_would_zero_is_refused_as_divergence_not_stepped_with_no_torque(tmp_path, monkeypatch):
     """MuJoCo sets a motor whose control exceeds 1e10 to 0 with only a warning: the plant must refuse
-    the step instead of stepping the arm without that torque."""
+    the step instead of stepping the arm without that torque, and write no MUJOCO_LOG.TXT into the
+    working directory (MuJoCo's default warning handler does)."""
+    monkeypatch.chdir(tmp_path)
     robot, plant, _ = plants("panda")
+    assert all(math.isnan(x) for x in plant.feedthrough([2e10] * 7, 0.0, (0.1,) * 7 + (0.0,) * 7, [2e10] * 7)[0])
     tau = [0.0, 2e10, 0.0, 0.0, 0.0, 0.0, 0.0]
     stepped = plant.integrate(plant.hold(tau), 0.0, (0.1,) * 7 + (0.0,) * 7, 1e-3, 1, None)
     assert all(math.isnan(x) for x in stepped)
     assert not any(math.isnan(x) for x in plant.integrate(plant.hold([1.0] * 7), 0.0, (0.1,) * 7 + (0.0,) * 7,
                                                              1e-3, 1, None))
+    assert list(tmp_path.iterdir()) == []
