@@ -25,7 +25,7 @@ CASES = {
     "joint limits on (the description's)": ["plant.joint_limits=1"],
     "torque limit: 40 N.m on joint 2 (forcerange; the loop asks 45)": ["plant.limit_torque=1", "plant.effort[2]=40.0"],
     "torque limit: 30 N.m on joint 2 (forcerange)": ["plant.limit_torque=1", "plant.effort[2]=30.0"],
-    "payload: 3 kg, 0.1 m beyond the flange, picked up at 5 s": [
+    "payload: 3 kg, centre 0.2 m along the last joint's z, picked up at 5 s": [
         "plant.payload_mass=3.0", "plant.payload_com_z=0.2", "plant.payload_ixx=0.005", "plant.payload_iyy=0.005",
         "plant.payload_izz=0.005", "plant.payload_time=5.0"],
 }
