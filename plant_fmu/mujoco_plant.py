@@ -97,7 +97,10 @@ class MujocoPlant:
         self.tool = int(model.jnt_bodyid[model.joint(robot.joint_names[-1]).id])
         self.unloaded = (float(model.body_mass[self.tool]), tuple(model.body_ipos[self.tool]),
                          tuple(model.body_iquat[self.tool]), tuple(model.body_inertia[self.tool]))
-        self.payload = (float(values["payload_mass"]), tuple(float(values[name]) for name in PAYLOAD_CENTRE),
+        # the payload's centre from the last joint's frame (at its anchor) into its body's frame
+        anchor = model.jnt_pos[model.joint(robot.joint_names[-1]).id]
+        self.payload = (float(values["payload_mass"]),
+                        tuple(float(values[name]) + float(a) for name, a in zip(PAYLOAD_CENTRE, anchor)),
                         tuple(float(values[name]) for name in PAYLOAD_INERTIA))
         self.payload_time = float(values["payload_time"])
         self.loaded = None if self.payload[0] == 0.0 else self._loaded_tool()
@@ -108,7 +111,6 @@ class MujocoPlant:
         self.offset = vector_value(values, "disturbance_offset", n)
         self.amplitude = vector_value(values, "disturbance_amplitude", n)
         self.omega = [2.0 * math.pi * f for f in vector_value(values, "disturbance_frequency", n)]
-        self.nominal = robot
 
     def _loaded_tool(self) -> tuple:
         """(mass, centre, inertial frame, principal inertia) of the tool body with the payload on it (the
@@ -183,7 +185,7 @@ class MujocoPlant:
             return [math.nan] * self.robot.n, [math.nan] * self.robot.n, None
         ddq = [float(self.data.qacc[dof]) for dof in self.dof]
         n = self.robot.n
-        inertia, bias = inertia_and_bias(self.nominal, state[:n], state[n:])
+        inertia, bias = inertia_and_bias(self.robot, state[:n], state[n:])   # the controller's M0, C0 dq + G0
         nominal = cholesky_solve(inertia, [tau[i] - bias[i] for i in range(n)])
         return ddq, [a - b for a, b in zip(ddq, nominal)], None
 

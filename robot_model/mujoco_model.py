@@ -143,7 +143,6 @@ def _numbers(values) -> str:
 def robot_mjcf(file: Path, robot: RobotDescription) -> str:
     """The MJCF text of the robot for MuJoCo (see the module's docstring), checked: MuJoCo's model
     moves exactly the robot's actuated joints, as single degrees of freedom."""
-    mujoco = import_mujoco()
     spec = mujoco_spec(file, robot)
     compiled = spec.compile()
     names = tuple(compiled.joint(i).name for i in range(compiled.njnt))

@@ -54,7 +54,7 @@ def main() -> None:
     import matplotlib.pyplot as plt
 
     figure, axis = plt.subplots(figsize=(9, 4.5))
-    print(f"| case | RMS e, t > 2 s (rad, worst joint) | max abs e, t > 5 s (rad, worst joint) |")
+    print("| case | RMS e, t > 2 s (rad, worst joint) | max abs e, t > 5 s (rad, worst joint) |")
     print("| --- | --- | --- |")
     for case, sets in CASES.items():
         time, error = run(case, sets, args.out)
