@@ -56,7 +56,7 @@ def robot_scenario_data(prefix: str, n: int, plant: str = "newton-euler") -> dic
 
 def load_description(file: Path, joints: Sequence[str] | None) -> RobotDescription:
     """The robot of a URDF or MJCF file (an MJCF model: its root element is <mujoco>; needs mujoco)."""
-    from armcosim.robot_model.mjcf_reader import is_mjcf
+    from armcosim.robot_model.mujoco_model import is_mjcf
 
     if is_mjcf(file):
         from armcosim.robot_model.mjcf_reader import load_mjcf
@@ -154,11 +154,10 @@ class RobotBases:
         if prefix not in self.expanded:
             return self.plants[prefix][1]
         target = Path(fmu_dir) / f"{prefix}.urdf"
-        target.parent.mkdir(parents=True, exist_ok=True)
-        if not target.is_symlink():
-            target.write_text(self.expanded[prefix])
-        else:
+        if target.is_symlink():
             raise ScenarioError(f"{target} is a symbolic link: armcosim writes no file through a link")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(self.expanded[prefix])
         return target
 
 

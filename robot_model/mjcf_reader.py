@@ -30,16 +30,6 @@ from .mujoco_model import delete_other_joints, import_mujoco
 Vector = tuple[float, float, float]
 
 
-def is_mjcf(path: Path) -> bool:
-    """Whether the file's root element is <mujoco> (read from its first bytes)."""
-    try:
-        with open(path, "rb") as file:
-            head = file.read(4096)
-    except OSError:
-        return False
-    return b"<mujoco" in head and b"<robot" not in head.split(b"<mujoco")[0]
-
-
 def load_mjcf(path: Path, joints: Sequence[str] | None = None) -> RobotDescription:
     """The serial manipulator of an MJCF file; joints names the actuated ones (default: every hinge
     and slide joint)."""

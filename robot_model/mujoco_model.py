@@ -15,6 +15,7 @@ Needs the `mujoco` package (pip install 'armcosim[mujoco]'): imported when calle
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 from typing import Sequence
@@ -39,6 +40,19 @@ def import_mujoco():
         raise MujocoMissing("the MuJoCo plant needs the mujoco package: pip install 'armcosim[mujoco]' "
                             "(or pip install mujoco)") from None
     return mujoco
+
+
+def is_mjcf(path: Path) -> bool:
+    """Whether the file's root element is <mujoco> (its first element after the XML declaration,
+    comments and a document type declaration, in the first 64 KiB)."""
+    try:
+        with open(path, "rb") as file:
+            head = file.read(65536)
+    except OSError:
+        return False
+    head = re.sub(rb"<\?.*?\?>|<!--.*?-->|<!DOCTYPE[^>]*>", b"", head, flags=re.S)
+    match = re.search(rb"<([A-Za-z_][\w.:-]*)", head)
+    return match is not None and match.group(1) == b"mujoco"
 
 
 def prepared_urdf(text: str | bytes, actuated: Sequence[str]) -> str:
@@ -77,10 +91,9 @@ def mujoco_spec(file: Path, robot: RobotDescription):
     movable (a URDF's geometry dropped; an MJCF's kept for its compiler, which may take inertias
     from it, and left out by compiled_mjcf)."""
     mujoco = import_mujoco()
-    data = Path(file).read_bytes()
     try:
-        if ElementTree.fromstring(data).tag == "robot":
-            spec = mujoco.MjSpec.from_string(prepared_urdf(data, robot.joint_names))
+        if not is_mjcf(Path(file)):           # a URDF, which load_urdf read and checked before
+            spec = mujoco.MjSpec.from_string(prepared_urdf(Path(file).read_bytes(), robot.joint_names))
             spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         else:
             spec = mujoco.MjSpec.from_file(str(file))
