@@ -284,3 +284,23 @@ def test_a_torque_mujoco_would_zero_is_refused_as_divergence_not_stepped_with_no
     assert not any(math.isnan(x) for x in plant.integrate(plant.hold([1.0] * 7), 0.0, (0.1,) * 7 + (0.0,) * 7,
                                                              1e-3, 1, None))
     assert list(tmp_path.iterdir()) == []
+
+
+def test_panda_mujoco_through_export_ssp_runs_in_libcosim_as_in_our_jacobi_master(tmp_path):
+    """libcosim (the Open Simulation Platform's master) on the SSP export of panda-mujoco: q equal to
+    the bit to `armcosim run --algorithm jacobi` (libcosim steps every FMU from the outputs of t_k; the
+    step 2^-9 s keeps its integer-nanosecond times exact: tests/test_ssp_libcosim.py says why)."""
+    import csv
+    from test_ssp_libcosim import EXACT_STEP, run_in_libcosim
+    common = ["--fmu-dir", str(tmp_path / "fmus"), "--stop", "0.25", "--step", repr(EXACT_STEP)]
+    assert main(["export-ssp", "panda-mujoco", *common, "-o", str(tmp_path / "panda.ssp")]) == 0
+    assert main(["run", "panda-mujoco", *common, "--algorithm", "jacobi", "--figures", "none",
+                 "--out", str(tmp_path / "ours")]) == 0
+    names = [f"plant.q[{i}]" for i in range(1, 8)]
+    theirs = run_in_libcosim(tmp_path / "panda.ssp", names, 0.25)
+    with open(tmp_path / "ours" / "result.csv") as file:
+        rows = csv.reader(file)
+        header = next(rows)
+        ours = np.array([[float(row[header.index(name)]) for name in names] for row in rows])
+    assert ours.shape == (129, 7)
+    assert np.array_equal(ours, np.array([theirs[name] for name in names]).T)
