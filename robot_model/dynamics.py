@@ -59,7 +59,7 @@ def inverse_dynamics(robot: RobotDescription, q: Sequence[float], dq: Sequence[f
     constants = robot.joint_constants
     tau = _newton_euler(constants, joint_transforms(constants, q), dq, ddq, robot.gravity)
     if robot.armature:
-        tau = [t + a * x for t, a, x in zip(tau, robot.armature, ddq)]
+        tau = [t + a * x if a != 0.0 else t for t, a, x in zip(tau, robot.armature, ddq)]
     return tau
 
 
@@ -83,7 +83,8 @@ def inertia_matrix(robot: RobotDescription, q: Sequence[float]) -> list[list[flo
 def _with_armature(robot: RobotDescription, matrix: list[list[float]]) -> list[list[float]]:
     """The rigid bodies' M with each joint's rotor inertia (armature) added to its diagonal entry."""
     for i, armature in enumerate(robot.armature):
-        matrix[i][i] += armature
+        if armature != 0.0:
+            matrix[i][i] += armature
     return matrix
 
 
@@ -321,6 +322,8 @@ def kinetic_energy(robot: RobotDescription, q: Sequence[float], dq: Sequence[flo
         lz = ixz * wx + iyz * wy + izz * wz
         cross = vx * (wy * hz - wz * hy) + vy * (wz * hx - wx * hz) + vz * (wx * hy - wy * hx)
         energy += 0.5 * (m * (vx * vx + vy * vy + vz * vz) + 2.0 * cross + (wx * lx + wy * ly + wz * lz))
+        if robot.armature and robot.armature[i] != 0.0:
+            energy += 0.5 * robot.armature[i] * (dq[i] * dq[i])                         # the rotor's
     return energy
 
 

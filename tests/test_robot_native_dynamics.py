@@ -76,7 +76,10 @@ def library(tmp_path_factory):
 
 
 def robots_under_test() -> list[RobotDescription]:
-    return [*shipped_robots(), made_up_chain(random.Random(23))]
+    # the last with rotor inertia (armature) on some joints: M's diagonal, tau and the energy take it
+    return [*shipped_robots(), made_up_chain(random.Random(23)),
+            dataclasses.replace(made_up_chain(random.Random(29)), name="made_up_armature",
+                                armature=(0.1, 0.0, 0.3, 0.05, 0.2))]
 
 
 @pytest.mark.parametrize("robot", robots_under_test(), ids=lambda r: r.name)

@@ -39,7 +39,7 @@ class RobotDynamicsStruct(ctypes.Structure):
                 ("origin_translation", (ctypes.c_double * 3) * MAX_JOINTS),
                 ("axis", (ctypes.c_double * 3) * MAX_JOINTS), ("mass", ctypes.c_double * MAX_JOINTS),
                 ("com", (ctypes.c_double * 3) * MAX_JOINTS), ("inertia", (ctypes.c_double * 6) * MAX_JOINTS),
-                ("gravity", ctypes.c_double),
+                ("gravity", ctypes.c_double), ("armature", ctypes.c_double * MAX_JOINTS),
                 ("big_u", (ctypes.c_double * 9) * MAX_JOINTS), ("big_v", (ctypes.c_double * 9) * MAX_JOINTS),
                 ("big_w", (ctypes.c_double * 9) * MAX_JOINTS), ("u", (ctypes.c_double * 3) * MAX_JOINTS),
                 ("first_moment", (ctypes.c_double * 3) * MAX_JOINTS),
@@ -47,10 +47,7 @@ class RobotDynamicsStruct(ctypes.Structure):
 
 
 def check_joint_count(robot) -> None:
-    """The native FMUs hold at most MAX_JOINTS joints (fixed arrays, no allocation), and no rotor inertia."""
-    if any(getattr(robot, "armature", ())):
-        raise NativeBuildError(f"robot {robot.name!r} has rotor inertia (armature) on its joints, which the native "
-                               "FMUs do not model: run it without --native")
+    """The native FMUs hold at most MAX_JOINTS joints (fixed arrays, no allocation)."""
     if not 1 <= robot.n <= MAX_JOINTS:
         raise NativeBuildError(f"robot {robot.name!r} has {robot.n} actuated joints; the native FMUs take 1 to "
                          f"{MAX_JOINTS} (choose fewer with --joints)")
@@ -71,6 +68,7 @@ def robot_struct(robot) -> RobotDynamicsStruct:
         out.mass[i] = robot.mass[i]
         out.com[i][:] = robot.com[i]
         out.inertia[i][:] = robot.inertia[i]
+        out.armature[i] = robot.armature[i] if robot.armature else 0.0
     return out
 
 
@@ -86,6 +84,7 @@ def description_header(robot) -> str:
     fields = [str(n), "{" + types + "}", _rows(robot.origin_rotation), _rows(robot.origin_translation),
               _rows(robot.axis), "{" + ", ".join(c_double_literal(m) for m in robot.mass) + "}", _rows(robot.com),
               _rows(robot.inertia), c_double_literal(robot.gravity),
+              "{" + ", ".join(c_double_literal(a) for a in (robot.armature or (0.0,) * n)) + "}",
               *["{{0.0}}"] * 6]                # the constants robot_prepare derives
     body = ", \\\n    ".join(fields)
     return "\n".join([

@@ -235,13 +235,18 @@ static void composite_inertia_matrix(const RobotDynamics *robot, Frame *frames, 
             matrix[j * n + i] = value;
         }
     }
+    for (i = 0; i < n; i++)                          /* the rotor inertia on the diagonal (_with_armature) */
+        if (robot->armature[i] != 0.0) matrix[i * n + i] += robot->armature[i];
 }
 
 void robot_inverse_dynamics(const RobotDynamics *robot, const double *q, const double *dq, const double *ddq,
                             double *tau) {
     Frame frames[MAX];
+    int i;
     joint_transforms(robot, q, frames);
     newton_euler(robot, frames, dq, ddq, robot->gravity, tau);
+    for (i = 0; i < robot->n; i++)
+        if (robot->armature[i] != 0.0) tau[i] = tau[i] + robot->armature[i] * ddq[i];
 }
 
 void robot_bias_forces(const RobotDynamics *robot, const double *q, const double *dq, double *out) {
@@ -347,6 +352,7 @@ double robot_kinetic_energy(const RobotDynamics *robot, const double *q, const d
         lz = io[2] * wx + io[4] * wy + io[5] * wz;
         cross = vx * (wy * hz - wz * hy) + vy * (wz * hx - wx * hz) + vz * (wx * hy - wy * hx);
         energy += 0.5 * (m * (vx * vx + vy * vy + vz * vz) + 2.0 * cross + (wx * lx + wy * ly + wz * lz));
+        if (robot->armature[i] != 0.0) energy += 0.5 * robot->armature[i] * (dq[i] * dq[i]);   /* the rotor's */
     }
     return energy;
 }

@@ -47,6 +47,7 @@ typedef struct {
     double com[ROBOT_MAX_JOINTS][3];
     double inertia[ROBOT_MAX_JOINTS][6];
     double gravity;
+    double armature[ROBOT_MAX_JOINTS];              /* rotor inertia on M's diagonal (0: none) */
     /* derived by robot_prepare */
     double big_u[ROBOT_MAX_JOINTS][9], big_v[ROBOT_MAX_JOINTS][9], big_w[ROBOT_MAX_JOINTS][9];
     double u[ROBOT_MAX_JOINTS][3];
@@ -56,7 +57,7 @@ typedef struct {
 
 /* Derive the per-joint constants from the description (after any change of it, before the rest). */
 void robot_prepare(RobotDynamics *robot);
-/* tau = M(q) ddq + C(q, dq) dq + G(q) (RNEA, gravity included). */
+/* tau = M(q) ddq + C(q, dq) dq + G(q) (RNEA, gravity included; with the armature's armature ddq). */
 void robot_inverse_dynamics(const RobotDynamics *robot, const double *q, const double *dq, const double *ddq,
                             double *tau);
 /* C(q, dq) dq + G(q): the RNEA with ddq = 0. */
