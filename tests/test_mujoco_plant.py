@@ -304,3 +304,27 @@ def test_panda_mujoco_through_export_ssp_runs_in_libcosim_as_in_our_jacobi_maste
         ours = np.array([[float(row[header.index(name)]) for name in names] for row in rows])
     assert ours.shape == (129, 7)
     assert np.array_equal(ours, np.array([theirs[name] for name in names]).T)
+
+
+def test_fmu_state_restored_continues_as_the_original_run(plant_fmus):
+    """The MuJoCo plant's FMU state is (tau, q, dq, t), as the other plants' (MuJoCo's warm start is
+    cleared every step and the payload follows from t): a run restored from a saved state repeats the
+    original's steps to the bit, across the payload's pick-up."""
+    names = [f"q[{i}]" for i in range(1, 8)] + [f"ddq[{i}]" for i in range(1, 8)]
+    with SingleFmu(plant_fmus["panda"][0], {"payload_mass": 2.0, "payload_time": 0.012, "frictionloss[2]": 0.5,
+                                            "joint_limits": 1}) as fmu:
+        fmu.set(**{"tau[2]": 5.0})
+        for k in range(10):
+            fmu.step(k * 1e-3, 1e-3)
+        saved = fmu.fmu.getFMUState()
+        first = []
+        for k in range(10, 15):
+            fmu.step(k * 1e-3, 1e-3)
+            first.append(fmu.get(*names))
+        fmu.fmu.setFMUState(saved)
+        again = []
+        for k in range(10, 15):
+            fmu.step(k * 1e-3, 1e-3)
+            again.append(fmu.get(*names))
+        fmu.fmu.freeFMUState(saved)
+    assert again == first
