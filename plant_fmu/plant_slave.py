@@ -38,12 +38,13 @@ class PlantSlave(ArmcosimSlave):
         self._first = None                       # (time, state, derivative there) of the last feedthrough
         self.register_parameters(self.kind.specs)
         self.register_inputs("tau", n, "N.m", "Joint torque")
-        self.register_outputs("q", n, "rad", "Joint position")
+        self.register_outputs("q", n, "rad", self.position_description)
         self.register_outputs("dq", n, "rad/s", "Joint velocity")
         torque = tuple(f"tau[{i}]" for i in range(1, n + 1))    # ddq and d feed the torque through
         self.register_outputs("ddq", n, "rad/s2", "Joint acceleration", depends_on=torque)
         self.register_outputs("d", n, "rad/s2", self.disturbance_description, depends_on=torque)
 
+    position_description = "Joint position"
     disturbance_description = "True lumped disturbance ddq - M0^-1 (tau - C0 dq - G0) (diagnostic for the observer)"
 
     def initialize(self) -> list[str]:

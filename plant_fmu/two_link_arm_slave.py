@@ -9,6 +9,7 @@ from .plant_slave import PlantSlave
 class TwoLinkArm(PlantSlave):
     description = ("Two-link manipulator of the FO-NFTSM/AFSMDO paper: true model = nominal textbook "
                    "arm with relative model error, external disturbance, RK4 with torque held")
+    position_description = "Joint angle"
     disturbance_description = "True lumped disturbance M0^-1 F_d (diagnostic for the observer)"
 
     def plant_kind(self) -> ClosedFormKind:
