@@ -119,8 +119,9 @@ class RunOptions:
         --robot), never a name from inside a file."""
         from armcosim.locations import resolve_scenario, safe_folder_name
 
-        if self.robot is not None:
-            return safe_folder_name(Path(self.robot).stem)
+        if self.robot is not None:                  # on MuJoCo: beside the Newton-Euler run, not over it
+            plant = "-mujoco" if self.plant == "mujoco" else ""
+            return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant)
         path = resolve_scenario(self.scenario)
         return safe_folder_name(f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem)
 

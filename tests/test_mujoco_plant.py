@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import random
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -328,3 +329,10 @@ def test_fmu_state_restored_continues_as_the_original_run(plant_fmus):
             again.append(fmu.get(*names))
         fmu.fmu.freeFMUState(saved)
     assert again == first
+
+
+def test_a_run_on_mujoco_gets_its_own_results_folder():
+    from armcosim.run_options import RunOptions
+    assert RunOptions(robot=Path("robots/panda.urdf"), plant="mujoco").folder_name() == "panda-mujoco"
+    assert RunOptions(robot=Path("robots/panda.urdf")).folder_name() == "panda"
+    assert RunOptions(robot=Path("arm.urdf.xacro")).folder_name() == "arm"
