@@ -22,6 +22,8 @@ from typing import Sequence
 
 from .description import MOVABLE_URDF_TYPES, RobotDescription, RobotDescriptionError
 
+#: The oldest MuJoCo major version armcosim takes (before it, its URDF import is 1e-9 off; pyproject.toml).
+MUJOCO_MAJOR = 4
 #: The robot's MJCF in a MuJoCo plant FMU's resources folder.
 MJCF_FILE = "robot.xml"
 #: The compiler settings the URDF is read with (a <mujoco> extension element of the URDF).
@@ -39,6 +41,9 @@ def import_mujoco():
     except ImportError:
         raise MujocoMissing("the MuJoCo plant needs the mujoco package: pip install 'armcosim[mujoco]' "
                             "(or pip install mujoco)") from None
+    if int(mujoco.__version__.split(".")[0]) < MUJOCO_MAJOR:
+        raise MujocoMissing(f"mujoco {mujoco.__version__} is installed; armcosim needs {MUJOCO_MAJOR}.0 or later "
+                            "(pip install 'armcosim[mujoco]')")
     return mujoco
 
 
