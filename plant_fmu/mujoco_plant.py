@@ -28,6 +28,7 @@ from typing import Callable, Mapping, Sequence
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.dynamics import cholesky_solve, inertia_and_bias
+from ..robot_model.mujoco_model import MUJOCO_MAJOR
 from ..robot_model.parameters import inertial_parameters
 from .plant_model import State
 from .robot_parameters import robot_plant_parameters
@@ -236,6 +237,9 @@ class MujocoPlantKind:
             import mujoco
         except ImportError:
             return None, ["the MuJoCo plant needs the mujoco package in the host's Python (pip install mujoco)"]
+        if int(mujoco.__version__.split(".")[0]) < MUJOCO_MAJOR:
+            return None, [f"the MuJoCo plant needs mujoco {MUJOCO_MAJOR}.0 or later in the host's Python, not "
+                          f"{mujoco.__version__}"]
         try:
             self.robot.scaled(1.0 / (1.0 - float(values["model_error"])))
         except RobotDescriptionError as error:
