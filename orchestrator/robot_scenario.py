@@ -21,7 +21,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from armcosim.builder.robot_fmus import PLANTS, check_prefix, robot_file_names, robot_prefix
+from armcosim.builder.robot_fmus import PLANTS, check_prefix, check_robot_names, robot_file_names, robot_prefix
 from armcosim.master.scenario import GeneratedBase, ScenarioError, shown
 from armcosim.robot_model.description import RobotDescription, RobotDescriptionError, load_urdf
 from armcosim.robot_model.xacro_reader import expand_xacro, is_xacro
@@ -138,8 +138,9 @@ class RobotBases:
                 robot = load_urdf(expanded, joints)
             else:
                 robot = load_description(Path(file), joints)
+            check_robot_names(robot)
             prefix = check_prefix(robot_prefix(robot.name) if name is None else name if isinstance(name, str) else repr(name))
-        except (RobotDescriptionError, ValueError) as error:
+        except (RobotDescriptionError, ValueError, LookupError) as error:   # LookupError: an unknown encoding
             message = str(error)          # load_urdf names the file itself where the whole file is at fault
             raise ScenarioError(message if message.startswith(f"{where}: ") else f"{where}: {message}") from None
         self.robots.append((robot, prefix))
@@ -153,11 +154,11 @@ class RobotBases:
         expansion written beside the FMUs (fmu_dir/PREFIX.urdf, for the user to read), else the file."""
         if prefix not in self.expanded:
             return self.plants[prefix][1]
+        from armcosim.builder.fmu_files import staged
+
         target = Path(fmu_dir) / f"{prefix}.urdf"
-        if target.is_symlink():
-            raise ScenarioError(f"{target} is a symbolic link: armcosim writes no file through a link")
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_text(self.expanded[prefix])
+        with staged(target) as partial:     # written beside it and moved over it: a link is replaced, not followed
+            partial.write_text(self.expanded[prefix])
         return target
 
 
