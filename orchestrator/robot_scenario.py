@@ -7,6 +7,10 @@ A scenario file that says
     description = "ur5e"          # a shipped robot (armcosim.robots), or a URDF file beside the scenario
     joints = ["shoulder_pan_joint", ...]   # optional: the actuated joints (default: every movable one)
     name = "Ur5e"                 # optional: the FMUs' name prefix (default: from <robot name>)
+    reference = "pick.csv"        # optional: the motion to track (docs/tasks.md; default: the sine)
+    tool = "tool0"                # optional: the link of a tool-pose motion (default: the chain's last)
+    limits = { acceleration = 4.0, jerk = 40.0 }   # optional: over the motion file's limits
+    sensor = { counts = 4096, noise = 1e-4, delay = 1, seed = 3 }   # optional: joint sensors (docs/tasks.md)
     plant = "mujoco"              # optional: the plant stepped by MuJoCo (default "newton-euler")
     xacro_args = { reach = "0.5" }          # a .xacro description: its arguments (NAME:=VALUE)
     packages = { my_robot = "../my_robot" } # and the folders of the packages it finds (beside the file)
@@ -28,7 +32,8 @@ from armcosim.robot_model.xacro_reader import expand_xacro, is_xacro
 from armcosim.robots import SHIPPED, shipped_robot
 
 ROBOT_BASE = "robot"
-_ROBOT_KEYS = ("description", "joints", "name", "plant", "xacro_args", "packages")
+_ROBOT_KEYS = ("description", "joints", "name", "reference", "tool", "limits", "sensor", "plant", "xacro_args",
+               "packages")
 
 
 def robot_scenario_data(prefix: str, n: int, plant: str = "newton-euler") -> dict:
@@ -87,6 +92,8 @@ class RobotBases:
 
     def __init__(self) -> None:
         self.robots: list[tuple[RobotDescription, str]] = []      # (description, FMU name prefix)
+        self.motions: list[tuple[RobotDescription, str, object]] = []   # (description, prefix, tasks Motion)
+        self.sensors: list[tuple[RobotDescription, str]] = []            # robots with their sensor FMU
         self.plants: dict[str, tuple[str, Path]] = {}            # prefix -> (plant, description file)
         self.expanded: dict[str, str] = {}                       # prefix -> a xacro file's URDF
 
@@ -112,10 +119,23 @@ class RobotBases:
             if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
                 raise ScenarioError(f"{path}: robot.{key} = {shown(value)} must be a table of strings")
         packages = {name: path.parent / folder for name, folder in table.get("packages", {}).items()}
-        robot, prefix = self.load(robot_file(table["description"], path, f"{path}: robot.description"), joints,
-                                  table.get("name"), path, plant, f"{path}: robot.plant",
+        file = robot_file(table["description"], path, f"{path}: robot.description")
+        robot, prefix = self.load(file, joints, table.get("name"), path, plant, f"{path}: robot.plant",
                                   table.get("xacro_args", {}), packages)
-        return robot_scenario_data(prefix, robot.n, plant), data
+        base = robot_scenario_data(prefix, robot.n, plant)
+        if table.get("reference") is not None:
+            from armcosim.tasks.scenario import motion_scenario
+
+            motion = motion_scenario(base, robot, prefix, file, table, path)
+            self.motions.append((robot, prefix, motion))
+        elif "tool" in table or "limits" in table:
+            raise ScenarioError(f"{path}: robot.tool and robot.limits go with robot.reference = \"MOTION.csv\"")
+        if table.get("sensor") is not None:
+            from armcosim.tasks.sensor import sensor_scenario
+
+            sensor_scenario(base, prefix, robot.n, table["sensor"], path)
+            self.sensors.append((robot, prefix))
+        return base, data
 
     def load(self, file: Path, joints: Sequence[str] | None, name: object, where: object,
              plant: object = PLANTS[0], plant_where: str = "--plant", xacro_args: Mapping[str, str] | None = None,
@@ -162,8 +182,9 @@ class RobotBases:
         return target
 
 
-def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, plant: str | None = None,
-                   xacro_args: Mapping[str, str] | None = None, packages: Mapping[str, Path] | None = None) -> dict:
+def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, reference: dict | None = None,
+                   plant: str | None = None, xacro_args: Mapping[str, str] | None = None,
+                   packages: Mapping[str, Path] | None = None) -> dict:
     """The data of `armcosim run --robot FILE [--joints ...] [--name P] [--plant PLANT]`: the robot
     base alone (FILE a URDF file or a shipped robot's name)."""
     table: dict = {"description": str(robot_file(str(given), Path.cwd() / "run", "--robot").resolve())}
@@ -171,10 +192,11 @@ def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, 
         table["joints"] = list(joints)
     if name is not None:
         table["name"] = name
+    table.update(reference or {})          # --reference MOTION [--tool LINK] [--limits ...]: docs/tasks.md
     if plant is not None:
         table["plant"] = plant
     if xacro_args:
         table["xacro_args"] = dict(xacro_args)
     if packages:
-        table["packages"] = {name: str(Path(folder).resolve()) for name, folder in packages.items()}
+        table["packages"] = {package: str(Path(folder).resolve()) for package, folder in packages.items()}
     return {"base": ROBOT_BASE, "robot": table}

@@ -65,7 +65,8 @@ def private_package_name(recipe: FmuRecipe, folders: dict[str, Path], fmi3: bool
     for relative, path in bundled_files(folders):
         digest.update(relative.encode() + b"\0" + path.read_bytes() + b"\0")
     digest.update(recipe.robot_json.encode())           # a robot's FMU: the robot it carries
-    for name, text in recipe.resources:                 # and its data files
+    digest.update(recipe.reference_json.encode())       # a motion's trajectory FMU: its table
+    for name, text in recipe.resources:                 # and any FMU's data files
         digest.update(name.encode() + b"\0" + text.encode() + b"\0")
     release = __version__.replace(".", "_")
     return f"armcosim{'3' if fmi3 else ''}_{recipe.model_identifier.lower()}_{release}_{digest.hexdigest()[:12]}"
@@ -91,7 +92,15 @@ def robot_subclass(recipe: FmuRecipe) -> str:
     base = recipe.slave.partition(":")[2]
     return (f"\n\nclass {recipe.identifier}({base}):\n"
             f"    robot_json = {recipe.robot_json!r}\n"
+            + (f"    reference_json = {recipe.reference_json!r}\n" if recipe.reference_json else "") +
             f"    description = {robot['name'] + ' (' + str(len(robot['joint_names'])) + ' joints): '!r} + {base}.description\n")
+
+
+def reentry_tail(recipe: FmuRecipe, private: str) -> str:
+    """The FMI 2.0 script's last statement: what pythonfmu 0.7.0 leaves behind when it runs the
+    script again at every instantiation, settled (fmu_support/script_reentry.py)."""
+    return (f"\n\nfrom {private}.fmu_support.script_reentry import settle_reexecution  # noqa: E402\n\n"
+            f"settle_reexecution(globals(), locals(), {recipe.model_identifier!r})\n")
 
 
 def slave_module_of(fmu_path: Path) -> str | None:
@@ -148,7 +157,8 @@ def build_fmu(recipe: FmuRecipe, fmu_dir: Path, folders: dict[str, Path] | None 
         if fmi3:                           # the FMI 2.0 slave stays in the package, the script wraps it
             script.write_text(fmi3_script(recipe, private))
         else:
-            script.write_text(absolute_imports(slave_file.read_text(), f"{private}.{module}") + robot_subclass(recipe))
+            script.write_text(absolute_imports(slave_file.read_text(), f"{private}.{module}") + robot_subclass(recipe)
+                              + reentry_tail(recipe, private))
             slave_file.unlink()            # the script is the slave module; no second copy of it
         project_files = [root]
         for name, text in recipe.resources:          # into resources/ beside the private package
