@@ -32,6 +32,9 @@ class RunOptions:
     robot: Path | None = None
     joints: tuple[str, ...] | None = None
     robot_name: str | None = None
+    plant: str | None = None                   # --plant: newton-euler (default) or mujoco
+    xacro_args: tuple[tuple[str, str], ...] = ()   # --xacro-arg NAME:=VALUE
+    packages: tuple[tuple[str, Path], ...] = ()    # --package NAME=DIR
     # --reference MOTION [--tool LINK] [--limits KEY=VALUE,...]: the robot on a motion (docs/tasks.md)
     reference: Path | None = None
     tool: str | None = None
@@ -83,6 +86,9 @@ class RunOptions:
 
         directory = self.fmu_directory()
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
+        if self.native and self.plant == "mujoco":
+            raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; run it "
+                                "without --native")
         if self.robot is not None:          # run --robot FILE.urdf: that base alone, named after the file
             if self.scenario is not None:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
@@ -91,7 +97,8 @@ class RunOptions:
             named = Path.cwd() / f"{Path(self.robot).stem}.toml"      # names the run; no such file exists
             try:
                 scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name,
-                                                             self.reference_table()),
+                                                             self.reference_table(), self.plant,
+                                                             dict(self.xacro_args), dict(self.packages)),
                                               named, directory, robots.generated)
             except ScenarioError as error:    # a message names the option, never the file that is not there
                 raise ScenarioError(str(error).replace(f"{named}: ", f"--robot {self.robot}: ")) from None
@@ -143,8 +150,9 @@ class RunOptions:
         --robot), never a name from inside a file."""
         from armcosim.locations import resolve_scenario, safe_folder_name
 
-        if self.robot is not None:
-            return safe_folder_name(Path(self.robot).stem)
+        if self.robot is not None:                  # on MuJoCo: beside the Newton-Euler run, not over it
+            plant = "-mujoco" if self.plant == "mujoco" else ""
+            return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant)
         path = resolve_scenario(self.scenario)
         return safe_folder_name(f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem)
 
@@ -157,8 +165,10 @@ class RunOptions:
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
             built = []
-            if any(directory / name in named for name in robot_file_names(prefix)):
-                built += ensure_robot_built(directory, description, prefix, hold=True)   # until the run ends
+            plant, _ = robots.plants[prefix]
+            if any(directory / name in named for name in robot_file_names(prefix, plant)):
+                built += ensure_robot_built(directory, description, prefix, hold=True, plant=plant,   # until the run ends
+                                            source=robots.source(prefix, directory))
             if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
                 built += ensure_robot_native_built(directory, description, prefix, hold=True)

@@ -66,6 +66,8 @@ def private_package_name(recipe: FmuRecipe, folders: dict[str, Path], fmi3: bool
         digest.update(relative.encode() + b"\0" + path.read_bytes() + b"\0")
     digest.update(recipe.robot_json.encode())           # a robot's FMU: the robot it carries
     digest.update(recipe.reference_json.encode())       # a motion's trajectory FMU: its table
+    for name, text in recipe.resources:                 # and any FMU's data files
+        digest.update(name.encode() + b"\0" + text.encode() + b"\0")
     release = __version__.replace(".", "_")
     return f"armcosim{'3' if fmi3 else ''}_{recipe.model_identifier.lower()}_{release}_{digest.hexdigest()[:12]}"
 
@@ -158,12 +160,16 @@ def build_fmu(recipe: FmuRecipe, fmu_dir: Path, folders: dict[str, Path] | None 
             script.write_text(absolute_imports(slave_file.read_text(), f"{private}.{module}") + robot_subclass(recipe)
                               + reentry_tail(recipe, private))
             slave_file.unlink()            # the script is the slave module; no second copy of it
+        project_files = [root]
+        for name, text in recipe.resources:          # into resources/ beside the private package
+            (Path(staging) / name).write_text(text)
+            project_files.append(Path(staging) / name)
         # pythonfmu writes straight to its destination (and the documentation is appended there): it
         # writes into a temporary folder beside the target, and the whole FMU is moved over it.
         with staged(fmu_dir / recipe.file_name) as partial:
             try:
-                built = (FmuBuilder.build_FMU(script, dest=partial.parent, project_files=[root]) if fmi3 else
-                         FmuBuilder.build_FMU(script, dest=partial, project_files=[root], **recipe.options))
+                built = (FmuBuilder.build_FMU(script, dest=partial.parent, project_files=project_files) if fmi3 else
+                         FmuBuilder.build_FMU(script, dest=partial, project_files=project_files, **recipe.options))
             finally:
                 sys.path[:] = saved_path
             if Path(built) != partial:
