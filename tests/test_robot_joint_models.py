@@ -25,7 +25,7 @@ from armcosim.controller_fmu.control_law import FoNftsmLaw
 from armcosim.controller_fmu.gains import ControllerGains
 from armcosim.controller_fmu.nominal_robot import RobotNominal, held_torque_gains
 from armcosim.master.cosimulation import Master
-from armcosim.plant_fmu.robot_arm_slave import divergence_cause
+from armcosim.plant_fmu.newton_euler_plant import divergence_cause
 from armcosim.plant_fmu.robot_plant import (DAMPING_STEP_LIMIT, MAX_STIFF_SUBSTEPS, damping_stiffness,
                                             stiff_substeps)
 from armcosim.robot_model.description import load_urdf

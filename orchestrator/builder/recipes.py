@@ -22,6 +22,9 @@ class FmuRecipe:
     identifier: str = ""
     robot_json: str = ""
     reference_json: str = ""           # a motion's trajectory FMU: its table (trajectory_fmu.table), likewise
+    # Data files the FMU carries in resources/ beside its Python: (file name, text), e.g. a MuJoCo
+    # plant's MJCF model.
+    resources: tuple[tuple[str, str], ...] = ()
 
     @property
     def model_identifier(self) -> str:

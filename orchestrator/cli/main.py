@@ -49,10 +49,19 @@ def command_build(args: argparse.Namespace) -> int:
 def build_robot(args: argparse.Namespace) -> int:
     """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each path on a line."""
     from armcosim.builder.robot_fmus import ensure_robot_built, robot_fmu_folder
+    from armcosim.master.scenario import ScenarioError
     from armcosim.robot_scenario import RobotBases, robot_file
 
     file = robot_file(str(args.robot), Path.cwd() / "build", "--robot")    # a file, or a shipped robot's name
-    robot, prefix = RobotBases().load(file, args.joints, args.name, file)     # refusals before writing
+    plant = args.plant or "newton-euler"
+    bases = RobotBases()
+    robot, prefix = bases.load(file, args.joints, args.name, file, plant, "--plant", dict(args.xacro_args),
+                               dict(args.packages))     # refusals before writing
+    if args.native and plant == "mujoco":
+        raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
+                            "without --native")
+    if args.native and args.fmi3:
+        raise ScenarioError("--robot --native --fmi3: a robot's native FMUs are FMI 2.0 only; give one of them")
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
         from armcosim.builder.native import require_tools
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
@@ -61,7 +70,6 @@ def build_robot(args: argparse.Namespace) -> int:
     motion = None
     if args.reference is not None:        # the motion is read and checked before anything is written
         from armcosim.cli.options import reference_limits
-        from armcosim.master.scenario import ScenarioError
         from armcosim.tasks.motion import MotionError, load_motion
 
         try:
@@ -72,7 +80,9 @@ def build_robot(args: argparse.Namespace) -> int:
 
     sensor_settings(args)                  # --sensor checked before anything is written
     folder = robot_fmu_folder(fmu_dir(args), robot, prefix)      # named by the description's content
-    built = [path for path, _ in ensure_robot_built(folder, robot, prefix, force=True)]
+    source = bases.source(prefix, fmu_dir(args))     # a xacro file: its URDF, kept beside the FMUs
+    built = [path for path, _ in ensure_robot_built(folder, robot, prefix, force=True, plant=plant,
+                                                    source=source, fmi3=args.fmi3)]
     for path in built:
         print(path)
     if args.native:

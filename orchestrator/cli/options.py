@@ -90,6 +90,34 @@ def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
     parser.add_argument("--sensor", metavar="KEY=VALUE,...",
                         help="with --robot: joint sensors between plant and controller, e.g. "
                              "counts=4096,noise=1e-4,delay=1,seed=3 (velocity_filter=SECONDS too; docs/tasks.md)")
+    parser.add_argument("--plant", choices=("newton-euler", "mujoco"), default=None,
+                        help="with --robot: the plant's physics: the description's Newton-Euler model "
+                             "(default) or the MuJoCo engine on the same description (PMujocoArm.fmu; "
+                             "needs pip install 'armcosim[mujoco]'; docs/robots.md)")
+    parser.add_argument("--xacro-arg", dest="xacro_args", action="append", type=xacro_argument, default=[],
+                        metavar="NAME:=VALUE", help="with --robot FILE.xacro: an argument of the xacro file "
+                                                    "(repeatable; docs/robot-model.md)")
+    parser.add_argument("--package", dest="packages", action="append", type=package_folder, default=[],
+                        metavar="NAME=DIR", help="with --robot FILE.xacro: the folder of a ROS package the file "
+                                                 "finds ($(find NAME), package://NAME/; repeatable)")
+
+
+def xacro_argument(text: str) -> tuple[str, str]:
+    """--xacro-arg NAME:=VALUE."""
+    name, separator, value = text.partition(":=")
+    if not separator or not name.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: give NAME:=VALUE")
+    return name.strip(), value
+
+
+def package_folder(text: str) -> tuple[str, Path]:
+    """--package NAME=DIR, DIR an existing folder."""
+    name, separator, folder = text.partition("=")
+    if not separator or not name.strip() or not folder:
+        raise argparse.ArgumentTypeError(f"{text!r}: give NAME=DIR")
+    if not Path(folder).is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r}: {folder} is not a folder")
+    return name.strip(), Path(folder)
 
 
 def joint_names(text: str) -> list[str]:
@@ -104,9 +132,11 @@ def check_robot_options(args: argparse.Namespace) -> None:
     """--joints and --name only with --robot."""
     from armcosim.master.scenario import ScenarioError
 
-    for option in ("joints", "name", "reference", "sensor"):
-        if getattr(args, option) is not None and args.robot is None:
-            raise ScenarioError(f"--{option} goes with --robot FILE.urdf")
+    for option, flag in (("joints", "--joints"), ("name", "--name"), ("reference", "--reference"),
+                         ("sensor", "--sensor"), ("plant", "--plant"), ("xacro_args", "--xacro-arg"),
+                         ("packages", "--package")):
+        if getattr(args, option) and args.robot is None:
+            raise ScenarioError(f"{flag} goes with --robot FILE.urdf")
     for option in ("tool", "limits"):
         if getattr(args, option) is not None and args.reference is None:
             raise ScenarioError(f"--{option} goes with --reference MOTION.csv")
@@ -141,7 +171,9 @@ def run_options(args: argparse.Namespace) -> RunOptions:
                       robot=getattr(args, "robot", None),
                       joints=tuple(args.joints) if getattr(args, "joints", None) else None,
                       robot_name=getattr(args, "name", None), reference=getattr(args, "reference", None),
-                      tool=getattr(args, "tool", None), limits=reference_limits(args), sensor=sensor_settings(args))
+                      tool=getattr(args, "tool", None), limits=reference_limits(args), sensor=sensor_settings(args),
+                      plant=getattr(args, "plant", None), xacro_args=tuple(getattr(args, "xacro_args", ())),
+                      packages=tuple(getattr(args, "packages", ())))
 
 
 def sensor_settings(args: argparse.Namespace) -> tuple[tuple[str, float], ...] | None:
