@@ -16,6 +16,13 @@ def command_sweep(args: argparse.Namespace) -> int:
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.sweeps.spec import SweepError, load_sweep
 
+    if args.robot is not None or args.plant is not None:
+        given = " ".join(f"--{name} {value}" for name, value in (("robot", args.robot), ("plant", args.plant))
+                         if value is not None)
+        raise SweepError(f"{given}: a sweep runs the robot and plant of its sweep file's base scenario "
+                         "([sweep] scenario); the Panda on MuJoCo is the shipped sweep "
+                         "`armcosim sweep montecarlo-panda-mujoco` (docs/robots.md); for another robot, "
+                         "copy it and set scenario to your robot's scenario (docs/sweeps.md)")
     spec = load_sweep(resolve_scenario(args.sweep, "sweep"))
     if args.samples is not None:
         spec = spec.with_samples(args.samples)
@@ -37,16 +44,18 @@ def command_sweep(args: argparse.Namespace) -> int:
         print(f"error: {spec.name}: {lost}; runs.csv holds the {_finished(out_dir)} runs finished, in "
               f"{out_dir / 'runs.csv'}", file=sys.stderr)
         return EXIT_RUN_FAILED
+    from armcosim.sweeps.joints import joint_numbers
     from armcosim.sweeps.summary import summary_table
 
     failed = [outcome for outcome in outcomes if not outcome.ok]
     print(f"{spec.name}: {len(outcomes)} runs of {base.name} ({base.stop_time - base.start_time:g} s at "
           f"{base.step_size:g} s), {len(outcomes) - len(failed)} ok, {len(failed)} failed; results in {out_dir}")
-    print(summary_table(spec, outcomes))
+    joints = joint_numbers(base)
+    print(summary_table(spec, outcomes, joints))
     if spec.error_bound is not None:
         from armcosim.sweeps.montecarlo import montecarlo_table
 
-        print(montecarlo_table(spec, outcomes))
+        print(montecarlo_table(spec, outcomes, joints))
     for outcome in failed[:5]:
         print(f"  run {outcome.run.index} failed: {outcome.error}")
     if len(failed) > 5:
@@ -85,4 +94,7 @@ def register(commands) -> None:
     sweep.add_argument("--save-results", action="store_true", help="also write runs/run_N/result.csv per run")
     add_scenario_options(sweep, scenario_file=False)   # --set, --stop, ... apply to every run, after [set]
     add_native_option(sweep)
+    for option in ("--robot", "--plant"):        # refused with a pointer to the sweep file that does it
+        sweep.add_argument(option, metavar="NAME", help="not taken: the robot and plant are the sweep "
+                           "file's scenario's (e.g. montecarlo-panda-mujoco); refused with exit 2")
     sweep.set_defaults(handler=command_sweep)

@@ -32,14 +32,14 @@ def _groups(outcomes: list["RunOutcome"]) -> dict[object, list["RunOutcome"]]:
     return dict(sorted(groups.items(), key=lambda item: str(item[0])))
 
 
-def _figure(title: str, xlabel: str):
-    figure = Figure(figsize=(10, 7))
+def _figure(title: str, xlabel: str, joints: tuple[int, ...]):
+    figure = Figure(figsize=(5 * len(joints), 7))
     FigureCanvasAgg(figure)
-    axes = figure.subplots(len(METRICS), len(JOINTS), sharex=True, squeeze=False)
+    axes = figure.subplots(len(METRICS), len(joints), sharex=True, squeeze=False)
     figure.subplots_adjust(left=0.08, right=0.98, top=0.9, bottom=0.09, hspace=0.25, wspace=0.2)
     figure.suptitle(title)
     for row, (_, label) in enumerate(METRICS):
-        for column, joint in enumerate(JOINTS):
+        for column, joint in enumerate(joints):
             axis = axes[row][column]
             plain_log_axis(axis)
             axis.grid(True, alpha=0.3)
@@ -54,7 +54,8 @@ def _label(group: object) -> str:
     return f"controller {group}" if group != "base" else "base scenario"
 
 
-def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str) -> list[Path]:
+def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str,
+                        joints: tuple[int, ...] = JOINTS) -> list[Path]:
     """Write rmse_distribution.png and, if the model error varies, rmse_vs_model_error.png."""
     out_dir = Path(out_dir)
     groups = _groups(outcomes)
@@ -64,9 +65,9 @@ def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str) -> li
     note = f"{len(outcomes) - failed} runs" + (f", {failed} failed runs left out" if failed else "")
     written = []
 
-    figure, axes = _figure(f"Tracking RMSE per controller ({note})", "")
+    figure, axes = _figure(f"Tracking RMSE per controller ({note})", "", joints)
     for row, (metric, _) in enumerate(METRICS):
-        for column, joint in enumerate(JOINTS):
+        for column, joint in enumerate(joints):
             data = [[o.metrics[f"{metric}[{joint}]"] for o in runs] for runs in groups.values()]
             axes[row][column].boxplot(data, whis=(0, 100))
             axes[row][column].set_xticks(range(1, len(groups) + 1), [_label(g) for g in groups])
@@ -76,9 +77,9 @@ def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str) -> li
     if not any(X_KEY in outcome.run.values for outcome in outcomes):
         return written
     figure, axes = _figure(f"Tracking RMSE against model error: median, band = min to max ({note})",
-                           "model error (Delta M / M)")
+                           "model error (Delta M / M)", joints)
     for row, (metric, _) in enumerate(METRICS):
-        for column, joint in enumerate(JOINTS):
+        for column, joint in enumerate(joints):
             axis = axes[row][column]
             for group, runs in groups.items():
                 by_x: dict[float, list[float]] = {}

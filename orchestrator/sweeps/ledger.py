@@ -13,25 +13,28 @@ import os
 from pathlib import Path
 
 from armcosim.master.result import partial_path
+from armcosim.study.metrics import JOINTS
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
 
 
-def metric_names() -> list[str]:
-    """The metric columns of runs.csv: every field of armcosim.study.metrics.JointMetrics per joint."""
+def metric_names(joints: tuple[int, ...] = JOINTS) -> list[str]:
+    """The metric columns of runs.csv: every field of armcosim.study.metrics.JointMetrics per joint
+    (the base scenario's tracked joints, armcosim.sweeps.joints; the paper's two by default)."""
     import dataclasses
 
-    from armcosim.study.metrics import JOINTS, JointMetrics
+    from armcosim.study.metrics import JointMetrics
 
-    return [f"{field.name}[{joint}]" for joint in JOINTS
+    return [f"{field.name}[{joint}]" for joint in joints
             for field in dataclasses.fields(JointMetrics) if field.name != "joint"]
 
 
 class RunsLedger:
-    def __init__(self, path: Path, spec: SweepSpec) -> None:
+    def __init__(self, path: Path, spec: SweepSpec, joints: tuple[int, ...] = JOINTS) -> None:
         self.path = Path(path)
         self.spec = spec
-        self.metrics = metric_names()
+        self.joints = joints
+        self.metrics = metric_names(joints)
         self.outcomes: list[RunOutcome] = []
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = self.path.open("w", newline="")
@@ -49,13 +52,13 @@ class RunsLedger:
         """runs.csv in run order, whole (write_runs_csv)."""
         self._file.close()
         self.outcomes.sort(key=lambda outcome: outcome.run.index)
-        return write_runs_csv(self.path, self.spec, self.outcomes)
+        return write_runs_csv(self.path, self.spec, self.outcomes, self.joints)
 
 
 
-def write_runs_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome]) -> Path:
+def write_runs_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome], joints: tuple[int, ...] = JOINTS) -> Path:
     """runs.csv of these outcomes in their order, whole (written under a hidden name, then renamed)."""
-    metrics = metric_names()
+    metrics = metric_names(joints)
     path.parent.mkdir(parents=True, exist_ok=True)
     hidden = partial_path(path)
     with hidden.open("w", newline="") as handle:

@@ -55,10 +55,11 @@ class Exceedance:
         return self.exceeding / self.runs
 
 
-def exceedance(outcomes: list[RunOutcome], bound: float) -> Exceedance:
-    """Runs whose RMSE after the transient exceeds `bound` on either joint (failed runs count too)."""
+def exceedance(outcomes: list[RunOutcome], bound: float, joints: tuple[int, ...] = JOINTS) -> Exceedance:
+    """Runs whose RMSE after the transient exceeds `bound` on any joint, i.e. whose largest joint RMSE
+    does (failed runs count too)."""
     exceeding = sum(1 for outcome in outcomes if not outcome.ok or any(
-        not outcome.metrics[f"{METRIC}[{joint}]"] <= bound for joint in JOINTS))       # NaN counts as exceeding
+        not outcome.metrics[f"{METRIC}[{joint}]"] <= bound for joint in joints))       # NaN counts as exceeding
     return Exceedance(len(outcomes), exceeding, *wilson_interval(exceeding, len(outcomes)))
 
 
@@ -133,28 +134,31 @@ def write_percentiles_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome
     return path
 
 
-def montecarlo_table(spec: SweepSpec, outcomes: list[RunOutcome]) -> str:
+def montecarlo_table(spec: SweepSpec, outcomes: list[RunOutcome], joints: tuple[int, ...] = JOINTS) -> str:
     """The printed summary: per controller, the RMSE after the transient's percentiles per joint and
     the exceedance probability of spec.error_bound with its Wilson interval."""
     bound = spec.error_bound
     header = ["controller" if GROUP_KEY in spec.varied_keys else "runs of", "runs"]
-    for joint in JOINTS:
+    for joint in joints:
         header += [f"e{joint} p50", f"e{joint} p95", f"e{joint} p99"]
     header += [f"P(e > {bound:g})", "95% interval"]
     rows = [header]
     for group, members in groups(spec, outcomes).items():
         row = [str(group), str(len(members))]
-        for joint in JOINTS:
+        for joint in joints:
             values = percentiles(metric_values(members, f"{METRIC}[{joint}]"))
             row += [_shown(values[PERCENTILES.index(p)]) for p in (50, 95, 99)]
-        found = exceedance(members, bound)
+        found = exceedance(members, bound, joints)
         row += [f"{found.probability:.4f}", f"[{found.low:.4f}, {found.high:.4f}]"]
         rows.append(row)
     widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
     lines = ["  ".join(cell.rjust(width) for cell, width in zip(row, widths)) for row in rows]
     lines.insert(1, "-" * len(lines[0]))
-    lines.append(f"e1, e2: RMSE of the joint's tracking error for t > {TRANSIENT:g} s (rad), percentiles of the "
-                 f"runs that finished; P: share of runs with e1 or e2 > {bound:g} rad (failed runs count), "
+    names = [f"e{joint}" for joint in joints]
+    either = " or ".join(names) if len(names) <= 2 else f"any of {names[0]} ... {names[-1]}"
+    lines.append(f"{', '.join(names) if len(names) <= 2 else f'{names[0]} ... {names[-1]}'}: RMSE of the joint's "
+                 f"tracking error for t > {TRANSIENT:g} s (rad), percentiles of the "
+                 f"runs that finished; P: share of runs with {either} > {bound:g} rad (failed runs count), "
                  "Wilson score interval; every metric's percentiles in percentiles.csv")
     return "\n".join(lines)
 

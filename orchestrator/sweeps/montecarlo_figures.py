@@ -32,10 +32,10 @@ def _log_axis(axis, which: str) -> None:
     scale.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
 
 
-def _panels(title: str):
-    figure = Figure(figsize=(3.0 * len(METRICS), 6.4))
+def _panels(title: str, joints: tuple[int, ...]):
+    figure = Figure(figsize=(3.0 * len(METRICS), 3.2 * len(joints)))
     FigureCanvasAgg(figure)
-    axes = figure.subplots(len(JOINTS), len(METRICS), squeeze=False)
+    axes = figure.subplots(len(joints), len(METRICS), squeeze=False)
     figure.subplots_adjust(left=0.04, right=0.99, top=0.86, bottom=0.1, hspace=0.45, wspace=0.28)
     figure.suptitle(title)
     return figure, axes
@@ -56,7 +56,8 @@ def _positive(values: np.ndarray) -> np.ndarray:
     return values[np.isfinite(values) & (values > 0)]
 
 
-def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_dir: Path) -> list[Path]:
+def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_dir: Path,
+                             joints: tuple[int, ...] = JOINTS) -> list[Path]:
     """Write both figures into out_dir; nothing when no run finished."""
     by_group = groups(spec, outcomes)
     if not any(outcome.ok for outcome in outcomes):
@@ -66,8 +67,8 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
     written = []
 
     figure, axes = _panels(f"Empirical distribution of each metric per controller ({note}); a curve below 1 at "
-                           "the right: the rest never settled (inf)")
-    for row, joint in enumerate(JOINTS):
+                           "the right: the rest never settled (inf)", joints)
+    for row, joint in enumerate(joints):
         for column, (name, (unit, log)) in enumerate(METRICS.items()):
             axis = axes[row][column]
             metric = f"{name}[{joint}]"
@@ -84,14 +85,15 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
             axis.set_ylim(0, 1.02)
             axis.grid(True, alpha=0.3)
     axes[0][0].set_ylabel("share of runs <= x")
-    axes[1][0].set_ylabel("share of runs <= x")
+    for row in axes[1:]:
+        row[0].set_ylabel("share of runs <= x")
     _legend(axes[0][0])
     written.append(out_dir / FIGURE_FILES[0])
     figure.savefig(written[-1], dpi=90)
 
     figure, axes = _panels(f"Each metric against the uncertainty that moves it most (largest |Spearman rank "
-                           f"correlation| within the controllers; {note})")
-    for row, joint in enumerate(JOINTS):
+                           f"correlation| within the controllers; {note})", joints)
+    for row, joint in enumerate(joints):
         for column, (name, (unit, log)) in enumerate(METRICS.items()):
             axis = axes[row][column]
             metric = f"{name}[{joint}]"
@@ -115,10 +117,11 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
     return written
 
 
-def write_montecarlo_files(spec: SweepSpec, outcomes: list[RunOutcome], folder, metrics: list[str]) -> list[Path]:
+def write_montecarlo_files(spec: SweepSpec, outcomes: list[RunOutcome], folder, metrics: list[str],
+                           joints: tuple[int, ...] = JOINTS) -> list[Path]:
     """percentiles.csv of `metrics` (armcosim.sweeps.montecarlo) and both figures, claimed in the
     sweep's OutputFolder."""
     written = [write_percentiles_csv(folder.claim(PERCENTILES_FILE), spec, outcomes, metrics)]
     for name in FIGURE_FILES:
         folder.claim(name)
-    return written + write_montecarlo_figures(spec, outcomes, folder.path)
+    return written + write_montecarlo_figures(spec, outcomes, folder.path, joints)

@@ -110,13 +110,14 @@ def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_res
     from armcosim.master.cosimulation import CoSimulationError
     from armcosim.master.kept_master import loaded_master
     from armcosim.study.metrics import joint_metrics
+    from armcosim.sweeps.joints import measured_joints
 
     logging.getLogger("armcosim.fmu").disabled = True      # the FMU's message is recorded in the outcome
     with _ONE_RUN_AT_A_TIME:
         announce_start(run.index)                          # which run this worker executes, if it dies
         try:
             result = loaded_master(fmus.localise(base.with_overrides(run.overrides()))).run()
-            metrics = joint_metrics(result, band=band)
+            metrics = joint_metrics(result, band=band, joints=measured_joints(base, result.names))
         except (ScenarioError, CoSimulationError) as error:
             return RunOutcome(run, error=str(error),
                               result=getattr(error, "result", None) if keep_result else None)
@@ -333,9 +334,11 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     from armcosim.master.output_folder import OutputFolder
     from armcosim.master.result import csv_size
     from armcosim.sweeps.figures import write_sweep_figures
+    from armcosim.sweeps.joints import joint_numbers
     from armcosim.sweeps.montecarlo import FILES as MONTECARLO_FILES
 
     master = check_keys(spec, base)
+    joints = joint_numbers(base)
     runs = spec.runs()
     width = len(str(len(runs) - 1))
     per_run = RUNS_CSV_BYTES_PER_RUN + (csv_size(base.step_count + 1, len(master.record_names)) if save_results else 0)
@@ -347,7 +350,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
             print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
             print(f"replacing the previous sweep in {out_dir} ({len(folder.removed)} files)", file=sys.stderr)
-        ledger = RunsLedger(folder.claim("runs.csv"), spec)
+        ledger = RunsLedger(folder.claim("runs.csv"), spec, joints)
 
         def keep(outcome: RunOutcome) -> None:
             what = results.get(outcome.run.index, "runs.csv")
@@ -371,9 +374,9 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                                        "holds the runs written before") from None
         for name in SWEEP_FIGURES:
             folder.claim(name)
-        write_sweep_figures(ledger.outcomes, out_dir)
+        write_sweep_figures(ledger.outcomes, out_dir, joints)
         if spec.error_bound is not None:
             from armcosim.sweeps.montecarlo_figures import write_montecarlo_files
 
-            write_montecarlo_files(spec, ledger.outcomes, folder, metric_names())
+            write_montecarlo_files(spec, ledger.outcomes, folder, metric_names(joints), joints)
     return ledger.outcomes

@@ -38,7 +38,9 @@ def summary_table(spec: SweepSpec, outcomes: list[RunOutcome], joints: tuple[int
     widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
     lines = ["  ".join(cell.rjust(width) for cell, width in zip(row, widths)) for row in rows]
     lines.insert(1, "-" * len(lines[0]))
-    lines.append(f"e1, e2: RMSE of the joint's tracking error for t > {TRANSIENT:g} s (rad) over the runs "
+    shown = [f"e{joint}" for joint in joints]
+    lines.append(f"{', '.join(shown) if len(shown) <= 2 else f'{shown[0]} ... {shown[-1]}'}: RMSE of the joint's "
+                 f"tracking error for t > {TRANSIENT:g} s (rad) over the runs "
                  "that finished; worst = largest")
     if short:
         lines.append(f"n/a: runs that end by t = {TRANSIENT:g} s have no sample after the transient")
