@@ -7,11 +7,10 @@ import csv
 
 import pytest
 
+import armcosim
 from armcosim.cli.main import main
-from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import load_scenario
-from armcosim.run_options import tracked_joints
-from armcosim.study.metrics import PAPER_JOINTS, joint_metrics
+from armcosim.study.metrics import PAPER_JOINTS
 from armcosim.sweeps.joints import joint_numbers, sweep_joints
 from armcosim.sweeps.ledger import metric_names
 from armcosim.sweeps.montecarlo import exceedance, montecarlo_table
@@ -58,7 +57,7 @@ def test_the_error_bound_is_exceeded_when_any_joint_exceeds_it(tmp_path):
 @pytest.mark.slow
 def test_a_robot_sweep_has_every_joints_metrics_bit_for_bit_as_its_runs(tmp_path):
     # The 3-joint test arm, two controllers, 0.3 s: runs.csv has metric[1..3] and each run's values
-    # equal joint_metrics of the same scenario run by a Master outside the sweep (same FMUs).
+    # equal the metrics of the same scenario run by the Python API outside the sweep (same FMUs).
     (tmp_path / "mixed.urdf").write_text(MIXED_ARM)
     (tmp_path / "arm.toml").write_text('base = "robot"\n[robot]\ndescription = "mixed.urdf"\n'
                                        '[simulation]\nstop_time = 0.3\n')
@@ -72,9 +71,8 @@ def test_a_robot_sweep_has_every_joints_metrics_bit_for_bit_as_its_runs(tmp_path
     assert [row["outcome"] for row in rows] == ["ok", "ok"]
     assert "rmse_after_transient[3]" in rows[0] and "rmse_after_transient[4]" not in rows[0]
     for row in rows:
-        scenario = load_scenario(tmp_path / "arm.toml", fmu_dir=fmus).with_overrides(
-            [f"controller.variant={row['controller.variant']}"])
-        direct = joint_metrics(Master(scenario).run(), band=0.02, joints=tracked_joints(scenario))
+        direct = armcosim.run(tmp_path / "arm.toml", set={"controller.variant": int(row["controller.variant"])},
+                              fmu_dir=fmus, build=False).metrics(band=0.02)
         assert len(direct) == 3
         for metrics in direct:
             assert row[f"rmse[{metrics.joint}]"] == repr(metrics.rmse)
