@@ -103,7 +103,7 @@ def command_run(args: argparse.Namespace) -> int:
     # The folder is checked (writable, room for the rows, not a file, no file of someone else's that
     # this run would overwrite), locked and cleared of the previous run's files before the first step;
     # the lock is held until the command ends.
-    writes = (name, "run.json", *figure_files(args.figures))
+    writes = (name, "run.json", "index.html", *figure_files(args.figures))
     with OutputFolder(out_dir, csv_size(rows, len(master.record_names)), writes) as folder:
         if folder.removed:
             print(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in folder.removed)})",
@@ -134,6 +134,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.master.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
     from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded
+    from armcosim.pages.run_page import write_run_page
 
     out_dir, names = folder.path, master.record_names
     result_name = writer.path.name
@@ -141,6 +142,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     metrics: MetricsAccumulator | None = None
     joints: tuple = ()
     unrecorded: list[str] = []            # tracked signals the figures draw that the run does not record
+    no_table = ""
     if not scenario.tracking:
         no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
     else:
@@ -152,8 +154,10 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             no_table = f"{missing.args[0]}"
     sinks = [writer, sample] + ([metrics] if metrics is not None else [])
 
-    def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
-        return _write_record(folder, scenario, master, outcome, error, result_file)
+    def record(outcome, error=None, result_file=None, table=None, drawn=()) -> tuple[bool, str]:
+        why = no_table if error is None else "the run did not complete"
+        return _write_record(folder, scenario, master, outcome, error, result_file,
+                             lambda facts: write_run_page(folder, facts, run_command(args, out_dir), table, why, drawn))
 
     try:
         summary = run_with_progress(master, args.progress, scenario.name, sinks)
@@ -207,7 +211,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             no_figures = f"{missing.args[0]}"
         except (OSError, RuntimeError) as error:      # RuntimeError: the figure process's own failure
             figure_error = f"writing the figures into {out_dir} failed: {getattr(error, 'strerror', None) or error}"
-    written, said = record(summary, None, result_name)     # after the figures: it lists those written
+    written, said = record(summary, None, result_name, table, drawn)     # after the figures: it lists those written
     if not written:
         print(f"error: {said} (results complete in {path})", file=sys.stderr)
         return EXIT_RUN_FAILED
@@ -231,6 +235,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         return EXIT_RUN_FAILED
     for figure in drawn:
         print(f"figure: {figure}")
+    if (out_dir / "index.html").is_file():
+        print(f"page: {out_dir / 'index.html'}")
     return 0
 
 
@@ -242,14 +248,43 @@ def _collect(figures) -> None:
         pass
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file) -> tuple[bool, str]:
-    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too)."""
+def _write_record(folder, scenario, master, outcome, error, result_file, page) -> tuple[bool, str]:
+    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself and
+    index.html too); page(record) writes index.html from it first (a page that cannot be written is
+    said on stderr and left out of the record)."""
     from armcosim.master.run_record import record_and_say, run_record
+    from armcosim.pages.render import PAGE
 
     path = folder.claim("run.json")
     record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
-    record["files"] = sorted({*folder.present(), "run.json"})
+    record["files"] = sorted({*folder.present(), "run.json", PAGE})
+    try:
+        page(record)
+    except OSError as failure:
+        print(f"error: writing {folder.path / PAGE} failed: {failure.strerror or failure}", file=sys.stderr)
+        record["files"].remove(PAGE)
     return record_and_say(path, record)
+
+
+def run_command(args: argparse.Namespace, out_dir: Path) -> list[str]:
+    """The `armcosim run` command that makes this run folder again: the overrides as --set."""
+    words = ["armcosim", "run"] + ([str(args.scenario)] if args.scenario is not None else [])
+    for option in ("robot", "fmu_dir"):
+        if getattr(args, option, None) is not None:
+            words += [f"--{option.replace('_', '-')}", str(getattr(args, option))]
+    if args.joints:
+        words += ["--joints", ",".join(args.joints)]
+    if args.name:
+        words += ["--name", args.name]
+    for assignment in overrides(args):
+        words += ["--set", assignment]
+    if args.format != "csv":
+        words += ["--format", args.format]
+    if tuple(args.figures) != ("png",):
+        words += ["--figures", ",".join(args.figures) or "none"]
+    if args.band != DEFAULT_BAND:
+        words += ["--band", repr(args.band)]
+    return words + ["--out", str(out_dir)]
 
 
 def build_parser() -> argparse.ArgumentParser:

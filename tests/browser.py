@@ -1,0 +1,67 @@
+"""A page opened in a real headless browser: Debian's Chromium (/usr/bin/chromium, installed by
+.ci/run with apt-get) driven by Playwright's Python package, with a fresh profile and no network
+service of its own (no updates, no sync, no QUIC), as a user opens a results folder's index.html.
+
+open_page(path) loads the file and returns what a test asserts on: the console's errors, the
+page's uncaught exceptions, dialogs opened (alert() from a name that escaped), every image's
+naturalWidth, the body's text and how many Bokeh plots rendered a canvas.
+"""
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+@dataclass
+class OpenedPage:
+    console_errors: list[str] = field(default_factory=list)
+    page_errors: list[str] = field(default_factory=list)
+    dialogs: list[str] = field(default_factory=list)
+    requests: list[str] = field(default_factory=list)     # every URL fetched other than the page itself
+    image_widths: dict[str, int] = field(default_factory=dict)
+    text: str = ""
+    bokeh_canvases: int = 0
+
+
+def open_page(path: Path, wait_for_bokeh: int = 0) -> OpenedPage:
+    """Load `path` in headless Chromium; wait_for_bokeh: how many Bokeh plots to wait for (canvas drawn)."""
+    from playwright.sync_api import sync_playwright
+
+    found = OpenedPage()
+    url = Path(path).resolve().as_uri()
+    with tempfile.TemporaryDirectory() as profile, sync_playwright() as playwright:
+        context = playwright.chromium.launch_persistent_context(
+            profile, executable_path=CHROMIUM, headless=True, args=ARGS)
+        try:
+            page = context.new_page()
+            page.on("console", lambda message: message.type == "error" and found.console_errors.append(message.text))
+            page.on("pageerror", lambda error: found.page_errors.append(str(error)))
+            page.on("request", lambda request: request.url != url and not request.url.startswith("data:")
+                    and found.requests.append(request.url))
+
+            def dialog(opened) -> None:
+                found.dialogs.append(opened.message)
+                opened.dismiss()
+
+            page.on("dialog", dialog)
+            page.goto(url, wait_until="load")
+            if wait_for_bokeh:
+                # Bokeh draws into canvases inside shadow roots once its document is embedded
+                page.wait_for_function(
+                    "n => window.Bokeh !== undefined && Bokeh.documents.length > 0 && "
+                    "[...Bokeh.index.values()].length >= n", arg=wait_for_bokeh, timeout=30000)
+                found.bokeh_canvases = page.evaluate(
+                    "() => [...Bokeh.index.values()].filter(view => view.el && view.el.shadowRoot && "
+                    "view.el.shadowRoot.querySelector('canvas')).length")
+            found.image_widths = page.evaluate(
+                "() => Object.fromEntries([...document.images].map((image, i) => "
+                "[image.alt || String(i), image.complete ? image.naturalWidth : 0]))")
+            found.text = page.inner_text("body")
+        finally:
+            context.close()
+    return found
