@@ -83,7 +83,8 @@ def command_scenarios(args: argparse.Namespace) -> int:
 
 
 def command_run(args: argparse.Namespace) -> int:
-    from armcosim.interop.result_files import MatWriter, check_format_available, result_file_name
+    from armcosim.interop.result_files import (MatWriter, check_format_available, numeric_parameters,
+                                               result_file_name)
     from armcosim.locations import RESULTS_DIR, run_name
     from armcosim.master.cosimulation import Master
     from armcosim.master.interrupt import stop_on_signals
@@ -113,7 +114,8 @@ def command_run(args: argparse.Namespace) -> int:
         with stop_on_signals():
             result_path = folder.claim(name)
             if args.format == "mat":          # a MAT file cannot be appended to: its rows wait in memory
-                writer = MatWriter(result_path, master.memory_result())
+                writer = MatWriter(result_path, master.memory_result(),
+                                   lambda: numeric_parameters(master.parameters_used()))
             else:
                 from armcosim.master.result import ResultWriter
                 writer = ResultWriter(result_path, master.record_names, master.text_names)
