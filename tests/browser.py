@@ -4,7 +4,7 @@ service of its own (no updates, no sync, no QUIC), as a user opens a results fol
 
 open_page(path) loads the file and returns what a test asserts on: the console's errors, the
 page's uncaught exceptions, dialogs opened (alert() from a name that escaped), every image's
-naturalWidth, the body's text and how many Bokeh plots rendered a canvas.
+naturalWidth, the body's text and how many canvases Bokeh drew.
 """
 from __future__ import annotations
 
@@ -15,6 +15,15 @@ from pathlib import Path
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+#: The drawn canvases (width > 0) of the page, looked for through every shadow root.
+CANVASES = """() => {
+    const walk = root => [...root.querySelectorAll('*')].reduce((n, element) =>
+        n + (element.tagName === 'CANVAS' && element.width > 0 ? 1 : 0)
+          + (element.shadowRoot ? walk(element.shadowRoot) : 0), 0);
+    return walk(document);
+}"""
 
 
 @dataclass
@@ -29,7 +38,7 @@ class OpenedPage:
 
 
 def open_page(path: Path, wait_for_bokeh: int = 0) -> OpenedPage:
-    """Load `path` in headless Chromium; wait_for_bokeh: how many Bokeh plots to wait for (canvas drawn)."""
+    """Load `path` in headless Chromium; wait_for_bokeh: how many drawn canvases to wait for."""
     from playwright.sync_api import sync_playwright
 
     found = OpenedPage()
@@ -51,13 +60,9 @@ def open_page(path: Path, wait_for_bokeh: int = 0) -> OpenedPage:
             page.on("dialog", dialog)
             page.goto(url, wait_until="load")
             if wait_for_bokeh:
-                # Bokeh draws into canvases inside shadow roots once its document is embedded
-                page.wait_for_function(
-                    "n => window.Bokeh !== undefined && Bokeh.documents.length > 0 && "
-                    "[...Bokeh.index.values()].length >= n", arg=wait_for_bokeh, timeout=30000)
-                found.bokeh_canvases = page.evaluate(
-                    "() => [...Bokeh.index.values()].filter(view => view.el && view.el.shadowRoot && "
-                    "view.el.shadowRoot.querySelector('canvas')).length")
+                # Bokeh draws each plot into canvases inside its elements' shadow roots
+                page.wait_for_function(f"n => ({CANVASES})() >= n", arg=wait_for_bokeh, timeout=30000)
+                found.bokeh_canvases = page.evaluate(CANVASES)
             found.image_widths = page.evaluate(
                 "() => Object.fromEntries([...document.images].map((image, i) => "
                 "[image.alt || String(i), image.complete ? image.naturalWidth : 0]))")

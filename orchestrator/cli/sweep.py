@@ -28,7 +28,8 @@ def command_sweep(args: argparse.Namespace) -> int:
     out_dir = args.out or RESULTS_DIR / safe_folder_name(spec.name)
     try:
         with stop_on_signals():     # from here a signal stops the sweep after the runs executing, keeping runs.csv
-            outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress)
+            outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress,
+                                 sweep_command(args, out_dir))
     except SweepInterrupted as stop:
         print(f"{spec.name}: {stop}; runs.csv holds the {_finished(out_dir)} runs finished, in "
               f"{out_dir / 'runs.csv'}", file=sys.stderr)
@@ -52,6 +53,23 @@ def command_sweep(args: argparse.Namespace) -> int:
     if len(failed) > 5:
         print(f"  ... and {len(failed) - 5} more (see runs.csv)")
     return EXIT_RUN_FAILED if failed else 0
+
+
+def sweep_command(args: argparse.Namespace, out_dir: Path) -> list[str]:
+    """The `armcosim sweep` command that makes this sweep folder again (--workers and --scheduler
+    left out: they change where the runs go, not what they give)."""
+    from armcosim.cli.options import overrides
+
+    words = ["armcosim", "sweep", str(args.sweep)]
+    if args.samples is not None:
+        words += ["--samples", str(args.samples)]
+    for assignment in overrides(args):
+        words += ["--set", assignment]
+    if args.fmu_dir is not None:
+        words += ["--fmu-dir", str(args.fmu_dir)]
+    words += ["--native"] if args.native else []
+    words += ["--save-results"] if args.save_results else []
+    return words + ["--out", str(out_dir)]
 
 
 def _finished(out_dir: Path) -> int:
@@ -82,7 +100,9 @@ def register(commands) -> None:
     sweep.add_argument("--samples", type=int, metavar="N",
                        help="Monte Carlo samples per grid point instead of the file's sweep.samples (the first "
                             "N draws are the same whatever N)")
-    sweep.add_argument("--save-results", action="store_true", help="also write runs/run_N/result.csv per run")
+    sweep.add_argument("--save-results", action="store_true",
+                       help="also write every run's recorded rows into results.parquet (one table, a column "
+                            "`run`; docs/sweeps.md)")
     add_scenario_options(sweep, scenario_file=False)   # --set, --stop, ... apply to every run, after [set]
     add_native_option(sweep)
     sweep.set_defaults(handler=command_sweep)

@@ -21,5 +21,5 @@ def write_sweep_page(folder, spec: SweepSpec, outcomes: list[RunOutcome], facts:
     return write_page(
         folder, "sweep.html", title=f"armcosim sweep: {spec.name}", facts=facts, summary=summary,
         montecarlo=montecarlo, interactive=interactive_figures(spec, outcomes, metrics), failed=failed,
-        figures=figure_entries((path, "") for path in figures), files=sorted(folder.present() + ["index.html"]),
+        figures=figure_entries((path, "") for path in figures), files=sorted({*folder.present(), "index.html"}),
         commands=[shlex.join(command)], version=__version__)

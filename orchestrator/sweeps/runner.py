@@ -206,6 +206,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                 except TimeoutError:
                     raise SweepError(f"--scheduler {scheduler}: fewer than {workers or 1} worker(s) joined "
                                      f"within {WORKER_WAIT_SECONDS} s") from None
+                _say_dashboard(client)
                 yield client
             return
         # dashboard_address=None still binds the scheduler's HTTP server to :8787; port 0 takes any free port.
@@ -216,10 +217,24 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                                        dashboard_address=":0", silence_logs=logging.CRITICAL,
                                        preload=["armcosim.sweeps.worker_setup"])
             with cluster, Client(cluster) as client:
+                _say_dashboard(client)
                 yield client
     finally:
         for logger, level in zip(loggers, levels):
             logger.setLevel(level)
+
+
+def _say_dashboard(client) -> None:
+    """The address of the scheduler's dashboard (served when bokeh is installed: the sweep extra), to
+    watch the runs' tasks, workers and memory while the sweep runs."""
+    from armcosim.notes import note
+
+    try:
+        served = "dashboard" in client.scheduler_info().get("services", {})
+    except (OSError, TimeoutError):
+        return
+    if served:
+        note(f"Dask dashboard: {client.dashboard_link}")
 
 
 def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_results: bool = False,
@@ -322,30 +337,35 @@ SWEEP_FIGURES = ("rmse_distribution.png", "rmse_vs_model_error.png")
 
 def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | None = None,
               scheduler: str | None = None, save_results: bool = False,
-              show_progress: bool | None = None) -> list[RunOutcome]:
-    """Check, run and write a sweep: runs.csv (line by line as runs finish), figures, and
-    runs/run_N/result.csv if save_results. Raises SweepInterrupted or SchedulerLost after writing
-    runs.csv with every finished run."""
+              show_progress: bool | None = None, command: list[str] | None = None) -> list[RunOutcome]:
+    """Check, run and write a sweep: runs.csv (line by line as runs finish) and runs.parquet, figures,
+    results.parquet if save_results (armcosim.sweeps.columnar), and index.html (its page, with
+    `command`, the words that run it again). Raises SweepInterrupted or SchedulerLost after writing
+    runs.csv with every finished run (and results.parquet with their rows)."""
     from armcosim.master.output_folder import OutputFolder
     from armcosim.master.result import csv_size
+    from armcosim.notes import note
+    from armcosim.sweeps.columnar import (RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available,
+                                          write_runs_parquet)
     from armcosim.sweeps.figures import write_sweep_figures
     from armcosim.sweeps.montecarlo import FILES as MONTECARLO_FILES
 
+    check_parquet_available()
     master = check_keys(spec, base)
     runs = spec.runs()
-    width = len(str(len(runs) - 1))
     per_run = RUNS_CSV_BYTES_PER_RUN + (csv_size(base.step_count + 1, len(master.record_names)) if save_results else 0)
-    results = {run.index: f"runs/run_{run.index:0{width}d}/result.csv" for run in runs} if save_results else {}
 
-    writes = ("runs.csv", *SWEEP_FIGURES, *MONTECARLO_FILES, *results.values())
+    writes = ("runs.csv", RUNS_FILE, *SWEEP_FIGURES, *MONTECARLO_FILES, "index.html",
+              *([RESULTS_FILE] if save_results else []))
     with OutputFolder(out_dir, len(runs) * per_run, writes) as folder:
         if folder.removed:
-            print(f"replacing the previous sweep in {out_dir} ({len(folder.removed)} files)", file=sys.stderr)
+            note(f"replacing the previous sweep in {out_dir} ({len(folder.removed)} files)")
         ledger = RunsLedger(folder.claim("runs.csv"), spec)
+        store = ResultStore(folder.claim(RESULTS_FILE)) if save_results else None
 
         def keep(outcome: RunOutcome) -> None:
             if outcome.result is not None:
-                outcome.result.write_csv(folder.claim(results[outcome.run.index]))
+                store.add(outcome.run.index, outcome.result)
                 outcome.result = None                      # written: free the memory
             ledger.add(outcome)
 
@@ -354,11 +374,40 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                 execute(client, base, runs, spec.band, save_results, show_progress, keep)
             finally:                                       # also after a signal or a lost scheduler
                 ledger.close()
+                if store is not None:
+                    store.close()
+        write_runs_parquet(ledger.path, folder.claim(RUNS_FILE))
         for name in SWEEP_FIGURES:
             folder.claim(name)
-        write_sweep_figures(ledger.outcomes, out_dir)
+        figures = write_sweep_figures(ledger.outcomes, out_dir)
         if spec.error_bound is not None:
             from armcosim.sweeps.montecarlo_figures import write_montecarlo_files
 
-            write_montecarlo_files(spec, ledger.outcomes, folder, metric_names())
+            figures += [path for path in write_montecarlo_files(spec, ledger.outcomes, folder, metric_names())
+                        if path.suffix == ".png"]
+        _write_page(folder, spec, base, ledger.outcomes, figures, command)
     return ledger.outcomes
+
+
+def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: list[Path],
+                command: list[str] | None) -> Path:
+    """index.html of the sweep folder (armcosim.pages.sweep_page)."""
+    from armcosim.pages.sweep_page import write_sweep_page
+    from armcosim.sweeps.summary import summary_table
+
+    montecarlo = None
+    if spec.error_bound is not None:
+        from armcosim.sweeps.montecarlo import montecarlo_table
+
+        montecarlo = montecarlo_table(spec, outcomes)
+    failed = sum(not outcome.ok for outcome in outcomes)
+    facts = [("sweep", spec.name), ("sweep file", str(spec.source)), ("base scenario", base.name),
+             ("runs", f"{len(outcomes)}: {len(outcomes) - failed} ok, {failed} failed"),
+             ("each run", f"{base.stop_time - base.start_time:g} s at {base.step_size:g} s, {base.algorithm}"),
+             ("varied", ", ".join(spec.varied_keys) or "nothing"),
+             ("random draws", ", ".join(f"{key} ~ {law}" for key, law in spec.random.items()) or "none"),
+             ("seed", "none" if spec.seed is None else str(spec.seed))]
+    if spec.error_bound is not None:
+        facts.append(("error bound (rad)", f"{spec.error_bound:g}"))
+    return write_sweep_page(folder, spec, outcomes, facts, summary_table(spec, outcomes), montecarlo,
+                            metric_names(), figures, command or ["armcosim", "sweep", str(spec.source)])
