@@ -37,8 +37,9 @@ class OpenedPage:
     bokeh_canvases: int = 0
 
 
-def open_page(path: Path, wait_for_bokeh: int = 0) -> OpenedPage:
-    """Load `path` in headless Chromium; wait_for_bokeh: how many drawn canvases to wait for."""
+def open_page(path: Path, wait_for_bokeh: int = 0, then=None) -> OpenedPage:
+    """Load `path` in headless Chromium; wait_for_bokeh: how many drawn canvases to wait for; then:
+    a function given the Playwright page to act on it (choose from a list, say) before the checks."""
     from playwright.sync_api import sync_playwright
 
     found = OpenedPage()
@@ -63,6 +64,8 @@ def open_page(path: Path, wait_for_bokeh: int = 0) -> OpenedPage:
                 # Bokeh draws each plot into canvases inside its elements' shadow roots
                 page.wait_for_function(f"n => ({CANVASES})() >= n", arg=wait_for_bokeh, timeout=30000)
                 found.bokeh_canvases = page.evaluate(CANVASES)
+            if then is not None:
+                then(page)
             found.image_widths = page.evaluate(
                 "() => Object.fromEntries([...document.images].map((image, i) => "
                 "[image.alt || String(i), image.complete ? image.naturalWidth : 0]))")

@@ -19,6 +19,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from armcosim.master.result import read_csv
@@ -134,17 +135,26 @@ def test_sigint_stops_a_sweep_keeping_every_finished_run(tmp_path, fmu_dir):
                                         *_run_options(fmu_dir, out)),
                                cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True)
-    _wait_for(lambda: any((out / "runs").glob("run_*/result.csv")) or process.poll() is not None, timeout=300)
+    _wait_for(lambda: _finished_runs(out) or process.poll() is not None, timeout=300)
     os.killpg(process.pid, signal.SIGINT)                      # Ctrl-C: the workers get it too
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
-    assert stderr.splitlines() == [line for line in stderr.splitlines() if line.startswith("slow: interrupted by "
-                                                                                           "SIGINT; runs.csv holds")]
+    said = [line for line in stderr.splitlines() if not line.startswith("Dask dashboard: http://")]
+    assert said == [line for line in said if line.startswith("slow: interrupted by SIGINT; runs.csv holds")]
     with (out / "runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert 1 <= len(rows) < 8 and all(row["outcome"] == "ok" for row in rows)
-    assert {f"run_{row['run']}" for row in rows} <= {path.name for path in (out / "runs").iterdir()}
+    # results.parquet holds the rows of every run finished before the signal
+    assert {int(row["run"]) for row in rows} <= set(pd.read_parquet(out / "results.parquet", columns=["run"])["run"])
     _wait_for(lambda: not _session_processes(process.pid), timeout=30)   # no worker left behind
+
+
+def _finished_runs(out: Path) -> int:
+    """Runs in runs.csv so far (a line each, written as it finishes)."""
+    try:
+        return max(0, len((out / "runs.csv").read_text().splitlines()) - 1)
+    except OSError:
+        return 0
 
 
 def _session_processes(session: int) -> list[int]:
@@ -306,8 +316,7 @@ def test_missing_or_lost_scheduler_ends_the_sweep_with_runs_csv_kept(tmp_path, f
         sweep_process = subprocess.Popen(_command("sweep", str(sweep), "--scheduler", address, "--save-results",
                                                   *_run_options(fmu_dir, out)),
                                          cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        _wait_for(lambda: any((out / "runs").glob("run_*/result.csv")) or sweep_process.poll() is not None,
-                  timeout=300)
+        _wait_for(lambda: _finished_runs(out) or sweep_process.poll() is not None, timeout=300)
         scheduler.kill()
         _, stderr = sweep_process.communicate(timeout=120)
     finally:

@@ -267,3 +267,16 @@ def test_native_reproduction_writes_the_same_tables_and_report(reproduction, fmu
     report = (native / "report.md").read_text().replace(" --native", "").replace(str(native), str(out))
     assert report == (out / "report.md").read_text()
     assert "--native" in (native / "report.md").read_text()
+
+
+def test_reproduction_page_opens_in_a_browser(reproduction):
+    # index.html: Table 1, every figure inline, the report and the command, loaded offline in
+    # Chromium (tests/browser.py) with no console error and every image drawn.
+    from browser import open_page
+
+    out = reproduction[0]
+    page = open_page(out / "index.html")
+    assert page.console_errors == [] and page.page_errors == [] and page.requests == []
+    assert page.image_widths.keys() == set(PAPER_FIGURES) and all(w > 0 for w in page.image_widths.values())
+    assert "Table 1" in page.text and "## Where and why our numbers differ from the paper" in page.text
+    assert f"--stop {STOP}" in page.text

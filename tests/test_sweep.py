@@ -6,6 +6,7 @@ import csv
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from armcosim.cli.main import main
@@ -73,8 +74,8 @@ def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_d
             assert "disturbance_offset[" in row["error"] and "nan is not finite" in row["error"]
         elif row["outcome"] == "failed":
             assert "FMU 'plant'" in row["error"] and "doStep" in row["error"]
-            partial = read_csv(out / "runs" / f"run_{row['run']}" / "result.csv")
-            assert 1 <= partial.rows < 1201            # a full run has 1.2 s / 1 ms + 1 rows
+            partial = pd.read_parquet(out / "results.parquet", filters=[("run", "==", int(row["run"]))])
+            assert 1 <= len(partial) < 1201            # a full run has 1.2 s / 1 ms + 1 rows
     # One sample, so every grid point gets the same draw (common random numbers) inside the stated range.
     draws = {row["plant.q0[2]"] for row in rows}
     assert len(draws) == 1 and -0.5 < float(draws.pop()) < 0.5
@@ -93,8 +94,9 @@ def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_d
         assert {name: float(row[name]).hex() for name in metric_columns} == \
                {name: value.hex() for name, value in expected.items()}
         assert all(math.isfinite(float(row[f"rmse[{joint}]"])) for joint in (1, 2))
-        saved = read_csv(out / "runs" / f"run_{row['run']}" / "result.csv")
-        assert saved.names == result.names and np.array_equal(saved.values, result.values)
+        saved = pd.read_parquet(out / "results.parquet", filters=[("run", "==", int(row["run"]))])
+        assert list(saved.columns) == ["run", "time", *result.names]
+        assert np.array_equal(saved[result.names].to_numpy(), result.values)
     assert (out / "rmse_distribution.png").stat().st_size > 0
     # error_bound: the Monte Carlo summary; 1.2 s runs have no error after 2 s, so every run counts
     # as exceeding the bound (as the failed ones do): 4 of 4 per controller.

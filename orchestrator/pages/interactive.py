@@ -90,7 +90,7 @@ def _scatter(spec: SweepSpec, groups: dict, metrics: list[str]):
             data.x = data[x.value]; data.y = data[y.value];
             source.data = data;
         }
-        plot.xaxis[0].axis_label = x.value; plot.yaxis[0].axis_label = y.value;
+        plot.below[0].axis_label = x.value; plot.left[0].axis_label = y.value;   // the axes of the plot
     """)
     choose_x.js_on_change("value", swap)
     choose_y.js_on_change("value", swap)

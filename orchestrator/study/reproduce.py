@@ -68,7 +68,7 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
     files = [f"controller{v}_{kind}" for v in controllers for kind in ("result.csv", "run.json")]
     # The figures' names depend on the runs: each is claimed (refused if a file of someone else's is
     # there) before it is drawn.
-    with OutputFolder(out_dir, expected, [*files, "studies.csv", "table1.csv", "table1.md", "report.md"]) as folder:
+    with OutputFolder(out_dir, expected, [*files, "studies.csv", "table1.csv", "table1.md", "report.md", "index.html"]) as folder:
         if folder.removed:
             print(f"replacing the previous reproduction in {out_dir} ({len(folder.removed)} files)", file=sys.stderr)
         results, result_files = {}, {}
@@ -103,6 +103,7 @@ def _study(scenario: Scenario, out_dir: Path, band: float, command: str, show_pr
     """The study runs, Table 1, the figures and the report from the four runs."""
     from armcosim.master.cosimulation import CoSimulationError, RunInterrupted
     from armcosim.master.interrupt import exit_code, requested, signal_name
+    from armcosim.pages.reproduce_page import write_reproduce_page
     from armcosim.study.paper_figures import paper_figures, write_paper_figures
     from armcosim.study.paper_report import write_report
     from armcosim.study.paper_studies import Studies
@@ -139,7 +140,8 @@ def _study(scenario: Scenario, out_dir: Path, band: float, command: str, show_pr
     figures = write_paper_figures(results, studies, out_dir)
     report = write_report(folder.claim("report.md"), scenario, table, results, reported, figures, command,
                           result_files, studies)
-    print(f"wrote {out_dir / 'table1.csv'}, {out_dir / 'table1.md'}, {report} and {len(figures)} figures "
+    page = write_reproduce_page(folder, scenario, table, report, figures, command)
+    print(f"wrote {out_dir / 'table1.csv'}, {out_dir / 'table1.md'}, {report}, {page} and {len(figures)} figures "
           f"({', '.join(figure.name for figure, _ in figures)}) in {out_dir}")
     print(table.to_text())
     return 0
