@@ -130,13 +130,15 @@ def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Itera
     set: {"controller.variant": 3, "plant.q0[2]": 0.5} or ["controller.variant=3"], as --set.
     stop, step, algorithm, record, output_interval: as the options of `armcosim run`.
     fmu_dir: where the FMUs live and are built (default as the command line: fmus/ in a checkout,
-    else the per-user cache). Bad input raises armcosim.ScenarioError before anything runs; a run
+    else the per-user cache). Bad input raises armcosim.ScenarioError before anything runs (an FMU
+    that refuses its parameters at initialisation, l1 <= l2 say, too); a run
     that fails raises armcosim.CoSimulationError, whose .result is the RunResult of the rows recorded
     until then (result["plant.q[1]"], .time, .write() as for a run that finished).
     """
     from armcosim.locations import run_name
     from armcosim.master.child_run import run_in_child
     from armcosim.master.cosimulation import CoSimulationError, Master
+    from armcosim.master.scenario import ScenarioError
     from armcosim.run_options import RunOptions
 
     if set is None:
@@ -157,6 +159,8 @@ def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Itera
     try:
         result, parameters_used = run_in_child(checked)
     except CoSimulationError as error:                  # its rows as the RunResult a run returns
+        if error.stage == "initialisation":             # an FMU refused its inputs before the first step
+            raise ScenarioError(str(error)) from None
         error.result = RunResult(error.result, checked, name)
         raise
     return RunResult(result, checked, name, parameters_used)

@@ -8,8 +8,9 @@
   each other's FMUs. `--fmu-dir` overrides both.
 - Results: results/<run name>/ in the current directory; the run name is the scenario file's name
   (`X-ssp` for a package X.ssp) and, when there are overrides, every overridden key and value
-  (`paper__algorithm=jacobi__stop_time=0.1`), so two runs that differ in an input never share a
-  folder. A name is reduced to a safe folder name (safe_folder_name): it is never a path, and a
+  (`paper__algorithm-jacobi__stop_time-0.1`), so two runs that differ in an input never share a
+  folder. A run name holds only letters, digits and `. _ + -`: a shell takes it without quotes.
+  A name is reduced to a safe folder name (safe_folder_name): it is never a path, and a
   name from inside a file (an SSP package's system name) is never used for it.
 """
 from __future__ import annotations
@@ -29,7 +30,7 @@ from armcosim.master.scenario import ScenarioError, parse_value
 SCENARIO_PACKAGE = "armcosim.scenarios"
 DEFAULT_SCENARIO = "paper"
 RESULTS_DIR = Path("results")
-_SAFE = re.compile(r"[^A-Za-z0-9._=,+-]")
+_SAFE = re.compile(r"[^A-Za-z0-9._+-]")      # what a shell takes unquoted, in any word
 _MAX_NAME = 100
 
 
@@ -81,9 +82,11 @@ def resolve_scenario(given: str | Path | None, what: str = "scenario") -> Path:
     name = path.stem if path.suffix == ".toml" and path.parent == Path(".") else str(given)
     if name in shipped:
         return shipped[name]
+    # the names offered are those of the kind asked for: `sweep robustnes` suggests sweeps only
+    offered = [key for key, file in shipped.items() if (scenario_summary(file)[0] == "sweep") == (what == "sweep")]
     raise ScenarioError(f"{what} {str(given)!r} not found: no such file, and armcosim ships no {what} of that "
-                        f"name (shipped: {', '.join(shipped)}; `armcosim scenarios` lists them)"
-                        f"{did_you_mean(name, shipped)}")
+                        f"name (shipped: {', '.join(offered)}; `armcosim scenarios` lists them)"
+                        f"{did_you_mean(name, offered)}")
 
 
 def checkout_root(start: Path | None = None) -> Path | None:
@@ -121,23 +124,25 @@ def _value_text(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, list):
-        return ",".join(_value_text(item) for item in value)
+        return "+".join(_value_text(item) for item in value)
     return repr(value) if isinstance(value, float) else str(value)
 
 
 def safe_folder_name(name: str) -> str:
     """`name` reduced to a folder name that is never a path: characters other than letters, digits and
-    . _ = , + - become -, no leading dot (never `.` or `..`, never hidden), at most 100 characters
+    . _ + - become -, no leading dot (never `.` or `..`, never hidden), at most 100 characters
     (then ending in a hash of the whole), never empty."""
     text = _SAFE.sub("-", str(name)).lstrip(".") or "run"
     return text if len(text) <= _MAX_NAME else f"{text[:_MAX_NAME - 9]}-{_digest(str(name))}"
 
 
 def run_name(scenario_name: str, assignments: list[str]) -> str:
-    """The scenario's name (as safe_folder_name makes it), then `__KEY=VALUE` per overridden key in key order (the last value of a key
-    counts; `simulation.` is left out): paper__controller.variant=3__stop_time=5.0. Brackets of
-    names become `_` (q0[2] -> q0_2); a value with characters awkward in a file name is written as
-    a hash of it (record-0f16b7fd), and a name longer than 100 characters ends in a hash of all."""
+    """The scenario's name (as safe_folder_name makes it), then `__KEY-VALUE` per overridden key in key
+    order (the last value of a key counts; `simulation.` is left out):
+    paper__controller.variant-3__stop_time-5.0. Brackets of names become `_` (q0[2] -> q0_2), the
+    items of a list are joined by + (controllers-1+4); a value with characters awkward in a file
+    name is written as a hash of it (record-0f16b7fd), and a name longer than 100 characters ends
+    in a hash of all."""
     values: dict[str, str] = {}
     for assignment in assignments:
         key, _, text = assignment.partition("=")
@@ -148,7 +153,7 @@ def run_name(scenario_name: str, assignments: list[str]) -> str:
         return scenario_name
     parts = [scenario_name]
     for key, value in sorted(values.items()):
-        item = re.sub(r"\[([^\]]*)\]", r"_\1", f"{key}={value}")
+        item = re.sub(r"\[([^\]]*)\]", r"_\1", f"{key}-{value}")
         parts.append(item if not _SAFE.search(item) else f"{_SAFE.sub('-', key)}-{_digest(value)}")
     name = "__".join(parts)
     if len(name) <= _MAX_NAME:

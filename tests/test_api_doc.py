@@ -22,6 +22,6 @@ def test_api_example_prints_what_the_page_says(fmu_dir, tmp_path):
                           timeout=300)
     assert done.returncode == 0, done.stderr
     assert done.stdout == expected
-    folder = work / "results" / "paper__controller.variant=2__plant.q0_2=0.5__stop_time=3.0"
+    folder = work / "results" / "paper__controller.variant-2__plant.q0_2-0.5__stop_time-3.0"
     assert sorted(p.name for p in folder.iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
     assert (work / "controller2.png").read_bytes()[:4] == b"\x89PNG"

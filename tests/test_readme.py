@@ -68,19 +68,19 @@ def test_readme_commands_run_and_do_what_it_says(fmu_dir, tmp_path):
     printed = {line: shell(line) for line in COMMANDS.splitlines() if line.strip()}
     said = "\n".join(printed.values())
     assert "paper" in said and "robustness" in said and "sweep" in said                  # scenarios
-    assert (work / "results" / "paper__stop_time=3.0" / "result.csv").is_file()
+    assert (work / "results" / "paper__stop_time-3.0" / "result.csv").is_file()
     assert re.search(r"\d+ of \d+ signals differ by more than 0.01", said)               # compare, exit 1
     assert (work / "q.png").read_bytes()[:4] == b"\x89PNG"                               # plot -o
     small = read_result(work / "results" / "small" / "result.mat")
     assert small.names == ["plant.q[1]", "plant.q[2]", "trajectory.q_ref[1]", "trajectory.q_ref[2]"]
     assert len(small.times) == 301                                 # 3 s at a row every 0.01 s, t = 0 included
-    assert (work / "results" / "reproduction__stop_time=3.0" / "table1.csv").is_file()    # reproduce --stop 3
+    assert (work / "results" / "reproduction__stop_time-3.0" / "table1.csv").is_file()    # reproduce --stop 3
     assert "TwoLinkArm.fmu: TwoLinkArm, FMI 2.0 co-simulation" in said                   # describe
     assert "n/a" not in printed["armcosim run paper --stop 3"]
 
     done = subprocess.run([sys.executable, "-c", PYTHON], cwd=work, env=env, capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr
-    folder = work / "results" / "paper__controller.variant=3__stop_time=3.0"
+    folder = work / "results" / "paper__controller.variant-3__stop_time-3.0"
     assert str(folder.relative_to(work) / "result.csv") in done.stdout and (work / "q.png").is_file()
     assert f"results/{folder.name}/" in TEXT                       # the folder the README names

@@ -34,10 +34,11 @@ from robot_urdfs import MIXED_ARM
 
 
 def build_robot(capsys, urdf: Path, fmu_dir: Path, *options: str) -> list[Path]:
-    """`armcosim build --robot URDF`: the paths it prints, one a line."""
+    """`armcosim build --robot URDF`: the paths it prints, one a line (`built: PATH`)."""
     capsys.readouterr()
     assert main(["build", "--robot", str(urdf), "--fmu-dir", str(fmu_dir), *options]) == 0
-    return [Path(line) for line in capsys.readouterr().out.splitlines()]
+    return [Path(line.removeprefix("built: ")) for line in capsys.readouterr().out.splitlines()
+            if line.startswith("built: ")]
 
 
 @pytest.fixture(scope="module")

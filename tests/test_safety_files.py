@@ -58,11 +58,11 @@ def test_run_x_ssp_and_run_x_get_folders_of_their_own(tmp_path, paper_ssp):
 def test_reproduce_names_its_folder_from_its_inputs():
     parser = build_parser()
     assert output_folder(parser.parse_args(["reproduce"])) == Path("results/reproduction")
-    assert output_folder(parser.parse_args(["reproduce", "--stop", "3"])) == Path("results/reproduction__stop_time=3.0")
+    assert output_folder(parser.parse_args(["reproduce", "--stop", "3"])) == Path("results/reproduction__stop_time-3.0")
     assert output_folder(parser.parse_args(["reproduce", "--set", "plant.q0[2]=1"])) == \
-        Path("results/reproduction__plant.q0_2=1")
+        Path("results/reproduction__plant.q0_2-1")
     assert output_folder(parser.parse_args(["reproduce", "--controllers", "4,1"])) == \
-        Path("results/reproduction__controllers=1,4")
+        Path("results/reproduction__controllers-1+4")
     assert output_folder(parser.parse_args(["reproduce", "--out", "mine"])) == Path("mine")
 
 

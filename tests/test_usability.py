@@ -32,7 +32,7 @@ def test_shipped_scenarios_run_by_name_from_any_directory(tmp_path, fmu_dir):
     assert listed.returncode == 0 and "paper" in listed.stdout and "sweep" in listed.stdout
     done = run_cli("run", "paper", "--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    folder = tmp_path / "results" / "paper__stop_time=0.2"
+    folder = tmp_path / "results" / "paper__stop_time-0.2"
     assert read_csv(folder / "result.csv").rows == 201            # t_0 .. t_200 at 1 ms
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]   # no fmus/ in the user's directory
 
@@ -51,8 +51,8 @@ def test_run_names_tell_overrides_apart_and_a_folder_never_mixes_two_runs(tmp_pa
     assert run_name("paper", []) == "paper"
     assert run_name("paper", ["simulation.stop_time=5.0", 'simulation.algorithm="jacobi"']) == \
         run_name("paper", ['simulation.algorithm="jacobi"', "simulation.stop_time=5.0"]) == \
-        "paper__algorithm=jacobi__stop_time=5.0"
-    assert run_name("paper", ["plant.q0[2]=0.5"]) == "paper__plant.q0_2=0.5"
+        "paper__algorithm-jacobi__stop_time-5.0"
+    assert run_name("paper", ["plant.q0[2]=0.5"]) == "paper__plant.q0_2-0.5"
     assert run_name("paper", ['simulation.record=["plant.*"]']) != run_name("paper", ['simulation.record=["x.*"]'])
     monkeypatch.chdir(tmp_path)
     common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
@@ -110,7 +110,7 @@ def test_record_patterns_output_interval_and_mat_equal_the_csv(tmp_path, fmu_dir
 def test_python_api_result_equals_the_csv_it_writes(tmp_path, fmu_dir, monkeypatch):
     monkeypatch.chdir(tmp_path)
     result = armcosim.run("paper", set={"controller.variant": 3}, stop=STOP, fmu_dir=fmu_dir, build=False)
-    assert result.run_name == "paper__controller.variant=3__stop_time=0.2"
+    assert result.run_name == "paper__controller.variant-3__stop_time-0.2"
     path = result.write()
     assert path == Path("results") / result.run_name / "result.csv" and (path.parent / "run.json").is_file()
     table = np.loadtxt(path, delimiter=",", skiprows=1)
@@ -139,7 +139,7 @@ def test_compare_and_plot_our_runs_and_an_fmpy_csv(tmp_path, fmu_dir):
     common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build"]
     assert run_cli("run", *common, cwd=tmp_path).returncode == 0
     assert run_cli("run", *common, "--algorithm", "jacobi", cwd=tmp_path).returncode == 0
-    a, b = "results/paper__stop_time=0.2", "results/paper__algorithm=jacobi__stop_time=0.2"
+    a, b = "results/paper__stop_time-0.2", "results/paper__algorithm-jacobi__stop_time-0.2"
     same = run_cli("compare", a, f"{a}/result.csv", cwd=tmp_path)
     assert same.returncode == 0 and "every common signal agrees within 0" in same.stdout
     differ = run_cli("compare", a, b, "--tol", "1e-3", "-o", "overlay.png", cwd=tmp_path)
@@ -159,7 +159,7 @@ def test_compare_and_plot_our_runs_and_an_fmpy_csv(tmp_path, fmu_dir):
     assert "6 common signals" in against.stdout and "names paired by variable" in against.stdout
     plotted = run_cli("plot", a, "plant.q*", "controller.tau*", cwd=tmp_path)
     assert plotted.returncode == 0 and "no display" in plotted.stdout
-    assert (tmp_path / "paper__stop_time=0.2-plot.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "paper__stop_time-0.2-plot.png").read_bytes()[:4] == b"\x89PNG"
     assert run_cli("plot", str(fmpy_csv), "-o", "f.svg", cwd=tmp_path).returncode == 0
     missing = run_cli("plot", a, "plant.qq", cwd=tmp_path)
     assert missing.returncode == 2 and "did you mean 'plant.q" in missing.stderr

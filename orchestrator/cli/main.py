@@ -1,3 +1,4 @@
+# PYTHON_ARGCOMPLETE_OK  (the marker argcomplete's shell hook looks for: completion, docs/usage.md)
 """The `armcosim` command line: build the FMUs, run a scenario, and the commands built on them."""
 from __future__ import annotations
 
@@ -46,7 +47,8 @@ def command_build(args: argparse.Namespace) -> int:
 
 
 def build_robot(args: argparse.Namespace) -> int:
-    """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each path on a line."""
+    """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each on a line
+    as `built: PATH`, as `armcosim build` says it."""
     from armcosim.builder.robot_fmus import ensure_robot_built
     from armcosim.robot_scenario import RobotBases, robot_file
 
@@ -59,10 +61,10 @@ def build_robot(args: argparse.Namespace) -> int:
         check_joint_count(robot)
     built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True)]
     for path in built:
-        print(path)
+        print(f"built: {path}")
     if args.native:
         for path, _ in robot_native_built(robot, built, fmu_dir(args) / "native", force=True):
-            print(path)
+            print(f"built: {path}")
     return 0
 
 
@@ -85,7 +87,9 @@ def command_scenarios(args: argparse.Namespace) -> int:
 def command_run(args: argparse.Namespace) -> int:
     from armcosim.interop.result_files import (MatWriter, check_format_available, numeric_parameters,
                                                result_file_name)
+    from armcosim.latest_link import point_latest
     from armcosim.locations import RESULTS_DIR, run_name
+    from armcosim.notes import note
     from armcosim.master.cosimulation import Master
     from armcosim.master.interrupt import stop_on_signals
     from armcosim.master.output_folder import OutputFolder
@@ -107,8 +111,7 @@ def command_run(args: argparse.Namespace) -> int:
     writes = (name, "run.json", "index.html", *figure_files(args.figures))
     with OutputFolder(out_dir, csv_size(rows, len(master.record_names)), writes) as folder:
         if folder.removed:
-            print(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in folder.removed)})",
-                  file=sys.stderr)
+            note(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in folder.removed)})")
         # From the first step on, a stop signal stops at the next communication point, and once the
         # run is complete it no longer changes the outcome (armcosim.master.interrupt).
         with stop_on_signals():
@@ -119,13 +122,15 @@ def command_run(args: argparse.Namespace) -> int:
             else:
                 from armcosim.master.result import ResultWriter
                 writer = ResultWriter(result_path, master.record_names, master.text_names)
-            if not args.figures:
-                return _run_and_report(args, scenario, master, folder, writer, None)
-            figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
+            figures = FigureProcess() if args.figures else None   # matplotlib loads there while the run goes here
             try:
-                return _run_and_report(args, scenario, master, folder, writer, figures)
+                code = _run_and_report(args, scenario, master, folder, writer, figures)
             finally:
-                figures.close()
+                if figures is not None:
+                    figures.close()
+    if code == 0:
+        point_latest(out_dir)
+    return code
 
 
 def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, figures) -> int:
@@ -292,8 +297,13 @@ def run_command(args: argparse.Namespace, out_dir: Path) -> list[str]:
 def build_parser() -> argparse.ArgumentParser:
     parser = SuggestingParser(
         prog="armcosim",
-        description="Co-simulate the paper's adaptive FO-NFTSM controller with AFSMDO observer against a "
-                    "two-link manipulator, as separate FMI 2.0 co-simulation FMUs stepped by an fmpy master.")
+        description="Co-simulate a robust robot controller (the paper's adaptive FO-NFTSM with the AFSMDO "
+                    "disturbance observer) against a manipulator model: plant, controller and trajectory are "
+                    "separate FMI co-simulation FMUs (FMI 2.0, or 3.0 with --fmi3; Python or native C with "
+                    "--native) stepped by an fmpy master. The paper's two-link arm, or any robot of n joints "
+                    "from a URDF description (--robot; docs/robots.md). Each run, reproduce and sweep writes "
+                    "its folder under results/ with an index.html to open in a browser; results/latest is "
+                    "the newest.")
     parser.add_argument("--version", action="version", version=f"armcosim {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                      parser_class=SuggestingParser)
@@ -327,7 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_scenario_options(run)
     add_output_options(run)
     run.add_argument("--out", type=Path, help="output directory (default: results/RUN_NAME, e.g. "
-                                              "results/paper__stop_time=5.0)")
+                                              "results/paper__stop_time-5.0)")
     run.add_argument("--figures", type=figure_kinds, default=("png",), metavar="FORMATS",
                      help="the four figures as png, pdf, png,pdf, or none (default: png)")
     run.add_argument("--band", type=float, default=DEFAULT_BAND,
@@ -337,7 +347,38 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(handler=command_run)
     for module in COMMAND_MODULES:
         importlib.import_module(module).register(commands)
+    add_verbosity_options(parser, commands)
     return parser
+
+
+def add_verbosity_options(parser: argparse.ArgumentParser, commands) -> None:
+    """-q/--quiet and -v/--verbose, before the command or after it (`armcosim -q run`, `armcosim run -q`)."""
+    for where, default in ((parser, None), *((command, argparse.SUPPRESS) for command in commands.choices.values())):
+        group = where.add_mutually_exclusive_group()
+        group.add_argument("-q", "--quiet", action="store_true", default=default or False,
+                           help="print only results and errors: no notes, warnings or progress bars")
+        group.add_argument("-v", "--verbose", action="store_true", default=default or False,
+                           help="also print details: every message the FMUs log")
+
+
+def set_verbosity(args: argparse.Namespace) -> None:
+    """--quiet: notes, warnings and progress bars off; --verbose: the FMUs' messages and debug lines too."""
+    from armcosim import notes
+
+    if args.quiet and args.verbose:
+        raise SystemExit("armcosim: error: --quiet and --verbose exclude each other")
+    if args.quiet:
+        notes.set_level(notes.QUIET)
+        logging.getLogger().setLevel(logging.ERROR)
+        if getattr(args, "progress", None) is None:
+            args.progress = False
+    elif args.verbose:
+        notes.set_level(notes.VERBOSE)
+        logging.getLogger().setLevel(logging.DEBUG)
+        for name in ("distributed", "bokeh", "matplotlib", "PIL", "asyncio", "tornado", "fsspec"):
+            logging.getLogger(name).setLevel(logging.WARNING)      # other libraries' debug chatter
+    else:
+        notes.set_level(notes.NORMAL)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -362,7 +403,9 @@ def _main(argv: list[str] | None) -> int:
 
     logging.basicConfig(format="%(message)s", level=logging.WARNING, stream=sys.stderr)
     parser = build_parser()
+    _complete(parser)
     args, extras = parser.parse_known_args(argv)
+    set_verbosity(args)
     if extras:
         parser.error(unrecognized_message(parser, args.command, extras))
     # Every temporary file of the command in one folder removed with it; --max-unpacked for every
@@ -375,6 +418,20 @@ def _main(argv: list[str] | None) -> int:
 
             print(f"error: {without_shipped_paths(str(error))}", file=sys.stderr)
             return EXIT_BAD_INPUT
+
+
+def _complete(parser: argparse.ArgumentParser) -> None:
+    """Shell completion with argcomplete when it is installed (pip install 'armcosim[completion]') and the
+    shell asks (it exits then); nothing otherwise."""
+    import os
+
+    if "_ARGCOMPLETE" not in os.environ:
+        return
+    try:
+        import argcomplete
+    except ImportError:
+        return
+    argcomplete.autocomplete(parser)
 
 
 def console_main() -> None:

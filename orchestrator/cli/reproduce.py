@@ -8,8 +8,8 @@ from pathlib import Path
 from armcosim.cli.options import DEFAULT_BAND, add_native_option, add_scenario_options, check_band, prepare_scenario
 
 #: The folder's name for the paper's scenario; another scenario adds its own, overrides add theirs
-#: as for `armcosim run`, and --controllers (results/reproduction__stop_time=3.0,
-#: results/reproduction__controllers=1,4, results/reproduction-mine).
+#: as for `armcosim run`, and --controllers (results/reproduction__stop_time-3.0,
+#: results/reproduction__controllers-1+4, results/reproduction-mine).
 FOLDER_NAME = "reproduction"
 
 
@@ -26,7 +26,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_native_option(parser)
     parser.add_argument("--out", type=Path, help=f"output directory (default: results/{FOLDER_NAME} for the paper's "
                                                  f"scenario, with the overrides added as for `run`: e.g. "
-                                                 f"results/{FOLDER_NAME}__stop_time=3.0)")
+                                                 f"results/{FOLDER_NAME}__stop_time-3.0)")
     parser.add_argument("--band", type=float, default=DEFAULT_BAND,
                         help=f"settling band on |e| in rad, > 0 (default: {DEFAULT_BAND})")
     parser.add_argument("--controllers", default=None, metavar="LIST",
@@ -71,7 +71,7 @@ def output_folder(args: argparse.Namespace) -> Path:
     if args.out is not None:
         return args.out
     name = scenario_folder_name(args)
-    chosen = [f"controllers={','.join(map(str, controllers(args.controllers)))}"] if args.controllers else []
+    chosen = [f"controllers={list(controllers(args.controllers))}"] if args.controllers else []
     chosen += ["native=true"] if getattr(args, "native", False) else []
     return RESULTS_DIR / run_name(FOLDER_NAME if name == DEFAULT_SCENARIO else f"{FOLDER_NAME}-{name}",
                                   [*overrides(args), *chosen])
@@ -106,6 +106,11 @@ def command_reproduce(args: argparse.Namespace) -> int:
     _check_arguments(args)
     scenario = prepare_scenario(args)
     check_reproducible(scenario)
+    from armcosim.latest_link import point_latest
+
     with stop_on_signals():        # from the first run on, a signal stops at the next communication point
-        return reproduce(scenario, output_folder(args), args.band, command_line(args), args.progress,
+        code = reproduce(scenario, output_folder(args), args.band, command_line(args), args.progress,
                          controllers(args.controllers))
+    if code == 0:
+        point_latest(output_folder(args))
+    return code

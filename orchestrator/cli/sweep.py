@@ -38,7 +38,10 @@ def command_sweep(args: argparse.Namespace) -> int:
         print(f"error: {spec.name}: {lost}; runs.csv holds the {_finished(out_dir)} runs finished, in "
               f"{out_dir / 'runs.csv'}", file=sys.stderr)
         return EXIT_RUN_FAILED
+    from armcosim.latest_link import point_latest
     from armcosim.sweeps.summary import summary_table
+
+    point_latest(out_dir)
 
     failed = [outcome for outcome in outcomes if not outcome.ok]
     print(f"{spec.name}: {len(outcomes)} runs of {base.name} ({base.stop_time - base.start_time:g} s at "

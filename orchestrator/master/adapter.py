@@ -172,7 +172,9 @@ def terminate_and_free(fmu) -> None:
 
 def deliver_message(owner, name: str, status: int, text: str, category: str = "") -> None:
     """An FMU's log message: kept with its instance `owner` (the latest 200; None: an instance not
-    known; a refused step marks it `refused`) and logged under the instance name when not OK."""
+    known; a refused step marks it `refused`) and logged under the instance name when not OK: a
+    warning as a warning; a discard or an error of a known instance only as a debug line (shown
+    with --verbose), since the error the run then raises carries it already."""
     if status >= ERROR:
         ERROR_LOGGED.raised = True
     label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
@@ -182,7 +184,7 @@ def deliver_message(owner, name: str, status: int, text: str, category: str = ""
             owner.refused = True
         del owner.messages[:-200]
     if status >= 1:
-        LOG.warning("[%s] %s: %s", name, label, text)
+        (LOG.debug if owner is not None and status >= DISCARD else LOG.warning)("[%s] %s: %s", name, label, text)
 
 
 @dataclass

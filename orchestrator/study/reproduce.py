@@ -15,6 +15,7 @@ from pathlib import Path
 
 from armcosim.master.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED
 from armcosim.master.scenario import Scenario, ScenarioError
+from armcosim.notes import note
 
 CONTROLLER_VARIANTS = (1, 2, 3, 4)
 TRANSIENT = 2.0            # s; RMSE after the transient and chattering use t > TRANSIENT (Table 1 settles by 1.5 s)
@@ -70,7 +71,7 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
     # there) before it is drawn.
     with OutputFolder(out_dir, expected, [*files, "studies.csv", "table1.csv", "table1.md", "report.md", "index.html"]) as folder:
         if folder.removed:
-            print(f"replacing the previous reproduction in {out_dir} ({len(folder.removed)} files)", file=sys.stderr)
+            note(f"replacing the previous reproduction in {out_dir} ({len(folder.removed)} files)")
         results, result_files = {}, {}
         for variant, run in runs.items():
             # Each run streams its CSV (whole rows kept on a failure or a signal) beside its rows in memory.
@@ -93,8 +94,8 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
             results[variant], result_files[variant] = memory[variant], writer.close()
             write_run_record(record, run_record(run, masters[variant].parameters_used(), memory[variant],
                                                 result_file=writer.path.name))
-            print(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
-                  f"results in {writer.path}", file=sys.stderr)
+            note(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
+                 f"results in {writer.path}")
         return _study(scenario, out_dir, band, command, show_progress, results, result_files, masters, folder)
 
 
@@ -112,8 +113,7 @@ def _study(scenario: Scenario, out_dir: Path, band: float, command: str, show_pr
     reported = {variant: master.parameters_used() for variant, master in masters.items()}
 
     def done(name: str, run: Scenario) -> None:
-        print(f"{name}: {run.step_count} steps of {run.step_size:g} s (study run, metrics in studies.csv)",
-              file=sys.stderr)
+        note(f"{name}: {run.step_count} steps of {run.step_size:g} s (study run, metrics in studies.csv)")
 
     try:
         studied = _run_studies(scenario, results, reported, show_progress, done)
