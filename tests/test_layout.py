@@ -14,10 +14,11 @@ from helpers import ROOT
 MAY_IMPORT = {
     "master": set(),
     "builder": {"master"},
-    "study": {"master", "builder"},
+    "pages": {"master"},
+    "study": {"master", "builder", "pages"},
     "interop": {"master", "builder"},
-    "sweeps": {"master", "builder", "study"},
-    "cli": {"master", "builder", "study", "interop", "sweeps"},
+    "sweeps": {"master", "builder", "study", "pages"},
+    "cli": {"master", "builder", "study", "interop", "sweeps", "pages"},
 }
 #: The model packages bundled into the FMUs, and which others each may import (relatively).
 MODEL_MAY_IMPORT = {

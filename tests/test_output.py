@@ -136,7 +136,7 @@ def test_a_folder_never_holds_files_of_two_runs(tmp_path, fmu_dir, capsys):
     # A second run into the same folder that fails at t = 0.001 s: no figure of the first one is left
     # beside its partial result.csv, and the user's file is untouched.
     assert main(_run(fmu_dir, out, "--stop", "0.05", "--set", "controller.eta1=1e12")) == 1
-    assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "notes.txt", "result.csv", "run.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "index.html", "notes.txt", "result.csv", "run.json"]
     assert read_csv(out / "result.csv").rows == 2
     assert json.loads((out / "run.json").read_text())["scenario"]["instances"]["controller"]["parameters_set"][
         "eta1"] == 1e12

@@ -4,6 +4,8 @@ not ours, reproduce's and an SSP run's own folders. Every run is 0.05 s of the p
 checks are about files, not about tracking."""
 from __future__ import annotations
 
+import os
+
 from pathlib import Path
 
 import pytest
@@ -40,7 +42,9 @@ def test_a_package_never_chooses_where_results_go(tmp_path, fmu_dir, paper_ssp, 
     after = tree(tmp_path)
     new = {path for path in after if path not in before}
     assert new == {"a/b/work/results/pkg-ssp/result.csv", "a/b/work/results/pkg-ssp/run.json",
-                   f"a/b/work/results/pkg-ssp/{LOCK_FILE}"}
+                   "a/b/work/results/pkg-ssp/index.html", f"a/b/work/results/pkg-ssp/{LOCK_FILE}",
+                   f"a/b/work/results/{LOCK_FILE}"}         # results/ lists its link, results/latest
+    assert os.readlink(work / "results" / "latest") == "pkg-ssp"
     assert all(after[path] == data for path, data in before.items())       # nothing else changed
     assert not Path("/tmp/armcosim-issue21-absolute").exists()
     assert read_csv(work / "results" / "pkg-ssp" / "result.csv").rows == 51      # t_0 .. t_50 at 1 ms
@@ -81,7 +85,8 @@ def test_a_rerun_deletes_exactly_the_files_of_the_run_before(tmp_path, fmu_dir, 
     assert main(["run", *common(fmu_dir), "--out", "out", "--figures", "none"]) == 0
     said = capsys.readouterr().err
     assert all(name in said for name in figures) and "photo.png" not in said
-    assert sorted(path.name for path in out.iterdir()) == sorted([LOCK_FILE, "result.csv", "run.json", *USER_FILES])
+    assert sorted(path.name for path in out.iterdir()) == sorted([LOCK_FILE, "index.html", "result.csv", "run.json",
+                                                                  *USER_FILES])
     assert all((out / file).read_bytes() == data for file, data in USER_FILES.items())
     # Without the lock file, the files that run.json lists are the run's.
     (out / LOCK_FILE).unlink()

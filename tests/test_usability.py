@@ -62,7 +62,8 @@ def test_run_names_tell_overrides_apart_and_a_folder_never_mixes_two_runs(tmp_pa
     # The second run in the same folder records no tracking signals, so it draws no figures:
     # the first run's figures must be gone, the user's own file stays.
     assert main(["run", *common, "--out", "mine", "--record", "plant.q*", "--format", "mat"]) == 0
-    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == [".armcosim.lock", "notes.txt", "result.mat", "run.json"]
+    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == [".armcosim.lock", "index.html", "notes.txt", "result.mat",
+                                                                    "run.json"]
     assert json.loads((tmp_path / "mine" / "run.json").read_text())["outcome"]["result_file"] == "result.mat"
 
 
@@ -83,7 +84,7 @@ def test_figures_option_chooses_the_formats_and_none_runs_without_matplotlib(tmp
                           capture_output=True, text=True, timeout=300)
     assert none.returncode == 0, none.stderr
     assert "RMSE" in none.stdout and "matplotlib imported: False" in none.stdout and "figure:" not in none.stdout
-    assert sorted(p.name for p in (tmp_path / "none").iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
+    assert sorted(p.name for p in (tmp_path / "none").iterdir()) == [".armcosim.lock", "index.html", "result.csv", "run.json"]
     # The default draws PNG in a figure process: still nothing of matplotlib in the run's process.
     png = subprocess.run([sys.executable, "-c", probe, *common, "--out", "png"], cwd=tmp_path, capture_output=True,
                          text=True, timeout=300)
@@ -222,7 +223,7 @@ def test_a_failed_run_replaces_the_previous_run_and_keeps_its_last_good_point(tm
     assert main(["run", *common]) == 0
     # A 1e5 N.m offset makes the plant's state diverge within a few steps (tests/test_sweep.py).
     assert main(["run", *common, "--set", "plant.disturbance_offset[2]=1e5", "--output-interval", "0.01"]) == 1
-    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [".armcosim.lock", "result.csv", "run.json"]   # no old figures
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [".armcosim.lock", "index.html", "result.csv", "run.json"]   # no old figures
     partial = read_csv(tmp_path / "run" / "result.csv")
     outcome = json.loads((tmp_path / "run" / "run.json").read_text())["outcome"]
     assert outcome["status"] == "partial" and 0 < outcome["last_time"] < 0.01

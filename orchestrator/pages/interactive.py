@@ -7,7 +7,9 @@
   key), both chosen from lists above it: every metric against every uncertainty.
 
 Only numbers and names armcosim chose (metric names, the sweep's varied keys, which must name FMU
-parameters) go into the figures; Bokeh serialises them into its own JSON script.
+parameters) go into the figures; Bokeh serialises them into its own JSON script. The runs come as
+the sweep's outcomes (`run.index`, `run.values`, `metrics`), grouped by the caller (armcosim.sweeps),
+so that this package knows nothing of how a sweep is made.
 """
 from __future__ import annotations
 
@@ -15,33 +17,19 @@ import math
 
 import numpy as np
 
-from armcosim.sweeps.outcome import RunOutcome
-from armcosim.sweeps.spec import SweepSpec
-from armcosim.sweeps.summary import GROUP_KEY, METRIC
-
 PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f")
-
-
-def _groups(spec: SweepSpec, outcomes: list[RunOutcome]) -> dict[object, list[RunOutcome]]:
-    found: dict[object, list[RunOutcome]] = {}
-    for outcome in outcomes:
-        if outcome.ok:
-            key = outcome.run.values[GROUP_KEY] if GROUP_KEY in spec.varied_keys else "all"
-            found.setdefault(key, []).append(outcome)
-    return found
 
 
 def _label(group: object) -> str:
     return f"controller {group}" if group != "all" else "all runs"
 
 
-def _ecdf_plots(spec: SweepSpec, groups: dict, joints: tuple[int, ...]):
+def _ecdf_plots(error_bound: float, groups: dict, ecdf_metrics: list[str]):
     from bokeh.models import Span
     from bokeh.plotting import figure
 
     plots = []
-    for joint in joints:
-        metric = f"{METRIC}[{joint}]"
+    for metric in ecdf_metrics:
         plot = figure(title=f"{metric}: share of runs <= x (ECDF)", x_axis_type="log", width=520, height=340,
                       x_axis_label="RMSE of the tracking error for t > 2 s (rad)", y_axis_label="share of runs",
                       tools="pan,wheel_zoom,box_zoom,reset,hover,save", tooltips=[("rmse", "@x"), ("share", "@y")])
@@ -51,22 +39,19 @@ def _ecdf_plots(spec: SweepSpec, groups: dict, joints: tuple[int, ...]):
             if len(shown):
                 plot.step(shown, np.arange(1, len(shown) + 1) / len(values), mode="after", color=colour,
                           legend_label=_label(group))
-        plot.add_layout(Span(location=spec.error_bound, dimension="height", line_dash="dashed", line_color="black"))
-        plot.title.text += f"; dashed: error_bound = {spec.error_bound:g} rad"
+        plot.add_layout(Span(location=error_bound, dimension="height", line_dash="dashed", line_color="black"))
+        plot.title.text += f"; dashed: error_bound = {error_bound:g} rad"
         if plot.legend:
             plot.legend.location = "bottom_right"
         plots.append(plot)
     return plots
 
 
-def _scatter(spec: SweepSpec, groups: dict, metrics: list[str]):
+def _scatter(inputs: list[str], groups: dict, metrics: list[str]):
     from bokeh.layouts import column, row
     from bokeh.models import ColumnDataSource, CustomJS, Select
     from bokeh.plotting import figure
 
-    inputs = list(spec.random) or [key for key in spec.varied_keys if key != GROUP_KEY]
-    if not inputs:
-        return None
     plot = figure(title="each metric against each varied input", width=720, height=420,
                   x_axis_label=inputs[0], y_axis_label=metrics[0],
                   tools="pan,wheel_zoom,box_zoom,reset,hover,save", tooltips=[("run", "@run"), ("x", "@x"), ("y", "@y")])
@@ -97,10 +82,13 @@ def _scatter(spec: SweepSpec, groups: dict, metrics: list[str]):
     return column(row(choose_x, choose_y), plot)
 
 
-def interactive_figures(spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str],
-                        joints: tuple[int, ...] = (1, 2)) -> dict[str, object] | None:
+def interactive_figures(groups: dict[object, list], inputs: list[str], metrics: list[str],
+                        error_bound: float | None, ecdf_metrics: list[str]) -> dict[str, object] | None:
     """{"resources", "script", "div"}: Bokeh's inline JavaScript, the figures' script and their div, as
-    Markup for the page; None when no run finished or Bokeh is not installed (the sweep extra has it)."""
+    Markup for the page; None when no run finished or Bokeh is not installed (the sweep extra has it).
+
+    groups: the finished runs per controller ("all": not varied); inputs: the varied inputs to plot
+    against; ecdf_metrics: the metrics whose ECDF is drawn with error_bound (None: no ECDF)."""
     try:
         from bokeh.embed import components
         from bokeh.layouts import column, row
@@ -109,17 +97,16 @@ def interactive_figures(spec: SweepSpec, outcomes: list[RunOutcome], metrics: li
         return None
     from markupsafe import Markup
 
-    groups = _groups(spec, outcomes)
+    groups = {group: members for group, members in groups.items() if members}
     if not groups:
         return None
     shown = [metric for metric in metrics
              if any(not math.isnan(o.metrics[metric]) for members in groups.values() for o in members)]
     parts = []
-    if spec.error_bound is not None:
-        parts.append(row(*_ecdf_plots(spec, groups, joints)))
-    scatter = _scatter(spec, groups, shown or metrics)
-    if scatter is not None:
-        parts.append(scatter)
+    if error_bound is not None:
+        parts.append(row(*_ecdf_plots(error_bound, groups, ecdf_metrics)))
+    if inputs:
+        parts.append(_scatter(inputs, groups, shown or metrics))
     if not parts:
         return None
     script, div = components(column(*parts))

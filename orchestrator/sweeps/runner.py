@@ -392,8 +392,9 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
 def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: list[Path],
                 command: list[str] | None) -> Path:
     """index.html of the sweep folder (armcosim.pages.sweep_page)."""
+    from armcosim.pages.interactive import interactive_figures
     from armcosim.pages.sweep_page import write_sweep_page
-    from armcosim.sweeps.summary import summary_table
+    from armcosim.sweeps.summary import GROUP_KEY, METRIC, summary_table
 
     montecarlo = None
     if spec.error_bound is not None:
@@ -409,5 +410,13 @@ def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutco
              ("seed", "none" if spec.seed is None else str(spec.seed))]
     if spec.error_bound is not None:
         facts.append(("error bound (rad)", f"{spec.error_bound:g}"))
-    return write_sweep_page(folder, spec, outcomes, facts, summary_table(spec, outcomes), montecarlo,
-                            metric_names(), figures, command or ["armcosim", "sweep", str(spec.source)])
+    groups: dict[object, list[RunOutcome]] = {}
+    for outcome in outcomes:
+        if outcome.ok:
+            groups.setdefault(outcome.run.values[GROUP_KEY] if GROUP_KEY in spec.varied_keys else "all", []).append(outcome)
+    inputs = list(spec.random) or [key for key in spec.varied_keys if key != GROUP_KEY]
+    interactive = interactive_figures(groups, inputs, metric_names(), spec.error_bound,
+                                      [f"{METRIC}[{joint}]" for joint in (1, 2)])
+    return write_sweep_page(folder, f"armcosim sweep: {spec.name}", facts, summary_table(spec, outcomes), montecarlo,
+                            interactive, [(o.run.index, o.error) for o in outcomes if not o.ok], figures,
+                            command or ["armcosim", "sweep", str(spec.source)])
