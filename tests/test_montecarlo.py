@@ -12,7 +12,8 @@ from armcosim.cli.main import main
 from armcosim.locations import resolve_scenario
 from armcosim.master.scenario import load_scenario
 from armcosim.sweeps.montecarlo import (exceedance, montecarlo_table, most_influential, percentiles,
-                                        rank_correlation, wilson_interval)
+                                        sensitivity_rows, wilson_interval)
+from armcosim.sweeps.statistics import clopper_pearson_upper, first_order_sobol, median, spearman_rho
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.runner import FmuFiles, check_keys, run_one, write_runs_csv
 from armcosim.sweeps.spec import SweepError, SweepRun, load_sweep
@@ -47,13 +48,51 @@ def test_percentiles_are_values_of_the_runs_and_keep_infinite_settling_times():
     assert all(math.isnan(v) for v in percentiles(np.array([math.nan])))
 
 
-def test_rank_correlation_of_monotone_and_tied_data():
+def test_spearman_rho_of_monotone_and_tied_data():
     x = np.arange(10.0)
-    assert rank_correlation(x, x ** 3) == pytest.approx(1.0)
-    assert rank_correlation(x, -np.exp(x)) == pytest.approx(-1.0)
+    assert spearman_rho(x, x ** 3) == pytest.approx(1.0)
+    assert spearman_rho(x, -np.exp(x)) == pytest.approx(-1.0)
     # Ties take their mean rank: Spearman's rho of these is that of ranks (1, 2.5, 2.5, 4) and (1, 2, 3, 4).
-    assert rank_correlation(np.array([1.0, 2, 2, 3]), np.arange(4.0)) == pytest.approx(0.9486833, abs=1e-7)
-    assert math.isnan(rank_correlation(np.ones(4), x[:4]))
+    assert spearman_rho(np.array([1.0, 2, 2, 3]), np.arange(4.0)) == pytest.approx(0.9486833, abs=1e-7)
+    assert math.isnan(spearman_rho(np.ones(4), x[:4]))
+
+
+@pytest.mark.parametrize("exceeding, runs, upper", [
+    # 0 of n: the exact one-sided bound solves (1 - p)^n = 0.05, p = 1 - 0.05^(1/n) (the "rule of 3": ~3/n)
+    (0, 10, 1 - 0.05 ** (1 / 10)), (0, 2500, 1 - 0.05 ** (1 / 2500)),
+    # n of n: the bound is 1; 1 of 1: 1 as well (no run below the bound to say otherwise)
+    (10, 10, 1.0),
+    # 5 of 10, 3 of 400: the p at which P(X <= k) = 0.05 for X ~ Binomial(n, p), by bisection below
+    (5, 10, None), (3, 400, None),
+])
+def test_clopper_pearson_upper_bound_of_known_cases(exceeding, runs, upper):
+    if upper is None:               # the definition, from the binomial sums themselves
+        low, high = 0.0, 1.0
+        for _ in range(60):
+            p = (low + high) / 2
+            below = sum(math.comb(runs, i) * p ** i * (1 - p) ** (runs - i) for i in range(exceeding + 1))
+            low, high = (p, high) if below > 0.05 else (low, p)
+        upper = low
+    assert clopper_pearson_upper(exceeding, runs) == pytest.approx(upper, abs=1e-9)
+    assert clopper_pearson_upper(exceeding, runs) >= wilson_interval(exceeding, runs)[0]
+
+
+def test_median_is_the_50th_percentile_a_value_of_a_run():
+    # one definition everywhere: of 1, 2, 3, 4 the median is 2 (at least half at or below), not 2.5
+    assert median([4.0, 1.0, 3.0, 2.0]) == 2.0 == percentiles(np.array([4.0, 1.0, 3.0, 2.0]))[2]
+    assert median([1.0, math.inf, math.inf]) == math.inf
+
+
+def test_first_order_sobol_index_of_a_known_function():
+    # Y = a^2 + 0.3 b, a, b, c ~ U(0, 1): Var(a^2) = 4/45, Var(0.3 b) = 0.0075, so S1 = 0.922, 0.078, 0.
+    # RBD-FAST on 2,000 draws is within 0.05 of these (its bias and noise at this sample size).
+    rng = np.random.default_rng(3)
+    draws = {name: rng.uniform(0, 1, 2000) for name in "abc"}
+    found = first_order_sobol(draws, draws["a"] ** 2 + 0.3 * draws["b"])
+    exact = {"a": (4 / 45) / (4 / 45 + 0.0075), "b": 0.0075 / (4 / 45 + 0.0075), "c": 0.0}
+    assert {name: s1 for name, (s1, _) in found.items()} == pytest.approx(exact, abs=0.05)
+    assert first_order_sobol(draws, draws["a"] ** 2) == first_order_sobol(draws, draws["a"] ** 2)   # seeded
+    assert all(math.isnan(s1) for s1, _ in first_order_sobol({"a": np.arange(6.0)}, np.arange(6.0)).values())
 
 
 def _outcome(index: int, variant: int, values: dict, errors: tuple[float, float] | None) -> RunOutcome:
@@ -86,6 +125,11 @@ def test_most_influential_parameter_is_found_within_controllers(tmp_path):
         outcomes.append(RunOutcome(run, metrics={"m": level + (a if variant == 1 else -a)}))
     key, rho = most_influential(spec, outcomes, "m")
     assert key == "plant.a" and rho == pytest.approx(1.0)
+    # sensitivity.csv's rows: within each controller, rho -1 or +1 and S1 near 1 for a, near 0 for b
+    rows = {(group, key): (rho, s1) for group, _, key, runs, rho, s1, _ in sensitivity_rows(spec, outcomes, ["m"])}
+    assert rows[(1, "plant.a")][0] == pytest.approx(1.0) and rows[(2, "plant.a")][0] == pytest.approx(-1.0)
+    assert rows[(1, "plant.a")][1] > 0.8 and rows[(2, "plant.a")][1] > 0.8
+    assert abs(rows[(1, "plant.b")][1]) < 0.3 and abs(rows[(2, "plant.b")][1]) < 0.3
 
 
 def test_the_shipped_montecarlo_sweep_is_checked_and_reproducible(paper_scenario):
@@ -146,3 +190,45 @@ def test_native_twin_swaps_our_fmus_and_refuses_others(paper_scenario, fmu_dir, 
         "plant": dataclasses.replace(paper_scenario.instances["plant"], fmu=tmp_path / "TwoLinkArm.fmu")})
     with pytest.raises(ScenarioError, match=r"--native: instance 'plant' runs .*TwoLinkArm.fmu, which has no native twin"):
         native_twin(foreign, fmu_dir)
+
+
+def test_montecarlo_figure_tick_labels_never_overlap(tmp_path):
+    # 14 panels side by side: every axis's tick labels, as drawn, must not overlap each other (the
+    # log axes spanning one decade or less drew 0.3125 0.315 0.3175 ... into one another).
+    from armcosim.sweeps import montecarlo_figures
+
+    path = tmp_path / "s.toml"
+    path.write_text('[sweep]\nscenario = "x.toml"\nseed = 1\nsamples = 30\nerror_bound = 0.05\n'
+                    '[grid]\n"controller.variant" = [1, 2]\n[random]\n"plant.a" = "uniform(0, 1)"\n')
+    spec = load_sweep(path)
+    outcomes = []
+    for run in spec.runs():
+        a = run.values["plant.a"]
+        metrics = {f"{name}[{joint}]": value for joint in (1, 2) for name, value in (
+            ("rmse", 0.31 + 0.02 * a), ("rmse_after_transient", 1e-5 * 10 ** (4 * a)),
+            ("settling_time", 1.399 + 0.001 * a), ("peak_torque", 200 + 150 * a),
+            ("observer_error_rms", 0.01 + 0.03 * a), ("reaching_time", 1.124 + 0.006 * a),
+            ("observer_settling_time", 0.9 * a))}
+        outcomes.append(RunOutcome(run, metrics=metrics))
+    drawn = []
+    real_savefig = montecarlo_figures.Figure.savefig
+
+    def keep(figure, *args, **options):
+        drawn.append(figure)
+        return real_savefig(figure, *args, **options)
+
+    montecarlo_figures.Figure.savefig = keep
+    try:
+        montecarlo_figures.write_montecarlo_figures(spec, outcomes, tmp_path)
+    finally:
+        montecarlo_figures.Figure.savefig = real_savefig
+    assert len(drawn) == 2
+    for figure in drawn:
+        renderer = figure.canvas.get_renderer()
+        for axis in figure.axes:
+            for scale in (axis.xaxis, axis.yaxis):
+                boxes = [label.get_window_extent(renderer) for label in scale.get_ticklabels()
+                         if label.get_visible() and label.get_text()]
+                assert len(boxes) >= 2, axis.get_title()
+                for first, second in zip(boxes, boxes[1:]):
+                    assert not first.overlaps(second), (axis.get_title(), [t.get_text() for t in scale.get_ticklabels()])

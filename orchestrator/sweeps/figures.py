@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 
 from armcosim.study.figures import plain_log_axis
 from armcosim.study.metrics import JOINTS
+from armcosim.sweeps.statistics import median
 
 if TYPE_CHECKING:
     from armcosim.sweeps.outcome import RunOutcome
@@ -86,7 +87,7 @@ def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str) -> li
                     by_x.setdefault(o.run.values[X_KEY], []).append(o.metrics[f"{metric}[{joint}]"])
                 xs = sorted(by_x)
                 values = [np.array(by_x[x]) for x in xs]
-                line, = axis.plot(xs, [np.median(v) for v in values], "o-", label=_label(group))
+                line, = axis.plot(xs, [median(v) for v in values], "o-", label=_label(group))
                 axis.fill_between(xs, [v.min() for v in values], [v.max() for v in values],
                                   color=line.get_color(), alpha=0.15)
     axes[0][0].legend(fontsize=8)

@@ -1,15 +1,14 @@
 """The Monte Carlo summary of a sweep: per controller, percentiles of every metric of runs.csv and the
-probability that the tracking error after the transient exceeds the sweep's error_bound, with a
-95 % Wilson score interval; and, per metric, the [random] parameter that moves it most.
+probability that the tracking error after the transient exceeds the sweep's error_bound, with its
+95 % Wilson interval and one-sided 95 % Clopper-Pearson upper bound; per metric and input, Spearman's
+rho and the first-order Sobol index (sensitivity.csv); and, per metric, the [random] input that
+moves it most. Every statistic is defined once, in armcosim.sweeps.statistics.
 
-Percentiles are those of the empirical distribution (numpy's "inverted_cdf": the smallest value
-with at least p % of the runs at or below it), so an infinite settling time (never settled) is a
-value like any other and no percentile is an average of two runs. A failed run (diverged, refused)
-has no metrics: it counts as an exceedance, since its error was not kept within the bound.
-
-The Wilson score interval (Wilson 1927) is used rather than the normal approximation p +- z sqrt(p(1-p)/n),
-which collapses to a zero-width interval when no run (or every run) exceeds the bound; Wilson's
-stays inside [0, 1] and gives, for 0 of n, an upper limit of about z^2 / n.
+What is random: the [random] inputs, each drawn from the distribution the sweep file states (with
+its seed); the controllers and the [grid] values are not. So a probability here is one under those
+distributions (probabilistic robustness), not a worst case over the inputs' ranges. A failed run
+(diverged, refused) has no metrics: it counts as an exceedance, since its error was not kept within
+the bound.
 """
 from __future__ import annotations
 
@@ -22,33 +21,27 @@ import numpy as np
 
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
+from armcosim.sweeps.statistics import (clopper_pearson_upper, first_order_sobol, spearman_rho,
+                                        wilson_interval)
+from armcosim.sweeps.statistics import percentiles as _percentiles
 from armcosim.sweeps.summary import GROUP_KEY, METRIC, TRANSIENT
 
 PERCENTILES = (5, 25, 50, 75, 95, 99)
 PERCENTILES_FILE = "percentiles.csv"
+SENSITIVITY_FILE = "sensitivity.csv"
 FIGURE_FILES = ("montecarlo_distributions.png", "montecarlo_sensitivity.png")     # sweeps.montecarlo_figures
-FILES = (PERCENTILES_FILE, *FIGURE_FILES)
-Z_95 = 1.959963984540054                 # the standard normal's 97.5 % quantile: a two-sided 95 % interval
+FILES = (PERCENTILES_FILE, SENSITIVITY_FILE, *FIGURE_FILES)
 JOINTS = (1, 2)
-
-
-def wilson_interval(exceeding: int, runs: int, z: float = Z_95) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion exceeding / runs (both ends in [0, 1])."""
-    if runs < 1 or not 0 <= exceeding <= runs:
-        raise ValueError(f"wilson_interval({exceeding}, {runs}): needs 0 <= exceeding <= runs and runs >= 1")
-    p = exceeding / runs
-    denominator = 1 + z * z / runs
-    centre = (p + z * z / (2 * runs)) / denominator
-    half = z / denominator * math.sqrt(p * (1 - p) / runs + z * z / (4 * runs * runs))
-    return max(0.0, centre - half), min(1.0, centre + half)
+__all__ = ["wilson_interval", "clopper_pearson_upper", "spearman_rho"]     # the statistics, for the tests and API
 
 
 @dataclass(frozen=True)
 class Exceedance:
     runs: int
     exceeding: int                      # runs with the error above the bound on a joint, or failed
-    low: float
+    low: float                          # the two-sided 95 % Wilson score interval
     high: float
+    upper: float                        # the one-sided 95 % Clopper-Pearson upper bound
 
     @property
     def probability(self) -> float:
@@ -59,15 +52,13 @@ def exceedance(outcomes: list[RunOutcome], bound: float) -> Exceedance:
     """Runs whose RMSE after the transient exceeds `bound` on either joint (failed runs count too)."""
     exceeding = sum(1 for outcome in outcomes if not outcome.ok or any(
         not outcome.metrics[f"{METRIC}[{joint}]"] <= bound for joint in JOINTS))       # NaN counts as exceeding
-    return Exceedance(len(outcomes), exceeding, *wilson_interval(exceeding, len(outcomes)))
+    return Exceedance(len(outcomes), exceeding, *wilson_interval(exceeding, len(outcomes)),
+                      clopper_pearson_upper(exceeding, len(outcomes)))
 
 
 def percentiles(values: np.ndarray) -> list[float]:
     """PERCENTILES of the finished runs' values (NaN: none), on the empirical distribution."""
-    finite_or_inf = values[~np.isnan(values)]
-    if not len(finite_or_inf):
-        return [math.nan] * len(PERCENTILES)
-    return [float(v) for v in np.percentile(finite_or_inf, PERCENTILES, method="inverted_cdf")]
+    return _percentiles(values, PERCENTILES)
 
 
 def groups(spec: SweepSpec, outcomes: list[RunOutcome]) -> dict[object, list[RunOutcome]]:
@@ -83,33 +74,16 @@ def metric_values(outcomes: list[RunOutcome], metric: str) -> np.ndarray:
     return np.array([outcome.metrics[metric] for outcome in outcomes if outcome.ok], dtype=float)
 
 
-def _ranks(values: np.ndarray) -> np.ndarray:
-    """Ranks 0..n-1 with ties given their mean rank (infinite values are ranked as the largest)."""
-    order = np.argsort(values, kind="stable")
-    ranks = np.empty(len(values))
-    ranks[order] = np.arange(len(values))
-    _, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
-    sums = np.bincount(inverse, weights=ranks)
-    return sums[inverse] / counts[inverse]
-
-
-def rank_correlation(x: np.ndarray, y: np.ndarray) -> float:
-    """Spearman's rank correlation of x and y (NaN where either has no spread)."""
-    rx, ry = _ranks(x) - (len(x) - 1) / 2, _ranks(y) - (len(y) - 1) / 2
-    norm = math.sqrt(float(rx @ rx) * float(ry @ ry))
-    return float(rx @ ry) / norm if norm > 0 else math.nan
-
-
 def most_influential(spec: SweepSpec, outcomes: list[RunOutcome], metric: str) -> tuple[str | None, float]:
-    """The [random] parameter whose rank correlation with the metric, within each controller, is
-    largest in magnitude on average over the controllers (the controllers' own differences do not
-    count), and that mean |correlation|; (None, NaN) without [random] keys or finished runs."""
+    """The [random] parameter whose Spearman rho with the metric, within each controller, is largest
+    in magnitude on average over the controllers (the controllers' own differences do not count),
+    and that mean |rho|; (None, NaN) without [random] keys or finished runs."""
     best: tuple[str | None, float] = (None, math.nan)
     members = [[o for o in group if o.ok and not math.isnan(o.metrics[metric])]
                for group in groups(spec, outcomes).values()]
     for key in spec.random:
-        correlations = [abs(rank_correlation(np.array([o.run.values[key] for o in group]),
-                                             np.array([o.metrics[metric] for o in group])))
+        correlations = [abs(spearman_rho(np.array([o.run.values[key] for o in group]),
+                                         np.array([o.metrics[metric] for o in group])))
                         for group in members if len(group) > 2]
         correlations = [c for c in correlations if not math.isnan(c)]
         if correlations and not (np.mean(correlations) <= best[1]):
@@ -117,12 +91,41 @@ def most_influential(spec: SweepSpec, outcomes: list[RunOutcome], metric: str) -
     return best
 
 
+def sensitivity_rows(spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> list[list]:
+    """Per controller, metric and [random] input: the finished runs with the metric finite, Spearman's
+    rho and the first-order Sobol index S1 with its 95 % half-width (NaN where they cannot be taken)."""
+    rows = []
+    for group, members in groups(spec, outcomes).items():
+        for metric in metrics:
+            done = [o for o in members if o.ok and math.isfinite(o.metrics[metric])]
+            output = np.array([o.metrics[metric] for o in done], dtype=float)
+            draws = {key: np.array([o.run.values[key] for o in done], dtype=float) for key in spec.random}
+            sobol = first_order_sobol(draws, output)
+            for key in spec.random:
+                rows.append([group, metric, key, len(done), spearman_rho(draws[key], output), *sobol[key]])
+    return rows
+
+
+def write_sensitivity_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> Path:
+    """sensitivity.csv: controller, metric, input, runs, spearman_rho (monotone dependence, -1..1),
+    first_order_sobol (the share of the metric's variance the input explains alone, 0..1) and
+    first_order_sobol_conf95 (its bootstrap 95 % half-width); empty where it cannot be taken."""
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["controller", "metric", "input", "runs", "spearman_rho", "first_order_sobol",
+                         "first_order_sobol_conf95"])
+        for row in sensitivity_rows(spec, outcomes, metrics):
+            writer.writerow([*row[:4], *("" if math.isnan(v) else f"{v:.4f}" for v in row[4:])])
+    return path
+
+
 def write_percentiles_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> Path:
-    """controller, metric, finished runs, the PERCENTILES, the parameter that moves it most, |rho|."""
+    """controller, metric, finished runs, the PERCENTILES, the [random] input that moves it most and its
+    mean |Spearman rho| within the controllers."""
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["controller", "metric", "runs", *(f"p{p}" for p in PERCENTILES),
-                         "most_influential", "rank_correlation"])
+                         "most_influential", "mean_abs_spearman_rho"])
         influence = {metric: most_influential(spec, outcomes, metric) for metric in metrics}
         for group, members in groups(spec, outcomes).items():
             for metric in metrics:
@@ -135,12 +138,13 @@ def write_percentiles_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome
 
 def montecarlo_table(spec: SweepSpec, outcomes: list[RunOutcome]) -> str:
     """The printed summary: per controller, the RMSE after the transient's percentiles per joint and
-    the exceedance probability of spec.error_bound with its Wilson interval."""
+    the exceedance probability of spec.error_bound with its Wilson interval and Clopper-Pearson
+    upper bound; below, what was random and what the probability means."""
     bound = spec.error_bound
     header = ["controller" if GROUP_KEY in spec.varied_keys else "runs of", "runs"]
     for joint in JOINTS:
         header += [f"e{joint} p50", f"e{joint} p95", f"e{joint} p99"]
-    header += [f"P(e > {bound:g})", "95% interval"]
+    header += [f"P(e > {bound:g})", "95% Wilson", "95% upper"]
     rows = [header]
     for group, members in groups(spec, outcomes).items():
         row = [str(group), str(len(members))]
@@ -148,14 +152,18 @@ def montecarlo_table(spec: SweepSpec, outcomes: list[RunOutcome]) -> str:
             values = percentiles(metric_values(members, f"{METRIC}[{joint}]"))
             row += [_shown(values[PERCENTILES.index(p)]) for p in (50, 95, 99)]
         found = exceedance(members, bound)
-        row += [f"{found.probability:.4f}", f"[{found.low:.4f}, {found.high:.4f}]"]
+        row += [f"{found.probability:.4f}", f"[{found.low:.4f}, {found.high:.4f}]", f"{found.upper:.4f}"]
         rows.append(row)
     widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
     lines = ["  ".join(cell.rjust(width) for cell, width in zip(row, widths)) for row in rows]
     lines.insert(1, "-" * len(lines[0]))
     lines.append(f"e1, e2: RMSE of the joint's tracking error for t > {TRANSIENT:g} s (rad), percentiles of the "
                  f"runs that finished; P: share of runs with e1 or e2 > {bound:g} rad (failed runs count), "
-                 "Wilson score interval; every metric's percentiles in percentiles.csv")
+                 "with its two-sided 95 % Wilson score interval and one-sided 95 % Clopper-Pearson upper bound")
+    random = ", ".join(f"{key} ~ {law}" for key, law in spec.random.items()) or "nothing"
+    lines.append(f"random: {random} (seed {spec.seed}); P is the probability under these distributions "
+                 "(probabilistic robustness), not a worst case over their ranges; every metric's percentiles "
+                 "in percentiles.csv, its Spearman rho and first-order Sobol index per input in sensitivity.csv")
     return "\n".join(lines)
 
 

@@ -1,7 +1,8 @@
 """The Monte Carlo figures: the empirical distribution of every metric per controller
 (montecarlo_distributions.png), and every metric against the [random] parameter that moves it most
 (montecarlo_sensitivity.png). Drawn as the sweep's other figures (sweeps.figures): object API, Agg,
-fixed margins, plain log labels.
+fixed margins; at most four short tick labels per axis (14 panels side by side leave each about
+3 inches), so that no two labels overlap.
 """
 from __future__ import annotations
 
@@ -11,10 +12,12 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import LogFormatter
+from matplotlib.ticker import (FuncFormatter, LogLocator, MaxNLocator, NullFormatter, NullLocator,
+                               ScalarFormatter)
 
-from armcosim.sweeps.montecarlo import (FIGURE_FILES, JOINTS, PERCENTILES_FILE, groups, metric_values,
-                                        most_influential, write_percentiles_csv)
+from armcosim.sweeps.montecarlo import (FIGURE_FILES, JOINTS, PERCENTILES_FILE, SENSITIVITY_FILE, groups,
+                                        metric_values, most_influential, write_percentiles_csv,
+                                        write_sensitivity_csv)
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
 from armcosim.sweeps.summary import METRIC
@@ -25,11 +28,36 @@ METRICS = {"rmse": ("rad", True), "rmse_after_transient": ("rad", True), "settli
            "reaching_time": ("s", False), "observer_settling_time": ("s", False)}
 
 
-def _log_axis(axis, which: str) -> None:
+def _short(value: float, _position=None) -> str:
+    """A tick label of at most 5 characters or so: 0.25, 250, 1e-05, 2e-03."""
+    if value == 0 or 1e-2 <= abs(value) < 1e4:
+        return f"{value:.4g}"
+    return f"{value:.0e}".replace("e-0", "e-").replace("e+0", "e")
+
+
+def _few_ticks(axis, which: str, log: bool) -> None:
+    """At most 4 major ticks with short labels, no minor labels: a log axis at decades (1, 2, 5 within
+    them for data spanning one or two, round numbers for less), a linear one at round numbers with
+    as many digits as their spacing needs (1.3995, never 1.4 twice)."""
     scale = axis.xaxis if which == "x" else axis.yaxis
-    (axis.set_xscale if which == "x" else axis.set_yscale)("log")
-    scale.set_major_formatter(LogFormatter(labelOnlyBase=True))
-    scale.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
+    if log:
+        (axis.set_xscale if which == "x" else axis.set_yscale)("log")
+        low, high = (axis.get_xlim() if which == "x" else axis.get_ylim())
+        decades = math.log10(high / low) if low > 0 and high > low else 0.0
+        if decades < 1:
+            scale.set_major_locator(MaxNLocator(nbins=3, min_n_ticks=2))
+            scale.set_major_formatter(ScalarFormatter(useOffset=False))
+        else:
+            scale.set_major_locator(LogLocator(base=10, subs=(1.0,) if decades >= 2 else (1.0, 2.0, 5.0),
+                                               numticks=4))
+            scale.set_major_formatter(FuncFormatter(_short))
+        scale.set_minor_locator(LogLocator(base=10, subs="auto", numticks=10))
+        scale.set_minor_formatter(NullFormatter())
+    else:
+        scale.set_major_locator(MaxNLocator(nbins=3, min_n_ticks=2))
+        scale.set_major_formatter(ScalarFormatter(useOffset=False))
+        scale.set_minor_locator(NullLocator())
+    axis.tick_params(axis=which, labelsize=7)
 
 
 def _panels(title: str):
@@ -76,8 +104,7 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
                 shown = np.sort(_positive(values) if log else values[np.isfinite(values)])
                 if len(values):
                     axis.step(shown, np.arange(1, len(shown) + 1) / len(values), where="post", label=_label(group))
-            if log:
-                _log_axis(axis, "x")
+            _few_ticks(axis, "x", log)
             if name == METRIC and spec.error_bound is not None:
                 axis.axvline(spec.error_bound, color="k", linestyle="--", linewidth=0.8, label="error_bound")
             axis.set_title(f"{metric} ({unit})", fontsize=9)
@@ -106,8 +133,8 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
                 y = np.array([o.metrics[metric] for o in done], dtype=float)
                 keep = np.isfinite(y) & ((y > 0) if log else True)
                 axis.scatter(x[keep], y[keep], s=3, alpha=0.4, linewidths=0, rasterized=True, label=_label(group))
-            if log:
-                _log_axis(axis, "y")
+            _few_ticks(axis, "y", log)
+            _few_ticks(axis, "x", False)
             axis.set_xlabel(f"{key} (|rho| {rho:.2f})" if not math.isnan(rho) else key, fontsize=8)
     _legend(axes[0][0], markerscale=4)
     written.append(out_dir / FIGURE_FILES[1])
@@ -116,9 +143,10 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
 
 
 def write_montecarlo_files(spec: SweepSpec, outcomes: list[RunOutcome], folder, metrics: list[str]) -> list[Path]:
-    """percentiles.csv of `metrics` (armcosim.sweeps.montecarlo) and both figures, claimed in the
-    sweep's OutputFolder."""
-    written = [write_percentiles_csv(folder.claim(PERCENTILES_FILE), spec, outcomes, metrics)]
+    """percentiles.csv and sensitivity.csv of `metrics` (armcosim.sweeps.montecarlo) and both figures,
+    claimed in the sweep's OutputFolder."""
+    written = [write_percentiles_csv(folder.claim(PERCENTILES_FILE), spec, outcomes, metrics),
+               write_sensitivity_csv(folder.claim(SENSITIVITY_FILE), spec, outcomes, metrics)]
     for name in FIGURE_FILES:
         folder.claim(name)
     return written + write_montecarlo_figures(spec, outcomes, folder.path)

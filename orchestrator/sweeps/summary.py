@@ -1,12 +1,13 @@
 """The table a sweep ends with: per controller, how many runs, how many failed, and the median and
-worst RMSE after the transient of each joint (from the same metrics as runs.csv)."""
+worst RMSE after the transient of each joint (from the same metrics as runs.csv). The median is the
+one of armcosim.sweeps.statistics (the value of a run, as the Monte Carlo summary's p50)."""
 from __future__ import annotations
 
 import math
-import statistics
 
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
+from armcosim.sweeps.statistics import median
 
 GROUP_KEY = "controller.variant"
 METRIC = "rmse_after_transient"          # armcosim.study.metrics.JointMetrics, t > 2 s
@@ -33,7 +34,7 @@ def summary_table(spec: SweepSpec, outcomes: list[RunOutcome], joints: tuple[int
             values = [outcome.metrics[f"{METRIC}[{joint}]"] for outcome in done]
             finite = [value for value in values if not math.isnan(value)]
             short |= len(finite) < len(values)
-            row += [f"{statistics.median(finite):.3g}", f"{max(finite):.3g}"] if finite else ["n/a", "n/a"]
+            row += [f"{median(finite):.3g}", f"{max(finite):.3g}"] if finite else ["n/a", "n/a"]
         rows.append(row)
     widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
     lines = ["  ".join(cell.rjust(width) for cell, width in zip(row, widths)) for row in rows]
