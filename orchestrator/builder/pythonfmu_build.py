@@ -122,7 +122,13 @@ def build_fmu(recipe: FmuRecipe, fmu_dir: Path, folders: dict[str, Path] | None 
     """Build one FMU into fmu_dir from the packages' folders (default: the installed ones); fmi3: the
     FMI 3.0 version, with pythonfmu3."""
     if fmi3:
-        from pythonfmu3.builder import FmuBuilder
+        try:
+            from pythonfmu3.builder import FmuBuilder
+        except ImportError:
+            from armcosim.master.scenario import ScenarioError
+
+            raise ScenarioError("building the FMI 3.0 FMUs needs pythonfmu3, which is not installed: "
+                                "pip install 'armcosim[fmi3]'") from None
     else:
         from pythonfmu.builder import FmuBuilder
 
