@@ -280,3 +280,19 @@ def test_reproduction_page_opens_in_a_browser(reproduction):
     assert page.image_widths.keys() == set(PAPER_FIGURES) and all(w > 0 for w in page.image_widths.values())
     assert "Table 1" in page.text and "## Where and why our numbers differ from the paper" in page.text
     assert f"--stop {STOP}" in page.text
+
+
+def test_report_says_its_window_and_what_its_rules_measure(reproduction):
+    out, _, results, _ = reproduction
+    report = (out / "report.md").read_text()
+    # a 3 s reproduction says at the top that its numbers are not the paper's 10 s window
+    top = report.split("Regenerate everything")[0]
+    assert f"This reproduction stops at t = {STOP:g} s, before the paper's 10 s" in top
+    assert "The rule measures numerical reproducibility" in report
+    # the observer's spread over the initial errors is stated per joint, from studies.csv's times
+    rows = [row for row in _studies(out) if row["study"] == "observer"]
+    said = report.split("The spread of these times over the initial errors, per joint")[1].split(" (both")[0]
+    for joint in (1, 2):
+        times = [float(row["observer_settling_time"]) for row in rows if row["joint"] == str(joint)]
+        assert len(times) == len(OBSERVER_INITIAL_ESTIMATES)
+        assert f"joint {joint}: {max(times) - min(times):.3g} s" in said, said

@@ -46,6 +46,7 @@ def _joints(table: Table1) -> list[int]:
     return sorted({row.joint for row in table.rows})
 
 
+PAPER_STOP_TIME = 10.0       # s: Section V's runs (Figs. 2-7 span 0..10 s)
 WHOLE_RUN = {"holds": "lower", "tie": "the same within the noise", "does not hold": "not lower"}
 
 
@@ -169,7 +170,10 @@ def _noise_note(studies: Studies, reported: dict) -> str:
             f"each, the resolution they are measured at. A number of a study run is judged with the noise of its "
             f"controller's main run. A time that did not settle (inside its band from then to the end, for at "
             f"least {SETTLING_DWELL:g} s before the end) reads \">{studies.stop_time:g}\". `studies.csv` holds the "
-            "metrics of every extra run.")
+            "metrics of every extra run. The rule measures numerical reproducibility (how far a number moves "
+            "with the integration's resolution), not statistical significance and not the distance to the "
+            "paper's numbers: a difference beyond it is one the co-simulation resolves, not one a different "
+            "scenario would keep.")
 
 
 def _reaching_claims(table: Table1, ties: TieRule) -> list[str]:
@@ -187,10 +191,11 @@ def _reaching_claims(table: Table1, ties: TieRule) -> list[str]:
     if 1 in controllers:
         line += (f" For controller 1: {_verdict('does not hold' if 1 in never else 'holds')} (noise of its times: "
                  + " / ".join(f"{ties.noise[(1, j)]['reaching_time']:.3g}" for j in joints) + " s).")
-    others = [c for c in never if c != 1]
-    if others:
-        line += (f" Controller{'s' * (len(others) > 1)} {' and '.join(map(str, others))} "
-                 f"do{'es' * (len(others) == 1)} not stay there on every joint.")
+    for c in (c for c in never if c != 1):
+        off = [j for j in joints if math.isinf(row[(c, j)].metrics.reaching_time)]
+        where = ("on any joint" if len(off) == len(joints) else
+                 f"on joint{'s' * (len(off) > 1)} {' and '.join(map(str, off))}")
+        line += f" Controller {c} does not stay there {where}."
     return [line]
 
 
@@ -202,6 +207,12 @@ def _disturbance_rate(result: Result, joint: int, after: float, window: int = 51
     times = result.times[window // 2: window // 2 + len(smooth)]
     rate = np.gradient(smooth, times)
     return float(np.max(np.abs(rate[times > after])))
+
+
+def _spread(rows: list, joint: int) -> float:
+    """max - min of one joint's observer settling times over the initial estimates (rows of observer_rows())."""
+    times = [r[4] for r in rows if r[1] == joint]
+    return max(times) - min(times)
 
 
 def _observer_claims(table: Table1, results: dict[int, Result], studies: Studies) -> list[str]:
@@ -233,7 +244,11 @@ def _observer_claims(table: Table1, results: dict[int, Result], studies: Studies
         f"as the first sample time after which |d_hat - d| <= {OBSERVER_BAND:g} rad/s^2 to the end, for at least "
         f"{SETTLING_DWELL:g} s: "
         + "; ".join(f"d_hat0 = {r[0]:g}, joint {r[1]}: {format_settling(r[4], table.stop_time)} s" for r in rows)
-        + (f". The spread of these times over the initial errors is {max(settled) - min(settled):.3g} s"
+        + (". The spread of these times over the initial errors, per joint (the theorem's claim: one joint's "
+           "time does not grow with its initial error), is "
+           + "; ".join(f"joint {joint}: {_spread(rows, joint):.3g} s" for joint in joints)
+           + f" (both joints' times together span {max(settled) - min(settled):.3g} s, which mixes the two "
+             "joints' different disturbances into the spread)"
            if converged else "")
         + f". Its error RMS for t > {table.observer_transient:g} s is "
           f"{_n(min(finals))} to {_n(max(finals))} rad/s^2 over these runs (Fig. 8).")
@@ -493,6 +508,10 @@ def write_report(path: Path, scenario: Scenario, table: Table1, results: dict[in
         "stepped by a fixed-step master; every number and curve below comes from the FMUs' outputs recorded "
         "at each communication point.",
         "",
+        *([f"**This reproduction stops at t = {scenario.stop_time:g} s, before the paper's {PAPER_STOP_TIME:g} s: "
+           f"its numbers (RMSE, settling, chattering, observer error) are those of 0..{scenario.stop_time:g} s, "
+           "not of the paper's window, and Table 1's paper columns are for the whole 10 s.**", ""]
+          if scenario.stop_time < PAPER_STOP_TIME else []),
         "Regenerate everything in this folder with:",
         "",
         f"```\n{command}\n```",
