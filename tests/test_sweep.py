@@ -102,9 +102,10 @@ def test_sweep_on_two_workers_equals_sequential_runs_bit_for_bit(tmp_path, fmu_d
     # as exceeding the bound (as the failed ones do): 4 of 4 per controller.
     assert all((out / name).stat().st_size > 0 for name in
                ("percentiles.csv", "montecarlo_distributions.png", "montecarlo_sensitivity.png"))
-    summary = {line.split()[0]: line.split()[-3:] for line in printed.out.splitlines()
+    summary = {line.split()[0]: line.split()[-4:] for line in printed.out.splitlines()
                if line.split()[:2] in (["1", "4"], ["4", "4"]) and "[" in line}
-    assert summary == {"1": ["1.0000", "[0.5101,", "1.0000]"], "4": ["1.0000", "[0.5101,", "1.0000]"]}
+    # 4 of 4: P = 1, Wilson [0.5101, 1], and the one-sided Clopper-Pearson upper bound 1
+    assert summary == {"1": ["1.0000", "[0.5101,", "1.0000]", "1.0000"], "4": ["1.0000", "[0.5101,", "1.0000]", "1.0000"]}
 
 
 def test_a_master_kept_loaded_reruns_bit_for_bit_as_a_fresh_one(paper_scenario):
