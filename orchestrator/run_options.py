@@ -7,7 +7,6 @@ them. Below both: armcosim.api and armcosim.cli import this module, and it impor
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -58,6 +57,7 @@ class RunOptions:
         from armcosim.builder.recipes import RECIPES
         from armcosim.locations import resolve_scenario
         from armcosim.master.scenario import ScenarioError, load_scenario, scenario_from_data
+        from armcosim.notes import note
         from armcosim.robot_scenario import RobotBases, robot_run_data
 
         directory = self.fmu_directory()
@@ -92,14 +92,14 @@ class RunOptions:
                                if spec.fmu.name in RECIPES and spec.fmu.parent == folder})
                 for built, rebuilt in ensure_built(directory, ours, fmi3=fmi3) if ours or not fmi3 else ():
                     if rebuilt:
-                        print(f"built {built}", file=sys.stderr)
+                        note(f"built: {built}")
             for folder, ensure in ((NATIVE_FOLDER, ensure_native_built), (FMI3_NATIVE_FOLDER, ensure_native_fmi3_built)):
                 native = sorted({spec.fmu.name for spec in scenario.instances.values()
                                  if spec.fmu.name in NATIVE_RECIPES and spec.fmu.parent == directory / folder})
                 if native:
                     for built, rebuilt in ensure(directory, names=native):
                         if rebuilt:
-                            print(f"built {built}", file=sys.stderr)
+                            note(f"built: {built}")
         from armcosim.master.archive import check_archive
 
         for fmu in sorted({spec.fmu for spec in scenario.instances.values() if spec.fmu.is_file()}):
@@ -122,6 +122,7 @@ class RunOptions:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
         from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names
         from armcosim.master.scenario import NATIVE_FOLDER
+        from armcosim.notes import note
 
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
@@ -133,7 +134,7 @@ class RunOptions:
                 built += ensure_robot_native_built(directory, description, prefix)
             for path, rebuilt in built:
                 if rebuilt:
-                    print(f"built {path}", file=sys.stderr)
+                    note(f"built: {path}")
 
 
 def _toml_string(text: str) -> str:
