@@ -30,8 +30,9 @@ def _ecdf_plots(error_bound: float, groups: dict, ecdf_metrics: list[str]):
 
     plots = []
     for metric in ecdf_metrics:
-        plot = figure(title=f"{metric}: share of runs <= x (ECDF)", x_axis_type="log", width=520, height=340,
-                      x_axis_label="RMSE of the tracking error for t > 2 s (rad)", y_axis_label="share of runs",
+        plot = figure(title=f"{metric} ECDF; dashed: bound {error_bound:g} rad", x_axis_type="log", width=560,
+                      height=340,
+                      x_axis_label="RMSE of the tracking error for t > 2 s (rad)", y_axis_label="share of runs <= x",
                       tools="pan,wheel_zoom,box_zoom,reset,hover,save", tooltips=[("rmse", "@x"), ("share", "@y")])
         for colour, (group, members) in zip(PALETTE * 4, groups.items()):
             values = np.array([o.metrics[metric] for o in members], dtype=float)
@@ -40,7 +41,6 @@ def _ecdf_plots(error_bound: float, groups: dict, ecdf_metrics: list[str]):
                 plot.step(shown, np.arange(1, len(shown) + 1) / len(values), mode="after", color=colour,
                           legend_label=_label(group))
         plot.add_layout(Span(location=error_bound, dimension="height", line_dash="dashed", line_color="black"))
-        plot.title.text += f"; dashed: error_bound = {error_bound:g} rad"
         if plot.legend:
             plot.legend.location = "bottom_right"
         plots.append(plot)
