@@ -31,6 +31,25 @@ class RunOptions:
     robot: Path | None = None
     joints: tuple[str, ...] | None = None
     robot_name: str | None = None
+    # --reference MOTION [--tool LINK] [--limits KEY=VALUE,...]: the robot on a motion (docs/tasks.md)
+    reference: Path | None = None
+    tool: str | None = None
+    limits: tuple[tuple[str, float], ...] = ()
+    sensor: tuple[tuple[str, float], ...] | None = None    # --sensor KEY=VALUE,...: the robot's joint sensors
+
+    def reference_table(self) -> dict:
+        """The [robot] keys of --reference, --tool, --limits and --sensor (the motion file relative to
+        the working directory)."""
+        table: dict = {}
+        if self.reference is not None:
+            table["reference"] = str(Path(self.reference).resolve())
+        if self.tool is not None:
+            table["tool"] = self.tool
+        if self.limits:
+            table["limits"] = dict(self.limits)
+        if self.sensor is not None:
+            table["sensor"] = dict(self.sensor)
+        return table
 
     def assignments(self) -> list[str]:
         """The overrides, then stop, step, output_interval, algorithm and record as simulation.KEY=VALUE."""
@@ -42,7 +61,9 @@ class RunOptions:
         if self.algorithm:
             assignments.append(f'simulation.algorithm="{self.algorithm}"')
         if self.record:
-            assignments.append("simulation.record=[" + ", ".join(_toml_string(p) for p in self.record) + "]")
+            from armcosim.builder.generated_text import toml_string
+
+            assignments.append("simulation.record=[" + ", ".join(toml_string(p) for p in self.record) + "]")
         return assignments
 
     def fmu_directory(self) -> Path:
@@ -67,8 +88,13 @@ class RunOptions:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
                                     f"SCENARIO ({self.scenario!r}); a scenario file of your own says "
                                     "base = \"robot\" instead")
-            scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name),
-                                          Path.cwd() / f"{Path(self.robot).stem}.toml", directory, robots.generated)
+            named = Path.cwd() / f"{Path(self.robot).stem}.toml"      # names the run; no such file exists
+            try:
+                scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name,
+                                                             self.reference_table()),
+                                              named, directory, robots.generated)
+            except ScenarioError as error:    # a message names the option, never the file that is not there
+                raise ScenarioError(str(error).replace(f"{named}: ", f"--robot {self.robot}: ")) from None
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
 
@@ -76,6 +102,9 @@ class RunOptions:
         else:
             scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated)
         scenario = scenario.with_overrides(self.assignments())
+        if robots.motions:                  # a robot on a motion: the run reports the task's metrics too
+            description, _prefix, motion = robots.motions[-1]
+            scenario.task = (description, motion)
         if self.native:
             from armcosim.builder.native_twin import native_twin
 
@@ -128,17 +157,41 @@ class RunOptions:
         for description, prefix in robots.robots:
             built = []
             if any(directory / name in named for name in robot_file_names(prefix)):
-                built += ensure_robot_built(directory, description, prefix)
+                built += ensure_robot_built(directory, description, prefix, hold=True)   # until the run ends
             if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(directory, description, prefix)
+                built += ensure_robot_native_built(directory, description, prefix, hold=True)
             for path, rebuilt in built:
                 if rebuilt:
                     note(f"built: {path}")
+        for description, prefix in robots.sensors:             # [robot] sensor: its sensor FMU
+            from armcosim.builder.robot_fmus import ensure_sensor_built, sensor_file_name
 
+            python = directory / sensor_file_name(prefix)
+            if python in named or directory / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_sensor_built(directory, description, prefix, hold=True)
+                if rebuilt:
+                    note(f"built: {path}")
+            if directory / NATIVE_FOLDER / python.name in named:
+                from armcosim.builder.robot_native import sensor_native_built
 
-def _toml_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+                path, rebuilt = sensor_native_built(description, python, directory / NATIVE_FOLDER, hold=True)
+                if rebuilt:
+                    note(f"built: {path}")
+        for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
+            from armcosim.builder.robot_fmus import ensure_motion_built, motion_file_name
+
+            python = directory / motion_file_name(prefix, motion.name)
+            if python in named or directory / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_motion_built(directory, description, prefix, motion, hold=True)
+                if rebuilt:
+                    note(f"built: {path}")
+            if directory / NATIVE_FOLDER / python.name in named:
+                from armcosim.builder.robot_native import motion_native_built
+
+                path, rebuilt = motion_native_built(motion, python, directory / NATIVE_FOLDER, hold=True)
+                if rebuilt:
+                    note(f"built: {path}")
 
 
 def check_band(band: float) -> float:

@@ -59,12 +59,41 @@ def build_robot(args: argparse.Namespace) -> int:
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
         require_tools()
         check_joint_count(robot)
+    motion = None
+    if args.reference is not None:        # the motion is read and checked before anything is written
+        from armcosim.cli.options import reference_limits
+        from armcosim.master.scenario import ScenarioError
+        from armcosim.tasks.motion import MotionError, load_motion
+
+        try:
+            motion = load_motion(args.reference, robot, file, args.tool, dict(reference_limits(args)))
+        except MotionError as error:
+            raise ScenarioError(str(error)) from None
+    from armcosim.cli.options import sensor_settings
+
+    sensor_settings(args)                  # --sensor checked before anything is written
     built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True)]
     for path in built:
         print(f"built: {path}")
     if args.native:
         for path, _ in robot_native_built(robot, built, fmu_dir(args) / "native", force=True):
             print(f"built: {path}")
+    if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
+        from armcosim.builder.robot_fmus import ensure_sensor_built
+
+        path, _ = ensure_sensor_built(fmu_dir(args), robot, prefix, force=True)
+        print(f"built: {path}")
+        if args.native:
+            from armcosim.builder.robot_native import sensor_native_built
+            print(f"built: {sensor_native_built(robot, path, fmu_dir(args) / 'native', force=True)[0]}")
+    if motion is not None:
+        from armcosim.builder.robot_fmus import ensure_motion_built
+
+        path, _ = ensure_motion_built(fmu_dir(args), robot, prefix, motion, force=True)
+        print(f"built: {path}")
+        if args.native:
+            from armcosim.builder.robot_native import motion_native_built
+            print(f"built: {motion_native_built(motion, path, fmu_dir(args) / 'native', force=True)[0]}")
     return 0
 
 
@@ -101,7 +130,8 @@ def command_run(args: argparse.Namespace) -> int:
     check_robot_options(args)
     check_format_available(args.format)
     scenario = prepare_scenario(args)
-    out_dir = args.out or RESULTS_DIR / run_name(scenario_folder_name(args), overrides(args))
+    # Absolute from the start: a failed FMU library load can leave the process in another folder.
+    out_dir = Path(args.out or RESULTS_DIR / run_name(scenario_folder_name(args), overrides(args))).absolute()
     master = Master(scenario)                 # every check against the FMUs, before the folder is touched
     name = result_file_name(args.format)
     rows = len(range(0, scenario.step_count + 1, scenario.output_every))
@@ -110,6 +140,8 @@ def command_run(args: argparse.Namespace) -> int:
     # the lock is held until the command ends.
     writes = (name, "run.json", "index.html", *figure_files(args.figures))
     with OutputFolder(out_dir, csv_size(rows, len(master.record_names)), writes) as folder:
+        if folder.left_alone:
+            print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
             note(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in folder.removed)})")
         # From the first step on, a stop signal stops at the next communication point, and once the
@@ -154,18 +186,29 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
     else:
         joints, left_out = recorded(tracked_joints(scenario), names)
+        if max(scenario.step_multiples().values()) > 1:     # multi-rate: a sample is held over several rows
+            import dataclasses
+            joints = tuple(dataclasses.replace(joint, sampled_error=None) for joint in joints)
         unrecorded = [name for key, name in left_out if key in ("torque", "estimate", "disturbance")]
         try:
             metrics = MetricsAccumulator(names, band=args.band, joints=joints)
         except KeyError as missing:
             no_table = f"{missing.args[0]}"
     sinks = [writer, sample] + ([metrics] if metrics is not None else [])
+    task = _task_metrics(scenario, master, joints) if metrics is not None else None
+    sinks += [task] if task is not None else []
+    task_found = None                     # the task's metrics once the run is complete
 
     def record(outcome, error=None, result_file=None, table=None, drawn=()) -> tuple[bool, str]:
+        """run.json, and index.html once the run has an outcome (not for the record before the first step)."""
         why = no_table if error is None else "the run did not complete"
-        return _write_record(folder, scenario, master, outcome, error, result_file,
-                             lambda facts: write_run_page(folder, facts, run_command(args, out_dir), table, why, drawn))
+        page = None if outcome is None else \
+            (lambda facts: write_run_page(folder, facts, run_command(args, out_dir), table, why, drawn))
+        return _write_record(folder, scenario, master, outcome, error, result_file, task_found, page)
 
+    # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
+    # library loads, say) leaves a record saying the run never ended, with its inputs.
+    record(None, RUN_NEVER_ENDED, None)
     try:
         summary = run_with_progress(master, args.progress, scenario.name, sinks)
     except CoSimulationError as error:
@@ -195,6 +238,11 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
+    if task is not None and table is not None:
+        from armcosim.study.task_metrics import task_table
+
+        task_found = task.metrics()
+        table += "\n\n" + task_table(*task_found)
     # A signal after the last step stops what is left to do but not the outcome: the run is complete.
     drawing = figures is not None and table is not None and requested() is None and not unrecorded
     if drawing:
@@ -255,21 +303,44 @@ def _collect(figures) -> None:
         pass
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file, page) -> tuple[bool, str]:
-    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself and
-    index.html too); page(record) writes index.html from it first (a page that cannot be written is
-    said on stderr and left out of the record)."""
+#: What run.json says while the run goes on: it stays so when the process dies before the run ends.
+RUN_NEVER_ENDED = RuntimeError("the run did not end: the armcosim process running it died (killed, or crashed by "
+                               "an FMU) before it could record the outcome")
+
+
+def _task_metrics(scenario, master, joints):
+    """The task metrics' sink of a robot on a motion (scenario.task), else None."""
+    if scenario.task is None:
+        return None
+    from armcosim.study.task_metrics import TaskMetricsAccumulator, effort_limits, measured_velocities
+
+    robot, motion = scenario.task
+    names = master.record_names
+    return TaskMetricsAccumulator(names, joints, measured_velocities(joints, names),
+                                  lambda: effort_limits(scenario, joints, master.parameters_used()),
+                                  robot, motion.tool)
+
+
+def _write_record(folder, scenario, master, outcome, error, result_file, task=None, page=None) -> tuple[bool, str]:
+    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too);
+    task: the task's metrics (study.task_metrics), for a robot on a motion; page(record): writes
+    index.html from the record first, listed in it (a page that cannot be written is said on stderr
+    and left out of the record)."""
     from armcosim.master.run_record import record_and_say, run_record
     from armcosim.pages.render import PAGE
 
     path = folder.claim("run.json")
     record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
-    record["files"] = sorted({*folder.present(), "run.json", PAGE})
-    try:
-        page(record)
-    except OSError as failure:
-        print(f"error: writing {folder.path / PAGE} failed: {failure.strerror or failure}", file=sys.stderr)
-        record["files"].remove(PAGE)
+    if task is not None:
+        from armcosim.study.task_metrics import task_record
+        record["task"] = task_record(*task)
+    record["files"] = sorted({*folder.present(), "run.json", *([PAGE] if page is not None else [])})
+    if page is not None:
+        try:
+            page(record)
+        except OSError as failure:
+            print(f"error: writing {folder.path / PAGE} failed: {failure.strerror or failure}", file=sys.stderr)
+            record["files"].remove(PAGE)
     return record_and_say(path, record)
 
 
@@ -418,6 +489,10 @@ def _main(argv: list[str] | None) -> int:
 
             print(f"error: {without_shipped_paths(str(error))}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        finally:                         # the robot FMUs the command's run held: others may rebuild them
+            from armcosim.builder.fmu_files import release_held
+
+            release_held()
 
 
 def _complete(parser: argparse.ArgumentParser) -> None:
@@ -438,11 +513,15 @@ def console_main() -> None:
     """The `armcosim` console script: main(), then an exit that cannot crash in pythonfmu's finalizers."""
     from armcosim.master.process_exit import exit_process
 
+    # A stop signal before main() installs its handlers (Python still importing) ends the command
+    # with 128 + its number (armcosim.cli.entry installs the handlers that raise SystemExit).
     for stream in (sys.stdout, sys.stderr):   # a path or a name the terminal cannot show: escaped, not fatal
         if hasattr(stream, "reconfigure"):
             stream.reconfigure(errors="backslashreplace")
     try:
         code = main()
+    except SystemExit as stopped:       # an early stop signal, or argparse's own exit
+        code = stopped.code if isinstance(stopped.code, int) else 0 if stopped.code is None else 2
     except BrokenPipeError:             # `armcosim describe X.fmu | head`: the reader has seen enough
         code = 0
     except KeyboardInterrupt:           # SIGINT before the handlers were installed (while Python started)

@@ -28,6 +28,7 @@ import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, indent, register_namespace, tostring
 
+from armcosim.builder.generated_text import xml_text
 from armcosim.master.adapter import ports_of
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 
@@ -179,6 +180,9 @@ def export_notes(descriptions: dict[str, object]) -> list[str]:
 
 def ssd_text(scenario: Scenario, descriptions: dict[str, object]) -> bytes:
     root = system_structure(scenario, descriptions)
+    for element in root.iter():            # names from the scenario and the FMUs: XML must hold them
+        for key, value in element.attrib.items():
+            xml_text(value, f"{scenario.name}: {element.tag.rpartition('}')[2]} {key}")
     indent(root)
     return tostring(root, encoding="utf-8", xml_declaration=True)
 
@@ -186,6 +190,10 @@ def ssd_text(scenario: Scenario, descriptions: dict[str, object]) -> bytes:
 def export_ssp(scenario: Scenario, descriptions: dict[str, object], path: Path | str) -> Path:
     """Write the SSP package of a checked scenario: SystemStructure.ssd and resources/*.fmu."""
     path = Path(path)
+    own = sorted(name for name, spec in scenario.instances.items() if spec.step is not None)
+    if own:                         # SSP 1.0 has one step for all: the package would run them single-rate
+        raise ScenarioError(f"instance(s) {', '.join(own)} have a step of their own (multi-rate), which an SSP 1.0 "
+                            "package cannot carry: export the scenario without [instances.NAME] step")
     if path.exists() and not _written_by_armcosim(path):
         raise ScenarioError(f"{path} exists and is not an SSP package armcosim wrote: it is left alone "
                             "(give another file with -o, or remove it yourself)")

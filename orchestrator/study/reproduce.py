@@ -69,7 +69,10 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
     files = [f"controller{v}_{kind}" for v in controllers for kind in ("result.csv", "run.json")]
     # The figures' names depend on the runs: each is claimed (refused if a file of someone else's is
     # there) before it is drawn.
-    with OutputFolder(out_dir, expected, [*files, "studies.csv", "table1.csv", "table1.md", "report.md", "index.html"]) as folder:
+    with OutputFolder(out_dir, expected, [*files, "studies.csv", "table1.csv", "table1.md", "report.md",
+                                          "index.html"]) as folder:
+        if folder.left_alone:
+            print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
             note(f"replacing the previous reproduction in {out_dir} ({len(folder.removed)} files)")
         results, result_files = {}, {}
