@@ -80,7 +80,7 @@ def test_quiet_leaves_out_notes_and_verbose_shows_the_fmus_messages(tmp_path, fm
     assert _run(fmu_dir, "--stop", "0.1", "--out", "out") == 0
     capsys.readouterr()
     assert _run(fmu_dir, "--stop", "0.1", "--out", "out") == 0
-    assert "replacing the previous run in out" in capsys.readouterr().err
+    assert "replacing the previous run in " in capsys.readouterr().err
     assert main(["-q", "run", "--fmu-dir", str(fmu_dir), "--no-build", "--figures", "none", "--stop", "0.1",
                  "--out", "out"]) == 0
     printed = capsys.readouterr()

@@ -15,6 +15,8 @@
   was written; a listed file without a stamp (a killed run, a run.json or lock file anyone could
   have written, a folder copied from elsewhere) is left alone, and so is every name whose path
   crosses a symbolic link (a linked sub-folder is never entered, neither to delete nor to write).
+  A link armcosim made under a claimed name (results/latest) is proved by the stamp of the link
+  itself (lstat), and only the link is ever deleted, never what it points to.
   Hidden partial files of listed names go too; folders that only held listed files are removed.
   `removed` lists what was deleted, `left_alone` what was listed but not proved ours. A folder thus
   never holds files of two different runs, and no file armcosim did not write is ever deleted or
@@ -147,8 +149,8 @@ class OutputFolder:
                 self.left_alone.append(name)               # a linked sub-folder is never entered
             elif not path.exists() and not path.is_symlink():
                 ours.add(name)                             # nothing there: only its partial file can go
-            elif not path.is_symlink() and path.is_file() and _stamp(path) == stamps.get(name):
-                ours.add(name)
+            elif (path.is_symlink() or path.is_file()) and _stamp(path) == stamps.get(name):
+                ours.add(name)          # a regular file, or a link armcosim made (results/latest): its own stamp
             else:
                 self.left_alone.append(name)
         return ours
@@ -211,7 +213,8 @@ class OutputFolder:
     def _save_manifest(self, stamps: bool = False) -> None:
         manifest: dict[str, object] = {"pid": os.getpid(), "files": self.files}
         if stamps:
-            manifest["stamps"] = {name: _stamp(self.path / name) for name in self.present()}
+            manifest["stamps"] = {name: _stamp(self.path / name) for name in self.files
+                                  if (self.path / name).is_symlink() or (self.path / name).is_file()}
         self._lock.seek(0)
         self._lock.truncate()
         self._lock.write(json.dumps(manifest) + "\n")
