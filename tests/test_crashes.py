@@ -95,7 +95,7 @@ def test_signal_stops_a_run_at_a_communication_point_in_fresh_processes(tmp_path
         # result.csv holds every row up to the last communication point, each one whole.
         assert _whole_rows(out / "result.csv") == outcome["rows"]
         assert read_csv(out / "result.csv").time[-1] == outcome["last_time"]
-        assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
+        assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "index.html", "result.csv", "run.json"]
         assert not any(scratch.iterdir()), "the extracted FMUs were left in the temporary folder"
 
 
@@ -363,10 +363,11 @@ def test_a_run_that_an_fmu_crashes_leaves_a_record_saying_so(tmp_path, fmu_dir, 
 
 
 def test_a_sweep_whose_result_files_fill_the_disk_stops_with_a_message(tmp_path, fmu_dir):
-    # The trial: a disk that filled during `sweep --save-results` gave an OSError traceback. Each run's
-    # result.csv (2 s of the paper: about 1.2 MB) passes the 1 MB file-size limit that stands for a full disk.
+    # The trial: a disk that filled during `sweep --save-results` gave an OSError traceback. A run's rows
+    # in results.parquet (6 s of the paper: 6001 rows of 30 doubles, 1.4 MB before compression) pass the
+    # 1 MB file-size limit that stands for a full disk.
     sweep = tmp_path / "saving.toml"
-    sweep.write_text(f'[sweep]\nscenario = "{PAPER}"\n[set]\n"simulation.stop_time" = 2.0\n'
+    sweep.write_text(f'[sweep]\nscenario = "{PAPER}"\n[set]\n"simulation.stop_time" = 6.0\n'
                      '[grid]\n"controller.variant" = [1, 2]\n')
     out = tmp_path / "out"
     completed = subprocess.run(_command("sweep", str(sweep), "--workers", "1", "--save-results",
@@ -374,4 +375,5 @@ def test_a_sweep_whose_result_files_fill_the_disk_stops_with_a_message(tmp_path,
                                timeout=600, preexec_fn=_limit_file_size)
     assert completed.returncode == 1, completed.stderr
     assert "Traceback" not in completed.stderr
-    assert "result.csv failed: File too large" in completed.stderr and "runs.csv holds the" in completed.stderr
+    assert "results.parquet failed: " in completed.stderr and "File too large" in completed.stderr
+    assert "runs.csv holds the" in completed.stderr

@@ -205,7 +205,7 @@ def test_a_failed_mat_write_names_the_file_and_run_json_names_no_missing_file(tm
 
     import armcosim.interop.result_files as result_files
 
-    def full_disk(result, path):
+    def full_disk(result, path, parameters=None):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(result_files, "write_mat", full_disk)

@@ -63,7 +63,8 @@ def test_sighup_stops_a_run_like_sigterm_and_keeps_its_results(tmp_path, fmu_dir
     assert "interrupted by SIGHUP at t = " in err and "Traceback" not in err
     record = json.loads((out / "run.json").read_text())
     assert record["outcome"]["status"] == "interrupted" and record["outcome"]["signal"] == "SIGHUP"
-    assert record["files"] == ["result.csv", "run.json"] and all((out / name).is_file() for name in record["files"])
+    assert record["files"] == ["index.html", "result.csv", "run.json"]
+    assert all((out / name).is_file() for name in record["files"])
     assert read_csv(out / "result.csv").rows == record["outcome"]["rows"] > 0
     assert not partial.exists() and sessions(temporary) == []
 
@@ -99,8 +100,9 @@ def test_a_signal_after_the_run_completed_leaves_exit_0(tmp_path, fmu_dir, monke
     assert main(["run", *common(fmu_dir), "--out", str(tmp_path / "out")]) == 0
     assert "SIGTERM after the run completed: figures not drawn" in capsys.readouterr().err
     record = json.loads((tmp_path / "out" / "run.json").read_text())
-    assert record["outcome"]["status"] == "complete" and record["files"] == ["result.csv", "run.json"]
-    assert sorted(path.name for path in (tmp_path / "out").iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
+    assert record["outcome"]["status"] == "complete" and record["files"] == ["index.html", "result.csv", "run.json"]
+    assert sorted(path.name for path in (tmp_path / "out").iterdir()) == [".armcosim.lock", "index.html", "result.csv",
+                                                                          "run.json"]
 
 
 @pytest.mark.slow

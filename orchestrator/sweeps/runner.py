@@ -391,7 +391,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                                        "holds the runs written before") from None
                 finally:
                     if store is not None:
-                        store.close()
+                        _close_store(store, out_dir)
         write_runs_parquet(ledger.path, folder.claim(RUNS_FILE))
         for name in SWEEP_FIGURES:
             folder.claim(name)
@@ -403,6 +403,15 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                         if path.suffix == ".png"]
         _write_page(folder, spec, base, ledger.outcomes, figures, command)
     return ledger.outcomes
+
+
+def _close_store(store, out_dir: Path) -> None:
+    """results.parquet closed and in place; a full disk is OutputFailed naming it (its rows then stay
+    in a hidden partial file, which the next command there removes)."""
+    try:
+        store.close()
+    except OSError as error:
+        raise OutputFailed(f"writing {out_dir / store.path.name} failed: {error.strerror or error}") from None
 
 
 def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: list[Path],
