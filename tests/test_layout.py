@@ -19,7 +19,8 @@ MAY_IMPORT = {
     "interop": {"master", "builder"},
     "sweeps": {"master", "builder", "study", "pages"},
     "tasks": {"master", "builder"},
-    "cli": {"master", "builder", "study", "interop", "sweeps", "tasks", "pages"},
+    "tuning": {"master", "builder", "study", "sweeps"},
+    "cli": {"master", "builder", "study", "interop", "sweeps", "tasks", "tuning", "pages"},
 }
 #: The model packages bundled into the FMUs, and which others each may import (relatively).
 MODEL_MAY_IMPORT = {

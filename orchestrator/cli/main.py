@@ -22,6 +22,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "armcosim.cli.interop",
     "armcosim.cli.reproduce",
     "armcosim.cli.sweep",
+    "armcosim.cli.tune",
 )
 
 
@@ -50,10 +51,19 @@ def build_robot(args: argparse.Namespace) -> int:
     """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each on a line
     as `built: PATH`, as `armcosim build` says it."""
     from armcosim.builder.robot_fmus import ensure_robot_built
+    from armcosim.master.scenario import ScenarioError
     from armcosim.robot_scenario import RobotBases, robot_file
 
     file = robot_file(str(args.robot), Path.cwd() / "build", "--robot")    # a file, or a shipped robot's name
-    robot, prefix = RobotBases().load(file, args.joints, args.name, file)     # refusals before writing
+    plant = args.plant or "newton-euler"
+    bases = RobotBases()
+    robot, prefix = bases.load(file, args.joints, args.name, file, plant, "--plant", dict(args.xacro_args),
+                               dict(args.packages))     # refusals before writing
+    if args.native and plant == "mujoco":
+        raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
+                            "without --native")
+    if args.native and args.fmi3:
+        raise ScenarioError("--robot --native --fmi3: a robot's native FMUs are FMI 2.0 only; give one of them")
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
         from armcosim.builder.native import require_tools
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
@@ -62,7 +72,6 @@ def build_robot(args: argparse.Namespace) -> int:
     motion = None
     if args.reference is not None:        # the motion is read and checked before anything is written
         from armcosim.cli.options import reference_limits
-        from armcosim.master.scenario import ScenarioError
         from armcosim.tasks.motion import MotionError, load_motion
 
         try:
@@ -72,7 +81,9 @@ def build_robot(args: argparse.Namespace) -> int:
     from armcosim.cli.options import sensor_settings
 
     sensor_settings(args)                  # --sensor checked before anything is written
-    built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True)]
+    source = bases.source(prefix, fmu_dir(args))     # a xacro file: its URDF, kept beside the FMUs
+    built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True, plant=plant,
+                                                    source=source, fmi3=args.fmi3)]
     for path in built:
         print(f"built: {path}")
     if args.native:
@@ -172,7 +183,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.master.interrupt import exit_code, requested, signal_name
     from armcosim.master.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
-    from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded
+    from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded, torque_limit_report, torque_limits
     from armcosim.pages.run_page import write_run_page
 
     out_dir, names = folder.path, master.record_names
@@ -199,12 +210,12 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     sinks += [task] if task is not None else []
     task_found = None                     # the task's metrics once the run is complete
 
-    def record(outcome, error=None, result_file=None, table=None, drawn=()) -> tuple[bool, str]:
+    def record(outcome, error=None, result_file=None, limits_reached=None, table=None, drawn=()) -> tuple[bool, str]:
         """run.json, and index.html once the run has an outcome (not for the record before the first step)."""
         why = no_table if error is None else "the run did not complete"
         page = None if outcome is None else \
             (lambda facts: write_run_page(folder, facts, run_command(args, out_dir), table, why, drawn))
-        return _write_record(folder, scenario, master, outcome, error, result_file, task_found, page)
+        return _write_record(folder, scenario, master, outcome, error, result_file, task_found, limits_reached, page)
 
     # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
     # library loads, say) leaves a record saying the run never ended, with its inputs.
@@ -232,10 +243,12 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     except BaseException:
         writer.discard()
         raise
-    table = None
+    table = limit_report = None
     if metrics is not None:
         try:
-            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
+            limits = torque_limits(joints, dict(scenario.connections), master.parameters_used())
+            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band, limits=limits)
+            limit_report = torque_limit_report(metrics.metrics(), limits)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
     if task is not None and table is not None:
@@ -266,7 +279,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             no_figures = f"{missing.args[0]}"
         except (OSError, RuntimeError) as error:      # RuntimeError: the figure process's own failure
             figure_error = f"writing the figures into {out_dir} failed: {getattr(error, 'strerror', None) or error}"
-    written, said = record(summary, None, result_name, table, drawn)     # after the figures: it lists those written
+    written, said = record(summary, None, result_name, limit_report, table, drawn)   # after the figures: it lists those written
     if not written:
         print(f"error: {said} (results complete in {path})", file=sys.stderr)
         return EXIT_RUN_FAILED
@@ -321,11 +334,13 @@ def _task_metrics(scenario, master, joints):
                                   robot, motion.tool)
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file, task=None, page=None) -> tuple[bool, str]:
+def _write_record(folder, scenario, master, outcome, error, result_file, task=None,
+                  torque_limits=None, page=None) -> tuple[bool, str]:
     """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too);
-    task: the task's metrics (study.task_metrics), for a robot on a motion; page(record): writes
-    index.html from the record first, listed in it (a page that cannot be written is said on stderr
-    and left out of the record)."""
+    task: the task's metrics (study.task_metrics), for a robot on a motion; torque_limits: the joints'
+    torques against their effort limits (study.metrics.torque_limit_report, where the plant has them);
+    page(record): writes index.html from the record first, listed in it (a page that cannot be
+    written is said on stderr and left out of the record)."""
     from armcosim.master.run_record import record_and_say, run_record
     from armcosim.pages.render import PAGE
 
@@ -334,6 +349,8 @@ def _write_record(folder, scenario, master, outcome, error, result_file, task=No
     if task is not None:
         from armcosim.study.task_metrics import task_record
         record["task"] = task_record(*task)
+    if torque_limits:
+        record["torque_limits"] = torque_limits
     record["files"] = sorted({*folder.present(), "run.json", *([PAGE] if page is not None else [])})
     if page is not None:
         try:
