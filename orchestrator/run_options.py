@@ -82,7 +82,7 @@ class RunOptions:
         from armcosim.locations import resolve_scenario
         from armcosim.master.scenario import ScenarioError, load_scenario, scenario_from_data
         from armcosim.notes import note
-        from armcosim.robot_scenario import RobotBases, robot_run_data
+        from armcosim.robot_scenario import RobotBases, robot_fmus_placed, robot_run_data
 
         directory = self.fmu_directory()
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
@@ -118,6 +118,7 @@ class RunOptions:
 
             scenario = native_twin(scenario, directory, {name for _, prefix in robots.robots
                                                          for name in robot_file_names(prefix)})
+        scenario = robot_fmus_placed(scenario, robots, directory)
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)
@@ -159,49 +160,51 @@ class RunOptions:
     @staticmethod
     def _build_robots(robots, scenario, directory: Path) -> None:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
-        from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names
+        from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
         from armcosim.master.scenario import NATIVE_FOLDER
         from armcosim.notes import note
 
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
-            built = []
+            built, folder = [], robot_fmu_folder(directory, description, prefix)   # this description's own
             plant, _ = robots.plants[prefix]
-            if any(directory / name in named for name in robot_file_names(prefix, plant)):
-                built += ensure_robot_built(directory, description, prefix, hold=True, plant=plant,   # until the run ends
+            if any(folder / name in named for name in robot_file_names(prefix, plant)):
+                built += ensure_robot_built(folder, description, prefix, hold=True, plant=plant,   # until the run ends
                                             source=robots.source(prefix, directory))
-            if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
+            if any(folder / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(directory, description, prefix, hold=True)
+                built += ensure_robot_native_built(folder, description, prefix, hold=True)
             for path, rebuilt in built:
                 if rebuilt:
                     note(f"built: {path}")
         for description, prefix in robots.sensors:             # [robot] sensor: its sensor FMU
             from armcosim.builder.robot_fmus import ensure_sensor_built, sensor_file_name
 
-            python = directory / sensor_file_name(prefix)
-            if python in named or directory / NATIVE_FOLDER / python.name in named:
-                path, rebuilt = ensure_sensor_built(directory, description, prefix, hold=True)
+            folder = robot_fmu_folder(directory, description, prefix)
+            python = folder / sensor_file_name(prefix)
+            if python in named or folder / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_sensor_built(folder, description, prefix, hold=True)
                 if rebuilt:
                     note(f"built: {path}")
-            if directory / NATIVE_FOLDER / python.name in named:
+            if folder / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import sensor_native_built
 
-                path, rebuilt = sensor_native_built(description, python, directory / NATIVE_FOLDER, hold=True)
+                path, rebuilt = sensor_native_built(description, python, folder / NATIVE_FOLDER, hold=True)
                 if rebuilt:
                     note(f"built: {path}")
         for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
             from armcosim.builder.robot_fmus import ensure_motion_built, motion_file_name
 
-            python = directory / motion_file_name(prefix, motion.name)
-            if python in named or directory / NATIVE_FOLDER / python.name in named:
-                path, rebuilt = ensure_motion_built(directory, description, prefix, motion, hold=True)
+            folder = robot_fmu_folder(directory, description, prefix)
+            python = folder / motion_file_name(prefix, motion.name)
+            if python in named or folder / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_motion_built(folder, description, prefix, motion, hold=True)
                 if rebuilt:
                     note(f"built: {path}")
-            if directory / NATIVE_FOLDER / python.name in named:
+            if folder / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import motion_native_built
 
-                path, rebuilt = motion_native_built(motion, python, directory / NATIVE_FOLDER, hold=True)
+                path, rebuilt = motion_native_built(motion, python, folder / NATIVE_FOLDER, hold=True)
                 if rebuilt:
                     note(f"built: {path}")
 
