@@ -15,6 +15,7 @@ precomputes once (`joint_constants`), plain floats in a fixed order that the C t
 """
 from __future__ import annotations
 
+import logging
 import math
 import xml.etree.ElementTree as ElementTree
 from xml.parsers import expat
@@ -40,6 +41,8 @@ AXIS_TOLERANCE = 1e-9      # |axis| - 1 allowed in a description built by hand (
 #: The largest robot description read (bytes): published arm URDFs are tens of KB (meshes are other
 #: files), so this bounds the work of a hostile input without refusing any real one.
 MAX_DESCRIPTION_BYTES = 16 * 1024 * 1024
+#: Where a description read as the user means it, not as written, says so (the CLI prints warnings).
+_LOG = logging.getLogger("armcosim.robot_model")
 
 
 class RobotDescriptionError(ValueError):
@@ -296,6 +299,7 @@ class _Inertial:
     mass: float
     com: Vector3
     inertia: Inertia6
+    problem: str = ""      # why the body is not physical (a refusal where it moves), "" when it is
 
 
 @dataclass(frozen=True)
@@ -310,6 +314,7 @@ class _Joint:
     damping: float
     friction: float
     mimic: str | None
+    range_unknown: bool = False     # lower = upper given (exporters' "unknown"): read as no position limits
 
 
 # --- reading the XML --------------------------------------------------------------------------
@@ -389,18 +394,20 @@ def _read_inertial(link: ElementTree.Element) -> _Inertial | None:
     # Published descriptions write a frame link as mass 0 with a zero tensor, and a tip or sensor
     # as a point mass (a zero tensor): both are physical. Any other zero or negative mass, and any
     # other tensor that is not positive definite, is refused (issue 23, item 11).
+    # Whether the body is physical matters only where it moves: _description refuses the problem of
+    # a link that an actuated joint moves and warns of one fixed to the base (it enters no dynamics).
     point = not any(values)
     if mass == 0.0 and point:
         return None
+    problem = ""
     if mass <= 0.0:
-        raise RobotDescriptionError(f"{where}: mass = {mass!r} must be > 0 (a massless frame link has no "
-                                    "<inertial>, or mass 0 and a zero inertia)")
-    if not point and not is_positive_definite(values):
-        raise RobotDescriptionError(f"{where}: inertia (ixx ixy ixz iyy iyz izz) = {values} is not "
-                                    "positive definite")
+        problem = (f"{where}: mass = {mass!r} must be > 0 (a massless frame link has no <inertial>, or mass 0 "
+                   "and a zero inertia)")
+    elif not point and not is_positive_definite(values):
+        problem = f"{where}: inertia (ixx ixy ixz iyy iyz izz) = {values} is not positive definite"
     frame = _origin(inertial, where)
     inertia = values if frame.rotation == IDENTITY else _rotate_inertia(frame.rotation, values)
-    return _Inertial(mass, frame.translation, inertia)
+    return _Inertial(mass, frame.translation, inertia, problem)
 
 
 def _read_joint(element: ElementTree.Element) -> _Joint:
@@ -435,6 +442,11 @@ def _read_joint(element: ElementTree.Element) -> _Joint:
     upper = _number(limit, "upper", math.inf, where) if kind != "continuous" else math.inf
     if lower > upper:
         raise RobotDescriptionError(f"{where}: limit lower={lower!r} exceeds upper={upper!r}")
+    if lower == upper and kind != "fixed":
+        # A movable joint with no range: exporters (SolidWorks' URDF exporter) write lower = upper = 0
+        # for "not given", as they write effort and velocity 0 below; read as no position limits
+        # (_description warns where the joint is actuated).
+        lower, upper = -math.inf, math.inf
     bounds = []
     for attribute in ("effort", "velocity"):
         value = _number(limit, attribute, math.inf, where)
@@ -450,7 +462,8 @@ def _read_joint(element: ElementTree.Element) -> _Joint:
     mimic = element.find("mimic")
     return _Joint(name, kind, links[0], links[1], _origin(element, where), axis,
                   (lower, upper, bounds[0], bounds[1]), damping, friction,
-                  None if mimic is None else mimic.get("joint", "?"))
+                  None if mimic is None else mimic.get("joint", "?"),
+                  limit is not None and limit.get("lower") is not None and math.isinf(lower))
 
 
 def _rotate_inertia(r: Sequence[float], inertia: Sequence[float]) -> Inertia6:
@@ -594,7 +607,16 @@ def _description(robot_name: str, root: ElementTree.Element, links: Mapping[str,
         else:
             owner[link], pose[link] = owner[joint.parent], pose[joint.parent].then(joint.origin)
     per_joint: dict[str, list] = {key: [] for key in ("rotation", "translation", "mass", "com", "inertia")}
+    for link, inertial in links.items():
+        if inertial is not None and inertial.problem:
+            if owner.get(link) is not None:
+                raise RobotDescriptionError(inertial.problem)
+            _LOG.warning("%s; ignored: the link is fixed to the base (no actuated joint moves it), so it "
+                         "enters no dynamics", inertial.problem)
     for joint in actuated:
+        if joint.range_unknown:
+            _LOG.warning("joint %s: limit lower = upper read as no position limits (exporters write 0 0 for "
+                         "unknown; a joint with no range could not move)", joint.name)
         origin = pose[joint.parent].then(joint.origin)
         per_joint["rotation"].append(origin.rotation)
         per_joint["translation"].append(origin.translation)
