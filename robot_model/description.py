@@ -442,7 +442,8 @@ def _read_joint(element: ElementTree.Element) -> _Joint:
     upper = _number(limit, "upper", math.inf, where) if kind != "continuous" else math.inf
     if lower > upper:
         raise RobotDescriptionError(f"{where}: limit lower={lower!r} exceeds upper={upper!r}")
-    if lower == upper and kind != "fixed":
+    range_unknown = lower == upper and kind in ("revolute", "prismatic")
+    if range_unknown:
         # A movable joint with no range: exporters (SolidWorks' URDF exporter) write lower = upper = 0
         # for "not given", as they write effort and velocity 0 below; read as no position limits
         # (_description warns where the joint is actuated).
@@ -463,7 +464,7 @@ def _read_joint(element: ElementTree.Element) -> _Joint:
     return _Joint(name, kind, links[0], links[1], _origin(element, where), axis,
                   (lower, upper, bounds[0], bounds[1]), damping, friction,
                   None if mimic is None else mimic.get("joint", "?"),
-                  limit is not None and limit.get("lower") is not None and math.isinf(lower))
+                  range_unknown)
 
 
 def _rotate_inertia(r: Sequence[float], inertia: Sequence[float]) -> Inertia6:

@@ -13,6 +13,7 @@ from typing import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from .description import RobotDescription
+from .dynamics import inertia_matrix
 
 COM_NAMES = ("com_x", "com_y", "com_z")
 INERTIA_NAMES = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
@@ -20,6 +21,15 @@ INERTIA_NAMES = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 REFERENCE_AMPLITUDE = 0.5
 #: The share of a joint's range [lower, upper] that the default reference sweeps (0.4: 80 % of the half range).
 RANGE_SHARE = 0.4
+#: The share of a joint's velocity limit that the default reference's peak speed may reach.
+VELOCITY_SHARE = 0.8
+#: The default reference's angular frequency (rad/s): slower than the paper's 3 rad/s, so that the
+#: reference asks torques within a real arm's effort limits (docs/robots.md).
+ANGULAR_FREQUENCY = 1.0
+#: The default disturbance, the paper's 1 + 0.5 sin(2 pi t) read as a joint acceleration (rad/s2) on
+#: every joint: tau_d = M0(q0) (offset + amplitude sin(2 pi t)) (docs/robots.md).
+DISTURBANCE_OFFSET = 1.0            # rad/s2
+DISTURBANCE_AMPLITUDE = 0.5         # rad/s2
 
 
 def inertial_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]:
@@ -57,7 +67,22 @@ def middle_of_limits(robot: RobotDescription) -> tuple[float, ...]:
 
 
 def reference_amplitudes(robot: RobotDescription) -> tuple[float, ...]:
-    """Per joint min(REFERENCE_AMPLITUDE, RANGE_SHARE (upper - lower)): about the middle, inside the limits."""
-    return tuple(min(REFERENCE_AMPLITUDE, RANGE_SHARE * (upper - lower))
-                 if math.isfinite(lower) and math.isfinite(upper) else REFERENCE_AMPLITUDE
-                 for lower, upper in zip(robot.lower, robot.upper))
+    """Per joint min(REFERENCE_AMPLITUDE, RANGE_SHARE (upper - lower), VELOCITY_SHARE velocity / ANGULAR_FREQUENCY):
+    about the middle, inside the position limits, at a peak speed inside the velocity limit (an absent
+    limit bounds nothing)."""
+    return tuple(min(REFERENCE_AMPLITUDE, RANGE_SHARE * (upper - lower) if math.isfinite(upper - lower) else math.inf,
+                     VELOCITY_SHARE * velocity / ANGULAR_FREQUENCY)
+                 for lower, upper, velocity in zip(robot.lower, robot.upper, robot.velocity))
+
+
+def default_disturbance(robot: RobotDescription) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(offset, amplitude) per joint of the default external disturbance (N.m or N): M0(q0) times the
+    acceleration DISTURBANCE_OFFSET and DISTURBANCE_AMPLITUDE on every joint, q0 the default start pose.
+
+    So the lumped disturbance M0^-1 tau_d the observer estimates is, at the start, the paper's
+    1 + 0.5 sin(2 pi t) rad/s2 on every joint, whatever the arm's inertias and their coupling.
+    """
+    inertia = inertia_matrix(robot, middle_of_limits(robot))
+    rows = [sum(row) for row in inertia]          # left to right, as the C twin would
+    return (tuple(DISTURBANCE_OFFSET * total for total in rows),
+            tuple(DISTURBANCE_AMPLITUDE * total for total in rows))

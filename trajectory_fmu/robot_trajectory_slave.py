@@ -9,14 +9,9 @@ from __future__ import annotations
 import json
 
 from ..robot_model.description import RobotDescription
-from ..robot_model.parameters import middle_of_limits, reference_amplitudes
+from ..robot_model.parameters import ANGULAR_FREQUENCY, middle_of_limits, reference_amplitudes
 from .sine import SineReference
 from .sine_trajectory_slave import SineTrajectory, trajectory_parameters
-
-#: The default angular frequency of a robot's reference (rad/s), slower than the paper's 3 rad/s
-#: so that the default reference asks torques within a real arm's effort limits (docs/robots.md).
-ANGULAR_FREQUENCY = 1.0
-
 
 def robot_reference(robot: RobotDescription) -> SineReference:
     """The default reference of a robot: about the middle of each joint's range, inside its limits."""
