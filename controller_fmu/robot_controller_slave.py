@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 
 from ..fmu_support.parameter_spec import check_values
+from ..fmu_support.robot_joints import RobotJointElements
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.parameters import robot_from_values
 from .control_law import FoNftsmLaw, initial_output
@@ -21,7 +22,7 @@ from .observer import stable_error_bound
 from .robot_gains import law_gains_from_values, robot_controller_parameters
 
 
-class RobotController(FoNftsmController):
+class RobotController(RobotJointElements, FoNftsmController):
     robot_json = ""                              # set by the builder's subclass: the robot it controls
     description = ("Adaptive fractional-order non-singular fast terminal sliding mode controller with an "
                    "adaptive fixed-time sliding-mode disturbance observer for a serial manipulator "

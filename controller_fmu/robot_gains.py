@@ -6,6 +6,7 @@ from typing import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs
 from ..robot_model.description import RobotDescription
+from ..robot_model.joint_labels import labelled_joint_specs
 from ..robot_model.parameters import inertial_parameters
 from .gains import CONTROLLER_PARAMETERS, PER_JOINT_GAINS, ControllerGains
 
@@ -27,7 +28,8 @@ def per_joint_specs(n: int) -> tuple[ParameterSpec, ...]:
 
 def robot_controller_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]:
     """Every parameter of the robot's controller FMU, in the order the FMU declares them."""
-    return LAW_SETTINGS + per_joint_specs(robot.n) + inertial_parameters(robot)
+    return LAW_SETTINGS + labelled_joint_specs(robot, per_joint_specs(robot.n) + inertial_parameters(robot),
+                                               ("d_hat0",))
 
 
 def law_gains_from_values(values: Mapping[str, float], n: int) -> tuple[ControllerGains, tuple[ControllerGains, ...]]:

@@ -108,10 +108,10 @@ class ArmcosimSlave(Fmi2Slave):
             self.input_values.append(0.0)
             variable = Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.input,
-                variability=Fmi2Variability.continuous, description=f"{description} (joint {index + 1})",
+                variability=Fmi2Variability.continuous, description=f"{description} ({self.element_label(index)})",
                 getter=partial(self.input_values.__getitem__, position),
                 setter=lambda value, i=position: self._set_input(i, value))
-            self._register_element(unit=unit, variable=variable)
+            self._register_element(unit=self.element_unit(unit, index), variable=variable)
             self._input_vrs.append(variable.value_reference)
         return slice(first, len(self.input_values))
 
@@ -127,11 +127,21 @@ class ArmcosimSlave(Fmi2Slave):
             variable = Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.output,
                 variability=Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
-                initial=Fmi2Initial.calculated, description=f"{description} (joint {index + 1})",
+                initial=Fmi2Initial.calculated, description=f"{description} ({self.element_label(index)})",
                 getter=lambda position=len(self._output_vrs): self.output_values()[position])
-            self._register_element(unit=unit, variable=variable)
+            self._register_element(unit=self.element_unit(unit, index), variable=variable)
             self._output_vrs.append(variable.value_reference)
             self._dependencies[variable.name] = tuple(depends_on)
+
+    def element_label(self, index: int) -> str:
+        """What a joint signal's element index (0-based) is called in its description: 'joint 1'
+        (a robot's slaves add the joint's name)."""
+        return f"joint {index + 1}"
+
+    def element_unit(self, unit: str, index: int) -> str:
+        """The unit of element index of a joint signal declared in `unit` (a robot's slaves: the
+        unit of the joint's type)."""
+        return unit
 
     def output_values(self) -> list[float]:
         """Every output's current value, in the order the outputs were registered.

@@ -12,6 +12,7 @@ import json
 from math import isfinite
 
 from ..fmu_support.parameter_spec import check_values, vector_value
+from ..fmu_support.robot_joints import RobotJointElements
 from ..fmu_support.slave_base import all_within
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from .integrator import integrate_fixed_step
@@ -19,7 +20,7 @@ from .robot_parameters import robot_plant_from_values, robot_plant_parameters
 from .plant_slave import DIVERGENCE_LIMIT, PlantSlave
 
 
-class RobotArm(PlantSlave):
+class RobotArm(RobotJointElements, PlantSlave):
     robot_json = ""                              # set by the builder's subclass: the robot it simulates
     description = "Serial manipulator from a robot description: nominal arm with relative model error, " \
                   "joint friction, external disturbance, RK4 with torque held"

@@ -6,6 +6,7 @@ from typing import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from ..robot_model.description import RobotDescription
+from ..robot_model.joint_labels import labelled_joint_specs
 from ..robot_model.parameters import default_disturbance, inertial_parameters, middle_of_limits, robot_from_values
 from .disturbance import ExternalDisturbance
 from .parameters import PLANT_PARAMETERS
@@ -21,7 +22,7 @@ def robot_plant_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]
     n = robot.n
     effort = [effort if math.isfinite(effort) else NO_EFFORT_LIMIT for effort in robot.effort]
     offset, amplitude = default_disturbance(robot)
-    return inertial_parameters(robot) + (
+    return labelled_joint_specs(robot, inertial_parameters(robot) + (
         _SHARED["model_error"],
         *vector_specs("damping", n, robot.damping, "Viscous joint damping of the true arm", unit="N.m.s/rad",
                       minimum=0.0),
@@ -33,15 +34,30 @@ def robot_plant_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]
                       "External disturbance amplitude (default: M0(q0) times 0.5 rad/s2 on every joint)", unit="N.m"),
         *vector_specs("disturbance_frequency", n, [1.0] * n, "External disturbance frequency", unit="Hz",
                       minimum=0.0),
-        *vector_specs("q0", n, middle_of_limits(robot), "Initial joint position", unit="rad"),
-        *vector_specs("dq0", n, [0.0] * n, "Initial joint velocity", unit="rad/s"),
+        *start_specs(robot),
         _SHARED["substeps"],
         ParameterSpec("limit_torque", 0, "1: clamp tau[i] to +-effort[i] before it acts; 0: no limit",
                       minimum=0, maximum=1, integer=True),
         *vector_specs("effort", n, effort, "Torque limit applied when limit_torque = 1 (the description's "
                       f"effort limit; {NO_EFFORT_LIMIT:g} where it gives none)", unit="N.m", minimum=0.0,
                       minimum_open=True),
-    )
+    ), JOINT_QUANTITIES)
+
+
+#: The plant's parameters in a joint's own units (rad or m, N.m or N, ...).
+JOINT_QUANTITIES = ("q0", "dq0", "damping", "friction", "disturbance_offset", "disturbance_amplitude", "effort")
+
+
+def start_specs(robot: RobotDescription) -> list[ParameterSpec]:
+    """q0[i] (default the middle of the limits) within the joint's position limits, dq0[i] (0) within
+    its velocity limit: a start outside them is refused before the run, naming joint, value and range."""
+    middle = middle_of_limits(robot)
+    return ([ParameterSpec(f"q0[{i + 1}]", middle[i], f"Initial joint position, within the joint's limits "
+                           f"(joint {i + 1})", unit="rad", minimum=robot.lower[i], maximum=robot.upper[i])
+             for i in range(robot.n)] +
+            [ParameterSpec(f"dq0[{i + 1}]", 0.0, f"Initial joint velocity, within the joint's velocity limit "
+                           f"(joint {i + 1})", unit="rad/s", minimum=-robot.velocity[i], maximum=robot.velocity[i])
+             for i in range(robot.n)])
 
 
 def robot_plant_from_values(robot: RobotDescription, values: Mapping[str, float]) -> RobotPlant:

@@ -86,8 +86,10 @@ def test_build_refuses_bad_input_with_exit_2_naming_the_element_and_writes_nothi
 
 
 def random_state(robot, rng: random.Random) -> tuple[list[float], list[float], list[float]]:
+    """q, dq and tau drawn within the joints' limits (the plant refuses a start outside them)."""
     n = robot.n
-    return ([rng.uniform(-1.0, 1.0) for _ in range(n)], [rng.uniform(-2.0, 2.0) for _ in range(n)],
+    return ([rng.uniform(max(-1.0, robot.lower[i]), min(1.0, robot.upper[i])) for i in range(n)],
+            [rng.uniform(-min(2.0, robot.velocity[i]), min(2.0, robot.velocity[i])) for i in range(n)],
             [rng.uniform(-20.0, 20.0) for _ in range(n)])
 
 

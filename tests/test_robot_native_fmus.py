@@ -97,8 +97,10 @@ def test_plant_feedthrough_is_bit_identical_at_random_states_torques_and_bodies(
     n, rng = robot.n, random.Random(23)
     outputs = [f"{base}[{i}]" for base in ("ddq", "d") for i in range(1, n + 1)]
     for case in range(6):
-        parameters = {f"q0[{i}]": rng.uniform(-1.0, 1.0) for i in range(1, n + 1)}
-        parameters.update({f"dq0[{i}]": rng.uniform(-2.0, 2.0) for i in range(1, n + 1)})
+        parameters = {f"q0[{i}]": rng.uniform(max(-1.0, robot.lower[i - 1]), min(1.0, robot.upper[i - 1]))
+                      for i in range(1, n + 1)}         # within the limits: the plant refuses a start outside
+        parameters.update({f"dq0[{i}]": rng.uniform(-min(2.0, robot.velocity[i - 1]), min(2.0, robot.velocity[i - 1]))
+                           for i in range(1, n + 1)})
         parameters.update({f"mass[{i}]": robot.mass[i - 1] * rng.uniform(0.7, 1.3) for i in range(1, n + 1)})
         parameters.update({"model_error": rng.uniform(0.0, 0.3), "damping[1]": rng.uniform(0.0, 2.0),
                            "friction[2]": rng.uniform(0.0, 1.0), "com_x[3]": rng.uniform(-0.1, 0.1)})

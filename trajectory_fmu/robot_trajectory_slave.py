@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import json
 
+from ..fmu_support.robot_joints import RobotJointElements
 from ..robot_model.description import RobotDescription
+from ..robot_model.joint_labels import labelled_joint_specs
 from ..robot_model.parameters import ANGULAR_FREQUENCY, middle_of_limits, reference_amplitudes
 from .sine import SineReference
 from .sine_trajectory_slave import SineTrajectory, trajectory_parameters
@@ -20,12 +22,12 @@ def robot_reference(robot: RobotDescription) -> SineReference:
                          phase=(0.0,) * n, offset=middle_of_limits(robot))
 
 
-class RobotTrajectory(SineTrajectory):
+class RobotTrajectory(RobotJointElements, SineTrajectory):
     robot_json = ""                              # set by the builder's subclass: the robot it drives
     description = "Sinusoidal joint reference inside a robot's joint limits, q_ref = offset + amplitude " \
                   "sin(w t + phase), and its derivatives"
 
     def declare(self) -> None:
-        robot = RobotDescription.from_dict(json.loads(self.robot_json))
+        robot = self.robot = RobotDescription.from_dict(json.loads(self.robot_json))
         self.n, self.reference = robot.n, robot_reference(robot)
-        self.specs = trajectory_parameters(self.reference)
+        self.specs = labelled_joint_specs(robot, trajectory_parameters(self.reference), ("amplitude", "offset"))

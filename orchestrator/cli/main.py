@@ -133,6 +133,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.master.interrupt import exit_code, requested, signal_name
     from armcosim.master.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
+    from armcosim.study.joint_limits import table_labels, tracked_names
     from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded
 
     out_dir, names = folder.path, master.record_names
@@ -151,9 +152,18 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         except KeyError as missing:
             no_table = f"{missing.args[0]}"
     sinks = [writer, sample] + ([metrics] if metrics is not None else [])
+    limits = None              # a robot's joints: where the run left their position and velocity limits
+    joint_names = tracked_names(scenario, joints) if joints else None      # a robot's: URDF names and units
+    if joints:
+        from armcosim.study.joint_limits import JointLimitMonitor, declared_joint_limits
+
+        declared = declared_joint_limits(scenario, joints, names)
+        if declared:
+            limits = JointLimitMonitor(names, declared)
+            sinks.append(limits)
 
     def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
-        return _write_record(folder, scenario, master, outcome, error, result_file)
+        return _write_record(folder, scenario, master, outcome, error, result_file, limits)
 
     try:
         summary = run_with_progress(master, args.progress, scenario.name, sinks)
@@ -181,7 +191,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     table = None
     if metrics is not None:
         try:
-            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band)
+            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band,
+                                  labels=table_labels(joint_names))
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
     # A signal after the last step stops what is left to do but not the outcome: the run is complete.
@@ -189,7 +200,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     if drawing:
         for name in figure_files(args.figures):
             folder.claim(name)
-        figures.draw(sample.result, out_dir, joints=sample.joints(joints), kinds=args.figures)  # drawn there
+        figures.draw(sample.result, out_dir, joints=sample.joints(joints), kinds=args.figures,  # drawn there
+                     names=joint_names)
         # while the result file closes here
     try:
         path = writer.close()
@@ -220,6 +232,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         print(f"no tracking table: {no_table}")
         return 0
     print(table)
+    for line in limits.lines() if limits is not None else ():
+        print(line)
     if figures is not None and unrecorded:
         print(f"no figures: they draw {', '.join(unrecorded)}, which the run did not record (--record)")
     elif figures is not None and not drawing:
@@ -242,12 +256,15 @@ def _collect(figures) -> None:
         pass
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file) -> tuple[bool, str]:
-    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too)."""
+def _write_record(folder, scenario, master, outcome, error, result_file, limits=None) -> tuple[bool, str]:
+    """run.json of the run: its inputs, how it ended, the joints' limit excursions (limits: a
+    JointLimitMonitor) and the files of the run that exist (itself too)."""
     from armcosim.master.run_record import record_and_say, run_record
 
     path = folder.claim("run.json")
     record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
+    if limits is not None:
+        record["joint_limits"] = limits.report()
     record["files"] = sorted({*folder.present(), "run.json"})
     return record_and_say(path, record)
 

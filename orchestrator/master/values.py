@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 from armcosim.master.adapter import FLOAT_TYPES, INTEGER_RANGES
 from armcosim.master.scenario import ScenarioError
@@ -49,7 +50,13 @@ def check_value(variable, value, where: str) -> None:
     low = float(variable.min) if variable.min is not None else -math.inf
     high = float(variable.max) if variable.max is not None else math.inf
     if not low <= value <= high:
-        raise ScenarioError(f"{where}: {value!r} is outside the {allowed} that the FMU declares")
+        joint = _JOINT.search(variable.description or "")        # a robot FMU's joint element names its joint
+        raise ScenarioError(f"{where}{f' ({joint.group(1)})' if joint else ''}: {value!r} is outside the {allowed} "
+                            "that the FMU declares")
+
+
+#: "(joint 2, elbow_joint)" in a robot FMU's variable description (robot_model/joint_labels.py).
+_JOINT = re.compile(r"\((joint \d+, [^)]*)\)")
 
 
 def declared_range(variable) -> str:

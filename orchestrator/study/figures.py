@@ -101,6 +101,9 @@ RUN_FIGURES = dict(zip(FIGURE_NAMES, (
     ("Control torque", "torque tau (N.m)"),
     ("Lumped disturbance d = M0^-1 F_d and observer estimate", "d (rad/s^2)"),
 ), strict=True))
+#: The y labels of a prismatic joint's axes: it moves in m under a force in N.
+PRISMATIC_LABELS = {"tracking": "position (m)", "tracking_error": "|e| (m)", "control_torque": "force tau (N)",
+                    "disturbance_estimate": "d (m/s^2)"}
 
 
 class RunFigures:
@@ -120,10 +123,13 @@ class RunFigures:
         return figures
 
     def draw(self, result: Result, out_dir: Path | str, label: str = "controller",
-             joints: tuple[TrackedJoint, ...] = PAPER_JOINTS, kinds: tuple[str, ...] = ("png",)) -> list[Path]:
+             joints: tuple[TrackedJoint, ...] = PAPER_JOINTS, kinds: tuple[str, ...] = ("png",),
+             names: list[tuple[str, str]] | None = None) -> list[Path]:
         """Draw the tracked joints of `result`, write each figure into out_dir as each of `kinds`
         (png, pdf) and return the paths. KeyError, before any file is written, when a signal they draw
-        (reference, measured, torque, estimate, disturbance) was not named or not recorded."""
+        (reference, measured, torque, estimate, disturbance) was not named or not recorded. names: per
+        joint (its URDF name, its position's unit), a robot's (study.joint_limits.tracked_names): each
+        axis names the joint, in m and N for a prismatic one."""
         if not self._figures:
             raise RuntimeError("these figures were drawn already: make a new RunFigures")
         t = result.times
@@ -142,6 +148,10 @@ class RunFigures:
         figures, self._figures = self._figures, {}
         if len(figures["tracking"][1]) != len(joints):
             figures = self._layout(len(joints))
+        for number, (name, unit) in enumerate(names or (), start=1):
+            for figure_name, (_, axes) in figures.items():
+                ylabel = PRISMATIC_LABELS[figure_name] if unit == "m" else RUN_FIGURES[figure_name][1]
+                axes[number - 1].set_ylabel(f"joint {number} {name}: {ylabel}".replace(" :", ":"))
         for (reference, measured, _, _, _), axis in zip(curves, figures["tracking"][1]):
             axis.plot(t, reference, "k--", lw=1.2, label="desired q_d")
             axis.plot(t, measured, lw=1.0, label=f"actual q ({label})")
@@ -162,10 +172,11 @@ class RunFigures:
 
 
 def write_figures(result: Result, out_dir: Path | str, label: str = "controller",
-                  joints: tuple[TrackedJoint, ...] = PAPER_JOINTS, kinds: tuple[str, ...] = ("png",)) -> list[Path]:
+                  joints: tuple[TrackedJoint, ...] = PAPER_JOINTS, kinds: tuple[str, ...] = ("png",),
+                  names: list[tuple[str, str]] | None = None) -> list[Path]:
     """Write the four standard figures of the tracked joints into out_dir, as each of `kinds` (png,
     pdf), and return their paths (RunFigures, laid out and drawn at once)."""
-    return RunFigures().draw(result, out_dir, label, joints, kinds)
+    return RunFigures().draw(result, out_dir, label, joints, kinds, names)
 
 
 def legend_below(figure, axis) -> None:

@@ -362,15 +362,19 @@ def _time_cell(value: float, stop_time: float) -> str:
 
 
 def metrics_table(metrics: list[JointMetrics], stop_time: float, band: float, transient: float = 2.0,
-                  observer_transient: float = 1.0) -> str:
+                  observer_transient: float = 1.0, labels: list[str] | None = None) -> str:
     """A plain-text table, one row per joint; a measure that cannot be taken reads n/a, and a note
-    below says why (a run that ends before the transient is over has no sample after it)."""
-    header = (f"{'joint':>5}  {'RMSE (rad)':>10}  {f'RMSE t>{transient:g}s':>12}  "
+    below says why (a run that ends before the transient is over has no sample after it). labels:
+    what the joint column says per row (a robot's: number and URDF name); default the number."""
+    cells = labels if labels is not None else [str(m.joint) for m in metrics]
+    width = max([5, *map(len, cells)])
+    align = ">" if labels is None else "<"          # numbers to the right, names to the left
+    header = (f"{'joint':{align}{width}}  {'RMSE (rad)':>10}  {f'RMSE t>{transient:g}s':>12}  "
               f"{f'settling ({band:g} rad)':>19}  {'peak |tau| (N.m)':>16}  {f'd_hat-d RMS t>{observer_transient:g}s':>18}"
               f"  {f'|s|<{REACHING_BAND:g} from':>15}  {f'|d_hat-d|<{OBSERVER_BAND:g} from':>19}")
     lines = [header, "-" * len(header)]
-    for m in metrics:
-        lines.append(f"{m.joint:>5}  {significant(m.rmse):>10}  {significant(m.rmse_after_transient):>12}  "
+    for m, cell in zip(metrics, cells):
+        lines.append(f"{cell:{align}{width}}  {significant(m.rmse):>10}  {significant(m.rmse_after_transient):>12}  "
                      f"{_time_cell(m.settling_time, stop_time):>19}  {significant(m.peak_torque, 5):>16}  "
                      f"{significant(m.observer_error_rms):>18}  {_time_cell(m.reaching_time, stop_time):>15}  "
                      f"{_time_cell(m.observer_settling_time, stop_time):>19}")
@@ -387,7 +391,14 @@ def metrics_table(metrics: list[JointMetrics], stop_time: float, band: float, tr
                    if after is not None and stop_time <= after else
                    f"no {signals}: the scenario's [tracking] names none, or the run did not record it")
             lines.append(f"n/a: {name}: {why}")
+    if any(cell.endswith(PRISMATIC_MARK) for cell in cells):
+        lines.append(f"{PRISMATIC_MARK.strip()}: a prismatic joint: its errors and RMSE in m (m/s2 for d_hat-d), its "
+                     "force in N")
     return "\n".join(lines)
+
+
+#: What a prismatic joint's row of metrics_table carries after its label.
+PRISMATIC_MARK = " [m, N]"
 
 
 def torque_chattering(time: np.ndarray, torque: np.ndarray, after: float = 2.0) -> float:
