@@ -29,6 +29,7 @@ class Fmi3Variable:
     typed: dict[str, str]       # unit, min, max
     starts: list[str] = field(default_factory=list)
     vrs: list[int] = field(default_factory=list)          # the FMI 2.0 value references of the elements
+    joint_names: list[str | None] = field(default_factory=list)     # a robot's: each element's joint
     array: bool = False
 
     @property
@@ -48,24 +49,52 @@ def fmi3_variables(root: ET.Element) -> list[Fmi3Variable]:
         name = element.group("base") if element else node.get("name")
         attributes = {key: node.get(key) for key in ("causality", "variability", "initial") if node.get(key)}
         description = node.get("description") or ""
+        joint_name = None
         if element:
-            description = re.sub(rf" \(joint {element.group('index')}\)", "", description)
+            # "(joint 2)", a robot's "(joint 2, elbow_joint)": the array's description names its joints once
+            label = re.search(rf" \(joint {element.group('index')}(?:, (?P<name>[^)]*))?\)", description)
+            if label is not None:
+                joint_name = label.group("name")
+                description = description[:label.start()] + description[label.end():]
         attributes["description"] = description
         typed_attributes = {key: typed.get(key) for key in ("unit", "min", "max") if typed.get(key) is not None}
         variable = found.get(name)
         if variable is None:
             variable = found[name] = Fmi3Variable(name, _TYPES[typed.tag], attributes, typed_attributes,
                                                   array=element is not None)
-        elif (variable.attributes, variable.typed, variable.type) != (attributes, typed_attributes,
-                                                                       _TYPES[typed.tag]):
-            raise ValueError(f"the elements of {name} differ in type, causality, unit or range: they cannot "
+        elif (_without_range(variable.attributes), variable.typed.get("unit"), variable.type) != (
+                _without_range(attributes), typed_attributes.get("unit"), _TYPES[typed.tag]):
+            raise ValueError(f"the elements of {name} differ in type, causality or unit: they cannot "
                                    "be one FMI 3.0 array")
+        elif variable.typed != typed_attributes:          # per-element ranges (a robot's joint limits)
+            _widen(variable.typed, typed_attributes, variable.type)
+            variable.attributes = _without_range(variable.attributes)
         if element and int(element.group("index")) != len(variable.vrs) + 1:
             raise ValueError(f"{node.get('name')} is not the next element of {name}")
         variable.vrs.append(int(node.get("valueReference")))
+        variable.joint_names.append(joint_name)
         if typed.get("start") is not None:
             variable.starts.append(typed.get("start"))
+    for variable in found.values():
+        if variable.array and all(variable.joint_names):
+            variable.attributes["description"] += f" (joints: {', '.join(variable.joint_names)})"
     return list(found.values())
+
+
+def _without_range(attributes: dict[str, str]) -> dict[str, str]:
+    """The attributes with the description's "; allowed [a, b]" (each element's own range) left out."""
+    return {**attributes, "description": re.sub(r"; allowed [\[(].*$", "", attributes["description"])}
+
+
+def _widen(typed: dict[str, str], element: dict[str, str], kind: str) -> None:
+    """The array's min and max as the loosest of its elements' (a robot's q0[i] lie within each joint's
+    own limits): the FMU still checks each element against its own range (the FMI 2.0 tables)."""
+    for key, pick in (("min", min), ("max", max)):
+        if key not in typed or key not in element:
+            typed.pop(key, None)
+        elif typed[key] != element[key]:
+            value = pick(float(typed[key]), float(element[key]))
+            typed[key] = repr(value) if kind == "Float64" else str(int(value))
 
 
 def joint_count(variables: list[Fmi3Variable]) -> int:

@@ -121,16 +121,28 @@ class RunOptions:
     def _build_robots(robots, scenario, directory: Path) -> None:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
         from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names
-        from armcosim.master.scenario import NATIVE_FOLDER
+        from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER, ScenarioError
 
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
             built = []
-            if any(directory / name in named for name in robot_file_names(prefix)):
-                built += ensure_robot_built(directory, description, prefix)
-            if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
-                from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(directory, description, prefix)
+
+            def wanted(folder: str) -> bool:
+                return any(directory / folder / name in named for name in robot_file_names(prefix))
+
+            try:
+                if wanted("."):
+                    built += ensure_robot_built(directory, description, prefix)
+                if wanted(FMI3_FOLDER):
+                    built += ensure_robot_built(directory, description, prefix, fmi3=True)
+                if wanted(NATIVE_FOLDER) or wanted(FMI3_NATIVE_FOLDER):
+                    from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
+                    if wanted(NATIVE_FOLDER):
+                        built += ensure_robot_native_built(directory, description, prefix)
+                    if wanted(FMI3_NATIVE_FOLDER):
+                        built += ensure_robot_native_built(directory, description, prefix, fmi3=True)
+            except ValueError as error:          # an FMI 3.0 FMU of a robot that cannot have one
+                raise ScenarioError(f"{scenario.name}: {error}") from None
             for path, rebuilt in built:
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)

@@ -63,6 +63,21 @@ def robot_file_names(prefix: str) -> tuple[str, str, str]:
     return tuple(f"{prefix}{suffix}.fmu" for suffix, *_ in _ROLES)
 
 
-def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False) -> list[tuple[Path, bool]]:
-    """Build the robot's three FMUs into fmu_dir where missing or stale; (path, rebuilt) pairs."""
-    return [ensure_recipe_built(recipe, Path(fmu_dir), force) for recipe in robot_recipes(robot, prefix)]
+def check_fmi3_robot(robot) -> None:
+    """A robot whose FMUs can be FMI 3.0 ones: their joint signals are arrays (q, tau, ...), and an
+    FMI 3.0 array has one unit, so every actuated joint must be of one type (ValueError: why not)."""
+    kinds = sorted(set(robot.joint_types))
+    if len(kinds) > 1:
+        prismatic = ", ".join(name for name, kind in zip(robot.joint_names, robot.joint_types) if kind == "prismatic")
+        raise ValueError(f"robot {robot.name}: FMI 3.0 FMUs are not built for a robot with both revolute and "
+                         f"prismatic joints (prismatic: {prismatic}): an FMI 3.0 array such as q has one unit, "
+                         "rad or m; build its FMI 2.0 FMUs (without --fmi3), or choose joints of one type with --joints")
+
+
+def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
+                       fmi3: bool = False) -> list[tuple[Path, bool]]:
+    """Build the robot's three FMUs into fmu_dir where missing or stale; (path, rebuilt) pairs.
+    fmi3: their FMI 3.0 versions (pythonfmu3), into fmu_dir/fmi3 (check_fmi3_robot first)."""
+    if fmi3:
+        check_fmi3_robot(robot)
+    return [ensure_recipe_built(recipe, Path(fmu_dir), force, fmi3) for recipe in robot_recipes(robot, prefix)]

@@ -22,6 +22,7 @@ from .native import (
     build_native_fmu,
     c_double_literal,
     c_string_literal,
+    is_out_of_date,
     native_is_stale,
     require_tools,
 )
@@ -216,10 +217,33 @@ def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force:
     return done
 
 
-def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False) -> list[tuple[Path, bool]]:
+def robot_native_fmi3_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False
+                            ) -> list[tuple[Path, bool]]:
+    """The robot's native FMI 3.0 FMUs in out_dir from its FMI 2.0 pythonfmu FMUs (the source of the
+    descriptions, made FMI 3.0 as for the paper's: builder.native_fmi3), built where missing or stale."""
+    from .native_fmi3 import build_native_fmi3_fmu, fmi3_sources
+    from .robot_fmus import check_fmi3_robot
+
+    check_joint_count(robot)
+    check_fmi3_robot(robot)
+    done = []
+    for recipe, python_fmu in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus):
+        target = Path(out_dir) / recipe.file_name
+        rebuilt = force or is_out_of_date(target, (*fmi3_sources(recipe), Path(python_fmu), Path(__file__)))
+        if rebuilt:
+            build_native_fmi3_fmu(recipe, Path(python_fmu), Path(out_dir))
+        done.append((target, rebuilt))
+    return done
+
+
+def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
+                              fmi3: bool = False) -> list[tuple[Path, bool]]:
     """The robot's pythonfmu FMUs (the source of the descriptions) in fmu_dir and its native ones in
-    fmu_dir/native, built where missing or stale; (native path, rebuilt) pairs."""
+    fmu_dir/native (fmi3: its native FMI 3.0 ones in fmu_dir/fmi3/native), built where missing or
+    stale; (native path, rebuilt) pairs."""
     from .robot_fmus import ensure_robot_built
 
     python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force)]
+    if fmi3:
+        return robot_native_fmi3_built(robot, python, Path(fmu_dir) / "fmi3" / "native", force)
     return robot_native_built(robot, python, Path(fmu_dir) / "native", force)

@@ -52,16 +52,27 @@ def build_robot(args: argparse.Namespace) -> int:
 
     file = robot_file(str(args.robot), Path.cwd() / "build", "--robot")    # a file, or a shipped robot's name
     robot, prefix = RobotBases().load(file, args.joints, args.name, file)     # refusals before writing
+    if args.fmi3:
+        from armcosim.builder.robot_fmus import check_fmi3_robot
+        from armcosim.master.scenario import ScenarioError
+        try:
+            check_fmi3_robot(robot)
+        except ValueError as error:
+            raise ScenarioError(f"--fmi3: {error}") from None
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
         from armcosim.builder.native import require_tools
-        from armcosim.builder.robot_native import check_joint_count, robot_native_built
+        from armcosim.builder.robot_native import check_joint_count, robot_native_built, robot_native_fmi3_built
         require_tools()
         check_joint_count(robot)
-    built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True)]
+    # with --native the FMI 2.0 pythonfmu FMUs, the source of the native FMUs' descriptions (FMI 3.0 ones too)
+    built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True,
+                                                    fmi3=args.fmi3 and not args.native)]
     for path in built:
         print(path)
     if args.native:
-        for path, _ in robot_native_built(robot, built, fmu_dir(args) / "native", force=True):
+        native = robot_native_fmi3_built if args.fmi3 else robot_native_built
+        folder = fmu_dir(args) / ("fmi3/native" if args.fmi3 else "native")
+        for path, _ in native(robot, built, folder, force=True):
             print(path)
     return 0
 

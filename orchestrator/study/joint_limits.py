@@ -21,6 +21,8 @@ from armcosim.master.descriptions import model_description
 _ELEMENT = re.compile(r"^(?P<base>\w+)\[(?P<index>\d+)\]$")
 _JOINT_NAME = re.compile(r"\(joint \d+, (?P<name>[^)]*)\)")
 _VELOCITY_UNITS = {"rad": "rad/s", "m": "m/s"}
+#: An FMI 3.0 robot FMU's array lists its joints: "... (joints: j1, j2, j3)" (fmu_support/fmi3_description.py).
+_ARRAY_NAMES = re.compile(r"\(joints: (?P<names>[^)]*)\)")
 
 
 @dataclass(frozen=True)
@@ -73,11 +75,19 @@ def tracked_names(scenario, joints) -> list[tuple[str, str]] | None:
     for joint in joints:
         instance, _, variable = joint.measured.partition(".")
         spec = scenario.instances.get(instance)
-        declared = ({v.name: v for v in model_description(spec.fmu).modelVariables}.get(variable)
-                    if spec is not None else None)
-        name = _JOINT_NAME.search(declared.description or "") if declared is not None else None
-        named = named or name is not None
-        found.append((name.group("name") if name else "", (declared.unit if declared is not None else "") or ""))
+        variables = {v.name: v for v in model_description(spec.fmu).modelVariables} if spec is not None else {}
+        declared, name = variables.get(variable), ""
+        if declared is not None:
+            label = _JOINT_NAME.search(declared.description or "")
+            name = label.group("name") if label else ""
+        elif (element := _ELEMENT.match(variable)) and element.group("base") in variables:    # an FMI 3.0 array
+            declared = variables[element.group("base")]
+            listed = _ARRAY_NAMES.search(declared.description or "")
+            names = listed.group("names").split(", ") if listed else []
+            index = int(element.group("index"))
+            name = names[index - 1] if 0 < index <= len(names) else ""
+        named = named or bool(name)
+        found.append((name, (declared.unit if declared is not None else "") or ""))
     return found if named else None
 
 
