@@ -164,3 +164,38 @@ def random_chain_urdf(rng, joints: int) -> str:
             parent = f"f{i}"
     parts.append("</robot>")
     return "\n".join(parts)
+
+
+#: example-robot-data's arms that are one serial chain over their chosen joints, as their URDF files
+#: come (tests/data/example_robot_data, BSD licence, source in SOURCE.md): name -> (file under robots/,
+#: the actuated joints or None for every movable one). A whole robot (Baxter, Tiago, TALOS) gives one
+#: arm; the Panda's fingers (one a mimic of the other) and the Z1's gripper stay locked where named.
+EXAMPLE_ROBOT_ARMS = {
+    "ur3": ("ur_description/urdf/ur3_robot.urdf", None),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", None),
+    "ur10": ("ur_description/urdf/ur10_robot.urdf", None),
+    "kinova": ("kinova_description/robots/kinova.urdf", None),
+    "panda": ("panda_description/urdf/panda.urdf", tuple(f"panda_joint{i}" for i in range(1, 8))),
+    "z1": ("z1_description/urdf/z1.urdf", tuple(f"joint{i}" for i in range(1, 7))),
+    "z1_gripper": ("z1_description/urdf/z1.urdf", None),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", None),
+    "so100": ("so_arm_description/urdf/so100.urdf", None),
+    "baxter_left": ("baxter_description/urdf/baxter.urdf",
+                    ("left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2")),
+    "tiago_arm": ("tiago_description/robots/tiago.urdf", tuple(f"arm_{i}_joint" for i in range(1, 8))),
+    "talos_left_arm": ("talos_data/robots/talos_left_arm.urdf", tuple(f"arm_left_{i}_joint" for i in range(2, 8))),
+    "double_pendulum": ("double_pendulum_description/urdf/double_pendulum.urdf", None),
+    "double_pendulum_continuous": ("double_pendulum_description/urdf/double_pendulum_continuous.urdf", None),
+    "double_pendulum_simple": ("double_pendulum_description/urdf/double_pendulum_simple.urdf", None),
+}
+#: The arms whose URDF states joint damping and friction (xArm7, Z1, Tiago, TALOS: the plant's stiff
+#: damping and the controller's nominal friction matter for them).
+DAMPED_ARMS = ("z1", "z1_gripper", "xarm7", "tiago_arm", "talos_left_arm")
+
+
+def example_robot_file(name: str):
+    """The URDF file of EXAMPLE_ROBOT_ARMS[name] and its actuated joints."""
+    from pathlib import Path
+
+    file, joints = EXAMPLE_ROBOT_ARMS[name]
+    return Path(__file__).parent / "data" / "example_robot_data" / "robots" / file, joints
