@@ -205,3 +205,42 @@ def test_every_example_arm_tracks_its_default_reference(name, native, tmp_path):
 def test_the_damped_arms_are_those_whose_file_states_damping():
     damped = {name for name in EXAMPLE_ROBOT_ARMS if any(example_robot(name)[1].friction)}
     assert damped == set(DAMPED_ARMS)
+
+
+def test_fmi3_is_refused_for_an_arm_mixing_revolute_and_prismatic_joints(tmp_path, capsys):
+    # An FMI 3.0 array has one unit: q of a revolute and a prismatic joint would be rad and m at once.
+    urdf = tmp_path / "mixed.urdf"
+    urdf.write_text(MIXED_ARM)
+    assert main(["build", "--robot", str(urdf), "--fmi3", "--fmu-dir", str(tmp_path / "fmus")]) == 2
+    said = capsys.readouterr().err
+    assert "prismatic: j2" in said and "one unit" in said
+    assert not (tmp_path / "fmus").exists()
+
+
+@pytest.mark.slow
+def test_fmi3_robot_fmus_python_and_native_give_the_fmi2_results_to_the_bit(tmp_path, capsys):
+    # build --robot F --fmi3 [--native]: the same closed loop as the FMI 2.0 FMUs, every value of
+    # result.csv equal, over 0.5 s of the SO-100's default scenario (6 joints).
+    from armcosim.master.cosimulation import Master
+
+    file, _ = example_robot("so100")
+    fmus = tmp_path / "fmus"
+    for options in ([], ["--fmi3"], ["--fmi3", "--native"]):
+        assert main(["build", "--robot", str(file), *options, "--fmu-dir", str(fmus)]) == 0
+    printed = capsys.readouterr().out
+    assert str(fmus / "fmi3" / "SoArm100Arm.fmu") in printed and str(fmus / "fmi3" / "native" / "SoArm100Arm.fmu") in printed
+    results = []
+    for folder in ("", "fmi3/", "fmi3/native/"):
+        scenario_file = tmp_path / f"so100-{folder.replace('/', '-')}.toml"
+        lines = ['base = "robot"', "[robot]", f"description = {json.dumps(str(file))}"]
+        for instance, suffix in (("plant", "Arm"), ("controller", "Controller"), ("trajectory", "Trajectory")):
+            lines += [f"[instances.{instance}]", f'fmu = "{folder}SoArm100{suffix}.fmu"']
+        lines += ["[simulation]", "stop_time = 0.5"]
+        scenario_file.write_text("\n".join(lines) + "\n")
+        scenario = load_scenario(scenario_file, fmu_dir=fmus, generated=RobotBases().generated)
+        results.append(Master(scenario).run())
+    for other in results[1:]:
+        assert other.names == results[0].names
+        assert np.array_equal(other.times, results[0].times)
+        for name in results[0].names:
+            assert np.array_equal(other.column(name), results[0].column(name)), name
