@@ -147,7 +147,9 @@ def test_a_run_that_leaves_the_limits_reports_joint_how_far_and_when(so100_fmus,
                  "--out", str(out)])
     said = capsys.readouterr()
     assert code == 0, said.err
-    record = {j["joint"]: j for j in json.loads((out / "run.json").read_text())["joint_limits"]}
+    run = json.loads((out / "run.json").read_text())
+    assert run["joints"][1] == {"joint": 2, "name": "shoulder_lift", "unit": "rad"}
+    record = {j["joint"]: j for j in run["joint_limits"]}
     shoulder = record[2]
     assert shoulder["name"] == "shoulder_lift" and (shoulder["lower"], shoulder["upper"]) == (0.0, 3.5)
     excursion = shoulder["position_excursion"]

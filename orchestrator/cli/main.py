@@ -174,7 +174,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             sinks.append(limits)
 
     def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
-        return _write_record(folder, scenario, master, outcome, error, result_file, limits)
+        return _write_record(folder, scenario, master, outcome, error, result_file, limits, joint_names)
 
     try:
         summary = run_with_progress(master, args.progress, scenario.name, sinks)
@@ -267,13 +267,18 @@ def _collect(figures) -> None:
         pass
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file, limits=None) -> tuple[bool, str]:
-    """run.json of the run: its inputs, how it ended, the joints' limit excursions (limits: a
-    JointLimitMonitor) and the files of the run that exist (itself too)."""
+def _write_record(folder, scenario, master, outcome, error, result_file, limits=None,
+                  joint_names=None) -> tuple[bool, str]:
+    """run.json of the run: its inputs, how it ended, a robot's joints (joint_names: per tracked joint
+    its URDF name and unit) and their limit excursions (limits: a JointLimitMonitor), and the files
+    of the run that exist (itself too)."""
     from armcosim.master.run_record import record_and_say, run_record
 
     path = folder.claim("run.json")
     record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
+    if joint_names is not None:
+        record["joints"] = [{"joint": number, "name": name, "unit": unit}
+                            for number, (name, unit) in enumerate(joint_names, start=1)]
     if limits is not None:
         record["joint_limits"] = limits.report()
     record["files"] = sorted({*folder.present(), "run.json"})
