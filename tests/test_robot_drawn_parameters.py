@@ -167,3 +167,34 @@ def test_native_twins_equal_the_python_fmus_at_drawn_values_of_every_parameter(f
             seen.append(got)
         assert seen[1] == seen[0], f"case {case}: the native twins differ from the Python FMUs"
         assert all(math.isfinite(x) and x != 0.0 for x in seen[0][0][2 * n:])     # real accelerations
+
+
+def test_a_prismatic_joint_is_declared_in_m_and_n_and_every_element_names_its_joint(fmus):
+    # The mixed arm's j2 is prismatic: its position m, velocity m/s, force N, damping N.s/m, in the
+    # plant and the controller (the Python FMUs; the native ones copy their descriptions); j1 and j3
+    # revolute. Every per-joint element's description says "(joint i, NAME)".
+    from fmpy import read_model_description
+
+    robot, python, native = fmus
+    expected = {"revolute": {"q": "rad", "dq": "rad/s", "ddq": "rad/s2", "tau": "N.m", "d": "rad/s2",
+                             "damping": "N.m.s/rad", "friction": "N.m", "effort": "N.m", "q0": "rad",
+                             "disturbance_offset": "N.m", "d_hat": "rad/s2", "e": "rad", "q_ref": "rad",
+                             "dq_ref": "rad/s", "ddq_ref": "rad/s2", "d_hat0": "rad/s2", "amplitude": "rad",
+                             "offset": "rad", "com_x": "m", "ixx": "kg.m2"},
+                "prismatic": {"q": "m", "dq": "m/s", "ddq": "m/s2", "tau": "N", "d": "m/s2", "damping": "N.s/m",
+                              "friction": "N", "effort": "N", "q0": "m", "disturbance_offset": "N", "d_hat": "m/s2",
+                              "e": "m", "q_ref": "m", "dq_ref": "m/s", "ddq_ref": "m/s2", "d_hat0": "m/s2",
+                              "amplitude": "m", "offset": "m", "com_x": "m", "ixx": "kg.m2"}}
+    seen = set()
+    for fmu in (*python, *native):
+        for variable in read_model_description(str(fmu)).modelVariables:
+            base, _, index = variable.name.partition("[")
+            if not index:
+                continue
+            i = int(index.rstrip("]"))
+            assert f"(joint {i}, {robot.joint_names[i - 1]})" in variable.description, variable.name
+            unit = expected[robot.joint_types[i - 1]].get(base)
+            if unit is not None:
+                assert variable.unit == unit, (fmu.name, variable.name, variable.unit)
+                seen.add(base)
+    assert seen == set(expected["revolute"])
