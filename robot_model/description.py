@@ -612,11 +612,11 @@ def _description(robot_name: str, root: ElementTree.Element, links: Mapping[str,
         if inertial is not None and inertial.problem:
             if owner.get(link) is not None:
                 raise RobotDescriptionError(inertial.problem)
-            _LOG.warning("%s; ignored: the link is fixed to the base (no actuated joint moves it), so it "
+            _LOG.warning("warning: %s; ignored: the link is fixed to the base (no actuated joint moves it), so it "
                          "enters no dynamics", inertial.problem)
     for joint in actuated:
         if joint.range_unknown:
-            _LOG.warning("joint %s: limit lower = upper read as no position limits (exporters write 0 0 for "
+            _LOG.warning("warning: joint %s: limit lower = upper read as no position limits (exporters write 0 0 for "
                          "unknown; a joint with no range could not move)", joint.name)
         origin = pose[joint.parent].then(joint.origin)
         per_joint["rotation"].append(origin.rotation)
