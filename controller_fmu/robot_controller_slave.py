@@ -4,13 +4,16 @@ The builder defines one subclass per robot in the FMU's slave module (its model 
 Ur5eController) whose `robot_json` holds the description. The law, the observer and the variables
 are the paper controller's (FoNftsmController), one per joint; every gain is a parameter per joint
 (m1[i], ...), and the nominal model M0, C0, G0 comes from the description by the CRBA and the RNEA,
-its bodies and gravity being parameters (docs/robots.md).
+its bodies and gravity being parameters (docs/robots.md). Beside the paper controller's parameters:
+the nominal joint damping and friction (nominal_damping[i], nominal_friction[i], friction_smoothing)
+and the actuator limits (clip_torque, tau_max[i]); a clipped joint's tau[i] is +-tau_max[i] exactly,
+which is how a run sees that its demand exceeded the limit (study.metrics).
 """
 from __future__ import annotations
 
 import json
 
-from ..fmu_support.parameter_spec import check_values
+from ..fmu_support.parameter_spec import check_values, vector_value
 from ..fmu_support.robot_joints import RobotJointElements
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.parameters import robot_from_values
@@ -38,15 +41,19 @@ class RobotController(RobotJointElements, FoNftsmController):
         problems = check_values(self.specs, values)
         if problems:
             return problems
-        gains, joints = law_gains_from_values(values, self.n)
+        n = self.n
+        gains, joints = law_gains_from_values(values, n)
         problems = gains.problems() + joint_gain_problems(joints, self.n)
         if problems:
             return problems
         try:
-            nominal = RobotNominal(robot_from_values(self.robot, values))
+            nominal = RobotNominal(robot_from_values(self.robot, values), vector_value(values, "nominal_damping", n),
+                                   vector_value(values, "nominal_friction", n), float(values["friction_smoothing"]),
+                                   int(values["feedforward_velocity"]))
         except RobotDescriptionError as error:
             return [f"the nominal robot is not physical: {error}"]
-        self.law = FoNftsmLaw(gains, nominal, joints)
+        limit = vector_value(values, "tau_max", n) if values["clip_torque"] else None
+        self.law = FoNftsmLaw(gains, nominal, joints, limit)
         self.output = initial_output(joints)
         return []
 

@@ -1,6 +1,7 @@
 """The parameters of a robot's plant FMU (docs/robots.md) with defaults from its description."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Mapping
 
@@ -35,7 +36,8 @@ def robot_plant_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]
         *vector_specs("disturbance_frequency", n, [1.0] * n, "External disturbance frequency", unit="Hz",
                       minimum=0.0),
         *start_specs(robot),
-        _SHARED["substeps"],
+        dataclasses.replace(_SHARED["substeps"], description="RK4 sub-steps per communication step, at least "
+                            "(more where the joint damping is stiff: robot_plant.stiff_substeps)"),
         ParameterSpec("limit_torque", 0, "1: clamp tau[i] to +-effort[i] before it acts; 0: no limit",
                       minimum=0, maximum=1, integer=True),
         *vector_specs("effort", n, effort, "Torque limit applied when limit_torque = 1 (the description's "

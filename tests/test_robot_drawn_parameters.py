@@ -111,7 +111,9 @@ def test_plant_at_drawn_bodies_gravity_damping_and_friction_is_pinocchios_arm(fm
 def test_controller_nominal_model_at_drawn_bodies_and_gravity_is_pinocchios(fmus):
     # At q = q_ref, dq = dq_ref = 0 every error term of eq. 29 is zero and d_hat(0) = 0, so the first
     # torque is M0(q) ddq_ref + G0(q) (controller_fmu/control_law.py): Pinocchio's RNEA with the drawn
-    # bodies and g, to rounding (1e-11 relative to the largest |tau|).
+    # bodies and g, to rounding (1e-11 relative to the largest |tau|). The nominal damping and friction
+    # are set to 0 (the paper's model: M0, C0, G0 alone; a damped joint's held-torque gain would scale
+    # its acceleration), the torque is not clipped.
     robot, python, _ = fmus
     rng = random.Random(31)
     n = robot.n
@@ -119,7 +121,9 @@ def test_controller_nominal_model_at_drawn_bodies_and_gravity_is_pinocchios(fmus
         values = drawn_bodies(robot, rng)
         q, _, _ = drawn_state(robot, rng)
         ddq_ref = [rng.uniform(-1.0, 1.0) for _ in range(n)]
-        with SingleFmu(python[1], values) as controller:
+        rigid = {**values, **vector("nominal_damping", [0.0] * n, n), **vector("nominal_friction", [0.0] * n, n),
+                 "clip_torque": 0}
+        with SingleFmu(python[1], rigid) as controller:
             controller.set_values({**vector("q", q, n), **vector("q_ref", q, n), **vector("dq", [0.0] * n, n),
                                    **vector("dq_ref", [0.0] * n, n), **vector("ddq_ref", ddq_ref, n)})
             controller.step(0.0, 0.001)

@@ -145,7 +145,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.master.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
     from armcosim.study.joint_limits import table_labels, tracked_names
-    from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded
+    from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded, torque_limit_report, torque_limits
 
     out_dir, names = folder.path, master.record_names
     result_name = writer.path.name
@@ -163,18 +163,18 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         except KeyError as missing:
             no_table = f"{missing.args[0]}"
     sinks = [writer, sample] + ([metrics] if metrics is not None else [])
-    limits = None              # a robot's joints: where the run left their position and velocity limits
+    joint_limits = None        # a robot's joints: where the run left their position and velocity limits
     joint_names = tracked_names(scenario, joints) if joints else None      # a robot's: URDF names and units
     if joints:
         from armcosim.study.joint_limits import JointLimitMonitor, declared_joint_limits
 
         declared = declared_joint_limits(scenario, joints, names)
         if declared:
-            limits = JointLimitMonitor(names, declared)
-            sinks.append(limits)
+            joint_limits = JointLimitMonitor(names, declared)
+            sinks.append(joint_limits)
 
     def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
-        return _write_record(folder, scenario, master, outcome, error, result_file, limits, joint_names)
+        return _write_record(folder, scenario, master, outcome, error, result_file, joint_limits, joint_names)
 
     try:
         summary = run_with_progress(master, args.progress, scenario.name, sinks)
@@ -199,11 +199,13 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     except BaseException:
         writer.discard()
         raise
-    table = None
+    table = limit_report = None
     if metrics is not None:
         try:
-            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band,
+            limits = torque_limits(joints, dict(scenario.connections), master.parameters_used())
+            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band, limits=limits,
                                   labels=table_labels(joint_names))
+            limit_report = torque_limit_report(metrics.metrics(), limits)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
     # A signal after the last step stops what is left to do but not the outcome: the run is complete.
@@ -230,7 +232,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             no_figures = f"{missing.args[0]}"
         except (OSError, RuntimeError) as error:      # RuntimeError: the figure process's own failure
             figure_error = f"writing the figures into {out_dir} failed: {getattr(error, 'strerror', None) or error}"
-    written, said = record(summary, None, result_name)     # after the figures: it lists those written
+    written, said = _write_record(folder, scenario, master, summary, None, result_name,   # after the figures:
+                                  joint_limits, joint_names, limit_report)                 # it lists those written
     if not written:
         print(f"error: {said} (results complete in {path})", file=sys.stderr)
         return EXIT_RUN_FAILED
@@ -243,7 +246,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         print(f"no tracking table: {no_table}")
         return 0
     print(table)
-    for line in limits.lines() if limits is not None else ():
+    for line in joint_limits.lines() if joint_limits is not None else ():
         print(line)
     if figures is not None and unrecorded:
         print(f"no figures: they draw {', '.join(unrecorded)}, which the run did not record (--record)")
@@ -267,11 +270,12 @@ def _collect(figures) -> None:
         pass
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file, limits=None,
-                  joint_names=None) -> tuple[bool, str]:
+def _write_record(folder, scenario, master, outcome, error, result_file, joint_limits=None,
+                  joint_names=None, torque_limits=None) -> tuple[bool, str]:
     """run.json of the run: its inputs, how it ended, a robot's joints (joint_names: per tracked joint
-    its URDF name and unit) and their limit excursions (limits: a JointLimitMonitor), and the files
-    of the run that exist (itself too)."""
+    its URDF name and unit), their position and velocity limit excursions (joint_limits: a
+    JointLimitMonitor), their torques against their effort limits (study.metrics.torque_limit_report,
+    where the plant has them), and the files of the run that exist (itself too)."""
     from armcosim.master.run_record import record_and_say, run_record
 
     path = folder.claim("run.json")
@@ -279,8 +283,10 @@ def _write_record(folder, scenario, master, outcome, error, result_file, limits=
     if joint_names is not None:
         record["joints"] = [{"joint": number, "name": name, "unit": unit}
                             for number, (name, unit) in enumerate(joint_names, start=1)]
-    if limits is not None:
-        record["joint_limits"] = limits.report()
+    if joint_limits is not None:
+        record["joint_limits"] = joint_limits.report()
+    if torque_limits:
+        record["torque_limits"] = torque_limits
     record["files"] = sorted({*folder.present(), "run.json"})
     return record_and_say(path, record)
 
