@@ -8,7 +8,7 @@ from typing import Mapping
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from ..robot_model.description import RobotDescription
 from ..robot_model.joint_labels import labelled_joint_specs
-from ..robot_model.parameters import default_disturbance, inertial_parameters, middle_of_limits, robot_from_values
+from ..robot_model.parameters import default_disturbance, inertial_parameters, robot_from_values, start_pose
 from .disturbance import ExternalDisturbance
 from .parameters import PLANT_PARAMETERS
 from .robot_plant import RobotPlant
@@ -51,10 +51,11 @@ JOINT_QUANTITIES = ("q0", "dq0", "damping", "friction", "disturbance_offset", "d
 
 
 def start_specs(robot: RobotDescription) -> list[ParameterSpec]:
-    """q0[i] (default the middle of the limits) within the joint's position limits, dq0[i] (0) within
-    its velocity limit: a start outside them is refused before the run, naming joint, value and range."""
-    middle = middle_of_limits(robot)
-    return ([ParameterSpec(f"q0[{i + 1}]", middle[i], f"Initial joint position, within the joint's limits "
+    """q0[i] (default start_pose: the middle of the limits where the motion fits the effort limits)
+    within the joint's position limits, dq0[i] (0) within its velocity limit: a start outside them is
+    refused before the run, naming joint, value and range."""
+    start = start_pose(robot)
+    return ([ParameterSpec(f"q0[{i + 1}]", start[i], f"Initial joint position, within the joint's limits "
                            f"(joint {i + 1})", unit="rad", minimum=robot.lower[i], maximum=robot.upper[i])
              for i in range(robot.n)] +
             [ParameterSpec(f"dq0[{i + 1}]", 0.0, f"Initial joint velocity, within the joint's velocity limit "

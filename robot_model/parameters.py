@@ -7,13 +7,14 @@ description's values as defaults, so that a toolchain can set its own estimate; 
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import replace
-from typing import Mapping
+from typing import Mapping, Sequence
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from .description import RobotDescription
-from .dynamics import inertia_matrix
+from .dynamics import gravity_forces, inertia_matrix
 
 COM_NAMES = ("com_x", "com_y", "com_z")
 INERTIA_NAMES = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
@@ -30,6 +31,11 @@ ANGULAR_FREQUENCY = 1.0
 #: every joint: tau_d = M0(q0) (offset + amplitude sin(2 pi t)) (docs/robots.md).
 DISTURBANCE_OFFSET = 1.0            # rad/s2
 DISTURBANCE_AMPLITUDE = 0.5         # rad/s2
+#: The share of a joint's effort limit the default motion may ask at its start pose (estimate_load)
+#: before the start pose leaves the middle of the ranges for one that asks less (start_pose).
+EFFORT_SHARE = 0.8
+#: The offsets start_pose tries per joint, evenly over where the reference stays inside the limits.
+_OFFSET_CANDIDATES = 13
 
 
 def inertial_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]:
@@ -79,10 +85,54 @@ def default_disturbance(robot: RobotDescription) -> tuple[tuple[float, ...], tup
     """(offset, amplitude) per joint of the default external disturbance (N.m or N): M0(q0) times the
     acceleration DISTURBANCE_OFFSET and DISTURBANCE_AMPLITUDE on every joint, q0 the default start pose.
 
-    So the lumped disturbance M0^-1 tau_d the observer estimates is, at the start, the paper's
+    So the lumped disturbance M0^-1 tau_d the observer estimates is, at the start (start_pose), the paper's
     1 + 0.5 sin(2 pi t) rad/s2 on every joint, whatever the arm's inertias and their coupling.
     """
-    inertia = inertia_matrix(robot, middle_of_limits(robot))
+    inertia = inertia_matrix(robot, start_pose(robot))
     rows = [sum(row) for row in inertia]          # left to right, as the C twin would
     return (tuple(DISTURBANCE_OFFSET * total for total in rows),
             tuple(DISTURBANCE_AMPLITUDE * total for total in rows))
+
+
+def estimate_load(robot: RobotDescription, pose: Sequence[float]) -> list[float]:
+    """Per joint the share of its effort limit the default motion about `pose` asks, estimated as
+    |G_i| + sum_j |M_ij| (A_j w^2 + offset + amplitude of the disturbance) + D_i A_i w + F_i over
+    effort_i: gravity, the reference's and the disturbance's accelerations through M at their
+    peaks, and the joint's damping and friction at the reference's peak speed (0 without a limit)."""
+    inertia, gravity = inertia_matrix(robot, list(pose)), gravity_forces(robot, list(pose))
+    amplitudes = reference_amplitudes(robot)
+    acceleration = [a * ANGULAR_FREQUENCY * ANGULAR_FREQUENCY + DISTURBANCE_OFFSET + DISTURBANCE_AMPLITUDE
+                    for a in amplitudes]
+    return [(abs(gravity[i]) + sum(abs(inertia[i][j]) * acceleration[j] for j in range(robot.n))
+             + robot.damping[i] * amplitudes[i] * ANGULAR_FREQUENCY + robot.friction[i]) / robot.effort[i]
+            if math.isfinite(robot.effort[i]) else 0.0 for i in range(robot.n)]
+
+
+@functools.lru_cache(maxsize=16)          # the plant, its disturbance and the trajectory all ask
+def start_pose(robot: RobotDescription) -> tuple[float, ...]:
+    """The default start pose, the default reference's offset: the middle of each joint's range
+    (middle_of_limits) where the motion about it asks at most EFFORT_SHARE of every joint's effort
+    limit (estimate_load); else, joint by joint from the root, twice over, the offset among
+    _OFFSET_CANDIDATES, spread over where the reference stays a twentieth of the range inside the
+    limits (an unlimited joint: over [-pi, pi]), that lowers the worst share most. Deterministic:
+    the same description gives the same pose."""
+    pose = list(middle_of_limits(robot))
+    worst = max(estimate_load(robot, pose))
+    if worst <= EFFORT_SHARE:
+        return tuple(pose)
+    amplitudes = reference_amplitudes(robot)
+    for _ in range(2):
+        for i in range(robot.n):
+            lower, upper = robot.lower[i], robot.upper[i]
+            if math.isfinite(upper - lower):
+                margin = amplitudes[i] + 0.05 * (upper - lower)
+                low, high = lower + margin, upper - margin
+            else:
+                low, high = -math.pi, math.pi
+            for k in range(_OFFSET_CANDIDATES):
+                trial = list(pose)
+                trial[i] = low + (high - low) * k / (_OFFSET_CANDIDATES - 1)
+                share = max(estimate_load(robot, trial))
+                if share < worst:
+                    pose, worst = trial, share
+    return tuple(pose)

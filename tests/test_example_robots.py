@@ -23,7 +23,8 @@ from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import load_scenario
 from armcosim.robot_model.description import load_urdf
 from armcosim.robot_model.dynamics import forward_dynamics, inertia_matrix
-from armcosim.robot_model.parameters import ANGULAR_FREQUENCY, RANGE_SHARE, VELOCITY_SHARE, middle_of_limits
+from armcosim.robot_model.parameters import (ANGULAR_FREQUENCY, EFFORT_SHARE, RANGE_SHARE, VELOCITY_SHARE,
+                                              estimate_load, middle_of_limits, start_pose)
 from armcosim.robot_scenario import RobotBases
 from armcosim.trajectory_fmu.robot_trajectory_slave import robot_reference
 
@@ -79,17 +80,31 @@ def test_a_range_of_zero_width_reads_as_no_limits():
 
 
 @pytest.mark.parametrize("name", list(EXAMPLE_ROBOT_ARMS))
-def test_default_reference_stays_inside_position_and_velocity_limits(name):
-    # q_ref = offset + A sin(w t): offset the middle of the range, A <= RANGE_SHARE of the range (so
-    # q_ref stays 10 % of the half range inside each limit) and A w <= VELOCITY_SHARE of the velocity limit.
+def test_default_reference_stays_inside_position_velocity_and_effort_limits(name):
+    # q_ref = offset + A sin(w t): A <= RANGE_SHARE of the range and A w <= VELOCITY_SHARE of the
+    # velocity limit; the offset (the start pose) the middle of the range where the motion there asks
+    # at most EFFORT_SHARE of every effort limit (estimate_load), else a pose that asks less, the
+    # reference a twentieth of the range inside each limit. Baxter's arm and TALOS's ask more in
+    # the middle (gravity on their shoulders: 1.12 and 1.15 of the limit) and start elsewhere.
     _, robot = example_robot(name)
     reference = robot_reference(robot)
+    middle = middle_of_limits(robot)
+    moved = max(estimate_load(robot, middle)) > EFFORT_SHARE
+    assert moved == (name in ("baxter_left", "talos_left_arm"))
+    assert reference.offset == start_pose(robot)
+    if moved:
+        assert max(estimate_load(robot, reference.offset)) < max(estimate_load(robot, middle))
+        assert max(estimate_load(robot, reference.offset)) <= EFFORT_SHARE
+    else:
+        assert reference.offset == middle
     for i in range(robot.n):
         amplitude, offset = reference.amplitude[i], reference.offset[i]
         assert reference.angular_frequency[i] == ANGULAR_FREQUENCY and 0.0 < amplitude <= 0.5
-        if math.isfinite(robot.upper[i] - robot.lower[i]):
-            assert offset == (robot.lower[i] + robot.upper[i]) / 2.0
-            assert amplitude <= RANGE_SHARE * (robot.upper[i] - robot.lower[i])
+        span = robot.upper[i] - robot.lower[i]
+        if math.isfinite(span):
+            assert amplitude <= RANGE_SHARE * span
+            assert robot.lower[i] + 0.05 * span - 1e-12 <= offset - amplitude
+            assert offset + amplitude <= robot.upper[i] - 0.05 * span + 1e-12
         assert amplitude * ANGULAR_FREQUENCY <= VELOCITY_SHARE * robot.velocity[i]
 
 
@@ -106,7 +121,7 @@ def test_default_disturbance_is_the_papers_acceleration_times_m0_at_the_start_po
               if v.causality == "parameter" and v.type == "Real"}
     n = robot.n
     q0 = [starts[f"q0[{i}]"] for i in range(1, n + 1)]
-    assert q0 == list(middle_of_limits(robot))
+    assert q0 == list(start_pose(robot)) == list(middle_of_limits(robot))
     model = pinocchio_model(file.read_text(), robot)
     inertia = full_mass_matrix(model, model.createData(), configuration(model, q0))
     at_zero = full_mass_matrix(model, model.createData(), configuration(model, [0.0] * n))

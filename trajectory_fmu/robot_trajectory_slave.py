@@ -11,7 +11,7 @@ import json
 from ..fmu_support.robot_joints import RobotJointElements
 from ..robot_model.description import RobotDescription
 from ..robot_model.joint_labels import labelled_joint_specs
-from ..robot_model.parameters import ANGULAR_FREQUENCY, middle_of_limits, reference_amplitudes
+from ..robot_model.parameters import ANGULAR_FREQUENCY, reference_amplitudes, start_pose
 from .sine import SineReference
 from .sine_trajectory_slave import SineTrajectory, trajectory_parameters
 
@@ -19,7 +19,7 @@ def robot_reference(robot: RobotDescription) -> SineReference:
     """The default reference of a robot: about the middle of each joint's range, inside its limits."""
     n = robot.n
     return SineReference(amplitude=reference_amplitudes(robot), angular_frequency=(ANGULAR_FREQUENCY,) * n,
-                         phase=(0.0,) * n, offset=middle_of_limits(robot))
+                         phase=(0.0,) * n, offset=start_pose(robot))
 
 
 class RobotTrajectory(RobotJointElements, SineTrajectory):
