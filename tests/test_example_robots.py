@@ -217,6 +217,8 @@ def test_every_example_arm_tracks_its_default_reference(name, native, tmp_path):
         error = result.column(f"trajectory.q_ref[{i}]") - result.column(f"plant.q[{i}]")
         rmse = float(np.sqrt(np.mean(error[time > 2.0] ** 2)))
         assert rmse <= 1e-3, f"{name} joint {i} ({robot.joint_names[i - 1]}): RMSE after 2 s {rmse:.2e}"
+        # the controller clips to the effort limits by default: no torque beyond them
+        assert np.max(np.abs(result.column(f"controller.tau[{i}]"))) <= robot.effort[i - 1]
 
 
 def test_the_damped_arms_are_those_whose_file_states_damping():

@@ -247,14 +247,19 @@ def test_unitree_z1_with_its_damping_and_friction_runs_and_tracks(tmp_path):
 
 @pytest.mark.slow
 def test_baxter_left_arm_clipped_stays_within_its_limits_and_nothing_winds_up(tmp_path):
-    """Baxter's default motion asks 58.9 N.m of its 50 N.m joint 2 (gravity). Clipped in the controller
+    """Baxter's motion about the middle of its ranges asks 58.9 N.m of its 50 N.m joint 2 (gravity; the
+    default start pose avoids it, robot_model.parameters.start_pose, so it is set here). Clipped in the controller
     (the default), every torque stays within the effort limits, and the clipped joint's integrals stop:
     its k1_hat and k3_hat stay within 5 % of their start (8; measured 8.36; with the plant's limit and
     no anti-windup they reached 1.4e4). The joint that cannot get its torque sags while clipped and
     the others adapt to that (k_hat up to 79, |d_hat| up to 160 rad/s2 measured): bounded well below
     100 and 1000, against 1.4e4 and 4e7 before. Tracking there needs a feasible reference."""
     joints = ["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"]
-    robot, result, _ = _native_run(tmp_path, "baxter_description/urdf/baxter.urdf", joints, "BaxterLeft")
+    middle = middle_of_limits(load_urdf(ROBOT_DATA / "baxter_description/urdf/baxter.urdf", joints))
+    in_the_middle = [f"{name}[{i}]={x!r}" for i, x in enumerate(middle, start=1)
+                     for name in ("plant.q0", "trajectory.offset")]
+    robot, result, _ = _native_run(tmp_path, "baxter_description/urdf/baxter.urdf", joints, "BaxterLeft",
+                                   *in_the_middle)
     assert result.rows == 10001
     for i in range(1, robot.n + 1):
         assert np.max(np.abs(result.column(f"controller.tau[{i}]"))) <= robot.effort[i - 1]
