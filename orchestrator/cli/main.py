@@ -107,7 +107,8 @@ def command_run(args: argparse.Namespace) -> int:
     check_robot_options(args)
     check_format_available(args.format)
     scenario = prepare_scenario(args)
-    out_dir = args.out or RESULTS_DIR / run_name(scenario_folder_name(args), overrides(args))
+    # Absolute from the start: a failed FMU library load can leave the process in another folder.
+    out_dir = Path(args.out or RESULTS_DIR / run_name(scenario_folder_name(args), overrides(args))).absolute()
     master = Master(scenario)                 # every check against the FMUs, before the folder is touched
     name = result_file_name(args.format)
     rows = len(range(0, scenario.step_count + 1, scenario.output_every))
@@ -116,6 +117,8 @@ def command_run(args: argparse.Namespace) -> int:
     # the lock is held until the command ends.
     writes = (name, "run.json", *figure_files(args.figures))
     with OutputFolder(out_dir, csv_size(rows, len(master.record_names)), writes) as folder:
+        if folder.left_alone:
+            print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
             print(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in folder.removed)})",
                   file=sys.stderr)
@@ -176,6 +179,9 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
         return _write_record(folder, scenario, master, outcome, error, result_file, joint_limits, joint_names)
 
+    # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
+    # library loads, say) leaves a record saying the run never ended, with its inputs.
+    record(None, RUN_NEVER_ENDED, None)
     try:
         summary = run_with_progress(master, args.progress, scenario.name, sinks)
     except CoSimulationError as error:
@@ -268,6 +274,11 @@ def _collect(figures) -> None:
         figures.wait()
     except (KeyError, OSError, RuntimeError):
         pass
+
+
+#: What run.json says while the run goes on: it stays so when the process dies before the run ends.
+RUN_NEVER_ENDED = RuntimeError("the run did not end: the armcosim process running it died (killed, or crashed by "
+                               "an FMU) before it could record the outcome")
 
 
 def _write_record(folder, scenario, master, outcome, error, result_file, joint_limits=None,
@@ -377,17 +388,25 @@ def _main(argv: list[str] | None) -> int:
 
             print(f"error: {without_shipped_paths(str(error))}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        finally:                         # the robot FMUs the command's run held: others may rebuild them
+            from armcosim.builder.fmu_files import release_held
+
+            release_held()
 
 
 def console_main() -> None:
     """The `armcosim` console script: main(), then an exit that cannot crash in pythonfmu's finalizers."""
     from armcosim.master.process_exit import exit_process
 
+    # A stop signal before main() installs its handlers (Python still importing) ends the command
+    # with 128 + its number (armcosim.cli.entry installs the handlers that raise SystemExit).
     for stream in (sys.stdout, sys.stderr):   # a path or a name the terminal cannot show: escaped, not fatal
         if hasattr(stream, "reconfigure"):
             stream.reconfigure(errors="backslashreplace")
     try:
         code = main()
+    except SystemExit as stopped:       # an early stop signal, or argparse's own exit
+        code = stopped.code if isinstance(stopped.code, int) else 0 if stopped.code is None else 2
     except BrokenPipeError:             # `armcosim describe X.fmu | head`: the reader has seen enough
         code = 0
     except KeyboardInterrupt:           # SIGINT before the handlers were installed (while Python started)

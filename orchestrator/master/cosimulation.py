@@ -32,6 +32,7 @@ from __future__ import annotations
 import ctypes
 import logging
 import math
+import os
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,7 +44,7 @@ from fmpy.fmi1 import FMICallException
 from armcosim.master import adapter as fmi
 from armcosim.master.adapter import (PROBLEMS, WARNINGS_SHOWN, Channel, Port, RefusedInitialisation,
                                      TerminationRequest, connectable)
-from armcosim.master.c_step_loop import GET as _FLAT_GET, STEP as _FLAT_STEP, FlatOperation, step_loop
+from armcosim.master.c_step_loop import GET as _FLAT_GET, STEP as _FLAT_STEP, FlatOperation, loop_name, step_loop
 from armcosim.master.descriptions import model_description
 from armcosim.master.dependencies import (DependencyGraph, Operation, assumed_cycle, feedthrough_cycle,
                                           plan_gauss_seidel_step, plan_initial_exchange)
@@ -257,6 +258,10 @@ class Master:
         if port.type not in instance.adapter.types:
             raise ScenarioError(f"{where}: {name} is a {port.type} variable, which this master cannot exchange "
                                 "or record (FMI 3.0 clocks are not supported, docs/fmi3.md)")
+        if getattr(port.variable, "clocks", None):
+            LOG.warning("%s: %s is clocked (by the clocks of value references %s); this master has no clocks and "
+                        "reads it at every communication point as if it were continuous", where, name,
+                        " ".join(str(getattr(clock, "valueReference", clock)) for clock in port.variable.clocks))
         return port
 
     def reuse_for(self, scenario: Scenario) -> None:
@@ -403,6 +408,7 @@ class Master:
                 recorded = (slice(0, len(exchanged)) if np.array_equal(record_positions, np.arange(len(exchanged)))
                             else record_positions)
                 fast = step_loop(plan, current, block, record_positions, logged.flag, (_GET, _SET, _STEP))
+                summary.step_loop = loop_name()
                 k = 0
                 while fast is not None and k < steps:        # the same calls in C (master.c_step_loop)
                     end = fast.run(start, h, k, min(steps - k, rows - filled, chunk - k % chunk), filled)
@@ -546,7 +552,11 @@ class Master:
             adapter.reset()
         else:
             instance.unzip_dir = str(extract_archive(instance.path))     # bounded, removed in _release
-            adapter.load(instance.unzip_dir)
+            here = os.getcwd()
+            try:
+                adapter.load(instance.unzip_dir)
+            finally:                     # fmpy enters the binaries folder to load and stays there on a failure
+                os.chdir(here)
             instance.instantiated = True
         parameters = self.scenario.instances[instance.name].parameters
         adapter.set_start_values([(instance.variable(name, "parameter"), value) for name, value in parameters.items()])
