@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 
 from ..fmu_support.parameter_spec import check_values, vector_value
-from ..fmu_support.robot_joints import RobotJointElements
+from ..robot_model.joint_labels import RobotJointElements
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.parameters import robot_from_values
 from .control_law import FoNftsmLaw, initial_output

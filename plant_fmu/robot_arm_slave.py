@@ -12,7 +12,7 @@ import json
 from math import isfinite
 
 from ..fmu_support.parameter_spec import check_values, vector_value
-from ..fmu_support.robot_joints import RobotJointElements
+from ..robot_model.joint_labels import RobotJointElements
 from ..fmu_support.slave_base import all_within
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.dynamics import NotPositiveDefinite

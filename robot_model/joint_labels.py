@@ -45,3 +45,17 @@ def labelled_joint_specs(robot: RobotDescription, specs: Iterable[ParameterSpec]
                 f"(joint {index + 1})", f"({joint_label(robot, index)})"))
         out.append(spec)
     return tuple(out)
+
+
+class RobotJointElements:
+    """Mixin before a slave base class that registers joint signals (fmu_support.slave_base's
+    element_label and element_unit): each element q[i], tau[i], ... described as 'joint i, NAME' and
+    declared in the unit of joint i's type. `self.robot` must be set before the signals are registered."""
+
+    robot: RobotDescription
+
+    def element_label(self, index: int) -> str:
+        return joint_label(self.robot, index)
+
+    def element_unit(self, unit: str, index: int) -> str:
+        return joint_unit(self.robot, index, unit)

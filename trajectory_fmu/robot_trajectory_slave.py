@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import json
 
-from ..fmu_support.robot_joints import RobotJointElements
 from ..robot_model.description import RobotDescription
-from ..robot_model.joint_labels import labelled_joint_specs
+from ..robot_model.joint_labels import RobotJointElements, labelled_joint_specs
 from ..robot_model.parameters import ANGULAR_FREQUENCY, reference_amplitudes, start_pose
 from .sine import SineReference
 from .sine_trajectory_slave import SineTrajectory, trajectory_parameters
