@@ -32,6 +32,28 @@ class RunOptions:
     robot: Path | None = None
     joints: tuple[str, ...] | None = None
     robot_name: str | None = None
+    plant: str | None = None                   # --plant: newton-euler (default) or mujoco
+    xacro_args: tuple[tuple[str, str], ...] = ()   # --xacro-arg NAME:=VALUE
+    packages: tuple[tuple[str, Path], ...] = ()    # --package NAME=DIR
+    # --reference MOTION [--tool LINK] [--limits KEY=VALUE,...]: the robot on a motion (docs/tasks.md)
+    reference: Path | None = None
+    tool: str | None = None
+    limits: tuple[tuple[str, float], ...] = ()
+    sensor: tuple[tuple[str, float], ...] | None = None    # --sensor KEY=VALUE,...: the robot's joint sensors
+
+    def reference_table(self) -> dict:
+        """The [robot] keys of --reference, --tool, --limits and --sensor (the motion file relative to
+        the working directory)."""
+        table: dict = {}
+        if self.reference is not None:
+            table["reference"] = str(Path(self.reference).resolve())
+        if self.tool is not None:
+            table["tool"] = self.tool
+        if self.limits:
+            table["limits"] = dict(self.limits)
+        if self.sensor is not None:
+            table["sensor"] = dict(self.sensor)
+        return table
 
     def assignments(self) -> list[str]:
         """The overrides, then stop, step, output_interval, algorithm and record as simulation.KEY=VALUE."""
@@ -64,6 +86,9 @@ class RunOptions:
 
         directory = self.fmu_directory()
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
+        if self.native and self.plant == "mujoco":
+            raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; run it "
+                                "without --native")
         if self.robot is not None:          # run --robot FILE.urdf: that base alone, named after the file
             if self.scenario is not None:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
@@ -71,8 +96,10 @@ class RunOptions:
                                     "base = \"robot\" instead")
             named = Path.cwd() / f"{Path(self.robot).stem}.toml"      # names the run; no such file exists
             try:
-                scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name), named,
-                                              directory, robots.generated)
+                scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name,
+                                                             self.reference_table(), self.plant,
+                                                             dict(self.xacro_args), dict(self.packages)),
+                                              named, directory, robots.generated)
             except ScenarioError as error:    # a message names the option, never the file that is not there
                 raise ScenarioError(str(error).replace(f"{named}: ", f"--robot {self.robot}: ")) from None
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
@@ -82,10 +109,15 @@ class RunOptions:
         else:
             scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated)
         scenario = scenario.with_overrides(self.assignments())
+        if robots.motions:                  # a robot on a motion: the run reports the task's metrics too
+            description, _prefix, motion = robots.motions[-1]
+            scenario.task = (description, motion)
         if self.native:
             from armcosim.builder.native_twin import native_twin
+            from armcosim.builder.robot_fmus import robot_file_names
 
-            scenario = native_twin(scenario, directory)
+            scenario = native_twin(scenario, directory, {name for _, prefix in robots.robots
+                                                         for name in robot_file_names(prefix)})
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)
@@ -118,8 +150,9 @@ class RunOptions:
         --robot), never a name from inside a file."""
         from armcosim.locations import resolve_scenario, safe_folder_name
 
-        if self.robot is not None:
-            return safe_folder_name(Path(self.robot).stem)
+        if self.robot is not None:                  # on MuJoCo: beside the Newton-Euler run, not over it
+            plant = "-mujoco" if self.plant == "mujoco" else ""
+            return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant)
         path = resolve_scenario(self.scenario)
         return safe_folder_name(f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem)
 
@@ -132,24 +165,51 @@ class RunOptions:
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
             built = []
+            plant, _ = robots.plants[prefix]
 
-            def wanted(folder: str) -> bool:
-                return any(directory / folder / name in named for name in robot_file_names(prefix))
+            def wanted(folder: str, plant: str = plant) -> bool:
+                return any(directory / folder / name in named for name in robot_file_names(prefix, plant))
 
             try:
-                if wanted("."):
-                    built += ensure_robot_built(directory, description, prefix, hold=True)   # until the run ends
-                if wanted(FMI3_FOLDER):
-                    built += ensure_robot_built(directory, description, prefix, hold=True, fmi3=True)
-                if wanted(NATIVE_FOLDER) or wanted(FMI3_NATIVE_FOLDER):
-                    from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                    if wanted(NATIVE_FOLDER):
-                        built += ensure_robot_native_built(directory, description, prefix, hold=True)
-                    if wanted(FMI3_NATIVE_FOLDER):
-                        built += ensure_robot_native_built(directory, description, prefix, hold=True, fmi3=True)
+                for folder, fmi3 in ((".", False), (FMI3_FOLDER, True)):
+                    if wanted(folder):               # held until the run ends
+                        built += ensure_robot_built(directory, description, prefix, hold=True, plant=plant,
+                                                    source=robots.source(prefix, directory), fmi3=fmi3)
+                for folder, fmi3 in ((NATIVE_FOLDER, False), (FMI3_NATIVE_FOLDER, True)):
+                    if wanted(folder, "newton-euler"):
+                        from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
+                        built += ensure_robot_native_built(directory, description, prefix, hold=True, fmi3=fmi3)
             except ValueError as error:          # an FMI 3.0 FMU of a robot that cannot have one
                 raise ScenarioError(f"{scenario.name}: {error}") from None
             for path, rebuilt in built:
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+        for description, prefix in robots.sensors:             # [robot] sensor: its sensor FMU
+            from armcosim.builder.robot_fmus import ensure_sensor_built, sensor_file_name
+
+            python = directory / sensor_file_name(prefix)
+            if python in named or directory / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_sensor_built(directory, description, prefix, hold=True)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+            if directory / NATIVE_FOLDER / python.name in named:
+                from armcosim.builder.robot_native import sensor_native_built
+
+                path, rebuilt = sensor_native_built(description, python, directory / NATIVE_FOLDER, hold=True)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+        for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
+            from armcosim.builder.robot_fmus import ensure_motion_built, motion_file_name
+
+            python = directory / motion_file_name(prefix, motion.name)
+            if python in named or directory / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_motion_built(directory, description, prefix, motion, hold=True)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+            if directory / NATIVE_FOLDER / python.name in named:
+                from armcosim.builder.robot_native import motion_native_built
+
+                path, rebuilt = motion_native_built(motion, python, directory / NATIVE_FOLDER, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fmu_probe import main as probe
 from helpers import SingleFmu
 from robot_urdfs import MIXED_ARM
 from test_robot_native_fmus import _fmpy_logger_restored, build, closed_loops_agree, mixed, scenario  # noqa: F401
@@ -24,7 +25,7 @@ from armcosim.controller_fmu.control_law import FoNftsmLaw
 from armcosim.controller_fmu.gains import ControllerGains
 from armcosim.controller_fmu.nominal_robot import RobotNominal, held_torque_gains
 from armcosim.master.cosimulation import Master
-from armcosim.plant_fmu.robot_arm_slave import divergence_cause
+from armcosim.plant_fmu.newton_euler_plant import divergence_cause
 from armcosim.plant_fmu.robot_plant import (DAMPING_STEP_LIMIT, MAX_STIFF_SUBSTEPS, damping_stiffness,
                                             stiff_substeps)
 from armcosim.robot_model.description import load_urdf
@@ -97,6 +98,19 @@ def test_a_plant_with_damping_stiff_for_rk4_at_1_ms_follows_the_exact_decay(arm,
     assert abs(coarse[5]) < 0.5                      # joint 3's velocity decayed from 1 rad/s (not a frozen state)
 
 
+def test_a_damping_too_stiff_even_for_the_most_sub_steps_is_named_by_both_twins(mixed):
+    """damping[3] = 1e9 N.m.s/rad: h lambda ~ 2e3 per sub-step even at 10000 of them. Both plants refuse
+    the step saying the damping is too stiff and what to change."""
+    robot, prefix, python, native = mixed
+    from armcosim.builder.robot_fmus import robot_file_names
+    case = {"parameters": {"damping[3]": 1e9, "dq0[3]": 1.0}, "steps": 2}
+    for folder in (python, native):
+        report = probe(str(folder / robot_file_names(prefix)[0]), case)
+        errors = [text for status, text in report["messages"] if status >= 2]      # discard or worse
+        assert any("the state diverged" in e and "the joint damping is too stiff for the step" in e
+                   and "lower damping[i]" in e for e in errors), errors
+
+
 # ----- the controller's nominal damping and friction --------------------------------------------------------
 def test_held_torque_gain_gives_a_damped_joint_the_velocity_change_asked_for():
     """Over a held interval, M ddq = M phi a - D (dq - dq_k) moves dq by phi a (1 - e^-x) / lambda
@@ -133,6 +147,8 @@ def test_nominal_damping_and_friction_enter_the_bias_at_the_chosen_velocity(arm,
     # the observer's model undoes the held-torque gain: M0^-1 (M0 (phi x)) / phi = x
     x = [1.0, -0.5, 2.0]
     assert nominal.solve(inertia, nominal.multiply(inertia, x)) == pytest.approx(x, rel=1e-12)
+    plain = RobotNominal(arm, damping, friction, eps, feedforward, held_torque_gain=0).inertia_and_bias(q, dq, dq_ref, 1e-3)
+    assert plain == (inertia.matrix, bias)                           # held_torque_gain = 0: M0 as it is
     assert inertia.hold[1] == 1.0 and inertia.hold[0] > 1.0 and inertia.hold[2] > 1.0
 
 
@@ -197,7 +213,8 @@ def test_native_twins_agree_at_drawn_damping_friction_and_limits(mixed, seed):
     overrides = ["simulation.algorithm=jacobi", f"plant.damping[3]={stiff!r}",
                  "plant.model_error=" + repr(rng.uniform(0.0, 0.2)),
                  "controller.friction_smoothing=" + repr(rng.uniform(1e-4, 0.1)),
-                 f"controller.feedforward_velocity={seed}", "controller.clip_torque=1",
+                 f"controller.feedforward_velocity={seed}", f"controller.held_torque_gain={1 - seed}",
+                 "controller.clip_torque=1",
                  "controller.tau_max[1]=" + repr(rng.uniform(0.5, 2.0))]
     for i in (1, 2):
         overrides.append(f"plant.damping[{i}]=" + repr(rng.uniform(0.0, 2.0)))

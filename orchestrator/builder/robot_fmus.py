@@ -24,6 +24,15 @@ _ROLES = (
     ("Trajectory", "trajectory_fmu.robot_trajectory_slave:RobotTrajectory",
      ("trajectory_fmu", "robot_model", "fmu_support", "parameter_table"), "SineTrajectory.fmu"),
 )
+#: The plants a robot's FMUs may run on: the Newton-Euler model of the description (the default) or
+#: MuJoCo on the same description (plant_fmu.mujoco_arm_slave; needs the mujoco package).
+PLANTS = ("newton-euler", "mujoco")
+_MUJOCO_ARM = ("MujocoArm", "plant_fmu.mujoco_arm_slave:MujocoArm",
+               ("plant_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table"), "TwoLinkArm.fmu")
+MUJOCO_MODEL_TEXT = """
+<p>This plant is stepped by the MuJoCo physics engine on the robot's MJCF model, carried in
+resources/ (the host's Python needs the mujoco package); its extra parameters (integrator,
+armature, frictionloss, joint_limits, payload) are in armcosim's docs/robots.md.</p>"""
 ROBOT_MODEL_TEXT = """
 <p>Built by <code>armcosim build --robot</code> for the robot <code>{name}</code> ({n} joints:
 {joints}); its description is carried inside the FMU. The interface and the equations for n joints
@@ -66,20 +75,32 @@ def check_prefix(prefix: str) -> str:
     return prefix
 
 
-def robot_recipes(robot, prefix: str) -> tuple[FmuRecipe, FmuRecipe, FmuRecipe]:
-    """The plant, controller and trajectory recipes of a RobotDescription under the name prefix."""
+def _roles(plant: str) -> tuple:
+    return (_MUJOCO_ARM, *_ROLES[1:]) if plant == "mujoco" else _ROLES
+
+
+def robot_recipes(robot, prefix: str, plant: str = "newton-euler", source: Path | None = None
+                  ) -> tuple[FmuRecipe, FmuRecipe, FmuRecipe]:
+    """The plant, controller and trajectory recipes of a RobotDescription under the name prefix;
+    plant "mujoco": the plant stepped by MuJoCo on the MJCF of the description file `source`."""
     check_robot_names(robot)
     robot_json = json.dumps(robot.to_dict(), sort_keys=True)
     text = ROBOT_MODEL_TEXT.format(name=html_text(robot.name), n=robot.n,
                                    joints=html_text(", ".join(robot.joint_names)))
+    resources: tuple[tuple[str, str], ...] = ()
+    if plant == "mujoco":
+        from ..robot_model.mujoco_model import MJCF_FILE, robot_mjcf
+        resources = ((MJCF_FILE, robot_mjcf(Path(source), robot)),)
     return tuple(FmuRecipe(f"{prefix}{suffix}.fmu", slave, packages, dict(RECIPES[paper].options),
-                           model=text + RECIPES[paper].model, identifier=f"{prefix}{suffix}", robot_json=robot_json)
-                 for suffix, slave, packages, paper in _ROLES)
+                           model=text + (MUJOCO_MODEL_TEXT if suffix == "MujocoArm" else "") + RECIPES[paper].model,
+                           identifier=f"{prefix}{suffix}", robot_json=robot_json,
+                           resources=resources if suffix == "MujocoArm" else ())
+                 for suffix, slave, packages, paper in _roles(plant))
 
 
-def robot_file_names(prefix: str) -> tuple[str, str, str]:
-    """PArm.fmu, PController.fmu, PTrajectory.fmu."""
-    return tuple(f"{prefix}{suffix}.fmu" for suffix, *_ in _ROLES)
+def robot_file_names(prefix: str, plant: str = "newton-euler") -> tuple[str, str, str]:
+    """PArm.fmu (PMujocoArm.fmu on the MuJoCo plant), PController.fmu, PTrajectory.fmu."""
+    return tuple(f"{prefix}{suffix}.fmu" for suffix, *_ in _roles(plant))
 
 
 def check_fmi3_robot(robot) -> None:
@@ -93,14 +114,87 @@ def check_fmi3_robot(robot) -> None:
                          "rad or m; build its FMI 2.0 FMUs (without --fmi3), or choose joints of one type with --joints")
 
 
-def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
-                       hold: bool = False, fmi3: bool = False) -> list[tuple[Path, bool]]:
-    """Build the robot's three FMUs into fmu_dir where missing, stale or another robot's (their
-    private package names cover the robot), each under its lock (hold: kept shared until
-    armcosim.builder.fmu_files.release_held, so no other robot's build replaces them meanwhile);
-    (path, rebuilt) pairs. fmi3: their FMI 3.0 versions (pythonfmu3), into fmu_dir/fmi3
-    (check_fmi3_robot first)."""
+def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False, hold: bool = False,
+                       plant: str = "newton-euler", source: Path | None = None,
+                       fmi3: bool = False) -> list[tuple[Path, bool]]:
+    """Build the robot's three FMUs into fmu_dir (fmi3: their FMI 3.0 versions, into fmu_dir/fmi3)
+    where missing, stale or another robot's (their private package names cover the robot), each
+    under its lock (hold: kept shared until armcosim.builder.fmu_files.release_held, so no other
+    robot's build replaces them meanwhile); (path, rebuilt) pairs (plant, source: as robot_recipes).
+    fmi3: check_fmi3_robot first."""
     if fmi3:
         check_fmi3_robot(robot)
     return [ensure_recipe_built(recipe, Path(fmu_dir), force, fmi3, hold=hold)
-            for recipe in robot_recipes(robot, prefix)]
+            for recipe in robot_recipes(robot, prefix, plant, source)]
+
+MOTION_MODEL_TEXT = """
+<p>Built by <code>armcosim build --robot ... --reference {source}</code> for the robot <code>{name}</code>
+({n} joints: {joints}): the {kind} motion of {source}, {knots} knots from {start:g} s to {end:g} s, carried
+inside the FMU as a table (docs/tasks.md in armcosim). Per joint and interval [t_k, t_(k+1)], s = t - t_k:</p>
+<pre>q_ref = c0 + s (c1 + s (c2 + s (c3 + s (c4 + s c5))))
+dq_ref = c1 + s (2 c2 + s (3 c3 + s (4 c4 + s 5 c5)))
+ddq_ref = 2 c2 + s (6 c3 + s (12 c4 + s 20 c5))</pre>
+<p>Before the first knot and after the last, the first and the last position, at rest.</p>"""
+
+
+def motion_file_name(prefix: str, motion_name: str) -> str:
+    """PMotionTrajectory.fmu: the robot's prefix and the motion's name (its file's) in CamelCase, letters
+    and digits only; refused (GeneratedTextError) when that is longer than NAME_LIMIT."""
+    identifier = f"{prefix}{robot_prefix(motion_name)}Trajectory"
+    if len(identifier) > NAME_LIMIT:
+        raise GeneratedTextError(f"motion {motion_name!r}: the trajectory FMU's name {identifier[:40]}... has "
+                                 f"{len(identifier)} characters, over {NAME_LIMIT}: give the motion file a shorter name")
+    return identifier + ".fmu"
+
+
+def motion_recipe(robot, prefix: str, motion) -> FmuRecipe:
+    """The trajectory FMU that carries a tasks.motion.Motion for the robot."""
+    file_name = motion_file_name(prefix, motion.name)
+    text = MOTION_MODEL_TEXT.format(source=html_text(motion.source.name), name=html_text(robot.name), n=robot.n,
+                                    joints=html_text(", ".join(robot.joint_names)), kind=motion.kind,
+                                    knots=len(motion.table.knots), start=motion.table.start_time,
+                                    end=motion.end_time)
+    return FmuRecipe(file_name, "trajectory_fmu.table_trajectory_slave:TableTrajectory",
+                     ("trajectory_fmu", "robot_model", "fmu_support", "parameter_table"),
+                     dict(RECIPES["SineTrajectory.fmu"].options), model=text,
+                     identifier=file_name.removesuffix(".fmu"),
+                     robot_json=json.dumps(robot.to_dict(), sort_keys=True), reference_json=motion.table.to_json())
+
+
+def ensure_motion_built(fmu_dir: Path, robot, prefix: str, motion, force: bool = False,
+                        hold: bool = False) -> tuple[Path, bool]:
+    """Build the motion's trajectory FMU into fmu_dir where missing or stale, under its lock (hold: kept
+    shared until fmu_files.release_held); (path, rebuilt)."""
+    return ensure_recipe_built(motion_recipe(robot, prefix, motion), Path(fmu_dir), force, hold=hold)
+
+
+SENSOR_MODEL_TEXT = """
+<p>Built by <code>armcosim build --robot ... --sensor</code> for the robot <code>{name}</code> ({n} joints:
+{joints}): the joints' encoders between the plant (inputs <code>angle[i]</code>) and the controller
+(outputs <code>q[i]</code>, <code>dq[i]</code>). A sampled device: doStep(t, h) measures the angles of t.
+Per joint, z standard normal from a seeded splitmix64 generator by Box-Muller (docs/tasks.md in armcosim):</p>
+<pre>q_m = r floor((angle + noise z) / r + 1/2),  r = 2 pi / counts   (counts = 0: not quantised)
+dq_m = (q_m - q_m,previous) / h, low-passed with time constant velocity_filter when it is > 0
+outputs: (q_m, dq_m) of delay samples before</pre>"""
+
+
+def sensor_file_name(prefix: str) -> str:
+    return f"{prefix}Sensor.fmu"
+
+
+def sensor_recipe(robot, prefix: str) -> FmuRecipe:
+    """The joint-sensor FMU of a robot (sensor_fmu.joint_sensor_slave)."""
+    file_name = sensor_file_name(prefix)
+    text = SENSOR_MODEL_TEXT.format(name=html_text(robot.name), n=robot.n,
+                                    joints=html_text(", ".join(robot.joint_names)))
+    return FmuRecipe(file_name, "sensor_fmu.joint_sensor_slave:JointSensor",
+                     ("sensor_fmu", "robot_model", "fmu_support", "parameter_table"),
+                     dict(RECIPES["SineTrajectory.fmu"].options), model=text, identifier=file_name.removesuffix(".fmu"),
+                     robot_json=json.dumps(robot.to_dict(), sort_keys=True))
+
+
+def ensure_sensor_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
+                        hold: bool = False) -> tuple[Path, bool]:
+    """Build the robot's sensor FMU into fmu_dir where missing or stale, under its lock (hold: kept
+    shared until fmu_files.release_held); (path, rebuilt)."""
+    return ensure_recipe_built(sensor_recipe(robot, prefix), Path(fmu_dir), force, hold=hold)

@@ -21,6 +21,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "armcosim.cli.interop",
     "armcosim.cli.reproduce",
     "armcosim.cli.sweep",
+    "armcosim.cli.tune",
 )
 
 
@@ -48,13 +49,19 @@ def command_build(args: argparse.Namespace) -> int:
 def build_robot(args: argparse.Namespace) -> int:
     """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each path on a line."""
     from armcosim.builder.robot_fmus import ensure_robot_built
+    from armcosim.master.scenario import ScenarioError
     from armcosim.robot_scenario import RobotBases, robot_file
 
     file = robot_file(str(args.robot), Path.cwd() / "build", "--robot")    # a file, or a shipped robot's name
-    robot, prefix = RobotBases().load(file, args.joints, args.name, file)     # refusals before writing
+    plant = args.plant or "newton-euler"
+    bases = RobotBases()
+    robot, prefix = bases.load(file, args.joints, args.name, file, plant, "--plant", dict(args.xacro_args),
+                               dict(args.packages))     # refusals before writing
+    if args.native and plant == "mujoco":
+        raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
+                            "without --native")
     if args.fmi3:
         from armcosim.builder.robot_fmus import check_fmi3_robot
-        from armcosim.master.scenario import ScenarioError
         try:
             check_fmi3_robot(robot)
         except ValueError as error:
@@ -64,9 +71,21 @@ def build_robot(args: argparse.Namespace) -> int:
         from armcosim.builder.robot_native import check_joint_count, robot_native_built, robot_native_fmi3_built
         require_tools()
         check_joint_count(robot)
-    # with --native the FMI 2.0 pythonfmu FMUs, the source of the native FMUs' descriptions (FMI 3.0 ones too)
-    built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True,
-                                                    fmi3=args.fmi3 and not args.native)]
+    motion = None
+    if args.reference is not None:        # the motion is read and checked before anything is written
+        from armcosim.cli.options import reference_limits
+        from armcosim.tasks.motion import MotionError, load_motion
+
+        try:
+            motion = load_motion(args.reference, robot, file, args.tool, dict(reference_limits(args)))
+        except MotionError as error:
+            raise ScenarioError(str(error)) from None
+    from armcosim.cli.options import sensor_settings
+
+    sensor_settings(args)                  # --sensor checked before anything is written
+    source = bases.source(prefix, fmu_dir(args))     # a xacro file: its URDF, kept beside the FMUs
+    built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True, plant=plant,
+                                                    source=source, fmi3=args.fmi3 and not args.native)]
     for path in built:
         print(path)
     if args.native:
@@ -74,6 +93,22 @@ def build_robot(args: argparse.Namespace) -> int:
         folder = fmu_dir(args) / ("fmi3/native" if args.fmi3 else "native")
         for path, _ in native(robot, built, folder, force=True):
             print(path)
+    if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
+        from armcosim.builder.robot_fmus import ensure_sensor_built
+
+        path, _ = ensure_sensor_built(fmu_dir(args), robot, prefix, force=True)
+        print(path)
+        if args.native:
+            from armcosim.builder.robot_native import sensor_native_built
+            print(sensor_native_built(robot, path, fmu_dir(args) / "native", force=True)[0])
+    if motion is not None:
+        from armcosim.builder.robot_fmus import ensure_motion_built
+
+        path, _ = ensure_motion_built(fmu_dir(args), robot, prefix, motion, force=True)
+        print(path)
+        if args.native:
+            from armcosim.builder.robot_native import motion_native_built
+            print(motion_native_built(motion, path, fmu_dir(args) / "native", force=True)[0])
     return 0
 
 
@@ -160,6 +195,9 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
     else:
         joints, left_out = recorded(tracked_joints(scenario), names)
+        if max(scenario.step_multiples().values()) > 1:     # multi-rate: a sample is held over several rows
+            import dataclasses
+            joints = tuple(dataclasses.replace(joint, sampled_error=None) for joint in joints)
         unrecorded = [name for key, name in left_out if key in ("torque", "estimate", "disturbance")]
         try:
             metrics = MetricsAccumulator(names, band=args.band, joints=joints)
@@ -176,8 +214,13 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             joint_limits = JointLimitMonitor(names, declared)
             sinks.append(joint_limits)
 
-    def record(outcome, error=None, result_file=None) -> tuple[bool, str]:
-        return _write_record(folder, scenario, master, outcome, error, result_file, joint_limits, joint_names)
+    task = _task_metrics(scenario, master, joints) if metrics is not None else None
+    sinks += [task] if task is not None else []
+    task_found = None                     # the task's metrics once the run is complete
+
+    def record(outcome, error=None, result_file=None, limits_reached=None) -> tuple[bool, str]:
+        return _write_record(folder, scenario, master, outcome, error, result_file, task_found, limits_reached,
+                             joint_limits, joint_names)
 
     # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
     # library loads, say) leaves a record saying the run never ended, with its inputs.
@@ -214,6 +257,11 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             limit_report = torque_limit_report(metrics.metrics(), limits)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
+    if task is not None and table is not None:
+        from armcosim.study.task_metrics import task_table
+
+        task_found = task.metrics()
+        table += "\n\n" + task_table(*task_found)
     # A signal after the last step stops what is left to do but not the outcome: the run is complete.
     drawing = figures is not None and table is not None and requested() is None and not unrecorded
     if drawing:
@@ -238,8 +286,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             no_figures = f"{missing.args[0]}"
         except (OSError, RuntimeError) as error:      # RuntimeError: the figure process's own failure
             figure_error = f"writing the figures into {out_dir} failed: {getattr(error, 'strerror', None) or error}"
-    written, said = _write_record(folder, scenario, master, summary, None, result_name,   # after the figures:
-                                  joint_limits, joint_names, limit_report)                 # it lists those written
+    written, said = record(summary, None, result_name, limit_report)     # after the figures: it lists those written
     if not written:
         print(f"error: {said} (results complete in {path})", file=sys.stderr)
         return EXIT_RUN_FAILED
@@ -281,12 +328,26 @@ RUN_NEVER_ENDED = RuntimeError("the run did not end: the armcosim process runnin
                                "an FMU) before it could record the outcome")
 
 
-def _write_record(folder, scenario, master, outcome, error, result_file, joint_limits=None,
-                  joint_names=None, torque_limits=None) -> tuple[bool, str]:
-    """run.json of the run: its inputs, how it ended, a robot's joints (joint_names: per tracked joint
-    its URDF name and unit), their position and velocity limit excursions (joint_limits: a
-    JointLimitMonitor), their torques against their effort limits (study.metrics.torque_limit_report,
-    where the plant has them), and the files of the run that exist (itself too)."""
+def _task_metrics(scenario, master, joints):
+    """The task metrics' sink of a robot on a motion (scenario.task), else None."""
+    if scenario.task is None:
+        return None
+    from armcosim.study.task_metrics import TaskMetricsAccumulator, effort_limits, measured_velocities
+
+    robot, motion = scenario.task
+    names = master.record_names
+    return TaskMetricsAccumulator(names, joints, measured_velocities(joints, names),
+                                  lambda: effort_limits(scenario, joints, master.parameters_used()),
+                                  robot, motion.tool)
+
+
+def _write_record(folder, scenario, master, outcome, error, result_file, task=None,
+                  torque_limits=None, joint_limits=None, joint_names=None) -> tuple[bool, str]:
+    """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too);
+    task: the task's metrics (study.task_metrics), for a robot on a motion; torque_limits: the joints'
+    torques against their effort limits (study.metrics.torque_limit_report, where the plant has them);
+    joint_names: a robot's tracked joints (URDF name, unit); joint_limits: a JointLimitMonitor, where
+    the run left their position and velocity limits."""
     from armcosim.master.run_record import record_and_say, run_record
 
     path = folder.claim("run.json")
@@ -296,6 +357,9 @@ def _write_record(folder, scenario, master, outcome, error, result_file, joint_l
                             for number, (name, unit) in enumerate(joint_names, start=1)]
     if joint_limits is not None:
         record["joint_limits"] = joint_limits.report()
+    if task is not None:
+        from armcosim.study.task_metrics import task_record
+        record["task"] = task_record(*task)
     if torque_limits:
         record["torque_limits"] = torque_limits
     record["files"] = sorted({*folder.present(), "run.json"})
