@@ -192,8 +192,12 @@ def plant_fmus(tmp_path_factory):
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_mujoco_plant_fmu_steps_as_the_newton_euler_plant_fmu(plant_fmus, name):
-    n = load_urdf(shipped_robot(name)).n
+    robot = load_urdf(shipped_robot(name))
+    n = robot.n
     for state, tau in random_cases(n, 3, seed=13):
+        # the start within the joint's limits (the plant refuses one outside): [-pi, pi] mapped onto them
+        state = tuple(lo + (x + math.pi) / (2.0 * math.pi) * (hi - lo) if math.isfinite(hi - lo) else x
+                      for x, lo, hi in zip(state[:n], robot.lower, robot.upper)) + state[n:]
         parameters = {"model_error": 0.0, **{f"q0[{i + 1}]": state[i] for i in range(n)},
                       **{f"dq0[{i + 1}]": state[n + i] for i in range(n)},
                       **{f"disturbance_{kind}[{i}]": 0.0 for kind in ("offset", "amplitude") for i in range(1, n + 1)}}
