@@ -82,7 +82,7 @@ class RunOptions:
         from armcosim.builder.recipes import RECIPES
         from armcosim.locations import resolve_scenario
         from armcosim.master.scenario import ScenarioError, load_scenario, scenario_from_data
-        from armcosim.robot_scenario import RobotBases, robot_run_data
+        from armcosim.robot_scenario import RobotBases, robot_fmus_placed, robot_run_data
 
         directory = self.fmu_directory()
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
@@ -118,6 +118,7 @@ class RunOptions:
 
             scenario = native_twin(scenario, directory, {name for _, prefix in robots.robots
                                                          for name in robot_file_names(prefix)})
+        scenario = robot_fmus_placed(scenario, robots, directory)
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)
@@ -159,26 +160,22 @@ class RunOptions:
     @staticmethod
     def _build_robots(robots, scenario, directory: Path) -> None:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
-        from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names
+        from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
         from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER, ScenarioError
 
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
-            built = []
+            built, folder = [], robot_fmu_folder(directory, description, prefix)   # this description's own
             plant, _ = robots.plants[prefix]
-
-            def wanted(folder: str, plant: str = plant) -> bool:
-                return any(directory / folder / name in named for name in robot_file_names(prefix, plant))
-
             try:
-                for folder, fmi3 in ((".", False), (FMI3_FOLDER, True)):
-                    if wanted(folder):               # held until the run ends
-                        built += ensure_robot_built(directory, description, prefix, hold=True, plant=plant,
-                                                    source=robots.source(prefix, directory), fmi3=fmi3)
-                for folder, fmi3 in ((NATIVE_FOLDER, False), (FMI3_NATIVE_FOLDER, True)):
-                    if wanted(folder, "newton-euler"):
+                for sub, fmi3 in ((".", False), (FMI3_FOLDER, True)):
+                    if any(folder / sub / name in named for name in robot_file_names(prefix, plant)):
+                        built += ensure_robot_built(folder, description, prefix, hold=True, plant=plant,  # until
+                                                    source=robots.source(prefix, directory), fmi3=fmi3)  # the run ends
+                for sub, fmi3 in ((NATIVE_FOLDER, False), (FMI3_NATIVE_FOLDER, True)):
+                    if any(folder / sub / name in named for name in robot_file_names(prefix)):
                         from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                        built += ensure_robot_native_built(directory, description, prefix, hold=True, fmi3=fmi3)
+                        built += ensure_robot_native_built(folder, description, prefix, hold=True, fmi3=fmi3)
             except ValueError as error:          # an FMI 3.0 FMU of a robot that cannot have one
                 raise ScenarioError(f"{scenario.name}: {error}") from None
             for path, rebuilt in built:
@@ -187,29 +184,31 @@ class RunOptions:
         for description, prefix in robots.sensors:             # [robot] sensor: its sensor FMU
             from armcosim.builder.robot_fmus import ensure_sensor_built, sensor_file_name
 
-            python = directory / sensor_file_name(prefix)
-            if python in named or directory / NATIVE_FOLDER / python.name in named:
-                path, rebuilt = ensure_sensor_built(directory, description, prefix, hold=True)
+            folder = robot_fmu_folder(directory, description, prefix)
+            python = folder / sensor_file_name(prefix)
+            if python in named or folder / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_sensor_built(folder, description, prefix, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
-            if directory / NATIVE_FOLDER / python.name in named:
+            if folder / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import sensor_native_built
 
-                path, rebuilt = sensor_native_built(description, python, directory / NATIVE_FOLDER, hold=True)
+                path, rebuilt = sensor_native_built(description, python, folder / NATIVE_FOLDER, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
         for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
             from armcosim.builder.robot_fmus import ensure_motion_built, motion_file_name
 
-            python = directory / motion_file_name(prefix, motion.name)
-            if python in named or directory / NATIVE_FOLDER / python.name in named:
-                path, rebuilt = ensure_motion_built(directory, description, prefix, motion, hold=True)
+            folder = robot_fmu_folder(directory, description, prefix)
+            python = folder / motion_file_name(prefix, motion.name)
+            if python in named or folder / NATIVE_FOLDER / python.name in named:
+                path, rebuilt = ensure_motion_built(folder, description, prefix, motion, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
-            if directory / NATIVE_FOLDER / python.name in named:
+            if folder / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import motion_native_built
 
-                path, rebuilt = motion_native_built(motion, python, directory / NATIVE_FOLDER, hold=True)
+                path, rebuilt = motion_native_built(motion, python, folder / NATIVE_FOLDER, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
 
