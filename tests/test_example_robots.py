@@ -247,13 +247,16 @@ def test_fmi3_robot_fmus_python_and_native_give_the_fmi2_results_to_the_bit(tmp_
     for options in ([], ["--fmi3"], ["--fmi3", "--native"]):
         assert main(["build", "--robot", str(file), *options, "--fmu-dir", str(fmus)]) == 0
     printed = capsys.readouterr().out
-    assert str(fmus / "fmi3" / "SoArm100Arm.fmu") in printed and str(fmus / "fmi3" / "native" / "SoArm100Arm.fmu") in printed
+    from armcosim.builder.robot_fmus import robot_fmu_folder
+
+    own = robot_fmu_folder(fmus, load_urdf(file), "SoArm100")          # the robot's own folder
+    assert str(own / "fmi3" / "SoArm100Arm.fmu") in printed and str(own / "fmi3" / "native" / "SoArm100Arm.fmu") in printed
     results = []
     for folder in ("", "fmi3/", "fmi3/native/"):
         scenario_file = tmp_path / f"so100-{folder.replace('/', '-')}.toml"
         lines = ['base = "robot"', "[robot]", f"description = {json.dumps(str(file))}"]
         for instance, suffix in (("plant", "Arm"), ("controller", "Controller"), ("trajectory", "Trajectory")):
-            lines += [f"[instances.{instance}]", f'fmu = "{folder}SoArm100{suffix}.fmu"']
+            lines += [f"[instances.{instance}]", f"fmu = {json.dumps(str(own / folder / f'SoArm100{suffix}.fmu'))}"]
         lines += ["[simulation]", "stop_time = 0.5"]
         scenario_file.write_text("\n".join(lines) + "\n")
         scenario = load_scenario(scenario_file, fmu_dir=fmus, generated=RobotBases().generated)
