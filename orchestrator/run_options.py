@@ -161,19 +161,24 @@ class RunOptions:
     def _build_robots(robots, scenario, directory: Path) -> None:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
         from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
-        from armcosim.master.scenario import NATIVE_FOLDER
+        from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER, ScenarioError
         from armcosim.notes import note
 
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
             built, folder = [], robot_fmu_folder(directory, description, prefix)   # this description's own
             plant, _ = robots.plants[prefix]
-            if any(folder / name in named for name in robot_file_names(prefix, plant)):
-                built += ensure_robot_built(folder, description, prefix, hold=True, plant=plant,   # until the run ends
-                                            source=robots.source(prefix, directory))
-            if any(folder / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
-                from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(folder, description, prefix, hold=True)
+            try:
+                for sub, fmi3 in ((".", False), (FMI3_FOLDER, True)):
+                    if any(folder / sub / name in named for name in robot_file_names(prefix, plant)):
+                        built += ensure_robot_built(folder, description, prefix, hold=True, plant=plant,  # until
+                                                    source=robots.source(prefix, directory), fmi3=fmi3)  # the run ends
+                for sub, fmi3 in ((NATIVE_FOLDER, False), (FMI3_NATIVE_FOLDER, True)):
+                    if any(folder / sub / name in named for name in robot_file_names(prefix)):
+                        from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
+                        built += ensure_robot_native_built(folder, description, prefix, hold=True, fmi3=fmi3)
+            except ValueError as error:          # an FMI 3.0 FMU of a robot that cannot have one
+                raise ScenarioError(f"{scenario.name}: {error}") from None
             for path, rebuilt in built:
                 if rebuilt:
                     note(f"built: {path}")

@@ -62,11 +62,15 @@ def build_robot(args: argparse.Namespace) -> int:
     if args.native and plant == "mujoco":
         raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
                             "without --native")
-    if args.native and args.fmi3:
-        raise ScenarioError("--robot --native --fmi3: a robot's native FMUs are FMI 2.0 only; give one of them")
+    if args.fmi3:
+        from armcosim.builder.robot_fmus import check_fmi3_robot
+        try:
+            check_fmi3_robot(robot)
+        except ValueError as error:
+            raise ScenarioError(f"--fmi3: {error}") from None
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
         from armcosim.builder.native import require_tools
-        from armcosim.builder.robot_native import check_joint_count, robot_native_built
+        from armcosim.builder.robot_native import check_joint_count, robot_native_built, robot_native_fmi3_built
         require_tools()
         check_joint_count(robot)
     motion = None
@@ -84,11 +88,12 @@ def build_robot(args: argparse.Namespace) -> int:
     folder = robot_fmu_folder(fmu_dir(args), robot, prefix)      # named by the description's content
     source = bases.source(prefix, fmu_dir(args))     # a xacro file: its URDF, kept beside the FMUs
     built = [path for path, _ in ensure_robot_built(folder, robot, prefix, force=True, plant=plant,
-                                                    source=source, fmi3=args.fmi3)]
+                                                    source=source, fmi3=args.fmi3 and not args.native)]
     for path in built:
         print(f"built: {path}")
     if args.native:
-        for path, _ in robot_native_built(robot, built, folder / "native", force=True):
+        native = robot_native_fmi3_built if args.fmi3 else robot_native_built
+        for path, _ in native(robot, built, folder / ("fmi3/native" if args.fmi3 else "native"), force=True):
             print(f"built: {path}")
     if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
         from armcosim.builder.robot_fmus import ensure_sensor_built
@@ -220,6 +225,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.master.interrupt import exit_code, requested, signal_name
     from armcosim.master.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
+    from armcosim.study.joint_limits import table_labels, tracked_names
     from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded, torque_limit_report, torque_limits
     from armcosim.pages.run_page import write_run_page
 
@@ -243,6 +249,16 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         except KeyError as missing:
             no_table = f"{missing.args[0]}"
     sinks = [writer, sample] + ([metrics] if metrics is not None else [])
+    joint_limits = None        # a robot's joints: where the run left their position and velocity limits
+    joint_names = tracked_names(scenario, joints) if joints else None      # a robot's: URDF names and units
+    if joints:
+        from armcosim.study.joint_limits import JointLimitMonitor, declared_joint_limits
+
+        declared = declared_joint_limits(scenario, joints, names)
+        if declared:
+            joint_limits = JointLimitMonitor(names, declared)
+            sinks.append(joint_limits)
+
     task = _task_metrics(scenario, master, joints) if metrics is not None else None
     sinks += [task] if task is not None else []
     task_found = None                     # the task's metrics once the run is complete
@@ -252,7 +268,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         why = no_table if error is None else "the run did not complete"
         page = None if outcome is None else \
             (lambda facts: write_run_page(folder, facts, run_command(args, out_dir), table, why, drawn))
-        return _write_record(folder, scenario, master, outcome, error, result_file, task_found, limits_reached, page)
+        return _write_record(folder, scenario, master, outcome, error, result_file, task_found, limits_reached,
+                             joint_limits, joint_names, page)
 
     # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
     # library loads, say) leaves a record saying the run never ended, with its inputs.
@@ -284,7 +301,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     if metrics is not None:
         try:
             limits = torque_limits(joints, dict(scenario.connections), master.parameters_used())
-            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band, limits=limits)
+            table = metrics_table(metrics.metrics(), scenario.stop_time, args.band, limits=limits,
+                                  labels=table_labels(joint_names))
             limit_report = torque_limit_report(metrics.metrics(), limits)
         except (KeyError, ValueError) as problem:   # ValueError: a sampled_error that is no sample of the error
             no_table = f"{problem.args[0]}"
@@ -298,7 +316,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     if drawing:
         for name in figure_files(args.figures):
             folder.claim(name)
-        figures.draw(sample.result, out_dir, joints=sample.joints(joints), kinds=args.figures)  # drawn there
+        figures.draw(sample.result, out_dir, joints=sample.joints(joints), kinds=args.figures,  # drawn there
+                     names=joint_names)
         # while the result file closes here
     try:
         path = writer.close()
@@ -329,6 +348,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         print(f"no tracking table: {no_table}")
         return 0
     print(table)
+    for line in joint_limits.lines() if joint_limits is not None else ():
+        print(line)
     if figures is not None and unrecorded:
         print(f"no figures: they draw {', '.join(unrecorded)}, which the run did not record (--record)")
     elif figures is not None and not drawing:
@@ -372,17 +393,23 @@ def _task_metrics(scenario, master, joints):
 
 
 def _write_record(folder, scenario, master, outcome, error, result_file, task=None,
-                  torque_limits=None, page=None) -> tuple[bool, str]:
+                  torque_limits=None, joint_limits=None, joint_names=None, page=None) -> tuple[bool, str]:
     """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too);
     task: the task's metrics (study.task_metrics), for a robot on a motion; torque_limits: the joints'
     torques against their effort limits (study.metrics.torque_limit_report, where the plant has them);
-    page(record): writes index.html from the record first, listed in it (a page that cannot be
-    written is said on stderr and left out of the record)."""
+    joint_names: a robot's tracked joints (URDF name, unit); joint_limits: a JointLimitMonitor, where
+    the run left their position and velocity limits; page(record): writes index.html from the record
+    first, listed in it (a page that cannot be written is said on stderr and left out of the record)."""
     from armcosim.master.run_record import record_and_say, run_record
     from armcosim.pages.render import PAGE
 
     path = folder.claim("run.json")
     record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
+    if joint_names is not None:
+        record["joints"] = [{"joint": number, "name": name, "unit": unit}
+                            for number, (name, unit) in enumerate(joint_names, start=1)]
+    if joint_limits is not None:
+        record["joint_limits"] = joint_limits.report()
     if task is not None:
         from armcosim.study.task_metrics import task_record
         record["task"] = task_record(*task)
