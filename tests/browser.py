@@ -1,5 +1,6 @@
-"""A page opened in a real headless browser: Debian's Chromium (/usr/bin/chromium, installed by
-.ci/run with apt-get) driven by Playwright's Python package, with a fresh profile and no network
+"""A page opened in a real headless browser: Debian's Chromium (/usr/bin/chromium: installed with
+apt-get by .ci/run, and by the first page test itself where it is missing and the tests run as
+root, so the README's `pytest` needs no step of its own) driven by Playwright's Python package, with a fresh profile and no network
 service of its own (no updates, no sync, no QUIC), as a user opens a results folder's index.html.
 
 open_page(path) loads the file and returns what a test asserts on: the console's errors, the
@@ -8,6 +9,9 @@ naturalWidth, the body's text and how many canvases Bokeh drew.
 """
 from __future__ import annotations
 
+import os
+import shutil
+import subprocess
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,11 +41,25 @@ class OpenedPage:
     bokeh_canvases: int = 0
 
 
+def ensure_chromium() -> None:
+    """Debian's Chromium at CHROMIUM, installed with apt-get when missing (as root); otherwise an
+    error that says how to install it (Playwright's own browser download fails on a closed network)."""
+    if Path(CHROMIUM).exists():
+        return
+    if os.geteuid() == 0 and shutil.which("apt-get"):
+        quiet = {"stdout": subprocess.DEVNULL, "env": {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}}
+        subprocess.run(["apt-get", "update", "-qq"], check=True, **quiet)
+        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], check=True, **quiet)
+    if not Path(CHROMIUM).exists():
+        raise RuntimeError(f"the page tests need Debian's Chromium at {CHROMIUM}: apt-get install chromium")
+
+
 def open_page(path: Path, wait_for_bokeh: int = 0, then=None) -> OpenedPage:
     """Load `path` in headless Chromium; wait_for_bokeh: how many drawn canvases to wait for; then:
     a function given the Playwright page to act on it (choose from a list, say) before the checks."""
     from playwright.sync_api import sync_playwright
 
+    ensure_chromium()
     found = OpenedPage()
     url = Path(path).resolve().as_uri()
     with tempfile.TemporaryDirectory() as profile, sync_playwright() as playwright:
