@@ -124,13 +124,27 @@ def robot_file_names(prefix: str, plant: str = "newton-euler") -> tuple[str, str
     return tuple(f"{prefix}{suffix}.fmu" for suffix, *_ in _roles(plant))
 
 
+def check_fmi3_robot(robot) -> None:
+    """A robot whose FMUs can be FMI 3.0 ones: their joint signals are arrays (q, tau, ...), and an
+    FMI 3.0 array has one unit, so every actuated joint must be of one type (ValueError: why not)."""
+    kinds = sorted(set(robot.joint_types))
+    if len(kinds) > 1:
+        prismatic = ", ".join(name for name, kind in zip(robot.joint_names, robot.joint_types) if kind == "prismatic")
+        raise ValueError(f"robot {robot.name}: FMI 3.0 FMUs are not built for a robot with both revolute and "
+                         f"prismatic joints (prismatic: {prismatic}): an FMI 3.0 array such as q has one unit, "
+                         "rad or m; build its FMI 2.0 FMUs (without --fmi3), or choose joints of one type with --joints")
+
+
 def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False, hold: bool = False,
                        plant: str = "newton-euler", source: Path | None = None,
                        fmi3: bool = False) -> list[tuple[Path, bool]]:
     """Build the robot's three FMUs into fmu_dir (fmi3: their FMI 3.0 versions, into fmu_dir/fmi3)
     where missing, stale or another robot's (their private package names cover the robot), each
     under its lock (hold: kept shared until armcosim.builder.fmu_files.release_held, so no other
-    robot's build replaces them meanwhile); (path, rebuilt) pairs (plant, source: as robot_recipes)."""
+    robot's build replaces them meanwhile); (path, rebuilt) pairs (plant, source: as robot_recipes).
+    fmi3: check_fmi3_robot first."""
+    if fmi3:
+        check_fmi3_robot(robot)
     return [ensure_recipe_built(recipe, Path(fmu_dir), force, fmi3, hold=hold)
             for recipe in robot_recipes(robot, prefix, plant, source)]
 

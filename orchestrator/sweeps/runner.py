@@ -211,6 +211,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                 except TimeoutError:
                     raise SweepError(f"--scheduler {scheduler}: fewer than {workers or 1} worker(s) joined "
                                      f"within {WORKER_WAIT_SECONDS} s") from None
+                _say_dashboard(client)
                 yield client
             return
         # dashboard_address=None still binds the scheduler's HTTP server to :8787; port 0 takes any free port.
@@ -221,10 +222,24 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                                        dashboard_address=":0", silence_logs=logging.CRITICAL,
                                        preload=["armcosim.sweeps.worker_setup"])
             with cluster, Client(cluster) as client:
+                _say_dashboard(client)
                 yield client
     finally:
         for logger, level in zip(loggers, levels):
             logger.setLevel(level)
+
+
+def _say_dashboard(client) -> None:
+    """The address of the scheduler's dashboard (served when bokeh is installed: the sweep extra), to
+    watch the runs' tasks, workers and memory while the sweep runs."""
+    from armcosim.notes import note
+
+    try:
+        served = "dashboard" in client.scheduler_info().get("services", {})
+    except (OSError, TimeoutError):
+        return
+    if served:
+        note(f"Dask dashboard: {client.dashboard_link}")
 
 
 def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_results: bool = False,
@@ -327,36 +342,41 @@ SWEEP_FIGURES = ("rmse_distribution.png", "rmse_vs_model_error.png")
 
 def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | None = None,
               scheduler: str | None = None, save_results: bool = False,
-              show_progress: bool | None = None) -> list[RunOutcome]:
-    """Check, run and write a sweep: runs.csv (line by line as runs finish), figures, and
-    runs/run_N/result.csv if save_results. Raises SweepInterrupted or SchedulerLost after writing
-    runs.csv with every finished run."""
+              show_progress: bool | None = None, command: list[str] | None = None) -> list[RunOutcome]:
+    """Check, run and write a sweep: runs.csv (line by line as runs finish) and runs.parquet, figures,
+    results.parquet if save_results (armcosim.sweeps.columnar), and index.html (its page, with
+    `command`, the words that run it again). Raises SweepInterrupted or SchedulerLost after writing
+    runs.csv with every finished run (and results.parquet with their rows)."""
     from armcosim.master.output_folder import OutputFolder
     from armcosim.master.result import csv_size
+    from armcosim.notes import note
+    from armcosim.sweeps.columnar import (RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available,
+                                          write_runs_parquet)
     from armcosim.sweeps.figures import write_sweep_figures
     from armcosim.sweeps.joints import joint_numbers
     from armcosim.sweeps.montecarlo import FILES as MONTECARLO_FILES
 
+    check_parquet_available()
     master = check_keys(spec, base)
     joints = joint_numbers(base)
     runs = spec.runs()
-    width = len(str(len(runs) - 1))
     per_run = RUNS_CSV_BYTES_PER_RUN + (csv_size(base.step_count + 1, len(master.record_names)) if save_results else 0)
-    results = {run.index: f"runs/run_{run.index:0{width}d}/result.csv" for run in runs} if save_results else {}
 
-    writes = ("runs.csv", *SWEEP_FIGURES, *MONTECARLO_FILES, *results.values())
+    writes = ("runs.csv", RUNS_FILE, *SWEEP_FIGURES, *MONTECARLO_FILES, "index.html",
+              *([RESULTS_FILE] if save_results else []))
     with OutputFolder(out_dir, len(runs) * per_run, writes) as folder:
         if folder.left_alone:
             print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
-            print(f"replacing the previous sweep in {out_dir} ({len(folder.removed)} files)", file=sys.stderr)
+            note(f"replacing the previous sweep in {out_dir} ({len(folder.removed)} files)")
         ledger = RunsLedger(folder.claim("runs.csv"), spec, joints)
+        store = ResultStore(folder.claim(RESULTS_FILE)) if save_results else None
 
         def keep(outcome: RunOutcome) -> None:
-            what = results.get(outcome.run.index, "runs.csv")
+            what = RESULTS_FILE if outcome.result is not None else "runs.csv"
             try:
                 if outcome.result is not None:
-                    outcome.result.write_csv(folder.claim(what))
+                    store.add(outcome.run.index, outcome.result)
                     outcome.result = None                  # written: free the memory
                 what = "runs.csv"
                 ledger.add(outcome)
@@ -372,11 +392,59 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                 except OSError as error:
                     raise OutputFailed(f"writing {out_dir / 'runs.csv'} failed: {error.strerror or error}; it "
                                        "holds the runs written before") from None
+                finally:
+                    if store is not None:
+                        _close_store(store, out_dir)
+        write_runs_parquet(ledger.path, folder.claim(RUNS_FILE))
         for name in SWEEP_FIGURES:
             folder.claim(name)
-        write_sweep_figures(ledger.outcomes, out_dir, joints)
+        figures = write_sweep_figures(ledger.outcomes, out_dir, joints)
         if spec.error_bound is not None:
             from armcosim.sweeps.montecarlo_figures import write_montecarlo_files
 
-            write_montecarlo_files(spec, ledger.outcomes, folder, metric_names(joints), joints)
+            figures += [path for path in write_montecarlo_files(spec, ledger.outcomes, folder, metric_names(joints), joints)
+                        if path.suffix == ".png"]
+        _write_page(folder, spec, base, ledger.outcomes, figures, command, joints)
     return ledger.outcomes
+
+
+def _close_store(store, out_dir: Path) -> None:
+    """results.parquet closed and in place; a full disk is OutputFailed naming it (its rows then stay
+    in a hidden partial file, which the next command there removes)."""
+    try:
+        store.close()
+    except OSError as error:
+        raise OutputFailed(f"writing {out_dir / store.path.name} failed: {error.strerror or error}") from None
+
+
+def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: list[Path],
+                command: list[str] | None, joints: tuple[int, ...]) -> Path:
+    """index.html of the sweep folder (armcosim.pages.sweep_page)."""
+    from armcosim.pages.interactive import interactive_figures
+    from armcosim.pages.sweep_page import write_sweep_page
+    from armcosim.sweeps.summary import GROUP_KEY, METRIC, summary_table
+
+    montecarlo = None
+    if spec.error_bound is not None:
+        from armcosim.sweeps.montecarlo import montecarlo_table
+
+        montecarlo = montecarlo_table(spec, outcomes, joints)
+    failed = sum(not outcome.ok for outcome in outcomes)
+    facts = [("sweep", spec.name), ("sweep file", str(spec.source)), ("base scenario", base.name),
+             ("runs", f"{len(outcomes)}: {len(outcomes) - failed} ok, {failed} failed"),
+             ("each run", f"{base.stop_time - base.start_time:g} s at {base.step_size:g} s, {base.algorithm}"),
+             ("varied", ", ".join(spec.varied_keys) or "nothing"),
+             ("random draws", ", ".join(f"{key} ~ {law}" for key, law in spec.random.items()) or "none"),
+             ("seed", "none" if spec.seed is None else str(spec.seed))]
+    if spec.error_bound is not None:
+        facts.append(("error bound (rad)", f"{spec.error_bound:g}"))
+    groups: dict[object, list[RunOutcome]] = {}
+    for outcome in outcomes:
+        if outcome.ok:
+            groups.setdefault(outcome.run.values[GROUP_KEY] if GROUP_KEY in spec.varied_keys else "all", []).append(outcome)
+    inputs = list(spec.random) or [key for key in spec.varied_keys if key != GROUP_KEY]
+    interactive = interactive_figures(groups, inputs, metric_names(joints), spec.error_bound,
+                                      [f"{METRIC}[{joint}]" for joint in joints])
+    return write_sweep_page(folder, f"armcosim sweep: {spec.name}", facts, summary_table(spec, outcomes, joints), montecarlo,
+                            interactive, [(o.run.index, o.error) for o in outcomes if not o.ok], figures,
+                            command or ["armcosim", "sweep", str(spec.source)])
