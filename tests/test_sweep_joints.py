@@ -50,7 +50,7 @@ def test_the_error_bound_is_exceeded_when_any_joint_exceeds_it(tmp_path):
     assert "e3 p95" in table and "any of e1 ... e3 > 0.01" in table
     assert "0.6667" in table                                         # P = 2 of 3
     assert "worst e3" in summary_table(spec, outcomes, (1, 2, 3))
-    paper_footer = montecarlo_table(spec, outcomes).splitlines()[-1]
+    paper_footer = montecarlo_table(spec, outcomes).splitlines()[-2]
     assert paper_footer.startswith("e1, e2: RMSE") and "with e1 or e2 > 0.01 rad" in paper_footer
 
 
