@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from armcosim.sweeps.montecarlo import rank_correlation, wilson_interval
+from armcosim.sweeps.statistics import spearman_rho, wilson_interval
 from armcosim.sweeps.spec import load_sweep
 
 METRIC = "rmse_after_transient"
@@ -77,7 +77,7 @@ def main(sweep_file: str, runs_file: str) -> None:
             for half in (~upper, upper):
                 runs, over = int(half.sum()), int(np.sum(~(largest[half] <= bound)))
                 halves.append(f"{over}/{runs}")
-            rho = rank_correlation(drawn, np.where(np.isfinite(largest), largest, np.finfo(float).max))
+            rho = spearman_rho(drawn, np.where(np.isfinite(largest), largest, np.finfo(float).max))
             print(f"    {name:24s} exceed in lower half {halves[0]:>6s}, upper half {halves[1]:>6s}; "
                   f"Spearman rho with the largest RMSE {rho:+.2f}")
 
