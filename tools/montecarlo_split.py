@@ -6,7 +6,8 @@ For each controller: the largest joint's RMSE after the transient (the one the e
 on) at its 50th / 95th percentile, the probability of exceeding the sweep's error_bound with its
 Wilson and Clopper-Pearson 95 % intervals, and the same probability in the lower and the upper half
 of each mismatch's draws (the armature and the frictionloss summed over the joints, the payload mass,
-the model error), with Spearman's rank correlation of that mismatch with the largest RMSE. A mismatch
+the model error), with Spearman's rank correlation of that mismatch with the largest RMSE, and the
+correlation of the most often largest joint's RMSE with that joint's own friction and armature draws. A mismatch
 the controller survives leaves P(exceed) equal in both halves; one it does not survive puts the
 exceedances into the upper half. Used for docs/robots.md.
 """
@@ -70,6 +71,14 @@ def main(sweep_file: str, runs_file: str) -> None:
               f"RMSE t>2s p50 {p50:.3g}, p95 {p95:.3g} rad; P(> {bound:g}) {_interval_text(exceeding, len(members))}")
         worst = [_worst_joint(row) for row in members if row["outcome"] == "ok"]
         print("    largest on joint " + ", ".join(f"{joint}: {worst.count(joint)} runs" for joint in sorted(set(worst))))
+        joint = max(set(worst), key=worst.count)          # the joint that is the largest most often
+        done = [row for row in members if row["outcome"] == "ok"]
+        error = np.array([float(row[f"{METRIC}{joint}"]) for row in done])
+        own = {key: spearman_rho(np.array([float(row[f"plant.{key}{joint}"]) for row in done]), error)
+               for key in ("frictionloss", "armature")}
+        print(f"    joint {joint}'s RMSE against its own draws: Spearman rho with frictionloss{joint} "
+              f"{own['frictionloss']:+.2f}, armature{joint} {own['armature']:+.2f}; smallest {error.min():.3g} rad at "
+              f"frictionloss {float(done[error.argmin()][f'plant.frictionloss{joint}']):.2f} N.m")
         for name, prefix in MISMATCHES.items():
             drawn = np.array([_mismatch(row, prefix) for row in members])
             upper = drawn > np.median(drawn)
