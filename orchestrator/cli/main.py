@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import logging
 import sys
@@ -126,6 +127,7 @@ def command_run(args: argparse.Namespace) -> int:
     from armcosim.interop.result_files import MatWriter, check_format_available, result_file_name
     from armcosim.locations import RESULTS_DIR, run_name
     from armcosim.master.cosimulation import Master
+    from armcosim.master.fmi_call_log import FmiCallLog, check_log_name
     from armcosim.master.interrupt import stop_on_signals
     from armcosim.master.output_folder import OutputFolder
     from armcosim.master.result import csv_size
@@ -145,6 +147,8 @@ def command_run(args: argparse.Namespace) -> int:
     # this run would overwrite), locked and cleared of the previous run's files before the first step;
     # the lock is held until the command ends.
     writes = (name, "run.json", *figure_files(args.figures))
+    if args.log_fmi is not None:
+        writes += (check_log_name(args.log_fmi, taken=writes),)
     with OutputFolder(out_dir, csv_size(rows, len(master.record_names)), writes) as folder:
         if folder.left_alone:
             print(folder.left_alone_notice(), file=sys.stderr)
@@ -153,7 +157,9 @@ def command_run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
         # From the first step on, a stop signal stops at the next communication point, and once the
         # run is complete it no longer changes the outcome (armcosim.master.interrupt).
-        with stop_on_signals():
+        with stop_on_signals(), (FmiCallLog(folder.claim(args.log_fmi)) if args.log_fmi is not None
+                                 else contextlib.nullcontext()) as call_log:
+            master.call_log = call_log
             result_path = folder.claim(name)
             if args.format == "mat":          # a MAT file cannot be appended to: its rows wait in memory
                 writer = MatWriter(result_path, master.memory_result())
@@ -380,6 +386,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the four figures as png, pdf, png,pdf, or none (default: png)")
     run.add_argument("--band", type=float, default=DEFAULT_BAND,
                      help=f"settling band on |e| in rad, > 0 (default: {DEFAULT_BAND})")
+    run.add_argument("--log-fmi", metavar="FILE",
+                     help="write every FMI call with its arguments and status to FILE in the output folder "
+                          "(e.g. fmi-calls.log; the run steps in Python then, with the same results)")
     add_robot_options(run, "run the default tracking scenario of this robot description (its FMUs built "
                            "first; docs/robots.md) instead of a SCENARIO")
     run.set_defaults(handler=command_run)

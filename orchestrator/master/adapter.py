@@ -124,6 +124,9 @@ def raw_function(fmu, name: str) -> Callable:
     as its wrappers do."""
     function = fmu.dll._FuncPtr(ctypes.cast(getattr(fmu.dll, name), ctypes.c_void_p).value)
     function.restype = ctypes.c_int            # the status; argtypes stay None: callers pass ctypes objects
+    if fmu.fmiCallLogger is not None:          # a logged run (master.fmi_call_log): each call written down
+        from armcosim.master.fmi_call_log import logged_function
+        return logged_function(fmu, name, function)
     return function
 
 
@@ -307,11 +310,14 @@ class Adapter:
         self.fmu = None
         self.component: ctypes.c_void_p | None = None
         self._do_step: Callable | None = None
+        #: set before load for a logged run: fmpy's fmiCallLogger, given every FMI call (master.fmi_call_log)
+        self.call_logger: Callable[[str], None] | None = None
 
     def _new_fmu(self, fmu_class, unzip_dir: str):
         """fmpy's FMU object of this FMU's version for the extracted FMU, named as the instance."""
         return fmu_class(guid=self.description.guid, unzipDirectory=unzip_dir, instanceName=self.owner.name,
-                         modelIdentifier=self.description.coSimulation.modelIdentifier)
+                         modelIdentifier=self.description.coSimulation.modelIdentifier,
+                         fmiCallLogger=self.call_logger)
 
     def element_ports(self, port: Port) -> list[Port]:
         """The ports of the variable that `port` belongs to (all elements of an array)."""

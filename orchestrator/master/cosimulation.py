@@ -54,6 +54,7 @@ from armcosim.master.names import did_you_mean, is_pattern, matching
 from armcosim.master.result import EveryNth, Result, RowSink, RunSummary
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.master.fmi2_adapter import Fmi2Adapter
+from armcosim.master.fmi_call_log import FmiCallLog
 from armcosim.master.fmi3_adapter import Fmi3Adapter
 from armcosim.master.strings import StringTable
 from armcosim.master.values import check_value
@@ -160,6 +161,8 @@ class Master:
         scenario.check()
         self.scenario = scenario
         self.keep_loaded = keep_loaded
+        #: an FmiCallLog (master.fmi_call_log) to write every FMI call of the next run to; None: not logged
+        self.call_log: FmiCallLog | None = None
         self.instances: dict[str, _Instance] = {}
         for name, spec in scenario.instances.items():
             if not spec.fmu.is_file():
@@ -409,12 +412,14 @@ class Master:
                 # Every output recorded, in the exchange order (the default): a row is a plain copy.
                 recorded = (slice(0, len(exchanged)) if np.array_equal(record_positions, np.arange(len(exchanged)))
                             else record_positions)
-                # Multi-rate plans run in the Python loop below (the C loop knows one step size).
-                if plans is None:
+                # Multi-rate plans (the C loop knows one step size) and logged runs (their calls are
+                # wrapped in Python) run in the Python loop below.
+                if plans is None and self.call_log is None:
                     fast = step_loop(plan, current, block, record_positions, logged.flag, (_GET, _SET, _STEP))
                     summary.step_loop = loop_name()
                 else:
-                    fast, summary.step_loop = None, "Python (multi-rate)"
+                    fast = None
+                    summary.step_loop = "Python (multi-rate)" if plans is not None else "Python (FMI call log)"
                 k = 0
                 while fast is not None and k < steps:        # the same calls in C (master.c_step_loop)
                     end = fast.run(start, h, k, min(steps - k, rows - filled, chunk - k % chunk), filled)
@@ -558,6 +563,7 @@ class Master:
             adapter.reset()
         else:
             instance.unzip_dir = str(extract_archive(instance.path))     # bounded, removed in _release
+            adapter.call_logger = self.call_log.logger(instance.name) if self.call_log is not None else None
             here = os.getcwd()
             try:
                 adapter.load(instance.unzip_dir)
