@@ -24,13 +24,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 FOLDER = ROOT / "tests" / "golden"
 STOP = 1.0                # s of each scenario kept
-#: shipped scenario -> the output interval of its golden file (s): 1 ms rows for the paper's 2-joint
-#: scenarios, 10 ms for the robots (more columns), so the folder stays under about 2 MB.
+#: shipped scenario -> the output interval of its golden file (s): a row every 10 ms for the paper's
+#: 2-joint scenarios, every 20 ms for the robots (more columns), so the folder stays under about 2 MB.
 GOLDEN = {
-    "paper": 0.005, "paper-native": 0.005, "paper-mixed": 0.005, "paper-urdf": 0.005,
-    "paper-fmi3": 0.005, "paper-fmi3-native": 0.005, "paper-fmi3-mixed": 0.005,
-    "ur5e": 0.01, "panda": 0.01, "panda-native": 0.01, "panda-mujoco": 0.01, "ur5e-mujoco": 0.01,
-    "panda-pick-and-place": 0.01, "ur5e-tool-circle": 0.01,
+    "paper": 0.01, "paper-native": 0.01, "paper-mixed": 0.01, "paper-urdf": 0.01,
+    "paper-fmi3": 0.01, "paper-fmi3-native": 0.01, "paper-fmi3-mixed": 0.01,
+    "ur5e": 0.02, "panda": 0.02, "panda-native": 0.02, "panda-mujoco": 0.02, "ur5e-mujoco": 0.02,
+    "panda-pick-and-place": 0.02, "ur5e-tool-circle": 0.02,
 }
 
 
