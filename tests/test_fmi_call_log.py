@@ -103,8 +103,9 @@ def test_the_run_command_writes_the_log_into_its_folder_and_says_the_loop(fmu_di
 
 
 @pytest.mark.parametrize("name, says", [
-    ("../calls.log", "give a file name inside the output folder"),
-    ("/tmp/calls.log", "give a file name inside the output folder"),
+    ("../calls.log", "give a file name for the output folder"),
+    ("/tmp/calls.log", "give a file name for the output folder"),
+    ("logs/calls.log", "give a file name for the output folder"),
     ("run.json", "the run writes run.json itself"),
 ])
 def test_a_log_name_outside_the_folder_or_of_another_file_is_refused_before_the_run(fmu_dir, tmp_path, name, says):

@@ -30,10 +30,9 @@ def check_log_name(name: str, option: str = "--log-fmi", taken: tuple[str, ...] 
     """`name` when it is a file name inside the output folder that the run writes nothing else to,
     else ScenarioError naming the option and the rule."""
     path = PurePosixPath(name)
-    if (not name or path.is_absolute() or ".." in path.parts or "\\" in name or name != str(path)
-            or name.startswith(".")):
-        raise ScenarioError(f"{option} {name!r}: give a file name inside the output folder (--out), such as "
-                            "fmi-calls.log: not absolute, no '..', not hidden")
+    if not name or len(path.parts) != 1 or name != str(path) or "\\" in name or name.startswith("."):
+        raise ScenarioError(f"{option} {name!r}: give a file name for the output folder (--out), such as "
+                            "fmi-calls.log: no folder, not hidden")
     if name in taken:
         raise ScenarioError(f"{option} {name!r}: the run writes {name} itself; choose another name, such as "
                             "fmi-calls.log")
