@@ -44,7 +44,11 @@ def _check(scenario: str, fmu_dir: Path) -> None:
                                f"with `python tools/golden.py {scenario}` and commit the file")
 
 
-def test_every_golden_scenario_has_its_file_and_no_file_is_left_over():
+def test_every_shipped_scenario_has_its_golden_file_and_no_file_is_left_over():
+    from armcosim.locations import scenario_summary, shipped_scenarios
+
+    runs = [name for name, path in shipped_scenarios().items() if scenario_summary(path)[0] == "scenario"]
+    assert sorted(golden.GOLDEN) == sorted(runs)          # a new scenario gets its golden first second
     assert sorted(path.stem for path in golden.FOLDER.glob("*.csv")) == sorted(golden.GOLDEN)
     assert set(PAPER) | set(ROBOTS) == set(golden.GOLDEN)
     # the folder stays small (the output intervals of tools/golden.py are chosen for it)
