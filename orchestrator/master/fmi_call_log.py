@@ -45,7 +45,9 @@ class FmiCallLog:
     def __init__(self, path: Path | str) -> None:
         self.path = Path(path)
         descriptor = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
-        self._file: TextIO = os.fdopen(descriptor, "w", encoding="utf-8")
+        # line-buffered: a call that crashes the process (a native FMU's segmentation fault) finds the
+        # calls before it in the file
+        self._file: TextIO = os.fdopen(descriptor, "w", encoding="utf-8", buffering=1)
         self.calls = 0
 
     def logger(self, instance: str) -> Callable[[str], None]:
