@@ -10,11 +10,12 @@ from __future__ import annotations
 import json
 
 from ..robot_model.description import RobotDescription
+from ..robot_model.joint_labels import RobotJointElements
 from .newton_euler_plant import NewtonEulerKind
 from .plant_slave import PlantSlave
 
 
-class RobotArm(PlantSlave):
+class RobotArm(RobotJointElements, PlantSlave):
     robot_json = ""                              # set by the builder's subclass: the robot it simulates
     description = "Serial manipulator from a robot description: nominal arm with relative model error, " \
                   "joint friction, external disturbance, RK4 with torque held"

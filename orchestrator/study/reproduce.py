@@ -15,6 +15,7 @@ from pathlib import Path
 
 from armcosim.master.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED
 from armcosim.master.scenario import Scenario, ScenarioError
+from armcosim.notes import note
 
 CONTROLLER_VARIANTS = (1, 2, 3, 4)
 TRANSIENT = 2.0            # s; RMSE after the transient and chattering use t > TRANSIENT (Table 1 settles by 1.5 s)
@@ -68,11 +69,12 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
     files = [f"controller{v}_{kind}" for v in controllers for kind in ("result.csv", "run.json")]
     # The figures' names depend on the runs: each is claimed (refused if a file of someone else's is
     # there) before it is drawn.
-    with OutputFolder(out_dir, expected, [*files, "studies.csv", "table1.csv", "table1.md", "report.md"]) as folder:
+    with OutputFolder(out_dir, expected, [*files, "studies.csv", "table1.csv", "table1.md", "report.md",
+                                          "index.html"]) as folder:
         if folder.left_alone:
             print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
-            print(f"replacing the previous reproduction in {out_dir} ({len(folder.removed)} files)", file=sys.stderr)
+            note(f"replacing the previous reproduction in {out_dir} ({len(folder.removed)} files)")
         results, result_files = {}, {}
         for variant, run in runs.items():
             # Each run streams its CSV (whole rows kept on a failure or a signal) beside its rows in memory.
@@ -95,8 +97,8 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
             results[variant], result_files[variant] = memory[variant], writer.close()
             write_run_record(record, run_record(run, masters[variant].parameters_used(), memory[variant],
                                                 result_file=writer.path.name))
-            print(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
-                  f"results in {writer.path}", file=sys.stderr)
+            note(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
+                 f"results in {writer.path}")
         return _study(scenario, out_dir, band, command, show_progress, results, result_files, masters, folder)
 
 
@@ -105,6 +107,7 @@ def _study(scenario: Scenario, out_dir: Path, band: float, command: str, show_pr
     """The study runs, Table 1, the figures and the report from the four runs."""
     from armcosim.master.cosimulation import CoSimulationError, RunInterrupted
     from armcosim.master.interrupt import exit_code, requested, signal_name
+    from armcosim.pages.reproduce_page import write_reproduce_page
     from armcosim.study.paper_figures import paper_figures, write_paper_figures
     from armcosim.study.paper_report import write_report
     from armcosim.study.paper_studies import Studies
@@ -113,8 +116,7 @@ def _study(scenario: Scenario, out_dir: Path, band: float, command: str, show_pr
     reported = {variant: master.parameters_used() for variant, master in masters.items()}
 
     def done(name: str, run: Scenario) -> None:
-        print(f"{name}: {run.step_count} steps of {run.step_size:g} s (study run, metrics in studies.csv)",
-              file=sys.stderr)
+        note(f"{name}: {run.step_count} steps of {run.step_size:g} s (study run, metrics in studies.csv)")
 
     try:
         studied = _run_studies(scenario, results, reported, show_progress, done)
@@ -141,7 +143,8 @@ def _study(scenario: Scenario, out_dir: Path, band: float, command: str, show_pr
     figures = write_paper_figures(results, studies, out_dir)
     report = write_report(folder.claim("report.md"), scenario, table, results, reported, figures, command,
                           result_files, studies)
-    print(f"wrote {out_dir / 'table1.csv'}, {out_dir / 'table1.md'}, {report} and {len(figures)} figures "
+    page = write_reproduce_page(folder, scenario, table, report, figures, command)
+    print(f"wrote {out_dir / 'table1.csv'}, {out_dir / 'table1.md'}, {report}, {page} and {len(figures)} figures "
           f"({', '.join(figure.name for figure, _ in figures)}) in {out_dir}")
     print(table.to_text())
     return 0
