@@ -86,9 +86,13 @@ class RunOptions:
 
         directory = self.fmu_directory()
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
-        if self.native and self.plant == "mujoco":
-            raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; run it "
-                                "without --native")
+        if self.native and self.plant == "mujoco":       # libmujoco and its headers, or exit 2 saying so
+            from armcosim.builder.mujoco_native import mujoco_library
+            from armcosim.builder.native import NativeBuildError
+            try:
+                mujoco_library()
+            except NativeBuildError as error:
+                raise ScenarioError(str(error)) from None
         if self.robot is not None:          # run --robot FILE.urdf: that base alone, named after the file
             if self.scenario is not None:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
@@ -169,9 +173,10 @@ class RunOptions:
             if any(directory / name in named for name in robot_file_names(prefix, plant)):
                 built += ensure_robot_built(directory, description, prefix, hold=True, plant=plant,   # until the run ends
                                             source=robots.source(prefix, directory))
-            if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
+            if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix, plant)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(directory, description, prefix, hold=True)
+                built += ensure_robot_native_built(directory, description, prefix, hold=True, plant=plant,
+                                                   source=robots.source(prefix, directory))
             for path, rebuilt in built:
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)

@@ -81,6 +81,14 @@ class NativeRecipe:
     sources: tuple[str, ...]
     common: tuple[str, ...] = COMMON
     generated: tuple[tuple[str, str], ...] = ()
+    #: A library beyond libm (the MuJoCo plant's libmujoco): compiler flags (its include folder), the
+    #: shared library linked (found at run time through the rpath $ORIGIN, beside the FMU's binary),
+    #: the files the FMU carries for it ((path in the FMU, file): the library, its licence) and the
+    #: sentence of documentation/licenses/license.txt that names it.
+    extra_c_flags: str = ""
+    shared_library: str | None = None
+    bundled: tuple[tuple[str, str], ...] = ()
+    bundled_licence: str = ""
 
     @property
     def model_identifier(self) -> str:
@@ -329,6 +337,17 @@ def _native_documentation(archive: zipfile.ZipFile) -> dict[str, str]:
     return found
 
 
+def bundle_library(unzip: Path, recipe: NativeRecipe) -> None:
+    """Copy the files the recipe bundles into the FMU folder unzip and say so in its licence list."""
+    for name, source in recipe.bundled:
+        (unzip / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source, unzip / name)
+    listed = unzip / "documentation" / "licenses" / "license.txt"
+    if recipe.bundled_licence and listed.is_file():
+        listed.write_text(listed.read_text().replace("bundles only armcosim's C code", "bundles armcosim's C code")
+                          + recipe.bundled_licence + "\n")
+
+
 def stage_fmu_files(unzip: Path, sources: list[Path], documentation: dict[str, str]) -> list[str]:
     """Copy the C sources into the FMU folder unzip's sources/ and write its documentation files
     (path in the FMU -> text); return the sources' names, in order."""
@@ -385,14 +404,19 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
         build = Path(work) / "build"
         build.mkdir()
         log = Path(work) / "build.log"
+        options = {
+            "CMAKE_C_FLAGS:STRING": f"{C_FLAGS} {recipe.extra_c_flags} -include {unzip / 'sources' / LIBM_VERSIONS}",
+            "CMAKE_C_EXTENSIONS:BOOL": "OFF",
+            "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
+            "CMAKE_SHARED_LINKER_FLAGS:STRING": "-Wl,--no-undefined",
+        }
+        if recipe.shared_library:        # linked by its file, found beside the binary at run time
+            options["CMAKE_C_STANDARD_LIBRARIES:STRING"] = f"{recipe.shared_library} -lm"
+            options["CMAKE_BUILD_RPATH:STRING"] = options["CMAKE_INSTALL_RPATH:STRING"] = "$ORIGIN"
+        bundle_library(unzip, recipe)
         try:
             with _output_to(log):         # fmpy runs cmake with the process's stdout and stderr
-                build_platform_binary(unzip, build, all_warnings=True, cmake_options={
-                    "CMAKE_C_FLAGS:STRING": f"{C_FLAGS} -include {unzip / 'sources' / LIBM_VERSIONS}",
-                    "CMAKE_C_EXTENSIONS:BOOL": "OFF",
-                    "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
-                    "CMAKE_SHARED_LINKER_FLAGS:STRING": "-Wl,--no-undefined",
-                })
+                build_platform_binary(unzip, build, all_warnings=True, cmake_options=options)
         except subprocess.CalledProcessError as error:
             raise NativeBuildError(f"compiling the native {recipe.model_identifier} failed ({error}):\n"
                                    + log.read_text(errors="replace")[-6000:]) from error

@@ -214,13 +214,18 @@ def carries_robot(target: Path, recipe: NativeRecipe) -> bool:
 
 
 def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False,
-                       hold: bool = False) -> list[tuple[Path, bool]]:
+                       hold: bool = False, plant: str = "newton-euler") -> list[tuple[Path, bool]]:
     """The robot's native FMUs in out_dir from its pythonfmu FMUs (plant, controller, trajectory),
     built where missing, stale or another robot's (or all with force), each under its lock (hold:
-    kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs."""
+    kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs. plant
+    "mujoco": the plant is the MuJoCo plant's C FMU (armcosim.builder.mujoco_native)."""
     check_joint_count(robot)
+    recipes = list(robot_native_recipes(robot, [Path(p).name for p in python_fmus]))
+    if plant == "mujoco":
+        from .mujoco_native import mujoco_native_recipe
+        recipes[0] = mujoco_native_recipe(robot, Path(python_fmus[0]))
     done = []
-    for recipe, python_fmu in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus):
+    for recipe, python_fmu in zip(recipes, python_fmus):
         target = Path(out_dir) / recipe.file_name
 
         def fresh(target=target, recipe=recipe, python_fmu=python_fmu) -> bool:
@@ -233,14 +238,15 @@ def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force:
     return done
 
 
-def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
-                              hold: bool = False) -> list[tuple[Path, bool]]:
+def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False, hold: bool = False,
+                              plant: str = "newton-euler", source: Path | None = None) -> list[tuple[Path, bool]]:
     """The robot's pythonfmu FMUs (the source of the descriptions) in fmu_dir and its native ones in
-    fmu_dir/native, built where missing or stale; (native path, rebuilt) pairs."""
+    fmu_dir/native, built where missing or stale; (native path, rebuilt) pairs (plant, source: as
+    robot_fmus.robot_recipes)."""
     from .robot_fmus import ensure_robot_built
 
-    python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold)]
-    return robot_native_built(robot, python, Path(fmu_dir) / "native", force, hold)
+    python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold, plant, source)]
+    return robot_native_built(robot, python, Path(fmu_dir) / "native", force, hold, plant)
 
 
 # ----- a motion's native trajectory FMU (armcosim build --robot FILE --reference MOTION --native) -----------

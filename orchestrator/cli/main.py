@@ -57,9 +57,6 @@ def build_robot(args: argparse.Namespace) -> int:
     bases = RobotBases()
     robot, prefix = bases.load(file, args.joints, args.name, file, plant, "--plant", dict(args.xacro_args),
                                dict(args.packages))     # refusals before writing
-    if args.native and plant == "mujoco":
-        raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
-                            "without --native")
     if args.native and args.fmi3:
         raise ScenarioError("--robot --native --fmi3: a robot's native FMUs are FMI 2.0 only; give one of them")
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
@@ -67,6 +64,9 @@ def build_robot(args: argparse.Namespace) -> int:
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
         require_tools()
         check_joint_count(robot)
+        if plant == "mujoco":            # the mujoco package's libmujoco and headers, or exit 2 saying so
+            from armcosim.builder.mujoco_native import mujoco_library
+            mujoco_library()
     motion = None
     if args.reference is not None:        # the motion is read and checked before anything is written
         from armcosim.cli.options import reference_limits
@@ -85,7 +85,7 @@ def build_robot(args: argparse.Namespace) -> int:
     for path in built:
         print(path)
     if args.native:
-        for path, _ in robot_native_built(robot, built, fmu_dir(args) / "native", force=True):
+        for path, _ in robot_native_built(robot, built, fmu_dir(args) / "native", force=True, plant=plant):
             print(path)
     if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
         from armcosim.builder.robot_fmus import ensure_sensor_built

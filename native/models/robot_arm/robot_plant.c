@@ -26,6 +26,18 @@ void plant_prepare(PlantModel *plant) {
     robot_prepare(&plant->nominal);
 }
 
+void plant_release(PlantModel *plant) {
+    (void)plant;                                  /* nothing allocated */
+}
+
+int plant_adopt(PlantModel *read, const PlantModel *current, char *problem, size_t size) {
+    (void)read;
+    (void)current;
+    (void)problem;
+    (void)size;
+    return 0;
+}
+
 int plant_problems(const PlantModel *plant, char *problems, size_t size) {
     return robot_body_problems(&plant->nominal, problems, size) ? -1 : 0;
 }

@@ -30,8 +30,9 @@ int model_reset(struct ModelData *m, const ModelHost *host) {
 }
 
 void model_release(struct ModelData *m, const ModelHost *host) {
-    (void)m;
     (void)host;
+    plant_release(&m->model);         /* zeroed by model_reset: nothing to free before initialisation */
+    m->has_model = 0;
 }
 
 void model_setup(struct ModelData *m, double start_time) {
@@ -47,7 +48,7 @@ int model_initialize(struct ModelData *m, const ModelHost *host, char *problems,
     memcpy(m->state + N, m->dq0, sizeof m->dq0);
     m->time = m->start_time;
     m->held_valid = m->feedthrough_valid = 0;
-    return plant_problems(&m->parameters, problems, size);
+    return plant_problems(&m->model, problems, size);
 }
 
 void model_inputs_changed(struct ModelData *m) {
@@ -139,6 +140,7 @@ int model_state_read(struct ModelData *m, const ModelHost *host, const unsigned 
         text_append(problem, problem_size, "the model part is corrupt");
         return -1;
     }
+    if (plant_adopt(&read.model, &m->model, problem, problem_size) != 0) return -1;
     read.held_valid = read.feedthrough_valid = 0;
     *m = read;
     return 0;

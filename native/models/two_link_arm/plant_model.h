@@ -13,6 +13,8 @@
 #define plant_feedthrough ARMCOSIM_SYMBOL(plant_feedthrough)
 #define plant_integrate ARMCOSIM_SYMBOL(plant_integrate)
 #define plant_divergence_cause ARMCOSIM_SYMBOL(plant_divergence_cause)
+#define plant_release ARMCOSIM_SYMBOL(plant_release)
+#define plant_adopt ARMCOSIM_SYMBOL(plant_adopt)
 
 #include <stddef.h>
 
@@ -24,7 +26,12 @@
 void plant_reset(PlantModel *plant);
 /* Derive what the plant needs from its parameters as set. */
 void plant_prepare(PlantModel *plant);
-/* The plant's problems beyond the parameter ranges, appended to `problems` ("; "-separated); 0 or -1. */
+/* Free what plant_prepare allocated (an engine's model); nothing for the plants of plain C. */
+void plant_release(PlantModel *plant);
+/* A state read back (fmi2SetFMUstate) keeps what this instance allocated: `read` takes `current`'s
+ * allocations; 0, or -1 with the reason in `problem`. */
+int plant_adopt(PlantModel *read, const PlantModel *current, char *problem, size_t size);
+/* The prepared plant's problems beyond the parameter ranges, appended to `problems` ("; "-separated); 0 or -1. */
 int plant_problems(const PlantModel *plant, char *problems, size_t size);
 /* The products formed once per torque held. */
 void plant_hold(const PlantModel *plant, const double *tau, PlantHeld *held);
