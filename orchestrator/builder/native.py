@@ -278,7 +278,7 @@ def variables_header(root: ET.Element, guid: str, model_header: Path) -> str:
     return "\n".join(lines)
 
 
-def build_description(identifier: str, sources: list[str]) -> str:
+def build_description(identifier: str, sources: list[str], shared_library: str | None = None) -> str:
     """sources/buildDescription.xml (FMI 2.0.4 takes FMI 3.0's build description)."""
     root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
     configuration = ET.SubElement(root, "BuildConfiguration", modelIdentifier=identifier,
@@ -289,6 +289,9 @@ def build_description(identifier: str, sources: list[str]) -> str:
         if name.endswith(".c"):
             ET.SubElement(files, "SourceFile", name=name)
     ET.SubElement(configuration, "Library", name="m", external="true", description="the C math library")
+    if shared_library:
+        ET.SubElement(configuration, "Library", name=Path(shared_library).name, external="false",
+                      description="carried in binaries/linux64/; its headers are the ones of its version")
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
@@ -342,6 +345,12 @@ def bundle_library(unzip: Path, recipe: NativeRecipe) -> None:
     for name, source in recipe.bundled:
         (unzip / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(source, unzip / name)
+    page = unzip / "documentation" / "index.html"
+    if recipe.shared_library and page.is_file():         # the page says what the binary needs
+        page.write_text(page.read_text().replace(
+            "(no Python: the C library and libm only;",
+            f"(no Python: the C library, libm and {Path(recipe.shared_library).name}, which the FMU carries in "
+            "binaries/linux64/;"))
     listed = unzip / "documentation" / "licenses" / "license.txt"
     if recipe.bundled_licence and listed.is_file():
         listed.write_text(listed.read_text().replace("bundles only armcosim's C code", "bundles armcosim's C code")
@@ -392,7 +401,8 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
             (unzip / "sources" / name).write_text(text)
             names.append(name)
         (unzip / "sources" / "fmu_variables.h").write_text(header)
-        (unzip / "sources" / "buildDescription.xml").write_text(build_description(recipe.model_identifier, names))
+        (unzip / "sources" / "buildDescription.xml").write_text(build_description(recipe.model_identifier, names,
+                                                                                      recipe.shared_library))
         # FMI 2.0's own list of sources (fmpy's CMake build reads it) beside the FMI 2.0.4 buildDescription.
         listed = ET.SubElement(root.find("CoSimulation"), "SourceFiles")
         for name in names:

@@ -98,7 +98,7 @@ void plant_prepare(PlantModel *plant) {
     MujocoEngine *engine;
     mjModel *model;
     mjData *scratch;
-    mjVFS vfs;
+    mjSpec *spec;
     double keep = 1.0 - plant->model_error, anchor[3], payload_centre[3];
     int i, last;
     robot_prepare(&plant->nominal);
@@ -109,15 +109,11 @@ void plant_prepare(PlantModel *plant) {
         text_append(plant->load_error, sizeof plant->load_error, "out of memory");
         return;
     }
-    mj_defaultVFS(&vfs);
-    if (mj_addBufferVFS(&vfs, ROBOT_MJCF_FILE, mjcf, (int)(sizeof mjcf - 1)) != 0) {
-        text_append(plant->load_error, sizeof plant->load_error, "MuJoCo's file system refused the model");
-        mj_deleteVFS(&vfs);
-        free(engine);
-        return;
-    }
-    model = mj_loadXML(ROBOT_MJCF_FILE, &vfs, plant->load_error, (int)sizeof plant->load_error);
-    mj_deleteVFS(&vfs);
+    /* parsed and compiled here (mj_loadXML would keep a copy of the model in MuJoCo's global state) */
+    spec = mj_parseXMLString(mjcf, NULL, plant->load_error, (int)sizeof plant->load_error);
+    model = spec ? mj_compile(spec, NULL) : NULL;
+    if (spec && !model) text_append(plant->load_error, sizeof plant->load_error, "%s", mjs_getError(spec));
+    if (spec) mj_deleteSpec(spec);
     if (!model) {
         free(engine);
         return;
