@@ -9,7 +9,10 @@ share the cores; the load average is printed too):
 2. the native trio of the 7-joint arm (plant, controller, reference built by
    `armcosim build --robot robots/panda.urdf --native`) stepped by armcosim's master at h = 1 ms
    over its default tracking scenario, 10 s (scenarios/panda-native.toml): the time of the step
-   loop and its real-time factor (simulated time / time of the loop; required >= 30).
+   loop and its real-time factor (simulated time / time of the loop; required >= 30);
+3. the same on the MuJoCo plant: the native trio with the plant stepped by MuJoCo's C library
+   (`armcosim build --robot panda --plant mujoco --native`), scenarios/panda-mujoco.toml on the
+   native FMUs, 10 s (required >= 20).
 """
 from __future__ import annotations
 
@@ -73,6 +76,40 @@ def native_trio_loops(fmu_dir: Path, repeats: int) -> tuple[float, list[float], 
     return scenario.stop_time - scenario.start_time, walls, cpus
 
 
+#: scenarios/panda-mujoco.toml on the native trio (the MuJoCo plant's C FMU).
+MUJOCO_NATIVE = 'base = "panda-mujoco"\n' + "".join(
+    f'[instances.{role}]\nfmu = "native/Panda{name}.fmu"\n'
+    for role, name in (("plant", "MujocoArm"), ("controller", "Controller"), ("trajectory", "Trajectory")))
+
+
+def mujoco_trio_loops(fmu_dir: Path, repeats: int) -> tuple[float, list[float], list[float]]:
+    """(simulated seconds, wall times, CPU times) of the step loop on the Panda's native MuJoCo trio."""
+    fmu_dir.mkdir(parents=True, exist_ok=True)
+    file = fmu_dir / "panda-mujoco-native.toml"
+    file.write_text(MUJOCO_NATIVE)
+    bases = RobotBases()
+    scenario = load_scenario(file, fmu_dir=fmu_dir, generated=bases.generated)
+    for robot, prefix in bases.robots:
+        plant, _ = bases.plants[prefix]
+        ensure_robot_native_built(fmu_dir, robot, prefix, plant=plant, source=bases.source(prefix, fmu_dir))
+    walls, cpus = [], []
+    for _ in range(repeats):
+        wall, cpu, _ = loop(scenario)
+        walls.append(wall)
+        cpus.append(cpu)
+    return scenario.stop_time - scenario.start_time, walls, cpus
+
+
+def report(label: str, required: int, simulated: float, walls: list[float], cpus: list[float]) -> None:
+    wall, cpu = statistics.median(walls), statistics.median(cpus)
+    print(f"{f'{label}: step loop in the armcosim master, {simulated:g} s at 1 ms (s)':70s} "
+          f"{wall:9.3f} {cpu:9.3f}")
+    print(f"{f'{label}: real-time factor of the step loop (>= {required})':70s} {simulated / wall:9.0f} "
+          f"{simulated / cpu:9.0f}")
+    print(f"{f'{label}: per communication step (us)':70s} {1e6 * wall / (1000 * simulated):9.1f} "
+          f"{1e6 * cpu / (1000 * simulated):9.1f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=5)
@@ -86,14 +123,8 @@ def main() -> None:
         walls, cpus = forward_dynamics_times(library, robot, args.repeats)
         print(f"{f'forward dynamics of the {robot.n}-joint {robot.name} in C (us, <= 3)':70s} "
               f"{1e6 * statistics.median(walls):9.2f} {1e6 * statistics.median(cpus):9.2f}")
-        simulated, walls, cpus = native_trio_loops(Path(work) / "fmus", args.repeats)
-    wall, cpu = statistics.median(walls), statistics.median(cpus)
-    print(f"{f'native Panda trio: step loop in the armcosim master, {simulated:g} s at 1 ms (s)':70s} "
-          f"{wall:9.3f} {cpu:9.3f}")
-    print(f"{'native Panda trio: real-time factor of the step loop (>= 30)':70s} {simulated / wall:9.0f} "
-          f"{simulated / cpu:9.0f}")
-    print(f"{'native Panda trio: per communication step (us)':70s} {1e6 * wall / (1000 * simulated):9.1f} "
-          f"{1e6 * cpu / (1000 * simulated):9.1f}")
+        report("native Panda trio", 30, *native_trio_loops(Path(work) / "fmus", args.repeats))
+        report("native Panda trio, MuJoCo plant", 20, *mujoco_trio_loops(Path(work) / "mujoco", args.repeats))
 
 
 if __name__ == "__main__":
