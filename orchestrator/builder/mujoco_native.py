@@ -5,7 +5,8 @@ folder of the build environment's mujoco package and linked to that package's li
 FMU carries in binaries/linux64/ beside its own binary (found there through the rpath $ORIGIN), with
 MuJoCo's licence under documentation/licenses/. The MJCF is the pythonfmu MuJoCo plant's
 resources/robot.xml, compiled in as a C string; the robot's description (for the controller's
-nominal model, which the lumped disturbance d is taken against) as for every robot's native FMU.
+nominal model, which the lumped disturbance d is taken against) as for every robot's native FMU
+(the recipe: armcosim.builder.robot_native.mujoco_native_recipe).
 """
 from __future__ import annotations
 
@@ -16,11 +17,8 @@ from pathlib import Path
 
 from ..robot_model.mujoco_model import MJCF_FILE, MujocoMissing, import_mujoco
 from .generated_text import c_string_literal
-from .native import NativeBuildError, NativeRecipe, c_double_literal
-from .robot_native import PLANT_SOURCES, ROBOT_SOURCES, description_header
+from .native import NativeBuildError, c_double_literal
 
-#: The MuJoCo plant's C model (native/models/mujoco_arm/), over the paper plant's model.c.
-MUJOCO_PLANT_SOURCES = (*PLANT_SOURCES, "plant.h", "mujoco_plant.c", "model.h", *ROBOT_SOURCES)
 #: Where the FMU carries MuJoCo's licences.
 LICENCE_FOLDER = "documentation/licenses"
 
@@ -78,19 +76,3 @@ def fmu_mjcf(python_fmu: Path) -> str:
     """The MJCF the pythonfmu MuJoCo plant carries."""
     with zipfile.ZipFile(python_fmu) as archive:
         return archive.read(f"resources/{MJCF_FILE}").decode()
-
-
-def mujoco_native_recipe(robot, python_fmu: Path, library: MujocoLibrary | None = None) -> NativeRecipe:
-    """The native MuJoCo plant of a robot, named as its pythonfmu FMU (PMujocoArm.fmu)."""
-    library = library or mujoco_library()
-    bundled = ((f"binaries/linux64/{library.shared.name}", str(library.shared)),
-               *((f"{LICENCE_FOLDER}/mujoco-{path.name}", str(path)) for path in library.licences))
-    return NativeRecipe(
-        Path(python_fmu).name, "mujoco_arm", MUJOCO_PLANT_SOURCES, common=(),
-        generated=(("robot_description.h", description_header(robot)),
-                   ("robot_mjcf.h", mjcf_header(robot, fmu_mjcf(Path(python_fmu))))),
-        # the MJCF is one string, longer than the 4095 characters C99 promises (GCC and Clang take any)
-        extra_c_flags=f"-isystem {library.include} -Wno-overlength-strings",
-        shared_library=str(library.shared), bundled=bundled,
-        bundled_licence=(f"It also bundles MuJoCo {library.version} (binaries/linux64/{library.shared.name}, "
-                         f"Apache-2.0: " + ", ".join(f"mujoco-{path.name}" for path in library.licences) + ")."))

@@ -185,6 +185,8 @@ PLANT_SOURCES = ("two_link_arm/plant_model.h", "two_link_arm/model.c")
 CONTROLLER_SOURCES = tuple(f"fo_nftsm_controller/{name}" for name in (
     "gains.c", "gains.h", "observer.c", "observer.h", "gl_fractional.c", "gl_fractional.h", "fractional.c",
     "fractional.h", "nominal_model.h", "control_law.c", "control_law.h", "controller_model.h", "model.c"))
+#: The MuJoCo plant's C model (native/models/mujoco_arm/), over the paper plant's model.c.
+MUJOCO_PLANT_SOURCES = (*PLANT_SOURCES, "plant.h", "mujoco_plant.c", "model.h", *ROBOT_SOURCES)
 TRAJECTORY_SOURCES = tuple(f"sine_trajectory/{name}" for name in ("sine.c", "sine.h", "trajectory_model.h", "model.c"))
 
 
@@ -202,6 +204,24 @@ def robot_native_recipes(robot, file_names: Sequence[str]) -> tuple[NativeRecipe
         NativeRecipe(trajectory, "robot_trajectory", (*TRAJECTORY_SOURCES, "sine_joints.h", "model.h",
                                                       "robot/robot_dynamics.h"), common=(), generated=generated),
     )
+
+
+def mujoco_native_recipe(robot, python_fmu: Path) -> NativeRecipe:
+    """The native MuJoCo plant of a robot, named as its pythonfmu FMU (PMujocoArm.fmu)."""
+    from .mujoco_native import LICENCE_FOLDER, fmu_mjcf, mjcf_header, mujoco_library
+
+    library = mujoco_library()
+    bundled = ((f"binaries/linux64/{library.shared.name}", str(library.shared)),
+               *((f"{LICENCE_FOLDER}/mujoco-{path.name}", str(path)) for path in library.licences))
+    return NativeRecipe(
+        Path(python_fmu).name, "mujoco_arm", MUJOCO_PLANT_SOURCES, common=(),
+        generated=(("robot_description.h", description_header(robot)),
+                   ("robot_mjcf.h", mjcf_header(robot, fmu_mjcf(Path(python_fmu))))),
+        # the MJCF is one string, longer than the 4095 characters C99 promises (GCC and Clang take any)
+        extra_c_flags=f"-isystem {library.include} -Wno-overlength-strings",
+        shared_library=str(library.shared), bundled=bundled,
+        bundled_licence=(f"It also bundles MuJoCo {library.version} (binaries/linux64/{library.shared.name}, "
+                         f"Apache-2.0: " + ", ".join(f"mujoco-{path.name}" for path in library.licences) + ")."))
 
 
 def carries_robot(target: Path, recipe: NativeRecipe) -> bool:
@@ -222,7 +242,6 @@ def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force:
     check_joint_count(robot)
     recipes = list(robot_native_recipes(robot, [Path(p).name for p in python_fmus]))
     if plant == "mujoco":
-        from .mujoco_native import mujoco_native_recipe
         recipes[0] = mujoco_native_recipe(robot, Path(python_fmus[0]))
     done = []
     for recipe, python_fmu in zip(recipes, python_fmus):
