@@ -121,7 +121,7 @@ class RunOptions:
             from armcosim.builder.robot_fmus import robot_file_names
 
             scenario = native_twin(scenario, directory, {name for _, prefix in robots.robots
-                                                         for name in robot_file_names(prefix)})
+                                                         for name in robot_file_names(prefix, robots.plants[prefix][0])})
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)

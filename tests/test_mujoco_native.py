@@ -184,3 +184,16 @@ def test_without_the_mujoco_package_native_is_refused_before_anything_is_built(t
     assert code == 2
     assert "--plant mujoco --native: the MuJoCo plant needs the mujoco package" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_native_studies_swap_the_mujoco_plant_for_its_c_twin(mujoco_fmus):
+    """--native of sweep, tune and reproduce (RunOptions.native) on a MuJoCo scenario: every instance on
+    its native twin, the MuJoCo plant's included, and it runs."""
+    from armcosim.master.cosimulation import Master
+    from armcosim.run_options import RunOptions
+
+    scenario = RunOptions(scenario="panda-mujoco", native=True, stop=0.05, fmu_dir=mujoco_fmus).prepare()
+    assert {spec.fmu for spec in scenario.instances.values()} == {
+        mujoco_fmus / "native" / name for name in (PLANT, "PandaController.fmu", "PandaTrajectory.fmu")}
+    result = Master(scenario).run()
+    assert result.rows == 51
