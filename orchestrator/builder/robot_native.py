@@ -24,6 +24,7 @@ from .native import (
     NativeRecipe,
     build_native_fmu,
     c_double_literal,
+    is_out_of_date,
     native_is_stale,
     require_tools,
 )
@@ -185,6 +186,8 @@ PLANT_SOURCES = ("two_link_arm/plant_model.h", "two_link_arm/model.c")
 CONTROLLER_SOURCES = tuple(f"fo_nftsm_controller/{name}" for name in (
     "gains.c", "gains.h", "observer.c", "observer.h", "gl_fractional.c", "gl_fractional.h", "fractional.c",
     "fractional.h", "nominal_model.h", "control_law.c", "control_law.h", "controller_model.h", "model.c"))
+#: Why --plant mujoco --native --fmi3 is refused.
+MUJOCO_FMI2_ONLY = "--plant mujoco --native --fmi3: the native MuJoCo plant is an FMI 2.0 FMU only; drop --fmi3"
 #: The MuJoCo plant's C model (native/models/mujoco_arm/), over the paper plant's model.c.
 MUJOCO_PLANT_SOURCES = (*PLANT_SOURCES, "plant.h", "mujoco_plant.c", "model.h", *ROBOT_SOURCES)
 TRAJECTORY_SOURCES = tuple(f"sine_trajectory/{name}" for name in ("sine.c", "sine.h", "trajectory_model.h", "model.c"))
@@ -257,14 +260,43 @@ def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force:
     return done
 
 
+def robot_native_fmi3_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False,
+                            hold: bool = False) -> list[tuple[Path, bool]]:
+    """The robot's native FMI 3.0 FMUs in out_dir from its FMI 2.0 pythonfmu FMUs (the source of the
+    descriptions, made FMI 3.0 as for the paper's: builder.native_fmi3), built where missing, stale or
+    another robot's, each under its lock (hold as robot_native_built)."""
+    from .native_fmi3 import build_native_fmi3_fmu, fmi3_sources
+    from .robot_fmus import check_fmi3_robot
+
+    check_joint_count(robot)
+    check_fmi3_robot(robot)
+    done = []
+    for recipe, python_fmu in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus):
+        target = Path(out_dir) / recipe.file_name
+        def fresh(target=target, recipe=recipe, python_fmu=python_fmu) -> bool:
+            return (not is_out_of_date(target, (*fmi3_sources(recipe), Path(python_fmu), Path(__file__)))
+                    and carries_robot(target, recipe))
+
+        rebuilt = fresh_under_lock(target, fresh, lambda recipe=recipe, python_fmu=python_fmu: build_native_fmi3_fmu(
+            recipe, Path(python_fmu), Path(out_dir)), force, hold)
+        done.append((target, rebuilt))
+    return done
+
+
 def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False, hold: bool = False,
-                              plant: str = "newton-euler", source: Path | None = None) -> list[tuple[Path, bool]]:
+                              fmi3: bool = False, plant: str = "newton-euler",
+                              source: Path | None = None) -> list[tuple[Path, bool]]:
     """The robot's pythonfmu FMUs (the source of the descriptions) in fmu_dir and its native ones in
-    fmu_dir/native, built where missing or stale; (native path, rebuilt) pairs (plant, source: as
-    robot_fmus.robot_recipes)."""
+    fmu_dir/native (fmi3: its native FMI 3.0 ones in fmu_dir/fmi3/native), built where missing or
+    stale; (native path, rebuilt) pairs (plant, source: as robot_fmus.robot_recipes; the native
+    MuJoCo plant is FMI 2.0 only)."""
     from .robot_fmus import ensure_robot_built
 
+    if fmi3 and plant == "mujoco":
+        raise NativeBuildError(MUJOCO_FMI2_ONLY)
     python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold, plant, source)]
+    if fmi3:
+        return robot_native_fmi3_built(robot, python, Path(fmu_dir) / "fmi3" / "native", force, hold)
     return robot_native_built(robot, python, Path(fmu_dir) / "native", force, hold, plant)
 
 
