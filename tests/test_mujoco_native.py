@@ -6,6 +6,7 @@ results agree far inside the 1e-12 asked (they are bit-identical here)."""
 from __future__ import annotations
 
 import csv
+import json
 import math
 import re
 import shutil
@@ -18,7 +19,6 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from armcosim.cli.main import main
-from armcosim.master import c_step_loop, cosimulation
 
 from helpers import ROOT, SingleFmu
 from test_native_state_and_hosts import c_host  # noqa: F401 - the plain C host fixture
@@ -44,8 +44,15 @@ def mujoco_fmus(tmp_path_factory) -> Path:
     return directory
 
 
-def test_the_native_plant_carries_libmujoco_found_through_origin_and_mujocos_licence(mujoco_fmus):
-    fmu = mujoco_fmus / "native" / PLANT
+@pytest.fixture(scope="module")
+def robot_folder(mujoco_fmus) -> Path:
+    """The Panda's own FMU folder (fmu_dir/robots/Panda-DIGEST), where the build wrote its FMUs."""
+    (folder,) = (mujoco_fmus / "robots").glob("Panda-*")
+    return folder
+
+
+def test_the_native_plant_carries_libmujoco_found_through_origin_and_mujocos_licence(robot_folder):
+    fmu = robot_folder / "native" / PLANT
     assert validate_fmu(str(fmu)) == []
     with zipfile.ZipFile(fmu) as archive:
         names = set(archive.namelist())
@@ -56,18 +63,18 @@ def test_the_native_plant_carries_libmujoco_found_through_origin_and_mujocos_lic
     assert "Apache License" in licence and Path(libraries[0]).name in licence_list
     description = read_model_description(str(fmu))
     assert description.coSimulation.needsExecutionTool is not True
-    python = {v.name for v in read_model_description(str(mujoco_fmus / PLANT)).modelVariables}
+    python = {v.name for v in read_model_description(str(robot_folder / PLANT)).modelVariables}
     assert {v.name for v in description.modelVariables} == python          # the same variables
 
 
-def _binary(mujoco_fmus: Path, directory: Path) -> Path:
-    with zipfile.ZipFile(mujoco_fmus / "native" / PLANT) as archive:
+def _binary(robot_folder: Path, directory: Path) -> Path:
+    with zipfile.ZipFile(robot_folder / "native" / PLANT) as archive:
         archive.extractall(directory)
     return directory / "binaries" / "linux64" / PLANT.replace(".fmu", ".so")
 
 
-def test_the_binary_loads_libmujoco_from_its_own_folder_in_an_empty_environment(mujoco_fmus, tmp_path):
-    binary = _binary(mujoco_fmus, tmp_path)
+def test_the_binary_loads_libmujoco_from_its_own_folder_in_an_empty_environment(robot_folder, tmp_path):
+    binary = _binary(robot_folder, tmp_path)
     dynamic = subprocess.run(["readelf", "-d", str(binary)], capture_output=True, text=True, check=True).stdout
     assert re.search(r"\((RUNPATH|RPATH)\).*\[\$ORIGIN\]", dynamic)
     listed = subprocess.run(["env", "-i", "/usr/bin/ldd", str(binary)], capture_output=True, text=True,
@@ -82,26 +89,24 @@ def _rows(folder: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(file))
 
 
-def test_the_native_closed_loop_gives_the_python_mujoco_plants_q_and_dq(mujoco_fmus, tmp_path, monkeypatch):
+def _step_loop(value) -> list[str]:
+    """The step_loop entries of a run.json (which loop ran the run)."""
+    if isinstance(value, dict):
+        return [v for k, v in value.items() if k == "step_loop"] + [x for v in value.values() for x in _step_loop(v)]
+    return [x for v in value for x in _step_loop(v)] if isinstance(value, list) else []
+
+
+def test_the_native_closed_loop_gives_the_python_mujoco_plants_q_and_dq(mujoco_fmus, tmp_path):
     """The shipped panda-mujoco for 1 s, on the pythonfmu trio and on the native trio (the master's C
     step loop), q and dq compared at every communication point."""
-    used = []
-    real = c_step_loop.step_loop
-
-    def spy(*arguments):
-        loop = real(*arguments)
-        used.append(loop is not None)
-        return loop
-
     native = tmp_path / "native.toml"
     native.write_text('base = "panda-mujoco"\n' + "".join(
         f'[instances.{role}]\nfmu = "native/Panda{name}.fmu"\n'
         for role, name in (("plant", "MujocoArm"), ("controller", "Controller"), ("trajectory", "Trajectory"))))
     common = ["--stop", "1", "--figures", "none", "--fmu-dir", str(mujoco_fmus)]
     assert main(["run", "panda-mujoco", *common, "--out", str(tmp_path / "python")]) == 0
-    monkeypatch.setattr(cosimulation, "step_loop", spy)
     assert main(["run", str(native), *common, "--out", str(tmp_path / "c")]) == 0
-    assert used == [True]                                             # the C step loop ran the native trio
+    assert _step_loop(json.loads((tmp_path / "c" / "run.json").read_text())) == ["C"]   # the C loop ran it
     python, c = _rows(tmp_path / "python"), _rows(tmp_path / "c")
     assert len(python) == len(c) == 1001
     columns = [name for name in python[0] if re.fullmatch(r"plant\.d?q\[\d+\]", name)]
@@ -115,11 +120,11 @@ def test_the_native_closed_loop_gives_the_python_mujoco_plants_q_and_dq(mujoco_f
 STEPS = 200
 
 
-def test_a_plain_c_host_with_an_empty_environment_steps_it_as_the_python_plant(mujoco_fmus, c_host, tmp_path):
+def test_a_plain_c_host_with_an_empty_environment_steps_it_as_the_python_plant(robot_folder, c_host, tmp_path):
     """No Python in the process: the C host steps the plant under a torque that moves the arm; the
     pythonfmu plant stepped the same way through fmpy gives the same q, dq."""
-    binary = _binary(mujoco_fmus, tmp_path / "fmu")
-    description = read_model_description(str(mujoco_fmus / "native" / PLANT))
+    binary = _binary(robot_folder, tmp_path / "fmu")
+    description = read_model_description(str(robot_folder / "native" / PLANT))
     vr = {v.name: v.valueReference for v in description.modelVariables}
     inputs = [f"tau[{i}]" for i in range(1, 8)]
     outputs = [f"q[{i}]" for i in range(1, 8)] + [f"dq[{i}]" for i in range(1, 8)]
@@ -132,7 +137,7 @@ def test_a_plain_c_host_with_an_empty_environment_steps_it_as_the_python_plant(m
                                capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     printed = [[float.fromhex(x) for x in line.split()] for line in completed.stdout.splitlines()]
-    with SingleFmu(mujoco_fmus / PLANT) as python:
+    with SingleFmu(robot_folder / PLANT) as python:
         expected = [python.get(*outputs)]
         for k in range(STEPS):
             python.set_values(dict(zip(inputs, torques[k])))
@@ -149,7 +154,7 @@ def _leaks(report: str) -> tuple[str, str]:
 
 
 @pytest.mark.slow
-def test_instances_leak_nothing_per_cycle_and_make_no_memory_error_under_valgrind(mujoco_fmus, c_host, tmp_path):
+def test_instances_leak_nothing_per_cycle_and_make_no_memory_error_under_valgrind(robot_folder, c_host, tmp_path):
     """Instantiate, initialise, step, save and restore the state, free: 2 and 12 cycles. No memory
     error (beyond the dynamic loader's $ORIGIN report, native/tests/mujoco.supp) and the same
     unfreed bytes after 12 cycles as after 2: what libmujoco keeps for the process (its registries
@@ -157,8 +162,8 @@ def test_instances_leak_nothing_per_cycle_and_make_no_memory_error_under_valgrin
     valgrind = shutil.which("valgrind")
     if valgrind is None:
         pytest.skip("valgrind is not installed")
-    binary = _binary(mujoco_fmus, tmp_path)
-    guid = read_model_description(str(mujoco_fmus / "native" / PLANT)).guid
+    binary = _binary(robot_folder, tmp_path)
+    guid = read_model_description(str(robot_folder / "native" / PLANT)).guid
     reports = []
     for cycles in (2, 12):
         completed = subprocess.run([valgrind, "--keep-debuginfo=yes", f"--suppressions={SUPPRESSIONS}",
@@ -186,7 +191,7 @@ def test_without_the_mujoco_package_native_is_refused_before_anything_is_built(t
     assert not list(tmp_path.iterdir())
 
 
-def test_native_studies_swap_the_mujoco_plant_for_its_c_twin(mujoco_fmus):
+def test_native_studies_swap_the_mujoco_plant_for_its_c_twin(mujoco_fmus, robot_folder):
     """--native of sweep, tune and reproduce (RunOptions.native) on a MuJoCo scenario: every instance on
     its native twin, the MuJoCo plant's included, and it runs."""
     from armcosim.master.cosimulation import Master
@@ -194,6 +199,13 @@ def test_native_studies_swap_the_mujoco_plant_for_its_c_twin(mujoco_fmus):
 
     scenario = RunOptions(scenario="panda-mujoco", native=True, stop=0.05, fmu_dir=mujoco_fmus).prepare()
     assert {spec.fmu for spec in scenario.instances.values()} == {
-        mujoco_fmus / "native" / name for name in (PLANT, "PandaController.fmu", "PandaTrajectory.fmu")}
+        robot_folder / "native" / name for name in (PLANT, "PandaController.fmu", "PandaTrajectory.fmu")}
     result = Master(scenario).run()
     assert result.rows == 51
+
+
+def test_the_native_mujoco_plant_is_refused_as_fmi3(tmp_path, capsys):
+    code = main(["build", "--robot", "panda", "--plant", "mujoco", "--native", "--fmi3", "--fmu-dir", str(tmp_path)])
+    assert code == 2
+    assert "the native MuJoCo plant is an FMI 2.0 FMU only" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
