@@ -14,12 +14,13 @@ from helpers import ROOT
 MAY_IMPORT = {
     "master": set(),
     "builder": {"master"},
-    "study": {"master", "builder"},
+    "pages": {"master"},
+    "study": {"master", "builder", "pages"},
     "interop": {"master", "builder"},
-    "sweeps": {"master", "builder", "study"},
+    "sweeps": {"master", "builder", "study", "pages"},
     "tasks": {"master", "builder"},
     "tuning": {"master", "builder", "study", "sweeps"},
-    "cli": {"master", "builder", "study", "interop", "sweeps", "tasks", "tuning"},
+    "cli": {"master", "builder", "study", "interop", "sweeps", "tasks", "tuning", "pages"},
 }
 #: The model packages bundled into the FMUs, and which others each may import (relatively).
 MODEL_MAY_IMPORT = {

@@ -32,7 +32,7 @@ def test_shipped_scenarios_run_by_name_from_any_directory(tmp_path, fmu_dir):
     assert listed.returncode == 0 and "paper" in listed.stdout and "sweep" in listed.stdout
     done = run_cli("run", "paper", "--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    folder = tmp_path / "results" / "paper__stop_time=0.2"
+    folder = tmp_path / "results" / "paper__stop_time-0.2"
     assert read_csv(folder / "result.csv").rows == 201            # t_0 .. t_200 at 1 ms
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]   # no fmus/ in the user's directory
 
@@ -52,8 +52,8 @@ def test_run_names_tell_overrides_apart_and_a_folder_never_mixes_two_runs(tmp_pa
     assert run_name("paper", []) == "paper"
     assert run_name("paper", ["simulation.stop_time=5.0", 'simulation.algorithm="jacobi"']) == \
         run_name("paper", ['simulation.algorithm="jacobi"', "simulation.stop_time=5.0"]) == \
-        "paper__algorithm=jacobi__stop_time=5.0"
-    assert run_name("paper", ["plant.q0[2]=0.5"]) == "paper__plant.q0_2=0.5"
+        "paper__algorithm-jacobi__stop_time-5.0"
+    assert run_name("paper", ["plant.q0[2]=0.5"]) == "paper__plant.q0_2-0.5"
     assert run_name("paper", ['simulation.record=["plant.*"]']) != run_name("paper", ['simulation.record=["x.*"]'])
     monkeypatch.chdir(tmp_path)
     common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
@@ -63,7 +63,8 @@ def test_run_names_tell_overrides_apart_and_a_folder_never_mixes_two_runs(tmp_pa
     # The second run in the same folder records no tracking signals, so it draws no figures:
     # the first run's figures must be gone, the user's own file stays.
     assert main(["run", *common, "--out", "mine", "--record", "plant.q*", "--format", "mat"]) == 0
-    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == [".armcosim.lock", "notes.txt", "result.mat", "run.json"]
+    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == [".armcosim.lock", "index.html", "notes.txt", "result.mat",
+                                                                    "run.json"]
     assert json.loads((tmp_path / "mine" / "run.json").read_text())["outcome"]["result_file"] == "result.mat"
 
 
@@ -84,7 +85,7 @@ def test_figures_option_chooses_the_formats_and_none_runs_without_matplotlib(tmp
                           capture_output=True, text=True, timeout=300)
     assert none.returncode == 0, none.stderr
     assert "RMSE" in none.stdout and "matplotlib imported: False" in none.stdout and "figure:" not in none.stdout
-    assert sorted(p.name for p in (tmp_path / "none").iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
+    assert sorted(p.name for p in (tmp_path / "none").iterdir()) == [".armcosim.lock", "index.html", "result.csv", "run.json"]
     # The default draws PNG in a figure process: still nothing of matplotlib in the run's process.
     png = subprocess.run([sys.executable, "-c", probe, *common, "--out", "png"], cwd=tmp_path, capture_output=True,
                          text=True, timeout=300)
@@ -111,7 +112,7 @@ def test_record_patterns_output_interval_and_mat_equal_the_csv(tmp_path, fmu_dir
 def test_python_api_result_equals_the_csv_it_writes(tmp_path, fmu_dir, monkeypatch):
     monkeypatch.chdir(tmp_path)
     result = armcosim.run("paper", set={"controller.variant": 3}, stop=STOP, fmu_dir=fmu_dir, build=False)
-    assert result.run_name == "paper__controller.variant=3__stop_time=0.2"
+    assert result.run_name == "paper__controller.variant-3__stop_time-0.2"
     path = result.write()
     assert path == Path("results") / result.run_name / "result.csv" and (path.parent / "run.json").is_file()
     table = np.loadtxt(path, delimiter=",", skiprows=1)
@@ -140,7 +141,7 @@ def test_compare_and_plot_our_runs_and_an_fmpy_csv(tmp_path, fmu_dir):
     common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build"]
     assert run_cli("run", *common, cwd=tmp_path).returncode == 0
     assert run_cli("run", *common, "--algorithm", "jacobi", cwd=tmp_path).returncode == 0
-    a, b = "results/paper__stop_time=0.2", "results/paper__algorithm=jacobi__stop_time=0.2"
+    a, b = "results/paper__stop_time-0.2", "results/paper__algorithm-jacobi__stop_time-0.2"
     same = run_cli("compare", a, f"{a}/result.csv", cwd=tmp_path)
     assert same.returncode == 0 and "every common signal agrees within 0" in same.stdout
     differ = run_cli("compare", a, b, "--tol", "1e-3", "-o", "overlay.png", cwd=tmp_path)
@@ -160,7 +161,7 @@ def test_compare_and_plot_our_runs_and_an_fmpy_csv(tmp_path, fmu_dir):
     assert "6 common signals" in against.stdout and "names paired by variable" in against.stdout
     plotted = run_cli("plot", a, "plant.q*", "controller.tau*", cwd=tmp_path)
     assert plotted.returncode == 0 and "no display" in plotted.stdout
-    assert (tmp_path / "paper__stop_time=0.2-plot.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "paper__stop_time-0.2-plot.png").read_bytes()[:4] == b"\x89PNG"
     assert run_cli("plot", str(fmpy_csv), "-o", "f.svg", cwd=tmp_path).returncode == 0
     missing = run_cli("plot", a, "plant.qq", cwd=tmp_path)
     assert missing.returncode == 2 and "did you mean 'plant.q" in missing.stderr
@@ -223,7 +224,7 @@ def test_a_failed_run_replaces_the_previous_run_and_keeps_its_last_good_point(tm
     assert main(["run", *common]) == 0
     # A 1e5 N.m offset makes the plant's state diverge within a few steps (tests/test_sweep.py).
     assert main(["run", *common, "--set", "plant.disturbance_offset[2]=1e5", "--output-interval", "0.01"]) == 1
-    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [".armcosim.lock", "result.csv", "run.json"]   # no old figures
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [".armcosim.lock", "index.html", "result.csv", "run.json"]   # no old figures
     partial = read_csv(tmp_path / "run" / "result.csv")
     outcome = json.loads((tmp_path / "run" / "run.json").read_text())["outcome"]
     assert outcome["status"] == "partial" and 0 < outcome["last_time"] < 0.01

@@ -1,7 +1,9 @@
+# PYTHON_ARGCOMPLETE_OK  (the marker argcomplete's shell hook looks for: completion, docs/usage.md)
 """The `armcosim` command line: build the FMUs, run a scenario, and the commands built on them."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import logging
 import sys
@@ -47,7 +49,8 @@ def command_build(args: argparse.Namespace) -> int:
 
 
 def build_robot(args: argparse.Namespace) -> int:
-    """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each path on a line."""
+    """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each on a line
+    as `built: PATH`, as `armcosim build` says it."""
     from armcosim.builder.robot_fmus import ensure_robot_built, robot_fmu_folder
     from armcosim.master.scenario import ScenarioError
     from armcosim.robot_scenario import RobotBases, robot_file
@@ -91,30 +94,30 @@ def build_robot(args: argparse.Namespace) -> int:
     built = [path for path, _ in ensure_robot_built(folder, robot, prefix, force=True, plant=plant,
                                                     source=source, fmi3=args.fmi3 and not args.native)]
     for path in built:
-        print(path)
+        print(f"built: {path}")
     if args.native:
         if args.fmi3:
             native = robot_native_fmi3_built(robot, built, folder / "fmi3/native", force=True)
         else:
             native = robot_native_built(robot, built, folder / "native", force=True, plant=plant)
         for path, _ in native:
-            print(path)
+            print(f"built: {path}")
     if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
         from armcosim.builder.robot_fmus import ensure_sensor_built
 
         path, _ = ensure_sensor_built(folder, robot, prefix, force=True)
-        print(path)
+        print(f"built: {path}")
         if args.native:
             from armcosim.builder.robot_native import sensor_native_built
-            print(sensor_native_built(robot, path, folder / "native", force=True)[0])
+            print(f"built: {sensor_native_built(robot, path, folder / 'native', force=True)[0]}")
     if motion is not None:
         from armcosim.builder.robot_fmus import ensure_motion_built
 
         path, _ = ensure_motion_built(folder, robot, prefix, motion, force=True)
-        print(path)
+        print(f"built: {path}")
         if args.native:
             from armcosim.builder.robot_native import motion_native_built
-            print(motion_native_built(motion, path, folder / "native", force=True)[0])
+            print(f"built: {motion_native_built(motion, path, folder / 'native', force=True)[0]}")
     return 0
 
 
@@ -136,9 +139,13 @@ def command_scenarios(args: argparse.Namespace) -> int:
 
 def command_run(args: argparse.Namespace) -> int:
     from armcosim.cli.crash_guard import run_in_fork
-    from armcosim.interop.result_files import MatWriter, check_format_available, result_file_name
+    from armcosim.interop.result_files import (MatWriter, check_format_available, numeric_parameters,
+                                               result_file_name)
+    from armcosim.latest_link import point_latest
     from armcosim.locations import RESULTS_DIR, run_name
+    from armcosim.notes import note
     from armcosim.master.cosimulation import Master
+    from armcosim.master.fmi_call_log import FmiCallLog, check_log_name
     from armcosim.master.interrupt import stop_on_signals
     from armcosim.master.output_folder import OutputFolder
     from armcosim.master.result import csv_size
@@ -157,20 +164,29 @@ def command_run(args: argparse.Namespace) -> int:
     # The folder is checked (writable, room for the rows, not a file, no file of someone else's that
     # this run would overwrite), locked and cleared of the previous run's files before the first step;
     # the lock is held until the command ends.
-    writes = (name, "run.json", *figure_files(args.figures))
+    writes = (name, "run.json", "index.html", *figure_files(args.figures))
+    if args.log_fmi is not None:
+        writes += (check_log_name(args.log_fmi, taken=writes),)
     with OutputFolder(out_dir, csv_size(rows, len(master.record_names)), writes) as folder:
         if folder.left_alone:
             print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
-            print(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in folder.removed)})",
-                  file=sys.stderr)
+            note(f"replacing the previous run in {out_dir} ({', '.join(path.name for path in folder.removed)})")
         # From the first step on, a stop signal stops at the next communication point, and once the
         # run is complete it no longer changes the outcome (armcosim.master.interrupt).
         with stop_on_signals():
             def run_and_report() -> int:
+                # the FMI call log (--log-fmi), closed (flushed) before the child ends
+                with (FmiCallLog(folder.claim(args.log_fmi)) if args.log_fmi is not None
+                      else contextlib.nullcontext()) as call_log:
+                    master.call_log = call_log
+                    return write_and_report()
+
+            def write_and_report() -> int:
                 result_path = folder.claim(name)
                 if args.format == "mat":          # a MAT file cannot be appended to: its rows wait in memory
-                    writer = MatWriter(result_path, master.memory_result())
+                    writer = MatWriter(result_path, master.memory_result(),
+                                       lambda: numeric_parameters(master.parameters_used()))
                 else:
                     from armcosim.master.result import ResultWriter
                     writer = ResultWriter(result_path, master.record_names, master.text_names)
@@ -186,6 +202,8 @@ def command_run(args: argparse.Namespace) -> int:
             code, crashed_by = run_in_fork(run_and_report)
             folder.adopt(writes)                  # the files the child wrote are this command's
             if crashed_by is None:
+                if code == 0:
+                    point_latest(out_dir)
                 return code
             return _crashed_run(folder, scenario, master, name, crashed_by)
 
@@ -226,6 +244,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.study.plot_sample import PlotSample, figure_files
     from armcosim.study.joint_limits import table_labels, tracked_names
     from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded, torque_limit_report, torque_limits
+    from armcosim.pages.run_page import write_run_page
 
     out_dir, names = folder.path, master.record_names
     result_name = writer.path.name
@@ -233,6 +252,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     metrics: MetricsAccumulator | None = None
     joints: tuple = ()
     unrecorded: list[str] = []            # tracked signals the figures draw that the run does not record
+    no_table = ""
     if not scenario.tracking:
         no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
     else:
@@ -260,9 +280,13 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     sinks += [task] if task is not None else []
     task_found = None                     # the task's metrics once the run is complete
 
-    def record(outcome, error=None, result_file=None, limits_reached=None) -> tuple[bool, str]:
+    def record(outcome, error=None, result_file=None, limits_reached=None, table=None, drawn=()) -> tuple[bool, str]:
+        """run.json, and index.html once the run has an outcome (not for the record before the first step)."""
+        why = no_table if error is None else "the run did not complete"
+        page = None if outcome is None else \
+            (lambda facts: write_run_page(folder, facts, run_command(args, out_dir), table, why, drawn))
         return _write_record(folder, scenario, master, outcome, error, result_file, task_found, limits_reached,
-                             joint_limits, joint_names)
+                             joint_limits, joint_names, page)
 
     # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
     # library loads, say) leaves a record saying the run never ended, with its inputs.
@@ -328,7 +352,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
             no_figures = f"{missing.args[0]}"
         except (OSError, RuntimeError) as error:      # RuntimeError: the figure process's own failure
             figure_error = f"writing the figures into {out_dir} failed: {getattr(error, 'strerror', None) or error}"
-    written, said = record(summary, None, result_name, limit_report)     # after the figures: it lists those written
+    written, said = record(summary, None, result_name, limit_report, table, drawn)   # after the figures: it lists those written
     if not written:
         print(f"error: {said} (results complete in {path})", file=sys.stderr)
         return EXIT_RUN_FAILED
@@ -354,6 +378,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         return EXIT_RUN_FAILED
     for figure in drawn:
         print(f"figure: {figure}")
+    if (out_dir / "index.html").is_file():
+        print(f"page: {out_dir / 'index.html'}")
     return 0
 
 
@@ -384,13 +410,15 @@ def _task_metrics(scenario, master, joints):
 
 
 def _write_record(folder, scenario, master, outcome, error, result_file, task=None,
-                  torque_limits=None, joint_limits=None, joint_names=None) -> tuple[bool, str]:
+                  torque_limits=None, joint_limits=None, joint_names=None, page=None) -> tuple[bool, str]:
     """run.json of the run: its inputs, how it ended, and the files of the run that exist (itself too);
     task: the task's metrics (study.task_metrics), for a robot on a motion; torque_limits: the joints'
     torques against their effort limits (study.metrics.torque_limit_report, where the plant has them);
     joint_names: a robot's tracked joints (URDF name, unit); joint_limits: a JointLimitMonitor, where
-    the run left their position and velocity limits."""
+    the run left their position and velocity limits; page(record): writes index.html from the record
+    first, listed in it (a page that cannot be written is said on stderr and left out of the record)."""
     from armcosim.master.run_record import record_and_say, run_record
+    from armcosim.pages.render import PAGE
 
     path = folder.claim("run.json")
     record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
@@ -404,15 +432,47 @@ def _write_record(folder, scenario, master, outcome, error, result_file, task=No
         record["task"] = task_record(*task)
     if torque_limits:
         record["torque_limits"] = torque_limits
-    record["files"] = sorted({*folder.present(), "run.json"})
+    record["files"] = sorted({*folder.present(), "run.json", *([PAGE] if page is not None else [])})
+    if page is not None:
+        try:
+            page(record)
+        except OSError as failure:
+            print(f"error: writing {folder.path / PAGE} failed: {failure.strerror or failure}", file=sys.stderr)
+            record["files"].remove(PAGE)
     return record_and_say(path, record)
+
+
+def run_command(args: argparse.Namespace, out_dir: Path) -> list[str]:
+    """The `armcosim run` command that makes this run folder again: the overrides as --set."""
+    words = ["armcosim", "run"] + ([str(args.scenario)] if args.scenario is not None else [])
+    for option in ("robot", "fmu_dir"):
+        if getattr(args, option, None) is not None:
+            words += [f"--{option.replace('_', '-')}", str(getattr(args, option))]
+    if args.joints:
+        words += ["--joints", ",".join(args.joints)]
+    if args.name:
+        words += ["--name", args.name]
+    for assignment in overrides(args):
+        words += ["--set", assignment]
+    if args.format != "csv":
+        words += ["--format", args.format]
+    if tuple(args.figures) != ("png",):
+        words += ["--figures", ",".join(args.figures) or "none"]
+    if args.band != DEFAULT_BAND:
+        words += ["--band", repr(args.band)]
+    return words + ["--out", str(out_dir)]
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = SuggestingParser(
         prog="armcosim",
-        description="Co-simulate the paper's adaptive FO-NFTSM controller with AFSMDO observer against a "
-                    "two-link manipulator, as separate FMI 2.0 co-simulation FMUs stepped by an fmpy master.")
+        description="Co-simulate a robust robot controller (the paper's adaptive FO-NFTSM with the AFSMDO "
+                    "disturbance observer) against a manipulator model: plant, controller and trajectory are "
+                    "separate FMI co-simulation FMUs (FMI 2.0, or 3.0 with --fmi3; Python or native C with "
+                    "--native) stepped by an fmpy master. The paper's two-link arm, or any robot of n joints "
+                    "from a URDF description (--robot; docs/robots.md). Each run, reproduce and sweep writes "
+                    "its folder under results/ with an index.html to open in a browser; results/latest is "
+                    "the newest.")
     parser.add_argument("--version", action="version", version=f"armcosim {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                      parser_class=SuggestingParser)
@@ -447,17 +507,51 @@ def build_parser() -> argparse.ArgumentParser:
     add_scenario_options(run)
     add_output_options(run)
     run.add_argument("--out", type=Path, help="output directory (default: results/RUN_NAME, e.g. "
-                                              "results/paper__stop_time=5.0)")
+                                              "results/paper__stop_time-5.0)")
     run.add_argument("--figures", type=figure_kinds, default=("png",), metavar="FORMATS",
                      help="the four figures as png, pdf, png,pdf, or none (default: png)")
     run.add_argument("--band", type=float, default=DEFAULT_BAND,
                      help=f"settling band on |e| in rad, > 0 (default: {DEFAULT_BAND})")
+    run.add_argument("--log-fmi", metavar="FILE",
+                     help="write every FMI call with its arguments and status to FILE in the output folder "
+                          "(e.g. fmi-calls.log; the run steps in Python then, with the same results)")
     add_robot_options(run, "run the default tracking scenario of this robot description (its FMUs built "
                            "first; docs/robots.md) instead of a SCENARIO")
     run.set_defaults(handler=command_run)
     for module in COMMAND_MODULES:
         importlib.import_module(module).register(commands)
+    add_verbosity_options(parser, commands)
     return parser
+
+
+def add_verbosity_options(parser: argparse.ArgumentParser, commands) -> None:
+    """-q/--quiet and -v/--verbose, before the command or after it (`armcosim -q run`, `armcosim run -q`)."""
+    for where, default in ((parser, None), *((command, argparse.SUPPRESS) for command in commands.choices.values())):
+        group = where.add_mutually_exclusive_group()
+        group.add_argument("-q", "--quiet", action="store_true", default=default or False,
+                           help="print only results and errors: no notes, warnings or progress bars")
+        group.add_argument("-v", "--verbose", action="store_true", default=default or False,
+                           help="also print details: every message the FMUs log")
+
+
+def set_verbosity(args: argparse.Namespace) -> None:
+    """--quiet: notes, warnings and progress bars off; --verbose: the FMUs' messages and debug lines too."""
+    from armcosim import notes
+
+    if args.quiet and args.verbose:
+        raise SystemExit("armcosim: error: --quiet and --verbose exclude each other")
+    if args.quiet:
+        notes.set_level(notes.QUIET)
+        logging.getLogger().setLevel(logging.ERROR)
+        if getattr(args, "progress", None) is None:
+            args.progress = False
+    elif args.verbose:
+        notes.set_level(notes.VERBOSE)
+        logging.getLogger().setLevel(logging.DEBUG)
+        for name in ("distributed", "bokeh", "matplotlib", "PIL", "asyncio", "tornado", "fsspec"):
+            logging.getLogger(name).setLevel(logging.WARNING)      # other libraries' debug chatter
+    else:
+        notes.set_level(notes.NORMAL)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -482,7 +576,9 @@ def _main(argv: list[str] | None) -> int:
 
     logging.basicConfig(format="%(message)s", level=logging.WARNING, stream=sys.stderr)
     parser = build_parser()
+    _complete(parser)
     args, extras = parser.parse_known_args(argv)
+    set_verbosity(args)
     if extras:
         parser.error(unrecognized_message(parser, args.command, extras))
     # Every temporary file of the command in one folder removed with it; --max-unpacked for every
@@ -499,6 +595,20 @@ def _main(argv: list[str] | None) -> int:
             from armcosim.builder.fmu_files import release_held
 
             release_held()
+
+
+def _complete(parser: argparse.ArgumentParser) -> None:
+    """Shell completion with argcomplete when it is installed (pip install 'armcosim[completion]') and the
+    shell asks (it exits then); nothing otherwise."""
+    import os
+
+    if "_ARGCOMPLETE" not in os.environ:
+        return
+    try:
+        import argcomplete
+    except ImportError:
+        return
+    argcomplete.autocomplete(parser)
 
 
 def console_main() -> None:
