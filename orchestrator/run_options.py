@@ -86,9 +86,13 @@ class RunOptions:
 
         directory = self.fmu_directory()
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
-        if self.native and self.plant == "mujoco":
-            raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; run it "
-                                "without --native")
+        if self.native and self.plant == "mujoco":       # libmujoco and its headers, or exit 2 saying so
+            from armcosim.builder.mujoco_native import mujoco_library
+            from armcosim.builder.native import NativeBuildError
+            try:
+                mujoco_library()
+            except NativeBuildError as error:
+                raise ScenarioError(str(error)) from None
         if self.robot is not None:          # run --robot FILE.urdf: that base alone, named after the file
             if self.scenario is not None:
                 raise ScenarioError(f"--robot {str(self.robot)!r} runs the robot's default scenario: give no "
@@ -117,7 +121,7 @@ class RunOptions:
             from armcosim.builder.robot_fmus import robot_file_names
 
             scenario = native_twin(scenario, directory, {name for _, prefix in robots.robots
-                                                         for name in robot_file_names(prefix)})
+                                                         for name in robot_file_names(prefix, robots.plants[prefix][0])})
         scenario = robot_fmus_placed(scenario, robots, directory)
         scenario.check()
         if self.build:
@@ -174,9 +178,10 @@ class RunOptions:
                         built += ensure_robot_built(folder, description, prefix, hold=True, plant=plant,  # until
                                                     source=robots.source(prefix, directory), fmi3=fmi3)  # the run ends
                 for sub, fmi3 in ((NATIVE_FOLDER, False), (FMI3_NATIVE_FOLDER, True)):
-                    if any(folder / sub / name in named for name in robot_file_names(prefix)):
+                    if any(folder / sub / name in named for name in robot_file_names(prefix, plant)):
                         from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                        built += ensure_robot_native_built(folder, description, prefix, hold=True, fmi3=fmi3)
+                        built += ensure_robot_native_built(folder, description, prefix, hold=True, fmi3=fmi3,
+                                                           plant=plant, source=robots.source(prefix, directory))
             except ValueError as error:          # an FMI 3.0 FMU of a robot that cannot have one
                 raise ScenarioError(f"{scenario.name}: {error}") from None
             for path, rebuilt in built:

@@ -81,6 +81,14 @@ class NativeRecipe:
     sources: tuple[str, ...]
     common: tuple[str, ...] = COMMON
     generated: tuple[tuple[str, str], ...] = ()
+    #: A library beyond libm (the MuJoCo plant's libmujoco): compiler flags (its include folder), the
+    #: shared library linked (found at run time through the rpath $ORIGIN, beside the FMU's binary),
+    #: the files the FMU carries for it ((path in the FMU, file): the library, its licence) and the
+    #: sentence of documentation/licenses/license.txt that names it.
+    extra_c_flags: str = ""
+    shared_library: str | None = None
+    bundled: tuple[tuple[str, str], ...] = ()
+    bundled_licence: str = ""
 
     @property
     def model_identifier(self) -> str:
@@ -270,7 +278,7 @@ def variables_header(root: ET.Element, guid: str, model_header: Path) -> str:
     return "\n".join(lines)
 
 
-def build_description(identifier: str, sources: list[str]) -> str:
+def build_description(identifier: str, sources: list[str], shared_library: str | None = None) -> str:
     """sources/buildDescription.xml (FMI 2.0.4 takes FMI 3.0's build description)."""
     root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
     configuration = ET.SubElement(root, "BuildConfiguration", modelIdentifier=identifier,
@@ -281,6 +289,9 @@ def build_description(identifier: str, sources: list[str]) -> str:
         if name.endswith(".c"):
             ET.SubElement(files, "SourceFile", name=name)
     ET.SubElement(configuration, "Library", name="m", external="true", description="the C math library")
+    if shared_library:
+        ET.SubElement(configuration, "Library", name=Path(shared_library).name, external="false",
+                      description="carried in binaries/linux64/; its headers are the ones of its version")
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
@@ -329,6 +340,23 @@ def _native_documentation(archive: zipfile.ZipFile) -> dict[str, str]:
     return found
 
 
+def bundle_library(unzip: Path, recipe: NativeRecipe) -> None:
+    """Copy the files the recipe bundles into the FMU folder unzip and say so in its licence list."""
+    for name, source in recipe.bundled:
+        (unzip / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source, unzip / name)
+    page = unzip / "documentation" / "index.html"
+    if recipe.shared_library and page.is_file():         # the page says what the binary needs
+        page.write_text(page.read_text().replace(
+            "(no Python: the C library and libm only;",
+            f"(no Python: the C library, libm and {Path(recipe.shared_library).name}, which the FMU carries in "
+            "binaries/linux64/;"))
+    listed = unzip / "documentation" / "licenses" / "license.txt"
+    if recipe.bundled_licence and listed.is_file():
+        listed.write_text(listed.read_text().replace("bundles only armcosim's C code", "bundles armcosim's C code")
+                          + recipe.bundled_licence + "\n")
+
+
 def stage_fmu_files(unzip: Path, sources: list[Path], documentation: dict[str, str]) -> list[str]:
     """Copy the C sources into the FMU folder unzip's sources/ and write its documentation files
     (path in the FMU -> text); return the sources' names, in order."""
@@ -373,7 +401,8 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
             (unzip / "sources" / name).write_text(text)
             names.append(name)
         (unzip / "sources" / "fmu_variables.h").write_text(header)
-        (unzip / "sources" / "buildDescription.xml").write_text(build_description(recipe.model_identifier, names))
+        (unzip / "sources" / "buildDescription.xml").write_text(build_description(recipe.model_identifier, names,
+                                                                                      recipe.shared_library))
         # FMI 2.0's own list of sources (fmpy's CMake build reads it) beside the FMI 2.0.4 buildDescription.
         listed = ET.SubElement(root.find("CoSimulation"), "SourceFiles")
         for name in names:
@@ -385,14 +414,19 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
         build = Path(work) / "build"
         build.mkdir()
         log = Path(work) / "build.log"
+        options = {
+            "CMAKE_C_FLAGS:STRING": f"{C_FLAGS} {recipe.extra_c_flags} -include {unzip / 'sources' / LIBM_VERSIONS}",
+            "CMAKE_C_EXTENSIONS:BOOL": "OFF",
+            "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
+            "CMAKE_SHARED_LINKER_FLAGS:STRING": "-Wl,--no-undefined",
+        }
+        if recipe.shared_library:        # linked by its file, found beside the binary at run time
+            options["CMAKE_C_STANDARD_LIBRARIES:STRING"] = f"{recipe.shared_library} -lm"
+            options["CMAKE_BUILD_RPATH:STRING"] = options["CMAKE_INSTALL_RPATH:STRING"] = "$ORIGIN"
+        bundle_library(unzip, recipe)
         try:
             with _output_to(log):         # fmpy runs cmake with the process's stdout and stderr
-                build_platform_binary(unzip, build, all_warnings=True, cmake_options={
-                    "CMAKE_C_FLAGS:STRING": f"{C_FLAGS} -include {unzip / 'sources' / LIBM_VERSIONS}",
-                    "CMAKE_C_EXTENSIONS:BOOL": "OFF",
-                    "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
-                    "CMAKE_SHARED_LINKER_FLAGS:STRING": "-Wl,--no-undefined",
-                })
+                build_platform_binary(unzip, build, all_warnings=True, cmake_options=options)
         except subprocess.CalledProcessError as error:
             raise NativeBuildError(f"compiling the native {recipe.model_identifier} failed ({error}):\n"
                                    + log.read_text(errors="replace")[-6000:]) from error

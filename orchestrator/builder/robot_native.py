@@ -186,6 +186,10 @@ PLANT_SOURCES = ("two_link_arm/plant_model.h", "two_link_arm/model.c")
 CONTROLLER_SOURCES = tuple(f"fo_nftsm_controller/{name}" for name in (
     "gains.c", "gains.h", "observer.c", "observer.h", "gl_fractional.c", "gl_fractional.h", "fractional.c",
     "fractional.h", "nominal_model.h", "control_law.c", "control_law.h", "controller_model.h", "model.c"))
+#: Why --plant mujoco --native --fmi3 is refused.
+MUJOCO_FMI2_ONLY = "--plant mujoco --native --fmi3: the native MuJoCo plant is an FMI 2.0 FMU only; drop --fmi3"
+#: The MuJoCo plant's C model (native/models/mujoco_arm/), over the paper plant's model.c.
+MUJOCO_PLANT_SOURCES = (*PLANT_SOURCES, "plant.h", "mujoco_plant.c", "model.h", *ROBOT_SOURCES)
 TRAJECTORY_SOURCES = tuple(f"sine_trajectory/{name}" for name in ("sine.c", "sine.h", "trajectory_model.h", "model.c"))
 
 
@@ -205,6 +209,24 @@ def robot_native_recipes(robot, file_names: Sequence[str]) -> tuple[NativeRecipe
     )
 
 
+def mujoco_native_recipe(robot, python_fmu: Path) -> NativeRecipe:
+    """The native MuJoCo plant of a robot, named as its pythonfmu FMU (PMujocoArm.fmu)."""
+    from .mujoco_native import LICENCE_FOLDER, fmu_mjcf, mjcf_header, mujoco_library
+
+    library = mujoco_library()
+    bundled = ((f"binaries/linux64/{library.shared.name}", str(library.shared)),
+               *((f"{LICENCE_FOLDER}/mujoco-{path.name}", str(path)) for path in library.licences))
+    return NativeRecipe(
+        Path(python_fmu).name, "mujoco_arm", MUJOCO_PLANT_SOURCES, common=(),
+        generated=(("robot_description.h", description_header(robot)),
+                   ("robot_mjcf.h", mjcf_header(robot, fmu_mjcf(Path(python_fmu))))),
+        # the MJCF is one string, longer than the 4095 characters C99 promises (GCC and Clang take any)
+        extra_c_flags=f"-isystem {library.include} -Wno-overlength-strings",
+        shared_library=str(library.shared), bundled=bundled,
+        bundled_licence=(f"It also bundles MuJoCo {library.version} (binaries/linux64/{library.shared.name}, "
+                         f"Apache-2.0: " + ", ".join(f"mujoco-{path.name}" for path in library.licences) + ")."))
+
+
 def carries_robot(target: Path, recipe: NativeRecipe) -> bool:
     """The native FMU target was built for this recipe's robot (its robot_description.h is this one)."""
     try:
@@ -215,13 +237,17 @@ def carries_robot(target: Path, recipe: NativeRecipe) -> bool:
 
 
 def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False,
-                       hold: bool = False) -> list[tuple[Path, bool]]:
+                       hold: bool = False, plant: str = "newton-euler") -> list[tuple[Path, bool]]:
     """The robot's native FMUs in out_dir from its pythonfmu FMUs (plant, controller, trajectory),
     built where missing, stale or another robot's (or all with force), each under its lock (hold:
-    kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs."""
+    kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs. plant
+    "mujoco": the plant is the MuJoCo plant's C FMU (armcosim.builder.mujoco_native)."""
     check_joint_count(robot)
+    recipes = list(robot_native_recipes(robot, [Path(p).name for p in python_fmus]))
+    if plant == "mujoco":
+        recipes[0] = mujoco_native_recipe(robot, Path(python_fmus[0]))
     done = []
-    for recipe, python_fmu in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus):
+    for recipe, python_fmu in zip(recipes, python_fmus):
         target = Path(out_dir) / recipe.file_name
 
         def fresh(target=target, recipe=recipe, python_fmu=python_fmu) -> bool:
@@ -257,17 +283,21 @@ def robot_native_fmi3_built(robot, python_fmus: Sequence[Path], out_dir: Path, f
     return done
 
 
-def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
-                              hold: bool = False, fmi3: bool = False) -> list[tuple[Path, bool]]:
+def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False, hold: bool = False,
+                              fmi3: bool = False, plant: str = "newton-euler",
+                              source: Path | None = None) -> list[tuple[Path, bool]]:
     """The robot's pythonfmu FMUs (the source of the descriptions) in fmu_dir and its native ones in
     fmu_dir/native (fmi3: its native FMI 3.0 ones in fmu_dir/fmi3/native), built where missing or
-    stale; (native path, rebuilt) pairs."""
+    stale; (native path, rebuilt) pairs (plant, source: as robot_fmus.robot_recipes; the native
+    MuJoCo plant is FMI 2.0 only)."""
     from .robot_fmus import ensure_robot_built
 
-    python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold)]
+    if fmi3 and plant == "mujoco":
+        raise NativeBuildError(MUJOCO_FMI2_ONLY)
+    python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold, plant, source)]
     if fmi3:
         return robot_native_fmi3_built(robot, python, Path(fmu_dir) / "fmi3" / "native", force, hold)
-    return robot_native_built(robot, python, Path(fmu_dir) / "native", force, hold)
+    return robot_native_built(robot, python, Path(fmu_dir) / "native", force, hold, plant)
 
 
 # ----- a motion's native trajectory FMU (armcosim build --robot FILE --reference MOTION --native) -----------

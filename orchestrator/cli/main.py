@@ -60,9 +60,9 @@ def build_robot(args: argparse.Namespace) -> int:
     bases = RobotBases()
     robot, prefix = bases.load(file, args.joints, args.name, file, plant, "--plant", dict(args.xacro_args),
                                dict(args.packages))     # refusals before writing
-    if args.native and plant == "mujoco":
-        raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
-                            "without --native")
+    if args.native and args.fmi3 and plant == "mujoco":
+        from armcosim.builder.robot_native import MUJOCO_FMI2_ONLY
+        raise ScenarioError(MUJOCO_FMI2_ONLY)
     if args.fmi3:
         from armcosim.builder.robot_fmus import check_fmi3_robot
         try:
@@ -74,6 +74,9 @@ def build_robot(args: argparse.Namespace) -> int:
         from armcosim.builder.robot_native import check_joint_count, robot_native_built, robot_native_fmi3_built
         require_tools()
         check_joint_count(robot)
+        if plant == "mujoco":            # the mujoco package's libmujoco and headers, or exit 2 saying so
+            from armcosim.builder.mujoco_native import mujoco_library
+            mujoco_library()
     motion = None
     if args.reference is not None:        # the motion is read and checked before anything is written
         from armcosim.cli.options import reference_limits
@@ -93,8 +96,11 @@ def build_robot(args: argparse.Namespace) -> int:
     for path in built:
         print(f"built: {path}")
     if args.native:
-        native = robot_native_fmi3_built if args.fmi3 else robot_native_built
-        for path, _ in native(robot, built, folder / ("fmi3/native" if args.fmi3 else "native"), force=True):
+        if args.fmi3:
+            native = robot_native_fmi3_built(robot, built, folder / "fmi3/native", force=True)
+        else:
+            native = robot_native_built(robot, built, folder / "native", force=True, plant=plant)
+        for path, _ in native:
             print(f"built: {path}")
     if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
         from armcosim.builder.robot_fmus import ensure_sensor_built
