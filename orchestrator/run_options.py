@@ -113,11 +113,9 @@ class RunOptions:
             description, _prefix, motion = robots.motions[-1]
             scenario.task = (description, motion)
         if self.native:
-            from armcosim.builder.native_twin import native_twin
-            from armcosim.builder.robot_fmus import robot_file_names
+            from armcosim.builder.native_twin import generated_twins, native_twin
 
-            scenario = native_twin(scenario, directory, {name for _, prefix in robots.robots
-                                                         for name in robot_file_names(prefix)})
+            scenario = native_twin(scenario, directory, generated_twins(robots))
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)
@@ -150,11 +148,12 @@ class RunOptions:
         --robot), never a name from inside a file."""
         from armcosim.locations import resolve_scenario, safe_folder_name
 
+        native = "-native" if self.native else ""   # on the C twins: beside the Python FMUs' run, not over it
         if self.robot is not None:                  # on MuJoCo: beside the Newton-Euler run, not over it
             plant = "-mujoco" if self.plant == "mujoco" else ""
-            return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant)
+            return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant + native)
         path = resolve_scenario(self.scenario)
-        return safe_folder_name(f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem)
+        return safe_folder_name((f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem) + native)
 
     @staticmethod
     def _build_robots(robots, scenario, directory: Path) -> None:

@@ -13,10 +13,21 @@ from typing import Iterable
 from armcosim.master.scenario import NATIVE_FOLDER, Scenario, ScenarioError
 
 
+def generated_twins(robots) -> set[str]:
+    """The file names of the FMUs that a scenario's robot bases (robot_scenario.RobotBases) generate
+    and builder.robot_native builds C twins of: each robot's plant, controller and trajectory, its
+    motion's trajectory (the table) and its joint sensor."""
+    from armcosim.builder.robot_fmus import motion_file_name, robot_file_names, sensor_file_name
+
+    return {*(name for _, prefix in robots.robots for name in robot_file_names(prefix)),
+            *(motion_file_name(prefix, motion.name) for _, prefix, motion in robots.motions),
+            *(sensor_file_name(prefix) for _, prefix in robots.sensors)}
+
+
 def native_twin(scenario: Scenario, fmu_dir: Path, robot_fmus: Iterable[str] = ()) -> Scenario:
     """The scenario with every instance of an armcosim FMU of fmu_dir on its twin in fmu_dir/native/
-    (instances already there stay); robot_fmus: the file names of the robot FMUs the scenario's
-    bases generate, whose C twins builder.robot_native builds. An instance of any other FMU has no
+    (instances already there stay); robot_fmus: the file names of the FMUs the scenario's robot
+    bases generate (generated_twins), whose C twins builder.robot_native builds. An instance of any other FMU has no
     twin: ScenarioError."""
     from armcosim.builder.native import RECIPES as PAPER_RECIPES
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from armcosim import __version__
-from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_output_options,
+from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_native_option, add_output_options,
                                   add_robot_options, add_scenario_options, check_band, check_robot_options,
                                   figure_kinds, fmu_dir, overrides, prepare_scenario, scenario_folder_name,
                                   tracked_joints)
@@ -382,6 +382,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"settling band on |e| in rad, > 0 (default: {DEFAULT_BAND})")
     add_robot_options(run, "run the default tracking scenario of this robot description (its FMUs built "
                            "first; docs/robots.md) instead of a SCENARIO")
+    add_native_option(run)
     run.set_defaults(handler=command_run)
     for module in COMMAND_MODULES:
         importlib.import_module(module).register(commands)
