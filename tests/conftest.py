@@ -109,6 +109,38 @@ def robot_fmu_dir(tmp_path_factory) -> Path:
     return folder
 
 
+@pytest.fixture(scope="session")
+def task_fmu_dir(robot_fmu_dir) -> Path:
+    """robot_fmu_dir with the 3-joint arm's task FMUs: MixedWaveTrajectory.fmu (a table trajectory through
+    three waypoints, docs/tasks.md) and MixedSensor.fmu, as pythonfmu FMUs and native ones in native/."""
+    from armcosim.builder.robot_fmus import ensure_motion_built, ensure_sensor_built
+    from armcosim.builder.robot_native import motion_native_built, sensor_native_built
+    from armcosim.robot_model.description import load_urdf
+    from armcosim.tasks.motion import load_motion
+
+    urdf = robot_fmu_dir / "mixed.urdf"
+    robot = load_urdf(urdf)
+    waypoints = robot_fmu_dir / "wave.csv"
+    waypoints.write_text("# acceleration = 2.0\n# jerk = 20.0\n# velocity = 1.0\n"
+                         "j1,j2,j3\n0,0,0\n0.4,0.1,-0.5\n-0.2,0.0,0.3\n")
+    motion = load_motion(waypoints, robot, urdf)
+    table, _ = ensure_motion_built(robot_fmu_dir, robot, "Mixed", motion)
+    sensor, _ = ensure_sensor_built(robot_fmu_dir, robot, "Mixed")
+    motion_native_built(motion, table, robot_fmu_dir / "native")
+    sensor_native_built(robot, sensor, robot_fmu_dir / "native")
+    return robot_fmu_dir
+
+
+@pytest.fixture(scope="session")
+def robot_fmi3_dir(robot_fmu_dir) -> Path:
+    """The 3-joint arm's three FMUs as FMI 3.0 (pythonfmu3) FMUs, in robot_fmu_dir/fmi3."""
+    from armcosim.builder.robot_fmus import ensure_robot_built
+    from armcosim.robot_model.description import load_urdf
+
+    ensure_robot_built(robot_fmu_dir, load_urdf(robot_fmu_dir / "mixed.urdf"), "Mixed", fmi3=True)
+    return robot_fmu_dir / "fmi3"
+
+
 def _fmu_of(request, file_name: str) -> Path:
     return Path(request.getfixturevalue(FMU_IMPLEMENTATIONS[request.param])) / file_name
 

@@ -1,8 +1,9 @@
 """Every kind of FMU armcosim builds, put through the call sequences the FMI standard forbids.
 
 Kinds: the paper's three FMUs as pythonfmu (FMI 2.0), pythonfmu3 (FMI 3.0), native FMI 2.0 and
-native FMI 3.0 FMUs, and a robot's three (the 3-joint arm of robot_urdfs) as pythonfmu and native
-FMI 2.0 FMUs (armcosim builds no FMI 3.0 robot FMU). Every call goes through tests/conformance_host.py
+native FMI 3.0 FMUs, a robot's three (the 3-joint arm of robot_urdfs) as pythonfmu, pythonfmu3 and
+native FMI 2.0 FMUs (armcosim builds no native FMI 3.0 robot FMU), and that robot's task FMUs, a
+motion's table trajectory and the joint sensor, as pythonfmu and native FMI 2.0 FMUs. Every call goes through tests/conformance_host.py
 (fmpy's raw ctypes functions), and every status is checked against what the standard asks:
 
 - step before initialisation, step or set after fmi*Terminate, a step with h <= 0: fmi*Error;
@@ -35,6 +36,7 @@ from armcosim.fmu_support.slave_base import STEP_REFUSED_CATEGORY
 H = 1e-3                                   # the paper's step and the controller's sample period
 PAPER = ("TwoLinkArm", "FoNftsmController", "SineTrajectory")
 ROBOT = ("MixedArm", "MixedController", "MixedTrajectory")
+TASK = ("MixedWaveTrajectory", "MixedSensor")          # a motion's table trajectory, the joint sensor
 
 
 #: kind -> (fixture giving its folder, subfolder, FMU names, native?)
@@ -45,6 +47,9 @@ KINDS = {
     "paper-native-fmi3": ("native_fmi3_dir", "", PAPER, True),
     "robot-python-fmi2": ("robot_fmu_dir", "", ROBOT, False),
     "robot-native-fmi2": ("robot_fmu_dir", "native", ROBOT, True),
+    "robot-python-fmi3": ("robot_fmi3_dir", "", ROBOT, False),
+    "task-python-fmi2": ("task_fmu_dir", "", TASK, False),
+    "task-native-fmi2": ("task_fmu_dir", "native", TASK, True),
 }
 FMUS = [pytest.param(kind, name, id=f"{kind}-{name}") for kind, (_, _, names, _) in KINDS.items() for name in names]
 NATIVE_FMUS = [p for p in FMUS if KINDS[p.values[0]][3]]
@@ -178,18 +183,19 @@ def test_a_set_of_an_unknown_value_reference_is_an_error_and_the_next_step_is_re
     refused_in_every_way(host, *host.step(0.0, H))
 
 
-@pytest.mark.parametrize("kind, name", [p for p in FMI3_FMUS if p.values[1] != "SineTrajectory"])
+@pytest.mark.parametrize("kind, name", [p for p in FMI3_FMUS if not p.values[1].endswith("Trajectory")])
 @pytest.mark.parametrize("missing", [1, -1])
 def test_an_fmi3_set_of_the_wrong_size_writes_nothing(host, missing):
-    # a 2-element array set with nValues = 1 or 3: the plant's tau (the controller's q) stays 0, never NaN
+    # an array of one value per joint (2 for the paper, 3 for the robot) set with one value too few
+    # or too many: the plant's tau (the controller's q) stays 0, never NaN
     host.initialize()
     array = an_input(host)
-    assert array.size == 2
+    assert array.size == (3 if host.path.name.startswith("Mixed") else 2)
     assert host.set([array.vr], [7.0] * (array.size - missing)) == error_status(host)
-    assert any("nValues = " in t and "does not match the variables' sizes (2 values)" in t
+    assert any("nValues = " in t and f"does not match the variables' sizes ({array.size} values)" in t
                for t in host.logged(ERROR)), host.messages
     status, values = host.get([array.vr], array.size)
-    assert status == OK and values[:2] == [0.0, 0.0], values
+    assert status == OK and values[:array.size] == [0.0] * array.size, values
     refused_in_every_way(host, *host.step(0.0, H))
 
 
