@@ -157,17 +157,19 @@ class RunOptions:
 
     @staticmethod
     def _build_robots(robots, scenario, directory: Path) -> None:
-        """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
+        """The FMUs of the robots the scenario's bases read, those it names (pythonfmu, pythonfmu3 in
+        fmi3/, or native)."""
         from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names
-        from armcosim.master.scenario import NATIVE_FOLDER
+        from armcosim.master.scenario import FMI3_FOLDER, NATIVE_FOLDER
 
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
             built = []
             plant, _ = robots.plants[prefix]
-            if any(directory / name in named for name in robot_file_names(prefix, plant)):
-                built += ensure_robot_built(directory, description, prefix, hold=True, plant=plant,   # until the run ends
-                                            source=robots.source(prefix, directory))
+            for folder, fmi3 in ((directory, False), (directory / FMI3_FOLDER, True)):
+                if any(folder / name in named for name in robot_file_names(prefix, plant)):
+                    built += ensure_robot_built(directory, description, prefix, hold=True, plant=plant,  # until the run ends
+                                                source=robots.source(prefix, directory), fmi3=fmi3)
             if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
                 from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
                 built += ensure_robot_native_built(directory, description, prefix, hold=True)
@@ -182,6 +184,10 @@ class RunOptions:
                 path, rebuilt = ensure_sensor_built(directory, description, prefix, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
+            if directory / FMI3_FOLDER / python.name in named:
+                path, rebuilt = ensure_sensor_built(directory, description, prefix, hold=True, fmi3=True)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
             if directory / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import sensor_native_built
 
@@ -194,6 +200,10 @@ class RunOptions:
             python = directory / motion_file_name(prefix, motion.name)
             if python in named or directory / NATIVE_FOLDER / python.name in named:
                 path, rebuilt = ensure_motion_built(directory, description, prefix, motion, hold=True)
+                if rebuilt:
+                    print(f"built {path}", file=sys.stderr)
+            if directory / FMI3_FOLDER / python.name in named:
+                path, rebuilt = ensure_motion_built(directory, description, prefix, motion, hold=True, fmi3=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
             if directory / NATIVE_FOLDER / python.name in named:

@@ -112,7 +112,8 @@ def robot_fmu_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def task_fmu_dir(robot_fmu_dir) -> Path:
     """robot_fmu_dir with the 3-joint arm's task FMUs: MixedWaveTrajectory.fmu (a table trajectory through
-    three waypoints, docs/tasks.md) and MixedSensor.fmu, as pythonfmu FMUs and native ones in native/."""
+    three waypoints, docs/tasks.md) and MixedSensor.fmu, as pythonfmu FMUs, pythonfmu3 ones in fmi3/ and
+    native ones in native/."""
     from armcosim.builder.robot_fmus import ensure_motion_built, ensure_sensor_built
     from armcosim.builder.robot_native import motion_native_built, sensor_native_built
     from armcosim.robot_model.description import load_urdf
@@ -128,6 +129,8 @@ def task_fmu_dir(robot_fmu_dir) -> Path:
     sensor, _ = ensure_sensor_built(robot_fmu_dir, robot, "Mixed")
     motion_native_built(motion, table, robot_fmu_dir / "native")
     sensor_native_built(robot, sensor, robot_fmu_dir / "native")
+    ensure_motion_built(robot_fmu_dir, robot, "Mixed", motion, fmi3=True)
+    ensure_sensor_built(robot_fmu_dir, robot, "Mixed", fmi3=True)
     return robot_fmu_dir
 
 

@@ -3,7 +3,8 @@
 Kinds: the paper's three FMUs as pythonfmu (FMI 2.0), pythonfmu3 (FMI 3.0), native FMI 2.0 and
 native FMI 3.0 FMUs, a robot's three (the 3-joint arm of robot_urdfs) as pythonfmu, pythonfmu3 and
 native FMI 2.0 FMUs (armcosim builds no native FMI 3.0 robot FMU), and that robot's task FMUs, a
-motion's table trajectory and the joint sensor, as pythonfmu and native FMI 2.0 FMUs. Every call goes through tests/conformance_host.py
+motion's table trajectory and the joint sensor, as pythonfmu, pythonfmu3 and native FMI 2.0 FMUs
+(armcosim builds no native FMI 3.0 task FMU either). Every call goes through tests/conformance_host.py
 (fmpy's raw ctypes functions), and every status is checked against what the standard asks:
 
 - step before initialisation, step or set after fmi*Terminate, a step with h <= 0: fmi*Error;
@@ -49,6 +50,7 @@ KINDS = {
     "robot-native-fmi2": ("robot_fmu_dir", "native", ROBOT, True),
     "robot-python-fmi3": ("robot_fmi3_dir", "", ROBOT, False),
     "task-python-fmi2": ("task_fmu_dir", "", TASK, False),
+    "task-python-fmi3": ("task_fmu_dir", "fmi3", TASK, False),
     "task-native-fmi2": ("task_fmu_dir", "native", TASK, True),
 }
 FMUS = [pytest.param(kind, name, id=f"{kind}-{name}") for kind, (_, _, names, _) in KINDS.items() for name in names]

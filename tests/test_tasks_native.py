@@ -70,3 +70,30 @@ def test_run_native_with_a_motion_and_a_sensor_gives_the_python_result_csv(tmp_p
     circle = [str(ROOT / "scenarios" / "ur5e-tool-circle.toml"), "--stop", "0.3"]
     assert _result(circle + ["--native"], tmp_path / "circle-native", fmus) == _result(circle, tmp_path / "circle", fmus)
     assert RunOptions(robot=Path("panda"), native=True).folder_name() == "panda-native"
+
+
+def test_build_refuses_native_fmi3_task_fmus_naming_them(tmp_path, capsys):
+    assert main(["build", "--robot", "panda", "--reference", str(TASKS / "panda-pick-and-place.csv"), "--sensor",
+                 SENSOR, "--native", "--fmi3", "--fmu-dir", str(tmp_path / "f")]) == 2
+    error = capsys.readouterr().err
+    assert "no native FMI 3.0 robot FMUs are built" in error and "table trajectory, the sensor" in error
+    assert not (tmp_path / "f").exists()                  # refused before anything is written
+
+
+@pytest.mark.slow
+def test_a_motion_and_a_sensor_on_fmi3_fmus_give_the_fmi2_result_csv(tmp_path):
+    """The Panda's plant, controller, pick-and-place table trajectory and sensor as pythonfmu3 FMUs
+    (fmi3/, built by the run that names them) give the pythonfmu FMUs' result.csv, 0.3 s, byte for
+    byte: the FMI 3.0 slave is a thin adapter calling the same Python (docs/fmi3.md)."""
+    motion = motion_file_name("Panda", "panda-pick-and-place")
+    sections = "".join(f'[instances.{name}]\nfmu = "fmi3/{file}"\n' for name, file in (
+        ("plant", "PandaArm.fmu"), ("controller", "PandaController.fmu"), ("trajectory", motion),
+        ("sensor", sensor_file_name("Panda"))))
+    fmi3 = tmp_path / "pick-fmi3.toml"
+    fmi3.write_text(f'base = "robot"\n[robot]\ndescription = "panda"\nreference = "{TASKS / "panda-pick-and-place.csv"}"\n'
+                    f"sensor = {{ counts = 4096, noise = 1e-4, delay = 1, seed = 3 }}\n{sections}")
+    fmus = tmp_path / "fmus"
+    pick = ["--robot", "panda", "--reference", str(TASKS / "panda-pick-and-place.csv"), "--sensor", SENSOR]
+    assert _result([str(fmi3), "--stop", "0.3"], tmp_path / "fmi3", fmus) == \
+        _result(pick + ["--stop", "0.3"], tmp_path / "fmi2", fmus)
+    assert {p.name for p in (fmus / "fmi3").iterdir()} >= {"PandaArm.fmu", "PandaSensor.fmu", motion}

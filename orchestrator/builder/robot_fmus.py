@@ -148,10 +148,10 @@ def motion_recipe(robot, prefix: str, motion) -> FmuRecipe:
 
 
 def ensure_motion_built(fmu_dir: Path, robot, prefix: str, motion, force: bool = False,
-                        hold: bool = False) -> tuple[Path, bool]:
-    """Build the motion's trajectory FMU into fmu_dir where missing or stale, under its lock (hold: kept
-    shared until fmu_files.release_held); (path, rebuilt)."""
-    return ensure_recipe_built(motion_recipe(robot, prefix, motion), Path(fmu_dir), force, hold=hold)
+                        hold: bool = False, fmi3: bool = False) -> tuple[Path, bool]:
+    """Build the motion's trajectory FMU into fmu_dir (fmi3: its FMI 3.0 version, into fmu_dir/fmi3) where
+    missing or stale, under its lock (hold: kept shared until fmu_files.release_held); (path, rebuilt)."""
+    return ensure_recipe_built(motion_recipe(robot, prefix, motion), Path(fmu_dir), force, fmi3, hold=hold)
 
 
 SENSOR_MODEL_TEXT = """
@@ -180,7 +180,7 @@ def sensor_recipe(robot, prefix: str) -> FmuRecipe:
 
 
 def ensure_sensor_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
-                        hold: bool = False) -> tuple[Path, bool]:
-    """Build the robot's sensor FMU into fmu_dir where missing or stale, under its lock (hold: kept
-    shared until fmu_files.release_held); (path, rebuilt)."""
-    return ensure_recipe_built(sensor_recipe(robot, prefix), Path(fmu_dir), force, hold=hold)
+                        hold: bool = False, fmi3: bool = False) -> tuple[Path, bool]:
+    """Build the robot's sensor FMU into fmu_dir (fmi3: its FMI 3.0 version, into fmu_dir/fmi3) where
+    missing or stale, under its lock (hold: kept shared until fmu_files.release_held); (path, rebuilt)."""
+    return ensure_recipe_built(sensor_recipe(robot, prefix), Path(fmu_dir), force, fmi3, hold=hold)

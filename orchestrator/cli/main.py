@@ -61,7 +61,9 @@ def build_robot(args: argparse.Namespace) -> int:
         raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
                             "without --native")
     if args.native and args.fmi3:
-        raise ScenarioError("--robot --native --fmi3: a robot's native FMUs are FMI 2.0 only; give one of them")
+        raise ScenarioError("--robot --native --fmi3: no native FMI 3.0 robot FMUs are built (plant, controller, "
+                            "trajectory, a motion's table trajectory, the sensor: native FMI 2.0 only, "
+                            "docs/fmi3.md); give one of --native and --fmi3")
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
         from armcosim.builder.native import require_tools
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
@@ -90,7 +92,7 @@ def build_robot(args: argparse.Namespace) -> int:
     if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
         from armcosim.builder.robot_fmus import ensure_sensor_built
 
-        path, _ = ensure_sensor_built(fmu_dir(args), robot, prefix, force=True)
+        path, _ = ensure_sensor_built(fmu_dir(args), robot, prefix, force=True, fmi3=args.fmi3)
         print(path)
         if args.native:
             from armcosim.builder.robot_native import sensor_native_built
@@ -98,7 +100,7 @@ def build_robot(args: argparse.Namespace) -> int:
     if motion is not None:
         from armcosim.builder.robot_fmus import ensure_motion_built
 
-        path, _ = ensure_motion_built(fmu_dir(args), robot, prefix, motion, force=True)
+        path, _ = ensure_motion_built(fmu_dir(args), robot, prefix, motion, force=True, fmi3=args.fmi3)
         print(path)
         if args.native:
             from armcosim.builder.robot_native import motion_native_built
