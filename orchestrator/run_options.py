@@ -116,6 +116,10 @@ class RunOptions:
             from armcosim.builder.native_twin import generated_twins, native_twin
 
             scenario = native_twin(scenario, directory, generated_twins(robots))
+        if robots.robots:
+            from armcosim.builder.native_twin import generated_twins, refuse_native_fmi3
+
+            refuse_native_fmi3(scenario, directory, generated_twins(robots))
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)

@@ -97,3 +97,12 @@ def test_a_motion_and_a_sensor_on_fmi3_fmus_give_the_fmi2_result_csv(tmp_path):
     assert _result([str(fmi3), "--stop", "0.3"], tmp_path / "fmi3", fmus) == \
         _result(pick + ["--stop", "0.3"], tmp_path / "fmi2", fmus)
     assert {p.name for p in (fmus / "fmi3").iterdir()} >= {"PandaArm.fmu", "PandaSensor.fmu", motion}
+
+
+def test_a_scenario_naming_a_native_fmi3_task_fmu_is_refused_naming_it(tmp_path):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('base = "robot"\n[robot]\ndescription = "panda"\nsensor = { counts = 4096 }\n'
+                        '[instances.sensor]\nfmu = "fmi3/native/PandaSensor.fmu"\n')
+    with pytest.raises(ScenarioError, match="instance 'sensor': .*: armcosim builds no native FMI 3.0 version of "
+                                            "PandaSensor.fmu .*: name native/PandaSensor.fmu or fmi3/PandaSensor.fmu"):
+        RunOptions(scenario=scenario, fmu_dir=tmp_path, build=False).prepare()
