@@ -116,10 +116,6 @@ class RunOptions:
             from armcosim.builder.native_twin import generated_twins, native_twin
 
             scenario = native_twin(scenario, directory, generated_twins(robots))
-        if robots.robots:
-            from armcosim.builder.native_twin import generated_twins, refuse_native_fmi3
-
-            refuse_native_fmi3(scenario, directory, generated_twins(robots))
         scenario.check()
         if self.build:
             self._build_robots(robots, scenario, directory)
@@ -162,9 +158,11 @@ class RunOptions:
     @staticmethod
     def _build_robots(robots, scenario, directory: Path) -> None:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu, pythonfmu3 in
-        fmi3/, or native)."""
+        fmi3/, native in native/ and fmi3/native/, these from the pythonfmu FMUs)."""
         from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names
-        from armcosim.master.scenario import FMI3_FOLDER, NATIVE_FOLDER
+        from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
+
+        natives = ((NATIVE_FOLDER, False), (FMI3_NATIVE_FOLDER, True))     # (folder, FMI 3.0)
 
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
@@ -174,9 +172,10 @@ class RunOptions:
                 if any(folder / name in named for name in robot_file_names(prefix, plant)):
                     built += ensure_robot_built(directory, description, prefix, hold=True, plant=plant,  # until the run ends
                                                 source=robots.source(prefix, directory), fmi3=fmi3)
-            if any(directory / NATIVE_FOLDER / name in named for name in robot_file_names(prefix)):
-                from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
-                built += ensure_robot_native_built(directory, description, prefix, hold=True)
+            for folder, fmi3 in natives:
+                if any(directory / folder / name in named for name in robot_file_names(prefix)):
+                    from armcosim.builder.robot_native import ensure_robot_native_built   # the C twins
+                    built += ensure_robot_native_built(directory, description, prefix, hold=True, fmi3=fmi3)
             for path, rebuilt in built:
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
@@ -184,7 +183,7 @@ class RunOptions:
             from armcosim.builder.robot_fmus import ensure_sensor_built, sensor_file_name
 
             python = directory / sensor_file_name(prefix)
-            if python in named or directory / NATIVE_FOLDER / python.name in named:
+            if python in named or any(directory / folder / python.name in named for folder, _ in natives):
                 path, rebuilt = ensure_sensor_built(directory, description, prefix, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
@@ -192,17 +191,18 @@ class RunOptions:
                 path, rebuilt = ensure_sensor_built(directory, description, prefix, hold=True, fmi3=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
-            if directory / NATIVE_FOLDER / python.name in named:
-                from armcosim.builder.robot_native import sensor_native_built
+            for folder, fmi3 in natives:
+                if directory / folder / python.name in named:
+                    from armcosim.builder.robot_native import sensor_native_built
 
-                path, rebuilt = sensor_native_built(description, python, directory / NATIVE_FOLDER, hold=True)
-                if rebuilt:
-                    print(f"built {path}", file=sys.stderr)
+                    path, rebuilt = sensor_native_built(description, python, directory / folder, hold=True, fmi3=fmi3)
+                    if rebuilt:
+                        print(f"built {path}", file=sys.stderr)
         for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
             from armcosim.builder.robot_fmus import ensure_motion_built, motion_file_name
 
             python = directory / motion_file_name(prefix, motion.name)
-            if python in named or directory / NATIVE_FOLDER / python.name in named:
+            if python in named or any(directory / folder / python.name in named for folder, _ in natives):
                 path, rebuilt = ensure_motion_built(directory, description, prefix, motion, hold=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
@@ -210,12 +210,13 @@ class RunOptions:
                 path, rebuilt = ensure_motion_built(directory, description, prefix, motion, hold=True, fmi3=True)
                 if rebuilt:
                     print(f"built {path}", file=sys.stderr)
-            if directory / NATIVE_FOLDER / python.name in named:
-                from armcosim.builder.robot_native import motion_native_built
+            for folder, fmi3 in natives:
+                if directory / folder / python.name in named:
+                    from armcosim.builder.robot_native import motion_native_built
 
-                path, rebuilt = motion_native_built(motion, python, directory / NATIVE_FOLDER, hold=True)
-                if rebuilt:
-                    print(f"built {path}", file=sys.stderr)
+                    path, rebuilt = motion_native_built(motion, python, directory / folder, hold=True, fmi3=fmi3)
+                    if rebuilt:
+                        print(f"built {path}", file=sys.stderr)
 
 
 def check_band(band: float) -> float:

@@ -144,6 +144,24 @@ def robot_fmi3_dir(robot_fmu_dir) -> Path:
     return robot_fmu_dir / "fmi3"
 
 
+@pytest.fixture(scope="session")
+def native_fmi3_robot_dir(task_fmu_dir) -> Path:
+    """The 3-joint arm's three FMUs and its task FMUs (task_fmu_dir) as native FMI 3.0 FMUs, in
+    robot_fmu_dir/fmi3/native."""
+    from armcosim.builder.robot_fmus import robot_file_names
+    from armcosim.builder.robot_native import motion_native_built, robot_native_built, sensor_native_built
+    from armcosim.robot_model.description import load_urdf
+    from armcosim.tasks.motion import load_motion
+
+    robot = load_urdf(task_fmu_dir / "mixed.urdf")
+    folder = task_fmu_dir / "fmi3" / "native"
+    robot_native_built(robot, [task_fmu_dir / name for name in robot_file_names("Mixed")], folder, fmi3=True)
+    motion = load_motion(task_fmu_dir / "wave.csv", robot, task_fmu_dir / "mixed.urdf")
+    motion_native_built(motion, task_fmu_dir / "MixedWaveTrajectory.fmu", folder, fmi3=True)
+    sensor_native_built(robot, task_fmu_dir / "MixedSensor.fmu", folder, fmi3=True)
+    return folder
+
+
 def _fmu_of(request, file_name: str) -> Path:
     return Path(request.getfixturevalue(FMU_IMPLEMENTATIONS[request.param])) / file_name
 

@@ -1,10 +1,9 @@
 """Every kind of FMU armcosim builds, put through the call sequences the FMI standard forbids.
 
 Kinds: the paper's three FMUs as pythonfmu (FMI 2.0), pythonfmu3 (FMI 3.0), native FMI 2.0 and
-native FMI 3.0 FMUs, a robot's three (the 3-joint arm of robot_urdfs) as pythonfmu, pythonfmu3 and
-native FMI 2.0 FMUs (armcosim builds no native FMI 3.0 robot FMU), and that robot's task FMUs, a
-motion's table trajectory and the joint sensor, as pythonfmu, pythonfmu3 and native FMI 2.0 FMUs
-(armcosim builds no native FMI 3.0 task FMU either). Every call goes through tests/conformance_host.py
+native FMI 3.0 FMUs, and a robot's three (the 3-joint arm of robot_urdfs) and that robot's task FMUs
+(a motion's table trajectory, the joint sensor) as pythonfmu, pythonfmu3, native FMI 2.0 and native
+FMI 3.0 FMUs (these two in the slow set). Every call goes through tests/conformance_host.py
 (fmpy's raw ctypes functions), and every status is checked against what the standard asks:
 
 - step before initialisation, step or set after fmi*Terminate, a step with h <= 0: fmi*Error;
@@ -52,8 +51,13 @@ KINDS = {
     "task-python-fmi2": ("task_fmu_dir", "", TASK, False),
     "task-python-fmi3": ("task_fmu_dir", "fmi3", TASK, False),
     "task-native-fmi2": ("task_fmu_dir", "native", TASK, True),
+    "robot-native-fmi3": ("native_fmi3_robot_dir", "", ROBOT, True),
+    "task-native-fmi3": ("native_fmi3_robot_dir", "", TASK, True),
 }
-FMUS = [pytest.param(kind, name, id=f"{kind}-{name}") for kind, (_, _, names, _) in KINDS.items() for name in names]
+#: kinds in the slow set: five more C builds, for the FMI 3.0 glue that paper-native-fmi3 runs by default
+SLOW_KINDS = {"robot-native-fmi3", "task-native-fmi3"}
+FMUS = [pytest.param(kind, name, id=f"{kind}-{name}", marks=[pytest.mark.slow] if kind in SLOW_KINDS else [])
+        for kind, (_, _, names, _) in KINDS.items() for name in names]
 NATIVE_FMUS = [p for p in FMUS if KINDS[p.values[0]][3]]
 FMI3_FMUS = [p for p in FMUS if p.values[0].endswith("fmi3")]
 
@@ -202,13 +206,14 @@ def test_an_fmi3_set_of_the_wrong_size_writes_nothing(host, missing):
 
 
 @pytest.mark.parametrize("kind, name", [p for p in FMI3_FMUS if KINDS[p.values[0]][3]])
-@pytest.mark.parametrize("n_values", [1, 3])
-def test_a_native_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host, n_values):
+@pytest.mark.parametrize("missing", [1, -1])
+def test_a_native_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host, missing):
     # pythonfmu3 never tells the slave a get's nValues (it copies nValues items of the list it gets
-    # back): only the native FMUs can refuse this, so only they are asked
+    # back): only the native FMUs can refuse this, so only they are asked; an array of one value
+    # per joint read with one value too few or too many
     host.initialize()
-    output = next(v for v in host.of_causality("output") if v.size == 2)
-    status, values = host.get([output.vr], n_values)
+    output = next(v for v in host.of_causality("output") if v.size == (3 if host.path.name.startswith("Mixed") else 2))
+    status, values = host.get([output.vr], output.size - missing)
     assert status == ERROR and all(math.isnan(v) for v in values), values
 
 

@@ -72,37 +72,35 @@ def test_run_native_with_a_motion_and_a_sensor_gives_the_python_result_csv(tmp_p
     assert RunOptions(robot=Path("panda"), native=True).folder_name() == "panda-native"
 
 
-def test_build_refuses_native_fmi3_task_fmus_naming_them(tmp_path, capsys):
-    assert main(["build", "--robot", "panda", "--reference", str(TASKS / "panda-pick-and-place.csv"), "--sensor",
-                 SENSOR, "--native", "--fmi3", "--fmu-dir", str(tmp_path / "f")]) == 2
-    error = capsys.readouterr().err
-    assert "no native FMI 3.0 robot FMUs are built" in error and "table trajectory, the sensor" in error
-    assert not (tmp_path / "f").exists()                  # refused before anything is written
-
 
 @pytest.mark.slow
-def test_a_motion_and_a_sensor_on_fmi3_fmus_give_the_fmi2_result_csv(tmp_path):
+def test_a_motion_and_a_sensor_on_fmi3_fmus_give_the_fmi2_result_csv(tmp_path, capsys):
     """The Panda's plant, controller, pick-and-place table trajectory and sensor as pythonfmu3 FMUs
-    (fmi3/, built by the run that names them) give the pythonfmu FMUs' result.csv, 0.3 s, byte for
-    byte: the FMI 3.0 slave is a thin adapter calling the same Python (docs/fmi3.md)."""
+    (fmi3/, built by the run that names them) and as native FMI 3.0 FMUs (fmi3/native/, built by
+    `build --fmi3 --native`, fresh for the run) give the pythonfmu FMUs' result.csv, 0.3 s, byte for byte: the FMI 3.0
+    slave is a thin adapter calling the same Python, the native FMUs the same C models behind the
+    FMI 3.0 glue (docs/fmi3.md)."""
+    from armcosim.builder.native import NativeBuildError, require_tools
+
+    try:
+        require_tools()
+    except NativeBuildError as missing:
+        pytest.skip(str(missing))
     motion = motion_file_name("Panda", "panda-pick-and-place")
-    sections = "".join(f'[instances.{name}]\nfmu = "fmi3/{file}"\n' for name, file in (
-        ("plant", "PandaArm.fmu"), ("controller", "PandaController.fmu"), ("trajectory", motion),
-        ("sensor", sensor_file_name("Panda"))))
-    fmi3 = tmp_path / "pick-fmi3.toml"
-    fmi3.write_text(f'base = "robot"\n[robot]\ndescription = "panda"\nreference = "{TASKS / "panda-pick-and-place.csv"}"\n'
-                    f"sensor = {{ counts = 4096, noise = 1e-4, delay = 1, seed = 3 }}\n{sections}")
+    files = {"plant": "PandaArm.fmu", "controller": "PandaController.fmu", "trajectory": motion,
+             "sensor": sensor_file_name("Panda")}
     fmus = tmp_path / "fmus"
     pick = ["--robot", "panda", "--reference", str(TASKS / "panda-pick-and-place.csv"), "--sensor", SENSOR]
-    assert _result([str(fmi3), "--stop", "0.3"], tmp_path / "fmi3", fmus) == \
-        _result(pick + ["--stop", "0.3"], tmp_path / "fmi2", fmus)
-    assert {p.name for p in (fmus / "fmi3").iterdir()} >= {"PandaArm.fmu", "PandaSensor.fmu", motion}
-
-
-def test_a_scenario_naming_a_native_fmi3_task_fmu_is_refused_naming_it(tmp_path):
-    scenario = tmp_path / "s.toml"
-    scenario.write_text('base = "robot"\n[robot]\ndescription = "panda"\nsensor = { counts = 4096 }\n'
-                        '[instances.sensor]\nfmu = "fmi3/native/PandaSensor.fmu"\n')
-    with pytest.raises(ScenarioError, match="instance 'sensor': .*: armcosim builds no native FMI 3.0 version of "
-                                            "PandaSensor.fmu .*: name native/PandaSensor.fmu or fmi3/PandaSensor.fmu"):
-        RunOptions(scenario=scenario, fmu_dir=tmp_path, build=False).prepare()
+    assert main(["build", *pick, "--fmi3", "--native", "--fmu-dir", str(fmus)]) == 0
+    printed = capsys.readouterr().out.split()
+    assert {str(fmus / "fmi3" / "native" / name) for name in files.values()} <= set(printed)
+    expected = _result(pick + ["--stop", "0.3"], tmp_path / "fmi2", fmus)
+    for folder in ("fmi3", "fmi3/native"):                # the run builds what is missing or stale
+        sections = "".join(f'[instances.{name}]\nfmu = "{folder}/{file}"\n' for name, file in files.items())
+        scenario = tmp_path / f"pick-{folder.replace('/', '-')}.toml"
+        scenario.write_text(f'base = "robot"\n[robot]\ndescription = "panda"\nreference = '
+                            f'"{TASKS / "panda-pick-and-place.csv"}"\n'
+                            f"sensor = {{ counts = 4096, noise = 1e-4, delay = 1, seed = 3 }}\n{sections}")
+        out = tmp_path / f"run-{folder.replace('/', '-')}"
+        assert _result([str(scenario), "--stop", "0.3"], out, fmus) == expected, folder
+        assert {p.name for p in (fmus / folder).iterdir()} >= set(files.values())

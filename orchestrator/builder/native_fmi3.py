@@ -20,9 +20,9 @@ import zipfile
 from pathlib import Path
 
 from .. import __version__ as ARMCOSIM_VERSION
-from .native import (C_FLAGS, COMMON, GLUE_COMMON, LIBM_VERSIONS, GUID_NAMESPACE, NATIVE, NativeBuildError,
-                     NativeRecipe, _native_documentation, build_description, ensure_native_fmus, pack_fmu,
-                     require_tools, stage_fmu_files, variables_header)
+from .native import (C_FLAGS, GLUE, GLUE_COMMON, LIBM_VERSIONS, GUID_NAMESPACE, NATIVE, NativeBuildError,
+                     NativeRecipe, _native_documentation, build_description, ensure_native_fmus, is_out_of_date,
+                     pack_fmu, require_tools, stage_fmu_files, variables_header)
 
 
 def _description_module():
@@ -62,8 +62,10 @@ def arrays_header(variables: list, joints_vr: int, count: int) -> str:
 
 
 def fmi3_sources(recipe: NativeRecipe) -> list[Path]:
-    """The C sources of the FMI 3.0 FMU: the FMI 3.0 glue with the model's own files."""
-    return [NATIVE / name for name in (*GLUE3, *COMMON, *(f"models/{recipe.model_dir}/{s}" for s in recipe.sources))]
+    """The C sources of the FMI 3.0 FMU: the FMI 3.0 glue with the model's own files (those of the
+    FMI 2.0 FMU, its glue left out)."""
+    fmi2_glue = {NATIVE / name for name in GLUE}
+    return [NATIVE / name for name in GLUE3] + [path for path in recipe.source_paths() if path not in fmi2_glue]
 
 
 def build_native_fmi3_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> Path:
@@ -72,7 +74,8 @@ def build_native_fmi3_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path)
 
     require_tools()
     sources = fmi3_sources(recipe)
-    digest = hashlib.sha256(b"".join(p.name.encode() + p.read_bytes() for p in sources)).hexdigest()
+    digest = hashlib.sha256(b"".join(p.name.encode() + p.read_bytes() for p in sources) +
+                            b"".join(name.encode() + text.encode() for name, text in recipe.generated)).hexdigest()
     with zipfile.ZipFile(python_fmu) as archive:
         python_xml = archive.read("modelDescription.xml")
         documentation = _native_documentation(archive)
@@ -91,6 +94,9 @@ def build_native_fmi3_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path)
     with tempfile.TemporaryDirectory(prefix=f"armcosim-native3-{recipe.model_identifier}-") as work:
         unzip = Path(work) / "fmu"
         names = stage_fmu_files(unzip, sources, documentation)
+        for name, text in recipe.generated:        # a robot's, a motion's or a sensor's own headers
+            (unzip / "sources" / name).write_text(text)
+            names.append(name)
         (unzip / "sources" / "fmu_variables.h").write_text(header)
         (unzip / "sources" / "fmu_arrays.h").write_text(arrays_header(variables, top + 1, count))
         (unzip / "sources" / "buildDescription.xml").write_text(build_description(recipe.model_identifier, names))
@@ -113,6 +119,11 @@ def build_native_fmi3_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path)
         target = out_dir / recipe.file_name
         pack_fmu(unzip, target)
     return target
+
+
+def native_fmi3_is_stale(target: Path, recipe: NativeRecipe, python_fmu: Path) -> bool:
+    """The native FMI 3.0 FMU target is missing or older than its pythonfmu twin, its sources or this build."""
+    return is_out_of_date(target, (*fmi3_sources(recipe), python_fmu, Path(__file__)))
 
 
 def ensure_native_fmi3_built(fmu_dir: Path | str = "fmus", force: bool = False,

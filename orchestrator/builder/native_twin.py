@@ -10,7 +10,7 @@ import dataclasses
 from pathlib import Path
 from typing import Iterable
 
-from armcosim.master.scenario import FMI3_NATIVE_FOLDER, NATIVE_FOLDER, Scenario, ScenarioError
+from armcosim.master.scenario import NATIVE_FOLDER, Scenario, ScenarioError
 
 
 def generated_twins(robots) -> set[str]:
@@ -44,13 +44,3 @@ def native_twin(scenario: Scenario, fmu_dir: Path, robot_fmus: Iterable[str] = (
                                 f"FMUs: {', '.join(sorted(twins))} of the FMU directory {fmu_dir})")
     return dataclasses.replace(scenario, instances=instances)
 
-
-def refuse_native_fmi3(scenario: Scenario, fmu_dir: Path, generated: Iterable[str]) -> None:
-    """ScenarioError for an instance on a missing fmi3/native/ FMU of those the robot bases generate:
-    their C twins are built as FMI 2.0 FMUs only (docs/fmi3.md), so no build would write it."""
-    folder = Path(fmu_dir) / FMI3_NATIVE_FOLDER
-    for name, spec in scenario.instances.items():
-        if spec.fmu.parent == folder and spec.fmu.name in set(generated) and not spec.fmu.is_file():
-            raise ScenarioError(f"instance {name!r}: {spec.fmu}: armcosim builds no native FMI 3.0 version of "
-                                f"{spec.fmu.name} (a robot's FMUs, its motion's and its sensor's C twins are FMI 2.0; "
-                                f"docs/fmi3.md): name {NATIVE_FOLDER}/{spec.fmu.name} or fmi3/{spec.fmu.name}")

@@ -213,34 +213,48 @@ def carries_robot(target: Path, recipe: NativeRecipe) -> bool:
         return False
 
 
+def _native_build(fmi3: bool):
+    """(is_stale, build) of the native FMI 2.0 FMUs, or with fmi3 of the native FMI 3.0 ones
+    (builder.native_fmi3: the same C models with the FMI 3.0 glue), each from the pythonfmu FMU."""
+    if fmi3:
+        from .native_fmi3 import build_native_fmi3_fmu, native_fmi3_is_stale
+
+        return native_fmi3_is_stale, build_native_fmi3_fmu
+    return native_is_stale, build_native_fmu
+
+
 def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False,
-                       hold: bool = False) -> list[tuple[Path, bool]]:
+                       hold: bool = False, fmi3: bool = False) -> list[tuple[Path, bool]]:
     """The robot's native FMUs in out_dir from its pythonfmu FMUs (plant, controller, trajectory),
     built where missing, stale or another robot's (or all with force), each under its lock (hold:
-    kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs."""
+    kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs. fmi3: as
+    FMI 3.0 FMUs (still from the FMI 2.0 pythonfmu FMUs)."""
     check_joint_count(robot)
+    is_stale, build = _native_build(fmi3)
     done = []
     for recipe, python_fmu in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus):
         target = Path(out_dir) / recipe.file_name
 
         def fresh(target=target, recipe=recipe, python_fmu=python_fmu) -> bool:
-            return (not native_is_stale(target, recipe, Path(python_fmu)) and carries_robot(target, recipe)
+            return (not is_stale(target, recipe, Path(python_fmu)) and carries_robot(target, recipe)
                     and Path(__file__).stat().st_mtime <= target.stat().st_mtime)   # writes robot_description.h
 
-        rebuilt = fresh_under_lock(target, fresh, lambda recipe=recipe, python_fmu=python_fmu: build_native_fmu(
+        rebuilt = fresh_under_lock(target, fresh, lambda recipe=recipe, python_fmu=python_fmu: build(
             recipe, Path(python_fmu), Path(out_dir)), force, hold)
         done.append((target, rebuilt))
     return done
 
 
 def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
-                              hold: bool = False) -> list[tuple[Path, bool]]:
+                              hold: bool = False, fmi3: bool = False) -> list[tuple[Path, bool]]:
     """The robot's pythonfmu FMUs (the source of the descriptions) in fmu_dir and its native ones in
-    fmu_dir/native, built where missing or stale; (native path, rebuilt) pairs."""
+    fmu_dir/native (fmi3: FMI 3.0, in fmu_dir/fmi3/native), built where missing or stale; (native
+    path, rebuilt) pairs."""
     from .robot_fmus import ensure_robot_built
 
     python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold)]
-    return robot_native_built(robot, python, Path(fmu_dir) / "native", force, hold)
+    return robot_native_built(robot, python, Path(fmu_dir) / ("fmi3/native" if fmi3 else "native"), force, hold,
+                              fmi3)
 
 
 # ----- a motion's native trajectory FMU (armcosim build --robot FILE --reference MOTION --native) -----------
@@ -274,11 +288,11 @@ def motion_native_recipe(motion, file_name: str) -> NativeRecipe:
 
 
 def motion_native_built(motion, python_fmu: Path, out_dir: Path, force: bool = False,
-                        hold: bool = False) -> tuple[Path, bool]:
-    """The motion's native trajectory FMU in out_dir from its pythonfmu FMU, built where missing or
-    older than it (the pythonfmu FMU is rebuilt whenever the table changes) or its sources."""
+                        hold: bool = False, fmi3: bool = False) -> tuple[Path, bool]:
+    """The motion's native trajectory FMU (fmi3: FMI 3.0) in out_dir from its pythonfmu FMU, built where missing
+    or older than it (the pythonfmu FMU is rebuilt whenever the table changes) or its sources."""
     return _native_built(motion_native_recipe(motion, Path(python_fmu).name), Path(python_fmu), Path(out_dir), force,
-                         hold)
+                         hold, fmi3)
 
 
 # ----- a robot's native joint-sensor FMU (armcosim build --robot FILE --sensor --native) --------------------
@@ -293,17 +307,19 @@ def sensor_native_recipe(robot, file_name: str) -> NativeRecipe:
 
 
 def sensor_native_built(robot, python_fmu: Path, out_dir: Path, force: bool = False,
-                        hold: bool = False) -> tuple[Path, bool]:
-    """The robot's native sensor FMU in out_dir from its pythonfmu FMU, built where missing or stale."""
+                        hold: bool = False, fmi3: bool = False) -> tuple[Path, bool]:
+    """The robot's native sensor FMU (fmi3: FMI 3.0) in out_dir from its pythonfmu FMU, built where missing
+    or stale."""
     return _native_built(sensor_native_recipe(robot, Path(python_fmu).name), Path(python_fmu), Path(out_dir), force,
-                         hold)
+                         hold, fmi3)
 
 
 def _native_built(recipe: NativeRecipe, python_fmu: Path, out_dir: Path, force: bool,
-                  hold: bool) -> tuple[Path, bool]:
-    """One native FMU from its pythonfmu twin, built under its lock (hold: kept shared until
-    fmu_files.release_held) where missing or older than the twin or its sources; (path, rebuilt)."""
+                  hold: bool, fmi3: bool = False) -> tuple[Path, bool]:
+    """One native FMU (fmi3: FMI 3.0) from its pythonfmu twin, built under its lock (hold: kept shared
+    until fmu_files.release_held) where missing or older than the twin or its sources; (path, rebuilt)."""
+    is_stale, build = _native_build(fmi3)
     target = out_dir / recipe.file_name
-    rebuilt = fresh_under_lock(target, lambda: not native_is_stale(target, recipe, python_fmu),
-                               lambda: build_native_fmu(recipe, python_fmu, out_dir), force, hold)
+    rebuilt = fresh_under_lock(target, lambda: not is_stale(target, recipe, python_fmu),
+                               lambda: build(recipe, python_fmu, out_dir), force, hold)
     return target, rebuilt

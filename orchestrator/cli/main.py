@@ -60,10 +60,6 @@ def build_robot(args: argparse.Namespace) -> int:
     if args.native and plant == "mujoco":
         raise ScenarioError("--plant mujoco --native: the MuJoCo plant has no native (C) FMU yet; build it "
                             "without --native")
-    if args.native and args.fmi3:
-        raise ScenarioError("--robot --native --fmi3: no native FMI 3.0 robot FMUs are built (plant, controller, "
-                            "trajectory, a motion's table trajectory, the sensor: native FMI 2.0 only, "
-                            "docs/fmi3.md); give one of --native and --fmi3")
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
         from armcosim.builder.native import require_tools
         from armcosim.builder.robot_native import check_joint_count, robot_native_built
@@ -82,29 +78,31 @@ def build_robot(args: argparse.Namespace) -> int:
 
     sensor_settings(args)                  # --sensor checked before anything is written
     source = bases.source(prefix, fmu_dir(args))     # a xacro file: its URDF, kept beside the FMUs
+    python_fmi3 = args.fmi3 and not args.native      # --fmi3 --native: from the FMI 2.0 pythonfmu FMUs, as the paper's
+    native = fmu_dir(args) / ("fmi3/native" if args.fmi3 else "native")
     built = [path for path, _ in ensure_robot_built(fmu_dir(args), robot, prefix, force=True, plant=plant,
-                                                    source=source, fmi3=args.fmi3)]
+                                                    source=source, fmi3=python_fmi3)]
     for path in built:
         print(path)
     if args.native:
-        for path, _ in robot_native_built(robot, built, fmu_dir(args) / "native", force=True):
+        for path, _ in robot_native_built(robot, built, native, force=True, fmi3=args.fmi3):
             print(path)
     if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
         from armcosim.builder.robot_fmus import ensure_sensor_built
 
-        path, _ = ensure_sensor_built(fmu_dir(args), robot, prefix, force=True, fmi3=args.fmi3)
+        path, _ = ensure_sensor_built(fmu_dir(args), robot, prefix, force=True, fmi3=python_fmi3)
         print(path)
         if args.native:
             from armcosim.builder.robot_native import sensor_native_built
-            print(sensor_native_built(robot, path, fmu_dir(args) / "native", force=True)[0])
+            print(sensor_native_built(robot, path, native, force=True, fmi3=args.fmi3)[0])
     if motion is not None:
         from armcosim.builder.robot_fmus import ensure_motion_built
 
-        path, _ = ensure_motion_built(fmu_dir(args), robot, prefix, motion, force=True, fmi3=args.fmi3)
+        path, _ = ensure_motion_built(fmu_dir(args), robot, prefix, motion, force=True, fmi3=python_fmi3)
         print(path)
         if args.native:
             from armcosim.builder.robot_native import motion_native_built
-            print(motion_native_built(motion, path, fmu_dir(args) / "native", force=True)[0])
+            print(motion_native_built(motion, path, native, force=True, fmi3=args.fmi3)[0])
     return 0
 
 
