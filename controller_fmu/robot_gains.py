@@ -8,6 +8,7 @@ from typing import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs
 from ..robot_model.description import RobotDescription
+from ..robot_model.joint_labels import labelled_joint_specs
 from ..robot_model.parameters import inertial_parameters
 from .gains import CONTROLLER_PARAMETERS, PER_JOINT_GAINS, ControllerGains
 from .nominal_robot import FRICTION_SMOOTHING
@@ -35,7 +36,7 @@ def robot_controller_parameters(robot: RobotDescription) -> tuple[ParameterSpec,
     """Every parameter of the robot's controller FMU, in the order the FMU declares them."""
     n = robot.n
     effort = [effort if math.isfinite(effort) else NO_EFFORT_LIMIT for effort in robot.effort]
-    return LAW_SETTINGS + per_joint_specs(n) + inertial_parameters(robot) + (
+    return LAW_SETTINGS + labelled_joint_specs(robot, per_joint_specs(n) + inertial_parameters(robot) + (
         *vector_specs("nominal_damping", n, robot.damping, "Viscous joint damping D0 of the nominal model, "
                       "compensated as D0 w, w = dq_ref or dq: feedforward_velocity (default: the description's; 0: the "
                       "paper's model)", unit="N.m.s/rad",
@@ -59,7 +60,11 @@ def robot_controller_parameters(robot: RobotDescription) -> tuple[ParameterSpec,
         *vector_specs("tau_max", n, effort, "Actuator limit the torque is clipped to when clip_torque = 1 (the "
                       f"description's effort limit; {NO_EFFORT_LIMIT:g} where it gives none)", unit="N.m",
                       minimum=0.0, minimum_open=True),
-    )
+    ), JOINT_QUANTITIES)
+
+
+#: The controller's parameters in a joint's own units (rad or m, N.m or N, ...).
+JOINT_QUANTITIES = ("d_hat0", "nominal_damping", "nominal_friction", "tau_max")
 
 
 def law_gains_from_values(values: Mapping[str, float], n: int) -> tuple[ControllerGains, tuple[ControllerGains, ...]]:

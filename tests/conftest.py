@@ -109,56 +109,84 @@ def robot_fmu_dir(tmp_path_factory) -> Path:
     return folder
 
 
+def _task_fmus(folder: Path, robot, urdf: Path, prefix: str, header: str, fmi3: bool):
+    """The robot's table trajectory through three waypoints ({prefix}WaveTrajectory.fmu, docs/tasks.md)
+    and its sensor ({prefix}Sensor.fmu) as pythonfmu FMUs in folder (fmi3: pythonfmu3 ones in
+    folder/fmi3 too); the motion, the two FMI 2.0 FMUs."""
+    from armcosim.builder.robot_fmus import ensure_motion_built, ensure_sensor_built
+    from armcosim.tasks.motion import load_motion
+
+    rows = ["0,0,0", "0.4,0.1,-0.5", "-0.2,0.0,0.3"] if robot.n == 3 else ["0,0", "0.4,-0.5", "-0.2,0.3"]
+    waypoints = folder / "wave.csv"
+    waypoints.write_text("# acceleration = 2.0\n# jerk = 20.0\n# velocity = 1.0\n" + "\n".join([header, *rows]) + "\n")
+    motion = load_motion(waypoints, robot, urdf)
+    table, _ = ensure_motion_built(folder, robot, prefix, motion)
+    sensor, _ = ensure_sensor_built(folder, robot, prefix)
+    if fmi3:
+        ensure_motion_built(folder, robot, prefix, motion, fmi3=True)
+        ensure_sensor_built(folder, robot, prefix, fmi3=True)
+    return motion, table, sensor
+
+
 @pytest.fixture(scope="session")
 def task_fmu_dir(robot_fmu_dir) -> Path:
-    """robot_fmu_dir with the 3-joint arm's task FMUs: MixedWaveTrajectory.fmu (a table trajectory through
-    three waypoints, docs/tasks.md) and MixedSensor.fmu, as pythonfmu FMUs, pythonfmu3 ones in fmi3/ and
-    native ones in native/."""
-    from armcosim.builder.robot_fmus import ensure_motion_built, ensure_sensor_built
+    """robot_fmu_dir with the 3-joint arm's task FMUs (MixedWaveTrajectory.fmu, MixedSensor.fmu) as
+    pythonfmu FMUs and native ones in native/."""
     from armcosim.builder.robot_native import motion_native_built, sensor_native_built
     from armcosim.robot_model.description import load_urdf
-    from armcosim.tasks.motion import load_motion
 
     urdf = robot_fmu_dir / "mixed.urdf"
     robot = load_urdf(urdf)
-    waypoints = robot_fmu_dir / "wave.csv"
-    waypoints.write_text("# acceleration = 2.0\n# jerk = 20.0\n# velocity = 1.0\n"
-                         "j1,j2,j3\n0,0,0\n0.4,0.1,-0.5\n-0.2,0.0,0.3\n")
-    motion = load_motion(waypoints, robot, urdf)
-    table, _ = ensure_motion_built(robot_fmu_dir, robot, "Mixed", motion)
-    sensor, _ = ensure_sensor_built(robot_fmu_dir, robot, "Mixed")
+    motion, table, sensor = _task_fmus(robot_fmu_dir, robot, urdf, "Mixed", "j1,j2,j3", fmi3=False)
     motion_native_built(motion, table, robot_fmu_dir / "native")
     sensor_native_built(robot, sensor, robot_fmu_dir / "native")
-    ensure_motion_built(robot_fmu_dir, robot, "Mixed", motion, fmi3=True)
-    ensure_sensor_built(robot_fmu_dir, robot, "Mixed", fmi3=True)
     return robot_fmu_dir
 
 
+def _revolute_arm(folder: Path):
+    """The test arm of robot_urdfs on its two revolute joints (j1, j3): FMI 3.0 arrays have one unit,
+    so armcosim builds FMI 3.0 FMUs only for a robot whose joints are of one type."""
+    from armcosim.robot_model.description import load_urdf
+
+    from robot_urdfs import MIXED_ARM
+
+    urdf = folder / "mixed.urdf"
+    urdf.write_text(MIXED_ARM)
+    return load_urdf(urdf, joints=["j1", "j3"]), urdf
+
+
 @pytest.fixture(scope="session")
-def robot_fmi3_dir(robot_fmu_dir) -> Path:
-    """The 3-joint arm's three FMUs as FMI 3.0 (pythonfmu3) FMUs, in robot_fmu_dir/fmi3."""
+def robot_fmi3_dir(tmp_path_factory) -> Path:
+    """The 2-joint revolute arm's three FMUs and its task FMUs (RevArm.fmu, ..., RevWaveTrajectory.fmu,
+    RevSensor.fmu) as FMI 3.0 (pythonfmu3) FMUs in the folder's fmi3/, their FMI 2.0 sources beside."""
     from armcosim.builder.robot_fmus import ensure_robot_built
-    from armcosim.robot_model.description import load_urdf
 
-    ensure_robot_built(robot_fmu_dir, load_urdf(robot_fmu_dir / "mixed.urdf"), "Mixed", fmi3=True)
-    return robot_fmu_dir / "fmi3"
+    folder = tmp_path_factory.mktemp("conformance_fmi3")
+    robot, urdf = _revolute_arm(folder)
+    ensure_robot_built(folder, robot, "Rev")
+    ensure_robot_built(folder, robot, "Rev", fmi3=True)
+    _task_fmus(folder, robot, urdf, "Rev", "j1,j3", fmi3=True)
+    return folder
 
 
 @pytest.fixture(scope="session")
-def native_fmi3_robot_dir(task_fmu_dir) -> Path:
-    """The 3-joint arm's three FMUs and its task FMUs (task_fmu_dir) as native FMI 3.0 FMUs, in
-    robot_fmu_dir/fmi3/native."""
+def native_fmi3_robot_dir(robot_fmi3_dir) -> Path:
+    """robot_fmi3_dir's five FMUs as native FMI 3.0 FMUs, in its fmi3/native."""
     from armcosim.builder.robot_fmus import robot_file_names
-    from armcosim.builder.robot_native import motion_native_built, robot_native_built, sensor_native_built
-    from armcosim.robot_model.description import load_urdf
+    from armcosim.builder.robot_native import motion_native_built, robot_native_fmi3_built, sensor_native_built
+    from armcosim.builder.native import NativeBuildError, require_tools
     from armcosim.tasks.motion import load_motion
 
-    robot = load_urdf(task_fmu_dir / "mixed.urdf")
-    folder = task_fmu_dir / "fmi3" / "native"
-    robot_native_built(robot, [task_fmu_dir / name for name in robot_file_names("Mixed")], folder, fmi3=True)
-    motion = load_motion(task_fmu_dir / "wave.csv", robot, task_fmu_dir / "mixed.urdf")
-    motion_native_built(motion, task_fmu_dir / "MixedWaveTrajectory.fmu", folder, fmi3=True)
-    sensor_native_built(robot, task_fmu_dir / "MixedSensor.fmu", folder, fmi3=True)
+    try:
+        require_tools()
+    except NativeBuildError as missing:
+        pytest.skip(str(missing))
+    robot, urdf = _revolute_arm(robot_fmi3_dir)
+    folder = robot_fmi3_dir / "fmi3" / "native"
+    robot_native_fmi3_built(robot, [robot_fmi3_dir / name for name in robot_file_names("Rev")], folder)
+    motion = load_motion(robot_fmi3_dir / "wave.csv", robot, urdf)
+    motion_native_built(motion, robot_fmi3_dir / "RevWaveTrajectory.fmu", folder, fmi3=True)
+    sensor_native_built(robot, robot_fmi3_dir / "RevSensor.fmu", folder, fmi3=True)
     return folder
 
 

@@ -1,9 +1,10 @@
 """Every kind of FMU armcosim builds, put through the call sequences the FMI standard forbids.
 
 Kinds: the paper's three FMUs as pythonfmu (FMI 2.0), pythonfmu3 (FMI 3.0), native FMI 2.0 and
-native FMI 3.0 FMUs, and a robot's three (the 3-joint arm of robot_urdfs) and that robot's task FMUs
-(a motion's table trajectory, the joint sensor) as pythonfmu, pythonfmu3, native FMI 2.0 and native
-FMI 3.0 FMUs (these two in the slow set). Every call goes through tests/conformance_host.py
+native FMI 3.0 FMUs, and a robot's three and its task FMUs (a motion's table trajectory, the joint
+sensor) as pythonfmu and native FMI 2.0 FMUs (the 3-joint arm of robot_urdfs) and as pythonfmu3 and
+native FMI 3.0 FMUs (its two revolute joints: an FMI 3.0 array has one unit; the native ones in the
+slow set). Every call goes through tests/conformance_host.py
 (fmpy's raw ctypes functions), and every status is checked against what the standard asks:
 
 - step before initialisation, step or set after fmi*Terminate, a step with h <= 0: fmi*Error;
@@ -37,6 +38,8 @@ H = 1e-3                                   # the paper's step and the controller
 PAPER = ("TwoLinkArm", "FoNftsmController", "SineTrajectory")
 ROBOT = ("MixedArm", "MixedController", "MixedTrajectory")
 TASK = ("MixedWaveTrajectory", "MixedSensor")          # a motion's table trajectory, the joint sensor
+ROBOT3 = ("RevArm", "RevController", "RevTrajectory")   # FMI 3.0: the arm's two revolute joints (one unit)
+TASK3 = ("RevWaveTrajectory", "RevSensor")
 
 
 #: kind -> (fixture giving its folder, subfolder, FMU names, native?)
@@ -47,12 +50,12 @@ KINDS = {
     "paper-native-fmi3": ("native_fmi3_dir", "", PAPER, True),
     "robot-python-fmi2": ("robot_fmu_dir", "", ROBOT, False),
     "robot-native-fmi2": ("robot_fmu_dir", "native", ROBOT, True),
-    "robot-python-fmi3": ("robot_fmi3_dir", "", ROBOT, False),
+    "robot-python-fmi3": ("robot_fmi3_dir", "fmi3", ROBOT3, False),
     "task-python-fmi2": ("task_fmu_dir", "", TASK, False),
-    "task-python-fmi3": ("task_fmu_dir", "fmi3", TASK, False),
+    "task-python-fmi3": ("robot_fmi3_dir", "fmi3", TASK3, False),
     "task-native-fmi2": ("task_fmu_dir", "native", TASK, True),
-    "robot-native-fmi3": ("native_fmi3_robot_dir", "", ROBOT, True),
-    "task-native-fmi3": ("native_fmi3_robot_dir", "", TASK, True),
+    "robot-native-fmi3": ("native_fmi3_robot_dir", "", ROBOT3, True),
+    "task-native-fmi3": ("native_fmi3_robot_dir", "", TASK3, True),
 }
 #: kinds in the slow set: five more C builds, for the FMI 3.0 glue that paper-native-fmi3 runs by default
 SLOW_KINDS = {"robot-native-fmi3", "task-native-fmi3"}
@@ -192,11 +195,11 @@ def test_a_set_of_an_unknown_value_reference_is_an_error_and_the_next_step_is_re
 @pytest.mark.parametrize("kind, name", [p for p in FMI3_FMUS if not p.values[1].endswith("Trajectory")])
 @pytest.mark.parametrize("missing", [1, -1])
 def test_an_fmi3_set_of_the_wrong_size_writes_nothing(host, missing):
-    # an array of one value per joint (2 for the paper, 3 for the robot) set with one value too few
-    # or too many: the plant's tau (the controller's q) stays 0, never NaN
+    # an array of one value per joint (2: the paper's arm, the revolute test arm) set with one value
+    # too few or too many: the plant's tau (the controller's q, the sensor's angle) stays 0, never NaN
     host.initialize()
     array = an_input(host)
-    assert array.size == (3 if host.path.name.startswith("Mixed") else 2)
+    assert array.size == 2
     assert host.set([array.vr], [7.0] * (array.size - missing)) == error_status(host)
     assert any("nValues = " in t and f"does not match the variables' sizes ({array.size} values)" in t
                for t in host.logged(ERROR)), host.messages
@@ -212,7 +215,7 @@ def test_a_native_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host
     # back): only the native FMUs can refuse this, so only they are asked; an array of one value
     # per joint read with one value too few or too many
     host.initialize()
-    output = next(v for v in host.of_causality("output") if v.size == (3 if host.path.name.startswith("Mixed") else 2))
+    output = next(v for v in host.of_causality("output") if v.size == 2)
     status, values = host.get([output.vr], output.size - missing)
     assert status == ERROR and all(math.isnan(v) for v in values), values
 

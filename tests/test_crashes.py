@@ -16,9 +16,11 @@ import socket
 import subprocess
 import sys
 import time
+import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from armcosim.master.result import read_csv
@@ -94,7 +96,7 @@ def test_signal_stops_a_run_at_a_communication_point_in_fresh_processes(tmp_path
         # result.csv holds every row up to the last communication point, each one whole.
         assert _whole_rows(out / "result.csv") == outcome["rows"]
         assert read_csv(out / "result.csv").time[-1] == outcome["last_time"]
-        assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
+        assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "index.html", "result.csv", "run.json"]
         assert not any(scratch.iterdir()), "the extracted FMUs were left in the temporary folder"
 
 
@@ -134,17 +136,26 @@ def test_sigint_stops_a_sweep_keeping_every_finished_run(tmp_path, fmu_dir):
                                         *_run_options(fmu_dir, out)),
                                cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True)
-    _wait_for(lambda: any((out / "runs").glob("run_*/result.csv")) or process.poll() is not None, timeout=300)
+    _wait_for(lambda: _finished_runs(out) or process.poll() is not None, timeout=300)
     os.killpg(process.pid, signal.SIGINT)                      # Ctrl-C: the workers get it too
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
-    assert stderr.splitlines() == [line for line in stderr.splitlines() if line.startswith("slow: interrupted by "
-                                                                                           "SIGINT; runs.csv holds")]
+    said = [line for line in stderr.splitlines() if not line.startswith("Dask dashboard: http://")]
+    assert said == [line for line in said if line.startswith("slow: interrupted by SIGINT; runs.csv holds")]
     with (out / "runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert 1 <= len(rows) < 8 and all(row["outcome"] == "ok" for row in rows)
-    assert {f"run_{row['run']}" for row in rows} <= {path.name for path in (out / "runs").iterdir()}
+    # results.parquet holds the rows of every run finished before the signal
+    assert {int(row["run"]) for row in rows} <= set(pd.read_parquet(out / "results.parquet", columns=["run"])["run"])
     _wait_for(lambda: not _session_processes(process.pid), timeout=30)   # no worker left behind
+
+
+def _finished_runs(out: Path) -> int:
+    """Runs in runs.csv so far (a line each, written as it finishes)."""
+    try:
+        return max(0, len((out / "runs.csv").read_text().splitlines()) - 1)
+    except OSError:
+        return 0
 
 
 def _session_processes(session: int) -> list[int]:
@@ -306,8 +317,7 @@ def test_missing_or_lost_scheduler_ends_the_sweep_with_runs_csv_kept(tmp_path, f
         sweep_process = subprocess.Popen(_command("sweep", str(sweep), "--scheduler", address, "--save-results",
                                                   *_run_options(fmu_dir, out)),
                                          cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        _wait_for(lambda: any((out / "runs").glob("run_*/result.csv")) or sweep_process.poll() is not None,
-                  timeout=300)
+        _wait_for(lambda: _finished_runs(out) or sweep_process.poll() is not None, timeout=300)
         scheduler.kill()
         _, stderr = sweep_process.communicate(timeout=120)
     finally:
@@ -338,26 +348,63 @@ def test_a_write_that_fails_mid_run_keeps_whole_rows_and_says_so(tmp_path, fmu_d
     assert not (out / ".result.csv.partial").exists()
 
 
-def test_a_run_that_an_fmu_crashes_leaves_a_record_saying_so(tmp_path, fmu_dir, crasher_fmu):
-    # The trial: the CLI died silently on an FMU that crashed the process: no message, no run.json.
+def test_a_run_that_an_fmu_crashes_says_so_and_keeps_the_rows_written(tmp_path, fmu_dir, crasher_fmu):
+    # The trial: the CLI died silently on an FMU that crashed the process: no message, no run.json, its
+    # temporary folder left. The crash (SIGSEGV in doStep at t = 1.5 s) kills the forked child only.
     scenario = _crasher_scenario(tmp_path)
-    out = tmp_path / "out"
-    completed = subprocess.run(_command("run", str(scenario), "--set", "crasher.mode=1", "--stop", "0.3",
-                                        "--figures", "none", *_run_options(fmu_dir, out)),
-                               cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    record = json.loads((out / "run.json").read_text())
-    if completed.returncode == 0:                  # pragma: no cover - the crash must happen
-        pytest.fail("the crasher FMU did not crash the run")
-    assert record["outcome"]["status"] == "partial"
-    assert record["outcome"]["error"].startswith("the run did not end: the armcosim process running it died")
-    assert record["scenario"]["instances"]["crasher"]["parameters_set"] == {"mode": 1}
+    out, temp = tmp_path / "out", tmp_path / "temp"
+    temp.mkdir()
+    completed = subprocess.run(_command("run", str(scenario), "--set", "crasher.mode=1", "--set", "crasher.at=1.5",
+                                        "--stop", "2", "--figures", "none", *_run_options(fmu_dir, out)),
+                               cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                               env={**os.environ, "TMPDIR": str(temp)})
+    assert completed.returncode == 1, completed.stderr
+    assert "Traceback" not in completed.stderr
+    # The rows reach the file in blocks of 1024 (t = 0 to 1.023 s): the crash came at or after the last.
+    assert "killed the co-simulation process with SIGSEGV while the FMUs (controller, plant, trajectory, crasher) " \
+           "stepped, at or after t = 1.023 s" in completed.stderr, completed.stderr
+    outcome = json.loads((out / "run.json").read_text())["outcome"]
+    assert outcome["status"] == "partial" and outcome["failed_in"] == "doStep" and "SIGSEGV" in outcome["error"]
+    assert _whole_rows(out / "result.csv") == outcome["rows"] == 1024 and outcome["last_time"] == 1023 * 1e-3   # t_k = k h
+    assert not (out / ".result.csv.partial").exists() and list(temp.iterdir()) == []
+    manifest = json.loads((out / ".armcosim.lock").read_text())         # the next run may replace them
+    assert sorted(manifest["stamps"]) == ["result.csv", "run.json"]
+
+
+def test_an_fmu_whose_library_crashes_on_load_is_named(tmp_path, fmu_dir, crasher_fmu):
+    # The crasher FMU with a library whose constructor raises SIGSEGV as it is loaded, first in the order.
+    with zipfile.ZipFile(crasher_fmu) as source, zipfile.ZipFile(tmp_path / "Crashing.fmu", "w") as target:
+        for item in source.infolist():
+            if not item.filename.endswith(".so"):
+                target.writestr(item, source.read(item))
+        crash = tmp_path / "crash.c"
+        crash.write_text("#include <signal.h>\n__attribute__((constructor)) static void crash(void) { raise(SIGSEGV); }\n")
+        library = tmp_path / "crash.so"
+        subprocess.run(["cc", "-shared", "-fPIC", str(crash), "-o", str(library)], check=True)
+        target.write(library, "binaries/linux64/ArmcosimTestCrasher.so")
+    scenario = _crasher_scenario(tmp_path)
+    text = scenario.read_text().replace('fmu = "ArmcosimTestCrasher.fmu"', f'fmu = "{tmp_path / "Crashing.fmu"}"')
+    scenario.write_text(text.replace('order = ["controller", "plant", "trajectory", "crasher"]',
+                                     'order = ["crasher", "controller", "plant", "trajectory"]'))
+    out, temp = tmp_path / "out", tmp_path / "temp"
+    temp.mkdir()
+    completed = subprocess.run(_command("run", str(scenario), "--figures", "none", *_run_options(fmu_dir, out)),
+                               cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                               env={**os.environ, "TMPDIR": str(temp)})
+    assert completed.returncode == 1, completed.stderr
+    assert f"FMU 'crasher' ({tmp_path / 'Crashing.fmu'}) killed the co-simulation process with SIGSEGV while it " \
+           "was loaded or initialised at t = 0 s" in completed.stderr, completed.stderr
+    outcome = json.loads((out / "run.json").read_text())["outcome"]
+    assert (outcome["status"], outcome["rows"], outcome["failed_instance"]) == ("partial", 0, "crasher")
+    assert not (out / "result.csv").exists() and list(temp.iterdir()) == []
 
 
 def test_a_sweep_whose_result_files_fill_the_disk_stops_with_a_message(tmp_path, fmu_dir):
-    # The trial: a disk that filled during `sweep --save-results` gave an OSError traceback. Each run's
-    # result.csv (2 s of the paper: about 1.2 MB) passes the 1 MB file-size limit that stands for a full disk.
+    # The trial: a disk that filled during `sweep --save-results` gave an OSError traceback. A run's rows
+    # in results.parquet (6 s of the paper: 6001 rows of 30 doubles, 1.4 MB before compression) pass the
+    # 1 MB file-size limit that stands for a full disk.
     sweep = tmp_path / "saving.toml"
-    sweep.write_text(f'[sweep]\nscenario = "{PAPER}"\n[set]\n"simulation.stop_time" = 2.0\n'
+    sweep.write_text(f'[sweep]\nscenario = "{PAPER}"\n[set]\n"simulation.stop_time" = 6.0\n'
                      '[grid]\n"controller.variant" = [1, 2]\n')
     out = tmp_path / "out"
     completed = subprocess.run(_command("sweep", str(sweep), "--workers", "1", "--save-results",
@@ -365,4 +412,5 @@ def test_a_sweep_whose_result_files_fill_the_disk_stops_with_a_message(tmp_path,
                                timeout=600, preexec_fn=_limit_file_size)
     assert completed.returncode == 1, completed.stderr
     assert "Traceback" not in completed.stderr
-    assert "result.csv failed: File too large" in completed.stderr and "runs.csv holds the" in completed.stderr
+    assert "results.parquet failed: " in completed.stderr and "File too large" in completed.stderr
+    assert "runs.csv holds the" in completed.stderr

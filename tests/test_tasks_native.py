@@ -10,12 +10,19 @@ from pathlib import Path
 import pytest
 
 from helpers import ROOT
-from armcosim.builder.robot_fmus import motion_file_name, sensor_file_name
+from armcosim.builder.robot_fmus import motion_file_name, robot_fmu_folder, sensor_file_name
+from armcosim.robot_model.description import load_urdf
+from armcosim.robots import shipped_robot
 from armcosim.cli.main import main
 from armcosim.master.scenario import ScenarioError
 from armcosim.run_options import RunOptions
 
 TASKS = ROOT / "scenarios" / "tasks"
+
+
+def panda_folder(fmu_dir: Path) -> Path:
+    """Where the Panda's FMUs live in fmu_dir (robot_fmus.robot_fmu_folder)."""
+    return robot_fmu_folder(fmu_dir, load_urdf(shipped_robot("panda")), "Panda")
 SENSOR = "counts=4096,noise=1e-4,delay=1,seed=3"
 
 
@@ -27,10 +34,11 @@ def test_native_swaps_the_motion_and_the_sensor_for_their_twins(tmp_path):
     python = RunOptions(**options).prepare()
     native = RunOptions(**options, native=True).prepare()
     motion = motion_file_name("Panda", "panda-pick-and-place")
-    assert python.instances["trajectory"].fmu == tmp_path / motion
-    assert python.instances["sensor"].fmu == tmp_path / sensor_file_name("Panda")
+    folder = panda_folder(tmp_path)
+    assert python.instances["trajectory"].fmu == folder / motion
+    assert python.instances["sensor"].fmu == folder / sensor_file_name("Panda")
     for name, spec in native.instances.items():
-        assert spec.fmu == tmp_path / "native" / python.instances[name].fmu.name, name
+        assert spec.fmu == folder / "native" / python.instances[name].fmu.name, name
         assert spec.parameters == python.instances[name].parameters, name
     assert sorted(native.instances) == ["controller", "plant", "sensor", "trajectory"]
     assert native.connections == python.connections and native.stop_time == python.stop_time
@@ -65,7 +73,7 @@ def test_run_native_with_a_motion_and_a_sensor_gives_the_python_result_csv(tmp_p
     pick = ["--robot", "panda", "--reference", str(TASKS / "panda-pick-and-place.csv"), "--sensor", SENSOR,
             "--stop", "0.3"]
     assert _result(pick + ["--native"], tmp_path / "pick-native", fmus) == _result(pick, tmp_path / "pick", fmus)
-    assert {p.name for p in (fmus / "native").iterdir() if p.suffix == ".fmu"} >= {
+    assert {p.name for p in (panda_folder(fmus) / "native").iterdir() if p.suffix == ".fmu"} >= {
         "PandaArm.fmu", "PandaController.fmu", "PandaSensor.fmu", motion_file_name("Panda", "panda-pick-and-place")}
     circle = [str(ROOT / "scenarios" / "ur5e-tool-circle.toml"), "--stop", "0.3"]
     assert _result(circle + ["--native"], tmp_path / "circle-native", fmus) == _result(circle, tmp_path / "circle", fmus)
@@ -93,7 +101,7 @@ def test_a_motion_and_a_sensor_on_fmi3_fmus_give_the_fmi2_result_csv(tmp_path, c
     pick = ["--robot", "panda", "--reference", str(TASKS / "panda-pick-and-place.csv"), "--sensor", SENSOR]
     assert main(["build", *pick, "--fmi3", "--native", "--fmu-dir", str(fmus)]) == 0
     printed = capsys.readouterr().out.split()
-    assert {str(fmus / "fmi3" / "native" / name) for name in files.values()} <= set(printed)
+    assert {str(panda_folder(fmus) / "fmi3" / "native" / name) for name in files.values()} <= set(printed)
     expected = _result(pick + ["--stop", "0.3"], tmp_path / "fmi2", fmus)
     for folder in ("fmi3", "fmi3/native"):                # the run builds what is missing or stale
         sections = "".join(f'[instances.{name}]\nfmu = "{folder}/{file}"\n' for name, file in files.items())
@@ -103,4 +111,4 @@ def test_a_motion_and_a_sensor_on_fmi3_fmus_give_the_fmi2_result_csv(tmp_path, c
                             f"sensor = {{ counts = 4096, noise = 1e-4, delay = 1, seed = 3 }}\n{sections}")
         out = tmp_path / f"run-{folder.replace('/', '-')}"
         assert _result([str(scenario), "--stop", "0.3"], out, fmus) == expected, folder
-        assert {p.name for p in (fmus / folder).iterdir()} >= set(files.values())
+        assert {p.name for p in (panda_folder(fmus) / folder).iterdir()} >= set(files.values())

@@ -3,10 +3,16 @@
 Each is built like the paper's FMUs (pythonfmu_build) from the generic slave of its model package
 (RobotArm, RobotController, RobotTrajectory), with a subclass named as the robot's model identifier
 that carries the description as JSON, so the FMU needs no URDF file, and the private package name
-covers the robot: FMUs of two robots share a folder and a process.
+covers the robot: FMUs of two robots share a process.
+
+A run or `armcosim build --robot` puts a robot's FMUs in a folder of their own, robot_fmu_folder:
+robots/PREFIX-DIGEST/ of the FMU directory (its native twins in native/ there), DIGEST naming the
+description's content. Two descriptions whose names give one prefix (my-arm, my_arm) therefore never
+resolve to the same FMU file, and an edited description gets FMUs of its own.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from pathlib import Path
@@ -75,6 +81,22 @@ def check_prefix(prefix: str) -> str:
     return prefix
 
 
+#: The FMU directory's folder of robot FMUs, one folder per description.
+ROBOT_FOLDER = "robots"
+
+
+def robot_json(robot) -> str:
+    """The description as its FMUs carry it (JSON, keys sorted): every number, name and chosen joint."""
+    return json.dumps(robot.to_dict(), sort_keys=True)
+
+
+def robot_fmu_folder(fmu_dir: Path, robot, prefix: str) -> Path:
+    """fmu_dir/robots/PREFIX-DIGEST: the folder of this description's FMUs under this prefix, DIGEST
+    the first 16 hex digits of the SHA-256 of the prefix and robot_json (the joints chosen included)."""
+    digest = hashlib.sha256(f"{prefix}\n{robot_json(robot)}".encode()).hexdigest()[:16]
+    return Path(fmu_dir) / ROBOT_FOLDER / f"{prefix}-{digest}"
+
+
 def _roles(plant: str) -> tuple:
     return (_MUJOCO_ARM, *_ROLES[1:]) if plant == "mujoco" else _ROLES
 
@@ -84,7 +106,6 @@ def robot_recipes(robot, prefix: str, plant: str = "newton-euler", source: Path 
     """The plant, controller and trajectory recipes of a RobotDescription under the name prefix;
     plant "mujoco": the plant stepped by MuJoCo on the MJCF of the description file `source`."""
     check_robot_names(robot)
-    robot_json = json.dumps(robot.to_dict(), sort_keys=True)
     text = ROBOT_MODEL_TEXT.format(name=html_text(robot.name), n=robot.n,
                                    joints=html_text(", ".join(robot.joint_names)))
     resources: tuple[tuple[str, str], ...] = ()
@@ -93,7 +114,7 @@ def robot_recipes(robot, prefix: str, plant: str = "newton-euler", source: Path 
         resources = ((MJCF_FILE, robot_mjcf(Path(source), robot)),)
     return tuple(FmuRecipe(f"{prefix}{suffix}.fmu", slave, packages, dict(RECIPES[paper].options),
                            model=text + (MUJOCO_MODEL_TEXT if suffix == "MujocoArm" else "") + RECIPES[paper].model,
-                           identifier=f"{prefix}{suffix}", robot_json=robot_json,
+                           identifier=f"{prefix}{suffix}", robot_json=robot_json(robot),
                            resources=resources if suffix == "MujocoArm" else ())
                  for suffix, slave, packages, paper in _roles(plant))
 
@@ -103,13 +124,27 @@ def robot_file_names(prefix: str, plant: str = "newton-euler") -> tuple[str, str
     return tuple(f"{prefix}{suffix}.fmu" for suffix, *_ in _roles(plant))
 
 
+def check_fmi3_robot(robot) -> None:
+    """A robot whose FMUs can be FMI 3.0 ones: their joint signals are arrays (q, tau, ...), and an
+    FMI 3.0 array has one unit, so every actuated joint must be of one type (ValueError: why not)."""
+    kinds = sorted(set(robot.joint_types))
+    if len(kinds) > 1:
+        prismatic = ", ".join(name for name, kind in zip(robot.joint_names, robot.joint_types) if kind == "prismatic")
+        raise ValueError(f"robot {robot.name}: FMI 3.0 FMUs are not built for a robot with both revolute and "
+                         f"prismatic joints (prismatic: {prismatic}): an FMI 3.0 array such as q has one unit, "
+                         "rad or m; build its FMI 2.0 FMUs (without --fmi3), or choose joints of one type with --joints")
+
+
 def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False, hold: bool = False,
                        plant: str = "newton-euler", source: Path | None = None,
                        fmi3: bool = False) -> list[tuple[Path, bool]]:
     """Build the robot's three FMUs into fmu_dir (fmi3: their FMI 3.0 versions, into fmu_dir/fmi3)
     where missing, stale or another robot's (their private package names cover the robot), each
     under its lock (hold: kept shared until armcosim.builder.fmu_files.release_held, so no other
-    robot's build replaces them meanwhile); (path, rebuilt) pairs (plant, source: as robot_recipes)."""
+    robot's build replaces them meanwhile); (path, rebuilt) pairs (plant, source: as robot_recipes).
+    fmi3: check_fmi3_robot first."""
+    if fmi3:
+        check_fmi3_robot(robot)
     return [ensure_recipe_built(recipe, Path(fmu_dir), force, fmi3, hold=hold)
             for recipe in robot_recipes(robot, prefix, plant, source)]
 
@@ -151,6 +186,8 @@ def ensure_motion_built(fmu_dir: Path, robot, prefix: str, motion, force: bool =
                         hold: bool = False, fmi3: bool = False) -> tuple[Path, bool]:
     """Build the motion's trajectory FMU into fmu_dir (fmi3: its FMI 3.0 version, into fmu_dir/fmi3) where
     missing or stale, under its lock (hold: kept shared until fmu_files.release_held); (path, rebuilt)."""
+    if fmi3:                                   # its arrays have one unit, as the robot's
+        check_fmi3_robot(robot)
     return ensure_recipe_built(motion_recipe(robot, prefix, motion), Path(fmu_dir), force, fmi3, hold=hold)
 
 
@@ -183,4 +220,6 @@ def ensure_sensor_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
                         hold: bool = False, fmi3: bool = False) -> tuple[Path, bool]:
     """Build the robot's sensor FMU into fmu_dir (fmi3: its FMI 3.0 version, into fmu_dir/fmi3) where
     missing or stale, under its lock (hold: kept shared until fmu_files.release_held); (path, rebuilt)."""
+    if fmi3:                                   # its arrays have one unit, as the robot's
+        check_fmi3_robot(robot)
     return ensure_recipe_built(sensor_recipe(robot, prefix), Path(fmu_dir), force, fmi3, hold=hold)

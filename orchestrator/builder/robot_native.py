@@ -24,6 +24,7 @@ from .native import (
     NativeRecipe,
     build_native_fmu,
     c_double_literal,
+    is_out_of_date,
     native_is_stale,
     require_tools,
 )
@@ -213,33 +214,44 @@ def carries_robot(target: Path, recipe: NativeRecipe) -> bool:
         return False
 
 
-def _native_build(fmi3: bool):
-    """(is_stale, build) of the native FMI 2.0 FMUs, or with fmi3 of the native FMI 3.0 ones
-    (builder.native_fmi3: the same C models with the FMI 3.0 glue), each from the pythonfmu FMU."""
-    if fmi3:
-        from .native_fmi3 import build_native_fmi3_fmu, native_fmi3_is_stale
-
-        return native_fmi3_is_stale, build_native_fmi3_fmu
-    return native_is_stale, build_native_fmu
-
-
 def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False,
-                       hold: bool = False, fmi3: bool = False) -> list[tuple[Path, bool]]:
+                       hold: bool = False) -> list[tuple[Path, bool]]:
     """The robot's native FMUs in out_dir from its pythonfmu FMUs (plant, controller, trajectory),
     built where missing, stale or another robot's (or all with force), each under its lock (hold:
-    kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs. fmi3: as
-    FMI 3.0 FMUs (still from the FMI 2.0 pythonfmu FMUs)."""
+    kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs."""
     check_joint_count(robot)
-    is_stale, build = _native_build(fmi3)
     done = []
     for recipe, python_fmu in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus):
         target = Path(out_dir) / recipe.file_name
 
         def fresh(target=target, recipe=recipe, python_fmu=python_fmu) -> bool:
-            return (not is_stale(target, recipe, Path(python_fmu)) and carries_robot(target, recipe)
+            return (not native_is_stale(target, recipe, Path(python_fmu)) and carries_robot(target, recipe)
                     and Path(__file__).stat().st_mtime <= target.stat().st_mtime)   # writes robot_description.h
 
-        rebuilt = fresh_under_lock(target, fresh, lambda recipe=recipe, python_fmu=python_fmu: build(
+        rebuilt = fresh_under_lock(target, fresh, lambda recipe=recipe, python_fmu=python_fmu: build_native_fmu(
+            recipe, Path(python_fmu), Path(out_dir)), force, hold)
+        done.append((target, rebuilt))
+    return done
+
+
+def robot_native_fmi3_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False,
+                            hold: bool = False) -> list[tuple[Path, bool]]:
+    """The robot's native FMI 3.0 FMUs in out_dir from its FMI 2.0 pythonfmu FMUs (the source of the
+    descriptions, made FMI 3.0 as for the paper's: builder.native_fmi3), built where missing, stale or
+    another robot's, each under its lock (hold as robot_native_built)."""
+    from .native_fmi3 import build_native_fmi3_fmu, fmi3_sources
+    from .robot_fmus import check_fmi3_robot
+
+    check_joint_count(robot)
+    check_fmi3_robot(robot)
+    done = []
+    for recipe, python_fmu in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus):
+        target = Path(out_dir) / recipe.file_name
+        def fresh(target=target, recipe=recipe, python_fmu=python_fmu) -> bool:
+            return (not is_out_of_date(target, (*fmi3_sources(recipe), Path(python_fmu), Path(__file__)))
+                    and carries_robot(target, recipe))
+
+        rebuilt = fresh_under_lock(target, fresh, lambda recipe=recipe, python_fmu=python_fmu: build_native_fmi3_fmu(
             recipe, Path(python_fmu), Path(out_dir)), force, hold)
         done.append((target, rebuilt))
     return done
@@ -248,13 +260,14 @@ def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force:
 def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False,
                               hold: bool = False, fmi3: bool = False) -> list[tuple[Path, bool]]:
     """The robot's pythonfmu FMUs (the source of the descriptions) in fmu_dir and its native ones in
-    fmu_dir/native (fmi3: FMI 3.0, in fmu_dir/fmi3/native), built where missing or stale; (native
-    path, rebuilt) pairs."""
+    fmu_dir/native (fmi3: its native FMI 3.0 ones in fmu_dir/fmi3/native), built where missing or
+    stale; (native path, rebuilt) pairs."""
     from .robot_fmus import ensure_robot_built
 
     python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold)]
-    return robot_native_built(robot, python, Path(fmu_dir) / ("fmi3/native" if fmi3 else "native"), force, hold,
-                              fmi3)
+    if fmi3:
+        return robot_native_fmi3_built(robot, python, Path(fmu_dir) / "fmi3" / "native", force, hold)
+    return robot_native_built(robot, python, Path(fmu_dir) / "native", force, hold)
 
 
 # ----- a motion's native trajectory FMU (armcosim build --robot FILE --reference MOTION --native) -----------
@@ -310,16 +323,29 @@ def sensor_native_built(robot, python_fmu: Path, out_dir: Path, force: bool = Fa
                         hold: bool = False, fmi3: bool = False) -> tuple[Path, bool]:
     """The robot's native sensor FMU (fmi3: FMI 3.0) in out_dir from its pythonfmu FMU, built where missing
     or stale."""
+    if fmi3:
+        from .robot_fmus import check_fmi3_robot
+
+        check_fmi3_robot(robot)
     return _native_built(sensor_native_recipe(robot, Path(python_fmu).name), Path(python_fmu), Path(out_dir), force,
                          hold, fmi3)
 
 
 def _native_built(recipe: NativeRecipe, python_fmu: Path, out_dir: Path, force: bool,
                   hold: bool, fmi3: bool = False) -> tuple[Path, bool]:
-    """One native FMU (fmi3: FMI 3.0) from its pythonfmu twin, built under its lock (hold: kept shared
-    until fmu_files.release_held) where missing or older than the twin or its sources; (path, rebuilt)."""
-    is_stale, build = _native_build(fmi3)
+    """One native FMU (fmi3: FMI 3.0, builder.native_fmi3) from its pythonfmu twin, built under its lock
+    (hold: kept shared until fmu_files.release_held) where missing or older than the twin or its
+    sources; (path, rebuilt)."""
     target = out_dir / recipe.file_name
-    rebuilt = fresh_under_lock(target, lambda: not is_stale(target, recipe, python_fmu),
-                               lambda: build(recipe, python_fmu, out_dir), force, hold)
+    if fmi3:
+        from .native_fmi3 import build_native_fmi3_fmu, fmi3_sources
+
+        def stale() -> bool:
+            return is_out_of_date(target, (*fmi3_sources(recipe), python_fmu, Path(__file__)))
+        build = build_native_fmi3_fmu
+    else:
+        def stale() -> bool:
+            return native_is_stale(target, recipe, python_fmu)
+        build = build_native_fmu
+    rebuilt = fresh_under_lock(target, lambda: not stale(), lambda: build(recipe, python_fmu, out_dir), force, hold)
     return target, rebuilt

@@ -415,19 +415,24 @@ def _time_cell(value: float, stop_time: float) -> str:
 
 
 def metrics_table(metrics: list[JointMetrics], stop_time: float, band: float, transient: float = 2.0,
-                  observer_transient: float = 1.0, limits: list[TorqueLimit] = ()) -> str:
+                  observer_transient: float = 1.0, limits: list[TorqueLimit] = (),
+                  labels: list[str] | None = None) -> str:
     """A plain-text table, one row per joint; a measure that cannot be taken reads n/a, and a note
     below says why (a run that ends before the transient is over has no sample after it). With
-    limits (torque_limits), an effort column and a line per joint whose demand exceeded its limit."""
-    header = (f"{'joint':>5}  {'RMSE (rad)':>10}  {f'RMSE t>{transient:g}s':>12}  "
+    limits (torque_limits), an effort column and a line per joint whose demand exceeded its limit.
+    labels: what the joint column says per row (a robot's: number and URDF name); default the number."""
+    cells = labels if labels is not None else [str(m.joint) for m in metrics]
+    width = max([5, *map(len, cells)])
+    align = ">" if labels is None else "<"          # numbers to the right, names to the left
+    header = (f"{'joint':{align}{width}}  {'RMSE (rad)':>10}  {f'RMSE t>{transient:g}s':>12}  "
               f"{f'settling ({band:g} rad)':>19}  {'peak |tau| (N.m)':>16}  {f'd_hat-d RMS t>{observer_transient:g}s':>18}"
               f"  {f'|s|<{REACHING_BAND:g} from':>15}  {f'|d_hat-d|<{OBSERVER_BAND:g} from':>19}")
     by_joint = {limit.joint: limit for limit in limits}
     if by_joint:
         header += f"  {'effort (N.m)':>14}"
     lines = [header, "-" * len(header)]
-    for m in metrics:
-        lines.append(f"{m.joint:>5}  {significant(m.rmse):>10}  {significant(m.rmse_after_transient):>12}  "
+    for m, cell in zip(metrics, cells):
+        lines.append(f"{cell:{align}{width}}  {significant(m.rmse):>10}  {significant(m.rmse_after_transient):>12}  "
                      f"{_time_cell(m.settling_time, stop_time):>19}  {significant(m.peak_torque, 5):>16}  "
                      f"{significant(m.observer_error_rms):>18}  {_time_cell(m.reaching_time, stop_time):>15}  "
                      f"{_time_cell(m.observer_settling_time, stop_time):>19}")
@@ -451,9 +456,16 @@ def metrics_table(metrics: list[JointMetrics], stop_time: float, band: float, tr
     for entry in torque_limit_report(metrics, list(limits)):
         if entry["exceeded"]:
             how = "clipped to it" if entry["clipped"] else "not clipped: the plant got more than its actuator gives"
-            lines.append(f"! joint {entry['joint']} ({entry['plant_input']}): the torque demand reached the effort "
+            lines.append(f"! joint {cells[entry['joint'] - 1]} ({entry['plant_input']}): the torque demand reached the effort "
                          f"limit {significant(entry['effort'], 5)} N.m (peak |tau| {significant(entry['peak_torque'], 5)}); {how}")
+    if any(cell.endswith(PRISMATIC_MARK) for cell in cells):
+        lines.append(f"{PRISMATIC_MARK.strip()}: a prismatic joint: its errors and RMSE in m (m/s2 for d_hat-d), its "
+                     "force in N")
     return "\n".join(lines)
+
+
+#: What a prismatic joint's row of metrics_table carries after its label.
+PRISMATIC_MARK = " [m, N]"
 
 
 def torque_chattering(time: np.ndarray, torque: np.ndarray, after: float = 2.0) -> float:
