@@ -76,7 +76,8 @@ def test_run_native_with_a_motion_and_a_sensor_gives_the_python_result_csv(tmp_p
     assert {p.name for p in (panda_folder(fmus) / "native").iterdir() if p.suffix == ".fmu"} >= {
         "PandaArm.fmu", "PandaController.fmu", "PandaSensor.fmu", motion_file_name("Panda", "panda-pick-and-place")}
     circle = [str(ROOT / "scenarios" / "ur5e-tool-circle.toml"), "--stop", "0.3"]
-    assert _result(circle + ["--native"], tmp_path / "circle-native", fmus) == _result(circle, tmp_path / "circle", fmus)
+    assert _result(circle + ["--native"], tmp_path / "circle-native", fmus) == \
+        _result(circle, tmp_path / "circle", fmus)
     assert RunOptions(robot=Path("panda"), native=True).folder_name() == "panda-native"
 
 
