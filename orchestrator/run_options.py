@@ -117,11 +117,9 @@ class RunOptions:
             description, _prefix, motion = robots.motions[-1]
             scenario.task = (description, motion)
         if self.native:
-            from armcosim.builder.native_twin import native_twin
-            from armcosim.builder.robot_fmus import robot_file_names
+            from armcosim.builder.native_twin import generated_twins, native_twin
 
-            scenario = native_twin(scenario, directory, {name for _, prefix in robots.robots
-                                                         for name in robot_file_names(prefix, robots.plants[prefix][0])})
+            scenario = native_twin(scenario, directory, generated_twins(robots))
         scenario = robot_fmus_placed(scenario, robots, directory)
         scenario.check()
         if self.build:
@@ -155,11 +153,12 @@ class RunOptions:
         --robot), never a name from inside a file."""
         from armcosim.locations import resolve_scenario, safe_folder_name
 
+        native = "-native" if self.native else ""   # on the C twins: beside the Python FMUs' run, not over it
         if self.robot is not None:                  # on MuJoCo: beside the Newton-Euler run, not over it
             plant = "-mujoco" if self.plant == "mujoco" else ""
-            return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant)
+            return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant + native)
         path = resolve_scenario(self.scenario)
-        return safe_folder_name(f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem)
+        return safe_folder_name((f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem) + native)
 
     @staticmethod
     def _build_robots(robots, scenario, directory: Path) -> None:
@@ -192,31 +191,43 @@ class RunOptions:
 
             folder = robot_fmu_folder(directory, description, prefix)
             python = folder / sensor_file_name(prefix)
-            if python in named or folder / NATIVE_FOLDER / python.name in named:
+            natives = ((NATIVE_FOLDER, False), (FMI3_NATIVE_FOLDER, True))   # from the FMI 2.0 pythonfmu FMU
+            if python in named or any(folder / sub / python.name in named for sub, _ in natives):
                 path, rebuilt = ensure_sensor_built(folder, description, prefix, hold=True)
                 if rebuilt:
                     note(f"built: {path}")
-            if folder / NATIVE_FOLDER / python.name in named:
-                from armcosim.builder.robot_native import sensor_native_built
-
-                path, rebuilt = sensor_native_built(description, python, folder / NATIVE_FOLDER, hold=True)
+            if folder / FMI3_FOLDER / python.name in named:
+                path, rebuilt = ensure_sensor_built(folder, description, prefix, hold=True, fmi3=True)
                 if rebuilt:
                     note(f"built: {path}")
+            for sub, fmi3 in natives:
+                if folder / sub / python.name in named:
+                    from armcosim.builder.robot_native import sensor_native_built
+
+                    path, rebuilt = sensor_native_built(description, python, folder / sub, hold=True, fmi3=fmi3)
+                    if rebuilt:
+                        note(f"built: {path}")
         for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
             from armcosim.builder.robot_fmus import ensure_motion_built, motion_file_name
 
             folder = robot_fmu_folder(directory, description, prefix)
             python = folder / motion_file_name(prefix, motion.name)
-            if python in named or folder / NATIVE_FOLDER / python.name in named:
+            natives = ((NATIVE_FOLDER, False), (FMI3_NATIVE_FOLDER, True))   # from the FMI 2.0 pythonfmu FMU
+            if python in named or any(folder / sub / python.name in named for sub, _ in natives):
                 path, rebuilt = ensure_motion_built(folder, description, prefix, motion, hold=True)
                 if rebuilt:
                     note(f"built: {path}")
-            if folder / NATIVE_FOLDER / python.name in named:
-                from armcosim.builder.robot_native import motion_native_built
-
-                path, rebuilt = motion_native_built(motion, python, folder / NATIVE_FOLDER, hold=True)
+            if folder / FMI3_FOLDER / python.name in named:
+                path, rebuilt = ensure_motion_built(folder, description, prefix, motion, hold=True, fmi3=True)
                 if rebuilt:
                     note(f"built: {path}")
+            for sub, fmi3 in natives:
+                if folder / sub / python.name in named:
+                    from armcosim.builder.robot_native import motion_native_built
+
+                    path, rebuilt = motion_native_built(motion, python, folder / sub, hold=True, fmi3=fmi3)
+                    if rebuilt:
+                        note(f"built: {path}")
 
 
 def check_band(band: float) -> float:

@@ -1,8 +1,10 @@
 """Every kind of FMU armcosim builds, put through the call sequences the FMI standard forbids.
 
 Kinds: the paper's three FMUs as pythonfmu (FMI 2.0), pythonfmu3 (FMI 3.0), native FMI 2.0 and
-native FMI 3.0 FMUs, and a robot's three (the 3-joint arm of robot_urdfs) as pythonfmu and native
-FMI 2.0 FMUs (armcosim builds no FMI 3.0 robot FMU). Every call goes through tests/conformance_host.py
+native FMI 3.0 FMUs, and a robot's three and its task FMUs (a motion's table trajectory, the joint
+sensor) as pythonfmu and native FMI 2.0 FMUs (the 3-joint arm of robot_urdfs) and as pythonfmu3 and
+native FMI 3.0 FMUs (its two revolute joints: an FMI 3.0 array has one unit; the native ones in the
+slow set). Every call goes through tests/conformance_host.py
 (fmpy's raw ctypes functions), and every status is checked against what the standard asks:
 
 - step before initialisation, step or set after fmi*Terminate, a step with h <= 0: fmi*Error;
@@ -35,6 +37,9 @@ from armcosim.fmu_support.slave_base import STEP_REFUSED_CATEGORY
 H = 1e-3                                   # the paper's step and the controller's sample period
 PAPER = ("TwoLinkArm", "FoNftsmController", "SineTrajectory")
 ROBOT = ("MixedArm", "MixedController", "MixedTrajectory")
+TASK = ("MixedWaveTrajectory", "MixedSensor")          # a motion's table trajectory, the joint sensor
+ROBOT3 = ("RevArm", "RevController", "RevTrajectory")   # FMI 3.0: the arm's two revolute joints (one unit)
+TASK3 = ("RevWaveTrajectory", "RevSensor")
 
 
 #: kind -> (fixture giving its folder, subfolder, FMU names, native?)
@@ -45,8 +50,17 @@ KINDS = {
     "paper-native-fmi3": ("native_fmi3_dir", "", PAPER, True),
     "robot-python-fmi2": ("robot_fmu_dir", "", ROBOT, False),
     "robot-native-fmi2": ("robot_fmu_dir", "native", ROBOT, True),
+    "robot-python-fmi3": ("robot_fmi3_dir", "fmi3", ROBOT3, False),
+    "task-python-fmi2": ("task_fmu_dir", "", TASK, False),
+    "task-python-fmi3": ("robot_fmi3_dir", "fmi3", TASK3, False),
+    "task-native-fmi2": ("task_fmu_dir", "native", TASK, True),
+    "robot-native-fmi3": ("native_fmi3_robot_dir", "", ROBOT3, True),
+    "task-native-fmi3": ("native_fmi3_robot_dir", "", TASK3, True),
 }
-FMUS = [pytest.param(kind, name, id=f"{kind}-{name}") for kind, (_, _, names, _) in KINDS.items() for name in names]
+#: kinds in the slow set: five more C builds, for the FMI 3.0 glue that paper-native-fmi3 runs by default
+SLOW_KINDS = {"robot-native-fmi3", "task-native-fmi3"}
+FMUS = [pytest.param(kind, name, id=f"{kind}-{name}", marks=[pytest.mark.slow] if kind in SLOW_KINDS else [])
+        for kind, (_, _, names, _) in KINDS.items() for name in names]
 NATIVE_FMUS = [p for p in FMUS if KINDS[p.values[0]][3]]
 FMI3_FMUS = [p for p in FMUS if p.values[0].endswith("fmi3")]
 
@@ -178,29 +192,31 @@ def test_a_set_of_an_unknown_value_reference_is_an_error_and_the_next_step_is_re
     refused_in_every_way(host, *host.step(0.0, H))
 
 
-@pytest.mark.parametrize("kind, name", [p for p in FMI3_FMUS if p.values[1] != "SineTrajectory"])
+@pytest.mark.parametrize("kind, name", [p for p in FMI3_FMUS if not p.values[1].endswith("Trajectory")])
 @pytest.mark.parametrize("missing", [1, -1])
 def test_an_fmi3_set_of_the_wrong_size_writes_nothing(host, missing):
-    # a 2-element array set with nValues = 1 or 3: the plant's tau (the controller's q) stays 0, never NaN
+    # an array of one value per joint (2: the paper's arm, the revolute test arm) set with one value
+    # too few or too many: the plant's tau (the controller's q, the sensor's angle) stays 0, never NaN
     host.initialize()
     array = an_input(host)
     assert array.size == 2
     assert host.set([array.vr], [7.0] * (array.size - missing)) == error_status(host)
-    assert any("nValues = " in t and "does not match the variables' sizes (2 values)" in t
+    assert any("nValues = " in t and f"does not match the variables' sizes ({array.size} values)" in t
                for t in host.logged(ERROR)), host.messages
     status, values = host.get([array.vr], array.size)
-    assert status == OK and values[:2] == [0.0, 0.0], values
+    assert status == OK and values[:array.size] == [0.0] * array.size, values
     refused_in_every_way(host, *host.step(0.0, H))
 
 
 @pytest.mark.parametrize("kind, name", [p for p in FMI3_FMUS if KINDS[p.values[0]][3]])
-@pytest.mark.parametrize("n_values", [1, 3])
-def test_a_native_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host, n_values):
+@pytest.mark.parametrize("missing", [1, -1])
+def test_a_native_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host, missing):
     # pythonfmu3 never tells the slave a get's nValues (it copies nValues items of the list it gets
-    # back): only the native FMUs can refuse this, so only they are asked
+    # back): only the native FMUs can refuse this, so only they are asked; an array of one value
+    # per joint read with one value too few or too many
     host.initialize()
     output = next(v for v in host.of_causality("output") if v.size == 2)
-    status, values = host.get([output.vr], n_values)
+    status, values = host.get([output.vr], output.size - missing)
     assert status == ERROR and all(math.isnan(v) for v in values), values
 
 

@@ -331,11 +331,11 @@ def motion_native_recipe(motion, file_name: str) -> NativeRecipe:
 
 
 def motion_native_built(motion, python_fmu: Path, out_dir: Path, force: bool = False,
-                        hold: bool = False) -> tuple[Path, bool]:
-    """The motion's native trajectory FMU in out_dir from its pythonfmu FMU, built where missing or
-    older than it (the pythonfmu FMU is rebuilt whenever the table changes) or its sources."""
+                        hold: bool = False, fmi3: bool = False) -> tuple[Path, bool]:
+    """The motion's native trajectory FMU (fmi3: FMI 3.0) in out_dir from its pythonfmu FMU, built where missing
+    or older than it (the pythonfmu FMU is rebuilt whenever the table changes) or its sources."""
     return _native_built(motion_native_recipe(motion, Path(python_fmu).name), Path(python_fmu), Path(out_dir), force,
-                         hold)
+                         hold, fmi3)
 
 
 # ----- a robot's native joint-sensor FMU (armcosim build --robot FILE --sensor --native) --------------------
@@ -350,17 +350,32 @@ def sensor_native_recipe(robot, file_name: str) -> NativeRecipe:
 
 
 def sensor_native_built(robot, python_fmu: Path, out_dir: Path, force: bool = False,
-                        hold: bool = False) -> tuple[Path, bool]:
-    """The robot's native sensor FMU in out_dir from its pythonfmu FMU, built where missing or stale."""
+                        hold: bool = False, fmi3: bool = False) -> tuple[Path, bool]:
+    """The robot's native sensor FMU (fmi3: FMI 3.0) in out_dir from its pythonfmu FMU, built where missing
+    or stale."""
+    if fmi3:
+        from .robot_fmus import check_fmi3_robot
+
+        check_fmi3_robot(robot)
     return _native_built(sensor_native_recipe(robot, Path(python_fmu).name), Path(python_fmu), Path(out_dir), force,
-                         hold)
+                         hold, fmi3)
 
 
 def _native_built(recipe: NativeRecipe, python_fmu: Path, out_dir: Path, force: bool,
-                  hold: bool) -> tuple[Path, bool]:
-    """One native FMU from its pythonfmu twin, built under its lock (hold: kept shared until
-    fmu_files.release_held) where missing or older than the twin or its sources; (path, rebuilt)."""
+                  hold: bool, fmi3: bool = False) -> tuple[Path, bool]:
+    """One native FMU (fmi3: FMI 3.0, builder.native_fmi3) from its pythonfmu twin, built under its lock
+    (hold: kept shared until fmu_files.release_held) where missing or older than the twin or its
+    sources; (path, rebuilt)."""
     target = out_dir / recipe.file_name
-    rebuilt = fresh_under_lock(target, lambda: not native_is_stale(target, recipe, python_fmu),
-                               lambda: build_native_fmu(recipe, python_fmu, out_dir), force, hold)
+    if fmi3:
+        from .native_fmi3 import build_native_fmi3_fmu, fmi3_sources
+
+        def stale() -> bool:
+            return is_out_of_date(target, (*fmi3_sources(recipe), python_fmu, Path(__file__)))
+        build = build_native_fmi3_fmu
+    else:
+        def stale() -> bool:
+            return native_is_stale(target, recipe, python_fmu)
+        build = build_native_fmu
+    rebuilt = fresh_under_lock(target, lambda: not stale(), lambda: build(recipe, python_fmu, out_dir), force, hold)
     return target, rebuilt

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from armcosim import __version__
-from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_output_options,
+from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_native_option, add_output_options,
                                   add_robot_options, add_scenario_options, check_band, check_robot_options,
                                   figure_kinds, fmu_dir, overrides, prepare_scenario, scenario_folder_name,
                                   tracked_joints)
@@ -95,29 +95,30 @@ def build_robot(args: argparse.Namespace) -> int:
                                                     source=source, fmi3=args.fmi3 and not args.native)]
     for path in built:
         print(f"built: {path}")
+    native = folder / ("fmi3/native" if args.fmi3 else "native")     # --fmi3 --native: from the FMI 2.0 pythonfmu FMUs
     if args.native:
         if args.fmi3:
-            native = robot_native_fmi3_built(robot, built, folder / "fmi3/native", force=True)
+            native_built = robot_native_fmi3_built(robot, built, native, force=True)
         else:
-            native = robot_native_built(robot, built, folder / "native", force=True, plant=plant)
-        for path, _ in native:
+            native_built = robot_native_built(robot, built, native, force=True, plant=plant)
+        for path, _ in native_built:
             print(f"built: {path}")
     if args.sensor is not None:           # the sensor FMU (its settings are its parameters, set at run time)
         from armcosim.builder.robot_fmus import ensure_sensor_built
 
-        path, _ = ensure_sensor_built(folder, robot, prefix, force=True)
+        path, _ = ensure_sensor_built(folder, robot, prefix, force=True, fmi3=args.fmi3 and not args.native)
         print(f"built: {path}")
         if args.native:
             from armcosim.builder.robot_native import sensor_native_built
-            print(f"built: {sensor_native_built(robot, path, folder / 'native', force=True)[0]}")
+            print(f"built: {sensor_native_built(robot, path, native, force=True, fmi3=args.fmi3)[0]}")
     if motion is not None:
         from armcosim.builder.robot_fmus import ensure_motion_built
 
-        path, _ = ensure_motion_built(folder, robot, prefix, motion, force=True)
+        path, _ = ensure_motion_built(folder, robot, prefix, motion, force=True, fmi3=args.fmi3 and not args.native)
         print(f"built: {path}")
         if args.native:
             from armcosim.builder.robot_native import motion_native_built
-            print(f"built: {motion_native_built(motion, path, folder / 'native', force=True)[0]}")
+            print(f"built: {motion_native_built(motion, path, native, force=True, fmi3=args.fmi3)[0]}")
     return 0
 
 
@@ -517,6 +518,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "(e.g. fmi-calls.log; the run steps in Python then, with the same results)")
     add_robot_options(run, "run the default tracking scenario of this robot description (its FMUs built "
                            "first; docs/robots.md) instead of a SCENARIO")
+    add_native_option(run)
     run.set_defaults(handler=command_run)
     for module in COMMAND_MODULES:
         importlib.import_module(module).register(commands)
