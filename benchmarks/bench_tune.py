@@ -9,6 +9,10 @@ API (`armcosim.tune`: cluster start, trials, held-out comparison of 20 draws, fi
 - the whole tune's time, of which the fixed part (preparing, cluster, held-out, files);
 - what a 100-trial tune of the same K would take at that rate, with the fixed part added;
 - the held-out comparison: the largest joint's RMSE after 2 s, p50 and p90, default and tuned gains.
+
+`--plant mujoco` tunes the Panda on the MuJoCo plant instead (the Python FMUs: the MuJoCo plant has no
+native twin) over the draws of scenarios/tune-space-mujoco.toml: rotor inertia and dry friction on
+every joint, a payload, the model error (`--space` for another; `--stop` shortens the runs).
 """
 from __future__ import annotations
 
@@ -38,7 +42,16 @@ def main() -> None:
     parser.add_argument("--held-out", type=int, default=20)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--target-trials", type=int, default=100)
+    parser.add_argument("--plant", choices=("newton-euler", "mujoco"), default="newton-euler")
+    parser.add_argument("--space", default=None, help="default: tune-space (tune-space-mujoco with --plant mujoco)")
+    parser.add_argument("--stop", type=float, default=None, help="stop time of every run (default: the scenario's)")
     args = parser.parse_args()
+    mujoco = args.plant == "mujoco"
+    native = not mujoco                  # the MuJoCo plant runs as its Python FMU
+    space = args.space or ("tune-space-mujoco" if mujoco else None)
+    common = dict(native=native, plant=args.plant if mujoco else None, space=space, stop=args.stop,
+                  show_progress=False)
+    runs = f"{args.stop:g} s" if args.stop else "10 s"
 
     import optuna
 
@@ -48,14 +61,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as scratch:
         fmu_dir, out = Path(scratch) / "fmus", Path(scratch) / "tune"
         started = time.perf_counter()
-        armcosim.tune(args.robot, native=True, trials=1, samples=1, held_out=1, workers=1, fmu_dir=fmu_dir,
-                      out=Path(scratch) / "warm", show_progress=False)     # builds the native FMUs
+        armcosim.tune(args.robot, trials=1, samples=1, held_out=1, workers=1, fmu_dir=fmu_dir,
+                      out=Path(scratch) / "warm", **common)     # builds the FMUs
         print(f"build and a 1-trial warm-up: {time.perf_counter() - started:.1f} s")
         started = time.perf_counter()
         cpu_before = _cpu_seconds()
-        result = armcosim.tune(args.robot, native=True, trials=args.trials, samples=args.samples,
-                               held_out=args.held_out, workers=args.workers, fmu_dir=fmu_dir, out=out,
-                               show_progress=False)
+        result = armcosim.tune(args.robot, trials=args.trials, samples=args.samples, held_out=args.held_out,
+                               workers=args.workers, fmu_dir=fmu_dir, out=out, **common)
         whole = time.perf_counter() - started
         cpu = _cpu_seconds() - cpu_before
         study = optuna.load_study(study_name=STUDY_NAME, storage=result.storage)
@@ -65,16 +77,18 @@ def main() -> None:
         span = (last - first).total_seconds()
     rate = len(trials) / span * 60
     fixed = whole - span
-    print(f"{args.robot}, native, K = {args.samples} draws of 10 s per trial, {args.workers} workers:")
+    kind = "MuJoCo plant, Python FMUs" if mujoco else "native"
+    print(f"{args.robot}, {kind}, space {space or 'tune-space'}, K = {args.samples} draws of {runs} per trial, "
+          f"{args.workers} workers:")
     print(f"  trials: {len(trials)} in {span:.1f} s = {rate:.1f} trials per minute "
-          f"({len(trials) * args.samples / span:.2f} runs of 10 s per second)")
+          f"({len(trials) * args.samples / span:.2f} runs of {runs} per second)")
     print(f"  whole tune: {whole:.1f} s, of which {fixed:.1f} s outside the trials (cluster, held-out {args.held_out} "
           "draws x 2 gain sets, files)")
     estimate = args.target_trials / rate * 60 + fixed
     print(f"  a {args.target_trials} x {args.samples} tune at this rate: {estimate / 60:.1f} min")
     runs = len(trials) * args.samples + 2 * args.held_out
     print(f"  CPU time of the whole tune (this process and the workers): {cpu:.1f} s, {cpu / runs * 1000:.0f} ms per "
-          f"run of 10 s; on {args.workers} cores of its own a {args.target_trials} x {args.samples} tune would take "
+          f"run of {runs}; on {args.workers} cores of its own a {args.target_trials} x {args.samples} tune would take "
           f"about {(args.target_trials * args.samples + 2 * args.held_out) * cpu / runs / args.workers / 60:.1f} min "
           f"(load average now {os.getloadavg()[0]:.1f})")
     print(f"  best objective {result.best_value:.4g} (default gains' trial 0: {study.trials[0].value:.4g})")

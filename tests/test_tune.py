@@ -12,6 +12,7 @@ import math
 import sqlite3
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ import pytest
 from armcosim.tuning.objective import draw_score, quantile
 from armcosim.tuning.report import clopper_pearson
 from armcosim.tuning.space import Objective, TuneError
+from helpers import ROOT
 
 ROBOT = "paper-urdf"
 STOP = 1.0                       # s: the transient below is 0.5 s, so every draw has 500 rows after it
@@ -233,7 +235,6 @@ def test_a_native_tune_on_dask_scheduler_workers_gives_the_python_fmus_trials(fm
     compute the same doubles; TPE's first trials do not depend on the order they finish in)."""
     import json
     import time
-    from pathlib import Path
 
     dask = str(Path(sys.executable).with_name("dask"))
     space = tmp_path / "space.toml"
@@ -261,3 +262,84 @@ def test_a_native_tune_on_dask_scheduler_workers_gives_the_python_fmus_trials(fm
     assert _rows(native.out_dir / "trials.csv") == _rows(python.out_dir / "trials.csv")
     assert native.tuned.costs == python.tuned.costs and native.default.costs == python.default.costs
     assert '[instances.controller]\nfmu = "native/TwoLinkPaperController.fmu"' in native.tuned_scenario.read_text()
+
+
+PICK_AND_PLACE = ROOT / "scenarios" / "tasks" / "panda-pick-and-place.csv"
+MUJOCO_SPACE = """
+[gains]
+k4 = { low = 0.01, high = 1.0, log = true }
+[objective]
+transient = "auto"
+error_bound = 0.2
+[draws]
+seed = 11
+"plant.armature[*]" = "uniform(0.0, 0.2)"
+"plant.frictionloss[*]" = "uniform(0.0, 1.0)"
+"plant.payload_mass" = "uniform(0.0, 3.0)"
+"""
+
+
+def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_do_not_apply(tmp_path):
+    from armcosim.master.scenario import ScenarioError
+    from armcosim.run_options import RunOptions
+    from armcosim.tuning.session import robot_options, tune
+
+    motion = PICK_AND_PLACE
+    # the very options `armcosim run --robot panda --reference M --plant mujoco` makes (one code path)
+    assert robot_options("panda", False, None, None, tmp_path, True, reference=motion, plant="mujoco") == RunOptions(
+        robot=Path("panda"), reference=motion, plant="mujoco", fmu_dir=tmp_path)
+    for option in ({"reference": motion}, {"plant": "mujoco"}):
+        with pytest.raises(TuneError, match=f"--{next(iter(option))} goes with --robot FILE.urdf .* not a scenario"):
+            robot_options("panda-pick-and-place", False, None, None, None, True, **option)
+    with pytest.raises(TuneError, match="--plant 'bullet': choose one of newton-euler, mujoco"):
+        robot_options("panda", False, None, None, None, True, plant="bullet")
+    # no native MuJoCo plant: refused by name before anything is built or written
+    with pytest.raises(ScenarioError, match="--plant mujoco --native: the MuJoCo plant has no native"):
+        tune("panda", plant="mujoco", native=True, fmu_dir=tmp_path / "fmus", out=tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+    bad = tmp_path / "space.toml"
+    bad.write_text(MUJOCO_SPACE.replace('"auto"', '"later"'))
+    from armcosim.tuning.space import load_space
+
+    with pytest.raises(TuneError, match="transient = 'later' must be a number of seconds >= 0 or 'auto'"):
+        load_space(bad)
+
+
+def test_a_tune_on_the_mujoco_panda_and_its_pick_and_place_draws_rotor_inertia_and_friction(tmp_path):
+    """--robot panda --reference pick-and-place --plant mujoco: the scenario `armcosim run` builds from
+    the same options (the MuJoCo plant, the motion's trajectory, the motion's end as stop time), the
+    MuJoCo plant's armature[*] and frictionloss[*] drawn per joint, the transient 0 on a motion; the
+    tuned.toml runs that scenario again: its gains on the search's draws give the best value to the bit."""
+    from armcosim.sweeps.runner import dask_client
+    from armcosim.tuning.problem import build_problem
+    from armcosim.tuning.runner import evaluate_on
+    from armcosim.tuning.session import robot_options, tune
+    from armcosim.tuning.space import load_space
+    from armcosim.run_options import RunOptions
+
+    space = tmp_path / "space.toml"
+    space.write_text(MUJOCO_SPACE)
+    motion = PICK_AND_PLACE
+    fmus = tmp_path / "fmus"
+    whole = robot_options("panda", False, None, None, fmus, True, reference=motion, plant="mujoco").prepare()
+    problem = build_problem("panda", whole, load_space(space), 1)
+    shipped = RunOptions(scenario="panda-pick-and-place", fmu_dir=fmus).prepare()
+    # the motion's end, as the shipped scenario of the same motion (on Newton-Euler) stops at
+    assert whole.stop_time == shipped.stop_time > 5.0
+    assert problem.space.objective.transient == 0.0
+    assert "Mujoco" in whole.instances["plant"].fmu.name and "PickAndPlace" in whole.instances["trajectory"].fmu.name
+    assert [key.key for key in problem.draws.keys] == ([f"plant.armature[{i}]" for i in range(1, 8)]
+                                                        + [f"plant.frictionloss[{i}]" for i in range(1, 8)]
+                                                        + ["plant.payload_mass"])
+    result = tune("panda", reference=motion, plant="mujoco", stop=0.2, trials=2, samples=1, held_out=1, space=space,
+                  workers=1, out=tmp_path / "out", fmu_dir=fmus, sampler="tpe", show_progress=False)
+    text = result.tuned_scenario.read_text()
+    assert 'plant = "mujoco"' in text and f"reference = {str(motion)!r}".replace("'", '"') in text
+    again = RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmus).prepare()
+    problem_again = build_problem("tuned.toml", again, load_space(space), 1)
+    assert problem_again.fingerprint()["robot"] == build_problem(
+        "panda", robot_options("panda", False, 0.2, None, fmus, True, reference=motion, plant="mujoco").prepare(),
+        load_space(space), 1).fingerprint()["robot"]
+    with dask_client(1) as client:
+        repeated = evaluate_on(client, problem_again, problem_again.defaults, problem_again.draws.search(1), 0)
+    assert repeated.value(problem_again.space.objective) == result.best_value

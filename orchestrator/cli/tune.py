@@ -74,8 +74,13 @@ def register(commands) -> None:
                       help="optuna's CMA-ES (default) or TPE sampler")
     tune.add_argument("--stop", type=float, metavar="SECONDS", help="stop time of every run")
     tune.add_argument("--step", type=float, metavar="SECONDS", help="communication step size of every run")
-    tune.add_argument("--reference", metavar="MOTION", help="(not available yet: refused)")
-    tune.add_argument("--plant", metavar="KIND", help="(not available yet: refused)")
+    tune.add_argument("--reference", metavar="MOTION.csv",
+                      help="with --robot FILE.urdf: tune on this motion (docs/tasks.md), as armcosim run --robot F "
+                           "--reference M runs it: the run stops at the motion's end, the transient is 0")
+    tune.add_argument("--plant", choices=("newton-euler", "mujoco"), default=None,
+                      help="with --robot FILE.urdf: the plant's physics, as armcosim run's (mujoco needs pip "
+                           "install 'armcosim[mujoco]'; draw its armature[*], frictionloss[*], payload_mass ... "
+                           "in the space file: scenarios/tune-space-mujoco.toml)")
     tune.add_argument("--fmu-dir", type=Path, default=None, help="where the FMUs live and are built")
     tune.add_argument("--no-build", action="store_true", help="do not build missing or outdated FMUs")
     tune.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,

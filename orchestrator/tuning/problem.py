@@ -10,8 +10,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from armcosim.master.scenario import Scenario, ScenarioError
+from armcosim.run_options import RunOptions
 from armcosim.tuning.draws import Draws, load_draws
-from armcosim.tuning.space import CONTROLLER, TuneError, TuneSpace, check_against, controller_parameters, gain_targets
+from armcosim.tuning.space import (CONTROLLER, TuneError, TuneSpace, check_against, controller_parameters, gain_targets,
+                                   resolved_transient)
 
 #: The most draws per trial and held-out draws.
 MAX_SAMPLES = 10_000
@@ -37,9 +39,7 @@ class TuneProblem:
     defaults: dict[str, float]            # trial name -> the scenario's value (the first joint's for a shared gain)
     controller_fmu: Path
     simulation_overrides: dict = dataclasses.field(default_factory=dict)   # --stop, --step: into tuned.toml
-    robot_file: Path | None = None        # --robot FILE.urdf (a description, not a scenario)
-    robot_joints: tuple[str, ...] | None = None
-    robot_name: str | None = None
+    robot_options: RunOptions | None = None   # --robot FILE.urdf (a description, not a scenario): the run's options
 
     @property
     def run_scenario(self) -> Scenario:
@@ -54,10 +54,13 @@ class TuneProblem:
 
     def fingerprint(self) -> dict[str, str]:
         """What a storage's study must have been made for: each part named, for the refusal's message."""
+        from armcosim.master.descriptions import model_description
+
         description = self.controller_description()
-        parts = {
+        models = sorted((name, model_description(spec.fmu).modelName) for name, spec in self.scenario.instances.items())
+        parts = {                      # models: the plant (Newton-Euler or MuJoCo) and the motion's trajectory too
             "robot": json.dumps([description.modelName, description.guid, [dataclasses.astuple(j) for j in self.joints],
-                                 self.scenario.stop_time, self.scenario.step_size]),
+                                 self.scenario.stop_time, self.scenario.step_size, models]),
             "space": json.dumps([dataclasses.astuple(g) for g in self.space.gains]),
             "objective": json.dumps(dataclasses.astuple(self.space.objective)),
             "draws": json.dumps([self.draws.seed, self.draws.description(), self.samples]),
@@ -94,6 +97,7 @@ def build_problem(source: str, scenario: Scenario, space: TuneSpace, samples: in
         joints.append(TrackedSignals(tracked.reference, tracked.measured, tracked.torque))
     check_against(space, parameters, fmu, len(joints))
     targets = gain_targets(space, parameters, len(joints))
+    space = dataclasses.replace(space, objective=resolved_transient(space.objective, scenario.task is not None))
     if not scenario.start_time < space.objective.transient < scenario.stop_time:
         raise TuneError(f"{space.source}: objective.transient = {space.objective.transient!r} s must lie inside the "
                         f"run, from {scenario.start_time!r} to {scenario.stop_time!r} s (the RMSE is taken after it)")

@@ -99,7 +99,7 @@ def base_reference(problem: TuneProblem) -> str:
     """The base of tuned.toml: the scenario file (absolute), or "robot" for a robot description."""
     from armcosim.locations import shipped_scenarios
 
-    if problem.robot_file is not None:
+    if problem.robot_options is not None:
         return "robot"
     source = Path(problem.scenario.source).resolve()
     shipped = shipped_scenarios().get(source.stem)
@@ -107,14 +107,15 @@ def base_reference(problem: TuneProblem) -> str:
 
 
 def robot_table(problem: TuneProblem) -> dict:
-    if problem.robot_file is None:
+    """tuned.toml's [robot] table: the one `armcosim run --robot ...` makes of the same options (the
+    description and the motion as absolute paths, the plant)."""
+    from armcosim.robot_scenario import robot_run_data
+
+    options = problem.robot_options
+    if options is None:
         return {}
-    table: dict = {"description": str(Path(problem.robot_file).resolve())}
-    if problem.robot_joints:
-        table["joints"] = list(problem.robot_joints)
-    if problem.robot_name:
-        table["name"] = problem.robot_name
-    return table
+    return robot_run_data(options.robot, options.joints, options.robot_name, options.reference_table(),
+                          options.plant, dict(options.xacro_args), dict(options.packages))["robot"]
 
 
 def write_trials_csv(path: Path, study, problem: TuneProblem) -> Path:

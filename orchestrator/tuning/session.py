@@ -23,6 +23,7 @@ DEFAULT_TRIALS = 100
 DEFAULT_SAMPLES = 20
 DEFAULT_HELD_OUT = 100
 MAX_TRIALS = 100_000
+PLANTS = ("newton-euler", "mujoco")   # --plant, as armcosim run's
 
 
 class TuneInterrupted(Exception):
@@ -61,9 +62,11 @@ class TuneResult:
 
 
 def robot_options(robot: str | Path, native: bool, stop: float | None, step: float | None,
-                  fmu_dir: Path | None, build: bool, joints=None, name: str | None = None):
+                  fmu_dir: Path | None, build: bool, joints=None, name: str | None = None,
+                  reference: str | Path | None = None, plant: str | None = None):
     """--robot as RunOptions: a robot description (FILE.urdf or a shipped robot that is no scenario)
-    runs that robot's default scenario; anything else is a scenario (file or shipped name)."""
+    runs that robot's default scenario, on --reference MOTION and --plant KIND as `armcosim run --robot`
+    does; anything else is a scenario (file or shipped name), which sets its own ([robot] reference, plant)."""
     from armcosim.locations import resolve_scenario, shipped_scenarios
     from armcosim.master.scenario import ScenarioError
     from armcosim.robots import SHIPPED
@@ -73,10 +76,15 @@ def robot_options(robot: str | Path, native: bool, stop: float | None, step: flo
     description = text.lower().endswith(".urdf") or (text in SHIPPED and text not in shipped_scenarios()
                                                      and not Path(text).is_file())
     common = dict(native=native, stop=stop, step=step, fmu_dir=fmu_dir, build=build)
+    if plant is not None and plant not in PLANTS:
+        raise TuneError(f"--plant {plant!r}: choose one of {', '.join(PLANTS)}")
     if description:
-        return RunOptions(robot=Path(text), joints=tuple(joints) if joints else None, robot_name=name, **common)
-    if joints or name:
-        raise TuneError("--joints and --name go with --robot FILE.urdf (a robot description), not a scenario")
+        return RunOptions(robot=Path(text), joints=tuple(joints) if joints else None, robot_name=name,
+                          reference=Path(reference) if reference is not None else None, plant=plant, **common)
+    for option, value in (("--joints", joints), ("--name", name), ("--reference", reference), ("--plant", plant)):
+        if value:
+            raise TuneError(f"{option} goes with --robot FILE.urdf (a robot description), not a scenario "
+                            f"({text!r}); a scenario sets its own in [robot] (docs/tasks.md, docs/robots.md)")
     try:
         resolve_scenario(text)
     except TuneError:
@@ -122,10 +130,6 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
     from armcosim.tuning.study import SAMPLERS, STORAGE_FILE, default_storage, open_study
 
     started = time.monotonic()
-    for option, value in (("--reference", reference), ("--plant", plant)):
-        if value is not None:
-            raise TuneError(f"{option} {value!r}: not available yet; tune a scenario file that sets the reference "
-                            "or the plant instead (--robot FILE.toml)")
     for option, value, low, high in (("--trials", trials, 1, MAX_TRIALS), ("--held-out", held_out, 1, 100_000)):
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise TuneError(f"{option} {value!r}: must be an integer from {low} to {high}")
@@ -137,14 +141,14 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
     from sqlalchemy.exc import SQLAlchemyError       # optuna's storage layer
 
     options = robot_options(robot, native, stop, step, Path(fmu_dir) if fmu_dir is not None else None, build,
-                            joints, name)
+                            joints, name, reference, plant)
     scenario = options.prepare()
     space_file = resolve_scenario(space if space is not None else DEFAULT_SPACE, "tune space file")
     problem = build_problem(str(robot), scenario, load_space(space_file), samples)
     problem.simulation_overrides = {key: float(value) for key, value in (("stop_time", stop), ("step_size", step))
                                     if value is not None}
     if options.robot is not None:
-        problem.robot_file, problem.robot_joints, problem.robot_name = options.robot, options.joints, options.robot_name
+        problem.robot_options = options
     out_dir = Path(out) if out is not None else RESULTS_DIR / f"tune-{safe_folder_name(options.folder_name())}"
     if storage is None:
         storage = default_storage(out_dir)

@@ -3,7 +3,7 @@ settings and the plant draws (docs/tuning.md).
 
     [gains]       k4 = { low = 0.01, high = 1.0, log = true }          shared by every joint
                   "b1" = { low = 8.0, high = 800.0, per_joint = true } one value per joint, b1[1] ...
-    [objective]   quantile = 0.9, transient = 2.0, chattering_weight = 1e-5, torque_weight = 1.0,
+    [objective]   quantile = 0.9, transient = "auto" (or s), chattering_weight = 1e-5, torque_weight = 1.0,
                   error_bound = 0.01
     [draws]       seed = 2025 and the plant's uncertain parameters (armcosim.tuning.draws)
 
@@ -12,6 +12,7 @@ description's min and max): one reaching outside it is refused before anything r
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +26,8 @@ GAIN_KEYS = ("low", "high", "log", "per_joint")
 TUNABLE = ("m1", "m2", "l1", "l2", "k1_hat0", "k2", "k3_hat0", "k4", "eta1", "eta2", "b1", "b2", "v", "h1",
            "h2", "b3_hat0", "d_hat0", "a")
 CONTROLLER = "controller"            # the scenario instance whose gains are tuned
+AUTO = "auto"                        # objective.transient: from the scenario (resolved_transient)
+DEFAULT_TRANSIENT = 2.0              # s: "auto" on the default reference
 
 
 class TuneError(ScenarioError):
@@ -48,7 +51,7 @@ class Objective:
     torque_weight * the largest joint's peak |tau| beyond its effort limit, as a share of the limit."""
 
     quantile: float = 0.9
-    transient: float = 2.0           # s
+    transient: float | None = None   # s; None ("auto"): resolved by the scenario (resolved_transient)
     chattering_weight: float = 1e-5  # rad.s
     torque_weight: float = 1.0       # rad
     error_bound: float = 0.01        # rad: the report's exceedance probability of the largest joint's RMSE
@@ -105,6 +108,15 @@ def _gain(name: str, table: object, where: str) -> GainRange:
     return GainRange(name, low, high, **flags)
 
 
+def resolved_transient(objective: Objective, on_motion: bool) -> Objective:
+    """The objective with transient = "auto" made a number: 0 s on a motion (the plant starts on its first
+    position at rest: nothing to wait out, and the run ends with the motion), else the default reference's
+    DEFAULT_TRANSIENT (the tracking table's "RMSE t>2s")."""
+    if objective.transient is not None:
+        return objective
+    return dataclasses.replace(objective, transient=0.0 if on_motion else DEFAULT_TRANSIENT)
+
+
 def _objective(table: object, where: str) -> Objective:
     if not isinstance(table, dict):
         raise TuneError(f"{where} must be a table [objective]")
@@ -113,11 +125,17 @@ def _objective(table: object, where: str) -> Objective:
     unknown = sorted(set(table) - set(known))
     if unknown:
         raise TuneError(f"{where}: unknown key(s) {', '.join(unknown)} (known: {', '.join(known)})")
-    values = {key: _number(table, key, where, getattr(defaults, key)) for key in known}
+    automatic = table.get("transient", AUTO) == AUTO
+    if isinstance(table.get("transient"), str) and not automatic:
+        raise TuneError(f"{where}.transient = {shown(table['transient'])} must be a number of seconds >= 0 or "
+                        f"{AUTO!r}")
+    values = {key: _number(table, key, where, getattr(defaults, key)) for key in known
+              if not (key == "transient" and automatic)}
+    values.setdefault("transient", None)
     if not 0 < values["quantile"] <= 1:
         raise TuneError(f"{where}.quantile = {values['quantile']!r} must be in (0, 1] (0.9: the 90th percentile)")
     for key in ("chattering_weight", "torque_weight", "transient"):
-        if values[key] < 0:
+        if values[key] is not None and values[key] < 0:
             raise TuneError(f"{where}.{key} = {values[key]!r} must be >= 0")
     if not values["error_bound"] > 0:
         raise TuneError(f"{where}.error_bound = {values['error_bound']!r} must be > 0 (rad)")
