@@ -279,7 +279,7 @@ seed = 11
 """
 
 
-def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_do_not_apply(tmp_path):
+def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_do_not_apply(tmp_path, capsys):
     from armcosim.master.scenario import ScenarioError
     from armcosim.run_options import RunOptions
     from armcosim.tuning.session import robot_options, tune
@@ -297,6 +297,10 @@ def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_d
     with pytest.raises(ScenarioError, match="--plant mujoco --native: the MuJoCo plant has no native"):
         tune("panda", plant="mujoco", native=True, fmu_dir=tmp_path / "fmus", out=tmp_path / "out")
     assert not (tmp_path / "out").exists()
+    from armcosim.cli.main import main
+
+    assert main(["tune", "panda-pick-and-place", "--robot", "panda", "--out", str(tmp_path / "out")]) == 2
+    assert "give the scenario once" in capsys.readouterr().err and not (tmp_path / "out").exists()
     bad = tmp_path / "space.toml"
     bad.write_text(MUJOCO_SPACE.replace('"auto"', '"later"'))
     from armcosim.tuning.space import load_space
@@ -305,41 +309,55 @@ def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_d
         load_space(bad)
 
 
-def test_a_tune_on_the_mujoco_panda_and_its_pick_and_place_draws_rotor_inertia_and_friction(tmp_path):
+def _mujoco_pick_and_place(fmu_dir, space, stop=None):
+    from armcosim.tuning.problem import build_problem
+    from armcosim.tuning.session import robot_options
+    from armcosim.tuning.space import load_space
+
+    scenario = robot_options("panda", False, stop, None, fmu_dir, True, reference=PICK_AND_PLACE,
+                             plant="mujoco").prepare()
+    return scenario, build_problem("panda", scenario, load_space(space), 1)
+
+
+def test_the_mujoco_pick_and_place_problem_is_the_runs_scenario_with_its_unmodelled_dynamics_drawn(fmu_dir, tmp_path):
     """--robot panda --reference pick-and-place --plant mujoco: the scenario `armcosim run` builds from
     the same options (the MuJoCo plant, the motion's trajectory, the motion's end as stop time), the
-    MuJoCo plant's armature[*] and frictionloss[*] drawn per joint, the transient 0 on a motion; the
-    tuned.toml runs that scenario again: its gains on the search's draws give the best value to the bit."""
-    from armcosim.sweeps.runner import dask_client
-    from armcosim.tuning.problem import build_problem
-    from armcosim.tuning.runner import evaluate_on
-    from armcosim.tuning.session import robot_options, tune
-    from armcosim.tuning.space import load_space
+    MuJoCo plant's armature[*] and frictionloss[*] drawn per joint, the transient 0 on a motion."""
     from armcosim.run_options import RunOptions
 
     space = tmp_path / "space.toml"
     space.write_text(MUJOCO_SPACE)
-    motion = PICK_AND_PLACE
-    fmus = tmp_path / "fmus"
-    whole = robot_options("panda", False, None, None, fmus, True, reference=motion, plant="mujoco").prepare()
-    problem = build_problem("panda", whole, load_space(space), 1)
-    shipped = RunOptions(scenario="panda-pick-and-place", fmu_dir=fmus).prepare()
-    # the motion's end, as the shipped scenario of the same motion (on Newton-Euler) stops at
-    assert whole.stop_time == shipped.stop_time > 5.0
+    scenario, problem = _mujoco_pick_and_place(fmu_dir, space)
+    # the motion's end, where the shipped scenario of the same motion (on Newton-Euler) stops too
+    assert scenario.stop_time == RunOptions(scenario="panda-pick-and-place", fmu_dir=fmu_dir).prepare().stop_time > 5.0
     assert problem.space.objective.transient == 0.0
-    assert "Mujoco" in whole.instances["plant"].fmu.name and "PickAndPlace" in whole.instances["trajectory"].fmu.name
+    assert scenario.instances["plant"].fmu.name == "PandaMujocoArm.fmu"
+    assert scenario.instances["trajectory"].fmu.name == "PandaPandaPickAndPlaceTrajectory.fmu"
     assert [key.key for key in problem.draws.keys] == ([f"plant.armature[{i}]" for i in range(1, 8)]
                                                         + [f"plant.frictionloss[{i}]" for i in range(1, 8)]
                                                         + ["plant.payload_mass"])
-    result = tune("panda", reference=motion, plant="mujoco", stop=0.2, trials=2, samples=1, held_out=1, space=space,
-                  workers=1, out=tmp_path / "out", fmu_dir=fmus, sampler="tpe", show_progress=False)
+
+
+@pytest.mark.slow
+def test_a_tune_on_the_mujoco_pick_and_place_and_its_tuned_scenario_give_the_same_value(fmu_dir, tmp_path):
+    """The tune of that problem (0.2 s runs) writes a tuned.toml that runs the same scenario (the same
+    models, stop time and tracked signals): its gains on the search's draws give the best value to the bit."""
+    from armcosim.run_options import RunOptions
+    from armcosim.sweeps.runner import dask_client
+    from armcosim.tuning.problem import build_problem
+    from armcosim.tuning.runner import evaluate_on
+    from armcosim.tuning.session import tune
+    from armcosim.tuning.space import load_space
+
+    space = tmp_path / "space.toml"
+    space.write_text(MUJOCO_SPACE)
+    result = tune("panda", reference=PICK_AND_PLACE, plant="mujoco", stop=0.2, trials=2, samples=1, held_out=1,
+                  space=space, workers=1, out=tmp_path / "out", fmu_dir=fmu_dir, sampler="tpe", show_progress=False)
     text = result.tuned_scenario.read_text()
-    assert 'plant = "mujoco"' in text and f"reference = {str(motion)!r}".replace("'", '"') in text
-    again = RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmus).prepare()
-    problem_again = build_problem("tuned.toml", again, load_space(space), 1)
-    assert problem_again.fingerprint()["robot"] == build_problem(
-        "panda", robot_options("panda", False, 0.2, None, fmus, True, reference=motion, plant="mujoco").prepare(),
-        load_space(space), 1).fingerprint()["robot"]
+    assert 'plant = "mujoco"' in text and f'reference = "{PICK_AND_PLACE}"' in text
+    again = build_problem("tuned.toml", RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).prepare(),
+                          load_space(space), 1)
+    assert again.fingerprint() == _mujoco_pick_and_place(fmu_dir, space, stop=0.2)[1].fingerprint()
     with dask_client(1) as client:
-        repeated = evaluate_on(client, problem_again, problem_again.defaults, problem_again.draws.search(1), 0)
-    assert repeated.value(problem_again.space.objective) == result.best_value
+        repeated = evaluate_on(client, again, again.defaults, again.draws.search(1), 0)
+    assert repeated.value(again.space.objective) == result.best_value

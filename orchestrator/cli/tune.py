@@ -14,6 +14,11 @@ def command_tune(args: argparse.Namespace) -> int:
     from armcosim.master.process_exit import EXIT_RUN_FAILED
     from armcosim.tuning.session import TuneFailed, TuneInterrupted, tune
 
+    from armcosim.tuning.space import TuneError
+
+    if args.scenario is not None and args.robot is not None:
+        raise TuneError(f"give the scenario once: SCENARIO {args.scenario!r} or --robot {args.robot!r}, not both")
+    args.robot = args.scenario or args.robot or "paper"
     try:
         result = tune(args.robot, native=args.native, trials=args.trials, samples=args.samples, space=args.space,
                       workers=args.workers, scheduler=args.scheduler, storage=args.storage, out=args.out,
@@ -48,7 +53,9 @@ def register(commands) -> None:
         description="Search the controller's gains (the space file's) for the least objective over K drawn "
                     "plants, trials on Dask workers, the study in an optuna storage (resumable), and write "
                     "tuned.toml, trials.csv, figures and report.md. See docs/tuning.md.")
-    tune.add_argument("--robot", default="paper", metavar="FILE|SCENARIO",
+    tune.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
+                      help="the scenario to tune (file or shipped name), as --robot SCENARIO")
+    tune.add_argument("--robot", default=None, metavar="FILE|SCENARIO",
                       help="a robot description (FILE.urdf or a shipped robot) or a scenario (file or shipped name; "
                            "default: paper)")
     tune.add_argument("--joints", type=joint_names, metavar="NAME,NAME,...",

@@ -98,9 +98,10 @@ def build_problem(source: str, scenario: Scenario, space: TuneSpace, samples: in
     check_against(space, parameters, fmu, len(joints))
     targets = gain_targets(space, parameters, len(joints))
     space = dataclasses.replace(space, objective=resolved_transient(space.objective, scenario.task is not None))
-    if not scenario.start_time < space.objective.transient < scenario.stop_time:
+    if not scenario.start_time <= space.objective.transient < scenario.stop_time:
         raise TuneError(f"{space.source}: objective.transient = {space.objective.transient!r} s must lie inside the "
-                        f"run, from {scenario.start_time!r} to {scenario.stop_time!r} s (the RMSE is taken after it)")
+                        f"run, from {scenario.start_time!r} s to before {scenario.stop_time!r} s (the RMSE is taken "
+                        "after it)")
 
     def value(instance: str, name: str, where: str = "") -> object:
         """The scenario's value of a parameter: its own, else the FMU's declared start."""

@@ -73,8 +73,11 @@ def robot_options(robot: str | Path, native: bool, stop: float | None, step: flo
     from armcosim.run_options import RunOptions
 
     text = str(robot)
-    description = text.lower().endswith(".urdf") or (text in SHIPPED and text not in shipped_scenarios()
-                                                     and not Path(text).is_file())
+    # a shipped robot whose name is also a shipped scenario's (panda: its default scenario) is that
+    # scenario, unless --reference or --plant asks for the description on a motion or other physics
+    description = text.lower().endswith(".urdf") or (
+        text in SHIPPED and not Path(text).is_file()
+        and (text not in shipped_scenarios() or reference is not None or plant is not None))
     common = dict(native=native, stop=stop, step=step, fmu_dir=fmu_dir, build=build)
     if plant is not None and plant not in PLANTS:
         raise TuneError(f"--plant {plant!r}: choose one of {', '.join(PLANTS)}")
