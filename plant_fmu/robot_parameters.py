@@ -7,47 +7,35 @@ from typing import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from ..robot_model.description import RobotDescription
-from ..robot_model.dynamics import inertia_matrix
-from ..robot_model.parameters import inertial_parameters, middle_of_limits, robot_from_values
+from ..robot_model.joint_labels import labelled_joint_specs
+from ..robot_model.parameters import default_disturbance, inertial_parameters, robot_from_values, start_pose
 from .disturbance import ExternalDisturbance
 from .parameters import PLANT_PARAMETERS
 from .robot_plant import RobotPlant
 
-#: The default disturbance, scaled to the robot: the paper's 1 + 0.5 sin(2 pi t), read in rad/s2 and
-#: times each joint's own inertia M0_ii at the start pose (N.m), so that it moves a light wrist as
-#: much as a heavy shoulder (a share of the effort limit would shake a wrist of 3e-4 kg.m2 at
-#: 2000 rad/s2; docs/robots.md).
-DISTURBANCE_OFFSET = 1.0            # rad/s2
-DISTURBANCE_AMPLITUDE = 0.5         # rad/s2
 #: The torque limit where the description gives none (N.m or N): in effect no limit.
 NO_EFFORT_LIMIT = 1e9
 _SHARED = {spec.name: spec for spec in PLANT_PARAMETERS}
-
-
-def _scaled_to_inertia(robot: RobotDescription, acceleration: float) -> list[float]:
-    """acceleration M0_ii(q0) per joint, q0 the default start pose."""
-    inertia = inertia_matrix(robot, middle_of_limits(robot))
-    return [acceleration * inertia[i][i] for i in range(robot.n)]
 
 
 def robot_plant_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]:
     """Every parameter of the robot's plant FMU, in the order the FMU declares them."""
     n = robot.n
     effort = [effort if math.isfinite(effort) else NO_EFFORT_LIMIT for effort in robot.effort]
-    return inertial_parameters(robot) + (
+    offset, amplitude = default_disturbance(robot)
+    return labelled_joint_specs(robot, inertial_parameters(robot) + (
         _SHARED["model_error"],
         *vector_specs("damping", n, robot.damping, "Viscous joint damping of the true arm", unit="N.m.s/rad",
                       minimum=0.0),
         *vector_specs("friction", n, robot.friction, "Coulomb joint friction of the true arm", unit="N.m",
                       minimum=0.0),
-        *vector_specs("disturbance_offset", n, _scaled_to_inertia(robot, DISTURBANCE_OFFSET),
-                      "External disturbance offset (default: 1 rad/s2 times M0_ii at q0)", unit="N.m"),
-        *vector_specs("disturbance_amplitude", n, _scaled_to_inertia(robot, DISTURBANCE_AMPLITUDE),
-                      "External disturbance amplitude (default: 0.5 rad/s2 times M0_ii at q0)", unit="N.m"),
+        *vector_specs("disturbance_offset", n, offset,
+                      "External disturbance offset (default: M0(q0) times 1 rad/s2 on every joint)", unit="N.m"),
+        *vector_specs("disturbance_amplitude", n, amplitude,
+                      "External disturbance amplitude (default: M0(q0) times 0.5 rad/s2 on every joint)", unit="N.m"),
         *vector_specs("disturbance_frequency", n, [1.0] * n, "External disturbance frequency", unit="Hz",
                       minimum=0.0),
-        *vector_specs("q0", n, middle_of_limits(robot), "Initial joint position", unit="rad"),
-        *vector_specs("dq0", n, [0.0] * n, "Initial joint velocity", unit="rad/s"),
+        *start_specs(robot),
         dataclasses.replace(_SHARED["substeps"], description="RK4 sub-steps per communication step, at least "
                             "(more where the joint damping is stiff: robot_plant.stiff_substeps)"),
         ParameterSpec("limit_torque", 0, "1: clamp tau[i] to +-effort[i] before it acts; 0: no limit",
@@ -55,7 +43,24 @@ def robot_plant_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]
         *vector_specs("effort", n, effort, "Torque limit applied when limit_torque = 1 (the description's "
                       f"effort limit; {NO_EFFORT_LIMIT:g} where it gives none)", unit="N.m", minimum=0.0,
                       minimum_open=True),
-    )
+    ), JOINT_QUANTITIES)
+
+
+#: The plant's parameters in a joint's own units (rad or m, N.m or N, ...).
+JOINT_QUANTITIES = ("q0", "dq0", "damping", "friction", "disturbance_offset", "disturbance_amplitude", "effort")
+
+
+def start_specs(robot: RobotDescription) -> list[ParameterSpec]:
+    """q0[i] (default start_pose: the middle of the limits where the motion fits the effort limits)
+    within the joint's position limits, dq0[i] (0) within its velocity limit: a start outside them is
+    refused before the run, naming joint, value and range."""
+    start = start_pose(robot)
+    return ([ParameterSpec(f"q0[{i + 1}]", start[i], f"Initial joint position, within the joint's limits "
+                           f"(joint {i + 1})", unit="rad", minimum=robot.lower[i], maximum=robot.upper[i])
+             for i in range(robot.n)] +
+            [ParameterSpec(f"dq0[{i + 1}]", 0.0, f"Initial joint velocity, within the joint's velocity limit "
+                           f"(joint {i + 1})", unit="rad/s", minimum=-robot.velocity[i], maximum=robot.velocity[i])
+             for i in range(robot.n)])
 
 
 def robot_plant_from_values(robot: RobotDescription, values: Mapping[str, float]) -> RobotPlant:

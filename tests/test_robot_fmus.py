@@ -35,10 +35,11 @@ from robot_urdfs import MIXED_ARM
 
 
 def build_robot(capsys, urdf: Path, fmu_dir: Path, *options: str) -> list[Path]:
-    """`armcosim build --robot URDF`: the paths it prints, one a line."""
+    """`armcosim build --robot URDF`: the paths it prints, one a line (`built: PATH`)."""
     capsys.readouterr()
     assert main(["build", "--robot", str(urdf), "--fmu-dir", str(fmu_dir), *options]) == 0
-    return [Path(line) for line in capsys.readouterr().out.splitlines()]
+    return [Path(line.removeprefix("built: ")) for line in capsys.readouterr().out.splitlines()
+            if line.startswith("built: ")]
 
 
 @pytest.fixture(scope="module")
@@ -89,8 +90,10 @@ def test_build_refuses_bad_input_with_exit_2_naming_the_element_and_writes_nothi
 
 
 def random_state(robot, rng: random.Random) -> tuple[list[float], list[float], list[float]]:
+    """q, dq and tau drawn within the joints' limits (the plant refuses a start outside them)."""
     n = robot.n
-    return ([rng.uniform(-1.0, 1.0) for _ in range(n)], [rng.uniform(-2.0, 2.0) for _ in range(n)],
+    return ([rng.uniform(max(-1.0, robot.lower[i]), min(1.0, robot.upper[i])) for i in range(n)],
+            [rng.uniform(-min(2.0, robot.velocity[i]), min(2.0, robot.velocity[i])) for i in range(n)],
             [rng.uniform(-20.0, 20.0) for _ in range(n)])
 
 

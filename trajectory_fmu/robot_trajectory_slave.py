@@ -9,28 +9,24 @@ from __future__ import annotations
 import json
 
 from ..robot_model.description import RobotDescription
-from ..robot_model.parameters import middle_of_limits, reference_amplitudes
+from ..robot_model.joint_labels import RobotJointElements, labelled_joint_specs
+from ..robot_model.parameters import ANGULAR_FREQUENCY, reference_amplitudes, start_pose
 from .sine import SineReference
 from .sine_trajectory_slave import SineTrajectory, trajectory_parameters
-
-#: The default angular frequency of a robot's reference (rad/s), slower than the paper's 3 rad/s
-#: so that the default reference asks torques within a real arm's effort limits (docs/robots.md).
-ANGULAR_FREQUENCY = 1.0
-
 
 def robot_reference(robot: RobotDescription) -> SineReference:
     """The default reference of a robot: about the middle of each joint's range, inside its limits."""
     n = robot.n
     return SineReference(amplitude=reference_amplitudes(robot), angular_frequency=(ANGULAR_FREQUENCY,) * n,
-                         phase=(0.0,) * n, offset=middle_of_limits(robot))
+                         phase=(0.0,) * n, offset=start_pose(robot))
 
 
-class RobotTrajectory(SineTrajectory):
+class RobotTrajectory(RobotJointElements, SineTrajectory):
     robot_json = ""                              # set by the builder's subclass: the robot it drives
     description = "Sinusoidal joint reference inside a robot's joint limits, q_ref = offset + amplitude " \
                   "sin(w t + phase), and its derivatives"
 
     def declare(self) -> None:
-        robot = RobotDescription.from_dict(json.loads(self.robot_json))
+        robot = self.robot = RobotDescription.from_dict(json.loads(self.robot_json))
         self.n, self.reference = robot.n, robot_reference(robot)
-        self.specs = trajectory_parameters(self.reference)
+        self.specs = labelled_joint_specs(robot, trajectory_parameters(self.reference), ("amplitude", "offset"))
