@@ -12,6 +12,7 @@ import math
 import sqlite3
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ import pytest
 from armcosim.tuning.objective import draw_score, quantile
 from armcosim.tuning.report import clopper_pearson
 from armcosim.tuning.space import Objective, TuneError
+from helpers import ROOT
 
 ROBOT = "paper-urdf"
 STOP = 1.0                       # s: the transient below is 0.5 s, so every draw has 500 rows after it
@@ -233,7 +235,6 @@ def test_a_native_tune_on_dask_scheduler_workers_gives_the_python_fmus_trials(fm
     compute the same doubles; TPE's first trials do not depend on the order they finish in)."""
     import json
     import time
-    from pathlib import Path
 
     dask = str(Path(sys.executable).with_name("dask"))
     space = tmp_path / "space.toml"
@@ -261,3 +262,102 @@ def test_a_native_tune_on_dask_scheduler_workers_gives_the_python_fmus_trials(fm
     assert _rows(native.out_dir / "trials.csv") == _rows(python.out_dir / "trials.csv")
     assert native.tuned.costs == python.tuned.costs and native.default.costs == python.default.costs
     assert '[instances.controller]\nfmu = "native/TwoLinkPaperController.fmu"' in native.tuned_scenario.read_text()
+
+
+PICK_AND_PLACE = ROOT / "scenarios" / "tasks" / "panda-pick-and-place.csv"
+MUJOCO_SPACE = """
+[gains]
+k4 = { low = 0.01, high = 1.0, log = true }
+[objective]
+transient = "auto"
+error_bound = 0.2
+[draws]
+seed = 11
+"plant.armature[*]" = "uniform(0.0, 0.2)"
+"plant.frictionloss[*]" = "uniform(0.0, 1.0)"
+"plant.payload_mass" = "uniform(0.0, 3.0)"
+"""
+
+
+def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_do_not_apply(tmp_path, capsys):
+    from armcosim.master.scenario import ScenarioError
+    from armcosim.run_options import RunOptions
+    from armcosim.tuning.session import robot_options, tune
+
+    motion = PICK_AND_PLACE
+    # the very options `armcosim run --robot panda --reference M --plant mujoco` makes (one code path)
+    assert robot_options("panda", False, None, None, tmp_path, True, reference=motion, plant="mujoco") == RunOptions(
+        robot=Path("panda"), reference=motion, plant="mujoco", fmu_dir=tmp_path)
+    for option in ({"reference": motion}, {"plant": "mujoco"}):
+        with pytest.raises(TuneError, match=f"--{next(iter(option))} goes with --robot FILE.urdf .* not a scenario"):
+            robot_options("panda-pick-and-place", False, None, None, None, True, **option)
+    with pytest.raises(TuneError, match="--plant 'bullet': choose one of newton-euler, mujoco"):
+        robot_options("panda", False, None, None, None, True, plant="bullet")
+    # no native MuJoCo plant: refused by name before anything is built or written
+    with pytest.raises(ScenarioError, match="--plant mujoco --native: the MuJoCo plant has no native"):
+        tune("panda", plant="mujoco", native=True, fmu_dir=tmp_path / "fmus", out=tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+    from armcosim.cli.main import main
+
+    assert main(["tune", "panda-pick-and-place", "--robot", "panda", "--out", str(tmp_path / "out")]) == 2
+    assert "give the scenario once" in capsys.readouterr().err and not (tmp_path / "out").exists()
+    bad = tmp_path / "space.toml"
+    bad.write_text(MUJOCO_SPACE.replace('"auto"', '"later"'))
+    from armcosim.tuning.space import load_space
+
+    with pytest.raises(TuneError, match="transient = 'later' must be a number of seconds >= 0 or 'auto'"):
+        load_space(bad)
+
+
+def _mujoco_pick_and_place(fmu_dir, space, stop=None):
+    from armcosim.tuning.problem import build_problem
+    from armcosim.tuning.session import robot_options
+    from armcosim.tuning.space import load_space
+
+    scenario = robot_options("panda", False, stop, None, fmu_dir, True, reference=PICK_AND_PLACE,
+                             plant="mujoco").prepare()
+    return scenario, build_problem("panda", scenario, load_space(space), 1)
+
+
+def test_the_mujoco_pick_and_place_problem_is_the_runs_scenario_with_its_unmodelled_dynamics_drawn(fmu_dir, tmp_path):
+    """--robot panda --reference pick-and-place --plant mujoco: the scenario `armcosim run` builds from
+    the same options (the MuJoCo plant, the motion's trajectory, the motion's end as stop time), the
+    MuJoCo plant's armature[*] and frictionloss[*] drawn per joint, the transient 0 on a motion."""
+    from armcosim.run_options import RunOptions
+
+    space = tmp_path / "space.toml"
+    space.write_text(MUJOCO_SPACE)
+    scenario, problem = _mujoco_pick_and_place(fmu_dir, space)
+    # the motion's end, where the shipped scenario of the same motion (on Newton-Euler) stops too
+    assert scenario.stop_time == RunOptions(scenario="panda-pick-and-place", fmu_dir=fmu_dir).prepare().stop_time > 5.0
+    assert problem.space.objective.transient == 0.0
+    assert scenario.instances["plant"].fmu.name == "PandaMujocoArm.fmu"
+    assert scenario.instances["trajectory"].fmu.name == "PandaPandaPickAndPlaceTrajectory.fmu"
+    assert [key.key for key in problem.draws.keys] == ([f"plant.armature[{i}]" for i in range(1, 8)]
+                                                        + [f"plant.frictionloss[{i}]" for i in range(1, 8)]
+                                                        + ["plant.payload_mass"])
+
+
+@pytest.mark.slow
+def test_a_tune_on_the_mujoco_pick_and_place_and_its_tuned_scenario_give_the_same_value(fmu_dir, tmp_path):
+    """The tune of that problem (0.2 s runs) writes a tuned.toml that runs the same scenario (the same
+    models, stop time and tracked signals): its gains on the search's draws give the best value to the bit."""
+    from armcosim.run_options import RunOptions
+    from armcosim.sweeps.runner import dask_client
+    from armcosim.tuning.problem import build_problem
+    from armcosim.tuning.runner import evaluate_on
+    from armcosim.tuning.session import tune
+    from armcosim.tuning.space import load_space
+
+    space = tmp_path / "space.toml"
+    space.write_text(MUJOCO_SPACE)
+    result = tune("panda", reference=PICK_AND_PLACE, plant="mujoco", stop=0.2, trials=2, samples=1, held_out=1,
+                  space=space, workers=1, out=tmp_path / "out", fmu_dir=fmu_dir, sampler="tpe", show_progress=False)
+    text = result.tuned_scenario.read_text()
+    assert 'plant = "mujoco"' in text and f'reference = "{PICK_AND_PLACE}"' in text
+    again = build_problem("tuned.toml", RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).prepare(),
+                          load_space(space), 1)
+    assert again.fingerprint() == _mujoco_pick_and_place(fmu_dir, space, stop=0.2)[1].fingerprint()
+    with dask_client(1) as client:
+        repeated = evaluate_on(client, again, again.defaults, again.draws.search(1), 0)
+    assert repeated.value(again.space.objective) == result.best_value

@@ -14,6 +14,11 @@ def command_tune(args: argparse.Namespace) -> int:
     from armcosim.master.process_exit import EXIT_RUN_FAILED
     from armcosim.tuning.session import TuneFailed, TuneInterrupted, tune
 
+    from armcosim.tuning.space import TuneError
+
+    if args.scenario is not None and args.robot is not None:
+        raise TuneError(f"give the scenario once: SCENARIO {args.scenario!r} or --robot {args.robot!r}, not both")
+    args.robot = args.scenario or args.robot or "paper"
     try:
         result = tune(args.robot, native=args.native, trials=args.trials, samples=args.samples, space=args.space,
                       workers=args.workers, scheduler=args.scheduler, storage=args.storage, out=args.out,
@@ -48,7 +53,9 @@ def register(commands) -> None:
         description="Search the controller's gains (the space file's) for the least objective over K drawn "
                     "plants, trials on Dask workers, the study in an optuna storage (resumable), and write "
                     "tuned.toml, trials.csv, figures and report.md. See docs/tuning.md.")
-    tune.add_argument("--robot", default="paper", metavar="FILE|SCENARIO",
+    tune.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
+                      help="the scenario to tune (file or shipped name), as --robot SCENARIO")
+    tune.add_argument("--robot", default=None, metavar="FILE|SCENARIO",
                       help="a robot description (FILE.urdf or a shipped robot) or a scenario (file or shipped name; "
                            "default: paper)")
     tune.add_argument("--joints", type=joint_names, metavar="NAME,NAME,...",
@@ -74,8 +81,13 @@ def register(commands) -> None:
                       help="optuna's CMA-ES (default) or TPE sampler")
     tune.add_argument("--stop", type=float, metavar="SECONDS", help="stop time of every run")
     tune.add_argument("--step", type=float, metavar="SECONDS", help="communication step size of every run")
-    tune.add_argument("--reference", metavar="MOTION", help="(not available yet: refused)")
-    tune.add_argument("--plant", metavar="KIND", help="(not available yet: refused)")
+    tune.add_argument("--reference", metavar="MOTION.csv",
+                      help="with --robot FILE.urdf: tune on this motion (docs/tasks.md), as armcosim run --robot F "
+                           "--reference M runs it: the run stops at the motion's end, the transient is 0")
+    tune.add_argument("--plant", choices=("newton-euler", "mujoco"), default=None,
+                      help="with --robot FILE.urdf: the plant's physics, as armcosim run's (mujoco needs pip "
+                           "install 'armcosim[mujoco]'; draw its armature[*], frictionloss[*], payload_mass ... "
+                           "in the space file: scenarios/tune-space-mujoco.toml)")
     tune.add_argument("--fmu-dir", type=Path, default=None, help="where the FMUs live and are built")
     tune.add_argument("--no-build", action="store_true", help="do not build missing or outdated FMUs")
     tune.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
