@@ -36,9 +36,24 @@ from .integrator import Derivative
 #: 2.785 on the negative real axis; 1 leaves a factor 2.8 for M0(q) changing during the step and keeps
 #: the decay accurate (RK4's factor at h lambda = 1 is 0.375 against exp(-1) = 0.368).
 DAMPING_STEP_LIMIT = 1.0
+#: The time constant (s) at which a sticking joint's velocity is brought to rest by its Coulomb
+#: friction (stick_slip_friction): its mode decays at 1 / STICKING_TIME, which the sub-steps count
+#: as stiffness (at the default 1 ms step, one sub-step of h lambda = 1).
+STICKING_TIME = 1e-3
 #: The most sub-steps stiff_substeps chooses; damping stiffer than that needs a smaller communication
 #: step or less damping (the divergence message says so).
 MAX_STIFF_SUBSTEPS = 10000
+
+
+def stick_slip_friction(limit: float, velocity: float, sliding: float, compliance: float) -> float:
+    """The Coulomb friction force of a joint (N.m), |friction| <= limit: the force that brings the
+    joint's velocity to rest at the rate 1 / STICKING_TIME, where that is within the limit (the joint
+    sticks), else -limit sign(velocity + STICKING_TIME sliding) (it slides). sliding is the joint's
+    acceleration without friction, compliance (M0^-1)_ii the acceleration a unit force of its own
+    gives (the other joints' friction is left out of it: their coupling through M0^-1 acts as a
+    force of theirs)."""
+    sticking = -(velocity + STICKING_TIME * sliding) / (STICKING_TIME * compliance)
+    return min(max(sticking, -limit), limit)
 
 
 def damping_stiffness(robot: RobotDescription, q: Sequence[float], keep: float, damping: Sequence[float]) -> float:
@@ -77,8 +92,10 @@ class RobotPlant:
     limit_torque: bool = False
 
     def stiffness(self, q: Sequence[float]) -> float:
-        """damping_stiffness at q: the damping's stiffest decay rate, bounded (1/s)."""
-        return damping_stiffness(self.robot, q, 1.0 - self.model_error, self.damping)
+        """damping_stiffness at q, plus 1 / STICKING_TIME with friction: the stiffest decay rate,
+        bounded (1/s)."""
+        stiffness = damping_stiffness(self.robot, q, 1.0 - self.model_error, self.damping)
+        return stiffness + 1.0 / STICKING_TIME if any(self.friction) else stiffness
 
     def applied_torque(self, tau: Sequence[float]) -> list[float]:
         """The torque that acts: tau, or with limit_torque tau clamped to [-effort, effort]."""
@@ -87,29 +104,51 @@ class RobotPlant:
         return [min(max(t, -limit), limit) for t, limit in zip(tau, self.effort)]
 
     def held_torque_force(self, tau: Sequence[float]) -> Callable[[float, Sequence[float]], list[float]]:
-        """force(t, dq): keep (tau_c + tau_d(t) - damping dq - friction sign(dq)), the right-hand side
-        of M0 ddq = force - (C0 dq + G0), for the torque input tau held."""
+        """force(t, dq): keep (tau_c + tau_d(t) - damping dq), the right-hand side of
+        M0 ddq = force + friction - (C0 dq + G0) without the friction, for the torque input tau held."""
         keep = 1.0 - self.model_error
         joints = tuple(zip(self.applied_torque(tau), self.disturbance.offset, self.disturbance.amplitude,
-                           [2.0 * math.pi * f for f in self.disturbance.frequency], self.damping, self.friction))
+                           [2.0 * math.pi * f for f in self.disturbance.frequency], self.damping))
         sin = math.sin
 
         def force(t: float, dq: Sequence[float]) -> list[float]:
-            return [keep * (((torque + (offset + amplitude * sin(omega * t))) - damping * v)
-                            - friction * ((v > 0.0) - (v < 0.0)))
-                    for (torque, offset, amplitude, omega, damping, friction), v in zip(joints, dq)]
+            return [keep * ((torque + (offset + amplitude * sin(omega * t))) - damping * v)
+                    for (torque, offset, amplitude, omega, damping), v in zip(joints, dq)]
 
         return force
+
+    def applied_acceleration(self, inertia: Sequence[Sequence[float]], bias: Sequence[float],
+                             free: Sequence[float], dq: Sequence[float]) -> list[float]:
+        """ddq = M0^-1 (free + friction - bias): free the force without friction (held_torque_force),
+        the friction force of each joint with friction[i] != 0 that of stick_slip_friction."""
+        n = len(bias)
+        if not any(self.friction):
+            return cholesky_solve(inertia, [free[i] - bias[i] for i in range(n)])
+        sliding = cholesky_solve(inertia, [free[i] - bias[i] for i in range(n)])
+        keep = 1.0 - self.model_error
+        applied = list(free)
+        for i in range(n):
+            if self.friction[i] != 0.0:
+                compliance = cholesky_solve(inertia, [1.0 if j == i else 0.0 for j in range(n)])[i]
+                applied[i] = free[i] + stick_slip_friction(keep * self.friction[i], dq[i], sliding[i], compliance)
+        return cholesky_solve(inertia, [applied[i] - bias[i] for i in range(n)])
 
     def held_torque_derivative(self, tau: Sequence[float]) -> Derivative:
         """d/dt (q_1..q_n, dq_1..dq_n) at (t, x) for the torque input tau held (integrate_fixed_step's)."""
         robot, n, force = self.robot, self.robot.n, self.held_torque_force(tau)
 
-        def derivative(t: float, x: Sequence[float]) -> tuple[float, ...]:
-            dq = x[n:]
-            return (*dq, *forward_dynamics(robot, x[:n], dq, force(t, dq)))
+        if not any(self.friction):
+            def derivative(t: float, x: Sequence[float]) -> tuple[float, ...]:
+                dq = x[n:]
+                return (*dq, *forward_dynamics(robot, x[:n], dq, force(t, dq)))
+            return derivative
 
-        return derivative
+        def derivative_with_friction(t: float, x: Sequence[float]) -> tuple[float, ...]:
+            dq = x[n:]
+            inertia, bias = inertia_and_bias(robot, x[:n], dq)
+            return (*dq, *self.applied_acceleration(inertia, bias, force(t, dq), dq))
+
+        return derivative_with_friction
 
     def acceleration(self, t: float, q: Sequence[float], dq: Sequence[float], tau: Sequence[float]) -> list[float]:
         """ddq at (t, q, dq) for the torque input tau."""
@@ -122,7 +161,6 @@ class RobotPlant:
         (eq. 7): M0 and C0 dq + G0 formed once for both solves; ddq is forward_dynamics' to the bit
         (the same operations). force: held_torque_force(tau), if the caller has it."""
         inertia, bias = inertia_and_bias(self.robot, q, dq)
-        applied = (force or self.held_torque_force(tau))(t, dq)
-        ddq = cholesky_solve(inertia, [applied[i] - bias[i] for i in range(len(bias))])
+        ddq = self.applied_acceleration(inertia, bias, (force or self.held_torque_force(tau))(t, dq), dq)
         nominal = cholesky_solve(inertia, [tau[i] - bias[i] for i in range(len(bias))])
         return ddq, [a - b for a, b in zip(ddq, nominal)]

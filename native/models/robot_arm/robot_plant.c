@@ -12,10 +12,8 @@
 /* robot_plant.py DAMPING_STEP_LIMIT and MAX_STIFF_SUBSTEPS */
 #define DAMPING_STEP_LIMIT 1.0
 #define MAX_STIFF_SUBSTEPS 10000
-
-static double sign(double x) {
-    return (double)((x > 0.0) - (x < 0.0));
-}
+/* robot_plant.py STICKING_TIME */
+#define STICKING_TIME 1e-3
 
 void plant_reset(PlantModel *plant) {
     const RobotDynamics description = ROBOT_DESCRIPTION;     /* the kinematics, compiled in */
@@ -44,21 +42,57 @@ void plant_hold(const PlantModel *plant, const double *tau, PlantHeld *held) {
     }
 }
 
-/* held_torque_force: keep (tau_c + tau_d(t) - damping dq - friction sign(dq)). */
+/* held_torque_force: keep (tau_c + tau_d(t) - damping dq), the force without the friction. */
 static void held_force(const PlantModel *plant, const PlantHeld *held, double t, const double *dq, double *f) {
     const RobotDisturbance *d = &plant->disturbance;
     int i;
     for (i = 0; i < N; i++)
-        f[i] = held->keep * (((held->torque[i] + (d->offset[i] + d->amplitude[i] * sin(held->omega[i] * t)))
-                              - plant->damping[i] * dq[i]) - plant->friction[i] * sign(dq[i]));
+        f[i] = held->keep * ((held->torque[i] + (d->offset[i] + d->amplitude[i] * sin(held->omega[i] * t)))
+                             - plant->damping[i] * dq[i]);
 }
 
-/* ddq of held_torque_derivative: forward dynamics of the nominal robot under the held force. */
+static int has_friction(const PlantModel *plant) {
+    int i;
+    for (i = 0; i < N; i++) if (plant->friction[i] != 0.0) return 1;
+    return 0;
+}
+
+/* robot_plant.py stick_slip_friction: Python's min(max(sticking, -limit), limit) */
+static double stick_slip_friction(double limit, double velocity, double sliding, double compliance) {
+    double sticking = -(velocity + STICKING_TIME * sliding) / (STICKING_TIME * compliance);
+    if (-limit > sticking) sticking = -limit;
+    if (limit < sticking) sticking = limit;
+    return sticking;
+}
+
+/* RobotPlant.applied_acceleration: ddq = M0^-1 (free + friction - bias) */
+static int applied_acceleration(const PlantModel *plant, double keep, const double *inertia, const double *bias,
+                                const double *free, const double *dq, double *ddq) {
+    double rhs[N], sliding[N], unit[N], column[N];
+    int i, j;
+    for (i = 0; i < N; i++) rhs[i] = free[i] - bias[i];
+    if (!has_friction(plant)) return robot_cholesky_solve(N, inertia, rhs, ddq);
+    if (robot_cholesky_solve(N, inertia, rhs, sliding) != 0) return -1;
+    for (i = 0; i < N; i++) {
+        double applied = free[i];
+        if (plant->friction[i] != 0.0) {
+            for (j = 0; j < N; j++) unit[j] = j == i ? 1.0 : 0.0;
+            if (robot_cholesky_solve(N, inertia, unit, column) != 0) return -1;
+            applied = free[i] + stick_slip_friction(keep * plant->friction[i], dq[i], sliding[i], column[i]);
+        }
+        rhs[i] = applied - bias[i];
+    }
+    return robot_cholesky_solve(N, inertia, rhs, ddq);
+}
+
+/* ddq of held_torque_derivative: forward dynamics of the nominal robot under the held force and friction. */
 static int acceleration(const PlantModel *plant, const PlantHeld *held, double t, const double *q, const double *dq,
                         double *ddq) {
-    double f[N];
+    double f[N], inertia[N * N], bias[N];
     held_force(plant, held, t, dq, f);
-    return robot_forward_dynamics(&plant->nominal, q, dq, f, ddq);
+    if (!has_friction(plant)) return robot_forward_dynamics(&plant->nominal, q, dq, f, ddq);
+    robot_inertia_and_bias(&plant->nominal, q, dq, inertia, bias);
+    return applied_acceleration(plant, held->keep, inertia, bias, f, dq, ddq);
 }
 
 int plant_feedthrough(const PlantModel *plant, const PlantHeld *held, double t, const double *q, const double *dq,
@@ -68,8 +102,7 @@ int plant_feedthrough(const PlantModel *plant, const PlantHeld *held, double t, 
     int i;
     robot_inertia_and_bias(&plant->nominal, q, dq, inertia, bias);
     held_force(plant, held, t, dq, f);
-    for (i = 0; i < N; i++) rhs[i] = f[i] - bias[i];
-    if (robot_cholesky_solve(N, inertia, rhs, ddq) != 0) return -1;
+    if (applied_acceleration(plant, held->keep, inertia, bias, f, dq, ddq) != 0) return -1;
     for (i = 0; i < N; i++) rhs[i] = tau[i] - bias[i];
     if (robot_cholesky_solve(N, inertia, rhs, nominal) != 0) return -1;
     for (i = 0; i < N; i++) d[i] = ddq[i] - nominal[i];
@@ -78,7 +111,7 @@ int plant_feedthrough(const PlantModel *plant, const PlantHeld *held, double t, 
 
 /* robot_plant.py damping_stiffness: keep sum_i D_i (M0(q)^-1)_ii, 0.0 without damping; -1.0 when M0
  * is not positive definite. */
-static double damping_stiffness(const PlantModel *plant, const double *q, double keep) {
+static double damping_only_stiffness(const PlantModel *plant, const double *q, double keep) {
     double inertia[N * N], unit[N], column[N], total = 0.0;
     int i, j, any = 0;
     for (i = 0; i < N; i++) if (plant->damping[i] != 0.0) any = 1;
@@ -91,6 +124,14 @@ static double damping_stiffness(const PlantModel *plant, const double *q, double
         total += plant->damping[i] * column[i];
     }
     return keep * total;
+}
+
+/* RobotPlant.stiffness: the damping's, plus 1 / STICKING_TIME with friction; -1.0 when M0 is not
+ * positive definite. */
+static double damping_stiffness(const PlantModel *plant, const double *q, double keep) {
+    double stiffness = damping_only_stiffness(plant, q, keep);
+    if (stiffness < 0.0 || !has_friction(plant)) return stiffness;
+    return stiffness + 1.0 / STICKING_TIME;
 }
 
 /* robot_plant.py stiff_substeps */
