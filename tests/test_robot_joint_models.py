@@ -25,9 +25,10 @@ from armcosim.controller_fmu.control_law import FoNftsmLaw
 from armcosim.controller_fmu.gains import ControllerGains
 from armcosim.controller_fmu.nominal_robot import RobotNominal, held_torque_gains
 from armcosim.master.cosimulation import Master
-from armcosim.plant_fmu.newton_euler_plant import divergence_cause
-from armcosim.plant_fmu.robot_plant import (DAMPING_STEP_LIMIT, MAX_STIFF_SUBSTEPS, damping_stiffness,
-                                            stiff_substeps)
+from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.plant_fmu.newton_euler_plant import NewtonEulerPlant, divergence_cause
+from armcosim.plant_fmu.robot_plant import (DAMPING_STEP_LIMIT, MAX_STIFF_SUBSTEPS, STICKING_TIME, RobotPlant,
+                                            damping_stiffness, stick_slip_friction, stiff_substeps)
 from armcosim.robot_model.description import load_urdf
 from armcosim.robot_model.dynamics import inertia_and_bias, inertia_matrix
 from armcosim.robot_model.parameters import middle_of_limits
@@ -150,6 +151,60 @@ def test_nominal_damping_and_friction_enter_the_bias_at_the_chosen_velocity(arm,
     plain = RobotNominal(arm, damping, friction, eps, feedforward, held_torque_gain=0).inertia_and_bias(q, dq, dq_ref, 1e-3)
     assert plain == (inertia.matrix, bias)                           # held_torque_gain = 0: M0 as it is
     assert inertia.hold[1] == 1.0 and inertia.hold[0] > 1.0 and inertia.hold[2] > 1.0
+
+
+# ----- the plant: Coulomb friction that sticks ----------------------------------------------------------------
+def _friction_plant(arm, friction):
+    n = arm.n
+    return NewtonEulerPlant(RobotPlant(arm, 0.0, ExternalDisturbance((0.0,) * n, (0.0,) * n, (0.0,) * n),
+                                       (0.0,) * n, tuple(friction), (1e9,) * n))
+
+
+def _held_run(plant, q0, dq0, tau, steps, step=1e-3):
+    state, states = (*q0, *dq0), []
+    held = plant.hold(tau)
+    for k in range(steps):
+        state = plant.integrate(held, k * step, state, step, 1, None)
+        states.append(state)
+    return states
+
+
+def test_a_joint_pushed_below_its_friction_limit_sticks_and_above_it_slides(arm):
+    """At rest under gravity compensated plus 0.6 N.m on joint 2 with 1 N.m of friction: the friction
+    takes the 0.6 N.m and the arm stays (velocity 0 to rounding; a sign(dq) friction chatters there at
+    |M^-1 F| h per step). With 1.6 N.m the joint slides: the friction gives the limit, 1 N.m, so the
+    joint accelerates as under 0.6 N.m without friction (to the RK4 error of 0.05 s: 1e-6 relative)."""
+    q0 = [0.3, -0.2, 0.4]
+    gravity = inertia_and_bias(arm, q0, [0.0] * arm.n)[1]
+    friction = _friction_plant(arm, [0.0, 1.0, 0.0])
+    stuck = _held_run(friction, q0, [0.0] * arm.n, [gravity[0], gravity[1] + 0.6, gravity[2]], 200)
+    assert max(abs(v) for s in stuck for v in s[arm.n:]) < 1e-12
+    assert max(abs(a - b) for a, b in zip(stuck[-1][:arm.n], q0)) < 1e-12
+    slides = _held_run(friction, q0, [0.0] * arm.n, [gravity[0], gravity[1] + 1.6, gravity[2]], 50)[-1]
+    free = _held_run(_friction_plant(arm, [0.0] * arm.n), q0, [0.0] * arm.n,
+                     [gravity[0], gravity[1] + 0.6, gravity[2]], 50)[-1]
+    assert slides[arm.n + 1] > 0.0
+    assert max(abs(a - b) for a, b in zip(slides, free)) < 1e-6 * max(abs(v) for v in free[arm.n:])
+
+
+def test_friction_stops_a_sliding_joint_and_never_reverses_it(arm):
+    """Joint 2 moving at 0.05 rad/s with gravity compensated: its 1 N.m of friction stops it (Coulomb:
+    velocity to 0 and no further) instead of kicking it backwards when sign(dq) flips inside a step,
+    as RK4 stages of sign(dq) did (the Z1 wrist's 0.76 rad/s kicks)."""
+    q0 = [0.3, -0.2, 0.4]
+    gravity = inertia_and_bias(arm, q0, [0.0] * arm.n)[1]
+    states = _held_run(_friction_plant(arm, [0.0, 1.0, 0.0]), q0, [0.0, 0.05, 0.0], gravity, 300)
+    velocities = [s[arm.n + 1] for s in states]
+    assert min(velocities) > -1e-9 and velocities[-1] < 1e-9 and velocities[0] < 0.05
+
+
+def test_stick_slip_friction_is_the_limit_or_what_brings_the_joint_to_rest():
+    assert stick_slip_friction(1.0, 0.0, 2.0, 4.0) == -2.0 / 4.0                     # sticks: a + w f = 0
+    assert stick_slip_friction(1.0, 0.0, 20.0, 4.0) == -1.0                          # slides: the limit
+    assert stick_slip_friction(1.0, -1.0, 0.0, 4.0) == 1.0                           # moving: opposes it
+    velocity, compliance = 1e-4, 4.0
+    sticking = stick_slip_friction(1.0, velocity, 0.0, compliance)
+    assert math.isclose(compliance * sticking, -velocity / STICKING_TIME)            # at rest at 1 / T
 
 
 # ----- clipping with anti-windup ----------------------------------------------------------------------------
