@@ -15,8 +15,9 @@ that at 1 ms. stiff_substeps picks, at the start of each communication step, the
 keep h lambda <= DAMPING_STEP_LIMIT, lambda bounded by trace(keep M0^-1 D) = keep sum_i D_i (M0^-1)_ii
 (>= the largest eigenvalue, M0^-1 D being similar to a positive semi-definite matrix). The ODE and
 its RK4 are unchanged; without damping the substeps parameter is used as given (the bits of an arm
-without damping do not change). Coulomb friction is integrated as sign(dq): it is bounded, not stiff
-(a smooth tanh(dq/eps) would add a stiffness friction / (eps M) of its own). The lumped disturbance that the observer
+without damping do not change). Coulomb friction sticks (stick_slip_friction: at most the friction
+in magnitude, within that the force that brings the joint to rest at 1 / STICKING_TIME), which
+replaces sign(dq) in the equation above; its sticking mode counts in the sub-steps. The lumped disturbance that the observer
 estimates is d = ddq - M0^-1 (tau - C0 dq - G0) (eq. 7 with F_d = M0 d), tau being the torque input as
 given, so a clamp counts as disturbance.
 """
