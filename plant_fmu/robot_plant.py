@@ -41,20 +41,33 @@ DAMPING_STEP_LIMIT = 1.0
 #: friction (stick_slip_friction): its mode decays at 1 / STICKING_TIME, which the sub-steps count
 #: as stiffness (at the default 1 ms step, one sub-step of h lambda = 1).
 STICKING_TIME = 1e-3
+#: The projected Gauss-Seidel sweeps of stick_slip_friction (a fixed count: the friction is the same
+#: function of the state at every evaluation, in Python and C).
+FRICTION_SWEEPS = 20
 #: The most sub-steps stiff_substeps chooses; damping stiffer than that needs a smaller communication
 #: step or less damping (the divergence message says so).
 MAX_STIFF_SUBSTEPS = 10000
 
 
-def stick_slip_friction(limit: float, velocity: float, sliding: float, compliance: float) -> float:
-    """The Coulomb friction force of a joint (N.m), |friction| <= limit: the force that brings the
-    joint's velocity to rest at the rate 1 / STICKING_TIME, where that is within the limit (the joint
-    sticks), else -limit sign(velocity + STICKING_TIME sliding) (it slides). sliding is the joint's
-    acceleration without friction, compliance (M0^-1)_ii the acceleration a unit force of its own
-    gives (the other joints' friction is left out of it: their coupling through M0^-1 acts as a
-    force of theirs)."""
-    sticking = -(velocity + STICKING_TIME * sliding) / (STICKING_TIME * compliance)
-    return min(max(sticking, -limit), limit)
+def stick_slip_friction(limits: Sequence[float], velocity: Sequence[float], sliding: Sequence[float],
+                        response: Sequence[Sequence[float] | None]) -> list[float]:
+    """The Coulomb friction forces of the joints (N.m), |friction_i| <= limits[i] (0 where a joint has
+    none): together they bring the sticking joints' velocities to rest at the rate 1 / STICKING_TIME
+    (M0^-1 friction = -(velocity / STICKING_TIME + sliding) on them), each joint that this would push
+    beyond its limit sliding at it. A box-constrained linear problem, solved by FRICTION_SWEEPS sweeps
+    of projected Gauss-Seidel from zero (MuJoCo's PGS solver for its frictionloss constraints).
+    sliding: the joints' acceleration without friction; response[j]: column j of M0^-1 (None where
+    limits[j] = 0)."""
+    joints = [j for j, limit in enumerate(limits) if limit != 0.0]
+    force = [0.0] * len(limits)
+    for _ in range(FRICTION_SWEEPS):
+        for i in joints:
+            residual = velocity[i] / STICKING_TIME + sliding[i]
+            for j in joints:
+                residual += response[j][i] * force[j]
+            limit = limits[i]
+            force[i] = min(max(force[i] - residual / response[i][i], -limit), limit)
+    return force
 
 
 def damping_stiffness(robot: RobotDescription, q: Sequence[float], keep: float, damping: Sequence[float]) -> float:
@@ -127,12 +140,12 @@ class RobotPlant:
             return cholesky_solve(inertia, [free[i] - bias[i] for i in range(n)])
         sliding = cholesky_solve(inertia, [free[i] - bias[i] for i in range(n)])
         keep = 1.0 - self.model_error
-        applied = list(free)
-        for i in range(n):
-            if self.friction[i] != 0.0:
-                compliance = cholesky_solve(inertia, [1.0 if j == i else 0.0 for j in range(n)])[i]
-                applied[i] = free[i] + stick_slip_friction(keep * self.friction[i], dq[i], sliding[i], compliance)
-        return cholesky_solve(inertia, [applied[i] - bias[i] for i in range(n)])
+        limits = [keep * friction for friction in self.friction]
+        response = [cholesky_solve(inertia, [1.0 if j == i else 0.0 for j in range(n)]) if limits[i] != 0.0 else None
+                    for i in range(n)]
+        friction = stick_slip_friction(limits, dq, sliding, response)
+        return cholesky_solve(inertia, [(free[i] + friction[i] if limits[i] != 0.0 else free[i]) - bias[i]
+                                        for i in range(n)])
 
     def held_torque_derivative(self, tau: Sequence[float]) -> Derivative:
         """d/dt (q_1..q_n, dq_1..dq_n) at (t, x) for the torque input tau held (integrate_fixed_step's)."""

@@ -198,13 +198,20 @@ def test_friction_stops_a_sliding_joint_and_never_reverses_it(arm):
     assert min(velocities) > -1e-9 and velocities[-1] < 1e-9 and velocities[0] < 0.05
 
 
-def test_stick_slip_friction_is_the_limit_or_what_brings_the_joint_to_rest():
-    assert stick_slip_friction(1.0, 0.0, 2.0, 4.0) == -2.0 / 4.0                     # sticks: a + w f = 0
-    assert stick_slip_friction(1.0, 0.0, 20.0, 4.0) == -1.0                          # slides: the limit
-    assert stick_slip_friction(1.0, -1.0, 0.0, 4.0) == 1.0                           # moving: opposes it
-    velocity, compliance = 1e-4, 4.0
-    sticking = stick_slip_friction(1.0, velocity, 0.0, compliance)
-    assert math.isclose(compliance * sticking, -velocity / STICKING_TIME)            # at rest at 1 / T
+def test_stick_slip_friction_holds_coupled_joints_or_slides_at_the_limit():
+    """Two coupled joints, both sticking: the friction forces solve M0^-1 f = -(v / T + a) together
+    (what holds both at rest, 1e-12 relative after the fixed sweeps); pushed harder, each force stops
+    at its limit; a joint without friction gets none."""
+    response = [[0.5, -0.3, 0.1], None, [0.1, 0.2, 0.4]]            # columns 1 and 3 of an M0^-1
+    velocity, sliding = [1e-4, 0.0, -2e-4], [0.3, 5.0, -0.2]
+    force = stick_slip_friction([10.0, 0.0, 10.0], velocity, sliding, response)
+    for i in (0, 2):
+        achieved = response[0][i] * force[0] + response[2][i] * force[2]
+        assert math.isclose(achieved, -(velocity[i] / STICKING_TIME + sliding[i]), rel_tol=1e-12)
+    assert force[1] == 0.0
+    sliding_hard = [300.0, 0.0, -0.2]
+    force = stick_slip_friction([1.0, 0.0, 1.0], velocity, sliding_hard, response)
+    assert force[0] == -1.0 and abs(force[2]) <= 1.0
 
 
 # ----- clipping with anti-windup ----------------------------------------------------------------------------
@@ -254,10 +261,11 @@ def test_every_joint_whose_demand_reached_its_limit_is_reported_clipped_or_not()
 
 
 # ----- the native twins at drawn damping, friction and limits ------------------------------------------------
-@pytest.mark.parametrize("seed", range(2))
+@pytest.mark.parametrize("seed", range(3))
 def test_native_twins_agree_at_drawn_damping_friction_and_limits(mixed, seed):
     """Every joint model parameter drawn: the plant's damping (joint 3 stiff enough for sub-steps at
-    1 ms in one case), friction, model error; the controller's nominal damping and friction, their smoothing and
+    1 ms in one case), friction (up to 5 N.m in the third case: joints that stick and slide, the
+    coupled stick-slip solve), model error; the controller's nominal damping and friction, their smoothing and
     velocity (reference or measured), and a torque limit that clips joint 1: the closed loop's every
     output equal."""
     robot, prefix, python, _ = mixed
@@ -268,13 +276,13 @@ def test_native_twins_agree_at_drawn_damping_friction_and_limits(mixed, seed):
     overrides = ["simulation.algorithm=jacobi", f"plant.damping[3]={stiff!r}",
                  "plant.model_error=" + repr(rng.uniform(0.0, 0.2)),
                  "controller.friction_smoothing=" + repr(rng.uniform(1e-4, 0.1)),
-                 f"controller.feedforward_velocity={seed}", f"controller.held_torque_gain={1 - seed}",
+                 f"controller.feedforward_velocity={seed % 2}", f"controller.held_torque_gain={1 - seed % 2}",
                  "controller.clip_torque=1",
                  "controller.tau_max[1]=" + repr(rng.uniform(0.5, 2.0))]
     for i in (1, 2):
         overrides.append(f"plant.damping[{i}]=" + repr(rng.uniform(0.0, 2.0)))
     for i in (1, 2, 3):               # the controller's estimates within 20 % of the plant's (a loop that works)
-        overrides += [f"plant.friction[{i}]=" + repr(rng.uniform(0.0, 0.5)),
+        overrides += [f"plant.friction[{i}]=" + repr(rng.uniform(0.0, 0.5 if seed < 2 else 5.0)),
                       f"controller.nominal_friction[{i}]=" + repr(rng.uniform(0.0, 0.5))]
     overrides += [f"controller.nominal_damping[3]={stiff * rng.uniform(0.8, 1.2)!r}",
                   "controller.nominal_damping[1]=" + repr(rng.uniform(0.0, 2.0))]

@@ -14,6 +14,8 @@
 #define MAX_STIFF_SUBSTEPS 10000
 /* robot_plant.py STICKING_TIME */
 #define STICKING_TIME 1e-3
+/* robot_plant.py FRICTION_SWEEPS */
+#define FRICTION_SWEEPS 20
 
 void plant_reset(PlantModel *plant) {
     const RobotDynamics description = ROBOT_DESCRIPTION;     /* the kinematics, compiled in */
@@ -57,31 +59,43 @@ static int has_friction(const PlantModel *plant) {
     return 0;
 }
 
-/* robot_plant.py stick_slip_friction: Python's min(max(sticking, -limit), limit) */
-static double stick_slip_friction(double limit, double velocity, double sliding, double compliance) {
-    double sticking = -(velocity + STICKING_TIME * sliding) / (STICKING_TIME * compliance);
-    if (-limit > sticking) sticking = -limit;
-    if (limit < sticking) sticking = limit;
-    return sticking;
+/* robot_plant.py stick_slip_friction: projected Gauss-Seidel from zero, Python's
+ * min(max(x, -limit), limit); response + j N is column j of M0^-1 (set where limits[j] != 0). */
+static void stick_slip_friction(const double *limits, const double *velocity, const double *sliding,
+                                const double *response, double *force) {
+    int sweep, i, j;
+    for (i = 0; i < N; i++) force[i] = 0.0;
+    for (sweep = 0; sweep < FRICTION_SWEEPS; sweep++) {
+        for (i = 0; i < N; i++) {
+            double residual, value, limit = limits[i];
+            if (limit == 0.0) continue;
+            residual = velocity[i] / STICKING_TIME + sliding[i];
+            for (j = 0; j < N; j++)
+                if (limits[j] != 0.0) residual += response[j * N + i] * force[j];
+            value = force[i] - residual / response[i * N + i];
+            if (-limit > value) value = -limit;
+            if (limit < value) value = limit;
+            force[i] = value;
+        }
+    }
 }
 
 /* RobotPlant.applied_acceleration: ddq = M0^-1 (free + friction - bias) */
 static int applied_acceleration(const PlantModel *plant, double keep, const double *inertia, const double *bias,
                                 const double *free, const double *dq, double *ddq) {
-    double rhs[N], sliding[N], unit[N], column[N];
+    double rhs[N], sliding[N], unit[N], limits[N], response[N * N], force[N];
     int i, j;
     for (i = 0; i < N; i++) rhs[i] = free[i] - bias[i];
     if (!has_friction(plant)) return robot_cholesky_solve(N, inertia, rhs, ddq);
     if (robot_cholesky_solve(N, inertia, rhs, sliding) != 0) return -1;
     for (i = 0; i < N; i++) {
-        double applied = free[i];
-        if (plant->friction[i] != 0.0) {
-            for (j = 0; j < N; j++) unit[j] = j == i ? 1.0 : 0.0;
-            if (robot_cholesky_solve(N, inertia, unit, column) != 0) return -1;
-            applied = free[i] + stick_slip_friction(keep * plant->friction[i], dq[i], sliding[i], column[i]);
-        }
-        rhs[i] = applied - bias[i];
+        limits[i] = keep * plant->friction[i];
+        if (limits[i] == 0.0) continue;
+        for (j = 0; j < N; j++) unit[j] = j == i ? 1.0 : 0.0;
+        if (robot_cholesky_solve(N, inertia, unit, response + i * N) != 0) return -1;
     }
+    stick_slip_friction(limits, dq, sliding, response, force);
+    for (i = 0; i < N; i++) rhs[i] = (limits[i] != 0.0 ? free[i] + force[i] : free[i]) - bias[i];
     return robot_cholesky_solve(N, inertia, rhs, ddq);
 }
 
