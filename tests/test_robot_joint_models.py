@@ -306,7 +306,7 @@ def test_xarm7_with_its_damping_and_friction_runs_and_tracks(tmp_path):
     """The xArm7's URDF: damping 2 to 10 N.m.s/rad and friction 1 N.m on every joint, its wrist so light
     that RK4 at 1 ms was unstable (the run stopped at t = 0.002 s) and the rigid nominal model missed
     by 3.5 rad. Now 10 s at the defaults, every joint within 1e-3 rad RMSE after 2 s (measured:
-    5.7e-4 on joint 7, 3e-5 to 5e-4 on the others)."""
+    4.6e-4 on joint 6, 8e-6 to 3.2e-4 on the others)."""
     _, result, rmse = _native_run(tmp_path, "xarm_description/urdf/xarm7.urdf", None, "Xarm7")
     assert result.rows == 10001
     assert max(rmse) < 1e-3, rmse
@@ -314,15 +314,14 @@ def test_xarm7_with_its_damping_and_friction_runs_and_tracks(tmp_path):
 
 @pytest.mark.slow
 def test_unitree_z1_with_its_damping_and_friction_runs_and_tracks(tmp_path):
-    """The Z1's six arm joints: damping and friction 1-2 on each. 10 s without divergence; joints 1-5
-    within 1e-3 rad RMSE after 2 s (measured 3e-6 to 1.7e-4). Joint 6 (friction 1 N.m on a wrist where
-    that is ~1300 rad/s2) is kicked at every reversal, where the plant's sign(dq) flips inside a held
-    interval, and the paper's gains recover slowly: 6e-3 measured, checked against 1e-2 (the 1e-3
-    target is not met there)."""
+    """The Z1's six arm joints: damping and friction 1-2 on each, its joint 6 a wrist where 1 N.m of
+    friction is ~1300 rad/s2. 10 s without divergence, every joint within 1e-3 rad RMSE after 2 s
+    (measured <= 3.7e-5). With the plant's friction as sign(dq) at the RK4 stages, joint 6 was kicked
+    at every reversal (6.1e-3 rad): the stick-slip friction stops the joint at zero velocity instead."""
     joints = [f"joint{i}" for i in range(1, 7)]
     _, result, rmse = _native_run(tmp_path, "z1_description/urdf/z1.urdf", joints, "Z1")
     assert result.rows == 10001
-    assert max(rmse[:5]) < 1e-3 and rmse[5] < 1e-2, rmse
+    assert max(rmse) < 1e-3, rmse
 
 
 @pytest.mark.slow
