@@ -325,6 +325,16 @@ def test_unitree_z1_with_its_damping_and_friction_runs_and_tracks(tmp_path):
 
 
 @pytest.mark.slow
+def test_unitree_z1_with_its_gripper_tracks(tmp_path):
+    """The Z1 with its gripper joint (seven joints, the gripper's friction on a light jaw): every joint
+    within 1e-3 rad RMSE after 2 s (measured <= 2.9e-4, on the gripper)."""
+    joints = [f"joint{i}" for i in range(1, 7)] + ["jointGripper"]
+    _, result, rmse = _native_run(tmp_path, "z1_description/urdf/z1.urdf", joints, "Z1Gripper")
+    assert result.rows == 10001
+    assert max(rmse) < 1e-3, rmse
+
+
+@pytest.mark.slow
 def test_baxter_left_arm_clipped_stays_within_its_limits_and_nothing_winds_up(tmp_path):
     """Baxter's default motion asks 58.9 N.m of its 50 N.m joint 2 (gravity). Clipped in the controller
     (the default), every torque stays within the effort limits, and the clipped joint's integrals stop:
