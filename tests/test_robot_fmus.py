@@ -24,6 +24,7 @@ from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import load_scenario
 from armcosim.plant_fmu.integrator import integrate_fixed_step
 from armcosim.plant_fmu.robot_parameters import robot_plant_from_values, robot_plant_parameters
+from armcosim.plant_fmu.robot_plant import stiff_substeps
 from armcosim.robot_model.description import load_urdf
 from armcosim.robot_model.dynamics import forward_dynamics
 from armcosim.robot_scenario import RobotBases
@@ -186,7 +187,9 @@ def test_fmus_of_two_robots_share_a_folder_and_a_process(mixed):
                 tau = [1.0 + k] * plain.robot.n
                 fmu.set_values({f"tau[{i}]": x for i, x in enumerate(tau, 1)})
                 fmu.step(k * h, h)
-                state = integrate_fixed_step(plain.held_torque_derivative(tau), k * h, state, h, 1)
+                # the plant's own sub-steps: the mixed arm's friction counts its sticking mode as stiffness
+                substeps = stiff_substeps(plain.stiffness(state[:plain.robot.n]), h, 1)
+                state = integrate_fixed_step(plain.held_torque_derivative(tau), k * h, state, h, substeps)
                 states[name] = (plain, state)
                 assert tuple(fmu.get(*[f"q[{i}]" for i in range(1, plain.robot.n + 1)])) == state[:plain.robot.n]
     finally:
