@@ -7,7 +7,6 @@ them. Below both: armcosim.api and armcosim.cli import this module, and it impor
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -82,6 +81,7 @@ class RunOptions:
         from armcosim.builder.recipes import RECIPES
         from armcosim.locations import resolve_scenario
         from armcosim.master.scenario import ScenarioError, load_scenario, scenario_from_data
+        from armcosim.notes import note
         from armcosim.robot_scenario import RobotBases, robot_fmus_placed, robot_run_data
 
         directory = self.fmu_directory()
@@ -131,14 +131,14 @@ class RunOptions:
                                if spec.fmu.name in RECIPES and spec.fmu.parent == folder})
                 for built, rebuilt in ensure_built(directory, ours, fmi3=fmi3) if ours or not fmi3 else ():
                     if rebuilt:
-                        print(f"built {built}", file=sys.stderr)
+                        note(f"built: {built}")
             for folder, ensure in ((NATIVE_FOLDER, ensure_native_built), (FMI3_NATIVE_FOLDER, ensure_native_fmi3_built)):
                 native = sorted({spec.fmu.name for spec in scenario.instances.values()
                                  if spec.fmu.name in NATIVE_RECIPES and spec.fmu.parent == directory / folder})
                 if native:
                     for built, rebuilt in ensure(directory, names=native):
                         if rebuilt:
-                            print(f"built {built}", file=sys.stderr)
+                            note(f"built: {built}")
         from armcosim.master.archive import check_archive
 
         for fmu in sorted({spec.fmu for spec in scenario.instances.values() if spec.fmu.is_file()}):
@@ -162,6 +162,7 @@ class RunOptions:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
         from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
         from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER, ScenarioError
+        from armcosim.notes import note
 
         named = {spec.fmu for spec in scenario.instances.values()}
         for description, prefix in robots.robots:
@@ -180,7 +181,7 @@ class RunOptions:
                 raise ScenarioError(f"{scenario.name}: {error}") from None
             for path, rebuilt in built:
                 if rebuilt:
-                    print(f"built {path}", file=sys.stderr)
+                    note(f"built: {path}")
         for description, prefix in robots.sensors:             # [robot] sensor: its sensor FMU
             from armcosim.builder.robot_fmus import ensure_sensor_built, sensor_file_name
 
@@ -189,13 +190,13 @@ class RunOptions:
             if python in named or folder / NATIVE_FOLDER / python.name in named:
                 path, rebuilt = ensure_sensor_built(folder, description, prefix, hold=True)
                 if rebuilt:
-                    print(f"built {path}", file=sys.stderr)
+                    note(f"built: {path}")
             if folder / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import sensor_native_built
 
                 path, rebuilt = sensor_native_built(description, python, folder / NATIVE_FOLDER, hold=True)
                 if rebuilt:
-                    print(f"built {path}", file=sys.stderr)
+                    note(f"built: {path}")
         for description, prefix, motion in robots.motions:     # [robot] reference: its trajectory FMU
             from armcosim.builder.robot_fmus import ensure_motion_built, motion_file_name
 
@@ -204,13 +205,13 @@ class RunOptions:
             if python in named or folder / NATIVE_FOLDER / python.name in named:
                 path, rebuilt = ensure_motion_built(folder, description, prefix, motion, hold=True)
                 if rebuilt:
-                    print(f"built {path}", file=sys.stderr)
+                    note(f"built: {path}")
             if folder / NATIVE_FOLDER / python.name in named:
                 from armcosim.builder.robot_native import motion_native_built
 
                 path, rebuilt = motion_native_built(motion, python, folder / NATIVE_FOLDER, hold=True)
                 if rebuilt:
-                    print(f"built {path}", file=sys.stderr)
+                    note(f"built: {path}")
 
 
 def check_band(band: float) -> float:

@@ -20,6 +20,7 @@ import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from armcosim.master.result import read_csv
@@ -95,7 +96,7 @@ def test_signal_stops_a_run_at_a_communication_point_in_fresh_processes(tmp_path
         # result.csv holds every row up to the last communication point, each one whole.
         assert _whole_rows(out / "result.csv") == outcome["rows"]
         assert read_csv(out / "result.csv").time[-1] == outcome["last_time"]
-        assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
+        assert sorted(p.name for p in out.iterdir()) == [".armcosim.lock", "index.html", "result.csv", "run.json"]
         assert not any(scratch.iterdir()), "the extracted FMUs were left in the temporary folder"
 
 
@@ -135,17 +136,26 @@ def test_sigint_stops_a_sweep_keeping_every_finished_run(tmp_path, fmu_dir):
                                         *_run_options(fmu_dir, out)),
                                cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True)
-    _wait_for(lambda: any((out / "runs").glob("run_*/result.csv")) or process.poll() is not None, timeout=300)
+    _wait_for(lambda: _finished_runs(out) or process.poll() is not None, timeout=300)
     os.killpg(process.pid, signal.SIGINT)                      # Ctrl-C: the workers get it too
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
-    assert stderr.splitlines() == [line for line in stderr.splitlines() if line.startswith("slow: interrupted by "
-                                                                                           "SIGINT; runs.csv holds")]
+    said = [line for line in stderr.splitlines() if not line.startswith("Dask dashboard: http://")]
+    assert said == [line for line in said if line.startswith("slow: interrupted by SIGINT; runs.csv holds")]
     with (out / "runs.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert 1 <= len(rows) < 8 and all(row["outcome"] == "ok" for row in rows)
-    assert {f"run_{row['run']}" for row in rows} <= {path.name for path in (out / "runs").iterdir()}
+    # results.parquet holds the rows of every run finished before the signal
+    assert {int(row["run"]) for row in rows} <= set(pd.read_parquet(out / "results.parquet", columns=["run"])["run"])
     _wait_for(lambda: not _session_processes(process.pid), timeout=30)   # no worker left behind
+
+
+def _finished_runs(out: Path) -> int:
+    """Runs in runs.csv so far (a line each, written as it finishes)."""
+    try:
+        return max(0, len((out / "runs.csv").read_text().splitlines()) - 1)
+    except OSError:
+        return 0
 
 
 def _session_processes(session: int) -> list[int]:
@@ -307,8 +317,7 @@ def test_missing_or_lost_scheduler_ends_the_sweep_with_runs_csv_kept(tmp_path, f
         sweep_process = subprocess.Popen(_command("sweep", str(sweep), "--scheduler", address, "--save-results",
                                                   *_run_options(fmu_dir, out)),
                                          cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        _wait_for(lambda: any((out / "runs").glob("run_*/result.csv")) or sweep_process.poll() is not None,
-                  timeout=300)
+        _wait_for(lambda: _finished_runs(out) or sweep_process.poll() is not None, timeout=300)
         scheduler.kill()
         _, stderr = sweep_process.communicate(timeout=120)
     finally:
@@ -391,10 +400,11 @@ def test_an_fmu_whose_library_crashes_on_load_is_named(tmp_path, fmu_dir, crashe
 
 
 def test_a_sweep_whose_result_files_fill_the_disk_stops_with_a_message(tmp_path, fmu_dir):
-    # The trial: a disk that filled during `sweep --save-results` gave an OSError traceback. Each run's
-    # result.csv (2 s of the paper: about 1.2 MB) passes the 1 MB file-size limit that stands for a full disk.
+    # The trial: a disk that filled during `sweep --save-results` gave an OSError traceback. A run's rows
+    # in results.parquet (6 s of the paper: 6001 rows of 30 doubles, 1.4 MB before compression) pass the
+    # 1 MB file-size limit that stands for a full disk.
     sweep = tmp_path / "saving.toml"
-    sweep.write_text(f'[sweep]\nscenario = "{PAPER}"\n[set]\n"simulation.stop_time" = 2.0\n'
+    sweep.write_text(f'[sweep]\nscenario = "{PAPER}"\n[set]\n"simulation.stop_time" = 6.0\n'
                      '[grid]\n"controller.variant" = [1, 2]\n')
     out = tmp_path / "out"
     completed = subprocess.run(_command("sweep", str(sweep), "--workers", "1", "--save-results",
@@ -402,4 +412,5 @@ def test_a_sweep_whose_result_files_fill_the_disk_stops_with_a_message(tmp_path,
                                timeout=600, preexec_fn=_limit_file_size)
     assert completed.returncode == 1, completed.stderr
     assert "Traceback" not in completed.stderr
-    assert "result.csv failed: File too large" in completed.stderr and "runs.csv holds the" in completed.stderr
+    assert "results.parquet failed: " in completed.stderr and "File too large" in completed.stderr
+    assert "runs.csv holds the" in completed.stderr

@@ -1,3 +1,4 @@
+# PYTHON_ARGCOMPLETE_OK  (argcomplete's global completion looks for this marker in the entry point)
 """The `armcosim` console script's first code: stop signals handled before anything is imported.
 
 A SIGTERM or SIGHUP while Python still imports the command line (the first tenth of a second) would
