@@ -15,8 +15,9 @@ that at 1 ms. stiff_substeps picks, at the start of each communication step, the
 keep h lambda <= DAMPING_STEP_LIMIT, lambda bounded by trace(keep M0^-1 D) = keep sum_i D_i (M0^-1)_ii
 (>= the largest eigenvalue, M0^-1 D being similar to a positive semi-definite matrix). The ODE and
 its RK4 are unchanged; without damping the substeps parameter is used as given (the bits of an arm
-without damping do not change). Coulomb friction is integrated as sign(dq): it is bounded, not stiff
-(a smooth tanh(dq/eps) would add a stiffness friction / (eps M) of its own). The lumped disturbance that the observer
+without damping do not change). Coulomb friction sticks (stick_slip_friction: at most the friction
+in magnitude, within that the force that brings the joint to rest at 1 / STICKING_TIME), which
+replaces sign(dq) in the equation above; its sticking mode counts in the sub-steps. The lumped disturbance that the observer
 estimates is d = ddq - M0^-1 (tau - C0 dq - G0) (eq. 7 with F_d = M0 d), tau being the torque input as
 given, so a clamp counts as disturbance.
 """
@@ -36,9 +37,37 @@ from .integrator import Derivative
 #: 2.785 on the negative real axis; 1 leaves a factor 2.8 for M0(q) changing during the step and keeps
 #: the decay accurate (RK4's factor at h lambda = 1 is 0.375 against exp(-1) = 0.368).
 DAMPING_STEP_LIMIT = 1.0
+#: The time constant (s) at which a sticking joint's velocity is brought to rest by its Coulomb
+#: friction (stick_slip_friction): its mode decays at 1 / STICKING_TIME, which the sub-steps count
+#: as stiffness (at the default 1 ms step, one sub-step of h lambda = 1).
+STICKING_TIME = 1e-3
+#: The projected Gauss-Seidel sweeps of stick_slip_friction (a fixed count: the friction is the same
+#: function of the state at every evaluation, in Python and C).
+FRICTION_SWEEPS = 20
 #: The most sub-steps stiff_substeps chooses; damping stiffer than that needs a smaller communication
 #: step or less damping (the divergence message says so).
 MAX_STIFF_SUBSTEPS = 10000
+
+
+def stick_slip_friction(limits: Sequence[float], velocity: Sequence[float], sliding: Sequence[float],
+                        response: Sequence[Sequence[float] | None]) -> list[float]:
+    """The Coulomb friction forces of the joints (N.m), |friction_i| <= limits[i] (0 where a joint has
+    none): together they bring the sticking joints' velocities to rest at the rate 1 / STICKING_TIME
+    (M0^-1 friction = -(velocity / STICKING_TIME + sliding) on them), each joint that this would push
+    beyond its limit sliding at it. A box-constrained linear problem, solved by FRICTION_SWEEPS sweeps
+    of projected Gauss-Seidel from zero (MuJoCo's PGS solver for its frictionloss constraints).
+    sliding: the joints' acceleration without friction; response[j]: column j of M0^-1 (None where
+    limits[j] = 0)."""
+    joints = [j for j, limit in enumerate(limits) if limit != 0.0]
+    force = [0.0] * len(limits)
+    for _ in range(FRICTION_SWEEPS):
+        for i in joints:
+            residual = velocity[i] / STICKING_TIME + sliding[i]
+            for j in joints:
+                residual += response[j][i] * force[j]
+            limit = limits[i]
+            force[i] = min(max(force[i] - residual / response[i][i], -limit), limit)
+    return force
 
 
 def damping_stiffness(robot: RobotDescription, q: Sequence[float], keep: float, damping: Sequence[float]) -> float:
@@ -77,8 +106,10 @@ class RobotPlant:
     limit_torque: bool = False
 
     def stiffness(self, q: Sequence[float]) -> float:
-        """damping_stiffness at q: the damping's stiffest decay rate, bounded (1/s)."""
-        return damping_stiffness(self.robot, q, 1.0 - self.model_error, self.damping)
+        """damping_stiffness at q, plus 1 / STICKING_TIME with friction: the stiffest decay rate,
+        bounded (1/s)."""
+        stiffness = damping_stiffness(self.robot, q, 1.0 - self.model_error, self.damping)
+        return stiffness + 1.0 / STICKING_TIME if any(self.friction) else stiffness
 
     def applied_torque(self, tau: Sequence[float]) -> list[float]:
         """The torque that acts: tau, or with limit_torque tau clamped to [-effort, effort]."""
@@ -87,29 +118,51 @@ class RobotPlant:
         return [min(max(t, -limit), limit) for t, limit in zip(tau, self.effort)]
 
     def held_torque_force(self, tau: Sequence[float]) -> Callable[[float, Sequence[float]], list[float]]:
-        """force(t, dq): keep (tau_c + tau_d(t) - damping dq - friction sign(dq)), the right-hand side
-        of M0 ddq = force - (C0 dq + G0), for the torque input tau held."""
+        """force(t, dq): keep (tau_c + tau_d(t) - damping dq), the right-hand side of
+        M0 ddq = force + friction - (C0 dq + G0) without the friction, for the torque input tau held."""
         keep = 1.0 - self.model_error
         joints = tuple(zip(self.applied_torque(tau), self.disturbance.offset, self.disturbance.amplitude,
-                           [2.0 * math.pi * f for f in self.disturbance.frequency], self.damping, self.friction))
+                           [2.0 * math.pi * f for f in self.disturbance.frequency], self.damping))
         sin = math.sin
 
         def force(t: float, dq: Sequence[float]) -> list[float]:
-            return [keep * (((torque + (offset + amplitude * sin(omega * t))) - damping * v)
-                            - friction * ((v > 0.0) - (v < 0.0)))
-                    for (torque, offset, amplitude, omega, damping, friction), v in zip(joints, dq)]
+            return [keep * ((torque + (offset + amplitude * sin(omega * t))) - damping * v)
+                    for (torque, offset, amplitude, omega, damping), v in zip(joints, dq)]
 
         return force
+
+    def applied_acceleration(self, inertia: Sequence[Sequence[float]], bias: Sequence[float],
+                             free: Sequence[float], dq: Sequence[float]) -> list[float]:
+        """ddq = M0^-1 (free + friction - bias): free the force without friction (held_torque_force),
+        the friction force of each joint with friction[i] != 0 that of stick_slip_friction."""
+        n = len(bias)
+        if not any(self.friction):
+            return cholesky_solve(inertia, [free[i] - bias[i] for i in range(n)])
+        sliding = cholesky_solve(inertia, [free[i] - bias[i] for i in range(n)])
+        keep = 1.0 - self.model_error
+        limits = [keep * friction for friction in self.friction]
+        response = [cholesky_solve(inertia, [1.0 if j == i else 0.0 for j in range(n)]) if limits[i] != 0.0 else None
+                    for i in range(n)]
+        friction = stick_slip_friction(limits, dq, sliding, response)
+        return cholesky_solve(inertia, [(free[i] + friction[i] if limits[i] != 0.0 else free[i]) - bias[i]
+                                        for i in range(n)])
 
     def held_torque_derivative(self, tau: Sequence[float]) -> Derivative:
         """d/dt (q_1..q_n, dq_1..dq_n) at (t, x) for the torque input tau held (integrate_fixed_step's)."""
         robot, n, force = self.robot, self.robot.n, self.held_torque_force(tau)
 
-        def derivative(t: float, x: Sequence[float]) -> tuple[float, ...]:
-            dq = x[n:]
-            return (*dq, *forward_dynamics(robot, x[:n], dq, force(t, dq)))
+        if not any(self.friction):
+            def derivative(t: float, x: Sequence[float]) -> tuple[float, ...]:
+                dq = x[n:]
+                return (*dq, *forward_dynamics(robot, x[:n], dq, force(t, dq)))
+            return derivative
 
-        return derivative
+        def derivative_with_friction(t: float, x: Sequence[float]) -> tuple[float, ...]:
+            dq = x[n:]
+            inertia, bias = inertia_and_bias(robot, x[:n], dq)
+            return (*dq, *self.applied_acceleration(inertia, bias, force(t, dq), dq))
+
+        return derivative_with_friction
 
     def acceleration(self, t: float, q: Sequence[float], dq: Sequence[float], tau: Sequence[float]) -> list[float]:
         """ddq at (t, q, dq) for the torque input tau."""
@@ -122,7 +175,6 @@ class RobotPlant:
         (eq. 7): M0 and C0 dq + G0 formed once for both solves; ddq is forward_dynamics' to the bit
         (the same operations). force: held_torque_force(tau), if the caller has it."""
         inertia, bias = inertia_and_bias(self.robot, q, dq)
-        applied = (force or self.held_torque_force(tau))(t, dq)
-        ddq = cholesky_solve(inertia, [applied[i] - bias[i] for i in range(len(bias))])
+        ddq = self.applied_acceleration(inertia, bias, (force or self.held_torque_force(tau))(t, dq), dq)
         nominal = cholesky_solve(inertia, [tau[i] - bias[i] for i in range(len(bias))])
         return ddq, [a - b for a, b in zip(ddq, nominal)]
