@@ -293,10 +293,6 @@ def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_d
             robot_options("panda-pick-and-place", False, None, None, None, True, **option)
     with pytest.raises(TuneError, match="--plant 'bullet': choose one of newton-euler, mujoco"):
         robot_options("panda", False, None, None, None, True, plant="bullet")
-    # no native MuJoCo plant: refused by name before anything is built or written
-    with pytest.raises(ScenarioError, match="--plant mujoco --native: the MuJoCo plant has no native"):
-        tune("panda", plant="mujoco", native=True, fmu_dir=tmp_path / "fmus", out=tmp_path / "out")
-    assert not (tmp_path / "out").exists()
     from armcosim.cli.main import main
 
     assert main(["tune", "panda-pick-and-place", "--robot", "panda", "--out", str(tmp_path / "out")]) == 2

@@ -126,7 +126,6 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
     from armcosim.master.output_folder import OutputFolder
     from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, dask_client
     from armcosim.tuning import report
-    from armcosim.tuning.draws import HELD_OUT_FIRST
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on, run_trials
     from armcosim.tuning.space import load_space
@@ -213,7 +212,6 @@ def _counted(study) -> int:
 def _write_trials(folder, study, problem, native: bool) -> None:
     """trials.csv, and tuned.toml of the best trial so far (if any)."""
     from armcosim.tuning import report
-    from armcosim.tuning.draws import HELD_OUT_FIRST
 
     report.write_trials_csv(folder.claim("trials.csv"), study, problem)
     try:
