@@ -30,7 +30,7 @@ GOLDEN = {
     "paper": 0.01, "paper-native": 0.01, "paper-mixed": 0.01, "paper-urdf": 0.01,
     "paper-fmi3": 0.01, "paper-fmi3-native": 0.01, "paper-fmi3-mixed": 0.01,
     "ur5e": 0.02, "panda": 0.02, "panda-native": 0.02, "panda-mujoco": 0.02, "ur5e-mujoco": 0.02,
-    "panda-pick-and-place": 0.02, "ur5e-tool-circle": 0.02,
+    "panda-mujoco-mixed": 0.02, "panda-pick-and-place": 0.02, "ur5e-tool-circle": 0.02,
 }
 
 
