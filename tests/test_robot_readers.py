@@ -284,8 +284,10 @@ def test_build_from_xacro_keeps_the_expanded_urdf_beside_the_fmus(xacro_arm, tmp
     fmus = tmp_path / "fmus"
     assert main(["build", "--robot", str(arm), "--xacro-arg", "reach:=0.5", "--package", f"links={package}",
                  "--plant", "mujoco", "--fmu-dir", str(fmus)]) == 0
-    assert sorted(path.name for path in fmus.iterdir() if not path.name.startswith(".")) == [   # .NAME.lock too
-        "Xarm3.urdf", "Xarm3Controller.fmu", "Xarm3MujocoArm.fmu", "Xarm3Trajectory.fmu"]
+    assert sorted(path.name for path in fmus.iterdir() if not path.name.startswith(".")) == ["Xarm3.urdf", "robots"]
+    folder, = (fmus / "robots").iterdir()                 # the FMUs in the description's own folder
+    assert sorted(path.name for path in folder.iterdir() if not path.name.startswith(".")) == [   # .NAME.lock too
+        "Xarm3Controller.fmu", "Xarm3MujocoArm.fmu", "Xarm3Trajectory.fmu"]
     assert load_urdf(fmus / "Xarm3.urdf").origin_translation[1] == (0.5, 0.0, 0.0)
     assert main(["build", "--robot", str(arm), "--fmu-dir", str(fmus)]) == 2       # no --package links=DIR
     assert "give --package links=DIR" in capsys.readouterr().err

@@ -215,7 +215,7 @@ def test_complete_run_records_scenario_values_and_versions(tmp_path, fmu_dir):
     record = json.loads((out / "run.json").read_text())
     assert record["outcome"] == {"status": "complete", "rows": 11, "last_time": 0.01, "stop_time": 0.01,
                                  "error": None, "failed_instance": None, "failed_at": None, "failed_in": None,
-                                 "result_file": "result.csv"}
+                                 "result_file": "result.csv", "step_loop": "C"}
     controller = record["scenario"]["instances"]["controller"]
     assert controller["parameters_set"]["variant"] == 2
     # Every parameter as the FMU reports it, defaults included, in full precision (4/3 exactly).

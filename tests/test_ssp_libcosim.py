@@ -162,8 +162,10 @@ def test_libcosim_run_of_the_ssp_matches_our_jacobi_master(exported, fmu_dir):
 
 
 def _other_tools_snippets() -> list[tuple[str, str]]:
-    """(language, code) of each top-level block of docs/other-tools.md, in order."""
-    section = OTHER_TOOLS.read_text()
+    """(language, code) of each top-level block of docs/other-tools.md, in order, up to the section
+    "Ecos and FMI 3.0": its blocks reproduce a failure of Ecos (an exit 1 and a silent garbage run),
+    not a use of our FMUs that must succeed."""
+    section = OTHER_TOOLS.read_text().split("\n## Ecos and FMI 3.0\n")[0]
     return re.findall(r"^```(sh|python)\n(.*?)^```", section, flags=re.S | re.M)
 
 
