@@ -17,26 +17,16 @@ from pathlib import Path
 
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
+
+from helpers import use_fmpy_printer
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 STATUS_NAMES = {OK: "ok", WARNING: "warning", DISCARD: "discard", ERROR: "error", FATAL: "fatal"}
 NO_SUCH_VR = 99_999                 # a value reference no armcosim FMU has
 _FMI2_TERMINATED = 3                 # fmi2StatusKind fmi2Terminated
-
-#: fmpy's logger proxy (fmpy.logging) formats an FMI 2.0 message in C and passes it on to the one
-#: logger it was given last, for the whole process, fmpy's own default callbacks included. After an
-#: instance of ours it is given fmpy's printer again (alive for the process), or the next FMU that
-#: fmpy instantiates with its defaults would log through this host's freed function (a segfault).
-_FMPY_PRINTER = fmi2CallbackLoggerTYPE(printLogMessage)
-
-
-def _give_fmpy_its_logger_back() -> None:
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _FMPY_PRINTER
-    addLoggerProxy(ctypes.byref(callbacks))
 
 
 @dataclass(frozen=True)
@@ -160,7 +150,7 @@ class RawHost:
     def close(self) -> None:
         self.free()
         if self._callbacks is not None:
-            _give_fmpy_its_logger_back()
+            use_fmpy_printer()          # or a later FMU on fmpy's defaults would log through a freed function
             self._callbacks = None
         shutil.rmtree(self.unzip_dir, ignore_errors=True)
 

@@ -1,14 +1,28 @@
 """Test helpers: paths, and driving one FMU alone through fmpy's FMI 2.0 calls."""
 from __future__ import annotations
 
+import ctypes
 import shutil
 from pathlib import Path
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
+from fmpy.logging import addLoggerProxy
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper.toml"
+
+#: fmpy's printer, alive for the process (the logger proxy keeps a pointer to it).
+_FMPY_PRINTER = fmi2CallbackLoggerTYPE(printLogMessage)
+
+
+def use_fmpy_printer() -> None:
+    """Point fmpy's logger proxy back at fmpy's printer (stdout). The proxy formats an FMI 2.0
+    message in C and passes it to the one logger registered last in the process, fmpy's own default
+    callbacks included: a test host of ours, or a Master's router, may have been the last."""
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _FMPY_PRINTER
+    addLoggerProxy(ctypes.byref(callbacks))
 
 
 class SingleFmu:

@@ -18,7 +18,7 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
 from closed_loop_driver import FMUS, H, PARAMETERS, ClosedLoop, continue_from_serialized
-from helpers import ROOT, SingleFmu
+from helpers import ROOT, SingleFmu, use_fmpy_printer
 
 K, N = 120, 200          # save at step K, compare the steps K .. N-1
 
@@ -98,6 +98,7 @@ def test_internal_state_matters_so_the_replay_claims_can_fail(loop, fmu_dir):
 
 
 def test_unreadable_or_foreign_state_is_refused_without_a_crash(fmu_dir, capfd, caplog):
+    use_fmpy_printer()                   # the FMUs' messages to stdout, whichever logger came last
     with SingleFmu(fmu_dir / FMUS["controller"]) as controller, SingleFmu(fmu_dir / FMUS["plant"]) as plant:
         foreign = plant.fmu.getFMUstate()
         serialized_plant = plant.fmu.serializeFMUstate(foreign)
@@ -109,8 +110,6 @@ def test_unreadable_or_foreign_state_is_refused_without_a_crash(fmu_dir, capfd, 
         with pytest.raises(FMICallException):
             plant.step(0.0, 1e-3)
         plant.fmu.freeFMUstate(foreign)
-    # fmpy's logger proxy hands every FMU's messages to the last logger registered in the process:
-    # fmpy's printer (stdout) or, once a Master has run, the master's router (logging).
     logged = capfd.readouterr().out + caplog.text
     assert "could not restore the FMU state: the state belongs to 'TwoLinkArm', not to 'FoNftsmController'" in logged
     assert "could not restore the FMU state: the serialized state is not readable" in logged
