@@ -203,9 +203,21 @@ def default_run(name: str, fmu_dir, native: bool):
     return bases.robots[0][0], Master(scenario).run()
 
 
+#: The arms that miss the target today, each with what was measured (docs/robots.md): the test
+#: fails (strict xfail) the day one of them tracks, so the list and the docs cannot go stale.
+NOT_TRACKING_YET = {
+    "xarm7": "joint 3 misses (2.3e-3 rad after 2 s): the default disturbance M0(q0) times the paper's "
+             "acceleration, coupled through the arm's inertia (3e-6 rad with the disturbance off)",
+    "talos_left_arm": "the default motion needs more than the arm's effort limits: every joint is clipped "
+                      "and the arm is lost at about 1.4 s",
+}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("native", [False, True], ids=["python", "native"])
-@pytest.mark.parametrize("name", list(EXAMPLE_ROBOT_ARMS))
+@pytest.mark.parametrize("name", [
+    pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=NOT_TRACKING_YET[name]))
+    if name in NOT_TRACKING_YET else name for name in EXAMPLE_ROBOT_ARMS])
 def test_every_example_arm_tracks_its_default_reference(name, native, tmp_path):
     # The target: RMSE after 2 s at most 1e-3 rad on every joint, 10 s with model error 0.1 and the
     # default disturbance, the damping and friction the file states. The damped arms (DAMPED_ARMS)

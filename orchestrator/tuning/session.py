@@ -126,6 +126,7 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
     from armcosim.master.output_folder import OutputFolder
     from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, dask_client
     from armcosim.tuning import report
+    from armcosim.tuning.draws import HELD_OUT_FIRST
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on, run_trials
     from armcosim.tuning.space import load_space
