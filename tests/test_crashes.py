@@ -325,7 +325,11 @@ def test_missing_or_lost_scheduler_ends_the_sweep_with_runs_csv_kept(tmp_path, f
             process.kill()
             process.wait()
     assert sweep_process.returncode == 1, stderr
-    assert stderr.startswith("error: slow: the Dask scheduler was lost") and "runs.csv holds the " in stderr
+    # the first error line says what happened (before it: the dashboard's address; distributed may
+    # log the closed connections it saw, the scheduler having been killed under it)
+    errors = [line for line in stderr.splitlines() if line.startswith("error:")]
+    assert errors and errors[0].startswith("error: slow: the Dask scheduler was lost"), stderr
+    assert "runs.csv holds the " in errors[0]
     with (out / "runs.csv").open() as handle:
         assert 1 <= len(list(csv.DictReader(handle))) < 8
 

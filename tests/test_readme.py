@@ -64,7 +64,7 @@ def test_readme_commands_run_and_do_what_it_says(fmu_dir, tmp_path):
     assert FIRST_RUN_TABLE in shell("armcosim run")            # A first run: the table as printed there
     figures = ["control_torque", "disturbance_estimate", "tracking", "tracking_error"]
     assert sorted(p.name for p in (work / "results" / "paper").iterdir()) == sorted(
-        [".armcosim.lock", "result.csv", "run.json", *(f"{name}.png" for name in figures)])
+        [".armcosim.lock", "index.html", "result.csv", "run.json", *(f"{name}.png" for name in figures)])
     printed = {line: shell(line) for line in COMMANDS.splitlines() if line.strip()}
     said = "\n".join(printed.values())
     assert "paper" in said and "robustness" in said and "sweep" in said                  # scenarios

@@ -182,7 +182,7 @@ def test_the_native_fmus_of_the_attack_robot_run_no_code(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     urdf = _hostile_robot(tmp_path, CONSTRUCTOR_ATTACK)
     assert main(["build", "--robot", str(urdf), "--native", "--fmu-dir", str(tmp_path / "fmus"), "--name", "Evil"]) == 0
-    natives = sorted((tmp_path / "fmus" / "native").glob("Evil*.fmu"))
+    natives = sorted((tmp_path / "fmus" / "robots").glob("Evil-*/native/Evil*.fmu"))   # the description's folder
     assert len(natives) == 3
     for fmu in natives:
         done = subprocess.run([sys.executable, "-c", _LOAD, str(fmu)], capture_output=True, text=True, cwd=tmp_path)

@@ -118,4 +118,4 @@ def test_what_a_sigkilled_run_left_is_removed_by_the_next_command(tmp_path, fmu_
                            env={**os.environ, "TMPDIR": str(temporary)})
     assert again.returncode == 0, again.stderr
     assert sessions(temporary) == [] and list(temporary.iterdir()) == []
-    assert sorted(path.name for path in out.iterdir()) == [".armcosim.lock", "result.csv", "run.json"]
+    assert sorted(path.name for path in out.iterdir()) == [".armcosim.lock", "index.html", "result.csv", "run.json"]

@@ -45,8 +45,10 @@ def run_in_fork(body: Callable[[], int]) -> tuple[int | None, int | None]:
         _flush(stream)                        # else the child would print the parent's buffered text again
     relays = {name: os.pipe() for name in ("stdout", "stderr") if not _is_a_file(getattr(sys, name))}
     relays[_LOG] = os.pipe()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:                              # pragma: no cover - the child's coverage is not collected
+        _die_with(parent)
         for name, (reading, writing) in relays.items():
             os.close(reading)
             stream = open(writing, "w", buffering=1, encoding="utf-8", errors="backslashreplace")
@@ -82,6 +84,23 @@ def run_in_fork(body: Callable[[], int]) -> tuple[int | None, int | None]:
     if os.WIFSIGNALED(status):
         return None, os.WTERMSIG(status)
     return os.waitstatus_to_exitcode(status), None
+
+
+def _die_with(parent: int) -> None:
+    """The child ends when the parent does (Linux's PR_SET_PDEATHSIG): a parent killed by SIGKILL
+    leaves no run going on that no command waits for or reports."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):         # not Linux: the child finishes its run alone
+        return
+    if os.getppid() != parent:                # the parent died before the request took effect
+        os._exit(1)
+
+
+#: prctl's option that sends the child a signal when its parent dies (linux/prctl.h).
+_PR_SET_PDEATHSIG = 1
 
 
 def _child(body: Callable[[], int]) -> int:

@@ -292,6 +292,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     # run.json before the first step: a process that an FMU crashes (a segmentation fault while its
     # library loads, say) leaves a record saying the run never ended, with its inputs.
     record(None, RUN_NEVER_ENDED, None)
+    folder.stamp_written()               # a killed run's record is replaced by the next run into the folder
     try:
         summary = run_with_progress(master, args.progress, scenario.name, sinks)
     except CoSimulationError as error:

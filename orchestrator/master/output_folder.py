@@ -123,6 +123,12 @@ class OutputFolder:
             self._save_manifest(stamps=True)         # the files written so far are proved ours
         return path
 
+    def stamp_written(self) -> None:
+        """Record the stamps of the claimed files as they are now: a file written before the command
+        ends (run.json's record of a run under way) is then ours to replace even if the process is
+        killed before it ends."""
+        self._save_manifest(stamps=True)
+
     def adopt(self, names: Iterable[str]) -> None:
         """Take as claimed the files of `names` that a forked child of this command claimed and wrote
         (the child's claims never reach this process's list)."""
