@@ -244,7 +244,8 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.master.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
     from armcosim.study.joint_limits import table_labels, tracked_names
-    from armcosim.study.metrics import MetricsAccumulator, metrics_table, recorded, torque_limit_report, torque_limits
+    from armcosim.study.metrics import (MetricsAccumulator, metrics_table, recorded, torque_limit_report,
+                                        torque_limits, unpaired_on_multirate)
     from armcosim.pages.run_page import write_run_page
 
     out_dir, names = folder.path, master.record_names
@@ -258,9 +259,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         no_table = "the scenario names no tracked signals ([tracking] joints, docs/scenarios.md)"
     else:
         joints, left_out = recorded(tracked_joints(scenario), names)
-        if max(scenario.step_multiples().values()) > 1:     # multi-rate: a sample is held over several rows
-            import dataclasses
-            joints = tuple(dataclasses.replace(joint, sampled_error=None) for joint in joints)
+        joints = unpaired_on_multirate(joints, scenario.step_multiples())
         unrecorded = [name for key, name in left_out if key in ("torque", "estimate", "disturbance")]
         try:
             metrics = MetricsAccumulator(names, band=args.band, joints=joints)

@@ -96,6 +96,16 @@ def recorded(joints: tuple[TrackedJoint, ...], names: list[str]
     return tuple(kept), left_out
 
 
+def unpaired_on_multirate(joints: tuple[TrackedJoint, ...], step_multiples: dict[str, int]
+                          ) -> tuple[TrackedJoint, ...]:
+    """The joints as a run's rows measure them: on a multi-rate plan (an instance stepping every m > 1
+    base steps) a controller's sample is held over several rows, so no joint is paired by its
+    sampled error."""
+    if max(step_multiples.values()) > 1:
+        return tuple(dataclasses.replace(joint, sampled_error=None) for joint in joints)
+    return joints
+
+
 def tracking_error(result: Result, joint: int) -> np.ndarray:
     """e = q_ref - q at every recorded communication point (eq. 8), for the paper scenario's names."""
     return _error(result, PAPER_JOINTS[joint - 1])

@@ -8,10 +8,8 @@ signals (the sweeps' behaviour before the section existed).
 """
 from __future__ import annotations
 
-import dataclasses
-
 from armcosim.master.scenario import Scenario
-from armcosim.study.metrics import PAPER_JOINTS, TrackedJoint, recorded
+from armcosim.study.metrics import PAPER_JOINTS, TrackedJoint, recorded, unpaired_on_multirate
 
 
 def sweep_joints(base: Scenario) -> tuple[TrackedJoint, ...]:
@@ -31,6 +29,4 @@ def measured_joints(scenario: Scenario, names: list[str]) -> tuple[TrackedJoint,
     record is left out (n/a), and on a multi-rate scenario the controller's sample is not paired by
     its sampled error (a sample is held over several rows), as in `armcosim run`."""
     joints, _ = recorded(sweep_joints(scenario), names)
-    if max(scenario.step_multiples().values()) > 1:
-        joints = tuple(dataclasses.replace(joint, sampled_error=None) for joint in joints)
-    return joints
+    return unpaired_on_multirate(joints, scenario.step_multiples())
