@@ -16,7 +16,9 @@ loop and says why (a warning, and the result's step_loop, which run.json records
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
+import fcntl
 import hashlib
 import logging
 import os
@@ -101,14 +103,32 @@ def _compile(target: Path) -> None:
         partial.unlink(missing_ok=True)
 
 
+@contextlib.contextmanager
+def _cache_lock(target: Path):
+    """An exclusive lock on the cache folder for checking and compiling target: a sweep's workers start
+    together, and one that checked while another moved the library in saw a checksum that was not yet its own."""
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        descriptor = os.open(target.parent / ".lock", os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
+    except OSError as error:
+        raise _NoLibrary(f"cannot lock {target.parent}: {error.strerror or error}") from None
+    try:
+        fcntl.flock(descriptor, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(descriptor)
+
+
 def _load():
     source = SOURCE.read_bytes()
     digest = hashlib.sha256(source + " ".join(FLAGS).encode()).hexdigest()[:16]
     target = _cache_folder() / f"step_loop_{digest}.so"
-    if not _intact(target):              # missing, truncated, replaced: compiled anew, never loaded as it is
-        if target.exists() or target.is_symlink():
-            LOG.warning("the cached C step loop %s is damaged (its checksum differs): compiling it anew", target)
-        _compile(target)
+    with _cache_lock(target):            # another process may be between writing the library and its checksum
+        if not _intact(target):          # missing, truncated, replaced: compiled anew, never loaded as it is
+            if target.exists() or target.is_symlink():
+                LOG.warning("the cached C step loop %s is damaged (its checksum differs): compiling it anew",
+                            target)
+            _compile(target)
     try:
         library = ctypes.CDLL(str(target))
         function = library.armcosim_step_loop

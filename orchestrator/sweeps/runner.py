@@ -318,6 +318,8 @@ def _outcome(future, run: SweepRun, killed_worker: type) -> RunOutcome | str | N
         error = future.exception()
     except CancelledError:
         return "lost"
+    except (OSError, TimeoutError) as lost:    # the result's fetch met a closed connection (CommClosedError)
+        raise SchedulerLost(f"the Dask scheduler was lost ({_first_line(lost)})") from None
     if isinstance(error, killed_worker):
         return None
     return RunOutcome(run, error=f"the worker running it failed: {type(error).__name__}: {error}")
