@@ -65,6 +65,24 @@ ADAPTERS = {"2.0": Fmi2Adapter, "3.0": Fmi3Adapter}     # fmiVersion -> the adap
 _GET, _SET, _STEP = "get", "set", "step"
 
 
+@dataclass
+class _Layout:
+    """What a run's exchange is built of that depends only on the recorded and connected names, the
+    algorithm and the run's length: the exchange vector, the row buffer, and (a master that keeps its
+    FMUs loaded) the channels, plans and C loop built into them. A run of another scenario over the
+    same FMUs and names takes them as they are: only the values differ, and fmi2Reset keeps each
+    instance's component. Freeing the instances drops the channels."""
+
+    key: tuple
+    exchanged: list[str]
+    padding: list[str]
+    current: np.ndarray
+    block: np.ndarray
+    record_positions: np.ndarray
+    channels: dict[str, tuple[list[Channel], list[Channel]]] = field(default_factory=dict)
+    operations: tuple | None = None           # (initial, plan, C loop or None)
+
+
 class CoSimulationError(RuntimeError):
     """A run that failed: which FMU, when, why, and the result rows recorded until then."""
 
@@ -163,6 +181,7 @@ class Master:
         self.keep_loaded = keep_loaded
         #: an FmiCallLog (master.fmi_call_log) to write every FMI call of the next run to; None: not logged
         self.call_log: FmiCallLog | None = None
+        self._kept_layout: _Layout | None = None
         self.instances: dict[str, _Instance] = {}
         for name, spec in scenario.instances.items():
             if not spec.fmu.is_file():
@@ -355,13 +374,12 @@ class Master:
         for sink in sinks:
             if hasattr(sink, "texts"):          # String codes in the rows point into this table
                 sink.texts = strings.texts
-        exchanged = self._exchanged_names()
-        padding = self._padding(exchanged)
-        current = np.zeros(len(exchanged) + len(padding))
+        layout = self._layout(min(BLOCK_ROWS, steps + 1))
+        exchanged, padding, current, block = layout.exchanged, layout.padding, layout.current, layout.block
+        record_positions = layout.record_positions
+        current.fill(0.0)
         self._fill_padding(padding, current, len(exchanged), strings)
-        record_positions = np.array([exchanged.index(name) for name in self.record_names], dtype=int)
         order = [self.instances[name] for name in scenario.order]
-        block = np.empty((min(BLOCK_ROWS, steps + 1), len(self.record_names)))
         filled = 0                       # rows of `block` not yet handed to the sinks
         written = 0                      # rows handed to the sinks
 
@@ -386,15 +404,19 @@ class Master:
                 for instance in order:
                     if request.signal is not None:
                         raise _Stop()
-                    self._instantiate(instance, exchanged, strings, current)
+                    self._instantiate(instance, layout, strings)
                 what = "initial exchange"
                 logged.raised = False
-                initial = self._operations(self.initial_plan, exchanged, strings, current)
-                if scenario.algorithm == "gauss-seidel":
-                    plan = self._operations(self.step_plan, exchanged, strings, current)
-                else:          # Jacobi: every FMU from the outputs of t_k
-                    plan = ([(_SET, i, i.inputs) for i in order] + [(_STEP, i, None) for i in order]
-                            + [(_GET, i, i.outputs) for i in order])
+                kept = layout.operations
+                if kept is not None:
+                    initial, plan = kept[0], kept[1]
+                else:
+                    initial = self._operations(self.initial_plan, exchanged, strings, current)
+                    if scenario.algorithm == "gauss-seidel":
+                        plan = self._operations(self.step_plan, exchanged, strings, current)
+                    else:          # Jacobi: every FMU from the outputs of t_k
+                        plan = ([(_SET, i, i.inputs) for i in order] + [(_STEP, i, None) for i in order]
+                                + [(_GET, i, i.outputs) for i in order])
                 multiples = scenario.step_multiples()
                 plans = MultiRatePlans(plan, multiples, h) if max(multiples.values()) > 1 else None
                 for operation, instance, channels in initial:
@@ -415,11 +437,14 @@ class Master:
                 # Multi-rate plans (the C loop knows one step size) and logged runs (their calls are
                 # wrapped in Python) run in the Python loop below.
                 if plans is None and self.call_log is None:
-                    fast = step_loop(plan, current, block, record_positions, logged.flag, (_GET, _SET, _STEP))
+                    fast = kept[2] if kept is not None else step_loop(plan, current, block, record_positions,
+                                                                      logged.flag, (_GET, _SET, _STEP))
                     summary.step_loop = loop_name()
                 else:
                     fast = None
                     summary.step_loop = "Python (multi-rate)" if plans is not None else "Python (FMI call log)"
+                if kept is None and self._keeps_layout(layout) and plans is None:
+                    layout.operations = (initial, plan, fast)
                 k = 0
                 while fast is not None and k < steps:        # the same calls in C (master.c_step_loop)
                     end = fast.run(start, h, k, min(steps - k, rows - filled, chunk - k % chunk), filled)
@@ -531,6 +556,9 @@ class Master:
         """The elements of exchanged arrays that the scenario neither records, reads for a connection
         nor connects: an array is read and set whole, so they get places of their own in the exchange
         vector, after the exchanged values (none in FMI 2.0, which has no arrays)."""
+        layout = self._kept_layout
+        if layout is not None and layout.exchanged == exchanged and layout.key[1] == tuple(self.connections.items()):
+            return layout.padding
         covered = set(exchanged) | set(self.connections)
         padding: dict[str, None] = {}
         for name, instance in self.instances.items():
@@ -553,8 +581,7 @@ class Master:
             elif value is not None:
                 current[position] = float(value in ("true", "1", True)) if port.type == "Boolean" else float(value)
 
-    def _instantiate(self, instance: _Instance, exchanged: list[str], strings: StringTable,
-                     current: np.ndarray) -> None:
+    def _instantiate(self, instance: _Instance, layout: _Layout, strings: StringTable) -> None:
         instance.messages.clear()
         instance.refused = False
         adapter = instance.adapter
@@ -585,10 +612,39 @@ class Master:
         if instance.logged_error():
             raise RefusedInitialisation(instance.errors())
         instance.parameter_values = adapter.parameter_values()
+        kept = layout.channels.get(instance.name)
+        if kept is not None:               # the same component after fmi2Reset: the same calls
+            instance.outputs, instance.inputs = kept
+            return
+        exchanged, current = layout.exchanged, layout.current
         instance.outputs = self._channels(instance, self.graph.outputs[instance.name], exchanged, True, strings,
                                           current)
         instance.inputs = self._channels(instance, self.graph.inputs[instance.name], exchanged, False, strings,
                                          current)
+        if self._keeps_layout(layout):
+            layout.channels[instance.name] = (instance.outputs, instance.inputs)
+
+    def _layout(self, block_rows: int) -> _Layout:
+        """The exchange layout of the next run: the one kept from the last run when its names, algorithm
+        and block size are the same, else a new one."""
+        key = (tuple(self.record_names), tuple(self.connections.items()), self.scenario.algorithm,
+               tuple(self.scenario.order), block_rows)
+        if self._kept_layout is not None and self._kept_layout.key == key:
+            return self._kept_layout
+        exchanged = self._exchanged_names()
+        padding = self._padding(exchanged)
+        layout = _Layout(key, exchanged, padding, np.zeros(len(exchanged) + len(padding)),
+                         np.empty((block_rows, len(self.record_names))),
+                         np.array([exchanged.index(name) for name in self.record_names], dtype=int))
+        self._kept_layout = layout if self.keep_loaded else None
+        return layout
+
+    def _keeps_layout(self, layout: _Layout) -> bool:
+        """Whether the channels built into `layout` may serve the next run: FMUs kept loaded, calls not
+        logged, and no String or Binary values (their codes belong to each run's string table)."""
+        return (layout is self._kept_layout and self.call_log is None
+                and all(channel.codec is None for instance in self.instances.values()
+                        for channel in (*instance.outputs, *instance.inputs)))
 
     def _channels(self, instance: _Instance, refs: list[str], exchanged: list[str], getter: bool,
                   strings: StringTable, current: np.ndarray) -> list[Channel]:
@@ -606,6 +662,7 @@ class Master:
         return instance.adapter.channels(ports, position_of, getter, strings, current)
 
     def _release(self) -> None:
+        self._kept_layout = None           # its channels call the instances freed here
         for instance in self.instances.values():
             if instance.instantiated:
                 instance.adapter.release()
