@@ -29,6 +29,8 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 PARTS = ("robustness", "montecarlo", "worker", "api", "cluster")
@@ -109,17 +111,106 @@ def robustness(fmu_dir: Path, work: Path) -> None:
           f" (load {load()})")
 
 
-def montecarlo(fmu_dir: Path, work: Path, counts: list[int]) -> None:
+class RowWatch:
+    """The rows of a growing runs.csv as they appear, and the sweep process's RSS at each tenth of them,
+    sampled in a thread: when the first and the last row came (s after `start`)."""
+
+    def __init__(self, path: Path, pid: int, runs: int, start: float, every: float = 0.02) -> None:
+        import psutil
+
+        self.path, self.process, self.runs, self.start, self.every = path, psutil.Process(pid), runs, start, every
+        self.first = self.last = None
+        self.rss: dict[int, int] = {}             # rows -> RSS of the sweep's own process then
+        self._offset, self._rows = 0, -1           # -1: the header line
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+        self._thread.start()
+
+    def _watch(self) -> None:
+        while not self._stop.is_set():
+            try:
+                with self.path.open("rb") as handle:
+                    handle.seek(self._offset)
+                    chunk = handle.read()
+            except OSError:
+                chunk = b""
+            if chunk:
+                now = time.perf_counter() - self.start
+                self._offset += len(chunk)
+                self._rows += chunk.count(b"\n")
+                if self._rows >= 1 and self.first is None:
+                    self.first = now
+                if self._rows >= self.runs and self.last is None:
+                    self.last = now
+                tenth = self._rows * 10 // self.runs
+                if self._rows >= 1 and tenth not in {rows * 10 // self.runs for rows in self.rss}:
+                    try:
+                        self.rss[self._rows] = self.process.memory_info().rss
+                    except Exception:  # noqa: BLE001 - the process ended
+                        pass
+            self._stop.wait(self.every)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def growth_per_run(self) -> float:
+        """Bytes of RSS per run between the first tenth of the rows and the last (the steady state)."""
+        if len(self.rss) < 2:
+            return float("nan")
+        (rows_a, rss_a), (rows_b, rss_b) = min(self.rss.items()), max(self.rss.items())
+        return (rss_b - rss_a) / max(1, rows_b - rows_a)
+
+
+def loop_cpu_per_run(fmu_dir: Path, samples: int = 5) -> float:
+    """CPU time of the native montecarlo run's step loop alone (a kept Master run again, no sweep): the
+    floor a sweep's run costs on a core, measured under the same load as the sweep."""
+    from armcosim.master.cosimulation import Master
+    from armcosim.master.scenario import load_scenario
+    from armcosim.sweeps.spec import load_sweep
+
+    spec = load_sweep(ROOT / "scenarios" / "montecarlo.toml")
+    base = load_scenario(spec.scenario, fmu_dir=fmu_dir / "native").with_overrides(spec.fixed_overrides())
+    master = Master(base, keep_loaded=True)
+    master.run()
+    times = []
+    for _ in range(samples):
+        cpu = time.process_time()
+        for _ in range(10):
+            master.run()
+        times.append((time.process_time() - cpu) / 10)
+    master.close()
+    return statistics.median(times)
+
+
+def montecarlo(fmu_dir: Path, work: Path, counts: list[int], workers: int = 2) -> None:
     for runs in counts:
-        print(f"montecarlo --native, {runs} runs of 10 s, --workers 2 (load {load()})")
-        wall, memory, cpu = timed_command(sweep_command("montecarlo", "--native", "--samples", str(runs // 4),
-                                                        "--fmu-dir", str(fmu_dir), "--no-build", "--workers", "2",
-                                                        "--out", str(work / f"mc{runs}")), work)
-        print(f"  whole command {wall:8.1f} s  {runs / wall:6.1f} runs/s (target >= 17)  peak RSS of the tree "
-              f"{memory.peak_total / 2**20:6.0f} MiB, largest process {memory.peak_single / 2**20:5.0f} MiB "
-              f"(load {load()})")
-        print(f"  CPU of the whole tree {cpu:8.1f} s = {cpu / runs * 1e3:.1f} ms per run: {2 * runs / cpu:.1f} runs/s "
-              "if two cores were the sweep's alone")
+        floor = loop_cpu_per_run(fmu_dir)
+        print(f"montecarlo --native, {runs} runs of 10 s, --workers {workers} (load {load()}); the step loop "
+              f"alone {floor * 1e3:.1f} ms of CPU per run here: {workers / floor:.0f} runs/s on {workers} cores")
+        out = work / f"mc{runs}"
+        command = sweep_command("montecarlo", "--native", "--samples", str(runs // 4), "--fmu-dir", str(fmu_dir),
+                                "--no-build", "--workers", str(workers), "--out", str(out))
+        start, cpu = time.perf_counter(), children_cpu()
+        process = subprocess.Popen(command, cwd=work, stdout=subprocess.DEVNULL)
+        memory = TreeMemory(process.pid)
+        rows = RowWatch(out / "runs.csv", process.pid, runs, start)
+        code = process.wait()
+        wall = time.perf_counter() - start
+        memory.stop()
+        rows.stop()
+        cpu = children_cpu() - cpu
+        if code not in (0, 1):
+            raise SystemExit(f"{' '.join(command)} exited with {code}")
+        first, last = rows.first or float("nan"), rows.last or float("nan")
+        steady = (runs - 1) / (last - first) if last > first else float("nan")
+        print(f"  whole command {wall:8.1f} s (target <= 100 for 10,000)  first row {first:5.2f} s (target <= 1.5)  "
+              f"after the last row {wall - last:5.2f} s (target <= 1.5)")
+        print(f"  steady state {steady:6.1f} runs/s (target >= 120 on 2 quiet cores); peak RSS of the tree "
+              f"{memory.peak_total / 2**20:6.0f} MiB, largest process {memory.peak_single / 2**20:5.0f} MiB; the "
+              f"sweep's RSS grew {rows.growth_per_run() / 1024:.2f} KiB per run (target <= 0.5) (load {load()})")
+        print(f"  CPU of the whole tree {cpu:8.1f} s = {cpu / runs * 1e3:.1f} ms per run, {cpu / runs / floor:.2f} x "
+              f"the step loop's: {workers * runs / cpu:.1f} runs/s if {workers} cores were the sweep's alone")
 
 
 def _timed_run(base, fmus, run, band):
@@ -155,31 +246,34 @@ def worker(fmu_dir: Path, runs_count: int) -> None:
           f"{same} ({len(runs)} runs, load {load()})")
 
 
-def api(fmu_dir: Path, calls: int) -> None:
+def api(fmu_dir: Path, calls: int, stop: float) -> None:
+    """armcosim.run of the paper scenario on the native FMUs (the run itself is then the smallest part)
+    against the same run in a kept Master in this process, interleaved call by call."""
     import armcosim
     from armcosim.cli.options import prepare_scenario
     from armcosim.master.cosimulation import Master
 
-    print(f"armcosim.run(stop=0.1) in a loop (load {load()})")
-    times = []
-    for index in range(calls):
-        start = time.perf_counter()
-        armcosim.run(stop=0.1, set={"controller.variant": 1 + index % 2}, fmu_dir=fmu_dir, build=False)
-        times.append(time.perf_counter() - start)
-    checked = prepare_scenario(argparse.Namespace(scenario=None, overrides=[], stop=0.1, step=None, algorithm=None,
-                                                  record=None, output_interval=None, fmu_dir=fmu_dir, no_build=True))
-    master = Master(checked, keep_loaded=True)       # the run itself: FMUs loaded, reset, 100 steps
+    native = fmu_dir / "native"
+    print(f"armcosim.run(stop={stop:g}) of the native paper FMUs in a loop (load {load()})")
+    checked = prepare_scenario(argparse.Namespace(scenario=None, overrides=[], stop=stop, step=None, algorithm=None,
+                                                  record=None, output_interval=None, fmu_dir=native, no_build=True))
+    master = Master(checked, keep_loaded=True)       # the run itself: FMUs loaded, reset, the steps
     master.run()
-    runs = []
-    for _ in range(calls):
+    times, runs, same = [], [], True
+    for index in range(calls + 1):
         start = time.perf_counter()
-        master.run()
+        result = armcosim.run(stop=stop, fmu_dir=native, build=False)
+        times.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        here = master.run()
         runs.append(time.perf_counter() - start)
+        same &= bool(np.array_equal(result.result.values[: result.result.rows], here.values[: here.rows]))
     master.close()
-    call, run = statistics.median(times[1:]), statistics.median(runs)
+    call, run = statistics.median(times[1:]), statistics.median(runs[1:])
+    size = result.result.values.nbytes + result.result.time.nbytes
     print(f"  first call {times[0] * 1e3:.0f} ms; from the second: median {call * 1e3:.1f} ms per call, the run "
-          f"itself {run * 1e3:.1f} ms: {(call - run) * 1e3:.1f} ms beyond the run (target <= 50; "
-          f"{calls} calls, load {load()})")
+          f"itself {run * 1e3:.1f} ms: {(call - run) * 1e3:.1f} ms beyond the run (target <= 5; a result of "
+          f"{size / 2**20:.1f} MiB; results identical: {same}; {calls} calls, load {load()})")
 
 
 def cluster(fmu_dir: Path, work: Path, runs: int) -> None:
@@ -216,6 +310,7 @@ def main() -> int:
     parser.add_argument("--runs", nargs="+", type=int, default=[1000, 10000], help="montecarlo sweep sizes")
     parser.add_argument("--worker-runs", type=int, default=16)
     parser.add_argument("--calls", type=int, default=20)
+    parser.add_argument("--api-stop", type=float, default=10.0, help="stop time of the api part's runs")
     parser.add_argument("--cluster-runs", type=int, default=1000)
     parser.add_argument("--fmu-dir", type=Path, help="built FMUs (default: built into a temporary directory)")
     args = parser.parse_args()
@@ -233,7 +328,7 @@ def main() -> int:
     if "worker" in args.only:
         worker(fmu_dir, args.worker_runs)
     if "api" in args.only:
-        api(fmu_dir, args.calls)
+        api(fmu_dir, args.calls, args.api_stop)
     if "cluster" in args.only:
         cluster(fmu_dir, work, args.cluster_runs)
     print(f"(benchmark took {time.perf_counter() - started:.0f} s)")

@@ -9,7 +9,9 @@ FMU ends the child, not the caller.
 The child stays warm between calls: it keeps its imports and its FMUs loaded (master.kept_master:
 the next run over the same FMU files resets the instances), so a loop of API calls pays the
 process start, the imports and the loading once. Scenarios and results go as pickles over a socket
-pair of their own (not stdout, which an FMU may print to). Every request carries a number that its
+pair of their own (not stdout, which an FMU may print to); a result's arrays go beside the pickle in
+an anonymous memory file whose descriptor crosses the socket (master.shared_result), so the caller
+maps them instead of unpickling megabytes. Every request carries a number that its
 answer repeats, and a call that ends without its answer (a KeyboardInterrupt, any exception) ends
 the child: an interrupted call's answer can never be taken for the next call's. The child ends when
 the caller closes its end (at exit) or dies, quietly (no traceback for a closed connection); a child
@@ -47,11 +49,17 @@ class _WarmChild:
     def ask(self, scenario: Scenario) -> dict | None:
         """The child's outcome of the scenario, or None when the child died before answering (or
         answered another request, which cannot happen while every unanswered call ends the child)."""
+        from multiprocessing.reduction import recv_handle
+
+        from armcosim.master.shared_result import imported
+
         tag = next(self.requests)
         try:
             self.connection.send((tag, scenario))
             answered, outcome = self.connection.recv()
-        except (EOFError, OSError, ValueError, TypeError):
+            if outcome.get("shared") is not None:         # the arrays' memory file follows
+                outcome["result"] = imported(outcome["result"], outcome["shared"], recv_handle(self.connection))
+        except (EOFError, OSError, ValueError, TypeError, RuntimeError):
             return None
         return outcome if answered == tag else None
 
@@ -130,16 +138,26 @@ def _outcome(scenario: Scenario) -> dict:
 
 def _serve(connection: Connection) -> None:
     """Answer scenarios, each with its request's number, until the caller closes the connection."""
+    from multiprocessing.reduction import send_handle
+
+    from armcosim.master.shared_result import exported
+
     while True:
         try:
             tag, scenario = connection.recv()
         except (EOFError, OSError):
             return
         outcome = _outcome(scenario)
+        outcome["result"], outcome["shared"], descriptor = exported(outcome["result"])
         try:
             connection.send((tag, outcome))
+            if descriptor is not None:
+                send_handle(connection, descriptor, os.getppid())
         except OSError:                      # the caller gave up on this call (and ends this process)
             return
+        finally:
+            if descriptor is not None:
+                os.close(descriptor)         # the caller's copy of the descriptor keeps the memory
 
 
 if __name__ == "__main__":

@@ -36,7 +36,7 @@ import os
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Collection, Sequence
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
@@ -207,10 +207,14 @@ class Master:
         self.step_plan = plan_gauss_seidel_step(self.graph)
 
     # ----- checks before anything runs -------------------------------------------------------
-    def _check_parameters(self) -> None:
+    def _check_parameters(self, only: dict[str, Collection[str]] | None = None) -> None:
+        """Check the scenario's parameters against the FMUs: all, or `only` these (instance -> names)."""
         for name, spec in self.scenario.instances.items():
+            if only is not None and name not in only:
+                continue
             instance = self.instances[name]
-            for parameter, value in spec.parameters.items():
+            for parameter, value in (spec.parameters.items() if only is None else
+                                     ((parameter, spec.parameters[parameter]) for parameter in only[name])):
                 where = f"instance {name!r}, parameter {parameter!r}"
                 variable = instance.variable(parameter, where)
                 if variable.causality not in ("parameter", "input") or variable.variability == "constant":
@@ -286,9 +290,21 @@ class Master:
                         " ".join(str(getattr(clock, "valueReference", clock)) for clock in port.variable.clocks))
         return port
 
-    def reuse_for(self, scenario: Scenario) -> None:
+    def reuse_for(self, scenario: Scenario, changed: dict[str, Collection[str]] | None = None) -> None:
         """Take `scenario` for the next run: the same instances of the same FMU files, any parameters,
-        times and step. Checked as in the constructor (ScenarioError), without reading the FMUs again."""
+        times and step. Checked as in the constructor (ScenarioError), without reading the FMUs again.
+
+        With `changed` (instance -> parameter names), `scenario` is the current one but for the values
+        of those parameters (a sweep's run of its checked base scenario): only they are checked."""
+        if changed is not None:
+            previous = self.scenario
+            self.scenario = scenario
+            try:
+                self._check_parameters(changed)
+            except ScenarioError:
+                self.scenario = previous
+                raise
+            return
         scenario.check()
         same_fmus = {name: spec.fmu for name, spec in scenario.instances.items()} == \
             {name: instance.path for name, instance in self.instances.items()}

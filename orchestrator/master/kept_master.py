@@ -40,3 +40,8 @@ def loaded_master(scenario: Scenario) -> Master:
     master = Master(scenario, keep_loaded=True)
     _KEPT.append((signature, master))
     return master
+
+
+def kept(master: Master) -> bool:
+    """Whether `master` is the process's kept one (loaded_master has not replaced it since)."""
+    return bool(_KEPT) and _KEPT[0][1] is master

@@ -13,19 +13,21 @@ def check_value(variable, value, where: str) -> None:
     an fmpy variable of FMI 2.0 or 3.0)."""
     kind = variable.type
     integer = kind in INTEGER_RANGES or kind == "Integer"
-    allowed = f"allowed range {declared_range(variable)}" if kind in FLOAT_TYPES or integer else ""
+    def allowed() -> str:         # written only for a refusal: a sweep checks values run by run
+        return f"allowed range {declared_range(variable)}"
+
     if kind in FLOAT_TYPES:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ScenarioError(f"{where}: {value!r} is not a number; {allowed}")
+            raise ScenarioError(f"{where}: {value!r} is not a number; {allowed()}")
         if not math.isfinite(value):
-            raise ScenarioError(f"{where}: {value!r} is not finite; {allowed}")
+            raise ScenarioError(f"{where}: {value!r} is not finite; {allowed()}")
     elif integer:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(f"{where}: {value!r} is not an integer; {allowed}")
+            raise ScenarioError(f"{where}: {value!r} is not an integer; {allowed()}")
         low, high = INTEGER_RANGES.get(kind, INTEGER_RANGES["Int32"])
         if not low <= value <= high:
             what = "the 32-bit range of an FMI Integer" if kind == "Integer" else f"the range of an FMI 3.0 {kind}"
-            raise ScenarioError(f"{where}: {value} is outside {what}; {allowed}")
+            raise ScenarioError(f"{where}: {value} is outside {what}; {allowed()}")
     elif kind == "Boolean":
         if not isinstance(value, bool):
             raise ScenarioError(f"{where}: {value!r} is not true or false")
@@ -51,7 +53,7 @@ def check_value(variable, value, where: str) -> None:
     high = float(variable.max) if variable.max is not None else math.inf
     if not low <= value <= high:
         joint = _JOINT.search(variable.description or "")        # a robot FMU's joint element names its joint
-        raise ScenarioError(f"{where}{f' ({joint.group(1)})' if joint else ''}: {value!r} is outside the {allowed} "
+        raise ScenarioError(f"{where}{f' ({joint.group(1)})' if joint else ''}: {value!r} is outside the {allowed()} "
                             "that the FMU declares")
 
 

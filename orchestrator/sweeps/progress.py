@@ -3,7 +3,7 @@ and the time left (tqdm's estimate from the rate so far), on stderr.
 
     sweep:  41%|████▏     | 4100/10000 [03:52<05:35, 17.6 runs/s, failed=2, retried=1]
 
-The runner tells it each finished run (`finished`) and each run submitted again after its worker
+The runner tells it each finished run or batch of runs (`finished`) and each run submitted again after its worker
 died (`retried`); whatever retry policy the runner has calls the same hook.
 """
 from __future__ import annotations
@@ -29,13 +29,17 @@ class SweepProgress:
     def _postfix(self) -> None:
         self.bar.set_postfix_str(f"failed={self.failed}, retried={self.retried_runs}", refresh=False)
 
-    def finished(self, outcome: RunOutcome) -> None:
-        self.failed += not outcome.ok
+    def finished(self, outcome: RunOutcome | list[RunOutcome]) -> None:
+        """A run, or a batch of runs, finished."""
+        outcomes = outcome if isinstance(outcome, list) else [outcome]
+        self.failed += sum(not each.ok for each in outcomes)
         self._postfix()
-        self.bar.update(1)
+        self.bar.update(len(outcomes))
 
-    def retried(self) -> None:
-        self.retried_runs += 1
+    def retried(self, runs: int = 1) -> None:
+        if not runs:
+            return
+        self.retried_runs += runs
         self._postfix()
         self.bar.refresh()
 

@@ -24,6 +24,7 @@ import os
 import sys
 import tempfile
 import threading
+import time
 import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -44,6 +45,8 @@ WORKER_WAIT_SECONDS = 120
 CONNECT_SECONDS = 10
 #: How often the sweep looks at finished runs, a stop signal and the scheduler (s).
 POLL_SECONDS = 0.25
+#: How often the sweep asks the scheduler how many workers it has (s): the batches' share.
+WORKERS_SECONDS = 2.0
 #: Dask settings of the local cluster: see the module's docstring.
 ISOLATION = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
 
@@ -73,20 +76,25 @@ class FmuFiles:
     """The FMU files of a scenario as bytes, written once per worker process into its own directory."""
 
     contents: dict[str, bytes]            # path on the submitting machine -> file bytes
+    digests: dict[str, str] = dataclasses.field(default_factory=dict)   # path -> sha256 of its bytes
 
     @classmethod
     def of(cls, scenario: Scenario) -> "FmuFiles":
-        return cls({str(spec.fmu): spec.fmu.read_bytes() for spec in scenario.instances.values()})
+        contents = {str(spec.fmu): spec.fmu.read_bytes() for spec in scenario.instances.values()}
+        return cls(contents, {path: hashlib.sha256(content).hexdigest() for path, content in contents.items()})
 
     def localise(self, scenario: Scenario) -> Scenario:
-        """Point the scenario (changed in place and returned) at this process's copies of the FMUs."""
+        """Point the scenario (changed in place and returned) at this process's copies of the FMUs
+        (hashed once, where the files are read: not in every run)."""
         for spec in scenario.instances.values():
-            spec.fmu = _local_copy(spec.fmu.name, self.contents[str(spec.fmu)])
+            path = str(spec.fmu)
+            digest = self.digests.get(path) or hashlib.sha256(self.contents[path]).hexdigest()
+            spec.fmu = _local_copy(spec.fmu.name, self.contents[path], digest)
         return scenario
 
 
-def _local_copy(name: str, content: bytes) -> Path:
-    path = _scratch_dir() / "armcosim-fmus" / hashlib.sha256(content).hexdigest()[:16] / name
+def _local_copy(name: str, content: bytes, digest: str) -> Path:
+    path = _scratch_dir() / "armcosim-fmus" / digest[:16] / name
     if not path.is_file():
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = path.with_name(f"{name}.{os.getpid()}.part")
@@ -105,18 +113,27 @@ def _scratch_dir() -> Path:
         return Path(tempfile.gettempdir())
 
 
+def run_batch(base: Scenario, fmus: FmuFiles, runs: list[SweepRun], band: float,
+              keep_result: bool) -> tuple[list[RunOutcome], float]:
+    """Runs of the sweep one after the other in this worker (sweeps.batches): their outcomes, and the
+    CPU time they took together (for the size of the next batches). Never raises."""
+    started = time.thread_time()
+    outcomes = [run_one(base, fmus, run, band, keep_result) for run in runs]
+    return outcomes, time.thread_time() - started
+
+
 def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool) -> RunOutcome:
     """One co-simulation of the sweep (in a worker process); never raises: failures are recorded."""
     from armcosim.master.cosimulation import CoSimulationError
-    from armcosim.master.kept_master import loaded_master
     from armcosim.study.metrics import joint_metrics
     from armcosim.sweeps.joints import measured_joints
+    from armcosim.sweeps.prepared import prepared_base
 
     logging.getLogger("armcosim.fmu").disabled = True      # the FMU's message is recorded in the outcome
     with _ONE_RUN_AT_A_TIME:
         announce_start(run.index)                          # which run this worker executes, if it dies
         try:
-            result = loaded_master(fmus.localise(base.with_overrides(run.overrides()))).run()
+            result = prepared_base(base, fmus).master_for(run.values).run()
             metrics = joint_metrics(result, band=band, joints=measured_joints(base, result.names))
         except (ScenarioError, CoSimulationError) as error:
             return RunOutcome(run, error=str(error),
@@ -245,69 +262,98 @@ def _say_dashboard(client) -> None:
 def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_results: bool = False,
             show_progress: bool | None = None,
             on_outcome: Callable[[RunOutcome], None] | None = None) -> list[RunOutcome]:
-    """Run every run on the client's workers; return the outcomes in run order. A run whose worker dies
-    is retried once on a fresh worker (armcosim.sweeps.worker_loss). Raises SweepInterrupted or
+    """Run every run on the client's workers, in batches submitted a few at a time (sweeps.batches);
+    return the outcomes in run order. A run whose worker dies is retried once on a fresh worker, and
+    the others of its batch go again (armcosim.sweeps.worker_loss). Raises SweepInterrupted or
     SchedulerLost; on_outcome has then seen every run finished before."""
     from distributed.scheduler import KilledWorker
 
+    from armcosim.sweeps.batches import IN_FLIGHT_PER_WORKER, BatchQueue
     from armcosim.sweeps.completions import Completions
     from armcosim.sweeps.progress import SweepProgress
 
     inputs = SharedInputs(client, base, FmuFiles.of(base))
     completions = Completions()
+    queue = BatchQueue(runs)
     pending: dict = {}
+    workers, workers_seen = max(1, len(_worker_addresses(client))), time.monotonic()
 
-    def submit(run: SweepRun, attempt: int = 1, workers: list[str] | None = None) -> None:
-        placement = {"workers": workers, "allow_other_workers": False} if workers else {}
+    def submit(batch: list[SweepRun], attempt: int = 1, placed: list[str] | None = None) -> None:
+        placement = {"workers": placed, "allow_other_workers": False} if placed else {}
         shared_base, shared_fmus = inputs.current()
-        future = client.submit(run_one, shared_base, shared_fmus, run, band, keep_results, pure=False, **placement)
-        pending[completions.watch(future)] = (run, attempt)
+        future = client.submit(run_batch, shared_base, shared_fmus, batch, band, keep_results, pure=False,
+                               **placement)
+        pending[completions.watch(future)] = (batch, attempt)
 
-    for run in runs:
-        submit(run)
+    def again(run: SweepRun, attempt: int, placed: list[str] | None) -> None:
+        """WorkerLoss's submission: a retry alone where it is placed, a run not at fault back in line."""
+        if placed is None and attempt == 1:
+            queue.again(run)
+        else:
+            submit([run], attempt, placed)
+
     loss = WorkerLoss()
     outcomes: dict[int, RunOutcome] = {}
     with SweepProgress(len(runs), show_progress) as progress:
-        while pending or loss.waiting:
+        while pending or loss.waiting or queue:
             if requested() is not None:
                 for future in pending:
                     future.cancel()
                 raise SweepInterrupted(requested())
             if loss.waiting:
-                loss.submit_ready(_worker_addresses(client), submit)
+                loss.submit_ready(_worker_addresses(client), again)
+            while queue and len(pending) < IN_FLIGHT_PER_WORKER * workers:
+                submit(queue.take(workers))
             done = [future for future in completions.take(POLL_SECONDS) if future in pending]
             if client.status != "running":
                 raise SchedulerLost(f"the Dask scheduler was lost (client {client.status})")
+            results = _gathered(client, [future for future in done if future.status == "finished"])
             for future in done:
                 if future.status not in ("finished", "error", "cancelled"):   # "lost": Dask computes it again
                     completions.watch(future)
                     continue
-                run, attempt = pending.pop(future)
-                outcome = _outcome(future, run, KilledWorker)
-                if outcome == "lost":                    # its inputs or result went with a dead worker
-                    loss.lost(run, attempt, _worker_addresses(client))
+                batch, attempt = pending.pop(future)
+                found = results[future] if future in results else _outcomes(future, batch, KilledWorker)
+                if found == "lost":                      # its inputs or result went with a dead worker
+                    for run in batch:
+                        loss.lost(run, attempt, _worker_addresses(client))
                     continue
-                if outcome is None:                      # its worker died with it executing or waiting there
+                if found is None:                        # its worker died with it executing or waiting there
                     retried = len(loss.retried)
-                    outcome = loss.worker_died(client, future.exception(), run, attempt, _worker_addresses(client),
-                                               say=progress.bar.write)
-                    if len(loss.retried) > retried:
-                        progress.retried()
-                    if outcome is None:
-                        continue
-                outcome.attempts = attempt
-                outcomes[run.index] = outcome
-                if on_outcome is not None:
-                    on_outcome(outcome)
-                progress.finished(outcome)
+                    found = loss.batch_died(client, future.exception(), batch, attempt, _worker_addresses(client),
+                                            say=progress.bar.write)
+                    progress.retried(len(loss.retried) - retried)
+                else:
+                    found, seconds = found
+                    if seconds:
+                        queue.measured(len(found), seconds)
+                for outcome in found:
+                    outcome.attempts = attempt
+                    outcomes[outcome.run.index] = outcome
+                    if on_outcome is not None:
+                        on_outcome(outcome)
+                progress.finished(found)
+            if done and time.monotonic() > workers_seen + WORKERS_SECONDS:
+                workers, workers_seen = max(1, len(_worker_addresses(client))), time.monotonic()
     if loss.summary():
         print(f"workers lost: {loss.summary()}", file=sys.stderr)
     return [outcomes[index] for index in sorted(outcomes)]
 
 
-def _outcome(future, run: SweepRun, killed_worker: type) -> RunOutcome | str | None:
-    """The run's outcome; "lost" when Dask cancelled it (a lost worker held its inputs or result);
-    None when Dask gave up on it because its worker died (KilledWorker)."""
+def _gathered(client, futures: list) -> dict:
+    """The results of finished futures, fetched together (one round trip to the scheduler, where
+    future.result() makes one each); {} when that fails (each is then looked at alone)."""
+    if not futures:
+        return {}
+    try:
+        return dict(zip(futures, client.gather(futures)))
+    except Exception:  # noqa: BLE001 - a future cancelled or lost meanwhile: _outcomes tells which
+        return {}
+
+
+def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> tuple[list[RunOutcome], float] | str | None:
+    """The batch's outcomes and the time they took; "lost" when Dask cancelled it (a lost worker held
+    its inputs or result); None when Dask gave up on it because its worker died (KilledWorker)."""
     from distributed.client import CancelledError
 
     try:
@@ -322,7 +368,8 @@ def _outcome(future, run: SweepRun, killed_worker: type) -> RunOutcome | str | N
         raise SchedulerLost(f"the Dask scheduler was lost ({_first_line(lost)})") from None
     if isinstance(error, killed_worker):
         return None
-    return RunOutcome(run, error=f"the worker running it failed: {type(error).__name__}: {error}")
+    return [RunOutcome(run, error=f"the worker running it failed: {type(error).__name__}: {error}")
+            for run in batch], 0.0
 
 
 def _first_line(error: BaseException) -> str:

@@ -86,17 +86,27 @@ class WorkerLoss:
     retried: list[int] = field(default_factory=list)          # runs started again after killing a worker
     resubmitted: int = 0                                       # runs lost with a worker, not at fault
 
-    def worker_died(self, client, error, run: SweepRun, attempt: int, workers: set[str],
-                    say=print) -> RunOutcome | None:
-        """Dask gave up on the run because its worker died (error: KilledWorker). The run that worker
-        was executing (the last it announced: announce_start) is at fault: killed(). A run only
-        waiting on that worker is not: submitted again as it was. None unless the run has failed."""
+    def batch_died(self, client, error, runs: list[SweepRun], attempt: int, workers: set[str],
+                   say=print) -> list[RunOutcome]:
+        """Dask gave up on a batch of runs (sweeps.batches) because its worker died (error: KilledWorker).
+        The run that worker was executing (the last it announced) is at fault: killed(); the others of
+        the batch, finished there or not begun, are not: submitted again as they were. When the worker
+        announced none of them (it died before the batch began, or the event is lost), every run of
+        the batch is retried alone on a fresh worker: the one at fault fails there again, the others
+        pass. Returns the outcomes of the runs that failed."""
         address = getattr(getattr(error, "last_worker", None), "address", None)
         executing = executing_run(client, address)
-        if executing is not None and executing != run.index:
-            self.lost(run, attempt, workers)
-            return None
-        return self.killed(run, attempt, workers, say)
+        if executing is not None and all(run.index != executing for run in runs):
+            executing = -1                                        # the batch was only waiting there
+        failed = []
+        for run in runs:
+            if executing == -1 or (executing is not None and run.index != executing):
+                self.lost(run, attempt, workers)
+                continue
+            outcome = self.killed(run, attempt, workers, say)
+            if outcome is not None:
+                failed.append(outcome)
+        return failed
 
     def killed(self, run: SweepRun, attempt: int, workers: set[str], say=print) -> RunOutcome | None:
         """The run's worker died running it: None (set aside for a fresh worker) on its first attempt,
