@@ -280,9 +280,15 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
 
     def submit(batch: list[SweepRun], attempt: int = 1, placed: list[str] | None = None) -> None:
         placement = {"workers": placed, "allow_other_workers": False} if placed else {}
-        shared_base, shared_fmus = inputs.current()
-        future = client.submit(run_batch, shared_base, shared_fmus, batch, band, keep_results, pure=False,
-                               **placement)
+        try:
+            shared_base, shared_fmus = inputs.current()
+            future = client.submit(run_batch, shared_base, shared_fmus, batch, band, keep_results, pure=False,
+                                   **placement)
+        except Exception as error:  # noqa: BLE001 - Dask's client raises anything once its scheduler is gone
+            if client.status == "running":
+                raise
+            raise SchedulerLost(f"the Dask scheduler was lost (client {client.status}: "
+                                f"{_first_line(error)})") from None
         pending[completions.watch(future)] = (batch, attempt)
 
     def again(run: SweepRun, attempt: int, placed: list[str] | None) -> None:
@@ -300,6 +306,8 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
                 for future in pending:
                     future.cancel()
                 raise SweepInterrupted(requested())
+            if client.status != "running":
+                raise SchedulerLost(f"the Dask scheduler was lost (client {client.status})")
             if loss.waiting:
                 loss.submit_ready(_worker_addresses(client), again)
             while queue and len(pending) < IN_FLIGHT_PER_WORKER * workers:

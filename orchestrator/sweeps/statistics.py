@@ -21,6 +21,7 @@ one under those distributions, not a bound over every possible input (not a wors
 """
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 
@@ -84,23 +85,57 @@ def spearman_rho(x: np.ndarray, y: np.ndarray) -> float:
         return float(spearmanr(x, y).statistic)
 
 
+@functools.lru_cache(maxsize=64)
+def _bootstrap_samples(runs: int, inputs: int) -> tuple[np.ndarray, ...]:
+    """The bootstrap's half-size resamples of SALib's rbd_fast for each of `inputs` inputs in turn: its
+    generator (seeded SOBOL_SEED) draws them in this order, SOBOL_RESAMPLES per input."""
+    rng = np.random.default_rng(SOBOL_SEED)
+    return tuple(np.stack([rng.choice(runs, replace=True, size=runs // 2) for _ in range(SOBOL_RESAMPLES)])
+                 for _ in range(inputs))
+
+
+@functools.lru_cache(maxsize=256)
+def _resample_order(runs: int, position: int, inputs: int, draws: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """(the resamples of the input at `position` of `inputs`, each one's RBD ordering: rbd_fast.
+    permute_outputs's sort by the input, even ranks up and odd ranks down)."""
+    samples = _bootstrap_samples(runs, inputs)[position]
+    order = np.argsort(np.frombuffer(draws)[samples], axis=1)
+    return samples, np.concatenate([order[:, ::2], order[:, 1::2][:, ::-1]], axis=1)
+
+
 def first_order_sobol(inputs: dict[str, np.ndarray], output: np.ndarray) -> dict[str, tuple[float, float]]:
     """{input: (S1, its 95 % confidence half-width)} of the output's variance, RBD-FAST on the given
-    draws (SALib). NaN for every input when the output has no spread, is not finite everywhere or
-    there are too few runs (fewer than 9)."""
+    draws (SALib's estimator). NaN for every input when the output has no spread, is not finite
+    everywhere or there are too few runs (fewer than 9).
+
+    The numbers are those of SALib's rbd_fast.analyze with the same seed: the index is its own
+    functions', and the bootstrap draws its resamples from the same generator in the same order, but
+    takes the periodograms of all resamples of an input in one call where SALib makes one call per
+    resample (100 calls of scipy's periodogram per input and metric: minutes for a 10,000-run sweep);
+    the resamples and their orderings, which depend on the draws and not on the output, are made once
+    for all the metrics of the same runs (_resample_order)."""
+    from scipy.signal import periodogram
+    from scipy.stats import norm
+    from SALib.analyze.rbd_fast import compute_first_order, permute_outputs, unskew_S1
+
     names = list(inputs)
     output = np.asarray(output, dtype=float)
     runs = len(output)
-    harmonics = min(HARMONICS, (runs - 1) // 4)
+    # M harmonics need more than 2 M points in each bootstrap half-sample (SALib divides by 1 - 2M/n).
+    harmonics = min(HARMONICS, (runs - 1) // 4, (runs // 2 - 1) // 2)
     if not names or harmonics < 2 or not np.all(np.isfinite(output)) or np.all(output == output[0]):
         return {name: (math.nan, math.nan) for name in names}
-    from SALib.analyze import rbd_fast
-
-    draws = np.column_stack([np.asarray(inputs[name], dtype=float) for name in names])
-    problem = {"num_vars": len(names), "names": names,
-               "bounds": [[float(column.min()), float(column.max()) or 1.0] for column in draws.T]}
+    half = runs // 2
+    found = {}
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
-        found = rbd_fast.analyze(problem, draws, output, M=harmonics, num_resamples=SOBOL_RESAMPLES,
-                                 conf_level=CONFIDENCE, seed=SOBOL_SEED, print_to_console=False)
-    return {name: (float(s1), float(conf)) for name, s1, conf in zip(names, found["S1"], found["S1_conf"])}
+        for position, name in enumerate(names):
+            draws = np.ascontiguousarray(inputs[name], dtype=float)
+            index = unskew_S1(compute_first_order(permute_outputs(draws, output), harmonics), harmonics, runs)
+            samples, order = _resample_order(runs, position, len(names), draws.tobytes())
+            permuted = np.take_along_axis(output[samples], order, axis=1)
+            _, power = periodogram(permuted, axis=-1)
+            resampled = unskew_S1(np.sum(power[:, 1:harmonics + 1], axis=1) / np.sum(power[:, 1:], axis=1),
+                                  harmonics, half)
+            found[name] = (float(index), float(norm.ppf(0.5 + CONFIDENCE / 2.0) * resampled.std(ddof=1)))
+    return found
