@@ -11,7 +11,7 @@ the next run over the same FMU files resets the instances), so a loop of API cal
 process start, the imports and the loading once. Scenarios and results go as pickles over a socket
 pair of their own (not stdout, which an FMU may print to); a result's arrays go beside the pickle in
 an anonymous memory file whose descriptor crosses the socket (master.shared_result), so the caller
-maps them instead of unpickling megabytes. Every request carries a number that its
+reads them with one system call instead of unpickling megabytes. Every request carries a number that its
 answer repeats, and a call that ends without its answer (a KeyboardInterrupt, any exception) ends
 the child: an interrupted call's answer can never be taken for the next call's. The child ends when
 the caller closes its end (at exit) or dies, quietly (no traceback for a closed connection); a child

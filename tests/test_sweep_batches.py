@@ -1,0 +1,87 @@
+"""A sweep's runs go to the workers in batches (sweeps.batches), each checked run of the base scenario
+is the whole way's bit for bit (sweeps.prepared), and a dead worker's batch blames only the run it
+was executing (sweeps.worker_loss)."""
+from __future__ import annotations
+
+import copy
+
+import pytest
+
+from armcosim.master.cosimulation import Master
+from armcosim.master.scenario import ScenarioError
+from armcosim.sweeps.batches import IN_FLIGHT_PER_WORKER, MAX_BATCH, BatchQueue
+from armcosim.sweeps.prepared import prepared_base
+from armcosim.sweeps.runner import FmuFiles
+from armcosim.sweeps.spec import SweepRun
+from armcosim.sweeps.worker_loss import WorkerLoss
+
+
+def _runs(count: int) -> list[SweepRun]:
+    return [SweepRun(index, index, {}) for index in range(count)]
+
+
+def test_batches_start_at_one_run_per_worker_grow_and_shrink_to_end_together():
+    queue = BatchQueue(_runs(10_000))
+    first = [len(queue.take(2)) for _ in range(6)]
+    assert first == [1, 1, 2, 2, 4, 4]                # the first rows come after one run per worker
+    queue.measured(100, 100 * 0.016)                  # native 10 s runs: 16 ms each
+    assert queue.size(2) == 8                         # still doubling per round of batches
+    for _ in range(20):
+        queue.take(2)
+    assert queue.size(2) == 62                        # about BATCH_SECONDS = 1 s of CPU: 62 runs of 16 ms
+    fast = BatchQueue(_runs(10_000))
+    fast._taken = 100
+    fast.measured(100, 100 * 0.001)
+    assert fast.size(2) == MAX_BATCH                  # never more than MAX_BATCH
+    queue.measured(100, 100 * 1.0)                    # slow runs (1 s each on average now): few per batch
+    assert queue.size(2) == 1
+    tail = BatchQueue(_runs(6))
+    tail._taken = 100
+    assert tail.size(2) == -(-6 // (IN_FLIGHT_PER_WORKER * 2))   # the last ones: a share of what is left
+
+
+class _Events:
+    def __init__(self, executing: dict[str, int]) -> None:
+        self.executing = executing
+
+    def get_events(self, topic):
+        return [(0.0, {"run": run, "worker": worker}) for worker, run in self.executing.items()]
+
+
+class _Died:
+    def __init__(self, address: str) -> None:
+        self.last_worker = type("W", (), {"address": address})()
+
+
+def test_a_dead_workers_batch_blames_the_run_it_was_executing_and_sends_the_others_again():
+    runs = _runs(4)
+    loss = WorkerLoss()
+    failed = loss.batch_died(_Events({"tcp://a": 2}), _Died("tcp://a"), runs, 1, {"tcp://a"}, say=lambda *a, **k: None)
+    assert failed == [] and loss.retried == [2]
+    assert sorted((w.run.index, w.attempt, w.fresh) for w in loss.waiting) == [
+        (0, 1, False), (1, 1, False), (2, 2, True), (3, 1, False)]
+    only_waiting = WorkerLoss()                       # the worker was executing a run of another batch
+    only_waiting.batch_died(_Events({"tcp://a": 9}), _Died("tcp://a"), runs, 1, set(), say=lambda *a, **k: None)
+    assert only_waiting.retried == [] and only_waiting.resubmitted == 4
+    again = WorkerLoss()                              # the retry of a run that kills every worker
+    failed = again.batch_died(_Events({"tcp://b": 2}), _Died("tcp://b"), [runs[2]], 2, set(), say=lambda *a, **k: None)
+    assert [outcome.run.index for outcome in failed] == [2] and failed[0].attempts == 2
+
+
+def test_a_prepared_base_runs_each_value_set_as_the_whole_way_does(paper_scenario):
+    base = paper_scenario.with_overrides(["simulation.stop_time=0.5"])
+    fmus = FmuFiles.of(base)
+    values = [{"plant.model_error": 0.1 * i, "plant.q0[2]": 0.1 - 0.07 * i, "controller.variant": 1 + i % 4}
+              for i in range(4)]
+    prepared = prepared_base(base, fmus)
+    assert prepared_base(base, fmus) is prepared          # once per process for the same scattered inputs
+    ours = [prepared.master_for(v).run().values.copy() for v in values]
+    for value, result in zip(values, ours):
+        whole = Master(base.with_overrides([f"{key}={value!r}" for key, value in value.items()])).run()
+        assert (whole.values == result).all()
+    with pytest.raises(ScenarioError, match="model_error"):      # a refused value is refused as before
+        prepared.master_for({"plant.model_error": float("nan"), "plant.q0[2]": 0.0, "controller.variant": 1})
+    timed = prepared.master_for({"simulation.stop_time": 0.2})   # a simulation key: the whole way
+    assert timed.scenario.stop_time == 0.2 and len(timed.run().time) == 201
+    untouched = copy.deepcopy(base)
+    assert base.instances["plant"].parameters == untouched.instances["plant"].parameters
