@@ -5,15 +5,18 @@ Parts (all by default; each prints its rows as it ends):
               (fresh processes, --workers 2): wall times, their ratio (target: native <= 1/10 of
               Python) and whether runs.csv is byte-identical;
   montecarlo  whole `armcosim sweep montecarlo --native` commands of --runs runs (default 1,000 and
-              10,000; 4 controllers x runs/4 samples of 10 s): runs per second over the whole command
-              (target >= 17) and the peak RSS of the command's process tree (the sweep, the scheduler
-              and the workers together, sampled every 0.2 s) and of its largest process;
+              10,000; 4 controllers x runs/4 samples of 10 s): the whole command's time, when its first
+              row and how long after its last row it ended, the steady rate between them, the sweep
+              process's RSS growth per run between its first and last tenth of rows, the peak RSS of
+              the tree, and the tree's CPU per run against the step loop's alone (measured here just
+              before: the floor), which says what two quiet cores would give on a loaded machine;
   worker      the same runs (Python FMUs, 3 s) in this process and in a 1-worker Dask cluster, CPU time
               per run measured inside the task, and their ratio (issue 16 noted 0.82);
   api         armcosim.run(stop=0.1) in a loop: time per call from the second call on, minus the
               run itself (the step loop of the same scenario in a kept Master here), target <= 50 ms;
   cluster     `dask scheduler` and 1, 2, 3 `dask worker` processes on this machine, the native
-              montecarlo sweep of --cluster-runs runs through --scheduler: runs per second each.
+              montecarlo sweep of --cluster-runs runs through --scheduler, and the same on the built-in
+              cluster of 1 and 2 workers, alternately: whole command and steady rate each, and the ratio.
 The machine it runs on is shared: each part prints the load average at its start and end.
 """
 from __future__ import annotations
@@ -276,14 +279,32 @@ def api(fmu_dir: Path, calls: int, stop: float) -> None:
           f"{size / 2**20:.1f} MiB; results identical: {same}; {calls} calls, load {load()})")
 
 
+def _watched(command: list[str], out: Path, runs: int, work: Path) -> tuple[float, float]:
+    """(whole command's wall time, its steady rate from the first row to the last in runs/s)."""
+    start = time.perf_counter()
+    process = subprocess.Popen(command, cwd=work, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rows = RowWatch(out / "runs.csv", process.pid, runs, start)
+    code = process.wait()
+    wall = time.perf_counter() - start
+    rows.stop()
+    if code not in (0, 1):
+        raise SystemExit(f"{' '.join(command)} exited with {code}")
+    steady = (runs - 1) / (rows.last - rows.first) if rows.first and rows.last and rows.last > rows.first else float("nan")
+    return wall, steady
+
+
 def cluster(fmu_dir: Path, work: Path, runs: int) -> None:
-    print(f"`dask scheduler` + N `dask worker --nthreads 1`, montecarlo --native of {runs} runs (load {load()})")
+    """The native montecarlo sweep through `dask scheduler` + 1, 2, 3 `dask worker` processes, and on
+    the built-in LocalCluster of 1 and 2 workers, alternately: whole command and steady rate each."""
+    print(f"montecarlo --native of {runs} runs: `dask scheduler` + N `dask worker --nthreads 1` against the built-in "
+          f"cluster of N workers (load {load()})")
     port = 8786 + os.getpid() % 1000
     address = f"tcp://127.0.0.1:{port}"
     dask = str(Path(sys.executable).with_name("dask"))          # Dask's own command, as users deploy it
     scheduler = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
                                   "--dashboard-address", ":0"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     workers = []
+    options = ["montecarlo", "--native", "--samples", str(runs // 4), "--fmu-dir", str(fmu_dir), "--no-build"]
     try:
         for count in (1, 2, 3):
             while len(workers) < count:
@@ -291,17 +312,28 @@ def cluster(fmu_dir: Path, work: Path, runs: int) -> None:
                     [dask, "worker", address, "--nthreads", "1",
                      "--preload", "armcosim.sweeps.worker_setup", "--no-dashboard"],
                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-            wall, _, _ = timed_command(sweep_command("montecarlo", "--native", "--samples", str(runs // 4),
-                                                  "--fmu-dir", str(fmu_dir), "--no-build", "--scheduler", address,
-                                                  "--workers", str(count), "--out", str(work / f"cluster{count}")),
-                                    work)
-            print(f"  {count} worker{'s' if count > 1 else ' '} {wall:7.1f} s  {runs / wall:6.1f} runs/s (whole "
-                  f"command, load {load()})")
+            out = work / f"cluster{count}"
+            external = _watched(sweep_command(*options, "--scheduler", address, "--workers", str(count), "--out",
+                                              str(out)), out, runs, work)
+            line = (f"  {count} worker{'s' if count > 1 else ' '}  external: whole {external[0]:6.1f} s, steady "
+                    f"{external[1]:6.1f} runs/s")
+            if count <= default_cores():
+                out = work / f"local{count}"
+                local = _watched(sweep_command(*options, "--workers", str(count), "--out", str(out)), out, runs, work)
+                line += (f"; built-in: whole {local[0]:6.1f} s, steady {local[1]:6.1f} runs/s; external / built-in "
+                         f"time: whole {external[0] / local[0]:.2f}, steady {local[1] / external[1]:.2f}")
+            else:
+                line += f" (the built-in cluster takes at most the {default_cores()} cores here)"
+            print(f"{line} (load {load()})")
     finally:
         for process in [*workers, scheduler]:
             process.terminate()
         for process in [*workers, scheduler]:
             process.wait()
+
+
+def default_cores() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def main() -> int:
@@ -312,6 +344,7 @@ def main() -> int:
     parser.add_argument("--calls", type=int, default=20)
     parser.add_argument("--api-stop", type=float, default=10.0, help="stop time of the api part's runs")
     parser.add_argument("--cluster-runs", type=int, default=1000)
+    parser.add_argument("--workers", type=int, default=2, help="the montecarlo part's --workers")
     parser.add_argument("--fmu-dir", type=Path, help="built FMUs (default: built into a temporary directory)")
     args = parser.parse_args()
     from armcosim.builder.native import ensure_native_built
@@ -324,7 +357,7 @@ def main() -> int:
     if "robustness" in args.only:
         robustness(fmu_dir, work)
     if "montecarlo" in args.only:
-        montecarlo(fmu_dir, work, args.runs)
+        montecarlo(fmu_dir, work, args.runs, args.workers)
     if "worker" in args.only:
         worker(fmu_dir, args.worker_runs)
     if "api" in args.only:
