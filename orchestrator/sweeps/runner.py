@@ -34,7 +34,7 @@ from typing import Callable, Iterator
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.sweeps.ledger import RunsLedger, metric_names, write_runs_csv  # noqa: F401 - write_runs_csv: API
-from armcosim.sweeps.outcome import RunOutcome
+from armcosim.sweeps.outcome import CompactMetrics, RunOutcome
 from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec, toml_literal
 from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss, announce_start
 
@@ -300,6 +300,7 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
 
     loss = WorkerLoss()
     outcomes: dict[int, RunOutcome] = {}
+    names: dict[str, int] = {}                           # the metrics' names, shared by every outcome
     with SweepProgress(len(runs), show_progress) as progress:
         while pending or loss.waiting or queue:
             if requested() is not None:
@@ -335,6 +336,11 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
                     found, seconds = found
                     if seconds:
                         queue.measured(len(found), seconds)
+                    sent = {run.index: run for run in batch}
+                    for outcome in found:                # kept compact: the sweep holds every outcome
+                        outcome.run = sent[outcome.run.index]
+                        names = names or {name: position for position, name in enumerate(outcome.metrics)}
+                        outcome.metrics = CompactMetrics.of(outcome.metrics, names)
                 for outcome in found:
                     outcome.attempts = attempt
                     outcomes[outcome.run.index] = outcome
