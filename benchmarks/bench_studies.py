@@ -313,10 +313,12 @@ def cluster(fmu_dir: Path, work: Path, runs: int) -> None:
                      "--preload", "armcosim.sweeps.worker_setup", "--no-dashboard"],
                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
             out = work / f"cluster{count}"
+            before = _cpu(scheduler.pid)
             external = _watched(sweep_command(*options, "--scheduler", address, "--workers", str(count), "--out",
                                               str(out)), out, runs, work)
             line = (f"  {count} worker{'s' if count > 1 else ' '}  external: whole {external[0]:6.1f} s, steady "
-                    f"{external[1]:6.1f} runs/s")
+                    f"{external[1]:6.1f} runs/s, the scheduler process {(_cpu(scheduler.pid) - before) / runs * 1e3:.2f} "
+                    "ms of CPU per run")
             if count <= default_cores():
                 out = work / f"local{count}"
                 local = _watched(sweep_command(*options, "--workers", str(count), "--out", str(out)), out, runs, work)
@@ -330,6 +332,13 @@ def cluster(fmu_dir: Path, work: Path, runs: int) -> None:
             process.terminate()
         for process in [*workers, scheduler]:
             process.wait()
+
+
+def _cpu(pid: int) -> float:
+    import psutil
+
+    times = psutil.Process(pid).cpu_times()
+    return times.user + times.system
 
 
 def default_cores() -> int:
