@@ -51,7 +51,7 @@ def main() -> None:
     space = args.space or ("tune-space-mujoco" if mujoco else None)
     common = dict(native=native, plant=args.plant if mujoco else None, space=space, stop=args.stop,
                   show_progress=False)
-    length = f"{args.stop:g} s" if args.stop else "10 s"
+    length = f"{args.stop:g} s" if args.stop else "the scenario's length"
 
     import optuna
 
@@ -81,14 +81,14 @@ def main() -> None:
     print(f"{args.robot}, {kind}, space {space or 'tune-space'}, K = {args.samples} draws of {length} per trial, "
           f"{args.workers} workers:")
     print(f"  trials: {len(trials)} in {span:.1f} s = {rate:.1f} trials per minute "
-          f"({len(trials) * args.samples / span:.2f} runs of {length} per second)")
+          f"({len(trials) * args.samples / span:.2f} runs per second)")
     print(f"  whole tune: {whole:.1f} s, of which {fixed:.1f} s outside the trials (cluster, held-out {args.held_out} "
           "draws x 2 gain sets, files)")
     estimate = args.target_trials / rate * 60 + fixed
     print(f"  a {args.target_trials} x {args.samples} tune at this rate: {estimate / 60:.1f} min")
     runs = len(trials) * args.samples + 2 * args.held_out
     print(f"  CPU time of the whole tune (this process and the workers): {cpu:.1f} s, {cpu / runs * 1000:.0f} ms per "
-          f"run of {length}; on {args.workers} cores of its own a {args.target_trials} x {args.samples} tune would take "
+          f"run; on {args.workers} cores of its own a {args.target_trials} x {args.samples} tune would take "
           f"about {(args.target_trials * args.samples + 2 * args.held_out) * cpu / runs / args.workers / 60:.1f} min "
           f"(load average now {os.getloadavg()[0]:.1f})")
     print(f"  best objective {result.best_value:.4g} (default gains' trial 0: {study.trials[0].value:.4g})")
