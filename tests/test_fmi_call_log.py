@@ -51,7 +51,7 @@ def test_a_logged_run_lists_every_call_and_gives_the_same_rows(name, request, tm
         master.call_log = log
         logged = master.run()
     assert logged.step_loop == "Python (FMI call log)"
-    assert plain.step_loop == ("Python" if "fmi3" in name else "C")    # the C loop steps FMI 2.0 FMUs only
+    assert plain.step_loop == "C"              # the C loop steps FMI 2.0 and FMI 3.0 FMUs alike
     assert (logged.values.tobytes(), logged.times.tobytes()) == (plain.values.tobytes(), plain.times.tobytes())
 
     calls = _calls(tmp_path / "calls.log")

@@ -1,12 +1,17 @@
-"""The step loop of a run whose exchanged values are all Real, in C (step_loop.c beside this file).
+"""The step loop of a run whose exchanged values are all floats of 64 bits, in C (step_loop.c beside this file).
 
 The Python loop of Master._run costs about 6 us per step in ctypes calls and bytecode, where the
 native FMUs' own work is under 1 us (docs/performance.md): a sweep of the native FMUs spends most of
 its time there. This loop makes the same FMI calls in the same order with the same values and the
 same time t_k = t_0 + k h, so its results are bit for bit those of the Python loop
-(tests/test_c_step_loop.py); it returns to Python at any status other than fmi2OK, at an FMU's
-logged error, and every `count` steps, for the master to handle statuses, signals, sinks and progress
-as before. The library is compiled once per machine into the per-user cache with the system's C
+(tests/test_c_step_loop.py). It takes FMI 2.0 FMUs (fmi2GetReal, fmi2SetReal, fmi2DoStep) and FMI 3.0
+FMUs (fmi3GetFloat64, fmi3SetFloat64 of scalars and arrays, fmi3DoStep), native or Python (pythonfmu
+and pythonfmu3 take the GIL in each call), alone or mixed in one plan; a plan with a value of
+another type (an Int32, a Boolean, a String, a Float32) steps in Python. It returns to Python at any
+status other than OK, at an fmi3DoStep that raised eventHandlingNeeded, terminateSimulation or
+earlyReturn, at an FMU's logged error, and every `count` steps, for the master to handle statuses,
+events, signals, sinks and progress as before. The library is compiled once per machine into the
+per-user cache with the system's C
 compiler, with the sha256 of the library in a file beside it (step_loop_<digest>.so.sha256): a
 library whose bytes differ (truncated, replaced, a link) is compiled anew before it is loaded, never
 loaded as it is (a truncated .so killed the process with SIGBUS). Without a compiler (or no writable
@@ -35,14 +40,20 @@ GET, SET, STEP = 0, 1, 2
 LOG = logging.getLogger("armcosim.master")
 
 
+#: The get and set functions the C loop calls (each by its FMI version's signature).
+TRANSFERS = frozenset(("fmi2GetReal", "fmi2SetReal", "fmi3GetFloat64", "fmi3SetFloat64"))
+
+
 class _Operation(ctypes.Structure):
-    _fields_ = [("kind", ctypes.c_int), ("function", ctypes.c_void_p), ("component", ctypes.c_void_p),
-                ("vrs", ctypes.c_void_p), ("count", ctypes.c_size_t), ("values", ctypes.c_void_p),
-                ("positions", ctypes.c_void_p)]
+    _fields_ = [("kind", ctypes.c_int), ("fmi_version", ctypes.c_int), ("function", ctypes.c_void_p),
+                ("component", ctypes.c_void_p), ("vrs", ctypes.c_void_p), ("vr_count", ctypes.c_size_t),
+                ("count", ctypes.c_size_t), ("values", ctypes.c_void_p), ("positions", ctypes.c_void_p),
+                ("flags", ctypes.c_void_p)]
 
 
 class LoopEnd(ctypes.Structure):
-    _fields_ = [("steps_done", ctypes.c_long), ("operation", ctypes.c_int), ("status", ctypes.c_int)]
+    _fields_ = [("steps_done", ctypes.c_long), ("stopped", ctypes.c_int), ("operation", ctypes.c_int),
+                ("status", ctypes.c_int)]
 
 
 _LIBRARY: list = []          # [(the loaded function or None, why not)], once per process
@@ -171,14 +182,19 @@ class CStepLoop:
         self.operations = (_Operation * len(flat))()
         for slot, operation in zip(self.operations, flat):
             slot.kind = operation.kind
+            adapter = operation.instance.adapter
+            slot.fmi_version = 3 if adapter.version == "3.0" else 2
             if operation.kind == STEP:
-                slot.function = ctypes.cast(operation.instance.adapter.raw_step, ctypes.c_void_p).value
-                slot.component = operation.instance.adapter.component.value
+                slot.function = ctypes.cast(adapter.raw_step, ctypes.c_void_p).value
+                slot.component = adapter.component.value
+                if slot.fmi_version == 3:       # fmi3DoStep writes its output arguments there
+                    slot.flags = ctypes.addressof(adapter.step_flags)
                 continue
             channel = operation.channel
             slot.function = ctypes.cast(channel.call, ctypes.c_void_p).value
             slot.component = channel.arguments[0].value
             slot.vrs = ctypes.addressof(channel.vrs)
+            slot.vr_count = len(channel.vrs)
             slot.count = len(channel.positions)
             slot.values = ctypes.addressof(channel.values)
             if not channel.in_place:
@@ -205,8 +221,9 @@ _VERDICT = ["Python"]
 
 def step_loop(plan: list[tuple], current: np.ndarray, block: np.ndarray, recorded: np.ndarray,
               error_flag: ctypes.c_int, kinds: tuple) -> CStepLoop | None:
-    """The C loop of a plan of (kind, instance, channels) whose channels are all Real (kinds: the
-    master's get, set and step markers), or None: a channel of another type, or no C compiler here."""
+    """The C loop of a plan of (kind, instance, channels) whose channels are all FMI 2.0 Real or FMI 3.0
+    Float64 (kinds: the master's get, set and step markers), or None: a channel of another type, a
+    call wrapped in Python, or no C compiler here."""
     _VERDICT[0] = "Python"
     if os.environ.get("ARMCOSIM_PYTHON_LOOP") == "1":
         _VERDICT[0] = "Python (ARMCOSIM_PYTHON_LOOP=1)"
@@ -216,14 +233,14 @@ def step_loop(plan: list[tuple], current: np.ndarray, block: np.ndarray, recorde
     get, set_, step = kinds
     flat = []
     for kind, instance, channels in plan:
-        if kind is step:           # an FMI 2.0 FMU's raw fmi2DoStep (an FMI 3.0 adapter has none)
+        if kind is step:           # the FMU's raw fmi2DoStep or fmi3DoStep
             if not isinstance(getattr(instance.adapter, "raw_step", None), ctypes._CFuncPtr):
                 return None
             flat.append(FlatOperation(STEP, instance, None))
             continue
         for channel in channels:
-            if channel.function not in ("fmi2GetReal", "fmi2SetReal") or not isinstance(channel.call, ctypes._CFuncPtr):
-                return None                # another type, or a call wrapped in Python (tests do)
+            if channel.function not in TRANSFERS or not isinstance(channel.call, ctypes._CFuncPtr):
+                return None                # another type, or a call wrapped in Python (a logged run, tests)
             flat.append(FlatOperation(GET if kind is get else SET, instance, channel))
     function = _library()
     _VERDICT[0] = "C" if function is not None else f"Python ({python_loop_reason()})"

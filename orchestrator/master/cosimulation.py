@@ -424,11 +424,11 @@ class Master:
                 while fast is not None and k < steps:        # the same calls in C (master.c_step_loop)
                     end = fast.run(start, h, k, min(steps - k, rows - filled, chunk - k % chunk), filled)
                     filled, k = filled + end.steps_done, k + end.steps_done
-                    if end.status or end.operation < 0:      # step k stopped: finished as the loop below would
+                    if end.stopped:                          # step k stopped: finished as the loop below would
                         t = start + k * h
                         for index, operation in enumerate(fast.flat[end.operation:] if end.operation >= 0 else []):
                             instance = operation.instance
-                            _resume(operation, end.status if index == 0 else 0, t, step_size, current)
+                            _resume(operation, index == 0, end.status, t, step_size, current)
                         if logged.raised:
                             raise _LoggedError()
                         block[filled] = current[recorded]
@@ -665,15 +665,17 @@ def _set(instance: _Instance, channels: list[Channel], current: np.ndarray) -> N
             fmi.call_status(instance, channel.function, status)
 
 
-def _resume(operation: FlatOperation, status: int, t: float, h: ctypes.c_double, current: np.ndarray) -> None:
-    """A call of step t after the C loop returned: its status (non-zero) handled as the Python loop
-    handles it, or (status 0) the call made here. (The C loop runs FMI 2.0 FMUs only.)"""
+def _resume(operation: FlatOperation, made: bool, status: int, t: float, h: ctypes.c_double,
+            current: np.ndarray) -> None:
+    """A call of step t after the C loop returned: the call it returned at (`made`, with its status)
+    handled as the Python loop handles that status or doStep's flags, or a later call made here."""
     instance, channel = operation.instance, operation.channel
-    if operation.kind == _FLAT_STEP and status:
-        instance.adapter.step_status(status, t)
-    elif operation.kind == _FLAT_STEP:
-        instance.adapter.do_step(t, h)
-    elif not status:
+    if operation.kind == _FLAT_STEP:
+        if made:
+            instance.adapter.step_status(status, t, h.value)
+        else:
+            instance.adapter.do_step(t, h)
+    elif not made:
         (_get if operation.kind == _FLAT_GET else _set)(instance, [channel], current)
     else:
         fmi.call_status(instance, channel.function, status)

@@ -129,16 +129,18 @@ class Fmi2Adapter(shared.Adapter):
     def do_step(self, t: float, h: ctypes.c_double) -> None:
         status = self._do_step(self.component, ctypes.c_double(t), h, _TRUE)
         if status:
-            self.step_status(status, t)
+            self.step_status(status, t, h.value)
 
     @property
     def raw_step(self):
         """The raw fmi2DoStep (raw_function), which the C step loop (master.c_step_loop) calls itself."""
         return self._do_step
 
-    def step_status(self, status: int, t: float) -> None:
-        """doStep(t) returned `status` (not OK), here or in the C step loop. A discard with fmi2Terminated is a request to end the simulation; a discard without it is
-        a step this fixed-step master cannot redo with another size, so the run fails."""
+    def step_status(self, status: int, t: float, h: float) -> None:
+        """doStep(t, h) returned `status` (not OK), here or in the C step loop. A discard with
+        fmi2Terminated is a request to end the simulation; a discard without it is a step this
+        fixed-step master cannot redo with another size, so the run fails. (h: the FMI 3.0 adapter's
+        step_status needs it for an event's time; the same call serves both.)"""
         if status == _PENDING:
             status = self._wait_for_step(t)
         if status == DISCARD:

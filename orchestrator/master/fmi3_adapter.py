@@ -35,6 +35,13 @@ TYPES = {  # FMI type -> (ctypes value type, getter name, setter name)
 _TRUE = ctypes.c_bool(True)
 
 
+class StepFlags(ctypes.Structure):
+    """fmi3DoStep's output arguments, in one structure that the C step loop (master.c_step_loop) writes too."""
+
+    _fields_ = [("event_handling_needed", ctypes.c_bool), ("terminate_simulation", ctypes.c_bool),
+                ("early_return", ctypes.c_bool), ("last_successful_time", ctypes.c_double)]
+
+
 def _value(type_name: str, text: str):
     """A start value of the model description as the setter takes it."""
     if type_name in ("Float32", "Float64"):
@@ -57,9 +64,8 @@ class Fmi3Adapter(shared.Adapter):
     def __init__(self, owner, description) -> None:
         super().__init__(owner, description)
         self.event_mode = bool(description.coSimulation.hasEventMode)
-        self._event, self._terminate = ctypes.c_bool(False), ctypes.c_bool(False)
-        self._early, self._last = ctypes.c_bool(False), ctypes.c_double(0.0)
-        self._flags = tuple(ctypes.byref(flag) for flag in (self._event, self._terminate, self._early, self._last))
+        self.step_flags = flags = StepFlags()
+        self._flags = tuple(ctypes.byref(flags, getattr(StepFlags, name).offset) for name, _ in StepFlags._fields_)
         self._ended_at: float | None = None
 
     @staticmethod
@@ -142,19 +148,28 @@ class Fmi3Adapter(shared.Adapter):
 
     def do_step(self, t: float, h: ctypes.c_double) -> None:
         status = self._do_step(self.component, ctypes.c_double(t), h, _TRUE, *self._flags)
-        if status or self._terminate.value or self._event.value or self._early.value:
-            self._after_step(status, t, h.value)
+        flags = self.step_flags
+        if status or flags.terminate_simulation or flags.event_handling_needed or flags.early_return:
+            self.step_status(status, t, h.value)
 
-    def _after_step(self, status: int, t: float, h: float) -> None:
-        if self._terminate.value and status <= DISCARD and not (self.owner.logged_error() or self.owner.refused):
-            self._ended_at = self._last.value
+    @property
+    def raw_step(self):
+        """The raw fmi3DoStep (raw_function), which the C step loop (master.c_step_loop) calls itself,
+        its output arguments into step_flags."""
+        return self._do_step
+
+    def step_status(self, status: int, t: float, h: float) -> None:
+        """doStep(t, h) returned `status` or raised a flag (step_flags), here or in the C step loop."""
+        flags = self.step_flags
+        if flags.terminate_simulation and status <= DISCARD and not (self.owner.logged_error() or self.owner.refused):
+            self._ended_at = flags.last_successful_time
             raise TerminationRequest()
         if status:
             shared.call_status(self.owner, "fmi3DoStep", status)
-        if self._early.value:
-            raise RuntimeError(f"fmi3DoStep returned early at t = {self._last.value:.9g} s although early "
-                               "return was not allowed")
-        if self._event.value and self.event_mode:
+        if flags.early_return:
+            raise RuntimeError(f"fmi3DoStep returned early at t = {flags.last_successful_time:.9g} s although "
+                               "early return was not allowed")
+        if flags.event_handling_needed and self.event_mode:
             self.fmu.enterEventMode()
             if self._update_discrete_states():
                 self._ended_at = t + h

@@ -69,6 +69,8 @@ EVENTS = [
     Var("updates", "Int32", 5, "output"),
     Var("x", "Float64", 6, "output"),
     Var("level", "Float64", 7, "output", variability="discrete"),
+    Var("warn_from", "Float64", 8, "parameter", "1e9"),
+    Var("early_at", "Float64", 9, "parameter", "1e9"),
 ]
 MODELS = {"arrays": ("Arrays3", ARRAYS, False), "events": ("Events3", EVENTS, True)}
 _CONTINUOUS = {"Float64", "Float32"}

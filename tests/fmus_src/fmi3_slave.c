@@ -27,6 +27,7 @@ typedef struct {
     fmi3Float64 next_event;
     int steps;
     fmi3Boolean event_mode;
+    fmi3Boolean early_return;              /* set by model_step: doStep returns early */
     fmi3LogMessageCallback log;
     fmi3InstanceEnvironment environment;
     char name[128];
@@ -193,8 +194,10 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
                       fmi3Float64 *lastSuccessfulTime) {
     Model *m = c;
-    *eventHandlingNeeded = fmi3False; *terminateSimulation = fmi3False; *earlyReturn = fmi3False;
+    *eventHandlingNeeded = fmi3False; *terminateSimulation = fmi3False;
+    m->early_return = fmi3False;
     fmi3Status status = model_step(m, t, h, eventHandlingNeeded, terminateSimulation);
+    *earlyReturn = m->early_return;
     *lastSuccessfulTime = m->time;
     return status;
 }
