@@ -137,9 +137,17 @@ static fmi3Status check_arrays(Instance *inst, const char *function, size_t nvr,
     return fmi3OK;
 }
 
+/* The table's row of vr, or NULL. The generated tables list value references in increasing order
+ * with few gaps, so row vr - vr_0 or one just below it holds vr: the search starts there and goes
+ * down, then covers the rows above (every row is looked at once at most, whatever the order). */
 static const Variable3 *find(const Variable3 *table, size_t count, fmi3ValueReference vr) {
-    size_t i;
-    for (i = 0; i < count; i++)
+    size_t i, start;
+    if (count == 0) return NULL;
+    start = vr > table[0].vr ? (size_t)(vr - table[0].vr) : 0;
+    if (start >= count) start = count - 1;
+    for (i = start + 1; i-- > 0;)
+        if (table[i].vr == vr) return &table[i];
+    for (i = start + 1; i < count; i++)
         if (table[i].vr == vr) return &table[i];
     return NULL;
 }
