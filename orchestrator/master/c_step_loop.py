@@ -34,6 +34,8 @@ from pathlib import Path
 import numpy as np
 
 SOURCE = Path(__file__).with_name("step_loop.c")
+#: compiled into the same library: result.csv's rows in C (master.result.ResultWriter)
+CSV_SOURCE = Path(__file__).with_name("csv_rows.c")
 #: -ffp-contract=off: t_k = t_0 + k h must round twice, as in Python.
 FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off", "-shared", "-fPIC")
 GET, SET, STEP = 0, 1, 2
@@ -56,10 +58,16 @@ class LoopEnd(ctypes.Structure):
                 ("status", ctypes.c_int)]
 
 
-_LIBRARY: list = []          # [(the loaded function or None, why not)], once per process
+_LIBRARY: list = []          # [(the loaded library or None, why not)], once per process
 
 
 def _library():
+    """The step loop function of the library, loaded once per process (None: none here)."""
+    library = _loaded()
+    return None if library is None else library.armcosim_step_loop
+
+
+def _loaded():
     if not _LIBRARY:
         try:
             _LIBRARY.append((_load(), None))
@@ -67,6 +75,13 @@ def _library():
             LOG.warning("no C step loop (%s): the master steps in Python", reason)
             _LIBRARY.append((None, str(reason)))
     return _LIBRARY[0][0]
+
+
+def csv_rows_function():
+    """The library's armcosim_csv_rows (csv_rows.c: rows as "%.17g" writes them), or None without the
+    library (the caller formats in Python; the warning says why once)."""
+    library = _loaded()
+    return None if library is None else library.armcosim_csv_rows
 
 
 def python_loop_reason() -> str | None:
@@ -98,7 +113,8 @@ def _compile(target: Path) -> None:
     partial = target.with_name(f".{target.name}.{os.getpid()}.part")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        subprocess.run([compiler, *FLAGS, "-o", str(partial), str(SOURCE)], check=True, capture_output=True)
+        subprocess.run([compiler, *FLAGS, "-o", str(partial), str(SOURCE), str(CSV_SOURCE), "-lm"], check=True,
+                       capture_output=True)
         checksum = partial.with_name(f"{partial.name}.sha256")
         checksum.write_text(_checksum(partial) + "\n")
         os.replace(partial, target)
@@ -131,7 +147,7 @@ def _cache_lock(target: Path):
 
 
 def _load():
-    source = SOURCE.read_bytes()
+    source = SOURCE.read_bytes() + CSV_SOURCE.read_bytes()
     digest = hashlib.sha256(source + " ".join(FLAGS).encode()).hexdigest()[:16]
     target = _cache_folder() / f"step_loop_{digest}.so"
     with _cache_lock(target):            # another process may be between writing the library and its checksum
@@ -142,14 +158,16 @@ def _load():
             _compile(target)
     try:
         library = ctypes.CDLL(str(target))
-        function = library.armcosim_step_loop
+        function, rows = library.armcosim_step_loop, library.armcosim_csv_rows
     except (OSError, AttributeError) as error:
         raise _NoLibrary(f"{target} does not load: {error}") from None
     function.restype = None
     function.argtypes = [ctypes.POINTER(_Operation), ctypes.c_int, ctypes.c_double, ctypes.c_double, ctypes.c_long,
                          ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
                          ctypes.POINTER(ctypes.c_int), ctypes.POINTER(LoopEnd)]
-    return function
+    rows.restype = ctypes.c_size_t
+    rows.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_void_p, ctypes.c_size_t]
+    return library
 
 
 def _cache_folder() -> Path:

@@ -19,6 +19,7 @@ a number, so a reader can tell the two apart (read_csv does).
 from __future__ import annotations
 
 import csv
+import ctypes
 import dataclasses
 import os
 from dataclasses import dataclass, field
@@ -27,9 +28,12 @@ from typing import Protocol
 
 import numpy as np
 
+from armcosim.master.c_step_loop import csv_rows_function
+
 #: Bytes per value in result.csv: "%.17g" of a double is at most 24 characters ("-1.2345678901234567e-308"),
 #: plus the separator. Used to tell how much disk a run needs before it starts (String columns aside).
 CSV_BYTES_PER_VALUE = 25
+_FIELD_BYTES = 33           # room per value for csv_rows.c: its longest field (32 bytes) and the separator
 
 
 class RowSink(Protocol):
@@ -133,7 +137,7 @@ class ResultWriter:
     """
 
     def __init__(self, path: Path | str, names: list[str], text_names: frozenset[str] = frozenset(),
-                 texts: list[str] | None = None) -> None:
+                 texts: list[str] | None = None, fast_rows: bool = True) -> None:
         self.path = Path(path)
         self.names = list(names)
         self.text_columns = [self.names.index(name) for name in text_names]
@@ -142,6 +146,9 @@ class ResultWriter:
         self.rows = 0
         self.last_time: float | None = None
         self._row_format = ",".join(["%.17g"] * (len(self.names) + 1)) + "\n"
+        # the rows formatted in C, byte for byte as "%.17g" (master/csv_rows.c; 7 times faster), else in Python
+        self._c_rows = None if self.text_columns or not fast_rows else csv_rows_function()
+        self._buffer = ctypes.create_string_buffer(0)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.partial, "w", encoding="utf-8", newline="")
         self._good_size = 0
@@ -156,12 +163,22 @@ class ResultWriter:
             return
         if self.text_columns:
             text = "".join(self._text_row(t, row) for t, row in zip(time, values))
+        elif self._c_rows is not None:
+            text = self._formatted_in_c(np.ascontiguousarray(time, dtype=float),
+                                        np.ascontiguousarray(values, dtype=float))
         else:
             table = np.column_stack([time, values])
             text = (self._row_format * len(table)) % tuple(table.ravel().tolist())
         self._emit(text)
         self.rows += len(time)
         self.last_time = float(time[-1])
+
+    def _formatted_in_c(self, time: np.ndarray, values: np.ndarray) -> str:
+        capacity = len(time) * (len(self.names) + 1) * _FIELD_BYTES
+        if len(self._buffer) < capacity:
+            self._buffer = ctypes.create_string_buffer(capacity)
+        written = self._c_rows(time.ctypes.data, values.ctypes.data, len(time), len(self.names), self._buffer, capacity)
+        return ctypes.string_at(self._buffer, written).decode("ascii")
 
     def _text_row(self, time: float, row: np.ndarray) -> str:
         """A row with each String column's text quoted (RFC 4180), the numbers formatted as elsewhere."""
