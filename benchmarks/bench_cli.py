@@ -1,0 +1,105 @@
+"""Whole processes, armcosim's CLI against Ecos's on the same FMUs: `python benchmarks/bench_cli.py`.
+
+`armcosim run SCENARIO --figures none --no-build` (10 s of the paper at h = 1 ms: interpreter,
+imports, FMUs, 10,000 steps, a 5 MB result.csv, run.json, index.html) against `ecos simulate` of the
+SSP package that `armcosim export-ssp` writes for the same scenario (Ecos's command line, from
+`pip install ecospy tbb`; it steps Jacobi and writes its own CSV), for the native FMUs (paper-native)
+and the pythonfmu FMUs (paper; the ecos binary then needs libpython preloaded, PYTHONHOME and
+PYTHONPATH, docs/other-tools.md). Each repeat runs the four commands in an order rotated from one
+repeat to the next; the table gives median wall times and the ratios, each the median of one
+repeat's ratios. Targets: paper-native at most 1.5 times Ecos's process, paper at most 1.0.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import statistics
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import time
+from pathlib import Path
+
+import numpy
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load() -> str:
+    return " ".join(f"{value:.2f}" for value in os.getloadavg())
+
+
+def ecos_binary() -> Path | None:
+    spec = importlib.util.find_spec("ecospy")            # not imported: it needs TBB on LD_LIBRARY_PATH
+    if spec is None:
+        return None
+    binary = Path(spec.origin).parent / "binaries" / "ecos"
+    binary.chmod(binary.stat().st_mode | 0o111)
+    return binary
+
+
+def timed(command: list[str], cwd: Path, env: dict[str, str]) -> float:
+    started = time.perf_counter()
+    subprocess.run(command, cwd=cwd, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - started
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--fmu-dir", type=Path, help="built FMUs (default: built into a temporary directory)")
+    args = parser.parse_args()
+    ecos = ecos_binary()
+    if ecos is None:
+        print("ecospy is not installed (pip install ecospy tbb): nothing to compare with")
+        return 1
+    from armcosim.builder.native import ensure_native_built
+
+    work = Path(tempfile.mkdtemp(prefix="bench_cli_"))
+    fmu_dir = (args.fmu_dir or work / "fmus").resolve()
+    ensure_native_built(fmu_dir)
+    armcosim = str(Path(sys.executable).with_name("armcosim"))
+    lib = Path(sys.prefix) / "lib"
+    python_env = {"LD_PRELOAD": f"{sysconfig.get_config_var('LIBDIR')}/{sysconfig.get_config_var('INSTSONAME')}",
+                  "PYTHONHOME": sys.base_prefix, "PYTHONPATH": os.path.dirname(os.path.dirname(numpy.__file__))}
+    commands = {}
+    for name in ("paper-native", "paper"):
+        ssp = work / f"{name}.ssp"
+        subprocess.run([armcosim, "export-ssp", name, "--fmu-dir", str(fmu_dir), "--no-build", "-o", str(ssp)],
+                       check=True, capture_output=True)
+        (work / name).mkdir()
+        commands[f"armcosim run {name}"] = (
+            [armcosim, "run", name, "--figures", "none", "--fmu-dir", str(fmu_dir), "--no-build", "-q",
+             "--out", str(work / name / "run")], work, dict(os.environ))
+        ecos_env = {"PATH": os.environ.get("PATH", ""), "LD_LIBRARY_PATH": str(lib),
+                    **(python_env if name == "paper" else {})}
+        commands[f"ecos simulate ({name} FMUs)"] = (
+            [str(ecos), "simulate", "--path", str(ssp), "--stopTime", "10", "--stepSize", "0.001", "-l", "warn"],
+            work / name, ecos_env)
+    print(f"armcosim CLI against Ecos's CLI, whole processes, 10 s at h = 1 ms: medians of {args.repeats}")
+    print(f"machine: {os.cpu_count()} CPUs, Python {sys.version.split()[0]}; load average at the start {load()}")
+    labels = list(commands)
+    for label in labels:                                   # warm-up: caches, the C step loop compiled
+        timed(*commands[label])
+    samples = []
+    for repeat in range(args.repeats):
+        order = labels[repeat % len(labels):] + labels[:repeat % len(labels)]
+        samples.append({label: timed(*commands[label]) for label in order})
+    width = max(map(len, labels)) + 2
+    for label in labels:
+        print(f"{label:<{width}}{statistics.median(s[label] for s in samples):8.3f} s")
+
+    def ratio(name: str) -> float:
+        return statistics.median(s[f"armcosim run {name}"] / s[f"ecos simulate ({name} FMUs)"] for s in samples)
+
+    print("ratios (medians of each repeat's ratio):")
+    print(f"  armcosim run paper-native / ecos, native FMUs  {ratio('paper-native'):6.2f}  target <= 1.5")
+    print(f"  armcosim run paper / ecos, pythonfmu FMUs      {ratio('paper'):6.2f}  target <= 1.0")
+    print(f"load average at the end {load()}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
