@@ -187,11 +187,11 @@ def sensor_settings(args: argparse.Namespace) -> tuple[tuple[str, float], ...] |
 
 def reference_limits(args: argparse.Namespace) -> tuple[tuple[str, float], ...]:
     """--limits as (key, value) pairs; refused (ScenarioError) when malformed."""
+    if getattr(args, "limits", None) is None:     # the common case: no import of the motion code (a robot model)
+        return ()
     from armcosim.master.scenario import ScenarioError
     from armcosim.tasks.limits import MotionError, parse_limits
 
-    if getattr(args, "limits", None) is None:
-        return ()
     try:
         return tuple(parse_limits(args.limits).items())
     except MotionError as error:

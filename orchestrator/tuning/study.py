@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from armcosim.tuning.problem import TuneProblem
 from armcosim.tuning.space import TuneError
+
+if TYPE_CHECKING:       # annotations only: `armcosim run` builds the tune parser (SAMPLERS) without the problem's imports
+    from armcosim.tuning.problem import TuneProblem
 
 STUDY_NAME = "armcosim-tune"
 STORAGE_FILE = "tune.db"
