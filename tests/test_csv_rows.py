@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from armcosim.master.c_step_loop import csv_rows_function
 from armcosim.master.result import ResultWriter
 
@@ -37,11 +36,11 @@ def test_c_rows_equal_pythons_format_byte_for_byte(tmp_path):
         files.append(writer.close().read_bytes())
     assert files[0] == files[1]
     # and the Python side is the documented format itself
-    assert files[1].splitlines()[1].decode() == ",".join("%.17g" % value for value in table[0])
+    assert files[1].splitlines()[1].decode() == ",".join("%.17g" % value for value in table[0])  # noqa: UP031 - the format under test
 
 
 @pytest.mark.parametrize("value, text", [(0.1, "0.10000000000000001"), (-0.0, "-0"), (1e16, "10000000000000000"),
-                                         (1e17, "1e+17"), (1.5e-5, "1.5e-05"), (1.1e-5, "%.17g" % 1.1e-5), (float("nan"), "nan"),
+                                         (1e17, "1e+17"), (1.5e-5, "1.5e-05"), (7.7e-5, "7.7000000000000001e-05"), (float("nan"), "nan"),
                                          (1000000000000000.25, "1000000000000000.2")])   # a tie, to even
 def test_c_rows_of_known_values(tmp_path, value, text):
     writer = ResultWriter(tmp_path / "r.csv", ["x"])

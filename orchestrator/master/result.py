@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import Protocol
 
 import numpy as np
-
 from armcosim.master.c_step_loop import csv_rows_function
 
 #: Bytes per value in result.csv: "%.17g" of a double is at most 24 characters ("-1.2345678901234567e-308"),
