@@ -50,7 +50,9 @@ static const unsigned ELEMENTS[] = ARMCOSIM_ELEMENTS;
 static const Variable3 FLOAT64[] = {ARMCOSIM_FLOAT64(ROW) {0, 0, 0}};
 static const Variable3 INT32[] = {ARMCOSIM_INT32(ROW) {0, 0, 0}};
 #undef ROW
-#define COUNT_OF(table) (sizeof table / sizeof table[0] - 1)
+/* value reference -> its row in FLOAT64 / INT32 plus one, 0 for none (generated with the tables) */
+static const unsigned FLOAT64_INDEX[] = ARMCOSIM_FLOAT64_INDEX;
+static const unsigned INT32_INDEX[] = ARMCOSIM_INT32_INDEX;
 
 /* ----- messages --------------------------------------------------------------------------------- */
 static const char *category_for(fmi3Status status) {
@@ -137,20 +139,13 @@ static fmi3Status check_arrays(Instance *inst, const char *function, size_t nvr,
     return fmi3OK;
 }
 
-/* The table's row of vr, or NULL. The generated tables list value references in increasing order
- * with few gaps, so row vr - vr_0 or one just below it holds vr: the search starts there and goes
- * down, then covers the rows above (every row is looked at once at most, whatever the order). */
-static const Variable3 *find(const Variable3 *table, size_t count, fmi3ValueReference vr) {
-    size_t i, start;
-    if (count == 0) return NULL;
-    start = vr > table[0].vr ? (size_t)(vr - table[0].vr) : 0;
-    if (start >= count) start = count - 1;
-    for (i = start + 1; i-- > 0;)
-        if (table[i].vr == vr) return &table[i];
-    for (i = start + 1; i < count; i++)
-        if (table[i].vr == vr) return &table[i];
-    return NULL;
+/* The row of vr in `table` through its index (a scan of the table from its start cost more than
+ * the values' copies: paper-fmi3-native stepped 1.3 times slower than paper-native). */
+static const Variable3 *find(const Variable3 *table, const unsigned *index, size_t index_count,
+                             fmi3ValueReference vr) {
+    return vr < index_count && index[vr] ? &table[index[vr] - 1] : NULL;
 }
+#define FIND(TABLE, vr) find(TABLE, TABLE##_INDEX, sizeof TABLE##_INDEX / sizeof TABLE##_INDEX[0], vr)
 
 /* ----- the standard's inquiry functions --------------------------------------------------------------- */
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -318,7 +313,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     if (check_call(inst, "fmi3GetFloat64", GETTABLE) != fmi3OK) return fmi3Error;
     if (check_arrays(inst, "fmi3GetFloat64", nvr, vr, nValues, values) != fmi3OK) return fmi3Error;
     for (i = 0; i < nvr; i++) {           /* every reference and the count checked before anything is written */
-        const Variable3 *v = find(FLOAT64, COUNT_OF(FLOAT64), vr[i]);
+        const Variable3 *v = FIND(FLOAT64, vr[i]);
         if (!v) {
             log_format(inst, fmi3Error, "fmi3GetFloat64: %u is not the value reference of a Float64 variable",
                        (unsigned)vr[i]);
@@ -333,7 +328,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     }
     if (nvr) model_prepare_outputs(&inst->model, inst->run.initialized, inst->run.failed);
     for (i = 0; i < nvr; i++) {
-        const Variable3 *v = find(FLOAT64, COUNT_OF(FLOAT64), vr[i]);
+        const Variable3 *v = FIND(FLOAT64, vr[i]);
         for (j = 0; j < v->count; j++) glue_real_value(&inst->model, ELEMENTS[v->first + j], &values[k++]);
     }
     return fmi3OK;
@@ -349,7 +344,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     if (check_call(inst, "fmi3SetFloat64", SETTABLE) != fmi3OK) return fmi3Error;
     if (check_arrays(inst, "fmi3SetFloat64", nvr, vr, nValues, values) != fmi3OK) return fmi3Error;
     for (i = 0; i < nvr; i++) {           /* every reference and the count checked before anything is set */
-        const Variable3 *v = find(FLOAT64, COUNT_OF(FLOAT64), vr[i]);
+        const Variable3 *v = FIND(FLOAT64, vr[i]);
         double probe;
         if (!v || glue_real_value(&inst->model, ELEMENTS[v->first], &probe) != 0) {
             log_format(inst, fmi3Error, "fmi3SetFloat64: %u is not the value reference of a Float64 parameter or "
@@ -364,7 +359,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
         return fmi3Error;
     }
     for (i = 0; i < nvr; i++) {
-        const Variable3 *v = find(FLOAT64, COUNT_OF(FLOAT64), vr[i]);
+        const Variable3 *v = FIND(FLOAT64, vr[i]);
         for (j = 0; j < v->count; j++) {
             int done = glue_set_real(&inst->model, &inst->host, inst->run.initialized, ELEMENTS[v->first + j],
                                      values[k++]);
@@ -393,7 +388,7 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
         return fmi3Error;
     }
     for (i = 0; i < nvr; i++) {
-        const Variable3 *v = find(INT32, COUNT_OF(INT32), vr[i]);
+        const Variable3 *v = FIND(INT32, vr[i]);
         if (!v || glue_integer_value(&inst->model, ELEMENTS[v->first], &value) != 0) {
             log_format(inst, fmi3Error, "fmi3GetInt32: %u is not the value reference of an Int32 variable",
                        (unsigned)vr[i]);
@@ -416,7 +411,7 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
         return fmi3Error;
     }
     for (i = 0; i < nvr; i++) {
-        const Variable3 *v = find(INT32, COUNT_OF(INT32), vr[i]);
+        const Variable3 *v = FIND(INT32, vr[i]);
         int done = v ? glue_set_integer(&inst->model, &inst->host, inst->run.initialized, ELEMENTS[v->first], values[i])
                      : -1;
         if (done < 0) {
