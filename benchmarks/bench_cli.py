@@ -8,6 +8,8 @@ and the pythonfmu FMUs (paper; the ecos binary then needs libpython preloaded, P
 PYTHONPATH, docs/other-tools.md). Each repeat runs the four commands in an order rotated from one
 repeat to the next; the table gives median wall times and the ratios, each the median of one
 repeat's ratios. Targets: paper-native at most 1.5 times Ecos's process, paper at most 1.0.
+`--other PATH` times another installation's `armcosim` script beside (e.g. the tree before a change,
+installed in its own environment) on the same FMUs.
 """
 from __future__ import annotations
 
@@ -50,6 +52,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--fmu-dir", type=Path, help="built FMUs (default: built into a temporary directory)")
+    parser.add_argument("--other", type=Path, metavar="PATH", help="another armcosim script to time beside")
     args = parser.parse_args()
     ecos = ecos_binary()
     if ecos is None:
@@ -70,9 +73,11 @@ def main() -> int:
         subprocess.run([armcosim, "export-ssp", name, "--fmu-dir", str(fmu_dir), "--no-build", "-o", str(ssp)],
                        check=True, capture_output=True)
         (work / name).mkdir()
-        commands[f"armcosim run {name}"] = (
-            [armcosim, "run", name, "--figures", "none", "--fmu-dir", str(fmu_dir), "--no-build", "-q",
-             "--out", str(work / name / "run")], work, dict(os.environ))
+        for label, script in (("armcosim", armcosim), ("other", args.other)):
+            if script is not None:
+                commands[f"{label} run {name}"] = (
+                    [str(script), "run", name, "--figures", "none", "--fmu-dir", str(fmu_dir), "--no-build", "-q",
+                     "--out", str(work / name / label)], work, dict(os.environ))
         ecos_env = {"PATH": os.environ.get("PATH", ""), "LD_LIBRARY_PATH": str(lib),
                     **(python_env if name == "paper" else {})}
         commands[f"ecos simulate ({name} FMUs)"] = (
@@ -97,6 +102,10 @@ def main() -> int:
     print("ratios (medians of each repeat's ratio):")
     print(f"  armcosim run paper-native / ecos, native FMUs  {ratio('paper-native'):6.2f}  target <= 1.5")
     print(f"  armcosim run paper / ecos, pythonfmu FMUs      {ratio('paper'):6.2f}  target <= 1.0")
+    if args.other is not None:
+        for name in ("paper-native", "paper"):
+            other = statistics.median(s[f"other run {name}"] / s[f"ecos simulate ({name} FMUs)"] for s in samples)
+            print(f"  other run {name} / ecos{'':<{21 - len(name)}}{other:6.2f}  ({args.other})")
     print(f"load average at the end {load()}")
     return 0
 
