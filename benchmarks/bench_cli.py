@@ -7,7 +7,8 @@ SSP package that `armcosim export-ssp` writes for the same scenario (Ecos's comm
 and the pythonfmu FMUs (paper; the ecos binary then needs libpython preloaded, PYTHONHOME and
 PYTHONPATH, docs/other-tools.md). Each repeat runs the four commands in an order rotated from one
 repeat to the next; the table gives median wall times and the ratios, each the median of one
-repeat's ratios. Targets: paper-native at most 1.5 times Ecos's process, paper at most 1.0.
+repeat's ratios, of wall time and of CPU time (the process and its children: what the load disturbs
+less). Targets: paper-native at most 1.5 times Ecos's process, paper at most 1.0.
 `--other PATH` times another installation's `armcosim` script beside (e.g. the tree before a change,
 installed in its own environment) on the same FMUs.
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -42,10 +44,14 @@ def ecos_binary() -> Path | None:
     return binary
 
 
-def timed(command: list[str], cwd: Path, env: dict[str, str]) -> float:
+def timed(command: list[str], cwd: Path, env: dict[str, str]) -> tuple[float, float]:
+    """(wall time, CPU time of the process and its children) of one command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
     subprocess.run(command, cwd=cwd, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - started
+    wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main() -> int:
@@ -93,19 +99,21 @@ def main() -> int:
         order = labels[repeat % len(labels):] + labels[:repeat % len(labels)]
         samples.append({label: timed(*commands[label]) for label in order})
     width = max(map(len, labels)) + 2
+    print(f"{'':<{width}}{'wall':>8}  {'CPU':>8}")
     for label in labels:
-        print(f"{label:<{width}}{statistics.median(s[label] for s in samples):8.3f} s")
+        wall, cpu = (statistics.median(s[label][which] for s in samples) for which in (0, 1))
+        print(f"{label:<{width}}{wall:8.3f}  {cpu:8.3f} s")
 
-    def ratio(name: str) -> float:
-        return statistics.median(s[f"armcosim run {name}"] / s[f"ecos simulate ({name} FMUs)"] for s in samples)
+    def ratio(script: str, name: str, which: int) -> float:
+        return statistics.median(s[f"{script} run {name}"][which] / s[f"ecos simulate ({name} FMUs)"][which]
+                                 for s in samples)
 
-    print("ratios (medians of each repeat's ratio):")
-    print(f"  armcosim run paper-native / ecos, native FMUs  {ratio('paper-native'):6.2f}  target <= 1.5")
-    print(f"  armcosim run paper / ecos, pythonfmu FMUs      {ratio('paper'):6.2f}  target <= 1.0")
-    if args.other is not None:
-        for name in ("paper-native", "paper"):
-            other = statistics.median(s[f"other run {name}"] / s[f"ecos simulate ({name} FMUs)"] for s in samples)
-            print(f"  other run {name} / ecos{'':<{21 - len(name)}}{other:6.2f}  ({args.other})")
+    print("ratios (medians of each repeat's ratio), wall and CPU time:")
+    for script in ("armcosim", "other") if args.other is not None else ("armcosim",):
+        for name, target in (("paper-native", "target <= 1.5"), ("paper", "target <= 1.0")):
+            label = f"{script} run {name} / ecos simulate"
+            print(f"  {label:<44}{ratio(script, name, 0):6.2f}  {ratio(script, name, 1):6.2f}  "
+                  + (target if script == "armcosim" else str(args.other)))
     print(f"load average at the end {load()}")
     return 0
 
