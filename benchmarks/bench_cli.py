@@ -9,7 +9,9 @@ PYTHONPATH, docs/other-tools.md). Each repeat runs the four commands in an order
 repeat to the next; the table gives median wall times and the ratios, each the median of one
 repeat's ratios, of wall time and of CPU time (the process and its children: what the load disturbs
 less). Targets: paper-native at most 1.5 times Ecos's process, paper at most 1.0.
-`--other PATH` times another installation's `armcosim` script beside (e.g. the tree before a change,
+It also times, in this process, the result.csv of the paper-native run written again by ResultWriter
+with its rows formatted in C (master/csv_rows.c) and in Python ("%.17g"), CPU time, and checks that the
+two files are the same bytes. `--other PATH` times another installation's `armcosim` script beside (e.g. the tree before a change,
 installed in its own environment) on the same FMUs.
 """
 from __future__ import annotations
@@ -114,8 +116,32 @@ def main() -> int:
             label = f"{script} run {name} / ecos simulate"
             print(f"  {label:<44}{ratio(script, name, 0):6.2f}  {ratio(script, name, 1):6.2f}  "
                   + (target if script == "armcosim" else str(args.other)))
+    writer_cpu(work / "paper-native" / "armcosim" / "result.csv", args.repeats)
     print(f"load average at the end {load()}")
     return 0
+
+
+def writer_cpu(result_csv: Path, repeats: int) -> None:
+    """result_csv's rows written again through ResultWriter in 1024-row blocks, C rows against Python's."""
+    from armcosim.master.result import ResultWriter
+
+    header = result_csv.read_text().split("\n", 1)[0].split(",")
+    table = numpy.loadtxt(result_csv, delimiter=",", skiprows=1)
+    spent: dict[bool, list[float]] = {True: [], False: []}
+    written: dict[bool, bytes] = {}
+    for _ in range(repeats):
+        for fast in (True, False):
+            before = time.process_time()
+            writer = ResultWriter(result_csv.with_name(f"again-{fast}.csv"), header[1:], fast_rows=fast)
+            for start in range(0, len(table), 1024):
+                writer.write(table[start:start + 1024, 0], table[start:start + 1024, 1:])
+            path = writer.close()
+            spent[fast].append(time.process_time() - before)
+            written[fast] = path.read_bytes()
+    c_rows, python_rows = (statistics.median(spent[fast]) for fast in (True, False))
+    print(f"result.csv of paper-native ({table.size} values) written by ResultWriter, CPU: C rows {c_rows:.3f} s, "
+          f"Python rows {python_rows:.3f} s ({python_rows / c_rows:.1f}x); the same bytes: "
+          f"{written[True] == written[False] == result_csv.read_bytes()}")
 
 
 if __name__ == "__main__":
