@@ -33,7 +33,7 @@ UNHOLDABLE = ["new\nline", "tab\t", "nul\x00", "bell\x07", "esc\x1b[31m", "del\x
 
 def _compile_and_print(tmp_path: Path, literals: list[str]) -> bytes:
     """Compile a C99 program that writes each literal's bytes (with -Werror -trigraphs) and run it."""
-    _, compiler = require_tools()
+    compiler = require_tools()
     body = "\n".join(f"    fwrite({lit}, 1, sizeof {lit} - 1, stdout); putchar(0xFF);" for lit in literals)
     source = tmp_path / "print.c"
     source.write_text(f"#include <stdio.h>\nint main(void) {{\n{body}\n    return 0;\n}}\n")
@@ -114,7 +114,7 @@ def test_the_constructor_attack_never_reaches_the_compiler_as_code(tmp_path):
     header = description_header(robot)
     assert CONSTRUCTOR_ATTACK not in header and "system(" not in header and "*/ int evil" not in header
     (tmp_path / "robot_description.h").write_text(header)
-    _, compiler = require_tools()
+    compiler = require_tools()
     program = tmp_path / "names.c"
     program.write_text('#include <stdio.h>\n#include "robot_description.h"\n'
                        "static const char *names[] = ROBOT_JOINT_NAMES;\n"

@@ -5,21 +5,19 @@ references, causalities, units, ranges and defaults: it is read at build time an
 (a GUID of its own, no needsExecutionTool, the capability flags of the C code). A C header,
 fmu_variables.h, is generated from it; the C model (native/models/<model>/model.h) must define a
 field M_<name> for every variable, so a variable the Python FMU declares and the C model does not
-know stops the build with its name. The linux64 binary is compiled through fmpy's CMake build of
-source FMUs (fmpy.build.build_platform_binary), and sources/ plus sources/buildDescription.xml let
+know stops the build with its name. The linux64 binary is compiled by builder.c_objects (the
+sources in parallel, objects cached by content), and sources/ plus sources/buildDescription.xml let
 any importer compile the FMU for its own platform.
 """
 from __future__ import annotations
 
-import contextlib
+import functools
 import hashlib
 import importlib.util
 import math
 import os
 import re
 import shutil
-import subprocess
-import sys
 import tempfile
 import uuid
 import xml.etree.ElementTree as ET
@@ -29,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__ as ARMCOSIM_VERSION
+from .c_objects import RELEASE_FLAGS, CompileError, LibraryBuild, build_library, compile_flags, in_parallel
 from .fmu_files import fresh_under_lock, staged
 from .generated_text import c_string_literal
 
@@ -126,16 +125,28 @@ def c_double_literal(value: float) -> str:
     return text if any(c in text for c in ".en") else text + ".0"
 
 
-def require_tools() -> tuple[str, str]:
-    """The CMake and C compiler this build needs, or NativeBuildError naming what is missing."""
-    cmake = shutil.which("cmake")
+def require_tools() -> str:
+    """The C compiler this build needs (CC, else cc, gcc or clang on PATH), or NativeBuildError saying so."""
     compiler = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc") or shutil.which("clang")
-    missing = [what for what, found in (("CMake (cmake >= 3.15)", cmake), ("a C99 compiler (cc, gcc or clang; "
-                                                                           "or set CC)", compiler)) if not found]
-    if missing:
-        raise NativeBuildError("building the native FMUs needs " + " and ".join(missing) +
-                               " on PATH; install them (e.g. apt-get install cmake gcc) and run again")
-    return cmake, compiler
+    if not compiler:
+        raise NativeBuildError("building the native FMUs needs a C99 compiler (cc, gcc or clang; or set CC) on PATH; "
+                               "install one (e.g. apt-get install gcc) and run again")
+    return compiler
+
+
+def compile_sources(compiler: str, build: LibraryBuild, identifier: str) -> None:
+    """build_library, its failure a NativeBuildError naming the FMU."""
+    try:
+        build_library(compiler, build)
+    except CompileError as error:
+        raise NativeBuildError(f"compiling the native {identifier} failed: {error}") from error
+
+
+def fmi_headers() -> Path:
+    """fmpy's copy of the FMI 2.0 and 3.0 headers (fmpy/c-code), which the glues include."""
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
 
 
 # ----- model description -----------------------------------------------------------------------------
@@ -148,7 +159,7 @@ def native_model_description(python_xml: bytes, sources_digest: str) -> tuple[ET
     guid = "{" + str(uuid.uuid5(GUID_NAMESPACE, root.get("modelName") + sources_digest +
                                 hashlib.sha256(variables).hexdigest())) + "}"
     root.set("guid", guid)
-    root.set("generationTool", f"armcosim {ARMCOSIM_VERSION} native C99 FMU (built with fmpy's CMake build)")
+    root.set("generationTool", f"armcosim {ARMCOSIM_VERSION} native C99 FMU")
     root.attrib.pop("generationDateAndTime", None)
     cosim = root.find("CoSimulation")
     cosim.attrib.pop("needsExecutionTool", None)
@@ -296,26 +307,6 @@ def build_description(identifier: str, sources: list[str], shared_library: str |
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-@contextlib.contextmanager
-def _output_to(path: Path):
-    """Send this process's stdout and stderr (file descriptors 1 and 2, so child processes too) to a file."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = os.dup(1), os.dup(2)
-    with open(path, "wb") as log:
-        os.dup2(log.fileno(), 1)
-        os.dup2(log.fileno(), 2)
-        try:
-            yield
-        finally:
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            os.close(saved[0])
-            os.close(saved[1])
-
-
 #: The sentence of the pythonfmu FMU's documentation that says how it runs, and the native one's.
 PYTHONFMU_SENTENCE = re.compile(r"with pythonfmu\s*\(a Python slave: the host needs Python with numpy\)")
 NATIVE_SENTENCE = ("as native C99 code (no Python: the C library and libm only; sources/ and "
@@ -382,9 +373,7 @@ def pack_fmu(unzip: Path, target: Path) -> None:
 # ----- the build --------------------------------------------------------------------------------------------
 def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> Path:
     """Build one native FMU from its pythonfmu twin's description into out_dir; return its path."""
-    require_tools()
-    from fmpy.build import build_platform_binary
-
+    compiler = require_tools()
     sources = recipe.source_paths()
     digest = hashlib.sha256(b"".join(p.name.encode() + p.read_bytes() for p in sources) +
                             b"".join(name.encode() + text.encode() for name, text in recipe.generated)).hexdigest()
@@ -403,7 +392,7 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
         (unzip / "sources" / "fmu_variables.h").write_text(header)
         (unzip / "sources" / "buildDescription.xml").write_text(build_description(recipe.model_identifier, names,
                                                                                       recipe.shared_library))
-        # FMI 2.0's own list of sources (fmpy's CMake build reads it) beside the FMI 2.0.4 buildDescription.
+        # FMI 2.0's own list of sources (fmpy's CMake build of source FMUs reads it) beside the FMI 2.0.4 buildDescription.
         listed = ET.SubElement(root.find("CoSimulation"), "SourceFiles")
         for name in names:
             if name.endswith(".c"):
@@ -411,25 +400,17 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
         ET.indent(root, space="\t")
         (unzip / "modelDescription.xml").write_bytes(
             ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n")
-        build = Path(work) / "build"
-        build.mkdir()
-        log = Path(work) / "build.log"
-        options = {
-            "CMAKE_C_FLAGS:STRING": f"{C_FLAGS} {recipe.extra_c_flags} -include {unzip / 'sources' / LIBM_VERSIONS}",
-            "CMAKE_C_EXTENSIONS:BOOL": "OFF",
-            "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
-            "CMAKE_SHARED_LINKER_FLAGS:STRING": "-Wl,--no-undefined",
-        }
-        if recipe.shared_library:        # linked by its file, found beside the binary at run time
-            options["CMAKE_C_STANDARD_LIBRARIES:STRING"] = f"{recipe.shared_library} -lm"
-            options["CMAKE_BUILD_RPATH:STRING"] = options["CMAKE_INSTALL_RPATH:STRING"] = "$ORIGIN"
         bundle_library(unzip, recipe)
-        try:
-            with _output_to(log):         # fmpy runs cmake with the process's stdout and stderr
-                build_platform_binary(unzip, build, all_warnings=True, cmake_options=options)
-        except subprocess.CalledProcessError as error:
-            raise NativeBuildError(f"compiling the native {recipe.model_identifier} failed ({error}):\n"
-                                   + log.read_text(errors="replace")[-6000:]) from error
+        binary = unzip / "binaries" / "linux64" / f"{recipe.model_identifier}.so"
+        binary.parent.mkdir(parents=True, exist_ok=True)
+        flags = compile_flags(["-I" + str(fmi_headers()), "-I."], C_FLAGS, recipe.extra_c_flags,
+                              ["-include", LIBM_VERSIONS], RELEASE_FLAGS)
+        libraries, rpath = ("-lm",), ()
+        if recipe.shared_library:        # linked by its file, found beside the binary at run time
+            libraries, rpath = (recipe.shared_library, "-lm"), ("-Wl,-rpath,$ORIGIN",)
+        compile_sources(compiler, LibraryBuild(unzip / "sources", Path(work) / "objects",
+                                               tuple(n for n in names if n.endswith(".c")), flags, rpath,
+                                               libraries, binary), recipe.model_identifier)
         target = out_dir / recipe.file_name
         pack_fmu(unzip, target)
     return target
@@ -458,14 +439,14 @@ def ensure_native_fmus(fmu_dir: Path | str, force: bool, names: list[str] | None
     fmu_dir = Path(fmu_dir)
     wanted = names if names is not None else list(RECIPES)
     ensure_built(fmu_dir, wanted)
-    done = []
-    for name in wanted:
+
+    def made(name: str) -> tuple[Path, bool]:
         recipe = RECIPES[name]
         target = fmu_dir / folder / recipe.file_name
-        rebuilt = fresh_under_lock(target, lambda: not is_out_of_date(target, (*inputs(recipe), fmu_dir / name)),
-                                   lambda: build(recipe, fmu_dir / name, fmu_dir / folder), force)
-        done.append((target, rebuilt))
-    return done
+        return target, fresh_under_lock(target, lambda: not is_out_of_date(target, (*inputs(recipe), fmu_dir / name)),
+                                        lambda: build(recipe, fmu_dir / name, fmu_dir / folder), force)
+
+    return in_parallel([functools.partial(made, name) for name in wanted])
 
 
 def ensure_native_built(fmu_dir: Path | str = "fmus", force: bool = False,

@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import sys
-import subprocess
+import threading
 import tempfile
 import uuid
 import xml.etree.ElementTree as ET
@@ -20,9 +20,13 @@ import zipfile
 from pathlib import Path
 
 from .. import __version__ as ARMCOSIM_VERSION
+from .c_objects import LibraryBuild, compile_flags
 from .native import (C_FLAGS, GLUE, GLUE_COMMON, LIBM_VERSIONS, GUID_NAMESPACE, NATIVE, NativeBuildError,
-                     NativeRecipe, _native_documentation, build_description, ensure_native_fmus, pack_fmu,
-                     require_tools, stage_fmu_files, variables_header)
+                     NativeRecipe, _native_documentation, build_description, compile_sources, ensure_native_fmus,
+                     fmi_headers, pack_fmu, require_tools, stage_fmu_files, variables_header)
+
+
+_LOADING = threading.Lock()
 
 
 def _description_module():
@@ -31,12 +35,13 @@ def _description_module():
     from .pythonfmu_build import package_folders
 
     name = "armcosim_build_fmi3_description"
-    if name not in sys.modules:
-        path = package_folders(("fmu_support",))["fmu_support"] / "fmi3_description.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        module = sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    return sys.modules[name]
+    with _LOADING:                 # the FMUs are built in threads: none may see the module half executed
+        if name not in sys.modules:
+            path = package_folders(("fmu_support",))["fmu_support"] / "fmi3_description.py"
+            spec = importlib.util.spec_from_file_location(name, path)
+            module = sys.modules[name] = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+        return sys.modules[name]
 
 
 GLUE3 = ("fmi/fmi3_glue.c", "fmi/fmi3_unsupported.c", *GLUE_COMMON)
@@ -69,9 +74,7 @@ def fmi3_sources(recipe: NativeRecipe) -> list[Path]:
 
 def build_native_fmi3_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> Path:
     """Build one native FMI 3.0 FMU from its pythonfmu twin's description into out_dir; return its path."""
-    import fmpy
-
-    require_tools()
+    compiler = require_tools()
     sources = fmi3_sources(recipe)
     digest = hashlib.sha256(b"".join(p.name.encode() + p.read_bytes() for p in sources) +
                             b"".join(name.encode() + text.encode() for name, text in recipe.generated)).hexdigest()
@@ -107,14 +110,10 @@ def build_native_fmi3_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path)
         (unzip / "modelDescription.xml").write_bytes(ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n")
         binary = unzip / "binaries" / _PLATFORM / f"{recipe.model_identifier}.so"
         binary.parent.mkdir(parents=True)
-        command = [require_tools()[1], "-shared", "-fPIC", "-O2", *C_FLAGS.split(), "-Wl,--no-undefined",
-                   "-include", str(unzip / "sources" / LIBM_VERSIONS),
-                   f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{unzip / 'sources'}", "-o", str(binary),
-                   *(str(unzip / "sources" / n) for n in names if n.endswith(".c")), "-lm"]
-        compiled = subprocess.run(command, capture_output=True, text=True)
-        if compiled.returncode != 0:
-            raise NativeBuildError(f"compiling the native FMI 3.0 {recipe.model_identifier} failed:\n"
-                                   + (compiled.stdout + compiled.stderr)[-6000:])
+        flags = compile_flags(["-fPIC", "-O2"], C_FLAGS, ["-include", LIBM_VERSIONS, f"-I{fmi_headers()}", "-I."])
+        compile_sources(compiler, LibraryBuild(unzip / "sources", Path(work) / "objects",
+                                               tuple(n for n in names if n.endswith(".c")), flags, (), ("-lm",),
+                                               binary), f"FMI 3.0 {recipe.model_identifier}")
         target = out_dir / recipe.file_name
         pack_fmu(unzip, target)
     return target

@@ -10,11 +10,13 @@ pythonfmu FMUs, with the paper's C models for n joints (docs/robots.md).
 from __future__ import annotations
 
 import ctypes
+import functools
 import subprocess
 import zipfile
 from pathlib import Path
 from typing import Sequence
 
+from .c_objects import in_parallel
 from .fmu_files import fresh_under_lock
 from .generated_text import c_string_literal
 from .native import (
@@ -109,7 +111,7 @@ DYNAMICS_SOURCES = ("models/robot/robot_dynamics.c",)
 def compile_robot_dynamics(target: Path, extra_sources: Sequence[Path] = ()) -> Path:
     """Compile robot_dynamics.c (and extra_sources, e.g. native/tests/robot_dynamics_bench.c) into the
     shared library `target` with the native FMUs' flags (-Wall -Wextra -Werror, no contraction)."""
-    _, compiler = require_tools()
+    compiler = require_tools()
     sources = [NATIVE / name for name in DYNAMICS_SOURCES] + [Path(p) for p in extra_sources]
     flags = [flag for flag in C_FLAGS.split() if flag != "-fvisibility=hidden"]      # ctypes calls them all
     command = [compiler, *flags, "-Wpedantic", "-O2", "-shared", "-fPIC",
@@ -246,18 +248,18 @@ def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force:
     recipes = list(robot_native_recipes(robot, [Path(p).name for p in python_fmus]))
     if plant == "mujoco":
         recipes[0] = mujoco_native_recipe(robot, Path(python_fmus[0]))
-    done = []
-    for recipe, python_fmu in zip(recipes, python_fmus):
+
+    def made(recipe: NativeRecipe, python_fmu: Path) -> tuple[Path, bool]:
         target = Path(out_dir) / recipe.file_name
 
-        def fresh(target=target, recipe=recipe, python_fmu=python_fmu) -> bool:
+        def fresh() -> bool:
             return (not native_is_stale(target, recipe, Path(python_fmu)) and carries_robot(target, recipe)
                     and Path(__file__).stat().st_mtime <= target.stat().st_mtime)   # writes robot_description.h
 
-        rebuilt = fresh_under_lock(target, fresh, lambda recipe=recipe, python_fmu=python_fmu: build_native_fmu(
-            recipe, Path(python_fmu), Path(out_dir)), force, hold)
-        done.append((target, rebuilt))
-    return done
+        return target, fresh_under_lock(target, fresh, lambda: build_native_fmu(recipe, Path(python_fmu), Path(out_dir)),
+                                        force, hold)
+
+    return in_parallel([functools.partial(made, recipe, python_fmu) for recipe, python_fmu in zip(recipes, python_fmus)])
 
 
 def robot_native_fmi3_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False,
@@ -270,17 +272,19 @@ def robot_native_fmi3_built(robot, python_fmus: Sequence[Path], out_dir: Path, f
 
     check_joint_count(robot)
     check_fmi3_robot(robot)
-    done = []
-    for recipe, python_fmu in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus):
+
+    def made(recipe: NativeRecipe, python_fmu: Path) -> tuple[Path, bool]:
         target = Path(out_dir) / recipe.file_name
-        def fresh(target=target, recipe=recipe, python_fmu=python_fmu) -> bool:
+
+        def fresh() -> bool:
             return (not is_out_of_date(target, (*fmi3_sources(recipe), Path(python_fmu), Path(__file__)))
                     and carries_robot(target, recipe))
 
-        rebuilt = fresh_under_lock(target, fresh, lambda recipe=recipe, python_fmu=python_fmu: build_native_fmi3_fmu(
+        return target, fresh_under_lock(target, fresh, lambda: build_native_fmi3_fmu(
             recipe, Path(python_fmu), Path(out_dir)), force, hold)
-        done.append((target, rebuilt))
-    return done
+
+    return in_parallel([functools.partial(made, recipe, python_fmu) for recipe, python_fmu
+                        in zip(robot_native_recipes(robot, [Path(p).name for p in python_fmus]), python_fmus)])
 
 
 def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = False, hold: bool = False,

@@ -1,0 +1,192 @@
+"""Compile a native FMU's C sources into its shared library: in parallel, objects cached by content.
+
+A native FMU's build was a CMake configure and build per FMU (seconds each, most of it CMake probing
+the compiler anew); here the compiler is asked who it is once per process, every `.c` is compiled
+on its own (as many at once as there are CPUs) and the objects are linked, with the flags that build
+used (`-O3 -DNDEBUG -fPIC -Wall -Wextra -Wpedantic` over the native build's own), so the binaries
+compute the same doubles.
+
+Objects are cached in the per-user cache ($XDG_CACHE_HOME/armcosim/objects, ~/.cache/...), keyed by
+the sha256 of the preprocessed source (every header it includes, the generated ones too, so a robot
+description of another robot is another key), the compile flags, the file's name and the compiler's
+identity (its path, `--version` and target). Each entry is written under a temporary name and
+moved over its name (a link there is replaced, never written through), its sha256 in a file
+beside it, both under the entry's lock; an entry whose bytes do not have that sha256 (truncated,
+replaced, a link) is never used: it is compiled anew with a warning. Compiling runs in the FMU's
+sources/ folder with relative names, so no temporary path reaches the preprocessed text or the key.
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import functools
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence, TypeVar
+
+T = TypeVar("T")
+
+LOG = logging.getLogger("armcosim.build")
+#: What CMake's Release build of a source FMU added to the native build's flags (fmpy's CMakeLists:
+#: CMAKE_BUILD_TYPE Release, FMI_ALL_WARNINGS, a shared library); the FMI 3.0 FMUs keep their -O2.
+RELEASE_FLAGS = ("-O3", "-DNDEBUG", "-fPIC", "-Wall", "-Wextra", "-Wpedantic")
+
+
+#: At most one compiler process per CPU, however many libraries are built at once (a robot's three FMUs).
+_COMPILERS = threading.BoundedSemaphore(os.cpu_count() or 1)
+
+
+class CompileError(RuntimeError):
+    """A source did not compile or the library did not link (the message carries the compiler's output)."""
+
+
+@dataclass(frozen=True)
+class LibraryBuild:
+    """One shared library: the .c files of `folder` (names relative to it), the compile flags (paths
+    in them relative to folder or absolute), the link inputs beyond the objects; the objects are
+    written to `objects` (a folder of the build's own, outside what the FMU packs)."""
+
+    folder: Path
+    objects: Path
+    c_files: tuple[str, ...]
+    compile_flags: tuple[str, ...]
+    link_flags: tuple[str, ...]
+    libraries: tuple[str, ...]
+    output: Path
+
+
+@functools.lru_cache(maxsize=None)
+def compiler_identity(compiler: str) -> str:
+    """The sha256 of what decides the compiler's code: its resolved path, `--version` and target."""
+    resolved = shutil.which(compiler) or compiler
+    try:
+        version = subprocess.run([resolved, "--version"], capture_output=True, text=True, check=True).stdout
+        target = subprocess.run([resolved, "-dumpmachine"], capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError) as error:
+        raise CompileError(f"the C compiler {compiler!r} does not run: {error}") from None
+    return hashlib.sha256("\0".join((os.path.realpath(resolved), version, target)).encode()).hexdigest()
+
+
+def cache_folder() -> Path:
+    """The per-user object cache (kept across runs; never the temp folder a build is done in)."""
+    cache = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(cache) / "armcosim" / "objects"
+
+
+def build_library(compiler: str, build: LibraryBuild, jobs: int | None = None) -> None:
+    """Compile build's .c files (cached by content, jobs at a time: default the CPU count) and link
+    them into build.output."""
+    identity = compiler_identity(compiler)
+    objects = build.objects
+    objects.mkdir(parents=True, exist_ok=True)
+    with ThreadPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as pool:
+        compiled = list(pool.map(lambda name: _object(compiler, identity, build, name, objects), build.c_files))
+    command = [compiler, *build.compile_flags, *build.link_flags, "-shared", "-Wl,--no-undefined",
+               f"-Wl,-soname,{build.output.name}", "-o", str(build.output), *map(str, compiled), *build.libraries]
+    _run(command, build.folder, f"linking {build.output.name}")
+
+
+def _run(command: list[str], folder: Path, what: str) -> bytes:
+    with _COMPILERS:
+        done = subprocess.run(command, cwd=folder, capture_output=True)
+    if done.returncode != 0:
+        raise CompileError(f"{what} failed:\n$ {' '.join(command)}\n"
+                           + (done.stdout + done.stderr).decode(errors="replace")[-6000:])
+    return done.stdout
+
+
+def _object(compiler: str, identity: str, build: LibraryBuild, name: str, objects: Path) -> Path:
+    """The object of one .c file, from the cache when an intact entry of its key is there."""
+    preprocessed = _run([compiler, *build.compile_flags, "-E", "-P", name], build.folder, f"preprocessing {name}")
+    key = hashlib.sha256(b"\0".join((identity.encode(), " ".join(build.compile_flags).encode(), name.encode(),
+                                     preprocessed))).hexdigest()
+    out = objects / f"{Path(name).stem}.o"
+    compile_command = [compiler, *build.compile_flags, "-c", name, "-o", str(out)]
+    try:
+        entry = _usable_folder(cache_folder()) / f"{key}.o"
+        lock = os.open(entry.with_name(f".{entry.name}.lock"), os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC,
+                       0o600)
+    except OSError as problem:
+        LOG.warning("no object cache (%s): compiling %s without it", problem, name)
+        _run(compile_command, build.folder, f"compiling {name}")
+        return out
+    try:                                  # two builds of one object wait for each other, of two objects not
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        cached = _intact(entry)
+        if cached is None:
+            if entry.exists() or entry.is_symlink() or Path(f"{entry}.sha256").exists():
+                LOG.warning("the cached object %s (of %s) is damaged (its checksum differs): compiling it anew",
+                            entry, name)
+            _run(compile_command, build.folder, f"compiling {name}")
+            _store(entry, out.read_bytes())
+        else:
+            out.write_bytes(cached)       # the bytes checked, not the file, which could change after the check
+    finally:
+        os.close(lock)
+    return out
+
+
+def _usable_folder(cache: Path) -> Path:
+    """The cache folder, made if missing; refused when it (or the entry folder) is a link."""
+    cache.mkdir(parents=True, exist_ok=True)
+    if cache.is_symlink():
+        raise OSError(f"{cache} is a link")
+    return cache
+
+
+def _intact(entry: Path) -> bytes | None:
+    """The entry's bytes when it is a file (not a link) whose sha256 is the one recorded beside it."""
+    try:
+        descriptor = os.open(entry, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
+    except OSError:
+        return None
+    try:
+        with os.fdopen(descriptor, "rb") as file:
+            data = file.read()
+        if Path(f"{entry}.sha256").is_symlink():
+            return None
+        recorded = Path(f"{entry}.sha256").read_text().strip()
+    except (OSError, UnicodeDecodeError):
+        return None
+    return data if recorded == hashlib.sha256(data).hexdigest() else None
+
+
+def _store(entry: Path, data: bytes) -> None:
+    """Write the object and then its checksum, each under a fresh name moved over its own (links there
+    are replaced, not followed); a cache that cannot be written only costs the next build a compile."""
+    try:
+        for path, content in ((entry, data), (Path(f"{entry}.sha256"),
+                                              (hashlib.sha256(data).hexdigest() + "\n").encode())):
+            descriptor, partial = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+            try:
+                with os.fdopen(descriptor, "wb") as file:
+                    file.write(content)
+                os.replace(partial, path)
+            finally:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(partial)
+    except OSError as problem:
+        LOG.warning("cannot write the object cache entry %s: %s", entry, problem)
+
+
+def in_parallel(calls: Sequence[Callable[[], T]]) -> list[T]:
+    """Each call's result, in order, the calls made in threads of their own (each builds one library,
+    its compiler processes bounded with the others'); the first call's exception, in order, is raised."""
+    if len(calls) < 2:
+        return [call() for call in calls]
+    with ThreadPoolExecutor(max_workers=len(calls)) as pool:
+        futures = [pool.submit(call) for call in calls]
+        return [future.result() for future in futures]
+
+
+def compile_flags(*groups: Sequence[str]) -> tuple[str, ...]:
+    """The flags of several groups in order, split where a group is one string of flags."""
+    return tuple(flag for group in groups for flag in (group.split() if isinstance(group, str) else group))
