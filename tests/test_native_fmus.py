@@ -274,8 +274,8 @@ def test_build_names_the_missing_tools(monkeypatch, tmp_path, capsys):
     import shutil as shutil_module
 
     from armcosim.cli.main import main
-    monkeypatch.setattr(shutil_module, "which", lambda name: None)     # no cmake, no compiler on PATH
+    monkeypatch.setattr(shutil_module, "which", lambda name: None)     # no compiler on PATH
     assert main(["build", "--native", "--fmu-dir", str(tmp_path)]) == 2
     error = capsys.readouterr().err
-    assert "needs CMake (cmake >= 3.15) and a C99 compiler (cc, gcc or clang; or set CC) on PATH" in error
+    assert "needs a C99 compiler (cc, gcc or clang; or set CC) on PATH" in error
     assert not list(tmp_path.iterdir())                               # nothing built

@@ -14,6 +14,7 @@ from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED,
                                   add_robot_options, add_scenario_options, check_band, check_robot_options,
                                   figure_kinds, fmu_dir, overrides, prepare_scenario, scenario_folder_name,
                                   tracked_joints)
+from armcosim.cli.native_default import add_python_fmus_option, choose_robot_fmus
 from armcosim.cli.suggest import SuggestingParser, unrecognized_message
 
 #: Modules that each add subcommands through register(commands: argparse._SubParsersAction).
@@ -155,6 +156,7 @@ def command_run(args: argparse.Namespace) -> int:
 
     check_band(args.band)
     check_robot_options(args)
+    choose_robot_fmus(args)                  # --robot: the native twins by default
     check_format_available(args.format)
     scenario = prepare_scenario(args)
     # Absolute from the start: a failed FMU library load can leave the process in another folder.
@@ -518,7 +520,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "(e.g. fmi-calls.log; the run steps in Python then, with the same results)")
     add_robot_options(run, "run the default tracking scenario of this robot description (its FMUs built "
                            "first; docs/robots.md) instead of a SCENARIO")
-    add_native_option(run)
+    add_native_option(run, robot_default=True)
+    add_python_fmus_option(run)
     run.set_defaults(handler=command_run)
     for module in COMMAND_MODULES:
         importlib.import_module(module).register(commands)

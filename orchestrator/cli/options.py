@@ -48,11 +48,13 @@ def positive_mib(text: str) -> float:
     return value
 
 
-def add_native_option(parser: argparse.ArgumentParser) -> None:
-    """--native: the same study on the native (C) twins of armcosim's FMUs (armcosim.builder.native_twin)."""
+def add_native_option(parser: argparse.ArgumentParser, robot_default: bool = False) -> None:
+    """--native: the same study on the native (C) twins of armcosim's FMUs (armcosim.builder.native_twin);
+    robot_default: the command's --robot runs them unasked (cli.native_default)."""
     parser.add_argument("--native", action="store_true",
                         help="run on the native (C) twins of armcosim's FMUs (fmus/native/, built when missing): "
-                             "the same numbers, about 10 times faster per step")
+                             "the same numbers, about 10 times faster per step" +
+                             ("; --robot runs them by default when a C compiler is found" if robot_default else ""))
 
 
 def add_output_options(parser: argparse.ArgumentParser) -> None:
