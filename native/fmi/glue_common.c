@@ -8,33 +8,52 @@
 #include "model.h"
 #include "pyformat.h"
 
+/* One declared parameter as check_parameters reads it (its value beside it, in the same order): a
+ * constant table walked by one loop compiles in a fraction of the time of one inlined check per
+ * parameter (a robot's controller has hundreds). */
+typedef struct {
+    const char *name;
+    double lo, hi;
+    const char *range;
+    int integer;
+} ParameterCheck;
+
+#define CHECKED_REAL 0
+#define CHECKED_INTEGER 1
+#define X(vr, type, cname, name, start, lo, hi, range) {name, lo, hi, range, CHECKED_##type},
+static const ParameterCheck PARAMETER_CHECKS[] = {ARMCOSIM_PARAMETERS(X) {NULL, 0.0, 0.0, NULL, 0}};
+#undef X
+#undef CHECKED_REAL
+#undef CHECKED_INTEGER
+
 /* The Python FMUs' parameter checks (ParameterSpec.problem in fmu_support/parameter_spec.py), in
  * declaration order, with the same texts, appended to `problems`.  min and max are the declared
  * ones: an open bound is declared as the nearest allowed double, so this refuses exactly what the
  * Python check refuses. */
 static void check_parameters(const struct ModelData *m, char *problems, size_t size) {
     char number[40];
-#define CHECK_REAL(name, value, lo, hi, range)                                                             \
-    if (!isfinite(value)) {                                                                              \
-        py_repr(value, number, sizeof number);                                                           \
-        text_append(problems, size, "%s%s = %s is not finite; allowed range %s", problems[0] ? "; " : "", \
-                    name, number, range);                                                                \
-    } else if ((value) < (lo) || (value) > (hi)) {                                                       \
-        py_repr(value, number, sizeof number);                                                           \
-        text_append(problems, size, "%s%s = %s is outside the allowed range %s", problems[0] ? "; " : "", \
-                    name, number, range);                                                                \
-    }
-#define CHECK_INTEGER(name, value, lo, hi, range)                                                          \
-    if ((double)(value) < (lo) || (double)(value) > (hi)) {                                              \
-        text_append(problems, size, "%s%s = %d is outside the allowed range %s", problems[0] ? "; " : "", \
-                    name, (int)(value), range);                                                          \
-    }
-#define X(vr, type, cname, name, start, lo, hi, range) CHECK_##type(name, M_##cname, lo, hi, range)
-    ARMCOSIM_PARAMETERS(X)
+    size_t i;
+#define X(vr, type, cname, name, start, lo, hi, range) (double)(M_##cname),
+    const double values[] = {ARMCOSIM_PARAMETERS(X) 0.0};
 #undef X
-#undef CHECK_REAL
-#undef CHECK_INTEGER
-    (void)number;
+    (void)m;
+    for (i = 0; PARAMETER_CHECKS[i].name; i++) {
+        const ParameterCheck *c = &PARAMETER_CHECKS[i];
+        double value = values[i];
+        if (c->integer) {
+            if (value < c->lo || value > c->hi)
+                text_append(problems, size, "%s%s = %d is outside the allowed range %s", problems[0] ? "; " : "",
+                            c->name, (int)value, c->range);
+        } else if (!isfinite(value)) {
+            py_repr(value, number, sizeof number);
+            text_append(problems, size, "%s%s = %s is not finite; allowed range %s", problems[0] ? "; " : "",
+                        c->name, number, c->range);
+        } else if (value < c->lo || value > c->hi) {
+            py_repr(value, number, sizeof number);
+            text_append(problems, size, "%s%s = %s is outside the allowed range %s", problems[0] ? "; " : "",
+                        c->name, number, c->range);
+        }
+    }
 }
 
 int glue_initialize(struct ModelData *m, const ModelHost *host, char *message, size_t size) {
@@ -120,17 +139,10 @@ static void ignored_parameter(const ModelHost *host, const char *name, const cha
 
 int glue_set_real(struct ModelData *m, const ModelHost *host, int initialized, unsigned vr, double value) {
     char new_text[40], old_text[40];
-    switch (vr) {
-#define CASE_REAL(vr_, cname, name)                                              \
-    case vr_:                                                                    \
-        if (initialized) {                                                       \
-            py_repr(value, new_text, sizeof new_text);                           \
-            py_repr(M_##cname, old_text, sizeof old_text);                       \
-            ignored_parameter(host, name, new_text, old_text);                   \
-            return 2;                                                            \
-        }                                                                        \
-        M_##cname = value;                                                       \
-        return 0;
+    double *parameter = NULL;
+    const char *name_of = NULL;
+    switch (vr) {         /* each case names its variable only: the one tail below compiles once */
+#define CASE_REAL(vr_, cname, name) case vr_: parameter = &(M_##cname); name_of = name; break;
 #define CASE_INTEGER(vr_, cname, name)
 #define X(vr_, type, cname, name, start, lo, hi, range) CASE_##type(vr_, cname, name)
         ARMCOSIM_PARAMETERS(X)
@@ -142,6 +154,14 @@ int glue_set_real(struct ModelData *m, const ModelHost *host, int initialized, u
 #undef X
     default: return -1;
     }
+    if (initialized) {
+        py_repr(value, new_text, sizeof new_text);
+        py_repr(*parameter, old_text, sizeof old_text);
+        ignored_parameter(host, name_of, new_text, old_text);
+        return 2;
+    }
+    *parameter = value;
+    return 0;
 }
 
 int glue_set_integer(struct ModelData *m, const ModelHost *host, int initialized, unsigned vr, int value) {
