@@ -488,7 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "$XDG_CACHE_HOME/armcosim/fmus/VERSION)")
     build.add_argument("--force", action="store_true", help="rebuild even when up to date")
     build.add_argument("--native", action="store_true",
-                       help="also build the native C FMUs into FMU_DIR/native (needs CMake and a C compiler)")
+                       help="also build the native C FMUs into FMU_DIR/native (needs a C compiler)")
     build.add_argument("--fmi3", action="store_true",
                        help="the FMUs as FMI 3.0 co-simulation FMUs, into FMU_DIR/fmi3 (pythonfmu3; with --native: "
                             "the native ones, into FMU_DIR/fmi3/native; docs/fmi3.md)")
