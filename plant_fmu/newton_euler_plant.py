@@ -19,6 +19,8 @@ class NewtonEulerPlant:
 
     def __init__(self, plant: RobotPlant) -> None:
         self.plant = plant
+        # (state, RobotPlant.formed there) of the last feedthrough: they hold whatever torque comes next
+        self._formed: tuple[State, tuple] | None = None
 
     def hold(self, tau: Sequence[float]) -> Held:
         return self.plant.held_torque_force(tau), self.plant.held_torque_derivative(tau)
@@ -26,15 +28,24 @@ class NewtonEulerPlant:
     def feedthrough(self, held: Held, t: float, state: State, tau: Sequence[float]
                     ) -> tuple[Sequence[float], Sequence[float], State]:
         n = len(state) // 2
-        ddq, d = self.plant.feedthrough(t, state[:n], state[n:], tau, held[0])
+        formed = self.plant.formed(state[:n], state[n:])
+        self._formed = (state, formed)
+        ddq, d = self.plant.feedthrough(t, state[:n], state[n:], tau, held[0], formed)
         # RK4's first stage of the coming step is this derivative: the step takes it (the same numbers)
         return ddq, d, (*state[n:], *ddq)
 
     def integrate(self, held: Held, t: float, state: State, duration: float, substeps: int,
                   first: State | None) -> State:
         # stiff joint damping: as many RK4 sub-steps as its fastest mode at the step's start needs
-        stiffness = self.plant.stiffness(state[:len(state) // 2])
+        n = len(state) // 2
+        stiffness = self.plant.stiffness(state[:n])
         steps = stiff_substeps(stiffness, duration, substeps)
+        if first is None and self._formed is not None and self._formed[0] is state:
+            # the torque changed since the feedthrough at this state: its M0 factor and C0 dq + G0 stand,
+            # the first stage is the derivative's (the same operations, at the time it would be given)
+            dq = state[n:]
+            lower, bias = self._formed[1]
+            first = (*dq, *self.plant.factored_acceleration(lower, bias, held[0](t + 0 * (duration / steps), dq), dq))
         try:
             return integrate_fixed_step(held[1], t, state, duration, steps, first)
         except NotPositiveDefinite as error:          # an RK4 stage reached a state that is no longer finite

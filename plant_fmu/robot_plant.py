@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from ..robot_model.description import RobotDescription
-from ..robot_model.dynamics import cholesky_solve, forward_dynamics, inertia_and_bias, inertia_matrix
+from ..robot_model.dynamics import cholesky_factor, cholesky_substitute, forward_dynamics, inertia_and_bias, inertia_matrix
 from .disturbance import ExternalDisturbance
 from .integrator import Derivative
 
@@ -76,11 +76,11 @@ def damping_stiffness(robot: RobotDescription, q: Sequence[float], keep: float, 
     n = robot.n
     if not any(damping):
         return 0.0
-    inertia = inertia_matrix(robot, q)
+    lower = cholesky_factor(inertia_matrix(robot, q))         # one factorisation for the n solves
     total = 0.0
     for i in range(n):
         if damping[i] != 0.0:
-            total += damping[i] * cholesky_solve(inertia, [1.0 if j == i else 0.0 for j in range(n)])[i]
+            total += damping[i] * cholesky_substitute(lower, [1.0 if j == i else 0.0 for j in range(n)])[i]
     return keep * total
 
 
@@ -135,17 +135,22 @@ class RobotPlant:
                              free: Sequence[float], dq: Sequence[float]) -> list[float]:
         """ddq = M0^-1 (free + friction - bias): free the force without friction (held_torque_force),
         the friction force of each joint with friction[i] != 0 that of stick_slip_friction."""
+        return self.factored_acceleration(cholesky_factor(inertia), bias, free, dq)
+
+    def factored_acceleration(self, lower: Sequence[Sequence[float]], bias: Sequence[float],
+                              free: Sequence[float], dq: Sequence[float]) -> list[float]:
+        """applied_acceleration from M0's Cholesky factor (every solve of one step shares it)."""
         n = len(bias)
         if not any(self.friction):
-            return cholesky_solve(inertia, [free[i] - bias[i] for i in range(n)])
-        sliding = cholesky_solve(inertia, [free[i] - bias[i] for i in range(n)])
+            return cholesky_substitute(lower, [free[i] - bias[i] for i in range(n)])
+        sliding = cholesky_substitute(lower, [free[i] - bias[i] for i in range(n)])
         keep = 1.0 - self.model_error
         limits = [keep * friction for friction in self.friction]
-        response = [cholesky_solve(inertia, [1.0 if j == i else 0.0 for j in range(n)]) if limits[i] != 0.0 else None
-                    for i in range(n)]
+        response = [cholesky_substitute(lower, [1.0 if j == i else 0.0 for j in range(n)]) if limits[i] != 0.0
+                    else None for i in range(n)]
         friction = stick_slip_friction(limits, dq, sliding, response)
-        return cholesky_solve(inertia, [(free[i] + friction[i] if limits[i] != 0.0 else free[i]) - bias[i]
-                                        for i in range(n)])
+        return cholesky_substitute(lower, [(free[i] + friction[i] if limits[i] != 0.0 else free[i]) - bias[i]
+                                           for i in range(n)])
 
     def held_torque_derivative(self, tau: Sequence[float]) -> Derivative:
         """d/dt (q_1..q_n, dq_1..dq_n) at (t, x) for the torque input tau held (integrate_fixed_step's)."""
@@ -169,12 +174,20 @@ class RobotPlant:
         return list(self.held_torque_derivative(tau)(t, (*q, *dq))[self.robot.n:])
 
     def feedthrough(self, t: float, q: Sequence[float], dq: Sequence[float], tau: Sequence[float],
-                    force: Callable[[float, Sequence[float]], list[float]] | None = None
+                    force: Callable[[float, Sequence[float]], list[float]] | None = None,
+                    formed: tuple[Sequence[Sequence[float]], Sequence[float]] | None = None
                     ) -> tuple[list[float], list[float]]:
         """(ddq, d) at (t, q, dq) for the torque input tau, with d = ddq - M0^-1 (tau - C0 dq - G0)
-        (eq. 7): M0 and C0 dq + G0 formed once for both solves; ddq is forward_dynamics' to the bit
-        (the same operations). force: held_torque_force(tau), if the caller has it."""
-        inertia, bias = inertia_and_bias(self.robot, q, dq)
-        ddq = self.applied_acceleration(inertia, bias, (force or self.held_torque_force(tau))(t, dq), dq)
-        nominal = cholesky_solve(inertia, [tau[i] - bias[i] for i in range(len(bias))])
+        (eq. 7): M0 and C0 dq + G0 formed and M0 factored once for both solves; ddq is
+        forward_dynamics' to the bit (the same operations). force: held_torque_force(tau), formed:
+        (M0's Cholesky factor, C0 dq + G0) at (q, dq), if the caller has them."""
+        lower, bias = formed or self.formed(q, dq)
+        ddq = self.factored_acceleration(lower, bias, (force or self.held_torque_force(tau))(t, dq), dq)
+        nominal = cholesky_substitute(lower, [tau[i] - bias[i] for i in range(len(bias))])
         return ddq, [a - b for a, b in zip(ddq, nominal)]
+
+    def formed(self, q: Sequence[float], dq: Sequence[float]) -> tuple[list[list[float]], list[float]]:
+        """(the Cholesky factor of M0(q), C0(q, dq) dq + G0(q)): what every acceleration at (q, dq) needs,
+        whatever the torque."""
+        inertia, bias = inertia_and_bias(self.robot, q, dq)
+        return cholesky_factor(inertia), bias

@@ -281,7 +281,12 @@ def cholesky_factor(matrix: Sequence[Sequence[float]]) -> list[list[float]]:
 
 def cholesky_solve(matrix: Sequence[Sequence[float]], rhs: Sequence[float]) -> list[float]:
     """x with matrix x = rhs, for a symmetric positive definite matrix: L y = rhs, then L^T x = y."""
-    lower = cholesky_factor(matrix)
+    return cholesky_substitute(cholesky_factor(matrix), rhs)
+
+
+def cholesky_substitute(lower: Sequence[Sequence[float]], rhs: Sequence[float]) -> list[float]:
+    """x with L L^T x = rhs for the factor L of cholesky_factor (several right-hand sides of one
+    matrix: one factorisation, the same numbers as cholesky_solve of each)."""
     n = len(lower)
     y = [0.0] * n
     for i in range(n):
