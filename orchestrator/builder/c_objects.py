@@ -1,10 +1,11 @@
 """Compile a native FMU's C sources into its shared library: in parallel, objects cached by content.
 
-A native FMU's build was a CMake configure and build per FMU (seconds each, most of it CMake probing
-the compiler anew); here the compiler is asked who it is once per process, every `.c` is compiled
-on its own (as many at once as there are CPUs) and the objects are linked, with the flags that build
-used (`-O3 -DNDEBUG -fPIC -Wall -Wextra -Wpedantic` over the native build's own), so the binaries
-compute the same doubles.
+A native FMU's build was fmpy's CMake build of the source FMU: a configure (CMake probing the
+compiler) and a build per FMU, one FMU after the other, every object compiled anew each time. Here
+the compiler is asked who it is once per process, every `.c` is compiled on its own (as many at once
+as there are CPUs, the FMUs of one robot at the same time) and the objects are linked, with the
+flags that build used (`-O3 -DNDEBUG -fPIC -Wall -Wextra -Wpedantic` over the native build's own), so
+the binaries compute the same doubles.
 
 Objects are cached in the per-user cache ($XDG_CACHE_HOME/armcosim/objects, ~/.cache/...), keyed by
 the sha256 of the preprocessed source (every header it includes, the generated ones too, so a robot
