@@ -13,7 +13,6 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
 from armcosim.builder import c_objects
 from armcosim.builder.c_objects import LibraryBuild, build_library, cache_folder
 from armcosim.builder.native import NativeBuildError, require_tools

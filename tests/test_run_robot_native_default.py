@@ -10,10 +10,8 @@ import logging
 import shutil
 
 import pytest
-
 from armcosim.builder.native import NativeBuildError, require_tools
 from armcosim.cli.main import main
-
 from robot_urdfs import MIXED_ARM
 
 

@@ -28,10 +28,11 @@ import shutil
 import subprocess
 import tempfile
 import threading
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Sequence, TypeVar
+from typing import TypeVar
 
 T = TypeVar("T")
 
@@ -64,7 +65,7 @@ class LibraryBuild:
     output: Path
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def compiler_identity(compiler: str) -> str:
     """The sha256 of what decides the compiler's code: its resolved path, `--version` and target."""
     resolved = shutil.which(compiler) or compiler
@@ -97,7 +98,7 @@ def build_library(compiler: str, build: LibraryBuild, jobs: int | None = None) -
 
 def _run(command: list[str], folder: Path, what: str) -> bytes:
     with _COMPILERS:
-        done = subprocess.run(command, cwd=folder, capture_output=True)
+        done = subprocess.run(command, cwd=folder, capture_output=True, check=False)
     if done.returncode != 0:
         raise CompileError(f"{what} failed:\n$ {' '.join(command)}\n"
                            + (done.stdout + done.stderr).decode(errors="replace")[-6000:])

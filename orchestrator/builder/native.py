@@ -392,7 +392,7 @@ def build_native_fmu(recipe: NativeRecipe, python_fmu: Path, out_dir: Path) -> P
         (unzip / "sources" / "fmu_variables.h").write_text(header)
         (unzip / "sources" / "buildDescription.xml").write_text(build_description(recipe.model_identifier, names,
                                                                                       recipe.shared_library))
-        # FMI 2.0's own list of sources (fmpy's CMake build of source FMUs reads it) beside the FMI 2.0.4 buildDescription.
+        # FMI 2.0's own list of sources (fmpy's CMake build reads it) beside the FMI 2.0.4 buildDescription.
         listed = ET.SubElement(root.find("CoSimulation"), "SourceFiles")
         for name in names:
             if name.endswith(".c"):
