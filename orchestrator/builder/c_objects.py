@@ -42,8 +42,13 @@ LOG = logging.getLogger("armcosim.build")
 RELEASE_FLAGS = ("-O3", "-DNDEBUG", "-fPIC", "-Wall", "-Wextra", "-Wpedantic")
 
 
+def _cpus() -> int:
+    """The CPUs this process may run on (its affinity, which a container or taskset narrows)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
 #: At most one compiler process per CPU, however many libraries are built at once (a robot's three FMUs).
-_COMPILERS = threading.BoundedSemaphore(os.cpu_count() or 1)
+_COMPILERS = threading.BoundedSemaphore(_cpus())
 
 
 class CompileError(RuntimeError):
@@ -89,7 +94,7 @@ def build_library(compiler: str, build: LibraryBuild, jobs: int | None = None) -
     identity = compiler_identity(compiler)
     objects = build.objects
     objects.mkdir(parents=True, exist_ok=True)
-    with ThreadPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as pool:
+    with ThreadPoolExecutor(max_workers=jobs or _cpus()) as pool:
         compiled = list(pool.map(lambda name: _object(compiler, identity, build, name, objects), build.c_files))
     command = [compiler, *build.compile_flags, *build.link_flags, "-shared", "-Wl,--no-undefined",
                f"-Wl,-soname,{build.output.name}", "-o", str(build.output), *map(str, compiled), *build.libraries]
