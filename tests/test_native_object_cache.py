@@ -124,3 +124,14 @@ def test_a_native_fmu_from_the_cache_is_the_fmu_compiled_afresh(tmp_path, compil
     with zipfile.ZipFile(cold) as first, zipfile.ZipFile(warm) as second:
         assert first.read(binary) == second.read(binary)         # the same objects, linked alike
         assert first.namelist() == second.namelist()
+
+
+def test_a_source_that_does_not_compile_says_why_and_leaves_no_entry(tmp_path, compiler):
+    folder = tmp_path / "broken"
+    folder.mkdir()
+    (folder / "broken.c").write_text("double broken(double x) { return x +; }\n")
+    build = LibraryBuild(folder, tmp_path / "objects", ("broken.c",), ("-fPIC", "-std=c99"), (), ("-lm",),
+                         tmp_path / "broken.so")
+    with pytest.raises(c_objects.CompileError, match=r"compiling broken\.c failed:(.|\n)*broken\.c:1:"):
+        build_library(compiler, build)
+    assert not list(cache_folder().glob("*.o")) and not (tmp_path / "broken.so").exists()
