@@ -55,7 +55,7 @@ def paper_scenario(fmu_dir) -> Scenario:
 
 
 def _native_build(fmu_dir: Path, ensure, folder: str) -> Path:
-    """fmu_dir/folder with the native FMUs built by `ensure`; the test is skipped without CMake or a compiler."""
+    """fmu_dir/folder with the native FMUs built by `ensure`; the test is skipped without a C compiler."""
     from armcosim.builder.native import NativeBuildError, require_tools
 
     try:
