@@ -103,6 +103,8 @@ class RobotBases:
         self.sensors: list[tuple[RobotDescription, str]] = []            # robots with their sensor FMU
         self.plants: dict[str, tuple[str, Path]] = {}            # prefix -> (plant, description file)
         self.expanded: dict[str, str] = {}                       # prefix -> a xacro file's URDF
+        self.default_motions: list[tuple[RobotDescription, str, object]] = []   # on the default sine: (description,
+                                                                             # prefix, default_motion.DefaultMotion)
 
     @property
     def generated(self) -> dict[str, GeneratedBase]:
@@ -137,6 +139,10 @@ class RobotBases:
             self.motions.append((robot, prefix, motion))
         elif "tool" in table or "limits" in table:
             raise ScenarioError(f"{path}: robot.tool and robot.limits go with robot.reference = \"MOTION.csv\"")
+        else:
+            from armcosim.robot_model.default_motion import default_motion
+
+            self.default_motions.append((robot, prefix, default_motion(robot)))
         if table.get("sensor") is not None:
             from armcosim.tasks.sensor import sensor_scenario
 

@@ -116,6 +116,10 @@ class RunOptions:
         if robots.motions:                  # a robot on a motion: the run reports the task's metrics too
             description, _prefix, motion = robots.motions[-1]
             scenario.task = (description, motion)
+        for description, prefix, motion in robots.default_motions:   # the default sine, checked against the efforts
+            scenario.default_motion = motion.report(description)
+            if motion.sentence(description):
+                note(f"{prefix}: {motion.sentence(description)}")
         if self.native:
             from armcosim.builder.native_twin import generated_twins, native_twin
 

@@ -8,7 +8,8 @@ from typing import Mapping
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from ..robot_model.description import RobotDescription
 from ..robot_model.joint_labels import labelled_joint_specs
-from ..robot_model.parameters import default_disturbance, inertial_parameters, robot_from_values, start_pose
+from ..robot_model.default_motion import default_motion
+from ..robot_model.parameters import inertial_parameters, robot_from_values, start_pose
 from .disturbance import ExternalDisturbance
 from .parameters import PLANT_PARAMETERS
 from .robot_plant import RobotPlant
@@ -22,17 +23,17 @@ def robot_plant_parameters(robot: RobotDescription) -> tuple[ParameterSpec, ...]
     """Every parameter of the robot's plant FMU, in the order the FMU declares them."""
     n = robot.n
     effort = [effort if math.isfinite(effort) else NO_EFFORT_LIMIT for effort in robot.effort]
-    offset, amplitude = default_disturbance(robot)
+    motion = default_motion(robot)
     return labelled_joint_specs(robot, inertial_parameters(robot) + (
         _SHARED["model_error"],
         *vector_specs("damping", n, robot.damping, "Viscous joint damping of the true arm", unit="N.m.s/rad",
                       minimum=0.0),
         *vector_specs("friction", n, robot.friction, "Coulomb joint friction of the true arm", unit="N.m",
                       minimum=0.0),
-        *vector_specs("disturbance_offset", n, offset,
-                      "External disturbance offset (default: M0(q0) times 1 rad/s2 on every joint)", unit="N.m"),
-        *vector_specs("disturbance_amplitude", n, amplitude,
-                      "External disturbance amplitude (default: M0(q0) times 0.5 rad/s2 on every joint)", unit="N.m"),
+        *vector_specs("disturbance_offset", n, motion.disturbance_offset,
+                      "External disturbance offset (default: the constant torque closest to 1 rad/s2 on every joint along the default motion)", unit="N.m"),
+        *vector_specs("disturbance_amplitude", n, motion.disturbance_amplitude,
+                      "External disturbance amplitude (default: half the offset, 0.5 rad/s2 on every joint along the default motion)", unit="N.m"),
         *vector_specs("disturbance_frequency", n, [1.0] * n, "External disturbance frequency", unit="Hz",
                       minimum=0.0),
         *start_specs(robot),

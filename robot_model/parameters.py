@@ -28,7 +28,7 @@ VELOCITY_SHARE = 0.8
 #: reference asks torques within a real arm's effort limits (docs/robots.md).
 ANGULAR_FREQUENCY = 1.0
 #: The default disturbance, the paper's 1 + 0.5 sin(2 pi t) read as a joint acceleration (rad/s2) on
-#: every joint: tau_d = M0(q0) (offset + amplitude sin(2 pi t)) (docs/robots.md).
+#: every joint along the default motion (default_motion.fitted_disturbance_torque, docs/robots.md).
 DISTURBANCE_OFFSET = 1.0            # rad/s2
 DISTURBANCE_AMPLITUDE = 0.5         # rad/s2
 #: The share of a joint's effort limit the default motion may ask at its start pose (estimate_load)
@@ -79,19 +79,6 @@ def reference_amplitudes(robot: RobotDescription) -> tuple[float, ...]:
     return tuple(min(REFERENCE_AMPLITUDE, RANGE_SHARE * (upper - lower) if math.isfinite(upper - lower) else math.inf,
                      VELOCITY_SHARE * velocity / ANGULAR_FREQUENCY)
                  for lower, upper, velocity in zip(robot.lower, robot.upper, robot.velocity))
-
-
-def default_disturbance(robot: RobotDescription) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """(offset, amplitude) per joint of the default external disturbance (N.m or N): M0(q0) times the
-    acceleration DISTURBANCE_OFFSET and DISTURBANCE_AMPLITUDE on every joint, q0 the default start pose.
-
-    So the lumped disturbance M0^-1 tau_d the observer estimates is, at the start (start_pose), the paper's
-    1 + 0.5 sin(2 pi t) rad/s2 on every joint, whatever the arm's inertias and their coupling.
-    """
-    inertia = inertia_matrix(robot, start_pose(robot))
-    rows = [sum(row) for row in inertia]          # left to right, as the C twin would
-    return (tuple(DISTURBANCE_OFFSET * total for total in rows),
-            tuple(DISTURBANCE_AMPLITUDE * total for total in rows))
 
 
 def estimate_load(robot: RobotDescription, pose: Sequence[float]) -> list[float]:

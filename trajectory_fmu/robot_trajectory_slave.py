@@ -10,15 +10,17 @@ import json
 
 from ..robot_model.description import RobotDescription
 from ..robot_model.joint_labels import RobotJointElements, labelled_joint_specs
-from ..robot_model.parameters import ANGULAR_FREQUENCY, reference_amplitudes, start_pose
+from ..robot_model.default_motion import default_motion
+from ..robot_model.parameters import ANGULAR_FREQUENCY
 from .sine import SineReference
 from .sine_trajectory_slave import SineTrajectory, trajectory_parameters
 
 def robot_reference(robot: RobotDescription) -> SineReference:
-    """The default reference of a robot: about the middle of each joint's range, inside its limits."""
-    n = robot.n
-    return SineReference(amplitude=reference_amplitudes(robot), angular_frequency=(ANGULAR_FREQUENCY,) * n,
-                         phase=(0.0,) * n, offset=start_pose(robot))
+    """The default reference of a robot: about its start pose, inside its limits, within its effort limits
+    (default_motion: the amplitude scaled down where the torque it needs would not fit)."""
+    n, motion = robot.n, default_motion(robot)
+    return SineReference(amplitude=motion.amplitude, angular_frequency=(ANGULAR_FREQUENCY,) * n,
+                         phase=(0.0,) * n, offset=motion.offset)
 
 
 class RobotTrajectory(RobotJointElements, SineTrajectory):

@@ -83,6 +83,7 @@ def run_record(scenario: Scenario, parameters_used: dict[str, dict[str, object]]
             "output_interval": scenario.output_interval,
             "instances": instances,
             "connections": dict(scenario.connections),
+            **({"default_motion": scenario.default_motion} if scenario.default_motion is not None else {}),
         },
         "versions": software_versions(),
     }

@@ -70,6 +70,7 @@ class Scenario:
     tracking: list[dict[str, str]] = field(default_factory=list)   # [tracking] joints: signals the table follows
     output_interval: float | None = None  # None: a row per communication step; else a whole number of steps
     task: object | None = None           # a robot on a motion: (description, tasks.motion.Motion), for its metrics
+    default_motion: dict | None = None   # a robot's default sine: its scale and torque check, for run.json
 
     @property
     def output_every(self) -> int:
