@@ -23,8 +23,9 @@ from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import load_scenario
 from armcosim.robot_model.description import load_urdf
 from armcosim.robot_model.dynamics import forward_dynamics, inertia_matrix
+from armcosim.robot_model.default_motion import MOTION_SAMPLES, default_motion
 from armcosim.robot_model.parameters import (ANGULAR_FREQUENCY, EFFORT_SHARE, RANGE_SHARE, VELOCITY_SHARE,
-                                              estimate_load, middle_of_limits, start_pose)
+                                              estimate_load, middle_of_limits, reference_amplitudes, start_pose)
 from armcosim.robot_scenario import RobotBases
 from armcosim.trajectory_fmu.robot_trajectory_slave import robot_reference
 
@@ -108,11 +109,18 @@ def test_default_reference_stays_inside_position_velocity_and_effort_limits(name
         assert amplitude * ANGULAR_FREQUENCY <= VELOCITY_SHARE * robot.velocity[i]
 
 
-def test_default_disturbance_is_the_papers_acceleration_times_m0_at_the_start_pose(tmp_path):
+def motion_poses(robot, motion):
+    """The poses default_motion fits the disturbance at: offset + amplitude sin of 32 phases over a period."""
+    return [[o + a * math.sin(2.0 * math.pi * k / MOTION_SAMPLES) for o, a in zip(motion.offset, motion.amplitude)]
+            for k in range(MOTION_SAMPLES)]
+
+
+def test_default_disturbance_is_the_papers_acceleration_fitted_along_the_default_motion(tmp_path):
     # The plant FMU's declared defaults against their formula, with Pinocchio's M: q0[i] the middle
-    # of the limits and disturbance_offset = M0(q0) 1 rad/s2, amplitude M0(q0) 0.5 rad/s2 on every
-    # joint (so M0^-1 tau_d is the paper's 1 + 0.5 sin(2 pi t) rad/s2 on each joint at the start).
-    # The Kinova's start pose turns joints 2, 3 and 5 by 1.8 to 3.1 rad: M0 there is not M0 at 0.
+    # of the limits, disturbance_offset T the least-squares solution of M(q_k)^-1 T = (1, ..., 1) rad/s2
+    # over the default motion's poses q_k, amplitude T / 2: the paper's 1 + 0.5 sin(2 pi t) as an
+    # acceleration on every joint as nearly as one constant torque gives it. The Kinova's start pose
+    # turns joints 2, 3 and 5 by 1.8 to 3.1 rad: the fit about the pose at 0 is another torque.
     from fmpy import read_model_description
 
     file, robot = example_robot("kinova")
@@ -123,16 +131,93 @@ def test_default_disturbance_is_the_papers_acceleration_times_m0_at_the_start_po
     q0 = [starts[f"q0[{i}]"] for i in range(1, n + 1)]
     assert q0 == list(start_pose(robot)) == list(middle_of_limits(robot))
     model = pinocchio_model(file.read_text(), robot)
-    inertia = full_mass_matrix(model, model.createData(), configuration(model, q0))
-    at_zero = full_mass_matrix(model, model.createData(), configuration(model, [0.0] * n))
+    data = model.createData()
+
+    def fitted(poses):
+        inverses = [np.linalg.inv(full_mass_matrix(model, data, configuration(model, q))) for q in poses]
+        return np.linalg.lstsq(np.vstack(inverses), np.ones(n * len(poses)), rcond=None)[0]
+
+    motion = default_motion(robot)
+    theirs = fitted(motion_poses(robot, motion))
     offset = np.array([starts[f"disturbance_offset[{i}]"] for i in range(1, n + 1)])
     amplitude = np.array([starts[f"disturbance_amplitude[{i}]"] for i in range(1, n + 1)])
-    scale = np.max(np.abs(inertia.sum(axis=1)))
-    assert np.max(np.abs(offset - inertia @ np.ones(n))) <= 1e-12 * scale
-    assert np.max(np.abs(amplitude - inertia @ np.full(n, 0.5))) <= 1e-12 * scale
-    assert np.max(np.abs(offset - at_zero @ np.ones(n))) > 1e-2 * scale          # q0 matters here
-    # the lumped disturbance at the start is the paper's acceleration on every joint
-    assert np.linalg.solve(inertia, offset + amplitude) == pytest.approx(np.full(n, 1.5), rel=1e-9)
+    # normal equations (ours) against an SVD solve (numpy's): the normal matrix squares M's condition
+    # (about 1e3 here), so agreement to 1e-9 relative, not to rounding
+    assert np.max(np.abs(offset - theirs)) <= 1e-9 * np.max(np.abs(theirs))
+    assert np.array_equal(amplitude, offset * 0.5)
+    about_zero = fitted([[a * math.sin(2.0 * math.pi * k / MOTION_SAMPLES) for a in motion.amplitude]
+                         for k in range(MOTION_SAMPLES)])
+    assert np.max(np.abs(offset - about_zero)) > 1e-2 * np.max(np.abs(theirs))          # q0 matters here
+
+
+@pytest.mark.parametrize("name", list(EXAMPLE_ROBOT_ARMS))
+def test_the_default_disturbance_stays_near_the_papers_acceleration_all_along_the_motion(name):
+    # The rule's point: M0(q)^-1 T, the lumped disturbance the observer must reject, stays within
+    # 2.5 rad/s2 (the paper's peak 1.5 and the fit's residual) on every joint at every pose of the
+    # motion. M0(q0) (1, ..., 1), exact at the start pose alone, gave the xArm7's joint 3 up to 50
+    # rad/s2 a few tenths of a radian away (joints 1 and 3 nearly coaxial at the start).
+    _, robot = example_robot(name)
+    motion = default_motion(robot)
+    for q in motion_poses(robot, motion):
+        lumped = np.linalg.solve(np.array(inertia_matrix(robot, q)), np.array(motion.disturbance_offset))
+        assert np.max(np.abs(lumped)) <= 2.5
+    if name == "xarm7":
+        at_start = np.array(inertia_matrix(robot, list(motion.offset))) @ np.ones(robot.n)
+        worst = max(np.max(np.abs(np.linalg.solve(np.array(inertia_matrix(robot, q)), at_start)))
+                    for q in motion_poses(robot, motion))
+        assert worst > 40.0
+
+
+@pytest.mark.parametrize("name", list(EXAMPLE_ROBOT_ARMS))
+def test_the_default_motion_fits_the_effort_limits_scaled_down_only_where_it_must(name):
+    # The torque the default motion needs, Pinocchio's RNEA along it plus the damping and friction the
+    # file states and the disturbance's peak, within EFFORT_SHARE of every effort limit; the amplitude
+    # is scaled only where the unscaled motion needs more (TALOS's left arm: its shoulder, arm_left_2,
+    # needs 1.0 of its 22.3 N.m at the full amplitude), by the largest 0.9^k that fits.
+    file, robot = example_robot(name)
+    model = pinocchio_model(file.read_text(), robot)
+    data = model.createData()
+    motion = default_motion(robot)
+
+    def peak_share(scale):
+        peak = np.zeros(robot.n)
+        for k in range(MOTION_SAMPLES):
+            phase = 2.0 * math.pi * k / MOTION_SAMPLES
+            amplitude = scale * np.array(reference_amplitudes(robot))
+            q = np.array(motion.offset) + amplitude * math.sin(phase)
+            dq, ddq = amplitude * math.cos(phase), -amplitude * math.sin(phase)
+            tau = pinocchio.rnea(model, data, configuration(model, q), dq, ddq)
+            peak = np.maximum(peak, np.abs(tau + np.array(robot.damping) * dq))
+        effort = np.array(robot.effort)
+        need = peak + np.array(robot.friction) + 1.5 * np.abs(np.array(motion.disturbance_offset))
+        return np.max(np.where(np.isfinite(effort), need / effort, 0.0))
+
+    assert motion.fits and peak_share(motion.scale) <= EFFORT_SHARE
+    assert peak_share(motion.scale) == pytest.approx(max(motion.peak_share), rel=1e-9)
+    if name == "talos_left_arm":
+        assert motion.scale == pytest.approx(0.9 ** 5) and peak_share(1.0) > 1.0
+        # the larger scale fails with its own disturbance fit too (default_motion refits per scale)
+        assert peak_share(motion.scale / 0.9) > EFFORT_SHARE
+    else:
+        assert motion.scale == 1.0 and motion.amplitude == reference_amplitudes(robot)
+
+
+def test_a_scaled_default_motion_is_said_in_the_output_and_run_json(tmp_path, capsys):
+    file, joints = example_robot_file("talos_left_arm")
+    out = tmp_path / "out"
+    code = main(["run", "--robot", str(file), "--joints", ",".join(joints), "--stop", "0.01", "--figures", "none",
+                 "--fmu-dir", str(tmp_path / "fmus"), "--out", str(out)])
+    said = capsys.readouterr()
+    assert code == 0, said.err
+    assert "the default reference's amplitude is scaled by 0.59" in said.err
+    assert "joint 1 (arm_left_2_joint) needs 16.8 N.m of its 22.32 N.m" in said.err
+    record = json.loads((out / "run.json").read_text())["scenario"]["default_motion"]
+    assert record["amplitude_scale"] == pytest.approx(0.9 ** 5) and record["fits"] is True
+    assert record["effort_share_allowed"] == EFFORT_SHARE and record["worst_joint_name"] == "arm_left_2_joint"
+    assert record["worst_share"] <= EFFORT_SHARE
+    used = json.loads((out / "run.json").read_text())["scenario"]["instances"]["trajectory"]["parameters_used"]
+    _, robot = example_robot("talos_left_arm")
+    assert used["amplitude[1]"] == pytest.approx(0.9 ** 5 * reference_amplitudes(robot)[0])
 
 
 @pytest.fixture(scope="module")
@@ -203,21 +288,9 @@ def default_run(name: str, fmu_dir, native: bool):
     return bases.robots[0][0], Master(scenario).run()
 
 
-#: The arms that miss the target today, each with what was measured (docs/robots.md): the test
-#: fails (strict xfail) the day one of them tracks, so the list and the docs cannot go stale.
-NOT_TRACKING_YET = {
-    "xarm7": "joint 3 misses (2.3e-3 rad after 2 s): the default disturbance M0(q0) times the paper's "
-             "acceleration, coupled through the arm's inertia (3e-6 rad with the disturbance off)",
-    "talos_left_arm": "the default motion needs more than the arm's effort limits: every joint is clipped "
-                      "and the arm is lost at about 1.4 s",
-}
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("native", [False, True], ids=["python", "native"])
-@pytest.mark.parametrize("name", [
-    pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=NOT_TRACKING_YET[name]))
-    if name in NOT_TRACKING_YET else name for name in EXAMPLE_ROBOT_ARMS])
+@pytest.mark.parametrize("name", list(EXAMPLE_ROBOT_ARMS))
 def test_every_example_arm_tracks_its_default_reference(name, native, tmp_path):
     # The target: RMSE after 2 s at most 1e-3 rad on every joint, 10 s with model error 0.1 and the
     # default disturbance, the damping and friction the file states. The damped arms (DAMPED_ARMS)
