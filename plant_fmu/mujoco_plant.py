@@ -28,7 +28,7 @@ from typing import Callable, Mapping, Sequence
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.dynamics import cholesky_solve, inertia_and_bias
-from ..robot_model.mujoco_model import MUJOCO_MAJOR
+from ..robot_model.mujoco_model import MUJOCO_MAJOR, opengl_off_when_embedded
 from ..robot_model.parameters import inertial_parameters
 from .plant_model import State
 from .robot_parameters import robot_plant_parameters
@@ -238,6 +238,7 @@ class MujocoPlantKind:
             + mujoco_extra_parameters(robot)
 
     def build(self, values: Mapping[str, float]) -> tuple[MujocoPlant | None, list[str]]:
+        opengl_off_when_embedded()
         try:
             import mujoco
         except ImportError:

@@ -15,7 +15,9 @@ Needs the `mujoco` package (pip install 'armcosim[mujoco]'): imported when calle
 from __future__ import annotations
 
 import math
+import os
 import re
+import sys
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 from typing import Sequence
@@ -34,8 +36,18 @@ class MujocoMissing(RuntimeError):
     """The mujoco package is not installed."""
 
 
+def opengl_off_when_embedded() -> None:
+    """Before `import mujoco`: in Python embedded in a native FMI host (the ecos command line, a C
+    master), which has no sys.executable, MUJOCO_GL = disable unless the host's environment sets it.
+    There `import mujoco` imports its renderer, whose glfw runs sys.executable to check its library's
+    version and fails (PermissionError: ''); the plant draws nothing."""
+    if not sys.executable and "MUJOCO_GL" not in os.environ:
+        os.environ["MUJOCO_GL"] = "disable"
+
+
 def import_mujoco():
     """The mujoco module, or MujocoMissing saying how to install it."""
+    opengl_off_when_embedded()
     try:
         import mujoco
     except ImportError:
