@@ -6,9 +6,9 @@ import math
 from typing import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
+from ..robot_model.default_motion import default_motion
 from ..robot_model.description import RobotDescription
 from ..robot_model.joint_labels import labelled_joint_specs
-from ..robot_model.default_motion import default_motion
 from ..robot_model.parameters import inertial_parameters, robot_from_values, start_pose
 from .disturbance import ExternalDisturbance
 from .parameters import PLANT_PARAMETERS

@@ -40,14 +40,15 @@ MAX_SCALE_STEPS = 22
 @dataclass(frozen=True)
 class DefaultMotion:
     """The default reference (offset, amplitude = scale times the unscaled amplitude) and disturbance
-    (offset, amplitude: N.m or N) of an arm, and the peak torque the motion needs per joint, as a share
-    of its effort limit (0 without a limit); fits: every share within EFFORT_SHARE."""
+    (offset, amplitude: N.m or N) of an arm, the peak torque the motion needs per joint (N.m or N) and
+    that as a share of the joint's effort limit (0 without a limit); fits: every share within EFFORT_SHARE."""
 
     offset: tuple[float, ...]
     amplitude: tuple[float, ...]
     scale: float
     disturbance_offset: tuple[float, ...]
     disturbance_amplitude: tuple[float, ...]
+    peak_torque: tuple[float, ...]
     peak_share: tuple[float, ...]
     fits: bool
 
@@ -57,8 +58,7 @@ class DefaultMotion:
         return {"amplitude_scale": self.scale, "effort_share_allowed": EFFORT_SHARE, "fits": self.fits,
                 "worst_joint": worst + 1, "worst_joint_name": robot.joint_names[worst],
                 "worst_share": self.peak_share[worst],
-                "peak_torque": [share * effort if math.isfinite(effort) else None
-                                for share, effort in zip(self.peak_share, robot.effort)]}
+                "peak_torque": list(self.peak_torque)}
 
     def sentence(self, robot: RobotDescription) -> str:
         """One line for the run's output when the amplitude was scaled (empty when it was not)."""
@@ -69,7 +69,7 @@ class DefaultMotion:
         said = (f"the default reference's amplitude is scaled by {self.scale:.3g} so that the torque it needs "
                 f"(inverse dynamics with damping and friction, plus the default disturbance's peak) stays within "
                 f"{EFFORT_SHARE:g} of every effort limit: joint {worst + 1} ({robot.joint_names[worst]}) needs "
-                f"{self.peak_share[worst] * effort:.3g} {unit} of its {effort:g} {unit}")
+                f"{self.peak_torque[worst]:.3g} {unit} of its {effort:g} {unit}")
         return said if self.fits else said + "; it does not fit even so, at the smallest scale tried"
 
 
@@ -104,16 +104,15 @@ def fitted_disturbance_torque(robot: RobotDescription, poses: Sequence[Sequence[
     return tuple(cholesky_solve(normal, right))
 
 
-def peak_torque_shares(robot: RobotDescription, samples, disturbance_peak: Sequence[float]) -> tuple[float, ...]:
-    """Per joint max over the samples of |tau_ID + D dq| + F + |disturbance peak|, over the effort
-    limit: what the arm must give to follow the motion against the disturbance (0 without a limit)."""
+def needed_torque(robot: RobotDescription, samples, disturbance_peak: Sequence[float]) -> tuple[float, ...]:
+    """Per joint max over the samples of |tau_ID + D dq| + F + |disturbance peak|: what the arm must
+    give to follow the motion against the disturbance (N.m or N)."""
     peak = [0.0] * robot.n
     for q, dq, ddq in samples:
         tau = inverse_dynamics(robot, q, dq, ddq)
         for i in range(robot.n):
             peak[i] = max(peak[i], abs(tau[i] + robot.damping[i] * dq[i]))
-    return tuple((peak[i] + robot.friction[i] + abs(disturbance_peak[i])) / robot.effort[i]
-                 if math.isfinite(robot.effort[i]) else 0.0 for i in range(robot.n))
+    return tuple(peak[i] + robot.friction[i] + abs(disturbance_peak[i]) for i in range(robot.n))
 
 
 @functools.lru_cache(maxsize=16)          # the plant, its disturbance and the trajectory all ask
@@ -126,12 +125,12 @@ def default_motion(robot: RobotDescription) -> DefaultMotion:
         amplitude = tuple(scale * a for a in unscaled)
         samples = motion_samples(robot, offset, amplitude)
         torque = fitted_disturbance_torque(robot, [q for q, _, _ in samples])
-        shares = peak_torque_shares(robot, samples, [abs(t) * (DISTURBANCE_OFFSET + DISTURBANCE_AMPLITUDE)
-                                                     for t in torque])
-        motion = DefaultMotion(offset=offset, amplitude=amplitude if step else unscaled, scale=scale,
+        needed = needed_torque(robot, samples, [abs(t) * (DISTURBANCE_OFFSET + DISTURBANCE_AMPLITUDE) for t in torque])
+        shares = tuple(need / effort if math.isfinite(effort) else 0.0 for need, effort in zip(needed, robot.effort))
+        motion = DefaultMotion(offset=offset, amplitude=amplitude, scale=scale,
                                disturbance_offset=tuple(DISTURBANCE_OFFSET * t for t in torque),
                                disturbance_amplitude=tuple(DISTURBANCE_AMPLITUDE * t for t in torque),
-                               peak_share=shares, fits=max(shares) <= EFFORT_SHARE)
+                               peak_torque=needed, peak_share=shares, fits=max(shares) <= EFFORT_SHARE)
         if motion.fits:
             break
     return motion

@@ -21,9 +21,9 @@ from armcosim.builder.robot_fmus import ensure_robot_built, robot_recipes
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import load_scenario
+from armcosim.robot_model.default_motion import MOTION_SAMPLES, default_motion
 from armcosim.robot_model.description import load_urdf
 from armcosim.robot_model.dynamics import forward_dynamics, inertia_matrix
-from armcosim.robot_model.default_motion import MOTION_SAMPLES, default_motion
 from armcosim.robot_model.parameters import (ANGULAR_FREQUENCY, EFFORT_SHARE, RANGE_SHARE, VELOCITY_SHARE,
                                               estimate_load, middle_of_limits, reference_amplitudes, start_pose)
 from armcosim.robot_scenario import RobotBases

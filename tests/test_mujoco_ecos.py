@@ -63,7 +63,8 @@ def test_panda_mujoco_in_ecospy_equals_our_jacobi_master_to_the_bit(exported):
     _, package, ours = exported
     done = subprocess.run([sys.executable, str(Path(__file__).parent / "ecos_host.py"), str(package), str(STEPS),
                            repr(EXACT_STEP), *[name.replace(".", "::", 1) for name in NAMES]],
-                          env={**os.environ, "LD_LIBRARY_PATH": str(TBB)}, capture_output=True, text=True, timeout=300)
+                          env={**os.environ, "LD_LIBRARY_PATH": str(TBB)}, capture_output=True, text=True,
+                          timeout=300, check=False)
     assert done.returncode == 0, done.stderr
     theirs = np.array(json.loads(done.stdout.splitlines()[-1]))
     assert np.array_equal(theirs[:, 0], ours["time"])
@@ -89,7 +90,7 @@ def test_panda_mujoco_in_the_ecos_command_line(exported, tmp_path):
                    PYTHONHOME=sys.base_prefix, PYTHONPATH=str(Path(numpy.__file__).parent.parent))
     done = subprocess.run([str(ecos), "simulate", "--path", str(package), "--stopTime", repr(STOP), "--stepSize",
                            repr(EXACT_STEP), "-l", "warn"], env=env, cwd=tmp_path, capture_output=True, text=True,
-                          timeout=300)
+                          timeout=300, check=False)
     assert done.returncode == 0, done.stdout + done.stderr
     (table,) = tmp_path.glob("*.csv")
     header, *rows = [line.split(",") for line in table.read_text().splitlines()]

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import json
 
+from ..robot_model.default_motion import default_motion
 from ..robot_model.description import RobotDescription
 from ..robot_model.joint_labels import RobotJointElements, labelled_joint_specs
-from ..robot_model.default_motion import default_motion
 from ..robot_model.parameters import ANGULAR_FREQUENCY
 from .sine import SineReference
 from .sine_trajectory_slave import SineTrajectory, trajectory_parameters
+
 
 def robot_reference(robot: RobotDescription) -> SineReference:
     """The default reference of a robot: about its start pose, inside its limits, within its effort limits
