@@ -88,8 +88,8 @@ def motion_samples(robot: RobotDescription, offset: Sequence[float], amplitude: 
 
 def fitted_disturbance_torque(robot: RobotDescription, poses: Sequence[Sequence[float]]) -> tuple[float, ...]:
     """The torque T minimising sum over the poses of |M0(q)^-1 T - (1, ..., 1)|^2 (rad/s2): the normal
-    equations (sum X^2) T = sum X 1 with X = M0(q)^-1 (symmetric), solved by Cholesky. Plain sums in
-    a fixed order, so the same description gives the same bits on every machine."""
+    equations (sum X^2) T = sum X 1 with X = M0(q)^-1 (symmetric), solved by Cholesky: plain sums in
+    a fixed order, no LAPACK, so the same description gives the same bits run after run."""
     n = robot.n
     normal = [[0.0] * n for _ in range(n)]
     right = [0.0] * n
@@ -119,7 +119,7 @@ def needed_torque(robot: RobotDescription, samples, disturbance_peak: Sequence[f
 def default_motion(robot: RobotDescription) -> DefaultMotion:
     """The arm's default reference and disturbance (the module's rule). Deterministic."""
     offset, unscaled = start_pose(robot), reference_amplitudes(robot)
-    scale, motion = 1.0, None
+    motion = None
     for step in range(MAX_SCALE_STEPS + 1):
         scale = SCALE_STEP ** step
         amplitude = tuple(scale * a for a in unscaled)
