@@ -80,7 +80,7 @@ class _Layout:
     block: np.ndarray
     record_positions: np.ndarray
     channels: dict[str, tuple[list[Channel], list[Channel]]] = field(default_factory=dict)
-    operations: tuple | None = None           # (initial, plan, C loop or None)
+    operations: tuple | None = None           # (initial, plan, C loop or None, the loop's name)
 
 
 class CoSimulationError(RuntimeError):
@@ -455,12 +455,12 @@ class Master:
                 if plans is None and self.call_log is None:
                     fast = kept[2] if kept is not None else step_loop(plan, current, block, record_positions,
                                                                       logged.flag, (_GET, _SET, _STEP))
-                    summary.step_loop = loop_name()
+                    summary.step_loop = kept[3] if kept is not None else loop_name()
                 else:
                     fast = None
                     summary.step_loop = "Python (multi-rate)" if plans is not None else "Python (FMI call log)"
                 if kept is None and self._keeps_layout(layout) and plans is None:
-                    layout.operations = (initial, plan, fast)
+                    layout.operations = (initial, plan, fast, summary.step_loop)
                 k = 0
                 while fast is not None and k < steps:        # the same calls in C (master.c_step_loop)
                     end = fast.run(start, h, k, min(steps - k, rows - filled, chunk - k % chunk), filled)
