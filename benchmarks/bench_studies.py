@@ -262,14 +262,24 @@ def api(fmu_dir: Path, calls: int, stop: float) -> None:
                                                   record=None, output_interval=None, fmu_dir=native, no_build=True))
     master = Master(checked, keep_loaded=True)       # the run itself: FMUs loaded, reset, the steps
     master.run()
+    import psutil
+
+    from armcosim.master import child_run
+
     times, runs, same = [], [], True
+    cpu = {"caller": 0.0, "child": 0.0, "loop": 0.0}
     for index in range(calls + 1):
-        start = time.perf_counter()
+        start, own = time.perf_counter(), time.process_time()
+        child = _cpu(child_run._CHILD[0].process.pid) if child_run._CHILD else 0.0
         result = armcosim.run(stop=stop, fmu_dir=native, build=False)
         times.append(time.perf_counter() - start)
-        start = time.perf_counter()
+        if index:                                  # the first call starts the child
+            cpu["caller"] += time.process_time() - own
+            cpu["child"] += _cpu(child_run._CHILD[0].process.pid) - child
+        start, own = time.perf_counter(), time.process_time()
         here = master.run()
         runs.append(time.perf_counter() - start)
+        cpu["loop"] += time.process_time() - own if index else 0.0
         same &= bool(np.array_equal(result.result.values[: result.result.rows], here.values[: here.rows]))
     master.close()
     call, run = statistics.median(times[1:]), statistics.median(runs[1:])
@@ -277,6 +287,10 @@ def api(fmu_dir: Path, calls: int, stop: float) -> None:
     print(f"  first call {times[0] * 1e3:.0f} ms; from the second: median {call * 1e3:.1f} ms per call, the run "
           f"itself {run * 1e3:.1f} ms: {(call - run) * 1e3:.1f} ms beyond the run (target <= 5; a result of "
           f"{size / 2**20:.1f} MiB; results identical: {same}; {calls} calls, load {load()})")
+    caller, child, loop = (cpu[key] / calls * 1e3 for key in ("caller", "child", "loop"))
+    print(f"  CPU per call: the caller {caller:.2f} ms, the child {child:.2f} ms, the same run in a kept Master "
+          f"here {loop:.2f} ms: {caller + child - loop:.2f} ms beyond the run (the child's CPU time ticks at 10 ms: "
+          f"{10 / calls:.1f} ms per call over {calls} calls)")
 
 
 def _watched(command: list[str], out: Path, runs: int, work: Path) -> tuple[float, float]:
