@@ -435,7 +435,7 @@ before = high_water_kib()
 result = Master(scenario).run()
 print(json.dumps({{"before_run_kib": before, "peak_kib": high_water_kib(),
                    "result_bytes": result.values.nbytes + result.time.nbytes}}))
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 exit_process(0)     # pythonfmu's library finalizers can abort a normal exit
 """
 
@@ -453,7 +453,7 @@ import sys
 from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import load_scenario
 Master(load_scenario(sys.argv[1], fmu_dir=sys.argv[2])).run()
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 exit_process(0)
 """
 
@@ -585,7 +585,7 @@ def main() -> int:
     args = parser.parse_args()
     if args.ecos_child:
         ecos_child(args.ecos_child, args.repeats)
-        from armcosim.master.process_exit import exit_process
+        from armcosim.application.process_exit import exit_process
         exit_process(0)
     began, start_load = time.perf_counter(), os.getloadavg()[0]
 

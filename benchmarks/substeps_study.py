@@ -45,7 +45,7 @@ def main() -> int:
         closed_loop(paper)
     finally:
         shutil.rmtree(fmu_dir, ignore_errors=True)
-    from armcosim.master.process_exit import exit_process
+    from armcosim.application.process_exit import exit_process
     exit_process(0)
 
 

@@ -8,7 +8,7 @@
     result.write()                  # results/<run name>/result.csv and run.json
     result.plot(["plant.q*"], file="q.png")
 
-Each co-simulation runs in a child process (armcosim.master.child_run), so the caller's process
+Each co-simulation runs in a child process (armcosim.application.child_run), so the caller's process
 never loads an FMU library. See docs/api.md.
 """
 from __future__ import annotations
@@ -93,9 +93,9 @@ class RunResult:
         The folder is checked, locked and cleared as `armcosim run` does it (OutputFolder)."""
         from armcosim.interop.result_files import result_file_name, write_result
         from armcosim.locations import RESULTS_DIR
-        from armcosim.master.output_folder import OutputFolder
+        from armcosim.application.output_folder import OutputFolder
         from armcosim.master.result import csv_size
-        from armcosim.master.run_record import run_record, write_run_record
+        from armcosim.application.run_record import run_record, write_run_record
 
         folder = Path(folder) if folder is not None else RESULTS_DIR / (self.run_name or "result")
         name = result_file_name(format)
@@ -137,7 +137,7 @@ def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Itera
     """
     from armcosim.builder.fmu_files import release_held
     from armcosim.locations import run_name
-    from armcosim.master.child_run import run_in_child
+    from armcosim.application.child_run import run_in_child
     from armcosim.master.cosimulation import CoSimulationError, Master
     from armcosim.master.scenario import ScenarioError
     from armcosim.run_options import RunOptions

@@ -20,7 +20,7 @@ import os
 from pathlib import Path
 
 from armcosim.locations import RESULTS_DIR
-from armcosim.master.output_folder import LOCK_FILE, OutputFolder
+from armcosim.application.output_folder import LOCK_FILE, OutputFolder
 from armcosim.master.result import partial_path
 from armcosim.master.scenario import ScenarioError
 from armcosim.notes import note

@@ -21,7 +21,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.logging import addLoggerProxy
 
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 
 NO_SUCH_VR = 99_999
 

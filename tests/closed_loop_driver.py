@@ -17,7 +17,7 @@ from pathlib import Path
 
 from helpers import SingleFmu
 
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 
 H = 1e-3
 FMUS = {"controller": "FoNftsmController.fmu", "plant": "TwoLinkArm.fmu", "trajectory": "SineTrajectory.fmu"}

@@ -229,6 +229,6 @@ def pytest_unconfigure(config) -> None:
 
     program = Path(sys.argv[0])
     if program.name in ("pytest", "py.test") or program.parent.name == "pytest":     # pytest, python -m pytest
-        from armcosim.master.process_exit import exit_process
+        from armcosim.application.process_exit import exit_process
 
         exit_process(_EXIT_STATUS)

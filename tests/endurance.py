@@ -16,7 +16,7 @@ import sys
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 
 WARM_UP = 5
 STEPS = 10

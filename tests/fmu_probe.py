@@ -21,7 +21,7 @@ from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException
 from fmpy.logging import addLoggerProxy
 
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 
 
 def call(function, *args) -> str | int:

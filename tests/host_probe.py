@@ -25,7 +25,7 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFre
 from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Terminated
 from fmpy.logging import addLoggerProxy
 
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 
 H = 1e-3
 DAY = 86400.0

@@ -15,12 +15,13 @@ MAY_IMPORT = {
     "master": set(),
     "builder": {"master"},
     "pages": {"master"},
-    "study": {"master", "builder", "pages"},
+    "application": {"master", "builder", "interop", "tasks"},
+    "study": {"master", "application", "builder", "pages"},
     "interop": {"master", "builder"},
-    "sweeps": {"master", "builder", "study", "pages"},
+    "sweeps": {"master", "application", "builder", "study", "pages"},
     "tasks": {"master", "builder"},
-    "tuning": {"master", "builder", "study", "sweeps"},
-    "cli": {"master", "builder", "study", "interop", "sweeps", "tasks", "tuning", "pages"},
+    "tuning": {"master", "application", "builder", "study", "sweeps"},
+    "cli": {"master", "application", "builder", "study", "interop", "sweeps", "tasks", "tuning", "pages"},
 }
 #: The model packages bundled into the FMUs, and which others each may import (relatively).
 MODEL_MAY_IMPORT = {

@@ -12,7 +12,7 @@ import pytest
 
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
-from armcosim.master.output_folder import LOCK_FILE
+from armcosim.application.output_folder import LOCK_FILE
 from armcosim.master.result import ResultWriter, read_csv
 from armcosim.master.scenario import ScenarioError, load_scenario
 from armcosim.study.plot_sample import PlotSample

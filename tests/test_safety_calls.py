@@ -8,7 +8,7 @@ import sys
 INTERRUPTED = """
 import glob, os, signal, sys, threading, time
 import armcosim
-from armcosim.master import child_run
+from armcosim.application import child_run
 
 fmus = sys.argv[1]
 armcosim.run("paper", stop=0.05, fmu_dir=fmus, build=False)       # the child warm, its FMUs loaded
@@ -48,7 +48,7 @@ def test_an_interrupted_call_never_answers_the_next_one(fmu_dir, tmp_path):
 FORKED = """
 import os, sys, threading, time
 import armcosim
-from armcosim.master import child_run
+from armcosim.application import child_run
 
 fmus = sys.argv[1]
 worker = threading.Thread(target=armcosim.run, args=("paper",), kwargs=dict(stop=3, fmu_dir=fmus, build=False))

@@ -12,7 +12,7 @@ import pytest
 
 from armcosim.cli.main import build_parser, main
 from armcosim.cli.reproduce import output_folder
-from armcosim.master.output_folder import LOCK_FILE, OutputFolder
+from armcosim.application.output_folder import LOCK_FILE, OutputFolder
 from armcosim.master.result import read_csv
 from armcosim.master.scenario import ScenarioError
 from safety_helpers import common, hostile_ssp, paper_ssp, system_named, tree  # noqa: F401 - paper_ssp: a fixture

@@ -15,7 +15,7 @@ import pytest
 
 from armcosim.cli.main import main
 from armcosim.master.result import read_csv
-from armcosim.master.scratch import PREFIX
+from armcosim.application.scratch import PREFIX
 from safety_helpers import common
 
 

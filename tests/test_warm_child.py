@@ -9,7 +9,7 @@ SCRIPT = """
 import os, signal, sys
 import numpy as np
 import armcosim
-from armcosim.master import child_run
+from armcosim.application import child_run
 
 def run(variant):
     return armcosim.run("paper", set={"controller.variant": variant}, stop=0.05, fmu_dir=sys.argv[1], build=False)

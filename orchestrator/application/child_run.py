@@ -1,12 +1,12 @@
 """Run a scenario's Master in a child Python process and hand its Result back.
 
 A Python host that loads pythonfmu FMUs keeps their libraries until it exits, and their finalizer
-can then abort the host (armcosim.master.process_exit). The Python API therefore runs every
-co-simulation in a child process started with `python -m armcosim.master.child_run`, so a notebook or
+can then abort the host (armcosim.application.process_exit). The Python API therefore runs every
+co-simulation in a child process started with `python -m armcosim.application.child_run`, so a notebook or
 a script never loads an FMU library itself: the child leaves through os._exit, and a crash inside an
 FMU ends the child, not the caller.
 
-The child stays warm between calls: it keeps its imports and its FMUs loaded (master.kept_master:
+The child stays warm between calls: it keeps its imports and its FMUs loaded (application.kept_master:
 the next run over the same FMU files resets the instances), so a loop of API calls pays the
 process start, the imports and the loading once. Scenarios and results go as pickles over a socket
 pair of their own (not stdout, which an FMU may print to). Every request carries a number that its
@@ -14,7 +14,7 @@ answer repeats, and a call that ends without its answer (a KeyboardInterrupt, an
 the child: an interrupted call's answer can never be taken for the next call's. The child ends when
 the caller closes its end (at exit) or dies, quietly (no traceback for a closed connection); a child
 that died running a scenario is reported as such and replaced at the next call. It unpacks its FMUs
-into a session folder of its own (armcosim.master.scratch), removed when it leaves.
+into a session folder of its own (armcosim.application.scratch), removed when it leaves.
 """
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ class _WarmChild:
 
     def __init__(self) -> None:
         ours, theirs = socket.socketpair()
-        self.process = subprocess.Popen([sys.executable, "-m", "armcosim.master.child_run", str(theirs.fileno())],
+        self.process = subprocess.Popen([sys.executable, "-m", "armcosim.application.child_run", str(theirs.fileno())],
                                         stdin=subprocess.DEVNULL, pass_fds=(theirs.fileno(),))
         theirs.close()
         self.connection = Connection(ours.detach())
@@ -115,7 +115,7 @@ def _close_child() -> None:
 
 
 def _outcome(scenario: Scenario) -> dict:
-    from armcosim.master.kept_master import loaded_master
+    from armcosim.application.kept_master import loaded_master
 
     master = loaded_master(scenario)
     outcome: dict[str, object] = {"error": None}
@@ -145,8 +145,8 @@ def _serve(connection: Connection) -> None:
 if __name__ == "__main__":
     import traceback
 
-    from armcosim.master.process_exit import exit_process
-    from armcosim.master.scratch import session_temp_dir
+    from armcosim.application.process_exit import exit_process
+    from armcosim.application.scratch import session_temp_dir
 
     # The caller's terminal sends Ctrl-C to this process too: the caller decides (it ends the child).
     signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -148,7 +148,7 @@ def command_run(args: argparse.Namespace) -> int:
     from armcosim.master.cosimulation import Master
     from armcosim.master.fmi_call_log import FmiCallLog, check_log_name
     from armcosim.master.interrupt import stop_on_signals
-    from armcosim.master.output_folder import OutputFolder
+    from armcosim.application.output_folder import OutputFolder
     from armcosim.master.result import csv_size
     from armcosim.study.figure_process import FigureProcess
     from armcosim.study.plot_sample import figure_files
@@ -215,7 +215,7 @@ def _crashed_run(folder, scenario, master, name: str, signum: int) -> int:
     from armcosim.cli.crash_guard import crash_message, kept_rows, unpacked_count
     from armcosim.master.cosimulation import CoSimulationError
     from armcosim.master.result import RunSummary, partial_path
-    from armcosim.master.scratch import session_temp_dir
+    from armcosim.application.scratch import session_temp_dir
 
     with session_temp_dir() as session:           # the command's own (re-entrant): the child's FMUs are there
         unpacked = unpacked_count(session)
@@ -241,7 +241,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     run.json, print the table; the figures come from `figures` (another process; None: no figures)."""
     from armcosim.master.cosimulation import CoSimulationError, RunInterrupted
     from armcosim.master.interrupt import exit_code, requested, signal_name
-    from armcosim.master.progress import run_with_progress
+    from armcosim.application.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
     from armcosim.study.joint_limits import table_labels, tracked_names
     from armcosim.study.metrics import (MetricsAccumulator, metrics_table, recorded, torque_limit_report,
@@ -418,7 +418,7 @@ def _write_record(folder, scenario, master, outcome, error, result_file, task=No
     joint_names: a robot's tracked joints (URDF name, unit); joint_limits: a JointLimitMonitor, where
     the run left their position and velocity limits; page(record): writes index.html from the record
     first, listed in it (a page that cannot be written is said on stderr and left out of the record)."""
-    from armcosim.master.run_record import record_and_say, run_record
+    from armcosim.application.run_record import record_and_say, run_record
     from armcosim.pages.render import PAGE
 
     path = folder.claim("run.json")
@@ -574,7 +574,7 @@ def _main(argv: list[str] | None) -> int:
     from armcosim.builder.native import NativeBuildError
     from armcosim.master.scenario import ScenarioError
     from armcosim.master.archive import unpacked_limit_set
-    from armcosim.master.scratch import session_temp_dir
+    from armcosim.application.scratch import session_temp_dir
 
     logging.basicConfig(format="%(message)s", level=logging.WARNING, stream=sys.stderr)
     parser = build_parser()
@@ -615,7 +615,7 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 def console_main() -> None:
     """The `armcosim` console script: main(), then an exit that cannot crash in pythonfmu's finalizers."""
-    from armcosim.master.process_exit import exit_process
+    from armcosim.application.process_exit import exit_process
 
     # A stop signal before main() installs its handlers (Python still importing) ends the command
     # with 128 + its number (armcosim.cli.entry installs the handlers that raise SystemExit).

@@ -6,7 +6,7 @@ import argparse
 import math
 from pathlib import Path
 
-from armcosim.master.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED  # noqa: F401 - the commands' exit codes
+from armcosim.application.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED  # noqa: F401 - the commands' exit codes
 from armcosim.run_options import DEFAULT_BAND, RunOptions, check_band, tracked_joints  # noqa: F401 - for the commands
 
 

@@ -11,7 +11,7 @@ def command_sweep(args: argparse.Namespace) -> int:
     import sys
 
     from armcosim.master.interrupt import exit_code, stop_on_signals
-    from armcosim.master.process_exit import EXIT_RUN_FAILED
+    from armcosim.application.process_exit import EXIT_RUN_FAILED
     from armcosim.sweeps.runner import OutputFailed, SchedulerLost, SweepInterrupted, run_sweep
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.sweeps.spec import SweepError, load_sweep

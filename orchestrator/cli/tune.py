@@ -11,7 +11,7 @@ def command_tune(args: argparse.Namespace) -> int:
     import sys
 
     from armcosim.master.interrupt import exit_code
-    from armcosim.master.process_exit import EXIT_RUN_FAILED
+    from armcosim.application.process_exit import EXIT_RUN_FAILED
     from armcosim.tuning.session import TuneFailed, TuneInterrupted, tune
 
     from armcosim.tuning.space import TuneError

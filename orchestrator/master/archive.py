@@ -104,7 +104,7 @@ def check_archive(path: Path, what: str = "FMU") -> None:
 
 
 def extract_archive(path: Path, what: str = "FMU") -> Path:
-    """Unpack the archive into a new temporary folder (the command's: armcosim.master.scratch) and
+    """Unpack the archive into a new temporary folder (the command's: armcosim.application.scratch) and
     return it; nothing is left behind when it fails."""
     folder = Path(tempfile.mkdtemp(prefix="armcosim-unpacked-"))
     try:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from armcosim.master.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED
+from armcosim.application.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED
 from armcosim.master.scenario import Scenario, ScenarioError
 from armcosim.notes import note
 
@@ -32,7 +32,7 @@ def check_reproducible(scenario: Scenario) -> None:
 def _run_studies(scenario: Scenario, results: dict, reported: dict, show_progress: bool | None, step_label):
     """The extra runs (armcosim.study.paper_studies), reusing a main run where it has the same values."""
     from armcosim.master.cosimulation import Master
-    from armcosim.master.progress import run_with_progress
+    from armcosim.application.progress import run_with_progress
     from armcosim.study.paper_studies import already_run, reference_start, study_runs
 
     first = min(results)
@@ -56,10 +56,10 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
     out_dir; return the exit code. The report states only the claims the controllers run can test."""
     from armcosim.master.cosimulation import CoSimulationError, Master, RunInterrupted
     from armcosim.master.interrupt import exit_code
-    from armcosim.master.output_folder import OutputFolder
-    from armcosim.master.progress import run_with_progress
+    from armcosim.application.output_folder import OutputFolder
+    from armcosim.application.progress import run_with_progress
     from armcosim.master.result import ResultWriter, csv_size
-    from armcosim.master.run_record import record_and_say, run_record, write_run_record
+    from armcosim.application.run_record import record_and_say, run_record, write_run_record
 
     check_reproducible(scenario)
     runs = {variant: scenario.with_overrides([f"controller.variant={variant}"]) for variant in controllers}

@@ -108,7 +108,7 @@ def _scratch_dir() -> Path:
 def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool) -> RunOutcome:
     """One co-simulation of the sweep (in a worker process); never raises: failures are recorded."""
     from armcosim.master.cosimulation import CoSimulationError
-    from armcosim.master.kept_master import loaded_master
+    from armcosim.application.kept_master import loaded_master
     from armcosim.study.metrics import joint_metrics
     from armcosim.sweeps.joints import measured_joints
 
@@ -349,7 +349,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     results.parquet if save_results (armcosim.sweeps.columnar), and index.html (its page, with
     `command`, the words that run it again). Raises SweepInterrupted or SchedulerLost after writing
     runs.csv with every finished run (and results.parquet with their rows)."""
-    from armcosim.master.output_folder import OutputFolder
+    from armcosim.application.output_folder import OutputFolder
     from armcosim.master.result import csv_size
     from armcosim.notes import note
     from armcosim.sweeps.columnar import (RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available,

@@ -1,5 +1,5 @@
 """One set of gains on a list of draws, run in one process (a Dask worker): one master, its FMUs loaded
-once and reset between the draws (master.kept_master), so that a trial's K runs cost K runs and not K
+once and reset between the draws (application.kept_master), so that a trial's K runs cost K runs and not K
 loads. Never raises: a failed draw is recorded with its message and ends the evaluation (a trial's value
 is NaN then anyway), or with keep_going the next draw runs (the held-out comparison counts it)."""
 from __future__ import annotations
@@ -32,7 +32,7 @@ def evaluate(base: Scenario, fmus, overrides: list[str], draws: list[dict[str, f
              objective: Objective, first_sample: int = 0, keep_going: bool = False) -> Evaluation:
     """Run `base` with the gains' overrides on each draw; the score of each (fmus: sweeps.runner.FmuFiles)."""
     from armcosim.master.cosimulation import CoSimulationError
-    from armcosim.master.kept_master import loaded_master
+    from armcosim.application.kept_master import loaded_master
     from armcosim.sweeps.spec import toml_literal
 
     logging.getLogger("armcosim.fmu").disabled = True      # the FMU's message is recorded in the evaluation

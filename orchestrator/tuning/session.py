@@ -123,7 +123,7 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
           step, fmu_dir, build, show_progress, reference, plant, joints, name) -> TuneResult:
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.master.interrupt import stop_on_signals
-    from armcosim.master.output_folder import OutputFolder
+    from armcosim.application.output_folder import OutputFolder
     from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, dask_client
     from armcosim.tuning import report
     from armcosim.tuning.draws import HELD_OUT_FIRST

@@ -1,0 +1,5 @@
+"""The application between the faces (the command line, the Python API) and the co-simulation engine
+(armcosim.master): a user's options made into a checked run, the run carried out, its output folder and
+run record written; and what every command's process needs around a run: output folders and their
+locks, run records, the API's child process, the session's temporary folder, progress, process exit.
+"""
