@@ -69,7 +69,7 @@ class RunResult:
         time to the end for at least SETTLING_DWELL = 1.1 s), peak |tau|, and the observer's error RMS
         after 1 s. NaN where the run has no sample after 2 s (or 1 s): see
         metrics_table(), which says so."""
-        from armcosim.run_options import check_band, tracked_joints
+        from armcosim.application.run_options import check_band, tracked_joints
         from armcosim.study.metrics import PAPER_JOINTS, joint_metrics
 
         check_band(band)
@@ -140,7 +140,7 @@ def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Itera
     from armcosim.application.child_run import run_in_child
     from armcosim.master.cosimulation import CoSimulationError, Master
     from armcosim.master.scenario import ScenarioError
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     if set is None:
         assignments = []

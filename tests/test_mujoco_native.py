@@ -195,7 +195,7 @@ def test_native_studies_swap_the_mujoco_plant_for_its_c_twin(mujoco_fmus, robot_
     """--native of sweep, tune and reproduce (RunOptions.native) on a MuJoCo scenario: every instance on
     its native twin, the MuJoCo plant's included, and it runs."""
     from armcosim.master.cosimulation import Master
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     scenario = RunOptions(scenario="panda-mujoco", native=True, stop=0.05, fmu_dir=mujoco_fmus).prepare()
     assert {spec.fmu for spec in scenario.instances.values()} == {

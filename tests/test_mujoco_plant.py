@@ -336,7 +336,7 @@ def test_fmu_state_restored_continues_as_the_original_run(plant_fmus):
 
 
 def test_a_run_on_mujoco_gets_its_own_results_folder():
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
     assert RunOptions(robot=Path("robots/panda.urdf"), plant="mujoco").folder_name() == "panda-mujoco"
     assert RunOptions(robot=Path("robots/panda.urdf")).folder_name() == "panda"
     assert RunOptions(robot=Path("arm.urdf.xacro")).folder_name() == "arm"

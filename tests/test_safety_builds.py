@@ -126,7 +126,7 @@ def test_a_shipped_robot_scenario_names_its_fmus_in_the_descriptions_folder(tmp_
     from armcosim.builder.robot_fmus import robot_fmu_folder
     from armcosim.robot_model.description import load_urdf
     from armcosim.robots import shipped_robot
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     folder = robot_fmu_folder(tmp_path, load_urdf(shipped_robot("panda")), "Panda")
     for scenario, inside in (("panda", folder), ("panda-native", folder / "native")):

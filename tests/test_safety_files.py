@@ -51,7 +51,7 @@ def test_a_package_never_chooses_where_results_go(tmp_path, fmu_dir, paper_ssp, 
 
 
 def test_run_x_ssp_and_run_x_get_folders_of_their_own(tmp_path, paper_ssp):
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     toml = tmp_path / "paper.toml"
     toml.write_text("")

@@ -14,7 +14,7 @@ from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
 from armcosim.robot_model.description import load_urdf
 from armcosim.robots import shipped_robot
-from armcosim.run_options import RunOptions
+from armcosim.application.run_options import RunOptions
 from armcosim.sensor_fmu.encoder import EncoderBank, SensorSettings, quantised, splitmix64, standard_normal
 
 

@@ -258,7 +258,7 @@ def test_the_python_and_native_trajectory_fmus_give_the_table_bit_for_bit(tmp_pa
 
 
 def test_the_shipped_pick_and_place_stops_at_the_motions_end_and_reports_task_metrics(tmp_path, capsys):
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     scenario = RunOptions(scenario=ROOT / "scenarios" / "panda-pick-and-place.toml", fmu_dir=tmp_path / "fmus").prepare()
     motion = load_motion(TASKS / "panda-pick-and-place.csv", load_urdf(PANDA), PANDA)

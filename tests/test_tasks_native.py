@@ -15,7 +15,7 @@ from armcosim.robot_model.description import load_urdf
 from armcosim.robots import shipped_robot
 from armcosim.cli.main import main
 from armcosim.master.scenario import ScenarioError
-from armcosim.run_options import RunOptions
+from armcosim.application.run_options import RunOptions
 
 TASKS = ROOT / "scenarios" / "tasks"
 

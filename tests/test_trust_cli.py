@@ -80,7 +80,7 @@ def test_the_api_and_the_command_line_share_options_from_below_both():
         return {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)} | \
             {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names}
 
-    for below in ("orchestrator/api.py", "orchestrator/run_options.py"):
+    for below in ("orchestrator/api.py", "orchestrator/application/run_options.py"):
         assert not any(name.startswith("armcosim.cli") for name in imports(below)), below
-    assert "armcosim.run_options" in imports("orchestrator/api.py")
-    assert "armcosim.run_options" in imports("orchestrator/cli/options.py")
+    assert "armcosim.application.run_options" in imports("orchestrator/api.py")
+    assert "armcosim.application.run_options" in imports("orchestrator/cli/options.py")

@@ -86,7 +86,7 @@ def test_tiny_tune_writes_its_files_and_a_failed_trial_does_not_stop_it(tuned):
 
 
 def test_tuned_scenario_runs_and_gives_the_best_value_again(tuned, fmu_dir, tmp_path):
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
     from armcosim.sweeps.runner import dask_client
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on
@@ -281,7 +281,7 @@ seed = 11
 
 def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_do_not_apply(tmp_path, capsys):
     from armcosim.master.scenario import ScenarioError
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
     from armcosim.tuning.session import robot_options, tune
 
     motion = PICK_AND_PLACE
@@ -319,7 +319,7 @@ def test_the_mujoco_pick_and_place_problem_is_the_runs_scenario_with_its_unmodel
     """--robot panda --reference pick-and-place --plant mujoco: the scenario `armcosim run` builds from
     the same options (the MuJoCo plant, the motion's trajectory, the motion's end as stop time), the
     MuJoCo plant's armature[*] and frictionloss[*] drawn per joint, the transient 0 on a motion."""
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     space = tmp_path / "space.toml"
     space.write_text(MUJOCO_SPACE)
@@ -338,7 +338,7 @@ def test_the_mujoco_pick_and_place_problem_is_the_runs_scenario_with_its_unmodel
 def test_a_tune_on_the_mujoco_pick_and_place_and_its_tuned_scenario_give_the_same_value(fmu_dir, tmp_path):
     """The tune of that problem (0.2 s runs) writes a tuned.toml that runs the same scenario (the same
     models, stop time and tracked signals): its gains on the search's draws give the best value to the bit."""
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
     from armcosim.sweeps.runner import dask_client
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on

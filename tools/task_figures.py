@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 
 from armcosim.master.cosimulation import Master  # noqa: E402
 from armcosim.robot_model.kinematics import tool_pose  # noqa: E402
-from armcosim.run_options import RunOptions  # noqa: E402
+from armcosim.application.run_options import RunOptions  # noqa: E402
 from armcosim.tasks.motion_file import read_motion_file  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,5 +1,5 @@
 """What every scenario-running command shares: its options and exit codes; the options become the
-armcosim.run_options.RunOptions that the Python API uses as well."""
+armcosim.application.run_options.RunOptions that the Python API uses as well."""
 from __future__ import annotations
 
 import argparse
@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 
 from armcosim.application.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED  # noqa: F401 - the commands' exit codes
-from armcosim.run_options import DEFAULT_BAND, RunOptions, check_band, tracked_joints  # noqa: F401 - for the commands
+from armcosim.application.run_options import DEFAULT_BAND, RunOptions, check_band, tracked_joints  # noqa: F401 - for the commands
 
 
 def add_scenario_options(parser: argparse.ArgumentParser, scenario_file: bool = True) -> None:

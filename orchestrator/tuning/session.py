@@ -70,7 +70,7 @@ def robot_options(robot: str | Path, native: bool, stop: float | None, step: flo
     from armcosim.locations import resolve_scenario, shipped_scenarios
     from armcosim.master.scenario import ScenarioError
     from armcosim.robots import SHIPPED
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     text = str(robot)
     # a shipped robot whose name is also a shipped scenario's (panda: its default scenario) is that
