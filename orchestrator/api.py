@@ -69,8 +69,8 @@ class RunResult:
         time to the end for at least SETTLING_DWELL = 1.1 s), peak |tau|, and the observer's error RMS
         after 1 s. NaN where the run has no sample after 2 s (or 1 s): see
         metrics_table(), which says so."""
-        from armcosim.application.run_options import check_band, tracked_joints
-        from armcosim.study.metrics import PAPER_JOINTS, joint_metrics
+        from armcosim.study.metrics import PAPER_JOINTS, joint_metrics, tracked_joints
+        from armcosim.study.settling_band import check_band
 
         check_band(band)
         joints = tracked_joints(self.scenario) if self.scenario is not None else PAPER_JOINTS

@@ -6,11 +6,8 @@ them. Below both: armcosim.api and armcosim.cli import this module, and it impor
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
-
-DEFAULT_BAND = 0.02          # rad: the settling band of the run table and Table 1
 
 
 @dataclass(frozen=True)
@@ -229,19 +226,3 @@ class RunOptions:
                     if rebuilt:
                         note(f"built: {path}")
 
-
-def check_band(band: float) -> float:
-    """The settling band (--band, band=), refused unless a finite number > 0 rad."""
-    from armcosim.master.scenario import ScenarioError
-
-    if not (math.isfinite(band) and band > 0):
-        raise ScenarioError(f"--band {band!r}: the settling band must be a finite number > 0 rad")
-    return band
-
-
-def tracked_joints(scenario) -> tuple:
-    """The scenario's [tracking] joints as study.metrics.TrackedJoint, connected inputs named by their source."""
-    from armcosim.study.metrics import TrackedJoint
-
-    return tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
-                 for joint in scenario.tracking)

@@ -12,8 +12,7 @@ from pathlib import Path
 from armcosim import __version__
 from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_native_option, add_output_options,
                                   add_robot_options, add_scenario_options, check_band, check_robot_options,
-                                  figure_kinds, fmu_dir, overrides, prepare_scenario, scenario_folder_name,
-                                  tracked_joints)
+                                  figure_kinds, fmu_dir, overrides, prepare_scenario, scenario_folder_name)
 from armcosim.cli.suggest import SuggestingParser, unrecognized_message
 
 #: Modules that each add subcommands through register(commands: argparse._SubParsersAction).
@@ -245,7 +244,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     from armcosim.study.plot_sample import PlotSample, figure_files
     from armcosim.study.joint_limits import table_labels, tracked_names
     from armcosim.study.metrics import (MetricsAccumulator, metrics_table, recorded, torque_limit_report,
-                                        torque_limits, unpaired_on_multirate)
+                                        torque_limits, tracked_joints, unpaired_on_multirate)
     from armcosim.pages.run_page import write_run_page
 
     out_dir, names = folder.path, master.record_names

@@ -7,7 +7,8 @@ import math
 from pathlib import Path
 
 from armcosim.application.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED  # noqa: F401 - the commands' exit codes
-from armcosim.application.run_options import DEFAULT_BAND, RunOptions, check_band, tracked_joints  # noqa: F401 - for the commands
+from armcosim.application.run_options import RunOptions
+from armcosim.study.settling_band import DEFAULT_BAND, check_band  # noqa: F401 - for the commands
 
 
 def add_scenario_options(parser: argparse.ArgumentParser, scenario_file: bool = True) -> None:

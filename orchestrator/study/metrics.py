@@ -489,3 +489,9 @@ def torque_chattering(time: np.ndarray, torque: np.ndarray, after: float = 2.0) 
     """
     changes = np.diff(torque)[time[1:] > after]
     return rms(changes)
+
+
+def tracked_joints(scenario) -> tuple:
+    """The scenario's [tracking] joints as study.metrics.TrackedJoint, connected inputs named by their source."""
+    return tuple(TrackedJoint(**{key: scenario.signal(ref) for key, ref in joint.items()})
+                 for joint in scenario.tracking)

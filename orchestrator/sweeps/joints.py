@@ -14,7 +14,7 @@ from armcosim.study.metrics import PAPER_JOINTS, TrackedJoint, recorded, unpaire
 
 def sweep_joints(base: Scenario) -> tuple[TrackedJoint, ...]:
     """The tracked joints of the base scenario (the paper's when it names none)."""
-    from armcosim.application.run_options import tracked_joints
+    from armcosim.study.metrics import tracked_joints
 
     return tracked_joints(base) if base.tracking else PAPER_JOINTS
 

@@ -77,7 +77,7 @@ def build_problem(source: str, scenario: Scenario, space: TuneSpace, samples: in
     """Check the space against the scenario's FMUs and gather what the trials need (TuneError if not)."""
     from armcosim.master.cosimulation import Master
     from armcosim.master.descriptions import model_description
-    from armcosim.application.run_options import tracked_joints
+    from armcosim.study.metrics import tracked_joints
 
     if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
         raise TuneError(f"--samples {samples!r}: the draws per trial must be an integer from 1 to {MAX_SAMPLES}")
