@@ -157,7 +157,7 @@ def worker(fmu_dir: Path, runs_count: int) -> None:
 
 def api(fmu_dir: Path, calls: int) -> None:
     import armcosim
-    from armcosim.cli.options import prepare_scenario
+    from armcosim.application.run_options import RunOptions
     from armcosim.master.cosimulation import Master
 
     print(f"armcosim.run(stop=0.1) in a loop (load {load()})")
@@ -166,8 +166,7 @@ def api(fmu_dir: Path, calls: int) -> None:
         start = time.perf_counter()
         armcosim.run(stop=0.1, set={"controller.variant": 1 + index % 2}, fmu_dir=fmu_dir, build=False)
         times.append(time.perf_counter() - start)
-    checked = prepare_scenario(argparse.Namespace(scenario=None, overrides=[], stop=0.1, step=None, algorithm=None,
-                                                  record=None, output_interval=None, fmu_dir=fmu_dir, no_build=True))
+    checked = RunOptions(stop=0.1, fmu_dir=fmu_dir, build=False).check().scenario
     master = Master(checked, keep_loaded=True)       # the run itself: FMUs loaded, reset, 100 steps
     master.run()
     runs = []

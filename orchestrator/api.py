@@ -13,7 +13,6 @@ never loads an FMU library. See docs/api.md.
 """
 from __future__ import annotations
 
-import numbers
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable, Mapping
 
@@ -135,38 +134,38 @@ def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Itera
     that fails raises armcosim.CoSimulationError, whose .result is the RunResult of the rows recorded
     until then (result["plant.q[1]"], .time, .write() as for a run that finished).
     """
-    from armcosim.builder.fmu_files import release_held
-    from armcosim.locations import run_name
     from armcosim.application.child_run import run_in_child
-    from armcosim.master.cosimulation import CoSimulationError, Master
-    from armcosim.master.scenario import ScenarioError
+    from armcosim.application.overrides import override
     from armcosim.application.run_options import RunOptions
+    from armcosim.builder.fmu_files import release_held
+    from armcosim.master.cosimulation import CoSimulationError, Master
+    from armcosim.master.scenario import Override, ScenarioError
 
     if set is None:
-        assignments = []
-    elif isinstance(set, Mapping):
-        assignments = [f"{key}={_toml(value)}" for key, value in set.items()]
+        overrides = ()
+    elif isinstance(set, Mapping):                      # typed values: set as they are, never as text
+        overrides = tuple(override(key, value) for key, value in set.items())
     elif isinstance(set, str):
-        assignments = [set]
+        overrides = (Override.parse(set),)
     else:
-        assignments = list(set)
+        overrides = tuple(Override.parse(assignment) for assignment in set)
     options = RunOptions(
-        scenario=scenario, overrides=tuple(assignments), stop=stop, step=step, algorithm=algorithm,
+        scenario=scenario, overrides=overrides, stop=stop, step=step, algorithm=algorithm,
         record=(record,) if isinstance(record, str) else tuple(record) if record is not None else None,
         output_interval=output_interval, fmu_dir=Path(fmu_dir) if fmu_dir is not None else None, build=build)
     try:
-        checked = options.prepare()                     # a robot's FMUs held (shared lock) until the run ends
-        Master(checked)                                 # every check against the FMUs, in this process
-        name = run_name(options.folder_name(), options.assignments())   # the file's name, not the package's
-        result, parameters_used = run_in_child(checked)
+        checked = options.check()                       # a robot's FMUs held (shared lock) until the run ends
+        Master(checked.scenario)                        # every check against the FMUs, in this process
+        name = checked.run_name                         # the file's name, not the package's
+        result, parameters_used = run_in_child(checked.scenario)
     except CoSimulationError as error:                  # its rows as the RunResult a run returns
         if error.stage == "initialisation":             # an FMU refused its inputs before the first step
             raise ScenarioError(str(error)) from None
-        error.result = RunResult(error.result, checked, name)
+        error.result = RunResult(error.result, checked.scenario, name)
         raise
     finally:
         release_held()
-    return RunResult(result, checked, name, parameters_used)
+    return RunResult(result, checked.scenario, name, parameters_used)
 
 
 def load(path: Path | str) -> RunResult:
@@ -175,19 +174,3 @@ def load(path: Path | str) -> RunResult:
 
     return RunResult(read_result(path), source=find_result_file(path))
 
-
-def _toml(value: object) -> str:
-    """A Python value as the TOML text --set takes."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        from armcosim.builder.generated_text import toml_string
-
-        return toml_string(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml(item) for item in value) + "]"
-    if isinstance(value, numbers.Integral):
-        return str(int(value))
-    if isinstance(value, numbers.Real):             # numpy floats too: repr(np.float64) is not TOML
-        return repr(float(value))
-    return str(value)

@@ -22,10 +22,11 @@ import sys
 import tomllib
 from importlib import resources
 from pathlib import Path
+from typing import Iterable
 
 from armcosim import __version__
 from armcosim.master.names import did_you_mean
-from armcosim.master.scenario import ScenarioError, parse_value
+from armcosim.master.scenario import Override, ScenarioError
 
 SCENARIO_PACKAGE = "armcosim.scenarios"
 DEFAULT_SCENARIO = "paper"
@@ -138,7 +139,7 @@ def safe_folder_name(name: str) -> str:
     return text if len(text) <= _MAX_NAME else f"{text[:_MAX_NAME - 9]}-{_digest(str(name))}"
 
 
-def run_name(scenario_name: str, assignments: list[str]) -> str:
+def run_name(scenario_name: str, overrides: Iterable[Override]) -> str:
     """The scenario's name (as safe_folder_name makes it), then `__KEY-VALUE` per overridden key in key
     order (the last value of a key counts; `simulation.` is left out):
     paper__controller.variant-3__stop_time-5.0. Brackets of names become `_` (q0[2] -> q0_2), the
@@ -146,10 +147,8 @@ def run_name(scenario_name: str, assignments: list[str]) -> str:
     name is written as a hash of it (record-0f16b7fd), and a name longer than 100 characters ends
     in a hash of all."""
     values: dict[str, str] = {}
-    for assignment in assignments:
-        key, _, text = assignment.partition("=")
-        key = key.strip().removeprefix("simulation.")
-        values[key] = _value_text(parse_value(text.strip()))
+    for override in overrides:
+        values[override.key.removeprefix("simulation.")] = _value_text(override.value)
     scenario_name = safe_folder_name(scenario_name)
     if not values:
         return scenario_name

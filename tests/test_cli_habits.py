@@ -17,6 +17,13 @@ from armcosim.locations import run_name
 from helpers import ROOT
 
 
+def _named(scenario: str, assignments: list[str]) -> str:
+    """The run name of --set assignments (each read as `armcosim run` reads it)."""
+    from armcosim.master.scenario import Override
+
+    return run_name(scenario, [Override.parse(assignment) for assignment in assignments])
+
+
 @pytest.mark.parametrize("assignments", [
     ["simulation.stop_time=5.0", 'simulation.algorithm="jacobi"'],
     ["plant.q0[2]=-0.5", "controller.variant=3"],
@@ -25,15 +32,15 @@ from helpers import ROOT
     ["plant.model_error=1e-3", "trajectory.phase[1]=-1.5707963267948966"],
 ])
 def test_run_names_need_no_quoting_in_a_shell(assignments):
-    name = run_name("paper", assignments)
+    name = _named("paper", assignments)
     assert shlex.quote(name) == name and "=" not in name and "," not in name, name
-    assert name == run_name("paper", list(reversed(assignments)))        # key order, whatever the order given
+    assert name == _named("paper", list(reversed(assignments)))        # key order, whatever the order given
 
 
 def test_the_names_read_as_before_with_dashes():
-    assert run_name("paper", ["simulation.stop_time=3.0"]) == "paper__stop_time-3.0"
-    assert run_name("paper", ["plant.q0[2]=-0.5"]) == "paper__plant.q0_2--0.5"
-    assert run_name("reproduction", ["controllers=[1, 4]"]) == "reproduction__controllers-1+4"
+    assert _named("paper", ["simulation.stop_time=3.0"]) == "paper__stop_time-3.0"
+    assert _named("paper", ["plant.q0[2]=-0.5"]) == "paper__plant.q0_2--0.5"
+    assert _named("reproduction", ["controllers=[1, 4]"]) == "reproduction__controllers-1+4"
 
 
 def _run(fmu_dir, *words) -> int:

@@ -197,7 +197,7 @@ def test_native_studies_swap_the_mujoco_plant_for_its_c_twin(mujoco_fmus, robot_
     from armcosim.master.cosimulation import Master
     from armcosim.application.run_options import RunOptions
 
-    scenario = RunOptions(scenario="panda-mujoco", native=True, stop=0.05, fmu_dir=mujoco_fmus).prepare()
+    scenario = RunOptions(scenario="panda-mujoco", native=True, stop=0.05, fmu_dir=mujoco_fmus).check().scenario
     assert {spec.fmu for spec in scenario.instances.values()} == {
         robot_folder / "native" / name for name in (PLANT, "PandaController.fmu", "PandaTrajectory.fmu")}
     result = Master(scenario).run()

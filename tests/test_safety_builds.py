@@ -130,7 +130,7 @@ def test_a_shipped_robot_scenario_names_its_fmus_in_the_descriptions_folder(tmp_
 
     folder = robot_fmu_folder(tmp_path, load_urdf(shipped_robot("panda")), "Panda")
     for scenario, inside in (("panda", folder), ("panda-native", folder / "native")):
-        instances = RunOptions(scenario, fmu_dir=tmp_path, build=False).prepare().instances
+        instances = RunOptions(scenario, fmu_dir=tmp_path, build=False).check().scenario.instances
         assert {name: spec.fmu for name, spec in instances.items()} == {
             "plant": inside / "PandaArm.fmu", "controller": inside / "PandaController.fmu",
             "trajectory": inside / "PandaTrajectory.fmu"}

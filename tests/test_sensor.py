@@ -109,7 +109,7 @@ def test_the_python_and_native_sensor_fmus_measure_bit_for_bit(sensor_fmus):
 def test_sensor_runs_between_plant_and_controller(tmp_path):
     options = RunOptions(robot="ur5e", sensor=(("counts", 4096), ("delay", 2), ("seed", 3)), stop=0.05,
                          fmu_dir=tmp_path)
-    scenario = options.prepare()
+    scenario = options.check().scenario
     assert scenario.order[0] == "sensor"
     assert scenario.connections["controller.q[1]"] == "sensor.q[1]"
     assert scenario.connections["sensor.angle[1]"] == "plant.q[1]"

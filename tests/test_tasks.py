@@ -260,7 +260,7 @@ def test_the_python_and_native_trajectory_fmus_give_the_table_bit_for_bit(tmp_pa
 def test_the_shipped_pick_and_place_stops_at_the_motions_end_and_reports_task_metrics(tmp_path, capsys):
     from armcosim.application.run_options import RunOptions
 
-    scenario = RunOptions(scenario=ROOT / "scenarios" / "panda-pick-and-place.toml", fmu_dir=tmp_path / "fmus").prepare()
+    scenario = RunOptions(scenario=ROOT / "scenarios" / "panda-pick-and-place.toml", fmu_dir=tmp_path / "fmus").check().scenario
     motion = load_motion(TASKS / "panda-pick-and-place.csv", load_urdf(PANDA), PANDA)
     assert scenario.stop_time == pytest.approx(math.ceil(motion.end_time * 1000) / 1000)   # 7.065 s
     assert scenario.instances["plant"].parameters["q0[4]"] == -2.356     # the plant starts on the first waypoint

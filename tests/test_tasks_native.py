@@ -31,8 +31,8 @@ def test_native_swaps_the_motion_and_the_sensor_for_their_twins(tmp_path):
     and connections those of the Python run."""
     options = dict(robot=Path("panda"), reference=TASKS / "panda-pick-and-place.csv",
                    sensor=(("counts", 4096), ("noise", 1e-4)), fmu_dir=tmp_path, build=False)
-    python = RunOptions(**options).prepare()
-    native = RunOptions(**options, native=True).prepare()
+    python = RunOptions(**options).check().scenario
+    native = RunOptions(**options, native=True).check().scenario
     motion = motion_file_name("Panda", "panda-pick-and-place")
     folder = panda_folder(tmp_path)
     assert python.instances["trajectory"].fmu == folder / motion
@@ -49,7 +49,7 @@ def test_native_refuses_an_fmu_without_a_twin_naming_the_instance(tmp_path):
     scenario.write_text('base = "robot"\n[robot]\ndescription = "panda"\nreference = '
                         f'"{TASKS / "panda-pick-and-place.csv"}"\n[instances.trajectory]\nfmu = "Elsewhere.fmu"\n')
     with pytest.raises(ScenarioError, match="instance 'trajectory' runs .*Elsewhere.fmu, which has no native twin"):
-        RunOptions(scenario=scenario, fmu_dir=tmp_path, build=False, native=True).prepare()
+        RunOptions(scenario=scenario, fmu_dir=tmp_path, build=False, native=True).check().scenario
 
 
 def _result(arguments: list[str], out: Path, fmu_dir: Path) -> str:

@@ -101,7 +101,7 @@ def test_tuned_scenario_runs_and_gives_the_best_value_again(tuned, fmu_dir, tmp_
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "run" / "result.csv").is_file()
     # the tuned scenario's own gains (its defaults) on the search's draws: the best trial's value, bit for bit
-    scenario = RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).prepare()
+    scenario = RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).check().scenario
     problem = build_problem("tuned.toml", scenario, load_space(space), 2)
     assert problem.defaults == result.best_params
     with dask_client(1) as client:
@@ -311,7 +311,7 @@ def _mujoco_pick_and_place(fmu_dir, space, stop=None):
     from armcosim.tuning.space import load_space
 
     scenario = robot_options("panda", False, stop, None, fmu_dir, True, reference=PICK_AND_PLACE,
-                             plant="mujoco").prepare()
+                             plant="mujoco").check().scenario
     return scenario, build_problem("panda", scenario, load_space(space), 1)
 
 
@@ -325,7 +325,7 @@ def test_the_mujoco_pick_and_place_problem_is_the_runs_scenario_with_its_unmodel
     space.write_text(MUJOCO_SPACE)
     scenario, problem = _mujoco_pick_and_place(fmu_dir, space)
     # the motion's end, where the shipped scenario of the same motion (on Newton-Euler) stops too
-    assert scenario.stop_time == RunOptions(scenario="panda-pick-and-place", fmu_dir=fmu_dir).prepare().stop_time > 5.0
+    assert scenario.stop_time == RunOptions(scenario="panda-pick-and-place", fmu_dir=fmu_dir).check().scenario.stop_time > 5.0
     assert problem.space.objective.transient == 0.0
     assert scenario.instances["plant"].fmu.name == "PandaMujocoArm.fmu"
     assert scenario.instances["trajectory"].fmu.name == "PandaPandaPickAndPlaceTrajectory.fmu"
@@ -351,7 +351,7 @@ def test_a_tune_on_the_mujoco_pick_and_place_and_its_tuned_scenario_give_the_sam
                   space=space, workers=1, out=tmp_path / "out", fmu_dir=fmu_dir, sampler="tpe", show_progress=False)
     text = result.tuned_scenario.read_text()
     assert 'plant = "mujoco"' in text and f'reference = "{PICK_AND_PLACE}"' in text
-    again = build_problem("tuned.toml", RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).prepare(),
+    again = build_problem("tuned.toml", RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).check().scenario,
                           load_space(space), 1)
     assert again.fingerprint() == _mujoco_pick_and_place(fmu_dir, space, stop=0.2)[1].fingerprint()
     with dask_client(1) as client:

@@ -20,6 +20,13 @@ from armcosim.master.result import read_csv
 STOP = 0.2          # s: 200 steps; every check here is about files and names, not about tracking
 
 
+def _named(scenario: str, assignments: list[str]) -> str:
+    """The run name of --set assignments (each read as `armcosim run` reads it)."""
+    from armcosim.master.scenario import Override
+
+    return run_name(scenario, [Override.parse(assignment) for assignment in assignments])
+
+
 def run_cli(*words: str, cwd: Path, env: dict | None = None) -> subprocess.CompletedProcess:
     """`armcosim WORDS` as a user types it, in cwd (a process of its own, as from a shell)."""
     return subprocess.run([sys.executable, "-m", "armcosim.cli.main", *words], cwd=cwd, capture_output=True,
@@ -49,12 +56,12 @@ def test_fmus_go_to_the_user_cache_outside_a_checkout(tmp_path):
 
 
 def test_run_names_tell_overrides_apart_and_a_folder_never_mixes_two_runs(tmp_path, fmu_dir, monkeypatch):
-    assert run_name("paper", []) == "paper"
-    assert run_name("paper", ["simulation.stop_time=5.0", 'simulation.algorithm="jacobi"']) == \
-        run_name("paper", ['simulation.algorithm="jacobi"', "simulation.stop_time=5.0"]) == \
+    assert _named("paper", []) == "paper"
+    assert _named("paper", ["simulation.stop_time=5.0", 'simulation.algorithm="jacobi"']) == \
+        _named("paper", ['simulation.algorithm="jacobi"', "simulation.stop_time=5.0"]) == \
         "paper__algorithm-jacobi__stop_time-5.0"
-    assert run_name("paper", ["plant.q0[2]=0.5"]) == "paper__plant.q0_2-0.5"
-    assert run_name("paper", ['simulation.record=["plant.*"]']) != run_name("paper", ['simulation.record=["x.*"]'])
+    assert _named("paper", ["plant.q0[2]=0.5"]) == "paper__plant.q0_2-0.5"
+    assert _named("paper", ['simulation.record=["plant.*"]']) != _named("paper", ['simulation.record=["x.*"]'])
     monkeypatch.chdir(tmp_path)
     common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
     assert main(["run", *common, "--out", "mine", "--figures", "pdf,png"]) == 0

@@ -28,7 +28,7 @@ OUT = ROOT / "docs" / "tasks"
 
 
 def run(name: str, **changes):
-    scenario = RunOptions(scenario=name, fmu_dir=FMU_DIR).prepare()
+    scenario = RunOptions(scenario=name, fmu_dir=FMU_DIR).check().scenario
     for key, value in changes.items():
         setattr(scenario, key, value)
     return scenario, Master(scenario).run()
@@ -81,7 +81,7 @@ def tool_circle() -> Path:
 
 def multi_rate() -> Path:
     figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
-    base = RunOptions(scenario="paper", fmu_dir=FMU_DIR, stop=2.0).prepare()
+    base = RunOptions(scenario="paper", fmu_dir=FMU_DIR, stop=2.0).check().scenario
     for step in (0.001, 0.002, 0.005):
         scenario = copy.deepcopy(base)
         scenario.instances["controller"].step = step
@@ -107,7 +107,7 @@ def sensors() -> Path:
                             ("counts=1048576, velocity_filter=2 ms", (("counts", 2 ** 20), ("velocity_filter", 0.002))),
                             ("counts=65536, noise=1e-5", (("counts", 65536), ("noise", 1e-5), ("seed", 3))),
                             ("counts=4096", (("counts", 4096), ("seed", 3)))):
-        scenario = RunOptions(robot="ur5e", sensor=settings, stop=2.0, fmu_dir=FMU_DIR).prepare()
+        scenario = RunOptions(robot="ur5e", sensor=settings, stop=2.0, fmu_dir=FMU_DIR).check().scenario
         result = Master(scenario).run()
         left.semilogy(result.time, np.abs(result.column("trajectory.q_ref[2]") - result.column("plant.q[2]")),
                       label=label, lw=0.8)

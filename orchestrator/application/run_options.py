@@ -1,13 +1,24 @@
-"""The options of a scenario run, shared by the Python API (armcosim.run) and the command line.
+"""The options of a scenario run, shared by the Python API (armcosim.run), the command line, reproduce
+and tune.
 
-Both turn their arguments into RunOptions: the scenario (a file or a shipped name), --set overrides
-and the simulation options as simulation.KEY=VALUE overrides, where the FMUs live and whether to build
-them. Below both: armcosim.api and armcosim.cli import this module, and it imports neither.
+Each face turns its arguments into RunOptions once: the scenario (a file or a shipped name), the
+overrides as typed values (master.scenario.Override: a --set assignment is read as TOML once, where
+the command line parses it; the API's and a sweep's values stay Python values), the simulation
+options (--stop, ...), where the FMUs live and whether to build them. RunOptions.check() makes them
+the CheckedRun (armcosim.application.checked_run) that every face runs. Below the faces:
+armcosim.api and armcosim.cli import this module, and it imports neither.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from armcosim.application.overrides import override
+from armcosim.master.scenario import Override, ScenarioError
+
+if TYPE_CHECKING:
+    from armcosim.application.checked_run import CheckedRun
 
 
 @dataclass(frozen=True)
@@ -15,7 +26,7 @@ class RunOptions:
     """What a run is asked for, before anything is loaded (None: the scenario's own value)."""
 
     scenario: str | Path | None = None
-    overrides: tuple[str, ...] = ()            # INSTANCE.PARAMETER=VALUE or simulation.KEY=VALUE, TOML values
+    overrides: tuple[Override, ...] = ()       # INSTANCE.PARAMETER or simulation.KEY, typed values
     stop: float | None = None
     step: float | None = None
     algorithm: str | None = None
@@ -51,20 +62,18 @@ class RunOptions:
             table["sensor"] = dict(self.sensor)
         return table
 
-    def assignments(self) -> list[str]:
-        """The overrides, then stop, step, output_interval, algorithm and record as simulation.KEY=VALUE."""
-        assignments = list(self.overrides)
+    def all_overrides(self) -> tuple[Override, ...]:
+        """The overrides, then stop, step, output_interval, algorithm and record as simulation.KEY."""
+        overrides = list(self.overrides)
         for key, value in (("stop_time", self.stop), ("step_size", self.step),
                            ("output_interval", self.output_interval)):
             if value is not None:
-                assignments.append(f"simulation.{key}={float(value)!r}")
+                overrides.append(override(f"simulation.{key}", float(value)))
         if self.algorithm:
-            assignments.append(f'simulation.algorithm="{self.algorithm}"')
+            overrides.append(override("simulation.algorithm", self.algorithm))
         if self.record:
-            from armcosim.builder.generated_text import toml_string
-
-            assignments.append("simulation.record=[" + ", ".join(toml_string(p) for p in self.record) + "]")
-        return assignments
+            overrides.append(override("simulation.record", list(self.record)))
+        return tuple(overrides)
 
     def fmu_directory(self) -> Path:
         """fmu_dir, or the default: fmus/ in an armcosim checkout, else the per-user cache."""
@@ -72,12 +81,14 @@ class RunOptions:
 
         return self.fmu_dir if self.fmu_dir is not None else default_fmu_dir()
 
-    def prepare(self):
-        """Load the scenario, apply the overrides, build our FMUs, check everything: the Scenario to run."""
+    def check(self) -> "CheckedRun":
+        """Load the scenario (resolved once), apply the overrides, check it (once), build our FMUs and
+        check their archives: the CheckedRun every face runs."""
+        from armcosim.application.checked_run import CheckedRun
         from armcosim.builder.pythonfmu_build import ensure_built
         from armcosim.builder.recipes import RECIPES
         from armcosim.locations import resolve_scenario
-        from armcosim.master.scenario import ScenarioError, load_scenario, scenario_from_data
+        from armcosim.master.scenario import load_scenario, scenario_from_data
         from armcosim.notes import note
         from armcosim.robot_scenario import RobotBases, robot_fmus_placed, robot_run_data
 
@@ -100,16 +111,19 @@ class RunOptions:
                 scenario = scenario_from_data(robot_run_data(self.robot, self.joints, self.robot_name,
                                                              self.reference_table(), self.plant,
                                                              dict(self.xacro_args), dict(self.packages)),
-                                              named, directory, robots.generated)
+                                              named, directory, robots.generated, check=False)
             except ScenarioError as error:    # a message names the option, never the file that is not there
                 raise ScenarioError(str(error).replace(f"{named}: ", f"--robot {self.robot}: ")) from None
+            folder_name = self._folder_name(None)
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
 
-            scenario = load_ssp(path, fmu_dir=directory, step_size=self.step)
+            scenario, folder_name = load_ssp(path, fmu_dir=directory, step_size=self.step), self._folder_name(path)
         else:
-            scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated)
-        scenario = scenario.with_overrides(self.assignments())
+            scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated, check=False)
+            folder_name = self._folder_name(path)
+        overrides = self.all_overrides()
+        scenario = scenario.with_values(overrides)
         if robots.motions:                  # a robot on a motion: the run reports the task's metrics too
             description, _prefix, motion = robots.motions[-1]
             scenario.task = (description, motion)
@@ -118,7 +132,12 @@ class RunOptions:
 
             scenario = native_twin(scenario, directory, generated_twins(robots))
         scenario = robot_fmus_placed(scenario, robots, directory)
-        scenario.check()
+        try:
+            scenario.check()
+        except ScenarioError as error:      # --robot: the message names the option, not a file
+            if self.robot is None:
+                raise
+            raise ScenarioError(str(error).replace(f"{named}: ", f"--robot {self.robot}: ")) from None
         if self.build:
             self._build_robots(robots, scenario, directory)
             from armcosim.builder.native import RECIPES as NATIVE_RECIPES, ensure_native_built
@@ -142,26 +161,31 @@ class RunOptions:
 
         for fmu in sorted({spec.fmu for spec in scenario.instances.values() if spec.fmu.is_file()}):
             check_archive(fmu)          # unsafe member names or too big unpacked: refused before any run
-        return scenario
+        return CheckedRun(scenario, folder_name, overrides)
 
     def folder_name(self) -> str:
         """The results folder's name before the overrides: the scenario file's name (`X-ssp` for a
         package X.ssp, so that it never shares a folder with X.toml; the description's file name for
         --robot), never a name from inside a file."""
-        from armcosim.locations import resolve_scenario, safe_folder_name
+        from armcosim.locations import resolve_scenario
+
+        return self._folder_name(None if self.robot is not None else resolve_scenario(self.scenario))
+
+    def _folder_name(self, path: Path | None) -> str:
+        """folder_name() of the resolved scenario file (None: --robot)."""
+        from armcosim.locations import safe_folder_name
 
         native = "-native" if self.native else ""   # on the C twins: beside the Python FMUs' run, not over it
         if self.robot is not None:                  # on MuJoCo: beside the Newton-Euler run, not over it
             plant = "-mujoco" if self.plant == "mujoco" else ""
             return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant + native)
-        path = resolve_scenario(self.scenario)
         return safe_folder_name((f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem) + native)
 
     @staticmethod
     def _build_robots(robots, scenario, directory: Path) -> None:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
         from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
-        from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER, ScenarioError
+        from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
         from armcosim.notes import note
 
         named = {spec.fmu for spec in scenario.instances.values()}

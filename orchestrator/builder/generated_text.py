@@ -10,7 +10,9 @@ functions, which are tested against every character class (tests/test_safety_gen
 - XML: `xml_text` refuses the characters XML 1.0 cannot hold (control characters, lone surrogates,
   U+FFFE, U+FFFF); ElementTree escapes the rest when it writes.
 - HTML: `html_text` escapes `&`, `<`, `>`, `"` and `'` (and refuses what XML cannot hold).
-- TOML: `toml_string` writes a basic string with `\\`, `"` and control characters escaped.
+- TOML: `toml_string` writes a basic string with `\\`, `"` and control characters escaped; `toml_value`
+  writes any value a scenario holds (true/false, integers, floats by repr, which reads back bit for
+  bit, strings through toml_string, lists of these): the one Python-to-TOML serialiser.
 
 `check_name` is the refusal up front: a name a generated language cannot hold (a control character,
 a lone surrogate, more than NAME_LIMIT characters) raises GeneratedTextError naming the element and
@@ -18,6 +20,7 @@ the value, before anything is built (CLI exit 2).
 """
 from __future__ import annotations
 
+import numbers
 import unicodedata
 
 from armcosim.master.scenario import ScenarioError
@@ -103,3 +106,20 @@ def toml_string(text: str) -> str:
         else:
             out.append(char)
     return '"' + "".join(out) + '"'
+
+
+def toml_value(value: object) -> str:
+    """The TOML text of a value: true/false, an integer, a float by repr (bit for bit when read back;
+    numpy's numbers as Python's), a string through toml_string, a list or tuple of these; TypeError for
+    anything else."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))
+    if isinstance(value, str):
+        return toml_string(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(item) for item in value) + "]"
+    raise TypeError(f"{value!r} has no TOML form")

@@ -5,20 +5,21 @@ import argparse
 import sys
 from pathlib import Path
 
-from armcosim.cli.options import add_scenario_options, fmu_dir, prepare_scenario, scenario_folder_name
+from armcosim.cli.options import add_scenario_options, checked_run, fmu_dir
 
 
 def command_export_ssp(args) -> int:
     from armcosim.interop.ssp import export_notes, export_ssp, fmi3_warning
     from armcosim.master.cosimulation import Master
 
-    scenario = prepare_scenario(args)
+    checked = checked_run(args)
+    scenario = checked.scenario
     master = Master(scenario)          # checks every parameter, type and connection against the FMUs
     descriptions = {name: instance.description for name, instance in master.instances.items()}
     warning = fmi3_warning(descriptions)
     if warning:
         print(f"warning: {warning}", file=sys.stderr, flush=True)
-    path = export_ssp(scenario, descriptions, args.output or _default_ssp(args, scenario_folder_name(args)))
+    path = export_ssp(scenario, descriptions, args.output or _default_ssp(args, checked.folder_name))
     print(f"wrote {path}: {len(scenario.instances)} components, {len(scenario.connections)} connections, "
           f"{sum(len(s.parameters) for s in scenario.instances.values())} parameter values, "
           f"{scenario.step_count} steps of {scenario.step_size:g} s")

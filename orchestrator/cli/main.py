@@ -12,7 +12,7 @@ from pathlib import Path
 from armcosim import __version__
 from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_native_option, add_output_options,
                                   add_robot_options, add_scenario_options, check_band, check_robot_options,
-                                  figure_kinds, fmu_dir, overrides, prepare_scenario, scenario_folder_name)
+                                  checked_run, figure_kinds, fmu_dir)
 from armcosim.cli.suggest import SuggestingParser, unrecognized_message
 
 #: Modules that each add subcommands through register(commands: argparse._SubParsersAction).
@@ -142,7 +142,7 @@ def command_run(args: argparse.Namespace) -> int:
     from armcosim.interop.result_files import (MatWriter, check_format_available, numeric_parameters,
                                                result_file_name)
     from armcosim.latest_link import point_latest
-    from armcosim.locations import RESULTS_DIR, run_name
+    from armcosim.locations import RESULTS_DIR
     from armcosim.notes import note
     from armcosim.master.cosimulation import Master
     from armcosim.master.fmi_call_log import FmiCallLog, check_log_name
@@ -155,9 +155,10 @@ def command_run(args: argparse.Namespace) -> int:
     check_band(args.band)
     check_robot_options(args)
     check_format_available(args.format)
-    scenario = prepare_scenario(args)
+    checked = checked_run(args)
+    scenario = checked.scenario
     # Absolute from the start: a failed FMU library load can leave the process in another folder.
-    out_dir = Path(args.out or RESULTS_DIR / run_name(scenario_folder_name(args), overrides(args))).absolute()
+    out_dir = Path(args.out or RESULTS_DIR / checked.run_name).absolute()
     master = Master(scenario)                 # every check against the FMUs, before the folder is touched
     name = result_file_name(args.format)
     rows = len(range(0, scenario.step_count + 1, scenario.output_every))
@@ -191,10 +192,10 @@ def command_run(args: argparse.Namespace) -> int:
                     from armcosim.master.result import ResultWriter
                     writer = ResultWriter(result_path, master.record_names, master.text_names)
                 if not args.figures:
-                    return _run_and_report(args, scenario, master, folder, writer, None)
+                    return _run_and_report(args, checked, master, folder, writer, None)
                 figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
                 try:
-                    return _run_and_report(args, scenario, master, folder, writer, figures)
+                    return _run_and_report(args, checked, master, folder, writer, figures)
                 finally:
                     figures.close()
 
@@ -235,9 +236,10 @@ def _crashed_run(folder, scenario, master, name: str, signum: int) -> int:
     return EXIT_RUN_FAILED
 
 
-def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, figures) -> int:
-    """Run with the rows streaming into `writer`, the tracking metrics and the figures' sample; write
-    run.json, print the table; the figures come from `figures` (another process; None: no figures)."""
+def _run_and_report(args: argparse.Namespace, checked, master, folder, writer, figures) -> int:
+    """Run the CheckedRun with the rows streaming into `writer`, the tracking metrics and the figures'
+    sample; write run.json, print the table; the figures come from `figures` (another process; None: no
+    figures)."""
     from armcosim.master.cosimulation import CoSimulationError, RunInterrupted
     from armcosim.master.interrupt import exit_code, requested, signal_name
     from armcosim.application.progress import run_with_progress
@@ -247,7 +249,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
                                         torque_limits, tracked_joints, unpaired_on_multirate)
     from armcosim.pages.run_page import write_run_page
 
-    out_dir, names = folder.path, master.record_names
+    out_dir, names, scenario = folder.path, master.record_names, checked.scenario
     result_name = writer.path.name
     sample = PlotSample(names, len(range(0, scenario.step_count + 1, scenario.output_every)))
     metrics: MetricsAccumulator | None = None
@@ -283,7 +285,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         """run.json, and index.html once the run has an outcome (not for the record before the first step)."""
         why = no_table if error is None else "the run did not complete"
         page = None if outcome is None else \
-            (lambda facts: write_run_page(folder, facts, run_command(args, out_dir), table, why, drawn))
+            (lambda facts: write_run_page(folder, facts, run_command(args, checked, out_dir), table, why, drawn))
         return _write_record(folder, scenario, master, outcome, error, result_file, task_found, limits_reached,
                              joint_limits, joint_names, page)
 
@@ -442,8 +444,8 @@ def _write_record(folder, scenario, master, outcome, error, result_file, task=No
     return record_and_say(path, record)
 
 
-def run_command(args: argparse.Namespace, out_dir: Path) -> list[str]:
-    """The `armcosim run` command that makes this run folder again: the overrides as --set."""
+def run_command(args: argparse.Namespace, checked, out_dir: Path) -> list[str]:
+    """The `armcosim run` command that makes this run folder again: the CheckedRun's overrides as --set."""
     words = ["armcosim", "run"] + ([str(args.scenario)] if args.scenario is not None else [])
     for option in ("robot", "fmu_dir"):
         if getattr(args, option, None) is not None:
@@ -452,8 +454,8 @@ def run_command(args: argparse.Namespace, out_dir: Path) -> list[str]:
         words += ["--joints", ",".join(args.joints)]
     if args.name:
         words += ["--name", args.name]
-    for assignment in overrides(args):
-        words += ["--set", assignment]
+    for override in checked.overrides:
+        words += ["--set", override.text]
     if args.format != "csv":
         words += ["--format", args.format]
     if tuple(args.figures) != ("png",):

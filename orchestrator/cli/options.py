@@ -1,5 +1,5 @@
-"""What every scenario-running command shares: its options and exit codes; the options become the
-armcosim.application.run_options.RunOptions that the Python API uses as well."""
+"""What every scenario-running command shares: its options and exit codes; the options become, once,
+the armcosim.application.run_options.RunOptions that the Python API uses as well."""
 from __future__ import annotations
 
 import argparse
@@ -8,6 +8,7 @@ from pathlib import Path
 
 from armcosim.application.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED  # noqa: F401 - the commands' exit codes
 from armcosim.application.run_options import RunOptions
+from armcosim.master.scenario import Override
 from armcosim.study.settling_band import DEFAULT_BAND, check_band  # noqa: F401 - for the commands
 
 
@@ -165,7 +166,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
     record, scenario = getattr(args, "record", None), getattr(args, "scenario", None)
     if record and scenario is None and len(record) > 1 and is_scenario_word(record[-1]):
         record, scenario = record[:-1], record[-1]
-    return RunOptions(scenario=scenario, overrides=tuple(args.overrides), stop=args.stop,
+    return RunOptions(scenario=scenario, overrides=tuple(Override.parse(text) for text in args.overrides), stop=args.stop,
                       step=args.step, algorithm=args.algorithm, record=tuple(record) if record else None,
                       output_interval=getattr(args, "output_interval", None), fmu_dir=args.fmu_dir,
                       build=not args.no_build, native=getattr(args, "native", False),
@@ -204,16 +205,7 @@ def fmu_dir(args: argparse.Namespace) -> Path:
     return RunOptions(fmu_dir=args.fmu_dir).fmu_directory()
 
 
-def overrides(args: argparse.Namespace) -> list[str]:
-    """--set, then --stop, --step, --algorithm, --record, --output-interval as simulation.KEY=VALUE."""
-    return run_options(args).assignments()
 
-
-def prepare_scenario(args: argparse.Namespace):
-    """Load the scenario, apply the overrides, build our FMUs, check everything (RunOptions.prepare)."""
-    return run_options(args).prepare()
-
-
-def scenario_folder_name(args: argparse.Namespace) -> str:
-    """The results folder's name before the overrides (RunOptions.folder_name)."""
-    return run_options(args).folder_name()
+def checked_run(args: argparse.Namespace):
+    """The command's options made, once, into the run it asks for (RunOptions.check: a CheckedRun)."""
+    return run_options(args).check()

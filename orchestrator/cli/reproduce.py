@@ -5,7 +5,7 @@ import argparse
 import shlex
 from pathlib import Path
 
-from armcosim.cli.options import DEFAULT_BAND, add_native_option, add_scenario_options, check_band, prepare_scenario
+from armcosim.cli.options import DEFAULT_BAND, add_native_option, add_scenario_options, check_band, run_options
 
 #: The folder's name for the paper's scenario; another scenario adds its own, overrides add theirs
 #: as for `armcosim run`, and --controllers (results/reproduction__stop_time-3.0,
@@ -63,21 +63,26 @@ def _check_arguments(args: argparse.Namespace) -> None:
                                 "--controllers, or use `armcosim run` for one controller's run alone")
 
 
-def output_folder(args: argparse.Namespace) -> Path:
-    """--out, or results/ + the name of the reproduction's inputs (as `armcosim run` names its folder)."""
+def output_folder(args: argparse.Namespace, checked=None) -> Path:
+    """--out, or results/ + the name of the reproduction's inputs (as `armcosim run` names its folder);
+    checked: the command's CheckedRun (None: named from the options alone, before any checking)."""
+    from armcosim.application.overrides import override
     from armcosim.locations import DEFAULT_SCENARIO, RESULTS_DIR, run_name
-    from armcosim.cli.options import overrides, scenario_folder_name
 
     if args.out is not None:
         return args.out
-    name = scenario_folder_name(args)
-    chosen = [f"controllers={list(controllers(args.controllers))}"] if args.controllers else []
-    chosen += ["native=true"] if getattr(args, "native", False) else []
+    if checked is None:
+        options = run_options(args)
+        name, overrides = options.folder_name(), options.all_overrides()
+    else:
+        name, overrides = checked.folder_name, checked.overrides
+    chosen = [override("controllers", list(controllers(args.controllers)))] if args.controllers else []
+    chosen += [override("native", True)] if getattr(args, "native", False) else []
     return RESULTS_DIR / run_name(FOLDER_NAME if name == DEFAULT_SCENARIO else f"{FOLDER_NAME}-{name}",
-                                  [*overrides(args), *chosen])
+                                  [*overrides, *chosen])
 
 
-def command_line(args: argparse.Namespace) -> str:
+def command_line(args: argparse.Namespace, out_dir: Path) -> str:
     """The armcosim command that regenerates this reproduction."""
     words = ["armcosim", "reproduce"]
     if args.scenario is not None:
@@ -95,7 +100,7 @@ def command_line(args: argparse.Namespace) -> str:
         words += ["--band", str(args.band)]
     if args.controllers is not None:
         words += ["--controllers", ",".join(map(str, controllers(args.controllers)))]
-    words += ["--out", str(output_folder(args))]
+    words += ["--out", str(out_dir)]
     return shlex.join(words)
 
 
@@ -104,13 +109,14 @@ def command_reproduce(args: argparse.Namespace) -> int:
     from armcosim.study.reproduce import check_reproducible, reproduce
 
     _check_arguments(args)
-    scenario = prepare_scenario(args)
-    check_reproducible(scenario)
+    checked = run_options(args).check()
+    check_reproducible(checked.scenario)
     from armcosim.latest_link import point_latest
 
+    out_dir = output_folder(args, checked)
     with stop_on_signals():        # from the first run on, a signal stops at the next communication point
-        code = reproduce(scenario, output_folder(args), args.band, command_line(args), args.progress,
+        code = reproduce(checked.scenario, out_dir, args.band, command_line(args, out_dir), args.progress,
                          controllers(args.controllers))
     if code == 0:
-        point_latest(output_folder(args))
+        point_latest(out_dir)
     return code

@@ -2,9 +2,10 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
-from armcosim.cli.options import add_native_option, add_scenario_options, prepare_scenario
+from armcosim.cli.options import add_native_option, add_scenario_options, run_options
 
 
 def command_sweep(args: argparse.Namespace) -> int:
@@ -26,17 +27,19 @@ def command_sweep(args: argparse.Namespace) -> int:
     spec = load_sweep(resolve_scenario(args.sweep, "sweep"))
     if args.samples is not None:
         spec = spec.with_samples(args.samples)
-    clashing = sorted({o.partition("=")[0].strip() for o in args.overrides} & set(spec.varied_keys))
+    options = run_options(args)          # the sweep's base: its file's scenario, [set], then --set
+    clashing = sorted({override.key for override in options.overrides} & set(spec.varied_keys))
     if clashing:
         raise SweepError(f"--set {', '.join(clashing)}: {args.sweep} varies these, so a fixed value would be "
                          "overwritten in every run; change the sweep file instead")
-    base = prepare_scenario(argparse.Namespace(**{
-        **vars(args), "scenario": spec.scenario, "overrides": spec.fixed_overrides() + args.overrides}))
+    checked = dataclasses.replace(options, scenario=spec.scenario,
+                                  overrides=(*spec.fixed_overrides(), *options.overrides)).check()
+    base = checked.scenario
     out_dir = args.out or RESULTS_DIR / safe_folder_name(spec.name)
     try:
         with stop_on_signals():     # from here a signal stops the sweep after the runs executing, keeping runs.csv
             outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress,
-                                 sweep_command(args, out_dir))
+                                 sweep_command(args, options, out_dir))
     except SweepInterrupted as stop:
         print(f"{spec.name}: {stop}; runs.csv holds the {_finished(out_dir)} runs finished, in "
               f"{out_dir / 'runs.csv'}", file=sys.stderr)
@@ -67,16 +70,14 @@ def command_sweep(args: argparse.Namespace) -> int:
     return EXIT_RUN_FAILED if failed else 0
 
 
-def sweep_command(args: argparse.Namespace, out_dir: Path) -> list[str]:
+def sweep_command(args: argparse.Namespace, options, out_dir: Path) -> list[str]:
     """The `armcosim sweep` command that makes this sweep folder again (--workers and --scheduler
-    left out: they change where the runs go, not what they give)."""
-    from armcosim.cli.options import overrides
-
+    left out: they change where the runs go, not what they give); options: the command's RunOptions."""
     words = ["armcosim", "sweep", str(args.sweep)]
     if args.samples is not None:
         words += ["--samples", str(args.samples)]
-    for assignment in overrides(args):
-        words += ["--set", assignment]
+    for override in options.all_overrides():
+        words += ["--set", override.text]
     if args.fmu_dir is not None:
         words += ["--fmu-dir", str(args.fmu_dir)]
     words += ["--native"] if args.native else []

@@ -29,7 +29,7 @@ import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 from armcosim.master.names import did_you_mean, matching
 
@@ -45,6 +45,26 @@ ParameterValue = float | int | bool | str
 
 class ScenarioError(ValueError):
     """A scenario that cannot run; the message names the file, the key and what is wrong."""
+
+
+@dataclass(frozen=True)
+class Override:
+    """A value set over a scenario's: key (simulation.KEY or INSTANCE.PARAMETER), the value itself, and
+    `text`, the KEY=VALUE the user wrote or its TOML form, which messages and run names show."""
+
+    key: str
+    value: Any
+    text: str
+
+    @classmethod
+    def parse(cls, assignment: str) -> "Override":
+        """A --set KEY=VALUE assignment, its VALUE read as TOML (parse_value): the one place an
+        override is text."""
+        key, sep, text = assignment.partition("=")
+        if not sep:
+            raise ScenarioError(f"--set {shown(assignment)}: expected INSTANCE.PARAMETER=VALUE or "
+                                "simulation.KEY=VALUE")
+        return cls(key.strip(), parse_value(text.strip()), assignment)
 
 
 @dataclass
@@ -184,25 +204,27 @@ class Scenario:
         return self.connections.get(ref, ref)
 
     def with_overrides(self, assignments: list[str]) -> "Scenario":
-        """A copy with KEY=VALUE assignments applied: simulation.KEY or INSTANCE.PARAMETER."""
+        """A copy with KEY=VALUE assignments (TOML values, as --set takes them) applied."""
+        return self.with_values([Override.parse(assignment) for assignment in assignments])
+
+    def with_values(self, overrides: "Iterable[Override]") -> "Scenario":
+        """A copy with each override's value set: simulation.KEY or INSTANCE.PARAMETER."""
         scenario = copy.deepcopy(self)
-        for assignment in assignments:
-            key, sep, text = assignment.partition("=")
-            key = key.strip()
-            if not sep or "." not in key:
-                raise ScenarioError(f"--set {shown(assignment)}: expected INSTANCE.PARAMETER=VALUE or "
-                                    "simulation.KEY=VALUE")
-            head, name = key.split(".", 1)
-            value = parse_value(text.strip())
+        for override in overrides:
+            where = f"--set {shown(override.text)}"
+            if "." not in override.key:
+                raise ScenarioError(f"{where}: expected INSTANCE.PARAMETER=VALUE or simulation.KEY=VALUE")
+            head, name = override.key.split(".", 1)
+            value = copy.deepcopy(override.value)
             if isinstance(value, dict):
-                raise ScenarioError(f"--set {shown(assignment)}: a table is not a value; expected a number, true/false, "
+                raise ScenarioError(f"{where}: a table is not a value; expected a number, true/false, "
                                     "a string or (for simulation.order and record) a list of strings")
             if head == "simulation":
-                scenario._set_simulation(name, value, f"--set {shown(assignment)}")
+                scenario._set_simulation(name, value, where)
             elif head in scenario.instances:
                 scenario.instances[head].parameters[name] = value
             else:
-                raise ScenarioError(f"--set {shown(assignment)}: unknown instance {head!r} (known: simulation, "
+                raise ScenarioError(f"{where}: unknown instance {head!r} (known: simulation, "
                                     f"{', '.join(scenario.instances)})"
                                     f"{did_you_mean(head, ['simulation', *scenario.instances])}")
         return scenario
@@ -386,17 +408,19 @@ def scenario_data(data: dict, path: Path, generated: Mapping[str, GeneratedBase]
 
 
 def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus",
-                  generated: Mapping[str, GeneratedBase] | None = None) -> Scenario:
+                  generated: Mapping[str, GeneratedBase] | None = None, check: bool = True) -> Scenario:
     """Read and check a scenario file. Bare FMU file names resolve in fmu_dir, other paths beside the file.
 
-    generated: bases the caller makes (by name) besides scenario files."""
+    generated: bases the caller makes (by name) besides scenario files; check=False: the caller checks
+    the scenario once its own values are set over it (Scenario.check)."""
     path = Path(path)
-    return scenario_from_data(read_toml(path), path, fmu_dir, generated)
+    return scenario_from_data(read_toml(path), path, fmu_dir, generated, check)
 
 
 def scenario_from_data(data: dict, path: Path, fmu_dir: Path | str = "fmus",
-                       generated: Mapping[str, GeneratedBase] | None = None) -> Scenario:
-    """The checked Scenario of a scenario file's data read from `path` (which names it and anchors its paths)."""
+                       generated: Mapping[str, GeneratedBase] | None = None, check: bool = True) -> Scenario:
+    """The Scenario of a scenario file's data read from `path` (which names it and anchors its paths),
+    checked unless check=False."""
     data = scenario_data(data, path, generated)
     unknown = set(data) - {"simulation", "instances", "connections", "tracking"}
     if unknown:
@@ -444,5 +468,6 @@ def scenario_from_data(data: dict, path: Path, fmu_dir: Path | str = "fmus",
                                   '[[tracking.joints]] reference = "trajectory.q_ref[1]"'), path),
         output_interval=simulation.get("output_interval"),
     )
-    scenario.check()
+    if check:
+        scenario.check()
     return scenario

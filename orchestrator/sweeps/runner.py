@@ -34,7 +34,7 @@ from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.sweeps.ledger import RunsLedger, metric_names, write_runs_csv  # noqa: F401 - write_runs_csv: API
 from armcosim.sweeps.outcome import RunOutcome
-from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec, toml_literal
+from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec
 from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss, announce_start
 
 _ONE_RUN_AT_A_TIME = threading.Lock()     # a worker with several threads still runs one FMU set at a time
@@ -107,8 +107,8 @@ def _scratch_dir() -> Path:
 
 def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool) -> RunOutcome:
     """One co-simulation of the sweep (in a worker process); never raises: failures are recorded."""
+    from armcosim.application.checked_run import PreparedRun
     from armcosim.master.cosimulation import CoSimulationError
-    from armcosim.application.kept_master import loaded_master
     from armcosim.study.metrics import joint_metrics
     from armcosim.sweeps.joints import measured_joints
 
@@ -116,7 +116,7 @@ def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_res
     with _ONE_RUN_AT_A_TIME:
         announce_start(run.index)                          # which run this worker executes, if it dies
         try:
-            result = loaded_master(fmus.localise(base.with_overrides(run.overrides()))).run()
+            result = PreparedRun(base, fmus.localise).run(run.values)
             metrics = joint_metrics(result, band=band, joints=measured_joints(base, result.names))
         except (ScenarioError, CoSimulationError) as error:
             return RunOutcome(run, error=str(error),
@@ -136,6 +136,7 @@ def _joint_values(metrics) -> dict[str, float]:
 def check_keys(spec: SweepSpec, base: Scenario):
     """Refuse varied keys that name no settable parameter of the base scenario's FMUs; return the
     base scenario's (checked) Master."""
+    from armcosim.application.overrides import override
     from armcosim.master.cosimulation import Master
 
     master = Master(base)                              # reads the model descriptions, checks the base
@@ -145,7 +146,7 @@ def check_keys(spec: SweepSpec, base: Scenario):
         if instance == "simulation":
             probe = spec.grid[key][0] if key in spec.grid else 0.0
             try:
-                base.with_overrides([f"{key}={toml_literal(probe)}"])
+                base.with_values([override(key, probe)])
             except ScenarioError as error:
                 raise SweepError(f"{where}: {error}") from None
             continue

@@ -27,7 +27,6 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from armcosim.builder.generated_text import toml_string
 from armcosim.master.scenario import ParameterValue, ScenarioError, shown, finite_number, read_toml
 
 SECTIONS = ("sweep", "set", "grid", "random", "linked")
@@ -67,10 +66,6 @@ class SweepRun:
     sample: int
     values: dict[str, ParameterValue]    # varied key -> value, linked keys included
 
-    def overrides(self) -> list[str]:
-        """The values as `--set` assignments for Scenario.with_overrides."""
-        return [f"{key}={toml_literal(value)}" for key, value in self.values.items()]
-
 
 @dataclass(frozen=True)
 class SweepSpec:
@@ -97,8 +92,11 @@ class SweepSpec:
     def varied_keys(self) -> list[str]:
         return [*self.grid, *self.random, *self.linked]
 
-    def fixed_overrides(self) -> list[str]:
-        return [f"{key}={toml_literal(value)}" for key, value in self.fixed.items()]
+    def fixed_overrides(self) -> list:
+        """[set] as the overrides of every run."""
+        from armcosim.application.overrides import override
+
+        return [override(key, value) for key, value in self.fixed.items()]
 
     def draws(self, sample: int) -> dict[str, float]:
         """The [random] values of one sample; they depend on the seed and the sample index only."""
@@ -118,19 +116,6 @@ class SweepSpec:
                 values.update({key: values[source] for key, source in self.linked.items()})
                 runs.append(SweepRun(len(runs), sample, values))
         return runs
-
-
-def toml_literal(value: ParameterValue | list) -> str:
-    """The TOML text of a value; floats by repr, which reads back bit for bit."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, str):
-        return toml_string(value)      # not json.dumps: its surrogate-pair escapes are not TOML
-    if isinstance(value, list):
-        return "[" + ", ".join(toml_literal(item) for item in value) + "]"
-    raise TypeError(f"{value!r} has no TOML form here")
 
 
 def parse_distribution(text: object, where: str) -> Distribution:

@@ -28,20 +28,19 @@ class Evaluation:
         return quantile([score.cost for score in self.scores], objective.quantile) if not self.error else float("nan")
 
 
-def evaluate(base: Scenario, fmus, overrides: list[str], draws: list[dict[str, float]], joints, efforts,
+def evaluate(base: Scenario, fmus, overrides: dict[str, float], draws: list[dict[str, float]], joints, efforts,
              objective: Objective, first_sample: int = 0, keep_going: bool = False) -> Evaluation:
-    """Run `base` with the gains' overrides on each draw; the score of each (fmus: sweeps.runner.FmuFiles)."""
+    """Run `base` with the gains' values on each draw; the score of each (fmus: sweeps.runner.FmuFiles)."""
+    from armcosim.application.checked_run import PreparedRun
     from armcosim.master.cosimulation import CoSimulationError
-    from armcosim.application.kept_master import loaded_master
-    from armcosim.sweeps.spec import toml_literal
 
     logging.getLogger("armcosim.fmu").disabled = True      # the FMU's message is recorded in the evaluation
     evaluation = Evaluation()
+    prepared = PreparedRun(base, fmus.localise if fmus is not None else None)
     for index, draw in enumerate(draws):
         where = f"draw {first_sample + index}"
         try:
-            scenario = base.with_overrides(overrides + [f"{key}={toml_literal(value)}" for key, value in draw.items()])
-            result = loaded_master(fmus.localise(scenario) if fmus is not None else scenario).run()
+            result = prepared.run({**overrides, **draw})
             times = result.times
             errors = [result.column(j.reference) - result.column(j.measured) for j in joints]
             torques = [result.column(j.torque) for j in joints]

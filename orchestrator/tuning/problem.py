@@ -47,10 +47,10 @@ class TuneProblem:
         record = sorted({name for joint in self.joints for name in dataclasses.astuple(joint)})
         return dataclasses.replace(self.scenario, record=record)
 
-    def overrides(self, params: dict[str, float]) -> list[str]:
-        """A trial's gains as --set assignments of the controller's parameters."""
-        return [f"{CONTROLLER}.{target}={float(params[name])!r}" for name, targets in self.targets.items()
-                for target in targets]
+    def overrides(self, params: dict[str, float]) -> dict[str, float]:
+        """A trial's gains as the values of the controller's parameters (CONTROLLER.TARGET -> value)."""
+        return {f"{CONTROLLER}.{target}": float(params[name]) for name, targets in self.targets.items()
+                for target in targets}
 
     def fingerprint(self) -> dict[str, str]:
         """What a storage's study must have been made for: each part named, for the refusal's message."""

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from armcosim.master.scenario import NATIVE_FOLDER
-from armcosim.sweeps.spec import toml_literal
+from armcosim.builder.generated_text import toml_value
 from armcosim.tuning.evaluation import Evaluation
 from armcosim.tuning.objective import NO_LIMIT
 from armcosim.tuning.problem import TuneProblem
@@ -72,26 +72,26 @@ def held_out(evaluation: Evaluation, draws: int, problem: TuneProblem) -> HeldOu
 
 
 def tuned_scenario_text(problem: TuneProblem, params: dict[str, float], value: float, native: bool) -> str:
-    """tuned.toml: the tuned scenario's base with the best gains (every text through toml_literal)."""
+    """tuned.toml: the tuned scenario's base with the best gains (every text through toml_value)."""
     lines = ["# Gains found by armcosim tune (docs/tuning.md): the best trial's, objective "
              f"{value!r} over its {problem.samples} draws."]
     if native:
         lines.append("# Tuned on the native FMUs (the same numbers as the pythonfmu ones): it runs them too.")
-    lines.append(f"base = {toml_literal(base_reference(problem))}")
+    lines.append(f"base = {toml_value(base_reference(problem))}")
     robot = robot_table(problem)
     if robot:
-        lines += ["", "[robot]"] + [f"{key} = {toml_literal(value)}" for key, value in robot.items()]
+        lines += ["", "[robot]"] + [f"{key} = {toml_value(value)}" for key, value in robot.items()]
     if native:                         # the twins, found in the FMU directory's native/ folder as the base's FMUs
         for instance, spec in problem.scenario.instances.items():
             if spec.fmu.parent.name == NATIVE_FOLDER:
-                lines += ["", f"[instances.{instance}]", f"fmu = {toml_literal(f'{NATIVE_FOLDER}/{spec.fmu.name}')}"]
+                lines += ["", f"[instances.{instance}]", f"fmu = {toml_value(f'{NATIVE_FOLDER}/{spec.fmu.name}')}"]
     lines += ["", f"[instances.{CONTROLLER}.parameters]"]
     for name, targets in problem.targets.items():
         for target in targets:
-            lines.append(f"{toml_literal(target)} = {float(params[name])!r}")
+            lines.append(f"{toml_value(target)} = {float(params[name])!r}")
     overrides = problem.simulation_overrides
     if overrides:
-        lines += ["", "[simulation]"] + [f"{key} = {toml_literal(value)}" for key, value in overrides.items()]
+        lines += ["", "[simulation]"] + [f"{key} = {toml_value(value)}" for key, value in overrides.items()]
     return "\n".join(lines) + "\n"
 
 

@@ -145,14 +145,15 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
 
     options = robot_options(robot, native, stop, step, Path(fmu_dir) if fmu_dir is not None else None, build,
                             joints, name, reference, plant)
-    scenario = options.prepare()
+    checked = options.check()
+    scenario = checked.scenario
     space_file = resolve_scenario(space if space is not None else DEFAULT_SPACE, "tune space file")
     problem = build_problem(str(robot), scenario, load_space(space_file), samples)
     problem.simulation_overrides = {key: float(value) for key, value in (("stop_time", stop), ("step_size", step))
                                     if value is not None}
     if options.robot is not None:
         problem.robot_options = options
-    out_dir = Path(out) if out is not None else RESULTS_DIR / f"tune-{safe_folder_name(options.folder_name())}"
+    out_dir = Path(out) if out is not None else RESULTS_DIR / f"tune-{safe_folder_name(checked.folder_name)}"
     if storage is None:
         storage = default_storage(out_dir)
         try:
