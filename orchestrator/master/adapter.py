@@ -21,7 +21,7 @@ import ctypes
 import logging
 import math
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Protocol
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
@@ -130,16 +130,32 @@ def raw_function(fmu, name: str) -> Callable:
     return function
 
 
+class InstanceReport(Protocol):
+    """What an adapter tells the master of its instance, and asks of it: the adapters' only way into
+    the master's record of an instance (master.cosimulation keeps it)."""
+
+    name: str
+
+    def logged(self, label: str, text: str, refused_step: bool) -> None:
+        """The FMU logged `text` with status `label`; refused_step: it says so of a refused doStep."""
+
+    def warned(self) -> int:
+        """A call returned a warning status: the count of them so far."""
+
+    def failed_step(self) -> bool:
+        """The FMU logged an error or a refused step since it was instantiated."""
+
+
 def call_status(owner, function: str, status: int) -> None:
     """A call returned something else than OK: log a warning, raise for anything worse.
-    `owner` is the master's instance (name, warnings)."""
+    `owner`: what the master hears of the instance (InstanceReport)."""
     if status > WARNING:
         raise FMICallException(function=function, status=status)
-    owner.warnings += 1
-    if owner.warnings <= WARNINGS_SHOWN:
+    warnings = owner.warned()
+    if warnings <= WARNINGS_SHOWN:
         label = function[:4] + "Warning"                 # fmi2Warning, fmi3Warning
         LOG.warning("[%s] %s returned %s%s", owner.name, function, label,
-                    " (further warnings are counted, not shown)" if owner.warnings == WARNINGS_SHOWN else "")
+                    " (further warnings are counted, not shown)" if warnings == WARNINGS_SHOWN else "")
 
 
 class ErrorFlag:
@@ -174,18 +190,15 @@ def terminate_and_free(fmu) -> None:
 
 
 def deliver_message(owner, name: str, status: int, text: str, category: str = "") -> None:
-    """An FMU's log message: kept with its instance `owner` (the latest 200; None: an instance not
-    known; a refused step marks it `refused`) and logged under the instance name when not OK: a
+    """An FMU's log message: told to its instance `owner` (InstanceReport; None: an instance not
+    known) and logged under the instance name when not OK: a
     warning as a warning; a discard or an error of a known instance only as a debug line (shown
     with --verbose), since the error the run then raises carries it already."""
     if status >= ERROR:
         ERROR_LOGGED.raised = True
     label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
     if owner is not None:
-        owner.messages.append((label, text))
-        if category == STEP_REFUSED_CATEGORY:
-            owner.refused = True
-        del owner.messages[:-200]
+        owner.logged(label, text, refused_step=category == STEP_REFUSED_CATEGORY)
     if status >= 1:
         (LOG.debug if owner is not None and status >= DISCARD else LOG.warning)("[%s] %s: %s", name, label, text)
 

@@ -137,6 +137,21 @@ class _Instance:
                 return [p for p in self.adapter.ports.values() if p.variable is variable]
         return None
 
+    def logged(self, label: str, text: str, refused_step: bool) -> None:
+        """adapter.InstanceReport: the FMU's message kept (the latest 200)."""
+        self.messages.append((label, text))
+        self.refused = self.refused or refused_step
+        del self.messages[:-200]
+
+    def warned(self) -> int:
+        """adapter.InstanceReport: a warning status counted."""
+        self.warnings += 1
+        return self.warnings
+
+    def failed_step(self) -> bool:
+        """adapter.InstanceReport: an error or a refused step logged."""
+        return self.logged_error() or self.refused
+
     def errors(self) -> str:
         found = [text for status, text in self.messages if status in PROBLEMS]
         return " | ".join(found[-3:]) if found else "no message from the FMU"

@@ -145,7 +145,7 @@ class Fmi2Adapter(shared.Adapter):
             # A refused step says fmi2Terminated true too, so that any host ends the run there: a discard
             # that came with a logged error, or with a message of the category armcosim's FMUs log
             # refused steps in, is taken as the failure the FMU says it is, not as a request to end.
-            if self._asks_to_terminate() and not (self.owner.logged_error() or self.owner.refused):
+            if self._asks_to_terminate() and not self.owner.failed_step():
                 raise TerminationRequest()
             raise FMICallException(function="fmi2DoStep", status=status)
         shared.call_status(self.owner, "fmi2DoStep", status)

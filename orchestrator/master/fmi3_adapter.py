@@ -146,7 +146,7 @@ class Fmi3Adapter(shared.Adapter):
             self._after_step(status, t, h.value)
 
     def _after_step(self, status: int, t: float, h: float) -> None:
-        if self._terminate.value and status <= DISCARD and not (self.owner.logged_error() or self.owner.refused):
+        if self._terminate.value and status <= DISCARD and not self.owner.failed_step():
             self._ended_at = self._last.value
             raise TerminationRequest()
         if status:
