@@ -240,9 +240,9 @@ def _run_and_report(args: argparse.Namespace, checked, master, folder, writer, f
     """Run the CheckedRun with the rows streaming into `writer`, the tracking metrics and the figures'
     sample; write run.json, print the table; the figures come from `figures` (another process; None: no
     figures)."""
-    from armcosim.master.cosimulation import CoSimulationError, RunInterrupted
+    from armcosim.application.recorded_run import stream_run
+    from armcosim.master.cosimulation import RunInterrupted
     from armcosim.master.interrupt import exit_code, requested, signal_name
-    from armcosim.application.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
     from armcosim.study.joint_limits import table_labels, tracked_names
     from armcosim.study.metrics import (MetricsAccumulator, metrics_table, recorded, torque_limit_report,
@@ -293,15 +293,13 @@ def _run_and_report(args: argparse.Namespace, checked, master, folder, writer, f
     # library loads, say) leaves a record saying the run never ended, with its inputs.
     record(None, RUN_NEVER_ENDED, None)
     folder.stamp_written()               # a killed run's record is replaced by the next run into the folder
-    try:
-        summary = run_with_progress(master, args.progress, scenario.name, sinks)
-    except CoSimulationError as error:
+    ended = stream_run(master, writer, sinks[1:], args.progress, scenario.name)
+    if ended.error is not None:
         # Keep what was computed: the result file up to the last good communication point (whole
         # rows), and run.json saying it is partial or interrupted, why, and with what inputs and software.
-        try:
-            kept = writer.abort()
-        except OSError as failure:
-            kept = None
+        error, kept = ended.error, ended.kept
+        if ended.keep_failed is not None:
+            failure = ended.keep_failed
             print(f"error: writing {writer.path} failed: {failure.strerror or failure}", file=sys.stderr)
         _, said = record(error.result, error, kept.name if kept else None)
         if isinstance(error, RunInterrupted):
@@ -313,9 +311,7 @@ def _run_and_report(args: argparse.Namespace, checked, master, folder, writer, f
         print(f"error: {error}\n{rows_kept}; {said}", file=sys.stderr)
         # An FMU that refused its parameters at initialisation is bad input, refused before any step.
         return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
-    except BaseException:
-        writer.discard()
-        raise
+    summary = ended.rows
     table = limit_report = None
     if metrics is not None:
         try:
@@ -419,29 +415,32 @@ def _write_record(folder, scenario, master, outcome, error, result_file, task=No
     joint_names: a robot's tracked joints (URDF name, unit); joint_limits: a JointLimitMonitor, where
     the run left their position and velocity limits; page(record): writes index.html from the record
     first, listed in it (a page that cannot be written is said on stderr and left out of the record)."""
-    from armcosim.application.run_record import record_and_say, run_record
+    from armcosim.application.recorded_run import record_run
     from armcosim.pages.render import PAGE
 
     path = folder.claim("run.json")
-    record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
+    extra: dict = {}
     if joint_names is not None:
-        record["joints"] = [{"joint": number, "name": name, "unit": unit}
-                            for number, (name, unit) in enumerate(joint_names, start=1)]
+        extra["joints"] = [{"joint": number, "name": name, "unit": unit}
+                           for number, (name, unit) in enumerate(joint_names, start=1)]
     if joint_limits is not None:
-        record["joint_limits"] = joint_limits.report()
+        extra["joint_limits"] = joint_limits.report()
     if task is not None:
         from armcosim.study.task_metrics import task_record
-        record["task"] = task_record(*task)
+        extra["task"] = task_record(*task)
     if torque_limits:
-        record["torque_limits"] = torque_limits
-    record["files"] = sorted({*folder.present(), "run.json", *([PAGE] if page is not None else [])})
-    if page is not None:
+        extra["torque_limits"] = torque_limits
+    extra["files"] = sorted({*folder.present(), "run.json", *([PAGE] if page is not None else [])})
+
+    def write_page(record: dict) -> None:
         try:
             page(record)
         except OSError as failure:
             print(f"error: writing {folder.path / PAGE} failed: {failure.strerror or failure}", file=sys.stderr)
             record["files"].remove(PAGE)
-    return record_and_say(path, record)
+
+    return record_run(path, scenario, master, outcome, error, result_file, extra,
+                      write_page if page is not None else None)
 
 
 def run_command(args: argparse.Namespace, checked, out_dir: Path) -> list[str]:

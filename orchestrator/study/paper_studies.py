@@ -18,6 +18,8 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+from armcosim.application.overrides import override
+from armcosim.master.scenario import Override
 from armcosim.master.result import Result
 from armcosim.study.metrics import (
     JOINTS,
@@ -38,11 +40,11 @@ TABLE1_CONTROLLERS = (1, 2, 3)
 
 @dataclass(frozen=True)
 class StudyRun:
-    """One extra co-simulation: which controller, and the --set overrides on top of the scenario."""
+    """One extra co-simulation: which controller, and the values it sets over the scenario."""
 
     study: str                 # "noise", "open" or "observer"
     controller: int
-    overrides: tuple[str, ...]
+    overrides: tuple[Override, ...]
     label: str
 
     @property
@@ -74,26 +76,25 @@ def study_runs(substeps: int, on_reference: dict[str, float], controllers: tuple
                ) -> list[StudyRun]:
     """Every extra run for the controllers of a reproduction, before deduplication against the main runs:
     the noise runs of each, the open runs of those in Table 1, the observer runs if controller 1 is one."""
-    runs = [StudyRun("noise", c, (f"plant.substeps={REFINEMENT * substeps}",), f"{REFINEMENT * substeps} substeps")
+    runs = [StudyRun("noise", c, (override("plant.substeps", REFINEMENT * substeps),), f"{REFINEMENT * substeps} substeps")
             for c in controllers]
     for controller in (c for c in TABLE1_CONTROLLERS if c in controllers):
         for gain in GAIN_STARTS:
             for start in STARTS:
                 values = {"controller.k1_hat0": gain, "controller.k3_hat0": gain,
                           **{f"plant.{name}": value for name, value in _start_values(start, on_reference).items()}}
-                runs.append(StudyRun("open", controller, tuple(f"{k}={v!r}" for k, v in values.items()),
+                runs.append(StudyRun("open", controller, tuple(override(k, v) for k, v in values.items()),
                                      open_key(gain, start)))
-    runs += [StudyRun("observer", 1, (f"controller.d_hat0={estimate!r}",), f"d_hat(0) = {estimate:g}")
+    runs += [StudyRun("observer", 1, (override("controller.d_hat0", estimate),), f"d_hat(0) = {estimate:g}")
              for estimate in OBSERVER_INITIAL_ESTIMATES if 1 in controllers]
     return runs
 
 
 def already_run(run: StudyRun, reported: dict[str, dict[str, object]]) -> bool:
     """True when the main run of run.controller used every value this run sets (reported by the FMUs)."""
-    for assignment in run.overrides:
-        reference, text = assignment.split("=", 1)
-        instance, name = reference.split(".", 1)
-        if float(reported[instance][name]) != float(text):
+    for value in run.overrides:
+        instance, name = value.key.split(".", 1)
+        if float(reported[instance][name]) != float(value.value):
             return False
     return True
 
@@ -122,7 +123,7 @@ class Studies:
             writer.writerow(["study", "controller", "overrides", *names])
             for run in self.results:
                 for joint, metrics in self.metrics(run).items():
-                    writer.writerow([run.study, run.controller, " ".join(run.overrides),
+                    writer.writerow([run.study, run.controller, " ".join(value.text for value in run.overrides),
                                      *(repr(getattr(metrics, name)) for name in names)])
         return Path(path)
 
@@ -175,7 +176,7 @@ class Studies:
         rows = []
         for run in self.runs("observer"):
             result, metrics = self.results[run], self.metrics(run)
-            estimate = float(run.overrides[0].split("=", 1)[1])
+            estimate = float(run.overrides[0].value)
             for joint in JOINTS:
                 initial = estimate - float(result.column(f"plant.d[{joint}]")[0])
                 rows.append((estimate, joint, initial, metrics[joint].observer_error_rms,
@@ -184,7 +185,7 @@ class Studies:
 
     def observer_errors(self) -> dict[float, dict[int, tuple]]:
         """d_hat0 -> joint -> (t_k, d_hat - d) for the observer figure."""
-        return {float(run.overrides[0].split("=", 1)[1]): {joint: observer_error(self.results[run], joint)
+        return {float(run.overrides[0].value): {joint: observer_error(self.results[run], joint)
                                                            for joint in JOINTS}
                 for run in self.runs("observer")}
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from armcosim.application.overrides import override
 from armcosim.application.process_exit import EXIT_BAD_INPUT, EXIT_RUN_FAILED
 from armcosim.master.scenario import Scenario, ScenarioError
 from armcosim.notes import note
@@ -43,8 +44,8 @@ def _run_studies(scenario: Scenario, results: dict, reported: dict, show_progres
         if already_run(run, reported[run.controller]):
             studied[run] = results[run.controller]
             continue
-        overrides = [f"controller.variant={run.controller}", *run.overrides]
-        master = Master(scenario.with_overrides(overrides))
+        overrides = [override("controller.variant", run.controller), *run.overrides]
+        master = Master(scenario.with_values(overrides))
         studied[run] = run_with_progress(master, show_progress, run.name)
         step_label(run.name, master.scenario)
     return studied
@@ -54,15 +55,14 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
               show_progress: bool | None = None, controllers: tuple[int, ...] = CONTROLLER_VARIANTS) -> int:
     """Run the controllers (variants, default 1-4) and the studies on the scenario, write every file into
     out_dir; return the exit code. The report states only the claims the controllers run can test."""
-    from armcosim.master.cosimulation import CoSimulationError, Master, RunInterrupted
-    from armcosim.master.interrupt import exit_code
     from armcosim.application.output_folder import OutputFolder
-    from armcosim.application.progress import run_with_progress
+    from armcosim.application.recorded_run import record_run, stream_run
+    from armcosim.master.cosimulation import Master, RunInterrupted
+    from armcosim.master.interrupt import exit_code
     from armcosim.master.result import ResultWriter, csv_size
-    from armcosim.application.run_record import record_and_say, run_record, write_run_record
 
     check_reproducible(scenario)
-    runs = {variant: scenario.with_overrides([f"controller.variant={variant}"]) for variant in controllers}
+    runs = {variant: scenario.with_values([override("controller.variant", variant)]) for variant in controllers}
     masters = {variant: Master(run) for variant, run in runs.items()}   # every check before the first run
     memory = {variant: master.memory_result() for variant, master in masters.items()}   # refused if too big
     expected = sum(csv_size(run.step_count + 1, len(masters[v].record_names)) for v, run in runs.items())
@@ -81,12 +81,10 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
             writer = ResultWriter(folder.claim(f"controller{variant}_result.csv"), masters[variant].record_names,
                                   masters[variant].text_names)
             record = folder.claim(f"controller{variant}_run.json")
-            try:
-                run_with_progress(masters[variant], show_progress, f"controller {variant}", [writer, memory[variant]])
-            except CoSimulationError as error:
-                kept = writer.abort()
-                _, said = record_and_say(record, run_record(run, masters[variant].parameters_used(), error.result,
-                                                            error, result_file=writer.path.name))
+            ended = stream_run(masters[variant], writer, [memory[variant]], show_progress, f"controller {variant}")
+            if ended.error is not None:
+                error, kept = ended.error, ended.kept
+                _, said = record_run(record, run, masters[variant], error.result, error, writer.path.name)
                 rows = f"{error.result.rows} rows in {kept}" if kept else "no results recorded"
                 if isinstance(error, RunInterrupted):
                     print(f"controller {variant}: {error}; {rows}; {said}", file=sys.stderr)
@@ -95,8 +93,9 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
                       file=sys.stderr)
                 return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
             results[variant], result_files[variant] = memory[variant], writer.close()
-            write_run_record(record, run_record(run, masters[variant].parameters_used(), memory[variant],
-                                                result_file=writer.path.name))
+            written, said = record_run(record, run, masters[variant], memory[variant], None, writer.path.name)
+            if not written:
+                raise OSError(said)
             note(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
                  f"results in {writer.path}")
         return _study(scenario, out_dir, band, command, show_progress, results, result_files, masters, folder)
