@@ -90,11 +90,11 @@ class RunResult:
         """Write result.csv (or result.mat) and, for a run, run.json into `folder` (default:
         results/<run name>/), replacing a previous run's files there; returns the result file.
         The folder is checked, locked and cleared as `armcosim run` does it (OutputFolder)."""
+        from armcosim.application.output_folder import OutputFolder
+        from armcosim.application.recorded_run import record_run
         from armcosim.interop.result_files import result_file_name, write_result
         from armcosim.locations import RESULTS_DIR
-        from armcosim.application.output_folder import OutputFolder
         from armcosim.master.result import csv_size
-        from armcosim.application.run_record import run_record, write_run_record
 
         folder = Path(folder) if folder is not None else RESULTS_DIR / (self.run_name or "result")
         name = result_file_name(format)
@@ -102,8 +102,10 @@ class RunResult:
                           option="folder") as claimed:
             path = write_result(self.result, claimed.claim(name))
             if self.scenario is not None:
-                write_run_record(claimed.claim("run.json"), run_record(self.scenario, self.parameters_used,
-                                                                       self.result, None, name))
+                written, said = record_run(claimed.claim("run.json"), self.scenario, self.parameters_used,
+                                           self.result, None, name)
+                if not written:
+                    raise OSError(said)
         return path
 
     def plot(self, signals: Iterable[str] | None = None, file: Path | str | None = None):

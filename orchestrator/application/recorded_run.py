@@ -1,5 +1,6 @@
 """A run streamed into its output folder: the run, then the result file, then run.json, written once
-for every face that writes a run's folder (`armcosim run`, reproduce's controller runs).
+for every face that writes a run's folder (`armcosim run`, reproduce's controller runs; the API's
+RunResult.write writes its rows from memory, then run.json through record_run too).
 
 stream_run runs the engine with the rows streaming into the result file (and the face's other sinks:
 metrics, figure samples, rows in memory); a run that fails keeps its whole rows so far (the writer's
@@ -44,13 +45,14 @@ def stream_run(master: Master, writer: ResultWriter, sinks: list, show_progress:
     return RunEnd(rows)
 
 
-def record_run(path: Path, scenario: Scenario, master: Master, rows: RunSummary | Result | None,
+def record_run(path: Path, scenario: Scenario, parameters_used: dict, rows: RunSummary | Result | None,
                error: Exception | None, result_file: str | None, extra: dict | None = None,
                before: Callable[[dict], None] | None = None) -> tuple[bool, str]:
-    """run.json of the run at `path`: its inputs, the parameters its FMUs used, how it ended and
+    """run.json of the run at `path`: its inputs, the parameters its FMUs used (as they reported them
+    after initialisation: Master.parameters_used), how it ended and
     `extra` (the face's own keys); `before` sees (and may change) the record before it is written (the
     command line's index.html); (written, the words that say where it is or why there is none)."""
-    record = {**run_record(scenario, master.parameters_used(), rows, error, result_file), **(extra or {})}
+    record = {**run_record(scenario, parameters_used, rows, error, result_file), **(extra or {})}
     if before is not None:
         before(record)
     return record_and_say(path, record)

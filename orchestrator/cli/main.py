@@ -439,7 +439,7 @@ def _write_record(folder, scenario, master, outcome, error, result_file, task=No
             print(f"error: writing {folder.path / PAGE} failed: {failure.strerror or failure}", file=sys.stderr)
             record["files"].remove(PAGE)
 
-    return record_run(path, scenario, master, outcome, error, result_file, extra,
+    return record_run(path, scenario, master.parameters_used(), outcome, error, result_file, extra,
                       write_page if page is not None else None)
 
 

@@ -84,7 +84,7 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
             ended = stream_run(masters[variant], writer, [memory[variant]], show_progress, f"controller {variant}")
             if ended.error is not None:
                 error, kept = ended.error, ended.kept
-                _, said = record_run(record, run, masters[variant], error.result, error, writer.path.name)
+                _, said = record_run(record, run, masters[variant].parameters_used(), error.result, error, writer.path.name)
                 rows = f"{error.result.rows} rows in {kept}" if kept else "no results recorded"
                 if isinstance(error, RunInterrupted):
                     print(f"controller {variant}: {error}; {rows}; {said}", file=sys.stderr)
@@ -93,7 +93,7 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
                       file=sys.stderr)
                 return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
             results[variant], result_files[variant] = memory[variant], writer.close()
-            written, said = record_run(record, run, masters[variant], memory[variant], None, writer.path.name)
+            written, said = record_run(record, run, masters[variant].parameters_used(), memory[variant], None, writer.path.name)
             if not written:
                 raise OSError(said)
             note(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
