@@ -112,3 +112,24 @@ def test_model_packages_import_only_their_declared_neighbours_relatively():
                         parts[1] not in MODEL_MAY_IMPORT[package]:
                     wrong.append(f"{path.relative_to(ROOT)} imports {name}")
     assert not wrong, "\n".join(wrong)
+
+
+#: What the engine (armcosim.master) must not reach for: a command's arguments, progress bars, child
+#: processes, armcosim's own places and messages. Those are the application's (armcosim.application).
+NOT_THE_ENGINES = ("argparse", "tqdm", "multiprocessing", "armcosim.locations", "armcosim.notes",
+                   "armcosim.robot_scenario", "armcosim.api", "armcosim.__version__", "armcosim.latest_link")
+#: The application's infrastructure, which lives in application/ and nowhere in master/.
+APPLICATION_MODULES = ("output_folder", "run_record", "child_run", "scratch", "progress", "process_exit",
+                       "kept_master", "run_options", "checked_run", "recorded_run", "overrides")
+
+
+def test_the_engine_holds_no_application_infrastructure():
+    master = ROOT / "orchestrator" / "master"
+    wrong = [f"master/{name}.py belongs in application/" for name in APPLICATION_MODULES
+             if (master / f"{name}.py").exists()]
+    assert all((ROOT / "orchestrator" / "application" / f"{name}.py").is_file() for name in APPLICATION_MODULES)
+    for path in master.glob("*.py"):
+        for name in _imports(path, ["armcosim", "master"]):
+            if any(name == banned or name.startswith(banned + ".") for banned in NOT_THE_ENGINES):
+                wrong.append(f"{path.relative_to(ROOT)} imports {name}")
+    assert not wrong, "\n".join(wrong)
