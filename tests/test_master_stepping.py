@@ -12,6 +12,8 @@ the same FMI calls in the same order are the same doubles.
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -196,7 +198,7 @@ def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
 
     from fmpy.fmi1 import FMICallException
 
-    from armcosim.master.cosimulation import _get, _set
+    from armcosim.master.cosimulation import _get, _Instance, _set
     from armcosim.master.fmi2_adapter import Fmi2Adapter
 
     current = np.array([1.0, 2.0, 3.0])
@@ -204,7 +206,7 @@ def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
                               positions=np.array([2, 0]), view=np.array([7.0, 8.0]), codec=None, values=None,
                               in_place=False)
     step = _Stub(status)
-    instance = SimpleNamespace(name="stub", warnings=0, outputs=[channel], inputs=[channel])
+    instance = _Instance("stub", Path("stub.fmu"), None, outputs=[channel], inputs=[channel])   # its InstanceReport
     adapter = Fmi2Adapter.__new__(Fmi2Adapter)      # the adapter's doStep around a stub function
     adapter.owner, adapter.component, adapter._do_step = instance, "component", step
     for call, name in ((lambda: _get(instance, [channel], current), "fmi2GetReal"),
