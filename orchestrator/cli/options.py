@@ -166,8 +166,9 @@ def run_options(args: argparse.Namespace) -> RunOptions:
     record, scenario = getattr(args, "record", None), getattr(args, "scenario", None)
     if record and scenario is None and len(record) > 1 and is_scenario_word(record[-1]):
         record, scenario = record[:-1], record[-1]
-    return RunOptions(scenario=scenario, overrides=tuple(Override.parse(text) for text in args.overrides), stop=args.stop,
-                      step=args.step, algorithm=args.algorithm, record=tuple(record) if record else None,
+    return RunOptions(scenario=scenario, overrides=tuple(Override.parse(text) for text in args.overrides),
+                      stop=args.stop, step=args.step, algorithm=args.algorithm,
+                      record=tuple(record) if record else None,
                       output_interval=getattr(args, "output_interval", None), fmu_dir=args.fmu_dir,
                       build=not args.no_build, native=getattr(args, "native", False),
                       robot=getattr(args, "robot", None),

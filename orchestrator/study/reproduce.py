@@ -84,7 +84,8 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
             ended = stream_run(masters[variant], writer, [memory[variant]], show_progress, f"controller {variant}")
             if ended.error is not None:
                 error, kept = ended.error, ended.kept
-                _, said = record_run(record, run, masters[variant].parameters_used(), error.result, error, writer.path.name)
+                _, said = record_run(record, run, masters[variant].parameters_used(), error.result, error,
+                                     writer.path.name)
                 rows = f"{error.result.rows} rows in {kept}" if kept else "no results recorded"
                 if isinstance(error, RunInterrupted):
                     print(f"controller {variant}: {error}; {rows}; {said}", file=sys.stderr)
@@ -93,9 +94,12 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
                       file=sys.stderr)
                 return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
             results[variant], result_files[variant] = memory[variant], writer.close()
-            written, said = record_run(record, run, masters[variant].parameters_used(), memory[variant], None, writer.path.name)
-            if not written:
-                raise OSError(said)
+            written, said = record_run(record, run, masters[variant].parameters_used(), memory[variant], None,
+                                       writer.path.name)
+            if not written:                  # a full disk, say: the results are whole, their record is not
+                print(f"error: controller {variant}: {said} (results complete in {result_files[variant]})",
+                      file=sys.stderr)
+                return EXIT_RUN_FAILED
             note(f"controller {variant}: {run.step_count} steps of {run.step_size:g} s, {run.algorithm}; "
                  f"results in {writer.path}")
         return _study(scenario, out_dir, band, command, show_progress, results, result_files, masters, folder)
