@@ -31,6 +31,23 @@ def test_a_string_value_reaches_the_scenario_as_itself_never_reparsed(tmp_path):
     assert key == "controller.label" and tomllib.loads(f"v = {text}")["v"] == AWKWARD
 
 
+def test_the_api_hands_its_set_values_over_typed(monkeypatch):
+    """armcosim.run(set={...}): the values as they are (numpy's as Python's), never TOML text read back."""
+    import armcosim
+
+    seen = {}
+
+    def stop_before_loading(options):
+        seen["overrides"] = options.all_overrides()
+        raise ScenarioError("stopped before loading")
+
+    monkeypatch.setattr(RunOptions, "check", stop_before_loading)
+    with pytest.raises(ScenarioError, match="stopped before loading"):
+        armcosim.run(set={"controller.label": AWKWARD, "plant.q0[2]": np.float64(0.5)}, stop=1)
+    assert [(o.key, o.value, type(o.value)) for o in seen["overrides"]] == [
+        ("controller.label", AWKWARD, str), ("plant.q0[2]", 0.5, float), ("simulation.stop_time", 1.0, float)]
+
+
 @pytest.mark.parametrize("value", [AWKWARD, 0.1, 1e-300, -0.0, 3, True, ["a\nb", "c"]])
 def test_the_one_toml_serialiser_reads_back_bit_for_bit(value):
     read = tomllib.loads(f"v = {toml_value(value)}")["v"]
