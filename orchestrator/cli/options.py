@@ -50,11 +50,13 @@ def positive_mib(text: str) -> float:
     return value
 
 
-def add_native_option(parser: argparse.ArgumentParser) -> None:
-    """--native: the same study on the native (C) twins of armcosim's FMUs (armcosim.builder.native_twin)."""
+def add_native_option(parser: argparse.ArgumentParser, robot_default: bool = False) -> None:
+    """--native: the same study on the native (C) twins of armcosim's FMUs (armcosim.builder.native_twin);
+    robot_default: the command's --robot runs them unasked (cli.native_default)."""
     parser.add_argument("--native", action="store_true",
                         help="run on the native (C) twins of armcosim's FMUs (fmus/native/, built when missing): "
-                             "the same numbers, about 10 times faster per step")
+                             "the same numbers, about 10 times faster per step" +
+                             ("; --robot runs them by default when a C compiler is found" if robot_default else ""))
 
 
 def add_output_options(parser: argparse.ArgumentParser) -> None:
@@ -190,11 +192,11 @@ def sensor_settings(args: argparse.Namespace) -> tuple[tuple[str, float], ...] |
 
 def reference_limits(args: argparse.Namespace) -> tuple[tuple[str, float], ...]:
     """--limits as (key, value) pairs; refused (ScenarioError) when malformed."""
+    if getattr(args, "limits", None) is None:     # the common case: no import of the motion code (a robot model)
+        return ()
     from armcosim.master.scenario import ScenarioError
     from armcosim.tasks.limits import MotionError, parse_limits
 
-    if getattr(args, "limits", None) is None:
-        return ()
     try:
         return tuple(parse_limits(args.limits).items())
     except MotionError as error:
