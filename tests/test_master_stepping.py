@@ -12,6 +12,7 @@ the same FMI calls in the same order are the same doubles.
 """
 from __future__ import annotations
 
+import ctypes
 from pathlib import Path
 
 import numpy as np
@@ -211,7 +212,7 @@ def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
     adapter.owner, adapter.component, adapter._do_step = instance, "component", step
     for call, name in ((lambda: _get(instance, [channel], current), "fmi2GetReal"),
                        (lambda: _set(instance, [channel], current), "fmi2GetReal"),
-                       (lambda: adapter.do_step(0.5, 1e-3), "fmi2DoStep")):
+                       (lambda: adapter.do_step(0.5, ctypes.c_double(1e-3)), "fmi2DoStep")):
         if fails:
             with pytest.raises(FMICallException) as caught:
                 call()
@@ -220,7 +221,7 @@ def test_fmi_calls_fail_above_warning_naming_function_and_status(status, fails):
             call()
     assert channel.call.arguments_seen == ("component", "vrs", 2, "values")
     assert step.arguments_seen[0] == "component" and step.arguments_seen[1].value == 0.5
-    assert step.arguments_seen[2] == 1e-3
+    assert step.arguments_seen[2].value == 1e-3
     assert step.arguments_seen[3].value == 1          # noSetFMUStatePriorToCurrentPoint = fmi2True
     assert instance.warnings == (3 if status == 1 else 0)     # each warning counted
 
