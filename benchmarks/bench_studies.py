@@ -253,18 +253,17 @@ def api(fmu_dir: Path, calls: int, stop: float) -> None:
     """armcosim.run of the paper scenario on the native FMUs (the run itself is then the smallest part)
     against the same run in a kept Master in this process, interleaved call by call."""
     import armcosim
-    from armcosim.cli.options import prepare_scenario
+    from armcosim.application.run_options import RunOptions
     from armcosim.master.cosimulation import Master
 
     native = fmu_dir / "native"
     print(f"armcosim.run(stop={stop:g}) of the native paper FMUs in a loop (load {load()})")
-    checked = prepare_scenario(argparse.Namespace(scenario=None, overrides=[], stop=stop, step=None, algorithm=None,
-                                                  record=None, output_interval=None, fmu_dir=native, no_build=True))
+    checked = RunOptions(stop=stop, fmu_dir=native, build=False).check().scenario
     master = Master(checked, keep_loaded=True)       # the run itself: FMUs loaded, reset, the steps
     master.run()
     import psutil
 
-    from armcosim.master import child_run
+    from armcosim.application import child_run
 
     times, runs, same = [], [], True
     cpu = {"caller": 0.0, "child": 0.0, "loop": 0.0}

@@ -40,7 +40,7 @@ SCRIPT = """
 import os, signal, sys
 import numpy as np
 import armcosim
-from armcosim.master import child_run
+from armcosim.application import child_run
 
 def fds():
     return sorted(os.listdir("/proc/self/fd"))

@@ -1,5 +1,5 @@
 """A sweep's runs go to the workers in batches (sweeps.batches), each checked run of the base scenario
-is the whole way's bit for bit (sweeps.prepared), and a dead worker's batch blames only the run it
+is the whole way's bit for bit (application.prepared_base), and a dead worker's batch blames only the run it
 was executing (sweeps.worker_loss)."""
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import ScenarioError
 from armcosim.sweeps.batches import IN_FLIGHT_PER_WORKER, MAX_BATCH, BatchQueue
-from armcosim.sweeps.prepared import prepared_base
+from armcosim.application.prepared_base import prepared_base
 from armcosim.sweeps.runner import FmuFiles
 from armcosim.sweeps.spec import SweepRun
 from armcosim.sweeps.worker_loss import WorkerLoss
@@ -73,8 +73,8 @@ def test_a_prepared_base_runs_each_value_set_as_the_whole_way_does(paper_scenari
     fmus = FmuFiles.of(base)
     values = [{"plant.model_error": 0.1 * i, "plant.q0[2]": 0.1 - 0.07 * i, "controller.variant": 1 + i % 4}
               for i in range(4)]
-    prepared = prepared_base(base, fmus)
-    assert prepared_base(base, fmus) is prepared          # once per process for the same scattered inputs
+    prepared = prepared_base(base, fmus.localise)
+    assert prepared_base(base, fmus.localise) is prepared          # once per process for the same scattered inputs
     ours = [prepared.master_for(v).run().values.copy() for v in values]
     for value, result in zip(values, ours):
         whole = Master(base.with_overrides([f"{key}={value!r}" for key, value in value.items()])).run()

@@ -1,6 +1,6 @@
 """A Result handed from one process to another through a memory file, not a pickle of its arrays.
 
-The API's warm child (master.child_run) returns every run's Result to its caller: 2.5 MB for the
+The API's warm child (application.child_run) returns every run's Result to its caller: 2.5 MB for the
 paper's 10 s, which as a pickle cost about 15 ms per call (pickled, pushed through the socket in
 pieces, each side waiting on the other, read and unpickled into new arrays). Here the child writes
 the arrays into an anonymous memory file (Linux memfd_create: it has no name, in /dev/shm or

@@ -70,7 +70,7 @@ def robot_options(robot: str | Path, native: bool, stop: float | None, step: flo
     from armcosim.locations import resolve_scenario, shipped_scenarios
     from armcosim.master.scenario import ScenarioError
     from armcosim.robots import SHIPPED
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     text = str(robot)
     # a shipped robot whose name is also a shipped scenario's (panda: its default scenario) is that
@@ -123,7 +123,7 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
           step, fmu_dir, build, show_progress, reference, plant, joints, name) -> TuneResult:
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.master.interrupt import stop_on_signals
-    from armcosim.master.output_folder import OutputFolder
+    from armcosim.application.output_folder import OutputFolder
     from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, dask_client
     from armcosim.tuning import report
     from armcosim.tuning.draws import HELD_OUT_FIRST
@@ -145,14 +145,15 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
 
     options = robot_options(robot, native, stop, step, Path(fmu_dir) if fmu_dir is not None else None, build,
                             joints, name, reference, plant)
-    scenario = options.prepare()
+    checked = options.check()
+    scenario = checked.scenario
     space_file = resolve_scenario(space if space is not None else DEFAULT_SPACE, "tune space file")
     problem = build_problem(str(robot), scenario, load_space(space_file), samples)
     problem.simulation_overrides = {key: float(value) for key, value in (("stop_time", stop), ("step_size", step))
                                     if value is not None}
     if options.robot is not None:
         problem.robot_options = options
-    out_dir = Path(out) if out is not None else RESULTS_DIR / f"tune-{safe_folder_name(options.folder_name())}"
+    out_dir = Path(out) if out is not None else RESULTS_DIR / f"tune-{safe_folder_name(checked.folder_name)}"
     if storage is None:
         storage = default_storage(out_dir)
         try:
