@@ -59,17 +59,32 @@ def command_describe(args: argparse.Namespace) -> int:
 
 
 def _armcosim_fmu(args: argparse.Namespace) -> Path:
-    """An armcosim FMU given by name (TwoLinkArm or TwoLinkArm.fmu): the built one, built if missing."""
+    """An armcosim FMU given by name (TwoLinkArm or TwoLinkArm.fmu): the built one of the kind that
+    --fmi3 and --native choose, built if missing."""
     from armcosim.builder.pythonfmu_build import ensure_built
     from armcosim.builder.recipes import RECIPES
     from armcosim.master.names import did_you_mean
     from armcosim.master.scenario import ScenarioError
 
     name = args.fmu.name if args.fmu.suffix == ".fmu" else f"{args.fmu.name}.fmu"
-    if args.fmu.parent != Path(".") or name not in RECIPES:
+    if name not in RECIPES:
         raise ScenarioError(f"FMU file {str(args.fmu)!r} not found, and it names none of armcosim's FMUs "
                             f"({', '.join(RECIPES)}){did_you_mean(name, RECIPES)}")
-    ((path, _),) = ensure_built(fmu_dir(args), [name])
+    if args.fmu.parent != Path("."):
+        # a path to one of ours that is not there (fmus/ is a checkout's folder; elsewhere they are built
+        # into the per-user cache): its name and the folder's kind find the built one
+        kind = [flag for flag, folder in (("--fmi3", "fmi3"), ("--native", "native")) if folder in args.fmu.parent.parts]
+        raise ScenarioError(f"FMU file {str(args.fmu)!r} not found; armcosim's own {name} of that kind: "
+                            f"`armcosim describe {' '.join([args.fmu.stem, *kind])}` (built if missing)")
+    directory = fmu_dir(args)
+    if not args.native:
+        ((path, _),) = ensure_built(directory, [name], fmi3=args.fmi3)
+        return path
+    from armcosim.builder.native import ensure_native_built, require_tools
+    from armcosim.builder.native_fmi3 import ensure_native_fmi3_built
+
+    require_tools()                      # say what is missing before building anything
+    ((path, _),) = (ensure_native_fmi3_built if args.fmi3 else ensure_native_built)(directory, names=[name])
     return path
 
 
@@ -93,4 +108,9 @@ def register(commands: argparse._SubParsersAction) -> None:
                              "SineTrajectory: the one in the FMU directory, built if missing)")
     parser.add_argument("--fmu-dir", type=Path, default=None,
                         help="where armcosim's FMUs are (default: as for `run`)")
+    parser.add_argument("--fmi3", action="store_true",
+                        help="with an FMU's name: its FMI 3.0 version (FMU_DIR/fmi3; docs/fmi3.md)")
+    parser.add_argument("--native", action="store_true",
+                        help="with an FMU's name: its native C twin (FMU_DIR/native, or FMU_DIR/fmi3/native "
+                             "with --fmi3; needs CMake and a C compiler)")
     parser.set_defaults(handler=command_describe)

@@ -471,9 +471,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "disturbance observer) against a manipulator model: plant, controller and trajectory are "
                     "separate FMI co-simulation FMUs (FMI 2.0, or 3.0 with --fmi3; Python or native C with "
                     "--native) stepped by an fmpy master. The paper's two-link arm, or any robot of n joints "
-                    "from a URDF description (--robot; docs/robots.md). Each run, reproduce and sweep writes "
-                    "its folder under results/ with an index.html to open in a browser; results/latest is "
-                    "the newest.")
+                    "from a URDF, xacro or MJCF description (--robot; docs/robots.md), on the Newton-Euler "
+                    "plant or MuJoCo's physics (--plant mujoco), along the paper's sine or a task's motion "
+                    "(--reference; docs/tasks.md); `tune` fits the gains to an arm (docs/tuning.md). Each "
+                    "run, reproduce, sweep and tune writes its folder under results/ with an index.html to "
+                    "open in a browser; results/latest is the newest. First steps: docs/quick-start.md.")
     parser.add_argument("--version", action="version", version=f"armcosim {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                      parser_class=SuggestingParser)
