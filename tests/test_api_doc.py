@@ -14,7 +14,7 @@ API_DOC = ROOT / "docs" / "api.md"
 def test_api_example_prints_what_the_page_says(fmu_dir, tmp_path):
     text = API_DOC.read_text()
     (code,) = re.findall(r"^```python\n(.*?)^```", text, flags=re.S | re.M)
-    expected = re.search(r"^It prints:\n\n```\n(.*?)^```", text, flags=re.S | re.M).group(1)
+    expected = re.search(r"^It prints:\n\n```output\n(.*?)^```", text, flags=re.S | re.M).group(1)
     work = tmp_path / "work"
     work.mkdir()
     env = {**os.environ, "MPLBACKEND": "Agg", "XDG_CACHE_HOME": str(user_cache_with(fmu_dir, tmp_path / "cache"))}

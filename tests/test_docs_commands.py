@@ -19,7 +19,9 @@ from docs_blocks import MARKS, PAGES, ROOT, Block, blocks, missing_lines, output
 from helpers import user_cache_with
 
 DOCS = [page for page in PAGES if page.name != "README.md"]
-RUN_FIRST_WORDS = ("armcosim", "pip", "python", "fmpy", "dask", "cc", "unzip", "pytest")
+# how a line of commands starts (an output block may start with the word armcosim, as a benchmark's title)
+COMMAND_LINE = re.compile(r"^(armcosim (build|scenarios|run|plot|compare|export-ssp|describe|reproduce|sweep|tune|-)"
+                          r"|pip install |python3? |fmpy |dask |cc |unzip |pytest|[A-Z_]+=\S+ pytest)", re.M)
 
 
 def _id(page: Path) -> str:
@@ -37,8 +39,7 @@ def _page_params():
 def test_every_block_that_reads_as_commands_is_marked_as_commands():
     # An untagged block of commands would be neither run nor checked: a reader pastes it all the same.
     untagged = [block.where for page in DOCS for block in blocks(page)
-                if block.language == "" and block.body.split(maxsplit=1)[:1]
-                and block.body.split(maxsplit=1)[0] in RUN_FIRST_WORDS]
+                if block.language == "" and COMMAND_LINE.match(block.body)]
     assert untagged == []
 
 
