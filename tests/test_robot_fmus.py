@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import random
+import re
 from pathlib import Path
 
 import numpy as np
@@ -247,6 +248,9 @@ def robot_run(scenario_file: Path, fmu_dir: Path, overrides: list[str] = ()):
     return Master(scenario).run()
 
 
+PAPER_URDF_AGREEMENT = 1e-10     # rad: the paper arm's q through the general FMUs against the closed form's
+
+
 def paper_urdf_against_paper(fmu_dir: Path, stop: float) -> float:
     """Largest |q_urdf - q_paper| (rad) over `stop` s: paper-urdf.toml (general FMUs) against paper.toml."""
     stop_set = [f"simulation.stop_time={stop!r}"]
@@ -261,13 +265,25 @@ def test_the_paper_arm_through_the_general_fmus_tracks_as_the_closed_form(fmu_di
     # Cholesky solve instead of the closed form and Cramer's rule): the same closed loop but for
     # rounding. Over 1 s here (10 s in the slow test below): the sign flips of the switching term
     # may go another way for a rounding, moving tau by k4 M0 for one step, which the plant
-    # integrates to well under 1e-9 rad (measured: 7e-11 rad over 10 s).
-    assert paper_urdf_against_paper(fmu_dir, 1.0) <= 1e-9
+    # integrates to under PAPER_URDF_AGREEMENT (measured: 6.8e-11 rad, over 1 s as over 10 s).
+    assert paper_urdf_against_paper(fmu_dir, 1.0) <= PAPER_URDF_AGREEMENT
 
 
 @pytest.mark.slow
 def test_the_paper_arm_through_the_general_fmus_over_10_s(fmu_dir):
-    assert paper_urdf_against_paper(fmu_dir, 10.0) <= 1e-9
+    assert paper_urdf_against_paper(fmu_dir, 10.0) <= PAPER_URDF_AGREEMENT
+
+
+def test_the_paper_arms_agreement_is_one_figure_wherever_it_is_stated():
+    # README, the scenario's description (what `armcosim scenarios` prints) and docs/robots.md state
+    # the figure the two tests above check, and only that one
+    figure = f"{PAPER_URDF_AGREEMENT:.0e}"
+    texts = {"README.md": (ROOT / "README.md").read_text(), "docs/robots.md": (ROOT / "docs" / "robots.md").read_text(),
+             "scenarios/paper-urdf.toml": (ROOT / "scenarios" / "paper-urdf.toml").read_text()}
+    for name, text in texts.items():
+        stated = [line for line in text.splitlines() if "paper-urdf" in line or "paper.toml's within" in line]
+        figures = set(re.findall(r"\b\d+e-\d+\b", " ".join(stated)))
+        assert figures == {figure}, (name, figures)
 
 
 @pytest.mark.slow
