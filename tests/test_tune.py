@@ -68,7 +68,8 @@ def test_tiny_tune_writes_its_files_and_a_failed_trial_does_not_stop_it(tuned):
     result, _ = tuned
     out = result.out_dir
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
-        "gains_vs_objective.png", "objective_per_trial.png", "report.md", "trials.csv", "tune.db", "tuned.toml"]
+        "gains_vs_objective.png", "index.html", "objective_per_trial.png", "report.md", "trials.csv", "tune.db",
+        "tuned.toml"]
     rows = _rows(out / "trials.csv")
     assert [row["trial"] for row in rows] == [str(i) for i in range(6)] and result.trials == 6
     # trial 0 is the scenario's own gains (the paper's k4 = 0.1, l1 = 2)
@@ -83,6 +84,24 @@ def test_tiny_tune_writes_its_files_and_a_failed_trial_does_not_stop_it(tuned):
     report = (out / "report.md").read_text()
     assert "Clopper-Pearson" in report and "| default |" in report and "| tuned |" in report
     assert result.tuned.draws == 2 and result.default is not None
+
+
+def test_tune_page_shows_the_report_and_its_figures_in_a_browser(tuned):
+    from browser import open_page
+
+    result, space = tuned
+    page = open_page(result.out_dir / "index.html")
+    assert page.console_errors == [] and page.page_errors == [] and page.dialogs == [] and page.requests == []
+    assert page.image_widths.keys() == {"objective_per_trial.png", "gains_vs_objective.png"}
+    assert all(width > 0 for width in page.image_widths.values())
+    report = (result.out_dir / "report.md").read_text()
+    for row in (line for line in report.splitlines() if line.startswith("| default |") or line.startswith("| tuned |")):
+        assert "\t".join(cell.strip() for cell in row.strip("| ").split("|")) in page.text   # the same cells as report.md
+    assert f"{result.best_value!r} (trial {result.best_trial})" in page.text
+    assert "Held-out draws (2 plants the search never saw)" in page.text
+    # the command that runs it again: every option given, so the rerun finds the same study
+    assert f"armcosim tune {ROBOT} --trials 6 --samples 2 --space {space} --seed 2 --sampler tpe --held-out 2 " \
+           f"--stop {STOP}" in page.text and f"--out {result.out_dir}" in page.text
 
 
 def test_tuned_scenario_runs_and_gives_the_best_value_again(tuned, fmu_dir, tmp_path):

@@ -26,7 +26,7 @@ from armcosim.tuning.space import CONTROLLER
 PERCENTILES = (50, 90, 95, 100)
 CONFIDENCE = 0.95
 FIGURES = ("objective_per_trial.png", "gains_vs_objective.png")
-FILES = ("tuned.toml", "trials.csv", *FIGURES, "report.md")
+FILES = ("tuned.toml", "trials.csv", *FIGURES, "report.md", "index.html")
 
 
 @dataclass(frozen=True)
@@ -198,9 +198,9 @@ def _cells(values: list[float]) -> list[str]:
     return ["n/a" if math.isnan(v) else f"{v:.3g}" for v in values]
 
 
-def report_text(problem: TuneProblem, study, default: HeldOut, tuned: HeldOut, best: dict[str, float],
-                seconds: float, native: bool) -> str:
-    """report.md: the problem, the best gains against the defaults, the held-out comparison, the torque limits."""
+def summary_facts(problem: TuneProblem, study, seconds: float, native: bool) -> list[tuple[str, str]]:
+    """(name, value) of the tune: the scenario, the trials, the objective, the best value (report.md's
+    list and index.html's facts)."""
     from optuna.trial import TrialState
 
     objective = problem.space.objective
@@ -208,42 +208,91 @@ def report_text(problem: TuneProblem, study, default: HeldOut, tuned: HeldOut, b
     complete = sum(1 for t in trials if t.state == TrialState.COMPLETE)
     failed = sum(1 for t in trials if t.state == TrialState.FAIL)
     q = f"p{objective.quantile * 100:g}"
-    lines = [f"# Tune of {problem.source}", "",
-             f"- scenario: {problem.scenario.name}, {problem.scenario.stop_time - problem.scenario.start_time:g} s at "
-             f"{problem.scenario.step_size:g} s, {len(problem.joints)} joints{', native FMUs' if native else ''}",
-             f"- trials: {len(trials)} ({complete} complete, {failed} failed), each on the same {problem.samples} "
-             f"draws (seed {problem.draws.seed}); this session {seconds:.0f} s",
-             f"- objective: {q} over the draws of the cost = largest joint's RMSE for t > {objective.transient:g} s "
-             f"+ {objective.chattering_weight:g} x chattering (total variation of tau per s per effort limit) "
-             f"+ {objective.torque_weight:g} x peak |tau| beyond the effort limit (share)",
-             f"- best value: {study.best_value!r} (trial {study.best_trial.number})", "",
-             "## Gains", "", "| gain | range | default | tuned |", "| --- | --- | ---: | ---: |"]
+    return [("scenario", f"{problem.scenario.name}, {problem.scenario.stop_time - problem.scenario.start_time:g} s at "
+                         f"{problem.scenario.step_size:g} s, {len(problem.joints)} joints{', native FMUs' if native else ''}"),
+            ("trials", f"{len(trials)} ({complete} complete, {failed} failed), each on the same {problem.samples} "
+                       f"draws (seed {problem.draws.seed}); this session {seconds:.0f} s"),
+            ("objective", f"{q} over the draws of the cost = largest joint's RMSE for t > {objective.transient:g} s "
+                          f"+ {objective.chattering_weight:g} x chattering (total variation of tau per s per effort limit) "
+                          f"+ {objective.torque_weight:g} x peak |tau| beyond the effort limit (share)"),
+            ("best value", f"{study.best_value!r} (trial {study.best_trial.number})")]
+
+
+def gains_table(problem: TuneProblem, best: dict[str, float]) -> tuple[list[str], list[list[str]]]:
+    """Headers and rows: each tuned gain's range, default and tuned value."""
     ranges = problem.space.ranges(len(problem.joints))
-    for name, value in best.items():
-        gain = ranges[name]
-        lines.append(f"| {name} | [{gain.low:g}, {gain.high:g}]{' log' if gain.log else ''} | "
-                     f"{problem.defaults[name]:.6g} | {value:.6g} |")
-    lines += ["", f"## Held-out draws ({tuned.draws} plants the search never saw)", "",
-              "| gains | cost " + " | cost ".join(f"p{p}" for p in PERCENTILES) + " | RMSE " +
-              " | RMSE ".join(f"p{p}" for p in PERCENTILES) + f" | P(RMSE > {objective.error_bound:g}) | "
-              f"{CONFIDENCE:.0%} Clopper-Pearson | failed |",
-              "| --- |" + " ---: |" * (2 * len(PERCENTILES) + 3)]
+    rows = [[name, f"[{ranges[name].low:g}, {ranges[name].high:g}]{' log' if ranges[name].log else ''}",
+             f"{problem.defaults[name]:.6g}", f"{value:.6g}"] for name, value in best.items()]
+    return ["gain", "range", "default", "tuned"], rows
+
+
+def held_out_table(problem: TuneProblem, default: HeldOut, tuned: HeldOut) -> tuple[list[str], list[list[str]]]:
+    """Headers and rows: the default and the tuned gains on the held-out draws."""
+    headers = (["gains"] + [f"cost p{p}" for p in PERCENTILES] + [f"RMSE p{p}" for p in PERCENTILES]
+               + [f"P(RMSE > {problem.space.objective.error_bound:g})", f"{CONFIDENCE:.0%} Clopper-Pearson", "failed"])
+    rows = [[label, *_cells(held.percentiles(held.costs)), *_cells(held.percentiles(held.worst_rmse)),
+             f"{held.probability:.3f}", f"[{held.low:.3f}, {held.high:.3f}]", str(held.failed)]
+            for label, held in (("default", default), ("tuned", tuned))]
+    return headers, rows
+
+
+HELD_OUT_NOTE = ("RMSE: the largest joint's RMSE for t > transient (rad); p100 is the largest draw. A failed draw "
+                 "counts as exceeding the bound.")
+
+
+def limits_lines(problem: TuneProblem, default: HeldOut, tuned: HeldOut) -> tuple[list[tuple[int, float]], list[str]]:
+    """The effort limits ((joint, N.m)) and a line per set of gains on its largest peak |tau| share."""
+    limited = [(i + 1, e) for i, e in enumerate(problem.efforts) if e < NO_LIMIT]
+    lines = []
     for label, held in (("default", default), ("tuned", tuned)):
-        cells = _cells(held.percentiles(held.costs)) + _cells(held.percentiles(held.worst_rmse))
-        lines.append(f"| {label} | " + " | ".join(cells) + f" | {held.probability:.3f} | "
-                     f"[{held.low:.3f}, {held.high:.3f}] | {held.failed} |")
-    lines += ["", "RMSE: the largest joint's RMSE for t > transient (rad); p100 is the largest draw. A failed draw "
-              "counts as exceeding the bound.", "", "## Torque limits", ""]
-    limited = [(i, e) for i, e in enumerate(problem.efforts) if e < NO_LIMIT]
+        if limited and held.peak_share:
+            shares = held.percentiles(held.peak_share)
+            lines.append(f"{label}: largest peak |tau| / limit over the joints, p50 {shares[0]:.3g}, "
+                         f"p90 {shares[1]:.3g}, max {shares[-1]:.3g}")
+    return limited, lines
+
+
+def _markdown(headers: list[str], rows: list[list[str]], left: int = 1) -> list[str]:
+    """A markdown table, its first `left` columns left-aligned and the others right."""
+    return (["| " + " | ".join(headers) + " |", "|" + " --- |" * left + " ---: |" * (len(headers) - left)]
+            + ["| " + " | ".join(row) + " |" for row in rows])
+
+
+def report_text(problem: TuneProblem, study, default: HeldOut, tuned: HeldOut, best: dict[str, float],
+                seconds: float, native: bool) -> str:
+    """report.md: the problem, the best gains against the defaults, the held-out comparison, the torque limits."""
+    lines = [f"# Tune of {problem.source}", "",
+             *(f"- {name}: {value}" for name, value in summary_facts(problem, study, seconds, native)), "",
+             "## Gains", "", *_markdown(*gains_table(problem, best), left=2),
+             "", f"## Held-out draws ({tuned.draws} plants the search never saw)", "",
+             *_markdown(*held_out_table(problem, default, tuned)), "", HELD_OUT_NOTE, "", "## Torque limits", ""]
+    limited, shares = limits_lines(problem, default, tuned)
     if not limited:
         lines.append("The plant declares no effort limits: no torque penalty applies.")
     else:
-        lines.append("| joint | effort limit (N.m) |")
-        lines.append("| ---: | ---: |")
-        lines += [f"| {i + 1} | {e:g} |" for i, e in limited]
-        for label, held in (("default", default), ("tuned", tuned)):
-            if held.peak_share:
-                shares = held.percentiles(held.peak_share)
-                lines.append(f"\n{label}: largest peak |tau| / limit over the joints, p50 {shares[0]:.3g}, "
-                             f"p90 {shares[1]:.3g}, max {shares[-1]:.3g}")
+        lines += _markdown(["joint", "effort limit (N.m)"], [[str(i), f"{e:g}"] for i, e in limited], left=0)
+        lines += [f"\n{line}" for line in shares]
     return "\n".join(lines) + "\n"
+
+
+FIGURE_CAPTIONS = {"objective_per_trial.png": "the objective of each trial and the best so far",
+                   "gains_vs_objective.png": "each gain against the objective, the best trial starred"}
+
+
+def write_page(folder, problem: TuneProblem, study, default: HeldOut, tuned: HeldOut, best: dict[str, float],
+               seconds: float, native: bool, command: str) -> Path:
+    """index.html of the tune folder: report.md's facts and tables, the figures, the command."""
+    from armcosim.pages.tune_page import write_tune_page
+
+    limited, shares = limits_lines(problem, default, tuned)
+    gains, held = gains_table(problem, best), held_out_table(problem, default, tuned)
+    tables = [{"title": "Gains", "headers": gains[0], "rows": gains[1]},
+              {"title": f"Held-out draws ({tuned.draws} plants the search never saw)", "headers": held[0],
+               "rows": held[1]}]
+    if limited:
+        tables.append({"title": "Torque limits", "headers": ["joint", "effort limit (N.m)"],
+                       "rows": [[str(i), f"{e:g}"] for i, e in limited]})
+    notes = [HELD_OUT_NOTE, *(shares if limited else ["The plant declares no effort limits: no torque penalty applies."])]
+    facts = [*summary_facts(problem, study, seconds, native), ("tuned scenario", "tuned.toml (armcosim run it)")]
+    figures = [(Path(folder.path) / name, caption) for name, caption in FIGURE_CAPTIONS.items()]
+    return write_tune_page(folder, f"armcosim tune: {problem.source}", facts, tables, notes, figures, command)

@@ -7,6 +7,7 @@ storage (locked, unreadable, or made for another problem).
 """
 from __future__ import annotations
 
+import shlex
 import sys
 import time
 from dataclasses import dataclass
@@ -200,8 +201,27 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
         report.write_figures(out_dir, study, problem)
         folder.claim("report.md").write_text(report.report_text(problem, study, default, tuned, params, seconds,
                                                                 native))
+        report.write_page(folder, problem, study, default, tuned, params, seconds, native, tune_command(
+            robot, native=native, trials=trials, samples=samples, space=space, seed=seed, sampler=sampler,
+            held_out=held_out, stop=stop, step=step, reference=reference, plant=plant, joints=joints, name=name,
+            fmu_dir=fmu_dir, storage=None if storage == default_storage(out_dir) else storage, out=out_dir))
     return TuneResult(params, best.value, best.number, done.finished, done.added, default, tuned, out_dir, storage,
                       seconds)
+
+
+def tune_command(robot, *, out: Path, storage: str | None, **options) -> str:
+    """The `armcosim tune` command of these arguments (options as tune()'s; None or False: not given).
+    Run again it resumes the folder's study (tune.db): the trials it lacks, then the same files."""
+    words = ["armcosim", "tune", str(robot)]
+    for key, value in {**options, "storage": storage, "out": out}.items():
+        if value is None or value is False:
+            continue
+        option = "--" + key.replace("_", "-")
+        if value is True:
+            words.append(option)
+        else:
+            words += [option, ",".join(map(str, value)) if isinstance(value, (list, tuple)) else str(value)]
+    return shlex.join(words)
 
 
 def _counted(study) -> int:
