@@ -159,6 +159,27 @@ def test_every_comparison_follows_the_one_tie_rule(on_reference):
         assert {verb: n for verb, n in expected.items() if n or verb == "holds"} == counted, (line, verdicts)
 
 
+def test_the_settling_order_is_stated_for_each_run_of_the_papers_unknowns(on_reference):
+    # "controller 1 settles before 2" may hold at one initial adaptive gain and reverse at another: the
+    # claim says so for each run of the open study, by the same tie rule
+    report = (on_reference / "report.md").read_text()
+    open_runs = [row for row in csv_rows(on_reference / "studies.csv") if row["study"] == "open"]
+    worded = {"holds": "holds", "tie": "is a tie", "does not hold": "**reverses**"}
+    for joint in (1, 2):
+        _, line = _claim(report, f"- Joint {joint}, controller 1 settles before controller 2:")
+        cells: dict[str, dict[int, float]] = {}
+        for row in (row for row in open_runs if int(row["joint"]) == joint):
+            cells.setdefault(row["overrides"], {})[int(row["controller"])] = float(row["settling_time"])
+        verdicts = [_verdict(on_reference, "settling_time", joint, {c: cell[c] for c in (1, 2)})
+                    for cell in cells.values()]
+        assert len(verdicts) == 4
+        if len(set(verdicts)) == 1:
+            assert f"the same ({verdicts[0]}) in every run of the paper's unknowns below" in line, line
+        else:
+            stated = re.findall(r"(holds|is a tie|\*\*reverses\*\*) with k_hat\(0\) = ", line)
+            assert sorted(stated) == sorted(worded[v] for v in verdicts), (line, verdicts)
+
+
 def test_the_observer_gain_sentence_follows_its_verdict(on_reference):
     report = (on_reference / "report.md").read_text()
     line = next(line for line in report.splitlines() if line.startswith("- The fixed-time proof needs"))

@@ -101,7 +101,8 @@ def _claims(table: Table1, results: dict[int, Result], studies: Studies, ties: T
             lines.append(f"- Joint {joint}, controller 1 settles before controller 2: "
                          f"{_verdict(ties.ordered('settling_time', joint, t))} ({settling(t[1])} s against "
                          f"{settling(t[2])} s, noise {ties.margins('settling_time', joint, (1, 2))} s; paper "
-                         f"{row[(1, joint)].paper()[0]} s against {row[(2, joint)].paper()[0]} s).")
+                         f"{row[(1, joint)].paper()[0]} s against {row[(2, joint)].paper()[0]} s)"
+                         + _settling_over_unknowns(studies, ties, joint, stop) + ".")
         if 3 in ran:
             r3 = row[(3, joint)].metrics
             lines.append(f"- Joint {joint}, controller 3 does not settle within the run (Table 1: >10 s): "
@@ -131,6 +132,24 @@ def _claims(table: Table1, results: dict[int, Result], studies: Studies, ties: T
         lines += _observer_claims(table, results, studies)
         lines.append(_chattering_claim(table, results, ties))
     return lines
+
+
+def _settling_over_unknowns(studies: Studies, ties: TieRule, joint: int, stop: float) -> str:
+    """How controller 1 against 2's settling order fares in each run of the paper's unknowns (the open
+    study: the initial adaptive gains and state the paper does not give), judged by the same rule."""
+    by = {(run.controller, run.label): studies.metrics(run) for run in studies.runs("open")}
+    labels = [label for label in dict.fromkeys(label for _, label in by) if (1, label) in by and (2, label) in by]
+    if not labels:
+        return ""
+    cells = {label: {c: by[(c, label)][joint].settling_time for c in (1, 2)} for label in labels}
+    verdicts = {label: ties.ordered("settling_time", joint, cells[label]) for label in labels}
+    if len(set(verdicts.values())) == 1:
+        return (f"; the same ({verdicts[labels[0]]}) in every run of the paper's unknowns below "
+                f"({', '.join(labels)})")
+    worded = {"holds": "holds", "tie": "is a tie", "does not hold": "**reverses**"}
+    return ("; it depends on what the paper does not give (the runs below): it "
+            + "; ".join(f"{worded[verdicts[label]]} with {label} ({format_settling(cells[label][1], stop)} s against "
+                        f"{format_settling(cells[label][2], stop)} s)" for label in labels))
 
 
 def _chattering_claim(table: Table1, results: dict[int, Result], ties: TieRule) -> str:
