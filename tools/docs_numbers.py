@@ -9,9 +9,10 @@ belongs to a group, by what it has to run:
 
 - runs: two 10 s runs of the paper scenario (at 1 ms and 10 ms), a few seconds;
 - reproduction: `armcosim reproduce` of the paper scenario (10 s, the 4 controllers and the study
-  runs) and controllers 1 and 4 with the former 1000-sample D^a, a few minutes;
-- sweep: `armcosim sweep robustness` (96 runs of 5 s), several minutes; --write also copies its two
-  figures to docs/robustness/.
+  runs) and controllers 1 and 4 with the former 1000-sample D^a, a few minutes; docs/paper.md's
+  Table 1 and factors, docs/usage.md's table of the four controllers;
+- sweep: `armcosim sweep robustness` (96 runs of 5 s), several minutes: docs/sweeps.md's medians and
+  the summary the command prints; --write also copies its two figures to docs/robustness/.
 
     python tools/docs_numbers.py --check                 # every group; exit 1 naming each stale number
     python tools/docs_numbers.py --write --groups runs   # rewrite the markers of one group in place
@@ -91,12 +92,25 @@ def reproduction_numbers(work: Path, fmu_dir: Path | None, out: Path | None = No
         for variant in (1, 4)}
     smaller = [float(rows[(1, j)][after]) / window[1][j - 1] for j in (1, 2)]
     return {
+        "usage.four-controllers": _four_controllers(out),
         "paper.table1": "\n\n" + table + "\n\n",
         "paper.c1-c4-factor": f"{_factor(factor[0])} (joint 1) and {_factor(factor[1])} (joint 2)",
         "paper.window-smaller": f"{_factor(smaller[0])} and {_factor(smaller[1])} times smaller "
                                 f"({_pair(window[1], 2)} rad)",
         "paper.window-factor": " / ".join(_factor(window[4][j] / window[1][j]) for j in (0, 1)),
     }
+
+
+def _four_controllers(out: Path) -> str:
+    """The table `armcosim run` prints for each controller of the reproduction (the same runs as
+    `armcosim run --set controller.variant=N`), its header once."""
+    import armcosim
+
+    lines = []
+    for controller in (1, 2, 3, 4):
+        table = armcosim.load(out / f"controller{controller}_result.csv").metrics_table().splitlines()
+        lines += [f"controller {controller}", *(table if controller == 1 else table[2:])]
+    return "\n\n```\n" + "\n".join(lines) + "\n```\n\n"
 
 
 # --- sweep ----------------------------------------------------------------------------------------
@@ -137,8 +151,24 @@ def sweep_numbers(work: Path, fmu_dir: Path | None, out: Path | None = None) -> 
         "sweeps.c4-most-error": both(**{variant: 4, error: errors[-1]}),
         "sweeps.c3": both(**{variant: 3}),
     }
+    numbers["sweeps.summary"] = _sweep_summary(out)
     numbers["_figures"] = str(out)          # not a marker: where --write takes the figures from
     return numbers
+
+
+def _sweep_summary(out: Path) -> str:
+    """What `armcosim sweep robustness --out results/robustness` prints at its end: its line of counts
+    and the summary table, both from the sweep's index.html (the table is the one the command printed)."""
+    import html
+
+    page = (out / "index.html").read_text()
+    facts = dict((html.unescape(name), html.unescape(value)) for name, value in
+                 re.findall(r"<dt>(.*?)</dt><dd>(.*?)</dd>", page))
+    summary = html.unescape(re.search(r"<h2>Summary</h2>\n<pre>(.*?)</pre>", page, re.S).group(1))
+    runs, counts = facts["runs"].split(": ")
+    line = (f"{facts['sweep']}: {runs} runs of {facts['base scenario']} ({facts['each run'].rsplit(', ', 1)[0]}), "
+            f"{counts}; results in results/robustness")
+    return "\n\n```\n" + line + "\n" + summary.rstrip("\n") + "\n```\n\n"
 
 
 @dataclass(frozen=True)
@@ -148,7 +178,7 @@ class Group:
 
 
 GENERATORS = {"runs": Group(runs_numbers, ("fmus.md",)),
-              "reproduction": Group(reproduction_numbers, ("paper.md",)),
+              "reproduction": Group(reproduction_numbers, ("paper.md", "usage.md")),
               "sweep": Group(sweep_numbers, ("sweeps.md",))}
 FIGURES = ("rmse_distribution.png", "rmse_vs_model_error.png")     # sweep output -> docs/robustness/
 
@@ -159,7 +189,7 @@ def markers(page: Path) -> dict[str, str]:
 
 
 def key_group(key: str) -> str:
-    return {"fmus": "runs", "paper": "reproduction", "sweeps": "sweep"}[key.split(".")[0]]
+    return {"fmus": "runs", "paper": "reproduction", "usage": "reproduction", "sweeps": "sweep"}[key.split(".")[0]]
 
 
 def compute(groups: tuple[str, ...], fmu_dir: Path | None = None, outputs: dict[str, Path] | None = None
