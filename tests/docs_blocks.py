@@ -15,7 +15,7 @@ A block's info string is its language and then marks:
                        checked for the extras it names
     ```python          the same marks for Python (`python -c`, compile() for a placeholder)
     ```output          what the runnable block before it prints: every line of it, in order, is a
-                       line of the output (`...` stands for any lines)
+                       line of the output (`...` stands for any lines; a pointer 0x... matches any)
 
 Any other block (no language, text, toml) is shown, not run.
 """
@@ -72,12 +72,19 @@ def outputs_of(page_blocks: list[Block]) -> dict[int, list[Block]]:
     return found
 
 
+ADDRESS = re.compile(r"\b0x[0-9a-f]+\b")      # a pointer printed (an FMU instance's): another in every run
+
+
+def _compared(line: str) -> str:
+    return ADDRESS.sub("0x...", line.rstrip())
+
+
 def missing_lines(expected: str, printed: str) -> list[str]:
     """The lines of an output block that the printed text does not have in that order (trailing
-    blanks ignored; `...` skips any lines)."""
-    lines = [line.rstrip() for line in printed.splitlines()]
+    blanks ignored, any address 0x... equal to any other; `...` skips any lines)."""
+    lines = [_compared(line) for line in printed.splitlines()]
     position, missing = 0, []
-    for want in (line.rstrip() for line in expected.splitlines()):
+    for want in (_compared(line) for line in expected.splitlines()):
         if not want or want == "...":
             continue
         try:
