@@ -8,6 +8,7 @@ import json
 import logging
 import math
 import random
+import re
 
 import numpy as np
 import pinocchio
@@ -15,6 +16,7 @@ import pytest
 
 from pinocchio_reference import configuration, full_mass_matrix, pinocchio_model
 from robot_urdfs import DAMPED_ARMS, EXAMPLE_ROBOT_ARMS, MIXED_ARM, example_robot_file
+from helpers import ROOT
 
 from armcosim.builder.pythonfmu_build import ensure_recipe_built
 from armcosim.builder.robot_fmus import ensure_robot_built, robot_recipes
@@ -147,6 +149,9 @@ def test_a_start_outside_the_joint_limits_is_refused_naming_the_joint(so100_fmus
     said = capsys.readouterr().err
     assert code == 2, said
     assert "q0[2]" in said and "shoulder_lift" in said and "3.6" in said and "[0, 3.5]" in said
+    documented = re.search(r"\(`(error: instance 'plant', parameter 'q0\[2\]'.*?)`\)",
+                           (ROOT / "docs" / "robots.md").read_text(), re.S).group(1)
+    assert " ".join(documented.split()) in said      # docs/robots.md quotes this refusal as printed
     assert not (tmp_path / "out" / "result.csv").exists()
 
 
@@ -177,6 +182,9 @@ def test_a_run_that_leaves_the_limits_reports_joint_how_far_and_when(so100_fmus,
     assert speeding["beyond"] >= 0.8 - 0.05 and speeding["first_time"] < 0.1 and speeding["worst_time"] < 0.5
     assert all(record[j]["position_excursion"] is None for j in (1, 3, 4, 5, 6))
     assert "joint 2 (shoulder_lift): position left its limits [0, 3.5] rad by up to" in said.out
+    documented = next(line for line in (ROOT / "docs" / "robots.md").read_text().splitlines()
+                      if line.startswith("joint 2 (shoulder_lift): position left its limits"))
+    assert documented in said.out.splitlines()        # docs/robots.md shows this run's line as printed
     assert "\n2 shoulder_lift " in said.out          # the table's row names the joint
 
 
