@@ -97,3 +97,18 @@ def test_the_commands_of_a_page_run_as_written(page, fmu_dir, tmp_path):
         for output in outputs.get(index, []):
             assert missing_lines(output.body, printed) == [], \
                 f"{output.where}: printed by {block.where} differs:\n{printed}"
+
+
+def test_help_describes_todays_tool():
+    # `armcosim --help` is the first page a user reads: it names what the tool does today and every
+    # command, and points to the quick start it links
+    done = subprocess.run([sys.executable, "-m", "armcosim.cli.main", "--help"], capture_output=True, text=True)
+    text = " ".join(done.stdout.split())
+    assert done.returncode == 0
+    for said in ("n joints", "URDF, xacro or MJCF", "FMI 2.0, or 3.0 with --fmi3", "native C with --native",
+                 "MuJoCo", "--reference", "`tune`", "docs/quick-start.md"):
+        assert said in text, said
+    for command in ("build", "scenarios", "run", "plot", "compare", "export-ssp", "describe", "reproduce", "sweep",
+                    "tune"):
+        assert f" {command} " in text, command
+    assert (ROOT / "docs" / "quick-start.md").is_file()

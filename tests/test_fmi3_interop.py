@@ -26,6 +26,17 @@ def test_describe_shows_fmi3_arrays_by_their_structural_parameter(native_fmi3_di
     assert lines["phase"][1:] == ["fixed", "Float64[n_joints]", "rad", "0", "1.57079632679"]
 
 
+def test_describe_finds_the_built_fmi3_and_native_fmus_by_name(native_fmi3_dir, capsys):
+    # native_fmi3_dir is FMU_DIR/fmi3/native of the session's FMU directory
+    fmu_dir = native_fmi3_dir.parent.parent
+    assert main(["describe", "SineTrajectory", "--fmi3", "--native", "--fmu-dir", str(fmu_dir)]) == 0
+    assert "SineTrajectory, FMI 3.0 co-simulation" in capsys.readouterr().out
+    # a path to one of ours that is not there: the command that finds it, not "names none of armcosim's FMUs"
+    assert main(["describe", "fmus/fmi3/native/FoNftsmController.fmu", "--fmu-dir", str(fmu_dir)]) == 2
+    said = capsys.readouterr().err
+    assert "`armcosim describe FoNftsmController --fmi3 --native`" in said and "names none" not in said
+
+
 def test_a_mixed_scenario_exports_as_ssp_1_0_and_runs_back_identically(fmu_dir, python_fmi3_dir, tmp_path, capsys):
     path, ssp = ROOT / "scenarios" / "paper-fmi3-mixed.toml", tmp_path / "mixed.ssp"
     assert main(["export-ssp", str(path), "--fmu-dir", str(fmu_dir), "--no-build", "-o", str(ssp),
