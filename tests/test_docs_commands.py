@@ -14,7 +14,6 @@ import tomllib
 from pathlib import Path
 
 import pytest
-
 from docs_blocks import MARKS, PAGES, ROOT, Block, blocks, missing_lines, outputs_of
 from helpers import user_cache_with
 
