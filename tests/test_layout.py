@@ -15,12 +15,13 @@ MAY_IMPORT = {
     "master": set(),
     "builder": {"master"},
     "pages": {"master"},
-    "study": {"master", "builder", "pages"},
+    "application": {"master", "builder", "interop", "tasks"},
+    "study": {"master", "application", "builder", "pages"},
     "interop": {"master", "builder"},
-    "sweeps": {"master", "builder", "study", "pages"},
+    "sweeps": {"master", "application", "builder", "study", "pages"},
     "tasks": {"master", "builder"},
-    "tuning": {"master", "builder", "study", "sweeps"},
-    "cli": {"master", "builder", "study", "interop", "sweeps", "tasks", "tuning", "pages"},
+    "tuning": {"master", "application", "builder", "study", "sweeps"},
+    "cli": {"master", "application", "builder", "study", "interop", "sweeps", "tasks", "tuning", "pages"},
 }
 #: The model packages bundled into the FMUs, and which others each may import (relatively).
 MODEL_MAY_IMPORT = {
@@ -110,4 +111,25 @@ def test_model_packages_import_only_their_declared_neighbours_relatively():
                 if parts[0] == "armcosim" and len(parts) > 1 and parts[1] not in (package, "__version__") and \
                         parts[1] not in MODEL_MAY_IMPORT[package]:
                     wrong.append(f"{path.relative_to(ROOT)} imports {name}")
+    assert not wrong, "\n".join(wrong)
+
+
+#: What the engine (armcosim.master) must not reach for: a command's arguments, progress bars, child
+#: processes, armcosim's own places and messages. Those are the application's (armcosim.application).
+NOT_THE_ENGINES = ("argparse", "tqdm", "multiprocessing", "armcosim.locations", "armcosim.notes",
+                   "armcosim.robot_scenario", "armcosim.api", "armcosim.__version__", "armcosim.latest_link")
+#: The application's infrastructure, which lives in application/ and nowhere in master/.
+APPLICATION_MODULES = ("output_folder", "run_record", "child_run", "scratch", "progress", "process_exit",
+                       "kept_master", "run_options", "checked_run", "recorded_run", "overrides")
+
+
+def test_the_engine_holds_no_application_infrastructure():
+    master = ROOT / "orchestrator" / "master"
+    wrong = [f"master/{name}.py belongs in application/" for name in APPLICATION_MODULES
+             if (master / f"{name}.py").exists()]
+    assert all((ROOT / "orchestrator" / "application" / f"{name}.py").is_file() for name in APPLICATION_MODULES)
+    for path in master.glob("*.py"):
+        for name in _imports(path, ["armcosim", "master"]):
+            if any(name == banned or name.startswith(banned + ".") for banned in NOT_THE_ENGINES):
+                wrong.append(f"{path.relative_to(ROOT)} imports {name}")
     assert not wrong, "\n".join(wrong)

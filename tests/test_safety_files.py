@@ -12,7 +12,7 @@ import pytest
 
 from armcosim.cli.main import build_parser, main
 from armcosim.cli.reproduce import output_folder
-from armcosim.master.output_folder import LOCK_FILE, OutputFolder
+from armcosim.application.output_folder import LOCK_FILE, OutputFolder
 from armcosim.master.result import read_csv
 from armcosim.master.scenario import ScenarioError
 from safety_helpers import common, hostile_ssp, paper_ssp, system_named, tree  # noqa: F401 - paper_ssp: a fixture
@@ -51,7 +51,7 @@ def test_a_package_never_chooses_where_results_go(tmp_path, fmu_dir, paper_ssp, 
 
 
 def test_run_x_ssp_and_run_x_get_folders_of_their_own(tmp_path, paper_ssp):
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     toml = tmp_path / "paper.toml"
     toml.write_text("")

@@ -161,7 +161,7 @@ class Fmi3Adapter(shared.Adapter):
     def step_status(self, status: int, t: float, h: float) -> None:
         """doStep(t, h) returned `status` or raised a flag (step_flags), here or in the C step loop."""
         flags = self.step_flags
-        if flags.terminate_simulation and status <= DISCARD and not (self.owner.logged_error() or self.owner.refused):
+        if flags.terminate_simulation and status <= DISCARD and not self.owner.failed_step():
             self._ended_at = flags.last_successful_time
             raise TerminationRequest()
         if status:
