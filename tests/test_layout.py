@@ -20,7 +20,7 @@ MAY_IMPORT = {
     "interop": {"master", "builder"},
     "sweeps": {"master", "application", "builder", "study", "pages"},
     "tasks": {"master", "builder"},
-    "tuning": {"master", "application", "builder", "study", "sweeps"},
+    "tuning": {"master", "application", "builder", "study", "sweeps", "pages"},
     "cli": {"master", "application", "builder", "study", "interop", "sweeps", "tasks", "tuning", "pages"},
 }
 #: The model packages bundled into the FMUs, and which others each may import (relatively).
