@@ -1,6 +1,6 @@
 """FMI glue shared by the armcosim pythonfmu slaves: parameter tables, variable registration, XML.
 
-Bundled into every FMU beside the model it serves, so it imports nothing but its own modules, the
-plain parameter tables of parameter_table/ and the root package's __version__ (which the builder
-writes into each FMU's private package).
+Bundled into every FMU beside the model it serves, so it imports nothing but its own modules and the
+plain parameter tables of parameter_table/; the release number it stamps is its own (release.py),
+which the tool's armcosim.__version__ reads in turn.
 """

@@ -31,9 +31,9 @@ from pythonfmu3._version import __version__ as PYTHONFMU3_VERSION
 from pythonfmu3.enums import Fmi3Status
 from pythonfmu3.fmi3slave import Fmi3StepResult
 
-from .. import __version__ as ARMCOSIM_VERSION
 from .call_order import FMI3_NAMES, GETTABLE, INITIALIZATION, INSTANTIATED, SETTABLE, STEP, TERMINATED, CallOrder
 from .fmi3_description import fmi3_model_description, fmi3_variables, joint_count
+from .release import ARMCOSIM_VERSION
 from .slave_base import ArmcosimSlave, exception_text
 
 _REFUSED = Fmi3StepResult(status=Fmi3Status.discard, terminateSimulation=True)

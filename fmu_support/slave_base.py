@@ -40,9 +40,9 @@ from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, 
 from pythonfmu.enums import Fmi2Status
 from pythonfmu._version import __version__ as PYTHONFMU_VERSION
 
-from .. import __version__ as ARMCOSIM_VERSION
 from ..parameter_table.parameter_spec import ParameterSpec
 from .call_order import FMI2_NAMES, GETTABLE, INITIALIZATION, INSTANTIATED, SETTABLE, STEP, TERMINATED, CallOrder
+from .release import ARMCOSIM_VERSION
 
 AUTHOR = "armcosim developers"
 GENERATION_TOOL = f"armcosim {ARMCOSIM_VERSION} (PythonFMU {PYTHONFMU_VERSION})"

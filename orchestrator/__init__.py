@@ -18,7 +18,7 @@ The model packages bundled into the FMUs (plain Python, no FMI in their math):
     armcosim.trajectory_fmu, armcosim.fmu_support, armcosim.parameter_table
 The shipped robot descriptions (URDF, package data): armcosim.robots
 """
-__version__ = "0.2.0"
+from .fmu_support.release import ARMCOSIM_VERSION as __version__   # written once, where the FMUs read it
 
 _LAZY = {
     "run": "armcosim.api", "load": "armcosim.api", "RunResult": "armcosim.api",

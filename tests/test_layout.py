@@ -106,8 +106,8 @@ def test_model_packages_import_only_their_declared_neighbours_relatively():
                                  "(bundled code must import its neighbours relatively)")
             for name in _imports(path, dotted[:-1]):
                 parts = name.split(".")
-                # `from .. import __version__` reads the root's version (in an FMU, its private root's)
-                if parts[0] == "armcosim" and len(parts) > 1 and parts[1] not in (package, "__version__") and \
+                # nothing from the root above them either (the release number is fmu_support's own)
+                if parts[0] == "armcosim" and len(parts) > 1 and parts[1] != package and \
                         parts[1] not in MODEL_MAY_IMPORT[package]:
                     wrong.append(f"{path.relative_to(ROOT)} imports {name}")
     assert not wrong, "\n".join(wrong)
