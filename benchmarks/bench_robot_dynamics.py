@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from armcosim.robot_model import dynamics
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robots import SHIPPED, shipped_robot
 
 CALLS = 2000

@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from pinocchio_reference import configuration, full_mass_matrix, pinocchio_model  # noqa: E402
 
 from armcosim.robot_model import dynamics  # noqa: E402
-from armcosim.robot_model.description import load_urdf  # noqa: E402
+from armcosim.robot_model.urdf_reader import load_urdf  # noqa: E402
 from armcosim.robots import SHIPPED, shipped_robot  # noqa: E402
 
 

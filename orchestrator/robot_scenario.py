@@ -34,7 +34,8 @@ from typing import Mapping, Sequence
 from armcosim.builder.robot_fmus import (PLANTS, check_prefix, check_robot_names, robot_file_names,
                                          robot_fmu_folder, robot_prefix)
 from armcosim.master.scenario import FMU_DIR_FOLDERS, GeneratedBase, Scenario, ScenarioError, shown
-from armcosim.robot_model.description import RobotDescription, RobotDescriptionError, load_urdf
+from armcosim.robot_model.description import RobotDescription, RobotDescriptionError
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.xacro_reader import expand_xacro, is_xacro
 from armcosim.robots import SHIPPED, shipped_robot
 

@@ -15,10 +15,9 @@ come from RobotDescription.joint_constants (description.joint_constants_of).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence
 
-if TYPE_CHECKING:
-    from .description import RobotDescription
+from .description import RobotDescription
 
 #: Per joint: E (9 floats, row-major) and p (3 floats) at the current q.
 Frames = list[tuple[tuple[float, ...], tuple[float, float, float]]]

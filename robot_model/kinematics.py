@@ -15,9 +15,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .description import (IDENTITY, MAX_DESCRIPTION_BYTES, ZERO3, RobotDescription, RobotDescriptionError,
-                          _parse_xml, rpy_rotation)
+from .description import RobotDescription, RobotDescriptionError
+from .description_file import description_bytes, parse_xml
 from .dynamics import joint_transforms
+from .rotations import IDENTITY, ZERO3, rpy_rotation
 
 
 @dataclass(frozen=True)
@@ -127,10 +128,7 @@ def tool_frame(urdf: Path, robot: RobotDescription, link: str | None = None) -> 
     """The tool link `link` of the URDF file (default: the chain's last link, found by following the
     single child joint from the last actuated joint's link): the actuated joint it rides on and its
     fixed offset, through fixed joints and joints locked at 0."""
-    size = Path(urdf).stat().st_size
-    if size > MAX_DESCRIPTION_BYTES:
-        raise RobotDescriptionError(f"{urdf}: {size} bytes, over the {MAX_DESCRIPTION_BYTES} bytes allowed")
-    root = _parse_xml(Path(urdf).read_bytes(), str(urdf))
+    root = parse_xml(description_bytes(Path(urdf), str(urdf)), str(urdf))
     joints = {}                                  # child link -> (joint name, parent link, R, p)
     children: dict[str, list[str]] = {}
     for joint in root.findall("joint"):

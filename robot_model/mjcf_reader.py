@@ -24,7 +24,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .description import MAX_DESCRIPTION_BYTES, RobotDescription, RobotDescriptionError
+from .description import RobotDescription, RobotDescriptionError
+from .description_file import checked_file_size
 from .mujoco_model import delete_other_joints, import_mujoco
 
 Vector = tuple[float, float, float]
@@ -36,13 +37,7 @@ def load_mjcf(path: Path, joints: Sequence[str] | None = None) -> RobotDescripti
     mujoco = import_mujoco()
     path = Path(path)
     where = str(path)
-    try:
-        size = path.stat().st_size
-    except OSError as error:
-        raise RobotDescriptionError(f"{where}: cannot read the robot description ({error.strerror})") from None
-    if size > MAX_DESCRIPTION_BYTES:
-        raise RobotDescriptionError(f"{where}: {size} bytes, over the {MAX_DESCRIPTION_BYTES} bytes a robot "
-                                    "description may have")
+    checked_file_size(path, where)            # MuJoCo reads the file itself
     try:
         spec = mujoco.MjSpec.from_file(str(path))
         full = spec.compile()

@@ -20,7 +20,8 @@ import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 from typing import Sequence
 
-from .description import MOVABLE_URDF_TYPES, RobotDescription, RobotDescriptionError
+from .description import RobotDescription, RobotDescriptionError
+from .urdf_reader import MOVABLE_URDF_TYPES
 
 #: The oldest MuJoCo major version armcosim takes (before it, its URDF import is 1e-9 off; pyproject.toml).
 MUJOCO_MAJOR = 4

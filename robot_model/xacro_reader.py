@@ -16,7 +16,8 @@ import sys
 from pathlib import Path
 from typing import Mapping
 
-from .description import MAX_DESCRIPTION_BYTES, RobotDescriptionError
+from .description import RobotDescriptionError
+from .description_file import MAX_DESCRIPTION_BYTES
 
 #: The limits of the expanding process: CPU seconds, wall-clock seconds, address space (bytes).
 CPU_SECONDS = 30

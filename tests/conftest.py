@@ -94,7 +94,7 @@ def robot_fmu_dir(tmp_path_factory) -> Path:
     """The 3-joint test arm of robot_urdfs as pythonfmu FMUs (MixedArm.fmu, ...), its native FMUs in native/."""
     from armcosim.builder.native import NativeBuildError, require_tools
     from armcosim.builder.robot_native import ensure_robot_native_built
-    from armcosim.robot_model.description import load_urdf
+    from armcosim.robot_model.urdf_reader import load_urdf
 
     from robot_urdfs import MIXED_ARM
 
@@ -133,7 +133,7 @@ def task_fmu_dir(robot_fmu_dir) -> Path:
     """robot_fmu_dir with the 3-joint arm's task FMUs (MixedWaveTrajectory.fmu, MixedSensor.fmu) as
     pythonfmu FMUs and native ones in native/."""
     from armcosim.builder.robot_native import motion_native_built, sensor_native_built
-    from armcosim.robot_model.description import load_urdf
+    from armcosim.robot_model.urdf_reader import load_urdf
 
     urdf = robot_fmu_dir / "mixed.urdf"
     robot = load_urdf(urdf)
@@ -146,7 +146,7 @@ def task_fmu_dir(robot_fmu_dir) -> Path:
 def _revolute_arm(folder: Path):
     """The test arm of robot_urdfs on its two revolute joints (j1, j3): FMI 3.0 arrays have one unit,
     so armcosim builds FMI 3.0 FMUs only for a robot whose joints are of one type."""
-    from armcosim.robot_model.description import load_urdf
+    from armcosim.robot_model.urdf_reader import load_urdf
 
     from robot_urdfs import MIXED_ARM
 

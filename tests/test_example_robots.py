@@ -21,7 +21,7 @@ from armcosim.builder.robot_fmus import ensure_robot_built, robot_recipes
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import load_scenario
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.dynamics import forward_dynamics, inertia_matrix
 from armcosim.robot_model.parameters import (ANGULAR_FREQUENCY, EFFORT_SHARE, RANGE_SHARE, VELOCITY_SHARE,
                                               estimate_load, middle_of_limits, start_pose)

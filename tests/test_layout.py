@@ -74,8 +74,15 @@ def test_tool_subpackages_import_only_downwards():
     assert not wrong, "\n".join(wrong)
 
 
-def test_tool_modules_have_no_import_cycle():
-    modules = _tool_modules()
+def _model_modules() -> dict[str, Path]:
+    """armcosim.<model package>.<module> -> file, for every module of the model packages."""
+    return {".".join(["armcosim", package, *path.relative_to(folder).with_suffix("").parts]): path
+            for package, folder in MODEL_FOLDERS.items() for path in folder.rglob("*.py")}
+
+
+def _assert_no_import_cycle(modules: dict[str, Path]) -> None:
+    """Depth first over the imports among `modules` (those under `if TYPE_CHECKING:` count too: a
+    circle that only type hints close is still a circle to the reader)."""
     graph = {module: {name for name in _imports(path, module.split(".")[:-1]) if name in modules}
              for module, path in modules.items()}
     state: dict[str, str] = {}
@@ -91,6 +98,17 @@ def test_tool_modules_have_no_import_cycle():
     for module in sorted(graph):
         if module not in state:
             visit(module, [])
+
+
+def test_tool_modules_have_no_import_cycle():
+    _assert_no_import_cycle(_tool_modules())
+
+
+def test_model_modules_have_no_import_cycle():
+    """robot_model's readers, model and dynamics (and every other bundled module) import one way."""
+    modules = _model_modules()
+    assert "armcosim.robot_model.urdf_reader" in modules and "armcosim.robot_model.dynamics" in modules
+    _assert_no_import_cycle(modules)
 
 
 def test_model_packages_import_only_their_declared_neighbours_relatively():

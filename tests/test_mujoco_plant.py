@@ -24,7 +24,7 @@ from armcosim.builder.robot_fmus import robot_recipes
 from armcosim.cli.main import main
 from armcosim.plant_fmu.mujoco_plant import PAYLOAD_CENTRE, PAYLOAD_INERTIA, MujocoPlantKind
 from armcosim.plant_fmu.newton_euler_plant import NewtonEulerKind
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.dynamics import cholesky_solve, inertia_and_bias
 from armcosim.robot_model.mujoco_model import robot_mjcf
 from armcosim.robots import shipped_robot

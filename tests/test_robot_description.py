@@ -10,7 +10,8 @@ import pytest
 from robot_urdfs import MIXED_ARM, panda_with_hand
 
 from armcosim.robot_model import dynamics
-from armcosim.robot_model.description import RobotDescription, RobotDescriptionError, load_urdf
+from armcosim.robot_model.description import RobotDescription, RobotDescriptionError
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robots import SHIPPED, shipped_robot
 
 
@@ -215,9 +216,9 @@ def test_a_file_in_its_own_encoding_with_xacro_namespaces_is_read(tmp_path):
 
 
 def test_a_description_over_the_size_limit_is_refused_before_it_is_read(tmp_path, monkeypatch):
-    import armcosim.robot_model.description as description
+    import armcosim.robot_model.description_file as description_file
 
-    monkeypatch.setattr(description, "MAX_DESCRIPTION_BYTES", 1000)   # the limit's logic, on a small file
+    monkeypatch.setattr(description_file, "MAX_DESCRIPTION_BYTES", 1000)   # the limit's logic, on a small file
     path = tmp_path / "big.urdf"
     path.write_text("<robot name='r'>" + " " * 2000 + "</robot>")
     with pytest.raises(RobotDescriptionError, match=r"big\.urdf: 2024 bytes, over the 1000 bytes"):

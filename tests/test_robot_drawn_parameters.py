@@ -27,7 +27,8 @@ from robot_urdfs import MIXED_ARM
 
 from armcosim.builder.robot_fmus import ensure_robot_built
 from armcosim.builder.robot_native import robot_native_built
-from armcosim.robot_model.description import is_positive_definite, load_urdf, rpy_rotation
+from armcosim.robot_model.rotations import is_positive_definite, rpy_rotation
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.parameters import COM_NAMES, INERTIA_NAMES
 
 PREFIX = "Drawn"

@@ -21,7 +21,8 @@ from robot_urdfs import MIXED_ARM, panda_with_hand, random_chain_urdf
 
 from armcosim.arm_model import dynamics as closed_form
 from armcosim.robot_model import dynamics
-from armcosim.robot_model.description import RobotDescription, load_urdf
+from armcosim.robot_model.description import RobotDescription
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robots import SHIPPED, shipped_robot
 
 ROBOTS = [*SHIPPED, "mixed"]

@@ -25,7 +25,7 @@ from armcosim.master.scenario import load_scenario
 from armcosim.plant_fmu.integrator import integrate_fixed_step
 from armcosim.plant_fmu.robot_parameters import robot_plant_from_values, robot_plant_parameters
 from armcosim.plant_fmu.robot_plant import stiff_substeps
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.dynamics import forward_dynamics
 from armcosim.robot_scenario import RobotBases
 from armcosim.robots import shipped_robot

@@ -29,7 +29,7 @@ from armcosim.plant_fmu.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.newton_euler_plant import NewtonEulerPlant, divergence_cause
 from armcosim.plant_fmu.robot_plant import (DAMPING_STEP_LIMIT, MAX_STIFF_SUBSTEPS, STICKING_TIME, RobotPlant,
                                             damping_stiffness, stick_slip_friction, stiff_substeps)
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.dynamics import inertia_and_bias, inertia_matrix
 from armcosim.robot_model.parameters import middle_of_limits
 from armcosim.study.metrics import JointMetrics, TorqueLimit, metrics_table, torque_limit_report

@@ -18,7 +18,8 @@ import pytest
 from armcosim.builder.native import NativeBuildError, require_tools
 from armcosim.builder.robot_native import RobotDynamicsLibrary, compile_robot_dynamics
 from armcosim.robot_model import dynamics
-from armcosim.robot_model.description import RobotDescription, load_urdf
+from armcosim.robot_model.description import RobotDescription
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robots import SHIPPED, shipped_robot
 
 STATES = 25

@@ -19,7 +19,8 @@ import pinocchio
 import pytest
 
 from armcosim.cli.main import main
-from armcosim.robot_model.description import RobotDescriptionError, load_urdf
+from armcosim.robot_model.description import RobotDescriptionError
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.dynamics import forward_dynamics, inertia_matrix, inverse_dynamics
 from armcosim.robot_model.mjcf_reader import load_mjcf
 from armcosim.robot_model.mujoco_model import robot_mjcf

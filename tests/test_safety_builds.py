@@ -108,7 +108,7 @@ sys.exit(main(["run", "--robot", sys.argv[1], "--stop", "0.01", "--fmu-dir", sys
 
 def test_two_descriptions_of_one_prefix_get_fmu_folders_of_their_own(tmp_path):
     from armcosim.builder.robot_fmus import robot_fmu_folder, robot_prefix
-    from armcosim.robot_model.description import load_urdf
+    from armcosim.robot_model.urdf_reader import load_urdf
 
     two, three = load_urdf(_chain(tmp_path / "a.urdf", "my-arm", 2)), load_urdf(_chain(tmp_path / "b.urdf", "my_arm", 3))
     assert robot_prefix(two.name) == robot_prefix(three.name) == "MyArm"
@@ -124,7 +124,7 @@ def test_two_descriptions_of_one_prefix_get_fmu_folders_of_their_own(tmp_path):
 def test_a_shipped_robot_scenario_names_its_fmus_in_the_descriptions_folder(tmp_path):
     # scenarios/panda-native.toml names native/PandaArm.fmu etc.: the Panda's folder's native/ FMUs.
     from armcosim.builder.robot_fmus import robot_fmu_folder
-    from armcosim.robot_model.description import load_urdf
+    from armcosim.robot_model.urdf_reader import load_urdf
     from armcosim.robots import shipped_robot
     from armcosim.run_options import RunOptions
 

@@ -19,7 +19,7 @@ from armcosim.builder.robot_fmus import MAX_BUILT_JOINTS, robot_recipes
 from armcosim.builder.robot_native import description_header
 from armcosim.cli.main import main
 from armcosim.master.scenario import ScenarioError
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 
 #: The trial's robot name: closes the generated header's comment and compiles a constructor into the FMUs.
 CONSTRUCTOR_ATTACK = 'x */ __attribute__((constructor)) static void p(void) { system("touch PWNED"); } /* y'

@@ -12,7 +12,7 @@ from helpers import ROOT, SingleFmu
 from test_native_state_and_hosts import c_host  # noqa: F401 - the fixture compiling native/tests/c_host.c
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robots import shipped_robot
 from armcosim.run_options import RunOptions
 from armcosim.sensor_fmu.encoder import EncoderBank, SensorSettings, quantised, splitmix64, standard_normal

@@ -11,7 +11,7 @@ import pytest
 
 from helpers import ROOT
 from armcosim.builder.robot_fmus import motion_file_name, robot_fmu_folder, sensor_file_name
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robots import shipped_robot
 from armcosim.cli.main import main
 from armcosim.master.scenario import ScenarioError

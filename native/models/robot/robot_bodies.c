@@ -3,7 +3,7 @@
 #include "armcosim_model.h"
 #include "pyformat.h"
 
-/* is_positive_definite of robot_model/description.py: Sylvester's criterion. */
+/* is_positive_definite of robot_model/rotations.py: Sylvester's criterion. */
 static int positive_definite(const double *in) {
     double ixx = in[0], ixy = in[1], ixz = in[2], iyy = in[3], iyz = in[4], izz = in[5];
     double minor2 = ixx * iyy - ixy * ixy;
