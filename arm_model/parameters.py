@@ -7,6 +7,8 @@ from ..parameter_table.parameter_spec import ParameterSpec
 from .dynamics import ArmParameters
 
 _ARM = ArmParameters()
+#: The paper's arm has two links, each with its revolute joint.
+ARM_JOINTS = 2
 
 ARM_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("p1", _ARM.p1, "Nominal arm parameter p1 of M11 = p1 + p2 + 2 p3 cos q2",

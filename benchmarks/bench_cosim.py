@@ -1,4 +1,4 @@
-"""How fast the co-simulation runs, what the master costs, and how it compares (issues 5 and 16).
+"""How fast the co-simulation runs, what the master costs, and how it compares (docs/performance.md).
 
 Plain script (`python benchmarks/bench_cosim.py`, about 5 minutes on the 2-core reference machine).
 It builds the FMUs into a temporary directory and prints, as medians over repeats of one run:
@@ -12,7 +12,7 @@ It builds the FMUs into a temporary directory and prints, as medians over repeat
 - libcosim (libcosimpy) running the same FMUs, parameters, connections and step (its fixed-step
   algorithm is Jacobi, so our Jacobi run is compared too, and the end states are checked to agree);
 - peak RSS of a process that runs the long scenario (measured in a subprocess);
-and the targets of issue 16, each a ratio of two timings taken in this run, interleaved:
+and the speed targets, each a ratio of two timings taken in this run, interleaved:
 1. a whole `armcosim run` (result.csv, run.json, table, four figures) against a process that runs
    the same scenario through the API (Master(scenario).run()) and writes nothing, both fresh
    processes, the FMUs built;
@@ -202,15 +202,14 @@ def plain_python_loop(scenario: Scenario):
     output the master records (including the plant's feedthrough ddq and d), into a preallocated
     array with the master's column order.
     """
-    from dataclasses import fields
 
     from armcosim.controller_fmu.control_law import FoNftsmLaw, initial_output
-    from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
+    from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, JointGains, LawSettings
     from armcosim.plant_fmu.integrator import integrate_two_joints
     from armcosim.plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
     from armcosim.trajectory_fmu.sine import SineReference
     from armcosim.trajectory_fmu.sine_trajectory_slave import TRAJECTORY_PARAMETERS
-    from armcosim.fmu_support.parameter_spec import vector_value
+    from armcosim.parameter_table.parameter_spec import vector_value
 
     def values_of(instance: str, specs) -> dict:
         values = {spec.name: spec.default for spec in specs}
@@ -222,15 +221,15 @@ def plain_python_loop(scenario: Scenario):
     trajectory_values = values_of("trajectory", TRAJECTORY_PARAMETERS)
     model = manipulator_from_values(plant_values)
     substeps = int(plant_values["substeps"])
-    gains = ControllerGains(**{f.name: type(f.default)(controller_values[f.name]) for f in fields(ControllerGains)})
-    law = FoNftsmLaw(gains, arm_from_values(controller_values))
-    reference = SineReference(**{name: vector_value(trajectory_values, name)
+    joints = (JointGains.from_values(controller_values),) * 2
+    law = FoNftsmLaw(LawSettings.from_values(controller_values), arm_from_values(controller_values), joints)
+    reference = SineReference(**{name: vector_value(trajectory_values, name, 2)
                                  for name in ("amplitude", "angular_frequency", "phase", "offset")})
 
     steps, h, t0 = scenario.step_count, scenario.step_size, scenario.start_time
     rows = np.empty((steps + 1, 30))
     state = (plant_values["q0[1]"], plant_values["q0[2]"], plant_values["dq0[1]"], plant_values["dq0[2]"])
-    output = initial_output(gains)
+    output = initial_output(joints)
     ref = reference.evaluate(t0)
 
     def record(k: int, t: float) -> None:
@@ -823,7 +822,7 @@ def print_table(title: str, start_load: float, rows: list[tuple], targets: list[
           f"{os.getloadavg()[0]:.2f} (other processes share the CPUs: wall times grow with it)")
     for name, value, note in rows:
         print(f"{name:<{width}}  {value:>9}  {note}".rstrip())
-    print("targets (issue 16), each a ratio measured in this run:")
+    print("targets, each a ratio measured in this run:")
     for name, value, note in targets:
         print(f"{name:<{width}}  {value:>9}  {note}".rstrip())
     print(f"(benchmark took {time.perf_counter() - began:.0f} s)")

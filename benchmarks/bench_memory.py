@@ -1,4 +1,4 @@
-"""Peak memory of `armcosim run` against run length: results stream to disk, so it must not grow (issue 11).
+"""Peak memory of `armcosim run` against run length: results stream to disk, so it must not grow.
 
 Plain script (`python benchmarks/bench_memory.py [--stops 10 300 3600]`; the 3600 s run takes about
 5 minutes on the 2-core reference machine). It builds the FMUs into a temporary directory, then runs

@@ -1,4 +1,4 @@
-"""How fast the native (C) FMUs run (issue 13): a plain script, `python benchmarks/bench_native.py`.
+"""How fast the native (C) FMUs run (docs/native-fmus.md): a plain script, `python benchmarks/bench_native.py`.
 
 It builds the pythonfmu and the native FMUs into a temporary directory and prints, as medians over
 repeats:

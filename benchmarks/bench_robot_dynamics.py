@@ -1,11 +1,11 @@
-"""What one evaluation of robot_model's plain-Python dynamics costs, per shipped robot (issue 23, item 10).
+"""What one evaluation of robot_model's plain-Python dynamics costs, per shipped robot.
 
 Plain script (`python benchmarks/bench_robot_dynamics.py`, about 20 s): for each shipped robot, the
 microseconds of one inverse_dynamics (RNEA), bias_forces (RNEA, ddq = 0), inertia_matrix (CRBA),
 forward_dynamics (RNEA + CRBA + Cholesky solve) and, for scale, Pinocchio's C++ RNEA and ABA on the
 same description (if installed). Each is the fastest of 7 repeats of 2000 calls at one random state,
 in CPU time of this process (time.process_time: other load on the machine only ever slows a repeat
-down, and time spent waiting for a core is not counted). The issue's scale: a plain-Python
+down, and time spent waiting for a core is not counted). The scale to expect: a plain-Python
 Newton-Euler pass of 6 joints costs about 120 us; a plant step at h = 1 ms with RK4 needs four
 forward dynamics per substep, the controller one inertia matrix and one bias.
 """

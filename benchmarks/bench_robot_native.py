@@ -1,4 +1,4 @@
-"""How fast the native robot models run (issue 23, item 10): `python benchmarks/bench_robot_native.py`.
+"""How fast the native robot models run: `python benchmarks/bench_robot_native.py`.
 
 Prints, as medians over repeats, wall and CPU time (CPU time is what the work costs when other jobs
 share the cores; the load average is printed too):

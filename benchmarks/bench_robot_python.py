@@ -1,4 +1,4 @@
-"""The Python (pythonfmu) FMUs of the 6-joint UR5e in the master, and where their time goes (issue 23, item 10).
+"""The Python (pythonfmu) FMUs of the 6-joint UR5e in the master, and where their time goes.
 
 Plain script (`python benchmarks/bench_robot_python.py`, about a minute). It builds the UR5e's
 three FMUs into a temporary directory, runs scenarios/ur5e.toml for --stop seconds (default 2) at
@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from armcosim.builder.robot_fmus import ensure_robot_built  # noqa: E402
 from armcosim.controller_fmu.control_law import FoNftsmLaw  # noqa: E402
-from armcosim.controller_fmu.gains import ControllerGains  # noqa: E402
+from armcosim.controller_fmu.gains import JointGains, LawSettings  # noqa: E402
 from armcosim.controller_fmu.nominal_robot import RobotNominal  # noqa: E402
 from armcosim.master.cosimulation import Master  # noqa: E402
 from armcosim.master.scenario import load_scenario  # noqa: E402
@@ -75,7 +75,7 @@ def main() -> None:
     fd = per_call(lambda: forward_dynamics(robot, q, dq, tau), 300, args.repeats)
     rhs = per_call(lambda: derivative(0.1, state), 300, args.repeats)
     feedthrough = per_call(lambda: plant.feedthrough(0.1, q, dq, tau), 300, args.repeats)
-    law = FoNftsmLaw(ControllerGains(), RobotNominal(robot))
+    law = FoNftsmLaw(LawSettings(), RobotNominal(robot), (JointGains(),) * robot.n)
     reference = ([0.1] * 6, [0.0] * 6, [0.0] * 6)
     sample = per_call(lambda: law.step(1e-3, q, dq, *reference), 300, args.repeats)
     floor = 3 * rhs + feedthrough + sample

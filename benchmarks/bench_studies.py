@@ -1,4 +1,4 @@
-"""Studies at native speed (issue 25): a plain script, `python benchmarks/bench_studies.py [--only PART ...]`.
+"""Studies at native speed: a plain script, `python benchmarks/bench_studies.py [--only PART ...]`.
 
 Parts (all by default; each prints its rows as it ends):
   robustness  the whole `armcosim sweep robustness` command on the Python and on the native FMUs
@@ -9,7 +9,7 @@ Parts (all by default; each prints its rows as it ends):
               (target >= 17) and the peak RSS of the command's process tree (the sweep, the scheduler
               and the workers together, sampled every 0.2 s) and of its largest process;
   worker      the same runs (Python FMUs, 3 s) in this process and in a 1-worker Dask cluster, CPU time
-              per run measured inside the task, and their ratio (issue 16 noted 0.82);
+              per run measured inside the task, and their ratio (0.82 when first measured);
   api         armcosim.run(stop=0.1) in a loop: time per call from the second call on, minus the
               run itself (the step loop of the same scenario in a kept Master here), target <= 50 ms;
   cluster     `dask scheduler` and 1, 2, 3 `dask worker` processes on this machine, the native

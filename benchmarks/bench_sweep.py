@@ -1,4 +1,4 @@
-"""Sweep throughput on Dask: runs per minute with 1 and 2 worker processes, and the speed-up (issues 7, 16).
+"""Sweep throughput on Dask: runs per minute with 1 and 2 worker processes, and the speed-up.
 
 Plain script (`python benchmarks/bench_sweep.py [--runs N] [--repeats R]`, about 4 minutes on
 the 2-core reference machine). It builds the FMUs into a temporary directory and takes N runs spread over

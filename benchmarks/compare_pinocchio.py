@@ -1,4 +1,4 @@
-"""robot_model's dynamics against Pinocchio's for every shipped robot (issue 23, item 7).
+"""robot_model's dynamics against Pinocchio's for every shipped robot.
 
     python benchmarks/compare_pinocchio.py [--states N]
 

@@ -30,7 +30,7 @@ from typing import Sequence
 
 from ..arm_model.dynamics import ArmParameters
 from .fractional import FullHistoryGrunwaldLetnikov, TruncatedGrunwaldLetnikov
-from .gains import ControllerGains, joint_gain_problems, sig, sign
+from .gains import JointGains, LawSettings, joint_gain_problems, sig, sign
 from .nominal import ClosedFormArm, NominalModel
 from .observer import DisturbanceObserver
 
@@ -51,11 +51,9 @@ class ControlOutput:
     observer_sliding_variable: Vector    # observer's s_a at t_k (eq. 16)
 
 
-def initial_output(gains: ControllerGains | Sequence[ControllerGains]) -> ControlOutput:
-    """The controller's outputs before its first sample: no torque, d_hat(0), k_hat(0), b3_hat(0).
-
-    gains: one joint's gains for each joint (a single ControllerGains: two joints with those gains)."""
-    joints = (gains, gains) if isinstance(gains, ControllerGains) else tuple(gains)
+def initial_output(joints: Sequence[JointGains]) -> ControlOutput:
+    """The controller's outputs before its first sample: no torque, d_hat(0), k_hat(0), b3_hat(0),
+    for each joint of `joints` (each joint's gains)."""
     zero = (0.0,) * len(joints)
     return ControlOutput(torque=zero, tracking_error=zero, sliding_variable=zero,
                          disturbance_estimate=tuple(g.d_hat0 for g in joints),
@@ -63,34 +61,34 @@ def initial_output(gains: ControllerGains | Sequence[ControllerGains]) -> Contro
                          b3_hat=tuple(g.b3_hat0 for g in joints), observer_sliding_variable=zero)
 
 
-def fractional_derivative(gains: ControllerGains, step: float, channels: int = 2
+def fractional_derivative(settings: LawSettings, step: float, channels: int
                           ) -> FullHistoryGrunwaldLetnikov | TruncatedGrunwaldLetnikov:
-    """D^a of the joints' errors at sample period `step`: from t = 0 (fo_memory_length = 0, the
+    """D^a of `channels` joints' errors at sample period `step`: from t = 0 (fo_memory_length = 0, the
     paper's D^a), or over the last fo_memory_length samples only (an approximation)."""
-    if gains.fo_memory_length == 0:
-        return FullHistoryGrunwaldLetnikov(gains.a, channels=channels, step=step)
-    return TruncatedGrunwaldLetnikov(gains.a, channels=channels, step=step, memory_length=gains.fo_memory_length)
+    if settings.fo_memory_length == 0:
+        return FullHistoryGrunwaldLetnikov(settings.a, channels=channels, step=step)
+    return TruncatedGrunwaldLetnikov(settings.a, channels=channels, step=step,
+                                     memory_length=settings.fo_memory_length)
 
 
 class FoNftsmLaw:
-    """One controller instance: gains, nominal model, and the state carried between samples.
+    """One controller instance: settings, gains, nominal model, and the state carried between samples.
 
-    gains: the settings of the whole law (variant, a, equivalent_form, de_floor, fo_memory_length)
-    and, unless joint_gains gives them per joint, every joint's gains. nominal: the paper's arm
-    (ArmParameters, closed form) or any NominalModel of n joints. torque_limit: each joint's
-    actuator limit (> 0) to clip the torque to, with anti-windup; None: no clipping.
+    settings: the whole law's (variant, a, equivalent_form, de_floor, fo_memory_length). nominal: the
+    paper's arm (ArmParameters, closed form) or any NominalModel of n joints. joint_gains: each of the
+    n joints' gains. torque_limit: each joint's actuator limit (> 0) to clip the torque to, with
+    anti-windup; None: no clipping.
     """
 
-    def __init__(self, gains: ControllerGains, nominal: ArmParameters | NominalModel,
-                 joint_gains: Sequence[ControllerGains] | None = None,
-                 torque_limit: Sequence[float] | None = None) -> None:
+    def __init__(self, settings: LawSettings, nominal: ArmParameters | NominalModel,
+                 joint_gains: Sequence[JointGains], torque_limit: Sequence[float] | None = None) -> None:
         self.nominal = ClosedFormArm(nominal) if isinstance(nominal, ArmParameters) else nominal
         n = self.nominal.n
-        joints = (gains,) * n if joint_gains is None else tuple(joint_gains)
-        problems = gains.problems() + ([] if joint_gains is None else joint_gain_problems(joints, n))
+        joints = tuple(joint_gains)
+        problems = settings.problems() + joint_gain_problems(joints, n)
         if problems:
             raise ValueError("; ".join(problems))
-        self.gains = gains
+        self.settings = settings
         self.joint_gains = joints
         self.fractional: FullHistoryGrunwaldLetnikov | TruncatedGrunwaldLetnikov | None = None   # at the first sample
         self.observer = DisturbanceObserver(joints)
@@ -109,7 +107,7 @@ class FoNftsmLaw:
     def step(self, step: float, q: Sequence[float], dq: Sequence[float], q_ref: Sequence[float],
              dq_ref: Sequence[float], ddq_ref: Sequence[float]) -> ControlOutput:
         """Sample the measurements and reference at t_k; return the torque to hold until t_k + h."""
-        law, joints, n = self.gains, self.joint_gains, self.nominal.n
+        law, joints, n = self.settings, self.joint_gains, self.nominal.n
         fractional_surface, compensates = law.fractional_surface, law.compensates_disturbance
         error = tuple([q_ref[i] - q[i] for i in range(n)])               # eq. 8
         error_rate = tuple([dq_ref[i] - dq[i] for i in range(n)])
@@ -174,7 +172,7 @@ class FoNftsmLaw:
         saved = state["fractional"]           # None: saved before the first sample fixed the step
         self.fractional = None
         if saved is not None:
-            self.fractional = fractional_derivative(self.gains, saved["step"], self.nominal.n)
+            self.fractional = fractional_derivative(self.settings, saved["step"], self.nominal.n)
             self.fractional.restore(saved)
         self.observer.restore(state["observer"])
         self.k1_hat = list(state["k1_hat"])
@@ -188,17 +186,17 @@ class FoNftsmLaw:
         """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, paper note 3)."""
         g = self.joint_gains[joint]
         scale, m1_l1 = self._equivalent_scale[joint], self._m1_l1[joint]      # 1 / (l2 m2), m1 l1
-        if self.gains.equivalent_form == 1:
+        if self.settings.equivalent_form == 1:
             return scale * sig(de, 2.0 - g.l2) * (fractional + m1_l1 * abs(e) ** (g.l1 - 1.0))
         # D^(a+1) e as the backward difference of D^a e (zero at the first sample, which avoids
         # the impulse a Grunwald-Letnikov D^(a+1) gives to the initial error).
         fractional_rate = 0.0 if self.samples == 0 else (fractional - self.previous_fractional[joint]) / step
-        floored = max(abs(de), self.gains.de_floor)
+        floored = max(abs(de), self.settings.de_floor)
         return scale * floored ** (1.0 - g.l2) * (fractional_rate + m1_l1 * abs(e) ** (g.l1 - 1.0) * de)
 
     def _advance(self, step: float, surface: list[float], error_rate: Sequence[float]) -> None:
         """Explicit Euler for the integral term of eq. 12 and the adaptive laws eq. 13-14."""
-        adaptive, integral, k1_hat, k3_hat = self.gains.adaptive, self.switching_integral, self.k1_hat, self.k3_hat
+        adaptive, integral, k1_hat, k3_hat = self.settings.adaptive, self.switching_integral, self.k1_hat, self.k3_hat
         clipped = self.clipped
         for i, g in enumerate(self.joint_gains):
             if clipped[i]:                 # anti-windup: no integration while the joint is clipped

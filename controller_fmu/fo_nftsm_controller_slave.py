@@ -8,16 +8,16 @@ p1..p5, g of this FMU.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, fields
+from dataclasses import asdict
 from math import isfinite
 
 from pythonfmu.enums import Fmi2Status
 
-from ..arm_model.parameters import ARM_PARAMETERS, arm_from_values
-from ..fmu_support.parameter_spec import check_values
+from ..arm_model.parameters import ARM_JOINTS, ARM_PARAMETERS, arm_from_values
+from ..parameter_table.parameter_spec import check_values
 from ..fmu_support.slave_base import ArmcosimSlave, all_finite, all_within, time_tolerance
 from .control_law import ControlOutput, FoNftsmLaw, initial_output
-from .gains import CONTROLLER_PARAMETERS, ControllerGains
+from .gains import CONTROLLER_PARAMETERS, JointGains, LawSettings
 from .observer import stable_error_bound
 
 _INPUTS = (("q", "rad", "Measured joint angle"), ("dq", "rad/s", "Measured joint velocity"),
@@ -48,7 +48,7 @@ class FoNftsmController(ArmcosimSlave):
         self.declare()
         self.law: FoNftsmLaw | None = None
         self.sample_period: float | None = None
-        self.output = initial_output((ControllerGains(),) * self.n)
+        self.output = initial_output((JointGains(),) * self.n)
         self.register_parameters(self.specs)
         #: input name -> where its n values live in self.input_values (q, dq, q_ref, dq_ref, ddq_ref)
         self.inputs = {name: self.register_inputs(name, self.n, unit, description)
@@ -58,7 +58,7 @@ class FoNftsmController(ArmcosimSlave):
 
     def declare(self) -> None:
         """The number of joints and the parameters (the paper's two-link arm; RobotController: a robot's)."""
-        self.n = 2
+        self.n = ARM_JOINTS
         self.specs = CONTROLLER_PARAMETERS + ARM_PARAMETERS
 
     def initialize(self) -> list[str]:
@@ -66,13 +66,14 @@ class FoNftsmController(ArmcosimSlave):
         problems = check_values(self.specs, values)
         if problems:
             return problems
-        gains = ControllerGains(**{f.name: type(f.default)(values[f.name]) for f in fields(ControllerGains)})
+        settings, gains = LawSettings.from_values(values), JointGains.from_values(values)
         arm = arm_from_values(values)
-        problems = gains.problems() + arm.problems()
+        problems = settings.problems() + gains.problems() + arm.problems()
         if problems:
             return problems
-        self.law = FoNftsmLaw(gains, arm)
-        self.output = initial_output(gains)
+        joints = (gains,) * self.n                  # the paper's arm: the same gains for both joints
+        self.law = FoNftsmLaw(settings, arm, joints)
+        self.output = initial_output(joints)
         return []
 
     def compute_outputs(self) -> list[float]:
@@ -95,7 +96,7 @@ class FoNftsmController(ArmcosimSlave):
 
     def observer_bound(self, step_size: float) -> float:
         """The largest observer error for which the sampled eq. 18 is stable at this step (every joint)."""
-        return stable_error_bound(self.law.gains, step_size)
+        return min(stable_error_bound(g, step_size) for g in self.law.joint_gains)
 
     def _warn_if_observer_is_fragile(self, step_size: float) -> None:
         bound = self.observer_bound(step_size)

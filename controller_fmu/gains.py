@@ -1,10 +1,14 @@
-"""Controller settings: Section V's gains, the choices docs/paper-notes.md leaves to us, and their ranges."""
+"""Controller settings: Section V's gains, the choices docs/paper-notes.md leaves to us, and their ranges.
+
+LawSettings are the whole law's (which controller, the fractional order, ...); JointGains one joint's
+(the paper's two-link FMU gives both joints the same, a robot's controller FMU each joint its own)."""
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
+from typing import Mapping, Sequence
 
-from ..fmu_support.parameter_spec import ParameterSpec, check_values
+from ..parameter_table.parameter_spec import ParameterSpec, check_values
 
 POSITIVE = dict(minimum=0.0, minimum_open=True)
 
@@ -49,41 +53,33 @@ CONTROLLER_PARAMETERS: tuple[ParameterSpec, ...] = (
 
 _DEFAULTS = {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
 
+#: The gains a controller of n joints takes per joint (FMU parameters m1[i], ...); the others
+#: (variant, a, equivalent_form, de_floor, fo_memory_length) are settings of the whole law.
+PER_JOINT_GAINS: tuple[str, ...] = ("m1", "m2", "l1", "l2", "k1_hat0", "k2", "k3_hat0", "k4", "eta1", "eta2",
+                                    "b1", "b2", "v", "h1", "h2", "b3_hat0", "d_hat0")
+LAW_SETTING_PARAMETERS = tuple(spec for spec in CONTROLLER_PARAMETERS if spec.name not in PER_JOINT_GAINS)
+JOINT_GAIN_PARAMETERS = tuple(spec for spec in CONTROLLER_PARAMETERS if spec.name in PER_JOINT_GAINS)
+
 
 @dataclass(frozen=True)
-class ControllerGains:
-    """The values of CONTROLLER_PARAMETERS, one field each, named as the FMU parameters."""
+class LawSettings:
+    """The settings of the whole law (one value for every joint): which controller, the fractional
+    order and its memory, the equivalent-control form."""
 
     variant: int = _DEFAULTS["variant"]
-    m1: float = _DEFAULTS["m1"]
-    m2: float = _DEFAULTS["m2"]
     a: float = _DEFAULTS["a"]
-    l1: float = _DEFAULTS["l1"]
-    l2: float = _DEFAULTS["l2"]
-    k1_hat0: float = _DEFAULTS["k1_hat0"]
-    k2: float = _DEFAULTS["k2"]
-    k3_hat0: float = _DEFAULTS["k3_hat0"]
-    k4: float = _DEFAULTS["k4"]
-    eta1: float = _DEFAULTS["eta1"]
-    eta2: float = _DEFAULTS["eta2"]
-    b1: float = _DEFAULTS["b1"]
-    b2: float = _DEFAULTS["b2"]
-    v: float = _DEFAULTS["v"]
-    h1: float = _DEFAULTS["h1"]
-    h2: float = _DEFAULTS["h2"]
-    b3_hat0: float = _DEFAULTS["b3_hat0"]
-    d_hat0: float = _DEFAULTS["d_hat0"]
     equivalent_form: int = _DEFAULTS["equivalent_form"]
     de_floor: float = _DEFAULTS["de_floor"]
     fo_memory_length: int = _DEFAULTS["fo_memory_length"]
 
+    @classmethod
+    def from_values(cls, values: Mapping[str, float]) -> LawSettings:
+        """The settings of FMU parameter values (each converted to its field's type)."""
+        return cls(**{f.name: type(f.default)(values[f.name]) for f in fields(cls)})
+
     def problems(self) -> list[str]:
-        """Every value outside its range, plus the paper's cross-condition lambda1 > lambda2."""
-        values = asdict(self)
-        found = check_values(CONTROLLER_PARAMETERS, values)
-        if not found and not self.l1 > self.l2:
-            found.append(f"l1 = {self.l1!r} must exceed l2 = {self.l2!r} (eq. 10: lambda1 > lambda2)")
-        return found
+        """Every value outside its range."""
+        return check_values(LAW_SETTING_PARAMETERS, asdict(self))
 
     @property
     def adaptive(self) -> bool:
@@ -101,6 +97,42 @@ class ControllerGains:
         return self.variant != 4
 
 
+@dataclass(frozen=True)
+class JointGains:
+    """One joint's gains of the surface, the reaching law, the adaptation and the observer (Section V's
+    values by default), named as the FMU parameters."""
+
+    m1: float = _DEFAULTS["m1"]
+    m2: float = _DEFAULTS["m2"]
+    l1: float = _DEFAULTS["l1"]
+    l2: float = _DEFAULTS["l2"]
+    k1_hat0: float = _DEFAULTS["k1_hat0"]
+    k2: float = _DEFAULTS["k2"]
+    k3_hat0: float = _DEFAULTS["k3_hat0"]
+    k4: float = _DEFAULTS["k4"]
+    eta1: float = _DEFAULTS["eta1"]
+    eta2: float = _DEFAULTS["eta2"]
+    b1: float = _DEFAULTS["b1"]
+    b2: float = _DEFAULTS["b2"]
+    v: float = _DEFAULTS["v"]
+    h1: float = _DEFAULTS["h1"]
+    h2: float = _DEFAULTS["h2"]
+    b3_hat0: float = _DEFAULTS["b3_hat0"]
+    d_hat0: float = _DEFAULTS["d_hat0"]
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, float], suffix: str = "") -> JointGains:
+        """The gains of FMU parameter values: m1, ... (the paper's FMU) or m1[i], ... (suffix "[i]")."""
+        return cls(**{f.name: float(values[f.name + suffix]) for f in fields(cls)})
+
+    def problems(self) -> list[str]:
+        """Every value outside its range, plus the paper's cross-condition lambda1 > lambda2."""
+        found = check_values(JOINT_GAIN_PARAMETERS, asdict(self))
+        if not found and not self.l1 > self.l2:
+            found.append(f"l1 = {self.l1!r} must exceed l2 = {self.l2!r} (eq. 10: lambda1 > lambda2)")
+        return found
+
+
 def sig(x: float, power: float) -> float:
     """sig^p(x) = |x|^p sign(x), with sign(0) = 0."""
     if x == 0.0:
@@ -113,13 +145,7 @@ def sign(x: float) -> float:
     return (x > 0.0) - (x < 0.0)
 
 
-#: The gains a controller of n joints takes per joint (FMU parameters m1[i], ...); the others
-#: (variant, a, equivalent_form, de_floor, fo_memory_length) are settings of the whole law.
-PER_JOINT_GAINS: tuple[str, ...] = ("m1", "m2", "l1", "l2", "k1_hat0", "k2", "k3_hat0", "k4", "eta1", "eta2",
-                                    "b1", "b2", "v", "h1", "h2", "b3_hat0", "d_hat0")
-
-
-def joint_gain_problems(joints: tuple[ControllerGains, ...], n: int) -> list[str]:
+def joint_gain_problems(joints: Sequence[JointGains], n: int) -> list[str]:
     """Every per-joint gain out of range, named with its joint (numbered from 1), for n joints."""
     if len(joints) != n:
         return [f"{len(joints)} joints' gains for a nominal model of {n} joints"]

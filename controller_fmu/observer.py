@@ -17,7 +17,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Sequence
 
-from .gains import ControllerGains, sig, sign
+from .gains import JointGains, sig, sign
 
 
 @dataclass
@@ -33,7 +33,7 @@ class ObserverState:
     started: bool = False
 
 
-def stable_error_bound(gains: ControllerGains, step: float) -> float:
+def stable_error_bound(gains: JointGains, step: float) -> float:
     """Largest |d - d_hat| (rad/s2) for which the sampled eq. 18 still contracts at this step.
 
     Per sample the error e = d - d_hat moves by -h (b1 sig^h1(e) + ...); the b1 term's slope
@@ -52,10 +52,10 @@ def stable_error_bound(gains: ControllerGains, step: float) -> float:
 class DisturbanceObserver:
     """The AFSMDO for n joints, updated once per controller sample.
 
-    gains: each joint's gains (a single ControllerGains: two joints with those gains)."""
+    joint_gains: each joint's gains, one per joint."""
 
-    def __init__(self, gains: ControllerGains | Sequence[ControllerGains]) -> None:
-        self.joint_gains = (gains, gains) if isinstance(gains, ControllerGains) else tuple(gains)
+    def __init__(self, joint_gains: Sequence[JointGains]) -> None:
+        self.joint_gains = tuple(joint_gains)
         n = len(self.joint_gains)
         self.state = ObserverState(
             velocity_estimate=[0.0] * n,

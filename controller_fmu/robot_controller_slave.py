@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 
-from ..fmu_support.parameter_spec import check_values, vector_value
+from ..parameter_table.parameter_spec import check_values, vector_value
 from ..robot_model.joint_labels import RobotJointElements
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.parameters import robot_from_values
@@ -21,7 +21,6 @@ from .control_law import FoNftsmLaw, initial_output
 from .fo_nftsm_controller_slave import FoNftsmController
 from .gains import joint_gain_problems
 from .nominal_robot import RobotNominal
-from .observer import stable_error_bound
 from .robot_gains import law_gains_from_values, robot_controller_parameters
 
 
@@ -42,8 +41,8 @@ class RobotController(RobotJointElements, FoNftsmController):
         if problems:
             return problems
         n = self.n
-        gains, joints = law_gains_from_values(values, n)
-        problems = gains.problems() + joint_gain_problems(joints, self.n)
+        settings, joints = law_gains_from_values(values, n)
+        problems = settings.problems() + joint_gain_problems(joints, self.n)
         if problems:
             return problems
         try:
@@ -53,9 +52,6 @@ class RobotController(RobotJointElements, FoNftsmController):
         except RobotDescriptionError as error:
             return [f"the nominal robot is not physical: {error}"]
         limit = vector_value(values, "tau_max", n) if values["clip_torque"] else None
-        self.law = FoNftsmLaw(gains, nominal, joints, limit)
+        self.law = FoNftsmLaw(settings, nominal, joints, limit)
         self.output = initial_output(joints)
         return []
-
-    def observer_bound(self, step_size: float) -> float:
-        return min(stable_error_bound(g, step_size) for g in self.law.joint_gains)

@@ -3,22 +3,19 @@ robot (its bodies, joint damping and friction) and the actuator limits."""
 from __future__ import annotations
 
 import math
-from dataclasses import fields
 from typing import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs
 from ..robot_model.description import RobotDescription
 from ..robot_model.joint_labels import labelled_joint_specs
 from ..robot_model.parameters import inertial_parameters
-from .gains import CONTROLLER_PARAMETERS, PER_JOINT_GAINS, ControllerGains
+from .gains import CONTROLLER_PARAMETERS, LAW_SETTING_PARAMETERS, PER_JOINT_GAINS, JointGains, LawSettings
 from .nominal_robot import FRICTION_SMOOTHING
 
 #: The torque limit where the description gives none (N.m or N): in effect no limit (as the plant's).
 NO_EFFORT_LIMIT = 1e9
 
 _PAPER = {spec.name: spec for spec in CONTROLLER_PARAMETERS}
-#: The settings of the whole law (one value for every joint).
-LAW_SETTINGS = tuple(spec for spec in CONTROLLER_PARAMETERS if spec.name not in PER_JOINT_GAINS)
 
 
 def per_joint_specs(n: int) -> tuple[ParameterSpec, ...]:
@@ -36,7 +33,7 @@ def robot_controller_parameters(robot: RobotDescription) -> tuple[ParameterSpec,
     """Every parameter of the robot's controller FMU, in the order the FMU declares them."""
     n = robot.n
     effort = [effort if math.isfinite(effort) else NO_EFFORT_LIMIT for effort in robot.effort]
-    return LAW_SETTINGS + labelled_joint_specs(robot, per_joint_specs(n) + inertial_parameters(robot) + (
+    return LAW_SETTING_PARAMETERS + labelled_joint_specs(robot, per_joint_specs(n) + inertial_parameters(robot) + (
         *vector_specs("nominal_damping", n, robot.damping, "Viscous joint damping D0 of the nominal model, "
                       "compensated as D0 w, w = dq_ref or dq: feedforward_velocity (default: the description's; 0: the "
                       "paper's model)", unit="N.m.s/rad",
@@ -67,10 +64,6 @@ def robot_controller_parameters(robot: RobotDescription) -> tuple[ParameterSpec,
 JOINT_QUANTITIES = ("d_hat0", "nominal_damping", "nominal_friction", "tau_max")
 
 
-def law_gains_from_values(values: Mapping[str, float], n: int) -> tuple[ControllerGains, tuple[ControllerGains, ...]]:
+def law_gains_from_values(values: Mapping[str, float], n: int) -> tuple[LawSettings, tuple[JointGains, ...]]:
     """(the law's settings, each joint's gains) of robot_controller_parameters values."""
-    kinds = {f.name: type(f.default) for f in fields(ControllerGains)}
-    settings = {spec.name: kinds[spec.name](values[spec.name]) for spec in LAW_SETTINGS}
-    joints = tuple(ControllerGains(**settings, **{name: kinds[name](values[f"{name}[{i}]"]) for name in PER_JOINT_GAINS})
-                   for i in range(1, n + 1))
-    return ControllerGains(**settings), joints
+    return LawSettings.from_values(values), tuple(JointGains.from_values(values, f"[{i}]") for i in range(1, n + 1))

@@ -42,14 +42,12 @@ from pythonfmu._version import __version__ as PYTHONFMU_VERSION
 
 from ..parameter_table.parameter_spec import ParameterSpec
 from .call_order import FMI2_NAMES, GETTABLE, INITIALIZATION, INSTANTIATED, SETTABLE, STEP, TERMINATED, CallOrder
+from .log_categories import STEP_REFUSED_CATEGORY
 from .release import ARMCOSIM_VERSION
 
 AUTHOR = "armcosim developers"
 GENERATION_TOOL = f"armcosim {ARMCOSIM_VERSION} (PythonFMU {PYTHONFMU_VERSION})"
 _STATE_PROBLEM = "armcosim_state_problem"      # key of a state that could not be saved or read
-#: The log category of a refused doStep (the native FMUs use it too; armcosim's master takes a
-#: discard in it as a failure, not as a request to end the run).
-STEP_REFUSED_CATEGORY = "logStepRefused"
 _EPSILON = sys.float_info.epsilon
 #: The derived units the slaves use, in SI base units (FMI 2.0 BaseUnit; rad is a base unit there).
 _DERIVED_UNITS = {"N": {"kg": 1, "m": 1, "s": -2}, "Hz": {"s": -1}}

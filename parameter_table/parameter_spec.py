@@ -72,6 +72,6 @@ def vector_specs(base: str, count: int, defaults: Iterable[float], description: 
     ]
 
 
-def vector_value(values: Mapping[str, object], base: str, count: int = 2) -> tuple[float, ...]:
+def vector_value(values: Mapping[str, object], base: str, count: int) -> tuple[float, ...]:
     """(values["base[1]"], ..., values["base[count]"]) as floats."""
     return tuple(float(values[f"{base}[{i}]"]) for i in range(1, count + 1))

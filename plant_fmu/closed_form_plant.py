@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Mapping, Sequence
 
+from ..arm_model.parameters import ARM_JOINTS
 from .integrator import Acceleration, integrate_two_joints
 from .manipulator import Manipulator
 from .parameters import PLANT_PARAMETERS, manipulator_from_values
@@ -36,7 +37,7 @@ class ClosedFormPlant:
 class ClosedFormKind:
     """The paper's plant parameters (PLANT_PARAMETERS) and the closed-form arm they describe."""
 
-    n = 2
+    n = ARM_JOINTS
     specs = PLANT_PARAMETERS
 
     def build(self, values: Mapping[str, float]) -> tuple[PlantModel, list[str]]:

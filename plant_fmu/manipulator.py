@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import NamedTuple
 
 from ..arm_model.dynamics import (
     ArmParameters,
@@ -21,6 +22,24 @@ from ..arm_model.dynamics import (
 )
 from .disturbance import ExternalDisturbance
 from .integrator import Acceleration
+
+
+class AccelerationConstants(NamedTuple):
+    """The parameter products held_torque_acceleration reads, formed once per model."""
+
+    keep: float                 # 1 - model_error
+    p2: float
+    p3: float
+    p1_p2: float                # p1 + p2
+    twice_p3: float             # 2 p3
+    p4_g: float                 # p4 g
+    p5_g: float                 # p5 g
+    offset1: float              # the external disturbance's offset, amplitude, angular frequency per joint
+    offset2: float
+    amplitude1: float
+    amplitude2: float
+    omega1: float
+    omega2: float
 
 
 @dataclass(frozen=True)
@@ -67,12 +86,14 @@ class Manipulator:
         return acceleration
 
     @cached_property
-    def _acceleration_constants(self) -> tuple[float, ...]:
+    def _acceleration_constants(self) -> AccelerationConstants:
         """The parameter products of held_torque_acceleration, formed once per model (it is built every step)."""
-        arm, disturbance = self.arm, self.disturbance
-        return (1.0 - self.model_error, arm.p2, arm.p3, arm.p1 + arm.p2, 2.0 * arm.p3, arm.p4 * arm.g,
-                arm.p5 * arm.g, *disturbance.offset, *disturbance.amplitude,
-                2.0 * math.pi * disturbance.frequency[0], 2.0 * math.pi * disturbance.frequency[1])
+        arm, (offset1, offset2), (amplitude1, amplitude2) = self.arm, self.disturbance.offset, self.disturbance.amplitude
+        frequency = self.disturbance.frequency
+        return AccelerationConstants(
+            keep=1.0 - self.model_error, p2=arm.p2, p3=arm.p3, p1_p2=arm.p1 + arm.p2, twice_p3=2.0 * arm.p3,
+            p4_g=arm.p4 * arm.g, p5_g=arm.p5 * arm.g, offset1=offset1, offset2=offset2, amplitude1=amplitude1,
+            amplitude2=amplitude2, omega1=2.0 * math.pi * frequency[0], omega2=2.0 * math.pi * frequency[1])
 
     def state_derivative(self, t: float, state: tuple[float, ...], tau: Vector2) -> tuple[float, ...]:
         """d/dt (q1, q2, dq1, dq2) for the torque tau held constant."""

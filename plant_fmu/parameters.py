@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from typing import Mapping
 
-from ..arm_model.parameters import ARM_PARAMETERS, arm_from_values
-from ..fmu_support.parameter_spec import ParameterSpec, vector_specs, vector_value
+from ..arm_model.parameters import ARM_JOINTS, ARM_PARAMETERS, arm_from_values
+from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from .disturbance import ExternalDisturbance
 from .manipulator import Manipulator
 
@@ -16,13 +16,13 @@ PLANT_PARAMETERS: tuple[ParameterSpec, ...] = ARM_PARAMETERS + (
     ParameterSpec("model_error", 0.1, "Relative model error: Delta M = model_error M (likewise C, G), "
                   "so the true model is the nominal one / (1 - model_error); negative: a lighter arm",
                   minimum=-1.0, maximum=1.0, minimum_open=True, maximum_open=True),
-    *vector_specs("disturbance_offset", 2, _DISTURBANCE.offset, "External disturbance offset", unit="N.m"),
-    *vector_specs("disturbance_amplitude", 2, _DISTURBANCE.amplitude, "External disturbance amplitude",
+    *vector_specs("disturbance_offset", ARM_JOINTS, _DISTURBANCE.offset, "External disturbance offset", unit="N.m"),
+    *vector_specs("disturbance_amplitude", ARM_JOINTS, _DISTURBANCE.amplitude, "External disturbance amplitude",
                   unit="N.m"),
-    *vector_specs("disturbance_frequency", 2, _DISTURBANCE.frequency, "External disturbance frequency",
+    *vector_specs("disturbance_frequency", ARM_JOINTS, _DISTURBANCE.frequency, "External disturbance frequency",
                   unit="Hz", minimum=0.0),
-    *vector_specs("q0", 2, (0.0, 0.0), "Initial joint angle", unit="rad"),
-    *vector_specs("dq0", 2, (0.0, 0.0), "Initial joint velocity", unit="rad/s"),
+    *vector_specs("q0", ARM_JOINTS, (0.0, 0.0), "Initial joint angle", unit="rad"),
+    *vector_specs("dq0", ARM_JOINTS, (0.0, 0.0), "Initial joint velocity", unit="rad/s"),
     # Default 1: within 3e-14 rad of DOP853 per 1 ms step of the paper scenario, and closed-loop
     # results as close to 16 sub-steps as 4 are (benchmarks/substeps_study.py, docs/performance.md).
     ParameterSpec("substeps", 1, "RK4 sub-steps per communication step (torque held)",
@@ -36,8 +36,8 @@ def manipulator_from_values(values: Mapping[str, float]) -> Manipulator:
         arm=arm_from_values(values),
         model_error=float(values["model_error"]),
         disturbance=ExternalDisturbance(
-            offset=vector_value(values, "disturbance_offset"),
-            amplitude=vector_value(values, "disturbance_amplitude"),
-            frequency=vector_value(values, "disturbance_frequency"),
+            offset=vector_value(values, "disturbance_offset", ARM_JOINTS),
+            amplitude=vector_value(values, "disturbance_amplitude", ARM_JOINTS),
+            frequency=vector_value(values, "disturbance_frequency", ARM_JOINTS),
         ),
     )

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from math import isfinite
 
-from ..fmu_support.parameter_spec import check_values, vector_value
+from ..parameter_table.parameter_spec import check_values, vector_value
 from ..fmu_support.slave_base import ArmcosimSlave, all_within
 from .plant_model import PlantDiverged, PlantKind
 

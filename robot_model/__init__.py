@@ -1,1 +1,1 @@
-"""Any serial manipulator: its description read from URDF and its rigid-body dynamics, plain Python (issue 23)."""
+"""Any serial manipulator: its description read from URDF and its rigid-body dynamics, plain Python."""

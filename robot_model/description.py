@@ -14,13 +14,30 @@ from __future__ import annotations
 import math
 from dataclasses import MISSING, dataclass, fields, replace
 from functools import cached_property
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 from .rotations import Inertia6, Rotation, Vector3, is_positive_definite, is_rotation
 
 #: The joint types of the model (a URDF's continuous joint is a revolute one without limits).
 JOINT_TYPES = ("revolute", "prismatic")
 AXIS_TOLERANCE = 1e-9      # |axis| - 1 allowed in a description built by hand (load_urdf normalises)
+
+
+class JointConstants(NamedTuple):
+    """What every dynamics step reads of one joint, computed once (joint_constants_of); a tuple, so the
+    per-step code unpacks it positionally in this order."""
+
+    revolute: bool
+    big_u: Rotation            # U = u a^T
+    big_v: Rotation            # V = R0 - U
+    big_w: Rotation            # W = R0 [a]x
+    origin_rotation: Rotation  # R0
+    origin_translation: Vector3  # p
+    axis: Vector3              # a, in the joint's own frame
+    parent_axis: Vector3       # u = R0 a, in the parent's frame
+    mass: float                # m
+    first_moment: Vector3      # h = m c
+    origin_inertia: Inertia6   # Io, about the joint frame's origin
 
 
 class RobotDescriptionError(ValueError):
@@ -164,7 +181,7 @@ class RobotDescription:
         return cls(**values)
 
     @cached_property
-    def joint_constants(self) -> tuple[tuple, ...]:
+    def joint_constants(self) -> tuple[JointConstants, ...]:
         """Per joint, what every dynamics step reads; computed once (see joint_constants_of)."""
         return tuple(joint_constants_of(self, i) for i in range(self.n))
 
@@ -187,7 +204,7 @@ def _field_value(name: str, value: Any) -> Any:
     return tuple(tuple(float(x) for x in row) for row in value)
 
 
-def joint_constants_of(robot: RobotDescription, i: int) -> tuple:
+def joint_constants_of(robot: RobotDescription, i: int) -> JointConstants:
     """(revolute, U, V, W, R0, p, a, u, m, h, Io) of joint i, the constants of dynamics.py.
 
     The joint's rotation in its parent's frame is E(q) = R0 Rot(a, q). By Rodrigues,
@@ -211,5 +228,5 @@ def joint_constants_of(robot: RobotDescription, i: int) -> tuple:
     h = (m * cx, m * cy, m * cz)
     io = (ixx + m * (cy * cy + cz * cz), ixy - m * (cx * cy), ixz - m * (cx * cz),
           iyy + m * (cx * cx + cz * cz), iyz - m * (cy * cz), izz + m * (cx * cx + cy * cy))
-    return (robot.joint_types[i] == "revolute", big_u, big_v, big_w, r, robot.origin_translation[i],
-            robot.axis[i], u, m, h, io)
+    return JointConstants(robot.joint_types[i] == "revolute", big_u, big_v, big_w, r, robot.origin_translation[i],
+                          robot.axis[i], u, m, h, io)

@@ -1,4 +1,4 @@
-"""Rigid-body dynamics of a serial manipulator, M(q) ddq + C(q, dq) dq + G(q) = tau (issue 23, item 2).
+"""Rigid-body dynamics of a serial manipulator, M(q) ddq + C(q, dq) dq + G(q) = tau.
 
 Featherstone's algorithms in joint frames (Rigid Body Dynamics Algorithms, 2008): the recursive
 Newton-Euler algorithm (RNEA, ch. 5.3) for inverse dynamics and the bias C dq + G, the composite

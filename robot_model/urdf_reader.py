@@ -120,7 +120,7 @@ def _read_inertial(link: ElementTree.Element) -> _Inertial | None:
     values = tuple(_number(tensor, name, 0.0, where) for name in names)
     # Published descriptions write a frame link as mass 0 with a zero tensor, and a tip or sensor
     # as a point mass (a zero tensor): both are physical. Any other zero or negative mass, and any
-    # other tensor that is not positive definite, is refused (issue 23, item 11).
+    # other tensor that is not positive definite, is refused (no real body has it).
     # Whether the body is physical matters only where it moves: _description refuses the problem of
     # a link that an actuated joint moves and warns of one fixed to the base (it enters no dynamics).
     point = not any(values)

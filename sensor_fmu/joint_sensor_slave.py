@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 
-from ..fmu_support.parameter_spec import check_values
+from ..parameter_table.parameter_spec import check_values
 from ..fmu_support.slave_base import ArmcosimSlave
 from ..robot_model.description import RobotDescription
 from .encoder import SENSOR_PARAMETERS, EncoderBank, SensorSettings

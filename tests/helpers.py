@@ -84,3 +84,24 @@ def user_cache_with(fmu_dir: Path, cache: Path) -> Path:
         if not (folder / fmu.name).exists():
             (folder / fmu.name).symlink_to(fmu)
     return cache
+
+
+def settings_and_gains(**values):
+    """(LawSettings, JointGains) from parameter names as the paper's FMU takes them (variant, a, m1, ...)."""
+    from dataclasses import fields
+
+    from armcosim.controller_fmu.gains import JointGains, LawSettings
+
+    settings = {f.name for f in fields(LawSettings)}
+    unknown = set(values) - settings - {f.name for f in fields(JointGains)}
+    assert not unknown, f"no controller parameter {sorted(unknown)}"
+    return (LawSettings(**{k: v for k, v in values.items() if k in settings}),
+            JointGains(**{k: v for k, v in values.items() if k not in settings}))
+
+
+def paper_law(arm, **values):
+    """The paper's control law for its two joints, each with the same gains (as its FMU has them)."""
+    from armcosim.controller_fmu.control_law import FoNftsmLaw
+
+    settings, gains = settings_and_gains(**values)
+    return FoNftsmLaw(settings, arm, (gains, gains))

@@ -1,4 +1,4 @@
-"""Pinocchio, a rigid-body library written elsewhere, as the reference for robot_model (issue 23, item 7).
+"""Pinocchio, a rigid-body library written elsewhere, as the reference for robot_model.
 
 Used by tests/test_robot_dynamics.py and benchmarks/compare_pinocchio.py: the model of the same URDF
 text, read by Pinocchio's own parser, with the description's gravity, and the configuration mapping

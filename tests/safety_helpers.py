@@ -1,4 +1,4 @@
-"""Helpers of the safety tests (issue 21): run options, file-tree snapshots, hostile SSP packages."""
+"""Helpers of the safety tests (tests/test_safety_*.py): run options, file-tree snapshots, hostile SSP packages."""
 from __future__ import annotations
 
 import re

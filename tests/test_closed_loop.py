@@ -77,10 +77,10 @@ def test_jacobi_adds_one_step_of_torque_delay(paper_scenario):
 def test_observer_stability_bound_of_the_sampled_afsmdo():
     # (2 / (h b1 h1))^(1/(h1 - 1)) with b1 = 80, h1 = 1.2 (Section V): the derivation is in
     # controller_fmu/observer.py; these are its values at 1, 10 and 15 ms.
-    from armcosim.controller_fmu.gains import ControllerGains
+    from armcosim.controller_fmu.gains import JointGains
     from armcosim.controller_fmu.observer import stable_error_bound
 
-    gains = ControllerGains()
+    gains = JointGains()
     assert stable_error_bound(gains, 1e-3) == pytest.approx((2 / 0.096) ** 5, rel=1e-12)
     assert stable_error_bound(gains, 1e-2) == pytest.approx(39.25, abs=0.01)
     assert stable_error_bound(gains, 1.5e-2) == pytest.approx(5.17, abs=0.01)

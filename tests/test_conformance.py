@@ -32,7 +32,7 @@ from pathlib import Path
 import pytest
 
 from conformance_host import DISCARD, ERROR, NO_SUCH_VR, OK, RawHost
-from armcosim.fmu_support.slave_base import STEP_REFUSED_CATEGORY
+from armcosim.fmu_support.log_categories import STEP_REFUSED_CATEGORY
 
 H = 1e-3                                   # the paper's step and the controller's sample period
 PAPER = ("TwoLinkArm", "FoNftsmController", "SineTrajectory")

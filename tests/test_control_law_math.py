@@ -21,11 +21,10 @@ import numpy as np
 import pytest
 
 from armcosim.arm_model.dynamics import ArmParameters
-from armcosim.controller_fmu.control_law import FoNftsmLaw
-from armcosim.controller_fmu.gains import ControllerGains
+from armcosim.controller_fmu.gains import JointGains
 
 import reference_math as ref
-from helpers import SingleFmu
+from helpers import SingleFmu, paper_law, settings_and_gains
 
 H = 1e-3
 #: Gains all different from one another and from Section V's, so that swapping two (m1 and m2,
@@ -132,8 +131,7 @@ def second_velocity() -> np.ndarray:
 
 
 def _run_law(variant: int, form: int, samples) -> list[dict]:
-    gains = ControllerGains(variant=variant, equivalent_form=form, **GAINS)
-    law = FoNftsmLaw(gains, ArmParameters(**P))
+    law = paper_law(ArmParameters(**P), variant=variant, equivalent_form=form, **GAINS)
     outputs = []
     for q, dq, q_ref, dq_ref, ddq_ref in samples:
         o = law.step(H, q, dq, q_ref, dq_ref, ddq_ref)
@@ -192,7 +190,7 @@ def test_observer_sees_the_disturbance_of_the_first_interval():
     # torque of sample 0 (the one that acted over the interval), not an earlier one.
     dq1 = second_velocity()
     np.testing.assert_allclose(expected_two_samples(1, 1, dq1)[1]["s_a"], OBSERVED, rtol=1e-9)
-    law = FoNftsmLaw(ControllerGains(**GAINS), ArmParameters(**P))
+    law = paper_law(ArmParameters(**P), **GAINS)
     for sample in _samples(dq1):
         law.step(H, *sample)
     np.testing.assert_allclose(law.observer.state.sliding_variable, OBSERVED, rtol=1e-9)  # h^-1 amplifies rounding
@@ -201,9 +199,8 @@ def test_observer_sees_the_disturbance_of_the_first_interval():
 def test_a_restored_law_continues_exactly_as_the_original():
     # FMU state save and restore carry the law's whole state: a fresh law given the saved state
     # produces the same outputs, bit for bit, as the one that kept going.
-    gains = ControllerGains(variant=1, equivalent_form=2, fo_memory_length=7, **{k: v for k, v in GAINS.items()
-                                                                               if k != "a"}, a=0.4)
-    original = FoNftsmLaw(gains, ArmParameters(**P))
+    values = dict(GAINS, variant=1, equivalent_form=2, fo_memory_length=7, a=0.4)
+    original = paper_law(ArmParameters(**P), **values)
 
     def sample(k):
         t = k * H
@@ -212,14 +209,14 @@ def test_a_restored_law_continues_exactly_as_the_original():
 
     for k in range(12):
         original.step(H, *sample(k))
-    restored = FoNftsmLaw(gains, ArmParameters(**P))
+    restored = paper_law(ArmParameters(**P), **values)
     restored.restore(original.state())
     for k in range(12, 24):
         assert restored.step(H, *sample(k)) == original.step(H, *sample(k))
     # The saved state is a snapshot: restoring it into a second law after the first has run on
     # from it gives the same outputs again (no list of the state is shared with a running law).
     saved = original.state()
-    first, second = FoNftsmLaw(gains, ArmParameters(**P)), FoNftsmLaw(gains, ArmParameters(**P))
+    first, second = paper_law(ArmParameters(**P), **values), paper_law(ArmParameters(**P), **values)
     first.restore(saved)
     outputs = [first.step(H, *sample(k)) for k in range(24, 30)]
     second.restore(saved)
@@ -231,7 +228,7 @@ def test_an_arm_at_rest_on_its_reference_gets_the_gravity_torque_only(variant):
     # e = de = 0 and ddq_d = 0: s = 0 and D^a e = 0, so every switching term is sign(0) = 0, the
     # equivalent term is 0 and, as dq stays 0, the observer sees no disturbance: tau = G0(q).
     q = (0.4, -0.9)
-    law = FoNftsmLaw(ControllerGains(variant=variant, **GAINS), ArmParameters(**P))
+    law = paper_law(ArmParameters(**P), variant=variant, **GAINS)
     for _ in range(4):
         o = law.step(H, q, (0.0, 0.0), q, (0.0, 0.0), (0.0, 0.0))
         np.testing.assert_allclose(o.torque, ref.gravity(ARM, q), rtol=1e-13)
@@ -245,7 +242,7 @@ def test_integral_and_adaptive_gains_accumulate_sample_after_sample(variant):
     # (its value is checked against the paper above): int_k = h k2 sum sign(s_j),
     # k1_k = k1_0 + h eta1 m2 l2 sum |de_j|^(l2-1) |s_j|^1.5, k3 likewise with eta2 and s_j^2.
     g = GAINS
-    law = FoNftsmLaw(ControllerGains(variant=variant, **g), ArmParameters(**P))
+    law = paper_law(ArmParameters(**P), variant=variant, **g)
     integral, k1, k3 = np.zeros(2), np.full(2, g["k1_hat0"]), np.full(2, g["k3_hat0"])
     for k in range(8):
         q, dq = (0.1 + 0.01 * k, -0.2), (0.3 - 0.1 * k, 0.5 + 0.2 * k)
@@ -265,12 +262,12 @@ def test_integral_and_adaptive_gains_accumulate_sample_after_sample(variant):
 def test_initial_outputs_and_refused_gains():
     from armcosim.controller_fmu.control_law import initial_output
 
-    o = initial_output(ControllerGains(k1_hat0=6.5, k3_hat0=2.5, b3_hat0=0.125, d_hat0=0.75))
+    o = initial_output((JointGains(k1_hat0=6.5, k3_hat0=2.5, b3_hat0=0.125, d_hat0=0.75),) * 2)
     assert (o.torque, o.tracking_error, o.sliding_variable, o.observer_sliding_variable) == ((0.0, 0.0),) * 4
     assert (o.k1_hat, o.k3_hat, o.b3_hat, o.disturbance_estimate) == ((6.5, 6.5), (2.5, 2.5), (0.125, 0.125),
                                                                       (0.75, 0.75))
-    with pytest.raises(ValueError, match=r"^m1 = -1.0 .*; l2 = 2.5 "):
-        FoNftsmLaw(ControllerGains(m1=-1.0, l2=2.5), ArmParameters(**P))
+    with pytest.raises(ValueError, match=r"^joint 1: m1 = -1.0 .*; joint 1: l2 = 2.5 .*; joint 2: m1 = -1.0 "):
+        paper_law(ArmParameters(**P), m1=-1.0, l2=2.5)
 
 
 def test_sig_and_sign_at_the_points_that_matter():
@@ -289,7 +286,7 @@ def test_the_law_takes_the_d_a_its_memory_length_asks_for(memory):
     from armcosim.controller_fmu.control_law import fractional_derivative
 
     a, h = GAINS["a"], H
-    derivative = fractional_derivative(ControllerGains(fo_memory_length=memory, **GAINS), h)
+    derivative = fractional_derivative(settings_and_gains(fo_memory_length=memory, **GAINS)[0], h, 2)
     w = [1.0, -a, a * (a - 1) / 2]
     w += [w[2] * (1 - (a + 1) / 3)]
     w += [w[3] * (1 - (a + 1) / 4)]
@@ -306,10 +303,10 @@ def test_a_state_saved_before_the_first_sample_restores_a_fresh_law():
     # Before its first sample the law has no D^a yet (the step fixes it): a state saved then, restored
     # into a law that has run, must give what a fresh law gives (the two-sample reference of this
     # module is the check of what that is; here only the equality with a fresh law).
-    gains, arm = ControllerGains(**GAINS), ArmParameters(**P)
-    fresh, used = FoNftsmLaw(gains, arm), FoNftsmLaw(gains, arm)
+    arm = ArmParameters(**P)
+    fresh, used = paper_law(arm, **GAINS), paper_law(arm, **GAINS)
     for sample in _samples((0.2, -0.1)):
         used.step(H, *sample)
-    used.restore(FoNftsmLaw(gains, arm).state())
+    used.restore(paper_law(arm, **GAINS).state())
     for sample in _samples((0.2, -0.1)):
         assert used.step(H, *sample) == fresh.step(H, *sample)

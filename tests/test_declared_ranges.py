@@ -16,9 +16,8 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from armcosim.controller_fmu.gains import ControllerGains
-
-from helpers import SingleFmu
+from armcosim.controller_fmu.gains import JointGains
+from helpers import SingleFmu, settings_and_gains
 
 #: parameter -> (values that violate the paper's condition, values that satisfy it)
 CONTROLLER_CONDITIONS = {
@@ -63,12 +62,13 @@ def _cases(conditions):
 
 @pytest.mark.parametrize("name, value, allowed", _cases(CONTROLLER_CONDITIONS))
 def test_controller_gains_follow_the_papers_conditions(name, value, allowed):
-    assert (ControllerGains(**{name: value}).problems() == []) == allowed, (name, value)
+    settings, gains = settings_and_gains(**{name: value})
+    assert (settings.problems() + gains.problems() == []) == allowed, (name, value)
 
 
 @pytest.mark.parametrize("l1, l2", LAMBDA_PAIRS_REFUSED + LAMBDA_PAIRS_ACCEPTED)
 def test_lambda1_must_exceed_lambda2(l1, l2):
-    assert (ControllerGains(l1=l1, l2=l2).problems() == []) == (l1 > l2)
+    assert (JointGains(l1=l1, l2=l2).problems() == []) == (l1 > l2)
 
 
 def test_controller_fmu_refuses_every_value_outside_the_papers_conditions(controller_fmu):
@@ -114,7 +114,7 @@ def test_arm_problems_say_which_parameter_and_why():
 
 
 def test_lambda_condition_is_named_in_the_message():
-    assert ControllerGains(l1=1.2).problems() == [
+    assert JointGains(l1=1.2).problems() == [
         "l1 = 1.2 must exceed l2 = 1.3333333333333333 (eq. 10: lambda1 > lambda2)"]
 
 

@@ -1,4 +1,4 @@
-"""The hot paths written out for speed (issue 5) compute exactly what the readable definitions do.
+"""The hot paths written out for speed compute exactly what the readable definitions do.
 
 Bit-identity, not a tolerance: the fast paths keep every floating-point operation and its order, so
 any difference means a changed formula. A closed loop with sign() switching can amplify a 1-ulp
@@ -12,7 +12,7 @@ from dataclasses import fields
 from helpers import SingleFmu
 
 from armcosim.controller_fmu.control_law import ControlOutput, FoNftsmLaw
-from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
+from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, JointGains, LawSettings
 from armcosim.arm_model.dynamics import ArmParameters, bias_torque, inertia_matrix, solve_symmetric
 from armcosim.plant_fmu.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.integrator import integrate_fixed_step, integrate_two_joints
@@ -77,8 +77,8 @@ def test_all_outputs_read_at_once_are_the_models_values_in_declared_order(fmu_di
 
     measured = {"q": state[:2], "dq": state[2:], "q_ref": (0.5, 0.1), "dq_ref": (-0.3, 0.2), "ddq_ref": (1.5, -0.7)}
     values = _defaults(CONTROLLER_PARAMETERS + ARM_PARAMETERS)
-    gains = ControllerGains(**{f.name: type(f.default)(values[f.name]) for f in fields(ControllerGains)})
-    law_output = FoNftsmLaw(gains, arm_from_values(values)).step(h, *measured.values())
+    law = FoNftsmLaw(LawSettings.from_values(values), arm_from_values(values), (JointGains.from_values(values),) * 2)
+    law_output = law.step(h, *measured.values())
     expected_controller = [value for field in fields(ControlOutput) for value in getattr(law_output, field.name)]
 
     cases = (("TwoLinkArm", {"q0[1]": state[0], "q0[2]": state[1], "dq0[1]": state[2], "dq0[2]": state[3]},

@@ -2,20 +2,17 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
-from armcosim.controller_fmu.control_law import FoNftsmLaw
-from armcosim.controller_fmu.gains import ControllerGains
 from armcosim.builder.recipes import RECIPES
 from armcosim.arm_model.dynamics import ArmParameters
 from armcosim.plant_fmu.manipulator import Manipulator
 import reference_math as ref
-from helpers import SingleFmu
+from helpers import SingleFmu, paper_law
 from armcosim.trajectory_fmu.sine import SineReference
 
 
@@ -123,8 +120,7 @@ def test_controller_fmu_torque_equals_plain_python_law(fmu_dir, variant):
     # the same inputs over many samples (the GL history wraps, the gains adapt) it must give the same
     # torque, bit for bit. The law itself is checked against the paper in test_control_law_math.py.
     h = 1e-3
-    gains = replace(ControllerGains(), variant=variant)
-    law = FoNftsmLaw(gains, ArmParameters())
+    law = paper_law(ArmParameters(), variant=variant)
     reference = SineReference()
     with SingleFmu(fmu_dir / "FoNftsmController.fmu", {"variant": variant}) as fmu:
         for k in range(1500):

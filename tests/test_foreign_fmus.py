@@ -276,7 +276,7 @@ def test_summary_table_follows_the_tracking_section(test_fmus, tmp_path, capsys)
 
 
 def test_table_follows_the_reference_the_controller_gets(fmu_dir, tmp_path, capsys):
-    """The issue's case: joint 1's reference taken from another FMU than `trajectory`."""
+    """The case that matters: joint 1's reference taken from another FMU than `trajectory`."""
     from helpers import PAPER
 
     text = PAPER.read_text().replace('"controller.q_ref[1]" = "trajectory.q_ref[1]"',

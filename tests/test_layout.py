@@ -37,6 +37,9 @@ MODEL_MAY_IMPORT = {
 #: and to build that robot's FMUs, which still carry their own copy of robot_model; and it computes a
 #: motion's table (trajectory_fmu.table) that the trajectory FMU carries and evaluates with its own copy.
 TOOL_MAY_IMPORT_MODEL = {"robot_model", "trajectory_fmu"}
+#: Modules of other model packages the tool may import: plain constants that the FMUs and the tool
+#: must agree on, written once (the release number, the refused step's log category).
+TOOL_MAY_IMPORT_MODULES = {"armcosim.fmu_support.release", "armcosim.fmu_support.log_categories"}
 MODEL_FOLDERS = {name: ROOT / name for name in MODEL_MAY_IMPORT}
 
 
@@ -67,7 +70,8 @@ def test_tool_subpackages_import_only_downwards():
             parts = name.split(".")
             if parts[0] != "armcosim" or len(parts) < 2 or parts[1] == own:
                 continue
-            if parts[1] in MODEL_MAY_IMPORT and parts[1] not in TOOL_MAY_IMPORT_MODEL:
+            if parts[1] in MODEL_MAY_IMPORT and parts[1] not in TOOL_MAY_IMPORT_MODEL and \
+                    name not in TOOL_MAY_IMPORT_MODULES:
                 wrong.append(f"{module} imports the model package {name} (the tool builds it by path)")
             elif parts[1] in MAY_IMPORT and parts[1] not in MAY_IMPORT[own]:
                 wrong.append(f"{module} ({own}) imports {name} ({parts[1]})")
@@ -129,3 +133,10 @@ def test_model_packages_import_only_their_declared_neighbours_relatively():
                         parts[1] not in MODEL_MAY_IMPORT[package]:
                     wrong.append(f"{path.relative_to(ROOT)} imports {name}")
     assert not wrong, "\n".join(wrong)
+
+
+def test_the_constants_the_tool_shares_with_the_fmus_import_nothing():
+    """The tool reads them without loading the FMU glue (pythonfmu) they sit beside."""
+    for module in sorted(TOOL_MAY_IMPORT_MODULES):
+        path = ROOT / module.split(".")[1] / (module.split(".")[2] + ".py")
+        assert _imports(path, module.split(".")[:-1]) == [], module

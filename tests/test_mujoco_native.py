@@ -25,7 +25,7 @@ from test_native_state_and_hosts import c_host  # noqa: F401 - the plain C host 
 
 PLANT = "PandaMujocoArm.fmu"
 H = 1e-3
-#: The closed-loop results agree to this (rad, rad/s): the issue's bound; both plants run the same
+#: The closed-loop results agree to this (rad, rad/s): both plants run the same
 #: MuJoCo operations on the same model, so any difference is a defect of the C twin, not rounding.
 TOLERANCE = 1e-12
 SUPPRESSIONS = ROOT / "native" / "tests" / "mujoco.supp"

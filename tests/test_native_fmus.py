@@ -253,7 +253,7 @@ def test_native_refusal_at_initialisation_stops_a_run_as_bad_input(native_fmu_di
 
 
 def test_build_stops_on_a_variable_the_c_model_does_not_know(fmu_dir):
-    # A new output of the Python controller (as issue 14 added b3_hat and s_a): until the C model
+    # A new output of the Python controller (as b3_hat and s_a once were): until the C model
     # defines them, the native build must stop and name them, not build an FMU that lacks them.
     import xml.etree.ElementTree as ET
     from armcosim.builder.native import NATIVE, NativeBuildError, native_model_description, variables_header

@@ -19,7 +19,7 @@ from test_native_fmus import CONTROLLER_OUTPUTS, _controller_signals, _fmpy_logg
 
 K, N = 120, 300          # save at step K, compare the steps K .. N-1
 C_HOST = ROOT / "native" / "tests" / "c_host.c"
-#: 10,000 cycles (the issue's count) take about a minute under valgrind here; the test runs 1,000
+#: 10,000 cycles (the full memory check) take about a minute under valgrind here; the test runs 1,000
 #: and native/tests/memcheck.sh runs the full count for all three FMUs.
 MEMCHECK_CYCLES = int(os.environ.get("ARMCOSIM_MEMCHECK_CYCLES", "1000"))
 

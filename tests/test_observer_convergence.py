@@ -17,11 +17,10 @@ import pytest
 from scipy.optimize import brentq
 
 from armcosim.arm_model.dynamics import ArmParameters
-from armcosim.controller_fmu.control_law import FoNftsmLaw
-from armcosim.controller_fmu.gains import ControllerGains
+from armcosim.controller_fmu.gains import JointGains
 
 import reference_math as ref
-from helpers import SingleFmu
+from helpers import SingleFmu, paper_law
 
 H = 1e-3
 ARM = ref.DEFAULT_ARM
@@ -39,7 +38,7 @@ def _reference(t: float):
 
 
 def _law_controller():
-    law = FoNftsmLaw(ControllerGains(), ArmParameters())
+    law = paper_law(ArmParameters())
 
     def step(k, q, dq, q_ref, dq_ref, ddq_ref):
         o = law.step(H, q, dq, q_ref, dq_ref, ddq_ref)
@@ -144,7 +143,7 @@ def test_three_samples_of_the_observer_by_hand():
     from armcosim.controller_fmu.observer import DisturbanceObserver
 
     b1, b2, h1, h2, v, b3 = 70.0, 95.0, 1.3, 0.7, 0.2, 0.5
-    observer = DisturbanceObserver(ControllerGains(b1=b1, b2=b2, h1=h1, h2=h2, v=v, b3_hat0=b3))
+    observer = DisturbanceObserver((JointGains(b1=b1, b2=b2, h1=h1, h2=h2, v=v, b3_hat0=b3),) * 2)
     velocities = [np.array([0.3, -0.2]), np.array([0.305, -0.21]), np.array([0.3093, -0.2188]),
                   np.array([0.3152, -0.2301])]
     nominal = [np.array([2.0, -3.0]), np.array([1.5, -2.5]), np.array([1.0, -1.0]), np.array([0.0, 0.0])]
@@ -181,4 +180,4 @@ def test_stable_error_bound_of_the_sampled_eq_18(h1, step, expected):
     # (2 / (h b1 h1))^(1/(h1-1)) (paper note 7). Values written out here, not from the code.
     from armcosim.controller_fmu.observer import stable_error_bound
 
-    assert stable_error_bound(ControllerGains(h1=h1), step) == pytest.approx(expected, rel=1e-12)
+    assert stable_error_bound(JointGains(h1=h1), step) == pytest.approx(expected, rel=1e-12)

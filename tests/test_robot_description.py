@@ -1,4 +1,4 @@
-"""Reading a robot description (issue 23, items 1, 2 and 11): what load_urdf keeps, folds and refuses."""
+"""Reading a robot description: what load_urdf keeps, folds and refuses."""
 from __future__ import annotations
 
 import json
@@ -189,7 +189,7 @@ def test_a_missing_file_is_refused_with_its_path(tmp_path):
 
 
 def test_shipped_bodies_are_physical():
-    """Every body of the shipped robots could exist: principal moments obey I1 + I2 >= I3 (item 6)."""
+    """Every body of the shipped robots could exist: principal moments obey I1 + I2 >= I3 (the triangle inequality)."""
     for name in SHIPPED:
         robot = load_urdf(shipped_robot(name))
         for joint, (ixx, ixy, ixz, iyy, iyz, izz) in zip(robot.joint_names, robot.inertia):

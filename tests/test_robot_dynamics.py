@@ -1,4 +1,4 @@
-"""The general dynamics of robot_model against checks nobody here wrote (issue 23, items 6 and 7).
+"""The general dynamics of robot_model against checks nobody here wrote.
 
 1. Pinocchio (a rigid-body library written elsewhere, reading the same URDF files with its own
    parser) at random states for every shipped robot and a mixed test arm: M, C dq + G, G, the
@@ -88,7 +88,7 @@ def test_paper_arm_through_the_general_path_equals_the_closed_form():
         c11, c12, c21, c22 = closed_form.coriolis_matrix(arm, q[1], dq[0], dq[1])
         coriolis = (c11 * dq[0] + c12 * dq[1], c21 * dq[0] + c22 * dq[1])
         gravity = closed_form.gravity_vector(arm, q[0], q[1])
-        # Issue 23, item 6: within 1e-12 relative (the two differ in rounding only). C dq is the
+        # Within 1e-12 relative (the two differ in rounding only). C dq is the
         # bias of the same arm without gravity.
         assert _relative(dynamics.inertia_matrix(robot, q), [[m11, m12], [m12, m22]]) < 1e-12
         assert _relative(dynamics.bias_forces(weightless, q, dq), coriolis) < 1e-12

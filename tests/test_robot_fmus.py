@@ -17,7 +17,7 @@ import pytest
 from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
 from armcosim.cli.main import main
 from armcosim.controller_fmu.control_law import FoNftsmLaw
-from armcosim.controller_fmu.gains import ControllerGains
+from armcosim.controller_fmu.gains import JointGains, LawSettings
 from armcosim.controller_fmu.nominal_robot import RobotNominal
 from armcosim.controller_fmu.robot_gains import NO_EFFORT_LIMIT
 from armcosim.master.cosimulation import Master
@@ -206,12 +206,12 @@ def test_controller_takes_gains_per_joint_and_its_own_nominal_model(mixed):
     changes = {"m1[2]": 0.8, "k4[3]": 0.3, "b1[1]": 60.0, "mass[1]": 3.0, "variant": 1}
     from dataclasses import replace
     nominal = replace(robot, mass=(3.0, *robot.mass[1:]))
-    gains = ControllerGains()
+    settings, gains = LawSettings(), JointGains()
     joints = (replace(gains, b1=60.0), replace(gains, m1=0.8), replace(gains, k4=0.3))
     # the description's damping and friction in the nominal model, its effort limits clipping (the defaults)
     limits = [e if math.isfinite(e) else NO_EFFORT_LIMIT for e in robot.effort]
-    law = FoNftsmLaw(gains, RobotNominal(nominal, robot.damping, robot.friction), joints, limits)
-    default_law = FoNftsmLaw(gains, RobotNominal(robot, robot.damping, robot.friction), None, limits)
+    law = FoNftsmLaw(settings, RobotNominal(nominal, robot.damping, robot.friction), joints, limits)
+    default_law = FoNftsmLaw(settings, RobotNominal(robot, robot.damping, robot.friction), (gains,) * robot.n, limits)
     h = 1e-3
     with SingleFmu(fmu_dir / "MixedController.fmu", changes) as controller:
         for k in range(30):
@@ -273,7 +273,7 @@ def test_the_paper_arm_through_the_general_fmus_over_10_s(fmu_dir):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["ur5e", "panda"])
 def test_shipped_robots_track_their_reference_within_the_effort_limits(name, tmp_path):
-    # Issue 23's targets: RMSE after 2 s at most 1e-3 rad on every joint with model error 0.1 and
+    # The tracking a robot's defaults must give: RMSE after 2 s at most 1e-3 rad on every joint with model error 0.1 and
     # the disturbance scaled to the robot (the scenario's defaults), and |tau| after 0.5 s within
     # the description's effort limits.
     result = robot_run(ROOT / "scenarios" / f"{name}.toml", tmp_path)

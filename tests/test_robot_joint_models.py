@@ -22,7 +22,7 @@ from helpers import SingleFmu
 from robot_urdfs import MIXED_ARM
 from test_robot_native_fmus import _fmpy_logger_restored, build, closed_loops_agree, mixed, scenario  # noqa: F401
 from armcosim.controller_fmu.control_law import FoNftsmLaw
-from armcosim.controller_fmu.gains import ControllerGains
+from armcosim.controller_fmu.gains import JointGains, LawSettings
 from armcosim.controller_fmu.nominal_robot import RobotNominal, held_torque_gains
 from armcosim.master.cosimulation import Master
 from armcosim.plant_fmu.disturbance import ExternalDisturbance
@@ -216,7 +216,7 @@ def test_stick_slip_friction_holds_coupled_joints_or_slides_at_the_limit():
 
 # ----- clipping with anti-windup ----------------------------------------------------------------------------
 def _law_run(arm, limit, samples=60):
-    law = FoNftsmLaw(ControllerGains(), RobotNominal(arm), None, limit)
+    law = FoNftsmLaw(LawSettings(), RobotNominal(arm), (JointGains(),) * arm.n, limit)
     outputs, states = [], []
     for k in range(samples):
         t = k * 1e-3

@@ -1,4 +1,4 @@
-"""Issue 21, adversarial: output goes only where the user said, and armcosim deletes or overwrites
+"""Adversarial: output goes only where the user said, and armcosim deletes or overwrites
 only files it wrote. Packages that name paths, folders holding a user's files, lock files that are
 not ours, reproduce's and an SSP run's own folders. Every run is 0.05 s of the paper scenario: the
 checks are about files, not about tracking."""
@@ -22,7 +22,7 @@ USER_FILES = {"photo.png": b"\x89PNG my photo", "thesis.pdf": b"%PDF- my thesis"
 
 
 @pytest.mark.parametrize("name", ["../../x", pytest.param("..", marks=pytest.mark.slow),
-                                  pytest.param("/tmp/armcosim-issue21-absolute", marks=pytest.mark.slow)])
+                                  pytest.param("/tmp/armcosim-safety-absolute", marks=pytest.mark.slow)])
 def test_a_package_never_chooses_where_results_go(tmp_path, fmu_dir, paper_ssp, monkeypatch, capsys, name):
     # The trial: name="../../x" or ".." wrote outside results/ and the second run deleted the figures
     # and result.csv found there. Now the folder comes from the file's name, never from inside it.
@@ -46,7 +46,7 @@ def test_a_package_never_chooses_where_results_go(tmp_path, fmu_dir, paper_ssp, 
                    f"a/b/work/results/{LOCK_FILE}"}         # results/ lists its link, results/latest
     assert os.readlink(work / "results" / "latest") == "pkg-ssp"
     assert all(after[path] == data for path, data in before.items())       # nothing else changed
-    assert not Path("/tmp/armcosim-issue21-absolute").exists()
+    assert not Path("/tmp/armcosim-safety-absolute").exists()
     assert read_csv(work / "results" / "pkg-ssp" / "result.csv").rows == 51      # t_0 .. t_50 at 1 ms
 
 

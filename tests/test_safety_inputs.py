@@ -1,4 +1,4 @@
-"""Issue 21, adversarial: hostile inputs are refused with exit 2, a message and no traceback, in
+"""Adversarial: hostile inputs are refused with exit 2, a message and no traceback, in
 bounded time and memory; SSP packages and FMUs never reach outside themselves nor fill the disk."""
 from __future__ import annotations
 

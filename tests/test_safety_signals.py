@@ -1,4 +1,4 @@
-"""Issue 21, adversarial: SIGHUP is a stop like SIGTERM, a signal during start-up ends the command
+"""Adversarial: SIGHUP is a stop like SIGTERM, a signal during start-up ends the command
 at once without a traceback, a signal after a complete run leaves exit 0, and no temporary file
 outlives its command (a SIGKILLed one's are removed by the next command)."""
 from __future__ import annotations

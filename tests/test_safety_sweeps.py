@@ -1,4 +1,4 @@
-"""Issue 21, adversarial: a sweep survives its workers. A worker killed from outside (SIGKILL) with
+"""Adversarial: a sweep survives its workers. A worker killed from outside (SIGKILL) with
 one and with two workers: its run is retried on a new worker and said so, the others go on, runs.csv
 is on disk line by line as runs finish; a run that kills every worker it gets fails alone. Slow:
 each case starts a Dask cluster and runs seconds of co-simulation per run."""

@@ -20,7 +20,7 @@ import pytest
 from fmpy import simulate_fmu
 
 from armcosim.controller_fmu.control_law import FoNftsmLaw, initial_output
-from armcosim.controller_fmu.gains import ControllerGains
+from armcosim.controller_fmu.gains import JointGains, LawSettings
 from armcosim.arm_model.dynamics import ArmParameters
 from armcosim.plant_fmu.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.integrator import integrate_fixed_step
@@ -92,9 +92,9 @@ def test_controller_fmu_alone_follows_control_law(fmu_dir):
     names = [f"{base}[{i}]" for base in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat", "b3_hat", "s_a") for i in (1, 2)]
     result = _simulate(fmu_dir, "FoNftsmController.fmu", start, _inputs(signals), names)
 
-    gains = ControllerGains(k1_hat0=6.0, eta1=40.0)
-    law = FoNftsmLaw(gains, ArmParameters())
-    first = initial_output(gains)
+    joints = (JointGains(k1_hat0=6.0, eta1=40.0),) * 2
+    law = FoNftsmLaw(LawSettings(), ArmParameters(), joints)
+    first = initial_output(joints)
     expected = [first]
     for k in range(STEPS):      # row k + 1 holds the outputs of the sample taken at t_k
         expected.append(law.step(STEP_SIZES[k], *(tuple(signal[k].tolist()) for signal in (q, dq, q_ref, dq_ref, ddq_ref))))

@@ -1,4 +1,4 @@
-"""The smaller points of issue 24, each through the command line or the Python API as a user meets it."""
+"""Smaller points of trust, each through the command line or the Python API as a user meets it."""
 from __future__ import annotations
 
 import numpy as np

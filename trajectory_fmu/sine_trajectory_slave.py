@@ -5,7 +5,7 @@ The reference is evaluated when first read at a new time, once.
 """
 from __future__ import annotations
 
-from ..fmu_support.parameter_spec import ParameterSpec, check_values, vector_specs, vector_value
+from ..parameter_table.parameter_spec import ParameterSpec, check_values, vector_specs, vector_value
 from ..fmu_support.slave_base import ArmcosimSlave
 from .sine import SineReference
 

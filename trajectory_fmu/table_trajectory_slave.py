@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 
-from ..fmu_support.parameter_spec import ParameterSpec, check_values
+from ..parameter_table.parameter_spec import ParameterSpec, check_values
 
 from ..robot_model.description import RobotDescription
 from .reference import JointReference

@@ -8,7 +8,7 @@
 #include "model.h"
 #include "pyformat.h"
 
-/* The Python FMUs' parameter checks (ParameterSpec.problem in fmu_support/parameter_spec.py), in
+/* The Python FMUs' parameter checks (ParameterSpec.problem in parameter_table/parameter_spec.py), in
  * declaration order, with the same texts, appended to `problems`.  min and max are the declared
  * ones: an open bound is declared as the nearest allowed double, so this refuses exactly what the
  * Python check refuses. */

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The memory check: 10,000 instantiate / initialise / step / save and restore state / free
+# The memory check: 10,000 instantiate / initialise / step / save and restore state / free
 # cycles of each native FMU under valgrind, in one process, with no leak and no memory error.
 #
 #   native/tests/memcheck.sh [FMU_DIR] [CYCLES]     (defaults: fmus/native and 10000)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__ as ARMCOSIM_VERSION
+from ..fmu_support.log_categories import STEP_REFUSED_CATEGORY
 from .fmu_files import fresh_under_lock, staged
 from .generated_text import c_string_literal
 
@@ -56,9 +57,6 @@ GLUE = ("fmi/fmi2_glue.c", *GLUE_COMMON)
 #: Forced into every C file of the build (-include): binds libm's oldest symbol versions, so the
 #: binaries load on glibc 2.17 (see the header).
 LIBM_VERSIONS = "libm_versions.h"
-#: The log category of a refused doStep (fmu_support.slave_base.STEP_REFUSED_CATEGORY, not imported:
-#: the build reads the FMU's description, where the Python FMU declares it).
-STEP_REFUSED_CATEGORY = "logStepRefused"
 COMMON = ("models/common/arm_dynamics.c", "models/common/arm_dynamics.h")
 #: A namespace for the native FMUs' GUIDs (uuid5 of the model's description and sources).
 GUID_NAMESPACE = uuid.UUID("6f0c3f7e-4b7a-5d43-9a51-0b7c1f0e2a13")

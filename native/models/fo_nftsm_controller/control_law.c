@@ -5,7 +5,7 @@
 
 #define N LAW_JOINTS
 
-void initial_output(const ControllerGains *joints, ControlOutput *out) {
+void initial_output(const JointGains *joints, ControlOutput *out) {
     int i;
     memset(out, 0, sizeof *out);
     for (i = 0; i < N; i++) {
@@ -16,16 +16,15 @@ void initial_output(const ControllerGains *joints, ControlOutput *out) {
     }
 }
 
-void law_init(FoNftsmLaw *law, const ControllerGains *gains, const ControllerGains *joints,
-              const NominalModel *nominal) {
+void law_init(FoNftsmLaw *law, const LawSettings *settings, const JointGains *joints, const NominalModel *nominal) {
     int i;
     memset(law, 0, sizeof *law);
-    law->gains = *gains;
+    law->settings = *settings;
     memcpy(law->joint_gains, joints, sizeof law->joint_gains);
     law->nominal = *nominal;
     observer_init(&law->observer, joints);
     for (i = 0; i < N; i++) {
-        const ControllerGains *g = joints + i;
+        const JointGains *g = joints + i;
         law->k1_hat[i] = g->k1_hat0;
         law->k3_hat[i] = g->k3_hat0;
         law->m1_l1[i] = g->m1 * g->l1;
@@ -41,13 +40,13 @@ void law_limit_torque(FoNftsmLaw *law, int clip, const double *limit) {
 
 /* Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2). */
 static double fo_equivalent(const FoNftsmLaw *law, double e, double de, double fractional, double step, int joint) {
-    const ControllerGains *g = law->joint_gains + joint;
+    const JointGains *g = law->joint_gains + joint;
     double scale = law->equivalent_scale[joint], m1_l1 = law->m1_l1[joint], fractional_rate, floored, magnitude;
-    if (law->gains.equivalent_form == 1)
+    if (law->settings.equivalent_form == 1)
         return scale * sig(de, 2.0 - g->l2) * (fractional + m1_l1 * pow(fabs(e), g->l1 - 1.0));
     fractional_rate = law->samples == 0 ? 0.0 : (fractional - law->previous_fractional[joint]) / step;
     magnitude = fabs(de);
-    floored = law->gains.de_floor > magnitude ? law->gains.de_floor : magnitude;  /* Python max(|de|, de_floor) */
+    floored = law->settings.de_floor > magnitude ? law->settings.de_floor : magnitude;  /* Python max(|de|, de_floor) */
     return scale * pow(floored, 1.0 - g->l2) * (fractional_rate + m1_l1 * pow(fabs(e), g->l1 - 1.0) * de);
 }
 
@@ -55,13 +54,13 @@ static double fo_equivalent(const FoNftsmLaw *law, double e, double de, double f
 static void advance(FoNftsmLaw *law, double step, const double *surface, const double *error_rate) {
     int i;
     for (i = 0; i < N; i++) {
-        const ControllerGains *g = law->joint_gains + i;
+        const JointGains *g = law->joint_gains + i;
         double step_k2 = step * g->k2, step_eta1 = step * g->eta1, step_eta2 = step * g->eta2;
         double exponent = g->l2 - 1.0;
         double s = surface[i];
         if (law->clipped[i]) continue;             /* anti-windup: no integration while the joint is clipped */
         law->switching_integral[i] += step_k2 * sign(s);
-        if (GAINS_ADAPTIVE(&law->gains)) {
+        if (LAW_ADAPTIVE(&law->settings)) {
             double common = law->m2_l2[i] * pow(fabs(error_rate[i]), exponent);
             law->k1_hat[i] += step_eta1 * common * pow(fabs(s), 1.5);                       /* eq. 13 */
             law->k3_hat[i] += step_eta2 * common * s * s;                                   /* eq. 14 */
@@ -71,7 +70,7 @@ static void advance(FoNftsmLaw *law, double step, const double *surface, const d
 
 int law_step(FoNftsmLaw *law, double step, const double *q, const double *dq, const double *q_ref,
              const double *dq_ref, const double *ddq_ref, const double *fractional, ControlOutput *out) {
-    const ControllerGains *settings = &law->gains;
+    const LawSettings *settings = &law->settings;
     double error[N], error_rate[N], d_hat[N], surface[N], commanded[N];
     double bias[N], m0_commanded[N], torque[N], demand[N], held[N], nominal[N];
     NominalInertia m0;
@@ -81,10 +80,10 @@ int law_step(FoNftsmLaw *law, double step, const double *q, const double *dq, co
     observer_update(&law->observer, law->joint_gains, dq, step, law->clip_torque ? law->clipped : NULL,
                     d_hat);                                                                   /* eq. 16-19 */
     for (i = 0; i < N; i++) {
-        const ControllerGains *g = law->joint_gains + i;
+        const JointGains *g = law->joint_gains + i;
         double m1 = g->m1, m2 = g->m2, l1 = g->l1, l2 = g->l2, k4 = g->k4;
         double e = error[i], de = error_rate[i], s, equivalent, reaching, compensation;
-        if (GAINS_FRACTIONAL_SURFACE(settings)) {
+        if (LAW_FRACTIONAL_SURFACE(settings)) {
             s = fractional[i] + m1 * sig(e, l1) + m2 * sig(de, l2);                         /* eq. 10 */
             equivalent = fo_equivalent(law, e, de, fractional[i], step, i);
         } else {
@@ -93,7 +92,7 @@ int law_step(FoNftsmLaw *law, double step, const double *q, const double *dq, co
         }
         reaching = law->k1_hat[i] * sig(s, 0.5) + law->switching_integral[i]                /* eq. 12 */
                    + law->k3_hat[i] * s + k4 * sign(s);
-        compensation = GAINS_COMPENSATES(settings) ? d_hat[i] : 0.0;
+        compensation = LAW_COMPENSATES(settings) ? d_hat[i] : 0.0;
         commanded[i] = ddq_ref[i] + reaching + equivalent - compensation;
         surface[i] = s;
     }

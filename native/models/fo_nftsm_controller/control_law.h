@@ -28,8 +28,8 @@ typedef struct {
 
 /* Everything a law carries between samples, except the fractional derivative's history. */
 typedef struct {
-    ControllerGains gains;                  /* the law's settings: variant, a, equivalent_form, de_floor, ... */
-    ControllerGains joint_gains[LAW_JOINTS];
+    LawSettings settings;                   /* variant, a, equivalent_form, de_floor, fo_memory_length */
+    JointGains joint_gains[LAW_JOINTS];
     NominalModel nominal;
     ObserverState observer;
     double k1_hat[LAW_JOINTS], k3_hat[LAW_JOINTS], switching_integral[LAW_JOINTS], previous_fractional[LAW_JOINTS];
@@ -40,9 +40,8 @@ typedef struct {
     int clipped[LAW_JOINTS];                /* per joint: the torque held now is clipped */
 } FoNftsmLaw;
 
-void initial_output(const ControllerGains *joints, ControlOutput *out);
-void law_init(FoNftsmLaw *law, const ControllerGains *gains, const ControllerGains *joints,
-              const NominalModel *nominal);
+void initial_output(const JointGains *joints, ControlOutput *out);
+void law_init(FoNftsmLaw *law, const LawSettings *settings, const JointGains *joints, const NominalModel *nominal);
 /* Clip the torque to +-limit per joint from now on (clip nonzero), stopping a clipped joint's
  * integrals (FoNftsmLaw's torque_limit); law_init leaves the torque unlimited. */
 void law_limit_torque(FoNftsmLaw *law, int clip, const double *limit);

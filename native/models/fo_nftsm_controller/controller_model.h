@@ -6,8 +6,8 @@
 #include "control_law.h"
 
 struct ModelData {
-    ControllerGains gains;            /* as set: the law's settings (the paper FMU: every joint's gains too) */
-    ControllerGains joint_gains[CONTROLLER_JOINTS];   /* each joint's gains (the paper FMU: copies of gains) */
+    LawSettings settings;             /* as set: the law's settings */
+    JointGains joint_gains[CONTROLLER_JOINTS];   /* each joint's gains (the paper FMU: joint_gains[0] as set, copied) */
     NominalModel nominal;
     double q[CONTROLLER_JOINTS], dq[CONTROLLER_JOINTS], q_ref[CONTROLLER_JOINTS], dq_ref[CONTROLLER_JOINTS];
     double ddq_ref[CONTROLLER_JOINTS];

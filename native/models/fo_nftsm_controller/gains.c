@@ -14,8 +14,8 @@ double sign(double x) {
     return (double)((x > 0.0) - (x < 0.0));
 }
 
-/* ControllerGains.problems() beyond the ranges: l1 > l2, with `joint` "joint i: " in front (or ""). */
-static int order_problem(const ControllerGains *g, const char *joint, char *problems, unsigned long size) {
+/* JointGains.problems() beyond the ranges: l1 > l2, with `joint` "joint i: " in front (or ""). */
+static int order_problem(const JointGains *g, const char *joint, char *problems, unsigned long size) {
     if (!(g->l1 > g->l2)) {
         char l1[40], l2[40];
         py_repr(g->l1, l1, sizeof l1);
@@ -27,12 +27,10 @@ static int order_problem(const ControllerGains *g, const char *joint, char *prob
     return 0;
 }
 
-int gains_problems(const ControllerGains *law, const ControllerGains *joints, int n, int per_joint, char *problems,
-                   unsigned long size) {
+int gains_problems(const JointGains *joints, int n, int per_joint, char *problems, unsigned long size) {
     int found = 0, i;
     char joint[32];
-    if (!per_joint) return order_problem(law, "", problems, size);
-    /* (a robot controller's law settings carry the paper's l1 > l2: ControllerGains(**settings)) */
+    if (!per_joint) return order_problem(joints, "", problems, size);
     for (i = 0; i < n; i++) {
         snprintf(joint, sizeof joint, "joint %d: ", i + 1);
         found += order_problem(joints + i, joint, problems, size);

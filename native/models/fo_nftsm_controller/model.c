@@ -15,11 +15,12 @@
 /* Warn when the sampled observer is safe only for disturbance errors below this (rad/s2). */
 #define OBSERVER_WARNING_BOUND 100.0
 
-/* Each joint's gains as set: the one set of the paper FMU for every joint, or the per-joint ones. */
+/* Each joint's gains as set: the one set of the paper FMU (joint_gains[0]) for every joint, or the
+ * per-joint ones. */
 static void joint_gains_of(struct ModelData *m) {
 #if !MODEL_GAINS_PER_JOINT
     int i;
-    for (i = 0; i < N; i++) m->joint_gains[i] = m->gains;
+    for (i = 1; i < N; i++) m->joint_gains[i] = m->joint_gains[0];
 #else
     (void)m;
 #endif
@@ -56,14 +57,14 @@ void model_setup(struct ModelData *m, double start_time) {
 int model_initialize(struct ModelData *m, const ModelHost *host, char *problems, size_t size) {
     int found;
     joint_gains_of(m);
-    found = gains_problems(&m->gains, m->joint_gains, N, MODEL_GAINS_PER_JOINT, problems, size);
+    found = gains_problems(m->joint_gains, N, MODEL_GAINS_PER_JOINT, problems, size);
 #if MODEL_GAINS_PER_JOINT
     if (found) return -1;                     /* a robot controller looks at its nominal robot after the gains */
 #endif
     found += nominal_problems(&m->nominal, problems, size);
     if (found) return -1;
     nominal_prepare(&m->nominal);
-    law_init(&m->law, &m->gains, m->joint_gains, &m->nominal);
+    law_init(&m->law, &m->settings, m->joint_gains, &m->nominal);
     law_limit_torque(&m->law, m->clip_torque, m->tau_max);
     fractional_release(&m->fractional, host);   /* made at the first sample, with its step */
     m->has_law = 1;
@@ -129,7 +130,7 @@ int model_step(struct ModelData *m, const ModelHost *host, double t, double h, c
         }
     }
     for (i = 0; i < N; i++) error[i] = m->q_ref[i] - m->q[i];
-    if (fractional_update(&m->fractional, host, m->law.gains.a, m->law.gains.fo_memory_length, N, error, h,
+    if (fractional_update(&m->fractional, host, m->law.settings.a, m->law.settings.fo_memory_length, N, error, h,
                           fractional, problem, size) != 0)
         return -1;
     if (law_step(&m->law, h, m->q, m->dq, m->q_ref, m->dq_ref, m->ddq_ref, fractional, &output) != 0) {

@@ -3,7 +3,7 @@
 #include <math.h>
 #include <string.h>
 
-void observer_init(ObserverState *st, const ControllerGains *joints) {
+void observer_init(ObserverState *st, const JointGains *joints) {
     int i;
     memset(st, 0, sizeof *st);
     for (i = 0; i < OBSERVER_JOINTS; i++) {
@@ -12,11 +12,11 @@ void observer_init(ObserverState *st, const ControllerGains *joints) {
     }
 }
 
-double stable_error_bound(const ControllerGains *g, double step) {
+double stable_error_bound(const JointGains *g, double step) {
     return pow(2.0 / (step * g->b1 * g->h1), 1.0 / (g->h1 - 1.0));
 }
 
-void observer_update(ObserverState *st, const ControllerGains *joints, const double *dq, double step,
+void observer_update(ObserverState *st, const JointGains *joints, const double *dq, double step,
                      const int *frozen, double *out) {
     int i;
     if (!st->started) {
@@ -27,7 +27,7 @@ void observer_update(ObserverState *st, const ControllerGains *joints, const dou
         return;
     }
     for (i = 0; i < OBSERVER_JOINTS; i++) {
-        const ControllerGains *g = joints + i;
+        const JointGains *g = joints + i;
         double b1 = g->b1, b2 = g->b2, h1 = g->h1, h2 = g->h2, step_v = step * g->v;
         double auxiliary, s_a;
         st->velocity_estimate[i] += step * (st->disturbance_estimate[i] + st->nominal_acceleration[i]); /* eq. 17 */

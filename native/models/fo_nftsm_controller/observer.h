@@ -26,13 +26,13 @@ typedef struct {
 } ObserverState;
 
 /* joints: each joint's gains. */
-void observer_init(ObserverState *st, const ControllerGains *joints);
+void observer_init(ObserverState *st, const JointGains *joints);
 /* Take the velocity measured at t_k; d_hat at t_k into out. */
 /* frozen: NULL, or per joint nonzero when its torque was clipped over the last interval (its d_hat
  * and b3_hat stay: anti-windup). */
-void observer_update(ObserverState *st, const ControllerGains *joints, const double *dq, double step,
+void observer_update(ObserverState *st, const JointGains *joints, const double *dq, double step,
                      const int *frozen, double *out);
 /* Largest |d - d_hat| for which the sampled eq. 18 still contracts at this step. */
-double stable_error_bound(const ControllerGains *g, double step);
+double stable_error_bound(const JointGains *g, double step);
 
 #endif

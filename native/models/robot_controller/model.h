@@ -6,14 +6,14 @@
 
 #include "controller_model.h"
 
-/* Gains per joint, in joint_gains; gains holds the law's settings. */
+/* Gains per joint, in joint_gains; settings holds the law's settings. */
 #define MODEL_GAINS_PER_JOINT 1
 
-#define M_variant (m->gains.variant)
-#define M_a (m->gains.a)
-#define M_equivalent_form (m->gains.equivalent_form)
-#define M_de_floor (m->gains.de_floor)
-#define M_fo_memory_length (m->gains.fo_memory_length)
+#define M_variant (m->settings.variant)
+#define M_a (m->settings.a)
+#define M_equivalent_form (m->settings.equivalent_form)
+#define M_de_floor (m->settings.de_floor)
+#define M_fo_memory_length (m->settings.fo_memory_length)
 #define M_m1_(i) (m->joint_gains[(i) - 1].m1)
 #define M_m2_(i) (m->joint_gains[(i) - 1].m2)
 #define M_l1_(i) (m->joint_gains[(i) - 1].l1)
