@@ -123,5 +123,5 @@ class FoNftsmController(ArmcosimSlave):
         if not all_within(produced, DIVERGENCE_LIMIT):
             return f"the control law diverged: tau = {output.torque!r}, d_hat = {output.disturbance_estimate!r}"
         self.output = output
-        self._outputs = None                            # computed from it when next read
+        self.outputs_changed()                          # computed from it when next read
         return None

@@ -164,7 +164,7 @@ class ArmcosimSlave(Fmi2Slave):
     def output_values(self) -> list[float]:
         """Every output's current value, in the order the outputs were registered.
 
-        Computed by compute_outputs() once after each change (see self._outputs) and the same list
+        Computed by compute_outputs() once after each change (outputs_changed) and the same list
         until the next: reading the outputs allocates nothing and computes nothing twice. The list
         is the slave's own; pythonfmu copies it into the master's buffer, no caller may modify it.
         """
@@ -302,7 +302,7 @@ class ArmcosimSlave(Fmi2Slave):
                      f"ignored (it keeps {self.parameter_values[name]!r})", Fmi2Status.warning)
             return
         self.parameter_values[name] = value
-        self._outputs = None            # before initialisation some outputs show parameters (q0)
+        self.outputs_changed()            # before initialisation some outputs show parameters (q0)
 
     def _set_input(self, position: int, value: float) -> None:
         self.input_values[position] = value
@@ -310,6 +310,11 @@ class ArmcosimSlave(Fmi2Slave):
 
     def inputs_changed(self) -> None:
         """Hook for slaves whose outputs depend directly on inputs."""
+
+    def outputs_changed(self) -> None:
+        """What the outputs are computed from has moved (a step, a restored state, new settings): they
+        are computed again by compute_outputs() when next read (output_values keeps them till then)."""
+        self._outputs = None
 
     @property
     def initialized(self) -> bool:
@@ -350,7 +355,7 @@ class ArmcosimSlave(Fmi2Slave):
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
             problems = [f"initialisation failed: {exception_text()}"]
         self._initialized = True
-        self._outputs = None
+        self.outputs_changed()
         self.next_time = self.start_time
         if problems:
             self.fail(f"refusing to run: {'; '.join(problems)}")
@@ -396,7 +401,7 @@ class ArmcosimSlave(Fmi2Slave):
     def fail(self, message: str, status: Fmi2Status = Fmi2Status.error) -> None:
         """Log `message` with `status`; every later step is refused."""
         self.failed = True
-        self._outputs = None            # a failed plant shows no feedthrough accelerations
+        self.outputs_changed()            # a failed plant shows no feedthrough accelerations
         self.log(message, status, STEP_REFUSED_CATEGORY if status == Fmi2Status.discard else None)
 
     def refuse(self, message: str) -> None:
@@ -501,7 +506,7 @@ class ArmcosimSlave(Fmi2Slave):
         self._initialized = bool(state["initialized"])
         self.call_order.state = STEP if self._initialized else INSTANTIATED
         self.failed = bool(state["failed"])
-        self._outputs = None
+        self.outputs_changed()
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict) -> bytes:

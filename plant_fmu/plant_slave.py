@@ -60,7 +60,8 @@ class PlantSlave(ArmcosimSlave):
         return problems
 
     def inputs_changed(self) -> None:
-        self._held = self._outputs = self._first = None
+        self._held = self._first = None
+        self.outputs_changed()
 
     def compute_outputs(self) -> list[float]:
         rest = [0.0] * (2 * self.n)
@@ -96,7 +97,8 @@ class PlantSlave(ArmcosimSlave):
                     + self.model.divergence_cause(self.state, step_size, self.substeps))
         self.state = state
         self.time = current_time + step_size
-        self._outputs = self._first = None
+        self._first = None
+        self.outputs_changed()
         return None
 
     def model_state(self) -> dict:

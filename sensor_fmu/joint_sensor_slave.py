@@ -38,7 +38,7 @@ class JointSensor(ArmcosimSlave):
         self.bank = EncoderBank(self.n, SensorSettings(
             counts=int(values["counts"]), noise=float(values["noise"]), delay=int(values["delay"]),
             seed=int(values["seed"]), velocity_filter=float(values["velocity_filter"])))
-        self._outputs = None
+        self.outputs_changed()
         return []
 
     def compute_outputs(self) -> list[float]:
@@ -46,7 +46,7 @@ class JointSensor(ArmcosimSlave):
 
     def step(self, current_time: float, step_size: float) -> str | None:
         self.bank.sample(self.input_values[self.angle], step_size)
-        self._outputs = None
+        self.outputs_changed()
         return None
 
     def model_state(self) -> dict:
@@ -60,4 +60,4 @@ class JointSensor(ArmcosimSlave):
         bank.state, bank.started = int(state["state"]), bool(state["started"])
         bank.previous, bank.velocity = list(state["previous"]), list(state["velocity"])
         bank.line = [list(entry) for entry in state["line"]]
-        self._outputs = None
+        self.outputs_changed()

@@ -69,5 +69,5 @@ class SineTrajectory(ArmcosimSlave):
 
     def step(self, current_time: float, step_size: float) -> str | None:
         self.time = current_time + step_size
-        self._outputs = None
+        self.outputs_changed()
         return None
