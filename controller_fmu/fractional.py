@@ -360,7 +360,3 @@ class TruncatedGrunwaldLetnikov:
                             "memory_length": self.memory_length}, self.KIND)
         history = _float_matrix(state.get("history"), self.channels, self.memory_length, "history")
         self._history = [array("d", values) for values in history]
-
-
-# The name the controller imports today; the full-history derivative is the default now.
-GrunwaldLetnikovDerivative = FullHistoryGrunwaldLetnikov

@@ -10,18 +10,16 @@ number) and every message the FMU logged. A crash shows as a negative return cod
 """
 from __future__ import annotations
 
-import ctypes
 import json
 import shutil
 import sys
 
-from fmpy import calloc, extract, free, read_model_description
+from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import (FMU2Slave)
 
 from armcosim.master.process_exit import exit_process
+from helpers import recording_callbacks
 
 NO_SUCH_VR = 99_999
 
@@ -77,19 +75,12 @@ def call(function, *args) -> str | int:
 def main(path: str, case: str, parameters: dict) -> dict:
     messages: list[list] = []
 
-    def log(environment, instance, status, category, message) -> None:
-        messages.append([status, message.decode("utf-8", "replace")])
-
     description = read_model_description(path)
     variables = {v.name: v for v in description.modelVariables}
     unzip_dir = extract(path)
     fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzip_dir,
                     modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(log)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(ctypes.byref(callbacks))
+    callbacks = recording_callbacks(lambda status, _category, text: messages.append([status, text]))
     fmu.instantiate(callbacks=callbacks, loggingOn=True)
     for name, value in parameters.items():
         fmu.setReal([variables[name].valueReference], [value])

@@ -15,13 +15,11 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmpy import calloc, extract, free, read_model_description
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Slave)
 from fmpy.fmi3 import FMU3Slave
-from fmpy.logging import addLoggerProxy
 
-from helpers import use_fmpy_printer
+from helpers import recording_callbacks, use_fmpy_printer
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 STATUS_NAMES = {OK: "ok", WARNING: "warning", DISCARD: "discard", ERROR: "error", FATAL: "fatal"}
@@ -88,11 +86,8 @@ class RawHost:
             if self.fmi3:
                 self.fmu.instantiate(loggingOn=True, logMessage=self._log3)
             else:
-                callbacks = self._callbacks = fmi2CallbackFunctions()
-                callbacks.logger = fmi2CallbackLoggerTYPE(self._log2)
-                callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-                callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-                addLoggerProxy(ctypes.byref(callbacks))
+                callbacks = self._callbacks = recording_callbacks(
+                    lambda status, category, text: self.messages.append((status, category, text)))
                 self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
         except Exception:  # noqa: BLE001 - fmpy raises when fmiInstantiate returned NULL
             self.fmu.component = None
@@ -101,9 +96,6 @@ class RawHost:
             if null_name:
                 delattr(self.fmu, function)
         return bool(self.fmu.component)
-
-    def _log2(self, environment, instance, status, category, message) -> None:
-        self.messages.append((status, category.decode("utf-8", "replace"), message.decode("utf-8", "replace")))
 
     def _log3(self, environment, status, category, message) -> None:
         self.messages.append((status, category.decode("utf-8", "replace"), message.decode("utf-8", "replace")))

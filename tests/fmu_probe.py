@@ -9,19 +9,16 @@ message the FMU logged. A crash shows as a negative return code in the parent (a
 """
 from __future__ import annotations
 
-import ctypes
 import json
 import shutil
 import sys
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
-from fmpy import calloc, free
+from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi1 import FMICallException
-from fmpy.logging import addLoggerProxy
 
 from armcosim.master.process_exit import exit_process
+from helpers import recording_callbacks
 
 
 def call(function, *args) -> str | int:
@@ -35,19 +32,12 @@ def call(function, *args) -> str | int:
 def main(path: str, case: dict) -> dict:
     messages: list[list] = []
 
-    def log(environment, instance, status, category, message) -> None:
-        messages.append([status, message.decode("utf-8", "replace")])
-
     description = read_model_description(path)
     variables = {v.name: v for v in description.modelVariables}
     unzip_dir = extract(path)
     fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzip_dir,
                     modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(log)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(ctypes.byref(callbacks))
+    callbacks = recording_callbacks(lambda status, _category, text: messages.append([status, text]))
     fmu.instantiate(callbacks=callbacks, loggingOn=True)
     for name, value in case.get("parameters", {}).items():
         variable = variables[name]

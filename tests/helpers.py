@@ -3,14 +3,19 @@ from __future__ import annotations
 
 import ctypes
 import shutil
+import sys
 from pathlib import Path
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
+from fmpy import calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage)
 from fmpy.logging import addLoggerProxy
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper.toml"
+#: The command line in a fresh interpreter: [*CLI, "run", ...] for subprocess.
+CLI = (sys.executable, "-m", "armcosim.cli.main")
 
 #: fmpy's printer, alive for the process (the logger proxy keeps a pointer to it).
 _FMPY_PRINTER = fmi2CallbackLoggerTYPE(printLogMessage)
@@ -23,6 +28,26 @@ def use_fmpy_printer() -> None:
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = _FMPY_PRINTER
     addLoggerProxy(ctypes.byref(callbacks))
+
+
+def fmu_arguments(fmu_dir: Path) -> list[str]:
+    """The command line's options for FMUs already built in fmu_dir, run without a progress bar."""
+    return ["--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
+
+
+def recording_callbacks(record) -> fmi2CallbackFunctions:
+    """FMI 2.0 callbacks whose logger calls record(status, category, text) for every message (text
+    already formatted by fmpy's logger proxy, with which they are registered); memory from calloc
+    and free. Keep the returned structure alive as long as the instance: it holds the logger."""
+    def log(environment, instance, status, category, message) -> None:
+        record(status, category.decode("utf-8", "replace"), message.decode("utf-8", "replace"))
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(ctypes.byref(callbacks))
+    return callbacks
 
 
 class SingleFmu:

@@ -11,7 +11,6 @@ A pythonfmu FMU's refusal can leave its heap damaged (docs/fmi-notes.md), hence 
 """
 from __future__ import annotations
 
-import ctypes
 import json
 import math
 import shutil
@@ -19,13 +18,13 @@ import sys
 import time as clock
 
 import numpy as np
-from fmpy import calloc, extract, free, read_model_description, simulate_fmu
+from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
-from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Terminated
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import fmi2Terminated
 
 from armcosim.master.process_exit import exit_process
+from helpers import recording_callbacks
 
 H = 1e-3
 DAY = 86400.0
@@ -59,18 +58,12 @@ class _Host:
         self.statuses: list = []
         self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.description.coSimulation.modelIdentifier, instanceName="probe")
-        self.callbacks = fmi2CallbackFunctions()           # kept alive as long as the instance
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(self.callbacks))
+        self.callbacks = recording_callbacks(                # kept alive as long as the instance
+            lambda status, category, text: self.messages.append([status, category, text]))
         self.fmu.instantiate(loggingOn=True, callbacks=self.callbacks)
         self.fmu.setupExperiment(startTime=start)
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
-
-    def _log(self, component, instance, status, category, message) -> None:
-        self.messages.append([status, category.decode(), message.decode("utf-8", "replace")])
 
     def step(self, t: float, h: float) -> int:
         try:

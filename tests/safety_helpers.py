@@ -8,12 +8,13 @@ from pathlib import Path
 import pytest
 
 from armcosim.cli.main import main
+from helpers import fmu_arguments
 
 STOP = "0.05"      # s: 50 steps; the safety checks are about files and messages, not about tracking
 
 
 def common(fmu_dir: Path, stop: bool = True) -> list[str]:
-    return [*(["--stop", STOP] if stop else []), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
+    return [*(["--stop", STOP] if stop else []), *fmu_arguments(fmu_dir)]
 
 
 def tree(root: Path) -> dict[str, bytes]:

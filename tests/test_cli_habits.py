@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import shlex
 import subprocess
-import sys
 
 import pytest
 
@@ -14,7 +13,7 @@ import armcosim
 from armcosim.cli.main import EXIT_BAD_INPUT, main
 from armcosim.locations import run_name
 
-from helpers import ROOT
+from helpers import CLI, ROOT, fmu_arguments
 
 
 @pytest.mark.parametrize("assignments", [
@@ -37,7 +36,7 @@ def test_the_names_read_as_before_with_dashes():
 
 
 def _run(fmu_dir, *words) -> int:
-    return main(["run", "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--figures", "none", *words])
+    return main(["run", *fmu_arguments(fmu_dir), "--figures", "none", *words])
 
 
 def test_results_latest_points_at_the_newest_run_and_never_replaces_a_users_file(tmp_path, fmu_dir, monkeypatch,
@@ -90,7 +89,7 @@ def test_quiet_leaves_out_notes_and_verbose_shows_the_fmus_messages(tmp_path, fm
     assert _run(fmu_dir, *refused) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert err.count("l1 = 1.2 must exceed l2 = 1.5") == 1 and "[controller]" not in err
-    verbose = subprocess.run([sys.executable, "-m", "armcosim.cli.main", "run", "--fmu-dir", str(fmu_dir),
+    verbose = subprocess.run([*CLI, "run", "--fmu-dir", str(fmu_dir),
                               "--no-build", "--figures", "none", *refused, "--verbose"], cwd=tmp_path, timeout=120,
                              capture_output=True, text=True)     # a process of its own: its stderr as a shell shows it
     assert verbose.returncode == EXIT_BAD_INPUT
@@ -118,7 +117,7 @@ def test_shell_completion_completes_commands_and_options(tmp_path):
     for line, expected in (("armcosim sw", "sweep"), ("armcosim run --sto", "--stop"), ("armcosim re", "reproduce")):
         env = {**os.environ, "_ARGCOMPLETE": "1", "COMP_LINE": line, "COMP_POINT": str(len(line)),
                "_ARGCOMPLETE_STDOUT_FILENAME": str(out)}
-        done = subprocess.run([sys.executable, "-m", "armcosim.cli.main"], env=env, cwd=ROOT, timeout=60,
+        done = subprocess.run([*CLI], env=env, cwd=ROOT, timeout=60,
                               capture_output=True, text=True)
         assert done.returncode == 0, done.stderr
         assert expected in out.read_text().split(), (line, out.read_text())

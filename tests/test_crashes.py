@@ -25,7 +25,7 @@ import pytest
 
 from armcosim.master.result import read_csv
 
-from helpers import PAPER, ROOT
+from helpers import CLI, PAPER, ROOT, fmu_arguments
 
 REPEATS = int(os.environ.get("ARMCOSIM_REPEATS", "3"))     # CI; the full count is 50
 PROBE = Path(__file__).with_name("callback_probe.py")
@@ -33,11 +33,11 @@ CRASHER = Path(__file__).parent / "crasher" / "armcosim_test_crasher.py"
 
 
 def _command(*words: str) -> list[str]:
-    return [sys.executable, "-m", "armcosim.cli.main", *words]
+    return [*CLI, *words]
 
 
 def _run_options(fmu_dir: Path, out: Path) -> list[str]:
-    return ["--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--out", str(out)]
+    return [*fmu_arguments(fmu_dir), "--out", str(out)]
 
 
 def _wait_for(condition, timeout: float = 120.0) -> None:

@@ -17,7 +17,7 @@ from armcosim.master.scenario import load_scenario
 from armcosim.sweeps.runner import FmuFiles, run_one, write_runs_csv
 from armcosim.sweeps.spec import load_sweep
 
-from helpers import ROOT
+from helpers import ROOT, fmu_arguments
 
 DASK = str(Path(sys.executable).with_name("dask"))
 
@@ -43,7 +43,7 @@ def test_a_sweep_on_dask_scheduler_and_three_dask_workers(fmu_dir, native_fmu_di
         out = tmp_path / "out"
         # 4 controllers x 3 samples of 1 s on the native FMUs; --workers 3 waits until all three joined.
         assert main(["sweep", "montecarlo", "--native", "--samples", "3", "--set", "simulation.stop_time=1.0",
-                     "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--scheduler", address,
+                     *fmu_arguments(fmu_dir), "--scheduler", address,
                      "--workers", "3", "--out", str(out)]) == 0
     finally:
         for process in processes:

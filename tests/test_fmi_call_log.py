@@ -7,7 +7,6 @@ import json
 import os
 import re
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -16,7 +15,7 @@ from armcosim.master.cosimulation import Master
 from armcosim.master.fmi_call_log import FmiCallLog
 from armcosim.master.scenario import load_scenario
 
-from helpers import ROOT
+from helpers import CLI, ROOT
 
 STEPS = 10
 H = 0.001                         # the paper's step size (scenarios/paper.toml)
@@ -84,7 +83,7 @@ def test_a_logged_run_lists_every_call_and_gives_the_same_rows(name, request, tm
 
 
 def _cli(*words: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "armcosim.cli.main", *words], cwd=cwd, capture_output=True,
+    return subprocess.run([*CLI, *words], cwd=cwd, capture_output=True,
                           text=True, env={**os.environ, "MPLBACKEND": "Agg"}, timeout=300)
 
 

@@ -7,7 +7,6 @@ import pytest
 
 from armcosim.controller_fmu.fractional import (
     FullHistoryGrunwaldLetnikov,
-    GrunwaldLetnikovDerivative,
     TruncatedGrunwaldLetnikov,
 )
 
@@ -28,10 +27,6 @@ def test_round_trip_bit_identical(make):
     assert feed(b, 3000, 2000) == expected
     a.restore(saved)                      # restoring into a used instance rewinds it
     assert feed(a, 3000, 2000) == expected
-
-
-def test_alias():
-    assert GrunwaldLetnikovDerivative is FullHistoryGrunwaldLetnikov
 
 
 def without(state, key):

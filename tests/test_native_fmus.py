@@ -8,7 +8,6 @@ anywhere would be amplified by the sliding-mode loop into visible differences wi
 """
 from __future__ import annotations
 
-import ctypes
 import dataclasses
 import re
 import subprocess
@@ -17,15 +16,13 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
-from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
-from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
 
 from fmu_probe import main as probe
 from armcosim.master.cosimulation import CoSimulationError, Master
 from armcosim.master.scenario import load_scenario
 
-from helpers import PAPER, ROOT
+from helpers import PAPER, ROOT, fmu_arguments, use_fmpy_printer
 from test_robustness import PROBE_CASES, _probe, refusal_status
 from test_standalone_fmus import H, STEPS, TIMES, _inputs
 
@@ -35,20 +32,11 @@ FILES = ("TwoLinkArm.fmu", "FoNftsmController.fmu", "SineTrajectory.fmu")
 #: serves fmpy's default callbacks. A test that installs its own logger (fmu_probe.main does, here in
 #: process for the native FMUs) leaves that static pointing at a freed callback once it returns, and
 #: the next FMU logging through the default callbacks crashes. So each test here ends by pointing the
-#: proxy back at fmpy's printLogMessage, held for the whole session.
-_PRINT_LOG_MESSAGE = fmi2CallbackLoggerTYPE(printLogMessage)
-
-
-def restore_fmpy_logger() -> None:
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _PRINT_LOG_MESSAGE
-    addLoggerProxy(ctypes.byref(callbacks))
-
-
+#: proxy back at fmpy's printer (helpers.use_fmpy_printer).
 @pytest.fixture(autouse=True)
 def _fmpy_logger_restored():
     yield
-    restore_fmpy_logger()
+    use_fmpy_printer()
 #: Weak hooks every shared object built by GCC on glibc refers to (resolved by the loader, or absent).
 WEAK_HOOKS = {"_ITM_deregisterTMCloneTable", "_ITM_registerTMCloneTable", "__gmon_start__"}
 
@@ -245,8 +233,7 @@ def test_native_refusal_at_initialisation_stops_a_run_as_bad_input(native_fmu_di
     # The native FMU returns fmi2Error from exitInitializationMode; the master reports it as the
     # pythonfmu FMU's logged refusal: at initialisation, exit status 2 (bad input), with the message.
     from armcosim.cli.main import main
-    code = main(["run", str(ROOT / "scenarios" / "paper-native.toml"), "--fmu-dir", str(native_fmu_dir.parent),
-                 "--no-build", "--no-progress", "--set", "controller.l1=1.2", "--out", str(tmp_path)])
+    code = main(["run", str(ROOT / "scenarios" / "paper-native.toml"), *fmu_arguments(native_fmu_dir.parent), "--set", "controller.l1=1.2", "--out", str(tmp_path)])
     assert code == 2
     assert ("failed in initialisation at t = 0 s: refusing to run: l1 = 1.2 must exceed l2 = 1.3333333333333333"
             in capsys.readouterr().err)

@@ -14,7 +14,7 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
 from closed_loop_driver import H, ClosedLoop, continue_from_serialized
-from helpers import ROOT, SingleFmu
+from helpers import ROOT, SingleFmu, recording_callbacks
 from test_native_fmus import CONTROLLER_OUTPUTS, _controller_signals, _fmpy_logger_restored  # noqa: F401 - autouse
 
 K, N = 120, 300          # save at step K, compare the steps K .. N-1
@@ -191,22 +191,14 @@ def test_native_fmu_checks_the_call_sequence_and_null_pointers(native_fmu_dir):
     # FMI 2.0's state machine and null arguments: refused with fmi2Error and a message through the
     # logger, never a crash; after an error the instance refuses to step (the standard lets an
     # instance that returned fmi2Error go no further), and fmi2Reset makes it usable again.
-    import ctypes
 
-    from fmpy import calloc, extract, free
-    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Terminated)
-    from fmpy.logging import addLoggerProxy
+    from fmpy import extract
+    from fmpy.fmi2 import (FMU2Slave, fmi2Terminated)
 
     path = native_fmu_dir / "FoNftsmController.fmu"
     description = read_model_description(str(path))
     messages = []
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text:
-                                              messages.append((status, text.decode())))
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(ctypes.byref(callbacks))
+    callbacks = recording_callbacks(lambda status, _category, text: messages.append((status, text)))
     unzip = extract(str(path))
     fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzip, modelIdentifier="FoNftsmController",
                     instanceName="sequence")

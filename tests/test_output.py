@@ -19,11 +19,11 @@ from armcosim.study.plot_sample import PlotSample
 from armcosim.study.metrics import PAPER_JOINTS, MetricsAccumulator
 from armcosim.sweeps.spec import SweepError, load_sweep
 
-from helpers import PAPER
+from helpers import PAPER, fmu_arguments
 
 
 def _run(fmu_dir, out, *options: str) -> list[str]:
-    return ["run", str(PAPER), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--out", str(out), *options]
+    return ["run", str(PAPER), *fmu_arguments(fmu_dir), "--out", str(out), *options]
 
 
 # ----- streaming ----------------------------------------------------------------------------

@@ -19,7 +19,7 @@ from armcosim.master.cosimulation import Master
 from armcosim.master.result import read_csv
 
 from browser import open_page
-from helpers import PAPER
+from helpers import PAPER, fmu_arguments
 
 #: A scenario file name that would run script in a page that did not escape it.
 HOSTILE = "<script>alert(2);<img src=x onerror=alert(1)>"
@@ -30,7 +30,7 @@ def test_run_page_shows_the_run_and_runs_no_input_text(tmp_path, fmu_dir, capsys
     scenario = tmp_path / f"{HOSTILE}.toml"
     shutil.copy(PAPER, scenario)
     out = tmp_path / "out"
-    assert main(["run", str(scenario), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress",
+    assert main(["run", str(scenario), *fmu_arguments(fmu_dir),
                  "--stop", "0.3", "--out", str(out)]) == 0
     assert f"page: {out / 'index.html'}" in capsys.readouterr().out
     record = json.loads((out / "run.json").read_text())
@@ -45,7 +45,7 @@ def test_run_page_shows_the_run_and_runs_no_input_text(tmp_path, fmu_dir, capsys
     assert "complete" in page.text and "RMSE (rad)" in page.text
     assert f"--set simulation.stop_time=0.3 --out {out}" in page.text     # the command that makes it again
     # The next run there replaces the page it wrote ...
-    assert main(["run", str(scenario), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress",
+    assert main(["run", str(scenario), *fmu_arguments(fmu_dir),
                  "--stop", "0.2", "--figures", "none", "--out", str(out)]) == 0
     assert "0.2" in (out / "index.html").read_text() and not (out / "tracking.png").exists()
 
@@ -60,7 +60,7 @@ def test_a_users_index_html_is_never_overwritten(tmp_path, fmu_dir, capsys):
 
 
 def test_mat_result_is_the_modelica_layout_that_dymat_reads(tmp_path, fmu_dir):
-    common = ["run", "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--stop", "0.2", "--figures", "none"]
+    common = ["run", *fmu_arguments(fmu_dir), "--stop", "0.2", "--figures", "none"]
     assert main([*common, "--out", str(tmp_path / "csv")]) == 0
     assert main([*common, "--format", "mat", "--out", str(tmp_path / "mat")]) == 0
     expected = read_csv(tmp_path / "csv" / "result.csv")

@@ -26,7 +26,7 @@ from armcosim.study.metrics import OBSERVER_BAND, joint_metrics, rms, torque_cha
 from armcosim.study.paper_studies import OBSERVER_INITIAL_ESTIMATES, compare
 from armcosim.master.result import read_csv
 
-from helpers import PAPER
+from helpers import PAPER, fmu_arguments
 from study_checks import check_markdown_against_csv, check_settling
 
 STOP = 3.0
@@ -42,7 +42,7 @@ def reproduction(fmu_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduction")
     printed = io.StringIO()
     with contextlib.redirect_stdout(printed):
-        code = main(["reproduce", str(PAPER), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress",
+        code = main(["reproduce", str(PAPER), *fmu_arguments(fmu_dir),
                      "--stop", str(STOP), "--out", str(out)])
     assert code == 0
     results = {v: read_csv(out / f"controller{v}_result.csv") for v in VARIANTS}
@@ -219,7 +219,7 @@ def test_torque_chattering_measures_step_to_step_jumps():
 def test_fmu_refusing_its_parameters_stops_before_any_step(fmu_dir, tmp_path, capsys):
     # l1 > l2 is required by eq. 10; the controller FMU refuses at initialisation, which is bad input.
     out = tmp_path / "out"
-    code = main(["reproduce", str(PAPER), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--out", str(out),
+    code = main(["reproduce", str(PAPER), *fmu_arguments(fmu_dir), "--out", str(out),
                  "--set", "controller.l1=1.2", "--set", "controller.l2=1.5"])
     assert code == EXIT_BAD_INPUT
     err = capsys.readouterr().err
@@ -258,7 +258,7 @@ def test_native_reproduction_writes_the_same_tables_and_report(reproduction, fmu
     out, printed, _, _ = reproduction
     native = tmp_path / "native"
     with contextlib.redirect_stdout(io.StringIO()) as native_printed:
-        code = main(["reproduce", str(PAPER), "--native", "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress",
+        code = main(["reproduce", str(PAPER), "--native", *fmu_arguments(fmu_dir),
                      "--stop", str(STOP), "--out", str(native)])
     assert code == 0
     assert native_printed.getvalue().replace(str(native), str(out)) == printed

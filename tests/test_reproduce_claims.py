@@ -19,7 +19,7 @@ import pytest
 
 from armcosim.cli.main import main
 
-from helpers import PAPER
+from helpers import PAPER, fmu_arguments
 from study_checks import check_markdown_against_csv, check_settling, columns, csv_rows
 
 STOP = 2.5
@@ -30,7 +30,7 @@ ON_REFERENCE = ["--set", "plant.q0[2]=1", "--set", "plant.dq0[1]=3"]
 def _reproduce(tmp_path_factory, fmu_dir, name: str, *arguments: str):
     out = tmp_path_factory.mktemp(name)
     with contextlib.redirect_stdout(io.StringIO()):
-        code = main(["reproduce", str(PAPER), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress",
+        code = main(["reproduce", str(PAPER), *fmu_arguments(fmu_dir),
                      "--stop", str(STOP), "--out", str(out), *arguments])
     assert code == 0
     return out

@@ -22,10 +22,10 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from fmu_probe import main as probe
-from helpers import SingleFmu
+from helpers import SingleFmu, use_fmpy_printer
 from robot_urdfs import MIXED_ARM
 from test_hosts import link_into_one_program
-from test_native_fmus import _assert_same_result, restore_fmpy_logger
+from test_native_fmus import _assert_same_result
 from armcosim.builder.native import NativeBuildError, require_tools
 from armcosim.builder.robot_fmus import robot_file_names
 from armcosim.builder.robot_native import MAX_JOINTS, check_joint_count, ensure_robot_native_built
@@ -39,7 +39,7 @@ from armcosim.robots import shipped_robot
 @pytest.fixture(autouse=True)
 def _fmpy_logger_restored():
     yield
-    restore_fmpy_logger()
+    use_fmpy_printer()
 
 
 def build(directory: Path, robot, prefix: str) -> tuple[Path, Path]:

@@ -25,7 +25,7 @@ import pytest
 from armcosim.cli.main import main
 from armcosim.master.result import read_csv
 
-from helpers import PAPER, ROOT
+from helpers import CLI, PAPER, ROOT, fmu_arguments
 
 REPEATS = int(os.environ.get("ARMCOSIM_REPEATS", "3"))     # CI; the full count is 50
 PROBE = Path(__file__).with_name("fmu_probe.py")
@@ -91,8 +91,8 @@ def _override_value(override: str) -> tuple[str, str, object]:
 
 
 def _run(fmu_dir: Path, out: Path, *options: str, scenario: Path = PAPER) -> list[str]:
-    return [sys.executable, "-m", "armcosim.cli.main", "run", str(scenario), "--fmu-dir", str(fmu_dir),
-            "--no-build", "--no-progress", "--out", str(out), *options]
+    return [*CLI, "run", str(scenario), *fmu_arguments(fmu_dir),
+            "--out", str(out), *options]
 
 
 # ----- bad parameters: refused before the run ------------------------------------------------------

@@ -16,6 +16,7 @@ from armcosim.master.output_folder import LOCK_FILE, OutputFolder
 from armcosim.master.result import read_csv
 from armcosim.master.scenario import ScenarioError
 from safety_helpers import common, hostile_ssp, paper_ssp, system_named, tree  # noqa: F401 - paper_ssp: a fixture
+from helpers import fmu_arguments
 
 USER_FILES = {"photo.png": b"\x89PNG my photo", "thesis.pdf": b"%PDF- my thesis", "logo.svg": b"<svg/>",
               "notes.txt": b"mine"}
@@ -154,7 +155,7 @@ def test_a_sweep_folder_keeps_the_users_files_in_runs(tmp_path):
 @pytest.mark.slow
 def test_reproduce_refuses_a_folder_with_a_users_table_before_running(tmp_path, fmu_dir, capsys):
     (tmp_path / "table1.md").write_text("my table")
-    assert main(["reproduce", "--stop", "2.5", "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress",
+    assert main(["reproduce", "--stop", "2.5", *fmu_arguments(fmu_dir),
                  "--out", str(tmp_path)]) == 2
     assert "table1.md is not a file of an earlier armcosim run here" in capsys.readouterr().err
     assert sorted(path.name for path in tmp_path.iterdir()) == ["table1.md"]

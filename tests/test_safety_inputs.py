@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 import time
 import tracemalloc
 import zipfile
@@ -15,6 +14,7 @@ import pytest
 from armcosim.cli.main import main
 from armcosim.master.scenario import ScenarioError, load_scenario
 from safety_helpers import common, hostile_ssp, paper_ssp  # noqa: F401 - paper_ssp: a fixture
+from helpers import CLI, fmu_arguments
 
 ZEROS = 3 << 20            # bytes of a member that compresses to almost nothing
 
@@ -77,7 +77,7 @@ def test_an_overlong_file_name_is_refused(tmp_path, fmu_dir, capsys):
 @pytest.mark.slow
 def test_an_unencodable_output_path_does_not_crash_the_output(tmp_path, fmu_dir):
     # PYTHONIOENCODING=ascii and a folder name that ascii cannot show: escaped, the run completes.
-    completed = subprocess.run([sys.executable, "-m", "armcosim.cli.main", "run", *common(fmu_dir), "--figures",
+    completed = subprocess.run([*CLI, "run", *common(fmu_dir), "--figures",
                                 "none", "--out", "r\u00e9sultats"], cwd=tmp_path, capture_output=True, text=True,
                                env={**os.environ, "PYTHONIOENCODING": "ascii"}, timeout=300)
     assert completed.returncode == 0 and "Traceback" not in completed.stderr, completed.stderr
@@ -135,7 +135,7 @@ def test_zip_bombs_are_refused_before_anything_is_written(tmp_path, fmu_dir, pap
 def test_a_truncated_fmu_in_the_ssp_cache_is_unpacked_again(tmp_path, fmu_dir, paper_ssp, capsys):
     # The trial: an FMU cut short in the cache broke every later run of that SSP.
     cache = tmp_path / "cache"
-    words = ["run", str(paper_ssp), "--fmu-dir", str(cache), "--no-build", "--no-progress", "--figures", "none",
+    words = ["run", str(paper_ssp), *fmu_arguments(cache), "--figures", "none",
              "--out", str(tmp_path / "out")]
     assert main(words) == 0, capsys.readouterr().err
     (cached,) = cache.glob("ssp/paper-*/resources/TwoLinkArm.fmu")
@@ -152,7 +152,7 @@ def test_a_stop_signal_during_unpacking_leaves_nothing_behind(tmp_path, fmu_dir,
     # enough to be interrupted. SIGTERM then ends the command at once (143), with no partial file.
     package = hostile_ssp(paper_ssp, tmp_path / "big.ssp", replace={"resources/TwoLinkArm.fmu": bytes(256 << 20)})
     cache = tmp_path / "cache"
-    process = subprocess.Popen([sys.executable, "-m", "armcosim.cli.main", "run", str(package), "--fmu-dir",
+    process = subprocess.Popen([*CLI, "run", str(package), "--fmu-dir",
                                 str(cache), "--no-build", "--out", str(tmp_path / "out")],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                env={**os.environ, "TMPDIR": str(tmp_path)})

@@ -7,7 +7,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -17,10 +16,11 @@ from armcosim.cli.main import main
 from armcosim.master.result import read_csv
 from armcosim.master.scratch import PREFIX
 from safety_helpers import common
+from helpers import CLI, fmu_arguments
 
 
 def start(words: list[str], temporary: Path) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "armcosim.cli.main", *words], stdout=subprocess.PIPE,
+    return subprocess.Popen([*CLI, *words], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "TMPDIR": str(temporary), "MPLBACKEND": "Agg"})
 
@@ -39,7 +39,7 @@ def sessions(temporary: Path) -> list[Path]:
 
 def long_run(fmu_dir: Path, out: Path) -> list[str]:
     # 600 s of simulated time: minutes of wall time, so the signal always arrives mid-run.
-    return ["run", "--stop", "600", "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--figures", "none",
+    return ["run", "--stop", "600", *fmu_arguments(fmu_dir), "--figures", "none",
             "--out", str(out)]
 
 
@@ -113,7 +113,7 @@ def test_what_a_sigkilled_run_left_is_removed_by_the_next_command(tmp_path, fmu_
     process.kill()
     process.communicate(timeout=60)
     assert left.is_dir() and partial.is_file()          # SIGKILL: nothing could be cleaned up
-    again = subprocess.run([sys.executable, "-m", "armcosim.cli.main", "run", *common(fmu_dir), "--figures", "none",
+    again = subprocess.run([*CLI, "run", *common(fmu_dir), "--figures", "none",
                             "--out", str(out)], capture_output=True, text=True, timeout=300,
                            env={**os.environ, "TMPDIR": str(temporary)})
     assert again.returncode == 0, again.stderr

@@ -7,7 +7,6 @@ from __future__ import annotations
 import csv
 import os
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -15,15 +14,15 @@ import psutil
 import pytest
 
 from armcosim.sweeps.worker_loss import KILLED_TWICE
-from helpers import PAPER
+from helpers import CLI, PAPER, fmu_arguments
 from test_crashes import _crasher_scenario, crasher_fmu  # noqa: F401 - crasher_fmu: a fixture
 
 pytestmark = pytest.mark.slow
 
 
 def sweep_command(sweep: Path, fmu_dir: Path, out: Path, workers: int) -> list[str]:
-    return [sys.executable, "-m", "armcosim.cli.main", "sweep", str(sweep), "--workers", str(workers),
-            "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--out", str(out)]
+    return [*CLI, "sweep", str(sweep), "--workers", str(workers),
+            *fmu_arguments(fmu_dir), "--out", str(out)]
 
 
 def rows(path: Path) -> list[dict]:

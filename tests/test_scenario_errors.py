@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -11,7 +10,7 @@ from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
 from armcosim.master.scenario import ScenarioError, load_scenario
 
-from helpers import PAPER, ROOT
+from helpers import CLI, PAPER, ROOT
 
 
 def _write(tmp_path: Path, replace: tuple[str, str]) -> Path:
@@ -62,7 +61,7 @@ def test_cli_run_writes_csv_table_and_figures(tmp_path, fmu_dir):
     # The installed console script, as a user runs it: a short run with every kind of override.
     out = tmp_path / "out"
     completed = subprocess.run(
-        [sys.executable, "-m", "armcosim.cli.main", "run", str(PAPER), "--fmu-dir", str(fmu_dir),
+        [*CLI, "run", str(PAPER), "--fmu-dir", str(fmu_dir),
          "--set", "controller.variant=3", "--set", "plant.q0[2]=0.5", "--stop", "0.2", "--step", "0.002",
          "--algorithm", "jacobi", "--out", str(out)],
         cwd=ROOT, capture_output=True, text=True, timeout=300)

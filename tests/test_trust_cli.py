@@ -9,7 +9,7 @@ from armcosim.cli.main import main
 from armcosim.interop.result_plot import select_signals, signal_units
 from armcosim.locations import shipped_scenarios
 
-from helpers import PAPER
+from helpers import PAPER, fmu_arguments
 
 
 def test_scenarios_lists_each_description_whole(capsys):
@@ -22,8 +22,8 @@ def test_scenarios_lists_each_description_whole(capsys):
 
 
 def test_a_recorded_subset_gets_the_measures_its_signals_allow(fmu_dir, tmp_path, capsys):
-    assert main(["run", "--record", "plant.q*", "trajectory.q_ref*", "paper", "--stop", "0.3", "--fmu-dir",
-                 str(fmu_dir), "--no-build", "--no-progress", "--out", str(tmp_path / "out")]) == 0
+    assert main(["run", "--record", "plant.q*", "trajectory.q_ref*", "paper", "--stop", "0.3", *fmu_arguments(fmu_dir),
+                 "--out", str(tmp_path / "out")]) == 0
     printed = capsys.readouterr().out
     assert "joint  RMSE (rad)" in printed and "n/a: peak |tau|: no torque signal" in printed
     assert "no figures: they draw controller.tau[1]" in printed and "(--record)" in printed
@@ -41,7 +41,7 @@ def test_errors_name_a_shipped_scenario_not_its_installed_path(fmu_dir, capsys):
 
 def test_compare_says_when_the_runs_cover_different_times(fmu_dir, tmp_path, capsys):
     for stop in ("0.2", "0.1"):
-        assert main(["run", "--stop", stop, "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--figures",
+        assert main(["run", "--stop", stop, *fmu_arguments(fmu_dir), "--figures",
                      "none", "--out", str(tmp_path / stop)]) == 0
     capsys.readouterr()
     code = main(["compare", str(tmp_path / "0.2"), str(tmp_path / "0.1")])
@@ -55,7 +55,7 @@ def test_plot_keeps_the_order_given_and_labels_units(fmu_dir, tmp_path):
     names = ["time", "plant.q[1]", "plant.q[2]", "controller.tau[1]", "controller.tau[2]"][1:]
     assert select_signals(names, ["controller.tau*", "plant.q[2]"]) == ["controller.tau[1]", "controller.tau[2]",
                                                                          "plant.q[2]"]
-    assert main(["run", "--stop", "0.05", "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--figures",
+    assert main(["run", "--stop", "0.05", *fmu_arguments(fmu_dir), "--figures",
                  "none", "--out", str(tmp_path / "run")]) == 0
     units = signal_units(tmp_path / "run" / "result.csv")        # from the FMUs' model descriptions
     assert units["plant.q[1]"] == "rad" and units["controller.tau[2]"] == "N.m"

@@ -20,7 +20,7 @@ import pytest
 from armcosim.tuning.objective import draw_score, quantile
 from armcosim.tuning.report import clopper_pearson
 from armcosim.tuning.space import Objective, TuneError
-from helpers import ROOT
+from helpers import CLI, ROOT
 
 ROBOT = "paper-urdf"
 STOP = 1.0                       # s: the transient below is 0.5 s, so every draw has 500 rows after it
@@ -95,7 +95,7 @@ def test_tuned_scenario_runs_and_gives_the_best_value_again(tuned, fmu_dir, tmp_
     result, space = tuned
     text = result.tuned_scenario.read_text()
     assert f'"k4[1]" = {result.best_params["k4"]!r}' in text and f'"l1[2]" = {result.best_params["l1"]!r}' in text
-    done = subprocess.run([sys.executable, "-m", "armcosim.cli.main", "run", str(result.tuned_scenario),
+    done = subprocess.run([*CLI, "run", str(result.tuned_scenario),
                            "--figures", "none", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "run")],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
@@ -200,7 +200,7 @@ def test_ctrl_c_keeps_the_finished_trials_and_the_same_command_resumes(fmu_dir, 
     space = tmp_path / "space.toml"
     space.write_text(SPACE)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "armcosim.cli.main", "tune", "--robot", ROBOT, "--stop", str(STOP),
+    command = [*CLI, "tune", "--robot", ROBOT, "--stop", str(STOP),
                "--trials", "30", "--samples", "2", "--held-out", "2", "--space", str(space), "--out", str(out),
                "--fmu-dir", str(fmu_dir), "--workers", "2", "--sampler", "tpe", "--no-progress"]
     tuning = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

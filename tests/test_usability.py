@@ -16,13 +16,14 @@ from armcosim.cli.main import main
 from armcosim.interop.result_files import read_result
 from armcosim.locations import run_name, shipped_scenarios
 from armcosim.master.result import read_csv
+from helpers import CLI, fmu_arguments
 
 STOP = 0.2          # s: 200 steps; every check here is about files and names, not about tracking
 
 
 def run_cli(*words: str, cwd: Path, env: dict | None = None) -> subprocess.CompletedProcess:
     """`armcosim WORDS` as a user types it, in cwd (a process of its own, as from a shell)."""
-    return subprocess.run([sys.executable, "-m", "armcosim.cli.main", *words], cwd=cwd, capture_output=True,
+    return subprocess.run([*CLI, *words], cwd=cwd, capture_output=True,
                           text=True, env={**os.environ, "MPLBACKEND": "Agg", **(env or {})}, timeout=300)
 
 
@@ -56,7 +57,7 @@ def test_run_names_tell_overrides_apart_and_a_folder_never_mixes_two_runs(tmp_pa
     assert run_name("paper", ["plant.q0[2]=0.5"]) == "paper__plant.q0_2-0.5"
     assert run_name("paper", ['simulation.record=["plant.*"]']) != run_name("paper", ['simulation.record=["x.*"]'])
     monkeypatch.chdir(tmp_path)
-    common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
+    common = ["--stop", str(STOP), *fmu_arguments(fmu_dir)]
     assert main(["run", *common, "--out", "mine", "--figures", "pdf,png"]) == 0
     assert len(list((tmp_path / "mine").glob("*.png"))) == 4 and len(list((tmp_path / "mine").glob("*.pdf"))) == 4
     (tmp_path / "mine" / "notes.txt").write_text("mine")
@@ -72,7 +73,7 @@ FIGURE_NAMES = ["control_torque", "disturbance_estimate", "tracking", "tracking_
 
 
 def test_figures_option_chooses_the_formats_and_none_runs_without_matplotlib(tmp_path, fmu_dir):
-    common = ["run", "--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
+    common = ["run", "--stop", str(STOP), *fmu_arguments(fmu_dir)]
     pdf = run_cli(*common, "--out", "pdf", "--figures", "pdf", cwd=tmp_path)
     assert pdf.returncode == 0, pdf.stderr
     assert sorted(p.name for p in (tmp_path / "pdf").glob("*.p*")) == [f"{name}.pdf" for name in FIGURE_NAMES]
@@ -98,7 +99,7 @@ def test_figures_option_chooses_the_formats_and_none_runs_without_matplotlib(tmp
 
 def test_record_patterns_output_interval_and_mat_equal_the_csv(tmp_path, fmu_dir, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress",
+    common = ["--stop", str(STOP), *fmu_arguments(fmu_dir),
               "--record", "plant.q*", "controller.tau[?]", "--output-interval", "0.01"]
     assert main(["run", *common, "--out", "csv"]) == 0
     assert main(["run", *common, "--out", "mat", "--format", "mat"]) == 0
@@ -220,7 +221,7 @@ def test_fmu_folder_is_the_checkouts_inside_it_and_the_user_cache_elsewhere(tmp_
 
 def test_a_failed_run_replaces_the_previous_run_and_keeps_its_last_good_point(tmp_path, fmu_dir, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    common = ["--stop", "1.2", "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress", "--out", "run"]
+    common = ["--stop", "1.2", *fmu_arguments(fmu_dir), "--out", "run"]
     assert main(["run", *common]) == 0
     # A 1e5 N.m offset makes the plant's state diverge within a few steps (tests/test_sweep.py).
     assert main(["run", *common, "--set", "plant.disturbance_offset[2]=1e5", "--output-interval", "0.01"]) == 1

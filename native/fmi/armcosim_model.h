@@ -1,6 +1,8 @@
-/* The contract between the generic FMI 2.0 co-simulation glue (fmi2_glue.c) and one model.
+/* The contract between the generic co-simulation glue and one model: the FMI 2.0 glue (fmi2_glue.c)
+ * and the FMI 3.0 glue (fmi3_glue.c, with fmu_arrays.h for its array variables) call the same model
+ * functions, what they share of their own lives in glue_common.c.
  *
- * Each FMU is the glue compiled with one model: the model directory supplies "model.h", which
+ * Each FMU is a glue compiled with one model: the model directory supplies "model.h", which
  * defines ModelData (the whole model state, no pointers except memory the model allocates through
  * the importer's callbacks) and one macro M_<name> per FMI variable (the field behind it), and the
  * build generates "fmu_variables.h" from the pythonfmu FMU's modelDescription.xml.  A variable the
@@ -12,7 +14,7 @@
 #define ARMCOSIM_MODEL_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define model_reset ARMCOSIM_SYMBOL(model_reset)
 #define model_release ARMCOSIM_SYMBOL(model_release)
 #define model_setup ARMCOSIM_SYMBOL(model_setup)

@@ -6,7 +6,7 @@
 #define ARMCOSIM_GLUE_COMMON_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define glue_experiment_problem ARMCOSIM_SYMBOL(glue_experiment_problem)
 #define glue_step_problem ARMCOSIM_SYMBOL(glue_step_problem)
 #define glue_time_jump ARMCOSIM_SYMBOL(glue_time_jump)

@@ -3,7 +3,7 @@
 #define ARMCOSIM_PYFORMAT_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define py_repr ARMCOSIM_SYMBOL(py_repr)
 #define py_repr_sequence ARMCOSIM_SYMBOL(py_repr_sequence)
 #define text_append ARMCOSIM_SYMBOL(text_append)

@@ -5,7 +5,7 @@
 #define ARMCOSIM_ARM_DYNAMICS_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define inertia_matrix ARMCOSIM_SYMBOL(inertia_matrix)
 #define coriolis_matrix ARMCOSIM_SYMBOL(coriolis_matrix)
 #define gravity_vector ARMCOSIM_SYMBOL(gravity_vector)

@@ -5,7 +5,7 @@
 #define ARMCOSIM_CONTROL_LAW_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define initial_output ARMCOSIM_SYMBOL(initial_output)
 #define law_init ARMCOSIM_SYMBOL(law_init)
 #define law_step ARMCOSIM_SYMBOL(law_step)

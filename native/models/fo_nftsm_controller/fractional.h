@@ -8,7 +8,7 @@
 #define ARMCOSIM_FRACTIONAL_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define fractional_reset ARMCOSIM_SYMBOL(fractional_reset)
 #define fractional_release ARMCOSIM_SYMBOL(fractional_release)
 #define fractional_update ARMCOSIM_SYMBOL(fractional_update)

@@ -4,7 +4,7 @@
 #define ARMCOSIM_GAINS_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define sig ARMCOSIM_SYMBOL(sig)
 #define sign ARMCOSIM_SYMBOL(sign)
 #define gains_problems ARMCOSIM_SYMBOL(gains_problems)

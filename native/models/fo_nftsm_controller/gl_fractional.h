@@ -13,7 +13,7 @@
 #define GL_FRACTIONAL_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define gl_init ARMCOSIM_SYMBOL(gl_init)
 #define gl_init_params ARMCOSIM_SYMBOL(gl_init_params)
 #define gl_update ARMCOSIM_SYMBOL(gl_update)

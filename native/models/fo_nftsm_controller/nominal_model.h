@@ -4,7 +4,7 @@
 #define ARMCOSIM_NOMINAL_MODEL_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define nominal_reset ARMCOSIM_SYMBOL(nominal_reset)
 #define nominal_prepare ARMCOSIM_SYMBOL(nominal_prepare)
 #define nominal_inertia_and_bias ARMCOSIM_SYMBOL(nominal_inertia_and_bias)

@@ -5,7 +5,7 @@
 #define ARMCOSIM_OBSERVER_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define observer_init ARMCOSIM_SYMBOL(observer_init)
 #define observer_update ARMCOSIM_SYMBOL(observer_update)
 #define stable_error_bound ARMCOSIM_SYMBOL(stable_error_bound)

@@ -6,7 +6,7 @@
 #include <stdint.h>
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define sensor_start ARMCOSIM_SYMBOL(sensor_start)
 #define sensor_sample ARMCOSIM_SYMBOL(sensor_sample)
 #define sensor_outputs ARMCOSIM_SYMBOL(sensor_outputs)

@@ -5,7 +5,7 @@
 #define ARMCOSIM_ROBOT_BODIES_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define robot_body_problems ARMCOSIM_SYMBOL(robot_body_problems)
 
 #include "robot_description.h"

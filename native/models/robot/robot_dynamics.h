@@ -12,7 +12,7 @@
 #define ARMCOSIM_ROBOT_DYNAMICS_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define robot_prepare ARMCOSIM_SYMBOL(robot_prepare)
 #define robot_inverse_dynamics ARMCOSIM_SYMBOL(robot_inverse_dynamics)
 #define robot_bias_forces ARMCOSIM_SYMBOL(robot_bias_forces)

@@ -4,7 +4,7 @@
 #define ARMCOSIM_SINE_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define sine_evaluate ARMCOSIM_SYMBOL(sine_evaluate)
 
 #include "sine_joints.h"

@@ -5,7 +5,7 @@
 #define ARMCOSIM_TABLE_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define table_evaluate ARMCOSIM_SYMBOL(table_evaluate)
 
 #include "table_joints.h"

@@ -5,7 +5,7 @@
 #define ARMCOSIM_MANIPULATOR_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define disturbance_torque ARMCOSIM_SYMBOL(disturbance_torque)
 #define held_torque ARMCOSIM_SYMBOL(held_torque)
 #define held_acceleration ARMCOSIM_SYMBOL(held_acceleration)

@@ -5,7 +5,7 @@
 #define ARMCOSIM_PLANT_MODEL_H
 
 #include "armcosim_symbols.h"
-/* Shared with the FMU's other C files: prefixed in a build with FMI2_FUNCTION_PREFIX (armcosim_symbols.h). */
+/* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
 #define plant_reset ARMCOSIM_SYMBOL(plant_reset)
 #define plant_prepare ARMCOSIM_SYMBOL(plant_prepare)
 #define plant_problems ARMCOSIM_SYMBOL(plant_problems)
