@@ -18,7 +18,7 @@ from armcosim.plant_fmu.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.integrator import integrate_fixed_step, integrate_two_joints
 from armcosim.plant_fmu.manipulator import Manipulator
 from armcosim.plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
-from armcosim.trajectory_fmu.sine import SineReference
+from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE
 
 # A non-default arm and disturbance, so that no parameter can be silently ignored.
 PLANT = Manipulator(arm=ArmParameters(p1=3.1, p2=0.7, p3=0.9, p4=2.8, p5=0.95, g=9.81), model_error=0.17,
@@ -85,7 +85,7 @@ def test_all_outputs_read_at_once_are_the_models_values_in_declared_order(fmu_di
               [{"tau[1]": tau[0], "tau[2]": tau[1]}, {"tau[1]": new_tau[0], "tau[2]": new_tau[1]}], expected_plant),
              ("FoNftsmController", {}, [{f"{name}[{i + 1}]": v[i] for name, v in measured.items() for i in (0, 1)}],
               expected_controller),
-             ("SineTrajectory", {}, [], [value for vector in SineReference().evaluate(h) for value in vector]))
+             ("SineTrajectory", {}, [], [value for vector in SECTION_V_REFERENCE.evaluate(h) for value in vector]))
     for name, parameters, input_sets, expected in cases:
         with SingleFmu(fmu_dir / f"{name}.fmu", parameters) as fmu:
             outputs = [v.name for v in fmu.description.modelVariables if v.causality == "output"]

@@ -13,7 +13,7 @@ from armcosim.arm_model.dynamics import ArmParameters
 from armcosim.plant_fmu.manipulator import Manipulator
 import reference_math as ref
 from helpers import SingleFmu, paper_law
-from armcosim.trajectory_fmu.sine import SineReference
+from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE
 
 
 @pytest.mark.parametrize("name", sorted(RECIPES))
@@ -121,7 +121,7 @@ def test_controller_fmu_torque_equals_plain_python_law(fmu_dir, variant):
     # torque, bit for bit. The law itself is checked against the paper in test_control_law_math.py.
     h = 1e-3
     law = paper_law(ArmParameters(), variant=variant)
-    reference = SineReference()
+    reference = SECTION_V_REFERENCE
     with SingleFmu(fmu_dir / "FoNftsmController.fmu", {"variant": variant}) as fmu:
         for k in range(1500):
             t = k * h
@@ -147,7 +147,7 @@ def test_controller_outputs_before_the_first_sample(fmu_dir):
 
 
 def test_trajectory_fmu_outputs_the_reference_at_the_end_of_each_step(fmu_dir):
-    reference = SineReference()
+    reference = SECTION_V_REFERENCE
     with SingleFmu(fmu_dir / "SineTrajectory.fmu") as fmu:
         assert fmu.get("q_ref[1]", "q_ref[2]") == pytest.approx([0.0, 1.0], abs=1e-15)
         for k in range(10):

@@ -17,7 +17,7 @@ import pytest
 import sympy as sp
 
 from armcosim.plant_fmu.integrator import integrate_fixed_step, integrate_two_joints, rk4_step
-from armcosim.trajectory_fmu.sine import SineReference
+from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE, SineReference
 
 from helpers import SingleFmu
 
@@ -88,7 +88,7 @@ def test_sine_reference_and_its_derivatives(t):
 
 
 def test_section_v_reference_is_sin_3t_and_cos_3t():
-    q, dq, ddq = SineReference().evaluate(0.4)
+    q, dq, ddq = SECTION_V_REFERENCE.evaluate(0.4)
     np.testing.assert_allclose([*q, *dq, *ddq], [math.sin(1.2), math.cos(1.2), 3 * math.cos(1.2), -3 * math.sin(1.2),
                                                  -9 * math.sin(1.2), -9 * math.cos(1.2)], rtol=1e-14, atol=1e-15)
 

@@ -136,8 +136,7 @@ def test_standalone_plant_table(fmu_dir, native_fmu_dir):
 
 
 def _controller_signals():
-    from armcosim.trajectory_fmu.sine import SineReference
-    reference = SineReference()
+    from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE as reference
     q_ref, dq_ref, ddq_ref = (np.array(v) for v in zip(*(reference.evaluate(t) for t in TIMES)))
     q = np.column_stack([0.9 * q_ref[:, 0] + 0.01 * np.sin(40 * TIMES), 0.8 * q_ref[:, 1]])
     dq = np.column_stack([0.9 * dq_ref[:, 0] + 0.4 * np.cos(40 * TIMES), 0.8 * dq_ref[:, 1]])

@@ -25,7 +25,7 @@ from armcosim.arm_model.dynamics import ArmParameters
 from armcosim.plant_fmu.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.integrator import integrate_fixed_step
 from armcosim.plant_fmu.manipulator import Manipulator
-from armcosim.trajectory_fmu.sine import SineReference
+from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE, SineReference
 
 H = 1e-3
 STEPS = 500
@@ -80,7 +80,7 @@ def test_plant_fmu_alone_follows_manipulator_math(fmu_dir, model_error):
 
 
 def test_controller_fmu_alone_follows_control_law(fmu_dir):
-    reference = SineReference()
+    reference = SECTION_V_REFERENCE
     q_ref, dq_ref, ddq_ref = (np.array(v) for v in zip(*(reference.evaluate(t) for t in TIMES)))
     # A made-up measured motion that lags the reference, with a wobble on joint 1.
     q = np.column_stack([0.9 * q_ref[:, 0] + 0.01 * np.sin(40 * TIMES), 0.8 * q_ref[:, 1]])

@@ -9,15 +9,12 @@ Vector = tuple[float, ...]
 
 @dataclass(frozen=True)
 class SineReference:
-    """Per-joint amplitude (rad), angular frequency (rad/s), phase (rad) and offset (rad), any number of joints.
+    """Per-joint amplitude (rad), angular frequency (rad/s), phase (rad) and offset (rad), any number of joints."""
 
-    The defaults are Section V's q_d1 = sin(3t), q_d2 = cos(3t) = sin(3t + pi/2).
-    """
-
-    amplitude: Vector = (1.0, 1.0)
-    angular_frequency: Vector = (3.0, 3.0)
-    phase: Vector = (0.0, math.pi / 2.0)
-    offset: Vector = (0.0, 0.0)
+    amplitude: Vector
+    angular_frequency: Vector
+    phase: Vector
+    offset: Vector
 
     def evaluate(self, t: float) -> tuple[Vector, Vector, Vector]:
         """(q_d, dq_d, ddq_d) at time t."""
@@ -30,3 +27,8 @@ class SineReference:
             velocity.append(a * w * c)
             acceleration.append(-a * w * w * s)
         return tuple(position), tuple(velocity), tuple(acceleration)
+
+
+#: Section V's reference of the paper's two joints: q_d1 = sin(3t), q_d2 = cos(3t) = sin(3t + pi/2).
+SECTION_V_REFERENCE = SineReference(amplitude=(1.0, 1.0), angular_frequency=(3.0, 3.0), phase=(0.0, math.pi / 2.0),
+                                    offset=(0.0, 0.0))

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from ..parameter_table.parameter_spec import ParameterSpec, check_values, vector_specs, vector_value
 from ..fmu_support.slave_base import ArmcosimSlave
-from .sine import SineReference
+from .sine import SECTION_V_REFERENCE, SineReference
 
 
 
@@ -23,8 +23,7 @@ def trajectory_parameters(default: SineReference) -> tuple[ParameterSpec, ...]:
     )
 
 
-_DEFAULT = SineReference()
-TRAJECTORY_PARAMETERS = trajectory_parameters(_DEFAULT)
+TRAJECTORY_PARAMETERS = trajectory_parameters(SECTION_V_REFERENCE)
 
 
 class SineTrajectory(ArmcosimSlave):
@@ -43,7 +42,7 @@ class SineTrajectory(ArmcosimSlave):
     def declare(self) -> None:
         """The number of joints, the parameters and the reference before initialisation (Section V's;
         RobotTrajectory: a robot's)."""
-        self.n, self.specs, self.reference = 2, TRAJECTORY_PARAMETERS, _DEFAULT
+        self.n, self.specs, self.reference = len(SECTION_V_REFERENCE.amplitude), TRAJECTORY_PARAMETERS, SECTION_V_REFERENCE
 
     def initialize(self) -> list[str]:
         values = self.parameter_values
