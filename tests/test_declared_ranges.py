@@ -17,7 +17,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from armcosim.controller_fmu.gains import JointGains
-from helpers import SingleFmu, settings_and_gains
+from helpers import ROOT, SingleFmu, settings_and_gains
 
 #: parameter -> (values that violate the paper's condition, values that satisfy it)
 CONTROLLER_CONDITIONS = {
@@ -131,3 +131,32 @@ def test_plant_parameters_describe_the_manipulator():
     assert manipulator_from_values(values) == Manipulator(
         arm=ArmParameters(p1=3.1, p2=0.7, p3=0.9, p4=2.8, p5=0.95, g=9.81), model_error=0.17,
         disturbance=ExternalDisturbance(offset=(0.8, -1.2), amplitude=(0.4, 0.9), frequency=(1.3, 0.6)))
+
+
+def test_the_laws_settings_and_one_joints_gains_are_the_controller_parameters_each_once():
+    # The paper FMU's parameters split in two: what the whole law takes and what each joint takes
+    # (a robot's controller FMU declares the latter per joint), with the same defaults.
+    from dataclasses import asdict, fields
+
+    from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, PER_JOINT_GAINS, LawSettings
+
+    settings, gains = [f.name for f in fields(LawSettings)], [f.name for f in fields(JointGains)]
+    assert tuple(gains) == PER_JOINT_GAINS
+    assert sorted(settings + gains) == sorted(spec.name for spec in CONTROLLER_PARAMETERS)
+    assert asdict(LawSettings()) | asdict(JointGains()) == {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
+
+
+def test_the_c_twin_declares_the_same_settings_and_gains_name_for_name():
+    # native/models/fo_nftsm_controller/gains.h mirrors controller_fmu/gains.py: the two structs'
+    # members are the dataclasses' fields, in their order.
+    import re
+    from dataclasses import fields
+
+    from armcosim.controller_fmu.gains import LawSettings
+
+    header = (ROOT / "native" / "models" / "fo_nftsm_controller" / "gains.h").read_text()
+    for cls in (LawSettings, JointGains):
+        body = re.search(r"typedef struct \{([^}]*)\} " + cls.__name__ + ";", header).group(1)
+        members = [name for line in body.split(";") if line.strip()
+                   for name in re.sub(r"^\s*(int|double)\s+", "", line.strip()).replace(" ", "").split(",")]
+        assert members == [f.name for f in fields(cls)], cls.__name__
