@@ -10,5 +10,5 @@ The model and its readers stand apart, as Pinocchio keeps its parsers apart from
     dynamics.py          RNEA, CRBA, forward dynamics; kinematics.py: frames, Jacobian, inverse kinematics
     parameters.py        the robot's FMU parameters; joint_labels.py: joint-named variables
     mujoco_model.py      the MJCF a MuJoCo plant loads
-Imports point down this list's dependencies, never round in a circle (tests/test_layout.py).
+No import goes round in a circle (tests/test_layout.py checks it).
 """
