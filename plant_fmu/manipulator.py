@@ -20,7 +20,7 @@ from ..arm_model.dynamics import (
     multiply_symmetric,
     solve_symmetric,
 )
-from .disturbance import ExternalDisturbance
+from .disturbance import SECTION_V_DISTURBANCE, ExternalDisturbance
 from .integrator import Acceleration
 
 
@@ -48,7 +48,7 @@ class Manipulator:
 
     arm: ArmParameters = field(default_factory=ArmParameters)
     model_error: float = 0.1
-    disturbance: ExternalDisturbance = field(default_factory=ExternalDisturbance)
+    disturbance: ExternalDisturbance = SECTION_V_DISTURBANCE
 
     def acceleration(self, t: float, q: Vector2, dq: Vector2, tau: Vector2) -> Vector2:
         """ddq of eq. 6 with the true model M = M0 / (1 - model_error) (likewise C and G).

@@ -5,10 +5,10 @@ from typing import Mapping
 
 from ..arm_model.parameters import ARM_JOINTS, ARM_PARAMETERS, arm_from_values
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
-from .disturbance import ExternalDisturbance
+from .disturbance import SECTION_V_DISTURBANCE, ExternalDisturbance
 from .manipulator import Manipulator
 
-_DISTURBANCE = ExternalDisturbance()
+_DISTURBANCE = SECTION_V_DISTURBANCE
 
 PLANT_PARAMETERS: tuple[ParameterSpec, ...] = ARM_PARAMETERS + (
     # (-1, 1): the true model M0 / (1 - model_error) stays positive definite and finite; a negative

@@ -14,7 +14,7 @@ import zipfile
 from armcosim.arm_model.dynamics import ArmParameters  # the host's own copy of the arm model, loaded first
 from armcosim.builder.pythonfmu_build import build_fmu, package_folders, slave_module_of
 from armcosim.builder.recipes import RECIPES
-from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.plant_fmu.disturbance import SECTION_V_DISTURBANCE
 from armcosim.plant_fmu.manipulator import Manipulator
 
 from helpers import SingleFmu
@@ -50,7 +50,7 @@ def _free_motion(fmu: SingleFmu, steps: int) -> list[list[float]]:
 def _lumped_disturbance(row: list[float], gravity: float) -> list[float]:
     """The plant's output d (eq. 7) for the row's state, computed by the host's own armcosim arm model."""
     t, q1, q2, dq1, dq2, ddq1, ddq2 = row[:7]
-    arm = Manipulator(arm=ArmParameters(g=gravity), model_error=0.1, disturbance=ExternalDisturbance())
+    arm = Manipulator(arm=ArmParameters(g=gravity), model_error=0.1, disturbance=SECTION_V_DISTURBANCE)
     return list(arm.lumped_disturbance(t, (q1, q2), (dq1, dq2), (ddq1, ddq2)))
 
 

@@ -14,6 +14,7 @@ adapter changes the math: a torque held over the wrong interval, a sample taken 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -22,7 +23,7 @@ from fmpy import simulate_fmu
 from armcosim.controller_fmu.control_law import FoNftsmLaw, initial_output
 from armcosim.controller_fmu.gains import JointGains, LawSettings
 from armcosim.arm_model.dynamics import ArmParameters
-from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.plant_fmu.disturbance import SECTION_V_DISTURBANCE
 from armcosim.plant_fmu.integrator import integrate_fixed_step
 from armcosim.plant_fmu.manipulator import Manipulator
 from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE, SineReference
@@ -58,7 +59,7 @@ def test_plant_fmu_alone_follows_manipulator_math(fmu_dir, model_error):
     assert len(result) == STEPS + 1 and np.array_equal(result["time"], TIMES)
 
     model = Manipulator(arm=ArmParameters(), model_error=model_error,
-                        disturbance=ExternalDisturbance(amplitude=(0.5, 2.0)))
+                        disturbance=replace(SECTION_V_DISTURBANCE, amplitude=(0.5, 2.0)))
     state = (0.2, -0.4, 0.5, 0.0)
     expected = []
     for k in range(STEPS + 1):
