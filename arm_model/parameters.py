@@ -1,7 +1,7 @@
 """The arm's parameters p1..p5 and g as FMU parameters with defaults and ranges."""
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec
 from .dynamics import ArmParameters

@@ -45,10 +45,10 @@ def main() -> None:
         robot = load_urdf(shipped_robot(name))
         q, dq, ddq = (list(rng.uniform(-1.0, 1.0, robot.n)) for _ in range(3))
         tau = dynamics.inverse_dynamics(robot, q, dq, ddq)
-        row = [best_microseconds(lambda: dynamics.inverse_dynamics(robot, q, dq, ddq)),
-               best_microseconds(lambda: dynamics.bias_forces(robot, q, dq)),
-               best_microseconds(lambda: dynamics.inertia_matrix(robot, q)),
-               best_microseconds(lambda: dynamics.forward_dynamics(robot, q, dq, tau))]
+        row = [best_microseconds(lambda robot=robot, q=q, dq=dq, ddq=ddq: dynamics.inverse_dynamics(robot, q, dq, ddq)),
+               best_microseconds(lambda robot=robot, q=q, dq=dq: dynamics.bias_forces(robot, q, dq)),
+               best_microseconds(lambda robot=robot, q=q: dynamics.inertia_matrix(robot, q)),
+               best_microseconds(lambda robot=robot, q=q, dq=dq, tau=tau: dynamics.forward_dynamics(robot, q, dq, tau))]
         text = f"{name:16s} {robot.n:2d} " + " ".join(f"{x:8.1f}" for x in row)
         if pinocchio is not None:
             model = pinocchio.buildModelFromUrdf(str(shipped_robot(name)))
@@ -57,8 +57,10 @@ def main() -> None:
                 (np.cos(q[j - 1]), np.sin(q[j - 1])) if model.joints[j].nq == 2 else (q[j - 1],))])
             v, a, t = np.array(dq), np.array(ddq), np.array(tau)
             text += "   " + " ".join(f"{x:8.2f}" for x in (
-                best_microseconds(lambda: pinocchio.rnea(model, data, qp, v, a)),
-                best_microseconds(lambda: pinocchio.aba(model, data, qp, v, t))))
+                best_microseconds(lambda model=model, data=data, qp=qp, v=v, a=a:
+                                  pinocchio.rnea(model, data, qp, v, a)),
+                best_microseconds(lambda model=model, data=data, qp=qp, v=v, t=t:
+                                  pinocchio.aba(model, data, qp, v, t))))
         print(text)
 
 

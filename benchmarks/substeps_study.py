@@ -63,7 +63,8 @@ def open_loop(paper) -> None:
     reference[0] = start
     for k, tau in enumerate(torques):
         acceleration = model.held_torque_acceleration(tau)
-        solution = solve_ivp(lambda t, x: (x[2], x[3], *acceleration(t, *x)), (t0 + k * h, t0 + (k + 1) * h),
+        solution = solve_ivp(lambda t, x, acceleration=acceleration: (x[2], x[3], *acceleration(t, *x)),
+                             (t0 + k * h, t0 + (k + 1) * h),
                              reference[k], method="DOP853", rtol=1e-13, atol=1e-14)
         reference[k + 1] = solution.y[:, -1]
 

@@ -26,7 +26,7 @@ of this runs.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from collections.abc import Sequence
 
 from ..arm_model.dynamics import ArmParameters
 from .fractional import FullHistoryGrunwaldLetnikov, TruncatedGrunwaldLetnikov

@@ -66,7 +66,7 @@ from __future__ import annotations
 
 import math
 from array import array
-from typing import Sequence
+from collections.abc import Sequence
 
 DEFAULT_DIRECT_LAGS = 8          # N0: lags summed exactly
 DEFAULT_SPACING = 0.3            # du: trapezoidal step in u = log x

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from ..parameter_table.parameter_spec import ParameterSpec, check_values
 

@@ -11,7 +11,8 @@ nominal_robot.py).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Protocol
+from collections.abc import Sequence
 
 from ..arm_model.dynamics import ArmParameters, bias_torque, inertia_matrix, multiply_symmetric, solve_symmetric
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from collections.abc import Sequence
 
 from ..robot_model.description import RobotDescription
 from ..robot_model.dynamics import cholesky_solve, inertia_and_bias

@@ -3,7 +3,7 @@ robot (its bodies, joint damping and friction) and the actuator limits."""
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs
 from ..robot_model.description import RobotDescription

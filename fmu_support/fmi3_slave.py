@@ -67,7 +67,7 @@ class ArmcosimFmi3Slave(Fmi3Slave):
         self._flat: dict[tuple[str, tuple[int, ...]], list[int]] = {}    # (type, FMI 3.0 vrs) -> FMI 2.0 vrs
         self.time = 0.0
 
-    def to_xml(self, model_options: dict[str, str] = dict()):
+    def to_xml(self, model_options: dict[str, str] | None = None):
         return fmi3_model_description(self.fmi2_description, self.variables, str(self.guid), GENERATION_TOOL, {
             "needsExecutionTool": "true", "canBeInstantiatedOnlyOncePerProcess": "false",
             "canGetAndSetFMUState": "true", "canSerializeFMUState": "true", "hasEventMode": "false"})

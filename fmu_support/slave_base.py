@@ -33,7 +33,7 @@ import traceback
 import weakref
 from functools import partial
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
@@ -142,11 +142,12 @@ class ArmcosimSlave(Fmi2Slave):
         continuous."""
         me = weakref.proxy(self)
         for index in range(count):
+            position = len(self._output_vrs)      # this output's place in output_values()
             variable = Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.output,
                 variability=Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
                 initial=Fmi2Initial.calculated, description=f"{description} ({self.element_label(index)})",
-                getter=lambda position=len(self._output_vrs): me.output_values()[position])
+                getter=lambda position=position: me.output_values()[position])
             self._register_element(unit=self.element_unit(unit, index), variable=variable)
             self._output_vrs.append(variable.value_reference)
             self._dependencies[variable.name] = tuple(depends_on)
@@ -523,10 +524,10 @@ class ArmcosimSlave(Fmi2Slave):
             return {_STATE_PROBLEM: f"the serialized state is not readable: {error!r}"}
 
     # ----- model description ----------------------------------------------------------------
-    def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         self._describing = True          # pythonfmu reads every start value through get_*: no FMI call
         try:
-            root = super().to_xml(model_options)
+            root = super().to_xml({} if model_options is None else model_options)
         finally:
             self._describing = False
         root.set("generationTool", GENERATION_TOOL)

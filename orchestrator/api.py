@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numbers
 from pathlib import Path
-from typing import TYPE_CHECKING, Iterable, Mapping
+from typing import TYPE_CHECKING
+from collections.abc import Iterable, Mapping
 
 if TYPE_CHECKING:
     import numpy as np
@@ -28,7 +29,7 @@ if TYPE_CHECKING:
 class RunResult:
     """A recorded result: time, one numpy array per signal, and what produced it (for a run)."""
 
-    def __init__(self, result: "Result", scenario: "Scenario | None" = None, run_name: str | None = None,
+    def __init__(self, result: Result, scenario: Scenario | None = None, run_name: str | None = None,
                  parameters_used: dict | None = None, source: Path | None = None) -> None:
         self.result = result
         self.scenario = scenario
@@ -42,10 +43,10 @@ class RunResult:
         return list(self.result.names)
 
     @property
-    def time(self) -> "np.ndarray":
+    def time(self) -> np.ndarray:
         return self.result.times
 
-    def __getitem__(self, name: str) -> "np.ndarray":
+    def __getitem__(self, name: str) -> np.ndarray:
         from armcosim.master.names import did_you_mean
 
         if name not in self.result.names:
@@ -63,7 +64,7 @@ class RunResult:
         span = f"t = {self.time[0]:g}..{self.time[-1]:g} s" if len(self) else "no rows"
         return f"<armcosim result of {what}: {len(self.names)} signals, {len(self)} rows, {span}>"
 
-    def metrics(self, band: float = 0.02) -> "list[JointMetrics]":
+    def metrics(self, band: float = 0.02) -> list[JointMetrics]:
         """Per joint the scenario's [tracking] names (a loaded result: the paper scenario's signals): RMSE,
         RMSE after 2 s, settling time into `band` (inf: not settled, i.e. not inside the band from some
         time to the end for at least SETTLING_DWELL = 1.1 s), peak |tau|, and the observer's error RMS

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from armcosim.builder.robot_fmus import (PLANTS, check_prefix, check_robot_names, robot_file_names,
                                          robot_fmu_folder, robot_prefix)
@@ -210,7 +210,7 @@ def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, 
     return {"base": ROBOT_BASE, "robot": table}
 
 
-def robot_fmus_placed(scenario: Scenario, bases: "RobotBases", fmu_dir: Path) -> Scenario:
+def robot_fmus_placed(scenario: Scenario, bases: RobotBases, fmu_dir: Path) -> Scenario:
     """The scenario with each instance of a robot's FMU (its three, its sensor, its motion's trajectory)
     named as in its folder (fmu_dir/PArm.fmu, fmu_dir/native/PArm.fmu) on that FMU in the robot's
     folder of fmu_dir (robot_fmu_folder)."""

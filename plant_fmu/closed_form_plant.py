@@ -2,7 +2,7 @@
 paper's fast path, with the integrator written out for its four state components."""
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from ..arm_model.parameters import ARM_JOINTS
 from .integrator import Acceleration, integrate_two_joints

@@ -2,7 +2,7 @@
 two-joint mechanical state (q1, q2, dq1, dq2) the plant integrates."""
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 State = tuple[float, ...]
 Derivative = Callable[[float, State], State]

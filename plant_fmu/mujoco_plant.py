@@ -23,7 +23,7 @@ nominal model: the description's Newton-Euler M0, C0 dq + G0 (robot_model.dynami
 from __future__ import annotations
 
 import math
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from ..robot_model.description import RobotDescription, RobotDescriptionError

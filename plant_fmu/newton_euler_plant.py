@@ -1,7 +1,7 @@
 """A robot description's Newton-Euler plant (robot_plant.RobotPlant) behind the plant interface."""
 from __future__ import annotations
 
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.dynamics import NotPositiveDefinite

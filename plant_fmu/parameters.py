@@ -1,7 +1,7 @@
 """Plant parameters with defaults and ranges, and the Manipulator they describe."""
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 from ..arm_model.parameters import ARM_JOINTS, ARM_PARAMETERS, arm_from_values
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value

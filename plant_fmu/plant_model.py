@@ -10,7 +10,8 @@ on the same description (mujoco_plant.MujocoPlantKind).
 """
 from __future__ import annotations
 
-from typing import Any, Mapping, Protocol, Sequence
+from typing import Any, Protocol
+from collections.abc import Mapping, Sequence
 
 from ..parameter_table.parameter_spec import ParameterSpec
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 from ..robot_model.description import RobotDescription
 from ..robot_model.dynamics import cholesky_factor, cholesky_substitute, forward_dynamics, inertia_and_bias, inertia_matrix

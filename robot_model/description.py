@@ -14,7 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import MISSING, dataclass, fields, replace
 from functools import cached_property
-from typing import Any, Mapping, NamedTuple
+from typing import Any, NamedTuple
+from collections.abc import Mapping
 
 from .rotations import Inertia6, Rotation, Vector3, is_positive_definite, is_rotation
 

@@ -15,7 +15,7 @@ come from RobotDescription.joint_constants (description.joint_constants_of).
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 from .description import RobotDescription
 

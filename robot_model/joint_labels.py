@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import replace
-from typing import Collection, Iterable
+from collections.abc import Collection, Iterable
 
 from ..parameter_table.parameter_spec import ParameterSpec
 from .description import RobotDescription

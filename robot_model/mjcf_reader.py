@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -132,7 +132,7 @@ def _description(mujoco, model, chosen: list[str], path: Path, kinds: dict, spec
         raise RobotDescriptionError(f"{where}: <option gravity=\"{' '.join(repr(float(x)) for x in gravity)}\"> is not along -z "
                                     "of the world, which the robot's dynamics take gravity along")
     lower, upper, effort = [], [], []
-    for i, j in enumerate(joint_ids):
+    for j in joint_ids:
         limited = bool(model.jnt_limited[j])
         lower.append(float(model.jnt_range[j][0]) if limited else -math.inf)
         upper.append(float(model.jnt_range[j][1]) if limited else math.inf)

@@ -18,7 +18,7 @@ import math
 import re
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
-from typing import Sequence
+from collections.abc import Sequence
 
 from .description import RobotDescription, RobotDescriptionError
 from .urdf_reader import MOVABLE_URDF_TYPES

@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import replace
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from .description import RobotDescription

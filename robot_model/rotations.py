@@ -6,7 +6,7 @@ Plain floats, every sum written out: what reading a description (urdf_reader) an
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 Vector3 = tuple[float, float, float]
 #: 3x3 rotation, row-major.

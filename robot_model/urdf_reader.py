@@ -15,7 +15,7 @@ import math
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from .description import RobotDescription, RobotDescriptionError
 from .description_file import check_text_length, description_bytes, parse_xml

@@ -14,7 +14,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
-from typing import Mapping
+from collections.abc import Mapping
 
 from .description import RobotDescriptionError
 from .description_file import MAX_DESCRIPTION_BYTES

@@ -91,7 +91,7 @@ class SingleFmu:
             self.fmu.freeInstance()
             shutil.rmtree(self.unzip_dir, ignore_errors=True)
 
-    def __enter__(self) -> "SingleFmu":
+    def __enter__(self) -> SingleFmu:
         return self
 
     def __exit__(self, *exc) -> None:

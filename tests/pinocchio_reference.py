@@ -7,7 +7,7 @@ text, read by Pinocchio's own parser, with the description's gravity, and the co
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio

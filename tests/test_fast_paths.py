@@ -53,7 +53,8 @@ def test_plant_acceleration_is_bit_identical_to_eq_6_composed():
 
 def test_two_joint_rk4_is_bit_identical_to_the_generic_rk4():
     for t, state, tau, substeps in _random_cases(500):
-        generic = integrate_fixed_step(lambda tt, x: _composed_derivative(tt, x, tau), t, state, 1e-3, substeps)
+        generic = integrate_fixed_step(lambda tt, x, tau=tau: _composed_derivative(tt, x, tau), t, state, 1e-3,
+                                       substeps)
         assert integrate_two_joints(PLANT.held_torque_acceleration(tau), t, state, 1e-3, substeps) == generic
 
 

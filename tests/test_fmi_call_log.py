@@ -61,7 +61,7 @@ def test_a_logged_run_lists_every_call_and_gives_the_same_rows(name, request, tm
         f"{fmi}EnterInitializationMode", f"{fmi}ExitInitializationMode"]
     get, put = ("fmi3GetFloat64", "fmi3SetFloat64") if fmi == "fmi3" else ("fmi2GetReal", "fmi2SetReal")
     time_argument = "currentCommunicationPoint"
-    for instance, made in calls.items():
+    for made in calls.values():
         functions = [call.split("(", 1)[0] for call in made]
         assert functions[0] == set_up[0]
         assert [f for f in functions if f in initialisation] == initialisation

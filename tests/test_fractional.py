@@ -52,7 +52,7 @@ def test_laplace_representation_of_gl_weights(order):
     # w_j = -(sin(pi a)/pi) int_0^inf e^{-x (j - a)} (1 - e^{-x})^a dx  for j >= 1
     weights = grunwald_letnikov_weights(order, 40)
     for j in (1, 2, 5, 39):
-        integral, _ = quad(lambda x: math.exp(-x * (j - order)) * (1.0 - math.exp(-x)) ** order,
+        integral, _ = quad(lambda x, j=j: math.exp(-x * (j - order)) * (1.0 - math.exp(-x)) ** order,
                            0.0, math.inf, epsabs=0.0, epsrel=1e-13, limit=200)
         assert -(math.sin(math.pi * order) / math.pi) * integral == pytest.approx(weights[j], rel=1e-11)
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armcosim.master.cosimulation import Master
+from armcosim.master.cosimulation import CoSimulationError, Master
 
 from helpers import SingleFmu
 
@@ -338,7 +338,7 @@ def test_keep_loaded_keeps_the_instances_after_a_good_run_and_frees_them_after_a
         master.run()
         assert all(instance.instantiated for instance in master.instances.values())
         master.reuse_for(paper_scenario.with_overrides(["plant.dq0[1]=1e200", "simulation.stop_time=0.002"]))
-        with pytest.raises(Exception):
+        with pytest.raises(CoSimulationError):
             master.run()
         assert not any(instance.instantiated for instance in master.instances.values())
     finally:

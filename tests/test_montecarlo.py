@@ -120,7 +120,7 @@ def test_most_influential_parameter_is_found_within_controllers(tmp_path):
     spec = load_sweep(path)
     outcomes = []
     for run in spec.runs():
-        a, b, variant = run.values["plant.a"], run.values["plant.b"], run.values["controller.variant"]
+        a, variant = run.values["plant.a"], run.values["controller.variant"]
         level = 1.0 if variant == 1 else 1000.0
         outcomes.append(RunOutcome(run, metrics={"m": level + (a if variant == 1 else -a)}))
     key, rho = most_influential(spec, outcomes, "m")

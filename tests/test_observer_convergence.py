@@ -102,7 +102,7 @@ def _sinusoid_bound() -> np.ndarray:
     # so at a maximum of |e| (de/dt = 0) b1 |e|^h1 + b2 |e|^h2 <= |d'|max (b3 >= 0 only helps), and the
     # sampled estimate lags d by one sample (s_a is d of the previous interval): + h |d'|max.
     rate = AMPLITUDE * 2 * math.pi * FREQUENCY
-    peak = np.array([brentq(lambda x: B1 * x ** H1 + B2 * x ** H2 - r, 0.0, 10.0) for r in rate])
+    peak = np.array([brentq(lambda x, r=r: B1 * x ** H1 + B2 * x ** H2 - r, 0.0, 10.0) for r in rate])
     return peak + H * rate
 
 

@@ -11,7 +11,6 @@ import shutil
 import DyMat
 import numpy as np
 import pandas as pd
-import pytest
 from scipy.io import loadmat
 
 from armcosim.cli.main import EXIT_BAD_INPUT, main

@@ -97,7 +97,7 @@ def test_a_description_built_from_bad_numbers_is_refused_naming_the_joint():
         "count": (dict(mass=(1.0, 2.0)), "mass has 2 entries for 3 joints"),
         "type": (dict(joint_types=("revolute", "ball", "revolute")), "joint j2: type 'ball'"),
     }
-    for label, (change, message) in cases.items():
+    for change, message in cases.values():
         with pytest.raises(RobotDescriptionError, match=message.replace("(", r"\(")):
             replace(robot, **change)
     point_mass = replace(robot, inertia=(robot.inertia[0], robot.inertia[1], (0.0,) * 6))   # accepted

@@ -9,7 +9,6 @@ default motion asks more than an actuator gives, in the slow set.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import random
 from pathlib import Path

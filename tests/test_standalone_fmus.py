@@ -72,7 +72,7 @@ def test_plant_fmu_alone_follows_manipulator_math(fmu_dir, model_error):
         expected.append([*state, *ddq, *model.lumped_disturbance(t, q, dq, ddq)])
         if k < STEPS:
             held = tuple(tau[k].tolist())
-            state = integrate_fixed_step(lambda tt, x: model.state_derivative(tt, x, held), t, state,
+            state = integrate_fixed_step(lambda tt, x, held=held: model.state_derivative(tt, x, held), t, state,
                                          STEP_SIZES[k], 3)
     got = np.column_stack([result[name] for name in names])
     np.testing.assert_array_equal(got, np.array(expected))

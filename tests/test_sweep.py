@@ -12,7 +12,6 @@ import pytest
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
 from armcosim.study.metrics import joint_metrics
-from armcosim.master.result import read_csv
 from armcosim.master.scenario import ScenarioError
 from armcosim.sweeps.runner import check_keys
 from armcosim.sweeps.spec import SweepError, load_sweep

@@ -13,9 +13,8 @@ import pytest
 from helpers import ROOT, SingleFmu
 from armcosim.cli.main import main
 from armcosim.robot_model.urdf_reader import load_urdf
-from armcosim.robot_model.kinematics import solve_ik, tool_frame, tool_jacobian, tool_pose, pose_rotation
+from armcosim.robot_model.kinematics import solve_ik, tool_frame, tool_jacobian, tool_pose
 from armcosim.robots import shipped_robot
-from armcosim.tasks.limits import MotionLimits
 from armcosim.tasks.motion import load_motion
 from armcosim.tasks.motion_file import MotionError
 from armcosim.trajectory_fmu.table import TableReference

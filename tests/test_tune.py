@@ -280,9 +280,8 @@ seed = 11
 
 
 def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_do_not_apply(tmp_path, capsys):
-    from armcosim.master.scenario import ScenarioError
     from armcosim.run_options import RunOptions
-    from armcosim.tuning.session import robot_options, tune
+    from armcosim.tuning.session import robot_options
 
     motion = PICK_AND_PLACE
     # the very options `armcosim run --robot panda --reference M --plant mujoco` makes (one code path)

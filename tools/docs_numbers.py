@@ -198,7 +198,7 @@ def write(groups: tuple[str, ...], numbers: dict[str, str]) -> None:
     for group in groups:
         for name in GENERATORS[group].pages:
             page = DOCS / name
-            text = MARKER.sub(lambda m: m.group(0) if key_group(m.group("key")) != group else
+            text = MARKER.sub(lambda m, group=group: m.group(0) if key_group(m.group("key")) != group else
                               f"<!-- numbers: {m.group('key')} -->{numbers[m.group('key')]}<!-- /numbers -->",
                               page.read_text())
             page.write_text(text)

@@ -29,7 +29,6 @@ import difflib
 import functools
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -133,7 +132,7 @@ def mutant_diff(work: Path, mutant: str) -> list[str]:
             for line in difflib.ndiff(original, changed) if line[:1] in "-+"]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _mutant_bodies(work: Path, module: str) -> dict[str, list[str]]:
     """function name -> its body lines, for every original and mutant function of a mutated module."""
     lines = (work / "mutants" / Path(*module.split("."))).with_suffix(".py").read_text().splitlines()

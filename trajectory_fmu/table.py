@@ -18,7 +18,7 @@ import json
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
-from typing import Sequence
+from collections.abc import Sequence
 
 Vector = tuple[float, ...]
 #: c0..c5 of one segment of one joint.

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Iterable
+from collections.abc import Iterable
 
 from armcosim.master.scenario import NATIVE_FOLDER, Scenario, ScenarioError
 

@@ -14,7 +14,7 @@ import functools
 import subprocess
 import zipfile
 from pathlib import Path
-from typing import Sequence
+from collections.abc import Sequence
 
 from .c_objects import in_parallel
 from .fmu_files import fresh_under_lock

@@ -30,7 +30,7 @@ import signal
 import sys
 import traceback
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
 
 from armcosim.master.interrupt import STOP_SIGNALS, StopSignal, exit_code
 

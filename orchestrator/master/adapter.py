@@ -21,7 +21,8 @@ import ctypes
 import logging
 import math
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
@@ -201,7 +202,7 @@ class Channel:
     call: Callable            # the FMU's raw get or set function (raw_function)
     function: str             # its FMI name, for errors
     arguments: tuple          # the call's ctypes arguments, built once
-    codec: "StringCodec | BinaryCodec | None" = None    # String and Binary values: codes in the exchange vector
+    codec: StringCodec | BinaryCodec | None = None    # String and Binary values: codes in the exchange vector
     in_place: bool = False    # `values` is the stretch of the exchange vector at `positions`: no copy
 
 

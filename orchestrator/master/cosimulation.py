@@ -36,7 +36,7 @@ import os
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
@@ -439,7 +439,7 @@ class Master:
                         raise _Stop()
                     if progress is not None and k % chunk == 0:
                         progress(chunk)
-                for k in range(k, steps):
+                for k in range(k, steps):  # noqa: B020 - the loop goes on from the step the C loop reached
                     t = start + k * h
                     for operation, instance, channels in (plan if plans is None else plans.at(k)):
                         if operation is _STEP:
@@ -481,7 +481,7 @@ class Master:
                 if not (completed and self.keep_loaded):   # keep_loaded: a sweep worker's next run resets them
                     self._release()
 
-    def _failure(self, error: Exception, what: str, instance: "_Instance", t: float, reported) -> "CoSimulationError":
+    def _failure(self, error: Exception, what: str, instance: _Instance, t: float, reported) -> CoSimulationError:
         if isinstance(error, (_Stop, ExtractionInterrupted)):
             signum = STOP_REQUEST.signal
             when = f"at t = {reported.last_time:.9g} s" if reported.rows else f"in {what}, before the first row"

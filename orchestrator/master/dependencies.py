@@ -42,7 +42,7 @@ class DependencyGraph:
 
     @classmethod
     def build(cls, order: list[str], exchanged: list[str], connections: dict[str, str],
-              dependencies: dict[str, dict[str, list[str] | None]]) -> "DependencyGraph":
+              dependencies: dict[str, dict[str, list[str] | None]]) -> DependencyGraph:
         """dependencies: instance -> output name -> the input names it depends on (None: undeclared)."""
         outputs = {name: [] for name in order}
         inputs = {name: [] for name in order}

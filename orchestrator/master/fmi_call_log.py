@@ -18,7 +18,8 @@ from __future__ import annotations
 import ctypes
 import os
 from pathlib import Path, PurePosixPath
-from typing import Callable, TextIO
+from typing import TextIO
+from collections.abc import Callable
 
 from armcosim.master.scenario import ScenarioError
 
@@ -63,7 +64,7 @@ class FmiCallLog:
     def close(self) -> None:
         self._file.close()
 
-    def __enter__(self) -> "FmiCallLog":
+    def __enter__(self) -> FmiCallLog:
         return self
 
     def __exit__(self, *exc) -> None:

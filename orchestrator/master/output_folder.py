@@ -29,7 +29,7 @@ import json
 import os
 import shutil
 from pathlib import Path, PurePosixPath
-from typing import Iterable
+from collections.abc import Iterable
 
 from armcosim.master.result import partial_path
 from armcosim.master.scenario import ScenarioError
@@ -50,7 +50,7 @@ class OutputFolder:
         self.left_alone: list[str] = []      # listed by the previous run's record, not proved ours
         self._lock = None
 
-    def __enter__(self) -> "OutputFolder":
+    def __enter__(self) -> OutputFolder:
         where = f"{self.option} {self.path}"
         try:
             if self.path.exists() and not self.path.is_dir():

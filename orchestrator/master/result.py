@@ -52,7 +52,7 @@ class Result:
     step_loop: str | None = None  # which loop stepped the run: "C", "Python" or "Python (why not C)"
 
     @classmethod
-    def empty(cls, names: list[str], capacity: int, text_names: frozenset[str] = frozenset()) -> "Result":
+    def empty(cls, names: list[str], capacity: int, text_names: frozenset[str] = frozenset()) -> Result:
         """Room for `capacity` rows, filled by write() (the sink interface); untouched memory stays unused."""
         return cls(names=list(names), time=np.empty(capacity), values=np.empty((capacity, len(names))), rows=0,
                    text_names=frozenset(text_names))
@@ -92,7 +92,7 @@ class Result:
     def times(self) -> np.ndarray:
         return self.time[: self.rows]
 
-    def every(self, n: int) -> "Result":
+    def every(self, n: int) -> Result:
         """Every n-th row (the output interval): rows 0, n, 2n, ... of those recorded, and the last
         recorded row too when a run stopped between two of them, so that a partial result still ends
         at its last good communication point."""
@@ -165,11 +165,11 @@ class ResultWriter:
 
     def _text_row(self, time: float, row: np.ndarray) -> str:
         """A row with each String column's text quoted (RFC 4180), the numbers formatted as elsewhere."""
-        fields = ["%.17g" % value for value in row]
+        fields = ["%.17g" % value for value in row]  # noqa: UP031 - the %-format of the bulk rows above
         for column in self.text_columns:
             if row[column] == row[column]:          # NaN (no value) stays an unquoted nan
                 fields[column] = '"' + self.texts[int(row[column])].replace('"', '""') + '"'
-        return "%.17g," % time + ",".join(fields) + "\n"
+        return "%.17g," % time + ",".join(fields) + "\n"  # noqa: UP031 - the same digits as the bulk rows
 
     def _emit(self, text: str) -> None:
         try:

@@ -29,7 +29,8 @@ import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
+from collections.abc import Callable, Mapping
 
 from armcosim.master.names import did_you_mean, matching
 
@@ -135,7 +136,7 @@ class Scenario:
             raise ScenarioError(f"{where}: simulation.order = {self.order!r} must name every instance "
                                 f"({', '.join(self.instances)}) exactly once")
         for target, source in self.connections.items():
-            for role, ref in (("input", target), ("output", source)):
+            for ref in (target, source):
                 instance, _ = split_reference(ref, where)
                 if instance not in self.instances:
                     raise ScenarioError(f"{where}: connection {target!r} = {source!r} names unknown "
@@ -183,7 +184,7 @@ class Scenario:
         """The output that carries `ref`: a connected input's source, anything else as it is."""
         return self.connections.get(ref, ref)
 
-    def with_overrides(self, assignments: list[str]) -> "Scenario":
+    def with_overrides(self, assignments: list[str]) -> Scenario:
         """A copy with KEY=VALUE assignments applied: simulation.KEY or INSTANCE.PARAMETER."""
         scenario = copy.deepcopy(self)
         for assignment in assignments:

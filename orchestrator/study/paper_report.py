@@ -314,8 +314,8 @@ def _initial_state_text(table: Table1, results: dict[int, Result], controller: d
     on_reference = [studies.metrics(run) for run in studies.runs("open")
                     if run.controller == main and run.label == open_key(float(controller["k1_hat0"]), "reference")]
     if on_reference:
-        text.append(f"Started on the reference (q(0) = q_d(0), dq(0) = dq_d(0); see what the paper leaves open, "
-                    f"below) its whole-run RMSE is "
+        text.append("Started on the reference (q(0) = q_d(0), dq(0) = dq_d(0); see what the paper leaves open, "
+                    "below) its whole-run RMSE is "
                     + " / ".join(_n(on_reference[0][j].rmse) for j in joints) + " rad.")
     return " ".join(text)
 

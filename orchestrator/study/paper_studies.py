@@ -121,7 +121,7 @@ class Studies:
             writer = csv.writer(handle)
             writer.writerow(["study", "controller", "overrides", *names])
             for run in self.results:
-                for joint, metrics in self.metrics(run).items():
+                for metrics in self.metrics(run).values():
                     writer.writerow([run.study, run.controller, " ".join(run.overrides),
                                      *(repr(getattr(metrics, name)) for name in names)])
         return Path(path)

@@ -25,7 +25,7 @@ X_KEY = "plant.model_error"          # the abscissa of the second plot
 METRICS = (("rmse", "RMSE over the run"), ("rmse_after_transient", "RMSE for t > 2 s"))
 
 
-def _groups(outcomes: list["RunOutcome"]) -> dict[object, list["RunOutcome"]]:
+def _groups(outcomes: list[RunOutcome]) -> dict[object, list[RunOutcome]]:
     groups: dict[object, list] = {}
     for outcome in outcomes:
         if outcome.ok:
@@ -55,7 +55,7 @@ def _label(group: object) -> str:
     return f"controller {group}" if group != "base" else "base scenario"
 
 
-def write_sweep_figures(outcomes: list["RunOutcome"], out_dir: Path | str,
+def write_sweep_figures(outcomes: list[RunOutcome], out_dir: Path | str,
                         joints: tuple[int, ...] = JOINTS) -> list[Path]:
     """Write rmse_distribution.png and, if the model error varies, rmse_vs_model_error.png."""
     out_dir = Path(out_dir)

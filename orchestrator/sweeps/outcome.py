@@ -16,7 +16,7 @@ class RunOutcome:
     run: SweepRun
     error: str = ""                                   # empty: the run succeeded
     metrics: dict[str, float] = dataclasses.field(default_factory=dict)
-    result: "Result | None" = None                    # only when asked; partial for a failed run
+    result: Result | None = None                    # only when asked; partial for a failed run
     attempts: int = 1                                 # workers it was started on (2: its first one died)
 
     @property

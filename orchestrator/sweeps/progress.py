@@ -39,7 +39,7 @@ class SweepProgress:
         self._postfix()
         self.bar.refresh()
 
-    def __enter__(self) -> "SweepProgress":
+    def __enter__(self) -> SweepProgress:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -28,7 +28,7 @@ import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
@@ -75,7 +75,7 @@ class FmuFiles:
     contents: dict[str, bytes]            # path on the submitting machine -> file bytes
 
     @classmethod
-    def of(cls, scenario: Scenario) -> "FmuFiles":
+    def of(cls, scenario: Scenario) -> FmuFiles:
         return cls({str(spec.fmu): spec.fmu.read_bytes() for spec in scenario.instances.values()})
 
     def localise(self, scenario: Scenario) -> Scenario:

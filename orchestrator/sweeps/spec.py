@@ -89,7 +89,7 @@ class SweepSpec:
     def name(self) -> str:
         return self.source.stem
 
-    def with_samples(self, samples: int, where: str = "--samples") -> "SweepSpec":
+    def with_samples(self, samples: int, where: str = "--samples") -> SweepSpec:
         """The same sweep with `samples` Monte Carlo samples per grid point (checked as sweep.samples)."""
         return dataclasses.replace(self, samples=_checked_samples(samples, where, bool(self.random), self.grid))
 

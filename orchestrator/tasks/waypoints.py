@@ -12,7 +12,7 @@ acceleration at both ends (trajectory_fmu.table), is that cubic, and the table i
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 from armcosim.robot_model.description import RobotDescription
 from armcosim.trajectory_fmu.table import TableReference

@@ -50,8 +50,8 @@ class TuneResult:
     best_trial: int
     trials: int                          # trials counted in the study (complete or failed)
     added: int                           # of which this call ran
-    default: "HeldOut"                    # the scenario's own gains on the held-out draws
-    tuned: "HeldOut"
+    default: HeldOut                    # the scenario's own gains on the held-out draws
+    tuned: HeldOut
     out_dir: Path
     storage: str
     seconds: float
