@@ -9,6 +9,7 @@ The model and its readers stand apart, as Pinocchio keeps its parsers apart from
     rotations.py         3x3 rotations and inertia tensors, as reading and checking need them
     dynamics.py          RNEA, CRBA, forward dynamics; kinematics.py: frames, Jacobian, inverse kinematics
     parameters.py        the robot's FMU parameters; joint_labels.py: joint-named variables
+    default_motion.py    the default reference and disturbance of any arm, fitted to its motion
     mujoco_model.py      the MJCF a MuJoCo plant loads
 No import goes round in a circle (tests/test_layout.py checks it).
 """
