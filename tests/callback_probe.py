@@ -18,7 +18,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave)
 
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 from helpers import recording_callbacks
 
 NO_SUCH_VR = 99_999

@@ -17,7 +17,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi1 import FMICallException
 
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 from helpers import recording_callbacks
 
 

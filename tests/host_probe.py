@@ -23,7 +23,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi2 import fmi2Terminated
 
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 from helpers import recording_callbacks
 
 H = 1e-3

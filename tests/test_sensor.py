@@ -14,7 +14,7 @@ from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
 from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robots import shipped_robot
-from armcosim.run_options import RunOptions
+from armcosim.application.run_options import RunOptions
 from armcosim.sensor_fmu.encoder import EncoderBank, SensorSettings, quantised, splitmix64, standard_normal
 
 
@@ -109,7 +109,7 @@ def test_the_python_and_native_sensor_fmus_measure_bit_for_bit(sensor_fmus):
 def test_sensor_runs_between_plant_and_controller(tmp_path):
     options = RunOptions(robot="ur5e", sensor=(("counts", 4096), ("delay", 2), ("seed", 3)), stop=0.05,
                          fmu_dir=tmp_path)
-    scenario = options.prepare()
+    scenario = options.check().scenario
     assert scenario.order[0] == "sensor"
     assert scenario.connections["controller.q[1]"] == "sensor.q[1]"
     assert scenario.connections["sensor.angle[1]"] == "plant.q[1]"

@@ -68,7 +68,8 @@ def test_tiny_tune_writes_its_files_and_a_failed_trial_does_not_stop_it(tuned):
     result, _ = tuned
     out = result.out_dir
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
-        "gains_vs_objective.png", "objective_per_trial.png", "report.md", "trials.csv", "tune.db", "tuned.toml"]
+        "gains_vs_objective.png", "index.html", "objective_per_trial.png", "report.md", "trials.csv", "tune.db",
+        "tuned.toml"]
     rows = _rows(out / "trials.csv")
     assert [row["trial"] for row in rows] == [str(i) for i in range(6)] and result.trials == 6
     # trial 0 is the scenario's own gains (the paper's k4 = 0.1, l1 = 2)
@@ -85,8 +86,26 @@ def test_tiny_tune_writes_its_files_and_a_failed_trial_does_not_stop_it(tuned):
     assert result.tuned.draws == 2 and result.default is not None
 
 
+def test_tune_page_shows_the_report_and_its_figures_in_a_browser(tuned):
+    from browser import open_page
+
+    result, space = tuned
+    page = open_page(result.out_dir / "index.html")
+    assert page.console_errors == [] and page.page_errors == [] and page.dialogs == [] and page.requests == []
+    assert page.image_widths.keys() == {"objective_per_trial.png", "gains_vs_objective.png"}
+    assert all(width > 0 for width in page.image_widths.values())
+    report = (result.out_dir / "report.md").read_text()
+    for row in (line for line in report.splitlines() if line.startswith("| default |") or line.startswith("| tuned |")):
+        assert "\t".join(cell.strip() for cell in row.strip("| ").split("|")) in page.text   # the same cells as report.md
+    assert f"{result.best_value!r} (trial {result.best_trial})" in page.text
+    assert "Held-out draws (2 plants the search never saw)" in page.text
+    # the command that runs it again: every option given, so the rerun finds the same study
+    assert f"armcosim tune {ROBOT} --trials 6 --samples 2 --space {space} --seed 2 --sampler tpe --held-out 2 " \
+           f"--stop {STOP}" in page.text and f"--out {result.out_dir}" in page.text
+
+
 def test_tuned_scenario_runs_and_gives_the_best_value_again(tuned, fmu_dir, tmp_path):
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
     from armcosim.sweeps.runner import dask_client
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on
@@ -101,7 +120,7 @@ def test_tuned_scenario_runs_and_gives_the_best_value_again(tuned, fmu_dir, tmp_
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "run" / "result.csv").is_file()
     # the tuned scenario's own gains (its defaults) on the search's draws: the best trial's value, bit for bit
-    scenario = RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).prepare()
+    scenario = RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).check().scenario
     problem = build_problem("tuned.toml", scenario, load_space(space), 2)
     assert problem.defaults == result.best_params
     with dask_client(1) as client:
@@ -280,7 +299,7 @@ seed = 11
 
 
 def test_robot_reference_and_plant_are_the_runs_options_and_refused_where_they_do_not_apply(tmp_path, capsys):
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
     from armcosim.tuning.session import robot_options
 
     motion = PICK_AND_PLACE
@@ -310,7 +329,7 @@ def _mujoco_pick_and_place(fmu_dir, space, stop=None):
     from armcosim.tuning.space import load_space
 
     scenario = robot_options("panda", False, stop, None, fmu_dir, True, reference=PICK_AND_PLACE,
-                             plant="mujoco").prepare()
+                             plant="mujoco").check().scenario
     return scenario, build_problem("panda", scenario, load_space(space), 1)
 
 
@@ -318,13 +337,13 @@ def test_the_mujoco_pick_and_place_problem_is_the_runs_scenario_with_its_unmodel
     """--robot panda --reference pick-and-place --plant mujoco: the scenario `armcosim run` builds from
     the same options (the MuJoCo plant, the motion's trajectory, the motion's end as stop time), the
     MuJoCo plant's armature[*] and frictionloss[*] drawn per joint, the transient 0 on a motion."""
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     space = tmp_path / "space.toml"
     space.write_text(MUJOCO_SPACE)
     scenario, problem = _mujoco_pick_and_place(fmu_dir, space)
     # the motion's end, where the shipped scenario of the same motion (on Newton-Euler) stops too
-    assert scenario.stop_time == RunOptions(scenario="panda-pick-and-place", fmu_dir=fmu_dir).prepare().stop_time > 5.0
+    assert scenario.stop_time == RunOptions(scenario="panda-pick-and-place", fmu_dir=fmu_dir).check().scenario.stop_time > 5.0
     assert problem.space.objective.transient == 0.0
     assert scenario.instances["plant"].fmu.name == "PandaMujocoArm.fmu"
     assert scenario.instances["trajectory"].fmu.name == "PandaPandaPickAndPlaceTrajectory.fmu"
@@ -337,7 +356,7 @@ def test_the_mujoco_pick_and_place_problem_is_the_runs_scenario_with_its_unmodel
 def test_a_tune_on_the_mujoco_pick_and_place_and_its_tuned_scenario_give_the_same_value(fmu_dir, tmp_path):
     """The tune of that problem (0.2 s runs) writes a tuned.toml that runs the same scenario (the same
     models, stop time and tracked signals): its gains on the search's draws give the best value to the bit."""
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
     from armcosim.sweeps.runner import dask_client
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on
@@ -350,7 +369,7 @@ def test_a_tune_on_the_mujoco_pick_and_place_and_its_tuned_scenario_give_the_sam
                   space=space, workers=1, out=tmp_path / "out", fmu_dir=fmu_dir, sampler="tpe", show_progress=False)
     text = result.tuned_scenario.read_text()
     assert 'plant = "mujoco"' in text and f'reference = "{PICK_AND_PLACE}"' in text
-    again = build_problem("tuned.toml", RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).prepare(),
+    again = build_problem("tuned.toml", RunOptions(scenario=str(result.tuned_scenario), fmu_dir=fmu_dir).check().scenario,
                           load_space(space), 1)
     assert again.fingerprint() == _mujoco_pick_and_place(fmu_dir, space, stop=0.2)[1].fingerprint()
     with dask_client(1) as client:

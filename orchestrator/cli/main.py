@@ -12,8 +12,7 @@ from pathlib import Path
 from armcosim import __version__
 from armcosim.cli.options import (DEFAULT_BAND, EXIT_BAD_INPUT, EXIT_RUN_FAILED, add_native_option, add_output_options,
                                   add_robot_options, add_scenario_options, check_band, check_robot_options,
-                                  figure_kinds, fmu_dir, overrides, prepare_scenario, scenario_folder_name,
-                                  tracked_joints)
+                                  checked_run, figure_kinds, fmu_dir)
 from armcosim.cli.native_default import add_python_fmus_option, choose_robot_fmus
 from armcosim.cli.suggest import SuggestingParser, unrecognized_message
 
@@ -144,12 +143,12 @@ def command_run(args: argparse.Namespace) -> int:
     from armcosim.interop.result_files import (MatWriter, check_format_available, numeric_parameters,
                                                result_file_name)
     from armcosim.latest_link import point_latest
-    from armcosim.locations import RESULTS_DIR, run_name
+    from armcosim.locations import RESULTS_DIR
     from armcosim.notes import note
     from armcosim.master.cosimulation import Master
     from armcosim.master.fmi_call_log import FmiCallLog, check_log_name
     from armcosim.master.interrupt import stop_on_signals
-    from armcosim.master.output_folder import OutputFolder
+    from armcosim.application.output_folder import OutputFolder
     from armcosim.master.result import csv_size
     from armcosim.study.figure_process import FigureProcess
     from armcosim.study.plot_sample import figure_files
@@ -158,9 +157,10 @@ def command_run(args: argparse.Namespace) -> int:
     check_robot_options(args)
     choose_robot_fmus(args)                  # --robot: the native twins by default
     check_format_available(args.format)
-    scenario = prepare_scenario(args)
+    checked = checked_run(args)
+    scenario = checked.scenario
     # Absolute from the start: a failed FMU library load can leave the process in another folder.
-    out_dir = Path(args.out or RESULTS_DIR / run_name(scenario_folder_name(args), overrides(args))).absolute()
+    out_dir = Path(args.out or RESULTS_DIR / checked.run_name).absolute()
     master = Master(scenario)                 # every check against the FMUs, before the folder is touched
     name = result_file_name(args.format)
     rows = len(range(0, scenario.step_count + 1, scenario.output_every))
@@ -194,10 +194,10 @@ def command_run(args: argparse.Namespace) -> int:
                     from armcosim.master.result import ResultWriter
                     writer = ResultWriter(result_path, master.record_names, master.text_names)
                 if not args.figures:
-                    return _run_and_report(args, scenario, master, folder, writer, None)
+                    return _run_and_report(args, checked, master, folder, writer, None)
                 figures = FigureProcess()          # matplotlib loads there while the co-simulation runs here
                 try:
-                    return _run_and_report(args, scenario, master, folder, writer, figures)
+                    return _run_and_report(args, checked, master, folder, writer, figures)
                 finally:
                     figures.close()
 
@@ -217,7 +217,7 @@ def _crashed_run(folder, scenario, master, name: str, signum: int) -> int:
     from armcosim.cli.crash_guard import crash_message, kept_rows, unpacked_count
     from armcosim.master.cosimulation import CoSimulationError
     from armcosim.master.result import RunSummary, partial_path
-    from armcosim.master.scratch import session_temp_dir
+    from armcosim.application.scratch import session_temp_dir
 
     with session_temp_dir() as session:           # the command's own (re-entrant): the child's FMUs are there
         unpacked = unpacked_count(session)
@@ -238,19 +238,20 @@ def _crashed_run(folder, scenario, master, name: str, signum: int) -> int:
     return EXIT_RUN_FAILED
 
 
-def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, figures) -> int:
-    """Run with the rows streaming into `writer`, the tracking metrics and the figures' sample; write
-    run.json, print the table; the figures come from `figures` (another process; None: no figures)."""
-    from armcosim.master.cosimulation import CoSimulationError, RunInterrupted
+def _run_and_report(args: argparse.Namespace, checked, master, folder, writer, figures) -> int:
+    """Run the CheckedRun with the rows streaming into `writer`, the tracking metrics and the figures'
+    sample; write run.json, print the table; the figures come from `figures` (another process; None: no
+    figures)."""
+    from armcosim.application.recorded_run import stream_run
+    from armcosim.master.cosimulation import RunInterrupted
     from armcosim.master.interrupt import exit_code, requested, signal_name
-    from armcosim.master.progress import run_with_progress
     from armcosim.study.plot_sample import PlotSample, figure_files
     from armcosim.study.joint_limits import table_labels, tracked_names
     from armcosim.study.metrics import (MetricsAccumulator, metrics_table, recorded, torque_limit_report,
-                                        torque_limits, unpaired_on_multirate)
+                                        torque_limits, tracked_joints, unpaired_on_multirate)
     from armcosim.pages.run_page import write_run_page
 
-    out_dir, names = folder.path, master.record_names
+    out_dir, names, scenario = folder.path, master.record_names, checked.scenario
     result_name = writer.path.name
     sample = PlotSample(names, len(range(0, scenario.step_count + 1, scenario.output_every)))
     metrics: MetricsAccumulator | None = None
@@ -286,7 +287,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         """run.json, and index.html once the run has an outcome (not for the record before the first step)."""
         why = no_table if error is None else "the run did not complete"
         page = None if outcome is None else \
-            (lambda facts: write_run_page(folder, facts, run_command(args, out_dir), table, why, drawn))
+            (lambda facts: write_run_page(folder, facts, run_command(args, checked, out_dir), table, why, drawn))
         return _write_record(folder, scenario, master, outcome, error, result_file, task_found, limits_reached,
                              joint_limits, joint_names, page)
 
@@ -294,15 +295,13 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
     # library loads, say) leaves a record saying the run never ended, with its inputs.
     record(None, RUN_NEVER_ENDED, None)
     folder.stamp_written()               # a killed run's record is replaced by the next run into the folder
-    try:
-        summary = run_with_progress(master, args.progress, scenario.name, sinks)
-    except CoSimulationError as error:
+    ended = stream_run(master, writer, sinks[1:], args.progress, scenario.name)
+    if ended.error is not None:
         # Keep what was computed: the result file up to the last good communication point (whole
         # rows), and run.json saying it is partial or interrupted, why, and with what inputs and software.
-        try:
-            kept = writer.abort()
-        except OSError as failure:
-            kept = None
+        error, kept = ended.error, ended.kept
+        if ended.keep_failed is not None:
+            failure = ended.keep_failed
             print(f"error: writing {writer.path} failed: {failure.strerror or failure}", file=sys.stderr)
         _, said = record(error.result, error, kept.name if kept else None)
         if isinstance(error, RunInterrupted):
@@ -314,9 +313,7 @@ def _run_and_report(args: argparse.Namespace, scenario, master, folder, writer, 
         print(f"error: {error}\n{rows_kept}; {said}", file=sys.stderr)
         # An FMU that refused its parameters at initialisation is bad input, refused before any step.
         return EXIT_BAD_INPUT if error.stage == "initialisation" else EXIT_RUN_FAILED
-    except BaseException:
-        writer.discard()
-        raise
+    summary = ended.rows
     table = limit_report = None
     if metrics is not None:
         try:
@@ -420,33 +417,36 @@ def _write_record(folder, scenario, master, outcome, error, result_file, task=No
     joint_names: a robot's tracked joints (URDF name, unit); joint_limits: a JointLimitMonitor, where
     the run left their position and velocity limits; page(record): writes index.html from the record
     first, listed in it (a page that cannot be written is said on stderr and left out of the record)."""
-    from armcosim.master.run_record import record_and_say, run_record
+    from armcosim.application.recorded_run import record_run
     from armcosim.pages.render import PAGE
 
     path = folder.claim("run.json")
-    record = run_record(scenario, master.parameters_used(), outcome, error, result_file)
+    extra: dict = {}
     if joint_names is not None:
-        record["joints"] = [{"joint": number, "name": name, "unit": unit}
-                            for number, (name, unit) in enumerate(joint_names, start=1)]
+        extra["joints"] = [{"joint": number, "name": name, "unit": unit}
+                           for number, (name, unit) in enumerate(joint_names, start=1)]
     if joint_limits is not None:
-        record["joint_limits"] = joint_limits.report()
+        extra["joint_limits"] = joint_limits.report()
     if task is not None:
         from armcosim.study.task_metrics import task_record
-        record["task"] = task_record(*task)
+        extra["task"] = task_record(*task)
     if torque_limits:
-        record["torque_limits"] = torque_limits
-    record["files"] = sorted({*folder.present(), "run.json", *([PAGE] if page is not None else [])})
-    if page is not None:
+        extra["torque_limits"] = torque_limits
+    extra["files"] = sorted({*folder.present(), "run.json", *([PAGE] if page is not None else [])})
+
+    def write_page(record: dict) -> None:
         try:
             page(record)
         except OSError as failure:
             print(f"error: writing {folder.path / PAGE} failed: {failure.strerror or failure}", file=sys.stderr)
             record["files"].remove(PAGE)
-    return record_and_say(path, record)
+
+    return record_run(path, scenario, master.parameters_used(), outcome, error, result_file, extra,
+                      write_page if page is not None else None)
 
 
-def run_command(args: argparse.Namespace, out_dir: Path) -> list[str]:
-    """The `armcosim run` command that makes this run folder again: the overrides as --set."""
+def run_command(args: argparse.Namespace, checked, out_dir: Path) -> list[str]:
+    """The `armcosim run` command that makes this run folder again: the CheckedRun's overrides as --set."""
     words = ["armcosim", "run"] + ([str(args.scenario)] if args.scenario is not None else [])
     for option in ("robot", "fmu_dir"):
         if getattr(args, option, None) is not None:
@@ -455,8 +455,8 @@ def run_command(args: argparse.Namespace, out_dir: Path) -> list[str]:
         words += ["--joints", ",".join(args.joints)]
     if args.name:
         words += ["--name", args.name]
-    for assignment in overrides(args):
-        words += ["--set", assignment]
+    for override in checked.overrides:
+        words += ["--set", override.text]
     if args.format != "csv":
         words += ["--format", args.format]
     if tuple(args.figures) != ("png",):
@@ -473,9 +473,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "disturbance observer) against a manipulator model: plant, controller and trajectory are "
                     "separate FMI co-simulation FMUs (FMI 2.0, or 3.0 with --fmi3; Python or native C with "
                     "--native) stepped by an fmpy master. The paper's two-link arm, or any robot of n joints "
-                    "from a URDF description (--robot; docs/robots.md). Each run, reproduce and sweep writes "
-                    "its folder under results/ with an index.html to open in a browser; results/latest is "
-                    "the newest.")
+                    "from a URDF, xacro or MJCF description (--robot; docs/robots.md), on the Newton-Euler "
+                    "plant or MuJoCo's physics (--plant mujoco), along the paper's sine or a task's motion "
+                    "(--reference; docs/tasks.md); `tune` fits the gains to an arm (docs/tuning.md). Each "
+                    "run, reproduce, sweep and tune writes its folder under results/ with an index.html to "
+                    "open in a browser; results/latest is the newest. First steps: docs/quick-start.md.")
     parser.add_argument("--version", action="version", version=f"armcosim {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                      parser_class=SuggestingParser)
@@ -577,7 +579,7 @@ def _main(argv: list[str] | None) -> int:
     from armcosim.builder.native import NativeBuildError
     from armcosim.master.scenario import ScenarioError
     from armcosim.master.archive import unpacked_limit_set
-    from armcosim.master.scratch import session_temp_dir
+    from armcosim.application.scratch import session_temp_dir
 
     logging.basicConfig(format="%(message)s", level=logging.WARNING, stream=sys.stderr)
     parser = build_parser()
@@ -618,7 +620,7 @@ def _complete(parser: argparse.ArgumentParser) -> None:
 
 def console_main() -> None:
     """The `armcosim` console script: main(), then an exit that cannot crash in pythonfmu's finalizers."""
-    from armcosim.master.process_exit import exit_process
+    from armcosim.application.process_exit import exit_process
 
     # A stop signal before main() installs its handlers (Python still importing) ends the command
     # with 128 + its number (armcosim.cli.entry installs the handlers that raise SystemExit).

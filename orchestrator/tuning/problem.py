@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from armcosim.master.scenario import Scenario, ScenarioError
-from armcosim.run_options import RunOptions
+from armcosim.application.run_options import RunOptions
 from armcosim.tuning.draws import Draws, load_draws
 from armcosim.tuning.space import (CONTROLLER, TuneError, TuneSpace, check_against, controller_parameters, gain_targets,
                                    resolved_transient)
@@ -47,10 +47,10 @@ class TuneProblem:
         record = sorted({name for joint in self.joints for name in dataclasses.astuple(joint)})
         return dataclasses.replace(self.scenario, record=record)
 
-    def overrides(self, params: dict[str, float]) -> list[str]:
-        """A trial's gains as --set assignments of the controller's parameters."""
-        return [f"{CONTROLLER}.{target}={float(params[name])!r}" for name, targets in self.targets.items()
-                for target in targets]
+    def overrides(self, params: dict[str, float]) -> dict[str, float]:
+        """A trial's gains as the values of the controller's parameters (CONTROLLER.TARGET -> value)."""
+        return {f"{CONTROLLER}.{target}": float(params[name]) for name, targets in self.targets.items()
+                for target in targets}
 
     def fingerprint(self) -> dict[str, str]:
         """What a storage's study must have been made for: each part named, for the refusal's message."""
@@ -77,7 +77,7 @@ def build_problem(source: str, scenario: Scenario, space: TuneSpace, samples: in
     """Check the space against the scenario's FMUs and gather what the trials need (TuneError if not)."""
     from armcosim.master.cosimulation import Master
     from armcosim.master.descriptions import model_description
-    from armcosim.run_options import tracked_joints
+    from armcosim.study.metrics import tracked_joints
 
     if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
         raise TuneError(f"--samples {samples!r}: the draws per trial must be an integer from 1 to {MAX_SAMPLES}")

@@ -7,6 +7,7 @@ storage (locked, unreadable, or made for another problem).
 """
 from __future__ import annotations
 
+import shlex
 import sys
 import time
 from dataclasses import dataclass
@@ -70,7 +71,7 @@ def robot_options(robot: str | Path, native: bool, stop: float | None, step: flo
     from armcosim.locations import resolve_scenario, shipped_scenarios
     from armcosim.master.scenario import ScenarioError
     from armcosim.robots import SHIPPED
-    from armcosim.run_options import RunOptions
+    from armcosim.application.run_options import RunOptions
 
     text = str(robot)
     # a shipped robot whose name is also a shipped scenario's (panda: its default scenario) is that
@@ -123,7 +124,7 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
           step, fmu_dir, build, show_progress, reference, plant, joints, name) -> TuneResult:
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.master.interrupt import stop_on_signals
-    from armcosim.master.output_folder import OutputFolder
+    from armcosim.application.output_folder import OutputFolder
     from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, dask_client
     from armcosim.tuning import report
     from armcosim.tuning.draws import HELD_OUT_FIRST
@@ -145,14 +146,15 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
 
     options = robot_options(robot, native, stop, step, Path(fmu_dir) if fmu_dir is not None else None, build,
                             joints, name, reference, plant)
-    scenario = options.prepare()
+    checked = options.check()
+    scenario = checked.scenario
     space_file = resolve_scenario(space if space is not None else DEFAULT_SPACE, "tune space file")
     problem = build_problem(str(robot), scenario, load_space(space_file), samples)
     problem.simulation_overrides = {key: float(value) for key, value in (("stop_time", stop), ("step_size", step))
                                     if value is not None}
     if options.robot is not None:
         problem.robot_options = options
-    out_dir = Path(out) if out is not None else RESULTS_DIR / f"tune-{safe_folder_name(options.folder_name())}"
+    out_dir = Path(out) if out is not None else RESULTS_DIR / f"tune-{safe_folder_name(checked.folder_name)}"
     if storage is None:
         storage = default_storage(out_dir)
         try:
@@ -200,8 +202,27 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
         report.write_figures(out_dir, study, problem)
         folder.claim("report.md").write_text(report.report_text(problem, study, default, tuned, params, seconds,
                                                                 native))
+        report.write_page(folder, problem, study, default, tuned, params, seconds, native, tune_command(
+            robot, native=native, trials=trials, samples=samples, space=space, seed=seed, sampler=sampler,
+            held_out=held_out, stop=stop, step=step, reference=reference, plant=plant, joints=joints, name=name,
+            fmu_dir=fmu_dir, storage=None if storage == default_storage(out_dir) else storage, out=out_dir))
     return TuneResult(params, best.value, best.number, done.finished, done.added, default, tuned, out_dir, storage,
                       seconds)
+
+
+def tune_command(robot, *, out: Path, storage: str | None, **options) -> str:
+    """The `armcosim tune` command of these arguments (options as tune()'s; None or False: not given).
+    Run again it resumes the folder's study (tune.db): the trials it lacks, then the same files."""
+    words = ["armcosim", "tune", str(robot)]
+    for key, value in {**options, "storage": storage, "out": out}.items():
+        if value is None or value is False:
+            continue
+        option = "--" + key.replace("_", "-")
+        if value is True:
+            words.append(option)
+        else:
+            words += [option, ",".join(map(str, value)) if isinstance(value, (list, tuple)) else str(value)]
+    return shlex.join(words)
 
 
 def _counted(study) -> int:
