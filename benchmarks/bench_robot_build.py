@@ -34,7 +34,7 @@ from armcosim.builder import c_objects, native, robot_native  # noqa: E402
 from armcosim.builder.robot_fmus import ensure_robot_built, robot_prefix  # noqa: E402
 from armcosim.master.cosimulation import Master  # noqa: E402
 from armcosim.master.scenario import load_scenario  # noqa: E402
-from armcosim.robot_model.description import load_urdf  # noqa: E402
+from armcosim.robot_model.urdf_reader import load_urdf  # noqa: E402
 from armcosim.robot_scenario import RobotBases  # noqa: E402
 
 PANDA = ROOT / "robots" / "panda.urdf"

@@ -1,4 +1,4 @@
-"""How fast the native robot models run (issue 23, item 10): `python benchmarks/bench_robot_native.py`.
+"""How fast the native robot models run: `python benchmarks/bench_robot_native.py`.
 
 Prints, as medians over repeats, wall and CPU time (CPU time is what the work costs when other jobs
 share the cores; the load average is printed too):
@@ -32,7 +32,7 @@ from bench_native import loop  # noqa: E402  (the master with its step loop time
 from armcosim.builder.native import NATIVE  # noqa: E402
 from armcosim.builder.robot_native import compile_robot_dynamics, ensure_robot_native_built, robot_struct  # noqa: E402
 from armcosim.master.scenario import load_scenario  # noqa: E402
-from armcosim.robot_model.description import load_urdf  # noqa: E402
+from armcosim.robot_model.urdf_reader import load_urdf  # noqa: E402
 from armcosim.robot_scenario import RobotBases  # noqa: E402
 
 PANDA = ROOT / "robots" / "panda.urdf"

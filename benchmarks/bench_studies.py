@@ -1,4 +1,4 @@
-"""Studies at native speed (issue 25): a plain script, `python benchmarks/bench_studies.py [--only PART ...]`.
+"""Studies at native speed: a plain script, `python benchmarks/bench_studies.py [--only PART ...]`.
 
 Parts (all by default; each prints its rows as it ends):
   robustness  the whole `armcosim sweep robustness` command on the Python and on the native FMUs
@@ -11,7 +11,7 @@ Parts (all by default; each prints its rows as it ends):
               the tree, and the tree's CPU per run against the step loop's alone (measured here just
               before: the floor), which says what two quiet cores would give on a loaded machine;
   worker      the same runs (Python FMUs, 3 s) in this process and in a 1-worker Dask cluster, CPU time
-              per run measured inside the task, and their ratio (issue 16 noted 0.82);
+              per run measured inside the task, and their ratio (0.82 when first measured);
   api         armcosim.run(stop=0.1) in a loop: time per call from the second call on, minus the
               run itself (the step loop of the same scenario in a kept Master here), target <= 50 ms;
   cluster     `dask scheduler` and 1, 2, 3 `dask worker` processes on this machine, the native
@@ -261,7 +261,6 @@ def api(fmu_dir: Path, calls: int, stop: float) -> None:
     checked = RunOptions(stop=stop, fmu_dir=native, build=False).check().scenario
     master = Master(checked, keep_loaded=True)       # the run itself: FMUs loaded, reset, the steps
     master.run()
-    import psutil
 
     from armcosim.application import child_run
 

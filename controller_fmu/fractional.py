@@ -66,7 +66,7 @@ from __future__ import annotations
 
 import math
 from array import array
-from typing import Sequence
+from collections.abc import Sequence
 
 DEFAULT_DIRECT_LAGS = 8          # N0: lags summed exactly
 DEFAULT_SPACING = 0.3            # du: trapezoidal step in u = log x
@@ -360,7 +360,3 @@ class TruncatedGrunwaldLetnikov:
                             "memory_length": self.memory_length}, self.KIND)
         history = _float_matrix(state.get("history"), self.channels, self.memory_length, "history")
         self._history = [array("d", values) for values in history]
-
-
-# The name the controller imports today; the full-history derivative is the default now.
-GrunwaldLetnikovDerivative = FullHistoryGrunwaldLetnikov

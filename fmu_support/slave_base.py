@@ -33,23 +33,21 @@ import traceback
 import weakref
 from functools import partial
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 from pythonfmu._version import __version__ as PYTHONFMU_VERSION
 
-from .. import __version__ as ARMCOSIM_VERSION
 from ..parameter_table.parameter_spec import ParameterSpec
 from .call_order import FMI2_NAMES, GETTABLE, INITIALIZATION, INSTANTIATED, SETTABLE, STEP, TERMINATED, CallOrder
+from .log_categories import STEP_REFUSED_CATEGORY
+from .release import ARMCOSIM_VERSION
 
 AUTHOR = "armcosim developers"
 GENERATION_TOOL = f"armcosim {ARMCOSIM_VERSION} (PythonFMU {PYTHONFMU_VERSION})"
 _STATE_PROBLEM = "armcosim_state_problem"      # key of a state that could not be saved or read
-#: The log category of a refused doStep (the native FMUs use it too; armcosim's master takes a
-#: discard in it as a failure, not as a request to end the run).
-STEP_REFUSED_CATEGORY = "logStepRefused"
 _EPSILON = sys.float_info.epsilon
 #: The derived units the slaves use, in SI base units (FMI 2.0 BaseUnit; rad is a base unit there).
 _DERIVED_UNITS = {"N": {"kg": 1, "m": 1, "s": -2}, "Hz": {"s": -1}}
@@ -144,11 +142,12 @@ class ArmcosimSlave(Fmi2Slave):
         continuous."""
         me = weakref.proxy(self)
         for index in range(count):
+            position = len(self._output_vrs)      # this output's place in output_values()
             variable = Real(
                 f"{base}[{index + 1}]", causality=Fmi2Causality.output,
                 variability=Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
                 initial=Fmi2Initial.calculated, description=f"{description} ({self.element_label(index)})",
-                getter=lambda position=len(self._output_vrs): me.output_values()[position])
+                getter=lambda position=position: me.output_values()[position])
             self._register_element(unit=self.element_unit(unit, index), variable=variable)
             self._output_vrs.append(variable.value_reference)
             self._dependencies[variable.name] = tuple(depends_on)
@@ -166,7 +165,7 @@ class ArmcosimSlave(Fmi2Slave):
     def output_values(self) -> list[float]:
         """Every output's current value, in the order the outputs were registered.
 
-        Computed by compute_outputs() once after each change (see self._outputs) and the same list
+        Computed by compute_outputs() once after each change (outputs_changed) and the same list
         until the next: reading the outputs allocates nothing and computes nothing twice. The list
         is the slave's own; pythonfmu copies it into the master's buffer, no caller may modify it.
         """
@@ -304,7 +303,7 @@ class ArmcosimSlave(Fmi2Slave):
                      f"ignored (it keeps {self.parameter_values[name]!r})", Fmi2Status.warning)
             return
         self.parameter_values[name] = value
-        self._outputs = None            # before initialisation some outputs show parameters (q0)
+        self.outputs_changed()            # before initialisation some outputs show parameters (q0)
 
     def _set_input(self, position: int, value: float) -> None:
         self.input_values[position] = value
@@ -312,6 +311,11 @@ class ArmcosimSlave(Fmi2Slave):
 
     def inputs_changed(self) -> None:
         """Hook for slaves whose outputs depend directly on inputs."""
+
+    def outputs_changed(self) -> None:
+        """What the outputs are computed from has moved (a step, a restored state, new settings): they
+        are computed again by compute_outputs() when next read (output_values keeps them till then)."""
+        self._outputs = None
 
     @property
     def initialized(self) -> bool:
@@ -352,7 +356,7 @@ class ArmcosimSlave(Fmi2Slave):
         except Exception:  # noqa: BLE001 - nothing may escape into the FMI wrapper
             problems = [f"initialisation failed: {exception_text()}"]
         self._initialized = True
-        self._outputs = None
+        self.outputs_changed()
         self.next_time = self.start_time
         if problems:
             self.fail(f"refusing to run: {'; '.join(problems)}")
@@ -398,7 +402,7 @@ class ArmcosimSlave(Fmi2Slave):
     def fail(self, message: str, status: Fmi2Status = Fmi2Status.error) -> None:
         """Log `message` with `status`; every later step is refused."""
         self.failed = True
-        self._outputs = None            # a failed plant shows no feedthrough accelerations
+        self.outputs_changed()            # a failed plant shows no feedthrough accelerations
         self.log(message, status, STEP_REFUSED_CATEGORY if status == Fmi2Status.discard else None)
 
     def refuse(self, message: str) -> None:
@@ -503,7 +507,7 @@ class ArmcosimSlave(Fmi2Slave):
         self._initialized = bool(state["initialized"])
         self.call_order.state = STEP if self._initialized else INSTANTIATED
         self.failed = bool(state["failed"])
-        self._outputs = None
+        self.outputs_changed()
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict) -> bytes:
@@ -520,10 +524,10 @@ class ArmcosimSlave(Fmi2Slave):
             return {_STATE_PROBLEM: f"the serialized state is not readable: {error!r}"}
 
     # ----- model description ----------------------------------------------------------------
-    def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         self._describing = True          # pythonfmu reads every start value through get_*: no FMI call
         try:
-            root = super().to_xml(model_options)
+            root = super().to_xml({} if model_options is None else model_options)
         finally:
             self._describing = False
         root.set("generationTool", GENERATION_TOOL)

@@ -22,7 +22,7 @@ import sys
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Iterable
+from collections.abc import Iterable
 
 from armcosim import __version__
 from armcosim.master.names import did_you_mean

@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from armcosim.builder.robot_fmus import (PLANTS, check_prefix, check_robot_names, robot_file_names,
                                          robot_fmu_folder, robot_prefix)
 from armcosim.master.scenario import FMU_DIR_FOLDERS, GeneratedBase, Scenario, ScenarioError, shown
-from armcosim.robot_model.description import RobotDescription, RobotDescriptionError, load_urdf
+from armcosim.robot_model.description import RobotDescription, RobotDescriptionError
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.xacro_reader import expand_xacro, is_xacro
 from armcosim.robots import SHIPPED, shipped_robot
 
@@ -215,7 +216,7 @@ def robot_run_data(given: Path, joints: Sequence[str] | None, name: str | None, 
     return {"base": ROBOT_BASE, "robot": table}
 
 
-def robot_fmus_placed(scenario: Scenario, bases: "RobotBases", fmu_dir: Path) -> Scenario:
+def robot_fmus_placed(scenario: Scenario, bases: RobotBases, fmu_dir: Path) -> Scenario:
     """The scenario with each instance of a robot's FMU (its three, its sensor, its motion's trajectory)
     named as in its folder (fmu_dir/PArm.fmu, fmu_dir/native/PArm.fmu) on that FMU in the robot's
     folder of fmu_dir (robot_fmu_folder)."""

@@ -20,7 +20,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from collections.abc import Sequence
 
 from .description import RobotDescription
 from .dynamics import cholesky_solve, inertia_matrix, inverse_dynamics

@@ -1,4 +1,4 @@
-"""Rigid-body dynamics of a serial manipulator, M(q) ddq + C(q, dq) dq + G(q) = tau (issue 23, item 2).
+"""Rigid-body dynamics of a serial manipulator, M(q) ddq + C(q, dq) dq + G(q) = tau.
 
 Featherstone's algorithms in joint frames (Rigid Body Dynamics Algorithms, 2008): the recursive
 Newton-Euler algorithm (RNEA, ch. 5.3) for inverse dynamics and the bias C dq + G, the composite
@@ -15,10 +15,9 @@ come from RobotDescription.joint_constants (description.joint_constants_of).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Sequence
+from collections.abc import Sequence
 
-if TYPE_CHECKING:
-    from .description import RobotDescription
+from .description import RobotDescription
 
 #: Per joint: E (9 floats, row-major) and p (3 floats) at the current q.
 Frames = list[tuple[tuple[float, ...], tuple[float, float, float]]]

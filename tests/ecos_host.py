@@ -13,7 +13,7 @@ import sys
 
 from ecospy import EcosSimulation
 
-from armcosim.master.process_exit import exit_process
+from armcosim.application.process_exit import exit_process
 
 
 def main(package: str, steps: int, step: float, names: list[str]) -> None:

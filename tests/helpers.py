@@ -3,14 +3,19 @@ from __future__ import annotations
 
 import ctypes
 import shutil
+import sys
 from pathlib import Path
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
+from fmpy import calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage)
 from fmpy.logging import addLoggerProxy
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper.toml"
+#: The command line in a fresh interpreter: [*CLI, "run", ...] for subprocess.
+CLI = (sys.executable, "-m", "armcosim.cli.main")
 
 #: fmpy's printer, alive for the process (the logger proxy keeps a pointer to it).
 _FMPY_PRINTER = fmi2CallbackLoggerTYPE(printLogMessage)
@@ -23,6 +28,26 @@ def use_fmpy_printer() -> None:
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = _FMPY_PRINTER
     addLoggerProxy(ctypes.byref(callbacks))
+
+
+def fmu_arguments(fmu_dir: Path) -> list[str]:
+    """The command line's options for FMUs already built in fmu_dir, run without a progress bar."""
+    return ["--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
+
+
+def recording_callbacks(record) -> fmi2CallbackFunctions:
+    """FMI 2.0 callbacks whose logger calls record(status, category, text) for every message (text
+    already formatted by fmpy's logger proxy, with which they are registered); memory from calloc
+    and free. Keep the returned structure alive as long as the instance: it holds the logger."""
+    def log(environment, instance, status, category, message) -> None:
+        record(status, category.decode("utf-8", "replace"), message.decode("utf-8", "replace"))
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(ctypes.byref(callbacks))
+    return callbacks
 
 
 class SingleFmu:
@@ -66,7 +91,7 @@ class SingleFmu:
             self.fmu.freeInstance()
             shutil.rmtree(self.unzip_dir, ignore_errors=True)
 
-    def __enter__(self) -> "SingleFmu":
+    def __enter__(self) -> SingleFmu:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -84,3 +109,24 @@ def user_cache_with(fmu_dir: Path, cache: Path) -> Path:
         if not (folder / fmu.name).exists():
             (folder / fmu.name).symlink_to(fmu)
     return cache
+
+
+def settings_and_gains(**values):
+    """(LawSettings, JointGains) from parameter names as the paper's FMU takes them (variant, a, m1, ...)."""
+    from dataclasses import fields
+
+    from armcosim.controller_fmu.gains import JointGains, LawSettings
+
+    settings = {f.name for f in fields(LawSettings)}
+    unknown = set(values) - settings - {f.name for f in fields(JointGains)}
+    assert not unknown, f"no controller parameter {sorted(unknown)}"
+    return (LawSettings(**{k: v for k, v in values.items() if k in settings}),
+            JointGains(**{k: v for k, v in values.items() if k not in settings}))
+
+
+def paper_law(arm, **values):
+    """The paper's control law for its two joints, each with the same gains (as its FMU has them)."""
+    from armcosim.controller_fmu.control_law import FoNftsmLaw
+
+    settings, gains = settings_and_gains(**values)
+    return FoNftsmLaw(settings, arm, (gains, gains))

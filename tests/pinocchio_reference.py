@@ -1,4 +1,4 @@
-"""Pinocchio, a rigid-body library written elsewhere, as the reference for robot_model (issue 23, item 7).
+"""Pinocchio, a rigid-body library written elsewhere, as the reference for robot_model.
 
 Used by tests/test_robot_dynamics.py and benchmarks/compare_pinocchio.py: the model of the same URDF
 text, read by Pinocchio's own parser, with the description's gravity, and the configuration mapping
@@ -7,7 +7,7 @@ text, read by Pinocchio's own parser, with the description's gravity, and the co
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio

@@ -1,4 +1,4 @@
-"""Helpers of the safety tests (issue 21): run options, file-tree snapshots, hostile SSP packages."""
+"""Helpers of the safety tests (tests/test_safety_*.py): run options, file-tree snapshots, hostile SSP packages."""
 from __future__ import annotations
 
 import re
@@ -8,12 +8,13 @@ from pathlib import Path
 import pytest
 
 from armcosim.cli.main import main
+from helpers import fmu_arguments
 
 STOP = "0.05"      # s: 50 steps; the safety checks are about files and messages, not about tracking
 
 
 def common(fmu_dir: Path, stop: bool = True) -> list[str]:
-    return [*(["--stop", STOP] if stop else []), "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress"]
+    return [*(["--stop", STOP] if stop else []), *fmu_arguments(fmu_dir)]
 
 
 def tree(root: Path) -> dict[str, bytes]:

@@ -16,9 +16,8 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from armcosim.controller_fmu.gains import ControllerGains
-
-from helpers import SingleFmu
+from armcosim.controller_fmu.gains import JointGains
+from helpers import ROOT, SingleFmu, settings_and_gains
 
 #: parameter -> (values that violate the paper's condition, values that satisfy it)
 CONTROLLER_CONDITIONS = {
@@ -63,12 +62,13 @@ def _cases(conditions):
 
 @pytest.mark.parametrize("name, value, allowed", _cases(CONTROLLER_CONDITIONS))
 def test_controller_gains_follow_the_papers_conditions(name, value, allowed):
-    assert (ControllerGains(**{name: value}).problems() == []) == allowed, (name, value)
+    settings, gains = settings_and_gains(**{name: value})
+    assert (settings.problems() + gains.problems() == []) == allowed, (name, value)
 
 
 @pytest.mark.parametrize("l1, l2", LAMBDA_PAIRS_REFUSED + LAMBDA_PAIRS_ACCEPTED)
 def test_lambda1_must_exceed_lambda2(l1, l2):
-    assert (ControllerGains(l1=l1, l2=l2).problems() == []) == (l1 > l2)
+    assert (JointGains(l1=l1, l2=l2).problems() == []) == (l1 > l2)
 
 
 def test_controller_fmu_refuses_every_value_outside_the_papers_conditions(controller_fmu):
@@ -114,7 +114,7 @@ def test_arm_problems_say_which_parameter_and_why():
 
 
 def test_lambda_condition_is_named_in_the_message():
-    assert ControllerGains(l1=1.2).problems() == [
+    assert JointGains(l1=1.2).problems() == [
         "l1 = 1.2 must exceed l2 = 1.3333333333333333 (eq. 10: lambda1 > lambda2)"]
 
 
@@ -131,3 +131,32 @@ def test_plant_parameters_describe_the_manipulator():
     assert manipulator_from_values(values) == Manipulator(
         arm=ArmParameters(p1=3.1, p2=0.7, p3=0.9, p4=2.8, p5=0.95, g=9.81), model_error=0.17,
         disturbance=ExternalDisturbance(offset=(0.8, -1.2), amplitude=(0.4, 0.9), frequency=(1.3, 0.6)))
+
+
+def test_the_laws_settings_and_one_joints_gains_are_the_controller_parameters_each_once():
+    # The paper FMU's parameters split in two: what the whole law takes and what each joint takes
+    # (a robot's controller FMU declares the latter per joint), with the same defaults.
+    from dataclasses import asdict, fields
+
+    from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, PER_JOINT_GAINS, LawSettings
+
+    settings, gains = [f.name for f in fields(LawSettings)], [f.name for f in fields(JointGains)]
+    assert tuple(gains) == PER_JOINT_GAINS
+    assert sorted(settings + gains) == sorted(spec.name for spec in CONTROLLER_PARAMETERS)
+    assert asdict(LawSettings()) | asdict(JointGains()) == {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
+
+
+def test_the_c_twin_declares_the_same_settings_and_gains_name_for_name():
+    # native/models/fo_nftsm_controller/gains.h mirrors controller_fmu/gains.py: the two structs'
+    # members are the dataclasses' fields, in their order.
+    import re
+    from dataclasses import fields
+
+    from armcosim.controller_fmu.gains import LawSettings
+
+    header = (ROOT / "native" / "models" / "fo_nftsm_controller" / "gains.h").read_text()
+    for cls in (LawSettings, JointGains):
+        body = re.search(r"typedef struct \{([^}]*)\} " + cls.__name__ + ";", header).group(1)
+        members = [name for line in body.split(";") if line.strip()
+                   for name in re.sub(r"^\s*(int|double)\s+", "", line.strip()).replace(" ", "").split(",")]
+        assert members == [f.name for f in fields(cls)], cls.__name__

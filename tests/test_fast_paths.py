@@ -1,4 +1,4 @@
-"""The hot paths written out for speed (issue 5) compute exactly what the readable definitions do.
+"""The hot paths written out for speed compute exactly what the readable definitions do.
 
 Bit-identity, not a tolerance: the fast paths keep every floating-point operation and its order, so
 any difference means a changed formula. A closed loop with sign() switching can amplify a 1-ulp
@@ -12,13 +12,13 @@ from dataclasses import fields
 from helpers import SingleFmu
 
 from armcosim.controller_fmu.control_law import ControlOutput, FoNftsmLaw
-from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, ControllerGains
+from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, JointGains, LawSettings
 from armcosim.arm_model.dynamics import ArmParameters, bias_torque, inertia_matrix, solve_symmetric
 from armcosim.plant_fmu.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.integrator import integrate_fixed_step, integrate_two_joints
 from armcosim.plant_fmu.manipulator import Manipulator
 from armcosim.plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
-from armcosim.trajectory_fmu.sine import SineReference
+from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE
 
 # A non-default arm and disturbance, so that no parameter can be silently ignored.
 PLANT = Manipulator(arm=ArmParameters(p1=3.1, p2=0.7, p3=0.9, p4=2.8, p5=0.95, g=9.81), model_error=0.17,
@@ -53,7 +53,8 @@ def test_plant_acceleration_is_bit_identical_to_eq_6_composed():
 
 def test_two_joint_rk4_is_bit_identical_to_the_generic_rk4():
     for t, state, tau, substeps in _random_cases(500):
-        generic = integrate_fixed_step(lambda tt, x: _composed_derivative(tt, x, tau), t, state, 1e-3, substeps)
+        generic = integrate_fixed_step(lambda tt, x, tau=tau: _composed_derivative(tt, x, tau), t, state, 1e-3,
+                                       substeps)
         assert integrate_two_joints(PLANT.held_torque_acceleration(tau), t, state, 1e-3, substeps) == generic
 
 
@@ -77,15 +78,15 @@ def test_all_outputs_read_at_once_are_the_models_values_in_declared_order(fmu_di
 
     measured = {"q": state[:2], "dq": state[2:], "q_ref": (0.5, 0.1), "dq_ref": (-0.3, 0.2), "ddq_ref": (1.5, -0.7)}
     values = _defaults(CONTROLLER_PARAMETERS + ARM_PARAMETERS)
-    gains = ControllerGains(**{f.name: type(f.default)(values[f.name]) for f in fields(ControllerGains)})
-    law_output = FoNftsmLaw(gains, arm_from_values(values)).step(h, *measured.values())
+    law = FoNftsmLaw(LawSettings.from_values(values), arm_from_values(values), (JointGains.from_values(values),) * 2)
+    law_output = law.step(h, *measured.values())
     expected_controller = [value for field in fields(ControlOutput) for value in getattr(law_output, field.name)]
 
     cases = (("TwoLinkArm", {"q0[1]": state[0], "q0[2]": state[1], "dq0[1]": state[2], "dq0[2]": state[3]},
               [{"tau[1]": tau[0], "tau[2]": tau[1]}, {"tau[1]": new_tau[0], "tau[2]": new_tau[1]}], expected_plant),
              ("FoNftsmController", {}, [{f"{name}[{i + 1}]": v[i] for name, v in measured.items() for i in (0, 1)}],
               expected_controller),
-             ("SineTrajectory", {}, [], [value for vector in SineReference().evaluate(h) for value in vector]))
+             ("SineTrajectory", {}, [], [value for vector in SECTION_V_REFERENCE.evaluate(h) for value in vector]))
     for name, parameters, input_sets, expected in cases:
         with SingleFmu(fmu_dir / f"{name}.fmu", parameters) as fmu:
             outputs = [v.name for v in fmu.description.modelVariables if v.causality == "output"]

@@ -2,21 +2,18 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
-from armcosim.controller_fmu.control_law import FoNftsmLaw
-from armcosim.controller_fmu.gains import ControllerGains
 from armcosim.builder.recipes import RECIPES
 from armcosim.arm_model.dynamics import ArmParameters
 from armcosim.plant_fmu.manipulator import Manipulator
 import reference_math as ref
-from helpers import SingleFmu
-from armcosim.trajectory_fmu.sine import SineReference
+from helpers import SingleFmu, paper_law
+from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE
 
 
 @pytest.mark.parametrize("name", sorted(RECIPES))
@@ -123,9 +120,8 @@ def test_controller_fmu_torque_equals_plain_python_law(fmu_dir, variant):
     # the same inputs over many samples (the GL history wraps, the gains adapt) it must give the same
     # torque, bit for bit. The law itself is checked against the paper in test_control_law_math.py.
     h = 1e-3
-    gains = replace(ControllerGains(), variant=variant)
-    law = FoNftsmLaw(gains, ArmParameters())
-    reference = SineReference()
+    law = paper_law(ArmParameters(), variant=variant)
+    reference = SECTION_V_REFERENCE
     with SingleFmu(fmu_dir / "FoNftsmController.fmu", {"variant": variant}) as fmu:
         for k in range(1500):
             t = k * h
@@ -151,7 +147,7 @@ def test_controller_outputs_before_the_first_sample(fmu_dir):
 
 
 def test_trajectory_fmu_outputs_the_reference_at_the_end_of_each_step(fmu_dir):
-    reference = SineReference()
+    reference = SECTION_V_REFERENCE
     with SingleFmu(fmu_dir / "SineTrajectory.fmu") as fmu:
         assert fmu.get("q_ref[1]", "q_ref[2]") == pytest.approx([0.0, 1.0], abs=1e-15)
         for k in range(10):

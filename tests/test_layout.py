@@ -38,6 +38,9 @@ MODEL_MAY_IMPORT = {
 #: and to build that robot's FMUs, which still carry their own copy of robot_model; and it computes a
 #: motion's table (trajectory_fmu.table) that the trajectory FMU carries and evaluates with its own copy.
 TOOL_MAY_IMPORT_MODEL = {"robot_model", "trajectory_fmu"}
+#: Modules of other model packages the tool may import: plain constants that the FMUs and the tool
+#: must agree on, written once (the release number, the refused step's log category).
+TOOL_MAY_IMPORT_MODULES = {"armcosim.fmu_support.release", "armcosim.fmu_support.log_categories"}
 MODEL_FOLDERS = {name: ROOT / name for name in MODEL_MAY_IMPORT}
 
 
@@ -68,15 +71,23 @@ def test_tool_subpackages_import_only_downwards():
             parts = name.split(".")
             if parts[0] != "armcosim" or len(parts) < 2 or parts[1] == own:
                 continue
-            if parts[1] in MODEL_MAY_IMPORT and parts[1] not in TOOL_MAY_IMPORT_MODEL:
+            if parts[1] in MODEL_MAY_IMPORT and parts[1] not in TOOL_MAY_IMPORT_MODEL and \
+                    name not in TOOL_MAY_IMPORT_MODULES:
                 wrong.append(f"{module} imports the model package {name} (the tool builds it by path)")
             elif parts[1] in MAY_IMPORT and parts[1] not in MAY_IMPORT[own]:
                 wrong.append(f"{module} ({own}) imports {name} ({parts[1]})")
     assert not wrong, "\n".join(wrong)
 
 
-def test_tool_modules_have_no_import_cycle():
-    modules = _tool_modules()
+def _model_modules() -> dict[str, Path]:
+    """armcosim.<model package>.<module> -> file, for every module of the model packages."""
+    return {".".join(["armcosim", package, *path.relative_to(folder).with_suffix("").parts]): path
+            for package, folder in MODEL_FOLDERS.items() for path in folder.rglob("*.py")}
+
+
+def _assert_no_import_cycle(modules: dict[str, Path]) -> None:
+    """Depth first over the imports among `modules` (those under `if TYPE_CHECKING:` count too: a
+    circle that only type hints close is still a circle to the reader)."""
     graph = {module: {name for name in _imports(path, module.split(".")[:-1]) if name in modules}
              for module, path in modules.items()}
     state: dict[str, str] = {}
@@ -94,6 +105,17 @@ def test_tool_modules_have_no_import_cycle():
             visit(module, [])
 
 
+def test_tool_modules_have_no_import_cycle():
+    _assert_no_import_cycle(_tool_modules())
+
+
+def test_model_modules_have_no_import_cycle():
+    """robot_model's readers, model and dynamics (and every other bundled module) import one way."""
+    modules = _model_modules()
+    assert "armcosim.robot_model.urdf_reader" in modules and "armcosim.robot_model.dynamics" in modules
+    _assert_no_import_cycle(modules)
+
+
 def test_model_packages_import_only_their_declared_neighbours_relatively():
     wrong = []
     for package, folder in MODEL_FOLDERS.items():
@@ -107,11 +129,18 @@ def test_model_packages_import_only_their_declared_neighbours_relatively():
                                  "(bundled code must import its neighbours relatively)")
             for name in _imports(path, dotted[:-1]):
                 parts = name.split(".")
-                # `from .. import __version__` reads the root's version (in an FMU, its private root's)
-                if parts[0] == "armcosim" and len(parts) > 1 and parts[1] not in (package, "__version__") and \
+                # nothing from the root above them either (the release number is fmu_support's own)
+                if parts[0] == "armcosim" and len(parts) > 1 and parts[1] != package and \
                         parts[1] not in MODEL_MAY_IMPORT[package]:
                     wrong.append(f"{path.relative_to(ROOT)} imports {name}")
     assert not wrong, "\n".join(wrong)
+
+
+def test_the_constants_the_tool_shares_with_the_fmus_import_nothing():
+    """The tool reads them without loading the FMU glue (pythonfmu) they sit beside."""
+    for module in sorted(TOOL_MAY_IMPORT_MODULES):
+        path = ROOT / module.split(".")[1] / (module.split(".")[2] + ".py")
+        assert _imports(path, module.split(".")[:-1]) == [], module
 
 
 #: What the engine (armcosim.master) must not reach for: a command's arguments, progress bars, child

@@ -1,4 +1,4 @@
-"""Reading a robot description (issue 23, items 1, 2 and 11): what load_urdf keeps, folds and refuses."""
+"""Reading a robot description: what load_urdf keeps, folds and refuses."""
 from __future__ import annotations
 
 import json
@@ -10,7 +10,8 @@ import pytest
 from robot_urdfs import MIXED_ARM, panda_with_hand
 
 from armcosim.robot_model import dynamics
-from armcosim.robot_model.description import RobotDescription, RobotDescriptionError, load_urdf
+from armcosim.robot_model.description import RobotDescription, RobotDescriptionError
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robots import SHIPPED, shipped_robot
 
 
@@ -96,7 +97,7 @@ def test_a_description_built_from_bad_numbers_is_refused_naming_the_joint():
         "count": (dict(mass=(1.0, 2.0)), "mass has 2 entries for 3 joints"),
         "type": (dict(joint_types=("revolute", "ball", "revolute")), "joint j2: type 'ball'"),
     }
-    for label, (change, message) in cases.items():
+    for change, message in cases.values():
         with pytest.raises(RobotDescriptionError, match=message.replace("(", r"\(")):
             replace(robot, **change)
     point_mass = replace(robot, inertia=(robot.inertia[0], robot.inertia[1], (0.0,) * 6))   # accepted
@@ -188,7 +189,7 @@ def test_a_missing_file_is_refused_with_its_path(tmp_path):
 
 
 def test_shipped_bodies_are_physical():
-    """Every body of the shipped robots could exist: principal moments obey I1 + I2 >= I3 (item 6)."""
+    """Every body of the shipped robots could exist: principal moments obey I1 + I2 >= I3 (the triangle inequality)."""
     for name in SHIPPED:
         robot = load_urdf(shipped_robot(name))
         for joint, (ixx, ixy, ixz, iyy, iyz, izz) in zip(robot.joint_names, robot.inertia):
@@ -215,9 +216,9 @@ def test_a_file_in_its_own_encoding_with_xacro_namespaces_is_read(tmp_path):
 
 
 def test_a_description_over_the_size_limit_is_refused_before_it_is_read(tmp_path, monkeypatch):
-    import armcosim.robot_model.description as description
+    import armcosim.robot_model.description_file as description_file
 
-    monkeypatch.setattr(description, "MAX_DESCRIPTION_BYTES", 1000)   # the limit's logic, on a small file
+    monkeypatch.setattr(description_file, "MAX_DESCRIPTION_BYTES", 1000)   # the limit's logic, on a small file
     path = tmp_path / "big.urdf"
     path.write_text("<robot name='r'>" + " " * 2000 + "</robot>")
     with pytest.raises(RobotDescriptionError, match=r"big\.urdf: 2024 bytes, over the 1000 bytes"):

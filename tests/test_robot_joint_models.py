@@ -9,7 +9,6 @@ default motion asks more than an actuator gives, in the slow set.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import random
 from pathlib import Path
@@ -22,14 +21,14 @@ from helpers import SingleFmu
 from robot_urdfs import MIXED_ARM
 from test_robot_native_fmus import _fmpy_logger_restored, build, closed_loops_agree, mixed, scenario  # noqa: F401
 from armcosim.controller_fmu.control_law import FoNftsmLaw
-from armcosim.controller_fmu.gains import ControllerGains
+from armcosim.controller_fmu.gains import JointGains, LawSettings
 from armcosim.controller_fmu.nominal_robot import RobotNominal, held_torque_gains
 from armcosim.master.cosimulation import Master
 from armcosim.plant_fmu.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.newton_euler_plant import NewtonEulerPlant, divergence_cause
 from armcosim.plant_fmu.robot_plant import (DAMPING_STEP_LIMIT, MAX_STIFF_SUBSTEPS, STICKING_TIME, RobotPlant,
                                             damping_stiffness, stick_slip_friction, stiff_substeps)
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.dynamics import inertia_and_bias, inertia_matrix
 from armcosim.robot_model.parameters import middle_of_limits
 from armcosim.study.metrics import JointMetrics, TorqueLimit, metrics_table, torque_limit_report
@@ -216,7 +215,7 @@ def test_stick_slip_friction_holds_coupled_joints_or_slides_at_the_limit():
 
 # ----- clipping with anti-windup ----------------------------------------------------------------------------
 def _law_run(arm, limit, samples=60):
-    law = FoNftsmLaw(ControllerGains(), RobotNominal(arm), None, limit)
+    law = FoNftsmLaw(LawSettings(), RobotNominal(arm), (JointGains(),) * arm.n, limit)
     outputs, states = [], []
     for k in range(samples):
         t = k * 1e-3

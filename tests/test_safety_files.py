@@ -1,4 +1,4 @@
-"""Issue 21, adversarial: output goes only where the user said, and armcosim deletes or overwrites
+"""Adversarial: output goes only where the user said, and armcosim deletes or overwrites
 only files it wrote. Packages that name paths, folders holding a user's files, lock files that are
 not ours, reproduce's and an SSP run's own folders. Every run is 0.05 s of the paper scenario: the
 checks are about files, not about tracking."""
@@ -16,13 +16,14 @@ from armcosim.application.output_folder import LOCK_FILE, OutputFolder
 from armcosim.master.result import read_csv
 from armcosim.master.scenario import ScenarioError
 from safety_helpers import common, hostile_ssp, paper_ssp, system_named, tree  # noqa: F401 - paper_ssp: a fixture
+from helpers import fmu_arguments
 
 USER_FILES = {"photo.png": b"\x89PNG my photo", "thesis.pdf": b"%PDF- my thesis", "logo.svg": b"<svg/>",
               "notes.txt": b"mine"}
 
 
 @pytest.mark.parametrize("name", ["../../x", pytest.param("..", marks=pytest.mark.slow),
-                                  pytest.param("/tmp/armcosim-issue21-absolute", marks=pytest.mark.slow)])
+                                  pytest.param("/tmp/armcosim-safety-absolute", marks=pytest.mark.slow)])
 def test_a_package_never_chooses_where_results_go(tmp_path, fmu_dir, paper_ssp, monkeypatch, capsys, name):
     # The trial: name="../../x" or ".." wrote outside results/ and the second run deleted the figures
     # and result.csv found there. Now the folder comes from the file's name, never from inside it.
@@ -46,7 +47,7 @@ def test_a_package_never_chooses_where_results_go(tmp_path, fmu_dir, paper_ssp, 
                    f"a/b/work/results/{LOCK_FILE}"}         # results/ lists its link, results/latest
     assert os.readlink(work / "results" / "latest") == "pkg-ssp"
     assert all(after[path] == data for path, data in before.items())       # nothing else changed
-    assert not Path("/tmp/armcosim-issue21-absolute").exists()
+    assert not Path("/tmp/armcosim-safety-absolute").exists()
     assert read_csv(work / "results" / "pkg-ssp" / "result.csv").rows == 51      # t_0 .. t_50 at 1 ms
 
 
@@ -154,7 +155,7 @@ def test_a_sweep_folder_keeps_the_users_files_in_runs(tmp_path):
 @pytest.mark.slow
 def test_reproduce_refuses_a_folder_with_a_users_table_before_running(tmp_path, fmu_dir, capsys):
     (tmp_path / "table1.md").write_text("my table")
-    assert main(["reproduce", "--stop", "2.5", "--fmu-dir", str(fmu_dir), "--no-build", "--no-progress",
+    assert main(["reproduce", "--stop", "2.5", *fmu_arguments(fmu_dir),
                  "--out", str(tmp_path)]) == 2
     assert "table1.md is not a file of an earlier armcosim run here" in capsys.readouterr().err
     assert sorted(path.name for path in tmp_path.iterdir()) == ["table1.md"]

@@ -14,18 +14,19 @@ adapter changes the math: a torque held over the wrong interval, a sample taken 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
 from armcosim.controller_fmu.control_law import FoNftsmLaw, initial_output
-from armcosim.controller_fmu.gains import ControllerGains
+from armcosim.controller_fmu.gains import JointGains, LawSettings
 from armcosim.arm_model.dynamics import ArmParameters
-from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.plant_fmu.disturbance import SECTION_V_DISTURBANCE
 from armcosim.plant_fmu.integrator import integrate_fixed_step
 from armcosim.plant_fmu.manipulator import Manipulator
-from armcosim.trajectory_fmu.sine import SineReference
+from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE, SineReference
 
 H = 1e-3
 STEPS = 500
@@ -58,7 +59,7 @@ def test_plant_fmu_alone_follows_manipulator_math(fmu_dir, model_error):
     assert len(result) == STEPS + 1 and np.array_equal(result["time"], TIMES)
 
     model = Manipulator(arm=ArmParameters(), model_error=model_error,
-                        disturbance=ExternalDisturbance(amplitude=(0.5, 2.0)))
+                        disturbance=replace(SECTION_V_DISTURBANCE, amplitude=(0.5, 2.0)))
     state = (0.2, -0.4, 0.5, 0.0)
     expected = []
     for k in range(STEPS + 1):
@@ -71,7 +72,7 @@ def test_plant_fmu_alone_follows_manipulator_math(fmu_dir, model_error):
         expected.append([*state, *ddq, *model.lumped_disturbance(t, q, dq, ddq)])
         if k < STEPS:
             held = tuple(tau[k].tolist())
-            state = integrate_fixed_step(lambda tt, x: model.state_derivative(tt, x, held), t, state,
+            state = integrate_fixed_step(lambda tt, x, held=held: model.state_derivative(tt, x, held), t, state,
                                          STEP_SIZES[k], 3)
     got = np.column_stack([result[name] for name in names])
     np.testing.assert_array_equal(got, np.array(expected))
@@ -80,7 +81,7 @@ def test_plant_fmu_alone_follows_manipulator_math(fmu_dir, model_error):
 
 
 def test_controller_fmu_alone_follows_control_law(fmu_dir):
-    reference = SineReference()
+    reference = SECTION_V_REFERENCE
     q_ref, dq_ref, ddq_ref = (np.array(v) for v in zip(*(reference.evaluate(t) for t in TIMES)))
     # A made-up measured motion that lags the reference, with a wobble on joint 1.
     q = np.column_stack([0.9 * q_ref[:, 0] + 0.01 * np.sin(40 * TIMES), 0.8 * q_ref[:, 1]])
@@ -92,9 +93,9 @@ def test_controller_fmu_alone_follows_control_law(fmu_dir):
     names = [f"{base}[{i}]" for base in ("tau", "e", "s", "d_hat", "k1_hat", "k3_hat", "b3_hat", "s_a") for i in (1, 2)]
     result = _simulate(fmu_dir, "FoNftsmController.fmu", start, _inputs(signals), names)
 
-    gains = ControllerGains(k1_hat0=6.0, eta1=40.0)
-    law = FoNftsmLaw(gains, ArmParameters())
-    first = initial_output(gains)
+    joints = (JointGains(k1_hat0=6.0, eta1=40.0),) * 2
+    law = FoNftsmLaw(LawSettings(), ArmParameters(), joints)
+    first = initial_output(joints)
     expected = [first]
     for k in range(STEPS):      # row k + 1 holds the outputs of the sample taken at t_k
         expected.append(law.step(STEP_SIZES[k], *(tuple(signal[k].tolist()) for signal in (q, dq, q_ref, dq_ref, ddq_ref))))

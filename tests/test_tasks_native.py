@@ -11,7 +11,7 @@ import pytest
 
 from helpers import ROOT
 from armcosim.builder.robot_fmus import motion_file_name, robot_fmu_folder, sensor_file_name
-from armcosim.robot_model.description import load_urdf
+from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robots import shipped_robot
 from armcosim.cli.main import main
 from armcosim.master.scenario import ScenarioError
@@ -49,7 +49,7 @@ def test_native_refuses_an_fmu_without_a_twin_naming_the_instance(tmp_path):
     scenario.write_text('base = "robot"\n[robot]\ndescription = "panda"\nreference = '
                         f'"{TASKS / "panda-pick-and-place.csv"}"\n[instances.trajectory]\nfmu = "Elsewhere.fmu"\n')
     with pytest.raises(ScenarioError, match="instance 'trajectory' runs .*Elsewhere.fmu, which has no native twin"):
-        RunOptions(scenario=scenario, fmu_dir=tmp_path, build=False, native=True).check().scenario
+        RunOptions(scenario=scenario, fmu_dir=tmp_path, build=False, native=True).check()
 
 
 def _result(arguments: list[str], out: Path, fmu_dir: Path) -> str:

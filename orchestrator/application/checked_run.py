@@ -11,7 +11,7 @@ stay loaded between the runs (armcosim.application.kept_master).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
 
 from armcosim.master.result import Result
 from armcosim.master.scenario import Override, Scenario

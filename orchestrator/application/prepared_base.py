@@ -19,7 +19,7 @@ from armcosim.master.scenario import ParameterValue, Scenario
 _PREPARED: list = []            # [(base, localise, PreparedBase)]: this process's one
 
 
-def prepared_base(base: Scenario, localise) -> "PreparedBase":
+def prepared_base(base: Scenario, localise) -> PreparedBase:
     """The process's PreparedBase of `base` and its FMU files' `localise` (sweeps.runner.FmuFiles),
     made once: a Dask worker gets the same scattered objects for every task of a sweep."""
     if _PREPARED and _PREPARED[0][0] is base and _PREPARED[0][1] == localise:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
 
 from armcosim.application.progress import run_with_progress
 from armcosim.application.run_record import record_and_say, run_record

@@ -81,7 +81,7 @@ class RunOptions:
 
         return self.fmu_dir if self.fmu_dir is not None else default_fmu_dir()
 
-    def check(self) -> "CheckedRun":
+    def check(self) -> CheckedRun:
         """Load the scenario (resolved once), apply the overrides, check it (once), build our FMUs and
         check their archives: the CheckedRun every face runs."""
         from armcosim.application.checked_run import CheckedRun

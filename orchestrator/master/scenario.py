@@ -29,7 +29,8 @@ import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any
+from collections.abc import Callable, Iterable, Mapping
 
 from armcosim.master.names import did_you_mean, matching
 
@@ -57,7 +58,7 @@ class Override:
     text: str
 
     @classmethod
-    def parse(cls, assignment: str) -> "Override":
+    def parse(cls, assignment: str) -> Override:
         """A --set KEY=VALUE assignment, its VALUE read as TOML (parse_value): the one place an
         override is text."""
         key, sep, text = assignment.partition("=")
@@ -156,7 +157,7 @@ class Scenario:
             raise ScenarioError(f"{where}: simulation.order = {self.order!r} must name every instance "
                                 f"({', '.join(self.instances)}) exactly once")
         for target, source in self.connections.items():
-            for role, ref in (("input", target), ("output", source)):
+            for ref in (target, source):
                 instance, _ = split_reference(ref, where)
                 if instance not in self.instances:
                     raise ScenarioError(f"{where}: connection {target!r} = {source!r} names unknown "
@@ -204,11 +205,11 @@ class Scenario:
         """The output that carries `ref`: a connected input's source, anything else as it is."""
         return self.connections.get(ref, ref)
 
-    def with_overrides(self, assignments: list[str]) -> "Scenario":
+    def with_overrides(self, assignments: list[str]) -> Scenario:
         """A copy with KEY=VALUE assignments (TOML values, as --set takes them) applied."""
         return self.with_values([Override.parse(assignment) for assignment in assignments])
 
-    def with_values(self, overrides: "Iterable[Override]") -> "Scenario":
+    def with_values(self, overrides: Iterable[Override]) -> Scenario:
         """A copy with each override's value set: simulation.KEY or INSTANCE.PARAMETER."""
         scenario = copy.deepcopy(self)
         for override in overrides:

@@ -11,7 +11,8 @@ import dataclasses
 from array import array
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Iterator
+from typing import TYPE_CHECKING
+from collections.abc import Iterator
 
 from armcosim.sweeps.spec import SweepRun
 
@@ -28,7 +29,7 @@ class CompactMetrics(Mapping):
         self._names, self._values = names, values
 
     @classmethod
-    def of(cls, metrics: Mapping[str, float], names: dict[str, int]) -> "CompactMetrics | Mapping[str, float]":
+    def of(cls, metrics: Mapping[str, float], names: dict[str, int]) -> CompactMetrics | Mapping[str, float]:
         """The metrics compact when their names are `names` in its order (else as they are)."""
         if list(metrics) != list(names):
             return metrics
@@ -55,7 +56,7 @@ class RunOutcome:
     run: SweepRun
     error: str = ""                                   # empty: the run succeeded
     metrics: Mapping[str, float] = dataclasses.field(default_factory=dict)
-    result: "Result | None" = None                    # only when asked; partial for a failed run
+    result: Result | None = None                    # only when asked; partial for a failed run
     attempts: int = 1                                 # workers it was started on (2: its first one died)
 
     @property

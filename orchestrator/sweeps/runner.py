@@ -29,7 +29,7 @@ import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
@@ -79,7 +79,7 @@ class FmuFiles:
     digests: dict[str, str] = dataclasses.field(default_factory=dict)   # path -> sha256 of its bytes
 
     @classmethod
-    def of(cls, scenario: Scenario) -> "FmuFiles":
+    def of(cls, scenario: Scenario) -> FmuFiles:
         contents = {str(spec.fmu): spec.fmu.read_bytes() for spec in scenario.instances.values()}
         return cls(contents, {path: hashlib.sha256(content).hexdigest() for path, content in contents.items()})
 
