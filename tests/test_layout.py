@@ -162,3 +162,22 @@ def test_the_engine_holds_no_application_infrastructure():
             if any(name == banned or name.startswith(banned + ".") for banned in NOT_THE_ENGINES):
                 wrong.append(f"{path.relative_to(ROOT)} imports {name}")
     assert not wrong, "\n".join(wrong)
+
+
+def test_no_committed_file_holds_merge_conflict_markers():
+    # A merge left its markers in a doc once and every test still passed: the text files git tracks
+    # must hold none (a line that is exactly a marker; the seven-character runs git writes).
+    import subprocess
+
+    tracked = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    markers = ("<" * 7 + " ", "=" * 7 + "\n", ">" * 7 + " ")
+    found = []
+    for name in tracked:
+        path = ROOT / name
+        text_file = path.suffix in {".py", ".md", ".c", ".h", ".toml", ".txt", ".html", ".cfg", ".sh", ""}
+        if not text_file or not path.is_file():
+            continue
+        for number, line in enumerate(path.read_text(errors="replace").splitlines(keepends=True), 1):
+            if line.startswith(markers) or line == "=" * 7:
+                found.append(f"{name}:{number}")
+    assert not found, found

@@ -204,13 +204,14 @@ def test_other_tools_snippets_run(fmu_dir, tmp_path):
 
 
 def test_other_tools_native_host_environment_resolves():
-    # The indented block of docs/other-tools.md: with PY set to this Python, the three paths must exist.
+    # The indented block of docs/other-tools.md (tagged placeholder: PY is the reader's): with PY set to
+    # this Python, the three paths must exist.
     import sysconfig
 
     if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
         pytest.skip("this Python has no shared libpython, which a native host needs (docs/other-tools.md)")
     section = OTHER_TOOLS.read_text()
-    (block,) = re.findall(r"^  ```sh\n(.*?)^  ```", section, flags=re.S | re.M)
+    (block,) = re.findall(r"^  ```sh[^\n]*\n(.*?)^  ```", section, flags=re.S | re.M)
     script = re.sub(r"^\s*PY=.*$", f"PY={sys.executable}", block, count=1, flags=re.M)
     script += '\nprintf "%s\\n%s\\n%s\\n" "$LD_PRELOAD" "$PYTHONHOME" "$PYTHONPATH"\n'
     done = subprocess.run(["bash", "-euo", "pipefail", "-c", script], capture_output=True, text=True, timeout=60)
