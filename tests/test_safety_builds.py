@@ -158,7 +158,8 @@ def test_two_robots_of_one_prefix_run_at_once_each_with_its_own_fmus(tmp_path):
             plants.setdefault(n, set()).add(record["scenario"]["instances"]["plant"]["fmu"])
     assert all(len(paths) == 1 for paths in plants.values()) and plants[2] != plants[3], plants
     for n, (path,) in plants.items():         # the FMU itself is built for its robot's joints
-        assert Path(path).parent.parent == fmus / "robots" and Path(path).name == "MyArmArm.fmu"
+        inside = Path(path).relative_to(fmus / "robots").parts   # FOLDER/[native/]MyArmArm.fmu: run --robot
+        assert inside[1:] in (("MyArmArm.fmu",), ("native", "MyArmArm.fmu")), path   # takes the native twins
         with zipfile.ZipFile(path) as archive:
             description = archive.read("modelDescription.xml").decode()
         assert f'name="q[{n}]"' in description and f'name="q[{n + 1}]"' not in description
