@@ -19,20 +19,20 @@ sources/ folder with relative names, so no temporary path reaches the preprocess
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import functools
 import hashlib
 import logging
 import os
 import shutil
 import subprocess
-import tempfile
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TypeVar
+
+from ..master.checked_cache import entry_lock, intact_bytes, store, usable_folder, was_there
 
 T = TypeVar("T")
 
@@ -117,71 +117,27 @@ def _object(compiler: str, identity: str, build: LibraryBuild, name: str, object
                                      preprocessed))).hexdigest()
     out = objects / f"{Path(name).stem}.o"
     compile_command = [compiler, *build.compile_flags, "-c", name, "-o", str(out)]
-    try:
-        entry = _usable_folder(cache_folder()) / f"{key}.o"
-        lock = os.open(entry.with_name(f".{entry.name}.lock"), os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC,
-                       0o600)
-    except OSError as problem:
-        LOG.warning("no object cache (%s): compiling %s without it", problem, name)
-        _run(compile_command, build.folder, f"compiling {name}")
-        return out
-    try:                                  # two builds of one object wait for each other, of two objects not
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        cached = _intact(entry)
-        if cached is None:
-            if entry.exists() or entry.is_symlink() or Path(f"{entry}.sha256").exists():
-                LOG.warning("the cached object %s (of %s) is damaged (its checksum differs): compiling it anew",
-                            entry, name)
+    entry = cache_folder() / f"{key}.o"
+    with contextlib.ExitStack() as held:  # two builds of one object wait for each other, of two objects not
+        try:
+            held.enter_context(entry_lock(usable_folder(entry.parent) / entry.name))
+        except OSError as problem:
+            LOG.warning("no object cache (%s): compiling %s without it", problem, name)
             _run(compile_command, build.folder, f"compiling {name}")
-            _store(entry, out.read_bytes())
-        else:
+            return out
+        cached = intact_bytes(entry)
+        if cached is not None:
             out.write_bytes(cached)       # the bytes checked, not the file, which could change after the check
-    finally:
-        os.close(lock)
+            return out
+        if was_there(entry):
+            LOG.warning("the cached object %s (of %s) is damaged (its checksum differs): compiling it anew",
+                        entry, name)
+        _run(compile_command, build.folder, f"compiling {name}")
+        try:                              # a cache that cannot be written only costs the next build a compile
+            store(entry, out.read_bytes())
+        except OSError as problem:
+            LOG.warning("cannot write the object cache entry %s: %s", entry, problem)
     return out
-
-
-def _usable_folder(cache: Path) -> Path:
-    """The cache folder, made if missing; refused when it (or the entry folder) is a link."""
-    cache.mkdir(parents=True, exist_ok=True)
-    if cache.is_symlink():
-        raise OSError(f"{cache} is a link")
-    return cache
-
-
-def _intact(entry: Path) -> bytes | None:
-    """The entry's bytes when it is a file (not a link) whose sha256 is the one recorded beside it."""
-    try:
-        descriptor = os.open(entry, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
-    except OSError:
-        return None
-    try:
-        with os.fdopen(descriptor, "rb") as file:
-            data = file.read()
-        if Path(f"{entry}.sha256").is_symlink():
-            return None
-        recorded = Path(f"{entry}.sha256").read_text().strip()
-    except (OSError, UnicodeDecodeError):
-        return None
-    return data if recorded == hashlib.sha256(data).hexdigest() else None
-
-
-def _store(entry: Path, data: bytes) -> None:
-    """Write the object and then its checksum, each under a fresh name moved over its own (links there
-    are replaced, not followed); a cache that cannot be written only costs the next build a compile."""
-    try:
-        for path, content in ((entry, data), (Path(f"{entry}.sha256"),
-                                              (hashlib.sha256(data).hexdigest() + "\n").encode())):
-            descriptor, partial = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-            try:
-                with os.fdopen(descriptor, "wb") as file:
-                    file.write(content)
-                os.replace(partial, path)
-            finally:
-                with contextlib.suppress(FileNotFoundError):
-                    os.unlink(partial)
-    except OSError as problem:
-        LOG.warning("cannot write the object cache entry %s: %s", entry, problem)
 
 
 def in_parallel(calls: Sequence[Callable[[], T]]) -> list[T]:

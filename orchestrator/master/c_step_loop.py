@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import fcntl
 import hashlib
 import logging
 import os
@@ -32,6 +31,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .checked_cache import entry_lock, intact_bytes, store, was_there
 
 SOURCE = Path(__file__).with_name("step_loop.c")
 #: compiled into the same library: result.csv's rows in C (master.result.ResultWriter)
@@ -93,32 +94,14 @@ class _NoLibrary(Exception):
     """The C step loop cannot be compiled or loaded here (the message says why)."""
 
 
-def _checksum(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def _intact(target: Path) -> bool:
-    """The cached library is a file (not a link) whose bytes have the sha256 recorded beside it."""
-    try:
-        return (not target.is_symlink() and target.is_file()
-                and Path(f"{target}.sha256").read_text().strip() == _checksum(target))
-    except (OSError, UnicodeDecodeError):
-        return False
-
-
 def _compile(target: Path) -> None:
-    """Compile step_loop.c into target and record its checksum (each written beside its name and moved
-    over it: another process may be compiling it too)."""
+    """Compile step_loop.c and its row formatter into target, its checksum recorded beside it."""
     compiler = os.environ.get("CC", "cc")
     partial = target.with_name(f".{target.name}.{os.getpid()}.part")
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
         subprocess.run([compiler, *FLAGS, "-o", str(partial), str(SOURCE), str(CSV_SOURCE), "-lm"], check=True,
                        capture_output=True)
-        checksum = partial.with_name(f"{partial.name}.sha256")
-        checksum.write_text(_checksum(partial) + "\n")
-        os.replace(partial, target)
-        os.replace(checksum, f"{target}.sha256")
+        store(target, partial.read_bytes())
     except FileNotFoundError:
         raise _NoLibrary(f"no C compiler {compiler!r} found") from None
     except subprocess.CalledProcessError as error:
@@ -130,29 +113,18 @@ def _compile(target: Path) -> None:
         partial.unlink(missing_ok=True)
 
 
-@contextlib.contextmanager
-def _cache_lock(target: Path):
-    """An exclusive lock on the cache folder for checking and compiling target: a sweep's workers start
-    together, and one that checked while another moved the library in saw a checksum that was not yet its own."""
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        descriptor = os.open(target.parent / ".lock", os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
-    except OSError as error:
-        raise _NoLibrary(f"cannot lock {target.parent}: {error.strerror or error}") from None
-    try:
-        fcntl.flock(descriptor, fcntl.LOCK_EX)
-        yield
-    finally:
-        os.close(descriptor)
-
-
 def _load():
     source = SOURCE.read_bytes() + CSV_SOURCE.read_bytes()
     digest = hashlib.sha256(source + " ".join(FLAGS).encode()).hexdigest()[:16]
     target = _cache_folder() / f"step_loop_{digest}.so"
-    with _cache_lock(target):            # another process may be between writing the library and its checksum
-        if not _intact(target):          # missing, truncated, replaced: compiled anew, never loaded as it is
-            if target.exists() or target.is_symlink():
+    with contextlib.ExitStack() as held:  # a sweep's workers start together: one checking while another moved
+        try:                              # the library in would see a checksum not yet its own
+            target.parent.mkdir(parents=True, exist_ok=True)
+            held.enter_context(entry_lock(target))
+        except OSError as error:
+            raise _NoLibrary(f"cannot write {target}: {error.strerror or error}") from None
+        if intact_bytes(target) is None:  # missing, truncated, replaced: compiled anew, never loaded as it is
+            if was_there(target):
                 LOG.warning("the cached C step loop %s is damaged (its checksum differs): compiling it anew",
                             target)
             _compile(target)
