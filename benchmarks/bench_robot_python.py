@@ -1,20 +1,27 @@
-"""The Python (pythonfmu) FMUs of the 6-joint UR5e in the master, and where their time goes.
+"""The Python (pythonfmu) FMUs of the UR5e and the Panda in the master: stepping time and real-time factor.
 
-Plain script (`python benchmarks/bench_robot_python.py`, about a minute). It builds the UR5e's
-three FMUs into a temporary directory, runs scenarios/ur5e.toml for --stop seconds (default 2) at
-h = 1 ms through Master(...).run() and prints the step loop's cost per step and the real-time
-factor (target: at least 0.5). Then the same math without FMI, per call, medians of --repeats:
-one forward-dynamics evaluation of the true arm (RNEA + CRBA + Cholesky; RK4 makes 3 per step
-besides its first stage, which the plant takes from its feedthrough), the feedthrough (ddq and d:
-M0 and C0 dq + G0 once, two solves), and one sample of the controller (M0 and C0 dq + G0, the law
-for 6 joints, the observer's solve), so that the floor of a step in plain Python is shown beside
-the co-simulation's cost.
+Plain script (`python benchmarks/bench_robot_python.py`, 2 to 4 minutes). For each robot it builds
+the three FMUs into a temporary directory and runs its shipped scenario (scenarios/ur5e.toml,
+scenarios/panda.toml) for --stop seconds (default 10) at h = 1 ms through Master(...).run(), timing
+the stepping: from the end of the first 1 % of the steps (the FMUs are instantiated and have
+written out their dynamics by then) to the last step, wall and CPU time, scaled to the whole run.
+It prints the median of --repeats runs and the real-time factor (simulated over stepping time;
+target for the UR5e: at least 3).
+
+--before REV (a git revision, e.g. the commit before a change) also builds the FMUs from that
+revision's model packages (`git archive` into a temporary folder: nothing in the repository
+changes) and runs them interleaved with today's in every repeat, in the same master, so the ratio
+is measured in one run under the same load. Then the math without FMI, per call, medians:
+dynamics.py's forward dynamics against its straight-line form (robot_model.compiled_dynamics).
 """
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
+import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from pathlib import Path
@@ -22,69 +29,114 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from armcosim.builder.robot_fmus import ensure_robot_built  # noqa: E402
-from armcosim.controller_fmu.control_law import FoNftsmLaw  # noqa: E402
-from armcosim.controller_fmu.gains import JointGains, LawSettings  # noqa: E402
-from armcosim.controller_fmu.nominal_robot import RobotNominal  # noqa: E402
+from armcosim.builder.pythonfmu_build import build_fmu  # noqa: E402
+from armcosim.builder.robot_fmus import robot_recipes  # noqa: E402
 from armcosim.master.cosimulation import Master  # noqa: E402
 from armcosim.master.scenario import load_scenario  # noqa: E402
-from armcosim.plant_fmu.robot_parameters import robot_plant_from_values, robot_plant_parameters  # noqa: E402
-from armcosim.robot_model.dynamics import forward_dynamics  # noqa: E402
+from armcosim.robot_model import dynamics  # noqa: E402
+from armcosim.robot_model.compiled_dynamics import CompiledDynamics  # noqa: E402
 from armcosim.robot_scenario import RobotBases  # noqa: E402
 
-SCENARIO = ROOT / "scenarios" / "ur5e.toml"
+ROBOTS = {"ur5e": ROOT / "scenarios" / "ur5e.toml", "panda": ROOT / "scenarios" / "panda.toml"}
+MODEL_PACKAGES = ("plant_fmu", "controller_fmu", "trajectory_fmu", "robot_model", "arm_model", "fmu_support",
+                  "parameter_table")
+
+
+def sources_of(revision: str, into: Path) -> dict[str, Path]:
+    """The model packages' folders of a git revision, extracted into `into` (git archive)."""
+    into.mkdir(parents=True, exist_ok=True)
+    archive = into / "before.tar"
+    subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", "-o", str(archive), revision,
+                    *MODEL_PACKAGES], check=True)
+    with tarfile.open(archive) as tar:
+        tar.extractall(into, filter="data")
+    return {name: into / name for name in MODEL_PACKAGES}
+
+
+def stepping_time(master: Master, steps: int) -> tuple[float, float, int]:
+    """(wall, CPU) seconds from the progress report after the first 1 % of the steps to the end of the
+    run, and the steps they cover."""
+    marks: list[tuple[float, float]] = []
+    chunk = max(1, steps // 100)
+
+    def progress(_done: int) -> None:
+        if not marks:
+            marks.append((time.perf_counter(), time.process_time()))
+
+    master.run(progress=progress)
+    wall, cpu = time.perf_counter(), time.process_time()
+    return wall - marks[0][0], cpu - marks[0][1], steps - chunk
 
 
 def per_call(function, calls: int, repeats: int) -> float:
-    """Median over repeats of the mean time of one call (seconds)."""
+    """Median over repeats of the mean CPU time of one call (seconds)."""
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.process_time()
         for _ in range(calls):
             function()
-        times.append((time.perf_counter() - start) / calls)
+        times.append((time.process_time() - start) / calls)
     return statistics.median(times)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--stop", type=float, default=2.0, help="simulated seconds of the co-simulation (default 2)")
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--stop", type=float, default=10.0, help="simulated seconds per run (default 10)")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--before", metavar="REV", help="also run the FMUs of this git revision, interleaved")
+    parser.add_argument("--robots", nargs="+", default=list(ROBOTS), choices=list(ROBOTS))
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory(prefix="armcosim-bench-robot-") as folder:
-        bases = RobotBases()
-        scenario = load_scenario(SCENARIO, fmu_dir=folder, generated=bases.generated).with_overrides(
-            [f"simulation.stop_time={args.stop!r}"])
-        [(robot, prefix)] = bases.robots
-        ensure_robot_built(Path(folder), robot, prefix)
-        loops = []
-        for _ in range(max(1, args.repeats // 2)):
-            master = Master(scenario)
-            start = time.perf_counter()
-            master.run()
-            loops.append(time.perf_counter() - start)
-        per_step = statistics.median(loops) / scenario.step_count
-    print(f"UR5e (6 joints), pythonfmu FMUs in armcosim's master, h = 1 ms, {args.stop:g} s: "
-          f"{per_step * 1e6:.0f} us per step, real-time factor {1e-3 / per_step:.2f} (target >= 0.5)")
+    print(f"machine: {os.cpu_count()} CPUs, Python {sys.version.split()[0]}; "
+          f"load average at the start {os.getloadavg()[0]:.2f}")
+    with tempfile.TemporaryDirectory(prefix="armcosim-bench-robot-") as temporary:
+        temporary = Path(temporary)
+        variants = {"now": None}
+        if args.before:
+            variants = {"before": sources_of(args.before, temporary / "before-sources"), "now": None}
+        print(f"{'robot, FMUs':<24}{'wall (s)':>10}{'CPU (s)':>10}{'RTF wall':>10}{'RTF CPU':>10}"
+              f"   (stepping of {args.stop:g} s simulated, medians of {args.repeats})")
+        for robot_name in args.robots:
+            measured: dict[str, list[tuple[float, float, float]]] = {name: [] for name in variants}
+            scenarios = {}
+            for name, folders in variants.items():
+                fmu_dir = temporary / f"{robot_name}-{name}"
+                bases = RobotBases()
+                scenarios[name] = load_scenario(ROBOTS[robot_name], fmu_dir=str(fmu_dir), generated=bases.generated
+                                                ).with_overrides([f"simulation.stop_time={args.stop!r}"])
+                [(robot, prefix)] = bases.robots
+                for recipe in robot_recipes(robot, prefix):
+                    build_fmu(recipe, fmu_dir, folders={p: (folders or {}).get(p) or ROOT / p for p in recipe.packages})
+            for _ in range(args.repeats):
+                for name, scenario in scenarios.items():
+                    wall, cpu, steps = stepping_time(Master(scenario), scenario.step_count)
+                    simulated = steps * scenario.step_size
+                    measured[name].append((wall, cpu, simulated))
+            medians = {}
+            for name, runs in measured.items():
+                wall = statistics.median(r[0] / r[2] for r in runs) * args.stop       # seconds per stop_time
+                cpu = statistics.median(r[1] / r[2] for r in runs) * args.stop
+                medians[name] = (wall, cpu)
+                print(f"{robot_name + ', ' + name:<24}{wall:>10.3f}{cpu:>10.3f}{args.stop / wall:>10.2f}"
+                      f"{args.stop / cpu:>10.2f}")
+            if "before" in medians:
+                (bw, bc), (nw, nc) = medians["before"], medians["now"]
+                print(f"{robot_name}: before / now {bw / nw:.2f} wall, {bc / nc:.2f} CPU")
+        print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
-    values = {spec.name: spec.default for spec in robot_plant_parameters(robot)}
-    plant = robot_plant_from_values(robot, values)
-    q, dq, tau = [0.1 * i for i in range(6)], [0.2] * 6, [1.0] * 6
-    derivative = plant.held_torque_derivative(tau)
-    state = (*q, *dq)
-    fd = per_call(lambda: forward_dynamics(robot, q, dq, tau), 300, args.repeats)
-    rhs = per_call(lambda: derivative(0.1, state), 300, args.repeats)
-    feedthrough = per_call(lambda: plant.feedthrough(0.1, q, dq, tau), 300, args.repeats)
-    law = FoNftsmLaw(LawSettings(), RobotNominal(robot), (JointGains(),) * robot.n)
-    reference = ([0.1] * 6, [0.0] * 6, [0.0] * 6)
-    sample = per_call(lambda: law.step(1e-3, q, dq, *reference), 300, args.repeats)
-    floor = 3 * rhs + feedthrough + sample
-    print(f"plain Python, per call: forward dynamics {fd * 1e6:.0f} us; the plant's right-hand side (friction, "
-          f"disturbance, forward dynamics) {rhs * 1e6:.0f} us; its feedthrough (ddq and d) {feedthrough * 1e6:.0f} us; "
-          f"one controller sample {sample * 1e6:.0f} us")
-    print(f"floor of a step in plain Python: 3 RK4 evaluations (the first stage is the feedthrough's) + the "
-          f"feedthrough + 1 sample = {floor * 1e6:.0f} us ({floor / per_step:.0%} of the co-simulation's step; "
-          f"real-time factor at most {1e-3 / floor:.2f})")
+        print("\nper call, CPU, medians of 5 (forward dynamics: RNEA + CRBA + Cholesky)")
+        for robot_name in args.robots:
+            bases = RobotBases()
+            load_scenario(ROBOTS[robot_name], fmu_dir=str(temporary / "calls"), generated=bases.generated)
+            [(robot, _)] = bases.robots
+            compiled = CompiledDynamics(robot)
+            q, dq, tau = [0.1 * i for i in range(robot.n)], [0.2] * robot.n, [1.0] * robot.n
+            started = time.process_time()
+            compiled.forward_dynamics(q, dq, tau)
+            written = time.process_time() - started
+            reference = per_call(lambda: dynamics.forward_dynamics(robot, q, dq, tau), 500, 5)
+            straight = per_call(lambda: compiled.forward_dynamics(q, dq, tau), 500, 5)
+            print(f"{robot_name}: dynamics.py {reference * 1e6:.1f} us, straight-line {straight * 1e6:.1f} us "
+                  f"({reference / straight:.2f} times faster; written once in {written * 1e3:.0f} ms)")
 
 
 if __name__ == "__main__":

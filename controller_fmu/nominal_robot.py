@@ -28,10 +28,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import cached_property
 
+from ..robot_model.compiled_dynamics import CompiledDynamics
 from ..robot_model.description import RobotDescription
-from ..robot_model.dynamics import cholesky_solve, inertia_and_bias
+from ..robot_model.dynamics import cholesky_solve
 
 #: The default friction_smoothing eps of tanh(dq / eps) (rad/s, m/s for a prismatic joint).
 FRICTION_SMOOTHING = 0.001
@@ -45,13 +47,16 @@ class HeldInertia:
     hold: list[float]
 
 
-def held_torque_gains(inertia: Sequence[Sequence[float]], damping: Sequence[float], step: float) -> list[float]:
-    """phi_i = x / (1 - e^-x), x = D0_i (M0^-1)_ii h, per joint; 1.0 where D0_i = 0."""
+def held_torque_gains(inertia: Sequence[Sequence[float]], damping: Sequence[float], step: float,
+                      solve: Callable[[Sequence[Sequence[float]], Sequence[float]], list[float]] = cholesky_solve
+                      ) -> list[float]:
+    """phi_i = x / (1 - e^-x), x = D0_i (M0^-1)_ii h, per joint; 1.0 where D0_i = 0. solve: M0^-1 b
+    (dynamics.cholesky_solve, or the robot's compiled one: the same numbers)."""
     n = len(inertia)
     hold = [1.0] * n
     for i in range(n):
         if damping[i] != 0.0:
-            x = damping[i] * cholesky_solve(inertia, [1.0 if j == i else 0.0 for j in range(n)])[i] * step
+            x = damping[i] * solve(inertia, [1.0 if j == i else 0.0 for j in range(n)])[i] * step
             hold[i] = x / -math.expm1(-x)
     return hold
 
@@ -73,11 +78,16 @@ class RobotNominal:
     def n(self) -> int:
         return self.robot.n
 
+    @cached_property
+    def dynamics(self) -> CompiledDynamics:
+        """The nominal robot's dynamics, written out for its joints (the same numbers as dynamics.py's)."""
+        return CompiledDynamics(self.robot)
+
     def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float], dq_ref: Sequence[float],
                          step: float) -> tuple[object, Sequence[float]]:
         """(M0, or HeldInertia with a nominal damping; h0) at (q, dq) for a torque held over step."""
         velocity = dq_ref if self.feedforward_velocity else dq
-        inertia, bias = inertia_and_bias(self.robot, q, dq)
+        inertia, bias = self.dynamics.inertia_and_bias(q, dq)
         for i, damping in enumerate(self.damping):
             if damping != 0.0:
                 bias[i] = bias[i] + damping * velocity[i]
@@ -85,7 +95,7 @@ class RobotNominal:
             if friction != 0.0:
                 bias[i] = bias[i] + friction * math.tanh(velocity[i] / self.friction_smoothing)
         if self.held_torque_gain and any(self.damping):
-            return HeldInertia(inertia, held_torque_gains(inertia, self.damping, step)), bias
+            return HeldInertia(inertia, held_torque_gains(inertia, self.damping, step, self.dynamics.cholesky_solve)), bias
         return inertia, bias
 
     def multiply(self, inertia: object, x: Sequence[float]) -> Sequence[float]:
@@ -105,6 +115,6 @@ class RobotNominal:
     def solve(self, inertia: object, b: Sequence[float]) -> Sequence[float]:
         """M0^-1 b (M0^-1 b / phi for a HeldInertia)."""
         if isinstance(inertia, HeldInertia):
-            solved = cholesky_solve(inertia.matrix, b)
+            solved = self.dynamics.cholesky_solve(inertia.matrix, b)
             return [solved[i] / inertia.hold[i] for i in range(len(solved))]
-        return cholesky_solve(inertia, b)
+        return self.dynamics.cholesky_solve(inertia, b)

@@ -26,9 +26,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from collections.abc import Callable, Sequence
+from functools import cached_property
 
+from ..robot_model.compiled_dynamics import CompiledDynamics
 from ..robot_model.description import RobotDescription
-from ..robot_model.dynamics import cholesky_factor, cholesky_substitute, forward_dynamics, inertia_and_bias, inertia_matrix
+from ..robot_model.dynamics import cholesky_factor, cholesky_substitute, inertia_matrix
 from .disturbance import ExternalDisturbance
 from .integrator import Derivative
 
@@ -70,17 +72,22 @@ def stick_slip_friction(limits: Sequence[float], velocity: Sequence[float], slid
     return force
 
 
-def damping_stiffness(robot: RobotDescription, q: Sequence[float], keep: float, damping: Sequence[float]) -> float:
+def damping_stiffness(robot: RobotDescription, q: Sequence[float], keep: float, damping: Sequence[float],
+                      compiled: CompiledDynamics | None = None) -> float:
     """keep sum_i D_i (M0(q)^-1)_ii: an upper bound of the largest eigenvalue of keep M0^-1 D (1/s);
-    0.0 without damping (M0 is not formed then)."""
+    0.0 without damping (M0 is not formed then). compiled: the robot's CompiledDynamics, if the
+    caller has it (the same numbers)."""
     n = robot.n
     if not any(damping):
         return 0.0
-    lower = cholesky_factor(inertia_matrix(robot, q))         # one factorisation for the n solves
-    total = 0.0
+    if compiled is None:
+        lower, substitute = cholesky_factor(inertia_matrix(robot, q)), cholesky_substitute
+    else:
+        lower, substitute = compiled.cholesky_factor(compiled.inertia_matrix(q)), compiled.cholesky_substitute
+    total = 0.0                                               # one factorisation for the n solves
     for i in range(n):
         if damping[i] != 0.0:
-            total += damping[i] * cholesky_substitute(lower, [1.0 if j == i else 0.0 for j in range(n)])[i]
+            total += damping[i] * substitute(lower, [1.0 if j == i else 0.0 for j in range(n)])[i]
     return keep * total
 
 
@@ -105,10 +112,15 @@ class RobotPlant:
     effort: tuple[float, ...]
     limit_torque: bool = False
 
+    @cached_property
+    def dynamics(self) -> CompiledDynamics:
+        """The nominal robot's dynamics, written out for its joints (the same numbers as dynamics.py's)."""
+        return CompiledDynamics(self.robot)
+
     def stiffness(self, q: Sequence[float]) -> float:
         """damping_stiffness at q, plus 1 / STICKING_TIME with friction: the stiffest decay rate,
         bounded (1/s)."""
-        stiffness = damping_stiffness(self.robot, q, 1.0 - self.model_error, self.damping)
+        stiffness = damping_stiffness(self.robot, q, 1.0 - self.model_error, self.damping, self.dynamics)
         return stiffness + 1.0 / STICKING_TIME if any(self.friction) else stiffness
 
     def applied_torque(self, tau: Sequence[float]) -> list[float]:
@@ -135,36 +147,40 @@ class RobotPlant:
                              free: Sequence[float], dq: Sequence[float]) -> list[float]:
         """ddq = M0^-1 (free + friction - bias): free the force without friction (held_torque_force),
         the friction force of each joint with friction[i] != 0 that of stick_slip_friction."""
-        return self.factored_acceleration(cholesky_factor(inertia), bias, free, dq)
+        return self.factored_acceleration(self.dynamics.cholesky_factor(inertia), bias, free, dq)
 
     def factored_acceleration(self, lower: Sequence[Sequence[float]], bias: Sequence[float],
                               free: Sequence[float], dq: Sequence[float]) -> list[float]:
         """applied_acceleration from M0's Cholesky factor (every solve of one step shares it)."""
-        n = len(bias)
+        n, substitute = len(bias), self.dynamics.cholesky_substitute
         if not any(self.friction):
-            return cholesky_substitute(lower, [free[i] - bias[i] for i in range(n)])
-        sliding = cholesky_substitute(lower, [free[i] - bias[i] for i in range(n)])
+            return substitute(lower, [free[i] - bias[i] for i in range(n)])
+        sliding = substitute(lower, [free[i] - bias[i] for i in range(n)])
         keep = 1.0 - self.model_error
         limits = [keep * friction for friction in self.friction]
-        response = [cholesky_substitute(lower, [1.0 if j == i else 0.0 for j in range(n)]) if limits[i] != 0.0
+        response = [substitute(lower, [1.0 if j == i else 0.0 for j in range(n)]) if limits[i] != 0.0
                     else None for i in range(n)]
         friction = stick_slip_friction(limits, dq, sliding, response)
-        return cholesky_substitute(lower, [(free[i] + friction[i] if limits[i] != 0.0 else free[i]) - bias[i]
+        return substitute(lower, [(free[i] + friction[i] if limits[i] != 0.0 else free[i]) - bias[i]
                                            for i in range(n)])
 
     def held_torque_derivative(self, tau: Sequence[float]) -> Derivative:
         """d/dt (q_1..q_n, dq_1..dq_n) at (t, x) for the torque input tau held (integrate_fixed_step's)."""
-        robot, n, force = self.robot, self.robot.n, self.held_torque_force(tau)
+        n, force = self.robot.n, self.held_torque_force(tau)
 
         if not any(self.friction):
+            forward_dynamics = self.dynamics.forward_dynamics
+
             def derivative(t: float, x: Sequence[float]) -> tuple[float, ...]:
                 dq = x[n:]
-                return (*dq, *forward_dynamics(robot, x[:n], dq, force(t, dq)))
+                return (*dq, *forward_dynamics(x[:n], dq, force(t, dq)))
             return derivative
+
+        inertia_and_bias = self.dynamics.inertia_and_bias
 
         def derivative_with_friction(t: float, x: Sequence[float]) -> tuple[float, ...]:
             dq = x[n:]
-            inertia, bias = inertia_and_bias(robot, x[:n], dq)
+            inertia, bias = inertia_and_bias(x[:n], dq)
             return (*dq, *self.applied_acceleration(inertia, bias, force(t, dq), dq))
 
         return derivative_with_friction
@@ -183,11 +199,11 @@ class RobotPlant:
         (M0's Cholesky factor, C0 dq + G0) at (q, dq), if the caller has them."""
         lower, bias = formed or self.formed(q, dq)
         ddq = self.factored_acceleration(lower, bias, (force or self.held_torque_force(tau))(t, dq), dq)
-        nominal = cholesky_substitute(lower, [tau[i] - bias[i] for i in range(len(bias))])
+        nominal = self.dynamics.cholesky_substitute(lower, [tau[i] - bias[i] for i in range(len(bias))])
         return ddq, [a - b for a, b in zip(ddq, nominal)]
 
     def formed(self, q: Sequence[float], dq: Sequence[float]) -> tuple[list[list[float]], list[float]]:
         """(the Cholesky factor of M0(q), C0(q, dq) dq + G0(q)): what every acceleration at (q, dq) needs,
         whatever the torque."""
-        inertia, bias = inertia_and_bias(self.robot, q, dq)
-        return cholesky_factor(inertia), bias
+        inertia, bias = self.dynamics.inertia_and_bias(q, dq)
+        return self.dynamics.cholesky_factor(inertia), bias

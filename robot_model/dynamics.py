@@ -11,11 +11,15 @@ arithmetic (no math.fsum, no numpy): native/models/robot/robot_dynamics.c repeat
 gives the same bits. Frame i is joint i's moving frame; E_i (row-major 3x3) maps its coordinates
 into frame i-1's and p_i is its origin in frame i-1 (joint_transforms). The per-joint constants
 come from RobotDescription.joint_constants (description.joint_constants_of).
+
+`functions` (math by default) is where cos, sin and sqrt come from: straight_line.py passes its
+recording, which notes them, to write these functions out for one description (compiled_dynamics.py).
 """
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 from .description import RobotDescription
 
@@ -31,15 +35,15 @@ class NotPositiveDefinite(ValueError):
         self.index = index
 
 
-def joint_transforms(constants: Sequence[tuple], q: Sequence[float]) -> Frames:
+def joint_transforms(constants: Sequence[tuple], q: Sequence[float], functions: Any = math) -> Frames:
     """(E_i, p_i) of every joint: revolute E = U + cos q V + sin q W, p = p0; prismatic E = R0, p = p0 + q u."""
     frames = []
     for i in range(len(constants)):
         revolute, big_u, big_v, big_w, r0, (p0x, p0y, p0z), _a, (ux, uy, uz) = constants[i][:8]
         qi = q[i]
         if revolute:
-            c = math.cos(qi)
-            s = math.sin(qi)
+            c = functions.cos(qi)
+            s = functions.sin(qi)
             u0, u1, u2, u3, u4, u5, u6, u7, u8 = big_u
             v0, v1, v2, v3, v4, v5, v6, v7, v8 = big_v
             w0, w1, w2, w3, w4, w5, w6, w7, w8 = big_w
@@ -73,10 +77,10 @@ def gravity_forces(robot: RobotDescription, q: Sequence[float]) -> list[float]:
     return inverse_dynamics(robot, q, zeros, zeros)
 
 
-def inertia_matrix(robot: RobotDescription, q: Sequence[float]) -> list[list[float]]:
+def inertia_matrix(robot: RobotDescription, q: Sequence[float], functions: Any = math) -> list[list[float]]:
     """M(q) by the CRBA, symmetric n x n (with the rotor inertia on its diagonal)."""
     constants = robot.joint_constants
-    return _with_armature(robot, _composite_inertia_matrix(constants, joint_transforms(constants, q)))
+    return _with_armature(robot, _composite_inertia_matrix(constants, joint_transforms(constants, q, functions)))
 
 
 def _with_armature(robot: RobotDescription, matrix: list[list[float]]) -> list[list[float]]:
@@ -88,23 +92,23 @@ def _with_armature(robot: RobotDescription, matrix: list[list[float]]) -> list[l
 
 
 def forward_dynamics(robot: RobotDescription, q: Sequence[float], dq: Sequence[float],
-                     tau: Sequence[float]) -> list[float]:
+                     tau: Sequence[float], functions: Any = math) -> list[float]:
     """ddq from M(q) ddq = tau - C(q, dq) dq - G(q), by a Cholesky solve (rigid bodies only: the
     plant adds joint damping and friction to tau itself)."""
     constants = robot.joint_constants
-    frames = joint_transforms(constants, q)
+    frames = joint_transforms(constants, q, functions)
     n = len(constants)
     bias = _newton_euler(constants, frames, dq, [0.0] * n, robot.gravity)
     return cholesky_solve(_with_armature(robot, _composite_inertia_matrix(constants, frames)),
-                          [tau[i] - bias[i] for i in range(n)])
+                          [tau[i] - bias[i] for i in range(n)], functions)
 
 
-def inertia_and_bias(robot: RobotDescription, q: Sequence[float], dq: Sequence[float]
+def inertia_and_bias(robot: RobotDescription, q: Sequence[float], dq: Sequence[float], functions: Any = math
                      ) -> tuple[list[list[float]], list[float]]:
     """(M(q), C(q, dq) dq + G(q)) from one set of joint transforms: inertia_matrix and bias_forces
     in one pass, the same numbers (the controller's M0 and h0, the plant's feedthrough)."""
     constants = robot.joint_constants
-    frames = joint_transforms(constants, q)
+    frames = joint_transforms(constants, q, functions)
     return (_with_armature(robot, _composite_inertia_matrix(constants, frames)),
             _newton_euler(constants, frames, dq, [0.0] * len(constants), robot.gravity))
 
@@ -256,7 +260,7 @@ def _composite_inertia_matrix(constants: Sequence[tuple], frames: Frames) -> lis
     return matrix
 
 
-def cholesky_factor(matrix: Sequence[Sequence[float]]) -> list[list[float]]:
+def cholesky_factor(matrix: Sequence[Sequence[float]], functions: Any = math) -> list[list[float]]:
     """The lower triangular L with L L^T = matrix (its lower triangle is read)."""
     n = len(matrix)
     lower = [[0.0] * n for _ in range(n)]
@@ -267,7 +271,7 @@ def cholesky_factor(matrix: Sequence[Sequence[float]]) -> list[list[float]]:
             s -= row_j[k] * row_j[k]
         if not s > 0.0:
             raise NotPositiveDefinite(j, s)
-        d = math.sqrt(s)
+        d = functions.sqrt(s)
         row_j[j] = d
         for i in range(j + 1, n):
             row_i = lower[i]
@@ -278,9 +282,9 @@ def cholesky_factor(matrix: Sequence[Sequence[float]]) -> list[list[float]]:
     return lower
 
 
-def cholesky_solve(matrix: Sequence[Sequence[float]], rhs: Sequence[float]) -> list[float]:
+def cholesky_solve(matrix: Sequence[Sequence[float]], rhs: Sequence[float], functions: Any = math) -> list[float]:
     """x with matrix x = rhs, for a symmetric positive definite matrix: L y = rhs, then L^T x = y."""
-    return cholesky_substitute(cholesky_factor(matrix), rhs)
+    return cholesky_substitute(cholesky_factor(matrix, functions), rhs)
 
 
 def cholesky_substitute(lower: Sequence[Sequence[float]], rhs: Sequence[float]) -> list[float]:
