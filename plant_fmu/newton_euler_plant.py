@@ -5,13 +5,13 @@ from collections.abc import Callable, Mapping, Sequence
 
 from ..robot_model.description import RobotDescription, RobotDescriptionError
 from ..robot_model.dynamics import NotPositiveDefinite
-from .integrator import Derivative, integrate_fixed_step
+from .integrator import Derivative, RungeKuttaStep, integrate_fixed_step
 from .plant_model import PlantDiverged, PlantModel, State
 from .robot_parameters import robot_plant_from_values, robot_plant_parameters
 from .robot_plant import DAMPING_STEP_LIMIT, RobotPlant, stiff_substeps
 
-#: (force, derivative) of the plant for the torque held.
-Held = tuple[Callable[[float, Sequence[float]], list[float]], Derivative]
+#: (force, derivative, RK4 step or None) of the plant for the torque held.
+Held = tuple[Callable[[float, Sequence[float]], list[float]], Derivative, RungeKuttaStep | None]
 
 
 class NewtonEulerPlant:
@@ -23,7 +23,8 @@ class NewtonEulerPlant:
         self._formed: tuple[State, tuple] | None = None
 
     def hold(self, tau: Sequence[float]) -> Held:
-        return self.plant.held_torque_force(tau), self.plant.held_torque_derivative(tau)
+        return (self.plant.held_torque_force(tau), self.plant.held_torque_derivative(tau),
+                self.plant.held_torque_step(tau))
 
     def feedthrough(self, held: Held, t: float, state: State, tau: Sequence[float]
                     ) -> tuple[Sequence[float], Sequence[float], State]:
@@ -47,7 +48,7 @@ class NewtonEulerPlant:
             lower, bias = self._formed[1]
             first = (*dq, *self.plant.factored_acceleration(lower, bias, held[0](t + 0 * (duration / steps), dq), dq))
         try:
-            return integrate_fixed_step(held[1], t, state, duration, steps, first)
+            return integrate_fixed_step(held[1], t, state, duration, steps, first, held[2])
         except NotPositiveDefinite as error:          # an RK4 stage reached a state that is no longer finite
             raise PlantDiverged(f"the state diverged within the step from (q, dq) = {state!r} ({error})"
                                 + divergence_cause(stiffness, duration, steps)) from None

@@ -28,11 +28,13 @@ from dataclasses import dataclass
 from collections.abc import Callable, Sequence
 from functools import cached_property
 
+from ..robot_model import dynamics as reference_dynamics
 from ..robot_model.compiled_dynamics import CompiledDynamics
 from ..robot_model.description import RobotDescription
 from ..robot_model.dynamics import cholesky_factor, cholesky_substitute, inertia_matrix
+from ..robot_model.straight_line import straight_line
 from .disturbance import ExternalDisturbance
-from .integrator import Derivative
+from .integrator import Derivative, RungeKuttaStep, rk4_step
 
 
 #: The largest h lambda the plant lets RK4 take for the damping's stiffest mode: RK4 is stable up to
@@ -132,16 +134,49 @@ class RobotPlant:
     def held_torque_force(self, tau: Sequence[float]) -> Callable[[float, Sequence[float]], list[float]]:
         """force(t, dq): keep (tau_c + tau_d(t) - damping dq), the right-hand side of
         M0 ddq = force + friction - (C0 dq + G0) without the friction, for the torque input tau held."""
-        keep = 1.0 - self.model_error
-        joints = tuple(zip(self.applied_torque(tau), self.disturbance.offset, self.disturbance.amplitude,
-                           [2.0 * math.pi * f for f in self.disturbance.frequency], self.damping))
-        sin = math.sin
+        joints = tuple(zip(self.applied_torque(tau), self._disturbance_joints))
+        keep, sin = 1.0 - self.model_error, math.sin
 
         def force(t: float, dq: Sequence[float]) -> list[float]:
             return [keep * ((torque + (offset + amplitude * sin(omega * t))) - damping * v)
-                    for (torque, offset, amplitude, omega, damping), v in zip(joints, dq)]
+                    for (torque, (offset, amplitude, omega, damping)), v in zip(joints, dq)]
 
         return force
+
+    @cached_property
+    def _disturbance_joints(self) -> tuple[tuple[float, float, float, float], ...]:
+        """Per joint (offset, amplitude, 2 pi frequency, damping): the force's constants."""
+        return tuple(zip(self.disturbance.offset, self.disturbance.amplitude,
+                         [2.0 * math.pi * f for f in self.disturbance.frequency], self.damping))
+
+    def _frictionless_rk4_step(self, t: float, h: float, x: Sequence[float], first: Sequence[float],
+                               torque: Sequence[float], functions=math) -> tuple[float, ...]:
+        """rk4_step of held_torque_derivative for the applied torque `torque` held (no friction), from
+        its first stage `first`: the same operations, written so that straight_line can record them."""
+        n, robot, keep, joints = self.robot.n, self.robot, 1.0 - self.model_error, self._disturbance_joints
+
+        def derivative(time: float, state: Sequence[float]) -> tuple:
+            dq = state[n:]
+            force = [keep * ((torque[i] + (offset + amplitude * functions.sin(omega * time))) - damping * dq[i])
+                     for i, (offset, amplitude, omega, damping) in enumerate(joints)]
+            return (*dq, *reference_dynamics.forward_dynamics(robot, state[:n], dq, force, functions))
+
+        return rk4_step(derivative, t, tuple(x), h, tuple(first))
+
+    @cached_property
+    def _recorded_rk4_step(self) -> Callable[..., tuple[float, ...]]:
+        """_frictionless_rk4_step written out as straight-line code (straight_line.py: the same bits)."""
+        n = self.robot.n
+        return straight_line(self._frictionless_rk4_step, (None, None, 2 * n, 2 * n, n), "rk4_step")
+
+    def held_torque_step(self, tau: Sequence[float]) -> RungeKuttaStep | None:
+        """step(t, x, h, first): rk4_step of held_torque_derivative(tau) from its first stage, written out
+        for the robot (the same numbers); None with friction (its sticking joints are solved for in
+        each stage)."""
+        if any(self.friction):
+            return None
+        torque, step = self.applied_torque(tau), self._recorded_rk4_step
+        return lambda t, x, h, first: step(t, h, x, first, torque)
 
     def applied_acceleration(self, inertia: Sequence[Sequence[float]], bias: Sequence[float],
                              free: Sequence[float], dq: Sequence[float]) -> list[float]:
