@@ -9,6 +9,7 @@ the cost. Each is written the first time it is called.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from functools import cached_property
 
@@ -29,21 +30,21 @@ class CompiledDynamics:
     def forward_dynamics(self) -> Callable[[Sequence[float], Sequence[float], Sequence[float]], list[float]]:
         """ddq = M(q)^-1 (tau - C(q, dq) dq - G(q)) (dynamics.forward_dynamics)."""
         robot, n = self.robot, self.n
-        return straight_line(lambda q, dq, tau, functions: dynamics.forward_dynamics(robot, q, dq, tau, functions),
+        return straight_line(lambda q, dq, tau, functions=math: dynamics.forward_dynamics(robot, q, dq, tau, functions),
                              (n, n, n), "forward_dynamics")
 
     @cached_property
     def inertia_and_bias(self) -> Callable[[Sequence[float], Sequence[float]], tuple[list[list[float]], list[float]]]:
         """(M(q), C(q, dq) dq + G(q)) (dynamics.inertia_and_bias)."""
         robot, n = self.robot, self.n
-        return straight_line(lambda q, dq, functions: dynamics.inertia_and_bias(robot, q, dq, functions),
+        return straight_line(lambda q, dq, functions=math: dynamics.inertia_and_bias(robot, q, dq, functions),
                              (n, n), "inertia_and_bias")
 
     @cached_property
     def inertia_matrix(self) -> Callable[[Sequence[float]], list[list[float]]]:
         """M(q) (dynamics.inertia_matrix)."""
         robot = self.robot
-        return straight_line(lambda q, functions: dynamics.inertia_matrix(robot, q, functions), (self.n,),
+        return straight_line(lambda q, functions=math: dynamics.inertia_matrix(robot, q, functions), (self.n,),
                              "inertia_matrix")
 
     @cached_property
@@ -54,7 +55,7 @@ class CompiledDynamics:
     @cached_property
     def cholesky_substitute(self) -> Callable[[Sequence[Sequence[float]], Sequence[float]], list[float]]:
         """x with L L^T x = rhs (dynamics.cholesky_substitute)."""
-        return straight_line(lambda lower, rhs, functions: dynamics.cholesky_substitute(lower, rhs),
+        return straight_line(lambda lower, rhs, functions=math: dynamics.cholesky_substitute(lower, rhs),
                              ((self.n, self.n), self.n), "cholesky_substitute")
 
     @cached_property

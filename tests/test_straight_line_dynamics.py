@@ -1,0 +1,116 @@
+"""The straight-line dynamics (robot_model.straight_line, compiled_dynamics) against dynamics.py, bit for bit.
+
+The plant and controller FMUs call compiled versions of dynamics.py's functions, recorded from
+dynamics.py's own operations: every result must be the same double as dynamics.py's (and so as the
+C twin's, tests/test_robot_native_dynamics.py), signed zeros and NaN included, at random states of
+every shipped robot and of made-up chains with prismatic joints, tilted origins and rotor inertia.
+Where dynamics.py raises (a matrix that is not positive definite, a NaN state) the compiled function
+raises the same error, with the same pivot.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import random
+import re
+
+import pytest
+from test_robot_native_dynamics import bits, made_up_chain, shipped_robots
+
+from armcosim.plant_fmu.integrator import rk4_step
+from armcosim.plant_fmu.robot_parameters import robot_plant_from_values, robot_plant_parameters
+from armcosim.robot_model import dynamics
+from armcosim.robot_model.compiled_dynamics import CompiledDynamics
+from armcosim.robot_model.straight_line import straight_line
+
+STATES = 40
+
+
+def robots_under_test():
+    return [*shipped_robots(), made_up_chain(random.Random(23)),
+            dataclasses.replace(made_up_chain(random.Random(29)), name="made_up_armature",
+                                armature=(0.1, 0.0, 0.3, 0.05, 0.2))]
+
+
+def _state(rng: random.Random, n: int, spread: float = 3.0) -> tuple[list[float], list[float], list[float]]:
+    return ([rng.uniform(-spread, spread) for _ in range(n)], [rng.uniform(-spread, spread) for _ in range(n)],
+            [rng.uniform(-40.0, 40.0) for _ in range(n)])
+
+
+@pytest.mark.parametrize("robot", robots_under_test(), ids=lambda r: r.name)
+def test_every_compiled_function_gives_dynamics_py_bits(robot):
+    compiled = CompiledDynamics(robot)
+    rng = random.Random(robot.name)
+    states = [_state(rng, robot.n) for _ in range(STATES)]
+    # at rest and at zero: exact zeros, whose signs the compiled code must keep as dynamics.py makes them
+    states += [([0.0] * robot.n, [0.0] * robot.n, [0.0] * robot.n), ([-0.0] * robot.n, [-0.0] * robot.n, [0.0] * robot.n)]
+    for q, dq, tau in states:
+        inertia = dynamics.inertia_matrix(robot, q)
+        lower = dynamics.cholesky_factor(inertia)
+        assert bits(compiled.forward_dynamics(q, dq, tau)) == bits(dynamics.forward_dynamics(robot, q, dq, tau))
+        assert bits(compiled.inertia_and_bias(q, dq)) == bits(dynamics.inertia_and_bias(robot, q, dq))
+        assert bits(compiled.inertia_matrix(q)) == bits(inertia)
+        assert bits(compiled.cholesky_factor(inertia)) == bits(lower)
+        assert bits(compiled.cholesky_substitute(lower, tau)) == bits(dynamics.cholesky_substitute(lower, tau))
+        assert bits(compiled.cholesky_solve(inertia, tau)) == bits(dynamics.cholesky_solve(inertia, tau))
+
+
+def test_a_matrix_that_is_not_positive_definite_raises_as_in_dynamics_py():
+    robot = max(shipped_robots(), key=lambda r: r.n)
+    compiled = CompiledDynamics(robot)
+    matrix = dynamics.inertia_matrix(robot, [0.3] * robot.n)
+    matrix[2][2] = -1.0                                   # the third pivot fails
+    with pytest.raises(dynamics.NotPositiveDefinite) as reference:
+        dynamics.cholesky_factor(matrix)
+    with pytest.raises(dynamics.NotPositiveDefinite) as written:
+        compiled.cholesky_factor(matrix)
+    assert (written.value.index, str(written.value)) == (reference.value.index, str(reference.value)) == (2, str(reference.value))
+    nan_state = [math.nan] * robot.n
+    with pytest.raises(dynamics.NotPositiveDefinite) as reference:
+        dynamics.forward_dynamics(robot, nan_state, [0.0] * robot.n, [0.0] * robot.n)
+    with pytest.raises(dynamics.NotPositiveDefinite) as written:
+        compiled.forward_dynamics(nan_state, [0.0] * robot.n, [0.0] * robot.n)
+    assert written.value.index == reference.value.index == 0
+
+
+def test_only_operations_known_to_give_their_operand_are_left_out():
+    # x * 1.0, x / 1.0, x - 0.0, x + -0.0 are x for every double; 0.0 + x is not (-0.0 gives +0.0), nor x * 0.0
+    def function(x, functions):
+        return [x * 1.0, 1.0 * x, x / 1.0, x - 0.0, x + -0.0, -0.0 + x, 0.0 + x, x * 0.0, x - (-0.0)]
+
+    written = straight_line(function, (None,), "identities")
+    assert written.source.splitlines()[-1] == "    return [i0, i0, i0, i0, i0, i0, (0.0 + i0), (i0 * 0.0), (i0 - (-0.0))]"
+    for x in (-0.0, 0.0, 1.5, -2.25, math.inf, -math.inf, 5e-324):
+        assert bits(written(x)) == bits(function(x, math))
+    assert all(math.isnan(v) for v in written(math.nan))
+
+
+def test_recording_refuses_control_flow_and_binds_non_finite_constants():
+    def branching(x, functions):
+        return [x if x else 1.0]
+
+    with pytest.raises(TypeError, match="cannot steer"):
+        straight_line(branching, (None,), "branching")
+
+    def with_infinity(x, functions):
+        return [x * math.inf, functions.sqrt(x) + 2.0]
+
+    written = straight_line(with_infinity, (None,), "unbounded")
+    assert re.fullmatch(r"    return \[\(i0 \* _k\d+\), \(v0 \+ 2\.0\)\]", written.source.splitlines()[-1])
+    assert "inf" not in written.source                   # bound by name, never written as text
+    assert bits(written(4.0)) == bits(with_infinity(4.0, math))
+    with pytest.raises(ValueError):                      # sqrt's domain error, as math.sqrt raises it
+        written(-1.0)
+
+
+@pytest.mark.parametrize("robot", shipped_robots(), ids=lambda r: r.name)
+def test_the_plants_written_rk4_step_is_rk4_step_of_its_derivative(robot):
+    values = {spec.name: spec.default for spec in robot_plant_parameters(robot)}
+    plant = robot_plant_from_values(robot, values)
+    rng = random.Random(robot.name + "rk4")
+    for _ in range(10):
+        q, dq, tau = _state(rng, robot.n, 2.0)
+        x, t = (*q, *dq), rng.uniform(0.0, 10.0)
+        derivative = plant.held_torque_derivative(tau)
+        first = derivative(t, x)
+        assert bits(plant.held_torque_step(tau)(t, x, 1e-3, first)) == bits(rk4_step(derivative, t, x, 1e-3, first))
