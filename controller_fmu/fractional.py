@@ -57,9 +57,13 @@ lags N0 <= j <= 1e9 and a in {0.001, 0.3, 0.5, 0.7, 0.95}.
 
 Determinism (the C99 twin in gl_fractional.c is bit-identical)
 -------------------------------------------------------------
-The per-step code uses only IEEE double +, -, * on Python floats, accumulated left to right in
-explicit loops (no numpy, no BLAS, no built-in sum(), no fsum: fsum was ~3x slower than the loop on
-these terms). The coefficients use only math.exp, math.log, math.sin, math.pow, math.floor,
+The per-step code uses only IEEE double +, -, *, accumulated left to right: per channel the
+moments in Python floats, and for all channels at once the modes and the sum in numpy, whose
+elementwise multiply and add are one IEEE operation per element (z_i <- (r_i z_i) + (C_i v), as
+the C does) and whose add.accumulate adds the terms of a row one after the other, left to right (no
+BLAS, no numpy.sum, which adds pairwise, no built-in sum(), which Python 3.12 compensates, no fsum).
+numpy does in a few calls what was ~20 Python operations per mode and channel (a 6-joint controller
+with ~50 modes spent as long on D^a as on its dynamics). The coefficients use only math.exp, math.log, math.sin, math.pow, math.floor,
 math.pi and + - * / (all of which map to the C library), never math.gamma / lgamma.
 """
 from __future__ import annotations
@@ -67,6 +71,8 @@ from __future__ import annotations
 import math
 from array import array
 from collections.abc import Sequence
+
+import numpy as np
 
 DEFAULT_DIRECT_LAGS = 8          # N0: lags summed exactly
 DEFAULT_SPACING = 0.3            # du: trapezoidal step in u = log x
@@ -199,9 +205,10 @@ class FullHistoryGrunwaldLetnikov:
             raise ValueError("spacing, tolerance and lump must be > 0 and max_lag >= 1")
         self.order, self.channels, self.step = float(order), int(channels), float(step)
         self.direct_lags = int(direct_lags)
-        self._direct_weights = grunwald_letnikov_weights(self.order, self.direct_lags)
+        self._direct_weights = np.array(grunwald_letnikov_weights(self.order, self.direct_lags))
         self._nodes, self._decays, self._weights = soe_modes(
             self.order, self.direct_lags, float(spacing), float(max_lag), float(tolerance))
+        self._decay_array, self._weight_array = np.array(self._decays), np.array(self._weights)
         self._thresholds = [float(lump) / x for x in self._nodes]   # lumped while count - 1 <= this
         self._tables = lumped_tables(self._nodes, self._weights)
         self._scale = math.pow(self.step, -self.order)                     # h^-a
@@ -209,17 +216,20 @@ class FullHistoryGrunwaldLetnikov:
 
     def _reset(self) -> None:
         self._count = 0                                   # samples that left the direct window (incl. zeros)
-        self._history = [[0.0] * self.direct_lags for _ in range(self.channels)]   # newest first
+        self._history = np.zeros((self.channels, self.direct_lags))   # per channel, newest first
         self._moments = [[0.0] * MOMENTS for _ in range(self.channels)]
-        self._set_lumped(self.mode_count, [[] for _ in range(self.channels)])
+        self._set_lumped(self.mode_count, np.zeros((self.channels, 0)))
 
-    def _set_lumped(self, lumped: int, active_modes: list[list[float]]) -> None:
+    def _set_lumped(self, lumped: int, active_modes: np.ndarray) -> None:
+        """Modes lumped..end explicit, their z per channel the rows of active_modes."""
         self._lumped_count = lumped
-        self._active_decays = self._decays[lumped:]
-        self._active_weights = self._weights[lumped:]
+        self._active_decays = self._decay_array[lumped:]
+        self._active_weights = self._weight_array[lumped:]
         self._modes = active_modes
         self._lumped = self._tables[lumped]
         self._next_threshold = self._thresholds[lumped - 1] if lumped > 0 else math.inf
+        # per channel the terms of the sum, in its order: the lumped modes, z_i, w_j x_{k-j}
+        self._terms = np.empty((self.channels, 1 + active_modes.shape[1] + self.direct_lags))
 
     @property
     def mode_count(self) -> int:
@@ -245,6 +255,7 @@ class FullHistoryGrunwaldLetnikov:
         while s > 0 and self._count > self._thresholds[s - 1]:
             s -= 1
             x, c = self._nodes[s], self._weights[s]
+            activated = []
             for channel in range(self.channels):
                 t0, t1, t2, t3, t4 = self._moments[channel]
                 # sum_m e^{-x m} v_m ~= T0 - x T1 + x^2/2 T2 - x^3/6 T3 + x^4/24 T4  (Horner)
@@ -253,44 +264,43 @@ class FullHistoryGrunwaldLetnikov:
                 y = y * x + t2 * TAYLOR[2]
                 y = y * x + t1 * TAYLOR[1]
                 y = y * x + t0
-                modes[channel] = [c * y] + modes[channel]
+                activated.append([c * y])
+            modes = np.concatenate((np.array(activated), modes), axis=1)     # the new slowest explicit mode
         self._set_lumped(s, modes)
 
     def update(self, sample: Sequence[float]) -> list[float]:
         """Append x_k (one value per channel) and return D^order x_k per channel."""
         if self._count > self._next_threshold:
             self._activate()
-        decays, mode_weights, direct_weights = self._active_decays, self._active_weights, self._direct_weights
         l0, l1, l2, l3, l4 = self._lumped
-        out = []
+        history, terms = self._history, self._terms
+        leaving = history[:, -1].tolist()                                    # v = x_{k-N0} per channel
+        history[:, 1:] = history[:, :-1]
+        history[:, 0] = [float(sample[channel]) for channel in range(self.channels)]
+        moments, lumped = self._moments, []
         for channel in range(self.channels):
-            history = self._history[channel]
-            history.insert(0, float(sample[channel]))
-            v = history.pop()                                                # v = x_{k-N0}
-            t0, t1, t2, t3, t4 = self._moments[channel]
+            v = leaving[channel]
+            t0, t1, t2, t3, t4 = moments[channel]
             # T_n <- sum_p binom(n, p) T_p (+ v for n = 0): every lag m becomes m + 1
             t0, t1, t2, t3, t4 = (t0 + v, t1 + t0, t2 + 2.0 * t1 + t0, t3 + 3.0 * t2 + 3.0 * t1 + t0,
                                   t4 + 4.0 * t3 + 6.0 * t2 + 4.0 * t1 + t0)
-            self._moments[channel] = [t0, t1, t2, t3, t4]
-            # z_i(k) = r_i z_i(k-1) + C_i x_{k-N0}
-            modes = [r * z + c * v for r, c, z in zip(decays, mode_weights, self._modes[channel])]
-            self._modes[channel] = modes
-            # left to right: lumped modes, explicit modes (slow to fast), then w_j x_{k-j}, j < N0
-            acc = l0 * t0 + l1 * t1 + l2 * t2 + l3 * t3 + l4 * t4
-            for z in modes:
-                acc += z
-            for w, x in zip(direct_weights, history):
-                acc += w * x
-            out.append(self._scale * acc)
+            moments[channel] = [t0, t1, t2, t3, t4]
+            lumped.append(l0 * t0 + l1 * t1 + l2 * t2 + l3 * t3 + l4 * t4)
+        # z_i(k) = r_i z_i(k-1) + C_i x_{k-N0}, every channel at once
+        self._modes = modes = self._active_decays * self._modes + self._active_weights * np.array(leaving)[:, None]
+        # left to right: lumped modes, explicit modes (slow to fast), then w_j x_{k-j}, j < N0
+        terms[:, 0] = lumped
+        terms[:, 1:1 + modes.shape[1]] = modes
+        np.multiply(self._direct_weights, history, out=terms[:, 1 + modes.shape[1]:])
         self._count += 1
-        return out
+        return (self._scale * np.add.accumulate(terms, axis=1)[:, -1]).tolist()
 
     def state(self) -> dict:
         """The whole state as JSON-serialisable data (restore() continues bit-identically)."""
         return {"kind": self.KIND, "order": self.order, "step": self.step,
                 "direct_lags": self.direct_lags, "mode_count": self.mode_count,
                 "count": self._count, "lumped": self._lumped_count,
-                "history": [list(h) for h in self._history], "modes": [list(m) for m in self._modes],
+                "history": self._history.tolist(), "modes": self._modes.tolist(),
                 "moments": [list(m) for m in self._moments]}
 
     def restore(self, state: dict) -> None:
@@ -306,15 +316,16 @@ class FullHistoryGrunwaldLetnikov:
         history = _float_matrix(state.get("history"), self.channels, self.direct_lags, "history")
         modes = _float_matrix(state.get("modes"), self.channels, self.mode_count - lumped, "modes")
         moments = _float_matrix(state.get("moments"), self.channels, MOMENTS, "moments")
-        self._count, self._history, self._moments = count, history, moments
-        self._set_lumped(lumped, modes)
+        self._count, self._moments = count, moments
+        self._history = np.array(history, dtype=float).reshape(self.channels, self.direct_lags)
+        self._set_lumped(lumped, np.array(modes, dtype=float).reshape(self.channels, self.mode_count - lumped))
 
     def flat_state(self) -> list[float]:
         """The state in the C layout: count, lumped, then per channel history[N0], z[M] (the lumped
         slots zero), moments[5]."""
         flat: list[float] = [float(self._count), float(self._lumped_count)]
         for channel in range(self.channels):
-            flat += self._history[channel] + [0.0] * self._lumped_count + self._modes[channel]
+            flat += self._history[channel].tolist() + [0.0] * self._lumped_count + self._modes[channel].tolist()
             flat += self._moments[channel]
         return flat
 
