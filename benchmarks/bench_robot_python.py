@@ -5,13 +5,14 @@ the three FMUs into a temporary directory and runs its shipped scenario (scenari
 scenarios/panda.toml) for --stop seconds (default 10) at h = 1 ms through Master(...).run(), timing
 the stepping: from the end of the first 1 % of the steps (the FMUs are instantiated and have
 written out their dynamics by then) to the last step, wall and CPU time, scaled to the whole run.
-It prints the median of --repeats runs and the real-time factor (simulated over stepping time;
-target for the UR5e: at least 3).
+It prints the median of --repeats runs (and the best CPU time) and the real-time factor (simulated
+over stepping time; target for the UR5e: at least 3). CPU time is what the stepping costs when other
+jobs share the cores; wall time is what a user waits for on a quiet machine.
 
 --before REV (a git revision, e.g. the commit before a change) also builds the FMUs from that
 revision's model packages (`git archive` into a temporary folder: nothing in the repository
-changes) and runs them interleaved with today's in every repeat, in the same master, so the ratio
-is measured in one run under the same load. Then the math without FMI, per call, medians:
+changes) and runs them interleaved with today's in every repeat (the order alternating), in the
+same master, so the ratio is measured in one run under the same load. Then the math without FMI, per call, medians:
 dynamics.py's forward dynamics against its straight-line form (robot_model.compiled_dynamics).
 """
 from __future__ import annotations
@@ -106,8 +107,8 @@ def main() -> None:
                 [(robot, prefix)] = bases.robots
                 for recipe in robot_recipes(robot, prefix):
                     build_fmu(recipe, fmu_dir, folders={p: (folders or {}).get(p) or ROOT / p for p in recipe.packages})
-            for _ in range(args.repeats):
-                for name, scenario in scenarios.items():
+            for repeat in range(args.repeats):             # the order alternates: neither always runs first
+                for name, scenario in (list(scenarios.items())[::-1] if repeat % 2 else scenarios.items()):
                     wall, cpu, steps = stepping_time(Master(scenario), scenario.step_count)
                     simulated = steps * scenario.step_size
                     measured[name].append((wall, cpu, simulated))
@@ -115,9 +116,10 @@ def main() -> None:
             for name, runs in measured.items():
                 wall = statistics.median(r[0] / r[2] for r in runs) * args.stop       # seconds per stop_time
                 cpu = statistics.median(r[1] / r[2] for r in runs) * args.stop
+                best = min(r[1] / r[2] for r in runs) * args.stop
                 medians[name] = (wall, cpu)
                 print(f"{robot_name + ', ' + name:<24}{wall:>10.3f}{cpu:>10.3f}{args.stop / wall:>10.2f}"
-                      f"{args.stop / cpu:>10.2f}")
+                      f"{args.stop / cpu:>10.2f}   (best CPU {best:.3f} s: {args.stop / best:.2f})")
             if "before" in medians:
                 (bw, bc), (nw, nc) = medians["before"], medians["now"]
                 print(f"{robot_name}: before / now {bw / nw:.2f} wall, {bc / nc:.2f} CPU")

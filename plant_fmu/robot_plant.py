@@ -240,5 +240,4 @@ class RobotPlant:
     def formed(self, q: Sequence[float], dq: Sequence[float]) -> tuple[list[list[float]], list[float]]:
         """(the Cholesky factor of M0(q), C0(q, dq) dq + G0(q)): what every acceleration at (q, dq) needs,
         whatever the torque."""
-        inertia, bias = self.dynamics.inertia_and_bias(q, dq)
-        return self.dynamics.cholesky_factor(inertia), bias
+        return self.dynamics.factored_inertia_and_bias(q, dq)

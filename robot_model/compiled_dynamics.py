@@ -20,7 +20,8 @@ from .straight_line import straight_line
 
 class CompiledDynamics:
     """forward_dynamics, inertia_and_bias, inertia_matrix, cholesky_factor, cholesky_substitute and
-    cholesky_solve of dynamics.py for `robot`, written out for its n joints."""
+    cholesky_solve of dynamics.py for `robot`, written out for its n joints, and the plant's
+    factored_inertia_and_bias (both of inertia_and_bias's results, M factored)."""
 
     def __init__(self, robot: RobotDescription) -> None:
         self.robot = robot
@@ -39,6 +40,15 @@ class CompiledDynamics:
         robot, n = self.robot, self.n
         return straight_line(lambda q, dq, functions=math: dynamics.inertia_and_bias(robot, q, dq, functions),
                              (n, n), "inertia_and_bias")
+
+    @cached_property
+    def factored_inertia_and_bias(self) -> Callable[[Sequence[float], Sequence[float]],
+                                                    tuple[list[list[float]], list[float]]]:
+        """(the Cholesky factor of M(q), C(q, dq) dq + G(q)): cholesky_factor of inertia_and_bias's M in
+        one function (NotPositiveDefinite as there)."""
+        robot, n = self.robot, self.n
+        return straight_line(lambda q, dq, functions=math: _factored_inertia_and_bias(robot, q, dq, functions),
+                             (n, n), "factored_inertia_and_bias")
 
     @cached_property
     def inertia_matrix(self) -> Callable[[Sequence[float]], list[list[float]]]:
@@ -62,3 +72,9 @@ class CompiledDynamics:
     def cholesky_solve(self) -> Callable[[Sequence[Sequence[float]], Sequence[float]], list[float]]:
         """x with M x = rhs (dynamics.cholesky_solve)."""
         return straight_line(dynamics.cholesky_solve, ((self.n, self.n), self.n), "cholesky_solve")
+
+
+def _factored_inertia_and_bias(robot: RobotDescription, q: Sequence[float], dq: Sequence[float], functions=math
+                               ) -> tuple[list[list[float]], list[float]]:
+    inertia, bias = dynamics.inertia_and_bias(robot, q, dq, functions)
+    return dynamics.cholesky_factor(inertia, functions), bias

@@ -49,6 +49,7 @@ def test_every_compiled_function_gives_dynamics_py_bits(robot):
         lower = dynamics.cholesky_factor(inertia)
         assert bits(compiled.forward_dynamics(q, dq, tau)) == bits(dynamics.forward_dynamics(robot, q, dq, tau))
         assert bits(compiled.inertia_and_bias(q, dq)) == bits(dynamics.inertia_and_bias(robot, q, dq))
+        assert bits(compiled.factored_inertia_and_bias(q, dq)) == bits((lower, dynamics.inertia_and_bias(robot, q, dq)[1]))
         assert bits(compiled.inertia_matrix(q)) == bits(inertia)
         assert bits(compiled.cholesky_factor(inertia)) == bits(lower)
         assert bits(compiled.cholesky_substitute(lower, tau)) == bits(dynamics.cholesky_substitute(lower, tau))
