@@ -50,7 +50,8 @@ sys.path.insert(0, str(ROOT))
 from armcosim.master import adapter as master_module  # noqa: E402
 from armcosim.builder.pythonfmu_build import ensure_built  # noqa: E402
 from armcosim.master.cosimulation import Master  # noqa: E402
-from armcosim.master.scenario import Scenario, load_scenario, split_reference  # noqa: E402
+from armcosim.master.scenario import Scenario, split_reference  # noqa: E402
+from armcosim.application.scenario_files import load_scenario  # noqa: E402
 
 PAPER = ROOT / "scenarios" / "paper.toml"
 
@@ -422,7 +423,7 @@ CHILD = """
 import json, sys
 sys.path.insert(0, {root!r})
 from armcosim.master.cosimulation import Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 
 def high_water_kib():     # VmHWM: peak RSS of this process image (ru_maxrss would include the parent's)
     for line in open("/proc/self/status"):
@@ -450,7 +451,7 @@ def peak_rss(fmu_dir: Path, stop: float) -> dict:
 API_RUN = """
 import sys
 from armcosim.master.cosimulation import Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 Master(load_scenario(sys.argv[1], fmu_dir=sys.argv[2])).run()
 from armcosim.application.process_exit import exit_process
 exit_process(0)

@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from armcosim.builder.native import ensure_native_built  # noqa: E402
-from armcosim.master.scenario import load_scenario  # noqa: E402
+from armcosim.application.scenario_files import load_scenario  # noqa: E402
 from armcosim.master.cosimulation import Master  # noqa: E402
 
 PAPER, PAPER_NATIVE = ROOT / "scenarios" / "paper.toml", ROOT / "scenarios" / "paper-native.toml"

@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 from armcosim.builder import c_objects, native, robot_native  # noqa: E402
 from armcosim.builder.robot_fmus import ensure_robot_built, robot_prefix  # noqa: E402
 from armcosim.master.cosimulation import Master  # noqa: E402
-from armcosim.master.scenario import load_scenario  # noqa: E402
+from armcosim.application.scenario_files import load_scenario  # noqa: E402
 from armcosim.robot_model.urdf_reader import load_urdf  # noqa: E402
 from armcosim.robot_scenario import RobotBases  # noqa: E402
 

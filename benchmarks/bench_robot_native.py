@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_native import loop  # noqa: E402  (the master with its step loop timed, wall and CPU)
 from armcosim.builder.native import NATIVE  # noqa: E402
 from armcosim.builder.robot_native import compile_robot_dynamics, ensure_robot_native_built, robot_struct  # noqa: E402
-from armcosim.master.scenario import load_scenario  # noqa: E402
+from armcosim.application.scenario_files import load_scenario  # noqa: E402
 from armcosim.robot_model.urdf_reader import load_urdf  # noqa: E402
 from armcosim.robot_scenario import RobotBases  # noqa: E402
 

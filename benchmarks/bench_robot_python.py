@@ -27,7 +27,7 @@ from armcosim.controller_fmu.control_law import FoNftsmLaw  # noqa: E402
 from armcosim.controller_fmu.gains import JointGains, LawSettings  # noqa: E402
 from armcosim.controller_fmu.nominal_robot import RobotNominal  # noqa: E402
 from armcosim.master.cosimulation import Master  # noqa: E402
-from armcosim.master.scenario import load_scenario  # noqa: E402
+from armcosim.application.scenario_files import load_scenario  # noqa: E402
 from armcosim.plant_fmu.robot_parameters import robot_plant_from_values, robot_plant_parameters  # noqa: E402
 from armcosim.robot_model.dynamics import forward_dynamics  # noqa: E402
 from armcosim.robot_scenario import RobotBases  # noqa: E402

@@ -42,7 +42,7 @@ def main() -> int:
     from armcosim.builder.native_fmi3 import ensure_native_fmi3_built
     from armcosim.builder.pythonfmu_build import ensure_built
     from armcosim.master.cosimulation import Master
-    from armcosim.master.scenario import load_scenario
+    from armcosim.application.scenario_files import load_scenario
 
     fmu_dir = (args.fmu_dir or Path(tempfile.mkdtemp(prefix="bench_step_loop_")) / "fmus").resolve()
     ensure_native_built(fmu_dir)

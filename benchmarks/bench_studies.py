@@ -169,7 +169,7 @@ def loop_cpu_per_run(fmu_dir: Path, samples: int = 5) -> float:
     """CPU time of the native montecarlo run's step loop alone (a kept Master run again, no sweep): the
     floor a sweep's run costs on a core, measured under the same load as the sweep."""
     from armcosim.master.cosimulation import Master
-    from armcosim.master.scenario import load_scenario
+    from armcosim.application.scenario_files import load_scenario
     from armcosim.sweeps.spec import load_sweep
 
     spec = load_sweep(ROOT / "scenarios" / "montecarlo.toml")
@@ -225,7 +225,7 @@ def _timed_run(base, fmus, run, band):
 
 
 def worker(fmu_dir: Path, runs_count: int) -> None:
-    from armcosim.master.scenario import load_scenario
+    from armcosim.application.scenario_files import load_scenario
     from armcosim.sweeps.runner import FmuFiles, dask_client
     from armcosim.sweeps.spec import load_sweep
 

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from armcosim.builder.pythonfmu_build import ensure_built  # noqa: E402
-from armcosim.master.scenario import load_scenario  # noqa: E402
+from armcosim.application.scenario_files import load_scenario  # noqa: E402
 from armcosim.sweeps.runner import FmuFiles, check_keys, dask_client, execute, run_one  # noqa: E402
 from armcosim.sweeps.spec import load_sweep  # noqa: E402
 

@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from armcosim.builder.pythonfmu_build import ensure_built  # noqa: E402
 from armcosim.master.cosimulation import Master  # noqa: E402
-from armcosim.master.scenario import load_scenario  # noqa: E402
+from armcosim.application.scenario_files import load_scenario  # noqa: E402
 from armcosim.plant_fmu.integrator import integrate_two_joints  # noqa: E402
 from armcosim.plant_fmu.parameters import PLANT_PARAMETERS, manipulator_from_values  # noqa: E402
 from armcosim.study.metrics import joint_metrics, metrics_table  # noqa: E402

@@ -33,7 +33,8 @@ from collections.abc import Mapping, Sequence
 
 from armcosim.builder.robot_fmus import (PLANTS, check_prefix, check_robot_names, robot_file_names,
                                          robot_fmu_folder, robot_prefix)
-from armcosim.master.scenario import FMU_DIR_FOLDERS, GeneratedBase, Scenario, ScenarioError, shown
+from armcosim.builder.fmu_folders import FMU_DIR_FOLDERS
+from armcosim.master.scenario import GeneratedBase, Scenario, ScenarioError, shown
 from armcosim.robot_model.description import RobotDescription, RobotDescriptionError
 from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_model.xacro_reader import expand_xacro, is_xacro

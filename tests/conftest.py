@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 from armcosim.builder.pythonfmu_build import ensure_built
-from armcosim.master.scenario import Scenario, load_scenario
+from armcosim.master.scenario import Scenario
+from armcosim.application.scenario_files import load_scenario
 
 from helpers import PAPER, ROOT
 from installed_sources import stale_files

@@ -13,7 +13,7 @@ import pytest
 
 from armcosim.master import c_step_loop, cosimulation
 from armcosim.master.cosimulation import CoSimulationError, Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 
 from helpers import ROOT
 

@@ -18,7 +18,7 @@ RUN = """import sys
 from pathlib import Path
 from armcosim.master.cosimulation import Master
 from armcosim.master.result import ResultWriter
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 master = Master(load_scenario(Path(sys.argv[1]), fmu_dir=Path(sys.argv[2])).with_overrides(["simulation.stop_time=0.2"]))
 writer = ResultWriter(sys.argv[3], master.record_names)
 summary = master.run(sinks=[writer])

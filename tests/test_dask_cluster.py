@@ -13,7 +13,7 @@ import pytest
 
 from armcosim.cli.main import main
 from armcosim.locations import resolve_scenario
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 from armcosim.sweeps.runner import FmuFiles, run_one, write_runs_csv
 from armcosim.sweeps.spec import load_sweep
 

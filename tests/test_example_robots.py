@@ -22,7 +22,7 @@ from armcosim.builder.pythonfmu_build import ensure_recipe_built
 from armcosim.builder.robot_fmus import ensure_robot_built, robot_recipes
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 from armcosim.robot_model.default_motion import MOTION_SAMPLES, default_motion
 from armcosim.robot_model.dynamics import forward_dynamics, inertia_matrix
 from armcosim.robot_model.urdf_reader import load_urdf

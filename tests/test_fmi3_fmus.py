@@ -21,7 +21,7 @@ from fmpy.validation import validate_fmu
 
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import CoSimulationError, Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 from helpers import ROOT
 
 H = 0.001

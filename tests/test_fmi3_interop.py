@@ -12,7 +12,7 @@ from armcosim.cli.main import main
 from armcosim.interop.ssp import SSD_NAME
 from armcosim.interop.ssp_import import load_ssp
 from armcosim.master.cosimulation import Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 from helpers import ROOT
 
 

@@ -13,7 +13,7 @@ import pytest
 
 from armcosim.master.cosimulation import Master
 from armcosim.master.fmi_call_log import FmiCallLog
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 
 from helpers import CLI, ROOT
 

@@ -10,7 +10,7 @@ import pytest
 
 from armcosim.cli.main import main
 from armcosim.locations import resolve_scenario
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 from armcosim.sweeps.montecarlo import (exceedance, montecarlo_table, most_influential, percentiles,
                                         sensitivity_rows, wilson_interval)
 from armcosim.sweeps.statistics import clopper_pearson_upper, first_order_sobol, median, spearman_rho

@@ -20,7 +20,7 @@ from fmpy.validation import validate_fmu
 
 from fmu_probe import main as probe
 from armcosim.master.cosimulation import CoSimulationError, Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 
 from helpers import PAPER, ROOT, fmu_arguments, use_fmpy_printer
 from test_robustness import PROBE_CASES, _probe, refusal_status

@@ -11,7 +11,7 @@ import pytest
 
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 
 from helpers import ROOT
 from test_ssp_libcosim import EXACT_STEP, OVERRIDES, run_in_libcosim

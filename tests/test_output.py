@@ -14,7 +14,8 @@ from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
 from armcosim.application.output_folder import LOCK_FILE
 from armcosim.master.result import ResultWriter, read_csv
-from armcosim.master.scenario import ScenarioError, load_scenario
+from armcosim.master.scenario import ScenarioError
+from armcosim.application.scenario_files import load_scenario
 from armcosim.study.plot_sample import PlotSample
 from armcosim.study.metrics import PAPER_JOINTS, MetricsAccumulator
 from armcosim.sweeps.spec import SweepError, load_sweep

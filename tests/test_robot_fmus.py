@@ -22,7 +22,7 @@ from armcosim.controller_fmu.gains import JointGains, LawSettings
 from armcosim.controller_fmu.nominal_robot import RobotNominal
 from armcosim.controller_fmu.robot_gains import NO_EFFORT_LIMIT
 from armcosim.master.cosimulation import Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 from armcosim.plant_fmu.integrator import integrate_fixed_step
 from armcosim.plant_fmu.robot_parameters import robot_plant_from_values, robot_plant_parameters
 from armcosim.plant_fmu.robot_plant import stiff_substeps

@@ -30,7 +30,7 @@ from armcosim.builder.native import NativeBuildError, require_tools
 from armcosim.builder.robot_fmus import robot_file_names
 from armcosim.builder.robot_native import MAX_JOINTS, check_joint_count, ensure_robot_native_built
 from armcosim.master.cosimulation import Master
-from armcosim.master.scenario import scenario_from_data
+from armcosim.application.scenario_files import scenario_from_data
 from armcosim.robot_model.urdf_reader import load_urdf
 from armcosim.robot_scenario import robot_scenario_data
 from armcosim.robots import shipped_robot

@@ -6,7 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from armcosim.master.scenario import ScenarioError, load_scenario, merged
+from armcosim.master.scenario import ScenarioError, merged
+
+from armcosim.application.scenario_files import load_scenario
 from armcosim.robot_scenario import RobotBases
 
 from helpers import PAPER

@@ -8,7 +8,8 @@ import pytest
 
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
-from armcosim.master.scenario import ScenarioError, load_scenario
+from armcosim.master.scenario import ScenarioError
+from armcosim.application.scenario_files import load_scenario
 
 from helpers import CLI, PAPER, ROOT
 

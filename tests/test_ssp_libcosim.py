@@ -31,7 +31,7 @@ import pytest
 
 from armcosim.cli.main import main
 from armcosim.master.cosimulation import Master
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 from armcosim.interop.ssp import NAMESPACES, SSD_NAME
 
 from helpers import PAPER, ROOT

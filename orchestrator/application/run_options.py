@@ -85,10 +85,10 @@ class RunOptions:
         """Load the scenario (resolved once), apply the overrides, check it (once), build our FMUs and
         check their archives: the CheckedRun every face runs."""
         from armcosim.application.checked_run import CheckedRun
+        from armcosim.application.scenario_files import load_scenario, scenario_from_data, with_armcosim_settings
         from armcosim.builder.pythonfmu_build import ensure_built
         from armcosim.builder.recipes import RECIPES
         from armcosim.locations import resolve_scenario
-        from armcosim.master.scenario import load_scenario, scenario_from_data
         from armcosim.notes import note
         from armcosim.robot_scenario import RobotBases, robot_fmus_placed, robot_run_data
 
@@ -118,7 +118,8 @@ class RunOptions:
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
 
-            scenario, folder_name = load_ssp(path, fmu_dir=directory, step_size=self.step), self._folder_name(path)
+            scenario = with_armcosim_settings(load_ssp(path, fmu_dir=directory, step_size=self.step))
+            folder_name = self._folder_name(path)
         else:
             scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated, check=False)
             folder_name = self._folder_name(path)
@@ -146,7 +147,7 @@ class RunOptions:
             self._build_robots(robots, scenario, directory)
             from armcosim.builder.native import RECIPES as NATIVE_RECIPES, ensure_native_built
             from armcosim.builder.native_fmi3 import ensure_native_fmi3_built
-            from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
+            from armcosim.builder.fmu_folders import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
 
             for folder, fmi3 in ((directory, False), (directory / FMI3_FOLDER, True)):   # pythonfmu, pythonfmu3
                 ours = sorted({spec.fmu.name for spec in scenario.instances.values()
@@ -189,7 +190,7 @@ class RunOptions:
     def _build_robots(robots, scenario, directory: Path) -> None:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
         from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
-        from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
+        from armcosim.builder.fmu_folders import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
         from armcosim.notes import note
 
         named = {spec.fmu for spec in scenario.instances.values()}

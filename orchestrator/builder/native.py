@@ -30,6 +30,7 @@ from .. import __version__ as ARMCOSIM_VERSION
 from ..fmu_support.log_categories import STEP_REFUSED_CATEGORY
 from .c_objects import RELEASE_FLAGS, CompileError, LibraryBuild, build_library, compile_flags, in_parallel
 from .fmu_files import fresh_under_lock, staged
+from .fmu_folders import NATIVE_FOLDER
 from .generated_text import c_string_literal
 
 def _native_folder() -> Path:
@@ -450,5 +451,5 @@ def ensure_native_fmus(fmu_dir: Path | str, force: bool, names: list[str] | None
 def ensure_native_built(fmu_dir: Path | str = "fmus", force: bool = False,
                         names: list[str] | None = None) -> list[tuple[Path, bool]]:
     """Build the pythonfmu FMUs (the source of the descriptions) and the native ones into fmu_dir/native."""
-    return ensure_native_fmus(fmu_dir, force, names, "native",
+    return ensure_native_fmus(fmu_dir, force, names, NATIVE_FOLDER,
                               lambda recipe: (*recipe.source_paths(), Path(__file__)), build_native_fmu)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from .. import __version__ as ARMCOSIM_VERSION
 from .c_objects import LibraryBuild, compile_flags
+from .fmu_folders import FMI3_NATIVE_FOLDER
 from .native import (C_FLAGS, GLUE, GLUE_COMMON, LIBM_VERSIONS, GUID_NAMESPACE, NATIVE, NativeBuildError,
                      NativeRecipe, _native_documentation, build_description, compile_sources, ensure_native_fmus,
                      fmi_headers, pack_fmu, require_tools, stage_fmu_files, variables_header)
@@ -134,5 +135,5 @@ def ensure_native_fmi3_built(fmu_dir: Path | str = "fmus", force: bool = False,
                              names: list[str] | None = None) -> list[tuple[Path, bool]]:
     """Build the pythonfmu FMUs (the source of the descriptions) and the native FMI 3.0 ones into
     fmu_dir/fmi3/native."""
-    return ensure_native_fmus(fmu_dir, force, names, "fmi3/native",
+    return ensure_native_fmus(fmu_dir, force, names, FMI3_NATIVE_FOLDER,
                               lambda recipe: (*fmi3_sources(recipe), Path(__file__)), build_native_fmi3_fmu)

@@ -10,7 +10,8 @@ import dataclasses
 from pathlib import Path
 from collections.abc import Iterable
 
-from armcosim.master.scenario import NATIVE_FOLDER, Scenario, ScenarioError
+from armcosim.builder.fmu_folders import NATIVE_FOLDER
+from armcosim.master.scenario import Scenario, ScenarioError
 
 
 def generated_twins(robots) -> set[str]:

@@ -34,6 +34,7 @@ from pathlib import Path
 
 from .. import __version__
 from .documentation import add_documentation
+from .fmu_folders import FMI3_FOLDER
 from .fmu_files import fresh_under_lock, staged
 from .recipes import RECIPES, FmuRecipe
 
@@ -189,7 +190,7 @@ def ensure_recipe_built(recipe: FmuRecipe, fmu_dir: Path, force: bool = False,
     """Build one FMU if it is missing or stale (or force), under its lock (armcosim.builder.fmu_files;
     hold: kept shared until release_held); (its path, whether it was built).
     fmi3: its FMI 3.0 version, into fmu_dir/fmi3."""
-    fmu_dir = fmu_dir / ("fmi3" if fmi3 else "")
+    fmu_dir = fmu_dir / (FMI3_FOLDER if fmi3 else "")
     path = fmu_dir / recipe.file_name
     rebuilt = fresh_under_lock(path, lambda: not is_stale(path, recipe, fmi3),
                                lambda: build_fmu(recipe, fmu_dir, fmi3=fmi3), force, hold)

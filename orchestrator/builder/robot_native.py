@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 from .c_objects import in_parallel
 from .fmu_files import fresh_under_lock
+from .fmu_folders import FMI3_NATIVE_FOLDER, NATIVE_FOLDER
 from .generated_text import c_string_literal
 from .native import (
     C_FLAGS,
@@ -300,8 +301,8 @@ def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = F
         raise NativeBuildError(MUJOCO_FMI2_ONLY)
     python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold, plant, source)]
     if fmi3:
-        return robot_native_fmi3_built(robot, python, Path(fmu_dir) / "fmi3" / "native", force, hold)
-    return robot_native_built(robot, python, Path(fmu_dir) / "native", force, hold, plant)
+        return robot_native_fmi3_built(robot, python, Path(fmu_dir) / FMI3_NATIVE_FOLDER, force, hold)
+    return robot_native_built(robot, python, Path(fmu_dir) / NATIVE_FOLDER, force, hold, plant)
 
 
 # ----- a motion's native trajectory FMU (armcosim build --robot FILE --reference MOTION --native) -----------

@@ -62,6 +62,7 @@ def command_describe(args: argparse.Namespace) -> int:
 def _armcosim_fmu(args: argparse.Namespace) -> Path:
     """An armcosim FMU given by name (TwoLinkArm or TwoLinkArm.fmu): the built one of the kind that
     --fmi3 and --native choose, built if missing."""
+    from armcosim.builder.fmu_folders import FMI3_FOLDER, NATIVE_FOLDER
     from armcosim.builder.pythonfmu_build import ensure_built
     from armcosim.builder.recipes import RECIPES
     from armcosim.master.names import did_you_mean
@@ -74,7 +75,7 @@ def _armcosim_fmu(args: argparse.Namespace) -> Path:
     if args.fmu.parent != Path("."):
         # a path to one of ours that is not there (fmus/ is a checkout's folder; elsewhere they are built
         # into the per-user cache): its name and the folder's kind find the built one
-        kind = [flag for flag, folder in (("--fmi3", "fmi3"), ("--native", "native")) if folder in args.fmu.parent.parts]
+        kind = [flag for flag, folder in (("--fmi3", FMI3_FOLDER), ("--native", NATIVE_FOLDER)) if folder in args.fmu.parent.parts]
         raise ScenarioError(f"FMU file {str(args.fmu)!r} not found; armcosim's own {name} of that kind: "
                             f"`armcosim describe {' '.join([args.fmu.stem, *kind])}` (built if missing)")
     directory = fmu_dir(args)

@@ -51,6 +51,7 @@ def command_build(args: argparse.Namespace) -> int:
 def build_robot(args: argparse.Namespace) -> int:
     """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each on a line
     as `built: PATH`, as `armcosim build` says it."""
+    from armcosim.builder.fmu_folders import FMI3_NATIVE_FOLDER, NATIVE_FOLDER
     from armcosim.builder.robot_fmus import ensure_robot_built, robot_fmu_folder
     from armcosim.master.scenario import ScenarioError
     from armcosim.robot_scenario import RobotBases, robot_file
@@ -95,7 +96,7 @@ def build_robot(args: argparse.Namespace) -> int:
                                                     source=source, fmi3=args.fmi3 and not args.native)]
     for path in built:
         print(f"built: {path}")
-    native = folder / ("fmi3/native" if args.fmi3 else "native")     # --fmi3 --native: from the FMI 2.0 pythonfmu FMUs
+    native = folder / (FMI3_NATIVE_FOLDER if args.fmi3 else NATIVE_FOLDER)   # --fmi3 --native: from the FMI 2.0 pythonfmu FMUs
     if args.native:
         if args.fmi3:
             native_built = robot_native_fmi3_built(robot, built, native, force=True)

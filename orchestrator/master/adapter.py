@@ -32,9 +32,6 @@ from armcosim.master.strings import StringTable
 LOG = logging.getLogger("armcosim.fmu")
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
 PROBLEMS = ("discard", "error", "fatal")
-#: The log category in which armcosim's FMUs report a refused doStep (a discard with the terminate
-#: request, so that every host stops): a failure of the run, not a request to end it.
-STEP_REFUSED_CATEGORY = "logStepRefused"
 WARNING = 1                 # fmi2Warning = fmi3Warning: a status above it fails the call, as in fmpy's wrappers
 ERROR = 3                   # fmi2Error = fmi3Error: a message logged with it (or fatal) fails the run
 DISCARD = 2                 # fmi2Discard = fmi3Discard
@@ -137,8 +134,8 @@ class InstanceReport(Protocol):
 
     name: str
 
-    def logged(self, label: str, text: str, refused_step: bool) -> None:
-        """The FMU logged `text` with status `label`; refused_step: it says so of a refused doStep."""
+    def logged(self, label: str, text: str, category: str) -> None:
+        """The FMU logged `text` with status `label` in the log category `category` ("" for none)."""
 
     def warned(self) -> int:
         """A call returned a warning status: the count of them so far."""
@@ -199,7 +196,7 @@ def deliver_message(owner, name: str, status: int, text: str, category: str = ""
         ERROR_LOGGED.raised = True
     label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
     if owner is not None:
-        owner.logged(label, text, refused_step=category == STEP_REFUSED_CATEGORY)
+        owner.logged(label, text, category)
     if status >= 1:
         (LOG.debug if owner is not None and status >= DISCARD else LOG.warning)("[%s] %s: %s", name, label, text)
 

@@ -135,7 +135,8 @@ class _Instance:
     instantiated: bool = False
     parameter_values: dict[str, object] = field(default_factory=dict)   # read back after initialisation
     warnings: int = 0                    # calls that returned a warning status
-    refused: bool = False                # logged a refused doStep (category adapter.STEP_REFUSED_CATEGORY)
+    refused: bool = False                # logged a refused doStep (in one of refused_step_categories)
+    refused_step_categories: frozenset[str] = frozenset()   # the scenario's (Scenario.refused_step_categories)
 
     def variable(self, name: str, where: str) -> Port:
         """The port `name` (a scalar variable, or an element of an array: q[1])."""
@@ -155,10 +156,10 @@ class _Instance:
                 return [p for p in self.adapter.ports.values() if p.variable is variable]
         return None
 
-    def logged(self, label: str, text: str, refused_step: bool) -> None:
+    def logged(self, label: str, text: str, category: str) -> None:
         """adapter.InstanceReport: the FMU's message kept (the latest 200)."""
         self.messages.append((label, text))
-        self.refused = self.refused or refused_step
+        self.refused = self.refused or category in self.refused_step_categories
         del self.messages[:-200]
 
     def warned(self) -> int:
@@ -615,6 +616,7 @@ class Master:
     def _instantiate(self, instance: _Instance, layout: _Layout, strings: StringTable) -> None:
         instance.messages.clear()
         instance.refused = False
+        instance.refused_step_categories = self.scenario.refused_step_categories
         adapter = instance.adapter
         if instance.instantiated:          # kept loaded from the last run: back to the instantiated state
             instance.warnings = 0

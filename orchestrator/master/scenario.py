@@ -2,8 +2,8 @@
 
     [simulation]                      start_time, stop_time, step_size, algorithm, order, record,
                                       output_interval
-    [instances.NAME]                  fmu = "File.fmu" (bare name: the FMU directory), "native/File.fmu"
-                                      (the native FMUs in its native/ folder) or a path; step = 0.01
+    [instances.NAME]                  fmu = "File.fmu" (bare name: the FMU directory; a folder of it
+                                      the caller names, FmuDirectory) or a path; step = 0.01
                                       (optional: its own communication step, a whole multiple of
                                       simulation.step_size; docs/master.md, multi-rate)
     [instances.NAME.parameters]       "q0[2]" = 0.5, variant = 1, ...
@@ -15,8 +15,12 @@ A scenario with a base is the base's tables with this file's values laid over th
 (tables merge, every other value, a list too, replaces the base's); a base may have a base in turn.
 `base` names a file beside this one (with or without .toml, or a path relative to it), else a
 scenario shipped with armcosim, else one of the generated bases the caller supplies (a robot's
-default scenario: armcosim.robot_scenario). An FMU path of a base that is neither a bare name nor
-native/NAME stays relative to the base's own file.
+default scenario: armcosim.robot_scenario). An FMU path of a base that is not in the FMU directory
+stays relative to the base's own file.
+
+The FMU directory is the caller's: an FmuDirectory (its path and the folders inside it that a relative
+`fmu` path may name; armcosim's application hands its own, armcosim.builder.fmu_folders), or a plain
+path, where bare names only are looked up.
 
 This module checks what can be checked without opening an FMU; the master checks the names, types
 and ranges against each FMU's model description before it instantiates anything.
@@ -35,12 +39,6 @@ from collections.abc import Callable, Iterable, Mapping
 from armcosim.master.names import did_you_mean, matching
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
-#: The FMU directory's folder of native (C) FMUs, written by `armcosim build --native`.
-NATIVE_FOLDER = "native"
-#: Its folders of FMI 3.0 FMUs: `armcosim build --fmi3` (pythonfmu3) and `--fmi3 --native` (C).
-FMI3_FOLDER, FMI3_NATIVE_FOLDER = "fmi3", "fmi3/native"
-#: Where a relative `fmu` path means the FMU directory: it, or one of its folders above.
-FMU_DIR_FOLDERS = tuple(Path(folder) for folder in (".", NATIVE_FOLDER, FMI3_FOLDER, FMI3_NATIVE_FOLDER))
 ParameterValue = float | int | bool | str
 
 
@@ -68,6 +66,25 @@ class Override:
         return cls(key.strip(), parse_value(text.strip()), assignment)
 
 
+@dataclass(frozen=True)
+class FmuDirectory:
+    """Where a scenario's FMUs named without a path are: `path`, and its `folders` ("." the directory
+    itself): a relative `fmu` path whose folder is one of them is that file of the directory, any other
+    relative path is beside its scenario file."""
+
+    path: Path
+    folders: tuple[Path, ...] = (Path("."),)
+
+    def holds(self, fmu: Path) -> bool:
+        """Whether `fmu`, as a scenario file writes it, names a file of this directory."""
+        return not fmu.is_absolute() and fmu.parent in self.folders
+
+
+def fmu_directory(given: FmuDirectory | Path | str) -> FmuDirectory:
+    """`given` as an FmuDirectory: a plain path is a directory of bare names only."""
+    return given if isinstance(given, FmuDirectory) else FmuDirectory(Path(given))
+
+
 @dataclass
 class InstanceSpec:
     name: str
@@ -92,6 +109,10 @@ class Scenario:
     output_interval: float | None = None  # None: a row per communication step; else a whole number of steps
     task: object | None = None           # a robot on a motion: (description, tasks.motion.Motion), for its metrics
     default_motion: dict | None = None   # a robot's default sine: its scale and torque check, for run.json
+    #: The log categories in which the scenario's FMUs say a doStep was refused: a discard with the
+    #: terminate request logged in one of them fails the run instead of ending it (docs/master.md);
+    #: the caller names them (armcosim's application: its own FMUs' category, fmu_support.log_categories).
+    refused_step_categories: frozenset[str] = frozenset()
 
     @property
     def output_every(self) -> int:
@@ -375,18 +396,17 @@ def _base_file(name: str, path: Path) -> Path | None:
     return shipped if Path(name).parent == Path(".") and shipped.is_file() else None
 
 
-def _anchored_fmu_paths(data: dict, path: Path) -> dict:
+def _anchored_fmu_paths(data: dict, path: Path, fmu_dir: FmuDirectory) -> dict:
     """data with each instance's FMU path that is relative to its file made relative to the current directory."""
     for table in (data.get("instances") or {}).values():
         fmu = table.get("fmu") if isinstance(table, dict) else None
-        if isinstance(fmu, str) and not Path(fmu).is_absolute() \
-                and Path(fmu).parent not in FMU_DIR_FOLDERS:
+        if isinstance(fmu, str) and not Path(fmu).is_absolute() and not fmu_dir.holds(Path(fmu)):
             table["fmu"] = str(path.parent / fmu)
     return data
 
 
 def scenario_data(data: dict, path: Path, generated: Mapping[str, GeneratedBase] | None = None,
-                  seen: tuple[Path, ...] = ()) -> dict:
+                  seen: tuple[Path, ...] = (), fmu_dir: FmuDirectory = FmuDirectory(Path("fmus"))) -> dict:
     """The whole scenario of `data` (read from `path`) with its bases laid under it, `base` removed."""
     data = dict(data)
     base = data.pop("base", None)
@@ -397,7 +417,7 @@ def scenario_data(data: dict, path: Path, generated: Mapping[str, GeneratedBase]
     generated = generated or {}
     if base in generated:
         base_data, data = generated[base](data, path)
-        return merged(scenario_data(base_data, path, generated, seen), data)
+        return merged(scenario_data(base_data, path, generated, seen, fmu_dir), data)
     file = _base_file(base, path)
     if file is None:
         known = sorted(set(generated) | {p.stem for p in Path(str(resources.files(_SHIPPED_SCENARIOS))).glob("*.toml")})
@@ -405,13 +425,15 @@ def scenario_data(data: dict, path: Path, generated: Mapping[str, GeneratedBase]
                             f"(shipped: {', '.join(known)}){did_you_mean(base, known)}")
     if file.resolve() in seen or file.resolve() == path.resolve():
         raise ScenarioError(f"{path}: base = {base!r} leads back to {file}: scenarios may not build on themselves")
-    below = scenario_data(_anchored_fmu_paths(read_toml(file), file), file, generated, seen + (path.resolve(),))
+    below = scenario_data(_anchored_fmu_paths(read_toml(file), file, fmu_dir), file, generated,
+                          seen + (path.resolve(),), fmu_dir)
     return merged(below, data)
 
 
-def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus",
+def load_scenario(path: Path | str, fmu_dir: FmuDirectory | Path | str = "fmus",
                   generated: Mapping[str, GeneratedBase] | None = None, check: bool = True) -> Scenario:
-    """Read and check a scenario file. Bare FMU file names resolve in fmu_dir, other paths beside the file.
+    """Read and check a scenario file. FMU paths the FMU directory holds (fmu_dir: bare file names, and
+    its folders of an FmuDirectory) resolve there, other paths beside the file.
 
     generated: bases the caller makes (by name) besides scenario files; check=False: the caller checks
     the scenario once its own values are set over it (Scenario.check)."""
@@ -419,11 +441,12 @@ def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus",
     return scenario_from_data(read_toml(path), path, fmu_dir, generated, check)
 
 
-def scenario_from_data(data: dict, path: Path, fmu_dir: Path | str = "fmus",
+def scenario_from_data(data: dict, path: Path, fmu_dir: FmuDirectory | Path | str = "fmus",
                        generated: Mapping[str, GeneratedBase] | None = None, check: bool = True) -> Scenario:
     """The Scenario of a scenario file's data read from `path` (which names it and anchors its paths),
     checked unless check=False."""
-    data = scenario_data(data, path, generated)
+    fmu_dir = fmu_directory(fmu_dir)
+    data = scenario_data(data, path, generated, fmu_dir=fmu_dir)
     unknown = set(data) - {"simulation", "instances", "connections", "tracking"}
     if unknown:
         raise ScenarioError(f"{path}: unknown top-level key(s) {', '.join(sorted(unknown))} "
@@ -446,12 +469,8 @@ def scenario_from_data(data: dict, path: Path, fmu_dir: Path | str = "fmus",
             raise ScenarioError(f"{path}: instances.{name}: unknown key(s) {', '.join(sorted(unknown))} "
                                 "(known: fmu, parameters, step)")
         fmu = Path(table["fmu"])
-        if not fmu.is_absolute():
-            # "File.fmu" is in the FMU directory and "native/File.fmu" in its native/ folder (where
-            # `armcosim build --native` writes), likewise fmi3/ and fmi3/native/ (`--fmi3`); any
-            # other relative path is beside the scenario file.
-            in_fmu_dir = fmu.parent in FMU_DIR_FOLDERS
-            fmu = Path(fmu_dir) / fmu if in_fmu_dir else path.parent / fmu
+        if not fmu.is_absolute():        # in the FMU directory (a bare name, or one of its folders), else beside the file
+            fmu = fmu_dir.path / fmu if fmu_dir.holds(fmu) else path.parent / fmu
         parameters = _table(table.get("parameters", {}), f"{path}: instances.{name}.parameters",
                             f"[instances.{name}.parameters] name = 1.0")
         instances[name] = InstanceSpec(name, fmu, dict(parameters), table.get("step"))

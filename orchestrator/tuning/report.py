@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armcosim.master.scenario import NATIVE_FOLDER
+from armcosim.builder.fmu_folders import NATIVE_FOLDER
 from armcosim.builder.generated_text import toml_value
 from armcosim.tuning.evaluation import Evaluation
 from armcosim.tuning.objective import NO_LIMIT
