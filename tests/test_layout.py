@@ -144,9 +144,11 @@ def test_the_constants_the_tool_shares_with_the_fmus_import_nothing():
 
 
 #: What the engine (armcosim.master) must not reach for: a command's arguments, progress bars, child
-#: processes, armcosim's own places and messages. Those are the application's (armcosim.application).
+#: processes, armcosim's own places and messages, the constants armcosim's FMUs share with the tool
+#: (fmu_support: the release, the log categories). Those are the application's (armcosim.application).
 NOT_THE_ENGINES = ("argparse", "tqdm", "multiprocessing", "armcosim.locations", "armcosim.notes",
-                   "armcosim.robot_scenario", "armcosim.api", "armcosim.__version__", "armcosim.latest_link")
+                   "armcosim.robot_scenario", "armcosim.api", "armcosim.__version__", "armcosim.latest_link",
+                   "armcosim.fmu_support")
 #: The application's infrastructure, which lives in application/ and nowhere in master/.
 APPLICATION_MODULES = ("output_folder", "run_record", "child_run", "scratch", "progress", "process_exit",
                        "kept_master", "run_options", "checked_run", "recorded_run", "overrides")
@@ -161,6 +163,43 @@ def test_the_engine_holds_no_application_infrastructure():
         for name in _imports(path, ["armcosim", "master"]):
             if any(name == banned or name.startswith(banned + ".") for banned in NOT_THE_ENGINES):
                 wrong.append(f"{path.relative_to(ROOT)} imports {name}")
+    assert not wrong, "\n".join(wrong)
+
+
+#: What armcosim's application tells the engine rather than the engine knowing it: the folders of its FMU
+#: directory (builder.fmu_folders, handed over as a master.scenario.FmuDirectory) and the log category of
+#: its FMUs' refused step (fmu_support.log_categories, handed over as Scenario.refused_step_categories).
+ARMCOSIM_SETTINGS_MODULES = ("armcosim.builder.fmu_folders", "armcosim.fmu_support.log_categories")
+
+
+def _settings_values() -> set[str]:
+    """Every string the two settings modules define (folder names, category names)."""
+    import importlib
+
+    values: set[str] = set()
+    for module in ARMCOSIM_SETTINGS_MODULES:
+        for value in vars(importlib.import_module(module)).values():
+            values.update(str(item) for item in (value if isinstance(value, tuple) else (value,))
+                          if isinstance(item, (str, Path)) and str(item) != ".")
+    return values
+
+
+def test_the_engine_knows_neither_armcosim_fmu_folders_nor_its_log_categories():
+    """master/ imports neither settings module (not even the log categories every other room may read)
+    and spells none of their values: a folder name or a category in the engine would be armcosim's
+    layout known below the application, where a change of it could not be seen."""
+    values = _settings_values()
+    assert {"native", "fmi3/native", "logStepRefused"} <= values      # the test reads what it guards
+    wrong = []
+    for path in (ROOT / "orchestrator" / "master").glob("*.py"):
+        tree = ast.parse(path.read_text())
+        for name in _imports(path, ["armcosim", "master"]):
+            if any(name == module or name.startswith(module + ".") for module in ARMCOSIM_SETTINGS_MODULES):
+                wrong.append(f"{path.relative_to(ROOT)} imports {name}")
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and (
+                    node.value in values or any(value in node.value for value in values if value.startswith("log"))):
+                wrong.append(f"{path.relative_to(ROOT)}:{node.lineno} spells {node.value[:60]!r}")
     assert not wrong, "\n".join(wrong)
 
 
