@@ -31,7 +31,7 @@ import dataclasses
 from pathlib import Path
 from collections.abc import Mapping, Sequence
 
-from armcosim.builder.robot_fmus import (PLANTS, check_prefix, check_robot_names, robot_file_names,
+from armcosim.builder.robot_fmus import (DEFAULT_PLANT, PLANTS, check_prefix, check_robot_names, robot_file_names,
                                          robot_fmu_folder, robot_prefix)
 from armcosim.builder.fmu_folders import FMU_DIR_FOLDERS
 from armcosim.master.scenario import GeneratedBase, Scenario, ScenarioError, shown
@@ -124,7 +124,7 @@ class RobotBases:
         joints = table.get("joints")
         if joints is not None and (not isinstance(joints, list) or not all(isinstance(j, str) for j in joints)):
             raise ScenarioError(f"{path}: robot.joints = {shown(joints)} must be a list of joint names")
-        plant = table.get("plant", PLANTS[0])
+        plant = table.get("plant", DEFAULT_PLANT)
         for key in ("xacro_args", "packages"):
             value = table.get(key, {})
             if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
@@ -153,7 +153,7 @@ class RobotBases:
         return base, data
 
     def load(self, file: Path, joints: Sequence[str] | None, name: object, where: object,
-             plant: object = PLANTS[0], plant_where: str = "--plant", xacro_args: Mapping[str, str] | None = None,
+             plant: object = DEFAULT_PLANT, plant_where: str = "--plant", xacro_args: Mapping[str, str] | None = None,
              packages: Mapping[str, Path] | None = None) -> tuple[RobotDescription, str]:
         """Read a URDF, xacro or MJCF file (refusals as ScenarioError naming the element) and remember
         it with its prefix and plant (one of PLANTS; "mujoco" refused when the mujoco package is

@@ -94,11 +94,11 @@ class RunOptions:
 
         directory = self.fmu_directory()
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
-        if self.native and self.plant == "mujoco":       # libmujoco and its headers, or exit 2 saying so
-            from armcosim.builder.mujoco_native import mujoco_library
+        if self.native:                     # a plant with no C twin, MuJoCo without libmujoco: exit 2 saying so
             from armcosim.builder.native import NativeBuildError
+            from armcosim.builder.robot_native import check_native_plant
             try:
-                mujoco_library()
+                check_native_plant(self.plant)
             except NativeBuildError as error:
                 raise ScenarioError(str(error)) from None
         if self.robot is not None:          # run --robot FILE.urdf: that base alone, named after the file
@@ -181,8 +181,10 @@ class RunOptions:
         from armcosim.locations import safe_folder_name
 
         native = "-native" if self.native else ""   # on the C twins: beside the Python FMUs' run, not over it
-        if self.robot is not None:                  # on MuJoCo: beside the Newton-Euler run, not over it
-            plant = "-mujoco" if self.plant == "mujoco" else ""
+        if self.robot is not None:                  # on another plant (-mujoco): beside the default plant's run
+            from armcosim.builder.robot_fmus import DEFAULT_PLANT
+
+            plant = f"-{self.plant}" if self.plant not in (None, DEFAULT_PLANT) else ""
             return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant + native)
         return safe_folder_name((f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem) + native)
 

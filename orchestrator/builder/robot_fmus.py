@@ -15,30 +15,52 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 from .generated_text import NAME_LIMIT, GeneratedTextError, check_name, html_text
 from .pythonfmu_build import ensure_recipe_built
 from .recipes import RECIPES, FmuRecipe
 
-#: (file name suffix, generic slave, bundled packages, the paper FMU whose options and model text it shares)
+#: What every plant FMU of a robot carries: the plant package and the model packages it imports.
+PLANT_PACKAGES = ("plant_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table")
+
+
+@dataclass(frozen=True)
+class RobotPlant:
+    """A plant kind a robot's FMUs may run on (`--plant NAME`, `[robot] plant = NAME`): its plant FMU is
+    PREFIX + `suffix` + .fmu, the `slave` class (module:class of plant_fmu, a plant_slave.PlantSlave
+    over the kind's plant_model.PlantKind) with the paper plant's options, the description as JSON."""
+
+    name: str
+    suffix: str
+    slave: str
+    model_text: str = ""            # added to the FMU's documentation
+    mjcf: bool = False              # carries the robot's MJCF as resources (robot_model.mujoco_model)
+    native: bool = False            # a C twin exists (builder.robot_native); else --native refuses it
+
+
+MUJOCO_MODEL_TEXT = """
+<p>This plant is stepped by the MuJoCo physics engine on the robot's MJCF model, carried in
+resources/ (the host's Python needs the mujoco package); its extra parameters (integrator,
+armature, frictionloss, joint_limits, payload) are in armcosim's docs/robots.md.</p>"""
+#: The plants a robot's FMUs may run on, by name, the default first: the Newton-Euler model of the
+#: description or MuJoCo on the same description (plant_fmu.mujoco_arm_slave; needs the mujoco package).
+#: A new plant kind is its module in plant_fmu/ and one entry here.
+PLANTS = {plant.name: plant for plant in (
+    RobotPlant("newton-euler", "Arm", "plant_fmu.robot_arm_slave:RobotArm", native=True),
+    RobotPlant("mujoco", "MujocoArm", "plant_fmu.mujoco_arm_slave:MujocoArm", MUJOCO_MODEL_TEXT, mjcf=True,
+               native=True),
+)}
+DEFAULT_PLANT = next(iter(PLANTS))
+#: (file name suffix, generic slave, bundled packages, the paper FMU whose options and model text it
+#: shares) of the controller and the trajectory; the plant's is its RobotPlant's.
 _ROLES = (
-    ("Arm", "plant_fmu.robot_arm_slave:RobotArm",
-     ("plant_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table"), "TwoLinkArm.fmu"),
     ("Controller", "controller_fmu.robot_controller_slave:RobotController",
      ("controller_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table"), "FoNftsmController.fmu"),
     ("Trajectory", "trajectory_fmu.robot_trajectory_slave:RobotTrajectory",
      ("trajectory_fmu", "robot_model", "fmu_support", "parameter_table"), "SineTrajectory.fmu"),
 )
-#: The plants a robot's FMUs may run on: the Newton-Euler model of the description (the default) or
-#: MuJoCo on the same description (plant_fmu.mujoco_arm_slave; needs the mujoco package).
-PLANTS = ("newton-euler", "mujoco")
-_MUJOCO_ARM = ("MujocoArm", "plant_fmu.mujoco_arm_slave:MujocoArm",
-               ("plant_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table"), "TwoLinkArm.fmu")
-MUJOCO_MODEL_TEXT = """
-<p>This plant is stepped by the MuJoCo physics engine on the robot's MJCF model, carried in
-resources/ (the host's Python needs the mujoco package); its extra parameters (integrator,
-armature, frictionloss, joint_limits, payload) are in armcosim's docs/robots.md.</p>"""
 ROBOT_MODEL_TEXT = """
 <p>Built by <code>armcosim build --robot</code> for the robot <code>{name}</code> ({n} joints:
 {joints}); its description is carried inside the FMU. The interface and the equations for n joints
@@ -97,31 +119,32 @@ def robot_fmu_folder(fmu_dir: Path, robot, prefix: str) -> Path:
     return Path(fmu_dir) / ROBOT_FOLDER / f"{prefix}-{digest}"
 
 
-def _roles(plant: str) -> tuple:
-    return (_MUJOCO_ARM, *_ROLES[1:]) if plant == "mujoco" else _ROLES
-
-
-def robot_recipes(robot, prefix: str, plant: str = "newton-euler", source: Path | None = None
+def robot_recipes(robot, prefix: str, plant: str = DEFAULT_PLANT, source: Path | None = None
                   ) -> tuple[FmuRecipe, FmuRecipe, FmuRecipe]:
-    """The plant, controller and trajectory recipes of a RobotDescription under the name prefix;
-    plant "mujoco": the plant stepped by MuJoCo on the MJCF of the description file `source`."""
+    """The plant (PLANTS[plant]), controller and trajectory recipes of a RobotDescription under the name
+    prefix; a plant that carries the MJCF (MuJoCo) makes it from the description file `source`."""
     check_robot_names(robot)
     text = ROBOT_MODEL_TEXT.format(name=html_text(robot.name), n=robot.n,
                                    joints=html_text(", ".join(robot.joint_names)))
+    kind = PLANTS[plant]
     resources: tuple[tuple[str, str], ...] = ()
-    if plant == "mujoco":
+    if kind.mjcf:
         from ..robot_model.mujoco_model import MJCF_FILE, robot_mjcf
         resources = ((MJCF_FILE, robot_mjcf(Path(source), robot)),)
-    return tuple(FmuRecipe(f"{prefix}{suffix}.fmu", slave, packages, dict(RECIPES[paper].options),
-                           model=text + (MUJOCO_MODEL_TEXT if suffix == "MujocoArm" else "") + RECIPES[paper].model,
-                           identifier=f"{prefix}{suffix}", robot_json=robot_json(robot),
-                           resources=resources if suffix == "MujocoArm" else ())
-                 for suffix, slave, packages, paper in _roles(plant))
+    paper_plant = RECIPES["TwoLinkArm.fmu"]
+    plant_recipe = FmuRecipe(f"{prefix}{kind.suffix}.fmu", kind.slave, PLANT_PACKAGES, dict(paper_plant.options),
+                             model=text + kind.model_text + paper_plant.model, identifier=f"{prefix}{kind.suffix}",
+                             robot_json=robot_json(robot), resources=resources)
+    return (plant_recipe, *(FmuRecipe(f"{prefix}{suffix}.fmu", slave, packages, dict(RECIPES[paper].options),
+                                      model=text + RECIPES[paper].model, identifier=f"{prefix}{suffix}",
+                                      robot_json=robot_json(robot))
+                            for suffix, slave, packages, paper in _ROLES))
 
 
-def robot_file_names(prefix: str, plant: str = "newton-euler") -> tuple[str, str, str]:
-    """PArm.fmu (PMujocoArm.fmu on the MuJoCo plant), PController.fmu, PTrajectory.fmu."""
-    return tuple(f"{prefix}{suffix}.fmu" for suffix, *_ in _roles(plant))
+def robot_file_names(prefix: str, plant: str = DEFAULT_PLANT) -> tuple[str, str, str]:
+    """PArm.fmu (PMujocoArm.fmu on the MuJoCo plant: PREFIX + the plant's suffix), PController.fmu,
+    PTrajectory.fmu."""
+    return (f"{prefix}{PLANTS[plant].suffix}.fmu", *(f"{prefix}{suffix}.fmu" for suffix, *_ in _ROLES))
 
 
 def check_fmi3_robot(robot) -> None:
@@ -136,7 +159,7 @@ def check_fmi3_robot(robot) -> None:
 
 
 def ensure_robot_built(fmu_dir: Path, robot, prefix: str, force: bool = False, hold: bool = False,
-                       plant: str = "newton-euler", source: Path | None = None,
+                       plant: str = DEFAULT_PLANT, source: Path | None = None,
                        fmi3: bool = False) -> list[tuple[Path, bool]]:
     """Build the robot's three FMUs into fmu_dir (fmi3: their FMI 3.0 versions, into fmu_dir/fmi3)
     where missing, stale or another robot's (their private package names cover the robot), each

@@ -239,6 +239,21 @@ def carries_robot(target: Path, recipe: NativeRecipe) -> bool:
         return False
 
 
+def check_native_plant(plant: str | None) -> None:
+    """Refuse (NativeBuildError) the native FMUs of a plant kind that has no C twin (robot_fmus.PLANTS),
+    and MuJoCo's without the mujoco package's libmujoco and headers; None or an unknown name passes
+    (the scenario's check names it)."""
+    from .robot_fmus import PLANTS
+
+    kind = PLANTS.get(plant) if plant is not None else None
+    if kind is not None and not kind.native:
+        raise NativeBuildError(f"--plant {plant}: this plant has no native (C) twin; run its Python FMUs "
+                               "(without --native; with --robot: --python-fmus)")
+    if plant == "mujoco":
+        from .mujoco_native import mujoco_library
+        mujoco_library()
+
+
 def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force: bool = False,
                        hold: bool = False, plant: str = "newton-euler") -> list[tuple[Path, bool]]:
     """The robot's native FMUs in out_dir from its pythonfmu FMUs (plant, controller, trajectory),
@@ -246,6 +261,7 @@ def robot_native_built(robot, python_fmus: Sequence[Path], out_dir: Path, force:
     kept shared until armcosim.builder.fmu_files.release_held); (path, rebuilt) pairs. plant
     "mujoco": the plant is the MuJoCo plant's C FMU (armcosim.builder.mujoco_native)."""
     check_joint_count(robot)
+    check_native_plant(plant)
     recipes = list(robot_native_recipes(robot, [Path(p).name for p in python_fmus]))
     if plant == "mujoco":
         recipes[0] = mujoco_native_recipe(robot, Path(python_fmus[0]))
@@ -299,6 +315,7 @@ def ensure_robot_native_built(fmu_dir: Path, robot, prefix: str, force: bool = F
 
     if fmi3 and plant == "mujoco":
         raise NativeBuildError(MUJOCO_FMI2_ONLY)
+    check_native_plant(plant)
     python = [path for path, _ in ensure_robot_built(Path(fmu_dir), robot, prefix, force, hold, plant, source)]
     if fmi3:
         return robot_native_fmi3_built(robot, python, Path(fmu_dir) / FMI3_NATIVE_FOLDER, force, hold)

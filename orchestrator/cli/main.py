@@ -72,12 +72,11 @@ def build_robot(args: argparse.Namespace) -> int:
             raise ScenarioError(f"--fmi3: {error}") from None
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
         from armcosim.builder.native import require_tools
-        from armcosim.builder.robot_native import check_joint_count, robot_native_built, robot_native_fmi3_built
+        from armcosim.builder.robot_native import (check_joint_count, check_native_plant, robot_native_built,
+                                                   robot_native_fmi3_built)
         require_tools()
         check_joint_count(robot)
-        if plant == "mujoco":            # the mujoco package's libmujoco and headers, or exit 2 saying so
-            from armcosim.builder.mujoco_native import mujoco_library
-            mujoco_library()
+        check_native_plant(plant)        # a C twin, and for MuJoCo libmujoco and its headers, or exit 2 saying so
     motion = None
     if args.reference is not None:        # the motion is read and checked before anything is written
         from armcosim.cli.options import reference_limits

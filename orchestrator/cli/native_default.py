@@ -24,13 +24,11 @@ def add_python_fmus_option(parser: argparse.ArgumentParser) -> None:
 def why_not_native(plant: str | None) -> str | None:
     """Why the robot's native FMUs cannot be built here (None: they can)."""
     from armcosim.builder.native import NativeBuildError, require_tools
+    from armcosim.builder.robot_native import check_native_plant
 
     try:
         require_tools()
-        if plant == "mujoco":
-            from armcosim.builder.mujoco_native import mujoco_library
-
-            mujoco_library()
+        check_native_plant(plant)
     except NativeBuildError as problem:
         return str(problem)
     return None

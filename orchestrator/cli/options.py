@@ -74,6 +74,7 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
 
 def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
     """--robot FILE.urdf, --joints NAME,NAME,... and --name PREFIX (docs/robots.md)."""
+    from armcosim.builder.robot_fmus import PLANTS
     from armcosim.robots import SHIPPED as SHIPPED_ROBOTS
 
     parser.add_argument("--robot", type=Path, metavar="FILE.urdf",
@@ -94,7 +95,7 @@ def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
     parser.add_argument("--sensor", metavar="KEY=VALUE,...",
                         help="with --robot: joint sensors between plant and controller, e.g. "
                              "counts=4096,noise=1e-4,delay=1,seed=3 (velocity_filter=SECONDS too; docs/tasks.md)")
-    parser.add_argument("--plant", choices=("newton-euler", "mujoco"), default=None,
+    parser.add_argument("--plant", choices=tuple(PLANTS), default=None,
                         help="with --robot: the plant's physics: the description's Newton-Euler model "
                              "(default) or the MuJoCo engine on the same description (PMujocoArm.fmu; "
                              "needs pip install 'armcosim[mujoco]'; docs/robots.md)")

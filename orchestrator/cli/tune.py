@@ -45,6 +45,7 @@ def command_tune(args: argparse.Namespace) -> int:
 
 
 def register(commands) -> None:
+    from armcosim.builder.robot_fmus import PLANTS
     from armcosim.tuning.session import DEFAULT_HELD_OUT, DEFAULT_SAMPLES, DEFAULT_TRIALS
     from armcosim.tuning.study import SAMPLERS
 
@@ -84,7 +85,7 @@ def register(commands) -> None:
     tune.add_argument("--reference", metavar="MOTION.csv",
                       help="with --robot FILE.urdf: tune on this motion (docs/tasks.md), as armcosim run --robot F "
                            "--reference M runs it: the run stops at the motion's end, the transient is 0")
-    tune.add_argument("--plant", choices=("newton-euler", "mujoco"), default=None,
+    tune.add_argument("--plant", choices=tuple(PLANTS), default=None,
                       help="with --robot FILE.urdf: the plant's physics, as armcosim run's (mujoco needs pip "
                            "install 'armcosim[mujoco]'; draw its armature[*], frictionloss[*], payload_mass ... "
                            "in the space file: scenarios/tune-space-mujoco.toml)")

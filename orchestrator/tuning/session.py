@@ -24,7 +24,6 @@ DEFAULT_TRIALS = 100
 DEFAULT_SAMPLES = 20
 DEFAULT_HELD_OUT = 100
 MAX_TRIALS = 100_000
-PLANTS = ("newton-euler", "mujoco")   # --plant, as armcosim run's
 
 
 class TuneInterrupted(Exception):
@@ -80,6 +79,8 @@ def robot_options(robot: str | Path, native: bool, stop: float | None, step: flo
         text in SHIPPED and not Path(text).is_file()
         and (text not in shipped_scenarios() or reference is not None or plant is not None))
     common = dict(native=native, stop=stop, step=step, fmu_dir=fmu_dir, build=build)
+    from armcosim.builder.robot_fmus import PLANTS
+
     if plant is not None and plant not in PLANTS:
         raise TuneError(f"--plant {plant!r}: choose one of {', '.join(PLANTS)}")
     if description:
