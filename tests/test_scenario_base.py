@@ -41,6 +41,36 @@ def test_bases_chain_and_a_file_beside_wins_over_a_shipped_one(tmp_path):
     assert scenario.instances["plant"].parameters["model_error"] == 0.1
 
 
+def test_a_bases_own_fmu_path_stays_beside_the_base_whatever_path_names_the_scenario(tmp_path, monkeypatch):
+    # The engine's reader alone: a base's relative FMU path is beside the base, also when the scenario
+    # that builds on it is named by a relative path with a folder (it once got that folder twice).
+    from armcosim.master.scenario import load_scenario as engine_load_scenario
+
+    (tmp_path / "sub").mkdir()
+    write(tmp_path / "sub", "base", '[instances.a]\nfmu = "models/X.fmu"\n')
+    write(tmp_path / "sub", "top", 'base = "base"\n')
+    monkeypatch.chdir(tmp_path)
+    for given in ("sub/top.toml", tmp_path / "sub" / "top.toml"):
+        assert engine_load_scenario(given, check=False).instances["a"].fmu == tmp_path / "sub" / "models" / "X.fmu"
+
+
+def test_the_fmu_directory_s_folders_are_what_the_caller_names(tmp_path):
+    # armcosim's reader finds native/X.fmu in the FMU directory (its builder writes there) and tells the
+    # engine its FMUs' refused-step category; the engine's reader, told neither, finds bare names in
+    # fmu_dir only and takes native/X.fmu as a path beside the file.
+    from armcosim.fmu_support.log_categories import STEP_REFUSED_CATEGORY
+    from armcosim.master.scenario import FmuDirectory, load_scenario as engine_load_scenario
+
+    path = write(tmp_path, "twins", '[instances.a]\nfmu = "native/X.fmu"\n[instances.b]\nfmu = "Y.fmu"\n')
+    fmus = tmp_path / "fmus"
+    ours, engine = load_scenario(path, fmu_dir=fmus), engine_load_scenario(path, fmu_dir=fmus)
+    assert (ours.instances["a"].fmu, ours.instances["b"].fmu) == (fmus / "native" / "X.fmu", fmus / "Y.fmu")
+    assert (engine.instances["a"].fmu, engine.instances["b"].fmu) == (tmp_path / "native" / "X.fmu", fmus / "Y.fmu")
+    assert ours.refused_step_categories == {STEP_REFUSED_CATEGORY} and engine.refused_step_categories == set()
+    told = engine_load_scenario(path, fmu_dir=FmuDirectory(fmus, (Path("."), Path("native"))))
+    assert told.instances["a"].fmu == fmus / "native" / "X.fmu"
+
+
 def test_tables_merge_and_other_values_replace():
     base = {"simulation": {"order": ["a", "b"], "stop_time": 1.0}, "tracking": {"joints": [{"x": 1}, {"x": 2}]}}
     over = {"simulation": {"order": ["b", "a"]}, "tracking": {"joints": [{"x": 3}]}}

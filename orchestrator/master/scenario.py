@@ -397,11 +397,12 @@ def _base_file(name: str, path: Path) -> Path | None:
 
 
 def _anchored_fmu_paths(data: dict, path: Path, fmu_dir: FmuDirectory) -> dict:
-    """data with each instance's FMU path that is relative to its file made relative to the current directory."""
+    """data with each instance's FMU path that is relative to its file made absolute: the scenario that
+    names this base may be in another folder, or named by a path of its own (sub/top.toml)."""
     for table in (data.get("instances") or {}).values():
         fmu = table.get("fmu") if isinstance(table, dict) else None
         if isinstance(fmu, str) and not Path(fmu).is_absolute() and not fmu_dir.holds(Path(fmu)):
-            table["fmu"] = str(path.parent / fmu)
+            table["fmu"] = str(path.parent.absolute() / fmu)
     return data
 
 
