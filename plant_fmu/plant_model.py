@@ -48,7 +48,11 @@ class PlantDiverged(Exception):
 
 class PlantKind(Protocol):
     """A kind of plant for n joints: its FMU parameters and the model their values describe
-    (plant_reset, plant_prepare and plant_problems of plant_model.h)."""
+    (plant_reset, plant_prepare and plant_problems of plant_model.h). `specs` holds what the plant
+    slave reads itself, substeps, q0[i] and dq0[i] (robot_parameters.robot_plant_parameters gives them
+    with a robot's others), then the kind's own. A robot's new plant kind is a module with its kind and
+    its PlantSlave subclass (whose plant_kind() builds the kind from the class's robot_json), and one
+    entry in the tool's builder/robot_fmus.PLANTS."""
 
     n: int
     specs: tuple[ParameterSpec, ...]
