@@ -144,7 +144,7 @@ class InstanceReport(Protocol):
         """The FMU logged an error or a refused step since it was instantiated."""
 
 
-def call_status(owner, function: str, status: int) -> None:
+def call_status(owner: InstanceReport, function: str, status: int) -> None:
     """A call returned something else than OK: log a warning, raise for anything worse.
     `owner`: what the master hears of the instance (InstanceReport)."""
     if status > WARNING:
@@ -187,7 +187,7 @@ def terminate_and_free(fmu) -> None:
         pass
 
 
-def deliver_message(owner, name: str, status: int, text: str, category: str = "") -> None:
+def deliver_message(owner: InstanceReport | None, name: str, status: int, text: str, category: str = "") -> None:
     """An FMU's log message: told to its instance `owner` (InstanceReport; None: an instance not
     known) and logged under the instance name when not OK: a
     warning as a warning; a discard or an error of a known instance only as a debug line (shown
@@ -313,8 +313,8 @@ class Adapter:
     version = ""
     types: dict[str, tuple] = {}
 
-    def __init__(self, owner, description) -> None:
-        self.owner = owner                  # the master's instance: name, messages, warnings, logged_error()
+    def __init__(self, owner: InstanceReport, description) -> None:
+        self.owner = owner                  # what the master hears of its instance, and all the adapter asks of it
         self.description = description
         self.ports: dict[str, Port] = ports_of(description)
         self._elements: dict[int, list[Port]] = {}
