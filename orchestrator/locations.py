@@ -35,10 +35,14 @@ _SAFE = re.compile(r"[^A-Za-z0-9._+-]")      # what a shell takes unquoted, in a
 _MAX_NAME = 100
 
 
+def shipped_scenario_folder() -> Path:
+    """The folder of the scenario and sweep files shipped with armcosim (package data)."""
+    return Path(str(resources.files(SCENARIO_PACKAGE)))
+
+
 def shipped_scenarios() -> dict[str, Path]:
     """Name -> file of every scenario and sweep file shipped with armcosim, sorted by name."""
-    folder = Path(str(resources.files(SCENARIO_PACKAGE)))
-    return {path.stem: path for path in sorted(folder.glob("*.toml"))}
+    return {path.stem: path for path in sorted(shipped_scenario_folder().glob("*.toml"))}
 
 
 def without_shipped_paths(text: str) -> str:

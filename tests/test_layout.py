@@ -167,8 +167,9 @@ def test_the_engine_holds_no_application_infrastructure():
 
 
 #: What armcosim's application tells the engine rather than the engine knowing it: the folders of its FMU
-#: directory (builder.fmu_folders, handed over as a master.scenario.FmuDirectory) and the log category of
-#: its FMUs' refused step (fmu_support.log_categories, handed over as Scenario.refused_step_categories).
+#: directory (builder.fmu_folders, handed over as a master.scenario.FmuDirectory), the log category of
+#: its FMUs' refused step (fmu_support.log_categories, handed over as Scenario.refused_step_categories)
+#: and the package of its shipped scenarios (locations.SCENARIO_PACKAGE, as a ShippedScenarios).
 ARMCOSIM_SETTINGS_MODULES = ("armcosim.builder.fmu_folders", "armcosim.fmu_support.log_categories")
 
 
@@ -181,15 +182,17 @@ def _settings_values() -> set[str]:
         for value in vars(importlib.import_module(module)).values():
             values.update(str(item) for item in (value if isinstance(value, tuple) else (value,))
                           if isinstance(item, (str, Path)) and str(item) != ".")
-    return values
+    from armcosim.locations import SCENARIO_PACKAGE
+
+    return values | {SCENARIO_PACKAGE}
 
 
 def test_the_engine_knows_neither_armcosim_fmu_folders_nor_its_log_categories():
     """master/ imports neither settings module (not even the log categories every other room may read)
-    and spells none of their values: a folder name or a category in the engine would be armcosim's
-    layout known below the application, where a change of it could not be seen."""
+    and spells none of their values: a folder name, a category or the shipped scenarios' package in the
+    engine would be armcosim's layout known below the application, where a change of it could not be seen."""
     values = _settings_values()
-    assert {"native", "fmi3/native", "logStepRefused"} <= values      # the test reads what it guards
+    assert {"native", "fmi3/native", "logStepRefused", "armcosim.scenarios"} <= values   # what it guards
     wrong = []
     for path in (ROOT / "orchestrator" / "master").glob("*.py"):
         tree = ast.parse(path.read_text())

@@ -145,8 +145,9 @@ class Fmi2Adapter(shared.Adapter):
             status = self._wait_for_step(t)
         if status == DISCARD:
             # A refused step says fmi2Terminated true too, so that any host ends the run there: a discard
-            # that came with a logged error, or with a message of the category armcosim's FMUs log
-            # refused steps in, is taken as the failure the FMU says it is, not as a request to end.
+            # that came with a logged error, or with a message in a category the scenario names for
+            # refused steps (armcosim's FMUs log them so), is taken as the failure the FMU says it is,
+            # not as a request to end.
             if self._asks_to_terminate() and not self.owner.failed_step():
                 raise TerminationRequest()
             raise FMICallException(function="fmi2DoStep", status=status)

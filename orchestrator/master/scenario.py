@@ -14,8 +14,9 @@
 A scenario with a base is the base's tables with this file's values laid over them, key by key
 (tables merge, every other value, a list too, replaces the base's); a base may have a base in turn.
 `base` names a file beside this one (with or without .toml, or a path relative to it), else a
-scenario shipped with armcosim, else one of the generated bases the caller supplies (a robot's
-default scenario: armcosim.robot_scenario). An FMU path of a base that is not in the FMU directory
+scenario of the caller's ShippedScenarios (armcosim's application: the scenarios shipped with
+armcosim), else one of the generated bases the caller supplies (a robot's default scenario:
+armcosim.robot_scenario). An FMU path of a base that is not in the FMU directory
 stays relative to the base's own file.
 
 The FMU directory is the caller's: an FmuDirectory (its path and the folders inside it that a relative
@@ -31,7 +32,6 @@ import copy
 import math
 import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 from collections.abc import Callable, Iterable, Mapping
@@ -83,6 +83,23 @@ class FmuDirectory:
 def fmu_directory(given: FmuDirectory | Path | str) -> FmuDirectory:
     """`given` as an FmuDirectory: a plain path is a directory of bare names only."""
     return given if isinstance(given, FmuDirectory) else FmuDirectory(Path(given))
+
+
+@dataclass(frozen=True)
+class ShippedScenarios:
+    """Scenario files a base may name by their name alone (base = "paper"): the .toml files of
+    `folder`, shipped with `by` (a message says so)."""
+
+    folder: Path
+    by: str
+
+    def file(self, name: str) -> Path | None:
+        """The shipped file of a base name (no folder in it, with or without .toml), None if none."""
+        found = self.folder / f"{Path(name).stem}.toml"
+        return found if Path(name).parent == Path(".") and found.is_file() else None
+
+    def names(self) -> list[str]:
+        return sorted(file.stem for file in self.folder.glob("*.toml"))
 
 
 @dataclass
@@ -373,7 +390,6 @@ def read_toml(path: Path, what: str = "scenario file", error: type[ScenarioError
 #: A generated base: (the data of the scenario that names it, its path) -> (the base's data, the
 #: scenario's data with the keys only the generator reads taken out).
 GeneratedBase = Callable[[dict, Path], tuple[dict, dict]]
-_SHIPPED_SCENARIOS = "armcosim.scenarios"     # the package data folder of the shipped scenario files
 
 
 def merged(base: dict, over: dict) -> dict:
@@ -387,13 +403,12 @@ def merged(base: dict, over: dict) -> dict:
     return result
 
 
-def _base_file(name: str, path: Path) -> Path | None:
-    """The file a base name refers to: beside `path`, else shipped with armcosim; None if neither."""
+def _base_file(name: str, path: Path, shipped: ShippedScenarios | None) -> Path | None:
+    """The file a base name refers to: beside `path`, else a shipped one; None if neither."""
     for candidate in (path.parent / name, path.parent / f"{name}.toml"):
         if candidate.is_file():
             return candidate
-    shipped = Path(str(resources.files(_SHIPPED_SCENARIOS))) / f"{Path(name).stem}.toml"
-    return shipped if Path(name).parent == Path(".") and shipped.is_file() else None
+    return shipped.file(name) if shipped is not None else None
 
 
 def _anchored_fmu_paths(data: dict, path: Path, fmu_dir: FmuDirectory) -> dict:
@@ -407,7 +422,8 @@ def _anchored_fmu_paths(data: dict, path: Path, fmu_dir: FmuDirectory) -> dict:
 
 
 def scenario_data(data: dict, path: Path, generated: Mapping[str, GeneratedBase] | None = None,
-                  seen: tuple[Path, ...] = (), fmu_dir: FmuDirectory = FmuDirectory(Path("fmus"))) -> dict:
+                  seen: tuple[Path, ...] = (), fmu_dir: FmuDirectory = FmuDirectory(Path("fmus")),
+                  shipped: ShippedScenarios | None = None) -> dict:
     """The whole scenario of `data` (read from `path`) with its bases laid under it, `base` removed."""
     data = dict(data)
     base = data.pop("base", None)
@@ -418,36 +434,41 @@ def scenario_data(data: dict, path: Path, generated: Mapping[str, GeneratedBase]
     generated = generated or {}
     if base in generated:
         base_data, data = generated[base](data, path)
-        return merged(scenario_data(base_data, path, generated, seen, fmu_dir), data)
-    file = _base_file(base, path)
+        return merged(scenario_data(base_data, path, generated, seen, fmu_dir, shipped), data)
+    file = _base_file(base, path, shipped)
     if file is None:
-        known = sorted(set(generated) | {p.stem for p in Path(str(resources.files(_SHIPPED_SCENARIOS))).glob("*.toml")})
-        raise ScenarioError(f"{path}: base = {base!r}: no such scenario beside this file or shipped with armcosim "
-                            f"(shipped: {', '.join(known)}){did_you_mean(base, known)}")
+        known = sorted(set(generated) | set(shipped.names() if shipped is not None else ()))
+        where = f" or shipped with {shipped.by}" if shipped is not None else ""
+        offered = f" (shipped: {', '.join(known)})" if known else ""
+        raise ScenarioError(f"{path}: base = {base!r}: no such scenario beside this file{where}{offered}"
+                            f"{did_you_mean(base, known)}")
     if file.resolve() in seen or file.resolve() == path.resolve():
         raise ScenarioError(f"{path}: base = {base!r} leads back to {file}: scenarios may not build on themselves")
     below = scenario_data(_anchored_fmu_paths(read_toml(file), file, fmu_dir), file, generated,
-                          seen + (path.resolve(),), fmu_dir)
+                          seen + (path.resolve(),), fmu_dir, shipped)
     return merged(below, data)
 
 
 def load_scenario(path: Path | str, fmu_dir: FmuDirectory | Path | str = "fmus",
-                  generated: Mapping[str, GeneratedBase] | None = None, check: bool = True) -> Scenario:
+                  generated: Mapping[str, GeneratedBase] | None = None, check: bool = True,
+                  shipped: ShippedScenarios | None = None) -> Scenario:
     """Read and check a scenario file. FMU paths the FMU directory holds (fmu_dir: bare file names, and
     its folders of an FmuDirectory) resolve there, other paths beside the file.
 
-    generated: bases the caller makes (by name) besides scenario files; check=False: the caller checks
-    the scenario once its own values are set over it (Scenario.check)."""
+    generated: bases the caller makes (by name) besides scenario files; shipped: the scenario files a
+    base may name beside those next to the file; check=False: the caller checks the scenario once its
+    own values are set over it (Scenario.check)."""
     path = Path(path)
-    return scenario_from_data(read_toml(path), path, fmu_dir, generated, check)
+    return scenario_from_data(read_toml(path), path, fmu_dir, generated, check, shipped)
 
 
 def scenario_from_data(data: dict, path: Path, fmu_dir: FmuDirectory | Path | str = "fmus",
-                       generated: Mapping[str, GeneratedBase] | None = None, check: bool = True) -> Scenario:
+                       generated: Mapping[str, GeneratedBase] | None = None, check: bool = True,
+                       shipped: ShippedScenarios | None = None) -> Scenario:
     """The Scenario of a scenario file's data read from `path` (which names it and anchors its paths),
     checked unless check=False."""
     fmu_dir = fmu_directory(fmu_dir)
-    data = scenario_data(data, path, generated, fmu_dir=fmu_dir)
+    data = scenario_data(data, path, generated, fmu_dir=fmu_dir, shipped=shipped)
     unknown = set(data) - {"simulation", "instances", "connections", "tracking"}
     if unknown:
         raise ScenarioError(f"{path}: unknown top-level key(s) {', '.join(sorted(unknown))} "
