@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT))
 from armcosim.builder.pythonfmu_build import build_fmu  # noqa: E402
 from armcosim.builder.robot_fmus import robot_recipes  # noqa: E402
 from armcosim.master.cosimulation import Master  # noqa: E402
-from armcosim.master.scenario import load_scenario  # noqa: E402
+from armcosim.application.scenario_files import load_scenario  # noqa: E402
 from armcosim.robot_model import dynamics  # noqa: E402
 from armcosim.robot_model.compiled_dynamics import CompiledDynamics  # noqa: E402
 from armcosim.robot_scenario import RobotBases  # noqa: E402

@@ -51,6 +51,7 @@ def command_build(args: argparse.Namespace) -> int:
 def build_robot(args: argparse.Namespace) -> int:
     """build --robot FILE.urdf: the robot's three FMUs (and with --native their C twins), each on a line
     as `built: PATH`, as `armcosim build` says it."""
+    from armcosim.builder.fmu_folders import FMI3_NATIVE_FOLDER, NATIVE_FOLDER
     from armcosim.builder.robot_fmus import ensure_robot_built, robot_fmu_folder
     from armcosim.master.scenario import ScenarioError
     from armcosim.robot_scenario import RobotBases, robot_file
@@ -71,12 +72,11 @@ def build_robot(args: argparse.Namespace) -> int:
             raise ScenarioError(f"--fmi3: {error}") from None
     if args.native:                      # say what is missing (or a chain too long for C) before building anything
         from armcosim.builder.native import require_tools
-        from armcosim.builder.robot_native import check_joint_count, robot_native_built, robot_native_fmi3_built
+        from armcosim.builder.robot_native import (check_joint_count, check_native_plant, robot_native_built,
+                                                   robot_native_fmi3_built)
         require_tools()
         check_joint_count(robot)
-        if plant == "mujoco":            # the mujoco package's libmujoco and headers, or exit 2 saying so
-            from armcosim.builder.mujoco_native import mujoco_library
-            mujoco_library()
+        check_native_plant(plant)        # a C twin, and for MuJoCo libmujoco and its headers, or exit 2 saying so
     motion = None
     if args.reference is not None:        # the motion is read and checked before anything is written
         from armcosim.cli.options import reference_limits
@@ -95,7 +95,7 @@ def build_robot(args: argparse.Namespace) -> int:
                                                     source=source, fmi3=args.fmi3 and not args.native)]
     for path in built:
         print(f"built: {path}")
-    native = folder / ("fmi3/native" if args.fmi3 else "native")     # --fmi3 --native: from the FMI 2.0 pythonfmu FMUs
+    native = folder / (FMI3_NATIVE_FOLDER if args.fmi3 else NATIVE_FOLDER)   # --fmi3 --native: from the FMI 2.0 pythonfmu FMUs
     if args.native:
         if args.fmi3:
             native_built = robot_native_fmi3_built(robot, built, native, force=True)
