@@ -25,6 +25,7 @@ import sys
 import tarfile
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -135,8 +136,8 @@ def main() -> None:
             started = time.process_time()
             compiled.forward_dynamics(q, dq, tau)
             written = time.process_time() - started
-            reference = per_call(lambda: dynamics.forward_dynamics(robot, q, dq, tau), 500, 5)
-            straight = per_call(lambda: compiled.forward_dynamics(q, dq, tau), 500, 5)
+            reference = per_call(partial(dynamics.forward_dynamics, robot, q, dq, tau), 500, 5)
+            straight = per_call(partial(compiled.forward_dynamics, q, dq, tau), 500, 5)
             print(f"{robot_name}: dynamics.py {reference * 1e6:.1f} us, straight-line {straight * 1e6:.1f} us "
                   f"({reference / straight:.2f} times faster; written once in {written * 1e3:.0f} ms)")
 

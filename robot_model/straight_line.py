@@ -299,7 +299,7 @@ class _Writer:
             lines.append(f"    {name} = {expression}")
             if unread:
                 free.append(name)
-        for position, comparison, left, right in checks:
+        for _, comparison, left, right in checks:
             lines.append(f"    if not {self._operand(left)} {comparison} {self._operand(right)}: {fallback}")
         lines.append(f"    return {self._written(self.result)}")
         source = "\n".join(lines) + "\n"
