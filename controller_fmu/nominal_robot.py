@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from collections.abc import Callable, Sequence
 from functools import cached_property
 
-from ..robot_model.compiled_dynamics import CompiledDynamics
+from ..robot_model.compiled_dynamics import CompiledDynamics, compiled_dynamics
 from ..robot_model.description import RobotDescription
 from ..robot_model.dynamics import cholesky_solve
 
@@ -81,7 +81,7 @@ class RobotNominal:
     @cached_property
     def dynamics(self) -> CompiledDynamics:
         """The nominal robot's dynamics, written out for its joints (the same numbers as dynamics.py's)."""
-        return CompiledDynamics(self.robot)
+        return compiled_dynamics(self.robot)
 
     def inertia_and_bias(self, q: Sequence[float], dq: Sequence[float], dq_ref: Sequence[float],
                          step: float) -> tuple[object, Sequence[float]]:

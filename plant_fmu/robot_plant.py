@@ -29,10 +29,10 @@ from collections.abc import Callable, Sequence
 from functools import cached_property
 
 from ..robot_model import dynamics as reference_dynamics
-from ..robot_model.compiled_dynamics import CompiledDynamics
+from ..robot_model.compiled_dynamics import CompiledDynamics, compiled_dynamics
 from ..robot_model.description import RobotDescription
 from ..robot_model.dynamics import cholesky_factor, cholesky_substitute, inertia_matrix
-from ..robot_model.straight_line import straight_line
+from ..robot_model.straight_line import exact_key, straight_line
 from .disturbance import ExternalDisturbance
 from .integrator import Derivative, RungeKuttaStep, rk4_step
 
@@ -48,6 +48,9 @@ STICKING_TIME = 1e-3
 #: The projected Gauss-Seidel sweeps of stick_slip_friction (a fixed count: the friction is the same
 #: function of the state at every evaluation, in Python and C).
 FRICTION_SWEEPS = 20
+#: How many plants' written RK4 steps a process keeps (RobotPlant._recorded_rk4_step).
+KEPT_STEPS = 8
+_written_steps: dict[tuple, Callable[..., tuple[float, ...]]] = {}
 #: The most sub-steps stiff_substeps chooses; damping stiffer than that needs a smaller communication
 #: step or less damping (the divergence message says so).
 MAX_STIFF_SUBSTEPS = 10000
@@ -117,7 +120,7 @@ class RobotPlant:
     @cached_property
     def dynamics(self) -> CompiledDynamics:
         """The nominal robot's dynamics, written out for its joints (the same numbers as dynamics.py's)."""
-        return CompiledDynamics(self.robot)
+        return compiled_dynamics(self.robot)
 
     def stiffness(self, q: Sequence[float]) -> float:
         """damping_stiffness at q, plus 1 / STICKING_TIME with friction: the stiffest decay rate,
@@ -165,9 +168,17 @@ class RobotPlant:
 
     @cached_property
     def _recorded_rk4_step(self) -> Callable[..., tuple[float, ...]]:
-        """_frictionless_rk4_step written out as straight-line code (straight_line.py: the same bits)."""
-        n = self.robot.n
-        return straight_line(self._frictionless_rk4_step, (None, None, 2 * n, 2 * n, n), "rk4_step")
+        """_frictionless_rk4_step written out as straight-line code (straight_line.py: the same bits),
+        shared with the last plants of this process with the same constants."""
+        robot = self.robot
+        key = exact_key((robot.joint_constants, robot.gravity, robot.armature, self.model_error,
+                         self._disturbance_joints))
+        written = _written_steps.pop(key, None) or straight_line(
+            self._frictionless_rk4_step, (None, None, 2 * robot.n, 2 * robot.n, robot.n), "rk4_step")
+        _written_steps[key] = written                 # the most recent last
+        while len(_written_steps) > KEPT_STEPS:
+            del _written_steps[next(iter(_written_steps))]
+        return written
 
     def held_torque_step(self, tau: Sequence[float]) -> RungeKuttaStep | None:
         """step(t, x, h, first): rk4_step of held_torque_derivative(tau) from its first stage, written out

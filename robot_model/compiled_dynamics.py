@@ -5,7 +5,9 @@ the same description thousands of times. CompiledDynamics records each once for 
 (straight_line.py) and keeps the compiled result: the same arguments and results as dynamics.py's
 function of the same name without the robot, the same bits (every operation of dynamics.py performed
 in its order on the same operands, so the C twin is still matched bit for bit), at about two thirds of
-the cost. Each is written the first time it is called.
+the cost. Each is written the first time it is called, and `compiled_dynamics(robot)` keeps the
+last KEPT descriptions' of a process, so an FMU instantiated again (a reset, a run after a run)
+does not write them again.
 """
 from __future__ import annotations
 
@@ -15,7 +17,22 @@ from functools import cached_property
 
 from . import dynamics
 from .description import RobotDescription
-from .straight_line import straight_line
+from .straight_line import exact_key, straight_line
+
+#: How many descriptions' written dynamics a process keeps (compiled_dynamics).
+KEPT = 8
+_kept: dict[tuple, CompiledDynamics] = {}
+
+
+def compiled_dynamics(robot: RobotDescription) -> CompiledDynamics:
+    """The CompiledDynamics of robot, shared with every description of the same dynamics constants,
+    bit for bit (joint constants, gravity, rotor inertia), that this process wrote last."""
+    key = exact_key((robot.joint_constants, robot.gravity, robot.armature))
+    kept = _kept.pop(key, None) or CompiledDynamics(robot)
+    _kept[key] = kept                                 # the most recent last
+    while len(_kept) > KEPT:
+        del _kept[next(iter(_kept))]
+    return kept
 
 
 class CompiledDynamics:

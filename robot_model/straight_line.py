@@ -140,6 +140,14 @@ class Recording:
         return True
 
 
+def exact_key(value: Any) -> Any:
+    """value (nested tuples and lists of floats, ints, bools, strings) as a key that tells every double
+    apart bit for bit (0.0 from -0.0, which == and hash take as equal)."""
+    if isinstance(value, (tuple, list)):
+        return tuple(exact_key(item) for item in value)
+    return value.hex() if type(value) is float else value
+
+
 #: An argument's shape: None (one float), k (a sequence of k floats) or (k, l) (k sequences of l).
 Shape = None | int | tuple[int, int]
 

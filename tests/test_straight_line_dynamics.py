@@ -20,8 +20,8 @@ from test_robot_native_dynamics import bits, made_up_chain, shipped_robots
 from armcosim.plant_fmu.integrator import rk4_step
 from armcosim.plant_fmu.robot_parameters import robot_plant_from_values, robot_plant_parameters
 from armcosim.robot_model import dynamics
-from armcosim.robot_model.compiled_dynamics import CompiledDynamics
-from armcosim.robot_model.straight_line import straight_line
+from armcosim.robot_model.compiled_dynamics import CompiledDynamics, compiled_dynamics
+from armcosim.robot_model.straight_line import exact_key, straight_line
 
 STATES = 40
 
@@ -115,3 +115,15 @@ def test_the_plants_written_rk4_step_is_rk4_step_of_its_derivative(robot):
         derivative = plant.held_torque_derivative(tau)
         first = derivative(t, x)
         assert bits(plant.held_torque_step(tau)(t, x, 1e-3, first)) == bits(rk4_step(derivative, t, x, 1e-3, first))
+
+
+def test_written_dynamics_are_shared_only_between_descriptions_equal_bit_for_bit():
+    robot = max(shipped_robots(), key=lambda r: r.n)
+    again = max(shipped_robots(), key=lambda r: r.n)                  # read anew: another object, same numbers
+    heavier = dataclasses.replace(robot, mass=(robot.mass[0] * 1.5, *robot.mass[1:]))
+    assert again is not robot and compiled_dynamics(again) is compiled_dynamics(robot)
+    assert compiled_dynamics(heavier) is not compiled_dynamics(robot)
+    assert exact_key((0.0, (1.0,))) != exact_key((-0.0, (1.0,)))           # == and hash take them as one
+    q, dq, tau = _state(random.Random(5), robot.n)
+    assert bits(compiled_dynamics(heavier).forward_dynamics(q, dq, tau)) == bits(
+        dynamics.forward_dynamics(heavier, q, dq, tau))
