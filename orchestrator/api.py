@@ -28,13 +28,28 @@ if TYPE_CHECKING:
 class RunResult:
     """A recorded result: time, one numpy array per signal, and what produced it (for a run)."""
 
-    def __init__(self, result: Result, scenario: Scenario | None = None, run_name: str | None = None,
+    def __init__(self, result: Result, scenario: Scenario | bytes | None = None, run_name: str | None = None,
                  parameters_used: dict | None = None, source: Path | None = None) -> None:
+        """scenario: the run's Scenario, or it pickled (unpickled, a copy of this result's own, when
+        first asked for)."""
         self.result = result
-        self.scenario = scenario
+        self._scenario, self._pickled_scenario = (None, scenario) if isinstance(scenario, bytes) else (scenario, None)
         self.run_name = run_name
         self.parameters_used = parameters_used or {}
         self.source = source
+
+    @property
+    def scenario(self) -> Scenario | None:
+        """The checked Scenario of the run (None for a loaded result)."""
+        if self._pickled_scenario is not None:
+            import pickle
+
+            self._scenario, self._pickled_scenario = pickle.loads(self._pickled_scenario), None
+        return self._scenario
+
+    @scenario.setter
+    def scenario(self, scenario: Scenario | None) -> None:
+        self._scenario, self._pickled_scenario = scenario, None
 
     @property
     def names(self) -> list[str]:
@@ -138,10 +153,11 @@ def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Itera
     until then (result["plant.q[1]"], .time, .write() as for a run that finished).
     """
     from armcosim.application.child_run import run_in_child
+    from armcosim.application.kept_checks import checked_call
     from armcosim.application.overrides import override
     from armcosim.application.run_options import RunOptions
     from armcosim.builder.fmu_files import release_held
-    from armcosim.master.cosimulation import CoSimulationError, Master
+    from armcosim.master.cosimulation import CoSimulationError
     from armcosim.master.scenario import Override, ScenarioError
 
     if set is None:
@@ -157,18 +173,19 @@ def run(scenario: str | Path | None = None, *, set: Mapping[str, object] | Itera
         record=(record,) if isinstance(record, str) else tuple(record) if record is not None else None,
         output_interval=output_interval, fmu_dir=Path(fmu_dir) if fmu_dir is not None else None, build=build)
     try:
-        checked = options.check()                       # a robot's FMUs held (shared lock) until the run ends
-        Master(checked.scenario)                        # every check against the FMUs, in this process
-        name = checked.run_name                         # the file's name, not the package's
-        result, parameters_used = run_in_child(checked.scenario)
+        # Every check in this process (a robot's FMUs held, shared lock, until the run ends), kept for
+        # the next call of the same arguments while their files are unchanged (application.kept_checks).
+        kept = checked_call(options)
+        name = kept.checked.run_name                    # the file's name, not the package's
+        result, parameters_used = run_in_child(kept.pickled, kept.checked.scenario.name)
     except CoSimulationError as error:                  # its rows as the RunResult a run returns
         if error.stage == "initialisation":             # an FMU refused its inputs before the first step
             raise ScenarioError(str(error)) from None
-        error.result = RunResult(error.result, checked.scenario, name)
+        error.result = RunResult(error.result, kept.pickled, name)
         raise
     finally:
         release_held()
-    return RunResult(result, checked.scenario, name, parameters_used)
+    return RunResult(result, kept.pickled, name, parameters_used)
 
 
 def load(path: Path | str) -> RunResult:

@@ -11,6 +11,7 @@ stay loaded between the runs (armcosim.application.kept_master).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from collections.abc import Callable, Mapping
 
 from armcosim.master.result import Result
@@ -22,6 +23,8 @@ class CheckedRun:
     scenario: Scenario                  # loaded, overridden, checked; its FMUs built
     folder_name: str                    # the results folder's name before the overrides (RunOptions.folder_name)
     overrides: tuple[Override, ...]     # every value the options set over the scenario file (--stop too)
+    # the files it was made of (scenario files read, FMU files) when they are all of it; None: not known
+    inputs: tuple[Path, ...] | None = None
 
     @property
     def run_name(self) -> str:

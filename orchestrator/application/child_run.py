@@ -23,6 +23,7 @@ from __future__ import annotations
 import atexit
 import itertools
 import os
+import pickle
 import signal
 import socket
 import subprocess
@@ -46,8 +47,8 @@ class _WarmChild:
         self.connection = Connection(ours.detach())
         self.requests = itertools.count(1)
 
-    def ask(self, scenario: Scenario) -> dict | None:
-        """The child's outcome of the scenario, or None when the child died before answering (or
+    def ask(self, scenario: bytes) -> dict | None:
+        """The child's outcome of the pickled scenario, or None when the child died before answering (or
         answered another request, which cannot happen while every unanswered call ends the child)."""
         from multiprocessing.reduction import recv_handle
 
@@ -93,9 +94,11 @@ def _after_fork_in_child() -> None:
 os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
-def run_in_child(scenario: Scenario) -> tuple[Result, dict[str, dict[str, object]]]:
-    """(result, parameters used) of the scenario run in the warm child process; a failed run raises
-    CoSimulationError with the rows recorded until then, as Master.run does."""
+def run_in_child(scenario: Scenario | bytes, name: str | None = None) -> tuple[Result, dict[str, dict[str, object]]]:
+    """(result, parameters used) of the scenario, or of its pickle named `name`, run in the warm child
+    process; a failed run raises CoSimulationError with the rows recorded until then, as Master.run does."""
+    if not isinstance(scenario, bytes):
+        name, scenario = scenario.name, pickle.dumps(scenario, protocol=pickle.HIGHEST_PROTOCOL)
     with _ONE_CALL:
         if _CHILD and _CHILD[0].process.poll() is not None:    # it died since the last call: a new one
             _CHILD.pop().close()
@@ -108,7 +111,7 @@ def run_in_child(scenario: Scenario) -> tuple[Result, dict[str, dict[str, object
             raise
         if outcome is None:
             code = _CHILD.pop().close()
-            raise RuntimeError(f"the co-simulation process of {scenario.name!r} ended with exit code {code} "
+            raise RuntimeError(f"the co-simulation process of {name!r} ended with exit code {code} "
                                "before it could report (an FMU crashed the process?)")
     if outcome["error"] is not None:
         message, instance, time, stage = outcome["error"]
@@ -122,10 +125,10 @@ def _close_child() -> None:
         _CHILD.pop().close()
 
 
-def _outcome(scenario: Scenario) -> dict:
-    from armcosim.application.kept_master import loaded_master
+def _outcome(scenario: bytes) -> dict:
+    from armcosim.application.kept_master import master_for_pickled
 
-    master = loaded_master(scenario)
+    master = master_for_pickled(scenario)
     outcome: dict[str, object] = {"error": None}
     try:
         outcome["result"] = master.run()

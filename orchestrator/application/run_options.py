@@ -89,10 +89,12 @@ class RunOptions:
         from armcosim.builder.recipes import RECIPES
         from armcosim.locations import resolve_scenario
         from armcosim.master.scenario import load_scenario, scenario_from_data
+        from armcosim.master.toml_input import files_read
         from armcosim.notes import note
         from armcosim.robot_scenario import RobotBases, robot_fmus_placed, robot_run_data
 
         directory = self.fmu_directory()
+        read: list[Path] | None = None      # the scenario files read, for a scenario file (not --robot, not SSP)
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
         if self.native and self.plant == "mujoco":       # libmujoco and its headers, or exit 2 saying so
             from armcosim.builder.mujoco_native import mujoco_library
@@ -120,7 +122,8 @@ class RunOptions:
 
             scenario, folder_name = load_ssp(path, fmu_dir=directory, step_size=self.step), self._folder_name(path)
         else:
-            scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated, check=False)
+            with files_read() as read:        # the scenario file and its bases
+                scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated, check=False)
             folder_name = self._folder_name(path)
         overrides = self.all_overrides()
         scenario = scenario.with_values(overrides)
@@ -165,7 +168,11 @@ class RunOptions:
 
         for fmu in sorted({spec.fmu for spec in scenario.instances.values() if spec.fmu.is_file()}):
             check_archive(fmu)          # unsafe member names or too big unpacked: refused before any run
-        return CheckedRun(scenario, folder_name, overrides)
+        # What the outcome was made of, when that is the scenario files and the FMU files alone (not a
+        # robot's description files, meshes and xacro, nor an SSP package's contents).
+        inputs = None if read is None or robots.robots else \
+            (*read, *sorted({spec.fmu for spec in scenario.instances.values()}))
+        return CheckedRun(scenario, folder_name, overrides, inputs)
 
     def folder_name(self) -> str:
         """The results folder's name before the overrides: the scenario file's name (`X-ssp` for a

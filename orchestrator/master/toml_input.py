@@ -5,17 +5,24 @@ gigabytes) and it recurses once per nested array (RecursionError at about 1,000)
 sees a text, one linear pass over it (`measure`) counts its keys, the parts of its longest dotted key
 and its deepest nesting, skipping strings and comments, and a text over any limit is refused, as is
 a file over MAX_BYTES or one that is not UTF-8 (UTF-16, Latin-1, binary: named as such).
+
+files_read() tells a caller which files read_file was asked for inside a block (a scenario and its
+bases: application.kept_checks keeps what was made of them while they stay unchanged).
 """
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from collections.abc import Iterator
 
 MAX_BYTES = 256 * 1024        # the shipped scenario and sweep files are under 8 KiB
 MAX_KEYS = 10_000
 MAX_KEY_PARTS = 32
 MAX_DEPTH = 32
+_FILES_READ: contextvars.ContextVar[list[Path] | None] = contextvars.ContextVar("files_read", default=None)
 
 
 @dataclass
@@ -110,6 +117,8 @@ def loads(text: str, where: str, error: type[ValueError]) -> dict:
 
 def read_file(path: Path, what: str, error: type[ValueError]) -> dict:
     """The parsed TOML file, or `error` saying it is missing, too big, not UTF-8 text or not valid TOML."""
+    if (reads := _FILES_READ.get()) is not None:
+        reads.append(path)
     try:
         if not path.is_file():
             raise error(f"{what} {str(path)!r} not found")
@@ -135,3 +144,14 @@ def _text(data: bytes, path: Path, what: str, error: type[ValueError]) -> str:
         line = data[:problem.start].count(b"\n") + 1
         raise error(f"{path}: line {line}: byte 0x{data[problem.start]:02x} is not UTF-8 (a Latin-1 or "
                     "Windows file?); TOML is UTF-8: save it as UTF-8") from None
+
+
+@contextlib.contextmanager
+def files_read() -> Iterator[list[Path]]:
+    """The list of every path read_file is asked for (read or not) while the block runs, in this thread."""
+    reads: list[Path] = []
+    token = _FILES_READ.set(reads)
+    try:
+        yield reads
+    finally:
+        _FILES_READ.reset(token)

@@ -1,0 +1,118 @@
+"""The Python API's checks of a call, kept for the next call with the same arguments while the files
+they were made of stay as they were.
+
+armcosim.run checks every call in the caller's process before it runs: RunOptions.check() (the
+scenario file and its bases read, the overrides set, the FMUs built if stale, their archives
+checked) and a Master of the checked scenario (every name, type and range against the model
+descriptions): 5 to 15 ms for the paper, most of what a native 10 s run itself takes. A loop of calls
+with the same arguments makes the same checked scenario every time, so it is kept, keyed by the
+arguments (the options, each value with its type and exact bits; the working directory; the
+environment variables that choose the default FMU folder), for as long as what it was made of is
+unchanged: the scenario as given (a name of a shipped scenario stays one only while no file of that
+name appears), the scenario file and its bases and their folders (where a new file could take a
+base's name), and the FMU files, each the same inode, size, modification and change time. A check
+during which one of them changed (one changed less than STILL_NS before it started: a file system's
+clock ticks coarsely) is not kept. armcosim's own sources, whose digests tell build=True whether an
+FMU is stale, are taken as those of the running process: restart it after editing armcosim itself.
+
+What is kept is the checked run and its scenario pickled once: the warm child takes those bytes as
+they are (application.child_run), and each RunResult unpickles a scenario of its own only when it
+is asked for one, so that no caller can change the kept one.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import pickle
+import struct
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from armcosim.application.checked_run import CheckedRun
+from armcosim.application.run_options import RunOptions
+from armcosim.locations import DEFAULT_SCENARIO
+
+#: A file changed this recently before a check began may have changed during it unseen (coarse clocks).
+STILL_NS = 1_000_000_000
+#: The most checked calls kept (the least recently used goes first).
+KEPT_CALLS = 16
+_ENVIRONMENT = ("XDG_CACHE_HOME", "HOME", "LOCALAPPDATA")   # locations.user_fmu_cache
+
+Signature = tuple[tuple[int, int, int, int, int] | None, ...]
+
+
+@dataclass(frozen=True)
+class KeptCheck:
+    checked: CheckedRun                 # its scenario is the kept one: hand out `pickled` instead
+    pickled: bytes                      # checked.scenario, pickled
+    watched: tuple[Path, ...] = ()
+    signature: Signature = ()
+
+
+_KEPT: dict[tuple, KeptCheck] = {}
+_LOCK = threading.Lock()
+
+
+def checked_call(options: RunOptions) -> KeptCheck:
+    """The options checked (RunOptions.check, then a Master of the scenario: ScenarioError as they
+    raise it), from the kept check of the same arguments when its files are unchanged."""
+    from armcosim.master.cosimulation import Master
+
+    key = _key(options)
+    with _LOCK:
+        kept = _KEPT.pop(key, None)
+    if kept is not None and _signature(kept.watched) == kept.signature:
+        with _LOCK:
+            _KEPT[key] = kept               # the most recently used last
+        return kept
+    started = time.time_ns()
+    checked = options.check()
+    Master(checked.scenario)                # every check against the FMUs
+    kept = KeptCheck(checked, pickle.dumps(checked.scenario, protocol=pickle.HIGHEST_PROTOCOL))
+    if checked.inputs is not None:
+        scenario_files = [path for path in checked.inputs if path.suffix.lower() == ".toml"]
+        watched = tuple(dict.fromkeys([Path(options.scenario or DEFAULT_SCENARIO), *checked.inputs,
+                                       *(path.parent for path in scenario_files)]))
+        signature = _signature(watched)
+        if all(stat is None or max(stat[3], stat[4]) < started - STILL_NS for stat in signature):
+            with _LOCK:
+                _KEPT[key] = dataclasses.replace(kept, watched=watched, signature=signature)
+                while len(_KEPT) > KEPT_CALLS:
+                    del _KEPT[next(iter(_KEPT))]
+    return kept
+
+
+def forget() -> None:
+    """Drop every kept check (the next call of any arguments checks again)."""
+    with _LOCK:
+        _KEPT.clear()
+
+
+def _key(options: RunOptions) -> tuple:
+    typed = tuple((override.key, _exact(override.value), override.text) for override in options.overrides)
+    return (dataclasses.replace(options, overrides=()), typed, os.getcwd(),
+            tuple(os.environ.get(name) for name in _ENVIRONMENT))
+
+
+def _exact(value: object) -> object:
+    """A value as a key that tells apart what == does not: 1, 1.0 and True; 0.0 and -0.0; NaNs by their bits."""
+    if isinstance(value, float):
+        return float, struct.pack("<d", value)
+    if isinstance(value, list):
+        return list, tuple(_exact(item) for item in value)
+    return type(value), value
+
+
+def _signature(paths: tuple[Path, ...]) -> Signature:
+    """Per path (inode, device, size, modification and change time in ns), None where there is none."""
+    signature = []
+    for path in paths:
+        try:
+            stat = os.stat(path)
+        except (OSError, ValueError):
+            signature.append(None)
+            continue
+        signature.append((stat.st_ino, stat.st_dev, stat.st_size, stat.st_mtime_ns, stat.st_ctime_ns))
+    return tuple(signature)
