@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from armcosim.master.result import Result
-from armcosim.master.shared_result import SHARED_FROM_BYTES, exported, imported
+from armcosim.master import shared_result
+from armcosim.master.shared_result import SHARED_FROM_BYTES, exported, imported, recording_result
 
 
 def _result(rows: int, columns: int) -> Result:
@@ -45,7 +46,10 @@ from armcosim.application import child_run
 def fds():
     return sorted(os.listdir("/proc/self/fd"))
 
-shm = sorted(os.listdir("/dev/shm"))
+def shm():      # not the semaphores of multiprocessing (sem.mp-*) that other processes on the machine make
+    return sorted(name for name in os.listdir("/dev/shm") if not name.startswith("sem.mp-"))
+
+before_shm = shm()
 first = armcosim.run("paper", stop=2.0, fmu_dir=sys.argv[1], build=False)
 before = fds()
 again = armcosim.run("paper", stop=2.0, fmu_dir=sys.argv[1], build=False)
@@ -56,7 +60,7 @@ child_run._CHILD[0].process.wait()
 after_kill = armcosim.run("paper", stop=2.0, fmu_dir=sys.argv[1], build=False)
 print("after a kill:", np.array_equal(after_kill.result.values, first.result.values))
 del first, again, after_kill
-print("/dev/shm as before:", sorted(os.listdir("/dev/shm")) == shm)
+print("/dev/shm as before:", shm() == before_shm)
 """
 
 
@@ -66,3 +70,32 @@ def test_the_api_takes_its_results_from_the_child_through_memory_and_leaves_noth
     assert done.returncode == 0, done.stderr
     assert done.stdout.splitlines() == ["same bits: True True", "no descriptor left: True", "after a kill: True",
                                         "/dev/shm as before: True"]
+
+
+@pytest.mark.skipif(not hasattr(os, "memfd_create"), reason="memfd_create is Linux's")
+def test_rows_recorded_into_the_kept_file_are_sent_as_they_are_and_read_into_the_callers_own(paper_scenario):
+    from armcosim.master.cosimulation import Master
+    from armcosim.master.scenario import Scenario
+
+    scenario: Scenario = paper_scenario.with_values([])
+    scenario.stop_time = 0.5
+    master = Master(scenario, keep_loaded=True)
+    try:
+        plain = master.run()
+        recorded = master.run(allocate=recording_result)
+        assert np.array_equal(recorded.time, plain.time) and np.array_equal(recorded.values, plain.values)
+        assert (recorded.names, recorded.rows, recorded.step_loop) == (plain.names, plain.rows, plain.step_loop)
+        shell, shape, descriptor = exported(recorded)
+        kept_file = os.fstat(shared_result._RECORDING[0][0])
+        sent = os.fstat(descriptor)
+        assert (sent.st_ino, sent.st_dev) == (kept_file.st_ino, kept_file.st_dev)   # the file itself: no copy
+        back = imported(shell, shape, descriptor)
+        assert np.array_equal(back.values, plain.values) and np.array_equal(back.time, plain.time)
+        scenario.instances["controller"].parameters["variant"] = 3
+        master.reuse_for(scenario)
+        other = master.run(allocate=recording_result)          # the same memory, recorded again
+        assert os.fstat(shared_result._RECORDING[0][0]).st_ino == kept_file.st_ino
+        assert not np.array_equal(other.values, plain.values)
+        assert np.array_equal(back.values, plain.values)       # the caller's copy is its own
+    finally:
+        master.close()

@@ -127,11 +127,12 @@ def _close_child() -> None:
 
 def _outcome(scenario: bytes) -> dict:
     from armcosim.application.kept_master import master_for_pickled
+    from armcosim.master.shared_result import recording_result
 
     master = master_for_pickled(scenario)
     outcome: dict[str, object] = {"error": None}
     try:
-        outcome["result"] = master.run()
+        outcome["result"] = master.run(allocate=recording_result)     # the rows recorded into a memory file
     except CoSimulationError as error:
         outcome["result"] = error.result
         outcome["error"] = (str(error), error.instance, error.time, error.stage)

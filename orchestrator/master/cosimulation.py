@@ -345,11 +345,13 @@ class Master:
                 if instance.parameter_values}
 
     # ----- running --------------------------------------------------------------------------
-    def run(self, progress: Callable[[int], None] | None = None, sinks: Sequence[RowSink] | None = None):
+    def run(self, progress: Callable[[int], None] | None = None, sinks: Sequence[RowSink] | None = None,
+            allocate: Callable[[list[str], int, frozenset[str]], Result] = Result.empty):
         """Run the scenario once; progress(steps_done_since_last_call) is called about 100 times.
 
         Without sinks, every row is kept in memory and the Result is returned (refused up front if
-        it cannot fit). With sinks (e.g. a ResultWriter), the rows go to each sink in blocks as the
+        it cannot fit), its room made by allocate(names, rows, text names) (the API's child: in a
+        memory file that its caller maps, master.shared_result). With sinks (e.g. a ResultWriter), the rows go to each sink in blocks as the
         run goes (with output_interval, every n-th row: EveryNth), memory stays bounded whatever the run length, and a RunSummary is returned.
         SIGINT/SIGTERM stop the run at the next communication point (RunInterrupted); any failure
         raises CoSimulationError; either way the sinks hold every row recorded until then. An FMU
@@ -357,7 +359,7 @@ class Master:
         rows up to then: the result has `ended_by` set."""
         every = self.scenario.output_every          # output_interval: every n-th row is kept
         if sinks is None:
-            memory = self.memory_result()
+            memory = self.memory_result(allocate)
             try:
                 self._run(progress, [memory], memory, memory)
             except CoSimulationError as error:
@@ -384,11 +386,10 @@ class Master:
             summary.expected_rows = len(range(0, self.scenario.step_count + 1, every))
         return summary
 
-    def memory_result(self) -> Result:
+    def memory_result(self, allocate: Callable[[list[str], int, frozenset[str]], Result] = Result.empty) -> Result:
         """An empty Result with room for every row of the run (a sink), refused up front
         (ScenarioError) if it cannot fit in the memory available."""
-        return Result.empty(self.record_names, _memory_capacity(self.scenario, self.record_names),
-                            self.text_names)
+        return allocate(self.record_names, _memory_capacity(self.scenario, self.record_names), self.text_names)
 
     @property
     def text_names(self) -> frozenset[str]:
