@@ -73,6 +73,21 @@ def measure(scenario: str, calls: int, fmu_dir: Path | None, build: bool) -> dic
             **{key: value / calls for key, value in cpu.items()}}
 
 
+def report(scenario: str, calls: int, fmu_dir: Path | None = None, build: bool = True) -> None:
+    """Measure and print the rows (benchmarks/bench_studies.py --only api prints them too)."""
+    print(f"armcosim.run({scenario!r}{'' if build else ', build=False'}) x {calls + 1}, interleaved with its step "
+          f"loop alone (a kept Master here; load {load()})")
+    got = measure(scenario, calls, fmu_dir, build)
+    print(f"  first call {got['first'] * 1e3:.0f} ms; from the second ({calls} calls, {got['rows']} rows x "
+          f"{got['signals']} signals, results identical to the loop's: {got['same']}):")
+    print(f"  median wall per call: whole call {got['whole'] * 1e3:.2f} ms, loop alone {got['loop'] * 1e3:.2f} ms, "
+          f"difference {got['beyond'] * 1e3:.2f} ms (target <= 5); whole / loop {got['whole'] / got['loop']:.3f}")
+    caller, child, loop = (got[key] * 1e3 for key in ("caller", "child", "loop"))
+    print(f"  CPU per call: caller {caller:.2f} ms + child {child:.2f} ms against the loop's {loop:.2f} ms: "
+          f"{caller + child - loop:.2f} ms beyond the loop; (caller + child) / loop {(caller + child) / loop:.3f}")
+    print(f"  (load {load()})")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="paper-native")
@@ -81,17 +96,7 @@ def main() -> int:
     parser.add_argument("--no-build", action="store_true", help="build=False: the FMUs as they are")
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} CPUs, Python {sys.version.split()[0]}; load average {load()}")
-    print(f"armcosim.run({args.scenario!r}{', build=False' if args.no_build else ''}) x {args.calls + 1}, "
-          "interleaved with its step loop alone (a kept Master here)")
-    got = measure(args.scenario, args.calls, args.fmu_dir, not args.no_build)
-    print(f"  first call {got['first'] * 1e3:.0f} ms; from the second ({args.calls} calls, {got['rows']} rows x "
-          f"{got['signals']} signals, results identical to the loop's: {got['same']}):")
-    print(f"  median wall per call: whole call {got['whole'] * 1e3:.2f} ms, loop alone {got['loop'] * 1e3:.2f} ms, "
-          f"difference {got['beyond'] * 1e3:.2f} ms (target <= 5); whole / loop {got['whole'] / got['loop']:.3f}")
-    caller, child, loop = (got[key] * 1e3 for key in ("caller", "child", "loop"))
-    print(f"  CPU per call: caller {caller:.2f} ms + child {child:.2f} ms against the loop's {loop:.2f} ms: "
-          f"{caller + child - loop:.2f} ms beyond the loop; (caller + child) / loop {(caller + child) / loop:.3f}")
-    print(f"  (load {load()})")
+    report(args.scenario, args.calls, args.fmu_dir, not args.no_build)
     return 0
 
 

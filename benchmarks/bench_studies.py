@@ -12,8 +12,9 @@ Parts (all by default; each prints its rows as it ends):
               before: the floor), which says what two quiet cores would give on a loaded machine;
   worker      the same runs (Python FMUs, 3 s) in this process and in a 1-worker Dask cluster, CPU time
               per run measured inside the task, and their ratio (0.82 when first measured);
-  api         armcosim.run(stop=0.1) in a loop: time per call from the second call on, minus the
-              run itself (the step loop of the same scenario in a kept Master here), target <= 50 ms;
+  api         armcosim.run("paper-native") in a loop, against its step loop alone in a kept Master
+              here: medians of the whole call, the loop and their difference from the second call
+              on, target <= 5 ms (benchmarks/bench_api.py);
   cluster     `dask scheduler` and 1, 2, 3 `dask worker` processes on this machine, the native
               montecarlo sweep of --cluster-runs runs through --scheduler, and the same on the built-in
               cluster of 1 and 2 workers, alternately: whole command and steady rate each, and the ratio.
@@ -32,7 +33,6 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -249,46 +249,12 @@ def worker(fmu_dir: Path, runs_count: int) -> None:
           f"{same} ({len(runs)} runs, load {load()})")
 
 
-def api(fmu_dir: Path, calls: int, stop: float) -> None:
-    """armcosim.run of the paper scenario on the native FMUs (the run itself is then the smallest part)
-    against the same run in a kept Master in this process, interleaved call by call."""
-    import armcosim
-    from armcosim.application.run_options import RunOptions
-    from armcosim.master.cosimulation import Master
+def api(fmu_dir: Path, calls: int) -> None:
+    """armcosim.run("paper-native") on these FMUs against its step loop alone: benchmarks/bench_api.py."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from bench_api import report
 
-    native = fmu_dir / "native"
-    print(f"armcosim.run(stop={stop:g}) of the native paper FMUs in a loop (load {load()})")
-    checked = RunOptions(stop=stop, fmu_dir=native, build=False).check().scenario
-    master = Master(checked, keep_loaded=True)       # the run itself: FMUs loaded, reset, the steps
-    master.run()
-
-    from armcosim.application import child_run
-
-    times, runs, same = [], [], True
-    cpu = {"caller": 0.0, "child": 0.0, "loop": 0.0}
-    for index in range(calls + 1):
-        start, own = time.perf_counter(), time.process_time()
-        child = _cpu(child_run._CHILD[0].process.pid) if child_run._CHILD else 0.0
-        result = armcosim.run(stop=stop, fmu_dir=native, build=False)
-        times.append(time.perf_counter() - start)
-        if index:                                  # the first call starts the child
-            cpu["caller"] += time.process_time() - own
-            cpu["child"] += _cpu(child_run._CHILD[0].process.pid) - child
-        start, own = time.perf_counter(), time.process_time()
-        here = master.run()
-        runs.append(time.perf_counter() - start)
-        cpu["loop"] += time.process_time() - own if index else 0.0
-        same &= bool(np.array_equal(result.result.values[: result.result.rows], here.values[: here.rows]))
-    master.close()
-    call, run = statistics.median(times[1:]), statistics.median(runs[1:])
-    size = result.result.values.nbytes + result.result.time.nbytes
-    print(f"  first call {times[0] * 1e3:.0f} ms; from the second: median {call * 1e3:.1f} ms per call, the run "
-          f"itself {run * 1e3:.1f} ms: {(call - run) * 1e3:.1f} ms beyond the run (target <= 5; a result of "
-          f"{size / 2**20:.1f} MiB; results identical: {same}; {calls} calls, load {load()})")
-    caller, child, loop = (cpu[key] / calls * 1e3 for key in ("caller", "child", "loop"))
-    print(f"  CPU per call: the caller {caller:.2f} ms, the child {child:.2f} ms, the same run in a kept Master "
-          f"here {loop:.2f} ms: {caller + child - loop:.2f} ms beyond the run (the child's CPU time ticks at 10 ms: "
-          f"{10 / calls:.1f} ms per call over {calls} calls)")
+    report("paper-native", calls, fmu_dir)
 
 
 def _watched(command: list[str], out: Path, runs: int, work: Path) -> tuple[float, float]:
@@ -363,7 +329,6 @@ def main() -> int:
     parser.add_argument("--runs", nargs="+", type=int, default=[1000, 10000], help="montecarlo sweep sizes")
     parser.add_argument("--worker-runs", type=int, default=16)
     parser.add_argument("--calls", type=int, default=20)
-    parser.add_argument("--api-stop", type=float, default=10.0, help="stop time of the api part's runs")
     parser.add_argument("--cluster-runs", type=int, default=1000)
     parser.add_argument("--workers", type=int, default=2, help="the montecarlo part's --workers")
     parser.add_argument("--fmu-dir", type=Path, help="built FMUs (default: built into a temporary directory)")
@@ -382,7 +347,7 @@ def main() -> int:
     if "worker" in args.only:
         worker(fmu_dir, args.worker_runs)
     if "api" in args.only:
-        api(fmu_dir, args.calls, args.api_stop)
+        api(fmu_dir, args.calls)
     if "cluster" in args.only:
         cluster(fmu_dir, work, args.cluster_runs)
     print(f"(benchmark took {time.perf_counter() - started:.0f} s)")

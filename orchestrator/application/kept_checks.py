@@ -39,6 +39,7 @@ STILL_NS = 1_000_000_000
 #: The most checked calls kept (the least recently used goes first).
 KEPT_CALLS = 16
 _ENVIRONMENT = ("XDG_CACHE_HOME", "HOME", "LOCALAPPDATA")   # locations.user_fmu_cache
+_OPTIONS = tuple(field.name for field in dataclasses.fields(RunOptions) if field.name != "overrides")
 
 Signature = tuple[tuple[int, int, int, int, int] | None, ...]
 
@@ -92,7 +93,7 @@ def forget() -> None:
 
 def _key(options: RunOptions) -> tuple:
     typed = tuple((override.key, _exact(override.value), override.text) for override in options.overrides)
-    return (dataclasses.replace(options, overrides=()), typed, os.getcwd(),
+    return (tuple(getattr(options, name) for name in _OPTIONS), typed, os.getcwd(),
             tuple(os.environ.get(name) for name in _ENVIRONMENT))
 
 
