@@ -41,8 +41,9 @@ def checks(monkeypatch, tmp_path):
 
 def test_the_same_call_again_is_not_checked_again_and_gives_the_same_bits(checks, fmu_dir):
     first = armcosim.run("paper", set={"controller.variant": 3}, stop=STOP, fmu_dir=fmu_dir, build=False)
+    assert len(checks) == 2 and (checks[1].overrides, checks[1].stop) == ((), None)    # the call's, then its base's
     again = armcosim.run("paper", set={"controller.variant": 3}, stop=STOP, fmu_dir=fmu_dir, build=False)
-    assert len(checks) == 1
+    assert len(checks) == 2
     assert np.array_equal(first.result.values, again.result.values) and np.array_equal(first.time, again.time)
     assert again.run_name == first.run_name == "paper__controller.variant-3__stop_time-0.05"
     assert again.parameters_used == first.parameters_used
@@ -50,9 +51,33 @@ def test_the_same_call_again_is_not_checked_again_and_gives_the_same_bits(checks
     first.scenario.instances["controller"].parameters["variant"] = 1
     third = armcosim.run("paper", set={"controller.variant": 3}, stop=STOP, fmu_dir=fmu_dir, build=False)
     assert third.scenario.instances["controller"].parameters["variant"] == 3 and third.scenario is not again.scenario
-    assert np.array_equal(third.result.values, first.result.values) and len(checks) == 1
-    other = armcosim.run("paper", set={"controller.variant": 1}, stop=STOP, fmu_dir=fmu_dir, build=False)
-    assert len(checks) == 2 and not np.array_equal(other.result.values, first.result.values)
+    assert np.array_equal(third.result.values, first.result.values) and len(checks) == 2
+
+
+def test_other_values_are_set_over_the_kept_base_with_the_bits_and_refusals_of_a_whole_check(checks, fmu_dir):
+    def run(**values):
+        return armcosim.run("paper", fmu_dir=fmu_dir, build=False, **values)
+
+    first = run(set={"controller.variant": 3}, stop=STOP)
+    assert len(checks) == 2
+    others = [run(set={"controller.variant": 1}, stop=STOP), run(set={"plant.q0[2]": 0.25}, stop=0.02),
+              run(set=["controller.variant=2"], stop=STOP, algorithm="jacobi")]
+    assert len(checks) == 2                                  # none of them read the files or the FMUs again
+    with pytest.raises(armcosim.ScenarioError) as from_base:
+        run(set={"plant.model_error": 1.5}, stop=STOP)
+    with pytest.raises(armcosim.ScenarioError, match=r"simulation.step_size = -0.001 must be > 0"):
+        run(step=-0.001, stop=STOP)
+    kept_checks.forget()                                     # the same calls, each checked the whole way
+    whole = [run(set={"controller.variant": 1}, stop=STOP), run(set={"plant.q0[2]": 0.25}, stop=0.02),
+             run(set=["controller.variant=2"], stop=STOP, algorithm="jacobi")]
+    for kept, checked in zip(others, whole):
+        assert np.array_equal(kept.result.values, checked.result.values) and kept.run_name == checked.run_name
+        assert kept.parameters_used == checked.parameters_used and kept.scenario == checked.scenario
+    assert len(whole[1]) == 21 and not np.array_equal(others[0].result.values, first.result.values)
+    kept_checks.forget()
+    with pytest.raises(armcosim.ScenarioError) as whole_way:
+        run(set={"plant.model_error": 1.5}, stop=STOP)
+    assert str(from_base.value) == str(whole_way.value) and "allowed range (-1, 1)" in str(whole_way.value)
 
 
 def test_an_edited_scenario_file_and_its_base_are_read_again(checks, fmu_dir, tmp_path):
@@ -79,7 +104,7 @@ def test_a_new_file_that_takes_a_name_is_seen(checks, fmu_dir, tmp_path):
     assert armcosim.run("paper", stop=STOP, fmu_dir=fmu_dir, build=False).scenario.source == shipped
     (tmp_path / "paper").write_text(f'base = "{shipped}"\n')
     assert armcosim.run("paper", stop=STOP, fmu_dir=fmu_dir, build=False).scenario.source == Path("paper")
-    assert len(checks) == 4
+    assert len(checks) == 6                  # each call with stop= checked with and without it: no base taken
 
 
 def test_an_fmu_file_rebuilt_in_place_is_checked_again(checks, fmu_dir, tmp_path):
@@ -87,11 +112,11 @@ def test_an_fmu_file_rebuilt_in_place_is_checked_again(checks, fmu_dir, tmp_path
     shutil.copytree(fmu_dir, fmus, ignore=shutil.ignore_patterns("native", "fmi3", "robots"))
     first = armcosim.run("paper", stop=STOP, fmu_dir=fmus, build=False)
     armcosim.run("paper", stop=STOP, fmu_dir=fmus, build=False)
-    assert len(checks) == 1
+    assert len(checks) == 2                  # the call's and its base's
     plant = fmus / "TwoLinkArm.fmu"
     os.utime(plant, ns=(plant.stat().st_atime_ns, plant.stat().st_mtime_ns + 1_000_000_000))
     again = armcosim.run("paper", stop=STOP, fmu_dir=fmus, build=False)
-    assert len(checks) == 2 and np.array_equal(again.result.values, first.result.values)
+    assert len(checks) == 4 and np.array_equal(again.result.values, first.result.values)
     plant.unlink()
     with pytest.raises(armcosim.ScenarioError, match="TwoLinkArm.fmu"):
         armcosim.run("paper", stop=STOP, fmu_dir=fmus, build=False)

@@ -33,6 +33,7 @@ from pathlib import Path
 from armcosim.application.checked_run import CheckedRun
 from armcosim.application.run_options import RunOptions
 from armcosim.locations import DEFAULT_SCENARIO
+from armcosim.master.scenario import ScenarioError
 
 #: A file changed this recently before a check began may have changed during it unseen (coarse clocks).
 STILL_NS = 1_000_000_000
@@ -47,48 +48,91 @@ Signature = tuple[tuple[int, int, int, int, int] | None, ...]
 @dataclass(frozen=True)
 class KeptCheck:
     checked: CheckedRun                 # its scenario is the kept one: hand out `pickled` instead
-    pickled: bytes                      # checked.scenario, pickled
+    pickled: bytes                      # checked.scenario, pickled (b"" for a base, never handed out)
     watched: tuple[Path, ...] = ()
     signature: Signature = ()
 
 
 _KEPT: dict[tuple, KeptCheck] = {}
+_BASES: dict[tuple, KeptCheck] = {}      # the same, of the options without their values (see checked_call)
 _LOCK = threading.Lock()
 
 
 def checked_call(options: RunOptions) -> KeptCheck:
     """The options checked (RunOptions.check, then a Master of the scenario: ScenarioError as they
-    raise it), from the kept check of the same arguments when its files are unchanged."""
+    raise it), from the kept check of the same arguments when its files are unchanged.
+
+    A call that differs from a kept one only in its values (set=, stop, step, algorithm, record,
+    output_interval) takes the kept check of its scenario without them (a scenario file's: not
+    --native's) and sets and checks its values over it, as RunOptions.check() does after it has read
+    the files: the same copy with the values set, Scenario.check(), and a Master of it against the
+    FMUs; the build check and the archives' are the base's (values name no FMU file)."""
     from armcosim.master.cosimulation import Master
 
     key = _key(options)
-    with _LOCK:
-        kept = _KEPT.pop(key, None)
-    if kept is not None and _signature(kept.watched) == kept.signature:
-        with _LOCK:
-            _KEPT[key] = kept               # the most recently used last
+    kept = _unchanged(_KEPT, key)
+    if kept is not None:
+        return kept
+    bare = dataclasses.replace(options, overrides=(), stop=None, step=None, algorithm=None, record=None,
+                               output_interval=None)
+    bare_key = _key(bare) if bare != options and not options.native else None
+    base = _unchanged(_BASES, bare_key) if bare_key is not None else None
+    if base is not None:
+        overrides = options.all_overrides()
+        scenario = base.checked.scenario.with_values(overrides)      # a copy: the base stays as it is
+        scenario.check()
+        checked = CheckedRun(scenario, base.checked.folder_name, overrides, base.checked.inputs)
+        Master(scenario)
+        kept = KeptCheck(checked, pickle.dumps(scenario, protocol=pickle.HIGHEST_PROTOCOL), base.watched,
+                         base.signature)
+        _keep(_KEPT, key, kept)
         return kept
     started = time.time_ns()
     checked = options.check()
     Master(checked.scenario)                # every check against the FMUs
     kept = KeptCheck(checked, pickle.dumps(checked.scenario, protocol=pickle.HIGHEST_PROTOCOL))
-    if checked.inputs is not None:
-        scenario_files = [path for path in checked.inputs if path.suffix.lower() == ".toml"]
-        watched = tuple(dict.fromkeys([Path(options.scenario or DEFAULT_SCENARIO), *checked.inputs,
-                                       *(path.parent for path in scenario_files)]))
-        signature = _signature(watched)
-        if all(stat is None or max(stat[3], stat[4]) < started - STILL_NS for stat in signature):
-            with _LOCK:
-                _KEPT[key] = dataclasses.replace(kept, watched=watched, signature=signature)
-                while len(_KEPT) > KEPT_CALLS:
-                    del _KEPT[next(iter(_KEPT))]
+    if checked.inputs is None:
+        return kept
+    fmus = {spec.fmu for spec in checked.scenario.instances.values()}
+    scenario_files = [path for path in checked.inputs if path not in fmus]
+    watched = tuple(dict.fromkeys([Path(options.scenario or DEFAULT_SCENARIO), *checked.inputs,
+                                   *(path.parent for path in scenario_files)]))
+    signature = _signature(watched)
+    if any(stat is not None and max(stat[3], stat[4]) >= started - STILL_NS for stat in signature):
+        return kept                         # changed while it was checked, or too recently to tell
+    kept = dataclasses.replace(kept, watched=watched, signature=signature)
+    _keep(_KEPT, key, kept)
+    if bare_key is not None:                # the base of the next call with other values
+        try:
+            bare_checked = bare.check()
+        except ScenarioError:               # a file's own value that these options' values replace
+            return kept
+        if bare_checked.inputs == checked.inputs and _signature(watched) == signature:
+            _keep(_BASES, bare_key, KeptCheck(bare_checked, b"", watched, signature))
     return kept
+
+
+def _unchanged(kept_calls: dict[tuple, KeptCheck], key: tuple) -> KeptCheck | None:
+    with _LOCK:
+        kept = kept_calls.pop(key, None)
+    if kept is None or _signature(kept.watched) != kept.signature:
+        return None
+    _keep(kept_calls, key, kept)            # the most recently used last
+    return kept
+
+
+def _keep(kept_calls: dict[tuple, KeptCheck], key: tuple, kept: KeptCheck) -> None:
+    with _LOCK:
+        kept_calls[key] = kept
+        while len(kept_calls) > KEPT_CALLS:
+            del kept_calls[next(iter(kept_calls))]
 
 
 def forget() -> None:
     """Drop every kept check (the next call of any arguments checks again)."""
     with _LOCK:
         _KEPT.clear()
+        _BASES.clear()
 
 
 def _key(options: RunOptions) -> tuple:
