@@ -137,3 +137,23 @@ def test_a_check_during_which_a_file_changed_is_not_kept(checks, fmu_dir, tmp_pa
     armcosim.run("mine.toml", fmu_dir=fmu_dir, build=False)
     armcosim.run("mine.toml", fmu_dir=fmu_dir, build=False)
     assert len(checks) == 2
+
+
+def test_the_child_sets_only_the_values_that_changed_and_nothing_else_that_way(paper_scenario):
+    from armcosim.application.kept_master import _changed_parameters
+
+    def varied(**values):
+        return paper_scenario.with_values([override(key, value) for key, value in values.items()])
+
+    base = varied(**{"controller.variant": 1})
+    assert _changed_parameters(base, varied(**{"controller.variant": 1})) == {}
+    assert _changed_parameters(base, varied(**{"controller.variant": 3, "plant.q0[2]": 0.5})) == {
+        "controller": ["variant"], "plant": ["q0[2]"]}
+    assert _changed_parameters(base, varied(**{"controller.variant": 1.0})) == {"controller": ["variant"]}
+    negative = varied(**{"controller.variant": 1, "plant.q0[2]": -0.0})
+    assert _changed_parameters(varied(**{"controller.variant": 1, "plant.q0[2]": 0.0}), negative) == {"plant": ["q0[2]"]}
+    for other in ({"simulation.stop_time": 0.5}, {"simulation.record": ["plant.q*"]}, {"simulation.algorithm": "jacobi"}):
+        assert _changed_parameters(base, varied(**{"controller.variant": 1, **other})) is None   # all checked again
+    fewer = varied(**{"controller.variant": 1})
+    del fewer.instances["plant"].parameters["q0[2]"]
+    assert _changed_parameters(base, fewer) is None                                # a value no longer set
