@@ -67,6 +67,9 @@ def test_other_values_are_set_over_the_kept_base_with_the_bits_and_refusals_of_a
         run(set={"plant.model_error": 1.5}, stop=STOP)
     with pytest.raises(armcosim.ScenarioError, match=r"simulation.step_size = -0.001 must be > 0"):
         run(step=-0.001, stop=STOP)
+    with pytest.raises(armcosim.ScenarioError, match=r"record entry 'plant.nope\*' matches no output"):
+        run(record=["plant.nope*"], stop=STOP)               # what the record names: checked by a Master of its own
+    assert run(record=["plant.q*"], stop=STOP).names == ["plant.q[1]", "plant.q[2]"] and len(checks) == 2
     kept_checks.forget()                                     # the same calls, each checked the whole way
     whole = [run(set={"controller.variant": 1}, stop=STOP), run(set={"plant.q0[2]": 0.25}, stop=0.02),
              run(set=["controller.variant=2"], stop=STOP, algorithm="jacobi")]

@@ -29,11 +29,15 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from armcosim.application.checked_run import CheckedRun
 from armcosim.application.run_options import RunOptions
 from armcosim.locations import DEFAULT_SCENARIO
-from armcosim.master.scenario import ScenarioError
+from armcosim.master.scenario import Override, Scenario, ScenarioError
+
+if TYPE_CHECKING:
+    from armcosim.master.cosimulation import Master
 
 #: A file changed this recently before a check began may have changed during it unseen (coarse clocks).
 STILL_NS = 1_000_000_000
@@ -51,6 +55,7 @@ class KeptCheck:
     pickled: bytes                      # checked.scenario, pickled (b"" for a base, never handed out)
     watched: tuple[Path, ...] = ()
     signature: Signature = ()
+    master: Master | None = None        # a base's: its checks against the FMUs, made once
 
 
 _KEPT: dict[tuple, KeptCheck] = {}
@@ -65,8 +70,9 @@ def checked_call(options: RunOptions) -> KeptCheck:
     A call that differs from a kept one only in its values (set=, stop, step, algorithm, record,
     output_interval) takes the kept check of its scenario without them (a scenario file's: not
     --native's) and sets and checks its values over it, as RunOptions.check() does after it has read
-    the files: the same copy with the values set, Scenario.check(), and a Master of it against the
-    FMUs; the build check and the archives' are the base's (values name no FMU file)."""
+    the files: the same copy with the values set and Scenario.check(); against the FMUs, the base's
+    Master checks the values set on instances (_check_against_fmus); the build check and the
+    archives' are the base's (values name no FMU file)."""
     from armcosim.master.cosimulation import Master
 
     key = _key(options)
@@ -82,7 +88,7 @@ def checked_call(options: RunOptions) -> KeptCheck:
         scenario = base.checked.scenario.with_values(overrides)      # a copy: the base stays as it is
         scenario.check()
         checked = CheckedRun(scenario, base.checked.folder_name, overrides, base.checked.inputs)
-        Master(scenario)
+        _check_against_fmus(scenario, overrides, base.master)
         kept = KeptCheck(checked, pickle.dumps(scenario, protocol=pickle.HIGHEST_PROTOCOL), base.watched,
                          base.signature)
         _keep(_KEPT, key, kept)
@@ -107,9 +113,37 @@ def checked_call(options: RunOptions) -> KeptCheck:
             bare_checked = bare.check()
         except ScenarioError:               # a file's own value that these options' values replace
             return kept
+        try:
+            master = Master(bare_checked.scenario)
+        except ScenarioError:               # the same: each call's Master is then made whole
+            master = None
         if bare_checked.inputs == checked.inputs and _signature(watched) == signature:
-            _keep(_BASES, bare_key, KeptCheck(bare_checked, b"", watched, signature))
+            _keep(_BASES, bare_key, KeptCheck(bare_checked, b"", watched, signature, master))
     return kept
+
+
+#: The simulation keys that change nothing a Master checks against the FMUs (Scenario.check checks them).
+_TIMES = ("start_time", "stop_time", "step_size", "algorithm", "output_interval")
+
+
+def _check_against_fmus(scenario: Scenario, overrides: tuple[Override, ...], base: Master | None) -> None:
+    """What Master(scenario) checks, ScenarioError as it raises it: with the base's Master (the same
+    scenario but for these values), the values set on instances alone, in the order the whole check
+    meets them; a Master of its own when the values reach anything else it checks (record, order)."""
+    from armcosim.master.cosimulation import Master
+
+    heads = [override.key.split(".", 1) for override in overrides]
+    if base is None or any(head == "simulation" and name not in _TIMES for head, name in heads):
+        Master(scenario)
+        return
+    named: dict[str, set[str]] = {}
+    for head, name in heads:
+        if head != "simulation":
+            named.setdefault(head, set()).add(name)
+    changed = {instance: [name for name in scenario.instances[instance].parameters if name in names]
+               for instance, names in named.items()}
+    with _LOCK:                             # the base's Master takes each call's scenario in turn
+        base.reuse_for(scenario, changed)
 
 
 def _unchanged(kept_calls: dict[tuple, KeptCheck], key: tuple) -> KeptCheck | None:
