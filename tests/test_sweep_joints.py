@@ -78,8 +78,3 @@ def test_a_robot_sweep_has_every_joints_metrics_bit_for_bit_as_its_runs(tmp_path
             assert row[f"rmse[{metrics.joint}]"] == repr(metrics.rmse)
             assert row[f"peak_torque[{metrics.joint}]"] == repr(metrics.peak_torque)
 
-
-def test_sweep_refuses_robot_and_plant_options_pointing_to_the_sweep_file(capsys):
-    assert main(["sweep", "montecarlo", "--robot", "panda", "--plant", "mujoco"]) == 2
-    err = capsys.readouterr().err
-    assert "--robot panda --plant mujoco" in err and "montecarlo-panda-mujoco" in err

@@ -132,6 +132,23 @@ def joint_names(text: str) -> list[str]:
     return names
 
 
+def robot_words(args: argparse.Namespace) -> list[str]:
+    """The robot options of a command (add_robot_options) as the words that give them again."""
+    if args.robot is None:
+        return []
+    words = ["--robot", str(args.robot)]
+    for option, flag in (("joints", "--joints"), ("name", "--name"), ("plant", "--plant"), ("reference", "--reference"),
+                         ("tool", "--tool"), ("limits", "--limits"), ("sensor", "--sensor")):
+        value = getattr(args, option)
+        if value is not None:
+            words += [flag, ",".join(value) if option == "joints" else str(value)]
+    for name, value in args.xacro_args:
+        words += ["--xacro-arg", f"{name}:={value}"]
+    for name, folder in args.packages:
+        words += ["--package", f"{name}={folder}"]
+    return words
+
+
 def check_robot_options(args: argparse.Namespace) -> None:
     """--joints and --name only with --robot."""
     from armcosim.master.scenario import ScenarioError

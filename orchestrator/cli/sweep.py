@@ -5,7 +5,9 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from armcosim.cli.options import add_native_option, add_scenario_options, run_options
+from armcosim.cli.native_default import add_python_fmus_option, choose_robot_fmus
+from armcosim.cli.options import (add_native_option, add_robot_options, add_scenario_options, check_robot_options,
+                                  robot_words, run_options)
 
 
 def command_sweep(args: argparse.Namespace) -> int:
@@ -15,27 +17,38 @@ def command_sweep(args: argparse.Namespace) -> int:
     from armcosim.application.process_exit import EXIT_RUN_FAILED
     from armcosim.sweeps.runner import OutputFailed, SchedulerLost, SweepInterrupted, run_sweep
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
-    from armcosim.sweeps.spec import SweepError, load_sweep
+    from armcosim.application.overrides import override
+    from armcosim.builder.robot_fmus import PLANTS
+    from armcosim.master.cosimulation import Master
+    from armcosim.notes import note
+    from armcosim.sweeps.base_keys import base_value, resolved
+    from armcosim.sweeps.spec import EVERY_JOINT, load_sweep
 
-    if args.robot is not None or args.plant is not None:
-        given = " ".join(f"--{name} {value}" for name, value in (("robot", args.robot), ("plant", args.plant))
-                         if value is not None)
-        raise SweepError(f"{given}: a sweep runs the robot and plant of its sweep file's base scenario "
-                         "([sweep] scenario); the Panda on MuJoCo is the shipped sweep "
-                         "`armcosim sweep montecarlo-panda-mujoco` (docs/robots.md); for another robot, "
-                         "copy it and set scenario to your robot's scenario (docs/sweeps.md)")
-    spec = load_sweep(resolve_scenario(args.sweep, "sweep"))
+    check_robot_options(args)               # --plant, --joints, ... only with --robot: as `armcosim run`
+    choose_robot_fmus(args)                 # --robot: the native twins by default, as `armcosim run`
+    robot = args.robot is not None
+    spec = load_sweep(resolve_scenario(args.sweep, "sweep"), robot=robot, plant=args.plant or PLANTS[0])
     if args.samples is not None:
         spec = spec.with_samples(args.samples)
-    options = run_options(args)          # the sweep's base: its file's scenario, [set], then --set
-    clashing = sorted({override.key for override in options.overrides} & set(spec.varied_keys))
-    if clashing:
-        raise SweepError(f"--set {', '.join(clashing)}: {args.sweep} varies these, so a fixed value would be "
-                         "overwritten in every run; change the sweep file instead")
-    checked = dataclasses.replace(options, scenario=spec.scenario,
-                                  overrides=(*spec.fixed_overrides(), *options.overrides)).check()
+    options = run_options(args)          # the sweep's base: its file's scenario (or --robot's), [set], then --set
+    given = {given.key for given in options.overrides}
+    _refuse_clashes(args, given, spec.varied_keys)
+    plain = [override for override in spec.fixed_overrides() if not override.key.endswith(EVERY_JOINT)]
+    checked = dataclasses.replace(options, scenario=None if robot else spec.scenario,
+                                  overrides=(*plain, *options.overrides)).check()
     base = checked.scenario
-    out_dir = args.out or RESULTS_DIR / safe_folder_name(spec.name)
+    if robot:
+        note(f"{spec.name}: the base scenario is --robot {args.robot}'s (as `armcosim run --robot`), not "
+             f"{spec.scenario.name}" + (f"; on it the sweep file's {spec.tables}" if spec.tables else ""))
+    spec = resolved(spec, base_value(base, Master(base)))      # NAME[*] per joint, draws relative to the base
+    _refuse_clashes(args, given, spec.varied_keys)
+    taken = {o.key for o in (*plain, *options.all_overrides())}
+    every_joint = [override(key, value) for key, value in spec.fixed.items() if key not in taken]
+    if every_joint:                        # [set] NAME[*]: known per joint only now
+        base = base.with_values(every_joint)
+        base.check()
+    # on a robot beside the sweep file's own folder, never over it: results/montecarlo-robot-panda-mujoco
+    out_dir = args.out or RESULTS_DIR / safe_folder_name(spec.name + (f"-robot-{checked.folder_name}" if robot else ""))
     try:
         with stop_on_signals():     # from here a signal stops the sweep after the runs executing, keeping runs.csv
             outcomes = run_sweep(spec, base, out_dir, args.workers, args.scheduler, args.save_results, args.progress,
@@ -70,17 +83,28 @@ def command_sweep(args: argparse.Namespace) -> int:
     return EXIT_RUN_FAILED if failed else 0
 
 
+def _refuse_clashes(args: argparse.Namespace, given: set[str], varied: list[str]) -> None:
+    """--set of a key the sweep varies: refused (its value would be overwritten in every run)."""
+    from armcosim.sweeps.spec import SweepError
+
+    clashing = sorted(given & set(varied))
+    if clashing:
+        raise SweepError(f"--set {', '.join(clashing)}: {args.sweep} varies these, so a fixed value would be "
+                         "overwritten in every run; change the sweep file instead")
+
+
 def sweep_command(args: argparse.Namespace, options, out_dir: Path) -> list[str]:
     """The `armcosim sweep` command that makes this sweep folder again (--workers and --scheduler
     left out: they change where the runs go, not what they give); options: the command's RunOptions."""
     words = ["armcosim", "sweep", str(args.sweep)]
     if args.samples is not None:
         words += ["--samples", str(args.samples)]
+    words += robot_words(args)
     for override in options.all_overrides():
         words += ["--set", override.text]
     if args.fmu_dir is not None:
         words += ["--fmu-dir", str(args.fmu_dir)]
-    words += ["--native"] if args.native else []
+    words += ["--native"] if args.native else ["--python-fmus"] if args.robot is not None else []
     words += ["--save-results"] if args.save_results else []
     return words + ["--out", str(out_dir)]
 
@@ -118,7 +142,8 @@ def register(commands) -> None:
                             "`run`; docs/sweeps.md)")
     add_scenario_options(sweep, scenario_file=False)   # --set, --stop, ... apply to every run, after [set]
     add_native_option(sweep)
-    for option in ("--robot", "--plant"):        # refused with a pointer to the sweep file that does it
-        sweep.add_argument(option, metavar="NAME", help="not taken: the robot and plant are the sweep "
-                           "file's scenario's (e.g. montecarlo-panda-mujoco); refused with exit 2")
+    add_robot_options(sweep, "the sweep's base scenario: this robot's default scenario, as `armcosim run "
+                             "--robot` builds it, instead of the sweep file's (its [robot] tables then apply; "
+                             "docs/sweeps.md)")
+    add_python_fmus_option(sweep)
     sweep.set_defaults(handler=command_sweep)

@@ -12,6 +12,15 @@
                                                            normal(mean, std)
     [linked]  "plant.disturbance_amplitude[2]" = "plant.disturbance_amplitude[1]"
                                                            takes the value of a grid or random key
+    [robot]   tables set, grid, random, linked (and samples, seed) that replace the file's own when the
+              sweep runs on a robot (`armcosim sweep SWEEP --robot FILE`); [robot.mujoco] (or
+              [robot.newton-euler]) the same on that plant only, over [robot]'s
+
+A key NAME[*] in [set], [random] or [linked] stands for every joint's NAME[1] ... NAME[n] of the
+base scenario that the file does not give by itself (a [random] one drawn per joint, in place of
+the [*] in the file's order; "X[*]" = "Y[*]" links joint by joint). A [random] value
+{ scaled = "uniform(0, 2)" } draws the base scenario's value times the draw, { shifted = ... } its
+value plus the draw (sweeps.base_keys resolves both on the base scenario).
 
 Runs are the grid's combinations (the first key varies slowest) times the samples. Sample s draws
 its [random] values, in the file's order, from a generator seeded with (seed, s) alone: every grid
@@ -29,7 +38,14 @@ from pathlib import Path
 
 from armcosim.master.scenario import ParameterValue, ScenarioError, shown, finite_number, read_toml
 
-SECTIONS = ("sweep", "set", "grid", "random", "linked")
+SECTIONS = ("sweep", "set", "grid", "random", "linked", "robot")
+#: The tables a [robot] or [robot.PLANT] section replaces, and its other key.
+VARIED_TABLES = ("set", "grid", "random", "linked")
+ROBOT_KEYS = (*VARIED_TABLES, "samples", "seed")
+#: A [random] value relative to the base scenario's: the value itself, base * draw, base + draw.
+MODES = ("value", "scaled", "shifted")
+#: A key's joint index that stands for every joint (sweeps.base_keys).
+EVERY_JOINT = "[*]"
 #: The most runs one sweep may have.
 MAX_RUNS = 100_000
 SWEEP_KEYS = ("scenario", "samples", "seed", "band", "error_bound")
@@ -45,17 +61,32 @@ class SweepError(ScenarioError):
     """A sweep file that cannot run; the message names the file, the key and what is wrong."""
 
 
+def relative_value(mode: str, base: float, drawn: float) -> float:
+    """A draw as a value of the mode (MODES): the draw, base * draw or base + draw."""
+    return base * drawn if mode == "scaled" else base + drawn if mode == "shifted" else drawn
+
+
 @dataclass(frozen=True)
 class Distribution:
     name: str
     arguments: tuple[float, ...]
+    mode: str = "value"                   # MODES: relative to the base scenario's value, base
+    base: float | None = None             # known once the sweep is resolved on its base (sweeps.base_keys)
 
     def draw(self, rng) -> float:
-        """One draw from a numpy.random.Generator."""
-        return float(getattr(rng, self.name)(*self.arguments))
+        """One draw from a numpy.random.Generator, relative to the base value where the mode says so."""
+        drawn = float(getattr(rng, self.name)(*self.arguments))
+        if self.mode == "value":
+            return drawn
+        if self.base is None:
+            raise SweepError(f"{self}: the base scenario's value is not known (sweeps.base_keys.resolved)")
+        return relative_value(self.mode, self.base, drawn)
 
     def __str__(self) -> str:
-        return f"{self.name}({', '.join(repr(a) for a in self.arguments)})"
+        law = f"{self.name}({', '.join(repr(a) for a in self.arguments)})"
+        if self.mode == "value":
+            return law
+        return f"{self.mode} {law}" + (f" of {self.base!r}" if self.base is not None else "")
 
 
 @dataclass(frozen=True)
@@ -79,6 +110,7 @@ class SweepSpec:
     seed: int | None = None
     band: float = 0.02
     error_bound: float | None = None       # rad: the exceedance probability of the summary (sweeps.montecarlo)
+    tables: str = ""                       # on a robot: which [robot] tables replaced the file's ("" none)
 
     @property
     def name(self) -> str:
@@ -140,12 +172,27 @@ def parse_distribution(text: object, where: str) -> Distribution:
     return Distribution(name, arguments)
 
 
+def parse_random_value(value: object, where: str) -> Distribution:
+    """A [random] value: "uniform(a, b)", or { scaled = "..." } / { shifted = "..." } (MODES)."""
+    if isinstance(value, dict):
+        if len(value) != 1 or next(iter(value)) not in MODES[1:]:
+            raise SweepError(f"{where} = {shown(value)}: give a distribution, {{ scaled = \"uniform(a, b)\" }} "
+                             "(the base scenario's value times the draw) or { shifted = \"uniform(a, b)\" } (plus it)")
+        mode, text = next(iter(value.items()))
+        return dataclasses.replace(parse_distribution(text, where), mode=mode)
+    return parse_distribution(value, where)
+
+
 def _is_scalar(value: object) -> bool:
     return isinstance(value, (bool, int, float, str))
 
 
-def load_sweep(path: Path | str) -> SweepSpec:
-    """Read and check a sweep file; nothing about the FMUs is checked here (see check_against)."""
+def load_sweep(path: Path | str, robot: bool = False, plant: str = "newton-euler") -> SweepSpec:
+    """Read and check a sweep file; nothing about the FMUs is checked here (see check_against).
+    robot: the sweep runs on a robot's scenario (--robot) on `plant`: its [robot] and [robot.PLANT]
+    tables replace the file's own (every variant is checked, whichever is asked for)."""
+    from armcosim.builder.robot_fmus import PLANTS
+
     path = Path(path)
     data = read_toml(path, "sweep file", SweepError)
     unknown = sorted(set(data) - set(SECTIONS))
@@ -154,6 +201,43 @@ def load_sweep(path: Path | str) -> SweepSpec:
     for section in SECTIONS:
         if not isinstance(data.get(section, {}), dict):
             raise SweepError(f"{path}: {section} must be a table [{section}]")
+    on_robot = data.pop("robot", {})
+    variants = {}
+    for name, table in (("robot", on_robot), *((f"robot.{p}", on_robot.get(p)) for p in PLANTS)):
+        if table is None:
+            continue
+        if not isinstance(table, dict):
+            raise SweepError(f"{path}: {name} must be a table [{name}]")
+        unknown = sorted(set(table) - set(ROBOT_KEYS) - (set(PLANTS) if name == "robot" else set()))
+        if unknown:
+            raise SweepError(f"{path}: [{name}]: unknown key(s) {', '.join(unknown)} (known: {', '.join(ROBOT_KEYS)}"
+                             + (f", and a table per plant: {', '.join(PLANTS)})" if name == "robot" else ")"))
+        variants[name] = {key: value for key, value in table.items() if key in ROBOT_KEYS}
+    own = _parsed(data, path)
+    chosen = own
+    for given in PLANTS:
+        merged, taken = dict(data), []
+        for name in ("robot", f"robot.{given}"):
+            for key, value in variants.get(name, {}).items():
+                if key in ("samples", "seed"):
+                    merged["sweep"] = {**merged.get("sweep", {}), key: value}
+                else:
+                    merged[key] = value
+                taken = [*(t for t in taken if t.rpartition(" ")[2] != key), f"[{name}] {key}"]
+        if not taken:
+            continue
+        try:
+            variant = dataclasses.replace(_parsed(merged, path), tables=", ".join(taken))
+        except SweepError as error:
+            raise SweepError(f"{path}: on a robot's {given} plant ({', '.join(taken)}): "
+                             f"{str(error).removeprefix(f'{path}: ')}") from None
+        if robot and given == plant:
+            chosen = variant
+    return chosen
+
+
+def _parsed(data: dict, path: Path) -> SweepSpec:
+    """The SweepSpec of a sweep file's sections (load_sweep)."""
     header = data.get("sweep", {})
     unknown = sorted(set(header) - set(SWEEP_KEYS))
     if unknown:
@@ -181,7 +265,10 @@ def load_sweep(path: Path | str) -> SweepSpec:
                              "number > 0 (rad)")
 
     fixed, grid, linked = data.get("set", {}), data.get("grid", {}), data.get("linked", {})
-    random = {key: parse_distribution(text, f"{path}: random.{key!r}")
+    for section in VARIED_TABLES:
+        if not isinstance(data.get(section, {}), dict):
+            raise SweepError(f"{path}: {section} must be a table [{section}]")
+    random = {key: parse_random_value(text, f"{path}: random.{key!r}")
               for key, text in data.get("random", {}).items()}
     seen: dict[str, str] = {}
     for section, keys in (("set", fixed), ("grid", grid), ("random", random), ("linked", linked)):
@@ -198,9 +285,17 @@ def load_sweep(path: Path | str) -> SweepSpec:
     for key, values in grid.items():
         if not isinstance(values, list) or not values or not all(_is_scalar(v) for v in values):
             raise SweepError(f"{path}: grid.{key!r} = {values!r} must be a non-empty list of values")
+    for key in grid:
+        if key.endswith(EVERY_JOINT):
+            raise SweepError(f"{path}: grid.{key!r}: {EVERY_JOINT} (every joint) is for [set], [random] and [linked]; "
+                             f"give the grid one joint and link the others: [linked] "
+                             f"\"{key}\" = \"{key.removesuffix(EVERY_JOINT)}[1]\"")
     for key, source in linked.items():
-        if source not in grid and source not in random:
+        if not isinstance(source, str) or (source not in grid and source not in random):
             raise SweepError(f"{path}: linked.{key!r} = {source!r} must name a key of [grid] or [random]")
+        if source.endswith(EVERY_JOINT) and not key.endswith(EVERY_JOINT):
+            raise SweepError(f"{path}: linked.{key!r} = {source!r}: a {EVERY_JOINT} source links joint by joint, "
+                             f"so the key must end in {EVERY_JOINT} too")
     if random and seed is None:
         raise SweepError(f"{path}: [random] needs sweep.seed = N so that the draws are reproducible")
     if not grid and not random:

@@ -18,18 +18,17 @@ HELD_OUT_FIRST .. HELD_OUT_FIRST + K' - 1: never the same plants, whatever K.
 """
 from __future__ import annotations
 
-import re
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 from armcosim.master.scenario import ScenarioError, shown
-from armcosim.sweeps.spec import Distribution, SweepSpec, parse_distribution
+from armcosim.sweeps.base_keys import joint_elements
+from armcosim.sweeps.spec import MODES, Distribution, SweepSpec, parse_distribution, relative_value
 from armcosim.tuning.space import TuneError
 
 #: The first sample index of the held-out draws.
 HELD_OUT_FIRST = 1_000_000
-MODES = ("value", "scaled", "shifted")
-_EVERY_JOINT = re.compile(r"^(.*)\[\*\]$")
 
 
 @dataclass(frozen=True)
@@ -53,8 +52,7 @@ class Draws:
         values = {}
         for key in self.keys:
             value = drawn[key.key]
-            values[key.key] = key.base * value if key.mode == "scaled" else key.base + value \
-                if key.mode == "shifted" else value
+            values[key.key] = relative_value(key.mode, key.base, value)
         return values
 
     def search(self, count: int) -> list[dict[str, float]]:
@@ -87,10 +85,15 @@ def load_draws(table: dict, where: str, parameter_values) -> Draws:
         if not spec.random:
             raise TuneError(f"{where}.sweep = {sweep!r}: that sweep file has no [random] table")
         keys = []
-        for key, distribution in spec.random.items():
-            instance, _, name = key.partition(".")
-            parameter_values(instance, name, f"{spec.source}: random.{key!r}")
-            keys.append(DrawnKey(key, distribution))
+        for key, distribution in spec.random.items():      # NAME[*] and relative draws as in the sweep (base_keys)
+            where = f"{spec.source}: random.{key!r}"
+            for element in joint_elements(key, parameter_values, where):
+                if element != key and element in spec.random:
+                    continue
+                instance, _, name = element.partition(".")
+                base = parameter_values(instance, name, where)
+                keys.append(DrawnKey(element, dataclasses.replace(distribution, mode="value"), distribution.mode,
+                                     float(base) if distribution.mode != "value" else 0.0))
         return Draws(spec.seed if "seed" not in table else _seed(table["seed"], where), tuple(keys))
     seed = _seed(table.pop("seed", None), where)
     keys = []
@@ -106,19 +109,10 @@ def load_draws(table: dict, where: str, parameter_values) -> Draws:
         instance, dot, name = key.partition(".")
         if not dot or not name:
             raise TuneError(f"{item} is not of the form INSTANCE.PARAMETER")
-        every = _EVERY_JOINT.match(name)
-        names = [name]
-        if every:
-            names = []
-            while True:
-                candidate = f"{every.group(1)}[{len(names) + 1}]"
-                try:
-                    parameter_values(instance, candidate, item)
-                except ScenarioError:
-                    break
-                names.append(candidate)
-            if not names:
-                raise TuneError(f"{item}: {instance} has no parameter {every.group(1)}[1]")
+        try:
+            names = [element.partition(".")[2] for element in joint_elements(key, parameter_values, item)]
+        except ScenarioError as error:
+            raise TuneError(str(error)) from None
         for one in names:
             base = parameter_values(instance, one, item)
             if mode != "value" and (isinstance(base, bool) or not isinstance(base, (int, float))):
