@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from collections.abc import Sequence
 
-from ..arm_model.dynamics import ArmParameters
+from ..robot_model.closed_form import ArmParameters
 from .fractional import FullHistoryGrunwaldLetnikov, TruncatedGrunwaldLetnikov
 from .gains import JointGains, LawSettings, joint_gain_problems, sig, sign
 from .nominal import ClosedFormArm, NominalModel

@@ -13,7 +13,7 @@ from math import isfinite
 
 from pythonfmu.enums import Fmi2Status
 
-from ..arm_model.parameters import ARM_JOINTS, ARM_PARAMETERS, arm_from_values
+from ..robot_model.closed_form_parameters import ARM_JOINTS, ARM_PARAMETERS, arm_from_values
 from ..parameter_table.parameter_spec import check_values
 from ..fmu_support.slave_base import ArmcosimSlave, all_finite, all_within, time_tolerance
 from .control_law import ControlOutput, FoNftsmLaw, initial_output

@@ -4,7 +4,7 @@ FoNftsmLaw needs, at each sample, M0(q) and h0 = C0(q, dq) dq + G0(q), the produ
 the solve M0^-1 b (the observer's model, eq. 17); `step`, the sample period, lets a model whose
 torque acts differently over a held interval (RobotNominal's joint damping) say so, and dq_ref, the
 reference velocity, lets a friction model take the direction of the motion asked for. The paper's two-link arm gives them in closed form
-(arm_model.dynamics, the 2x2 products and Cramer's rule: the paper FMU's operations, unchanged); a
+(robot_model.closed_form, the 2x2 products and Cramer's rule: the paper FMU's operations, unchanged); a
 robot description gives them by the CRBA, the RNEA and a Cholesky solve (RobotNominal in
 nominal_robot.py).
 """
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Protocol
 from collections.abc import Sequence
 
-from ..arm_model.dynamics import ArmParameters, bias_torque, inertia_matrix, multiply_symmetric, solve_symmetric
+from ..robot_model.closed_form import ArmParameters, bias_torque, inertia_matrix, multiply_symmetric, solve_symmetric
 
 
 class NominalModel(Protocol):

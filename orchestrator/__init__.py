@@ -14,7 +14,7 @@ The Python API (docs/api.md), loaded on first use so that `import armcosim` stay
     armcosim.tune(robot="paper", *, trials=100, samples=20, space=None, ...) -> TuneResult
     armcosim.ScenarioError (input refused before a run), armcosim.CoSimulationError (a run that failed)
 The model packages bundled into the FMUs (plain Python, no FMI in their math):
-    armcosim.arm_model, armcosim.robot_model, armcosim.plant_fmu, armcosim.controller_fmu,
+    armcosim.robot_model, armcosim.plant_fmu, armcosim.controller_fmu,
     armcosim.trajectory_fmu, armcosim.fmu_support, armcosim.parameter_table
 The shipped robot descriptions (URDF, package data): armcosim.robots
 """

@@ -1,12 +1,12 @@
-"""The paper's two-link arm in closed form (manipulator.Manipulator) behind the plant interface: the
-paper's fast path, with the integrator written out for its four state components."""
+"""The paper's two-link arm in closed form (robot_model.closed_form_manipulator.Manipulator) behind the
+plant interface: the paper's fast path, with the integrator written out for its four state components."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from ..arm_model.parameters import ARM_JOINTS
-from .integrator import Acceleration, integrate_two_joints
-from .manipulator import Manipulator
+from ..robot_model.closed_form_manipulator import Acceleration, Manipulator
+from ..robot_model.closed_form_parameters import ARM_JOINTS
+from .integrator import integrate_two_joints
 from .parameters import PLANT_PARAMETERS, manipulator_from_values
 from .plant_model import PlantModel, State
 

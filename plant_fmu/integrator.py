@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
+from ..robot_model.closed_form_manipulator import Acceleration
+
 State = tuple[float, ...]
 Derivative = Callable[[float, State], State]
-#: (ddq1, ddq2) = acceleration(t, q1, q2, dq1, dq2) of a two-joint mechanical system.
-Acceleration = Callable[[float, float, float, float, float], tuple[float, float]]
 
 
 def rk4_step(derivative: Derivative, t: float, x: State, h: float, k1: State | None = None) -> State:

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from ..arm_model.parameters import ARM_JOINTS, ARM_PARAMETERS, arm_from_values
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
-from .disturbance import SECTION_V_DISTURBANCE, ExternalDisturbance
-from .manipulator import Manipulator
+from ..robot_model.closed_form_manipulator import Manipulator
+from ..robot_model.closed_form_parameters import ARM_JOINTS, ARM_PARAMETERS, arm_from_values
+from ..robot_model.disturbance import SECTION_V_DISTURBANCE, ExternalDisturbance
 
 _DISTURBANCE = SECTION_V_DISTURBANCE
 

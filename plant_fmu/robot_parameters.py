@@ -10,7 +10,7 @@ from ..robot_model.default_motion import default_motion
 from ..robot_model.description import RobotDescription
 from ..robot_model.joint_labels import labelled_joint_specs
 from ..robot_model.parameters import inertial_parameters, robot_from_values, start_pose
-from .disturbance import ExternalDisturbance
+from ..robot_model.disturbance import ExternalDisturbance
 from .parameters import PLANT_PARAMETERS
 from .robot_plant import RobotPlant
 

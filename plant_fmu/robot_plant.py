@@ -29,7 +29,7 @@ from collections.abc import Callable, Sequence
 
 from ..robot_model.description import RobotDescription
 from ..robot_model.dynamics import cholesky_factor, cholesky_substitute, forward_dynamics, inertia_and_bias, inertia_matrix
-from .disturbance import ExternalDisturbance
+from ..robot_model.disturbance import ExternalDisturbance
 from .integrator import Derivative
 
 

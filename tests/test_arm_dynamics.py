@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from armcosim.arm_model.dynamics import (
+from armcosim.robot_model.closed_form import (
     ArmParameters,
     coriolis_matrix,
     inertia_matrix,
@@ -13,9 +13,9 @@ from armcosim.arm_model.dynamics import (
     potential_energy,
     solve_symmetric,
 )
-from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.robot_model.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.integrator import integrate_fixed_step
-from armcosim.plant_fmu.manipulator import Manipulator
+from armcosim.robot_model.closed_form_manipulator import Manipulator
 
 ARM = ArmParameters()
 ANGLES = np.linspace(-math.pi, math.pi, 25)

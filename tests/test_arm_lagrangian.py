@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from armcosim.arm_model.dynamics import (
+from armcosim.robot_model.closed_form import (
     ArmParameters,
     bias_torque,
     coriolis_matrix,
@@ -22,8 +22,8 @@ from armcosim.arm_model.dynamics import (
     kinetic_energy,
     potential_energy,
 )
-from armcosim.plant_fmu.disturbance import ExternalDisturbance
-from armcosim.plant_fmu.manipulator import Manipulator
+from armcosim.robot_model.disturbance import ExternalDisturbance
+from armcosim.robot_model.closed_form_manipulator import Manipulator
 
 import reference_math as ref
 

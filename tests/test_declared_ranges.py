@@ -97,14 +97,14 @@ def test_plant_fmu_refuses_model_errors_without_a_true_inertia(plant_fmu):
 
 @pytest.mark.parametrize("arm", ARMS_REFUSED + ARMS_ACCEPTED)
 def test_nominal_arm_problems_follow_positive_definiteness(arm):
-    from armcosim.arm_model.dynamics import ArmParameters
+    from armcosim.robot_model.closed_form import ArmParameters
 
     positive_definite = arm["p1"] > 0 and arm["p2"] > 0 and arm["p1"] * arm["p2"] > arm["p3"] ** 2
     assert (ArmParameters(**arm).problems() == []) == positive_definite
 
 
 def test_arm_problems_say_which_parameter_and_why():
-    from armcosim.arm_model.dynamics import ArmParameters
+    from armcosim.robot_model.closed_form import ArmParameters
 
     assert ArmParameters(p1=0.0, p3=0.0).problems() == ["p1 = 0.0 must be > 0"]
     assert ArmParameters(p2=0.0, p3=0.0).problems() == ["p2 = 0.0 must be > 0"]
@@ -120,9 +120,9 @@ def test_lambda_condition_is_named_in_the_message():
 
 def test_plant_parameters_describe_the_manipulator():
     # Every plant parameter reaches the Manipulator: values all different from the defaults.
-    from armcosim.arm_model.dynamics import ArmParameters
-    from armcosim.plant_fmu.disturbance import ExternalDisturbance
-    from armcosim.plant_fmu.manipulator import Manipulator
+    from armcosim.robot_model.closed_form import ArmParameters
+    from armcosim.robot_model.disturbance import ExternalDisturbance
+    from armcosim.robot_model.closed_form_manipulator import Manipulator
     from armcosim.plant_fmu.parameters import manipulator_from_values
 
     values = {"p1": 3.1, "p2": 0.7, "p3": 0.9, "p4": 2.8, "p5": 0.95, "g": 9.81, "model_error": 0.17,

@@ -13,10 +13,10 @@ from helpers import SingleFmu
 
 from armcosim.controller_fmu.control_law import ControlOutput, FoNftsmLaw
 from armcosim.controller_fmu.gains import CONTROLLER_PARAMETERS, JointGains, LawSettings
-from armcosim.arm_model.dynamics import ArmParameters, bias_torque, inertia_matrix, solve_symmetric
-from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.robot_model.closed_form import ArmParameters, bias_torque, inertia_matrix, solve_symmetric
+from armcosim.robot_model.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.integrator import integrate_fixed_step, integrate_two_joints
-from armcosim.plant_fmu.manipulator import Manipulator
+from armcosim.robot_model.closed_form_manipulator import Manipulator
 from armcosim.plant_fmu.parameters import ARM_PARAMETERS, PLANT_PARAMETERS, arm_from_values, manipulator_from_values
 from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE
 

@@ -11,11 +11,11 @@ import shutil
 import sys
 import zipfile
 
-from armcosim.arm_model.dynamics import ArmParameters  # the host's own copy of the arm model, loaded first
+from armcosim.robot_model.closed_form import ArmParameters  # the host's own copy of the arm model, loaded first
 from armcosim.builder.pythonfmu_build import build_fmu, package_folders, slave_module_of
 from armcosim.builder.recipes import RECIPES
-from armcosim.plant_fmu.disturbance import SECTION_V_DISTURBANCE
-from armcosim.plant_fmu.manipulator import Manipulator
+from armcosim.robot_model.disturbance import SECTION_V_DISTURBANCE
+from armcosim.robot_model.closed_form_manipulator import Manipulator
 
 from helpers import SingleFmu
 
@@ -29,7 +29,7 @@ def _heavy_arm_sources(tmp_path):
     for name, folder in package_folders(PLANT.packages).items():
         folders[name] = tmp_path / "sources" / name
         shutil.copytree(folder, folders[name], ignore=shutil.ignore_patterns("__pycache__"))
-    dynamics = folders["arm_model"] / "dynamics.py"
+    dynamics = folders["robot_model"] / "closed_form.py"
     text = dynamics.read_text()
     line = "    return (arm.p4 * arm.g * math.cos(q1) + arm.p5 * arm.g * c12, arm.p5 * arm.g * c12)"
     assert line in text, "the gravity line moved: update this test's patch"
@@ -66,7 +66,7 @@ def test_two_builds_with_different_arm_math_each_run_their_own(fmu_dir, tmp_path
     with SingleFmu(normal_path) as normal, SingleFmu(heavy_path) as heavy:
         normal_rows, heavy_rows = _free_motion(normal, 200), _free_motion(heavy, 200)
     # The plant integrates with its own inlined acceleration, so both builds move alike; the output d
-    # goes through arm_model.gravity_vector, which the heavy build doubles. Each build's d must be the
+    # goes through robot_model.closed_form.gravity_vector, which the heavy build doubles. Each build's d must be the
     # host's arm model at that build's gravity: within 1e-9 (the FMU's time is t + h accumulated, the
     # reference's k h, which moves the last bits of sin(2 pi t)), while the two gravities differ in d by
     # more than 1 rad/s2 (G is about 30 N.m at q = 0).
@@ -74,7 +74,7 @@ def test_two_builds_with_different_arm_math_each_run_their_own(fmu_dir, tmp_path
     for rows, own, other in ((normal_rows, 9.8, 19.6), (heavy_rows, 19.6, 9.8)):
         assert max(abs(a - b) for row in rows for a, b in zip(row[7:], _lumped_disturbance(row, own))) < 1e-9
         assert min(max(abs(a - b) for a, b in zip(row[7:], _lumped_disturbance(row, other))) for row in rows) > 1.0
-    # ...and both ran beside the host's armcosim.arm_model, each from its own private package.
+    # ...and both ran beside the host's armcosim.robot_model, each from its own private package.
     private = {name.split(".")[0] for name in sys.modules if name.startswith("armcosim_twolinkarm_")}
     assert {slave_module_of(heavy_path).removesuffix("_slave"),
             slave_module_of(normal_path).removesuffix("_slave")} <= private

@@ -9,8 +9,8 @@ from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
 from armcosim.builder.recipes import RECIPES
-from armcosim.arm_model.dynamics import ArmParameters
-from armcosim.plant_fmu.manipulator import Manipulator
+from armcosim.robot_model.closed_form import ArmParameters
+from armcosim.robot_model.closed_form_manipulator import Manipulator
 import reference_math as ref
 from helpers import SingleFmu, paper_law
 from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE

@@ -27,10 +27,9 @@ MAY_IMPORT = {
 MODEL_MAY_IMPORT = {
     "parameter_table": set(),
     "fmu_support": {"parameter_table"},
-    "arm_model": {"parameter_table"},
     "robot_model": {"parameter_table"},
-    "plant_fmu": {"arm_model", "robot_model", "fmu_support", "parameter_table"},
-    "controller_fmu": {"arm_model", "robot_model", "fmu_support", "parameter_table"},
+    "plant_fmu": {"robot_model", "fmu_support", "parameter_table"},
+    "controller_fmu": {"robot_model", "fmu_support", "parameter_table"},
     "trajectory_fmu": {"robot_model", "fmu_support", "parameter_table"},
     "sensor_fmu": {"robot_model", "fmu_support", "parameter_table"},
 }

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from armcosim.arm_model.dynamics import ArmParameters
+from armcosim.robot_model.closed_form import ArmParameters
 from armcosim.controller_fmu.gains import JointGains
 
 import reference_math as ref

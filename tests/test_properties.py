@@ -18,7 +18,7 @@ from fmpy.fmi1 import FMICallException
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from armcosim.arm_model.dynamics import ArmParameters, kinetic_energy, potential_energy
+from armcosim.robot_model.closed_form import ArmParameters, kinetic_energy, potential_energy
 
 from helpers import SingleFmu
 

@@ -3,7 +3,7 @@
 1. Pinocchio (a rigid-body library written elsewhere, reading the same URDF files with its own
    parser) at random states for every shipped robot and a mixed test arm: M, C dq + G, G, the
    inverse dynamics and the forward dynamics.
-2. The paper's arm as a URDF, through the general path, against the closed form of arm_model.
+2. The paper's arm as a URDF, through the general path, against the closed form (robot_model.closed_form).
 3. The energy balance: over one simulated second of RK4, the change of kinetic plus potential
    energy equals the work of the torques (zero unforced, tau0 . (q(T) - q(0)) for a constant tau0).
 """
@@ -19,7 +19,7 @@ import pytest
 from pinocchio_reference import configuration, full_mass_matrix, pinocchio_model
 from robot_urdfs import MIXED_ARM, panda_with_hand, random_chain_urdf
 
-from armcosim.arm_model import dynamics as closed_form
+from armcosim.robot_model import closed_form
 from armcosim.robot_model import dynamics
 from armcosim.robot_model.description import RobotDescription
 from armcosim.robot_model.urdf_reader import load_urdf

@@ -24,7 +24,7 @@ from armcosim.controller_fmu.control_law import FoNftsmLaw
 from armcosim.controller_fmu.gains import JointGains, LawSettings
 from armcosim.controller_fmu.nominal_robot import RobotNominal, held_torque_gains
 from armcosim.master.cosimulation import Master
-from armcosim.plant_fmu.disturbance import ExternalDisturbance
+from armcosim.robot_model.disturbance import ExternalDisturbance
 from armcosim.plant_fmu.newton_euler_plant import NewtonEulerPlant, divergence_cause
 from armcosim.plant_fmu.robot_plant import (DAMPING_STEP_LIMIT, MAX_STIFF_SUBSTEPS, STICKING_TIME, RobotPlant,
                                             damping_stiffness, stick_slip_friction, stiff_substeps)

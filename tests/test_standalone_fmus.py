@@ -22,10 +22,10 @@ from fmpy import simulate_fmu
 
 from armcosim.controller_fmu.control_law import FoNftsmLaw, initial_output
 from armcosim.controller_fmu.gains import JointGains, LawSettings
-from armcosim.arm_model.dynamics import ArmParameters
-from armcosim.plant_fmu.disturbance import SECTION_V_DISTURBANCE
+from armcosim.robot_model.closed_form import ArmParameters
+from armcosim.robot_model.disturbance import SECTION_V_DISTURBANCE
 from armcosim.plant_fmu.integrator import integrate_fixed_step
-from armcosim.plant_fmu.manipulator import Manipulator
+from armcosim.robot_model.closed_form_manipulator import Manipulator
 from armcosim.trajectory_fmu.sine import SECTION_V_REFERENCE, SineReference
 
 H = 1e-3

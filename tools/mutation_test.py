@@ -7,13 +7,14 @@
 mutmut names a mutant by its file's path and activates it by the function's __module__, so it
 needs the files at the paths the package imports them from. The repository keeps one folder per
 part (docs/architecture.md), so the script first assembles a copy with the installed layout:
-armcosim/ (from orchestrator/) with arm_model/, plant_fmu/, controller_fmu/, trajectory_fmu/,
+armcosim/ (from orchestrator/) with robot_model/, plant_fmu/, controller_fmu/, trajectory_fmu/,
 fmu_support/ inside it, the tests and scenarios beside. It builds the FMUs once from the clean
 sources (the FMU-level tests in the selection use them through ARMCOSIM_TEST_FMU_DIR, so that no
 test builds an FMU from mutated code), then runs `mutmut run` there and prints killed / survived per
 module and every surviving mutant with its diff.
 
-What is mutated: the math modules (arm_model, plant_fmu, controller_fmu, trajectory_fmu: every
+What is mutated: the math modules (robot_model's closed form of the paper's arm and its disturbance,
+plant_fmu, controller_fmu, trajectory_fmu: every
 function but the FMI adapters *_slave.py) and the master's stepping code (Master.run, the loop
 Master._run, and the _get/_set/_do_step it calls; the rest of cosimulation.py checks scenarios and
 is covered by test_scenario_errors.py, which needs FMU builds per test and is left out of the fast
@@ -39,12 +40,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: folder in the repository -> its path under the assembled armcosim/ package
-PACKAGE_FOLDERS = {"orchestrator": "armcosim", "arm_model": "armcosim/arm_model", "plant_fmu": "armcosim/plant_fmu",
+PACKAGE_FOLDERS = {"orchestrator": "armcosim", "plant_fmu": "armcosim/plant_fmu",
                    "controller_fmu": "armcosim/controller_fmu", "trajectory_fmu": "armcosim/trajectory_fmu",
                    "fmu_support": "armcosim/fmu_support", "parameter_table": "armcosim/parameter_table",
                    "robot_model": "armcosim/robot_model", "robots": "armcosim/robots",
                    "scenarios": "armcosim/scenarios"}
-MUTATED = ["armcosim/arm_model/*.py", "armcosim/plant_fmu/*.py", "armcosim/controller_fmu/*.py",
+MUTATED = ["armcosim/robot_model/closed_form*.py", "armcosim/robot_model/disturbance.py", "armcosim/plant_fmu/*.py", "armcosim/controller_fmu/*.py",
            "armcosim/trajectory_fmu/*.py", "armcosim/master/cosimulation.py"]
 NOT_MUTATED = ["*_slave.py", "*/__init__.py"]
 #: The master's stepping code; every other function and class of cosimulation.py is not mutated.

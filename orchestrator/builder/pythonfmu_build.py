@@ -6,14 +6,14 @@ imported it first) would silently share one copy. So each FMU carries its Python
 private to that FMU and those sources:
 
     resources/armcosim_twolinkarm_0_2_0_<digest>/            __init__.py (the release's __version__)
-        plant_fmu/  arm_model/  fmu_support/                  copies of the model packages
+        plant_fmu/  robot_model/  fmu_support/                 copies of the model packages
     resources/armcosim_twolinkarm_0_2_0_<digest>_slave.py     the slave module, which pythonfmu loads
 
 The digest is a hash of every bundled file, so a changed source gives another name. The FMI 3.0
 versions (`armcosim build --fmi3`, into fmi3/) are built the same way with pythonfmu3: their
 package is armcosim3_<model>_..., and their script defines the FMI 3.0 slave around the FMI 2.0 slave
 class (fmu_support/fmi3_slave.py). The model
-packages import each other relatively (`from ..arm_model.dynamics import ...`), so the copies run
+packages import each other relatively (`from ..robot_model.closed_form import ...`), so the copies run
 unchanged; only the slave module, which pythonfmu loads as a top-level script, has its relative
 imports spelled out with the private name. (A script that merely imports the slave class from the
 package fails from the second instantiation on: pythonfmu 0.7.0 keeps no reference of its own to the

@@ -14,7 +14,7 @@ class FmuRecipe:
 
     file_name: str
     slave: str                         # e.g. "plant_fmu.two_link_arm_slave:TwoLinkArm"
-    packages: tuple[str, ...]          # model packages copied into the FMU, e.g. ("plant_fmu", "arm_model")
+    packages: tuple[str, ...]          # model packages copied into the FMU, e.g. ("plant_fmu", "robot_model")
     options: dict[str, bool] = field(default_factory=dict)
     model: str = ""                    # documentation/index.html: what the model is, its equations (HTML)
     # A robot's FMU (builder.robot_fmus): the slave module gets a subclass of the slave class named
@@ -36,7 +36,7 @@ STATE_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
 RECIPES: dict[str, FmuRecipe] = {recipe.file_name: recipe for recipe in (
     FmuRecipe("TwoLinkArm.fmu", "plant_fmu.two_link_arm_slave:TwoLinkArm",
-              ("plant_fmu", "arm_model", "fmu_support", "parameter_table"), dict(STATE_OPTIONS), model="""
+              ("plant_fmu", "robot_model", "fmu_support", "parameter_table"), dict(STATE_OPTIONS), model="""
 <p>The true two-link manipulator of the paper's Section V: the nominal textbook arm M0, C0, G0
 (parameters p1..p5, g) with the relative model error &Delta;M = model_error M (likewise C, G),
 driven by the torque input and an external disturbance, integrated by fixed-step RK4 with the torque
@@ -47,7 +47,7 @@ d = M0^-1 F_d,   F_d = tau_d - &Delta;M ddq - &Delta;C dq - &Delta;G   (the lump
 <p>q, dq are the state at the communication point; ddq and d depend directly on tau (direct
 feedthrough, declared in ModelStructure).</p>"""),
     FmuRecipe("FoNftsmController.fmu", "controller_fmu.fo_nftsm_controller_slave:FoNftsmController",
-              ("controller_fmu", "arm_model", "fmu_support", "parameter_table"),
+              ("controller_fmu", "robot_model", "fmu_support", "parameter_table"),
               {"canHandleVariableCommunicationStepSize": False, **STATE_OPTIONS}, model="""
 <p>The paper's controllers 1 to 4 (parameter <code>variant</code>): an adaptive fractional-order
 non-singular fast terminal sliding-mode law with an adaptive fixed-time sliding-mode disturbance

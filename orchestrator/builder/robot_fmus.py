@@ -24,9 +24,9 @@ from .recipes import RECIPES, FmuRecipe
 #: (file name suffix, generic slave, bundled packages, the paper FMU whose options and model text it shares)
 _ROLES = (
     ("Arm", "plant_fmu.robot_arm_slave:RobotArm",
-     ("plant_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table"), "TwoLinkArm.fmu"),
+     ("plant_fmu", "robot_model", "fmu_support", "parameter_table"), "TwoLinkArm.fmu"),
     ("Controller", "controller_fmu.robot_controller_slave:RobotController",
-     ("controller_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table"), "FoNftsmController.fmu"),
+     ("controller_fmu", "robot_model", "fmu_support", "parameter_table"), "FoNftsmController.fmu"),
     ("Trajectory", "trajectory_fmu.robot_trajectory_slave:RobotTrajectory",
      ("trajectory_fmu", "robot_model", "fmu_support", "parameter_table"), "SineTrajectory.fmu"),
 )
@@ -34,7 +34,7 @@ _ROLES = (
 #: MuJoCo on the same description (plant_fmu.mujoco_arm_slave; needs the mujoco package).
 PLANTS = ("newton-euler", "mujoco")
 _MUJOCO_ARM = ("MujocoArm", "plant_fmu.mujoco_arm_slave:MujocoArm",
-               ("plant_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table"), "TwoLinkArm.fmu")
+               ("plant_fmu", "robot_model", "fmu_support", "parameter_table"), "TwoLinkArm.fmu")
 MUJOCO_MODEL_TEXT = """
 <p>This plant is stepped by the MuJoCo physics engine on the robot's MJCF model, carried in
 resources/ (the host's Python needs the mujoco package); its extra parameters (integrator,

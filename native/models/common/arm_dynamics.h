@@ -1,5 +1,5 @@
 /* Rigid-body dynamics of the planar two-link arm, M(q) ddq + C(q, dq) dq + G(q) = tau.
- * One function per function of arm_model/dynamics.py (the Python reference), the same
+ * One function per function of robot_model/closed_form.py (the Python reference), the same
  * floating-point operations in the same order (see there for the model and its sources). */
 #ifndef ARMCOSIM_ARM_DYNAMICS_H
 #define ARMCOSIM_ARM_DYNAMICS_H

@@ -1,6 +1,6 @@
 /* The true manipulator (nominal arm / (1 - model_error)), its external disturbance, and the RK4
- * integration with the torque held: plant_fmu/manipulator.py, disturbance.py and
- * integrator.py (the Python reference), with the same floating-point operations in the same order. */
+ * integration with the torque held: robot_model/closed_form_manipulator.py, disturbance.py and
+ * plant_fmu/integrator.py (the Python reference), with the same floating-point operations in the same order. */
 #ifndef ARMCOSIM_MANIPULATOR_H
 #define ARMCOSIM_MANIPULATOR_H
 

@@ -10,9 +10,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from collections.abc import Callable
 from typing import NamedTuple
 
-from ..arm_model.dynamics import (
+from .closed_form import (
     ArmParameters,
     Vector2,
     bias_torque,
@@ -21,7 +22,9 @@ from ..arm_model.dynamics import (
     solve_symmetric,
 )
 from .disturbance import SECTION_V_DISTURBANCE, ExternalDisturbance
-from .integrator import Acceleration
+
+#: (ddq1, ddq2) = acceleration(t, q1, q2, dq1, dq2) of the two-joint arm for a torque held.
+Acceleration = Callable[[float, float, float, float, float], tuple[float, float]]
 
 
 class AccelerationConstants(NamedTuple):

@@ -4,7 +4,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from ..parameter_table.parameter_spec import ParameterSpec
-from .dynamics import ArmParameters
+from .closed_form import ArmParameters
 
 _ARM = ArmParameters()
 #: The paper's arm has two links, each with its revolute joint.
