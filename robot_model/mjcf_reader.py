@@ -9,10 +9,11 @@ joint below it), the joint's range, damping, frictionloss (read as Coulomb frict
 frames are MuJoCo's at qpos = 0: a body's frame moved to the joint's anchor.
 
 Refused, naming the element: a free or ball joint among the actuated ones, a body with more than one
-actuated joint, tendons and equality constraints (they couple joints, which a serial chain's
-dynamics do not), joint springs, and a tree whose actuated joints are not on one chain from the
-world. The joints not chosen are deleted before compiling, so their bodies ride on their parents at
-the model's reference pose.
+actuated joint, tendons and equality constraints that couple the actuated joints (a serial chain's
+dynamics cannot take them), joint springs, and a tree whose actuated joints are not on one chain
+from the world. The joints not chosen are deleted before compiling, so their bodies ride on their
+parents at the model's reference pose, with the tendons and equalities that couple only them (a
+gripper's fingers and their linkage: mujoco_model.off_the_arm).
 
 Needs the `mujoco` package (pip install 'armcosim[mujoco]').
 """
@@ -43,12 +44,6 @@ def load_mjcf(path: Path, joints: Sequence[str] | None = None) -> RobotDescripti
         full = spec.compile()
     except (ValueError, mujoco.FatalError) as error:
         raise RobotDescriptionError(f"{where}: MuJoCo cannot compile the model: {error}") from None
-    if full.ntendon:
-        raise RobotDescriptionError(f"tendon {full.tendon(0).name or 0}: tendons couple joints; a serial "
-                                    "chain's dynamics cannot take them (remove them to read the arm)")
-    if full.neq:
-        raise RobotDescriptionError(f"equality {full.eq(0).name or 0}: equality constraints couple bodies or "
-                                    "joints; a serial chain's dynamics cannot take them")
     kinds = {int(mujoco.mjtJoint.mjJNT_HINGE): "revolute", int(mujoco.mjtJoint.mjJNT_SLIDE): "prismatic"}
     names = [full.joint(j).name for j in range(full.njnt)]
     if joints is None:

@@ -93,15 +93,75 @@ def prepared_urdf(text: str | bytes, actuated: Sequence[str]) -> str:
 
 def delete_other_joints(spec, chosen: Sequence[str]) -> None:
     """Delete the joints of an MjSpec that are not chosen (their bodies then ride on their parents),
-    with the actuators that drive them, and every sensor (none is used; a sensor may name a joint)."""
+    with the actuators that drive them, every sensor (none is used; a sensor may name a joint), and
+    the tendons and equality constraints that couple only what those joints moved (a gripper's
+    fingers: off_the_arm; one that couples the chosen joints is refused, naming it)."""
+    tendons, equalities = off_the_arm(spec.compile(), chosen)
+    for index in sorted(equalities, reverse=True):
+        spec.delete(spec.equalities[index])
     for actuator in list(spec.actuators):
         if actuator.target not in chosen:
             spec.delete(actuator)
     for sensor in list(spec.sensors):
         spec.delete(sensor)
+    for index in sorted(tendons, reverse=True):
+        spec.delete(spec.tendons[index])
     for joint in list(spec.joints):
         if joint.name not in chosen:
             spec.delete(joint)
+
+
+def off_the_arm(model, chosen: Sequence[str]) -> tuple[list[int], list[int]]:
+    """The tendons and equality constraints of a compiled model that no chosen joint's motion enters
+    (ids): a fixed tendon of joints not chosen, a spatial tendon whose every site and geom rides on
+    one rigid part (no chosen joint between them), an equality of joints not chosen, of such
+    tendons, or of two bodies on one rigid part. Locked with their joints, they couple nothing.
+    Any other is refused (RobotDescriptionError naming it): it couples the arm's joints, which a
+    serial chain's dynamics cannot take."""
+    mujoco = import_mujoco()
+    moving = {int(model.jnt_bodyid[j]) for j in range(model.njnt) if model.joint(j).name in chosen}
+
+    def part(body: int) -> int:
+        """The nearest body at or above `body` that a chosen joint moves (0: the world's)."""
+        while body != 0 and body not in moving:
+            body = int(model.body_parentid[body])
+        return body
+
+    tendons = []
+    for t in range(model.ntendon):
+        wraps = range(int(model.tendon_adr[t]), int(model.tendon_adr[t]) + int(model.tendon_num[t]))
+        joints = [model.joint(int(model.wrap_objid[w])).name for w in wraps
+                  if model.wrap_type[w] == mujoco.mjtWrap.mjWRAP_JOINT]
+        bodies = [int(model.site_bodyid[model.wrap_objid[w]]) if model.wrap_type[w] == mujoco.mjtWrap.mjWRAP_SITE
+                  else int(model.geom_bodyid[model.wrap_objid[w]]) for w in wraps
+                  if model.wrap_type[w] in (mujoco.mjtWrap.mjWRAP_SITE, mujoco.mjtWrap.mjWRAP_SPHERE,
+                                            mujoco.mjtWrap.mjWRAP_CYLINDER)]
+        on_arm = [name for name in joints if name in chosen]
+        if on_arm or len({part(body) for body in bodies}) > 1:
+            what = f"its joint {on_arm[0]}" if on_arm else "the bodies it spans move with the chosen joints"
+            raise RobotDescriptionError(f"tendon {model.tendon(t).name or t}: it couples the arm's joints ({what}); a "
+                                        "serial chain's dynamics cannot take a tendon (leave its joints out of "
+                                        "--joints, or remove it)")
+        tendons.append(t)
+    equalities = []
+    for e in range(model.neq):
+        kind, first, second = int(model.eq_type[e]), int(model.eq_obj1id[e]), int(model.eq_obj2id[e])
+        if kind == mujoco.mjtEq.mjEQ_JOINT:
+            off = all(model.joint(j).name not in chosen for j in (first, second) if j >= 0)
+        elif kind == mujoco.mjtEq.mjEQ_TENDON:
+            off = True                       # its tendons are off the arm, or refused above
+        elif kind in (mujoco.mjtEq.mjEQ_CONNECT, mujoco.mjtEq.mjEQ_WELD):
+            if int(model.eq_objtype[e]) == mujoco.mjtObj.mjOBJ_SITE:
+                first, second = int(model.site_bodyid[first]), int(model.site_bodyid[second])
+            off = part(first) == part(max(second, 0))
+        else:
+            off = False
+        if not off:
+            raise RobotDescriptionError(f"equality {model.eq(e).name or e}: it couples the arm's bodies or joints; a "
+                                        "serial chain's dynamics cannot take an equality constraint (leave its "
+                                        "joints out of --joints, or remove it)")
+        equalities.append(e)
+    return tendons, equalities
 
 
 def mujoco_spec(file: Path, robot: RobotDescription):
