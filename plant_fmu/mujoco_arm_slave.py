@@ -12,12 +12,13 @@ import json
 from pathlib import Path
 
 from ..robot_model.description import RobotDescription
+from ..robot_model.joint_labels import RobotJointElements
 from ..robot_model.mujoco_model import MJCF_FILE
 from .mujoco_plant import MujocoPlantKind
 from .plant_slave import PlantSlave
 
 
-class MujocoArm(PlantSlave):
+class MujocoArm(RobotJointElements, PlantSlave):       # signals labelled "joint i, NAME" as RobotArm's
     robot_json = ""                              # set by the builder's subclass: the robot it simulates
     description = "Serial manipulator from a robot description stepped by MuJoCo: the description's bodies " \
                   "with relative model error, joint friction, external disturbance, rotor inertia, dry " \

@@ -69,7 +69,8 @@ def load_mjcf(path: Path, joints: Sequence[str] | None = None) -> RobotDescripti
                                         "slide joints (leave it out of --joints to fix its body)")
         if full.jnt_stiffness[j] != 0.0:
             raise RobotDescriptionError(f"joint {name}: stiffness {float(full.jnt_stiffness[j])!r} (a joint spring) is not "
-                                        "modelled by the controller's dynamics; set it to 0")
+                                        "modelled by the controller's dynamics; set it to 0 (or leave the joint out of "
+                                        "--joints: a gripper's spring link is then locked)")
     delete_other_joints(spec, chosen)
     model = spec.compile()
     return _description(mujoco, model, chosen, path, kinds, spec.modelname)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import pytest
 
 import armcosim
+from armcosim.master.descriptions import model_description
 from armcosim.robot_model.description import RobotDescriptionError
 from armcosim.robot_model.mjcf_reader import load_mjcf
 
@@ -100,12 +101,16 @@ def test_the_default_joints_take_the_fingers_and_are_refused_naming_the_tendon(t
 @pytest.mark.parametrize("plant", ["newton-euler", "mujoco"])
 def test_the_arm_of_a_gripper_model_runs_and_tracks_on_both_plants(tmp_path, plant):
     # The default scenario of the arm (its sine, the fitted disturbance, model error 0.1) tracks as
-    # the shipped robots do: after the 2 s transient within 1e-4 rad (they reach 5e-6; the bound
-    # leaves room for this lighter arm, whose joint damping the Newton-Euler plant integrates too).
+    # the shipped robots do (5e-6 rad after the 2 s transient): measured 6.0e-6 rad on MuJoCo, so
+    # 2e-5 fails if the locked fingers' mass or the hand went missing from either plant or model.
     (tmp_path / "arm.xml").write_text(GRIPPER_ARM)
     (tmp_path / "arm.toml").write_text(f'base = "robot"\n[robot]\ndescription = "arm.xml"\njoints = {ARM!r}\n'
                                        f'plant = "{plant}"\n'.replace("'", '"'))
     result = armcosim.run(tmp_path / "arm.toml", stop=2.5, fmu_dir=tmp_path / "fmus")
     metrics = result.metrics(band=0.02)
     assert len(metrics) == 2
-    assert max(joint.rmse_after_transient for joint in metrics) < 1e-4
+    assert max(joint.rmse_after_transient for joint in metrics) < 2e-5
+    # both plants label their joint signals with the joint's name, which the run's table shows
+    plant_fmu = next((tmp_path / "fmus").rglob("GripperArmMujocoArm.fmu" if plant == "mujoco" else "GripperArmArm.fmu"))
+    described = {v.name: v.description for v in model_description(plant_fmu).modelVariables}
+    assert "(joint 2, j2)" in described["q[2]"]
