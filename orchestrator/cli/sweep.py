@@ -141,7 +141,7 @@ def register(commands) -> None:
                        help="also write every run's recorded rows into results.parquet (one table, a column "
                             "`run`; docs/sweeps.md)")
     add_scenario_options(sweep, scenario_file=False)   # --set, --stop, ... apply to every run, after [set]
-    add_native_option(sweep)
+    add_native_option(sweep, robot_default=True)
     add_robot_options(sweep, "the sweep's base scenario: this robot's default scenario, as `armcosim run "
                              "--robot` builds it, instead of the sweep file's (its [robot] tables then apply; "
                              "docs/sweeps.md)")
