@@ -157,7 +157,12 @@ def off_the_arm(model, chosen: Sequence[str]) -> tuple[list[int], list[int]]:
         else:
             off = False
         if not off:
-            raise RobotDescriptionError(f"equality {model.eq(e).name or e}: it couples the arm's bodies or joints; a "
+            objects = {mujoco.mjtEq.mjEQ_JOINT: mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtEq.mjEQ_TENDON: mujoco.mjtObj.mjOBJ_TENDON}
+            kind_of = objects.get(kind, mujoco.mjtObj(int(model.eq_objtype[e])))
+            names = [mujoco.mj_id2name(model, kind_of, int(i)) or str(int(i))
+                     for i in (model.eq_obj1id[e], model.eq_obj2id[e]) if i >= 0]
+            label = model.eq(e).name or f"{e} (of {' and '.join(names)})"
+            raise RobotDescriptionError(f"equality {label}: it couples the arm's bodies or joints; a "
                                         "serial chain's dynamics cannot take an equality constraint (leave its "
                                         "joints out of --joints, or remove it)")
         equalities.append(e)
