@@ -75,8 +75,10 @@ def is_mjcf(path: Path) -> bool:
 
 def prepared_urdf(text: str | bytes, actuated: Sequence[str]) -> str:
     """The URDF text as MuJoCo's URDF compiler should read it: no visual or collision elements, the
-    movable joints not in `actuated` fixed, URDF_COMPILER as a <mujoco> extension element. The text
-    was read and checked by load_urdf before (no document type declarations, no entities)."""
+    movable joints not in `actuated` fixed, URDF_COMPILER as a <mujoco> extension element, and no
+    <inertial> that no real body has on a link fixed to the world (load_urdf ignores it with a
+    warning: no joint moves it, so it enters no dynamics; MuJoCo would refuse to compile it). The
+    text was read and checked by load_urdf before (no document type declarations, no entities)."""
     root = ElementTree.fromstring(text)
     for link in root.iter("link"):
         for tag in ("visual", "collision"):
@@ -85,10 +87,64 @@ def prepared_urdf(text: str | bytes, actuated: Sequence[str]) -> str:
     for joint in root.iter("joint"):
         if joint.get("type") in MOVABLE_URDF_TYPES and joint.get("name") not in actuated:
             joint.set("type", "fixed")
+    parents = {}
+    for joint in root.iter("joint"):
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is not None and child is not None:
+            parents[child.get("link")] = (parent.get("link"), joint.get("type"))
+
+    def on_the_world(link: str) -> bool:
+        seen = set()
+        while link in parents and link not in seen:
+            seen.add(link)
+            link, kind = parents[link]
+            if kind != "fixed":
+                return False
+        return True
+
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None or _physical(inertial):
+            continue
+        if not on_the_world(link.get("name")):
+            raise RobotDescriptionError(f"link {link.get('name')}: its <inertial> is no rigid body MuJoCo takes (mass "
+                                        "> 0 and principal moments A, B, C > 0 with A + B >= C, or a point mass; "
+                                        f"{_moments(inertial)}): the MuJoCo plant cannot step it; correct the "
+                                        "description's <inertia>, or run the Newton-Euler plant")
+        link.remove(inertial)
     for extension in root.findall("mujoco"):
         root.remove(extension)
     ElementTree.SubElement(ElementTree.SubElement(root, "mujoco"), "compiler", URDF_COMPILER)
     return ElementTree.tostring(root, encoding="unicode")
+
+
+def _physical(inertial: ElementTree.Element) -> bool:
+    """Whether a URDF <inertial> is a body MuJoCo takes: mass > 0 and a positive definite tensor whose
+    principal moments satisfy the triangle inequality A + B >= C, or a zero tensor (a frame link of
+    mass 0, or a point mass: load_urdf takes both)."""
+    import numpy as np
+
+    try:
+        mass = float(inertial.find("mass").get("value"))
+        tensor = inertial.find("inertia")
+        ixx, ixy, ixz, iyy, iyz, izz = (float(tensor.get(name)) for name in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
+    except (AttributeError, TypeError, ValueError):
+        return False
+    if mass >= 0.0 and not any((ixx, ixy, ixz, iyy, iyz, izz)):
+        return True
+    moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    # 1e-9: a flat plate's C = A + B exactly, which the eigenvalues give to a few ulps
+    return mass > 0.0 and moments[0] > 0.0 and moments[2] <= (moments[0] + moments[1]) * (1.0 + 1e-9)
+
+
+def _moments(inertial: ElementTree.Element) -> str:
+    """The principal moments of a URDF <inertial>'s tensor, as a message shows them."""
+    import numpy as np
+
+    tensor = inertial.find("inertia")
+    ixx, ixy, ixz, iyy, iyz, izz = (float(tensor.get(name)) for name in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
+    moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    return "principal moments " + ", ".join(f"{float(m):.6g}" for m in moments)
 
 
 def delete_other_joints(spec, chosen: Sequence[str]) -> None:
@@ -175,8 +231,12 @@ def mujoco_spec(file: Path, robot: RobotDescription):
     from it, and left out by compiled_mjcf)."""
     mujoco = import_mujoco()
     try:
-        if not is_mjcf(Path(file)):           # a URDF, which load_urdf read and checked before
-            spec = mujoco.MjSpec.from_string(prepared_urdf(Path(file).read_bytes(), robot.joint_names))
+        urdf = None if is_mjcf(Path(file)) else prepared_urdf(Path(file).read_bytes(), robot.joint_names)
+    except RobotDescriptionError as error:
+        raise RobotDescriptionError(f"{file}: {error}") from None
+    try:
+        if urdf is not None:                  # a URDF, which load_urdf read and checked before
+            spec = mujoco.MjSpec.from_string(urdf)
             spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         else:
             spec = mujoco.MjSpec.from_file(str(file))
