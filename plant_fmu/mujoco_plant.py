@@ -27,11 +27,12 @@ from collections.abc import Callable, Mapping, Sequence
 
 from ..parameter_table.parameter_spec import ParameterSpec, vector_specs, vector_value
 from ..robot_model.description import RobotDescription, RobotDescriptionError
-from ..robot_model.dynamics import cholesky_solve, inertia_and_bias
+from ..robot_model.dynamics import NotPositiveDefinite, cholesky_solve, inertia_and_bias
 from ..robot_model.mujoco_model import MUJOCO_MAJOR, opengl_off_when_embedded
 from ..robot_model.parameters import inertial_parameters
 from .plant_model import State
 from .robot_parameters import robot_plant_parameters
+from .robot_plant import STICKING_TIME, damping_stiffness, stiff_substeps
 
 #: The payload's centre and principal inertias (in the last joint's frame).
 PAYLOAD_CENTRE = ("payload_com_x", "payload_com_y", "payload_com_z")
@@ -109,6 +110,7 @@ class MujocoPlant:
         mujoco.mj_setConst(model, mujoco.MjData(model))
         self.data = mujoco.MjData(model)
         self.friction = vector_value(values, "friction", n)
+        self.damping, self.keep = vector_value(values, "damping", n), keep
         self.offset = vector_value(values, "disturbance_offset", n)
         self.amplitude = vector_value(values, "disturbance_amplitude", n)
         self.omega = [2.0 * math.pi * f for f in vector_value(values, "disturbance_frequency", n)]
@@ -192,11 +194,12 @@ class MujocoPlant:
 
     def integrate(self, held: tuple[float, ...], t: float, state: State, duration: float, substeps: int,
                   first: State | None) -> State:
-        """substeps MuJoCo steps of duration / substeps (mj_step with the chosen integrator). MuJoCo
+        """steps() MuJoCo steps of equal length (mj_step with the chosen integrator). MuJoCo
         resets its state when a position, velocity or acceleration is not finite and zeroes a motor
         whose torque is not finite or beyond 1e10 (a warning, not an error): either comes back as a
         state of NaN, which the slave refuses as divergence."""
         mujoco, model, data = self.mujoco, self.model, self.data
+        substeps = self.steps(state, duration, substeps)
         h = duration / substeps
         model.opt.timestep = h
         warning = mujoco.mjtWarning
@@ -221,7 +224,22 @@ class MujocoPlant:
             mujoco.set_mju_user_warning(previous)
         return current
 
+    def steps(self, state: State, duration: float, substeps: int) -> int:
+        """The MuJoCo steps of a communication step from `state`: at least substeps, and as many as the
+        Newton-Euler plant's RK4 sub-steps for the same damping and friction (RobotPlant.stiffness on
+        the description's M0 over 1 - model_error; robot_plant.stiff_substeps), so that stiff joint
+        damping, which MuJoCo's RK4 and Euler integrate explicitly, does not blow the step up."""
+        n = self.robot.n
+        try:
+            stiffness = damping_stiffness(self.robot, state[:n], self.keep, self.damping)
+        except NotPositiveDefinite:
+            return substeps
+        if any(self.friction):
+            stiffness += 1.0 / STICKING_TIME
+        return stiff_substeps(stiffness, duration, substeps)
+
     def divergence_cause(self, state: State, duration: float, substeps: int) -> str:
+        substeps = self.steps(state, duration, substeps)
         return (f" after {substeps} MuJoCo step(s) of {duration / substeps:.3g} s; stiff joint damping needs "
                 "integrator = 2 (implicitfast, damping implicit) or more substeps, a torque that grows "
                 "without bound a look at the controller's gains and tau")

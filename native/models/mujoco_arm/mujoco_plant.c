@@ -278,14 +278,29 @@ int plant_feedthrough(const PlantModel *plant, const PlantHeld *held, double t, 
     return 0;
 }
 
+/* mujoco_plant.py MujocoPlant.steps: the MuJoCo steps of a communication step, as many as the
+ * Newton-Euler plant's RK4 sub-steps for the same damping and friction (RobotPlant.stiffness on the
+ * description's M0 over 1 - model_error). */
+static int mujoco_steps(const PlantModel *plant, const double *q, double duration, int substeps) {
+    double stiffness = robot_damping_stiffness(&plant->nominal, q, 1.0 - plant->model_error, plant->damping);
+    int i;
+    if (stiffness < 0.0) return substeps;
+    for (i = 0; i < N; i++) {
+        if (plant->friction[i] != 0.0) {
+            stiffness += 1.0 / ROBOT_STICKING_TIME;
+            break;
+        }
+    }
+    return robot_stiff_substeps(stiffness, duration, substeps);
+}
+
 void plant_divergence_cause(const PlantModel *plant, const PlantHeld *held, const double *x, double duration,
                             int substeps, char *problem, size_t size) {
-    (void)plant;
+    int steps = mujoco_steps(plant, x, duration, substeps);
     (void)held;
-    (void)x;
     text_append(problem, size, " after %d MuJoCo step(s) of %.3g s; stiff joint damping needs integrator = 2 "
                 "(implicitfast, damping implicit) or more substeps, a torque that grows without bound a look at "
-                "the controller's gains and tau", substeps, duration / substeps);
+                "the controller's gains and tau", steps, duration / steps);
 }
 
 int plant_integrate(const PlantModel *plant, const PlantHeld *held, double t, double *x, double duration, int substeps,
@@ -293,9 +308,11 @@ int plant_integrate(const PlantModel *plant, const PlantHeld *held, double t, do
     MujocoEngine *engine = plant->engine;
     mjModel *model;
     mjData *data;
-    double h = duration / substeps, q[N], dq[N];
+    double h, q[N], dq[N];
     int step, i;
     if (!engine) return -1;
+    substeps = mujoco_steps(plant, x, duration, substeps);
+    h = duration / substeps;
     model = engine->model;
     data = engine->data;
     (void)first;                              /* MuJoCo forms its own first stage */

@@ -378,3 +378,25 @@ double robot_potential_energy(const RobotDynamics *robot, const double *q) {
 int robot_dynamics_struct_size(void) {
     return (int)sizeof(RobotDynamics);
 }
+
+double robot_damping_stiffness(const RobotDynamics *robot, const double *q, double keep, const double *damping) {
+    double inertia[MAX * MAX], unit[MAX], column[MAX], total = 0.0;
+    int i, j, any = 0, n = robot->n;
+    for (i = 0; i < n; i++) if (damping[i] != 0.0) any = 1;
+    if (!any) return 0.0;
+    robot_inertia_matrix(robot, q, inertia);
+    for (i = 0; i < n; i++) {
+        if (damping[i] == 0.0) continue;
+        for (j = 0; j < n; j++) unit[j] = j == i ? 1.0 : 0.0;
+        if (robot_cholesky_solve(n, inertia, unit, column) != 0) return -1.0;
+        total += damping[i] * column[i];
+    }
+    return keep * total;
+}
+
+int robot_stiff_substeps(double stiffness, double step, int substeps) {
+    double needed = step * stiffness / ROBOT_DAMPING_STEP_LIMIT;
+    if (!(needed > (double)substeps)) return substeps;
+    if (needed >= (double)ROBOT_MAX_STIFF_SUBSTEPS) return ROBOT_MAX_STIFF_SUBSTEPS;
+    return (int)ceil(needed);
+}

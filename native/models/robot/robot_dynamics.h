@@ -24,6 +24,8 @@
 #define robot_kinetic_energy ARMCOSIM_SYMBOL(robot_kinetic_energy)
 #define robot_potential_energy ARMCOSIM_SYMBOL(robot_potential_energy)
 #define robot_dynamics_struct_size ARMCOSIM_SYMBOL(robot_dynamics_struct_size)
+#define robot_damping_stiffness ARMCOSIM_SYMBOL(robot_damping_stiffness)
+#define robot_stiff_substeps ARMCOSIM_SYMBOL(robot_stiff_substeps)
 
 /* The most joints a native robot FMU has (the native build refuses a longer chain by name). */
 #define ROBOT_MAX_JOINTS 16
@@ -81,5 +83,17 @@ double robot_kinetic_energy(const RobotDynamics *robot, const double *q, const d
 double robot_potential_energy(const RobotDynamics *robot, const double *q);
 /* sizeof(RobotDynamics), for foreign-function callers (ctypes checks its own layout against it). */
 int robot_dynamics_struct_size(void);
+
+/* A plant's joint damping and its RK4 step (plant_fmu/robot_plant.py: DAMPING_STEP_LIMIT,
+ * MAX_STIFF_SUBSTEPS, STICKING_TIME; the Newton-Euler and the MuJoCo plant subdivide a step alike). */
+#define ROBOT_DAMPING_STEP_LIMIT 1.0
+#define ROBOT_MAX_STIFF_SUBSTEPS 10000
+#define ROBOT_STICKING_TIME 1e-3
+/* robot_plant.py damping_stiffness: keep sum_i D_i (M(q)^-1)_ii, 0.0 without damping; -1.0 when M
+ * is not positive definite. */
+double robot_damping_stiffness(const RobotDynamics *robot, const double *q, double keep, const double *damping);
+/* robot_plant.py stiff_substeps: at least substeps, and enough that (step / sub-steps) stiffness <=
+ * ROBOT_DAMPING_STEP_LIMIT (at most ROBOT_MAX_STIFF_SUBSTEPS). */
+int robot_stiff_substeps(double stiffness, double step, int substeps);
 
 #endif

@@ -9,11 +9,8 @@
 /* math.pi */
 #define PY_PI 3.141592653589793
 #define N ROBOT_JOINTS
-/* robot_plant.py DAMPING_STEP_LIMIT and MAX_STIFF_SUBSTEPS */
-#define DAMPING_STEP_LIMIT 1.0
-#define MAX_STIFF_SUBSTEPS 10000
-/* robot_plant.py STICKING_TIME */
-#define STICKING_TIME 1e-3
+/* robot_plant.py STICKING_TIME (robot_dynamics.h) */
+#define STICKING_TIME ROBOT_STICKING_TIME
 /* robot_plant.py FRICTION_SWEEPS */
 #define FRICTION_SWEEPS 20
 
@@ -135,45 +132,20 @@ int plant_feedthrough(const PlantModel *plant, const PlantHeld *held, double t, 
     return 0;
 }
 
-/* robot_plant.py damping_stiffness: keep sum_i D_i (M0(q)^-1)_ii, 0.0 without damping; -1.0 when M0
- * is not positive definite. */
-static double damping_only_stiffness(const PlantModel *plant, const double *q, double keep) {
-    double inertia[N * N], unit[N], column[N], total = 0.0;
-    int i, j, any = 0;
-    for (i = 0; i < N; i++) if (plant->damping[i] != 0.0) any = 1;
-    if (!any) return 0.0;
-    robot_inertia_matrix(&plant->nominal, q, inertia);
-    for (i = 0; i < N; i++) {
-        if (plant->damping[i] == 0.0) continue;
-        for (j = 0; j < N; j++) unit[j] = j == i ? 1.0 : 0.0;
-        if (robot_cholesky_solve(N, inertia, unit, column) != 0) return -1.0;
-        total += plant->damping[i] * column[i];
-    }
-    return keep * total;
-}
-
-/* RobotPlant.stiffness: the damping's, plus 1 / STICKING_TIME with friction; -1.0 when M0 is not
- * positive definite. */
+/* RobotPlant.stiffness: the damping's (robot_damping_stiffness), plus 1 / STICKING_TIME with friction;
+ * -1.0 when M0 is not positive definite. */
 static double damping_stiffness(const PlantModel *plant, const double *q, double keep) {
-    double stiffness = damping_only_stiffness(plant, q, keep);
+    double stiffness = robot_damping_stiffness(&plant->nominal, q, keep, plant->damping);
     if (stiffness < 0.0 || !has_friction(plant)) return stiffness;
     return stiffness + 1.0 / STICKING_TIME;
-}
-
-/* robot_plant.py stiff_substeps */
-static int stiff_substeps(double stiffness, double step, int substeps) {
-    double needed = step * stiffness / DAMPING_STEP_LIMIT;
-    if (!(needed > (double)substeps)) return substeps;
-    if (needed >= (double)MAX_STIFF_SUBSTEPS) return MAX_STIFF_SUBSTEPS;
-    return (int)ceil(needed);
 }
 
 void plant_divergence_cause(const PlantModel *plant, const PlantHeld *held, const double *x, double duration,
                             int substeps, char *problem, size_t size) {
     double stiffness = damping_stiffness(plant, x, held->keep);
-    int taken = stiffness < 0.0 ? substeps : stiff_substeps(stiffness, duration, substeps);
+    int taken = stiffness < 0.0 ? substeps : robot_stiff_substeps(stiffness, duration, substeps);
     double h = duration / taken;
-    if (stiffness > 0.0 && h * stiffness > DAMPING_STEP_LIMIT)
+    if (stiffness > 0.0 && h * stiffness > ROBOT_DAMPING_STEP_LIMIT)
         text_append(problem, size, "; the joint damping is too stiff for the step: its fastest mode decays at up to "
                     "%.3g 1/s, RK4 with %d sub-steps of %.3g s needs h lambda < 2.785: lower damping[i] on the light "
                     "links or the communication step", stiffness, taken, h);
@@ -189,7 +161,7 @@ int plant_integrate(const PlantModel *plant, const PlantHeld *held, double t, do
     double k1[N], k2[N], k3[N], k4[N], q[N], v[N], v2[N], v3[N], v4[N], stage_q[N];
     int step, i;
     if (stiffness < 0.0) return -1;
-    substeps = stiff_substeps(stiffness, duration, substeps);
+    substeps = robot_stiff_substeps(stiffness, duration, substeps);
     h = duration / substeps;
     sixth = h / 6.0;
     memcpy(q, x, sizeof q);
