@@ -18,7 +18,7 @@ def command_sweep(args: argparse.Namespace) -> int:
     from armcosim.sweeps.runner import OutputFailed, SchedulerLost, SweepInterrupted, run_sweep
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.application.overrides import override
-    from armcosim.builder.robot_fmus import PLANTS
+    from armcosim.builder.robot_fmus import DEFAULT_PLANT
     from armcosim.master.cosimulation import Master
     from armcosim.notes import note
     from armcosim.sweeps.base_keys import base_value, resolved
@@ -27,7 +27,7 @@ def command_sweep(args: argparse.Namespace) -> int:
     check_robot_options(args)               # --plant, --joints, ... only with --robot: as `armcosim run`
     choose_robot_fmus(args)                 # --robot: the native twins by default, as `armcosim run`
     robot = args.robot is not None
-    spec = load_sweep(resolve_scenario(args.sweep, "sweep"), robot=robot, plant=args.plant or PLANTS[0])
+    spec = load_sweep(resolve_scenario(args.sweep, "sweep"), robot=robot, plant=args.plant or DEFAULT_PLANT)
     if args.samples is not None:
         spec = spec.with_samples(args.samples)
     options = run_options(args)          # the sweep's base: its file's scenario (or --robot's), [set], then --set
