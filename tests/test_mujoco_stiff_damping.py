@@ -41,3 +41,21 @@ def test_a_stiff_damped_joint_runs_and_tracks_on_mujoco_as_on_the_newton_euler_p
     # operations (measured 3.4e-7 relative; 1e-5 allows for other libm and compilers). Before MuJoCo
     # took the sub-steps, its run diverged in the first steps (a CoSimulationError here).
     assert abs(worst["mujoco"] - worst["newton-euler"]) <= 1e-5 * worst["newton-euler"]
+
+
+def test_the_native_mujoco_plant_takes_the_same_sub_steps(tmp_path):
+    # The C twin subdivides with the same robot_damping_stiffness and robot_stiff_substeps: its
+    # closed loop gives the Python MuJoCo plant's q (MuJoCo's own C in both; 1e-12 rad as the
+    # native MuJoCo plant's other checks).
+    import csv
+
+    from armcosim.cli.main import main
+
+    (tmp_path / "arm.urdf").write_text(DAMPED_ELBOW)
+    common = ["--robot", str(tmp_path / "arm.urdf"), "--plant", "mujoco", "--stop", "0.3", "--figures", "none",
+              "--fmu-dir", str(tmp_path / "fmus")]
+    assert main(["run", *common, "--python-fmus", "--out", str(tmp_path / "python")]) == 0
+    assert main(["run", *common, "--native", "--out", str(tmp_path / "c")]) == 0
+    rows = [list(csv.DictReader((tmp_path / side / "result.csv").open())) for side in ("python", "c")]
+    assert len(rows[0]) == len(rows[1]) == 301
+    assert max(abs(float(a[k]) - float(b[k])) for a, b in zip(*rows) for k in a if k.startswith("plant.q[")) <= 1e-12
