@@ -31,9 +31,9 @@ from functools import cached_property
 from ..robot_model import dynamics as reference_dynamics
 from ..robot_model.compiled_dynamics import CompiledDynamics, compiled_dynamics
 from ..robot_model.description import RobotDescription
+from ..robot_model.disturbance import ExternalDisturbance
 from ..robot_model.dynamics import cholesky_factor, cholesky_substitute, inertia_matrix
 from ..robot_model.straight_line import exact_key, straight_line
-from .disturbance import ExternalDisturbance
 from .integrator import Derivative, RungeKuttaStep, rk4_step
 
 
