@@ -16,12 +16,14 @@ slow set). Every call goes through tests/conformance_host.py
   with status discard in the category logStepRefused, and the FMU asks to end the simulation
   (fmi2Terminated / terminateSimulation true), with the same text in every kind.
 
-What the pythonfmu wrappers make impossible is asserted as what they do instead, so that a change
-in either shows (fmu_support/slave_base.py, fmi3_slave.py, docs/fmi-notes.md): their gets and
-sets return OK whatever the slave does (the error is logged with status error and stops the
-instance: the next step is refused), pythonfmu's doStep can return discard but not error, and
-pythonfmu3 passes neither a get's nValues nor the instantiation token to Python. NULL arguments
-crash both wrappers, so those sequences run on the native kinds only.
+The FMI 2.0 Python FMUs carry armcosim's own wrapper (native/python_wrapper, builder/python_wrapper.py)
+and are held to all of it, as the native FMUs are. What pythonfmu3's wrapper (the FMI 3.0 Python FMUs)
+makes impossible is asserted as what it does instead, so that a change shows (fmu_support/fmi3_slave.py,
+docs/fmi-notes.md): its gets and sets return OK whatever the slave does (the error is logged with
+status error and stops the instance: the next step is refused), and it passes neither a get's
+nValues nor the instantiation token to Python. NULL arguments crash it, so those sequences run on
+the kinds with armcosim's glue only. tests/test_python_fmu_wrapper.py checks pythonfmu's binary, kept
+where no C compiler is found, the old way.
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ from pathlib import Path
 import pytest
 
 from conformance_host import DISCARD, ERROR, NO_SUCH_VR, OK, RawHost
+from armcosim.builder.python_wrapper import SETTINGS_ENTRY as WRAPPER_SETTINGS
 from armcosim.fmu_support.log_categories import STEP_REFUSED_CATEGORY
 
 H = 1e-3                                   # the paper's step and the controller's sample period
@@ -62,6 +65,8 @@ SLOW_KINDS = {"robot-native-fmi3", "task-native-fmi3"}
 FMUS = [pytest.param(kind, name, id=f"{kind}-{name}", marks=[pytest.mark.slow] if kind in SLOW_KINDS else [])
         for kind, (_, _, names, _) in KINDS.items() for name in names]
 NATIVE_FMUS = [p for p in FMUS if KINDS[p.values[0]][3]]
+#: the kinds whose every FMI function is armcosim's C: the native FMUs and the FMI 2.0 Python FMUs
+STANDARD_FMUS = [p for p in FMUS if KINDS[p.values[0]][3] or p.values[0].endswith("python-fmi2")]
 FMI3_FMUS = [p for p in FMUS if p.values[0].endswith("fmi3")]
 
 
@@ -71,6 +76,8 @@ def host(request, kind, name):
     folder = Path(request.getfixturevalue(fixture)) / subfolder
     opened = RawHost(folder / f"{name}.fmu")
     opened.native = KINDS[kind][3]
+    # armcosim's wrapper in a Python FMU: its settings file beside the slave script
+    opened.standard = opened.native or (Path(opened.unzip_dir) / WRAPPER_SETTINGS).is_file()
     yield opened
     opened.close()
 
@@ -85,15 +92,15 @@ def refused_in_every_way(host: RawHost, status: int, terminate: bool, text: str 
 
 
 def error_status(host: RawHost) -> int:
-    """What a forbidden get, set or lifecycle call returns: fmi*Error from the native FMUs; OK from the
-    Python ones, whose wrappers return OK from every such call (the slave logs the error instead)."""
-    return ERROR if host.native else OK
+    """What a forbidden get, set or lifecycle call returns: fmi*Error from armcosim's glue and wrapper; OK
+    from the pythonfmu3 FMUs, whose wrapper returns OK from every such call (the slave logs the error)."""
+    return ERROR if host.standard else OK
 
 
 def step_error_status(host: RawHost) -> int:
-    """What a forbidden doStep returns: fmi*Error, except from pythonfmu (FMI 2.0), whose doStep can
-    only succeed or discard."""
-    return DISCARD if not host.native and not host.fmi3 else ERROR
+    """What a forbidden doStep returns: fmi*Error, except from pythonfmu's own binary (FMI 2.0, no C
+    compiler at build time), whose doStep can only succeed or discard."""
+    return DISCARD if not host.standard and not host.fmi3 else ERROR
 
 
 def an_input(host: RawHost):
@@ -220,8 +227,8 @@ def test_a_native_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host
     assert status == ERROR and all(math.isnan(v) for v in values), values
 
 
-# ----- NULL (native FMUs: the pythonfmu wrappers dereference every pointer unchecked) -------------------
-@pytest.mark.parametrize("kind, name", NATIVE_FMUS)
+# ----- NULL (armcosim's glue and wrapper: pythonfmu3's wrapper dereferences every pointer unchecked) -----
+@pytest.mark.parametrize("kind, name", STANDARD_FMUS)
 def test_null_arguments_are_errors_where_the_standard_lets_the_fmu_check(host):
     host.initialize()
     output = host.of_causality("output")[0]
@@ -232,17 +239,17 @@ def test_null_arguments_are_errors_where_the_standard_lets_the_fmu_check(host):
     assert host.step(0.0, H, instance=None)[0] == ERROR
 
 
-@pytest.mark.parametrize("kind, name", NATIVE_FMUS)
+@pytest.mark.parametrize("kind, name", STANDARD_FMUS)
 def test_a_null_instance_name_gives_no_instance(host):
-    # pythonfmu makes a std::string of it: only the native FMUs can refuse it
+    # pythonfmu3 makes a std::string of it: only armcosim's C can refuse it
     assert not host.instantiate(null_name=True)
     assert host.messages and "instanceName is NULL" in host.messages[-1][2], host.messages
     assert host.instantiate()
 
 
-@pytest.mark.parametrize("kind, name", NATIVE_FMUS)
+@pytest.mark.parametrize("kind, name", STANDARD_FMUS)
 def test_a_wrong_instantiation_token_gives_no_instance(host):
-    # pythonfmu and pythonfmu3 pass no GUID or token to Python: only the native FMUs can check it
+    # pythonfmu3 passes no token to Python: only armcosim's C can check it
     assert not host.instantiate(token="{00000000-0000-0000-0000-000000000000}")
     assert host.messages and "does not match" in host.messages[-1][2], host.messages
     assert host.instantiate()
@@ -250,8 +257,8 @@ def test_a_wrong_instantiation_token_gives_no_instance(host):
 
 @pytest.mark.parametrize("kind, name", FMUS)
 def test_a_refused_initialisation_refuses_every_step(host):
-    # a parameter out of its declared range: every FMU refuses to run (native: fmi*Error from
-    # exitInitializationMode; pythonfmu ignores what exit_initialization_mode returns: OK, logged)
+    # a parameter out of its declared range: every FMU refuses to run (armcosim's C: fmi*Error from
+    # exitInitializationMode; pythonfmu3 ignores what exit_initialization_mode returns: OK, logged)
     parameter = host.of_causality("parameter")[0]
     assert host.instantiate()
     assert host.set([parameter.vr], [math.nan] * parameter.size) == OK

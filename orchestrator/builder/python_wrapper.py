@@ -1,0 +1,115 @@
+"""armcosim's own FMI 2.0 wrapper for the Python FMUs, in place of pythonfmu's prebuilt binary.
+
+pythonfmu builds the FMU (modelDescription.xml, resources/ with the slave script and the private
+package); this module then puts the shared library compiled from native/python_wrapper (C99,
+compiled here, objects cached by content as the native FMUs' are) at binaries/linux64/<model>.so
+and writes resources/armcosim_wrapper.txt, what the library reads at fmi2Instantiate: the GUID it
+checks, the slave module and class, and the libpython and site-packages folders of the Python that
+built the FMU (used only in a host with no Python of its own). docs/fmi-notes.md says what the
+wrapper checks that pythonfmu's does not.
+
+Where no C compiler is found the FMU keeps pythonfmu's own binary, with its limits, and the build
+says so once on stderr (`wrapper_kind` tells which an FMU gets, so a compiler that appears later
+makes the FMUs stale and they are built again).
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import shutil
+import site
+import sys
+import sysconfig
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree.ElementTree import fromstring
+
+from .c_objects import CompileError, LibraryBuild, build_library, compile_flags
+from .native import NATIVE, NativeBuildError, fmi_headers, require_tools
+
+SETTINGS_ENTRY = "resources/armcosim_wrapper.txt"
+#: The wrapper's sources, relative to the native package (pyformat.c: the native glue's number texts).
+SOURCES = ("python_wrapper/fmi2_python.c", "python_wrapper/python_host.c", "fmi/pyformat.c")
+HEADERS = ("python_wrapper/python_host.h", "fmi/pyformat.h", "fmi/armcosim_symbols.h", "fmi/libm_versions.h")
+FLAGS = ("-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Ifmi")
+#: libdl stays a dependency where the dl functions are still its own (glibc before 2.34).
+LIBRARIES = ("-pthread", "-Wl,--push-state,--no-as-needed", "-ldl", "-Wl,--pop-state", "-lm")
+FALLBACK_NOTICE = ("armcosim: no C compiler found (cc, gcc or clang; or set CC): the Python FMI 2.0 FMUs keep "
+                   "pythonfmu's own binary and its limits (docs/fmi-notes.md)")
+
+
+def compiler_or_none() -> str | None:
+    """The C compiler the native build would use, or None."""
+    try:
+        return require_tools()
+    except NativeBuildError:
+        return None
+
+
+def wrapper_kind() -> str:
+    """What the FMI 2.0 Python FMUs carry now: 'armcosim <digest of the wrapper's sources>', or
+    'pythonfmu' when there is no C compiler."""
+    if compiler_or_none() is None:
+        return "pythonfmu"
+    digest = hashlib.sha256()
+    for name in SOURCES + HEADERS:
+        digest.update(name.encode() + b"\0" + (NATIVE / name).read_bytes() + b"\0")
+    return f"armcosim {digest.hexdigest()[:16]}"
+
+
+@functools.cache
+def _library(compiler: str) -> bytes:
+    """The wrapper's shared library, compiled once per process (its objects from the object cache)."""
+    with tempfile.TemporaryDirectory(prefix="armcosim-wrapper-") as work:
+        output = Path(work) / "wrapper.so"
+        try:
+            build_library(compiler, LibraryBuild(NATIVE, Path(work) / "objects", SOURCES,
+                                                 compile_flags(FLAGS, (f"-I{fmi_headers()}",)), (), LIBRARIES,
+                                                 output))
+        except CompileError as error:
+            raise NativeBuildError(f"compiling armcosim's wrapper for the Python FMUs failed: {error}") from error
+        return output.read_bytes()
+
+
+@functools.cache
+def _notice_fallback() -> None:
+    print(FALLBACK_NOTICE, file=sys.stderr)
+
+
+def settings_text(guid: str, module: str, class_name: str) -> str:
+    """resources/armcosim_wrapper.txt: one `key value` a line (values are the builder's own: a GUID,
+    Python identifiers and this Python's folders)."""
+    library = Path(sysconfig.get_config_var("LIBDIR") or "") / (sysconfig.get_config_var("INSTSONAME") or "")
+    lines = [f"guid {guid}", f"module {module}", f"class {class_name}"]
+    if library.is_file():
+        lines.append(f"libpython {library}")
+    folders = [*site.getsitepackages(), site.getusersitepackages()]
+    lines += [f"sitedir {folder}" for folder in dict.fromkeys(folders) if Path(folder).is_dir()][:8]
+    if any("\n" in line for line in lines):
+        raise NativeBuildError(f"a folder of this Python has a line break in its name: {lines}")
+    return "\n".join(lines) + "\n"
+
+
+def install_wrapper(fmu_path: Path, model_identifier: str) -> bool:
+    """Put armcosim's wrapper into a pythonfmu FMI 2.0 FMU (rewritten in place); False (and the
+    stderr notice, once per process) when there is no C compiler and pythonfmu's binary stays."""
+    compiler = compiler_or_none()
+    if compiler is None:
+        _notice_fallback()
+        return False
+    library = _library(compiler)
+    binary = f"binaries/linux64/{model_identifier}.so"
+    with zipfile.ZipFile(fmu_path) as archive:
+        guid = fromstring(archive.read("modelDescription.xml")).get("guid")
+        module = archive.read("resources/slavemodule.txt").decode().strip()
+        entries = [(info, archive.read(info)) for info in archive.infolist()
+                   if info.filename not in (binary, SETTINGS_ENTRY)]
+    rewritten = fmu_path.with_name(fmu_path.name + ".wrapper")
+    with zipfile.ZipFile(rewritten, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for info, data in entries:
+            archive.writestr(info, data)
+        archive.writestr(binary, library)
+        archive.writestr(SETTINGS_ENTRY, settings_text(guid, module, model_identifier))
+    shutil.move(rewritten, fmu_path)
+    return True
