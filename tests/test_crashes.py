@@ -174,14 +174,14 @@ def _session_processes(session: int) -> list[int]:
 TRAJECTORY_OVERFLOW = {"angular_frequency[1]": 1e295, "phase[1]": 1.7976931348623157e308}
 #: case -> (FMU, parameters, what the FMU logs with status error)
 CALLBACK_CASES = {
-    "getReal of an unknown value reference": ("TwoLinkArm.fmu", {}, "fmi2GetReal of value reference(s) 99999 failed: KeyError"),
-    "getInteger of a Real": ("TwoLinkArm.fmu", {}, "fmi2GetInteger of value reference(s) 20 failed: TypeError"),
-    "getBoolean of a Real": ("TwoLinkArm.fmu", {}, "fmi2GetBoolean of value reference(s) 20 failed: TypeError"),
-    "getString of a Real": ("TwoLinkArm.fmu", {}, "fmi2GetString of value reference(s) 20 failed: TypeError"),
-    "setReal of an unknown value reference": ("TwoLinkArm.fmu", {}, "fmi2SetReal of value reference(s) 99999 failed"),
-    "setInteger of a Real": ("TwoLinkArm.fmu", {}, "fmi2SetInteger of value reference(s) 18 failed: TypeError"),
-    "setBoolean of a Real": ("TwoLinkArm.fmu", {}, "fmi2SetBoolean of value reference(s) 18 failed: TypeError"),
-    "setString of a Real": ("TwoLinkArm.fmu", {}, "fmi2SetString of value reference(s) 18 failed: TypeError"),
+    "getReal of an unknown value reference": ("TwoLinkArm.fmu", {}, "fmi2GetReal: 99999 is not the value reference of a Real variable"),
+    "getInteger of a Real": ("TwoLinkArm.fmu", {}, "fmi2GetInteger: 20 is not the value reference of an Integer variable"),
+    "getBoolean of a Real": ("TwoLinkArm.fmu", {}, "fmi2GetBoolean: 20 is not the value reference of a Boolean variable"),
+    "getString of a Real": ("TwoLinkArm.fmu", {}, "fmi2GetString: 20 is not the value reference of a String variable"),
+    "setReal of an unknown value reference": ("TwoLinkArm.fmu", {}, "fmi2SetReal: 99999 is not the value reference of a Real parameter or input"),
+    "setInteger of a Real": ("TwoLinkArm.fmu", {}, "fmi2SetInteger: 18 is not the value reference of an Integer parameter or input"),
+    "setBoolean of a Real": ("TwoLinkArm.fmu", {}, "fmi2SetBoolean: 18 is not the value reference of a Boolean parameter or input"),
+    "setString of a Real": ("TwoLinkArm.fmu", {}, "fmi2SetString: 18 is not the value reference of a String parameter or input"),
     "getReal of outputs whose model raises": ("SineTrajectory.fmu", TRAJECTORY_OVERFLOW,
                                               "failed: ValueError: math domain error (sine.py"),
     "state: not JSON": ("TwoLinkArm.fmu", {}, "could not restore the FMU state: the serialized state is not readable"),
@@ -208,9 +208,10 @@ def test_exception_in_a_callback_is_contained_and_logged_in_fresh_processes(fmu_
     for completed in outcomes:
         assert completed.returncode == 0, f"probe ended with {completed.returncode}: {completed.stderr[-2000:]}"
         report = json.loads(completed.stdout)
-        # The call returns OK (pythonfmu can report nothing else without its fatal path), the cause is
-        # logged with status error (3), and the instance refuses every later step (fmi2Discard, 2).
-        assert report["call"] == "ok" and report["step"] == 2 and report["terminate"] == "ok", report
+        # The call returns fmi2Error (3): armcosim's wrapper checks the value references before Python
+        # is called, and a slave's error (its exception contained) is the call's status; the cause is
+        # logged with status error, and the instance refuses every later step (fmi2Discard, 2).
+        assert report["call"] == 3 and report["step"] == 2 and report["terminate"] == "ok", report
         errors = [text for status, text in report["messages"] if status == 3]
         assert any(CALLBACK_CASES[case][2] in text for text in errors), errors
         refused = [text for status, text in report["messages"] if status == 2]     # logged as it returns

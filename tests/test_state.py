@@ -102,11 +102,15 @@ def test_unreadable_or_foreign_state_is_refused_without_a_crash(fmu_dir, capfd, 
     with SingleFmu(fmu_dir / FMUS["controller"]) as controller, SingleFmu(fmu_dir / FMUS["plant"]) as plant:
         foreign = plant.fmu.getFMUstate()
         serialized_plant = plant.fmu.serializeFMUstate(foreign)
-        controller.fmu.setFMUstate(controller.fmu.deSerializeFMUstate(serialized_plant))
+        # fmi2SetFMUstate refuses it with fmi2Error (armcosim's wrapper: the slave's logged error is the
+        # call's status), and the instance stops: its next step is refused too
+        with pytest.raises(FMICallException):
+            controller.fmu.setFMUstate(controller.fmu.deSerializeFMUstate(serialized_plant))
         with pytest.raises(FMICallException):
             controller.step(0.0, 1e-3)
         garbage = plant.fmu.deSerializeFMUstate(b"not a state")
-        plant.fmu.setFMUstate(garbage)
+        with pytest.raises(FMICallException):
+            plant.fmu.setFMUstate(garbage)
         with pytest.raises(FMICallException):
             plant.step(0.0, 1e-3)
         plant.fmu.freeFMUstate(foreign)

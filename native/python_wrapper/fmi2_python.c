@@ -37,7 +37,6 @@ enum { TYPE_NONE = 0, TYPE_REAL = 1, TYPE_INTEGER = 2, TYPE_BOOLEAN = 3, TYPE_ST
 static const char *const TYPE_NAMES[] = {"", "Real", "Integer", "Boolean", "String"};
 
 #define STATE_MAGIC 0x50594D43u                 /* "CMYP": a saved state of this wrapper */
-#define STATE_FORMAT 1u
 
 typedef struct {
     fmi2CallbackFunctions callbacks;
@@ -53,21 +52,12 @@ typedef struct {
     size_t type_count;
 } Instance;
 
-/* A saved FMU state: where the run was, and the slave's own state object. */
+/* A saved FMU state: the slave's own state object (which holds where the run was: armcosim's
+ * slaves save their parameters, flags and times with the model). */
 typedef struct {
     uint32_t magic;
-    int phase, failed;
-    double last_successful_time;
     PyObject *state;
 } SavedState;
-
-/* The header of a serialized state; the slave's serialized bytes follow. */
-typedef struct {
-    uint32_t magic, format;
-    int32_t phase, failed;
-    double last_successful_time;
-    uint64_t size;                      /* of the whole blob, header included */
-} SerializedHeader;
 
 /* ----- messages ---------------------------------------------------------------------------------------- */
 static const char *category_for(fmi2Status status) {
@@ -176,7 +166,13 @@ static fmi2Status settle(Instance *inst, fmi2Status status) {
  * (if given) receives the new reference. */
 static fmi2Status call_slave(Instance *inst, const char *function, const char *method, PyObject *arguments,
                              PyObject **result) {
-    PyObject *returned = wrapper_call_method(inst->py, inst->slave, method, arguments);
+    PyObject *returned;
+    if (!inst->slave) {                                  /* a failed fmi2Reset left none */
+        if (arguments) inst->py->Py_DecRef(arguments);
+        log_format(inst, fmi2Error, "%s: the instance has no slave (fmi2Reset failed)", function);
+        return fmi2Error;
+    }
+    returned = wrapper_call_method(inst->py, inst->slave, method, arguments);
     if (!returned) return python_failure(inst, function);
     if (result) *result = returned;
     else inst->py->Py_DecRef(returned);
@@ -688,8 +684,7 @@ static void free_saved(Instance *inst, SavedState *saved) {
     inst->callbacks.freeMemory(saved);
 }
 
-static fmi2Status new_saved(Instance *inst, const char *function, PyObject *state, int phase, int failed,
-                            double last_successful_time, fmi2FMUstate *FMUstate) {
+static fmi2Status new_saved(Instance *inst, const char *function, PyObject *state, fmi2FMUstate *FMUstate) {
     SavedState *saved = (SavedState *)inst->callbacks.allocateMemory(1, sizeof(SavedState));
     if (!saved) {
         inst->py->Py_DecRef(state);
@@ -697,9 +692,6 @@ static fmi2Status new_saved(Instance *inst, const char *function, PyObject *stat
         return fmi2Error;
     }
     saved->magic = STATE_MAGIC;
-    saved->phase = phase;
-    saved->failed = failed;
-    saved->last_successful_time = last_successful_time;
     saved->state = state;
     if (*FMUstate && ((SavedState *)*FMUstate)->magic == STATE_MAGIC) {   /* a state of ours overwritten */
         SavedState *old = (SavedState *)*FMUstate;
@@ -724,8 +716,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     status = call_slave(inst, "fmi2GetFMUstate", "_get_fmu_state", NULL, &state);
     status = settle(inst, status);
     if (status < fmi2Error)
-        status = new_saved(inst, "fmi2GetFMUstate", state, inst->phase, inst->failed, inst->last_successful_time,
-                           FMUstate);
+        status = new_saved(inst, "fmi2GetFMUstate", state, FMUstate);
     else if (state)
         inst->py->Py_DecRef(state);
     inst->py->PyGILState_Release(gil);
@@ -745,6 +736,28 @@ static const SavedState *our_state(Instance *inst, const char *function, fmi2FMU
     return saved;
 }
 
+/* Where the restored slave's run is (an armcosim slave's initialized, failed and next_time; the
+ * slave base's rule: a restored instance is instantiated or stepping), the GIL held. */
+static void read_run(Instance *inst) {
+    const PythonApi *py = inst->py;
+    PyObject *initialized = py->PyObject_GetAttrString(inst->slave, "initialized");
+    PyObject *failed = py->PyObject_GetAttrString(inst->slave, "failed");
+    PyObject *next_time = py->PyObject_GetAttrString(inst->slave, "next_time");
+    if (initialized && failed && next_time) {
+        double t = py->PyFloat_AsDouble(next_time);
+        int stepping = py->PyObject_IsTrue(initialized), stopped = py->PyObject_IsTrue(failed);
+        if (stepping >= 0 && stopped >= 0 && !py->PyErr_Occurred()) {
+            inst->failed = stopped;
+            inst->phase = !stepping ? PHASE_INSTANTIATED : stopped ? PHASE_STEP_FAILED : PHASE_STEP_COMPLETE;
+            inst->last_successful_time = t;
+        }
+    }
+    if (py->PyErr_Occurred()) py->PyErr_Clear();
+    if (initialized) py->Py_DecRef(initialized);
+    if (failed) py->Py_DecRef(failed);
+    if (next_time) py->Py_DecRef(next_time);
+}
+
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     Instance *inst = (Instance *)c;
     const SavedState *saved;
@@ -756,12 +769,8 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     inst->py->Py_IncRef(saved->state);
     status = call_slave(inst, "fmi2SetFMUstate", "_set_fmu_state", tuple_of(inst->py, 1, saved->state), NULL);
     status = settle(inst, status);
+    if (status < fmi2Error) read_run(inst);
     inst->py->PyGILState_Release(gil);
-    if (status < fmi2Error) {
-        inst->phase = saved->phase;
-        inst->failed = saved->failed;
-        inst->last_successful_time = saved->last_successful_time;
-    }
     return status;
 }
 
@@ -783,10 +792,12 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
 /* The slave's bytes of a state (new reference), or NULL with the failure logged. */
 static PyObject *state_bytes(Instance *inst, const char *function, const SavedState *saved) {
     PyObject *bytes = NULL;
+    char *data;
+    ssize_t length;
     inst->py->Py_IncRef(saved->state);
     if (call_slave(inst, function, "_fmu_state_to_bytes", tuple_of(inst->py, 1, saved->state), &bytes) != fmi2OK)
         return NULL;
-    if (inst->py->PyBytes_AsStringAndSize(bytes, NULL, NULL) != 0) {
+    if (inst->py->PyBytes_AsStringAndSize(bytes, &data, &length) != 0) {
         inst->py->Py_DecRef(bytes);
         python_failure(inst, function);
         return NULL;
@@ -811,7 +822,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     gil = inst->py->PyGILState_Ensure();
     if ((bytes = state_bytes(inst, "fmi2SerializedFMUstateSize", saved)) != NULL) {
         inst->py->PyBytes_AsStringAndSize(bytes, &data, &length);
-        *size = sizeof(SerializedHeader) + (size_t)length;
+        *size = (size_t)length;
         inst->py->Py_DecRef(bytes);
         status = fmi2OK;
     }
@@ -820,10 +831,10 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     return status;
 }
 
+/* The slave's own bytes (armcosim's: the state as JSON), as pythonfmu serializes it. */
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
     Instance *inst = (Instance *)c;
     const SavedState *saved;
-    SerializedHeader header;
     PyObject *bytes;
     char *data;
     ssize_t length = 0;
@@ -838,19 +849,11 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     gil = inst->py->PyGILState_Ensure();
     if ((bytes = state_bytes(inst, "fmi2SerializeFMUstate", saved)) != NULL) {
         inst->py->PyBytes_AsStringAndSize(bytes, &data, &length);
-        memset(&header, 0, sizeof header);
-        header.magic = STATE_MAGIC;
-        header.format = STATE_FORMAT;
-        header.phase = saved->phase;
-        header.failed = saved->failed;
-        header.last_successful_time = saved->last_successful_time;
-        header.size = sizeof header + (uint64_t)length;
-        if (size < header.size) {
+        if (size < (size_t)length) {
             log_format(inst, fmi2Error, "fmi2SerializeFMUstate: the buffer has %lu bytes, the state needs %lu",
-                       (unsigned long)size, (unsigned long)header.size);
+                       (unsigned long)size, (unsigned long)length);
         } else {
-            memcpy(serializedState, &header, sizeof header);
-            memcpy(serializedState + sizeof header, data, (size_t)length);
+            memcpy(serializedState, data, (size_t)length);
             status = fmi2OK;
         }
         inst->py->Py_DecRef(bytes);
@@ -860,10 +863,10 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     return status;
 }
 
+/* Any bytes: the slave reads them (a state it cannot read is refused when it is set). */
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
     Instance *inst = (Instance *)c;
-    SerializedHeader header;
     PyObject *state = NULL;
     fmi2Status status;
     int gil;
@@ -872,27 +875,13 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         log_text(inst, fmi2Error, "fmi2DeSerializeFMUstate: serializedState or FMUstate is NULL");
         return fmi2Error;
     }
-    if (size < sizeof header) {
-        log_format(inst, fmi2Error, "fmi2DeSerializeFMUstate: %lu bytes are too few for a state", (unsigned long)size);
-        return fmi2Error;
-    }
-    memcpy(&header, serializedState, sizeof header);
-    if (header.magic != STATE_MAGIC || header.format != STATE_FORMAT || header.size != (uint64_t)size
-        || !(header.phase > 0 && (header.phase & (header.phase - 1)) == 0 && (header.phase & PHASE_ANY & ~PHASE_ERROR))
-        || (header.failed != 0 && header.failed != 1) || !isfinite(header.last_successful_time)) {
-        log_text(inst, fmi2Error, "fmi2DeSerializeFMUstate: not a serialized state of this FMU (wrong magic number, "
-                 "format, size or header)");
-        return fmi2Error;
-    }
     gil = inst->py->PyGILState_Ensure();
     status = call_slave(inst, "fmi2DeSerializeFMUstate", "_fmu_state_from_bytes",
-                        tuple_of(inst->py, 1, inst->py->PyBytes_FromStringAndSize(serializedState + sizeof header,
-                                                                                  (ssize_t)(size - sizeof header))),
+                        tuple_of(inst->py, 1, inst->py->PyBytes_FromStringAndSize(serializedState, (ssize_t)size)),
                         &state);
     status = settle(inst, status);
     if (status < fmi2Error)
-        status = new_saved(inst, "fmi2DeSerializeFMUstate", state, header.phase, header.failed,
-                           header.last_successful_time, FMUstate);
+        status = new_saved(inst, "fmi2DeSerializeFMUstate", state, FMUstate);
     else if (state)
         inst->py->Py_DecRef(state);
     inst->py->PyGILState_Release(gil);

@@ -552,6 +552,8 @@ class Master:
         if isinstance(error, _LoggedError):
             instance = next((i for i in self.instances.values() if i.logged_error()), instance)
             what = "the value exchange after doStep" if what == "doStep" else what
+        elif isinstance(error, FMICallException) and what == "doStep" and error.function[4:7] in ("Get", "Set"):
+            what = "the value exchange after doStep"     # a get or set that returned an error status
         cause = instance.errors() if instance.logged_problem() else str(error)
         return CoSimulationError(
             f"FMU {instance.name!r} ({instance.path.name}) failed in {what} at t = {t:.9g} s: {cause}",
