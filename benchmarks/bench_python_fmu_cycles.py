@@ -4,16 +4,18 @@ Plain script (`python benchmarks/bench_python_fmu_cycles.py [--cycles 10000]`; a
 1,000 cycles of the three FMUs on the 2-core reference machine). It builds the paper's three
 pythonfmu FMUs into a temporary directory, compiles benchmarks/fmi2_cycle_host.c (dlopen,
 fmi2Instantiate with the FMU's resources, setup, initialisation, 10 steps, terminate, free, N
-times) and runs it on each FMU with libpython preloaded and PYTHONHOME / PYTHONPATH set as
-docs/other-tools.md tells a native host to. Printed per FMU: the resident memory after 100 cycles
-and at the end, and the growth per cycle. Target: under 3 KiB per cycle (pythonfmu 0.7.0 itself
-keeps the __mro__ list of the slave class and a few strings per instantiation; before the FMI 2.0
-scripts settled its re-execution, fmu_support/script_reentry.py, 14 to 26 KiB per cycle).
+times) and runs it on each FMU in an empty environment (armcosim's wrapper loads the libpython
+recorded in the FMU and adds the site-packages folders of the Python that built it; with pythonfmu's
+binary, kept where no C compiler is found, the host needs libpython preloaded and PYTHONHOME /
+PYTHONPATH, docs/other-tools.md). Printed per FMU: the resident memory after 100 cycles and at the
+end, and the growth per cycle. Target: under 1 KiB per cycle, the allocator's noise (pythonfmu
+0.7.0's binary kept the __mro__ list of the slave class and a few strings per instantiation, 1.5 to
+2 KiB per cycle, and 14 to 26 KiB before the FMI 2.0 scripts settled its re-execution,
+fmu_support/script_reentry.py).
 """
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import subprocess
 import sys
@@ -28,14 +30,16 @@ sys.path.insert(0, str(ROOT))
 from armcosim.builder.pythonfmu_build import ensure_built  # noqa: E402
 
 FMUS = ("TwoLinkArm", "FoNftsmController", "SineTrajectory")
-TARGET_KIB = 3.0
+TARGET_KIB = 1.0
 
 
-def host_environment() -> dict[str, str]:
+def host_environment(unpacked: Path) -> dict[str, str]:
+    """Nothing for armcosim's wrapper; what docs/other-tools.md tells a native host for pythonfmu's binary."""
+    if (unpacked / "resources" / "armcosim_wrapper.txt").is_file():
+        return {}
     import numpy
 
-    return {**os.environ,
-            "LD_PRELOAD": f"{sysconfig.get_config_var('LIBDIR')}/{sysconfig.get_config_var('INSTSONAME')}",
+    return {"LD_PRELOAD": f"{sysconfig.get_config_var('LIBDIR')}/{sysconfig.get_config_var('INSTSONAME')}",
             "PYTHONHOME": sys.base_prefix, "PYTHONPATH": str(Path(numpy.__file__).parents[1])}
 
 
@@ -60,7 +64,7 @@ def main() -> int:
             guid = re.search(r'guid="([^"]+)"', (unpacked / "modelDescription.xml").read_text()).group(1)
             done = subprocess.run([str(host), str(unpacked / "binaries" / "linux64" / f"{name}.so"), guid,
                                    (unpacked / "resources").as_uri(), str(cycles)],
-                                  env=host_environment(), capture_output=True, text=True, timeout=3600)
+                                  env=host_environment(unpacked), capture_output=True, text=True, timeout=3600)
             found = re.search(r"(\d+) KiB after \d+, (\d+) KiB at the end: ([0-9.]+) KiB per cycle", done.stdout)
             if done.returncode or not found:
                 print(f"{name}: the host failed ({done.returncode}): {done.stdout}{done.stderr}")

@@ -1,7 +1,9 @@
 """The Python FMUs' binaries need exactly what docs/other-tools.md says: the highest GLIBC, GLIBCXX
-and CXXABI symbol versions of pythonfmu's and pythonfmu3's prebuilt wrappers, read with objdump -T
-from the binaries inside the FMUs armcosim builds. An upgrade of either wrapper that needs a newer C
-library or C++ runtime fails here until the page says so."""
+and CXXABI symbol versions, read with objdump -T from the binaries inside the FMUs armcosim builds
+(the FMI 2.0 ones: armcosim's own wrapper; the FMI 3.0 ones: pythonfmu3's prebuilt wrapper) and from
+pythonfmu's prebuilt binary, which an FMI 2.0 FMU keeps where no C compiler is found. "none" in the
+table: no symbol of that family. An upgrade that needs a newer C library or C++ runtime fails here
+until the page says so."""
 from __future__ import annotations
 
 import re
@@ -14,12 +16,32 @@ import pytest
 from helpers import ROOT
 
 PAGE = ROOT / "docs" / "other-tools.md"
-KINDS = {"FMI 2.0 Python": "fmu_dir", "FMI 3.0 Python": "python_fmi3_dir"}
 PREFIXES = ("GLIBC", "GLIBCXX", "CXXABI")
 
 
+def _pythonfmu_binary(request, tmp_path: Path) -> Path:
+    import pythonfmu
+
+    return Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"
+
+
+def _in_fmu(fixture: str):
+    def extract(request, tmp_path: Path, member: str) -> Path:
+        with zipfile.ZipFile(Path(request.getfixturevalue(fixture)) / "TwoLinkArm.fmu") as archive:
+            return Path(archive.extract(member.replace("MODEL", "TwoLinkArm"), tmp_path))
+    return extract
+
+
+#: the page's row (its first cell's start) -> how to get the binary it describes
+KINDS = {
+    "FMI 2.0 Python (armcosim's wrapper)": _in_fmu("fmu_dir"),
+    "FMI 2.0 Python without a C compiler": lambda request, tmp_path, member: _pythonfmu_binary(request, tmp_path),
+    "FMI 3.0 Python": _in_fmu("python_fmi3_dir"),
+}
+
+
 def documented(kind: str) -> tuple[str, dict[str, str]]:
-    """(binary path in the FMU, {prefix: highest version}) of the page's table row for `kind`."""
+    """(binary path in the FMU, {prefix: highest version or "none"}) of the page's table row for `kind`."""
     for line in PAGE.read_text().splitlines():
         cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
         if cells and cells[0].startswith(kind):
@@ -29,17 +51,15 @@ def documented(kind: str) -> tuple[str, dict[str, str]]:
 
 def highest_versions(binary: Path) -> dict[str, str]:
     table = subprocess.run(["objdump", "-T", str(binary)], capture_output=True, text=True, check=True).stdout
+    assert "GLIBC_" in table, f"{binary.name} uses no glibc symbol version: objdump read nothing"
     found = {}
     for prefix in PREFIXES:
         versions = {tuple(int(p) for p in v.split(".")) for v in re.findall(rf"\b{prefix}_([0-9.]+)\b", table)}
-        assert versions, f"{binary.name} uses no {prefix} symbol version: the table would be wrong"
-        found[prefix] = f"{prefix}_" + ".".join(map(str, max(versions)))
+        found[prefix] = f"{prefix}_" + ".".join(map(str, max(versions))) if versions else "none"
     return found
 
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_the_documented_requirements_are_the_binaries(request, kind, tmp_path):
     member, expected = documented(kind)
-    with zipfile.ZipFile(Path(request.getfixturevalue(KINDS[kind])) / "TwoLinkArm.fmu") as archive:
-        binary = Path(archive.extract(member.replace("MODEL", "TwoLinkArm"), tmp_path))
-    assert highest_versions(binary) == expected
+    assert highest_versions(KINDS[kind](request, tmp_path, member)) == expected

@@ -14,6 +14,7 @@ makes the FMUs stale and they are built again).
 """
 from __future__ import annotations
 
+import ctypes.util
 import functools
 import hashlib
 import shutil
@@ -33,8 +34,13 @@ SETTINGS_ENTRY = "resources/armcosim_wrapper.txt"
 SOURCES = ("python_wrapper/fmi2_python.c", "python_wrapper/python_host.c", "fmi/pyformat.c")
 HEADERS = ("python_wrapper/python_host.h", "fmi/pyformat.h", "fmi/armcosim_symbols.h", "fmi/libm_versions.h")
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Ifmi")
-#: libdl stays a dependency where the dl functions are still its own (glibc before 2.34).
-LIBRARIES = ("-pthread", "-Wl,--push-state,--no-as-needed", "-ldl", "-Wl,--pop-state", "-lm")
+
+
+def libraries() -> tuple[str, ...]:
+    """The link's libraries: libdl by its run-time name (glibc 2.34 on ships only an empty libdl.a
+    to link against), kept as a dependency, since before 2.34 the dl functions are its own."""
+    dl = ctypes.util.find_library("dl")
+    return ("-pthread", *((f"-l:{dl}",) if dl else ("-ldl",)), "-lm")
 FALLBACK_NOTICE = ("armcosim: no C compiler found (cc, gcc or clang; or set CC): the Python FMI 2.0 FMUs keep "
                    "pythonfmu's own binary and its limits (docs/fmi-notes.md)")
 
@@ -65,7 +71,8 @@ def _library(compiler: str) -> bytes:
         output = Path(work) / "wrapper.so"
         try:
             build_library(compiler, LibraryBuild(NATIVE, Path(work) / "objects", SOURCES,
-                                                 compile_flags(FLAGS, (f"-I{fmi_headers()}",)), (), LIBRARIES,
+                                                 compile_flags(FLAGS, (f"-I{fmi_headers()}",)), ("-Wl,--no-as-needed",),
+                                                 libraries(),
                                                  output))
         except CompileError as error:
             raise NativeBuildError(f"compiling armcosim's wrapper for the Python FMUs failed: {error}") from error
