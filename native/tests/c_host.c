@@ -10,7 +10,11 @@
  * step size; the number of steps; then one row of input values per step.  `run` prints one line
  * per communication point (t_0 .. t_N) with every output as a hex float, and the FMU's messages
  * on stderr.  Exit status 0 on success.
+ *
+ * The FMU's resources folder is passed as fmuResourceLocation when LIBRARY.so sits in an unpacked FMU
+ * (LIBRARY/../../resources is a folder: a Python FMU needs it), else "" (a native FMU needs none).
  */
+#define _XOPEN_SOURCE 700                 /* realpath */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -105,7 +109,17 @@ static long read_count(FILE *in, long limit) {
     return n;
 }
 
-static int run(const Api *api, const char *table_path) {
+/* "file://<the unpacked FMU's resources folder>" beside LIBRARY (binaries/<platform>/LIBRARY), or "". */
+static void resource_location(const char *library, char *uri, size_t size) {
+    char path[4096], folder[4096];
+    const char *slash = strrchr(library, '/');
+    uri[0] = '\0';
+    if (!slash || (size_t)(slash - library) + 20 > sizeof path) return;
+    snprintf(path, sizeof path, "%.*s/../../resources", (int)(slash - library), library);
+    if (realpath(path, folder)) snprintf(uri, size, "file://%s", folder);
+}
+
+static int run(const Api *api, const char *table_path, const char *resources) {
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     fmi2ValueReference int_vr[MAX_VARIABLES], in_vr[MAX_VARIABLES], out_vr[MAX_VARIABLES];
     fmi2Integer int_value[MAX_VARIABLES];
@@ -127,7 +141,7 @@ static int run(const Api *api, const char *table_path) {
     for (i = 0; i < n_out; i++) out_vr[i] = (fmi2ValueReference)read_count(in, 1000000);
     h = read_double(in);
     steps = read_count(in, 100000000);
-    c = api->instantiate("c_host", fmi2CoSimulation, guid, "", &callbacks, fmi2False, fmi2True);
+    c = api->instantiate("c_host", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2True);
     if (!c) {
         fprintf(stderr, "c_host: fmi2Instantiate failed\n");
         return 4;
@@ -151,14 +165,15 @@ static int run(const Api *api, const char *table_path) {
     return 0;
 }
 
-static int cycles(const Api *api, long count, const char *guid, int set_integer, fmi2ValueReference vr,
-                  fmi2Integer value) {
+static int cycles(const Api *api, const char *resources, long count, const char *guid, int set_integer,
+                  fmi2ValueReference vr, fmi2Integer value) {
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     long k;
     int j;
     for (k = 0; k < count; k++) {
         fmi2FMUstate state = NULL;
-        fmi2Component c = api->instantiate("cycle", fmi2CoSimulation, guid, "", &callbacks, fmi2False, fmi2False);
+        fmi2Component c = api->instantiate("cycle", fmi2CoSimulation, guid, resources, &callbacks, fmi2False,
+                                           fmi2False);
         if (!c) return 4;
         if (set_integer) check(api->set_integer(c, &vr, 1, &value), "fmi2SetInteger");
         check(api->setup_experiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
@@ -178,16 +193,18 @@ static int cycles(const Api *api, long count, const char *guid, int set_integer,
 
 int main(int argc, char **argv) {
     Api api;
+    char resources[4200] = "";
     int code;
+    if (argc >= 2) resource_location(argv[1], resources, sizeof resources);
     if (argc >= 4 && strcmp(argv[2], "run") == 0) {
         load(argv[1], &api);
-        code = run(&api, argv[3]);
+        code = run(&api, argv[3], resources);
         dlclose(api.library);
         return code;
     }
     if (argc >= 5 && strcmp(argv[2], "cycles") == 0) {
         load(argv[1], &api);
-        code = cycles(&api, strtol(argv[3], NULL, 10), argv[4], argc >= 7,
+        code = cycles(&api, resources, strtol(argv[3], NULL, 10), argv[4], argc >= 7,
                       argc >= 7 ? (fmi2ValueReference)strtoul(argv[5], NULL, 10) : 0,
                       argc >= 7 ? (fmi2Integer)strtol(argv[6], NULL, 10) : 0);
         dlclose(api.library);

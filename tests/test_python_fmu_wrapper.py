@@ -1,0 +1,136 @@
+"""armcosim's own FMI 2.0 wrapper for the Python FMUs (native/python_wrapper, builder/python_wrapper.py)
+in hosts with no Python, under a memory checker, and the fallback to pythonfmu's binary where no C
+compiler is found. tests/test_conformance.py puts the wrapped FMUs through the standard's forbidden
+call sequences."""
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy import read_model_description, simulate_fmu
+
+from armcosim.builder import python_wrapper
+from armcosim.builder.pythonfmu_build import build_fmu, is_stale
+from armcosim.builder.recipes import RECIPES
+
+from helpers import ROOT, SingleFmu
+from test_native_fmus import CONTROLLER_OUTPUTS, _controller_signals, _fmpy_logger_restored  # noqa: F401 - autouse
+
+C_HOST = ROOT / "native" / "tests" / "c_host.c"
+H = 1e-3
+STEPS = 300
+
+
+def _unpacked(fmu: Path, into: Path) -> tuple[Path, str]:
+    """The FMU unpacked into `into`: its binary (the C host finds resources/ beside it) and GUID."""
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(into)
+    identifier = read_model_description(str(fmu)).coSimulation.modelIdentifier
+    return into / "binaries" / "linux64" / f"{identifier}.so", read_model_description(str(fmu)).guid
+
+
+@pytest.fixture(scope="module")
+def c_host(tmp_path_factory) -> Path:
+    import fmpy
+
+    program = tmp_path_factory.mktemp("c_host") / "c_host"
+    subprocess.run([shutil.which("cc") or "gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2",
+                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(C_HOST), "-o", str(program), "-ldl"],
+                   check=True, capture_output=True, text=True)
+    return program
+
+
+def test_a_c_host_with_an_empty_environment_runs_the_python_controller(fmu_dir, c_host, tmp_path):
+    # env -i: no PYTHONHOME, PYTHONPATH or LD_PRELOAD; the wrapper loads the libpython recorded in the
+    # FMU and finds numpy in the site-packages of the Python that built it. Its torques must be the
+    # same doubles as the same FMU's in fmpy (a Python host): one slave, one law, two hosts.
+    library, guid = _unpacked(fmu_dir / "FoNftsmController.fmu", tmp_path / "unpacked")
+    description = read_model_description(str(fmu_dir / "FoNftsmController.fmu"))
+    vr = {v.name: v.valueReference for v in description.modelVariables}
+    signals = _controller_signals()
+    inputs = list(signals)
+    table = [guid, "1", str(vr["variant"]), "4", str(len(inputs)), *(str(vr[n]) for n in inputs),
+             str(len(CONTROLLER_OUTPUTS)), *(str(vr[n]) for n in CONTROLLER_OUTPUTS), H.hex(), str(STEPS)]
+    table += [" ".join(float(signals[n][k]).hex() for n in inputs) for k in range(STEPS)]
+    (tmp_path / "table.txt").write_text("\n".join(table) + "\n")
+    completed = subprocess.run(["env", "-i", str(c_host), str(library), "run", str(tmp_path / "table.txt")],
+                               capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert completed.returncode == 0, completed.stderr
+    printed = [[float.fromhex(x) for x in line.split()] for line in completed.stdout.splitlines()]
+    with SingleFmu(fmu_dir / "FoNftsmController.fmu", {"variant": 4}) as python:
+        expected = [python.get(*CONTROLLER_OUTPUTS)]
+        for k in range(STEPS):
+            python.set_values({n: float(signals[n][k]) for n in inputs})
+            python.step(k * H, H)
+            expected.append(python.get(*CONTROLLER_OUTPUTS))
+    assert len(printed) == STEPS + 1 and printed == expected
+    assert max(abs(row[0]) for row in printed) > 10.0          # the law did act: torques of tens of N.m
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["TwoLinkArm", "FoNftsmController", "SineTrajectory"])
+def test_the_wrapper_frees_every_block_it_allocates_under_valgrind(fmu_dir, c_host, tmp_path, name):
+    # c_host's cycles: instantiate, initialise, step, save and restore the state, terminate, free.
+    # The embedded interpreter is never finalised (numpy cannot start twice), so its own blocks stay
+    # reachable; what the wrapper owns must not: nothing definitely or indirectly lost, no memory
+    # error with the FMU's library on its stack (CPython's own reports, a few uninitialised reads in
+    # int.from_bytes of os.urandom, are valgrind's known false alarms), and the blocks in use at exit
+    # the same after 10 and after 40 cycles (PYTHONMALLOC=malloc: every Python object is a malloc block).
+    library, guid = _unpacked(fmu_dir / f"{name}.fmu", tmp_path / "unpacked")
+    in_use = {}
+    for cycles in (10, 40):
+        completed = subprocess.run(["env", "-i", "PYTHONMALLOC=malloc", shutil.which("valgrind"), "--leak-check=full",
+                                    str(c_host), str(library), "cycles", str(cycles), guid],
+                                   capture_output=True, text=True, timeout=900)
+        report = completed.stderr
+        assert completed.returncode == 0 and f"{cycles} cycles" in completed.stdout, report[-3000:]
+        assert re.search(r"definitely lost: 0 bytes in 0 blocks", report), report[-3000:]
+        assert re.search(r"indirectly lost: 0 bytes in 0 blocks", report), report[-3000:]
+        errors = [block for block in report.split("\n==") if re.match(r"\d+== (Invalid|Conditional|Use of)", block)]
+        assert not [block for block in errors if library.name in block], errors
+        in_use[cycles] = int(re.search(r"in use at exit: ([\d,]+) bytes", report)[1].replace(",", ""))
+    # 30 cycles more may not cost more than 30 KiB (1 KiB a cycle: the allocator's noise and the
+    # interpreter's caches, which fill once; pythonfmu's binary kept 1.5 to 2 KiB a cycle for good)
+    assert in_use[40] - in_use[10] < 30 * 1024, in_use
+
+
+def test_without_a_c_compiler_the_fmu_keeps_pythonfmus_binary_and_says_so(fmu_dir, tmp_path, monkeypatch, capsys):
+    import pythonfmu
+
+    recipe = RECIPES["TwoLinkArm.fmu"]
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    monkeypatch.setenv("PATH", str(tmp_path))                 # no cc, gcc or clang anywhere
+    python_wrapper._notice_fallback.cache_clear()
+    fmu = build_fmu(recipe, tmp_path / "fmus")
+    assert python_wrapper.FALLBACK_NOTICE in capsys.readouterr().err
+    shipped = Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"
+    with zipfile.ZipFile(fmu) as archive:
+        assert archive.read(f"binaries/linux64/{recipe.model_identifier}.so") == shipped.read_bytes()
+        assert python_wrapper.SETTINGS_ENTRY not in archive.namelist()
+    # it still runs in a Python host (with the old limits, fmi-notes.md): the same slave, so the same
+    # doubles as the FMU with armcosim's wrapper, from q0 = (0.2, 0.1) under gravity and the disturbance
+    def run(path: Path):
+        return simulate_fmu(str(path), stop_time=0.05, step_size=H, output=["q[1]", "q[2]"],
+                            start_values={"q0[1]": 0.2, "q0[2]": 0.1})
+
+    fallback, wrapped = run(fmu), run(fmu_dir / recipe.file_name)
+    assert fallback["q[1]"][0] == 0.2 and fallback["q[2]"][0] == 0.1 and fallback["q[1]"][-1] != 0.2
+    assert fallback.tobytes() == wrapped.tobytes()
+    # a compiler found later makes the FMU stale: the next build puts armcosim's wrapper in
+    monkeypatch.undo()
+    assert is_stale(fmu, recipe)
+
+
+def test_the_built_fmus_carry_the_wrapper_and_the_settings_it_reads(fmu_dir):
+    for name in ("TwoLinkArm", "FoNftsmController", "SineTrajectory"):
+        with zipfile.ZipFile(fmu_dir / f"{name}.fmu") as archive:
+            settings = dict(line.split(" ", 1) for line in archive.read(python_wrapper.SETTINGS_ENTRY).decode()
+                            .splitlines() if not line.startswith("sitedir "))
+            module = archive.read("resources/slavemodule.txt").decode().strip()
+        assert settings["guid"] == read_model_description(str(fmu_dir / f"{name}.fmu")).guid
+        assert settings["module"] == module and settings["class"] == name
+        assert Path(settings["libpython"]).is_file()
