@@ -1,8 +1,9 @@
 """The co-simulation state machine of FMI 2.0 (section 4.2.4) and FMI 3.0 (section 4.2, without
 event mode), as far as a Python slave sees its calls.
 
-pythonfmu's and pythonfmu3's wrappers check no call order: they hand every call to the slave. The
-slave base asks `CallOrder.problem` before it does anything, with the same states and texts as the
+pythonfmu's and pythonfmu3's wrappers check no call order: they hand every call to the slave
+(armcosim's FMI 2.0 wrapper, native/python_wrapper, checks it in C with the same rules). The slave
+base asks `CallOrder.problem` before it does anything, with the same states and texts as the
 native glue (native/fmi/fmi2_glue.c, fmi3_glue.c: "fmi2DoStep must not be called in state
 instantiated"). FMI 2.0's "step failed" is no state of its own here: the slave's `failed` flag
 says it (every later step is refused), so a message names it "step complete".

@@ -14,11 +14,12 @@ step is refused. fmi2GetFMUstate/SetFMUstate and serialization carry the whole i
 
 It also checks the call order (fmu_support/call_order.py: the native glue's states and messages): a
 call the state machine forbids (a step before initialisation, a set after fmi2Terminate) does
-nothing, is logged with status error and stops the instance. pythonfmu's wrapper returns fmi2OK
-from every get, set and lifecycle call whatever the slave does (only an exception changes that, to
-fmi2Fatal, which corrupts the host), so such an error reaches the host as the logged message and as
-the refusal (fmi2Discard) of every later step; the native FMUs return fmi2Error itself
-(docs/fmi-notes.md).
+nothing, is logged with status error and stops the instance. armcosim's own FMI 2.0 wrapper
+(native/python_wrapper) checks the call order and the value references itself before it calls the
+slave, and makes an error the slave logs the call's status (fmi2Error). pythonfmu's and pythonfmu3's
+wrappers return OK from every get, set and lifecycle call whatever the slave does (only an exception
+changes that, to fatal, which corrupts the host), so there such an error reaches the host as the
+logged message and as the refusal (discard) of every later step (docs/fmi-notes.md).
 
 No instance refers to itself (the getters and setters registered here hold a weak proxy): the
 wrapper's fmi2FreeInstance drops the last reference and the instance is freed there and then,
