@@ -60,7 +60,8 @@ def test_two_builds_with_different_arm_math_each_run_their_own(fmu_dir, tmp_path
     assert slave_module_of(heavy_path) != slave_module_of(normal_path)     # other sources, other private name
     with zipfile.ZipFile(heavy_path) as archive:                           # nothing bundled under a shared name
         bundled = {name.split("/")[1] for name in archive.namelist() if name.startswith("resources/")}
-    assert bundled - {"pythonfmu", "slavemodule.txt"} == {slave_module_of(heavy_path).removesuffix("_slave"),
+    # (pythonfmu's and the wrapper's settings files are read by path, never imported)
+    assert bundled - {"pythonfmu", "slavemodule.txt", "armcosim_wrapper.txt"} == {slave_module_of(heavy_path).removesuffix("_slave"),
                                                             f"{slave_module_of(heavy_path)}.py"}
 
     with SingleFmu(normal_path) as normal, SingleFmu(heavy_path) as heavy:

@@ -33,6 +33,12 @@ def _unpacked(fmu: Path, into: Path) -> tuple[Path, str]:
     return into / "binaries" / "linux64" / f"{identifier}.so", read_model_description(str(fmu)).guid
 
 
+def memory_errors(report: str) -> list[str]:
+    """valgrind's error reports (each with its stack) from its output."""
+    paragraphs = "\n".join(re.sub(r"^==\d+== ?", "", line) for line in report.splitlines()).split("\n\n")
+    return [p.strip() for p in paragraphs if re.match(r"\s*(Invalid|Conditional|Use of|Mismatched|Syscall)", p)]
+
+
 @pytest.fixture(scope="module")
 def c_host(tmp_path_factory) -> Path:
     import fmpy
@@ -76,26 +82,25 @@ def test_a_c_host_with_an_empty_environment_runs_the_python_controller(fmu_dir, 
 def test_the_wrapper_frees_every_block_it_allocates_under_valgrind(fmu_dir, c_host, tmp_path, name):
     # c_host's cycles: instantiate, initialise, step, save and restore the state, terminate, free.
     # The embedded interpreter is never finalised (numpy cannot start twice), so its own blocks stay
-    # reachable; what the wrapper owns must not: nothing definitely or indirectly lost, no memory
-    # error with the FMU's library on its stack (CPython's own reports, a few uninitialised reads in
-    # int.from_bytes of os.urandom, are valgrind's known false alarms), and the blocks in use at exit
-    # the same after 10 and after 40 cycles (PYTHONMALLOC=malloc: every Python object is a malloc block).
+    # reachable (valgrind calls them "possibly lost": CPython points inside its objects); what the
+    # wrapper owns must not be lost: nothing definitely or indirectly lost, no invalid read, write
+    # or free anywhere, and no use of an uninitialised value in the FMU's library (CPython's own,
+    # in maybe_small_long of a fresh int, valgrind-python.supp's known false alarms, are let be). PYTHONMALLOC=malloc: every Python object is a
+    # block valgrind sees. That nothing grows per cycle is measured by resident memory over 10,000
+    # cycles in benchmarks/bench_python_fmu_cycles.py (valgrind's count of blocks in use still moves
+    # while the interpreter's caches fill).
     library, guid = _unpacked(fmu_dir / f"{name}.fmu", tmp_path / "unpacked")
-    in_use = {}
-    for cycles in (10, 40):
-        completed = subprocess.run(["env", "-i", "PYTHONMALLOC=malloc", shutil.which("valgrind"), "--leak-check=full",
-                                    str(c_host), str(library), "cycles", str(cycles), guid],
-                                   capture_output=True, text=True, timeout=900)
-        report = completed.stderr
-        assert completed.returncode == 0 and f"{cycles} cycles" in completed.stdout, report[-3000:]
-        assert re.search(r"definitely lost: 0 bytes in 0 blocks", report), report[-3000:]
-        assert re.search(r"indirectly lost: 0 bytes in 0 blocks", report), report[-3000:]
-        errors = [block for block in report.split("\n==") if re.match(r"\d+== (Invalid|Conditional|Use of)", block)]
-        assert not [block for block in errors if library.name in block], errors
-        in_use[cycles] = int(re.search(r"in use at exit: ([\d,]+) bytes", report)[1].replace(",", ""))
-    # 30 cycles more may not cost more than 30 KiB (1 KiB a cycle: the allocator's noise and the
-    # interpreter's caches, which fill once; pythonfmu's binary kept 1.5 to 2 KiB a cycle for good)
-    assert in_use[40] - in_use[10] < 30 * 1024, in_use
+    cycles = 20
+    completed = subprocess.run(["env", "-i", "PYTHONMALLOC=malloc", shutil.which("valgrind"), "--leak-check=full",
+                                str(c_host), str(library), "cycles", str(cycles), guid],
+                               capture_output=True, text=True, timeout=900)
+    report = completed.stderr
+    assert completed.returncode == 0 and f"{cycles} cycles" in completed.stdout, report[-3000:]
+    assert re.search(r"definitely lost: 0 bytes in 0 blocks", report), report[-3000:]
+    assert re.search(r"indirectly lost: 0 bytes in 0 blocks", report), report[-3000:]
+    errors = memory_errors(report)
+    assert not [e for e in errors if not e.startswith(("Conditional", "Use of")) or library.name in e.splitlines()[1]], \
+        errors
 
 
 def test_without_a_c_compiler_the_fmu_keeps_pythonfmus_binary_and_says_so(fmu_dir, tmp_path, monkeypatch, capsys):
