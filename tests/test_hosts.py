@@ -113,8 +113,8 @@ def test_simulate_fmu_returns_at_once_from_a_refusal(probes, fmu_dir, kind, file
         # A host that retried would take the probe's 10 s timeout; 2 s is a hundred times
         # what a refusal takes here (0.01 s native, 0.1 s pythonfmu).
         assert report["seconds"] < 2.0, report
-        if "raised" in report:                              # the native FMU refuses initialisation
-            assert kind == "native" and "fmi2ExitInitializationMode failed with status 3" in report["raised"]
+        if "raised" in report:          # armcosim's glue and wrapper refuse initialisation with fmi2Error
+            assert "fmi2ExitInitializationMode failed with status 3" in report["raised"]
             assert report["messages"][-1][0] == 3 and "refusing to run" in report["messages"][-1][2]
         else:                                               # the row at t = 0, and fmpy's last one
             assert report["rows"] <= 2 and report["last_time"] == 0.0, report
