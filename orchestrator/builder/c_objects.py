@@ -21,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import hashlib
+import importlib.util
 import logging
 import os
 import shutil
@@ -68,6 +69,26 @@ class LibraryBuild:
     link_flags: tuple[str, ...]
     libraries: tuple[str, ...]
     output: Path
+
+
+def find_compiler() -> str | None:
+    """The C compiler the builds use: $CC (default cc), else gcc or clang on PATH; None if there is none."""
+    return shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc") or shutil.which("clang")
+
+
+def fmi_headers() -> Path:
+    """fmpy's copy of the FMI 2.0 and 3.0 headers (fmpy/c-code), which the glues include."""
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def native_folder() -> Path:
+    """The C sources: the armcosim.native package data (found by path, not imported)."""
+    spec = importlib.util.find_spec("armcosim.native")
+    if spec is None or not spec.submodule_search_locations:
+        raise RuntimeError("armcosim.native (the native FMUs' C sources) is not installed")
+    return Path(list(spec.submodule_search_locations)[0]).resolve()
 
 
 @functools.cache

@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import importlib.util
 import math
-import os
 import re
 import shutil
 import tempfile
@@ -28,19 +26,12 @@ from pathlib import Path
 
 from .. import __version__ as ARMCOSIM_VERSION
 from ..fmu_support.log_categories import STEP_REFUSED_CATEGORY
-from .c_objects import RELEASE_FLAGS, CompileError, LibraryBuild, build_library, compile_flags, in_parallel
+from .c_objects import (RELEASE_FLAGS, CompileError, LibraryBuild, build_library, compile_flags, find_compiler,
+                        fmi_headers, in_parallel, native_folder)
 from .fmu_files import fresh_under_lock, staged
 from .generated_text import c_string_literal
 
-def _native_folder() -> Path:
-    """The C sources: the armcosim.native package data (found by path, not imported)."""
-    spec = importlib.util.find_spec("armcosim.native")
-    if spec is None or not spec.submodule_search_locations:
-        raise RuntimeError("armcosim.native (the native FMUs' C sources) is not installed")
-    return Path(list(spec.submodule_search_locations)[0]).resolve()
-
-
-NATIVE = _native_folder()
+NATIVE = native_folder()
 #: Compiler flags of the build here (and the tests): C99, warnings are errors, no FMA contraction
 #: (x * y + z must round twice, as Python's float arithmetic does, for bit-identical results).
 #: sin and cos stay separate calls, as in Python (GCC would otherwise merge sin(x), cos(x) into sincos).
@@ -125,7 +116,7 @@ def c_double_literal(value: float) -> str:
 
 def require_tools() -> str:
     """The C compiler this build needs (CC, else cc, gcc or clang on PATH), or NativeBuildError saying so."""
-    compiler = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc") or shutil.which("clang")
+    compiler = find_compiler()
     if not compiler:
         raise NativeBuildError("building the native FMUs needs a C99 compiler (cc, gcc or clang; or set CC) on PATH; "
                                "install one (e.g. apt-get install gcc) and run again")
@@ -138,13 +129,6 @@ def compile_sources(compiler: str, build: LibraryBuild, identifier: str) -> None
         build_library(compiler, build)
     except CompileError as error:
         raise NativeBuildError(f"compiling the native {identifier} failed: {error}") from error
-
-
-def fmi_headers() -> Path:
-    """fmpy's copy of the FMI 2.0 and 3.0 headers (fmpy/c-code), which the glues include."""
-    import fmpy
-
-    return Path(fmpy.__file__).parent / "c-code"
 
 
 # ----- model description -----------------------------------------------------------------------------

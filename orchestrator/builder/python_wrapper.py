@@ -26,8 +26,7 @@ import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import fromstring
 
-from .c_objects import CompileError, LibraryBuild, build_library, compile_flags
-from .native import NATIVE, NativeBuildError, fmi_headers, require_tools
+from .c_objects import CompileError, LibraryBuild, build_library, compile_flags, find_compiler, fmi_headers, native_folder
 
 SETTINGS_ENTRY = "resources/armcosim_wrapper.txt"
 #: The wrapper's sources, relative to the native package (pyformat.c: the native glue's number texts).
@@ -45,18 +44,13 @@ FALLBACK_NOTICE = ("armcosim: no C compiler found (cc, gcc or clang; or set CC):
                    "pythonfmu's own binary and its limits (docs/fmi-notes.md)")
 
 
-def compiler_or_none() -> str | None:
-    """The C compiler the native build would use, or None."""
-    try:
-        return require_tools()
-    except NativeBuildError:
-        return None
+NATIVE = native_folder()
 
 
 def wrapper_kind() -> str:
     """What the FMI 2.0 Python FMUs carry now: 'armcosim <digest of the wrapper's sources>', or
     'pythonfmu' when there is no C compiler."""
-    if compiler_or_none() is None:
+    if find_compiler() is None:
         return "pythonfmu"
     digest = hashlib.sha256()
     for name in SOURCES + HEADERS:
@@ -75,7 +69,7 @@ def _library(compiler: str) -> bytes:
                                                  libraries(),
                                                  output))
         except CompileError as error:
-            raise NativeBuildError(f"compiling armcosim's wrapper for the Python FMUs failed: {error}") from error
+            raise CompileError(f"compiling armcosim's wrapper for the Python FMUs failed: {error}") from error
         return output.read_bytes()
 
 
@@ -94,14 +88,14 @@ def settings_text(guid: str, module: str, class_name: str) -> str:
     folders = [*site.getsitepackages(), site.getusersitepackages()]
     lines += [f"sitedir {folder}" for folder in dict.fromkeys(folders) if Path(folder).is_dir()][:8]
     if any("\n" in line for line in lines):
-        raise NativeBuildError(f"a folder of this Python has a line break in its name: {lines}")
+        raise ValueError(f"a folder of this Python has a line break in its name: {lines}")
     return "\n".join(lines) + "\n"
 
 
 def install_wrapper(fmu_path: Path, model_identifier: str) -> bool:
     """Put armcosim's wrapper into a pythonfmu FMI 2.0 FMU (rewritten in place); False (and the
     stderr notice, once per process) when there is no C compiler and pythonfmu's binary stays."""
-    compiler = compiler_or_none()
+    compiler = find_compiler()
     if compiler is None:
         _notice_fallback()
         return False
