@@ -77,6 +77,37 @@ def test_a_c_host_with_an_empty_environment_runs_the_python_controller(fmu_dir, 
     assert max(abs(row[0]) for row in printed) > 10.0          # the law did act: torques of tens of N.m
 
 
+THREADS_HOST = Path(__file__).with_name("python_fmus_in_threads.c")
+#: each FMU's output read after 100 steps alone, its inputs at 0: the plant's first joint angle (it
+#: falls under gravity and the disturbance), the controller's first torque, the reference's angle
+THREAD_OUTPUTS = {"TwoLinkArm": "q[1]", "FoNftsmController": "tau[1]", "SineTrajectory": "q_ref[1]"}
+
+
+def test_three_python_fmus_started_at_once_in_threads_of_a_c_host(fmu_dir, tmp_path):
+    # Every FMU carries its own copy of the wrapper: the first instances of all three, from three
+    # threads of a host with no Python, start one interpreter between them, and each FMU gives the
+    # doubles it gives alone in fmpy.
+    import fmpy
+
+    program = tmp_path / "threads"
+    subprocess.run([shutil.which("cc") or "gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-pthread",
+                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(THREADS_HOST), "-o", str(program), "-ldl"],
+                   check=True, capture_output=True, text=True)
+    arguments, expected = [], []
+    for name, output in THREAD_OUTPUTS.items():
+        library, guid = _unpacked(fmu_dir / f"{name}.fmu", tmp_path / name)
+        vr = {v.name: v.valueReference for v in read_model_description(str(fmu_dir / f"{name}.fmu")).modelVariables}
+        arguments += [str(library), guid, (tmp_path / name / "resources").as_uri(), str(vr[output])]
+        with SingleFmu(fmu_dir / f"{name}.fmu") as alone:
+            for k in range(100):
+                alone.step(k * H, H)
+            expected.append((100, alone.get(output)[0]))
+    completed = subprocess.run(["env", "-i", str(program), *arguments], capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    printed = [(int(steps), float.fromhex(value)) for steps, value in map(str.split, completed.stdout.splitlines())]
+    assert printed == expected and len({value for _, value in printed}) == 3
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["TwoLinkArm", "FoNftsmController", "SineTrajectory"])
 def test_the_wrapper_frees_every_block_it_allocates_under_valgrind(fmu_dir, c_host, tmp_path, name):

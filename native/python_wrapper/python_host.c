@@ -1,5 +1,5 @@
 /* The CPython that runs a Python FMU's slave (python_host.h). */
-#define _GNU_SOURCE 1                    /* RTLD_DEFAULT */
+#define _GNU_SOURCE 1                    /* RTLD_DEFAULT, flockfile */
 #include "python_host.h"
 
 #include <ctype.h>
@@ -158,12 +158,20 @@ static void start_python(const WrapperSettings *settings) {
     python_ready = &python_api;
 }
 
-/* The first instance of the process finds or starts the interpreter; the others wait for it. */
+/* The first instance of this library finds or starts the interpreter; its other instances wait for
+ * it.  Each Python FMU of a process carries its own copy of this library (with its own statics), so
+ * the start is also held under the one lock every copy shares, the C library's lock of stderr
+ * (recursive, process-wide): two FMUs instantiated at once from two threads of a host with no
+ * Python must not both start it. */
 static pthread_mutex_t python_lock = PTHREAD_MUTEX_INITIALIZER;
 
 const PythonApi *wrapper_python(const WrapperSettings *settings, char *problem, size_t size) {
     pthread_mutex_lock(&python_lock);
-    if (!python_tried) start_python(settings);
+    if (!python_tried) {
+        flockfile(stderr);
+        start_python(settings);
+        funlockfile(stderr);
+    }
     python_tried = 1;
     pthread_mutex_unlock(&python_lock);
     if (!python_ready) snprintf(problem, size, "%s", python_problem);
