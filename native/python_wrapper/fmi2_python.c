@@ -20,8 +20,9 @@
 #include "fmi2Functions.h"
 #include "pyformat.h"
 #include "python_host.h"
+#include "slave_calls.h"
 
-#define MESSAGE_SIZE 2048
+#define MESSAGE_SIZE SLAVE_MESSAGE_SIZE
 
 enum {
     PHASE_INSTANTIATED = 1, PHASE_INITIALIZATION = 2, PHASE_STEP_COMPLETE = 4,
@@ -43,11 +44,9 @@ typedef struct {
     char *name;
     char *resources;
     fmi2Boolean logging_on, visible;
-    int phase, failed;
+    int phase;
     double last_successful_time;
-    const PythonApi *py;
-    PyObject *slave_class, *slave, *log_queue;
-    PyObject *strings;                  /* the last fmi2GetString's values: the host reads them till the next call */
+    SlaveLink link;                     /* link.failed: every later step is refused */
     unsigned char *types;               /* value reference -> TYPE_* | SETTABLE_FLAG */
     size_t type_count;
 } Instance;
@@ -60,24 +59,15 @@ typedef struct {
 } SavedState;
 
 /* ----- messages ---------------------------------------------------------------------------------------- */
-static const char *category_for(fmi2Status status) {
-    switch (status) {
-    case fmi2OK: return "logAll";
-    case fmi2Warning: return "logStatusWarning";
-    case fmi2Discard: return "logStatusDiscard";
-    case fmi2Error: return "logStatusError";
-    default: return "logStatusFatal";
-    }
-}
-
-/* To the host's logger, which reads the text as a printf format: `escape` doubles '%' (the slave's
- * own messages come escaped already); OK messages only with logging on, warnings and worse always. */
-static void log_in(const Instance *inst, fmi2Status status, const char *category, const char *text, int escape) {
+/* To the host's logger, which reads the text as a printf format: the wrapper's texts get '%' doubled
+ * (the slave's come escaped); OK messages only with logging on, warnings and worse always. */
+static void emit(void *owner, int status, const char *category, const char *text, int from_slave) {
+    const Instance *inst = (const Instance *)owner;
     char escaped[2 * MESSAGE_SIZE];
     size_t i, j = 0;
-    if (!inst || !inst->callbacks.logger) return;
-    if (status == fmi2OK && !inst->logging_on) return;
-    if (escape) {
+    if (!inst->callbacks.logger) return;
+    if (status == SLAVE_OK && !inst->logging_on) return;
+    if (!from_slave) {
         for (i = 0; text[i] && j + 2 < sizeof escaped; i++) {
             if (text[i] == '%') escaped[j++] = '%';
             escaped[j++] = text[i];
@@ -85,132 +75,33 @@ static void log_in(const Instance *inst, fmi2Status status, const char *category
         escaped[j] = '\0';
         text = escaped;
     }
-    inst->callbacks.logger(inst->callbacks.componentEnvironment, inst->name, status, category, text);
+    inst->callbacks.logger(inst->callbacks.componentEnvironment, inst->name, (fmi2Status)status, category, text);
 }
 
 /* Every error reported stops the instance: later steps are refused. */
 static void log_text(Instance *inst, fmi2Status status, const char *text) {
-    if (inst && status >= fmi2Error) inst->failed = 1;
-    log_in(inst, status, category_for(status), text, 1);
+    if (inst) slave_log(&inst->link, status, text);
 }
 
-static void log_format(Instance *inst, fmi2Status status, const char *format, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
-#endif
-    ;
-static void log_format(Instance *inst, fmi2Status status, const char *format, ...) {
-    char text[MESSAGE_SIZE];
-    va_list args;
-    va_start(args, format);
-    vsnprintf(text, sizeof text, format, args);
-    va_end(args);
-    log_text(inst, status, text);
-}
+#define log_format(inst, status, ...) slave_logf(&(inst)->link, (status), __VA_ARGS__)
 
 static void log_before_instance(const fmi2CallbackFunctions *functions, const char *name, const char *text) {
     if (functions->logger)
         functions->logger(functions->componentEnvironment, name ? name : "?", fmi2Error, "logStatusError", "%s", text);
 }
 
-/* ----- the slave's side: messages, exceptions, values -------------------------------------------------------- */
-/* Hand every message of the slave's log queue to the host and empty it; the worst status among them. */
-static fmi2Status drain_log(Instance *inst) {
-    const PythonApi *py = inst->py;
-    fmi2Status worst = fmi2OK;
-    ssize_t i, count;
-    if (!inst->log_queue) return fmi2OK;
-    count = py->PySequence_Size(inst->log_queue);
-    for (i = 0; i < count; i++) {
-        PyObject *message = py->PySequence_GetItem(inst->log_queue, i);
-        PyObject *status = message ? py->PyObject_GetAttrString(message, "status") : NULL;
-        PyObject *category = message ? py->PyObject_GetAttrString(message, "category") : NULL;
-        PyObject *text = message ? py->PyObject_GetAttrString(message, "msg") : NULL;
-        long level = status ? py->PyLong_AsLong(status) : -1;
-        const char *category_text = category && category != py->none ? py->PyUnicode_AsUTF8AndSize(category, NULL) : NULL;
-        const char *message_text = text ? py->PyUnicode_AsUTF8AndSize(text, NULL) : NULL;
-        if (py->PyErr_Occurred()) py->PyErr_Clear();
-        if (level < fmi2OK || level > fmi2Fatal) level = fmi2Error;
-        if (message_text) {
-            log_in(inst, (fmi2Status)level, category_text ? category_text : category_for((fmi2Status)level),
-                   message_text, 0);
-            if (level > (long)worst) worst = (fmi2Status)level;
-        }
-        if (message) py->Py_DecRef(message);
-        if (status) py->Py_DecRef(status);
-        if (category) py->Py_DecRef(category);
-        if (text) py->Py_DecRef(text);
-    }
-    if (count > 0 && py->PyList_SetSlice(inst->log_queue, 0, count, NULL) != 0) py->PyErr_Clear();
-    if (count < 0) py->PyErr_Clear();
-    if (worst >= fmi2Error) inst->failed = 1;
-    return worst;
-}
-
-/* The exception a call raised, as an error of `function` (the instance stops). */
-static fmi2Status python_failure(Instance *inst, const char *function) {
-    char text[MESSAGE_SIZE];
-    wrapper_exception_text(inst->py, text, sizeof text);
-    log_format(inst, fmi2Error, "%s: the slave raised %s", function, text[0] ? text : "an exception");
-    return fmi2Error;
-}
-
-/* The status of a finished call: the worse of `status` and what the slave logged. */
-static fmi2Status settle(Instance *inst, fmi2Status status) {
-    fmi2Status logged = drain_log(inst);
-    if (logged == fmi2Discard && status == fmi2OK) logged = fmi2OK;   /* a discard is a step's answer only */
-    return logged > status ? logged : status;
-}
-
-/* slave.<method>(arguments) with the GIL; fmi2OK, or fmi2Error with the exception logged.  *result
- * (if given) receives the new reference. */
-static fmi2Status call_slave(Instance *inst, const char *function, const char *method, PyObject *arguments,
-                             PyObject **result) {
-    PyObject *returned;
-    if (!inst->slave) {                                  /* a failed fmi2Reset left none */
-        if (arguments) inst->py->Py_DecRef(arguments);
-        log_format(inst, fmi2Error, "%s: the instance has no slave (fmi2Reset failed)", function);
-        return fmi2Error;
-    }
-    returned = wrapper_call_method(inst->py, inst->slave, method, arguments);
-    if (!returned) return python_failure(inst, function);
-    if (result) *result = returned;
-    else inst->py->Py_DecRef(returned);
-    return fmi2OK;
-}
-
-static PyObject *reference_list(const PythonApi *py, const fmi2ValueReference vr[], size_t nvr) {
-    PyObject *list = py->PyList_New((ssize_t)nvr);
-    size_t i;
-    if (!list) return NULL;
-    for (i = 0; i < nvr; i++) py->PyList_SetItem(list, (ssize_t)i, py->PyLong_FromUnsignedLong(vr[i]));
-    return list;
-}
-
-/* A new slave object (Instantiate, Reset): its class called as pythonfmu does; its log queue and
- * the types of its registered variables, read from its `vars`. */
-static void drop_slave(Instance *inst) {
-    const PythonApi *py = inst->py;
-    if (inst->strings) py->Py_DecRef(inst->strings);
-    if (inst->log_queue) py->Py_DecRef(inst->log_queue);
-    if (inst->slave) py->Py_DecRef(inst->slave);
-    inst->strings = inst->log_queue = inst->slave = NULL;
-    if (inst->types) inst->callbacks.freeMemory(inst->types);
-    inst->types = NULL;
-    inst->type_count = 0;
-}
-
+/* The types of the slave's registered variables, read from its `vars` (pythonfmu's Real, Integer,
+ * Boolean and String; parameters and inputs settable). */
 static int read_variable_types(Instance *inst) {
-    const PythonApi *py = inst->py;
-    PyObject *variables = py->PyObject_GetAttrString(inst->slave, "vars");
+    const PythonApi *py = inst->link.py;
+    PyObject *variables = py->PyObject_GetAttrString(inst->link.slave, "vars");
     PyObject *module = py->PyImport_ImportModule("pythonfmu.variables");
     PyObject *kinds[5] = {NULL, NULL, NULL, NULL, NULL};
     PyObject *key, *variable;
     ssize_t position = 0;
     unsigned long highest = 0;
     int ok = variables && module, k;
-    static const char *const kind_names[] = {"", "Real", "Integer", "Boolean", "String"};
-    for (k = 1; ok && k <= 4; k++) ok = (kinds[k] = py->PyObject_GetAttrString(module, kind_names[k])) != NULL;
+    for (k = 1; ok && k <= 4; k++) ok = (kinds[k] = py->PyObject_GetAttrString(module, TYPE_NAMES[k])) != NULL;
     while (ok && py->PyDict_Next(variables, &position, &key, &variable)) {
         long vr = py->PyLong_AsLong(key);
         if (vr < 0 || vr > 0xFFFFFF) { ok = 0; break; }
@@ -243,45 +134,21 @@ static int read_variable_types(Instance *inst) {
     return ok ? 0 : -1;
 }
 
-static fmi2Status make_slave(Instance *inst, const char *function) {
-    const PythonApi *py = inst->py;
-    PyObject *arguments = py->PyTuple_New(0), *keywords = py->PyDict_New();
-    PyObject *name = py->PyUnicode_FromString(inst->name), *resources = py->PyUnicode_FromString(inst->resources);
-    PyObject *visible = py->PyBool_FromLong(inst->visible);
-    int ok = arguments && keywords && name && resources && visible
-             && py->PyDict_SetItemString(keywords, "instance_name", name) == 0
-             && py->PyDict_SetItemString(keywords, "resources", resources) == 0
-             && py->PyDict_SetItemString(keywords, "visible", visible) == 0;
-    if (ok) inst->slave = py->PyObject_Call(inst->slave_class, arguments, keywords);
-    if (arguments) py->Py_DecRef(arguments);
-    if (keywords) py->Py_DecRef(keywords);
-    if (name) py->Py_DecRef(name);
-    if (resources) py->Py_DecRef(resources);
-    if (visible) py->Py_DecRef(visible);
-    if (!inst->slave) return python_failure(inst, function);
-    inst->log_queue = py->PyObject_GetAttrString(inst->slave, "log_queue");
-    if (!inst->log_queue || read_variable_types(inst) != 0) {
-        fmi2Status status = python_failure(inst, function);
-        drop_slave(inst);
-        return status;
-    }
-    return settle(inst, fmi2OK);
+static void drop_slave(Instance *inst) {
+    slave_drop(&inst->link);
+    if (inst->types) inst->callbacks.freeMemory(inst->types);
+    inst->types = NULL;
+    inst->type_count = 0;
 }
 
-/* The slave's module (on sys.path from the resources folder, once) and its class. */
-static int load_slave_class(Instance *inst, const WrapperSettings *settings) {
-    const PythonApi *py = inst->py;
-    PyObject *sys = py->PyImport_ImportModule("sys"), *path = sys ? py->PyObject_GetAttrString(sys, "path") : NULL;
-    PyObject *folder = py->PyUnicode_FromString(inst->resources), *module = NULL;
-    int ok = path && folder;
-    if (ok && py->PySequence_Contains(path, folder) != 1) ok = py->PyList_Insert(path, 0, folder) == 0;
-    if (ok) ok = (module = py->PyImport_ImportModule(settings->module)) != NULL;
-    if (ok) ok = (inst->slave_class = py->PyObject_GetAttrString(module, settings->class_name)) != NULL;
-    if (module) py->Py_DecRef(module);
-    if (folder) py->Py_DecRef(folder);
-    if (path) py->Py_DecRef(path);
-    if (sys) py->Py_DecRef(sys);
-    return ok ? 0 : -1;
+/* A new slave object (Instantiate, Reset) and its variables' types; the GIL held. */
+static fmi2Status make_slave(Instance *inst, const char *function) {
+    int status = slave_make(&inst->link, function, inst->name, inst->resources, inst->visible);
+    if (status == SLAVE_OK && read_variable_types(inst) != 0) {
+        status = slave_failure(&inst->link, function);
+        drop_slave(inst);
+    }
+    return (fmi2Status)slave_settle(&inst->link, status);
 }
 
 /* ----- call checks ----------------------------------------------------------------------------------------- */
@@ -353,11 +220,11 @@ static char *copy_string(const fmi2CallbackFunctions *functions, const char *tex
 
 static void free_instance(Instance *inst) {
     fmi2CallbackFreeMemory release = inst->callbacks.freeMemory;
-    if (inst->py) {
-        int gil = inst->py->PyGILState_Ensure();
+    if (inst->link.py) {
+        int gil = inst->link.py->PyGILState_Ensure();
         drop_slave(inst);
-        if (inst->slave_class) inst->py->Py_DecRef(inst->slave_class);
-        inst->py->PyGILState_Release(gil);
+        if (inst->link.slave_class) inst->link.py->Py_DecRef(inst->link.slave_class);
+        inst->link.py->PyGILState_Release(gil);
     }
     if (inst->resources) release(inst->resources);
     if (inst->name) release(inst->name);
@@ -405,6 +272,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->logging_on = loggingOn;
     inst->visible = visible;
     inst->phase = PHASE_INSTANTIATED;
+    inst->link.emit = emit;
+    inst->link.owner = inst;
     inst->name = copy_string(functions, instanceName);
     inst->resources = copy_string(functions, folder);
     if (!inst->name || !inst->resources) {
@@ -412,20 +281,20 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free_instance(inst);
         return NULL;
     }
-    inst->py = wrapper_python(&settings, problem, sizeof problem);
-    if (!inst->py) {
+    inst->link.py = wrapper_python(&settings, problem, sizeof problem);
+    if (!inst->link.py) {
         snprintf(text, sizeof text, "fmi2Instantiate: no Python to run the slave: %s", problem);
         log_before_instance(functions, instanceName, text);
         free_instance(inst);
         return NULL;
     }
-    gil = inst->py->PyGILState_Ensure();
-    if (load_slave_class(inst, &settings) != 0) {
-        status = python_failure(inst, "fmi2Instantiate");
+    gil = inst->link.py->PyGILState_Ensure();
+    if (slave_load_class(&inst->link, inst->resources, &settings) != 0) {
+        status = (fmi2Status)slave_failure(&inst->link, "fmi2Instantiate");
     } else {
         status = make_slave(inst, "fmi2Instantiate");
     }
-    inst->py->PyGILState_Release(gil);
+    inst->link.py->PyGILState_Release(gil);
     if (status >= fmi2Error) {
         free_instance(inst);
         return NULL;
@@ -439,32 +308,11 @@ void fmi2FreeInstance(fmi2Component c) {
 
 /* ----- one call into the slave --------------------------------------------------------------------------------- */
 /* slave.<method>(arguments) in `function`, the GIL held, the log drained: the call's status. */
-static fmi2Status slave_call(Instance *inst, const char *function, const char *method, PyObject *arguments) {
-    int gil = inst->py->PyGILState_Ensure();
-    fmi2Status status = call_slave(inst, function, method, arguments, NULL);
-    status = settle(inst, status);
-    inst->py->PyGILState_Release(gil);
-    return status;
-}
-
-static PyObject *tuple_of(const PythonApi *py, int count, ...) {
-    PyObject *tuple = py->PyTuple_New(count);
-    va_list items;
-    int i;
-    va_start(items, count);
-    for (i = 0; i < count; i++) {
-        PyObject *item = va_arg(items, PyObject *);
-        if (tuple) py->PyTuple_SetItem(tuple, i, item);
-        else if (item) py->Py_DecRef(item);
-    }
-    va_end(items);
-    return tuple;
-}
-
-static PyObject *optional_float(const PythonApi *py, fmi2Boolean defined, double value) {
-    if (defined) return py->PyFloat_FromDouble(value);
-    py->Py_IncRef(py->none);
-    return py->none;
+static fmi2Status call_and_settle(Instance *inst, const char *function, const char *method, PyObject *arguments) {
+    int gil = inst->link.py->PyGILState_Ensure();
+    int status = slave_settle(&inst->link, slave_call(&inst->link, function, method, arguments, NULL));
+    inst->link.py->PyGILState_Release(gil);
+    return (fmi2Status)status;
 }
 
 /* ----- initialisation, termination, reset --------------------------------------------------------------------- */
@@ -482,13 +330,13 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                    "before it", start, stop);
         return fmi2Error;
     }
-    gil = inst->py->PyGILState_Ensure();
-    status = call_slave(inst, "fmi2SetupExperiment", "setup_experiment",
-                        tuple_of(inst->py, 3, inst->py->PyFloat_FromDouble(startTime),
-                                 optional_float(inst->py, stopTimeDefined, stopTime),
-                                 optional_float(inst->py, toleranceDefined, tolerance)), NULL);
-    status = settle(inst, status);
-    inst->py->PyGILState_Release(gil);
+    gil = inst->link.py->PyGILState_Ensure();
+    status = (fmi2Status)slave_call(&inst->link, "fmi2SetupExperiment", "setup_experiment",
+                        slave_tuple(inst->link.py, 3, inst->link.py->PyFloat_FromDouble(startTime),
+                                 slave_optional_float(inst->link.py, stopTimeDefined, stopTime),
+                                 slave_optional_float(inst->link.py, toleranceDefined, tolerance)), NULL);
+    status = (fmi2Status)slave_settle(&inst->link, status);
+    inst->link.py->PyGILState_Release(gil);
     if (status < fmi2Error) inst->last_successful_time = startTime;
     return status;
 }
@@ -497,21 +345,21 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     Instance *inst = (Instance *)c;
     if (check_call(inst, "fmi2EnterInitializationMode", PHASE_INSTANTIATED) != fmi2OK) return fmi2Error;
     inst->phase = PHASE_INITIALIZATION;
-    return slave_call(inst, "fmi2EnterInitializationMode", "enter_initialization_mode", NULL);
+    return call_and_settle(inst, "fmi2EnterInitializationMode", "enter_initialization_mode", NULL);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Instance *inst = (Instance *)c;
     if (check_call(inst, "fmi2ExitInitializationMode", PHASE_INITIALIZATION) != fmi2OK) return fmi2Error;
     inst->phase = PHASE_STEP_COMPLETE;
-    return slave_call(inst, "fmi2ExitInitializationMode", "exit_initialization_mode", NULL);
+    return call_and_settle(inst, "fmi2ExitInitializationMode", "exit_initialization_mode", NULL);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
     Instance *inst = (Instance *)c;
     if (check_call(inst, "fmi2Terminate", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED) != fmi2OK) return fmi2Error;
     inst->phase = PHASE_TERMINATED;
-    return slave_call(inst, "fmi2Terminate", "terminate", NULL);
+    return call_and_settle(inst, "fmi2Terminate", "terminate", NULL);
 }
 
 /* A fresh slave object, the run back at its start (pythonfmu's reset makes a new instance too). */
@@ -520,14 +368,14 @@ fmi2Status fmi2Reset(fmi2Component c) {
     int gil;
     fmi2Status status;
     if (check_call(inst, "fmi2Reset", PHASE_ANY) != fmi2OK) return fmi2Error;
-    gil = inst->py->PyGILState_Ensure();
+    gil = inst->link.py->PyGILState_Ensure();
     drop_slave(inst);
-    inst->failed = 0;
+    inst->link.failed = 0;
     inst->last_successful_time = 0.0;
     status = make_slave(inst, "fmi2Reset");
-    inst->py->PyGILState_Release(gil);
-    inst->phase = inst->slave ? PHASE_INSTANTIATED : PHASE_ERROR;
-    if (inst->slave) inst->failed = 0;
+    inst->link.py->PyGILState_Release(gil);
+    inst->phase = inst->link.slave ? PHASE_INSTANTIATED : PHASE_ERROR;
+    if (inst->link.slave) inst->link.failed = 0;
     return status;
 }
 
@@ -536,28 +384,28 @@ fmi2Status fmi2Reset(fmi2Component c) {
 typedef int (*StoreValue)(Instance *inst, PyObject *item, void *values, size_t index);
 
 static int store_real(Instance *inst, PyObject *item, void *values, size_t index) {
-    double value = inst->py->PyFloat_AsDouble(item);
-    if (value == -1.0 && inst->py->PyErr_Occurred()) return -1;
+    double value = inst->link.py->PyFloat_AsDouble(item);
+    if (value == -1.0 && inst->link.py->PyErr_Occurred()) return -1;
     ((fmi2Real *)values)[index] = value;
     return 0;
 }
 
 static int store_integer(Instance *inst, PyObject *item, void *values, size_t index) {
-    long value = inst->py->PyLong_AsLong(item);
-    if (value == -1 && inst->py->PyErr_Occurred()) return -1;
+    long value = inst->link.py->PyLong_AsLong(item);
+    if (value == -1 && inst->link.py->PyErr_Occurred()) return -1;
     ((fmi2Integer *)values)[index] = (fmi2Integer)value;
     return 0;
 }
 
 static int store_boolean(Instance *inst, PyObject *item, void *values, size_t index) {
-    int value = inst->py->PyObject_IsTrue(item);
+    int value = inst->link.py->PyObject_IsTrue(item);
     if (value < 0) return -1;
     ((fmi2Boolean *)values)[index] = value ? fmi2True : fmi2False;
     return 0;
 }
 
 static int store_string(Instance *inst, PyObject *item, void *values, size_t index) {
-    const char *value = inst->py->PyUnicode_AsUTF8AndSize(item, NULL);   /* alive while inst->strings holds item */
+    const char *value = inst->link.py->PyUnicode_AsUTF8AndSize(item, NULL);   /* alive while inst->link.strings holds item */
     if (!value) return -1;
     ((fmi2String *)values)[index] = value;
     return 0;
@@ -574,9 +422,9 @@ static fmi2Status get_values(Instance *inst, const char *function, const char *m
     if (check_arrays(inst, function, nvr, vr, values) != fmi2OK) return fmi2Error;
     if (check_references(inst, function, vr, nvr, type, 0) != fmi2OK) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    py = inst->py;
+    py = inst->link.py;
     gil = py->PyGILState_Ensure();
-    status = call_slave(inst, function, method, tuple_of(py, 1, reference_list(py, vr, nvr)), &returned);
+    status = (fmi2Status)slave_call(&inst->link, function, method, slave_tuple(py, 1, slave_references(py, vr, nvr)), &returned);
     if (status == fmi2OK) {
         ssize_t count = py->PySequence_Size(returned);
         if (count != (ssize_t)nvr) {
@@ -587,17 +435,17 @@ static fmi2Status get_values(Instance *inst, const char *function, const char *m
         }
         for (i = 0; status == fmi2OK && i < nvr; i++) {
             PyObject *item = py->PySequence_GetItem(returned, (ssize_t)i);
-            if (!item || store(inst, item, values, i) != 0) status = python_failure(inst, function);
+            if (!item || store(inst, item, values, i) != 0) status = (fmi2Status)slave_failure(&inst->link, function);
             if (item) py->Py_DecRef(item);
         }
         if (type == TYPE_STRING && status == fmi2OK) {
-            if (inst->strings) py->Py_DecRef(inst->strings);
-            inst->strings = returned;             /* the strings stay valid until the next call */
+            if (inst->link.strings) py->Py_DecRef(inst->link.strings);
+            inst->link.strings = returned;             /* the strings stay valid until the next call */
             returned = NULL;
         }
     }
     if (returned) py->Py_DecRef(returned);
-    status = settle(inst, status);
+    status = (fmi2Status)slave_settle(&inst->link, status);
     py->PyGILState_Release(gil);
     return status;
 }
@@ -632,12 +480,12 @@ static fmi2Status set_values(Instance *inst, const char *function, const char *m
     if (check_arrays(inst, function, nvr, vr, values) != fmi2OK) return fmi2Error;
     if (check_references(inst, function, vr, nvr, type, 1) != fmi2OK) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    py = inst->py;
+    py = inst->link.py;
     gil = py->PyGILState_Ensure();
     list = py->PyList_New((ssize_t)nvr);
     for (i = 0; list && i < nvr; i++) py->PyList_SetItem(list, (ssize_t)i, make(py, values, i));
-    status = call_slave(inst, function, method, tuple_of(py, 2, reference_list(py, vr, nvr), list), NULL);
-    status = settle(inst, status);
+    status = (fmi2Status)slave_call(&inst->link, function, method, slave_tuple(py, 2, slave_references(py, vr, nvr), list), NULL);
+    status = (fmi2Status)slave_settle(&inst->link, status);
     py->PyGILState_Release(gil);
     return status;
 }
@@ -678,16 +526,16 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ----- FMU state ------------------------------------------------------------------------------------------------ */
 static void free_saved(Instance *inst, SavedState *saved) {
-    int gil = inst->py->PyGILState_Ensure();
-    if (saved->state) inst->py->Py_DecRef(saved->state);
-    inst->py->PyGILState_Release(gil);
+    int gil = inst->link.py->PyGILState_Ensure();
+    if (saved->state) inst->link.py->Py_DecRef(saved->state);
+    inst->link.py->PyGILState_Release(gil);
     inst->callbacks.freeMemory(saved);
 }
 
 static fmi2Status new_saved(Instance *inst, const char *function, PyObject *state, fmi2FMUstate *FMUstate) {
     SavedState *saved = (SavedState *)inst->callbacks.allocateMemory(1, sizeof(SavedState));
     if (!saved) {
-        inst->py->Py_DecRef(state);
+        inst->link.py->Py_DecRef(state);
         log_format(inst, fmi2Error, "%s: out of memory", function);
         return fmi2Error;
     }
@@ -695,7 +543,7 @@ static fmi2Status new_saved(Instance *inst, const char *function, PyObject *stat
     saved->state = state;
     if (*FMUstate && ((SavedState *)*FMUstate)->magic == STATE_MAGIC) {   /* a state of ours overwritten */
         SavedState *old = (SavedState *)*FMUstate;
-        if (old->state) inst->py->Py_DecRef(old->state);
+        if (old->state) inst->link.py->Py_DecRef(old->state);
         inst->callbacks.freeMemory(old);
     }
     *FMUstate = saved;
@@ -712,14 +560,14 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
         log_text(inst, fmi2Error, "fmi2GetFMUstate: FMUstate is NULL");
         return fmi2Error;
     }
-    gil = inst->py->PyGILState_Ensure();
-    status = call_slave(inst, "fmi2GetFMUstate", "_get_fmu_state", NULL, &state);
-    status = settle(inst, status);
+    gil = inst->link.py->PyGILState_Ensure();
+    status = (fmi2Status)slave_call(&inst->link, "fmi2GetFMUstate", "_get_fmu_state", NULL, &state);
+    status = (fmi2Status)slave_settle(&inst->link, status);
     if (status < fmi2Error)
         status = new_saved(inst, "fmi2GetFMUstate", state, FMUstate);
     else if (state)
-        inst->py->Py_DecRef(state);
-    inst->py->PyGILState_Release(gil);
+        inst->link.py->Py_DecRef(state);
+    inst->link.py->PyGILState_Release(gil);
     return status;
 }
 
@@ -736,26 +584,15 @@ static const SavedState *our_state(Instance *inst, const char *function, fmi2FMU
     return saved;
 }
 
-/* Where the restored slave's run is (an armcosim slave's initialized, failed and next_time; the
- * slave base's rule: a restored instance is instantiated or stepping), the GIL held. */
+/* Where the restored slave's run is (the slave base's rule: a restored instance is instantiated or
+ * stepping), the GIL held. */
 static void read_run(Instance *inst) {
-    const PythonApi *py = inst->py;
-    PyObject *initialized = py->PyObject_GetAttrString(inst->slave, "initialized");
-    PyObject *failed = py->PyObject_GetAttrString(inst->slave, "failed");
-    PyObject *next_time = py->PyObject_GetAttrString(inst->slave, "next_time");
-    if (initialized && failed && next_time) {
-        double t = py->PyFloat_AsDouble(next_time);
-        int stepping = py->PyObject_IsTrue(initialized), stopped = py->PyObject_IsTrue(failed);
-        if (stepping >= 0 && stopped >= 0 && !py->PyErr_Occurred()) {
-            inst->failed = stopped;
-            inst->phase = !stepping ? PHASE_INSTANTIATED : stopped ? PHASE_STEP_FAILED : PHASE_STEP_COMPLETE;
-            inst->last_successful_time = t;
-        }
-    }
-    if (py->PyErr_Occurred()) py->PyErr_Clear();
-    if (initialized) py->Py_DecRef(initialized);
-    if (failed) py->Py_DecRef(failed);
-    if (next_time) py->Py_DecRef(next_time);
+    int initialized, failed;
+    double next_time;
+    if (slave_read_run(&inst->link, &initialized, &failed, &next_time) != 0) return;
+    inst->link.failed = failed;
+    inst->phase = !initialized ? PHASE_INSTANTIATED : failed ? PHASE_STEP_FAILED : PHASE_STEP_COMPLETE;
+    inst->last_successful_time = next_time;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
@@ -765,12 +602,12 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     int gil;
     if (check_call(inst, "fmi2SetFMUstate", PHASE_ANY & ~PHASE_ERROR) != fmi2OK) return fmi2Error;
     if (!(saved = our_state(inst, "fmi2SetFMUstate", FMUstate))) return fmi2Error;
-    gil = inst->py->PyGILState_Ensure();
-    inst->py->Py_IncRef(saved->state);
-    status = call_slave(inst, "fmi2SetFMUstate", "_set_fmu_state", tuple_of(inst->py, 1, saved->state), NULL);
-    status = settle(inst, status);
+    gil = inst->link.py->PyGILState_Ensure();
+    inst->link.py->Py_IncRef(saved->state);
+    status = (fmi2Status)slave_call(&inst->link, "fmi2SetFMUstate", "_set_fmu_state", slave_tuple(inst->link.py, 1, saved->state), NULL);
+    status = (fmi2Status)slave_settle(&inst->link, status);
     if (status < fmi2Error) read_run(inst);
-    inst->py->PyGILState_Release(gil);
+    inst->link.py->PyGILState_Release(gil);
     return status;
 }
 
@@ -794,12 +631,12 @@ static PyObject *state_bytes(Instance *inst, const char *function, const SavedSt
     PyObject *bytes = NULL;
     char *data;
     ssize_t length;
-    inst->py->Py_IncRef(saved->state);
-    if (call_slave(inst, function, "_fmu_state_to_bytes", tuple_of(inst->py, 1, saved->state), &bytes) != fmi2OK)
+    inst->link.py->Py_IncRef(saved->state);
+    if ((fmi2Status)slave_call(&inst->link, function, "_fmu_state_to_bytes", slave_tuple(inst->link.py, 1, saved->state), &bytes) != fmi2OK)
         return NULL;
-    if (inst->py->PyBytes_AsStringAndSize(bytes, &data, &length) != 0) {
-        inst->py->Py_DecRef(bytes);
-        python_failure(inst, function);
+    if (inst->link.py->PyBytes_AsStringAndSize(bytes, &data, &length) != 0) {
+        inst->link.py->Py_DecRef(bytes);
+        (fmi2Status)slave_failure(&inst->link, function);
         return NULL;
     }
     return bytes;
@@ -819,15 +656,15 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
         log_text(inst, fmi2Error, "fmi2SerializedFMUstateSize: size is NULL");
         return fmi2Error;
     }
-    gil = inst->py->PyGILState_Ensure();
+    gil = inst->link.py->PyGILState_Ensure();
     if ((bytes = state_bytes(inst, "fmi2SerializedFMUstateSize", saved)) != NULL) {
-        inst->py->PyBytes_AsStringAndSize(bytes, &data, &length);
+        inst->link.py->PyBytes_AsStringAndSize(bytes, &data, &length);
         *size = (size_t)length;
-        inst->py->Py_DecRef(bytes);
+        inst->link.py->Py_DecRef(bytes);
         status = fmi2OK;
     }
-    status = settle(inst, status);
-    inst->py->PyGILState_Release(gil);
+    status = (fmi2Status)slave_settle(&inst->link, status);
+    inst->link.py->PyGILState_Release(gil);
     return status;
 }
 
@@ -846,9 +683,9 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
         log_text(inst, fmi2Error, "fmi2SerializeFMUstate: serializedState is NULL");
         return fmi2Error;
     }
-    gil = inst->py->PyGILState_Ensure();
+    gil = inst->link.py->PyGILState_Ensure();
     if ((bytes = state_bytes(inst, "fmi2SerializeFMUstate", saved)) != NULL) {
-        inst->py->PyBytes_AsStringAndSize(bytes, &data, &length);
+        inst->link.py->PyBytes_AsStringAndSize(bytes, &data, &length);
         if (size < (size_t)length) {
             log_format(inst, fmi2Error, "fmi2SerializeFMUstate: the buffer has %lu bytes, the state needs %lu",
                        (unsigned long)size, (unsigned long)length);
@@ -856,10 +693,10 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
             memcpy(serializedState, data, (size_t)length);
             status = fmi2OK;
         }
-        inst->py->Py_DecRef(bytes);
+        inst->link.py->Py_DecRef(bytes);
     }
-    status = settle(inst, status);
-    inst->py->PyGILState_Release(gil);
+    status = (fmi2Status)slave_settle(&inst->link, status);
+    inst->link.py->PyGILState_Release(gil);
     return status;
 }
 
@@ -875,16 +712,16 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         log_text(inst, fmi2Error, "fmi2DeSerializeFMUstate: serializedState or FMUstate is NULL");
         return fmi2Error;
     }
-    gil = inst->py->PyGILState_Ensure();
-    status = call_slave(inst, "fmi2DeSerializeFMUstate", "_fmu_state_from_bytes",
-                        tuple_of(inst->py, 1, inst->py->PyBytes_FromStringAndSize(serializedState, (ssize_t)size)),
+    gil = inst->link.py->PyGILState_Ensure();
+    status = (fmi2Status)slave_call(&inst->link, "fmi2DeSerializeFMUstate", "_fmu_state_from_bytes",
+                        slave_tuple(inst->link.py, 1, inst->link.py->PyBytes_FromStringAndSize(serializedState, (ssize_t)size)),
                         &state);
-    status = settle(inst, status);
+    status = (fmi2Status)slave_settle(&inst->link, status);
     if (status < fmi2Error)
         status = new_saved(inst, "fmi2DeSerializeFMUstate", state, FMUstate);
     else if (state)
-        inst->py->Py_DecRef(state);
-    inst->py->PyGILState_Release(gil);
+        inst->link.py->Py_DecRef(state);
+    inst->link.py->PyGILState_Release(gil);
     return status;
 }
 
@@ -915,8 +752,8 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 /* A refused step: fmi2Discard with fmi2Terminated true, logged with status discard in logStepRefused
  * (the slave logs its own refusals there; this is the wrapper's own, after an error it reported). */
 static fmi2Status refuse_step(Instance *inst, const char *message) {
-    inst->failed = 1;
-    log_in(inst, fmi2Discard, "logStepRefused", message, 1);
+    inst->link.failed = 1;
+    emit(inst, fmi2Discard, "logStepRefused", message, 0);
     inst->phase = PHASE_STEP_FAILED;
     return fmi2Discard;
 }
@@ -937,28 +774,28 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                    "communicationStepSize = %s finite and > 0", t_text, h_text);
         return fmi2Error;
     }
-    if (inst->failed) {
+    if (inst->link.failed) {
         py_repr(currentCommunicationPoint, t_text, sizeof t_text);
         snprintf(message, sizeof message, "step at t = %s refused: an earlier error stopped this instance", t_text);
         return refuse_step(inst, message);
     }
-    gil = inst->py->PyGILState_Ensure();
-    status = call_slave(inst, "fmi2DoStep", "do_step",
-                        tuple_of(inst->py, 2, inst->py->PyFloat_FromDouble(currentCommunicationPoint),
-                                 inst->py->PyFloat_FromDouble(communicationStepSize)), &done);
+    gil = inst->link.py->PyGILState_Ensure();
+    status = (fmi2Status)slave_call(&inst->link, "fmi2DoStep", "do_step",
+                        slave_tuple(inst->link.py, 2, inst->link.py->PyFloat_FromDouble(currentCommunicationPoint),
+                                 inst->link.py->PyFloat_FromDouble(communicationStepSize)), &done);
     if (status == fmi2OK) {
-        stepped = inst->py->PyObject_IsTrue(done);
-        if (stepped < 0) status = python_failure(inst, "fmi2DoStep");
-        inst->py->Py_DecRef(done);
+        stepped = inst->link.py->PyObject_IsTrue(done);
+        if (stepped < 0) status = (fmi2Status)slave_failure(&inst->link, "fmi2DoStep");
+        inst->link.py->Py_DecRef(done);
     }
     if (status == fmi2OK && !stepped) status = fmi2Discard;           /* the slave refused: it logged why */
-    status = settle(inst, status);
-    inst->py->PyGILState_Release(gil);
+    status = (fmi2Status)slave_settle(&inst->link, status);
+    inst->link.py->PyGILState_Release(gil);
     if (status <= fmi2Warning) {
         inst->phase = PHASE_STEP_COMPLETE;
         inst->last_successful_time = currentCommunicationPoint + communicationStepSize;
     } else {
-        inst->failed = 1;
+        inst->link.failed = 1;
         inst->phase = PHASE_STEP_FAILED;
     }
     return status;
@@ -1015,7 +852,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
     Instance *inst = (Instance *)c;
     if (check_status_call(inst, "fmi2GetBooleanStatus", value) != fmi2OK) return fmi2Error;
     if (s == fmi2Terminated) {
-        *value = inst->failed ? fmi2True : fmi2False;
+        *value = inst->link.failed ? fmi2True : fmi2False;
         return fmi2OK;
     }
     log_text(inst, fmi2Discard, "fmi2GetBooleanStatus: only fmi2Terminated is provided");

@@ -30,8 +30,9 @@ from .c_objects import CompileError, LibraryBuild, build_library, compile_flags,
 
 SETTINGS_ENTRY = "resources/armcosim_wrapper.txt"
 #: The wrapper's sources, relative to the native package (pyformat.c: the native glue's number texts).
-SOURCES = ("python_wrapper/fmi2_python.c", "python_wrapper/python_host.c", "fmi/pyformat.c")
-HEADERS = ("python_wrapper/python_host.h", "fmi/pyformat.h", "fmi/armcosim_symbols.h", "fmi/libm_versions.h")
+SOURCES = ("python_wrapper/fmi2_python.c", "python_wrapper/slave_calls.c", "python_wrapper/python_host.c",
+           "fmi/pyformat.c")
+HEADERS = ("python_wrapper/python_host.h", "python_wrapper/slave_calls.h", "fmi/pyformat.h", "fmi/armcosim_symbols.h", "fmi/libm_versions.h")
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Ifmi")
 
 
