@@ -16,13 +16,9 @@ slow set). Every call goes through tests/conformance_host.py
   with status discard in the category logStepRefused, and the FMU asks to end the simulation
   (fmi2Terminated / terminateSimulation true), with the same text in every kind.
 
-The FMI 2.0 Python FMUs carry armcosim's own wrapper (native/python_wrapper, builder/python_wrapper.py)
-and are held to all of it, as the native FMUs are. What pythonfmu3's wrapper (the FMI 3.0 Python FMUs)
-makes impossible is asserted as what it does instead, so that a change shows (fmu_support/fmi3_slave.py,
-docs/fmi-notes.md): its gets and sets return OK whatever the slave does (the error is logged with
-status error and stops the instance: the next step is refused), and it passes neither a get's
-nValues nor the instantiation token to Python. NULL arguments crash it, so those sequences run on
-the kinds with armcosim's glue only. tests/test_python_fmu_wrapper.py checks pythonfmu's binary, kept
+The Python FMUs carry armcosim's own wrapper (native/python_wrapper, builder/python_wrapper.py) in place
+of pythonfmu's and pythonfmu3's binaries, and are held to all of it, as the native FMUs are: every kind
+gets the same statuses and texts. tests/test_python_fmu_wrapper.py checks pythonfmu's binary, kept
 where no C compiler is found, the old way.
 """
 from __future__ import annotations
@@ -65,8 +61,8 @@ SLOW_KINDS = {"robot-native-fmi3", "task-native-fmi3"}
 FMUS = [pytest.param(kind, name, id=f"{kind}-{name}", marks=[pytest.mark.slow] if kind in SLOW_KINDS else [])
         for kind, (_, _, names, _) in KINDS.items() for name in names]
 NATIVE_FMUS = [p for p in FMUS if KINDS[p.values[0]][3]]
-#: the kinds whose every FMI function is armcosim's C: the native FMUs and the FMI 2.0 Python FMUs
-STANDARD_FMUS = [p for p in FMUS if KINDS[p.values[0]][3] or p.values[0].endswith("python-fmi2")]
+#: every kind: the native FMUs' glue and the Python FMUs' wrapper are armcosim's C (where a compiler was found)
+STANDARD_FMUS = FMUS
 FMI3_FMUS = [p for p in FMUS if p.values[0].endswith("fmi3")]
 
 
@@ -92,15 +88,14 @@ def refused_in_every_way(host: RawHost, status: int, terminate: bool, text: str 
 
 
 def error_status(host: RawHost) -> int:
-    """What a forbidden get, set or lifecycle call returns: fmi*Error from armcosim's glue and wrapper; OK
-    from the pythonfmu3 FMUs, whose wrapper returns OK from every such call (the slave logs the error)."""
-    return ERROR if host.standard else OK
+    """What a forbidden get, set or lifecycle call returns: fmi*Error from armcosim's glue and wrapper."""
+    assert host.standard, f"{host.path.name} carries no armcosim wrapper (was a C compiler found?)"
+    return ERROR
 
 
 def step_error_status(host: RawHost) -> int:
-    """What a forbidden doStep returns: fmi*Error, except from pythonfmu's own binary (FMI 2.0, no C
-    compiler at build time), whose doStep can only succeed or discard."""
-    return DISCARD if not host.standard and not host.fmi3 else ERROR
+    """What a forbidden doStep returns: fmi*Error."""
+    return error_status(host)
 
 
 def an_input(host: RawHost):
@@ -153,6 +148,17 @@ def test_a_time_jump_is_refused_with_the_same_text_in_every_kind(host):
                          "must be t = 0.001, where the last step ended (no time jumps)")
     # and every later step, even one at the right time
     refused_in_every_way(host, *host.step(H, H), "step at t = 0.001 refused: an earlier error stopped this instance")
+
+
+@pytest.mark.parametrize("kind, name", FMUS)
+def test_the_run_starts_at_the_hosts_start_time(host):
+    # startTime reaches the model (pythonfmu3's own wrapper dropped it: its FMUs started at t = 0 and
+    # refused a first step at t = 1 s as a time jump); a step from t = 0 is then the time jump
+    host.initialize(start=1.0)
+    assert host.step(1.0, H) == (OK, False), host.messages
+    assert host.step(1.0 + H, H) == (OK, False), host.messages
+    refused_in_every_way(host, *host.step(0.0, H), "step at t = 0.0, h = 0.001 refused: the communication point "
+                         f"must be t = {1.0 + H + H!r}, where the last step ended (no time jumps)")
 
 
 @pytest.mark.parametrize("kind, name", FMUS)
@@ -215,19 +221,19 @@ def test_an_fmi3_set_of_the_wrong_size_writes_nothing(host, missing):
     refused_in_every_way(host, *host.step(0.0, H))
 
 
-@pytest.mark.parametrize("kind, name", [p for p in FMI3_FMUS if KINDS[p.values[0]][3]])
+@pytest.mark.parametrize("kind, name", FMI3_FMUS)
 @pytest.mark.parametrize("missing", [1, -1])
-def test_a_native_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host, missing):
-    # pythonfmu3 never tells the slave a get's nValues (it copies nValues items of the list it gets
-    # back): only the native FMUs can refuse this, so only they are asked; an array of one value
-    # per joint read with one value too few or too many
+def test_an_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host, missing):
+    # an array of one value per joint read with one value too few or too many: armcosim's glue and
+    # wrapper check nValues before anything is written (pythonfmu3's wrapper copied nValues items of
+    # the slave's list, writing past the end)
     host.initialize()
     output = next(v for v in host.of_causality("output") if v.size == 2)
     status, values = host.get([output.vr], output.size - missing)
     assert status == ERROR and all(math.isnan(v) for v in values), values
 
 
-# ----- NULL (armcosim's glue and wrapper: pythonfmu3's wrapper dereferences every pointer unchecked) -----
+# ----- NULL (where the standard lets an FMU check; pythonfmu's wrappers dereferenced every pointer) -------
 @pytest.mark.parametrize("kind, name", STANDARD_FMUS)
 def test_null_arguments_are_errors_where_the_standard_lets_the_fmu_check(host):
     host.initialize()
@@ -241,7 +247,7 @@ def test_null_arguments_are_errors_where_the_standard_lets_the_fmu_check(host):
 
 @pytest.mark.parametrize("kind, name", STANDARD_FMUS)
 def test_a_null_instance_name_gives_no_instance(host):
-    # pythonfmu3 makes a std::string of it: only armcosim's C can refuse it
+    # (pythonfmu's wrappers made a std::string of it)
     assert not host.instantiate(null_name=True)
     assert host.messages and "instanceName is NULL" in host.messages[-1][2], host.messages
     assert host.instantiate()
@@ -249,7 +255,7 @@ def test_a_null_instance_name_gives_no_instance(host):
 
 @pytest.mark.parametrize("kind, name", STANDARD_FMUS)
 def test_a_wrong_instantiation_token_gives_no_instance(host):
-    # pythonfmu3 passes no token to Python: only armcosim's C can check it
+    # (pythonfmu's wrappers passed no GUID or token to Python)
     assert not host.instantiate(token="{00000000-0000-0000-0000-000000000000}")
     assert host.messages and "does not match" in host.messages[-1][2], host.messages
     assert host.instantiate()
@@ -257,8 +263,8 @@ def test_a_wrong_instantiation_token_gives_no_instance(host):
 
 @pytest.mark.parametrize("kind, name", FMUS)
 def test_a_refused_initialisation_refuses_every_step(host):
-    # a parameter out of its declared range: every FMU refuses to run (armcosim's C: fmi*Error from
-    # exitInitializationMode; pythonfmu3 ignores what exit_initialization_mode returns: OK, logged)
+    # a parameter out of its declared range: every FMU refuses to run, fmi*Error from
+    # exitInitializationMode (pythonfmu's wrappers ignored what exit_initialization_mode returns)
     parameter = host.of_causality("parameter")[0]
     assert host.instantiate()
     assert host.set([parameter.vr], [math.nan] * parameter.size) == OK

@@ -30,9 +30,15 @@ from .c_objects import CompileError, LibraryBuild, build_library, compile_flags,
 
 SETTINGS_ENTRY = "resources/armcosim_wrapper.txt"
 #: The wrapper's sources, relative to the native package (pyformat.c: the native glue's number texts).
-SOURCES = ("python_wrapper/fmi2_python.c", "python_wrapper/slave_calls.c", "python_wrapper/python_host.c",
-           "fmi/pyformat.c")
-HEADERS = ("python_wrapper/python_host.h", "python_wrapper/slave_calls.h", "fmi/pyformat.h", "fmi/armcosim_symbols.h", "fmi/libm_versions.h")
+#: The wrapper's sources by FMI version, relative to the native package (pyformat.c: the native
+#: glue's number texts; fmi3_unsupported.c: the FMI 3.0 functions a co-simulation FMU refuses).
+COMMON_SOURCES = ("python_wrapper/slave_calls.c", "python_wrapper/python_host.c", "fmi/pyformat.c")
+SOURCES = {False: ("python_wrapper/fmi2_python.c", *COMMON_SOURCES),
+           True: ("python_wrapper/fmi3_python.c", *COMMON_SOURCES, "fmi/fmi3_unsupported.c")}
+HEADERS = ("python_wrapper/python_host.h", "python_wrapper/slave_calls.h", "fmi/pyformat.h", "fmi/armcosim_symbols.h",
+           "fmi/libm_versions.h")
+#: Where each FMI version's binary sits in the FMU (FMI 2.0's platform name, FMI 3.0's).
+BINARY_FOLDER = {False: "binaries/linux64", True: "binaries/x86_64-linux"}
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Ifmi")
 
 
@@ -41,31 +47,32 @@ def libraries() -> tuple[str, ...]:
     to link against), kept as a dependency, since before 2.34 the dl functions are its own."""
     dl = ctypes.util.find_library("dl")
     return ("-pthread", *((f"-l:{dl}",) if dl else ("-ldl",)), "-lm")
-FALLBACK_NOTICE = ("armcosim: no C compiler found (cc, gcc or clang; or set CC): the Python FMI 2.0 FMUs keep "
-                   "pythonfmu's own binary and its limits (docs/fmi-notes.md)")
+FALLBACK_NOTICE = ("armcosim: no C compiler found (cc, gcc or clang; or set CC): the Python FMUs keep pythonfmu's "
+                   "and pythonfmu3's own binaries and their limits (docs/fmi-notes.md)")
 
 
 NATIVE = native_folder()
 
 
-def wrapper_kind() -> str:
-    """What the FMI 2.0 Python FMUs carry now: 'armcosim <digest of the wrapper's sources>', or
-    'pythonfmu' when there is no C compiler."""
+def wrapper_kind(fmi3: bool = False) -> str:
+    """What the Python FMUs (fmi3: the FMI 3.0 ones) carry now: 'armcosim <digest of the wrapper's
+    sources>', or 'pythonfmu' when there is no C compiler."""
     if find_compiler() is None:
         return "pythonfmu"
     digest = hashlib.sha256()
-    for name in SOURCES + HEADERS:
+    for name in SOURCES[fmi3] + HEADERS:
         digest.update(name.encode() + b"\0" + (NATIVE / name).read_bytes() + b"\0")
     return f"armcosim {digest.hexdigest()[:16]}"
 
 
 @functools.cache
-def _library(compiler: str) -> bytes:
-    """The wrapper's shared library, compiled once per process (its objects from the object cache)."""
+def _library(compiler: str, fmi3: bool) -> bytes:
+    """The wrapper's shared library for one FMI version, compiled once per process (its objects from
+    the object cache)."""
     with tempfile.TemporaryDirectory(prefix="armcosim-wrapper-") as work:
         output = Path(work) / "wrapper.so"
         try:
-            build_library(compiler, LibraryBuild(NATIVE, Path(work) / "objects", SOURCES,
+            build_library(compiler, LibraryBuild(NATIVE, Path(work) / "objects", SOURCES[fmi3],
                                                  compile_flags(FLAGS, (f"-I{fmi_headers()}",)), ("-Wl,--no-as-needed",),
                                                  libraries(),
                                                  output))
@@ -93,17 +100,18 @@ def settings_text(guid: str, module: str, class_name: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def install_wrapper(fmu_path: Path, model_identifier: str) -> bool:
-    """Put armcosim's wrapper into a pythonfmu FMI 2.0 FMU (rewritten in place); False (and the
-    stderr notice, once per process) when there is no C compiler and pythonfmu's binary stays."""
+def install_wrapper(fmu_path: Path, model_identifier: str, fmi3: bool = False) -> bool:
+    """Put armcosim's wrapper into a pythonfmu (fmi3: pythonfmu3) FMU, rewritten in place; False (and
+    the stderr notice, once per process) when there is no C compiler and pythonfmu's binary stays."""
     compiler = find_compiler()
     if compiler is None:
         _notice_fallback()
         return False
-    library = _library(compiler)
-    binary = f"binaries/linux64/{model_identifier}.so"
+    library = _library(compiler, fmi3)
+    binary = f"{BINARY_FOLDER[fmi3]}/{model_identifier}.so"
     with zipfile.ZipFile(fmu_path) as archive:
-        guid = fromstring(archive.read("modelDescription.xml")).get("guid")
+        root = fromstring(archive.read("modelDescription.xml"))
+        token = root.get("instantiationToken" if fmi3 else "guid")
         module = archive.read("resources/slavemodule.txt").decode().strip()
         entries = [(info, archive.read(info)) for info in archive.infolist()
                    if info.filename not in (binary, SETTINGS_ENTRY)]
@@ -112,6 +120,6 @@ def install_wrapper(fmu_path: Path, model_identifier: str) -> bool:
         for info, data in entries:
             archive.writestr(info, data)
         archive.writestr(binary, library)
-        archive.writestr(SETTINGS_ENTRY, settings_text(guid, module, model_identifier))
+        archive.writestr(SETTINGS_ENTRY, settings_text(token, module, model_identifier))
     shutil.move(rewritten, fmu_path)
     return True

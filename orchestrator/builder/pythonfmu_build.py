@@ -12,7 +12,7 @@ private to that FMU and those sources:
 The digest is a hash of every bundled file, so a changed source gives another name. The FMI 3.0
 versions (`armcosim build --fmi3`, into fmi3/) are built the same way with pythonfmu3: their
 package is armcosim3_<model>_..., and their script defines the FMI 3.0 slave around the FMI 2.0 slave
-class (fmu_support/fmi3_slave.py). An FMI 2.0 FMU's binary is then armcosim's own wrapper
+class (fmu_support/fmi3_slave.py). An FMU's binary is then armcosim's own wrapper
 (builder/python_wrapper.py) where a C compiler is found. The model
 packages import each other relatively (`from ..arm_model.dynamics import ...`), so the copies run
 unchanged; only the slave module, which pythonfmu loads as a top-level script, has its relative
@@ -70,8 +70,7 @@ def private_package_name(recipe: FmuRecipe, folders: dict[str, Path], fmi3: bool
     digest.update(recipe.reference_json.encode())       # a motion's trajectory FMU: its table
     for name, text in recipe.resources:                 # and any FMU's data files
         digest.update(name.encode() + b"\0" + text.encode() + b"\0")
-    if not fmi3:                                        # and the binary: armcosim's wrapper or pythonfmu's
-        digest.update(wrapper_kind().encode())
+    digest.update(wrapper_kind(fmi3).encode())          # and the binary: armcosim's wrapper or pythonfmu's
     release = __version__.replace(".", "_")
     return f"armcosim{'3' if fmi3 else ''}_{recipe.model_identifier.lower()}_{release}_{digest.hexdigest()[:12]}"
 
@@ -184,8 +183,7 @@ def build_fmu(recipe: FmuRecipe, fmu_dir: Path, folders: dict[str, Path] | None 
                 sys.path[:] = saved_path
             if Path(built) != partial:
                 raise RuntimeError(f"pythonfmu wrote {built}, not {partial}")
-            if not fmi3:
-                install_wrapper(partial, recipe.model_identifier)
+            install_wrapper(partial, recipe.model_identifier, fmi3)
             add_documentation(partial, recipe)
     return fmu_dir / recipe.file_name
 
