@@ -1,9 +1,8 @@
 """The Python FMUs' binaries need exactly what docs/other-tools.md says: the highest GLIBC, GLIBCXX
 and CXXABI symbol versions, read with objdump -T from the binaries inside the FMUs armcosim builds
-(the FMI 2.0 ones: armcosim's own wrapper; the FMI 3.0 ones: pythonfmu3's prebuilt wrapper) and from
-pythonfmu's prebuilt binary, which an FMI 2.0 FMU keeps where no C compiler is found. "none" in the
-table: no symbol of that family. An upgrade that needs a newer C library or C++ runtime fails here
-until the page says so."""
+(armcosim's own wrapper) and from pythonfmu's and pythonfmu3's prebuilt binaries, which the FMUs keep
+where no C compiler is found. "none" in the table: no symbol of that family. An upgrade that needs a
+newer C library or C++ runtime fails here until the page says so."""
 from __future__ import annotations
 
 import re
@@ -19,10 +18,13 @@ PAGE = ROOT / "docs" / "other-tools.md"
 PREFIXES = ("GLIBC", "GLIBCXX", "CXXABI")
 
 
-def _pythonfmu_binary(request, tmp_path: Path) -> Path:
-    import pythonfmu
+def _prebuilt(package: str, platform: str):
+    def installed(request, tmp_path: Path, member: str) -> Path:
+        import importlib
 
-    return Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"
+        folder = Path(importlib.import_module(package).__file__).parent
+        return folder / "resources" / "binaries" / platform / "libpythonfmu-export.so"
+    return installed
 
 
 def _in_fmu(fixture: str):
@@ -35,8 +37,9 @@ def _in_fmu(fixture: str):
 #: the page's row (its first cell's start) -> how to get the binary it describes
 KINDS = {
     "FMI 2.0 Python (armcosim's wrapper)": _in_fmu("fmu_dir"),
-    "FMI 2.0 Python without a C compiler": lambda request, tmp_path, member: _pythonfmu_binary(request, tmp_path),
-    "FMI 3.0 Python": _in_fmu("python_fmi3_dir"),
+    "FMI 3.0 Python (armcosim's wrapper)": _in_fmu("python_fmi3_dir"),
+    "FMI 2.0 Python without a C compiler": _prebuilt("pythonfmu", "linux64"),
+    "FMI 3.0 Python without a C compiler": _prebuilt("pythonfmu3", "x86_64-linux"),
 }
 
 
