@@ -108,6 +108,45 @@ def test_three_python_fmus_started_at_once_in_threads_of_a_c_host(fmu_dir, tmp_p
     assert printed == expected and len({value for _, value in printed}) == 3
 
 
+FMI3_HOST = Path(__file__).with_name("fmi3_c_host.c")
+
+
+def test_a_c_host_with_an_empty_environment_runs_the_fmi3_python_plant_from_its_start_time(python_fmi3_dir,
+                                                                                          tmp_path):
+    # The FMI 3.0 plant from t = 1 s (pythonfmu3's own binary started every run at 0 and refused
+    # this first step as a time jump) under env -i, 200 steps: q equal to the bit to the same FMU's
+    # in fmpy, and moved from its start (gravity and the disturbance act on it).
+    import fmpy
+    from fmpy.fmi3 import FMU3Slave
+
+    program = tmp_path / "fmi3_host"
+    subprocess.run([shutil.which("cc") or "gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2",
+                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(FMI3_HOST), "-o", str(program), "-ldl"],
+                   check=True, capture_output=True, text=True)
+    fmu = python_fmi3_dir / "TwoLinkArm.fmu"
+    description = read_model_description(str(fmu))
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(tmp_path / "unpacked")
+    q = next(v for v in description.modelVariables if v.name == "q")
+    library = tmp_path / "unpacked" / "binaries" / "x86_64-linux" / "TwoLinkArm.so"
+    completed = subprocess.run(["env", "-i", str(program), str(library), description.instantiationToken,
+                                f"{tmp_path / 'unpacked' / 'resources'}/", "1.0", H.hex(), "200", str(q.valueReference),
+                                "2"], capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    printed = [float.fromhex(line) for line in completed.stdout.split()]
+    alone = FMU3Slave(guid=description.instantiationToken, unzipDirectory=str(tmp_path / "unpacked"),
+                      modelIdentifier="TwoLinkArm", instanceName="alone")
+    alone.instantiate()
+    alone.enterInitializationMode(startTime=1.0)
+    alone.exitInitializationMode()
+    for k in range(200):
+        alone.doStep(1.0 + k * H, H)
+    expected = alone.getFloat64([q.valueReference], 2)
+    alone.terminate()
+    alone.freeInstance()
+    assert printed == list(expected) and printed != [0.0, 0.0]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["TwoLinkArm", "FoNftsmController", "SineTrajectory"])
 def test_the_wrapper_frees_every_block_it_allocates_under_valgrind(fmu_dir, c_host, tmp_path, name):
@@ -156,9 +195,17 @@ def test_without_a_c_compiler_the_fmu_keeps_pythonfmus_binary_and_says_so(fmu_di
     fallback, wrapped = run(fmu), run(fmu_dir / recipe.file_name)
     assert fallback["q[1]"][0] == 0.2 and fallback["q[2]"][0] == 0.1 and fallback["q[1]"][-1] != 0.2
     assert fallback.tobytes() == wrapped.tobytes()
-    # a compiler found later makes the FMU stale: the next build puts armcosim's wrapper in
+    # the FMI 3.0 FMU keeps pythonfmu3's binary the same way
+    import pythonfmu3
+
+    fmu3 = build_fmu(recipe, tmp_path / "fmus3", fmi3=True)
+    shipped3 = Path(pythonfmu3.__file__).parent / "resources" / "binaries" / "x86_64-linux" / "libpythonfmu-export.so"
+    with zipfile.ZipFile(fmu3) as archive:
+        assert archive.read(f"binaries/x86_64-linux/{recipe.model_identifier}.so") == shipped3.read_bytes()
+        assert python_wrapper.SETTINGS_ENTRY not in archive.namelist()
+    # a compiler found later makes the FMUs stale: the next build puts armcosim's wrapper in
     monkeypatch.undo()
-    assert is_stale(fmu, recipe)
+    assert is_stale(fmu, recipe) and is_stale(fmu3, recipe, fmi3=True)
 
 
 def test_the_built_fmus_carry_the_wrapper_and_the_settings_it_reads(fmu_dir):
