@@ -9,8 +9,11 @@ inputs in declared order) and its containment of every exception. Its log messag
 writes into this slave's queue), FMU state and lifecycle pass through; its refusals (a logged error,
 a refused step: fmi3Discard with terminateSimulation) stay its own.
 
-What pythonfmu3 0.3.4's wrapper lets a Python slave do (its C++ source ships in the pythonfmu3
-package, pythonfmu-export/src): doStep returns the status and terminateSimulation of the slave's
+armcosim's own FMI 3.0 wrapper (native/python_wrapper/fmi3_python.c), the FMU's binary where a C
+compiler was found, checks the token, the pointers, nValues, value references and the call order
+before it calls this slave, passes startTime to setup_experiment, and makes an error this slave
+logs the call's status. What pythonfmu3 0.3.4's own wrapper, kept without a compiler, lets a Python
+slave do (its C++ source ships in the pythonfmu3 package, pythonfmu-export/src): doStep returns the status and terminateSimulation of the slave's
 Fmi3StepResult, so a step the state machine forbids (before initialisation, after fmi3Terminate)
 or with a time or step that is not finite and positive returns fmi3Error here, as in the native
 FMUs, and a refused step fmi3Discard with terminateSimulation true. Every get and set returns fmi3OK
@@ -18,7 +21,7 @@ whatever the slave does (an exception becomes fmi3Fatal and frees the slave unde
 a set with nValues other than the sum of its variables' sizes, an unknown value reference or a call
 out of order writes nothing, is logged with status error and stops the instance: every later step
 is refused. A get's nValues never reaches Python (the wrapper copies nValues items of the returned
-list), nor does the instantiation token: those only the native FMUs check (docs/fmi-notes.md).
+list), nor does the instantiation token: those only armcosim's C checks (docs/fmi-notes.md).
 """
 from __future__ import annotations
 
@@ -180,8 +183,9 @@ class ArmcosimFmi3Slave(Fmi3Slave):
             return []
 
     # ----- lifecycle, messages and state: the FMI 2.0 slave's ---------------------------------------
-    # pythonfmu3 0.3.4 never calls setup_experiment: its fmi3EnterInitializationMode drops startTime,
-    # so these FMUs start at t = 0 (a step from another start is refused as a time jump).
+    # armcosim's wrapper calls setup_experiment with startTime at fmi3EnterInitializationMode;
+    # pythonfmu3 0.3.4's own never does (its FMUs start at t = 0, a step from another start is
+    # refused as a time jump).
     def setup_experiment(self, start_time: float) -> None:
         self.time = start_time
         self.inner.setup_experiment(start_time)
