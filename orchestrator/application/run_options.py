@@ -85,20 +85,22 @@ class RunOptions:
         """Load the scenario (resolved once), apply the overrides, check it (once), build our FMUs and
         check their archives: the CheckedRun every face runs."""
         from armcosim.application.checked_run import CheckedRun
+        from armcosim.application.scenario_files import load_scenario, scenario_from_data, with_armcosim_settings
         from armcosim.builder.pythonfmu_build import ensure_built
         from armcosim.builder.recipes import RECIPES
         from armcosim.locations import resolve_scenario
-        from armcosim.master.scenario import load_scenario, scenario_from_data
+        from armcosim.master.toml_input import files_read
         from armcosim.notes import note
         from armcosim.robot_scenario import RobotBases, robot_fmus_placed, robot_run_data
 
         directory = self.fmu_directory()
+        read: list[Path] | None = None      # the scenario files read, for a scenario file (not --robot, not SSP)
         robots = RobotBases()               # base = "robot": a robot's default scenario, its FMUs built below
-        if self.native and self.plant == "mujoco":       # libmujoco and its headers, or exit 2 saying so
-            from armcosim.builder.mujoco_native import mujoco_library
+        if self.native:                     # a plant with no C twin, MuJoCo without libmujoco: exit 2 saying so
             from armcosim.builder.native import NativeBuildError
+            from armcosim.builder.robot_native import check_native_plant
             try:
-                mujoco_library()
+                check_native_plant(self.plant)
             except NativeBuildError as error:
                 raise ScenarioError(str(error)) from None
         if self.robot is not None:          # run --robot FILE.urdf: that base alone, named after the file
@@ -118,9 +120,11 @@ class RunOptions:
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
 
-            scenario, folder_name = load_ssp(path, fmu_dir=directory, step_size=self.step), self._folder_name(path)
+            scenario = with_armcosim_settings(load_ssp(path, fmu_dir=directory, step_size=self.step))
+            folder_name = self._folder_name(path)
         else:
-            scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated, check=False)
+            with files_read() as read:        # the scenario file and its bases
+                scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated, check=False)
             folder_name = self._folder_name(path)
         overrides = self.all_overrides()
         scenario = scenario.with_values(overrides)
@@ -146,7 +150,7 @@ class RunOptions:
             self._build_robots(robots, scenario, directory)
             from armcosim.builder.native import RECIPES as NATIVE_RECIPES, ensure_native_built
             from armcosim.builder.native_fmi3 import ensure_native_fmi3_built
-            from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
+            from armcosim.builder.fmu_folders import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
 
             for folder, fmi3 in ((directory, False), (directory / FMI3_FOLDER, True)):   # pythonfmu, pythonfmu3
                 ours = sorted({spec.fmu.name for spec in scenario.instances.values()
@@ -165,7 +169,11 @@ class RunOptions:
 
         for fmu in sorted({spec.fmu for spec in scenario.instances.values() if spec.fmu.is_file()}):
             check_archive(fmu)          # unsafe member names or too big unpacked: refused before any run
-        return CheckedRun(scenario, folder_name, overrides)
+        # What the outcome was made of, when that is the scenario files and the FMU files alone (not a
+        # robot's description files, meshes and xacro, nor an SSP package's contents).
+        inputs = None if read is None or robots.robots else \
+            (*read, *sorted({spec.fmu for spec in scenario.instances.values()}))
+        return CheckedRun(scenario, folder_name, overrides, inputs)
 
     def folder_name(self) -> str:
         """The results folder's name before the overrides: the scenario file's name (`X-ssp` for a
@@ -180,8 +188,10 @@ class RunOptions:
         from armcosim.locations import safe_folder_name
 
         native = "-native" if self.native else ""   # on the C twins: beside the Python FMUs' run, not over it
-        if self.robot is not None:                  # on MuJoCo: beside the Newton-Euler run, not over it
-            plant = "-mujoco" if self.plant == "mujoco" else ""
+        if self.robot is not None:                  # on another plant (-mujoco): beside the default plant's run
+            from armcosim.builder.robot_fmus import DEFAULT_PLANT
+
+            plant = f"-{self.plant}" if self.plant not in (None, DEFAULT_PLANT) else ""
             return safe_folder_name(Path(self.robot).stem.removesuffix(".urdf") + plant + native)
         return safe_folder_name((f"{path.stem}-ssp" if path.suffix.lower() == ".ssp" else path.stem) + native)
 
@@ -189,7 +199,7 @@ class RunOptions:
     def _build_robots(robots, scenario, directory: Path) -> None:
         """The FMUs of the robots the scenario's bases read, those it names (pythonfmu or native)."""
         from armcosim.builder.robot_fmus import ensure_robot_built, robot_file_names, robot_fmu_folder
-        from armcosim.master.scenario import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
+        from armcosim.builder.fmu_folders import FMI3_FOLDER, FMI3_NATIVE_FOLDER, NATIVE_FOLDER
         from armcosim.notes import note
 
         named = {spec.fmu for spec in scenario.instances.values()}
