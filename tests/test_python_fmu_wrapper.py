@@ -173,6 +173,35 @@ def test_the_wrapper_frees_every_block_it_allocates_under_valgrind(fmu_dir, c_ho
         errors
 
 
+@pytest.mark.slow
+def test_the_fmi3_wrapper_loses_nothing_and_makes_no_memory_error_under_valgrind(python_fmi3_dir, tmp_path):
+    # The FMI 3.0 controller in tests/fmi3_c_host.c (instantiate, initialise, 50 steps, get the
+    # torques, terminate, free), judged as the FMI 2.0 cycles above.
+    import fmpy
+
+    program = tmp_path / "fmi3_host"
+    subprocess.run([shutil.which("cc") or "gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2",
+                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(FMI3_HOST), "-o", str(program), "-ldl"],
+                   check=True, capture_output=True, text=True)
+    fmu = python_fmi3_dir / "FoNftsmController.fmu"
+    description = read_model_description(str(fmu))
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(tmp_path / "unpacked")
+    tau = next(v for v in description.modelVariables if v.name == "tau")
+    library = tmp_path / "unpacked" / "binaries" / "x86_64-linux" / "FoNftsmController.so"
+    completed = subprocess.run(["env", "-i", "PYTHONMALLOC=malloc", shutil.which("valgrind"), "--leak-check=full",
+                                str(program), str(library), description.instantiationToken,
+                                f"{tmp_path / 'unpacked' / 'resources'}/", "0.0", H.hex(), "50",
+                                str(tau.valueReference), "2"], capture_output=True, text=True, timeout=900)
+    report = completed.stderr
+    assert completed.returncode == 0 and len(completed.stdout.split()) == 2, report[-3000:]
+    assert re.search(r"definitely lost: 0 bytes in 0 blocks", report), report[-3000:]
+    assert re.search(r"indirectly lost: 0 bytes in 0 blocks", report), report[-3000:]
+    errors = memory_errors(report)
+    assert not [e for e in errors if not e.startswith(("Conditional", "Use of")) or library.name in e.splitlines()[1]], \
+        errors
+
+
 def test_without_a_c_compiler_the_fmu_keeps_pythonfmus_binary_and_says_so(fmu_dir, tmp_path, monkeypatch, capsys):
     import pythonfmu
 
