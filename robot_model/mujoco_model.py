@@ -75,8 +75,10 @@ def is_mjcf(path: Path) -> bool:
 
 def prepared_urdf(text: str | bytes, actuated: Sequence[str]) -> str:
     """The URDF text as MuJoCo's URDF compiler should read it: no visual or collision elements, the
-    movable joints not in `actuated` fixed, URDF_COMPILER as a <mujoco> extension element. The text
-    was read and checked by load_urdf before (no document type declarations, no entities)."""
+    movable joints not in `actuated` fixed, URDF_COMPILER as a <mujoco> extension element, and no
+    <inertial> that no real body has on a link fixed to the world (load_urdf ignores it with a
+    warning: no joint moves it, so it enters no dynamics; MuJoCo would refuse to compile it). The
+    text was read and checked by load_urdf before (no document type declarations, no entities)."""
     root = ElementTree.fromstring(text)
     for link in root.iter("link"):
         for tag in ("visual", "collision"):
@@ -85,23 +87,142 @@ def prepared_urdf(text: str | bytes, actuated: Sequence[str]) -> str:
     for joint in root.iter("joint"):
         if joint.get("type") in MOVABLE_URDF_TYPES and joint.get("name") not in actuated:
             joint.set("type", "fixed")
+    parents = {}
+    for joint in root.iter("joint"):
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is not None and child is not None:
+            parents[child.get("link")] = (parent.get("link"), joint.get("type"))
+
+    def on_the_world(link: str) -> bool:
+        seen = set()
+        while link in parents and link not in seen:
+            seen.add(link)
+            link, kind = parents[link]
+            if kind != "fixed":
+                return False
+        return True
+
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None or _physical(inertial):
+            continue
+        if not on_the_world(link.get("name")):
+            raise RobotDescriptionError(f"link {link.get('name')}: its <inertial> is no rigid body MuJoCo takes (mass "
+                                        "> 0 and principal moments A, B, C > 0 with A + B >= C, or a point mass; "
+                                        f"{_moments(inertial)}): the MuJoCo plant cannot step it; correct the "
+                                        "description's <inertia>, or run the Newton-Euler plant")
+        link.remove(inertial)
     for extension in root.findall("mujoco"):
         root.remove(extension)
     ElementTree.SubElement(ElementTree.SubElement(root, "mujoco"), "compiler", URDF_COMPILER)
     return ElementTree.tostring(root, encoding="unicode")
 
 
+def _physical(inertial: ElementTree.Element) -> bool:
+    """Whether a URDF <inertial> is a body MuJoCo takes: mass > 0 and a positive definite tensor whose
+    principal moments satisfy the triangle inequality A + B >= C, or a zero tensor (a frame link of
+    mass 0, or a point mass: load_urdf takes both)."""
+    import numpy as np
+
+    try:
+        mass = float(inertial.find("mass").get("value"))
+        tensor = inertial.find("inertia")
+        ixx, ixy, ixz, iyy, iyz, izz = (float(tensor.get(name)) for name in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
+    except (AttributeError, TypeError, ValueError):
+        return False
+    if mass >= 0.0 and not any((ixx, ixy, ixz, iyy, iyz, izz)):
+        return True
+    moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    # 1e-9: a flat plate's C = A + B exactly, which the eigenvalues give to a few ulps
+    return mass > 0.0 and moments[0] > 0.0 and moments[2] <= (moments[0] + moments[1]) * (1.0 + 1e-9)
+
+
+def _moments(inertial: ElementTree.Element) -> str:
+    """The principal moments of a URDF <inertial>'s tensor, as a message shows them."""
+    import numpy as np
+
+    tensor = inertial.find("inertia")
+    ixx, ixy, ixz, iyy, iyz, izz = (float(tensor.get(name)) for name in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
+    moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    return "principal moments " + ", ".join(f"{float(m):.6g}" for m in moments)
+
+
 def delete_other_joints(spec, chosen: Sequence[str]) -> None:
     """Delete the joints of an MjSpec that are not chosen (their bodies then ride on their parents),
-    with the actuators that drive them, and every sensor (none is used; a sensor may name a joint)."""
+    with the actuators that drive them, every sensor (none is used; a sensor may name a joint), and
+    the tendons and equality constraints that couple only what those joints moved (a gripper's
+    fingers: off_the_arm; one that couples the chosen joints is refused, naming it)."""
+    tendons, equalities = off_the_arm(spec.compile(), chosen)
+    for index in sorted(equalities, reverse=True):
+        spec.delete(spec.equalities[index])
     for actuator in list(spec.actuators):
         if actuator.target not in chosen:
             spec.delete(actuator)
     for sensor in list(spec.sensors):
         spec.delete(sensor)
+    for index in sorted(tendons, reverse=True):
+        spec.delete(spec.tendons[index])
     for joint in list(spec.joints):
         if joint.name not in chosen:
             spec.delete(joint)
+
+
+def off_the_arm(model, chosen: Sequence[str]) -> tuple[list[int], list[int]]:
+    """The tendons and equality constraints of a compiled model that no chosen joint's motion enters
+    (ids): a fixed tendon of joints not chosen, a spatial tendon whose every site and geom rides on
+    one rigid part (no chosen joint between them), an equality of joints not chosen, of such
+    tendons, or of two bodies on one rigid part. Locked with their joints, they couple nothing.
+    Any other is refused (RobotDescriptionError naming it): it couples the arm's joints, which a
+    serial chain's dynamics cannot take."""
+    mujoco = import_mujoco()
+    moving = {int(model.jnt_bodyid[j]) for j in range(model.njnt) if model.joint(j).name in chosen}
+
+    def part(body: int) -> int:
+        """The nearest body at or above `body` that a chosen joint moves (0: the world's)."""
+        while body != 0 and body not in moving:
+            body = int(model.body_parentid[body])
+        return body
+
+    tendons = []
+    for t in range(model.ntendon):
+        wraps = range(int(model.tendon_adr[t]), int(model.tendon_adr[t]) + int(model.tendon_num[t]))
+        joints = [model.joint(int(model.wrap_objid[w])).name for w in wraps
+                  if model.wrap_type[w] == mujoco.mjtWrap.mjWRAP_JOINT]
+        bodies = [int(model.site_bodyid[model.wrap_objid[w]]) if model.wrap_type[w] == mujoco.mjtWrap.mjWRAP_SITE
+                  else int(model.geom_bodyid[model.wrap_objid[w]]) for w in wraps
+                  if model.wrap_type[w] in (mujoco.mjtWrap.mjWRAP_SITE, mujoco.mjtWrap.mjWRAP_SPHERE,
+                                            mujoco.mjtWrap.mjWRAP_CYLINDER)]
+        on_arm = [name for name in joints if name in chosen]
+        if on_arm or len({part(body) for body in bodies}) > 1:
+            what = f"its joint {on_arm[0]}" if on_arm else "the bodies it spans move with the chosen joints"
+            raise RobotDescriptionError(f"tendon {model.tendon(t).name or t}: it couples the arm's joints ({what}); a "
+                                        "serial chain's dynamics cannot take a tendon (leave its joints out of "
+                                        "--joints, or remove it)")
+        tendons.append(t)
+    equalities = []
+    for e in range(model.neq):
+        kind, first, second = int(model.eq_type[e]), int(model.eq_obj1id[e]), int(model.eq_obj2id[e])
+        if kind == mujoco.mjtEq.mjEQ_JOINT:
+            off = all(model.joint(j).name not in chosen for j in (first, second) if j >= 0)
+        elif kind == mujoco.mjtEq.mjEQ_TENDON:
+            off = True                       # its tendons are off the arm, or refused above
+        elif kind in (mujoco.mjtEq.mjEQ_CONNECT, mujoco.mjtEq.mjEQ_WELD):
+            if int(model.eq_objtype[e]) == mujoco.mjtObj.mjOBJ_SITE:
+                first, second = int(model.site_bodyid[first]), int(model.site_bodyid[second])
+            off = part(first) == part(max(second, 0))
+        else:
+            off = False
+        if not off:
+            objects = {mujoco.mjtEq.mjEQ_JOINT: mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtEq.mjEQ_TENDON: mujoco.mjtObj.mjOBJ_TENDON}
+            kind_of = objects.get(kind, mujoco.mjtObj(int(model.eq_objtype[e])))
+            names = [mujoco.mj_id2name(model, kind_of, int(i)) or str(int(i))
+                     for i in (model.eq_obj1id[e], model.eq_obj2id[e]) if i >= 0]
+            label = model.eq(e).name or f"{e} (of {' and '.join(names)})"
+            raise RobotDescriptionError(f"equality {label}: it couples the arm's bodies or joints; a "
+                                        "serial chain's dynamics cannot take an equality constraint (leave its "
+                                        "joints out of --joints, or remove it)")
+        equalities.append(e)
+    return tendons, equalities
 
 
 def mujoco_spec(file: Path, robot: RobotDescription):
@@ -110,8 +231,12 @@ def mujoco_spec(file: Path, robot: RobotDescription):
     from it, and left out by compiled_mjcf)."""
     mujoco = import_mujoco()
     try:
-        if not is_mjcf(Path(file)):           # a URDF, which load_urdf read and checked before
-            spec = mujoco.MjSpec.from_string(prepared_urdf(Path(file).read_bytes(), robot.joint_names))
+        urdf = None if is_mjcf(Path(file)) else prepared_urdf(Path(file).read_bytes(), robot.joint_names)
+    except RobotDescriptionError as error:
+        raise RobotDescriptionError(f"{file}: {error}") from None
+    try:
+        if urdf is not None:                  # a URDF, which load_urdf read and checked before
+            spec = mujoco.MjSpec.from_string(urdf)
             spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         else:
             spec = mujoco.MjSpec.from_file(str(file))
