@@ -45,14 +45,18 @@ MODEL_PACKAGES = ("plant_fmu", "controller_fmu", "trajectory_fmu", "robot_model"
 
 
 def sources_of(revision: str, into: Path) -> dict[str, Path]:
-    """The model packages' folders of a git revision, extracted into `into` (git archive)."""
+    """The model packages' folders of a git revision (those of MODEL_PACKAGES it has), extracted into
+    `into` (git archive); the FMUs built from them carry them all, as that revision's FMUs did."""
     into.mkdir(parents=True, exist_ok=True)
     archive = into / "before.tar"
-    subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", "-o", str(archive), revision,
-                    *MODEL_PACKAGES], check=True)
+    listed = subprocess.run(["git", "-C", str(ROOT), "ls-tree", "--name-only", revision], check=True,
+                            capture_output=True, text=True).stdout.split()
+    present = [name for name in MODEL_PACKAGES if name in listed]
+    subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", "-o", str(archive), revision, *present],
+                   check=True)
     with tarfile.open(archive) as tar:
         tar.extractall(into, filter="data")
-    return {name: into / name for name in MODEL_PACKAGES}
+    return {name: into / name for name in present}
 
 
 def stepping_time(master: Master, steps: int) -> tuple[float, float, int]:
@@ -107,7 +111,7 @@ def main() -> None:
                                                 ).with_overrides([f"simulation.stop_time={args.stop!r}"])
                 [(robot, prefix)] = bases.robots
                 for recipe in robot_recipes(robot, prefix):
-                    build_fmu(recipe, fmu_dir, folders={p: (folders or {}).get(p) or ROOT / p for p in recipe.packages})
+                    build_fmu(recipe, fmu_dir, folders=folders or {p: ROOT / p for p in recipe.packages})
             for repeat in range(args.repeats):             # the order alternates: neither always runs first
                 for name, scenario in (list(scenarios.items())[::-1] if repeat % 2 else scenarios.items()):
                     wall, cpu, steps = stepping_time(Master(scenario), scenario.step_count)
