@@ -2,9 +2,10 @@
 
 A sweep's (or a tune's) runs differ from their base scenario only in the values of the keys they
 set. A worker checks the base against the FMUs once, with the first run's values (a Master that
-keeps its FMUs loaded: application.kept_master); every later run copies the base's parameter tables
-of the instances it sets, sets its values into them as the typed values they are (no deep copy of
-the whole scenario), and the master checks only those values (Master.reuse_for with `changed`). The
+keeps its FMUs loaded: application.kept_master); every later run is the checked base with its values
+set (CheckedScenario.with_values: the parameter tables of the instances it sets copied, the values
+checked as typed values, no deep copy of the whole scenario), and the master checks only those
+values against the FMUs (Master.reuse_for with `changed`). The
 results are those of the whole way, bit for bit: the values are the same, and so are the master's
 checks of them. A run that sets a simulation key (its times or step) goes the whole way
 (PreparedRun.scenario).
@@ -12,9 +13,8 @@ checks of them. A run that sets a simulation key (its times or step) goes the wh
 from __future__ import annotations
 
 import copy
-import dataclasses
 
-from armcosim.master.scenario import ParameterValue, Scenario
+from armcosim.master.scenario import CheckedScenario, ParameterValue, Scenario
 
 _PREPARED: list = []            # [(base, localise, PreparedBase)]: this process's one
 
@@ -32,7 +32,7 @@ def prepared_base(base: Scenario, localise) -> PreparedBase:
 
 class PreparedBase:
     def __init__(self, base: Scenario, localise) -> None:
-        self.base = copy.deepcopy(base)
+        self.base = copy.deepcopy(base) if isinstance(base, CheckedScenario) else base.check()   # this process's own
         self.localise = localise
         if localise is not None:
             localise(self.base)                  # the FMU files written and hashed once per process
@@ -41,23 +41,18 @@ class PreparedBase:
 
     def scenario(self, values: dict[str, ParameterValue]) -> tuple[Scenario, dict[str, list[str]] | None]:
         """(the run's scenario, instance -> the parameters it sets); None for a run that sets a
-        simulation key or an instance the base does not have (Scenario.with_values then says why)."""
+        simulation key or an instance the base does not have (checked the whole way by the Master,
+        or Scenario.with_values says why)."""
         from armcosim.application.overrides import override
 
         typed = [override(key, value) for key, value in values.items()]
-        if any(item.key.partition(".")[0] not in self.base.instances for item in typed):
-            return self.base.with_values(typed), None
-        scenario = copy.copy(self.base)
-        scenario.instances = dict(self.base.instances)
+        scenario = self.base.with_values(typed)     # parameters alone: checked, the base's tables shared
+        if not isinstance(scenario, CheckedScenario):
+            return scenario, None
         changed: dict[str, list[str]] = {}
         for item in typed:
-            (instance, name), value = item.key.split(".", 1), item.value
-            if instance not in changed:
-                spec = scenario.instances[instance]
-                scenario.instances[instance] = dataclasses.replace(spec, parameters=dict(spec.parameters))
-                changed[instance] = []
-            scenario.instances[instance].parameters[name] = value
-            changed[instance].append(name)
+            instance, name = item.key.split(".", 1)
+            changed.setdefault(instance, []).append(name)
         return scenario, changed
 
     def master_for(self, values: dict[str, ParameterValue]):

@@ -138,7 +138,7 @@ class RunOptions:
             scenario = native_twin(scenario, directory, generated_twins(robots))
         scenario = robot_fmus_placed(scenario, robots, directory)
         try:
-            scenario.check()
+            scenario = scenario.check()     # the one check of the run: the engine takes it as checked
         except ScenarioError as error:      # --robot: the message names the option, not a file
             if self.robot is None:
                 raise

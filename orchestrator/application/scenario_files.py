@@ -50,12 +50,14 @@ def with_armcosim_settings(scenario: Scenario) -> Scenario:
 def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus",
                   generated: Mapping[str, GeneratedBase] | None = None, check: bool = True) -> Scenario:
     """master.scenario.load_scenario in armcosim's FMU directory `fmu_dir`, with armcosim's settings."""
-    return with_armcosim_settings(engine.load_scenario(path, fmu_directory(fmu_dir), generated, check,
-                                                       shipped_scenarios()))
+    scenario = with_armcosim_settings(engine.load_scenario(path, fmu_directory(fmu_dir), generated, False,
+                                                           shipped_scenarios()))
+    return scenario.check() if check else scenario      # checked once, with the settings
 
 
 def scenario_from_data(data: dict, path: Path, fmu_dir: Path | str = "fmus",
                        generated: Mapping[str, GeneratedBase] | None = None, check: bool = True) -> Scenario:
     """master.scenario.scenario_from_data in armcosim's FMU directory `fmu_dir`, with armcosim's settings."""
-    return with_armcosim_settings(engine.scenario_from_data(data, path, fmu_directory(fmu_dir), generated, check,
-                                                            shipped_scenarios()))
+    scenario = with_armcosim_settings(engine.scenario_from_data(data, path, fmu_directory(fmu_dir), generated, False,
+                                                                shipped_scenarios()))
+    return scenario.check() if check else scenario

@@ -183,7 +183,9 @@ class _Instance:
 
 
 class Master:
-    """Prepare with the scenario (all checks happen here), then run().
+    """Prepare with the scenario, then run(). Every check happens here: the scenario's own (a
+    CheckedScenario is taken as checked, any other Scenario is checked once here) and everything
+    against the FMUs (their variables against its parameters, connections and record).
 
     With keep_loaded, the FMUs stay extracted and instantiated after a successful run, and the next
     run() (of the same scenario, or of another one over the same FMU files given with reuse_for())
@@ -192,8 +194,7 @@ class Master:
     """
 
     def __init__(self, scenario: Scenario, keep_loaded: bool = False) -> None:
-        scenario.check()
-        self.scenario = scenario
+        self.scenario = scenario.check()     # a CheckedScenario as it is; any other checked here, once
         self.keep_loaded = keep_loaded
         #: an FmiCallLog (master.fmi_call_log) to write every FMI call of the next run to; None: not logged
         self.call_log: FmiCallLog | None = None
@@ -314,14 +315,14 @@ class Master:
         of those parameters (a sweep's run of its checked base scenario): only they are checked."""
         if changed is not None:
             previous = self.scenario
-            self.scenario = scenario
+            self.scenario = scenario.check()     # a CheckedScenario as it is
             try:
                 self._check_parameters(changed)
             except ScenarioError:
                 self.scenario = previous
                 raise
             return
-        scenario.check()
+        scenario = scenario.check()          # a CheckedScenario as it is
         same_fmus = {name: spec.fmu for name, spec in scenario.instances.items()} == \
             {name: instance.path for name, instance in self.instances.items()}
         if not same_fmus:

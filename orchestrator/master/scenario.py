@@ -29,6 +29,7 @@ and ranges against each FMU's model description before it instantiates anything.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -150,8 +151,13 @@ class Scenario:
         """t_k = start + k h, computed by multiplication so that no rounding accumulates."""
         return self.start_time + k * self.step_size
 
-    def check(self) -> None:
-        """Raise ScenarioError for anything wrong that needs no FMU to see."""
+    def check(self) -> CheckedScenario:
+        """Raise ScenarioError for anything wrong that needs no FMU to see; else the scenario as
+        checked: a CheckedScenario (a copy that cannot change), which the Master takes unchecked."""
+        return CheckedScenario(**{field.name: getattr(self, field.name) for field in dataclasses.fields(Scenario)})
+
+    def _check(self) -> None:
+        """What check() checks (the times made floats): CheckedScenario's constructor runs it, once."""
         where = self.source or self.name
         for key in ("start_time", "stop_time", "step_size"):
             setattr(self, key, finite_number(getattr(self, key), f"{where}: simulation.{key}"))
@@ -248,8 +254,9 @@ class Scenario:
         return self.with_values([Override.parse(assignment) for assignment in assignments])
 
     def with_values(self, overrides: Iterable[Override]) -> Scenario:
-        """A copy with each override's value set: simulation.KEY or INSTANCE.PARAMETER."""
-        scenario = copy.deepcopy(self)
+        """A copy with each override's value set: simulation.KEY or INSTANCE.PARAMETER; an unchecked
+        Scenario (a CheckedScenario's copy that sets parameters alone is checked: CheckedScenario.with_values)."""
+        scenario = self._plain_copy()
         for override in overrides:
             where = f"--set {shown(override.text)}"
             if "." not in override.key:
@@ -269,6 +276,17 @@ class Scenario:
                                     f"{did_you_mean(head, ['simulation', *scenario.instances])}")
         return scenario
 
+    def _plain_copy(self) -> Scenario:
+        """A deep copy as a Scenario that may change (the tables of a CheckedScenario as dicts and lists)."""
+        values = {field.name: getattr(self, field.name) for field in dataclasses.fields(Scenario)}
+        values.update(
+            instances={name: InstanceSpec(spec.name, spec.fmu, dict(spec.parameters), spec.step)
+                       for name, spec in self.instances.items()},
+            connections=dict(self.connections), order=list(self.order),
+            record=None if self.record is None else list(self.record),
+            tracking=[dict(joint) for joint in self.tracking])
+        return Scenario(**copy.deepcopy(values))
+
     def _set_simulation(self, key: str, value: Any, where: str) -> None:
         if key not in _SIMULATION_KEYS:
             raise ScenarioError(f"{where}: unknown simulation key {key!r} (known: {', '.join(_SIMULATION_KEYS)})"
@@ -276,6 +294,98 @@ class Scenario:
         if key in ("start_time", "stop_time", "step_size", "output_interval"):
             value = finite_number(value, f"{where}: simulation.{key}")
         setattr(self, key, value)
+
+
+class _ReadOnlyDict(dict):
+    """A table of a CheckedScenario: read as a dict, never changed (a copy to change: dict(table))."""
+
+    def _refuse(self, *args: object, **kwargs: object):
+        raise TypeError("a checked scenario does not change: with_values() gives a copy with other values")
+
+    __setitem__ = __delitem__ = __ior__ = update = pop = popitem = clear = setdefault = _refuse
+
+    def __reduce__(self):                       # pickled and copied as the read-only table it is
+        return (type(self), (dict(self),))
+
+
+class _ReadOnlyList(list):
+    """A list of a CheckedScenario (simulation.order, record, tracking): read as a list, never changed."""
+
+    __setitem__ = __delitem__ = __iadd__ = __imul__ = _ReadOnlyDict._refuse
+    append = extend = insert = pop = remove = clear = sort = reverse = _ReadOnlyDict._refuse
+
+    def __reduce__(self):
+        return (type(self), (list(self),))
+
+
+class _CheckedInstanceSpec(InstanceSpec):
+    """An instance of a CheckedScenario: its name, parameters and step as checked. Where its FMU file
+    is, is not the scenario check's (the Master checks the file): a sweep's worker points it at its
+    own copy of the file."""
+
+    def __init__(self, name: str, fmu: Path, parameters: Mapping[str, ParameterValue],
+                 step: float | None = None) -> None:
+        super().__init__(name, fmu, _ReadOnlyDict(parameters), step)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        if name != "fmu" and "step" in self.__dict__:        # set once, by __init__
+            raise AttributeError(f"a checked scenario's instance keeps its {name}: with_values() gives a copy "
+                                 "with other values")
+        super().__setattr__(name, value)
+
+
+class CheckedScenario(Scenario):
+    """A scenario checked (Scenario.check: everything that needs no FMU to see), the one way to have
+    one: constructing it checks it, once; it cannot change afterwards (no attribute is set again, its
+    tables are read-only), so whoever is given one (the Master) does not check it again. Its copy with
+    other values (with_values) is checked again, unless it sets instance parameters alone: then just
+    those values are checked, as the scenario check checks a parameter's value."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._check()
+        self._freeze()
+
+    def _freeze(self) -> None:
+        set_once = object.__setattr__
+        set_once(self, "instances", _ReadOnlyDict(
+            {name: _CheckedInstanceSpec(spec.name, spec.fmu, spec.parameters, spec.step)
+             for name, spec in self.instances.items()}))
+        set_once(self, "connections", _ReadOnlyDict(self.connections))
+        set_once(self, "order", _ReadOnlyList(self.order))
+        set_once(self, "record", None if self.record is None else _ReadOnlyList(self.record))
+        set_once(self, "tracking", _ReadOnlyList(_ReadOnlyDict(joint) for joint in self.tracking))
+        set_once(self, "_frozen", True)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        if self.__dict__.get("_frozen"):
+            raise AttributeError(f"a checked scenario keeps its {name}: with_values() or dataclasses.replace() "
+                                 "gives a copy with another value (checked again)")
+        super().__setattr__(name, value)
+
+    def check(self) -> CheckedScenario:
+        """Itself: it was checked when it was made and has not changed since."""
+        return self
+
+    def with_values(self, overrides: Iterable[Override]) -> Scenario:
+        """A copy with the overrides set: a CheckedScenario when they set parameters of its instances
+        alone (each value checked as check() checks it; no deep copy of the whole scenario), else
+        the unchecked copy Scenario.with_values makes."""
+        overrides = list(overrides)
+        if not all(override.key.partition(".")[0] in self.instances and "." in override.key
+                   and not isinstance(override.value, dict) for override in overrides):
+            return super().with_values(overrides)
+        where = self.source or self.name
+        parameters = {name: dict(spec.parameters) for name, spec in self.instances.items()}
+        for override in overrides:
+            instance, parameter = override.key.split(".", 1)
+            check_parameter_value(override.value, f"{where}: instance {instance!r}, parameter {parameter!r}")
+            parameters[instance][parameter] = copy.deepcopy(override.value)
+        scenario = copy.copy(self)              # the other checked tables shared: they never change
+        object.__setattr__(scenario, "instances", _ReadOnlyDict(   # own instances: a worker moves their FMUs
+            {name: _CheckedInstanceSpec(spec.name, spec.fmu, parameters[name], spec.step)
+             for name, spec in self.instances.items()}))
+        return scenario
 
 
 _SIMULATION_KEYS = ("start_time", "stop_time", "step_size", "algorithm", "order", "record", "output_interval")
@@ -511,6 +621,4 @@ def scenario_from_data(data: dict, path: Path, fmu_dir: FmuDirectory | Path | st
                                   '[[tracking.joints]] reference = "trajectory.q_ref[1]"'), path),
         output_interval=simulation.get("output_interval"),
     )
-    if check:
-        scenario.check()
-    return scenario
+    return scenario.check() if check else scenario
