@@ -3,7 +3,7 @@
 A sweep's (or a tune's) runs differ from their base scenario only in the values of the keys they
 set. A worker checks the base against the FMUs once, with the first run's values (a Master that
 keeps its FMUs loaded: application.kept_master); every later run is the checked base with its values
-set (CheckedScenario.with_values: the parameter tables of the instances it sets copied, the values
+set (CheckedScenario.with_parameters: the parameter tables of the instances it sets copied, the values
 checked as typed values, no deep copy of the whole scenario), and the master checks only those
 values against the FMUs (Master.reuse_for with `changed`). The
 results are those of the whole way, bit for bit: the values are the same, and so are the master's
@@ -46,9 +46,9 @@ class PreparedBase:
         from armcosim.application.overrides import override
 
         typed = [override(key, value) for key, value in values.items()]
-        scenario = self.base.with_values(typed)     # parameters alone: checked, the base's tables shared
-        if not isinstance(scenario, CheckedScenario):
-            return scenario, None
+        if any(item.key.partition(".")[0] not in self.base.instances for item in typed):
+            return self.base.with_values(typed), None
+        scenario = self.base.with_parameters(typed)     # checked: the values alone
         changed: dict[str, list[str]] = {}
         for item in typed:
             instance, name = item.key.split(".", 1)

@@ -52,7 +52,9 @@ def load_scenario(path: Path | str, fmu_dir: Path | str = "fmus",
     """master.scenario.load_scenario in armcosim's FMU directory `fmu_dir`, with armcosim's settings."""
     scenario = with_armcosim_settings(engine.load_scenario(path, fmu_directory(fmu_dir), generated, False,
                                                            shipped_scenarios()))
-    return scenario.check() if check else scenario      # checked once, with the settings
+    if check:                           # as the engine's load_scenario: a Scenario the caller may change
+        scenario.check()
+    return scenario
 
 
 def scenario_from_data(data: dict, path: Path, fmu_dir: Path | str = "fmus",
@@ -60,4 +62,6 @@ def scenario_from_data(data: dict, path: Path, fmu_dir: Path | str = "fmus",
     """master.scenario.scenario_from_data in armcosim's FMU directory `fmu_dir`, with armcosim's settings."""
     scenario = with_armcosim_settings(engine.scenario_from_data(data, path, fmu_directory(fmu_dir), generated, False,
                                                                 shipped_scenarios()))
-    return scenario.check() if check else scenario
+    if check:
+        scenario.check()
+    return scenario

@@ -254,8 +254,8 @@ class Scenario:
         return self.with_values([Override.parse(assignment) for assignment in assignments])
 
     def with_values(self, overrides: Iterable[Override]) -> Scenario:
-        """A copy with each override's value set: simulation.KEY or INSTANCE.PARAMETER; an unchecked
-        Scenario (a CheckedScenario's copy that sets parameters alone is checked: CheckedScenario.with_values)."""
+        """A copy with each override's value set: simulation.KEY or INSTANCE.PARAMETER; a Scenario that
+        may change, unchecked (a CheckedScenario's checked copy with parameters: with_parameters)."""
         scenario = self._plain_copy()
         for override in overrides:
             where = f"--set {shown(override.text)}"
@@ -333,13 +333,20 @@ class _CheckedInstanceSpec(InstanceSpec):
                                  "with other values")
         super().__setattr__(name, value)
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, InstanceSpec):
+            return NotImplemented
+        return (self.name, self.fmu, self.parameters, self.step) == (other.name, other.fmu, other.parameters, other.step)
+
+    __hash__ = None
+
 
 class CheckedScenario(Scenario):
     """A scenario checked (Scenario.check: everything that needs no FMU to see), the one way to have
     one: constructing it checks it, once; it cannot change afterwards (no attribute is set again, its
     tables are read-only), so whoever is given one (the Master) does not check it again. Its copy with
-    other values (with_values) is checked again, unless it sets instance parameters alone: then just
-    those values are checked, as the scenario check checks a parameter's value."""
+    other values: with_values() (a Scenario, to be checked again), or with_parameters() (checked:
+    instance parameters alone, their values checked)."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -367,18 +374,19 @@ class CheckedScenario(Scenario):
         """Itself: it was checked when it was made and has not changed since."""
         return self
 
-    def with_values(self, overrides: Iterable[Override]) -> Scenario:
-        """A copy with the overrides set: a CheckedScenario when they set parameters of its instances
-        alone (each value checked as check() checks it; no deep copy of the whole scenario), else
-        the unchecked copy Scenario.with_values makes."""
-        overrides = list(overrides)
-        if not all(override.key.partition(".")[0] in self.instances and "." in override.key
-                   and not isinstance(override.value, dict) for override in overrides):
-            return super().with_values(overrides)
+    def with_parameters(self, overrides: Iterable[Override]) -> CheckedScenario:
+        """A checked copy with instance parameters set (INSTANCE.PARAMETER of its instances): each value
+        checked as check() checks a parameter's value, nothing else, since nothing else changed (no
+        deep copy of the whole scenario: a sweep's or a reproduction's run of its checked base).
+        Anything else to set: with_values(), an unchecked copy."""
         where = self.source or self.name
         parameters = {name: dict(spec.parameters) for name, spec in self.instances.items()}
         for override in overrides:
-            instance, parameter = override.key.split(".", 1)
+            instance, dot, parameter = override.key.partition(".")
+            if not dot or instance not in self.instances:
+                self.with_values([override])          # its message for a key that names no instance
+                raise ScenarioError(f"--set {shown(override.text)}: with_parameters() sets INSTANCE.PARAMETER of "
+                                    f"the instances {', '.join(self.instances)}; with_values() sets anything")
             check_parameter_value(override.value, f"{where}: instance {instance!r}, parameter {parameter!r}")
             parameters[instance][parameter] = copy.deepcopy(override.value)
         scenario = copy.copy(self)              # the other checked tables shared: they never change
@@ -386,6 +394,14 @@ class CheckedScenario(Scenario):
             {name: _CheckedInstanceSpec(spec.name, spec.fmu, parameters[name], spec.step)
              for name, spec in self.instances.items()}))
         return scenario
+
+    def __eq__(self, other: object) -> bool:
+        """Equal to any Scenario of the same values, checked or not."""
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return all(getattr(self, field.name) == getattr(other, field.name) for field in dataclasses.fields(Scenario))
+
+    __hash__ = None
 
 
 _SIMULATION_KEYS = ("start_time", "stop_time", "step_size", "algorithm", "order", "record", "output_interval")
@@ -621,4 +637,6 @@ def scenario_from_data(data: dict, path: Path, fmu_dir: FmuDirectory | Path | st
                                   '[[tracking.joints]] reference = "trajectory.q_ref[1]"'), path),
         output_interval=simulation.get("output_interval"),
     )
-    return scenario.check() if check else scenario
+    if check:
+        scenario.check()                 # the Master checks it again: check=False and scenario.check() once instead
+    return scenario

@@ -45,7 +45,7 @@ def _run_studies(scenario: Scenario, results: dict, reported: dict, show_progres
             studied[run] = results[run.controller]
             continue
         overrides = [override("controller.variant", run.controller), *run.overrides]
-        master = Master(scenario.with_values(overrides))
+        master = Master(scenario.with_parameters(overrides))     # the values checked, not the scenario again
         studied[run] = run_with_progress(master, show_progress, run.name)
         step_label(run.name, master.scenario)
     return studied
@@ -62,7 +62,8 @@ def reproduce(scenario: Scenario, out_dir: Path, band: float, command: str,
     from armcosim.master.result import ResultWriter, csv_size
 
     check_reproducible(scenario)
-    runs = {variant: scenario.with_values([override("controller.variant", variant)]) for variant in controllers}
+    scenario = scenario.check()              # the command's CheckedScenario as it is: each run checks its values alone
+    runs = {variant: scenario.with_parameters([override("controller.variant", variant)]) for variant in controllers}
     masters = {variant: Master(run) for variant, run in runs.items()}   # every check before the first run
     memory = {variant: master.memory_result() for variant, master in masters.items()}   # refused if too big
     expected = sum(csv_size(run.step_count + 1, len(masters[v].record_names)) for v, run in runs.items())
