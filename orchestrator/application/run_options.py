@@ -118,7 +118,7 @@ class RunOptions:
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
 
-            scenario = with_armcosim_settings(load_ssp(path, fmu_dir=directory, step_size=self.step))
+            scenario = with_armcosim_settings(load_ssp(path, fmu_dir=directory, step_size=self.step, check=False))
             folder_name = self._folder_name(path)
         else:
             scenario = load_scenario(path, fmu_dir=directory, generated=robots.generated, check=False)

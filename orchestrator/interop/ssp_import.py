@@ -47,9 +47,11 @@ def _q(prefix: str, name: str) -> str:
     return f"{{{NAMESPACES[prefix]}}}{name}"
 
 
-def load_ssp(path: Path | str, fmu_dir: Path | str = "fmus", step_size: float | None = None) -> Scenario:
+def load_ssp(path: Path | str, fmu_dir: Path | str = "fmus", step_size: float | None = None,
+             check: bool = True) -> Scenario:
     """The scenario an SSP 1.0 package describes, its FMUs extracted under fmu_dir/ssp/.
-    step_size: the step when the package gives none (--step)."""
+    step_size: the step when the package gives none (--step); check=False: the caller checks the
+    scenario once its own values are set over it (Scenario.check)."""
     path = Path(path)
     try:
         archive = zipfile.ZipFile(path)
@@ -95,7 +97,8 @@ def load_ssp(path: Path | str, fmu_dir: Path | str = "fmus", step_size: float | 
     scenario = Scenario(name=root.get("name") or path.stem, start_time=start, stop_time=stop, step_size=step,
                         algorithm=algorithm, order=order, instances=instances, connections=connections,
                         record=record, source=path, tracking=tracking)
-    scenario.check()
+    if check:
+        scenario.check()
     return scenario
 
 

@@ -4,6 +4,7 @@ a storage must match to be resumed."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 from dataclasses import dataclass
@@ -41,9 +42,9 @@ class TuneProblem:
     simulation_overrides: dict = dataclasses.field(default_factory=dict)   # --stop, --step: into tuned.toml
     robot_options: RunOptions | None = None   # --robot FILE.urdf (a description, not a scenario): the run's options
 
-    @property
+    @functools.cached_property
     def run_scenario(self) -> Scenario:
-        """The scenario the trials run: recording only what the objective reads."""
+        """The scenario the trials run: recording only what the objective reads (made, and checked, once)."""
         record = sorted({name for joint in self.joints for name in dataclasses.astuple(joint)})
         return dataclasses.replace(self.scenario, record=record)
 
