@@ -152,12 +152,14 @@ class Scenario:
         return self.start_time + k * self.step_size
 
     def check(self) -> CheckedScenario:
-        """Raise ScenarioError for anything wrong that needs no FMU to see; else the scenario as
-        checked: a CheckedScenario (a copy that cannot change), which the Master takes unchecked."""
-        return CheckedScenario(**{field.name: getattr(self, field.name) for field in dataclasses.fields(Scenario)})
+        """Raise ScenarioError for anything wrong that needs no FMU to see (its times made floats);
+        else the scenario as checked: a CheckedScenario, a copy that cannot change, which the Master
+        takes as checked."""
+        self._check()
+        return CheckedScenario._of_checked(self)
 
     def _check(self) -> None:
-        """What check() checks (the times made floats): CheckedScenario's constructor runs it, once."""
+        """What check() checks: every check of a scenario runs this, once (check(), CheckedScenario())."""
         where = self.source or self.name
         for key in ("start_time", "stop_time", "step_size"):
             setattr(self, key, finite_number(getattr(self, key), f"{where}: simulation.{key}"))
@@ -348,10 +350,19 @@ class CheckedScenario(Scenario):
     other values: with_values() (a Scenario, to be checked again), or with_parameters() (checked:
     instance parameters alone, their values checked)."""
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, **kwargs: Any) -> None:       # dataclasses.replace() too: checked again
         super().__init__(*args, **kwargs)
         self._check()
         self._freeze()
+
+    @classmethod
+    def _of_checked(cls, scenario: Scenario) -> CheckedScenario:
+        """The CheckedScenario of a scenario that Scenario.check has just checked (not checked again)."""
+        checked = cls.__new__(cls)
+        for field in dataclasses.fields(Scenario):
+            object.__setattr__(checked, field.name, getattr(scenario, field.name))
+        checked._freeze()
+        return checked
 
     def _freeze(self) -> None:
         set_once = object.__setattr__
