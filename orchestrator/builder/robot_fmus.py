@@ -23,7 +23,7 @@ from .pythonfmu_build import ensure_recipe_built
 from .recipes import RECIPES, FmuRecipe
 
 #: What every plant FMU of a robot carries: the plant package and the model packages it imports.
-PLANT_PACKAGES = ("plant_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table")
+PLANT_PACKAGES = ("plant_fmu", "robot_model", "fmu_support", "parameter_table")
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ DEFAULT_PLANT = next(iter(PLANTS))
 #: shares) of the controller and the trajectory; the plant's is its RobotPlant's.
 _ROLES = (
     ("Controller", "controller_fmu.robot_controller_slave:RobotController",
-     ("controller_fmu", "robot_model", "arm_model", "fmu_support", "parameter_table"), "FoNftsmController.fmu"),
+     ("controller_fmu", "robot_model", "fmu_support", "parameter_table"), "FoNftsmController.fmu"),
     ("Trajectory", "trajectory_fmu.robot_trajectory_slave:RobotTrajectory",
      ("trajectory_fmu", "robot_model", "fmu_support", "parameter_table"), "SineTrajectory.fmu"),
 )
