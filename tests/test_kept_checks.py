@@ -47,8 +47,9 @@ def test_the_same_call_again_is_not_checked_again_and_gives_the_same_bits(checks
     assert np.array_equal(first.result.values, again.result.values) and np.array_equal(first.time, again.time)
     assert again.run_name == first.run_name == "paper__controller.variant-3__stop_time-0.05"
     assert again.parameters_used == first.parameters_used
-    # each result's scenario is its own: changing one changes neither the kept check nor the next result
-    first.scenario.instances["controller"].parameters["variant"] = 1
+    # each result's scenario is its own, and checked: read-only, so no result can change the kept check
+    with pytest.raises(TypeError, match="checked scenario does not change"):
+        first.scenario.instances["controller"].parameters["variant"] = 1
     third = armcosim.run("paper", set={"controller.variant": 3}, stop=STOP, fmu_dir=fmu_dir, build=False)
     assert third.scenario.instances["controller"].parameters["variant"] == 3 and third.scenario is not again.scenario
     assert np.array_equal(third.result.values, first.result.values) and len(checks) == 2

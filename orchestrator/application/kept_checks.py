@@ -85,8 +85,7 @@ def checked_call(options: RunOptions) -> KeptCheck:
     base = _unchanged(_BASES, bare_key) if bare_key is not None else None
     if base is not None:
         overrides = options.all_overrides()
-        scenario = base.checked.scenario.with_values(overrides)      # a copy: the base stays as it is
-        scenario.check()
+        scenario = base.checked.scenario.with_values(overrides).check()   # a copy: the base stays as it is
         checked = CheckedRun(scenario, base.checked.folder_name, overrides, base.checked.inputs)
         _check_against_fmus(scenario, overrides, base.master)
         kept = KeptCheck(checked, pickle.dumps(scenario, protocol=pickle.HIGHEST_PROTOCOL), base.watched,
