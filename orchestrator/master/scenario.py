@@ -280,7 +280,7 @@ class Scenario:
 
     def _plain_copy(self) -> Scenario:
         """A deep copy as a Scenario that may change (the tables of a CheckedScenario as dicts and lists)."""
-        values = {field.name: getattr(self, field.name) for field in dataclasses.fields(Scenario)}
+        values = {item.name: getattr(self, item.name) for item in dataclasses.fields(Scenario)}
         values.update(
             instances={name: InstanceSpec(spec.name, spec.fmu, dict(spec.parameters), spec.step)
                        for name, spec in self.instances.items()},
@@ -359,8 +359,8 @@ class CheckedScenario(Scenario):
     def _of_checked(cls, scenario: Scenario) -> CheckedScenario:
         """The CheckedScenario of a scenario that Scenario.check has just checked (not checked again)."""
         checked = cls.__new__(cls)
-        for field in dataclasses.fields(Scenario):
-            object.__setattr__(checked, field.name, getattr(scenario, field.name))
+        for item in dataclasses.fields(Scenario):
+            object.__setattr__(checked, item.name, getattr(scenario, item.name))
         checked._freeze()
         return checked
 
@@ -410,7 +410,7 @@ class CheckedScenario(Scenario):
         """Equal to any Scenario of the same values, checked or not."""
         if not isinstance(other, Scenario):
             return NotImplemented
-        return all(getattr(self, field.name) == getattr(other, field.name) for field in dataclasses.fields(Scenario))
+        return all(getattr(self, item.name) == getattr(other, item.name) for item in dataclasses.fields(Scenario))
 
     __hash__ = None
 
