@@ -191,6 +191,29 @@ def native_fmi3_robot_dir(robot_fmi3_dir) -> Path:
     return folder
 
 
+@pytest.fixture(scope="session")
+def mujoco_fmu_dir(tmp_path_factory) -> Path:
+    """The 2-joint revolute test arm's plant stepped by MuJoCo (RevMujocoArm.fmu) as a pythonfmu FMU,
+    its FMI 3.0 version in fmi3/ and its native (C, FMI 2.0) twin in native/."""
+    from armcosim.builder.native import NativeBuildError, require_tools
+    from armcosim.builder.pythonfmu_build import ensure_recipe_built
+    from armcosim.builder.robot_fmus import robot_recipes
+    from armcosim.builder.native import build_native_fmu
+    from armcosim.builder.robot_native import mujoco_native_recipe
+
+    try:
+        require_tools()
+    except NativeBuildError as missing:
+        pytest.skip(str(missing))
+    folder = tmp_path_factory.mktemp("conformance_mujoco")
+    robot, urdf = _revolute_arm(folder)
+    recipes = robot_recipes(robot, "Rev", "mujoco", urdf)
+    plant, _ = ensure_recipe_built(recipes[0], folder)
+    ensure_recipe_built(recipes[0], folder, fmi3=True)
+    build_native_fmu(mujoco_native_recipe(robot, plant), plant, folder / "native")
+    return folder
+
+
 def _fmu_of(request, file_name: str) -> Path:
     return Path(request.getfixturevalue(FMU_IMPLEMENTATIONS[request.param])) / file_name
 

@@ -4,7 +4,7 @@ Kinds: the paper's three FMUs as pythonfmu (FMI 2.0), pythonfmu3 (FMI 3.0), nati
 native FMI 3.0 FMUs, and a robot's three and its task FMUs (a motion's table trajectory, the joint
 sensor) as pythonfmu and native FMI 2.0 FMUs (the 3-joint arm of robot_urdfs) and as pythonfmu3 and
 native FMI 3.0 FMUs (its two revolute joints: an FMI 3.0 array has one unit; the native ones in the
-slow set). Every call goes through tests/conformance_host.py
+slow set), and that arm's plant stepped by MuJoCo as pythonfmu, pythonfmu3 and native FMI 2.0 FMUs. Every call goes through tests/conformance_host.py
 (fmpy's raw ctypes functions), and every status is checked against what the standard asks:
 
 - step before initialisation, step or set after fmi*Terminate, a step with h <= 0: fmi*Error;
@@ -39,6 +39,7 @@ ROBOT = ("MixedArm", "MixedController", "MixedTrajectory")
 TASK = ("MixedWaveTrajectory", "MixedSensor")          # a motion's table trajectory, the joint sensor
 ROBOT3 = ("RevArm", "RevController", "RevTrajectory")   # FMI 3.0: the arm's two revolute joints (one unit)
 TASK3 = ("RevWaveTrajectory", "RevSensor")
+MUJOCO = ("RevMujocoArm",)                              # the revolute arm's plant stepped by MuJoCo
 
 
 #: kind -> (fixture giving its folder, subfolder, FMU names, native?)
@@ -55,6 +56,9 @@ KINDS = {
     "task-native-fmi2": ("task_fmu_dir", "native", TASK, True),
     "robot-native-fmi3": ("native_fmi3_robot_dir", "", ROBOT3, True),
     "task-native-fmi3": ("native_fmi3_robot_dir", "", TASK3, True),
+    "mujoco-python-fmi2": ("mujoco_fmu_dir", "", MUJOCO, False),
+    "mujoco-python-fmi3": ("mujoco_fmu_dir", "fmi3", MUJOCO, False),
+    "mujoco-native-fmi2": ("mujoco_fmu_dir", "native", MUJOCO, True),
 }
 #: kinds in the slow set: five more C builds, for the FMI 3.0 glue that paper-native-fmi3 runs by default
 SLOW_KINDS = {"robot-native-fmi3", "task-native-fmi3"}
