@@ -120,7 +120,7 @@ class RunOptions:
         elif (path := resolve_scenario(self.scenario)).suffix.lower() == ".ssp":   # an SSP 1.0 package
             from armcosim.interop.ssp_import import load_ssp
 
-            scenario = with_armcosim_settings(load_ssp(path, fmu_dir=directory, step_size=self.step))
+            scenario = with_armcosim_settings(load_ssp(path, fmu_dir=directory, step_size=self.step, check=False))
             folder_name = self._folder_name(path)
         else:
             with files_read() as read:        # the scenario file and its bases
@@ -141,7 +141,7 @@ class RunOptions:
             scenario = native_twin(scenario, directory, generated_twins(robots))
         scenario = robot_fmus_placed(scenario, robots, directory)
         try:
-            scenario.check()
+            scenario = scenario.check()     # the one check of the run: the engine takes it as checked
         except ScenarioError as error:      # --robot: the message names the option, not a file
             if self.robot is None:
                 raise
