@@ -185,9 +185,10 @@ def test_native_refuses_like_the_python_fmu(fmu_dir, native_fmu_dir, case):
     assert any(status == refusal_status(expected) and expected in text for status, text in native["messages"]), \
         native["messages"]
     assert native["steps"] == python["steps"] == [2, 2]      # every step discards
-    # The one deliberate difference: pythonfmu cannot return an error from exitInitializationMode (it
-    # only logs one); the native FMU returns fmi2Error (3) as FMI 2.0 asks.
-    assert native["exit"] == (3 if "parameter" in case else "ok") and python["exit"] == "ok"
+    # A parameter the model refuses: exitInitializationMode returns fmi2Error (3) as FMI 2.0 asks, from
+    # the native glue and from armcosim's wrapper of the Python FMU alike (pythonfmu's own wrapper
+    # returned OK and only logged the error)
+    assert native["exit"] == python["exit"] == (3 if "parameter" in case else "ok")
 
 
 MORE_REFUSALS = {
