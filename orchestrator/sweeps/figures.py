@@ -77,21 +77,45 @@ def write_sweep_figures(outcomes: list[RunOutcome], out_dir: Path | str,
 
     if not any(X_KEY in outcome.run.values for outcome in outcomes):
         return written
-    figure, axes = _figure(f"Tracking RMSE against model error: median, band = min to max ({note})",
-                           "model error (Delta M / M)", joints)
+    # A model error drawn at random (Monte Carlo) gives nearly every run an x of its own: a median and a
+    # band of one run each say nothing more than the run, so the runs are drawn as points.
+    drawn = all(len({o.run.values.get(X_KEY) for o in runs}) > len(runs) // 2 for runs in groups.values())
+    how = "each run a point" if drawn else "median, band = min to max"
+    figure, axes = _figure(f"Tracking RMSE against model error: {how} ({note})", "model error (Delta M / M)", joints)
     for row, (metric, _) in enumerate(METRICS):
         for column, joint in enumerate(joints):
             axis = axes[row][column]
             for group, runs in groups.items():
-                by_x: dict[float, list[float]] = {}
-                for o in runs:
-                    by_x.setdefault(o.run.values[X_KEY], []).append(o.metrics[f"{metric}[{joint}]"])
-                xs = sorted(by_x)
-                values = [np.array(by_x[x]) for x in xs]
-                line, = axis.plot(xs, [median(v) for v in values], "o-", label=_label(group))
-                axis.fill_between(xs, [v.min() for v in values], [v.max() for v in values],
-                                  color=line.get_color(), alpha=0.15)
-    axes[0][0].legend(fontsize=8)
+                xs, middle, low, high = _band(runs, f"{metric}[{joint}]")
+                if drawn:
+                    axis.scatter(xs, middle, s=3, alpha=0.4, linewidths=0, rasterized=True, label=_label(group))
+                    continue
+                line, = axis.plot(xs, middle, "o-", label=_label(group))
+                axis.fill_between(xs, low, high, color=line.get_color(), alpha=0.15)
+    axes[0][0].legend(fontsize=8, **({"markerscale": 4} if drawn else {}))
     written.append(out_dir / "rmse_vs_model_error.png")
     figure.savefig(written[-1], dpi=110)
     return written
+
+
+def _band(runs: list[RunOutcome], metric: str) -> tuple[list[float], list[float], list[float], list[float]]:
+    """(each model error in order, the median, least and largest `metric` of the runs at it). A Monte
+    Carlo sweep draws the model error, so nearly every run has an x of its own: a lone value is its
+    own median and band, taken as it is (10,000 medians of one value took seconds)."""
+    by_x: dict[float, list[float]] = {}
+    for o in runs:
+        by_x.setdefault(o.run.values[X_KEY], []).append(o.metrics[metric])
+    xs = sorted(by_x)
+    middle, low, high = [], [], []
+    for x in xs:
+        values = by_x[x]
+        if len(values) == 1:
+            middle.append(values[0])
+            low.append(values[0])
+            high.append(values[0])
+            continue
+        values = np.array(values)
+        middle.append(median(values))
+        low.append(values.min())
+        high.append(values.max())
+    return xs, middle, low, high

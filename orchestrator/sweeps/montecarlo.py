@@ -120,14 +120,21 @@ def write_sensitivity_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome
     return path
 
 
-def write_percentiles_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> Path:
+def influences(spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> dict[str, tuple[str | None, float]]:
+    """most_influential of every metric, taken once for percentiles.csv and the sensitivity figure."""
+    return {metric: most_influential(spec, outcomes, metric) for metric in metrics}
+
+
+def write_percentiles_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str],
+                          influence: dict[str, tuple[str | None, float]] | None = None) -> Path:
     """controller, metric, finished runs, the PERCENTILES, the [random] input that moves it most and its
-    mean |Spearman rho| within the controllers."""
+    mean |Spearman rho| within the controllers (`influence`: influences() of these, if taken already)."""
+    if influence is None:
+        influence = influences(spec, outcomes, metrics)
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["controller", "metric", "runs", *(f"p{p}" for p in PERCENTILES),
                          "most_influential", "mean_abs_spearman_rho"])
-        influence = {metric: most_influential(spec, outcomes, metric) for metric in metrics}
         for group, members in groups(spec, outcomes).items():
             for metric in metrics:
                 values = metric_values(members, metric)
