@@ -477,8 +477,11 @@ class Master:
                 if kept is None and self._keeps_layout(layout) and plans is None:
                     layout.operations = (initial, plan, fast, summary.step_loop)
                 k = 0
+                # Without progress to report, a call steps to the block's end: 10 returns to Python in a
+                # 10,000-step run instead of 100 (a stop signal is still seen within 1024 steps).
+                per_call = chunk if progress is not None else steps
                 while fast is not None and k < steps:        # the same calls in C (master.c_step_loop)
-                    end = fast.run(start, h, k, min(steps - k, rows - filled, chunk - k % chunk), filled)
+                    end = fast.run(start, h, k, min(steps - k, rows - filled, per_call - k % per_call), filled)
                     filled, k = filled + end.steps_done, k + end.steps_done
                     if end.stopped:                          # step k stopped: finished as the loop below would
                         t = start + k * h

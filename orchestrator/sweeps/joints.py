@@ -8,6 +8,9 @@ signals (the sweeps' behaviour before the section existed).
 """
 from __future__ import annotations
 
+import copy
+import dataclasses
+
 from armcosim.master.scenario import Scenario
 from armcosim.study.metrics import PAPER_JOINTS, TrackedJoint, recorded, unpaired_on_multirate
 
@@ -30,3 +33,14 @@ def measured_joints(scenario: Scenario, names: list[str]) -> tuple[TrackedJoint,
     its sampled error (a sample is held over several rows), as in `armcosim run`."""
     joints, _ = recorded(sweep_joints(scenario), names)
     return unpaired_on_multirate(joints, scenario.step_multiples())
+
+
+def recording_metric_signals(base: Scenario, recorded: list[str]) -> Scenario:
+    """A copy of the base scenario that records only the signals its metrics read, of the `recorded`
+    ones (a sweep that keeps no results: its runs' other outputs are neither read from the FMUs nor
+    copied row by row). The metrics are the same numbers: the same values of the same rows."""
+    signals = [name for joint in measured_joints(base, recorded) for name in dataclasses.astuple(joint)
+               if name is not None]
+    scenario = copy.copy(base)
+    scenario.record = list(dict.fromkeys(signals))
+    return scenario

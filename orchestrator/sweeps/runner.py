@@ -417,12 +417,13 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     from armcosim.sweeps.columnar import (RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available,
                                           write_runs_parquet)
     from armcosim.sweeps.figures import write_sweep_figures
-    from armcosim.sweeps.joints import joint_numbers
+    from armcosim.sweeps.joints import joint_numbers, recording_metric_signals
     from armcosim.sweeps.montecarlo import FILES as MONTECARLO_FILES
 
     check_parquet_available()
     master = check_keys(spec, base)
     joints = joint_numbers(base)
+    runs_base = base if save_results else recording_metric_signals(base, master.record_names)
     runs = spec.runs()
     per_run = RUNS_CSV_BYTES_PER_RUN + (csv_size(base.step_count + 1, len(master.record_names)) if save_results else 0)
 
@@ -449,7 +450,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
 
         with dask_client(workers, scheduler) as client:
             try:
-                execute(client, base, runs, spec.band, save_results, show_progress, keep)
+                execute(client, runs_base, runs, spec.band, save_results, show_progress, keep)
             finally:                                       # also after a signal or a lost scheduler
                 try:
                     ledger.close()
