@@ -85,3 +85,34 @@ def test_a_prepared_base_runs_each_value_set_as_the_whole_way_does(paper_scenari
     assert timed.scenario.stop_time == 0.2 and len(timed.run().time) == 201
     untouched = copy.deepcopy(base)
     assert base.instances["plant"].parameters == untouched.instances["plant"].parameters
+
+
+@pytest.mark.parametrize("implementation", ["python", "native"])
+def test_runs_recording_only_their_metrics_signals_give_the_same_metrics(implementation, request, monkeypatch):
+    """A sweep that keeps no results records only what its metrics read (sweeps.joints): the FMUs'
+    other outputs are not read, and every metric is the full recording's to the bit."""
+    import logging
+
+    from armcosim.master.scenario import load_scenario
+    from armcosim.sweeps.joints import recording_metric_signals
+    from armcosim.sweeps.runner import run_one
+
+    from helpers import PAPER
+
+    monkeypatch.setattr(logging.getLogger("armcosim.fmu"), "disabled", False)     # run_one silences it
+    fmu_dir = request.getfixturevalue("fmu_dir" if implementation == "python" else "native_fmu_dir")
+    full = load_scenario(PAPER, fmu_dir=fmu_dir).with_overrides(["simulation.stop_time=2.5"])
+    master = Master(full)
+    lean = recording_metric_signals(full, master.record_names)
+    assert len(lean.record) == 14 < len(master.record_names) == 30   # 7 signals per joint of 30 outputs
+    assert full.record is None                                      # the base scenario is left as it was
+    runs = [SweepRun(index, index, {"plant.model_error": 0.05 * index, "controller.variant": 1 + index})
+            for index in range(4)]
+    outcomes = {name: [run_one(base, FmuFiles.of(base), run, 0.02, keep_result=True) for run in runs]
+                for name, base in (("full", full), ("lean", lean))}
+    for whole, lean_run in zip(outcomes["full"], outcomes["lean"]):
+        assert whole.ok and lean_run.ok, (whole.error, lean_run.error)
+        assert dict(lean_run.metrics) == dict(whole.metrics)        # == on floats: bit for bit (no NaN here)
+        assert lean_run.result.names == lean.record
+        for name in lean.record:                                    # and the recorded signals themselves
+            assert (lean_run.result.column(name) == whole.result.column(name)).all()
