@@ -49,6 +49,12 @@ POLL_SECONDS = 0.25
 WORKERS_SECONDS = 2.0
 #: Dask settings of the local cluster: see the module's docstring.
 ISOLATION = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+#: Dask's time-based work in the local cluster, less often than its defaults (system monitor 0.5 s, the
+#: nannies' memory monitor 0.1 s, the event loops' tick 20 ms): idle, the cluster of two workers took
+#: 11 % of a core with them and 3 % with these, which the runs share the cores with. A worker past its
+#: memory limit is still stopped within a second.
+QUIETER = {"distributed.admin.system-monitor.interval": "2s", "distributed.worker.memory.monitor-interval": "1s",
+           "distributed.admin.tick.interval": "200ms"}
 
 
 class SchedulerUnreachable(SweepError):
@@ -233,7 +239,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                 yield client
             return
         # dashboard_address=None still binds the scheduler's HTTP server to :8787; port 0 takes any free port.
-        with dask.config.set(ISOLATION):      # read by the scheduler as it starts
+        with dask.config.set({**ISOLATION, **QUIETER}):      # read by the scheduler and workers as they start
             with warnings.catch_warnings():    # "Port 8787 is already in use" and the like: not the user's concern
                 warnings.simplefilter("ignore", UserWarning)
                 cluster = LocalCluster(n_workers=worker_count(workers), threads_per_worker=1, processes=True,
