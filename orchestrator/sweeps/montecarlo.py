@@ -120,21 +120,14 @@ def write_sensitivity_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome
     return path
 
 
-def influences(spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> dict[str, tuple[str | None, float]]:
-    """most_influential of every metric, taken once for percentiles.csv and the sensitivity figure."""
-    return {metric: most_influential(spec, outcomes, metric) for metric in metrics}
-
-
-def write_percentiles_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str],
-                          influence: dict[str, tuple[str | None, float]] | None = None) -> Path:
+def write_percentiles_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> Path:
     """controller, metric, finished runs, the PERCENTILES, the [random] input that moves it most and its
-    mean |Spearman rho| within the controllers (`influence`: influences() of these, if taken already)."""
-    if influence is None:
-        influence = influences(spec, outcomes, metrics)
+    mean |Spearman rho| within the controllers."""
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["controller", "metric", "runs", *(f"p{p}" for p in PERCENTILES),
                          "most_influential", "mean_abs_spearman_rho"])
+        influence = {metric: most_influential(spec, outcomes, metric) for metric in metrics}
         for group, members in groups(spec, outcomes).items():
             for metric in metrics:
                 values = metric_values(members, metric)
@@ -181,3 +174,10 @@ def montecarlo_table(spec: SweepSpec, outcomes: list[RunOutcome], joints: tuple[
 def _shown(value: float) -> str:
     """A percentile as the summary prints it: n/a where no finished run has the metric (NaN)."""
     return "n/a" if math.isnan(value) else f"{value:.3g}"
+
+
+def write_tables(spec: SweepSpec, outcomes: list[RunOutcome], folder, metrics: list[str]) -> list[Path]:
+    """percentiles.csv and sensitivity.csv of `metrics`, claimed in the sweep's OutputFolder (its
+    figures: sweeps.montecarlo_figures)."""
+    return [write_percentiles_csv(folder.claim(PERCENTILES_FILE), spec, outcomes, metrics),
+            write_sensitivity_csv(folder.claim(SENSITIVITY_FILE), spec, outcomes, metrics)]

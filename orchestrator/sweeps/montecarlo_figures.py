@@ -15,9 +15,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import (FuncFormatter, LogLocator, MaxNLocator, NullFormatter, NullLocator,
                                ScalarFormatter)
 
-from armcosim.sweeps.montecarlo import (FIGURE_FILES, JOINTS, PERCENTILES_FILE, SENSITIVITY_FILE, groups,
-                                        influences, metric_values, most_influential, write_percentiles_csv,
-                                        write_sensitivity_csv)
+from armcosim.sweeps.montecarlo import FIGURE_FILES, JOINTS, groups, metric_values, most_influential
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
 from armcosim.sweeps.summary import METRIC
@@ -85,10 +83,8 @@ def _positive(values: np.ndarray) -> np.ndarray:
 
 
 def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_dir: Path,
-                             joints: tuple[int, ...] = JOINTS,
-                             influence: dict[str, tuple[str | None, float]] | None = None) -> list[Path]:
-    """Write both figures into out_dir; nothing when no run finished (`influence`: most_influential
-    of the metrics, montecarlo.influences, if taken already)."""
+                             joints: tuple[int, ...] = JOINTS) -> list[Path]:
+    """Write both figures into out_dir; nothing when no run finished."""
     by_group = groups(spec, outcomes)
     if not any(outcome.ok for outcome in outcomes):
         return []
@@ -126,7 +122,7 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
         for column, (name, (unit, log)) in enumerate(METRICS.items()):
             axis = axes[row][column]
             metric = f"{name}[{joint}]"
-            key, rho = (influence or {}).get(metric) or most_influential(spec, outcomes, metric)
+            key, rho = most_influential(spec, outcomes, metric)
             axis.set_title(f"{metric} ({unit})", fontsize=9)
             axis.grid(True, alpha=0.3)
             if key is None:
@@ -145,14 +141,3 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
     figure.savefig(written[-1], dpi=90)
     return written
 
-
-def write_montecarlo_files(spec: SweepSpec, outcomes: list[RunOutcome], folder, metrics: list[str],
-                           joints: tuple[int, ...] = JOINTS) -> list[Path]:
-    """percentiles.csv and sensitivity.csv of `metrics` (armcosim.sweeps.montecarlo) and both figures,
-    claimed in the sweep's OutputFolder."""
-    influence = influences(spec, outcomes, metrics)
-    written = [write_percentiles_csv(folder.claim(PERCENTILES_FILE), spec, outcomes, metrics, influence),
-               write_sensitivity_csv(folder.claim(SENSITIVITY_FILE), spec, outcomes, metrics)]
-    for name in FIGURE_FILES:
-        folder.claim(name)
-    return written + write_montecarlo_figures(spec, outcomes, folder.path, joints, influence)

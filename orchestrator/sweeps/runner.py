@@ -422,9 +422,9 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     from armcosim.notes import note
     from armcosim.sweeps.columnar import (RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available,
                                           write_runs_parquet)
-    from armcosim.sweeps.figures import write_sweep_figures
     from armcosim.sweeps.joints import joint_numbers, recording_metric_signals
-    from armcosim.sweeps.montecarlo import FILES as MONTECARLO_FILES
+    from armcosim.sweeps.montecarlo import FIGURE_FILES as MONTECARLO_FIGURES, FILES as MONTECARLO_FILES
+    from armcosim.sweeps.tail_figures import FiguresBeside
 
     check_parquet_available()
     master = check_keys(spec, base)
@@ -466,16 +466,15 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                 finally:
                     if store is not None:
                         _close_store(store, out_dir)
-        write_runs_parquet(ledger.path, folder.claim(RUNS_FILE))
-        for name in SWEEP_FIGURES:
+        for name in (*SWEEP_FIGURES, *(MONTECARLO_FIGURES if spec.error_bound is not None else ())):
             folder.claim(name)
-        figures = write_sweep_figures(ledger.outcomes, out_dir, joints)
-        if spec.error_bound is not None:
-            from armcosim.sweeps.montecarlo_figures import write_montecarlo_files
+        with FiguresBeside(spec, ledger.outcomes, out_dir, joints) as figures:   # drawn beside the tables
+            write_runs_parquet(ledger.path, folder.claim(RUNS_FILE))
+            if spec.error_bound is not None:
+                from armcosim.sweeps.montecarlo import write_tables
 
-            figures += [path for path in write_montecarlo_files(spec, ledger.outcomes, folder, metric_names(joints), joints)
-                        if path.suffix == ".png"]
-        _write_page(folder, spec, base, ledger.outcomes, figures, command, joints)
+                write_tables(spec, ledger.outcomes, folder, metric_names(joints))
+            _write_page(folder, spec, base, ledger.outcomes, figures.result, command, joints)
     return ledger.outcomes
 
 
@@ -488,9 +487,10 @@ def _close_store(store, out_dir: Path) -> None:
         raise OutputFailed(f"writing {out_dir / store.path.name} failed: {error.strerror or error}") from None
 
 
-def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: list[Path],
+def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: Callable[[], list[Path]],
                 command: list[str] | None, joints: tuple[int, ...]) -> Path:
-    """index.html of the sweep folder (armcosim.pages.sweep_page)."""
+    """index.html of the sweep folder (armcosim.pages.sweep_page); `figures` gives the PNGs drawn, waited
+    for once the rest of the page is made (sweeps.tail_figures)."""
     from armcosim.pages.interactive import interactive_figures
     from armcosim.pages.sweep_page import write_sweep_page
     from armcosim.sweeps.summary import GROUP_KEY, METRIC, summary_table
@@ -517,5 +517,5 @@ def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutco
     interactive = interactive_figures(groups, inputs, metric_names(joints), spec.error_bound,
                                       [f"{METRIC}[{joint}]" for joint in joints])
     return write_sweep_page(folder, f"armcosim sweep: {spec.name}", facts, summary_table(spec, outcomes, joints), montecarlo,
-                            interactive, [(o.run.index, o.error) for o in outcomes if not o.ok], figures,
+                            interactive, [(o.run.index, o.error) for o in outcomes if not o.ok], figures(),
                             command or ["armcosim", "sweep", str(spec.source)])
