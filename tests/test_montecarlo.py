@@ -2,6 +2,7 @@
 the FMUs and reproducible, and a sweep on the native FMUs giving the Python FMUs' runs.csv byte for byte."""
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 
@@ -11,6 +12,7 @@ import pytest
 from armcosim.cli.main import main
 from armcosim.locations import resolve_scenario
 from armcosim.master.scenario import load_scenario
+from armcosim.sweeps import montecarlo
 from armcosim.sweeps.montecarlo import (exceedance, montecarlo_table, most_influential, percentiles,
                                         sensitivity_rows, wilson_interval)
 from armcosim.sweeps.statistics import clopper_pearson_upper, first_order_sobol, median, spearman_rho
@@ -232,3 +234,77 @@ def test_montecarlo_figure_tick_labels_never_overlap(tmp_path):
                 assert len(boxes) >= 2, axis.get_title()
                 for first, second in zip(boxes, boxes[1:]):
                     assert not first.overlaps(second), (axis.get_title(), [t.get_text() for t in scale.get_ticklabels()])
+
+
+def _drawn_outcomes(tmp_path, samples: int):
+    """A Monte Carlo sweep file over plant.model_error (drawn) and its outcomes with made-up metrics
+    that follow the draw (no co-simulation: these tests are about the figures)."""
+    path = tmp_path / "s.toml"
+    path.write_text(f'[sweep]\nscenario = "x.toml"\nseed = 1\nsamples = {samples}\nerror_bound = 0.05\n'
+                    '[grid]\n"controller.variant" = [1, 2]\n[random]\n"plant.model_error" = "uniform(0, 0.3)"\n')
+    spec = load_sweep(path)
+    outcomes = []
+    for run in spec.runs():
+        a = run.values["plant.model_error"]
+        metrics = {f"{name}[{joint}]": value for joint in (1, 2) for name, value in (
+            ("rmse", 0.01 + a * run.values["controller.variant"]), ("rmse_after_transient", 1e-5 * 10 ** (4 * a)),
+            ("settling_time", 1.4 + a), ("peak_torque", 200 + 150 * a), ("observer_error_rms", 0.01 + 0.03 * a),
+            ("reaching_time", 1.1 + a), ("observer_settling_time", 0.9 + a))}
+        outcomes.append(RunOutcome(run, metrics=metrics))
+    return spec, outcomes
+
+
+def test_a_large_sweeps_figures_drawn_in_their_own_process_are_the_same_figures(tmp_path, monkeypatch):
+    # Past PARALLEL_RUNS finished runs the figures are drawn in a spawned process while the tables are
+    # written: the same files, drawn by the same functions (their pixels compared: Agg draws the same
+    # data to the same bytes in any process).
+    from armcosim.sweeps import tail_figures
+
+    spec, outcomes = _drawn_outcomes(tmp_path, 20)
+    here, there = tmp_path / "here", tmp_path / "there"
+    here.mkdir()
+    there.mkdir()
+    with tail_figures.FiguresBeside(spec, outcomes, here, (1, 2)) as figures:
+        assert figures._pool is None                           # 40 runs: drawn in this process
+        drawn_here = figures.result()
+    monkeypatch.setattr(tail_figures, "PARALLEL_RUNS", 10)
+    with tail_figures.FiguresBeside(spec, outcomes, there, (1, 2)) as figures:
+        assert figures._pool is not None                       # drawn in the figures' process
+        drawn_there = figures.result()
+    names = ["rmse_distribution.png", "rmse_vs_model_error.png", *montecarlo.FIGURE_FILES]
+    assert [path.name for path in drawn_here] == [path.name for path in drawn_there] == names
+    for name in names:
+        assert (here / name).read_bytes() == (there / name).read_bytes(), name
+
+
+def test_a_drawn_model_errors_runs_are_points_and_a_grids_a_median_band(tmp_path):
+    # rmse_vs_model_error.png: a model error drawn per sample gives every run its own x, drawn as a point;
+    # a model error on a grid keeps its median line and min-max band.
+    from matplotlib.collections import PathCollection, PolyCollection
+
+    from armcosim.sweeps import figures
+
+    spec, outcomes = _drawn_outcomes(tmp_path, 12)
+    drawn = []
+    real_savefig = figures.Figure.savefig
+
+    def keep(figure, *args, **options):
+        drawn.append(figure)
+        return real_savefig(figure, *args, **options)
+
+    figures.Figure.savefig = keep
+    try:
+        figures.write_sweep_figures(outcomes, tmp_path, (1, 2))
+        gridded = [RunOutcome(dataclasses.replace(o.run, values={**o.run.values, "plant.model_error": 0.1 * (i % 3)}),
+                              metrics=o.metrics) for i, o in enumerate(outcomes)]
+        figures.write_sweep_figures(gridded, tmp_path, (1, 2))
+    finally:
+        figures.Figure.savefig = real_savefig
+    points, band = drawn[1], drawn[3]                          # each call draws the distribution, then this
+    assert "each run a point" in points._suptitle.get_text()
+    for axis in points.axes:
+        assert sorted(len(c.get_offsets()) for c in axis.collections if isinstance(c, PathCollection)) == [12, 12]
+    assert "median, band = min to max" in band._suptitle.get_text()
+    for axis in band.axes:
+        assert [len(line.get_xdata()) for line in axis.lines] == [3, 3]           # one median per grid value
+        assert sum(isinstance(c, PolyCollection) for c in axis.collections) == 2
