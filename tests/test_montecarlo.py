@@ -11,7 +11,7 @@ import pytest
 
 from armcosim.cli.main import main
 from armcosim.locations import resolve_scenario
-from armcosim.master.scenario import load_scenario
+from armcosim.application.scenario_files import load_scenario
 from armcosim.sweeps import montecarlo
 from armcosim.sweeps.montecarlo import (exceedance, montecarlo_table, most_influential, percentiles,
                                         sensitivity_rows, wilson_interval)

@@ -93,7 +93,7 @@ def test_runs_recording_only_their_metrics_signals_give_the_same_metrics(impleme
     other outputs are not read, and every metric is the full recording's to the bit."""
     import logging
 
-    from armcosim.master.scenario import load_scenario
+    from armcosim.application.scenario_files import load_scenario
     from armcosim.sweeps.joints import recording_metric_signals
     from armcosim.sweeps.runner import run_one
 

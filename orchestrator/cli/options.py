@@ -74,6 +74,7 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
 
 def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
     """--robot FILE.urdf, --joints NAME,NAME,... and --name PREFIX (docs/robots.md)."""
+    from armcosim.builder.robot_fmus import PLANTS
     from armcosim.robots import SHIPPED as SHIPPED_ROBOTS
 
     parser.add_argument("--robot", type=Path, metavar="FILE.urdf",
@@ -94,7 +95,7 @@ def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
     parser.add_argument("--sensor", metavar="KEY=VALUE,...",
                         help="with --robot: joint sensors between plant and controller, e.g. "
                              "counts=4096,noise=1e-4,delay=1,seed=3 (velocity_filter=SECONDS too; docs/tasks.md)")
-    parser.add_argument("--plant", choices=("newton-euler", "mujoco"), default=None,
+    parser.add_argument("--plant", choices=tuple(PLANTS), default=None,
                         help="with --robot: the plant's physics: the description's Newton-Euler model "
                              "(default) or the MuJoCo engine on the same description (PMujocoArm.fmu; "
                              "needs pip install 'armcosim[mujoco]'; docs/robots.md)")
@@ -130,6 +131,23 @@ def joint_names(text: str) -> list[str]:
     if not all(names):
         raise argparse.ArgumentTypeError(f"{text!r}: give joint names separated by commas, none empty")
     return names
+
+
+def robot_words(args: argparse.Namespace) -> list[str]:
+    """The robot options of a command (add_robot_options) as the words that give them again."""
+    if args.robot is None:
+        return []
+    words = ["--robot", str(args.robot)]
+    for option, flag in (("joints", "--joints"), ("name", "--name"), ("plant", "--plant"), ("reference", "--reference"),
+                         ("tool", "--tool"), ("limits", "--limits"), ("sensor", "--sensor")):
+        value = getattr(args, option)
+        if value is not None:
+            words += [flag, ",".join(value) if option == "joints" else str(value)]
+    for name, value in args.xacro_args:
+        words += ["--xacro-arg", f"{name}:={value}"]
+    for name, folder in args.packages:
+        words += ["--package", f"{name}={folder}"]
+    return words
 
 
 def check_robot_options(args: argparse.Namespace) -> None:

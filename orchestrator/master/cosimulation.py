@@ -135,7 +135,8 @@ class _Instance:
     instantiated: bool = False
     parameter_values: dict[str, object] = field(default_factory=dict)   # read back after initialisation
     warnings: int = 0                    # calls that returned a warning status
-    refused: bool = False                # logged a refused doStep (category adapter.STEP_REFUSED_CATEGORY)
+    refused: bool = False                # logged a refused doStep (in one of refused_step_categories)
+    refused_step_categories: frozenset[str] = frozenset()   # the scenario's (Scenario.refused_step_categories)
 
     def variable(self, name: str, where: str) -> Port:
         """The port `name` (a scalar variable, or an element of an array: q[1])."""
@@ -155,10 +156,10 @@ class _Instance:
                 return [p for p in self.adapter.ports.values() if p.variable is variable]
         return None
 
-    def logged(self, label: str, text: str, refused_step: bool) -> None:
+    def logged(self, label: str, text: str, category: str) -> None:
         """adapter.InstanceReport: the FMU's message kept (the latest 200)."""
         self.messages.append((label, text))
-        self.refused = self.refused or refused_step
+        self.refused = self.refused or category in self.refused_step_categories
         del self.messages[:-200]
 
     def warned(self) -> int:
@@ -345,11 +346,13 @@ class Master:
                 if instance.parameter_values}
 
     # ----- running --------------------------------------------------------------------------
-    def run(self, progress: Callable[[int], None] | None = None, sinks: Sequence[RowSink] | None = None):
+    def run(self, progress: Callable[[int], None] | None = None, sinks: Sequence[RowSink] | None = None,
+            allocate: Callable[[list[str], int, frozenset[str]], Result] = Result.empty):
         """Run the scenario once; progress(steps_done_since_last_call) is called about 100 times.
 
         Without sinks, every row is kept in memory and the Result is returned (refused up front if
-        it cannot fit). With sinks (e.g. a ResultWriter), the rows go to each sink in blocks as the
+        it cannot fit), its room made by allocate(names, rows, text names) (the API's child: in a
+        memory file that its caller maps, master.shared_result). With sinks (e.g. a ResultWriter), the rows go to each sink in blocks as the
         run goes (with output_interval, every n-th row: EveryNth), memory stays bounded whatever the run length, and a RunSummary is returned.
         SIGINT/SIGTERM stop the run at the next communication point (RunInterrupted); any failure
         raises CoSimulationError; either way the sinks hold every row recorded until then. An FMU
@@ -357,7 +360,7 @@ class Master:
         rows up to then: the result has `ended_by` set."""
         every = self.scenario.output_every          # output_interval: every n-th row is kept
         if sinks is None:
-            memory = self.memory_result()
+            memory = self.memory_result(allocate)
             try:
                 self._run(progress, [memory], memory, memory)
             except CoSimulationError as error:
@@ -384,11 +387,10 @@ class Master:
             summary.expected_rows = len(range(0, self.scenario.step_count + 1, every))
         return summary
 
-    def memory_result(self) -> Result:
+    def memory_result(self, allocate: Callable[[list[str], int, frozenset[str]], Result] = Result.empty) -> Result:
         """An empty Result with room for every row of the run (a sink), refused up front
         (ScenarioError) if it cannot fit in the memory available."""
-        return Result.empty(self.record_names, _memory_capacity(self.scenario, self.record_names),
-                            self.text_names)
+        return allocate(self.record_names, _memory_capacity(self.scenario, self.record_names), self.text_names)
 
     @property
     def text_names(self) -> frozenset[str]:
@@ -618,6 +620,7 @@ class Master:
     def _instantiate(self, instance: _Instance, layout: _Layout, strings: StringTable) -> None:
         instance.messages.clear()
         instance.refused = False
+        instance.refused_step_categories = self.scenario.refused_step_categories
         adapter = instance.adapter
         if instance.instantiated:          # kept loaded from the last run: back to the instantiated state
             instance.warnings = 0
