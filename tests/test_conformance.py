@@ -4,7 +4,7 @@ Kinds: the paper's three FMUs as pythonfmu (FMI 2.0), pythonfmu3 (FMI 3.0), nati
 native FMI 3.0 FMUs, and a robot's three and its task FMUs (a motion's table trajectory, the joint
 sensor) as pythonfmu and native FMI 2.0 FMUs (the 3-joint arm of robot_urdfs) and as pythonfmu3 and
 native FMI 3.0 FMUs (its two revolute joints: an FMI 3.0 array has one unit; the native ones in the
-slow set). Every call goes through tests/conformance_host.py
+slow set), and that arm's plant stepped by MuJoCo as pythonfmu, pythonfmu3 and native FMI 2.0 FMUs. Every call goes through tests/conformance_host.py
 (fmpy's raw ctypes functions), and every status is checked against what the standard asks:
 
 - step before initialisation, step or set after fmi*Terminate, a step with h <= 0: fmi*Error;
@@ -16,12 +16,10 @@ slow set). Every call goes through tests/conformance_host.py
   with status discard in the category logStepRefused, and the FMU asks to end the simulation
   (fmi2Terminated / terminateSimulation true), with the same text in every kind.
 
-What the pythonfmu wrappers make impossible is asserted as what they do instead, so that a change
-in either shows (fmu_support/slave_base.py, fmi3_slave.py, docs/fmi-notes.md): their gets and
-sets return OK whatever the slave does (the error is logged with status error and stops the
-instance: the next step is refused), pythonfmu's doStep can return discard but not error, and
-pythonfmu3 passes neither a get's nValues nor the instantiation token to Python. NULL arguments
-crash both wrappers, so those sequences run on the native kinds only.
+The Python FMUs carry armcosim's own wrapper (native/python_wrapper, builder/python_wrapper.py) in place
+of pythonfmu's and pythonfmu3's binaries, and are held to all of it, as the native FMUs are: every kind
+gets the same statuses and texts. tests/test_python_fmu_wrapper.py checks pythonfmu's binary, kept
+where no C compiler is found, the old way.
 """
 from __future__ import annotations
 
@@ -32,6 +30,7 @@ from pathlib import Path
 import pytest
 
 from conformance_host import DISCARD, ERROR, NO_SUCH_VR, OK, RawHost
+from armcosim.builder.python_wrapper import SETTINGS_ENTRY as WRAPPER_SETTINGS
 from armcosim.fmu_support.log_categories import STEP_REFUSED_CATEGORY
 
 H = 1e-3                                   # the paper's step and the controller's sample period
@@ -40,6 +39,7 @@ ROBOT = ("MixedArm", "MixedController", "MixedTrajectory")
 TASK = ("MixedWaveTrajectory", "MixedSensor")          # a motion's table trajectory, the joint sensor
 ROBOT3 = ("RevArm", "RevController", "RevTrajectory")   # FMI 3.0: the arm's two revolute joints (one unit)
 TASK3 = ("RevWaveTrajectory", "RevSensor")
+MUJOCO = ("RevMujocoArm",)                              # the revolute arm's plant stepped by MuJoCo
 
 
 #: kind -> (fixture giving its folder, subfolder, FMU names, native?)
@@ -56,12 +56,17 @@ KINDS = {
     "task-native-fmi2": ("task_fmu_dir", "native", TASK, True),
     "robot-native-fmi3": ("native_fmi3_robot_dir", "", ROBOT3, True),
     "task-native-fmi3": ("native_fmi3_robot_dir", "", TASK3, True),
+    "mujoco-python-fmi2": ("mujoco_fmu_dir", "", MUJOCO, False),
+    "mujoco-python-fmi3": ("mujoco_fmu_dir", "fmi3", MUJOCO, False),
+    "mujoco-native-fmi2": ("mujoco_fmu_dir", "native", MUJOCO, True),
 }
 #: kinds in the slow set: five more C builds, for the FMI 3.0 glue that paper-native-fmi3 runs by default
 SLOW_KINDS = {"robot-native-fmi3", "task-native-fmi3"}
 FMUS = [pytest.param(kind, name, id=f"{kind}-{name}", marks=[pytest.mark.slow] if kind in SLOW_KINDS else [])
         for kind, (_, _, names, _) in KINDS.items() for name in names]
 NATIVE_FMUS = [p for p in FMUS if KINDS[p.values[0]][3]]
+#: every kind: the native FMUs' glue and the Python FMUs' wrapper are armcosim's C (where a compiler was found)
+STANDARD_FMUS = FMUS
 FMI3_FMUS = [p for p in FMUS if p.values[0].endswith("fmi3")]
 
 
@@ -71,6 +76,8 @@ def host(request, kind, name):
     folder = Path(request.getfixturevalue(fixture)) / subfolder
     opened = RawHost(folder / f"{name}.fmu")
     opened.native = KINDS[kind][3]
+    # armcosim's wrapper in a Python FMU: its settings file beside the slave script
+    opened.standard = opened.native or (Path(opened.unzip_dir) / WRAPPER_SETTINGS).is_file()
     yield opened
     opened.close()
 
@@ -85,15 +92,14 @@ def refused_in_every_way(host: RawHost, status: int, terminate: bool, text: str 
 
 
 def error_status(host: RawHost) -> int:
-    """What a forbidden get, set or lifecycle call returns: fmi*Error from the native FMUs; OK from the
-    Python ones, whose wrappers return OK from every such call (the slave logs the error instead)."""
-    return ERROR if host.native else OK
+    """What a forbidden get, set or lifecycle call returns: fmi*Error from armcosim's glue and wrapper."""
+    assert host.standard, f"{host.path.name} carries no armcosim wrapper (was a C compiler found?)"
+    return ERROR
 
 
 def step_error_status(host: RawHost) -> int:
-    """What a forbidden doStep returns: fmi*Error, except from pythonfmu (FMI 2.0), whose doStep can
-    only succeed or discard."""
-    return DISCARD if not host.native and not host.fmi3 else ERROR
+    """What a forbidden doStep returns: fmi*Error."""
+    return error_status(host)
 
 
 def an_input(host: RawHost):
@@ -146,6 +152,17 @@ def test_a_time_jump_is_refused_with_the_same_text_in_every_kind(host):
                          "must be t = 0.001, where the last step ended (no time jumps)")
     # and every later step, even one at the right time
     refused_in_every_way(host, *host.step(H, H), "step at t = 0.001 refused: an earlier error stopped this instance")
+
+
+@pytest.mark.parametrize("kind, name", FMUS)
+def test_the_run_starts_at_the_hosts_start_time(host):
+    # startTime reaches the model (pythonfmu3's own wrapper dropped it: its FMUs started at t = 0 and
+    # refused a first step at t = 1 s as a time jump); a step from t = 0 is then the time jump
+    host.initialize(start=1.0)
+    assert host.step(1.0, H) == (OK, False), host.messages
+    assert host.step(1.0 + H, H) == (OK, False), host.messages
+    refused_in_every_way(host, *host.step(0.0, H), "step at t = 0.0, h = 0.001 refused: the communication point "
+                         f"must be t = {1.0 + H + H!r}, where the last step ended (no time jumps)")
 
 
 @pytest.mark.parametrize("kind, name", FMUS)
@@ -208,20 +225,20 @@ def test_an_fmi3_set_of_the_wrong_size_writes_nothing(host, missing):
     refused_in_every_way(host, *host.step(0.0, H))
 
 
-@pytest.mark.parametrize("kind, name", [p for p in FMI3_FMUS if KINDS[p.values[0]][3]])
+@pytest.mark.parametrize("kind, name", FMI3_FMUS)
 @pytest.mark.parametrize("missing", [1, -1])
-def test_a_native_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host, missing):
-    # pythonfmu3 never tells the slave a get's nValues (it copies nValues items of the list it gets
-    # back): only the native FMUs can refuse this, so only they are asked; an array of one value
-    # per joint read with one value too few or too many
+def test_an_fmi3_get_of_the_wrong_size_is_an_error_and_writes_nothing(host, missing):
+    # an array of one value per joint read with one value too few or too many: armcosim's glue and
+    # wrapper check nValues before anything is written (pythonfmu3's wrapper copied nValues items of
+    # the slave's list, writing past the end)
     host.initialize()
     output = next(v for v in host.of_causality("output") if v.size == 2)
     status, values = host.get([output.vr], output.size - missing)
     assert status == ERROR and all(math.isnan(v) for v in values), values
 
 
-# ----- NULL (native FMUs: the pythonfmu wrappers dereference every pointer unchecked) -------------------
-@pytest.mark.parametrize("kind, name", NATIVE_FMUS)
+# ----- NULL (where the standard lets an FMU check; pythonfmu's wrappers dereferenced every pointer) -------
+@pytest.mark.parametrize("kind, name", STANDARD_FMUS)
 def test_null_arguments_are_errors_where_the_standard_lets_the_fmu_check(host):
     host.initialize()
     output = host.of_causality("output")[0]
@@ -232,17 +249,17 @@ def test_null_arguments_are_errors_where_the_standard_lets_the_fmu_check(host):
     assert host.step(0.0, H, instance=None)[0] == ERROR
 
 
-@pytest.mark.parametrize("kind, name", NATIVE_FMUS)
+@pytest.mark.parametrize("kind, name", STANDARD_FMUS)
 def test_a_null_instance_name_gives_no_instance(host):
-    # pythonfmu makes a std::string of it: only the native FMUs can refuse it
+    # (pythonfmu's wrappers made a std::string of it)
     assert not host.instantiate(null_name=True)
     assert host.messages and "instanceName is NULL" in host.messages[-1][2], host.messages
     assert host.instantiate()
 
 
-@pytest.mark.parametrize("kind, name", NATIVE_FMUS)
+@pytest.mark.parametrize("kind, name", STANDARD_FMUS)
 def test_a_wrong_instantiation_token_gives_no_instance(host):
-    # pythonfmu and pythonfmu3 pass no GUID or token to Python: only the native FMUs can check it
+    # (pythonfmu's wrappers passed no GUID or token to Python)
     assert not host.instantiate(token="{00000000-0000-0000-0000-000000000000}")
     assert host.messages and "does not match" in host.messages[-1][2], host.messages
     assert host.instantiate()
@@ -250,8 +267,8 @@ def test_a_wrong_instantiation_token_gives_no_instance(host):
 
 @pytest.mark.parametrize("kind, name", FMUS)
 def test_a_refused_initialisation_refuses_every_step(host):
-    # a parameter out of its declared range: every FMU refuses to run (native: fmi*Error from
-    # exitInitializationMode; pythonfmu ignores what exit_initialization_mode returns: OK, logged)
+    # a parameter out of its declared range: every FMU refuses to run, fmi*Error from
+    # exitInitializationMode (pythonfmu's wrappers ignored what exit_initialization_mode returns)
     parameter = host.of_causality("parameter")[0]
     assert host.instantiate()
     assert host.set([parameter.vr], [math.nan] * parameter.size) == OK
