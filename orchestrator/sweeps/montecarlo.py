@@ -174,3 +174,10 @@ def montecarlo_table(spec: SweepSpec, outcomes: list[RunOutcome], joints: tuple[
 def _shown(value: float) -> str:
     """A percentile as the summary prints it: n/a where no finished run has the metric (NaN)."""
     return "n/a" if math.isnan(value) else f"{value:.3g}"
+
+
+def write_tables(spec: SweepSpec, outcomes: list[RunOutcome], folder, metrics: list[str]) -> list[Path]:
+    """percentiles.csv and sensitivity.csv of `metrics`, claimed in the sweep's OutputFolder (its
+    figures: sweeps.montecarlo_figures)."""
+    return [write_percentiles_csv(folder.claim(PERCENTILES_FILE), spec, outcomes, metrics),
+            write_sensitivity_csv(folder.claim(SENSITIVITY_FILE), spec, outcomes, metrics)]

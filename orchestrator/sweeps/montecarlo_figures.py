@@ -15,9 +15,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import (FuncFormatter, LogLocator, MaxNLocator, NullFormatter, NullLocator,
                                ScalarFormatter)
 
-from armcosim.sweeps.montecarlo import (FIGURE_FILES, JOINTS, PERCENTILES_FILE, SENSITIVITY_FILE, groups,
-                                        metric_values, most_influential, write_percentiles_csv,
-                                        write_sensitivity_csv)
+from armcosim.sweeps.montecarlo import FIGURE_FILES, JOINTS, groups, metric_values, most_influential
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
 from armcosim.sweeps.summary import METRIC
@@ -143,13 +141,3 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
     figure.savefig(written[-1], dpi=90)
     return written
 
-
-def write_montecarlo_files(spec: SweepSpec, outcomes: list[RunOutcome], folder, metrics: list[str],
-                           joints: tuple[int, ...] = JOINTS) -> list[Path]:
-    """percentiles.csv and sensitivity.csv of `metrics` (armcosim.sweeps.montecarlo) and both figures,
-    claimed in the sweep's OutputFolder."""
-    written = [write_percentiles_csv(folder.claim(PERCENTILES_FILE), spec, outcomes, metrics),
-               write_sensitivity_csv(folder.claim(SENSITIVITY_FILE), spec, outcomes, metrics)]
-    for name in FIGURE_FILES:
-        folder.claim(name)
-    return written + write_montecarlo_figures(spec, outcomes, folder.path, joints)

@@ -49,6 +49,12 @@ POLL_SECONDS = 0.25
 WORKERS_SECONDS = 2.0
 #: Dask settings of the local cluster: see the module's docstring.
 ISOLATION = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+#: Dask's time-based work in the local cluster, less often than its defaults (system monitor 0.5 s, the
+#: nannies' memory monitor 0.1 s, the event loops' tick 20 ms): idle, the cluster of two workers took
+#: 11 % of a core with them and 3 % with these, which the runs share the cores with. A worker past its
+#: memory limit is still stopped within a second.
+QUIETER = {"distributed.admin.system-monitor.interval": "2s", "distributed.worker.memory.monitor-interval": "1s",
+           "distributed.admin.tick.interval": "200ms"}
 
 
 class SchedulerUnreachable(SweepError):
@@ -233,7 +239,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                 yield client
             return
         # dashboard_address=None still binds the scheduler's HTTP server to :8787; port 0 takes any free port.
-        with dask.config.set(ISOLATION):      # read by the scheduler as it starts
+        with dask.config.set({**ISOLATION, **QUIETER}):      # read by the scheduler and workers as they start
             with warnings.catch_warnings():    # "Port 8787 is already in use" and the like: not the user's concern
                 warnings.simplefilter("ignore", UserWarning)
                 cluster = LocalCluster(n_workers=worker_count(workers), threads_per_worker=1, processes=True,
@@ -416,13 +422,14 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     from armcosim.notes import note
     from armcosim.sweeps.columnar import (RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available,
                                           write_runs_parquet)
-    from armcosim.sweeps.figures import write_sweep_figures
-    from armcosim.sweeps.joints import joint_numbers
-    from armcosim.sweeps.montecarlo import FILES as MONTECARLO_FILES
+    from armcosim.sweeps.joints import joint_numbers, recording_metric_signals
+    from armcosim.sweeps.montecarlo import FIGURE_FILES as MONTECARLO_FIGURES, FILES as MONTECARLO_FILES
+    from armcosim.sweeps.tail_figures import FiguresBeside
 
     check_parquet_available()
     master = check_keys(spec, base)
     joints = joint_numbers(base)
+    runs_base = base if save_results else recording_metric_signals(base, master.record_names)
     runs = spec.runs()
     per_run = RUNS_CSV_BYTES_PER_RUN + (csv_size(base.step_count + 1, len(master.record_names)) if save_results else 0)
 
@@ -449,7 +456,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
 
         with dask_client(workers, scheduler) as client:
             try:
-                execute(client, base, runs, spec.band, save_results, show_progress, keep)
+                execute(client, runs_base, runs, spec.band, save_results, show_progress, keep)
             finally:                                       # also after a signal or a lost scheduler
                 try:
                     ledger.close()
@@ -459,16 +466,15 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                 finally:
                     if store is not None:
                         _close_store(store, out_dir)
-        write_runs_parquet(ledger.path, folder.claim(RUNS_FILE))
-        for name in SWEEP_FIGURES:
+        for name in (*SWEEP_FIGURES, *(MONTECARLO_FIGURES if spec.error_bound is not None else ())):
             folder.claim(name)
-        figures = write_sweep_figures(ledger.outcomes, out_dir, joints)
-        if spec.error_bound is not None:
-            from armcosim.sweeps.montecarlo_figures import write_montecarlo_files
+        with FiguresBeside(spec, ledger.outcomes, out_dir, joints) as figures:   # drawn beside the tables
+            write_runs_parquet(ledger.path, folder.claim(RUNS_FILE))
+            if spec.error_bound is not None:
+                from armcosim.sweeps.montecarlo import write_tables
 
-            figures += [path for path in write_montecarlo_files(spec, ledger.outcomes, folder, metric_names(joints), joints)
-                        if path.suffix == ".png"]
-        _write_page(folder, spec, base, ledger.outcomes, figures, command, joints)
+                write_tables(spec, ledger.outcomes, folder, metric_names(joints))
+            _write_page(folder, spec, base, ledger.outcomes, figures.result, command, joints)
     return ledger.outcomes
 
 
@@ -481,9 +487,10 @@ def _close_store(store, out_dir: Path) -> None:
         raise OutputFailed(f"writing {out_dir / store.path.name} failed: {error.strerror or error}") from None
 
 
-def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: list[Path],
+def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: Callable[[], list[Path]],
                 command: list[str] | None, joints: tuple[int, ...]) -> Path:
-    """index.html of the sweep folder (armcosim.pages.sweep_page)."""
+    """index.html of the sweep folder (armcosim.pages.sweep_page); `figures` gives the PNGs drawn, waited
+    for once the rest of the page is made (sweeps.tail_figures)."""
     from armcosim.pages.interactive import interactive_figures
     from armcosim.pages.sweep_page import write_sweep_page
     from armcosim.sweeps.summary import GROUP_KEY, METRIC, summary_table
@@ -510,5 +517,5 @@ def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutco
     interactive = interactive_figures(groups, inputs, metric_names(joints), spec.error_bound,
                                       [f"{METRIC}[{joint}]" for joint in joints])
     return write_sweep_page(folder, f"armcosim sweep: {spec.name}", facts, summary_table(spec, outcomes, joints), montecarlo,
-                            interactive, [(o.run.index, o.error) for o in outcomes if not o.ok], figures,
+                            interactive, [(o.run.index, o.error) for o in outcomes if not o.ok], figures(),
                             command or ["armcosim", "sweep", str(spec.source)])
