@@ -32,12 +32,14 @@ def cycles(path: str, count: int, parameters: dict) -> dict:
     description = read_model_description(path)
     variables = {v.name: v for v in description.modelVariables}
     unzip_dir = extract(path)
-    fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzip_dir,
-                    modelIdentifier=description.coSimulation.modelIdentifier, instanceName="endurance")
     start = None
     for cycle in range(count):
         if cycle == min(WARM_UP, count - 1):
             start = resident_kib()
+        # a new FMU2Slave per cycle: fmpy's freeInstance also unloads the FMU's library (as a host that
+        # loads an FMU per instance does), so its function pointers are not called again
+        fmu = FMU2Slave(guid=description.guid, unzipDirectory=unzip_dir,
+                        modelIdentifier=description.coSimulation.modelIdentifier, instanceName="endurance")
         fmu.instantiate(loggingOn=False)
         for name, value in parameters.items():
             setter = fmu.setInteger if variables[name].type == "Integer" else fmu.setReal

@@ -250,10 +250,11 @@ PROBE_CASES = _probe_cases()
 
 def _assert_clean_refusal(code: int, report: dict | None, stderr: str, expected: str) -> None:
     assert code == 0, f"probe ended with {code} (negative: signal {-code}): {stderr[-2000:]}"
-    # Initialisation returns OK (pythonfmu cannot return an error without an exception, which would
-    # corrupt the instance); a refusal there is logged with status error (3), a refused step with
-    # the status it returns, discard (2), and every step discards.
-    assert report["exit"] == "ok" and report["steps"] == [2, 2] and report["terminate"] == "ok"
+    # A refusal at initialisation is logged with status error (3) and returned by
+    # exitInitializationMode as fmi2Error (3, armcosim's wrapper of the Python FMUs, as the native
+    # glue); a refused step is logged with the status it returns, discard (2), and every step discards.
+    initialisation = 3 if expected.startswith("refusing to run") else "ok"
+    assert report["exit"] == initialisation and report["steps"] == [2, 2] and report["terminate"] == "ok"
     logged = [text for status, text in report["messages"] if status == refusal_status(expected)]
     assert any(expected in text for text in logged), report["messages"]
 
@@ -321,6 +322,7 @@ def test_many_instantiate_step_free_cycles_in_one_process(fmu_dir, fmu):
     assert completed.returncode == 0, f"exit {completed.returncode} (negative: a signal): {completed.stderr}"
     report = json.loads(completed.stdout)
     print(report)                         # the memory growth, shown with pytest -s
-    # docs/fmi-notes.md measured about 20 KiB per cycle lost in pythonfmu's wrapper itself; far below one
-    # controller history (2344 KiB), so 1024 KiB separates "instances are freed" from "they leak".
+    # Resident memory moves in pages and in fmpy's own allocations for each load (about 30 KiB a cycle over
+    # 20 cycles here; armcosim's wrapper keeps 0.04 KiB, docs/fmi-notes.md); far below one controller
+    # history (2344 KiB), so 1024 KiB separates "instances are freed" from "they leak".
     assert report["cycles"] == CYCLES and report["growth_per_cycle_kib"] < 1024
