@@ -3,6 +3,7 @@
 input refused before the run as a ScenarioError with nothing printed beside it."""
 from __future__ import annotations
 
+import logging
 import os
 import shlex
 import subprocess
@@ -91,6 +92,9 @@ def test_quiet_leaves_out_notes_and_verbose_shows_the_fmus_messages(tmp_path, fm
                  "--out", "out"]) == 0
     printed = capsys.readouterr()
     assert printed.err == "" and "RMSE (rad)" in printed.out          # the results, no notes
+    # -q holds for that command only: main() run in this process leaves the levels as it found them
+    from armcosim import notes
+    assert notes.level() == notes.NORMAL and logging.getLogger().level != logging.ERROR
     # A run an FMU refuses: the error names the cause once; --verbose adds the FMU's own log line.
     refused = ["--stop", "0.1", "--out", "bad", "--set", "controller.l1=1.2", "--set", "controller.l2=1.5"]
     assert _run(fmu_dir, *refused) == EXIT_BAD_INPUT

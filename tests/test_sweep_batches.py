@@ -88,7 +88,7 @@ def test_a_prepared_base_runs_each_value_set_as_the_whole_way_does(paper_scenari
 
 
 @pytest.mark.parametrize("implementation", ["python", "native"])
-def test_runs_recording_only_their_metrics_signals_give_the_same_metrics(implementation, request, monkeypatch):
+def test_runs_recording_only_their_metrics_signals_give_the_same_metrics(implementation, request):
     """A sweep that keeps no results records only what its metrics read (sweeps.joints): the FMUs'
     other outputs are not read, and every metric is the full recording's to the bit."""
     import logging
@@ -99,7 +99,6 @@ def test_runs_recording_only_their_metrics_signals_give_the_same_metrics(impleme
 
     from helpers import PAPER
 
-    monkeypatch.setattr(logging.getLogger("armcosim.fmu"), "disabled", False)     # run_one silences it
     fmu_dir = request.getfixturevalue("fmu_dir" if implementation == "python" else "native_fmu_dir")
     full = load_scenario(PAPER, fmu_dir=fmu_dir).with_overrides(["simulation.stop_time=2.5"])
     master = Master(full)
@@ -110,6 +109,8 @@ def test_runs_recording_only_their_metrics_signals_give_the_same_metrics(impleme
             for index in range(4)]
     outcomes = {name: [run_one(base, FmuFiles.of(base), run, 0.02, keep_result=True) for run in runs]
                 for name, base in (("full", full), ("lean", lean))}
+    # run_one silences the FMUs' log for its run only: a run in this process leaves it as it was
+    assert not logging.getLogger("armcosim.fmu").disabled
     for whole, lean_run in zip(outcomes["full"], outcomes["lean"]):
         assert whole.ok and lean_run.ok, (whole.error, lean_run.error)
         assert dict(lean_run.metrics) == dict(whole.metrics)        # == on floats: bit for bit (no NaN here)

@@ -562,8 +562,12 @@ def set_verbosity(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from armcosim import notes
     from armcosim.master.interrupt import StopSignal, exit_code, handle_stop_signals
 
+    # -q/-v hold for this command only: a command run in-process (a test, a script calling main)
+    # leaves the notes' level and the root logger's level as it found them.
+    notes_level, root_level = notes.level(), logging.getLogger().level
     # From here on a stop signal (SIGINT, SIGTERM, SIGHUP) ends the command at once while it reads,
     # checks, builds or unpacks (StopSignal), and at the next communication point while FMUs run
     # (armcosim.master.interrupt); either way with 128 + its number and what is done kept.
@@ -573,6 +577,9 @@ def main(argv: list[str] | None = None) -> int:
         except StopSignal as stop:
             print(f"{stop}", file=sys.stderr)
             return exit_code(stop.signal)
+        finally:
+            notes.set_level(notes_level)
+            logging.getLogger().setLevel(root_level)
 
 
 def _main(argv: list[str] | None) -> int:

@@ -17,6 +17,7 @@ SIGHUP end it with SweepInterrupted; either way runs.csv keeps every finished ru
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import logging
@@ -135,8 +136,7 @@ def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_res
     from armcosim.study.metrics import joint_metrics
     from armcosim.sweeps.joints import measured_joints
 
-    logging.getLogger("armcosim.fmu").disabled = True      # the FMU's message is recorded in the outcome
-    with _ONE_RUN_AT_A_TIME:
+    with _ONE_RUN_AT_A_TIME, _fmu_log_off():
         announce_start(run.index)                          # which run this worker executes, if it dies
         try:
             result = PreparedRun(base, fmus.localise).run(run.values)
@@ -148,6 +148,18 @@ def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_res
             return RunOutcome(run, error=f"{type(error).__name__}: {error}")
     values = {name: value for m in metrics for name, value in _joint_values(m).items()}
     return RunOutcome(run, metrics=values, result=result if keep_result else None)
+
+
+@contextlib.contextmanager
+def _fmu_log_off():
+    """The FMUs' log off for one run (its message is recorded in the outcome), then as it was: a run
+    made in the caller's process leaves its logging as it found it."""
+    fmu_log = logging.getLogger("armcosim.fmu")
+    was_disabled, fmu_log.disabled = fmu_log.disabled, True
+    try:
+        yield
+    finally:
+        fmu_log.disabled = was_disabled
 
 
 def _joint_values(metrics) -> dict[str, float]:
