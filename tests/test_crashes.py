@@ -274,7 +274,10 @@ def test_crashing_runs_never_fail_other_runs_of_a_sweep(tmp_path, fmu_dir, crash
     sweep.write_text('[sweep]\nscenario = "paper_crasher.toml"\n[set]\n"simulation.stop_time" = 0.3\n'
                      '[grid]\n"crasher.mode" = [0, 1, 0, 3]\n')
     out = tmp_path / "out"
-    completed = subprocess.run(_command("sweep", str(sweep), "--workers", "2", *_run_options(fmu_dir, out)),
+    # --save-results: the runs record every output, so the crasher's (connected to nothing, read by no
+    # metric) are read through getReal; without it a sweep reads only what its metrics need
+    completed = subprocess.run(_command("sweep", str(sweep), "--workers", "2", "--save-results",
+                                        *_run_options(fmu_dir, out)),
                                cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert completed.returncode == 1, completed.stderr          # some runs failed: the exit code says so
     assert "Traceback" not in completed.stderr
@@ -282,8 +285,9 @@ def test_crashing_runs_never_fail_other_runs_of_a_sweep(tmp_path, fmu_dir, crash
         rows = list(csv.DictReader(handle))
     assert [row["outcome"] for row in rows] == ["ok", "failed", "ok", "failed"]
     assert rows[1]["error"].startswith("its worker process died while running it, also when retried on a fresh worker")
-    # pythonfmu's fatal path corrupts the heap: the run fails with the FMU's message, or its worker dies
-    # (then twice, on a fresh worker too); either way it is recorded with its own cause.
+    # armcosim's wrapper turns the exception into fmi2Error and the run fails with the FMU's message;
+    # pythonfmu's own binary (no C compiler) took a fatal path that corrupts the heap, and the worker
+    # died (twice, on a fresh worker too); either way it is recorded with its own cause.
     assert ("RuntimeError('getReal fails on purpose')" in rows[3]["error"] and "FMU 'crasher'" in rows[3]["error"]) \
         or rows[3]["error"].startswith("its worker process died while running it, also when retried")
     # The good runs are the same scenario: bit-identical metrics, whichever worker and neighbours they had.

@@ -8,7 +8,6 @@ signals (the sweeps' behaviour before the section existed).
 """
 from __future__ import annotations
 
-import copy
 import dataclasses
 
 from armcosim.master.scenario import Scenario
@@ -41,6 +40,5 @@ def recording_metric_signals(base: Scenario, recorded: list[str]) -> Scenario:
     copied row by row). The metrics are the same numbers: the same values of the same rows."""
     signals = [name for joint in measured_joints(base, recorded) for name in dataclasses.astuple(joint)
                if name is not None]
-    scenario = copy.copy(base)
-    scenario.record = list(dict.fromkeys(signals))
-    return scenario
+    # a checked base gives a checked copy (dataclasses.replace checks it, once: its record changed)
+    return dataclasses.replace(base, record=list(dict.fromkeys(signals)))
