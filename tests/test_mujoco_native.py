@@ -29,6 +29,7 @@ H = 1e-3
 #: MuJoCo operations on the same model, so any difference is a defect of the C twin, not rounding.
 TOLERANCE = 1e-12
 SUPPRESSIONS = ROOT / "native" / "tests" / "mujoco.supp"
+LD_SO_SUPPRESSIONS = ROOT / "native" / "tests" / "ld_so.supp"
 
 
 @pytest.fixture(scope="module")
@@ -167,6 +168,7 @@ def test_instances_leak_nothing_per_cycle_and_make_no_memory_error_under_valgrin
     reports = []
     for cycles in (2, 12):
         completed = subprocess.run([valgrind, "--keep-debuginfo=yes", f"--suppressions={SUPPRESSIONS}",
+                                    f"--suppressions={LD_SO_SUPPRESSIONS}",
                                     "--leak-check=full", "--errors-for-leak-kinds=none", "--error-exitcode=9",
                                     str(c_host), str(binary), "cycles", str(cycles), guid],
                                    capture_output=True, text=True, timeout=600, cwd=tmp_path)

@@ -22,6 +22,8 @@ from test_native_fmus import CONTROLLER_OUTPUTS, _controller_signals, _fmpy_logg
 
 C_HOST = ROOT / "native" / "tests" / "c_host.c"
 H = 1e-3
+#: glibc's dynamic loader's own false reports under valgrind (its word-wise strncmp of library paths)
+LD_SO_SUPPRESSIONS = ROOT / "native" / "tests" / "ld_so.supp"
 STEPS = 300
 
 
@@ -161,7 +163,8 @@ def test_the_wrapper_frees_every_block_it_allocates_under_valgrind(fmu_dir, c_ho
     # while the interpreter's caches fill).
     library, guid = _unpacked(fmu_dir / f"{name}.fmu", tmp_path / "unpacked")
     cycles = 20
-    completed = subprocess.run(["env", "-i", "PYTHONMALLOC=malloc", shutil.which("valgrind"), "--leak-check=full",
+    completed = subprocess.run(["env", "-i", "PYTHONMALLOC=malloc", shutil.which("valgrind"), f"--suppressions={LD_SO_SUPPRESSIONS}",
+                                "--leak-check=full",
                                 str(c_host), str(library), "cycles", str(cycles), guid],
                                capture_output=True, text=True, timeout=900)
     report = completed.stderr
@@ -189,7 +192,8 @@ def test_the_fmi3_wrapper_loses_nothing_and_makes_no_memory_error_under_valgrind
         archive.extractall(tmp_path / "unpacked")
     tau = next(v for v in description.modelVariables if v.name == "tau")
     library = tmp_path / "unpacked" / "binaries" / "x86_64-linux" / "FoNftsmController.so"
-    completed = subprocess.run(["env", "-i", "PYTHONMALLOC=malloc", shutil.which("valgrind"), "--leak-check=full",
+    completed = subprocess.run(["env", "-i", "PYTHONMALLOC=malloc", shutil.which("valgrind"), f"--suppressions={LD_SO_SUPPRESSIONS}",
+                                "--leak-check=full",
                                 str(program), str(library), description.instantiationToken,
                                 f"{tmp_path / 'unpacked' / 'resources'}/", "0.0", H.hex(), "50",
                                 str(tau.valueReference), "2"], capture_output=True, text=True, timeout=900)
