@@ -7,8 +7,6 @@
 
 #include "armcosim_symbols.h"
 /* Shared with the FMU's other C files: prefixed in a build with FMI2_ or FMI3_FUNCTION_PREFIX (armcosim_symbols.h). */
-#define glue_experiment_problem ARMCOSIM_SYMBOL(glue_experiment_problem)
-#define glue_step_problem ARMCOSIM_SYMBOL(glue_step_problem)
 #define glue_time_jump ARMCOSIM_SYMBOL(glue_time_jump)
 #define glue_initialize ARMCOSIM_SYMBOL(glue_initialize)
 #define glue_real_value ARMCOSIM_SYMBOL(glue_real_value)
@@ -24,6 +22,7 @@
 #include <stdint.h>
 
 #include "armcosim_model.h"
+#include "call_arguments.h"
 
 /* The serialized FMU state starts with this header (magic: the glue's own, so states of the two
  * FMI versions of one model are told apart). */
@@ -35,11 +34,6 @@ typedef struct {
     double start_time, last_successful_time;
 } StateHeader;
 
-/* The experiment's times (setupExperiment, FMI 3.0's enterInitializationMode): 0, or -1 with the
- * reason in `problem`. */
-int glue_experiment_problem(double start_time, int stop_time_defined, double stop_time, char *problem, size_t size);
-/* A communication step's arguments (doStep): 0, or -1 with the reason in `problem`. */
-int glue_step_problem(double t, double h, char *problem, size_t size);
 /* A doStep at t (step h) when the last step ended at `expected`: 0 when t is within
  * armcosim_time_tolerance of it, else -1 with the refusal ("step at t = .., h = .. refused: the
  * communication point must be t = .., where the last step ended (no time jumps)") in `message`:

@@ -11,13 +11,13 @@
  * fmi2Error and a message.  Every error stops the instance: later steps are refused (fmi2Discard,
  * fmi2Terminated true), with the native FMUs' texts.  fmi2FreeInstance drops the slave and frees
  * every block (python_host.h says how Python is reached). */
-#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdint.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "call_arguments.h"
 #include "pyformat.h"
 #include "python_host.h"
 #include "slave_calls.h"
@@ -319,15 +319,12 @@ static fmi2Status call_and_settle(Instance *inst, const char *function, const ch
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     Instance *inst = (Instance *)c;
-    char start[40], stop[40];
+    char problem[160];
     int gil;
     fmi2Status status;
     if (check_call(inst, "fmi2SetupExperiment", PHASE_INSTANTIATED) != fmi2OK) return fmi2Error;
-    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
-        py_repr(startTime, start, sizeof start);
-        py_repr(stopTime, stop, sizeof stop);
-        log_format(inst, fmi2Error, "fmi2SetupExperiment: startTime = %s must be finite and stopTime = %s not "
-                   "before it", start, stop);
+    if (glue_experiment_problem(startTime, stopTimeDefined, stopTime, problem, sizeof problem) != 0) {
+        log_format(inst, fmi2Error, "fmi2SetupExperiment: %s", problem);
         return fmi2Error;
     }
     gil = inst->link.py->PyGILState_Ensure();
@@ -761,17 +758,14 @@ static fmi2Status refuse_step(Instance *inst, const char *message) {
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     Instance *inst = (Instance *)c;
-    char message[MESSAGE_SIZE], t_text[40], h_text[40];
+    char message[MESSAGE_SIZE], t_text[40];
     PyObject *done = NULL;
     fmi2Status status;
     int gil, stepped = 0;
     (void)noSetFMUStatePriorToCurrentPoint;
     if (check_call(inst, "fmi2DoStep", PHASE_STEP_COMPLETE | PHASE_STEP_FAILED) != fmi2OK) return fmi2Error;
-    if (!(isfinite(currentCommunicationPoint) && communicationStepSize > 0.0 && isfinite(communicationStepSize))) {
-        py_repr(currentCommunicationPoint, t_text, sizeof t_text);
-        py_repr(communicationStepSize, h_text, sizeof h_text);
-        log_format(inst, fmi2Error, "fmi2DoStep: currentCommunicationPoint = %s must be finite and "
-                   "communicationStepSize = %s finite and > 0", t_text, h_text);
+    if (glue_step_problem(currentCommunicationPoint, communicationStepSize, message, sizeof message) != 0) {
+        log_format(inst, fmi2Error, "fmi2DoStep: %s", message);
         return fmi2Error;
     }
     if (inst->link.failed) {

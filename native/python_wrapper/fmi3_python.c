@@ -11,7 +11,6 @@
  * logged, every Python exception a status and a message, every error stopping the instance (later
  * steps refused with terminateSimulation true).  The functions of the standard this FMU has no use
  * for are fmi3_unsupported.c's. */
-#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdint.h>
@@ -19,6 +18,7 @@
 #include <string.h>
 
 #include "fmi3Functions.h"
+#include "call_arguments.h"
 #include "pyformat.h"
 #include "python_host.h"
 #include "slave_calls.h"
@@ -336,16 +336,13 @@ static fmi3Status call_and_settle(Instance *inst, const char *function, const ch
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     Instance *inst = (Instance *)instance;
-    char start[40], stop[40];
+    char problem[160];
     int gil, status;
     (void)toleranceDefined;
     (void)tolerance;
     if (check_call(inst, "fmi3EnterInitializationMode", PHASE_INSTANTIATED) != fmi3OK) return fmi3Error;
-    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
-        py_repr(startTime, start, sizeof start);
-        py_repr(stopTime, stop, sizeof stop);
-        log_format(inst, fmi3Error, "fmi3EnterInitializationMode: startTime = %s must be finite and stopTime = %s "
-                   "not before it", start, stop);
+    if (glue_experiment_problem(startTime, stopTimeDefined, stopTime, problem, sizeof problem) != 0) {
+        log_format(inst, fmi3Error, "fmi3EnterInitializationMode: %s", problem);
         return fmi3Error;
     }
     gil = inst->link.py->PyGILState_Ensure();
@@ -799,7 +796,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
                       fmi3Float64 *lastSuccessfulTime) {
     Instance *inst = (Instance *)instance;
-    char message[MESSAGE_SIZE], t_text[40], h_text[40];
+    char message[MESSAGE_SIZE], t_text[40];
     const PythonApi *py;
     PyObject *done = NULL;
     int gil, status;
@@ -811,11 +808,8 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     }
     *eventHandlingNeeded = *earlyReturn = *terminateSimulation = fmi3False;
     *lastSuccessfulTime = inst->last_successful_time;
-    if (!(isfinite(currentCommunicationPoint) && communicationStepSize > 0.0 && isfinite(communicationStepSize))) {
-        py_repr(currentCommunicationPoint, t_text, sizeof t_text);
-        py_repr(communicationStepSize, h_text, sizeof h_text);
-        log_format(inst, fmi3Error, "fmi3DoStep: currentCommunicationPoint = %s must be finite and "
-                   "communicationStepSize = %s finite and > 0", t_text, h_text);
+    if (glue_step_problem(currentCommunicationPoint, communicationStepSize, message, sizeof message) != 0) {
+        log_format(inst, fmi3Error, "fmi3DoStep: %s", message);
         return fmi3Error;
     }
     if (inst->link.failed) {

@@ -43,7 +43,8 @@ C_FLAGS = ("-std=c99 -Wall -Wextra -Werror -ffp-contract=off -fno-builtin-sin -f
 IMPORTER_COMPILER_OPTIONS = "-ffp-contract=off -fno-builtin-sin -fno-builtin-cos"
 #: What the FMI 2.0 and FMI 3.0 glues share (native_fmi3.GLUE3 lists it too).
 GLUE_COMMON = ("fmi/glue_common.c", "fmi/glue_common.h", "fmi/armcosim_model.h", "fmi/armcosim_symbols.h",
-               "fmi/libm_versions.h", "fmi/pyformat.c", "fmi/pyformat.h")
+               "fmi/libm_versions.h", "fmi/pyformat.c", "fmi/pyformat.h", "fmi/call_arguments.c",
+               "fmi/call_arguments.h")
 GLUE = ("fmi/fmi2_glue.c", *GLUE_COMMON)
 #: Forced into every C file of the build (-include): binds libm's oldest symbol versions, so the
 #: binaries load on glibc 2.17 (see the header).

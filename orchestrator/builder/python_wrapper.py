@@ -29,13 +29,14 @@ from xml.etree.ElementTree import fromstring
 from .c_objects import CompileError, LibraryBuild, build_library, compile_flags, find_compiler, fmi_headers, native_folder
 
 SETTINGS_ENTRY = "resources/armcosim_wrapper.txt"
-#: The wrapper's sources, relative to the native package (pyformat.c: the native glue's number texts).
 #: The wrapper's sources by FMI version, relative to the native package (pyformat.c: the native
-#: glue's number texts; fmi3_unsupported.c: the FMI 3.0 functions a co-simulation FMU refuses).
-COMMON_SOURCES = ("python_wrapper/slave_calls.c", "python_wrapper/python_host.c", "fmi/pyformat.c")
+#: glue's number texts; call_arguments.c: its checks of a call's arguments; fmi3_unsupported.c: the
+#: FMI 3.0 functions a co-simulation FMU refuses).
+COMMON_SOURCES = ("python_wrapper/slave_calls.c", "python_wrapper/python_host.c", "fmi/pyformat.c",
+                  "fmi/call_arguments.c")
 SOURCES = {False: ("python_wrapper/fmi2_python.c", *COMMON_SOURCES),
            True: ("python_wrapper/fmi3_python.c", *COMMON_SOURCES, "fmi/fmi3_unsupported.c")}
-HEADERS = ("python_wrapper/python_host.h", "python_wrapper/slave_calls.h", "fmi/pyformat.h", "fmi/armcosim_symbols.h",
+HEADERS = ("python_wrapper/python_host.h", "python_wrapper/slave_calls.h", "fmi/pyformat.h", "fmi/call_arguments.h", "fmi/armcosim_symbols.h",
            "fmi/libm_versions.h")
 #: Where each FMI version's binary sits in the FMU (FMI 2.0's platform name, FMI 3.0's).
 BINARY_FOLDER = {False: "binaries/linux64", True: "binaries/x86_64-linux"}
