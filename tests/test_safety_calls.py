@@ -14,7 +14,8 @@ fmus = sys.argv[1]
 armcosim.run("paper", stop=0.05, fmu_dir=fmus, build=False)       # the child warm, its FMUs loaded
 threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)).start()
 try:
-    armcosim.run("paper", stop=30, fmu_dir=fmus, build=False)      # interrupted a second into it
+    armcosim.run("paper", stop=120, fmu_dir=fmus, build=False)     # interrupted a second into it (it takes
+                                                                 # several seconds even on a quiet machine)
     print("not interrupted")
 except KeyboardInterrupt:
     print("interrupted")
