@@ -267,6 +267,7 @@ def _crasher_scenario(directory: Path) -> Path:
     return path
 
 
+@pytest.mark.slow                 # a Dask sweep whose workers die and are replaced: about a minute on a loaded machine
 def test_crashing_runs_never_fail_other_runs_of_a_sweep(tmp_path, fmu_dir, crasher_fmu):
     # Modes (tests/crasher): 1 SIGSEGV in doStep at t = 0.1 s, 3 an exception escaping getReal there.
     _crasher_scenario(tmp_path)

@@ -254,6 +254,7 @@ def _drawn_outcomes(tmp_path, samples: int):
     return spec, outcomes
 
 
+@pytest.mark.slow                 # a large sweep's figures drawn twice: about 8 s
 def test_a_large_sweeps_figures_drawn_in_their_own_process_are_the_same_figures(tmp_path, monkeypatch):
     # Past PARALLEL_RUNS finished runs the figures are drawn in a spawned process while the tables are
     # written: the same files, drawn by the same functions (their pixels compared: Agg draws the same

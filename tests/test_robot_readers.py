@@ -141,6 +141,7 @@ def test_an_mjcf_written_from_a_shipped_urdf_reads_as_the_same_robot(tmp_path, n
         assert relative(forward_dynamics(again, q, dq, tau), forward_dynamics(robot, q, dq, tau)) < RELATIVE
 
 
+@pytest.mark.slow                 # two plants built and run for the Panda: about 17 s
 def test_the_mjcf_of_the_panda_runs_as_the_urdf_on_both_plants(tmp_path):
     """`armcosim run --robot panda.xml` (MuJoCo wrote it from the shipped URDF) against `--robot panda`,
     0.5 s of the closed loop on each plant: q within 1e-12 rad (measured over 10 s: 2e-16 and 4e-16)."""
