@@ -233,7 +233,9 @@ def test_getter_exception_during_a_run_stops_it_naming_the_call_in_fresh_process
     scenario = _overflowing_trajectory(tmp_path)
 
     def run(index: int) -> subprocess.CompletedProcess:
-        return subprocess.run(_command("run", str(scenario), *_run_options(fmu_dir, tmp_path / str(index))),
+        # No figures: the failed run draws none, but asking for them imports matplotlib (half a run's time)
+        return subprocess.run(_command("run", str(scenario), "--figures", "none",
+                                       *_run_options(fmu_dir, tmp_path / str(index))),
                               cwd=ROOT, capture_output=True, text=True, timeout=120)
 
     with ThreadPoolExecutor(max_workers=2) as pool:
@@ -348,7 +350,7 @@ def _limit_file_size() -> None:
 def test_a_write_that_fails_mid_run_keeps_whole_rows_and_says_so(tmp_path, fmu_dir):
     # A file-size limit of 1 MB stands for a full disk: the write fails with an OSError mid-run.
     out = tmp_path / "out"
-    completed = subprocess.run(_command("run", str(PAPER), *_run_options(fmu_dir, out)), cwd=ROOT,
+    completed = subprocess.run(_command("run", str(PAPER), "--figures", "none", *_run_options(fmu_dir, out)), cwd=ROOT,
                                capture_output=True, text=True, timeout=120, preexec_fn=_limit_file_size)
     assert completed.returncode == 1, completed.stderr
     assert "error: writing the results failed at t = " in completed.stderr and "File too large" in completed.stderr

@@ -5,6 +5,8 @@ MuJoCo's explicit RK4 takes as many steps as the Newton-Euler plant's RK4 sub-st
 of example-robot-data diverged on MuJoCo within the first steps, their light wrists damped."""
 from __future__ import annotations
 
+import pytest
+
 import armcosim
 from armcosim.plant_fmu.robot_plant import damping_stiffness
 from armcosim.robot_model.parameters import start_pose
@@ -27,15 +29,22 @@ DAMPED_ELBOW = """<?xml version="1.0"?>
 """
 
 
-def test_a_stiff_damped_joint_runs_and_tracks_on_mujoco_as_on_the_newton_euler_plant(tmp_path):
-    (tmp_path / "arm.urdf").write_text(DAMPED_ELBOW)
-    robot = load_urdf(tmp_path / "arm.urdf")
+@pytest.fixture(scope="module")
+def arm_folder(tmp_path_factory):
+    """arm.urdf and, in fmus/, the FMUs its runs build: both tests run the Python MuJoCo plant, built once."""
+    folder = tmp_path_factory.mktemp("damped_elbow")
+    (folder / "arm.urdf").write_text(DAMPED_ELBOW)
+    return folder
+
+
+def test_a_stiff_damped_joint_runs_and_tracks_on_mujoco_as_on_the_newton_euler_plant(arm_folder, tmp_path):
+    robot = load_urdf(arm_folder / "arm.urdf")
     stiffness = damping_stiffness(robot, start_pose(robot), 0.9, robot.damping)
     assert 1e-3 * stiffness > 2.785                   # beyond RK4's stability bound at one step of 1 ms
     worst = {}
     for plant in ("newton-euler", "mujoco"):
-        (tmp_path / f"{plant}.toml").write_text(f'base = "robot"\n[robot]\ndescription = "arm.urdf"\nplant = "{plant}"\n')
-        result = armcosim.run(tmp_path / f"{plant}.toml", stop=2.5, fmu_dir=tmp_path / "fmus")
+        (arm_folder / f"{plant}.toml").write_text(f'base = "robot"\n[robot]\ndescription = "arm.urdf"\nplant = "{plant}"\n')
+        result = armcosim.run(arm_folder / f"{plant}.toml", stop=2.5, fmu_dir=arm_folder / "fmus")
         worst[plant] = max(joint.rmse_after_transient for joint in result.metrics(band=0.02))
     # The same physics with the same RK4 steps: the tracking errors agree to MuJoCo's own order of
     # operations (measured 3.4e-7 relative; 1e-5 allows for other libm and compilers). Before MuJoCo
@@ -43,7 +52,7 @@ def test_a_stiff_damped_joint_runs_and_tracks_on_mujoco_as_on_the_newton_euler_p
     assert abs(worst["mujoco"] - worst["newton-euler"]) <= 1e-5 * worst["newton-euler"]
 
 
-def test_the_native_mujoco_plant_takes_the_same_sub_steps(tmp_path):
+def test_the_native_mujoco_plant_takes_the_same_sub_steps(arm_folder, tmp_path):
     # The C twin subdivides with the same robot_damping_stiffness and robot_stiff_substeps: its
     # closed loop gives the Python MuJoCo plant's q (MuJoCo's own C in both; 1e-12 rad as the
     # native MuJoCo plant's other checks).
@@ -51,9 +60,8 @@ def test_the_native_mujoco_plant_takes_the_same_sub_steps(tmp_path):
 
     from armcosim.cli.main import main
 
-    (tmp_path / "arm.urdf").write_text(DAMPED_ELBOW)
-    common = ["--robot", str(tmp_path / "arm.urdf"), "--plant", "mujoco", "--stop", "0.3", "--figures", "none",
-              "--fmu-dir", str(tmp_path / "fmus")]
+    common = ["--robot", str(arm_folder / "arm.urdf"), "--plant", "mujoco", "--stop", "0.3", "--figures", "none",
+              "--fmu-dir", str(arm_folder / "fmus")]
     assert main(["run", *common, "--python-fmus", "--out", str(tmp_path / "python")]) == 0
     assert main(["run", *common, "--native", "--out", str(tmp_path / "c")]) == 0
     rows = [list(csv.DictReader((tmp_path / side / "result.csv").open())) for side in ("python", "c")]

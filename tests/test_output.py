@@ -30,7 +30,7 @@ def _run(fmu_dir, out, *options: str) -> list[str]:
 # ----- streaming ----------------------------------------------------------------------------
 def test_streamed_result_is_the_in_memory_result_byte_for_byte(tmp_path, fmu_dir, paper_scenario):
     # 1.5 s = 1501 rows: more than one block of the master (1024 rows), so block joins are covered.
-    assert main(_run(fmu_dir, tmp_path / "out", "--stop", "1.5")) == 0
+    assert main(_run(fmu_dir, tmp_path / "out", "--stop", "1.5", "--figures", "none")) == 0      # result.csv alone
     result = Master(paper_scenario.with_overrides(["simulation.stop_time=1.5"])).run()
     result.write_csv(tmp_path / "memory.csv")
     assert (tmp_path / "out" / "result.csv").read_bytes() == (tmp_path / "memory.csv").read_bytes()
@@ -126,7 +126,7 @@ def test_a_folder_in_use_by_another_run_is_refused(tmp_path, fmu_dir, capsys):
         assert main(_run(fmu_dir, out, "--stop", "0.01")) == 2
     assert (f"error: --out {out}: another armcosim run (process 4242) is writing into this folder"
             in capsys.readouterr().err)
-    assert main(_run(fmu_dir, out, "--stop", "0.01")) == 0   # free again
+    assert main(_run(fmu_dir, out, "--stop", "0.01", "--figures", "none")) == 0   # free again
 
 
 def test_a_folder_never_holds_files_of_two_runs(tmp_path, fmu_dir, capsys):

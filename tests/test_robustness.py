@@ -91,8 +91,11 @@ def _override_value(override: str) -> tuple[str, str, object]:
 
 
 def _run(fmu_dir: Path, out: Path, *options: str, scenario: Path = PAPER) -> list[str]:
+    """The run command without figures: these tests read result.csv, run.json and the messages, and
+    matplotlib's import and drawing were most of each run's time (the figures' own tests:
+    test_scenario_errors.py, test_usability.py, test_pages.py)."""
     return [*CLI, "run", str(scenario), *fmu_arguments(fmu_dir),
-            "--out", str(out), *options]
+            "--out", str(out), "--figures", "none", *options]
 
 
 # ----- bad parameters: refused before the run ------------------------------------------------------

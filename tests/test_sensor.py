@@ -122,15 +122,22 @@ def test_sensor_runs_between_plant_and_controller(tmp_path):
     assert np.max(np.abs(sensor_q[3:] - plant_q[:-3])) <= resolution / 2 + 1e-15
 
 
+@pytest.fixture(scope="module")
+def bad_settings_fmus(tmp_path_factory):
+    """One FMU folder for the cases below: a range refusal reads the built sensor FMU's declared
+    ranges, so the first such case builds the UR5e's FMUs and the others reuse them."""
+    return tmp_path_factory.mktemp("bad_sensor_settings")
+
+
 @pytest.mark.parametrize("given, expected", [
     ("counts=-1", "parameter 'counts'"),
     ("noise=x", "--sensor noise='x' is not a number"),
     ("gain=2", "--sensor 'gain=2': give KEY=VALUE pairs"),
     ("delay=1001", "parameter 'delay'"),
 ])
-def test_bad_sensor_settings_exit_2_before_anything_runs(tmp_path, capsys, given, expected):
+def test_bad_sensor_settings_exit_2_before_anything_runs(bad_settings_fmus, tmp_path, capsys, given, expected):
     out = tmp_path / "out"
-    assert main(["run", "--robot", "ur5e", "--sensor", given, "--fmu-dir", str(tmp_path / "fmus"), "--out", str(out),
+    assert main(["run", "--robot", "ur5e", "--sensor", given, "--fmu-dir", str(bad_settings_fmus), "--out", str(out),
                  "--figures", "none"]) == 2
     assert expected in capsys.readouterr().err
     assert not out.exists()

@@ -30,8 +30,9 @@ def c_fmus(tmp_path_factory) -> Path:
 def test_exported_paper_scenario_runs_back_bit_identical(fmu_dir, tmp_path):
     common = ["--fmu-dir", str(fmu_dir), "--stop", "0.2", "--set", "controller.variant=2"]
     assert main(["export-ssp", str(PAPER), *common, "-o", str(tmp_path / "paper.ssp")]) == 0
-    assert main(["run", str(PAPER), *common, "--out", str(tmp_path / "direct")]) == 0
-    assert main(["run", str(tmp_path / "paper.ssp"), "--fmu-dir", str(tmp_path / "cache"),
+    # No figures (the comparison is of result.csv): drawing them was most of each run's time.
+    assert main(["run", str(PAPER), *common, "--figures", "none", "--out", str(tmp_path / "direct")]) == 0
+    assert main(["run", str(tmp_path / "paper.ssp"), "--fmu-dir", str(tmp_path / "cache"), "--figures", "none",
                  "--out", str(tmp_path / "from_ssp")]) == 0
     direct = (tmp_path / "direct" / "result.csv").read_bytes()
     assert direct == (tmp_path / "from_ssp" / "result.csv").read_bytes()     # same file, byte for byte

@@ -169,6 +169,10 @@ def _other_tools_snippets() -> list[tuple[str, str]]:
     return re.findall(r"^```(sh|python)\n(.*?)^```", section, flags=re.S | re.M)
 
 
+# Slow (five fresh processes, libcosim's and fmpy's runs of 1 s): the libcosim run of the exported SSP is
+# checked in the default run by test_libcosim_run_of_the_ssp_matches_our_jacobi_master, the export and
+# armcosim's run of it by test_ssp_import.py.
+@pytest.mark.slow
 def test_other_tools_snippets_run(fmu_dir, tmp_path):
     pytest.importorskip("libcosimpy", reason="libcosimpy (test extra) runs the libcosim snippets of docs/other-tools.md")
     (tmp_path / "fmus").mkdir()

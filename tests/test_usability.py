@@ -38,7 +38,8 @@ def test_shipped_scenarios_run_by_name_from_any_directory(tmp_path, fmu_dir):
     assert {"paper", "robustness"} <= set(shipped_scenarios())
     listed = run_cli("scenarios", cwd=tmp_path)
     assert listed.returncode == 0 and "paper" in listed.stdout and "sweep" in listed.stdout
-    done = run_cli("run", "paper", "--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", cwd=tmp_path)
+    done = run_cli("run", "paper", "--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--figures", "none",
+                   cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     folder = tmp_path / "results" / "paper__stop_time-0.2"
     assert read_csv(folder / "result.csv").rows == 201            # t_0 .. t_200 at 1 ms
@@ -107,7 +108,7 @@ def test_figures_option_chooses_the_formats_and_none_runs_without_matplotlib(tmp
 def test_record_patterns_output_interval_and_mat_equal_the_csv(tmp_path, fmu_dir, monkeypatch):
     monkeypatch.chdir(tmp_path)
     common = ["--stop", str(STOP), *fmu_arguments(fmu_dir),
-              "--record", "plant.q*", "controller.tau[?]", "--output-interval", "0.01"]
+              "--record", "plant.q*", "controller.tau[?]", "--output-interval", "0.01", "--figures", "none"]
     assert main(["run", *common, "--out", "csv"]) == 0
     assert main(["run", *common, "--out", "mat", "--format", "mat"]) == 0
     csv_result, mat_result = read_result("csv"), read_result("mat")
@@ -146,7 +147,8 @@ def test_import_armcosim_is_light():
 
 
 def test_compare_and_plot_our_runs_and_an_fmpy_csv(tmp_path, fmu_dir):
-    common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build"]
+    # No figures of the runs (their own test is below): compare and plot read result.csv.
+    common = ["--stop", str(STOP), "--fmu-dir", str(fmu_dir), "--no-build", "--figures", "none"]
     assert run_cli("run", *common, cwd=tmp_path).returncode == 0
     assert run_cli("run", *common, "--algorithm", "jacobi", cwd=tmp_path).returncode == 0
     a, b = "results/paper__stop_time-0.2", "results/paper__algorithm-jacobi__stop_time-0.2"
