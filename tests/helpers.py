@@ -2,9 +2,12 @@
 from __future__ import annotations
 
 import ctypes
+import os
 import shutil
 import sys
 from pathlib import Path
+
+import pytest
 
 from fmpy import extract, read_model_description
 from fmpy import calloc, free
@@ -16,6 +19,14 @@ ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper.toml"
 #: The command line in a fresh interpreter: [*CLI, "run", ...] for subprocess.
 CLI = (sys.executable, "-m", "armcosim.cli.main")
+
+#: Fresh processes per bad case of the crash tests (marker `repeated`): 3 in CI, the full count 50 by hand.
+REPEATS = int(os.environ.get("ARMCOSIM_REPEATS", "3"))
+#: Those processes as two cases of each crash test: the first process in the default run, the other
+#: REPEATS - 1 in the slow set (which CI runs too). Each bad case still meets REPEATS fresh processes
+#: in CI; the default run pays for one.
+FRESH_PROCESSES = [pytest.param(1, id="first-process"),
+                   *([pytest.param(REPEATS - 1, id="more-processes", marks=pytest.mark.slow)] if REPEATS > 1 else [])]
 
 #: fmpy's printer, alive for the process (the logger proxy keeps a pointer to it).
 _FMPY_PRINTER = fmi2CallbackLoggerTYPE(printLogMessage)

@@ -2,7 +2,8 @@
 
 Every case runs in fresh subprocesses, as a user or a batch system would run armcosim, and each
 process must end with the exit code of its case, never by a signal (a negative return code).
-Cases marked `repeated` run ARMCOSIM_REPEATS times (default 3; the full count is 50).
+Cases marked `repeated` run ARMCOSIM_REPEATS times (default 3; the full count is 50): the first process
+in the default run, the others in the slow set (helpers.FRESH_PROCESSES).
 """
 from __future__ import annotations
 
@@ -25,9 +26,8 @@ import pytest
 
 from armcosim.master.result import read_csv
 
-from helpers import CLI, PAPER, ROOT, fmu_arguments
+from helpers import CLI, FRESH_PROCESSES, PAPER, ROOT, fmu_arguments
 
-REPEATS = int(os.environ.get("ARMCOSIM_REPEATS", "3"))     # CI; the full count is 50
 PROBE = Path(__file__).with_name("callback_probe.py")
 CRASHER = Path(__file__).parent / "crasher" / "armcosim_test_crasher.py"
 
@@ -79,10 +79,11 @@ def _interrupt_run(fmu_dir: Path, root: Path, signum: int) -> tuple[subprocess.C
 
 
 @pytest.mark.repeated
+@pytest.mark.parametrize("processes", FRESH_PROCESSES)
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_signal_stops_a_run_at_a_communication_point_in_fresh_processes(tmp_path, fmu_dir, signum):
+def test_signal_stops_a_run_at_a_communication_point_in_fresh_processes(processes, tmp_path, fmu_dir, signum):
     with ThreadPoolExecutor(max_workers=2) as pool:
-        outcomes = list(pool.map(lambda i: _interrupt_run(fmu_dir, tmp_path / str(i), signum), range(REPEATS)))
+        outcomes = list(pool.map(lambda i: _interrupt_run(fmu_dir, tmp_path / str(i), signum), range(processes)))
     name = signal.Signals(signum).name
     for completed, out, scratch in outcomes:
         assert completed.returncode == 128 + signum, f"exit {completed.returncode}: {completed.stderr}"
@@ -201,10 +202,11 @@ def _probe(fmu_dir: Path, case: str) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.repeated
+@pytest.mark.parametrize("processes", FRESH_PROCESSES)
 @pytest.mark.parametrize("case", CALLBACK_CASES)
-def test_exception_in_a_callback_is_contained_and_logged_in_fresh_processes(fmu_dir, case):
+def test_exception_in_a_callback_is_contained_and_logged_in_fresh_processes(processes, fmu_dir, case):
     with ThreadPoolExecutor(max_workers=2) as pool:
-        outcomes = list(pool.map(lambda _: _probe(fmu_dir, case), range(REPEATS)))
+        outcomes = list(pool.map(lambda _: _probe(fmu_dir, case), range(processes)))
     for completed in outcomes:
         assert completed.returncode == 0, f"probe ended with {completed.returncode}: {completed.stderr[-2000:]}"
         report = json.loads(completed.stdout)
@@ -229,7 +231,8 @@ def _overflowing_trajectory(tmp_path: Path) -> Path:
 
 
 @pytest.mark.repeated
-def test_getter_exception_during_a_run_stops_it_naming_the_call_in_fresh_processes(tmp_path, fmu_dir):
+@pytest.mark.parametrize("processes", FRESH_PROCESSES)
+def test_getter_exception_during_a_run_stops_it_naming_the_call_in_fresh_processes(processes, tmp_path, fmu_dir):
     scenario = _overflowing_trajectory(tmp_path)
 
     def run(index: int) -> subprocess.CompletedProcess:
@@ -239,7 +242,7 @@ def test_getter_exception_during_a_run_stops_it_naming_the_call_in_fresh_process
                               cwd=ROOT, capture_output=True, text=True, timeout=120)
 
     with ThreadPoolExecutor(max_workers=2) as pool:
-        runs = list(pool.map(run, range(REPEATS)))
+        runs = list(pool.map(run, range(processes)))
     for index, completed in enumerate(runs):
         assert completed.returncode == 1, f"exit {completed.returncode} (negative: a signal): {completed.stderr}"
         assert ("error: FMU 'trajectory' (SineTrajectory.fmu) failed in the value exchange after doStep at t = 0 s: "

@@ -204,6 +204,9 @@ def test_the_default_motion_fits_the_effort_limits_scaled_down_only_where_it_mus
         assert motion.scale == 1.0 and motion.amplitude == reference_amplitudes(robot)
 
 
+# Slow (it builds TALOS's arm FMUs for a 0.01 s run): the scaling itself (0.9^5, the worst joint) is
+# checked without FMUs in the default run by test_the_default_motion_fits_the_effort_limits_scaled_down_only_where_it_must.
+@pytest.mark.slow
 def test_a_scaled_default_motion_is_said_in_the_output_and_run_json(tmp_path, capsys):
     file, joints = example_robot_file("talos_left_arm")
     out = tmp_path / "out"

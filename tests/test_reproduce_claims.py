@@ -22,6 +22,10 @@ from armcosim.cli.main import main
 from helpers import PAPER, fmu_arguments
 from study_checks import check_markdown_against_csv, check_settling, columns, csv_rows
 
+#: Slow (two reproductions of their own, five runs each with their studies): the report's rules, its
+#: tables and settling checks run in the default set on the paper's reproduction (test_reproduce.py).
+pytestmark = pytest.mark.slow
+
 STOP = 2.5
 H = 0.001                       # the paper scenario's step: a time is resolved to one sample
 ON_REFERENCE = ["--set", "plant.q0[2]=1", "--set", "plant.dq0[1]=3"]

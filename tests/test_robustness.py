@@ -7,7 +7,8 @@
   FMU, the time and the cause; result.csv ends at the last good communication point and run.json
   says the run is partial.
 - Each bad case, repeated in fresh subprocesses, ends with a clean error, never a signal
-  (marker `repeated`; ARMCOSIM_REPEATS=50 for the full count).
+  (marker `repeated`; ARMCOSIM_REPEATS=50 for the full count; the first process in the default run,
+  the others in the slow set: helpers.FRESH_PROCESSES).
 """
 from __future__ import annotations
 
@@ -25,9 +26,8 @@ import pytest
 from armcosim.cli.main import main
 from armcosim.master.result import read_csv
 
-from helpers import CLI, PAPER, ROOT, fmu_arguments
+from helpers import CLI, FRESH_PROCESSES, PAPER, ROOT, fmu_arguments
 
-REPEATS = int(os.environ.get("ARMCOSIM_REPEATS", "3"))     # CI; the full count is 50
 PROBE = Path(__file__).with_name("fmu_probe.py")
 CONTROLLER, PLANT = "FoNftsmController.fmu", "TwoLinkArm.fmu"
 
@@ -268,18 +268,20 @@ def refusal_status(expected: str) -> int:
 
 
 @pytest.mark.repeated
+@pytest.mark.parametrize("processes", FRESH_PROCESSES)
 @pytest.mark.parametrize("case", PROBE_CASES)
-def test_fmu_refuses_bad_values_set_through_fmi_in_fresh_processes(fmu_dir, case):
+def test_fmu_refuses_bad_values_set_through_fmi_in_fresh_processes(processes, fmu_dir, case):
     fmu, settings, expected = PROBE_CASES[case]
     with ThreadPoolExecutor(max_workers=2) as pool:          # two cores
-        outcomes = list(pool.map(lambda _: _probe(fmu_dir, fmu, settings), range(REPEATS)))
+        outcomes = list(pool.map(lambda _: _probe(fmu_dir, fmu, settings), range(processes)))
     for outcome in outcomes:
         _assert_clean_refusal(*outcome, expected)
 
 
 @pytest.mark.repeated
+@pytest.mark.parametrize("processes", FRESH_PROCESSES)
 @pytest.mark.parametrize("name", RUN_FAILURES)
-def test_failing_run_never_crashes_in_fresh_processes(tmp_path, fmu_dir, name):
+def test_failing_run_never_crashes_in_fresh_processes(processes, tmp_path, fmu_dir, name):
     options, fmu, failed_at, cause = RUN_FAILURES[name]
 
     def run(index: int) -> subprocess.CompletedProcess:
@@ -287,7 +289,7 @@ def test_failing_run_never_crashes_in_fresh_processes(tmp_path, fmu_dir, name):
                               text=True, timeout=120)
 
     with ThreadPoolExecutor(max_workers=2) as pool:
-        runs = list(pool.map(run, range(REPEATS)))
+        runs = list(pool.map(run, range(processes)))
     for completed in runs:
         assert completed.returncode == 1, f"exit {completed.returncode} (negative: a signal): {completed.stderr}"
         assert f"failed in doStep at t = {failed_at:g} s" in completed.stderr and cause in completed.stderr

@@ -143,6 +143,10 @@ def test_bad_sensor_settings_exit_2_before_anything_runs(bad_settings_fmus, tmp_
     assert not out.exists()
 
 
+# Slow, as the other memory checks under valgrind: the same native FMUs are instantiated, stepped and
+# freed in the default set by test_the_python_and_native_sensor_fmus_measure_bit_for_bit (the sensor)
+# and test_tasks.py's test_the_python_and_native_trajectory_fmus_give_the_table_bit_for_bit (the table).
+@pytest.mark.slow
 def test_the_native_sensor_and_table_fmus_leak_nothing_under_valgrind(sensor_fmus, c_host, tmp_path):
     """200 instantiate / initialise / step / save and restore state / free cycles of each new native
     FMU under valgrind (native/tests/c_host.c, as the paper FMUs' memory check)."""

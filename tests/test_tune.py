@@ -128,6 +128,10 @@ def test_tuned_scenario_runs_and_gives_the_best_value_again(tuned, fmu_dir, tmp_
     assert again.value(problem.space.objective) == result.best_value
 
 
+# Slow (a second study run on its own Dask cluster): the default run opens the same study again and
+# compares its identity in test_refusals_before_any_trial_leave_the_folder_as_it_was, and runs its
+# trials in the tiny tune; the Ctrl-C test (slow) resumes with the same command too.
+@pytest.mark.slow
 def test_a_rerun_resumes_the_study_and_adds_the_trials_asked_for(tuned, fmu_dir):
     result, space = tuned
     more = _tune(fmu_dir, result.out_dir, space, trials=8)
