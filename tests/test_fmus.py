@@ -1,6 +1,7 @@
 """Each FMU through FMI calls: validation, the plant against solve_ivp, the controller against its math."""
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -74,22 +75,35 @@ def _independent_derivative(tau):
     return derivative
 
 
+H_HELD, STEPS_HELD = 1e-3, 2000                 # 2 s of held-torque intervals
+Q0_HELD, DQ0_HELD = (0.2, -0.4), (0.5, 0.0)
+
+
+@functools.cache
+def _solve_ivp_states() -> np.ndarray:
+    """solve_ivp's (q, dq) at t_1 .. t_2000, the torque held over each interval: the reference does not
+    depend on the FMU, so it is integrated once for every FMU and sub-step count compared with it."""
+    state = np.array([*Q0_HELD, *DQ0_HELD])
+    states = []
+    for k in range(STEPS_HELD):
+        t = k * H_HELD
+        reference = solve_ivp(_independent_derivative(_torque(t)), (t, t + H_HELD), state, method="DOP853",
+                              rtol=1e-13, atol=1e-13)
+        state = reference.y[:, -1]
+        states.append(state)
+    return np.array(states)
+
+
 def _plant_error_against_solve_ivp(plant_fmu, substeps: int) -> float:
     """Worst state difference over 2 s between the plant FMU and solve_ivp on held-torque intervals."""
-    h, steps = 1e-3, 2000
-    q0 = (0.2, -0.4)
-    parameters = {"q0[1]": q0[0], "q0[2]": q0[1], "dq0[1]": 0.5, "substeps": substeps}
+    parameters = {"q0[1]": Q0_HELD[0], "q0[2]": Q0_HELD[1], "dq0[1]": DQ0_HELD[0], "substeps": substeps}
+    worst = 0.0
     with SingleFmu(plant_fmu, parameters) as fmu:
-        state = np.array([q0[0], q0[1], 0.5, 0.0])
-        worst = 0.0
-        for k in range(steps):
-            t = k * h
+        for k, state in enumerate(_solve_ivp_states()):
+            t = k * H_HELD
             tau = _torque(t)
             fmu.set(**{"tau[1]": tau[0], "tau[2]": tau[1]})
-            fmu.step(t, h)
-            reference = solve_ivp(_independent_derivative(tau), (t, t + h), state, method="DOP853", rtol=1e-13,
-                                  atol=1e-13)
-            state = reference.y[:, -1]
+            fmu.step(t, H_HELD)
             got = np.array(fmu.get("q[1]", "q[2]", "dq[1]", "dq[2]"))
             worst = max(worst, float(np.max(np.abs(got - state))))
     return worst
@@ -100,9 +114,10 @@ def test_plant_fmu_matches_solve_ivp_with_torque_held(plant_fmu):
     # sub-steps (0.25 ms) and this aggressive torque profile (accelerations ~100 rad/s2), RK4's
     # global error over 2 s is measured at 1.5e-9; solve_ivp (DOP853, tol 1e-13) is ~1e-11 from
     # exact. 1e-8 bounds the RK4 error with margin, 1e5 times below a visible tracking error.
-    assert _plant_error_against_solve_ivp(plant_fmu, 4) < 1e-8
+    four_substeps = _plant_error_against_solve_ivp(plant_fmu, 4)
+    assert four_substeps < 1e-8
     # And it is RK4: halving the sub-step divides the error by ~16 (2^4); demand at least 10.
-    assert _plant_error_against_solve_ivp(plant_fmu, 2) > 10 * _plant_error_against_solve_ivp(plant_fmu, 4)
+    assert _plant_error_against_solve_ivp(plant_fmu, 2) > 10 * four_substeps
 
 
 def test_plant_fmu_feedthrough_outputs_follow_the_torque(fmu_dir):
