@@ -135,7 +135,7 @@ def test_fmu_refusal_at_initialisation_stops_the_master_before_any_step(tmp_path
     # pythonfmu ignores exit_initialization_mode's return value, so the FMU logs an error and the
     # master stops right after exitInitializationMode, before the first step.
     code = main(["run", str(PAPER), "--fmu-dir", str(fmu_dir), "--no-build", "--set", "controller.l1=1.2",
-                 "--out", str(tmp_path)])
+                 "--figures", "none", "--out", str(tmp_path)])
     error = capsys.readouterr().err
     assert code == 2
     assert ("error: FMU 'controller' (FoNftsmController.fmu) failed in initialisation at t = 0 s: refusing to "
@@ -214,7 +214,7 @@ def test_nan_torque_reaching_the_plant_stops_the_run(tmp_path, fmu_dir, capsys):
 def test_complete_run_records_scenario_values_and_versions(tmp_path, fmu_dir):
     out = tmp_path / "out"
     assert main(["run", str(PAPER), "--fmu-dir", str(fmu_dir), "--no-build", "--stop", "0.01",
-                 "--set", "controller.variant=2", "--out", str(out)]) == 0
+                 "--set", "controller.variant=2", "--figures", "none", "--out", str(out)]) == 0
     record = json.loads((out / "run.json").read_text())
     assert record["outcome"] == {"status": "complete", "rows": 11, "last_time": 0.01, "stop_time": 0.01,
                                  "error": None, "failed_instance": None, "failed_at": None, "failed_in": None,

@@ -106,9 +106,16 @@ def test_the_python_and_native_sensor_fmus_measure_bit_for_bit(sensor_fmus):
             assert c.get(*names) == expected == bank.outputs(), k
 
 
-def test_sensor_runs_between_plant_and_controller(tmp_path):
+@pytest.fixture(scope="module")
+def ur5e_run_fmus(tmp_path_factory):
+    """One FMU folder for the runs of the UR5e with a sensor below (and the refusals that read the built
+    sensor FMU's declared ranges): the first builds the FMUs, the others reuse them."""
+    return tmp_path_factory.mktemp("ur5e_with_sensor")
+
+
+def test_sensor_runs_between_plant_and_controller(ur5e_run_fmus):
     options = RunOptions(robot="ur5e", sensor=(("counts", 4096), ("delay", 2), ("seed", 3)), stop=0.05,
-                         fmu_dir=tmp_path)
+                         fmu_dir=ur5e_run_fmus)
     scenario = options.check().scenario
     assert scenario.order[0] == "sensor"
     assert scenario.connections["controller.q[1]"] == "sensor.q[1]"
@@ -122,22 +129,15 @@ def test_sensor_runs_between_plant_and_controller(tmp_path):
     assert np.max(np.abs(sensor_q[3:] - plant_q[:-3])) <= resolution / 2 + 1e-15
 
 
-@pytest.fixture(scope="module")
-def bad_settings_fmus(tmp_path_factory):
-    """One FMU folder for the cases below: a range refusal reads the built sensor FMU's declared
-    ranges, so the first such case builds the UR5e's FMUs and the others reuse them."""
-    return tmp_path_factory.mktemp("bad_sensor_settings")
-
-
 @pytest.mark.parametrize("given, expected", [
     ("counts=-1", "parameter 'counts'"),
     ("noise=x", "--sensor noise='x' is not a number"),
     ("gain=2", "--sensor 'gain=2': give KEY=VALUE pairs"),
     ("delay=1001", "parameter 'delay'"),
 ])
-def test_bad_sensor_settings_exit_2_before_anything_runs(bad_settings_fmus, tmp_path, capsys, given, expected):
+def test_bad_sensor_settings_exit_2_before_anything_runs(ur5e_run_fmus, tmp_path, capsys, given, expected):
     out = tmp_path / "out"
-    assert main(["run", "--robot", "ur5e", "--sensor", given, "--fmu-dir", str(bad_settings_fmus), "--out", str(out),
+    assert main(["run", "--robot", "ur5e", "--sensor", given, "--fmu-dir", str(ur5e_run_fmus), "--out", str(out),
                  "--figures", "none"]) == 2
     assert expected in capsys.readouterr().err
     assert not out.exists()

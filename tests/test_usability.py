@@ -230,7 +230,7 @@ def test_fmu_folder_is_the_checkouts_inside_it_and_the_user_cache_elsewhere(tmp_
 
 def test_a_failed_run_replaces_the_previous_run_and_keeps_its_last_good_point(tmp_path, fmu_dir, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    common = ["--stop", "1.2", *fmu_arguments(fmu_dir), "--out", "run"]
+    common = ["--stop", str(STOP), *fmu_arguments(fmu_dir), "--out", "run"]     # the second run ends before 0.01 s
     assert main(["run", *common]) == 0
     # A 1e5 N.m offset makes the plant's state diverge within a few steps (tests/test_sweep.py).
     assert main(["run", *common, "--set", "plant.disturbance_offset[2]=1e5", "--output-interval", "0.01"]) == 1
