@@ -69,7 +69,7 @@ fmu = "{test_fmus / 'Labels.fmu'}"
 def test_terminate_request_ends_the_run_cleanly(test_fmus, tmp_path, caplog):
     path = clock_scenario(tmp_path, test_fmus, 1.0)
     with caplog.at_level(logging.WARNING, logger="armcosim.fmu"):
-        assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+        assert main(["run", str(path), "--figures", "none", "--out", str(tmp_path / "out")]) == 0
     outcome = json.loads((tmp_path / "out" / "run.json").read_text())["outcome"]
     assert outcome["status"] == "terminated by FMU 'clock' at t = 0.35 s"
     result = read_csv(tmp_path / "out" / "result.csv")
@@ -214,7 +214,7 @@ def test_undeclared_loop_runs_with_a_warning(test_fmus, tmp_path, caplog):
 
 def test_strings_enumerations_booleans_are_exchanged_and_recorded(test_fmus, tmp_path):
     path = labels_scenario(tmp_path, test_fmus)
-    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    assert main(["run", str(path), "--figures", "none", "--out", str(tmp_path / "out")]) == 0
     result = read_csv(tmp_path / "out" / "result.csv")
     labels = [f'step {k}, "ms"' for k in range(6)]
     assert list(result.column("first.label")) == labels             # quotes and commas survive the CSV
@@ -259,10 +259,10 @@ parameters = {{ k = 0.5, rate = 3.0 }}
 
 def test_summary_table_follows_the_tracking_section(test_fmus, tmp_path, capsys):
     text = CHAIN.format(algorithm="gauss-seidel", fmu=test_fmus / "Gain.fmu")
-    assert main(["run", str(scenario_file(tmp_path, text)), "--out", str(tmp_path / "none")]) == 0
+    assert main(["run", str(scenario_file(tmp_path, text)), "--figures", "none", "--out", str(tmp_path / "none")]) == 0
     assert "no tracking table: the scenario names no tracked signals" in capsys.readouterr().out
     text += '\n[tracking]\njoints = [{ reference = "a.y", measured = "b.y" }]\n'
-    assert main(["run", str(scenario_file(tmp_path, text)), "--out", str(tmp_path / "tracked")]) == 0
+    assert main(["run", str(scenario_file(tmp_path, text)), "--figures", "none", "--out", str(tmp_path / "tracked")]) == 0
     printed = capsys.readouterr().out.splitlines()
     row = next(line for line in printed if line.split()[:1] == ["1"]).split()
     # e = a.y - b.y = -(1 + t) on t = 0, 0.001, ..., 0.01: RMSE = sqrt(mean((1 + t)^2)) = 1.0050, printed
@@ -287,7 +287,8 @@ def test_table_follows_the_reference_the_controller_gets(fmu_dir, tmp_path, caps
                         '[instances.other.parameters]\n"amplitude[1]" = 0.5\n\n[instances.controller]')
     text = text.replace('order = ["controller", "plant", "trajectory"]', 'order = ["controller", "plant", "trajectory", "other"]')
     path = scenario_file(tmp_path, text)
-    assert main(["run", str(path), "--fmu-dir", str(fmu_dir), "--stop", "1", "--out", str(tmp_path / "out")]) == 0
+    assert main(["run", str(path), "--fmu-dir", str(fmu_dir), "--stop", "1", "--figures", "none",
+                 "--out", str(tmp_path / "out")]) == 0
     lines = capsys.readouterr().out.splitlines()
     joint1 = next(line.split() for line in lines if line.split()[:1] == ["1"])
     result = read_csv(tmp_path / "out" / "result.csv")

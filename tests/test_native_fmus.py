@@ -233,7 +233,8 @@ def test_native_refusal_at_initialisation_stops_a_run_as_bad_input(native_fmu_di
     # The native FMU returns fmi2Error from exitInitializationMode; the master reports it as the
     # pythonfmu FMU's logged refusal: at initialisation, exit status 2 (bad input), with the message.
     from armcosim.cli.main import main
-    code = main(["run", str(ROOT / "scenarios" / "paper-native.toml"), *fmu_arguments(native_fmu_dir.parent), "--set", "controller.l1=1.2", "--out", str(tmp_path)])
+    code = main(["run", str(ROOT / "scenarios" / "paper-native.toml"), *fmu_arguments(native_fmu_dir.parent), "--set", "controller.l1=1.2",
+                 "--figures", "none", "--out", str(tmp_path)])
     assert code == 2
     assert ("failed in initialisation at t = 0 s: refusing to run: l1 = 1.2 must exceed l2 = 1.3333333333333333"
             in capsys.readouterr().err)

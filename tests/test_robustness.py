@@ -204,7 +204,7 @@ def test_failure_during_a_run_keeps_the_rows_and_says_why(tmp_path, fmu_dir, cap
 def test_nan_torque_reaching_the_plant_stops_the_run(tmp_path, fmu_dir, capsys):
     out = tmp_path / "out"
     assert main(["run", str(_nan_torque_scenario(tmp_path)), "--fmu-dir", str(fmu_dir), "--no-build",
-                 "--out", str(out)]) == 1
+                 "--figures", "none", "--out", str(out)]) == 1
     assert ("error: FMU 'plant' (TwoLinkArm.fmu) failed in doStep at t = 0 s: step at t = 0.0, h = 0.001 "
             "refused: torque input tau = [nan, 0.0] is not finite") in capsys.readouterr().err
     result = read_csv(out / "result.csv")

@@ -61,8 +61,8 @@ parameters = {{ k = 0.25 }}
     with zipfile.ZipFile(tmp_path / "labels.ssp") as archive:
         ssd = archive.read("SystemStructure.ssd").decode()
     assert '<ssc:Enumeration name="Mode"' in ssd and '<ssc:Item name="High" value="2"' in ssd
-    assert main(["run", str(scenario), "--out", str(tmp_path / "direct")]) == 0
-    assert main(["run", str(tmp_path / "labels.ssp"), "--fmu-dir", str(tmp_path / "cache"),
+    assert main(["run", str(scenario), "--figures", "none", "--out", str(tmp_path / "direct")]) == 0
+    assert main(["run", str(tmp_path / "labels.ssp"), "--fmu-dir", str(tmp_path / "cache"), "--figures", "none",
                  "--out", str(tmp_path / "from_ssp")]) == 0
     assert (tmp_path / "direct" / "result.csv").read_bytes() == (tmp_path / "from_ssp" / "result.csv").read_bytes()
 
@@ -112,7 +112,8 @@ def test_package_of_another_tool(c_fmus, tmp_path):
     assert scenario.step_size == 0.001                      # the FMU's DefaultExperiment stepSize
     assert scenario.instances["a"].parameters == {"k": 1.0, "rate": 1.5}
     assert scenario.instances["b"].parameters == {"k": -3.0}
-    assert main(["run", str(package), "--fmu-dir", str(tmp_path / "cache"), "--out", str(tmp_path / "out")]) == 0
+    assert main(["run", str(package), "--fmu-dir", str(tmp_path / "cache"), "--figures", "none",
+                 "--out", str(tmp_path / "out")]) == 0
     rows = (tmp_path / "out" / "result.csv").read_text().splitlines()
     assert rows[0] == "time,a.y,b.y" and rows[1] == "0,1,-3"       # a.y = 1 u + 1.5 t with u = 1; b.y = -3 a.y
     assert len(rows) == 502
