@@ -31,9 +31,10 @@ def rows(path: Path) -> list[dict]:
 
 
 def worker_processes(sweep: psutil.Process) -> list[psutil.Process]:
-    """The Dask worker processes of a local cluster: children started by multiprocessing's spawn."""
-    return [child for child in sweep.children(recursive=True)
-            if "spawn_main" in " ".join(child.cmdline()) and "resource_tracker" not in " ".join(child.cmdline())]
+    """The Dask worker processes of a local cluster: the children of its fork server (sweeps.fork_server)."""
+    servers = [child for child in sweep.children() if "multiprocessing.forkserver" in " ".join(child.cmdline())]
+    assert len(servers) == 1, [child.cmdline() for child in sweep.children()]
+    return servers[0].children()
 
 
 @pytest.mark.parametrize("workers", [1, 2])

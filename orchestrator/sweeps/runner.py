@@ -26,7 +26,6 @@ import sys
 import tempfile
 import threading
 import time
-import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -218,8 +217,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     """A client of the cluster at `scheduler` (waiting for `workers` of its workers to join), or of a
     LocalCluster of `workers` single-threaded processes (default: one per core) that stops afterwards."""
     try:
-        import dask
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
     except ImportError:
         raise SweepError("armcosim sweep needs Dask: pip install 'armcosim[sweep]'") from None
     if workers is not None and workers < 1:
@@ -250,16 +248,11 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                 _say_dashboard(client)
                 yield client
             return
-        # dashboard_address=None still binds the scheduler's HTTP server to :8787; port 0 takes any free port.
-        with dask.config.set({**ISOLATION, **QUIETER}):      # read by the scheduler and workers as they start
-            with warnings.catch_warnings():    # "Port 8787 is already in use" and the like: not the user's concern
-                warnings.simplefilter("ignore", UserWarning)
-                cluster = LocalCluster(n_workers=worker_count(workers), threads_per_worker=1, processes=True,
-                                       dashboard_address=":0", silence_logs=logging.CRITICAL,
-                                       preload=["armcosim.sweeps.worker_setup"])
-            with cluster, Client(cluster) as client:
-                _say_dashboard(client)
-                yield client
+        from armcosim.sweeps.local_cluster import local_cluster
+
+        with local_cluster(worker_count(workers), {**ISOLATION, **QUIETER}) as cluster, Client(cluster) as client:
+            _say_dashboard(client)
+            yield client
     finally:
         for logger, level in zip(loggers, levels):
             logger.setLevel(level)

@@ -1,0 +1,24 @@
+"""What a sweep's worker process imports before its first task: imported once, by the local
+cluster's fork server (armcosim.sweeps.local_cluster), so that every worker forked from it starts with
+them and its first run goes at once.
+
+Imports only: no FMU is loaded, no thread started, no file written here; the fork server is a fresh
+interpreter (started by exec, not forked) with one thread, so a worker forked from it holds nothing
+of the submitting process (its FMUs, its threads, its locks: docs/fmi-notes.md).
+"""
+from __future__ import annotations
+
+import distributed.nanny  # noqa: F401 - the worker process's own code (Nanny._run, Worker)
+import distributed.worker  # noqa: F401
+import fmpy.fmi2  # noqa: F401 - what a run loads its FMUs with
+import numpy  # noqa: F401
+
+import armcosim.application.checked_run  # noqa: F401 - a run: PreparedRun and what it imports
+import armcosim.application.kept_master  # noqa: F401
+import armcosim.application.overrides  # noqa: F401
+import armcosim.application.prepared_base  # noqa: F401
+import armcosim.master.cosimulation  # noqa: F401
+import armcosim.study.metrics  # noqa: F401
+import armcosim.sweeps.joints  # noqa: F401
+import armcosim.sweeps.runner  # noqa: F401 - the task's function (run_batch)
+import armcosim.sweeps.worker_setup  # noqa: F401 - the worker's preload
