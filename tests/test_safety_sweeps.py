@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import os
 import subprocess
+import tempfile
 import time
 from pathlib import Path
 
@@ -30,22 +31,33 @@ def rows(path: Path) -> list[dict]:
         return list(csv.DictReader(handle))
 
 
-def worker_processes(sweep: psutil.Process) -> list[psutil.Process]:
-    """The Dask worker processes of a local cluster: the children of its fork server (sweeps.fork_server)."""
+def worker_processes(sweep: psutil.Process, started: str) -> list[psutil.Process]:
+    """The Dask worker processes of a local cluster, started as `started` says: "forked" from its fork
+    server (armcosim.sweeps.fork_server), or "spawned" by multiprocessing (where the fork server's socket
+    path would be too long for AF_UNIX)."""
     servers = [child for child in sweep.children() if "multiprocessing.forkserver" in " ".join(child.cmdline())]
-    assert len(servers) == 1, [child.cmdline() for child in sweep.children()]
-    return servers[0].children()
+    if started == "forked":
+        assert len(servers) == 1, [child.cmdline() for child in sweep.children()]
+        return servers[0].children()
+    assert servers == []
+    return [child for child in sweep.children(recursive=True)
+            if "spawn_main" in " ".join(child.cmdline()) and "resource_tracker" not in " ".join(child.cmdline())]
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_a_killed_worker_is_replaced_and_its_run_retried(tmp_path, fmu_dir, workers):
+@pytest.mark.parametrize("workers, started", [(1, "forked"), (2, "forked"), (1, "spawned")])
+def test_a_killed_worker_is_replaced_and_its_run_retried(tmp_path, fmu_dir, workers, started):
     # The trial: with one worker, killing it ended the sweep with a false "the Dask scheduler was lost"
     # and 10 of 96 runs; with two, the retry happened but nothing said so. Six identical runs of 2 s.
+    # Forked: $TMPDIR short enough for the fork server's socket (as /tmp is); spawned: 120 characters deep.
     sweep = tmp_path / "same.toml"
     sweep.write_text(f'[sweep]\nscenario = {str(PAPER)!r}\n[set]\n"simulation.stop_time" = 2.0\n'
                      '[grid]\n"plant.model_error" = [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]\n')
-    out, temporary = tmp_path / "out", tmp_path / "tmp"
-    temporary.mkdir()
+    out = tmp_path / "out"
+    if started == "forked":
+        temporary = Path(tempfile.mkdtemp(prefix="acs-", dir="/tmp"))
+    else:
+        temporary = tmp_path / ("d" * max(1, 120 - len(str(tmp_path))))
+        temporary.mkdir()
     process = subprocess.Popen(sweep_command(sweep, fmu_dir, out, workers), stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, env={**os.environ, "TMPDIR": str(temporary)})
     sweeping = psutil.Process(process.pid)
@@ -54,7 +66,7 @@ def test_a_killed_worker_is_replaced_and_its_run_retried(tmp_path, fmu_dir, work
     while not ((out / "runs.csv").is_file() and len(rows(out / "runs.csv")) >= 1):
         assert process.poll() is None and time.monotonic() < deadline, process.communicate()
         time.sleep(0.05)
-    victims = worker_processes(sweeping)
+    victims = worker_processes(sweeping, started)
     assert len(victims) == workers
     victims[0].kill()
     _, err = process.communicate(timeout=600)
@@ -71,6 +83,7 @@ def test_a_killed_worker_is_replaced_and_its_run_retried(tmp_path, fmu_dir, work
     metrics = [{key: value for key, value in row.items() if "[" in key} for row in table]
     assert all(entry == metrics[0] for entry in metrics)
     assert list(temporary.iterdir()) == []          # the session folder, Dask's worker folders in it, went too
+    temporary.rmdir()
 
 
 def test_a_run_that_kills_its_worker_twice_fails_alone_with_one_worker(tmp_path, fmu_dir, crasher_fmu):

@@ -11,12 +11,17 @@ from armcosim.cli.options import (add_native_option, add_robot_options, add_scen
 
 
 def command_sweep(args: argparse.Namespace) -> int:
+    if args.scheduler is not None:
+        return _sweep(args)
+    from armcosim.sweeps.fork_server import forked_workers
+
+    with forked_workers():      # the local cluster's workers fork from it; its imports go on beside the checks
+        return _sweep(args)
+
+
+def _sweep(args: argparse.Namespace) -> int:
     import sys
 
-    if args.scheduler is None:    # the local cluster's workers fork from it: its imports go on beside
-        from armcosim.sweeps.fork_server import start_fork_server       # the checks below
-
-        start_fork_server()
     from armcosim.master.interrupt import exit_code, stop_on_signals
     from armcosim.application.process_exit import EXIT_RUN_FAILED
     from armcosim.sweeps.runner import OutputFailed, SchedulerLost, SweepInterrupted, run_sweep

@@ -8,7 +8,10 @@ the FMUs of the API user's process (docs/fmi-notes.md: no FMU may be loaded in a
 Python's fork server sits between the two: a fresh interpreter (exec, not fork) with one thread that
 imports what a worker needs once (armcosim.sweeps.worker_imports) and forks each worker from that
 state on request. It is started as the sweep command begins, so its imports go on beside the sweep's
-checks, and a worker that replaces a dead one forks from it too. It ends with this process.
+checks, and a worker that replaces a dead one forks from it too. It is stopped when the block that
+started it ends (`forked_workers`): its socket lives in the command's temporary folder, which goes
+with the command. Where it cannot start (no fork server on this platform, a socket path too long for
+AF_UNIX under a deep $TMPDIR), the workers are spawned as Dask does by default.
 
 Dask's nanny sets `distributed.nanny.pre-spawn-environ` (OMP_NUM_THREADS=1, MALLOC_TRIM_THRESHOLD_
 and the like) in its own environment before it starts a worker; a forked worker takes the fork
@@ -18,11 +21,30 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 #: The modules the fork server imports before it forks a worker.
 WORKER_IMPORTS = ["armcosim.sweeps.worker_imports"]
 #: Dask's setting that has the nannies fork their workers from the fork server.
 FORKED_WORKERS = {"distributed.worker.multiprocessing-method": "forkserver"}
+
+_started: list[bool] = []        # one entry per open forked_workers block: whether the server runs
+
+
+@contextmanager
+def forked_workers() -> Iterator[bool]:
+    """The fork server running for the block (re-entrant: an inner block uses the outer one's); yields
+    whether the workers can fork from it."""
+    if _started:
+        yield _started[0]
+        return
+    _started.append(start_fork_server())
+    try:
+        yield _started[0]
+    finally:
+        if _started.pop():
+            _stop_fork_server()
 
 
 def start_fork_server() -> bool:
@@ -44,6 +66,8 @@ def start_fork_server() -> bool:
     os.environ.update(environment)
     try:
         forkserver.ensure_running()
+    except OSError:                  # e.g. "AF_UNIX path too long": the workers are spawned
+        return False
     finally:
         for name, value in before.items():
             if value is None:
@@ -54,3 +78,13 @@ def start_fork_server() -> bool:
     # process, to give the fork server its own list of imports, which a running server no longer reads.
     distributed.utils._forkserver_preload_set = True
     return True
+
+
+def _stop_fork_server() -> None:
+    """Stop the fork server (Python has no public call for it; without that one, it ends with this
+    process, its socket gone with the command's temporary folder)."""
+    from multiprocessing import forkserver
+
+    stop = getattr(getattr(forkserver, "_forkserver", None), "_stop", None)
+    if stop is not None:
+        stop()
