@@ -1,0 +1,56 @@
+"""The sweep's local cluster as it starts: its workers are forked from the fork server, which imported
+what a run needs and holds no thread but its own, and the scheduler's dashboard is served once the
+first task's outcome is collected. (A forked worker killed mid-run: tests/test_safety_sweeps.py.)"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+import urllib.error
+import urllib.request
+
+import psutil
+
+from armcosim.sweeps.fork_server import WORKER_IMPORTS
+from armcosim.sweeps.runner import dask_client
+
+
+def _worker_facts() -> dict:
+    return {"pid": os.getpid(), "imported": sorted(name for name in sys.modules if name.startswith("armcosim.")),
+            "tmpdir": os.environ.get("TMPDIR"), "omp": os.environ.get("OMP_NUM_THREADS")}
+
+
+def _status(url: str) -> int:
+    try:
+        with urllib.request.urlopen(url, timeout=5) as response:
+            return response.status
+    except urllib.error.HTTPError as error:
+        return error.code
+
+
+def test_workers_fork_from_the_fork_server_with_a_run_imported():
+    with dask_client(2) as client:
+        facts = list(client.run(_worker_facts).values())
+        servers = {psutil.Process(fact["pid"]).parent() for fact in facts}
+        assert len(facts) == 2 and len(servers) == 1            # both from one parent ...
+        server = servers.pop()
+        assert "multiprocessing.forkserver" in " ".join(server.cmdline())     # ... the fork server
+        assert server.parent().pid == os.getpid()
+        assert server.num_threads() == 1               # nothing but its own thread is forked
+        for fact in facts:
+            # what a run needs, before any task: imported once, in the fork server
+            assert {"armcosim.master.cosimulation", "armcosim.sweeps.runner", *WORKER_IMPORTS} <= set(fact["imported"])
+            assert fact["tmpdir"] == os.environ.get("TMPDIR")
+            assert fact["omp"] == "1"                  # Dask's pre-spawn-environ, given to the fork server
+    assert not server.is_running()                     # stopped with the cluster
+
+
+def test_the_dashboard_is_served_once_the_first_outcome_is_collected():
+    with dask_client(1) as client:
+        url = client.dashboard_link
+        assert _status(url) == 404                     # bokeh not imported yet: the first rows come first
+        client.submit(sum, [1, 2], pure=False).result()          # collected and released: forgotten
+        deadline = time.monotonic() + 60
+        while _status(url) != 200:
+            assert time.monotonic() < deadline, url
+            time.sleep(0.2)
