@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 from pathlib import Path
 
@@ -11,26 +12,16 @@ from armcosim.cli.options import (add_native_option, add_robot_options, add_scen
 
 
 def command_sweep(args: argparse.Namespace) -> int:
-    if args.scheduler is not None:
-        return _sweep(args)
-    from armcosim.sweeps.fork_server import forked_workers
-
-    with forked_workers():      # the local cluster's workers fork from it; its imports go on beside the checks
-        return _sweep(args)
+    with contextlib.ExitStack() as command:
+        return _sweep(args, command)
 
 
-def _sweep(args: argparse.Namespace) -> int:
+def _sweep(args: argparse.Namespace, command: contextlib.ExitStack) -> int:
+    """The sweep command; `command` holds what lasts as long as it."""
     import sys
 
-    from armcosim.master.interrupt import exit_code, stop_on_signals
-    from armcosim.application.process_exit import EXIT_RUN_FAILED
-    from armcosim.sweeps.runner import OutputFailed, SchedulerLost, SweepInterrupted, run_sweep
-    from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
-    from armcosim.application.overrides import override
     from armcosim.builder.robot_fmus import DEFAULT_PLANT
-    from armcosim.master.cosimulation import Master
-    from armcosim.notes import note
-    from armcosim.sweeps.base_keys import base_value, resolved
+    from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.sweeps.spec import EVERY_JOINT, load_sweep
 
     check_robot_options(args)               # --plant, --joints, ... only with --robot: as `armcosim run`
@@ -39,6 +30,18 @@ def _sweep(args: argparse.Namespace) -> int:
     spec = load_sweep(resolve_scenario(args.sweep, "sweep"), robot=robot, plant=args.plant or DEFAULT_PLANT)
     if args.samples is not None:
         spec = spec.with_samples(args.samples)
+    if args.scheduler is None:   # the sweep file is read: the local cluster's workers will fork from the fork
+        from armcosim.sweeps.fork_server import forked_workers   # server, whose imports go on beside the checks
+
+        command.enter_context(forked_workers())
+    from armcosim.master.interrupt import exit_code, stop_on_signals
+    from armcosim.application.process_exit import EXIT_RUN_FAILED
+    from armcosim.sweeps.runner import OutputFailed, SchedulerLost, SweepInterrupted, run_sweep
+    from armcosim.application.overrides import override
+    from armcosim.master.cosimulation import Master
+    from armcosim.notes import note
+    from armcosim.sweeps.base_keys import base_value, resolved
+
     options = run_options(args)          # the sweep's base: its file's scenario (or --robot's), [set], then --set
     given = {given.key for given in options.overrides}
     _refuse_clashes(args, given, spec.varied_keys)

@@ -81,10 +81,18 @@ def start_fork_server() -> bool:
 
 
 def _stop_fork_server() -> None:
-    """Stop the fork server (Python has no public call for it; without that one, it ends with this
-    process, its socket gone with the command's temporary folder)."""
+    """Stop the fork server at once, also mid-import (a sweep refused by its checks does not wait for
+    it); its workers have ended with the cluster. Python has no public call for it; without these
+    attributes the server ends with this process, its socket gone with the command's temporary folder."""
+    import signal
     from multiprocessing import forkserver
 
-    stop = getattr(getattr(forkserver, "_forkserver", None), "_stop", None)
-    if stop is not None:
-        stop()
+    server = getattr(forkserver, "_forkserver", None)
+    pid, stop = getattr(server, "_forkserver_pid", None), getattr(server, "_stop", None)
+    if pid is None or stop is None:
+        return
+    try:
+        os.kill(pid, signal.SIGTERM)
+    except ProcessLookupError:
+        pass
+    stop()
