@@ -7,8 +7,8 @@ threads (Dask's event loop, which does the forking, beside the main thread mid-c
 the FMUs of the API user's process (docs/fmi-notes.md: no FMU may be loaded in a process that forks).
 Python's fork server sits between the two: a fresh interpreter (exec, not fork) with one thread that
 imports what a worker needs once (armcosim.sweeps.worker_imports) and forks each worker from that
-state on request. It is started as the sweep command begins, so its imports go on beside the sweep's
-checks, and a worker that replaces a dead one forks from it too. It is stopped when the block that
+state on request. The sweep command starts it as soon as the sweep file is read, so its imports go
+on beside the checks of the base scenario, and a worker that replaces a dead one forks from it too. It is stopped when the block that
 started it ends (`forked_workers`): its socket lives in the command's temporary folder, which goes
 with the command. Where it cannot start (no fork server on this platform, a socket path too long for
 AF_UNIX under a deep $TMPDIR), the workers are spawned as Dask does by default.
@@ -48,8 +48,9 @@ def forked_workers() -> Iterator[bool]:
 
 
 def start_fork_server() -> bool:
-    """Start the fork server (once per process; returns at once, its imports go on in it); False when
-    this platform has none or Dask is missing, and the workers are then spawned."""
+    """Start the fork server if none runs (this returns at once, its imports go on in it); False when
+    it cannot start (no fork server on this platform, no Dask, its socket's path too long), and the
+    workers are then spawned."""
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return False
     try:
