@@ -8,8 +8,6 @@ from ..robot_model.closed_form_manipulator import Acceleration
 
 State = tuple[float, ...]
 Derivative = Callable[[float, State], State]
-#: step(t, x, h, k1): rk4_step(derivative, t, x, h, k1) of one derivative, written out (the same numbers).
-RungeKuttaStep = Callable[[float, State, float, State], State]
 
 
 def rk4_step(derivative: Derivative, t: float, x: State, h: float, k1: State | None = None) -> State:
@@ -27,23 +25,18 @@ def rk4_step(derivative: Derivative, t: float, x: State, h: float, k1: State | N
 
 def integrate_fixed_step(
     derivative: Derivative, t: float, x: Sequence[float], duration: float, substeps: int,
-    first: State | None = None, step: RungeKuttaStep | None = None,
+    first: State | None = None,
 ) -> State:
     """Advance x over [t, t + duration] with `substeps` equal RK4 steps.
 
     Sub-step times are computed as t + i h (not by accumulation) so that results do not depend on
     rounding drift. first: derivative(t, x) when the caller has it already (a plant whose
     feedthrough was read at t), which the first stage then takes instead of evaluating it again.
-    step: rk4_step of this derivative from a given first stage, written out (the same numbers).
     """
     h = duration / substeps
     state = tuple(x)
     for i in range(substeps):
-        if step is None:
-            state = rk4_step(derivative, t + i * h, state, h, first if i == 0 else None)
-        else:
-            start = t + i * h
-            state = step(start, state, h, first if i == 0 and first is not None else derivative(start, state))
+        state = rk4_step(derivative, t + i * h, state, h, first if i == 0 else None)
     return state
 
 

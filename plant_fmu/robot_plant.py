@@ -34,7 +34,7 @@ from ..robot_model.description import RobotDescription
 from ..robot_model.disturbance import ExternalDisturbance
 from ..robot_model.dynamics import cholesky_factor, cholesky_substitute, inertia_matrix
 from ..robot_model.straight_line import exact_key, straight_line
-from .integrator import Derivative, RungeKuttaStep, rk4_step
+from .integrator import Derivative, rk4_step
 
 
 #: The largest h lambda the plant lets RK4 take for the damping's stiffest mode: RK4 is stable up to
@@ -48,8 +48,9 @@ STICKING_TIME = 1e-3
 #: The projected Gauss-Seidel sweeps of stick_slip_friction (a fixed count: the friction is the same
 #: function of the state at every evaluation, in Python and C).
 FRICTION_SWEEPS = 20
-#: How many plants' written RK4 steps a process keeps (RobotPlant._recorded_rk4_step).
-KEPT_STEPS = 8
+#: How many plants' written functions a process keeps (RobotPlant.written_rk4_step and
+#: written_feedthrough, two per plant).
+KEPT_STEPS = 16
 _written_steps: dict[tuple, Callable[..., tuple[float, ...]]] = {}
 #: The most sub-steps stiff_substeps chooses; damping stiffer than that needs a smaller communication
 #: step or less damping (the divergence message says so).
@@ -78,17 +79,20 @@ def stick_slip_friction(limits: Sequence[float], velocity: Sequence[float], slid
 
 
 def damping_stiffness(robot: RobotDescription, q: Sequence[float], keep: float, damping: Sequence[float],
-                      compiled: CompiledDynamics | None = None) -> float:
+                      compiled: CompiledDynamics | None = None, lower: Sequence[Sequence[float]] | None = None
+                      ) -> float:
     """keep sum_i D_i (M0(q)^-1)_ii: an upper bound of the largest eigenvalue of keep M0^-1 D (1/s);
-    0.0 without damping (M0 is not formed then). compiled: the robot's CompiledDynamics, if the
-    caller has it (the same numbers)."""
+    0.0 without damping (M0 is not formed then). compiled: the robot's CompiledDynamics, lower: M0(q)'s
+    Cholesky factor, if the caller has them (the same numbers)."""
     n = robot.n
     if not any(damping):
         return 0.0
     if compiled is None:
-        lower, substitute = cholesky_factor(inertia_matrix(robot, q)), cholesky_substitute
+        substitute = cholesky_substitute
+        lower = lower or cholesky_factor(inertia_matrix(robot, q))
     else:
-        lower, substitute = compiled.cholesky_factor(compiled.inertia_matrix(q)), compiled.cholesky_substitute
+        substitute = compiled.cholesky_substitute
+        lower = lower or compiled.cholesky_factor(compiled.inertia_matrix(q))
     total = 0.0                                               # one factorisation for the n solves
     for i in range(n):
         if damping[i] != 0.0:
@@ -122,10 +126,10 @@ class RobotPlant:
         """The nominal robot's dynamics, written out for its joints (the same numbers as dynamics.py's)."""
         return compiled_dynamics(self.robot)
 
-    def stiffness(self, q: Sequence[float]) -> float:
+    def stiffness(self, q: Sequence[float], lower: Sequence[Sequence[float]] | None = None) -> float:
         """damping_stiffness at q, plus 1 / STICKING_TIME with friction: the stiffest decay rate,
-        bounded (1/s)."""
-        stiffness = damping_stiffness(self.robot, q, 1.0 - self.model_error, self.damping, self.dynamics)
+        bounded (1/s). lower: M0(q)'s Cholesky factor, if the caller has it (formed's)."""
+        stiffness = damping_stiffness(self.robot, q, 1.0 - self.model_error, self.damping, self.dynamics, lower)
         return stiffness + 1.0 / STICKING_TIME if any(self.friction) else stiffness
 
     def applied_torque(self, tau: Sequence[float]) -> list[float]:
@@ -137,14 +141,15 @@ class RobotPlant:
     def held_torque_force(self, tau: Sequence[float]) -> Callable[[float, Sequence[float]], list[float]]:
         """force(t, dq): keep (tau_c + tau_d(t) - damping dq), the right-hand side of
         M0 ddq = force + friction - (C0 dq + G0) without the friction, for the torque input tau held."""
-        joints = tuple(zip(self.applied_torque(tau), self._disturbance_joints))
-        keep, sin = 1.0 - self.model_error, math.sin
+        torque, sin = self.applied_torque(tau), math.sin
+        return lambda t, dq: self._joint_forces(torque, t, dq, sin)
 
-        def force(t: float, dq: Sequence[float]) -> list[float]:
-            return [keep * ((torque + (offset + amplitude * sin(omega * t))) - damping * v)
-                    for (torque, (offset, amplitude, omega, damping)), v in zip(joints, dq)]
-
-        return force
+    def _joint_forces(self, torque: Sequence[float], t: float, dq: Sequence[float], sin: Callable[[float], float]
+                      ) -> list[float]:
+        """keep (tau_c + tau_d(t) - damping dq) per joint for the applied torque `torque` (held_torque_force's)."""
+        keep = 1.0 - self.model_error
+        return [keep * ((torque[i] + (offset + amplitude * sin(omega * t))) - damping * dq[i])
+                for i, (offset, amplitude, omega, damping) in enumerate(self._disturbance_joints)]
 
     @cached_property
     def _disturbance_joints(self) -> tuple[tuple[float, float, float, float], ...]:
@@ -152,42 +157,60 @@ class RobotPlant:
         return tuple(zip(self.disturbance.offset, self.disturbance.amplitude,
                          [2.0 * math.pi * f for f in self.disturbance.frequency], self.damping))
 
-    def _frictionless_rk4_step(self, t: float, h: float, x: Sequence[float], first: Sequence[float],
-                               torque: Sequence[float], functions=math) -> tuple[float, ...]:
-        """rk4_step of held_torque_derivative for the applied torque `torque` held (no friction), from
-        its first stage `first`: the same operations, written so that straight_line can record them."""
-        n, robot, keep, joints = self.robot.n, self.robot, 1.0 - self.model_error, self._disturbance_joints
+    def _frictionless_rk4_step(self, t: float, h: float, x: Sequence[float], lower: Sequence[Sequence[float]],
+                               bias: Sequence[float], torque: Sequence[float], functions=math) -> tuple[float, ...]:
+        """rk4_step of held_torque_derivative for the applied torque `torque` held (no friction), its
+        first stage from formed(q, dq) at x = (q, dq), (lower, bias): the same operations, written so
+        that straight_line can record them."""
+        n, robot = self.robot.n, self.robot
 
         def derivative(time: float, state: Sequence[float]) -> tuple:
             dq = state[n:]
-            force = [keep * ((torque[i] + (offset + amplitude * functions.sin(omega * time))) - damping * dq[i])
-                     for i, (offset, amplitude, omega, damping) in enumerate(joints)]
+            force = self._joint_forces(torque, time, dq, functions.sin)
             return (*dq, *reference_dynamics.forward_dynamics(robot, state[:n], dq, force, functions))
 
-        return rk4_step(derivative, t, tuple(x), h, tuple(first))
+        dq = x[n:]
+        force = self._joint_forces(torque, t, dq, functions.sin)
+        first = (*dq, *cholesky_substitute(lower, [force[i] - bias[i] for i in range(n)]))
+        return rk4_step(derivative, t, tuple(x), h, first)
+
+    def _frictionless_feedthrough(self, t: float, x: Sequence[float], torque: Sequence[float],
+                                  tau: Sequence[float], functions=math) -> tuple[list[list[float]], list[float],
+                                                                                 list[float], list[float]]:
+        """(formed at x = (q, dq), then feedthrough's ddq and d) for the applied torque `torque` and the
+        torque input tau, no friction: the same operations, written so that straight_line can record them."""
+        n = self.robot.n
+        q, dq = x[:n], x[n:]
+        lower, bias = reference_dynamics.factored_inertia_and_bias(self.robot, q, dq, functions)
+        force = self._joint_forces(torque, t, dq, functions.sin)
+        ddq = cholesky_substitute(lower, [force[i] - bias[i] for i in range(n)])
+        nominal = cholesky_substitute(lower, [tau[i] - bias[i] for i in range(n)])
+        return lower, bias, ddq, [ddq[i] - nominal[i] for i in range(n)]
 
     @cached_property
-    def _recorded_rk4_step(self) -> Callable[..., tuple[float, ...]]:
-        """_frictionless_rk4_step written out as straight-line code (straight_line.py: the same bits),
-        shared with the last plants of this process with the same constants."""
+    def written_rk4_step(self) -> Callable[..., tuple[float, ...]]:
+        """step(t, h, x, lower, bias, torque): _frictionless_rk4_step written out as straight-line code
+        (straight_line.py: the same bits), shared with the last plants of this process with the same
+        constants."""
+        n = self.robot.n
+        return self._written("rk4_step", self._frictionless_rk4_step, (None, None, 2 * n, (n, n), n, n))
+
+    @cached_property
+    def written_feedthrough(self) -> Callable[..., tuple]:
+        """feedthrough(t, x, torque, tau) -> (lower, bias, ddq, d): _frictionless_feedthrough written out
+        as straight-line code (the same bits), shared as written_rk4_step."""
+        n = self.robot.n
+        return self._written("feedthrough", self._frictionless_feedthrough, (None, 2 * n, n, n))
+
+    def _written(self, name: str, function: Callable[..., object], shapes: tuple) -> Callable[..., object]:
         robot = self.robot
-        key = exact_key((robot.joint_constants, robot.gravity, robot.armature, self.model_error,
-                         self._disturbance_joints))
-        written = _written_steps.pop(key, None) or straight_line(
-            self._frictionless_rk4_step, (None, None, 2 * robot.n, 2 * robot.n, robot.n), "rk4_step")
+        key = (name, exact_key((robot.joint_constants, robot.gravity, robot.armature, self.model_error,
+                                self._disturbance_joints)))
+        written = _written_steps.pop(key, None) or straight_line(function, shapes, name)
         _written_steps[key] = written                 # the most recent last
         while len(_written_steps) > KEPT_STEPS:
             del _written_steps[next(iter(_written_steps))]
         return written
-
-    def held_torque_step(self, tau: Sequence[float]) -> RungeKuttaStep | None:
-        """step(t, x, h, first): rk4_step of held_torque_derivative(tau) from its first stage, written out
-        for the robot (the same numbers); None with friction (its sticking joints are solved for in
-        each stage)."""
-        if any(self.friction):
-            return None
-        torque, step = self.applied_torque(tau), self._recorded_rk4_step
-        return lambda t, x, h, first: step(t, h, x, first, torque)
 
     def applied_acceleration(self, inertia: Sequence[Sequence[float]], bias: Sequence[float],
                              free: Sequence[float], dq: Sequence[float]) -> list[float]:

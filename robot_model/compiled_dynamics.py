@@ -64,7 +64,7 @@ class CompiledDynamics:
         """(the Cholesky factor of M(q), C(q, dq) dq + G(q)): cholesky_factor of inertia_and_bias's M in
         one function (NotPositiveDefinite as there)."""
         robot, n = self.robot, self.n
-        return straight_line(lambda q, dq, functions=math: _factored_inertia_and_bias(robot, q, dq, functions),
+        return straight_line(lambda q, dq, functions=math: dynamics.factored_inertia_and_bias(robot, q, dq, functions),
                              (n, n), "factored_inertia_and_bias")
 
     @cached_property
@@ -89,9 +89,3 @@ class CompiledDynamics:
     def cholesky_solve(self) -> Callable[[Sequence[Sequence[float]], Sequence[float]], list[float]]:
         """x with M x = rhs (dynamics.cholesky_solve)."""
         return straight_line(dynamics.cholesky_solve, ((self.n, self.n), self.n), "cholesky_solve")
-
-
-def _factored_inertia_and_bias(robot: RobotDescription, q: Sequence[float], dq: Sequence[float], functions=math
-                               ) -> tuple[list[list[float]], list[float]]:
-    inertia, bias = dynamics.inertia_and_bias(robot, q, dq, functions)
-    return dynamics.cholesky_factor(inertia, functions), bias

@@ -113,6 +113,14 @@ def inertia_and_bias(robot: RobotDescription, q: Sequence[float], dq: Sequence[f
             _newton_euler(constants, frames, dq, [0.0] * len(constants), robot.gravity))
 
 
+def factored_inertia_and_bias(robot: RobotDescription, q: Sequence[float], dq: Sequence[float], functions: Any = math
+                              ) -> tuple[list[list[float]], list[float]]:
+    """(the Cholesky factor of M(q), C(q, dq) dq + G(q)): cholesky_factor of inertia_and_bias's M (what
+    every acceleration at (q, dq) needs, whatever the torque; NotPositiveDefinite as there)."""
+    inertia, bias = inertia_and_bias(robot, q, dq, functions)
+    return cholesky_factor(inertia, functions), bias
+
+
 def _newton_euler(constants: Sequence[tuple], frames: Frames, dq: Sequence[float], ddq: Sequence[float],
                   gravity: float) -> list[float]:
     """The RNEA: velocities and accelerations root to tip, then body forces tip to root."""

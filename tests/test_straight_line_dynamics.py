@@ -17,8 +17,10 @@ import re
 import pytest
 from test_robot_native_dynamics import bits, made_up_chain, shipped_robots
 
-from armcosim.plant_fmu.integrator import rk4_step
+from armcosim.plant_fmu.integrator import integrate_fixed_step, rk4_step
+from armcosim.plant_fmu.newton_euler_plant import NewtonEulerPlant
 from armcosim.plant_fmu.robot_parameters import robot_plant_from_values, robot_plant_parameters
+from armcosim.plant_fmu.robot_plant import stiff_substeps
 from armcosim.robot_model import dynamics
 from armcosim.robot_model.compiled_dynamics import CompiledDynamics, compiled_dynamics
 from armcosim.robot_model.straight_line import exact_key, straight_line
@@ -104,17 +106,23 @@ def test_recording_refuses_control_flow_and_binds_non_finite_constants():
         written(-1.0)
 
 
+@pytest.mark.parametrize("limit_torque", [0, 1])
 @pytest.mark.parametrize("robot", shipped_robots(), ids=lambda r: r.name)
-def test_the_plants_written_rk4_step_is_rk4_step_of_its_derivative(robot):
+def test_the_plants_written_feedthrough_and_rk4_step_are_its_feedthrough_and_rk4_step(robot, limit_torque):
+    """The frictionless plant's two written functions: the feedthrough (formed at the state, ddq and d)
+    and the RK4 step from formed, each against the plain plant's, bit for bit; the torques drawn up
+    to 40 N.m, so with limit_torque some are clamped (tau and the applied torque differ)."""
     values = {spec.name: spec.default for spec in robot_plant_parameters(robot)}
-    plant = robot_plant_from_values(robot, values)
+    plant = robot_plant_from_values(robot, {**values, "limit_torque": limit_torque})
     rng = random.Random(robot.name + "rk4")
     for _ in range(10):
         q, dq, tau = _state(rng, robot.n, 2.0)
-        x, t = (*q, *dq), rng.uniform(0.0, 10.0)
+        x, t, torque = (*q, *dq), rng.uniform(0.0, 10.0), plant.applied_torque(tau)
+        lower, bias, ddq, d = plant.written_feedthrough(t, x, torque, tau)
+        assert bits((lower, bias)) == bits(plant.formed(q, dq))
+        assert bits((ddq, d)) == bits(plant.feedthrough(t, q, dq, tau))
         derivative = plant.held_torque_derivative(tau)
-        first = derivative(t, x)
-        assert bits(plant.held_torque_step(tau)(t, x, 1e-3, first)) == bits(rk4_step(derivative, t, x, 1e-3, first))
+        assert bits(plant.written_rk4_step(t, 1e-3, x, lower, bias, torque)) == bits(rk4_step(derivative, t, x, 1e-3))
 
 
 def test_written_dynamics_are_shared_only_between_descriptions_equal_bit_for_bit():
@@ -127,3 +135,29 @@ def test_written_dynamics_are_shared_only_between_descriptions_equal_bit_for_bit
     q, dq, tau = _state(random.Random(5), robot.n)
     assert bits(compiled_dynamics(heavier).forward_dynamics(q, dq, tau)) == bits(
         dynamics.forward_dynamics(heavier, q, dq, tau))
+
+
+def test_the_frictionless_plant_steps_as_rk4_of_its_derivative_with_kept_factors_and_stiff_damping():
+    """NewtonEulerPlant without friction over 20 steps of 1 ms, the torque changing every step: each
+    step's RK4 sub-steps written out, the first from M0's factor and C0 dq + G0 kept from the
+    feedthrough when it was read at that state (every other step here), the others formed anew; damped
+    wrist joints make the plant take more sub-steps than its 2 (stiff_substeps). Every state is
+    integrate_fixed_step's over held_torque_derivative with those sub-steps, bit for bit."""
+    robot = next(r for r in shipped_robots() if r.name == "ur5e")
+    values = {spec.name: spec.default for spec in robot_plant_parameters(robot)}
+    plant = robot_plant_from_values(robot, {**values, "damping[4]": 5.0, "damping[5]": 5.0, "damping[6]": 5.0})
+    model, h = NewtonEulerPlant(plant), 1e-3
+    state = tuple(values[f"q0[{i}]"] for i in range(1, 7)) + (0.0,) * 6
+    substeps = set()
+    for k in range(20):
+        t = k * h
+        if k % 2:
+            before = [5.0 * math.cos(k + i) for i in range(6)]
+            model.feedthrough(model.hold(before), t, state, before)
+        tau = [20.0 * math.sin(k + i) for i in range(6)]
+        steps = stiff_substeps(plant.stiffness(state[:6]), h, 2)
+        substeps.add(steps)
+        expected = integrate_fixed_step(plant.held_torque_derivative(tau), t, state, h, steps)
+        state = model.integrate(model.hold(tau), t, state, h, 2, None)
+        assert bits(state) == bits(expected)
+    assert min(substeps) > 2
