@@ -99,38 +99,43 @@ class FoNftsmLaw:
         self.samples = 0
         self.torque_limit = None if torque_limit is None else tuple(torque_limit)
         self.clipped = [False] * n                 # per joint: the torque held now is clipped
-        # Products of gains used every sample, formed once (the same doubles as formed inline).
-        self._m1_l1 = [g.m1 * g.l1 for g in joints]
-        self._m2_l2 = [g.m2 * g.l2 for g in joints]
-        self._equivalent_scale = [1.0 / (g.l2 * g.m2) for g in joints]
+        # Per joint, the gains a sample reads and the sums and products of gains it uses, formed once
+        # (the same doubles as formed inline): m1, m2, l1, l2, k4, 2 - l2, 1 - l2, l1 - 1, 1 / (l2 m2), m1 l1
+        self._surface_gains = tuple((g.m1, g.m2, g.l1, g.l2, g.k4, 2.0 - g.l2, 1.0 - g.l2, g.l1 - 1.0,
+                                     1.0 / (g.l2 * g.m2), g.m1 * g.l1) for g in joints)
+        # and those of the adaptation (eq. 12-14): m2 l2, l2 - 1, and k2, eta1, eta2 times the sample period
+        self._adaptation_gains = tuple((g.m2 * g.l2, g.l2 - 1.0) for g in joints)
+        self._stepped_gains: tuple[float, tuple] | None = None      # (step, ((step k2, step eta1, step eta2), ...))
+        # The settings' choices, read every sample.
+        self._fractional_surface, self._compensates = settings.fractional_surface, settings.compensates_disturbance
+        self._adaptive, self._derived_equivalent = settings.adaptive, settings.equivalent_form != 1
 
     def step(self, step: float, q: Sequence[float], dq: Sequence[float], q_ref: Sequence[float],
              dq_ref: Sequence[float], ddq_ref: Sequence[float]) -> ControlOutput:
         """Sample the measurements and reference at t_k; return the torque to hold until t_k + h."""
-        law, joints, n = self.settings, self.joint_gains, self.nominal.n
-        fractional_surface, compensates = law.fractional_surface, law.compensates_disturbance
+        n = self.nominal.n
         error = tuple([q_ref[i] - q[i] for i in range(n)])               # eq. 8
         error_rate = tuple([dq_ref[i] - dq[i] for i in range(n)])
         if self.fractional is None:
-            self.fractional = fractional_derivative(law, step, n)
+            self.fractional = fractional_derivative(self.settings, step, n)
         fractional = self.fractional.update(error)                       # D^a e
         limit = self.torque_limit
         d_hat = self.observer.update(dq, step, self.clipped if limit is not None else None)   # eq. 16-19
 
+        fractional_surface, compensates = self._fractional_surface, self._compensates
+        k1_hat, k3_hat, integral = self.k1_hat, self.k3_hat, self.switching_integral
         surface = [0.0] * n
         commanded = [0.0] * n         # the bracket of eq. 29: ddq_d + R + E - d_hat
-        for i in range(n):
-            g = joints[i]
-            m1, m2, l1, l2, k4 = g.m1, g.m2, g.l1, g.l2, g.k4
+        for i, gains in enumerate(self._surface_gains):
+            m1, m2, l1, l2, k4, _, _, l1_less_1, _, m1_l1 = gains
             e, de = error[i], error_rate[i]
             if fractional_surface:
                 s = fractional[i] + m1 * sig(e, l1) + m2 * sig(de, l2)                   # eq. 10
-                equivalent = self._fo_equivalent(e, de, fractional[i], step, i)
+                equivalent = self._fo_equivalent(e, de, fractional[i], step, i, gains)
             else:
                 s = de + m1 * sig(e, l1)                                                 # NTSM
-                equivalent = self._m1_l1[i] * de * abs(e) ** (l1 - 1.0)                 # eq. 37
-            reaching = (self.k1_hat[i] * sig(s, 0.5) + self.switching_integral[i]      # eq. 12
-                        + self.k3_hat[i] * s + k4 * sign(s))
+                equivalent = m1_l1 * de * abs(e) ** l1_less_1                            # eq. 37
+            reaching = k1_hat[i] * sig(s, 0.5) + integral[i] + k3_hat[i] * s + k4 * sign(s)   # eq. 12
             compensation = d_hat[i] if compensates else 0.0
             commanded[i] = ddq_ref[i] + reaching + equivalent - compensation
             surface[i] = s
@@ -142,20 +147,13 @@ class FoNftsmLaw:
         if limit is not None:
             self.clipped = [abs(demand[i]) > limit[i] for i in range(n)]
             torque = tuple([min(max(demand[i], -limit[i]), limit[i]) for i in range(n)])
-        output = ControlOutput(
-            torque=torque,
-            tracking_error=error,
-            sliding_variable=tuple(surface),
-            disturbance_estimate=tuple(d_hat),
-            k1_hat=tuple(self.k1_hat),
-            k3_hat=tuple(self.k3_hat),
-            b3_hat=self.observer.switching_gain(),
-            observer_sliding_variable=self.observer.sliding_variable(),
-        )
+        observer = self.observer
+        output = ControlOutput(torque, error, tuple(surface), tuple(d_hat), tuple(k1_hat), tuple(k3_hat),
+                               observer.switching_gain(), observer.sliding_variable())
         self._advance(step, surface, error_rate)
         self.previous_fractional = fractional
         # The observer's model of the coming interval: M0^-1 (tau - C0 dq - G0)  (eq. 17).
-        self.observer.hold_torque(nominal.solve(m0, [torque[i] - bias[i] for i in range(n)]))
+        observer.hold_torque(nominal.solve(m0, [torque[i] - bias[i] for i in range(n)]))
         self.samples += 1
         return output
 
@@ -182,29 +180,34 @@ class FoNftsmLaw:
         self.samples = int(state["samples"])
         self.clipped = [bool(c) for c in state["clipped"]]
 
-    def _fo_equivalent(self, e: float, de: float, fractional: float, step: float, joint: int) -> float:
-        """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, paper note 3)."""
-        g = self.joint_gains[joint]
-        scale, m1_l1 = self._equivalent_scale[joint], self._m1_l1[joint]      # 1 / (l2 m2), m1 l1
-        if self.settings.equivalent_form == 1:
-            return scale * sig(de, 2.0 - g.l2) * (fractional + m1_l1 * abs(e) ** (g.l1 - 1.0))
+    def _fo_equivalent(self, e: float, de: float, fractional: float, step: float, joint: int, gains: tuple
+                       ) -> float:
+        """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, paper note 3);
+        gains: the joint's _surface_gains."""
+        _, _, _, _, _, two_less_l2, one_less_l2, l1_less_1, scale, m1_l1 = gains     # scale = 1 / (l2 m2)
+        if not self._derived_equivalent:
+            return scale * sig(de, two_less_l2) * (fractional + m1_l1 * abs(e) ** l1_less_1)
         # D^(a+1) e as the backward difference of D^a e (zero at the first sample, which avoids
         # the impulse a Grunwald-Letnikov D^(a+1) gives to the initial error).
         fractional_rate = 0.0 if self.samples == 0 else (fractional - self.previous_fractional[joint]) / step
         floored = max(abs(de), self.settings.de_floor)
-        return scale * floored ** (1.0 - g.l2) * (fractional_rate + m1_l1 * abs(e) ** (g.l1 - 1.0) * de)
+        return scale * floored ** one_less_l2 * (fractional_rate + m1_l1 * abs(e) ** l1_less_1 * de)
 
     def _advance(self, step: float, surface: list[float], error_rate: Sequence[float]) -> None:
         """Explicit Euler for the integral term of eq. 12 and the adaptive laws eq. 13-14."""
-        adaptive, integral, k1_hat, k3_hat = self.settings.adaptive, self.switching_integral, self.k1_hat, self.k3_hat
+        adaptive, integral, k1_hat, k3_hat = self._adaptive, self.switching_integral, self.k1_hat, self.k3_hat
         clipped = self.clipped
-        for i, g in enumerate(self.joint_gains):
+        stepped = self._stepped_gains
+        if stepped is None or stepped[0] != step:         # the products with the sample period, once
+            stepped = self._stepped_gains = (step, tuple((step * g.k2, step * g.eta1, step * g.eta2)
+                                                         for g in self.joint_gains))
+        for i, (step_k2, step_eta1, step_eta2) in enumerate(stepped[1]):
             if clipped[i]:                 # anti-windup: no integration while the joint is clipped
                 continue
-            step_k2, step_eta1, step_eta2, exponent = step * g.k2, step * g.eta1, step * g.eta2, g.l2 - 1.0
             s = surface[i]
             integral[i] += step_k2 * sign(s)
             if adaptive:
-                common = self._m2_l2[i] * abs(error_rate[i]) ** exponent
+                m2_l2, exponent = self._adaptation_gains[i]
+                common = m2_l2 * abs(error_rate[i]) ** exponent
                 k1_hat[i] += step_eta1 * common * abs(s) ** 1.5                              # eq. 13
                 k3_hat[i] += step_eta2 * common * s * s                                      # eq. 14

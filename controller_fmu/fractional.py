@@ -79,6 +79,7 @@ DEFAULT_SPACING = 0.3            # du: trapezoidal step in u = log x
 DEFAULT_MAX_LAG = 10 ** 9        # SOE weights valid (< ~2e-12 relative) for N0 <= j <= max_lag
 DEFAULT_TOLERANCE = 1e-13        # eps: target of the lower range truncation (the du error dominates)
 DEFAULT_LUMP = 0.01              # delta: mode i stays lumped while x_i * (oldest lag) <= delta
+WINDOW_ROOM = 256                # samples written before the direct window is moved back (update)
 MOMENTS = 5                      # T_0 .. T_4: Taylor order of the lumped modes
 # (-1)^n / n!: Taylor coefficients of e^{-x m} = sum_n (-1)^n / n! x^n m^n
 TAYLOR = (1.0, -1.0, 0.5, -1.0 / 6.0, 1.0 / 24.0)
@@ -216,20 +217,39 @@ class FullHistoryGrunwaldLetnikov:
 
     def _reset(self) -> None:
         self._count = 0                                   # samples that left the direct window (incl. zeros)
-        self._history = np.zeros((self.channels, self.direct_lags))   # per channel, newest first
+        # The last N0 samples per channel, newest first, are _samples[:, _newest:_newest + N0]: each sample is
+        # written one column to the left of the last, and the window moves back to the right end only
+        # once every WINDOW_ROOM samples (no shift of the whole window per sample).
+        self._samples = np.zeros((self.channels, self.direct_lags + WINDOW_ROOM))
+        self._newest = WINDOW_ROOM
         self._moments = [[0.0] * MOMENTS for _ in range(self.channels)]
         self._set_lumped(self.mode_count, np.zeros((self.channels, 0)))
+
+    @property
+    def _history(self) -> np.ndarray:
+        """The last N0 samples per channel, newest first (a view)."""
+        return self._samples[:, self._newest:self._newest + self.direct_lags]
+
+    def _set_history(self, history: np.ndarray) -> None:
+        self._newest = WINDOW_ROOM
+        self._samples[:, WINDOW_ROOM:] = history
 
     def _set_lumped(self, lumped: int, active_modes: np.ndarray) -> None:
         """Modes lumped..end explicit, their z per channel the rows of active_modes."""
         self._lumped_count = lumped
         self._active_decays = self._decay_array[lumped:]
         self._active_weights = self._weight_array[lumped:]
-        self._modes = active_modes
         self._lumped = self._tables[lumped]
         self._next_threshold = self._thresholds[lumped - 1] if lumped > 0 else math.inf
-        # per channel the terms of the sum, in its order: the lumped modes, z_i, w_j x_{k-j}
-        self._terms = np.empty((self.channels, 1 + active_modes.shape[1] + self.direct_lags))
+        # per channel the terms of the sum, in its order: the lumped modes, z_i, w_j x_{k-j}; the z_i are
+        # kept in place there (_modes is that part), updated in place
+        active = active_modes.shape[1]
+        self._terms = np.empty((self.channels, 1 + active + self.direct_lags))
+        self._terms[:, 1:1 + active] = active_modes
+        self._modes = self._terms[:, 1:1 + active]
+        self._direct_terms = self._terms[:, 1 + active:]
+        self._inflow = np.empty((self.channels, active))          # C_i x_{k-N0}
+        self._sums = np.empty_like(self._terms)                    # the running sums of the terms
 
     @property
     def mode_count(self) -> int:
@@ -273,10 +293,13 @@ class FullHistoryGrunwaldLetnikov:
         if self._count > self._next_threshold:
             self._activate()
         l0, l1, l2, l3, l4 = self._lumped
-        history, terms = self._history, self._terms
-        leaving = history[:, -1].tolist()                                    # v = x_{k-N0} per channel
-        history[:, 1:] = history[:, :-1]
-        history[:, 0] = [float(sample[channel]) for channel in range(self.channels)]
+        samples, newest, lags, terms = self._samples, self._newest, self.direct_lags, self._terms
+        if newest == 0:                                   # the window back to the right end
+            samples[:, WINDOW_ROOM:] = samples[:, :lags]
+            newest = WINDOW_ROOM
+        oldest = newest + lags - 1
+        leaving_column = samples[:, oldest:oldest + 1]                       # v = x_{k-N0} per channel
+        leaving = leaving_column[:, 0].tolist()
         moments, lumped = self._moments, []
         for channel in range(self.channels):
             v = leaving[channel]
@@ -286,14 +309,19 @@ class FullHistoryGrunwaldLetnikov:
                                   t4 + 4.0 * t3 + 6.0 * t2 + 4.0 * t1 + t0)
             moments[channel] = [t0, t1, t2, t3, t4]
             lumped.append(l0 * t0 + l1 * t1 + l2 * t2 + l3 * t3 + l4 * t4)
-        # z_i(k) = r_i z_i(k-1) + C_i x_{k-N0}, every channel at once
-        self._modes = modes = self._active_decays * self._modes + self._active_weights * np.array(leaving)[:, None]
+        # z_i(k) = r_i z_i(k-1) + C_i x_{k-N0}, every channel at once, in place
+        modes, inflow = self._modes, self._inflow
+        np.multiply(self._active_decays, modes, out=modes)
+        np.multiply(self._active_weights, leaving_column, out=inflow)
+        np.add(modes, inflow, out=modes)
+        newest -= 1
+        samples[:, newest] = sample
+        self._newest = newest
         # left to right: lumped modes, explicit modes (slow to fast), then w_j x_{k-j}, j < N0
         terms[:, 0] = lumped
-        terms[:, 1:1 + modes.shape[1]] = modes
-        np.multiply(self._direct_weights, history, out=terms[:, 1 + modes.shape[1]:])
+        np.multiply(self._direct_weights, samples[:, newest:newest + lags], out=self._direct_terms)
         self._count += 1
-        return (self._scale * np.add.accumulate(terms, axis=1)[:, -1]).tolist()
+        return (self._scale * np.add.accumulate(terms, axis=1, out=self._sums)[:, -1]).tolist()
 
     def state(self) -> dict:
         """The whole state as JSON-serialisable data (restore() continues bit-identically)."""
@@ -317,7 +345,7 @@ class FullHistoryGrunwaldLetnikov:
         modes = _float_matrix(state.get("modes"), self.channels, self.mode_count - lumped, "modes")
         moments = _float_matrix(state.get("moments"), self.channels, MOMENTS, "moments")
         self._count, self._moments = count, moments
-        self._history = np.array(history, dtype=float).reshape(self.channels, self.direct_lags)
+        self._set_history(np.array(history, dtype=float).reshape(self.channels, self.direct_lags))
         self._set_lumped(lumped, np.array(modes, dtype=float).reshape(self.channels, self.mode_count - lumped))
 
     def flat_state(self) -> list[float]:
