@@ -83,7 +83,7 @@ class FoNftsmLaw:
     def __init__(self, settings: LawSettings, nominal: ArmParameters | NominalModel,
                  joint_gains: Sequence[JointGains], torque_limit: Sequence[float] | None = None) -> None:
         self.nominal = ClosedFormArm(nominal) if isinstance(nominal, ArmParameters) else nominal
-        n = self.nominal.n
+        n = self.joints = self.nominal.n
         joints = tuple(joint_gains)
         problems = settings.problems() + joint_gain_problems(joints, n)
         if problems:
@@ -113,7 +113,7 @@ class FoNftsmLaw:
     def step(self, step: float, q: Sequence[float], dq: Sequence[float], q_ref: Sequence[float],
              dq_ref: Sequence[float], ddq_ref: Sequence[float]) -> ControlOutput:
         """Sample the measurements and reference at t_k; return the torque to hold until t_k + h."""
-        n = self.nominal.n
+        n = self.joints
         error = tuple([q_ref[i] - q[i] for i in range(n)])               # eq. 8
         error_rate = tuple([dq_ref[i] - dq[i] for i in range(n)])
         if self.fractional is None:

@@ -104,13 +104,7 @@ class RobotNominal:
             hold = inertia.hold
             x = [hold[i] * x[i] for i in range(len(x))]
             inertia = inertia.matrix
-        product = []
-        for row in inertia:
-            total = row[0] * x[0]
-            for j in range(1, len(x)):
-                total += row[j] * x[j]
-            product.append(total)
-        return product
+        return self.dynamics.matrix_product(inertia, x)
 
     def solve(self, inertia: object, b: Sequence[float]) -> Sequence[float]:
         """M0^-1 b (M0^-1 b / phi for a HeldInertia)."""

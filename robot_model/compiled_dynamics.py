@@ -36,9 +36,9 @@ def compiled_dynamics(robot: RobotDescription) -> CompiledDynamics:
 
 
 class CompiledDynamics:
-    """forward_dynamics, inertia_and_bias, inertia_matrix, cholesky_factor, cholesky_substitute and
-    cholesky_solve of dynamics.py for `robot`, written out for its n joints, and the plant's
-    factored_inertia_and_bias (both of inertia_and_bias's results, M factored)."""
+    """forward_dynamics, inertia_and_bias, factored_inertia_and_bias, inertia_matrix, cholesky_factor,
+    cholesky_substitute, cholesky_solve and matrix_product of dynamics.py for `robot`, written out for
+    its n joints."""
 
     def __init__(self, robot: RobotDescription) -> None:
         self.robot = robot
@@ -89,3 +89,9 @@ class CompiledDynamics:
     def cholesky_solve(self) -> Callable[[Sequence[Sequence[float]], Sequence[float]], list[float]]:
         """x with M x = rhs (dynamics.cholesky_solve)."""
         return straight_line(dynamics.cholesky_solve, ((self.n, self.n), self.n), "cholesky_solve")
+
+    @cached_property
+    def matrix_product(self) -> Callable[[Sequence[Sequence[float]], Sequence[float]], list[float]]:
+        """M x for an n x n M (dynamics.matrix_product)."""
+        return straight_line(lambda matrix, x, functions=math: dynamics.matrix_product(matrix, x),
+                             ((self.n, self.n), self.n), "matrix_product")

@@ -315,6 +315,17 @@ def cholesky_substitute(lower: Sequence[Sequence[float]], rhs: Sequence[float]) 
     return x
 
 
+def matrix_product(matrix: Sequence[Sequence[float]], x: Sequence[float]) -> list[float]:
+    """matrix x, each row summed left to right from its first product (M0 times an acceleration)."""
+    product = []
+    for row in matrix:
+        total = row[0] * x[0]
+        for j in range(1, len(x)):
+            total += row[j] * x[j]
+        product.append(total)
+    return product
+
+
 def kinetic_energy(robot: RobotDescription, q: Sequence[float], dq: Sequence[float]) -> float:
     """Sum over the bodies of 1/2 (m v.v + 2 v.(w x h) + w.Io w), from the body velocities (not from M)."""
     constants = robot.joint_constants

@@ -11,8 +11,10 @@ same bits as the function recorded (and as its C twin). What the recording leave
 whose result is known exactly beforehand: one on two constants (done while recording, by the same
 operation), one repeated on the same operands (its first result is kept), x * 1.0, x / 1.0, x - 0.0,
 x + -0.0 and -0.0 + x (each equal to x for every double, signed zeros, infinities and NaN included),
-and one whose result nothing reads. The functions called (cos, sin, sqrt) are always called, in the
-order recorded, so an argument out of their domain raises as it did.
+and one whose result nothing reads. The functions called (cos, sin, sqrt) are called where first
+recorded, even when nothing reads the result, so an argument out of their domain raises as it did
+(a call repeated on the same value, such as the disturbance's sin(w t) of joints with the same
+frequency, is made once: the same double, or the same error at the same first point).
 
 A comparison of a recorded value (the Cholesky factorisation's `not s > 0.0`) is taken to hold
 while recording and is checked in the written function at the same point: where it does not hold,
@@ -121,9 +123,12 @@ class Recording:
     def _call(self, name: str, value: Any) -> Recorded | float:
         if _is_constant(value):
             return getattr(math, name)(value)
-        self._key(value)
-        self.operations.append((name, value))         # always performed: never shared, never dropped
-        return Recorded(self, len(self.operations) - 1)
+        key = (name, self._key(value))
+        known = self._known.get(key)                  # the same function of the same value: its first result
+        if known is None:
+            self.operations.append((name, value))     # performed where first recorded, never dropped
+            known = self._known[key] = Recorded(self, len(self.operations) - 1)
+        return known
 
     def cos(self, value: Any) -> Recorded | float:
         return self._call("cos", value)
