@@ -192,12 +192,14 @@ class ArmcosimSlave(Fmi2Slave):
     # to pythonfmu's own method, which sets what it can and raises its TypeError naming the value
     # reference, as before. A master reading all outputs in declared order (armcosim's does, every
     # step) gets output_values() itself: the outputs are computed once, not once per variable.
-    # Every get and set is contained: pythonfmu can report nothing but an exception, which takes its
-    # fatal path and corrupts the host's heap (docs/fmi-notes.md). So a failing call logs the cause with
-    # status error, marks the instance failed (every later step refuses: fmi2Discard), and returns
-    # a value of the right type per reference (NaN, 0, false, "") so the wrapper's conversion holds.
+    # Each first compares the call order's state with the allowed ones (out_of_order's answer when they
+    # hold, without its call). Every get and set is contained: pythonfmu can report nothing but an
+    # exception, which takes its fatal path and corrupts the host's heap (docs/fmi-notes.md). So a
+    # failing call logs the cause with status error, marks the instance failed (every later step
+    # refuses: fmi2Discard), and returns a value of the right type per reference (NaN, 0, false, "")
+    # so the wrapper's conversion holds.
     def get_real(self, vrs: list[int]) -> list[float]:
-        if self.out_of_order("fmi2GetReal", GETTABLE):
+        if self.call_order.state not in GETTABLE and self.out_of_order("fmi2GetReal", GETTABLE):
             return [math.nan] * len(vrs)
         try:
             if vrs == self._output_vrs:             # output_values(), written out: the hot path
@@ -217,7 +219,7 @@ class ArmcosimSlave(Fmi2Slave):
             return self._failed_get("fmi2GetReal", vrs, math.nan)
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
-        if self.out_of_order("fmi2SetReal", SETTABLE):
+        if self.call_order.state not in SETTABLE and self.out_of_order("fmi2SetReal", SETTABLE):
             return
         try:
             if vrs == self._input_vrs:            # every input in declared order: one slice copy
@@ -367,7 +369,8 @@ class ArmcosimSlave(Fmi2Slave):
         return []
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        problem = self.call_order.problem("fmi2DoStep", (STEP,))
+        # the allowed state first: the calls every step makes check it without a call (the same answer)
+        problem = None if self.call_order.state == STEP else self.call_order.problem("fmi2DoStep", (STEP,))
         if problem:                               # pythonfmu can return no fmi2Error: a refusal
             self.refuse(problem)
             return False
