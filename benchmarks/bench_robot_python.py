@@ -6,8 +6,11 @@ scenarios/panda.toml) for --stop seconds (default 10) at h = 1 ms through Master
 the stepping: from the end of the first 1 % of the steps (the FMUs are instantiated and have
 written out their dynamics by then) to the last step, wall and CPU time, scaled to the whole run.
 It prints the median of --repeats runs (and the best CPU time) and the real-time factor (simulated
-over stepping time; target for the UR5e: at least 3). CPU time is what the stepping costs when other
-jobs share the cores; wall time is what a user waits for on a quiet machine.
+over stepping time; target for the UR5e: at least 3), and the median CPU time of the whole run
+(Master.run: the FMUs unpacked, loaded and initialised, the steps, the FMUs freed and their folders
+removed; what bench_robot_build.py's last line times) with its real-time factor. CPU time is what
+the stepping costs when other jobs share the cores; wall time is what a user waits for on a quiet
+machine.
 
 --before REV (a git revision, e.g. the commit before a change) also builds the FMUs from that
 revision's model packages (`git archive` into a temporary folder: nothing in the repository
@@ -59,9 +62,10 @@ def sources_of(revision: str, into: Path) -> dict[str, Path]:
     return {name: into / name for name in present}
 
 
-def stepping_time(master: Master, steps: int) -> tuple[float, float, int]:
+def stepping_time(master: Master, steps: int) -> tuple[float, float, int, float]:
     """(wall, CPU) seconds from the progress report after the first 1 % of the steps to the end of the
-    run, and the steps they cover."""
+    run, the steps they cover, and the CPU seconds of the whole run (the FMUs unpacked, loaded and
+    initialised, the steps, the FMUs freed and their folders removed)."""
     marks: list[tuple[float, float]] = []
     chunk = max(1, steps // 100)
 
@@ -69,9 +73,10 @@ def stepping_time(master: Master, steps: int) -> tuple[float, float, int]:
         if not marks:
             marks.append((time.perf_counter(), time.process_time()))
 
+    started = time.process_time()
     master.run(progress=progress)
     wall, cpu = time.perf_counter(), time.process_time()
-    return wall - marks[0][0], cpu - marks[0][1], steps - chunk
+    return wall - marks[0][0], cpu - marks[0][1], steps - chunk, cpu - started
 
 
 def per_call(function, calls: int, repeats: int) -> float:
@@ -102,7 +107,7 @@ def main() -> None:
         print(f"{'robot, FMUs':<24}{'wall (s)':>10}{'CPU (s)':>10}{'RTF wall':>10}{'RTF CPU':>10}"
               f"   (stepping of {args.stop:g} s simulated, medians of {args.repeats})")
         for robot_name in args.robots:
-            measured: dict[str, list[tuple[float, float, float]]] = {name: [] for name in variants}
+            measured: dict[str, list[tuple[float, float, float, float]]] = {name: [] for name in variants}
             scenarios = {}
             for name, folders in variants.items():
                 fmu_dir = temporary / f"{robot_name}-{name}"
@@ -114,20 +119,23 @@ def main() -> None:
                     build_fmu(recipe, fmu_dir, folders=folders or {p: ROOT / p for p in recipe.packages})
             for repeat in range(args.repeats):             # the order alternates: neither always runs first
                 for name, scenario in (list(scenarios.items())[::-1] if repeat % 2 else scenarios.items()):
-                    wall, cpu, steps = stepping_time(Master(scenario), scenario.step_count)
+                    wall, cpu, steps, whole = stepping_time(Master(scenario), scenario.step_count)
                     simulated = steps * scenario.step_size
-                    measured[name].append((wall, cpu, simulated))
+                    measured[name].append((wall, cpu, simulated, whole))
             medians = {}
             for name, runs in measured.items():
                 wall = statistics.median(r[0] / r[2] for r in runs) * args.stop       # seconds per stop_time
                 cpu = statistics.median(r[1] / r[2] for r in runs) * args.stop
                 best = min(r[1] / r[2] for r in runs) * args.stop
-                medians[name] = (wall, cpu)
+                whole = statistics.median(r[3] for r in runs)
+                medians[name] = (wall, cpu, whole)
                 print(f"{robot_name + ', ' + name:<24}{wall:>10.3f}{cpu:>10.3f}{args.stop / wall:>10.2f}"
-                      f"{args.stop / cpu:>10.2f}   (best CPU {best:.3f} s: {args.stop / best:.2f})")
+                      f"{args.stop / cpu:>10.2f}   (best CPU {best:.3f} s: {args.stop / best:.2f}; the whole run "
+                      f"{whole:.3f} s of CPU: {args.stop / whole:.2f})")
             if "before" in medians:
-                (bw, bc), (nw, nc) = medians["before"], medians["now"]
-                print(f"{robot_name}: before / now {bw / nw:.2f} wall, {bc / nc:.2f} CPU")
+                (bw, bc, bt), (nw, nc, nt) = medians["before"], medians["now"]
+                print(f"{robot_name}: before / now {bw / nw:.2f} wall, {bc / nc:.2f} CPU; the whole run "
+                      f"{bt / nt:.2f} CPU")
         print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
         print("\nper call, CPU, medians of 5 (forward dynamics: RNEA + CRBA + Cholesky)")
