@@ -89,11 +89,6 @@ class NewtonEulerPlant:
         return divergence_cause(stiffness, duration, stiff_substeps(stiffness, duration, substeps))
 
 
-def divergence_cause(self, state: State, duration: float, substeps: int) -> str:
-        stiffness = self.plant.stiffness(state[:len(state) // 2])
-        return divergence_cause(stiffness, duration, stiff_substeps(stiffness, duration, substeps))
-
-
 def divergence_cause(stiffness: float, step: float, substeps: int) -> str:
     """What a diverged step most likely means, and the parameter to change."""
     if stiffness > 0.0 and step / substeps * stiffness > DAMPING_STEP_LIMIT:
