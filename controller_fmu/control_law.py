@@ -126,12 +126,16 @@ class FoNftsmLaw:
         k1_hat, k3_hat, integral = self.k1_hat, self.k3_hat, self.switching_integral
         surface = [0.0] * n
         commanded = [0.0] * n         # the bracket of eq. 29: ddq_d + R + E - d_hat
+        derived = self._derived_equivalent
         for i, gains in enumerate(self._surface_gains):
-            m1, m2, l1, l2, k4, _, _, l1_less_1, _, m1_l1 = gains
+            m1, m2, l1, l2, k4, two_less_l2, _, l1_less_1, scale, m1_l1 = gains      # scale = 1 / (l2 m2)
             e, de = error[i], error_rate[i]
             if fractional_surface:
                 s = fractional[i] + m1 * sig(e, l1) + m2 * sig(de, l2)                   # eq. 10
-                equivalent = self._fo_equivalent(e, de, fractional[i], step, i, gains)
+                if derived:
+                    equivalent = self._derived_fo_equivalent(e, de, fractional[i], step, i, gains)
+                else:                                                                    # eq. 29 as printed
+                    equivalent = scale * sig(de, two_less_l2) * (fractional[i] + m1_l1 * abs(e) ** l1_less_1)
             else:
                 s = de + m1 * sig(e, l1)                                                 # NTSM
                 equivalent = m1_l1 * de * abs(e) ** l1_less_1                            # eq. 37
@@ -180,13 +184,11 @@ class FoNftsmLaw:
         self.samples = int(state["samples"])
         self.clipped = [bool(c) for c in state["clipped"]]
 
-    def _fo_equivalent(self, e: float, de: float, fractional: float, step: float, joint: int, gains: tuple
-                       ) -> float:
-        """Equivalent term of eq. 29 (form 1) or its derivation from eq. 11 (form 2, paper note 3);
-        gains: the joint's _surface_gains."""
-        _, _, _, _, _, two_less_l2, one_less_l2, l1_less_1, scale, m1_l1 = gains     # scale = 1 / (l2 m2)
-        if not self._derived_equivalent:
-            return scale * sig(de, two_less_l2) * (fractional + m1_l1 * abs(e) ** l1_less_1)
+    def _derived_fo_equivalent(self, e: float, de: float, fractional: float, step: float, joint: int,
+                               gains: tuple) -> float:
+        """Equivalent term of eq. 29 derived from eq. 11 (form 2, paper note 3); gains: the joint's
+        _surface_gains."""
+        _, _, _, _, _, _, one_less_l2, l1_less_1, scale, m1_l1 = gains               # scale = 1 / (l2 m2)
         # D^(a+1) e as the backward difference of D^a e (zero at the first sample, which avoids
         # the impulse a Grunwald-Letnikov D^(a+1) gives to the initial error).
         fractional_rate = 0.0 if self.samples == 0 else (fractional - self.previous_fractional[joint]) / step

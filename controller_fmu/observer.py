@@ -56,6 +56,7 @@ class DisturbanceObserver:
 
     def __init__(self, joint_gains: Sequence[JointGains]) -> None:
         self.joint_gains = tuple(joint_gains)
+        self._gains = tuple((g.b1, g.b2, g.h1, g.h2, g.v) for g in self.joint_gains)    # read every update
         n = len(self.joint_gains)
         self.state = ObserverState(
             velocity_estimate=[0.0] * n,
@@ -75,11 +76,12 @@ class DisturbanceObserver:
             st.velocity_estimate = list(dq)
             st.started = True
             return list(st.disturbance_estimate)
-        m_hat, z, s_a_of, d_hat, b3_hat = (st.velocity_estimate, st.auxiliary, st.sliding_variable,
-                                           st.disturbance_estimate, st.switching_gain)
-        for i, g in enumerate(self.joint_gains):
-            b1, b2, h1, h2, step_v = g.b1, g.b2, g.h1, g.h2, step * g.v
-            m_hat[i] += step * (d_hat[i] + st.nominal_acceleration[i])                   # eq. 17
+        m_hat, z, s_a_of, d_hat, b3_hat, nominal = (st.velocity_estimate, st.auxiliary, st.sliding_variable,
+                                                    st.disturbance_estimate, st.switching_gain,
+                                                    st.nominal_acceleration)
+        for i, (b1, b2, h1, h2, v) in enumerate(self._gains):
+            step_v = step * v
+            m_hat[i] += step * (d_hat[i] + nominal[i])                                    # eq. 17
             auxiliary = dq[i] - m_hat[i]
             s_a = (auxiliary - z[i]) / step                                              # eq. 16
             z[i] = auxiliary
