@@ -233,10 +233,11 @@ class _Writer:
             if live[index] and not named[index]:
                 reader = readers[index][0]
                 statement[index] = reader if not isinstance(reader, int) or named[reader] else statement[reader]
-        # where each named value is read for the last time (its name is free after that statement)
+        # where each named value, an input's too, is read for the last time (its name is free after that
+        # statement: fewer local variables, which Python indexes with one byte up to 256)
         self.last_read = {}
         for index in range(count):
-            if live[index] and named[index] and operations[index][0] != "input":
+            if live[index] and named[index]:
                 self.last_read[index] = max((statement[r] if isinstance(r, int) else r for r in readers[index]),
                                             default=float(index))
         self.live, self.named = live, named
@@ -265,8 +266,8 @@ class _Writer:
         parameters = ", ".join(f"a{k}" for k in range(len(self.arguments)))
         lines = [f"def {self.name}({parameters}):"]
         for k, argument in enumerate(self.arguments):
-            for value in _leaves(argument):
-                self.text[value.index] = f"i{value.index}"
+            for value in _leaves(argument):              # an input nothing reads: unpacked into _
+                self.text[value.index] = f"i{value.index}" if self.live[value.index] else "_"
             if isinstance(argument, Recorded):
                 lines.append(f"    i{argument.index} = a{k}")
             else:
