@@ -1,0 +1,99 @@
+"""The fork server the local cluster's worker processes start from.
+
+Dask's nannies spawn each worker by default: a fresh interpreter that imports distributed, numpy,
+fmpy and armcosim before its first task, about 0.6 s of CPU per worker, all of it before the first
+row. Forking a worker from the submitting process would cost milliseconds but copy that process's
+threads (Dask's event loop, which does the forking, beside the main thread mid-check) and locks, and
+the FMUs of the API user's process (docs/fmi-notes.md: no FMU may be loaded in a process that forks).
+Python's fork server sits between the two: a fresh interpreter (exec, not fork) with one thread that
+imports what a worker needs once (armcosim.sweeps.worker_imports) and forks each worker from that
+state on request. The sweep command starts it as soon as the sweep file is read, so its imports go
+on beside the checks of the base scenario, and a worker that replaces a dead one forks from it too. It is stopped when the block that
+started it ends (`forked_workers`): its socket lives in the command's temporary folder, which goes
+with the command. Where it cannot start (no fork server on this platform, a socket path too long for
+AF_UNIX under a deep $TMPDIR), the workers are spawned as Dask does by default.
+
+Dask's nanny sets `distributed.nanny.pre-spawn-environ` (OMP_NUM_THREADS=1, MALLOC_TRIM_THRESHOLD_
+and the like) in its own environment before it starts a worker; a forked worker takes the fork
+server's environment instead, so the server is started with them.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+#: The modules the fork server imports before it forks a worker.
+WORKER_IMPORTS = ["armcosim.sweeps.worker_imports"]
+#: Dask's setting that has the nannies fork their workers from the fork server.
+FORKED_WORKERS = {"distributed.worker.multiprocessing-method": "forkserver"}
+
+_started: list[bool] = []        # one entry per open forked_workers block: whether the server runs
+
+
+@contextmanager
+def forked_workers() -> Iterator[bool]:
+    """The fork server running for the block (re-entrant: an inner block uses the outer one's); yields
+    whether the workers can fork from it."""
+    if _started:
+        yield _started[0]
+        return
+    _started.append(start_fork_server())
+    try:
+        yield _started[0]
+    finally:
+        if _started.pop():
+            _stop_fork_server()
+
+
+def start_fork_server() -> bool:
+    """Start the fork server if none runs (this returns at once, its imports go on in it); False when
+    it cannot start (no fork server on this platform, no Dask, its socket's path too long), and the
+    workers are then spawned."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    try:
+        import dask
+        import distributed.utils
+    except ImportError:
+        return False
+    from multiprocessing import forkserver
+
+    forkserver.set_forkserver_preload(WORKER_IMPORTS)
+    environment = {name: str(value) for name, value in
+                   dask.config.get("distributed.nanny.pre-spawn-environ", default={}).items()}
+    before = {name: os.environ.get(name) for name in environment}
+    os.environ.update(environment)
+    try:
+        forkserver.ensure_running()
+    except OSError:                  # e.g. "AF_UNIX path too long": the workers are spawned
+        return False
+    finally:
+        for name, value in before.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+    # Dask's nanny otherwise imports every optional package it knows (pandas among them) into this
+    # process, to give the fork server its own list of imports, which a running server no longer reads.
+    distributed.utils._forkserver_preload_set = True
+    return True
+
+
+def _stop_fork_server() -> None:
+    """Stop the fork server at once, also mid-import (a sweep refused by its checks does not wait for
+    it); its workers have ended with the cluster. Python has no public call for it; without these
+    attributes the server ends with this process, its socket gone with the command's temporary folder."""
+    import signal
+    from multiprocessing import forkserver
+
+    server = getattr(forkserver, "_forkserver", None)
+    pid, stop = getattr(server, "_forkserver_pid", None), getattr(server, "_stop", None)
+    if pid is None or stop is None:
+        return
+    try:
+        os.kill(pid, signal.SIGTERM)
+    except ProcessLookupError:
+        pass
+    stop()
