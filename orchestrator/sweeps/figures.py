@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 
 from armcosim.study.figures import plain_log_axis
 from armcosim.study.metrics import JOINTS
+from armcosim.sweeps.columns import RunColumns
 from armcosim.sweeps.statistics import median
 
 if TYPE_CHECKING:
@@ -25,11 +26,14 @@ X_KEY = "plant.model_error"          # the abscissa of the second plot
 METRICS = (("rmse", "RMSE over the run"), ("rmse_after_transient", "RMSE for t > 2 s"))
 
 
-def _groups(outcomes: list[RunOutcome]) -> dict[object, list[RunOutcome]]:
-    groups: dict[object, list] = {}
-    for outcome in outcomes:
-        if outcome.ok:
-            groups.setdefault(outcome.run.values.get(GROUP_KEY, "base"), []).append(outcome)
+def columns_of(runs: RunColumns | list[RunOutcome]) -> RunColumns:
+    """The runs as columns grouped by GROUP_KEY (sweeps.columns), made from outcomes if need be."""
+    return runs if isinstance(runs, RunColumns) else RunColumns.of(runs, label_keys=(GROUP_KEY,))
+
+
+def _groups(columns: RunColumns) -> dict[object, np.ndarray]:
+    """The finished runs' positions per controller, in the order of the controllers' names."""
+    groups = columns.groups(GROUP_KEY, "base", finished_only=True)
     return dict(sorted(groups.items(), key=lambda item: str(item[0])))
 
 
@@ -55,38 +59,40 @@ def _label(group: object) -> str:
     return f"controller {group}" if group != "base" else "base scenario"
 
 
-def write_sweep_figures(outcomes: list[RunOutcome], out_dir: Path | str,
+def write_sweep_figures(runs: RunColumns | list[RunOutcome], out_dir: Path | str,
                         joints: tuple[int, ...] = JOINTS) -> list[Path]:
     """Write rmse_distribution.png and, if the model error varies, rmse_vs_model_error.png."""
     out_dir = Path(out_dir)
-    groups = _groups(outcomes)
+    columns = columns_of(runs)
+    groups = _groups(columns)
     if not groups:
         return []
-    failed = sum(not outcome.ok for outcome in outcomes)
-    note = f"{len(outcomes) - failed} runs" + (f", {failed} failed runs left out" if failed else "")
+    failed = len(columns) - columns.finished
+    note = f"{columns.finished} runs" + (f", {failed} failed runs left out" if failed else "")
     written = []
 
     figure, axes = _figure(f"Tracking RMSE per controller ({note})", "", joints)
     for row, (metric, _) in enumerate(METRICS):
         for column, joint in enumerate(joints):
-            data = [[o.metrics[f"{metric}[{joint}]"] for o in runs] for runs in groups.values()]
+            data = [columns.metrics[f"{metric}[{joint}]"][positions] for positions in groups.values()]
             axes[row][column].boxplot(data, whis=(0, 100))
             axes[row][column].set_xticks(range(1, len(groups) + 1), [_label(g) for g in groups])
     written.append(out_dir / "rmse_distribution.png")
     figure.savefig(written[-1], dpi=110)
 
-    if not any(X_KEY in outcome.run.values for outcome in outcomes):
+    if X_KEY not in columns.values:
         return written
     # A model error drawn at random (Monte Carlo) gives nearly every run an x of its own: a median and a
     # band of one run each say nothing more than the run, so the runs are drawn as points.
-    drawn = all(len({o.run.values.get(X_KEY) for o in runs}) > len(runs) // 2 for runs in groups.values())
+    model_error = columns.values[X_KEY]
+    drawn = all(len(np.unique(model_error[positions])) > len(positions) // 2 for positions in groups.values())
     how = "each run a point" if drawn else "median, band = min to max"
     figure, axes = _figure(f"Tracking RMSE against model error: {how} ({note})", "model error (Delta M / M)", joints)
     for row, (metric, _) in enumerate(METRICS):
         for column, joint in enumerate(joints):
             axis = axes[row][column]
-            for group, runs in groups.items():
-                xs, middle, low, high = _band(runs, f"{metric}[{joint}]")
+            for group, positions in groups.items():
+                xs, middle, low, high = _band(model_error[positions], columns.metrics[f"{metric}[{joint}]"][positions])
                 if drawn:
                     axis.scatter(xs, middle, s=3, alpha=0.4, linewidths=0, rasterized=True, label=_label(group))
                     continue
@@ -98,24 +104,16 @@ def write_sweep_figures(outcomes: list[RunOutcome], out_dir: Path | str,
     return written
 
 
-def _band(runs: list[RunOutcome], metric: str) -> tuple[list[float], list[float], list[float], list[float]]:
-    """(each model error in order, the median, least and largest `metric` of the runs at it). A Monte
-    Carlo sweep draws the model error, so nearly every run has an x of its own: a lone value is its
-    own median and band, taken as it is (10,000 medians of one value took seconds)."""
-    by_x: dict[float, list[float]] = {}
-    for o in runs:
-        by_x.setdefault(o.run.values[X_KEY], []).append(o.metrics[metric])
-    xs = sorted(by_x)
-    middle, low, high = [], [], []
-    for x in xs:
-        values = by_x[x]
-        if len(values) == 1:
-            middle.append(values[0])
-            low.append(values[0])
-            high.append(values[0])
-            continue
-        values = np.array(values)
-        middle.append(median(values))
-        low.append(values.min())
-        high.append(values.max())
-    return xs, middle, low, high
+def _band(xs: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(each model error in order, the median, least and largest of the values of the runs at it). A
+    Monte Carlo sweep draws the model error, so nearly every run has an x of its own: a lone value is
+    its own median and band, taken as it is (10,000 medians of one value took seconds)."""
+    order = np.argsort(xs, kind="stable")              # each x's runs in run order
+    xs, values = xs[order], values[order]
+    starts = np.flatnonzero(np.r_[True, xs[1:] != xs[:-1]])
+    ends = np.r_[starts[1:], len(xs)]
+    middle, low, high = values[starts].copy(), values[starts].copy(), values[starts].copy()
+    for at in np.flatnonzero(ends - starts > 1):
+        shared = values[starts[at]:ends[at]]
+        middle[at], low[at], high[at] = median(shared), shared.min(), shared.max()
+    return xs[starts], middle, low, high

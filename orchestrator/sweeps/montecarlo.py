@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
+from armcosim.sweeps.columns import RunColumns
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
-from armcosim.sweeps.statistics import (clopper_pearson_upper, first_order_sobol, spearman_rho,
+from armcosim.sweeps.statistics import (SobolDesign, clopper_pearson_upper, ranks, spearman_of_ranks, spearman_rho,
                                         wilson_interval)
 from armcosim.sweeps.statistics import percentiles as _percentiles
 from armcosim.sweeps.summary import GROUP_KEY, METRIC, TRANSIENT
@@ -48,13 +49,99 @@ class Exceedance:
         return self.exceeding / self.runs
 
 
+class SweepStatistics:
+    """A finished sweep's statistics over its columns (sweeps.columns), each taken once: the groups,
+    the ranks of every input and metric over the runs they are taken on, Spearman's rho of each pair
+    (shared by percentiles.csv, sensitivity.csv, the summary and the figures) and the most
+    influential input of each metric."""
+
+    def __init__(self, spec: SweepSpec, columns: RunColumns) -> None:
+        self.spec = spec
+        self.columns = columns
+        self.groups = columns.groups(GROUP_KEY if GROUP_KEY in spec.varied_keys else None, "all")
+        self._ranks: dict[tuple[str, bytes], np.ndarray | None] = {}
+        self._rho: dict[tuple[str, str, bytes], float] = {}
+        self._influence: dict[str, tuple[str | None, float]] = {}
+
+    @classmethod
+    def of(cls, spec: SweepSpec, outcomes: list[RunOutcome] | SweepStatistics) -> SweepStatistics:
+        """The statistics of these outcomes (given statistics as they are)."""
+        if isinstance(outcomes, SweepStatistics):
+            return outcomes
+        return cls(spec, RunColumns.of(outcomes, label_keys=(GROUP_KEY,)))
+
+    def finished(self, positions: np.ndarray, metric: str) -> np.ndarray:
+        """The metric of the runs at `positions` that finished, in run order (NaN: not taken)."""
+        return self.columns.metrics[metric][positions[self.columns.ok[positions]]]
+
+    def taken(self, positions: np.ndarray, metric: str, finite: bool) -> np.ndarray:
+        """The positions among these whose run finished with the metric taken (finite: and finite)."""
+        values = self.columns.metrics[metric][positions]
+        return positions[np.isfinite(values) if finite else ~np.isnan(values)]
+
+    def rho(self, key: str, metric: str, positions: np.ndarray) -> float:
+        """spearman_rho of the input and the metric over the runs at `positions`."""
+        runs = positions.tobytes()
+        if (key, metric, runs) not in self._rho:
+            self._rho[key, metric, runs] = spearman_of_ranks(self._ranked(key, positions, runs, self.columns.values),
+                                                             self._ranked(metric, positions, runs, self.columns.metrics))
+        return self._rho[key, metric, runs]
+
+    def _ranked(self, name: str, positions: np.ndarray, runs: bytes, table: dict) -> np.ndarray | None:
+        if (name, runs) not in self._ranks:
+            self._ranks[name, runs] = ranks(table[name][positions])
+        return self._ranks[name, runs]
+
+    def most_influential(self, metric: str) -> tuple[str | None, float]:
+        """The [random] parameter whose Spearman rho with the metric, within each controller, is largest
+        in magnitude on average over the controllers (the controllers' own differences do not count),
+        and that mean |rho|; (None, NaN) without [random] keys or finished runs."""
+        if metric not in self._influence:
+            best: tuple[str | None, float] = (None, math.nan)
+            members = [self.taken(positions, metric, finite=False) for positions in self.groups.values()]
+            for key in self.spec.random:
+                correlations = [abs(self.rho(key, metric, runs)) for runs in members if len(runs) > 2]
+                correlations = [c for c in correlations if not math.isnan(c)]
+                if correlations and not (np.mean(correlations) <= best[1]):
+                    best = (key, float(np.mean(correlations)))
+            self._influence[metric] = best
+        return self._influence[metric]
+
+    def sensitivity_rows(self, metrics: list[str]) -> list[list]:
+        """Per controller, metric and [random] input: the finished runs with the metric finite, Spearman's
+        rho and the first-order Sobol index S1 with its 95 % half-width (NaN where they cannot be taken)."""
+        rows = []
+        keys = list(self.spec.random)
+        for group, positions in self.groups.items():
+            designs: dict[bytes, SobolDesign] = {}       # the runs' orderings, shared by the metrics on them
+            for metric in metrics:
+                done = self.taken(positions, metric, finite=True)
+                runs = done.tobytes()
+                if runs not in designs:
+                    designs[runs] = SobolDesign({key: self.columns.values[key][done] for key in keys})
+                sobol = designs[runs].indices(self.columns.metrics[metric][done])
+                for key in keys:
+                    rows.append([group, metric, key, len(done), self.rho(key, metric, done), *sobol[key]])
+        return rows
+
+    def exceedance(self, positions: np.ndarray, bound: float, joints: tuple[int, ...] = JOINTS) -> Exceedance:
+        """exceedance of the runs at `positions`."""
+        return _exceedance(self.columns, positions, bound, joints)
+
+
 def exceedance(outcomes: list[RunOutcome], bound: float, joints: tuple[int, ...] = JOINTS) -> Exceedance:
     """Runs whose RMSE after the transient exceeds `bound` on any joint, i.e. whose largest joint RMSE
     does (failed runs count too)."""
-    exceeding = sum(1 for outcome in outcomes if not outcome.ok or any(
-        not outcome.metrics[f"{METRIC}[{joint}]"] <= bound for joint in joints))       # NaN counts as exceeding
-    return Exceedance(len(outcomes), exceeding, *wilson_interval(exceeding, len(outcomes)),
-                      clopper_pearson_upper(exceeding, len(outcomes)))
+    columns = RunColumns.of(outcomes, [f"{METRIC}[{joint}]" for joint in joints])
+    return _exceedance(columns, np.arange(len(columns)), bound, joints)
+
+
+def _exceedance(columns: RunColumns, positions: np.ndarray, bound: float, joints: tuple[int, ...]) -> Exceedance:
+    exceeding = ~columns.ok[positions]                  # a failed run's metrics are NaN: it exceeds
+    for joint in joints:
+        exceeding |= ~(columns.metrics[f"{METRIC}[{joint}]"][positions] <= bound)     # NaN exceeds
+    count, runs = int(exceeding.sum()), len(positions)
+    return Exceedance(runs, count, *wilson_interval(count, runs), clopper_pearson_upper(count, runs))
 
 
 def percentiles(values: np.ndarray) -> list[float]:
@@ -62,52 +149,17 @@ def percentiles(values: np.ndarray) -> list[float]:
     return _percentiles(values, PERCENTILES)
 
 
-def groups(spec: SweepSpec, outcomes: list[RunOutcome]) -> dict[object, list[RunOutcome]]:
-    """The outcomes per controller (per value of controller.variant; one group "all" if not varied)."""
-    found: dict[object, list[RunOutcome]] = {}
-    for outcome in outcomes:
-        found.setdefault(outcome.run.values[GROUP_KEY] if GROUP_KEY in spec.varied_keys else "all", []).append(outcome)
-    return found
+def most_influential(spec: SweepSpec, outcomes: list[RunOutcome] | SweepStatistics, metric: str) -> tuple[str | None, float]:
+    """SweepStatistics.most_influential of these outcomes."""
+    return SweepStatistics.of(spec, outcomes).most_influential(metric)
 
 
-def metric_values(outcomes: list[RunOutcome], metric: str) -> np.ndarray:
-    """One metric of the finished runs, in run order."""
-    return np.array([outcome.metrics[metric] for outcome in outcomes if outcome.ok], dtype=float)
+def sensitivity_rows(spec: SweepSpec, outcomes: list[RunOutcome] | SweepStatistics, metrics: list[str]) -> list[list]:
+    """SweepStatistics.sensitivity_rows of these outcomes."""
+    return SweepStatistics.of(spec, outcomes).sensitivity_rows(metrics)
 
 
-def most_influential(spec: SweepSpec, outcomes: list[RunOutcome], metric: str) -> tuple[str | None, float]:
-    """The [random] parameter whose Spearman rho with the metric, within each controller, is largest
-    in magnitude on average over the controllers (the controllers' own differences do not count),
-    and that mean |rho|; (None, NaN) without [random] keys or finished runs."""
-    best: tuple[str | None, float] = (None, math.nan)
-    members = [[o for o in group if o.ok and not math.isnan(o.metrics[metric])]
-               for group in groups(spec, outcomes).values()]
-    for key in spec.random:
-        correlations = [abs(spearman_rho(np.array([o.run.values[key] for o in group]),
-                                         np.array([o.metrics[metric] for o in group])))
-                        for group in members if len(group) > 2]
-        correlations = [c for c in correlations if not math.isnan(c)]
-        if correlations and not (np.mean(correlations) <= best[1]):
-            best = (key, float(np.mean(correlations)))
-    return best
-
-
-def sensitivity_rows(spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> list[list]:
-    """Per controller, metric and [random] input: the finished runs with the metric finite, Spearman's
-    rho and the first-order Sobol index S1 with its 95 % half-width (NaN where they cannot be taken)."""
-    rows = []
-    for group, members in groups(spec, outcomes).items():
-        for metric in metrics:
-            done = [o for o in members if o.ok and math.isfinite(o.metrics[metric])]
-            output = np.array([o.metrics[metric] for o in done], dtype=float)
-            draws = {key: np.array([o.run.values[key] for o in done], dtype=float) for key in spec.random}
-            sobol = first_order_sobol(draws, output)
-            for key in spec.random:
-                rows.append([group, metric, key, len(done), spearman_rho(draws[key], output), *sobol[key]])
-    return rows
-
-
-def write_sensitivity_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> Path:
+def write_sensitivity_csv(path: Path, statistics: SweepStatistics, metrics: list[str]) -> Path:
     """sensitivity.csv: controller, metric, input, runs, spearman_rho (monotone dependence, -1..1),
     first_order_sobol (the share of the metric's variance the input explains alone, 0..1) and
     first_order_sobol_conf95 (its bootstrap 95 % half-width); empty where it cannot be taken."""
@@ -115,29 +167,30 @@ def write_sensitivity_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome
         writer = csv.writer(handle)
         writer.writerow(["controller", "metric", "input", "runs", "spearman_rho", "first_order_sobol",
                          "first_order_sobol_conf95"])
-        for row in sensitivity_rows(spec, outcomes, metrics):
+        for row in statistics.sensitivity_rows(metrics):
             writer.writerow([*row[:4], *("" if math.isnan(v) else f"{v:.4f}" for v in row[4:])])
     return path
 
 
-def write_percentiles_csv(path: Path, spec: SweepSpec, outcomes: list[RunOutcome], metrics: list[str]) -> Path:
+def write_percentiles_csv(path: Path, statistics: SweepStatistics, metrics: list[str]) -> Path:
     """controller, metric, finished runs, the PERCENTILES, the [random] input that moves it most and its
     mean |Spearman rho| within the controllers."""
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["controller", "metric", "runs", *(f"p{p}" for p in PERCENTILES),
                          "most_influential", "mean_abs_spearman_rho"])
-        influence = {metric: most_influential(spec, outcomes, metric) for metric in metrics}
-        for group, members in groups(spec, outcomes).items():
+        influence = {metric: statistics.most_influential(metric) for metric in metrics}
+        for group, positions in statistics.groups.items():
             for metric in metrics:
-                values = metric_values(members, metric)
+                values = statistics.finished(positions, metric)
                 key, rho = influence[metric]
                 writer.writerow([group, metric, len(values), *(repr(v) for v in percentiles(values)),
                                  key or "", "" if math.isnan(rho) else f"{rho:.3f}"])
     return path
 
 
-def montecarlo_table(spec: SweepSpec, outcomes: list[RunOutcome], joints: tuple[int, ...] = JOINTS) -> str:
+def montecarlo_table(spec: SweepSpec, outcomes: list[RunOutcome] | SweepStatistics,
+                     joints: tuple[int, ...] = JOINTS) -> str:
     """The printed summary: per controller, the RMSE after the transient's percentiles per joint and
     the exceedance probability of spec.error_bound with its Wilson interval and Clopper-Pearson
     upper bound; below, what was random and what the probability means."""
@@ -147,12 +200,13 @@ def montecarlo_table(spec: SweepSpec, outcomes: list[RunOutcome], joints: tuple[
         header += [f"e{joint} p50", f"e{joint} p95", f"e{joint} p99"]
     header += [f"P(e > {bound:g})", "95% Wilson", "95% upper"]
     rows = [header]
-    for group, members in groups(spec, outcomes).items():
-        row = [str(group), str(len(members))]
+    statistics = SweepStatistics.of(spec, outcomes)
+    for group, positions in statistics.groups.items():
+        row = [str(group), str(len(positions))]
         for joint in joints:
-            values = percentiles(metric_values(members, f"{METRIC}[{joint}]"))
+            values = percentiles(statistics.finished(positions, f"{METRIC}[{joint}]"))
             row += [_shown(values[PERCENTILES.index(p)]) for p in (50, 95, 99)]
-        found = exceedance(members, bound, joints)
+        found = statistics.exceedance(positions, bound, joints)
         row += [f"{found.probability:.4f}", f"[{found.low:.4f}, {found.high:.4f}]", f"{found.upper:.4f}"]
         rows.append(row)
     widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
@@ -176,8 +230,8 @@ def _shown(value: float) -> str:
     return "n/a" if math.isnan(value) else f"{value:.3g}"
 
 
-def write_tables(spec: SweepSpec, outcomes: list[RunOutcome], folder, metrics: list[str]) -> list[Path]:
+def write_tables(statistics: SweepStatistics, folder, metrics: list[str]) -> list[Path]:
     """percentiles.csv and sensitivity.csv of `metrics`, claimed in the sweep's OutputFolder (its
     figures: sweeps.montecarlo_figures)."""
-    return [write_percentiles_csv(folder.claim(PERCENTILES_FILE), spec, outcomes, metrics),
-            write_sensitivity_csv(folder.claim(SENSITIVITY_FILE), spec, outcomes, metrics)]
+    return [write_percentiles_csv(folder.claim(PERCENTILES_FILE), statistics, metrics),
+            write_sensitivity_csv(folder.claim(SENSITIVITY_FILE), statistics, metrics)]

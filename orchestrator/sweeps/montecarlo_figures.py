@@ -15,10 +15,12 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import (FuncFormatter, LogLocator, MaxNLocator, NullFormatter, NullLocator,
                                ScalarFormatter)
 
-from armcosim.sweeps.montecarlo import FIGURE_FILES, JOINTS, groups, metric_values, most_influential
+from armcosim.sweeps.columns import RunColumns
+from armcosim.sweeps.figures import columns_of
+from armcosim.sweeps.montecarlo import FIGURE_FILES, JOINTS
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
-from armcosim.sweeps.summary import METRIC
+from armcosim.sweeps.summary import GROUP_KEY, METRIC
 
 #: JointMetrics field -> (unit, log axis)
 METRICS = {"rmse": ("rad", True), "rmse_after_transient": ("rad", True), "settling_time": ("s", False),
@@ -82,14 +84,24 @@ def _positive(values: np.ndarray) -> np.ndarray:
     return values[np.isfinite(values) & (values > 0)]
 
 
-def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_dir: Path,
-                             joints: tuple[int, ...] = JOINTS) -> list[Path]:
-    """Write both figures into out_dir; nothing when no run finished."""
-    by_group = groups(spec, outcomes)
-    if not any(outcome.ok for outcome in outcomes):
+def write_montecarlo_figures(spec: SweepSpec, runs: RunColumns | list[RunOutcome], out_dir: Path,
+                             joints: tuple[int, ...] = JOINTS,
+                             influence: dict[str, tuple[str | None, float]] | None = None) -> list[Path]:
+    """Write both figures into out_dir; nothing when no run finished. influence: each metric's most
+    influential input and its mean |rho| (sweeps.montecarlo.SweepStatistics.most_influential), taken
+    here when not given."""
+    columns = columns_of(runs)
+    if not columns.finished:
         return []
-    finished = sum(outcome.ok for outcome in outcomes)
-    note = f"{finished} runs" + (f", {len(outcomes) - finished} failed runs left out" if finished < len(outcomes) else "")
+    if influence is None:
+        from armcosim.sweeps.montecarlo import SweepStatistics
+
+        statistics = SweepStatistics(spec, columns)
+        influence = {f"{name}[{joint}]": statistics.most_influential(f"{name}[{joint}]")
+                     for joint in joints for name in METRICS}
+    by_group = columns.groups(GROUP_KEY if GROUP_KEY in spec.varied_keys else None, "all")
+    finished = columns.finished
+    note = f"{finished} runs" + (f", {len(columns) - finished} failed runs left out" if finished < len(columns) else "")
     written = []
 
     figure, axes = _panels(f"Empirical distribution of each metric per controller ({note}); a curve below 1 at "
@@ -98,8 +110,8 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
         for column, (name, (unit, log)) in enumerate(METRICS.items()):
             axis = axes[row][column]
             metric = f"{name}[{joint}]"
-            for group, members in by_group.items():
-                values = metric_values(members, metric)
+            for group, positions in by_group.items():
+                values = columns.metrics[metric][positions[columns.ok[positions]]]
                 shown = np.sort(_positive(values) if log else values[np.isfinite(values)])
                 if len(values):
                     axis.step(shown, np.arange(1, len(shown) + 1) / len(values), where="post", label=_label(group))
@@ -122,15 +134,14 @@ def write_montecarlo_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_di
         for column, (name, (unit, log)) in enumerate(METRICS.items()):
             axis = axes[row][column]
             metric = f"{name}[{joint}]"
-            key, rho = most_influential(spec, outcomes, metric)
+            key, rho = influence[metric]
             axis.set_title(f"{metric} ({unit})", fontsize=9)
             axis.grid(True, alpha=0.3)
             if key is None:
                 continue
-            for group, members in by_group.items():
-                done = [o for o in members if o.ok]
-                x = np.array([o.run.values[key] for o in done], dtype=float)
-                y = np.array([o.metrics[metric] for o in done], dtype=float)
+            for group, positions in by_group.items():
+                done = positions[columns.ok[positions]]
+                x, y = columns.values[key][done], columns.metrics[metric][done]
                 keep = np.isfinite(y) & ((y > 0) if log else True)
                 axis.scatter(x[keep], y[keep], s=3, alpha=0.4, linewidths=0, rasterized=True, label=_label(group))
             _few_ticks(axis, "y", log)

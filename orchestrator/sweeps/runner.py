@@ -34,7 +34,7 @@ from collections.abc import Callable, Iterator
 
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
-from armcosim.sweeps.ledger import RunsLedger, metric_names, write_runs_csv  # noqa: F401 - write_runs_csv: API
+from armcosim.sweeps.ledger import RunsLedger, write_runs_csv  # noqa: F401 - write_runs_csv: API
 from armcosim.sweeps.outcome import CompactMetrics, RunOutcome
 from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec
 from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss, announce_start
@@ -432,11 +432,11 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     from armcosim.application.output_folder import OutputFolder
     from armcosim.master.result import csv_size
     from armcosim.notes import note
-    from armcosim.sweeps.columnar import (RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available,
-                                          write_runs_parquet)
+    from armcosim.sweeps.columnar import RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available
     from armcosim.sweeps.joints import joint_numbers, recording_metric_signals
     from armcosim.sweeps.montecarlo import FIGURE_FILES as MONTECARLO_FIGURES, FILES as MONTECARLO_FILES
-    from armcosim.sweeps.tail_figures import FiguresBeside
+    from armcosim.sweeps.tail import write_tail
+    from armcosim.sweeps.tail_figures import FigureProcess
 
     check_parquet_available()
     master = check_keys(spec, base)
@@ -447,7 +447,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
 
     writes = ("runs.csv", RUNS_FILE, *SWEEP_FIGURES, *MONTECARLO_FILES, "index.html",
               *([RESULTS_FILE] if save_results else []))
-    with OutputFolder(out_dir, len(runs) * per_run, writes) as folder:
+    with OutputFolder(out_dir, len(runs) * per_run, writes) as folder, FigureProcess() as figures:
         if folder.left_alone:
             print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
@@ -456,6 +456,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
         store = ResultStore(folder.claim(RESULTS_FILE)) if save_results else None
 
         def keep(outcome: RunOutcome) -> None:
+            figures.start()                                # prepares to draw while the other runs go
             what = RESULTS_FILE if outcome.result is not None else "runs.csv"
             try:
                 if outcome.result is not None:
@@ -480,13 +481,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                         _close_store(store, out_dir)
         for name in (*SWEEP_FIGURES, *(MONTECARLO_FIGURES if spec.error_bound is not None else ())):
             folder.claim(name)
-        with FiguresBeside(spec, ledger.outcomes, out_dir, joints) as figures:   # drawn beside the tables
-            write_runs_parquet(ledger.path, folder.claim(RUNS_FILE))
-            if spec.error_bound is not None:
-                from armcosim.sweeps.montecarlo import write_tables
-
-                write_tables(spec, ledger.outcomes, folder, metric_names(joints))
-            _write_page(folder, spec, base, ledger.outcomes, figures.result, command, joints)
+        write_tail(folder, spec, base, ledger.outcomes, ledger.path, joints, figures, command)
     return ledger.outcomes
 
 
@@ -497,37 +492,3 @@ def _close_store(store, out_dir: Path) -> None:
         store.close()
     except OSError as error:
         raise OutputFailed(f"writing {out_dir / store.path.name} failed: {error.strerror or error}") from None
-
-
-def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: Callable[[], list[Path]],
-                command: list[str] | None, joints: tuple[int, ...]) -> Path:
-    """index.html of the sweep folder (armcosim.pages.sweep_page); `figures` gives the PNGs drawn, waited
-    for once the rest of the page is made (sweeps.tail_figures)."""
-    from armcosim.pages.interactive import interactive_figures
-    from armcosim.pages.sweep_page import write_sweep_page
-    from armcosim.sweeps.summary import GROUP_KEY, METRIC, summary_table
-
-    montecarlo = None
-    if spec.error_bound is not None:
-        from armcosim.sweeps.montecarlo import montecarlo_table
-
-        montecarlo = montecarlo_table(spec, outcomes, joints)
-    failed = sum(not outcome.ok for outcome in outcomes)
-    facts = [("sweep", spec.name), ("sweep file", str(spec.source)), ("base scenario", base.name),
-             ("runs", f"{len(outcomes)}: {len(outcomes) - failed} ok, {failed} failed"),
-             ("each run", f"{base.stop_time - base.start_time:g} s at {base.step_size:g} s, {base.algorithm}"),
-             ("varied", ", ".join(spec.varied_keys) or "nothing"),
-             ("random draws", ", ".join(f"{key} ~ {law}" for key, law in spec.random.items()) or "none"),
-             ("seed", "none" if spec.seed is None else str(spec.seed))]
-    if spec.error_bound is not None:
-        facts.append(("error bound (rad)", f"{spec.error_bound:g}"))
-    groups: dict[object, list[RunOutcome]] = {}
-    for outcome in outcomes:
-        if outcome.ok:
-            groups.setdefault(outcome.run.values[GROUP_KEY] if GROUP_KEY in spec.varied_keys else "all", []).append(outcome)
-    inputs = list(spec.random) or [key for key in spec.varied_keys if key != GROUP_KEY]
-    interactive = interactive_figures(groups, inputs, metric_names(joints), spec.error_bound,
-                                      [f"{METRIC}[{joint}]" for joint in joints])
-    return write_sweep_page(folder, f"armcosim sweep: {spec.name}", facts, summary_table(spec, outcomes, joints), montecarlo,
-                            interactive, [(o.run.index, o.error) for o in outcomes if not o.ok], figures(),
-                            command or ["armcosim", "sweep", str(spec.source)])

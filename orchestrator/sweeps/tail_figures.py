@@ -1,63 +1,78 @@
-"""A large sweep's figures drawn in a second process while the sweep's own process writes its tables.
+"""A sweep's figures drawn in a process of their own, ready before the sweep's last run.
 
-After a sweep's last run the cores are free, and its tail is two independent jobs: the figures
-(matplotlib: the Monte Carlo ones over every run and metric) and the statistics (runs.parquet,
-percentiles.csv, sensitivity.csv with its bootstrapped Sobol indices, the page's interactive
-figures). For 10,000 runs each took seconds one after the other on one core; side by side they take
-the longer one's time. The figures' process is spawned (a fresh interpreter, no FMU state forked)
-and draws with the same functions; below PARALLEL_RUNS finished runs starting it costs more than it
-saves, and the figures are drawn in the sweep's process as before.
+After a sweep's last run its tail is two independent jobs: the figures (matplotlib: the Monte Carlo
+ones over every run and metric) and the statistics and page (runs.parquet, percentiles.csv,
+sensitivity.csv with its bootstrapped Sobol indices, the page's interactive figures); side by side
+on two cores they take the longer one's time. The figures' process is spawned (a fresh interpreter,
+no FMU state forked) once the sweep's first run has finished (not to compete with the cluster's start
+for the cores), and imports matplotlib and the figure modules while the other runs go (about a
+second of a core that the tail no longer waits for); at the end it is sent the runs as columns
+(sweeps.columns: arrays, not 10,000 pickled outcomes) and each metric's most influential input (the
+statistics stay in the sweep's process, so the figures' process never imports scipy), and draws
+with the same functions as the sweep's own process would, to the same PNG bytes.
 """
 from __future__ import annotations
 
 import signal
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
+from collections.abc import Callable
 
-from armcosim.sweeps.outcome import RunOutcome
+from armcosim.sweeps.columns import RunColumns
 from armcosim.sweeps.spec import SweepSpec
 
-#: Finished runs from which the figures are drawn in a process of their own.
-PARALLEL_RUNS = 1000
 
-
-def draw_figures(spec: SweepSpec, outcomes: list[RunOutcome], out_dir: Path, joints: tuple[int, ...]) -> list[Path]:
+def draw_figures(spec: SweepSpec, columns: RunColumns, out_dir: Path, joints: tuple[int, ...],
+                 influence: dict[str, tuple[str | None, float]] | None = None) -> list[Path]:
     """The sweep's figures (sweeps.figures) and, for a Monte Carlo sweep, its two figures
-    (sweeps.montecarlo_figures); the paths written."""
+    (sweeps.montecarlo_figures, with each metric's most influential input); the paths written."""
     from armcosim.sweeps.figures import write_sweep_figures
 
-    figures = write_sweep_figures(outcomes, out_dir, joints)
+    figures = write_sweep_figures(columns, out_dir, joints)
     if spec.error_bound is not None:
         from armcosim.sweeps.montecarlo_figures import write_montecarlo_figures
 
-        figures += write_montecarlo_figures(spec, outcomes, out_dir, joints)
+        figures += write_montecarlo_figures(spec, columns, out_dir, joints, influence)
     return figures
 
 
-class FiguresBeside:
-    """draw_figures started now, in a second process for PARALLEL_RUNS finished runs or more (else
-    here, at once); result() gives its paths (the drawing's exception, if it failed)."""
+class FigureProcess:
+    """The figures' process: start() spawns it (once; it prepares while the runs go), draw() has it draw
+    a finished sweep's figures. Used as a context manager, which stops it."""
 
-    def __init__(self, spec: SweepSpec, outcomes: list[RunOutcome], out_dir: Path, joints: tuple[int, ...]) -> None:
+    def __init__(self) -> None:
         self._pool: ProcessPoolExecutor | None = None
-        self._arguments = (spec, outcomes, out_dir, joints)
-        if sum(outcome.ok for outcome in outcomes) < PARALLEL_RUNS:
-            self._future: Future = Future()
-            self._future.set_result(draw_figures(spec, outcomes, out_dir, joints))
+
+    def start(self) -> None:
+        if self._pool is not None:
             return
         import multiprocessing
 
-        self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_stops)
-        self._future = self._pool.submit(draw_figures, spec, outcomes, out_dir, joints)
+        self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_prepare)
+        self._pool.submit(int)                   # the pool spawns its process at its first task
 
-    def result(self) -> list[Path]:
+    def draw(self, spec: SweepSpec, columns: RunColumns, out_dir: Path, joints: tuple[int, ...],
+             influence: dict[str, tuple[str | None, float]] | None) -> Callable[[], list[Path]]:
+        """draw_figures started in the figures' process; the function returned waits for its paths (drawn
+        in this process instead if the figures' process died: killed, out of memory)."""
+        arguments = (spec, columns, out_dir, joints, influence)
+        self.start()
         try:
-            return self._future.result()
-        except BrokenProcessPool:            # the process died (killed, out of memory): drawn here instead
-            return draw_figures(*self._arguments)
+            future = self._pool.submit(draw_figures, *arguments)
+        except BrokenProcessPool:
+            future = None
 
-    def __enter__(self) -> FiguresBeside:
+        def result() -> list[Path]:
+            try:
+                if future is not None:
+                    return future.result()
+            except BrokenProcessPool:
+                pass
+            return draw_figures(*arguments)
+        return result
+
+    def __enter__(self) -> FigureProcess:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -65,8 +80,11 @@ class FiguresBeside:
             self._pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _ignore_stops() -> None:
-    """The figures' process leaves Ctrl-C and a hang-up to the sweep's process (as a worker does:
-    sweeps.worker_setup), which stops it by shutting the pool down."""
+def _prepare() -> None:
+    """The figures' process, as it starts: it leaves Ctrl-C and a hang-up to the sweep's process (as a
+    worker does: sweeps.worker_setup), which stops it by shutting the pool down; and imports what
+    drawing needs, so that the sweep's tail does not wait for it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    import armcosim.sweeps.figures  # noqa: F401 - matplotlib with it
+    import armcosim.sweeps.montecarlo_figures  # noqa: F401

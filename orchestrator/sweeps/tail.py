@@ -1,0 +1,77 @@
+"""What a sweep writes after its last run, besides runs.csv: runs.parquet, the Monte Carlo tables
+(percentiles.csv, sensitivity.csv), the figures and index.html.
+
+The finished runs are made into columns once (sweeps.columns) and every statistic is taken from them
+once (sweeps.montecarlo.SweepStatistics: the ranks and Spearman rho of each input and metric shared
+by the tables, the summary and the figures). The figures are drawn in their own process meanwhile
+(sweeps.tail_figures), sent the columns and each metric's most influential input first; the page,
+which shows them, is made last.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from armcosim.master.scenario import Scenario
+from armcosim.sweeps.columns import RunColumns
+from armcosim.sweeps.outcome import RunOutcome
+from armcosim.sweeps.spec import SweepSpec
+from armcosim.sweeps.tail_figures import FigureProcess
+
+
+def write_tail(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], runs_csv: Path,
+               joints: tuple[int, ...], figures: FigureProcess, command: list[str] | None) -> None:
+    """runs.parquet (from runs.csv), the tables of a Monte Carlo sweep, the figures (drawn by `figures`)
+    and index.html, each claimed in the sweep's OutputFolder."""
+    from armcosim.sweeps.columnar import RUNS_FILE, write_runs_parquet
+    from armcosim.sweeps.ledger import metric_names
+    from armcosim.sweeps.montecarlo import SweepStatistics
+    from armcosim.sweeps.summary import GROUP_KEY
+
+    metrics = metric_names(joints)
+    columns = RunColumns.of(outcomes, metrics, label_keys=(GROUP_KEY,))
+    statistics = SweepStatistics(spec, columns)
+    influence = ({metric: statistics.most_influential(metric) for metric in metrics}
+                 if spec.error_bound is not None else None)
+    drawn = figures.draw(spec, columns, folder.path, joints, influence)
+    write_runs_parquet(runs_csv, folder.claim(RUNS_FILE))
+    if spec.error_bound is not None:
+        from armcosim.sweeps.montecarlo import write_tables
+
+        write_tables(statistics, folder, metrics)
+    write_page(folder, spec, base, outcomes, statistics, drawn, command, joints)
+
+
+def write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], statistics,
+               figures: Callable[[], list[Path]], command: list[str] | None, joints: tuple[int, ...]) -> Path:
+    """index.html of the sweep folder (armcosim.pages.sweep_page); `figures` gives the PNGs drawn, waited
+    for once the rest of the page is made (sweeps.tail_figures)."""
+    from armcosim.pages.interactive import interactive_figures
+    from armcosim.pages.sweep_page import write_sweep_page
+    from armcosim.sweeps.ledger import metric_names
+    from armcosim.sweeps.summary import GROUP_KEY, METRIC, summary_table
+
+    montecarlo = None
+    if spec.error_bound is not None:
+        from armcosim.sweeps.montecarlo import montecarlo_table
+
+        montecarlo = montecarlo_table(spec, statistics, joints)
+    failed = sum(not outcome.ok for outcome in outcomes)
+    facts = [("sweep", spec.name), ("sweep file", str(spec.source)), ("base scenario", base.name),
+             ("runs", f"{len(outcomes)}: {len(outcomes) - failed} ok, {failed} failed"),
+             ("each run", f"{base.stop_time - base.start_time:g} s at {base.step_size:g} s, {base.algorithm}"),
+             ("varied", ", ".join(spec.varied_keys) or "nothing"),
+             ("random draws", ", ".join(f"{key} ~ {law}" for key, law in spec.random.items()) or "none"),
+             ("seed", "none" if spec.seed is None else str(spec.seed))]
+    if spec.error_bound is not None:
+        facts.append(("error bound (rad)", f"{spec.error_bound:g}"))
+    groups: dict[object, list[RunOutcome]] = {}
+    for outcome in outcomes:
+        if outcome.ok:
+            groups.setdefault(outcome.run.values[GROUP_KEY] if GROUP_KEY in spec.varied_keys else "all", []).append(outcome)
+    inputs = list(spec.random) or [key for key in spec.varied_keys if key != GROUP_KEY]
+    interactive = interactive_figures(groups, inputs, metric_names(joints), spec.error_bound,
+                                      [f"{METRIC}[{joint}]" for joint in joints])
+    return write_sweep_page(folder, f"armcosim sweep: {spec.name}", facts, summary_table(spec, outcomes, joints), montecarlo,
+                            interactive, [(o.run.index, o.error) for o in outcomes if not o.ok], figures(),
+                            command or ["armcosim", "sweep", str(spec.source)])
