@@ -112,14 +112,17 @@ class SweepStatistics:
         rho and the first-order Sobol index S1 with its 95 % half-width (NaN where they cannot be taken)."""
         rows = []
         keys = list(self.spec.random)
+        # RBD-FAST's orderings of the same draws, shared by the metrics taken on the same runs and by the
+        # controllers (which run on the same draws: common random numbers)
+        designs: dict[bytes, SobolDesign] = {}
         for group, positions in self.groups.items():
-            designs: dict[bytes, SobolDesign] = {}       # the runs' orderings, shared by the metrics on them
             for metric in metrics:
                 done = self.taken(positions, metric, finite=True)
-                runs = done.tobytes()
-                if runs not in designs:
-                    designs[runs] = SobolDesign({key: self.columns.values[key][done] for key in keys})
-                sobol = designs[runs].indices(self.columns.metrics[metric][done])
+                draws = {key: self.columns.values[key][done] for key in keys}
+                drawn = b"".join(values.tobytes() for values in draws.values())
+                if drawn not in designs:
+                    designs[drawn] = SobolDesign(draws)
+                sobol = designs[drawn].indices(self.columns.metrics[metric][done])
                 for key in keys:
                     rows.append([group, metric, key, len(done), self.rho(key, metric, done), *sobol[key]])
         return rows

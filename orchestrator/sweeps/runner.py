@@ -435,8 +435,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     from armcosim.sweeps.columnar import RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available
     from armcosim.sweeps.joints import joint_numbers, recording_metric_signals
     from armcosim.sweeps.montecarlo import FIGURE_FILES as MONTECARLO_FIGURES, FILES as MONTECARLO_FILES
-    from armcosim.sweeps.tail import write_tail
-    from armcosim.sweeps.tail_figures import FigureProcess
+    from armcosim.sweeps.tail import SweepTail
 
     check_parquet_available()
     master = check_keys(spec, base)
@@ -447,7 +446,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
 
     writes = ("runs.csv", RUNS_FILE, *SWEEP_FIGURES, *MONTECARLO_FILES, "index.html",
               *([RESULTS_FILE] if save_results else []))
-    with OutputFolder(out_dir, len(runs) * per_run, writes) as folder, FigureProcess() as figures:
+    with OutputFolder(out_dir, len(runs) * per_run, writes) as folder, SweepTail(spec) as tail:
         if folder.left_alone:
             print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
@@ -456,7 +455,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
         store = ResultStore(folder.claim(RESULTS_FILE)) if save_results else None
 
         def keep(outcome: RunOutcome) -> None:
-            figures.start()                                # prepares to draw while the other runs go
+            tail.prepare()                                 # the figures' process and imports, while the runs go
             what = RESULTS_FILE if outcome.result is not None else "runs.csv"
             try:
                 if outcome.result is not None:
@@ -481,7 +480,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                         _close_store(store, out_dir)
         for name in (*SWEEP_FIGURES, *(MONTECARLO_FIGURES if spec.error_bound is not None else ())):
             folder.claim(name)
-        write_tail(folder, spec, base, ledger.outcomes, ledger.path, joints, figures, command)
+        tail.write(folder, base, ledger.outcomes, ledger.path, joints, command)
     return ledger.outcomes
 
 

@@ -112,9 +112,8 @@ def ranks(x: np.ndarray) -> np.ndarray | None:
 def _bootstrap_samples(runs: int, inputs: int) -> tuple[np.ndarray, ...]:
     """The bootstrap's half-size resamples of SALib's rbd_fast for each of `inputs` inputs in turn: its
     generator (seeded SOBOL_SEED) draws them in this order, SOBOL_RESAMPLES per input."""
-    rng = np.random.default_rng(SOBOL_SEED)
-    return tuple(np.stack([rng.choice(runs, replace=True, size=runs // 2) for _ in range(SOBOL_RESAMPLES)])
-                 for _ in range(inputs))
+    rng = np.random.default_rng(SOBOL_SEED)        # the resamples of one call: the draws of SOBOL_RESAMPLES calls
+    return tuple(rng.choice(runs, replace=True, size=(SOBOL_RESAMPLES, runs // 2)) for _ in range(inputs))
 
 
 @functools.lru_cache(maxsize=8)

@@ -5,10 +5,14 @@ The finished runs are made into columns once (sweeps.columns) and every statisti
 once (sweeps.montecarlo.SweepStatistics: the ranks and Spearman rho of each input and metric shared
 by the tables, the summary and the figures). The figures are drawn in their own process meanwhile
 (sweeps.tail_figures), sent the columns and each metric's most influential input first; the page,
-which shows them, is made last.
+which shows them, is made last. While the runs go (from the first finished one), the figures' process
+starts and a thread imports the libraries the tail needs (scipy's statistics, SALib, Bokeh, pyarrow:
+seconds of a core at the end otherwise), with SweepTail.
 """
 from __future__ import annotations
 
+import importlib
+import threading
 from collections.abc import Callable
 from pathlib import Path
 
@@ -17,6 +21,53 @@ from armcosim.sweeps.columns import RunColumns
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
 from armcosim.sweeps.tail_figures import FigureProcess
+
+
+#: The libraries of every sweep's tail, and those of a Monte Carlo sweep's statistics (sweeps.statistics).
+TAIL_MODULES = ("pyarrow.csv", "pyarrow.parquet", "bokeh.plotting", "bokeh.models", "bokeh.embed", "bokeh.resources",
+                "armcosim.pages.sweep_page")
+STATISTICS_MODULES = ("scipy.stats", "scipy.signal", "scipy.fft", "SALib.analyze.rbd_fast")
+
+
+class SweepTail:
+    """A sweep's tail: prepared while its runs go (prepare(), once the first run finished: the figures'
+    process started, the tail's libraries imported in a thread), written after the last (write()).
+    Used as a context manager, which stops the figures' process."""
+
+    def __init__(self, spec: SweepSpec) -> None:
+        self.spec = spec
+        self.figures = FigureProcess()
+        self._imports: threading.Thread | None = None
+
+    def prepare(self) -> None:
+        if self._imports is not None:
+            return
+        self.figures.start()
+        modules = (*TAIL_MODULES, *(STATISTICS_MODULES if self.spec.error_bound is not None else ()))
+        self._imports = threading.Thread(target=_import_all, args=(modules,), name="armcosim-tail-imports", daemon=True)
+        self._imports.start()
+
+    def write(self, folder, base: Scenario, outcomes: list[RunOutcome], runs_csv: Path, joints: tuple[int, ...],
+              command: list[str] | None) -> None:
+        """write_tail, once the imports begun by prepare() are done (one thread imports a module at a time)."""
+        if self._imports is not None:
+            self._imports.join()
+        write_tail(folder, self.spec, base, outcomes, runs_csv, joints, self.figures, command)
+
+    def __enter__(self) -> SweepTail:
+        self.figures.__enter__()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.figures.__exit__(*exc)
+
+
+def _import_all(modules: tuple[str, ...]) -> None:
+    for module in modules:
+        try:
+            importlib.import_module(module)
+        except ImportError:              # an optional library missing (Bokeh): the tail does without it
+            pass
 
 
 def write_tail(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], runs_csv: Path,
