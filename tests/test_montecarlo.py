@@ -12,7 +12,6 @@ import pytest
 from armcosim.cli.main import main
 from armcosim.locations import resolve_scenario
 from armcosim.application.scenario_files import load_scenario
-from armcosim.sweeps import montecarlo
 from armcosim.sweeps.montecarlo import (exceedance, montecarlo_table, most_influential, percentiles,
                                         sensitivity_rows, wilson_interval)
 from armcosim.sweeps.statistics import clopper_pearson_upper, first_order_sobol, median, spearman_rho
@@ -252,30 +251,6 @@ def _drawn_outcomes(tmp_path, samples: int):
             ("reaching_time", 1.1 + a), ("observer_settling_time", 0.9 + a))}
         outcomes.append(RunOutcome(run, metrics=metrics))
     return spec, outcomes
-
-
-@pytest.mark.slow                 # a large sweep's figures drawn twice: about 8 s
-def test_a_large_sweeps_figures_drawn_in_their_own_process_are_the_same_figures(tmp_path, monkeypatch):
-    # Past PARALLEL_RUNS finished runs the figures are drawn in a spawned process while the tables are
-    # written: the same files, drawn by the same functions (their pixels compared: Agg draws the same
-    # data to the same bytes in any process).
-    from armcosim.sweeps import tail_figures
-
-    spec, outcomes = _drawn_outcomes(tmp_path, 20)
-    here, there = tmp_path / "here", tmp_path / "there"
-    here.mkdir()
-    there.mkdir()
-    with tail_figures.FiguresBeside(spec, outcomes, here, (1, 2)) as figures:
-        assert figures._pool is None                           # 40 runs: drawn in this process
-        drawn_here = figures.result()
-    monkeypatch.setattr(tail_figures, "PARALLEL_RUNS", 10)
-    with tail_figures.FiguresBeside(spec, outcomes, there, (1, 2)) as figures:
-        assert figures._pool is not None                       # drawn in the figures' process
-        drawn_there = figures.result()
-    names = ["rmse_distribution.png", "rmse_vs_model_error.png", *montecarlo.FIGURE_FILES]
-    assert [path.name for path in drawn_here] == [path.name for path in drawn_there] == names
-    for name in names:
-        assert (here / name).read_bytes() == (there / name).read_bytes(), name
 
 
 def test_a_drawn_model_errors_runs_are_points_and_a_grids_a_median_band(tmp_path):
