@@ -466,8 +466,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
             except OSError as error:                       # a full disk: stop, keeping what is written
                 raise OutputFailed(f"writing {out_dir / what} failed: {error.strerror or error}") from None
 
-        with contextlib.ExitStack() as cluster:
-            client = cluster.enter_context(dask_client(workers, scheduler))
+        with dask_client(workers, scheduler) as client:
             try:
                 execute(client, runs_base, runs, spec.band, save_results, show_progress, keep)
             finally:                                       # also after a signal or a lost scheduler
@@ -479,35 +478,11 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                 finally:
                     if store is not None:
                         _close_store(store, out_dir)
-            stopped = _closed_beside(cluster.pop_all())    # the cluster stops while the tail is written
-        try:
             for name in (*SWEEP_FIGURES, *(MONTECARLO_FIGURES if spec.error_bound is not None else ())):
                 folder.claim(name)
-            tail.write(folder, base, ledger.outcomes, ledger.path, joints, command)
-        finally:
-            stopped()
+            tail.start(folder, base, ledger.outcomes, ledger.path, joints, command)   # while the cluster stops
+        tail.wait()
     return ledger.outcomes
-
-
-def _closed_beside(contexts: contextlib.ExitStack) -> Callable[[], None]:
-    """The contexts closed in a thread (a local cluster's shutdown is seconds of waiting for its
-    processes to end); the function returned waits for it and raises what closing raised."""
-    failed: list[BaseException] = []
-
-    def close() -> None:
-        try:
-            contexts.close()
-        except BaseException as error:  # noqa: BLE001 - raised in the sweep's thread by the caller
-            failed.append(error)
-
-    closing = threading.Thread(target=close, name="armcosim-cluster-close")
-    closing.start()
-
-    def wait() -> None:
-        closing.join()
-        if failed:
-            raise failed[0]
-    return wait
 
 
 def _close_store(store, out_dir: Path) -> None:

@@ -31,13 +31,15 @@ STATISTICS_MODULES = ("scipy.stats", "scipy.signal", "scipy.fft", "SALib.analyze
 
 class SweepTail:
     """A sweep's tail: prepared while its runs go (prepare(), once the first run finished: the figures'
-    process started, the tail's libraries imported in a thread), written after the last (write()).
-    Used as a context manager, which stops the figures' process."""
+    process started, the tail's libraries imported in a thread), written after the last (start(), in a
+    thread of its own, then wait()). Used as a context manager, which stops the figures' process."""
 
     def __init__(self, spec: SweepSpec) -> None:
         self.spec = spec
         self.figures = FigureProcess()
         self._imports: threading.Thread | None = None
+        self._writing: threading.Thread | None = None
+        self._failed: list[BaseException] = []
 
     def prepare(self) -> None:
         if self._imports is not None:
@@ -47,18 +49,35 @@ class SweepTail:
         self._imports = threading.Thread(target=_import_all, args=(modules,), name="armcosim-tail-imports", daemon=True)
         self._imports.start()
 
-    def write(self, folder, base: Scenario, outcomes: list[RunOutcome], runs_csv: Path, joints: tuple[int, ...],
+    def start(self, folder, base: Scenario, outcomes: list[RunOutcome], runs_csv: Path, joints: tuple[int, ...],
               command: list[str] | None) -> None:
-        """write_tail, once the imports begun by prepare() are done (one thread imports a module at a time)."""
-        if self._imports is not None:
-            self._imports.join()
-        write_tail(folder, self.spec, base, outcomes, runs_csv, joints, self.figures, command)
+        """write_tail begun in a thread, once the imports begun by prepare() are done, while the caller's
+        thread stops the cluster (seconds of waiting for its processes); wait() waits for it."""
+        def write() -> None:
+            try:
+                if self._imports is not None:
+                    self._imports.join()         # one thread imports a module at a time
+                write_tail(folder, self.spec, base, outcomes, runs_csv, joints, self.figures, command)
+            except BaseException as error:  # noqa: BLE001 - raised in the sweep's thread by wait()
+                self._failed.append(error)
+
+        self._writing = threading.Thread(target=write, name="armcosim-sweep-tail")
+        self._writing.start()
+
+    def wait(self) -> None:
+        """The tail written: raises what writing it raised."""
+        if self._writing is not None:
+            self._writing.join()
+        if self._failed:
+            raise self._failed.pop()
 
     def __enter__(self) -> SweepTail:
         self.figures.__enter__()
         return self
 
     def __exit__(self, *exc) -> None:
+        if self._writing is not None:            # never the sweep's folder closed under the tail's writing
+            self._writing.join()
         self.figures.__exit__(*exc)
 
 
