@@ -8,12 +8,10 @@
 
 Only numbers and names armcosim chose (metric names, the sweep's varied keys, which must name FMU
 parameters) go into the figures; Bokeh serialises them into its own JSON script. The runs come as
-the sweep's outcomes (`run.index`, `run.values`, `metrics`), grouped by the caller (armcosim.sweeps),
-so that this package knows nothing of how a sweep is made.
+columns per group, made by the caller (armcosim.sweeps): {"run": each run's index, input key: its
+values, metric: its values}, so that this package knows nothing of how a sweep is made.
 """
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
@@ -35,7 +33,7 @@ def _ecdf_plots(error_bound: float, groups: dict, ecdf_metrics: list[str]):
                       x_axis_label="RMSE of the tracking error for t > 2 s (rad)", y_axis_label="share of runs <= x",
                       tools="pan,wheel_zoom,box_zoom,reset,hover,save", tooltips=[("rmse", "@x"), ("share", "@y")])
         for colour, (group, members) in zip(PALETTE * 4, groups.items()):
-            values = np.array([o.metrics[metric] for o in members], dtype=float)
+            values = np.asarray(members[metric], dtype=float)
             shown = np.sort(values[np.isfinite(values) & (values > 0)])
             if len(shown):
                 plot.step(shown, np.arange(1, len(shown) + 1) / len(values), mode="after", color=colour,
@@ -57,11 +55,11 @@ def _scatter(inputs: list[str], groups: dict, metrics: list[str]):
                   tools="pan,wheel_zoom,box_zoom,reset,hover,save", tooltips=[("run", "@run"), ("x", "@x"), ("y", "@y")])
     sources = []
     for colour, (group, members) in zip(PALETTE * 4, groups.items()):
-        data: dict[str, object] = {"run": np.array([o.run.index for o in members])}
+        data: dict[str, object] = {"run": np.asarray(members["run"])}
         for key in inputs:
-            data[key] = np.array([float(o.run.values[key]) for o in members])
+            data[key] = np.asarray(members[key], dtype=float)
         for metric in metrics:
-            values = np.array([o.metrics[metric] for o in members], dtype=float)
+            values = np.asarray(members[metric], dtype=float)
             data[metric] = np.where(np.isfinite(values), values, np.nan)      # never settled: not drawn
         data["x"], data["y"] = data[inputs[0]], data[metrics[0]]
         source = ColumnDataSource(data)
@@ -82,13 +80,13 @@ def _scatter(inputs: list[str], groups: dict, metrics: list[str]):
     return column(row(choose_x, choose_y), plot)
 
 
-def interactive_figures(groups: dict[object, list], inputs: list[str], metrics: list[str],
+def interactive_figures(groups: dict[object, dict[str, np.ndarray]], inputs: list[str], metrics: list[str],
                         error_bound: float | None, ecdf_metrics: list[str]) -> dict[str, object] | None:
     """{"resources", "script", "div"}: Bokeh's inline JavaScript, the figures' script and their div, as
     Markup for the page; None when no run finished or Bokeh is not installed (the sweep extra has it).
 
-    groups: the finished runs per controller ("all": not varied); inputs: the varied inputs to plot
-    against; ecdf_metrics: the metrics whose ECDF is drawn with error_bound (None: no ECDF)."""
+    groups: the finished runs' columns per controller ("all": not varied): "run" (their indices), each
+    of `inputs` and each of `metrics`; inputs: the varied inputs to plot against; ecdf_metrics: the metrics whose ECDF is drawn with error_bound (None: no ECDF)."""
     try:
         from bokeh.embed import components
         from bokeh.layouts import column, row
@@ -97,11 +95,11 @@ def interactive_figures(groups: dict[object, list], inputs: list[str], metrics: 
         return None
     from markupsafe import Markup
 
-    groups = {group: members for group, members in groups.items() if members}
+    groups = {group: members for group, members in groups.items() if len(members["run"])}
     if not groups:
         return None
     shown = [metric for metric in metrics
-             if any(not math.isnan(o.metrics[metric]) for members in groups.values() for o in members)]
+             if any(not np.isnan(np.asarray(members[metric], dtype=float)).all() for members in groups.values())]
     parts = []
     if error_bound is not None:
         parts.append(row(*_ecdf_plots(error_bound, groups, ecdf_metrics)))

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from armcosim.master.scenario import Scenario
 from armcosim.sweeps.columns import RunColumns
+from armcosim.sweeps.montecarlo import SweepStatistics
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
 from armcosim.sweeps.tail_figures import FigureProcess
@@ -95,7 +96,6 @@ def write_tail(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcom
     and index.html, each claimed in the sweep's OutputFolder."""
     from armcosim.sweeps.columnar import RUNS_FILE, write_runs_parquet
     from armcosim.sweeps.ledger import metric_names
-    from armcosim.sweeps.montecarlo import SweepStatistics
     from armcosim.sweeps.summary import GROUP_KEY
 
     metrics = metric_names(joints)
@@ -112,7 +112,7 @@ def write_tail(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcom
     write_page(folder, spec, base, outcomes, statistics, drawn, command, joints)
 
 
-def write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], statistics,
+def write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], statistics: SweepStatistics,
                figures: Callable[[], list[Path]], command: list[str] | None, joints: tuple[int, ...]) -> Path:
     """index.html of the sweep folder (armcosim.pages.sweep_page); `figures` gives the PNGs drawn, waited
     for once the rest of the page is made (sweeps.tail_figures)."""
@@ -135,11 +135,12 @@ def write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcom
              ("seed", "none" if spec.seed is None else str(spec.seed))]
     if spec.error_bound is not None:
         facts.append(("error bound (rad)", f"{spec.error_bound:g}"))
-    groups: dict[object, list[RunOutcome]] = {}
-    for outcome in outcomes:
-        if outcome.ok:
-            groups.setdefault(outcome.run.values[GROUP_KEY] if GROUP_KEY in spec.varied_keys else "all", []).append(outcome)
     inputs = list(spec.random) or [key for key in spec.varied_keys if key != GROUP_KEY]
+    columns, groups = statistics.columns, {}
+    for group, positions in statistics.groups.items():           # the finished runs' columns per controller
+        done = positions[columns.ok[positions]]
+        groups[group] = {"run": columns.index[done], **{key: columns.values[key][done] for key in inputs},
+                         **{metric: values[done] for metric, values in columns.metrics.items()}}
     interactive = interactive_figures(groups, inputs, metric_names(joints), spec.error_bound,
                                       [f"{METRIC}[{joint}]" for joint in joints])
     return write_sweep_page(folder, f"armcosim sweep: {spec.name}", facts, summary_table(spec, outcomes, joints), montecarlo,
