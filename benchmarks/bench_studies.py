@@ -158,10 +158,12 @@ class RowWatch:
         self._thread.join()
 
     def growth_per_run(self) -> float:
-        """Bytes of RSS per run between the first tenth of the rows and the last (the steady state)."""
-        if len(self.rss) < 2:
+        """Bytes of RSS per run between the end of the first tenth of the rows and the last tenth (the
+        steady state: from the first row the sweep imports its tail's libraries, a one-off step)."""
+        steady = {rows: rss for rows, rss in self.rss.items() if rows >= self.runs // 10}
+        if len(steady) < 2:
             return float("nan")
-        (rows_a, rss_a), (rows_b, rss_b) = min(self.rss.items()), max(self.rss.items())
+        (rows_a, rss_a), (rows_b, rss_b) = min(steady.items()), max(steady.items())
         return (rss_b - rss_a) / max(1, rows_b - rows_a)
 
 
