@@ -4,6 +4,7 @@ bit for bit, so percentiles.csv and sensitivity.csv keep their bytes; the column
 outcomes hold; the figures' process draws the same PNG bytes as the sweep's own process."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -142,6 +143,15 @@ def test_columns_hold_the_outcomes_values_in_their_order(tmp_path):
         [i for i, o in enumerate(outcomes) if o.ok and o.run.values["controller.variant"] == v] for v in (1, 2)]
 
 
+def _with_every_metric(outcomes: list[RunOutcome]) -> list[RunOutcome]:
+    """The outcomes with runs.csv's metrics of two joints, made up from the draws (for the figures)."""
+    return [o if not o.ok else RunOutcome(o.run, metrics={
+        f"{name}[{joint}]": value for joint in (1, 2) for name, value in (
+            ("rmse", 0.01 + o.run.values["plant.a"]), ("rmse_after_transient", 1e-5 * 10 ** (4 * o.run.values["plant.b"])),
+            ("settling_time", 1.4 + o.run.values["plant.a"]), ("peak_torque", 200.0), ("observer_error_rms", 0.02),
+            ("reaching_time", 1.1), ("observer_settling_time", 0.9))}) for o in outcomes]
+
+
 @pytest.mark.slow                 # the figures drawn twice, once in a spawned process: about 8 s
 def test_the_figures_process_draws_the_same_figures_as_this_process(tmp_path):
     # The figures' process gets the columns and each metric's most influential input; the figures it
@@ -151,11 +161,7 @@ def test_the_figures_process_draws_the_same_figures_as_this_process(tmp_path):
     from armcosim.sweeps.tail_figures import FigureProcess, draw_figures
 
     spec, outcomes, _ = _sweep(tmp_path, samples=40)
-    outcomes = [o if not o.ok else RunOutcome(o.run, metrics={
-        f"{name}[{joint}]": value for joint in (1, 2) for name, value in (
-            ("rmse", 0.01 + o.run.values["plant.a"]), ("rmse_after_transient", 1e-5 * 10 ** (4 * o.run.values["plant.b"])),
-            ("settling_time", 1.4 + o.run.values["plant.a"]), ("peak_torque", 200.0), ("observer_error_rms", 0.02),
-            ("reaching_time", 1.1), ("observer_settling_time", 0.9))}) for o in outcomes]
+    outcomes = _with_every_metric(outcomes)
     here, there = tmp_path / "here", tmp_path / "there"
     here.mkdir()
     there.mkdir()
@@ -171,3 +177,21 @@ def test_the_figures_process_draws_the_same_figures_as_this_process(tmp_path):
     assert [path.name for path in drawn_here] == [path.name for path in drawn_there] == names
     for name in names:
         assert (here / name).read_bytes() == (there / name).read_bytes(), name
+
+
+def test_figures_are_drawn_here_when_no_process_can_be_started(tmp_path, monkeypatch):
+    # A process limit (the spawn refused): the sweep goes on and its figures are drawn in its own process.
+    import concurrent.futures.process
+
+    from armcosim.sweeps.tail_figures import FigureProcess
+
+    def refused(*args, **kwargs):
+        raise OSError("Resource temporarily unavailable")
+
+    spec, outcomes, _ = _sweep(tmp_path, samples=5)
+    monkeypatch.setattr(concurrent.futures.process.ProcessPoolExecutor, "submit", refused)
+    columns = RunColumns.of(_with_every_metric(outcomes), label_keys=("controller.variant",))
+    with FigureProcess() as figures:
+        figures.start()                                       # refused: no exception, no process
+        drawn = figures.draw(dataclasses.replace(spec, error_bound=None), columns, tmp_path, (1, 2), None)()
+    assert [path.name for path in drawn] == ["rmse_distribution.png"] and drawn[0].stat().st_size > 0

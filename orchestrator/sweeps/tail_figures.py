@@ -43,14 +43,20 @@ class FigureProcess:
 
     def __init__(self) -> None:
         self._pool: ProcessPoolExecutor | None = None
+        self._started = False
 
     def start(self) -> None:
-        if self._pool is not None:
+        if self._started:
             return
         import multiprocessing
 
-        self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_prepare)
-        self._pool.submit(int)                   # the pool spawns its process at its first task
+        self._started = True
+        try:
+            self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_prepare)
+            self._pool.submit(int)               # the pool spawns its process at its first task
+        except (OSError, BrokenProcessPool):     # no process to be had (a process limit): drawn here at the end
+            self.__exit__()
+            self._pool = None
 
     def draw(self, spec: SweepSpec, columns: RunColumns, out_dir: Path, joints: tuple[int, ...],
              influence: dict[str, tuple[str | None, float]] | None) -> Callable[[], list[Path]]:
@@ -59,7 +65,7 @@ class FigureProcess:
         arguments = (spec, columns, out_dir, joints, influence)
         self.start()
         try:
-            future = self._pool.submit(draw_figures, *arguments)
+            future = self._pool.submit(draw_figures, *arguments) if self._pool is not None else None
         except BrokenProcessPool:
             future = None
 
