@@ -32,8 +32,11 @@ def rows(path: Path) -> list[dict]:
 
 def worker_processes(sweep: psutil.Process) -> list[psutil.Process]:
     """The Dask worker processes of a local cluster: children started by multiprocessing's spawn."""
+    from armcosim.sweeps.tail_figures import PROCESS_NAME
+
     return [child for child in sweep.children(recursive=True)
-            if "spawn_main" in " ".join(child.cmdline()) and "resource_tracker" not in " ".join(child.cmdline())]
+            if "spawn_main" in " ".join(child.cmdline()) and "resource_tracker" not in " ".join(child.cmdline())
+            and child.name() != PROCESS_NAME]                 # the figures' process (sweeps.tail_figures)
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -54,6 +57,9 @@ def test_a_killed_worker_is_replaced_and_its_run_retried(tmp_path, fmu_dir, work
         assert process.poll() is None and time.monotonic() < deadline, process.communicate()
         time.sleep(0.05)
     victims = worker_processes(sweeping)
+    while len(victims) > workers and time.monotonic() < deadline:    # the figures' process not named yet
+        time.sleep(0.05)
+        victims = worker_processes(sweeping)
     assert len(victims) == workers
     victims[0].kill()
     _, err = process.communicate(timeout=600)

@@ -86,11 +86,28 @@ class FigureProcess:
             self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+#: The figures' process's name (Linux: what ps -o comm, top and psutil's name() show), told from Dask's workers.
+PROCESS_NAME = "armcosim-figs"
+
+
 def _prepare() -> None:
-    """The figures' process, as it starts: it leaves Ctrl-C and a hang-up to the sweep's process (as a
-    worker does: sweeps.worker_setup), which stops it by shutting the pool down; and imports what
-    drawing needs, so that the sweep's tail does not wait for it."""
+    """The figures' process, as it starts: named PROCESS_NAME, it leaves Ctrl-C and a hang-up to the
+    sweep's process (as a worker does: sweeps.worker_setup), which stops it by shutting the pool down;
+    and imports what drawing needs, so that the sweep's tail does not wait for it."""
+    _name_process(PROCESS_NAME)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
     import armcosim.sweeps.figures  # noqa: F401 - matplotlib with it
     import armcosim.sweeps.montecarlo_figures  # noqa: F401
+
+
+def _name_process(name: str) -> None:
+    """prctl(PR_SET_NAME) where there is one (Linux); elsewhere the process keeps the interpreter's name."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
+        libc.prctl(15, name.encode("ascii"), 0, 0, 0)          # 15: PR_SET_NAME
+    except (OSError, AttributeError):
+        pass
