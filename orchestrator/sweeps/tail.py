@@ -74,6 +74,7 @@ class SweepTail:
 
     def __enter__(self) -> SweepTail:
         self.figures.__enter__()
+        self.figures.launch()                    # named and waiting: its imports come with prepare()
         return self
 
     def __exit__(self, *exc) -> None:

@@ -4,8 +4,9 @@ After a sweep's last run its tail is two independent jobs: the figures (matplotl
 ones over every run and metric) and the statistics and page (runs.parquet, percentiles.csv,
 sensitivity.csv with its bootstrapped Sobol indices, the page's interactive figures); side by side
 on two cores they take the longer one's time. The figures' process is spawned (a fresh interpreter,
-no FMU state forked) once the sweep's first run has finished (not to compete with the cluster's start
-for the cores), and imports matplotlib and the figure modules while the other runs go (about a
+no FMU state forked) as the sweep starts, named armcosim-figs, and once the first run has finished
+(not to compete with the cluster's start for the cores) imports matplotlib and the figure modules
+while the other runs go (about a
 second of a core that the tail no longer waits for); at the end it is sent the runs as columns
 (sweeps.columns: arrays, not 10,000 pickled outcomes) and each metric's most influential input (the
 statistics stay in the sweep's process, so the figures' process never imports scipy), and draws
@@ -38,25 +39,36 @@ def draw_figures(spec: SweepSpec, columns: RunColumns, out_dir: Path, joints: tu
 
 
 class FigureProcess:
-    """The figures' process: start() spawns it (once; it prepares while the runs go), draw() has it draw
-    a finished sweep's figures. Used as a context manager, which stops it."""
+    """The figures' process: launch() spawns it (once; named, it waits), start() has it import what
+    drawing needs while the runs go, draw() has it draw a finished sweep's figures. Used as a context
+    manager, which stops it."""
 
     def __init__(self) -> None:
         self._pool: ProcessPoolExecutor | None = None
-        self._started = False
+        self._launched = self._started = False
 
-    def start(self) -> None:
-        if self._started:
+    def launch(self) -> None:
+        if self._launched:
             return
         import multiprocessing
 
-        self._started = True
+        self._launched = True
         try:
             self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_prepare)
             self._pool.submit(int)               # the pool spawns its process at its first task
         except (OSError, BrokenProcessPool):     # no process to be had (a process limit): drawn here at the end
             self.__exit__()
             self._pool = None
+
+    def start(self) -> None:
+        self.launch()
+        if self._started or self._pool is None:
+            return
+        self._started = True
+        try:
+            self._pool.submit(_import_drawing)
+        except BrokenProcessPool:
+            pass
 
     def draw(self, spec: SweepSpec, columns: RunColumns, out_dir: Path, joints: tuple[int, ...],
              influence: dict[str, tuple[str | None, float]] | None) -> Callable[[], list[Path]]:
@@ -92,11 +104,14 @@ PROCESS_NAME = "armcosim-figs"
 
 def _prepare() -> None:
     """The figures' process, as it starts: named PROCESS_NAME, it leaves Ctrl-C and a hang-up to the
-    sweep's process (as a worker does: sweeps.worker_setup), which stops it by shutting the pool down;
-    and imports what drawing needs, so that the sweep's tail does not wait for it."""
+    sweep's process (as a worker does: sweeps.worker_setup), which stops it by shutting the pool down."""
     _name_process(PROCESS_NAME)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+
+def _import_drawing() -> None:
+    """What drawing needs, imported while the runs go, so that the sweep's tail does not wait for it."""
     import armcosim.sweeps.figures  # noqa: F401 - matplotlib with it
     import armcosim.sweeps.montecarlo_figures  # noqa: F401
 
