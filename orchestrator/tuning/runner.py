@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from armcosim.sweeps.runner import FmuFiles, SweepInterrupted
 from armcosim.tuning.evaluation import Evaluation, evaluate
 from armcosim.tuning.problem import TuneProblem
+from armcosim.tuning.stored_study import StoredStudy
 
 POLL_SECONDS = 0.25
 INTERRUPTED = "interrupted"          # user attribute of a trial cut short by a stop signal
@@ -34,8 +35,11 @@ def counted(study) -> int:
                if t.state == TrialState.COMPLETE or (t.state == TrialState.FAIL and not t.user_attrs.get(INTERRUPTED)))
 
 
-def run_trials(client, problem: TuneProblem, study, trials: int, show_progress: bool | None = None) -> TrialsDone:
-    """Run trials until the study has `trials` counted ones. Raises SweepInterrupted on a stop signal."""
+def run_trials(client, problem: TuneProblem, stored: StoredStudy, trials: int,
+               show_progress: bool | None = None) -> TrialsDone:
+    """Run trials until the study has `trials` counted ones; each round's asks and tells go into the
+    storage once the round's trials are submitted (tuning.stored_study). Raises SweepInterrupted on
+    a stop signal, with every trial written."""
     from distributed import wait
     from optuna.trial import TrialState
 
@@ -44,6 +48,7 @@ def run_trials(client, problem: TuneProblem, study, trials: int, show_progress: 
     from armcosim.tuning.study import distributions
     from tqdm import tqdm
 
+    study = stored.study
     base = problem.run_scenario
     inputs = SharedInputs(client, base, FmuFiles.of(base))
     space = distributions(problem)
@@ -55,7 +60,7 @@ def run_trials(client, problem: TuneProblem, study, trials: int, show_progress: 
         defaults = {name: value for name, value in problem.defaults.items()
                     if space[name].low <= value <= space[name].high}
         if len(defaults) == len(space):          # the scenario's own gains first: the tune starts from them
-            study.enqueue_trial(defaults, user_attrs={"defaults": True})
+            stored.enqueue(defaults, {"defaults": True})
     pending: dict = {}
     added = 0
     bar = tqdm(total=trials, initial=min(already, trials), unit="trial", disable=not (
@@ -71,6 +76,7 @@ def run_trials(client, problem: TuneProblem, study, trials: int, show_progress: 
                 future = client.submit(evaluate, shared_base, shared_fmus, problem.overrides(trial.params), draws,
                                        problem.joints, problem.efforts, objective, pure=False)
                 pending[future] = trial
+            stored.write()               # the trials just asked, and those told before, while the workers run
             try:
                 done, _ = wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
             except TimeoutError:
@@ -88,13 +94,15 @@ def run_trials(client, problem: TuneProblem, study, trials: int, show_progress: 
             future.cancel()
             trial.set_user_attr(INTERRUPTED, True)
             study.tell(trial, state=TrialState.FAIL)
-            study.enqueue_trial(trial.params, user_attrs={"resumed": trial.number})
+            stored.enqueue(trial.params, {"resumed": trial.number})
+        stored.write()
         bar.close()
         if isinstance(stop, KeyboardInterrupt):
             import signal
 
             raise SweepInterrupted(signal.SIGINT) from None
         raise
+    stored.write()
     bar.close()
     return TrialsDone(already + added, added)
 

@@ -132,6 +132,7 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
     from armcosim.tuning.problem import build_problem
     from armcosim.tuning.runner import evaluate_on, run_trials
     from armcosim.tuning.space import load_space
+    from armcosim.tuning.stored_study import StorageDiverged
     from armcosim.tuning.study import SAMPLERS, STORAGE_FILE, default_storage, open_study
 
     started = time.monotonic()
@@ -167,17 +168,18 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
             raise TuneError(f"--out {out_dir}: {database} is a link or not a file; the study is written only into "
                             "a file of the folder itself (or give --storage URL)")
     # The storage first: one made for another problem is refused before the folder's files are touched.
-    study = open_study(problem, storage, sampler, seed)
+    stored = open_study(problem, storage, sampler, seed)
+    study = stored.study                                # in memory, written through to the storage
     with OutputFolder(out_dir, 1 << 22, report.FILES) as folder:
         if folder.left_alone:
             print(folder.left_alone_notice(), file=sys.stderr)
         with stop_on_signals(), dask_client(workers, scheduler) as client:
             try:
-                done = run_trials(client, problem, study, trials, show_progress)
+                done = run_trials(client, problem, stored, trials, show_progress)
             except SweepInterrupted as stop_signal:
                 _write_trials(folder, study, problem, native)
                 raise TuneInterrupted(stop_signal.signal, _counted(study), out_dir) from None
-            except (SQLAlchemyError, SchedulerLost, OSError) as error:
+            except (SQLAlchemyError, SchedulerLost, StorageDiverged, OSError) as error:
                 raise TuneFailed(f"{problem.source}: the tune stopped: {type(error).__name__}: {error}; the trials "
                                  f"finished before are in {storage} (the same command resumes)") from None
             try:

@@ -15,6 +15,7 @@ from armcosim.tuning.space import TuneError
 
 if TYPE_CHECKING:       # annotations only: `armcosim run` builds the tune parser (SAMPLERS) without the problem's imports
     from armcosim.tuning.problem import TuneProblem
+    from armcosim.tuning.stored_study import StoredStudy
 
 STUDY_NAME = "armcosim-tune"
 STORAGE_FILE = "tune.db"
@@ -47,9 +48,12 @@ def make_sampler(name: str, seed: int):
     raise TuneError(f"--sampler {name!r}: choose one of {', '.join(SAMPLERS)}")
 
 
-def open_study(problem: TuneProblem, storage: str, sampler: str, seed: int):
+def open_study(problem: TuneProblem, storage: str, sampler: str, seed: int) -> StoredStudy:
     """The study in `storage`, created or resumed (TuneError for a storage that cannot be opened, is
-    locked, or holds the study of another problem)."""
+    locked, or holds the study of another problem), asked and told in memory and written through to
+    the storage (tuning.stored_study)."""
+    from armcosim.tuning.stored_study import StoredStudy
+
     import optuna
     from sqlalchemy.exc import OperationalError, ArgumentError
 
@@ -83,4 +87,4 @@ def open_study(problem: TuneProblem, storage: str, sampler: str, seed: int):
         if isinstance(error, TuneError):
             raise
         raise TuneError(f"--storage {storage}: not a storage optuna can open ({error})") from None
-    return study
+    return StoredStudy(study, rdb, rdb.get_study_id_from_name(STUDY_NAME))
