@@ -140,7 +140,8 @@ def tune(fmu_dir: Path, work: Path, trials: int, samples: int, held_out: int, wo
                             samples)
     out = work / "tune"
     out.mkdir()
-    study = open_study(problem, default_storage(out), "cmaes", 0)
+    opened = open_study(problem, default_storage(out), "cmaes", 0)
+    study = getattr(opened, "study", opened)      # the study in memory, written through to the storage
     print(prepare.end().row("check the problem, open the study"))
     start = Phase()
     with OutputFolder(out, 1 << 22, report.FILES) as folder, dask_client(workers) as client:
@@ -148,16 +149,22 @@ def tune(fmu_dir: Path, work: Path, trials: int, samples: int, held_out: int, wo
         floor = loop_alone(client, problem.run_scenario, {**problem.overrides(problem.defaults),
                                                           **problem.draws.sample(0)})
         trials_phase = Phase(client)
-        run_trials(client, problem, study, trials, False)
+        try:                                        # the scenario and FMUs scattered once for the whole tune
+            from armcosim.tuning.runner import shared_inputs
+
+            shared = (shared_inputs(client, problem),)
+        except ImportError:                         # before: each of run_trials and evaluate_on scattered them
+            shared = ()
+        run_trials(client, problem, opened, trials, False, *shared)
         trials_phase.end()
         print(trials_phase.row(f"{trials} trials"))
         per_run("the trials", trials_phase, trials * samples, floor)
         held = Phase(client)
         draws = problem.draws.held_out(held_out)
         best = dict(study.best_trial.params)
-        default = report.held_out(evaluate_on(client, problem, problem.defaults, draws, HELD_OUT_FIRST), held_out,
-                                  problem)
-        tuned = report.held_out(evaluate_on(client, problem, best, draws, HELD_OUT_FIRST), held_out, problem)
+        default = report.held_out(evaluate_on(client, problem, problem.defaults, draws, HELD_OUT_FIRST, *shared),
+                                  held_out, problem)
+        tuned = report.held_out(evaluate_on(client, problem, best, draws, HELD_OUT_FIRST, *shared), held_out, problem)
         print(held.end().row(f"held-out comparison (2 x {held_out} draws)"))
         per_run("the held-out comparison", held, 2 * held_out, floor)
         stop = Phase()

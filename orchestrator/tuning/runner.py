@@ -16,6 +16,7 @@ from armcosim.sweeps.runner import FmuFiles, SweepInterrupted
 from armcosim.tuning.evaluation import Evaluation, evaluate
 from armcosim.tuning.problem import TuneProblem
 from armcosim.tuning.stored_study import StoredStudy
+from armcosim.sweeps.worker_loss import SharedInputs
 
 POLL_SECONDS = 0.25
 INTERRUPTED = "interrupted"          # user attribute of a trial cut short by a stop signal
@@ -36,21 +37,19 @@ def counted(study) -> int:
 
 
 def run_trials(client, problem: TuneProblem, stored: StoredStudy, trials: int,
-               show_progress: bool | None = None) -> TrialsDone:
+               show_progress: bool | None = None, inputs: SharedInputs | None = None) -> TrialsDone:
     """Run trials until the study has `trials` counted ones; each round's asks and tells go into the
     storage once the round's trials are submitted (tuning.stored_study). Raises SweepInterrupted on
-    a stop signal, with every trial written."""
+    a stop signal, with every trial written. inputs: the problem's shared_inputs (made here if None)."""
     from distributed import wait
     from optuna.trial import TrialState
 
     from armcosim.master.interrupt import requested
-    from armcosim.sweeps.worker_loss import SharedInputs
     from armcosim.tuning.study import distributions
     from tqdm import tqdm
 
     study = stored.study
-    base = problem.run_scenario
-    inputs = SharedInputs(client, base, FmuFiles.of(base))
+    inputs = inputs or shared_inputs(client, problem)
     space = distributions(problem)
     draws = problem.draws.search(problem.samples)
     objective = problem.space.objective
@@ -145,13 +144,19 @@ def _best(study) -> float | None:
         return None
 
 
-def evaluate_on(client, problem: TuneProblem, params: dict[str, float], draws: list[dict[str, float]],
-                first_sample: int) -> Evaluation:
-    """Gains on a list of draws, split over the workers (in order); the draws' scores in draw order.
-    Raises SweepInterrupted on a stop signal."""
+def shared_inputs(client, problem: TuneProblem) -> SharedInputs:
+    """The scenario the trials run and its FMU files (read and hashed here, once), scattered to the
+    workers once for the whole tune: the trials and the held-out comparison (each worker prepares the
+    scenario once: application.prepared_base)."""
     base = problem.run_scenario
-    fmus = client.scatter(FmuFiles.of(base), broadcast=True, hash=False)
-    shared_base = client.scatter(base, broadcast=True, hash=False)
+    return SharedInputs(client, base, FmuFiles.of(base))
+
+
+def evaluate_on(client, problem: TuneProblem, params: dict[str, float], draws: list[dict[str, float]],
+                first_sample: int, inputs: SharedInputs | None = None) -> Evaluation:
+    """Gains on a list of draws, split over the workers (in order); the draws' scores in draw order.
+    inputs: the problem's shared_inputs (made here if None). Raises SweepInterrupted on a stop signal."""
+    shared_base, fmus = (inputs or shared_inputs(client, problem)).current()
     workers = max(1, len(client.scheduler_info().get("workers", {})))
     size = max(1, -(-len(draws) // workers))
     futures = [client.submit(evaluate, shared_base, fmus, problem.overrides(params), draws[i:i + size],

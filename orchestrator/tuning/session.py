@@ -130,7 +130,7 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
     from armcosim.tuning import report
     from armcosim.tuning.draws import HELD_OUT_FIRST
     from armcosim.tuning.problem import build_problem
-    from armcosim.tuning.runner import evaluate_on, run_trials
+    from armcosim.tuning.runner import evaluate_on, run_trials, shared_inputs
     from armcosim.tuning.space import load_space
     from armcosim.tuning.stored_study import StorageDiverged
     from armcosim.tuning.study import SAMPLERS, STORAGE_FILE, default_storage, open_study
@@ -175,7 +175,8 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
             print(folder.left_alone_notice(), file=sys.stderr)
         with stop_on_signals(), dask_client(workers, scheduler) as client:
             try:
-                done = run_trials(client, problem, stored, trials, show_progress)
+                inputs = shared_inputs(client, problem)       # for the trials and the held-out comparison
+                done = run_trials(client, problem, stored, trials, show_progress, inputs)
             except SweepInterrupted as stop_signal:
                 _write_trials(folder, study, problem, native)
                 raise TuneInterrupted(stop_signal.signal, _counted(study), out_dir) from None
@@ -191,9 +192,9 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
             params = dict(best.params)
             draws = problem.draws.held_out(held_out)
             try:
-                default = report.held_out(evaluate_on(client, problem, problem.defaults, draws, HELD_OUT_FIRST),
-                                          held_out, problem)
-                tuned = report.held_out(evaluate_on(client, problem, params, draws, HELD_OUT_FIRST), held_out,
+                default = report.held_out(evaluate_on(client, problem, problem.defaults, draws, HELD_OUT_FIRST,
+                                                      inputs), held_out, problem)
+                tuned = report.held_out(evaluate_on(client, problem, params, draws, HELD_OUT_FIRST, inputs), held_out,
                                         problem)
             except SweepInterrupted as stop_signal:        # the trials are all done: only the report is lost
                 _write_trials(folder, study, problem, native)
