@@ -215,11 +215,16 @@ def mujoco(fmu_dir: Path, work: Path, runs: int, workers: int) -> None:
     sweep_runs = spec.runs()
     with dask_client(workers) as client:
         floor = loop_alone(client, runs_base, sweep_runs[0].values)
+        first = Phase(client)                        # each worker's first run: its FMUs loaded, the base checked
+        outcomes = execute(client, runs_base, sweep_runs[:workers], spec.band, False, False)
+        first.end()
         phase = Phase(client)
-        outcomes = execute(client, runs_base, sweep_runs, spec.band, False, False)
+        outcomes += execute(client, runs_base, sweep_runs[workers:], spec.band, False, False)
         phase.end()
-    print(phase.row(f"{len(sweep_runs)} runs"))
-    per_run("the sweep's runs", phase, len(sweep_runs), floor)
+    print(first.row(f"the first {workers} runs (one per worker)"))
+    per_run("the first runs", first, workers, floor)
+    print(phase.row(f"the other {len(sweep_runs) - workers} runs"))
+    per_run("the other runs", phase, len(sweep_runs) - workers, floor)
     failed = sum(not outcome.ok for outcome in outcomes)
     print(f"  {failed} failed (load {load()})")
 

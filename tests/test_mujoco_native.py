@@ -211,3 +211,37 @@ def test_the_native_mujoco_plant_is_refused_as_fmi3(tmp_path, capsys):
     assert code == 2
     assert "the native MuJoCo plant is an FMI 2.0 FMU only" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_a_sweeps_prepared_runs_keep_the_native_mujoco_plant_loaded_and_give_fresh_masters_bits(mujoco_fmus):
+    """What a sweep or tune worker does on the MuJoCo plant: one checked base, each run its values set
+    into it (application.prepared_base), the FMUs kept loaded and reset between the runs. Each run is
+    a fresh Master's to the bit, the payload picked up inside the run (the plant's model changes at
+    payload_time, and must be the unloaded one again after the reset), and the FMUs load once."""
+    import numpy as np
+
+    from armcosim.application.checked_run import PreparedRun
+    from armcosim.application.prepared_base import prepared_base
+    from armcosim.application.run_options import RunOptions
+    from armcosim.master.cosimulation import Master
+
+    base = RunOptions(scenario="panda-mujoco", native=True, stop=0.3, fmu_dir=mujoco_fmus).check().scenario
+    runs = [{"plant.armature[2]": 0.15, "plant.frictionloss[7]": 0.8, "plant.payload_mass": 2.5,
+             "plant.payload_time": 0.1, "plant.model_error": 0.2},
+            {"plant.armature[2]": 0.0, "plant.frictionloss[7]": 0.0, "plant.payload_mass": 0.0,
+             "plant.payload_time": 0.0, "plant.model_error": 0.0},
+            {"plant.armature[2]": 0.05, "plant.frictionloss[7]": 0.3, "plant.payload_mass": 1.0,
+             "plant.payload_time": 0.25, "plant.model_error": 0.1}]
+    prepared = PreparedRun(base)
+    loaded, results = None, []
+    for values in [*runs, runs[0]]:
+        kept = prepared.run(values)
+        master = prepared_base(base, None).master_for(values)   # the kept Master (set for the same values)
+        where = {name: instance.unzip_dir for name, instance in master.instances.items()}
+        loaded = loaded or where
+        assert where == loaded                                   # not extracted and loaded again
+        fresh = Master(prepared.scenario(values)).run()
+        assert kept.names == fresh.names and np.array_equal(kept.values, fresh.values)
+        results.append(kept.values)
+    # the values reach the plant (the runs differ), and the first one's again gives its bits
+    assert not np.array_equal(results[0], results[1]) and np.array_equal(results[0], results[3])

@@ -36,11 +36,13 @@ class StoredStudy:
         memory_id = memory.create_new_study(stored.directions, stored.study_name)
         for key, value in stored.user_attrs.items():
             memory.set_study_user_attr(memory_id, key, value)
-        self._written: dict[int, object] = {}            # trial number -> the FrozenTrial the storage holds
-        self._ids: dict[int, int] = {}                    # trial number -> the storage's trial id
-        for trial in stored.get_trials(deepcopy=False):
+        trials = stored.get_trials(deepcopy=False)
+        for trial in trials:
             memory.create_new_trial(memory_id, template_trial=trial)
-            self._written[trial.number] = copy.deepcopy(trial)
+        self._count = len(trials)                 # trials in the storage
+        # trial number -> the storage's copy, of the trials not finished there (a finished one never changes)
+        self._open = {trial.number: copy.deepcopy(trial) for trial in trials if not trial.state.is_finished()}
+        self._ids: dict[int, int] = {}            # trial number -> the storage's trial id
         self.study = optuna.load_study(study_name=stored.study_name, storage=memory, sampler=stored.sampler)
 
     def enqueue(self, params: dict[str, float], user_attrs: dict) -> None:
@@ -48,13 +50,14 @@ class StoredStudy:
         self.study.enqueue_trial(params, user_attrs=user_attrs)
 
     def write(self) -> None:
-        """Every trial that changed in memory since the last write, into the storage (in number order)."""
-        for trial in self.study.get_trials(deepcopy=False):
-            written = self._written.get(trial.number)
-            if written is None:
-                self._create(trial)
-            elif _differs(written, trial):
-                self._update(written, trial)
+        """What changed in memory since the last write, into the storage: the trials it holds unfinished
+        brought up to date, then the new ones in number order."""
+        trials = self.study.get_trials(deepcopy=False)
+        for number in sorted(self._open):
+            if _differs(self._open[number], trials[number]):
+                self._update(self._open[number], trials[number])
+        for trial in trials[self._count:]:
+            self._create(trial)
 
     def _create(self, trial) -> None:
         trial_id = self.storage.create_new_trial(self.study_id, template_trial=trial)
@@ -63,7 +66,8 @@ class StoredStudy:
             raise StorageDiverged(f"the storage numbered trial {trial.number} as {number}: another process adds "
                                   "trials to this study; give each tune its own --storage")
         self._ids[trial.number] = trial_id
-        self._written[trial.number] = copy.deepcopy(trial)
+        self._count += 1
+        self._written(trial)
 
     def _update(self, written, trial) -> None:
         from optuna.trial import TrialState
@@ -89,7 +93,13 @@ class StoredStudy:
                 self.storage.set_trial_user_attr(trial_id, key, value)
         if trial.state.is_finished():
             self.storage.set_trial_state_values(trial_id, trial.state, trial.values)
-        self._written[trial.number] = copy.deepcopy(trial)
+        self._written(trial)
+
+    def _written(self, trial) -> None:
+        if trial.state.is_finished():
+            self._open.pop(trial.number, None)
+        else:
+            self._open[trial.number] = copy.deepcopy(trial)
 
 
 def _differs(written, trial) -> bool:
