@@ -94,6 +94,14 @@ def loop_alone(client, base, values: dict, runs: int = 5) -> float:
     return client.submit(_loop_alone, base, FmuFiles.of(base), values, runs, pure=False).result()
 
 
+def floor_around(client, base, values: dict, measured):
+    """measured() with the step loop alone timed just before and just after it (on a shared machine the
+    CPU time of the same run moves with the load): (measured()'s value, the mean of the two floors)."""
+    before = loop_alone(client, base, values)
+    value = measured()
+    return value, (before + loop_alone(client, base, values)) / 2
+
+
 class Phase:
     """Wall and CPU time (this process, the workers, the whole tree) of a stretch of the benchmark."""
 
@@ -146,19 +154,24 @@ def tune(fmu_dir: Path, work: Path, trials: int, samples: int, held_out: int, wo
     start = Phase()
     with OutputFolder(out, 1 << 22, report.FILES) as folder, dask_client(workers) as client:
         print(start.end().row(f"cluster start ({workers} workers)"))
-        floor = loop_alone(client, problem.run_scenario, {**problem.overrides(problem.defaults),
-                                                          **problem.draws.sample(0)})
-        trials_phase = Phase(client)
         try:                                        # the scenario and FMUs scattered once for the whole tune
             from armcosim.tuning.runner import shared_inputs
 
             shared = (shared_inputs(client, problem),)
         except ImportError:                         # before: each of run_trials and evaluate_on scattered them
             shared = ()
-        run_trials(client, problem, opened, trials, False, *shared)
-        trials_phase.end()
+
+        def the_trials() -> Phase:
+            phase = Phase(client)
+            run_trials(client, problem, opened, trials, False, *shared)
+            return phase.end()
+
+        trials_phase, floor = floor_around(client, problem.run_scenario, {**problem.overrides(problem.defaults),
+                                                                           **problem.draws.sample(0)}, the_trials)
         print(trials_phase.row(f"{trials} trials"))
         per_run("the trials", trials_phase, trials * samples, floor)
+        print(f"  the submitting process per trial (optuna's ask and tell, the storage, Dask's client and "
+              f"scheduler): {trials_phase.own / trials * 1e3:.0f} ms of CPU")
         held = Phase(client)
         draws = problem.draws.held_out(held_out)
         best = dict(study.best_trial.params)
@@ -214,13 +227,16 @@ def mujoco(fmu_dir: Path, work: Path, runs: int, workers: int) -> None:
     runs_base = recording_metric_signals(base, master.record_names)     # as run_sweep records without results
     sweep_runs = spec.runs()
     with dask_client(workers) as client:
-        floor = loop_alone(client, runs_base, sweep_runs[0].values)
         first = Phase(client)                        # each worker's first run: its FMUs loaded, the base checked
         outcomes = execute(client, runs_base, sweep_runs[:workers], spec.band, False, False)
         first.end()
-        phase = Phase(client)
-        outcomes += execute(client, runs_base, sweep_runs[workers:], spec.band, False, False)
-        phase.end()
+
+        def the_others() -> Phase:
+            phase = Phase(client)
+            outcomes.extend(execute(client, runs_base, sweep_runs[workers:], spec.band, False, False))
+            return phase.end()
+
+        phase, floor = floor_around(client, runs_base, sweep_runs[0].values, the_others)
     print(first.row(f"the first {workers} runs (one per worker)"))
     per_run("the first runs", first, workers, floor)
     print(phase.row(f"the other {len(sweep_runs) - workers} runs"))
