@@ -2,9 +2,12 @@
 (one master, FMUs loaded once: tuning.evaluation), and the value is told back as it finishes. As many
 trials run at once as the cluster has workers (the sweep runner's cluster: sweeps.runner.dask_client).
 
-Only this process talks to the storage. A trial whose value is NaN (a draw failed or diverged) is told
-as failed with the reason and the tune goes on. A stop signal (or KeyboardInterrupt) cancels the
-trials running: they are told as failed, marked interrupted, and queued again (optuna's enqueue), so
+Only this process talks to the storage: the study is asked and told in memory and written through
+(tuning.stored_study) once a round's trials are submitted. The finished trials are taken as they
+finish (sweeps.completions, as a sweep's batches), without a waiting coroutine per poll. A trial
+whose value is NaN (a draw failed or diverged) is told as failed with the reason and the tune goes
+on. A stop signal (or KeyboardInterrupt) cancels the trials running: they are told as failed,
+marked interrupted, and queued again (optuna's enqueue), so
 that a rerun on the same storage evaluates them first; every finished trial is kept.
 """
 from __future__ import annotations
@@ -41,10 +44,10 @@ def run_trials(client, problem: TuneProblem, stored: StoredStudy, trials: int,
     """Run trials until the study has `trials` counted ones; each round's asks and tells go into the
     storage once the round's trials are submitted (tuning.stored_study). Raises SweepInterrupted on
     a stop signal, with every trial written. inputs: the problem's shared_inputs (made here if None)."""
-    from distributed import wait
     from optuna.trial import TrialState
 
     from armcosim.master.interrupt import requested
+    from armcosim.sweeps.completions import Completions
     from armcosim.tuning.study import distributions
     from tqdm import tqdm
 
@@ -60,8 +63,9 @@ def run_trials(client, problem: TuneProblem, stored: StoredStudy, trials: int,
                     if space[name].low <= value <= space[name].high}
         if len(defaults) == len(space):          # the scenario's own gains first: the tune starts from them
             stored.enqueue(defaults, {"defaults": True})
+    completions = Completions()              # the trials as they finish (sweeps.completions)
     pending: dict = {}
-    added = 0
+    added, changed = 0, True
     bar = tqdm(total=trials, initial=min(already, trials), unit="trial", disable=not (
         sys.stderr.isatty() if show_progress is None else show_progress), file=sys.stderr)
     try:
@@ -74,13 +78,18 @@ def run_trials(client, problem: TuneProblem, stored: StoredStudy, trials: int,
                 shared_base, shared_fmus = inputs.current()
                 future = client.submit(evaluate, shared_base, shared_fmus, problem.overrides(trial.params), draws,
                                        problem.joints, problem.efforts, objective, pure=False)
-                pending[future] = trial
-            stored.write()               # the trials just asked, and those told before, while the workers run
-            try:
-                done, _ = wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
-            except TimeoutError:
-                continue
-            for future in done:
+                pending[completions.watch(future)] = trial
+                changed = True
+            if changed:                  # the trials just asked, and those told before, while the workers run
+                stored.write()
+                changed = False
+            for future in completions.take(POLL_SECONDS):      # in the order they finished
+                if future not in pending:
+                    continue
+                if future.status not in ("finished", "error", "cancelled"):   # "lost": Dask computes it again
+                    completions.watch(future)
+                    continue
+                changed = True
                 trial = pending.pop(future)
                 evaluation = _evaluation(future)
                 _tell(study, trial, evaluation, objective)
