@@ -36,9 +36,9 @@ def compiled_dynamics(robot: RobotDescription) -> CompiledDynamics:
 
 
 class CompiledDynamics:
-    """forward_dynamics, inertia_and_bias, inertia_matrix, cholesky_factor, cholesky_substitute and
-    cholesky_solve of dynamics.py for `robot`, written out for its n joints, and the plant's
-    factored_inertia_and_bias (both of inertia_and_bias's results, M factored)."""
+    """forward_dynamics, inertia_and_bias, factored_inertia_and_bias, inertia_matrix, cholesky_factor,
+    cholesky_substitute, cholesky_solve and matrix_product of dynamics.py for `robot`, written out for
+    its n joints."""
 
     def __init__(self, robot: RobotDescription) -> None:
         self.robot = robot
@@ -64,7 +64,7 @@ class CompiledDynamics:
         """(the Cholesky factor of M(q), C(q, dq) dq + G(q)): cholesky_factor of inertia_and_bias's M in
         one function (NotPositiveDefinite as there)."""
         robot, n = self.robot, self.n
-        return straight_line(lambda q, dq, functions=math: _factored_inertia_and_bias(robot, q, dq, functions),
+        return straight_line(lambda q, dq, functions=math: dynamics.factored_inertia_and_bias(robot, q, dq, functions),
                              (n, n), "factored_inertia_and_bias")
 
     @cached_property
@@ -90,8 +90,8 @@ class CompiledDynamics:
         """x with M x = rhs (dynamics.cholesky_solve)."""
         return straight_line(dynamics.cholesky_solve, ((self.n, self.n), self.n), "cholesky_solve")
 
-
-def _factored_inertia_and_bias(robot: RobotDescription, q: Sequence[float], dq: Sequence[float], functions=math
-                               ) -> tuple[list[list[float]], list[float]]:
-    inertia, bias = dynamics.inertia_and_bias(robot, q, dq, functions)
-    return dynamics.cholesky_factor(inertia, functions), bias
+    @cached_property
+    def matrix_product(self) -> Callable[[Sequence[Sequence[float]], Sequence[float]], list[float]]:
+        """M x for an n x n M (dynamics.matrix_product)."""
+        return straight_line(lambda matrix, x, functions=math: dynamics.matrix_product(matrix, x),
+                             ((self.n, self.n), self.n), "matrix_product")
