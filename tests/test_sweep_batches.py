@@ -13,7 +13,7 @@ from armcosim.sweeps.batches import IN_FLIGHT_PER_WORKER, MAX_BATCH, BatchQueue
 from armcosim.application.prepared_base import prepared_base
 from armcosim.sweeps.runner import FmuFiles
 from armcosim.sweeps.spec import SweepRun
-from armcosim.sweeps.worker_loss import WorkerLoss
+from armcosim.sweeps.worker_loss import WorkerLoss, start_topic
 
 
 def _runs(count: int) -> list[SweepRun]:
@@ -45,7 +45,8 @@ class _Events:
         self.executing = executing
 
     def get_events(self, topic):
-        return [(0.0, {"run": run, "worker": worker}) for worker, run in self.executing.items()]
+        return [(0.0, {"run": run, "worker": worker}) for worker, run in self.executing.items()
+                if topic == start_topic(worker)]
 
 
 class _Died:
@@ -117,3 +118,46 @@ def test_runs_recording_only_their_metrics_signals_give_the_same_metrics(impleme
         assert lean_run.result.names == lean.record
         for name in lean.record:                                    # and the recorded signals themselves
             assert (lean_run.result.column(name) == whole.result.column(name)).all()
+
+
+def test_the_metrics_table_reads_back_every_runs_floats_and_keeps_other_names_as_they_are():
+    import pickle
+
+    from armcosim.sweeps.outcome import CompactMetrics, MetricsTable
+
+    table = MetricsTable()
+    given = [{"rmse[1]": 0.1 * i + 1e-17, "settling_time[1]": float("inf") if i == 2 else 2.0 ** -i}
+             for i in range(5)]
+    rows = [table.compact(metrics) for metrics in given]
+    assert all(isinstance(row, CompactMetrics) for row in rows)
+    assert [dict(row) for row in rows] == given                  # == on floats: the same doubles
+    assert len(table.values) == 10 and list(rows[3]) == ["rmse[1]", "settling_time[1]"]
+    assert pickle.loads(pickle.dumps(rows[4])) == given[4]       # sent on as a plain dict
+    other = {"settling_time[1]": 1.0, "rmse[1]": 0.5}            # another order: kept as it is, not misread
+    assert table.compact(other) is other and len(table.values) == 10
+    assert table.compact({}) == {}                               # a failed run's empty metrics
+    with pytest.raises(KeyError):
+        rows[0]["rmse[2]"]
+
+
+def test_the_sweeps_dask_keeps_a_bounded_record_of_the_batches_it_sent():
+    """Dask keeps the last messages of every stream for its developers (1,000 by default: every batch
+    of a sweep with its runs' values); the sweep's cluster keeps RECORDS of them, so what the
+    submitting process holds of the batches stops growing after a few (runner.RECORDS)."""
+    import gc
+
+    from armcosim.sweeps.runner import RECORDS, dask_client
+
+    kept = RECORDS["distributed.admin.low-level-log-length"]
+    with dask_client(1) as client:
+        sent = []
+        for batch in range(3 * kept):
+            runs = [SweepRun(batch * 10 + i, i, {"plant.q0[2]": 0.01 * i}) for i in range(10)]
+            sent.extend(runs)
+            assert client.submit(len, runs, pure=False).result() == 10
+        gc.collect()
+        ours = {id(run) for run in sent}
+        copies = sum(isinstance(o, SweepRun) and id(o) not in ours for o in gc.get_objects())
+    # the scheduler's stream to the worker keeps its last `kept` messages, a batch in at most each of them
+    # (Dask's default, 1,000 messages, kept all 3 * kept batches: 480 copies)
+    assert copies <= 10 * kept

@@ -35,7 +35,7 @@ from collections.abc import Callable, Iterator
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.sweeps.ledger import RunsLedger, metric_names, write_runs_csv  # noqa: F401 - write_runs_csv: API
-from armcosim.sweeps.outcome import CompactMetrics, RunOutcome
+from armcosim.sweeps.outcome import MetricsTable, RunOutcome
 from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec
 from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss, announce_start
 
@@ -56,6 +56,14 @@ ISOLATION = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler
 #: memory limit is still stopped within a second.
 QUIETER = {"distributed.admin.system-monitor.interval": "2s", "distributed.worker.memory.monitor-interval": "1s",
            "distributed.admin.tick.interval": "200ms"}
+#: Dask's records for its developers, kept per process: the last 1,000 messages of each batched stream
+#: (so the scheduler keeps the last 1,000 it sent each worker, every compute-task with its batch of
+#: runs' values, and the client the last 1,000 graphs it submitted), the scheduler's last 1,000 task
+#: transitions and events per topic, a worker's task stories and profiles. A message carries a batch
+#: (sweeps.batches): 1,000 of them span a whole sweep, which made them 1.2 KiB of the submitting
+#: process's 2 KiB per run. 16 each bound them after the first few batches; the runs' start
+#: events have a topic per worker (sweeps.worker_loss), of which the last one is read.
+RECORDS = {"distributed.admin.low-level-log-length": 16}
 
 
 class SchedulerUnreachable(SweepError):
@@ -234,7 +242,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     try:
         if scheduler:
             try:
-                client = Client(scheduler, timeout=CONNECT_SECONDS)
+                with dask.config.set(RECORDS):       # this client's own records (the scheduler keeps its own)
+                    client = Client(scheduler, timeout=CONNECT_SECONDS)
             except ValueError as error:
                 raise SchedulerUnreachable(f"--scheduler {scheduler}: not a Dask scheduler address ({error}); "
                                            "e.g. tcp://HOST:8786") from None
@@ -251,7 +260,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                 yield client
             return
         # dashboard_address=None still binds the scheduler's HTTP server to :8787; port 0 takes any free port.
-        with dask.config.set({**ISOLATION, **QUIETER}):      # read by the scheduler and workers as they start
+        with dask.config.set({**ISOLATION, **QUIETER, **RECORDS}):      # read by the scheduler and workers as they start
             with warnings.catch_warnings():    # "Port 8787 is already in use" and the like: not the user's concern
                 warnings.simplefilter("ignore", UserWarning)
                 cluster = LocalCluster(n_workers=worker_count(workers), threads_per_worker=1, processes=True,
@@ -319,7 +328,7 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
 
     loss = WorkerLoss()
     outcomes: dict[int, RunOutcome] = {}
-    names: dict[str, int] = {}                           # the metrics' names, shared by every outcome
+    table = MetricsTable()                               # every outcome's metrics, a row each
     with SweepProgress(len(runs), show_progress) as progress:
         while pending or loss.waiting or queue:
             if requested() is not None:
@@ -358,8 +367,7 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
                     sent = {run.index: run for run in batch}
                     for outcome in found:                # kept compact: the sweep holds every outcome
                         outcome.run = sent[outcome.run.index]
-                        names = names or {name: position for position, name in enumerate(outcome.metrics)}
-                        outcome.metrics = CompactMetrics.of(outcome.metrics, names)
+                        outcome.metrics = table.compact(outcome.metrics)
                 for outcome in found:
                     outcome.attempts = attempt
                     outcomes[outcome.run.index] = outcome

@@ -4,8 +4,10 @@ A worker that dies takes with it the run it was executing (Dask: KilledWorker, a
 up on a task at its first lost worker) and everything it held: the sweep's scattered inputs (the base
 scenario and the FMU bytes; with one worker, their only copy) and the results of runs that finished
 there but were not collected yet (Dask cancels those futures), and Dask also gives up on a run that
-was only waiting on that worker. Each run logs its start with the scheduler (announce_start), so the
-run the worker was executing is told from the ones waiting there. So:
+was only waiting on that worker. Each run logs its start with the scheduler (announce_start), under a
+topic of its worker's own, so the run the worker was executing is told from the ones waiting there
+however many runs the other workers started since (the scheduler keeps only the last few events
+of a topic: runner.RECORDS). So:
 - the run that was executing is started once more, on a worker that joined after the crash (the
   local cluster's nanny starts a new one at once), said on stderr and counted in runs.csv's
   `attempts`; if it kills that worker too, it is recorded as failed with the reason;
@@ -28,8 +30,14 @@ KILLED_TWICE = ("its worker process died while running it, also when retried on 
                 "FMU's native code, or the worker's memory limit)")
 
 
-#: The Dask event topic a run's start is logged under: which run each worker executes.
+#: The Dask event topic a run's start is logged under, followed by its worker's address: which run
+#: each worker executes.
 START_TOPIC = "armcosim-run-start"
+
+
+def start_topic(address: str) -> str:
+    """The event topic of the runs started by the worker at `address`."""
+    return f"{START_TOPIC} {address}"
 
 
 def announce_start(run_index: int) -> None:
@@ -41,7 +49,7 @@ def announce_start(run_index: int) -> None:
         worker = get_worker()
     except (ImportError, ValueError):      # ValueError: not running in a Dask worker
         return
-    worker.log_event(START_TOPIC, {"run": run_index, "worker": worker.address})
+    worker.log_event(start_topic(worker.address), {"run": run_index, "worker": worker.address})
 
 
 def executing_run(client, address: str | None) -> int | None:
@@ -49,7 +57,7 @@ def executing_run(client, address: str | None) -> int | None:
     if address is None:
         return None
     try:
-        events = client.get_events(START_TOPIC)
+        events = client.get_events(start_topic(address))
     except (OSError, TimeoutError):
         return None
     return next((message["run"] for _, message in reversed(events) if message.get("worker") == address), None)
