@@ -54,3 +54,18 @@ def test_a_controller_that_samples_no_recorded_instant_is_refused(runs):
     values[:, result.names.index("controller.e[1]")] += 1e-3      # an e that is no q_ref - q of the run
     with pytest.raises(ValueError, match=r"controller.e\[1\] matches trajectory.q_ref\[1\] - plant.q\[1\] of no recorded instant"):
         controller_sample_lag(Result(result.names, result.time, values, result.rows))
+
+
+@pytest.mark.parametrize("name", ["controller first", "jacobi", "plant first"])
+def test_metrics_of_one_last_block_follow_one_lag_and_are_those_of_both(runs, name):
+    """joint_metrics feeds the run as its one and last block: lag 0 is then followed only where lag 1
+    is not borne out (the plant first), and every metric is that of following both, to the bit."""
+    import dataclasses
+
+    from armcosim.study.metrics import MetricsAccumulator, joint_metrics
+
+    result = runs[name]
+    both = MetricsAccumulator(result.names)
+    both.write(result.times, result.values[: result.rows])
+    lean = joint_metrics(result)
+    assert [dataclasses.astuple(m) for m in lean] == [dataclasses.astuple(m) for m in both.metrics()]

@@ -197,7 +197,7 @@ def joint_metrics(result: Result, band: float = 0.02, transient: float = 2.0,
     (|estimate - disturbance| <= OBSERVER_BAND for good) are nan when the joint names no such signal.
     MetricsAccumulator fed the whole run as one block: the numbers of a streamed run, bit for bit."""
     accumulator = MetricsAccumulator(result.names, band, transient, observer_transient, joints)
-    accumulator.write(result.times, result.values[: result.rows])
+    accumulator.write(result.times, result.values[: result.rows], last=True)
     return accumulator.metrics()
 
 
@@ -301,7 +301,9 @@ class MetricsAccumulator:
                          if j.sampled_error is not None else {None: _Samples(observer_transient, dwell)} for j in joints]
         self._previous: tuple[np.ndarray, np.ndarray] | None = None     # the last row seen: (time, values)
 
-    def write(self, time: np.ndarray, values: np.ndarray) -> None:
+    def write(self, time: np.ndarray, values: np.ndarray, last: bool = False) -> None:
+        """A block of rows; last: no block follows (then lag 0 is not followed where lag 1, which
+        metrics() takes first, is borne out: a sweep's run measured in one block does half the work)."""
         if not len(time):
             return
         if self._previous is None:                     # row t_0 holds no controller sample's outputs
@@ -319,6 +321,8 @@ class MetricsAccumulator:
             if c["torque"] is not None:            # np.max keeps a NaN, as joint_metrics' max over the column
                 self._peak[i] = float(np.max([self._peak[i], np.max(np.abs(values[:, c["torque"]]))]))
             for lag, samples in self._samples[i].items():
+                if last and lag == 0 and self._samples[i][1].consistent:
+                    continue
                 if lag is None:
                     out, inst, times = values, values, time
                 else:
