@@ -126,18 +126,41 @@ def test_the_metrics_table_reads_back_every_runs_floats_and_keeps_other_names_as
     from armcosim.sweeps.outcome import CompactMetrics, MetricsTable
 
     table = MetricsTable()
-    given = [{"rmse[1]": 0.1 * i + 1e-17, "settling_time[1]": float("inf") if i == 2 else 2.0 ** -i}
-             for i in range(5)]
-    rows = [table.compact(metrics) for metrics in given]
+    names = ("rmse[1]", "settling_time[1]")
+    given = [(0.1 * i + 1e-17, float("inf") if i == 2 else 2.0 ** -i) for i in range(5)]
+    rows = [table.add(names, values) for values in given]
     assert all(isinstance(row, CompactMetrics) for row in rows)
-    assert [dict(row) for row in rows] == given                  # == on floats: the same doubles
-    assert len(table.values) == 10 and list(rows[3]) == ["rmse[1]", "settling_time[1]"]
-    assert pickle.loads(pickle.dumps(rows[4])) == given[4]       # sent on as a plain dict
-    other = {"settling_time[1]": 1.0, "rmse[1]": 0.5}            # another order: kept as it is, not misread
-    assert table.compact(other) is other and len(table.values) == 10
-    assert table.compact({}) == {}                               # a failed run's empty metrics
+    assert [tuple(row.values()) for row in rows] == given        # == on floats: the same doubles
+    assert len(table.values) == 10 and list(rows[3]) == list(names)
+    assert pickle.loads(pickle.dumps(rows[4])) == dict(zip(names, given[4]))   # sent on as a plain dict
+    other = table.add(names[::-1], (1.0, 0.5))                   # another order: a dict, not misread
+    assert other == {"settling_time[1]": 1.0, "rmse[1]": 0.5} and len(table.values) == 10
+    assert table.add((), ()) == {}                               # a failed run's empty metrics
     with pytest.raises(KeyError):
         rows[0]["rmse[2]"]
+
+
+def test_a_batch_comes_back_as_its_values_and_reads_as_the_outcomes_of_the_runs_sent():
+    """A worker sends back the metrics' values without the runs (sweeps.outcome.BatchReturn): the
+    submitting process reads the same outcomes, of the very runs it sent."""
+    import pickle
+
+    from armcosim.sweeps.outcome import BatchReturn, MetricsTable, RunOutcome
+
+    runs = [SweepRun(index, index, {"plant.q0[2]": 0.01 * index, "plant.model_error": 0.3}) for index in range(6)]
+    metrics = [{"rmse[1]": 0.5 + index / 3, "rmse[2]": float("nan") if index == 4 else index * 1e-9} for index in range(6)]
+    outcomes = [RunOutcome(pickle.loads(pickle.dumps(run)), metrics=m) for run, m in zip(runs, metrics)]
+    outcomes[2] = RunOutcome(outcomes[2].run, error="plant diverged at t = 1.2 s")
+    outcomes[5] = RunOutcome(outcomes[5].run, metrics={"rmse[2]": 1.0, "rmse[1]": 2.0})   # names of its own
+    sent_back = pickle.loads(pickle.dumps(BatchReturn.of(outcomes, 0.25)))
+    assert sent_back.seconds == 0.25
+    assert len(pickle.dumps(sent_back)) < len(pickle.dumps(outcomes)) / 2      # no runs, the names once
+    read = sent_back.outcomes({run.index: run for run in runs}, MetricsTable())
+    assert [outcome.run for outcome in read] == runs and all(a is b for a, b in zip((o.run for o in read), runs))
+    assert [outcome.error for outcome in read] == [outcome.error for outcome in outcomes]
+    for mine, theirs in zip(read, outcomes):                    # the same doubles, NaN included
+        assert list(mine.metrics) == list(theirs.metrics)
+        assert [repr(value) for value in mine.metrics.values()] == [repr(value) for value in theirs.metrics.values()]
 
 
 def test_the_sweeps_dask_keeps_a_bounded_record_of_the_batches_it_sent():

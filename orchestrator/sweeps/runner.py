@@ -35,7 +35,7 @@ from collections.abc import Callable, Iterator
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.sweeps.ledger import RunsLedger, metric_names, write_runs_csv  # noqa: F401 - write_runs_csv: API
-from armcosim.sweeps.outcome import MetricsTable, RunOutcome
+from armcosim.sweeps.outcome import BatchReturn, MetricsTable, RunOutcome
 from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec
 from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss, announce_start
 
@@ -128,13 +128,12 @@ def _scratch_dir() -> Path:
         return Path(tempfile.gettempdir())
 
 
-def run_batch(base: Scenario, fmus: FmuFiles, runs: list[SweepRun], band: float,
-              keep_result: bool) -> tuple[list[RunOutcome], float]:
+def run_batch(base: Scenario, fmus: FmuFiles, runs: list[SweepRun], band: float, keep_result: bool) -> BatchReturn:
     """Runs of the sweep one after the other in this worker (sweeps.batches): their outcomes, and the
     CPU time they took together (for the size of the next batches). Never raises."""
     started = time.thread_time()
     outcomes = [run_one(base, fmus, run, band, keep_result) for run in runs]
-    return outcomes, time.thread_time() - started
+    return BatchReturn.of(outcomes, time.thread_time() - started)
 
 
 def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool) -> RunOutcome:
@@ -360,14 +359,10 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
                     found = loss.batch_died(client, future.exception(), batch, attempt, _worker_addresses(client),
                                             say=progress.bar.write)
                     progress.retried(len(loss.retried) - retried)
-                else:
-                    found, seconds = found
-                    if seconds:
-                        queue.measured(len(found), seconds)
-                    sent = {run.index: run for run in batch}
-                    for outcome in found:                # kept compact: the sweep holds every outcome
-                        outcome.run = sent[outcome.run.index]
-                        outcome.metrics = table.compact(outcome.metrics)
+                elif isinstance(found, BatchReturn):     # kept compact: the sweep holds every outcome
+                    if found.seconds:
+                        queue.measured(len(found.runs), found.seconds)
+                    found = found.outcomes({run.index: run for run in batch}, table)
                 for outcome in found:
                     outcome.attempts = attempt
                     outcomes[outcome.run.index] = outcome
@@ -392,9 +387,10 @@ def _gathered(client, futures: list) -> dict:
         return {}
 
 
-def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> tuple[list[RunOutcome], float] | str | None:
-    """The batch's outcomes and the time they took; "lost" when Dask cancelled it (a lost worker held
-    its inputs or result); None when Dask gave up on it because its worker died (KilledWorker)."""
+def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> BatchReturn | list[RunOutcome] | str | None:
+    """The batch's outcomes as its worker sent them back, or each run failed with the reason when the
+    worker failed it; "lost" when Dask cancelled it (a lost worker held its inputs or result); None
+    when Dask gave up on it because its worker died (KilledWorker)."""
     from distributed.client import CancelledError
 
     try:
@@ -410,7 +406,7 @@ def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> tuple[list[
     if isinstance(error, killed_worker):
         return None
     return [RunOutcome(run, error=f"the worker running it failed: {type(error).__name__}: {error}")
-            for run in batch], 0.0
+            for run in batch]
 
 
 def _first_line(error: BaseException) -> str:
