@@ -34,7 +34,7 @@ from collections.abc import Callable, Iterator
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.sweeps.ledger import RunsLedger, write_runs_csv  # noqa: F401 - write_runs_csv: API
-from armcosim.sweeps.outcome import CompactMetrics, RunOutcome
+from armcosim.sweeps.outcome import BatchReturn, MetricsTable, RunOutcome
 from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec
 from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss, announce_start
 
@@ -55,6 +55,14 @@ ISOLATION = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler
 #: memory limit is still stopped within a second.
 QUIETER = {"distributed.admin.system-monitor.interval": "2s", "distributed.worker.memory.monitor-interval": "1s",
            "distributed.admin.tick.interval": "200ms"}
+#: Dask's records for its developers, kept per process: the last 1,000 messages of each batched stream
+#: (so the scheduler keeps the last 1,000 it sent each worker, every compute-task with its batch of
+#: runs' values, and the client the last 1,000 graphs it submitted), the scheduler's last 1,000 task
+#: transitions and events per topic, a worker's task stories and profiles. A message carries a batch
+#: (sweeps.batches): 1,000 of them span a whole sweep, which made them 1.2 KiB of the submitting
+#: process's 2 KiB per run. 16 each bound them after the first few batches; the runs' start
+#: events have a topic per worker (sweeps.worker_loss), of which the last one is read.
+RECORDS = {"distributed.admin.low-level-log-length": 16}
 
 
 class SchedulerUnreachable(SweepError):
@@ -119,13 +127,12 @@ def _scratch_dir() -> Path:
         return Path(tempfile.gettempdir())
 
 
-def run_batch(base: Scenario, fmus: FmuFiles, runs: list[SweepRun], band: float,
-              keep_result: bool) -> tuple[list[RunOutcome], float]:
+def run_batch(base: Scenario, fmus: FmuFiles, runs: list[SweepRun], band: float, keep_result: bool) -> BatchReturn:
     """Runs of the sweep one after the other in this worker (sweeps.batches): their outcomes, and the
     CPU time they took together (for the size of the next batches). Never raises."""
     started = time.thread_time()
     outcomes = [run_one(base, fmus, run, band, keep_result) for run in runs]
-    return outcomes, time.thread_time() - started
+    return BatchReturn.of(outcomes, time.thread_time() - started)
 
 
 def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool) -> RunOutcome:
@@ -217,6 +224,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     """A client of the cluster at `scheduler` (waiting for `workers` of its workers to join), or of a
     LocalCluster of `workers` single-threaded processes (default: one per core) that stops afterwards."""
     try:
+        import dask
         from dask.distributed import Client
     except ImportError:
         raise SweepError("armcosim sweep needs Dask: pip install 'armcosim[sweep]'") from None
@@ -232,7 +240,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     try:
         if scheduler:
             try:
-                client = Client(scheduler, timeout=CONNECT_SECONDS)
+                with dask.config.set(RECORDS):       # this client's own records (the scheduler keeps its own)
+                    client = Client(scheduler, timeout=CONNECT_SECONDS)
             except ValueError as error:
                 raise SchedulerUnreachable(f"--scheduler {scheduler}: not a Dask scheduler address ({error}); "
                                            "e.g. tcp://HOST:8786") from None
@@ -250,7 +259,9 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             return
         from armcosim.sweeps.local_cluster import local_cluster
 
-        with local_cluster(worker_count(workers), {**ISOLATION, **QUIETER}) as cluster, Client(cluster) as client:
+        # the client's own records too (its stream to the scheduler): set while it starts
+        with local_cluster(worker_count(workers), {**ISOLATION, **QUIETER, **RECORDS}) as cluster, \
+                dask.config.set(RECORDS), Client(cluster) as client:
             _say_dashboard(client)
             yield client
     finally:
@@ -312,7 +323,7 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
 
     loss = WorkerLoss()
     outcomes: dict[int, RunOutcome] = {}
-    names: dict[str, int] = {}                           # the metrics' names, shared by every outcome
+    table = MetricsTable()                               # every outcome's metrics, a row each
     with SweepProgress(len(runs), show_progress) as progress:
         while pending or loss.waiting or queue:
             if requested() is not None:
@@ -344,15 +355,10 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
                     found = loss.batch_died(client, future.exception(), batch, attempt, _worker_addresses(client),
                                             say=progress.bar.write)
                     progress.retried(len(loss.retried) - retried)
-                else:
-                    found, seconds = found
-                    if seconds:
-                        queue.measured(len(found), seconds)
-                    sent = {run.index: run for run in batch}
-                    for outcome in found:                # kept compact: the sweep holds every outcome
-                        outcome.run = sent[outcome.run.index]
-                        names = names or {name: position for position, name in enumerate(outcome.metrics)}
-                        outcome.metrics = CompactMetrics.of(outcome.metrics, names)
+                elif isinstance(found, BatchReturn):     # kept compact: the sweep holds every outcome
+                    if found.seconds:
+                        queue.measured(len(found.runs), found.seconds)
+                    found = found.outcomes({run.index: run for run in batch}, table)
                 for outcome in found:
                     outcome.attempts = attempt
                     outcomes[outcome.run.index] = outcome
@@ -377,9 +383,10 @@ def _gathered(client, futures: list) -> dict:
         return {}
 
 
-def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> tuple[list[RunOutcome], float] | str | None:
-    """The batch's outcomes and the time they took; "lost" when Dask cancelled it (a lost worker held
-    its inputs or result); None when Dask gave up on it because its worker died (KilledWorker)."""
+def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> BatchReturn | list[RunOutcome] | str | None:
+    """The batch's outcomes as its worker sent them back, or each run failed with the reason when the
+    worker failed it; "lost" when Dask cancelled it (a lost worker held its inputs or result); None
+    when Dask gave up on it because its worker died (KilledWorker)."""
     from distributed.client import CancelledError
 
     try:
@@ -395,7 +402,7 @@ def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> tuple[list[
     if isinstance(error, killed_worker):
         return None
     return [RunOutcome(run, error=f"the worker running it failed: {type(error).__name__}: {error}")
-            for run in batch], 0.0
+            for run in batch]
 
 
 def _first_line(error: BaseException) -> str:
