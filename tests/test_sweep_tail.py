@@ -12,7 +12,7 @@ import pytest
 
 from armcosim.sweeps.columns import RunColumns
 from armcosim.sweeps.montecarlo import SweepStatistics, percentiles
-from armcosim.sweeps.outcome import CompactMetrics, RunOutcome
+from armcosim.sweeps.outcome import MetricsTable, RunOutcome
 from armcosim.sweeps.spec import load_sweep
 from armcosim.sweeps.statistics import (first_order_sobol, periodograms, ranks, spearman_of_ranks,
                                         spearman_rho)
@@ -65,7 +65,8 @@ def _sweep(tmp_path, samples: int = 30):
                     '[grid]\n"controller.variant" = [1, 2]\n'
                     '[random]\n"plant.a" = "uniform(0, 1)"\n"plant.b" = "uniform(0, 1)"\n')
     spec = load_sweep(path)
-    names = {"rmse_after_transient[1]": 0, "rmse_after_transient[2]": 1, "settling_time[1]": 2, "m": 3}
+    names = ["rmse_after_transient[1]", "rmse_after_transient[2]", "settling_time[1]", "m"]
+    table = MetricsTable()                   # the rows the sweep's runner keeps its outcomes' metrics in
     outcomes = []
     for run in spec.runs():
         a, b = run.values["plant.a"], run.values["plant.b"]
@@ -76,8 +77,8 @@ def _sweep(tmp_path, samples: int = 30):
                    "rmse_after_transient[2]": 0.1 * b if run.index % 7 else math.nan,
                    "settling_time[1]": math.inf if a > 0.8 else 1.0 + a,
                    "m": float(run.index % 4)}
-        outcomes.append(RunOutcome(run, metrics=CompactMetrics.of(metrics, names)))
-    return spec, outcomes, list(names)
+        outcomes.append(RunOutcome(run, metrics=table.add(names, [metrics[name] for name in names])))
+    return spec, outcomes, names
 
 
 def _former_rows(spec, outcomes, metrics):
