@@ -166,6 +166,14 @@ class RowWatch:
         (rows_a, rss_a), (rows_b, rss_b) = min(steady.items()), max(steady.items())
         return (rss_b - rss_a) / max(1, rows_b - rows_a)
 
+    def first_tenth_step(self) -> float:
+        """Bytes of RSS the sweep's process gained between its first row and the end of the first tenth
+        (one-off: the tail's libraries, imported from the first row), shown beside the growth per run."""
+        steady = [rows for rows in self.rss if rows >= self.runs // 10]
+        if not self.rss or not steady:
+            return float("nan")
+        return self.rss[min(steady)] - self.rss[min(self.rss)]
+
 
 def loop_cpu_per_run(fmu_dir: Path, samples: int = 5) -> float:
     """CPU time of the native montecarlo run's step loop alone (a kept Master run again, no sweep): the
@@ -213,7 +221,8 @@ def montecarlo(fmu_dir: Path, work: Path, counts: list[int], workers: int = 2) -
               f"after the last row {wall - last:5.2f} s (target <= 1.5)")
         print(f"  steady state {steady:6.1f} runs/s (target >= 120 on 2 quiet cores); peak RSS of the tree "
               f"{memory.peak_total / 2**20:6.0f} MiB, largest process {memory.peak_single / 2**20:5.0f} MiB; the "
-              f"sweep's RSS grew {rows.growth_per_run() / 1024:.2f} KiB per run (target <= 0.5) (load {load()})")
+              f"sweep's RSS grew {rows.growth_per_run() / 1024:.2f} KiB per run from the end of the first tenth (target "
+              f"<= 0.5), after a one-off {rows.first_tenth_step() / 2**20:.0f} MiB from the first row (load {load()})")
         print(f"  CPU of the whole tree {cpu:8.1f} s = {cpu / runs * 1e3:.1f} ms per run, {cpu / runs / floor:.2f} x "
               f"the step loop's: {workers * runs / cpu:.1f} runs/s if {workers} cores were the sweep's alone")
 
