@@ -40,8 +40,11 @@ def worker_processes(sweep: psutil.Process, started: str) -> list[psutil.Process
         assert len(servers) == 1, [child.cmdline() for child in sweep.children()]
         return servers[0].children()
     assert servers == []
+    from armcosim.sweeps.tail_figures import PROCESS_NAME
+
     return [child for child in sweep.children(recursive=True)
-            if "spawn_main" in " ".join(child.cmdline()) and "resource_tracker" not in " ".join(child.cmdline())]
+            if "spawn_main" in " ".join(child.cmdline()) and "resource_tracker" not in " ".join(child.cmdline())
+            and child.name() != PROCESS_NAME]                 # the figures' process (sweeps.tail_figures)
 
 
 @pytest.mark.parametrize("workers, started", [(1, "forked"), (2, "forked"), (1, "spawned")])

@@ -33,8 +33,8 @@ from collections.abc import Callable, Iterator
 
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
-from armcosim.sweeps.ledger import RunsLedger, metric_names, write_runs_csv  # noqa: F401 - write_runs_csv: API
-from armcosim.sweeps.outcome import CompactMetrics, RunOutcome
+from armcosim.sweeps.ledger import RunsLedger, write_runs_csv  # noqa: F401 - write_runs_csv: API
+from armcosim.sweeps.outcome import BatchReturn, MetricsTable, RunOutcome
 from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec
 from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss, announce_start
 
@@ -55,6 +55,14 @@ ISOLATION = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler
 #: memory limit is still stopped within a second.
 QUIETER = {"distributed.admin.system-monitor.interval": "2s", "distributed.worker.memory.monitor-interval": "1s",
            "distributed.admin.tick.interval": "200ms"}
+#: Dask's records for its developers, kept per process: the last 1,000 messages of each batched stream
+#: (so the scheduler keeps the last 1,000 it sent each worker, every compute-task with its batch of
+#: runs' values, and the client the last 1,000 graphs it submitted), the scheduler's last 1,000 task
+#: transitions and events per topic, a worker's task stories and profiles. A message carries a batch
+#: (sweeps.batches): 1,000 of them span a whole sweep, which made them 1.2 KiB of the submitting
+#: process's 2 KiB per run. 16 each bound them after the first few batches; the runs' start
+#: events have a topic per worker (sweeps.worker_loss), of which the last one is read.
+RECORDS = {"distributed.admin.low-level-log-length": 16}
 
 
 class SchedulerUnreachable(SweepError):
@@ -119,13 +127,12 @@ def _scratch_dir() -> Path:
         return Path(tempfile.gettempdir())
 
 
-def run_batch(base: Scenario, fmus: FmuFiles, runs: list[SweepRun], band: float,
-              keep_result: bool) -> tuple[list[RunOutcome], float]:
+def run_batch(base: Scenario, fmus: FmuFiles, runs: list[SweepRun], band: float, keep_result: bool) -> BatchReturn:
     """Runs of the sweep one after the other in this worker (sweeps.batches): their outcomes, and the
     CPU time they took together (for the size of the next batches). Never raises."""
     started = time.thread_time()
     outcomes = [run_one(base, fmus, run, band, keep_result) for run in runs]
-    return outcomes, time.thread_time() - started
+    return BatchReturn.of(outcomes, time.thread_time() - started)
 
 
 def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool) -> RunOutcome:
@@ -217,6 +224,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     """A client of the cluster at `scheduler` (waiting for `workers` of its workers to join), or of a
     LocalCluster of `workers` single-threaded processes (default: one per core) that stops afterwards."""
     try:
+        import dask
         from dask.distributed import Client
     except ImportError:
         raise SweepError("armcosim sweep needs Dask: pip install 'armcosim[sweep]'") from None
@@ -232,7 +240,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     try:
         if scheduler:
             try:
-                client = Client(scheduler, timeout=CONNECT_SECONDS)
+                with dask.config.set(RECORDS):       # this client's own records (the scheduler keeps its own)
+                    client = Client(scheduler, timeout=CONNECT_SECONDS)
             except ValueError as error:
                 raise SchedulerUnreachable(f"--scheduler {scheduler}: not a Dask scheduler address ({error}); "
                                            "e.g. tcp://HOST:8786") from None
@@ -250,7 +259,9 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             return
         from armcosim.sweeps.local_cluster import local_cluster
 
-        with local_cluster(worker_count(workers), {**ISOLATION, **QUIETER}) as cluster, Client(cluster) as client:
+        # the client's own records too (its stream to the scheduler): set while it starts
+        with local_cluster(worker_count(workers), {**ISOLATION, **QUIETER, **RECORDS}) as cluster, \
+                dask.config.set(RECORDS), Client(cluster) as client:
             _say_dashboard(client)
             yield client
     finally:
@@ -312,7 +323,7 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
 
     loss = WorkerLoss()
     outcomes: dict[int, RunOutcome] = {}
-    names: dict[str, int] = {}                           # the metrics' names, shared by every outcome
+    table = MetricsTable()                               # every outcome's metrics, a row each
     with SweepProgress(len(runs), show_progress) as progress:
         while pending or loss.waiting or queue:
             if requested() is not None:
@@ -344,15 +355,10 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
                     found = loss.batch_died(client, future.exception(), batch, attempt, _worker_addresses(client),
                                             say=progress.bar.write)
                     progress.retried(len(loss.retried) - retried)
-                else:
-                    found, seconds = found
-                    if seconds:
-                        queue.measured(len(found), seconds)
-                    sent = {run.index: run for run in batch}
-                    for outcome in found:                # kept compact: the sweep holds every outcome
-                        outcome.run = sent[outcome.run.index]
-                        names = names or {name: position for position, name in enumerate(outcome.metrics)}
-                        outcome.metrics = CompactMetrics.of(outcome.metrics, names)
+                elif isinstance(found, BatchReturn):     # kept compact: the sweep holds every outcome
+                    if found.seconds:
+                        queue.measured(len(found.runs), found.seconds)
+                    found = found.outcomes({run.index: run for run in batch}, table)
                 for outcome in found:
                     outcome.attempts = attempt
                     outcomes[outcome.run.index] = outcome
@@ -377,9 +383,10 @@ def _gathered(client, futures: list) -> dict:
         return {}
 
 
-def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> tuple[list[RunOutcome], float] | str | None:
-    """The batch's outcomes and the time they took; "lost" when Dask cancelled it (a lost worker held
-    its inputs or result); None when Dask gave up on it because its worker died (KilledWorker)."""
+def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> BatchReturn | list[RunOutcome] | str | None:
+    """The batch's outcomes as its worker sent them back, or each run failed with the reason when the
+    worker failed it; "lost" when Dask cancelled it (a lost worker held its inputs or result); None
+    when Dask gave up on it because its worker died (KilledWorker)."""
     from distributed.client import CancelledError
 
     try:
@@ -395,7 +402,7 @@ def _outcomes(future, batch: list[SweepRun], killed_worker: type) -> tuple[list[
     if isinstance(error, killed_worker):
         return None
     return [RunOutcome(run, error=f"the worker running it failed: {type(error).__name__}: {error}")
-            for run in batch], 0.0
+            for run in batch]
 
 
 def _first_line(error: BaseException) -> str:
@@ -425,11 +432,10 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     from armcosim.application.output_folder import OutputFolder
     from armcosim.master.result import csv_size
     from armcosim.notes import note
-    from armcosim.sweeps.columnar import (RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available,
-                                          write_runs_parquet)
+    from armcosim.sweeps.columnar import RESULTS_FILE, RUNS_FILE, ResultStore, check_parquet_available
     from armcosim.sweeps.joints import joint_numbers, recording_metric_signals
     from armcosim.sweeps.montecarlo import FIGURE_FILES as MONTECARLO_FIGURES, FILES as MONTECARLO_FILES
-    from armcosim.sweeps.tail_figures import FiguresBeside
+    from armcosim.sweeps.tail import SweepTail
 
     check_parquet_available()
     master = check_keys(spec, base)
@@ -440,7 +446,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
 
     writes = ("runs.csv", RUNS_FILE, *SWEEP_FIGURES, *MONTECARLO_FILES, "index.html",
               *([RESULTS_FILE] if save_results else []))
-    with OutputFolder(out_dir, len(runs) * per_run, writes) as folder:
+    with OutputFolder(out_dir, len(runs) * per_run, writes) as folder, SweepTail(spec) as tail:
         if folder.left_alone:
             print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:
@@ -449,6 +455,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
         store = ResultStore(folder.claim(RESULTS_FILE)) if save_results else None
 
         def keep(outcome: RunOutcome) -> None:
+            tail.prepare()                                 # the figures' process and imports, while the runs go
             what = RESULTS_FILE if outcome.result is not None else "runs.csv"
             try:
                 if outcome.result is not None:
@@ -471,15 +478,10 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
                 finally:
                     if store is not None:
                         _close_store(store, out_dir)
-        for name in (*SWEEP_FIGURES, *(MONTECARLO_FIGURES if spec.error_bound is not None else ())):
-            folder.claim(name)
-        with FiguresBeside(spec, ledger.outcomes, out_dir, joints) as figures:   # drawn beside the tables
-            write_runs_parquet(ledger.path, folder.claim(RUNS_FILE))
-            if spec.error_bound is not None:
-                from armcosim.sweeps.montecarlo import write_tables
-
-                write_tables(spec, ledger.outcomes, folder, metric_names(joints))
-            _write_page(folder, spec, base, ledger.outcomes, figures.result, command, joints)
+            for name in (*SWEEP_FIGURES, *(MONTECARLO_FIGURES if spec.error_bound is not None else ())):
+                folder.claim(name)
+            tail.start(folder, base, ledger.outcomes, ledger.path, joints, command)   # while the cluster stops
+        tail.wait()
     return ledger.outcomes
 
 
@@ -490,37 +492,3 @@ def _close_store(store, out_dir: Path) -> None:
         store.close()
     except OSError as error:
         raise OutputFailed(f"writing {out_dir / store.path.name} failed: {error.strerror or error}") from None
-
-
-def _write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], figures: Callable[[], list[Path]],
-                command: list[str] | None, joints: tuple[int, ...]) -> Path:
-    """index.html of the sweep folder (armcosim.pages.sweep_page); `figures` gives the PNGs drawn, waited
-    for once the rest of the page is made (sweeps.tail_figures)."""
-    from armcosim.pages.interactive import interactive_figures
-    from armcosim.pages.sweep_page import write_sweep_page
-    from armcosim.sweeps.summary import GROUP_KEY, METRIC, summary_table
-
-    montecarlo = None
-    if spec.error_bound is not None:
-        from armcosim.sweeps.montecarlo import montecarlo_table
-
-        montecarlo = montecarlo_table(spec, outcomes, joints)
-    failed = sum(not outcome.ok for outcome in outcomes)
-    facts = [("sweep", spec.name), ("sweep file", str(spec.source)), ("base scenario", base.name),
-             ("runs", f"{len(outcomes)}: {len(outcomes) - failed} ok, {failed} failed"),
-             ("each run", f"{base.stop_time - base.start_time:g} s at {base.step_size:g} s, {base.algorithm}"),
-             ("varied", ", ".join(spec.varied_keys) or "nothing"),
-             ("random draws", ", ".join(f"{key} ~ {law}" for key, law in spec.random.items()) or "none"),
-             ("seed", "none" if spec.seed is None else str(spec.seed))]
-    if spec.error_bound is not None:
-        facts.append(("error bound (rad)", f"{spec.error_bound:g}"))
-    groups: dict[object, list[RunOutcome]] = {}
-    for outcome in outcomes:
-        if outcome.ok:
-            groups.setdefault(outcome.run.values[GROUP_KEY] if GROUP_KEY in spec.varied_keys else "all", []).append(outcome)
-    inputs = list(spec.random) or [key for key in spec.varied_keys if key != GROUP_KEY]
-    interactive = interactive_figures(groups, inputs, metric_names(joints), spec.error_bound,
-                                      [f"{METRIC}[{joint}]" for joint in joints])
-    return write_sweep_page(folder, f"armcosim sweep: {spec.name}", facts, summary_table(spec, outcomes, joints), montecarlo,
-                            interactive, [(o.run.index, o.error) for o in outcomes if not o.ok], figures(),
-                            command or ["armcosim", "sweep", str(spec.source)])

@@ -2,9 +2,12 @@
 (one master, FMUs loaded once: tuning.evaluation), and the value is told back as it finishes. As many
 trials run at once as the cluster has workers (the sweep runner's cluster: sweeps.runner.dask_client).
 
-Only this process talks to the storage. A trial whose value is NaN (a draw failed or diverged) is told
-as failed with the reason and the tune goes on. A stop signal (or KeyboardInterrupt) cancels the
-trials running: they are told as failed, marked interrupted, and queued again (optuna's enqueue), so
+Only this process talks to the storage: the study is asked and told in memory and written through
+(tuning.stored_study) once a round's trials are submitted. The finished trials are taken as they
+finish (sweeps.completions, as a sweep's batches), without a waiting coroutine per poll. A trial
+whose value is NaN (a draw failed or diverged) is told as failed with the reason and the tune goes
+on. A stop signal (or KeyboardInterrupt) cancels the trials running: they are told as failed,
+marked interrupted, and queued again (optuna's enqueue), so
 that a rerun on the same storage evaluates them first; every finished trial is kept.
 """
 from __future__ import annotations
@@ -15,6 +18,8 @@ from dataclasses import dataclass
 from armcosim.sweeps.runner import FmuFiles, SweepInterrupted
 from armcosim.tuning.evaluation import Evaluation, evaluate
 from armcosim.tuning.problem import TuneProblem
+from armcosim.tuning.stored_study import StoredStudy
+from armcosim.sweeps.worker_loss import SharedInputs
 
 POLL_SECONDS = 0.25
 INTERRUPTED = "interrupted"          # user attribute of a trial cut short by a stop signal
@@ -34,18 +39,20 @@ def counted(study) -> int:
                if t.state == TrialState.COMPLETE or (t.state == TrialState.FAIL and not t.user_attrs.get(INTERRUPTED)))
 
 
-def run_trials(client, problem: TuneProblem, study, trials: int, show_progress: bool | None = None) -> TrialsDone:
-    """Run trials until the study has `trials` counted ones. Raises SweepInterrupted on a stop signal."""
-    from distributed import wait
+def run_trials(client, problem: TuneProblem, stored: StoredStudy, trials: int,
+               show_progress: bool | None = None, inputs: SharedInputs | None = None) -> TrialsDone:
+    """Run trials until the study has `trials` counted ones; each round's asks and tells go into the
+    storage once the round's trials are submitted (tuning.stored_study). Raises SweepInterrupted on
+    a stop signal, with every trial written. inputs: the problem's shared_inputs (made here if None)."""
     from optuna.trial import TrialState
 
     from armcosim.master.interrupt import requested
-    from armcosim.sweeps.worker_loss import SharedInputs
+    from armcosim.sweeps.completions import Completions
     from armcosim.tuning.study import distributions
     from tqdm import tqdm
 
-    base = problem.run_scenario
-    inputs = SharedInputs(client, base, FmuFiles.of(base))
+    study = stored.study
+    inputs = inputs or shared_inputs(client, problem)
     space = distributions(problem)
     draws = problem.draws.search(problem.samples)
     objective = problem.space.objective
@@ -55,9 +62,10 @@ def run_trials(client, problem: TuneProblem, study, trials: int, show_progress: 
         defaults = {name: value for name, value in problem.defaults.items()
                     if space[name].low <= value <= space[name].high}
         if len(defaults) == len(space):          # the scenario's own gains first: the tune starts from them
-            study.enqueue_trial(defaults, user_attrs={"defaults": True})
+            stored.enqueue(defaults, {"defaults": True})
+    completions = Completions()              # the trials as they finish (sweeps.completions)
     pending: dict = {}
-    added = 0
+    added, changed = 0, True
     bar = tqdm(total=trials, initial=min(already, trials), unit="trial", disable=not (
         sys.stderr.isatty() if show_progress is None else show_progress), file=sys.stderr)
     try:
@@ -70,12 +78,18 @@ def run_trials(client, problem: TuneProblem, study, trials: int, show_progress: 
                 shared_base, shared_fmus = inputs.current()
                 future = client.submit(evaluate, shared_base, shared_fmus, problem.overrides(trial.params), draws,
                                        problem.joints, problem.efforts, objective, pure=False)
-                pending[future] = trial
-            try:
-                done, _ = wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
-            except TimeoutError:
-                continue
-            for future in done:
+                pending[completions.watch(future)] = trial
+                changed = True
+            if changed:                  # the trials just asked, and those told before, while the workers run
+                stored.write()
+                changed = False
+            for future in completions.take(POLL_SECONDS):      # in the order they finished
+                if future not in pending:
+                    continue
+                if future.status not in ("finished", "error", "cancelled"):   # "lost": Dask computes it again
+                    completions.watch(future)
+                    continue
+                changed = True
                 trial = pending.pop(future)
                 evaluation = _evaluation(future)
                 _tell(study, trial, evaluation, objective)
@@ -88,13 +102,15 @@ def run_trials(client, problem: TuneProblem, study, trials: int, show_progress: 
             future.cancel()
             trial.set_user_attr(INTERRUPTED, True)
             study.tell(trial, state=TrialState.FAIL)
-            study.enqueue_trial(trial.params, user_attrs={"resumed": trial.number})
+            stored.enqueue(trial.params, {"resumed": trial.number})
+        stored.write()
         bar.close()
         if isinstance(stop, KeyboardInterrupt):
             import signal
 
             raise SweepInterrupted(signal.SIGINT) from None
         raise
+    stored.write()
     bar.close()
     return TrialsDone(already + added, added)
 
@@ -137,13 +153,19 @@ def _best(study) -> float | None:
         return None
 
 
-def evaluate_on(client, problem: TuneProblem, params: dict[str, float], draws: list[dict[str, float]],
-                first_sample: int) -> Evaluation:
-    """Gains on a list of draws, split over the workers (in order); the draws' scores in draw order.
-    Raises SweepInterrupted on a stop signal."""
+def shared_inputs(client, problem: TuneProblem) -> SharedInputs:
+    """The scenario the trials run and its FMU files (read and hashed here, once), scattered to the
+    workers once for the whole tune: the trials and the held-out comparison (each worker prepares the
+    scenario once: application.prepared_base)."""
     base = problem.run_scenario
-    fmus = client.scatter(FmuFiles.of(base), broadcast=True, hash=False)
-    shared_base = client.scatter(base, broadcast=True, hash=False)
+    return SharedInputs(client, base, FmuFiles.of(base))
+
+
+def evaluate_on(client, problem: TuneProblem, params: dict[str, float], draws: list[dict[str, float]],
+                first_sample: int, inputs: SharedInputs | None = None) -> Evaluation:
+    """Gains on a list of draws, split over the workers (in order); the draws' scores in draw order.
+    inputs: the problem's shared_inputs (made here if None). Raises SweepInterrupted on a stop signal."""
+    shared_base, fmus = (inputs or shared_inputs(client, problem)).current()
     workers = max(1, len(client.scheduler_info().get("workers", {})))
     size = max(1, -(-len(draws) // workers))
     futures = [client.submit(evaluate, shared_base, fmus, problem.overrides(params), draws[i:i + size],
