@@ -11,6 +11,9 @@ import armcosim
 from armcosim.application import child_run
 
 fmus = sys.argv[1]
+# Ctrl-C as a terminal's Python has it: a pytest started in the background (nohup, `&`) ignores SIGINT,
+# and this interpreter would inherit that and never see the interrupt this trial is about.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 armcosim.run("paper", stop=0.05, fmu_dir=fmus, build=False)       # the child warm, its FMUs loaded
 threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)).start()
 try:
