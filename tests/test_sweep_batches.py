@@ -172,15 +172,16 @@ def test_the_sweeps_dask_keeps_a_bounded_record_of_the_batches_it_sent():
     from armcosim.sweeps.runner import RECORDS, dask_client
 
     kept = RECORDS["distributed.admin.low-level-log-length"]
+    first = 7_000_000       # indices no other test uses: a run left alive by another test is not a copy of ours
     with dask_client(1) as client:
         sent = []
         for batch in range(3 * kept):
-            runs = [SweepRun(batch * 10 + i, i, {"plant.q0[2]": 0.01 * i}) for i in range(10)]
+            runs = [SweepRun(first + batch * 10 + i, i, {"plant.q0[2]": 0.01 * i}) for i in range(10)]
             sent.extend(runs)
             assert client.submit(len, runs, pure=False).result() == 10
         gc.collect()
         ours = {id(run) for run in sent}
-        copies = sum(isinstance(o, SweepRun) and id(o) not in ours for o in gc.get_objects())
+        copies = sum(isinstance(o, SweepRun) and o.index >= first and id(o) not in ours for o in gc.get_objects())
     # the scheduler's stream to the worker keeps its last `kept` messages, a batch in at most each of them
     # (Dask's default, 1,000 messages, kept all 3 * kept batches: 480 copies)
     assert copies <= 10 * kept
