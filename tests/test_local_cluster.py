@@ -54,3 +54,26 @@ def test_the_dashboard_is_served_once_the_first_outcome_is_collected():
         while _status(url) != 200:
             assert time.monotonic() < deadline, url
             time.sleep(0.2)
+
+
+def _page_faults_of_freed_blocks(blocks: int) -> int:
+    """Minor page faults of this thread while it fills and frees `blocks` blocks of 2.6 MB, the size of
+    a native Monte Carlo run's result columns, after a first one."""
+    import resource
+
+    import numpy as np
+
+    np.ones(325_000).sum()
+    before = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
+    for _ in range(blocks):
+        np.ones(325_000).sum()
+    return resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - before
+
+
+def test_a_worker_reuses_the_memory_a_run_freed():
+    # Dask's MALLOC_TRIM_THRESHOLD_ alone maps each block fresh: 635 faults per 2.6 MB block (one per
+    # 4 KiB page), 31,753 for the 50; with the worker's thresholds the freed block serves the next
+    # (measured 0 to 4 for the 50: the worker's other threads' allocations in between)
+    with dask_client(1) as client:
+        faults = client.submit(_page_faults_of_freed_blocks, 50, pure=False).result()
+    assert faults < 50 * 10, faults
