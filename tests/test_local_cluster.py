@@ -4,10 +4,12 @@ first task's outcome is collected. (A forked worker killed mid-run: tests/test_s
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import time
 import urllib.error
 import urllib.request
+from pathlib import Path
 
 import psutil
 
@@ -43,6 +45,42 @@ def test_workers_fork_from_the_fork_server_with_a_run_imported():
             assert fact["tmpdir"] == os.environ.get("TMPDIR")
             assert fact["omp"] == "1"                  # Dask's pre-spawn-environ, given to the fork server
     assert not server.is_running()                     # stopped with the cluster
+
+
+def _blas_threads_started() -> int:
+    """Threads this process gains when numpy multiplies two matrices: OpenBLAS starts its pool then, as
+    many threads as OMP_NUM_THREADS said when numpy was imported (here: in the fork server), less one."""
+    import numpy as np
+
+    before = psutil.Process().num_threads()
+    np.ones((300, 300)) @ np.ones((300, 300))
+    return psutil.Process().num_threads() - before
+
+
+#: The sweep command's order, in a fresh interpreter: the fork server started before Dask is imported.
+_SERVER_BEFORE_DASK = """
+import sys
+from armcosim.sweeps.fork_server import forked_workers
+from test_local_cluster import _blas_threads_started
+with forked_workers():
+    print("dask imported before the server:", "dask" in sys.modules)
+    from armcosim.sweeps.runner import dask_client
+    with dask_client(1) as client:
+        print("threads a worker's numpy started:", *client.run(_blas_threads_started).values())
+"""
+
+
+def test_a_server_started_before_dask_imports_numpy_under_dasks_environment():
+    # The sweep command starts the server before it imports Dask (0.4 s of CPU that would hold the
+    # server back), so the server reads Dask's pre-spawn-environ itself before it imports numpy; without
+    # it (checked) numpy's OpenBLAS in each worker started one thread per core (1 more on 2 cores here).
+    environment = {name: value for name, value in os.environ.items() if not name.endswith("_NUM_THREADS")}
+    environment["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).parent), environment.get("PYTHONPATH", "")])
+    printed = subprocess.run([sys.executable, "-c", _SERVER_BEFORE_DASK], env=environment, capture_output=True,
+                             text=True, timeout=120)
+    assert printed.returncode == 0, printed.stderr
+    assert printed.stdout.splitlines()[-2:] == ["dask imported before the server: False",
+                                                "threads a worker's numpy started: 0"]
 
 
 def test_the_dashboard_is_served_once_the_first_outcome_is_collected():

@@ -74,7 +74,7 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
 
 def add_robot_options(parser: argparse.ArgumentParser, what: str) -> None:
     """--robot FILE.urdf, --joints NAME,NAME,... and --name PREFIX (docs/robots.md)."""
-    from armcosim.builder.robot_fmus import PLANTS
+    from armcosim.builder.plants import PLANTS
     from armcosim.robots import SHIPPED as SHIPPED_ROBOTS
 
     parser.add_argument("--robot", type=Path, metavar="FILE.urdf",

@@ -20,7 +20,7 @@ def _sweep(args: argparse.Namespace, command: contextlib.ExitStack) -> int:
     """The sweep command; `command` holds what lasts as long as it."""
     import sys
 
-    from armcosim.builder.robot_fmus import DEFAULT_PLANT
+    from armcosim.builder.plants import DEFAULT_PLANT
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.sweeps.spec import EVERY_JOINT, load_sweep
 

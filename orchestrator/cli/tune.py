@@ -45,7 +45,7 @@ def command_tune(args: argparse.Namespace) -> int:
 
 
 def register(commands) -> None:
-    from armcosim.builder.robot_fmus import PLANTS
+    from armcosim.builder.plants import PLANTS
     from armcosim.tuning.session import DEFAULT_HELD_OUT, DEFAULT_SAMPLES, DEFAULT_TRIALS
     from armcosim.tuning.study import SAMPLERS
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Collection
 
 from armcosim.sweeps.spec import SweepRun
 
@@ -32,18 +32,21 @@ IN_FLIGHT_PER_WORKER = 2
 class BatchQueue:
     """The runs not submitted yet, cut into batches: `take(workers)` the next one."""
 
-    def __init__(self, runs: Iterable[SweepRun]) -> None:
-        self._runs = deque(runs)
+    def __init__(self, runs: Collection[SweepRun]) -> None:
+        self._again: deque[SweepRun] = deque()   # runs to go again, first in line
+        self._coming = iter(runs)            # the others, in order: made as they are taken (spec.LazyRuns)
+        self._left = len(runs)
         self._seconds = 0.0                  # measured run time (worker side) so far
         self._measured = 0                   # runs it covers
         self._taken = 0                      # batches cut so far
 
     def __len__(self) -> int:
-        return len(self._runs)
+        return self._left
 
     def again(self, run: SweepRun) -> None:
         """A run to go again as it was (its worker was lost with it not at fault): first in line."""
-        self._runs.appendleft(run)
+        self._again.appendleft(run)
+        self._left += 1
 
     def measured(self, runs: int, seconds: float) -> None:
         """Runs came back having taken `seconds` of their worker's time together."""
@@ -57,10 +60,12 @@ class BatchQueue:
         if self._measured:
             per_run = max(self._seconds / self._measured, 1e-6)
             ramp = min(ramp, max(1, int(BATCH_SECONDS / per_run)))
-        share = max(1, math.ceil(len(self._runs) / (IN_FLIGHT_PER_WORKER * workers)))
+        share = max(1, math.ceil(self._left / (IN_FLIGHT_PER_WORKER * workers)))
         return min(MAX_BATCH, ramp, share)
 
     def take(self, workers: int) -> list[SweepRun]:
-        batch = [self._runs.popleft() for _ in range(min(self.size(workers), len(self._runs)))]
+        count = min(self.size(workers), self._left)
+        batch = [self._again.popleft() if self._again else next(self._coming) for _ in range(count)]
+        self._left -= count
         self._taken += 1
         return batch

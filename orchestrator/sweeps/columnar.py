@@ -10,6 +10,7 @@ parquetread:
 """
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
 
@@ -23,12 +24,12 @@ RUNS_FILE = "runs.parquet"
 
 
 def check_parquet_available() -> None:
-    """Refuse a sweep that must write Parquet without pyarrow, before any run."""
-    try:
-        import pyarrow.parquet  # noqa: F401
-    except ImportError:
+    """Refuse a sweep that must write Parquet without pyarrow, before any run. Found, not imported: the
+    import (about 0.06 s of CPU) would come before the sweep's first row, and the sweep imports pyarrow
+    beside its runs (sweeps.tail)."""
+    if importlib.util.find_spec("pyarrow") is None:
         raise SweepError("armcosim sweep writes Parquet with pyarrow, which is not installed: "
-                         "pip install 'armcosim[sweep]'") from None
+                         "pip install 'armcosim[sweep]'")
 
 
 def _table(run: int, result: Result):

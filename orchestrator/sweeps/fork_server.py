@@ -15,17 +15,25 @@ AF_UNIX under a deep $TMPDIR), the workers are spawned as Dask does by default.
 
 Dask's nanny sets `distributed.nanny.pre-spawn-environ` (OMP_NUM_THREADS=1, MALLOC_TRIM_THRESHOLD_
 and the like) in its own environment before it starts a worker; a forked worker takes the fork
-server's environment instead, so the server is started with them.
+server's environment instead, so the server sets them in its own (armcosim.sweeps.worker_environment)
+before it imports numpy, from Dask's configuration files and environment variables. Importing Dask takes the
+sweep's process about 0.4 s of CPU, which would hold the server's start back by as much: the server
+is started without it, and only where this process has imported Dask's distributed already (its
+configuration may have been set here, by an API user) is the server started with this process's values.
 """
 from __future__ import annotations
 
+import importlib.util
 import multiprocessing
 import os
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-#: The modules the fork server imports before it forks a worker.
-WORKER_IMPORTS = ["armcosim.sweeps.worker_imports"]
+#: The modules the fork server imports, in turn, before it forks a worker.
+WORKER_IMPORTS = ["armcosim.sweeps.worker_environment", "armcosim.sweeps.worker_imports"]
+#: Dask's setting of the environment its nannies set before they start a worker.
+PRE_SPAWN_ENVIRON = "distributed.nanny.pre-spawn-environ"
 #: Dask's setting that has the nannies fork their workers from the fork server.
 FORKED_WORKERS = {"distributed.worker.multiprocessing-method": "forkserver"}
 
@@ -53,16 +61,12 @@ def start_fork_server() -> bool:
     workers are then spawned."""
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return False
-    try:
-        import dask
-        import distributed.utils
-    except ImportError:
+    if importlib.util.find_spec("distributed") is None:
         return False
     from multiprocessing import forkserver
 
     forkserver.set_forkserver_preload(WORKER_IMPORTS)
-    environment = {name: str(value) for name, value in
-                   dask.config.get("distributed.nanny.pre-spawn-environ", default={}).items()}
+    environment = pre_spawn_environment() if "distributed" in sys.modules else {}
     before = {name: os.environ.get(name) for name in environment}
     os.environ.update(environment)
     try:
@@ -75,10 +79,44 @@ def start_fork_server() -> bool:
                 os.environ.pop(name, None)
             else:
                 os.environ[name] = value
-    # Dask's nanny otherwise imports every optional package it knows (pandas among them) into this
-    # process, to give the fork server its own list of imports, which a running server no longer reads.
-    distributed.utils._forkserver_preload_set = True
     return True
+
+
+def pre_spawn_environment() -> dict[str, str]:
+    """Dask's `distributed.nanny.pre-spawn-environ` as its nanny applies it: a variable already in this
+    process's environment keeps its value there, one set to None is left out. Where distributed is not
+    imported (the fork server, before numpy, which distributed imports), its default is read from its
+    defaults file as distributed.config reads it, under what Dask's configuration sets."""
+    import dask
+
+    configured = dask.config.get(PRE_SPAWN_ENVIRON, default={})
+    if "distributed" not in sys.modules:
+        configured = {**_distributed_default(PRE_SPAWN_ENVIRON), **configured}
+    return {name: os.environ.get(name, str(value)) for name, value in configured.items() if value is not None}
+
+
+def _distributed_default(key: str) -> dict:
+    """The value of a dotted key in distributed's defaults file (distributed.yaml), {} where not found."""
+    import yaml
+
+    spec = importlib.util.find_spec("distributed")
+    try:
+        with open(os.path.join(os.path.dirname(spec.origin), "distributed.yaml")) as defaults:
+            value = yaml.safe_load(defaults)
+    except (AttributeError, TypeError, OSError, yaml.YAMLError):
+        return {}
+    for part in key.split("."):
+        value = value.get(part, {}) if isinstance(value, dict) else {}
+    return value if isinstance(value, dict) else {}
+
+
+def dask_uses_the_server() -> None:
+    """Tell Dask that the fork server runs with its imports: its nanny otherwise imports every optional
+    package it knows (pandas among them) into this process, to give the server its own list of
+    imports, which a running server no longer reads."""
+    import distributed.utils
+
+    distributed.utils._forkserver_preload_set = True
 
 
 def _stop_fork_server() -> None:

@@ -21,7 +21,7 @@ from distributed import LocalCluster
 from distributed.diagnostics.plugin import SchedulerPlugin
 from tornado.ioloop import IOLoop
 
-from armcosim.sweeps.fork_server import FORKED_WORKERS, forked_workers
+from armcosim.sweeps.fork_server import FORKED_WORKERS, dask_uses_the_server, forked_workers
 
 #: The worker preload of every sweep's worker (the local cluster's and `dask worker --preload`'s).
 WORKER_PRELOAD = "armcosim.sweeps.worker_setup"
@@ -35,6 +35,8 @@ def local_cluster(workers: int, settings: dict) -> Iterator[LocalCluster]:
     by its scheduler and workers as they start; closed afterwards."""
     # the start method is read whenever a nanny starts a worker: also a replacement, mid-sweep
     with forked_workers() as forking, dask.config.set(FORKED_WORKERS if forking else {}):
+        if forking:
+            dask_uses_the_server()
         with dask.config.set(settings):
             with warnings.catch_warnings():    # "Port 8787 is already in use" and the like: not the user's concern
                 warnings.simplefilter("ignore", UserWarning)

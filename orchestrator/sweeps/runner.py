@@ -29,13 +29,13 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 
 from armcosim.master.interrupt import requested, signal_name
 from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.sweeps.ledger import RunsLedger, write_runs_csv  # noqa: F401 - write_runs_csv: API
 from armcosim.sweeps.outcome import BatchReturn, MetricsTable, RunOutcome
-from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec
+from armcosim.sweeps.spec import LazyRuns, SweepError, SweepRun, SweepSpec
 from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss, announce_start
 
 _ONE_RUN_AT_A_TIME = threading.Lock()     # a worker with several threads still runs one FMU set at a time
@@ -282,7 +282,7 @@ def _say_dashboard(client) -> None:
         note(f"Dask dashboard: {client.dashboard_link}")
 
 
-def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_results: bool = False,
+def execute(client, base: Scenario, runs: Collection[SweepRun], band: float, keep_results: bool = False,
             show_progress: bool | None = None,
             on_outcome: Callable[[RunOutcome], None] | None = None) -> list[RunOutcome]:
     """Run every run on the client's workers, in batches submitted a few at a time (sweeps.batches);
@@ -441,7 +441,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     master = check_keys(spec, base)
     joints = joint_numbers(base)
     runs_base = base if save_results else recording_metric_signals(base, master.record_names)
-    runs = spec.runs()
+    runs = LazyRuns(spec)                              # drawn as they are submitted
     per_run = RUNS_CSV_BYTES_PER_RUN + (csv_size(base.step_count + 1, len(master.record_names)) if save_results else 0)
 
     writes = ("runs.csv", RUNS_FILE, *SWEEP_FIGURES, *MONTECARLO_FILES, "index.html",

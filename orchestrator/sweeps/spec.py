@@ -33,6 +33,7 @@ import dataclasses
 import itertools
 import math
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -140,14 +141,39 @@ class SweepSpec:
         return {key: distribution.draw(rng) for key, distribution in self.random.items()}
 
     def runs(self) -> list[SweepRun]:
-        draws = [self.draws(sample) for sample in range(self.samples)]
-        runs = []
+        return list(self.each_run())
+
+    @property
+    def run_count(self) -> int:
+        return math.prod(len(values) for values in self.grid.values()) * self.samples
+
+    def each_run(self) -> Iterator[SweepRun]:
+        """The runs in order, each made as it is taken: a sweep submits its first runs without waiting
+        for the draws of all the others (10,000 runs: about 0.1 s of CPU before the first row)."""
+        draws: list[dict[str, float]] = []       # per sample, made once for every grid point
+        index = 0
         for combination in itertools.product(*self.grid.values()):
             for sample in range(self.samples):
+                if sample == len(draws):
+                    draws.append(self.draws(sample))
                 values = {**dict(zip(self.grid, combination)), **draws[sample]}
                 values.update({key: values[source] for key, source in self.linked.items()})
-                runs.append(SweepRun(len(runs), sample, values))
-        return runs
+                yield SweepRun(index, sample, values)
+                index += 1
+
+
+@dataclass(frozen=True)
+class LazyRuns:
+    """A sweep's runs() as a collection whose runs are made as it is iterated (SweepSpec.each_run); its
+    len() makes none."""
+
+    spec: SweepSpec
+
+    def __len__(self) -> int:
+        return self.spec.run_count
+
+    def __iter__(self) -> Iterator[SweepRun]:
+        return self.spec.each_run()
 
 
 def parse_distribution(text: object, where: str) -> Distribution:
@@ -191,7 +217,7 @@ def load_sweep(path: Path | str, robot: bool = False, plant: str = "newton-euler
     """Read and check a sweep file; nothing about the FMUs is checked here (see check_against).
     robot: the sweep runs on a robot's scenario (--robot) on `plant`: its [robot] and [robot.PLANT]
     tables replace the file's own (every variant is checked, whichever is asked for)."""
-    from armcosim.builder.robot_fmus import PLANTS
+    from armcosim.builder.plants import PLANTS
 
     path = Path(path)
     data = read_toml(path, "sweep file", SweepError)

@@ -2,9 +2,10 @@
 cluster's fork server (armcosim.sweeps.local_cluster), so that every worker forked from it starts with
 them and its first run goes at once.
 
-Imports only: no FMU is loaded, no thread started, no file written here; the fork server is a fresh
-interpreter (started by exec, not forked) with one thread, so a worker forked from it holds nothing
-of the submitting process (its FMUs, its threads, its locks: docs/fmi-notes.md).
+Imports only (the server has set Dask's pre-spawn environment before them:
+armcosim.sweeps.worker_environment): no FMU is loaded, no thread started, no file written here; the
+fork server is a fresh interpreter (started by exec, not forked) with one thread, so a worker forked
+from it holds nothing of the submitting process (its FMUs, its threads, its locks: docs/fmi-notes.md).
 """
 from __future__ import annotations
 
