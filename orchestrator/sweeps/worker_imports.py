@@ -13,6 +13,7 @@ import distributed.nanny  # noqa: F401 - the worker process's own code (Nanny._r
 import distributed.worker  # noqa: F401
 import fmpy.fmi2  # noqa: F401 - what a run loads its FMUs with
 import numpy  # noqa: F401
+import numpy.random  # noqa: F401 - a worker's start reseeds it (dask.multiprocessing.default_initializer)
 
 import armcosim.application.checked_run  # noqa: F401 - a run: PreparedRun and what it imports
 import armcosim.application.kept_master  # noqa: F401
