@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import sys
 
 import numpy as np
 import pandas as pd
@@ -203,4 +204,15 @@ def test_set_on_a_varied_key_is_refused_before_running(tmp_path, fmu_dir, capsys
                  "--set", "controller.variant=2"])
     assert code == 2
     assert "--set controller.variant" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_sweep_without_pyarrow_is_refused_before_running(tmp_path, fmu_dir, capsys, monkeypatch):
+    # pyarrow is looked for, not imported (its import stood before the first row): a Python without it
+    # (sys.modules' None is how importlib tells "not there") is refused with the extra to install.
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    out = tmp_path / "out"
+    code = main(["sweep", str(_write(tmp_path, SWEEP)), "--fmu-dir", str(fmu_dir), "--out", str(out)])
+    assert code == 2
+    assert "pyarrow, which is not installed: pip install 'armcosim[sweep]'" in capsys.readouterr().err
     assert not out.exists()

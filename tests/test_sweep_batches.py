@@ -12,7 +12,8 @@ from armcosim.master.scenario import ScenarioError
 from armcosim.sweeps.batches import IN_FLIGHT_PER_WORKER, MAX_BATCH, BatchQueue
 from armcosim.application.prepared_base import prepared_base
 from armcosim.sweeps.runner import FmuFiles
-from armcosim.sweeps.spec import SweepRun
+from armcosim.locations import resolve_scenario
+from armcosim.sweeps.spec import LazyRuns, SweepRun, SweepSpec, load_sweep
 from armcosim.sweeps.worker_loss import WorkerLoss, start_topic
 
 
@@ -38,6 +39,27 @@ def test_batches_start_at_one_run_per_worker_grow_and_shrink_to_end_together():
     tail = BatchQueue(_runs(6))
     tail._taken = 100
     assert tail.size(2) == -(-6 // (IN_FLIGHT_PER_WORKER * 2))   # the last ones: a share of what is left
+
+
+def test_a_sweeps_runs_are_drawn_as_they_are_taken_and_come_in_the_order_of_runs(monkeypatch):
+    # The sweep submits its first batches before the draws of the others (10,000 runs: 0.1 s of CPU
+    # that stood before the first row): the same runs in the same order, each sample drawn once.
+    spec = load_sweep(resolve_scenario("montecarlo", "sweep")).with_samples(50)     # 4 controllers x 50
+    drawn = []
+    draws = SweepSpec.draws
+    monkeypatch.setattr(SweepSpec, "draws", lambda self, sample: drawn.append(sample) or draws(self, sample))
+    queue = BatchQueue(LazyRuns(spec))
+    assert (len(queue), drawn) == (200, [])
+    taken = [*queue.take(2), *queue.take(2)]
+    assert drawn == [0, 1]                              # two runs taken: two samples drawn
+    queue.again(taken[1])                               # back in line, first
+    again = queue.take(2)
+    assert again[0] is taken[1] and len(again) == 2 and len(queue) == 197
+    taken.append(again[1])
+    while queue:
+        taken += queue.take(2)
+    assert drawn == list(range(50))                     # each sample once, for the 4 controllers' runs
+    assert taken == spec.runs()                         # the runs a list of all would have, in its order
 
 
 class _Events:
