@@ -43,7 +43,8 @@ def test_batches_start_at_one_run_per_worker_grow_and_shrink_to_end_together():
 
 def test_a_sweeps_runs_are_drawn_as_they_are_taken_and_come_in_the_order_of_runs(monkeypatch):
     # The sweep submits its first batches before the draws of the others (10,000 runs: 0.1 s of CPU
-    # that stood before the first row): the same runs in the same order, each sample drawn once.
+    # that stood before the first row), and makes the others once the first outcomes are in: the same
+    # runs in the same order, each sample drawn once.
     spec = load_sweep(resolve_scenario("montecarlo", "sweep")).with_samples(50)     # 4 controllers x 50
     drawn = []
     draws = SweepSpec.draws
@@ -56,9 +57,11 @@ def test_a_sweeps_runs_are_drawn_as_they_are_taken_and_come_in_the_order_of_runs
     again = queue.take(2)
     assert again[0] is taken[1] and len(again) == 2 and len(queue) == 197
     taken.append(again[1])
+    queue.measured(1, 0.016)                            # the first outcomes in: the others made at once
+    taken += queue.take(2)
+    assert drawn == list(range(50))                     # each sample once, for the 4 controllers' runs
     while queue:
         taken += queue.take(2)
-    assert drawn == list(range(50))                     # each sample once, for the 4 controllers' runs
     assert taken == spec.runs()                         # the runs a list of all would have, in its order
 
 

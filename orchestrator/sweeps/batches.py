@@ -34,7 +34,8 @@ class BatchQueue:
 
     def __init__(self, runs: Collection[SweepRun]) -> None:
         self._again: deque[SweepRun] = deque()   # runs to go again, first in line
-        self._coming = iter(runs)            # the others, in order: made as they are taken (spec.LazyRuns)
+        self._coming = iter(runs)            # the others, in order (spec.LazyRuns: made as they are taken)
+        self._all_made = False
         self._left = len(runs)
         self._seconds = 0.0                  # measured run time (worker side) so far
         self._measured = 0                   # runs it covers
@@ -64,6 +65,11 @@ class BatchQueue:
         return min(MAX_BATCH, ramp, share)
 
     def take(self, workers: int) -> list[SweepRun]:
+        if self._measured and not self._all_made:
+            # The first batches' outcomes are in (their rows written): the other runs are made at once,
+            # in one step of the sweep's memory (the outcomes hold their runs to the end), where making
+            # them all first (10,000 runs: 0.1 s) would have come before the first row.
+            self._coming, self._all_made = iter(list(self._coming)), True
         count = min(self.size(workers), self._left)
         batch = [self._again.popleft() if self._again else next(self._coming) for _ in range(count)]
         self._left -= count
