@@ -102,7 +102,7 @@ def _distributed_default(key: str) -> dict:
     spec = importlib.util.find_spec("distributed")
     try:
         with open(os.path.join(os.path.dirname(spec.origin), "distributed.yaml")) as defaults:
-            value = yaml.safe_load(defaults)
+            value = yaml.load(defaults, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))   # libyaml's: 8x faster
     except (AttributeError, TypeError, OSError, yaml.YAMLError):
         return {}
     for part in key.split("."):

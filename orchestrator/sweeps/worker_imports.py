@@ -14,11 +14,18 @@ import distributed.worker  # noqa: F401
 import fmpy.fmi2  # noqa: F401 - what a run loads its FMUs with
 import numpy  # noqa: F401
 import numpy.random  # noqa: F401 - a worker's start reseeds it (dask.multiprocessing.default_initializer)
+# what the first run imported as it loaded the FMUs (about 10 ms of each worker's CPU): the zip's member
+# names, the model description's reader and checks, the C step loop's arrays
+import encodings.cp437  # noqa: F401
+import fmpy.validation  # noqa: F401
+import lxml.etree  # noqa: F401
+import numpy.ctypeslib  # noqa: F401
 
 import armcosim.application.checked_run  # noqa: F401 - a run: PreparedRun and what it imports
 import armcosim.application.kept_master  # noqa: F401
 import armcosim.application.overrides  # noqa: F401
 import armcosim.application.prepared_base  # noqa: F401
+import armcosim.builder.generated_text  # noqa: F401 - the values' TOML text (application.overrides)
 import armcosim.master.cosimulation  # noqa: F401
 import armcosim.study.metrics  # noqa: F401
 import armcosim.sweeps.joints  # noqa: F401
