@@ -3,6 +3,10 @@ in this process, started for an early first row.
 
 - Its workers fork from the fork server (armcosim.sweeps.fork_server), which has imported what a run
   needs; so does a worker that the nanny starts after one died.
+- A nanny looks whether its worker has started every 50 ms (Dask's WorkerProcess._init_msg_interval),
+  which the first row waits for: every 5 ms here while the cluster lasts (a replacement worker's
+  start too), then as it was (measured: the cluster's start from a warm fork server 0.30 -> 0.24 s,
+  medians of five at load 9; a Dask without that attribute starts as it would).
 - The scheduler's dashboard (bokeh, served when the sweep extra is installed) takes about 0.5 s of
   this process's CPU to import, on the same two cores as the first runs; the scheduler starts without
   it on a free port and adds it on that port once the first task's outcome has been collected (the
@@ -19,12 +23,15 @@ from contextlib import contextmanager
 import dask
 from distributed import LocalCluster
 from distributed.diagnostics.plugin import SchedulerPlugin
+from distributed.nanny import WorkerProcess
 from tornado.ioloop import IOLoop
 
 from armcosim.sweeps.fork_server import FORKED_WORKERS, dask_uses_the_server, forked_workers
 
 #: The worker preload of every sweep's worker (the local cluster's and `dask worker --preload`'s).
 WORKER_PRELOAD = "armcosim.sweeps.worker_setup"
+#: How often a starting worker's nanny looks whether it has started (s; Dask's is 0.05).
+NANNY_POLL_SECONDS = 0.005
 #: The scheduler's HTTP prefix (Dask's default; the dashboard is added under it).
 HTTP_PREFIX = "/"
 
@@ -34,7 +41,7 @@ def local_cluster(workers: int, settings: dict) -> Iterator[LocalCluster]:
     """A LocalCluster of `workers` single-threaded processes, `settings` (Dask's configuration) read
     by its scheduler and workers as they start; closed afterwards."""
     # the start method is read whenever a nanny starts a worker: also a replacement, mid-sweep
-    with forked_workers() as forking, dask.config.set(FORKED_WORKERS if forking else {}):
+    with forked_workers() as forking, dask.config.set(FORKED_WORKERS if forking else {}), _nannies_looking_often():
         if forking:
             dask_uses_the_server()
         with dask.config.set(settings):
@@ -48,6 +55,20 @@ def local_cluster(workers: int, settings: dict) -> Iterator[LocalCluster]:
             scheduler = cluster.scheduler
             cluster.loop.add_callback(scheduler.add_plugin, DashboardAfterFirstOutcome(scheduler))
             yield cluster
+
+
+@contextmanager
+def _nannies_looking_often() -> Iterator[None]:
+    """The nannies' look for their worker's start every NANNY_POLL_SECONDS for the block."""
+    was = getattr(WorkerProcess, "_init_msg_interval", None)
+    if was is None:
+        yield
+        return
+    WorkerProcess._init_msg_interval = min(was, NANNY_POLL_SECONDS)
+    try:
+        yield
+    finally:
+        WorkerProcess._init_msg_interval = was
 
 
 class DashboardAfterFirstOutcome(SchedulerPlugin):
