@@ -31,7 +31,14 @@ def _status(url: str) -> int:
 
 
 def test_workers_fork_from_the_fork_server_with_a_run_imported():
+    from distributed.nanny import WorkerProcess
+
+    # here, not at the top: _SERVER_BEFORE_DASK imports this module in a Python that has not imported Dask
+    from armcosim.sweeps.local_cluster import NANNY_POLL_SECONDS
+
+    dasks_poll = WorkerProcess._init_msg_interval
     with dask_client(2) as client:
+        assert WorkerProcess._init_msg_interval == NANNY_POLL_SECONDS < dasks_poll   # the first row waited on it
         facts = list(client.run(_worker_facts).values())
         servers = {psutil.Process(fact["pid"]).parent() for fact in facts}
         assert len(facts) == 2 and len(servers) == 1            # both from one parent ...
@@ -45,6 +52,7 @@ def test_workers_fork_from_the_fork_server_with_a_run_imported():
             assert fact["tmpdir"] == os.environ.get("TMPDIR")
             assert fact["omp"] == "1"                  # Dask's pre-spawn-environ, given to the fork server
     assert not server.is_running()                     # stopped with the cluster
+    assert WorkerProcess._init_msg_interval == dasks_poll      # and Dask's poll as it was
 
 
 def _blas_threads_started() -> int:
