@@ -4,6 +4,8 @@ was executing (sweeps.worker_loss)."""
 from __future__ import annotations
 
 import copy
+import os
+import tempfile
 
 import pytest
 
@@ -13,7 +15,8 @@ from armcosim.sweeps.batches import IN_FLIGHT_PER_WORKER, MAX_BATCH, BatchQueue
 from armcosim.application.prepared_base import prepared_base
 from armcosim.sweeps.runner import FmuFiles
 from armcosim.sweeps.spec import SweepRun
-from armcosim.sweeps.worker_loss import WorkerLoss, start_topic
+from armcosim.sweeps.executing import ExecutingRecord
+from armcosim.sweeps.worker_loss import WorkerLoss
 
 
 def _runs(count: int) -> list[SweepRun]:
@@ -40,33 +43,67 @@ def test_batches_start_at_one_run_per_worker_grow_and_shrink_to_end_together():
     assert tail.size(2) == -(-6 // (IN_FLIGHT_PER_WORKER * 2))   # the last ones: a share of what is left
 
 
-class _Events:
-    def __init__(self, executing: dict[str, int]) -> None:
-        self.executing = executing
+class _Worker:
+    """A Dask worker as ExecutingRecord sees it: its address and the events it logs."""
+
+    def __init__(self, address: str, events: dict) -> None:
+        self.address, self.events = address, events
+
+    def log_event(self, topic, message) -> None:
+        self.events.setdefault(topic, []).append((0.0, message))
+
+
+class _Client:
+    def __init__(self, events: dict) -> None:
+        self.events = events
 
     def get_events(self, topic):
-        return [(0.0, {"run": run, "worker": worker}) for worker, run in self.executing.items()
-                if topic == start_topic(worker)]
+        return self.events.get(topic, [])
+
+    def scheduler_info(self):
+        return {"workers": {}}
 
 
 class _Died:
     def __init__(self, address: str) -> None:
-        self.last_worker = type("W", (), {"address": address})()
+        self.last_worker = type("W", (), {"address": address, "pid": 1, "host": "127.0.0.1"})()
 
 
-def test_a_dead_workers_batch_blames_the_run_it_was_executing_and_sends_the_others_again():
-    runs = _runs(4)
+def _executed(address: str, task: str, run: int, events: dict) -> None:
+    """The worker at `address` made its record and started run `run` of task `task` (then died)."""
+    record = ExecutingRecord(_Worker(address, events))
+    record.started("an earlier task", 7)
+    record.started(task, run)
+    os.close(record._fd)                              # as the process's death closes it; the file stays
+
+
+def test_a_dead_workers_batch_blames_the_run_it_was_executing_and_sends_the_others_again(tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    runs, events = _runs(4), {}
+    _executed("tcp://a", "batch-1", 2, events)
+    _executed("tcp://b", "batch-1", 2, events)
+    _executed("tcp://c", "batch-9", 9, events)
     loss = WorkerLoss()
-    failed = loss.batch_died(_Events({"tcp://a": 2}), _Died("tcp://a"), runs, 1, {"tcp://a"}, say=lambda *a, **k: None)
+    failed = loss.batch_died(_Client(events), _Died("tcp://a"), "batch-1", runs, 1, {"tcp://a"},
+                             say=lambda *a, **k: None)
     assert failed == [] and loss.retried == [2]
     assert sorted((w.run.index, w.attempt, w.fresh) for w in loss.waiting) == [
         (0, 1, False), (1, 1, False), (2, 2, True), (3, 1, False)]
+    # the dead worker's other batch, only waiting there: its record (read once, then removed) names the task
+    # executing, not this one
+    loss.batch_died(_Client(events), _Died("tcp://a"), "batch-2", _runs(6)[4:], 1, set(), say=lambda *a, **k: None)
+    assert loss.retried == [2] and loss.resubmitted == 5
     only_waiting = WorkerLoss()                       # the worker was executing a run of another batch
-    only_waiting.batch_died(_Events({"tcp://a": 9}), _Died("tcp://a"), runs, 1, set(), say=lambda *a, **k: None)
+    only_waiting.batch_died(_Client(events), _Died("tcp://c"), "batch-1", runs, 1, set(), say=lambda *a, **k: None)
     assert only_waiting.retried == [] and only_waiting.resubmitted == 4
     again = WorkerLoss()                              # the retry of a run that kills every worker
-    failed = again.batch_died(_Events({"tcp://b": 2}), _Died("tcp://b"), [runs[2]], 2, set(), say=lambda *a, **k: None)
+    failed = again.batch_died(_Client(events), _Died("tcp://b"), "batch-1", [runs[2]], 2, set(),
+                              say=lambda *a, **k: None)
     assert [outcome.run.index for outcome in failed] == [2] and failed[0].attempts == 2
+    unknown = WorkerLoss()                            # no record: every run of the batch retried alone
+    unknown.batch_died(_Client(events), _Died("tcp://d"), "batch-1", runs, 1, set(), say=lambda *a, **k: None)
+    assert unknown.retried == [0, 1, 2, 3] and unknown.resubmitted == 0
+    assert list(tmp_path.iterdir()) == []             # the dead workers' records, read, are gone
 
 
 def test_a_prepared_base_runs_each_value_set_as_the_whole_way_does(paper_scenario):

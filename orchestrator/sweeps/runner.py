@@ -36,7 +36,7 @@ from armcosim.master.scenario import Scenario, ScenarioError, split_reference
 from armcosim.sweeps.ledger import RunsLedger, write_runs_csv  # noqa: F401 - write_runs_csv: API
 from armcosim.sweeps.outcome import BatchReturn, MetricsTable, RunOutcome
 from armcosim.sweeps.spec import SweepError, SweepRun, SweepSpec
-from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss, announce_start
+from armcosim.sweeps.worker_loss import SharedInputs, WorkerLoss
 
 _ONE_RUN_AT_A_TIME = threading.Lock()     # a worker with several threads still runs one FMU set at a time
 #: How long --scheduler waits for --workers N workers to join before giving up.
@@ -60,8 +60,8 @@ QUIETER = {"distributed.admin.system-monitor.interval": "2s", "distributed.worke
 #: runs' values, and the client the last 1,000 graphs it submitted), the scheduler's last 1,000 task
 #: transitions and events per topic, a worker's task stories and profiles. A message carries a batch
 #: (sweeps.batches): 1,000 of them span a whole sweep, which made them 1.2 KiB of the submitting
-#: process's 2 KiB per run. 16 each bound them after the first few batches; the runs' start
-#: events have a topic per worker (sweeps.worker_loss), of which the last one is read.
+#: process's 2 KiB per run. 16 each bound them after the first few batches; the workers' record
+#: events have a topic per worker (sweeps.executing), of which the last one is read.
 RECORDS = {"distributed.admin.low-level-log-length": 16}
 
 
@@ -130,20 +130,26 @@ def _scratch_dir() -> Path:
 def run_batch(base: Scenario, fmus: FmuFiles, runs: list[SweepRun], band: float, keep_result: bool) -> BatchReturn:
     """Runs of the sweep one after the other in this worker (sweeps.batches): their outcomes, and the
     CPU time they took together (for the size of the next batches). Never raises."""
+    from armcosim.sweeps.executing import worker_record
+
     started = time.thread_time()
-    outcomes = [run_one(base, fmus, run, band, keep_result) for run in runs]
+    record = worker_record()                   # which run this worker executes, if it dies
+    outcomes = [run_one(base, fmus, run, band, keep_result, record) for run in runs]
     return BatchReturn.of(outcomes, time.thread_time() - started)
 
 
-def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool) -> RunOutcome:
-    """One co-simulation of the sweep (in a worker process); never raises: failures are recorded."""
+def run_one(base: Scenario, fmus: FmuFiles, run: SweepRun, band: float, keep_result: bool,
+            started: Callable[[int], None] | None = None) -> RunOutcome:
+    """One co-simulation of the sweep (in a worker process); never raises: failures are recorded.
+    `started` is told the run's index as it starts executing (sweeps.executing)."""
     from armcosim.application.checked_run import PreparedRun
     from armcosim.master.cosimulation import CoSimulationError
     from armcosim.study.metrics import joint_metrics
     from armcosim.sweeps.joints import measured_joints
 
     with _ONE_RUN_AT_A_TIME, _fmu_log_off():
-        announce_start(run.index)                          # which run this worker executes, if it dies
+        if started is not None:
+            started(run.index)
         try:
             result = PreparedRun(base, fmus.localise).run(run.values)
             metrics = joint_metrics(result, band=band, joints=measured_joints(base, result.names))
@@ -352,8 +358,8 @@ def execute(client, base: Scenario, runs: list[SweepRun], band: float, keep_resu
                     continue
                 if found is None:                        # its worker died with it executing or waiting there
                     retried = len(loss.retried)
-                    found = loss.batch_died(client, future.exception(), batch, attempt, _worker_addresses(client),
-                                            say=progress.bar.write)
+                    found = loss.batch_died(client, future.exception(), str(future.key), batch, attempt,
+                                            _worker_addresses(client), say=progress.bar.write)
                     progress.retried(len(loss.retried) - retried)
                 elif isinstance(found, BatchReturn):     # kept compact: the sweep holds every outcome
                     if found.seconds:

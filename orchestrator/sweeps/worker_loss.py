@@ -4,10 +4,9 @@ A worker that dies takes with it the run it was executing (Dask: KilledWorker, a
 up on a task at its first lost worker) and everything it held: the sweep's scattered inputs (the base
 scenario and the FMU bytes; with one worker, their only copy) and the results of runs that finished
 there but were not collected yet (Dask cancels those futures), and Dask also gives up on a run that
-was only waiting on that worker. Each run logs its start with the scheduler (announce_start), under a
-topic of its worker's own, so the run the worker was executing is told from the ones waiting there
-however many runs the other workers started since (the scheduler keeps only the last few events
-of a topic: runner.RECORDS). So:
+was only waiting on that worker. Each worker process keeps a record of the run it executes, which
+outlives it (sweeps.executing: a small file rewritten as each run starts, the task's key with the
+run's index), so the run the worker was executing is told from the ones waiting there. So:
 - the run that was executing is started once more, on a worker that joined after the crash (the
   local cluster's nanny starts a new one at once), said on stderr and counted in runs.csv's
   `attempts`; if it kills that worker too, it is recorded as failed with the reason;
@@ -21,6 +20,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 
+from armcosim.sweeps.executing import dead_workers_record
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepRun
 
@@ -28,39 +28,6 @@ from armcosim.sweeps.spec import SweepRun
 FRESH_WORKER_SECONDS = 60
 KILLED_TWICE = ("its worker process died while running it, also when retried on a fresh worker (a crash in an "
                 "FMU's native code, or the worker's memory limit)")
-
-
-#: The Dask event topic a run's start is logged under, followed by its worker's address: which run
-#: each worker executes.
-START_TOPIC = "armcosim-run-start"
-
-
-def start_topic(address: str) -> str:
-    """The event topic of the runs started by the worker at `address`."""
-    return f"{START_TOPIC} {address}"
-
-
-def announce_start(run_index: int) -> None:
-    """Called by a run as it starts executing in a worker: the scheduler logs which run that worker
-    executes (outside a Dask worker, nothing)."""
-    try:
-        from distributed import get_worker
-
-        worker = get_worker()
-    except (ImportError, ValueError):      # ValueError: not running in a Dask worker
-        return
-    worker.log_event(start_topic(worker.address), {"run": run_index, "worker": worker.address})
-
-
-def executing_run(client, address: str | None) -> int | None:
-    """The run the worker at `address` announced last (None when it announced none or is unknown)."""
-    if address is None:
-        return None
-    try:
-        events = client.get_events(start_topic(address))
-    except (OSError, TimeoutError):
-        return None
-    return next((message["run"] for _, message in reversed(events) if message.get("worker") == address), None)
 
 
 class SharedInputs:
@@ -93,19 +60,23 @@ class WorkerLoss:
     waiting: list[Waiting] = field(default_factory=list)
     retried: list[int] = field(default_factory=list)          # runs started again after killing a worker
     resubmitted: int = 0                                       # runs lost with a worker, not at fault
+    _records: dict = field(default_factory=dict)               # (address, pid) of a dead worker -> its record
 
-    def batch_died(self, client, error, runs: list[SweepRun], attempt: int, workers: set[str],
+    def batch_died(self, client, error, task: str, runs: list[SweepRun], attempt: int, workers: set[str],
                    say=print) -> list[RunOutcome]:
-        """Dask gave up on a batch of runs (sweeps.batches) because its worker died (error: KilledWorker).
-        The run that worker was executing (the last it announced) is at fault: killed(); the others of
-        the batch, finished there or not begun, are not: submitted again as they were. When the worker
-        announced none of them (it died before the batch began, or the event is lost), every run of
-        the batch is retried alone on a fresh worker: the one at fault fails there again, the others
-        pass. Returns the outcomes of the runs that failed."""
-        address = getattr(getattr(error, "last_worker", None), "address", None)
-        executing = executing_run(client, address)
-        if executing is not None and all(run.index != executing for run in runs):
-            executing = -1                                        # the batch was only waiting there
+        """Dask gave up on the task `task`, a batch of runs (sweeps.batches), because its worker died
+        (error: KilledWorker). The run that worker was executing (its record's, sweeps.executing) is at
+        fault: killed(); the others of the batch, finished there or not begun, are not: submitted again
+        as they were; all of them when the record names another task (the batch was only waiting
+        there). When the worker left no record (it died before its first batch began, or the record
+        cannot be read), every run of the batch is retried alone on a fresh worker: the one at fault
+        fails there again, the others pass. Returns the outcomes of the runs that failed."""
+        dead = getattr(error, "last_worker", None)
+        key = (getattr(dead, "address", None), getattr(dead, "pid", None))
+        if key not in self._records:                              # its other batches read the same record
+            self._records[key] = dead_workers_record(client, dead)
+        record = self._records[key]
+        executing = None if record is None else record.run if record.task == task else -1
         failed = []
         for run in runs:
             if executing == -1 or (executing is not None and run.index != executing):

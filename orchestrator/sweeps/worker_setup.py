@@ -1,5 +1,6 @@
 """Dask worker preload of the sweeps: the worker process ignores SIGINT and SIGHUP, runs without
-Dask's statistical profiler, and reuses the memory a run frees for the next one.
+Dask's statistical profiler, and reuses the memory a run frees for the next one; as it closes, it
+removes its record of the run it executes (sweeps.executing).
 
 Ctrl-C, and the hang-up of a closed terminal, reach every process of the terminal's process group.
 The sweep's own process turns them into a stop at the next finished run (armcosim.master.interrupt) and shuts the cluster down; a worker
@@ -42,6 +43,12 @@ def dask_setup(worker: object) -> None:
         if callback is not None:
             callback.stop()
     reuse_freed_memory()
+
+
+def dask_teardown(worker: object) -> None:
+    from armcosim.sweeps.executing import close_worker_record
+
+    close_worker_record()
 
 
 def reuse_freed_memory() -> bool:
