@@ -31,12 +31,12 @@ def test_batches_start_at_one_run_per_worker_grow_and_shrink_to_end_together():
     assert queue.size(2) == 8                         # still doubling per round of batches
     for _ in range(20):
         queue.take(2)
-    assert queue.size(2) == 62                        # about BATCH_SECONDS = 1 s of CPU: 62 runs of 16 ms
+    assert queue.size(2) == 125                       # about BATCH_SECONDS = 2 s of CPU: 125 runs of 16 ms
     fast = BatchQueue(_runs(10_000))
     fast._taken = 100
     fast.measured(100, 100 * 0.001)
     assert fast.size(2) == MAX_BATCH                  # never more than MAX_BATCH
-    queue.measured(100, 100 * 1.0)                    # slow runs (1 s each on average now): few per batch
+    queue.measured(100, 100 * 3.0)                    # slow runs (1.5 s each on average now): one per batch
     assert queue.size(2) == 1
     tail = BatchQueue(_runs(6))
     tail._taken = 100

@@ -7,7 +7,10 @@ The first batch per worker is one run, so the first rows come as soon as a worke
 then double per round of batches, up to what takes about BATCH_SECONDS of a worker's CPU time (from
 the run times measured so far) and at most MAX_BATCH runs, so a worker that dies loses at most that
 much and the rows arrive in steady steps; and the sweep's last batches are small enough to end
-together (never more than a share of what is left per worker).
+together (never more than a share of what is left per worker). Two seconds rather than one halve
+what the tasks cost per run (their 8 to 11 ms of CPU over the worker, the scheduler and the client,
+measured per task with the machine otherwise busy: 0.15 ms per native 10 s run at 64 runs a batch,
+0.08 at 128), at the price of two seconds of runs lost with a dead worker and rows in two-second steps.
 
 Submission is lazy: only IN_FLIGHT_PER_WORKER batches per worker are submitted at a time (one
 running, one waiting at the scheduler so that the worker never idles), and the next one is cut when
@@ -22,9 +25,9 @@ from collections.abc import Iterable
 from armcosim.sweeps.spec import SweepRun
 
 #: The worker CPU time a batch is cut to take (s).
-BATCH_SECONDS = 1.0
+BATCH_SECONDS = 2.0
 #: The most runs in one batch.
-MAX_BATCH = 64
+MAX_BATCH = 128
 #: Batches submitted per worker at a time.
 IN_FLIGHT_PER_WORKER = 2
 
