@@ -63,7 +63,7 @@ def test_a_dead_workers_record_on_another_machine_is_read_there_by_a_live_worker
     from armcosim.sweeps.executing import read_and_remove
 
     dead = type("WorkerState", (), {"address": "tcp://10.0.0.9:4000", "host": "10.0.0.9", "pid": 12})()
-    there = tmp_path / "not-on-this-machine"
+    there = tmp_path / "armcosim-executing-12-00ff"            # not on this machine
 
     class Client:
         asked = []
@@ -81,3 +81,18 @@ def test_a_dead_workers_record_on_another_machine_is_read_there_by_a_live_worker
 
     assert dead_workers_record(Client(), dead) == Executing("run_batch-5f3a", 17)
     assert Client.asked == [(read_and_remove, str(there), ["tcp://10.0.0.9:4002"])]
+
+
+def test_only_record_files_are_read_and_removed_as_a_dead_workers_record(tmp_path):
+    from armcosim.sweeps.executing import read_and_remove
+
+    other = tmp_path / "results.csv"                   # a path an event names that is no record: left alone
+    other.write_text("task\n3\n")
+    assert read_and_remove(str(other)) is None and other.read_text() == "task\n3\n"
+    link = tmp_path / "armcosim-executing-1-ab"        # a record's name on a link to another file: left alone
+    link.symlink_to(other)
+    assert read_and_remove(str(link)) is None and link.is_symlink() and other.is_file()
+    record = tmp_path / "armcosim-executing-2-cd"
+    record.write_text("task\n3\n")
+    assert parse(read_and_remove(str(record))) == Executing("task", 3) and not record.exists()
+    assert read_and_remove(str(record)) is None        # read once

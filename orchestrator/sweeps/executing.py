@@ -28,6 +28,8 @@ from pathlib import Path
 RECORD_TOPIC = "armcosim-executing-record"
 #: The record's size: the task's key and the run's index, each on a line, padded with spaces.
 RECORD_BYTES = 512
+#: The start of a record file's name; nothing else is read or removed as a record.
+RECORD_PREFIX = "armcosim-executing-"
 
 
 def record_topic(address: str) -> str:
@@ -44,11 +46,12 @@ class Executing:
 
 
 class ExecutingRecord:
-    """The record of this worker process (one per process, made at its first batch)."""
+    """The record of a worker (one per worker process, made at its first batch)."""
 
     def __init__(self, worker) -> None:
-        self.path = Path(tempfile.gettempdir()) / f"armcosim-executing-{os.getpid()}-{secrets.token_hex(4)}"
-        self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        self.path = Path(tempfile.gettempdir()) / f"{RECORD_PREFIX}{os.getpid()}-{secrets.token_hex(8)}"
+        # O_EXCL: a new file of ours, never one that a link of that name points to
+        self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
         worker.log_event(record_topic(worker.address), {"worker": worker.address, "record": str(self.path)})
 
     def started(self, task: str, run: int) -> None:
@@ -63,7 +66,7 @@ class ExecutingRecord:
         self.path.unlink(missing_ok=True)
 
 
-_records: list[ExecutingRecord] = []     # this process's record, once made
+_records: dict[str, ExecutingRecord] = {}     # worker address -> its record (one worker per process in a sweep)
 
 
 def worker_record() -> Callable[[int], None] | None:
@@ -77,17 +80,18 @@ def worker_record() -> Callable[[int], None] | None:
     except (ImportError, ValueError):      # ValueError: not running in a Dask worker
         return None
     try:
-        if not _records:
-            _records.append(ExecutingRecord(worker))
+        if worker.address not in _records:
+            _records[worker.address] = ExecutingRecord(worker)
     except OSError:
         return None
-    return functools.partial(_records[0].started, str(worker.get_current_task()))
+    return functools.partial(_records[worker.address].started, str(worker.get_current_task()))
 
 
-def close_worker_record() -> None:
-    """Remove this process's record (the worker closes: sweeps.worker_setup's teardown)."""
-    while _records:
-        _records.pop().close()
+def close_worker_record(worker) -> None:
+    """Remove the worker's record (it closes: sweeps.worker_setup's teardown)."""
+    record = _records.pop(getattr(worker, "address", None), None)
+    if record is not None:
+        record.close()
 
 
 def parse(text: str | None) -> Executing | None:
@@ -100,12 +104,16 @@ def parse(text: str | None) -> Executing | None:
 
 
 def read_and_remove(path: str) -> str | None:
-    """The record at `path` (on this machine), removed: its worker is dead. None when it is not here."""
+    """The record at `path` (on this machine), removed: its worker is dead. None when it is not here,
+    or `path` names no record file (a link, or another name: nothing else is read or removed)."""
+    record = Path(path)
+    if not record.name.startswith(RECORD_PREFIX) or record.is_symlink() or not record.is_file():
+        return None
     try:
-        text = Path(path).read_text()
+        text = record.read_text()
+        record.unlink()
     except (OSError, UnicodeDecodeError):
         return None
-    Path(path).unlink(missing_ok=True)
     return text
 
 

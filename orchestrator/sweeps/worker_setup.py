@@ -48,7 +48,7 @@ def dask_setup(worker: object) -> None:
 def dask_teardown(worker: object) -> None:
     from armcosim.sweeps.executing import close_worker_record
 
-    close_worker_record()
+    close_worker_record(worker)
 
 
 def reuse_freed_memory() -> bool:
