@@ -105,3 +105,23 @@ def test_a_run_that_kills_its_worker_twice_fails_alone_with_one_worker(tmp_path,
     assert table[1]["error"] == KILLED_TWICE
     assert "run 1: its worker process died while running it; retrying it on a fresh worker" in completed.stderr
     assert "run 1: its worker died again, on the retry: recorded as failed" in completed.stderr
+
+
+def test_a_run_that_kills_its_worker_after_another_run_of_its_batch_is_blamed_alone(tmp_path, fmu_dir, crasher_fmu):
+    # One worker: batches of 1, then 2 runs (sweeps.batches): runs 1 and 2 share a task, run 1 finishes and
+    # run 2 (mode 1: SIGSEGV in doStep at t = 0.1 s) kills the worker. The worker's record was rewritten as
+    # run 2 started (sweeps.executing), so run 2 alone is retried (and fails again); run 1, whose outcome
+    # went with the worker, is submitted again as it was (attempts 1).
+    _crasher_scenario(tmp_path)
+    sweep = tmp_path / "crashing.toml"
+    sweep.write_text('[sweep]\nscenario = "paper_crasher.toml"\n[set]\n"simulation.stop_time" = 0.3\n'
+                     '[grid]\n"crasher.mode" = [0, 0, 1, 0, 0, 0]\n')
+    completed = subprocess.run(sweep_command(sweep, fmu_dir, tmp_path / "out", 1), capture_output=True,
+                               text=True, timeout=600)
+    assert completed.returncode == 1, completed.stderr
+    assert "Traceback" not in completed.stderr
+    table = rows(tmp_path / "out" / "runs.csv")
+    assert [(row["outcome"], row["attempts"]) for row in table] == [
+        ("ok", "1"), ("ok", "1"), ("failed", "2"), ("ok", "1"), ("ok", "1"), ("ok", "1")]
+    assert "run 2: its worker process died while running it; retrying it on a fresh worker" in completed.stderr
+    assert "workers lost: 1 run(s) retried after killing their worker (run 2; runs.csv: attempts = 2)" in completed.stderr

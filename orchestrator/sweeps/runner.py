@@ -60,9 +60,10 @@ QUIETER = {"distributed.admin.system-monitor.interval": "2s", "distributed.worke
 #: runs' values, and the client the last 1,000 graphs it submitted), the scheduler's last 1,000 task
 #: transitions and events per topic, a worker's task stories and profiles. A message carries a batch
 #: (sweeps.batches): 1,000 of them span a whole sweep, which made them 1.2 KiB of the submitting
-#: process's 2 KiB per run. 16 each bound them after the first few batches; the workers' record
-#: events have a topic per worker (sweeps.executing), of which the last one is read.
-RECORDS = {"distributed.admin.low-level-log-length": 16}
+#: process's 2 KiB per run. 8 each bound them after the first few batches (8 of up to 128 runs: as
+#: many runs as 16 batches of 64 before); the workers' record events have a topic per worker
+#: (sweeps.executing), of which the last one is read.
+RECORDS = {"distributed.admin.low-level-log-length": 8}
 
 
 class SchedulerUnreachable(SweepError):
