@@ -37,12 +37,40 @@ def _groups(columns: RunColumns) -> dict[object, np.ndarray]:
     return dict(sorted(groups.items(), key=lambda item: str(item[0])))
 
 
-def _figure(title: str, xlabel: str, joints: tuple[int, ...]):
+#: The two figures' files, and the resolution they are saved at.
+DISTRIBUTION_FILE, VERSUS_FILE = "rmse_distribution.png", "rmse_vs_model_error.png"
+DPI = 110
+#: Ticks made per axis as the figures are laid out (sweeps.tail_figures: while the runs go): as many as
+#: the drawing of 10,000 runs needed (each tick is a dozen matplotlib objects, made otherwise as the
+#: figure is saved); minor ones on the log axes only. A figure that needs more makes them as it draws.
+MAJOR_TICKS, MINOR_TICKS = 10, 56
+
+
+def layout_sweep_figures(joints: tuple[int, ...] = JOINTS) -> dict[str, tuple]:
+    """Both figures as (figure, axes) without their data and titles, to be drawn into by
+    write_sweep_figures: axes, panel titles, labels and ticks made, each figure drawn once empty
+    (prepared)."""
+    return {DISTRIBUTION_FILE: _figure("", joints), VERSUS_FILE: _figure("model error (Delta M / M)", joints)}
+
+
+def prepared(figure: Figure, dpi: float, log_scales=()) -> None:
+    """`figure` drawn once (nothing saved) at the resolution it is saved at, after making MAJOR_TICKS
+    on each of its axes and MINOR_TICKS on each of `log_scales` (matplotlib Axis objects): its text
+    laid out and fonts loaded, its ticks there to be reused when it is drawn with its data."""
+    for axes in figure.axes:
+        axes.xaxis.get_major_ticks(MAJOR_TICKS)
+        axes.yaxis.get_major_ticks(MAJOR_TICKS)
+    for scale in log_scales:
+        scale.get_minor_ticks(MINOR_TICKS)
+    figure.set_dpi(dpi)
+    figure.canvas.draw()
+
+
+def _figure(xlabel: str, joints: tuple[int, ...]):
     figure = Figure(figsize=(5 * len(joints), 7))
     FigureCanvasAgg(figure)
     axes = figure.subplots(len(METRICS), len(joints), sharex=True, squeeze=False)
     figure.subplots_adjust(left=0.08, right=0.98, top=0.9, bottom=0.09, hspace=0.25, wspace=0.2)
-    figure.suptitle(title)
     for row, (_, label) in enumerate(METRICS):
         for column, joint in enumerate(joints):
             axis = axes[row][column]
@@ -52,6 +80,7 @@ def _figure(title: str, xlabel: str, joints: tuple[int, ...]):
             axis.set_ylabel("rad")
     for axis in axes[-1]:
         axis.set_xlabel(xlabel)
+    prepared(figure, DPI, [axis.yaxis for axis in figure.axes])
     return figure, axes
 
 
@@ -60,25 +89,28 @@ def _label(group: object) -> str:
 
 
 def write_sweep_figures(runs: RunColumns | list[RunOutcome], out_dir: Path | str,
-                        joints: tuple[int, ...] = JOINTS) -> list[Path]:
-    """Write rmse_distribution.png and, if the model error varies, rmse_vs_model_error.png."""
+                        joints: tuple[int, ...] = JOINTS, layouts: dict[str, tuple] | None = None) -> list[Path]:
+    """Write rmse_distribution.png and, if the model error varies, rmse_vs_model_error.png; into
+    `layouts` (layout_sweep_figures(joints), each drawn into once) when given."""
     out_dir = Path(out_dir)
     columns = columns_of(runs)
     groups = _groups(columns)
     if not groups:
         return []
+    layouts = layouts or layout_sweep_figures(joints)
     failed = len(columns) - columns.finished
     note = f"{columns.finished} runs" + (f", {failed} failed runs left out" if failed else "")
     written = []
 
-    figure, axes = _figure(f"Tracking RMSE per controller ({note})", "", joints)
+    figure, axes = layouts.pop(DISTRIBUTION_FILE)
+    figure.suptitle(f"Tracking RMSE per controller ({note})")
     for row, (metric, _) in enumerate(METRICS):
         for column, joint in enumerate(joints):
             data = [columns.metrics[f"{metric}[{joint}]"][positions] for positions in groups.values()]
             axes[row][column].boxplot(data, whis=(0, 100))
             axes[row][column].set_xticks(range(1, len(groups) + 1), [_label(g) for g in groups])
-    written.append(out_dir / "rmse_distribution.png")
-    figure.savefig(written[-1], dpi=110)
+    written.append(out_dir / DISTRIBUTION_FILE)
+    figure.savefig(written[-1], dpi=DPI)
 
     if X_KEY not in columns.values:
         return written
@@ -87,7 +119,8 @@ def write_sweep_figures(runs: RunColumns | list[RunOutcome], out_dir: Path | str
     model_error = columns.values[X_KEY]
     drawn = all(len(np.unique(model_error[positions])) > len(positions) // 2 for positions in groups.values())
     how = "each run a point" if drawn else "median, band = min to max"
-    figure, axes = _figure(f"Tracking RMSE against model error: {how} ({note})", "model error (Delta M / M)", joints)
+    figure, axes = layouts.pop(VERSUS_FILE)
+    figure.suptitle(f"Tracking RMSE against model error: {how} ({note})")
     for row, (metric, _) in enumerate(METRICS):
         for column, joint in enumerate(joints):
             axis = axes[row][column]
@@ -99,8 +132,8 @@ def write_sweep_figures(runs: RunColumns | list[RunOutcome], out_dir: Path | str
                 line, = axis.plot(xs, middle, "o-", label=_label(group))
                 axis.fill_between(xs, low, high, color=line.get_color(), alpha=0.15)
     axes[0][0].legend(fontsize=8, **({"markerscale": 4} if drawn else {}))
-    written.append(out_dir / "rmse_vs_model_error.png")
-    figure.savefig(written[-1], dpi=110)
+    written.append(out_dir / VERSUS_FILE)
+    figure.savefig(written[-1], dpi=DPI)
     return written
 
 

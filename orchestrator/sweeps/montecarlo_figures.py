@@ -16,7 +16,7 @@ from matplotlib.ticker import (FuncFormatter, LogLocator, MaxNLocator, NullForma
                                ScalarFormatter)
 
 from armcosim.sweeps.columns import RunColumns
-from armcosim.sweeps.figures import columns_of
+from armcosim.sweeps.figures import columns_of, prepared
 from armcosim.sweeps.montecarlo import FIGURE_FILES, JOINTS
 from armcosim.sweeps.outcome import RunOutcome
 from armcosim.sweeps.spec import SweepSpec
@@ -26,6 +26,7 @@ from armcosim.sweeps.summary import GROUP_KEY, METRIC
 METRICS = {"rmse": ("rad", True), "rmse_after_transient": ("rad", True), "settling_time": ("s", False),
            "peak_torque": ("N.m", False), "observer_error_rms": ("rad/s^2", True),
            "reaching_time": ("s", False), "observer_settling_time": ("s", False)}
+DPI = 90
 
 
 def _short(value: float, _position=None) -> str:
@@ -60,13 +61,30 @@ def _few_ticks(axis, which: str, log: bool) -> None:
     axis.tick_params(axis=which, labelsize=7)
 
 
-def _panels(title: str, joints: tuple[int, ...]):
+def _panels(joints: tuple[int, ...]):
     figure = Figure(figsize=(3.0 * len(METRICS), 3.2 * len(joints)))
     FigureCanvasAgg(figure)
     axes = figure.subplots(len(joints), len(METRICS), squeeze=False)
     figure.subplots_adjust(left=0.04, right=0.99, top=0.86, bottom=0.1, hspace=0.45, wspace=0.28)
-    figure.suptitle(title)
+    for row, joint in enumerate(joints):
+        for column, name in enumerate(METRICS):
+            axes[row][column].set_title(f"{name}[{joint}] ({METRICS[name][0]})", fontsize=9)
+            axes[row][column].grid(True, alpha=0.3)
     return figure, axes
+
+
+def layout_montecarlo_figures(joints: tuple[int, ...] = JOINTS) -> dict[str, tuple]:
+    """Both figures as (figure, axes) without their data and titles, to be drawn into by
+    write_montecarlo_figures: the panels, their titles and labels and ticks made, each figure drawn
+    once empty (sweeps.figures.prepared)."""
+    layouts = {name: _panels(joints) for name in FIGURE_FILES}
+    figure, axes = layouts[FIGURE_FILES[0]]
+    for row in axes:
+        row[0].set_ylabel("share of runs <= x")
+    for (figure, axes), which in zip(layouts.values(), ("xaxis", "yaxis")):   # the metric's axis
+        prepared(figure, DPI, [getattr(axis, which) for row in axes
+                               for axis, (_, log) in zip(row, METRICS.values()) if log])
+    return layouts
 
 
 def _legend(axis, **options) -> None:
@@ -86,10 +104,11 @@ def _positive(values: np.ndarray) -> np.ndarray:
 
 def write_montecarlo_figures(spec: SweepSpec, runs: RunColumns | list[RunOutcome], out_dir: Path,
                              joints: tuple[int, ...] = JOINTS,
-                             influence: dict[str, tuple[str | None, float]] | None = None) -> list[Path]:
+                             influence: dict[str, tuple[str | None, float]] | None = None,
+                             layouts: dict[str, tuple] | None = None) -> list[Path]:
     """Write both figures into out_dir; nothing when no run finished. influence: each metric's most
     influential input and its mean |rho| (sweeps.montecarlo.SweepStatistics.most_influential), taken
-    here when not given."""
+    here when not given. layouts: layout_montecarlo_figures(joints), each drawn into once."""
     columns = columns_of(runs)
     if not columns.finished:
         return []
@@ -99,13 +118,15 @@ def write_montecarlo_figures(spec: SweepSpec, runs: RunColumns | list[RunOutcome
         statistics = SweepStatistics(spec, columns)
         influence = {f"{name}[{joint}]": statistics.most_influential(f"{name}[{joint}]")
                      for joint in joints for name in METRICS}
+    layouts = layouts or layout_montecarlo_figures(joints)
     by_group = columns.groups(GROUP_KEY if GROUP_KEY in spec.varied_keys else None, "all")
     finished = columns.finished
     note = f"{finished} runs" + (f", {len(columns) - finished} failed runs left out" if finished < len(columns) else "")
     written = []
 
-    figure, axes = _panels(f"Empirical distribution of each metric per controller ({note}); a curve below 1 at "
-                           "the right: the rest never settled (inf)", joints)
+    figure, axes = layouts.pop(FIGURE_FILES[0])
+    figure.suptitle(f"Empirical distribution of each metric per controller ({note}); a curve below 1 at "
+                    "the right: the rest never settled (inf)")
     for row, joint in enumerate(joints):
         for column, (name, (unit, log)) in enumerate(METRICS.items()):
             axis = axes[row][column]
@@ -118,25 +139,19 @@ def write_montecarlo_figures(spec: SweepSpec, runs: RunColumns | list[RunOutcome
             _few_ticks(axis, "x", log)
             if name == METRIC and spec.error_bound is not None:
                 axis.axvline(spec.error_bound, color="k", linestyle="--", linewidth=0.8, label="error_bound")
-            axis.set_title(f"{metric} ({unit})", fontsize=9)
             axis.set_ylim(0, 1.02)
-            axis.grid(True, alpha=0.3)
-    axes[0][0].set_ylabel("share of runs <= x")
-    for row in axes[1:]:
-        row[0].set_ylabel("share of runs <= x")
     _legend(axes[0][0])
     written.append(out_dir / FIGURE_FILES[0])
-    figure.savefig(written[-1], dpi=90)
+    figure.savefig(written[-1], dpi=DPI)
 
-    figure, axes = _panels(f"Each metric against the uncertainty that moves it most (largest |Spearman rank "
-                           f"correlation| within the controllers; {note})", joints)
+    figure, axes = layouts.pop(FIGURE_FILES[1])
+    figure.suptitle(f"Each metric against the uncertainty that moves it most (largest |Spearman rank "
+                    f"correlation| within the controllers; {note})")
     for row, joint in enumerate(joints):
         for column, (name, (unit, log)) in enumerate(METRICS.items()):
             axis = axes[row][column]
             metric = f"{name}[{joint}]"
             key, rho = influence[metric]
-            axis.set_title(f"{metric} ({unit})", fontsize=9)
-            axis.grid(True, alpha=0.3)
             if key is None:
                 continue
             for group, positions in by_group.items():
@@ -149,6 +164,5 @@ def write_montecarlo_figures(spec: SweepSpec, runs: RunColumns | list[RunOutcome
             axis.set_xlabel(f"{key} (|rho| {rho:.2f})" if not math.isnan(rho) else key, fontsize=8)
     _legend(axes[0][0], markerscale=4)
     written.append(out_dir / FIGURE_FILES[1])
-    figure.savefig(written[-1], dpi=90)
+    figure.savefig(written[-1], dpi=DPI)
     return written
-
