@@ -171,7 +171,7 @@ def test_the_figures_process_draws_the_same_figures_as_this_process(tmp_path):
     from armcosim.sweeps.ledger import metric_names
 
     influence = {metric: statistics.most_influential(metric) for metric in metric_names((1, 2))}
-    with FigureProcess() as figures:
+    with FigureProcess(spec, (1, 2)) as figures:
         figures.start()
         drawn_there = figures.draw(spec, statistics.columns, there, (1, 2), influence)()
     names = ["rmse_distribution.png", *montecarlo.FIGURE_FILES]
@@ -182,7 +182,7 @@ def test_the_figures_process_draws_the_same_figures_as_this_process(tmp_path):
 
 def test_figures_are_drawn_here_when_no_process_can_be_started(tmp_path, monkeypatch):
     # A process limit (the spawn refused): the sweep goes on and its figures are drawn in its own process.
-    import concurrent.futures.process
+    import multiprocessing.context
 
     from armcosim.sweeps.tail_figures import FigureProcess
 
@@ -190,9 +190,10 @@ def test_figures_are_drawn_here_when_no_process_can_be_started(tmp_path, monkeyp
         raise OSError("Resource temporarily unavailable")
 
     spec, outcomes, _ = _sweep(tmp_path, samples=5)
-    monkeypatch.setattr(concurrent.futures.process.ProcessPoolExecutor, "submit", refused)
+    monkeypatch.setattr(multiprocessing.context.SpawnProcess, "start", refused)
     columns = RunColumns.of(_with_every_metric(outcomes), label_keys=("controller.variant",))
-    with FigureProcess() as figures:
+    spec = dataclasses.replace(spec, error_bound=None)
+    with FigureProcess(spec, (1, 2)) as figures:
         figures.start()                                       # refused: no exception, no process
-        drawn = figures.draw(dataclasses.replace(spec, error_bound=None), columns, tmp_path, (1, 2), None)()
+        drawn = figures.draw(spec, columns, tmp_path, (1, 2), None)()
     assert [path.name for path in drawn] == ["rmse_distribution.png"] and drawn[0].stat().st_size > 0

@@ -446,7 +446,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
 
     writes = ("runs.csv", RUNS_FILE, *SWEEP_FIGURES, *MONTECARLO_FILES, "index.html",
               *([RESULTS_FILE] if save_results else []))
-    with OutputFolder(out_dir, len(runs) * per_run, writes) as folder, SweepTail(spec) as tail:
+    with OutputFolder(out_dir, len(runs) * per_run, writes) as folder, SweepTail(spec, joints) as tail:
         if folder.left_alone:
             print(folder.left_alone_notice(), file=sys.stderr)
         if folder.removed:

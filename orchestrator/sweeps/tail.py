@@ -5,8 +5,8 @@ The finished runs are made into columns once (sweeps.columns) and every statisti
 once (sweeps.montecarlo.SweepStatistics: the ranks and Spearman rho of each input and metric shared
 by the tables, the summary and the figures). The figures are drawn in their own process meanwhile
 (sweeps.tail_figures), sent the columns and each metric's most influential input first; the page,
-which shows them, is made last. While the runs go (from the first finished one), the figures' process
-starts and a thread imports the libraries the tail needs (scipy's statistics, SALib, Bokeh, pyarrow:
+which shows them, is made last. While the runs go (from the first finished one), the figures'
+processes lay their figures out and a thread imports the libraries the tail needs (scipy's statistics, SALib, Bokeh, pyarrow:
 seconds of a core at the end otherwise), with SweepTail.
 """
 from __future__ import annotations
@@ -32,12 +32,12 @@ STATISTICS_MODULES = ("scipy.stats", "scipy.signal", "scipy.fft", "SALib.analyze
 
 class SweepTail:
     """A sweep's tail: prepared while its runs go (prepare(), once the first run finished: the figures'
-    process started, the tail's libraries imported in a thread), written after the last (start(), in a
+    processes laying out, the tail's libraries imported in a thread), written after the last (start(), in a
     thread of its own, then wait()). Used as a context manager, which stops the figures' process."""
 
-    def __init__(self, spec: SweepSpec) -> None:
+    def __init__(self, spec: SweepSpec, joints: tuple[int, ...]) -> None:
         self.spec = spec
-        self.figures = FigureProcess()
+        self.figures = FigureProcess(spec, joints)
         self._imports: threading.Thread | None = None
         self._writing: threading.Thread | None = None
         self._failed: list[BaseException] = []
@@ -74,7 +74,7 @@ class SweepTail:
 
     def __enter__(self) -> SweepTail:
         self.figures.__enter__()
-        self.figures.launch()                    # named and waiting: its imports come with prepare()
+        self.figures.launch()                    # named and waiting: its layout comes with prepare()
         return self
 
     def __exit__(self, *exc) -> None:
