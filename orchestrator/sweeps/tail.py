@@ -33,14 +33,13 @@ STATISTICS_MODULES = ("scipy.stats", "scipy.signal", "scipy.fft", "SALib.analyze
 class SweepTail:
     """A sweep's tail: prepared while its runs go (prepare(), once the first run finished: the figures'
     processes laying out, the tail's libraries imported in a thread), written after the last (start(), in a
-    thread of its own, then wait()). Used as a context manager, which stops the figures' process."""
+    thread of its own, then wait()). Used as a context manager, which stops the figures' processes."""
 
     def __init__(self, spec: SweepSpec, joints: tuple[int, ...]) -> None:
         self.spec = spec
         self.figures = FigureProcess(spec, joints)
         self._imports: threading.Thread | None = None
-        self._writing: threading.Thread | None = None
-        self._failed: list[BaseException] = []
+        self._writing: _Job | None = None
 
     def prepare(self) -> None:
         if self._imports is not None:
@@ -55,22 +54,16 @@ class SweepTail:
         """write_tail begun in a thread, once the imports begun by prepare() are done, while the caller's
         thread stops the cluster (seconds of waiting for its processes); wait() waits for it."""
         def write() -> None:
-            try:
-                if self._imports is not None:
-                    self._imports.join()         # one thread imports a module at a time
-                write_tail(folder, self.spec, base, outcomes, runs_csv, joints, self.figures, command)
-            except BaseException as error:  # noqa: BLE001 - raised in the sweep's thread by wait()
-                self._failed.append(error)
+            if self._imports is not None:
+                self._imports.join()             # one thread imports a module at a time
+            write_tail(folder, self.spec, base, outcomes, runs_csv, joints, self.figures, command)
 
-        self._writing = threading.Thread(target=write, name="armcosim-sweep-tail")
-        self._writing.start()
+        self._writing = _Job("armcosim-sweep-tail", write)
 
     def wait(self) -> None:
         """The tail written: raises what writing it raised."""
         if self._writing is not None:
-            self._writing.join()
-        if self._failed:
-            raise self._failed.pop()
+            self._writing.wait()
 
     def __enter__(self) -> SweepTail:
         self.figures.__enter__()
@@ -94,23 +87,49 @@ def _import_all(modules: tuple[str, ...]) -> None:
 def write_tail(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], runs_csv: Path,
                joints: tuple[int, ...], figures: FigureProcess, command: list[str] | None) -> None:
     """runs.parquet (from runs.csv), the tables of a Monte Carlo sweep, the figures (drawn by `figures`)
-    and index.html, each claimed in the sweep's OutputFolder."""
+    and index.html, each claimed in the sweep's OutputFolder. runs.parquet is written in a thread of its
+    own meanwhile (pyarrow reads and writes without Python's lock), done before the page lists it."""
     from armcosim.sweeps.columnar import RUNS_FILE, write_runs_parquet
     from armcosim.sweeps.ledger import metric_names
     from armcosim.sweeps.summary import GROUP_KEY
 
+    parquet = _Job("armcosim-runs-parquet", write_runs_parquet, runs_csv, folder.claim(RUNS_FILE))
     metrics = metric_names(joints)
     columns = RunColumns.of(outcomes, metrics, label_keys=(GROUP_KEY,))
     statistics = SweepStatistics(spec, columns)
     influence = ({metric: statistics.most_influential(metric) for metric in metrics}
                  if spec.error_bound is not None else None)
     drawn = figures.draw(spec, columns, folder.path, joints, influence)
-    write_runs_parquet(runs_csv, folder.claim(RUNS_FILE))
     if spec.error_bound is not None:
         from armcosim.sweeps.montecarlo import write_tables
 
         write_tables(statistics, folder, metrics)
+    parquet.wait()
     write_page(folder, spec, base, outcomes, statistics, drawn, command, joints)
+
+
+class _Job:
+    """function(*arguments) run in a thread named `name`; wait() waits for it and raises what it raised."""
+
+    def __init__(self, name: str, function: Callable, *arguments) -> None:
+        self._failed: list[BaseException] = []
+
+        def run() -> None:
+            try:
+                function(*arguments)
+            except BaseException as error:  # noqa: BLE001 - raised by wait()
+                self._failed.append(error)
+
+        self._thread = threading.Thread(target=run, name=name)
+        self._thread.start()
+
+    def join(self) -> None:
+        self._thread.join()
+
+    def wait(self) -> None:
+        self.join()
+        if self._failed:
+            raise self._failed.pop()
 
 
 def write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], statistics: SweepStatistics,
