@@ -1,7 +1,8 @@
 """A sweep's tail over columns: the statistics taken once from arrays give the numbers the libraries
 give (scipy's periodogram and spearmanr, SALib's RBD-FAST) and those of the former per-outcome loops
 bit for bit, so percentiles.csv and sensitivity.csv keep their bytes; the columns hold what the
-outcomes hold; the figures' process draws the same PNG bytes as the sweep's own process."""
+outcomes hold; the figures' processes draw into the figures they laid out ahead the same PNG bytes
+as the sweep's own process draws in one go, and a process that died or failed is told apart."""
 from __future__ import annotations
 
 import dataclasses
@@ -153,10 +154,11 @@ def _with_every_metric(outcomes: list[RunOutcome]) -> list[RunOutcome]:
             ("reaching_time", 1.1), ("observer_settling_time", 0.9))}) for o in outcomes]
 
 
-@pytest.mark.slow                 # the figures drawn twice, once in a spawned process: about 8 s
+@pytest.mark.slow                 # the figures drawn twice, once in two spawned processes: about 8 s
 def test_the_figures_process_draws_the_same_figures_as_this_process(tmp_path):
-    # The figures' process gets the columns and each metric's most influential input; the figures it
-    # draws must be the bytes this process draws from the outcomes (Agg draws the same data to the same
+    # The figures' two processes (the sweep's figures, the Monte Carlo ones) get the columns and each
+    # metric's most influential input and draw into figures they laid out ahead; the figures they draw
+    # must be the bytes this one process draws from the outcomes (Agg draws the same data to the same
     # bytes in any process).
     from armcosim.sweeps import montecarlo
     from armcosim.sweeps.tail_figures import FigureProcess, draw_figures
@@ -197,3 +199,103 @@ def test_figures_are_drawn_here_when_no_process_can_be_started(tmp_path, monkeyp
         figures.start()                                       # refused: no exception, no process
         drawn = figures.draw(spec, columns, tmp_path, (1, 2), None)()
     assert [path.name for path in drawn] == ["rmse_distribution.png"] and drawn[0].stat().st_size > 0
+
+def _influence(spec, outcomes):
+    from armcosim.sweeps.ledger import metric_names
+
+    statistics = SweepStatistics.of(spec, outcomes)
+    return statistics, {metric: statistics.most_influential(metric) for metric in metric_names((1, 2))}
+
+
+@pytest.mark.slow                 # the figures drawn twice: about 4 s
+def test_figures_laid_out_ahead_are_the_figures_made_in_one_go_bit_for_bit(tmp_path, monkeypatch):
+    # The figures' processes lay the figures out while the runs go: ticks made ahead and each figure
+    # drawn once empty (sweeps.figures.prepared). Drawn into with the data, they must be the bytes of
+    # figures made and drawn in one go, as before the layout was split off (prepared a no-op).
+    from armcosim.sweeps import figures, montecarlo_figures
+    from armcosim.sweeps.tail_figures import draw_figures
+
+    spec, outcomes, _ = _sweep(tmp_path, samples=60)
+    outcomes = _with_every_metric(outcomes)
+    statistics, influence = _influence(spec, outcomes)
+    ahead, in_one_go = tmp_path / "ahead", tmp_path / "in_one_go"
+    ahead.mkdir()
+    in_one_go.mkdir()
+    drawn = draw_figures(spec, statistics.columns, ahead, (1, 2), influence)
+    monkeypatch.setattr(figures, "prepared", lambda *args: None)
+    monkeypatch.setattr(montecarlo_figures, "prepared", lambda *args: None)
+    draw_figures(spec, statistics.columns, in_one_go, (1, 2), influence)
+    assert len(drawn) == 3
+    for path in drawn:
+        assert path.read_bytes() == (in_one_go / path.name).read_bytes(), path.name
+
+
+def test_a_figures_process_draws_into_the_figures_it_laid_out(monkeypatch):
+    # The layout made while the runs go is the one drawn into (else the drawing after the last run
+    # would lay the figures out again, the seconds this process is there to save), once.
+    from armcosim.sweeps import tail_figures
+
+    received = []
+
+    class Pipe:
+        requests = [("layout", ((1, 2),)), ("draw", ("spec", "columns", "out", (1, 2), None)),
+                    ("draw", ("spec", "columns", "out", (1, 2), None)), None]
+
+        def recv(self):
+            return self.requests.pop(0)
+
+        def send(self, answer):
+            received.append(answer)
+
+    def drawn(kind, spec, columns, out_dir, joints, influence, layouts=None):
+        return [f"{kind} {sorted(layouts) if layouts else layouts}"]
+
+    def exit_at_once():
+        raise SystemExit(0)
+
+    monkeypatch.setattr(tail_figures, "draw_kind", drawn)
+    monkeypatch.setattr(tail_figures, "_exit_at_once", exit_at_once)
+    monkeypatch.setattr(tail_figures, "_name_process", lambda name: None)
+    monkeypatch.setattr(tail_figures.signal, "signal", lambda *args: None)
+    with pytest.raises(SystemExit):
+        tail_figures._serve(Pipe(), tail_figures.MONTECARLO)
+    assert received == [("ok", ["montecarlo ['montecarlo_distributions.png', 'montecarlo_sensitivity.png']"]),
+                        ("ok", ["montecarlo None"])]
+
+
+@pytest.mark.slow                 # two spawned processes and the figures drawn twice: about 8 s
+def test_figures_are_drawn_here_when_their_process_died(tmp_path):
+    # A figures' process killed while the runs go (out of memory): its figures are drawn by the sweep's
+    # own process at the end, the same bytes; the other process still draws its own.
+    from armcosim.sweeps.tail_figures import MONTECARLO, FigureProcess, draw_figures
+
+    spec, outcomes, _ = _sweep(tmp_path, samples=20)
+    outcomes = _with_every_metric(outcomes)
+    statistics, influence = _influence(spec, outcomes)
+    here, there = tmp_path / "here", tmp_path / "there"
+    here.mkdir()
+    there.mkdir()
+    with FigureProcess(spec, (1, 2)) as figures:
+        figures.start()
+        killed = figures._drawers[MONTECARLO].process
+        killed.kill()
+        killed.join()
+        drawn = figures.draw(spec, statistics.columns, there, (1, 2), influence)()
+    expected = draw_figures(spec, statistics.columns, here, (1, 2), influence)
+    assert [path.name for path in drawn] == [path.name for path in expected]
+    for path in expected:
+        assert path.read_bytes() == (there / path.name).read_bytes(), path.name
+
+
+@pytest.mark.slow                 # two spawned processes: about 4 s
+def test_what_drawing_raises_in_a_figures_process_is_raised_in_the_sweeps_process(tmp_path):
+    # Columns without the metrics a figure draws: the KeyError of the figures' process, not a silent
+    # figure missing from the page.
+    from armcosim.sweeps.tail_figures import FigureProcess
+
+    spec, outcomes, _ = _sweep(tmp_path, samples=5)
+    columns = RunColumns.of(outcomes, label_keys=("controller.variant",))      # no rmse[1]
+    with FigureProcess(spec, (1, 2)) as figures:
+        figures.start()
+        with pytest.raises(KeyError, match=r"rmse\[1\]"):
+            figures.draw(spec, columns, tmp_path, (1, 2), None)()
