@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import csv
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -110,19 +112,25 @@ class SweepStatistics:
     def sensitivity_rows(self, metrics: list[str]) -> list[list]:
         """Per controller, metric and [random] input: the finished runs with the metric finite, Spearman's
         rho and the first-order Sobol index S1 with its 95 % half-width (NaN where they cannot be taken)."""
-        rows = []
         keys = list(self.spec.random)
-        # RBD-FAST's orderings of the same draws, shared by the metrics taken on the same runs and by the
-        # controllers (which run on the same draws: common random numbers)
-        designs: dict[bytes, SobolDesign] = {}
+        taken = []                                # (group, metric, its runs, the draws' bytes)
+        designs: dict[bytes, dict[str, np.ndarray]] = {}
         for group, positions in self.groups.items():
             for metric in metrics:
                 done = self.taken(positions, metric, finite=True)
                 draws = {key: self.columns.values[key][done] for key in keys}
                 drawn = b"".join(values.tobytes() for values in draws.values())
-                if drawn not in designs:
-                    designs[drawn] = SobolDesign(draws)
-                sobol = designs[drawn].indices(self.columns.metrics[metric][done])
+                designs.setdefault(drawn, draws)
+                taken.append((group, metric, done, drawn))
+        # RBD-FAST's orderings of the same draws, shared by the metrics taken on the same runs and by the
+        # controllers (which run on the same draws: common random numbers); they and each metric's
+        # periodograms are numpy's and pocketfft's work on large arrays, done without Python's lock, so
+        # they are taken in threads on the cores the runs have left (the same numbers in any thread).
+        with ThreadPoolExecutor(_cores(), thread_name_prefix="armcosim-sobol") as pool:
+            made = dict(zip(designs, pool.map(SobolDesign, designs.values())))
+            sobols = pool.map(lambda item: made[item[3]].indices(self.columns.metrics[item[1]][item[2]]), taken)
+            rows = []
+            for (group, metric, done, _), sobol in zip(taken, sobols):
                 for key in keys:
                     rows.append([group, metric, key, len(done), self.rho(key, metric, done), *sobol[key]])
         return rows
@@ -130,6 +138,11 @@ class SweepStatistics:
     def exceedance(self, positions: np.ndarray, bound: float, joints: tuple[int, ...] = JOINTS) -> Exceedance:
         """exceedance of the runs at `positions`."""
         return _exceedance(self.columns, positions, bound, joints)
+
+
+def _cores() -> int:
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def exceedance(outcomes: list[RunOutcome], bound: float, joints: tuple[int, ...] = JOINTS) -> Exceedance:

@@ -66,8 +66,8 @@ def draw_figures(spec: SweepSpec, columns: RunColumns, out_dir: Path, joints: tu
 
 
 class FigureProcess:
-    """The figures' processes, one per kind of figure (figure_kinds): launch() spawns them (once;
-    named, they wait), start() has each import matplotlib and lay out its figures while the runs go,
+    """The figures' processes, one per kind of figure (figure_kinds): launch() spawns the first (once;
+    named, it waits), start() the others and has each import matplotlib and lay out its figures while the runs go,
     draw() has them draw a finished sweep's figures. Used as a context manager, which stops them."""
 
     def __init__(self, spec: SweepSpec, joints: tuple[int, ...]) -> None:
@@ -76,9 +76,10 @@ class FigureProcess:
         self._started = False
 
     def launch(self) -> None:
-        if self._drawers:
-            return
-        for kind in figure_kinds(self.spec):
+        """The first kind's process spawned (as the sweep starts: its interpreter's start, a tenth of a
+        second of a core, is all the cluster's start shares the cores with); the others' come with start()."""
+        if not self._drawers:
+            kind = figure_kinds(self.spec)[0]
             self._drawers[kind] = _Drawer.spawned(kind)
 
     def start(self) -> None:
@@ -86,6 +87,9 @@ class FigureProcess:
         if self._started:
             return
         self._started = True
+        for kind in figure_kinds(self.spec):
+            if kind not in self._drawers:
+                self._drawers[kind] = _Drawer.spawned(kind)
         for drawer in self._drawers.values():
             if drawer is not None:
                 drawer.send(("layout", (self.joints,)))
