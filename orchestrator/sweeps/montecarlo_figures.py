@@ -128,7 +128,7 @@ def write_montecarlo_figures(spec: SweepSpec, runs: RunColumns | list[RunOutcome
     figure.suptitle(f"Empirical distribution of each metric per controller ({note}); a curve below 1 at "
                     "the right: the rest never settled (inf)")
     for row, joint in enumerate(joints):
-        for column, (name, (unit, log)) in enumerate(METRICS.items()):
+        for column, (name, (_, log)) in enumerate(METRICS.items()):
             axis = axes[row][column]
             metric = f"{name}[{joint}]"
             for group, positions in by_group.items():
@@ -148,7 +148,7 @@ def write_montecarlo_figures(spec: SweepSpec, runs: RunColumns | list[RunOutcome
     figure.suptitle(f"Each metric against the uncertainty that moves it most (largest |Spearman rank "
                     f"correlation| within the controllers; {note})")
     for row, joint in enumerate(joints):
-        for column, (name, (unit, log)) in enumerate(METRICS.items()):
+        for column, (name, (_, log)) in enumerate(METRICS.items()):
             axis = axes[row][column]
             metric = f"{name}[{joint}]"
             key, rho = influence[metric]

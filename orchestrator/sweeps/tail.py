@@ -3,11 +3,11 @@
 
 The finished runs are made into columns once (sweeps.columns) and every statistic is taken from them
 once (sweeps.montecarlo.SweepStatistics: the ranks and Spearman rho of each input and metric shared
-by the tables, the summary and the figures). The figures are drawn in their own process meanwhile
-(sweeps.tail_figures), sent the columns and each metric's most influential input first; the page,
-which shows them, is made last. While the runs go (from the first finished one), the figures'
-processes lay their figures out and a thread imports the libraries the tail needs (scipy's statistics, SALib, Bokeh, pyarrow:
-seconds of a core at the end otherwise), with SweepTail.
+by the tables, the summary and the figures). The figures are drawn in processes of their own
+meanwhile (sweeps.tail_figures), sent the columns and each metric's most influential input first;
+the page, which shows them, is made last. While the runs go (from the first finished one), the
+figures' processes lay their figures out and a thread imports the libraries the tail needs (scipy's
+statistics, SALib, Bokeh, pyarrow: seconds of a core at the end otherwise), with SweepTail.
 """
 from __future__ import annotations
 
