@@ -3,6 +3,8 @@ runs of the native FMUs in a real Dask worker write it without a message per run
 the worker."""
 from __future__ import annotations
 
+import tempfile
+
 from pathlib import Path
 
 from armcosim.application.scenario_files import load_scenario
@@ -83,9 +85,14 @@ def test_a_dead_workers_record_on_another_machine_is_read_there_by_a_live_worker
     assert Client.asked == [(read_and_remove, str(there), ["tcp://10.0.0.9:4002"])]
 
 
-def test_only_record_files_are_read_and_removed_as_a_dead_workers_record(tmp_path):
+def test_only_record_files_are_read_and_removed_as_a_dead_workers_record(tmp_path, monkeypatch):
     from armcosim.sweeps.executing import read_and_remove
 
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    elsewhere = tmp_path / "results" / "armcosim-executing-3-ef"   # a record's name outside the temporary folder
+    elsewhere.parent.mkdir()
+    elsewhere.write_text("task\n3\n")
+    assert read_and_remove(str(elsewhere)) is None and elsewhere.is_file()
     other = tmp_path / "results.csv"                   # a path an event names that is no record: left alone
     other.write_text("task\n3\n")
     assert read_and_remove(str(other)) is None and other.read_text() == "task\n3\n"

@@ -105,12 +105,17 @@ def parse(text: str | None) -> Executing | None:
 
 def read_and_remove(path: str) -> str | None:
     """The record at `path` (on this machine), removed: its worker is dead. None when it is not here,
-    or `path` names no record file (a link, or another name: nothing else is read or removed)."""
+    or `path` names no record file: only a file of a record's name directly in this process's
+    temporary folder, not a link, is read and removed (the path comes from an event, which any
+    client of the scheduler could log)."""
     record = Path(path)
-    if not record.name.startswith(RECORD_PREFIX) or record.is_symlink() or not record.is_file():
+    if (not record.name.startswith(RECORD_PREFIX) or record.parent != Path(tempfile.gettempdir())
+            or record.is_symlink() or not record.is_file()):
         return None
     try:
-        text = record.read_text()
+        descriptor = os.open(record, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+        with os.fdopen(descriptor, "rb") as file:
+            text = file.read(RECORD_BYTES).decode()
         record.unlink()
     except (OSError, UnicodeDecodeError):
         return None
