@@ -75,8 +75,7 @@ def assemble(work: Path) -> None:
         f"do_not_mutate = {json.dumps(NOT_MUTATED)}",
         'also_copy = ["scenarios"]',
         f"pytest_add_cli_args_test_selection = {json.dumps(MUTATION_TESTS)}",
-        # -n 0: in mutmut's own process (pyproject.toml's addopts start two pytest-xdist workers)
-        'pytest_add_cli_args = ["-q", "-n", "0", "-p", "no:cacheprovider", "-p", "no:randomly"]',
+        'pytest_add_cli_args = ["-q", "-p", "no:cacheprovider", "-p", "no:randomly"]',
     ]) + "\n"
     (work / "pyproject.toml").write_text(config)
 
