@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import gc
 import sys
+from collections import Counter
+from itertools import compress, repeat
 from pathlib import Path
 
 import pytest
@@ -24,13 +26,23 @@ KINDS = [("fmu_dir", name) for name in PAPER] + [("python_fmi3_dir", name) for n
         [("robot_fmu_dir", name) for name in ROBOT]
 
 
-def live(predicate) -> int:
-    return sum(1 for item in gc.get_objects() if predicate(item))
+def live(kind_matches) -> int:
+    """How many objects the cycle collector tracks whose type kind_matches. Counted per type (map and
+    Counter loop in C): late in a whole test run the heap holds millions of objects, and a Python
+    loop calling a predicate on each took about a second per count."""
+    kinds = Counter(map(type, gc.get_objects()))
+    return sum(count for kind, count in kinds.items() if kind_matches(kind))
 
 
-def is_slave(item) -> bool:
+def live_classes(name: str) -> int:
+    """How many classes named `name` the cycle collector tracks (isinstance mapped in C, as live)."""
+    objects = gc.get_objects()
+    return sum(1 for item in compress(objects, map(isinstance, objects, repeat(type))) if item.__name__ == name)
+
+
+def is_slave(kind: type) -> bool:
     # the FMU's bundled pythonfmu is another module than the test's: compare by class name
-    return any(base.__name__ in ("Fmi2Slave", "Fmi3Slave") for base in type(item).__mro__[1:])
+    return any(base.__name__ in ("Fmi2Slave", "Fmi3Slave") for base in kind.__mro__[1:])
 
 
 def cycle(host: RawHost) -> None:
@@ -69,7 +81,7 @@ def test_pythonfmu_reruns_the_script_but_no_class_outlives_its_instantiation(fmu
     try:
         def classes() -> int:
             gc.collect()
-            return live(lambda item: isinstance(item, type) and item.__name__ == "SineTrajectory")
+            return live_classes("SineTrajectory")
 
         cycle(host)
         before = classes()
