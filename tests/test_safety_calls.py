@@ -76,3 +76,34 @@ def test_a_fork_while_another_thread_runs_does_not_hang_the_forked_process(fmu_d
     done = subprocess.run([sys.executable, "-c", FORKED, str(fmu_dir)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert done.stdout.splitlines() == ["forked call: 0.1", "forked exit: 0"]
+
+
+NO_IMPORT_IN_A_CALL = """
+import sys, threading
+import armcosim
+from armcosim.application import child_run
+
+fmus = sys.argv[1]
+held = []
+
+
+class Watch:
+    def find_spec(self, name, path=None, target=None):
+        if child_run._ONE_CALL.locked() and threading.current_thread() is threading.main_thread():
+            held.append(name)
+        return None
+
+
+sys.meta_path.insert(0, Watch())
+armcosim.run("paper", stop=0.05, fmu_dir=fmus, build=False)      # the first call: the child started
+print("imported holding the lock:", held)
+"""
+
+
+def test_a_call_imports_nothing_while_it_holds_the_apis_lock(fmu_dir):
+    # A module lock held across a fork is never released in the forked process: an import the
+    # call began under the API's lock hung the forked process's own call (the trial above, 2 in 15)
+    done = subprocess.run([sys.executable, "-c", NO_IMPORT_IN_A_CALL, str(fmu_dir)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == ["imported holding the lock: []"]

@@ -30,10 +30,12 @@ import subprocess
 import sys
 import threading
 from multiprocessing.connection import Connection
+from multiprocessing.reduction import recv_handle
 
 from armcosim.master.cosimulation import CoSimulationError
 from armcosim.master.result import Result
 from armcosim.master.scenario import Scenario
+from armcosim.master.shared_result import imported
 
 
 class _WarmChild:
@@ -50,10 +52,6 @@ class _WarmChild:
     def ask(self, scenario: bytes) -> dict | None:
         """The child's outcome of the pickled scenario, or None when the child died before answering (or
         answered another request, which cannot happen while every unanswered call ends the child)."""
-        from multiprocessing.reduction import recv_handle
-
-        from armcosim.master.shared_result import imported
-
         tag = next(self.requests)
         try:
             self.connection.send((tag, scenario))
@@ -85,7 +83,9 @@ _ONE_CALL = threading.Lock()
 
 def _after_fork_in_child() -> None:
     """A process forked while another thread was inside a call: the lock that thread held and the
-    parent's warm child are not this process's; it starts with a free lock and no child."""
+    parent's warm child are not this process's; it starts with a free lock and no child. (Nor may a
+    module lock be held: what a call imports is imported with this module, so no call imports while
+    it holds the lock, and a forked process never waits on an import its parent's thread began.)"""
     global _ONE_CALL
     _ONE_CALL = threading.Lock()
     _CHILD.clear()                           # the parent's: never closed or killed from here
