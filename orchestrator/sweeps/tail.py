@@ -3,11 +3,11 @@
 
 The finished runs are made into columns once (sweeps.columns) and every statistic is taken from them
 once (sweeps.montecarlo.SweepStatistics: the ranks and Spearman rho of each input and metric shared
-by the tables, the summary and the figures). The figures are drawn in their own process meanwhile
-(sweeps.tail_figures), sent the columns and each metric's most influential input first; the page,
-which shows them, is made last. While the runs go (from the first finished one), the figures' process
-starts and a thread imports the libraries the tail needs (scipy's statistics, SALib, Bokeh, pyarrow:
-seconds of a core at the end otherwise), with SweepTail.
+by the tables, the summary and the figures). The figures are drawn in processes of their own
+meanwhile (sweeps.tail_figures), sent the columns and each metric's most influential input first;
+the page, which shows them, is made last. While the runs go (from the first finished one), the
+figures' processes lay their figures out and a thread imports the libraries the tail needs (scipy's
+statistics, SALib, Bokeh, pyarrow: seconds of a core at the end otherwise), with SweepTail.
 """
 from __future__ import annotations
 
@@ -32,15 +32,14 @@ STATISTICS_MODULES = ("scipy.stats", "scipy.signal", "scipy.fft", "SALib.analyze
 
 class SweepTail:
     """A sweep's tail: prepared while its runs go (prepare(), once the first run finished: the figures'
-    process started, the tail's libraries imported in a thread), written after the last (start(), in a
-    thread of its own, then wait()). Used as a context manager, which stops the figures' process."""
+    processes laying out, the tail's libraries imported in a thread), written after the last (start(), in a
+    thread of its own, then wait()). Used as a context manager, which stops the figures' processes."""
 
-    def __init__(self, spec: SweepSpec) -> None:
+    def __init__(self, spec: SweepSpec, joints: tuple[int, ...]) -> None:
         self.spec = spec
-        self.figures = FigureProcess()
+        self.figures = FigureProcess(spec, joints)
         self._imports: threading.Thread | None = None
-        self._writing: threading.Thread | None = None
-        self._failed: list[BaseException] = []
+        self._writing: _Job | None = None
 
     def prepare(self) -> None:
         if self._imports is not None:
@@ -55,26 +54,20 @@ class SweepTail:
         """write_tail begun in a thread, once the imports begun by prepare() are done, while the caller's
         thread stops the cluster (seconds of waiting for its processes); wait() waits for it."""
         def write() -> None:
-            try:
-                if self._imports is not None:
-                    self._imports.join()         # one thread imports a module at a time
-                write_tail(folder, self.spec, base, outcomes, runs_csv, joints, self.figures, command)
-            except BaseException as error:  # noqa: BLE001 - raised in the sweep's thread by wait()
-                self._failed.append(error)
+            if self._imports is not None:
+                self._imports.join()             # one thread imports a module at a time
+            write_tail(folder, self.spec, base, outcomes, runs_csv, joints, self.figures, command)
 
-        self._writing = threading.Thread(target=write, name="armcosim-sweep-tail")
-        self._writing.start()
+        self._writing = _Job("armcosim-sweep-tail", write)
 
     def wait(self) -> None:
         """The tail written: raises what writing it raised."""
         if self._writing is not None:
-            self._writing.join()
-        if self._failed:
-            raise self._failed.pop()
+            self._writing.wait()
 
     def __enter__(self) -> SweepTail:
         self.figures.__enter__()
-        self.figures.launch()                    # named and waiting: its imports come with prepare()
+        self.figures.launch()                    # named and waiting: its layout comes with prepare()
         return self
 
     def __exit__(self, *exc) -> None:
@@ -94,23 +87,49 @@ def _import_all(modules: tuple[str, ...]) -> None:
 def write_tail(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], runs_csv: Path,
                joints: tuple[int, ...], figures: FigureProcess, command: list[str] | None) -> None:
     """runs.parquet (from runs.csv), the tables of a Monte Carlo sweep, the figures (drawn by `figures`)
-    and index.html, each claimed in the sweep's OutputFolder."""
+    and index.html, each claimed in the sweep's OutputFolder. runs.parquet is written in a thread of its
+    own meanwhile (pyarrow reads and writes without Python's lock), done before the page lists it."""
     from armcosim.sweeps.columnar import RUNS_FILE, write_runs_parquet
     from armcosim.sweeps.ledger import metric_names
     from armcosim.sweeps.summary import GROUP_KEY
 
+    parquet = _Job("armcosim-runs-parquet", write_runs_parquet, runs_csv, folder.claim(RUNS_FILE))
     metrics = metric_names(joints)
     columns = RunColumns.of(outcomes, metrics, label_keys=(GROUP_KEY,))
     statistics = SweepStatistics(spec, columns)
     influence = ({metric: statistics.most_influential(metric) for metric in metrics}
                  if spec.error_bound is not None else None)
     drawn = figures.draw(spec, columns, folder.path, joints, influence)
-    write_runs_parquet(runs_csv, folder.claim(RUNS_FILE))
     if spec.error_bound is not None:
         from armcosim.sweeps.montecarlo import write_tables
 
         write_tables(statistics, folder, metrics)
+    parquet.wait()
     write_page(folder, spec, base, outcomes, statistics, drawn, command, joints)
+
+
+class _Job:
+    """function(*arguments) run in a thread named `name`; wait() waits for it and raises what it raised."""
+
+    def __init__(self, name: str, function: Callable, *arguments) -> None:
+        self._failed: list[BaseException] = []
+
+        def run() -> None:
+            try:
+                function(*arguments)
+            except BaseException as error:  # noqa: BLE001 - raised by wait()
+                self._failed.append(error)
+
+        self._thread = threading.Thread(target=run, name=name)
+        self._thread.start()
+
+    def join(self) -> None:
+        self._thread.join()
+
+    def wait(self) -> None:
+        self.join()
+        if self._failed:
+            raise self._failed.pop()
 
 
 def write_page(folder, spec: SweepSpec, base: Scenario, outcomes: list[RunOutcome], statistics: SweepStatistics,
