@@ -207,6 +207,14 @@ def test_set_on_a_varied_key_is_refused_before_running(tmp_path, fmu_dir, capsys
     assert not out.exists()
 
 
+def test_no_workers_is_refused_before_the_output_folder_is_made(tmp_path, fmu_dir, capsys):
+    out = tmp_path / "out"
+    code = main(["sweep", str(_write(tmp_path, SWEEP)), "--fmu-dir", str(fmu_dir), "--out", str(out), "--workers", "0"])
+    assert code == 2
+    assert "--workers 0: needs at least 1 worker" in capsys.readouterr().err
+    assert not out.exists()                          # neither runs.csv's header nor the folder's lock
+
+
 def test_a_sweep_without_pyarrow_is_refused_before_running(tmp_path, fmu_dir, capsys, monkeypatch):
     # pyarrow is looked for, not imported (its import stood before the first row): a Python without it
     # (sys.modules' None is how importlib tells "not there") is refused with the extra to install.

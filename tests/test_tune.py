@@ -181,6 +181,15 @@ def test_refusals_before_any_trial_leave_the_folder_as_it_was(tuned, fmu_dir, tm
     assert {p.name: p.read_bytes() for p in result.out_dir.iterdir() if p.is_file()} == before
 
 
+def test_no_workers_is_refused_before_the_storage_and_the_folder_are_made(fmu_dir, tmp_path):
+    from armcosim.sweeps.spec import SweepError
+
+    out = tmp_path / "out"
+    with pytest.raises(SweepError, match="--workers 0: needs at least 1 worker"):
+        _tune(fmu_dir, out, tmp_path / "space.toml", workers=0)
+    assert not out.exists()                          # no tune.db, no lock
+
+
 def test_the_cost_of_a_draw_by_hand():
     objective = Objective(transient=1.0, chattering_weight=0.5, torque_weight=2.0)
     times = np.array([0.0, 1.0, 2.0, 3.0])

@@ -212,14 +212,19 @@ def default_worker_count() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
+def refuse_no_workers(workers: int | None) -> None:
+    """--workers below 1 refused (a sweep checks it before it makes its output folder)."""
+    if workers is not None and workers < 1:
+        raise SweepError(f"--workers {workers}: needs at least 1 worker")
+
+
 def worker_count(workers: int | None) -> int:
     """The local cluster's worker processes: one per core by default, never more than the cores
     (FMU runs are CPU-bound: more processes only share the same cores and add memory)."""
+    refuse_no_workers(workers)
     cores = default_worker_count()
     if workers is None:
         return cores
-    if workers < 1:
-        raise SweepError(f"--workers {workers}: needs at least 1 worker")
     if workers > cores:
         print(f"warning: --workers {workers} is more than the {cores} cores here; using {cores}", file=sys.stderr)
         return cores
@@ -235,8 +240,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
         from dask.distributed import Client
     except ImportError:
         raise SweepError("armcosim sweep needs Dask: pip install 'armcosim[sweep]'") from None
-    if workers is not None and workers < 1:
-        raise SweepError(f"--workers {workers}: needs at least 1 worker")
+    refuse_no_workers(workers)
     # Dask's chatter (its own levels per logger) would bury the sweep's messages: a lost worker or
     # scheduler is reported by the sweep itself.
     loggers = [logging.getLogger(name) for name in ("distributed", *logging.root.manager.loggerDict)
@@ -444,6 +448,7 @@ def run_sweep(spec: SweepSpec, base: Scenario, out_dir: Path, workers: int | Non
     from armcosim.sweeps.montecarlo import FIGURE_FILES as MONTECARLO_FIGURES, FILES as MONTECARLO_FILES
     from armcosim.sweeps.tail import SweepTail
 
+    refuse_no_workers(workers)
     check_parquet_available()
     master = check_keys(spec, base)
     joints = joint_numbers(base)

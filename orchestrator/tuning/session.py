@@ -126,7 +126,7 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
     from armcosim.locations import RESULTS_DIR, resolve_scenario, safe_folder_name
     from armcosim.master.interrupt import stop_on_signals
     from armcosim.application.output_folder import OutputFolder
-    from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, dask_client
+    from armcosim.sweeps.runner import SchedulerLost, SweepInterrupted, dask_client, refuse_no_workers
     from armcosim.tuning import report
     from armcosim.tuning.draws import HELD_OUT_FIRST
     from armcosim.tuning.problem import build_problem
@@ -143,6 +143,7 @@ def _tune(robot, native, trials, samples, space, workers, scheduler, storage, ou
         raise TuneError(f"--seed {seed!r}: must be an integer >= 0")
     if sampler not in SAMPLERS:
         raise TuneError(f"--sampler {sampler!r}: choose one of {', '.join(SAMPLERS)}")
+    refuse_no_workers(workers)                         # before the storage and the folder are made
     _require_packages()
     from sqlalchemy.exc import SQLAlchemyError       # optuna's storage layer
 
