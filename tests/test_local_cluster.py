@@ -91,6 +91,30 @@ def test_a_server_started_before_dask_imports_numpy_under_dasks_environment():
                                                 "threads a worker's numpy started: 0"]
 
 
+def test_a_later_cluster_of_the_process_forks_from_a_server_of_its_own(tmp_path, monkeypatch):
+    # A command's fork server, started under the command's temporary folder (removed with it), made
+    # multiprocessing's socket folder there and kept it: a later sweep in the same process (a refused
+    # one before, in a test run or an API user's session) could not bind there and spawned its
+    # workers, and the exit printed a traceback for the folder gone
+    import shutil
+    import tempfile
+    from multiprocessing import process
+
+    from armcosim.sweeps.fork_server import forked_workers
+
+    command_folder = tmp_path / "command"
+    command_folder.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(command_folder))
+    with forked_workers() as forking:
+        assert forking
+    monkeypatch.undo()
+    shutil.rmtree(command_folder)
+    assert process.current_process()._config.get("tempdir") is None      # made for that server, gone with it
+    with dask_client(2) as client:
+        parents = {psutil.Process(fact["pid"]).parent() for fact in client.run(_worker_facts).values()}
+        assert ["multiprocessing.forkserver" in " ".join(parent.cmdline()) for parent in parents] == [True]
+
+
 def test_the_dashboard_is_served_once_the_first_outcome_is_collected():
     with dask_client(1) as client:
         url = client.dashboard_link

@@ -47,12 +47,15 @@ def forked_workers() -> Iterator[bool]:
     if _started:
         yield _started[0]
         return
+    had_temp_dir = _multiprocessing_temp_dir() is not None
     _started.append(start_fork_server())
     try:
         yield _started[0]
     finally:
         if _started.pop():
             _stop_fork_server()
+            if not had_temp_dir:
+                _forget_multiprocessing_temp_dir()
 
 
 def start_fork_server() -> bool:
@@ -135,3 +138,29 @@ def _stop_fork_server() -> None:
     except ProcessLookupError:
         pass
     stop()
+
+
+def _multiprocessing_temp_dir() -> str | None:
+    from multiprocessing import process
+
+    return process.current_process()._config.get("tempdir")
+
+
+def _forget_multiprocessing_temp_dir() -> None:
+    """multiprocessing makes a folder for the server's socket under the temporary folder of the moment
+    (a command's, which goes with the command) and keeps it for the process's life, to remove at exit.
+    Made for the server, it goes with it: removed now and forgotten, so that another sweep in the same
+    process (an API user's, a test's) starts its own server rather than failing to bind in a removed
+    folder and spawning its workers, and the exit does not print a traceback for a folder gone."""
+    import shutil
+    from multiprocessing import process, util
+
+    folder = _multiprocessing_temp_dir()
+    if folder is None:
+        return
+    for finalizer in list(getattr(util, "_finalizer_registry", {}).values()):
+        if getattr(finalizer, "_callback", None) is getattr(util, "_remove_temp_dir", None) \
+                and folder in (getattr(finalizer, "_args", None) or ()):
+            finalizer.cancel()
+    shutil.rmtree(folder, ignore_errors=True)
+    process.current_process()._config["tempdir"] = None
