@@ -91,7 +91,7 @@ def test_a_server_started_before_dask_imports_numpy_under_dasks_environment():
                                                 "threads a worker's numpy started: 0"]
 
 
-def test_a_later_cluster_of_the_process_forks_from_a_server_of_its_own(tmp_path, monkeypatch):
+def test_a_later_cluster_of_the_process_forks_from_a_server_of_its_own(monkeypatch):
     # A command's fork server, started under the command's temporary folder (removed with it), made
     # multiprocessing's socket folder there and kept it: a later sweep in the same process (a refused
     # one before, in a test run or an API user's session) could not bind there and spawned its
@@ -102,8 +102,9 @@ def test_a_later_cluster_of_the_process_forks_from_a_server_of_its_own(tmp_path,
 
     from armcosim.sweeps.fork_server import forked_workers
 
-    command_folder = tmp_path / "command"
-    command_folder.mkdir()
+    # a folder as short as a command's own (pytest's tmp_path would leave the server's socket path
+    # longer than AF_UNIX takes, and the workers spawned for that reason instead)
+    command_folder = tempfile.mkdtemp(prefix="armcosim-session-")
     monkeypatch.setattr(tempfile, "tempdir", str(command_folder))
     with forked_workers() as forking:
         assert forking
